@@ -1,0 +1,224 @@
+//! Neighbour search: a cell grid sized by the largest grain plus the skin, and a half Verlet
+//! list (each pair once, i < j in the cell-sorted order) kept as flat arrays. Tangential
+//! histories live with the list entries and are carried over rebuilds by stable particle ids.
+
+use crate::contact::ContactForce;
+use glam::DVec3;
+use rayon::prelude::*;
+
+/// Particles per parallel work item. Fixed (not derived from the thread count) so that every
+/// chunked reduction adds in the same order whatever the number of threads.
+pub(crate) const CHUNK: usize = 1024;
+/// Upper bound on the number of cells; a sparse cloud gets larger cells instead of more.
+const MAX_CELLS: usize = 1 << 22;
+
+/// A uniform grid over the bounding box of the particles.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Grid {
+    origin: DVec3,
+    inv_cell: f64,
+    dims: [usize; 3],
+}
+
+impl Grid {
+    pub fn new(pos: &[DVec3], min_cell: f64) -> Self {
+        let (lo, hi) = pos
+            .par_iter()
+            .fold(
+                || (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+                |(lo, hi), &p| (lo.min(p), hi.max(p)),
+            )
+            .reduce(
+                || (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+                |a, b| (a.0.min(b.0), a.1.max(b.1)),
+            );
+        if pos.is_empty() || !lo.is_finite() || !hi.is_finite() {
+            return Self {
+                origin: DVec3::ZERO,
+                inv_cell: 1.0 / min_cell,
+                dims: [1, 1, 1],
+            };
+        }
+        let span = (hi - lo).max(DVec3::splat(min_cell));
+        let mut cell = min_cell;
+        loop {
+            let d = (span / cell).floor() + DVec3::ONE;
+            let n = d.x * d.y * d.z;
+            if n <= MAX_CELLS as f64 {
+                return Self {
+                    origin: lo,
+                    inv_cell: 1.0 / cell,
+                    dims: [d.x as usize, d.y as usize, d.z as usize],
+                };
+            }
+            cell *= 1.26;
+        }
+    }
+
+    pub fn cells(&self) -> usize {
+        self.dims[0] * self.dims[1] * self.dims[2]
+    }
+
+    #[inline]
+    fn coords(&self, p: DVec3) -> [usize; 3] {
+        let c = (p - self.origin) * self.inv_cell;
+        let f = |v: f64, d: usize| -> usize {
+            if v.is_nan() || v < 0.0 {
+                0
+            } else {
+                (v as usize).min(d - 1)
+            }
+        };
+        [f(c.x, self.dims[0]), f(c.y, self.dims[1]), f(c.z, self.dims[2])]
+    }
+
+    /// Linear cell index, x fastest.
+    #[inline]
+    pub fn index(&self, p: DVec3) -> u32 {
+        let [x, y, z] = self.coords(p);
+        (x + self.dims[0] * (y + self.dims[1] * z)) as u32
+    }
+}
+
+/// The half neighbour list in flat arrays. Pair k joins `i[k] < j[k]`; pairs are sorted by i,
+/// so the pairs of particle a are `fwd_start[a]..fwd_start[a+1]`; `rev[rev_start[a]..
+/// rev_start[a+1]]` lists the pairs where a is the j side.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct PairList {
+    pub i: Vec<u32>,
+    pub j: Vec<u32>,
+    pub hist: Vec<DVec3>,
+    pub out: Vec<ContactForce>,
+    pub fwd_start: Vec<u32>,
+    pub rev_start: Vec<u32>,
+    pub rev: Vec<u32>,
+}
+
+/// A contact's history under a key that survives reordering: the pair of stable ids, smaller
+/// first, with the history as seen from the smaller id.
+pub(crate) type SavedHistory = Vec<(u64, DVec3)>;
+
+#[inline]
+fn key(a: u32, b: u32) -> (u64, bool) {
+    if a < b {
+        (((a as u64) << 32) | b as u64, false)
+    } else {
+        (((b as u64) << 32) | a as u64, true)
+    }
+}
+
+impl PairList {
+    pub fn len(&self) -> usize {
+        self.i.len()
+    }
+
+    /// The non-zero histories, keyed by stable ids, sorted by key.
+    pub fn save_history(&self, id: &[u32]) -> SavedHistory {
+        let mut saved: SavedHistory = (0..self.len())
+            .filter(|&k| self.hist[k] != DVec3::ZERO)
+            .map(|k| {
+                let (key, flip) = key(id[self.i[k] as usize], id[self.j[k] as usize]);
+                (key, if flip { -self.hist[k] } else { self.hist[k] })
+            })
+            .collect();
+        // Keys are unique, so an unstable sort gives one answer.
+        saved.par_sort_unstable_by_key(|e| e.0);
+        saved
+    }
+
+    /// Build the list for particles already sorted by `cell`, then restore saved histories.
+    #[allow(clippy::too_many_arguments)]
+    pub fn build(
+        &mut self,
+        grid: &Grid,
+        cell: &[u32],
+        pos: &[DVec3],
+        radius: &[f64],
+        id: &[u32],
+        skin: f64,
+        saved: &SavedHistory,
+    ) {
+        let n = pos.len();
+        let ncell = grid.cells();
+        let mut cell_start = vec![0u32; ncell + 1];
+        for &c in cell {
+            cell_start[c as usize + 1] += 1;
+        }
+        for c in 0..ncell {
+            cell_start[c + 1] += cell_start[c];
+        }
+        let [dx, dy, dz] = grid.dims;
+        let chunks: Vec<Vec<(u32, u32)>> = (0..n.div_ceil(CHUNK))
+            .into_par_iter()
+            .map(|ch| {
+                let mut found = Vec::with_capacity(CHUNK * 8);
+                for a in ch * CHUNK..((ch + 1) * CHUNK).min(n) {
+                    let c = cell[a] as usize;
+                    let (cx, cy, cz) = (c % dx, (c / dx) % dy, c / (dx * dy));
+                    let pa = pos[a];
+                    let ra = radius[a] + skin;
+                    for z in cz.saturating_sub(1)..=(cz + 1).min(dz - 1) {
+                        for y in cy.saturating_sub(1)..=(cy + 1).min(dy - 1) {
+                            let row = dx * (y + dy * z);
+                            let lo = cell_start[row + cx.saturating_sub(1)] as usize;
+                            let hi = cell_start[row + (cx + 1).min(dx - 1) + 1] as usize;
+                            for b in lo.max(a + 1)..hi {
+                                let reach = ra + radius[b];
+                                if (pos[b] - pa).length_squared() < reach * reach {
+                                    found.push((a as u32, b as u32));
+                                }
+                            }
+                        }
+                    }
+                }
+                found
+            })
+            .collect();
+        let total: usize = chunks.iter().map(Vec::len).sum();
+        self.i.clear();
+        self.j.clear();
+        self.i.reserve(total);
+        self.j.reserve(total);
+        for c in &chunks {
+            for &(a, b) in c {
+                self.i.push(a);
+                self.j.push(b);
+            }
+        }
+        self.hist.clear();
+        self.hist.resize(total, DVec3::ZERO);
+        if !saved.is_empty() {
+            let (ii, jj) = (&self.i, &self.j);
+            self.hist.par_iter_mut().enumerate().for_each(|(k, h)| {
+                let (key, flip) = key(id[ii[k] as usize], id[jj[k] as usize]);
+                if let Ok(pos) = saved.binary_search_by_key(&key, |e| e.0) {
+                    let s = saved[pos].1;
+                    *h = if flip { -s } else { s };
+                }
+            });
+        }
+        self.out.clear();
+        self.out.resize(total, ContactForce::default());
+
+        self.fwd_start.clear();
+        self.fwd_start.resize(n + 1, 0);
+        self.rev_start.clear();
+        self.rev_start.resize(n + 1, 0);
+        for k in 0..total {
+            self.fwd_start[self.i[k] as usize + 1] += 1;
+            self.rev_start[self.j[k] as usize + 1] += 1;
+        }
+        for a in 0..n {
+            self.fwd_start[a + 1] += self.fwd_start[a];
+            self.rev_start[a + 1] += self.rev_start[a];
+        }
+        self.rev.clear();
+        self.rev.resize(total, 0);
+        let mut fill: Vec<u32> = self.rev_start[..n].to_vec();
+        for k in 0..total {
+            let b = self.j[k] as usize;
+            self.rev[fill[b] as usize] = k as u32;
+            fill[b] += 1;
+        }
+    }
+}

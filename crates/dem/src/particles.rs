@@ -1,0 +1,84 @@
+//! The grains, as a structure of arrays: one Vec per quantity, indexed alike. The order is
+//! changed at neighbour rebuilds (sorted by cell); `id` is the stable name of a particle.
+
+use glam::DVec3;
+
+#[derive(Debug, Clone, Default)]
+pub struct Particles {
+    pub pos: Vec<DVec3>,
+    pub vel: Vec<DVec3>,
+    /// Angular velocity (rad/s).
+    pub omega: Vec<DVec3>,
+    /// Force and torque of the last evaluation (N, N m).
+    pub force: Vec<DVec3>,
+    pub torque: Vec<DVec3>,
+    pub radius: Vec<f64>,
+    pub mass: Vec<f64>,
+    pub inv_mass: Vec<f64>,
+    /// 1 / (2/5 m r^2).
+    pub inv_inertia: Vec<f64>,
+    /// Stable identity, unchanged by reordering.
+    pub id: Vec<u32>,
+}
+
+impl Particles {
+    pub fn len(&self) -> usize {
+        self.pos.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.pos.is_empty()
+    }
+
+    pub(crate) fn push(&mut self, pos: DVec3, vel: DVec3, radius: f64, mass: f64, id: u32) {
+        self.pos.push(pos);
+        self.vel.push(vel);
+        self.omega.push(DVec3::ZERO);
+        self.force.push(DVec3::ZERO);
+        self.torque.push(DVec3::ZERO);
+        self.radius.push(radius);
+        self.mass.push(mass);
+        self.inv_mass.push(1.0 / mass);
+        self.inv_inertia.push(1.0 / (0.4 * mass * radius * radius));
+        self.id.push(id);
+    }
+
+    /// Reorder every array so that new index k holds old index `perm[k]`.
+    pub(crate) fn permute(&mut self, perm: &[u32]) {
+        fn apply<T: Copy>(v: &mut Vec<T>, perm: &[u32]) {
+            let new: Vec<T> = perm.iter().map(|&p| v[p as usize]).collect();
+            *v = new;
+        }
+        apply(&mut self.pos, perm);
+        apply(&mut self.vel, perm);
+        apply(&mut self.omega, perm);
+        apply(&mut self.force, perm);
+        apply(&mut self.torque, perm);
+        apply(&mut self.radius, perm);
+        apply(&mut self.mass, perm);
+        apply(&mut self.inv_mass, perm);
+        apply(&mut self.inv_inertia, perm);
+        apply(&mut self.id, perm);
+    }
+
+    /// Keep the particles for which `keep[k]` is true, in order.
+    pub(crate) fn retain_mask(&mut self, keep: &[bool]) {
+        let perm: Vec<u32> = (0..self.len() as u32).filter(|&k| keep[k as usize]).collect();
+        self.permute(&perm);
+    }
+
+    /// Translational plus rotational kinetic energy (J).
+    pub fn kinetic_energy(&self) -> f64 {
+        (0..self.len())
+            .map(|k| {
+                0.5 * self.mass[k] * self.vel[k].length_squared()
+                    + 0.5 * self.omega[k].length_squared() / self.inv_inertia[k]
+            })
+            .sum()
+    }
+
+    /// Index of the particle with stable id `id`, if any (linear scan: not for hot paths).
+    pub fn index_of(&self, id: u32) -> Option<usize> {
+        self.id.iter().position(|&x| x == id)
+    }
+}

@@ -1,0 +1,222 @@
+//! Single collisions run with the engine's own law and integrator, the calibration of the
+//! damping A from a target restitution, and the closed forms the tests compare against.
+
+use crate::body::Body;
+use crate::error::{DemError, check, positive};
+use crate::material::{ContactLaw, Material, effective_mass, effective_radius};
+use crate::walls::WallShape;
+use crate::world::{World, WorldConfig};
+use glam::DVec3;
+
+/// What one simulated head-on collision gave.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Collision {
+    /// Coefficient of restitution: separation speed / approach speed.
+    pub restitution: f64,
+    /// Largest normal force during the contact (N).
+    pub peak_force: f64,
+    /// Contact duration (s), from the zero crossings of the overlap (linear interpolation).
+    pub contact_time: f64,
+    pub max_overlap: f64,
+}
+
+/// Follows the overlap of one contact step by step and times its start and end.
+struct Tracker {
+    prev: f64,
+    start: Option<f64>,
+    end: Option<f64>,
+    peak: f64,
+    max_overlap: f64,
+}
+
+impl Tracker {
+    fn new(overlap: f64) -> Self {
+        Self { prev: overlap, start: None, end: None, peak: 0.0, max_overlap: 0.0 }
+    }
+
+    /// Record the state after a step ending at time `t`.
+    fn record(&mut self, t: f64, dt: f64, overlap: f64, force: f64) {
+        let cross = |a: f64, b: f64| t - dt + dt * (-a) / (b - a);
+        if self.start.is_none() && self.prev <= 0.0 && overlap > 0.0 {
+            self.start = Some(cross(self.prev, overlap));
+        } else if self.start.is_some() && self.end.is_none() && self.prev > 0.0 && overlap <= 0.0 {
+            self.end = Some(cross(self.prev, overlap));
+        }
+        self.peak = self.peak.max(force);
+        self.max_overlap = self.max_overlap.max(overlap);
+        self.prev = overlap;
+    }
+
+    fn done(&self) -> bool {
+        self.end.is_some()
+    }
+}
+
+const MAX_STEPS: u64 = 10_000_000;
+
+fn no_gravity(config: &WorldConfig) -> WorldConfig {
+    WorldConfig { gravity: DVec3::ZERO, ..*config }
+}
+
+/// Head-on collision of two grains of radii `ra`, `rb` (the config's material and law),
+/// approaching at relative speed `speed`, with no gravity.
+pub fn collide_pair(config: &WorldConfig, ra: f64, rb: f64, speed: f64) -> Result<Collision, DemError> {
+    positive("speed", speed)?;
+    let mut w = World::new(no_gravity(config))?;
+    let gap = 0.5 * speed * config.dt;
+    let a = w.add_particle(DVec3::ZERO, DVec3::new(0.5 * speed, 0.0, 0.0), ra)?;
+    let b = w.add_particle(DVec3::new(ra + rb + gap, 0.0, 0.0), DVec3::new(-0.5 * speed, 0.0, 0.0), rb)?;
+    let overlap = |w: &World| {
+        let p = w.particles();
+        let (ia, ib) = (p.index_of(a).unwrap(), p.index_of(b).unwrap());
+        (ra + rb - (p.pos[ib] - p.pos[ia]).length(), p.force[ia].length(), p.vel[ib].x - p.vel[ia].x)
+    };
+    let mut tr = Tracker::new(-gap);
+    while !tr.done() {
+        if w.steps() > MAX_STEPS {
+            return Err(DemError::Calibration("the pair did not separate".into()));
+        }
+        w.step();
+        let (o, f, _) = overlap(&w);
+        tr.record(w.time(), config.dt, o, f);
+    }
+    // One more step so that the last contact force has been applied in full.
+    w.step();
+    let (_, _, vsep) = overlap(&w);
+    Ok(Collision {
+        restitution: vsep / speed,
+        peak_force: tr.peak,
+        contact_time: tr.end.unwrap() - tr.start.unwrap_or(0.0),
+        max_overlap: tr.max_overlap,
+    })
+}
+
+/// A sphere of `radius` and `mass` (elastic constants of `material`) dropped at `speed` onto a
+/// plate of the config's material, no gravity. The peak force is the one the plate receives.
+pub fn collide_plate(
+    config: &WorldConfig,
+    material: &Material,
+    radius: f64,
+    mass: f64,
+    speed: f64,
+) -> Result<Collision, DemError> {
+    positive("speed", speed)?;
+    let mut w = World::new(no_gravity(config))?;
+    w.add_wall(WallShape::Plane { point: DVec3::ZERO, normal: DVec3::Z }, config.friction)?;
+    let gap = 0.5 * speed * config.dt;
+    w.set_body(
+        Body {
+            pos: DVec3::new(0.0, 0.0, radius + gap),
+            vel: DVec3::new(0.0, 0.0, -speed),
+            omega: DVec3::ZERO,
+            radius,
+            mass,
+            force: DVec3::ZERO,
+            torque: DVec3::ZERO,
+            friction_grain: config.friction,
+            friction_wall: config.friction,
+        },
+        *material,
+    )?;
+    let mut tr = Tracker::new(-gap);
+    while !tr.done() {
+        if w.steps() > MAX_STEPS {
+            return Err(DemError::Calibration("the sphere did not rebound".into()));
+        }
+        w.step();
+        let b = w.body().unwrap();
+        tr.record(w.time(), config.dt, radius - b.pos.z, w.wall_force(0).z.abs());
+    }
+    w.step();
+    Ok(Collision {
+        restitution: w.body().unwrap().vel.z / speed,
+        peak_force: tr.peak,
+        contact_time: tr.end.unwrap() - tr.start.unwrap_or(0.0),
+        max_overlap: tr.max_overlap,
+    })
+}
+
+/// Find the damping A (paper convention, seconds) for which two grains of `diameter`
+/// colliding head-on at `speed` rebound with restitution `target`, simulating each trial
+/// collision with the engine (so the time step's discretisation is part of the calibration).
+pub fn calibrate_damping(
+    config: &WorldConfig,
+    diameter: f64,
+    speed: f64,
+    target: f64,
+) -> Result<f64, DemError> {
+    positive("diameter", diameter)?;
+    positive("speed", speed)?;
+    check("restitution", target, target > 0.0 && target <= 1.0, "must lie in (0, 1]")?;
+    let r = 0.5 * diameter;
+    let e_of = |a: f64| -> Result<f64, DemError> {
+        let c = WorldConfig { damping: a, ..*config };
+        Ok(collide_pair(&c, r, r, speed)?.restitution)
+    };
+    let e0 = e_of(0.0)?;
+    if target >= e0 {
+        // The undamped law already rebounds at (numerically) e = 1.
+        return Ok(0.0);
+    }
+    let (mut lo, mut hi) = (0.0, 1e-7);
+    while e_of(hi)? > target {
+        lo = hi;
+        hi *= 2.0;
+        if hi > 1.0 {
+            return Err(DemError::Calibration(format!(
+                "no damping up to 1 s gives e = {target} at {speed} m/s"
+            )));
+        }
+    }
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if mid <= lo || mid >= hi {
+            break;
+        }
+        if e_of(mid)? > target {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+        if (hi - lo) <= 1e-12 * hi {
+            break;
+        }
+    }
+    Ok(0.5 * (lo + hi))
+}
+
+/// Restitution of the paper's law at impact speed `v` (Müller & Pöschel 2011, Padé form of
+/// the series of Ramírez et al. 1999 / Schwager & Pöschel 2008), with beta = A (K_n/m*)^{2/5}
+/// in the paper's convention for A.
+pub fn restitution_pade(law: &ContactLaw, r_star: f64, m_star: f64, v: f64) -> f64 {
+    let beta = law.damping * (law.kn(r_star) / m_star).powf(0.4);
+    let vs = beta.sqrt() * v.powf(0.1);
+    let c = 0.501086 * vs;
+    (1.0 + c) / (1.0 + c + 1.15345 * vs.powi(2) + 0.577977 * vs.powi(3) + 0.532178 * vs.powi(4))
+}
+
+/// Hertz's closed forms for an undamped head-on impact.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HertzImpact {
+    pub max_overlap: f64,
+    pub peak_force: f64,
+    pub contact_time: f64,
+}
+
+/// x_max = (15 m* v^2 / (16 E* sqrt(R*)))^{2/5}, F_max = 4/3 E* sqrt(R*) x_max^{3/2},
+/// t_c = 2.868 (m*^2 / (R* E*^2 v))^{1/5}.
+pub fn hertz_impact(e_star: f64, r_star: f64, m_star: f64, v: f64) -> HertzImpact {
+    let x = (15.0 * m_star * v * v / (16.0 * e_star * r_star.sqrt())).powf(0.4);
+    HertzImpact {
+        max_overlap: x,
+        peak_force: 4.0 / 3.0 * e_star * r_star.sqrt() * x.powf(1.5),
+        contact_time: 2.868 * (m_star * m_star / (r_star * e_star * e_star * v)).powf(0.2),
+    }
+}
+
+/// Effective radius and mass of two equal grains of `diameter` of `material`.
+pub fn pair_effective(material: &Material, diameter: f64) -> (f64, f64) {
+    let r = 0.5 * diameter;
+    let m = material.density * std::f64::consts::PI / 6.0 * diameter.powi(3);
+    (effective_radius(r, r), effective_mass(m, m))
+}

@@ -1,0 +1,780 @@
+//! The world: grains, walls, one optional large body, and `step()`.
+//!
+//! A step is velocity Verlet (as LAMMPS `nve/sphere`): half kick + drift, neighbour upkeep,
+//! forces (pairs, then walls and the body, then the per-particle gather), second half kick.
+//! Every parallel loop writes only its own elements, and every sum runs in a fixed order over
+//! fixed-size chunks, so the result is bit-identical for any number of threads.
+
+use crate::body::{Body, BodyList};
+use crate::contact::{ContactForce, contact_energy, hertz_mindlin};
+use crate::counters::{Lap, StageTimes};
+use crate::error::{DemError, check, positive};
+use crate::material::{ContactLaw, Material, ShearForm};
+use crate::neighbor::{CHUNK, Grid, PairList, SavedHistory};
+use crate::particles::Particles;
+use crate::walls::{MAX_WALLS, Wall, WallShape};
+use glam::DVec3;
+use rayon::prelude::*;
+
+/// Everything that defines the dynamics apart from the bodies themselves.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WorldConfig {
+    /// Material of the grains (and of the walls: the paper gives them the same).
+    pub material: Material,
+    pub shear_form: ShearForm,
+    /// Damping A of eq. (1), seconds, paper convention (see `ContactLaw::damping`).
+    pub damping: f64,
+    /// Grain-grain friction.
+    pub friction: f64,
+    /// Time step (s).
+    pub dt: f64,
+    /// Verlet skin (m): pairs closer than r_a + r_b + skin are listed; the list is rebuilt when
+    /// a grain has moved more than skin / 2.
+    pub skin: f64,
+    pub gravity: DVec3,
+}
+
+/// Pair histories and the body's grain histories, keyed by stable ids, across a reordering.
+#[derive(Debug, Clone, Default)]
+struct Saved {
+    pairs: SavedHistory,
+    body: Vec<(u32, DVec3)>,
+}
+
+#[derive(Debug, Clone)]
+pub struct World {
+    config: WorldConfig,
+    law_pp: ContactLaw,
+    particles: Particles,
+    walls: Vec<Wall>,
+    wall_laws: Vec<ContactLaw>,
+    /// Tangential history of each grain-wall contact, `stride` entries per grain.
+    wall_hist: Vec<DVec3>,
+    body: Option<Body>,
+    body_material: Material,
+    body_law: ContactLaw,
+    body_wall_laws: Vec<ContactLaw>,
+    body_list: BodyList,
+    pairs: PairList,
+    /// Grain positions at the last rebuild.
+    x_ref: Vec<DVec3>,
+    pending: Option<Saved>,
+    next_id: u32,
+    primed: bool,
+    max_radius: f64,
+    /// Force received by each wall in the last evaluation (N).
+    wall_force: Vec<DVec3>,
+    time: f64,
+    steps: u64,
+    pub counters: StageTimes,
+}
+
+impl World {
+    pub fn new(config: WorldConfig) -> Result<Self, DemError> {
+        let law_pp = ContactLaw::between(
+            &config.material,
+            &config.material,
+            config.shear_form,
+            config.damping,
+            config.friction,
+        )?;
+        positive("dt", config.dt)?;
+        check("skin", config.skin, config.skin >= 0.0, "must be >= 0 (m)")?;
+        check(
+            "gravity",
+            config.gravity.length(),
+            config.gravity.is_finite(),
+            "must be finite",
+        )?;
+        Ok(Self {
+            config,
+            law_pp,
+            particles: Particles::default(),
+            walls: Vec::new(),
+            wall_laws: Vec::new(),
+            wall_hist: Vec::new(),
+            body: None,
+            body_material: config.material,
+            body_law: law_pp,
+            body_wall_laws: Vec::new(),
+            body_list: BodyList::default(),
+            pairs: PairList::default(),
+            x_ref: Vec::new(),
+            pending: None,
+            next_id: 0,
+            primed: false,
+            max_radius: 0.0,
+            wall_force: Vec::new(),
+            time: 0.0,
+            steps: 0,
+            counters: StageTimes::default(),
+        })
+    }
+
+    pub fn config(&self) -> &WorldConfig {
+        &self.config
+    }
+
+    pub fn particles(&self) -> &Particles {
+        &self.particles
+    }
+
+    /// Mutable access to the grains (positions, velocities...). Forces and neighbour lists
+    /// are recomputed before the next step; contact histories are kept.
+    pub fn particles_mut(&mut self) -> &mut Particles {
+        self.invalidate();
+        &mut self.particles
+    }
+
+    pub fn walls(&self) -> &[Wall] {
+        &self.walls
+    }
+
+    pub fn body(&self) -> Option<&Body> {
+        self.body.as_ref()
+    }
+
+    /// Mutable access to the body; its force is re-evaluated before the next step.
+    pub fn body_mut(&mut self) -> Option<&mut Body> {
+        self.primed = false;
+        self.body.as_mut()
+    }
+
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    pub fn set_time(&mut self, t: f64) {
+        self.time = t;
+    }
+
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    pub fn dt(&self) -> f64 {
+        self.config.dt
+    }
+
+    pub fn law(&self) -> &ContactLaw {
+        &self.law_pp
+    }
+
+    /// Force received by wall `w` in the last evaluation (N): the sum of what the grains and
+    /// the body push on it.
+    pub fn wall_force(&self, w: usize) -> DVec3 {
+        self.wall_force.get(w).copied().unwrap_or(DVec3::ZERO)
+    }
+
+    fn stride(&self) -> usize {
+        self.walls.len().max(1)
+    }
+
+    fn invalidate(&mut self) {
+        if self.pending.is_none() {
+            self.pending = Some(self.save());
+        }
+        self.primed = false;
+    }
+
+    fn save(&self) -> Saved {
+        let id = &self.particles.id;
+        let mut body: Vec<(u32, DVec3)> = if self.body_list.valid {
+            self.body_list
+                .idx
+                .iter()
+                .zip(&self.body_list.hist)
+                .filter(|(_, h)| **h != DVec3::ZERO)
+                .map(|(&k, &h)| (id[k as usize], h))
+                .collect()
+        } else {
+            Vec::new()
+        };
+        body.sort_unstable_by_key(|e| e.0);
+        Saved {
+            pairs: if self.pairs.len() > 0 {
+                self.pairs.save_history(id)
+            } else {
+                Vec::new()
+            },
+            body,
+        }
+    }
+
+    /// Add a grain of the world's material. Returns its stable id.
+    pub fn add_particle(&mut self, pos: DVec3, vel: DVec3, radius: f64) -> Result<u32, DemError> {
+        positive("radius", radius)?;
+        check("position", pos.length(), pos.is_finite(), "must be finite")?;
+        check("velocity", vel.length(), vel.is_finite(), "must be finite")?;
+        self.invalidate();
+        let mass = self.config.material.density * 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3);
+        let id = self.next_id;
+        self.next_id += 1;
+        self.particles.push(pos, vel, radius, mass, id);
+        self.max_radius = self.max_radius.max(radius);
+        let stride = self.stride();
+        self.wall_hist.resize(self.particles.len() * stride, DVec3::ZERO);
+        self.x_ref.push(pos);
+        Ok(id)
+    }
+
+    /// Keep only the grains for which `keep(index)` is true.
+    pub fn retain(&mut self, keep: impl Fn(usize) -> bool) {
+        self.invalidate();
+        let mask: Vec<bool> = (0..self.particles.len()).map(keep).collect();
+        let stride = self.stride();
+        let mut wh = Vec::with_capacity(self.wall_hist.len());
+        for (k, &m) in mask.iter().enumerate() {
+            if m {
+                wh.extend_from_slice(&self.wall_hist[k * stride..(k + 1) * stride]);
+            }
+        }
+        self.wall_hist = wh;
+        self.x_ref = self
+            .x_ref
+            .iter()
+            .zip(&mask)
+            .filter(|(_, m)| **m)
+            .map(|(x, _)| *x)
+            .collect();
+        self.particles.retain_mask(&mask);
+        self.body_list.valid = false;
+        self.pairs = PairList::default();
+        self.max_radius = self.particles.radius.iter().copied().fold(0.0, f64::max);
+    }
+
+    pub fn add_wall(&mut self, shape: WallShape, friction: f64) -> Result<usize, DemError> {
+        check("wall friction", friction, friction >= 0.0, "must be >= 0")?;
+        if self.walls.len() >= MAX_WALLS {
+            return Err(DemError::Invalid {
+                name: "walls",
+                value: self.walls.len() as f64 + 1.0,
+                expected: "at most 8 walls",
+            });
+        }
+        match shape {
+            WallShape::Plane { point, normal } => {
+                check("plane point", point.length(), point.is_finite(), "must be finite")?;
+                check(
+                    "plane normal",
+                    normal.length(),
+                    normal.is_finite() && (normal.length() - 1.0).abs() < 1e-9,
+                    "must be a unit vector",
+                )?;
+            }
+            WallShape::CylinderInside { x, y, radius } => {
+                positive("cylinder radius", radius)?;
+                check("cylinder axis", x.hypot(y), x.is_finite() && y.is_finite(), "must be finite")?;
+            }
+        }
+        let law = self.law_pp.with_friction(friction)?;
+        // Re-lay the histories with one more slot per grain.
+        let old = self.stride();
+        self.walls.push(Wall { shape, friction });
+        self.wall_laws.push(law);
+        let new = self.stride();
+        if new != old {
+            let n = self.particles.len();
+            let mut wh = vec![DVec3::ZERO; n * new];
+            for k in 0..n {
+                wh[k * new..k * new + self.walls.len() - 1]
+                    .copy_from_slice(&self.wall_hist[k * old..k * old + self.walls.len() - 1]);
+            }
+            self.wall_hist = wh;
+        }
+        let bw = ContactLaw::between(
+            &self.body_material,
+            &self.config.material,
+            self.config.shear_form,
+            self.config.damping,
+            self.body.as_ref().map_or(friction, |b| b.friction_wall),
+        )?;
+        self.body_wall_laws.push(bw);
+        self.body_list.wall_hist.resize(self.walls.len(), DVec3::ZERO);
+        self.wall_force.resize(self.walls.len(), DVec3::ZERO);
+        self.primed = false;
+        Ok(self.walls.len() - 1)
+    }
+
+    /// Put the large body in the world (replacing any earlier one). `material` gives its
+    /// elastic constants; its mass is `body.mass`.
+    pub fn set_body(&mut self, body: Body, material: Material) -> Result<(), DemError> {
+        positive("body radius", body.radius)?;
+        positive("body mass", body.mass)?;
+        check("body friction with grains", body.friction_grain, body.friction_grain >= 0.0, "must be >= 0")?;
+        check("body friction with walls", body.friction_wall, body.friction_wall >= 0.0, "must be >= 0")?;
+        check("body position", body.pos.length(), body.pos.is_finite(), "must be finite")?;
+        check("body velocity", body.vel.length(), body.vel.is_finite(), "must be finite")?;
+        let m = Material::new(material.young, material.poisson, material.density)?;
+        let f = |mu| {
+            ContactLaw::between(&m, &self.config.material, self.config.shear_form, self.config.damping, mu)
+        };
+        self.body_law = f(body.friction_grain)?;
+        self.body_wall_laws = (0..self.walls.len())
+            .map(|_| f(body.friction_wall))
+            .collect::<Result<_, _>>()?;
+        self.body_material = m;
+        self.body = Some(body);
+        self.body_list = BodyList {
+            wall_hist: vec![DVec3::ZERO; self.walls.len()],
+            ..BodyList::default()
+        };
+        self.primed = false;
+        Ok(())
+    }
+
+    pub fn remove_body(&mut self) {
+        self.body = None;
+        self.body_list = BodyList::default();
+    }
+
+    /// Change the grain-grain friction (e.g. after deposition, paper §4.1).
+    pub fn set_friction(&mut self, friction: f64) -> Result<(), DemError> {
+        self.law_pp = self.law_pp.with_friction(friction)?;
+        self.config.friction = friction;
+        Ok(())
+    }
+
+    pub fn set_wall_friction(&mut self, w: usize, friction: f64) -> Result<(), DemError> {
+        if w >= self.walls.len() {
+            return Err(DemError::Invalid {
+                name: "wall index",
+                value: w as f64,
+                expected: "must name an existing wall",
+            });
+        }
+        self.wall_laws[w] = self.wall_laws[w].with_friction(friction)?;
+        self.walls[w].friction = friction;
+        Ok(())
+    }
+
+    /// Change the damping A of every contact kind.
+    pub fn set_damping(&mut self, damping: f64) -> Result<(), DemError> {
+        self.law_pp = self.law_pp.with_damping(damping)?;
+        for l in self.wall_laws.iter_mut().chain(self.body_wall_laws.iter_mut()) {
+            *l = l.with_damping(damping)?;
+        }
+        self.body_law = self.body_law.with_damping(damping)?;
+        self.config.damping = damping;
+        Ok(())
+    }
+
+    /// Change the time step (e.g. between a softened settling stage and the real one).
+    pub fn set_dt(&mut self, dt: f64) -> Result<(), DemError> {
+        self.config.dt = positive("dt", dt)?;
+        Ok(())
+    }
+
+    /// Replace the grain material (e.g. a softened modulus while settling). Friction, damping
+    /// and the shear form stay; the body keeps its own material.
+    pub fn set_material(&mut self, material: Material) -> Result<(), DemError> {
+        let m = Material::new(material.young, material.poisson, material.density)?;
+        let c = &self.config;
+        self.law_pp = ContactLaw::between(&m, &m, c.shear_form, c.damping, c.friction)?;
+        for (w, wall) in self.walls.iter().enumerate() {
+            self.wall_laws[w] = self.law_pp.with_friction(wall.friction)?;
+        }
+        self.config.material = m;
+        if let Some(b) = self.body.clone() {
+            let bm = self.body_material;
+            self.set_body(b, bm)?;
+        }
+        Ok(())
+    }
+
+    /// Advance `n` steps.
+    pub fn run(&mut self, n: u64) {
+        for _ in 0..n {
+            self.step();
+        }
+    }
+
+    /// One velocity-Verlet step.
+    pub fn step(&mut self) {
+        if !self.primed {
+            self.rebuild();
+            // Forces at the current state, without advancing any history.
+            self.pair_forces(0.0);
+            self.walls_and_body(0.0);
+            self.gather_and_kick(0.0);
+            self.primed = true;
+        }
+        let dt = self.config.dt;
+        let mut lap = Lap::start();
+        let moved2 = self.kick_and_drift();
+        lap.lap(&mut self.counters.integrate);
+        let half_skin = 0.5 * self.config.skin;
+        if moved2 > half_skin * half_skin || moved2.is_nan() {
+            self.rebuild();
+        } else if let Some(b) = &self.body {
+            if (b.pos - self.body_list.x_ref).length_squared() > half_skin * half_skin {
+                let saved = self.save().body;
+                self.build_body_list(&saved);
+            }
+        }
+        lap.lap(&mut self.counters.neighbour);
+        self.pair_forces(dt);
+        lap.lap(&mut self.counters.pairs);
+        self.walls_and_body(dt);
+        lap.lap(&mut self.counters.walls_body);
+        self.gather_and_kick(0.5 * dt);
+        lap.lap(&mut self.counters.gather);
+        self.time += dt;
+        self.steps += 1;
+        self.counters.steps += 1;
+        self.counters.particle_steps += self.particles.len() as u64;
+    }
+
+    /// First half kick and drift; returns the largest squared displacement since the last
+    /// rebuild.
+    fn kick_and_drift(&mut self) -> f64 {
+        let dt = self.config.dt;
+        let h = 0.5 * dt;
+        let p = &mut self.particles;
+        let moved = (
+            p.pos.par_chunks_mut(CHUNK),
+            p.vel.par_chunks_mut(CHUNK),
+            p.omega.par_chunks_mut(CHUNK),
+            p.force.par_chunks(CHUNK),
+            p.torque.par_chunks(CHUNK),
+            p.inv_mass.par_chunks(CHUNK),
+            p.inv_inertia.par_chunks(CHUNK),
+            self.x_ref.par_chunks(CHUNK),
+        )
+            .into_par_iter()
+            .map(|(x, v, w, f, t, im, ii, xr)| {
+                let mut m = 0.0f64;
+                for k in 0..x.len() {
+                    v[k] += (h * im[k]) * f[k];
+                    w[k] += (h * ii[k]) * t[k];
+                    x[k] += dt * v[k];
+                    let d2 = (x[k] - xr[k]).length_squared();
+                    // NaN must trigger the rebuild test too.
+                    m = if d2 > m || d2.is_nan() { d2 } else { m };
+                }
+                m
+            })
+            .reduce(|| 0.0, |a, b| if a.is_nan() || a > b { a } else { b });
+        if let Some(b) = &mut self.body {
+            let (m, i) = (b.mass, b.inertia());
+            b.vel += (h / m) * b.force;
+            b.omega += (h / i) * b.torque;
+            b.pos += dt * b.vel;
+        }
+        moved
+    }
+
+    /// Sort the grains by cell, rebuild the pair list (carrying histories over) and the
+    /// body's list.
+    fn rebuild(&mut self) {
+        let saved = self.pending.take().unwrap_or_else(|| self.save());
+        let n = self.particles.len();
+        let grid = Grid::new(&self.particles.pos, 2.0 * self.max_radius + self.config.skin);
+        let cell: Vec<u32> = self.particles.pos.par_iter().map(|&x| grid.index(x)).collect();
+        let mut perm: Vec<u32> = (0..n as u32).collect();
+        // Stable sort: the order within a cell is the previous order, so the result is unique.
+        perm.par_sort_by_key(|&k| cell[k as usize]);
+        self.particles.permute(&perm);
+        let stride = self.stride();
+        let mut wh = Vec::with_capacity(self.wall_hist.len());
+        for &p in &perm {
+            let p = p as usize;
+            wh.extend_from_slice(&self.wall_hist[p * stride..(p + 1) * stride]);
+        }
+        self.wall_hist = wh;
+        let cell: Vec<u32> = perm.iter().map(|&p| cell[p as usize]).collect();
+        self.pairs.build(
+            &grid,
+            &cell,
+            &self.particles.pos,
+            &self.particles.radius,
+            &self.particles.id,
+            self.config.skin,
+            &saved.pairs,
+        );
+        self.x_ref.clear();
+        self.x_ref.extend_from_slice(&self.particles.pos);
+        self.build_body_list(&saved.body);
+        self.counters.rebuilds += 1;
+    }
+
+    fn build_body_list(&mut self, saved: &[(u32, DVec3)]) {
+        let Some(b) = &self.body else {
+            return;
+        };
+        let (xb, rb, skin) = (b.pos, b.radius, self.config.skin);
+        let p = &self.particles;
+        // A scan of all grains, done only when the body has moved skin/2 or the grains were
+        // reordered: a few tens of ns per grain every ~50 steps, cheaper than a cell query of
+        // a sphere ten grains wide.
+        self.body_list.idx = (0..p.len() as u32)
+            .into_par_iter()
+            .filter(|&k| {
+                let reach = rb + p.radius[k as usize] + skin;
+                (p.pos[k as usize] - xb).length_squared() < reach * reach
+            })
+            .collect();
+        self.body_list.hist = self
+            .body_list
+            .idx
+            .iter()
+            .map(|&k| {
+                let id = p.id[k as usize];
+                saved
+                    .binary_search_by_key(&id, |e| e.0)
+                    .map_or(DVec3::ZERO, |s| saved[s].1)
+            })
+            .collect();
+        self.body_list.x_ref = xb;
+        self.body_list.valid = true;
+    }
+
+    /// Grain-grain forces of every listed pair, and their histories.
+    fn pair_forces(&mut self, hist_dt: f64) {
+        let law = self.law_pp;
+        let p = &self.particles;
+        let (pos, vel, omega, radius) = (&p.pos, &p.vel, &p.omega, &p.radius);
+        const PAIR_CHUNK: usize = 4096;
+        let pl = &mut self.pairs;
+        (
+            pl.out.par_chunks_mut(PAIR_CHUNK),
+            pl.hist.par_chunks_mut(PAIR_CHUNK),
+            pl.i.par_chunks(PAIR_CHUNK),
+            pl.j.par_chunks(PAIR_CHUNK),
+        )
+            .into_par_iter()
+            .for_each(|(out, hist, ii, jj)| {
+                for k in 0..out.len() {
+                    let (a, b) = (ii[k] as usize, jj[k] as usize);
+                    let d = pos[b] - pos[a];
+                    let dist2 = d.length_squared();
+                    let (ra, rb) = (radius[a], radius[b]);
+                    let sum = ra + rb;
+                    if dist2 >= sum * sum {
+                        out[k] = ContactForce::default();
+                        hist[k] = DVec3::ZERO;
+                        continue;
+                    }
+                    let dist = dist2.sqrt();
+                    let n = if dist > 0.0 { d / dist } else { DVec3::Z };
+                    let v_rel = vel[a] - vel[b] + (ra * omega[a] + rb * omega[b]).cross(n);
+                    let sr = (ra * rb / sum).sqrt();
+                    out[k] = hertz_mindlin(&law, sr, sum - dist, n, v_rel, &mut hist[k], hist_dt);
+                }
+            });
+    }
+
+    /// Start each grain's force with gravity and its wall contacts; then the body's contacts.
+    fn walls_and_body(&mut self, hist_dt: f64) {
+        let g = self.config.gravity;
+        let walls = &self.walls;
+        let laws = &self.wall_laws;
+        let nw = walls.len();
+        let stride = self.stride();
+        let p = &mut self.particles;
+        let partial: Vec<[DVec3; MAX_WALLS]> = (
+            p.force.par_chunks_mut(CHUNK),
+            p.torque.par_chunks_mut(CHUNK),
+            self.wall_hist.par_chunks_mut(CHUNK * stride),
+            p.pos.par_chunks(CHUNK),
+            p.vel.par_chunks(CHUNK),
+            p.omega.par_chunks(CHUNK),
+            p.radius.par_chunks(CHUNK),
+            p.mass.par_chunks(CHUNK),
+        )
+            .into_par_iter()
+            .map(|(f, t, wh, x, v, w, r, m)| {
+                let mut acc = [DVec3::ZERO; MAX_WALLS];
+                for k in 0..f.len() {
+                    let mut fk = m[k] * g;
+                    let mut tk = DVec3::ZERO;
+                    for (wi, wall) in walls.iter().enumerate() {
+                        let h = &mut wh[k * stride + wi];
+                        match wall.shape.touch(x[k], r[k]) {
+                            Some((delta, n)) => {
+                                let v_rel = v[k] + (r[k] * w[k]).cross(n);
+                                let c = hertz_mindlin(&laws[wi], r[k].sqrt(), delta, n, v_rel, h, hist_dt);
+                                fk += c.force;
+                                tk += r[k] * c.lever;
+                                acc[wi] -= c.force;
+                            }
+                            None => *h = DVec3::ZERO,
+                        }
+                    }
+                    f[k] = fk;
+                    t[k] = tk;
+                }
+                acc
+            })
+            .collect();
+        for w in 0..nw {
+            self.wall_force[w] = partial.iter().fold(DVec3::ZERO, |s, a| s + a[w]);
+        }
+
+        let Some(b) = &mut self.body else {
+            return;
+        };
+        let (xb, vb, wb, rb) = (b.pos, b.vel, b.omega, b.radius);
+        let mut fb = b.mass * g;
+        let mut tb = DVec3::ZERO;
+        let bl = &mut self.body_list;
+        for (m, &k) in bl.idx.iter().enumerate() {
+            let k = k as usize;
+            let ra = p.radius[k];
+            let d = xb - p.pos[k];
+            let dist2 = d.length_squared();
+            let sum = ra + rb;
+            if dist2 >= sum * sum {
+                bl.hist[m] = DVec3::ZERO;
+                continue;
+            }
+            let dist = dist2.sqrt();
+            let n = d / dist;
+            let v_rel = p.vel[k] - vb + (ra * p.omega[k] + rb * wb).cross(n);
+            let sr = (ra * rb / sum).sqrt();
+            let c = hertz_mindlin(&self.body_law, sr, sum - dist, n, v_rel, &mut bl.hist[m], hist_dt);
+            p.force[k] += c.force;
+            p.torque[k] += ra * c.lever;
+            fb -= c.force;
+            tb += rb * c.lever;
+        }
+        for (wi, wall) in walls.iter().enumerate() {
+            let h = &mut bl.wall_hist[wi];
+            match wall.shape.touch(xb, rb) {
+                Some((delta, n)) => {
+                    let v_rel = vb + (rb * wb).cross(n);
+                    let c = hertz_mindlin(&self.body_wall_laws[wi], rb.sqrt(), delta, n, v_rel, h, hist_dt);
+                    fb += c.force;
+                    tb += rb * c.lever;
+                    self.wall_force[wi] -= c.force;
+                }
+                None => *h = DVec3::ZERO,
+            }
+        }
+        b.force = fb;
+        b.torque = tb;
+    }
+
+    /// Add each grain's pair forces (in list order) and apply the second half kick.
+    fn gather_and_kick(&mut self, kick: f64) {
+        let pl = &self.pairs;
+        let p = &mut self.particles;
+        (
+            p.vel.par_chunks_mut(CHUNK),
+            p.omega.par_chunks_mut(CHUNK),
+            p.force.par_chunks_mut(CHUNK),
+            p.torque.par_chunks_mut(CHUNK),
+            p.radius.par_chunks(CHUNK),
+            p.inv_mass.par_chunks(CHUNK),
+            p.inv_inertia.par_chunks(CHUNK),
+        )
+            .into_par_iter()
+            .enumerate()
+            .for_each(|(ch, (v, w, f, t, r, im, ii))| {
+                let base = ch * CHUNK;
+                for k in 0..v.len() {
+                    let a = base + k;
+                    let mut fk = f[k];
+                    let mut lever = DVec3::ZERO;
+                    for q in pl.fwd_start[a] as usize..pl.fwd_start[a + 1] as usize {
+                        fk += pl.out[q].force;
+                        lever += pl.out[q].lever;
+                    }
+                    for q in pl.rev_start[a] as usize..pl.rev_start[a + 1] as usize {
+                        let c = &pl.out[pl.rev[q] as usize];
+                        fk -= c.force;
+                        lever += c.lever;
+                    }
+                    let tk = t[k] + r[k] * lever;
+                    f[k] = fk;
+                    t[k] = tk;
+                    v[k] += (kick * im[k]) * fk;
+                    w[k] += (kick * ii[k]) * tk;
+                }
+            });
+        if let Some(b) = &mut self.body {
+            let (m, i) = (b.mass, b.inertia());
+            b.vel += (kick / m) * b.force;
+            b.omega += (kick / i) * b.torque;
+        }
+    }
+
+    /// Kinetic energy of the grains and the body (J).
+    pub fn kinetic_energy(&self) -> f64 {
+        self.particles.kinetic_energy() + self.body.as_ref().map_or(0.0, Body::kinetic_energy)
+    }
+
+    /// Gravitational potential energy -m g . x of the grains and the body (J).
+    pub fn potential_energy(&self) -> f64 {
+        let g = self.config.gravity;
+        let p = &self.particles;
+        let grains: f64 = (0..p.len()).map(|k| -p.mass[k] * g.dot(p.pos[k])).sum();
+        grains + self.body.as_ref().map_or(0.0, |b| -b.mass * g.dot(b.pos))
+    }
+
+    /// Elastic energy stored in all contacts (J), from the current positions and histories.
+    pub fn elastic_energy(&self) -> f64 {
+        let p = &self.particles;
+        let mut e = 0.0;
+        for k in 0..self.pairs.len() {
+            let (a, b) = (self.pairs.i[k] as usize, self.pairs.j[k] as usize);
+            let (ra, rb) = (p.radius[a], p.radius[b]);
+            let delta = ra + rb - (p.pos[b] - p.pos[a]).length();
+            e += contact_energy(&self.law_pp, (ra * rb / (ra + rb)).sqrt(), delta, self.pairs.hist[k]);
+        }
+        let stride = self.stride();
+        for k in 0..p.len() {
+            for (w, wall) in self.walls.iter().enumerate() {
+                if let Some((delta, _)) = wall.shape.touch(p.pos[k], p.radius[k]) {
+                    e += contact_energy(&self.wall_laws[w], p.radius[k].sqrt(), delta, self.wall_hist[k * stride + w]);
+                }
+            }
+        }
+        if let Some(b) = &self.body {
+            for (m, &k) in self.body_list.idx.iter().enumerate() {
+                let k = k as usize;
+                let ra = p.radius[k];
+                let delta = ra + b.radius - (b.pos - p.pos[k]).length();
+                e += contact_energy(&self.body_law, (ra * b.radius / (ra + b.radius)).sqrt(), delta, self.body_list.hist[m]);
+            }
+            for (w, wall) in self.walls.iter().enumerate() {
+                if let Some((delta, _)) = wall.shape.touch(b.pos, b.radius) {
+                    e += contact_energy(&self.body_wall_laws[w], b.radius.sqrt(), delta, self.body_list.wall_hist[w]);
+                }
+            }
+        }
+        e
+    }
+
+    /// Every grain-grain contact now in touch: (id_a, id_b, force on a).
+    pub fn pair_contacts(&self) -> Vec<(u32, u32, ContactForce)> {
+        let id = &self.particles.id;
+        (0..self.pairs.len())
+            .filter(|&k| self.pairs.out[k].normal > 0.0 || self.pairs.hist[k] != DVec3::ZERO)
+            .map(|k| {
+                (
+                    id[self.pairs.i[k] as usize],
+                    id[self.pairs.j[k] as usize],
+                    self.pairs.out[k],
+                )
+            })
+            .collect()
+    }
+
+    /// Number of listed pairs (touching or within the skin).
+    pub fn listed_pairs(&self) -> usize {
+        self.pairs.len()
+    }
+
+    /// Approximate heap use of the world (bytes).
+    pub fn memory_bytes(&self) -> usize {
+        let p = &self.particles;
+        let n = p.len();
+        n * (5 * 24 + 4 * 8 + 4) + self.x_ref.capacity() * 24 + self.wall_hist.capacity() * 24
+            + self.pairs.i.capacity() * 8
+            + self.pairs.hist.capacity() * 24
+            + self.pairs.out.capacity() * std::mem::size_of::<ContactForce>()
+            + self.pairs.rev.capacity() * 4
+            + (self.pairs.fwd_start.capacity() + self.pairs.rev_start.capacity()) * 4
+    }
+}

@@ -1,0 +1,73 @@
+//! Energy bookkeeping and determinism with many grains (issue tests 4 and 6).
+mod common;
+use common::*;
+use dem::DVec3;
+
+fn total_energy(w: &dem::World) -> f64 {
+    w.kinetic_energy() + w.elastic_energy() + w.potential_energy()
+}
+
+#[test]
+fn undamped_frictionless_gas_conserves_energy() {
+    let mut cfg = paper_config(0.0, 0.0);
+    cfg.gravity = DVec3::ZERO;
+    let mut w = boxed_grains(cfg, 0.025, 0.035, true, 0.5, 1);
+    for k in 0..w.walls().len() {
+        w.set_wall_friction(k, 0.0).unwrap();
+    }
+    let n = w.particles().len();
+    assert!((200..1000).contains(&n), "{n} grains");
+    w.step();
+    let e0 = total_energy(&w);
+    let mut worst: f64 = 0.0;
+    for _ in 0..100 {
+        w.run(100);
+        worst = worst.max(((total_energy(&w) - e0) / e0).abs());
+    }
+    assert!(w.counters.rebuilds > 1, "the list must have been rebuilt");
+    assert!(worst < 1e-4, "relative energy error {worst:e} over 10^4 steps");
+}
+
+#[test]
+fn with_friction_and_damping_energy_never_rises() {
+    let a = 3.0e-6;
+    let mut cfg = paper_config(a, 0.5);
+    cfg.gravity = DVec3::ZERO;
+    let mut w = boxed_grains(cfg, 0.02, 0.03, true, 0.5, 2);
+    w.step();
+    let mut last = total_energy(&w);
+    let e0 = last;
+    for _ in 0..100 {
+        w.run(100);
+        let e = total_energy(&w);
+        assert!(e <= last * (1.0 + 1e-6), "energy rose from {last:e} to {e:e} J");
+        last = e;
+    }
+    assert!(last < 0.9 * e0, "collisions must dissipate: {e0:e} -> {last:e}");
+}
+
+#[test]
+fn same_state_bit_for_bit_with_one_and_two_threads() {
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            let mut w = boxed_grains(paper_config(3.0e-6, 0.5), 0.05, 0.06, false, 1.0, 3);
+            w.run(2000);
+            let p = w.particles();
+            let mut state: Vec<(u32, [u64; 6])> = (0..p.len())
+                .map(|k| {
+                    let (x, v) = (p.pos[k], p.omega[k]);
+                    (p.id[k], [x.x, x.y, x.z, v.x, v.y, v.z].map(f64::to_bits))
+                })
+                .collect();
+            state.sort_by_key(|s| s.0);
+            (state, w.counters.rebuilds, w.pair_contacts().len(), w.wall_force(0))
+        })
+    };
+    let (a, rebuilds, contacts, fa) = run(1);
+    let (b, _, _, fb) = run(2);
+    assert!(a.len() > 2000, "{} grains", a.len());
+    assert!(rebuilds > 2 && contacts > 50, "rebuilds {rebuilds}, contacts {contacts}");
+    assert!(a == b, "positions or spins differ between 1 and 2 threads");
+    assert_eq!(fa.z.to_bits(), fb.z.to_bits());
+}
