@@ -1,9 +1,10 @@
 //! Materials and the constants of the contact law (paper eqs. 4-5).
 
 use crate::error::{DemError, check, positive};
+use serde::{Deserialize, Serialize};
 
 /// An isotropic elastic material.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Material {
     /// Young's modulus E (Pa).
     pub young: f64,
@@ -46,7 +47,8 @@ impl Material {
 }
 
 /// Which effective shear modulus G* the tangential stiffness (eq. 5) uses.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum ShearForm {
     /// Mindlin's two-body form, 1/G* = (2 - nu_A)/G_A + (2 - nu_B)/G_B, i.e. G/(2(2 - nu)) for
     /// one material. K_s/K_n = 0.876 for nu = 0.22, inside Mindlin's physical range [2/3, 1].

@@ -1,1 +1,179 @@
-fn main(){}
+//! The `sandbag` command line.
+
+use anyhow::{Context, Result, bail};
+use clap::{Parser, Subcommand};
+use dem::DVec3;
+use dem::restitution::{calibrate_damping, collide_pair, pair_effective, restitution_pade};
+use sandbag::bed::{self, Bed, BedSpec};
+use sandbag::{bench, cache, lammps};
+use std::path::PathBuf;
+
+#[derive(Parser)]
+#[command(name = "sandbag", version, about = "DEM of granular impact: how well a bed of grains cushions a falling body")]
+struct Cli {
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long, global = true)]
+    threads: Option<usize>,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Find the damping A (paper eq. 1, seconds) giving a restitution for a grain pair.
+    Calibrate {
+        #[arg(long, default_value_t = 0.8)]
+        restitution: f64,
+        /// Grain diameter (m).
+        #[arg(long, default_value_t = 4.5e-3)]
+        diameter: f64,
+        /// Impact speed of the calibration collision (m/s).
+        #[arg(long, default_value_t = sandbag::REFERENCE_SPEED)]
+        speed: f64,
+        /// Time-step fraction of eq. (6).
+        #[arg(long, default_value_t = 0.2)]
+        alpha: f64,
+    },
+    /// Speed benchmark on a settled dense bed (particle-steps per second, stages, memory).
+    Bench {
+        /// A LAMMPS/LIGGGHTS data file (atom_style granular) to use instead of building a bed.
+        #[arg(long)]
+        bed: Option<PathBuf>,
+        /// Thickness of the built bed (m); the paper's H = 8 cm has about 28,000 grains.
+        #[arg(long, default_value_t = 0.08)]
+        thickness: f64,
+        /// Timed steps per measurement.
+        #[arg(long, default_value_t = 2000)]
+        steps: u64,
+        /// Thread counts to measure, comma separated.
+        #[arg(long, value_delimiter = ',', default_value = "1,2")]
+        threads_list: Vec<usize>,
+        /// Build the bed afresh instead of reusing a cached one.
+        #[arg(long)]
+        no_cache: bool,
+    },
+}
+
+fn main() {
+    let cli = Cli::parse();
+    if let Some(n) = cli.threads {
+        if n == 0 {
+            eprintln!("error: --threads = 0 is invalid: must be >= 1");
+            std::process::exit(2);
+        }
+        rayon::ThreadPoolBuilder::new().num_threads(n).build_global().expect("global pool set once");
+    }
+    let r = match cli.command {
+        Command::Calibrate { restitution, diameter, speed, alpha } => calibrate(restitution, diameter, speed, alpha),
+        Command::Bench { bed, thickness, steps, threads_list, no_cache } => {
+            run_bench(bed, thickness, steps, &threads_list, no_cache)
+        }
+    };
+    if let Err(e) = r {
+        eprintln!("error: {e:#}");
+        std::process::exit(2);
+    }
+}
+
+fn calibrate(e: f64, d: f64, v: f64, alpha: f64) -> Result<()> {
+    let mut spec = BedSpec::paper(0.0);
+    spec.alpha = alpha;
+    spec.restitution = e;
+    let dt = spec.dt()?;
+    let cfg = dem::WorldConfig {
+        material: spec.material,
+        shear_form: spec.shear_form,
+        damping: 0.0,
+        friction: spec.friction,
+        dt,
+        skin: spec.skin,
+        gravity: DVec3::ZERO,
+    };
+    let a = calibrate_damping(&cfg, d, v, e)?;
+    let c = collide_pair(&dem::WorldConfig { damping: a, ..cfg }, 0.5 * d, 0.5 * d, v)?;
+    let law = dem::ContactLaw::between(&spec.material, &spec.material, spec.shear_form, a, spec.friction)?;
+    let (rs, ms) = pair_effective(&spec.material, d);
+    println!("A = {a:.6e} s  (paper convention F_n = K_n x^1.5 + A K_n x^0.5 dx/dt; Brilliantov A' = A/1.5 = {:.6e} s)", a / 1.5);
+    println!("pair d = {d} m at {v} m/s, dt = {dt:.4e} s: simulated e = {:.6}, contact {:.2} us, peak {:.3} N", c.restitution, c.contact_time * 1e6, c.peak_force);
+    println!("Padé e at the same speed: {:.6}", restitution_pade(&law, rs, ms, v));
+    Ok(())
+}
+
+fn load_data_bed(path: &PathBuf) -> Result<(Vec<DVec3>, Vec<f64>)> {
+    let text = if path.extension().is_some_and(|e| e == "xz") {
+        let out = std::process::Command::new("xz")
+            .args(["-dc"])
+            .arg(path)
+            .output()
+            .with_context(|| format!("{}: running xz to decompress", path.display()))?;
+        if !out.status.success() {
+            bail!("{}: xz failed: {}", path.display(), String::from_utf8_lossy(&out.stderr));
+        }
+        String::from_utf8(out.stdout)?
+    } else {
+        std::fs::read_to_string(path).with_context(|| format!("{}", path.display()))?
+    };
+    let d = lammps::parse(&text).with_context(|| format!("{}", path.display()))?;
+    Ok((d.pos.iter().map(|p| DVec3::from_array(*p)).collect(), d.diameter.iter().map(|d| 0.5 * d).collect()))
+}
+
+/// A settled bed for `spec`, from the cache when there is one.
+fn cached_bed(spec: &BedSpec, no_cache: bool) -> Result<Bed> {
+    let dir = cache::cache_dir();
+    if !no_cache {
+        match cache::load(&dir, spec) {
+            Ok(Some(b)) => {
+                eprintln!("bed: cache hit {}", cache::path_for(&dir, spec).display());
+                return Ok(b);
+            }
+            Ok(None) => {}
+            Err(e) => eprintln!("bed: {e}; rebuilding it"),
+        }
+    }
+    eprintln!("bed: preparing H = {} m (about {} grains)", spec.thickness, spec.estimated_count());
+    let t = std::time::Instant::now();
+    let mut last = std::time::Instant::now();
+    let b = bed::prepare(spec, &mut |stage, t_sim, e| {
+        if last.elapsed().as_secs_f64() > 2.0 {
+            eprintln!("  {:<16} t = {:7.4} s  KE/grain = {:.3e} J", stage.name(), t_sim, e);
+            last = std::time::Instant::now();
+        }
+        true
+    })?;
+    eprintln!("bed: {} grains, H = {:.4} m, C0 = {:.4}, in {:.1} s", b.stats.particles, b.stats.thickness_m, b.stats.packing_fraction, t.elapsed().as_secs_f64());
+    match cache::store(&dir, spec, &b) {
+        Ok(p) => eprintln!("bed: cached as {}", p.display()),
+        Err(e) => eprintln!("bed: could not cache: {e}"),
+    }
+    Ok(b)
+}
+
+fn run_bench(data: Option<PathBuf>, thickness: f64, steps: u64, threads: &[usize], no_cache: bool) -> Result<()> {
+    let spec = BedSpec::paper(thickness);
+    let (pos, rad) = match &data {
+        Some(p) => load_data_bed(p)?,
+        None => {
+            let b = cached_bed(&spec, no_cache)?;
+            (b.pos.iter().map(|p| DVec3::from_array(*p)).collect(), b.radius)
+        }
+    };
+    println!("bench: static bed, {} grains, dt = {:.4e} s, skin = {} m, {} timed steps", pos.len(), spec.dt()?, spec.skin, steps);
+    let mut results = Vec::new();
+    for &t in threads {
+        let r = bench::static_bed(&spec, &pos, &rad, t, 200, steps)?;
+        println!("\nthreads = {t}: {:.3e} particle-steps/s ({:.1} ns per particle-step), {} listed pairs ({:.2} per grain)", r.particle_steps_per_second, 1e9 / r.particle_steps_per_second * t as f64 / t as f64, r.listed_pairs, r.listed_pairs as f64 / r.particles as f64);
+        print!("{}", r.stages.report());
+        results.push(r);
+    }
+    let peak = bench::peak_rss_bytes();
+    if let Some(p) = peak {
+        println!("\npeak memory (VmHWM): {:.1} MiB, {:.0} bytes per grain (process total)", p as f64 / 1048576.0, p as f64 / pos.len().max(1) as f64);
+    }
+    if let Some(r) = results.first() {
+        println!("engine arrays: {:.0} bytes per grain", r.engine_bytes as f64 / r.particles.max(1) as f64);
+    }
+    if results.len() >= 2 {
+        println!("speedup {} -> {} threads: {:.2}x", results[0].threads, results[1].threads, results[1].particle_steps_per_second / results[0].particle_steps_per_second);
+    }
+    Ok(())
+}

@@ -1,0 +1,410 @@
+//! Bed preparation (paper §2, §4): random non-overlapping generation in the cylinder,
+//! settling under gravity, trimming to the thickness, the friction change after deposition,
+//! and the measures of the result (surface height, packing fraction, coordination).
+//!
+//! Settling runs first with a softened modulus (E/100, hence a 10x longer time step), then at
+//! the real modulus until at rest, as the LIGGGHTS bed in `shared/bench` was made.
+
+use crate::container::add_container;
+use dem::restitution::calibrate_damping;
+use dem::timestep::time_step;
+use dem::{DVec3, DemError, Material, ShearForm, World, WorldConfig};
+use rand::{RngExt, SeedableRng};
+use rand_pcg::Pcg64;
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+
+/// Everything that determines a settled bed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BedSpec {
+    pub container_radius: f64,
+    /// Target top-surface height (m). 0 gives an empty bed.
+    pub thickness: f64,
+    pub d_min: f64,
+    pub d_max: f64,
+    pub material: Material,
+    pub shear_form: ShearForm,
+    /// Restitution used to calibrate the damping of each settling stage.
+    pub restitution: f64,
+    /// Reference speed of that calibration (m/s).
+    pub calibration_speed: f64,
+    /// Grain-grain friction while depositing (sets the packing, paper §4.2).
+    pub deposition_friction: f64,
+    /// Grain-grain friction of the run, reached by a slow change after deposition (§4.1).
+    pub friction: f64,
+    pub wall_friction: f64,
+    pub alpha: f64,
+    pub skin: f64,
+    pub gravity: f64,
+    pub seed: u64,
+    /// Packing fraction of the random cloud generated before settling.
+    pub generation_fraction: f64,
+    /// Packing fraction assumed to size the particle count before trimming.
+    pub count_fraction: f64,
+    /// At rest: largest grain speed below this (m/s) ...
+    pub rest_speed: f64,
+    /// ... and mean kinetic energy per grain below this (J).
+    pub rest_energy: f64,
+    /// Simulated time allowed for each settling stage (s).
+    pub max_settle_time: f64,
+    /// Duration of the friction change from `deposition_friction` to `friction` (s).
+    pub friction_ramp_time: f64,
+}
+
+/// A settled bed: grain centres and radii, and what was measured on it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Bed {
+    pub pos: Vec<[f64; 3]>,
+    pub radius: Vec<f64>,
+    pub stats: BedStats,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+pub struct BedStats {
+    pub particles: usize,
+    /// Top-surface height (m): median over columns of the highest grain top, see `surface_height`.
+    pub thickness_m: f64,
+    /// Solid fraction in the core region (away from the wall, plate and surface by 2 d_max).
+    pub packing_fraction: f64,
+    /// Solid volume over pi R^2 H.
+    pub packing_fraction_global: f64,
+    /// Grain-grain contacts per grain.
+    pub coordination: f64,
+    pub settle_steps: u64,
+    /// Mean kinetic energy per grain and largest speed at the end.
+    pub final_energy_per_grain_j: f64,
+    pub final_max_speed_m_s: f64,
+}
+
+/// Which stage of the preparation is running, for progress reports.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stage {
+    Generate,
+    SettleSoft,
+    SettleStiff,
+    Trim,
+    Friction,
+}
+
+impl Stage {
+    pub fn name(self) -> &'static str {
+        match self {
+            Stage::Generate => "generate",
+            Stage::SettleSoft => "settle (soft)",
+            Stage::SettleStiff => "settle",
+            Stage::Trim => "trim",
+            Stage::Friction => "friction change",
+        }
+    }
+}
+
+/// Called every few hundred steps with the stage, its simulated time and the mean kinetic
+/// energy per grain. Returning false stops the preparation.
+pub type Progress<'a> = &'a mut dyn FnMut(Stage, f64, f64) -> bool;
+
+#[derive(Debug, thiserror::Error)]
+pub enum BedError {
+    #[error(transparent)]
+    Dem(#[from] DemError),
+    #[error("bed preparation interrupted")]
+    Interrupted,
+}
+
+/// E[pi/6 d^3] for d uniform in [d_min, d_max].
+pub fn mean_volume(d_min: f64, d_max: f64) -> f64 {
+    if d_max > d_min {
+        PI / 24.0 * (d_max.powi(4) - d_min.powi(4)) / (d_max - d_min)
+    } else {
+        PI / 6.0 * d_min.powi(3)
+    }
+}
+
+impl BedSpec {
+    /// Grains needed to fill the cylinder to `thickness` at `count_fraction`.
+    pub fn estimated_count(&self) -> usize {
+        let v = PI * self.container_radius.powi(2) * self.thickness * self.count_fraction;
+        (v / mean_volume(self.d_min, self.d_max)).ceil() as usize
+    }
+
+    /// dt of the real material (eq. 6 with R_min = d_min / 2).
+    pub fn dt(&self) -> Result<f64, DemError> {
+        time_step(0.5 * self.d_min, &self.material, self.alpha)
+    }
+
+    fn config(&self, material: Material, dt: f64, damping: f64, friction: f64) -> WorldConfig {
+        WorldConfig {
+            material,
+            shear_form: self.shear_form,
+            damping,
+            friction,
+            dt,
+            skin: self.skin,
+            gravity: DVec3::new(0.0, 0.0, -self.gravity),
+        }
+    }
+
+    /// The damping A that gives `restitution` for a mean-size pair of `material` at the
+    /// reference speed, with time step `dt`.
+    pub fn damping_for(&self, material: Material, dt: f64) -> Result<f64, DemError> {
+        let cfg = self.config(material, dt, 0.0, self.friction);
+        calibrate_damping(&cfg, 0.5 * (self.d_min + self.d_max), self.calibration_speed, self.restitution)
+    }
+}
+
+/// Random sequential addition of non-overlapping grains in the cylinder, from the plate up,
+/// at `generation_fraction`, using a hash grid for the overlap test.
+pub fn generate(spec: &BedSpec, count: usize) -> (Vec<DVec3>, Vec<f64>) {
+    let mut rng = Pcg64::seed_from_u64(spec.seed);
+    let rc = spec.container_radius;
+    let height = count as f64 * mean_volume(spec.d_min, spec.d_max) / (PI * rc * rc * spec.generation_fraction);
+    let cell = spec.d_max;
+    let n_xy = (2.0 * rc / cell).ceil() as usize + 1;
+    let n_z = (height / cell).ceil() as usize + 2;
+    let mut grid: Vec<Vec<u32>> = vec![Vec::new(); n_xy * n_xy * n_z];
+    let idx = |p: DVec3| {
+        let i = ((p.x + rc) / cell) as usize;
+        let j = ((p.y + rc) / cell) as usize;
+        let k = (p.z / cell).max(0.0) as usize;
+        (i.min(n_xy - 1), j.min(n_xy - 1), k.min(n_z - 1))
+    };
+    let mut pos: Vec<DVec3> = Vec::with_capacity(count);
+    let mut rad: Vec<f64> = Vec::with_capacity(count);
+    let mut top = spec.d_max;
+    while pos.len() < count {
+        let r = 0.5 * rng.random_range(spec.d_min..=spec.d_max);
+        // Fill from the bottom: the insertion band rises as grains are placed.
+        let mut placed = false;
+        for _ in 0..1000 {
+            let rho = (rc - r - 1e-6) * rng.random_range(0.0f64..1.0).sqrt();
+            let phi = rng.random_range(0.0..2.0 * PI);
+            let z = r + rng.random_range(0.0..(top - r).max(1e-9));
+            let p = DVec3::new(rho * phi.cos(), rho * phi.sin(), z);
+            let (ci, cj, ck) = idx(p);
+            let mut ok = true;
+            'scan: for k in ck.saturating_sub(1)..=(ck + 1).min(n_z - 1) {
+                for j in cj.saturating_sub(1)..=(cj + 1).min(n_xy - 1) {
+                    for i in ci.saturating_sub(1)..=(ci + 1).min(n_xy - 1) {
+                        for &q in &grid[i + n_xy * (j + n_xy * k)] {
+                            let q = q as usize;
+                            let reach = r + rad[q];
+                            if (pos[q] - p).length_squared() < reach * reach {
+                                ok = false;
+                                break 'scan;
+                            }
+                        }
+                    }
+                }
+            }
+            if ok {
+                let (ci, cj, ck) = idx(p);
+                grid[ci + n_xy * (cj + n_xy * ck)].push(pos.len() as u32);
+                pos.push(p);
+                rad.push(r);
+                placed = true;
+                break;
+            }
+        }
+        // Raise the band so that the fill stays near the generation fraction.
+        let filled = pos.len() as f64 * mean_volume(spec.d_min, spec.d_max) / (PI * rc * rc * spec.generation_fraction);
+        top = top.max(filled + spec.d_max);
+        if !placed {
+            top += 0.1 * spec.d_max;
+        }
+    }
+    (pos, rad)
+}
+
+/// Mean kinetic energy per grain and the largest grain speed.
+pub fn agitation(world: &World) -> (f64, f64) {
+    let p = world.particles();
+    if p.is_empty() {
+        return (0.0, 0.0);
+    }
+    let vmax = p.vel.iter().map(|v| v.length()).fold(0.0, f64::max);
+    (p.kinetic_energy() / p.len() as f64, vmax)
+}
+
+/// Step until at rest (both criteria) or `max_time` of simulated time. Returns the steps.
+fn settle(world: &mut World, spec: &BedSpec, stage: Stage, progress: Progress) -> Result<u64, BedError> {
+    let t0 = world.time();
+    let every = 500;
+    let mut steps = 0;
+    loop {
+        world.run(every);
+        steps += every;
+        let (e, v) = agitation(world);
+        if !progress(stage, world.time() - t0, e) {
+            return Err(BedError::Interrupted);
+        }
+        if (e < spec.rest_energy && v < spec.rest_speed) || world.time() - t0 > spec.max_settle_time {
+            return Ok(steps);
+        }
+    }
+}
+
+/// A world holding the grains in the paper's container, with the real material.
+pub fn bed_world(spec: &BedSpec, pos: &[DVec3], radius: &[f64], friction: f64) -> Result<World, DemError> {
+    let dt = spec.dt()?;
+    let a = spec.damping_for(spec.material, dt)?;
+    let mut w = World::new(spec.config(spec.material, dt, a, friction))?;
+    add_container(&mut w, spec.container_radius, spec.wall_friction)?;
+    for (p, r) in pos.iter().zip(radius) {
+        w.add_particle(*p, DVec3::ZERO, *r)?;
+    }
+    Ok(w)
+}
+
+/// Build a settled bed (see the module comment for the method).
+pub fn prepare(spec: &BedSpec, progress: Progress) -> Result<Bed, BedError> {
+    if spec.thickness <= 0.0 {
+        return Ok(Bed { pos: vec![], radius: vec![], stats: BedStats::default() });
+    }
+    progress(Stage::Generate, 0.0, 0.0);
+    let count = spec.estimated_count();
+    let (pos, rad) = generate(spec, count);
+
+    // Stage 1: softened modulus, 10x time step, damping calibrated for the same restitution.
+    let soft = Material { young: spec.material.young / 100.0, ..spec.material };
+    let dt_soft = time_step(0.5 * spec.d_min, &soft, spec.alpha)?;
+    let a_soft = spec.damping_for(soft, dt_soft)?;
+    let mut w = World::new(spec.config(soft, dt_soft, a_soft, spec.deposition_friction))?;
+    add_container(&mut w, spec.container_radius, spec.wall_friction)?;
+    for (p, r) in pos.iter().zip(&rad) {
+        w.add_particle(*p, DVec3::ZERO, *r)?;
+    }
+    let mut steps = settle(&mut w, spec, Stage::SettleSoft, progress)?;
+
+    // Trim to the thickness: keep grains whose centre lies below H - r/2, so that the grain
+    // tops of the new surface sit about H.
+    progress(Stage::Trim, 0.0, 0.0);
+    let h = spec.thickness;
+    let keep: Vec<bool> = {
+        let p = w.particles();
+        (0..p.len()).map(|k| p.pos[k].z + p.radius[k] <= h + 0.5 * p.radius[k]).collect()
+    };
+    w.retain(|k| keep[k]);
+
+    // Stage 2: the real modulus and time step, until at rest.
+    let dt = spec.dt()?;
+    w.set_material(spec.material)?;
+    w.set_dt(dt)?;
+    w.set_damping(spec.damping_for(spec.material, dt)?)?;
+    steps += settle(&mut w, spec, Stage::SettleStiff, progress)?;
+
+    // The friction of the run, reached slowly (§4.1), then at rest again.
+    if spec.friction != spec.deposition_friction {
+        let n = (spec.friction_ramp_time / dt).ceil().max(1.0) as u64;
+        let chunk = 200;
+        let mut k = 0;
+        while k < n {
+            let f = spec.deposition_friction + (spec.friction - spec.deposition_friction) * ((k + chunk).min(n) as f64 / n as f64);
+            w.set_friction(f)?;
+            w.run(chunk);
+            k += chunk;
+            if !progress(Stage::Friction, k as f64 * dt, agitation(&w).0) {
+                return Err(BedError::Interrupted);
+            }
+        }
+        steps += n + settle(&mut w, spec, Stage::SettleStiff, progress)?;
+    }
+    let stats = measure(&w, spec, steps);
+    let p = w.particles();
+    let mut order: Vec<usize> = (0..p.len()).collect();
+    order.sort_by_key(|&k| p.id[k]);
+    Ok(Bed {
+        pos: order.iter().map(|&k| p.pos[k].to_array()).collect(),
+        radius: order.iter().map(|&k| p.radius[k]).collect(),
+        stats,
+    })
+}
+
+/// Top-surface height: the plate, less a margin of d_max at the wall, is cut in square columns
+/// of side 2 d_mean; the surface is the median over columns of the highest grain top z + r.
+pub fn surface_height(pos: &[DVec3], radius: &[f64], rc: f64, d_mean: f64, d_max: f64) -> f64 {
+    let side = 2.0 * d_mean;
+    let n = (2.0 * rc / side).ceil() as usize;
+    let mut top = vec![f64::NEG_INFINITY; n * n];
+    for (p, r) in pos.iter().zip(radius) {
+        if p.x.hypot(p.y) > rc - d_max {
+            continue;
+        }
+        let i = (((p.x + rc) / side) as usize).min(n - 1);
+        let j = (((p.y + rc) / side) as usize).min(n - 1);
+        top[i + n * j] = top[i + n * j].max(p.z + r);
+    }
+    let mut t: Vec<f64> = top.into_iter().filter(|t| t.is_finite()).collect();
+    if t.is_empty() {
+        return 0.0;
+    }
+    t.sort_by(f64::total_cmp);
+    t[t.len() / 2]
+}
+
+/// Volume of a sphere (centre z, radius r) between heights z1 < z2.
+fn slab_volume(z: f64, r: f64, z1: f64, z2: f64) -> f64 {
+    // Integral of pi (r^2 - (s - z)^2) ds over the part of [z - r, z + r] inside [z1, z2].
+    let a = (z1 - z).clamp(-r, r);
+    let b = (z2 - z).clamp(-r, r);
+    PI * (r * r * (b - a) - (b.powi(3) - a.powi(3)) / 3.0)
+}
+
+pub fn measure(w: &World, spec: &BedSpec, settle_steps: u64) -> BedStats {
+    let p = w.particles();
+    let n = p.len();
+    let d_mean = 0.5 * (spec.d_min + spec.d_max);
+    let rc = spec.container_radius;
+    let h = surface_height(&p.pos, &p.radius, rc, d_mean, spec.d_max);
+    let solid: f64 = p.radius.iter().map(|r| 4.0 / 3.0 * PI * r.powi(3)).sum();
+    // Core: centres within rc - 2 d_max of the axis, heights in [2 d_max, H - 2 d_max].
+    let (rcore, z1, z2) = (rc - 2.0 * spec.d_max, 2.0 * spec.d_max, h - 2.0 * spec.d_max);
+    let core = if z2 > z1 && rcore > 0.0 {
+        let v: f64 = (0..n)
+            .filter(|&k| p.pos[k].x.hypot(p.pos[k].y) < rcore)
+            .map(|k| slab_volume(p.pos[k].z, p.radius[k], z1, z2))
+            .sum();
+        v / (PI * rcore * rcore * (z2 - z1))
+    } else {
+        f64::NAN
+    };
+    let contacts = w.pair_contacts().iter().filter(|c| c.2.normal > 0.0).count();
+    let (e, v) = agitation(w);
+    BedStats {
+        particles: n,
+        thickness_m: h,
+        packing_fraction: core,
+        packing_fraction_global: if h > 0.0 { solid / (PI * rc * rc * h) } else { 0.0 },
+        coordination: if n > 0 { 2.0 * contacts as f64 / n as f64 } else { 0.0 },
+        settle_steps,
+        final_energy_per_grain_j: e,
+        final_max_speed_m_s: v,
+    }
+}
+
+impl BedSpec {
+    /// The paper's bed (Table 1) of thickness `thickness`, deposited with the run's friction.
+    pub fn paper(thickness: f64) -> Self {
+        Self {
+            container_radius: 0.095,
+            thickness,
+            d_min: 4.0e-3,
+            d_max: 5.0e-3,
+            material: Material::paper_glass(),
+            shear_form: ShearForm::Mindlin,
+            restitution: 0.8,
+            calibration_speed: crate::REFERENCE_SPEED,
+            deposition_friction: 0.5,
+            friction: 0.5,
+            wall_friction: 0.15,
+            alpha: 0.2,
+            skin: 1.0e-3,
+            gravity: 9.81,
+            seed: 1,
+            generation_fraction: 0.30,
+            count_fraction: 0.60,
+            rest_speed: 0.01,
+            rest_energy: 1.0e-9,
+            max_settle_time: 1.0,
+            friction_ramp_time: 0.01,
+        }
+    }
+}
