@@ -14,6 +14,9 @@ use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
+/// Steps run at each of the intermediate moduli on the way back to the real one.
+const STIFFEN_STEPS: u64 = 1000;
+
 /// Everything that determines a settled bed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BedSpec {
@@ -41,7 +44,8 @@ pub struct BedSpec {
     pub generation_fraction: f64,
     /// Packing fraction assumed to size the particle count before trimming.
     pub count_fraction: f64,
-    /// At rest: largest grain speed below this (m/s) ...
+    /// At rest: largest grain speed below this (m/s; loose, since a caged rattler keeps
+    /// bouncing with e -> 1 at low speed under this law) ...
     pub rest_speed: f64,
     /// ... and mean kinetic energy per grain below this (J).
     pub rest_energy: f64,
@@ -81,6 +85,7 @@ pub struct BedStats {
 pub enum Stage {
     Generate,
     SettleSoft,
+    Stiffen,
     SettleStiff,
     Trim,
     Friction,
@@ -91,6 +96,7 @@ impl Stage {
         match self {
             Stage::Generate => "generate",
             Stage::SettleSoft => "settle (soft)",
+            Stage::Stiffen => "stiffen",
             Stage::SettleStiff => "settle",
             Stage::Trim => "trim",
             Stage::Friction => "friction change",
@@ -284,11 +290,24 @@ pub fn prepare(spec: &BedSpec, progress: Progress) -> Result<Bed, BedError> {
     };
     w.retain(|k| keep[k]);
 
-    // Stage 2: the real modulus and time step, until at rest.
+    // Stage 2: back to the real modulus in geometric stages, so that the soft overlaps are
+    // not suddenly stiff (a jump of 100x in modulus would turn them into a burst of kinetic
+    // energy); then at the real modulus until at rest.
+    let stages = 10;
+    for s in 1..=stages {
+        let young = soft.young * (spec.material.young / soft.young).powf(s as f64 / stages as f64);
+        let m = Material { young, ..spec.material };
+        let dt = time_step(0.5 * spec.d_min, &m, spec.alpha)?;
+        w.set_material(m)?;
+        w.set_dt(dt)?;
+        w.set_damping(spec.damping_for(m, dt)?)?;
+        w.run(STIFFEN_STEPS);
+        steps += STIFFEN_STEPS;
+        if !progress(Stage::Stiffen, s as f64 / stages as f64, agitation(&w).0) {
+            return Err(BedError::Interrupted);
+        }
+    }
     let dt = spec.dt()?;
-    w.set_material(spec.material)?;
-    w.set_dt(dt)?;
-    w.set_damping(spec.damping_for(spec.material, dt)?)?;
     steps += settle(&mut w, spec, Stage::SettleStiff, progress)?;
 
     // The friction of the run, reached slowly (§4.1), then at rest again.
@@ -401,7 +420,7 @@ impl BedSpec {
             seed: 1,
             generation_fraction: 0.30,
             count_fraction: 0.60,
-            rest_speed: 0.01,
+            rest_speed: 0.05,
             rest_energy: 1.0e-9,
             max_settle_time: 1.0,
             friction_ramp_time: 0.01,
