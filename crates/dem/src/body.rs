@@ -24,7 +24,8 @@ impl Body {
     }
 
     pub fn kinetic_energy(&self) -> f64 {
-        0.5 * self.mass * self.vel.length_squared() + 0.5 * self.inertia() * self.omega.length_squared()
+        0.5 * self.mass * self.vel.length_squared()
+            + 0.5 * self.inertia() * self.omega.length_squared()
     }
 }
 

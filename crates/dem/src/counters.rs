@@ -46,10 +46,7 @@ impl StageTimes {
 
     /// A LAMMPS-like table of the stages.
     pub fn report(&self) -> String {
-        let mut s = format!(
-            "{:<12} {:>10} {:>7}\n",
-            "stage", "time (s)", "%"
-        );
+        let mut s = format!("{:<12} {:>10} {:>7}\n", "stage", "time (s)", "%");
         for (n, t, f) in self.rows() {
             s += &format!("{:<12} {:>10.3} {:>7.1}\n", n, t, 100.0 * f);
         }

@@ -86,7 +86,8 @@ impl ContactLaw {
     ) -> Result<Self, DemError> {
         check("damping", damping, damping >= 0.0, "must be >= 0 (seconds)")?;
         check("friction", friction, friction >= 0.0, "must be >= 0")?;
-        let inv_e = (1.0 - a.poisson * a.poisson) / a.young + (1.0 - b.poisson * b.poisson) / b.young;
+        let inv_e =
+            (1.0 - a.poisson * a.poisson) / a.young + (1.0 - b.poisson * b.poisson) / b.young;
         let e_star = 1.0 / inv_e;
         let shear = |m: &Material| match form {
             ShearForm::Mindlin => (2.0 - m.poisson) / m.shear_modulus(),

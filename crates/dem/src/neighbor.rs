@@ -69,7 +69,11 @@ impl Grid {
                 (v as usize).min(d - 1)
             }
         };
-        [f(c.x, self.dims[0]), f(c.y, self.dims[1]), f(c.z, self.dims[2])]
+        [
+            f(c.x, self.dims[0]),
+            f(c.y, self.dims[1]),
+            f(c.z, self.dims[2]),
+        ]
     }
 
     /// Linear cell index, x fastest.

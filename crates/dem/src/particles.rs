@@ -63,7 +63,9 @@ impl Particles {
 
     /// Keep the particles for which `keep[k]` is true, in order.
     pub(crate) fn retain_mask(&mut self, keep: &[bool]) {
-        let perm: Vec<u32> = (0..self.len() as u32).filter(|&k| keep[k as usize]).collect();
+        let perm: Vec<u32> = (0..self.len() as u32)
+            .filter(|&k| keep[k as usize])
+            .collect();
         self.permute(&perm);
     }
 

@@ -31,7 +31,13 @@ struct Tracker {
 
 impl Tracker {
     fn new(overlap: f64) -> Self {
-        Self { prev: overlap, start: None, end: None, peak: 0.0, max_overlap: 0.0 }
+        Self {
+            prev: overlap,
+            start: None,
+            end: None,
+            peak: 0.0,
+            max_overlap: 0.0,
+        }
     }
 
     /// Record the state after a step ending at time `t`.
@@ -55,21 +61,37 @@ impl Tracker {
 const MAX_STEPS: u64 = 10_000_000;
 
 fn no_gravity(config: &WorldConfig) -> WorldConfig {
-    WorldConfig { gravity: DVec3::ZERO, ..*config }
+    WorldConfig {
+        gravity: DVec3::ZERO,
+        ..*config
+    }
 }
 
 /// Head-on collision of two grains of radii `ra`, `rb` (the config's material and law),
 /// approaching at relative speed `speed`, with no gravity.
-pub fn collide_pair(config: &WorldConfig, ra: f64, rb: f64, speed: f64) -> Result<Collision, DemError> {
+pub fn collide_pair(
+    config: &WorldConfig,
+    ra: f64,
+    rb: f64,
+    speed: f64,
+) -> Result<Collision, DemError> {
     positive("speed", speed)?;
     let mut w = World::new(no_gravity(config))?;
     let gap = 0.5 * speed * config.dt;
     let a = w.add_particle(DVec3::ZERO, DVec3::new(0.5 * speed, 0.0, 0.0), ra)?;
-    let b = w.add_particle(DVec3::new(ra + rb + gap, 0.0, 0.0), DVec3::new(-0.5 * speed, 0.0, 0.0), rb)?;
+    let b = w.add_particle(
+        DVec3::new(ra + rb + gap, 0.0, 0.0),
+        DVec3::new(-0.5 * speed, 0.0, 0.0),
+        rb,
+    )?;
     let overlap = |w: &World| {
         let p = w.particles();
         let (ia, ib) = (p.index_of(a).unwrap(), p.index_of(b).unwrap());
-        (ra + rb - (p.pos[ib] - p.pos[ia]).length(), p.force[ia].length(), p.vel[ib].x - p.vel[ia].x)
+        (
+            ra + rb - (p.pos[ib] - p.pos[ia]).length(),
+            p.force[ia].length(),
+            p.vel[ib].x - p.vel[ia].x,
+        )
     };
     let mut tr = Tracker::new(-gap);
     while !tr.done() {
@@ -102,7 +124,13 @@ pub fn collide_plate(
 ) -> Result<Collision, DemError> {
     positive("speed", speed)?;
     let mut w = World::new(no_gravity(config))?;
-    w.add_wall(WallShape::Plane { point: DVec3::ZERO, normal: DVec3::Z }, config.friction)?;
+    w.add_wall(
+        WallShape::Plane {
+            point: DVec3::ZERO,
+            normal: DVec3::Z,
+        },
+        config.friction,
+    )?;
     let gap = 0.5 * speed * config.dt;
     w.set_body(
         Body {
@@ -125,7 +153,12 @@ pub fn collide_plate(
         }
         w.step();
         let b = w.body().unwrap();
-        tr.record(w.time(), config.dt, radius - b.pos.z, w.wall_force(0).z.abs());
+        tr.record(
+            w.time(),
+            config.dt,
+            radius - b.pos.z,
+            w.wall_force(0).z.abs(),
+        );
     }
     w.step();
     Ok(Collision {
@@ -147,10 +180,18 @@ pub fn calibrate_damping(
 ) -> Result<f64, DemError> {
     positive("diameter", diameter)?;
     positive("speed", speed)?;
-    check("restitution", target, target > 0.0 && target <= 1.0, "must lie in (0, 1]")?;
+    check(
+        "restitution",
+        target,
+        target > 0.0 && target <= 1.0,
+        "must lie in (0, 1]",
+    )?;
     let r = 0.5 * diameter;
     let e_of = |a: f64| -> Result<f64, DemError> {
-        let c = WorldConfig { damping: a, ..*config };
+        let c = WorldConfig {
+            damping: a,
+            ..*config
+        };
         Ok(collide_pair(&c, r, r, speed)?.restitution)
     };
     let e0 = e_of(0.0)?;

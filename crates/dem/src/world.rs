@@ -213,7 +213,8 @@ impl World {
         self.particles.push(pos, vel, radius, mass, id);
         self.max_radius = self.max_radius.max(radius);
         let stride = self.stride();
-        self.wall_hist.resize(self.particles.len() * stride, DVec3::ZERO);
+        self.wall_hist
+            .resize(self.particles.len() * stride, DVec3::ZERO);
         self.x_ref.push(pos);
         Ok(id)
     }
@@ -254,7 +255,12 @@ impl World {
         }
         match shape {
             WallShape::Plane { point, normal } => {
-                check("plane point", point.length(), point.is_finite(), "must be finite")?;
+                check(
+                    "plane point",
+                    point.length(),
+                    point.is_finite(),
+                    "must be finite",
+                )?;
                 check(
                     "plane normal",
                     normal.length(),
@@ -264,7 +270,12 @@ impl World {
             }
             WallShape::CylinderInside { x, y, radius } => {
                 positive("cylinder radius", radius)?;
-                check("cylinder axis", x.hypot(y), x.is_finite() && y.is_finite(), "must be finite")?;
+                check(
+                    "cylinder axis",
+                    x.hypot(y),
+                    x.is_finite() && y.is_finite(),
+                    "must be finite",
+                )?;
             }
         }
         let law = self.law_pp.with_friction(friction)?;
@@ -290,7 +301,9 @@ impl World {
             self.body.as_ref().map_or(friction, |b| b.friction_wall),
         )?;
         self.body_wall_laws.push(bw);
-        self.body_list.wall_hist.resize(self.walls.len(), DVec3::ZERO);
+        self.body_list
+            .wall_hist
+            .resize(self.walls.len(), DVec3::ZERO);
         self.wall_force.resize(self.walls.len(), DVec3::ZERO);
         self.primed = false;
         Ok(self.walls.len() - 1)
@@ -301,13 +314,39 @@ impl World {
     pub fn set_body(&mut self, body: Body, material: Material) -> Result<(), DemError> {
         positive("body radius", body.radius)?;
         positive("body mass", body.mass)?;
-        check("body friction with grains", body.friction_grain, body.friction_grain >= 0.0, "must be >= 0")?;
-        check("body friction with walls", body.friction_wall, body.friction_wall >= 0.0, "must be >= 0")?;
-        check("body position", body.pos.length(), body.pos.is_finite(), "must be finite")?;
-        check("body velocity", body.vel.length(), body.vel.is_finite(), "must be finite")?;
+        check(
+            "body friction with grains",
+            body.friction_grain,
+            body.friction_grain >= 0.0,
+            "must be >= 0",
+        )?;
+        check(
+            "body friction with walls",
+            body.friction_wall,
+            body.friction_wall >= 0.0,
+            "must be >= 0",
+        )?;
+        check(
+            "body position",
+            body.pos.length(),
+            body.pos.is_finite(),
+            "must be finite",
+        )?;
+        check(
+            "body velocity",
+            body.vel.length(),
+            body.vel.is_finite(),
+            "must be finite",
+        )?;
         let m = Material::new(material.young, material.poisson, material.density)?;
         let f = |mu| {
-            ContactLaw::between(&m, &self.config.material, self.config.shear_form, self.config.damping, mu)
+            ContactLaw::between(
+                &m,
+                &self.config.material,
+                self.config.shear_form,
+                self.config.damping,
+                mu,
+            )
         };
         self.body_law = f(body.friction_grain)?;
         self.body_wall_laws = (0..self.walls.len())
@@ -351,7 +390,11 @@ impl World {
     /// Change the damping A of every contact kind.
     pub fn set_damping(&mut self, damping: f64) -> Result<(), DemError> {
         self.law_pp = self.law_pp.with_damping(damping)?;
-        for l in self.wall_laws.iter_mut().chain(self.body_wall_laws.iter_mut()) {
+        for l in self
+            .wall_laws
+            .iter_mut()
+            .chain(self.body_wall_laws.iter_mut())
+        {
             *l = l.with_damping(damping)?;
         }
         self.body_law = self.body_law.with_damping(damping)?;
@@ -469,8 +512,16 @@ impl World {
     fn rebuild(&mut self) {
         let saved = self.pending.take().unwrap_or_else(|| self.save());
         let n = self.particles.len();
-        let grid = Grid::new(&self.particles.pos, 2.0 * self.max_radius + self.config.skin);
-        let cell: Vec<u32> = self.particles.pos.par_iter().map(|&x| grid.index(x)).collect();
+        let grid = Grid::new(
+            &self.particles.pos,
+            2.0 * self.max_radius + self.config.skin,
+        );
+        let cell: Vec<u32> = self
+            .particles
+            .pos
+            .par_iter()
+            .map(|&x| grid.index(x))
+            .collect();
         let mut perm: Vec<u32> = (0..n as u32).collect();
         // Stable sort: the order within a cell is the previous order, so the result is unique.
         perm.par_sort_by_key(|&k| cell[k as usize]);
@@ -593,7 +644,15 @@ impl World {
                         match wall.shape.touch(x[k], r[k]) {
                             Some((delta, n)) => {
                                 let v_rel = v[k] + (r[k] * w[k]).cross(n);
-                                let c = hertz_mindlin(&laws[wi], r[k].sqrt(), delta, n, v_rel, h, hist_dt);
+                                let c = hertz_mindlin(
+                                    &laws[wi],
+                                    r[k].sqrt(),
+                                    delta,
+                                    n,
+                                    v_rel,
+                                    h,
+                                    hist_dt,
+                                );
                                 fk += c.force;
                                 tk += r[k] * c.lever;
                                 acc[wi] -= c.force;
@@ -632,7 +691,15 @@ impl World {
             let n = d / dist;
             let v_rel = p.vel[k] - vb + (ra * p.omega[k] + rb * wb).cross(n);
             let sr = (ra * rb / sum).sqrt();
-            let c = hertz_mindlin(&self.body_law, sr, sum - dist, n, v_rel, &mut bl.hist[m], hist_dt);
+            let c = hertz_mindlin(
+                &self.body_law,
+                sr,
+                sum - dist,
+                n,
+                v_rel,
+                &mut bl.hist[m],
+                hist_dt,
+            );
             p.force[k] += c.force;
             p.torque[k] += ra * c.lever;
             fb -= c.force;
@@ -643,7 +710,15 @@ impl World {
             match wall.shape.touch(xb, rb) {
                 Some((delta, n)) => {
                     let v_rel = vb + (rb * wb).cross(n);
-                    let c = hertz_mindlin(&self.body_wall_laws[wi], rb.sqrt(), delta, n, v_rel, h, hist_dt);
+                    let c = hertz_mindlin(
+                        &self.body_wall_laws[wi],
+                        rb.sqrt(),
+                        delta,
+                        n,
+                        v_rel,
+                        h,
+                        hist_dt,
+                    );
                     fb += c.force;
                     tb += rb * c.lever;
                     self.wall_force[wi] -= c.force;
@@ -720,13 +795,23 @@ impl World {
             let (a, b) = (self.pairs.i[k] as usize, self.pairs.j[k] as usize);
             let (ra, rb) = (p.radius[a], p.radius[b]);
             let delta = ra + rb - (p.pos[b] - p.pos[a]).length();
-            e += contact_energy(&self.law_pp, (ra * rb / (ra + rb)).sqrt(), delta, self.pairs.hist[k]);
+            e += contact_energy(
+                &self.law_pp,
+                (ra * rb / (ra + rb)).sqrt(),
+                delta,
+                self.pairs.hist[k],
+            );
         }
         let stride = self.stride();
         for k in 0..p.len() {
             for (w, wall) in self.walls.iter().enumerate() {
                 if let Some((delta, _)) = wall.shape.touch(p.pos[k], p.radius[k]) {
-                    e += contact_energy(&self.wall_laws[w], p.radius[k].sqrt(), delta, self.wall_hist[k * stride + w]);
+                    e += contact_energy(
+                        &self.wall_laws[w],
+                        p.radius[k].sqrt(),
+                        delta,
+                        self.wall_hist[k * stride + w],
+                    );
                 }
             }
         }
@@ -735,11 +820,21 @@ impl World {
                 let k = k as usize;
                 let ra = p.radius[k];
                 let delta = ra + b.radius - (b.pos - p.pos[k]).length();
-                e += contact_energy(&self.body_law, (ra * b.radius / (ra + b.radius)).sqrt(), delta, self.body_list.hist[m]);
+                e += contact_energy(
+                    &self.body_law,
+                    (ra * b.radius / (ra + b.radius)).sqrt(),
+                    delta,
+                    self.body_list.hist[m],
+                );
             }
             for (w, wall) in self.walls.iter().enumerate() {
                 if let Some((delta, _)) = wall.shape.touch(b.pos, b.radius) {
-                    e += contact_energy(&self.body_wall_laws[w], b.radius.sqrt(), delta, self.body_list.wall_hist[w]);
+                    e += contact_energy(
+                        &self.body_wall_laws[w],
+                        b.radius.sqrt(),
+                        delta,
+                        self.body_list.wall_hist[w],
+                    );
                 }
             }
         }
@@ -770,7 +865,9 @@ impl World {
     pub fn memory_bytes(&self) -> usize {
         let p = &self.particles;
         let n = p.len();
-        n * (5 * 24 + 4 * 8 + 4) + self.x_ref.capacity() * 24 + self.wall_hist.capacity() * 24
+        n * (5 * 24 + 4 * 8 + 4)
+            + self.x_ref.capacity() * 24
+            + self.wall_hist.capacity() * 24
             + self.pairs.i.capacity() * 8
             + self.pairs.hist.capacity() * 24
             + self.pairs.out.capacity() * std::mem::size_of::<ContactForce>()

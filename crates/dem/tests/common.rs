@@ -21,7 +21,10 @@ pub fn paper_config(damping: f64, friction: f64) -> WorldConfig {
 /// The projectile of §3-5: D = 5 cm, 0.3 kg, same elastic constants as the grains.
 pub fn projectile_material() -> Material {
     let v = std::f64::consts::PI / 6.0 * 0.05f64.powi(3);
-    Material { density: 0.3 / v, ..Material::paper_glass() }
+    Material {
+        density: 0.3 / v,
+        ..Material::paper_glass()
+    }
 }
 
 /// Speed at the plate after V0 = 5 m/s and a 0.30 m fall.
@@ -51,13 +54,42 @@ impl Rng {
 /// Grains of radius in [2, 2.45] mm on a jittered lattice of spacing 5 mm (no overlaps) inside
 /// a cylinder of radius `rc` from z = 0 to `height`, with a plate below, the cylinder around
 /// and (if `lid`) a plate above; random velocities up to `vmax` in each component.
-pub fn boxed_grains(cfg: dem::WorldConfig, rc: f64, height: f64, lid: bool, vmax: f64, seed: u64) -> dem::World {
+pub fn boxed_grains(
+    cfg: dem::WorldConfig,
+    rc: f64,
+    height: f64,
+    lid: bool,
+    vmax: f64,
+    seed: u64,
+) -> dem::World {
     use dem::{WallShape, World};
     let mut w = World::new(cfg).unwrap();
-    w.add_wall(WallShape::Plane { point: DVec3::ZERO, normal: DVec3::Z }, 0.15).unwrap();
-    w.add_wall(WallShape::CylinderInside { x: 0.0, y: 0.0, radius: rc }, 0.15).unwrap();
+    w.add_wall(
+        WallShape::Plane {
+            point: DVec3::ZERO,
+            normal: DVec3::Z,
+        },
+        0.15,
+    )
+    .unwrap();
+    w.add_wall(
+        WallShape::CylinderInside {
+            x: 0.0,
+            y: 0.0,
+            radius: rc,
+        },
+        0.15,
+    )
+    .unwrap();
     if lid {
-        w.add_wall(WallShape::Plane { point: DVec3::new(0.0, 0.0, height), normal: -DVec3::Z }, 0.15).unwrap();
+        w.add_wall(
+            WallShape::Plane {
+                point: DVec3::new(0.0, 0.0, height),
+                normal: -DVec3::Z,
+            },
+            0.15,
+        )
+        .unwrap();
     }
     let mut rng = Rng(seed);
     let s = 5.0e-3;
@@ -66,9 +98,17 @@ pub fn boxed_grains(cfg: dem::WorldConfig, rc: f64, height: f64, lid: bool, vmax
     while z < height - 2.6e-3 {
         for i in -n..=n {
             for j in -n..=n {
-                let p = DVec3::new(i as f64 * s + rng.range(-5e-5, 5e-5), j as f64 * s + rng.range(-5e-5, 5e-5), z);
+                let p = DVec3::new(
+                    i as f64 * s + rng.range(-5e-5, 5e-5),
+                    j as f64 * s + rng.range(-5e-5, 5e-5),
+                    z,
+                );
                 if p.x.hypot(p.y) < rc - 2.6e-3 {
-                    let v = DVec3::new(rng.range(-vmax, vmax), rng.range(-vmax, vmax), rng.range(-vmax, vmax));
+                    let v = DVec3::new(
+                        rng.range(-vmax, vmax),
+                        rng.range(-vmax, vmax),
+                        rng.range(-vmax, vmax),
+                    );
                     w.add_particle(p, v, rng.range(2.0e-3, 2.45e-3)).unwrap();
                 }
             }

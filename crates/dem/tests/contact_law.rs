@@ -12,7 +12,15 @@ fn damping_uses_the_papers_convention_a_kn_sqrt_x_xdot() {
     let law = ContactLaw::between(&m, &m, ShearForm::Mindlin, a, 0.5).unwrap();
     let (r_star, x, xdot): (f64, f64, f64) = (1.125e-3, 2.0e-6, 0.3);
     let mut h = DVec3::ZERO;
-    let c = hertz_mindlin(&law, r_star.sqrt(), x, DVec3::X, DVec3::new(xdot, 0.0, 0.0), &mut h, 1e-6);
+    let c = hertz_mindlin(
+        &law,
+        r_star.sqrt(),
+        x,
+        DVec3::X,
+        DVec3::new(xdot, 0.0, 0.0),
+        &mut h,
+        1e-6,
+    );
     let kn = 4.0 / 3.0 * (5e9 / (2.0 * (1.0 - 0.22f64 * 0.22))) * r_star.sqrt();
     let expect = kn * x.powf(1.5) + a * kn * x.sqrt() * xdot;
     assert!(rel(c.normal, expect) < 1e-12, "{} vs {}", c.normal, expect);
@@ -26,9 +34,21 @@ fn normal_force_is_never_attractive() {
     let law = ContactLaw::between(&m, &m, ShearForm::Mindlin, 1e-4, 0.5).unwrap();
     let mut h = DVec3::ZERO;
     // Separating fast: the damping term exceeds the elastic one.
-    let c = hertz_mindlin(&law, 1e-3f64.sqrt(), 1e-7, DVec3::X, DVec3::new(-5.0, 0.3, 0.0), &mut h, 1e-6);
+    let c = hertz_mindlin(
+        &law,
+        1e-3f64.sqrt(),
+        1e-7,
+        DVec3::X,
+        DVec3::new(-5.0, 0.3, 0.0),
+        &mut h,
+        1e-6,
+    );
     assert_eq!(c.normal, 0.0);
-    assert_eq!(c.force, DVec3::ZERO, "no normal force, so no friction either");
+    assert_eq!(
+        c.force,
+        DVec3::ZERO,
+        "no normal force, so no friction either"
+    );
     assert_eq!(h, DVec3::ZERO);
 }
 
@@ -52,7 +72,15 @@ fn sliding_contact_holds_exactly_mu_fn() {
     let mut h = DVec3::ZERO;
     let mut last = Default::default();
     for _ in 0..200 {
-        last = hertz_mindlin(&law, 1e-3f64.sqrt(), 1e-6, DVec3::Z, DVec3::new(1.0, 0.0, 0.0), &mut h, 1e-6);
+        last = hertz_mindlin(
+            &law,
+            1e-3f64.sqrt(),
+            1e-6,
+            DVec3::Z,
+            DVec3::new(1.0, 0.0, 0.0),
+            &mut h,
+            1e-6,
+        );
     }
     let ft = last.force - last.force.dot(DVec3::Z) * DVec3::Z;
     assert!(rel(ft.length(), 0.3 * last.normal) < 1e-12);
@@ -76,12 +104,21 @@ fn invalid_inputs_are_errors_naming_the_quantity() {
         DemError::Invalid { name, .. } => name,
         other => panic!("unexpected {other:?}"),
     };
-    assert_eq!(name(Material::new(5e9, 0.5, 2650.0).unwrap_err()), "poisson");
-    assert_eq!(name(Material::new(5e9, -1.0, 2650.0).unwrap_err()), "poisson");
+    assert_eq!(
+        name(Material::new(5e9, 0.5, 2650.0).unwrap_err()),
+        "poisson"
+    );
+    assert_eq!(
+        name(Material::new(5e9, -1.0, 2650.0).unwrap_err()),
+        "poisson"
+    );
     assert_eq!(name(Material::new(-1.0, 0.2, 2650.0).unwrap_err()), "young");
     assert_eq!(name(Material::new(5e9, 0.2, 0.0).unwrap_err()), "density");
     let m = Material::paper_glass();
-    assert_eq!(name(ContactLaw::between(&m, &m, ShearForm::Mindlin, 0.0, -0.1).unwrap_err()), "friction");
+    assert_eq!(
+        name(ContactLaw::between(&m, &m, ShearForm::Mindlin, 0.0, -0.1).unwrap_err()),
+        "friction"
+    );
     let mut w = dem::World::new(paper_config(0.0, 0.5)).unwrap();
     let e = w.add_particle(DVec3::ZERO, DVec3::ZERO, -1e-3).unwrap_err();
     assert_eq!(name(e.clone()), "radius");
@@ -91,8 +128,24 @@ fn invalid_inputs_are_errors_naming_the_quantity() {
     assert_eq!(name(e), "restitution");
     let e = dem::restitution::calibrate_damping(&cfg, 4.5e-3, 1.0, 0.0).unwrap_err();
     assert_eq!(name(e), "restitution");
-    assert_eq!(name(dem::timestep::time_step(2e-3, &m, 1.5).unwrap_err()), "alpha");
-    assert_eq!(name(w.add_wall(dem::WallShape::CylinderInside { x: 0.0, y: 0.0, radius: 0.1 }, -0.2).unwrap_err()), "wall friction");
+    assert_eq!(
+        name(dem::timestep::time_step(2e-3, &m, 1.5).unwrap_err()),
+        "alpha"
+    );
+    assert_eq!(
+        name(
+            w.add_wall(
+                dem::WallShape::CylinderInside {
+                    x: 0.0,
+                    y: 0.0,
+                    radius: 0.1
+                },
+                -0.2
+            )
+            .unwrap_err()
+        ),
+        "wall friction"
+    );
 }
 
 #[test]

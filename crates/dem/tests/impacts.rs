@@ -20,9 +20,23 @@ fn elastic_sphere_on_plate_matches_hertz_peak_force_and_contact_time() {
     let c = collide_plate(&cfg, &pm, 0.025, 0.3, impact_speed()).unwrap();
     let e_star = pm.young / (2.0 * (1.0 - pm.poisson * pm.poisson));
     let h = hertz_impact(e_star, 0.025, 0.3, impact_speed());
-    assert!(rel(c.peak_force, h.peak_force) < 0.005, "peak {} vs {}", c.peak_force, h.peak_force);
-    assert!(rel(c.contact_time, h.contact_time) < 0.005, "t_c {} vs {}", c.contact_time, h.contact_time);
-    assert!(rel(c.restitution, 1.0) < 0.005, "undamped e = {}", c.restitution);
+    assert!(
+        rel(c.peak_force, h.peak_force) < 0.005,
+        "peak {} vs {}",
+        c.peak_force,
+        h.peak_force
+    );
+    assert!(
+        rel(c.contact_time, h.contact_time) < 0.005,
+        "t_c {} vs {}",
+        c.contact_time,
+        h.contact_time
+    );
+    assert!(
+        rel(c.restitution, 1.0) < 0.005,
+        "undamped e = {}",
+        c.restitution
+    );
 }
 
 #[test]
@@ -31,14 +45,21 @@ fn calibrated_damping_reproduces_target_restitution_and_follows_pade() {
     let a = calibrate_damping(&cfg, 4.5e-3, 1.0, 0.8).unwrap();
     let cfg = paper_config(a, 0.5);
     let c = collide_pair(&cfg, 2.25e-3, 2.25e-3, 1.0).unwrap();
-    assert!(rel(c.restitution, 0.8) < 0.002, "e = {} at the reference speed", c.restitution);
+    assert!(
+        rel(c.restitution, 0.8) < 0.002,
+        "e = {} at the reference speed",
+        c.restitution
+    );
     let m = Material::paper_glass();
     let (r_star, m_star) = pair_effective(&m, 4.5e-3);
     let law = dem::ContactLaw::between(&m, &m, dem::ShearForm::Mindlin, a, 0.5).unwrap();
     for v in [0.01, 0.03, 0.1, 0.3, 1.0, 3.0, 10.0] {
         let e = collide_pair(&cfg, 2.25e-3, 2.25e-3, v).unwrap().restitution;
         let pade = restitution_pade(&law, r_star, m_star, v);
-        assert!(rel(e, pade) < 0.01, "v = {v}: simulated e = {e}, Padé {pade}");
+        assert!(
+            rel(e, pade) < 0.01,
+            "v = {v}: simulated e = {e}, Padé {pade}"
+        );
     }
 }
 
@@ -61,16 +82,28 @@ fn bare_plate_peak_matches_the_paper_with_a_as_material_constant() {
     let a = calibrate_damping(&paper_config(0.0, 0.5), 4.5e-3, REFERENCE_SPEED, 0.8).unwrap();
     let cfg = paper_config(a, 0.15);
     let c = collide_plate(&cfg, &projectile_material(), 0.025, 0.3, impact_speed()).unwrap();
-    assert!(rel(c.peak_force, 13.46e3) < 0.01, "peak {} N vs the paper's 13.46 kN (A = {a:e} s)", c.peak_force);
+    assert!(
+        rel(c.peak_force, 13.46e3) < 0.01,
+        "peak {} N vs the paper's 13.46 kN (A = {a:e} s)",
+        c.peak_force
+    );
 }
 
 fn grain_on_plate(mu: f64, damping: f64) -> (World, f64) {
     let mut cfg = paper_config(damping, 0.5);
     cfg.gravity = DVec3::new(0.0, 0.0, -G);
     let mut w = World::new(cfg).unwrap();
-    w.add_wall(WallShape::Plane { point: DVec3::ZERO, normal: DVec3::Z }, mu).unwrap();
+    w.add_wall(
+        WallShape::Plane {
+            point: DVec3::ZERO,
+            normal: DVec3::Z,
+        },
+        mu,
+    )
+    .unwrap();
     let r = 2.25e-3;
-    w.add_particle(DVec3::new(0.0, 0.0, r), DVec3::ZERO, r).unwrap();
+    w.add_particle(DVec3::new(0.0, 0.0, r), DVec3::ZERO, r)
+        .unwrap();
     (w, r)
 }
 
@@ -93,7 +126,11 @@ fn sliding_sphere_decelerates_at_mu_g_and_rolls_at_five_sevenths() {
     w.run(n2 - n1);
     let v2 = w.particles().vel[0].x;
     let decel = (v1 - v2) / ((n2 - n1) as f64 * dt);
-    assert!(rel(decel, mu * G) < 0.01, "deceleration {decel} vs mu g = {}", mu * G);
+    assert!(
+        rel(decel, mu * G) < 0.01,
+        "deceleration {decel} vs mu g = {}",
+        mu * G
+    );
     // Well after the switch to rolling: mean speed over a window, and rolling without slip.
     w.run((0.8 * t_roll / dt) as u64);
     let mut sum = 0.0;
@@ -106,7 +143,11 @@ fn sliding_sphere_decelerates_at_mu_g_and_rolls_at_five_sevenths() {
         slip = slip.max((p.vel[0].x - p.omega[0].y * r).abs());
     }
     let v_roll = sum / k as f64;
-    assert!(rel(v_roll, 5.0 / 7.0 * v0) < 0.01, "rolling speed {v_roll} vs {}", 5.0 / 7.0 * v0);
+    assert!(
+        rel(v_roll, 5.0 / 7.0 * v0) < 0.01,
+        "rolling speed {v_roll} vs {}",
+        5.0 / 7.0 * v0
+    );
     assert!(slip < 0.01 * v0, "slip speed {slip}");
 }
 
@@ -121,9 +162,21 @@ fn oblique_impact_in_gross_sliding_matches_rigid_body_coulomb() {
     for theta_deg in [65.0f64, 70.0, 75.0, 80.0] {
         let th = theta_deg.to_radians();
         let mut w = World::new(cfg).unwrap();
-        w.add_wall(WallShape::Plane { point: DVec3::ZERO, normal: DVec3::Z }, mu).unwrap();
+        w.add_wall(
+            WallShape::Plane {
+                point: DVec3::ZERO,
+                normal: DVec3::Z,
+            },
+            mu,
+        )
+        .unwrap();
         let (vt, vn) = (v * th.sin(), v * th.cos());
-        w.add_particle(DVec3::new(0.0, 0.0, r + 0.5 * vn * cfg.dt), DVec3::new(vt, 0.0, -vn), r).unwrap();
+        w.add_particle(
+            DVec3::new(0.0, 0.0, r + 0.5 * vn * cfg.dt),
+            DVec3::new(vt, 0.0, -vn),
+            r,
+        )
+        .unwrap();
         let mut touched = false;
         for _ in 0..100_000 {
             w.step();
@@ -135,12 +188,23 @@ fn oblique_impact_in_gross_sliding_matches_rigid_body_coulomb() {
         }
         let p = w.particles();
         let e = p.vel[0].z / vn;
-        assert!(th.tan() > 3.5 * mu * (1.0 + e), "theta = {theta_deg} is not gross sliding");
+        assert!(
+            th.tan() > 3.5 * mu * (1.0 + e),
+            "theta = {theta_deg} is not gross sliding"
+        );
         let vt_expect = vt - mu * (1.0 + e) * vn;
         let w_expect = 5.0 * mu * (1.0 + e) * vn / (2.0 * r);
-        assert!(rel(p.vel[0].x, vt_expect) < 0.01, "theta {theta_deg}: v_t {} vs {vt_expect}", p.vel[0].x);
+        assert!(
+            rel(p.vel[0].x, vt_expect) < 0.01,
+            "theta {theta_deg}: v_t {} vs {vt_expect}",
+            p.vel[0].x
+        );
         // Friction -F x at the contact point -r z gives the torque (-r z) x (-F x) = +r F y.
-        assert!(rel(p.omega[0].y, w_expect) < 0.01, "theta {theta_deg}: omega {} vs {w_expect}", p.omega[0].y);
+        assert!(
+            rel(p.omega[0].y, w_expect) < 0.01,
+            "theta {theta_deg}: omega {} vs {w_expect}",
+            p.omega[0].y
+        );
     }
 }
 

@@ -25,7 +25,10 @@ fn undamped_frictionless_gas_conserves_energy() {
         worst = worst.max(((total_energy(&w) - e0) / e0).abs());
     }
     assert!(w.counters.rebuilds > 1, "the list must have been rebuilt");
-    assert!(worst < 1e-4, "relative energy error {worst:e} over 10^4 steps");
+    assert!(
+        worst < 1e-4,
+        "relative energy error {worst:e} over 10^4 steps"
+    );
 }
 
 #[test]
@@ -40,16 +43,25 @@ fn with_friction_and_damping_energy_never_rises() {
     for _ in 0..100 {
         w.run(100);
         let e = total_energy(&w);
-        assert!(e <= last * (1.0 + 1e-6), "energy rose from {last:e} to {e:e} J");
+        assert!(
+            e <= last * (1.0 + 1e-6),
+            "energy rose from {last:e} to {e:e} J"
+        );
         last = e;
     }
-    assert!(last < 0.9 * e0, "collisions must dissipate: {e0:e} -> {last:e}");
+    assert!(
+        last < 0.9 * e0,
+        "collisions must dissipate: {e0:e} -> {last:e}"
+    );
 }
 
 #[test]
 fn same_state_bit_for_bit_with_one_and_two_threads() {
     let run = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
         pool.install(|| {
             let mut w = boxed_grains(paper_config(3.0e-6, 0.5), 0.05, 0.06, false, 1.0, 3);
             w.run(2000);
@@ -61,13 +73,21 @@ fn same_state_bit_for_bit_with_one_and_two_threads() {
                 })
                 .collect();
             state.sort_by_key(|s| s.0);
-            (state, w.counters.rebuilds, w.pair_contacts().len(), w.wall_force(0))
+            (
+                state,
+                w.counters.rebuilds,
+                w.pair_contacts().len(),
+                w.wall_force(0),
+            )
         })
     };
     let (a, rebuilds, contacts, fa) = run(1);
     let (b, _, _, fb) = run(2);
     assert!(a.len() > 2000, "{} grains", a.len());
-    assert!(rebuilds > 2 && contacts > 50, "rebuilds {rebuilds}, contacts {contacts}");
+    assert!(
+        rebuilds > 2 && contacts > 50,
+        "rebuilds {rebuilds}, contacts {contacts}"
+    );
     assert!(a == b, "positions or spins differ between 1 and 2 threads");
     assert_eq!(fa.z.to_bits(), fb.z.to_bits());
 }

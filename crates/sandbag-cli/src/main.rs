@@ -9,7 +9,11 @@ use sandbag::{bench, cache, lammps};
 use std::path::PathBuf;
 
 #[derive(Parser)]
-#[command(name = "sandbag", version, about = "DEM of granular impact: how well a bed of grains cushions a falling body")]
+#[command(
+    name = "sandbag",
+    version,
+    about = "DEM of granular impact: how well a bed of grains cushions a falling body"
+)]
 struct Cli {
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long, global = true)]
@@ -18,8 +22,42 @@ struct Cli {
     command: Command,
 }
 
+#[derive(clap::Args, Clone)]
+struct ScenarioArgs {
+    /// A scenario file (TOML); its keys override the preset's.
+    scenario: Option<PathBuf>,
+    /// A built-in preset: paper (§3-5, default) or paper-validation (§2.2).
+    #[arg(long)]
+    preset: Option<String>,
+    /// Override one key, e.g. --set bed.thickness=0.008 (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    sets: Vec<String>,
+}
+
 #[derive(Subcommand)]
 enum Command {
+    /// Run one impact: prepare (or reuse) the bed, drop the projectile, write the run folder.
+    Run {
+        #[command(flatten)]
+        scenario: ScenarioArgs,
+        /// Output folder (default: a fresh runs/<preset>-NNN).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Write into a non-empty output folder.
+        #[arg(long)]
+        force: bool,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+        /// Prepare the bed afresh instead of reusing a cached one.
+        #[arg(long)]
+        no_cache: bool,
+    },
+    /// Print the fully resolved scenario with its derived values.
+    Show {
+        #[command(flatten)]
+        scenario: ScenarioArgs,
+    },
     /// Find the damping A (paper eq. 1, seconds) giving a restitution for a grain pair.
     Calibrate {
         #[arg(long, default_value_t = 0.8)]
@@ -54,6 +92,13 @@ enum Command {
     },
 }
 
+mod run;
+
+/// Exit code for usage and input errors.
+pub const EXIT_INPUT: i32 = 2;
+/// Exit code for a run stopped by Ctrl-C or SIGTERM.
+pub const EXIT_INTERRUPTED: i32 = 130;
+
 fn main() {
     let cli = Cli::parse();
     if let Some(n) = cli.threads {
@@ -61,17 +106,44 @@ fn main() {
             eprintln!("error: --threads = 0 is invalid: must be >= 1");
             std::process::exit(2);
         }
-        rayon::ThreadPoolBuilder::new().num_threads(n).build_global().expect("global pool set once");
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()
+            .expect("global pool set once");
     }
     let r = match cli.command {
-        Command::Calibrate { restitution, diameter, speed, alpha } => calibrate(restitution, diameter, speed, alpha),
-        Command::Bench { bed, thickness, steps, threads_list, no_cache } => {
-            run_bench(bed, thickness, steps, &threads_list, no_cache)
-        }
+        Command::Run {
+            scenario,
+            out,
+            force,
+            quiet,
+            no_cache,
+        } => run::run(&scenario, out, force, quiet, no_cache),
+        Command::Show { scenario } => run::show(&scenario),
+        Command::Calibrate {
+            restitution,
+            diameter,
+            speed,
+            alpha,
+        } => calibrate(restitution, diameter, speed, alpha),
+        Command::Bench {
+            bed,
+            thickness,
+            steps,
+            threads_list,
+            no_cache,
+        } => run_bench(bed, thickness, steps, &threads_list, no_cache),
     };
-    if let Err(e) = r {
-        eprintln!("error: {e:#}");
-        std::process::exit(2);
+    match r {
+        Ok(()) => {}
+        Err(e) if e.downcast_ref::<run::Interrupted>().is_some() => {
+            eprintln!("interrupted: {e:#}");
+            std::process::exit(EXIT_INTERRUPTED);
+        }
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::exit(EXIT_INPUT);
+        }
     }
 }
 
@@ -91,11 +163,28 @@ fn calibrate(e: f64, d: f64, v: f64, alpha: f64) -> Result<()> {
     };
     let a = calibrate_damping(&cfg, d, v, e)?;
     let c = collide_pair(&dem::WorldConfig { damping: a, ..cfg }, 0.5 * d, 0.5 * d, v)?;
-    let law = dem::ContactLaw::between(&spec.material, &spec.material, spec.shear_form, a, spec.friction)?;
+    let law = dem::ContactLaw::between(
+        &spec.material,
+        &spec.material,
+        spec.shear_form,
+        a,
+        spec.friction,
+    )?;
     let (rs, ms) = pair_effective(&spec.material, d);
-    println!("A = {a:.6e} s  (paper convention F_n = K_n x^1.5 + A K_n x^0.5 dx/dt; Brilliantov A' = A/1.5 = {:.6e} s)", a / 1.5);
-    println!("pair d = {d} m at {v} m/s, dt = {dt:.4e} s: simulated e = {:.6}, contact {:.2} us, peak {:.3} N", c.restitution, c.contact_time * 1e6, c.peak_force);
-    println!("Padé e at the same speed: {:.6}", restitution_pade(&law, rs, ms, v));
+    println!(
+        "A = {a:.6e} s  (paper convention F_n = K_n x^1.5 + A K_n x^0.5 dx/dt; Brilliantov A' = A/1.5 = {:.6e} s)",
+        a / 1.5
+    );
+    println!(
+        "pair d = {d} m at {v} m/s, dt = {dt:.4e} s: simulated e = {:.6}, contact {:.2} us, peak {:.3} N",
+        c.restitution,
+        c.contact_time * 1e6,
+        c.peak_force
+    );
+    println!(
+        "Padé e at the same speed: {:.6}",
+        restitution_pade(&law, rs, ms, v)
+    );
     Ok(())
 }
 
@@ -107,18 +196,25 @@ fn load_data_bed(path: &PathBuf) -> Result<(Vec<DVec3>, Vec<f64>)> {
             .output()
             .with_context(|| format!("{}: running xz to decompress", path.display()))?;
         if !out.status.success() {
-            bail!("{}: xz failed: {}", path.display(), String::from_utf8_lossy(&out.stderr));
+            bail!(
+                "{}: xz failed: {}",
+                path.display(),
+                String::from_utf8_lossy(&out.stderr)
+            );
         }
         String::from_utf8(out.stdout)?
     } else {
         std::fs::read_to_string(path).with_context(|| format!("{}", path.display()))?
     };
     let d = lammps::parse(&text).with_context(|| format!("{}", path.display()))?;
-    Ok((d.pos.iter().map(|p| DVec3::from_array(*p)).collect(), d.diameter.iter().map(|d| 0.5 * d).collect()))
+    Ok((
+        d.pos.iter().map(|p| DVec3::from_array(*p)).collect(),
+        d.diameter.iter().map(|d| 0.5 * d).collect(),
+    ))
 }
 
 /// A settled bed for `spec`, from the cache when there is one.
-fn cached_bed(spec: &BedSpec, no_cache: bool) -> Result<Bed> {
+pub(crate) fn cached_bed(spec: &BedSpec, no_cache: bool) -> Result<Bed> {
     let dir = cache::cache_dir();
     if !no_cache {
         match cache::load(&dir, spec) {
@@ -130,17 +226,32 @@ fn cached_bed(spec: &BedSpec, no_cache: bool) -> Result<Bed> {
             Err(e) => eprintln!("bed: {e}; rebuilding it"),
         }
     }
-    eprintln!("bed: preparing H = {} m (about {} grains)", spec.thickness, spec.estimated_count());
+    eprintln!(
+        "bed: preparing H = {} m (about {} grains)",
+        spec.thickness,
+        spec.estimated_count()
+    );
     let t = std::time::Instant::now();
     let mut last = std::time::Instant::now();
     let b = bed::prepare(spec, &mut |stage, t_sim, e| {
         if last.elapsed().as_secs_f64() > 2.0 {
-            eprintln!("  {:<16} t = {:7.4} s  KE/grain = {:.3e} J", stage.name(), t_sim, e);
+            eprintln!(
+                "  {:<16} t = {:7.4} s  KE/grain = {:.3e} J",
+                stage.name(),
+                t_sim,
+                e
+            );
             last = std::time::Instant::now();
         }
         true
     })?;
-    eprintln!("bed: {} grains, H = {:.4} m, C0 = {:.4}, in {:.1} s", b.stats.particles, b.stats.thickness_m, b.stats.packing_fraction, t.elapsed().as_secs_f64());
+    eprintln!(
+        "bed: {} grains, H = {:.4} m, C0 = {:.4}, in {:.1} s",
+        b.stats.particles,
+        b.stats.thickness_m,
+        b.stats.packing_fraction,
+        t.elapsed().as_secs_f64()
+    );
     match cache::store(&dir, spec, &b) {
         Ok(p) => eprintln!("bed: cached as {}", p.display()),
         Err(e) => eprintln!("bed: could not cache: {e}"),
@@ -148,32 +259,65 @@ fn cached_bed(spec: &BedSpec, no_cache: bool) -> Result<Bed> {
     Ok(b)
 }
 
-fn run_bench(data: Option<PathBuf>, thickness: f64, steps: u64, threads: &[usize], no_cache: bool) -> Result<()> {
+fn run_bench(
+    data: Option<PathBuf>,
+    thickness: f64,
+    steps: u64,
+    threads: &[usize],
+    no_cache: bool,
+) -> Result<()> {
     let spec = BedSpec::paper(thickness);
     let (pos, rad) = match &data {
         Some(p) => load_data_bed(p)?,
         None => {
             let b = cached_bed(&spec, no_cache)?;
-            (b.pos.iter().map(|p| DVec3::from_array(*p)).collect(), b.radius)
+            (
+                b.pos.iter().map(|p| DVec3::from_array(*p)).collect(),
+                b.radius,
+            )
         }
     };
-    println!("bench: static bed, {} grains, dt = {:.4e} s, skin = {} m, {} timed steps", pos.len(), spec.dt()?, spec.skin, steps);
+    println!(
+        "bench: static bed, {} grains, dt = {:.4e} s, skin = {} m, {} timed steps",
+        pos.len(),
+        spec.dt()?,
+        spec.skin,
+        steps
+    );
     let mut results = Vec::new();
     for &t in threads {
         let r = bench::static_bed(&spec, &pos, &rad, t, 200, steps)?;
-        println!("\nthreads = {t}: {:.3e} particle-steps/s ({:.1} ns per particle-step), {} listed pairs ({:.2} per grain)", r.particle_steps_per_second, 1e9 / r.particle_steps_per_second * t as f64 / t as f64, r.listed_pairs, r.listed_pairs as f64 / r.particles as f64);
+        println!(
+            "\nthreads = {t}: {:.3e} particle-steps/s ({:.1} ns per particle-step), {} listed pairs ({:.2} per grain)",
+            r.particle_steps_per_second,
+            1e9 / r.particle_steps_per_second * t as f64 / t as f64,
+            r.listed_pairs,
+            r.listed_pairs as f64 / r.particles as f64
+        );
         print!("{}", r.stages.report());
         results.push(r);
     }
     let peak = bench::peak_rss_bytes();
     if let Some(p) = peak {
-        println!("\npeak memory (VmHWM): {:.1} MiB, {:.0} bytes per grain (process total)", p as f64 / 1048576.0, p as f64 / pos.len().max(1) as f64);
+        println!(
+            "\npeak memory (VmHWM): {:.1} MiB, {:.0} bytes per grain (process total)",
+            p as f64 / 1048576.0,
+            p as f64 / pos.len().max(1) as f64
+        );
     }
     if let Some(r) = results.first() {
-        println!("engine arrays: {:.0} bytes per grain", r.engine_bytes as f64 / r.particles.max(1) as f64);
+        println!(
+            "engine arrays: {:.0} bytes per grain",
+            r.engine_bytes as f64 / r.particles.max(1) as f64
+        );
     }
     if results.len() >= 2 {
-        println!("speedup {} -> {} threads: {:.2}x", results[0].threads, results[1].threads, results[1].particle_steps_per_second / results[0].particle_steps_per_second);
+        println!(
+            "speedup {} -> {} threads: {:.2}x",
+            results[0].threads,
+            results[1].threads,
+            results[1].particle_steps_per_second / results[0].particle_steps_per_second
+        );
     }
     Ok(())
 }

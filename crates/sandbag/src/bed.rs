@@ -68,8 +68,11 @@ pub struct BedStats {
     pub particles: usize,
     /// Top-surface height (m): median over columns of the highest grain top, see `surface_height`.
     pub thickness_m: f64,
-    /// Solid fraction in the core region (away from the wall, plate and surface by 2 d_max).
+    /// Solid fraction C0: of the core region (centres 2 d_max from the wall, heights d_max
+    /// from the plate and the surface) where the bed is thick enough to have one, else global.
     pub packing_fraction: f64,
+    /// The core value alone (None: bed thinner than 3 d_max).
+    pub packing_fraction_core: Option<f64>,
     /// Solid volume over pi R^2 H.
     pub packing_fraction_global: f64,
     /// Grain-grain contacts per grain.
@@ -153,7 +156,12 @@ impl BedSpec {
     /// reference speed, with time step `dt`.
     pub fn damping_for(&self, material: Material, dt: f64) -> Result<f64, DemError> {
         let cfg = self.config(material, dt, 0.0, self.friction);
-        calibrate_damping(&cfg, 0.5 * (self.d_min + self.d_max), self.calibration_speed, self.restitution)
+        calibrate_damping(
+            &cfg,
+            0.5 * (self.d_min + self.d_max),
+            self.calibration_speed,
+            self.restitution,
+        )
     }
 }
 
@@ -162,7 +170,8 @@ impl BedSpec {
 pub fn generate(spec: &BedSpec, count: usize) -> (Vec<DVec3>, Vec<f64>) {
     let mut rng = Pcg64::seed_from_u64(spec.seed);
     let rc = spec.container_radius;
-    let height = count as f64 * mean_volume(spec.d_min, spec.d_max) / (PI * rc * rc * spec.generation_fraction);
+    let height = count as f64 * mean_volume(spec.d_min, spec.d_max)
+        / (PI * rc * rc * spec.generation_fraction);
     let cell = spec.d_max;
     let n_xy = (2.0 * rc / cell).ceil() as usize + 1;
     let n_z = (height / cell).ceil() as usize + 2;
@@ -211,7 +220,8 @@ pub fn generate(spec: &BedSpec, count: usize) -> (Vec<DVec3>, Vec<f64>) {
             }
         }
         // Raise the band so that the fill stays near the generation fraction.
-        let filled = pos.len() as f64 * mean_volume(spec.d_min, spec.d_max) / (PI * rc * rc * spec.generation_fraction);
+        let filled = pos.len() as f64 * mean_volume(spec.d_min, spec.d_max)
+            / (PI * rc * rc * spec.generation_fraction);
         top = top.max(filled + spec.d_max);
         if !placed {
             top += 0.1 * spec.d_max;
@@ -231,7 +241,12 @@ pub fn agitation(world: &World) -> (f64, f64) {
 }
 
 /// Step until at rest (both criteria) or `max_time` of simulated time. Returns the steps.
-fn settle(world: &mut World, spec: &BedSpec, stage: Stage, progress: Progress) -> Result<u64, BedError> {
+fn settle(
+    world: &mut World,
+    spec: &BedSpec,
+    stage: Stage,
+    progress: Progress,
+) -> Result<u64, BedError> {
     let t0 = world.time();
     let every = 500;
     let mut steps = 0;
@@ -242,14 +257,20 @@ fn settle(world: &mut World, spec: &BedSpec, stage: Stage, progress: Progress) -
         if !progress(stage, world.time() - t0, e) {
             return Err(BedError::Interrupted);
         }
-        if (e < spec.rest_energy && v < spec.rest_speed) || world.time() - t0 > spec.max_settle_time {
+        if (e < spec.rest_energy && v < spec.rest_speed) || world.time() - t0 > spec.max_settle_time
+        {
             return Ok(steps);
         }
     }
 }
 
 /// A world holding the grains in the paper's container, with the real material.
-pub fn bed_world(spec: &BedSpec, pos: &[DVec3], radius: &[f64], friction: f64) -> Result<World, DemError> {
+pub fn bed_world(
+    spec: &BedSpec,
+    pos: &[DVec3],
+    radius: &[f64],
+    friction: f64,
+) -> Result<World, DemError> {
     let dt = spec.dt()?;
     let a = spec.damping_for(spec.material, dt)?;
     let mut w = World::new(spec.config(spec.material, dt, a, friction))?;
@@ -263,14 +284,21 @@ pub fn bed_world(spec: &BedSpec, pos: &[DVec3], radius: &[f64], friction: f64) -
 /// Build a settled bed (see the module comment for the method).
 pub fn prepare(spec: &BedSpec, progress: Progress) -> Result<Bed, BedError> {
     if spec.thickness <= 0.0 {
-        return Ok(Bed { pos: vec![], radius: vec![], stats: BedStats::default() });
+        return Ok(Bed {
+            pos: vec![],
+            radius: vec![],
+            stats: BedStats::default(),
+        });
     }
     progress(Stage::Generate, 0.0, 0.0);
     let count = spec.estimated_count();
     let (pos, rad) = generate(spec, count);
 
     // Stage 1: softened modulus, 10x time step, damping calibrated for the same restitution.
-    let soft = Material { young: spec.material.young / 100.0, ..spec.material };
+    let soft = Material {
+        young: spec.material.young / 100.0,
+        ..spec.material
+    };
     let dt_soft = time_step(0.5 * spec.d_min, &soft, spec.alpha)?;
     let a_soft = spec.damping_for(soft, dt_soft)?;
     let mut w = World::new(spec.config(soft, dt_soft, a_soft, spec.deposition_friction))?;
@@ -286,7 +314,9 @@ pub fn prepare(spec: &BedSpec, progress: Progress) -> Result<Bed, BedError> {
     let h = spec.thickness;
     let keep: Vec<bool> = {
         let p = w.particles();
-        (0..p.len()).map(|k| p.pos[k].z + p.radius[k] <= h + 0.5 * p.radius[k]).collect()
+        (0..p.len())
+            .map(|k| p.pos[k].z + p.radius[k] <= h + 0.5 * p.radius[k])
+            .collect()
     };
     w.retain(|k| keep[k]);
 
@@ -296,7 +326,10 @@ pub fn prepare(spec: &BedSpec, progress: Progress) -> Result<Bed, BedError> {
     let stages = 10;
     for s in 1..=stages {
         let young = soft.young * (spec.material.young / soft.young).powf(s as f64 / stages as f64);
-        let m = Material { young, ..spec.material };
+        let m = Material {
+            young,
+            ..spec.material
+        };
         let dt = time_step(0.5 * spec.d_min, &m, spec.alpha)?;
         w.set_material(m)?;
         w.set_dt(dt)?;
@@ -316,7 +349,9 @@ pub fn prepare(spec: &BedSpec, progress: Progress) -> Result<Bed, BedError> {
         let chunk = 200;
         let mut k = 0;
         while k < n {
-            let f = spec.deposition_friction + (spec.friction - spec.deposition_friction) * ((k + chunk).min(n) as f64 / n as f64);
+            let f = spec.deposition_friction
+                + (spec.friction - spec.deposition_friction)
+                    * ((k + chunk).min(n) as f64 / n as f64);
             w.set_friction(f)?;
             w.run(chunk);
             k += chunk;
@@ -374,25 +409,39 @@ pub fn measure(w: &World, spec: &BedSpec, settle_steps: u64) -> BedStats {
     let rc = spec.container_radius;
     let h = surface_height(&p.pos, &p.radius, rc, d_mean, spec.d_max);
     let solid: f64 = p.radius.iter().map(|r| 4.0 / 3.0 * PI * r.powi(3)).sum();
-    // Core: centres within rc - 2 d_max of the axis, heights in [2 d_max, H - 2 d_max].
-    let (rcore, z1, z2) = (rc - 2.0 * spec.d_max, 2.0 * spec.d_max, h - 2.0 * spec.d_max);
+    // Core: centres within rc - 2 d_max of the axis, heights in [d_max, H - d_max].
+    let (rcore, z1, z2) = (rc - 2.0 * spec.d_max, spec.d_max, h - spec.d_max);
     let core = if z2 > z1 && rcore > 0.0 {
         let v: f64 = (0..n)
             .filter(|&k| p.pos[k].x.hypot(p.pos[k].y) < rcore)
             .map(|k| slab_volume(p.pos[k].z, p.radius[k], z1, z2))
             .sum();
-        v / (PI * rcore * rcore * (z2 - z1))
+        Some(v / (PI * rcore * rcore * (z2 - z1)))
     } else {
-        f64::NAN
+        None
     };
-    let contacts = w.pair_contacts().iter().filter(|c| c.2.normal > 0.0).count();
+    let global = if h > 0.0 {
+        solid / (PI * rc * rc * h)
+    } else {
+        0.0
+    };
+    let contacts = w
+        .pair_contacts()
+        .iter()
+        .filter(|c| c.2.normal > 0.0)
+        .count();
     let (e, v) = agitation(w);
     BedStats {
         particles: n,
         thickness_m: h,
-        packing_fraction: core,
-        packing_fraction_global: if h > 0.0 { solid / (PI * rc * rc * h) } else { 0.0 },
-        coordination: if n > 0 { 2.0 * contacts as f64 / n as f64 } else { 0.0 },
+        packing_fraction: core.unwrap_or(global),
+        packing_fraction_core: core,
+        packing_fraction_global: global,
+        coordination: if n > 0 {
+            2.0 * contacts as f64 / n as f64
+        } else {
+            0.0
+        },
         settle_steps,
         final_energy_per_grain_j: e,
         final_max_speed_m_s: v,

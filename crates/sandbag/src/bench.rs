@@ -28,7 +28,11 @@ pub fn static_bed(
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
-        .map_err(|_| DemError::Invalid { name: "threads", value: threads as f64, expected: "a pool could not be built" })?;
+        .map_err(|_| DemError::Invalid {
+            name: "threads",
+            value: threads as f64,
+            expected: "a pool could not be built",
+        })?;
     pool.install(|| {
         let mut w = bed_world(spec, pos, radius, spec.friction)?;
         w.run(warmup);

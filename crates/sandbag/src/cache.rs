@@ -23,13 +23,18 @@ pub fn cache_dir() -> PathBuf {
     if let Some(d) = std::env::var_os("XDG_CACHE_HOME") {
         return PathBuf::from(d).join("sandbag");
     }
-    let home = std::env::var_os("HOME").map(PathBuf::from).unwrap_or_else(std::env::temp_dir);
+    let home = std::env::var_os("HOME")
+        .map(PathBuf::from)
+        .unwrap_or_else(std::env::temp_dir);
     home.join(".cache").join("sandbag")
 }
 
 pub fn key(spec: &BedSpec) -> String {
     let text = serde_json::to_string(spec).expect("a bed spec serialises");
-    format!("{:016x}", fnv1a(format!("{}|{}", env!("CARGO_PKG_VERSION"), text).as_bytes()))
+    format!(
+        "{:016x}",
+        fnv1a(format!("{}|{}", env!("CARGO_PKG_VERSION"), text).as_bytes())
+    )
 }
 
 pub fn path_for(dir: &Path, spec: &BedSpec) -> PathBuf {
@@ -50,14 +55,18 @@ pub fn load(dir: &Path, spec: &BedSpec) -> Result<Option<Bed>, String> {
     }
     match serde_json::from_str::<Entry>(&text) {
         Ok(e) if e.spec == *spec && e.bed.pos.len() == e.bed.radius.len() => Ok(Some(e.bed)),
-        Ok(_) => Err(format!("{}: cache entry does not match its key", p.display())),
+        Ok(_) => Err(format!(
+            "{}: cache entry does not match its key",
+            p.display()
+        )),
         Err(e) => Err(format!("{}: unreadable cache entry: {e}", p.display())),
     }
 }
 
 pub fn store(dir: &Path, spec: &BedSpec, bed: &Bed) -> std::io::Result<PathBuf> {
     let p = path_for(dir, spec);
-    let text = serde_json::to_string(&serde_json::json!({ "spec": spec, "bed": bed })).map_err(std::io::Error::other)?;
+    let text = serde_json::to_string(&serde_json::json!({ "spec": spec, "bed": bed }))
+        .map_err(std::io::Error::other)?;
     crate::output::write_atomic(&p, text.as_bytes())?;
     Ok(p)
 }

@@ -9,8 +9,21 @@ pub const CYLINDER: usize = 1;
 
 /// Add the plate (wall 0) and the cylinder (wall 1), both with `wall_friction`.
 pub fn add_container(world: &mut World, radius: f64, wall_friction: f64) -> Result<(), DemError> {
-    let p = world.add_wall(WallShape::Plane { point: DVec3::ZERO, normal: DVec3::Z }, wall_friction)?;
-    let c = world.add_wall(WallShape::CylinderInside { x: 0.0, y: 0.0, radius }, wall_friction)?;
+    let p = world.add_wall(
+        WallShape::Plane {
+            point: DVec3::ZERO,
+            normal: DVec3::Z,
+        },
+        wall_friction,
+    )?;
+    let c = world.add_wall(
+        WallShape::CylinderInside {
+            x: 0.0,
+            y: 0.0,
+            radius,
+        },
+        wall_friction,
+    )?;
     debug_assert_eq!((p, c), (PLATE, CYLINDER));
     Ok(())
 }

@@ -38,7 +38,12 @@ pub fn parse(text: &str) -> Result<DataFile, DataError> {
     if !found {
         return Err(DataError::NoAtoms);
     }
-    let mut d = DataFile { id: vec![], diameter: vec![], density: vec![], pos: vec![] };
+    let mut d = DataFile {
+        id: vec![],
+        diameter: vec![],
+        density: vec![],
+        pos: vec![],
+    };
     let mut started = false;
     for (no, l) in lines {
         let l = l.split('#').next().unwrap_or("").trim();
@@ -52,10 +57,17 @@ pub fn parse(text: &str) -> Result<DataFile, DataError> {
         let f: Vec<&str> = l.split_whitespace().collect();
         let err = |what: String| DataError::Parse { line: no + 1, what };
         if f.len() < 7 {
-            return Err(err(format!("expected `id type diameter density x y z`, got `{l}`")));
+            return Err(err(format!(
+                "expected `id type diameter density x y z`, got `{l}`"
+            )));
         }
-        let num = |k: usize| f[k].parse::<f64>().map_err(|e| err(format!("column {}: `{}`: {e}", k + 1, f[k])));
-        let id = f[0].parse::<u64>().map_err(|e| err(format!("id `{}`: {e}", f[0])))?;
+        let num = |k: usize| {
+            f[k].parse::<f64>()
+                .map_err(|e| err(format!("column {}: `{}`: {e}", k + 1, f[k])))
+        };
+        let id = f[0]
+            .parse::<u64>()
+            .map_err(|e| err(format!("id `{}`: {e}", f[0])))?;
         if f[1] != "1" {
             continue;
         }
@@ -66,7 +78,10 @@ pub fn parse(text: &str) -> Result<DataFile, DataError> {
     }
     if let Some(n) = natoms {
         if d.id.len() > n {
-            return Err(DataError::Parse { line: 0, what: format!("header says {n} atoms, found {}", d.id.len()) });
+            return Err(DataError::Parse {
+                line: 0,
+                what: format!("header says {n} atoms, found {}", d.id.len()),
+            });
         }
     }
     Ok(d)
@@ -85,12 +100,25 @@ pub fn write(pos: &[[f64; 3]], diameter: &[f64], density: f64, title: &str) -> S
     let dmax = diameter.iter().copied().fold(0.0, f64::max);
     let mut s = format!("{title}\n\n{} atoms\n1 atom types\n\n", pos.len());
     for (k, ax) in ["x", "y", "z"].iter().enumerate() {
-        let (a, b) = if pos.is_empty() { (-1.0, 1.0) } else { (lo[k] - dmax, hi[k] + dmax) };
+        let (a, b) = if pos.is_empty() {
+            (-1.0, 1.0)
+        } else {
+            (lo[k] - dmax, hi[k] + dmax)
+        };
         let _ = writeln!(s, "{a:.9e} {b:.9e} {ax}lo {ax}hi");
     }
     s += "\nAtoms # granular\n\n";
     for (k, (p, d)) in pos.iter().zip(diameter).enumerate() {
-        let _ = writeln!(s, "{} 1 {:.9e} {:.6e} {:.12e} {:.12e} {:.12e} 0 0 0", k + 1, d, density, p[0], p[1], p[2]);
+        let _ = writeln!(
+            s,
+            "{} 1 {:.9e} {:.6e} {:.12e} {:.12e} {:.12e} 0 0 0",
+            k + 1,
+            d,
+            density,
+            p[0],
+            p[1],
+            p[2]
+        );
     }
     s
 }
@@ -119,6 +147,9 @@ mod tests {
     fn bad_line_names_the_line_and_column() {
         let text = "t\n\n1 atoms\n\nAtoms # granular\n\n1 1 4e-3 2650 0.0 zero 0.0\n";
         let e = parse(text).unwrap_err();
-        assert!(e.to_string().contains("line 7") && e.to_string().contains("zero"), "{e}");
+        assert!(
+            e.to_string().contains("line 7") && e.to_string().contains("zero"),
+            "{e}"
+        );
     }
 }

@@ -4,8 +4,12 @@ pub mod bed;
 pub mod bench;
 pub mod cache;
 pub mod container;
+pub mod drop;
 pub mod lammps;
 pub mod output;
+pub mod plot;
+pub mod run_folder;
+pub mod scenario;
 
 /// Reference speed (m/s) at which the damping A is calibrated on a mean-size (4.5 mm) grain
 /// pair to the paper's e = 0.8, making A a material constant. The paper does not name it;

@@ -1,0 +1,273 @@
+//! `sandbag run` and `sandbag show`.
+
+use crate::ScenarioArgs;
+use anyhow::{Context, Result, bail};
+use indicatif::{ProgressBar, ProgressStyle};
+use sandbag::bed::{self, Bed};
+use sandbag::scenario::Scenario;
+use sandbag::{cache, drop, run_folder};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+#[derive(Debug, thiserror::Error)]
+#[error("stopped by a signal")]
+pub struct Interrupted;
+
+pub fn resolve(a: &ScenarioArgs) -> Result<(Scenario, String)> {
+    let name = a.preset.clone().unwrap_or_else(|| "paper".into());
+    let mut s = Scenario::preset(&name)?;
+    let mut label = name;
+    if let Some(path) = &a.scenario {
+        let text = std::fs::read_to_string(path).with_context(|| format!("{}", path.display()))?;
+        s = Scenario::from_toml(&text, &s).with_context(|| format!("{}", path.display()))?;
+        label = path
+            .file_stem()
+            .map_or("run".into(), |x| x.to_string_lossy().into_owned());
+    }
+    let s = s.with_sets(&a.sets)?;
+    Ok((s, label))
+}
+
+pub fn show(a: &ScenarioArgs) -> Result<()> {
+    let (s, _) = resolve(a)?;
+    print!("{}", run_folder::scenario_text(&s));
+    let spec = s.bed_spec();
+    let dt = spec.dt()?;
+    let a_s = spec.damping_for(spec.material, dt)?;
+    let law = dem::ContactLaw::between(
+        &spec.material,
+        &spec.material,
+        spec.shear_form,
+        a_s,
+        spec.friction,
+    )?;
+    let pm = drop::projectile_material(&s);
+    let bl = dem::ContactLaw::between(
+        &pm,
+        &spec.material,
+        spec.shear_form,
+        a_s,
+        s.projectile.friction,
+    )?;
+    let r = 0.25 * (spec.d_min + spec.d_max);
+    let rb = 0.5 * s.projectile.diameter;
+    println!("\n# derived (not keys):");
+    println!(
+        "# dt = {dt:.6e} s  (alpha {} x t_max {:.6e} s, eq. 6)",
+        s.run.alpha,
+        dt / s.run.alpha
+    );
+    println!(
+        "# damping A = {a_s:.6e} s  (e = {} for a {} m pair at {} m/s)",
+        spec.restitution,
+        2.0 * r,
+        spec.calibration_speed
+    );
+    println!(
+        "# K_n grain-grain (mean pair) = {:.6e} N/m^1.5",
+        law.kn(0.5 * r)
+    );
+    println!("# K_n grain-wall (mean grain) = {:.6e} N/m^1.5", law.kn(r));
+    println!(
+        "# K_n projectile-grain = {:.6e} N/m^1.5",
+        bl.kn(r * rb / (r + rb))
+    );
+    println!("# K_n projectile-plate = {:.6e} N/m^1.5", bl.kn(rb));
+    println!(
+        "# K_s/K_n tangent stiffness ratio = {:.4}",
+        law.ks_coef / (1.5 * law.kn_coef)
+    );
+    println!("# projectile density = {:.1} kg/m^3", pm.density);
+    let v = (s.projectile.speed.powi(2) + 2.0 * s.run.gravity * s.projectile.release_height).sqrt();
+    println!("# speed at the bed surface = {v:.4} m/s");
+    println!(
+        "# grains (estimate) = {}",
+        if s.bed.thickness > 0.0 {
+            spec.estimated_count()
+        } else {
+            0
+        }
+    );
+    Ok(())
+}
+
+/// The first free `runs/<label>-NNN`.
+fn fresh_dir(label: &str) -> PathBuf {
+    (1..)
+        .map(|k| PathBuf::from("runs").join(format!("{label}-{k:03}")))
+        .find(|p| !p.exists())
+        .expect("some index is free")
+}
+
+fn check_out(dir: &Path, force: bool) -> Result<()> {
+    if dir.exists() {
+        if !dir.is_dir() {
+            bail!("--out {}: exists and is not a folder", dir.display());
+        }
+        let non_empty = std::fs::read_dir(dir)
+            .with_context(|| format!("{}", dir.display()))?
+            .next()
+            .is_some();
+        if non_empty && !force {
+            bail!(
+                "--out {}: folder is not empty (pass --force to write into it)",
+                dir.display()
+            );
+        }
+    }
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    Ok(())
+}
+
+pub fn run(
+    a: &ScenarioArgs,
+    out: Option<PathBuf>,
+    force: bool,
+    quiet: bool,
+    no_cache: bool,
+) -> Result<()> {
+    let (s, label) = resolve(a)?;
+    let dir = out.unwrap_or_else(|| fresh_dir(&label));
+    check_out(&dir, force)?;
+    if s.run.threads > 0 {
+        // Only takes effect if --threads did not set the pool already.
+        let _ = rayon::ThreadPoolBuilder::new()
+            .num_threads(s.run.threads)
+            .build_global();
+    }
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
+    }
+    // No bar when asked, or when stderr is not a terminal (logs, CI): lines go to stderr then.
+    let bar = if quiet || !std::io::stderr().is_terminal() {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new_spinner()
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} [{elapsed_precise}] {msg}")
+            .expect("valid template"),
+    );
+    bar.enable_steady_tick(Duration::from_millis(200));
+
+    let t_bed = Instant::now();
+    let (bed, hit) = bed_for(&s, no_cache, &bar, &stop)?;
+    let bed_wall = t_bed.elapsed().as_secs_f64();
+    say(
+        &bar,
+        format!(
+            "bed: {} grains, H = {:.4} m, C0 = {:.4} (core), {:.4} (global), Z = {:.2}{}",
+            bed.stats.particles,
+            bed.stats.thickness_m,
+            bed.stats.packing_fraction,
+            bed.stats.packing_fraction_global,
+            bed.stats.coordination,
+            if hit {
+                " [cache hit]".to_string()
+            } else {
+                format!(" [prepared in {bed_wall:.1} s]")
+            }
+        ),
+    );
+    let t0 = Instant::now();
+    let mut last = Instant::now();
+    let r = drop::run(&s, &bed, &mut |x| {
+        if last.elapsed() > Duration::from_millis(200) {
+            bar.set_message(format!(
+                "drop: t = {:.2} ms, bottom force {:.3} kN, projectile z = {:.4} m, {:.1} s",
+                x.time_s * 1e3,
+                x.bottom_force_n / 1e3,
+                x.projectile_z_m,
+                t0.elapsed().as_secs_f64()
+            ));
+            last = Instant::now();
+        }
+        !stop.load(Ordering::SeqCst)
+    })?;
+    bar.finish_and_clear();
+    let sum =
+        run_folder::write(&dir, &s, &bed.stats, bed_wall, hit, &r).map_err(anyhow::Error::msg)?;
+    println!(
+        "peak bottom force {:.4} kN at {:.3} ms; contact at {:.3} ms; crater depth {:.4} m; {}",
+        sum["peak_bottom_force_N"].as_f64().unwrap_or(0.0) / 1e3,
+        sum["peak_time_s"].as_f64().unwrap_or(f64::NAN) * 1e3,
+        r.contact_time_s * 1e3,
+        r.crater_depth_m,
+        r.end_reason
+    );
+    for p in &r.peaks {
+        println!(
+            "  {} {:.4} kN at {:.3} ms (projectile bottom {:.4} m above the plate)",
+            p.label,
+            p.force_n / 1e3,
+            p.time_s * 1e3,
+            p.projectile_bottom_m
+        );
+    }
+    println!(
+        "drop: {} steps in {:.1} s, {:.3e} particle-steps/s",
+        r.steps,
+        r.wall_time_s,
+        sum["particle_steps_per_second"].as_f64().unwrap_or(0.0)
+    );
+    print!("{}", r.stages.report());
+    println!("results in {}", dir.display());
+    if r.end_reason == "interrupted" {
+        return Err(Interrupted.into());
+    }
+    Ok(())
+}
+
+fn bed_for(
+    s: &Scenario,
+    no_cache: bool,
+    bar: &ProgressBar,
+    stop: &AtomicBool,
+) -> Result<(Bed, bool)> {
+    let spec = s.bed_spec();
+    if spec.thickness <= 0.0 {
+        return Ok((bed::prepare(&spec, &mut |_, _, _| true)?, false));
+    }
+    let dir = cache::cache_dir();
+    if !no_cache {
+        match cache::load(&dir, &spec) {
+            Ok(Some(b)) => return Ok((b, true)),
+            Ok(None) => {}
+            Err(e) => say(bar, format!("bed: {e}; preparing it again")),
+        }
+    }
+    let t = Instant::now();
+    let b = bed::prepare(&spec, &mut |stage, ts, e| {
+        bar.set_message(format!(
+            "bed ({} grains): {} t = {:.4} s, KE/grain {:.2e} J, {:.0} s",
+            spec.estimated_count(),
+            stage.name(),
+            ts,
+            e,
+            t.elapsed().as_secs_f64()
+        ));
+        !stop.load(Ordering::SeqCst)
+    })
+    .map_err(|e| match e {
+        bed::BedError::Interrupted => anyhow::Error::new(Interrupted),
+        e => e.into(),
+    })?;
+    if let Err(e) = cache::store(&dir, &spec, &b) {
+        say(bar, format!("bed: could not cache it: {e}"));
+    }
+    Ok((b, false))
+}
+
+/// A line above the progress bar, or on stderr when there is no bar.
+fn say(bar: &ProgressBar, line: String) {
+    if bar.is_hidden() {
+        eprintln!("{line}");
+    } else {
+        bar.println(line);
+    }
+}

@@ -1,0 +1,284 @@
+//! The command line as a user runs it.
+
+use assert_cmd::Command;
+use std::path::Path;
+
+fn sandbag(cache: &Path) -> Command {
+    let mut c = Command::cargo_bin("sandbag").unwrap();
+    c.env("SANDBAG_CACHE", cache);
+    c
+}
+
+fn summary(dir: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn calibrate_prints_a_and_the_restitution_it_gives() {
+    let t = tempfile::tempdir().unwrap();
+    let out = sandbag(t.path())
+        .args([
+            "calibrate",
+            "--restitution",
+            "0.8",
+            "--diameter",
+            "4.5e-3",
+            "--speed",
+            "1.0",
+        ])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    let a: f64 = text.split_whitespace().nth(2).unwrap().parse().unwrap();
+    // PAPER.md: A = 3.115e-6 s gives e = 0.759 at 1 m/s, so e = 0.8 at 1 m/s needs less.
+    assert!(a > 1.5e-6 && a < 3.115e-6, "A = {a}");
+    assert!(text.contains("simulated e = 0.800000"), "{text}");
+}
+
+#[test]
+fn bare_plate_run_peaks_at_the_papers_13_46_kn_and_writes_the_run_folder() {
+    let t = tempfile::tempdir().unwrap();
+    let dir = t.path().join("h0");
+    sandbag(t.path())
+        .args([
+            "run",
+            "--preset",
+            "paper",
+            "--set",
+            "bed.thickness=0",
+            "--quiet",
+            "--out",
+        ])
+        .arg(&dir)
+        .assert()
+        .success();
+    let s = summary(&dir);
+    let peak = s["peak_bottom_force_N"].as_f64().unwrap();
+    assert!((peak - 13.46e3).abs() < 0.01 * 13.46e3, "peak {peak} N");
+    // Contact at the end of the analytic fall: (sqrt(25 + 2 g 0.3) - 5) / g = 56.8 ms.
+    let tc = s["contact_time_s"].as_f64().unwrap();
+    assert!((tc - 56.8e-3).abs() < 0.1e-3, "contact at {tc}");
+    assert_eq!(s["particles"], 0);
+    for f in [
+        "scenario.toml",
+        "timeseries.csv",
+        "summary.json",
+        "bottom_force.png",
+        "bottom_force.svg",
+    ] {
+        assert!(dir.join(f).is_file(), "{f} missing");
+    }
+    let csv = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
+    assert!(csv.starts_with("time_s,bottom_force_N,projectile_force_N,projectile_z_m,projectile_vz_m_s,kinetic_energy_J\n"));
+    let max_csv = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(1).unwrap().parse::<f64>().unwrap())
+        .fold(0.0, f64::max);
+    assert_eq!(
+        max_csv.to_bits(),
+        format!("{:.9e}", peak).parse::<f64>().unwrap().to_bits(),
+        "the CSV keeps the peak"
+    );
+
+    // The written scenario reruns as is and gives the same peak.
+    let again = t.path().join("again");
+    sandbag(t.path())
+        .args(["run"])
+        .arg(dir.join("scenario.toml"))
+        .args(["--quiet", "--out"])
+        .arg(&again)
+        .assert()
+        .success();
+    assert_eq!(
+        summary(&again)["peak_bottom_force_N"],
+        s["peak_bottom_force_N"]
+    );
+}
+
+#[test]
+fn thin_bed_cushions_the_impact() {
+    let t = tempfile::tempdir().unwrap();
+    let dir = t.path().join("h08");
+    sandbag(t.path())
+        .args([
+            "run",
+            "--preset",
+            "paper",
+            "--set",
+            "bed.thickness=0.008",
+            "--quiet",
+            "--out",
+        ])
+        .arg(&dir)
+        .assert()
+        .success();
+    let s = summary(&dir);
+    let peak = s["peak_bottom_force_N"].as_f64().unwrap();
+    assert!(peak < 0.6 * 13.46e3, "peak {peak} N with an 8 mm bed");
+    let h = s["bed_thickness_m"].as_f64().unwrap();
+    assert!(
+        (h - 0.008).abs() < 4.5e-3,
+        "surface at {h} m, target 0.008 m"
+    );
+    assert!(s["particles"].as_u64().unwrap() > 1000);
+    // A second run reuses the cached bed.
+    let dir2 = t.path().join("h08b");
+    let out = sandbag(t.path())
+        .args(["run", "--set", "bed.thickness=0.008", "--out"])
+        .arg(&dir2)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("cache hit"));
+    assert_eq!(
+        summary(&dir2)["peak_bottom_force_N"],
+        s["peak_bottom_force_N"],
+        "same scenario and seed, same result"
+    );
+}
+
+#[test]
+fn show_round_trips_a_scenario_file() {
+    let t = tempfile::tempdir().unwrap();
+    let out = sandbag(t.path())
+        .args([
+            "show",
+            "--preset",
+            "paper-validation",
+            "--set",
+            "material.friction=0.2",
+        ])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.contains("friction = 0.2")
+            && text.contains("mass = 0.167")
+            && text.contains("# dt = 1.566"),
+        "{text}"
+    );
+    let file = t.path().join("s.toml");
+    std::fs::write(&file, &text).unwrap();
+    let back = sandbag(t.path()).arg("show").arg(&file).output().unwrap();
+    assert_eq!(String::from_utf8(back.stdout).unwrap(), text);
+}
+
+#[test]
+fn bad_input_names_the_key_and_exits_2() {
+    let t = tempfile::tempdir().unwrap();
+    let cases: &[(&[&str], &str)] = &[
+        (
+            &["show", "--set", "bed.thicknes=0.01"],
+            "did you mean `bed.thickness`",
+        ),
+        (
+            &["show", "--set", "material.poisson=0.7"],
+            "material.poisson = 0.7",
+        ),
+        (
+            &["show", "--set", "material.restitution=1.2"],
+            "material.restitution",
+        ),
+        (
+            &["show", "--set", "material.friction=-1"],
+            "material.friction",
+        ),
+        (
+            &["show", "--set", "projectile.mass=heavy"],
+            "projectile.mass",
+        ),
+        (&["show", "--set", "bed.thickness"], "KEY=VALUE"),
+        (&["show", "--preset", "nope"], "unknown preset `nope`"),
+        (&["show", "/no/such/file.toml"], "/no/such/file.toml"),
+        (
+            &["run", "--set", "output.sample_interval=1e-9"],
+            "output.sample_interval",
+        ),
+        (
+            &["run", "--set", "projectile.diameter=0.5"],
+            "projectile.diameter",
+        ),
+    ];
+    for (args, needle) in cases {
+        let out = sandbag(t.path())
+            .args(*args)
+            .current_dir(t.path())
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: `{err}` lacks `{needle}`");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+    assert!(
+        !t.path().join("runs").exists(),
+        "no run folder for refused input"
+    );
+}
+
+#[test]
+fn a_non_empty_output_folder_is_refused_and_left_alone() {
+    let t = tempfile::tempdir().unwrap();
+    let dir = t.path().join("out");
+    std::fs::create_dir(&dir).unwrap();
+    std::fs::write(dir.join("keep.txt"), "mine").unwrap();
+    let out = sandbag(t.path())
+        .args(["run", "--set", "bed.thickness=0", "--quiet", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--force"));
+    assert_eq!(
+        std::fs::read_to_string(dir.join("keep.txt")).unwrap(),
+        "mine"
+    );
+    assert!(!dir.join("summary.json").exists());
+}
+
+#[test]
+fn bench_runs_on_a_lammps_data_file() {
+    let t = tempfile::tempdir().unwrap();
+    // A small lattice of touching grains resting on the plate.
+    let mut pos = Vec::new();
+    let mut dia = Vec::new();
+    for i in -6..=6 {
+        for j in -6..=6 {
+            for k in 0..4 {
+                pos.push([
+                    i as f64 * 4.6e-3,
+                    j as f64 * 4.6e-3,
+                    2.25e-3 + k as f64 * 4.5e-3,
+                ]);
+                dia.push(4.5e-3);
+            }
+        }
+    }
+    let file = t.path().join("bed.data");
+    std::fs::write(
+        &file,
+        sandbag::lammps::write(&pos, &dia, 2650.0, "test bed"),
+    )
+    .unwrap();
+    let out = sandbag(t.path())
+        .args(["bench", "--steps", "100", "--threads-list", "1,2", "--bed"])
+        .arg(&file)
+        .output()
+        .unwrap();
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(text.contains(&format!("{} grains", pos.len())), "{text}");
+    assert_eq!(
+        text.matches("particle-steps/s").count() >= 2,
+        true,
+        "{text}"
+    );
+    assert!(text.contains("peak memory"), "{text}");
+}

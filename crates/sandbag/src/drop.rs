@@ -1,0 +1,251 @@
+//! The drop (paper §3): the projectile falls analytically to just above the bed, then the
+//! impact is simulated; probes sample the bottom-plate force and the projectile's state.
+
+use crate::bed::{Bed, bed_world};
+use crate::container::PLATE;
+use crate::scenario::Scenario;
+use dem::{Body, DVec3, DemError, Material, StageTimes};
+use serde::Serialize;
+use std::f64::consts::PI;
+use std::time::Instant;
+
+/// Gap (m) between the projectile and the first grain (or the plate) where the simulation
+/// starts; the fall above it is analytic.
+pub const START_GAP: f64 = 5.0e-4;
+
+/// One row of `timeseries.csv`. Forces are maxima over the sample interval.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Sample {
+    pub time_s: f64,
+    pub bottom_force_n: f64,
+    pub projectile_force_n: f64,
+    pub projectile_z_m: f64,
+    pub projectile_vz_m_s: f64,
+    pub kinetic_energy_j: f64,
+}
+
+/// A peak of the bottom-plate force.
+#[derive(Debug, Clone, Serialize)]
+pub struct Peak {
+    /// "P_b": the stress wave while the projectile is above the plate; "P_a": the projectile
+    /// within one grain diameter of the plate (direct hit through the bed, or the bare plate).
+    pub label: String,
+    pub time_s: f64,
+    pub force_n: f64,
+    /// Height of the projectile's lowest point above the plate at the peak (m).
+    pub projectile_bottom_m: f64,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct DropResult {
+    pub samples: Vec<Sample>,
+    pub peaks: Vec<Peak>,
+    pub particles: usize,
+    pub dt_s: f64,
+    pub damping_a_s: f64,
+    pub surface_m: f64,
+    /// Time since release at which the projectile first touches the bed (or plate).
+    pub contact_time_s: f64,
+    pub impact_speed_m_s: f64,
+    pub crater_depth_m: f64,
+    pub reached_plate: bool,
+    pub end_reason: String,
+    pub wall_time_s: f64,
+    pub steps: u64,
+    #[serde(skip)]
+    pub stages: StageTimes,
+}
+
+/// Called after each sample with the time since release; false stops the run.
+pub type DropProgress<'a> = &'a mut dyn FnMut(&Sample) -> bool;
+
+pub fn projectile_material(s: &Scenario) -> Material {
+    let d = s.projectile.diameter;
+    Material {
+        density: s.projectile.mass / (PI / 6.0 * d * d * d),
+        ..s.material()
+    }
+}
+
+/// Height of the projectile's centre at first contact when lowered along the axis onto the
+/// grains (or the plate).
+pub fn contact_height(pos: &[DVec3], radius: &[f64], r_body: f64) -> f64 {
+    let mut z = r_body;
+    for (p, r) in pos.iter().zip(radius) {
+        let reach = r_body + r;
+        let rho2 = p.x * p.x + p.y * p.y;
+        if rho2 < reach * reach {
+            z = z.max(p.z + (reach * reach - rho2).sqrt());
+        }
+    }
+    z
+}
+
+pub fn run(s: &Scenario, bed: &Bed, progress: DropProgress) -> Result<DropResult, DemError> {
+    let spec = s.bed_spec();
+    let pos: Vec<DVec3> = bed.pos.iter().map(|p| DVec3::from_array(*p)).collect();
+    let mut w = bed_world(&spec, &pos, &bed.radius, s.material.friction)?;
+    let dt = w.dt();
+    let g = s.run.gravity;
+    let rb = 0.5 * s.projectile.diameter;
+    let surface = if pos.is_empty() {
+        0.0
+    } else {
+        bed.stats.thickness_m
+    };
+    let z_release = surface + s.projectile.release_height + rb;
+    let z_start = (contact_height(&pos, &bed.radius, rb) + START_GAP).min(z_release);
+    let v0 = s.projectile.speed;
+    let v_start = (v0 * v0 + 2.0 * g * (z_release - z_start)).sqrt();
+    let t_start = if g > 0.0 {
+        (v_start - v0) / g
+    } else {
+        (z_release - z_start) / v0.max(1e-300)
+    };
+    w.set_body(
+        Body {
+            pos: DVec3::new(0.0, 0.0, z_start),
+            vel: DVec3::new(0.0, 0.0, -v_start),
+            omega: DVec3::ZERO,
+            radius: rb,
+            mass: s.projectile.mass,
+            force: DVec3::ZERO,
+            torque: DVec3::ZERO,
+            friction_grain: s.projectile.friction,
+            friction_wall: s.projectile.wall_friction,
+        },
+        projectile_material(s),
+    )?;
+    w.set_time(t_start);
+    let per_sample = ((s.output.sample_interval / dt).round() as u64).max(1);
+    let weight = s.projectile.mass * g;
+    let n = w.particles().len();
+    let d_max = s.particles.diameter_max;
+
+    let mut samples = Vec::new();
+    let mut contact_time = f64::NAN;
+    let mut impact_speed = f64::NAN;
+    let mut crater: f64 = 0.0;
+    let mut min_bottom = f64::INFINITY;
+    let end_reason;
+    let clock = Instant::now();
+    loop {
+        let mut fb: f64 = 0.0;
+        let mut fp: f64 = 0.0;
+        for _ in 0..per_sample {
+            w.step();
+            let b = w.body().expect("body set");
+            let contact = (b.force - DVec3::new(0.0, 0.0, -weight)).length();
+            if contact > 0.0 && contact_time.is_nan() {
+                contact_time = w.time();
+                impact_speed = -b.vel.z;
+            }
+            fb = fb.max(-w.wall_force(PLATE).z);
+            fp = fp.max(contact);
+            crater = crater.max(surface - (b.pos.z - rb));
+            min_bottom = min_bottom.min(b.pos.z - rb);
+        }
+        let b = w.body().expect("body set");
+        let sample = Sample {
+            time_s: w.time(),
+            bottom_force_n: fb.max(0.0),
+            projectile_force_n: fp,
+            projectile_z_m: b.pos.z,
+            projectile_vz_m_s: b.vel.z,
+            kinetic_energy_j: w.kinetic_energy(),
+        };
+        samples.push(sample);
+        if !progress(&sample) {
+            end_reason = "interrupted".to_string();
+            break;
+        }
+        if !contact_time.is_nan() {
+            let since = w.time() - contact_time;
+            let grains_ke = w.particles().kinetic_energy() / n.max(1) as f64;
+            if since > s.run.duration {
+                end_reason = format!("run.duration = {} s after contact", s.run.duration);
+                break;
+            }
+            if since > 5e-3 && b.vel.length() < s.run.rest_speed && grains_ke < s.run.rest_energy {
+                end_reason =
+                    "at rest (projectile speed < run.rest_speed, grain KE < run.rest_energy)"
+                        .into();
+                break;
+            }
+            if b.vel.z > 0.0 && fp == 0.0 && b.pos.z > z_start {
+                end_reason = "rebounded clear of the bed".into();
+                break;
+            }
+        } else if w.time() - t_start > 1.0 {
+            end_reason = "no contact within 1 s".into();
+            break;
+        }
+    }
+    let wall = clock.elapsed().as_secs_f64();
+    let peaks = find_peaks(&samples, rb, d_max);
+    Ok(DropResult {
+        peaks,
+        particles: n,
+        dt_s: dt,
+        damping_a_s: w.config().damping,
+        surface_m: surface,
+        contact_time_s: contact_time,
+        impact_speed_m_s: impact_speed,
+        crater_depth_m: if pos.is_empty() { 0.0 } else { crater.max(0.0) },
+        reached_plate: min_bottom < d_max,
+        end_reason,
+        wall_time_s: wall,
+        steps: w.steps(),
+        stages: w.counters.clone(),
+        samples,
+    })
+}
+
+/// Peaks of the bottom force: local maxima whose prominence (height above the higher of the
+/// lowest points between it and the nearest higher force on either side) is at least a
+/// quarter of their height, and whose height is at least 10 % of the largest force.
+pub fn find_peaks(samples: &[Sample], r_body: f64, d_max: f64) -> Vec<Peak> {
+    let f: Vec<f64> = samples.iter().map(|s| s.bottom_force_n).collect();
+    let fmax = f.iter().copied().fold(0.0, f64::max);
+    let mut peaks = Vec::new();
+    if fmax <= 0.0 {
+        return peaks;
+    }
+    for i in 0..f.len() {
+        let left_ok = i == 0 || f[i] > f[i - 1];
+        let right_ok = i + 1 == f.len() || f[i] >= f[i + 1];
+        if !(left_ok && right_ok) || f[i] < 0.1 * fmax {
+            continue;
+        }
+        let mut lmin = f[i];
+        for j in (0..i).rev() {
+            if f[j] > f[i] {
+                break;
+            }
+            lmin = lmin.min(f[j]);
+        }
+        let mut rmin = f[i];
+        for &x in &f[i + 1..] {
+            if x > f[i] {
+                break;
+            }
+            rmin = rmin.min(x);
+        }
+        if f[i] - lmin.max(rmin) < 0.25 * f[i] {
+            continue;
+        }
+        let s = &samples[i];
+        let bottom = s.projectile_z_m - r_body;
+        peaks.push(Peak {
+            label: if bottom < d_max {
+                "P_a".into()
+            } else {
+                "P_b".into()
+            },
+            time_s: s.time_s,
+            force_n: f[i],
+            projectile_bottom_m: bottom,
+        });
+    }
+    peaks
+}

@@ -1,0 +1,123 @@
+//! The run folder: `scenario.toml`, `timeseries.csv`, `summary.json`, `bottom_force.png/.svg`.
+//! Every file is written atomically.
+
+use crate::bed::BedStats;
+use crate::drop::DropResult;
+use crate::output::write_atomic;
+use crate::plot::{Series, line_plot};
+use crate::scenario::Scenario;
+use serde_json::json;
+use std::fmt::Write as _;
+use std::path::Path;
+
+pub fn scenario_text(s: &Scenario) -> String {
+    format!(
+        "# sandbag {} scenario (rerun with: sandbag run scenario.toml)\n# seed = {}\n{}",
+        env!("CARGO_PKG_VERSION"),
+        s.run.seed,
+        s.to_toml()
+    )
+}
+
+pub fn timeseries_csv(r: &DropResult) -> String {
+    let mut out = String::from(
+        "time_s,bottom_force_N,projectile_force_N,projectile_z_m,projectile_vz_m_s,kinetic_energy_J\n",
+    );
+    for s in &r.samples {
+        let _ = writeln!(
+            out,
+            "{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e}",
+            s.time_s,
+            s.bottom_force_n,
+            s.projectile_force_n,
+            s.projectile_z_m,
+            s.projectile_vz_m_s,
+            s.kinetic_energy_j
+        );
+    }
+    out
+}
+
+/// What `summary.json` holds.
+pub fn summary(
+    s: &Scenario,
+    bed: &BedStats,
+    bed_wall_s: f64,
+    cache_hit: bool,
+    r: &DropResult,
+) -> serde_json::Value {
+    let peak = r
+        .samples
+        .iter()
+        .max_by(|a, b| a.bottom_force_n.total_cmp(&b.bottom_force_n));
+    let particle_steps = r.stages.particle_steps as f64;
+    json!({
+        "version": env!("CARGO_PKG_VERSION"),
+        "seed": s.run.seed,
+        "particles": r.particles,
+        "bed_thickness_target_m": s.bed.thickness,
+        "bed_thickness_m": r.surface_m,
+        "packing_fraction": bed.packing_fraction,
+        "packing_fraction_global": bed.packing_fraction_global,
+        "coordination": bed.coordination,
+        "dt_s": r.dt_s,
+        "damping_A_s": r.damping_a_s,
+        "contact_time_s": r.contact_time_s,
+        "impact_speed_m_s": r.impact_speed_m_s,
+        "peak_bottom_force_N": peak.map_or(0.0, |p| p.bottom_force_n),
+        "peak_time_s": peak.map_or(f64::NAN, |p| p.time_s),
+        "peaks": r.peaks,
+        "crater_depth_m": r.crater_depth_m,
+        "reached_plate": r.reached_plate,
+        "end_reason": r.end_reason,
+        "steps": r.steps,
+        "particle_steps_per_second": if r.wall_time_s > 0.0 { particle_steps / r.wall_time_s } else { 0.0 },
+        "wall_time_s": r.wall_time_s,
+        "bed_wall_time_s": bed_wall_s,
+        "bed_cache_hit": cache_hit,
+        "stages_s": r.stages.rows().iter().map(|(n, t, _)| (n.to_string(), *t)).collect::<std::collections::BTreeMap<_, _>>(),
+    })
+}
+
+pub fn write(
+    dir: &Path,
+    s: &Scenario,
+    bed: &BedStats,
+    bed_wall_s: f64,
+    cache_hit: bool,
+    r: &DropResult,
+) -> Result<serde_json::Value, String> {
+    let io = |p: &'static str| move |e: std::io::Error| format!("{}: {e}", dir.join(p).display());
+    write_atomic(&dir.join("scenario.toml"), scenario_text(s).as_bytes())
+        .map_err(io("scenario.toml"))?;
+    write_atomic(&dir.join("timeseries.csv"), timeseries_csv(r).as_bytes())
+        .map_err(io("timeseries.csv"))?;
+    let sum = summary(s, bed, bed_wall_s, cache_hit, r);
+    let text = serde_json::to_string_pretty(&sum).expect("summary serialises");
+    write_atomic(&dir.join("summary.json"), text.as_bytes()).map_err(io("summary.json"))?;
+    let pts: Vec<(f64, f64)> = r
+        .samples
+        .iter()
+        .map(|x| (x.time_s * 1e3, x.bottom_force_n / 1e3))
+        .collect();
+    // Plots go to temp names first, then are renamed, like every other file.
+    let tmp = dir.join(".bottom_force.tmp");
+    line_plot(
+        &tmp,
+        &format!("Bottom-plate force, H = {:.1} cm", 100.0 * s.bed.thickness),
+        "time since release (ms)",
+        "force (kN)",
+        &[Series {
+            name: "",
+            points: pts,
+        }],
+    )?;
+    for ext in ["png", "svg"] {
+        std::fs::rename(
+            tmp.with_extension(ext),
+            dir.join(format!("bottom_force.{ext}")),
+        )
+        .map_err(io("bottom_force"))?;
+    }
+    Ok(sum)
+}

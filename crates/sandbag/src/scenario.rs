@@ -1,0 +1,611 @@
+//! The scenario: every input of a run, typed, with the paper's values as defaults, read from
+//! TOML and `--set key=value` overrides. Unknown keys are refused with the nearest valid key.
+
+use crate::bed::BedSpec;
+use dem::{Material, ShearForm};
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Scenario {
+    pub container: Container,
+    pub particles: ParticleSizes,
+    pub material: MaterialKeys,
+    pub bed: BedKeys,
+    pub projectile: Projectile,
+    pub run: Run,
+    pub output: Output,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Container {
+    /// Inner radius of the cylinder (m).
+    pub radius: f64,
+    /// Height of the cylinder (m).
+    pub height: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ParticleSizes {
+    /// Grain diameters are uniform in [diameter_min, diameter_max] (m).
+    pub diameter_min: f64,
+    pub diameter_max: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MaterialKeys {
+    pub young: f64,
+    pub poisson: f64,
+    pub density: f64,
+    /// Coefficient of restitution the damping A is calibrated to.
+    pub restitution: f64,
+    /// Grain-grain friction during the run.
+    pub friction: f64,
+    /// Grain-wall friction.
+    pub wall_friction: f64,
+    /// "mindlin" (G* = G/(2(2-nu))) or "as-printed" (the paper's G/(2(1-nu))).
+    pub shear_form: ShearForm,
+    /// Speed (m/s) of the grain-pair collision used to calibrate A.
+    pub calibration_speed: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BedKeys {
+    /// Target height of the settled bed's top surface (m); 0 = no bed.
+    pub thickness: f64,
+    /// Grain-grain friction while depositing (sets the packing fraction C0).
+    pub deposition_friction: f64,
+    pub generation_fraction: f64,
+    pub count_fraction: f64,
+    pub rest_speed: f64,
+    pub rest_energy: f64,
+    pub max_settle_time: f64,
+    pub friction_ramp_time: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Projectile {
+    pub diameter: f64,
+    pub mass: f64,
+    /// Height of the projectile's lowest point above the bed surface at release (m).
+    pub release_height: f64,
+    /// Downward speed at release (m/s).
+    pub speed: f64,
+    /// Friction with the grains and with the walls.
+    pub friction: f64,
+    pub wall_friction: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Run {
+    pub seed: u64,
+    /// Worker threads; 0 = all cores.
+    pub threads: usize,
+    /// dt = alpha t_max (eq. 6).
+    pub alpha: f64,
+    pub skin: f64,
+    pub gravity: f64,
+    /// Longest simulated time after first contact (s).
+    pub duration: f64,
+    /// At rest after the impact: projectile speed below this (m/s) ...
+    pub rest_speed: f64,
+    /// ... and mean kinetic energy per grain below this (J).
+    pub rest_energy: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Output {
+    /// Time-series sample interval (s); forces are the maxima over each interval.
+    pub sample_interval: f64,
+}
+
+impl Default for Container {
+    fn default() -> Self {
+        Self {
+            radius: 0.095,
+            height: 0.30,
+        }
+    }
+}
+impl Default for ParticleSizes {
+    fn default() -> Self {
+        Self {
+            diameter_min: 4.0e-3,
+            diameter_max: 5.0e-3,
+        }
+    }
+}
+impl Default for MaterialKeys {
+    fn default() -> Self {
+        let m = Material::paper_glass();
+        Self {
+            young: m.young,
+            poisson: m.poisson,
+            density: m.density,
+            restitution: 0.8,
+            friction: 0.5,
+            wall_friction: 0.15,
+            shear_form: ShearForm::Mindlin,
+            calibration_speed: crate::REFERENCE_SPEED,
+        }
+    }
+}
+impl Default for BedKeys {
+    fn default() -> Self {
+        let b = BedSpec::paper(0.02);
+        Self {
+            thickness: b.thickness,
+            deposition_friction: b.deposition_friction,
+            generation_fraction: b.generation_fraction,
+            count_fraction: b.count_fraction,
+            rest_speed: b.rest_speed,
+            rest_energy: b.rest_energy,
+            max_settle_time: b.max_settle_time,
+            friction_ramp_time: b.friction_ramp_time,
+        }
+    }
+}
+impl Default for Projectile {
+    fn default() -> Self {
+        Self {
+            diameter: 0.05,
+            mass: 0.3,
+            release_height: 0.30,
+            speed: 5.0,
+            friction: 0.5,
+            wall_friction: 0.15,
+        }
+    }
+}
+impl Default for Run {
+    fn default() -> Self {
+        Self {
+            seed: 1,
+            threads: 0,
+            alpha: 0.2,
+            skin: 1.0e-3,
+            gravity: 9.81,
+            duration: 0.05,
+            rest_speed: 0.01,
+            rest_energy: 1e-8,
+        }
+    }
+}
+impl Default for Output {
+    fn default() -> Self {
+        Self {
+            sample_interval: 1.0e-5,
+        }
+    }
+}
+impl Default for Scenario {
+    fn default() -> Self {
+        Self {
+            container: Container::default(),
+            particles: ParticleSizes::default(),
+            material: MaterialKeys::default(),
+            bed: BedKeys::default(),
+            projectile: Projectile::default(),
+            run: Run::default(),
+            output: Output::default(),
+        }
+    }
+}
+
+/// Names of the built-in presets.
+pub const PRESETS: [&str; 2] = ["paper", "paper-validation"];
+
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum ScenarioError {
+    #[error("unknown key `{key}`{}", suggestion.as_ref().map(|s| format!(" (did you mean `{s}`?)")).unwrap_or_default())]
+    UnknownKey {
+        key: String,
+        suggestion: Option<String>,
+    },
+    #[error("{key} = {value}: {why}")]
+    BadValue {
+        key: String,
+        value: String,
+        why: String,
+    },
+    #[error("--set `{0}`: expected KEY=VALUE, e.g. bed.thickness=0.008")]
+    BadSet(String),
+    #[error("{0}")]
+    Toml(String),
+    #[error("unknown preset `{0}` (presets: paper, paper-validation)")]
+    UnknownPreset(String),
+}
+
+impl Scenario {
+    /// §3-5 of the paper: m = 0.3 kg, V0 = 5 m/s, released 0.30 m above the bed, H = 2 cm.
+    pub fn paper() -> Self {
+        Self::default()
+    }
+
+    /// §2.2: M = 0.167 kg released 0.50 m above the bed at rest.
+    pub fn paper_validation() -> Self {
+        let mut s = Self::default();
+        s.projectile.mass = 0.167;
+        s.projectile.release_height = 0.50;
+        s.projectile.speed = 0.0;
+        s
+    }
+
+    pub fn preset(name: &str) -> Result<Self, ScenarioError> {
+        match name {
+            "paper" => Ok(Self::paper()),
+            "paper-validation" => Ok(Self::paper_validation()),
+            _ => Err(ScenarioError::UnknownPreset(name.into())),
+        }
+    }
+
+    /// Every dotted key of a scenario.
+    pub fn keys() -> Vec<String> {
+        let v = toml::Value::try_from(Scenario::default()).expect("scenario serialises");
+        let mut out = Vec::new();
+        if let toml::Value::Table(t) = v {
+            for (sec, inner) in t {
+                if let toml::Value::Table(inner) = inner {
+                    for k in inner.keys() {
+                        out.push(format!("{sec}.{k}"));
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// Parse a TOML text over the defaults of `base`.
+    pub fn from_toml(text: &str, base: &Scenario) -> Result<Self, ScenarioError> {
+        let table: toml::Table = text
+            .parse()
+            .map_err(|e: toml::de::Error| ScenarioError::Toml(e.to_string()))?;
+        let mut merged = base.to_table();
+        for (sec, v) in table {
+            match v {
+                toml::Value::Table(inner) => {
+                    for (k, v) in inner {
+                        merged = set_in(merged, &format!("{sec}.{k}"), v)?;
+                    }
+                }
+                _ => return Err(unknown(&sec)),
+            }
+        }
+        Self::from_table(merged)
+    }
+
+    /// Apply `key=value` overrides (value in TOML syntax; a bare word is taken as a string).
+    pub fn with_sets(&self, sets: &[String]) -> Result<Self, ScenarioError> {
+        let mut t = self.to_table();
+        for s in sets {
+            let (k, v) = s
+                .split_once('=')
+                .ok_or_else(|| ScenarioError::BadSet(s.clone()))?;
+            let (k, v) = (k.trim(), v.trim());
+            let value = match format!("v = {v}").parse::<toml::Table>() {
+                Ok(mut t) => t.remove("v").expect("just parsed"),
+                Err(_) => toml::Value::String(v.to_string()),
+            };
+            t = set_in(t, k, value)?;
+        }
+        Self::from_table(t)
+    }
+
+    fn to_table(&self) -> toml::Table {
+        match toml::Value::try_from(self).expect("scenario serialises") {
+            toml::Value::Table(t) => t,
+            _ => unreachable!("a struct serialises to a table"),
+        }
+    }
+
+    fn from_table(t: toml::Table) -> Result<Self, ScenarioError> {
+        let s: Scenario =
+            toml::Value::Table(t.clone())
+                .try_into()
+                .map_err(|e: toml::de::Error| {
+                    // Name the key whose value has the wrong type.
+                    let msg = e.message().to_string();
+                    ScenarioError::Toml(msg)
+                })?;
+        s.validate()?;
+        Ok(s)
+    }
+
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("scenario serialises")
+    }
+
+    /// Check every value; the error names the key, the value and what is valid.
+    pub fn validate(&self) -> Result<(), ScenarioError> {
+        let bad = |key: &str, value: f64, why: &str| {
+            Err(ScenarioError::BadValue {
+                key: key.into(),
+                value: format!("{value}"),
+                why: why.into(),
+            })
+        };
+        let pos = |key: &str, v: f64| {
+            if v > 0.0 && v.is_finite() {
+                Ok(())
+            } else {
+                bad(key, v, "must be > 0")
+            }
+        };
+        let nonneg = |key: &str, v: f64| {
+            if v >= 0.0 && v.is_finite() {
+                Ok(())
+            } else {
+                bad(key, v, "must be >= 0")
+            }
+        };
+        pos("container.radius", self.container.radius)?;
+        pos("container.height", self.container.height)?;
+        pos("particles.diameter_min", self.particles.diameter_min)?;
+        pos("particles.diameter_max", self.particles.diameter_max)?;
+        if self.particles.diameter_min > self.particles.diameter_max {
+            return bad(
+                "particles.diameter_min",
+                self.particles.diameter_min,
+                "must be <= particles.diameter_max",
+            );
+        }
+        if self.particles.diameter_max >= self.container.radius {
+            return bad(
+                "particles.diameter_max",
+                self.particles.diameter_max,
+                "must be smaller than container.radius",
+            );
+        }
+        pos("material.young", self.material.young)?;
+        let nu = self.material.poisson;
+        if !(nu > -1.0 && nu < 0.5) {
+            return bad("material.poisson", nu, "must lie in (-1, 0.5)");
+        }
+        pos("material.density", self.material.density)?;
+        let e = self.material.restitution;
+        if !(e > 0.0 && e <= 1.0) {
+            return bad("material.restitution", e, "must lie in (0, 1]");
+        }
+        nonneg("material.friction", self.material.friction)?;
+        nonneg("material.wall_friction", self.material.wall_friction)?;
+        pos(
+            "material.calibration_speed",
+            self.material.calibration_speed,
+        )?;
+        nonneg("bed.thickness", self.bed.thickness)?;
+        if self.bed.thickness >= self.container.height {
+            return bad(
+                "bed.thickness",
+                self.bed.thickness,
+                "must be below container.height",
+            );
+        }
+        nonneg("bed.deposition_friction", self.bed.deposition_friction)?;
+        let g = self.bed.generation_fraction;
+        if !(g > 0.0 && g <= 0.35) {
+            return bad(
+                "bed.generation_fraction",
+                g,
+                "must lie in (0, 0.35] (random sequential addition jams above)",
+            );
+        }
+        let c = self.bed.count_fraction;
+        if !(c > 0.0 && c < 0.75) {
+            return bad("bed.count_fraction", c, "must lie in (0, 0.75)");
+        }
+        pos("bed.rest_speed", self.bed.rest_speed)?;
+        pos("bed.rest_energy", self.bed.rest_energy)?;
+        pos("bed.max_settle_time", self.bed.max_settle_time)?;
+        nonneg("bed.friction_ramp_time", self.bed.friction_ramp_time)?;
+        pos("projectile.diameter", self.projectile.diameter)?;
+        if self.projectile.diameter >= 2.0 * self.container.radius {
+            return bad(
+                "projectile.diameter",
+                self.projectile.diameter,
+                "must be smaller than the cylinder's diameter",
+            );
+        }
+        pos("projectile.mass", self.projectile.mass)?;
+        pos("projectile.release_height", self.projectile.release_height)?;
+        if !self.projectile.speed.is_finite() {
+            return bad(
+                "projectile.speed",
+                self.projectile.speed,
+                "must be finite (m/s, downward)",
+            );
+        }
+        nonneg("projectile.friction", self.projectile.friction)?;
+        nonneg("projectile.wall_friction", self.projectile.wall_friction)?;
+        let a = self.run.alpha;
+        if !(a > 0.0 && a <= 1.0) {
+            return bad("run.alpha", a, "must lie in (0, 1]");
+        }
+        pos("run.skin", self.run.skin)?;
+        nonneg("run.gravity", self.run.gravity)?;
+        pos("run.duration", self.run.duration)?;
+        pos("run.rest_speed", self.run.rest_speed)?;
+        pos("run.rest_energy", self.run.rest_energy)?;
+        pos("output.sample_interval", self.output.sample_interval)?;
+        let dt = self.bed_spec().dt().map_err(|e| ScenarioError::BadValue {
+            key: "run.alpha".into(),
+            value: format!("{a}"),
+            why: e.to_string(),
+        })?;
+        if self.output.sample_interval < dt {
+            return bad(
+                "output.sample_interval",
+                self.output.sample_interval,
+                &format!("must be >= the time step dt = {dt:.4e} s"),
+            );
+        }
+        let n = self.bed_spec().estimated_count();
+        // About 1 KB per grain in the engine; refuse what would not fit in 16 GiB.
+        if n > 16_000_000 {
+            return bad(
+                "bed.thickness",
+                self.bed.thickness,
+                &format!("needs about {n} grains, more than fit in memory"),
+            );
+        }
+        Ok(())
+    }
+
+    pub fn material(&self) -> Material {
+        Material {
+            young: self.material.young,
+            poisson: self.material.poisson,
+            density: self.material.density,
+        }
+    }
+
+    /// What determines the bed (the cache key).
+    pub fn bed_spec(&self) -> BedSpec {
+        BedSpec {
+            container_radius: self.container.radius,
+            thickness: self.bed.thickness,
+            d_min: self.particles.diameter_min,
+            d_max: self.particles.diameter_max,
+            material: self.material(),
+            shear_form: self.material.shear_form,
+            restitution: self.material.restitution,
+            calibration_speed: self.material.calibration_speed,
+            deposition_friction: self.bed.deposition_friction,
+            friction: self.material.friction,
+            wall_friction: self.material.wall_friction,
+            alpha: self.run.alpha,
+            skin: self.run.skin,
+            gravity: self.run.gravity,
+            seed: self.run.seed,
+            generation_fraction: self.bed.generation_fraction,
+            count_fraction: self.bed.count_fraction,
+            rest_speed: self.bed.rest_speed,
+            rest_energy: self.bed.rest_energy,
+            max_settle_time: self.bed.max_settle_time,
+            friction_ramp_time: self.bed.friction_ramp_time,
+        }
+    }
+}
+
+fn unknown(key: &str) -> ScenarioError {
+    let keys = Scenario::keys();
+    let best = keys.iter().min_by_key(|k| {
+        // Compare against the whole key and against its last part, so that `thickness` finds
+        // `bed.thickness`.
+        let last = k.rsplit('.').next().unwrap_or(k);
+        levenshtein(k, key).min(levenshtein(last, key) + 1)
+    });
+    ScenarioError::UnknownKey {
+        key: key.into(),
+        suggestion: best.cloned(),
+    }
+}
+
+fn set_in(mut t: toml::Table, key: &str, value: toml::Value) -> Result<toml::Table, ScenarioError> {
+    let Some((sec, k)) = key.split_once('.') else {
+        return Err(unknown(key));
+    };
+    let Some(toml::Value::Table(inner)) = t.get_mut(sec) else {
+        return Err(unknown(key));
+    };
+    let Some(old) = inner.get(k) else {
+        return Err(unknown(key));
+    };
+    // An integer where a float is expected is what a user means.
+    let value = match (old, value) {
+        (toml::Value::Float(_), toml::Value::Integer(i)) => toml::Value::Float(i as f64),
+        (o, v) if std::mem::discriminant(o) != std::mem::discriminant(&v) => {
+            let expected = match o {
+                toml::Value::Float(_) => "a number",
+                toml::Value::Integer(_) => "an integer",
+                toml::Value::String(_) => "a string",
+                toml::Value::Boolean(_) => "true or false",
+                _ => "another type",
+            };
+            return Err(ScenarioError::BadValue {
+                key: key.into(),
+                value: v.to_string(),
+                why: format!("expected {expected}"),
+            });
+        }
+        (_, v) => v,
+    };
+    inner.insert(k.to_string(), value);
+    Ok(t)
+}
+
+/// Edit distance, for "did you mean" (a dozen lines; no crate needed for it).
+fn levenshtein(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut prev = row[0];
+        row[0] = i + 1;
+        for (j, cb) in b.iter().enumerate() {
+            let cur = row[j + 1];
+            row[j + 1] = (prev + (ca != *cb) as usize).min(row[j] + 1).min(cur + 1);
+            prev = cur;
+        }
+    }
+    row[b.len()]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn toml_round_trips() {
+        let s = Scenario::paper()
+            .with_sets(&["bed.thickness=0.008".into(), "material.friction=0.2".into()])
+            .unwrap();
+        let back = Scenario::from_toml(&s.to_toml(), &Scenario::default()).unwrap();
+        assert_eq!(s, back);
+        assert_eq!(back.bed.thickness, 0.008);
+    }
+
+    #[test]
+    fn unknown_key_suggests_the_nearest() {
+        let e = Scenario::paper()
+            .with_sets(&["bed.thicknes=0.01".into()])
+            .unwrap_err();
+        assert_eq!(
+            e,
+            ScenarioError::UnknownKey {
+                key: "bed.thicknes".into(),
+                suggestion: Some("bed.thickness".into())
+            }
+        );
+        let e = Scenario::from_toml("[projectile]\nmas = 0.2\n", &Scenario::default()).unwrap_err();
+        assert!(e.to_string().contains("projectile.mass"), "{e}");
+    }
+
+    #[test]
+    fn bad_values_name_key_and_value() {
+        let e = Scenario::paper()
+            .with_sets(&["material.poisson=0.6".into()])
+            .unwrap_err();
+        assert!(e.to_string().contains("material.poisson = 0.6"), "{e}");
+        let e = Scenario::paper()
+            .with_sets(&["bed.thickness=\"thick\"".into()])
+            .unwrap_err();
+        assert!(
+            e.to_string().contains("bed.thickness") && e.to_string().contains("number"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn integers_are_accepted_for_floats() {
+        let s = Scenario::paper()
+            .with_sets(&["bed.thickness=0".into()])
+            .unwrap();
+        assert_eq!(s.bed.thickness, 0.0);
+    }
+}
