@@ -176,14 +176,22 @@ pub fn run(
     );
     let t0 = Instant::now();
     let mut last = Instant::now();
+    let mut first = f64::NAN;
     let r = drop::run(&s, &bed, &mut |x| {
+        if first.is_nan() {
+            first = x.time_s;
+        }
         if last.elapsed() > Duration::from_millis(200) {
+            // The run ends at run.duration after contact at the latest: an upper bound.
+            let done = ((x.time_s - first) / s.run.duration).clamp(1e-6, 1.0);
+            let spent = t0.elapsed().as_secs_f64();
             bar.set_message(format!(
-                "drop: t = {:.2} ms, bottom force {:.3} kN, projectile z = {:.4} m, {:.1} s",
+                "drop: t = {:.2} ms, bottom force {:.3} kN, projectile z = {:.4} m, {:.1} s, ETA <= {:.0} s",
                 x.time_s * 1e3,
                 x.bottom_force_n / 1e3,
                 x.projectile_z_m,
-                t0.elapsed().as_secs_f64()
+                spent,
+                spent * (1.0 - done) / done
             ));
             last = Instant::now();
         }
