@@ -449,11 +449,11 @@ impl World {
         let half_skin = 0.5 * self.config.skin;
         if moved2 > half_skin * half_skin || moved2.is_nan() {
             self.rebuild();
-        } else if let Some(b) = &self.body {
-            if (b.pos - self.body_list.x_ref).length_squared() > half_skin * half_skin {
-                let saved = self.save().body;
-                self.build_body_list(&saved);
-            }
+        } else if let Some(b) = &self.body
+            && (b.pos - self.body_list.x_ref).length_squared() > half_skin * half_skin
+        {
+            let saved = self.save().body;
+            self.build_body_list(&saved);
         }
         lap.lap(&mut self.counters.neighbour);
         self.pair_forces(dt);

@@ -76,13 +76,13 @@ pub fn parse(text: &str) -> Result<DataFile, DataError> {
         d.density.push(num(3)?);
         d.pos.push([num(4)?, num(5)?, num(6)?]);
     }
-    if let Some(n) = natoms {
-        if d.id.len() > n {
-            return Err(DataError::Parse {
-                line: 0,
-                what: format!("header says {n} atoms, found {}", d.id.len()),
-            });
-        }
+    if let Some(n) = natoms
+        && d.id.len() > n
+    {
+        return Err(DataError::Parse {
+            line: 0,
+            what: format!("header says {n} atoms, found {}", d.id.len()),
+        });
     }
     Ok(d)
 }

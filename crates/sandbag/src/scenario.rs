@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
+#[derive(Default)]
 pub struct Scenario {
     pub container: Container,
     pub particles: ParticleSizes,
@@ -182,19 +183,6 @@ impl Default for Output {
     fn default() -> Self {
         Self {
             sample_interval: 1.0e-5,
-        }
-    }
-}
-impl Default for Scenario {
-    fn default() -> Self {
-        Self {
-            container: Container::default(),
-            particles: ParticleSizes::default(),
-            material: MaterialKeys::default(),
-            bed: BedKeys::default(),
-            projectile: Projectile::default(),
-            run: Run::default(),
-            output: Output::default(),
         }
     }
 }
