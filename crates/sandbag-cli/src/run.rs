@@ -161,10 +161,12 @@ pub fn run(
     say(
         &bar,
         format!(
-            "bed: {} grains, H = {:.4} m, C0 = {:.4} (core), {:.4} (global), Z = {:.2}{}",
+            "bed: {} grains, H = {:.4} m, C0 = {} (core), {:.4} (global), Z = {:.2}{}",
             bed.stats.particles,
             bed.stats.thickness_m,
-            bed.stats.packing_fraction,
+            bed.stats
+                .packing_fraction_core
+                .map_or("none, bed too thin".to_string(), |c| format!("{c:.4}")),
             bed.stats.packing_fraction_global,
             bed.stats.coordination,
             if hit {
