@@ -161,7 +161,7 @@ pub fn run(
     say(
         &bar,
         format!(
-            "bed: {} grains, H = {:.4} m, C0 = {} (core), {:.4} (global), Z = {:.2}{}",
+            "bed: {} grains, H = {:.4} m, C0 (core) = {}, C0 (global) = {:.4}, Z = {:.2}{}",
             bed.stats.particles,
             bed.stats.thickness_m,
             bed.stats
