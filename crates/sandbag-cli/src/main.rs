@@ -4,8 +4,8 @@ use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
 use dem::DVec3;
 use dem::restitution::{calibrate_damping, collide_pair, pair_effective, restitution_pade};
-use sandbag::bed::{self, Bed, BedSpec};
-use sandbag::{bench, cache, lammps};
+use sandbag::bed::BedSpec;
+use sandbag::{bench, lammps};
 use std::path::PathBuf;
 
 #[derive(Parser)]
@@ -213,52 +213,6 @@ fn load_data_bed(path: &PathBuf) -> Result<(Vec<DVec3>, Vec<f64>)> {
     ))
 }
 
-/// A settled bed for `spec`, from the cache when there is one.
-pub(crate) fn cached_bed(spec: &BedSpec, no_cache: bool) -> Result<Bed> {
-    let dir = cache::cache_dir();
-    if !no_cache {
-        match cache::load(&dir, spec) {
-            Ok(Some(b)) => {
-                eprintln!("bed: cache hit {}", cache::path_for(&dir, spec).display());
-                return Ok(b);
-            }
-            Ok(None) => {}
-            Err(e) => eprintln!("bed: {e}; rebuilding it"),
-        }
-    }
-    eprintln!(
-        "bed: preparing H = {} m (about {} grains)",
-        spec.thickness,
-        spec.estimated_count()
-    );
-    let t = std::time::Instant::now();
-    let mut last = std::time::Instant::now();
-    let b = bed::prepare(spec, &mut |stage, t_sim, e| {
-        if last.elapsed().as_secs_f64() > 2.0 {
-            eprintln!(
-                "  {:<16} t = {:7.4} s  KE/grain = {:.3e} J",
-                stage.name(),
-                t_sim,
-                e
-            );
-            last = std::time::Instant::now();
-        }
-        true
-    })?;
-    eprintln!(
-        "bed: {} grains, H = {:.4} m, C0 = {:.4}, in {:.1} s",
-        b.stats.particles,
-        b.stats.thickness_m,
-        b.stats.packing_fraction,
-        t.elapsed().as_secs_f64()
-    );
-    match cache::store(&dir, spec, &b) {
-        Ok(p) => eprintln!("bed: cached as {}", p.display()),
-        Err(e) => eprintln!("bed: could not cache: {e}"),
-    }
-    Ok(b)
-}
-
 fn run_bench(
     data: Option<PathBuf>,
     thickness: f64,
@@ -270,7 +224,9 @@ fn run_bench(
     let (pos, rad) = match &data {
         Some(p) => load_data_bed(p)?,
         None => {
-            let b = cached_bed(&spec, no_cache)?;
+            let bar = indicatif::ProgressBar::hidden();
+            let stop = std::sync::atomic::AtomicBool::new(false);
+            let (b, _) = run::bed_for(&spec, no_cache, &bar, &stop)?;
             (
                 b.pos.iter().map(|p| DVec3::from_array(*p)).collect(),
                 b.radius,
@@ -288,9 +244,9 @@ fn run_bench(
     for &t in threads {
         let r = bench::static_bed(&spec, &pos, &rad, t, 200, steps)?;
         println!(
-            "\nthreads = {t}: {:.3e} particle-steps/s ({:.1} ns per particle-step), {} listed pairs ({:.2} per grain)",
+            "\nthreads = {t}: {:.3e} particle-steps/s ({:.1} ns of wall time per particle-step), {} listed pairs ({:.2} per grain)",
             r.particle_steps_per_second,
-            1e9 / r.particle_steps_per_second * t as f64 / t as f64,
+            1e9 / r.particle_steps_per_second,
             r.listed_pairs,
             r.listed_pairs as f64 / r.particles as f64
         );

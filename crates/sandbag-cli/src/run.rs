@@ -3,7 +3,7 @@
 use crate::ScenarioArgs;
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
-use sandbag::bed::{self, Bed};
+use sandbag::bed::{self, Bed, BedSpec};
 use sandbag::scenario::Scenario;
 use sandbag::{cache, drop, run_folder};
 use std::io::IsTerminal;
@@ -156,7 +156,7 @@ pub fn run(
     bar.enable_steady_tick(Duration::from_millis(200));
 
     let t_bed = Instant::now();
-    let (bed, hit) = bed_for(&s, no_cache, &bar, &stop)?;
+    let (bed, hit) = bed_for(&s.bed_spec(), no_cache, &bar, &stop)?;
     let bed_wall = t_bed.elapsed().as_secs_f64();
     say(
         &bar,
@@ -233,26 +233,40 @@ pub fn run(
     Ok(())
 }
 
-fn bed_for(
-    s: &Scenario,
+/// A settled bed for `spec`, from the cache when there is one (true: it was a cache hit).
+pub fn bed_for(
+    spec: &BedSpec,
     no_cache: bool,
     bar: &ProgressBar,
     stop: &AtomicBool,
 ) -> Result<(Bed, bool)> {
-    let spec = s.bed_spec();
     if spec.thickness <= 0.0 {
-        return Ok((bed::prepare(&spec, &mut |_, _, _| true)?, false));
+        return Ok((bed::prepare(spec, &mut |_, _, _| true)?, false));
     }
     let dir = cache::cache_dir();
     if !no_cache {
-        match cache::load(&dir, &spec) {
-            Ok(Some(b)) => return Ok((b, true)),
+        match cache::load(&dir, spec) {
+            Ok(Some(b)) => {
+                say(
+                    bar,
+                    format!("bed: cache hit {}", cache::path_for(&dir, spec).display()),
+                );
+                return Ok((b, true));
+            }
             Ok(None) => {}
             Err(e) => say(bar, format!("bed: {e}; preparing it again")),
         }
     }
     let t = Instant::now();
-    let b = bed::prepare(&spec, &mut |stage, ts, e| {
+    say(
+        bar,
+        format!(
+            "bed: preparing H = {} m (about {} grains)",
+            spec.thickness,
+            spec.estimated_count()
+        ),
+    );
+    let b = bed::prepare(spec, &mut |stage, ts, e| {
         bar.set_message(format!(
             "bed ({} grains): {} t = {:.4} s, KE/grain {:.2e} J, {:.0} s",
             spec.estimated_count(),
@@ -267,7 +281,7 @@ fn bed_for(
         bed::BedError::Interrupted => anyhow::Error::new(Interrupted),
         e => e.into(),
     })?;
-    if let Err(e) = cache::store(&dir, &spec, &b) {
+    if let Err(e) = cache::store(&dir, spec, &b) {
         say(bar, format!("bed: could not cache it: {e}"));
     }
     Ok((b, false))
