@@ -2,7 +2,6 @@
 //! list (each pair once, i < j in the cell-sorted order) kept as flat arrays. Tangential
 //! histories live with the list entries and are carried over rebuilds by stable particle ids.
 
-use crate::contact::ContactForce;
 use glam::DVec3;
 use rayon::prelude::*;
 
@@ -84,6 +83,14 @@ impl Grid {
     }
 }
 
+/// What a listed pair exerts on its i side (48 bytes: the normal magnitude is left out to keep
+/// entries small; it is -force . n).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub(crate) struct PairOut {
+    pub force: DVec3,
+    pub lever: DVec3,
+}
+
 /// The half neighbour list in flat arrays. Pair k joins `i[k] < j[k]`; pairs are sorted by i,
 /// so the pairs of particle a are `fwd_start[a]..fwd_start[a+1]`; `rev[rev_start[a]..
 /// rev_start[a+1]]` lists the pairs where a is the j side.
@@ -92,7 +99,7 @@ pub(crate) struct PairList {
     pub i: Vec<u32>,
     pub j: Vec<u32>,
     pub hist: Vec<DVec3>,
-    pub out: Vec<ContactForce>,
+    pub out: Vec<PairOut>,
     pub fwd_start: Vec<u32>,
     pub rev_start: Vec<u32>,
     pub rev: Vec<u32>,
@@ -202,7 +209,7 @@ impl PairList {
             });
         }
         self.out.clear();
-        self.out.resize(total, ContactForce::default());
+        self.out.resize(total, PairOut::default());
 
         self.fwd_start.clear();
         self.fwd_start.resize(n + 1, 0);

@@ -10,7 +10,7 @@ use crate::contact::{ContactForce, contact_energy, hertz_mindlin};
 use crate::counters::{Lap, StageTimes};
 use crate::error::{DemError, check, positive};
 use crate::material::{ContactLaw, Material, ShearForm};
-use crate::neighbor::{CHUNK, Grid, PairList, SavedHistory};
+use crate::neighbor::{CHUNK, Grid, PairList, PairOut, SavedHistory};
 use crate::particles::Particles;
 use crate::walls::{MAX_WALLS, Wall, WallShape};
 use glam::DVec3;
@@ -602,15 +602,17 @@ impl World {
                     let (ra, rb) = (radius[a], radius[b]);
                     let sum = ra + rb;
                     if dist2 >= sum * sum {
-                        out[k] = ContactForce::default();
+                        out[k] = PairOut::default();
                         hist[k] = DVec3::ZERO;
                         continue;
                     }
                     let dist = dist2.sqrt();
-                    let n = if dist > 0.0 { d / dist } else { DVec3::Z };
+                    // One division, not three (glam divides each component).
+                    let n = if dist > 0.0 { d * (1.0 / dist) } else { DVec3::Z };
                     let v_rel = vel[a] - vel[b] + (ra * omega[a] + rb * omega[b]).cross(n);
                     let sr = (ra * rb / sum).sqrt();
-                    out[k] = hertz_mindlin(&law, sr, sum - dist, n, v_rel, &mut hist[k], hist_dt);
+                    let c = hertz_mindlin(&law, sr, sum - dist, n, v_rel, &mut hist[k], hist_dt);
+                    out[k] = PairOut { force: c.force, lever: c.lever };
                 }
             });
     }
@@ -688,7 +690,7 @@ impl World {
                 continue;
             }
             let dist = dist2.sqrt();
-            let n = d / dist;
+            let n = d * (1.0 / dist);
             let v_rel = p.vel[k] - vb + (ra * p.omega[k] + rb * wb).cross(n);
             let sr = (ra * rb / sum).sqrt();
             let c = hertz_mindlin(
@@ -841,17 +843,19 @@ impl World {
         e
     }
 
-    /// Every grain-grain contact now in touch: (id_a, id_b, force on a).
+    /// Every grain-grain contact now in touch: (id_a, id_b, force on a), as of the last
+    /// evaluation.
     pub fn pair_contacts(&self) -> Vec<(u32, u32, ContactForce)> {
-        let id = &self.particles.id;
-        (0..self.pairs.len())
-            .filter(|&k| self.pairs.out[k].normal > 0.0 || self.pairs.hist[k] != DVec3::ZERO)
+        let p = &self.particles;
+        let pl = &self.pairs;
+        (0..pl.len())
+            .filter(|&k| pl.out[k] != PairOut::default() || pl.hist[k] != DVec3::ZERO)
             .map(|k| {
-                (
-                    id[self.pairs.i[k] as usize],
-                    id[self.pairs.j[k] as usize],
-                    self.pairs.out[k],
-                )
+                let (a, b) = (pl.i[k] as usize, pl.j[k] as usize);
+                let n = (p.pos[b] - p.pos[a]).normalize_or_zero();
+                let o = pl.out[k];
+                let c = ContactForce { force: o.force, lever: o.lever, normal: (-o.force.dot(n)).max(0.0) };
+                (p.id[a], p.id[b], c)
             })
             .collect()
     }
@@ -870,7 +874,7 @@ impl World {
             + self.wall_hist.capacity() * 24
             + self.pairs.i.capacity() * 8
             + self.pairs.hist.capacity() * 24
-            + self.pairs.out.capacity() * std::mem::size_of::<ContactForce>()
+            + self.pairs.out.capacity() * std::mem::size_of::<PairOut>()
             + self.pairs.rev.capacity() * 4
             + (self.pairs.fwd_start.capacity() + self.pairs.rev_start.capacity()) * 4
     }
