@@ -12,6 +12,7 @@ pub mod material;
 mod neighbor;
 pub mod particles;
 pub mod restitution;
+mod simd;
 pub mod timestep;
 pub mod walls;
 pub mod world;

@@ -98,8 +98,14 @@ pub(crate) struct PairOut {
 pub(crate) struct PairList {
     pub i: Vec<u32>,
     pub j: Vec<u32>,
+    /// Tangential history; meaningful only where `touching(state)` held at the last evaluation
+    /// (a pair that comes apart keeps a stale value, ignored and replaced at the next touch).
     pub hist: Vec<DVec3>,
+    /// Force output; likewise stale where the pair does not touch.
     pub out: Vec<PairOut>,
+    /// Bit 0: touching at the last evaluation; bit 1: at the one before. One byte per pair
+    /// instead of zeroing 72 bytes of output and history for every pair apart.
+    pub state: Vec<u8>,
     pub fwd_start: Vec<u32>,
     pub rev_start: Vec<u32>,
     pub rev: Vec<u32>,
@@ -126,7 +132,7 @@ impl PairList {
     /// The non-zero histories, keyed by stable ids, sorted by key.
     pub fn save_history(&self, id: &[u32]) -> SavedHistory {
         let mut saved: SavedHistory = (0..self.len())
-            .filter(|&k| self.hist[k] != DVec3::ZERO)
+            .filter(|&k| self.state[k] & 1 != 0 && self.hist[k] != DVec3::ZERO)
             .map(|k| {
                 let (key, flip) = key(id[self.i[k] as usize], id[self.j[k] as usize]);
                 (key, if flip { -self.hist[k] } else { self.hist[k] })
@@ -210,6 +216,10 @@ impl PairList {
         }
         self.out.clear();
         self.out.resize(total, PairOut::default());
+        // A restored history counts as touching, so that the next evaluation uses it.
+        self.state.clear();
+        self.state
+            .extend(self.hist.iter().map(|h| (*h != DVec3::ZERO) as u8));
 
         self.fwd_start.clear();
         self.fwd_start.resize(n + 1, 0);

@@ -12,9 +12,11 @@ use crate::error::{DemError, check, positive};
 use crate::material::{ContactLaw, Material, ShearForm};
 use crate::neighbor::{CHUNK, Grid, PairList, PairOut, SavedHistory};
 use crate::particles::Particles;
+use crate::simd::{V3x4, hertz_mindlin_x4};
 use crate::walls::{MAX_WALLS, Wall, WallShape};
 use glam::DVec3;
 use rayon::prelude::*;
+use wide::f64x4;
 
 /// Everything that defines the dynamics apart from the bodies themselves.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -590,29 +592,71 @@ impl World {
         (
             pl.out.par_chunks_mut(PAIR_CHUNK),
             pl.hist.par_chunks_mut(PAIR_CHUNK),
+            pl.state.par_chunks_mut(PAIR_CHUNK),
             pl.i.par_chunks(PAIR_CHUNK),
             pl.j.par_chunks(PAIR_CHUNK),
         )
             .into_par_iter()
-            .for_each(|(out, hist, ii, jj)| {
+            .for_each(|(out, hist, state, ii, jj)| {
+                // Pass 1, branch-free (about half the listed pairs touch, at random): the
+                // touching ones, and each pair's touching bits shifted.
+                let mut touching = [0u32; PAIR_CHUNK];
+                let mut nt = 0;
                 for k in 0..out.len() {
                     let (a, b) = (ii[k] as usize, jj[k] as usize);
-                    let d = pos[b] - pos[a];
-                    let dist2 = d.length_squared();
-                    let (ra, rb) = (radius[a], radius[b]);
-                    let sum = ra + rb;
-                    if dist2 >= sum * sum {
-                        out[k] = PairOut::default();
-                        hist[k] = DVec3::ZERO;
-                        continue;
+                    let sum = radius[a] + radius[b];
+                    let t = (pos[b] - pos[a]).length_squared() < sum * sum;
+                    state[k] = ((state[k] & 1) << 1) | t as u8;
+                    touching[nt] = k as u32;
+                    nt += t as usize;
+                }
+                // Pass 2: the law on four touching pairs at a time; a short last group repeats
+                // its last pair (same inputs, same result written twice).
+                for g in (0..nt).step_by(4) {
+                    let ks: [usize; 4] =
+                        [0, 1, 2, 3].map(|l| touching[(g + l).min(nt - 1)] as usize);
+                    let mut d = [DVec3::ZERO; 4];
+                    let mut vlin = [DVec3::ZERO; 4];
+                    let mut spin = [DVec3::ZERO; 4];
+                    let mut h = [DVec3::ZERO; 4];
+                    let mut ra = [0.0; 4];
+                    let mut rb = [0.0; 4];
+                    for l in 0..4 {
+                        let (a, b) = (ii[ks[l]] as usize, jj[ks[l]] as usize);
+                        d[l] = pos[b] - pos[a];
+                        vlin[l] = vel[a] - vel[b];
+                        spin[l] = radius[a] * omega[a] + radius[b] * omega[b];
+                        // A contact that just began starts from zero history.
+                        h[l] = if state[ks[l]] & 2 != 0 {
+                            hist[ks[l]]
+                        } else {
+                            DVec3::ZERO
+                        };
+                        ra[l] = radius[a];
+                        rb[l] = radius[b];
                     }
-                    let dist = dist2.sqrt();
-                    // One division, not three (glam divides each component).
-                    let n = if dist > 0.0 { d * (1.0 / dist) } else { DVec3::Z };
-                    let v_rel = vel[a] - vel[b] + (ra * omega[a] + rb * omega[b]).cross(n);
+                    let d = V3x4::from_lanes(d);
+                    let (ra, rb) = (f64x4::new(ra), f64x4::new(rb));
+                    let dist = d.dot(d).sqrt();
+                    // One division, not three; a zero distance gets the normal +z.
+                    let n = V3x4::select(
+                        dist.simd_gt(f64x4::ZERO),
+                        d.scale(f64x4::ONE / dist),
+                        V3x4::from_lanes([DVec3::Z; 4]),
+                    );
+                    let v_rel = V3x4::from_lanes(vlin).add(V3x4::from_lanes(spin).cross(n));
+                    let sum = ra + rb;
                     let sr = (ra * rb / sum).sqrt();
-                    let c = hertz_mindlin(&law, sr, sum - dist, n, v_rel, &mut hist[k], hist_dt);
-                    out[k] = PairOut { force: c.force, lever: c.lever };
+                    let mut h4 = V3x4::from_lanes(h);
+                    let (f, lever) =
+                        hertz_mindlin_x4(&law, sr, sum - dist, n, v_rel, &mut h4, hist_dt);
+                    for l in 0..4 {
+                        out[ks[l]] = PairOut {
+                            force: f.lane(l),
+                            lever: lever.lane(l),
+                        };
+                        hist[ks[l]] = h4.lane(l);
+                    }
                 }
             });
     }
@@ -753,14 +797,18 @@ impl World {
                     let a = base + k;
                     let mut fk = f[k];
                     let mut lever = DVec3::ZERO;
+                    // Pairs apart hold stale output: weigh each by its touching bit (0 or 1)
+                    // rather than branch on it.
                     for q in pl.fwd_start[a] as usize..pl.fwd_start[a + 1] as usize {
-                        fk += pl.out[q].force;
-                        lever += pl.out[q].lever;
+                        let on = (pl.state[q] & 1) as f64;
+                        fk += pl.out[q].force * on;
+                        lever += pl.out[q].lever * on;
                     }
                     for q in pl.rev_start[a] as usize..pl.rev_start[a + 1] as usize {
-                        let c = &pl.out[pl.rev[q] as usize];
-                        fk -= c.force;
-                        lever += c.lever;
+                        let p = pl.rev[q] as usize;
+                        let on = (pl.state[p] & 1) as f64;
+                        fk -= pl.out[p].force * on;
+                        lever += pl.out[p].lever * on;
                     }
                     let tk = t[k] + r[k] * lever;
                     f[k] = fk;
@@ -797,12 +845,13 @@ impl World {
             let (a, b) = (self.pairs.i[k] as usize, self.pairs.j[k] as usize);
             let (ra, rb) = (p.radius[a], p.radius[b]);
             let delta = ra + rb - (p.pos[b] - p.pos[a]).length();
-            e += contact_energy(
-                &self.law_pp,
-                (ra * rb / (ra + rb)).sqrt(),
-                delta,
-                self.pairs.hist[k],
-            );
+            // A pair apart holds a stale history (see `PairList::state`).
+            let h = if self.pairs.state[k] & 1 != 0 {
+                self.pairs.hist[k]
+            } else {
+                DVec3::ZERO
+            };
+            e += contact_energy(&self.law_pp, (ra * rb / (ra + rb)).sqrt(), delta, h);
         }
         let stride = self.stride();
         for k in 0..p.len() {
@@ -849,12 +898,16 @@ impl World {
         let p = &self.particles;
         let pl = &self.pairs;
         (0..pl.len())
-            .filter(|&k| pl.out[k] != PairOut::default() || pl.hist[k] != DVec3::ZERO)
+            .filter(|&k| pl.state[k] & 1 != 0)
             .map(|k| {
                 let (a, b) = (pl.i[k] as usize, pl.j[k] as usize);
                 let n = (p.pos[b] - p.pos[a]).normalize_or_zero();
                 let o = pl.out[k];
-                let c = ContactForce { force: o.force, lever: o.lever, normal: (-o.force.dot(n)).max(0.0) };
+                let c = ContactForce {
+                    force: o.force,
+                    lever: o.lever,
+                    normal: (-o.force.dot(n)).max(0.0),
+                };
                 (p.id[a], p.id[b], c)
             })
             .collect()
