@@ -89,6 +89,9 @@ enum Command {
         /// Build the bed afresh instead of reusing a cached one.
         #[arg(long)]
         no_cache: bool,
+        /// Also time this many steps of the impact (projectile 1 mm above the bed), on 2 threads.
+        #[arg(long, default_value_t = 0)]
+        impact_steps: u64,
     },
 }
 
@@ -132,7 +135,8 @@ fn main() {
             steps,
             threads_list,
             no_cache,
-        } => run_bench(bed, thickness, steps, &threads_list, no_cache),
+            impact_steps,
+        } => run_bench(bed, thickness, steps, &threads_list, no_cache, impact_steps),
     };
     match r {
         Ok(()) => {}
@@ -219,6 +223,7 @@ fn run_bench(
     steps: u64,
     threads: &[usize],
     no_cache: bool,
+    impact_steps: u64,
 ) -> Result<()> {
     let spec = BedSpec::paper(thickness);
     let (pos, rad) = match &data {
@@ -253,6 +258,18 @@ fn run_bench(
         print!("{}", r.stages.report());
         results.push(r);
     }
+    let mut impact = None;
+    if impact_steps > 0 {
+        let r = bench::impact(&spec, &pos, &rad, 2, impact_steps)?;
+        println!(
+            "\nimpact, threads = 2: {:.3e} particle-steps/s over {} steps (projectile 1 mm above the bed at {:.4} m/s)",
+            r.particle_steps_per_second,
+            r.steps,
+            (25.0 + 2.0 * spec.gravity * 0.299f64).sqrt()
+        );
+        print!("{}", r.stages.report());
+        impact = Some(r);
+    }
     let peak = bench::peak_rss_bytes();
     if let Some(p) = peak {
         println!(
@@ -275,5 +292,17 @@ fn run_bench(
             results[1].particle_steps_per_second / results[0].particle_steps_per_second
         );
     }
+    let pps = |t: usize| {
+        results
+            .iter()
+            .find(|r| r.threads == t)
+            .map_or(0.0, |r| r.particle_steps_per_second)
+    };
+    println!(
+        "sandbag_pps static_1={:.4e} static_2={:.4e} impact_2={:.4e}",
+        pps(1),
+        pps(2),
+        impact.as_ref().map_or(0.0, |r| r.particle_steps_per_second)
+    );
     Ok(())
 }
