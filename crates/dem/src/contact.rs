@@ -56,13 +56,12 @@ pub fn hertz_mindlin(
     let mut ft = -ks_sd * h;
     let fmax = law.friction * fn_;
     let ft2 = ft.length_squared();
+    // ft2 > fmax^2 >= 0 implies ft2 > 0. Scaling the spring by the same factor as the force
+    // keeps F_t = -K_s x^{1/2} x_s with |F_t| = mu F_n.
     if ft2 > fmax * fmax {
-        if ft2 > 0.0 {
-            ft *= fmax / ft2.sqrt();
-            h = ft * (-1.0 / ks_sd);
-        } else {
-            h = DVec3::ZERO;
-        }
+        let s = fmax / ft2.sqrt();
+        ft *= s;
+        h *= s;
     }
     *hist = h;
     ContactForce {

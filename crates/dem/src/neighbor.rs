@@ -106,6 +106,8 @@ pub(crate) struct PairList {
     /// Bit 0: touching at the last evaluation; bit 1: at the one before. One byte per pair
     /// instead of zeroing 72 bytes of output and history for every pair apart.
     pub state: Vec<u8>,
+    /// sqrt(R*) of each pair (radii do not change between rebuilds).
+    pub sqrt_r_star: Vec<f64>,
     pub fwd_start: Vec<u32>,
     pub rev_start: Vec<u32>,
     pub rev: Vec<u32>,
@@ -216,6 +218,12 @@ impl PairList {
         }
         self.out.clear();
         self.out.resize(total, PairOut::default());
+        self.sqrt_r_star.clear();
+        self.sqrt_r_star
+            .extend(self.i.iter().zip(&self.j).map(|(&a, &b)| {
+                let (ra, rb) = (radius[a as usize], radius[b as usize]);
+                (ra * rb / (ra + rb)).sqrt()
+            }));
         // A restored history counts as touching, so that the next evaluation uses it.
         self.state.clear();
         self.state

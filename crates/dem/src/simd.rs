@@ -25,6 +25,13 @@ impl V3x4 {
     }
 
     #[inline(always)]
+    pub fn to_lanes(self) -> [DVec3; 4] {
+        let (x, y, z) = (self.x.to_array(), self.y.to_array(), self.z.to_array());
+        [0, 1, 2, 3].map(|k| DVec3::new(x[k], y[k], z[k]))
+    }
+
+    #[cfg(test)]
+    #[inline(always)]
     pub fn lane(&self, k: usize) -> DVec3 {
         DVec3::new(
             self.x.to_array()[k],
@@ -116,11 +123,10 @@ pub(crate) fn hertz_mindlin_x4(
     let mut ft = h.scale(-ks_sd);
     let fmax = f64x4::splat(law.friction) * fn_;
     let ft2 = ft.dot(ft);
-    // ft2 > fmax^2 >= 0 implies ft2 > 0, so the scalar code's ft2 == 0 branch is not needed.
     let slide = ft2.simd_gt(fmax * fmax);
-    let ft_s = ft.scale(fmax / ft2.sqrt());
-    h = V3x4::select(slide, ft_s.scale(f64x4::splat(-1.0) / ks_sd), h);
-    ft = V3x4::select(slide, ft_s, ft);
+    let s = fmax / ft2.sqrt();
+    h = V3x4::select(slide, h.scale(s), h);
+    ft = V3x4::select(slide, ft.scale(s), ft);
     *hist = h;
     (ft.sub(n.scale(fn_)), n.cross(ft))
 }

@@ -595,9 +595,10 @@ impl World {
             pl.state.par_chunks_mut(PAIR_CHUNK),
             pl.i.par_chunks(PAIR_CHUNK),
             pl.j.par_chunks(PAIR_CHUNK),
+            pl.sqrt_r_star.par_chunks(PAIR_CHUNK),
         )
             .into_par_iter()
-            .for_each(|(out, hist, state, ii, jj)| {
+            .for_each(|(out, hist, state, ii, jj, srs)| {
                 // Pass 1, branch-free (about half the listed pairs touch, at random): the
                 // touching ones, and each pair's touching bits shifted.
                 let mut touching = [0u32; PAIR_CHUNK];
@@ -621,6 +622,7 @@ impl World {
                     let mut h = [DVec3::ZERO; 4];
                     let mut ra = [0.0; 4];
                     let mut rb = [0.0; 4];
+                    let mut sr = [0.0; 4];
                     for l in 0..4 {
                         let (a, b) = (ii[ks[l]] as usize, jj[ks[l]] as usize);
                         d[l] = pos[b] - pos[a];
@@ -634,6 +636,7 @@ impl World {
                         };
                         ra[l] = radius[a];
                         rb[l] = radius[b];
+                        sr[l] = srs[ks[l]];
                     }
                     let d = V3x4::from_lanes(d);
                     let (ra, rb) = (f64x4::new(ra), f64x4::new(rb));
@@ -646,16 +649,17 @@ impl World {
                     );
                     let v_rel = V3x4::from_lanes(vlin).add(V3x4::from_lanes(spin).cross(n));
                     let sum = ra + rb;
-                    let sr = (ra * rb / sum).sqrt();
+                    let sr = f64x4::new(sr);
                     let mut h4 = V3x4::from_lanes(h);
                     let (f, lever) =
                         hertz_mindlin_x4(&law, sr, sum - dist, n, v_rel, &mut h4, hist_dt);
+                    let (f, lever, h4) = (f.to_lanes(), lever.to_lanes(), h4.to_lanes());
                     for l in 0..4 {
                         out[ks[l]] = PairOut {
-                            force: f.lane(l),
-                            lever: lever.lane(l),
+                            force: f[l],
+                            lever: lever[l],
                         };
-                        hist[ks[l]] = h4.lane(l);
+                        hist[ks[l]] = h4[l];
                     }
                 }
             });
