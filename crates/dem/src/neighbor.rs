@@ -75,6 +75,23 @@ impl Grid {
         ]
     }
 
+    /// Morton (Z-order) key of the cell: grains near in space end up near in memory in all
+    /// three directions, which keeps the pair loop's reads local on wide beds.
+    #[inline]
+    pub fn morton(&self, p: DVec3) -> u64 {
+        fn spread(v: usize) -> u64 {
+            // Insert two zero bits between each of the low 21 bits.
+            let mut x = v as u64 & 0x1f_ffff;
+            x = (x | x << 32) & 0x1f00000000ffff;
+            x = (x | x << 16) & 0x1f0000ff0000ff;
+            x = (x | x << 8) & 0x100f00f00f00f00f;
+            x = (x | x << 4) & 0x10c30c30c30c30c3;
+            (x | x << 2) & 0x1249249249249249
+        }
+        let [x, y, z] = self.coords(p);
+        spread(x) | spread(y) << 1 | spread(z) << 2
+    }
+
     /// Linear cell index, x fastest.
     #[inline]
     pub fn index(&self, p: DVec3) -> u32 {
@@ -159,18 +176,21 @@ impl PairList {
     ) {
         let n = pos.len();
         let ncell = grid.cells();
-        let mut cell_start = vec![0u32; ncell + 1];
-        for &c in cell {
-            cell_start[c as usize + 1] += 1;
-        }
-        for c in 0..ncell {
-            cell_start[c + 1] += cell_start[c];
+        // Grains are sorted by Morton key, so each cell's grains are contiguous but cells are
+        // not in linear order: keep each cell's range.
+        let mut begin = vec![0u32; ncell];
+        let mut end = vec![0u32; ncell];
+        for (k, &c) in cell.iter().enumerate() {
+            if k == 0 || cell[k - 1] != c {
+                begin[c as usize] = k as u32;
+            }
+            end[c as usize] = k as u32 + 1;
         }
         let [dx, dy, dz] = grid.dims;
         let chunks: Vec<Vec<(u32, u32)>> = (0..n.div_ceil(CHUNK))
             .into_par_iter()
             .map(|ch| {
-                let mut found = Vec::with_capacity(CHUNK * 8);
+                let mut found = Vec::with_capacity(CHUNK * 6);
                 for a in ch * CHUNK..((ch + 1) * CHUNK).min(n) {
                     let c = cell[a] as usize;
                     let (cx, cy, cz) = (c % dx, (c / dx) % dy, c / (dx * dy));
@@ -178,13 +198,14 @@ impl PairList {
                     let ra = radius[a] + skin;
                     for z in cz.saturating_sub(1)..=(cz + 1).min(dz - 1) {
                         for y in cy.saturating_sub(1)..=(cy + 1).min(dy - 1) {
-                            let row = dx * (y + dy * z);
-                            let lo = cell_start[row + cx.saturating_sub(1)] as usize;
-                            let hi = cell_start[row + (cx + 1).min(dx - 1) + 1] as usize;
-                            for b in lo.max(a + 1)..hi {
-                                let reach = ra + radius[b];
-                                if (pos[b] - pa).length_squared() < reach * reach {
-                                    found.push((a as u32, b as u32));
+                            for x in cx.saturating_sub(1)..=(cx + 1).min(dx - 1) {
+                                let c2 = x + dx * (y + dy * z);
+                                let (lo, hi) = (begin[c2] as usize, end[c2] as usize);
+                                for b in lo.max(a + 1)..hi {
+                                    let reach = ra + radius[b];
+                                    if (pos[b] - pa).length_squared() < reach * reach {
+                                        found.push((a as u32, b as u32));
+                                    }
                                 }
                             }
                         }
@@ -196,8 +217,9 @@ impl PairList {
         let total: usize = chunks.iter().map(Vec::len).sum();
         self.i.clear();
         self.j.clear();
-        self.i.reserve(total);
-        self.j.reserve(total);
+        // Exact: amortised doubling would leave up to twice the list allocated after a rebuild.
+        self.i.reserve_exact(total);
+        self.j.reserve_exact(total);
         for c in &chunks {
             for &(a, b) in c {
                 self.i.push(a);
@@ -205,6 +227,7 @@ impl PairList {
             }
         }
         self.hist.clear();
+        self.hist.reserve_exact(total);
         self.hist.resize(total, DVec3::ZERO);
         if !saved.is_empty() {
             let (ii, jj) = (&self.i, &self.j);
@@ -217,8 +240,10 @@ impl PairList {
             });
         }
         self.out.clear();
+        self.out.reserve_exact(total);
         self.out.resize(total, PairOut::default());
         self.sqrt_r_star.clear();
+        self.sqrt_r_star.reserve_exact(total);
         self.sqrt_r_star
             .extend(self.i.iter().zip(&self.j).map(|(&a, &b)| {
                 let (ra, rb) = (radius[a as usize], radius[b as usize]);
@@ -226,6 +251,7 @@ impl PairList {
             }));
         // A restored history counts as touching, so that the next evaluation uses it.
         self.state.clear();
+        self.state.reserve_exact(total);
         self.state
             .extend(self.hist.iter().map(|h| (*h != DVec3::ZERO) as u8));
 
@@ -242,6 +268,7 @@ impl PairList {
             self.rev_start[a + 1] += self.rev_start[a];
         }
         self.rev.clear();
+        self.rev.reserve_exact(total);
         self.rev.resize(total, 0);
         let mut fill: Vec<u32> = self.rev_start[..n].to_vec();
         for k in 0..total {

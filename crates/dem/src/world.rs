@@ -221,6 +221,32 @@ impl World {
         Ok(id)
     }
 
+    /// Make room for `additional` more grains at once (avoids the doubling of repeated pushes).
+    pub fn reserve(&mut self, additional: usize) {
+        let p = &mut self.particles;
+        for v in [
+            &mut p.pos,
+            &mut p.vel,
+            &mut p.omega,
+            &mut p.force,
+            &mut p.torque,
+        ] {
+            v.reserve_exact(additional);
+        }
+        for v in [
+            &mut p.radius,
+            &mut p.mass,
+            &mut p.inv_mass,
+            &mut p.inv_inertia,
+        ] {
+            v.reserve_exact(additional);
+        }
+        p.id.reserve_exact(additional);
+        self.x_ref.reserve_exact(additional);
+        self.wall_hist
+            .reserve_exact(additional * self.walls.len().max(1));
+    }
+
     /// Keep only the grains for which `keep(index)` is true.
     pub fn retain(&mut self, keep: impl Fn(usize) -> bool) {
         self.invalidate();
@@ -518,15 +544,15 @@ impl World {
             &self.particles.pos,
             2.0 * self.max_radius + self.config.skin,
         );
-        let cell: Vec<u32> = self
+        let key: Vec<u64> = self
             .particles
             .pos
             .par_iter()
-            .map(|&x| grid.index(x))
+            .map(|&x| grid.morton(x))
             .collect();
         let mut perm: Vec<u32> = (0..n as u32).collect();
         // Stable sort: the order within a cell is the previous order, so the result is unique.
-        perm.par_sort_by_key(|&k| cell[k as usize]);
+        perm.par_sort_by_key(|&k| key[k as usize]);
         self.particles.permute(&perm);
         let stride = self.stride();
         let mut wh = Vec::with_capacity(self.wall_hist.len());
@@ -535,7 +561,12 @@ impl World {
             wh.extend_from_slice(&self.wall_hist[p * stride..(p + 1) * stride]);
         }
         self.wall_hist = wh;
-        let cell: Vec<u32> = perm.iter().map(|&p| cell[p as usize]).collect();
+        let cell: Vec<u32> = self
+            .particles
+            .pos
+            .par_iter()
+            .map(|&x| grid.index(x))
+            .collect();
         self.pairs.build(
             &grid,
             &cell,
@@ -545,8 +576,8 @@ impl World {
             self.config.skin,
             &saved.pairs,
         );
-        self.x_ref.clear();
-        self.x_ref.extend_from_slice(&self.particles.pos);
+        // A fresh vector: exact capacity, whatever the pushes before the first rebuild left.
+        self.x_ref = self.particles.pos.clone();
         self.build_body_list(&saved.body);
         self.counters.rebuilds += 1;
     }
@@ -930,6 +961,8 @@ impl World {
             + self.x_ref.capacity() * 24
             + self.wall_hist.capacity() * 24
             + self.pairs.i.capacity() * 8
+            + self.pairs.state.capacity()
+            + self.pairs.sqrt_r_star.capacity() * 8
             + self.pairs.hist.capacity() * 24
             + self.pairs.out.capacity() * std::mem::size_of::<PairOut>()
             + self.pairs.rev.capacity() * 4

@@ -92,6 +92,11 @@ enum Command {
         /// Also time this many steps of the impact (projectile 1 mm above the bed), on 2 threads.
         #[arg(long, default_value_t = 0)]
         impact_steps: u64,
+        /// Instead: the scaling run, beds of about 7k, 28k, 110k and 440k grains (the bed cut
+        /// to a narrower cylinder, or repeated side by side in wider ones), on the largest
+        /// thread count of --threads-list.
+        #[arg(long)]
+        scaling: bool,
     },
 }
 
@@ -136,7 +141,14 @@ fn main() {
             threads_list,
             no_cache,
             impact_steps,
-        } => run_bench(bed, thickness, steps, &threads_list, no_cache, impact_steps),
+            scaling,
+        } => {
+            if scaling {
+                run_scaling(bed, thickness, steps, &threads_list, no_cache)
+            } else {
+                run_bench(bed, thickness, steps, &threads_list, no_cache, impact_steps)
+            }
+        }
     };
     match r {
         Ok(()) => {}
@@ -215,6 +227,87 @@ fn load_data_bed(path: &PathBuf) -> Result<(Vec<DVec3>, Vec<f64>)> {
         d.pos.iter().map(|p| DVec3::from_array(*p)).collect(),
         d.diameter.iter().map(|d| 0.5 * d).collect(),
     ))
+}
+
+/// The grains of the benchmark bed: a data file, or the paper's bed of `thickness` (cached).
+fn bench_bed(
+    data: &Option<PathBuf>,
+    spec: &BedSpec,
+    no_cache: bool,
+) -> Result<(Vec<DVec3>, Vec<f64>)> {
+    match data {
+        Some(p) => load_data_bed(p),
+        None => {
+            let bar = indicatif::ProgressBar::hidden();
+            let stop = std::sync::atomic::AtomicBool::new(false);
+            let (b, _) = run::bed_for(spec, no_cache, &bar, &stop)?;
+            Ok((
+                b.pos.iter().map(|p| DVec3::from_array(*p)).collect(),
+                b.radius,
+            ))
+        }
+    }
+}
+
+fn run_scaling(
+    data: Option<PathBuf>,
+    thickness: f64,
+    steps: u64,
+    threads: &[usize],
+    no_cache: bool,
+) -> Result<()> {
+    let spec0 = BedSpec::paper(thickness);
+    let (pos, rad) = bench_bed(&data, &spec0, no_cache)?;
+    let t = threads.iter().copied().max().unwrap_or(1);
+    let rc = spec0.container_radius;
+    println!(
+        "scaling: {} threads, at least {} timed steps and 3e7 particle-steps per row after 200 warm-up steps; source bed {} grains in R = {} m",
+        t,
+        steps,
+        pos.len(),
+        rc
+    );
+    println!(
+        "{:>9} {:>8} {:>12} {:>10} {:>12} {:>12}",
+        "grains", "R (m)", "p-steps/s", "ns/p-step", "RSS B/grain", "engine B/gr"
+    );
+    let mut base = None;
+    for (factor, label) in [(0.5, "7k"), (1.0, "28k"), (2.0, "110k"), (4.0, "440k")] {
+        let r = rc * factor;
+        let (p, q) = if factor <= 1.0 {
+            pos.iter()
+                .zip(&rad)
+                .filter(|(p, r0)| p.x.hypot(p.y) <= r - *r0)
+                .map(|(p, r0)| (*p, *r0))
+                .unzip()
+        } else {
+            bench::tiled_bed(&pos, &rad, rc, spec0.d_max, r)
+        };
+        let spec = BedSpec {
+            container_radius: r,
+            ..spec0.clone()
+        };
+        // At least 3e7 particle-steps per row, so that small beds are timed long enough.
+        let n_steps = steps.max((3.0e7 / p.len().max(1) as f64).ceil() as u64);
+        let res = bench::static_bed(&spec, &p, &q, t, 200, n_steps)?;
+        let rss = bench::peak_rss_bytes().unwrap_or(0) as f64;
+        let ns = 1e9 / res.particle_steps_per_second * t as f64;
+        base.get_or_insert(ns);
+        println!(
+            "{:>9} {:>8.4} {:>12.3e} {:>10.1} {:>12.0} {:>12.0}   ({label}; {:.2}x the 7k cost per particle-step, thread-seconds)",
+            res.particles,
+            r,
+            res.particle_steps_per_second,
+            ns,
+            rss / res.particles as f64,
+            res.engine_bytes as f64 / res.particles as f64,
+            ns / base.unwrap()
+        );
+    }
+    println!(
+        "RSS B/grain is the process's peak resident memory (VmHWM) over the grain count of that row."
+    );
+    Ok(())
 }
 
 fn run_bench(

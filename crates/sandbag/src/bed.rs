@@ -275,6 +275,7 @@ pub fn bed_world(
     let a = spec.damping_for(spec.material, dt)?;
     let mut w = World::new(spec.config(spec.material, dt, a, friction))?;
     add_container(&mut w, spec.container_radius, spec.wall_friction)?;
+    w.reserve(pos.len());
     for (p, r) in pos.iter().zip(radius) {
         w.add_particle(*p, DVec3::ZERO, *r)?;
     }

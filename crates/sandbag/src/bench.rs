@@ -122,3 +122,72 @@ pub fn impact(
         })
     })
 }
+
+/// A wider bed of the same kind, for the scaling run: the grains of `pos` inside the square
+/// inscribed in their cylinder (radius `rc`) are repeated side by side over the plate and cut
+/// to a cylinder of `radius`. Where copies meet, a grain that would overlap an earlier one by
+/// more than 2 % of its radius is dropped (the source is not periodic), so the seams are a
+/// little looser than the bed; the warm-up steps settle them.
+pub fn tiled_bed(
+    pos: &[DVec3],
+    radius: &[f64],
+    rc: f64,
+    d_max: f64,
+    target: f64,
+) -> (Vec<DVec3>, Vec<f64>) {
+    let half = (rc - d_max) / std::f64::consts::SQRT_2;
+    let side = 2.0 * half;
+    let tile: Vec<(DVec3, f64)> = pos
+        .iter()
+        .zip(radius)
+        .filter(|(p, _)| p.x.abs() < half && p.y.abs() < half)
+        .map(|(p, r)| (*p, *r))
+        .collect();
+    let n = (target / side).ceil() as i64 + 1;
+    let cell = d_max;
+    let mut grid: std::collections::HashMap<(i64, i64, i64), Vec<usize>> =
+        std::collections::HashMap::new();
+    let key = |p: DVec3| {
+        (
+            (p.x / cell).floor() as i64,
+            (p.y / cell).floor() as i64,
+            (p.z / cell).floor() as i64,
+        )
+    };
+    let (mut out_p, mut out_r): (Vec<DVec3>, Vec<f64>) = (Vec::new(), Vec::new());
+    for ix in -n..=n {
+        for iy in -n..=n {
+            let shift = DVec3::new(ix as f64 * side, iy as f64 * side, 0.0);
+            for &(p, r) in &tile {
+                let q = p + shift;
+                if q.x.hypot(q.y) > target - r {
+                    continue;
+                }
+                let (cx, cy, cz) = key(q);
+                let mut clash = false;
+                'scan: for dx in -1..=1 {
+                    for dy in -1..=1 {
+                        for dz in -1..=1 {
+                            for &k in grid
+                                .get(&(cx + dx, cy + dy, cz + dz))
+                                .map_or(&[][..], |v| v)
+                            {
+                                let reach = r + out_r[k] - 0.02 * r;
+                                if (out_p[k] - q).length_squared() < reach * reach {
+                                    clash = true;
+                                    break 'scan;
+                                }
+                            }
+                        }
+                    }
+                }
+                if !clash {
+                    grid.entry((cx, cy, cz)).or_default().push(out_p.len());
+                    out_p.push(q);
+                    out_r.push(r);
+                }
+            }
+        }
+    }
+    (out_p, out_r)
+}
