@@ -460,8 +460,9 @@ impl World {
         }
     }
 
-    /// One velocity-Verlet step.
-    pub fn step(&mut self) {
+    /// Evaluate the forces of the current state (neighbour lists, contacts, wall forces)
+    /// without advancing anything, if they are not current. `step()` does this itself.
+    pub fn prime(&mut self) {
         if !self.primed {
             self.rebuild();
             // Forces at the current state, without advancing any history.
@@ -470,6 +471,11 @@ impl World {
             self.gather_and_kick(0.0);
             self.primed = true;
         }
+    }
+
+    /// One velocity-Verlet step.
+    pub fn step(&mut self) {
+        self.prime();
         let dt = self.config.dt;
         let mut lap = Lap::start();
         let moved2 = self.kick_and_drift();

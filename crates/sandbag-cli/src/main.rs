@@ -1,6 +1,6 @@
 //! The `sandbag` command line.
 
-use anyhow::{Context, Result, bail};
+use anyhow::Result;
 use clap::{Parser, Subcommand};
 use dem::DVec3;
 use dem::restitution::{calibrate_damping, collide_pair, pair_effective, restitution_pade};
@@ -50,6 +50,17 @@ enum Command {
         #[arg(long)]
         quiet: bool,
         /// Prepare the bed afresh instead of reusing a cached one.
+        #[arg(long)]
+        no_cache: bool,
+    },
+    /// Write the scenario's bed (prepared, cached or `bed.from`) as a LAMMPS/LIGGGHTS data file
+    /// (atom_style granular: id type diameter density x y z).
+    ExportBed {
+        #[command(flatten)]
+        scenario: ScenarioArgs,
+        /// The data file to write.
+        #[arg(long)]
+        out: PathBuf,
         #[arg(long)]
         no_cache: bool,
     },
@@ -128,6 +139,11 @@ fn main() {
             no_cache,
         } => run::run(&scenario, out, force, quiet, no_cache),
         Command::Show { scenario } => run::show(&scenario),
+        Command::ExportBed {
+            scenario,
+            out,
+            no_cache,
+        } => run::export_bed(&scenario, &out, no_cache),
         Command::Calibrate {
             restitution,
             diameter,
@@ -204,25 +220,8 @@ fn calibrate(e: f64, d: f64, v: f64, alpha: f64) -> Result<()> {
     Ok(())
 }
 
-fn load_data_bed(path: &PathBuf) -> Result<(Vec<DVec3>, Vec<f64>)> {
-    let text = if path.extension().is_some_and(|e| e == "xz") {
-        let out = std::process::Command::new("xz")
-            .args(["-dc"])
-            .arg(path)
-            .output()
-            .with_context(|| format!("{}: running xz to decompress", path.display()))?;
-        if !out.status.success() {
-            bail!(
-                "{}: xz failed: {}",
-                path.display(),
-                String::from_utf8_lossy(&out.stderr)
-            );
-        }
-        String::from_utf8(out.stdout)?
-    } else {
-        std::fs::read_to_string(path).with_context(|| format!("{}", path.display()))?
-    };
-    let d = lammps::parse(&text).with_context(|| format!("{}", path.display()))?;
+fn load_data_bed(path: &std::path::Path) -> Result<(Vec<DVec3>, Vec<f64>)> {
+    let d = lammps::read_file(path).map_err(anyhow::Error::msg)?;
     Ok((
         d.pos.iter().map(|p| DVec3::from_array(*p)).collect(),
         d.diameter.iter().map(|d| 0.5 * d).collect(),

@@ -156,7 +156,7 @@ pub fn run(
     bar.enable_steady_tick(Duration::from_millis(200));
 
     let t_bed = Instant::now();
-    let (bed, hit) = bed_for(&s.bed_spec(), no_cache, &bar, &stop)?;
+    let (bed, hit) = scenario_bed(&s, no_cache, &bar, &stop)?;
     let bed_wall = t_bed.elapsed().as_secs_f64();
     say(
         &bar,
@@ -230,6 +230,50 @@ pub fn run(
     if r.end_reason == "interrupted" {
         return Err(Interrupted.into());
     }
+    Ok(())
+}
+
+/// The scenario's bed: `bed.from` if set, else prepared or from the cache.
+pub fn scenario_bed(
+    s: &Scenario,
+    no_cache: bool,
+    bar: &ProgressBar,
+    stop: &AtomicBool,
+) -> Result<(Bed, bool)> {
+    if s.bed.from.is_empty() {
+        return bed_for(&s.bed_spec(), no_cache, bar, stop);
+    }
+    let path = Path::new(&s.bed.from);
+    let d = sandbag::lammps::read_file(path)
+        .map_err(|e| anyhow::anyhow!("bed.from = {:?}: {e}", s.bed.from))?;
+    let pos: Vec<dem::DVec3> = d.pos.iter().map(|p| dem::DVec3::from_array(*p)).collect();
+    let rad: Vec<f64> = d.diameter.iter().map(|d| 0.5 * d).collect();
+    let b = bed::from_grains(&s.bed_spec(), &pos, &rad)
+        .map_err(|e| anyhow::anyhow!("bed.from = {:?}: {e}", s.bed.from))?;
+    say(
+        bar,
+        format!("bed: {} grains from {}", b.stats.particles, path.display()),
+    );
+    Ok((b, false))
+}
+
+pub fn export_bed(a: &ScenarioArgs, out: &Path, no_cache: bool) -> Result<()> {
+    let (s, _) = resolve(a)?;
+    let bar = ProgressBar::hidden();
+    let stop = AtomicBool::new(false);
+    let (b, _) = scenario_bed(&s, no_cache, &bar, &stop)?;
+    let dia: Vec<f64> = b.radius.iter().map(|r| 2.0 * r).collect();
+    let title = format!(
+        "sandbag {} bed: {} grains, H = {:.5} m, C0 = {:.4} (LAMMPS atom_style granular, SI)",
+        env!("CARGO_PKG_VERSION"),
+        b.stats.particles,
+        b.stats.thickness_m,
+        b.stats.packing_fraction
+    );
+    let text = sandbag::lammps::write(&b.pos, &dia, s.material.density, &title);
+    sandbag::output::write_atomic(out, text.as_bytes())
+        .with_context(|| format!("{}", out.display()))?;
+    println!("wrote {} grains to {}", b.stats.particles, out.display());
     Ok(())
 }
 

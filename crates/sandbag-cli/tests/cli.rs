@@ -282,3 +282,88 @@ fn bench_runs_on_a_lammps_data_file() {
     );
     assert!(text.contains("peak memory"), "{text}");
 }
+
+#[test]
+fn a_lammps_bed_runs_through_bed_from_and_exports_back() {
+    let t = tempfile::tempdir().unwrap();
+    let mut pos = Vec::new();
+    let mut dia = Vec::new();
+    for i in -8..=8 {
+        for j in -8..=8 {
+            for k in 0..2 {
+                let p = [
+                    i as f64 * 4.6e-3,
+                    j as f64 * 4.6e-3,
+                    2.25e-3 + k as f64 * 4.5e-3,
+                ];
+                if p[0].hypot(p[1]) < 0.09 {
+                    pos.push(p);
+                    dia.push(4.5e-3);
+                }
+            }
+        }
+    }
+    let file = t.path().join("bed.data");
+    std::fs::write(&file, sandbag::lammps::write(&pos, &dia, 2650.0, "lattice")).unwrap();
+    let from = format!("bed.from={:?}", file.to_str().unwrap());
+    let dir = t.path().join("run");
+    sandbag(t.path())
+        .args([
+            "run",
+            "--set",
+            &from,
+            "--set",
+            "run.duration=0.002",
+            "--quiet",
+            "--out",
+        ])
+        .arg(&dir)
+        .assert()
+        .success();
+    let s = summary(&dir);
+    assert_eq!(s["particles"].as_u64().unwrap() as usize, pos.len());
+    // Top of the lattice: 2.25 mm + 4.5 mm + 2.25 mm.
+    assert!(
+        (s["bed_thickness_m"].as_f64().unwrap() - 9.0e-3).abs() < 1e-6,
+        "{}",
+        s["bed_thickness_m"]
+    );
+    let back = t.path().join("back.data");
+    sandbag(t.path())
+        .args(["export-bed", "--set", &from, "--out"])
+        .arg(&back)
+        .assert()
+        .success();
+    let d = sandbag::lammps::parse(&std::fs::read_to_string(&back).unwrap()).unwrap();
+    assert_eq!(d.pos.len(), pos.len());
+    assert!(
+        d.pos
+            .iter()
+            .zip(&pos)
+            .all(|(a, b)| (0..3).all(|c| (a[c] - b[c]).abs() < 1e-12))
+    );
+    // A grain outside the cylinder is refused, naming the key.
+    let bad = t.path().join("bad.data");
+    std::fs::write(
+        &bad,
+        sandbag::lammps::write(&[[0.2, 0.0, 0.01]], &[4.5e-3], 2650.0, "outside"),
+    )
+    .unwrap();
+    let out = sandbag(t.path())
+        .args([
+            "run",
+            "--quiet",
+            "--set",
+            &format!("bed.from={:?}", bad.to_str().unwrap()),
+            "--out",
+        ])
+        .arg(t.path().join("bad"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("bed.from") && err.contains("not inside the cylinder"),
+        "{err}"
+    );
+}

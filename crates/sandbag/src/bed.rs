@@ -477,3 +477,30 @@ impl BedSpec {
         }
     }
 }
+
+/// A bed from given grains (e.g. a LAMMPS data file): checked to lie in the container, then
+/// measured as it is (no settling).
+pub fn from_grains(spec: &BedSpec, pos: &[DVec3], radius: &[f64]) -> Result<Bed, String> {
+    for (k, (p, r)) in pos.iter().zip(radius).enumerate() {
+        let outside = p.x.hypot(p.y) + r > spec.container_radius + 0.5 * r || p.z - r < -0.5 * r;
+        if outside || !(*r > 0.0) || !p.is_finite() {
+            return Err(format!(
+                "grain {} at ({:.4}, {:.4}, {:.4}) m, radius {} m, is not inside the cylinder of radius {} m above the plate",
+                k + 1,
+                p.x,
+                p.y,
+                p.z,
+                r,
+                spec.container_radius
+            ));
+        }
+    }
+    let mut w = bed_world(spec, pos, radius, spec.friction).map_err(|e| e.to_string())?;
+    w.prime();
+    let stats = measure(&w, spec, 0);
+    Ok(Bed {
+        pos: pos.iter().map(|p| p.to_array()).collect(),
+        radius: radius.to_vec(),
+        stats,
+    })
+}

@@ -29,12 +29,14 @@ pub fn cache_dir() -> PathBuf {
     home.join(".cache").join("sandbag")
 }
 
+/// Bump when bed preparation or the engine's arithmetic changes, so that a cached bed is
+/// always the one a fresh preparation would give, bit for bit.
+pub const BED_REVISION: u32 = 2;
+
 pub fn key(spec: &BedSpec) -> String {
     let text = serde_json::to_string(spec).expect("a bed spec serialises");
-    format!(
-        "{:016x}",
-        fnv1a(format!("{}|{}", env!("CARGO_PKG_VERSION"), text).as_bytes())
-    )
+    let salt = format!("{}|{}|{}", env!("CARGO_PKG_VERSION"), BED_REVISION, text);
+    format!("{:016x}", fnv1a(salt.as_bytes()))
 }
 
 pub fn path_for(dir: &Path, spec: &BedSpec) -> PathBuf {

@@ -21,6 +21,28 @@ pub enum DataError {
     NoAtoms,
 }
 
+/// Read a data file; a name ending in `.xz` is decompressed with the `xz` program.
+pub fn read_file(path: &std::path::Path) -> Result<DataFile, String> {
+    let text = if path.extension().is_some_and(|e| e == "xz") {
+        let out = std::process::Command::new("xz")
+            .arg("-dc")
+            .arg(path)
+            .output()
+            .map_err(|e| format!("{}: running xz to decompress: {e}", path.display()))?;
+        if !out.status.success() {
+            return Err(format!(
+                "{}: xz failed: {}",
+                path.display(),
+                String::from_utf8_lossy(&out.stderr).trim()
+            ));
+        }
+        String::from_utf8(out.stdout).map_err(|e| format!("{}: {e}", path.display()))?
+    } else {
+        std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?
+    };
+    parse(&text).map_err(|e| format!("{}: {e}", path.display()))
+}
+
 pub fn parse(text: &str) -> Result<DataFile, DataError> {
     let mut natoms: Option<usize> = None;
     let mut lines = text.lines().enumerate();

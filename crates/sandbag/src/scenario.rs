@@ -58,6 +58,9 @@ pub struct MaterialKeys {
 pub struct BedKeys {
     /// Target height of the settled bed's top surface (m); 0 = no bed.
     pub thickness: f64,
+    /// A LAMMPS/LIGGGHTS data file (atom_style granular, `.xz` accepted) to use as the bed
+    /// instead of preparing one; its thickness is measured. Empty: prepare.
+    pub from: String,
     /// Grain-grain friction while depositing (sets the packing fraction C0).
     pub deposition_friction: f64,
     pub generation_fraction: f64,
@@ -143,6 +146,7 @@ impl Default for BedKeys {
         let b = BedSpec::paper(0.02);
         Self {
             thickness: b.thickness,
+            from: String::new(),
             deposition_friction: b.deposition_friction,
             generation_fraction: b.generation_fraction,
             count_fraction: b.count_fraction,
