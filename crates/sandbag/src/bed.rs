@@ -483,7 +483,7 @@ impl BedSpec {
 pub fn from_grains(spec: &BedSpec, pos: &[DVec3], radius: &[f64]) -> Result<Bed, String> {
     for (k, (p, r)) in pos.iter().zip(radius).enumerate() {
         let outside = p.x.hypot(p.y) + r > spec.container_radius + 0.5 * r || p.z - r < -0.5 * r;
-        if outside || !(*r > 0.0) || !p.is_finite() {
+        if outside || !r.is_finite() || *r <= 0.0 || !p.is_finite() {
             return Err(format!(
                 "grain {} at ({:.4}, {:.4}, {:.4}) m, radius {} m, is not inside the cylinder of radius {} m above the plate",
                 k + 1,
