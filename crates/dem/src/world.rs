@@ -666,11 +666,7 @@ impl World {
                         vlin[l] = vel[a] - vel[b];
                         spin[l] = radius[a] * omega[a] + radius[b] * omega[b];
                         // A contact that just began starts from zero history.
-                        h[l] = if state[ks[l]] & 2 != 0 {
-                            hist[ks[l]]
-                        } else {
-                            DVec3::ZERO
-                        };
+                        h[l] = hist[ks[l]] * ((state[ks[l]] >> 1) & 1) as f64;
                         ra[l] = radius[a];
                         rb[l] = radius[b];
                         sr[l] = srs[ks[l]];
