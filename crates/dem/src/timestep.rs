@@ -22,3 +22,10 @@ pub fn time_step(r_min: f64, material: &Material, alpha: f64) -> Result<f64, Dem
     )?;
     Ok(alpha * rayleigh_time(r_min, material)?)
 }
+
+/// dt = alpha t_max for any alpha > 0, past the stability limit too (the caller has asked for
+/// it explicitly).
+pub fn time_step_unchecked(r_min: f64, material: &Material, alpha: f64) -> Result<f64, DemError> {
+    check("alpha", alpha, alpha > 0.0, "must be > 0")?;
+    Ok(alpha * rayleigh_time(r_min, material)?)
+}

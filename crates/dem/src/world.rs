@@ -36,6 +36,30 @@ pub struct WorldConfig {
     pub gravity: DVec3,
 }
 
+/// Why a world is no longer a trustworthy simulation: found by `World::health`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Divergence {
+    pub step: u64,
+    pub time: f64,
+    /// The grain's stable id, or None for the body.
+    pub id: Option<u32>,
+    pub position: DVec3,
+    pub cause: String,
+}
+
+impl std::fmt::Display for Divergence {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let who = self
+            .id
+            .map_or("the body".to_string(), |i| format!("grain {i}"));
+        write!(
+            f,
+            "step {}, t = {:.6e} s: {who} at ({:.4e}, {:.4e}, {:.4e}) m: {}",
+            self.step, self.time, self.position.x, self.position.y, self.position.z, self.cause
+        )
+    }
+}
+
 /// Pair histories and the body's grain histories, keyed by stable ids, across a reordering.
 #[derive(Debug, Clone, Default)]
 struct Saved {
@@ -859,6 +883,94 @@ impl World {
             b.vel += (kick / m) * b.force;
             b.omega += (kick / i) * b.torque;
         }
+    }
+
+    /// Check the state: every value finite, no grain through a wall, no overlap above
+    /// `max_overlap` times the smaller radius. A failure names the grain and the likely cause.
+    /// O(grains + listed pairs): call it every few hundred steps, not every step.
+    pub fn health(&self, max_overlap: f64) -> Result<(), Divergence> {
+        let p = &self.particles;
+        let dt = self.config.dt;
+        let hint = format!(
+            "likely cause: a time step (dt = {dt:.3e} s) too large for the stiffness, or grains that started overlapping"
+        );
+        let fail = |k: Option<usize>, pos: DVec3, cause: String| Divergence {
+            step: self.steps,
+            time: self.time,
+            id: k.map(|k| p.id[k]),
+            position: pos,
+            cause: format!("{cause}; {hint}"),
+        };
+        for k in 0..p.len() {
+            let (x, r) = (p.pos[k], p.radius[k]);
+            if !(x.is_finite() && p.vel[k].is_finite() && p.omega[k].is_finite()) {
+                return Err(fail(
+                    Some(k),
+                    x,
+                    "position or velocity is not finite (NaN or inf)".into(),
+                ));
+            }
+            for (w, wall) in self.walls.iter().enumerate() {
+                let through = match wall.shape {
+                    WallShape::Plane { point, normal } => (x - point).dot(normal) < -r,
+                    WallShape::CylinderInside {
+                        x: cx,
+                        y: cy,
+                        radius,
+                    } => (x.x - cx).hypot(x.y - cy) > radius + r,
+                };
+                if through {
+                    return Err(fail(Some(k), x, format!("passed through wall {w}")));
+                }
+                if let Some((delta, _)) = wall.shape.touch(x, r) {
+                    if delta > max_overlap * r {
+                        return Err(fail(
+                            Some(k),
+                            x,
+                            format!(
+                                "overlaps wall {w} by {:.1} % of its radius",
+                                100.0 * delta / r
+                            ),
+                        ));
+                    }
+                }
+            }
+        }
+        let pl = &self.pairs;
+        for k in 0..pl.len() {
+            let (a, b) = (pl.i[k] as usize, pl.j[k] as usize);
+            let (ra, rb) = (p.radius[a], p.radius[b]);
+            let delta = ra + rb - (p.pos[b] - p.pos[a]).length();
+            if delta > max_overlap * ra.min(rb) {
+                let cause = format!(
+                    "overlaps grain {} by {:.1} % of the smaller radius",
+                    p.id[b],
+                    100.0 * delta / ra.min(rb)
+                );
+                return Err(fail(Some(a), p.pos[a], cause));
+            }
+        }
+        if let Some(b) = &self.body {
+            if !(b.pos.is_finite() && b.vel.is_finite() && b.omega.is_finite()) {
+                return Err(fail(
+                    None,
+                    b.pos,
+                    "position or velocity is not finite (NaN or inf)".into(),
+                ));
+            }
+            for &k in &self.body_list.idx {
+                let k = k as usize;
+                let delta = p.radius[k] + b.radius - (b.pos - p.pos[k]).length();
+                if delta > max_overlap * p.radius[k] {
+                    let cause = format!(
+                        "overlaps the body by {:.1} % of its radius",
+                        100.0 * delta / p.radius[k]
+                    );
+                    return Err(fail(Some(k), p.pos[k], cause));
+                }
+            }
+        }
+        Ok(())
     }
 
     /// Kinetic energy of the grains and the body (J).

@@ -115,6 +115,8 @@ mod run;
 
 /// Exit code for usage and input errors.
 pub const EXIT_INPUT: i32 = 2;
+/// Exit code for a run that diverged.
+pub const EXIT_DIVERGED: i32 = 3;
 /// Exit code for a run stopped by Ctrl-C or SIGTERM.
 pub const EXIT_INTERRUPTED: i32 = 130;
 
@@ -168,6 +170,10 @@ fn main() {
     };
     match r {
         Ok(()) => {}
+        Err(e) if e.downcast_ref::<run::Diverged>().is_some() => {
+            eprintln!("error: {e:#}");
+            std::process::exit(EXIT_DIVERGED);
+        }
         Err(e) if e.downcast_ref::<run::Interrupted>().is_some() => {
             eprintln!("interrupted: {e:#}");
             std::process::exit(EXIT_INTERRUPTED);

@@ -16,6 +16,11 @@ use std::time::{Duration, Instant};
 #[error("stopped by a signal")]
 pub struct Interrupted;
 
+/// The simulation stopped being trustworthy (NaN, a grain through a wall, a deep overlap).
+#[derive(Debug, thiserror::Error)]
+#[error("the run diverged: {0}")]
+pub struct Diverged(pub String);
+
 pub fn resolve(a: &ScenarioArgs) -> Result<(Scenario, String)> {
     let name = a.preset.clone().unwrap_or_else(|| "paper".into());
     let mut s = Scenario::preset(&name)?;
@@ -132,6 +137,12 @@ pub fn run(
     let (s, label) = resolve(a)?;
     let dir = out.unwrap_or_else(|| fresh_dir(&label));
     check_out(&dir, force)?;
+    if s.run.alpha > 1.0 {
+        eprintln!(
+            "warning: run.alpha = {} puts dt above the stability limit t_max of eq. (6); results are not to be trusted (run.allow_unstable_dt = true)",
+            s.run.alpha
+        );
+    }
     if s.run.threads > 0 {
         // Only takes effect if --threads did not set the pool already.
         let _ = rayon::ThreadPoolBuilder::new()
@@ -227,6 +238,13 @@ pub fn run(
     );
     print!("{}", r.stages.report());
     println!("results in {}", dir.display());
+    if let Some(d) = &r.diverged {
+        return Err(Diverged(format!(
+            "{d}; the time series up to there is in {}",
+            dir.display()
+        ))
+        .into());
+    }
     if r.end_reason == "interrupted" {
         return Err(Interrupted.into());
     }
@@ -323,6 +341,9 @@ pub fn bed_for(
     })
     .map_err(|e| match e {
         bed::BedError::Interrupted => anyhow::Error::new(Interrupted),
+        bed::BedError::Diverged(d) => {
+            anyhow::Error::new(Diverged(format!("while preparing the bed: {d}")))
+        }
         e => e.into(),
     })?;
     if let Err(e) = cache::store(&dir, spec, &b) {

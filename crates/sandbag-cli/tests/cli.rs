@@ -367,3 +367,75 @@ fn a_lammps_bed_runs_through_bed_from_and_exports_back() {
         "{err}"
     );
 }
+
+fn lattice_bed(dir: &Path) -> std::path::PathBuf {
+    let mut pos = Vec::new();
+    for i in -8..=8 {
+        for j in -8..=8 {
+            for k in 0..2 {
+                let p = [
+                    i as f64 * 4.6e-3,
+                    j as f64 * 4.6e-3,
+                    2.25e-3 + k as f64 * 4.5e-3,
+                ];
+                if p[0].hypot(p[1]) < 0.09 {
+                    pos.push(p);
+                }
+            }
+        }
+    }
+    let file = dir.join("lattice.data");
+    std::fs::write(
+        &file,
+        sandbag::lammps::write(&pos, &vec![4.5e-3; pos.len()], 2650.0, "lattice"),
+    )
+    .unwrap();
+    file
+}
+
+#[test]
+fn a_time_step_past_the_stability_limit_needs_a_flag_and_a_blow_up_stops_with_exit_3() {
+    let t = tempfile::tempdir().unwrap();
+    let from = format!("bed.from={:?}", lattice_bed(t.path()).to_str().unwrap());
+    let out = sandbag(t.path())
+        .args(["show", "--set", "run.alpha=2"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("run.alpha = 2"));
+
+    let dir = t.path().join("div");
+    let out = sandbag(t.path())
+        .args([
+            "run",
+            "--quiet",
+            "--set",
+            &from,
+            "--set",
+            "run.alpha=3",
+            "--set",
+            "run.allow_unstable_dt=true",
+        ])
+        .args(["--set", "output.sample_interval=1e-4", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(3), "{err}");
+    assert!(err.contains("warning: run.alpha = 3"), "{err}");
+    assert!(
+        err.contains("diverged") && err.contains("grain") && err.contains("time step"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+    // What was computed up to the blow-up is kept.
+    let s = summary(&dir);
+    assert!(s["end_reason"].as_str().unwrap().starts_with("diverged"));
+    assert!(
+        std::fs::read_to_string(dir.join("timeseries.csv"))
+            .unwrap()
+            .lines()
+            .count()
+            > 1
+    );
+}

@@ -7,7 +7,6 @@
 
 use crate::container::add_container;
 use dem::restitution::calibrate_damping;
-use dem::timestep::time_step;
 use dem::{DVec3, DemError, Material, ShearForm, World, WorldConfig};
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64;
@@ -117,6 +116,8 @@ pub enum BedError {
     Dem(#[from] DemError),
     #[error("bed preparation interrupted")]
     Interrupted,
+    #[error("bed preparation diverged at {0}")]
+    Diverged(dem::Divergence),
 }
 
 /// E[pi/6 d^3] for d uniform in [d_min, d_max].
@@ -135,9 +136,10 @@ impl BedSpec {
         (v / mean_volume(self.d_min, self.d_max)).ceil() as usize
     }
 
-    /// dt of the real material (eq. 6 with R_min = d_min / 2).
+    /// dt of the real material (eq. 6 with R_min = d_min / 2). alpha is the scenario's, whose
+    /// validation refuses alpha > 1 unless asked for explicitly.
     pub fn dt(&self) -> Result<f64, DemError> {
-        time_step(0.5 * self.d_min, &self.material, self.alpha)
+        dem::timestep::time_step_unchecked(0.5 * self.d_min, &self.material, self.alpha)
     }
 
     fn config(&self, material: Material, dt: f64, damping: f64, friction: f64) -> WorldConfig {
@@ -240,6 +242,10 @@ pub fn agitation(world: &World) -> (f64, f64) {
     (p.kinetic_energy() / p.len() as f64, vmax)
 }
 
+/// Overlap (fraction of the smaller radius) taken as a blow-up while preparing a bed: far
+/// above the few % the softened stage reaches.
+pub const BED_MAX_OVERLAP: f64 = 0.25;
+
 /// Step until at rest (both criteria) or `max_time` of simulated time. Returns the steps.
 fn settle(
     world: &mut World,
@@ -253,6 +259,7 @@ fn settle(
     loop {
         world.run(every);
         steps += every;
+        world.health(BED_MAX_OVERLAP).map_err(BedError::Diverged)?;
         let (e, v) = agitation(world);
         if !progress(stage, world.time() - t0, e) {
             return Err(BedError::Interrupted);
@@ -300,7 +307,7 @@ pub fn prepare(spec: &BedSpec, progress: Progress) -> Result<Bed, BedError> {
         young: spec.material.young / 100.0,
         ..spec.material
     };
-    let dt_soft = time_step(0.5 * spec.d_min, &soft, spec.alpha)?;
+    let dt_soft = dem::timestep::time_step_unchecked(0.5 * spec.d_min, &soft, spec.alpha)?;
     let a_soft = spec.damping_for(soft, dt_soft)?;
     let mut w = World::new(spec.config(soft, dt_soft, a_soft, spec.deposition_friction))?;
     add_container(&mut w, spec.container_radius, spec.wall_friction)?;
@@ -331,7 +338,7 @@ pub fn prepare(spec: &BedSpec, progress: Progress) -> Result<Bed, BedError> {
             young,
             ..spec.material
         };
-        let dt = time_step(0.5 * spec.d_min, &m, spec.alpha)?;
+        let dt = dem::timestep::time_step_unchecked(0.5 * spec.d_min, &m, spec.alpha)?;
         w.set_material(m)?;
         w.set_dt(dt)?;
         w.set_damping(spec.damping_for(m, dt)?)?;

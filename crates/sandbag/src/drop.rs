@@ -50,11 +50,16 @@ pub struct DropResult {
     pub crater_depth_m: f64,
     pub reached_plate: bool,
     pub end_reason: String,
+    /// Set when the run stopped because the state stopped being trustworthy.
+    pub diverged: Option<String>,
     pub wall_time_s: f64,
     pub steps: u64,
     #[serde(skip)]
     pub stages: StageTimes,
 }
+
+/// Steps between two health checks of the world (NaN, grains through walls, deep overlaps).
+pub const HEALTH_STEPS: u64 = 200;
 
 /// Called after each sample with the time since release; false stops the run.
 pub type DropProgress<'a> = &'a mut dyn FnMut(&Sample) -> bool;
@@ -81,7 +86,16 @@ pub fn contact_height(pos: &[DVec3], radius: &[f64], r_body: f64) -> f64 {
     z
 }
 
-pub fn run(s: &Scenario, bed: &Bed, progress: DropProgress) -> Result<DropResult, DemError> {
+#[derive(Debug, thiserror::Error)]
+pub enum DropError {
+    #[error(transparent)]
+    Dem(#[from] DemError),
+    /// The state before the first step is already broken (e.g. grains deep inside each other).
+    #[error("the bed cannot be run as given: {0}")]
+    BadStart(dem::Divergence),
+}
+
+pub fn run(s: &Scenario, bed: &Bed, progress: DropProgress) -> Result<DropResult, DropError> {
     let spec = s.bed_spec();
     let pos: Vec<DVec3> = bed.pos.iter().map(|p| DVec3::from_array(*p)).collect();
     let mut w = bed_world(&spec, &pos, &bed.radius, s.material.friction)?;
@@ -127,7 +141,11 @@ pub fn run(s: &Scenario, bed: &Bed, progress: DropProgress) -> Result<DropResult
     let mut impact_speed = f64::NAN;
     let mut crater: f64 = 0.0;
     let mut min_bottom = f64::INFINITY;
-    let end_reason;
+    // Grains that start overlapping (a bad bed file, say) are caught before any step.
+    w.prime();
+    w.health(s.run.max_overlap).map_err(DropError::BadStart)?;
+    let mut end_reason;
+    let mut diverged = None;
     let clock = Instant::now();
     loop {
         let mut fb: f64 = 0.0;
@@ -155,6 +173,14 @@ pub fn run(s: &Scenario, bed: &Bed, progress: DropProgress) -> Result<DropResult
             kinetic_energy_j: w.kinetic_energy(),
         };
         samples.push(sample);
+        // Every HEALTH_STEPS steps (and once more after the loop).
+        if w.steps() / HEALTH_STEPS != (w.steps() - per_sample) / HEALTH_STEPS {
+            if let Err(d) = w.health(s.run.max_overlap) {
+                end_reason = format!("diverged at {d}");
+                diverged = Some(d.to_string());
+                break;
+            }
+        }
         if !progress(&sample) {
             end_reason = "interrupted".to_string();
             break;
@@ -181,6 +207,12 @@ pub fn run(s: &Scenario, bed: &Bed, progress: DropProgress) -> Result<DropResult
             break;
         }
     }
+    if diverged.is_none() {
+        if let Err(d) = w.health(s.run.max_overlap) {
+            end_reason = format!("diverged at {d}");
+            diverged = Some(d.to_string());
+        }
+    }
     let wall = clock.elapsed().as_secs_f64();
     let peaks = find_peaks(&samples, rb, d_max);
     Ok(DropResult {
@@ -194,6 +226,7 @@ pub fn run(s: &Scenario, bed: &Bed, progress: DropProgress) -> Result<DropResult
         crater_depth_m: if pos.is_empty() { 0.0 } else { crater.max(0.0) },
         reached_plate: min_bottom < d_max,
         end_reason,
+        diverged,
         wall_time_s: wall,
         steps: w.steps(),
         stages: w.counters.clone(),

@@ -100,24 +100,32 @@ pub fn write(
         .iter()
         .map(|x| (x.time_s * 1e3, x.bottom_force_n / 1e3))
         .collect();
-    // Plots go to temp names first, then are renamed, like every other file.
-    let tmp = dir.join(".bottom_force.tmp");
-    line_plot(
-        &tmp,
-        &format!("Bottom-plate force, H = {:.1} cm", 100.0 * s.bed.thickness),
-        "time since release (ms)",
-        "force (kN)",
-        &[Series {
-            name: "",
-            points: pts,
-        }],
-    )?;
-    for ext in ["png", "svg"] {
-        std::fs::rename(
-            tmp.with_extension(ext),
-            dir.join(format!("bottom_force.{ext}")),
-        )
-        .map_err(io("bottom_force"))?;
+    // A diverged run can hold forces of 1e100 N or inf: no plot of those.
+    if pts.iter().all(|p| p.1.is_finite() && p.1 < 1e9) {
+        // Plots go to temp names first, then are renamed, like every other file.
+        let tmp = dir.join(".bottom_force.tmp");
+        line_plot(
+            &tmp,
+            &format!("Bottom-plate force, H = {:.1} cm", 100.0 * r.surface_m),
+            "time since release (ms)",
+            "force (kN)",
+            &[Series {
+                name: "",
+                points: pts,
+            }],
+        )?;
+        for ext in ["png", "svg"] {
+            std::fs::rename(
+                tmp.with_extension(ext),
+                dir.join(format!("bottom_force.{ext}")),
+            )
+            .map_err(io("bottom_force"))?;
+        }
+    } else {
+        // Leave no plot of an earlier run in a reused (--force) folder.
+        for ext in ["png", "svg"] {
+            let _ = std::fs::remove_file(dir.join(format!("bottom_force.{ext}")));
+        }
     }
     Ok(sum)
 }

@@ -91,8 +91,11 @@ pub struct Run {
     pub seed: u64,
     /// Worker threads; 0 = all cores.
     pub threads: usize,
-    /// dt = alpha t_max (eq. 6).
+    /// dt = alpha t_max (eq. 6). Above 1 (past the stability limit t_max) only with
+    /// `allow_unstable_dt = true`.
     pub alpha: f64,
+    /// Accept alpha > 1 (a warning is printed).
+    pub allow_unstable_dt: bool,
     pub skin: f64,
     pub gravity: f64,
     /// Longest simulated time after first contact (s).
@@ -101,6 +104,10 @@ pub struct Run {
     pub rest_speed: f64,
     /// ... and mean kinetic energy per grain below this (J).
     pub rest_energy: f64,
+    /// A contact overlap above this fraction of the smaller radius stops the run as diverged.
+    /// Grains pinched between the projectile and the plate of a thin bed reach 15-30 % (kN on
+    /// one grain), so the default is a blow-up guard, not a bound on Hertz theory's validity.
+    pub max_overlap: f64,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -175,11 +182,13 @@ impl Default for Run {
             seed: 1,
             threads: 0,
             alpha: 0.2,
+            allow_unstable_dt: false,
             skin: 1.0e-3,
             gravity: 9.81,
             duration: 0.05,
             rest_speed: 0.01,
             rest_energy: 1e-8,
+            max_overlap: 0.5,
         }
     }
 }
@@ -416,14 +425,28 @@ impl Scenario {
         nonneg("projectile.friction", self.projectile.friction)?;
         nonneg("projectile.wall_friction", self.projectile.wall_friction)?;
         let a = self.run.alpha;
-        if !(a > 0.0 && a <= 1.0) {
-            return bad("run.alpha", a, "must lie in (0, 1]");
+        if !(a > 0.0 && a.is_finite()) {
+            return bad("run.alpha", a, "must be > 0");
+        }
+        if a > 1.0 && !self.run.allow_unstable_dt {
+            return bad(
+                "run.alpha",
+                a,
+                "puts dt above the stability limit t_max of eq. (6): use alpha <= 1 (the paper: 0.2), or set run.allow_unstable_dt = true to run anyway",
+            );
         }
         pos("run.skin", self.run.skin)?;
         nonneg("run.gravity", self.run.gravity)?;
         pos("run.duration", self.run.duration)?;
         pos("run.rest_speed", self.run.rest_speed)?;
         pos("run.rest_energy", self.run.rest_energy)?;
+        if !(self.run.max_overlap > 0.0 && self.run.max_overlap <= 1.0) {
+            return bad(
+                "run.max_overlap",
+                self.run.max_overlap,
+                "must lie in (0, 1] (fraction of the radius)",
+            );
+        }
         pos("output.sample_interval", self.output.sample_interval)?;
         let dt = self.bed_spec().dt().map_err(|e| ScenarioError::BadValue {
             key: "run.alpha".into(),
