@@ -922,17 +922,17 @@ impl World {
                 if through {
                     return Err(fail(Some(k), x, format!("passed through wall {w}")));
                 }
-                if let Some((delta, _)) = wall.shape.touch(x, r) {
-                    if delta > max_overlap * r {
-                        return Err(fail(
-                            Some(k),
-                            x,
-                            format!(
-                                "overlaps wall {w} by {:.1} % of its radius",
-                                100.0 * delta / r
-                            ),
-                        ));
-                    }
+                if let Some((delta, _)) = wall.shape.touch(x, r)
+                    && delta > max_overlap * r
+                {
+                    return Err(fail(
+                        Some(k),
+                        x,
+                        format!(
+                            "overlaps wall {w} by {:.1} % of its radius",
+                            100.0 * delta / r
+                        ),
+                    ));
                 }
             }
         }

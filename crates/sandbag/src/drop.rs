@@ -174,12 +174,12 @@ pub fn run(s: &Scenario, bed: &Bed, progress: DropProgress) -> Result<DropResult
         };
         samples.push(sample);
         // Every HEALTH_STEPS steps (and once more after the loop).
-        if w.steps() / HEALTH_STEPS != (w.steps() - per_sample) / HEALTH_STEPS {
-            if let Err(d) = w.health(s.run.max_overlap) {
-                end_reason = format!("diverged at {d}");
-                diverged = Some(d.to_string());
-                break;
-            }
+        if w.steps() / HEALTH_STEPS != (w.steps() - per_sample) / HEALTH_STEPS
+            && let Err(d) = w.health(s.run.max_overlap)
+        {
+            end_reason = format!("diverged at {d}");
+            diverged = Some(d.to_string());
+            break;
         }
         if !progress(&sample) {
             end_reason = "interrupted".to_string();
@@ -207,11 +207,11 @@ pub fn run(s: &Scenario, bed: &Bed, progress: DropProgress) -> Result<DropResult
             break;
         }
     }
-    if diverged.is_none() {
-        if let Err(d) = w.health(s.run.max_overlap) {
-            end_reason = format!("diverged at {d}");
-            diverged = Some(d.to_string());
-        }
+    if diverged.is_none()
+        && let Err(d) = w.health(s.run.max_overlap)
+    {
+        end_reason = format!("diverged at {d}");
+        diverged = Some(d.to_string());
     }
     let wall = clock.elapsed().as_secs_f64();
     let peaks = find_peaks(&samples, rb, d_max);
