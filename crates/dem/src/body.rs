@@ -3,7 +3,7 @@
 
 use glam::DVec3;
 
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Body {
     pub pos: DVec3,
     pub vel: DVec3,
@@ -31,7 +31,7 @@ impl Body {
 
 /// The grains within reach of the body: indices into the particle arrays (valid until the next
 /// grain rebuild), with the tangential history of each contact.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub(crate) struct BodyList {
     pub idx: Vec<u32>,
     pub hist: Vec<DVec3>,

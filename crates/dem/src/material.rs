@@ -61,7 +61,7 @@ pub enum ShearForm {
 
 /// Everything one kind of contact (particle-particle, particle-wall, ...) needs, with the
 /// radius-dependent factor sqrt(R*) left out: K_n = kn_coef sqrt(R*), K_s = ks_coef sqrt(R*).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ContactLaw {
     /// 4/3 E* (Pa), eq. (4).
     pub kn_coef: f64,

@@ -102,7 +102,7 @@ impl Grid {
 
 /// What a listed pair exerts on its i side (48 bytes: the normal magnitude is left out to keep
 /// entries small; it is -force . n).
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub(crate) struct PairOut {
     pub force: DVec3,
     pub lever: DVec3,
@@ -111,7 +111,7 @@ pub(crate) struct PairOut {
 /// The half neighbour list in flat arrays. Pair k joins `i[k] < j[k]`; pairs are sorted by i,
 /// so the pairs of particle a are `fwd_start[a]..fwd_start[a+1]`; `rev[rev_start[a]..
 /// rev_start[a+1]]` lists the pairs where a is the j side.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub(crate) struct PairList {
     pub i: Vec<u32>,
     pub j: Vec<u32>,

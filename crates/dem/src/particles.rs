@@ -3,7 +3,7 @@
 
 use glam::DVec3;
 
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub struct Particles {
     pub pos: Vec<DVec3>,
     pub vel: Vec<DVec3>,

@@ -3,7 +3,7 @@
 
 use glam::DVec3;
 
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum WallShape {
     /// A plane through `point`; `normal` (unit) points into the region the particles occupy.
     Plane { point: DVec3, normal: DVec3 },
@@ -40,7 +40,7 @@ impl WallShape {
     }
 }
 
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Wall {
     pub shape: WallShape,
     /// Friction between this wall and the grains.

@@ -19,7 +19,7 @@ use rayon::prelude::*;
 use wide::f64x4;
 
 /// Everything that defines the dynamics apart from the bodies themselves.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct WorldConfig {
     /// Material of the grains (and of the walls: the paper gives them the same).
     pub material: Material,
@@ -37,7 +37,7 @@ pub struct WorldConfig {
 }
 
 /// Why a world is no longer a trustworthy simulation: found by `World::health`.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Divergence {
     pub step: u64,
     pub time: f64,
@@ -61,13 +61,13 @@ impl std::fmt::Display for Divergence {
 }
 
 /// Pair histories and the body's grain histories, keyed by stable ids, across a reordering.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 struct Saved {
     pairs: SavedHistory,
     body: Vec<(u32, DVec3)>,
 }
 
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct World {
     config: WorldConfig,
     law_pp: ContactLaw,
@@ -92,6 +92,8 @@ pub struct World {
     wall_force: Vec<DVec3>,
     time: f64,
     steps: u64,
+    /// Not part of the state: a resumed world starts its counters afresh.
+    #[serde(skip)]
     pub counters: StageTimes,
 }
 

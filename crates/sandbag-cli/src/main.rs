@@ -64,6 +64,14 @@ enum Command {
         #[arg(long)]
         no_cache: bool,
     },
+    /// Continue an interrupted run from its folder's checkpoint; the result is bit-identical to
+    /// an uninterrupted run.
+    Resume {
+        /// The run folder (holding scenario.toml and checkpoint.bin).
+        dir: PathBuf,
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Print the fully resolved scenario with its derived values.
     Show {
         #[command(flatten)]
@@ -141,6 +149,7 @@ fn main() {
             no_cache,
         } => run::run(&scenario, out, force, quiet, no_cache),
         Command::Show { scenario } => run::show(&scenario),
+        Command::Resume { dir, quiet } => run::resume(&dir, quiet),
         Command::ExportBed {
             scenario,
             out,

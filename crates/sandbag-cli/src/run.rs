@@ -4,6 +4,7 @@ use crate::ScenarioArgs;
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use sandbag::bed::{self, Bed, BedSpec};
+use sandbag::checkpoint::{self, Checkpoint};
 use sandbag::scenario::Scenario;
 use sandbag::{cache, drop, run_folder};
 use std::io::IsTerminal;
@@ -149,22 +150,7 @@ pub fn run(
             .num_threads(s.run.threads)
             .build_global();
     }
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = stop.clone();
-        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
-    }
-    // No bar when asked, or when stderr is not a terminal (logs, CI): lines go to stderr then.
-    let bar = if quiet || !std::io::stderr().is_terminal() {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new_spinner()
-    };
-    bar.set_style(
-        ProgressStyle::with_template("{spinner} [{elapsed_precise}] {msg}")
-            .expect("valid template"),
-    );
-    bar.enable_steady_tick(Duration::from_millis(200));
+    let (bar, stop) = ui(quiet);
 
     let t_bed = Instant::now();
     let (bed, hit) = scenario_bed(&s, no_cache, &bar, &stop)?;
@@ -187,32 +173,150 @@ pub fn run(
             }
         ),
     );
+    let d = drop::Drop::start(&s, &bed)?;
+    let ck = Checkpoint {
+        scenario_toml: s.to_toml(),
+        bed_stats: bed.stats.clone(),
+        bed_wall_s: bed_wall,
+        cache_hit: hit,
+        drop: d,
+    };
+    drive(&s, ck, &dir, &bar, &stop)
+}
+
+/// `sandbag resume DIR`: continue a drop from DIR/checkpoint.bin.
+pub fn resume(dir: &Path, quiet: bool) -> Result<()> {
+    let path = dir.join("scenario.toml");
+    let text = std::fs::read_to_string(&path).with_context(|| format!("{}", path.display()))?;
+    let s = Scenario::from_toml(&text, &Scenario::default())
+        .with_context(|| format!("{}", path.display()))?;
+    let ck = checkpoint::load(&dir.join(CHECKPOINT))?;
+    if ck.scenario_toml != s.to_toml() {
+        bail!(
+            "{}: the checkpoint was written for another scenario than {}",
+            dir.join(CHECKPOINT).display(),
+            path.display()
+        );
+    }
+    let (bar, stop) = ui(quiet);
+    say(
+        &bar,
+        format!(
+            "resume: {} samples done, t = {:.3} ms",
+            ck.drop.samples().len(),
+            ck.drop.world.time() * 1e3
+        ),
+    );
+    drive(&s, ck, dir, &bar, &stop)
+}
+
+/// The checkpoint's name in a run folder.
+pub const CHECKPOINT: &str = "checkpoint.bin";
+
+/// The progress bar (hidden when asked or when stderr is not a terminal) and the flag that
+/// Ctrl-C / SIGTERM raise.
+fn ui(quiet: bool) -> (ProgressBar, Arc<AtomicBool>) {
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
+    }
+    let bar = if quiet || !std::io::stderr().is_terminal() {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new_spinner()
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} [{elapsed_precise}] {msg}")
+            .expect("valid template"),
+    );
+    bar.enable_steady_tick(Duration::from_millis(200));
+    (bar, stop)
+}
+
+/// Advance the drop to its end, writing a checkpoint every `output.checkpoint_interval` of
+/// simulated time and on Ctrl-C / SIGTERM (then the outputs so far, and exit 130).
+fn drive(
+    s: &Scenario,
+    mut ck: Checkpoint,
+    dir: &Path,
+    bar: &ProgressBar,
+    stop: &AtomicBool,
+) -> Result<()> {
+    let ck_path = dir.join(CHECKPOINT);
     let t0 = Instant::now();
     let mut last = Instant::now();
-    let mut first = f64::NAN;
-    let r = drop::run(&s, &bed, &mut |x| {
-        if first.is_nan() {
-            first = x.time_s;
+    let first = ck
+        .drop
+        .samples()
+        .first()
+        .map_or(ck.drop.world.time(), |x| x.time_s);
+    let every = s.output.checkpoint_interval;
+    // For tests: behave as if Ctrl-C came once this many samples exist.
+    let stop_after: usize = std::env::var("SANDBAG_STOP_AFTER_SAMPLES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(usize::MAX);
+    let mut n_samples = ck.drop.samples().len();
+    let r = loop {
+        let mut next_ck = if every > 0.0 {
+            ck.drop.world.time() + every
+        } else {
+            f64::INFINITY
+        };
+        let r = ck.drop.advance(s, &mut |x| {
+            if last.elapsed() > Duration::from_millis(200) {
+                // The run ends at run.duration after contact at the latest: an upper bound.
+                let done = ((x.time_s - first) / s.run.duration).clamp(1e-6, 1.0);
+                let spent = t0.elapsed().as_secs_f64();
+                bar.set_message(format!(
+                    "drop: t = {:.2} ms, bottom force {:.3} kN, projectile z = {:.4} m, {:.1} s, ETA <= {:.0} s",
+                    x.time_s * 1e3,
+                    x.bottom_force_n / 1e3,
+                    x.projectile_z_m,
+                    spent,
+                    spent * (1.0 - done) / done
+                ));
+                last = Instant::now();
+            }
+            n_samples += 1;
+            if n_samples >= stop_after {
+                stop.store(true, Ordering::SeqCst);
+            }
+            if stop.load(Ordering::SeqCst) || x.time_s >= next_ck {
+                next_ck = f64::INFINITY;
+                drop::Control::Pause
+            } else {
+                drop::Control::Continue
+            }
+        });
+        if let Some(r) = r {
+            break r;
         }
-        if last.elapsed() > Duration::from_millis(200) {
-            // The run ends at run.duration after contact at the latest: an upper bound.
-            let done = ((x.time_s - first) / s.run.duration).clamp(1e-6, 1.0);
-            let spent = t0.elapsed().as_secs_f64();
-            bar.set_message(format!(
-                "drop: t = {:.2} ms, bottom force {:.3} kN, projectile z = {:.4} m, {:.1} s, ETA <= {:.0} s",
-                x.time_s * 1e3,
-                x.bottom_force_n / 1e3,
-                x.projectile_z_m,
-                spent,
-                spent * (1.0 - done) / done
-            ));
-            last = Instant::now();
+        checkpoint::save(&ck_path, &ck)?;
+        if stop.load(Ordering::SeqCst) {
+            let r = ck.drop.result(s, "interrupted".into(), None);
+            bar.finish_and_clear();
+            run_folder::write(dir, s, &ck.bed_stats, ck.bed_wall_s, ck.cache_hit, &r)
+                .map_err(anyhow::Error::msg)?;
+            eprintln!(
+                "interrupted at t = {:.3} ms: outputs so far and a checkpoint are in {}; continue with: sandbag resume {}",
+                r.samples.last().map_or(0.0, |x| x.time_s) * 1e3,
+                dir.display(),
+                dir.display()
+            );
+            return Err(Interrupted.into());
         }
-        !stop.load(Ordering::SeqCst)
-    })?;
+    };
     bar.finish_and_clear();
-    let sum =
-        run_folder::write(&dir, &s, &bed.stats, bed_wall, hit, &r).map_err(anyhow::Error::msg)?;
+    let sum = run_folder::write(dir, s, &ck.bed_stats, ck.bed_wall_s, ck.cache_hit, &r)
+        .map_err(anyhow::Error::msg)?;
+    if r.diverged.is_some() {
+        // Keep the state where it went wrong, for a look.
+        checkpoint::save(&ck_path, &ck)?;
+    } else {
+        let _ = std::fs::remove_file(&ck_path);
+    }
     println!(
         "peak bottom force {:.4} kN at {:.3} ms; contact at {:.3} ms; crater depth {:.4} m; {}",
         sum["peak_bottom_force_N"].as_f64().unwrap_or(0.0) / 1e3,
@@ -236,17 +340,14 @@ pub fn run(
         r.wall_time_s,
         sum["particle_steps_per_second"].as_f64().unwrap_or(0.0)
     );
-    print!("{}", r.stages.report());
+    print!("{}", r.stage_report());
     println!("results in {}", dir.display());
     if let Some(d) = &r.diverged {
         return Err(Diverged(format!(
-            "{d}; the time series up to there is in {}",
+            "{d}; the time series up to there, and a checkpoint, are in {}",
             dir.display()
         ))
         .into());
-    }
-    if r.end_reason == "interrupted" {
-        return Err(Interrupted.into());
     }
     Ok(())
 }

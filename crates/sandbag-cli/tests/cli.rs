@@ -439,3 +439,87 @@ fn a_time_step_past_the_stability_limit_needs_a_flag_and_a_blow_up_stops_with_ex
             > 1
     );
 }
+
+#[test]
+fn an_interrupted_run_resumes_to_the_same_bytes_and_bad_checkpoints_are_refused() {
+    let t = tempfile::tempdir().unwrap();
+    let from = format!("bed.from={:?}", lattice_bed(t.path()).to_str().unwrap());
+    let args = [
+        "--quiet",
+        "--set",
+        &from,
+        "--set",
+        "output.checkpoint_interval=0.0002",
+    ];
+    let whole = t.path().join("whole");
+    sandbag(t.path())
+        .arg("run")
+        .args(args)
+        .arg("--out")
+        .arg(&whole)
+        .assert()
+        .success();
+    assert!(
+        !whole.join("checkpoint.bin").exists(),
+        "a finished run leaves no checkpoint"
+    );
+
+    let cut = t.path().join("cut");
+    let out = sandbag(t.path())
+        .env("SANDBAG_STOP_AFTER_SAMPLES", "150")
+        .arg("run")
+        .args(args)
+        .arg("--out")
+        .arg(&cut)
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(130),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let partial = std::fs::read_to_string(cut.join("timeseries.csv")).unwrap();
+    assert_eq!(
+        partial.lines().count(),
+        151,
+        "the samples so far are written"
+    );
+    assert!(cut.join("checkpoint.bin").is_file());
+    let ck = std::fs::read(cut.join("checkpoint.bin")).unwrap();
+
+    sandbag(t.path())
+        .arg("resume")
+        .arg(&cut)
+        .arg("--quiet")
+        .assert()
+        .success();
+    assert_eq!(
+        std::fs::read(whole.join("timeseries.csv")).unwrap(),
+        std::fs::read(cut.join("timeseries.csv")).unwrap(),
+        "resumed run differs from the uninterrupted one"
+    );
+
+    // Corrupt, truncated and foreign checkpoints: a clear error, exit 2, no panic.
+    let mut flipped = ck.clone();
+    let last = flipped.len() - 1;
+    flipped[last] ^= 0xff;
+    let cases: [(&str, Vec<u8>); 3] = [
+        ("checksum mismatch", flipped),
+        ("truncated", ck[..ck.len() / 2].to_vec()),
+        (
+            "not a sandbag checkpoint",
+            b"hello, not a checkpoint".to_vec(),
+        ),
+    ];
+    for (needle, bytes) in cases {
+        std::fs::write(cut.join("checkpoint.bin"), bytes).unwrap();
+        let out = sandbag(t.path()).arg("resume").arg(&cut).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{needle}: {err}");
+        assert!(
+            err.contains(needle) && !err.contains("panicked"),
+            "{needle}: {err}"
+        );
+    }
+}

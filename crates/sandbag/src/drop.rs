@@ -4,7 +4,7 @@
 use crate::bed::{Bed, bed_world};
 use crate::container::PLATE;
 use crate::scenario::Scenario;
-use dem::{Body, DVec3, DemError, Material, StageTimes};
+use dem::{Body, DVec3, DemError, Material, StageTimes, World};
 use serde::Serialize;
 use std::f64::consts::PI;
 use std::time::Instant;
@@ -14,7 +14,7 @@ use std::time::Instant;
 pub const START_GAP: f64 = 5.0e-4;
 
 /// One row of `timeseries.csv`. Forces are maxima over the sample interval.
-#[derive(Debug, Clone, Copy, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct Sample {
     pub time_s: f64,
     pub bottom_force_n: f64,
@@ -54,8 +54,9 @@ pub struct DropResult {
     pub diverged: Option<String>,
     pub wall_time_s: f64,
     pub steps: u64,
-    #[serde(skip)]
-    pub stages: StageTimes,
+    /// Seconds per engine stage, (name, seconds), summed over all segments of the run.
+    pub stages: Vec<(String, f64)>,
+    pub particle_steps: u64,
 }
 
 /// Steps between two health checks of the world (NaN, grains through walls, deep overlaps).
@@ -95,143 +96,265 @@ pub enum DropError {
     BadStart(dem::Divergence),
 }
 
-pub fn run(s: &Scenario, bed: &Bed, progress: DropProgress) -> Result<DropResult, DropError> {
-    let spec = s.bed_spec();
-    let pos: Vec<DVec3> = bed.pos.iter().map(|p| DVec3::from_array(*p)).collect();
-    let mut w = bed_world(&spec, &pos, &bed.radius, s.material.friction)?;
-    let dt = w.dt();
-    let g = s.run.gravity;
-    let rb = 0.5 * s.projectile.diameter;
-    let surface = if pos.is_empty() {
-        0.0
-    } else {
-        bed.stats.thickness_m
-    };
-    let z_release = surface + s.projectile.release_height + rb;
-    let z_start = (contact_height(&pos, &bed.radius, rb) + START_GAP).min(z_release);
-    let v0 = s.projectile.speed;
-    let v_start = (v0 * v0 + 2.0 * g * (z_release - z_start)).sqrt();
-    let t_start = if g > 0.0 {
-        (v_start - v0) / g
-    } else {
-        (z_release - z_start) / v0.max(1e-300)
-    };
-    w.set_body(
-        Body {
-            pos: DVec3::new(0.0, 0.0, z_start),
-            vel: DVec3::new(0.0, 0.0, -v_start),
-            omega: DVec3::ZERO,
-            radius: rb,
-            mass: s.projectile.mass,
-            force: DVec3::ZERO,
-            torque: DVec3::ZERO,
-            friction_grain: s.projectile.friction,
-            friction_wall: s.projectile.wall_friction,
-        },
-        projectile_material(s),
-    )?;
-    w.set_time(t_start);
-    let per_sample = ((s.output.sample_interval / dt).round() as u64).max(1);
-    let weight = s.projectile.mass * g;
-    let n = w.particles().len();
-    let d_max = s.particles.diameter_max;
+/// A drop in progress: the world and the probes' running state. Serialisable, so that a
+/// checkpoint holds everything needed to continue bit for bit.
+#[derive(Clone, serde::Serialize, serde::Deserialize)]
+pub struct Drop {
+    pub world: World,
+    samples: Vec<Sample>,
+    contact_time: f64,
+    impact_speed: f64,
+    crater: f64,
+    min_bottom: f64,
+    surface: f64,
+    z_start: f64,
+    t_start: f64,
+    per_sample: u64,
+    empty_bed: bool,
+    /// Wall time spent in earlier segments (before a checkpoint and resume).
+    wall_before_s: f64,
+    /// Stage times of earlier segments, (name, seconds).
+    stages_before: Vec<(String, f64)>,
+    particle_steps_before: u64,
+}
 
-    let mut samples = Vec::new();
-    let mut contact_time = f64::NAN;
-    let mut impact_speed = f64::NAN;
-    let mut crater: f64 = 0.0;
-    let mut min_bottom = f64::INFINITY;
-    // Grains that start overlapping (a bad bed file, say) are caught before any step.
-    w.prime();
-    w.health(s.run.max_overlap).map_err(DropError::BadStart)?;
-    let mut end_reason;
-    let mut diverged = None;
-    let clock = Instant::now();
-    loop {
-        let mut fb: f64 = 0.0;
-        let mut fp: f64 = 0.0;
-        for _ in 0..per_sample {
-            w.step();
-            let b = w.body().expect("body set");
-            let contact = (b.force - DVec3::new(0.0, 0.0, -weight)).length();
-            if contact > 0.0 && contact_time.is_nan() {
-                contact_time = w.time();
-                impact_speed = -b.vel.z;
-            }
-            fb = fb.max(-w.wall_force(PLATE).z);
-            fp = fp.max(contact);
-            crater = crater.max(surface - (b.pos.z - rb));
-            min_bottom = min_bottom.min(b.pos.z - rb);
-        }
-        let b = w.body().expect("body set");
-        let sample = Sample {
-            time_s: w.time(),
-            bottom_force_n: fb.max(0.0),
-            projectile_force_n: fp,
-            projectile_z_m: b.pos.z,
-            projectile_vz_m_s: b.vel.z,
-            kinetic_energy_j: w.kinetic_energy(),
+/// What the progress callback asks for after a sample.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Control {
+    Continue,
+    /// Return from `advance` now (to write a checkpoint, or because of a signal).
+    Pause,
+}
+
+/// Called after each sample; its answer continues or pauses the run.
+pub type DropControl<'a> = &'a mut dyn FnMut(&Sample) -> Control;
+
+impl Drop {
+    /// Set up the drop: the bed in the container, the projectile just above it at the speed of
+    /// its analytic fall, times counted from the release.
+    pub fn start(s: &Scenario, bed: &Bed) -> Result<Self, DropError> {
+        let spec = s.bed_spec();
+        let pos: Vec<DVec3> = bed.pos.iter().map(|p| DVec3::from_array(*p)).collect();
+        let mut w = bed_world(&spec, &pos, &bed.radius, s.material.friction)?;
+        let dt = w.dt();
+        let g = s.run.gravity;
+        let rb = 0.5 * s.projectile.diameter;
+        let surface = if pos.is_empty() {
+            0.0
+        } else {
+            bed.stats.thickness_m
         };
-        samples.push(sample);
-        // Every HEALTH_STEPS steps (and once more after the loop).
-        if w.steps() / HEALTH_STEPS != (w.steps() - per_sample) / HEALTH_STEPS
-            && let Err(d) = w.health(s.run.max_overlap)
+        let z_release = surface + s.projectile.release_height + rb;
+        let z_start = (contact_height(&pos, &bed.radius, rb) + START_GAP).min(z_release);
+        let v0 = s.projectile.speed;
+        let v_start = (v0 * v0 + 2.0 * g * (z_release - z_start)).sqrt();
+        let t_start = if g > 0.0 {
+            (v_start - v0) / g
+        } else {
+            (z_release - z_start) / v0.max(1e-300)
+        };
+        w.set_body(
+            Body {
+                pos: DVec3::new(0.0, 0.0, z_start),
+                vel: DVec3::new(0.0, 0.0, -v_start),
+                omega: DVec3::ZERO,
+                radius: rb,
+                mass: s.projectile.mass,
+                force: DVec3::ZERO,
+                torque: DVec3::ZERO,
+                friction_grain: s.projectile.friction,
+                friction_wall: s.projectile.wall_friction,
+            },
+            projectile_material(s),
+        )?;
+        w.set_time(t_start);
+        // Grains that start overlapping (a bad bed file, say) are caught before any step.
+        w.prime();
+        w.health(s.run.max_overlap).map_err(DropError::BadStart)?;
+        Ok(Self {
+            world: w,
+            samples: Vec::new(),
+            contact_time: f64::NAN,
+            impact_speed: f64::NAN,
+            crater: 0.0,
+            min_bottom: f64::INFINITY,
+            surface,
+            z_start,
+            t_start,
+            per_sample: ((s.output.sample_interval / dt).round() as u64).max(1),
+            empty_bed: pos.is_empty(),
+            wall_before_s: 0.0,
+            stages_before: Vec::new(),
+            particle_steps_before: 0,
+        })
+    }
+
+    pub fn samples(&self) -> &[Sample] {
+        &self.samples
+    }
+
+    /// Run until the drop ends (Some(result)) or the callback pauses it (None; call again to
+    /// go on). `s` must be the scenario the drop was started with.
+    pub fn advance(&mut self, s: &Scenario, control: DropControl) -> Option<DropResult> {
+        let clock = Instant::now();
+        let w = &mut self.world;
+        let g = s.run.gravity;
+        let rb = 0.5 * s.projectile.diameter;
+        let weight = s.projectile.mass * g;
+        let n = w.particles().len();
+        let per_sample = self.per_sample;
+        let end_reason;
+        let mut diverged = None;
+        loop {
+            let mut fb: f64 = 0.0;
+            let mut fp: f64 = 0.0;
+            for _ in 0..per_sample {
+                w.step();
+                let b = w.body().expect("body set");
+                let contact = (b.force - DVec3::new(0.0, 0.0, -weight)).length();
+                if contact > 0.0 && self.contact_time.is_nan() {
+                    self.contact_time = w.time();
+                    self.impact_speed = -b.vel.z;
+                }
+                fb = fb.max(-w.wall_force(PLATE).z);
+                fp = fp.max(contact);
+                self.crater = self.crater.max(self.surface - (b.pos.z - rb));
+                self.min_bottom = self.min_bottom.min(b.pos.z - rb);
+            }
+            let b = w.body().expect("body set");
+            let sample = Sample {
+                time_s: w.time(),
+                bottom_force_n: fb.max(0.0),
+                projectile_force_n: fp,
+                projectile_z_m: b.pos.z,
+                projectile_vz_m_s: b.vel.z,
+                kinetic_energy_j: w.kinetic_energy(),
+            };
+            self.samples.push(sample);
+            // Every HEALTH_STEPS steps, and once more at the end.
+            if w.steps() / HEALTH_STEPS != (w.steps() - per_sample) / HEALTH_STEPS
+                && let Err(d) = w.health(s.run.max_overlap)
+            {
+                end_reason = format!("diverged at {d}");
+                diverged = Some(d.to_string());
+                break;
+            }
+            if !self.contact_time.is_nan() {
+                let since = w.time() - self.contact_time;
+                let grains_ke = w.particles().kinetic_energy() / n.max(1) as f64;
+                if since > s.run.duration {
+                    end_reason = format!("run.duration = {} s after contact", s.run.duration);
+                    break;
+                }
+                if since > 5e-3
+                    && b.vel.length() < s.run.rest_speed
+                    && grains_ke < s.run.rest_energy
+                {
+                    end_reason =
+                        "at rest (projectile speed < run.rest_speed, grain KE < run.rest_energy)"
+                            .into();
+                    break;
+                }
+                if b.vel.z > 0.0 && fp == 0.0 && b.pos.z > self.z_start {
+                    end_reason = "rebounded clear of the bed".into();
+                    break;
+                }
+            } else if w.time() - self.t_start > 1.0 {
+                end_reason = "no contact within 1 s".into();
+                break;
+            }
+            if control(&sample) == Control::Pause {
+                self.close_segment(clock);
+                return None;
+            }
+        }
+        let mut end_reason = end_reason;
+        if diverged.is_none()
+            && let Err(d) = self.world.health(s.run.max_overlap)
         {
             end_reason = format!("diverged at {d}");
             diverged = Some(d.to_string());
-            break;
         }
-        if !progress(&sample) {
-            end_reason = "interrupted".to_string();
-            break;
+        self.close_segment(clock);
+        Some(self.result(s, end_reason, diverged))
+    }
+
+    /// Fold this segment's wall time and stage times into the totals kept across resumes.
+    fn close_segment(&mut self, clock: Instant) {
+        self.wall_before_s += clock.elapsed().as_secs_f64();
+        let c = &self.world.counters;
+        let rows = c.rows();
+        if self.stages_before.is_empty() {
+            self.stages_before = rows.iter().map(|(n, _, _)| (n.to_string(), 0.0)).collect();
         }
-        if !contact_time.is_nan() {
-            let since = w.time() - contact_time;
-            let grains_ke = w.particles().kinetic_energy() / n.max(1) as f64;
-            if since > s.run.duration {
-                end_reason = format!("run.duration = {} s after contact", s.run.duration);
-                break;
-            }
-            if since > 5e-3 && b.vel.length() < s.run.rest_speed && grains_ke < s.run.rest_energy {
-                end_reason =
-                    "at rest (projectile speed < run.rest_speed, grain KE < run.rest_energy)"
-                        .into();
-                break;
-            }
-            if b.vel.z > 0.0 && fp == 0.0 && b.pos.z > z_start {
-                end_reason = "rebounded clear of the bed".into();
-                break;
-            }
-        } else if w.time() - t_start > 1.0 {
-            end_reason = "no contact within 1 s".into();
-            break;
+        for (acc, (_, t, _)) in self.stages_before.iter_mut().zip(&rows) {
+            acc.1 += t;
+        }
+        self.particle_steps_before += c.particle_steps;
+        self.world.counters = StageTimes::default();
+    }
+
+    /// The result as it stands (for a finished run, or for one stopped early).
+    pub fn result(&self, s: &Scenario, end_reason: String, diverged: Option<String>) -> DropResult {
+        let w = &self.world;
+        let rb = 0.5 * s.projectile.diameter;
+        DropResult {
+            peaks: find_peaks(&self.samples, rb, s.particles.diameter_max),
+            particles: w.particles().len(),
+            dt_s: w.dt(),
+            damping_a_s: w.config().damping,
+            surface_m: self.surface,
+            contact_time_s: self.contact_time,
+            impact_speed_m_s: self.impact_speed,
+            crater_depth_m: if self.empty_bed {
+                0.0
+            } else {
+                self.crater.max(0.0)
+            },
+            reached_plate: self.min_bottom < s.particles.diameter_max,
+            end_reason,
+            diverged,
+            wall_time_s: self.wall_before_s,
+            steps: w.steps(),
+            stages: self.stages_before.clone(),
+            particle_steps: self.particle_steps_before,
+            samples: self.samples.clone(),
         }
     }
-    if diverged.is_none()
-        && let Err(d) = w.health(s.run.max_overlap)
-    {
-        end_reason = format!("diverged at {d}");
-        diverged = Some(d.to_string());
+}
+
+impl DropResult {
+    /// A LAMMPS-like table of the engine's stages over the whole run.
+    pub fn stage_report(&self) -> String {
+        let total: f64 = self.stages.iter().map(|x| x.1).sum::<f64>().max(1e-300);
+        let mut s = format!("{:<12} {:>10} {:>7}\n", "stage", "time (s)", "%");
+        for (n, t) in &self.stages {
+            s += &format!("{:<12} {:>10.3} {:>7.1}\n", n, t, 100.0 * t / total);
+        }
+        s
     }
-    let wall = clock.elapsed().as_secs_f64();
-    let peaks = find_peaks(&samples, rb, d_max);
-    Ok(DropResult {
-        peaks,
-        particles: n,
-        dt_s: dt,
-        damping_a_s: w.config().damping,
-        surface_m: surface,
-        contact_time_s: contact_time,
-        impact_speed_m_s: impact_speed,
-        crater_depth_m: if pos.is_empty() { 0.0 } else { crater.max(0.0) },
-        reached_plate: min_bottom < d_max,
-        end_reason,
-        diverged,
-        wall_time_s: wall,
-        steps: w.steps(),
-        stages: w.counters.clone(),
-        samples,
-    })
+}
+
+/// Run a whole drop without pauses.
+pub fn run(s: &Scenario, bed: &Bed, progress: DropProgress) -> Result<DropResult, DropError> {
+    let mut d = Drop::start(s, bed)?;
+    let mut stopped = false;
+    loop {
+        let r = d.advance(s, &mut |x| {
+            if progress(x) {
+                Control::Continue
+            } else {
+                stopped = true;
+                Control::Pause
+            }
+        });
+        if let Some(r) = r {
+            return Ok(r);
+        }
+        if stopped {
+            return Ok(d.result(s, "interrupted".into(), None));
+        }
+    }
 }
 
 /// Peaks of the bottom force: local maxima whose prominence (height above the higher of the

@@ -3,6 +3,7 @@
 pub mod bed;
 pub mod bench;
 pub mod cache;
+pub mod checkpoint;
 pub mod container;
 pub mod drop;
 pub mod lammps;

@@ -50,7 +50,7 @@ pub fn summary(
         .samples
         .iter()
         .max_by(|a, b| a.bottom_force_n.total_cmp(&b.bottom_force_n));
-    let particle_steps = r.stages.particle_steps as f64;
+    let particle_steps = r.particle_steps as f64;
     json!({
         "version": env!("CARGO_PKG_VERSION"),
         "seed": s.run.seed,
@@ -75,7 +75,7 @@ pub fn summary(
         "wall_time_s": r.wall_time_s,
         "bed_wall_time_s": bed_wall_s,
         "bed_cache_hit": cache_hit,
-        "stages_s": r.stages.rows().iter().map(|(n, t, _)| (n.to_string(), *t)).collect::<std::collections::BTreeMap<_, _>>(),
+        "stages_s": r.stages.iter().cloned().collect::<std::collections::BTreeMap<_, _>>(),
     })
 }
 

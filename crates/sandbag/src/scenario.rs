@@ -115,6 +115,8 @@ pub struct Run {
 pub struct Output {
     /// Time-series sample interval (s); forces are the maxima over each interval.
     pub sample_interval: f64,
+    /// Simulated time between checkpoints of the drop (s); 0: only on Ctrl-C / SIGTERM.
+    pub checkpoint_interval: f64,
 }
 
 impl Default for Container {
@@ -196,6 +198,7 @@ impl Default for Output {
     fn default() -> Self {
         Self {
             sample_interval: 1.0e-5,
+            checkpoint_interval: 0.01,
         }
     }
 }
@@ -448,6 +451,10 @@ impl Scenario {
             );
         }
         pos("output.sample_interval", self.output.sample_interval)?;
+        nonneg(
+            "output.checkpoint_interval",
+            self.output.checkpoint_interval,
+        )?;
         let dt = self.bed_spec().dt().map_err(|e| ScenarioError::BadValue {
             key: "run.alpha".into(),
             value: format!("{a}"),
