@@ -137,6 +137,30 @@ fn thin_bed_cushions_the_impact() {
         s["peak_bottom_force_N"],
         "same scenario and seed, same result"
     );
+    // A corrupt cache entry is reported and the bed prepared again, to the same result.
+    let spec = sandbag::scenario::Scenario::paper()
+        .with_sets(&["bed.thickness=0.008".into()])
+        .unwrap()
+        .bed_spec();
+    let entry = sandbag::cache::path_for(t.path(), &spec);
+    assert!(entry.is_file(), "{} missing", entry.display());
+    std::fs::write(&entry, "{ \"spec\": truncated").unwrap();
+    let dir3 = t.path().join("h08c");
+    let out = sandbag(t.path())
+        .args(["run", "--set", "bed.thickness=0.008", "--out"])
+        .arg(&dir3)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(
+        err.contains("unreadable cache entry") && err.contains("preparing it again"),
+        "{err}"
+    );
+    assert_eq!(
+        summary(&dir3)["peak_bottom_force_N"],
+        s["peak_bottom_force_N"]
+    );
 }
 
 #[test]
@@ -522,4 +546,125 @@ fn an_interrupted_run_resumes_to_the_same_bytes_and_bad_checkpoints_are_refused(
             "{needle}: {err}"
         );
     }
+}
+
+/// Every validation rule, through the CLI: (overrides, text the message must hold).
+#[test]
+fn bad_scenarios_are_refused_before_any_work_with_the_key_named() {
+    let t = tempfile::tempdir().unwrap();
+    let sets: &[(&str, &str)] = &[
+        ("container.radius=0", "container.radius = 0"),
+        ("container.radius=-0.1", "container.radius = -0.1"),
+        ("container.height=0", "container.height"),
+        ("particles.diameter_min=0", "particles.diameter_min"),
+        ("particles.diameter_max=-1e-3", "particles.diameter_max"),
+        (
+            "particles.diameter_min=0.006",
+            "must be <= particles.diameter_max",
+        ),
+        (
+            "particles.diameter_max=0.2",
+            "smaller than container.radius",
+        ),
+        ("material.young=0", "material.young"),
+        ("material.poisson=0.5", "material.poisson = 0.5"),
+        ("material.poisson=-1", "(-1, 0.5)"),
+        ("material.density=-2650", "material.density"),
+        ("material.restitution=0", "material.restitution = 0"),
+        ("material.restitution=1.01", "(0, 1]"),
+        ("material.friction=-0.1", "material.friction = -0.1"),
+        ("material.wall_friction=-1", "material.wall_friction"),
+        ("material.calibration_speed=0", "material.calibration_speed"),
+        ("material.shear_form=\"sideways\"", "shear_form"),
+        ("bed.thickness=-0.01", "bed.thickness = -0.01"),
+        ("bed.thickness=0.4", "below container.height"),
+        ("bed.deposition_friction=-1", "bed.deposition_friction"),
+        ("bed.generation_fraction=0.5", "bed.generation_fraction"),
+        ("bed.count_fraction=0.9", "bed.count_fraction"),
+        ("container.radius=20", "more than the"),
+        ("projectile.mass=0", "projectile.mass = 0"),
+        ("projectile.diameter=0.2", "smaller than the cylinder"),
+        ("projectile.release_height=0", "projectile.release_height"),
+        (
+            "projectile.release_height=-0.3",
+            "projectile.release_height",
+        ),
+        ("projectile.friction=-0.5", "projectile.friction"),
+        ("run.alpha=0", "run.alpha = 0"),
+        ("run.alpha=1.5", "stability limit"),
+        ("run.skin=0", "run.skin"),
+        ("run.duration=0", "run.duration"),
+        ("run.max_overlap=2", "run.max_overlap"),
+        ("output.sample_interval=1e-7", "must be >= the time step"),
+        (
+            "output.checkpoint_interval=-1",
+            "output.checkpoint_interval",
+        ),
+        ("run.seed=-1", "run.seed"),
+        ("run.threads=1.5", "run.threads"),
+        ("bed.thikness=0.01", "did you mean `bed.thickness`"),
+        ("thickness=0.01", "did you mean `bed.thickness`"),
+        ("projectile.mass=[1, 2]", "projectile.mass"),
+    ];
+    let mut n = 0;
+    for (set, needle) in sets {
+        let out = sandbag(t.path())
+            .args(["run", "--quiet", "--set", set])
+            .current_dir(t.path())
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{set}: {err}");
+        assert!(err.contains(needle), "{set}: `{err}` lacks `{needle}`");
+        assert!(!err.contains("panicked"), "{set}: {err}");
+        n += 1;
+    }
+    // Scenario files: syntax errors with line and column, wrong types, unknown keys.
+    let files: &[(&str, &str)] = &[
+        ("[bed]\nthickness = = 0.01\n", "line 2"),
+        ("[bed]\nthickness = \"thick\"\n", "bed.thickness"),
+        (
+            "[projectile]\nmas = 0.2\n",
+            "did you mean `projectile.mass`",
+        ),
+        ("[bead]\nthickness = 0.01\n", "bead"),
+        ("thickness = 0.01\n", "thickness"),
+    ];
+    for (k, (text, needle)) in files.iter().enumerate() {
+        let f = t.path().join(format!("bad{k}.toml"));
+        std::fs::write(&f, text).unwrap();
+        let out = sandbag(t.path())
+            .args(["run", "--quiet"])
+            .arg(&f)
+            .current_dir(t.path())
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{text}: {err}");
+        assert!(
+            err.contains(needle) && err.contains(f.to_str().unwrap()),
+            "{text}: `{err}` lacks `{needle}` or the path"
+        );
+        assert!(!err.contains("panicked"), "{text}: {err}");
+        n += 1;
+    }
+    // An unreadable file: its path and the OS reason.
+    let out = sandbag(t.path())
+        .args(["run", "--quiet", "missing.toml"])
+        .current_dir(t.path())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        out.status.code() == Some(2)
+            && err.contains("missing.toml")
+            && err.contains("No such file"),
+        "{err}"
+    );
+    n += 1;
+    assert!(n >= 30, "{n} cases");
+    assert!(
+        !t.path().join("runs").exists(),
+        "refused input wrote a run folder"
+    );
 }

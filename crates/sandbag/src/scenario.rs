@@ -314,9 +314,28 @@ impl Scenario {
             toml::Value::Table(t.clone())
                 .try_into()
                 .map_err(|e: toml::de::Error| {
-                    // Name the key whose value has the wrong type.
-                    let msg = e.message().to_string();
-                    ScenarioError::Toml(msg)
+                    // serde's message does not say which key: find it by trying each key alone on top
+                    // of the defaults.
+                    let defaults = Scenario::default().to_table();
+                    for (sec, inner) in &t {
+                        let toml::Value::Table(inner) = inner else {
+                            continue;
+                        };
+                        for (k, v) in inner {
+                            let mut one = defaults.clone();
+                            if let Some(toml::Value::Table(d)) = one.get_mut(sec) {
+                                d.insert(k.clone(), v.clone());
+                            }
+                            if let Err(e1) = toml::Value::Table(one).try_into::<Scenario>() {
+                                return ScenarioError::BadValue {
+                                    key: format!("{sec}.{k}"),
+                                    value: v.to_string(),
+                                    why: e1.message().to_string(),
+                                };
+                            }
+                        }
+                    }
+                    ScenarioError::Toml(e.message().to_string())
                 })?;
         s.validate()?;
         Ok(s)
@@ -468,12 +487,19 @@ impl Scenario {
             );
         }
         let n = self.bed_spec().estimated_count();
-        // About 1 KB per grain in the engine; refuse what would not fit in 16 GiB.
-        if n > 16_000_000 {
+        // Peak memory measured at about 1 KB per grain (`sandbag bench --scaling`); 1.2 KB
+        // leaves room for the preparation's scratch.
+        let need = n as f64 * BYTES_PER_GRAIN;
+        let have = available_memory_bytes();
+        if need > have {
             return bad(
                 "bed.thickness",
                 self.bed.thickness,
-                &format!("needs about {n} grains, more than fit in memory"),
+                &format!(
+                    "needs about {n} grains, {:.1} GiB, more than the {:.1} GiB of memory available",
+                    need / 1073741824.0,
+                    have / 1073741824.0
+                ),
             );
         }
         Ok(())
@@ -513,6 +539,23 @@ impl Scenario {
             friction_ramp_time: self.bed.friction_ramp_time,
         }
     }
+}
+
+/// Memory a bed needs per grain, peak (bytes).
+pub const BYTES_PER_GRAIN: f64 = 1200.0;
+
+/// MemAvailable from /proc/meminfo (Linux), else 16 GiB.
+fn available_memory_bytes() -> f64 {
+    std::fs::read_to_string("/proc/meminfo")
+        .ok()
+        .and_then(|s| {
+            let line = s
+                .lines()
+                .find(|l| l.starts_with("MemAvailable:"))?
+                .to_string();
+            line.split_whitespace().nth(1)?.parse::<f64>().ok()
+        })
+        .map_or(16.0 * 1073741824.0, |kb| kb * 1024.0)
 }
 
 fn unknown(key: &str) -> ScenarioError {

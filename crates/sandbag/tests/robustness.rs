@@ -1,0 +1,35 @@
+//! Readers never panic, whatever they are given (proptest, as a fuzz stand-in on stable Rust).
+
+use proptest::prelude::*;
+use sandbag::checkpoint::decode;
+use sandbag::scenario::Scenario;
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(3000))]
+
+    #[test]
+    fn checkpoint_decoder_refuses_random_bytes(bytes in proptest::collection::vec(any::<u8>(), 0..400), magic in any::<bool>()) {
+        let mut b = bytes;
+        if magic {
+            let mut m = b"SANDBAG-CKPT\x01\x00\x00\x00".to_vec();
+            m.extend_from_slice(&b);
+            b = m;
+        }
+        prop_assert!(decode(&b).is_err());
+    }
+
+    #[test]
+    fn scenario_parser_never_panics(text in "\\PC{0,200}") {
+        let _ = Scenario::from_toml(&text, &Scenario::default());
+    }
+
+    #[test]
+    fn scenario_parser_never_panics_on_plausible_tables(
+        sec in "(bed|run|material|projectile|output|particles|container|x)",
+        key in "[a-z_]{1,20}",
+        val in "(-?[0-9.e]{1,12}|\"[a-z]{0,8}\"|true|\\[1, 2\\]|\\{a = 1\\})",
+    ) {
+        let _ = Scenario::from_toml(&format!("[{sec}]\n{key} = {val}\n"), &Scenario::default());
+        let _ = Scenario::default().with_sets(&[format!("{sec}.{key}={val}")]);
+    }
+}
