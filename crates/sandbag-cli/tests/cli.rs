@@ -299,11 +299,7 @@ fn bench_runs_on_a_lammps_data_file() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert!(text.contains(&format!("{} grains", pos.len())), "{text}");
-    assert_eq!(
-        text.matches("particle-steps/s").count() >= 2,
-        true,
-        "{text}"
-    );
+    assert!(text.matches("particle-steps/s").count() >= 2, "{text}");
     assert!(text.contains("peak memory"), "{text}");
 }
 

@@ -158,8 +158,8 @@ mod tests {
         assert_eq!(d.pos.len(), 2);
         for k in 0..2 {
             assert!((d.diameter[k] - dia[k]).abs() < 1e-15);
-            for c in 0..3 {
-                assert!((d.pos[k][c] - pos[k][c]).abs() < 1e-14);
+            for (a, b) in d.pos[k].iter().zip(&pos[k]) {
+                assert!((a - b).abs() < 1e-14);
             }
         }
         assert_eq!(d.density, vec![2650.0, 2650.0]);
