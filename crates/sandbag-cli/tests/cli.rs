@@ -306,25 +306,10 @@ fn bench_runs_on_a_lammps_data_file() {
 #[test]
 fn a_lammps_bed_runs_through_bed_from_and_exports_back() {
     let t = tempfile::tempdir().unwrap();
-    let mut pos = Vec::new();
-    let mut dia = Vec::new();
-    for i in -8..=8 {
-        for j in -8..=8 {
-            for k in 0..2 {
-                let p = [
-                    i as f64 * 4.6e-3,
-                    j as f64 * 4.6e-3,
-                    2.25e-3 + k as f64 * 4.5e-3,
-                ];
-                if p[0].hypot(p[1]) < 0.09 {
-                    pos.push(p);
-                    dia.push(4.5e-3);
-                }
-            }
-        }
-    }
-    let file = t.path().join("bed.data");
-    std::fs::write(&file, sandbag::lammps::write(&pos, &dia, 2650.0, "lattice")).unwrap();
+    let file = lattice_bed(t.path());
+    let pos = sandbag::lammps::parse(&std::fs::read_to_string(&file).unwrap())
+        .unwrap()
+        .pos;
     let from = format!("bed.from={:?}", file.to_str().unwrap());
     let dir = t.path().join("run");
     sandbag(t.path())

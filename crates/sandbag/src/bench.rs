@@ -1,7 +1,7 @@
 //! The speed benchmark: a settled bed stepped at rest, timed by the engine's stage counters.
 
 use crate::bed::{BedSpec, bed_world};
-use dem::{DVec3, DemError, StageTimes};
+use dem::{DVec3, DemError, StageTimes, World};
 use std::time::Instant;
 
 #[derive(Debug, Clone)]
@@ -25,6 +25,22 @@ pub fn static_bed(
     warmup: u64,
     steps: u64,
 ) -> Result<BenchResult, DemError> {
+    timed(spec, pos, radius, threads, steps, |w| {
+        w.run(warmup);
+        Ok(())
+    })
+}
+
+/// On a pool of `threads` threads: the bed in its container, `setup` (untimed), then `steps`
+/// timed steps.
+fn timed(
+    spec: &BedSpec,
+    pos: &[DVec3],
+    radius: &[f64],
+    threads: usize,
+    steps: u64,
+    setup: impl FnOnce(&mut World) -> Result<(), DemError> + Send,
+) -> Result<BenchResult, DemError> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -35,7 +51,7 @@ pub fn static_bed(
         })?;
     pool.install(|| {
         let mut w = bed_world(spec, pos, radius, spec.friction)?;
-        w.run(warmup);
+        setup(&mut w)?;
         w.counters = StageTimes::default();
         let t = Instant::now();
         w.run(steps);
@@ -71,28 +87,19 @@ pub fn impact(
     threads: usize,
     steps: u64,
 ) -> Result<BenchResult, DemError> {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|_| DemError::Invalid {
-            name: "threads",
-            value: threads as f64,
-            expected: "a pool could not be built",
-        })?;
-    pool.install(|| {
-        let mut w = bed_world(spec, pos, radius, spec.friction)?;
-        let gap = 1.0e-3;
-        let rp = 0.025;
-        let top = pos
-            .iter()
-            .zip(radius)
-            .map(|(p, r)| p.z + r)
-            .fold(0.0, f64::max);
-        let v = (25.0 + 2.0 * spec.gravity * (0.30 - gap)).sqrt();
-        let mat = dem::Material {
-            density: 0.3 / (std::f64::consts::PI / 6.0 * 0.05f64.powi(3)),
-            ..spec.material
-        };
+    let gap = 1.0e-3;
+    let rp = 0.025;
+    let top = pos
+        .iter()
+        .zip(radius)
+        .map(|(p, r)| p.z + r)
+        .fold(0.0, f64::max);
+    let v = (25.0 + 2.0 * spec.gravity * (0.30 - gap)).sqrt();
+    let mat = dem::Material {
+        density: 0.3 / (std::f64::consts::PI / 6.0 * 0.05f64.powi(3)),
+        ..spec.material
+    };
+    timed(spec, pos, radius, threads, steps, |w| {
         w.set_body(
             dem::Body {
                 pos: DVec3::new(0.0, 0.0, top + gap + rp),
@@ -106,20 +113,7 @@ pub fn impact(
                 friction_wall: spec.wall_friction,
             },
             mat,
-        )?;
-        let t = Instant::now();
-        w.run(steps);
-        let wall = t.elapsed().as_secs_f64();
-        Ok(BenchResult {
-            threads,
-            particles: w.particles().len(),
-            steps,
-            wall_time_s: wall,
-            particle_steps_per_second: w.particles().len() as f64 * steps as f64 / wall,
-            stages: w.counters.clone(),
-            listed_pairs: w.listed_pairs(),
-            engine_bytes: w.memory_bytes(),
-        })
+        )
     })
 }
 
