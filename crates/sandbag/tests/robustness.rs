@@ -1,11 +1,13 @@
 //! Readers never panic, whatever they are given (proptest, as a fuzz stand-in on stable Rust).
 
 use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
 use sandbag::checkpoint::decode;
 use sandbag::scenario::Scenario;
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(3000))]
+    // A fixed seed: the same inputs on every run.
+    #![proptest_config(ProptestConfig { cases: 3000, rng_seed: RngSeed::Fixed(20261212), ..ProptestConfig::default() })]
 
     #[test]
     fn checkpoint_decoder_refuses_random_bytes(bytes in proptest::collection::vec(any::<u8>(), 0..400), magic in any::<bool>()) {
