@@ -89,9 +89,8 @@ fn bare_plate_peak_matches_the_paper_with_a_as_material_constant() {
     );
 }
 
-fn grain_on_plate(mu: f64, damping: f64) -> (World, f64) {
-    let mut cfg = paper_config(damping, 0.5);
-    cfg.gravity = DVec3::new(0.0, 0.0, -G);
+/// A world of `cfg` with the plate z = 0 of friction `mu`.
+fn plate_world(cfg: dem::WorldConfig, mu: f64) -> World {
     let mut w = World::new(cfg).unwrap();
     w.add_wall(
         WallShape::Plane {
@@ -101,6 +100,12 @@ fn grain_on_plate(mu: f64, damping: f64) -> (World, f64) {
         mu,
     )
     .unwrap();
+    w
+}
+
+fn grain_on_plate(mu: f64, damping: f64) -> (World, f64) {
+    // paper_config has gravity -g z.
+    let mut w = plate_world(paper_config(damping, 0.5), mu);
     let r = 2.25e-3;
     w.add_particle(DVec3::new(0.0, 0.0, r), DVec3::ZERO, r)
         .unwrap();
@@ -161,15 +166,7 @@ fn oblique_impact_in_gross_sliding_matches_rigid_body_coulomb() {
     let v = 1.0;
     for theta_deg in [65.0f64, 70.0, 75.0, 80.0] {
         let th = theta_deg.to_radians();
-        let mut w = World::new(cfg).unwrap();
-        w.add_wall(
-            WallShape::Plane {
-                point: DVec3::ZERO,
-                normal: DVec3::Z,
-            },
-            mu,
-        )
-        .unwrap();
+        let mut w = plate_world(cfg, mu);
         let (vt, vn) = (v * th.sin(), v * th.cos());
         w.add_particle(
             DVec3::new(0.0, 0.0, r + 0.5 * vn * cfg.dt),
