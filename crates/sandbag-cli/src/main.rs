@@ -72,6 +72,49 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Run a study: a base scenario and a sweep over scenario keys, one run folder per case,
+    /// then study.csv, figures and report.html. Resumable: the same command continues an
+    /// interrupted study. `sandbag study collect DIR` merges finished cases (e.g. from Slurm).
+    Study {
+        /// A study file (TOML) or a built-in study: thickness, friction, packing; or `collect`.
+        study: String,
+        /// With `collect`: the study folder.
+        dir: Option<PathBuf>,
+        /// The study folder (default studies/<name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Run only this case (0-based), e.g. one task of a Slurm array.
+        #[arg(long)]
+        case: Option<usize>,
+        /// Cases run at once, the threads shared among them (default: one case per thread,
+        /// measured 6 % faster than one case on 2 threads on a 2-core machine).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Write the study and a Slurm job-array script (task i runs case i) into this folder.
+        #[arg(long, value_name = "DIR")]
+        emit_slurm: Option<PathBuf>,
+        #[arg(long)]
+        quiet: bool,
+        /// Do not use the shared bed cache (the study keeps its own under DIR/bed-cache).
+        #[arg(long)]
+        no_cache: bool,
+        /// Print the study and its cases, run nothing.
+        #[arg(long)]
+        show: bool,
+    },
+    /// The paper's §3-4 in one command: the thickness, friction and packing studies and one
+    /// report (DIR/report.html) for all.
+    Paper {
+        #[arg(long, default_value = "paper")]
+        out: PathBuf,
+        /// As for `study`.
+        #[arg(long)]
+        jobs: Option<usize>,
+        #[arg(long)]
+        quiet: bool,
+        #[arg(long)]
+        no_cache: bool,
+    },
     /// Print the fully resolved scenario with its derived values.
     Show {
         #[command(flatten)]
@@ -120,6 +163,7 @@ enum Command {
 }
 
 mod run;
+mod study;
 
 /// Exit code for usage and input errors.
 pub const EXIT_INPUT: i32 = 2;
@@ -149,6 +193,51 @@ fn main() {
             no_cache,
         } => run::run(&scenario, out, force, quiet, no_cache),
         Command::Show { scenario } => run::show(&scenario),
+        Command::Study {
+            study,
+            dir,
+            out,
+            case,
+            jobs,
+            emit_slurm,
+            quiet,
+            no_cache,
+            show,
+        } => {
+            if study == "collect" {
+                match dir {
+                    Some(d) => study::collect(&d),
+                    None => Err(anyhow::anyhow!("usage: sandbag study collect DIR")),
+                }
+            } else if let Some(d) = dir {
+                Err(anyhow::anyhow!(
+                    "unexpected argument {}: a study takes its folder with --out",
+                    d.display()
+                ))
+            } else {
+                study::main(study::StudyArgs {
+                    study,
+                    out,
+                    case,
+                    jobs: jobs.unwrap_or_else(rayon::current_num_threads),
+                    emit_slurm,
+                    quiet,
+                    no_cache,
+                    show,
+                })
+            }
+        }
+        Command::Paper {
+            out,
+            jobs,
+            quiet,
+            no_cache,
+        } => study::paper(
+            &out,
+            jobs.unwrap_or_else(rayon::current_num_threads),
+            quiet,
+            no_cache,
+        ),
         Command::Resume { dir, quiet } => run::resume(&dir, quiet),
         Command::ExportBed {
             scenario,
@@ -254,7 +343,7 @@ fn bench_bed(
         None => {
             let bar = indicatif::ProgressBar::hidden();
             let stop = std::sync::atomic::AtomicBool::new(false);
-            let (b, _) = run::bed_for(spec, no_cache, &bar, &stop)?;
+            let (b, _) = run::bed_for(spec, (!no_cache).then(sandbag::cache::cache_dir).as_deref(), &bar, &stop)?;
             Ok((
                 b.pos.iter().map(|p| DVec3::from_array(*p)).collect(),
                 b.radius,
@@ -338,7 +427,7 @@ fn run_bench(
         None => {
             let bar = indicatif::ProgressBar::hidden();
             let stop = std::sync::atomic::AtomicBool::new(false);
-            let (b, _) = run::bed_for(&spec, no_cache, &bar, &stop)?;
+            let (b, _) = run::bed_for(&spec, (!no_cache).then(sandbag::cache::cache_dir).as_deref(), &bar, &stop)?;
             (
                 b.pos.iter().map(|p| DVec3::from_array(*p)).collect(),
                 b.radius,

@@ -151,12 +151,45 @@ pub fn run(
             .build_global();
     }
     let (bar, stop) = ui(quiet);
+    let cache = (!no_cache).then(cache::cache_dir);
+    execute(&s, &dir, cache.as_deref(), &bar, &stop, true).map(|_| ())
+}
 
+/// Run scenario `s` into the run folder `dir`: continue from `dir`'s checkpoint if it holds
+/// one for this scenario, else prepare (or fetch) the bed and start the drop. Returns the
+/// summary. `verbose`: print the peaks and the stage table at the end.
+pub fn execute(
+    s: &Scenario,
+    dir: &Path,
+    cache: Option<&Path>,
+    bar: &ProgressBar,
+    stop: &AtomicBool,
+    verbose: bool,
+) -> Result<serde_json::Value> {
+    let ck_path = dir.join(CHECKPOINT);
+    if ck_path.exists() {
+        match checkpoint::load(&ck_path) {
+            Ok(ck) if ck.scenario_toml == s.to_toml() => {
+                say(
+                    bar,
+                    format!(
+                        "resume {}: {} samples done, t = {:.3} ms",
+                        dir.display(),
+                        ck.drop.samples().len(),
+                        ck.drop.world.time() * 1e3
+                    ),
+                );
+                return drive(s, ck, dir, bar, stop, verbose);
+            }
+            Ok(_) => say(bar, format!("{}: checkpoint of another scenario, starting afresh", ck_path.display())),
+            Err(e) => say(bar, format!("{e}; starting afresh")),
+        }
+    }
     let t_bed = Instant::now();
-    let (bed, hit) = scenario_bed(&s, no_cache, &bar, &stop)?;
+    let (bed, hit) = scenario_bed(s, cache, bar, stop)?;
     let bed_wall = t_bed.elapsed().as_secs_f64();
     say(
-        &bar,
+        bar,
         format!(
             "bed: {} grains, H = {:.4} m, C0 (core) = {}, C0 (global) = {:.4}, Z = {:.2}{}",
             bed.stats.particles,
@@ -173,7 +206,7 @@ pub fn run(
             }
         ),
     );
-    let d = drop::Drop::start(&s, &bed)?;
+    let d = drop::Drop::start(s, &bed)?;
     let ck = Checkpoint {
         scenario_toml: s.to_toml(),
         bed_stats: bed.stats.clone(),
@@ -181,7 +214,7 @@ pub fn run(
         cache_hit: hit,
         drop: d,
     };
-    drive(&s, ck, &dir, &bar, &stop)
+    drive(s, ck, dir, bar, stop, verbose)
 }
 
 /// `sandbag resume DIR`: continue a drop from DIR/checkpoint.bin.
@@ -207,7 +240,7 @@ pub fn resume(dir: &Path, quiet: bool) -> Result<()> {
             ck.drop.world.time() * 1e3
         ),
     );
-    drive(&s, ck, dir, &bar, &stop)
+    drive(&s, ck, dir, &bar, &stop, true).map(|_| ())
 }
 
 /// The checkpoint's name in a run folder.
@@ -242,7 +275,8 @@ fn drive(
     dir: &Path,
     bar: &ProgressBar,
     stop: &AtomicBool,
-) -> Result<()> {
+    verbose: bool,
+) -> Result<serde_json::Value> {
     let ck_path = dir.join(CHECKPOINT);
     let t0 = Instant::now();
     let mut last = Instant::now();
@@ -317,6 +351,16 @@ fn drive(
     } else {
         let _ = std::fs::remove_file(&ck_path);
     }
+    if let Some(d) = &r.diverged {
+        if !verbose {
+            // A study goes on with its other cases; this one is recorded as diverged.
+            say(bar, format!("{}: the run diverged: {d}", dir.display()));
+            return Ok(sum);
+        }
+    }
+    if !verbose {
+        return Ok(sum);
+    }
     println!(
         "peak bottom force {:.4} kN at {:.3} ms; contact at {:.3} ms; crater depth {:.4} m; {}",
         sum["peak_bottom_force_N"].as_f64().unwrap_or(0.0) / 1e3,
@@ -349,18 +393,18 @@ fn drive(
         ))
         .into());
     }
-    Ok(())
+    Ok(sum)
 }
 
 /// The scenario's bed: `bed.from` if set, else prepared or from the cache.
 pub fn scenario_bed(
     s: &Scenario,
-    no_cache: bool,
+    cache: Option<&Path>,
     bar: &ProgressBar,
     stop: &AtomicBool,
 ) -> Result<(Bed, bool)> {
     if s.bed.from.is_empty() {
-        return bed_for(&s.bed_spec(), no_cache, bar, stop);
+        return bed_for(&s.bed_spec(), cache, bar, stop);
     }
     let path = Path::new(&s.bed.from);
     let d = sandbag::lammps::read_file(path)
@@ -380,7 +424,8 @@ pub fn export_bed(a: &ScenarioArgs, out: &Path, no_cache: bool) -> Result<()> {
     let (s, _) = resolve(a)?;
     let bar = ProgressBar::hidden();
     let stop = AtomicBool::new(false);
-    let (b, _) = scenario_bed(&s, no_cache, &bar, &stop)?;
+    let cache = (!no_cache).then(cache::cache_dir);
+    let (b, _) = scenario_bed(&s, cache.as_deref(), &bar, &stop)?;
     let dia: Vec<f64> = b.radius.iter().map(|r| 2.0 * r).collect();
     let title = format!(
         "sandbag {} bed: {} grains, H = {:.5} m, C0 = {:.4} (LAMMPS atom_style granular, SI)",
@@ -396,65 +441,40 @@ pub fn export_bed(a: &ScenarioArgs, out: &Path, no_cache: bool) -> Result<()> {
     Ok(())
 }
 
-/// A settled bed for `spec`, from the cache when there is one (true: it was a cache hit).
+/// A settled bed for `spec`, through the cache folder `cache` if given (true: a cache hit).
 pub fn bed_for(
     spec: &BedSpec,
-    no_cache: bool,
+    cache: Option<&Path>,
     bar: &ProgressBar,
     stop: &AtomicBool,
 ) -> Result<(Bed, bool)> {
-    if spec.thickness <= 0.0 {
-        return Ok((bed::prepare(spec, &mut |_, _, _| true)?, false));
-    }
-    let dir = cache::cache_dir();
-    if !no_cache {
-        match cache::load(&dir, spec) {
-            Ok(Some(b)) => {
-                say(
-                    bar,
-                    format!("bed: cache hit {}", cache::path_for(&dir, spec).display()),
-                );
-                return Ok((b, true));
-            }
-            Ok(None) => {}
-            Err(e) => say(bar, format!("bed: {e}; preparing it again")),
-        }
-    }
     let t = Instant::now();
-    say(
-        bar,
-        format!(
-            "bed: preparing H = {} m (about {} grains)",
-            spec.thickness,
-            spec.estimated_count()
-        ),
+    let r = cache::obtain(
+        cache,
+        spec,
+        &|line| say(bar, line),
+        &mut |stage, ts, e| {
+            bar.set_message(format!(
+                "bed: {} t = {:.4} s, KE/grain {:.2e} J, {:.0} s",
+                stage.name(),
+                ts,
+                e,
+                t.elapsed().as_secs_f64()
+            ));
+            !stop.load(Ordering::SeqCst)
+        },
     );
-    let b = bed::prepare(spec, &mut |stage, ts, e| {
-        bar.set_message(format!(
-            "bed ({} grains): {} t = {:.4} s, KE/grain {:.2e} J, {:.0} s",
-            spec.estimated_count(),
-            stage.name(),
-            ts,
-            e,
-            t.elapsed().as_secs_f64()
-        ));
-        !stop.load(Ordering::SeqCst)
-    })
-    .map_err(|e| match e {
+    r.map_err(|e| match e {
         bed::BedError::Interrupted => anyhow::Error::new(Interrupted),
         bed::BedError::Diverged(d) => {
             anyhow::Error::new(Diverged(format!("while preparing the bed: {d}")))
         }
         e => e.into(),
-    })?;
-    if let Err(e) = cache::store(&dir, spec, &b) {
-        say(bar, format!("bed: could not cache it: {e}"));
-    }
-    Ok((b, false))
+    })
 }
 
 /// A line above the progress bar, or on stderr when there is no bar.
-fn say(bar: &ProgressBar, line: String) {
+pub fn say(bar: &ProgressBar, line: String) {
     if bar.is_hidden() {
         eprintln!("{line}");
     } else {

@@ -52,6 +52,10 @@ pub struct BedSpec {
     pub max_settle_time: f64,
     /// Duration of the friction change from `deposition_friction` to `friction` (s).
     pub friction_ramp_time: f64,
+    /// Above `thickness`: the bed is cut from the settled bed of this thickness (same other
+    /// keys) and re-settled, instead of being deposited on its own. 0: deposited on its own.
+    #[serde(default)]
+    pub parent_thickness: f64,
 }
 
 /// A settled bed: grain centres and radii, and what was measured on it.
@@ -86,6 +90,8 @@ pub struct BedStats {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Stage {
     Generate,
+    /// Cutting a thinner bed from a thicker one, and settling it.
+    Derive,
     SettleSoft,
     Stiffen,
     SettleStiff,
@@ -97,6 +103,7 @@ impl Stage {
     pub fn name(self) -> &'static str {
         match self {
             Stage::Generate => "generate",
+            Stage::Derive => "cut from a thicker bed, settle",
             Stage::SettleSoft => "settle (soft)",
             Stage::Stiffen => "stiffen",
             Stage::SettleStiff => "settle",
@@ -289,8 +296,45 @@ pub fn bed_world(
     Ok(w)
 }
 
-/// Build a settled bed (see the module comment for the method).
+/// Where a bed comes from: the bed one step before it (a thicker parent, or the same bed at
+/// its deposition friction), or nothing (deposited from scratch).
+impl BedSpec {
+    /// The thicker settled bed this one is cut from, if any.
+    pub fn parent(&self) -> Option<BedSpec> {
+        (self.thickness > 0.0 && self.parent_thickness > self.thickness).then(|| BedSpec {
+            thickness: self.parent_thickness,
+            parent_thickness: 0.0,
+            ..self.clone()
+        })
+    }
+
+    /// The same bed at its deposition friction, which the friction change starts from, if the
+    /// run friction differs.
+    pub fn deposited(&self) -> Option<BedSpec> {
+        (self.thickness > 0.0
+            && self.parent().is_none()
+            && self.friction != self.deposition_friction)
+            .then(|| BedSpec {
+                friction: self.deposition_friction,
+                ..self.clone()
+            })
+    }
+}
+
+/// Obtains the bed a preparation step starts from (prepared, or from a cache).
+pub type Source<'a> = &'a mut dyn FnMut(&BedSpec, Progress) -> Result<Bed, BedError>;
+
+/// Build a settled bed (see the module comment for the method), preparing every bed it
+/// starts from as well.
 pub fn prepare(spec: &BedSpec, progress: Progress) -> Result<Bed, BedError> {
+    prepare_with(spec, progress, &mut |s, p| prepare(s, p))
+}
+
+/// One step of the preparation, the bed it starts from (if any) obtained by `source`: cut from
+/// the parent, or the friction change from the deposited bed, or the deposition. Each step
+/// starts from the grains' positions alone (at rest, no contact history), so a step gives the
+/// same bits whether its starting bed was just made or read from the cache.
+pub fn prepare_with(spec: &BedSpec, progress: Progress, source: Source) -> Result<Bed, BedError> {
     if spec.thickness <= 0.0 {
         return Ok(Bed {
             pos: vec![],
@@ -298,6 +342,83 @@ pub fn prepare(spec: &BedSpec, progress: Progress) -> Result<Bed, BedError> {
             stats: BedStats::default(),
         });
     }
+    if let Some(parent) = spec.parent() {
+        let p = source(&parent, progress)?;
+        return derive_thinner(spec, &p, progress);
+    }
+    if let Some(dep) = spec.deposited() {
+        let d = source(&dep, progress)?;
+        return change_friction(spec, &d, progress);
+    }
+    deposit(spec, progress)
+}
+
+fn world_of(spec: &BedSpec, bed: &Bed, friction: f64) -> Result<World, BedError> {
+    let pos: Vec<DVec3> = bed.pos.iter().map(|p| DVec3::from_array(*p)).collect();
+    Ok(bed_world(spec, &pos, &bed.radius, friction)?)
+}
+
+/// The grains of a world in id order, measured.
+fn finish(w: &World, spec: &BedSpec, steps: u64) -> Bed {
+    let stats = measure(w, spec, steps);
+    let p = w.particles();
+    let mut order: Vec<usize> = (0..p.len()).collect();
+    order.sort_by_key(|&k| p.id[k]);
+    Bed {
+        pos: order.iter().map(|&k| p.pos[k].to_array()).collect(),
+        radius: order.iter().map(|&k| p.radius[k]).collect(),
+        stats,
+    }
+}
+
+/// Keep the grains whose centre lies below H - r/2, so that the grain tops of the new surface
+/// sit about H.
+fn trim(w: &mut World, h: f64) {
+    let keep: Vec<bool> = {
+        let p = w.particles();
+        (0..p.len())
+            .map(|k| p.pos[k].z + p.radius[k] <= h + 0.5 * p.radius[k])
+            .collect()
+    };
+    w.retain(|k| keep[k]);
+}
+
+/// A thinner bed cut from a settled thicker one: the grains above the new surface removed,
+/// then settled at the real modulus until at rest. Much faster than a deposition, and the
+/// grains below keep the thick bed's packing.
+pub fn derive_thinner(spec: &BedSpec, parent: &Bed, progress: Progress) -> Result<Bed, BedError> {
+    progress(Stage::Derive, 0.0, 0.0);
+    let mut w = world_of(spec, parent, spec.friction)?;
+    trim(&mut w, spec.thickness);
+    let steps = settle(&mut w, spec, Stage::Derive, progress)?;
+    Ok(finish(&w, spec, steps))
+}
+
+/// The friction of the run, reached slowly from the deposition friction (§4.1), then at rest
+/// again.
+pub fn change_friction(spec: &BedSpec, deposited: &Bed, progress: Progress) -> Result<Bed, BedError> {
+    let mut w = world_of(spec, deposited, spec.deposition_friction)?;
+    let dt = spec.dt()?;
+    let n = (spec.friction_ramp_time / dt).ceil().max(1.0) as u64;
+    let chunk = 200;
+    let mut k = 0;
+    while k < n {
+        let f = spec.deposition_friction
+            + (spec.friction - spec.deposition_friction) * ((k + chunk).min(n) as f64 / n as f64);
+        w.set_friction(f)?;
+        w.run(chunk);
+        k += chunk;
+        if !progress(Stage::Friction, k as f64 * dt, agitation(&w).0) {
+            return Err(BedError::Interrupted);
+        }
+    }
+    let steps = k + settle(&mut w, spec, Stage::SettleStiff, progress)?;
+    Ok(finish(&w, spec, steps))
+}
+
+/// Deposition at the deposition friction: random generation, settling at a softened modulus,
+/// trimming to the thickness, stiffening back to the real modulus, settling.
+pub fn deposit(spec: &BedSpec, progress: Progress) -> Result<Bed, BedError> {
     progress(Stage::Generate, 0.0, 0.0);
     let count = spec.estimated_count();
     let (pos, rad) = generate(spec, count);
@@ -315,18 +436,8 @@ pub fn prepare(spec: &BedSpec, progress: Progress) -> Result<Bed, BedError> {
         w.add_particle(*p, DVec3::ZERO, *r)?;
     }
     let mut steps = settle(&mut w, spec, Stage::SettleSoft, progress)?;
-
-    // Trim to the thickness: keep grains whose centre lies below H - r/2, so that the grain
-    // tops of the new surface sit about H.
     progress(Stage::Trim, 0.0, 0.0);
-    let h = spec.thickness;
-    let keep: Vec<bool> = {
-        let p = w.particles();
-        (0..p.len())
-            .map(|k| p.pos[k].z + p.radius[k] <= h + 0.5 * p.radius[k])
-            .collect()
-    };
-    w.retain(|k| keep[k]);
+    trim(&mut w, spec.thickness);
 
     // Stage 2: back to the real modulus in geometric stages, so that the soft overlaps are
     // not suddenly stiff (a jump of 100x in modulus would turn them into a burst of kinetic
@@ -348,36 +459,8 @@ pub fn prepare(spec: &BedSpec, progress: Progress) -> Result<Bed, BedError> {
             return Err(BedError::Interrupted);
         }
     }
-    let dt = spec.dt()?;
     steps += settle(&mut w, spec, Stage::SettleStiff, progress)?;
-
-    // The friction of the run, reached slowly (§4.1), then at rest again.
-    if spec.friction != spec.deposition_friction {
-        let n = (spec.friction_ramp_time / dt).ceil().max(1.0) as u64;
-        let chunk = 200;
-        let mut k = 0;
-        while k < n {
-            let f = spec.deposition_friction
-                + (spec.friction - spec.deposition_friction)
-                    * ((k + chunk).min(n) as f64 / n as f64);
-            w.set_friction(f)?;
-            w.run(chunk);
-            k += chunk;
-            if !progress(Stage::Friction, k as f64 * dt, agitation(&w).0) {
-                return Err(BedError::Interrupted);
-            }
-        }
-        steps += n + settle(&mut w, spec, Stage::SettleStiff, progress)?;
-    }
-    let stats = measure(&w, spec, steps);
-    let p = w.particles();
-    let mut order: Vec<usize> = (0..p.len()).collect();
-    order.sort_by_key(|&k| p.id[k]);
-    Ok(Bed {
-        pos: order.iter().map(|&k| p.pos[k].to_array()).collect(),
-        radius: order.iter().map(|&k| p.radius[k]).collect(),
-        stats,
-    })
+    Ok(finish(&w, spec, steps))
 }
 
 /// Top-surface height: the plate, less a margin of d_max at the wall, is cut in square columns
@@ -481,6 +564,7 @@ impl BedSpec {
             rest_energy: 1.0e-9,
             max_settle_time: 1.0,
             friction_ramp_time: 0.01,
+            parent_thickness: 0.0,
         }
     }
 }

@@ -1,7 +1,9 @@
 //! The on-disk cache of settled beds, keyed by a hash of everything that determines a bed and
 //! the program version. Entries are JSON files written atomically.
 
-use crate::bed::{Bed, BedSpec};
+use crate::bed::{self, Bed, BedError, BedSpec, Progress};
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex, OnceLock};
 use std::path::{Path, PathBuf};
 
 /// FNV-1a, 64 bit: a stable hash across runs and platforms (std's hasher is randomised and
@@ -31,7 +33,7 @@ pub fn cache_dir() -> PathBuf {
 
 /// Bump when bed preparation or the engine's arithmetic changes, so that a cached bed is
 /// always the one a fresh preparation would give, bit for bit.
-pub const BED_REVISION: u32 = 2;
+pub const BED_REVISION: u32 = 3;
 
 pub fn key(spec: &BedSpec) -> String {
     let text = serde_json::to_string(spec).expect("a bed spec serialises");
@@ -71,4 +73,65 @@ pub fn store(dir: &Path, spec: &BedSpec, bed: &Bed) -> std::io::Result<PathBuf> 
         .map_err(std::io::Error::other)?;
     crate::output::write_atomic(&p, text.as_bytes())?;
     Ok(p)
+}
+
+/// One lock per cache key, so that threads of one process that need the same bed wait for
+/// the first to prepare it instead of preparing it twice.
+fn key_lock(key: &str) -> Arc<Mutex<()>> {
+    static LOCKS: OnceLock<Mutex<HashMap<String, Arc<Mutex<()>>>>> = OnceLock::new();
+    let mut m = LOCKS
+        .get_or_init(Default::default)
+        .lock()
+        .unwrap_or_else(|e| e.into_inner());
+    m.entry(key.to_string()).or_default().clone()
+}
+
+/// A settled bed for `spec` (true: read from the cache). Without a cache folder (`dir` None)
+/// it is prepared afresh; with one, each bed of the chain it is built from (the thicker
+/// parent, the deposited bed) is read from the cache or prepared and stored there. `say`
+/// gets one line per cache event.
+pub fn obtain(
+    dir: Option<&Path>,
+    spec: &BedSpec,
+    say: &dyn Fn(String),
+    progress: Progress,
+) -> Result<(Bed, bool), BedError> {
+    let Some(dir) = dir else {
+        return Ok((bed::prepare(spec, progress)?, false));
+    };
+    if spec.thickness <= 0.0 {
+        return Ok((bed::prepare(spec, progress)?, false));
+    }
+    let lock = key_lock(&key(spec));
+    let _held = lock.lock().unwrap_or_else(|e| e.into_inner());
+    match load(dir, spec) {
+        Ok(Some(b)) => {
+            say(format!("bed: cache hit {}", path_for(dir, spec).display()));
+            return Ok((b, true));
+        }
+        Ok(None) => {}
+        Err(e) => say(format!("bed: {e}; preparing it again")),
+    }
+    say(format!(
+        "bed: preparing H = {} m ({}about {} grains)",
+        spec.thickness,
+        if spec.parent().is_some() {
+            format!("cut from the H = {} m bed, ", spec.parent_thickness)
+        } else if spec.deposited().is_some() {
+            format!(
+                "friction {} -> {} after deposition, ",
+                spec.deposition_friction, spec.friction
+            )
+        } else {
+            String::new()
+        },
+        spec.estimated_count()
+    ));
+    let b = bed::prepare_with(spec, progress, &mut |s, p| {
+        obtain(Some(dir), s, say, p).map(|x| x.0)
+    })?;
+    if let Err(e) = store(dir, spec, &b) {
+        say(format!("bed: could not cache it: {e}"));
+    }
+    Ok((b, false))
 }

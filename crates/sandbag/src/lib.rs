@@ -1,5 +1,6 @@
 //! `sandbag`: the granular-impact experiment of Ji, Fan & Liang (2016) on the `dem` engine.
 
+pub mod analysis;
 pub mod bed;
 pub mod bench;
 pub mod cache;
@@ -10,7 +11,9 @@ pub mod lammps;
 pub mod output;
 pub mod plot;
 pub mod run_folder;
+pub mod report;
 pub mod scenario;
+pub mod study;
 
 /// Reference speed (m/s) at which the damping A is calibrated on a mean-size (4.5 mm) grain
 /// pair to the paper's e = 0.8, making A a material constant. The paper does not name it;

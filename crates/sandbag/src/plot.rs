@@ -17,6 +17,25 @@ fn register_font() {
     });
 }
 
+/// Ten colours that stay apart on white (Tableau 10); plotters' Palette99 starts with a pale
+/// yellow that vanishes on a white page.
+pub fn color(k: usize) -> RGBColor {
+    const C: [(u8, u8, u8); 10] = [
+        (31, 119, 180),
+        (214, 39, 40),
+        (44, 160, 44),
+        (255, 127, 14),
+        (148, 103, 189),
+        (140, 86, 75),
+        (227, 119, 194),
+        (23, 190, 207),
+        (188, 189, 34),
+        (127, 127, 127),
+    ];
+    let (r, g, b) = C[k % C.len()];
+    RGBColor(r, g, b)
+}
+
 /// One curve: a name and its (x, y) points.
 pub struct Series<'a> {
     pub name: &'a str,
@@ -31,88 +50,219 @@ pub fn line_plot(
     y_label: &str,
     series: &[Series],
 ) -> Result<(), String> {
+    let chart = Chart {
+        title: title.into(),
+        x_label: x_label.into(),
+        y_label: y_label.into(),
+        curves: series
+            .iter()
+            .map(|s| Curve::line(s.name, s.points.clone()))
+            .collect(),
+        vlines: vec![],
+    };
+    figure(stem, &[chart], 1, (1000, 600))
+}
+
+/// How a curve is drawn.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Kind {
+    Line,
+    /// Markers joined by a thin line (measured points).
+    Points,
+    /// A dashed line (a fit or a reference from the paper).
+    Dashed,
+}
+
+#[derive(Debug, Clone)]
+pub struct Curve {
+    pub name: String,
+    pub points: Vec<(f64, f64)>,
+    pub kind: Kind,
+    /// Palette index; curves of one quantity share it (a fit with its points).
+    pub color: usize,
+}
+
+impl Curve {
+    pub fn line(name: &str, points: Vec<(f64, f64)>) -> Self {
+        Self {
+            name: name.into(),
+            points,
+            kind: Kind::Line,
+            color: usize::MAX,
+        }
+    }
+    pub fn with(mut self, kind: Kind, color: usize) -> Self {
+        self.kind = kind;
+        self.color = color;
+        self
+    }
+}
+
+/// One panel.
+#[derive(Debug, Clone)]
+pub struct Chart {
+    pub title: String,
+    pub x_label: String,
+    pub y_label: String,
+    pub curves: Vec<Curve>,
+    /// Vertical marker lines (x, label), e.g. the critical thickness.
+    pub vlines: Vec<(f64, String)>,
+}
+
+/// Panels in a grid of `cols` columns, as `stem`.png and `stem`.svg, `size` pixels in all.
+pub fn figure(stem: &Path, charts: &[Chart], cols: usize, size: (u32, u32)) -> Result<(), String> {
     register_font();
     let png = stem.with_extension("png");
     let svg = stem.with_extension("svg");
-    draw(
-        BitMapBackend::new(&png, (1000, 600)).into_drawing_area(),
-        title,
-        x_label,
-        y_label,
-        series,
+    draw_grid(
+        BitMapBackend::new(&png, size).into_drawing_area(),
+        charts,
+        cols,
     )?;
-    draw(
-        SVGBackend::new(&svg, (1000, 600)).into_drawing_area(),
-        title,
-        x_label,
-        y_label,
-        series,
-    )?;
+    draw_grid(SVGBackend::new(&svg, size).into_drawing_area(), charts, cols)?;
     Ok(())
 }
 
-fn draw<DB: DrawingBackend>(
+fn draw_grid<DB: DrawingBackend>(
     root: DrawingArea<DB, plotters::coord::Shift>,
-    title: &str,
-    x_label: &str,
-    y_label: &str,
-    series: &[Series],
+    charts: &[Chart],
+    cols: usize,
 ) -> Result<(), String>
 where
     DB::ErrorType: 'static,
 {
     let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
     root.fill(&WHITE).map_err(e)?;
-    let (mut x0, mut x1, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64);
-    for s in series {
-        for &(x, y) in &s.points {
-            x0 = x0.min(x);
-            x1 = x1.max(x);
-            y1 = y1.max(y);
-        }
-    }
-    if !x0.is_finite() || x1 <= x0 {
-        x0 = 0.0;
-        x1 = 1.0;
-    }
-    let y1 = if y1 > 0.0 { 1.05 * y1 } else { 1.0 };
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 26))
-        .margin(15)
-        .x_label_area_size(50)
-        .y_label_area_size(80)
-        .build_cartesian_2d(x0..x1, 0.0..y1)
-        .map_err(e)?;
-    chart
-        .configure_mesh()
-        .x_desc(x_label)
-        .y_desc(y_label)
-        .label_style(("sans-serif", 16))
-        .axis_desc_style(("sans-serif", 18))
-        .draw()
-        .map_err(e)?;
-    for (k, s) in series.iter().enumerate() {
-        let color = Palette99::pick(k).to_rgba();
-        chart
-            .draw_series(LineSeries::new(
-                s.points.iter().copied(),
-                color.stroke_width(2),
-            ))
-            .map_err(e)?
-            .label(s.name)
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-            });
-    }
-    if series.len() > 1 || !series.first().is_some_and(|s| s.name.is_empty()) {
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 16))
-            .draw()
-            .map_err(e)?;
+    let cols = cols.max(1);
+    let rows = charts.len().div_ceil(cols).max(1);
+    let areas = root.split_evenly((rows, cols));
+    let small = rows * cols > 2;
+    for (c, area) in charts.iter().zip(areas) {
+        draw(area, c, small)?;
     }
     root.present().map_err(e)?;
     Ok(())
+}
+
+fn draw<DB: DrawingBackend>(
+    root: DrawingArea<DB, plotters::coord::Shift>,
+    c: &Chart,
+    small: bool,
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    let (x0, x1, y0, y1) = bounds(c);
+    let (cap, lab, desc) = if small { (18, 12, 13) } else { (26, 16, 18) };
+    let mut chart = ChartBuilder::on(&root)
+        .caption(&c.title, ("sans-serif", cap))
+        .margin(if small { 8 } else { 15 })
+        .x_label_area_size(if small { 38 } else { 50 })
+        .y_label_area_size(if small { 58 } else { 80 })
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc(&c.x_label)
+        .y_desc(&c.y_label)
+        .label_style(("sans-serif", lab))
+        .axis_desc_style(("sans-serif", desc))
+        .draw()
+        .map_err(e)?;
+    let mut auto = 0;
+    let mut named = false;
+    for s in &c.curves {
+        let k = if s.color == usize::MAX {
+            auto += 1;
+            auto - 1
+        } else {
+            s.color
+        };
+        let color = color(k).to_rgba();
+        let pts = s.points.iter().copied().filter(|p| p.0.is_finite() && p.1.is_finite());
+        let anno = match s.kind {
+            Kind::Line => chart
+                .draw_series(LineSeries::new(pts, color.stroke_width(2)))
+                .map_err(e)?,
+            Kind::Dashed => chart
+                .draw_series(DashedLineSeries::new(pts, 6, 4, color.stroke_width(2)))
+                .map_err(e)?,
+            Kind::Points => {
+                chart
+                    .draw_series(LineSeries::new(pts.clone(), color.stroke_width(1)))
+                    .map_err(e)?;
+                chart
+                    .draw_series(pts.map(|p| Circle::new(p, 4, color.filled())))
+                    .map_err(e)?
+            }
+        };
+        if !s.name.is_empty() {
+            named = true;
+            let kind = s.kind;
+            anno.label(s.name.as_str()).legend(move |(x, y)| {
+                let style = color.stroke_width(2);
+                match kind {
+                    Kind::Points => EmptyElement::at((x, y))
+                        + PathElement::new(vec![(0, 0), (20, 0)], style)
+                        + Circle::new((10, 0), 4, color.filled()),
+                    _ => EmptyElement::at((x, y))
+                        + PathElement::new(vec![(0, 0), (20, 0)], style)
+                        + Circle::new((10, 0), 0, color.filled()),
+                }
+            });
+        }
+    }
+    for (x, label) in &c.vlines {
+        let grey = RGBColor(90, 90, 90);
+        chart
+            .draw_series(DashedLineSeries::new(
+                [(*x, y0), (*x, y1)],
+                5,
+                5,
+                grey.stroke_width(2),
+            ))
+            .map_err(e)?
+            .label(label.as_str())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], grey.stroke_width(2)));
+        named = true;
+    }
+    if named {
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font(("sans-serif", lab))
+            .draw()
+            .map_err(e)?;
+    }
+    Ok(())
+}
+
+/// Axis ranges: the data's x range; y from 0 (or below, for negative data) to 5 % above the top.
+fn bounds(c: &Chart) -> (f64, f64, f64, f64) {
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64, 0.0f64);
+    for s in &c.curves {
+        for &(x, y) in &s.points {
+            if x.is_finite() && y.is_finite() {
+                x0 = x0.min(x);
+                x1 = x1.max(x);
+                y0 = y0.min(y);
+                y1 = y1.max(y);
+            }
+        }
+    }
+    for (x, _) in &c.vlines {
+        x0 = x0.min(*x);
+        x1 = x1.max(*x);
+    }
+    if !x0.is_finite() || x1 <= x0 {
+        x0 = if x0.is_finite() { x0 - 0.5 } else { 0.0 };
+        x1 = x0 + 1.0;
+    }
+    let pad = 0.02 * (x1 - x0);
+    let y1 = if y1 > y0 { y1 + 0.05 * (y1 - y0) } else { y0 + 1.0 };
+    let y0 = if y0 < 0.0 { y0 - 0.05 * (y1 - y0) } else { 0.0 };
+    (x0 - pad, x1 + pad, y0, y1)
 }

@@ -69,6 +69,10 @@ pub struct BedKeys {
     pub rest_energy: f64,
     pub max_settle_time: f64,
     pub friction_ramp_time: f64,
+    /// Cut the bed from the settled bed of this thickness (same other keys) and re-settle it,
+    /// instead of depositing it on its own (m; 0: deposit). Thickness studies use it: one
+    /// deposition serves every thinner case.
+    pub parent_thickness: f64,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -163,6 +167,7 @@ impl Default for BedKeys {
             rest_energy: b.rest_energy,
             max_settle_time: b.max_settle_time,
             friction_ramp_time: b.friction_ramp_time,
+            parent_thickness: 0.0,
         }
     }
 }
@@ -302,6 +307,25 @@ impl Scenario {
         Self::from_table(t)
     }
 
+    /// Apply typed overrides (dotted key, TOML value), as `with_sets` does for text.
+    pub fn with_values(&self, values: &[(String, toml::Value)]) -> Result<Self, ScenarioError> {
+        let mut t = self.to_table();
+        for (k, v) in values {
+            t = set_in(t, k, v.clone())?;
+        }
+        Self::from_table(t)
+    }
+
+    /// A preset name, or else a scenario file (read over the defaults).
+    pub fn preset_or_file(name: &str) -> Result<Self, String> {
+        if PRESETS.contains(&name) {
+            return Self::preset(name).map_err(|e| e.to_string());
+        }
+        let text = std::fs::read_to_string(name)
+            .map_err(|e| format!("base = {name:?}: not a preset ({}) and not a readable file: {e}", PRESETS.join(", ")))?;
+        Self::from_toml(&text, &Self::default()).map_err(|e| format!("{name}: {e}"))
+    }
+
     fn to_table(&self) -> toml::Table {
         match toml::Value::try_from(self).expect("scenario serialises") {
             toml::Value::Table(t) => t,
@@ -427,6 +451,22 @@ impl Scenario {
         pos("bed.rest_energy", self.bed.rest_energy)?;
         pos("bed.max_settle_time", self.bed.max_settle_time)?;
         nonneg("bed.friction_ramp_time", self.bed.friction_ramp_time)?;
+        let pt = self.bed.parent_thickness;
+        nonneg("bed.parent_thickness", pt)?;
+        if pt > 0.0 && pt < self.bed.thickness {
+            return bad(
+                "bed.parent_thickness",
+                pt,
+                "must be 0 (deposit the bed on its own) or >= bed.thickness",
+            );
+        }
+        if pt >= self.container.height {
+            return bad(
+                "bed.parent_thickness",
+                pt,
+                "must be below container.height",
+            );
+        }
         pos("projectile.diameter", self.projectile.diameter)?;
         if self.projectile.diameter >= 2.0 * self.container.radius {
             return bad(
@@ -537,6 +577,12 @@ impl Scenario {
             rest_energy: self.bed.rest_energy,
             max_settle_time: self.bed.max_settle_time,
             friction_ramp_time: self.bed.friction_ramp_time,
+            // A parent no thicker than the bed is the bed itself: one cache entry for both.
+            parent_thickness: if self.bed.parent_thickness > self.bed.thickness {
+                self.bed.parent_thickness
+            } else {
+                0.0
+            },
         }
     }
 }

@@ -1,0 +1,359 @@
+//! Studies through the command line: a small thickness study run whole, killed and rerun,
+//! interrupted and rerun, as Slurm array tasks and collected; the report in a real browser.
+
+use assert_cmd::Command;
+use std::path::{Path, PathBuf};
+use std::process::Stdio;
+use std::time::{Duration, Instant};
+
+fn sandbag(cache: &Path) -> Command {
+    let mut c = Command::cargo_bin("sandbag").unwrap();
+    c.env("SANDBAG_CACHE", cache);
+    c
+}
+
+/// Three beds cut from one 1.5 cm bed in a 3 cm cylinder, a light projectile, short runs:
+/// about a second of simulation in all.
+const TINY: &str = r#"base = "paper"
+[set]
+"container.radius" = 0.03
+"projectile.diameter" = 0.02
+"projectile.mass" = 0.02
+"run.duration" = 0.01
+"bed.parent_thickness" = 0.015
+[sweep]
+"bed.thickness" = [0.0, 0.008, 0.015]
+"#;
+
+fn tiny(dir: &Path) -> PathBuf {
+    let p = dir.join("tiny.toml");
+    std::fs::write(&p, TINY).unwrap();
+    p
+}
+
+fn csv(dir: &Path) -> String {
+    std::fs::read_to_string(dir.join("study.csv")).unwrap()
+}
+
+/// The uninterrupted study, run once per test binary.
+fn reference() -> &'static (tempfile::TempDir, String) {
+    static R: std::sync::OnceLock<(tempfile::TempDir, String)> = std::sync::OnceLock::new();
+    R.get_or_init(|| {
+        let t = tempfile::tempdir().unwrap();
+        let study = tiny(t.path());
+        let out = t.path().join("a");
+        sandbag(&t.path().join("cache"))
+            .args(["study"])
+            .arg(&study)
+            .arg("--out")
+            .arg(&out)
+            .arg("--quiet")
+            .assert()
+            .success();
+        let c = csv(&out);
+        (t, c)
+    })
+}
+
+#[test]
+fn a_study_writes_one_row_per_case_with_the_peaks_told_apart() {
+    let (t, c) = reference();
+    let out = t.path().join("a");
+    let lines: Vec<&str> = c.lines().collect();
+    assert_eq!(lines.len(), 4, "{c}");
+    let head: Vec<&str> = lines[0].split(',').collect();
+    assert_eq!(&head[..2], &["case", "bed.thickness"]);
+    let col = |name: &str| head.iter().position(|h| *h == name).unwrap();
+    let row = |k: usize| -> Vec<&str> { lines[k + 1].split(',').collect() };
+    // The bare plate: P_a only (the projectile starts on it), no P_b.
+    assert_eq!(row(0)[col("P_b_N")], "");
+    let p0: f64 = row(0)[col("P_a_N")].parse().unwrap();
+    let pmax: f64 = row(0)[col("max_peak_N")].parse().unwrap();
+    assert_eq!(p0, pmax);
+    // The beds cushion: the maximum peak well below P0.
+    for k in 1..3 {
+        let m: f64 = row(k)[col("max_peak_N")].parse().unwrap();
+        assert!(m < 0.5 * p0, "case {k}: {m} vs P0 {p0}");
+        assert!(!row(k)[col("P_b_N")].is_empty(), "case {k} has a stress-wave peak");
+    }
+    // Every case is a complete run folder.
+    for k in 0..3 {
+        let d = out.join(format!("cases/case-{k:03}"));
+        for f in ["scenario.toml", "timeseries.csv", "summary.json", "bottom_force.png"] {
+            assert!(d.join(f).exists(), "{}", d.join(f).display());
+        }
+        assert!(!d.join("checkpoint.bin").exists());
+    }
+    for f in ["study.json", "report.html", "figures/tiny_histories.svg", "figures/tiny_max_peak_and_lambda.png"] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+    // Self-contained: figures inline, nothing fetched.
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(html.matches("<svg").count() >= 5);
+    for bad in ["<script", "<link", "src=", "url("] {
+        assert!(!html.contains(bad), "report.html holds {bad}");
+    }
+    // Not the paper's set-up: no comparison with the paper's numbers.
+    assert!(!html.contains("13.46 kN"));
+}
+
+#[test]
+fn a_study_killed_at_any_point_completes_on_rerun_to_the_same_study_csv() {
+    let (_, want) = reference();
+    for delay_ms in [300u64, 900] {
+        let t = tempfile::tempdir().unwrap();
+        let study = tiny(t.path());
+        let out = t.path().join("b");
+        let cache = t.path().join("cache");
+        let bin = assert_cmd::cargo::cargo_bin("sandbag");
+        let mut child = std::process::Command::new(&bin)
+            .env("SANDBAG_CACHE", &cache)
+            .arg("study")
+            .arg(&study)
+            .arg("--out")
+            .arg(&out)
+            .arg("--quiet")
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(Duration::from_millis(delay_ms));
+        // SIGKILL: no handler runs.
+        let _ = child.kill();
+        let _ = child.wait();
+        let r = sandbag(&cache)
+            .arg("study")
+            .arg(&study)
+            .arg("--out")
+            .arg(&out)
+            .arg("--quiet")
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert!(r.status.success(), "{err}");
+        assert_eq!(&csv(&out), want, "killed after {delay_ms} ms");
+    }
+}
+
+#[test]
+fn an_interrupted_study_exits_130_keeps_its_cases_and_continues() {
+    let (_, want) = reference();
+    let t = tempfile::tempdir().unwrap();
+    let study = tiny(t.path());
+    let out = t.path().join("c");
+    let cache = t.path().join("cache");
+    // As if Ctrl-C came during the case that first has 300 samples.
+    let r = sandbag(&cache)
+        .env("SANDBAG_STOP_AFTER_SAMPLES", "300")
+        .arg("study")
+        .arg(&study)
+        .arg("--out")
+        .arg(&out)
+        .args(["--quiet", "--jobs", "1"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(130), "{err}");
+    assert!(err.contains("rerun the same command"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    let partial = (0..3).any(|k| {
+        out.join(format!("cases/case-{k:03}/checkpoint.bin"))
+            .exists()
+    });
+    assert!(partial, "a checkpoint of the running case is kept");
+    let r = sandbag(&cache)
+        .arg("study")
+        .arg(&study)
+        .arg("--out")
+        .arg(&out)
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(r.status.success(), "{err}");
+    assert!(err.contains("already done") || err.contains("resume"), "{err}");
+    assert_eq!(&csv(&out), want);
+}
+
+#[test]
+fn slurm_array_tasks_then_collect_give_the_same_study_csv() {
+    let (_, want) = reference();
+    let t = tempfile::tempdir().unwrap();
+    let study = tiny(t.path());
+    let dir = t.path().join("slurm");
+    let cache = t.path().join("cache");
+    sandbag(&cache)
+        .arg("study")
+        .arg(&study)
+        .arg("--emit-slurm")
+        .arg(&dir)
+        .assert()
+        .success();
+    let script = std::fs::read_to_string(dir.join("slurm.sh")).unwrap();
+    assert!(script.contains("#SBATCH --array=0-2"), "{script}");
+    let command = script.lines().last().unwrap();
+    assert!(command.contains("--case \"$SLURM_ARRAY_TASK_ID\""), "{command}");
+    // The tasks as Slurm would start them (in another order, to show it does not matter).
+    for i in [2, 0, 1] {
+        let r = std::process::Command::new("bash")
+            .arg("-c")
+            .arg(command)
+            .env("SLURM_ARRAY_TASK_ID", i.to_string())
+            .env("SLURM_CPUS_PER_TASK", "1")
+            .env("SANDBAG_CACHE", &cache)
+            .output()
+            .unwrap();
+        assert!(r.status.success(), "task {i}: {}", String::from_utf8_lossy(&r.stderr));
+    }
+    assert!(!dir.join("study.csv").exists(), "tasks alone do not collect");
+    sandbag(&cache)
+        .args(["study", "collect"])
+        .arg(&dir)
+        .assert()
+        .success();
+    assert_eq!(&csv(&dir), want);
+}
+
+#[test]
+fn bad_studies_are_refused_with_the_key_named() {
+    let t = tempfile::tempdir().unwrap();
+    let cache = t.path().join("cache");
+    let cases: &[(&str, &str)] = &[
+        ("[sweep]\n\"bed.thicknes\" = [0.01]\n", "bed.thickness"),
+        ("[sweep]\n\"bed.thickness\" = [0.01, -0.02]\n", "bed.thickness = -0.02"),
+        ("[sweep]\n\"bed.thickness\" = { from = 0.0, to = 0.02 }\n", "step"),
+        ("[set]\n\"material.poisson\" = 0.7\n[sweep]\n\"bed.thickness\" = [0.01]\n", "material.poisson"),
+        ("base = \"nosuch.toml\"\n[sweep]\n\"bed.thickness\" = [0.01]\n", "nosuch.toml"),
+        ("[sweep]\n\"bed.thickness\" = [0.01\n", "line 2"),
+        ("[sweeps]\n\"bed.thickness\" = [0.01]\n", "sweeps"),
+    ];
+    for (k, (text, needle)) in cases.iter().enumerate() {
+        let p = t.path().join(format!("bad{k}.toml"));
+        std::fs::write(&p, text).unwrap();
+        let r = sandbag(&cache)
+            .arg("study")
+            .arg(&p)
+            .arg("--out")
+            .arg(t.path().join(format!("o{k}")))
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(2), "{text}: {err}");
+        assert!(err.contains(needle), "{text}: expected {needle:?} in {err}");
+        assert!(!err.contains("panicked"), "{err}");
+        assert!(!t.path().join(format!("o{k}")).exists(), "nothing written for {text}");
+    }
+    let r = sandbag(&cache).args(["study", "nosuch"]).output().unwrap();
+    assert_eq!(r.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("thickness, friction, packing"));
+    let r = sandbag(&cache)
+        .args(["study", "thickness", "--case", "17", "--out"])
+        .arg(t.path().join("x"))
+        .output()
+        .unwrap();
+    assert_eq!(r.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("--case 17"));
+    let r = sandbag(&cache)
+        .args(["study", "collect"])
+        .arg(t.path())
+        .output()
+        .unwrap();
+    assert_eq!(r.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("study.toml"));
+    // Another study into a folder that holds one: refused, the folder left as it was.
+    let (rt, _) = reference();
+    let a = rt.path().join("a");
+    let before = std::fs::read(a.join("study.csv")).unwrap();
+    let other = t.path().join("other.toml");
+    std::fs::write(&other, TINY.replace("0.008", "0.009")).unwrap();
+    let r = sandbag(&cache)
+        .arg("study")
+        .arg(&other)
+        .arg("--out")
+        .arg(&a)
+        .output()
+        .unwrap();
+    assert_eq!(r.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("another study"));
+    assert_eq!(std::fs::read(a.join("study.csv")).unwrap(), before);
+}
+
+#[test]
+fn builtin_studies_list_their_cases() {
+    let t = tempfile::tempdir().unwrap();
+    let out = sandbag(t.path())
+        .args(["study", "thickness", "--show"])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert_eq!(text.matches("# case").count(), 17, "{text}");
+    assert!(text.contains("bed.thickness = 0.0175"));
+    for name in ["friction", "packing"] {
+        let out = sandbag(t.path()).args(["study", name, "--show"]).output().unwrap();
+        assert!(out.status.success());
+    }
+}
+
+/// The report as a person sees it: headless Chromium renders the page from the file (no
+/// network) to a PNG, which must show the figures (many non-white pixels). Needs
+/// /usr/bin/chromium (`.ci/run` installs it); SANDBAG_SKIP_BROWSER=1 skips it knowingly.
+#[test]
+fn the_report_renders_in_a_real_browser() {
+    if std::env::var_os("SANDBAG_SKIP_BROWSER").is_some() {
+        eprintln!("skipped: SANDBAG_SKIP_BROWSER is set");
+        return;
+    }
+    let chromium = ["/usr/bin/chromium", "/usr/bin/chromium-browser", "/usr/bin/google-chrome"]
+        .into_iter()
+        .find(|p| Path::new(p).exists())
+        .expect("no Chromium: install the Debian package chromium, or set SANDBAG_SKIP_BROWSER=1");
+    let (t, _) = reference();
+    let report = t.path().join("a/report.html");
+    let shot = t.path().join("report.png");
+    let profile = tempfile::tempdir().unwrap();
+    let start = Instant::now();
+    let r = std::process::Command::new(chromium)
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-quic",
+            "--no-first-run",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            "--hide-scrollbars",
+            "--window-size=1400,2400",
+        ])
+        .arg(format!("--user-data-dir={}", profile.path().display()))
+        .arg(format!("--screenshot={}", shot.display()))
+        .arg(format!("file://{}", report.display()))
+        .output()
+        .unwrap();
+    assert!(
+        shot.exists(),
+        "no screenshot after {:?}: {}",
+        start.elapsed(),
+        String::from_utf8_lossy(&r.stderr)
+    );
+    let decoder = png::Decoder::new(std::fs::File::open(&shot).unwrap());
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    assert!(info.width >= 1000 && info.height >= 2000, "{info:?}");
+    let px = info.color_type.samples();
+    let bytes = &buf[..info.buffer_size()];
+    let dark = bytes
+        .chunks(px)
+        .filter(|p| p.iter().take(3).any(|&c| c < 200))
+        .count();
+    let colored = bytes
+        .chunks(px)
+        .filter(|p| p.len() >= 3 && (p[0] as i32 - p[2] as i32).abs() > 60)
+        .count();
+    let n = bytes.len() / px;
+    // Text, axes and curves: a few % of the page dark; the red/blue curves coloured.
+    assert!(dark * 100 > n, "{dark} dark pixels of {n}: a blank page?");
+    assert!(colored > 500, "{colored} coloured pixels: no figure drawn?");
+}

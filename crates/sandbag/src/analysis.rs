@@ -1,0 +1,573 @@
+//! Analysis of runs and studies (paper §3-4): the two peaks of the bottom force told apart
+//! by the projectile's state, the buffer ratio, the critical thickness, the Fig. 7 fits,
+//! impact duration, and trends against friction and packing.
+
+use crate::drop::{Sample, find_peaks};
+use crate::study::AnalysisKeys;
+use serde::Serialize;
+
+/// A peak of the bottom force and the projectile's state at that moment.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PeakAt {
+    pub force_n: f64,
+    pub time_s: f64,
+    /// Height of the projectile's centre above the plate (m).
+    pub projectile_z_m: f64,
+    /// Height of its lowest point above the plate (m).
+    pub projectile_bottom_m: f64,
+    /// The force of the grains (or plate) on the projectile (N).
+    pub projectile_force_n: f64,
+}
+
+impl PeakAt {
+    fn of(s: &Sample, r_body: f64) -> Self {
+        Self {
+            force_n: s.bottom_force_n,
+            time_s: s.time_s,
+            projectile_z_m: s.projectile_z_m,
+            projectile_bottom_m: s.projectile_z_m - r_body,
+            projectile_force_n: s.projectile_force_n,
+        }
+    }
+}
+
+/// P_b and P_a of one run (§3.1). The projectile is "on the plate" while its lowest point is
+/// less than one grain diameter (d_max) above it: nothing but a single grain layer is left
+/// between them. P_a is the largest bottom force while the projectile is on the plate (it
+/// exists only if the projectile gets there; on the bare plate it is P0). P_b is the largest
+/// prominent peak (see `find_peaks`) before the projectile first gets there (the stress wave
+/// from the bed surface): with no such peak (a bed one grain thick) there is no P_b.
+pub fn classify_peaks(
+    samples: &[Sample],
+    r_body: f64,
+    d_max: f64,
+) -> (Option<PeakAt>, Option<PeakAt>) {
+    let on_plate = |s: &Sample| s.projectile_z_m - r_body < d_max;
+    let t_plate = samples
+        .iter()
+        .find(|s| on_plate(s))
+        .map_or(f64::INFINITY, |s| s.time_s);
+    let p_a = samples
+        .iter()
+        .filter(|s| on_plate(s))
+        .max_by(|a, b| a.bottom_force_n.total_cmp(&b.bottom_force_n))
+        .map(|s| PeakAt::of(s, r_body));
+    let p_b = find_peaks(samples, r_body, d_max)
+        .into_iter()
+        .filter(|p| p.time_s < t_plate)
+        .max_by(|a, b| a.force_n.total_cmp(&b.force_n))
+        .and_then(|p| samples.iter().find(|s| s.time_s == p.time_s))
+        .map(|s| PeakAt::of(s, r_body));
+    (p_b, p_a)
+}
+
+/// Impact duration: the span in which the bottom force exceeds its value before the impact
+/// (the first sample) by more than `fraction` of its rise to the maximum.
+pub fn impact_duration(samples: &[Sample], fraction: f64) -> f64 {
+    let Some(first) = samples.first() else {
+        return 0.0;
+    };
+    let f0 = first.bottom_force_n;
+    let fmax = samples.iter().map(|s| s.bottom_force_n).fold(f0, f64::max);
+    if fmax <= f0 {
+        return 0.0;
+    }
+    let level = f0 + fraction * (fmax - f0);
+    let above: Vec<f64> = samples
+        .iter()
+        .filter(|s| s.bottom_force_n > level)
+        .map(|s| s.time_s)
+        .collect();
+    match (above.first(), above.last()) {
+        (Some(a), Some(b)) => b - a,
+        _ => 0.0,
+    }
+}
+
+/// What a study keeps of one finished case: a row of `study.csv`.
+#[derive(Debug, Clone, Serialize)]
+pub struct CaseMetrics {
+    pub case: usize,
+    /// The swept keys and their values, as written.
+    pub values: Vec<(String, String)>,
+    pub particles: u64,
+    pub bed_thickness_target_m: f64,
+    pub bed_thickness_m: f64,
+    pub packing_fraction: f64,
+    pub packing_fraction_global: f64,
+    pub coordination: f64,
+    pub friction: f64,
+    pub deposition_friction: f64,
+    pub contact_time_s: f64,
+    pub impact_speed_m_s: f64,
+    pub p_b: Option<PeakAt>,
+    pub p_a: Option<PeakAt>,
+    pub max_peak_n: f64,
+    pub max_peak_time_s: f64,
+    /// t(P_a) - t(P_b) (s), where both exist.
+    pub peak_dt_s: Option<f64>,
+    /// Projectile travel between the two peaks, z(P_b) - z(P_a) (m).
+    pub peak_ds_m: Option<f64>,
+    pub impact_duration_s: f64,
+    pub crater_depth_m: f64,
+    pub reached_plate: bool,
+    pub end_reason: String,
+    pub diverged: bool,
+    /// Not in study.csv (it differs from run to run).
+    #[serde(skip)]
+    pub wall_time_s: f64,
+    #[serde(skip)]
+    pub bed_wall_time_s: f64,
+}
+
+/// Read a run folder's `timeseries.csv`.
+pub fn read_timeseries(text: &str) -> Result<Vec<Sample>, String> {
+    let mut out = Vec::new();
+    for (n, line) in text.lines().enumerate().skip(1) {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let v: Vec<f64> = line
+            .split(',')
+            .map(|x| x.trim().parse::<f64>())
+            .collect::<Result<_, _>>()
+            .map_err(|e| format!("line {}: {e}", n + 1))?;
+        if v.len() != 6 {
+            return Err(format!("line {}: {} columns, expected 6", n + 1, v.len()));
+        }
+        out.push(Sample {
+            time_s: v[0],
+            bottom_force_n: v[1],
+            projectile_force_n: v[2],
+            projectile_z_m: v[3],
+            projectile_vz_m_s: v[4],
+            kinetic_energy_j: v[5],
+        });
+    }
+    Ok(out)
+}
+
+impl CaseMetrics {
+    /// From a finished run: its samples, summary.json and scenario.
+    pub fn new(
+        case: usize,
+        values: Vec<(String, String)>,
+        s: &crate::scenario::Scenario,
+        summary: &serde_json::Value,
+        samples: &[Sample],
+        keys: &AnalysisKeys,
+    ) -> Self {
+        let rb = 0.5 * s.projectile.diameter;
+        let (p_b, p_a) = classify_peaks(samples, rb, s.particles.diameter_max);
+        let max = samples
+            .iter()
+            .max_by(|a, b| a.bottom_force_n.total_cmp(&b.bottom_force_n));
+        let f = |k: &str| summary[k].as_f64().unwrap_or(f64::NAN);
+        let (dt, ds) = match (p_b, p_a) {
+            (Some(b), Some(a)) => (
+                Some(a.time_s - b.time_s),
+                Some(b.projectile_z_m - a.projectile_z_m),
+            ),
+            _ => (None, None),
+        };
+        Self {
+            case,
+            values,
+            particles: summary["particles"].as_u64().unwrap_or(0),
+            bed_thickness_target_m: s.bed.thickness,
+            bed_thickness_m: f("bed_thickness_m"),
+            packing_fraction: f("packing_fraction"),
+            packing_fraction_global: f("packing_fraction_global"),
+            coordination: f("coordination"),
+            friction: s.material.friction,
+            deposition_friction: s.bed.deposition_friction,
+            contact_time_s: f("contact_time_s"),
+            impact_speed_m_s: f("impact_speed_m_s"),
+            p_b,
+            p_a,
+            max_peak_n: max.map_or(0.0, |m| m.bottom_force_n),
+            max_peak_time_s: max.map_or(f64::NAN, |m| m.time_s),
+            peak_dt_s: dt,
+            peak_ds_m: ds,
+            impact_duration_s: impact_duration(samples, keys.duration_fraction),
+            crater_depth_m: f("crater_depth_m"),
+            reached_plate: summary["reached_plate"].as_bool().unwrap_or(false),
+            end_reason: summary["end_reason"].as_str().unwrap_or("").to_string(),
+            diverged: summary["end_reason"]
+                .as_str()
+                .is_some_and(|r| r.starts_with("diverged")),
+            wall_time_s: f("wall_time_s"),
+            bed_wall_time_s: f("bed_wall_time_s"),
+        }
+    }
+}
+
+/// `study.csv`: one row per case, the swept values first. Only what is the same for the same
+/// study (no wall times), so that an interrupted and resumed study writes the same file.
+pub fn study_csv(rows: &[CaseMetrics]) -> String {
+    let keys: Vec<String> = rows
+        .first()
+        .map(|r| r.values.iter().map(|v| v.0.clone()).collect())
+        .unwrap_or_default();
+    let mut out = String::from("case");
+    for k in &keys {
+        out += &format!(",{k}");
+    }
+    out += ",particles,bed_thickness_m,packing_fraction,packing_fraction_global,coordination,contact_time_s,impact_speed_m_s,P_b_N,P_b_time_s,P_b_projectile_bottom_m,P_b_projectile_force_N,P_a_N,P_a_time_s,P_a_projectile_bottom_m,P_a_projectile_force_N,max_peak_N,max_peak_time_s,peak_dt_s,peak_dS_m,impact_duration_s,crater_depth_m,reached_plate,end_reason\n";
+    let opt = |x: Option<f64>| x.map_or(String::new(), |v| format!("{v:.6e}"));
+    for r in rows {
+        out += &r.case.to_string();
+        for (_, v) in &r.values {
+            out += &format!(",{v}");
+        }
+        let pk = |p: &Option<PeakAt>| {
+            [
+                opt(p.map(|p| p.force_n)),
+                opt(p.map(|p| p.time_s)),
+                opt(p.map(|p| p.projectile_bottom_m)),
+                opt(p.map(|p| p.projectile_force_n)),
+            ]
+            .join(",")
+        };
+        out += &format!(
+            ",{},{:.6e},{:.6e},{:.6e},{:.4},{:.6e},{:.6e},{},{},{:.6e},{:.6e},{},{},{:.6e},{:.6e},{},\"{}\"\n",
+            r.particles,
+            r.bed_thickness_m,
+            r.packing_fraction,
+            r.packing_fraction_global,
+            r.coordination,
+            r.contact_time_s,
+            r.impact_speed_m_s,
+            pk(&r.p_b),
+            pk(&r.p_a),
+            r.max_peak_n,
+            r.max_peak_time_s,
+            opt(r.peak_dt_s),
+            opt(r.peak_ds_m),
+            r.impact_duration_s,
+            r.crater_depth_m,
+            r.reached_plate,
+            r.end_reason.replace('"', "'")
+        );
+    }
+    out
+}
+
+/// y = slope x + intercept by least squares.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Fit {
+    pub slope: f64,
+    pub intercept: f64,
+    pub r2: f64,
+    pub n: usize,
+}
+
+pub fn linear_fit(pts: &[(f64, f64)]) -> Option<Fit> {
+    let n = pts.len();
+    if n < 2 {
+        return None;
+    }
+    let nf = n as f64;
+    let mx = pts.iter().map(|p| p.0).sum::<f64>() / nf;
+    let my = pts.iter().map(|p| p.1).sum::<f64>() / nf;
+    let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    let syy: f64 = pts.iter().map(|p| (p.1 - my).powi(2)).sum();
+    if sxx <= 0.0 {
+        return None;
+    }
+    let slope = sxy / sxx;
+    let intercept = my - slope * mx;
+    let sse: f64 = pts
+        .iter()
+        .map(|p| (p.1 - slope * p.0 - intercept).powi(2))
+        .sum();
+    Some(Fit {
+        slope,
+        intercept,
+        r2: if syy > 0.0 { 1.0 - sse / syy } else { 1.0 },
+        n,
+    })
+}
+
+impl Fit {
+    fn sse(&self, pts: &[(f64, f64)]) -> f64 {
+        pts.iter()
+            .map(|p| (p.1 - self.slope * p.0 - self.intercept).powi(2))
+            .sum()
+    }
+}
+
+/// Two lines, each fitted to the points on its side of a break; the break (between two
+/// neighbouring x, at their midpoint) is the one with the least total squared error, each side
+/// holding at least two points.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct BrokenFit {
+    pub lower: Fit,
+    pub upper: Fit,
+    pub break_x: f64,
+}
+
+pub fn broken_fit(pts: &[(f64, f64)]) -> Option<BrokenFit> {
+    let mut p = pts.to_vec();
+    p.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut best: Option<(f64, BrokenFit)> = None;
+    for k in 2..p.len().saturating_sub(1) {
+        if p[k - 1].0 == p[k].0 {
+            continue;
+        }
+        let (Some(lo), Some(hi)) = (linear_fit(&p[..k]), linear_fit(&p[k..])) else {
+            continue;
+        };
+        let e = lo.sse(&p[..k]) + hi.sse(&p[k..]);
+        if best.as_ref().is_none_or(|b| e < b.0) {
+            best = Some((
+                e,
+                BrokenFit {
+                    lower: lo,
+                    upper: hi,
+                    break_x: 0.5 * (p[k - 1].0 + p[k].0),
+                },
+            ));
+        }
+    }
+    best.map(|b| b.1)
+}
+
+/// The thickness study's results (§3, Figs. 6-8). Lengths in the fits are in cm and times in
+/// ms, as the paper writes them.
+#[derive(Debug, Clone, Serialize)]
+pub struct ThicknessAnalysis {
+    pub p0_n: f64,
+    /// "H = 0 case" or "analysis.p0".
+    pub p0_source: String,
+    /// (H target m, max peak N, lambda) per case, by H.
+    pub rows: Vec<(f64, f64, f64)>,
+    pub plateau_n: f64,
+    pub band: f64,
+    pub h_c_m: Option<f64>,
+    /// Mean lambda over the beds at and beyond H_c.
+    pub lambda_beyond_h_c: Option<f64>,
+    /// H where P_a and P_b cross (linear interpolation between cases), if they do.
+    pub equal_peaks_h_m: Option<f64>,
+    /// dS (cm) against H (cm).
+    pub ds_fit: Option<Fit>,
+    /// dt (ms) against H (cm), broken in two.
+    pub dt_fit: Option<BrokenFit>,
+    /// The thickest bed the projectile reached the plate through.
+    pub thickest_reaching_plate_m: Option<f64>,
+}
+
+/// See `AnalysisKeys` for the critical-thickness rule.
+pub fn thickness_analysis(rows: &[CaseMetrics], keys: &AnalysisKeys) -> Option<ThicknessAnalysis> {
+    let mut r: Vec<&CaseMetrics> = rows.iter().filter(|r| !r.diverged).collect();
+    r.sort_by(|a, b| a.bed_thickness_target_m.total_cmp(&b.bed_thickness_target_m));
+    let (p0, src) = if keys.p0 > 0.0 {
+        (keys.p0, "analysis.p0".to_string())
+    } else {
+        let bare = r.iter().find(|x| x.bed_thickness_target_m == 0.0)?;
+        (bare.max_peak_n, "the study's H = 0 case".to_string())
+    };
+    let beds: Vec<&&CaseMetrics> = r.iter().filter(|x| x.bed_thickness_target_m > 0.0).collect();
+    if beds.is_empty() {
+        return None;
+    }
+    let mut thick: Vec<f64> = beds[beds.len() / 2..].iter().map(|x| x.max_peak_n).collect();
+    thick.sort_by(f64::total_cmp);
+    let plateau = thick[thick.len() / 2];
+    let within = |x: &CaseMetrics| (x.max_peak_n - plateau).abs() <= keys.band * p0;
+    // The smallest H from which every bed, to the thickest, is within the band.
+    let mut h_c = None;
+    for (k, x) in beds.iter().enumerate().rev() {
+        if within(x) {
+            h_c = Some((k, x.bed_thickness_target_m));
+        } else {
+            break;
+        }
+    }
+    let lambda_beyond = h_c.map(|(k, _)| {
+        let l: Vec<f64> = beds[k..].iter().map(|x| (p0 - x.max_peak_n) / p0).collect();
+        l.iter().sum::<f64>() / l.len() as f64
+    });
+    let mut equal = None;
+    for w in beds.windows(2) {
+        let d = |x: &CaseMetrics| match (x.p_a, x.p_b) {
+            (Some(a), Some(b)) => Some(a.force_n - b.force_n),
+            _ => None,
+        };
+        if let (Some(d0), Some(d1)) = (d(w[0]), d(w[1]))
+            && d0 > 0.0
+            && d1 <= 0.0
+            && equal.is_none()
+        {
+            let (h0, h1) = (w[0].bed_thickness_target_m, w[1].bed_thickness_target_m);
+            equal = Some(h0 + (h1 - h0) * d0 / (d0 - d1));
+        }
+    }
+    let both: Vec<&CaseMetrics> = beds
+        .iter()
+        .map(|x| **x)
+        .filter(|x| x.peak_dt_s.is_some() && x.peak_ds_m.is_some())
+        .collect();
+    let ds: Vec<(f64, f64)> = both
+        .iter()
+        .map(|x| (100.0 * x.bed_thickness_target_m, 100.0 * x.peak_ds_m.unwrap()))
+        .collect();
+    let dt: Vec<(f64, f64)> = both
+        .iter()
+        .map(|x| (100.0 * x.bed_thickness_target_m, 1e3 * x.peak_dt_s.unwrap()))
+        .collect();
+    Some(ThicknessAnalysis {
+        p0_n: p0,
+        p0_source: src,
+        rows: r
+            .iter()
+            .map(|x| (x.bed_thickness_target_m, x.max_peak_n, (p0 - x.max_peak_n) / p0))
+            .collect(),
+        plateau_n: plateau,
+        band: keys.band,
+        h_c_m: h_c.map(|x| x.1),
+        lambda_beyond_h_c: lambda_beyond,
+        equal_peaks_h_m: equal,
+        ds_fit: linear_fit(&ds),
+        dt_fit: broken_fit(&dt),
+        thickest_reaching_plate_m: beds
+            .iter()
+            .filter(|x| x.reached_plate)
+            .map(|x| x.bed_thickness_target_m)
+            .fold(None, |a: Option<f64>, h| Some(a.map_or(h, |a| a.max(h)))),
+    })
+}
+
+/// How a quantity moves with a swept variable: the least-squares slope and Spearman's rank
+/// correlation (+1: always rises, -1: always falls).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Trend {
+    pub slope: f64,
+    pub spearman: f64,
+}
+
+fn ranks(v: &[f64]) -> Vec<f64> {
+    let mut idx: Vec<usize> = (0..v.len()).collect();
+    idx.sort_by(|&a, &b| v[a].total_cmp(&v[b]));
+    let mut r = vec![0.0; v.len()];
+    let mut k = 0;
+    while k < idx.len() {
+        let mut j = k;
+        while j + 1 < idx.len() && v[idx[j + 1]] == v[idx[k]] {
+            j += 1;
+        }
+        for &i in &idx[k..=j] {
+            r[i] = 0.5 * (k + j) as f64;
+        }
+        k = j + 1;
+    }
+    r
+}
+
+pub fn trend(pts: &[(f64, f64)]) -> Option<Trend> {
+    let fit = linear_fit(pts)?;
+    let xs: Vec<f64> = pts.iter().map(|p| p.0).collect();
+    let ys: Vec<f64> = pts.iter().map(|p| p.1).collect();
+    let rp: Vec<(f64, f64)> = ranks(&xs).into_iter().zip(ranks(&ys)).collect();
+    let n = rp.len() as f64;
+    let m = (n - 1.0) / 2.0;
+    let sxy: f64 = rp.iter().map(|p| (p.0 - m) * (p.1 - m)).sum();
+    let sxx: f64 = rp.iter().map(|p| (p.0 - m).powi(2)).sum();
+    let syy: f64 = rp.iter().map(|p| (p.1 - m).powi(2)).sum();
+    Some(Trend {
+        slope: fit.slope,
+        spearman: if sxx > 0.0 && syy > 0.0 {
+            sxy / (sxx * syy).sqrt()
+        } else {
+            0.0
+        },
+    })
+}
+
+impl Trend {
+    pub fn words(&self) -> &'static str {
+        if self.spearman > 0.5 {
+            "rises"
+        } else if self.spearman < -0.5 {
+            "falls"
+        } else {
+            "no clear trend"
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn linear_fit_recovers_a_line() {
+        let p: Vec<(f64, f64)> = (0..5).map(|i| (i as f64, 0.91 * i as f64 - 0.32)).collect();
+        let f = linear_fit(&p).unwrap();
+        assert!((f.slope - 0.91).abs() < 1e-12 && (f.intercept + 0.32).abs() < 1e-12);
+        assert!((f.r2 - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn broken_fit_finds_the_papers_break() {
+        // The paper's Fig. 7b lines, which cross near 3.4 cm.
+        let p: Vec<(f64, f64)> = [1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 4.5, 5.0, 6.0]
+            .iter()
+            .map(|&h| (h, if h < 3.5 { 5.43 * h - 4.65 } else { 10.36 * h - 21.61 }))
+            .collect();
+        let b = broken_fit(&p).unwrap();
+        assert_eq!(b.break_x, 3.5);
+        assert!((b.lower.slope - 5.43).abs() < 1e-9 && (b.upper.slope - 10.36).abs() < 1e-9);
+    }
+
+    fn sample(t: f64, f: f64, z: f64) -> Sample {
+        Sample {
+            time_s: t,
+            bottom_force_n: f,
+            projectile_force_n: 0.0,
+            projectile_z_m: z,
+            projectile_vz_m_s: 0.0,
+            kinetic_energy_j: 0.0,
+        }
+    }
+
+    #[test]
+    fn peaks_are_told_apart_by_where_the_projectile_is() {
+        // A stress-wave peak of 1 kN with the projectile 2 cm up, a dip, then 3 kN with it
+        // 2 mm above the plate.
+        let rb = 0.025;
+        let s = [
+            (0.0, 0.0, 0.045),
+            (1.0, 1000.0, 0.044),
+            (2.0, 200.0, 0.040),
+            (3.0, 500.0, 0.033),
+            (4.0, 3000.0, 0.027),
+            (5.0, 100.0, 0.030),
+        ]
+        .map(|(t, f, z)| sample(t, f, z));
+        let (b, a) = classify_peaks(&s, rb, 0.005);
+        assert_eq!(b.unwrap().force_n, 1000.0);
+        assert_eq!(a.unwrap().force_n, 3000.0);
+        assert!((a.unwrap().projectile_bottom_m - 0.002).abs() < 1e-12);
+        // A projectile that never gets within a grain of the plate: no P_a.
+        let s2: Vec<Sample> = s.iter().map(|x| sample(x.time_s, x.bottom_force_n, x.projectile_z_m + 0.01)).collect();
+        let (b, a) = classify_peaks(&s2, rb, 0.005);
+        assert!(a.is_none());
+        assert_eq!(b.unwrap().force_n, 3000.0);
+    }
+
+    #[test]
+    fn duration_and_trend() {
+        let s: Vec<Sample> = [10.0, 10.0, 50.0, 110.0, 60.0, 12.0, 10.0]
+            .iter()
+            .enumerate()
+            .map(|(k, &f)| sample(k as f64, f, 0.1))
+            .collect();
+        // Level 10 + 0.1 * 100 = 20: above it from t = 2 to t = 4.
+        assert_eq!(impact_duration(&s, 0.1), 2.0);
+        let t = trend(&[(0.0, 1.0), (1.0, 3.0), (2.0, 2.5), (3.0, 4.0)]).unwrap();
+        assert!(t.spearman > 0.7 && t.slope > 0.0);
+        assert_eq!(t.words(), "rises");
+    }
+}
