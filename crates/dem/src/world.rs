@@ -60,6 +60,64 @@ impl std::fmt::Display for Divergence {
     }
 }
 
+/// The tangential histories of a world's grain contacts, keyed by stable ids: what a settled
+/// bed must keep besides positions so that, loaded again, it is still at rest (without them
+/// every frictional contact has to slip again before it holds, and the bed creeps).
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Histories {
+    /// (lower id << 32 | higher id, x_s in the lower-id grain's frame), sorted by key.
+    pub pairs: Vec<(u64, DVec3)>,
+    /// (grain id, wall index, x_s).
+    pub walls: Vec<(u32, u32, DVec3)>,
+}
+
+impl Histories {
+    /// The same histories with each id replaced by `map(id)`, which must keep the ids' order
+    /// (so that the lower id stays the lower); entries whose grain maps to None are dropped.
+    pub fn remap(&self, map: impl Fn(u32) -> Option<u32>) -> Histories {
+        let pairs = self
+            .pairs
+            .iter()
+            .filter_map(|&(k, h)| {
+                let (a, b) = ((k >> 32) as u32, k as u32);
+                Some(((((map(a)?) as u64) << 32) | map(b)? as u64, h))
+            })
+            .collect();
+        let walls = self
+            .walls
+            .iter()
+            .filter_map(|&(a, w, h)| Some((map(a)?, w, h)))
+            .collect();
+        Histories { pairs, walls }
+    }
+}
+
+/// The other side of a contact.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum Partner {
+    Grain(u32),
+    Wall(u32),
+    Body,
+}
+
+/// One contact in touch (see `World::contacts`).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Contact {
+    /// The grain's id; None for the body (in a body-wall contact).
+    pub a: Option<u32>,
+    pub b: Partner,
+    /// Middle of the overlap (m).
+    pub point: DVec3,
+    /// Unit normal from a to b.
+    pub normal: DVec3,
+    /// |F_n| (N).
+    pub normal_force: f64,
+    /// Tangential force on a (N).
+    pub tangential_force: DVec3,
+    /// Overlap (m).
+    pub overlap: f64,
+}
+
 /// Pair histories and the body's grain histories, keyed by stable ids, across a reordering.
 #[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 struct Saved {
@@ -1062,6 +1120,166 @@ impl World {
                 (p.id[a], p.id[b], c)
             })
             .collect()
+    }
+
+    /// Every contact in touch: grain-grain (the forces of the last evaluation, exactly),
+    /// grain-wall, grain-body and body-wall. The last three are evaluated again from the
+    /// state (their tangential springs as stored, no new slip), so their damping uses the
+    /// velocities after the step's final half kick rather than the mid-step ones: a
+    /// difference of order dt in the damping term only.
+    pub fn contacts(&self) -> Vec<Contact> {
+        let p = &self.particles;
+        let pl = &self.pairs;
+        let split = |f: DVec3, n: DVec3| {
+            let fn_ = f.dot(n);
+            ((-fn_).max(0.0), f - fn_ * n)
+        };
+        let mut out = Vec::new();
+        for k in 0..pl.len() {
+            if pl.state[k] & 1 == 0 {
+                continue;
+            }
+            let (a, b) = (pl.i[k] as usize, pl.j[k] as usize);
+            let d = p.pos[b] - p.pos[a];
+            let dist = d.length();
+            let n = d / dist;
+            let delta = p.radius[a] + p.radius[b] - dist;
+            let (f_n, f_t) = split(pl.out[k].force, n);
+            out.push(Contact {
+                a: Some(p.id[a]),
+                b: Partner::Grain(p.id[b]),
+                point: p.pos[a] + (p.radius[a] - 0.5 * delta) * n,
+                normal: n,
+                normal_force: f_n,
+                tangential_force: f_t,
+                overlap: delta,
+            });
+        }
+        let stride = self.stride();
+        for k in 0..p.len() {
+            for (wi, wall) in self.walls.iter().enumerate() {
+                if let Some((delta, n)) = wall.shape.touch(p.pos[k], p.radius[k]) {
+                    let r = p.radius[k];
+                    let v_rel = p.vel[k] + (r * p.omega[k]).cross(n);
+                    let mut h = self.wall_hist[k * stride + wi];
+                    let c =
+                        hertz_mindlin(&self.wall_laws[wi], r.sqrt(), delta, n, v_rel, &mut h, 0.0);
+                    let (f_n, f_t) = split(c.force, n);
+                    out.push(Contact {
+                        a: Some(p.id[k]),
+                        b: Partner::Wall(wi as u32),
+                        point: p.pos[k] + (r - 0.5 * delta) * n,
+                        normal: n,
+                        normal_force: f_n,
+                        tangential_force: f_t,
+                        overlap: delta,
+                    });
+                }
+            }
+        }
+        if let Some(b) = &self.body {
+            let bl = &self.body_list;
+            for (m, &k) in bl.idx.iter().enumerate() {
+                let k = k as usize;
+                let ra = p.radius[k];
+                let d = b.pos - p.pos[k];
+                let dist = d.length();
+                let sum = ra + b.radius;
+                if dist >= sum {
+                    continue;
+                }
+                let n = d / dist;
+                let v_rel = p.vel[k] - b.vel + (ra * p.omega[k] + b.radius * b.omega).cross(n);
+                let mut h = bl.hist[m];
+                let sr = (ra * b.radius / sum).sqrt();
+                let c = hertz_mindlin(&self.body_law, sr, sum - dist, n, v_rel, &mut h, 0.0);
+                let (f_n, f_t) = split(c.force, n);
+                out.push(Contact {
+                    a: Some(p.id[k]),
+                    b: Partner::Body,
+                    point: p.pos[k] + (ra - 0.5 * (sum - dist)) * n,
+                    normal: n,
+                    normal_force: f_n,
+                    tangential_force: f_t,
+                    overlap: sum - dist,
+                });
+            }
+            for (wi, wall) in self.walls.iter().enumerate() {
+                if let Some((delta, n)) = wall.shape.touch(b.pos, b.radius) {
+                    let v_rel = b.vel + (b.radius * b.omega).cross(n);
+                    let mut h = bl.wall_hist[wi];
+                    let c = hertz_mindlin(
+                        &self.body_wall_laws[wi],
+                        b.radius.sqrt(),
+                        delta,
+                        n,
+                        v_rel,
+                        &mut h,
+                        0.0,
+                    );
+                    let (f_n, f_t) = split(c.force, n);
+                    out.push(Contact {
+                        a: None,
+                        b: Partner::Wall(wi as u32),
+                        point: b.pos + (b.radius - 0.5 * delta) * n,
+                        normal: n,
+                        normal_force: f_n,
+                        tangential_force: f_t,
+                        overlap: delta,
+                    });
+                }
+            }
+        }
+        out
+    }
+
+    /// The tangential histories of every grain-grain and grain-wall contact.
+    pub fn histories(&self) -> Histories {
+        let saved = self.pending.clone().unwrap_or_else(|| self.save());
+        let stride = self.stride();
+        let mut walls = Vec::new();
+        for (k, &id) in self.particles.id.iter().enumerate() {
+            for w in 0..self.walls.len() {
+                let h = self.wall_hist[k * stride + w];
+                if h != DVec3::ZERO {
+                    walls.push((id, w as u32, h));
+                }
+            }
+        }
+        walls.sort_unstable_by_key(|e| (e.0, e.1));
+        Histories {
+            pairs: saved.pairs,
+            walls,
+        }
+    }
+
+    /// Restore histories saved by `histories()` (ids as in this world), in place of the ones
+    /// it holds. Takes effect at the next step or `prime()`.
+    pub fn set_histories(&mut self, h: &Histories) {
+        self.invalidate();
+        let mut pairs = h.pairs.clone();
+        pairs.sort_unstable_by_key(|e| e.0);
+        if let Some(p) = &mut self.pending {
+            p.pairs = pairs;
+        }
+        let stride = self.stride();
+        let mut index: Vec<(u32, usize)> = self
+            .particles
+            .id
+            .iter()
+            .enumerate()
+            .map(|(k, &id)| (id, k))
+            .collect();
+        index.sort_unstable();
+        self.wall_hist.iter_mut().for_each(|x| *x = DVec3::ZERO);
+        for &(id, w, hist) in &h.walls {
+            if let Ok(i) = index.binary_search_by_key(&id, |e| e.0)
+                && (w as usize) < self.walls.len()
+            {
+                self.wall_hist[index[i].1 * stride + w as usize] = hist;
+            }
+        }
+        self.pairs = PairList::default();
     }
 
     /// Number of listed pairs (touching or within the skin).

@@ -52,6 +52,14 @@ enum Command {
         /// Prepare the bed afresh instead of reusing a cached one.
         #[arg(long)]
         no_cache: bool,
+        /// Contact snapshots: peak, P_a, P_b and/or times since release (s), comma separated
+        /// (sets output.snapshots).
+        #[arg(long, value_delimiter = ',', value_name = "WHEN")]
+        snapshots: Vec<String>,
+        /// Write a VTK frame every EVERY seconds of simulated time into DIR/vtk/ (sets
+        /// output.vtk_interval).
+        #[arg(long, value_name = "EVERY")]
+        vtk: Option<String>,
     },
     /// Write the scenario's bed (prepared, cached or `bed.from`) as a LAMMPS/LIGGGHTS data file
     /// (atom_style granular: id type diameter density x y z).
@@ -186,12 +194,28 @@ fn main() {
     }
     let r = match cli.command {
         Command::Run {
-            scenario,
+            mut scenario,
             out,
             force,
             quiet,
             no_cache,
-        } => run::run(&scenario, out, force, quiet, no_cache),
+            snapshots,
+            vtk,
+        } => {
+            if !snapshots.is_empty() {
+                let list: Vec<String> = snapshots
+                    .iter()
+                    .map(|t| format!("{:?}", t.trim()))
+                    .collect();
+                scenario
+                    .sets
+                    .push(format!("output.snapshots=[{}]", list.join(",")));
+            }
+            if let Some(v) = vtk {
+                scenario.sets.push(format!("output.vtk_interval={v}"));
+            }
+            run::run(&scenario, out, force, quiet, no_cache)
+        }
         Command::Show { scenario } => run::show(&scenario),
         Command::Study {
             study,
@@ -343,7 +367,12 @@ fn bench_bed(
         None => {
             let bar = indicatif::ProgressBar::hidden();
             let stop = std::sync::atomic::AtomicBool::new(false);
-            let (b, _) = run::bed_for(spec, (!no_cache).then(sandbag::cache::cache_dir).as_deref(), &bar, &stop)?;
+            let (b, _) = run::bed_for(
+                spec,
+                (!no_cache).then(sandbag::cache::cache_dir).as_deref(),
+                &bar,
+                &stop,
+            )?;
             Ok((
                 b.pos.iter().map(|p| DVec3::from_array(*p)).collect(),
                 b.radius,
@@ -427,7 +456,12 @@ fn run_bench(
         None => {
             let bar = indicatif::ProgressBar::hidden();
             let stop = std::sync::atomic::AtomicBool::new(false);
-            let (b, _) = run::bed_for(&spec, (!no_cache).then(sandbag::cache::cache_dir).as_deref(), &bar, &stop)?;
+            let (b, _) = run::bed_for(
+                &spec,
+                (!no_cache).then(sandbag::cache::cache_dir).as_deref(),
+                &bar,
+                &stop,
+            )?;
             (
                 b.pos.iter().map(|p| DVec3::from_array(*p)).collect(),
                 b.radius,

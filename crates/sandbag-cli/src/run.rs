@@ -181,7 +181,13 @@ pub fn execute(
                 );
                 return drive(s, ck, dir, bar, stop, verbose);
             }
-            Ok(_) => say(bar, format!("{}: checkpoint of another scenario, starting afresh", ck_path.display())),
+            Ok(_) => say(
+                bar,
+                format!(
+                    "{}: checkpoint of another scenario, starting afresh",
+                    ck_path.display()
+                ),
+            ),
             Err(e) => say(bar, format!("{e}; starting afresh")),
         }
     }
@@ -292,12 +298,19 @@ fn drive(
         .and_then(|v| v.parse().ok())
         .unwrap_or(usize::MAX);
     let mut n_samples = ck.drop.samples().len();
+    let mut next_ck = if every > 0.0 {
+        ck.drop.world.time() + every
+    } else {
+        f64::INFINITY
+    };
+    // VTK frames at whole multiples of output.vtk_interval of time since release.
+    let frame_every = s.output.vtk_interval;
+    let mut next_frame = if frame_every > 0.0 {
+        (ck.drop.world.time() / frame_every).ceil() * frame_every
+    } else {
+        f64::INFINITY
+    };
     let r = loop {
-        let mut next_ck = if every > 0.0 {
-            ck.drop.world.time() + every
-        } else {
-            f64::INFINITY
-        };
         let r = ck.drop.advance(s, &mut |x| {
             if last.elapsed() > Duration::from_millis(200) {
                 // The run ends at run.duration after contact at the latest: an upper bound.
@@ -317,8 +330,7 @@ fn drive(
             if n_samples >= stop_after {
                 stop.store(true, Ordering::SeqCst);
             }
-            if stop.load(Ordering::SeqCst) || x.time_s >= next_ck {
-                next_ck = f64::INFINITY;
+            if stop.load(Ordering::SeqCst) || x.time_s >= next_ck || x.time_s >= next_frame {
                 drop::Control::Pause
             } else {
                 drop::Control::Continue
@@ -327,7 +339,28 @@ fn drive(
         if let Some(r) = r {
             break r;
         }
-        checkpoint::save(&ck_path, &ck)?;
+        let t = ck.drop.world.time();
+        if t >= next_frame {
+            let vtk_dir = dir.join("vtk");
+            let f = sandbag::snapshot::take(
+                &ck.drop.world,
+                "frame".into(),
+                t,
+                ck.drop.world.wall_force(sandbag::container::PLATE).z.abs(),
+            );
+            std::fs::create_dir_all(&vtk_dir).with_context(|| format!("{}", vtk_dir.display()))?;
+            sandbag::vtk::write_frame(&vtk_dir, &run_folder::frame_stem(t), &f)
+                .with_context(|| format!("{}", vtk_dir.display()))?;
+            while next_frame <= t {
+                next_frame += frame_every;
+            }
+        }
+        if t >= next_ck || stop.load(Ordering::SeqCst) {
+            checkpoint::save(&ck_path, &ck)?;
+            while next_ck <= t {
+                next_ck += every;
+            }
+        }
         if stop.load(Ordering::SeqCst) {
             let r = ck.drop.result(s, "interrupted".into(), None);
             bar.finish_and_clear();
@@ -351,12 +384,12 @@ fn drive(
     } else {
         let _ = std::fs::remove_file(&ck_path);
     }
-    if let Some(d) = &r.diverged {
-        if !verbose {
-            // A study goes on with its other cases; this one is recorded as diverged.
-            say(bar, format!("{}: the run diverged: {d}", dir.display()));
-            return Ok(sum);
-        }
+    if let Some(d) = &r.diverged
+        && !verbose
+    {
+        // A study goes on with its other cases; this one is recorded as diverged.
+        say(bar, format!("{}: the run diverged: {d}", dir.display()));
+        return Ok(sum);
     }
     if !verbose {
         return Ok(sum);
@@ -449,21 +482,16 @@ pub fn bed_for(
     stop: &AtomicBool,
 ) -> Result<(Bed, bool)> {
     let t = Instant::now();
-    let r = cache::obtain(
-        cache,
-        spec,
-        &|line| say(bar, line),
-        &mut |stage, ts, e| {
-            bar.set_message(format!(
-                "bed: {} t = {:.4} s, KE/grain {:.2e} J, {:.0} s",
-                stage.name(),
-                ts,
-                e,
-                t.elapsed().as_secs_f64()
-            ));
-            !stop.load(Ordering::SeqCst)
-        },
-    );
+    let r = cache::obtain(cache, spec, &|line| say(bar, line), &mut |stage, ts, e| {
+        bar.set_message(format!(
+            "bed: {} t = {:.4} s, KE/grain {:.2e} J, {:.0} s",
+            stage.name(),
+            ts,
+            e,
+            t.elapsed().as_secs_f64()
+        ));
+        !stop.load(Ordering::SeqCst)
+    });
     r.map_err(|e| match e {
         bed::BedError::Interrupted => anyhow::Error::new(Interrupted),
         bed::BedError::Diverged(d) => {

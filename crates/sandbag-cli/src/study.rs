@@ -101,7 +101,7 @@ pub fn main(a: StudyArgs) -> Result<()> {
         Some(i) => vec![i],
         None => (0..cases.len()).collect(),
     };
-    run_cases(&out, &cases, &only, a.jobs, a.no_cache, a.quiet, &stop)?;
+    run_cases(&out, &cases, &only, a.jobs, a.no_cache, a.quiet, stop)?;
     if a.case.is_some() {
         println!(
             "case {} done in {:.1} s; when every case is done: sandbag study collect {}",
@@ -112,8 +112,8 @@ pub fn main(a: StudyArgs) -> Result<()> {
         return Ok(());
     }
     let r = study::collect(&out).map_err(|e| anyhow!(e))?;
-    let report = study::write_outputs(&out, &r, Some(t0.elapsed().as_secs_f64()))
-        .map_err(|e| anyhow!(e))?;
+    let report =
+        study::write_outputs(&out, &r, Some(t0.elapsed().as_secs_f64())).map_err(|e| anyhow!(e))?;
     print_summary(&r);
     println!(
         "study {}: {} cases in {:.1} s; {} and {}",
@@ -187,7 +187,11 @@ fn shared_beds(cases: &[&Case]) -> Vec<BedSpec> {
     }
     // Deepest first: a parent's own deposited bed before the parent.
     count.reverse();
-    count.into_iter().filter(|x| x.1 >= 2).map(|x| x.0).collect()
+    count
+        .into_iter()
+        .filter(|x| x.1 >= 2)
+        .map(|x| x.0)
+        .collect()
 }
 
 fn run_cases(
@@ -203,7 +207,12 @@ fn run_cases(
     let pending: Vec<&Case> = only
         .iter()
         .map(|&i| &cases[i])
-        .filter(|c| !matches!(study::case_state(&study::case_dir(out, c.index)), CaseState::Done(_)))
+        .filter(|c| {
+            !matches!(
+                study::case_state(&study::case_dir(out, c.index)),
+                CaseState::Done(_)
+            )
+        })
         .collect();
     let bar = if quiet || !std::io::stderr().is_terminal() {
         ProgressBar::hidden()
@@ -369,7 +378,10 @@ pub fn paper(out: &Path, jobs: usize, quiet: bool, no_cache: bool) -> Result<()>
             no_cache,
             show: false,
         })?;
-        println!("paper: study {name} took {:.1} s", t.elapsed().as_secs_f64());
+        println!(
+            "paper: study {name} took {:.1} s",
+            t.elapsed().as_secs_f64()
+        );
         results.push(study::collect(&dir).map_err(|e| anyhow!(e))?);
     }
     let total = t0.elapsed().as_secs_f64();

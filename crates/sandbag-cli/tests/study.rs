@@ -74,17 +74,30 @@ fn a_study_writes_one_row_per_case_with_the_peaks_told_apart() {
     for k in 1..3 {
         let m: f64 = row(k)[col("max_peak_N")].parse().unwrap();
         assert!(m < 0.5 * p0, "case {k}: {m} vs P0 {p0}");
-        assert!(!row(k)[col("P_b_N")].is_empty(), "case {k} has a stress-wave peak");
+        assert!(
+            !row(k)[col("P_b_N")].is_empty(),
+            "case {k} has a stress-wave peak"
+        );
     }
     // Every case is a complete run folder.
     for k in 0..3 {
         let d = out.join(format!("cases/case-{k:03}"));
-        for f in ["scenario.toml", "timeseries.csv", "summary.json", "bottom_force.png"] {
+        for f in [
+            "scenario.toml",
+            "timeseries.csv",
+            "summary.json",
+            "bottom_force.png",
+        ] {
             assert!(d.join(f).exists(), "{}", d.join(f).display());
         }
         assert!(!d.join("checkpoint.bin").exists());
     }
-    for f in ["study.json", "report.html", "figures/tiny_histories.svg", "figures/tiny_max_peak_and_lambda.png"] {
+    for f in [
+        "study.json",
+        "report.html",
+        "figures/tiny_histories.svg",
+        "figures/tiny_max_peak_and_lambda.png",
+    ] {
         assert!(out.join(f).exists(), "{f}");
     }
     // Self-contained: figures inline, nothing fetched.
@@ -171,7 +184,10 @@ fn an_interrupted_study_exits_130_keeps_its_cases_and_continues() {
         .unwrap();
     let err = String::from_utf8_lossy(&r.stderr);
     assert!(r.status.success(), "{err}");
-    assert!(err.contains("already done") || err.contains("resume"), "{err}");
+    assert!(
+        err.contains("already done") || err.contains("resume"),
+        "{err}"
+    );
     assert_eq!(&csv(&out), want);
 }
 
@@ -192,7 +208,10 @@ fn slurm_array_tasks_then_collect_give_the_same_study_csv() {
     let script = std::fs::read_to_string(dir.join("slurm.sh")).unwrap();
     assert!(script.contains("#SBATCH --array=0-2"), "{script}");
     let command = script.lines().last().unwrap();
-    assert!(command.contains("--case \"$SLURM_ARRAY_TASK_ID\""), "{command}");
+    assert!(
+        command.contains("--case \"$SLURM_ARRAY_TASK_ID\""),
+        "{command}"
+    );
     // The tasks as Slurm would start them (in another order, to show it does not matter).
     for i in [2, 0, 1] {
         let r = std::process::Command::new("bash")
@@ -203,9 +222,16 @@ fn slurm_array_tasks_then_collect_give_the_same_study_csv() {
             .env("SANDBAG_CACHE", &cache)
             .output()
             .unwrap();
-        assert!(r.status.success(), "task {i}: {}", String::from_utf8_lossy(&r.stderr));
+        assert!(
+            r.status.success(),
+            "task {i}: {}",
+            String::from_utf8_lossy(&r.stderr)
+        );
     }
-    assert!(!dir.join("study.csv").exists(), "tasks alone do not collect");
+    assert!(
+        !dir.join("study.csv").exists(),
+        "tasks alone do not collect"
+    );
     sandbag(&cache)
         .args(["study", "collect"])
         .arg(&dir)
@@ -220,10 +246,22 @@ fn bad_studies_are_refused_with_the_key_named() {
     let cache = t.path().join("cache");
     let cases: &[(&str, &str)] = &[
         ("[sweep]\n\"bed.thicknes\" = [0.01]\n", "bed.thickness"),
-        ("[sweep]\n\"bed.thickness\" = [0.01, -0.02]\n", "bed.thickness = -0.02"),
-        ("[sweep]\n\"bed.thickness\" = { from = 0.0, to = 0.02 }\n", "step"),
-        ("[set]\n\"material.poisson\" = 0.7\n[sweep]\n\"bed.thickness\" = [0.01]\n", "material.poisson"),
-        ("base = \"nosuch.toml\"\n[sweep]\n\"bed.thickness\" = [0.01]\n", "nosuch.toml"),
+        (
+            "[sweep]\n\"bed.thickness\" = [0.01, -0.02]\n",
+            "bed.thickness = -0.02",
+        ),
+        (
+            "[sweep]\n\"bed.thickness\" = { from = 0.0, to = 0.02 }\n",
+            "step",
+        ),
+        (
+            "[set]\n\"material.poisson\" = 0.7\n[sweep]\n\"bed.thickness\" = [0.01]\n",
+            "material.poisson",
+        ),
+        (
+            "base = \"nosuch.toml\"\n[sweep]\n\"bed.thickness\" = [0.01]\n",
+            "nosuch.toml",
+        ),
         ("[sweep]\n\"bed.thickness\" = [0.01\n", "line 2"),
         ("[sweeps]\n\"bed.thickness\" = [0.01]\n", "sweeps"),
     ];
@@ -241,7 +279,10 @@ fn bad_studies_are_refused_with_the_key_named() {
         assert_eq!(r.status.code(), Some(2), "{text}: {err}");
         assert!(err.contains(needle), "{text}: expected {needle:?} in {err}");
         assert!(!err.contains("panicked"), "{err}");
-        assert!(!t.path().join(format!("o{k}")).exists(), "nothing written for {text}");
+        assert!(
+            !t.path().join(format!("o{k}")).exists(),
+            "nothing written for {text}"
+        );
     }
     let r = sandbag(&cache).args(["study", "nosuch"]).output().unwrap();
     assert_eq!(r.status.code(), Some(2));
@@ -290,7 +331,10 @@ fn builtin_studies_list_their_cases() {
     assert_eq!(text.matches("# case").count(), 17, "{text}");
     assert!(text.contains("bed.thickness = 0.0175"));
     for name in ["friction", "packing"] {
-        let out = sandbag(t.path()).args(["study", name, "--show"]).output().unwrap();
+        let out = sandbag(t.path())
+            .args(["study", name, "--show"])
+            .output()
+            .unwrap();
         assert!(out.status.success());
     }
 }
@@ -304,10 +348,14 @@ fn the_report_renders_in_a_real_browser() {
         eprintln!("skipped: SANDBAG_SKIP_BROWSER is set");
         return;
     }
-    let chromium = ["/usr/bin/chromium", "/usr/bin/chromium-browser", "/usr/bin/google-chrome"]
-        .into_iter()
-        .find(|p| Path::new(p).exists())
-        .expect("no Chromium: install the Debian package chromium, or set SANDBAG_SKIP_BROWSER=1");
+    let chromium = [
+        "/usr/bin/chromium",
+        "/usr/bin/chromium-browser",
+        "/usr/bin/google-chrome",
+    ]
+    .into_iter()
+    .find(|p| Path::new(p).exists())
+    .expect("no Chromium: install the Debian package chromium, or set SANDBAG_SKIP_BROWSER=1");
     let (t, _) = reference();
     let report = t.path().join("a/report.html");
     let shot = t.path().join("report.png");

@@ -205,10 +205,16 @@ impl CaseMetrics {
 /// `study.csv`: one row per case, the swept values first. Only what is the same for the same
 /// study (no wall times), so that an interrupted and resumed study writes the same file.
 pub fn study_csv(rows: &[CaseMetrics]) -> String {
-    let keys: Vec<String> = rows
-        .first()
-        .map(|r| r.values.iter().map(|v| v.0.clone()).collect())
-        .unwrap_or_default();
+    // Every key any case sets, in order of first appearance (cases of an explicit list may
+    // set different keys; a case that does not set one has it blank).
+    let mut keys: Vec<String> = Vec::new();
+    for r in rows {
+        for (k, _) in &r.values {
+            if !keys.contains(k) {
+                keys.push(k.clone());
+            }
+        }
+    }
     let mut out = String::from("case");
     for k in &keys {
         out += &format!(",{k}");
@@ -217,8 +223,13 @@ pub fn study_csv(rows: &[CaseMetrics]) -> String {
     let opt = |x: Option<f64>| x.map_or(String::new(), |v| format!("{v:.6e}"));
     for r in rows {
         out += &r.case.to_string();
-        for (_, v) in &r.values {
-            out += &format!(",{v}");
+        for k in &keys {
+            let v = r
+                .values
+                .iter()
+                .find(|x| &x.0 == k)
+                .map_or("", |x| x.1.as_str());
+            out += &format!(",{}", v.replace(',', ";"));
         }
         let pk = |p: &Option<PeakAt>| {
             [
@@ -361,18 +372,27 @@ pub struct ThicknessAnalysis {
 /// See `AnalysisKeys` for the critical-thickness rule.
 pub fn thickness_analysis(rows: &[CaseMetrics], keys: &AnalysisKeys) -> Option<ThicknessAnalysis> {
     let mut r: Vec<&CaseMetrics> = rows.iter().filter(|r| !r.diverged).collect();
-    r.sort_by(|a, b| a.bed_thickness_target_m.total_cmp(&b.bed_thickness_target_m));
+    r.sort_by(|a, b| {
+        a.bed_thickness_target_m
+            .total_cmp(&b.bed_thickness_target_m)
+    });
     let (p0, src) = if keys.p0 > 0.0 {
         (keys.p0, "analysis.p0".to_string())
     } else {
         let bare = r.iter().find(|x| x.bed_thickness_target_m == 0.0)?;
         (bare.max_peak_n, "the study's H = 0 case".to_string())
     };
-    let beds: Vec<&&CaseMetrics> = r.iter().filter(|x| x.bed_thickness_target_m > 0.0).collect();
+    let beds: Vec<&&CaseMetrics> = r
+        .iter()
+        .filter(|x| x.bed_thickness_target_m > 0.0)
+        .collect();
     if beds.is_empty() {
         return None;
     }
-    let mut thick: Vec<f64> = beds[beds.len() / 2..].iter().map(|x| x.max_peak_n).collect();
+    let mut thick: Vec<f64> = beds[beds.len() / 2..]
+        .iter()
+        .map(|x| x.max_peak_n)
+        .collect();
     thick.sort_by(f64::total_cmp);
     let plateau = thick[thick.len() / 2];
     let within = |x: &CaseMetrics| (x.max_peak_n - plateau).abs() <= keys.band * p0;
@@ -411,7 +431,12 @@ pub fn thickness_analysis(rows: &[CaseMetrics], keys: &AnalysisKeys) -> Option<T
         .collect();
     let ds: Vec<(f64, f64)> = both
         .iter()
-        .map(|x| (100.0 * x.bed_thickness_target_m, 100.0 * x.peak_ds_m.unwrap()))
+        .map(|x| {
+            (
+                100.0 * x.bed_thickness_target_m,
+                100.0 * x.peak_ds_m.unwrap(),
+            )
+        })
         .collect();
     let dt: Vec<(f64, f64)> = both
         .iter()
@@ -422,7 +447,13 @@ pub fn thickness_analysis(rows: &[CaseMetrics], keys: &AnalysisKeys) -> Option<T
         p0_source: src,
         rows: r
             .iter()
-            .map(|x| (x.bed_thickness_target_m, x.max_peak_n, (p0 - x.max_peak_n) / p0))
+            .map(|x| {
+                (
+                    x.bed_thickness_target_m,
+                    x.max_peak_n,
+                    (p0 - x.max_peak_n) / p0,
+                )
+            })
             .collect(),
         plateau_n: plateau,
         band: keys.band,
@@ -514,7 +545,16 @@ mod tests {
         // The paper's Fig. 7b lines, which cross near 3.4 cm.
         let p: Vec<(f64, f64)> = [1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 4.5, 5.0, 6.0]
             .iter()
-            .map(|&h| (h, if h < 3.5 { 5.43 * h - 4.65 } else { 10.36 * h - 21.61 }))
+            .map(|&h| {
+                (
+                    h,
+                    if h < 3.5 {
+                        5.43 * h - 4.65
+                    } else {
+                        10.36 * h - 21.61
+                    },
+                )
+            })
             .collect();
         let b = broken_fit(&p).unwrap();
         assert_eq!(b.break_x, 3.5);
@@ -551,7 +591,10 @@ mod tests {
         assert_eq!(a.unwrap().force_n, 3000.0);
         assert!((a.unwrap().projectile_bottom_m - 0.002).abs() < 1e-12);
         // A projectile that never gets within a grain of the plate: no P_a.
-        let s2: Vec<Sample> = s.iter().map(|x| sample(x.time_s, x.bottom_force_n, x.projectile_z_m + 0.01)).collect();
+        let s2: Vec<Sample> = s
+            .iter()
+            .map(|x| sample(x.time_s, x.bottom_force_n, x.projectile_z_m + 0.01))
+            .collect();
         let (b, a) = classify_peaks(&s2, rb, 0.005);
         assert!(a.is_none());
         assert_eq!(b.unwrap().force_n, 3000.0);

@@ -64,6 +64,12 @@ pub struct Bed {
     pub pos: Vec<[f64; 3]>,
     pub radius: Vec<f64>,
     pub stats: BedStats,
+    /// Tangential histories of the contacts, the grains numbered by their index here, so that
+    /// a bed loaded again is the bed that was settled, springs included (measured on the
+    /// 8 cm bed: reloaded without them it starts at 3e-11 J per grain, with them 3e-12 J;
+    /// both far below the rest criterion, so they refine rather than rescue).
+    #[serde(default)]
+    pub histories: dem::Histories,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
@@ -253,11 +259,35 @@ pub fn agitation(world: &World) -> (f64, f64) {
 /// above the few % the softened stage reaches.
 pub const BED_MAX_OVERLAP: f64 = 0.25;
 
-/// Step until at rest (both criteria) or `max_time` of simulated time. Returns the steps.
+/// Simulated time a bed cut from a thicker one settles at most (s). Cut, the grains near the
+/// new surface lose the weight above them and the bed rattles at ~1e-8 J per grain (rattlers
+/// at ~0.1 m/s) for ~0.1 s before it meets the rest criteria: as costly as a deposition.
+/// 20 ms brings it to ~1e-8 J per grain, 1e-9 of the projectile's 4.6 J per grain.
+pub const DERIVE_SETTLE_TIME: f64 = 0.02;
+
+/// Simulated time a bed settles at most after its friction change (s). Lowering the friction
+/// of a bed deposited at mu = 0.5 lets it compact (measured: to mu = 0.1 over 0.3 s, core C0
+/// 0.593 -> 0.608, H 8.06 -> 7.86 cm) and it comes to rest slowly or, frictionless, hardly
+/// at all within `max_settle_time`; 50 ms takes it through most of the compaction at a
+/// tenth of the cost. What it reaches is measured and reported (C0, H, final KE).
+pub const FRICTION_SETTLE_TIME: f64 = 0.05;
+
+/// Step until at rest (both criteria) or `spec.max_settle_time` of simulated time. Returns
+/// the steps.
 fn settle(
     world: &mut World,
     spec: &BedSpec,
     stage: Stage,
+    progress: Progress,
+) -> Result<u64, BedError> {
+    settle_for(world, spec, stage, spec.max_settle_time, progress)
+}
+
+fn settle_for(
+    world: &mut World,
+    spec: &BedSpec,
+    stage: Stage,
+    max_time: f64,
     progress: Progress,
 ) -> Result<u64, BedError> {
     let t0 = world.time();
@@ -271,8 +301,7 @@ fn settle(
         if !progress(stage, world.time() - t0, e) {
             return Err(BedError::Interrupted);
         }
-        if (e < spec.rest_energy && v < spec.rest_speed) || world.time() - t0 > spec.max_settle_time
-        {
+        if (e < spec.rest_energy && v < spec.rest_speed) || world.time() - t0 > max_time {
             return Ok(steps);
         }
     }
@@ -340,6 +369,7 @@ pub fn prepare_with(spec: &BedSpec, progress: Progress, source: Source) -> Resul
             pos: vec![],
             radius: vec![],
             stats: BedStats::default(),
+            histories: Default::default(),
         });
     }
     if let Some(parent) = spec.parent() {
@@ -353,9 +383,13 @@ pub fn prepare_with(spec: &BedSpec, progress: Progress, source: Source) -> Resul
     deposit(spec, progress)
 }
 
-fn world_of(spec: &BedSpec, bed: &Bed, friction: f64) -> Result<World, BedError> {
+/// A world holding a settled bed, its contact histories restored.
+pub fn world_of(spec: &BedSpec, bed: &Bed, friction: f64) -> Result<World, DemError> {
     let pos: Vec<DVec3> = bed.pos.iter().map(|p| DVec3::from_array(*p)).collect();
-    Ok(bed_world(spec, &pos, &bed.radius, friction)?)
+    let mut w = bed_world(spec, &pos, &bed.radius, friction)?;
+    // A fresh world numbers its grains 0, 1, ... in the order added: the bed's indices.
+    w.set_histories(&bed.histories);
+    Ok(w)
 }
 
 /// The grains of a world in id order, measured.
@@ -364,10 +398,16 @@ fn finish(w: &World, spec: &BedSpec, steps: u64) -> Bed {
     let p = w.particles();
     let mut order: Vec<usize> = (0..p.len()).collect();
     order.sort_by_key(|&k| p.id[k]);
+    // Histories by index in the bed: the rank of each id (ids are unique; ranks keep order).
+    let ids: Vec<u32> = order.iter().map(|&k| p.id[k]).collect();
+    let histories = w
+        .histories()
+        .remap(|id| ids.binary_search(&id).ok().map(|r| r as u32));
     Bed {
         pos: order.iter().map(|&k| p.pos[k].to_array()).collect(),
         radius: order.iter().map(|&k| p.radius[k]).collect(),
         stats,
+        histories,
     }
 }
 
@@ -384,19 +424,24 @@ fn trim(w: &mut World, h: f64) {
 }
 
 /// A thinner bed cut from a settled thicker one: the grains above the new surface removed,
-/// then settled at the real modulus until at rest. Much faster than a deposition, and the
-/// grains below keep the thick bed's packing.
+/// then settled at the real modulus until at rest or for `DERIVE_SETTLE_TIME` at most. Much
+/// faster than a deposition, and the grains below keep the thick bed's packing.
 pub fn derive_thinner(spec: &BedSpec, parent: &Bed, progress: Progress) -> Result<Bed, BedError> {
     progress(Stage::Derive, 0.0, 0.0);
     let mut w = world_of(spec, parent, spec.friction)?;
     trim(&mut w, spec.thickness);
-    let steps = settle(&mut w, spec, Stage::Derive, progress)?;
+    let max = DERIVE_SETTLE_TIME.min(spec.max_settle_time);
+    let steps = settle_for(&mut w, spec, Stage::Derive, max, progress)?;
     Ok(finish(&w, spec, steps))
 }
 
 /// The friction of the run, reached slowly from the deposition friction (§4.1), then at rest
 /// again.
-pub fn change_friction(spec: &BedSpec, deposited: &Bed, progress: Progress) -> Result<Bed, BedError> {
+pub fn change_friction(
+    spec: &BedSpec,
+    deposited: &Bed,
+    progress: Progress,
+) -> Result<Bed, BedError> {
     let mut w = world_of(spec, deposited, spec.deposition_friction)?;
     let dt = spec.dt()?;
     let n = (spec.friction_ramp_time / dt).ceil().max(1.0) as u64;
@@ -412,7 +457,8 @@ pub fn change_friction(spec: &BedSpec, deposited: &Bed, progress: Progress) -> R
             return Err(BedError::Interrupted);
         }
     }
-    let steps = k + settle(&mut w, spec, Stage::SettleStiff, progress)?;
+    let max = FRICTION_SETTLE_TIME.min(spec.max_settle_time);
+    let steps = k + settle_for(&mut w, spec, Stage::SettleStiff, max, progress)?;
     Ok(finish(&w, spec, steps))
 }
 
@@ -593,5 +639,6 @@ pub fn from_grains(spec: &BedSpec, pos: &[DVec3], radius: &[f64]) -> Result<Bed,
         pos: pos.iter().map(|p| p.to_array()).collect(),
         radius: radius.to_vec(),
         stats,
+        histories: Default::default(),
     })
 }

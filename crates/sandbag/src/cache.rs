@@ -3,8 +3,8 @@
 
 use crate::bed::{self, Bed, BedError, BedSpec, Progress};
 use std::collections::HashMap;
-use std::sync::{Arc, Mutex, OnceLock};
 use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex, OnceLock};
 
 /// FNV-1a, 64 bit: a stable hash across runs and platforms (std's hasher is randomised and
 /// not promised stable, and a cache key needs nothing stronger).
@@ -19,10 +19,12 @@ pub fn fnv1a(bytes: &[u8]) -> u64 {
 
 /// The cache folder: `$SANDBAG_CACHE`, else `$XDG_CACHE_HOME/sandbag`, else `~/.cache/sandbag`.
 pub fn cache_dir() -> PathBuf {
-    if let Some(d) = std::env::var_os("SANDBAG_CACHE") {
+    // An empty variable counts as unset (else the cache would land in the current folder).
+    let var = |k: &str| std::env::var_os(k).filter(|v| !v.is_empty());
+    if let Some(d) = var("SANDBAG_CACHE") {
         return PathBuf::from(d);
     }
-    if let Some(d) = std::env::var_os("XDG_CACHE_HOME") {
+    if let Some(d) = var("XDG_CACHE_HOME") {
         return PathBuf::from(d).join("sandbag");
     }
     let home = std::env::var_os("HOME")
@@ -33,7 +35,7 @@ pub fn cache_dir() -> PathBuf {
 
 /// Bump when bed preparation or the engine's arithmetic changes, so that a cached bed is
 /// always the one a fresh preparation would give, bit for bit.
-pub const BED_REVISION: u32 = 3;
+pub const BED_REVISION: u32 = 4;
 
 pub fn key(spec: &BedSpec) -> String {
     let text = serde_json::to_string(spec).expect("a bed spec serialises");

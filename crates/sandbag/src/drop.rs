@@ -1,9 +1,10 @@
 //! The drop (paper §3): the projectile falls analytically to just above the bed, then the
 //! impact is simulated; probes sample the bottom-plate force and the projectile's state.
 
-use crate::bed::{Bed, bed_world};
+use crate::bed::{Bed, world_of};
 use crate::container::PLATE;
 use crate::scenario::Scenario;
+use crate::snapshot::{self, Snapshot, When};
 use dem::{Body, DVec3, DemError, Material, StageTimes, World};
 use serde::Serialize;
 use std::f64::consts::PI;
@@ -57,6 +58,9 @@ pub struct DropResult {
     /// Seconds per engine stage, (name, seconds), summed over all segments of the run.
     pub stages: Vec<(String, f64)>,
     pub particle_steps: u64,
+    /// The contact snapshots taken (see `output.snapshots`).
+    #[serde(skip)]
+    pub snapshots: Vec<Snapshot>,
 }
 
 /// Steps between two health checks of the world (NaN, grains through walls, deep overlaps).
@@ -116,6 +120,9 @@ pub struct Drop {
     /// Stage times of earlier segments, (name, seconds).
     stages_before: Vec<(String, f64)>,
     particle_steps_before: u64,
+    /// The snapshots asked for, each with the best so far (the bottom force it was taken at,
+    /// for the peak kinds).
+    snap_plan: Vec<(When, f64, Option<Snapshot>)>,
 }
 
 /// What the progress callback asks for after a sample.
@@ -135,7 +142,7 @@ impl Drop {
     pub fn start(s: &Scenario, bed: &Bed) -> Result<Self, DropError> {
         let spec = s.bed_spec();
         let pos: Vec<DVec3> = bed.pos.iter().map(|p| DVec3::from_array(*p)).collect();
-        let mut w = bed_world(&spec, &pos, &bed.radius, s.material.friction)?;
+        let mut w = world_of(&spec, bed, s.material.friction)?;
         let dt = w.dt();
         let g = s.run.gravity;
         let rb = 0.5 * s.projectile.diameter;
@@ -186,6 +193,13 @@ impl Drop {
             wall_before_s: 0.0,
             stages_before: Vec::new(),
             particle_steps_before: 0,
+            snap_plan: s
+                .output
+                .snapshots
+                .iter()
+                .filter_map(|t| When::parse(t).ok())
+                .map(|w| (w, f64::NEG_INFINITY, None))
+                .collect(),
         })
     }
 
@@ -231,6 +245,27 @@ impl Drop {
                 kinetic_energy_j: w.kinetic_energy(),
             };
             self.samples.push(sample);
+            if !self.snap_plan.is_empty() {
+                let on_plate = b.pos.z - rb < s.particles.diameter_max;
+                let never_on_plate = self.min_bottom >= s.particles.diameter_max;
+                for (when, best, snap) in &mut self.snap_plan {
+                    let take = match when {
+                        When::Peak => sample.bottom_force_n > *best,
+                        When::PA => on_plate && sample.bottom_force_n > *best,
+                        When::PB => never_on_plate && sample.bottom_force_n > *best,
+                        When::At(t) => snap.is_none() && sample.time_s >= *t,
+                    };
+                    if take {
+                        *best = sample.bottom_force_n;
+                        *snap = Some(snapshot::take(
+                            w,
+                            when.label(),
+                            sample.time_s,
+                            sample.bottom_force_n,
+                        ));
+                    }
+                }
+            }
             // Every HEALTH_STEPS steps, and once more at the end.
             if w.steps() / HEALTH_STEPS != (w.steps() - per_sample) / HEALTH_STEPS
                 && let Err(d) = w.health(s.run.max_overlap)
@@ -319,6 +354,7 @@ impl Drop {
             stages: self.stages_before.clone(),
             particle_steps: self.particle_steps_before,
             samples: self.samples.clone(),
+            snapshots: self.snap_plan.iter().filter_map(|x| x.2.clone()).collect(),
         }
     }
 }

@@ -4,16 +4,19 @@ pub mod analysis;
 pub mod bed;
 pub mod bench;
 pub mod cache;
+pub mod chains;
 pub mod checkpoint;
 pub mod container;
 pub mod drop;
 pub mod lammps;
 pub mod output;
 pub mod plot;
-pub mod run_folder;
 pub mod report;
+pub mod run_folder;
 pub mod scenario;
+pub mod snapshot;
 pub mod study;
+pub mod vtk;
 
 /// Reference speed (m/s) at which the damping A is calibrated on a mean-size (4.5 mm) grain
 /// pair to the paper's e = 0.8, making A a material constant. The paper does not name it;

@@ -7,7 +7,7 @@ use std::sync::Once;
 
 static FONT: Once = Once::new();
 
-fn register_font() {
+pub fn register_font() {
     FONT.call_once(|| {
         let _ = plotters::style::register_font(
             "sans-serif",
@@ -119,7 +119,11 @@ pub fn figure(stem: &Path, charts: &[Chart], cols: usize, size: (u32, u32)) -> R
         charts,
         cols,
     )?;
-    draw_grid(SVGBackend::new(&svg, size).into_drawing_area(), charts, cols)?;
+    draw_grid(
+        SVGBackend::new(&svg, size).into_drawing_area(),
+        charts,
+        cols,
+    )?;
     Ok(())
 }
 
@@ -180,7 +184,11 @@ where
             s.color
         };
         let color = color(k).to_rgba();
-        let pts = s.points.iter().copied().filter(|p| p.0.is_finite() && p.1.is_finite());
+        let pts = s
+            .points
+            .iter()
+            .copied()
+            .filter(|p| p.0.is_finite() && p.1.is_finite());
         let anno = match s.kind {
             Kind::Line => chart
                 .draw_series(LineSeries::new(pts, color.stroke_width(2)))
@@ -203,12 +211,16 @@ where
             anno.label(s.name.as_str()).legend(move |(x, y)| {
                 let style = color.stroke_width(2);
                 match kind {
-                    Kind::Points => EmptyElement::at((x, y))
-                        + PathElement::new(vec![(0, 0), (20, 0)], style)
-                        + Circle::new((10, 0), 4, color.filled()),
-                    _ => EmptyElement::at((x, y))
-                        + PathElement::new(vec![(0, 0), (20, 0)], style)
-                        + Circle::new((10, 0), 0, color.filled()),
+                    Kind::Points => {
+                        EmptyElement::at((x, y))
+                            + PathElement::new(vec![(0, 0), (20, 0)], style)
+                            + Circle::new((10, 0), 4, color.filled())
+                    }
+                    _ => {
+                        EmptyElement::at((x, y))
+                            + PathElement::new(vec![(0, 0), (20, 0)], style)
+                            + Circle::new((10, 0), 0, color.filled())
+                    }
                 }
             });
         }
@@ -224,7 +236,9 @@ where
             ))
             .map_err(e)?
             .label(label.as_str())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], grey.stroke_width(2)));
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], grey.stroke_width(2))
+            });
         named = true;
     }
     if named {
@@ -262,7 +276,11 @@ fn bounds(c: &Chart) -> (f64, f64, f64, f64) {
         x1 = x0 + 1.0;
     }
     let pad = 0.02 * (x1 - x0);
-    let y1 = if y1 > y0 { y1 + 0.05 * (y1 - y0) } else { y0 + 1.0 };
+    let y1 = if y1 > y0 {
+        y1 + 0.05 * (y1 - y0)
+    } else {
+        y0 + 1.0
+    };
     let y0 = if y0 < 0.0 { y0 - 0.05 * (y1 - y0) } else { 0.0 };
     (x0 - pad, x1 + pad, y0, y1)
 }

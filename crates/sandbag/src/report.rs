@@ -21,6 +21,59 @@ pub struct StudyResult {
     pub keys: crate::study::AnalysisKeys,
     /// Cases still missing (not run yet, or interrupted).
     pub missing: Vec<usize>,
+    /// Each case's contact snapshots (empty where none were asked for), in case order.
+    pub snaps: Vec<Vec<CaseSnap>>,
+    /// Each case's folder, in case order.
+    pub case_dirs: Vec<PathBuf>,
+}
+
+/// A contact snapshot of a case, as the report uses it.
+pub struct CaseSnap {
+    pub label: String,
+    pub time_s: f64,
+    pub bottom_force_n: f64,
+    /// File stem of its pictures in the case's `snapshots/`.
+    pub stem: String,
+    pub grain_forces: Vec<f64>,
+    pub plate: crate::chains::PlateForces,
+}
+
+/// Read the snapshots of a run folder (their `snapshots/*.json` and contacts CSVs).
+pub fn read_snaps(dir: &Path) -> Vec<CaseSnap> {
+    let sd = dir.join("snapshots");
+    let mut out = Vec::new();
+    let Ok(rd) = std::fs::read_dir(&sd) else {
+        return out;
+    };
+    let mut names: Vec<String> = rd
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".json"))
+        .collect();
+    names.sort();
+    for n in names {
+        let stem = n.trim_end_matches(".json").to_string();
+        let Some(meta) = std::fs::read_to_string(sd.join(&n))
+            .ok()
+            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        else {
+            continue;
+        };
+        let csv =
+            std::fs::read_to_string(sd.join(format!("{stem}_contacts.csv"))).unwrap_or_default();
+        let (grain_forces, plate) =
+            crate::chains::read_contacts_csv(&csv, crate::container::PLATE as u32);
+        out.push(CaseSnap {
+            label: meta["label"].as_str().unwrap_or(&stem).to_string(),
+            time_s: meta["time_s"].as_f64().unwrap_or(f64::NAN),
+            bottom_force_n: meta["bottom_force_N"].as_f64().unwrap_or(f64::NAN),
+            stem,
+            grain_forces,
+            plate,
+        });
+    }
+    out.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
+    out
 }
 
 /// What kind of study this is, from its swept key.
@@ -59,8 +112,17 @@ impl StudyResult {
         let p = crate::scenario::Scenario::paper();
         s.container == p.container
             && s.particles == p.particles
-            && (s.material.young, s.material.poisson, s.material.density, s.material.restitution)
-                == (p.material.young, p.material.poisson, p.material.density, p.material.restitution)
+            && (
+                s.material.young,
+                s.material.poisson,
+                s.material.density,
+                s.material.restitution,
+            ) == (
+                p.material.young,
+                p.material.poisson,
+                p.material.density,
+                p.material.restitution,
+            )
             && s.projectile.diameter == p.projectile.diameter
             && s.projectile.mass == p.projectile.mass
             && s.projectile.release_height == p.projectile.release_height
@@ -183,39 +245,42 @@ pub fn comparisons(studies: &[StudyResult]) -> Vec<Comparison> {
                 row(
                     "dS(H) between the peaks (Fig. 7a), cm",
                     "0.91 H - 0.32",
-                    t.ds_fit.map_or("too few cases with both peaks".into(), |f| {
-                        format!(
-                            "{:.2} H {:+.2} (R² {:.2}, {} cases)",
-                            f.slope, f.intercept, f.r2, f.n
-                        )
-                    }),
                     t.ds_fit
-                        .map_or("-".into(), |f| format!("slope {}", within(f.slope, 0.91, 0.1))),
+                        .map_or("too few cases with both peaks".into(), |f| {
+                            format!(
+                                "{:.2} H {:+.2} (R² {:.2}, {} cases)",
+                                f.slope, f.intercept, f.r2, f.n
+                            )
+                        }),
+                    t.ds_fit.map_or("-".into(), |f| {
+                        format!("slope {}", within(f.slope, 0.91, 0.1))
+                    }),
                 );
                 row(
                     "dt(H) between the peaks (Fig. 7b), ms",
                     "5.43 H - 4.65 below 3.5 cm, 10.36 H - 21.61 above",
-                    t.dt_fit.map_or("too few cases with both peaks".into(), |f| {
-                        format!(
-                            "{:.2} H {:+.2} below {:.2} cm, {:.2} H {:+.2} above",
-                            f.lower.slope,
-                            f.lower.intercept,
-                            f.break_x,
-                            f.upper.slope,
-                            f.upper.intercept
-                        )
-                    }),
                     t.dt_fit
-                        .map_or("-".into(), |f| format!("break {}", within(f.break_x, 3.5, 0.15))),
+                        .map_or("too few cases with both peaks".into(), |f| {
+                            format!(
+                                "{:.2} H {:+.2} below {:.2} cm, {:.2} H {:+.2} above",
+                                f.lower.slope,
+                                f.lower.intercept,
+                                f.break_x,
+                                f.upper.slope,
+                                f.upper.intercept
+                            )
+                        }),
+                    t.dt_fit.map_or("-".into(), |f| {
+                        format!("break {}", within(f.break_x, 3.5, 0.15))
+                    }),
                 );
                 row(
                     "projectile reaches the plate (§3.1)",
                     "for H <= 6 cm; stops inside the bed at 8 cm",
-                    t.thickest_reaching_plate_m.map_or("never".into(), |h| {
-                        format!("up to H = {:.1} cm", 100.0 * h)
-                    }),
+                    t.thickest_reaching_plate_m
+                        .map_or("never".into(), |h| format!("up to H = {:.1} cm", 100.0 * h)),
                     match t.thickest_reaching_plate_m {
-                        Some(h) if h >= 0.059 && h < 0.079 => "agrees".into(),
+                        Some(h) if (0.059..0.079).contains(&h) => "agrees".into(),
                         _ => "differs".into(),
                     },
                 );
@@ -232,13 +297,10 @@ pub fn comparisons(studies: &[StudyResult]) -> Vec<Comparison> {
                         format!(
                             "{:.2} ms (P_b {})",
                             1e3 * c.max_peak_time_s,
-                            c.p_b.map_or("-".into(), |p| format!("{:.2} ms", 1e3 * p.time_s))
+                            c.p_b
+                                .map_or("-".into(), |p| format!("{:.2} ms", 1e3 * p.time_s))
                         ),
-                        within(
-                            c.p_b.map_or(c.max_peak_time_s, |p| p.time_s),
-                            57.2e-3,
-                            0.01,
-                        ),
+                        within(c.p_b.map_or(c.max_peak_time_s, |p| p.time_s), 57.2e-3, 0.01),
                     );
                 }
                 let dur: Vec<(f64, f64)> = s
@@ -359,15 +421,82 @@ fn fmt_num(x: f64) -> String {
 
 /// The study's figures into `dir/figures/`, PNG and SVG; returns (stem, caption) of each.
 pub fn figures(dir: &Path, s: &StudyResult) -> Result<Vec<(PathBuf, String)>, String> {
+    let mut v = study_figures(dir, s)?;
+    v.extend(micro_figures(dir, s)?);
+    Ok(v)
+}
+
+/// §5: contact-force PDFs and plate profiles at the peak, one plot per family of cases.
+fn micro_figures(dir: &Path, s: &StudyResult) -> Result<Vec<(PathBuf, String)>, String> {
+    let fig_dir = dir.join("figures");
+    let mut out = Vec::new();
+    // §5: contact-force PDFs and plate profiles at the peak, one plot per family of cases
+    // (cases that set the same keys: the thickness, friction and packing groups of `chains`).
+    let mut families: Vec<(Vec<String>, Vec<usize>)> = Vec::new();
+    for (k, r) in s.rows.iter().enumerate() {
+        if s.snaps.get(k).is_none_or(|v| v.is_empty()) {
+            continue;
+        }
+        let keys: Vec<String> = r
+            .values
+            .iter()
+            .map(|v| v.0.clone())
+            .filter(|k| !k.starts_with("output.") && k != "bed.parent_thickness")
+            .collect();
+        match families.iter_mut().find(|f| f.0 == keys) {
+            Some(f) => f.1.push(k),
+            None => families.push((keys, vec![k])),
+        }
+    }
+    for (fi, (keys, members)) in families.iter().enumerate() {
+        let label = |k: usize| snap_label(&s.rows[k]);
+        let peak = |k: usize| s.snaps[k].iter().find(|x| x.label == "peak");
+        let pdfs: Vec<(String, Vec<f64>)> = members
+            .iter()
+            .filter_map(|&k| peak(k).map(|p| (label(k), p.grain_forces.clone())))
+            .collect();
+        let what = keys
+            .iter()
+            .filter(|k| *k != "bed.thickness" || keys.len() == 1)
+            .cloned()
+            .collect::<Vec<_>>()
+            .join(", ");
+        let stem = fig_dir.join(format!("{}_force_pdf_{fi}", s.name));
+        crate::chains::pdf_figure(
+            &stem,
+            &pdfs,
+            &format!("Contact-force PDF at the peak, by {what}"),
+        )?;
+        out.push((stem, format!("Fig. 16 Probability density of the grain-grain normal contact forces (normalised by their mean) at the bottom-force peak, by {what}.")));
+        let profs: Vec<(String, crate::chains::PlateForces)> = members
+            .iter()
+            .filter_map(|&k| peak(k).map(|p| (label(k), p.plate.clone())))
+            .collect();
+        let rc = crate::scenario::Scenario::from_toml(&s.scenario_toml, &Default::default())
+            .map_or(0.095, |x| x.container.radius);
+        let stem = fig_dir.join(format!("{}_plate_profiles_{fi}", s.name));
+        crate::chains::profiles_figure(
+            &stem,
+            &profs,
+            rc,
+            &format!("Plate pressure at the peak, by {what}"),
+        )?;
+        out.push((stem, format!("Fig. 14 (lower) Radial profile of the force on the bottom plate at the peak (annuli of 1 cm), by {what}.")));
+    }
+    Ok(out)
+}
+
+fn study_figures(dir: &Path, s: &StudyResult) -> Result<Vec<(PathBuf, String)>, String> {
     let fig_dir = dir.join("figures");
     std::fs::create_dir_all(&fig_dir).map_err(|e| format!("{}: {e}", fig_dir.display()))?;
     let kind = s.kind();
     let paper = s.paper_like();
     let mut out = Vec::new();
-    let mut put = |name: &str, caption: String, charts: Vec<Chart>, cols: usize, size: (u32, u32)| {
-        let stem = fig_dir.join(format!("{}_{name}", s.name));
-        figure(&stem, &charts, cols, size).map(|_| out.push((stem, caption)))
-    };
+    let mut put =
+        |name: &str, caption: String, charts: Vec<Chart>, cols: usize, size: (u32, u32)| {
+            let stem = fig_dir.join(format!("{}_{name}", s.name));
+            figure(&stem, &charts, cols, size).map(|_| out.push((stem, caption)))
+        };
     let t_ms = "time since release (ms)";
     let f_kn = "bottom force (kN)";
     // Force histories on one axis.
@@ -396,7 +525,12 @@ pub fn figures(dir: &Path, s: &StudyResult) -> Result<Vec<(PathBuf, String)>, St
             .iter()
             .zip(&s.histories)
             .map(|(r, h)| {
-                let mut c = chart(&case_label(r, kind), t_ms, f_kn, vec![Curve::line("", history(h))]);
+                let mut c = chart(
+                    &case_label(r, kind),
+                    t_ms,
+                    f_kn,
+                    vec![Curve::line("", history(h))],
+                );
                 // Mark the two peaks.
                 for (p, name, col) in [(r.p_b, "P_b", 1), (r.p_a, "P_a", 3)] {
                     if let Some(p) = p {
@@ -426,7 +560,10 @@ pub fn figures(dir: &Path, s: &StudyResult) -> Result<Vec<(PathBuf, String)>, St
             };
             let rows: Vec<&CaseMetrics> = {
                 let mut r: Vec<&CaseMetrics> = s.rows.iter().filter(|r| !r.diverged).collect();
-                r.sort_by(|a, b| a.bed_thickness_target_m.total_cmp(&b.bed_thickness_target_m));
+                r.sort_by(|a, b| {
+                    a.bed_thickness_target_m
+                        .total_cmp(&b.bed_thickness_target_m)
+                });
                 r
             };
             let h = |r: &CaseMetrics| 100.0 * r.bed_thickness_target_m;
@@ -469,7 +606,13 @@ pub fn figures(dir: &Path, s: &StudyResult) -> Result<Vec<(PathBuf, String)>, St
                     .with(Kind::Points, 0),
                     Curve::line(
                         "plateau (median, thicker half)",
-                        vec![(0.0, 1e-3 * t.plateau_n), (100.0 * t.rows.last().map_or(0.08, |r| r.0), 1e-3 * t.plateau_n)],
+                        vec![
+                            (0.0, 1e-3 * t.plateau_n),
+                            (
+                                100.0 * t.rows.last().map_or(0.08, |r| r.0),
+                                1e-3 * t.plateau_n,
+                            ),
+                        ],
                     )
                     .with(Kind::Dashed, 5),
                 ],
@@ -507,8 +650,14 @@ pub fn figures(dir: &Path, s: &StudyResult) -> Result<Vec<(PathBuf, String)>, St
                 (1500, 600),
             )?;
             let both: Vec<&&CaseMetrics> = rows.iter().filter(|r| r.peak_ds_m.is_some()).collect();
-            let ds: Vec<(f64, f64)> = both.iter().map(|r| (h(r), 100.0 * r.peak_ds_m.unwrap())).collect();
-            let dt: Vec<(f64, f64)> = both.iter().map(|r| (h(r), 1e3 * r.peak_dt_s.unwrap())).collect();
+            let ds: Vec<(f64, f64)> = both
+                .iter()
+                .map(|r| (h(r), 100.0 * r.peak_ds_m.unwrap()))
+                .collect();
+            let dt: Vec<(f64, f64)> = both
+                .iter()
+                .map(|r| (h(r), 1e3 * r.peak_dt_s.unwrap()))
+                .collect();
             let span = |v: &[(f64, f64)]| {
                 (
                     v.iter().map(|p| p.0).fold(f64::INFINITY, f64::min),
@@ -519,15 +668,21 @@ pub fn figures(dir: &Path, s: &StudyResult) -> Result<Vec<(PathBuf, String)>, St
             let mut ds_curves = vec![Curve::line("ours", ds.clone()).with(Kind::Points, 0)];
             if paper {
                 ds_curves.push(
-                    Curve::line("paper: 0.91 H - 0.32", vec![(a, 0.91 * a - 0.32), (b, 0.91 * b - 0.32)])
-                        .with(Kind::Dashed, 4),
+                    Curve::line(
+                        "paper: 0.91 H - 0.32",
+                        vec![(a, 0.91 * a - 0.32), (b, 0.91 * b - 0.32)],
+                    )
+                    .with(Kind::Dashed, 4),
                 );
             }
             if let Some(f) = t.ds_fit {
                 ds_curves.push(
                     Curve::line(
                         &format!("fit: {:.2} H {:+.2}", f.slope, f.intercept),
-                        vec![(a, f.slope * a + f.intercept), (b, f.slope * b + f.intercept)],
+                        vec![
+                            (a, f.slope * a + f.intercept),
+                            (b, f.slope * b + f.intercept),
+                        ],
                     )
                     .with(Kind::Dashed, 0),
                 );
@@ -539,8 +694,11 @@ pub fn figures(dir: &Path, s: &StudyResult) -> Result<Vec<(PathBuf, String)>, St
                         .with(Kind::Dashed, 4),
                 );
                 dt_curves.push(
-                    Curve::line("", vec![(3.5, 10.36 * 3.5 - 21.61), (6.0, 10.36 * 6.0 - 21.61)])
-                        .with(Kind::Dashed, 4),
+                    Curve::line(
+                        "",
+                        vec![(3.5, 10.36 * 3.5 - 21.61), (6.0, 10.36 * 6.0 - 21.61)],
+                    )
+                    .with(Kind::Dashed, 4),
                 );
             }
             if let Some(f) = t.dt_fit {
@@ -576,7 +734,10 @@ pub fn figures(dir: &Path, s: &StudyResult) -> Result<Vec<(PathBuf, String)>, St
                 2,
                 (1500, 600),
             )?;
-            let dur: Vec<(f64, f64)> = rows.iter().map(|r| (h(r), 1e3 * r.impact_duration_s)).collect();
+            let dur: Vec<(f64, f64)> = rows
+                .iter()
+                .map(|r| (h(r), 1e3 * r.impact_duration_s))
+                .collect();
             let crater: Vec<(f64, f64)> = rows
                 .iter()
                 .filter(|r| r.bed_thickness_target_m > 0.0)
@@ -589,8 +750,18 @@ pub fn figures(dir: &Path, s: &StudyResult) -> Result<Vec<(PathBuf, String)>, St
                     100.0 * s.keys.duration_fraction
                 ),
                 vec![
-                    chart("Impact duration", "bed thickness H (cm)", "duration (ms)", vec![Curve::line("", dur).with(Kind::Points, 0)]),
-                    chart("Crater depth", "bed thickness H (cm)", "crater depth (cm)", vec![Curve::line("", crater).with(Kind::Points, 1)]),
+                    chart(
+                        "Impact duration",
+                        "bed thickness H (cm)",
+                        "duration (ms)",
+                        vec![Curve::line("", dur).with(Kind::Points, 0)],
+                    ),
+                    chart(
+                        "Crater depth",
+                        "bed thickness H (cm)",
+                        "crater depth (cm)",
+                        vec![Curve::line("", crater).with(Kind::Points, 1)],
+                    ),
                 ],
                 2,
                 (1500, 600),
@@ -616,8 +787,18 @@ pub fn figures(dir: &Path, s: &StudyResult) -> Result<Vec<(PathBuf, String)>, St
                 "peak_crater",
                 format!("{fig} Peak bottom force and crater depth against {xl}."),
                 vec![
-                    chart("Peak bottom force", xl, "peak force (kN)", vec![Curve::line("", peak).with(Kind::Points, 0)]),
-                    chart("Crater depth", xl, "crater depth (cm)", vec![Curve::line("", crater).with(Kind::Points, 1)]),
+                    chart(
+                        "Peak bottom force",
+                        xl,
+                        "peak force (kN)",
+                        vec![Curve::line("", peak).with(Kind::Points, 0)],
+                    ),
+                    chart(
+                        "Crater depth",
+                        xl,
+                        "crater depth (cm)",
+                        vec![Curve::line("", crater).with(Kind::Points, 1)],
+                    ),
                 ],
                 2,
                 (1500, 600),
@@ -627,11 +808,20 @@ pub fn figures(dir: &Path, s: &StudyResult) -> Result<Vec<(PathBuf, String)>, St
             if let Some((k, _)) = s.rows.first().and_then(|r| r.values.first())
                 && s.rows.iter().all(|r| r.values[0].1.parse::<f64>().is_ok())
             {
-                let p = pts(&s.rows, |r| r.values[0].1.parse().unwrap_or(0.0), |r| 1e-3 * r.max_peak_n);
+                let p = pts(
+                    &s.rows,
+                    |r| r.values[0].1.parse().unwrap_or(0.0),
+                    |r| 1e-3 * r.max_peak_n,
+                );
                 put(
                     "peak",
                     format!("Peak bottom force against {k}."),
-                    vec![chart("Peak bottom force", k, "peak force (kN)", vec![Curve::line("", p).with(Kind::Points, 0)])],
+                    vec![chart(
+                        "Peak bottom force",
+                        k,
+                        "peak force (kN)",
+                        vec![Curve::line("", p).with(Kind::Points, 0)],
+                    )],
                     1,
                     (1000, 600),
                 )?;
@@ -639,6 +829,40 @@ pub fn figures(dir: &Path, s: &StudyResult) -> Result<Vec<(PathBuf, String)>, St
         }
     }
     Ok(out)
+}
+
+/// A case's label for the micro-mechanics plots: its set values (not output.*), with the
+/// measured packing where the deposition friction is set.
+fn snap_label(r: &CaseMetrics) -> String {
+    let mut parts: Vec<String> = r
+        .values
+        .iter()
+        .filter(|(k, _)| !k.starts_with("output.") && k != "bed.parent_thickness")
+        .map(|(k, v)| match k.as_str() {
+            "bed.thickness" => format!(
+                "H = {} cm",
+                fmt_num(100.0 * v.parse::<f64>().unwrap_or(0.0))
+            ),
+            "material.friction" => format!("mu_pp = {v}"),
+            "bed.deposition_friction" => format!("mu_dep = {v}"),
+            _ => format!("{k} = {v}"),
+        })
+        .collect();
+    if r.values.iter().any(|v| v.0 == "bed.deposition_friction") {
+        parts.push(format!("C0 = {:.3}", r.packing_fraction));
+    }
+    parts.join(", ")
+}
+
+fn inline_svg(path: &Path) -> String {
+    let svg = std::fs::read_to_string(path).unwrap_or_default();
+    let svg = svg.trim_start_matches(|c| c != '<');
+    if svg.starts_with("<?xml") {
+        svg.split_once("?>")
+            .map_or(svg.to_string(), |x| x.1.to_string())
+    } else {
+        svg.to_string()
+    }
 }
 
 /// HTML-escape a text.
@@ -656,7 +880,11 @@ fn opt_kn(p: Option<analysis::PeakAt>) -> String {
 /// One study's section of the report (figures already written under `dir`).
 fn section(html: &mut String, s: &StudyResult, figs: &[(PathBuf, String)]) {
     let kind = s.kind();
-    let _ = write!(html, "<section id=\"{0}\"><h2>Study <code>{0}</code></h2>", esc(&s.name));
+    let _ = write!(
+        html,
+        "<section id=\"{0}\"><h2>Study <code>{0}</code></h2>",
+        esc(&s.name)
+    );
     if !s.missing.is_empty() {
         let _ = write!(
             html,
@@ -664,7 +892,11 @@ fn section(html: &mut String, s: &StudyResult, figs: &[(PathBuf, String)]) {
             s.missing
         );
     }
-    let wall: f64 = s.rows.iter().map(|r| r.wall_time_s + r.bed_wall_time_s).sum();
+    let wall: f64 = s
+        .rows
+        .iter()
+        .map(|r| r.wall_time_s + r.bed_wall_time_s)
+        .sum();
     let _ = write!(
         html,
         "<p>{} cases; simulated in {:.0} s of wall time in all (drops {:.0} s, bed preparation {:.0} s; a cached bed counts 0).</p>",
@@ -682,7 +914,10 @@ fn section(html: &mut String, s: &StudyResult, figs: &[(PathBuf, String)]) {
             100.0 * t.band,
             t.band * t.p0_n / 1e3,
             t.plateau_n / 1e3,
-            t.h_c_m.map_or("none in the range".into(), |h| format!("{:.2} cm", 100.0 * h))
+            t.h_c_m.map_or("none in the range".into(), |h| format!(
+                "{:.2} cm",
+                100.0 * h
+            ))
         );
     }
     html.push_str("<table><thead><tr><th>case</th><th>swept</th><th>grains</th><th>H (cm)</th><th>C0 core / global</th><th>Z</th><th>contact (ms)</th><th>P_b (kN)</th><th>t_b (ms)</th><th>P_a (kN)</th><th>t_a (ms)</th><th>max (kN)</th><th>dt (ms)</th><th>dS (cm)</th><th>duration (ms)</th><th>crater (cm)</th><th>on plate</th><th>end</th></tr></thead><tbody>");
@@ -699,12 +934,16 @@ fn section(html: &mut String, s: &StudyResult, figs: &[(PathBuf, String)]) {
             r.coordination,
             1e3 * r.contact_time_s,
             opt_kn(r.p_b),
-            r.p_b.map_or("-".into(), |p| format!("{:.2}", 1e3 * p.time_s)),
+            r.p_b
+                .map_or("-".into(), |p| format!("{:.2}", 1e3 * p.time_s)),
             opt_kn(r.p_a),
-            r.p_a.map_or("-".into(), |p| format!("{:.2}", 1e3 * p.time_s)),
+            r.p_a
+                .map_or("-".into(), |p| format!("{:.2}", 1e3 * p.time_s)),
             r.max_peak_n / 1e3,
-            r.peak_dt_s.map_or("-".into(), |x| format!("{:.2}", 1e3 * x)),
-            r.peak_ds_m.map_or("-".into(), |x| format!("{:.2}", 1e2 * x)),
+            r.peak_dt_s
+                .map_or("-".into(), |x| format!("{:.2}", 1e3 * x)),
+            r.peak_ds_m
+                .map_or("-".into(), |x| format!("{:.2}", 1e2 * x)),
             1e3 * r.impact_duration_s,
             1e2 * r.crater_depth_m,
             if r.reached_plate { "yes" } else { "no" },
@@ -713,21 +952,46 @@ fn section(html: &mut String, s: &StudyResult, figs: &[(PathBuf, String)]) {
     }
     html.push_str("</tbody></table>");
     for (stem, caption) in figs {
-        let svg = std::fs::read_to_string(stem.with_extension("svg")).unwrap_or_default();
-        // Drop an XML prolog if any: the SVG goes inline in the page.
-        let svg = svg.trim_start_matches(|c| c != '<');
-        let svg = if svg.starts_with("<?xml") {
-            svg.split_once("?>").map_or(svg, |x| x.1)
-        } else {
-            svg
-        };
+        let svg = inline_svg(&stem.with_extension("svg"));
         let _ = write!(
             html,
             "<figure>{svg}<figcaption>{} <a href=\"figures/{}.png\">PNG</a> <a href=\"figures/{}.svg\">SVG</a></figcaption></figure>",
             esc(caption),
-            stem.file_name().map_or(String::new(), |n| n.to_string_lossy().into_owned()),
-            stem.file_name().map_or(String::new(), |n| n.to_string_lossy().into_owned()),
+            stem.file_name()
+                .map_or(String::new(), |n| n.to_string_lossy().into_owned()),
+            stem.file_name()
+                .map_or(String::new(), |n| n.to_string_lossy().into_owned()),
         );
+    }
+    if s.snaps.iter().any(|v| !v.is_empty()) {
+        html.push_str("<h3>Force chains (Figs. 13-15)</h3><p>Contacts whose normal force exceeds the stated multiple of the mean contact force, in a vertical slab through the axis, as segments between grain centres (to the contact point for the plate, the wall and the projectile); line width and colour by force. Below each: the force on the bottom plate binned over the plate and as a radial profile.</p>");
+        for (k, r) in s.rows.iter().enumerate() {
+            let Some(snaps) = s.snaps.get(k).filter(|v| !v.is_empty()) else {
+                continue;
+            };
+            let dir = &s.case_dirs[k];
+            let _ = write!(html, "<h4>case {}: {}</h4>", r.case, esc(&snap_label(r)));
+            for sn in snaps {
+                let _ = write!(
+                    html,
+                    "<figure>{}<figcaption>{} at {:.2} ms, bottom force {:.3} kN.</figcaption></figure>",
+                    inline_svg(
+                        &dir.join("snapshots")
+                            .join(format!("{}_chains.svg", sn.stem))
+                    ),
+                    esc(&sn.label),
+                    1e3 * sn.time_s,
+                    sn.bottom_force_n / 1e3
+                );
+                if sn.label == "peak" {
+                    let _ = write!(
+                        html,
+                        "<figure>{}<figcaption>Bottom-plate force at the peak.</figcaption></figure>",
+                        inline_svg(&dir.join("snapshots").join(format!("{}_plate.svg", sn.stem)))
+                    );
+                }
+            }
+        }
     }
     let _ = write!(
         html,

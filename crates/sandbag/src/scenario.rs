@@ -121,6 +121,16 @@ pub struct Output {
     pub sample_interval: f64,
     /// Simulated time between checkpoints of the drop (s); 0: only on Ctrl-C / SIGTERM.
     pub checkpoint_interval: f64,
+    /// Contact snapshots: "peak" (the largest bottom force), "P_a", "P_b", or times since
+    /// release in seconds as strings ("57.2e-3"). Each is written to snapshots/ (contacts CSV,
+    /// force chains, plate pressure, force PDF) and vtk/.
+    pub snapshots: Vec<String>,
+    /// Simulated time between VTK frames of the drop (s); 0: none.
+    pub vtk_interval: f64,
+    /// Force chains: contacts above this many times the mean contact force.
+    pub chain_threshold: f64,
+    /// Force chains: width of the vertical slab through the axis (m).
+    pub slab_width: f64,
 }
 
 impl Default for Container {
@@ -204,6 +214,10 @@ impl Default for Output {
         Self {
             sample_interval: 1.0e-5,
             checkpoint_interval: 0.01,
+            snapshots: Vec::new(),
+            vtk_interval: 0.0,
+            chain_threshold: 1.0,
+            slab_width: 0.01,
         }
     }
 }
@@ -321,8 +335,12 @@ impl Scenario {
         if PRESETS.contains(&name) {
             return Self::preset(name).map_err(|e| e.to_string());
         }
-        let text = std::fs::read_to_string(name)
-            .map_err(|e| format!("base = {name:?}: not a preset ({}) and not a readable file: {e}", PRESETS.join(", ")))?;
+        let text = std::fs::read_to_string(name).map_err(|e| {
+            format!(
+                "base = {name:?}: not a preset ({}) and not a readable file: {e}",
+                PRESETS.join(", ")
+            )
+        })?;
         Self::from_toml(&text, &Self::default()).map_err(|e| format!("{name}: {e}"))
     }
 
@@ -461,11 +479,7 @@ impl Scenario {
             );
         }
         if pt >= self.container.height {
-            return bad(
-                "bed.parent_thickness",
-                pt,
-                "must be below container.height",
-            );
+            return bad("bed.parent_thickness", pt, "must be below container.height");
         }
         pos("projectile.diameter", self.projectile.diameter)?;
         if self.projectile.diameter >= 2.0 * self.container.radius {
@@ -514,6 +528,26 @@ impl Scenario {
             "output.checkpoint_interval",
             self.output.checkpoint_interval,
         )?;
+        for t in &self.output.snapshots {
+            if let Err(why) = crate::snapshot::When::parse(t) {
+                return Err(ScenarioError::BadValue {
+                    key: "output.snapshots".into(),
+                    value: format!("{:?}", self.output.snapshots),
+                    why,
+                });
+            }
+        }
+        nonneg("output.vtk_interval", self.output.vtk_interval)?;
+        if self.output.vtk_interval > 0.0 && self.output.vtk_interval < self.output.sample_interval
+        {
+            return bad(
+                "output.vtk_interval",
+                self.output.vtk_interval,
+                "must be 0 (no frames) or >= output.sample_interval",
+            );
+        }
+        pos("output.chain_threshold", self.output.chain_threshold)?;
+        pos("output.slab_width", self.output.slab_width)?;
         let dt = self.bed_spec().dt().map_err(|e| ScenarioError::BadValue {
             key: "run.alpha".into(),
             value: format!("{a}"),

@@ -30,6 +30,9 @@ pub struct StudySpec {
     /// Swept keys: a list of values, or a range `{ from, to, step }` / `{ from, to, count }`.
     #[serde(default)]
     pub sweep: toml::Table,
+    /// Instead of a sweep: an explicit list of cases, each a table of dotted keys.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub cases: Vec<toml::Table>,
     #[serde(default)]
     pub analysis: AnalysisKeys,
 }
@@ -82,7 +85,41 @@ impl Case {
 }
 
 /// The built-in studies of the paper.
-pub const BUILTINS: [&str; 3] = ["thickness", "friction", "packing"];
+pub const BUILTINS: [&str; 4] = ["thickness", "friction", "packing", "chains"];
+
+/// §5, Figs. 13-16: contact snapshots at the bottom-force peak of H = 3, 5, 7 cm beds (and a
+/// time series through the impact for 7 cm), of H = 8 cm beds at mu_pp = 0.2, 0.5, 1.0, and
+/// of H = 8 cm beds deposited loose to dense. Its beds are those of the other studies.
+const CHAINS: &str = r#"name = "chains"
+base = "paper"
+[set]
+"output.snapshots" = ["peak", "P_b"]
+[[cases]]
+"bed.thickness" = 0.03
+"bed.parent_thickness" = 0.08
+[[cases]]
+"bed.thickness" = 0.05
+"bed.parent_thickness" = 0.08
+[[cases]]
+"bed.thickness" = 0.07
+"bed.parent_thickness" = 0.08
+"output.snapshots" = ["peak", "P_b", "0.0569", "0.0572", "0.0575", "0.0578", "0.0582", "0.059"]
+[[cases]]
+"bed.thickness" = 0.08
+"material.friction" = 0.2
+[[cases]]
+"bed.thickness" = 0.08
+"material.friction" = 0.5
+[[cases]]
+"bed.thickness" = 0.08
+"material.friction" = 1.0
+[[cases]]
+"bed.thickness" = 0.08
+"bed.deposition_friction" = 1.0
+[[cases]]
+"bed.thickness" = 0.08
+"bed.deposition_friction" = 0.05
+"#;
 
 /// §3, Figs. 4-8: H = 0 to 8 cm, dense around the knee near 2 cm. Every bed is cut from one
 /// settled H = 8 cm bed and re-settled (`bed.parent_thickness`).
@@ -122,6 +159,7 @@ pub fn builtin_text(name: &str) -> Option<&'static str> {
         "thickness" => Some(THICKNESS),
         "friction" => Some(FRICTION),
         "packing" => Some(PACKING),
+        "chains" => Some(CHAINS),
         _ => None,
     }
 }
@@ -139,7 +177,10 @@ impl StudySpec {
     /// which its `base` file is read.
     pub fn load(name_or_path: &str) -> Result<(Self, PathBuf), String> {
         if let Some(t) = builtin_text(name_or_path) {
-            return Ok((Self::from_toml(t).expect("built-ins parse"), PathBuf::from(".")));
+            return Ok((
+                Self::from_toml(t).expect("built-ins parse"),
+                PathBuf::from("."),
+            ));
         }
         let p = Path::new(name_or_path);
         let text = std::fs::read_to_string(p).map_err(|e| {
@@ -169,13 +210,35 @@ impl StudySpec {
         };
         // [set] and the swept values are applied together, then checked: a fixed value may be
         // valid only with the swept ones (a parent bed thicker than the base's bed, say).
-        let set = flatten("set", &self.set)?;
+        let set = flatten(&self.set)?;
+        if !self.cases.is_empty() {
+            if !self.sweep.is_empty() {
+                return Err("[sweep] and [[cases]]: give one or the other".into());
+            }
+            let mut out = Vec::new();
+            for (index, t) in self.cases.iter().enumerate() {
+                let values = flatten(t)?;
+                let all: Vec<(String, toml::Value)> = set.iter().chain(&values).cloned().collect();
+                let scenario = base
+                    .with_values(&all)
+                    .map_err(|e| format!("[[cases]] {index}: {e}"))?;
+                out.push(Case {
+                    index,
+                    values,
+                    scenario,
+                });
+            }
+            return Ok(out);
+        }
         let mut axes: Vec<(String, Vec<toml::Value>)> = Vec::new();
         for (k, v) in flatten_sweep("", &self.sweep)? {
             axes.push((k, v));
         }
         if axes.is_empty() {
-            return Err("[sweep]: no key to sweep (e.g. \"bed.thickness\" = [0.0, 0.01])".into());
+            return Err(
+                "[sweep]: no key to sweep (e.g. \"bed.thickness\" = [0.0, 0.01]), and no [[cases]]"
+                    .into(),
+            );
         }
         let total: usize = axes.iter().map(|a| a.1.len()).product();
         if total > 100_000 {
@@ -208,22 +271,15 @@ impl StudySpec {
         }
         Ok(cases)
     }
-
-    /// The swept keys, in case order.
-    pub fn swept_keys(&self) -> Vec<String> {
-        flatten_sweep("", &self.sweep)
-            .map(|v| v.into_iter().map(|x| x.0).collect())
-            .unwrap_or_default()
-    }
 }
 
 /// `[set]` as dotted keys: `"run.seed" = 7`, `run.seed = 7` and `[set.run] seed = 7` alike.
-fn flatten(section: &str, t: &toml::Table) -> Result<Vec<(String, toml::Value)>, String> {
+fn flatten(t: &toml::Table) -> Result<Vec<(String, toml::Value)>, String> {
     let mut out = Vec::new();
     for (k, v) in t {
         match v {
             toml::Value::Table(inner) => {
-                for (k2, v2) in flatten(section, inner)? {
+                for (k2, v2) in flatten(inner)? {
                     out.push((format!("{k}.{k2}"), v2));
                 }
             }
@@ -289,7 +345,7 @@ fn range_values(key: &str, t: &toml::Table) -> Result<Vec<toml::Value>, String> 
     };
     let n = match (num("step")?, num("count")?) {
         (Some(step), None) => {
-            if !(step > 0.0) || !step.is_finite() {
+            if step.is_nan() || step <= 0.0 || !step.is_finite() {
                 return Err(format!("sweep.{key}.step = {step}: must be > 0"));
             }
             if to < from {
@@ -300,11 +356,17 @@ fn range_values(key: &str, t: &toml::Table) -> Result<Vec<toml::Value>, String> 
         }
         (None, Some(c)) => {
             if !(c >= 1.0 && c.fract() == 0.0 && c <= 100_000.0) {
-                return Err(format!("sweep.{key}.count = {c}: must be a whole number >= 1"));
+                return Err(format!(
+                    "sweep.{key}.count = {c}: must be a whole number >= 1"
+                ));
             }
             c as usize
         }
-        _ => return Err(format!("sweep.{key}: a range needs exactly one of step and count")),
+        _ => {
+            return Err(format!(
+                "sweep.{key}: a range needs exactly one of step and count"
+            ));
+        }
     };
     if n > 100_000 {
         return Err(format!("sweep.{key}: {n} values is more than 100000"));
@@ -360,55 +422,6 @@ pub fn case_state(dir: &Path) -> CaseState {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn grid_of_two_keys_last_varies_fastest() {
-        let s = StudySpec::from_toml(
-            "base = \"paper\"\n[set]\n\"run.seed\" = 7\n[sweep]\n\"bed.thickness\" = [0.0, 0.01]\nmaterial.friction = { from = 0.1, to = 0.3, step = 0.1 }\n",
-        )
-        .unwrap();
-        let c = s.expand(Path::new(".")).unwrap();
-        assert_eq!(c.len(), 6);
-        assert!(c.iter().all(|c| c.scenario.run.seed == 7));
-        assert_eq!(c[1].scenario.bed.thickness, 0.0);
-        assert_eq!(c[1].scenario.material.friction, 0.2);
-        assert_eq!(c[3].scenario.bed.thickness, 0.01);
-        assert_eq!(c[5].scenario.material.friction, 0.3);
-        assert_eq!(c[4].label(), "bed.thickness = 0.01, material.friction = 0.2");
-    }
-
-    #[test]
-    fn bad_sweeps_name_the_key() {
-        let e = |t: &str| {
-            StudySpec::from_toml(t)
-                .and_then(|s| s.expand(Path::new(".")).map(|_| ()))
-                .unwrap_err()
-        };
-        assert!(e("[sweep]\n\"bed.thicknes\" = [0.01]\n").contains("bed.thickness"));
-        assert!(e("[sweep]\n\"bed.thickness\" = [0.01, -1.0]\n").contains("case 1"));
-        assert!(e("[sweep]\n\"bed.thickness\" = 0.01\n").contains("sweep.bed.thickness"));
-        assert!(e("[sweep]\n\"bed.thickness\" = { from = 0.0, to = 0.1 }\n").contains("step"));
-        assert!(e("[sweep]\n").contains("no key"));
-        assert!(e("[sweeps]\n").contains("sweeps"));
-        assert!(e("[set]\n\"run.sed\" = 3\n[sweep]\n\"bed.thickness\" = [0.01]\n").contains("run.seed"));
-    }
-
-    #[test]
-    fn builtins_expand() {
-        for n in BUILTINS {
-            let (s, d) = StudySpec::load(n).unwrap();
-            assert!(s.expand(&d).unwrap().len() >= 6, "{n}");
-        }
-        let (t, d) = StudySpec::load("thickness").unwrap();
-        let h: Vec<f64> = t.expand(&d).unwrap().iter().map(|c| c.scenario.bed.thickness).collect();
-        assert_eq!(h.len(), 17);
-        assert!(h.windows(2).all(|w| w[0] < w[1]));
-    }
-}
-
 /// Copy `spec` into the study folder as `study.toml`, self-contained: a base scenario file is
 /// copied beside it as `base.toml`. Returns the copy's spec.
 pub fn store_spec(out: &Path, spec: &StudySpec, base_dir: &Path) -> Result<StudySpec, String> {
@@ -456,16 +469,20 @@ pub fn collect(out: &Path) -> Result<crate::report::StudyResult, String> {
     let mut rows = Vec::new();
     let mut histories = Vec::new();
     let mut missing = Vec::new();
+    let mut snaps = Vec::new();
+    let mut case_dirs = Vec::new();
     for c in &cases {
         let dir = case_dir(out, c.index);
         let CaseState::Done(summary) = case_state(&dir) else {
             missing.push(c.index);
             continue;
         };
+        snaps.push(crate::report::read_snaps(&dir));
+        case_dirs.push(dir.clone());
         let ts = dir.join("timeseries.csv");
         let text = std::fs::read_to_string(&ts).map_err(|e| format!("{}: {e}", ts.display()))?;
-        let samples =
-            crate::analysis::read_timeseries(&text).map_err(|e| format!("{}: {e}", ts.display()))?;
+        let samples = crate::analysis::read_timeseries(&text)
+            .map_err(|e| format!("{}: {e}", ts.display()))?;
         let values = c
             .values
             .iter()
@@ -491,6 +508,8 @@ pub fn collect(out: &Path) -> Result<crate::report::StudyResult, String> {
         histories,
         keys: spec.analysis.clone(),
         missing,
+        snaps,
+        case_dirs,
     })
 }
 
@@ -526,4 +545,63 @@ pub fn write_outputs(
         &[],
         total_wall_s,
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grid_of_two_keys_last_varies_fastest() {
+        let s = StudySpec::from_toml(
+            "base = \"paper\"\n[set]\n\"run.seed\" = 7\n[sweep]\n\"bed.thickness\" = [0.0, 0.01]\nmaterial.friction = { from = 0.1, to = 0.3, step = 0.1 }\n",
+        )
+        .unwrap();
+        let c = s.expand(Path::new(".")).unwrap();
+        assert_eq!(c.len(), 6);
+        assert!(c.iter().all(|c| c.scenario.run.seed == 7));
+        assert_eq!(c[1].scenario.bed.thickness, 0.0);
+        assert_eq!(c[1].scenario.material.friction, 0.2);
+        assert_eq!(c[3].scenario.bed.thickness, 0.01);
+        assert_eq!(c[5].scenario.material.friction, 0.3);
+        assert_eq!(
+            c[4].label(),
+            "bed.thickness = 0.01, material.friction = 0.2"
+        );
+    }
+
+    #[test]
+    fn bad_sweeps_name_the_key() {
+        let e = |t: &str| {
+            StudySpec::from_toml(t)
+                .and_then(|s| s.expand(Path::new(".")).map(|_| ()))
+                .unwrap_err()
+        };
+        assert!(e("[sweep]\n\"bed.thicknes\" = [0.01]\n").contains("bed.thickness"));
+        assert!(e("[sweep]\n\"bed.thickness\" = [0.01, -1.0]\n").contains("case 1"));
+        assert!(e("[sweep]\n\"bed.thickness\" = 0.01\n").contains("sweep.bed.thickness"));
+        assert!(e("[sweep]\n\"bed.thickness\" = { from = 0.0, to = 0.1 }\n").contains("step"));
+        assert!(e("[sweep]\n").contains("no key"));
+        assert!(e("[sweeps]\n").contains("sweeps"));
+        assert!(
+            e("[set]\n\"run.sed\" = 3\n[sweep]\n\"bed.thickness\" = [0.01]\n").contains("run.seed")
+        );
+    }
+
+    #[test]
+    fn builtins_expand() {
+        for n in BUILTINS {
+            let (s, d) = StudySpec::load(n).unwrap();
+            assert!(s.expand(&d).unwrap().len() >= 6, "{n}");
+        }
+        let (t, d) = StudySpec::load("thickness").unwrap();
+        let h: Vec<f64> = t
+            .expand(&d)
+            .unwrap()
+            .iter()
+            .map(|c| c.scenario.bed.thickness)
+            .collect();
+        assert_eq!(h.len(), 17);
+        assert!(h.windows(2).all(|w| w[0] < w[1]));
+    }
 }

@@ -44,3 +44,39 @@ fn deposition_friction_sets_the_packing_and_the_surface_meets_the_target() {
         "{cl} {cd}"
     );
 }
+
+#[test]
+fn a_bed_keeps_its_contact_springs_and_loads_again_at_rest() {
+    use sandbag::bed::{agitation, world_of};
+    let spec = small(0.5);
+    let bed = prepare(&spec, &mut |_, _, _| true).unwrap();
+    assert!(!bed.histories.pairs.is_empty() && !bed.histories.walls.is_empty());
+    let mut w = world_of(&spec, &bed, spec.friction).unwrap();
+    w.prime();
+    // The springs are back where they were, on the same contacts.
+    // The same springs on the same contacts. Priming re-applies the Coulomb cap with the
+    // damping of grains at rest, so a spring at the cap (sliding) can move; the others are kept
+    // to the last bits.
+    let h = w.histories();
+    let keys = |v: &[(u64, dem::DVec3)]| v.iter().map(|x| x.0).collect::<Vec<_>>();
+    assert_eq!(keys(&h.pairs), keys(&bed.histories.pairs));
+    let same = h
+        .pairs
+        .iter()
+        .zip(&bed.histories.pairs)
+        .filter(|(a, b)| (a.1 - b.1).length() <= 1e-12 * b.1.length())
+        .count();
+    // Measured: 92 % (the rest sit at the cap).
+    assert!(
+        same * 100 >= 85 * h.pairs.len(),
+        "{same} of {} springs kept",
+        h.pairs.len()
+    );
+    assert_eq!(h.walls.len(), bed.histories.walls.len());
+    w.run(2000);
+    let (e, v) = agitation(&w);
+    assert!(
+        e < spec.rest_energy && v < spec.rest_speed,
+        "KE/grain {e:e} J, vmax {v} m/s"
+    );
+}
