@@ -31,6 +31,19 @@ fn tiny(dir: &Path) -> PathBuf {
     p
 }
 
+/// `sandbag study STUDY --out OUT --quiet [extra...]`, run to its end.
+fn study_run(cache: &Path, study: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
+    sandbag(cache)
+        .arg("study")
+        .arg(study)
+        .arg("--out")
+        .arg(out)
+        .arg("--quiet")
+        .args(extra)
+        .output()
+        .unwrap()
+}
+
 fn csv(dir: &Path) -> String {
     std::fs::read_to_string(dir.join("study.csv")).unwrap()
 }
@@ -42,14 +55,8 @@ fn reference() -> &'static (tempfile::TempDir, String) {
         let t = tempfile::tempdir().unwrap();
         let study = tiny(t.path());
         let out = t.path().join("a");
-        sandbag(&t.path().join("cache"))
-            .args(["study"])
-            .arg(&study)
-            .arg("--out")
-            .arg(&out)
-            .arg("--quiet")
-            .assert()
-            .success();
+        let r = study_run(&t.path().join("cache"), &study, &out, &[]);
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
         let c = csv(&out);
         (t, c)
     })
@@ -134,14 +141,7 @@ fn a_study_killed_at_any_point_completes_on_rerun_to_the_same_study_csv() {
         // SIGKILL: no handler runs.
         let _ = child.kill();
         let _ = child.wait();
-        let r = sandbag(&cache)
-            .arg("study")
-            .arg(&study)
-            .arg("--out")
-            .arg(&out)
-            .arg("--quiet")
-            .output()
-            .unwrap();
+        let r = study_run(&cache, &study, &out, &[]);
         let err = String::from_utf8_lossy(&r.stderr);
         assert!(r.status.success(), "{err}");
         assert_eq!(&csv(&out), want, "killed after {delay_ms} ms");
@@ -174,14 +174,7 @@ fn an_interrupted_study_exits_130_keeps_its_cases_and_continues() {
             .exists()
     });
     assert!(partial, "a checkpoint of the running case is kept");
-    let r = sandbag(&cache)
-        .arg("study")
-        .arg(&study)
-        .arg("--out")
-        .arg(&out)
-        .arg("--quiet")
-        .output()
-        .unwrap();
+    let r = study_run(&cache, &study, &out, &[]);
     let err = String::from_utf8_lossy(&r.stderr);
     assert!(r.status.success(), "{err}");
     assert!(

@@ -2,7 +2,7 @@
 //! through the axis (Figs. 13-15), the force on the bottom plate as a map and a radial profile
 //! (Fig. 14), and the probability density of contact forces (Fig. 16).
 
-use crate::plot::{color, register_font};
+use crate::plot::color;
 use crate::snapshot::Snapshot;
 use dem::Partner;
 use plotters::coord::Shift;
@@ -93,6 +93,17 @@ fn heat(f: f64) -> RGBColor {
     )
 }
 
+/// Height of the highest grain top or of the projectile's top (m).
+fn top_of(s: &Snapshot) -> f64 {
+    s.grains
+        .pos
+        .iter()
+        .zip(&s.grains.radius)
+        .map(|(p, r)| p[2] + r)
+        .fold(0.0, f64::max)
+        .max(s.body.as_ref().map_or(0.0, |b| b.pos[2] + b.radius))
+}
+
 fn draw_chains<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     s: &Snapshot,
@@ -106,15 +117,7 @@ where
     root.fill(&WHITE).map_err(e)?;
     let (segs, mean) = chain_segments(s, st);
     let rc = st.container_radius;
-    let top = s
-        .grains
-        .pos
-        .iter()
-        .zip(&s.grains.radius)
-        .map(|(p, r)| p[2] + r)
-        .fold(0.0, f64::max)
-        .max(s.body.as_ref().map_or(0.0, |b| b.pos[2] + b.radius))
-        + 0.005;
+    let top = top_of(s) + 0.005;
     let fmax = segs.iter().map(|x| x.force).fold(0.0, f64::max).max(1e-300);
     let mut chart = ChartBuilder::on(&root)
         .caption(title, ("sans-serif", 22))
@@ -198,31 +201,12 @@ pub fn chains_figure(
     st: &ChainStyle,
     title: &str,
 ) -> Result<(), String> {
-    register_font();
-    let top = s
-        .grains
-        .pos
-        .iter()
-        .zip(&s.grains.radius)
-        .map(|(p, r)| p[2] + r)
-        .fold(0.02, f64::max)
-        .max(s.body.as_ref().map_or(0.0, |b| b.pos[2] + b.radius));
+    let top = top_of(s).max(0.02);
     // Equal scales on both axes.
     let w = 1000u32;
     let h =
         ((w as f64 - 80.0) * top / (2.0 * st.container_radius) + 110.0).clamp(300.0, 1400.0) as u32;
-    draw_chains(
-        BitMapBackend::new(&stem.with_extension("png"), (w, h)).into_drawing_area(),
-        s,
-        st,
-        title,
-    )?;
-    draw_chains(
-        SVGBackend::new(&stem.with_extension("svg"), (w, h)).into_drawing_area(),
-        s,
-        st,
-        title,
-    )
+    crate::png_and_svg!(stem, (w, h), draw_chains(s, st, title))
 }
 
 /// The plate force binned: squares of side `bin` over the plate (x, y, pressure Pa) and
@@ -337,22 +321,7 @@ where
 
 /// The plate-force map and radial profile of a snapshot, `stem`.png and .svg.
 pub fn plate_figure(stem: &Path, s: &Snapshot, rc: f64, title: &str) -> Result<(), String> {
-    register_font();
-    let bin = 0.01;
-    draw_plate(
-        BitMapBackend::new(&stem.with_extension("png"), (1100, 520)).into_drawing_area(),
-        s,
-        rc,
-        bin,
-        title,
-    )?;
-    draw_plate(
-        SVGBackend::new(&stem.with_extension("svg"), (1100, 520)).into_drawing_area(),
-        s,
-        rc,
-        bin,
-        title,
-    )
+    crate::png_and_svg!(stem, (1100, 520), draw_plate(s, rc, 0.01, title))
 }
 
 /// Probability density of f / <f> in bins of `width` from 0: (bin centre, density).
@@ -445,21 +414,11 @@ where
 
 /// Contact-force PDFs of several snapshots on one log-scale plot, `stem`.png and .svg.
 pub fn pdf_figure(stem: &Path, curves: &[(String, Vec<f64>)], title: &str) -> Result<(), String> {
-    register_font();
     let pdfs: Vec<(String, Vec<(f64, f64)>)> = curves
         .iter()
         .map(|(n, f)| (n.clone(), force_pdf(f, 0.25)))
         .collect();
-    draw_pdf(
-        BitMapBackend::new(&stem.with_extension("png"), (1000, 650)).into_drawing_area(),
-        &pdfs,
-        title,
-    )?;
-    draw_pdf(
-        SVGBackend::new(&stem.with_extension("svg"), (1000, 650)).into_drawing_area(),
-        &pdfs,
-        title,
-    )
+    crate::png_and_svg!(stem, (1000, 650), draw_pdf(&pdfs, title))
 }
 
 /// What the report needs of a contacts CSV written by `Snapshot::contacts_csv`: the

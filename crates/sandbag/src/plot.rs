@@ -17,6 +17,19 @@ pub fn register_font() {
     });
 }
 
+/// Draw one figure twice, as `stem`.png and `stem`.svg: `$draw(area, args...)` is a function
+/// generic over the plotters backend returning `Result<(), String>`.
+#[macro_export]
+macro_rules! png_and_svg {
+    ($stem:expr, $size:expr, $draw:ident ( $($arg:expr),* )) => {{
+        use plotters::prelude::IntoDrawingArea as _;
+        $crate::plot::register_font();
+        let stem: &std::path::Path = $stem;
+        $draw(plotters::prelude::BitMapBackend::new(&stem.with_extension("png"), $size).into_drawing_area(), $($arg),*)?;
+        $draw(plotters::prelude::SVGBackend::new(&stem.with_extension("svg"), $size).into_drawing_area(), $($arg),*)
+    }};
+}
+
 /// Ten colours that stay apart on white (Tableau 10); plotters' Palette99 starts with a pale
 /// yellow that vanishes on a white page.
 pub fn color(k: usize) -> RGBColor {
@@ -111,20 +124,7 @@ pub struct Chart {
 
 /// Panels in a grid of `cols` columns, as `stem`.png and `stem`.svg, `size` pixels in all.
 pub fn figure(stem: &Path, charts: &[Chart], cols: usize, size: (u32, u32)) -> Result<(), String> {
-    register_font();
-    let png = stem.with_extension("png");
-    let svg = stem.with_extension("svg");
-    draw_grid(
-        BitMapBackend::new(&png, size).into_drawing_area(),
-        charts,
-        cols,
-    )?;
-    draw_grid(
-        SVGBackend::new(&svg, size).into_drawing_area(),
-        charts,
-        cols,
-    )?;
-    Ok(())
+    crate::png_and_svg!(stem, size, draw_grid(charts, cols))
 }
 
 fn draw_grid<DB: DrawingBackend>(

@@ -65,6 +65,9 @@ impl Default for AnalysisKeys {
     }
 }
 
+/// The most cases a study may have (a typo in a range should not start a million runs).
+pub const MAX_CASES: usize = 10_000;
+
 /// One case of a study: its index, the swept values, and the resolved scenario.
 #[derive(Debug, Clone)]
 pub struct Case {
@@ -240,9 +243,9 @@ impl StudySpec {
                     .into(),
             );
         }
-        let total: usize = axes.iter().map(|a| a.1.len()).product();
-        if total > 100_000 {
-            return Err(format!("[sweep]: {total} cases is more than 100000"));
+        let total = axes.iter().fold(1usize, |n, a| n.saturating_mul(a.1.len()));
+        if total > MAX_CASES {
+            return Err(format!("[sweep]: {total} cases is more than {MAX_CASES}"));
         }
         let mut cases = Vec::with_capacity(total);
         for index in 0..total {
@@ -352,10 +355,10 @@ fn range_values(key: &str, t: &toml::Table) -> Result<Vec<toml::Value>, String> 
                 return Err(format!("sweep.{key}: to = {to} is below from = {from}"));
             }
             // Tolerate rounding: 0 to 0.3 by 0.1 has four values.
-            ((to - from) / step + 1e-9).floor() as usize + 1
+            (((to - from) / step + 1e-9).floor().min(1e12) as usize).saturating_add(1)
         }
         (None, Some(c)) => {
-            if !(c >= 1.0 && c.fract() == 0.0 && c <= 100_000.0) {
+            if !(c >= 1.0 && c.fract() == 0.0 && c <= MAX_CASES as f64) {
                 return Err(format!(
                     "sweep.{key}.count = {c}: must be a whole number >= 1"
                 ));
@@ -368,8 +371,8 @@ fn range_values(key: &str, t: &toml::Table) -> Result<Vec<toml::Value>, String> 
             ));
         }
     };
-    if n > 100_000 {
-        return Err(format!("sweep.{key}: {n} values is more than 100000"));
+    if n > MAX_CASES {
+        return Err(format!("sweep.{key}: {n} values is more than {MAX_CASES}"));
     }
     Ok((0..n)
         .map(|i| {
