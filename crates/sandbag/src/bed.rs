@@ -272,17 +272,7 @@ pub const DERIVE_SETTLE_TIME: f64 = 0.02;
 /// tenth of the cost. What it reaches is measured and reported (C0, H, final KE).
 pub const FRICTION_SETTLE_TIME: f64 = 0.05;
 
-/// Step until at rest (both criteria) or `spec.max_settle_time` of simulated time. Returns
-/// the steps.
-fn settle(
-    world: &mut World,
-    spec: &BedSpec,
-    stage: Stage,
-    progress: Progress,
-) -> Result<u64, BedError> {
-    settle_for(world, spec, stage, spec.max_settle_time, progress)
-}
-
+/// Step until at rest (both criteria) or `max_time` of simulated time. Returns the steps.
 fn settle_for(
     world: &mut World,
     spec: &BedSpec,
@@ -356,14 +346,20 @@ pub type Source<'a> = &'a mut dyn FnMut(&BedSpec, Progress) -> Result<Bed, BedEr
 /// Build a settled bed (see the module comment for the method), preparing every bed it
 /// starts from as well.
 pub fn prepare(spec: &BedSpec, progress: Progress) -> Result<Bed, BedError> {
-    prepare_with(spec, progress, &mut |s, p| prepare(s, p))
+    prepare_with(spec, progress, &mut |s, p| prepare(s, p), None)
 }
 
 /// One step of the preparation, the bed it starts from (if any) obtained by `source`: cut from
 /// the parent, or the friction change from the deposited bed, or the deposition. Each step
 /// starts from the grains' positions alone (at rest, no contact history), so a step gives the
-/// same bits whether its starting bed was just made or read from the cache.
-pub fn prepare_with(spec: &BedSpec, progress: Progress, source: Source) -> Result<Bed, BedError> {
+/// same bits whether its starting bed was just made or read from the cache. A deposition is
+/// continued from and saved through `resume` when given.
+pub fn prepare_with(
+    spec: &BedSpec,
+    progress: Progress,
+    source: Source,
+    resume: Option<Resume>,
+) -> Result<Bed, BedError> {
     if spec.thickness <= 0.0 {
         return Ok(Bed {
             pos: vec![],
@@ -380,7 +376,10 @@ pub fn prepare_with(spec: &BedSpec, progress: Progress, source: Source) -> Resul
         let d = source(&dep, progress)?;
         return change_friction(spec, &d, progress);
     }
-    deposit(spec, progress)
+    match resume {
+        Some(r) => deposit_resumable(spec, progress, r),
+        None => deposit(spec, progress),
+    }
 }
 
 /// A world holding a settled bed, its contact histories restored.
@@ -462,51 +461,155 @@ pub fn change_friction(
     Ok(finish(&w, spec, steps))
 }
 
+/// Steps between two saves of a deposition in progress (about 30 s of wall time for the
+/// 8 cm bed on 2 cores).
+pub const DEPOSIT_SAVE_STEPS: u64 = 20_000;
+
+/// Where a deposition stands.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum Phase {
+    SettleSoft,
+    /// The next stiffening stage (1 to 10).
+    Stiffen(u32),
+    SettleStiff,
+}
+
+/// A deposition in progress: everything needed to continue it bit for bit.
+#[derive(Clone, Serialize, Deserialize)]
+pub struct Deposition {
+    /// The bed it is for: a saved deposition of another spec is not continued.
+    pub spec: BedSpec,
+    pub phase: Phase,
+    world: World,
+    steps: u64,
+    /// Simulated time at which the current settling phase began.
+    phase_t0: f64,
+}
+
+/// Continue a saved deposition (`from`), and save it as it goes (`save`).
+pub struct Resume<'a> {
+    pub from: Option<Deposition>,
+    pub save: &'a mut dyn FnMut(&Deposition),
+}
+
+const STIFFEN_STAGES: u32 = 10;
+
 /// Deposition at the deposition friction: random generation, settling at a softened modulus,
 /// trimming to the thickness, stiffening back to the real modulus, settling.
 pub fn deposit(spec: &BedSpec, progress: Progress) -> Result<Bed, BedError> {
-    progress(Stage::Generate, 0.0, 0.0);
-    let count = spec.estimated_count();
-    let (pos, rad) = generate(spec, count);
+    deposit_resumable(
+        spec,
+        progress,
+        Resume {
+            from: None,
+            save: &mut |_| {},
+        },
+    )
+}
 
-    // Stage 1: softened modulus, 10x time step, damping calibrated for the same restitution.
-    let soft = Material {
+fn soft_material(spec: &BedSpec) -> Material {
+    Material {
         young: spec.material.young / 100.0,
         ..spec.material
-    };
-    let dt_soft = dem::timestep::time_step_unchecked(0.5 * spec.d_min, &soft, spec.alpha)?;
-    let a_soft = spec.damping_for(soft, dt_soft)?;
-    let mut w = World::new(spec.config(soft, dt_soft, a_soft, spec.deposition_friction))?;
-    add_container(&mut w, spec.container_radius, spec.wall_friction)?;
-    for (p, r) in pos.iter().zip(&rad) {
-        w.add_particle(*p, DVec3::ZERO, *r)?;
     }
-    let mut steps = settle(&mut w, spec, Stage::SettleSoft, progress)?;
-    progress(Stage::Trim, 0.0, 0.0);
-    trim(&mut w, spec.thickness);
+}
 
-    // Stage 2: back to the real modulus in geometric stages, so that the soft overlaps are
-    // not suddenly stiff (a jump of 100x in modulus would turn them into a burst of kinetic
-    // energy); then at the real modulus until at rest.
-    let stages = 10;
-    for s in 1..=stages {
-        let young = soft.young * (spec.material.young / soft.young).powf(s as f64 / stages as f64);
-        let m = Material {
-            young,
-            ..spec.material
-        };
-        let dt = dem::timestep::time_step_unchecked(0.5 * spec.d_min, &m, spec.alpha)?;
-        w.set_material(m)?;
-        w.set_dt(dt)?;
-        w.set_damping(spec.damping_for(m, dt)?)?;
-        w.run(STIFFEN_STEPS);
-        steps += STIFFEN_STEPS;
-        if !progress(Stage::Stiffen, s as f64 / stages as f64, agitation(&w).0) {
-            return Err(BedError::Interrupted);
+/// `deposit`, continued from `resume.from` when it is a deposition of this spec, and passed
+/// to `resume.save` every `DEPOSIT_SAVE_STEPS` steps and at each change of phase. A
+/// continued deposition gives the same bits as an uninterrupted one.
+pub fn deposit_resumable(
+    spec: &BedSpec,
+    progress: Progress,
+    resume: Resume,
+) -> Result<Bed, BedError> {
+    let soft = soft_material(spec);
+    let mut d = match resume.from {
+        Some(d) if d.spec == *spec => d,
+        _ => {
+            progress(Stage::Generate, 0.0, 0.0);
+            let (pos, rad) = generate(spec, spec.estimated_count());
+            // Softened modulus, 10x time step, damping calibrated for the same restitution.
+            let dt_soft = dem::timestep::time_step_unchecked(0.5 * spec.d_min, &soft, spec.alpha)?;
+            let a_soft = spec.damping_for(soft, dt_soft)?;
+            let mut w = World::new(spec.config(soft, dt_soft, a_soft, spec.deposition_friction))?;
+            add_container(&mut w, spec.container_radius, spec.wall_friction)?;
+            for (p, r) in pos.iter().zip(&rad) {
+                w.add_particle(*p, DVec3::ZERO, *r)?;
+            }
+            Deposition {
+                spec: spec.clone(),
+                phase: Phase::SettleSoft,
+                world: w,
+                steps: 0,
+                phase_t0: 0.0,
+            }
+        }
+    };
+    let save = resume.save;
+    let mut since_save = 0;
+    loop {
+        match d.phase {
+            Phase::SettleSoft | Phase::SettleStiff => {
+                let stage = if d.phase == Phase::SettleSoft {
+                    Stage::SettleSoft
+                } else {
+                    Stage::SettleStiff
+                };
+                let every = 500;
+                d.world.run(every);
+                d.steps += every;
+                since_save += every;
+                d.world
+                    .health(BED_MAX_OVERLAP)
+                    .map_err(BedError::Diverged)?;
+                let (e, v) = agitation(&d.world);
+                let t = d.world.time() - d.phase_t0;
+                if !progress(stage, t, e) {
+                    return Err(BedError::Interrupted);
+                }
+                if (e < spec.rest_energy && v < spec.rest_speed) || t > spec.max_settle_time {
+                    if d.phase == Phase::SettleStiff {
+                        return Ok(finish(&d.world, spec, d.steps));
+                    }
+                    progress(Stage::Trim, 0.0, 0.0);
+                    trim(&mut d.world, spec.thickness);
+                    d.phase = Phase::Stiffen(1);
+                    save(&d);
+                    since_save = 0;
+                } else if since_save >= DEPOSIT_SAVE_STEPS {
+                    save(&d);
+                    since_save = 0;
+                }
+            }
+            Phase::Stiffen(s) => {
+                // Back to the real modulus in geometric stages, so that the soft overlaps are
+                // not suddenly stiff (a jump of 100x in modulus would turn them into a burst
+                // of kinetic energy).
+                let f = s as f64 / STIFFEN_STAGES as f64;
+                let m = Material {
+                    young: soft.young * (spec.material.young / soft.young).powf(f),
+                    ..spec.material
+                };
+                let dt = dem::timestep::time_step_unchecked(0.5 * spec.d_min, &m, spec.alpha)?;
+                d.world.set_material(m)?;
+                d.world.set_dt(dt)?;
+                d.world.set_damping(spec.damping_for(m, dt)?)?;
+                d.world.run(STIFFEN_STEPS);
+                d.steps += STIFFEN_STEPS;
+                if !progress(Stage::Stiffen, f, agitation(&d.world).0) {
+                    return Err(BedError::Interrupted);
+                }
+                if s == STIFFEN_STAGES {
+                    d.phase = Phase::SettleStiff;
+                    d.phase_t0 = d.world.time();
+                } else {
+                    d.phase = Phase::Stiffen(s + 1);
+                }
+                save(&d);
+                since_save = 0;
+            }
         }
     }
-    steps += settle(&mut w, spec, Stage::SettleStiff, progress)?;
-    Ok(finish(&w, spec, steps))
 }
 
 /// Top-surface height: the plate, less a margin of d_max at the wall, is cut in square columns

@@ -43,6 +43,9 @@ pub fn key(spec: &BedSpec) -> String {
     format!("{:016x}", fnv1a(salt.as_bytes()))
 }
 
+/// Magic of a saved deposition in progress (`beds/bed-KEY.partial`).
+const PARTIAL_MAGIC: &[u8; 12] = b"SANDBAG-DEPO";
+
 pub fn path_for(dir: &Path, spec: &BedSpec) -> PathBuf {
     dir.join("beds").join(format!("bed-{}.json", key(spec)))
 }
@@ -129,11 +132,50 @@ pub fn obtain(
         },
         spec.estimated_count()
     ));
-    let b = bed::prepare_with(spec, progress, &mut |s, p| {
-        obtain(Some(dir), s, say, p).map(|x| x.0)
-    })?;
+    // A deposition interrupted earlier (Ctrl-C, kill) continues from its last save.
+    let partial = path_for(dir, spec).with_extension("partial");
+    let from = match std::fs::read(&partial) {
+        Ok(bytes) => match crate::checkpoint::decode_as::<bed::Deposition>(PARTIAL_MAGIC, &bytes) {
+            Ok(d) if d.spec == *spec => {
+                say(format!(
+                    "bed: continuing the deposition saved in {} ({:?})",
+                    partial.display(),
+                    d.phase
+                ));
+                Some(d)
+            }
+            Ok(_) => None,
+            Err(e) => {
+                say(format!(
+                    "bed: {}; depositing afresh",
+                    e.at(partial.display().to_string())
+                ));
+                None
+            }
+        },
+        Err(_) => None,
+    };
+    let mut save = |d: &bed::Deposition| {
+        if let Ok(bytes) = crate::checkpoint::encode(PARTIAL_MAGIC, d)
+            && let Err(e) = crate::output::write_atomic(&partial, &bytes)
+        {
+            say(format!(
+                "bed: could not save the deposition in progress: {e}"
+            ));
+        }
+    };
+    let b = bed::prepare_with(
+        spec,
+        progress,
+        &mut |s, p| obtain(Some(dir), s, say, p).map(|x| x.0),
+        Some(bed::Resume {
+            from,
+            save: &mut save,
+        }),
+    )?;
     if let Err(e) = store(dir, spec, &b) {
         say(format!("bed: could not cache it: {e}"));
     }
+    let _ = std::fs::remove_file(&partial);
     Ok((b, false))
 }

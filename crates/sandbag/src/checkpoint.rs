@@ -45,17 +45,23 @@ pub enum CheckpointError {
     Decode { path: String, why: String },
 }
 
-pub fn save(path: &Path, c: &Checkpoint) -> Result<(), CheckpointError> {
-    let payload = postcard::to_stdvec(c).map_err(|e| CheckpointError::Decode {
-        path: path.display().to_string(),
-        why: e.to_string(),
-    })?;
+/// The file layout above around any serialisable value, under a 12-byte magic.
+pub fn encode<T: serde::Serialize>(magic: &[u8; 12], value: &T) -> Result<Vec<u8>, String> {
+    let payload = postcard::to_stdvec(value).map_err(|e| e.to_string())?;
     let mut bytes = Vec::with_capacity(HEADER + payload.len());
-    bytes.extend_from_slice(MAGIC);
+    bytes.extend_from_slice(magic);
     bytes.extend_from_slice(&FORMAT.to_le_bytes());
     bytes.extend_from_slice(&(payload.len() as u64).to_le_bytes());
     bytes.extend_from_slice(&fnv1a(&payload).to_le_bytes());
     bytes.extend_from_slice(&payload);
+    Ok(bytes)
+}
+
+pub fn save(path: &Path, c: &Checkpoint) -> Result<(), CheckpointError> {
+    let bytes = encode(MAGIC, c).map_err(|why| CheckpointError::Decode {
+        path: path.display().to_string(),
+        why,
+    })?;
     write_atomic(path, &bytes).map_err(|why| CheckpointError::Io {
         path: path.display().to_string(),
         why,
@@ -79,7 +85,7 @@ pub enum Bad {
 }
 
 impl Bad {
-    fn at(self, path: String) -> CheckpointError {
+    pub fn at(self, path: String) -> CheckpointError {
         match self {
             Bad::Foreign => CheckpointError::Foreign { path },
             Bad::Version(found) => CheckpointError::Version { path, found },
@@ -92,7 +98,12 @@ impl Bad {
 
 /// Decode checkpoint bytes; never panics, whatever the bytes.
 pub fn decode(bytes: &[u8]) -> Result<Checkpoint, Bad> {
-    if bytes.len() < 12 || &bytes[..12] != MAGIC {
+    decode_as(MAGIC, bytes)
+}
+
+/// Decode bytes written by `encode` with the same magic; never panics, whatever the bytes.
+pub fn decode_as<T: serde::de::DeserializeOwned>(magic: &[u8; 12], bytes: &[u8]) -> Result<T, Bad> {
+    if bytes.len() < 12 || &bytes[..12] != magic {
         return Err(Bad::Foreign);
     }
     if bytes.len() < HEADER {

@@ -80,3 +80,100 @@ fn a_bed_keeps_its_contact_springs_and_loads_again_at_rest() {
         "KE/grain {e:e} J, vmax {v} m/s"
     );
 }
+
+#[test]
+fn an_interrupted_deposition_continues_to_the_same_bits() {
+    use sandbag::bed::{Deposition, Resume, deposit_resumable};
+    let spec = small(0.5);
+    let mut saved: Vec<Deposition> = Vec::new();
+    let whole = deposit_resumable(
+        &spec,
+        &mut |_, _, _| true,
+        Resume {
+            from: None,
+            save: &mut |d| saved.push(d.clone()),
+        },
+    )
+    .unwrap();
+    // Saved at every phase change (the trim, ten stiffening stages) and every 20,000 steps.
+    assert!(saved.len() >= 11, "{} saves", saved.len());
+    for k in [0, saved.len() / 2, saved.len() - 1] {
+        let again = deposit_resumable(
+            &spec,
+            &mut |_, _, _| true,
+            Resume {
+                from: Some(saved[k].clone()),
+                save: &mut |_| {},
+            },
+        )
+        .unwrap();
+        assert!(
+            again == whole,
+            "continued from save {k} ({:?})",
+            saved[k].phase
+        );
+    }
+    // A saved deposition of another bed is not continued: the bed is deposited afresh.
+    let other = small(0.8);
+    let fresh = deposit_resumable(
+        &other,
+        &mut |_, _, _| true,
+        Resume {
+            from: Some(saved[0].clone()),
+            save: &mut |_| {},
+        },
+    )
+    .unwrap();
+    assert!(fresh == sandbag::bed::deposit(&other, &mut |_, _, _| true).unwrap());
+}
+
+#[test]
+fn the_cache_keeps_an_interrupted_deposition_and_continues_it() {
+    use std::cell::RefCell;
+    let spec = small(0.5);
+    let t = tempfile::tempdir().unwrap();
+    let lines = RefCell::new(Vec::<String>::new());
+    let say = |l: String| lines.borrow_mut().push(l);
+    // Stop (as Ctrl-C does) near the end of a whole deposition, past its last save.
+    let mut total = 0;
+    let whole = prepare(&spec, &mut |_, _, _| {
+        total += 1;
+        true
+    })
+    .unwrap();
+    let mut calls = 0;
+    let r = sandbag::cache::obtain(Some(t.path()), &spec, &say, &mut |_, _, _| {
+        calls += 1;
+        calls < total - 2
+    });
+    assert!(matches!(r, Err(sandbag::bed::BedError::Interrupted)));
+    let partial = sandbag::cache::path_for(t.path(), &spec).with_extension("partial");
+    assert!(partial.exists());
+    let (b, hit) =
+        sandbag::cache::obtain(Some(t.path()), &spec, &say, &mut |_, _, _| true).unwrap();
+    assert!(!hit && !partial.exists());
+    assert!(
+        lines
+            .borrow()
+            .iter()
+            .any(|l| l.contains("continuing the deposition")),
+        "{:?}",
+        lines.borrow()
+    );
+    assert!(b == whole);
+    // A corrupt save is reported and the bed deposited afresh.
+    std::fs::write(&partial, b"SANDBAG-DEPO garbage").unwrap();
+    let other = tempfile::tempdir().unwrap();
+    let p2 = sandbag::cache::path_for(other.path(), &spec).with_extension("partial");
+    std::fs::create_dir_all(p2.parent().unwrap()).unwrap();
+    std::fs::copy(&partial, &p2).unwrap();
+    let (b2, _) =
+        sandbag::cache::obtain(Some(other.path()), &spec, &say, &mut |_, _, _| true).unwrap();
+    assert!(b2 == b);
+    assert!(
+        lines
+            .borrow()
+            .iter()
+            .any(|l| l.contains("depositing afresh"))
+    );
+}
