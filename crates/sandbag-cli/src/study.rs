@@ -387,7 +387,7 @@ pub fn paper(out: &Path, jobs: usize, quiet: bool, no_cache: bool) -> Result<()>
     let total = t0.elapsed().as_secs_f64();
     let report = sandbag::report::write_report(
         out,
-        "sandbag: the reproduction of Ji, Fan & Liang (2016), §3-4",
+        "sandbag: the reproduction of Ji, Fan & Liang (2016), §3-5",
         &results,
         &[],
         Some(total),

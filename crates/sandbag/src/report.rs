@@ -291,16 +291,21 @@ pub fn comparisons(studies: &[StudyResult]) -> Vec<Comparison> {
                         format!("{:.2} ms", 1e3 * c.contact_time_s),
                         within(c.contact_time_s, 55.8e-3, 0.01),
                     );
+                    // Times since release depend on the release (the analytic fall from
+                    // 0.30 m at 5 m/s ends at 56.8 ms); the delay after contact does not.
+                    let delay = c.p_b.map(|p| p.time_s - c.contact_time_s);
                     row(
-                        "H = 7 cm: bottom-force peak (Fig. 13)",
-                        "57.2 ms",
-                        format!(
-                            "{:.2} ms (P_b {})",
-                            1e3 * c.max_peak_time_s,
-                            c.p_b
-                                .map_or("-".into(), |p| format!("{:.2} ms", 1e3 * p.time_s))
-                        ),
-                        within(c.p_b.map_or(c.max_peak_time_s, |p| p.time_s), 57.2e-3, 0.01),
+                        "H = 7 cm: stress-wave peak after surface contact (Fig. 13: 55.8 to 57.2 ms)",
+                        "1.4 ms",
+                        delay.map_or("no P_b".into(), |d| {
+                            format!(
+                                "{:.2} ms (P_b at {:.2} ms; the maximum, P_a, at {:.2} ms)",
+                                1e3 * d,
+                                1e3 * (d + c.contact_time_s),
+                                1e3 * c.max_peak_time_s
+                            )
+                        }),
+                        delay.map_or("differs".into(), |d| within(d, 1.4e-3, 0.15)),
                     );
                 }
                 let dur: Vec<(f64, f64)> = s
@@ -450,7 +455,14 @@ fn micro_figures(dir: &Path, s: &StudyResult) -> Result<Vec<(PathBuf, String)>, 
     }
     for (fi, (keys, members)) in families.iter().enumerate() {
         let label = |k: usize| snap_label(&s.rows[k]);
-        let peak = |k: usize| s.snaps[k].iter().find(|x| x.label == "peak");
+        // The stress-wave peak P_b where there is one (the moment of the paper's Figs. 14-16
+        // for thick beds, where its projectile never reaches the plate), else the peak.
+        let peak = |k: usize| {
+            let v = &s.snaps[k];
+            v.iter()
+                .find(|x| x.label == "P_b")
+                .or_else(|| v.iter().find(|x| x.label == "peak"))
+        };
         let pdfs: Vec<(String, Vec<f64>)> = members
             .iter()
             .filter_map(|&k| peak(k).map(|p| (label(k), p.grain_forces.clone())))
@@ -465,9 +477,9 @@ fn micro_figures(dir: &Path, s: &StudyResult) -> Result<Vec<(PathBuf, String)>, 
         crate::chains::pdf_figure(
             &stem,
             &pdfs,
-            &format!("Contact-force PDF at the peak, by {what}"),
+            &format!("Contact-force PDF at P_b, by {what}"),
         )?;
-        out.push((stem, format!("Fig. 16 Probability density of the grain-grain normal contact forces (normalised by their mean) at the bottom-force peak, by {what}.")));
+        out.push((stem, format!("Fig. 16 Probability density of the grain-grain normal contact forces (normalised by their mean) at the stress-wave peak P_b (at the maximum where a case has no P_b snapshot), by {what}.")));
         let profs: Vec<(String, crate::chains::PlateForces)> = members
             .iter()
             .filter_map(|&k| peak(k).map(|p| (label(k), p.plate.clone())))
@@ -479,9 +491,9 @@ fn micro_figures(dir: &Path, s: &StudyResult) -> Result<Vec<(PathBuf, String)>, 
             &stem,
             &profs,
             rc,
-            &format!("Plate pressure at the peak, by {what}"),
+            &format!("Plate pressure at P_b, by {what}"),
         )?;
-        out.push((stem, format!("Fig. 14 (lower) Radial profile of the force on the bottom plate at the peak (annuli of 1 cm), by {what}.")));
+        out.push((stem, format!("Fig. 14 (lower) Radial profile of the force on the bottom plate at the stress-wave peak P_b (at the maximum where a case has no P_b snapshot; annuli of 1 cm), by {what}.")));
     }
     Ok(out)
 }
@@ -1017,12 +1029,20 @@ pub fn write_report(
         figs.push(figures(dir, s)?);
     }
     let mut html = format!(
-        "<!DOCTYPE html><html lang=\"en\"><head><meta charset=\"utf-8\"><title>{0}</title><style>{STYLE}</style></head><body><h1>{0}</h1><p>sandbag {1}: Ji, Fan &amp; Liang, <i>Buffer capacity of granular materials and its influencing factors based on discrete element method</i>, Acta Physica Sinica 65, 104501 (2016), §3-4.",
+        "<!DOCTYPE html><html lang=\"en\"><head><meta charset=\"utf-8\"><title>{0}</title><style>{STYLE}</style></head><body><h1>{0}</h1><p>sandbag {1}: Ji, Fan &amp; Liang, <i>Buffer capacity of granular materials and its influencing factors based on discrete element method</i>, Acta Physica Sinica 65, 104501 (2016), §3-5.",
         esc(title),
         env!("CARGO_PKG_VERSION")
     );
+    let cases_wall: f64 = studies
+        .iter()
+        .flat_map(|s| &s.rows)
+        .map(|r| r.wall_time_s + r.bed_wall_time_s)
+        .sum();
     if let Some(w) = total_wall_s {
-        let _ = write!(html, " Total wall time of this command: {w:.0} s.");
+        let _ = write!(
+            html,
+            " Wall time of the command that wrote this page: {w:.0} s (cases finished by an earlier run are not run again); the cases' own wall times sum to {cases_wall:.0} s (drops, and beds prepared for them rather than read from the cache; cases run side by side overlap, so the sum exceeds the elapsed time)."
+        );
     }
     html.push_str("</p>");
     let cmp = comparisons(studies);
