@@ -398,3 +398,34 @@ fn the_report_renders_in_a_real_browser() {
     assert!(dark * 100 > n, "{dark} dark pixels of {n}: a blank page?");
     assert!(colored > 500, "{colored} coloured pixels: no figure drawn?");
 }
+
+#[test]
+fn a_seed_by_thickness_grid_is_analysed_on_the_means_over_realisations() {
+    let t = tempfile::tempdir().unwrap();
+    let p = t.path().join("seeds.toml");
+    std::fs::write(
+        &p,
+        TINY.replace(
+            "\"bed.thickness\" = [0.0, 0.008, 0.015]",
+            "\"bed.thickness\" = [0.0, 0.008]\n\"run.seed\" = [1, 2]",
+        ),
+    )
+    .unwrap();
+    let out = t.path().join("s");
+    let r = study_run(&t.path().join("cache"), &p, &out, &[]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert_eq!(csv(&out).lines().count(), 5, "four cases");
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("study.json")).unwrap()).unwrap();
+    let means = j["seed_means"].as_array().unwrap();
+    assert_eq!(means.len(), 2, "one row per thickness");
+    let peak = |k: usize| j["cases"][k]["max_peak_n"].as_f64().unwrap();
+    let m1 = means[1]["max_peak_n"].as_f64().unwrap();
+    assert!((m1 - 0.5 * (peak(2) + peak(3))).abs() < 1e-9 * m1, "{m1}");
+    // The two seeds give two beds, so two different peaks.
+    assert_ne!(peak(2), peak(3));
+    // The thickness analysis runs on the means (P0 from the H = 0 mean).
+    assert_eq!(j["thickness"]["rows"].as_array().unwrap().len(), 2);
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(html.contains("Averaged over the bed realisations"));
+}

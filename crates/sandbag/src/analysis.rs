@@ -264,6 +264,87 @@ pub fn study_csv(rows: &[CaseMetrics]) -> String {
     out
 }
 
+/// Cases that differ only in `run.seed` (bed realisations), averaged: one row per other
+/// combination of swept values, in order of first appearance, diverged cases left out.
+/// Peaks, dt and dS average over the realisations that have them; `reached_plate` is true if
+/// any realisation reached it. Rows without a seed sweep come back as they are.
+pub fn seed_means(rows: &[CaseMetrics]) -> Vec<CaseMetrics> {
+    let key = |r: &CaseMetrics| -> Vec<(String, String)> {
+        r.values
+            .iter()
+            .filter(|v| v.0 != "run.seed")
+            .cloned()
+            .collect()
+    };
+    let mut groups: Vec<(Vec<(String, String)>, Vec<&CaseMetrics>)> = Vec::new();
+    for r in rows.iter().filter(|r| !r.diverged) {
+        let k = key(r);
+        match groups.iter_mut().find(|g| g.0 == k) {
+            Some(g) => g.1.push(r),
+            None => groups.push((k, vec![r])),
+        }
+    }
+    groups
+        .into_iter()
+        .map(|(k, g)| {
+            if g.len() == 1 {
+                g[0].clone()
+            } else {
+                mean_row(k, &g)
+            }
+        })
+        .collect()
+}
+
+fn mean_row(key: Vec<(String, String)>, g: &[&CaseMetrics]) -> CaseMetrics {
+    let avg = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let m = |f: fn(&CaseMetrics) -> f64| avg(&g.iter().map(|r| f(r)).collect::<Vec<_>>());
+    let mo = |f: fn(&CaseMetrics) -> Option<f64>| {
+        let v: Vec<f64> = g.iter().filter_map(|r| f(r)).collect();
+        (!v.is_empty()).then(|| avg(&v))
+    };
+    let peak = |f: fn(&CaseMetrics) -> Option<PeakAt>| {
+        let v: Vec<PeakAt> = g.iter().filter_map(|r| f(r)).collect();
+        let a = |h: fn(&PeakAt) -> f64| avg(&v.iter().map(h).collect::<Vec<_>>());
+        (!v.is_empty()).then(|| PeakAt {
+            force_n: a(|p| p.force_n),
+            time_s: a(|p| p.time_s),
+            projectile_z_m: a(|p| p.projectile_z_m),
+            projectile_bottom_m: a(|p| p.projectile_bottom_m),
+            projectile_force_n: a(|p| p.projectile_force_n),
+        })
+    };
+    let mut values = key;
+    values.push(("run.seed".into(), format!("mean of {}", g.len())));
+    CaseMetrics {
+        case: g[0].case,
+        values,
+        particles: (m(|r| r.particles as f64)).round() as u64,
+        bed_thickness_target_m: g[0].bed_thickness_target_m,
+        bed_thickness_m: m(|r| r.bed_thickness_m),
+        packing_fraction: m(|r| r.packing_fraction),
+        packing_fraction_global: m(|r| r.packing_fraction_global),
+        coordination: m(|r| r.coordination),
+        friction: g[0].friction,
+        deposition_friction: g[0].deposition_friction,
+        contact_time_s: m(|r| r.contact_time_s),
+        impact_speed_m_s: m(|r| r.impact_speed_m_s),
+        p_b: peak(|r| r.p_b),
+        p_a: peak(|r| r.p_a),
+        max_peak_n: m(|r| r.max_peak_n),
+        max_peak_time_s: m(|r| r.max_peak_time_s),
+        peak_dt_s: mo(|r| r.peak_dt_s),
+        peak_ds_m: mo(|r| r.peak_ds_m),
+        impact_duration_s: m(|r| r.impact_duration_s),
+        crater_depth_m: m(|r| r.crater_depth_m),
+        reached_plate: g.iter().any(|r| r.reached_plate),
+        end_reason: format!("mean of {} realisations", g.len()),
+        diverged: false,
+        wall_time_s: g.iter().map(|r| r.wall_time_s).sum(),
+        bed_wall_time_s: g.iter().map(|r| r.bed_wall_time_s).sum(),
+    }
+}
+
 /// y = slope x + intercept by least squares.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Fit {
@@ -598,6 +679,45 @@ mod tests {
         let (b, a) = classify_peaks(&s2, rb, 0.005);
         assert!(a.is_none());
         assert_eq!(b.unwrap().force_n, 3000.0);
+    }
+
+    #[test]
+    fn realisations_are_averaged_by_their_other_values() {
+        let row = |case: usize, h: &str, seed: &str, peak: f64, pa: Option<f64>| {
+            let mut r = CaseMetrics::new(
+                case,
+                vec![
+                    ("bed.thickness".into(), h.into()),
+                    ("run.seed".into(), seed.into()),
+                ],
+                &crate::scenario::Scenario::default(),
+                &serde_json::json!({"particles": 10, "end_reason": "x"}),
+                &[],
+                &AnalysisKeys::default(),
+            );
+            r.max_peak_n = peak;
+            r.p_a = pa.map(|f| PeakAt {
+                force_n: f,
+                time_s: 0.06,
+                projectile_z_m: 0.03,
+                projectile_bottom_m: 0.002,
+                projectile_force_n: f,
+            });
+            r
+        };
+        let rows = vec![
+            row(0, "0.01", "1", 4000.0, Some(4000.0)),
+            row(1, "0.01", "2", 2000.0, None),
+            row(2, "0.02", "1", 1000.0, Some(900.0)),
+        ];
+        let m = seed_means(&rows);
+        assert_eq!(m.len(), 2);
+        assert_eq!(m[0].max_peak_n, 3000.0);
+        // P_a averages over the realisation that has one.
+        assert_eq!(m[0].p_a.unwrap().force_n, 4000.0);
+        assert_eq!(m[0].values[1].1, "mean of 2");
+        assert_eq!(m[1].max_peak_n, 1000.0);
+        assert_eq!(m[1].values, rows[2].values);
     }
 
     #[test]

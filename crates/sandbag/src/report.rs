@@ -86,11 +86,24 @@ pub enum StudyKind {
 }
 
 impl StudyResult {
+    /// The rows averaged over `run.seed` (see `analysis::seed_means`): what the analysis,
+    /// the comparison and the plots against a swept value use.
+    pub fn means(&self) -> Vec<CaseMetrics> {
+        analysis::seed_means(&self.rows)
+    }
+
     pub fn kind(&self) -> StudyKind {
+        // A sweep of run.seed beside one key is that key's study, averaged over realisations.
         let keys: Vec<&str> = self
             .rows
             .first()
-            .map(|r| r.values.iter().map(|v| v.0.as_str()).collect())
+            .map(|r| {
+                r.values
+                    .iter()
+                    .map(|v| v.0.as_str())
+                    .filter(|k| *k != "run.seed")
+                    .collect()
+            })
             .unwrap_or_default();
         match keys.as_slice() {
             ["bed.thickness"] => StudyKind::Thickness,
@@ -132,7 +145,7 @@ impl StudyResult {
 
     pub fn thickness(&self) -> Option<ThicknessAnalysis> {
         (self.kind() == StudyKind::Thickness)
-            .then(|| analysis::thickness_analysis(&self.rows, &self.keys))
+            .then(|| analysis::thickness_analysis(&self.means(), &self.keys))
             .flatten()
     }
 }
@@ -192,10 +205,11 @@ pub fn comparisons(studies: &[StudyResult]) -> Vec<Comparison> {
         })
     };
     for s in studies.iter().filter(|s| s.paper_like()) {
+        let means = s.means();
         match s.kind() {
             StudyKind::Thickness => {
                 let Some(t) = s.thickness() else { continue };
-                if let Some(b) = case_by_h(&s.rows, 0.0) {
+                if let Some(b) = case_by_h(&means, 0.0) {
                     row(
                         "P0, bare plate (Fig. 4)",
                         "13.46 kN",
@@ -203,7 +217,7 @@ pub fn comparisons(studies: &[StudyResult]) -> Vec<Comparison> {
                         within(b.max_peak_n, 13460.0, 0.02),
                     );
                 }
-                if let Some(c) = case_by_h(&s.rows, 0.008) {
+                if let Some(c) = case_by_h(&means, 0.008) {
                     let l = (t.p0_n - c.max_peak_n) / t.p0_n;
                     row(
                         "max peak at H = 0.8 cm (Fig. 5)",
@@ -284,7 +298,7 @@ pub fn comparisons(studies: &[StudyResult]) -> Vec<Comparison> {
                         _ => "differs".into(),
                     },
                 );
-                if let Some(c) = case_by_h(&s.rows, 0.07) {
+                if let Some(c) = case_by_h(&means, 0.07) {
                     row(
                         "H = 7 cm: projectile at the surface (Fig. 13)",
                         "55.8 ms",
@@ -323,8 +337,8 @@ pub fn comparisons(studies: &[StudyResult]) -> Vec<Comparison> {
                 );
             }
             StudyKind::Friction => {
-                let peak = analysis::trend(&pts(&s.rows, |r| r.friction, |r| r.max_peak_n));
-                let crater = analysis::trend(&pts(&s.rows, |r| r.friction, |r| r.crater_depth_m));
+                let peak = analysis::trend(&pts(&means, |r| r.friction, |r| r.max_peak_n));
+                let crater = analysis::trend(&pts(&means, |r| r.friction, |r| r.crater_depth_m));
                 row(
                     "peak force vs mu_pp (Fig. 10a)",
                     "rises with friction",
@@ -339,10 +353,10 @@ pub fn comparisons(studies: &[StudyResult]) -> Vec<Comparison> {
                 );
             }
             StudyKind::Packing => {
-                let peak = analysis::trend(&pts(&s.rows, |r| r.packing_fraction, |r| r.max_peak_n));
+                let peak = analysis::trend(&pts(&means, |r| r.packing_fraction, |r| r.max_peak_n));
                 let crater =
-                    analysis::trend(&pts(&s.rows, |r| r.packing_fraction, |r| r.crater_depth_m));
-                let (lo, hi) = s.rows.iter().fold((f64::INFINITY, 0.0f64), |a, r| {
+                    analysis::trend(&pts(&means, |r| r.packing_fraction, |r| r.crater_depth_m));
+                let (lo, hi) = means.iter().fold((f64::INFINITY, 0.0f64), |a, r| {
                     (a.0.min(r.packing_fraction), a.1.max(r.packing_fraction))
                 });
                 row(
@@ -570,8 +584,9 @@ fn study_figures(dir: &Path, s: &StudyResult) -> Result<Vec<(PathBuf, String)>, 
             let Some(t) = s.thickness() else {
                 return Ok(out);
             };
+            let means = s.means();
             let rows: Vec<&CaseMetrics> = {
-                let mut r: Vec<&CaseMetrics> = s.rows.iter().filter(|r| !r.diverged).collect();
+                let mut r: Vec<&CaseMetrics> = means.iter().collect();
                 r.sort_by(|a, b| {
                     a.bed_thickness_target_m
                         .total_cmp(&b.bed_thickness_target_m)
@@ -793,8 +808,9 @@ fn study_figures(dir: &Path, s: &StudyResult) -> Result<Vec<(PathBuf, String)>, 
                     "Fig. 11",
                 )
             };
-            let peak = pts(&s.rows, x, |r| 1e-3 * r.max_peak_n);
-            let crater = pts(&s.rows, x, |r| 100.0 * r.crater_depth_m);
+            let means = s.means();
+            let peak = pts(&means, x, |r| 1e-3 * r.max_peak_n);
+            let crater = pts(&means, x, |r| 100.0 * r.crater_depth_m);
             put(
                 "peak_crater",
                 format!("{fig} Peak bottom force and crater depth against {xl}."),
@@ -963,6 +979,31 @@ fn section(html: &mut String, s: &StudyResult, figs: &[(PathBuf, String)]) {
         );
     }
     html.push_str("</tbody></table>");
+    let means = s.means();
+    if means.len() < s.rows.iter().filter(|r| !r.diverged).count() {
+        html.push_str("<p>Averaged over the bed realisations (<code>run.seed</code>); the analysis and the plots against the swept value use these means.</p><table><thead><tr><th>swept</th><th>realisations</th><th>P_b (kN)</th><th>P_a (kN)</th><th>max (kN)</th><th>dt (ms)</th><th>dS (cm)</th><th>crater (cm)</th></tr></thead><tbody>");
+        for r in &means {
+            let _ = write!(
+                html,
+                "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.3}</td><td>{}</td><td>{}</td><td>{:.2}</td></tr>",
+                esc(&case_label(r, kind)),
+                esc(r
+                    .values
+                    .iter()
+                    .find(|v| v.0 == "run.seed")
+                    .map_or("1", |v| v.1.as_str())),
+                opt_kn(r.p_b),
+                opt_kn(r.p_a),
+                r.max_peak_n / 1e3,
+                r.peak_dt_s
+                    .map_or("-".into(), |x| format!("{:.2}", 1e3 * x)),
+                r.peak_ds_m
+                    .map_or("-".into(), |x| format!("{:.2}", 1e2 * x)),
+                1e2 * r.crater_depth_m
+            );
+        }
+        html.push_str("</tbody></table>");
+    }
     for (stem, caption) in figs {
         let svg = inline_svg(&stem.with_extension("svg"));
         let _ = write!(

@@ -531,6 +531,7 @@ pub fn write_outputs(
         "cases": r.rows,
         "missing": r.missing,
         "thickness": r.thickness(),
+        "seed_means": r.means(),
         "comparison_with_paper": crate::report::comparisons(std::slice::from_ref(r)),
     });
     let p = out.join("study.json");
