@@ -276,7 +276,8 @@ pub fn seed_means(rows: &[CaseMetrics]) -> Vec<CaseMetrics> {
             .cloned()
             .collect()
     };
-    let mut groups: Vec<(Vec<(String, String)>, Vec<&CaseMetrics>)> = Vec::new();
+    type Group<'a> = (Vec<(String, String)>, Vec<&'a CaseMetrics>);
+    let mut groups: Vec<Group> = Vec::new();
     for r in rows.iter().filter(|r| !r.diverged) {
         let k = key(r);
         match groups.iter_mut().find(|g| g.0 == k) {
