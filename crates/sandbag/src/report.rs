@@ -833,7 +833,11 @@ fn study_figures(dir: &Path, s: &StudyResult) -> Result<Vec<(PathBuf, String)>, 
             )?;
         }
         StudyKind::Other => {
+            // Against the first swept key, if every case sweeps the same keys and its value
+            // is a number (not for an explicit list of unlike cases).
+            let keys = |r: &CaseMetrics| r.values.iter().map(|v| v.0.clone()).collect::<Vec<_>>();
             if let Some((k, _)) = s.rows.first().and_then(|r| r.values.first())
+                && s.rows.iter().all(|r| keys(r) == keys(&s.rows[0]))
                 && s.rows.iter().all(|r| r.values[0].1.parse::<f64>().is_ok())
             {
                 let p = pts(
