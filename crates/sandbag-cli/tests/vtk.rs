@@ -54,7 +54,7 @@ fn snapshots_and_vtk_frames_are_written_and_read_back_by_vtk() {
             "--set",
             "bed.thickness=0.015",
             "--snapshots",
-            "peak,P_b,0.0571",
+            "peak,P_b,0.0571,0.0575",
             "--vtk",
             "0.002",
             "--quiet",
@@ -71,6 +71,8 @@ fn snapshots_and_vtk_frames_are_written_and_read_back_by_vtk() {
         "snapshots/peak_force_pdf.svg",
         "snapshots/P_b.json",
         "snapshots/t_57_1000ms_chains.png",
+        "snapshots/series_chains.png",
+        "snapshots/series_chains.svg",
         "vtk/run.pvd",
         "vtk/container.vtp",
     ] {

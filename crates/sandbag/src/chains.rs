@@ -113,17 +113,33 @@ fn draw_chains<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
+    chains_panel(&root, s, st, title, false)?;
+    root.present().map_err(|e| e.to_string())
+}
+
+/// One force-chain picture into `root`; `compact`: a panel of a series (short caption, no
+/// line of figures).
+fn chains_panel<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    s: &Snapshot,
+    st: &ChainStyle,
+    title: &str,
+    compact: bool,
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
     let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
     root.fill(&WHITE).map_err(e)?;
     let (segs, mean) = chain_segments(s, st);
     let rc = st.container_radius;
     let top = top_of(s) + 0.005;
     let fmax = segs.iter().map(|x| x.force).fold(0.0, f64::max).max(1e-300);
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 22))
-        .margin(12)
-        .x_label_area_size(45)
-        .y_label_area_size(60)
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, ("sans-serif", if compact { 16 } else { 22 }))
+        .margin(if compact { 6 } else { 12 })
+        .x_label_area_size(if compact { 30 } else { 45 })
+        .y_label_area_size(if compact { 40 } else { 60 })
         .build_cartesian_2d(-100.0 * rc * 1.02..100.0 * rc * 1.02, 0.0..100.0 * top)
         .map_err(e)?;
     chart
@@ -175,6 +191,9 @@ where
             .draw_series([PathElement::new(ring, color(0).stroke_width(2))])
             .map_err(e)?;
     }
+    if compact {
+        return Ok(());
+    }
     root.draw(&Text::new(
         format!(
             "t = {:.2} ms, bottom force {:.3} kN; {} contacts above {} x the mean {:.2} N in |y| < {:.1} cm; widest line {:.1} N",
@@ -190,8 +209,45 @@ where
         ("sans-serif", 14),
     ))
     .map_err(e)?;
-    root.present().map_err(e)?;
     Ok(())
+}
+
+fn draw_series<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    snaps: &[&Snapshot],
+    st: &ChainStyle,
+    cols: usize,
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let rows = snaps.len().div_ceil(cols);
+    for (s, area) in snaps.iter().zip(root.split_evenly((rows, cols))) {
+        let title = format!(
+            "t = {:.2} ms, bottom force {:.3} kN",
+            1e3 * s.time_s,
+            s.bottom_force_n / 1e3
+        );
+        chains_panel(&area, s, st, &title, true)?;
+    }
+    root.present().map_err(|e| e.to_string())
+}
+
+/// Force chains of several snapshots (a time series, Fig. 13) as panels, `stem`.png and .svg.
+/// Each panel scales its lines to its own strongest contact.
+pub fn series_figure(stem: &Path, snaps: &[&Snapshot], st: &ChainStyle) -> Result<(), String> {
+    let cols = 3.min(snaps.len()).max(1);
+    let top = snaps.iter().map(|s| top_of(s)).fold(0.02, f64::max);
+    let w = 500u32;
+    let h =
+        ((w as f64 - 50.0) * top / (2.0 * st.container_radius) + 70.0).clamp(200.0, 900.0) as u32;
+    let rows = snaps.len().div_ceil(cols) as u32;
+    crate::png_and_svg!(
+        stem,
+        (w * cols as u32, h * rows),
+        draw_series(snaps, st, cols)
+    )
 }
 
 /// The force-chain picture of a snapshot, `stem`.png and .svg.

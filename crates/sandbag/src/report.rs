@@ -1028,6 +1028,14 @@ fn section(html: &mut String, s: &StudyResult, figs: &[(PathBuf, String)]) {
             };
             let dir = &s.case_dirs[k];
             let _ = write!(html, "<h4>case {}: {}</h4>", r.case, esc(&snap_label(r)));
+            let series = dir.join("snapshots").join("series_chains.svg");
+            if series.exists() {
+                let _ = write!(
+                    html,
+                    "<figure>{}<figcaption>Fig. 13 Force chains through the impact, one panel per snapshot time (each panel's widest line is its own strongest contact).</figcaption></figure>",
+                    inline_svg(&series)
+                );
+            }
             for sn in snaps {
                 let _ = write!(
                     html,

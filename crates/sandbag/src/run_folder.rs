@@ -195,6 +195,16 @@ pub fn write_snapshots(dir: &Path, s: &Scenario, r: &DropResult) -> Result<(), S
         crate::vtk::write_frame(&vtk_dir, &format!("snapshot_{stem}"), snap)
             .map_err(io(&vtk_dir))?;
     }
+    // A time series of snapshots (Fig. 13) also as one picture of panels.
+    let mut series: Vec<&crate::snapshot::Snapshot> = r
+        .snapshots
+        .iter()
+        .filter(|x| x.label.starts_with("t="))
+        .collect();
+    series.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
+    if series.len() >= 2 {
+        crate::chains::series_figure(&snap_dir.join("series_chains"), &series, &style)?;
+    }
     if vtk_dir.exists() {
         write_vtk_index(dir, s, r)?;
     }
