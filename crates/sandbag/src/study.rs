@@ -92,7 +92,8 @@ pub const BUILTINS: [&str; 4] = ["thickness", "friction", "packing", "chains"];
 
 /// §5, Figs. 13-16: contact snapshots at the bottom-force peak of H = 3, 5, 7 cm beds (and a
 /// time series through the impact for 7 cm), of H = 8 cm beds at mu_pp = 0.2, 0.5, 1.0, and
-/// of H = 8 cm beds deposited loose to dense. Its beds are those of the other studies.
+/// of H = 8 cm beds deposited loose, medium (the mu_pp = 0.5 bed again, for the packing family)
+/// and dense. Its beds are those of the other studies.
 const CHAINS: &str = r#"name = "chains"
 base = "paper"
 [set]
@@ -122,6 +123,9 @@ base = "paper"
 [[cases]]
 "bed.thickness" = 0.08
 "bed.deposition_friction" = 0.05
+[[cases]]
+"bed.thickness" = 0.08
+"bed.deposition_friction" = 0.5
 "#;
 
 /// §3, Figs. 4-8: H = 0 to 8 cm, dense around the knee near 2 cm. Every bed is cut from one
