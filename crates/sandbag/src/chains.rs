@@ -276,14 +276,10 @@ pub fn plate_profile(
     let f = s.plate_forces(plate);
     let n = (2.0 * rc / bin).ceil() as usize;
     let mut grid = vec![0.0; n * n];
-    let nr = (rc / bin).ceil() as usize;
-    let mut ring = vec![0.0; nr];
     for &(x, y, fz) in &f {
         let i = (((x + rc) / bin) as usize).min(n - 1);
         let j = (((y + rc) / bin) as usize).min(n - 1);
         grid[i + n * j] += fz;
-        let k = ((x.hypot(y) / bin) as usize).min(nr - 1);
-        ring[k] += fz;
     }
     let mut map = Vec::new();
     for j in 0..n {
@@ -294,7 +290,17 @@ pub fn plate_profile(
             }
         }
     }
-    let prof = (0..nr)
+    (map, radial_profile(&f, rc, bin))
+}
+
+/// Plate force per annulus of width `bin` over its area: (r mid, pressure Pa).
+pub fn radial_profile(f: &[(f64, f64, f64)], rc: f64, bin: f64) -> Vec<(f64, f64)> {
+    let nr = (rc / bin).ceil() as usize;
+    let mut ring = vec![0.0; nr];
+    for &(x, y, fz) in f {
+        ring[((x.hypot(y) / bin) as usize).min(nr - 1)] += fz;
+    }
+    (0..nr)
         .map(|k| {
             let (r1, r2) = (k as f64 * bin, ((k + 1) as f64 * bin).min(rc));
             (
@@ -302,8 +308,7 @@ pub fn plate_profile(
                 ring[k] / (std::f64::consts::PI * (r2 * r2 - r1 * r1)),
             )
         })
-        .collect();
-    (map, prof)
+        .collect()
 }
 
 fn draw_plate<DB: DrawingBackend>(
@@ -514,19 +519,9 @@ pub fn profiles_figure(
             .iter()
             .enumerate()
             .map(|(k, (name, f))| {
-                let nr = (rc / bin).ceil() as usize;
-                let mut ring = vec![0.0; nr];
-                for &(x, y, fz) in f {
-                    ring[((x.hypot(y) / bin) as usize).min(nr - 1)] += fz;
-                }
-                let pts = (0..nr)
-                    .map(|i| {
-                        let (r1, r2) = (i as f64 * bin, ((i + 1) as f64 * bin).min(rc));
-                        (
-                            50.0 * (r1 + r2),
-                            ring[i] / (std::f64::consts::PI * (r2 * r2 - r1 * r1)) / 1e3,
-                        )
-                    })
+                let pts = radial_profile(f, rc, bin)
+                    .into_iter()
+                    .map(|(r, p)| (100.0 * r, p / 1e3))
                     .collect();
                 crate::plot::Curve::line(name, pts).with(crate::plot::Kind::Points, k)
             })
