@@ -8,10 +8,11 @@ pub struct StageTimes {
     pub integrate: Duration,
     /// Rebuild test, cell sort, neighbour list, history carry-over, body list.
     pub neighbour: Duration,
-    /// Particle-particle contact forces.
-    pub pairs: Duration,
-    /// Walls, gravity, the body's contacts.
-    pub walls_body: Duration,
+    /// Contact forces on the grains: gravity, walls, the body, grain pairs (one pass per
+    /// block of grains).
+    pub forces: Duration,
+    /// The body's wall contacts.
+    pub body: Duration,
     /// Per-particle sum of the pair forces and the second half kick.
     pub gather: Duration,
     pub steps: u64,
@@ -22,7 +23,7 @@ pub struct StageTimes {
 
 impl StageTimes {
     pub fn total(&self) -> Duration {
-        self.integrate + self.neighbour + self.pairs + self.walls_body + self.gather
+        self.integrate + self.neighbour + self.forces + self.body + self.gather
     }
 
     /// (name, seconds, share of total) for each stage.
@@ -30,8 +31,8 @@ impl StageTimes {
         let total = self.total().as_secs_f64().max(1e-300);
         [
             ("neighbour", self.neighbour),
-            ("pairs", self.pairs),
-            ("walls+body", self.walls_body),
+            ("forces", self.forces),
+            ("body+walls", self.body),
             ("gather+kick", self.gather),
             ("integrate", self.integrate),
         ]

@@ -8,6 +8,12 @@ use rayon::prelude::*;
 /// Particles per parallel work item. Fixed (not derived from the thread count) so that every
 /// chunked reduction adds in the same order whatever the number of threads.
 pub(crate) const CHUNK: usize = 1024;
+/// Grains per block of the pair pass. Each block sums the forces of the pairs it owns (those
+/// whose i side is in it) into its own accumulators: both sides where j is in the block too,
+/// else the j side into a slot of its own, which j's gather adds. Fixed, so that the order of
+/// every sum is the same whatever the number of threads. 2048 grains (~100 KB of accumulators)
+/// leave ~20 % of the pairs crossing blocks on the 8 cm bed.
+pub(crate) const BLOCK: usize = 2048;
 /// Upper bound on the number of cells; a sparse cloud gets larger cells instead of more.
 const MAX_CELLS: usize = 1 << 22;
 
@@ -101,16 +107,27 @@ impl Grid {
 }
 
 /// What a listed pair exerts on its i side (48 bytes: the normal magnitude is left out to keep
-/// entries small; it is -force . n).
+/// entries small; it is -force . n). Kept only when asked (`World::set_record_pair_forces`).
 #[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub(crate) struct PairOut {
     pub force: DVec3,
     pub lever: DVec3,
 }
 
+/// A force and torque being summed for one grain (or one block-crossing pair's j side).
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub(crate) struct Acc {
+    pub force: DVec3,
+    pub torque: DVec3,
+}
+
 /// The half neighbour list in flat arrays. Pair k joins `i[k] < j[k]`; pairs are sorted by i,
-/// so the pairs of particle a are `fwd_start[a]..fwd_start[a+1]`; `rev[rev_start[a]..
-/// rev_start[a+1]]` lists the pairs where a is the j side.
+/// so the pairs of particle a are `fwd_start[a]..fwd_start[a+1]`.
+///
+/// Forces are summed per block of `BLOCK` grains into `acc`, laid out block after block: the
+/// block's grains, then one slot per pair of the block whose j lies in a later block.
+/// `target[k]` is where pair k's j side goes, relative to its block's start; `cross[
+/// cross_start[a]..cross_start[a+1]]` are the slots (absolute) holding grain a's j sides.
 #[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub(crate) struct PairList {
     pub i: Vec<u32>,
@@ -118,16 +135,25 @@ pub(crate) struct PairList {
     /// Tangential history; meaningful only where `touching(state)` held at the last evaluation
     /// (a pair that comes apart keeps a stale value, ignored and replaced at the next touch).
     pub hist: Vec<DVec3>,
-    /// Force output; likewise stale where the pair does not touch.
-    pub out: Vec<PairOut>,
     /// Bit 0: touching at the last evaluation; bit 1: at the one before. One byte per pair
-    /// instead of zeroing 72 bytes of output and history for every pair apart.
+    /// instead of zeroing the history of every pair apart.
     pub state: Vec<u8>,
     /// sqrt(R*) of each pair (radii do not change between rebuilds).
     pub sqrt_r_star: Vec<f64>,
     pub fwd_start: Vec<u32>,
-    pub rev_start: Vec<u32>,
-    pub rev: Vec<u32>,
+    pub target: Vec<u32>,
+    /// Start of each block's region in `acc` (one entry per block, plus the end).
+    pub region_start: Vec<u32>,
+    pub cross_start: Vec<u32>,
+    pub cross: Vec<u32>,
+    /// Not state: rewritten by every evaluation.
+    #[serde(skip)]
+    pub acc: Vec<Acc>,
+    /// Scratch of the pair pass (the touching pairs of each block).
+    #[serde(skip)]
+    pub touching: Vec<u32>,
+    /// Each pair's force of the last evaluation, when recorded (else empty).
+    pub out: Vec<PairOut>,
 }
 
 /// A contact's history under a key that survives reordering: the pair of stable ids, smaller
@@ -240,8 +266,6 @@ impl PairList {
             });
         }
         self.out.clear();
-        self.out.reserve_exact(total);
-        self.out.resize(total, PairOut::default());
         self.sqrt_r_star.clear();
         self.sqrt_r_star.reserve_exact(total);
         self.sqrt_r_star
@@ -257,24 +281,70 @@ impl PairList {
 
         self.fwd_start.clear();
         self.fwd_start.resize(n + 1, 0);
-        self.rev_start.clear();
-        self.rev_start.resize(n + 1, 0);
         for k in 0..total {
             self.fwd_start[self.i[k] as usize + 1] += 1;
-            self.rev_start[self.j[k] as usize + 1] += 1;
         }
         for a in 0..n {
             self.fwd_start[a + 1] += self.fwd_start[a];
-            self.rev_start[a + 1] += self.rev_start[a];
         }
-        self.rev.clear();
-        self.rev.reserve_exact(total);
-        self.rev.resize(total, 0);
-        let mut fill: Vec<u32> = self.rev_start[..n].to_vec();
-        for k in 0..total {
-            let b = self.j[k] as usize;
-            self.rev[fill[b] as usize] = k as u32;
-            fill[b] += 1;
+        self.blocks(n);
+    }
+
+    /// The block layout of `acc` (see the type's comment) for the current list of `n` grains.
+    fn blocks(&mut self, n: usize) {
+        let total = self.len();
+        let nb = n.div_ceil(BLOCK);
+        self.target.clear();
+        self.target.reserve_exact(total);
+        self.region_start.clear();
+        self.region_start.reserve_exact(nb + 1);
+        self.region_start.push(0);
+        let mut cross_count = vec![0u32; n + 1];
+        for b in 0..nb {
+            let (g0, g1) = (b * BLOCK, ((b + 1) * BLOCK).min(n));
+            let (k0, k1) = (self.fwd_start[g0] as usize, self.fwd_start[g1] as usize);
+            let mut slot = (g1 - g0) as u32;
+            for k in k0..k1 {
+                let jb = self.j[k] as usize;
+                if jb < g1 {
+                    self.target.push((jb - g0) as u32);
+                } else {
+                    self.target.push(slot);
+                    slot += 1;
+                    cross_count[jb + 1] += 1;
+                }
+            }
+            self.region_start.push(self.region_start[b] + slot);
         }
+        for a in 0..n {
+            cross_count[a + 1] += cross_count[a];
+        }
+        let mut fill: Vec<u32> = cross_count[..n].to_vec();
+        self.cross.clear();
+        self.cross.resize(cross_count[n] as usize, 0);
+        for b in 0..nb {
+            let (g0, g1) = (b * BLOCK, ((b + 1) * BLOCK).min(n));
+            for k in self.fwd_start[g0] as usize..self.fwd_start[g1] as usize {
+                let jb = self.j[k] as usize;
+                if jb >= g1 {
+                    self.cross[fill[jb] as usize] = self.region_start[b] + self.target[k];
+                    fill[jb] += 1;
+                }
+            }
+        }
+        self.cross_start = cross_count;
+        let regions = *self.region_start.last().unwrap_or(&0) as usize;
+        self.acc.clear();
+        self.acc.reserve_exact(regions);
+        self.acc.resize(regions, Acc::default());
+        self.touching.clear();
+        self.touching.reserve_exact(total);
+        self.touching.resize(total, 0);
+    }
+
+    /// Where grain `a`'s own sums are in `acc`.
+    #[inline]
+    pub fn home(&self, a: usize) -> usize {
+        self.region_start[a / BLOCK] as usize + a % BLOCK
     }
 }

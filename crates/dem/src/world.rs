@@ -10,13 +10,13 @@ use crate::contact::{ContactForce, contact_energy, hertz_mindlin};
 use crate::counters::{Lap, StageTimes};
 use crate::error::{DemError, check, positive};
 use crate::material::{ContactLaw, Material, ShearForm};
-use crate::neighbor::{CHUNK, Grid, PairList, PairOut, SavedHistory};
+use crate::neighbor::{Acc, BLOCK, CHUNK, Grid, PairList, PairOut, SavedHistory};
 use crate::particles::Particles;
-use crate::simd::{V3x4, hertz_mindlin_x4};
+use crate::simd::{LANES, V3, hertz_mindlin_lanes};
 use crate::walls::{MAX_WALLS, Wall, WallShape};
 use glam::DVec3;
 use rayon::prelude::*;
-use wide::f64x4;
+use wide::f64x8 as F;
 
 /// Everything that defines the dynamics apart from the bodies themselves.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -142,9 +142,15 @@ pub struct World {
     pairs: PairList,
     /// Grain positions at the last rebuild.
     x_ref: Vec<DVec3>,
+    /// Per grain, non-zero if it was within a skin of some wall at the last rebuild.
+    #[serde(default)]
+    near_wall: Vec<u8>,
     pending: Option<Saved>,
     next_id: u32,
     primed: bool,
+    /// Keep each pair's force of every evaluation (`contacts()` exact, at some cost in speed).
+    #[serde(default)]
+    record_pair_forces: bool,
     max_radius: f64,
     /// Force received by each wall in the last evaluation (N).
     wall_force: Vec<DVec3>,
@@ -186,9 +192,11 @@ impl World {
             body_list: BodyList::default(),
             pairs: PairList::default(),
             x_ref: Vec::new(),
+            near_wall: Vec::new(),
             pending: None,
             next_id: 0,
             primed: false,
+            record_pair_forces: false,
             max_radius: 0.0,
             wall_force: Vec::new(),
             time: 0.0,
@@ -550,8 +558,8 @@ impl World {
         if !self.primed {
             self.rebuild();
             // Forces at the current state, without advancing any history.
-            self.pair_forces(0.0);
-            self.walls_and_body(0.0);
+            self.forces(0.0);
+            self.body_walls(0.0);
             self.gather_and_kick(0.0);
             self.primed = true;
         }
@@ -574,10 +582,10 @@ impl World {
             self.build_body_list(&saved);
         }
         lap.lap(&mut self.counters.neighbour);
-        self.pair_forces(dt);
-        lap.lap(&mut self.counters.pairs);
-        self.walls_and_body(dt);
-        lap.lap(&mut self.counters.walls_body);
+        self.forces(dt);
+        lap.lap(&mut self.counters.forces);
+        self.body_walls(dt);
+        lap.lap(&mut self.counters.body);
         self.gather_and_kick(0.5 * dt);
         lap.lap(&mut self.counters.gather);
         self.time += dt;
@@ -668,6 +676,17 @@ impl World {
         );
         // A fresh vector: exact capacity, whatever the pushes before the first rebuild left.
         self.x_ref = self.particles.pos.clone();
+        // Until the next rebuild no grain moves skin/2, so a grain farther than a skin from
+        // every wall cannot touch one.
+        let (walls, skin, p) = (&self.walls, self.config.skin, &self.particles);
+        self.near_wall = (0..n)
+            .into_par_iter()
+            .map(|k| {
+                walls
+                    .iter()
+                    .any(|w| w.shape.touch(p.pos[k], p.radius[k] + skin).is_some()) as u8
+            })
+            .collect();
         self.build_body_list(&saved.body);
         self.counters.rebuilds += 1;
     }
@@ -703,28 +722,154 @@ impl World {
         self.body_list.valid = true;
     }
 
-    /// Grain-grain forces of every listed pair, and their histories.
-    fn pair_forces(&mut self, hist_dt: f64) {
+    /// Every contact force on the grains: per block of grains (see `PairList`), gravity, the
+    /// walls and the body first, then the grain pairs; the body's and the walls' totals.
+    fn forces(&mut self, hist_dt: f64) {
         let law = self.law_pp;
+        let g = self.config.gravity;
+        let stride = self.stride();
+        let (walls, laws) = (&self.walls, &self.wall_laws);
         let p = &self.particles;
-        let (pos, vel, omega, radius) = (&p.pos, &p.vel, &p.omega, &p.radius);
-        const PAIR_CHUNK: usize = 4096;
+        let (pos, vel, omega, radius, mass) = (&p.pos, &p.vel, &p.omega, &p.radius, &p.mass);
+        let near_wall = &self.near_wall;
+        let n = p.len();
         let pl = &mut self.pairs;
-        (
-            pl.out.par_chunks_mut(PAIR_CHUNK),
-            pl.hist.par_chunks_mut(PAIR_CHUNK),
-            pl.state.par_chunks_mut(PAIR_CHUNK),
-            pl.i.par_chunks(PAIR_CHUNK),
-            pl.j.par_chunks(PAIR_CHUNK),
-            pl.sqrt_r_star.par_chunks(PAIR_CHUNK),
-        )
+        let regions = *pl.region_start.last().unwrap_or(&0) as usize;
+        if pl.acc.len() != regions {
+            // A world read back from a checkpoint: the scratch is not stored.
+            pl.acc = vec![Acc::default(); regions];
+            pl.touching = vec![0; pl.len()];
+        }
+        let record = self.record_pair_forces;
+        if record {
+            pl.out.resize(pl.len(), PairOut::default());
+        } else {
+            pl.out = Vec::new();
+        }
+        let body = self.body.as_ref().map(|b| (b.pos, b.vel, b.omega, b.radius));
+        let body_law = &self.body_law;
+        let bl = &mut self.body_list;
+        let body_idx = &bl.idx;
+        // One work item per block: its region of `acc`, and its slices of everything else.
+        let mut items = Vec::with_capacity(pl.region_start.len());
+        {
+            let (mut acc, mut hist, mut state, mut touching) = (
+                &mut pl.acc[..],
+                &mut pl.hist[..],
+                &mut pl.state[..],
+                &mut pl.touching[..],
+            );
+            let mut out = &mut pl.out[..];
+            let mut wall_hist = &mut self.wall_hist[..];
+            let mut body_hist = &mut bl.hist[..];
+            let mut m0 = 0;
+            for b in 0..n.div_ceil(BLOCK) {
+                let g0 = b * BLOCK;
+                let g1 = (g0 + BLOCK).min(n);
+                let (k0, k1) = (pl.fwd_start[g0] as usize, pl.fwd_start[g1] as usize);
+                let r = (pl.region_start[b + 1] - pl.region_start[b]) as usize;
+                let m = k1 - k0;
+                let (ra, rest) = std::mem::take(&mut acc).split_at_mut(r);
+                acc = rest;
+                let (h, rest) = std::mem::take(&mut hist).split_at_mut(m);
+                hist = rest;
+                let (st, rest) = std::mem::take(&mut state).split_at_mut(m);
+                state = rest;
+                let (t, rest) = std::mem::take(&mut touching).split_at_mut(m);
+                touching = rest;
+                let o = if record {
+                    let (o, rest) = std::mem::take(&mut out).split_at_mut(m);
+                    out = rest;
+                    o
+                } else {
+                    &mut [][..]
+                };
+                let (wh, rest) = std::mem::take(&mut wall_hist).split_at_mut((g1 - g0) * stride);
+                wall_hist = rest;
+                // The body's list is in grain order: this block's part of it.
+                let m1 = if body.is_some() {
+                    m0 + body_idx[m0..].partition_point(|&k| (k as usize) < g1)
+                } else {
+                    m0
+                };
+                let (bh, rest) = std::mem::take(&mut body_hist).split_at_mut(m1 - m0);
+                body_hist = rest;
+                items.push((g0, g1, k0, ra, h, st, t, o, wh, (m0, bh)));
+                m0 = m1;
+            }
+        }
+        let (ii, jj, srs, target) = (&pl.i, &pl.j, &pl.sqrt_r_star, &pl.target);
+        let partial: Vec<([DVec3; MAX_WALLS], DVec3, DVec3)> = items
             .into_par_iter()
-            .for_each(|(out, hist, state, ii, jj, srs)| {
+            .map(|(g0, g1, k0, acc, hist, state, touching, out, wall_hist, (m0, body_hist))| {
+                let own = g1 - g0;
+                let mut on_wall = [DVec3::ZERO; MAX_WALLS];
+                let (mut on_body, mut body_torque) = (DVec3::ZERO, DVec3::ZERO);
+                // The block's grains start from gravity, their walls and the body.
+                for (l, a) in acc[..own].iter_mut().enumerate() {
+                    let k = g0 + l;
+                    let mut fk = mass[k] * g;
+                    let mut tk = DVec3::ZERO;
+                    // Only grains within a skin of a wall at the last rebuild can touch it;
+                    // the others' wall springs are zero already.
+                    if near_wall[k] != 0 {
+                        for (wi, wall) in walls.iter().enumerate() {
+                            let h = &mut wall_hist[l * stride + wi];
+                            match wall.shape.touch(pos[k], radius[k]) {
+                                Some((delta, nrm)) => {
+                                    let v_rel = vel[k] + (radius[k] * omega[k]).cross(nrm);
+                                    let c = hertz_mindlin(
+                                        &laws[wi],
+                                        radius[k].sqrt(),
+                                        delta,
+                                        nrm,
+                                        v_rel,
+                                        h,
+                                        hist_dt,
+                                    );
+                                    fk += c.force;
+                                    tk += radius[k] * c.lever;
+                                    on_wall[wi] -= c.force;
+                                }
+                                None => *h = DVec3::ZERO,
+                            }
+                        }
+                    }
+                    *a = Acc {
+                        force: fk,
+                        torque: tk,
+                    };
+                }
+                if let Some((xb, vb, wb, rb)) = body {
+                    for (m, h) in body_hist.iter_mut().enumerate() {
+                        let k = body_idx[m0 + m] as usize;
+                        let ra = radius[k];
+                        let d = xb - pos[k];
+                        let dist2 = d.length_squared();
+                        let sum = ra + rb;
+                        if dist2 >= sum * sum {
+                            *h = DVec3::ZERO;
+                            continue;
+                        }
+                        let dist = dist2.sqrt();
+                        let nrm = d * (1.0 / dist);
+                        let v_rel = vel[k] - vb + (ra * omega[k] + rb * wb).cross(nrm);
+                        let sr = (ra * rb / sum).sqrt();
+                        let c = hertz_mindlin(body_law, sr, sum - dist, nrm, v_rel, h, hist_dt);
+                        let a = &mut acc[k - g0];
+                        a.force += c.force;
+                        a.torque += ra * c.lever;
+                        on_body -= c.force;
+                        body_torque += rb * c.lever;
+                    }
+                }
+                acc[own..].fill(Acc::default());
+                let (ii, jj) = (&ii[k0..k0 + state.len()], &jj[k0..k0 + state.len()]);
+                let (srs, target) = (&srs[k0..], &target[k0..]);
                 // Pass 1, branch-free (about half the listed pairs touch, at random): the
                 // touching ones, and each pair's touching bits shifted.
-                let mut touching = [0u32; PAIR_CHUNK];
                 let mut nt = 0;
-                for k in 0..out.len() {
+                for k in 0..state.len() {
                     let (a, b) = (ii[k] as usize, jj[k] as usize);
                     let sum = radius[a] + radius[b];
                     let t = (pos[b] - pos[a]).length_squared() < sum * sum;
@@ -732,19 +877,19 @@ impl World {
                     touching[nt] = k as u32;
                     nt += t as usize;
                 }
-                // Pass 2: the law on four touching pairs at a time; a short last group repeats
-                // its last pair (same inputs, same result written twice).
-                for g in (0..nt).step_by(4) {
-                    let ks: [usize; 4] =
-                        [0, 1, 2, 3].map(|l| touching[(g + l).min(nt - 1)] as usize);
-                    let mut d = [DVec3::ZERO; 4];
-                    let mut vlin = [DVec3::ZERO; 4];
-                    let mut spin = [DVec3::ZERO; 4];
-                    let mut h = [DVec3::ZERO; 4];
-                    let mut ra = [0.0; 4];
-                    let mut rb = [0.0; 4];
-                    let mut sr = [0.0; 4];
-                    for l in 0..4 {
+                // Pass 2: the law on LANES touching pairs at a time; a short last group repeats
+                // its last pair in the spare lanes, whose results are not used.
+                for g in (0..nt).step_by(LANES) {
+                    let ks: [usize; LANES] =
+                        std::array::from_fn(|l| touching[(g + l).min(nt - 1)] as usize);
+                    let mut d = [DVec3::ZERO; LANES];
+                    let mut vlin = [DVec3::ZERO; LANES];
+                    let mut spin = [DVec3::ZERO; LANES];
+                    let mut h = [DVec3::ZERO; LANES];
+                    let mut ra = [0.0; LANES];
+                    let mut rb = [0.0; LANES];
+                    let mut sr = [0.0; LANES];
+                    for l in 0..LANES {
                         let (a, b) = (ii[ks[l]] as usize, jj[ks[l]] as usize);
                         d[l] = pos[b] - pos[a];
                         vlin[l] = vel[a] - vel[b];
@@ -755,125 +900,63 @@ impl World {
                         rb[l] = radius[b];
                         sr[l] = srs[ks[l]];
                     }
-                    let d = V3x4::from_lanes(d);
-                    let (ra, rb) = (f64x4::new(ra), f64x4::new(rb));
+                    let d = V3::from_lanes(d);
+                    let (ra, rb) = (F::new(ra), F::new(rb));
                     let dist = d.dot(d).sqrt();
                     // One division, not three; a zero distance gets the normal +z.
-                    let n = V3x4::select(
-                        dist.simd_gt(f64x4::ZERO),
-                        d.scale(f64x4::ONE / dist),
-                        V3x4::from_lanes([DVec3::Z; 4]),
+                    let n = V3::select(
+                        dist.simd_gt(F::ZERO),
+                        d.scale(F::ONE / dist),
+                        V3::from_lanes([DVec3::Z; LANES]),
                     );
-                    let v_rel = V3x4::from_lanes(vlin).add(V3x4::from_lanes(spin).cross(n));
+                    let v_rel = V3::from_lanes(vlin).add(V3::from_lanes(spin).cross(n));
                     let sum = ra + rb;
-                    let sr = f64x4::new(sr);
-                    let mut h4 = V3x4::from_lanes(h);
+                    let sr = F::new(sr);
+                    let mut h4 = V3::from_lanes(h);
                     let (f, lever) =
-                        hertz_mindlin_x4(&law, sr, sum - dist, n, v_rel, &mut h4, hist_dt);
-                    let (f, lever, h4) = (f.to_lanes(), lever.to_lanes(), h4.to_lanes());
-                    for l in 0..4 {
-                        out[ks[l]] = PairOut {
-                            force: f[l],
-                            lever: lever[l],
-                        };
-                        hist[ks[l]] = h4[l];
+                        hertz_mindlin_lanes(&law, sr, sum - dist, n, v_rel, &mut h4, hist_dt);
+                    let (ta, tb) = (lever.scale(ra).to_lanes(), lever.scale(rb).to_lanes());
+                    let (f, h4) = (f.to_lanes(), h4.to_lanes());
+                    // In pair order, so that each sum's order is fixed.
+                    for l in 0..LANES.min(nt - g) {
+                        let k = ks[l];
+                        let (a, b) = (ii[k] as usize - g0, target[k] as usize);
+                        acc[a].force += f[l];
+                        acc[a].torque += ta[l];
+                        acc[b].force -= f[l];
+                        acc[b].torque += tb[l];
+                        hist[k] = h4[l];
                     }
-                }
-            });
-    }
-
-    /// Start each grain's force with gravity and its wall contacts; then the body's contacts.
-    fn walls_and_body(&mut self, hist_dt: f64) {
-        let g = self.config.gravity;
-        let walls = &self.walls;
-        let laws = &self.wall_laws;
-        let nw = walls.len();
-        let stride = self.stride();
-        let p = &mut self.particles;
-        let partial: Vec<[DVec3; MAX_WALLS]> = (
-            p.force.par_chunks_mut(CHUNK),
-            p.torque.par_chunks_mut(CHUNK),
-            self.wall_hist.par_chunks_mut(CHUNK * stride),
-            p.pos.par_chunks(CHUNK),
-            p.vel.par_chunks(CHUNK),
-            p.omega.par_chunks(CHUNK),
-            p.radius.par_chunks(CHUNK),
-            p.mass.par_chunks(CHUNK),
-        )
-            .into_par_iter()
-            .map(|(f, t, wh, x, v, w, r, m)| {
-                let mut acc = [DVec3::ZERO; MAX_WALLS];
-                for k in 0..f.len() {
-                    let mut fk = m[k] * g;
-                    let mut tk = DVec3::ZERO;
-                    for (wi, wall) in walls.iter().enumerate() {
-                        let h = &mut wh[k * stride + wi];
-                        match wall.shape.touch(x[k], r[k]) {
-                            Some((delta, n)) => {
-                                let v_rel = v[k] + (r[k] * w[k]).cross(n);
-                                let c = hertz_mindlin(
-                                    &laws[wi],
-                                    r[k].sqrt(),
-                                    delta,
-                                    n,
-                                    v_rel,
-                                    h,
-                                    hist_dt,
-                                );
-                                fk += c.force;
-                                tk += r[k] * c.lever;
-                                acc[wi] -= c.force;
-                            }
-                            None => *h = DVec3::ZERO,
+                    if record {
+                        let lv = lever.to_lanes();
+                        for l in 0..LANES.min(nt - g) {
+                            out[ks[l]] = PairOut {
+                                force: f[l],
+                                lever: lv[l],
+                            };
                         }
                     }
-                    f[k] = fk;
-                    t[k] = tk;
                 }
-                acc
+                (on_wall, on_body, body_torque)
             })
             .collect();
-        for w in 0..nw {
-            self.wall_force[w] = partial.iter().fold(DVec3::ZERO, |s, a| s + a[w]);
+        for w in 0..walls.len() {
+            self.wall_force[w] = partial.iter().fold(DVec3::ZERO, |s, a| s + a.0[w]);
         }
+        if let Some(b) = &mut self.body {
+            b.force = b.mass * g + partial.iter().fold(DVec3::ZERO, |s, a| s + a.1);
+            b.torque = partial.iter().fold(DVec3::ZERO, |s, a| s + a.2);
+        }
+    }
 
+    /// The body's wall contacts, added to its force and to the walls'.
+    fn body_walls(&mut self, hist_dt: f64) {
         let Some(b) = &mut self.body else {
             return;
         };
         let (xb, vb, wb, rb) = (b.pos, b.vel, b.omega, b.radius);
-        let mut fb = b.mass * g;
-        let mut tb = DVec3::ZERO;
-        let bl = &mut self.body_list;
-        for (m, &k) in bl.idx.iter().enumerate() {
-            let k = k as usize;
-            let ra = p.radius[k];
-            let d = xb - p.pos[k];
-            let dist2 = d.length_squared();
-            let sum = ra + rb;
-            if dist2 >= sum * sum {
-                bl.hist[m] = DVec3::ZERO;
-                continue;
-            }
-            let dist = dist2.sqrt();
-            let n = d * (1.0 / dist);
-            let v_rel = p.vel[k] - vb + (ra * p.omega[k] + rb * wb).cross(n);
-            let sr = (ra * rb / sum).sqrt();
-            let c = hertz_mindlin(
-                &self.body_law,
-                sr,
-                sum - dist,
-                n,
-                v_rel,
-                &mut bl.hist[m],
-                hist_dt,
-            );
-            p.force[k] += c.force;
-            p.torque[k] += ra * c.lever;
-            fb -= c.force;
-            tb += rb * c.lever;
-        }
-        for (wi, wall) in walls.iter().enumerate() {
-            let h = &mut bl.wall_hist[wi];
+        for (wi, wall) in self.walls.iter().enumerate() {
+            let h = &mut self.body_list.wall_hist[wi];
             match wall.shape.touch(xb, rb) {
                 Some((delta, n)) => {
                     let v_rel = vb + (rb * wb).cross(n);
@@ -886,18 +969,17 @@ impl World {
                         h,
                         hist_dt,
                     );
-                    fb += c.force;
-                    tb += rb * c.lever;
+                    b.force += c.force;
+                    b.torque += rb * c.lever;
                     self.wall_force[wi] -= c.force;
                 }
                 None => *h = DVec3::ZERO,
             }
         }
-        b.force = fb;
-        b.torque = tb;
     }
 
-    /// Add each grain's pair forces (in list order) and apply the second half kick.
+    /// Each grain's sum from its block, plus its pairs' slots from earlier blocks (in pair
+    /// order); then the second half kick.
     fn gather_and_kick(&mut self, kick: f64) {
         let pl = &self.pairs;
         let p = &mut self.particles;
@@ -906,33 +988,25 @@ impl World {
             p.omega.par_chunks_mut(CHUNK),
             p.force.par_chunks_mut(CHUNK),
             p.torque.par_chunks_mut(CHUNK),
-            p.radius.par_chunks(CHUNK),
             p.inv_mass.par_chunks(CHUNK),
             p.inv_inertia.par_chunks(CHUNK),
         )
             .into_par_iter()
             .enumerate()
-            .for_each(|(ch, (v, w, f, t, r, im, ii))| {
+            .for_each(|(ch, (v, w, f, t, im, ii))| {
                 let base = ch * CHUNK;
                 for k in 0..v.len() {
                     let a = base + k;
-                    let mut fk = f[k];
-                    let mut lever = DVec3::ZERO;
-                    // Pairs apart hold stale output: weigh each by its touching bit (0 or 1)
-                    // rather than branch on it (measured: a branch that skips them makes the
-                    // gather 1.85x slower on the 8 cm bed, the touching pattern being random).
-                    for q in pl.fwd_start[a] as usize..pl.fwd_start[a + 1] as usize {
-                        let on = (pl.state[q] & 1) as f64;
-                        fk += pl.out[q].force * on;
-                        lever += pl.out[q].lever * on;
+                    let Acc {
+                        force: mut fk,
+                        torque: mut tk,
+                    } = pl.acc[pl.home(a)];
+                    for &s in &pl.cross[pl.cross_start[a] as usize..pl.cross_start[a + 1] as usize]
+                    {
+                        let s = &pl.acc[s as usize];
+                        fk += s.force;
+                        tk += s.torque;
                     }
-                    for q in pl.rev_start[a] as usize..pl.rev_start[a + 1] as usize {
-                        let p = pl.rev[q] as usize;
-                        let on = (pl.state[p] & 1) as f64;
-                        fk -= pl.out[p].force * on;
-                        lever += pl.out[p].lever * on;
-                    }
-                    let tk = t[k] + r[k] * lever;
                     f[k] = fk;
                     t[k] = tk;
                     v[k] += (kick * im[k]) * fk;
@@ -1102,8 +1176,46 @@ impl World {
         e
     }
 
+    /// Keep every grain pair's force at each evaluation from the next one on, so that
+    /// `contacts()` and `pair_contacts()` give them exactly (costs some speed: the pair pass
+    /// then writes 48 bytes per contact). Off, they are evaluated again from the state.
+    pub fn set_record_pair_forces(&mut self, on: bool) {
+        self.record_pair_forces = on;
+    }
+
+    /// The force of listed pair k at the last evaluation: recorded, or else evaluated again
+    /// from the state (its spring as stored, no new slip; the damping then uses the velocities
+    /// after the final half kick, a difference of order dt in the damping term only).
+    fn pair_force(&self, k: usize) -> ContactForce {
+        let p = &self.particles;
+        let pl = &self.pairs;
+        let (a, b) = (pl.i[k] as usize, pl.j[k] as usize);
+        let d = p.pos[b] - p.pos[a];
+        let n = d.normalize_or_zero();
+        if pl.out.len() == pl.len() {
+            let o = pl.out[k];
+            return ContactForce {
+                force: o.force,
+                lever: o.lever,
+                normal: (-o.force.dot(n)).max(0.0),
+            };
+        }
+        let (ra, rb) = (p.radius[a], p.radius[b]);
+        let v_rel = p.vel[a] - p.vel[b] + (ra * p.omega[a] + rb * p.omega[b]).cross(n);
+        let mut h = pl.hist[k];
+        hertz_mindlin(
+            &self.law_pp,
+            pl.sqrt_r_star[k],
+            ra + rb - d.length(),
+            n,
+            v_rel,
+            &mut h,
+            0.0,
+        )
+    }
+
     /// Every grain-grain contact now in touch: (id_a, id_b, force on a), as of the last
-    /// evaluation.
+    /// evaluation (see `set_record_pair_forces`).
     pub fn pair_contacts(&self) -> Vec<(u32, u32, ContactForce)> {
         let p = &self.particles;
         let pl = &self.pairs;
@@ -1111,23 +1223,16 @@ impl World {
             .filter(|&k| pl.state[k] & 1 != 0)
             .map(|k| {
                 let (a, b) = (pl.i[k] as usize, pl.j[k] as usize);
-                let n = (p.pos[b] - p.pos[a]).normalize_or_zero();
-                let o = pl.out[k];
-                let c = ContactForce {
-                    force: o.force,
-                    lever: o.lever,
-                    normal: (-o.force.dot(n)).max(0.0),
-                };
-                (p.id[a], p.id[b], c)
+                (p.id[a], p.id[b], self.pair_force(k))
             })
             .collect()
     }
 
-    /// Every contact in touch: grain-grain (the forces of the last evaluation, exactly),
-    /// grain-wall, grain-body and body-wall. The last three are evaluated again from the
-    /// state (their tangential springs as stored, no new slip), so their damping uses the
-    /// velocities after the step's final half kick rather than the mid-step ones: a
-    /// difference of order dt in the damping term only.
+    /// Every contact in touch: grain-grain (the forces of the last evaluation, exactly, when
+    /// recorded: `set_record_pair_forces`), grain-wall, grain-body and body-wall. The others
+    /// are evaluated again from the state (their tangential springs as stored, no new slip),
+    /// so their damping uses the velocities after the step's final half kick rather than the
+    /// mid-step ones: a difference of order dt in the damping term only.
     pub fn contacts(&self) -> Vec<Contact> {
         let p = &self.particles;
         let pl = &self.pairs;
@@ -1145,7 +1250,7 @@ impl World {
             let dist = d.length();
             let n = d / dist;
             let delta = p.radius[a] + p.radius[b] - dist;
-            let (f_n, f_t) = split(pl.out[k].force, n);
+            let (f_n, f_t) = split(self.pair_force(k).force, n);
             out.push(Contact {
                 a: Some(p.id[a]),
                 b: Partner::Grain(p.id[b]),
@@ -1300,7 +1405,9 @@ impl World {
             + self.pairs.sqrt_r_star.capacity() * 8
             + self.pairs.hist.capacity() * 24
             + self.pairs.out.capacity() * std::mem::size_of::<PairOut>()
-            + self.pairs.rev.capacity() * 4
-            + (self.pairs.fwd_start.capacity() + self.pairs.rev_start.capacity()) * 4
+            + self.pairs.acc.capacity() * std::mem::size_of::<Acc>()
+            + (self.pairs.target.capacity() + self.pairs.touching.capacity()) * 4
+            + (self.pairs.cross.capacity() + self.pairs.region_start.capacity()) * 4
+            + (self.pairs.fwd_start.capacity() + self.pairs.cross_start.capacity()) * 4
     }
 }

@@ -12,7 +12,7 @@ use std::path::Path;
 
 const MAGIC: &[u8; 12] = b"SANDBAG-CKPT";
 /// Bump when `Checkpoint` or anything in it changes shape.
-pub const FORMAT: u32 = 2;
+pub const FORMAT: u32 = 3;
 const HEADER: usize = 12 + 4 + 8 + 8;
 
 #[derive(Clone, serde::Serialize, serde::Deserialize)]

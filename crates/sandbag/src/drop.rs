@@ -175,6 +175,8 @@ impl Drop {
             projectile_material(s),
         )?;
         w.set_time(t_start);
+        // Snapshots and VTK frames list the contacts with their forces as the step used them.
+        w.set_record_pair_forces(!s.output.snapshots.is_empty() || s.output.vtk_interval > 0.0);
         // Grains that start overlapping (a bad bed file, say) are caught before any step.
         w.prime();
         w.health(s.run.max_overlap).map_err(DropError::BadStart)?;
