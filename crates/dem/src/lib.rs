@@ -9,7 +9,10 @@ pub mod contact;
 pub mod counters;
 pub mod error;
 pub mod material;
+#[cfg(target_arch = "x86_64")]
+mod avx512;
 mod neighbor;
+mod pairs;
 pub mod particles;
 pub mod restitution;
 mod simd;

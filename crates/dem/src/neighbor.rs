@@ -115,10 +115,26 @@ pub(crate) struct PairOut {
 }
 
 /// A force and torque being summed for one grain (or one block-crossing pair's j side).
-#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+/// One cache line, each vector padded to 32 bytes so that a kernel adds it with one 256-bit
+/// load and store (the pads stay zero).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[repr(C, align(64))]
 pub(crate) struct Acc {
     pub force: DVec3,
+    pad_f: f64,
     pub torque: DVec3,
+    pad_t: f64,
+}
+
+impl Acc {
+    pub fn new(force: DVec3, torque: DVec3) -> Self {
+        Self {
+            force,
+            pad_f: 0.0,
+            torque,
+            pad_t: 0.0,
+        }
+    }
 }
 
 /// The half neighbour list in flat arrays. Pair k joins `i[k] < j[k]`; pairs are sorted by i,
@@ -337,9 +353,10 @@ impl PairList {
         self.acc.clear();
         self.acc.reserve_exact(regions);
         self.acc.resize(regions, Acc::default());
+        let scratch = total + crate::pairs::TOUCH_SLACK * nb;
         self.touching.clear();
-        self.touching.reserve_exact(total);
-        self.touching.resize(total, 0);
+        self.touching.reserve_exact(scratch);
+        self.touching.resize(scratch, 0);
     }
 
     /// Where grain `a`'s own sums are in `acc`.

@@ -12,11 +12,10 @@ use crate::error::{DemError, check, positive};
 use crate::material::{ContactLaw, Material, ShearForm};
 use crate::neighbor::{Acc, BLOCK, CHUNK, Grid, PairList, PairOut, SavedHistory};
 use crate::particles::Particles;
-use crate::simd::{LANES, V3, hertz_mindlin_lanes};
+use crate::pairs::{self, PairBlock, TOUCH_SLACK};
 use crate::walls::{MAX_WALLS, Wall, WallShape};
 use glam::DVec3;
 use rayon::prelude::*;
-use wide::f64x8 as F;
 
 /// Everything that defines the dynamics apart from the bodies themselves.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -738,7 +737,7 @@ impl World {
         if pl.acc.len() != regions {
             // A world read back from a checkpoint: the scratch is not stored.
             pl.acc = vec![Acc::default(); regions];
-            pl.touching = vec![0; pl.len()];
+            pl.touching = vec![0; pl.len() + TOUCH_SLACK * (pl.region_start.len() - 1)];
         }
         let record = self.record_pair_forces;
         if record {
@@ -775,7 +774,7 @@ impl World {
                 hist = rest;
                 let (st, rest) = std::mem::take(&mut state).split_at_mut(m);
                 state = rest;
-                let (t, rest) = std::mem::take(&mut touching).split_at_mut(m);
+                let (t, rest) = std::mem::take(&mut touching).split_at_mut(m + TOUCH_SLACK);
                 touching = rest;
                 let o = if record {
                     let (o, rest) = std::mem::take(&mut out).split_at_mut(m);
@@ -835,10 +834,7 @@ impl World {
                             }
                         }
                     }
-                    *a = Acc {
-                        force: fk,
-                        torque: tk,
-                    };
+                    *a = Acc::new(fk, tk);
                 }
                 if let Some((xb, vb, wb, rb)) = body {
                     for (m, h) in body_hist.iter_mut().enumerate() {
@@ -864,79 +860,25 @@ impl World {
                     }
                 }
                 acc[own..].fill(Acc::default());
-                let (ii, jj) = (&ii[k0..k0 + state.len()], &jj[k0..k0 + state.len()]);
-                let (srs, target) = (&srs[k0..], &target[k0..]);
-                // Pass 1, branch-free (about half the listed pairs touch, at random): the
-                // touching ones, and each pair's touching bits shifted.
-                let mut nt = 0;
-                for k in 0..state.len() {
-                    let (a, b) = (ii[k] as usize, jj[k] as usize);
-                    let sum = radius[a] + radius[b];
-                    let t = (pos[b] - pos[a]).length_squared() < sum * sum;
-                    state[k] = ((state[k] & 1) << 1) | t as u8;
-                    touching[nt] = k as u32;
-                    nt += t as usize;
-                }
-                // Pass 2: the law on LANES touching pairs at a time; a short last group repeats
-                // its last pair in the spare lanes, whose results are not used.
-                for g in (0..nt).step_by(LANES) {
-                    let ks: [usize; LANES] =
-                        std::array::from_fn(|l| touching[(g + l).min(nt - 1)] as usize);
-                    let mut d = [DVec3::ZERO; LANES];
-                    let mut vlin = [DVec3::ZERO; LANES];
-                    let mut spin = [DVec3::ZERO; LANES];
-                    let mut h = [DVec3::ZERO; LANES];
-                    let mut ra = [0.0; LANES];
-                    let mut rb = [0.0; LANES];
-                    let mut sr = [0.0; LANES];
-                    for l in 0..LANES {
-                        let (a, b) = (ii[ks[l]] as usize, jj[ks[l]] as usize);
-                        d[l] = pos[b] - pos[a];
-                        vlin[l] = vel[a] - vel[b];
-                        spin[l] = radius[a] * omega[a] + radius[b] * omega[b];
-                        // A contact that just began starts from zero history.
-                        h[l] = hist[ks[l]] * ((state[ks[l]] >> 1) & 1) as f64;
-                        ra[l] = radius[a];
-                        rb[l] = radius[b];
-                        sr[l] = srs[ks[l]];
-                    }
-                    let d = V3::from_lanes(d);
-                    let (ra, rb) = (F::new(ra), F::new(rb));
-                    let dist = d.dot(d).sqrt();
-                    // One division, not three; a zero distance gets the normal +z.
-                    let n = V3::select(
-                        dist.simd_gt(F::ZERO),
-                        d.scale(F::ONE / dist),
-                        V3::from_lanes([DVec3::Z; LANES]),
-                    );
-                    let v_rel = V3::from_lanes(vlin).add(V3::from_lanes(spin).cross(n));
-                    let sum = ra + rb;
-                    let sr = F::new(sr);
-                    let mut h4 = V3::from_lanes(h);
-                    let (f, lever) =
-                        hertz_mindlin_lanes(&law, sr, sum - dist, n, v_rel, &mut h4, hist_dt);
-                    let (ta, tb) = (lever.scale(ra).to_lanes(), lever.scale(rb).to_lanes());
-                    let (f, h4) = (f.to_lanes(), h4.to_lanes());
-                    // In pair order, so that each sum's order is fixed.
-                    for l in 0..LANES.min(nt - g) {
-                        let k = ks[l];
-                        let (a, b) = (ii[k] as usize - g0, target[k] as usize);
-                        acc[a].force += f[l];
-                        acc[a].torque += ta[l];
-                        acc[b].force -= f[l];
-                        acc[b].torque += tb[l];
-                        hist[k] = h4[l];
-                    }
-                    if record {
-                        let lv = lever.to_lanes();
-                        for l in 0..LANES.min(nt - g) {
-                            out[ks[l]] = PairOut {
-                                force: f[l],
-                                lever: lv[l],
-                            };
-                        }
-                    }
-                }
+                let m = state.len();
+                pairs::evaluate(PairBlock {
+                    law: &law,
+                    hist_dt,
+                    g0,
+                    pos,
+                    vel,
+                    omega,
+                    radius,
+                    i: &ii[k0..k0 + m],
+                    j: &jj[k0..k0 + m],
+                    sqrt_r_star: &srs[k0..k0 + m],
+                    target: &target[k0..k0 + m],
+                    state,
+                    hist,
+                    touching,
+                    acc,
+                    out,
+                });
                 (on_wall, on_body, body_torque)
             })
             .collect();
@@ -997,10 +939,8 @@ impl World {
                 let base = ch * CHUNK;
                 for k in 0..v.len() {
                     let a = base + k;
-                    let Acc {
-                        force: mut fk,
-                        torque: mut tk,
-                    } = pl.acc[pl.home(a)];
+                    let home = &pl.acc[pl.home(a)];
+                    let (mut fk, mut tk) = (home.force, home.torque);
                     for &s in &pl.cross[pl.cross_start[a] as usize..pl.cross_start[a + 1] as usize]
                     {
                         let s = &pl.acc[s as usize];
@@ -1386,6 +1326,11 @@ impl World {
             }
         }
         self.pairs = PairList::default();
+    }
+
+    /// Number of listed pairs touching at the last evaluation.
+    pub fn touching_pairs(&self) -> usize {
+        self.pairs.state.iter().filter(|&&s| s & 1 != 0).count()
     }
 
     /// Number of listed pairs (touching or within the skin).

@@ -479,11 +479,13 @@ fn run_bench(
     for &t in threads {
         let r = bench::static_bed(&spec, &pos, &rad, t, 200, steps)?;
         println!(
-            "\nthreads = {t}: {:.3e} particle-steps/s ({:.1} ns of wall time per particle-step), {} listed pairs ({:.2} per grain)",
+            "\nthreads = {t}: {:.3e} particle-steps/s ({:.1} ns of wall time per particle-step), {} listed pairs ({:.2} per grain), {} touching ({:.2} per grain)",
             r.particle_steps_per_second,
             1e9 / r.particle_steps_per_second,
             r.listed_pairs,
-            r.listed_pairs as f64 / r.particles as f64
+            r.listed_pairs as f64 / r.particles as f64,
+            r.touching_pairs,
+            r.touching_pairs as f64 / r.particles as f64
         );
         print!("{}", r.stages.report());
         results.push(r);

@@ -137,6 +137,18 @@ fn thin_bed_cushions_the_impact() {
         s["peak_bottom_force_N"],
         "same scenario and seed, same result"
     );
+    // The engine's portable kernel (any CPU) gives the bytes of the AVX-512 one (where the
+    // CPU has it and the runs above used it).
+    let dir4 = t.path().join("h08-portable");
+    sandbag(t.path())
+        .env("DEM_KERNEL", "portable")
+        .args(["run", "--set", "bed.thickness=0.008", "--quiet", "--out"])
+        .arg(&dir4)
+        .assert()
+        .success();
+    let series = |d: &Path| std::fs::read(d.join("timeseries.csv")).unwrap();
+    assert!(series(&dir).len() > 1000);
+    assert!(series(&dir) == series(&dir4), "the kernels differ");
     // A corrupt cache entry is reported and the bed prepared again, to the same result.
     let spec = sandbag::scenario::Scenario::paper()
         .with_sets(&["bed.thickness=0.008".into()])

@@ -13,6 +13,7 @@ pub struct BenchResult {
     pub particle_steps_per_second: f64,
     pub stages: StageTimes,
     pub listed_pairs: usize,
+    pub touching_pairs: usize,
     pub engine_bytes: usize,
 }
 
@@ -64,6 +65,7 @@ fn timed(
             particle_steps_per_second: w.particles().len() as f64 * steps as f64 / wall,
             stages: w.counters.clone(),
             listed_pairs: w.listed_pairs(),
+            touching_pairs: w.touching_pairs(),
             engine_bytes: w.memory_bytes(),
         })
     })
