@@ -24,21 +24,116 @@ pub(crate) fn available() -> bool {
     })
 }
 
-/// Eight 3-vectors, one per lane.
+/// Two groups of eight lanes whose instructions alternate. One group's law is a chain of
+/// about 200 cycles of latency (three roots and three divisions in a row); alone, it left the
+/// core waiting (measured: ~330 cycles per group of eight on the 8 cm bed).
+#[derive(Clone, Copy)]
+struct Z([__m512d; 2]);
+/// A mask per group.
+type M = [__mmask8; 2];
+
+macro_rules! each {
+    ($f:ident($($a:ident),*)) => {
+        Z([$f($($a.0[0]),*), $f($($a.0[1]),*)])
+    };
+}
+
+#[inline]
+#[target_feature(enable = "avx512f")]
+fn zadd(a: Z, b: Z) -> Z {
+    each!(_mm512_add_pd(a, b))
+}
+
+#[inline]
+#[target_feature(enable = "avx512f")]
+fn zsub(a: Z, b: Z) -> Z {
+    each!(_mm512_sub_pd(a, b))
+}
+
+#[inline]
+#[target_feature(enable = "avx512f")]
+fn zmul(a: Z, b: Z) -> Z {
+    each!(_mm512_mul_pd(a, b))
+}
+
+#[inline]
+#[target_feature(enable = "avx512f")]
+fn zdiv(a: Z, b: Z) -> Z {
+    each!(_mm512_div_pd(a, b))
+}
+
+#[inline]
+#[target_feature(enable = "avx512f")]
+fn zsqrt(a: Z) -> Z {
+    each!(_mm512_sqrt_pd(a))
+}
+
+/// vmaxpd(a, b): b where either is NaN, as `wide`'s `fast_max` and `f64::max(a, 0.0)`.
+#[inline]
+#[target_feature(enable = "avx512f")]
+fn zmax(a: Z, b: Z) -> Z {
+    each!(_mm512_max_pd(a, b))
+}
+
+/// Exact negation (sign flip).
+#[inline]
+#[target_feature(enable = "avx512f,avx512dq")]
+fn zneg(a: Z) -> Z {
+    let m = _mm512_set1_pd(-0.0);
+    Z([_mm512_xor_pd(a.0[0], m), _mm512_xor_pd(a.0[1], m)])
+}
+
+#[inline]
+#[target_feature(enable = "avx512f")]
+fn splat(x: f64) -> Z {
+    Z([_mm512_set1_pd(x); 2])
+}
+
+/// a > b (ordered, as Rust's `>`).
+#[inline]
+#[target_feature(enable = "avx512f")]
+fn zgt(a: Z, b: Z) -> M {
+    [
+        _mm512_cmp_pd_mask(a.0[0], b.0[0], _CMP_GT_OQ),
+        _mm512_cmp_pd_mask(a.0[1], b.0[1], _CMP_GT_OQ),
+    ]
+}
+
+/// a != b (unordered, as Rust's `!=`).
+#[inline]
+#[target_feature(enable = "avx512f")]
+fn zne(a: Z, b: Z) -> M {
+    [
+        _mm512_cmp_pd_mask(a.0[0], b.0[0], _CMP_NEQ_UQ),
+        _mm512_cmp_pd_mask(a.0[1], b.0[1], _CMP_NEQ_UQ),
+    ]
+}
+
+/// `t` where `m` is set, else `f`.
+#[inline]
+#[target_feature(enable = "avx512f")]
+fn zsel(m: M, t: Z, f: Z) -> Z {
+    Z([
+        _mm512_mask_blend_pd(m[0], f.0[0], t.0[0]),
+        _mm512_mask_blend_pd(m[1], f.0[1], t.0[1]),
+    ])
+}
+
+/// Sixteen 3-vectors, one per lane.
 #[derive(Clone, Copy)]
 struct V {
-    x: __m512d,
-    y: __m512d,
-    z: __m512d,
+    x: Z,
+    y: Z,
+    z: Z,
 }
 
 #[inline]
 #[target_feature(enable = "avx512f")]
 fn add(a: V, b: V) -> V {
     V {
-        x: _mm512_add_pd(a.x, b.x),
-        y: _mm512_add_pd(a.y, b.y),
-        z: _mm512_add_pd(a.z, b.z),
+        x: zadd(a.x, b.x),
+        y: zadd(a.y, b.y),
+        z: zadd(a.z, b.z),
     }
 }
 
@@ -46,30 +141,27 @@ fn add(a: V, b: V) -> V {
 #[target_feature(enable = "avx512f")]
 fn sub(a: V, b: V) -> V {
     V {
-        x: _mm512_sub_pd(a.x, b.x),
-        y: _mm512_sub_pd(a.y, b.y),
-        z: _mm512_sub_pd(a.z, b.z),
+        x: zsub(a.x, b.x),
+        y: zsub(a.y, b.y),
+        z: zsub(a.z, b.z),
     }
 }
 
 #[inline]
 #[target_feature(enable = "avx512f")]
-fn scale(a: V, s: __m512d) -> V {
+fn scale(a: V, s: Z) -> V {
     V {
-        x: _mm512_mul_pd(a.x, s),
-        y: _mm512_mul_pd(a.y, s),
-        z: _mm512_mul_pd(a.z, s),
+        x: zmul(a.x, s),
+        y: zmul(a.y, s),
+        z: zmul(a.z, s),
     }
 }
 
 /// (x x') + (y y') + (z z'), glam's order.
 #[inline]
 #[target_feature(enable = "avx512f")]
-fn dot(a: V, b: V) -> __m512d {
-    _mm512_add_pd(
-        _mm512_add_pd(_mm512_mul_pd(a.x, b.x), _mm512_mul_pd(a.y, b.y)),
-        _mm512_mul_pd(a.z, b.z),
-    )
+fn dot(a: V, b: V) -> Z {
+    zadd(zadd(zmul(a.x, b.x), zmul(a.y, b.y)), zmul(a.z, b.z))
 }
 
 /// glam's `cross`, term for term.
@@ -77,55 +169,87 @@ fn dot(a: V, b: V) -> __m512d {
 #[target_feature(enable = "avx512f")]
 fn cross(a: V, b: V) -> V {
     V {
-        x: _mm512_sub_pd(_mm512_mul_pd(a.y, b.z), _mm512_mul_pd(b.y, a.z)),
-        y: _mm512_sub_pd(_mm512_mul_pd(a.z, b.x), _mm512_mul_pd(b.z, a.x)),
-        z: _mm512_sub_pd(_mm512_mul_pd(a.x, b.y), _mm512_mul_pd(b.x, a.y)),
+        x: zsub(zmul(a.y, b.z), zmul(b.y, a.z)),
+        y: zsub(zmul(a.z, b.x), zmul(b.z, a.x)),
+        z: zsub(zmul(a.x, b.y), zmul(b.x, a.y)),
     }
 }
 
-/// `t` where `mask` is set, else `f`.
 #[inline]
 #[target_feature(enable = "avx512f")]
-fn select(mask: __mmask8, t: V, f: V) -> V {
+fn select(m: M, t: V, f: V) -> V {
     V {
-        x: _mm512_mask_blend_pd(mask, f.x, t.x),
-        y: _mm512_mask_blend_pd(mask, f.y, t.y),
-        z: _mm512_mask_blend_pd(mask, f.z, t.z),
+        x: zsel(m, t.x, f.x),
+        y: zsel(m, t.y, f.y),
+        z: zsel(m, t.z, f.z),
     }
 }
 
-/// The three components of the vectors at `base + 3 idx` (an array of `DVec3`).
+/// Sixteen indices, eight per group.
+type I = [__m256i; 2];
+
+/// `base[idx]` per lane, `mask`ed lanes only (the others +0).
 ///
 /// # Safety
-/// Every `3 idx + 2` indexes the array.
+/// Every masked-in index is in the array.
 #[inline]
 #[target_feature(enable = "avx512f")]
-unsafe fn gather3(base: *const f64, idx3: __m256i) -> V {
+unsafe fn gather(base: *const f64, idx: I, mask: M) -> Z {
+    let zero = _mm512_setzero_pd();
+    unsafe {
+        Z([
+            _mm512_mask_i32gather_pd(zero, mask[0], idx[0], base, 8),
+            _mm512_mask_i32gather_pd(zero, mask[1], idx[1], base, 8),
+        ])
+    }
+}
+
+/// The vectors at `base + 3 idx` (an array of `DVec3`).
+///
+/// # Safety
+/// Every masked-in `3 idx + 2` indexes the array.
+#[inline]
+#[target_feature(enable = "avx512f")]
+unsafe fn gather3(base: *const f64, idx3: I, mask: M) -> V {
     unsafe {
         V {
-            x: _mm512_i32gather_pd(idx3, base, 8),
-            y: _mm512_i32gather_pd(idx3, base.add(1), 8),
-            z: _mm512_i32gather_pd(idx3, base.add(2), 8),
+            x: gather(base, idx3, mask),
+            y: gather(base.add(1), idx3, mask),
+            z: gather(base.add(2), idx3, mask),
         }
+    }
+}
+
+/// # Safety
+/// Every index is in the array.
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn gather_u32(base: &[u32], idx: I) -> I {
+    let p = base.as_ptr() as *const i32;
+    unsafe {
+        [
+            _mm256_i32gather_epi32(p, idx[0], 4),
+            _mm256_i32gather_epi32(p, idx[1], 4),
+        ]
     }
 }
 
 #[inline]
 #[target_feature(enable = "avx2")]
-fn times3(v: __m256i) -> __m256i {
-    _mm256_add_epi32(_mm256_add_epi32(v, v), v)
+fn times3(v: I) -> I {
+    v.map(|v| _mm256_add_epi32(_mm256_add_epi32(v, v), v))
 }
 
-/// Lane l of `v` as (x, y, z, 0), for l in 0..8.
+/// Lane l of `v` (one group) as (x, y, z, 0), for l in 0..8.
 #[inline]
 #[target_feature(enable = "avx512f")]
-fn lanes(v: V) -> [__m256d; 8] {
+fn lanes(x: __m512d, y: __m512d, z: __m512d) -> [__m256d; 8] {
     let zero = _mm512_setzero_pd();
     // (x0 y0 x2 y2 x4 y4 x6 y6), (x1 y1 x3 y3 ...), (z0 0 z2 0 ...), (z1 0 z3 0 ...)
-    let t0 = _mm512_unpacklo_pd(v.x, v.y);
-    let t1 = _mm512_unpackhi_pd(v.x, v.y);
-    let u0 = _mm512_unpacklo_pd(v.z, zero);
-    let u1 = _mm512_unpackhi_pd(v.z, zero);
+    let t0 = _mm512_unpacklo_pd(x, y);
+    let t1 = _mm512_unpackhi_pd(x, y);
+    let u0 = _mm512_unpacklo_pd(z, zero);
+    let u1 = _mm512_unpackhi_pd(z, zero);
     let lo = _mm512_setr_epi64(0, 1, 8, 9, 2, 3, 10, 11);
     let hi = _mm512_setr_epi64(4, 5, 12, 13, 6, 7, 14, 15);
     let p02 = _mm512_permutex2var_pd(t0, lo, u0);
@@ -185,16 +309,23 @@ pub(crate) unsafe fn pairs(b: PairBlock) {
     let mut k = 0usize;
     unsafe {
         let iota = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+        let gather3 = |idx: __m256i| {
+            let i3 = _mm256_add_epi32(_mm256_add_epi32(idx, idx), idx);
+            [0, 1, 2].map(|c| _mm512_i32gather_pd(i3, posp.add(c), 8))
+        };
         while k + 8 <= m {
             let ia = _mm256_loadu_si256(ii.as_ptr().add(k) as *const __m256i);
             let jb = _mm256_loadu_si256(jj.as_ptr().add(k) as *const __m256i);
-            let pa = gather3(posp, times3(ia));
-            let pb = gather3(posp, times3(jb));
+            let (pa, pb) = (gather3(ia), gather3(jb));
             let ra = _mm512_i32gather_pd(ia, radp, 8);
             let rb = _mm512_i32gather_pd(jb, radp, 8);
-            let d = sub(pb, pa);
+            let d = [0, 1, 2].map(|c| _mm512_sub_pd(pb[c], pa[c]));
+            let d2 = _mm512_add_pd(
+                _mm512_add_pd(_mm512_mul_pd(d[0], d[0]), _mm512_mul_pd(d[1], d[1])),
+                _mm512_mul_pd(d[2], d[2]),
+            );
             let sum = _mm512_add_pd(ra, rb);
-            let t = _mm512_cmp_pd_mask(dot(d, d), _mm512_mul_pd(sum, sum), _CMP_LT_OQ);
+            let t = _mm512_cmp_pd_mask(d2, _mm512_mul_pd(sum, sum), _CMP_LT_OQ);
             let s = _mm256_cvtepu8_epi32(_mm_loadl_epi64(state.as_ptr().add(k) as *const __m128i));
             let prev = _mm256_and_si256(s, one);
             let new = _mm256_or_si256(_mm256_slli_epi32(prev, 1), _mm256_maskz_mov_epi32(t, one));
@@ -224,133 +355,125 @@ pub(crate) unsafe fn pairs(b: PairBlock) {
         nt += t as usize;
     }
 
-    // Pass 2: the law on eight touching pairs at a time.
-    let zero = _mm512_setzero_pd();
-    let kn = _mm512_set1_pd(law.kn_coef);
-    let ks = _mm512_set1_pd(law.ks_coef);
-    let damping = _mm512_set1_pd(law.damping);
-    let friction = _mm512_set1_pd(law.friction);
-    let dt = _mm512_set1_pd(hist_dt);
+    // Pass 2: the law on sixteen touching pairs at a time, two groups of eight.
+    let zero = splat(0.0);
+    let (kn, ks) = (splat(law.kn_coef), splat(law.ks_coef));
+    let (damping, friction, dt) = (splat(law.damping), splat(law.friction), splat(hist_dt));
     let up = V {
         x: zero,
         y: zero,
-        z: _mm512_set1_pd(1.0),
+        z: splat(1.0),
     };
     let histp = hist.as_mut_ptr() as *mut f64;
     let accp = acc.as_mut_ptr() as *mut f64;
+    let all: M = [0xff; 2];
     let mut g = 0;
     while g < nt {
-        let valid = (nt - g).min(8);
-        let vmask = (0xffu32 >> (8 - valid)) as __mmask8;
+        let valid = (nt - g).min(16);
+        let count = [valid.min(8), valid.saturating_sub(8)];
+        let vm: M = count.map(|c| (0xffu32 >> (8 - c) & 0xff) as __mmask8);
         unsafe {
-            let raw = _mm256_loadu_si256(touching.as_ptr().add(g) as *const __m256i);
+            let raw0 = _mm256_loadu_si256(touching.as_ptr().add(g) as *const __m256i);
+            let raw1 = _mm256_loadu_si256(touching.as_ptr().add(g + 8) as *const __m256i);
             // Spare lanes of a short last group repeat the first pair; their results are
             // not stored.
-            let raw = _mm256_mask_blend_epi32(
-                vmask,
-                _mm256_broadcastd_epi32(_mm256_castsi256_si128(raw)),
-                raw,
-            );
-            let was_touching = _mm256_movepi32_mask(raw);
-            let kk = _mm256_and_si256(raw, _mm256_set1_epi32(0x7fff_ffff));
-            let ia = _mm256_i32gather_epi32(ii.as_ptr() as *const i32, kk, 4);
-            let jb = _mm256_i32gather_epi32(jj.as_ptr() as *const i32, kk, 4);
-            let tg = _mm256_i32gather_epi32(target.as_ptr() as *const i32, kk, 4);
+            let first = _mm256_broadcastd_epi32(_mm256_castsi256_si128(raw0));
+            let raw = [
+                _mm256_mask_blend_epi32(vm[0], first, raw0),
+                _mm256_mask_blend_epi32(vm[1], first, raw1),
+            ];
+            let was_touching: M = raw.map(|r| _mm256_movepi32_mask(r));
+            let kk: I = raw.map(|r| _mm256_and_si256(r, _mm256_set1_epi32(0x7fff_ffff)));
+            let ia = gather_u32(ii, kk);
+            let jb = gather_u32(jj, kk);
+            let tg = gather_u32(target, kk);
             let (ia3, jb3, kk3) = (times3(ia), times3(jb), times3(kk));
-            let pa = gather3(posp, ia3);
-            let pb = gather3(posp, jb3);
-            let va = gather3(velp, ia3);
-            let vb = gather3(velp, jb3);
-            let wa = gather3(omp, ia3);
-            let wb = gather3(omp, jb3);
-            let ra = _mm512_i32gather_pd(ia, radp, 8);
-            let rb = _mm512_i32gather_pd(jb, radp, 8);
-            let sr = _mm512_i32gather_pd(kk, srs.as_ptr(), 8);
+            let pa = gather3(posp, ia3, all);
+            let pb = gather3(posp, jb3, all);
+            let va = gather3(velp, ia3, all);
+            let vb = gather3(velp, jb3, all);
+            let wa = gather3(omp, ia3, all);
+            let wb = gather3(omp, jb3, all);
+            let ra = gather(radp, ia, all);
+            let rb = gather(radp, jb, all);
+            let sr = gather(srs.as_ptr(), kk, all);
             // A contact that just began starts from a zero (+0) spring.
-            let h_old = V {
-                x: _mm512_mask_i32gather_pd(zero, was_touching, kk3, histp, 8),
-                y: _mm512_mask_i32gather_pd(zero, was_touching, kk3, histp.add(1), 8),
-                z: _mm512_mask_i32gather_pd(zero, was_touching, kk3, histp.add(2), 8),
-            };
+            let h_old = gather3(histp, kk3, was_touching);
 
             let d = sub(pb, pa);
             let vlin = sub(va, vb);
             let spin = add(scale(wa, ra), scale(wb, rb));
-            let dist = _mm512_sqrt_pd(dot(d, d));
-            let n = select(
-                _mm512_cmp_pd_mask(dist, zero, _CMP_GT_OQ),
-                scale(d, _mm512_div_pd(_mm512_set1_pd(1.0), dist)),
-                up,
-            );
+            let dist = zsqrt(dot(d, d));
+            let n = select(zgt(dist, zero), scale(d, zdiv(splat(1.0), dist)), up);
             let v_rel = add(vlin, cross(spin, n));
-            let delta = _mm512_sub_pd(_mm512_add_pd(ra, rb), dist);
+            let delta = zsub(zadd(ra, rb), dist);
 
             // simd::hertz_mindlin_lanes, operation for operation.
-            let sd = _mm512_sqrt_pd(delta);
+            let sd = zsqrt(delta);
             let vn = dot(v_rel, n);
-            let kn_sd = _mm512_mul_pd(_mm512_mul_pd(kn, sr), sd);
-            let fn_ = _mm512_max_pd(
-                _mm512_mul_pd(kn_sd, _mm512_add_pd(delta, _mm512_mul_pd(damping, vn))),
-                zero,
-            );
+            let kn_sd = zmul(zmul(kn, sr), sd);
+            let fn_ = zmax(zmul(kn_sd, zadd(delta, zmul(damping, vn))), zero);
             let mut h = sub(h_old, scale(n, dot(h_old, n)));
             let old2 = dot(h_old, h_old);
             let new2 = dot(h, h);
-            let turn = _mm512_cmp_pd_mask(new2, zero, _CMP_GT_OQ)
-                & _mm512_cmp_pd_mask(new2, old2, _CMP_NEQ_UQ);
-            h = select(turn, scale(h, _mm512_sqrt_pd(_mm512_div_pd(old2, new2))), h);
+            let (pos2, changed) = (zgt(new2, zero), zne(new2, old2));
+            let turn = [pos2[0] & changed[0], pos2[1] & changed[1]];
+            h = select(turn, scale(h, zsqrt(zdiv(old2, new2))), h);
             let vt = sub(v_rel, scale(n, vn));
             h = add(h, scale(vt, dt));
-            let ks_sd = _mm512_mul_pd(_mm512_mul_pd(ks, sr), sd);
-            let mut ft = scale(h, _mm512_xor_pd(ks_sd, _mm512_set1_pd(-0.0)));
-            let fmax = _mm512_mul_pd(friction, fn_);
+            let ks_sd = zmul(zmul(ks, sr), sd);
+            let mut ft = scale(h, zneg(ks_sd));
+            let fmax = zmul(friction, fn_);
             let ft2 = dot(ft, ft);
-            let slide = _mm512_cmp_pd_mask(ft2, _mm512_mul_pd(fmax, fmax), _CMP_GT_OQ);
-            if slide != 0 {
-                let s = _mm512_div_pd(fmax, _mm512_sqrt_pd(ft2));
+            let slide = zgt(ft2, zmul(fmax, fmax));
+            if slide[0] | slide[1] != 0 {
+                let s = zdiv(fmax, zsqrt(ft2));
                 h = select(slide, scale(h, s), h);
                 ft = select(slide, scale(ft, s), ft);
             }
             let force = sub(ft, scale(n, fn_));
             let lever = cross(n, ft);
+            let (ta, tb) = (scale(lever, ra), scale(lever, rb));
 
-            _mm512_mask_i32scatter_pd(histp, vmask, kk3, h.x, 8);
-            _mm512_mask_i32scatter_pd(histp.add(1), vmask, kk3, h.y, 8);
-            _mm512_mask_i32scatter_pd(histp.add(2), vmask, kk3, h.z, 8);
-
-            // The sums, lane by lane in pair order: one 256-bit add per vector.
-            let (f, ta, tb) = (
-                lanes(force),
-                lanes(scale(lever, ra)),
-                lanes(scale(lever, rb)),
-            );
-            let mut ai = [0u32; 8];
-            let mut ti = [0u32; 8];
-            _mm256_storeu_si256(ai.as_mut_ptr() as *mut __m256i, ia);
-            _mm256_storeu_si256(ti.as_mut_ptr() as *mut __m256i, tg);
-            for l in 0..valid {
-                let pa = accp.add(8 * (ai[l] as usize - g0));
-                _mm256_store_pd(pa, _mm256_add_pd(_mm256_load_pd(pa), f[l]));
-                _mm256_store_pd(pa.add(4), _mm256_add_pd(_mm256_load_pd(pa.add(4)), ta[l]));
-                let pb = accp.add(8 * ti[l] as usize);
-                _mm256_store_pd(pb, _mm256_sub_pd(_mm256_load_pd(pb), f[l]));
-                _mm256_store_pd(pb.add(4), _mm256_add_pd(_mm256_load_pd(pb.add(4)), tb[l]));
-            }
-            if !out.is_empty() {
-                let mut ki = [0u32; 8];
-                _mm256_storeu_si256(ki.as_mut_ptr() as *mut __m256i, kk);
-                let lv = lanes(lever);
-                for l in 0..valid {
-                    let (mut fa, mut la) = ([0.0; 4], [0.0; 4]);
-                    _mm256_storeu_pd(fa.as_mut_ptr(), f[l]);
-                    _mm256_storeu_pd(la.as_mut_ptr(), lv[l]);
-                    out[ki[l] as usize] = PairOut {
-                        force: glam::DVec3::new(fa[0], fa[1], fa[2]),
-                        lever: glam::DVec3::new(la[0], la[1], la[2]),
-                    };
+            for q in 0..2 {
+                if count[q] == 0 {
+                    continue;
+                }
+                for (c, hc) in [h.x, h.y, h.z].iter().enumerate() {
+                    _mm512_mask_i32scatter_pd(histp.add(c), vm[q], kk3[q], hc.0[q], 8);
+                }
+                // The sums, lane by lane in pair order: one 256-bit add per vector.
+                let f = lanes(force.x.0[q], force.y.0[q], force.z.0[q]);
+                let fa = lanes(ta.x.0[q], ta.y.0[q], ta.z.0[q]);
+                let fb = lanes(tb.x.0[q], tb.y.0[q], tb.z.0[q]);
+                let mut ai = [0u32; 8];
+                let mut ti = [0u32; 8];
+                _mm256_storeu_si256(ai.as_mut_ptr() as *mut __m256i, ia[q]);
+                _mm256_storeu_si256(ti.as_mut_ptr() as *mut __m256i, tg[q]);
+                for l in 0..count[q] {
+                    let pa = accp.add(8 * (ai[l] as usize - g0));
+                    _mm256_store_pd(pa, _mm256_add_pd(_mm256_load_pd(pa), f[l]));
+                    _mm256_store_pd(pa.add(4), _mm256_add_pd(_mm256_load_pd(pa.add(4)), fa[l]));
+                    let pb = accp.add(8 * ti[l] as usize);
+                    _mm256_store_pd(pb, _mm256_sub_pd(_mm256_load_pd(pb), f[l]));
+                    _mm256_store_pd(pb.add(4), _mm256_add_pd(_mm256_load_pd(pb.add(4)), fb[l]));
+                }
+                if !out.is_empty() {
+                    let mut ki = [0u32; 8];
+                    _mm256_storeu_si256(ki.as_mut_ptr() as *mut __m256i, kk[q]);
+                    let lv = lanes(lever.x.0[q], lever.y.0[q], lever.z.0[q]);
+                    for l in 0..count[q] {
+                        let (mut fo, mut lo) = ([0.0; 4], [0.0; 4]);
+                        _mm256_storeu_pd(fo.as_mut_ptr(), f[l]);
+                        _mm256_storeu_pd(lo.as_mut_ptr(), lv[l]);
+                        out[ki[l] as usize] = PairOut {
+                            force: glam::DVec3::new(fo[0], fo[1], fo[2]),
+                            lever: glam::DVec3::new(lo[0], lo[1], lo[2]),
+                        };
+                    }
                 }
             }
         }
-        g += 8;
+        g += 16;
     }
 }

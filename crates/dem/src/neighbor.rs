@@ -11,8 +11,8 @@ pub(crate) const CHUNK: usize = 1024;
 /// Grains per block of the pair pass. Each block sums the forces of the pairs it owns (those
 /// whose i side is in it) into its own accumulators: both sides where j is in the block too,
 /// else the j side into a slot of its own, which j's gather adds. Fixed, so that the order of
-/// every sum is the same whatever the number of threads. 2048 grains (~100 KB of accumulators)
-/// leave ~20 % of the pairs crossing blocks on the 8 cm bed.
+/// every sum is the same whatever the number of threads. 2048 grains (128 KiB of accumulators)
+/// leave 11 % of the pairs crossing blocks on the shared 8 cm bed.
 pub(crate) const BLOCK: usize = 2048;
 /// Upper bound on the number of cells; a sparse cloud gets larger cells instead of more.
 const MAX_CELLS: usize = 1 << 22;

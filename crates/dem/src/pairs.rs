@@ -12,9 +12,9 @@ use crate::simd::{LANES, V3, hertz_mindlin_lanes};
 use glam::DVec3;
 use wide::f64x8 as F;
 
-/// Entries a kernel may write past the touching count in `PairBlock::touching` (a vector
-/// store of a whole group).
-pub(crate) const TOUCH_SLACK: usize = 8;
+/// Entries a kernel may read past the touching count in `PairBlock::touching` (vector loads
+/// of two whole groups).
+pub(crate) const TOUCH_SLACK: usize = 16;
 
 /// One block's pairs: the grain arrays whole, the block's slices of the pair arrays.
 pub(crate) struct PairBlock<'a> {
@@ -298,7 +298,7 @@ mod tests {
                 let mut a = case(seed, slow);
                 let mut b = case(seed, slow);
                 let touching_before = a.state.iter().filter(|&&s| s & 1 != 0).count();
-                assert!(a.i.len() > 500 && a.i.len() % 8 != 0, "{} pairs", a.i.len());
+                assert!(a.i.len() > 500 && !a.i.len().is_multiple_of(8), "{} pairs", a.i.len());
                 // Three steps, so that springs carry over and touching bits shift.
                 for _ in 0..3 {
                     run(&mut a, &law, portable);
