@@ -8,12 +8,22 @@ use rayon::prelude::*;
 /// Particles per parallel work item. Fixed (not derived from the thread count) so that every
 /// chunked reduction adds in the same order whatever the number of threads.
 pub(crate) const CHUNK: usize = 1024;
-/// Grains per block of the pair pass. Each block sums the forces of the pairs it owns (those
-/// whose i side is in it) into its own accumulators: both sides where j is in the block too,
-/// else the j side into a slot of its own, which j's gather adds. Fixed, so that the order of
-/// every sum is the same whatever the number of threads. 2048 grains (128 KiB of accumulators)
-/// leave 11 % of the pairs crossing blocks on the shared 8 cm bed.
+/// Grains per block of the pair pass, about. Each block sums the forces of the pairs it owns
+/// (those whose i side is in it) into its own accumulators: both sides where j is in the
+/// block too, else the j side into a slot of its own, which j's gather adds. The block size
+/// depends on the grain count alone (`block_size`), so that the order of every sum is the
+/// same whatever the number of threads. ~2048 grains (128 KiB of accumulators) leave 11 % of
+/// the pairs crossing blocks on the shared 8 cm bed.
 pub(crate) const BLOCK: usize = 2048;
+
+/// Grains per block for `n` grains: blocks of nearly equal size, as many as a multiple of four
+/// once there are more than two, so that two or four threads can share them evenly.
+pub(crate) fn block_size(n: usize) -> usize {
+    let nb = n.div_ceil(BLOCK);
+    let nb = if nb <= 2 { nb } else { nb.next_multiple_of(4) };
+    n.div_ceil(nb.max(1)).max(1)
+}
+
 /// Upper bound on the number of cells; a sparse cloud gets larger cells instead of more.
 const MAX_CELLS: usize = 1 << 22;
 
@@ -140,7 +150,7 @@ impl Acc {
 /// The half neighbour list in flat arrays. Pair k joins `i[k] < j[k]`; pairs are sorted by i,
 /// so the pairs of particle a are `fwd_start[a]..fwd_start[a+1]`.
 ///
-/// Forces are summed per block of `BLOCK` grains into `acc`, laid out block after block: the
+/// Forces are summed per block of `block` grains into `acc`, laid out block after block: the
 /// block's grains, then one slot per pair of the block whose j lies in a later block.
 /// `target[k]` is where pair k's j side goes, relative to its block's start; `cross[
 /// cross_start[a]..cross_start[a+1]]` are the slots (absolute) holding grain a's j sides.
@@ -158,6 +168,8 @@ pub(crate) struct PairList {
     pub sqrt_r_star: Vec<f64>,
     pub fwd_start: Vec<u32>,
     pub target: Vec<u32>,
+    /// Grains per block (`block_size`).
+    pub block: usize,
     /// Start of each block's region in `acc` (one entry per block, plus the end).
     pub region_start: Vec<u32>,
     pub cross_start: Vec<u32>,
@@ -309,7 +321,9 @@ impl PairList {
     /// The block layout of `acc` (see the type's comment) for the current list of `n` grains.
     fn blocks(&mut self, n: usize) {
         let total = self.len();
-        let nb = n.div_ceil(BLOCK);
+        let bs = block_size(n);
+        self.block = bs;
+        let nb = n.div_ceil(bs);
         self.target.clear();
         self.target.reserve_exact(total);
         self.region_start.clear();
@@ -317,7 +331,7 @@ impl PairList {
         self.region_start.push(0);
         let mut cross_count = vec![0u32; n + 1];
         for b in 0..nb {
-            let (g0, g1) = (b * BLOCK, ((b + 1) * BLOCK).min(n));
+            let (g0, g1) = (b * bs, ((b + 1) * bs).min(n));
             let (k0, k1) = (self.fwd_start[g0] as usize, self.fwd_start[g1] as usize);
             let mut slot = (g1 - g0) as u32;
             for k in k0..k1 {
@@ -339,7 +353,7 @@ impl PairList {
         self.cross.clear();
         self.cross.resize(cross_count[n] as usize, 0);
         for b in 0..nb {
-            let (g0, g1) = (b * BLOCK, ((b + 1) * BLOCK).min(n));
+            let (g0, g1) = (b * bs, ((b + 1) * bs).min(n));
             for k in self.fwd_start[g0] as usize..self.fwd_start[g1] as usize {
                 let jb = self.j[k] as usize;
                 if jb >= g1 {
@@ -357,11 +371,5 @@ impl PairList {
         self.touching.clear();
         self.touching.reserve_exact(scratch);
         self.touching.resize(scratch, 0);
-    }
-
-    /// Where grain `a`'s own sums are in `acc`.
-    #[inline]
-    pub fn home(&self, a: usize) -> usize {
-        self.region_start[a / BLOCK] as usize + a % BLOCK
     }
 }

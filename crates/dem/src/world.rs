@@ -10,7 +10,7 @@ use crate::contact::{ContactForce, contact_energy, hertz_mindlin};
 use crate::counters::{Lap, StageTimes};
 use crate::error::{DemError, check, positive};
 use crate::material::{ContactLaw, Material, ShearForm};
-use crate::neighbor::{Acc, BLOCK, CHUNK, Grid, PairList, PairOut, SavedHistory};
+use crate::neighbor::{Acc, CHUNK, Grid, PairList, PairOut, SavedHistory};
 use crate::particles::Particles;
 use crate::pairs::{self, PairBlock, TOUCH_SLACK};
 use crate::walls::{MAX_WALLS, Wall, WallShape};
@@ -762,9 +762,10 @@ impl World {
             let mut wall_hist = &mut self.wall_hist[..];
             let mut body_hist = &mut bl.hist[..];
             let mut m0 = 0;
-            for b in 0..n.div_ceil(BLOCK) {
-                let g0 = b * BLOCK;
-                let g1 = (g0 + BLOCK).min(n);
+            let bs = pl.block.max(1);
+            for b in 0..n.div_ceil(bs) {
+                let g0 = b * bs;
+                let g1 = (g0 + bs).min(n);
                 let (k0, k1) = (pl.fwd_start[g0] as usize, pl.fwd_start[g1] as usize);
                 let r = (pl.region_start[b + 1] - pl.region_start[b]) as usize;
                 let m = k1 - k0;
@@ -925,22 +926,24 @@ impl World {
     fn gather_and_kick(&mut self, kick: f64) {
         let pl = &self.pairs;
         let p = &mut self.particles;
+        // Block by block, as the pair pass: a block's sums are at the start of its region.
+        let bs = pl.block.max(1);
         (
-            p.vel.par_chunks_mut(CHUNK),
-            p.omega.par_chunks_mut(CHUNK),
-            p.force.par_chunks_mut(CHUNK),
-            p.torque.par_chunks_mut(CHUNK),
-            p.inv_mass.par_chunks(CHUNK),
-            p.inv_inertia.par_chunks(CHUNK),
+            p.vel.par_chunks_mut(bs),
+            p.omega.par_chunks_mut(bs),
+            p.force.par_chunks_mut(bs),
+            p.torque.par_chunks_mut(bs),
+            p.inv_mass.par_chunks(bs),
+            p.inv_inertia.par_chunks(bs),
         )
             .into_par_iter()
             .enumerate()
-            .for_each(|(ch, (v, w, f, t, im, ii))| {
-                let base = ch * CHUNK;
+            .for_each(|(b, (v, w, f, t, im, ii))| {
+                let base = b * bs;
+                let home = &pl.acc[pl.region_start[b] as usize..][..v.len()];
                 for k in 0..v.len() {
                     let a = base + k;
-                    let home = &pl.acc[pl.home(a)];
-                    let (mut fk, mut tk) = (home.force, home.torque);
+                    let (mut fk, mut tk) = (home[k].force, home[k].torque);
                     for &s in &pl.cross[pl.cross_start[a] as usize..pl.cross_start[a + 1] as usize]
                     {
                         let s = &pl.acc[s as usize];
