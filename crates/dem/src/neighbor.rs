@@ -188,6 +188,20 @@ pub(crate) struct PairList {
 /// first, with the history as seen from the smaller id.
 pub(crate) type SavedHistory = Vec<(u64, DVec3)>;
 
+/// Where a new list finds the histories of the contacts it keeps.
+pub(crate) enum Carry<'a> {
+    /// Saved by stable ids (the grains were added, removed or edited since).
+    Keyed(&'a SavedHistory),
+    /// The list before a reordering of the same grains: `old_of_new[a]` is grain a's index in
+    /// it. Each pair is looked up among the few of its grain in the old list, instead of
+    /// saving, sorting and searching every history by key (measured: 3.5 of the 12 ms of a
+    /// rebuild of the 8 cm bed on 2 threads); the same histories either way.
+    Reordered {
+        old: &'a PairList,
+        old_of_new: &'a [u32],
+    },
+}
+
 #[inline]
 fn key(a: u32, b: u32) -> (u64, bool) {
     if a < b {
@@ -226,7 +240,7 @@ impl PairList {
         radius: &[f64],
         id: &[u32],
         skin: f64,
-        saved: &SavedHistory,
+        carry: Carry,
     ) {
         let n = pos.len();
         let ncell = grid.cells();
@@ -283,15 +297,35 @@ impl PairList {
         self.hist.clear();
         self.hist.reserve_exact(total);
         self.hist.resize(total, DVec3::ZERO);
-        if !saved.is_empty() {
-            let (ii, jj) = (&self.i, &self.j);
-            self.hist.par_iter_mut().enumerate().for_each(|(k, h)| {
-                let (key, flip) = key(id[ii[k] as usize], id[jj[k] as usize]);
-                if let Ok(pos) = saved.binary_search_by_key(&key, |e| e.0) {
-                    let s = saved[pos].1;
-                    *h = if flip { -s } else { s };
-                }
-            });
+        let (ii, jj) = (&self.i, &self.j);
+        match carry {
+            Carry::Keyed(saved) if !saved.is_empty() => {
+                self.hist.par_iter_mut().enumerate().for_each(|(k, h)| {
+                    let (key, flip) = key(id[ii[k] as usize], id[jj[k] as usize]);
+                    if let Ok(pos) = saved.binary_search_by_key(&key, |e| e.0) {
+                        let s = saved[pos].1;
+                        *h = if flip { -s } else { s };
+                    }
+                });
+            }
+            Carry::Keyed(_) => {}
+            Carry::Reordered { old, old_of_new } => {
+                self.hist.par_iter_mut().enumerate().for_each(|(k, h)| {
+                    let (oa, ob) = (old_of_new[ii[k] as usize], old_of_new[jj[k] as usize]);
+                    let (lo, hi, flip) = if oa < ob {
+                        (oa, ob, false)
+                    } else {
+                        (ob, oa, true)
+                    };
+                    let range = old.fwd_start[lo as usize] as usize..old.fwd_start[lo as usize + 1] as usize;
+                    if let Some(q) = range.into_iter().find(|&q| old.j[q] == hi)
+                        && old.state[q] & 1 != 0
+                    {
+                        let s = old.hist[q];
+                        *h = if flip { -s } else { s };
+                    }
+                });
+            }
         }
         self.out.clear();
         self.sqrt_r_star.clear();

@@ -10,7 +10,7 @@ use crate::contact::{ContactForce, contact_energy, hertz_mindlin};
 use crate::counters::{Lap, StageTimes};
 use crate::error::{DemError, check, positive};
 use crate::material::{ContactLaw, Material, ShearForm};
-use crate::neighbor::{Acc, CHUNK, Grid, PairList, PairOut, SavedHistory};
+use crate::neighbor::{Acc, CHUNK, Carry, Grid, PairList, PairOut, SavedHistory};
 use crate::particles::Particles;
 use crate::pairs::{self, PairBlock, TOUCH_SLACK};
 use crate::walls::{MAX_WALLS, Wall, WallShape};
@@ -272,6 +272,19 @@ impl World {
 
     fn save(&self) -> Saved {
         let id = &self.particles.id;
+        Saved {
+            pairs: if self.pairs.len() > 0 {
+                self.pairs.save_history(id)
+            } else {
+                Vec::new()
+            },
+            body: self.save_body(),
+        }
+    }
+
+    /// The body's grain histories by stable grain id, sorted.
+    fn save_body(&self) -> Vec<(u32, DVec3)> {
+        let id = &self.particles.id;
         let mut body: Vec<(u32, DVec3)> = if self.body_list.valid {
             self.body_list
                 .idx
@@ -284,14 +297,7 @@ impl World {
             Vec::new()
         };
         body.sort_unstable_by_key(|e| e.0);
-        Saved {
-            pairs: if self.pairs.len() > 0 {
-                self.pairs.save_history(id)
-            } else {
-                Vec::new()
-            },
-            body,
-        }
+        body
     }
 
     /// Add a grain of the world's material. Returns its stable id.
@@ -635,7 +641,12 @@ impl World {
     /// Sort the grains by cell, rebuild the pair list (carrying histories over) and the
     /// body's list.
     fn rebuild(&mut self) {
-        let saved = self.pending.take().unwrap_or_else(|| self.save());
+        // Grains added, removed or edited since the last list: their histories by stable id.
+        let pending = self.pending.take();
+        let body_saved = match &pending {
+            Some(s) => s.body.clone(),
+            None => self.save_body(),
+        };
         let n = self.particles.len();
         let grid = Grid::new(
             &self.particles.pos,
@@ -664,6 +675,15 @@ impl World {
             .par_iter()
             .map(|&x| grid.index(x))
             .collect();
+        let old = std::mem::take(&mut self.pairs);
+        let carry = match &pending {
+            Some(s) => Carry::Keyed(&s.pairs),
+            None if old.fwd_start.len() == n + 1 => Carry::Reordered {
+                old: &old,
+                old_of_new: &perm,
+            },
+            None => Carry::Keyed(&Vec::new()),
+        };
         self.pairs.build(
             &grid,
             &cell,
@@ -671,8 +691,9 @@ impl World {
             &self.particles.radius,
             &self.particles.id,
             self.config.skin,
-            &saved.pairs,
+            carry,
         );
+        drop(old);
         // A fresh vector: exact capacity, whatever the pushes before the first rebuild left.
         self.x_ref = self.particles.pos.clone();
         // Until the next rebuild no grain moves skin/2, so a grain farther than a skin from
@@ -686,7 +707,7 @@ impl World {
                     .any(|w| w.shape.touch(p.pos[k], p.radius[k] + skin).is_some()) as u8
             })
             .collect();
-        self.build_body_list(&saved.body);
+        self.build_body_list(&body_saved);
         self.counters.rebuilds += 1;
     }
 
