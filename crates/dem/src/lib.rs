@@ -4,13 +4,13 @@
 //!
 //! No file I/O, no printing: the experiment lives in the `sandbag` crate.
 
+#[cfg(target_arch = "x86_64")]
+mod avx512;
 pub mod body;
 pub mod contact;
 pub mod counters;
 pub mod error;
 pub mod material;
-#[cfg(target_arch = "x86_64")]
-mod avx512;
 mod neighbor;
 mod pairs;
 pub mod particles;

@@ -24,6 +24,14 @@ pub(crate) fn block_size(n: usize) -> usize {
     n.div_ceil(nb.max(1)).max(1)
 }
 
+/// Each block's pairs come in classes by their gap when the list was built, as fractions of the
+/// skin: below 0.05 (the touching ones among them), then below 0.25, 0.5 and 1. A pair whose gap
+/// was g cannot touch until its grains have moved g between them, at most twice the largest
+/// displacement since the build; the pair pass reads only the classes that could (on the 8 cm
+/// bed at rest, the first: 60 % of the listed pairs).
+pub(crate) const GAP_CLASSES: usize = 4;
+const GAP_BOUNDS: [f64; GAP_CLASSES - 1] = [0.05, 0.25, 0.5];
+
 /// Upper bound on the number of cells; a sparse cloud gets larger cells instead of more.
 const MAX_CELLS: usize = 1 << 22;
 
@@ -147,8 +155,9 @@ impl Acc {
     }
 }
 
-/// The half neighbour list in flat arrays. Pair k joins `i[k] < j[k]`; pairs are sorted by i,
-/// so the pairs of particle a are `fwd_start[a]..fwd_start[a+1]`.
+/// The half neighbour list in flat arrays. Pair k joins `i[k] < j[k]`. The pairs of the grains
+/// of a block (below) are `fwd_start[g0]..fwd_start[g1]` (`fwd_start` is meaningful at block
+/// boundaries only), in gap classes (`GAP_CLASSES`), each class in order of i.
 ///
 /// Forces are summed per block of `block` grains into `acc`, laid out block after block: the
 /// block's grains, then one slot per pair of the block whose j lies in a later block.
@@ -167,6 +176,10 @@ pub(crate) struct PairList {
     /// sqrt(R*) of each pair (radii do not change between rebuilds).
     pub sqrt_r_star: Vec<f64>,
     pub fwd_start: Vec<u32>,
+    /// Per block, the end of each gap class (absolute pair index).
+    pub class_end: Vec<[u32; GAP_CLASSES]>,
+    /// The smallest gap (m) of each class but the first, at the build.
+    pub gap_bounds: [f64; GAP_CLASSES - 1],
     pub target: Vec<u32>,
     /// Grains per block (`block_size`).
     pub block: usize,
@@ -283,13 +296,58 @@ impl PairList {
             })
             .collect();
         let total: usize = chunks.iter().map(Vec::len).sum();
+        let all: Vec<(u32, u32)> = chunks.into_iter().flatten().collect();
+        self.fwd_start.clear();
+        self.fwd_start.resize(n + 1, 0);
+        for &(a, _) in &all {
+            self.fwd_start[a as usize + 1] += 1;
+        }
+        for a in 0..n {
+            self.fwd_start[a + 1] += self.fwd_start[a];
+        }
+        // Each block's pairs by gap class, each class in order of i.
+        self.gap_bounds = GAP_BOUNDS.map(|f| f * skin);
+        let bounds = self.gap_bounds;
+        let bs = block_size(n);
+        let fwd = &self.fwd_start;
+        let blocks: Vec<(Vec<(u32, u32)>, [u32; GAP_CLASSES])> = (0..n.div_ceil(bs.max(1)))
+            .into_par_iter()
+            .map(|b| {
+                let (g0, g1) = (b * bs, ((b + 1) * bs).min(n));
+                let block = &all[fwd[g0] as usize..fwd[g1] as usize];
+                let class: Vec<u8> = block
+                    .iter()
+                    .map(|&(a, b)| {
+                        let (a, b) = (a as usize, b as usize);
+                        let gap = (pos[b] - pos[a]).length() - radius[a] - radius[b];
+                        bounds.iter().filter(|&&t| gap >= t).count() as u8
+                    })
+                    .collect();
+                let mut sorted = Vec::with_capacity(block.len());
+                let mut ends = [0u32; GAP_CLASSES];
+                for (c, end) in ends.iter_mut().enumerate() {
+                    sorted.extend(
+                        block
+                            .iter()
+                            .zip(&class)
+                            .filter(|&(_, &k)| k as usize == c)
+                            .map(|(p, _)| *p),
+                    );
+                    *end = sorted.len() as u32;
+                }
+                (sorted, ends)
+            })
+            .collect();
         self.i.clear();
         self.j.clear();
         // Exact: amortised doubling would leave up to twice the list allocated after a rebuild.
         self.i.reserve_exact(total);
         self.j.reserve_exact(total);
-        for c in &chunks {
-            for &(a, b) in c {
+        self.class_end.clear();
+        for (pairs, ends) in blocks {
+            let base = self.i.len() as u32;
+            self.class_end.push(ends.map(|e| base + e));
+            for (a, b) in pairs {
                 self.i.push(a);
                 self.j.push(b);
             }
@@ -310,6 +368,20 @@ impl PairList {
             }
             Carry::Keyed(_) => {}
             Carry::Reordered { old, old_of_new } => {
+                // The old pairs of each old grain (its i side), in a list of their own.
+                let mut first = vec![0u32; n + 1];
+                for &a in &old.i {
+                    first[a as usize + 1] += 1;
+                }
+                for a in 0..n {
+                    first[a + 1] += first[a];
+                }
+                let mut fill = first[..n].to_vec();
+                let mut of_grain = vec![0u32; old.len()];
+                for (q, &a) in old.i.iter().enumerate() {
+                    of_grain[fill[a as usize] as usize] = q as u32;
+                    fill[a as usize] += 1;
+                }
                 self.hist.par_iter_mut().enumerate().for_each(|(k, h)| {
                     let (oa, ob) = (old_of_new[ii[k] as usize], old_of_new[jj[k] as usize]);
                     let (lo, hi, flip) = if oa < ob {
@@ -317,10 +389,12 @@ impl PairList {
                     } else {
                         (ob, oa, true)
                     };
-                    let range = old.fwd_start[lo as usize] as usize..old.fwd_start[lo as usize + 1] as usize;
-                    if let Some(q) = range.into_iter().find(|&q| old.j[q] == hi)
-                        && old.state[q] & 1 != 0
+                    let mine =
+                        &of_grain[first[lo as usize] as usize..first[lo as usize + 1] as usize];
+                    if let Some(&q) = mine.iter().find(|&&q| old.j[q as usize] == hi)
+                        && old.state[q as usize] & 1 != 0
                     {
+                        let q = q as usize;
                         let s = old.hist[q];
                         *h = if flip { -s } else { s };
                     }
@@ -335,20 +409,19 @@ impl PairList {
                 let (ra, rb) = (radius[a as usize], radius[b as usize]);
                 (ra * rb / (ra + rb)).sqrt()
             }));
-        // A restored history counts as touching, so that the next evaluation uses it.
+        // A restored history counts as touching, so that the next evaluation uses it; but only
+        // in the first gap class: the others are apart (and are not read until grains move).
         self.state.clear();
         self.state.reserve_exact(total);
-        self.state
-            .extend(self.hist.iter().map(|h| (*h != DVec3::ZERO) as u8));
+        self.state.resize(total, 0);
+        let mut start = 0;
+        for ends in &self.class_end {
+            for k in start..ends[0] as usize {
+                self.state[k] = (self.hist[k] != DVec3::ZERO) as u8;
+            }
+            start = ends[GAP_CLASSES - 1] as usize;
+        }
 
-        self.fwd_start.clear();
-        self.fwd_start.resize(n + 1, 0);
-        for k in 0..total {
-            self.fwd_start[self.i[k] as usize + 1] += 1;
-        }
-        for a in 0..n {
-            self.fwd_start[a + 1] += self.fwd_start[a];
-        }
         self.blocks(n);
     }
 
@@ -405,5 +478,20 @@ impl PairList {
         self.touching.clear();
         self.touching.reserve_exact(scratch);
         self.touching.resize(scratch, 0);
+    }
+
+    /// The end of the pairs of block `b` that could touch when no grain has moved more than
+    /// `reach` / 2 since the build.
+    pub fn scan_end(&self, b: usize, reach: f64) -> usize {
+        let ends = self.class_end[b];
+        // A margin far above the rounding of positions, far below any gap that matters.
+        let reach = reach + 1e-12;
+        let mut end = ends[0];
+        for c in 1..GAP_CLASSES {
+            if self.gap_bounds[c - 1] <= reach || reach.is_nan() {
+                end = ends[c];
+            }
+        }
+        end as usize
     }
 }

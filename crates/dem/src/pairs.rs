@@ -298,22 +298,39 @@ mod tests {
                 let mut a = case(seed, slow);
                 let mut b = case(seed, slow);
                 let touching_before = a.state.iter().filter(|&&s| s & 1 != 0).count();
-                assert!(a.i.len() > 500 && !a.i.len().is_multiple_of(8), "{} pairs", a.i.len());
+                assert!(
+                    a.i.len() > 500 && !a.i.len().is_multiple_of(8),
+                    "{} pairs",
+                    a.i.len()
+                );
                 // Three steps, so that springs carry over and touching bits shift.
                 for _ in 0..3 {
                     run(&mut a, &law, portable);
                     run(&mut b, &law, avx);
                 }
                 let touching = a.state.iter().filter(|&&s| s & 1 != 0).count();
-                assert!(touching > 100, "{touching} touching (before {touching_before})");
+                assert!(
+                    touching > 100,
+                    "{touching} touching (before {touching_before})"
+                );
                 assert_eq!(a.state, b.state, "seed {seed}");
                 assert_eq!(bits(&a.hist), bits(&b.hist), "seed {seed}");
                 let forces = |c: &Case| {
-                    bits(&c.acc.iter().flat_map(|x| [x.force, x.torque]).collect::<Vec<_>>())
+                    bits(
+                        &c.acc
+                            .iter()
+                            .flat_map(|x| [x.force, x.torque])
+                            .collect::<Vec<_>>(),
+                    )
                 };
                 assert_eq!(forces(&a), forces(&b), "seed {seed}");
                 let out = |c: &Case| {
-                    bits(&c.out.iter().flat_map(|x| [x.force, x.lever]).collect::<Vec<_>>())
+                    bits(
+                        &c.out
+                            .iter()
+                            .flat_map(|x| [x.force, x.lever])
+                            .collect::<Vec<_>>(),
+                    )
                 };
                 assert_eq!(out(&a), out(&b), "seed {seed}");
             }

@@ -11,8 +11,8 @@ use crate::counters::{Lap, StageTimes};
 use crate::error::{DemError, check, positive};
 use crate::material::{ContactLaw, Material, ShearForm};
 use crate::neighbor::{Acc, CHUNK, Carry, Grid, PairList, PairOut, SavedHistory};
-use crate::particles::Particles;
 use crate::pairs::{self, PairBlock, TOUCH_SLACK};
+use crate::particles::Particles;
 use crate::walls::{MAX_WALLS, Wall, WallShape};
 use glam::DVec3;
 use rayon::prelude::*;
@@ -141,6 +141,8 @@ pub struct World {
     pairs: PairList,
     /// Grain positions at the last rebuild.
     x_ref: Vec<DVec3>,
+    /// How much closer any listed pair may have come since the last rebuild (m): see `step`.
+    reach: f64,
     /// Per grain, non-zero if it was within a skin of some wall at the last rebuild.
     #[serde(default)]
     near_wall: Vec<u8>,
@@ -191,6 +193,7 @@ impl World {
             body_list: BodyList::default(),
             pairs: PairList::default(),
             x_ref: Vec::new(),
+            reach: 0.0,
             near_wall: Vec::new(),
             pending: None,
             next_id: 0,
@@ -563,7 +566,7 @@ impl World {
         if !self.primed {
             self.rebuild();
             // Forces at the current state, without advancing any history.
-            self.forces(0.0);
+            self.forces(0.0, self.reach);
             self.body_walls(0.0);
             self.gather_and_kick(0.0);
             self.primed = true;
@@ -578,6 +581,10 @@ impl World {
         let moved2 = self.kick_and_drift();
         lap.lap(&mut self.counters.integrate);
         let half_skin = 0.5 * self.config.skin;
+        // Twice the largest displacement since the lists were built: how much closer any
+        // listed pair can have come. Never less than at an earlier step since the build, so
+        // that a pair once read is read until the next build (its state stays current).
+        self.reach = self.reach.max(2.0 * moved2.sqrt());
         if moved2 > half_skin * half_skin || moved2.is_nan() {
             self.rebuild();
         } else if let Some(b) = &self.body
@@ -586,8 +593,9 @@ impl World {
             let saved = self.save().body;
             self.build_body_list(&saved);
         }
+        let reach = self.reach;
         lap.lap(&mut self.counters.neighbour);
-        self.forces(dt);
+        self.forces(dt, reach);
         lap.lap(&mut self.counters.forces);
         self.body_walls(dt);
         lap.lap(&mut self.counters.body);
@@ -696,6 +704,7 @@ impl World {
         drop(old);
         // A fresh vector: exact capacity, whatever the pushes before the first rebuild left.
         self.x_ref = self.particles.pos.clone();
+        self.reach = 0.0;
         // Until the next rebuild no grain moves skin/2, so a grain farther than a skin from
         // every wall cannot touch one.
         let (walls, skin, p) = (&self.walls, self.config.skin, &self.particles);
@@ -704,7 +713,8 @@ impl World {
             .map(|k| {
                 walls
                     .iter()
-                    .any(|w| w.shape.touch(p.pos[k], p.radius[k] + skin).is_some()) as u8
+                    .any(|w| w.shape.touch(p.pos[k], p.radius[k] + skin).is_some())
+                    as u8
             })
             .collect();
         self.build_body_list(&body_saved);
@@ -743,8 +753,9 @@ impl World {
     }
 
     /// Every contact force on the grains: per block of grains (see `PairList`), gravity, the
-    /// walls and the body first, then the grain pairs; the body's and the walls' totals.
-    fn forces(&mut self, hist_dt: f64) {
+    /// walls and the body first, then the grain pairs that could touch after displacements of
+    /// at most `reach` / 2 since the lists were built; the body's and the walls' totals.
+    fn forces(&mut self, hist_dt: f64, reach: f64) {
         let law = self.law_pp;
         let g = self.config.gravity;
         let stride = self.stride();
@@ -766,10 +777,16 @@ impl World {
         } else {
             pl.out = Vec::new();
         }
-        let body = self.body.as_ref().map(|b| (b.pos, b.vel, b.omega, b.radius));
+        let body = self
+            .body
+            .as_ref()
+            .map(|b| (b.pos, b.vel, b.omega, b.radius));
         let body_law = &self.body_law;
         let bl = &mut self.body_list;
         let body_idx = &bl.idx;
+        let scans: Vec<usize> = (0..pl.class_end.len())
+            .map(|b| pl.scan_end(b, reach))
+            .collect();
         // One work item per block: its region of `acc`, and its slices of everything else.
         let mut items = Vec::with_capacity(pl.region_start.len());
         {
@@ -815,94 +832,112 @@ impl World {
                 };
                 let (bh, rest) = std::mem::take(&mut body_hist).split_at_mut(m1 - m0);
                 body_hist = rest;
-                items.push((g0, g1, k0, ra, h, st, t, o, wh, (m0, bh)));
+                let scan = scans[b] - k0;
+                items.push((g0, g1, k0, scan, ra, h, st, t, o, wh, (m0, bh)));
                 m0 = m1;
             }
         }
         let (ii, jj, srs, target) = (&pl.i, &pl.j, &pl.sqrt_r_star, &pl.target);
         let partial: Vec<([DVec3; MAX_WALLS], DVec3, DVec3)> = items
             .into_par_iter()
-            .map(|(g0, g1, k0, acc, hist, state, touching, out, wall_hist, (m0, body_hist))| {
-                let own = g1 - g0;
-                let mut on_wall = [DVec3::ZERO; MAX_WALLS];
-                let (mut on_body, mut body_torque) = (DVec3::ZERO, DVec3::ZERO);
-                // The block's grains start from gravity, their walls and the body.
-                for (l, a) in acc[..own].iter_mut().enumerate() {
-                    let k = g0 + l;
-                    let mut fk = mass[k] * g;
-                    let mut tk = DVec3::ZERO;
-                    // Only grains within a skin of a wall at the last rebuild can touch it;
-                    // the others' wall springs are zero already.
-                    if near_wall[k] != 0 {
-                        for (wi, wall) in walls.iter().enumerate() {
-                            let h = &mut wall_hist[l * stride + wi];
-                            match wall.shape.touch(pos[k], radius[k]) {
-                                Some((delta, nrm)) => {
-                                    let v_rel = vel[k] + (radius[k] * omega[k]).cross(nrm);
-                                    let c = hertz_mindlin(
-                                        &laws[wi],
-                                        radius[k].sqrt(),
-                                        delta,
-                                        nrm,
-                                        v_rel,
-                                        h,
-                                        hist_dt,
-                                    );
-                                    fk += c.force;
-                                    tk += radius[k] * c.lever;
-                                    on_wall[wi] -= c.force;
+            .map(
+                |(
+                    g0,
+                    g1,
+                    k0,
+                    scan,
+                    acc,
+                    hist,
+                    state,
+                    touching,
+                    out,
+                    wall_hist,
+                    (m0, body_hist),
+                )| {
+                    let own = g1 - g0;
+                    let mut on_wall = [DVec3::ZERO; MAX_WALLS];
+                    let (mut on_body, mut body_torque) = (DVec3::ZERO, DVec3::ZERO);
+                    // The block's grains start from gravity, their walls and the body.
+                    for (l, a) in acc[..own].iter_mut().enumerate() {
+                        let k = g0 + l;
+                        let mut fk = mass[k] * g;
+                        let mut tk = DVec3::ZERO;
+                        // Only grains within a skin of a wall at the last rebuild can touch it;
+                        // the others' wall springs are zero already.
+                        if near_wall[k] != 0 {
+                            for (wi, wall) in walls.iter().enumerate() {
+                                let h = &mut wall_hist[l * stride + wi];
+                                match wall.shape.touch(pos[k], radius[k]) {
+                                    Some((delta, nrm)) => {
+                                        let v_rel = vel[k] + (radius[k] * omega[k]).cross(nrm);
+                                        let c = hertz_mindlin(
+                                            &laws[wi],
+                                            radius[k].sqrt(),
+                                            delta,
+                                            nrm,
+                                            v_rel,
+                                            h,
+                                            hist_dt,
+                                        );
+                                        fk += c.force;
+                                        tk += radius[k] * c.lever;
+                                        on_wall[wi] -= c.force;
+                                    }
+                                    None => *h = DVec3::ZERO,
                                 }
-                                None => *h = DVec3::ZERO,
                             }
                         }
+                        *a = Acc::new(fk, tk);
                     }
-                    *a = Acc::new(fk, tk);
-                }
-                if let Some((xb, vb, wb, rb)) = body {
-                    for (m, h) in body_hist.iter_mut().enumerate() {
-                        let k = body_idx[m0 + m] as usize;
-                        let ra = radius[k];
-                        let d = xb - pos[k];
-                        let dist2 = d.length_squared();
-                        let sum = ra + rb;
-                        if dist2 >= sum * sum {
-                            *h = DVec3::ZERO;
-                            continue;
+                    if let Some((xb, vb, wb, rb)) = body {
+                        for (m, h) in body_hist.iter_mut().enumerate() {
+                            let k = body_idx[m0 + m] as usize;
+                            let ra = radius[k];
+                            let d = xb - pos[k];
+                            let dist2 = d.length_squared();
+                            let sum = ra + rb;
+                            if dist2 >= sum * sum {
+                                *h = DVec3::ZERO;
+                                continue;
+                            }
+                            let dist = dist2.sqrt();
+                            let nrm = d * (1.0 / dist);
+                            let v_rel = vel[k] - vb + (ra * omega[k] + rb * wb).cross(nrm);
+                            let sr = (ra * rb / sum).sqrt();
+                            let c = hertz_mindlin(body_law, sr, sum - dist, nrm, v_rel, h, hist_dt);
+                            let a = &mut acc[k - g0];
+                            a.force += c.force;
+                            a.torque += ra * c.lever;
+                            on_body -= c.force;
+                            body_torque += rb * c.lever;
                         }
-                        let dist = dist2.sqrt();
-                        let nrm = d * (1.0 / dist);
-                        let v_rel = vel[k] - vb + (ra * omega[k] + rb * wb).cross(nrm);
-                        let sr = (ra * rb / sum).sqrt();
-                        let c = hertz_mindlin(body_law, sr, sum - dist, nrm, v_rel, h, hist_dt);
-                        let a = &mut acc[k - g0];
-                        a.force += c.force;
-                        a.torque += ra * c.lever;
-                        on_body -= c.force;
-                        body_torque += rb * c.lever;
                     }
-                }
-                acc[own..].fill(Acc::default());
-                let m = state.len();
-                pairs::evaluate(PairBlock {
-                    law: &law,
-                    hist_dt,
-                    g0,
-                    pos,
-                    vel,
-                    omega,
-                    radius,
-                    i: &ii[k0..k0 + m],
-                    j: &jj[k0..k0 + m],
-                    sqrt_r_star: &srs[k0..k0 + m],
-                    target: &target[k0..k0 + m],
-                    state,
-                    hist,
-                    touching,
-                    acc,
-                    out,
-                });
-                (on_wall, on_body, body_torque)
-            })
+                    acc[own..].fill(Acc::default());
+                    // The pairs that cannot touch yet keep their state (apart, never touched since
+                    // the build) and spring (zero).
+                    let m = scan;
+                    let out = if out.is_empty() { out } else { &mut out[..m] };
+                    pairs::evaluate(PairBlock {
+                        law: &law,
+                        hist_dt,
+                        g0,
+                        pos,
+                        vel,
+                        omega,
+                        radius,
+                        i: &ii[k0..k0 + m],
+                        j: &jj[k0..k0 + m],
+                        sqrt_r_star: &srs[k0..k0 + m],
+                        target: &target[k0..k0 + m],
+                        state: &mut state[..m],
+                        hist: &mut hist[..m],
+                        touching: &mut touching[..m + TOUCH_SLACK],
+                        acc,
+                        out,
+                    });
+                    (on_wall, on_body, body_torque)
+                },
+            )
             .collect();
         for w in 0..walls.len() {
             self.wall_force[w] = partial.iter().fold(DVec3::ZERO, |s, a| s + a.0[w]);

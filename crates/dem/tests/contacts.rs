@@ -26,6 +26,20 @@ fn pile() -> dem::World {
     )
     .unwrap();
     w.run(100_000);
+    // At rest, as the checks below assume: a fixed step count left the pile still rocking
+    // for some summation orders (measured: the plate at 107 % of the weight, kinetic energy
+    // 1.6e-6 J, settling to 100.5 % within 0.1 s more).
+    for _ in 0..40 {
+        if w.kinetic_energy() < 2e-8 {
+            break;
+        }
+        w.run(10_000);
+    }
+    assert!(
+        w.kinetic_energy() < 2e-8,
+        "not at rest: {} J",
+        w.kinetic_energy()
+    );
     w
 }
 
