@@ -143,6 +143,9 @@ pub struct World {
     x_ref: Vec<DVec3>,
     /// How much closer any listed pair may have come since the last rebuild (m): see `step`.
     reach: f64,
+    /// Read every listed pair each step (for tests: the results must not change).
+    #[serde(default)]
+    scan_all: bool,
     /// Per grain, non-zero if it was within a skin of some wall at the last rebuild.
     #[serde(default)]
     near_wall: Vec<u8>,
@@ -194,6 +197,7 @@ impl World {
             pairs: PairList::default(),
             x_ref: Vec::new(),
             reach: 0.0,
+            scan_all: false,
             near_wall: Vec::new(),
             pending: None,
             next_id: 0,
@@ -593,7 +597,11 @@ impl World {
             let saved = self.save().body;
             self.build_body_list(&saved);
         }
-        let reach = self.reach;
+        let reach = if self.scan_all {
+            f64::INFINITY
+        } else {
+            self.reach
+        };
         lap.lap(&mut self.counters.neighbour);
         self.forces(dt, reach);
         lap.lap(&mut self.counters.forces);
@@ -1173,6 +1181,14 @@ impl World {
             }
         }
         e
+    }
+
+    /// Read every listed pair at each step, instead of only those that could touch given how
+    /// far the grains have moved since the list was built. Results are the same either way
+    /// (a test checks it); this is for that test.
+    #[doc(hidden)]
+    pub fn set_scan_all(&mut self, on: bool) {
+        self.scan_all = on;
     }
 
     /// Keep every grain pair's force at each evaluation from the next one on, so that

@@ -91,3 +91,37 @@ fn same_state_bit_for_bit_with_one_and_two_threads() {
     assert!(a == b, "positions or spins differ between 1 and 2 threads");
     assert_eq!(fa.z.to_bits(), fb.z.to_bits());
 }
+
+/// The pair pass skips the listed pairs that cannot touch yet (their gap at the list's build
+/// more than twice the largest displacement since): grains falling, colliding and rebuilding
+/// their lists give the same bits as when every pair is read.
+#[test]
+fn skipping_far_pairs_changes_nothing() {
+    let run = |scan_all: bool| {
+        let mut w = boxed_grains(paper_config(3.0e-6, 0.5), 0.05, 0.06, false, 1.0, 3);
+        w.set_scan_all(scan_all);
+        // Contacts seen, summed over checks every 1000 steps.
+        let mut seen = 0;
+        for _ in 0..12 {
+            w.run(1000);
+            seen += w.touching_pairs();
+        }
+        let p = w.particles();
+        let mut state: Vec<(u32, [u64; 6])> = (0..p.len())
+            .map(|k| {
+                let (x, v) = (p.pos[k], p.vel[k]);
+                (p.id[k], [x.x, x.y, x.z, v.x, v.y, v.z].map(f64::to_bits))
+            })
+            .collect();
+        state.sort_by_key(|s| s.0);
+        (state, w.counters.rebuilds, seen)
+    };
+    let (a, rebuilds, touching) = run(false);
+    let (b, rebuilds_b, _) = run(true);
+    assert!(
+        rebuilds > 5 && touching > 200,
+        "rebuilds {rebuilds}, contacts seen {touching}"
+    );
+    assert_eq!(rebuilds, rebuilds_b);
+    assert!(a == b, "skipping changed the state");
+}
