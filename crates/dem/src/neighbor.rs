@@ -296,7 +296,11 @@ impl PairList {
             })
             .collect();
         let total: usize = chunks.iter().map(Vec::len).sum();
-        let all: Vec<(u32, u32)> = chunks.into_iter().flatten().collect();
+        // Exact capacities throughout: a rebuild's peak memory is the old list and the new.
+        let mut all: Vec<(u32, u32)> = Vec::with_capacity(total);
+        for c in chunks {
+            all.extend(c);
+        }
         self.fwd_start.clear();
         self.fwd_start.resize(n + 1, 0);
         for &(a, _) in &all {
@@ -308,50 +312,38 @@ impl PairList {
         // Each block's pairs by gap class, each class in order of i.
         self.gap_bounds = GAP_BOUNDS.map(|f| f * skin);
         let bounds = self.gap_bounds;
-        let bs = block_size(n);
-        let fwd = &self.fwd_start;
-        let blocks: Vec<(Vec<(u32, u32)>, [u32; GAP_CLASSES])> = (0..n.div_ceil(bs.max(1)))
-            .into_par_iter()
-            .map(|b| {
-                let (g0, g1) = (b * bs, ((b + 1) * bs).min(n));
-                let block = &all[fwd[g0] as usize..fwd[g1] as usize];
-                let class: Vec<u8> = block
-                    .iter()
-                    .map(|&(a, b)| {
-                        let (a, b) = (a as usize, b as usize);
-                        let gap = (pos[b] - pos[a]).length() - radius[a] - radius[b];
-                        bounds.iter().filter(|&&t| gap >= t).count() as u8
-                    })
-                    .collect();
-                let mut sorted = Vec::with_capacity(block.len());
-                let mut ends = [0u32; GAP_CLASSES];
-                for (c, end) in ends.iter_mut().enumerate() {
-                    sorted.extend(
-                        block
-                            .iter()
-                            .zip(&class)
-                            .filter(|&(_, &k)| k as usize == c)
-                            .map(|(p, _)| *p),
-                    );
-                    *end = sorted.len() as u32;
-                }
-                (sorted, ends)
+        let class: Vec<u8> = all
+            .par_iter()
+            .map(|&(a, b)| {
+                let (a, b) = (a as usize, b as usize);
+                let gap = (pos[b] - pos[a]).length() - radius[a] - radius[b];
+                bounds.iter().filter(|&&t| gap >= t).count() as u8
             })
             .collect();
+        let bs = block_size(n);
         self.i.clear();
         self.j.clear();
-        // Exact: amortised doubling would leave up to twice the list allocated after a rebuild.
         self.i.reserve_exact(total);
         self.j.reserve_exact(total);
         self.class_end.clear();
-        for (pairs, ends) in blocks {
-            let base = self.i.len() as u32;
-            self.class_end.push(ends.map(|e| base + e));
-            for (a, b) in pairs {
-                self.i.push(a);
-                self.j.push(b);
+        for g0 in (0..n).step_by(bs.max(1)) {
+            let g1 = (g0 + bs).min(n);
+            let range = self.fwd_start[g0] as usize..self.fwd_start[g1] as usize;
+            let mut ends = [0u32; GAP_CLASSES];
+            for (c, end) in ends.iter_mut().enumerate() {
+                for (&(a, b), _) in all[range.clone()]
+                    .iter()
+                    .zip(&class[range.clone()])
+                    .filter(|&(_, &k)| k as usize == c)
+                {
+                    self.i.push(a);
+                    self.j.push(b);
+                }
+                *end = self.i.len() as u32;
             }
+            self.class_end.push(ends);
         }
+        drop((all, class));
         self.hist.clear();
         self.hist.reserve_exact(total);
         self.hist.resize(total, DVec3::ZERO);
@@ -493,5 +485,22 @@ impl PairList {
             }
         }
         end as usize
+    }
+
+    /// Free all but what `Carry::Reordered` reads (pairs, springs, touching bits).
+    pub fn keep_for_carry(&mut self) {
+        let (i, j, hist, state) = (
+            std::mem::take(&mut self.i),
+            std::mem::take(&mut self.j),
+            std::mem::take(&mut self.hist),
+            std::mem::take(&mut self.state),
+        );
+        *self = PairList {
+            i,
+            j,
+            hist,
+            state,
+            ..PairList::default()
+        };
     }
 }

@@ -691,10 +691,12 @@ impl World {
             .par_iter()
             .map(|&x| grid.index(x))
             .collect();
-        let old = std::mem::take(&mut self.pairs);
+        let mut old = std::mem::take(&mut self.pairs);
+        let same_grains = old.fwd_start.len() == n + 1;
+        old.keep_for_carry();
         let carry = match &pending {
             Some(s) => Carry::Keyed(&s.pairs),
-            None if old.fwd_start.len() == n + 1 => Carry::Reordered {
+            None if same_grains => Carry::Reordered {
                 old: &old,
                 old_of_new: &perm,
             },
