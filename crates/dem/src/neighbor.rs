@@ -478,13 +478,13 @@ impl PairList {
         let ends = self.class_end[b];
         // A margin far above the rounding of positions, far below any gap that matters.
         let reach = reach + 1e-12;
-        let mut end = ends[0];
-        for c in 1..GAP_CLASSES {
-            if self.gap_bounds[c - 1] <= reach || reach.is_nan() {
-                end = ends[c];
-            }
-        }
-        end as usize
+        // Class c + 1 is read if its smallest gap, bound c, may have closed.
+        let open = self
+            .gap_bounds
+            .iter()
+            .filter(|&&g| g <= reach || reach.is_nan())
+            .count();
+        ends[open] as usize
     }
 
     /// Free all but what `Carry::Reordered` reads (pairs, springs, touching bits).

@@ -811,7 +811,7 @@ impl World {
             let mut body_hist = &mut bl.hist[..];
             let mut m0 = 0;
             let bs = pl.block.max(1);
-            for b in 0..n.div_ceil(bs) {
+            for (b, &scan_end) in scans.iter().enumerate() {
                 let g0 = b * bs;
                 let g1 = (g0 + bs).min(n);
                 let (k0, k1) = (pl.fwd_start[g0] as usize, pl.fwd_start[g1] as usize);
@@ -842,7 +842,7 @@ impl World {
                 };
                 let (bh, rest) = std::mem::take(&mut body_hist).split_at_mut(m1 - m0);
                 body_hist = rest;
-                let scan = scans[b] - k0;
+                let scan = scan_end - k0;
                 items.push((g0, g1, k0, scan, ra, h, st, t, o, wh, (m0, bh)));
                 m0 = m1;
             }
