@@ -278,61 +278,109 @@ mod tests {
         });
     }
 
-    #[test]
-    fn avx512_kernel_gives_the_portable_bits() {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if !crate::avx512::available() {
-                eprintln!("no AVX-512 on this CPU: only the portable kernel runs here");
-                return;
+    /// The pass written plainly, pair by pair with the scalar law: what both kernels must give.
+    fn reference(b: PairBlock) {
+        for k in 0..b.state.len() {
+            let (a, j) = (b.i[k] as usize, b.j[k] as usize);
+            let (ra, rb) = (b.radius[a], b.radius[j]);
+            let d = b.pos[j] - b.pos[a];
+            let touch = d.length_squared() < (ra + rb) * (ra + rb);
+            let prev = b.state[k] & 1;
+            b.state[k] = (prev << 1) | touch as u8;
+            if !touch {
+                continue;
             }
-            let m = Material::paper_glass();
-            let law = ContactLaw::between(&m, &m, ShearForm::Mindlin, 3e-6, 0.5).unwrap();
-            let avx = |b: PairBlock| unsafe { crate::avx512::pairs(b) };
-            let bits = |v: &[DVec3]| -> Vec<[u64; 3]> {
-                v.iter()
-                    .map(|x| [x.x.to_bits(), x.y.to_bits(), x.z.to_bits()])
-                    .collect()
+            let dist = d.length();
+            let n = if dist > 0.0 {
+                d * (1.0 / dist)
+            } else {
+                DVec3::Z
             };
-            for (seed, slow) in [(1, false), (2, false), (3, true), (4, true)] {
-                let mut a = case(seed, slow);
-                let mut b = case(seed, slow);
-                let touching_before = a.state.iter().filter(|&&s| s & 1 != 0).count();
-                assert!(
-                    a.i.len() > 500 && !a.i.len().is_multiple_of(8),
-                    "{} pairs",
-                    a.i.len()
-                );
+            let v_rel = b.vel[a] - b.vel[j] + (ra * b.omega[a] + rb * b.omega[j]).cross(n);
+            let mut h = if prev != 0 { b.hist[k] } else { DVec3::ZERO };
+            let c = crate::contact::hertz_mindlin(
+                b.law,
+                b.sqrt_r_star[k],
+                ra + rb - dist,
+                n,
+                v_rel,
+                &mut h,
+                b.hist_dt,
+            );
+            b.hist[k] = h;
+            let (ia, t) = (a - b.g0, b.target[k] as usize);
+            b.acc[ia].force += c.force;
+            b.acc[ia].torque += c.lever * ra;
+            b.acc[t].force -= c.force;
+            b.acc[t].torque += c.lever * rb;
+            if !b.out.is_empty() {
+                b.out[k] = PairOut {
+                    force: c.force,
+                    lever: c.lever,
+                };
+            }
+        }
+    }
+
+    /// The portable kernel, and the AVX-512 one where this CPU has it, against `reference`,
+    /// bit for bit, over three steps of random blocks with fast (sliding) and slow (sticking)
+    /// contacts, springs carried over and pairs crossing the block.
+    #[test]
+    fn kernels_give_the_bits_of_the_plain_pass() {
+        let m = Material::paper_glass();
+        let law = ContactLaw::between(&m, &m, ShearForm::Mindlin, 3e-6, 0.5).unwrap();
+        let mut kernels: Vec<(&str, fn(PairBlock))> = vec![("portable", portable)];
+        #[cfg(target_arch = "x86_64")]
+        if crate::avx512::available() {
+            kernels.push(("avx512", |b: PairBlock| unsafe { crate::avx512::pairs(b) }));
+        }
+        let bits = |v: &[DVec3]| -> Vec<[u64; 3]> {
+            v.iter()
+                .map(|x| [x.x.to_bits(), x.y.to_bits(), x.z.to_bits()])
+                .collect()
+        };
+        let forces = |c: &Case| {
+            bits(
+                &c.acc
+                    .iter()
+                    .flat_map(|x| [x.force, x.torque])
+                    .collect::<Vec<_>>(),
+            )
+        };
+        let outs = |c: &Case| {
+            bits(
+                &c.out
+                    .iter()
+                    .flat_map(|x| [x.force, x.lever])
+                    .collect::<Vec<_>>(),
+            )
+        };
+        for (seed, slow) in [(1, false), (2, false), (3, true), (4, true)] {
+            let mut want = case(seed, slow);
+            assert!(
+                want.i.len() > 500 && !want.i.len().is_multiple_of(8),
+                "{} pairs",
+                want.i.len()
+            );
+            for _ in 0..3 {
+                run(&mut want, &law, reference);
+            }
+            let touching = want.state.iter().filter(|&&s| s & 1 != 0).count();
+            let crossing = want.target.iter().filter(|&&t| t >= 500).count();
+            assert!(
+                touching > 100 && crossing > 20,
+                "{touching} touching, {crossing} crossing"
+            );
+            for &(name, kernel) in &kernels {
+                let mut got = case(seed, slow);
                 // Three steps, so that springs carry over and touching bits shift.
                 for _ in 0..3 {
-                    run(&mut a, &law, portable);
-                    run(&mut b, &law, avx);
+                    run(&mut got, &law, kernel);
                 }
-                let touching = a.state.iter().filter(|&&s| s & 1 != 0).count();
-                assert!(
-                    touching > 100,
-                    "{touching} touching (before {touching_before})"
-                );
-                assert_eq!(a.state, b.state, "seed {seed}");
-                assert_eq!(bits(&a.hist), bits(&b.hist), "seed {seed}");
-                let forces = |c: &Case| {
-                    bits(
-                        &c.acc
-                            .iter()
-                            .flat_map(|x| [x.force, x.torque])
-                            .collect::<Vec<_>>(),
-                    )
-                };
-                assert_eq!(forces(&a), forces(&b), "seed {seed}");
-                let out = |c: &Case| {
-                    bits(
-                        &c.out
-                            .iter()
-                            .flat_map(|x| [x.force, x.lever])
-                            .collect::<Vec<_>>(),
-                    )
-                };
-                assert_eq!(out(&a), out(&b), "seed {seed}");
+                assert_eq!(got.state, want.state, "{name}, seed {seed}");
+                assert_eq!(bits(&got.hist), bits(&want.hist), "{name}, seed {seed}");
+                assert_eq!(forces(&got), forces(&want), "{name}, seed {seed}");
+                assert_eq!(outs(&got), outs(&want), "{name}, seed {seed}");
             }
         }
     }
