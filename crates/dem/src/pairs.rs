@@ -329,7 +329,8 @@ mod tests {
     fn kernels_give_the_bits_of_the_plain_pass() {
         let m = Material::paper_glass();
         let law = ContactLaw::between(&m, &m, ShearForm::Mindlin, 3e-6, 0.5).unwrap();
-        let mut kernels: Vec<(&str, fn(PairBlock))> = vec![("portable", portable)];
+        type Kernel = fn(PairBlock);
+        let mut kernels: Vec<(&str, Kernel)> = vec![("portable", portable)];
         #[cfg(target_arch = "x86_64")]
         if crate::avx512::available() {
             kernels.push(("avx512", |b: PairBlock| unsafe { crate::avx512::pairs(b) }));
