@@ -1,9 +1,11 @@
 //! The world: grains, walls, one optional large body, and `step()`.
 //!
 //! A step is velocity Verlet (as LAMMPS `nve/sphere`): half kick + drift, neighbour upkeep,
-//! forces (pairs, then walls and the body, then the per-particle gather), second half kick.
+//! forces (per block of grains: gravity, walls, the body, then the grain pairs that could
+//! touch), the body's wall contacts, then the per-grain gather and the second half kick.
 //! Every parallel loop writes only its own elements, and every sum runs in a fixed order over
-//! fixed-size chunks, so the result is bit-identical for any number of threads.
+//! blocks and chunks whose sizes depend on the grain count alone, so the result is
+//! bit-identical for any number of threads.
 
 use crate::body::{Body, BodyList};
 use crate::contact::{ContactForce, contact_energy, hertz_mindlin};
