@@ -24,9 +24,9 @@ pub(crate) fn available() -> bool {
     })
 }
 
-/// Two groups of eight lanes whose instructions alternate. One group's law is a chain of
-/// about 200 cycles of latency (three roots and three divisions in a row); alone, it left the
-/// core waiting (measured: ~330 cycles per group of eight on the 8 cm bed).
+/// Two groups of eight lanes whose instructions alternate, so that their law chains (about
+/// 200 cycles of latency each: three roots and three divisions in a row) overlap. Measured
+/// gain: 2 % (a group of eight took ~330 cycles; the gathers, not the chain, bound it).
 #[derive(Clone, Copy)]
 struct Z([__m512d; 2]);
 /// A mask per group.

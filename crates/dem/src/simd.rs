@@ -3,10 +3,10 @@
 //! `contact::hertz_mindlin` in the same order, so each lane gives the scalar result (tested).
 //!
 //! Eight lanes, not four: one contact's law is a dependency chain of about 200 cycles (three
-//! square roots and three divisions in a row), and with four lanes the core waited on it
-//! (measured: ~210 cycles per group of four on the 8 cm bed, the chain's latency). On AVX2,
-//! `wide::f64x8` is two 256-bit halves whose instructions alternate, so two chains run at
-//! once; with AVX-512 it is one register.
+//! square roots and three divisions in a row), about what a group of four took on the 8 cm
+//! bed. On AVX2, `wide::f64x8` is two 256-bit halves whose instructions alternate, so two
+//! chains run at once. Measured gain: 4 % overall, less than the latency suggested (the
+//! loading of the lanes costs as much as the law).
 
 use crate::material::ContactLaw;
 use glam::DVec3;
