@@ -16,6 +16,7 @@ mod pairs;
 pub mod particles;
 pub mod restitution;
 mod simd;
+mod team;
 pub mod timestep;
 pub mod walls;
 pub mod world;

@@ -3,18 +3,20 @@
 //! A step is velocity Verlet (as LAMMPS `nve/sphere`): half kick + drift, neighbour upkeep,
 //! forces (per block of grains: gravity, walls, the body, then the grain pairs that could
 //! touch), the body's wall contacts, then the per-grain gather and the second half kick.
-//! Every parallel loop writes only its own elements, and every sum runs in a fixed order over
-//! blocks and chunks whose sizes depend on the grain count alone, so the result is
-//! bit-identical for any number of threads.
+//! The three passes over the grains go block by block, each thread mostly its own run of
+//! blocks (`team`). Every parallel loop writes only its own elements, and every sum runs in a
+//! fixed order over blocks and chunks whose sizes depend on the grain count alone, so the
+//! result is bit-identical for any number of threads.
 
 use crate::body::{Body, BodyList};
 use crate::contact::{ContactForce, contact_energy, hertz_mindlin};
 use crate::counters::{Lap, StageTimes};
 use crate::error::{DemError, check, positive};
 use crate::material::{ContactLaw, Material, ShearForm};
-use crate::neighbor::{Acc, CHUNK, Carry, Grid, PairList, PairOut, SavedHistory};
+use crate::neighbor::{Acc, Carry, Grid, PairList, PairOut, SavedHistory};
 use crate::pairs::{self, PairBlock, TOUCH_SLACK};
 use crate::particles::Particles;
+use crate::team;
 use crate::walls::{MAX_WALLS, Wall, WallShape};
 use glam::DVec3;
 use rayon::prelude::*;
@@ -148,6 +150,9 @@ pub struct World {
     /// Read every listed pair each step (for tests: the results must not change).
     #[serde(default)]
     scan_all: bool,
+    /// Each thread's run of blocks (`team`), from the work of the last evaluation.
+    #[serde(skip)]
+    shares: Vec<std::ops::Range<usize>>,
     /// Per grain, non-zero if it was within a skin of some wall at the last rebuild.
     #[serde(default)]
     near_wall: Vec<u8>,
@@ -200,6 +205,7 @@ impl World {
             x_ref: Vec::new(),
             reach: 0.0,
             scan_all: false,
+            shares: Vec::new(),
             near_wall: Vec::new(),
             pending: None,
             next_id: 0,
@@ -617,36 +623,56 @@ impl World {
         self.counters.particle_steps += self.particles.len() as u64;
     }
 
+    /// Where each block of grains ends; and the threads' shares of the blocks (`team`) made
+    /// valid: those of the last evaluation, or equal runs when there is none for this thread
+    /// count.
+    fn block_ends(&mut self) -> Vec<usize> {
+        let n = self.particles.len();
+        let nb = self.pairs.class_end.len();
+        let threads = rayon::current_num_threads();
+        if self.shares.len() != threads || self.shares.last().map(|r| r.end) != Some(nb) {
+            self.shares = team::shares(&vec![1; nb], threads);
+        }
+        let bs = self.pairs.block.max(1);
+        // The list is rebuilt whenever grains come or go (`prime`), so its blocks cover them.
+        assert_eq!(nb, n.div_ceil(bs), "blocks of the pair list out of date");
+        (0..nb).map(|b| ((b + 1) * bs).min(n)).collect()
+    }
+
     /// First half kick and drift; returns the largest squared displacement since the last
     /// rebuild.
     fn kick_and_drift(&mut self) -> f64 {
         let dt = self.config.dt;
         let h = 0.5 * dt;
+        // Block by block, each thread mostly its own (`team`). The largest displacement does
+        // not depend on who did which block.
+        let ends = self.block_ends();
         let p = &mut self.particles;
-        let moved = (
-            p.pos.par_chunks_mut(CHUNK),
-            p.vel.par_chunks_mut(CHUNK),
-            p.omega.par_chunks_mut(CHUNK),
-            p.force.par_chunks(CHUNK),
-            p.torque.par_chunks(CHUNK),
-            p.inv_mass.par_chunks(CHUNK),
-            p.inv_inertia.par_chunks(CHUNK),
-            self.x_ref.par_chunks(CHUNK),
-        )
-            .into_par_iter()
-            .map(|(x, v, w, f, t, im, ii, xr)| {
-                let mut m = 0.0f64;
-                for k in 0..x.len() {
-                    v[k] += (h * im[k]) * f[k];
-                    w[k] += (h * ii[k]) * t[k];
-                    x[k] += dt * v[k];
-                    let d2 = (x[k] - xr[k]).length_squared();
-                    // NaN must trigger the rebuild test too.
-                    m = if d2 > m || d2.is_nan() { d2 } else { m };
-                }
-                m
-            })
-            .reduce(|| 0.0, |a, b| if a.is_nan() || a > b { a } else { b });
+        let parts: Vec<_> = team::split_mut(&mut p.pos, &ends)
+            .into_iter()
+            .zip(team::split_mut(&mut p.vel, &ends))
+            .zip(team::split_mut(&mut p.omega, &ends))
+            .zip(team::split(&p.force, &ends))
+            .zip(team::split(&p.torque, &ends))
+            .zip(team::split(&p.inv_mass, &ends))
+            .zip(team::split(&p.inv_inertia, &ends))
+            .zip(team::split(&self.x_ref, &ends))
+            .map(|(((((((x, v), w), f), t), im), ii), xr)| (x, v, w, f, t, im, ii, xr))
+            .collect();
+        let moved = team::for_each_block(&self.shares, parts, |(x, v, w, f, t, im, ii, xr)| {
+            let mut m = 0.0f64;
+            for k in 0..x.len() {
+                v[k] += (h * im[k]) * f[k];
+                w[k] += (h * ii[k]) * t[k];
+                x[k] += dt * v[k];
+                let d2 = (x[k] - xr[k]).length_squared();
+                // NaN must trigger the rebuild test too.
+                m = if d2 > m || d2.is_nan() { d2 } else { m };
+            }
+            m
+        })
+        .into_iter()
+        .fold(0.0f64, |a, b| if a.is_nan() || a > b { a } else { b });
         if let Some(b) = &mut self.body {
             let (m, i) = (b.mass, b.inertia());
             b.vel += (h / m) * b.force;
@@ -850,107 +876,98 @@ impl World {
             }
         }
         let (ii, jj, srs, target) = (&pl.i, &pl.j, &pl.sqrt_r_star, &pl.target);
-        let partial: Vec<([DVec3; MAX_WALLS], DVec3, DVec3)> = items
-            .into_par_iter()
-            .map(
-                |(
-                    g0,
-                    g1,
-                    k0,
-                    scan,
-                    acc,
-                    hist,
-                    state,
-                    touching,
-                    out,
-                    wall_hist,
-                    (m0, body_hist),
-                )| {
-                    let own = g1 - g0;
-                    let mut on_wall = [DVec3::ZERO; MAX_WALLS];
-                    let (mut on_body, mut body_torque) = (DVec3::ZERO, DVec3::ZERO);
-                    // The block's grains start from gravity, their walls and the body.
-                    for (l, a) in acc[..own].iter_mut().enumerate() {
-                        let k = g0 + l;
-                        let mut fk = mass[k] * g;
-                        let mut tk = DVec3::ZERO;
-                        // Only grains within a skin of a wall at the last rebuild can touch it;
-                        // the others' wall springs are zero already.
-                        if near_wall[k] != 0 {
-                            for (wi, wall) in walls.iter().enumerate() {
-                                let h = &mut wall_hist[l * stride + wi];
-                                match wall.shape.touch(pos[k], radius[k]) {
-                                    Some((delta, nrm)) => {
-                                        let v_rel = vel[k] + (radius[k] * omega[k]).cross(nrm);
-                                        let c = hertz_mindlin(
-                                            &laws[wi],
-                                            radius[k].sqrt(),
-                                            delta,
-                                            nrm,
-                                            v_rel,
-                                            h,
-                                            hist_dt,
-                                        );
-                                        fk += c.force;
-                                        tk += radius[k] * c.lever;
-                                        on_wall[wi] -= c.force;
-                                    }
-                                    None => *h = DVec3::ZERO,
+        // This evaluation's work per block decides the next step's shares (`team`).
+        let weights: Vec<u64> = items.iter().map(|it| (it.1 - it.0 + it.3) as u64).collect();
+        let shares = team::shares(&weights, rayon::current_num_threads());
+        let partial: Vec<([DVec3; MAX_WALLS], DVec3, DVec3)> = team::for_each_block(
+            &shares,
+            items,
+            |(g0, g1, k0, scan, acc, hist, state, touching, out, wall_hist, (m0, body_hist))| {
+                let own = g1 - g0;
+                let mut on_wall = [DVec3::ZERO; MAX_WALLS];
+                let (mut on_body, mut body_torque) = (DVec3::ZERO, DVec3::ZERO);
+                // The block's grains start from gravity, their walls and the body.
+                for (l, a) in acc[..own].iter_mut().enumerate() {
+                    let k = g0 + l;
+                    let mut fk = mass[k] * g;
+                    let mut tk = DVec3::ZERO;
+                    // Only grains within a skin of a wall at the last rebuild can touch it;
+                    // the others' wall springs are zero already.
+                    if near_wall[k] != 0 {
+                        for (wi, wall) in walls.iter().enumerate() {
+                            let h = &mut wall_hist[l * stride + wi];
+                            match wall.shape.touch(pos[k], radius[k]) {
+                                Some((delta, nrm)) => {
+                                    let v_rel = vel[k] + (radius[k] * omega[k]).cross(nrm);
+                                    let c = hertz_mindlin(
+                                        &laws[wi],
+                                        radius[k].sqrt(),
+                                        delta,
+                                        nrm,
+                                        v_rel,
+                                        h,
+                                        hist_dt,
+                                    );
+                                    fk += c.force;
+                                    tk += radius[k] * c.lever;
+                                    on_wall[wi] -= c.force;
                                 }
+                                None => *h = DVec3::ZERO,
                             }
                         }
-                        *a = Acc::new(fk, tk);
                     }
-                    if let Some((xb, vb, wb, rb)) = body {
-                        for (m, h) in body_hist.iter_mut().enumerate() {
-                            let k = body_idx[m0 + m] as usize;
-                            let ra = radius[k];
-                            let d = xb - pos[k];
-                            let dist2 = d.length_squared();
-                            let sum = ra + rb;
-                            if dist2 >= sum * sum {
-                                *h = DVec3::ZERO;
-                                continue;
-                            }
-                            let dist = dist2.sqrt();
-                            let nrm = d * (1.0 / dist);
-                            let v_rel = vel[k] - vb + (ra * omega[k] + rb * wb).cross(nrm);
-                            let sr = (ra * rb / sum).sqrt();
-                            let c = hertz_mindlin(body_law, sr, sum - dist, nrm, v_rel, h, hist_dt);
-                            let a = &mut acc[k - g0];
-                            a.force += c.force;
-                            a.torque += ra * c.lever;
-                            on_body -= c.force;
-                            body_torque += rb * c.lever;
+                    *a = Acc::new(fk, tk);
+                }
+                if let Some((xb, vb, wb, rb)) = body {
+                    for (m, h) in body_hist.iter_mut().enumerate() {
+                        let k = body_idx[m0 + m] as usize;
+                        let ra = radius[k];
+                        let d = xb - pos[k];
+                        let dist2 = d.length_squared();
+                        let sum = ra + rb;
+                        if dist2 >= sum * sum {
+                            *h = DVec3::ZERO;
+                            continue;
                         }
+                        let dist = dist2.sqrt();
+                        let nrm = d * (1.0 / dist);
+                        let v_rel = vel[k] - vb + (ra * omega[k] + rb * wb).cross(nrm);
+                        let sr = (ra * rb / sum).sqrt();
+                        let c = hertz_mindlin(body_law, sr, sum - dist, nrm, v_rel, h, hist_dt);
+                        let a = &mut acc[k - g0];
+                        a.force += c.force;
+                        a.torque += ra * c.lever;
+                        on_body -= c.force;
+                        body_torque += rb * c.lever;
                     }
-                    acc[own..].fill(Acc::default());
-                    // The pairs that cannot touch yet keep their state (apart, never touched since
-                    // the build) and spring (zero).
-                    let m = scan;
-                    let out = if out.is_empty() { out } else { &mut out[..m] };
-                    pairs::evaluate(PairBlock {
-                        law: &law,
-                        hist_dt,
-                        g0,
-                        pos,
-                        vel,
-                        omega,
-                        radius,
-                        i: &ii[k0..k0 + m],
-                        j: &jj[k0..k0 + m],
-                        sqrt_r_star: &srs[k0..k0 + m],
-                        target: &target[k0..k0 + m],
-                        state: &mut state[..m],
-                        hist: &mut hist[..m],
-                        touching: &mut touching[..m + TOUCH_SLACK],
-                        acc,
-                        out,
-                    });
-                    (on_wall, on_body, body_torque)
-                },
-            )
-            .collect();
+                }
+                acc[own..].fill(Acc::default());
+                // The pairs that cannot touch yet keep their state (apart, never touched since
+                // the build) and spring (zero).
+                let m = scan;
+                let out = if out.is_empty() { out } else { &mut out[..m] };
+                pairs::evaluate(PairBlock {
+                    law: &law,
+                    hist_dt,
+                    g0,
+                    pos,
+                    vel,
+                    omega,
+                    radius,
+                    i: &ii[k0..k0 + m],
+                    j: &jj[k0..k0 + m],
+                    sqrt_r_star: &srs[k0..k0 + m],
+                    target: &target[k0..k0 + m],
+                    state: &mut state[..m],
+                    hist: &mut hist[..m],
+                    touching: &mut touching[..m + TOUCH_SLACK],
+                    acc,
+                    out,
+                });
+                (on_wall, on_body, body_torque)
+            },
+        );
+        self.shares = shares;
         for w in 0..walls.len() {
             self.wall_force[w] = partial.iter().fold(DVec3::ZERO, |s, a| s + a.0[w]);
         }
@@ -992,38 +1009,37 @@ impl World {
     /// Each grain's sum from its block, plus its pairs' slots from earlier blocks (in pair
     /// order); then the second half kick.
     fn gather_and_kick(&mut self, kick: f64) {
+        // Block by block, each thread mostly those it summed (`team`).
+        let ends = self.block_ends();
         let pl = &self.pairs;
         let p = &mut self.particles;
-        // Block by block, as the pair pass: a block's sums are at the start of its region.
         let bs = pl.block.max(1);
-        (
-            p.vel.par_chunks_mut(bs),
-            p.omega.par_chunks_mut(bs),
-            p.force.par_chunks_mut(bs),
-            p.torque.par_chunks_mut(bs),
-            p.inv_mass.par_chunks(bs),
-            p.inv_inertia.par_chunks(bs),
-        )
-            .into_par_iter()
+        let parts: Vec<_> = team::split_mut(&mut p.vel, &ends)
+            .into_iter()
+            .zip(team::split_mut(&mut p.omega, &ends))
+            .zip(team::split_mut(&mut p.force, &ends))
+            .zip(team::split_mut(&mut p.torque, &ends))
             .enumerate()
-            .for_each(|(b, (v, w, f, t, im, ii))| {
-                let base = b * bs;
-                let home = &pl.acc[pl.region_start[b] as usize..][..v.len()];
-                for k in 0..v.len() {
-                    let a = base + k;
-                    let (mut fk, mut tk) = (home[k].force, home[k].torque);
-                    for &s in &pl.cross[pl.cross_start[a] as usize..pl.cross_start[a + 1] as usize]
-                    {
-                        let s = &pl.acc[s as usize];
-                        fk += s.force;
-                        tk += s.torque;
-                    }
-                    f[k] = fk;
-                    t[k] = tk;
-                    v[k] += (kick * im[k]) * fk;
-                    w[k] += (kick * ii[k]) * tk;
+            .collect();
+        let (inv_mass, inv_inertia) = (&p.inv_mass, &p.inv_inertia);
+        team::for_each_block(&self.shares, parts, |(b, (((v, w), f), t))| {
+            // A block's sums are at the start of its region.
+            let home = &pl.acc[pl.region_start[b] as usize..][..v.len()];
+            let base = b * bs;
+            for k in 0..v.len() {
+                let a = base + k;
+                let (mut fk, mut tk) = (home[k].force, home[k].torque);
+                for &s in &pl.cross[pl.cross_start[a] as usize..pl.cross_start[a + 1] as usize] {
+                    let s = &pl.acc[s as usize];
+                    fk += s.force;
+                    tk += s.torque;
                 }
-            });
+                f[k] = fk;
+                t[k] = tk;
+                v[k] += (kick * inv_mass[a]) * fk;
+                w[k] += (kick * inv_inertia[a]) * tk;
+            }
+        });
         if let Some(b) = &mut self.body {
             let (m, i) = (b.mass, b.inertia());
             b.vel += (kick / m) * b.force;
