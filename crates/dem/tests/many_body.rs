@@ -56,7 +56,7 @@ fn with_friction_and_damping_energy_never_rises() {
 }
 
 #[test]
-fn same_state_bit_for_bit_with_one_and_two_threads() {
+fn same_state_bit_for_bit_with_one_two_and_three_threads() {
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
@@ -83,13 +83,17 @@ fn same_state_bit_for_bit_with_one_and_two_threads() {
     };
     let (a, rebuilds, contacts, fa) = run(1);
     let (b, _, _, fb) = run(2);
+    // Three threads for two blocks: one thread has no share of its own (`team`).
+    let (c, _, _, fc) = run(3);
     assert!(a.len() > 2000, "{} grains", a.len());
     assert!(
         rebuilds > 2 && contacts > 50,
         "rebuilds {rebuilds}, contacts {contacts}"
     );
     assert!(a == b, "positions or spins differ between 1 and 2 threads");
+    assert!(a == c, "positions or spins differ between 1 and 3 threads");
     assert_eq!(fa.z.to_bits(), fb.z.to_bits());
+    assert_eq!(fa.z.to_bits(), fc.z.to_bits());
 }
 
 /// The pair pass skips the listed pairs that cannot touch yet (their gap at the list's build
