@@ -9,6 +9,7 @@ mod avx512;
 pub mod body;
 pub mod contact;
 pub mod counters;
+mod crew;
 pub mod error;
 pub mod material;
 mod neighbor;

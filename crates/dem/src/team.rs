@@ -1,14 +1,13 @@
 //! The blocks of grains shared out among the threads once per step: each thread gets one
 //! contiguous run of them (the caller the first) and does those blocks in every pass of the
 //! step (kick and drift, forces, gather), so that a block's data stays in one core's caches;
-//! a thread done with its own takes the others' from their far end, so a late thread (rayon
-//! wakes a sleeping worker in tens of microseconds) costs no balance.
+//! a thread done with its own takes the others' from their far end, so a late thread costs no
+//! balance. The threads are the caller and its `crew`, which stays awake between passes.
 //!
-//! Why not rayon's splitting alone: it hands a block to whichever thread comes, pass after
-//! pass. The two-thread run did 1.65-1.71x one thread while two independent one-thread runs
-//! together did 2.0x (`bench/ceiling.sh`); its gather, which reads sums written in the force
-//! pass, scaled worst (1.2x). With the shares, 10 interleaved runs of the 8 cm bed on 2
-//! threads: median 2.41e7 -> 2.57e7 particle-steps/s (7 of 10 pairs faster).
+//! Measured on the 2-core machine (`bench/ceiling.sh`): two independent one-thread runs did
+//! 1.9-2.0x one run alone, one two-thread run with rayon's splitting 1.65-1.71x. With the
+//! shares alone, 10 interleaved runs on 2 threads: median 2.41e7 -> 2.57e7 particle-steps/s;
+//! with the crew as well, 5 interleaved runs: median 2.34e7 -> 2.74e7 (best 2.69 -> 3.03e7).
 //!
 //! The shares follow the work of the last evaluation (listed pairs read, plus the grains). The
 //! work done for a block does not depend on the thread that does it, so results stay
@@ -43,8 +42,7 @@ pub(crate) fn shares(weights: &[u64], threads: usize) -> Vec<Range<usize>> {
 }
 
 /// `f(item)` for every block's item, each thread first taking its own share of the blocks
-/// from the front, then, when it is done, the others' from the back (a thread may start late:
-/// rayon wakes a sleeping worker in tens of microseconds, a good part of a pass on this bed).
+/// from the front, then, when it is done, the others' from the back (a thread may start late).
 /// Results in block order.
 pub(crate) fn for_each_block<T: Send, R: Send>(
     shares: &[Range<usize>],
@@ -95,16 +93,9 @@ pub(crate) fn for_each_block<T: Send, R: Send>(
             }
         }
     };
-    // Share 0 on the calling thread (the same one every step), the others spawned for the
-    // pool's other threads. Not `rayon::broadcast`: that waits for every thread to have
-    // started, a sleeping one included, even once the work is done.
-    rayon::in_place_scope(|scope| {
-        for t in 1..n {
-            let worker = &worker;
-            scope.spawn(move |_| worker(t));
-        }
-        worker(0);
-    });
+    // Share 0 on the calling thread (the same one every step), share t on its crew's helper t
+    // (`crew`), or on whoever is done first.
+    crate::crew::run(n, &worker);
     results
         .into_iter()
         .map(|r| r.into_inner().unwrap().unwrap())
