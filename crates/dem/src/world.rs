@@ -877,7 +877,10 @@ impl World {
         }
         let (ii, jj, srs, target) = (&pl.i, &pl.j, &pl.sqrt_r_star, &pl.target);
         // This evaluation's work per block decides the next step's shares (`team`).
-        let weights: Vec<u64> = items.iter().map(|it| (it.1 - it.0 + it.3) as u64).collect();
+        let weights: Vec<u64> = items
+            .iter()
+            .map(|&(g0, g1, _, scan, ..)| (g1 - g0 + scan) as u64)
+            .collect();
         let shares = team::shares(&weights, rayon::current_num_threads());
         let partial: Vec<([DVec3; MAX_WALLS], DVec3, DVec3)> = team::for_each_block(
             &shares,
