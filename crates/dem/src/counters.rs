@@ -4,7 +4,8 @@ use std::time::{Duration, Instant};
 
 #[derive(Debug, Clone, Default)]
 pub struct StageTimes {
-    /// First half kick and drift.
+    /// First half kick and drift, where it is a pass of its own (`World::step`, and the first
+    /// step of `World::run`).
     pub integrate: Duration,
     /// Rebuild test, cell sort, neighbour list, history carry-over, body list.
     pub neighbour: Duration,
@@ -13,7 +14,8 @@ pub struct StageTimes {
     pub forces: Duration,
     /// The body's wall contacts.
     pub body: Duration,
-    /// Per-particle sum of the pair forces and the second half kick.
+    /// Per-particle sum of the pair forces and the second half kick; within `World::run`,
+    /// also the next step's first half kick and drift (the same pass).
     pub gather: Duration,
     pub steps: u64,
     pub rebuilds: u64,

@@ -30,4 +30,4 @@ pub use glam::DVec3;
 pub use material::{ContactLaw, Material, ShearForm, effective_mass, effective_radius};
 pub use particles::Particles;
 pub use walls::{Wall, WallShape};
-pub use world::{Contact, Divergence, Histories, Partner, World, WorldConfig};
+pub use world::{Contact, Divergence, Histories, Partner, StepEnd, World, WorldConfig};

@@ -432,18 +432,27 @@ impl PairList {
         for b in 0..nb {
             let (g0, g1) = (b * bs, ((b + 1) * bs).min(n));
             let (k0, k1) = (self.fwd_start[g0] as usize, self.fwd_start[g1] as usize);
-            let mut slot = (g1 - g0) as u32;
+            // The block's crossing pairs get their slots in order of j (pair order among
+            // those of one j), so that a later block's gather reads each earlier block's
+            // slots for it as one run, grain after grain, instead of scattered lines.
+            let own = (g1 - g0) as u32;
+            let mut crossing: Vec<(u32, u32)> = Vec::new();
             for k in k0..k1 {
                 let jb = self.j[k] as usize;
                 if jb < g1 {
                     self.target.push((jb - g0) as u32);
                 } else {
-                    self.target.push(slot);
-                    slot += 1;
+                    self.target.push(0);
+                    crossing.push((jb as u32, k as u32));
                     cross_count[jb + 1] += 1;
                 }
             }
-            self.region_start.push(self.region_start[b] + slot);
+            crossing.sort_unstable();
+            for (rank, &(_, k)) in crossing.iter().enumerate() {
+                self.target[k as usize] = own + rank as u32;
+            }
+            self.region_start
+                .push(self.region_start[b] + own + crossing.len() as u32);
         }
         for a in 0..n {
             cross_count[a + 1] += cross_count[a];

@@ -128,6 +128,15 @@ struct Saved {
     body: Vec<(u32, DVec3)>,
 }
 
+/// The end of a step as `World::run_watching` shows it.
+pub struct StepEnd<'a> {
+    /// The time after the step (s).
+    pub time: f64,
+    pub body: Option<&'a Body>,
+    /// Force received by each wall in the step (N).
+    pub wall_force: &'a [DVec3],
+}
+
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct World {
     config: WorldConfig,
@@ -565,10 +574,41 @@ impl World {
         Ok(())
     }
 
-    /// Advance `n` steps.
+    /// Advance `n` steps: the bits of `n` calls of `step()`, faster. Between two of its steps
+    /// nobody looks at the grains, so one pass ends a step and starts the next (second half
+    /// kick, then the next first half kick and drift), instead of two passes over every grain.
     pub fn run(&mut self, n: u64) {
-        for _ in 0..n {
-            self.step();
+        self.run_watching(n, |_| {});
+    }
+
+    /// As `run`, showing `watch` the body, the walls' forces and the time at the end of each
+    /// step (the grains are already on their way into the next step, so they are not shown).
+    pub fn run_watching(&mut self, n: u64, mut watch: impl FnMut(&StepEnd)) {
+        if n == 0 {
+            return;
+        }
+        self.prime();
+        let mut lap = Lap::start();
+        let mut moved2 = self.kick_and_drift();
+        lap.lap(&mut self.counters.integrate);
+        for left in (0..n).rev() {
+            self.after_drift(moved2, &mut lap);
+            let dt = self.config.dt;
+            moved2 = if left > 0 {
+                self.gather_and_kick::<true>(0.5 * dt)
+            } else {
+                self.gather_and_kick::<false>(0.5 * dt)
+            };
+            lap.lap(&mut self.counters.gather);
+            self.end_step();
+            watch(&StepEnd {
+                time: self.time,
+                body: self.body.as_ref(),
+                wall_force: &self.wall_force,
+            });
+            if left > 0 {
+                self.body_kick_and_drift();
+            }
         }
     }
 
@@ -580,7 +620,7 @@ impl World {
             // Forces at the current state, without advancing any history.
             self.forces(0.0, self.reach);
             self.body_walls(0.0);
-            self.gather_and_kick(0.0);
+            self.gather_and_kick::<false>(0.0);
             self.primed = true;
         }
     }
@@ -588,10 +628,19 @@ impl World {
     /// One velocity-Verlet step.
     pub fn step(&mut self) {
         self.prime();
-        let dt = self.config.dt;
         let mut lap = Lap::start();
         let moved2 = self.kick_and_drift();
         lap.lap(&mut self.counters.integrate);
+        self.after_drift(moved2, &mut lap);
+        self.gather_and_kick::<false>(0.5 * self.config.dt);
+        lap.lap(&mut self.counters.gather);
+        self.end_step();
+    }
+
+    /// A step's middle, from the drift (`moved2`: the largest squared displacement since the
+    /// last rebuild) to the forces at the new positions.
+    fn after_drift(&mut self, moved2: f64, lap: &mut Lap) {
+        let dt = self.config.dt;
         let half_skin = 0.5 * self.config.skin;
         // Twice the largest displacement since the lists were built: how much closer any
         // listed pair can have come. Never less than at an earlier step since the build, so
@@ -615,9 +664,10 @@ impl World {
         lap.lap(&mut self.counters.forces);
         self.body_walls(dt);
         lap.lap(&mut self.counters.body);
-        self.gather_and_kick(0.5 * dt);
-        lap.lap(&mut self.counters.gather);
-        self.time += dt;
+    }
+
+    fn end_step(&mut self) {
+        self.time += self.config.dt;
         self.steps += 1;
         self.counters.steps += 1;
         self.counters.particle_steps += self.particles.len() as u64;
@@ -662,24 +712,28 @@ impl World {
         let moved = team::for_each_block(&self.shares, parts, |(x, v, w, f, t, im, ii, xr)| {
             let mut m = 0.0f64;
             for k in 0..x.len() {
-                v[k] += (h * im[k]) * f[k];
-                w[k] += (h * ii[k]) * t[k];
-                x[k] += dt * v[k];
-                let d2 = (x[k] - xr[k]).length_squared();
-                // NaN must trigger the rebuild test too.
-                m = if d2 > m || d2.is_nan() { d2 } else { m };
+                let d2 = kick_drift(
+                    h, dt, im[k], ii[k], f[k], t[k], &mut v[k], &mut w[k], &mut x[k], xr[k],
+                );
+                m = farther(m, d2);
             }
             m
         })
         .into_iter()
-        .fold(0.0f64, |a, b| if a.is_nan() || a > b { a } else { b });
+        .fold(0.0f64, farther);
+        self.body_kick_and_drift();
+        moved
+    }
+
+    fn body_kick_and_drift(&mut self) {
+        let dt = self.config.dt;
+        let h = 0.5 * dt;
         if let Some(b) = &mut self.body {
             let (m, i) = (b.mass, b.inertia());
             b.vel += (h / m) * b.force;
             b.omega += (h / i) * b.torque;
             b.pos += dt * b.vel;
         }
-        moved
     }
 
     /// Sort the grains by cell, rebuild the pair list (carrying histories over) and the
@@ -1010,10 +1064,14 @@ impl World {
     }
 
     /// Each grain's sum from its block, plus its pairs' slots from earlier blocks (in pair
-    /// order); then the second half kick.
-    fn gather_and_kick(&mut self, kick: f64) {
+    /// order); then the second half kick. With `DRIFT`, also the grains' first half kick and
+    /// drift of the next step (as `kick_and_drift`, whose result it returns; else 0); the
+    /// body's is left to the caller.
+    fn gather_and_kick<const DRIFT: bool>(&mut self, kick: f64) -> f64 {
         // Block by block, each thread mostly those it summed (`team`).
         let ends = self.block_ends();
+        let dt = self.config.dt;
+        let h = 0.5 * dt;
         let pl = &self.pairs;
         let p = &mut self.particles;
         let bs = pl.block.max(1);
@@ -1022,32 +1080,48 @@ impl World {
             .zip(team::split_mut(&mut p.omega, &ends))
             .zip(team::split_mut(&mut p.force, &ends))
             .zip(team::split_mut(&mut p.torque, &ends))
+            .zip(team::split_mut(&mut p.pos, &ends))
+            .zip(team::split(&self.x_ref, &ends))
             .enumerate()
             .collect();
         let (inv_mass, inv_inertia) = (&p.inv_mass, &p.inv_inertia);
-        team::for_each_block(&self.shares, parts, |(b, (((v, w), f), t))| {
-            // A block's sums are at the start of its region.
-            let home = &pl.acc[pl.region_start[b] as usize..][..v.len()];
-            let base = b * bs;
-            for k in 0..v.len() {
-                let a = base + k;
-                let (mut fk, mut tk) = (home[k].force, home[k].torque);
-                for &s in &pl.cross[pl.cross_start[a] as usize..pl.cross_start[a + 1] as usize] {
-                    let s = &pl.acc[s as usize];
-                    fk += s.force;
-                    tk += s.torque;
+        let moved =
+            team::for_each_block(&self.shares, parts, |(b, (((((v, w), f), t), x), xr))| {
+                // A block's sums are at the start of its region.
+                let home = &pl.acc[pl.region_start[b] as usize..][..v.len()];
+                let base = b * bs;
+                let mut m = 0.0f64;
+                for k in 0..v.len() {
+                    let a = base + k;
+                    let (mut fk, mut tk) = (home[k].force, home[k].torque);
+                    for &s in &pl.cross[pl.cross_start[a] as usize..pl.cross_start[a + 1] as usize]
+                    {
+                        let s = &pl.acc[s as usize];
+                        fk += s.force;
+                        tk += s.torque;
+                    }
+                    f[k] = fk;
+                    t[k] = tk;
+                    let (im, ii) = (inv_mass[a], inv_inertia[a]);
+                    v[k] += (kick * im) * fk;
+                    w[k] += (kick * ii) * tk;
+                    if DRIFT {
+                        let d2 = kick_drift(
+                            h, dt, im, ii, fk, tk, &mut v[k], &mut w[k], &mut x[k], xr[k],
+                        );
+                        m = farther(m, d2);
+                    }
                 }
-                f[k] = fk;
-                t[k] = tk;
-                v[k] += (kick * inv_mass[a]) * fk;
-                w[k] += (kick * inv_inertia[a]) * tk;
-            }
-        });
+                m
+            })
+            .into_iter()
+            .fold(0.0f64, farther);
         if let Some(b) = &mut self.body {
             let (m, i) = (b.mass, b.inertia());
             b.vel += (kick / m) * b.force;
             b.omega += (kick / i) * b.torque;
         }
+        moved
     }
 
     /// Check the state: every value finite, no grain through a wall, no overlap above
@@ -1453,4 +1527,31 @@ impl World {
             + (self.pairs.cross.capacity() + self.pairs.region_start.capacity()) * 4
             + (self.pairs.fwd_start.capacity() + self.pairs.cross_start.capacity()) * 4
     }
+}
+
+/// One grain's first half kick and drift; its squared displacement since the last rebuild.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn kick_drift(
+    h: f64,
+    dt: f64,
+    inv_mass: f64,
+    inv_inertia: f64,
+    f: DVec3,
+    t: DVec3,
+    v: &mut DVec3,
+    w: &mut DVec3,
+    x: &mut DVec3,
+    x_ref: DVec3,
+) -> f64 {
+    *v += (h * inv_mass) * f;
+    *w += (h * inv_inertia) * t;
+    *x += dt * *v;
+    (*x - x_ref).length_squared()
+}
+
+/// The larger squared displacement, NaN winning (it must trigger the rebuild test too).
+#[inline(always)]
+fn farther(a: f64, b: f64) -> f64 {
+    if a.is_nan() || a > b { a } else { b }
 }

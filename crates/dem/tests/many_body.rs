@@ -129,3 +129,70 @@ fn skipping_far_pairs_changes_nothing() {
     assert_eq!(rebuilds, rebuilds_b);
     assert!(a == b, "skipping changed the state");
 }
+
+/// `run(n)` joins the end of one step and the start of the next into one pass over the
+/// grains: the same bits as `n` calls of `step()`, with a projectile ploughing in, grains
+/// colliding and lists rebuilt, on one and two threads.
+#[test]
+fn run_gives_the_bits_of_single_steps() {
+    let go = |threads: usize, single: bool| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut w = boxed_grains(paper_config(3.0e-6, 0.5), 0.03, 0.04, false, 1.0, 5);
+            w.set_body(
+                dem::Body {
+                    pos: DVec3::new(0.0, 0.0, 0.046),
+                    vel: DVec3::new(0.0, 0.0, -3.0),
+                    omega: DVec3::ZERO,
+                    radius: 0.006,
+                    mass: 0.01,
+                    force: DVec3::ZERO,
+                    torque: DVec3::ZERO,
+                    friction_grain: 0.5,
+                    friction_wall: 0.15,
+                },
+                projectile_material(),
+            )
+            .unwrap();
+            for _ in 0..6 {
+                if single {
+                    for _ in 0..500 {
+                        w.step();
+                    }
+                } else {
+                    w.run(500);
+                }
+            }
+            let p = w.particles();
+            let mut state: Vec<(u32, [u64; 9])> = (0..p.len())
+                .map(|k| {
+                    let (x, v, o) = (p.pos[k], p.vel[k], p.omega[k]);
+                    let bits = [x.x, x.y, x.z, v.x, v.y, v.z, o.x, o.y, o.z].map(f64::to_bits);
+                    (p.id[k], bits)
+                })
+                .collect();
+            state.sort_by_key(|s| s.0);
+            let b = w.body().unwrap();
+            let body = [b.pos.z, b.vel.z, b.force.z].map(f64::to_bits);
+            // How far grains have slowed the body from free fall.
+            let free = -3.0 + w.config().gravity.z * w.time();
+            (state, body, w.counters.rebuilds, b.vel.z - free)
+        })
+    };
+    let (a, body_a, rebuilds, slowed) = go(1, true);
+    assert!(
+        rebuilds > 2 && slowed > 0.1,
+        "rebuilds {rebuilds}, body slowed by {slowed} m/s"
+    );
+    for (threads, single) in [(1, false), (2, false)] {
+        let (b, body_b, _, _) = go(threads, single);
+        assert!(
+            a == b,
+            "grains differ: run on {threads} threads against single steps"
+        );
+        assert_eq!(body_a, body_b, "body differs: run on {threads} threads");
+    }
+}

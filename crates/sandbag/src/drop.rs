@@ -224,19 +224,21 @@ impl Drop {
         loop {
             let mut fb: f64 = 0.0;
             let mut fp: f64 = 0.0;
-            for _ in 0..per_sample {
-                w.step();
-                let b = w.body().expect("body set");
+            let (contact_time, impact_speed) = (&mut self.contact_time, &mut self.impact_speed);
+            let (crater, min_bottom, surface) =
+                (&mut self.crater, &mut self.min_bottom, self.surface);
+            w.run_watching(per_sample, |end| {
+                let b = end.body.expect("body set");
                 let contact = (b.force - DVec3::new(0.0, 0.0, -weight)).length();
-                if contact > 0.0 && self.contact_time.is_nan() {
-                    self.contact_time = w.time();
-                    self.impact_speed = -b.vel.z;
+                if contact > 0.0 && contact_time.is_nan() {
+                    *contact_time = end.time;
+                    *impact_speed = -b.vel.z;
                 }
-                fb = fb.max(-w.wall_force(PLATE).z);
+                fb = fb.max(end.wall_force.get(PLATE).map_or(0.0, |f| -f.z));
                 fp = fp.max(contact);
-                self.crater = self.crater.max(self.surface - (b.pos.z - rb));
-                self.min_bottom = self.min_bottom.min(b.pos.z - rb);
-            }
+                *crater = crater.max(surface - (b.pos.z - rb));
+                *min_bottom = min_bottom.min(b.pos.z - rb);
+            });
             let b = w.body().expect("body set");
             let sample = Sample {
                 time_s: w.time(),
