@@ -6,6 +6,7 @@
 
 #[cfg(target_arch = "x86_64")]
 mod avx512;
+mod block;
 pub mod body;
 pub mod contact;
 pub mod counters;

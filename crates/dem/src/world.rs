@@ -8,13 +8,14 @@
 //! fixed order over blocks and chunks whose sizes depend on the grain count alone, so the
 //! result is bit-identical for any number of threads.
 
+use crate::block;
 use crate::body::{Body, BodyList};
 use crate::contact::{ContactForce, contact_energy, hertz_mindlin};
 use crate::counters::{Lap, StageTimes};
 use crate::error::{DemError, check, positive};
 use crate::material::{ContactLaw, Material, ShearForm};
 use crate::neighbor::{Acc, Carry, Grid, PairList, PairOut, SavedHistory};
-use crate::pairs::{self, PairBlock, TOUCH_SLACK};
+use crate::pairs::TOUCH_SLACK;
 use crate::particles::Particles;
 use crate::team;
 use crate::walls::{MAX_WALLS, Wall, WallShape};
@@ -179,6 +180,34 @@ pub struct World {
     /// Not part of the state: a resumed world starts its counters afresh.
     #[serde(skip)]
     pub counters: StageTimes,
+}
+
+/// The force pass's view of a world (`block::Forces`), borrowing only the fields it reads, so
+/// that the blocks' slices of the fields it writes can be borrowed beside it.
+macro_rules! forces_of {
+    ($w:ident, $hist_dt:expr) => {
+        block::Forces {
+            law: &$w.law_pp,
+            hist_dt: $hist_dt,
+            gravity: $w.config.gravity,
+            pos: &$w.particles.pos,
+            vel: &$w.particles.vel,
+            omega: &$w.particles.omega,
+            radius: &$w.particles.radius,
+            mass: &$w.particles.mass,
+            walls: &$w.walls,
+            wall_laws: &$w.wall_laws,
+            stride: $w.walls.len().max(1),
+            near_wall: &$w.near_wall,
+            body: $w.body.as_ref().map(|b| (b.pos, b.vel, b.omega, b.radius)),
+            body_law: &$w.body_law,
+            body_idx: &$w.body_list.idx,
+            i: &$w.pairs.i,
+            j: &$w.pairs.j,
+            sqrt_r_star: &$w.pairs.sqrt_r_star,
+            target: &$w.pairs.target,
+        }
+    };
 }
 
 impl World {
@@ -588,12 +617,17 @@ impl World {
             return;
         }
         self.prime();
+        let dt = self.config.dt;
         let mut lap = Lap::start();
         let mut moved2 = self.kick_and_drift();
         lap.lap(&mut self.counters.integrate);
         for left in (0..n).rev() {
-            self.after_drift(moved2, &mut lap);
-            let dt = self.config.dt;
+            let reach = self.neighbours(moved2);
+            lap.lap(&mut self.counters.neighbour);
+            self.forces(dt, reach);
+            lap.lap(&mut self.counters.forces);
+            self.body_walls(dt);
+            lap.lap(&mut self.counters.body);
             moved2 = if left > 0 {
                 self.gather_and_kick::<true>(0.5 * dt)
             } else {
@@ -628,19 +662,25 @@ impl World {
     /// One velocity-Verlet step.
     pub fn step(&mut self) {
         self.prime();
+        let dt = self.config.dt;
         let mut lap = Lap::start();
         let moved2 = self.kick_and_drift();
         lap.lap(&mut self.counters.integrate);
-        self.after_drift(moved2, &mut lap);
-        self.gather_and_kick::<false>(0.5 * self.config.dt);
+        let reach = self.neighbours(moved2);
+        lap.lap(&mut self.counters.neighbour);
+        self.forces(dt, reach);
+        lap.lap(&mut self.counters.forces);
+        self.body_walls(dt);
+        lap.lap(&mut self.counters.body);
+        self.gather_and_kick::<false>(0.5 * dt);
         lap.lap(&mut self.counters.gather);
         self.end_step();
     }
 
-    /// A step's middle, from the drift (`moved2`: the largest squared displacement since the
-    /// last rebuild) to the forces at the new positions.
-    fn after_drift(&mut self, moved2: f64, lap: &mut Lap) {
-        let dt = self.config.dt;
+    /// After the drift (`moved2`: the largest squared displacement since the last rebuild):
+    /// the lists rebuilt if a grain may have crossed half the skin, the body's if it has;
+    /// returns how far apart the pairs to read may have been at the build.
+    fn neighbours(&mut self, moved2: f64) -> f64 {
         let half_skin = 0.5 * self.config.skin;
         // Twice the largest displacement since the lists were built: how much closer any
         // listed pair can have come. Never less than at an earlier step since the build, so
@@ -654,16 +694,11 @@ impl World {
             let saved = self.save().body;
             self.build_body_list(&saved);
         }
-        let reach = if self.scan_all {
+        if self.scan_all {
             f64::INFINITY
         } else {
             self.reach
-        };
-        lap.lap(&mut self.counters.neighbour);
-        self.forces(dt, reach);
-        lap.lap(&mut self.counters.forces);
-        self.body_walls(dt);
-        lap.lap(&mut self.counters.body);
+        }
     }
 
     fn end_step(&mut self) {
@@ -712,15 +747,15 @@ impl World {
         let moved = team::for_each_block(&self.shares, parts, |(x, v, w, f, t, im, ii, xr)| {
             let mut m = 0.0f64;
             for k in 0..x.len() {
-                let d2 = kick_drift(
+                let d2 = block::kick_drift(
                     h, dt, im[k], ii[k], f[k], t[k], &mut v[k], &mut w[k], &mut x[k], xr[k],
                 );
-                m = farther(m, d2);
+                m = block::farther(m, d2);
             }
             m
         })
         .into_iter()
-        .fold(0.0f64, farther);
+        .fold(0.0f64, block::farther);
         self.body_kick_and_drift();
         moved
     }
@@ -848,14 +883,52 @@ impl World {
     /// walls and the body first, then the grain pairs that could touch after displacements of
     /// at most `reach` / 2 since the lists were built; the body's and the walls' totals.
     fn forces(&mut self, hist_dt: f64, reach: f64) {
-        let law = self.law_pp;
-        let g = self.config.gravity;
+        let at = self.force_setup(reach);
         let stride = self.stride();
-        let (walls, laws) = (&self.walls, &self.wall_laws);
-        let p = &self.particles;
-        let (pos, vel, omega, radius, mass) = (&p.pos, &p.vel, &p.omega, &p.radius, &p.mass);
-        let near_wall = &self.near_wall;
-        let n = p.len();
+        let record = !self.pairs.out.is_empty();
+        let ctx = forces_of!(self, hist_dt);
+        // One work item per block: its slices of everything it writes.
+        let mut items = Vec::with_capacity(at.len());
+        {
+            let (mut acc, mut hist, mut state, mut touching) = (
+                &mut self.pairs.acc[..],
+                &mut self.pairs.hist[..],
+                &mut self.pairs.state[..],
+                &mut self.pairs.touching[..],
+            );
+            let mut out = &mut self.pairs.out[..];
+            let mut wall_hist = &mut self.wall_hist[..];
+            let mut body_hist = &mut self.body_list.hist[..];
+            fn take<'a, T>(s: &mut &'a mut [T], len: usize) -> &'a mut [T] {
+                let (head, rest) = std::mem::take(s).split_at_mut(len);
+                *s = rest;
+                head
+            }
+            for &a in &at {
+                let m = a.k1 - a.k0;
+                items.push(block::Item {
+                    at: a,
+                    acc: take(&mut acc, a.r1 - a.r0),
+                    hist: take(&mut hist, m),
+                    state: take(&mut state, m),
+                    touching: take(&mut touching, m + TOUCH_SLACK),
+                    out: if record { take(&mut out, m) } else { &mut [] },
+                    wall_hist: take(&mut wall_hist, (a.g1 - a.g0) * stride),
+                    body_hist: take(&mut body_hist, a.m1 - a.m0),
+                });
+            }
+        }
+        // This evaluation's work per block decides the next step's shares (`team`).
+        let weights: Vec<u64> = at.iter().map(block::Bounds::weight).collect();
+        let shares = team::shares(&weights, rayon::current_num_threads());
+        let partial = team::for_each_block(&shares, items, |it| ctx.block(it));
+        self.shares = shares;
+        self.take_partials(&partial);
+    }
+
+    /// The force pass's scratch sized, and each block's bounds for pairs read up to `reach`.
+    fn force_setup(&mut self, reach: f64) -> Vec<block::Bounds> {
+        let n = self.particles.len();
         let pl = &mut self.pairs;
         let regions = *pl.region_start.last().unwrap_or(&0) as usize;
         if pl.acc.len() != regions {
@@ -863,169 +936,26 @@ impl World {
             pl.acc = vec![Acc::default(); regions];
             pl.touching = vec![0; pl.len() + TOUCH_SLACK * (pl.region_start.len() - 1)];
         }
-        let record = self.record_pair_forces;
-        if record {
+        if self.record_pair_forces {
             pl.out.resize(pl.len(), PairOut::default());
         } else {
             pl.out = Vec::new();
         }
-        let body = self
-            .body
-            .as_ref()
-            .map(|b| (b.pos, b.vel, b.omega, b.radius));
-        let body_law = &self.body_law;
-        let bl = &mut self.body_list;
-        let body_idx = &bl.idx;
         let scans: Vec<usize> = (0..pl.class_end.len())
             .map(|b| pl.scan_end(b, reach))
             .collect();
-        // One work item per block: its region of `acc`, and its slices of everything else.
-        let mut items = Vec::with_capacity(pl.region_start.len());
-        {
-            let (mut acc, mut hist, mut state, mut touching) = (
-                &mut pl.acc[..],
-                &mut pl.hist[..],
-                &mut pl.state[..],
-                &mut pl.touching[..],
-            );
-            let mut out = &mut pl.out[..];
-            let mut wall_hist = &mut self.wall_hist[..];
-            let mut body_hist = &mut bl.hist[..];
-            let mut m0 = 0;
-            let bs = pl.block.max(1);
-            for (b, &scan_end) in scans.iter().enumerate() {
-                let g0 = b * bs;
-                let g1 = (g0 + bs).min(n);
-                let (k0, k1) = (pl.fwd_start[g0] as usize, pl.fwd_start[g1] as usize);
-                let r = (pl.region_start[b + 1] - pl.region_start[b]) as usize;
-                let m = k1 - k0;
-                let (ra, rest) = std::mem::take(&mut acc).split_at_mut(r);
-                acc = rest;
-                let (h, rest) = std::mem::take(&mut hist).split_at_mut(m);
-                hist = rest;
-                let (st, rest) = std::mem::take(&mut state).split_at_mut(m);
-                state = rest;
-                let (t, rest) = std::mem::take(&mut touching).split_at_mut(m + TOUCH_SLACK);
-                touching = rest;
-                let o = if record {
-                    let (o, rest) = std::mem::take(&mut out).split_at_mut(m);
-                    out = rest;
-                    o
-                } else {
-                    &mut [][..]
-                };
-                let (wh, rest) = std::mem::take(&mut wall_hist).split_at_mut((g1 - g0) * stride);
-                wall_hist = rest;
-                // The body's list is in grain order: this block's part of it.
-                let m1 = if body.is_some() {
-                    m0 + body_idx[m0..].partition_point(|&k| (k as usize) < g1)
-                } else {
-                    m0
-                };
-                let (bh, rest) = std::mem::take(&mut body_hist).split_at_mut(m1 - m0);
-                body_hist = rest;
-                let scan = scan_end - k0;
-                items.push((g0, g1, k0, scan, ra, h, st, t, o, wh, (m0, bh)));
-                m0 = m1;
-            }
-        }
-        let (ii, jj, srs, target) = (&pl.i, &pl.j, &pl.sqrt_r_star, &pl.target);
-        // This evaluation's work per block decides the next step's shares (`team`).
-        let weights: Vec<u64> = items
-            .iter()
-            .map(|&(g0, g1, _, scan, ..)| (g1 - g0 + scan) as u64)
-            .collect();
-        let shares = team::shares(&weights, rayon::current_num_threads());
-        let partial: Vec<([DVec3; MAX_WALLS], DVec3, DVec3)> = team::for_each_block(
-            &shares,
-            items,
-            |(g0, g1, k0, scan, acc, hist, state, touching, out, wall_hist, (m0, body_hist))| {
-                let own = g1 - g0;
-                let mut on_wall = [DVec3::ZERO; MAX_WALLS];
-                let (mut on_body, mut body_torque) = (DVec3::ZERO, DVec3::ZERO);
-                // The block's grains start from gravity, their walls and the body.
-                for (l, a) in acc[..own].iter_mut().enumerate() {
-                    let k = g0 + l;
-                    let mut fk = mass[k] * g;
-                    let mut tk = DVec3::ZERO;
-                    // Only grains within a skin of a wall at the last rebuild can touch it;
-                    // the others' wall springs are zero already.
-                    if near_wall[k] != 0 {
-                        for (wi, wall) in walls.iter().enumerate() {
-                            let h = &mut wall_hist[l * stride + wi];
-                            match wall.shape.touch(pos[k], radius[k]) {
-                                Some((delta, nrm)) => {
-                                    let v_rel = vel[k] + (radius[k] * omega[k]).cross(nrm);
-                                    let c = hertz_mindlin(
-                                        &laws[wi],
-                                        radius[k].sqrt(),
-                                        delta,
-                                        nrm,
-                                        v_rel,
-                                        h,
-                                        hist_dt,
-                                    );
-                                    fk += c.force;
-                                    tk += radius[k] * c.lever;
-                                    on_wall[wi] -= c.force;
-                                }
-                                None => *h = DVec3::ZERO,
-                            }
-                        }
-                    }
-                    *a = Acc::new(fk, tk);
-                }
-                if let Some((xb, vb, wb, rb)) = body {
-                    for (m, h) in body_hist.iter_mut().enumerate() {
-                        let k = body_idx[m0 + m] as usize;
-                        let ra = radius[k];
-                        let d = xb - pos[k];
-                        let dist2 = d.length_squared();
-                        let sum = ra + rb;
-                        if dist2 >= sum * sum {
-                            *h = DVec3::ZERO;
-                            continue;
-                        }
-                        let dist = dist2.sqrt();
-                        let nrm = d * (1.0 / dist);
-                        let v_rel = vel[k] - vb + (ra * omega[k] + rb * wb).cross(nrm);
-                        let sr = (ra * rb / sum).sqrt();
-                        let c = hertz_mindlin(body_law, sr, sum - dist, nrm, v_rel, h, hist_dt);
-                        let a = &mut acc[k - g0];
-                        a.force += c.force;
-                        a.torque += ra * c.lever;
-                        on_body -= c.force;
-                        body_torque += rb * c.lever;
-                    }
-                }
-                acc[own..].fill(Acc::default());
-                // The pairs that cannot touch yet keep their state (apart, never touched since
-                // the build) and spring (zero).
-                let m = scan;
-                let out = if out.is_empty() { out } else { &mut out[..m] };
-                pairs::evaluate(PairBlock {
-                    law: &law,
-                    hist_dt,
-                    g0,
-                    pos,
-                    vel,
-                    omega,
-                    radius,
-                    i: &ii[k0..k0 + m],
-                    j: &jj[k0..k0 + m],
-                    sqrt_r_star: &srs[k0..k0 + m],
-                    target: &target[k0..k0 + m],
-                    state: &mut state[..m],
-                    hist: &mut hist[..m],
-                    touching: &mut touching[..m + TOUCH_SLACK],
-                    acc,
-                    out,
-                });
-                (on_wall, on_body, body_torque)
-            },
-        );
-        self.shares = shares;
-        for w in 0..walls.len() {
+        let body_idx: &[u32] = if self.body.is_some() {
+            &self.body_list.idx
+        } else {
+            &[]
+        };
+        block::Bounds::all(pl, n, body_idx, &scans)
+    }
+
+    /// The walls' and the body's totals from the blocks' parts, in block order.
+    fn take_partials(&mut self, partial: &[block::Partial]) {
+        let g = self.config.gravity;
+        for w in 0..self.walls.len() {
             self.wall_force[w] = partial.iter().fold(DVec3::ZERO, |s, a| s + a.0[w]);
         }
         if let Some(b) = &mut self.body {
@@ -1070,11 +1000,9 @@ impl World {
     fn gather_and_kick<const DRIFT: bool>(&mut self, kick: f64) -> f64 {
         // Block by block, each thread mostly those it summed (`team`).
         let ends = self.block_ends();
-        let dt = self.config.dt;
-        let h = 0.5 * dt;
+        let kicks = self.kicks(kick);
         let pl = &self.pairs;
         let p = &mut self.particles;
-        let bs = pl.block.max(1);
         let parts: Vec<_> = team::split_mut(&mut p.vel, &ends)
             .into_iter()
             .zip(team::split_mut(&mut p.omega, &ends))
@@ -1085,43 +1013,42 @@ impl World {
             .enumerate()
             .collect();
         let (inv_mass, inv_inertia) = (&p.inv_mass, &p.inv_inertia);
+        let base: Vec<usize> = std::iter::once(0).chain(ends.iter().copied()).collect();
         let moved =
             team::for_each_block(&self.shares, parts, |(b, (((((v, w), f), t), x), xr))| {
-                // A block's sums are at the start of its region.
-                let home = &pl.acc[pl.region_start[b] as usize..][..v.len()];
-                let base = b * bs;
-                let mut m = 0.0f64;
-                for k in 0..v.len() {
-                    let a = base + k;
-                    let (mut fk, mut tk) = (home[k].force, home[k].torque);
-                    for &s in &pl.cross[pl.cross_start[a] as usize..pl.cross_start[a + 1] as usize]
-                    {
-                        let s = &pl.acc[s as usize];
-                        fk += s.force;
-                        tk += s.torque;
-                    }
-                    f[k] = fk;
-                    t[k] = tk;
-                    let (im, ii) = (inv_mass[a], inv_inertia[a]);
-                    v[k] += (kick * im) * fk;
-                    w[k] += (kick * ii) * tk;
-                    if DRIFT {
-                        let d2 = kick_drift(
-                            h, dt, im, ii, fk, tk, &mut v[k], &mut w[k], &mut x[k], xr[k],
-                        );
-                        m = farther(m, d2);
-                    }
-                }
-                m
+                block::gather::<DRIFT>(
+                    pl,
+                    b,
+                    base[b],
+                    kicks,
+                    (v, w, f, t),
+                    (x, xr),
+                    inv_mass,
+                    inv_inertia,
+                )
             })
             .into_iter()
-            .fold(0.0f64, farther);
+            .fold(0.0f64, block::farther);
+        self.body_kick(kick);
+        moved
+    }
+
+    fn kicks(&self, kick: f64) -> block::Kicks {
+        let dt = self.config.dt;
+        block::Kicks {
+            kick,
+            h: 0.5 * dt,
+            dt,
+        }
+    }
+
+    /// The body's second half kick.
+    fn body_kick(&mut self, kick: f64) {
         if let Some(b) = &mut self.body {
             let (m, i) = (b.mass, b.inertia());
             b.vel += (kick / m) * b.force;
             b.omega += (kick / i) * b.torque;
         }
-        moved
     }
 
     /// Check the state: every value finite, no grain through a wall, no overlap above
@@ -1527,31 +1454,4 @@ impl World {
             + (self.pairs.cross.capacity() + self.pairs.region_start.capacity()) * 4
             + (self.pairs.fwd_start.capacity() + self.pairs.cross_start.capacity()) * 4
     }
-}
-
-/// One grain's first half kick and drift; its squared displacement since the last rebuild.
-#[allow(clippy::too_many_arguments)]
-#[inline(always)]
-fn kick_drift(
-    h: f64,
-    dt: f64,
-    inv_mass: f64,
-    inv_inertia: f64,
-    f: DVec3,
-    t: DVec3,
-    v: &mut DVec3,
-    w: &mut DVec3,
-    x: &mut DVec3,
-    x_ref: DVec3,
-) -> f64 {
-    *v += (h * inv_mass) * f;
-    *w += (h * inv_inertia) * t;
-    *x += dt * *v;
-    (*x - x_ref).length_squared()
-}
-
-/// The larger squared displacement, NaN winning (it must trigger the rebuild test too).
-#[inline(always)]
-fn farther(a: f64, b: f64) -> f64 {
-    if a.is_nan() || a > b { a } else { b }
 }
