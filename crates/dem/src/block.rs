@@ -175,7 +175,9 @@ impl Forces<'_> {
                 body_torque += rb * c.lever;
             }
         }
-        acc[own..].fill(Acc::default());
+        // The crossing slots, `acc[own..]`, are zero: a new list starts so, and each gather
+        // leaves them so (`gather`).
+        //
         // The pairs that cannot touch yet keep their state (apart, never touched since the
         // build) and spring (zero).
         let m = scan;
@@ -214,15 +216,41 @@ pub(crate) struct Kicks {
     pub dt: f64,
 }
 
+/// The accumulators as the threads of a gather share them. Each grain's gather reads its
+/// block's entry for it and its slots in earlier blocks, and zeroes those slots for the next
+/// force pass (instead of that pass writing every slot before its pairs add to them, a store
+/// to lines no longer in cache); every slot belongs to one grain (`PairList`), so no two
+/// threads touch one entry.
+#[derive(Clone, Copy)]
+pub(crate) struct Slots {
+    ptr: *mut Acc,
+    len: usize,
+}
+
+// SAFETY: the threads sharing a `Slots` touch disjoint entries (above), and the borrow it was
+// made from outlives the pass.
+unsafe impl Send for Slots {}
+unsafe impl Sync for Slots {}
+
+impl Slots {
+    pub fn new(acc: &mut [Acc]) -> Self {
+        Self {
+            ptr: acc.as_mut_ptr(),
+            len: acc.len(),
+        }
+    }
+}
+
 /// One block's grains (its slices of the grain arrays, `base` its first grain; `inv_mass`
 /// and `inv_inertia` whole): each grain's sum from its block's region, plus its pairs' slots
-/// in earlier blocks in pair order; then the second half kick, and with `DRIFT` the next
-/// step's first half kick and drift. Returns the largest squared displacement since the last
-/// rebuild with `DRIFT`, else 0.
+/// in earlier blocks in pair order (left zero); then the second half kick, and with `DRIFT`
+/// the next step's first half kick and drift. Returns the largest squared displacement since
+/// the last rebuild with `DRIFT`, else 0.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub(crate) fn gather<const DRIFT: bool>(
     pl: &PairList,
+    acc: Slots,
     b: usize,
     base: usize,
     kicks: Kicks,
@@ -233,15 +261,22 @@ pub(crate) fn gather<const DRIFT: bool>(
 ) -> f64 {
     let Kicks { kick, h, dt } = kicks;
     // A block's sums are at the start of its region.
-    let home = &pl.acc[pl.region_start[b] as usize..][..v.len()];
+    let home = pl.region_start[b] as usize;
+    assert!(home + v.len() <= acc.len);
     let mut m = 0.0f64;
     for k in 0..v.len() {
         let a = base + k;
-        let (mut fk, mut tk) = (home[k].force, home[k].torque);
+        // SAFETY: in bounds (above); this block's entries are this thread's alone.
+        let own = unsafe { &*acc.ptr.add(home + k) };
+        let (mut fk, mut tk) = (own.force, own.torque);
         for &s in &pl.cross[pl.cross_start[a] as usize..pl.cross_start[a + 1] as usize] {
-            let s = &pl.acc[s as usize];
-            fk += s.force;
-            tk += s.torque;
+            let s = s as usize;
+            assert!(s < acc.len);
+            // SAFETY: in bounds; grain a's slot, touched by no other grain's gather.
+            let slot = unsafe { &mut *acc.ptr.add(s) };
+            fk += slot.force;
+            tk += slot.torque;
+            *slot = Acc::default();
         }
         f[k] = fk;
         t[k] = tk;

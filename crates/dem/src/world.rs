@@ -1001,6 +1001,7 @@ impl World {
         // Block by block, each thread mostly those it summed (`team`).
         let ends = self.block_ends();
         let kicks = self.kicks(kick);
+        let acc = block::Slots::new(&mut self.pairs.acc);
         let pl = &self.pairs;
         let p = &mut self.particles;
         let parts: Vec<_> = team::split_mut(&mut p.vel, &ends)
@@ -1018,6 +1019,7 @@ impl World {
             team::for_each_block(&self.shares, parts, |(b, (((((v, w), f), t), x), xr))| {
                 block::gather::<DRIFT>(
                     pl,
+                    acc,
                     b,
                     base[b],
                     kicks,
