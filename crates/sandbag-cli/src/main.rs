@@ -400,8 +400,15 @@ fn run_scaling(
         rc
     );
     println!(
-        "{:>9} {:>8} {:>12} {:>10} {:>12} {:>12}",
-        "grains", "R (m)", "p-steps/s", "ns/p-step", "RSS B/grain", "engine B/gr"
+        "{:>9} {:>8} {:>12} {:>10} {:>8} {:>8} {:>12} {:>12}",
+        "grains",
+        "R (m)",
+        "p-steps/s",
+        "ns/p-step",
+        "forces",
+        "gather",
+        "RSS B/grain",
+        "engine B/gr"
     );
     let mut base = None;
     for (factor, label) in [(0.5, "7k"), (1.0, "28k"), (2.0, "110k"), (4.0, "440k")] {
@@ -425,19 +432,24 @@ fn run_scaling(
         let rss = bench::peak_rss_bytes().unwrap_or(0) as f64;
         let ns = 1e9 / res.particle_steps_per_second * t as f64;
         base.get_or_insert(ns);
+        // Stage shares of the wall time, in ns per particle-step as the total.
+        let total = res.stages.total().as_secs_f64().max(1e-300);
+        let part = |d: std::time::Duration| ns * d.as_secs_f64() / total;
         println!(
-            "{:>9} {:>8.4} {:>12.3e} {:>10.1} {:>12.0} {:>12.0}   ({label}; {:.2}x the 7k cost per particle-step, thread-seconds)",
+            "{:>9} {:>8.4} {:>12.3e} {:>10.1} {:>8.1} {:>8.1} {:>12.0} {:>12.0}   ({label}; {:.2}x the 7k cost per particle-step, thread-seconds)",
             res.particles,
             r,
             res.particle_steps_per_second,
             ns,
+            part(res.stages.forces),
+            part(res.stages.gather + res.stages.integrate),
             rss / res.particles as f64,
             res.engine_bytes as f64 / res.particles as f64,
             ns / base.unwrap()
         );
     }
     println!(
-        "RSS B/grain is the process's peak resident memory (VmHWM) over the grain count of that row."
+        "forces: the force pass (gravity, walls, grain pairs); gather: the sums and the kicks and drift; both in ns per particle-step.\nRSS B/grain is the process's peak resident memory (VmHWM) over the grain count of that row."
     );
     Ok(())
 }
