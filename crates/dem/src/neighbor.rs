@@ -272,22 +272,35 @@ impl PairList {
             .into_par_iter()
             .map(|ch| {
                 let mut found = Vec::with_capacity(CHUNK * 6);
+                // The grains of one cell are consecutive and share their neighbour cells:
+                // those cells' ranges are looked up once per cell, not once per grain.
+                let mut near: Vec<(usize, usize)> = Vec::with_capacity(27);
+                let mut near_of = usize::MAX;
                 for a in ch * CHUNK..((ch + 1) * CHUNK).min(n) {
                     let c = cell[a] as usize;
-                    let (cx, cy, cz) = (c % dx, (c / dx) % dy, c / (dx * dy));
-                    let pa = pos[a];
-                    let ra = radius[a] + skin;
-                    for z in cz.saturating_sub(1)..=(cz + 1).min(dz - 1) {
-                        for y in cy.saturating_sub(1)..=(cy + 1).min(dy - 1) {
-                            for x in cx.saturating_sub(1)..=(cx + 1).min(dx - 1) {
-                                let c2 = x + dx * (y + dy * z);
-                                let (lo, hi) = (begin[c2] as usize, end[c2] as usize);
-                                for b in lo.max(a + 1)..hi {
-                                    let reach = ra + radius[b];
-                                    if (pos[b] - pa).length_squared() < reach * reach {
-                                        found.push((a as u32, b as u32));
+                    if c != near_of {
+                        near_of = c;
+                        near.clear();
+                        let (cx, cy, cz) = (c % dx, (c / dx) % dy, c / (dx * dy));
+                        for z in cz.saturating_sub(1)..=(cz + 1).min(dz - 1) {
+                            for y in cy.saturating_sub(1)..=(cy + 1).min(dy - 1) {
+                                for x in cx.saturating_sub(1)..=(cx + 1).min(dx - 1) {
+                                    let c2 = x + dx * (y + dy * z);
+                                    if begin[c2] < end[c2] {
+                                        near.push((begin[c2] as usize, end[c2] as usize));
                                     }
                                 }
+                            }
+                        }
+                    }
+                    let pa = pos[a];
+                    let ra = radius[a] + skin;
+                    // Each pair once, from its lower index; in cell order, then index order.
+                    for &(lo, hi) in &near {
+                        for b in lo.max(a + 1)..hi {
+                            let reach = ra + radius[b];
+                            if (pos[b] - pa).length_squared() < reach * reach {
+                                found.push((a as u32, b as u32));
                             }
                         }
                     }

@@ -691,7 +691,8 @@ impl World {
         } else if let Some(b) = &self.body
             && (b.pos - self.body_list.x_ref).length_squared() > half_skin * half_skin
         {
-            let saved = self.save().body;
+            // Only the body's springs: the grain pairs' stay where they are.
+            let saved = self.save_body();
             self.build_body_list(&saved);
         }
         if self.scan_all {
