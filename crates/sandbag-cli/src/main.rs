@@ -367,12 +367,15 @@ fn bench_bed(
         None => {
             let bar = indicatif::ProgressBar::hidden();
             let stop = std::sync::atomic::AtomicBool::new(false);
-            let (b, _) = run::bed_for(
-                spec,
-                (!no_cache).then(sandbag::cache::cache_dir).as_deref(),
-                &bar,
-                &stop,
-            )?;
+            // On a thread of the pool (see `run::run`).
+            let (b, _) = rayon::scope(|_| {
+                run::bed_for(
+                    spec,
+                    (!no_cache).then(sandbag::cache::cache_dir).as_deref(),
+                    &bar,
+                    &stop,
+                )
+            })?;
             Ok((
                 b.pos.iter().map(|p| DVec3::from_array(*p)).collect(),
                 b.radius,
@@ -463,23 +466,7 @@ fn run_bench(
     impact_steps: u64,
 ) -> Result<()> {
     let spec = BedSpec::paper(thickness);
-    let (pos, rad) = match &data {
-        Some(p) => load_data_bed(p)?,
-        None => {
-            let bar = indicatif::ProgressBar::hidden();
-            let stop = std::sync::atomic::AtomicBool::new(false);
-            let (b, _) = run::bed_for(
-                &spec,
-                (!no_cache).then(sandbag::cache::cache_dir).as_deref(),
-                &bar,
-                &stop,
-            )?;
-            (
-                b.pos.iter().map(|p| DVec3::from_array(*p)).collect(),
-                b.radius,
-            )
-        }
-    };
+    let (pos, rad) = bench_bed(&data, &spec, no_cache)?;
     println!(
         "bench: static bed, {} grains, dt = {:.4e} s, skin = {} m, {} timed steps",
         pos.len(),

@@ -152,7 +152,10 @@ pub fn run(
     }
     let (bar, stop) = ui(quiet);
     let cache = (!no_cache).then(cache::cache_dir);
-    execute(&s, &dir, cache.as_deref(), &bar, &stop, true).map(|_| ())
+    // On a thread of the pool: every parallel loop of a step then starts where it is called,
+    // instead of handing itself to the pool and waiting (a sleep and a wake-up per loop, a
+    // few per step and ten per rebuild, measured 4.5 % of a one-thread drop).
+    rayon::scope(|_| execute(&s, &dir, cache.as_deref(), &bar, &stop, true)).map(|_| ())
 }
 
 /// Run scenario `s` into the run folder `dir`: continue from `dir`'s checkpoint if it holds
@@ -246,7 +249,8 @@ pub fn resume(dir: &Path, quiet: bool) -> Result<()> {
             ck.drop.world.time() * 1e3
         ),
     );
-    drive(&s, ck, dir, &bar, &stop, true).map(|_| ())
+    // On a thread of the pool, as `run`.
+    rayon::scope(|_| drive(&s, ck, dir, &bar, &stop, true)).map(|_| ())
 }
 
 /// The checkpoint's name in a run folder.

@@ -237,7 +237,8 @@ fn run_cases(
     }
     for spec in shared_beds(&pending) {
         bar.set_message(format!("shared bed H = {} m", spec.thickness));
-        run::bed_for(&spec, Some(&cache), &bar, stop)?;
+        // On a thread of the pool, as `sandbag run`.
+        rayon::scope(|_| run::bed_for(&spec, Some(&cache), &bar, stop))?;
     }
     let jobs = jobs.min(pending.len()).max(1);
     let threads = rayon::current_num_threads();
