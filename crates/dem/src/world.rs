@@ -659,22 +659,10 @@ impl World {
         }
     }
 
-    /// One velocity-Verlet step.
+    /// One velocity-Verlet step: kick and drift, lists, forces, gather and kick (`run` of one
+    /// step, whose passes are all separate).
     pub fn step(&mut self) {
-        self.prime();
-        let dt = self.config.dt;
-        let mut lap = Lap::start();
-        let moved2 = self.kick_and_drift();
-        lap.lap(&mut self.counters.integrate);
-        let reach = self.neighbours(moved2);
-        lap.lap(&mut self.counters.neighbour);
-        self.forces(dt, reach);
-        lap.lap(&mut self.counters.forces);
-        self.body_walls(dt);
-        lap.lap(&mut self.counters.body);
-        self.gather_and_kick::<false>(0.5 * dt);
-        lap.lap(&mut self.counters.gather);
-        self.end_step();
+        self.run(1);
     }
 
     /// After the drift (`moved2`: the largest squared displacement since the last rebuild):
