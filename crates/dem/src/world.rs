@@ -3,8 +3,8 @@
 //! A step is velocity Verlet (as LAMMPS `nve/sphere`): half kick + drift, neighbour upkeep,
 //! forces (per block of grains: gravity, walls, the body, then the grain pairs that could
 //! touch), the body's wall contacts, then the per-grain gather and the second half kick.
-//! The three passes over the grains go block by block, each thread mostly its own run of
-//! blocks (`team`). Every parallel loop writes only its own elements, and every sum runs in a
+//! The passes over the grains (forces; gather, kicks and drift) go block by block, each thread
+//! mostly its own run of blocks (`team`). Every parallel loop writes only its own elements, and every sum runs in a
 //! fixed order over blocks and chunks whose sizes depend on the grain count alone, so the
 //! result is bit-identical for any number of threads.
 
@@ -197,7 +197,7 @@ macro_rules! forces_of {
             mass: &$w.particles.mass,
             walls: &$w.walls,
             wall_laws: &$w.wall_laws,
-            stride: $w.walls.len().max(1),
+            stride: $w.stride(),
             near_wall: &$w.near_wall,
             body: $w.body.as_ref().map(|b| (b.pos, b.vel, b.omega, b.radius)),
             body_law: &$w.body_law,
