@@ -278,8 +278,13 @@ pub(crate) fn gather<const DRIFT: bool>(
             tk += slot.torque;
             *slot = Acc::default();
         }
-        f[k] = fk;
-        t[k] = tk;
+        // Within a run only the next kick reads the sums (here); the grains' force and
+        // torque are the run's last evaluation (stored by its last gather, without `DRIFT`).
+        // Not storing them each step spares 48 bytes and their lines' reads per grain-step.
+        if !DRIFT {
+            f[k] = fk;
+            t[k] = tk;
+        }
         let (im, ii) = (inv_mass[a], inv_inertia[a]);
         v[k] += (kick * im) * fk;
         w[k] += (kick * ii) * tk;

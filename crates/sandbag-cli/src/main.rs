@@ -167,8 +167,20 @@ enum Command {
         /// thread count of --threads-list.
         #[arg(long)]
         scaling: bool,
+        /// The scaling run's rows to measure, comma separated.
+        #[arg(long, value_delimiter = ',', default_value = "7k,28k,110k,440k",
+              value_parser = clap::builder::PossibleValuesParser::new(SCALING_ROWS.map(|r| r.1)))]
+        sizes: Vec<String>,
+        /// The scaling run measures its rows this many times, in turn, and reports each row's
+        /// median: this machine's speed drifts between minutes, and rows timed in turn see
+        /// the same drift.
+        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
+        rounds: u32,
     },
 }
+
+/// The scaling run's rows: the source bed's container radius times this, and the row's name.
+const SCALING_ROWS: [(f64, &str); 4] = [(0.5, "7k"), (1.0, "28k"), (2.0, "110k"), (4.0, "440k")];
 
 mod run;
 mod study;
@@ -282,9 +294,12 @@ fn main() {
             no_cache,
             impact_steps,
             scaling,
+            sizes,
+            rounds,
         } => {
             if scaling {
-                run_scaling(bed, thickness, steps, &threads_list, no_cache)
+                let rows = ScalingRows { sizes, rounds };
+                run_scaling(bed, thickness, steps, &threads_list, no_cache, &rows)
             } else {
                 run_bench(bed, thickness, steps, &threads_list, no_cache, impact_steps)
             }
@@ -384,37 +399,48 @@ fn bench_bed(
     }
 }
 
+/// Which rows of the scaling run, and how many times each.
+struct ScalingRows {
+    sizes: Vec<String>,
+    rounds: u32,
+}
+
+/// One measurement of one row of the scaling run.
+struct ScalingRow {
+    particles: usize,
+    pps: f64,
+    ns: f64,
+    forces: f64,
+    gather: f64,
+    rss: f64,
+    engine: f64,
+}
+
 fn run_scaling(
     data: Option<PathBuf>,
     thickness: f64,
     steps: u64,
     threads: &[usize],
     no_cache: bool,
+    rows: &ScalingRows,
 ) -> Result<()> {
     let spec0 = BedSpec::paper(thickness);
     let (pos, rad) = bench_bed(&data, &spec0, no_cache)?;
     let t = threads.iter().copied().max().unwrap_or(1);
     let rc = spec0.container_radius;
     println!(
-        "scaling: {} threads, at least {} timed steps and 3e7 particle-steps per row after 200 warm-up steps; source bed {} grains in R = {} m",
+        "scaling: {} threads, at least {} timed steps and 3e7 particle-steps per row after 200 warm-up steps, {} round(s); source bed {} grains in R = {} m",
         t,
         steps,
+        rows.rounds,
         pos.len(),
         rc
     );
-    println!(
-        "{:>9} {:>8} {:>12} {:>10} {:>8} {:>8} {:>12} {:>12}",
-        "grains",
-        "R (m)",
-        "p-steps/s",
-        "ns/p-step",
-        "forces",
-        "gather",
-        "RSS B/grain",
-        "engine B/gr"
-    );
-    let mut base = None;
-    for (factor, label) in [(0.5, "7k"), (1.0, "28k"), (2.0, "110k"), (4.0, "440k")] {
+    let chosen: Vec<(f64, &str)> = SCALING_ROWS
+        .into_iter()
+        .filter(|(_, l)| rows.sizes.iter().any(|s| s == l))
+        .collect();
+    let measure = |factor: f64| -> Result<ScalingRow> {
         let r = rc * factor;
         let (p, q) = if factor <= 1.0 {
             pos.iter()
@@ -432,27 +458,77 @@ fn run_scaling(
         // At least 3e7 particle-steps per row, so that small beds are timed long enough.
         let n_steps = steps.max((3.0e7 / p.len().max(1) as f64).ceil() as u64);
         let res = bench::static_bed(&spec, &p, &q, t, 200, n_steps)?;
-        let rss = bench::peak_rss_bytes().unwrap_or(0) as f64;
         let ns = 1e9 / res.particle_steps_per_second * t as f64;
-        base.get_or_insert(ns);
         // Stage shares of the wall time, in ns per particle-step as the total.
         let total = res.stages.total().as_secs_f64().max(1e-300);
         let part = |d: std::time::Duration| ns * d.as_secs_f64() / total;
-        println!(
-            "{:>9} {:>8.4} {:>12.3e} {:>10.1} {:>8.1} {:>8.1} {:>12.0} {:>12.0}   ({label}; {:.2}x the 7k cost per particle-step, thread-seconds)",
-            res.particles,
-            r,
-            res.particle_steps_per_second,
+        Ok(ScalingRow {
+            particles: res.particles,
+            pps: res.particle_steps_per_second,
             ns,
-            part(res.stages.forces),
-            part(res.stages.gather + res.stages.integrate),
-            rss / res.particles as f64,
-            res.engine_bytes as f64 / res.particles as f64,
-            ns / base.unwrap()
+            forces: part(res.stages.forces),
+            gather: part(res.stages.gather + res.stages.integrate),
+            rss: bench::peak_rss_bytes().unwrap_or(0) as f64 / res.particles as f64,
+            engine: res.engine_bytes as f64 / res.particles as f64,
+        })
+    };
+    // Rows in increasing size, so that the peak resident memory of the first round is each
+    // row's own (the process's peak so far).
+    let mut runs: Vec<Vec<ScalingRow>> = chosen.iter().map(|_| Vec::new()).collect();
+    for round in 1..=rows.rounds {
+        for (k, &(factor, label)) in chosen.iter().enumerate() {
+            let m = measure(factor)?;
+            if rows.rounds > 1 {
+                eprintln!(
+                    "round {round}/{}: {label} {:.1} ns/p-step",
+                    rows.rounds, m.ns
+                );
+            }
+            runs[k].push(m);
+        }
+    }
+    println!(
+        "{:>9} {:>8} {:>12} {:>10} {:>8} {:>8} {:>12} {:>12}",
+        "grains",
+        "R (m)",
+        "p-steps/s",
+        "ns/p-step",
+        "forces",
+        "gather",
+        "RSS B/grain",
+        "engine B/gr"
+    );
+    let mut base = None;
+    for ((factor, label), ms) in chosen.iter().zip(&runs) {
+        // The median round by cost (the upper one of an even count), its stages with it.
+        let mut order: Vec<usize> = (0..ms.len()).collect();
+        order.sort_by(|&a, &b| ms[a].ns.total_cmp(&ms[b].ns));
+        let m = &ms[order[ms.len() / 2]];
+        let spread = if ms.len() > 1 {
+            format!(
+                ", rounds {:.1}-{:.1}",
+                ms[order[0]].ns,
+                ms[order[ms.len() - 1]].ns
+            )
+        } else {
+            String::new()
+        };
+        let b = *base.get_or_insert(m.ns);
+        println!(
+            "{:>9} {:>8.4} {:>12.3e} {:>10.1} {:>8.1} {:>8.1} {:>12.0} {:>12.0}   ({label}; {:.2}x the first row's cost per particle-step, thread-seconds{spread})",
+            m.particles,
+            rc * factor,
+            m.pps,
+            m.ns,
+            m.forces,
+            m.gather,
+            ms[0].rss,
+            m.engine,
+            m.ns / b
         );
     }
     println!(
-        "forces: the force pass (gravity, walls, grain pairs); gather: the sums and the kicks and drift; both in ns per particle-step.\nRSS B/grain is the process's peak resident memory (VmHWM) over the grain count of that row."
+        "forces: the force pass (gravity, walls, grain pairs); gather: the sums and the kicks and drift; both in ns per particle-step.\nRSS B/grain is the process's peak resident memory (VmHWM) over the grain count of that row, in the first round."
     );
     Ok(())
 }

@@ -316,6 +316,59 @@ fn bench_runs_on_a_lammps_data_file() {
 }
 
 #[test]
+fn the_scaling_run_measures_the_rows_asked_for_in_rounds() {
+    let t = tempfile::tempdir().unwrap();
+    let file = lattice_bed(t.path());
+    let out = sandbag(t.path())
+        .args([
+            "bench",
+            "--scaling",
+            "--sizes",
+            "7k",
+            "--rounds",
+            "2",
+            "--steps",
+            "10",
+            "--threads-list",
+            "1",
+            "--bed",
+        ])
+        .arg(&file)
+        .output()
+        .unwrap();
+    let (text, err) = (
+        String::from_utf8(out.stdout).unwrap(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    );
+    assert!(out.status.success(), "{err}");
+    // One row (7k), measured twice; its line gives the two rounds' range.
+    assert_eq!(err.matches("round ").count(), 2, "{err}");
+    let rows: Vec<&str> = text
+        .lines()
+        .filter(|l| l.contains("thread-seconds"))
+        .collect();
+    assert_eq!(rows.len(), 1, "{text}");
+    assert!(
+        rows[0].contains("(7k; 1.00x") && rows[0].contains("rounds "),
+        "{text}"
+    );
+    for (args, named) in [
+        (["--sizes", "50k"], "'50k' for '--sizes"),
+        (["--rounds", "0"], "'0' for '--rounds"),
+    ] {
+        let out = sandbag(t.path())
+            .args(["bench", "--scaling", "--bed"])
+            .arg(&file)
+            .args(args)
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(named), "{err}");
+    }
+}
+
+#[test]
 fn a_lammps_bed_runs_through_bed_from_and_exports_back() {
     let t = tempfile::tempdir().unwrap();
     let file = lattice_bed(t.path());

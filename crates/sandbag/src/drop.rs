@@ -240,13 +240,15 @@ impl Drop {
                 *min_bottom = min_bottom.min(b.pos.z - rb);
             });
             let b = w.body().expect("body set");
+            // Once per sample (a pass over every grain): the sample's total and the rest test.
+            let grains_energy = w.particles().kinetic_energy();
             let sample = Sample {
                 time_s: w.time(),
                 bottom_force_n: fb.max(0.0),
                 projectile_force_n: fp,
                 projectile_z_m: b.pos.z,
                 projectile_vz_m_s: b.vel.z,
-                kinetic_energy_j: w.kinetic_energy(),
+                kinetic_energy_j: grains_energy + b.kinetic_energy(),
             };
             self.samples.push(sample);
             if !self.snap_plan.is_empty() {
@@ -280,7 +282,7 @@ impl Drop {
             }
             if !self.contact_time.is_nan() {
                 let since = w.time() - self.contact_time;
-                let grains_ke = w.particles().kinetic_energy() / n.max(1) as f64;
+                let grains_ke = grains_energy / n.max(1) as f64;
                 if since > s.run.duration {
                     end_reason = format!("run.duration = {} s after contact", s.run.duration);
                     break;
