@@ -9,7 +9,8 @@ pub struct Particles {
     pub vel: Vec<DVec3>,
     /// Angular velocity (rad/s).
     pub omega: Vec<DVec3>,
-    /// Force and torque of the last evaluation (N, N m).
+    /// Force and torque of the last evaluation (N, N m): after `World::run`, its last step's (its
+    /// other steps do not store them).
     pub force: Vec<DVec3>,
     pub torque: Vec<DVec3>,
     pub radius: Vec<f64>,

@@ -167,11 +167,21 @@ fn run_gives_the_bits_of_single_steps() {
                 }
             }
             let p = w.particles();
-            let mut state: Vec<(u32, [u64; 9])> = (0..p.len())
+            // The force and torque too: a run stores them at its last step only (and under
+            // gravity no grain's is zero).
+            assert!(
+                p.force.iter().all(|f| *f != DVec3::ZERO),
+                "forces not stored"
+            );
+            let mut state: Vec<(u32, [u64; 15])> = (0..p.len())
                 .map(|k| {
-                    let (x, v, o) = (p.pos[k], p.vel[k], p.omega[k]);
-                    let bits = [x.x, x.y, x.z, v.x, v.y, v.z, o.x, o.y, o.z].map(f64::to_bits);
-                    (p.id[k], bits)
+                    let q = [p.pos[k], p.vel[k], p.omega[k], p.force[k], p.torque[k]];
+                    let bits: Vec<u64> = q
+                        .iter()
+                        .flat_map(|v| v.to_array())
+                        .map(f64::to_bits)
+                        .collect();
+                    (p.id[k], bits.try_into().unwrap())
                 })
                 .collect();
             state.sort_by_key(|s| s.0);
