@@ -414,6 +414,8 @@ struct ScalingRow {
     gather: f64,
     rss: f64,
     engine: f64,
+    /// `bench::stream_probe` at this row's size.
+    stream: f64,
 }
 
 fn run_scaling(
@@ -470,6 +472,7 @@ fn run_scaling(
             gather: part(res.stages.gather + res.stages.integrate),
             rss: bench::peak_rss_bytes().unwrap_or(0) as f64 / res.particles as f64,
             engine: res.engine_bytes as f64 / res.particles as f64,
+            stream: bench::stream_probe(res.particles, t)?,
         })
     };
     // Rows in increasing size, so that the peak resident memory of the first round is each
@@ -488,17 +491,19 @@ fn run_scaling(
         }
     }
     println!(
-        "{:>9} {:>8} {:>12} {:>10} {:>8} {:>8} {:>12} {:>12}",
+        "{:>9} {:>8} {:>12} {:>10} {:>8} {:>8} {:>8} {:>12} {:>12}",
         "grains",
         "R (m)",
         "p-steps/s",
         "ns/p-step",
         "forces",
         "gather",
+        "stream",
         "RSS B/grain",
         "engine B/gr"
     );
     let mut base = None;
+    let mut stream_base = None;
     for ((factor, label), ms) in chosen.iter().zip(&runs) {
         // The median round by cost (the upper one of an even count), its stages with it.
         let mut order: Vec<usize> = (0..ms.len()).collect();
@@ -514,21 +519,27 @@ fn run_scaling(
             String::new()
         };
         let b = *base.get_or_insert(m.ns);
+        let mut streams: Vec<f64> = ms.iter().map(|m| m.stream).collect();
+        streams.sort_by(f64::total_cmp);
+        let stream = streams[streams.len() / 2];
+        let sb = *stream_base.get_or_insert(stream);
         println!(
-            "{:>9} {:>8.4} {:>12.3e} {:>10.1} {:>8.1} {:>8.1} {:>12.0} {:>12.0}   ({label}; {:.2}x the first row's cost per particle-step, thread-seconds{spread})",
+            "{:>9} {:>8.4} {:>12.3e} {:>10.1} {:>8.1} {:>8.1} {:>8.1} {:>12.0} {:>12.0}   ({label}; {:.2}x the first row's cost per particle-step, thread-seconds, the stream pass {:.2}x{spread})",
             m.particles,
             rc * factor,
             m.pps,
             m.ns,
             m.forces,
             m.gather,
+            stream,
             ms[0].rss,
             m.engine,
-            m.ns / b
+            m.ns / b,
+            stream / sb
         );
     }
     println!(
-        "forces: the force pass (gravity, walls, grain pairs); gather: the sums and the kicks and drift; both in ns per particle-step.\nRSS B/grain is the process's peak resident memory (VmHWM) over the grain count of that row, in the first round."
+        "forces: the force pass (gravity, walls, grain pairs); gather: the sums and the kicks and drift; both in ns per particle-step.\nstream: ns per grain of a pass that moves the gather's bytes for as many grains and does none of its physics (the machine's own cost of that traffic at that size; median of the rounds).\nRSS B/grain is the process's peak resident memory (VmHWM) over the grain count of that row, in the first round."
     );
     Ok(())
 }

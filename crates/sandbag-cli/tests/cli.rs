@@ -352,6 +352,15 @@ fn the_scaling_run_measures_the_rows_asked_for_in_rounds() {
         rows[0].contains("(7k; 1.00x") && rows[0].contains("rounds "),
         "{text}"
     );
+    // grains, R, p-steps/s, ns, forces, gather, stream: each a positive number.
+    let cols: Vec<f64> = rows[0]
+        .split_whitespace()
+        .take(7)
+        .map(|c| c.parse().unwrap())
+        .collect();
+    assert!(cols.iter().all(|&c| c > 0.0), "{text}");
+    // The stream pass moves only the gather's bytes: cheaper than the whole step.
+    assert!(cols[6] < cols[3], "{text}");
     for (args, named) in [
         (["--sizes", "50k"], "'50k' for '--sizes"),
         (["--rounds", "0"], "'0' for '--rounds"),

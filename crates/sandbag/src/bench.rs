@@ -79,6 +79,61 @@ pub fn peak_rss_bytes() -> Option<u64> {
     Some(kb * 1024)
 }
 
+/// The machine's own price of the gather's memory traffic at a size: on each of `threads`
+/// threads, passes over its share of `grains` grains' velocity, spin and position (read and
+/// written), reference position, inverse mass and inertia and one accumulator (read), with the
+/// kicks' and drift's arithmetic and no pair sums. Returns ns per grain and pass
+/// (thread-seconds). The scaling run prints it beside each row: how much of the growth of the
+/// cost with the bed's size this machine's caches and memory impose on a pass that does almost
+/// nothing but move those bytes.
+pub fn stream_probe(grains: usize, threads: usize) -> Result<f64, DemError> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|_| DemError::Invalid {
+            name: "threads",
+            value: threads as f64,
+            expected: "a pool could not be built",
+        })?;
+    let share = grains.div_ceil(threads.max(1)).max(1);
+    // As many passes as the scaling run's steps: at least 3e7 grain-passes.
+    let passes = (3.0e7 / grains.max(1) as f64).ceil().max(20.0) as u32;
+    let (h, dt) = (1.0e-6, 2.0e-6);
+    let seconds: Vec<f64> = pool.broadcast(|_| {
+        // Each thread first touches its own arrays, as the engine's blocks are.
+        let (mut v, mut w, mut x) = (
+            vec![DVec3::ZERO; share],
+            vec![DVec3::ZERO; share],
+            vec![DVec3::ONE; share],
+        );
+        let xr = vec![DVec3::ONE; share];
+        let (im, ii) = (vec![1.0f64; share], vec![1.0f64; share]);
+        let acc = vec![[1.0e-9f64; 8]; share];
+        let pass = |v: &mut [DVec3], w: &mut [DVec3], x: &mut [DVec3]| {
+            let mut m = 0.0f64;
+            for k in 0..v.len() {
+                let a = &acc[k];
+                let (f, t) = (DVec3::new(a[0], a[1], a[2]), DVec3::new(a[4], a[5], a[6]));
+                v[k] += (h * im[k]) * f;
+                w[k] += (h * ii[k]) * t;
+                v[k] += (h * im[k]) * f;
+                w[k] += (h * ii[k]) * t;
+                x[k] += dt * v[k];
+                m = m.max((x[k] - xr[k]).length_squared());
+            }
+            m
+        };
+        std::hint::black_box(pass(&mut v, &mut w, &mut x));
+        let t = Instant::now();
+        for _ in 0..passes {
+            std::hint::black_box(pass(&mut v, &mut w, &mut x));
+        }
+        t.elapsed().as_secs_f64()
+    });
+    let total: f64 = seconds.iter().sum();
+    Ok(total * 1e9 / (share * threads.max(1)) as f64 / passes as f64)
+}
+
 /// The impact benchmark of `shared/bench/liggghts/impact.in`: the paper's projectile (5 cm,
 /// 0.3 kg) started `gap` above the highest grain top, at the speed of a 0.30 m fall from 5 m/s
 /// less the gap, then `steps` steps.
