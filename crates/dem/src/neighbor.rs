@@ -273,37 +273,48 @@ impl PairList {
             .map(|ch| {
                 let mut found = Vec::with_capacity(CHUNK * 6);
                 // The grains of one cell are consecutive and share their neighbour cells:
-                // those cells' ranges are looked up once per cell, not once per grain.
-                let mut near: Vec<(usize, usize)> = Vec::with_capacity(27);
+                // those cells' grains that can give this cell's grains a pair are copied once
+                // per cell into one run of candidates (in cell order, then index order), which
+                // each grain tests in one loop without branches instead of 27 short loops
+                // (the same pairs in the same order; 2 cm drop on 1 thread, 5 interleaved
+                // runs: neighbour stage 0.36-0.40 -> 0.31-0.34 s).
+                let mut cand: Vec<(DVec3, f64, u32)> = Vec::with_capacity(128);
+                let mut hits: Vec<(u32, u32)> = Vec::with_capacity(128);
                 let mut near_of = usize::MAX;
                 for a in ch * CHUNK..((ch + 1) * CHUNK).min(n) {
                     let c = cell[a] as usize;
                     if c != near_of {
                         near_of = c;
-                        near.clear();
+                        cand.clear();
                         let (cx, cy, cz) = (c % dx, (c / dx) % dy, c / (dx * dy));
                         for z in cz.saturating_sub(1)..=(cz + 1).min(dz - 1) {
                             for y in cy.saturating_sub(1)..=(cy + 1).min(dy - 1) {
                                 for x in cx.saturating_sub(1)..=(cx + 1).min(dx - 1) {
                                     let c2 = x + dx * (y + dy * z);
-                                    if begin[c2] < end[c2] {
-                                        near.push((begin[c2] as usize, end[c2] as usize));
+                                    // A cell before this one holds only lower indices: no
+                                    // pair of this cell's grains is found there.
+                                    if begin[c2] < begin[c] {
+                                        continue;
+                                    }
+                                    for b in begin[c2]..end[c2] {
+                                        cand.push((pos[b as usize], radius[b as usize], b));
                                     }
                                 }
                             }
                         }
+                        hits.resize(cand.len(), (0, 0));
                     }
                     let pa = pos[a];
                     let ra = radius[a] + skin;
                     // Each pair once, from its lower index; in cell order, then index order.
-                    for &(lo, hi) in &near {
-                        for b in lo.max(a + 1)..hi {
-                            let reach = ra + radius[b];
-                            if (pos[b] - pa).length_squared() < reach * reach {
-                                found.push((a as u32, b as u32));
-                            }
-                        }
+                    let mut nh = 0;
+                    for &(pb, rb, b) in &cand {
+                        let reach = ra + rb;
+                        let hit = (b as usize > a) & ((pb - pa).length_squared() < reach * reach);
+                        hits[nh] = (a as u32, b);
+                        nh += hit as usize;
                     }
+                    found.extend_from_slice(&hits[..nh]);
                 }
                 found
             })
