@@ -4,6 +4,7 @@
 
 use glam::DVec3;
 use rayon::prelude::*;
+use std::ops::Range;
 
 /// Particles per parallel work item. Fixed (not derived from the thread count) so that every
 /// chunked reduction adds in the same order whatever the number of threads.
@@ -197,6 +198,19 @@ pub(crate) struct PairList {
     pub out: Vec<PairOut>,
 }
 
+/// Each block's grains and the range of its pairs, for a list whose grains' pairs start at
+/// `fwd` (`fwd_start`) in blocks of `bs` grains.
+fn block_ranges(fwd: &[u32], bs: usize) -> Vec<(Range<usize>, Range<usize>)> {
+    let n = fwd.len().saturating_sub(1);
+    (0..n)
+        .step_by(bs)
+        .map(|g0| {
+            let g1 = (g0 + bs).min(n);
+            (g0..g1, fwd[g0] as usize..fwd[g1] as usize)
+        })
+        .collect()
+}
+
 /// A contact's history under a key that survives reordering: the pair of stable ids, smaller
 /// first, with the history as seen from the smaller id.
 pub(crate) type SavedHistory = Vec<(u64, DVec3)>;
@@ -344,29 +358,45 @@ impl PairList {
                 bounds.iter().filter(|&&t| gap >= t).count() as u8
             })
             .collect();
-        let bs = block_size(n);
+        let bs = block_size(n).max(1);
+        // A block's pairs stay in its own range, reordered by class: the blocks are placed
+        // side by side, in parallel (a counting placement, stable within a class).
         self.i.clear();
         self.j.clear();
-        self.i.reserve_exact(total);
-        self.j.reserve_exact(total);
-        self.class_end.clear();
-        for g0 in (0..n).step_by(bs.max(1)) {
-            let g1 = (g0 + bs).min(n);
-            let range = self.fwd_start[g0] as usize..self.fwd_start[g1] as usize;
-            let mut ends = [0u32; GAP_CLASSES];
-            for (c, end) in ends.iter_mut().enumerate() {
-                for (&(a, b), _) in all[range.clone()]
-                    .iter()
-                    .zip(&class[range.clone()])
-                    .filter(|&(_, &k)| k as usize == c)
-                {
-                    self.i.push(a);
-                    self.j.push(b);
+        self.i.resize(total, 0);
+        self.j.resize(total, 0);
+        let fwd = &self.fwd_start;
+        let ranges: Vec<_> = block_ranges(fwd, bs).into_iter().map(|r| r.1).collect();
+        let ends: Vec<usize> = ranges.iter().map(|r| r.end).collect();
+        let parts = ranges
+            .into_iter()
+            .zip(crate::team::split_mut(&mut self.i, &ends))
+            .zip(crate::team::split_mut(&mut self.j, &ends));
+        self.class_end = parts
+            .collect::<Vec<_>>()
+            .into_par_iter()
+            .map(|((range, i_b), j_b)| {
+                let (pairs, classes) = (&all[range.clone()], &class[range.clone()]);
+                let mut at = [0usize; GAP_CLASSES];
+                for &c in classes {
+                    at[c as usize] += 1;
                 }
-                *end = self.i.len() as u32;
-            }
-            self.class_end.push(ends);
-        }
+                let mut ends = [0u32; GAP_CLASSES];
+                let mut start = 0;
+                for c in 0..GAP_CLASSES {
+                    let count = at[c];
+                    at[c] = start;
+                    start += count;
+                    ends[c] = (range.start + start) as u32;
+                }
+                for (&(a, b), &c) in pairs.iter().zip(classes) {
+                    let q = &mut at[c as usize];
+                    (i_b[*q], j_b[*q]) = (a, b);
+                    *q += 1;
+                }
+                ends
+            })
+            .collect();
         drop((all, class));
         self.hist.clear();
         self.hist.reserve_exact(total);
@@ -384,20 +414,28 @@ impl PairList {
             }
             Carry::Keyed(_) => {}
             Carry::Reordered { old, old_of_new } => {
-                // The old pairs of each old grain (its i side), in a list of their own.
-                let mut first = vec![0u32; n + 1];
-                for &a in &old.i {
-                    first[a as usize + 1] += 1;
-                }
-                for a in 0..n {
-                    first[a + 1] += first[a];
-                }
-                let mut fill = first[..n].to_vec();
+                // The old pairs of each old grain (its i side), in a list of their own: grain
+                // a's from `first[a]` (its old `fwd_start`), placed block by block in parallel
+                // (a block's pairs lie in its own range).
+                let first = &old.fwd_start;
+                let ranges = block_ranges(first, old.block.max(1));
+                let ends: Vec<usize> = ranges.iter().map(|r| r.1.end).collect();
                 let mut of_grain = vec![0u32; old.len()];
-                for (q, &a) in old.i.iter().enumerate() {
-                    of_grain[fill[a as usize] as usize] = q as u32;
-                    fill[a as usize] += 1;
-                }
+                let parts: Vec<_> = ranges
+                    .into_iter()
+                    .zip(crate::team::split_mut(&mut of_grain, &ends))
+                    .collect();
+                parts.into_par_iter().for_each(|((grains, pairs), mine)| {
+                    let mut fill: Vec<u32> = first[grains.clone()]
+                        .iter()
+                        .map(|&f| f - pairs.start as u32)
+                        .collect();
+                    for q in pairs {
+                        let a = old.i[q] as usize - grains.start;
+                        mine[fill[a] as usize] = q as u32;
+                        fill[a] += 1;
+                    }
+                });
                 self.hist.par_iter_mut().enumerate().for_each(|(k, h)| {
                     let (oa, ob) = (old_of_new[ii[k] as usize], old_of_new[jj[k] as usize]);
                     let (lo, hi, flip) = if oa < ob {
@@ -418,25 +456,35 @@ impl PairList {
             }
         }
         self.out.clear();
-        self.sqrt_r_star.clear();
-        self.sqrt_r_star.reserve_exact(total);
-        self.sqrt_r_star
-            .extend(self.i.iter().zip(&self.j).map(|(&a, &b)| {
+        self.sqrt_r_star = self
+            .i
+            .par_iter()
+            .zip(&self.j)
+            .map(|(&a, &b)| {
                 let (ra, rb) = (radius[a as usize], radius[b as usize]);
                 (ra * rb / (ra + rb)).sqrt()
-            }));
+            })
+            .collect();
         // A restored history counts as touching, so that the next evaluation uses it; but only
         // in the first gap class: the others are apart (and are not read until grains move).
         self.state.clear();
         self.state.reserve_exact(total);
         self.state.resize(total, 0);
-        let mut start = 0;
-        for ends in &self.class_end {
-            for k in start..ends[0] as usize {
-                self.state[k] = (self.hist[k] != DVec3::ZERO) as u8;
-            }
-            start = ends[GAP_CLASSES - 1] as usize;
-        }
+        let ends: Vec<usize> = self
+            .class_end
+            .iter()
+            .map(|e| e[GAP_CLASSES - 1] as usize)
+            .collect();
+        let hist = &self.hist;
+        crate::team::split_mut(&mut self.state, &ends)
+            .into_par_iter()
+            .zip(&self.class_end)
+            .for_each(|(state, class_end)| {
+                let start = class_end[GAP_CLASSES - 1] as usize - state.len();
+                for (k, s) in (start..class_end[0] as usize).zip(state.iter_mut()) {
+                    *s = (hist[k] != DVec3::ZERO) as u8;
+                }
+            });
 
         self.blocks(n);
     }
@@ -446,52 +494,63 @@ impl PairList {
         let total = self.len();
         let bs = block_size(n);
         self.block = bs;
-        let nb = n.div_ceil(bs);
         self.target.clear();
         self.target.reserve_exact(total);
+        self.target.resize(total, 0);
+        let ranges = block_ranges(&self.fwd_start, bs.max(1));
+        let ends: Vec<usize> = ranges.iter().map(|r| r.1.end).collect();
+        let j = &self.j;
+        // Per block, in parallel: its pairs' targets within the block, and its crossing pairs
+        // (j in a later block), which get their slots in order of j (pair order among those
+        // of one j), so that a later block's gather reads each earlier block's slots for it
+        // as one run, grain after grain, instead of scattered lines.
+        let crossings: Vec<Vec<(u32, u32)>> = ranges
+            .into_iter()
+            .zip(crate::team::split_mut(&mut self.target, &ends))
+            .collect::<Vec<_>>()
+            .into_par_iter()
+            .map(|((grains, pairs), target)| {
+                let own = grains.len() as u32;
+                let mut crossing: Vec<(u32, u32)> = Vec::new();
+                for (k, t) in pairs.clone().zip(target.iter_mut()) {
+                    let jb = j[k] as usize;
+                    if jb < grains.end {
+                        *t = (jb - grains.start) as u32;
+                    } else {
+                        crossing.push((jb as u32, k as u32));
+                    }
+                }
+                crossing.sort_unstable();
+                for (rank, &(_, k)) in crossing.iter().enumerate() {
+                    target[k as usize - pairs.start] = own + rank as u32;
+                }
+                crossing
+            })
+            .collect();
         self.region_start.clear();
-        self.region_start.reserve_exact(nb + 1);
+        self.region_start.reserve_exact(crossings.len() + 1);
         self.region_start.push(0);
         let mut cross_count = vec![0u32; n + 1];
-        for b in 0..nb {
-            let (g0, g1) = (b * bs, ((b + 1) * bs).min(n));
-            let (k0, k1) = (self.fwd_start[g0] as usize, self.fwd_start[g1] as usize);
-            // The block's crossing pairs get their slots in order of j (pair order among
-            // those of one j), so that a later block's gather reads each earlier block's
-            // slots for it as one run, grain after grain, instead of scattered lines.
-            let own = (g1 - g0) as u32;
-            let mut crossing: Vec<(u32, u32)> = Vec::new();
-            for k in k0..k1 {
-                let jb = self.j[k] as usize;
-                if jb < g1 {
-                    self.target.push((jb - g0) as u32);
-                } else {
-                    self.target.push(0);
-                    crossing.push((jb as u32, k as u32));
-                    cross_count[jb + 1] += 1;
-                }
-            }
-            crossing.sort_unstable();
-            for (rank, &(_, k)) in crossing.iter().enumerate() {
-                self.target[k as usize] = own + rank as u32;
-            }
+        for (b, crossing) in crossings.iter().enumerate() {
+            let own = (((b + 1) * bs).min(n) - b * bs) as u32;
             self.region_start
                 .push(self.region_start[b] + own + crossing.len() as u32);
+            for &(jb, _) in crossing {
+                cross_count[jb as usize + 1] += 1;
+            }
         }
         for a in 0..n {
             cross_count[a + 1] += cross_count[a];
         }
+        // Each grain's slots in earlier blocks, block after block, in pair order.
         let mut fill: Vec<u32> = cross_count[..n].to_vec();
         self.cross.clear();
         self.cross.resize(cross_count[n] as usize, 0);
-        for b in 0..nb {
-            let (g0, g1) = (b * bs, ((b + 1) * bs).min(n));
-            for k in self.fwd_start[g0] as usize..self.fwd_start[g1] as usize {
-                let jb = self.j[k] as usize;
-                if jb >= g1 {
-                    self.cross[fill[jb] as usize] = self.region_start[b] + self.target[k];
-                    fill[jb] += 1;
-                }
+        for (b, crossing) in crossings.iter().enumerate() {
+            for &(jb, k) in crossing {
+                let jb = jb as usize;
+                self.cross[fill[jb] as usize] = self.region_start[b] + self.target[k as usize];
+                fill[jb] += 1;
             }
         }
         self.cross_start = cross_count;
@@ -499,7 +558,7 @@ impl PairList {
         self.acc.clear();
         self.acc.reserve_exact(regions);
         self.acc.resize(regions, Acc::default());
-        let scratch = total + crate::pairs::TOUCH_SLACK * nb;
+        let scratch = total + crate::pairs::TOUCH_SLACK * crossings.len();
         self.touching.clear();
         self.touching.reserve_exact(scratch);
         self.touching.resize(scratch, 0);
@@ -520,19 +579,23 @@ impl PairList {
         ends[open] as usize
     }
 
-    /// Free all but what `Carry::Reordered` reads (pairs, springs, touching bits).
+    /// Free all but what `Carry::Reordered` reads (pairs, springs, touching bits, where each
+    /// grain's and block's pairs start).
     pub fn keep_for_carry(&mut self) {
-        let (i, j, hist, state) = (
+        let (i, j, hist, state, fwd_start) = (
             std::mem::take(&mut self.i),
             std::mem::take(&mut self.j),
             std::mem::take(&mut self.hist),
             std::mem::take(&mut self.state),
+            std::mem::take(&mut self.fwd_start),
         );
         *self = PairList {
             i,
             j,
             hist,
             state,
+            fwd_start,
+            block: self.block,
             ..PairList::default()
         };
     }

@@ -2,6 +2,7 @@
 //! changed at neighbour rebuilds (sorted by cell); `id` is the stable name of a particle.
 
 use glam::DVec3;
+use rayon::prelude::*;
 
 #[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub struct Particles {
@@ -46,8 +47,8 @@ impl Particles {
 
     /// Reorder every array so that new index k holds old index `perm[k]`.
     pub(crate) fn permute(&mut self, perm: &[u32]) {
-        fn apply<T: Copy>(v: &mut Vec<T>, perm: &[u32]) {
-            let new: Vec<T> = perm.iter().map(|&p| v[p as usize]).collect();
+        fn apply<T: Copy + Send + Sync>(v: &mut Vec<T>, perm: &[u32]) {
+            let new: Vec<T> = perm.par_iter().map(|&p| v[p as usize]).collect();
             *v = new;
         }
         apply(&mut self.pos, perm);

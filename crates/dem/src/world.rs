@@ -785,11 +785,11 @@ impl World {
         perm.par_sort_by_key(|&k| key[k as usize]);
         self.particles.permute(&perm);
         let stride = self.stride();
-        let mut wh = Vec::with_capacity(self.wall_hist.len());
-        for &p in &perm {
-            let p = p as usize;
-            wh.extend_from_slice(&self.wall_hist[p * stride..(p + 1) * stride]);
-        }
+        let mut wh = vec![DVec3::ZERO; self.wall_hist.len()];
+        let old_wh = &self.wall_hist;
+        wh.par_chunks_mut(stride)
+            .zip(&perm)
+            .for_each(|(h, &p)| h.copy_from_slice(&old_wh[p as usize * stride..][..stride]));
         self.wall_hist = wh;
         let cell: Vec<u32> = self
             .particles
