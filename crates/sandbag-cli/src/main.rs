@@ -472,7 +472,7 @@ fn run_scaling(
             gather: part(res.stages.gather + res.stages.integrate),
             rss: bench::peak_rss_bytes().unwrap_or(0) as f64 / res.particles as f64,
             engine: res.engine_bytes as f64 / res.particles as f64,
-            stream: bench::stream_probe(res.particles, t)?,
+            stream: f64::NAN,
         })
     };
     // Rows in increasing size, so that the peak resident memory of the first round is each
@@ -488,6 +488,18 @@ fn run_scaling(
                 );
             }
             runs[k].push(m);
+        }
+    }
+    // The stream passes after every row's measurements, so that the memory they leave with
+    // the allocator is in no row's peak.
+    for _ in 0..rows.rounds {
+        for ms in &mut runs {
+            let grains = ms[0].particles;
+            let slot = ms
+                .iter_mut()
+                .find(|m| m.stream.is_nan())
+                .expect("one per round");
+            slot.stream = bench::stream_probe(grains, t)?;
         }
     }
     println!(
@@ -539,7 +551,7 @@ fn run_scaling(
         );
     }
     println!(
-        "forces: the force pass (gravity, walls, grain pairs); gather: the sums and the kicks and drift; both in ns per particle-step.\nstream: ns per grain of a pass that moves the gather's bytes for as many grains and does none of its physics (the machine's own cost of that traffic at that size; median of the rounds).\nRSS B/grain is the process's peak resident memory (VmHWM) over the grain count of that row, in the first round."
+        "forces: the force pass (gravity, walls, grain pairs); gather: the sums and the kicks and drift; both in ns per particle-step.\nstream: ns per grain of a pass that streams the gather's per-grain arrays for as many grains (not its crossing slots) and does none of its physics: the machine's own cost of that traffic at that size (median of the rounds).\nRSS B/grain is the process's peak resident memory (VmHWM) over the grain count of that row, in the first round."
     );
     Ok(())
 }

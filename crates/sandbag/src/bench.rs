@@ -79,13 +79,14 @@ pub fn peak_rss_bytes() -> Option<u64> {
     Some(kb * 1024)
 }
 
-/// The machine's own price of the gather's memory traffic at a size: on each of `threads`
-/// threads, passes over its share of `grains` grains' velocity, spin and position (read and
-/// written), reference position, inverse mass and inertia and one accumulator (read), with the
-/// kicks' and drift's arithmetic and no pair sums. Returns ns per grain and pass
+/// The machine's own price of the gather's per-grain memory traffic at a size: on each of
+/// `threads` threads, passes over its share of `grains` grains' velocity, spin and position
+/// (read and written), reference position, inverse mass and inertia and one accumulator
+/// (read), with the kicks' and drift's arithmetic; no pair sums and no crossing slots (the
+/// gather's reads of other blocks' accumulators). Returns ns per grain and pass
 /// (thread-seconds). The scaling run prints it beside each row: how much of the growth of the
-/// cost with the bed's size this machine's caches and memory impose on a pass that does almost
-/// nothing but move those bytes.
+/// cost with the bed's size this machine's caches and memory impose on a pass that streams
+/// those bytes and does almost nothing else.
 pub fn stream_probe(grains: usize, threads: usize) -> Result<f64, DemError> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -100,14 +101,22 @@ pub fn stream_probe(grains: usize, threads: usize) -> Result<f64, DemError> {
     let passes = (3.0e7 / grains.max(1) as f64).ceil().max(20.0) as u32;
     let (h, dt) = (1.0e-6, 2.0e-6);
     let seconds: Vec<f64> = pool.broadcast(|_| {
-        // Each thread first touches its own arrays, as the engine's blocks are.
-        let (mut v, mut w, mut x) = (
-            vec![DVec3::ZERO; share],
-            vec![DVec3::ZERO; share],
-            vec![DVec3::ONE; share],
-        );
-        let xr = vec![DVec3::ONE; share];
-        let (im, ii) = (vec![1.0f64; share], vec![1.0f64; share]);
+        // Each thread first touches its own arrays, as the engine's blocks are. The arrays
+        // are cut from one allocation at staggered offsets, so that where they lie (separate
+        // large allocations tend to start at one offset within a page, and a store to one
+        // then delays loads of the others at that offset: 4K aliasing) does not move the
+        // floor this is meant to be.
+        const PAD: usize = 11;
+        let mut vecs = vec![DVec3::ZERO; 4 * share + 6 * PAD];
+        let (v, rest) = vecs.split_at_mut(share);
+        let (w, rest) = rest[PAD..].split_at_mut(share);
+        let (x, rest) = rest[2 * PAD..].split_at_mut(share);
+        let xr = &mut rest[3 * PAD..][..share];
+        x.fill(DVec3::ONE);
+        xr.fill(DVec3::ONE);
+        let xr = &*xr;
+        let scalars = vec![1.0f64; 2 * share + 2 * PAD];
+        let (im, ii) = (&scalars[..share], &scalars[share + 2 * PAD..][..share]);
         let acc = vec![[1.0e-9f64; 8]; share];
         let pass = |v: &mut [DVec3], w: &mut [DVec3], x: &mut [DVec3]| {
             let mut m = 0.0f64;
@@ -123,10 +132,10 @@ pub fn stream_probe(grains: usize, threads: usize) -> Result<f64, DemError> {
             }
             m
         };
-        std::hint::black_box(pass(&mut v, &mut w, &mut x));
+        std::hint::black_box(pass(v, w, x));
         let t = Instant::now();
         for _ in 0..passes {
-            std::hint::black_box(pass(&mut v, &mut w, &mut x));
+            std::hint::black_box(pass(v, w, x));
         }
         t.elapsed().as_secs_f64()
     });
