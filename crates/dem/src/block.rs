@@ -121,8 +121,20 @@ impl Forces<'_> {
         let acc = it.acc;
         let mut on_wall = [DVec3::ZERO; MAX_WALLS];
         let (mut on_body, mut body_torque) = (DVec3::ZERO, DVec3::ZERO);
+        // The next block's grains are read by this block's pairs into it (half of the
+        // crossing pairs, measured at 415k grains) before that block's own pass brings them
+        // in: fetch them into L2 meanwhile, one grain per grain of this block. 415k grains,
+        // 7 interleaved pairs: force pass 64.3 -> 59.7 ns per particle-step (medians, lower
+        // in 6 of 7); 26k and 7k: no change.
+        let next = (g1..(g1 + own).min(pos.len())).len();
         for (l, a) in acc[..own].iter_mut().enumerate() {
             let k = g0 + l;
+            if l < next {
+                prefetch(&pos[g1 + l]);
+                prefetch(&vel[g1 + l]);
+                prefetch(&omega[g1 + l]);
+                prefetch(&radius[g1 + l]);
+            }
             let mut fk = self.mass[k] * self.gravity;
             let mut tk = DVec3::ZERO;
             // Only grains within a skin of a wall at the last rebuild can touch it; the
@@ -323,4 +335,18 @@ pub(crate) fn kick_drift(
 #[inline(always)]
 pub(crate) fn farther(a: f64, b: f64) -> f64 {
     if a.is_nan() || a > b { a } else { b }
+}
+
+/// Ask for the line holding `x` in L2 (a hint: no effect on any value).
+#[inline(always)]
+fn prefetch<T>(x: &T) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: a prefetch reads nothing into the program and faults on no address; this one
+    // is of a live reference.
+    unsafe {
+        use std::arch::x86_64::{_MM_HINT_T1, _mm_prefetch};
+        _mm_prefetch::<_MM_HINT_T1>(x as *const T as *const i8);
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = x;
 }
