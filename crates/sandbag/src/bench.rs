@@ -42,14 +42,7 @@ fn timed(
     steps: u64,
     setup: impl FnOnce(&mut World) -> Result<(), DemError> + Send,
 ) -> Result<BenchResult, DemError> {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|_| DemError::Invalid {
-            name: "threads",
-            value: threads as f64,
-            expected: "a pool could not be built",
-        })?;
+    let pool = pool(threads)?;
     pool.install(|| {
         let mut w = bed_world(spec, pos, radius, spec.friction)?;
         setup(&mut w)?;
@@ -71,6 +64,18 @@ fn timed(
     })
 }
 
+/// A pool of `threads` threads for one measurement.
+fn pool(threads: usize) -> Result<rayon::ThreadPool, DemError> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|_| DemError::Invalid {
+            name: "threads",
+            value: threads as f64,
+            expected: "a pool could not be built",
+        })
+}
+
 /// Peak resident memory of this process (bytes), from /proc/self/status (Linux).
 pub fn peak_rss_bytes() -> Option<u64> {
     let s = std::fs::read_to_string("/proc/self/status").ok()?;
@@ -88,14 +93,7 @@ pub fn peak_rss_bytes() -> Option<u64> {
 /// cost with the bed's size this machine's caches and memory impose on a pass that streams
 /// those bytes and does almost nothing else.
 pub fn stream_probe(grains: usize, threads: usize) -> Result<f64, DemError> {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|_| DemError::Invalid {
-            name: "threads",
-            value: threads as f64,
-            expected: "a pool could not be built",
-        })?;
+    let pool = pool(threads)?;
     let share = grains.div_ceil(threads.max(1)).max(1);
     // As many passes as the scaling run's steps: at least 3e7 grain-passes.
     let passes = (3.0e7 / grains.max(1) as f64).ceil().max(20.0) as u32;
