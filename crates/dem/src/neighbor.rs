@@ -363,6 +363,8 @@ impl PairList {
         // side by side, in parallel (a counting placement, stable within a class).
         self.i.clear();
         self.j.clear();
+        self.i.reserve_exact(total);
+        self.j.reserve_exact(total);
         self.i.resize(total, 0);
         self.j.resize(total, 0);
         let fwd = &self.fwd_start;
