@@ -126,7 +126,7 @@ impl Forces<'_> {
         // in: fetch them into L2 meanwhile, one grain per grain of this block. 415k grains,
         // 7 interleaved pairs: force pass 64.3 -> 59.7 ns per particle-step (medians, lower
         // in 6 of 7); 26k and 7k: no change.
-        let next = (g1..(g1 + own).min(pos.len())).len();
+        let next = pos.len().saturating_sub(g1).min(own);
         for (l, a) in acc[..own].iter_mut().enumerate() {
             let k = g0 + l;
             if l < next {
