@@ -171,9 +171,9 @@ enum Command {
         #[arg(long, value_delimiter = ',', default_value = "7k,28k,110k,440k",
               value_parser = clap::builder::PossibleValuesParser::new(SCALING_ROWS.map(|r| r.1)))]
         sizes: Vec<String>,
-        /// The scaling run measures its rows this many times, in turn, and reports each row's
-        /// median: this machine's speed drifts between minutes, and rows timed in turn see
-        /// the same drift.
+        /// Measure this many times, in turn, and report medians: the static bed's thread
+        /// counts (1, 2, 1, 2, ...) or the scaling run's rows. This machine's speed drifts
+        /// between minutes, and measurements taken in turn see the same drift.
         #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
         rounds: u32,
     },
@@ -301,7 +301,13 @@ fn main() {
                 let rows = ScalingRows { sizes, rounds };
                 run_scaling(bed, thickness, steps, &threads_list, no_cache, &rows)
             } else {
-                run_bench(bed, thickness, steps, &threads_list, no_cache, impact_steps)
+                let plan = BenchPlan {
+                    steps,
+                    threads: threads_list,
+                    impact_steps,
+                    rounds,
+                };
+                run_bench(bed, thickness, no_cache, &plan)
             }
         }
     };
@@ -517,10 +523,10 @@ fn run_scaling(
     let mut base = None;
     let mut stream_base = None;
     for ((factor, label), ms) in chosen.iter().zip(&runs) {
-        // The median round by cost (the upper one of an even count), its stages with it.
+        // The median round by cost, its stages with it.
         let mut order: Vec<usize> = (0..ms.len()).collect();
         order.sort_by(|&a, &b| ms[a].ns.total_cmp(&ms[b].ns));
-        let m = &ms[order[ms.len() / 2]];
+        let m = &ms[median_by(ms, |m| m.ns)];
         let spread = if ms.len() > 1 {
             format!(
                 ", rounds {:.1}-{:.1}",
@@ -556,26 +562,76 @@ fn run_scaling(
     Ok(())
 }
 
+/// What the static bench measures.
+struct BenchPlan {
+    steps: u64,
+    threads: Vec<usize>,
+    impact_steps: u64,
+    rounds: u32,
+}
+
+/// The median of `values` (the upper one of an even count, by `key`), its index.
+fn median_by<T>(values: &[T], key: impl Fn(&T) -> f64) -> usize {
+    let mut order: Vec<usize> = (0..values.len()).collect();
+    order.sort_by(|&a, &b| key(&values[a]).total_cmp(&key(&values[b])));
+    order[values.len() / 2]
+}
+
 fn run_bench(
     data: Option<PathBuf>,
     thickness: f64,
-    steps: u64,
-    threads: &[usize],
     no_cache: bool,
-    impact_steps: u64,
+    plan: &BenchPlan,
 ) -> Result<()> {
+    let BenchPlan {
+        steps,
+        ref threads,
+        impact_steps,
+        rounds,
+    } = *plan;
     let spec = BedSpec::paper(thickness);
     let (pos, rad) = bench_bed(&data, &spec, no_cache)?;
     println!(
-        "bench: static bed, {} grains, dt = {:.4e} s, skin = {} m, {} timed steps",
+        "bench: static bed, {} grains, dt = {:.4e} s, skin = {} m, {} timed steps{}",
         pos.len(),
         spec.dt()?,
         spec.skin,
-        steps
+        steps,
+        if rounds > 1 {
+            format!(", {rounds} rounds of the thread counts in turn (medians)")
+        } else {
+            String::new()
+        }
     );
+    let mut runs: Vec<Vec<bench::BenchResult>> = threads.iter().map(|_| Vec::new()).collect();
+    for round in 1..=rounds {
+        for (k, &t) in threads.iter().enumerate() {
+            let r = bench::static_bed(&spec, &pos, &rad, t, 200, steps)?;
+            if rounds > 1 {
+                eprintln!(
+                    "round {round}/{rounds}: {t} threads {:.3e} particle-steps/s",
+                    r.particle_steps_per_second
+                );
+            }
+            runs[k].push(r);
+        }
+    }
+    let runs_pps: Vec<Vec<f64>> = runs
+        .iter()
+        .map(|rs| rs.iter().map(|r| r.particle_steps_per_second).collect())
+        .collect();
     let mut results = Vec::new();
-    for &t in threads {
-        let r = bench::static_bed(&spec, &pos, &rad, t, 200, steps)?;
+    for (&t, mut rs) in threads.iter().zip(runs) {
+        // The median by cost per particle-step, its stages with it.
+        let m = median_by(&rs, |r| 1.0 / r.particle_steps_per_second);
+        let spread = (rs.len() > 1).then(|| {
+            let pps = rs.iter().map(|r| r.particle_steps_per_second);
+            let (lo, hi) = pps.fold((f64::INFINITY, 0.0f64), |(lo, hi), p| {
+                (lo.min(p), hi.max(p))
+            });
+            format!("rounds {lo:.3e}-{hi:.3e}, ")
+        });
+        let r = rs.swap_remove(m);
         println!(
             "\nthreads = {t}: {:.3e} particle-steps/s ({:.1} ns of wall time per particle-step), {} listed pairs ({:.2} per grain), {} touching ({:.2} per grain)",
             r.particle_steps_per_second,
@@ -585,6 +641,9 @@ fn run_bench(
             r.touching_pairs,
             r.touching_pairs as f64 / r.particles as f64
         );
+        if let Some(spread) = spread {
+            println!("{spread}the median's stages:");
+        }
         print!("{}", r.stages.report());
         results.push(r);
     }
@@ -615,8 +674,21 @@ fn run_bench(
         );
     }
     if results.len() >= 2 {
+        // Each round's two counts ran one after the other, in the same minute of the
+        // machine's drift.
+        let per_round = if rounds > 1 {
+            let r: Vec<String> = (0..rounds as usize)
+                .map(|k| {
+                    let (a, b) = (&runs_pps[0][k], &runs_pps[1][k]);
+                    format!("{:.2}", b / a)
+                })
+                .collect();
+            format!(" (the medians' ratio; round by round {})", r.join(", "))
+        } else {
+            String::new()
+        };
         println!(
-            "speedup {} -> {} threads: {:.2}x",
+            "speedup {} -> {} threads: {:.2}x{per_round}",
             results[0].threads,
             results[1].threads,
             results[1].particle_steps_per_second / results[0].particle_steps_per_second

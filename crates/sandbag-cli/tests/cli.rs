@@ -316,6 +316,62 @@ fn bench_runs_on_a_lammps_data_file() {
 }
 
 #[test]
+fn the_static_bench_measures_the_thread_counts_in_turn_and_reports_medians() {
+    let t = tempfile::tempdir().unwrap();
+    let file = lattice_bed(t.path());
+    let out = sandbag(t.path())
+        .args([
+            "bench",
+            "--rounds",
+            "3",
+            "--steps",
+            "10",
+            "--threads-list",
+            "1,2",
+        ])
+        .arg("--bed")
+        .arg(&file)
+        .output()
+        .unwrap();
+    let (text, err) = (
+        String::from_utf8(out.stdout).unwrap(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    );
+    assert!(out.status.success(), "{err}");
+    // 1, 2, 1, 2, 1, 2 threads.
+    let rounds: Vec<&str> = err.lines().filter(|l| l.starts_with("round ")).collect();
+    assert_eq!(rounds.len(), 6, "{err}");
+    assert!(rounds[0].contains(": 1 threads") && rounds[1].contains(": 2 threads"));
+    // Each count's reported rate is the middle of its three rounds.
+    let rate = |l: &str| -> f64 {
+        let w: Vec<&str> = l.split_whitespace().collect();
+        w[w.len() - 2].parse().unwrap()
+    };
+    for (k, threads) in [1, 2].into_iter().enumerate() {
+        let mut r: Vec<f64> = rounds.iter().skip(k).step_by(2).map(|l| rate(l)).collect();
+        r.sort_by(f64::total_cmp);
+        let head = format!("threads = {threads}: {:.3e} particle-steps/s", r[1]);
+        assert!(text.contains(&head), "{head} in\n{text}");
+    }
+    assert_eq!(text.matches("the median's stages").count(), 2, "{text}");
+    let speedup = text
+        .lines()
+        .find(|l| l.starts_with("speedup 1 -> 2"))
+        .unwrap();
+    assert_eq!(
+        speedup.matches(", ").count(),
+        2,
+        "three rounds' ratios: {speedup}"
+    );
+    assert!(
+        text.lines()
+            .last()
+            .unwrap()
+            .starts_with("sandbag_pps static_1=")
+    );
+}
+
+#[test]
 fn the_scaling_run_measures_the_rows_asked_for_in_rounds() {
     let t = tempfile::tempdir().unwrap();
     let file = lattice_bed(t.path());
