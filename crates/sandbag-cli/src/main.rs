@@ -1,6 +1,6 @@
 //! The `sandbag` command line.
 
-use anyhow::Result;
+use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
 use dem::DVec3;
 use dem::restitution::{calibrate_damping, collide_pair, pair_effective, restitution_pade};
@@ -176,6 +176,10 @@ enum Command {
         /// between minutes, and measurements taken in turn see the same drift.
         #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
         rounds: u32,
+        /// Internal: measure the one row of --sizes once and print it as JSON (the scaling
+        /// run measures each row in a process of its own, so that its peak memory is its own).
+        #[arg(long, hide = true, requires = "scaling")]
+        one_row: bool,
     },
 }
 
@@ -296,10 +300,20 @@ fn main() {
             scaling,
             sizes,
             rounds,
+            one_row,
         } => {
             if scaling {
-                let rows = ScalingRows { sizes, rounds };
-                run_scaling(bed, thickness, steps, &threads_list, no_cache, &rows)
+                let rows = ScalingRows {
+                    sizes,
+                    rounds,
+                    steps,
+                    threads: threads_list.iter().copied().max().unwrap_or(1),
+                };
+                if one_row {
+                    scaling_row(bed, thickness, no_cache, &rows)
+                } else {
+                    run_scaling(bed, thickness, no_cache, &rows)
+                }
             } else {
                 let plan = BenchPlan {
                     steps,
@@ -409,6 +423,9 @@ fn bench_bed(
 struct ScalingRows {
     sizes: Vec<String>,
     rounds: u32,
+    /// Timed steps per row, at least.
+    steps: u64,
+    threads: usize,
 }
 
 /// One measurement of one row of the scaling run.
@@ -424,22 +441,135 @@ struct ScalingRow {
     stream: f64,
 }
 
+/// The scaling row `factor` (the source bed's container radius times it) measured once.
+fn measure_row(
+    (pos, rad): (&[DVec3], &[f64]),
+    spec0: &BedSpec,
+    factor: f64,
+    rows: &ScalingRows,
+) -> Result<ScalingRow> {
+    let (t, rc) = (rows.threads, spec0.container_radius);
+    let r = rc * factor;
+    let (p, q) = if factor <= 1.0 {
+        pos.iter()
+            .zip(rad)
+            .filter(|(p, r0)| p.x.hypot(p.y) <= r - *r0)
+            .map(|(p, r0)| (*p, *r0))
+            .unzip()
+    } else {
+        bench::tiled_bed(pos, rad, rc, spec0.d_max, r)
+    };
+    let spec = BedSpec {
+        container_radius: r,
+        ..spec0.clone()
+    };
+    // At least 3e7 particle-steps per row, so that small beds are timed long enough.
+    let n_steps = rows
+        .steps
+        .max((3.0e7 / p.len().max(1) as f64).ceil() as u64);
+    let res = bench::static_bed(&spec, &p, &q, t, 200, n_steps)?;
+    let ns = 1e9 / res.particle_steps_per_second * t as f64;
+    // Stage shares of the wall time, in ns per particle-step as the total.
+    let total = res.stages.total().as_secs_f64().max(1e-300);
+    let part = |d: std::time::Duration| ns * d.as_secs_f64() / total;
+    Ok(ScalingRow {
+        particles: res.particles,
+        pps: res.particle_steps_per_second,
+        ns,
+        forces: part(res.stages.forces),
+        gather: part(res.stages.gather + res.stages.integrate),
+        rss: bench::peak_rss_bytes().map_or(f64::NAN, |b| b as f64 / res.particles as f64),
+        engine: res.engine_bytes as f64 / res.particles as f64,
+        stream: f64::NAN,
+    })
+}
+
+/// The factor of the row named `label`.
+fn row_factor(label: &str) -> Result<f64> {
+    SCALING_ROWS
+        .iter()
+        .find(|r| r.1 == label)
+        .map(|r| r.0)
+        .with_context(|| format!("--sizes = {label} is not a row of the scaling run"))
+}
+
+/// `bench --scaling --one-row`: one row measured once, printed as one line of JSON.
+fn scaling_row(
+    data: Option<PathBuf>,
+    thickness: f64,
+    no_cache: bool,
+    rows: &ScalingRows,
+) -> Result<()> {
+    let spec0 = BedSpec::paper(thickness);
+    let [label] = rows.sizes.as_slice() else {
+        bail!(
+            "--one-row measures one row: --sizes = {}",
+            rows.sizes.join(",")
+        );
+    };
+    let (pos, rad) = bench_bed(&data, &spec0, no_cache)?;
+    let m = measure_row((&pos, &rad), &spec0, row_factor(label)?, rows)?;
+    let json = serde_json::json!({
+        "particles": m.particles, "pps": m.pps, "ns": m.ns, "forces": m.forces,
+        "gather": m.gather, "rss": m.rss, "engine": m.engine,
+    });
+    println!("{json}");
+    Ok(())
+}
+
+/// One row measured in a process of its own (this program, `--one-row`): the peak resident
+/// memory it reports is that row's alone. Measured in one process, after the smaller rows
+/// the allocator's state raised the 415k row's peak to 967 bytes per grain on 1 thread and
+/// 987-1108 on 2, against 851-871 for that row alone.
+fn row_in_own_process(
+    label: &str,
+    bed: &std::path::Path,
+    rows: &ScalingRows,
+) -> Result<ScalingRow> {
+    let out = std::process::Command::new(std::env::current_exe()?)
+        .args(["bench", "--scaling", "--one-row", "--sizes", label])
+        .args(["--steps", &rows.steps.to_string()])
+        .args(["--threads-list", &rows.threads.to_string()])
+        .arg("--bed")
+        .arg(bed)
+        .stderr(std::process::Stdio::inherit())
+        .output()
+        .context("starting the row's process")?;
+    if !out.status.success() {
+        bail!("the scaling run's {label} row failed ({})", out.status);
+    }
+    let text = String::from_utf8_lossy(&out.stdout);
+    let v: serde_json::Value = text
+        .lines()
+        .last()
+        .and_then(|l| serde_json::from_str(l).ok())
+        .with_context(|| format!("the {label} row's process printed no row: {text}"))?;
+    let num = |k: &str| v[k].as_f64().unwrap_or(f64::NAN);
+    Ok(ScalingRow {
+        particles: v["particles"].as_u64().unwrap_or(0) as usize,
+        pps: num("pps"),
+        ns: num("ns"),
+        forces: num("forces"),
+        gather: num("gather"),
+        rss: num("rss"),
+        engine: num("engine"),
+        stream: f64::NAN,
+    })
+}
+
 fn run_scaling(
     data: Option<PathBuf>,
     thickness: f64,
-    steps: u64,
-    threads: &[usize],
     no_cache: bool,
     rows: &ScalingRows,
 ) -> Result<()> {
     let spec0 = BedSpec::paper(thickness);
     let (pos, rad) = bench_bed(&data, &spec0, no_cache)?;
-    let t = threads.iter().copied().max().unwrap_or(1);
-    let rc = spec0.container_radius;
+    let (t, rc) = (rows.threads, spec0.container_radius);
     println!(
-        "scaling: {} threads, at least {} timed steps and 3e7 particle-steps per row after 200 warm-up steps, {} round(s); source bed {} grains in R = {} m",
+        "scaling: {} threads, at least {} timed steps and 3e7 particle-steps per row after 200 warm-up steps, {} round(s), each row in a process of its own; source bed {} grains in R = {} m",
         t,
-        steps,
+        rows.steps,
         rows.rounds,
         pos.len(),
         rc
@@ -448,45 +578,28 @@ fn run_scaling(
         .into_iter()
         .filter(|(_, l)| rows.sizes.iter().any(|s| s == l))
         .collect();
-    let measure = |factor: f64| -> Result<ScalingRow> {
-        let r = rc * factor;
-        let (p, q) = if factor <= 1.0 {
-            pos.iter()
-                .zip(&rad)
-                .filter(|(p, r0)| p.x.hypot(p.y) <= r - *r0)
-                .map(|(p, r0)| (*p, *r0))
-                .unzip()
-        } else {
-            bench::tiled_bed(&pos, &rad, rc, spec0.d_max, r)
-        };
-        let spec = BedSpec {
-            container_radius: r,
-            ..spec0.clone()
-        };
-        // At least 3e7 particle-steps per row, so that small beds are timed long enough.
-        let n_steps = steps.max((3.0e7 / p.len().max(1) as f64).ceil() as u64);
-        let res = bench::static_bed(&spec, &p, &q, t, 200, n_steps)?;
-        let ns = 1e9 / res.particle_steps_per_second * t as f64;
-        // Stage shares of the wall time, in ns per particle-step as the total.
-        let total = res.stages.total().as_secs_f64().max(1e-300);
-        let part = |d: std::time::Duration| ns * d.as_secs_f64() / total;
-        Ok(ScalingRow {
-            particles: res.particles,
-            pps: res.particle_steps_per_second,
-            ns,
-            forces: part(res.stages.forces),
-            gather: part(res.stages.gather + res.stages.integrate),
-            rss: bench::peak_rss_bytes().unwrap_or(0) as f64 / res.particles as f64,
-            engine: res.engine_bytes as f64 / res.particles as f64,
-            stream: f64::NAN,
-        })
+    // The rows' processes read the source bed from a data file: the one given, else this
+    // one's bed written out (the cached bed, or the one just built for --no-cache).
+    let written = match &data {
+        Some(_) => None,
+        None => {
+            let f =
+                std::env::temp_dir().join(format!("sandbag-scaling-{}.data", std::process::id()));
+            let p: Vec<[f64; 3]> = pos.iter().map(|p| p.to_array()).collect();
+            let d: Vec<f64> = rad.iter().map(|r| 2.0 * r).collect();
+            let title = "sandbag bench --scaling source bed";
+            std::fs::write(&f, lammps::write(&p, &d, spec0.material.density, title))
+                .with_context(|| format!("writing {}", f.display()))?;
+            Some(TempFile(f))
+        }
     };
-    // Rows in increasing size, so that the peak resident memory of the first round is each
-    // row's own (the process's peak so far).
+    let bed_file = data
+        .as_deref()
+        .unwrap_or_else(|| &written.as_ref().expect("written").0);
     let mut runs: Vec<Vec<ScalingRow>> = chosen.iter().map(|_| Vec::new()).collect();
     for round in 1..=rows.rounds {
-        for (k, &(factor, label)) in chosen.iter().enumerate() {
-            let m = measure(factor)?;
+        for (k, &(_, label)) in chosen.iter().enumerate() {
+            let m = row_in_own_process(label, bed_file, rows)?;
             if rows.rounds > 1 {
                 eprintln!(
                     "round {round}/{}: {label} {:.1} ns/p-step",
@@ -496,8 +609,7 @@ fn run_scaling(
             runs[k].push(m);
         }
     }
-    // The stream passes after every row's measurements, so that the memory they leave with
-    // the allocator is in no row's peak.
+    // The stream passes, in this process.
     for _ in 0..rows.rounds {
         for ms in &mut runs {
             let grains = ms[0].particles;
@@ -550,14 +662,14 @@ fn run_scaling(
             m.forces,
             m.gather,
             stream,
-            ms[0].rss,
+            ms.iter().map(|m| m.rss).fold(f64::NAN, f64::max),
             m.engine,
             m.ns / b,
             stream / sb
         );
     }
     println!(
-        "forces: the force pass (gravity, walls, grain pairs); gather: the sums and the kicks and drift; both in ns per particle-step.\nstream: ns per grain of a pass that streams the gather's per-grain arrays for as many grains (not its crossing slots) and does none of its physics: the machine's own cost of that traffic at that size (median of the rounds).\nRSS B/grain is the process's peak resident memory (VmHWM) over the grain count of that row, in the first round."
+        "forces: the force pass (gravity, walls, grain pairs); gather: the sums and the kicks and drift; both in ns per particle-step.\nstream: ns per grain of a pass that streams the gather's per-grain arrays for as many grains (not its crossing slots) and does none of its physics: the machine's own cost of that traffic at that size (median of the rounds).\nRSS B/grain: the peak resident memory (VmHWM) of the row's process (each row runs in a process of its own) over its grain count, the largest of the rounds."
     );
     Ok(())
 }
@@ -707,4 +819,13 @@ fn run_bench(
         impact.as_ref().map_or(0.0, |r| r.particle_steps_per_second)
     );
     Ok(())
+}
+
+/// A file removed when dropped.
+struct TempFile(PathBuf);
+
+impl Drop for TempFile {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.0);
+    }
 }

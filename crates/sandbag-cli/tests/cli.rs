@@ -408,13 +408,16 @@ fn the_scaling_run_measures_the_rows_asked_for_in_rounds() {
         rows[0].contains("(7k; 1.00x") && rows[0].contains("rounds "),
         "{text}"
     );
-    // grains, R, p-steps/s, ns, forces, gather, stream: each a positive number.
+    // grains, R, p-steps/s, ns, forces, gather, stream, peak and engine bytes per grain: each
+    // a positive number (the peak from the row's own process).
     let cols: Vec<f64> = rows[0]
         .split_whitespace()
-        .take(7)
+        .take(9)
         .map(|c| c.parse().unwrap())
         .collect();
     assert!(cols.iter().all(|&c| c > 0.0), "{text}");
+    // The process's peak holds at least the engine's arrays.
+    assert!(cols[7] >= cols[8], "{text}");
     // The stream pass moves only the gather's bytes: cheaper than the whole step.
     assert!(cols[6] < cols[3], "{text}");
     for (args, named) in [
