@@ -197,6 +197,7 @@ pub const EXIT_DIVERGED: i32 = 3;
 pub const EXIT_INTERRUPTED: i32 = 130;
 
 fn main() {
+    one_heap();
     let cli = Cli::parse();
     if let Some(n) = cli.threads {
         if n == 0 {
@@ -439,6 +440,22 @@ struct ScalingRow {
     engine: f64,
     /// `bench::stream_probe` at this row's size.
     stream: f64,
+}
+
+/// One malloc heap for all threads (glibc's `M_ARENA_MAX`), set before any thread starts. With
+/// one heap per thread (glibc's default), memory one thread frees (the rebuilds' scratch,
+/// made on the pool's threads) is kept for that thread and the process's peak grows with it:
+/// the 415k scaling row on 2 threads peaked at 871-980 bytes per grain, with one heap at
+/// 823-831. The engine allocates only in its rebuilds, where one heap measured no slower
+/// (impact on 2 threads, 6000 steps, 3 interleaved pairs: neighbour stage 0.651-0.671 s
+/// against 0.657-0.667).
+fn one_heap() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: mallopt only sets a parameter of glibc's allocator; called before any other
+    // thread exists.
+    unsafe {
+        libc::mallopt(libc::M_ARENA_MAX, 1);
+    }
 }
 
 /// The scaling row `factor` (the source bed's container radius times it) measured once.
