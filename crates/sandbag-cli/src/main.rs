@@ -653,22 +653,15 @@ fn run_scaling(
     let mut stream_base = None;
     for ((factor, label), ms) in chosen.iter().zip(&runs) {
         // The median round by cost, its stages with it.
-        let mut order: Vec<usize> = (0..ms.len()).collect();
-        order.sort_by(|&a, &b| ms[a].ns.total_cmp(&ms[b].ns));
         let m = &ms[median_by(ms, |m| m.ns)];
         let spread = if ms.len() > 1 {
-            format!(
-                ", rounds {:.1}-{:.1}",
-                ms[order[0]].ns,
-                ms[order[ms.len() - 1]].ns
-            )
+            let (lo, hi) = range_of(ms.iter().map(|m| m.ns));
+            format!(", rounds {lo:.1}-{hi:.1}")
         } else {
             String::new()
         };
         let b = *base.get_or_insert(m.ns);
-        let mut streams: Vec<f64> = ms.iter().map(|m| m.stream).collect();
-        streams.sort_by(f64::total_cmp);
-        let stream = streams[streams.len() / 2];
+        let stream = ms[median_by(ms, |m| m.stream)].stream;
         let sb = *stream_base.get_or_insert(stream);
         println!(
             "{:>9} {:>8.4} {:>12.3e} {:>10.1} {:>8.1} {:>8.1} {:>8.1} {:>12.0} {:>12.0}   ({label}; {:.2}x the first row's cost per particle-step, thread-seconds, the stream pass {:.2}x{spread})",
@@ -704,6 +697,13 @@ fn median_by<T>(values: &[T], key: impl Fn(&T) -> f64) -> usize {
     let mut order: Vec<usize> = (0..values.len()).collect();
     order.sort_by(|&a, &b| key(&values[a]).total_cmp(&key(&values[b])));
     order[values.len() / 2]
+}
+
+/// The smallest and the largest of `values`.
+fn range_of(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+        (lo.min(v), hi.max(v))
+    })
 }
 
 fn run_bench(
@@ -754,10 +754,7 @@ fn run_bench(
         // The median by cost per particle-step, its stages with it.
         let m = median_by(&rs, |r| 1.0 / r.particle_steps_per_second);
         let spread = (rs.len() > 1).then(|| {
-            let pps = rs.iter().map(|r| r.particle_steps_per_second);
-            let (lo, hi) = pps.fold((f64::INFINITY, 0.0f64), |(lo, hi), p| {
-                (lo.min(p), hi.max(p))
-            });
+            let (lo, hi) = range_of(rs.iter().map(|r| r.particle_steps_per_second));
             format!("rounds {lo:.3e}-{hi:.3e}, ")
         });
         let r = rs.swap_remove(m);
