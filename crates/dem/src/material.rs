@@ -1,4 +1,4 @@
-//! Materials and the constants of the contact law (paper eqs. 4-5).
+//! Materials and how two of them mix into the constants of a contact (paper eqs. 4-5).
 
 use crate::error::{DemError, check, positive};
 use serde::{Deserialize, Serialize};
@@ -59,75 +59,19 @@ pub enum ShearForm {
     AsPrinted,
 }
 
-/// Everything one kind of contact (particle-particle, particle-wall, ...) needs, with the
-/// radius-dependent factor sqrt(R*) left out: K_n = kn_coef sqrt(R*), K_s = ks_coef sqrt(R*).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct ContactLaw {
-    /// 4/3 E* (Pa), eq. (4).
-    pub kn_coef: f64,
-    /// 8 G* (Pa), eq. (5).
-    pub ks_coef: f64,
-    /// Damping A of eq. (1), in the paper's convention F_n = K_n x^{3/2} + A K_n x^{1/2} dx/dt
-    /// (seconds). Brilliantov / MercuryDPM write (3/2) A' instead of A: A = 1.5 A'.
-    pub damping: f64,
-    /// Coulomb friction coefficient mu (eq. 3).
-    pub friction: f64,
+/// The effective modulus of two materials: 1/E* = (1 - nu_A^2)/E_A + (1 - nu_B^2)/E_B (for one
+/// material E / (2 (1 - nu^2)), the paper's E*).
+pub fn e_star(a: &Material, b: &Material) -> f64 {
+    1.0 / ((1.0 - a.poisson * a.poisson) / a.young + (1.0 - b.poisson * b.poisson) / b.young)
 }
 
-impl ContactLaw {
-    /// The law between bodies of materials `a` and `b`. A wall is a sphere of infinite radius
-    /// of its own material; the paper gives walls the particles' material.
-    pub fn between(
-        a: &Material,
-        b: &Material,
-        form: ShearForm,
-        damping: f64,
-        friction: f64,
-    ) -> Result<Self, DemError> {
-        check("damping", damping, damping >= 0.0, "must be >= 0 (seconds)")?;
-        check("friction", friction, friction >= 0.0, "must be >= 0")?;
-        let inv_e =
-            (1.0 - a.poisson * a.poisson) / a.young + (1.0 - b.poisson * b.poisson) / b.young;
-        let e_star = 1.0 / inv_e;
-        let shear = |m: &Material| match form {
-            ShearForm::Mindlin => (2.0 - m.poisson) / m.shear_modulus(),
-            ShearForm::AsPrinted => (1.0 - m.poisson) / m.shear_modulus(),
-        };
-        let g_star = 1.0 / (shear(a) + shear(b));
-        Ok(Self {
-            kn_coef: 4.0 / 3.0 * e_star,
-            ks_coef: 8.0 * g_star,
-            damping,
-            friction,
-        })
-    }
-
-    /// The effective modulus E* = 1 / ((1-nu_A^2)/E_A + (1-nu_B^2)/E_B).
-    pub fn e_star(&self) -> f64 {
-        0.75 * self.kn_coef
-    }
-
-    /// K_n of eq. (4) for effective radius `r_star` (N/m^{3/2}).
-    pub fn kn(&self, r_star: f64) -> f64 {
-        self.kn_coef * r_star.sqrt()
-    }
-
-    /// K_s of eq. (5) for effective radius `r_star` (N/m^{3/2}).
-    pub fn ks(&self, r_star: f64) -> f64 {
-        self.ks_coef * r_star.sqrt()
-    }
-
-    pub fn with_friction(mut self, friction: f64) -> Result<Self, DemError> {
-        check("friction", friction, friction >= 0.0, "must be >= 0")?;
-        self.friction = friction;
-        Ok(self)
-    }
-
-    pub fn with_damping(mut self, damping: f64) -> Result<Self, DemError> {
-        check("damping", damping, damping >= 0.0, "must be >= 0 (seconds)")?;
-        self.damping = damping;
-        Ok(self)
-    }
+/// The effective shear modulus of two materials by `form` (eq. 5).
+pub fn g_star(a: &Material, b: &Material, form: ShearForm) -> f64 {
+    let shear = |m: &Material| match form {
+        ShearForm::Mindlin => (2.0 - m.poisson) / m.shear_modulus(),
+        ShearForm::AsPrinted => (1.0 - m.poisson) / m.shear_modulus(),
+    };
+    1.0 / (shear(a) + shear(b))
 }
 
 /// Effective radius R* = R_A R_B / (R_A + R_B); a wall (infinite radius) gives R_A.

@@ -1,10 +1,11 @@
 //! Single collisions run with the engine's own law and integrator, the calibration of the
 //! damping A from a target restitution, and the closed forms the tests compare against.
 
-use crate::body::Body;
+use crate::contact::ContactLaw;
 use crate::error::{DemError, check, positive};
-use crate::material::{ContactLaw, Material, effective_mass, effective_radius};
-use crate::walls::WallShape;
+use crate::material::{Material, effective_mass, effective_radius};
+use crate::state::body::Body;
+use crate::state::walls::WallShape;
 use crate::world::{World, WorldConfig};
 use glam::DVec3;
 
@@ -189,7 +190,7 @@ pub fn calibrate_damping(
     let r = 0.5 * diameter;
     let e_of = |a: f64| -> Result<f64, DemError> {
         let c = WorldConfig {
-            damping: a,
+            damping: a.into(),
             ..*config
         };
         Ok(collide_pair(&c, r, r, speed)?.restitution)
@@ -228,9 +229,13 @@ pub fn calibrate_damping(
 
 /// Restitution of the paper's law at impact speed `v` (Müller & Pöschel 2011, Padé form of
 /// the series of Ramírez et al. 1999 / Schwager & Pöschel 2008), with beta = A (K_n/m*)^{2/5}
-/// in the paper's convention for A.
+/// in the paper's convention for A. (The Tsuji form's is its restitution at every speed.)
 pub fn restitution_pade(law: &ContactLaw, r_star: f64, m_star: f64, v: f64) -> f64 {
-    let beta = law.damping * (law.kn(r_star) / m_star).powf(0.4);
+    let a = match law.damping {
+        crate::contact::Damping::Brilliantov { a } => a,
+        crate::contact::Damping::Tsuji { restitution, .. } => return restitution,
+    };
+    let beta = a * (law.kn(r_star) / m_star).powf(0.4);
     let vs = beta.sqrt() * v.powf(0.1);
     let c = 0.501086 * vs;
     (1.0 + c) / (1.0 + c + 1.15345 * vs.powi(2) + 0.577977 * vs.powi(3) + 0.532178 * vs.powi(4))

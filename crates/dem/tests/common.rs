@@ -7,15 +7,15 @@ pub const G: f64 = 9.81;
 /// Table 1 of the paper, dt from eq. (6) with R_min = 2 mm and alpha = 0.2.
 pub fn paper_config(damping: f64, friction: f64) -> WorldConfig {
     let material = Material::paper_glass();
-    WorldConfig {
+    WorldConfig::new(
         material,
-        shear_form: ShearForm::Mindlin,
+        ShearForm::Mindlin,
         damping,
         friction,
-        dt: time_step(2.0e-3, &material, 0.2).unwrap(),
-        skin: 1.0e-3,
-        gravity: DVec3::new(0.0, 0.0, -G),
-    }
+        time_step(2.0e-3, &material, 0.2).unwrap(),
+        1.0e-3,
+        DVec3::new(0.0, 0.0, -G),
+    )
 }
 
 /// The projectile of §3-5: D = 5 cm, 0.3 kg, same elastic constants as the grains.

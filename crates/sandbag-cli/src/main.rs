@@ -348,17 +348,25 @@ fn calibrate(e: f64, d: f64, v: f64, alpha: f64) -> Result<()> {
     spec.alpha = alpha;
     spec.restitution = e;
     let dt = spec.dt()?;
-    let cfg = dem::WorldConfig {
-        material: spec.material,
-        shear_form: spec.shear_form,
-        damping: 0.0,
-        friction: spec.friction,
+    let cfg = dem::WorldConfig::new(
+        spec.material,
+        spec.shear_form,
+        0.0,
+        spec.friction,
         dt,
-        skin: spec.skin,
-        gravity: DVec3::ZERO,
-    };
+        spec.skin,
+        DVec3::ZERO,
+    );
     let a = calibrate_damping(&cfg, d, v, e)?;
-    let c = collide_pair(&dem::WorldConfig { damping: a, ..cfg }, 0.5 * d, 0.5 * d, v)?;
+    let c = collide_pair(
+        &dem::WorldConfig {
+            damping: a.into(),
+            ..cfg
+        },
+        0.5 * d,
+        0.5 * d,
+        v,
+    )?;
     let law = dem::ContactLaw::between(
         &spec.material,
         &spec.material,

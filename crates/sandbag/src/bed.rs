@@ -156,15 +156,15 @@ impl BedSpec {
     }
 
     fn config(&self, material: Material, dt: f64, damping: f64, friction: f64) -> WorldConfig {
-        WorldConfig {
+        WorldConfig::new(
             material,
-            shear_form: self.shear_form,
+            self.shear_form,
             damping,
             friction,
             dt,
-            skin: self.skin,
-            gravity: DVec3::new(0.0, 0.0, -self.gravity),
-        }
+            self.skin,
+            DVec3::new(0.0, 0.0, -self.gravity),
+        )
     }
 
     /// The damping A that gives `restitution` for a mean-size pair of `material` at the

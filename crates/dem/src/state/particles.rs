@@ -45,6 +45,52 @@ impl Particles {
         self.id.push(id);
     }
 
+    /// Make room for `additional` more grains in every array.
+    pub(crate) fn reserve(&mut self, additional: usize) {
+        for v in [
+            &mut self.pos,
+            &mut self.vel,
+            &mut self.omega,
+            &mut self.force,
+            &mut self.torque,
+        ] {
+            v.reserve_exact(additional);
+        }
+        for v in [
+            &mut self.radius,
+            &mut self.mass,
+            &mut self.inv_mass,
+            &mut self.inv_inertia,
+        ] {
+            v.reserve_exact(additional);
+        }
+        self.id.reserve_exact(additional);
+    }
+
+    /// Heap bytes of the arrays (their lengths).
+    pub(crate) fn memory_bytes(&self) -> usize {
+        self.len() * (5 * 24 + 4 * 8 + 4)
+    }
+
+    /// Why the arrays are not one grain per index, if they are not.
+    pub(crate) fn inconsistency(&self) -> Option<String> {
+        let n = self.pos.len();
+        let lens = [
+            self.vel.len(),
+            self.omega.len(),
+            self.force.len(),
+            self.torque.len(),
+            self.radius.len(),
+            self.mass.len(),
+            self.inv_mass.len(),
+            self.inv_inertia.len(),
+            self.id.len(),
+        ];
+        lens.iter()
+            .any(|&l| l != n)
+            .then(|| format!("grain arrays of lengths {n} and {lens:?}"))
+    }
+
     /// Reorder every array so that new index k holds old index `perm[k]`.
     pub(crate) fn permute(&mut self, perm: &[u32]) {
         fn apply<T: Copy + Send + Sync>(v: &mut Vec<T>, perm: &[u32]) {

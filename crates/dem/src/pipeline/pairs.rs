@@ -4,13 +4,17 @@
 //!
 //! Two kernels give the same bits: `portable` (eight lanes of `wide::f64x8`, any CPU) and
 //! `avx512::pairs` (x86-64 with AVX-512, chosen at run time), which loads its lanes with gather
-//! instructions and keeps the law in 512-bit registers. `evaluate` picks one.
+//! instructions and keeps the law in 512-bit registers. Both evaluate `contact::law::evaluate`
+//! and differ only in how they load and store lanes; `evaluate` picks one.
 
-use crate::material::ContactLaw;
+use crate::contact::geometry;
+use crate::contact::lanes::{F8, V3};
+use crate::contact::law::{self, Coefs, NormalDamping, RollingModel, Springs, Touch};
 use crate::neighbor::{Acc, PairOut};
-use crate::simd::{LANES, V3, hertz_mindlin_lanes};
 use glam::DVec3;
-use wide::f64x8 as F;
+
+/// Contacts per group of the portable kernel.
+const LANES: usize = 8;
 
 /// Entries a kernel may read past the touching count in `PairBlock::touching` (vector loads
 /// of two whole groups).
@@ -18,7 +22,6 @@ pub(crate) const TOUCH_SLACK: usize = 16;
 
 /// One block's pairs: the grain arrays whole, the block's slices of the pair arrays.
 pub(crate) struct PairBlock<'a> {
-    pub law: &'a ContactLaw,
     pub hist_dt: f64,
     /// First grain of the block: `acc[i - g0]` is grain i's sum.
     pub g0: usize,
@@ -26,12 +29,16 @@ pub(crate) struct PairBlock<'a> {
     pub vel: &'a [DVec3],
     pub omega: &'a [DVec3],
     pub radius: &'a [f64],
+    /// Read by the Tsuji damping only.
+    pub mass: &'a [f64],
     pub i: &'a [u32],
     pub j: &'a [u32],
     pub sqrt_r_star: &'a [f64],
     pub target: &'a [u32],
     pub state: &'a mut [u8],
     pub hist: &'a mut [DVec3],
+    /// The rolling springs (empty unless the law keeps them).
+    pub roll: &'a mut [DVec3],
     /// Scratch, `TOUCH_SLACK` longer than the block's pairs.
     pub touching: &'a mut [u32],
     pub acc: &'a mut [Acc],
@@ -39,27 +46,31 @@ pub(crate) struct PairBlock<'a> {
     pub out: &'a mut [PairOut],
 }
 
-/// The pair pass on one block, with the fastest kernel this CPU runs.
-pub(crate) fn evaluate(b: PairBlock) {
+/// The pair pass on one block with the law `c`, with the fastest kernel this CPU runs.
+#[inline(always)]
+pub(crate) fn evaluate<D: NormalDamping, Ro: RollingModel>(c: &Coefs<D, Ro>, b: PairBlock) {
     #[cfg(target_arch = "x86_64")]
-    if crate::avx512::available() {
-        // SAFETY: the CPU has the features (checked above); the block's indices are in range
-        // by construction of the list (`PairBlock::check`).
-        unsafe { crate::avx512::pairs(b) };
+    if crate::pipeline::avx512::available() {
+        // SAFETY: the CPU has the features (checked above).
+        unsafe { crate::pipeline::avx512::pairs(c, b) };
         return;
     }
-    portable(b);
+    portable(c, b);
 }
 
 impl PairBlock<'_> {
-    /// The invariants the unchecked kernels rely on (debug builds check them).
+    /// The bounds the unchecked AVX-512 kernel relies on, checked in every build: the slices'
+    /// lengths here (O(1)), and the indices' ranges by `PairList::validate`, which every list
+    /// passes after its build and after it is read back (`World::validate`).
     pub fn check(&self) {
         let (m, n) = (self.state.len(), self.pos.len());
         assert!(self.i.len() == m && self.j.len() == m && self.hist.len() == m);
         assert!(self.sqrt_r_star.len() >= m && self.target.len() >= m);
         assert!(self.touching.len() >= m + TOUCH_SLACK && (m as u64) < 1 << 31);
         assert!(self.vel.len() == n && self.omega.len() == n && self.radius.len() == n);
+        assert!(self.mass.len() == n);
         assert!(self.out.is_empty() || self.out.len() == m);
+        assert!(self.roll.is_empty() || self.roll.len() == m);
         assert!(3 * n < i32::MAX as usize);
         if cfg!(debug_assertions) {
             for k in 0..m {
@@ -71,38 +82,62 @@ impl PairBlock<'_> {
     }
 }
 
-/// The portable kernel: scalar pass 1, the law `LANES` pairs at a time.
-pub(crate) fn portable(b: PairBlock) {
+/// The portable kernel: scalar pass 1, the law `LANES` pairs at a time. Inlined into the
+/// block's force pass: measured 4 % fewer instructions there than called (callgrind, 8 cm
+/// bed, 300 steps: 5.16 -> 4.97 G in the pass).
+#[inline(always)]
+pub(crate) fn portable<D: NormalDamping, Ro: RollingModel>(c: &Coefs<D, Ro>, b: PairBlock) {
     b.check();
+    portable_with(c, b)
+}
+
+/// Pass 1, branch-free (about half the listed pairs touch, at random): the touching ones
+/// listed in `touching`, each pair's touching bits shifted. Returns how many touch.
+#[inline(always)]
+pub(crate) fn touching_pass(
+    pos: &[DVec3],
+    radius: &[f64],
+    ii: &[u32],
+    jj: &[u32],
+    state: &mut [u8],
+    touching: &mut [u32],
+) -> usize {
+    // Lengths the loop's indexing can then rely on without a check per pair.
+    let m = state.len();
+    assert!(ii.len() == m && jj.len() == m && touching.len() > m);
+    let mut nt = 0;
+    for k in 0..state.len() {
+        let (a, b) = (ii[k] as usize, jj[k] as usize);
+        let t = geometry::spheres_touch(pos[b] - pos[a], radius[a] + radius[b]);
+        state[k] = ((state[k] & 1) << 1) | t as u8;
+        touching[nt] = k as u32;
+        nt += t as usize;
+    }
+    nt
+}
+
+#[inline(always)]
+fn portable_with<D: NormalDamping, Ro: RollingModel>(c: &Coefs<D, Ro>, b: PairBlock) {
     let PairBlock {
-        law,
         hist_dt,
         g0,
         pos,
         vel,
         omega,
         radius,
+        mass,
         i: ii,
         j: jj,
         sqrt_r_star: srs,
         target,
         state,
         hist,
+        roll,
         touching,
         acc,
         out,
     } = b;
-    // Pass 1, branch-free (about half the listed pairs touch, at random): the touching ones,
-    // and each pair's touching bits shifted.
-    let mut nt = 0;
-    for k in 0..state.len() {
-        let (a, b) = (ii[k] as usize, jj[k] as usize);
-        let sum = radius[a] + radius[b];
-        let t = (pos[b] - pos[a]).length_squared() < sum * sum;
-        state[k] = ((state[k] & 1) << 1) | t as u8;
-        touching[nt] = k as u32;
-        nt += t as usize;
-    }
+    let nt = touching_pass(pos, radius, ii, jj, state, touching);
     // Pass 2: the law on LANES touching pairs at a time; a short last group repeats its last
     // pair in the spare lanes, whose results are not used.
     for g in (0..nt).step_by(LANES) {
@@ -110,42 +145,64 @@ pub(crate) fn portable(b: PairBlock) {
         let mut d = [DVec3::ZERO; LANES];
         let mut vlin = [DVec3::ZERO; LANES];
         let mut spin = [DVec3::ZERO; LANES];
+        let mut wrel = [DVec3::ZERO; LANES];
         let mut h = [DVec3::ZERO; LANES];
+        let mut hr = [DVec3::ZERO; LANES];
         let mut ra = [0.0; LANES];
         let mut rb = [0.0; LANES];
         let mut sr = [0.0; LANES];
+        let mut ms = [0.0; LANES];
         for l in 0..LANES {
-            let (a, b) = (ii[ks[l]] as usize, jj[ks[l]] as usize);
+            let k = ks[l];
+            let (a, b) = (ii[k] as usize, jj[k] as usize);
             d[l] = pos[b] - pos[a];
             vlin[l] = vel[a] - vel[b];
             spin[l] = radius[a] * omega[a] + radius[b] * omega[b];
-            // A contact that just began starts from zero history (+0, as the AVX-512 kernel's
+            // A contact that just began starts from zero springs (+0, as the AVX-512 kernel's
             // masked load gives).
-            h[l] = if (state[ks[l]] >> 1) & 1 != 0 {
-                hist[ks[l]]
-            } else {
-                DVec3::ZERO
-            };
+            let was = (state[k] >> 1) & 1 != 0;
+            h[l] = if was { hist[k] } else { DVec3::ZERO };
+            if Ro::ACTIVE {
+                wrel[l] = omega[a] - omega[b];
+            }
+            if Ro::HISTORY {
+                hr[l] = if was { roll[k] } else { DVec3::ZERO };
+            }
+            if D::NEEDS_MASS {
+                ms[l] = mass[a] * mass[b] / (mass[a] + mass[b]);
+            }
             ra[l] = radius[a];
             rb[l] = radius[b];
-            sr[l] = srs[ks[l]];
+            sr[l] = srs[k];
         }
-        let d = V3::from_lanes(d);
-        let (ra, rb) = (F::new(ra), F::new(rb));
-        let dist = d.dot(d).sqrt();
-        // One division, not three; a zero distance gets the normal +z.
-        let n = V3::select(
-            dist.simd_gt(F::ZERO),
-            d.scale(F::ONE / dist),
-            V3::from_lanes([DVec3::Z; LANES]),
-        );
+        let (ra, rb) = (F8::new(ra), F8::new(rb));
+        let (delta, n) = geometry::spheres(V3::from_lanes(d), ra + rb);
         let v_rel = V3::from_lanes(vlin).add(V3::from_lanes(spin).cross(n));
-        let sum = ra + rb;
-        let sr = F::new(sr);
-        let mut h4 = V3::from_lanes(h);
-        let (f, lever) = hertz_mindlin_lanes(law, sr, sum - dist, n, v_rel, &mut h4, hist_dt);
-        let (ta, tb) = (lever.scale(ra).to_lanes(), lever.scale(rb).to_lanes());
-        let (f, h4) = (f.to_lanes(), h4.to_lanes());
+        let t = Touch {
+            delta,
+            n,
+            sqrt_r_star: F8::new(sr),
+            v_rel,
+            w_rel: V3::from_lanes(wrel),
+            m_star: F8::new(ms),
+        };
+        let mut s = Springs {
+            tangential: V3::from_lanes(h),
+            rolling: V3::from_lanes(hr),
+        };
+        let e = law::evaluate(c, &t, &mut s, F8::splat(hist_dt));
+        let (mut ta, mut tb) = (e.lever.scale(ra), e.lever.scale(rb));
+        if Ro::ACTIVE {
+            ta = ta.add(e.roll);
+            tb = tb.sub(e.roll);
+        }
+        let (ta, tb) = (ta.to_lanes(), tb.to_lanes());
+        let (f, h4) = (e.force.to_lanes(), s.tangential.to_lanes());
+        let r4 = if Ro::HISTORY {
+            s.rolling.to_lanes()
+        } else {
+            [DVec3::ZERO; LANES]
+        };
         // In pair order, so that each sum's order is fixed.
         for l in 0..LANES.min(nt - g) {
             let k = ks[l];
@@ -155,9 +212,12 @@ pub(crate) fn portable(b: PairBlock) {
             acc[b].force -= f[l];
             acc[b].torque += tb[l];
             hist[k] = h4[l];
+            if Ro::HISTORY {
+                roll[k] = r4[l];
+            }
         }
         if !out.is_empty() {
-            let lv = lever.to_lanes();
+            let lv = e.lever.to_lanes();
             for l in 0..LANES.min(nt - g) {
                 out[ks[l]] = PairOut {
                     force: f[l],
@@ -171,6 +231,7 @@ pub(crate) fn portable(b: PairBlock) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::contact::{ContactLaw, Damping, Rolling};
     use crate::material::{Material, ShearForm};
 
     /// Random grains in a box, the pairs of the first `own` grains within a skin, laid out as
@@ -180,12 +241,14 @@ mod tests {
         vel: Vec<DVec3>,
         omega: Vec<DVec3>,
         radius: Vec<f64>,
+        mass: Vec<f64>,
         i: Vec<u32>,
         j: Vec<u32>,
         sr: Vec<f64>,
         target: Vec<u32>,
         state: Vec<u8>,
         hist: Vec<DVec3>,
+        roll: Vec<DVec3>,
         acc: Vec<Acc>,
         out: Vec<PairOut>,
     }
@@ -205,12 +268,14 @@ mod tests {
             vel: Vec::new(),
             omega: Vec::new(),
             radius: Vec::new(),
+            mass: Vec::new(),
             i: Vec::new(),
             j: Vec::new(),
             sr: Vec::new(),
             target: Vec::new(),
             state: Vec::new(),
             hist: Vec::new(),
+            roll: Vec::new(),
             acc: Vec::new(),
             out: Vec::new(),
         };
@@ -220,6 +285,7 @@ mod tests {
             c.vel.push((DVec3::new(u(), u(), u()) - 0.5) * v);
             c.omega.push((DVec3::new(u(), u(), u()) - 0.5) * 100.0 * v);
             c.radius.push(1.0e-3 * (1.0 + 0.3 * u()));
+            c.mass.push(1.0e-5 * (1.0 + u()));
         }
         let mut slots = own as u32;
         for a in 0..own {
@@ -243,6 +309,7 @@ mod tests {
                         (DVec3::new(u(), u(), u()) - 0.5) * if slow { 1e-9 } else { 2e-5 }
                     };
                     c.hist.push(h);
+                    c.roll.push((DVec3::new(u(), u(), u()) - 0.5) * 1e-9);
                 }
             }
         }
@@ -256,30 +323,40 @@ mod tests {
         c
     }
 
-    fn run(c: &mut Case, law: &ContactLaw, kernel: fn(PairBlock)) {
+    fn run(c: &mut Case, law: &ContactLaw, kernel: fn(&ContactLaw, PairBlock)) {
         let mut touching = vec![0; c.i.len() + TOUCH_SLACK];
-        kernel(PairBlock {
+        let mut none = Vec::new();
+        let roll = if law.rolling.has_spring() {
+            &mut c.roll
+        } else {
+            &mut none
+        };
+        kernel(
             law,
-            hist_dt: 1.5e-6,
-            g0: 0,
-            pos: &c.pos,
-            vel: &c.vel,
-            omega: &c.omega,
-            radius: &c.radius,
-            i: &c.i,
-            j: &c.j,
-            sqrt_r_star: &c.sr,
-            target: &c.target,
-            state: &mut c.state,
-            hist: &mut c.hist,
-            touching: &mut touching,
-            acc: &mut c.acc,
-            out: &mut c.out,
-        });
+            PairBlock {
+                hist_dt: 1.5e-6,
+                g0: 0,
+                pos: &c.pos,
+                vel: &c.vel,
+                omega: &c.omega,
+                radius: &c.radius,
+                mass: &c.mass,
+                i: &c.i,
+                j: &c.j,
+                sqrt_r_star: &c.sr,
+                target: &c.target,
+                state: &mut c.state,
+                hist: &mut c.hist,
+                roll,
+                touching: &mut touching,
+                acc: &mut c.acc,
+                out: &mut c.out,
+            },
+        );
     }
 
     /// The pass written plainly, pair by pair with the scalar law: what both kernels must give.
-    fn reference(b: PairBlock) {
+    fn reference(law: &ContactLaw, b: PairBlock) {
         for k in 0..b.state.len() {
             let (a, j) = (b.i[k] as usize, b.j[k] as usize);
             let (ra, rb) = (b.radius[a], b.radius[j]);
@@ -297,22 +374,44 @@ mod tests {
                 DVec3::Z
             };
             let v_rel = b.vel[a] - b.vel[j] + (ra * b.omega[a] + rb * b.omega[j]).cross(n);
-            let mut h = if prev != 0 { b.hist[k] } else { DVec3::ZERO };
-            let c = crate::contact::hertz_mindlin(
-                b.law,
-                b.sqrt_r_star[k],
-                ra + rb - dist,
-                n,
-                v_rel,
-                &mut h,
-                b.hist_dt,
-            );
-            b.hist[k] = h;
-            let (ia, t) = (a - b.g0, b.target[k] as usize);
+            let zero = |v: DVec3| if prev != 0 { v } else { DVec3::ZERO };
+            let rolling = law.rolling.has_spring();
+            let t = Touch {
+                delta: ra + rb - dist,
+                n: n.into(),
+                sqrt_r_star: b.sqrt_r_star[k],
+                v_rel: v_rel.into(),
+                w_rel: (b.omega[a] - b.omega[j]).into(),
+                m_star: b.mass[a] * b.mass[j] / (b.mass[a] + b.mass[j]),
+            };
+            let mut s = Springs {
+                tangential: zero(b.hist[k]).into(),
+                rolling: if rolling {
+                    zero(b.roll[k])
+                } else {
+                    DVec3::ZERO
+                }
+                .into(),
+            };
+            let c: crate::contact::ContactForce = law.evaluate(&t, &mut s, b.hist_dt).into();
+            b.hist[k] = s.tangential.into();
+            if rolling {
+                b.roll[k] = s.rolling.into();
+            }
+            let (ia, tg) = (a - b.g0, b.target[k] as usize);
+            let active = law.rolling != Rolling::None;
             b.acc[ia].force += c.force;
-            b.acc[ia].torque += c.lever * ra;
-            b.acc[t].force -= c.force;
-            b.acc[t].torque += c.lever * rb;
+            b.acc[ia].torque += if active {
+                c.lever * ra + c.roll
+            } else {
+                c.lever * ra
+            };
+            b.acc[tg].force -= c.force;
+            b.acc[tg].torque += if active {
+                c.lever * rb - c.roll
+            } else {
+                c.lever * rb
+            };
             if !b.out.is_empty() {
                 b.out[k] = PairOut {
                     force: c.force,
@@ -328,12 +427,31 @@ mod tests {
     #[test]
     fn kernels_give_the_bits_of_the_plain_pass() {
         let m = Material::paper_glass();
-        let law = ContactLaw::between(&m, &m, ShearForm::Mindlin, 3e-6, 0.5).unwrap();
-        type Kernel = fn(PairBlock);
+        let paper = ContactLaw::between(&m, &m, ShearForm::Mindlin, 3e-6, 0.5).unwrap();
+        let laws = [
+            paper,
+            ContactLaw::between(
+                &m,
+                &m,
+                ShearForm::Mindlin,
+                Damping::tsuji(0.8).unwrap(),
+                0.5,
+            )
+            .unwrap()
+            .with_rolling(Rolling::Epsd2 { mu_r: 0.05 })
+            .unwrap(),
+            paper
+                .with_rolling(Rolling::ConstantTorque { mu_r: 0.1 })
+                .unwrap(),
+        ];
+        type Kernel = fn(&ContactLaw, PairBlock);
+        let portable: Kernel = |l, b| crate::contact::dispatch!(*l, |c| portable(&c, b));
         let mut kernels: Vec<(&str, Kernel)> = vec![("portable", portable)];
         #[cfg(target_arch = "x86_64")]
-        if crate::avx512::available() {
-            kernels.push(("avx512", |b: PairBlock| unsafe { crate::avx512::pairs(b) }));
+        if crate::pipeline::avx512::available() {
+            kernels.push(("avx512", |l, b| {
+                crate::contact::dispatch!(*l, |c| unsafe { crate::pipeline::avx512::pairs(&c, b) })
+            }));
         }
         let bits = |v: &[DVec3]| -> Vec<[u64; 3]> {
             v.iter()
@@ -356,7 +474,22 @@ mod tests {
                     .collect::<Vec<_>>(),
             )
         };
-        for (seed, slow) in [(1, false), (2, false), (3, true), (4, true)] {
+        let cases = [
+            (1, false, 0),
+            (2, false, 0),
+            (3, true, 0),
+            (4, true, 0),
+            (5, false, 1),
+            (6, true, 1),
+            (7, false, 2),
+        ];
+        for (seed, slow, law) in cases {
+            let law = laws[law];
+            // A pair count that leaves a short last group.
+            let seed = (seed..)
+                .step_by(1000)
+                .find(|&s| !case(s, slow).i.len().is_multiple_of(8))
+                .unwrap();
             let mut want = case(seed, slow);
             assert!(
                 want.i.len() > 500 && !want.i.len().is_multiple_of(8),
@@ -380,6 +513,7 @@ mod tests {
                 }
                 assert_eq!(got.state, want.state, "{name}, seed {seed}");
                 assert_eq!(bits(&got.hist), bits(&want.hist), "{name}, seed {seed}");
+                assert_eq!(bits(&got.roll), bits(&want.roll), "{name}, seed {seed}");
                 assert_eq!(forces(&got), forces(&want), "{name}, seed {seed}");
                 assert_eq!(outs(&got), outs(&want), "{name}, seed {seed}");
             }

@@ -45,6 +45,7 @@ pub(crate) fn shares(weights: &[u64], threads: usize) -> Vec<Range<usize>> {
 /// from the front, then, when it is done, the others' from the back (a thread may start late).
 /// Results in block order.
 pub(crate) fn for_each_block<T: Send, R: Send>(
+    mode: super::Parallel,
     shares: &[Range<usize>],
     items: Vec<T>,
     f: impl Fn(T) -> R + Sync,
@@ -94,8 +95,19 @@ pub(crate) fn for_each_block<T: Send, R: Send>(
         }
     };
     // Share 0 on the calling thread (the same one every step), share t on its crew's helper t
-    // (`crew`), or on whoever is done first.
-    crate::crew::run(n, &worker);
+    // (`crew`) or on a rayon task, or on whoever is done first.
+    match mode {
+        super::Parallel::Crew => super::crew::run(n, &worker),
+        super::Parallel::Rayon => {
+            let worker = &worker;
+            rayon::scope(|s| {
+                for t in 1..n {
+                    s.spawn(move |_| worker(t));
+                }
+                worker(0);
+            });
+        }
+    }
     results
         .into_iter()
         .map(|r| r.into_inner().unwrap().unwrap())
@@ -168,16 +180,23 @@ mod tests {
             let nb = 23;
             let s = shares(&vec![1; nb], threads);
             let ran = Mutex::new(Vec::new());
-            let got = pool.install(|| {
-                for_each_block(&s, (0..nb).collect(), |b| {
-                    ran.lock().unwrap().push(b);
-                    10 * b
-                })
-            });
-            assert_eq!(got, (0..nb).map(|b| 10 * b).collect::<Vec<_>>());
-            let mut ran = ran.into_inner().unwrap();
-            ran.sort();
-            assert_eq!(ran, (0..nb).collect::<Vec<_>>(), "{threads} threads");
+            for mode in [super::super::Parallel::Crew, super::super::Parallel::Rayon] {
+                ran.lock().unwrap().clear();
+                let got = pool.install(|| {
+                    for_each_block(mode, &s, (0..nb).collect(), |b| {
+                        ran.lock().unwrap().push(b);
+                        10 * b
+                    })
+                });
+                assert_eq!(got, (0..nb).map(|b| 10 * b).collect::<Vec<_>>());
+                let mut ran = ran.lock().unwrap().clone();
+                ran.sort();
+                assert_eq!(
+                    ran,
+                    (0..nb).collect::<Vec<_>>(),
+                    "{threads} threads, {mode:?}"
+                );
+            }
         }
     }
 }

@@ -35,9 +35,14 @@ impl Body {
 pub(crate) struct BodyList {
     pub idx: Vec<u32>,
     pub hist: Vec<DVec3>,
+    /// Rolling springs, as `hist` (empty unless the law keeps them).
+    #[serde(default)]
+    pub roll: Vec<DVec3>,
     /// Body position when the list was built.
     pub x_ref: DVec3,
     pub valid: bool,
-    /// History of each wall contact of the body.
+    /// Springs of each wall contact of the body.
     pub wall_hist: Vec<DVec3>,
+    #[serde(default)]
+    pub wall_roll: Vec<DVec3>,
 }

@@ -1,6 +1,8 @@
 //! Rigid walls: planes and the inside of a vertical cylinder. Each is "a sphere of infinite
-//! radius" of the particles' material in the contact law, with its own friction.
+//! radius" in the contact law, of its own material, with its own friction.
 
+use crate::contact::geometry;
+use crate::material::Material;
 use glam::DVec3;
 
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -18,24 +20,18 @@ impl WallShape {
     #[inline(always)]
     pub fn touch(&self, c: DVec3, r: f64) -> Option<(f64, DVec3)> {
         match *self {
-            WallShape::Plane { point, normal } => {
-                let delta = r - (c - point).dot(normal);
-                (delta > 0.0).then_some((delta, -normal))
-            }
+            WallShape::Plane { point, normal } => geometry::plane(c, r, point, normal),
             WallShape::CylinderInside { x, y, radius } => {
-                let dx = c.x - x;
-                let dy = c.y - y;
-                let s2 = dx * dx + dy * dy;
-                let reach = radius - r;
-                if reach > 0.0 && s2 <= reach * reach {
-                    return None;
-                }
-                let s = s2.sqrt();
-                if s == 0.0 {
-                    return None;
-                }
-                Some((s - reach, DVec3::new(dx / s, dy / s, 0.0)))
+                geometry::cylinder_inside(c, r, x, y, radius)
             }
+        }
+    }
+
+    /// Whether a sphere's centre has gone through the wall (more than its radius behind it).
+    pub fn passed(&self, c: DVec3, r: f64) -> bool {
+        match *self {
+            WallShape::Plane { point, normal } => (c - point).dot(normal) < -r,
+            WallShape::CylinderInside { x, y, radius } => (c.x - x).hypot(c.y - y) > radius + r,
         }
     }
 }
@@ -45,7 +41,13 @@ pub struct Wall {
     pub shape: WallShape,
     /// Friction between this wall and the grains.
     pub friction: f64,
+    /// The wall's material (None: the grains', as the paper has it).
+    #[serde(default)]
+    pub material: Option<Material>,
+    /// The damping of its contacts with the grains (None: the grains' own).
+    #[serde(default)]
+    pub damping: Option<crate::contact::Damping>,
 }
 
-/// The most walls a world holds (per-chunk wall sums live on the stack).
+/// The most walls a world holds (per-block wall sums live on the stack).
 pub const MAX_WALLS: usize = 8;

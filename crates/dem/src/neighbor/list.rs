@@ -1,7 +1,12 @@
-//! Neighbour search: a cell grid sized by the largest grain plus the skin, and a half Verlet
-//! list (each pair once, i < j in the cell-sorted order) kept as flat arrays. Tangential
-//! histories live with the list entries and are carried over rebuilds by stable particle ids.
+//! The half Verlet list (each pair once, i < j in the cell-sorted order) as flat arrays, in
+//! blocks of grains whose forces are summed apart (`Acc` regions), with the contacts' springs
+//! kept with their entries and carried over rebuilds (`Carry`).
+//!
+//! Its fields are private: the force pass reads it through `PairList::view`, and every list
+//! passes `validate` after its build and after it is read back from a checkpoint, so that the
+//! unchecked AVX-512 kernel's indices are known to be in range.
 
+use super::grid::Grid;
 use glam::DVec3;
 use rayon::prelude::*;
 use std::ops::Range;
@@ -33,101 +38,9 @@ pub(crate) fn block_size(n: usize) -> usize {
 pub(crate) const GAP_CLASSES: usize = 4;
 const GAP_BOUNDS: [f64; GAP_CLASSES - 1] = [0.05, 0.25, 0.5];
 
-/// Upper bound on the number of cells; a sparse cloud gets larger cells instead of more.
-const MAX_CELLS: usize = 1 << 22;
-
-/// A uniform grid over the bounding box of the particles.
-#[derive(Debug, Clone, Default)]
-pub(crate) struct Grid {
-    origin: DVec3,
-    inv_cell: f64,
-    dims: [usize; 3],
-}
-
-impl Grid {
-    pub fn new(pos: &[DVec3], min_cell: f64) -> Self {
-        let (lo, hi) = pos
-            .par_iter()
-            .fold(
-                || (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
-                |(lo, hi), &p| (lo.min(p), hi.max(p)),
-            )
-            .reduce(
-                || (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
-                |a, b| (a.0.min(b.0), a.1.max(b.1)),
-            );
-        if pos.is_empty() || !lo.is_finite() || !hi.is_finite() {
-            return Self {
-                origin: DVec3::ZERO,
-                inv_cell: 1.0 / min_cell,
-                dims: [1, 1, 1],
-            };
-        }
-        let span = (hi - lo).max(DVec3::splat(min_cell));
-        let mut cell = min_cell;
-        loop {
-            let d = (span / cell).floor() + DVec3::ONE;
-            let n = d.x * d.y * d.z;
-            if n <= MAX_CELLS as f64 {
-                return Self {
-                    origin: lo,
-                    inv_cell: 1.0 / cell,
-                    dims: [d.x as usize, d.y as usize, d.z as usize],
-                };
-            }
-            cell *= 1.26;
-        }
-    }
-
-    pub fn cells(&self) -> usize {
-        self.dims[0] * self.dims[1] * self.dims[2]
-    }
-
-    #[inline]
-    fn coords(&self, p: DVec3) -> [usize; 3] {
-        let c = (p - self.origin) * self.inv_cell;
-        let f = |v: f64, d: usize| -> usize {
-            if v.is_nan() || v < 0.0 {
-                0
-            } else {
-                (v as usize).min(d - 1)
-            }
-        };
-        [
-            f(c.x, self.dims[0]),
-            f(c.y, self.dims[1]),
-            f(c.z, self.dims[2]),
-        ]
-    }
-
-    /// Morton (Z-order) key of the cell: grains near in space end up near in memory in all
-    /// three directions, which keeps the pair loop's reads local on wide beds.
-    #[inline]
-    pub fn morton(&self, p: DVec3) -> u64 {
-        fn spread(v: usize) -> u64 {
-            // Insert two zero bits between each of the low 21 bits.
-            let mut x = v as u64 & 0x1f_ffff;
-            x = (x | x << 32) & 0x1f00000000ffff;
-            x = (x | x << 16) & 0x1f0000ff0000ff;
-            x = (x | x << 8) & 0x100f00f00f00f00f;
-            x = (x | x << 4) & 0x10c30c30c30c30c3;
-            (x | x << 2) & 0x1249249249249249
-        }
-        let [x, y, z] = self.coords(p);
-        spread(x) | spread(y) << 1 | spread(z) << 2
-    }
-
-    /// Linear cell index, x fastest.
-    #[inline]
-    pub fn index(&self, p: DVec3) -> u32 {
-        let [x, y, z] = self.coords(p);
-        (x + self.dims[0] * (y + self.dims[1] * z)) as u32
-    }
-}
-
 /// What a listed pair exerts on its i side (48 bytes: the normal magnitude is left out to keep
 /// entries small; it is -force . n). Kept only when asked (`World::set_record_pair_forces`).
-#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub(crate) struct PairOut {
     pub force: DVec3,
     pub lever: DVec3,
@@ -160,42 +73,57 @@ impl Acc {
 /// of a block (below) are `fwd_start[g0]..fwd_start[g1]` (`fwd_start` is meaningful at block
 /// boundaries only), in gap classes (`GAP_CLASSES`), each class in order of i.
 ///
-/// Forces are summed per block of `block` grains into `acc`, laid out block after block: the
-/// block's grains, then one slot per pair of the block whose j lies in a later block.
-/// `target[k]` is where pair k's j side goes, relative to its block's start; `cross[
-/// cross_start[a]..cross_start[a+1]]` are the slots (absolute) holding grain a's j sides.
+/// Forces are summed per block of `block` grains into `acc` (the pipeline's workspace), laid
+/// out block after block: the block's grains, then one slot per pair of the block whose j lies
+/// in a later block. `target[k]` is where pair k's j side goes, relative to its block's start;
+/// `cross[cross_start[a]..cross_start[a+1]]` are the slots (absolute) holding grain a's j sides.
 #[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub(crate) struct PairList {
-    pub i: Vec<u32>,
-    pub j: Vec<u32>,
-    /// Tangential history; meaningful only where `touching(state)` held at the last evaluation
+    i: Vec<u32>,
+    j: Vec<u32>,
+    /// Tangential springs; meaningful only where `touching(state)` held at the last evaluation
     /// (a pair that comes apart keeps a stale value, ignored and replaced at the next touch).
-    pub hist: Vec<DVec3>,
+    hist: Vec<DVec3>,
+    /// Rolling springs, as `hist` (empty unless the law keeps them).
+    #[serde(default)]
+    roll: Vec<DVec3>,
     /// Bit 0: touching at the last evaluation; bit 1: at the one before. One byte per pair
     /// instead of zeroing the history of every pair apart.
-    pub state: Vec<u8>,
+    state: Vec<u8>,
     /// sqrt(R*) of each pair (radii do not change between rebuilds).
-    pub sqrt_r_star: Vec<f64>,
-    pub fwd_start: Vec<u32>,
+    sqrt_r_star: Vec<f64>,
+    fwd_start: Vec<u32>,
     /// Per block, the end of each gap class (absolute pair index).
-    pub class_end: Vec<[u32; GAP_CLASSES]>,
+    class_end: Vec<[u32; GAP_CLASSES]>,
     /// The smallest gap (m) of each class but the first, at the build.
-    pub gap_bounds: [f64; GAP_CLASSES - 1],
-    pub target: Vec<u32>,
+    gap_bounds: [f64; GAP_CLASSES - 1],
+    target: Vec<u32>,
     /// Grains per block (`block_size`).
-    pub block: usize,
+    block: usize,
     /// Start of each block's region in `acc` (one entry per block, plus the end).
-    pub region_start: Vec<u32>,
-    pub cross_start: Vec<u32>,
-    pub cross: Vec<u32>,
-    /// Not state: rewritten by every evaluation.
-    #[serde(skip)]
-    pub acc: Vec<Acc>,
-    /// Scratch of the pair pass (the touching pairs of each block).
-    #[serde(skip)]
-    pub touching: Vec<u32>,
-    /// Each pair's force of the last evaluation, when recorded (else empty).
-    pub out: Vec<PairOut>,
+    region_start: Vec<u32>,
+    cross_start: Vec<u32>,
+    cross: Vec<u32>,
+}
+
+/// The list's arrays as the force pass and the gather read them.
+pub(crate) struct ListView<'a> {
+    pub i: &'a [u32],
+    pub j: &'a [u32],
+    pub sqrt_r_star: &'a [f64],
+    pub target: &'a [u32],
+    pub fwd_start: &'a [u32],
+    pub region_start: &'a [u32],
+    pub cross_start: &'a [u32],
+    pub cross: &'a [u32],
+    pub block: usize,
+}
+
+/// What the force pass writes of the list: the springs and the touching bits.
+pub(crate) struct ListSprings<'a> {
+    pub hist: &'a mut [DVec3],
+    pub roll: &'a mut [DVec3],
+    pub state: &'a mut [u8],
 }
 
 /// Each block's grains and the range of its pairs, for a list whose grains' pairs start at
@@ -211,14 +139,15 @@ fn block_ranges(fwd: &[u32], bs: usize) -> Vec<(Range<usize>, Range<usize>)> {
         .collect()
 }
 
-/// A contact's history under a key that survives reordering: the pair of stable ids, smaller
-/// first, with the history as seen from the smaller id.
+/// A contact's spring under a key that survives reordering: the pair of stable ids, smaller
+/// first, with the spring as seen from the smaller id (both springs flip sign with the pair).
 pub(crate) type SavedHistory = Vec<(u64, DVec3)>;
 
-/// Where a new list finds the histories of the contacts it keeps.
+/// Where a new list finds the springs of the contacts it keeps.
 pub(crate) enum Carry<'a> {
-    /// Saved by stable ids (the grains were added, removed or edited since).
-    Keyed(&'a SavedHistory),
+    /// Saved by stable ids (the grains were added, removed or edited since): the tangential
+    /// springs, and the rolling ones (empty if none).
+    Keyed(&'a SavedHistory, &'a SavedHistory),
     /// The list before a reordering of the same grains: `old_of_new[a]` is grain a's index in
     /// it. Each pair is looked up among the few of its grain in the old list, instead of
     /// saving, sorting and searching every history by key (measured: 3.5 of the 12 ms of a
@@ -238,26 +167,262 @@ fn key(a: u32, b: u32) -> (u64, bool) {
     }
 }
 
+/// Why a list is not one the force pass may run on (see `PairList::validate`).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("inconsistent neighbour list: {0}")]
+pub struct ListError(pub String);
+
 impl PairList {
     pub fn len(&self) -> usize {
         self.i.len()
     }
 
-    /// The non-zero histories, keyed by stable ids, sorted by key.
-    pub fn save_history(&self, id: &[u32]) -> SavedHistory {
-        let mut saved: SavedHistory = (0..self.len())
-            .filter(|&k| self.state[k] & 1 != 0 && self.hist[k] != DVec3::ZERO)
-            .map(|k| {
-                let (key, flip) = key(id[self.i[k] as usize], id[self.j[k] as usize]);
-                (key, if flip { -self.hist[k] } else { self.hist[k] })
-            })
-            .collect();
-        // Keys are unique, so an unstable sort gives one answer.
-        saved.par_sort_unstable_by_key(|e| e.0);
-        saved
+    pub fn view(&self) -> ListView<'_> {
+        ListView {
+            i: &self.i,
+            j: &self.j,
+            sqrt_r_star: &self.sqrt_r_star,
+            target: &self.target,
+            fwd_start: &self.fwd_start,
+            region_start: &self.region_start,
+            cross_start: &self.cross_start,
+            cross: &self.cross,
+            block: self.block,
+        }
     }
 
-    /// Build the list for particles already sorted by `cell`, then restore saved histories.
+    /// The view beside the springs, borrowed apart.
+    pub fn view_and_springs(&mut self) -> (ListView<'_>, ListSprings<'_>) {
+        (
+            ListView {
+                i: &self.i,
+                j: &self.j,
+                sqrt_r_star: &self.sqrt_r_star,
+                target: &self.target,
+                fwd_start: &self.fwd_start,
+                region_start: &self.region_start,
+                cross_start: &self.cross_start,
+                cross: &self.cross,
+                block: self.block,
+            },
+            ListSprings {
+                hist: &mut self.hist,
+                roll: &mut self.roll,
+                state: &mut self.state,
+            },
+        )
+    }
+
+    /// Pair k: (i, j, touching at the last evaluation, tangential spring, rolling spring).
+    #[inline]
+    pub fn pair(&self, k: usize) -> (usize, usize, bool, DVec3, DVec3) {
+        (
+            self.i[k] as usize,
+            self.j[k] as usize,
+            self.state[k] & 1 != 0,
+            self.hist[k],
+            self.roll.get(k).copied().unwrap_or(DVec3::ZERO),
+        )
+    }
+
+    pub fn sqrt_r_star(&self, k: usize) -> f64 {
+        self.sqrt_r_star[k]
+    }
+
+    /// Number of blocks.
+    pub fn blocks(&self) -> usize {
+        self.class_end.len()
+    }
+
+    /// The length of the force pass's accumulators (`Acc`) for this list.
+    pub fn regions(&self) -> usize {
+        *self.region_start.last().unwrap_or(&0) as usize
+    }
+
+    /// Number of listed pairs touching at the last evaluation.
+    pub fn touching(&self) -> usize {
+        self.state.iter().filter(|&&s| s & 1 != 0).count()
+    }
+
+    /// Heap bytes held.
+    pub fn memory_bytes(&self) -> usize {
+        self.i.capacity() * 8
+            + self.state.capacity()
+            + self.sqrt_r_star.capacity() * 8
+            + (self.hist.capacity() + self.roll.capacity()) * 24
+            + self.target.capacity() * 4
+            + (self.cross.capacity() + self.region_start.capacity()) * 4
+            + (self.fwd_start.capacity() + self.cross_start.capacity()) * 4
+    }
+
+    /// The non-zero springs of the touching pairs, keyed by stable ids, sorted by key: the
+    /// tangential ones and the rolling ones (empty if the list keeps none).
+    pub fn save_history(&self, id: &[u32]) -> (SavedHistory, SavedHistory) {
+        let saved = |springs: &[DVec3]| {
+            let mut saved: SavedHistory = (0..springs.len())
+                .filter(|&k| self.state[k] & 1 != 0 && springs[k] != DVec3::ZERO)
+                .map(|k| {
+                    let (key, flip) = key(id[self.i[k] as usize], id[self.j[k] as usize]);
+                    (key, if flip { -springs[k] } else { springs[k] })
+                })
+                .collect();
+            // Keys are unique, so an unstable sort gives one answer.
+            saved.par_sort_unstable_by_key(|e| e.0);
+            saved
+        };
+        (saved(&self.hist), saved(&self.roll))
+    }
+
+    /// The scan end of every block (see `scan_end`).
+    pub fn scan_ends(&self, reach: f64) -> Vec<usize> {
+        (0..self.class_end.len())
+            .map(|b| self.scan_end(b, reach))
+            .collect()
+    }
+
+    /// The end of the pairs of block `b` that could touch when no grain has moved more than
+    /// `reach` / 2 since the build.
+    pub fn scan_end(&self, b: usize, reach: f64) -> usize {
+        let ends = self.class_end[b];
+        // A margin far above the rounding of positions, far below any gap that matters.
+        let reach = reach + 1e-12;
+        // Class c + 1 is read if its smallest gap, bound c, may have closed.
+        let open = self
+            .gap_bounds
+            .iter()
+            .filter(|&&g| g <= reach || reach.is_nan())
+            .count();
+        ends[open] as usize
+    }
+
+    /// Everything the force pass and the gather assume of a list of `n` grains, checked:
+    /// O(pairs + grains), run after every build and on every list read back.
+    pub fn validate(&self, n: usize) -> Result<(), ListError> {
+        let bad = |why: String| Err(ListError(why));
+        let m = self.i.len();
+        if n == 0 && m == 0 && self.class_end.is_empty() {
+            return Ok(());
+        }
+        for (name, len) in [
+            ("j", self.j.len()),
+            ("springs", self.hist.len()),
+            ("touching bits", self.state.len()),
+            ("sqrt(R*)", self.sqrt_r_star.len()),
+            ("targets", self.target.len()),
+        ] {
+            if len != m {
+                return bad(format!("{len} {name} for {m} pairs"));
+            }
+        }
+        if !self.roll.is_empty() && self.roll.len() != m {
+            return bad(format!("{} rolling springs for {m} pairs", self.roll.len()));
+        }
+        if self.block != block_size(n) {
+            return bad(format!(
+                "blocks of {} grains for {n} grains (expected {})",
+                self.block,
+                block_size(n)
+            ));
+        }
+        let nb = n.div_ceil(self.block.max(1));
+        if self.fwd_start.len() != n + 1 || self.fwd_start[n] as usize != m {
+            return bad(format!(
+                "pair starts of {} entries ending at {:?} for {n} grains and {m} pairs",
+                self.fwd_start.len(),
+                self.fwd_start.last()
+            ));
+        }
+        if self.class_end.len() != nb || self.region_start.len() != nb + 1 {
+            return bad(format!(
+                "{} class tables and {} regions for {nb} blocks",
+                self.class_end.len(),
+                self.region_start.len()
+            ));
+        }
+        if self.region_start[0] != 0 || self.region_start.windows(2).any(|w| w[1] < w[0]) {
+            return bad("regions out of order".into());
+        }
+        let regions = self.regions();
+        for b in 0..nb {
+            let (g0, g1) = (b * self.block, ((b + 1) * self.block).min(n));
+            let (k0, k1) = (self.fwd_start[g0] as usize, self.fwd_start[g1] as usize);
+            let ends = self.class_end[b];
+            if k0 > k1 || ends[GAP_CLASSES - 1] as usize != k1 {
+                return bad(format!(
+                    "block {b}: pairs {k0}..{k1}, classes end at {ends:?}"
+                ));
+            }
+            if ends.windows(2).any(|w| w[1] < w[0]) || (ends[0] as usize) < k0 {
+                return bad(format!("block {b}: classes {ends:?} out of order"));
+            }
+            let span = (self.region_start[b + 1] - self.region_start[b]) as usize;
+            if span < g1 - g0 {
+                return bad(format!(
+                    "block {b}: region of {span} for {} grains",
+                    g1 - g0
+                ));
+            }
+            for k in k0..k1 {
+                let (a, c) = (self.i[k] as usize, self.j[k] as usize);
+                if !(g0 <= a && a < g1 && a < c && c < n) {
+                    return bad(format!(
+                        "pair {k} joins grains {a} and {c} (block {b} holds {g0}..{g1} of {n})"
+                    ));
+                }
+                let t = self.target[k] as usize;
+                let want_home = c < g1;
+                if t >= span || (want_home && t != c - g0) || (!want_home && t < g1 - g0) {
+                    return bad(format!(
+                        "pair {k}: target {t} in block {b}'s region of {span}"
+                    ));
+                }
+            }
+        }
+        if self.cross_start.len() != n + 1
+            || self.cross_start[0] != 0
+            || self.cross_start.windows(2).any(|w| w[1] < w[0])
+            || self.cross_start[n] as usize != self.cross.len()
+        {
+            return bad("crossing slots' starts inconsistent".into());
+        }
+        if let Some(s) = self.cross.iter().find(|&&s| s as usize >= regions) {
+            return bad(format!(
+                "crossing slot {s} beyond the {regions} accumulators"
+            ));
+        }
+        Ok(())
+    }
+
+    /// Free all but what `Carry::Reordered` reads (pairs, springs, touching bits, where each
+    /// grain's and block's pairs start).
+    pub fn keep_for_carry(&mut self) {
+        let (i, j, hist, roll, state, fwd_start) = (
+            std::mem::take(&mut self.i),
+            std::mem::take(&mut self.j),
+            std::mem::take(&mut self.hist),
+            std::mem::take(&mut self.roll),
+            std::mem::take(&mut self.state),
+            std::mem::take(&mut self.fwd_start),
+        );
+        *self = PairList {
+            i,
+            j,
+            hist,
+            roll,
+            state,
+            fwd_start,
+            block: self.block,
+            ..PairList::default()
+        };
+    }
+
+    /// Whether the list is for `n` grains (else it must be built again).
+    pub fn is_for(&self, n: usize) -> bool {
+        self.fwd_start.len() == n + 1
+    }
+
+    /// Build the list for particles already sorted by `cell`, then restore saved springs
+    /// (rolling ones too, with `rolling`).
     #[allow(clippy::too_many_arguments)]
     pub fn build(
         &mut self,
@@ -267,6 +432,7 @@ impl PairList {
         radius: &[f64],
         id: &[u32],
         skin: f64,
+        rolling: bool,
         carry: Carry,
     ) {
         let n = pos.len();
@@ -281,7 +447,7 @@ impl PairList {
             }
             end[c as usize] = k as u32 + 1;
         }
-        let [dx, dy, dz] = grid.dims;
+        let [dx, dy, dz] = grid.dims();
         let chunks: Vec<Vec<(u32, u32)>> = (0..n.div_ceil(CHUNK))
             .into_par_iter()
             .map(|ch| {
@@ -372,8 +538,8 @@ impl PairList {
         let ends: Vec<usize> = ranges.iter().map(|r| r.end).collect();
         let parts = ranges
             .into_iter()
-            .zip(crate::team::split_mut(&mut self.i, &ends))
-            .zip(crate::team::split_mut(&mut self.j, &ends));
+            .zip(crate::parallel::team::split_mut(&mut self.i, &ends))
+            .zip(crate::parallel::team::split_mut(&mut self.j, &ends));
         self.class_end = parts
             .collect::<Vec<_>>()
             .into_par_iter()
@@ -403,18 +569,29 @@ impl PairList {
         self.hist.clear();
         self.hist.reserve_exact(total);
         self.hist.resize(total, DVec3::ZERO);
+        self.roll.clear();
+        if rolling {
+            self.roll.reserve_exact(total);
+            self.roll.resize(total, DVec3::ZERO);
+        }
         let (ii, jj) = (&self.i, &self.j);
         match carry {
-            Carry::Keyed(saved) if !saved.is_empty() => {
-                self.hist.par_iter_mut().enumerate().for_each(|(k, h)| {
-                    let (key, flip) = key(id[ii[k] as usize], id[jj[k] as usize]);
-                    if let Ok(pos) = saved.binary_search_by_key(&key, |e| e.0) {
-                        let s = saved[pos].1;
-                        *h = if flip { -s } else { s };
+            Carry::Keyed(saved, saved_roll) => {
+                let restore = |springs: &mut Vec<DVec3>, saved: &SavedHistory| {
+                    if saved.is_empty() {
+                        return;
                     }
-                });
+                    springs.par_iter_mut().enumerate().for_each(|(k, h)| {
+                        let (key, flip) = key(id[ii[k] as usize], id[jj[k] as usize]);
+                        if let Ok(pos) = saved.binary_search_by_key(&key, |e| e.0) {
+                            let s = saved[pos].1;
+                            *h = if flip { -s } else { s };
+                        }
+                    });
+                };
+                restore(&mut self.hist, saved);
+                restore(&mut self.roll, saved_roll);
             }
-            Carry::Keyed(_) => {}
             Carry::Reordered { old, old_of_new } => {
                 // The old pairs of each old grain (its i side), in a list of their own: grain
                 // a's from `first[a]` (its old `fwd_start`), placed block by block in parallel
@@ -425,7 +602,7 @@ impl PairList {
                 let mut of_grain = vec![0u32; old.len()];
                 let parts: Vec<_> = ranges
                     .into_iter()
-                    .zip(crate::team::split_mut(&mut of_grain, &ends))
+                    .zip(crate::parallel::team::split_mut(&mut of_grain, &ends))
                     .collect();
                 parts.into_par_iter().for_each(|((grains, pairs), mine)| {
                     let mut fill: Vec<u32> = first[grains.clone()]
@@ -438,7 +615,8 @@ impl PairList {
                         fill[a] += 1;
                     }
                 });
-                self.hist.par_iter_mut().enumerate().for_each(|(k, h)| {
+                // Pair k's index in the old list, if it was there and touching.
+                let old_pair = |k: usize| -> Option<(usize, bool)> {
                     let (oa, ob) = (old_of_new[ii[k] as usize], old_of_new[jj[k] as usize]);
                     let (lo, hi, flip) = if oa < ob {
                         (oa, ob, false)
@@ -447,17 +625,33 @@ impl PairList {
                     };
                     let mine =
                         &of_grain[first[lo as usize] as usize..first[lo as usize + 1] as usize];
-                    if let Some(&q) = mine.iter().find(|&&q| old.j[q as usize] == hi)
-                        && old.state[q as usize] & 1 != 0
-                    {
-                        let q = q as usize;
-                        let s = old.hist[q];
-                        *h = if flip { -s } else { s };
-                    }
-                });
+                    mine.iter()
+                        .find(|&&q| old.j[q as usize] == hi)
+                        .filter(|&&q| old.state[q as usize] & 1 != 0)
+                        .map(|&q| (q as usize, flip))
+                };
+                let keep_roll = rolling && old.roll.len() == old.len();
+                if keep_roll {
+                    self.hist
+                        .par_iter_mut()
+                        .zip(self.roll.par_iter_mut())
+                        .enumerate()
+                        .for_each(|(k, (h, r))| {
+                            if let Some((q, flip)) = old_pair(k) {
+                                let (s, t) = (old.hist[q], old.roll[q]);
+                                (*h, *r) = if flip { (-s, -t) } else { (s, t) };
+                            }
+                        });
+                } else {
+                    self.hist.par_iter_mut().enumerate().for_each(|(k, h)| {
+                        if let Some((q, flip)) = old_pair(k) {
+                            let s = old.hist[q];
+                            *h = if flip { -s } else { s };
+                        }
+                    });
+                }
             }
         }
-        self.out.clear();
         self.sqrt_r_star = self
             .i
             .par_iter()
@@ -477,22 +671,24 @@ impl PairList {
             .iter()
             .map(|e| e[GAP_CLASSES - 1] as usize)
             .collect();
-        let hist = &self.hist;
-        crate::team::split_mut(&mut self.state, &ends)
+        let (hist, roll) = (&self.hist, &self.roll);
+        crate::parallel::team::split_mut(&mut self.state, &ends)
             .into_par_iter()
             .zip(&self.class_end)
             .for_each(|(state, class_end)| {
                 let start = class_end[GAP_CLASSES - 1] as usize - state.len();
                 for (k, s) in (start..class_end[0] as usize).zip(state.iter_mut()) {
-                    *s = (hist[k] != DVec3::ZERO) as u8;
+                    let kept =
+                        hist[k] != DVec3::ZERO || roll.get(k).is_some_and(|r| *r != DVec3::ZERO);
+                    *s = kept as u8;
                 }
             });
 
-        self.blocks(n);
+        self.layout(n);
     }
 
-    /// The block layout of `acc` (see the type's comment) for the current list of `n` grains.
-    fn blocks(&mut self, n: usize) {
+    /// The block layout of the accumulators (see the type's comment) for `n` grains.
+    fn layout(&mut self, n: usize) {
         let total = self.len();
         let bs = block_size(n);
         self.block = bs;
@@ -508,7 +704,7 @@ impl PairList {
         // as one run, grain after grain, instead of scattered lines.
         let crossings: Vec<Vec<(u32, u32)>> = ranges
             .into_iter()
-            .zip(crate::team::split_mut(&mut self.target, &ends))
+            .zip(crate::parallel::team::split_mut(&mut self.target, &ends))
             .collect::<Vec<_>>()
             .into_par_iter()
             .map(|((grains, pairs), target)| {
@@ -556,49 +752,11 @@ impl PairList {
             }
         }
         self.cross_start = cross_count;
-        let regions = *self.region_start.last().unwrap_or(&0) as usize;
-        self.acc.clear();
-        self.acc.reserve_exact(regions);
-        self.acc.resize(regions, Acc::default());
-        let scratch = total + crate::pairs::TOUCH_SLACK * crossings.len();
-        self.touching.clear();
-        self.touching.reserve_exact(scratch);
-        self.touching.resize(scratch, 0);
     }
 
-    /// The end of the pairs of block `b` that could touch when no grain has moved more than
-    /// `reach` / 2 since the build.
-    pub fn scan_end(&self, b: usize, reach: f64) -> usize {
-        let ends = self.class_end[b];
-        // A margin far above the rounding of positions, far below any gap that matters.
-        let reach = reach + 1e-12;
-        // Class c + 1 is read if its smallest gap, bound c, may have closed.
-        let open = self
-            .gap_bounds
-            .iter()
-            .filter(|&&g| g <= reach || reach.is_nan())
-            .count();
-        ends[open] as usize
-    }
-
-    /// Free all but what `Carry::Reordered` reads (pairs, springs, touching bits, where each
-    /// grain's and block's pairs start).
-    pub fn keep_for_carry(&mut self) {
-        let (i, j, hist, state, fwd_start) = (
-            std::mem::take(&mut self.i),
-            std::mem::take(&mut self.j),
-            std::mem::take(&mut self.hist),
-            std::mem::take(&mut self.state),
-            std::mem::take(&mut self.fwd_start),
-        );
-        *self = PairList {
-            i,
-            j,
-            hist,
-            state,
-            fwd_start,
-            block: self.block,
-            ..PairList::default()
-        };
+    /// The length of the pair pass's touching scratch for this list (`pairs::TOUCH_SLACK`
+    /// more per block).
+    pub fn touching_len(&self) -> usize {
+        self.len() + crate::pipeline::pairs::TOUCH_SLACK * self.blocks()
     }
 }

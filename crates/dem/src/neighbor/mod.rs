@@ -1,0 +1,9 @@
+//! Neighbour search: a cell grid (`grid`) and the half Verlet list with its contact springs
+//! (`list`).
+
+mod grid;
+mod list;
+
+pub(crate) use grid::Grid;
+pub use list::ListError;
+pub(crate) use list::{Acc, Carry, ListView, PairList, PairOut, SavedHistory};

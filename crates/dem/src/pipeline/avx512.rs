@@ -1,0 +1,481 @@
+//! The pair pass of `pairs::PairBlock` with AVX-512, chosen at run time where the CPU has it.
+//!
+//! Why by hand: the portable kernel spends most of its instructions moving data, not on the
+//! law (measured on the 8 cm bed: ~240 instructions per contact, of which the law is a sixth):
+//! each lane's grains are loaded one by one and transposed through the stack, and the sixteen
+//! AVX2 registers spill. Here the lanes come in with gather instructions, the law
+//! (`contact::law::evaluate` over `Z`, sixteen lanes) stays in 32 registers, and the sums go
+//! out as one 256-bit add per vector. `Z`'s operations are the IEEE operations of the other
+//! kernels in the same order (no FMA), so both give the same bits (tested in `pairs::tests`).
+//! `DEM_KERNEL=portable` in the environment turns this one off.
+//!
+//! Its gathers and stores are unchecked: they rest on `PairBlock::check` (lengths) and on
+//! `PairList::validate` (indices), both run in release builds.
+
+use crate::contact::lanes::{Real, V3};
+use crate::contact::law::{self, Coefs, NormalDamping, RollingModel, Springs, Touch};
+use crate::neighbor::PairOut;
+use crate::pipeline::pairs::PairBlock;
+use std::arch::x86_64::*;
+use std::ops::{Add, BitAnd, Div, Mul, Neg, Sub};
+use std::sync::OnceLock;
+
+/// Whether this CPU runs the kernel (and the environment does not turn it off).
+pub(crate) fn available() -> bool {
+    static AVAILABLE: OnceLock<bool> = OnceLock::new();
+    *AVAILABLE.get_or_init(|| {
+        std::env::var("DEM_KERNEL").map_or(true, |v| v != "portable")
+            && is_x86_feature_detected!("avx512f")
+            && is_x86_feature_detected!("avx512vl")
+            && is_x86_feature_detected!("avx512dq")
+    })
+}
+
+/// Sixteen lanes: two groups of eight whose instructions alternate, so that their law chains
+/// (about 200 cycles of latency each: three roots and three divisions in a row) overlap.
+/// Measured gain: 2 % (a group of eight took ~330 cycles; the gathers, not the chain, bound
+/// it).
+///
+/// A `Z` exists only inside `pairs`, which runs only where `available()` holds: its operations
+/// call AVX-512 intrinsics without a `target_feature` of their own, and are always inlined
+/// into `pairs`, which has the features.
+#[derive(Clone, Copy)]
+pub(crate) struct Z([__m512d; 2]);
+
+/// A mask per group.
+#[derive(Clone, Copy)]
+pub(crate) struct Zm([__mmask8; 2]);
+
+macro_rules! each {
+    ($f:ident($($a:expr),*)) => {
+        // SAFETY: see `Z`: only ever executed inside `pairs`, on a CPU with AVX-512 F/VL/DQ.
+        unsafe { Z([$f($($a.0[0]),*), $f($($a.0[1]),*)]) }
+    };
+}
+
+macro_rules! binary {
+    ($trait:ident, $method:ident, $f:ident) => {
+        impl $trait for Z {
+            type Output = Z;
+            #[inline(always)]
+            fn $method(self, o: Z) -> Z {
+                each!($f(self, o))
+            }
+        }
+    };
+}
+
+binary!(Add, add, _mm512_add_pd);
+binary!(Sub, sub, _mm512_sub_pd);
+binary!(Mul, mul, _mm512_mul_pd);
+binary!(Div, div, _mm512_div_pd);
+
+impl Neg for Z {
+    type Output = Z;
+    /// Exact negation (sign flip).
+    #[inline(always)]
+    fn neg(self) -> Z {
+        // SAFETY: see `Z`.
+        unsafe {
+            let m = _mm512_set1_pd(-0.0);
+            Z([_mm512_xor_pd(self.0[0], m), _mm512_xor_pd(self.0[1], m)])
+        }
+    }
+}
+
+impl BitAnd for Zm {
+    type Output = Zm;
+    #[inline(always)]
+    fn bitand(self, o: Zm) -> Zm {
+        Zm([self.0[0] & o.0[0], self.0[1] & o.0[1]])
+    }
+}
+
+impl Real for Z {
+    type Mask = Zm;
+    #[inline(always)]
+    fn splat(x: f64) -> Self {
+        // SAFETY: see `Z`.
+        unsafe { Z([_mm512_set1_pd(x); 2]) }
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        each!(_mm512_sqrt_pd(self))
+    }
+    /// vmaxpd(a, 0): 0 where a is NaN or -0, as `wide`'s `fast_max` and `f64::max(a, 0.0)`.
+    #[inline(always)]
+    fn max0(self) -> Self {
+        let zero = Z::splat(0.0);
+        each!(_mm512_max_pd(self, zero))
+    }
+    /// a > b (ordered, as Rust's `>`).
+    #[inline(always)]
+    fn gt(self, o: Self) -> Zm {
+        // SAFETY: see `Z`.
+        unsafe {
+            Zm([
+                _mm512_cmp_pd_mask(self.0[0], o.0[0], _CMP_GT_OQ),
+                _mm512_cmp_pd_mask(self.0[1], o.0[1], _CMP_GT_OQ),
+            ])
+        }
+    }
+    /// a != b (unordered, as Rust's `!=`).
+    #[inline(always)]
+    fn ne(self, o: Self) -> Zm {
+        // SAFETY: see `Z`.
+        unsafe {
+            Zm([
+                _mm512_cmp_pd_mask(self.0[0], o.0[0], _CMP_NEQ_UQ),
+                _mm512_cmp_pd_mask(self.0[1], o.0[1], _CMP_NEQ_UQ),
+            ])
+        }
+    }
+    #[inline(always)]
+    fn select(m: Zm, t: Self, f: Self) -> Self {
+        // SAFETY: see `Z`.
+        unsafe {
+            Z([
+                _mm512_mask_blend_pd(m.0[0], f.0[0], t.0[0]),
+                _mm512_mask_blend_pd(m.0[1], f.0[1], t.0[1]),
+            ])
+        }
+    }
+    #[inline(always)]
+    fn any(m: Zm) -> bool {
+        m.0[0] | m.0[1] != 0
+    }
+}
+
+/// Sixteen indices, eight per group.
+type I = [__m256i; 2];
+
+/// `base[idx]` per lane, `mask`ed lanes only (the others +0).
+///
+/// # Safety
+/// Every masked-in index is in the array; the CPU has AVX-512 F.
+#[inline(always)]
+unsafe fn gather(base: *const f64, idx: I, mask: Zm) -> Z {
+    unsafe {
+        let zero = _mm512_setzero_pd();
+        Z([
+            _mm512_mask_i32gather_pd(zero, mask.0[0], idx[0], base, 8),
+            _mm512_mask_i32gather_pd(zero, mask.0[1], idx[1], base, 8),
+        ])
+    }
+}
+
+/// The vectors at `base + 3 idx` (an array of `DVec3`).
+///
+/// # Safety
+/// Every masked-in `3 idx + 2` indexes the array; the CPU has AVX-512 F.
+#[inline(always)]
+unsafe fn gather3(base: *const f64, idx3: I, mask: Zm) -> V3<Z> {
+    unsafe {
+        V3::new(
+            gather(base, idx3, mask),
+            gather(base.add(1), idx3, mask),
+            gather(base.add(2), idx3, mask),
+        )
+    }
+}
+
+/// # Safety
+/// Every index is in the array; the CPU has AVX2.
+#[inline(always)]
+unsafe fn gather_u32(base: &[u32], idx: I) -> I {
+    let p = base.as_ptr() as *const i32;
+    unsafe {
+        [
+            _mm256_i32gather_epi32(p, idx[0], 4),
+            _mm256_i32gather_epi32(p, idx[1], 4),
+        ]
+    }
+}
+
+#[inline(always)]
+fn times3(v: I) -> I {
+    // SAFETY: AVX2 (the build's baseline, x86-64-v3).
+    unsafe {
+        [
+            _mm256_add_epi32(_mm256_add_epi32(v[0], v[0]), v[0]),
+            _mm256_add_epi32(_mm256_add_epi32(v[1], v[1]), v[1]),
+        ]
+    }
+}
+
+/// The x, y and z of the `DVec3`s at `idx` (eight lanes).
+///
+/// # Safety
+/// Every `3 idx + 2` indexes the array; the CPU has AVX-512 F.
+#[inline(always)]
+unsafe fn gather_pos(base: *const f64, idx: __m256i) -> [__m512d; 3] {
+    unsafe {
+        let i3 = _mm256_add_epi32(_mm256_add_epi32(idx, idx), idx);
+        [
+            _mm512_i32gather_pd(i3, base, 8),
+            _mm512_i32gather_pd(i3, base.add(1), 8),
+            _mm512_i32gather_pd(i3, base.add(2), 8),
+        ]
+    }
+}
+
+/// Lane l of `v` (one group) as (x, y, z, 0), for l in 0..8.
+///
+/// # Safety
+/// The CPU has AVX-512 F.
+#[inline(always)]
+unsafe fn lanes(x: __m512d, y: __m512d, z: __m512d) -> [__m256d; 8] {
+    unsafe {
+        let zero = _mm512_setzero_pd();
+        // (x0 y0 x2 y2 x4 y4 x6 y6), (x1 y1 x3 y3 ...), (z0 0 z2 0 ...), (z1 0 z3 0 ...)
+        let t0 = _mm512_unpacklo_pd(x, y);
+        let t1 = _mm512_unpackhi_pd(x, y);
+        let u0 = _mm512_unpacklo_pd(z, zero);
+        let u1 = _mm512_unpackhi_pd(z, zero);
+        let lo = _mm512_setr_epi64(0, 1, 8, 9, 2, 3, 10, 11);
+        let hi = _mm512_setr_epi64(4, 5, 12, 13, 6, 7, 14, 15);
+        let p02 = _mm512_permutex2var_pd(t0, lo, u0);
+        let p46 = _mm512_permutex2var_pd(t0, hi, u0);
+        let p13 = _mm512_permutex2var_pd(t1, lo, u1);
+        let p57 = _mm512_permutex2var_pd(t1, hi, u1);
+        [
+            _mm512_castpd512_pd256(p02),
+            _mm512_castpd512_pd256(p13),
+            _mm512_extractf64x4_pd(p02, 1),
+            _mm512_extractf64x4_pd(p13, 1),
+            _mm512_castpd512_pd256(p46),
+            _mm512_castpd512_pd256(p57),
+            _mm512_extractf64x4_pd(p46, 1),
+            _mm512_extractf64x4_pd(p57, 1),
+        ]
+    }
+}
+
+/// Scatter a vector per lane of group `q` to `base + 3 idx3` (masked).
+///
+/// # Safety
+/// Every masked-in `3 idx + 2` indexes the array; the CPU has AVX-512 F.
+#[inline(always)]
+unsafe fn scatter3(base: *mut f64, idx3: __m256i, mask: __mmask8, v: V3<Z>, q: usize) {
+    unsafe {
+        _mm512_mask_i32scatter_pd(base, mask, idx3, v.x.0[q], 8);
+        _mm512_mask_i32scatter_pd(base.add(1), mask, idx3, v.y.0[q], 8);
+        _mm512_mask_i32scatter_pd(base.add(2), mask, idx3, v.z.0[q], 8);
+    }
+}
+
+/// The pair pass on one block (same contract and results as `pairs::portable`).
+///
+/// # Safety
+/// The CPU has AVX-512 F, VL and DQ (`available()`).
+#[target_feature(enable = "avx512f,avx512vl,avx512dq")]
+pub(crate) unsafe fn pairs<D: NormalDamping, Ro: RollingModel>(c: &Coefs<D, Ro>, b: PairBlock) {
+    // The gathers and stores below are unchecked; these are the bounds they rely on.
+    b.check();
+    unsafe { pairs_with(c, b) }
+}
+
+/// # Safety
+/// As `pairs`, whose features it is inlined into.
+#[inline(always)]
+unsafe fn pairs_with<D: NormalDamping, Ro: RollingModel>(c: &Coefs<D, Ro>, b: PairBlock) {
+    let PairBlock {
+        hist_dt,
+        g0,
+        pos,
+        vel,
+        omega,
+        radius,
+        mass,
+        i: ii,
+        j: jj,
+        sqrt_r_star: srs,
+        target,
+        state,
+        hist,
+        roll,
+        touching,
+        acc,
+        out,
+    } = b;
+    let m = state.len();
+    let (posp, velp, omp) = (
+        pos.as_ptr() as *const f64,
+        vel.as_ptr() as *const f64,
+        omega.as_ptr() as *const f64,
+    );
+    let (radp, massp) = (radius.as_ptr(), mass.as_ptr());
+
+    // Pass 1: eight listed pairs at a time. A touching pair's entry is its index, with its
+    // previous touching bit in bit 31.
+    let mut nt = 0usize;
+    let mut k = 0usize;
+    // SAFETY: AVX-512 (the caller); k + 8 <= m = the lengths of the pair slices (`check`), and
+    // the indices in them are grains (`PairList::validate`); `touching` holds m + 16.
+    unsafe {
+        let one = _mm256_set1_epi32(1);
+        let iota = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+        while k + 8 <= m {
+            let ia = _mm256_loadu_si256(ii.as_ptr().add(k) as *const __m256i);
+            let jb = _mm256_loadu_si256(jj.as_ptr().add(k) as *const __m256i);
+            let (pa, pb) = (gather_pos(posp, ia), gather_pos(posp, jb));
+            let ra = _mm512_i32gather_pd(ia, radp, 8);
+            let rb = _mm512_i32gather_pd(jb, radp, 8);
+            let d = [
+                _mm512_sub_pd(pb[0], pa[0]),
+                _mm512_sub_pd(pb[1], pa[1]),
+                _mm512_sub_pd(pb[2], pa[2]),
+            ];
+            let d2 = _mm512_add_pd(
+                _mm512_add_pd(_mm512_mul_pd(d[0], d[0]), _mm512_mul_pd(d[1], d[1])),
+                _mm512_mul_pd(d[2], d[2]),
+            );
+            let sum = _mm512_add_pd(ra, rb);
+            let t = _mm512_cmp_pd_mask(d2, _mm512_mul_pd(sum, sum), _CMP_LT_OQ);
+            let s = _mm256_cvtepu8_epi32(_mm_loadl_epi64(state.as_ptr().add(k) as *const __m128i));
+            let prev = _mm256_and_si256(s, one);
+            let new = _mm256_or_si256(_mm256_slli_epi32(prev, 1), _mm256_maskz_mov_epi32(t, one));
+            _mm_storel_epi64(
+                state.as_mut_ptr().add(k) as *mut __m128i,
+                _mm256_cvtepi32_epi8(new),
+            );
+            let entry = _mm256_or_si256(
+                _mm256_add_epi32(_mm256_set1_epi32(k as i32), iota),
+                _mm256_slli_epi32(prev, 31),
+            );
+            _mm256_storeu_si256(
+                touching.as_mut_ptr().add(nt) as *mut __m256i,
+                _mm256_maskz_compress_epi32(t, entry),
+            );
+            nt += t.count_ones() as usize;
+            k += 8;
+        }
+    }
+    for k in k..m {
+        let (a, b) = (ii[k] as usize, jj[k] as usize);
+        let t = crate::contact::geometry::spheres_touch(pos[b] - pos[a], radius[a] + radius[b]);
+        let prev = (state[k] & 1) as u32;
+        state[k] = ((prev as u8) << 1) | t as u8;
+        touching[nt] = k as u32 | prev << 31;
+        nt += t as usize;
+    }
+
+    // Pass 2: the law on sixteen touching pairs at a time, two groups of eight.
+    let histp = hist.as_mut_ptr() as *mut f64;
+    let rollp = roll.as_mut_ptr() as *mut f64;
+    let accp = acc.as_mut_ptr() as *mut f64;
+    let all = Zm([0xff; 2]);
+    let dt = Z::splat(hist_dt);
+    let mut g = 0;
+    while g < nt {
+        let valid = (nt - g).min(16);
+        let count = [valid.min(8), valid.saturating_sub(8)];
+        let vm = count.map(|c| (0xffu32 >> (8 - c) & 0xff) as __mmask8);
+        // SAFETY: AVX-512 (the caller). The entries read are below nt + 16 <= m + 16, the
+        // length of `touching`; each names a pair of the block, whose grains are in `pos`
+        // (`validate`), whose accumulators are in `acc` (i - g0 and `target`: `validate`).
+        unsafe {
+            let raw0 = _mm256_loadu_si256(touching.as_ptr().add(g) as *const __m256i);
+            let raw1 = _mm256_loadu_si256(touching.as_ptr().add(g + 8) as *const __m256i);
+            // Spare lanes of a short last group repeat the first pair; their results are
+            // not stored.
+            let first = _mm256_broadcastd_epi32(_mm256_castsi256_si128(raw0));
+            let raw = [
+                _mm256_mask_blend_epi32(vm[0], first, raw0),
+                _mm256_mask_blend_epi32(vm[1], first, raw1),
+            ];
+            let was_touching = Zm([_mm256_movepi32_mask(raw[0]), _mm256_movepi32_mask(raw[1])]);
+            let low = _mm256_set1_epi32(0x7fff_ffff);
+            let kk: I = [_mm256_and_si256(raw[0], low), _mm256_and_si256(raw[1], low)];
+            let ia = gather_u32(ii, kk);
+            let jb = gather_u32(jj, kk);
+            let tg = gather_u32(target, kk);
+            let (ia3, jb3, kk3) = (times3(ia), times3(jb), times3(kk));
+            let pa = gather3(posp, ia3, all);
+            let pb = gather3(posp, jb3, all);
+            let va = gather3(velp, ia3, all);
+            let vb = gather3(velp, jb3, all);
+            let wa = gather3(omp, ia3, all);
+            let wb = gather3(omp, jb3, all);
+            let ra = gather(radp, ia, all);
+            let rb = gather(radp, jb, all);
+            let sr = gather(srs.as_ptr(), kk, all);
+            // A contact that just began starts from zero (+0) springs.
+            let h_old = gather3(histp, kk3, was_touching);
+            let r_old = if Ro::HISTORY {
+                gather3(rollp, kk3, was_touching)
+            } else {
+                V3::zero()
+            };
+            let m_star = if D::NEEDS_MASS {
+                let (ma, mb) = (gather(massp, ia, all), gather(massp, jb, all));
+                ma * mb / (ma + mb)
+            } else {
+                Z::splat(0.0)
+            };
+
+            let (delta, n) = crate::contact::geometry::spheres(pb.sub(pa), ra + rb);
+            let spin = wa.scale(ra).add(wb.scale(rb));
+            let t = Touch {
+                delta,
+                n,
+                sqrt_r_star: sr,
+                v_rel: va.sub(vb).add(spin.cross(n)),
+                w_rel: wa.sub(wb),
+                m_star,
+            };
+            let mut s = Springs {
+                tangential: h_old,
+                rolling: r_old,
+            };
+            let e = law::evaluate(c, &t, &mut s, dt);
+            let (mut ta, mut tb) = (e.lever.scale(ra), e.lever.scale(rb));
+            if Ro::ACTIVE {
+                ta = ta.add(e.roll);
+                tb = tb.sub(e.roll);
+            }
+            let force = e.force;
+
+            for q in 0..2 {
+                if count[q] == 0 {
+                    continue;
+                }
+                scatter3(histp, kk3[q], vm[q], s.tangential, q);
+                if Ro::HISTORY {
+                    scatter3(rollp, kk3[q], vm[q], s.rolling, q);
+                }
+                // The sums, lane by lane in pair order: one 256-bit add per vector.
+                let f = lanes(force.x.0[q], force.y.0[q], force.z.0[q]);
+                let fa = lanes(ta.x.0[q], ta.y.0[q], ta.z.0[q]);
+                let fb = lanes(tb.x.0[q], tb.y.0[q], tb.z.0[q]);
+                let mut ai = [0u32; 8];
+                let mut ti = [0u32; 8];
+                _mm256_storeu_si256(ai.as_mut_ptr() as *mut __m256i, ia[q]);
+                _mm256_storeu_si256(ti.as_mut_ptr() as *mut __m256i, tg[q]);
+                for l in 0..count[q] {
+                    let pa = accp.add(8 * (ai[l] as usize - g0));
+                    _mm256_store_pd(pa, _mm256_add_pd(_mm256_load_pd(pa), f[l]));
+                    _mm256_store_pd(pa.add(4), _mm256_add_pd(_mm256_load_pd(pa.add(4)), fa[l]));
+                    let pb = accp.add(8 * ti[l] as usize);
+                    _mm256_store_pd(pb, _mm256_sub_pd(_mm256_load_pd(pb), f[l]));
+                    _mm256_store_pd(pb.add(4), _mm256_add_pd(_mm256_load_pd(pb.add(4)), fb[l]));
+                }
+                if !out.is_empty() {
+                    let mut ki = [0u32; 8];
+                    _mm256_storeu_si256(ki.as_mut_ptr() as *mut __m256i, kk[q]);
+                    let lv = lanes(e.lever.x.0[q], e.lever.y.0[q], e.lever.z.0[q]);
+                    for l in 0..count[q] {
+                        let (mut fo, mut lo) = ([0.0; 4], [0.0; 4]);
+                        _mm256_storeu_pd(fo.as_mut_ptr(), f[l]);
+                        _mm256_storeu_pd(lo.as_mut_ptr(), lv[l]);
+                        out[ki[l] as usize] = PairOut {
+                            force: glam::DVec3::new(fo[0], fo[1], fo[2]),
+                            lever: glam::DVec3::new(lo[0], lo[1], lo[2]),
+                        };
+                    }
+                }
+            }
+        }
+        g += 16;
+    }
+}

@@ -1,0 +1,382 @@
+//! One block of grains (see `neighbor::PairList`) through the force pass: gravity, the walls,
+//! the body, then its grain pairs (`pairs`). `World` runs the pass over all blocks, the
+//! threads sharing them (`parallel::team`).
+//! (Both passes of a block back to back on one thread, its grains still in cache for the
+//! gather, measured no faster at 26k or 415k grains: not kept.)
+
+use crate::contact::geometry;
+use crate::contact::lanes::V3;
+use crate::contact::law::{self, Coefs, NormalDamping, RollingModel, Springs, Touch};
+use crate::contact::{ContactForce, ContactLaw, Rolling, dispatch};
+use crate::neighbor::{Acc, ListView, PairOut};
+use crate::pipeline::pairs::{self, PairBlock, TOUCH_SLACK};
+use crate::state::walls::{MAX_WALLS, Wall};
+use glam::DVec3;
+
+/// The body's state as the force pass reads it.
+#[derive(Clone, Copy)]
+pub(crate) struct BodyNow {
+    pub pos: DVec3,
+    pub vel: DVec3,
+    pub omega: DVec3,
+    pub radius: f64,
+    pub mass: f64,
+}
+
+/// What the force pass of any block reads: the grains whole, the walls, the body, the pairs.
+pub(crate) struct Forces<'a> {
+    pub law: &'a ContactLaw,
+    pub hist_dt: f64,
+    pub gravity: DVec3,
+    pub pos: &'a [DVec3],
+    pub vel: &'a [DVec3],
+    pub omega: &'a [DVec3],
+    pub radius: &'a [f64],
+    pub mass: &'a [f64],
+    pub walls: &'a [Wall],
+    pub wall_laws: &'a [ContactLaw],
+    /// Wall springs per grain.
+    pub stride: usize,
+    pub near_wall: &'a [u8],
+    pub body: Option<BodyNow>,
+    pub body_law: &'a ContactLaw,
+    pub body_idx: &'a [u32],
+    pub list: ListView<'a>,
+}
+
+/// Where one block's part of every per-block array lies, and how many of its pairs to read.
+#[derive(Clone, Copy)]
+pub(crate) struct Bounds {
+    pub g0: usize,
+    pub g1: usize,
+    /// Its pairs start here.
+    pub k0: usize,
+    pub k1: usize,
+    /// Its pairs read: those of the gap classes that could touch.
+    pub scan: usize,
+    /// Its region of `acc`.
+    pub r0: usize,
+    pub r1: usize,
+    /// Its part of the body's list.
+    pub m0: usize,
+    pub m1: usize,
+}
+
+impl Bounds {
+    /// Every block's bounds, for `scans[b]` (the end of the pairs block `b` reads).
+    pub fn all(pl: &ListView, n: usize, body_idx: &[u32], scans: &[usize]) -> Vec<Bounds> {
+        let bs = pl.block.max(1);
+        let mut m0 = 0;
+        (0..scans.len())
+            .map(|b| {
+                let (g0, g1) = (b * bs, ((b + 1) * bs).min(n));
+                let (k0, k1) = (pl.fwd_start[g0] as usize, pl.fwd_start[g1] as usize);
+                // The body's list is in grain order.
+                let m1 = m0 + body_idx[m0..].partition_point(|&k| (k as usize) < g1);
+                let r = Bounds {
+                    g0,
+                    g1,
+                    k0,
+                    k1,
+                    scan: scans[b] - k0,
+                    r0: pl.region_start[b] as usize,
+                    r1: pl.region_start[b + 1] as usize,
+                    m0,
+                    m1,
+                };
+                m0 = m1;
+                r
+            })
+            .collect()
+    }
+
+    /// The work of its force pass, for the threads' shares (`parallel::team`).
+    pub fn weight(&self) -> u64 {
+        (self.g1 - self.g0 + self.scan) as u64
+    }
+}
+
+/// One block's slices of what its force pass writes (the rolling springs' empty where the
+/// laws keep none).
+pub(crate) struct Item<'a> {
+    pub at: Bounds,
+    pub acc: &'a mut [Acc],
+    pub hist: &'a mut [DVec3],
+    pub roll: &'a mut [DVec3],
+    pub state: &'a mut [u8],
+    pub touching: &'a mut [u32],
+    /// Empty unless pair forces are recorded.
+    pub out: &'a mut [PairOut],
+    pub wall_hist: &'a mut [DVec3],
+    pub wall_roll: &'a mut [DVec3],
+    pub body_hist: &'a mut [DVec3],
+    pub body_roll: &'a mut [DVec3],
+}
+
+/// A block's forces on the walls, and its force and torque on the body.
+pub(crate) type Partial = ([DVec3; MAX_WALLS], DVec3, DVec3);
+
+/// The law on one scalar contact with its springs (`roll`: the rolling spring, if kept).
+#[inline(always)]
+pub(crate) fn contact(
+    law: &ContactLaw,
+    t: &Touch<f64>,
+    hist: &mut DVec3,
+    roll: Option<&mut DVec3>,
+    dt: f64,
+) -> ContactForce {
+    dispatch!(*law, |c| contact_typed(&c, t, hist, roll, dt))
+}
+
+/// `contact` with the law's sub-models as types.
+#[inline(always)]
+pub(crate) fn contact_typed<D: NormalDamping, Ro: RollingModel>(
+    c: &Coefs<D, Ro>,
+    t: &Touch<f64>,
+    hist: &mut DVec3,
+    roll: Option<&mut DVec3>,
+    dt: f64,
+) -> ContactForce {
+    let mut s = Springs {
+        tangential: (*hist).into(),
+        rolling: roll.as_ref().map_or(V3::zero(), |r| (**r).into()),
+    };
+    let e = law::evaluate(c, t, &mut s, dt);
+    *hist = s.tangential.into();
+    if let Some(r) = roll {
+        *r = s.rolling.into();
+    }
+    e.into()
+}
+
+/// A grain's contact with a wall.
+#[inline(always)]
+pub(crate) fn wall_touch(
+    delta: f64,
+    n: DVec3,
+    r: f64,
+    vel: DVec3,
+    omega: DVec3,
+    mass: f64,
+) -> Touch<f64> {
+    Touch {
+        delta,
+        n: n.into(),
+        sqrt_r_star: r.sqrt(),
+        v_rel: (vel + (r * omega).cross(n)).into(),
+        w_rel: omega.into(),
+        m_star: mass,
+    }
+}
+
+/// A grain (A) touching the body (B): the touch, if they overlap.
+#[inline(always)]
+pub(crate) fn body_touch(
+    pos: DVec3,
+    vel: DVec3,
+    omega: DVec3,
+    ra: f64,
+    ma: f64,
+    b: &BodyNow,
+) -> Option<Touch<f64>> {
+    let d = b.pos - pos;
+    let sum = ra + b.radius;
+    if !geometry::spheres_touch(d, sum) {
+        return None;
+    }
+    let (delta, n) = geometry::spheres::<f64>(d.into(), sum);
+    let nd: DVec3 = n.into();
+    Some(Touch {
+        delta,
+        n,
+        sqrt_r_star: (ra * b.radius / sum).sqrt(),
+        v_rel: (vel - b.vel + (ra * omega + b.radius * b.omega).cross(nd)).into(),
+        w_rel: (omega - b.omega).into(),
+        m_star: ma * b.mass / (ma + b.mass),
+    })
+}
+
+/// The torque a contact gives its body A of radius `r`: r (n x F_t), plus the rolling torque
+/// where the law has one (not added otherwise: +0 would turn a -0 into +0).
+#[inline(always)]
+pub(crate) fn torque_on_a(law: &ContactLaw, r: f64, c: &ContactForce) -> DVec3 {
+    if law.rolling == Rolling::None {
+        r * c.lever
+    } else {
+        r * c.lever + c.roll
+    }
+}
+
+/// The torque on B (radius `r`).
+#[inline(always)]
+pub(crate) fn torque_on_b(law: &ContactLaw, r: f64, c: &ContactForce) -> DVec3 {
+    if law.rolling == Rolling::None {
+        r * c.lever
+    } else {
+        r * c.lever - c.roll
+    }
+}
+
+impl Forces<'_> {
+    /// The block's grains start from gravity, their walls and the body; then its pairs. Each
+    /// sub-model combination of the grain law is a copy of this pass of its own (`dispatch!`).
+    pub fn block(&self, it: Item) -> Partial {
+        let law = *self.law;
+        dispatch!(law, |c| self.block_with(&c, it))
+    }
+
+    #[inline(always)]
+    fn block_with<D: NormalDamping, Ro: RollingModel>(
+        &self,
+        c: &Coefs<D, Ro>,
+        it: Item,
+    ) -> Partial {
+        // The walls' and the body's laws with the grain law's sub-model types where they are of
+        // the same kinds (always, unless set otherwise), so that their contacts are not
+        // dispatched one by one.
+        let typed_walls: [Option<Coefs<D, Ro>>; MAX_WALLS] =
+            std::array::from_fn(|w| self.wall_laws.get(w).and_then(Coefs::of));
+        let typed_body: Option<Coefs<D, Ro>> = Coefs::of(self.body_law);
+        let Bounds {
+            g0,
+            g1,
+            k0,
+            scan,
+            m0,
+            ..
+        } = it.at;
+        let (pos, vel, omega, radius) = (self.pos, self.vel, self.omega, self.radius);
+        let hist_dt = self.hist_dt;
+        let own = g1 - g0;
+        let acc = it.acc;
+        let wall_roll = !it.wall_roll.is_empty();
+        let mut on_wall = [DVec3::ZERO; MAX_WALLS];
+        let (mut on_body, mut body_torque) = (DVec3::ZERO, DVec3::ZERO);
+        // The next block's grains are read by this block's pairs into it (half of the
+        // crossing pairs, measured at 415k grains) before that block's own pass brings them
+        // in: fetch them into L2 meanwhile, one grain per grain of this block. 415k grains,
+        // 7 interleaved pairs: force pass 64.3 -> 59.7 ns per particle-step (medians, lower
+        // in 6 of 7); 26k and 7k: no change.
+        let next = pos.len().saturating_sub(g1).min(own);
+        for (l, a) in acc[..own].iter_mut().enumerate() {
+            let k = g0 + l;
+            if l < next {
+                prefetch(&pos[g1 + l]);
+                prefetch(&vel[g1 + l]);
+                prefetch(&omega[g1 + l]);
+                prefetch(&radius[g1 + l]);
+            }
+            let mut fk = self.mass[k] * self.gravity;
+            let mut tk = DVec3::ZERO;
+            // Only grains within a skin of a wall at the last rebuild can touch it; the
+            // others' wall springs are zero already.
+            if self.near_wall[k] != 0 {
+                for (wi, wall) in self.walls.iter().enumerate() {
+                    let s = l * self.stride + wi;
+                    let h = &mut it.wall_hist[s];
+                    match wall.shape.touch(pos[k], radius[k]) {
+                        Some((delta, nrm)) => {
+                            let law = &self.wall_laws[wi];
+                            let t =
+                                wall_touch(delta, nrm, radius[k], vel[k], omega[k], self.mass[k]);
+                            let roll = wall_roll.then(|| &mut it.wall_roll[s]);
+                            let c = match &typed_walls[wi] {
+                                Some(cw) => contact_typed(cw, &t, h, roll, hist_dt),
+                                None => contact(law, &t, h, roll, hist_dt),
+                            };
+                            fk += c.force;
+                            tk += torque_on_a(law, radius[k], &c);
+                            on_wall[wi] -= c.force;
+                        }
+                        None => {
+                            *h = DVec3::ZERO;
+                            if wall_roll {
+                                it.wall_roll[s] = DVec3::ZERO;
+                            }
+                        }
+                    }
+                }
+            }
+            *a = Acc::new(fk, tk);
+        }
+        if let Some(b) = &self.body {
+            let body_roll = !it.body_roll.is_empty();
+            for (m, h) in it.body_hist.iter_mut().enumerate() {
+                let k = self.body_idx[m0 + m] as usize;
+                let ra = radius[k];
+                let Some(t) = body_touch(pos[k], vel[k], omega[k], ra, self.mass[k], b) else {
+                    *h = DVec3::ZERO;
+                    if body_roll {
+                        it.body_roll[m] = DVec3::ZERO;
+                    }
+                    continue;
+                };
+                let law = self.body_law;
+                let roll = body_roll.then(|| &mut it.body_roll[m]);
+                let c = match &typed_body {
+                    Some(cb) => contact_typed(cb, &t, h, roll, hist_dt),
+                    None => contact(law, &t, h, roll, hist_dt),
+                };
+                let a = &mut acc[k - g0];
+                a.force += c.force;
+                a.torque += torque_on_a(law, ra, &c);
+                on_body -= c.force;
+                body_torque += torque_on_b(law, b.radius, &c);
+            }
+        }
+        // The crossing slots, `acc[own..]`, are zero: a new list starts so, and each gather
+        // leaves them so (`gather`).
+        //
+        // The pairs that cannot touch yet keep their state (apart, never touched since the
+        // build) and spring (zero).
+        let m = scan;
+        let out = if it.out.is_empty() {
+            it.out
+        } else {
+            &mut it.out[..m]
+        };
+        let roll = if it.roll.is_empty() {
+            it.roll
+        } else {
+            &mut it.roll[..m]
+        };
+        let l = &self.list;
+        pairs::evaluate(
+            c,
+            PairBlock {
+                hist_dt,
+                g0,
+                pos,
+                vel,
+                omega,
+                radius,
+                mass: self.mass,
+                i: &l.i[k0..k0 + m],
+                j: &l.j[k0..k0 + m],
+                sqrt_r_star: &l.sqrt_r_star[k0..k0 + m],
+                target: &l.target[k0..k0 + m],
+                state: &mut it.state[..m],
+                hist: &mut it.hist[..m],
+                roll,
+                touching: &mut it.touching[..m + TOUCH_SLACK],
+                acc,
+                out,
+            },
+        );
+        (on_wall, on_body, body_torque)
+    }
+}
+
+/// Ask for the line holding `x` in L2 (a hint: no effect on any value).
+#[inline(always)]
+fn prefetch<T>(x: &T) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: a prefetch reads nothing into the program and faults on no address; this one
+    // is of a live reference.
+    unsafe {
+        use std::arch::x86_64::{_MM_HINT_T1, _mm_prefetch};
+        _mm_prefetch::<_MM_HINT_T1>(x as *const T as *const i8);
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = x;
+}

@@ -1,0 +1,728 @@
+//! The world: grains, walls, one optional large body, and `step()`.
+//!
+//! `World` holds the state a checkpoint keeps (the grains, walls and body, the contact springs,
+//! time, and the pair list whose order fixes the bits) and, apart from it, the pipeline's
+//! workspace (`Workspace`: accumulators and scratch, dropped and rebuilt at will). Its methods
+//! are split by what they are: set-up and accessors here, the step's stages in `step`, the
+//! neighbour upkeep in `rebuild`, the contact springs by stable id in `springs`, and the
+//! diagnostics (one contact visitor: health, energies, the contact list) in `diagnostics`.
+//!
+//! A step is velocity Verlet (as LAMMPS `nve/sphere`): half kick + drift, neighbour upkeep,
+//! forces (per block of grains: gravity, walls, the body, then the grain pairs that could
+//! touch), the body's wall contacts, then the per-grain gather and the second half kick. The
+//! passes over the grains go block by block, each thread mostly its own run of blocks
+//! (`parallel::team`). Every parallel loop writes only its own elements, and every sum runs in
+//! a fixed order over blocks and chunks whose sizes depend on the grain count alone, so the
+//! result is bit-identical for any number of threads.
+
+mod diagnostics;
+mod rebuild;
+mod springs;
+mod step;
+
+pub use diagnostics::{Contact, Divergence, Partner};
+pub use springs::Histories;
+pub use step::StepEnd;
+
+use crate::contact::{ContactLaw, Damping, Rolling};
+use crate::counters::StageTimes;
+use crate::error::{DemError, check, positive};
+use crate::material::{Material, ShearForm};
+use crate::neighbor::{Acc, ListError, PairList, PairOut, SavedHistory};
+use crate::parallel::Parallel;
+use crate::state::body::{Body, BodyList};
+use crate::state::particles::Particles;
+use crate::state::walls::{MAX_WALLS, Wall, WallShape};
+use glam::DVec3;
+
+/// Everything that defines the dynamics apart from the bodies themselves.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct WorldConfig {
+    /// Material of the grains (and of the walls, unless a wall has its own: the paper gives
+    /// them the same).
+    pub material: Material,
+    pub shear_form: ShearForm,
+    /// Damping of the grain contacts (and of the walls' and the body's, unless given their
+    /// own): the paper's A (`Damping::Brilliantov`, seconds) or the Tsuji form.
+    pub damping: Damping,
+    /// Grain-grain friction.
+    pub friction: f64,
+    /// Rolling resistance of every contact (none in the paper).
+    #[serde(default)]
+    pub rolling: Rolling,
+    /// Time step (s).
+    pub dt: f64,
+    /// Verlet skin (m): pairs closer than r_a + r_b + skin are listed; the list is rebuilt when
+    /// a grain has moved more than skin / 2.
+    pub skin: f64,
+    pub gravity: DVec3,
+    /// Who runs the threads' shares of each pass (`DEM_PARALLEL` overrides it).
+    #[serde(default)]
+    pub parallel: Parallel,
+}
+
+impl WorldConfig {
+    /// The paper's law (Brilliantov damping A, no rolling resistance), the crew of threads.
+    pub fn new(
+        material: Material,
+        shear_form: ShearForm,
+        damping: f64,
+        friction: f64,
+        dt: f64,
+        skin: f64,
+        gravity: DVec3,
+    ) -> Self {
+        Self {
+            material,
+            shear_form,
+            damping: Damping::Brilliantov { a: damping },
+            friction,
+            rolling: Rolling::None,
+            dt,
+            skin,
+            gravity,
+            parallel: Parallel::Crew,
+        }
+    }
+}
+
+/// The body's material and the damping of its contacts (None: the grains').
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct BodyMaterial {
+    pub material: Material,
+    /// Damping of its contacts with the grains and with the walls.
+    pub damping_grain: Option<Damping>,
+    pub damping_wall: Option<Damping>,
+}
+
+impl From<Material> for BodyMaterial {
+    fn from(material: Material) -> Self {
+        Self {
+            material,
+            damping_grain: None,
+            damping_wall: None,
+        }
+    }
+}
+
+/// The law of each kind of contact, derived from the config, the walls and the body
+/// (`World::relaw`).
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+struct Laws {
+    grain: ContactLaw,
+    wall: Vec<ContactLaw>,
+    body_grain: ContactLaw,
+    body_wall: Vec<ContactLaw>,
+}
+
+/// Pair springs and the body's grain springs, keyed by stable ids, across a reordering.
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
+struct Saved {
+    pairs: SavedHistory,
+    #[serde(default)]
+    pairs_roll: SavedHistory,
+    body: Vec<(u32, DVec3)>,
+    #[serde(default)]
+    body_roll: Vec<(u32, DVec3)>,
+}
+
+/// The pipeline's scratch: rewritten by every evaluation, never part of a checkpoint.
+#[derive(Debug, Clone, Default)]
+struct Workspace {
+    /// The force pass's sums, block after block (`PairList`'s layout).
+    acc: Vec<Acc>,
+    /// The pair pass's touching pairs of each block.
+    touching: Vec<u32>,
+    /// Each pair's force of the last evaluation, when recorded (else empty).
+    out: Vec<PairOut>,
+    /// Each thread's run of blocks (`parallel::team`), from the work of the last evaluation.
+    shares: Vec<std::ops::Range<usize>>,
+}
+
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct World {
+    config: WorldConfig,
+    laws: Laws,
+    particles: Particles,
+    walls: Vec<Wall>,
+    /// Tangential spring of each grain-wall contact, `stride` entries per grain.
+    wall_hist: Vec<DVec3>,
+    /// Rolling springs, as `wall_hist` (empty unless the law keeps them).
+    #[serde(default)]
+    wall_roll: Vec<DVec3>,
+    body: Option<Body>,
+    body_material: BodyMaterial,
+    body_list: BodyList,
+    pairs: PairList,
+    /// Grain positions at the last rebuild.
+    x_ref: Vec<DVec3>,
+    /// How much closer any listed pair may have come since the last rebuild (m): see `step`.
+    reach: f64,
+    /// Read every listed pair each step (for tests: the results must not change).
+    #[serde(default)]
+    scan_all: bool,
+    /// Per grain, non-zero if it was within a skin of some wall at the last rebuild.
+    #[serde(default)]
+    near_wall: Vec<u8>,
+    pending: Option<Saved>,
+    next_id: u32,
+    primed: bool,
+    /// Keep each pair's force of every evaluation (`contacts()` exact, at some cost in speed).
+    #[serde(default)]
+    record_pair_forces: bool,
+    max_radius: f64,
+    /// Force received by each wall in the last evaluation (N).
+    wall_force: Vec<DVec3>,
+    time: f64,
+    steps: u64,
+    /// Whether the pair list has passed `validate` since it was built or read back.
+    #[serde(skip)]
+    valid: bool,
+    #[serde(skip)]
+    work: Workspace,
+    /// Not part of the state: a resumed world starts its counters afresh.
+    #[serde(skip)]
+    pub counters: StageTimes,
+}
+
+impl World {
+    pub fn new(config: WorldConfig) -> Result<Self, DemError> {
+        positive("dt", config.dt)?;
+        check("skin", config.skin, config.skin >= 0.0, "must be >= 0 (m)")?;
+        check(
+            "gravity",
+            config.gravity.length(),
+            config.gravity.is_finite(),
+            "must be finite",
+        )?;
+        let grain = ContactLaw::between(
+            &config.material,
+            &config.material,
+            config.shear_form,
+            config.damping,
+            config.friction,
+        )?
+        .with_rolling(config.rolling)?;
+        Ok(Self {
+            config,
+            laws: Laws {
+                grain,
+                wall: Vec::new(),
+                body_grain: grain,
+                body_wall: Vec::new(),
+            },
+            particles: Particles::default(),
+            walls: Vec::new(),
+            wall_hist: Vec::new(),
+            wall_roll: Vec::new(),
+            body: None,
+            body_material: config.material.into(),
+            body_list: BodyList::default(),
+            pairs: PairList::default(),
+            x_ref: Vec::new(),
+            reach: 0.0,
+            scan_all: false,
+            near_wall: Vec::new(),
+            pending: None,
+            next_id: 0,
+            primed: false,
+            record_pair_forces: false,
+            max_radius: 0.0,
+            wall_force: Vec::new(),
+            time: 0.0,
+            steps: 0,
+            valid: true,
+            work: Workspace::default(),
+            counters: StageTimes::default(),
+        })
+    }
+
+    pub fn config(&self) -> &WorldConfig {
+        &self.config
+    }
+
+    pub fn particles(&self) -> &Particles {
+        &self.particles
+    }
+
+    /// Mutable access to the grains (positions, velocities...). Forces and neighbour lists
+    /// are recomputed before the next step; contact springs are kept.
+    pub fn particles_mut(&mut self) -> &mut Particles {
+        self.invalidate();
+        &mut self.particles
+    }
+
+    pub fn walls(&self) -> &[Wall] {
+        &self.walls
+    }
+
+    pub fn body(&self) -> Option<&Body> {
+        self.body.as_ref()
+    }
+
+    /// Mutable access to the body; its force is re-evaluated before the next step.
+    pub fn body_mut(&mut self) -> Option<&mut Body> {
+        self.primed = false;
+        self.body.as_mut()
+    }
+
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    pub fn set_time(&mut self, t: f64) {
+        self.time = t;
+    }
+
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    pub fn dt(&self) -> f64 {
+        self.config.dt
+    }
+
+    /// The grain-grain law.
+    pub fn law(&self) -> &ContactLaw {
+        &self.laws.grain
+    }
+
+    /// The law between the grains and wall `w`.
+    pub fn wall_law(&self, w: usize) -> Option<&ContactLaw> {
+        self.laws.wall.get(w)
+    }
+
+    /// The laws of the body's contacts with the grains and with wall `w`.
+    pub fn body_laws(&self, w: usize) -> (&ContactLaw, Option<&ContactLaw>) {
+        (&self.laws.body_grain, self.laws.body_wall.get(w))
+    }
+
+    /// Force received by wall `w` in the last evaluation (N): the sum of what the grains and
+    /// the body push on it.
+    pub fn wall_force(&self, w: usize) -> DVec3 {
+        self.wall_force.get(w).copied().unwrap_or(DVec3::ZERO)
+    }
+
+    fn stride(&self) -> usize {
+        self.walls.len().max(1)
+    }
+
+    /// Whether any grain-wall law keeps a rolling spring.
+    fn rolling_springs(&self) -> bool {
+        self.config.rolling.has_spring()
+    }
+
+    fn invalidate(&mut self) {
+        if self.pending.is_none() {
+            self.pending = Some(self.save());
+        }
+        self.primed = false;
+    }
+
+    /// Add a grain of the world's material. Returns its stable id.
+    pub fn add_particle(&mut self, pos: DVec3, vel: DVec3, radius: f64) -> Result<u32, DemError> {
+        positive("radius", radius)?;
+        check("position", pos.length(), pos.is_finite(), "must be finite")?;
+        check("velocity", vel.length(), vel.is_finite(), "must be finite")?;
+        self.invalidate();
+        let mass = self.config.material.density * 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3);
+        let id = self.next_id;
+        self.next_id += 1;
+        self.particles.push(pos, vel, radius, mass, id);
+        self.max_radius = self.max_radius.max(radius);
+        let stride = self.stride();
+        let n = self.particles.len();
+        self.wall_hist.resize(n * stride, DVec3::ZERO);
+        if self.rolling_springs() {
+            self.wall_roll.resize(n * stride, DVec3::ZERO);
+        }
+        self.x_ref.push(pos);
+        Ok(id)
+    }
+
+    /// Make room for `additional` more grains at once (avoids the doubling of repeated pushes).
+    pub fn reserve(&mut self, additional: usize) {
+        self.particles.reserve(additional);
+        self.x_ref.reserve_exact(additional);
+        self.wall_hist
+            .reserve_exact(additional * self.walls.len().max(1));
+    }
+
+    /// Keep only the grains for which `keep(index)` is true.
+    pub fn retain(&mut self, keep: impl Fn(usize) -> bool) {
+        self.invalidate();
+        let mask: Vec<bool> = (0..self.particles.len()).map(keep).collect();
+        let stride = self.stride();
+        let kept = |v: &[DVec3]| -> Vec<DVec3> {
+            let mut out = Vec::with_capacity(v.len());
+            for (k, &m) in mask.iter().enumerate() {
+                if m && !v.is_empty() {
+                    out.extend_from_slice(&v[k * stride..(k + 1) * stride]);
+                }
+            }
+            out
+        };
+        self.wall_hist = kept(&self.wall_hist);
+        self.wall_roll = kept(&self.wall_roll);
+        self.x_ref = self
+            .x_ref
+            .iter()
+            .zip(&mask)
+            .filter(|(_, m)| **m)
+            .map(|(x, _)| *x)
+            .collect();
+        self.particles.retain_mask(&mask);
+        self.body_list.valid = false;
+        self.pairs = PairList::default();
+        self.max_radius = self.particles.radius.iter().copied().fold(0.0, f64::max);
+    }
+
+    /// Add a wall of the grains' material.
+    pub fn add_wall(&mut self, shape: WallShape, friction: f64) -> Result<usize, DemError> {
+        self.add_wall_of(shape, friction, None, None)
+    }
+
+    /// Add a wall of its own `material` (None: the grains'), its contacts with the grains
+    /// damped by `damping` (None: the grains' damping).
+    pub fn add_wall_of(
+        &mut self,
+        shape: WallShape,
+        friction: f64,
+        material: Option<Material>,
+        damping: Option<Damping>,
+    ) -> Result<usize, DemError> {
+        check("wall friction", friction, friction >= 0.0, "must be >= 0")?;
+        if self.walls.len() >= MAX_WALLS {
+            return Err(DemError::Invalid {
+                name: "walls",
+                value: self.walls.len() as f64 + 1.0,
+                expected: "at most 8 walls",
+            });
+        }
+        match shape {
+            WallShape::Plane { point, normal } => {
+                check(
+                    "plane point",
+                    point.length(),
+                    point.is_finite(),
+                    "must be finite",
+                )?;
+                check(
+                    "plane normal",
+                    normal.length(),
+                    normal.is_finite() && (normal.length() - 1.0).abs() < 1e-9,
+                    "must be a unit vector",
+                )?;
+            }
+            WallShape::CylinderInside { x, y, radius } => {
+                positive("cylinder radius", radius)?;
+                check(
+                    "cylinder axis",
+                    x.hypot(y),
+                    x.is_finite() && y.is_finite(),
+                    "must be finite",
+                )?;
+            }
+        }
+        if let Some(m) = material {
+            Material::new(m.young, m.poisson, m.density)?;
+        }
+        // Re-lay the springs with one more slot per grain.
+        let old = self.stride();
+        self.walls.push(Wall {
+            shape,
+            friction,
+            material,
+            damping,
+        });
+        if let Err(e) = self.relaw() {
+            self.walls.pop();
+            self.relaw()?;
+            return Err(e);
+        }
+        let new = self.stride();
+        if new != old {
+            let n = self.particles.len();
+            let w = self.walls.len() - 1;
+            let relay = |v: &[DVec3]| {
+                let mut out = vec![DVec3::ZERO; n * new];
+                if !v.is_empty() {
+                    for k in 0..n {
+                        out[k * new..k * new + w].copy_from_slice(&v[k * old..k * old + w]);
+                    }
+                }
+                out
+            };
+            self.wall_hist = relay(&self.wall_hist);
+            if self.rolling_springs() {
+                self.wall_roll = relay(&self.wall_roll);
+            }
+        }
+        self.body_list
+            .wall_hist
+            .resize(self.walls.len(), DVec3::ZERO);
+        self.body_list
+            .wall_roll
+            .resize(self.walls.len(), DVec3::ZERO);
+        self.wall_force.resize(self.walls.len(), DVec3::ZERO);
+        self.primed = false;
+        Ok(self.walls.len() - 1)
+    }
+
+    /// Derive every contact kind's law from the config, the walls and the body.
+    fn relaw(&mut self) -> Result<(), DemError> {
+        let c = &self.config;
+        let law = |a: &Material, b: &Material, d: Damping, mu: f64| {
+            ContactLaw::between(a, b, c.shear_form, d, mu)?.with_rolling(c.rolling)
+        };
+        let grain = law(&c.material, &c.material, c.damping, c.friction)?;
+        let wall = self
+            .walls
+            .iter()
+            .map(|w| {
+                law(
+                    &c.material,
+                    &w.material.unwrap_or(c.material),
+                    w.damping.unwrap_or(c.damping),
+                    w.friction,
+                )
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let bm = &self.body_material;
+        let (mu_g, mu_w) = self.body.as_ref().map_or((c.friction, c.friction), |b| {
+            (b.friction_grain, b.friction_wall)
+        });
+        let body_grain = law(
+            &bm.material,
+            &c.material,
+            bm.damping_grain.unwrap_or(c.damping),
+            mu_g,
+        )?;
+        let body_wall = self
+            .walls
+            .iter()
+            .map(|w| {
+                law(
+                    &bm.material,
+                    &w.material.unwrap_or(c.material),
+                    bm.damping_wall.unwrap_or(c.damping),
+                    mu_w,
+                )
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        self.laws = Laws {
+            grain,
+            wall,
+            body_grain,
+            body_wall,
+        };
+        Ok(())
+    }
+
+    /// Put the large body in the world (replacing any earlier one), of `material` (its
+    /// elastic constants; its mass is `body.mass`), its contacts damped as the grains' unless
+    /// `BodyMaterial` says otherwise.
+    pub fn set_body(
+        &mut self,
+        body: Body,
+        material: impl Into<BodyMaterial>,
+    ) -> Result<(), DemError> {
+        let material = material.into();
+        positive("body radius", body.radius)?;
+        positive("body mass", body.mass)?;
+        check(
+            "body friction with grains",
+            body.friction_grain,
+            body.friction_grain >= 0.0,
+            "must be >= 0",
+        )?;
+        check(
+            "body friction with walls",
+            body.friction_wall,
+            body.friction_wall >= 0.0,
+            "must be >= 0",
+        )?;
+        check(
+            "body position",
+            body.pos.length(),
+            body.pos.is_finite(),
+            "must be finite",
+        )?;
+        check(
+            "body velocity",
+            body.vel.length(),
+            body.vel.is_finite(),
+            "must be finite",
+        )?;
+        let m = &material.material;
+        Material::new(m.young, m.poisson, m.density)?;
+        let (old_body, old_material) = (self.body.take(), self.body_material);
+        self.body_material = material;
+        self.body = Some(body);
+        if let Err(e) = self.relaw() {
+            (self.body, self.body_material) = (old_body, old_material);
+            self.relaw()?;
+            return Err(e);
+        }
+        let walls = self.walls.len();
+        self.body_list = BodyList {
+            wall_hist: vec![DVec3::ZERO; walls],
+            wall_roll: vec![DVec3::ZERO; walls],
+            ..BodyList::default()
+        };
+        self.primed = false;
+        Ok(())
+    }
+
+    pub fn remove_body(&mut self) {
+        self.body = None;
+        self.body_list = BodyList::default();
+    }
+
+    /// Change the grain-grain friction (e.g. after deposition, paper §4.1).
+    pub fn set_friction(&mut self, friction: f64) -> Result<(), DemError> {
+        self.laws.grain = self.laws.grain.with_friction(friction)?;
+        self.config.friction = friction;
+        Ok(())
+    }
+
+    pub fn set_wall_friction(&mut self, w: usize, friction: f64) -> Result<(), DemError> {
+        if w >= self.walls.len() {
+            return Err(DemError::Invalid {
+                name: "wall index",
+                value: w as f64,
+                expected: "must name an existing wall",
+            });
+        }
+        self.laws.wall[w] = self.laws.wall[w].with_friction(friction)?;
+        self.walls[w].friction = friction;
+        Ok(())
+    }
+
+    /// Change the damping of every contact kind (the walls' and the body's own too).
+    pub fn set_damping(&mut self, damping: impl Into<Damping>) -> Result<(), DemError> {
+        let d = damping.into();
+        self.laws.grain.with_damping(d)?;
+        self.config.damping = d;
+        for w in &mut self.walls {
+            w.damping = None;
+        }
+        self.body_material.damping_grain = None;
+        self.body_material.damping_wall = None;
+        self.relaw()
+    }
+
+    /// Change the time step (e.g. between a softened settling stage and the real one).
+    pub fn set_dt(&mut self, dt: f64) -> Result<(), DemError> {
+        self.config.dt = positive("dt", dt)?;
+        Ok(())
+    }
+
+    /// Replace the grain material (e.g. a softened modulus while settling). Friction, damping
+    /// and the shear form stay; the body and the walls of their own material keep theirs.
+    pub fn set_material(&mut self, material: Material) -> Result<(), DemError> {
+        let m = Material::new(material.young, material.poisson, material.density)?;
+        let old = self.config.material;
+        self.config.material = m;
+        if let Err(e) = self.relaw() {
+            self.config.material = old;
+            return Err(e);
+        }
+        Ok(())
+    }
+
+    /// Read every listed pair at each step, instead of only those that could touch given how
+    /// far the grains have moved since the list was built. Results are the same either way
+    /// (a test checks it); this is for that test.
+    #[doc(hidden)]
+    pub fn set_scan_all(&mut self, on: bool) {
+        self.scan_all = on;
+    }
+
+    /// Keep every grain pair's force at each evaluation from the next one on, so that
+    /// `contacts()` and `pair_contacts()` give them exactly (costs some speed: the pair pass
+    /// then writes 48 bytes per contact). Off, they are evaluated again from the state.
+    pub fn set_record_pair_forces(&mut self, on: bool) {
+        self.record_pair_forces = on;
+    }
+
+    /// Number of listed pairs touching at the last evaluation.
+    pub fn touching_pairs(&self) -> usize {
+        self.pairs.touching()
+    }
+
+    /// Number of listed pairs (touching or within the skin).
+    pub fn listed_pairs(&self) -> usize {
+        self.pairs.len()
+    }
+
+    /// Check what the force pass assumes of the state (the pair list's indices, the springs'
+    /// and the per-grain arrays' lengths), as a world read back from a file must be before it
+    /// runs: the unchecked AVX-512 kernel rests on it. Runs by itself before the first step of
+    /// a world read back; call it to get the error instead of a panic there.
+    pub fn validate(&mut self) -> Result<(), ListError> {
+        let n = self.particles.len();
+        let bad = |why: String| Err(ListError(why));
+        if let Some(why) = self.particles.inconsistency() {
+            return bad(why);
+        }
+        let stride = self.stride();
+        if self.wall_hist.len() != n * stride
+            || !(self.wall_roll.is_empty() || self.wall_roll.len() == n * stride)
+        {
+            return bad(format!(
+                "{} wall springs for {n} grains and {} walls",
+                self.wall_hist.len(),
+                self.walls.len()
+            ));
+        }
+        if self.x_ref.len() != n {
+            return bad(format!(
+                "{} reference positions for {n} grains",
+                self.x_ref.len()
+            ));
+        }
+        if self.laws.wall.len() != self.walls.len() || self.laws.body_wall.len() != self.walls.len()
+        {
+            return bad("one law per wall expected".into());
+        }
+        if self.walls.len() > MAX_WALLS || self.wall_force.len() != self.walls.len() {
+            return bad(format!("{} walls", self.walls.len()));
+        }
+        if self.primed || self.pending.is_none() {
+            // A list in use: it must be the one for these grains.
+            if self.pairs.len() > 0 || n > 0 {
+                self.pairs.validate(n)?;
+            }
+            if !(self.near_wall.is_empty() || self.near_wall.len() == n) {
+                return bad(format!(
+                    "{} near-wall flags for {n} grains",
+                    self.near_wall.len()
+                ));
+            }
+            let bl = &self.body_list;
+            if bl.valid
+                && (bl.idx.iter().any(|&k| k as usize >= n)
+                    || bl.hist.len() != bl.idx.len()
+                    || !(bl.roll.is_empty() || bl.roll.len() == bl.idx.len())
+                    || bl.idx.windows(2).any(|w| w[1] <= w[0]))
+            {
+                return bad("the body's grain list is inconsistent".into());
+            }
+        }
+        self.valid = true;
+        Ok(())
+    }
+
+    /// Approximate heap use of the world (bytes).
+    pub fn memory_bytes(&self) -> usize {
+        let w = &self.work;
+        self.particles.memory_bytes()
+            + self.x_ref.capacity() * 24
+            + (self.wall_hist.capacity() + self.wall_roll.capacity()) * 24
+            + self.pairs.memory_bytes()
+            + w.out.capacity() * std::mem::size_of::<PairOut>()
+            + w.acc.capacity() * std::mem::size_of::<Acc>()
+            + w.touching.capacity() * 4
+    }
+}
