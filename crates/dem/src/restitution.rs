@@ -170,6 +170,66 @@ pub fn collide_plate(
     })
 }
 
+/// Head-on collision of a grain of radius `ra` (the config's material) with a sphere of radius
+/// `rb` of `other`'s elastic constants and the grains' density, approaching at `speed`, with no
+/// gravity (the sphere is the world's body, so that its contact mixes the two materials).
+pub fn collide_unlike(
+    config: &WorldConfig,
+    other: &Material,
+    ra: f64,
+    rb: f64,
+    speed: f64,
+) -> Result<Collision, DemError> {
+    positive("speed", speed)?;
+    let mut w = World::new(no_gravity(config))?;
+    let gap = 0.5 * speed * config.dt;
+    let a = w.add_particle(DVec3::ZERO, DVec3::new(0.5 * speed, 0.0, 0.0), ra)?;
+    let mass = config.material.density * 4.0 / 3.0 * std::f64::consts::PI * rb.powi(3);
+    w.set_body(
+        Body {
+            pos: DVec3::new(ra + rb + gap, 0.0, 0.0),
+            vel: DVec3::new(-0.5 * speed, 0.0, 0.0),
+            omega: DVec3::ZERO,
+            radius: rb,
+            mass,
+            force: DVec3::ZERO,
+            torque: DVec3::ZERO,
+            friction_grain: config.friction,
+            friction_wall: config.friction,
+        },
+        Material {
+            density: config.material.density,
+            ..*other
+        },
+    )?;
+    let state = |w: &World| {
+        let (p, b) = (w.particles(), w.body().expect("the body"));
+        let ia = p.index_of(a).expect("the grain");
+        (
+            ra + rb - (b.pos - p.pos[ia]).length(),
+            b.force.length(),
+            b.vel.x - p.vel[ia].x,
+        )
+    };
+    let mut tr = Tracker::new(-gap);
+    while !tr.done() {
+        if w.steps() > MAX_STEPS {
+            return Err(DemError::Calibration("the spheres did not separate".into()));
+        }
+        w.step();
+        let (o, f, _) = state(&w);
+        tr.record(w.time(), config.dt, o, f);
+    }
+    w.step();
+    let (_, _, vsep) = state(&w);
+    Ok(Collision {
+        restitution: vsep / speed,
+        peak_force: tr.peak,
+        contact_time: tr.end.unwrap() - tr.start.unwrap_or(0.0),
+        max_overlap: tr.max_overlap,
+    })
+}
+
 /// Find the damping A (paper convention, seconds) for which two grains of `diameter`
 /// colliding head-on at `speed` rebound with restitution `target`, simulating each trial
 /// collision with the engine (so the time step's discretisation is part of the calibration).
@@ -180,6 +240,38 @@ pub fn calibrate_damping(
     target: f64,
 ) -> Result<f64, DemError> {
     positive("diameter", diameter)?;
+    let r = 0.5 * diameter;
+    calibrate(config, speed, target, |c| {
+        Ok(collide_pair(c, r, r, speed)?.restitution)
+    })
+}
+
+/// As `calibrate_damping`, for the contact between the config's material and `other`: the
+/// trial collision is of two spheres of `diameter` at the grains' density, one of each
+/// material's elastic constants (`collide_unlike`). For `other` with the grains' elastic
+/// constants use `calibrate_damping`, whose grain pair gives A to the last bit as the grains'.
+pub fn calibrate_damping_between(
+    config: &WorldConfig,
+    other: &Material,
+    diameter: f64,
+    speed: f64,
+    target: f64,
+) -> Result<f64, DemError> {
+    positive("diameter", diameter)?;
+    let r = 0.5 * diameter;
+    calibrate(config, speed, target, |c| {
+        Ok(collide_unlike(c, other, r, r, speed)?.restitution)
+    })
+}
+
+/// The A (bisection) for which `e_of` (a collision under a config of that damping) gives
+/// `target`.
+fn calibrate(
+    config: &WorldConfig,
+    speed: f64,
+    target: f64,
+    collision: impl Fn(&WorldConfig) -> Result<f64, DemError>,
+) -> Result<f64, DemError> {
     positive("speed", speed)?;
     check(
         "restitution",
@@ -187,13 +279,12 @@ pub fn calibrate_damping(
         target > 0.0 && target <= 1.0,
         "must lie in (0, 1]",
     )?;
-    let r = 0.5 * diameter;
     let e_of = |a: f64| -> Result<f64, DemError> {
         let c = WorldConfig {
             damping: a.into(),
             ..*config
         };
-        Ok(collide_pair(&c, r, r, speed)?.restitution)
+        collision(&c)
     };
     let e0 = e_of(0.0)?;
     if target >= e0 {

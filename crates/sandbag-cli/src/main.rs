@@ -180,6 +180,10 @@ enum Command {
         /// run measures each row in a process of its own, so that its peak memory is its own).
         #[arg(long, hide = true, requires = "scaling")]
         one_row: bool,
+        /// The static bed with rolling resistance (the epsd2 model) of this coefficient, to
+        /// measure its cost (default: none, the paper's law).
+        #[arg(long, default_value_t = 0.0)]
+        rolling_friction: f64,
     },
 }
 
@@ -302,6 +306,7 @@ fn main() {
             sizes,
             rounds,
             one_row,
+            rolling_friction,
         } => {
             if scaling {
                 let rows = ScalingRows {
@@ -321,6 +326,7 @@ fn main() {
                     threads: threads_list,
                     impact_steps,
                     rounds,
+                    rolling_friction,
                 };
                 run_bench(bed, thickness, no_cache, &plan)
             }
@@ -698,6 +704,7 @@ struct BenchPlan {
     threads: Vec<usize>,
     impact_steps: u64,
     rounds: u32,
+    rolling_friction: f64,
 }
 
 /// The median of `values` (the upper one of an even count, by `key`), its index.
@@ -725,9 +732,19 @@ fn run_bench(
         ref threads,
         impact_steps,
         rounds,
+        rolling_friction,
     } = *plan;
-    let spec = BedSpec::paper(thickness);
-    let (pos, rad) = bench_bed(&data, &spec, no_cache)?;
+    let mut spec = BedSpec::paper(thickness);
+    if !(rolling_friction >= 0.0 && rolling_friction <= 1.0) {
+        bail!("--rolling-friction = {rolling_friction}: must lie in [0, 1]");
+    }
+    if rolling_friction > 0.0 {
+        spec.rolling = dem::Rolling::Epsd2 {
+            mu_r: rolling_friction,
+        };
+    }
+    // The bed is the paper's (cached), whatever the law measured on it.
+    let (pos, rad) = bench_bed(&data, &BedSpec::paper(thickness), no_cache)?;
     println!(
         "bench: static bed, {} grains, dt = {:.4e} s, skin = {} m, {} timed steps{}",
         pos.len(),

@@ -660,6 +660,31 @@ fn an_interrupted_run_resumes_to_the_same_bytes_and_bad_checkpoints_are_refused(
             "{needle}: {err}"
         );
     }
+
+    // A crafted checkpoint: valid checksum, but a pair index past the grains (the AVX-512
+    // kernel gathers without bounds checks, so this must never reach it).
+    let good = sandbag::checkpoint::decode(&ck).expect("the checkpoint is sound");
+    let mut v = serde_json::to_value(&good).unwrap();
+    let j = &mut v["drop"]["world"]["pairs"]["j"];
+    assert!(j.as_array().is_some_and(|a| !a.is_empty()), "pairs listed");
+    j[0] = serde_json::json!(4_000_000_000u32);
+    let bad: sandbag::checkpoint::Checkpoint = serde_json::from_value(v).unwrap();
+    sandbag::checkpoint::save(&cut.join("checkpoint.bin"), &bad).unwrap();
+    let bytes = std::fs::read(cut.join("checkpoint.bin")).unwrap();
+    assert!(
+        sandbag::checkpoint::decode_unchecked(&bytes).is_ok(),
+        "checksum valid"
+    );
+    let out = sandbag(t.path()).arg("resume").arg(&cut).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("cannot be run")
+            && err.contains("inconsistent neighbour list")
+            && err.contains("4000000000")
+            && !err.contains("panicked"),
+        "{err}"
+    );
 }
 
 /// Every validation rule, through the CLI: (overrides, text the message must hold).

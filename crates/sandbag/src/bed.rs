@@ -6,8 +6,9 @@
 //! the real modulus until at rest, as the LIGGGHTS bed in `shared/bench` was made.
 
 use crate::container::add_container;
+use crate::scenario::DampingModel;
 use dem::restitution::calibrate_damping;
-use dem::{DVec3, DemError, Material, ShearForm, World, WorldConfig};
+use dem::{DVec3, Damping, DemError, Material, Rolling, ShearForm, World, WorldConfig};
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
@@ -35,6 +36,14 @@ pub struct BedSpec {
     /// Grain-grain friction of the run, reached by a slow change after deposition (§4.1).
     pub friction: f64,
     pub wall_friction: f64,
+    /// Grain-plate friction (None: `wall_friction`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plate_friction: Option<f64>,
+    #[serde(default, skip_serializing_if = "crate::scenario::is_default")]
+    pub damping_model: DampingModel,
+    /// Rolling resistance of every contact.
+    #[serde(default, skip_serializing_if = "crate::scenario::is_default")]
+    pub rolling: Rolling,
     pub alpha: f64,
     pub skin: f64,
     pub gravity: f64,
@@ -155,28 +164,69 @@ impl BedSpec {
         dem::timestep::time_step_unchecked(0.5 * self.d_min, &self.material, self.alpha)
     }
 
-    fn config(&self, material: Material, dt: f64, damping: f64, friction: f64) -> WorldConfig {
-        WorldConfig::new(
-            material,
-            self.shear_form,
+    fn config(&self, material: Material, dt: f64, damping: Damping, friction: f64) -> WorldConfig {
+        WorldConfig {
             damping,
-            friction,
-            dt,
-            self.skin,
-            DVec3::new(0.0, 0.0, -self.gravity),
-        )
+            rolling: self.rolling,
+            ..WorldConfig::new(
+                material,
+                self.shear_form,
+                0.0,
+                friction,
+                dt,
+                self.skin,
+                DVec3::new(0.0, 0.0, -self.gravity),
+            )
+        }
     }
 
-    /// The damping A that gives `restitution` for a mean-size pair of `material` at the
-    /// reference speed, with time step `dt`.
-    pub fn damping_for(&self, material: Material, dt: f64) -> Result<f64, DemError> {
-        let cfg = self.config(material, dt, 0.0, self.friction);
-        calibrate_damping(
-            &cfg,
-            0.5 * (self.d_min + self.d_max),
-            self.calibration_speed,
-            self.restitution,
-        )
+    /// The damping of the grain contacts with time step `dt`: for the paper's form, the A that
+    /// gives `restitution` for a mean-size pair of `material` at the reference speed; for the
+    /// Tsuji form, `restitution` itself.
+    pub fn damping_for(&self, material: Material, dt: f64) -> Result<Damping, DemError> {
+        match self.damping_model {
+            DampingModel::Tsuji => Damping::tsuji(self.restitution),
+            DampingModel::Brilliantov => {
+                let cfg = self.config(material, dt, 0.0.into(), self.friction);
+                calibrate_damping(
+                    &cfg,
+                    0.5 * (self.d_min + self.d_max),
+                    self.calibration_speed,
+                    self.restitution,
+                )
+                .map(Damping::from)
+            }
+        }
+    }
+
+    /// The damping of the contacts between the grains and a body of `other`'s elastic
+    /// constants (None: the grains' own, when the constants are the grains'), calibrated as
+    /// `damping_for` on a mean-size pair of one grain and one sphere of `other` at the grains'
+    /// density (`dem::restitution::calibrate_damping_between`).
+    pub fn damping_between(&self, other: &Material, dt: f64) -> Result<Option<Damping>, DemError> {
+        let m = &self.material;
+        if (other.young, other.poisson) == (m.young, m.poisson) {
+            return Ok(None);
+        }
+        match self.damping_model {
+            DampingModel::Tsuji => Damping::tsuji(self.restitution).map(Some),
+            DampingModel::Brilliantov => {
+                let cfg = self.config(*m, dt, 0.0.into(), self.friction);
+                dem::restitution::calibrate_damping_between(
+                    &cfg,
+                    other,
+                    0.5 * (self.d_min + self.d_max),
+                    self.calibration_speed,
+                    self.restitution,
+                )
+                .map(|a| Some(Damping::from(a)))
+            }
+        }
+    }
+
+    /// The grain-plate friction.
+    pub fn plate_friction(&self) -> f64 {
+        self.plate_friction.unwrap_or(self.wall_friction)
     }
 }
 
@@ -307,7 +357,12 @@ pub fn bed_world(
     let dt = spec.dt()?;
     let a = spec.damping_for(spec.material, dt)?;
     let mut w = World::new(spec.config(spec.material, dt, a, friction))?;
-    add_container(&mut w, spec.container_radius, spec.wall_friction)?;
+    add_container(
+        &mut w,
+        spec.container_radius,
+        spec.plate_friction(),
+        spec.wall_friction,
+    )?;
     w.reserve(pos.len());
     for (p, r) in pos.iter().zip(radius) {
         w.add_particle(*p, DVec3::ZERO, *r)?;
@@ -486,6 +541,13 @@ pub struct Deposition {
     phase_t0: f64,
 }
 
+impl Deposition {
+    /// Check the state it holds before it runs (see `dem::World::validate`).
+    pub fn validate(&mut self) -> Result<(), dem::ListError> {
+        self.world.validate()
+    }
+}
+
 /// Continue a saved deposition (`from`), and save it as it goes (`save`).
 pub struct Resume<'a> {
     pub from: Option<Deposition>,
@@ -532,7 +594,12 @@ pub fn deposit_resumable(
             let dt_soft = dem::timestep::time_step_unchecked(0.5 * spec.d_min, &soft, spec.alpha)?;
             let a_soft = spec.damping_for(soft, dt_soft)?;
             let mut w = World::new(spec.config(soft, dt_soft, a_soft, spec.deposition_friction))?;
-            add_container(&mut w, spec.container_radius, spec.wall_friction)?;
+            add_container(
+                &mut w,
+                spec.container_radius,
+                spec.plate_friction(),
+                spec.wall_friction,
+            )?;
             for (p, r) in pos.iter().zip(&rad) {
                 w.add_particle(*p, DVec3::ZERO, *r)?;
             }
@@ -703,6 +770,9 @@ impl BedSpec {
             deposition_friction: 0.5,
             friction: 0.5,
             wall_friction: 0.15,
+            plate_friction: None,
+            damping_model: DampingModel::Brilliantov,
+            rolling: Rolling::None,
             alpha: 0.2,
             skin: 1.0e-3,
             gravity: 9.81,

@@ -135,7 +135,12 @@ pub fn obtain(
     // A deposition interrupted earlier (Ctrl-C, kill) continues from its last save.
     let partial = path_for(dir, spec).with_extension("partial");
     let from = match std::fs::read(&partial) {
-        Ok(bytes) => match crate::checkpoint::decode_as::<bed::Deposition>(PARTIAL_MAGIC, &bytes) {
+        Ok(bytes) => match crate::checkpoint::decode_as::<bed::Deposition>(PARTIAL_MAGIC, &bytes)
+            .and_then(|mut d| {
+                d.validate()
+                    .map_err(|e| crate::checkpoint::Bad::Invalid(e.to_string()))?;
+                Ok(d)
+            }) {
             Ok(d) if d.spec == *spec => {
                 say(format!(
                     "bed: continuing the deposition saved in {} ({:?})",

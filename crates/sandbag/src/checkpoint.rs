@@ -12,7 +12,7 @@ use std::path::Path;
 
 const MAGIC: &[u8; 12] = b"SANDBAG-CKPT";
 /// Bump when `Checkpoint` or anything in it changes shape.
-pub const FORMAT: u32 = 3;
+pub const FORMAT: u32 = 4;
 const HEADER: usize = 12 + 4 + 8 + 8;
 
 #[derive(Clone, serde::Serialize, serde::Deserialize)]
@@ -43,6 +43,8 @@ pub enum CheckpointError {
     Corrupt { path: String },
     #[error("{path}: undecodable checkpoint: {why}")]
     Decode { path: String, why: String },
+    #[error("{path}: the checkpoint's state cannot be run: {why}")]
+    Invalid { path: String, why: String },
 }
 
 /// The file layout above around any serialisable value, under a 12-byte magic.
@@ -82,6 +84,8 @@ pub enum Bad {
     Truncated(usize, usize),
     Corrupt,
     Decode(String),
+    /// Decoded, but not a state the engine may run (`dem::World::validate`).
+    Invalid(String),
 }
 
 impl Bad {
@@ -92,12 +96,26 @@ impl Bad {
             Bad::Truncated(have, want) => CheckpointError::Truncated { path, have, want },
             Bad::Corrupt => CheckpointError::Corrupt { path },
             Bad::Decode(why) => CheckpointError::Decode { path, why },
+            Bad::Invalid(why) => CheckpointError::Invalid { path, why },
         }
     }
 }
 
-/// Decode checkpoint bytes; never panics, whatever the bytes.
+/// Decode checkpoint bytes and check the state they hold (a checksum proves the bytes were
+/// not damaged, not that they were written by this program: the engine's unchecked kernel must
+/// not run on a crafted pair list); never panics, whatever the bytes.
 pub fn decode(bytes: &[u8]) -> Result<Checkpoint, Bad> {
+    let mut c: Checkpoint = decode_as(MAGIC, bytes)?;
+    c.drop
+        .world
+        .validate()
+        .map_err(|e| Bad::Invalid(e.to_string()))?;
+    Ok(c)
+}
+
+/// `decode` without the check of the state (for tests that craft bad states).
+#[doc(hidden)]
+pub fn decode_unchecked(bytes: &[u8]) -> Result<Checkpoint, Bad> {
     decode_as(MAGIC, bytes)
 }
 

@@ -7,14 +7,20 @@ pub const PLATE: usize = 0;
 /// Index of the cylinder among the world's walls.
 pub const CYLINDER: usize = 1;
 
-/// Add the plate (wall 0) and the cylinder (wall 1), both with `wall_friction`.
-pub fn add_container(world: &mut World, radius: f64, wall_friction: f64) -> Result<(), DemError> {
+/// Add the plate (wall 0, friction `plate_friction`) and the cylinder (wall 1,
+/// `wall_friction`).
+pub fn add_container(
+    world: &mut World,
+    radius: f64,
+    plate_friction: f64,
+    wall_friction: f64,
+) -> Result<(), DemError> {
     let p = world.add_wall(
         WallShape::Plane {
             point: DVec3::ZERO,
             normal: DVec3::Z,
         },
-        wall_friction,
+        plate_friction,
     )?;
     let c = world.add_wall(
         WallShape::CylinderInside {

@@ -45,13 +45,58 @@ pub struct MaterialKeys {
     pub restitution: f64,
     /// Grain-grain friction during the run.
     pub friction: f64,
-    /// Grain-wall friction.
+    /// Grain-wall friction (the paper's mu_pw, which it gives for the cylinder wall).
     pub wall_friction: f64,
+    /// Grain-plate friction (unset: `wall_friction`). The paper names no friction for the
+    /// bottom plate.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plate_friction: Option<f64>,
     /// "mindlin" (G* = G/(2(2-nu))) or "as-printed" (the paper's G/(2(1-nu))).
     pub shear_form: ShearForm,
     /// Speed (m/s) of the grain-pair collision used to calibrate A.
     pub calibration_speed: f64,
+    /// "brilliantov" (the paper's eq. 1, A calibrated to `restitution`) or "tsuji"
+    /// (LIGGGHTS `model hertz`: `restitution` at every speed).
+    pub damping_model: DampingModel,
+    /// Rolling friction coefficient mu_r of every contact; 0: no rolling resistance (the
+    /// paper).
+    pub rolling_friction: f64,
+    /// "epsd2" (an elastic-plastic spring, LIGGGHTS `epsd2`, LAMMPS `rolling sds` without
+    /// its dashpot) or "constant-torque" (LIGGGHTS `cdt`). Read when `rolling_friction` > 0.
+    pub rolling_model: RollingModel,
 }
+
+/// How the normal force is damped (`material.damping_model`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DampingModel {
+    /// The paper's eq. (1), Brilliantov et al. 1996.
+    #[default]
+    Brilliantov,
+    /// Tsuji et al. 1992 as LIGGGHTS `model hertz` has it.
+    Tsuji,
+}
+
+/// Which rolling resistance `material.rolling_friction` switches on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RollingModel {
+    #[default]
+    Epsd2,
+    ConstantTorque,
+}
+
+pub(crate) fn is_default<T: Default + PartialEq>(x: &T) -> bool {
+    *x == T::default()
+}
+
+/// Keys that may be unset (their default follows another key's value), with the kind of
+/// value they take.
+const OPTIONAL_KEYS: [(&str, &str); 3] = [
+    ("material.plate_friction", "a number"),
+    ("projectile.young", "a number"),
+    ("projectile.poisson", "a number"),
+];
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -80,6 +125,12 @@ pub struct BedKeys {
 pub struct Projectile {
     pub diameter: f64,
     pub mass: f64,
+    /// Young's modulus (Pa) and Poisson's ratio (unset: the grains'). The paper names no
+    /// material for the projectile; its density follows from `mass`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub young: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub poisson: Option<f64>,
     /// Height of the projectile's lowest point above the bed surface at release (m).
     pub release_height: f64,
     /// Downward speed at release (m/s).
@@ -159,8 +210,12 @@ impl Default for MaterialKeys {
             restitution: 0.8,
             friction: 0.5,
             wall_friction: 0.15,
+            plate_friction: None,
             shear_form: ShearForm::Mindlin,
             calibration_speed: crate::REFERENCE_SPEED,
+            damping_model: DampingModel::Brilliantov,
+            rolling_friction: 0.0,
+            rolling_model: RollingModel::Epsd2,
         }
     }
 }
@@ -186,6 +241,8 @@ impl Default for Projectile {
         Self {
             diameter: 0.05,
             mass: 0.3,
+            young: None,
+            poisson: None,
             release_height: 0.30,
             speed: 5.0,
             friction: 0.5,
@@ -272,7 +329,7 @@ impl Scenario {
     /// Every dotted key of a scenario.
     pub fn keys() -> Vec<String> {
         let v = toml::Value::try_from(Scenario::default()).expect("scenario serialises");
-        let mut out = Vec::new();
+        let mut out: Vec<String> = OPTIONAL_KEYS.iter().map(|k| k.0.to_string()).collect();
         if let toml::Value::Table(t) = v {
             for (sec, inner) in t {
                 if let toml::Value::Table(inner) = inner {
@@ -440,10 +497,29 @@ impl Scenario {
         }
         nonneg("material.friction", self.material.friction)?;
         nonneg("material.wall_friction", self.material.wall_friction)?;
+        if let Some(mu) = self.material.plate_friction {
+            nonneg("material.plate_friction", mu)?;
+        }
         pos(
             "material.calibration_speed",
             self.material.calibration_speed,
         )?;
+        let mu_r = self.material.rolling_friction;
+        if !(mu_r >= 0.0 && mu_r <= 1.0) {
+            return bad(
+                "material.rolling_friction",
+                mu_r,
+                "must lie in [0, 1] (0: no rolling resistance)",
+            );
+        }
+        if let Some(e) = self.projectile.young {
+            pos("projectile.young", e)?;
+        }
+        if let Some(nu) = self.projectile.poisson
+            && !(nu > -1.0 && nu < 0.5)
+        {
+            return bad("projectile.poisson", nu, "must lie in (-1, 0.5)");
+        }
         nonneg("bed.thickness", self.bed.thickness)?;
         if self.bed.thickness >= self.container.height {
             return bad(
@@ -579,6 +655,23 @@ impl Scenario {
         Ok(())
     }
 
+    /// The rolling resistance of every contact.
+    pub fn rolling(&self) -> dem::Rolling {
+        let mu_r = self.material.rolling_friction;
+        match self.material.rolling_model {
+            _ if mu_r == 0.0 => dem::Rolling::None,
+            RollingModel::Epsd2 => dem::Rolling::Epsd2 { mu_r },
+            RollingModel::ConstantTorque => dem::Rolling::ConstantTorque { mu_r },
+        }
+    }
+
+    /// The grain-plate friction.
+    pub fn plate_friction(&self) -> f64 {
+        self.material
+            .plate_friction
+            .unwrap_or(self.material.wall_friction)
+    }
+
     pub fn material(&self) -> Material {
         Material {
             young: self.material.young,
@@ -601,6 +694,9 @@ impl Scenario {
             deposition_friction: self.bed.deposition_friction,
             friction: self.material.friction,
             wall_friction: self.material.wall_friction,
+            plate_friction: self.material.plate_friction,
+            damping_model: self.material.damping_model,
+            rolling: self.rolling(),
             alpha: self.run.alpha,
             skin: self.run.skin,
             gravity: self.run.gravity,
@@ -659,20 +755,22 @@ fn set_in(mut t: toml::Table, key: &str, value: toml::Value) -> Result<toml::Tab
     let Some(toml::Value::Table(inner)) = t.get_mut(sec) else {
         return Err(unknown(key));
     };
-    let Some(old) = inner.get(k) else {
-        return Err(unknown(key));
+    let expected = match inner.get(k) {
+        Some(toml::Value::Float(_)) => "a number",
+        Some(toml::Value::Integer(_)) => "an integer",
+        Some(toml::Value::String(_)) => "a string",
+        Some(toml::Value::Boolean(_)) => "true or false",
+        Some(toml::Value::Array(_)) => "a list",
+        Some(_) => "another type",
+        None => match OPTIONAL_KEYS.iter().find(|o| o.0 == key) {
+            Some(o) => o.1,
+            None => return Err(unknown(key)),
+        },
     };
     // An integer where a float is expected is what a user means.
-    let value = match (old, value) {
-        (toml::Value::Float(_), toml::Value::Integer(i)) => toml::Value::Float(i as f64),
-        (o, v) if std::mem::discriminant(o) != std::mem::discriminant(&v) => {
-            let expected = match o {
-                toml::Value::Float(_) => "a number",
-                toml::Value::Integer(_) => "an integer",
-                toml::Value::String(_) => "a string",
-                toml::Value::Boolean(_) => "true or false",
-                _ => "another type",
-            };
+    let value = match (expected, value) {
+        ("a number", toml::Value::Integer(i)) => toml::Value::Float(i as f64),
+        (e, v) if e != kind(&v) => {
             return Err(ScenarioError::BadValue {
                 key: key.into(),
                 value: v.to_string(),
@@ -683,6 +781,17 @@ fn set_in(mut t: toml::Table, key: &str, value: toml::Value) -> Result<toml::Tab
     };
     inner.insert(k.to_string(), value);
     Ok(t)
+}
+
+fn kind(v: &toml::Value) -> &'static str {
+    match v {
+        toml::Value::Float(_) => "a number",
+        toml::Value::Integer(_) => "an integer",
+        toml::Value::String(_) => "a string",
+        toml::Value::Boolean(_) => "true or false",
+        toml::Value::Array(_) => "a list",
+        _ => "another type",
+    }
 }
 
 /// Edit distance, for "did you mean" (a dozen lines; no crate needed for it).
