@@ -194,3 +194,22 @@ fn a_grain_on_an_incline_rests_below_the_critical_angle_and_rolls_above() {
         }
     }
 }
+
+/// The damping of a contact between unlike materials is calibrated as the grains' is (a
+/// mean-size pair at the reference speed rebounding at e), on a grain and a sphere of the other
+/// elastic constants: for the grains' own constants it is the grains' A, for a stiffer body a
+/// smaller A (the same e from a shorter, stiffer contact).
+#[test]
+fn damping_between_unlike_materials_is_calibrated_on_an_unlike_pair() {
+    let cfg = paper_config(0.0, 0.5);
+    let glass = Material::paper_glass();
+    let steel = Material::new(200e9, 0.3, 7850.0).unwrap();
+    let own = calibrate_damping(&cfg, 4.5e-3, 0.5, 0.8).unwrap();
+    let same = calibrate_damping_between(&cfg, &glass, 4.5e-3, 0.5, 0.8).unwrap();
+    assert!(rel(same, own) < 1e-6, "glass-glass {same} vs the grains' {own}");
+    let a = calibrate_damping_between(&cfg, &steel, 4.5e-3, 0.5, 0.8).unwrap();
+    assert!(a < 0.9 * own, "glass-steel A = {a}, glass-glass {own}");
+    let cfg = paper_config(a, 0.5);
+    let e = collide_unlike(&cfg, &steel, 2.25e-3, 2.25e-3, 0.5).unwrap().restitution;
+    assert!((e - 0.8).abs() < 1e-3, "glass-steel e = {e}");
+}

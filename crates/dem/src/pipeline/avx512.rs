@@ -36,15 +36,16 @@ pub(crate) fn available() -> bool {
 /// Measured gain: 2 % (a group of eight took ~330 cycles; the gathers, not the chain, bound
 /// it).
 ///
-/// A `Z` exists only inside `pairs`, which runs only where `available()` holds: its operations
-/// call AVX-512 intrinsics without a `target_feature` of their own, and are always inlined
-/// into `pairs`, which has the features.
+/// A `Z` exists only inside `pairs` (the type is private to this module, and only `pairs`
+/// makes one), which runs only where `available()` holds: its operations call AVX-512
+/// intrinsics without a `target_feature` of their own, and are always inlined into `pairs`,
+/// which has the features.
 #[derive(Clone, Copy)]
-pub(crate) struct Z([__m512d; 2]);
+struct Z([__m512d; 2]);
 
 /// A mask per group.
 #[derive(Clone, Copy)]
-pub(crate) struct Zm([__mmask8; 2]);
+struct Zm([__mmask8; 2]);
 
 macro_rules! each {
     ($f:ident($($a:expr),*)) => {
