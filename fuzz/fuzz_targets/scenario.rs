@@ -1,8 +1,8 @@
 //! Any text as a scenario file, as `--set` lines and as a study file: errors, never a panic.
 #![no_main]
 use libfuzzer_sys::fuzz_target;
-use sandbag::scenario::Scenario;
-use sandbag::study::StudySpec;
+use sandbag::setup::scenario::Scenario;
+use sandbag::study::spec::StudySpec;
 
 fuzz_target!(|data: &[u8]| {
     let Ok(text) = std::str::from_utf8(data) else {
@@ -16,7 +16,7 @@ fuzz_target!(|data: &[u8]| {
     let sets: Vec<String> = text.lines().map(str::to_string).collect();
     let _ = base.with_sets(&sets);
     if let Ok(study) = StudySpec::from_toml(text)
-        && sandbag::scenario::PRESETS.contains(&study.base.as_str())
+        && sandbag::setup::scenario::PRESETS.contains(&study.base.as_str())
     {
         let _ = study.expand(std::path::Path::new("."));
     }

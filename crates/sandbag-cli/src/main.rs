@@ -4,8 +4,9 @@ use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
 use dem::DVec3;
 use dem::restitution::{calibrate_damping, collide_pair, pair_effective, restitution_pade};
-use sandbag::bed::BedSpec;
-use sandbag::{bench, lammps};
+use sandbag::setup::bed::BedSpec;
+use sandbag::bench;
+use sandbag::setup::lammps;
 use std::path::PathBuf;
 
 #[derive(Parser)]
@@ -421,7 +422,7 @@ fn bench_bed(
             let (b, _) = rayon::scope(|_| {
                 run::bed_for(
                     spec,
-                    (!no_cache).then(sandbag::cache::cache_dir).as_deref(),
+                    (!no_cache).then(sandbag::setup::cache::cache_dir).as_deref(),
                     &bar,
                     &stop,
                 )

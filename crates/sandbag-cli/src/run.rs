@@ -3,10 +3,12 @@
 use crate::ScenarioArgs;
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
-use sandbag::bed::{self, Bed, BedSpec};
-use sandbag::checkpoint::{self, Checkpoint};
-use sandbag::scenario::Scenario;
-use sandbag::{cache, drop, run_folder};
+use sandbag::setup::bed::{self, Bed, BedSpec};
+use sandbag::run::checkpoint::{self, Checkpoint};
+use sandbag::setup::scenario::Scenario;
+use sandbag::output::run_folder;
+use sandbag::run::drop;
+use sandbag::setup::cache;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -448,14 +450,14 @@ fn drive(
         let t = ck.drop.world.time();
         if t >= next_frame {
             let vtk_dir = dir.join("vtk");
-            let f = sandbag::snapshot::take(
+            let f = sandbag::run::snapshot::take(
                 &ck.drop.world,
                 "frame".into(),
                 t,
-                ck.drop.world.wall_force(sandbag::container::PLATE).z.abs(),
+                ck.drop.world.wall_force(sandbag::setup::container::PLATE).z.abs(),
             );
             std::fs::create_dir_all(&vtk_dir).with_context(|| format!("{}", vtk_dir.display()))?;
-            sandbag::vtk::write_frame(&vtk_dir, &run_folder::frame_stem(t), &f)
+            sandbag::output::vtk::write_frame(&vtk_dir, &run_folder::frame_stem(t), &f)
                 .with_context(|| format!("{}", vtk_dir.display()))?;
             while next_frame <= t {
                 next_frame += frame_every;
@@ -546,7 +548,7 @@ pub fn scenario_bed(
         return bed_for(&s.bed_spec(), cache, bar, stop);
     }
     let path = Path::new(&s.bed.from);
-    let d = sandbag::lammps::read_file(path)
+    let d = sandbag::setup::lammps::read_file(path)
         .map_err(|e| anyhow::anyhow!("bed.from = {:?}: {e}", s.bed.from))?;
     let pos: Vec<dem::DVec3> = d.pos.iter().map(|p| dem::DVec3::from_array(*p)).collect();
     let rad: Vec<f64> = d.diameter.iter().map(|d| 0.5 * d).collect();
@@ -573,7 +575,7 @@ pub fn export_bed(a: &ScenarioArgs, out: &Path, no_cache: bool) -> Result<()> {
         b.stats.thickness_m,
         b.stats.packing_fraction
     );
-    let text = sandbag::lammps::write(&b.pos, &dia, s.material.density, &title);
+    let text = sandbag::setup::lammps::write(&b.pos, &dia, s.material.density, &title);
     sandbag::output::write_atomic(out, text.as_bytes())
         .with_context(|| format!("{}", out.display()))?;
     println!("wrote {} grains to {}", b.stats.particles, out.display());

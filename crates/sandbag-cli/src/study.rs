@@ -4,8 +4,8 @@
 use crate::run::{self, Interrupted, execute, say};
 use anyhow::{Context, Result, anyhow, bail};
 use indicatif::{ProgressBar, ProgressStyle};
-use sandbag::bed::BedSpec;
-use sandbag::study::{self, Case, CaseState, StudySpec};
+use sandbag::setup::bed::BedSpec;
+use sandbag::study::spec::{self as study, Case, CaseState, StudySpec};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -29,7 +29,7 @@ fn study_cache(out: &Path, no_cache: bool) -> PathBuf {
     if no_cache {
         out.join("bed-cache")
     } else {
-        sandbag::cache::cache_dir()
+        sandbag::setup::cache::cache_dir()
     }
 }
 
@@ -148,8 +148,8 @@ pub fn collect(dir: &Path) -> Result<()> {
     Ok(())
 }
 
-fn print_summary(r: &sandbag::report::StudyResult) {
-    for c in sandbag::report::comparisons(std::slice::from_ref(r)) {
+fn print_summary(r: &sandbag::study::report::StudyResult) {
+    for c in sandbag::study::report::comparisons(std::slice::from_ref(r)) {
         println!(
             "  {:<46} paper {:<28} ours {}  [{}]",
             c.what, c.paper, c.ours, c.verdict
@@ -386,7 +386,7 @@ pub fn paper(out: &Path, jobs: usize, quiet: bool, no_cache: bool) -> Result<()>
         results.push(study::collect(&dir).map_err(|e| anyhow!(e))?);
     }
     let total = t0.elapsed().as_secs_f64();
-    let report = sandbag::report::write_report(
+    let report = sandbag::study::report::write_report(
         out,
         "sandbag: the reproduction of Ji, Fan & Liang (2016), §3-5",
         &results,

@@ -150,11 +150,11 @@ fn thin_bed_cushions_the_impact() {
     assert!(series(&dir).len() > 1000);
     assert!(series(&dir) == series(&dir4), "the kernels differ");
     // A corrupt cache entry is reported and the bed prepared again, to the same result.
-    let spec = sandbag::scenario::Scenario::paper()
+    let spec = sandbag::setup::scenario::Scenario::paper()
         .with_sets(&["bed.thickness=0.008".into()])
         .unwrap()
         .bed_spec();
-    let entry = sandbag::cache::path_for(t.path(), &spec);
+    let entry = sandbag::setup::cache::path_for(t.path(), &spec);
     assert!(entry.is_file(), "{} missing", entry.display());
     std::fs::write(&entry, "{ \"spec\": truncated").unwrap();
     let dir3 = t.path().join("h08c");
@@ -296,7 +296,7 @@ fn bench_runs_on_a_lammps_data_file() {
     let file = t.path().join("bed.data");
     std::fs::write(
         &file,
-        sandbag::lammps::write(&pos, &dia, 2650.0, "test bed"),
+        sandbag::setup::lammps::write(&pos, &dia, 2650.0, "test bed"),
     )
     .unwrap();
     let out = sandbag(t.path())
@@ -440,7 +440,7 @@ fn the_scaling_run_measures_the_rows_asked_for_in_rounds() {
 fn a_lammps_bed_runs_through_bed_from_and_exports_back() {
     let t = tempfile::tempdir().unwrap();
     let file = lattice_bed(t.path());
-    let pos = sandbag::lammps::parse(&std::fs::read_to_string(&file).unwrap())
+    let pos = sandbag::setup::lammps::parse(&std::fs::read_to_string(&file).unwrap())
         .unwrap()
         .pos;
     let from = format!("bed.from={:?}", file.to_str().unwrap());
@@ -472,7 +472,7 @@ fn a_lammps_bed_runs_through_bed_from_and_exports_back() {
         .arg(&back)
         .assert()
         .success();
-    let d = sandbag::lammps::parse(&std::fs::read_to_string(&back).unwrap()).unwrap();
+    let d = sandbag::setup::lammps::parse(&std::fs::read_to_string(&back).unwrap()).unwrap();
     assert_eq!(d.pos.len(), pos.len());
     assert!(
         d.pos
@@ -484,7 +484,7 @@ fn a_lammps_bed_runs_through_bed_from_and_exports_back() {
     let bad = t.path().join("bad.data");
     std::fs::write(
         &bad,
-        sandbag::lammps::write(&[[0.2, 0.0, 0.01]], &[4.5e-3], 2650.0, "outside"),
+        sandbag::setup::lammps::write(&[[0.2, 0.0, 0.01]], &[4.5e-3], 2650.0, "outside"),
     )
     .unwrap();
     let out = sandbag(t.path())
@@ -525,7 +525,7 @@ fn lattice_bed(dir: &Path) -> std::path::PathBuf {
     let file = dir.join("lattice.data");
     std::fs::write(
         &file,
-        sandbag::lammps::write(&pos, &vec![4.5e-3; pos.len()], 2650.0, "lattice"),
+        sandbag::setup::lammps::write(&pos, &vec![4.5e-3; pos.len()], 2650.0, "lattice"),
     )
     .unwrap();
     file
@@ -663,16 +663,16 @@ fn an_interrupted_run_resumes_to_the_same_bytes_and_bad_checkpoints_are_refused(
 
     // A crafted checkpoint: valid checksum, but a pair index past the grains (the AVX-512
     // kernel gathers without bounds checks, so this must never reach it).
-    let good = sandbag::checkpoint::decode(&ck).expect("the checkpoint is sound");
+    let good = sandbag::run::checkpoint::decode(&ck).expect("the checkpoint is sound");
     let mut v = serde_json::to_value(&good).unwrap();
     let j = &mut v["drop"]["world"]["pairs"]["j"];
     assert!(j.as_array().is_some_and(|a| !a.is_empty()), "pairs listed");
     j[0] = serde_json::json!(4_000_000_000u32);
-    let bad: sandbag::checkpoint::Checkpoint = serde_json::from_value(v).unwrap();
-    sandbag::checkpoint::save(&cut.join("checkpoint.bin"), &bad).unwrap();
+    let bad: sandbag::run::checkpoint::Checkpoint = serde_json::from_value(v).unwrap();
+    sandbag::run::checkpoint::save(&cut.join("checkpoint.bin"), &bad).unwrap();
     let bytes = std::fs::read(cut.join("checkpoint.bin")).unwrap();
     assert!(
-        sandbag::checkpoint::decode_unchecked(&bytes).is_ok(),
+        sandbag::run::checkpoint::decode_unchecked(&bytes).is_ok(),
         "checksum valid"
     );
     let out = sandbag(t.path()).arg("resume").arg(&cut).output().unwrap();

@@ -1,6 +1,6 @@
 //! The speed benchmark: a settled bed stepped at rest, timed by the engine's stage counters.
 
-use crate::bed::{BedSpec, bed_world};
+use crate::setup::bed::{BedSpec, bed_world};
 use dem::{DVec3, DemError, StageTimes, World};
 use std::time::Instant;
 

@@ -1,22 +1,14 @@
 //! `sandbag`: the granular-impact experiment of Ji, Fan & Liang (2016) on the `dem` engine.
+//!
+//! Data flow one way: `setup` (scenario, bed, cache) -> `run` (the drop, its checkpoints, the
+//! run pipeline) -> `output` (the run folder, VTK, plots) -> `study` (cases, analysis,
+//! report).
 
-pub mod analysis;
-pub mod bed;
 pub mod bench;
-pub mod cache;
-pub mod chains;
-pub mod checkpoint;
-pub mod container;
-pub mod drop;
-pub mod lammps;
 pub mod output;
-pub mod plot;
-pub mod report;
-pub mod run_folder;
-pub mod scenario;
-pub mod snapshot;
+pub mod run;
+pub mod setup;
 pub mod study;
-pub mod vtk;
 
 /// Reference speed (m/s) at which the damping A is calibrated on a mean-size (4.5 mm) grain
 /// pair to the paper's e = 0.8, making A a material constant. The paper does not name it;

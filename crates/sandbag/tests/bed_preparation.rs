@@ -1,6 +1,6 @@
 //! Bed preparation: thickness, packing control through the deposition friction (paper §4.2).
 
-use sandbag::bed::{BedSpec, prepare};
+use sandbag::setup::bed::{BedSpec, prepare};
 
 fn small(deposition_friction: f64) -> BedSpec {
     let mut s = BedSpec::paper(0.03);
@@ -47,7 +47,7 @@ fn deposition_friction_sets_the_packing_and_the_surface_meets_the_target() {
 
 #[test]
 fn a_bed_keeps_its_contact_springs_and_loads_again_at_rest() {
-    use sandbag::bed::{agitation, world_of};
+    use sandbag::setup::bed::{agitation, world_of};
     let spec = small(0.5);
     let bed = prepare(&spec, &mut |_, _, _| true).unwrap();
     assert!(!bed.histories.pairs.is_empty() && !bed.histories.walls.is_empty());
@@ -83,7 +83,7 @@ fn a_bed_keeps_its_contact_springs_and_loads_again_at_rest() {
 
 #[test]
 fn an_interrupted_deposition_continues_to_the_same_bits() {
-    use sandbag::bed::{Deposition, Resume, deposit_resumable};
+    use sandbag::setup::bed::{Deposition, Resume, deposit_resumable};
     let spec = small(0.5);
     let mut saved: Vec<Deposition> = Vec::new();
     let whole = deposit_resumable(
@@ -124,7 +124,7 @@ fn an_interrupted_deposition_continues_to_the_same_bits() {
         },
     )
     .unwrap();
-    assert!(fresh == sandbag::bed::deposit(&other, &mut |_, _, _| true).unwrap());
+    assert!(fresh == sandbag::setup::bed::deposit(&other, &mut |_, _, _| true).unwrap());
 }
 
 #[test]
@@ -142,15 +142,15 @@ fn the_cache_keeps_an_interrupted_deposition_and_continues_it() {
     })
     .unwrap();
     let mut calls = 0;
-    let r = sandbag::cache::obtain(Some(t.path()), &spec, &say, &mut |_, _, _| {
+    let r = sandbag::setup::cache::obtain(Some(t.path()), &spec, &say, &mut |_, _, _| {
         calls += 1;
         calls < total - 2
     });
-    assert!(matches!(r, Err(sandbag::bed::BedError::Interrupted)));
-    let partial = sandbag::cache::path_for(t.path(), &spec).with_extension("partial");
+    assert!(matches!(r, Err(sandbag::setup::bed::BedError::Interrupted)));
+    let partial = sandbag::setup::cache::path_for(t.path(), &spec).with_extension("partial");
     assert!(partial.exists());
     let (b, hit) =
-        sandbag::cache::obtain(Some(t.path()), &spec, &say, &mut |_, _, _| true).unwrap();
+        sandbag::setup::cache::obtain(Some(t.path()), &spec, &say, &mut |_, _, _| true).unwrap();
     assert!(!hit && !partial.exists());
     assert!(
         lines
@@ -164,11 +164,11 @@ fn the_cache_keeps_an_interrupted_deposition_and_continues_it() {
     // A corrupt save is reported and the bed deposited afresh.
     std::fs::write(&partial, b"SANDBAG-DEPO garbage").unwrap();
     let other = tempfile::tempdir().unwrap();
-    let p2 = sandbag::cache::path_for(other.path(), &spec).with_extension("partial");
+    let p2 = sandbag::setup::cache::path_for(other.path(), &spec).with_extension("partial");
     std::fs::create_dir_all(p2.parent().unwrap()).unwrap();
     std::fs::copy(&partial, &p2).unwrap();
     let (b2, _) =
-        sandbag::cache::obtain(Some(other.path()), &spec, &say, &mut |_, _, _| true).unwrap();
+        sandbag::setup::cache::obtain(Some(other.path()), &spec, &say, &mut |_, _, _| true).unwrap();
     assert!(b2 == b);
     assert!(
         lines

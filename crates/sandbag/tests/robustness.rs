@@ -2,8 +2,8 @@
 
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
-use sandbag::checkpoint::decode;
-use sandbag::scenario::Scenario;
+use sandbag::run::checkpoint::decode;
+use sandbag::setup::scenario::Scenario;
 
 proptest! {
     // A fixed seed: the same inputs on every run.

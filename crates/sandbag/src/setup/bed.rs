@@ -5,8 +5,8 @@
 //! Settling runs first with a softened modulus (E/100, hence a 10x longer time step), then at
 //! the real modulus until at rest, as the LIGGGHTS bed in `shared/bench` was made.
 
-use crate::container::add_container;
-use crate::scenario::DampingModel;
+use crate::setup::container::add_container;
+use crate::setup::scenario::DampingModel;
 use dem::restitution::calibrate_damping;
 use dem::{DVec3, Damping, DemError, Material, Rolling, ShearForm, World, WorldConfig};
 use rand::{RngExt, SeedableRng};
@@ -39,10 +39,10 @@ pub struct BedSpec {
     /// Grain-plate friction (None: `wall_friction`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub plate_friction: Option<f64>,
-    #[serde(default, skip_serializing_if = "crate::scenario::is_default")]
+    #[serde(default, skip_serializing_if = "crate::setup::scenario::is_default")]
     pub damping_model: DampingModel,
     /// Rolling resistance of every contact.
-    #[serde(default, skip_serializing_if = "crate::scenario::is_default")]
+    #[serde(default, skip_serializing_if = "crate::setup::scenario::is_default")]
     pub rolling: Rolling,
     pub alpha: f64,
     pub skin: f64,

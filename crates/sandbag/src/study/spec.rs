@@ -10,7 +10,7 @@
 //! "material.friction" = { from = 0.1, to = 0.5, step = 0.2 }
 //! ```
 
-use crate::scenario::Scenario;
+use crate::setup::scenario::Scenario;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -210,7 +210,7 @@ impl StudySpec {
     /// (keys in sorted order, the last varying fastest).
     pub fn expand(&self, base_dir: &Path) -> Result<Vec<Case>, String> {
         let base_path = base_dir.join(&self.base);
-        let base = if crate::scenario::PRESETS.contains(&self.base.as_str()) {
+        let base = if crate::setup::scenario::PRESETS.contains(&self.base.as_str()) {
             Scenario::preset_or_file(&self.base)?
         } else {
             Scenario::preset_or_file(&base_path.to_string_lossy())?
@@ -433,7 +433,7 @@ pub fn case_state(dir: &Path) -> CaseState {
 /// copied beside it as `base.toml`. Returns the copy's spec.
 pub fn store_spec(out: &Path, spec: &StudySpec, base_dir: &Path) -> Result<StudySpec, String> {
     let mut copy = spec.clone();
-    if !crate::scenario::PRESETS.contains(&spec.base.as_str()) {
+    if !crate::setup::scenario::PRESETS.contains(&spec.base.as_str()) {
         let base = base_dir.join(&spec.base);
         let s = Scenario::preset_or_file(&base.to_string_lossy())?;
         let text = format!(
@@ -471,7 +471,7 @@ pub fn same_cases(a: &[Case], b: &[Case]) -> bool {
 }
 
 /// Read every finished case of the study in `out`.
-pub fn collect(out: &Path) -> Result<crate::report::StudyResult, String> {
+pub fn collect(out: &Path) -> Result<crate::study::report::StudyResult, String> {
     let (spec, cases) = load_stored(out)?;
     let mut rows = Vec::new();
     let mut histories = Vec::new();
@@ -484,18 +484,18 @@ pub fn collect(out: &Path) -> Result<crate::report::StudyResult, String> {
             missing.push(c.index);
             continue;
         };
-        snaps.push(crate::report::read_snaps(&dir));
+        snaps.push(crate::study::report::read_snaps(&dir));
         case_dirs.push(dir.clone());
         let ts = dir.join("timeseries.csv");
         let text = std::fs::read_to_string(&ts).map_err(|e| format!("{}: {e}", ts.display()))?;
-        let samples = crate::analysis::read_timeseries(&text)
+        let samples = crate::study::analysis::read_timeseries(&text)
             .map_err(|e| format!("{}: {e}", ts.display()))?;
         let values = c
             .values
             .iter()
             .map(|(k, v)| (k.clone(), v.to_string()))
             .collect();
-        rows.push(crate::analysis::CaseMetrics::new(
+        rows.push(crate::study::analysis::CaseMetrics::new(
             c.index,
             values,
             &c.scenario,
@@ -505,7 +505,7 @@ pub fn collect(out: &Path) -> Result<crate::report::StudyResult, String> {
         ));
         histories.push(samples);
     }
-    Ok(crate::report::StudyResult {
+    Ok(crate::study::report::StudyResult {
         name: spec.name.clone(),
         study_toml: spec.to_toml(),
         scenario_toml: cases
@@ -524,10 +524,10 @@ pub fn collect(out: &Path) -> Result<crate::report::StudyResult, String> {
 /// `report.html` of a collected study.
 pub fn write_outputs(
     out: &Path,
-    r: &crate::report::StudyResult,
+    r: &crate::study::report::StudyResult,
     total_wall_s: Option<f64>,
 ) -> Result<PathBuf, String> {
-    let csv = crate::analysis::study_csv(&r.rows);
+    let csv = crate::study::analysis::study_csv(&r.rows);
     let p = out.join("study.csv");
     crate::output::write_atomic(&p, csv.as_bytes()).map_err(|e| format!("{}: {e}", p.display()))?;
     let json = serde_json::json!({
@@ -536,7 +536,7 @@ pub fn write_outputs(
         "missing": r.missing,
         "thickness": r.thickness(),
         "seed_means": r.means(),
-        "comparison_with_paper": crate::report::comparisons(std::slice::from_ref(r)),
+        "comparison_with_paper": crate::study::report::comparisons(std::slice::from_ref(r)),
     });
     let p = out.join("study.json");
     crate::output::write_atomic(
@@ -546,7 +546,7 @@ pub fn write_outputs(
             .as_bytes(),
     )
     .map_err(|e| format!("{}: {e}", p.display()))?;
-    crate::report::write_report(
+    crate::study::report::write_report(
         out,
         &format!("sandbag study {}", r.name),
         std::slice::from_ref(r),

@@ -1,11 +1,11 @@
 //! The run folder: `scenario.toml`, `timeseries.csv`, `summary.json`, `bottom_force.png/.svg`.
 //! Every file is written atomically.
 
-use crate::bed::BedStats;
-use crate::drop::DropResult;
+use crate::setup::bed::BedStats;
+use crate::run::drop::DropResult;
 use crate::output::write_atomic;
-use crate::plot::{Series, line_plot};
-use crate::scenario::Scenario;
+use crate::output::plot::{Series, line_plot};
+use crate::setup::scenario::Scenario;
 use serde_json::json;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -141,7 +141,7 @@ pub fn write_snapshots(dir: &Path, s: &Scenario, r: &DropResult) -> Result<(), S
         move |e: std::io::Error| format!("{}: {e}", p.display())
     };
     let snap_dir = dir.join("snapshots");
-    let style = crate::chains::ChainStyle {
+    let style = crate::output::chains::ChainStyle {
         threshold: s.output.chain_threshold,
         slab_width: s.output.slab_width,
         container_radius: s.container.radius,
@@ -174,36 +174,36 @@ pub fn write_snapshots(dir: &Path, s: &Scenario, r: &DropResult) -> Result<(), S
             snap.label,
             1e3 * snap.time_s
         );
-        crate::chains::chains_figure(
+        crate::output::chains::chains_figure(
             &snap_dir.join(format!("{stem}_chains")),
             snap,
             &style,
             &format!("Force chains, {title}"),
         )?;
-        crate::chains::plate_figure(
+        crate::output::chains::plate_figure(
             &snap_dir.join(format!("{stem}_plate")),
             snap,
             s.container.radius,
             &title,
         )?;
-        crate::chains::pdf_figure(
+        crate::output::chains::pdf_figure(
             &snap_dir.join(format!("{stem}_force_pdf")),
             &[(snap.label.clone(), snap.grain_forces())],
             &format!("Contact-force PDF, {title}"),
         )?;
         std::fs::create_dir_all(&vtk_dir).map_err(io(&vtk_dir))?;
-        crate::vtk::write_frame(&vtk_dir, &format!("snapshot_{stem}"), snap)
+        crate::output::vtk::write_frame(&vtk_dir, &format!("snapshot_{stem}"), snap)
             .map_err(io(&vtk_dir))?;
     }
     // A time series of snapshots (Fig. 13) also as one picture of panels.
-    let mut series: Vec<&crate::snapshot::Snapshot> = r
+    let mut series: Vec<&crate::run::snapshot::Snapshot> = r
         .snapshots
         .iter()
         .filter(|x| x.label.starts_with("t="))
         .collect();
     series.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
     if series.len() >= 2 {
-        crate::chains::series_figure(&snap_dir.join("series_chains"), &series, &style)?;
+        crate::output::chains::series_figure(&snap_dir.join("series_chains"), &series, &style)?;
     }
     if vtk_dir.exists() {
         write_vtk_index(dir, s, r)?;
@@ -223,7 +223,7 @@ pub fn write_vtk_index(dir: &Path, s: &Scenario, r: &DropResult) -> Result<(), S
     let p = vtk_dir.join("container.vtp");
     write_atomic(
         &p,
-        &crate::vtk::container_vtp(s.container.radius, s.container.height, 96),
+        &crate::output::vtk::container_vtp(s.container.radius, s.container.height, 96),
     )
     .map_err(|e| format!("{}: {e}", p.display()))?;
     let mut frames: Vec<(f64, String)> = Vec::new();
@@ -245,5 +245,5 @@ pub fn write_vtk_index(dir: &Path, s: &Scenario, r: &DropResult) -> Result<(), S
             format!("snapshot_{}", snap.label.replace(['=', '.'], "_")),
         ));
     }
-    crate::vtk::write_index(&vtk_dir, &frames).map_err(|e| format!("{}: {e}", vtk_dir.display()))
+    crate::output::vtk::write_index(&vtk_dir, &frames).map_err(|e| format!("{}: {e}", vtk_dir.display()))
 }

@@ -23,7 +23,7 @@ pub fn register_font() {
 macro_rules! png_and_svg {
     ($stem:expr, $size:expr, $draw:ident ( $($arg:expr),* )) => {{
         use plotters::prelude::IntoDrawingArea as _;
-        $crate::plot::register_font();
+        $crate::output::plot::register_font();
         let stem: &std::path::Path = $stem;
         $draw(plotters::prelude::BitMapBackend::new(&stem.with_extension("png"), $size).into_drawing_area(), $($arg),*)?;
         $draw(plotters::prelude::SVGBackend::new(&stem.with_extension("svg"), $size).into_drawing_area(), $($arg),*)

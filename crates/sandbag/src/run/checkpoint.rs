@@ -4,9 +4,9 @@
 //! Layout: the magic `SANDBAG-CKPT` (12 bytes), format version (u32 LE), payload length (u64 LE),
 //! FNV-1a 64 of the payload (u64 LE), then the payload (postcard-encoded `Checkpoint`).
 
-use crate::bed::BedStats;
-use crate::cache::fnv1a;
-use crate::drop::Drop;
+use crate::setup::bed::BedStats;
+use crate::setup::cache::fnv1a;
+use crate::run::drop::Drop;
 use crate::output::write_atomic;
 use std::path::Path;
 

@@ -2,8 +2,8 @@
 //! through the axis (Figs. 13-15), the force on the bottom plate as a map and a radial profile
 //! (Fig. 14), and the probability density of contact forces (Fig. 16).
 
-use crate::plot::color;
-use crate::snapshot::Snapshot;
+use crate::output::plot::color;
+use crate::run::snapshot::Snapshot;
 use dem::Partner;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -323,7 +323,7 @@ where
 {
     let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
     root.fill(&WHITE).map_err(e)?;
-    let (map, prof) = plate_profile(s, crate::container::PLATE as u32, rc, bin);
+    let (map, prof) = plate_profile(s, crate::setup::container::PLATE as u32, rc, bin);
     let pmax = map.iter().map(|x| x.2).fold(0.0, f64::max).max(1e-300);
     let (left, right) = root.split_horizontally(520);
     let cm = 100.0;
@@ -511,7 +511,7 @@ pub fn profiles_figure(
     title: &str,
 ) -> Result<(), String> {
     let bin = 0.01;
-    let charts = vec![crate::plot::Chart {
+    let charts = vec![crate::output::plot::Chart {
         title: title.into(),
         x_label: "distance from the axis r (cm)".into(),
         y_label: "mean plate pressure (kPa)".into(),
@@ -523,12 +523,12 @@ pub fn profiles_figure(
                     .into_iter()
                     .map(|(r, p)| (100.0 * r, p / 1e3))
                     .collect();
-                crate::plot::Curve::line(name, pts).with(crate::plot::Kind::Points, k)
+                crate::output::plot::Curve::line(name, pts).with(crate::output::plot::Kind::Points, k)
             })
             .collect(),
         vlines: vec![],
     }];
-    crate::plot::figure(stem, &charts, 1, (1000, 600))
+    crate::output::plot::figure(stem, &charts, 1, (1000, 600))
 }
 
 #[cfg(test)]

@@ -6,7 +6,7 @@
 //! Written by hand: the one Rust VTK crate (vtkio) is stale, and the format needed is one XML
 //! header and a byte blob.
 
-use crate::snapshot::Snapshot;
+use crate::run::snapshot::Snapshot;
 use dem::Partner;
 use std::f64::consts::PI;
 use std::fmt::Write as _;

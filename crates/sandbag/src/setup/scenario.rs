@@ -1,7 +1,7 @@
 //! The scenario: every input of a run, typed, with the paper's values as defaults, read from
 //! TOML and `--set key=value` overrides. Unknown keys are refused with the nearest valid key.
 
-use crate::bed::BedSpec;
+use crate::setup::bed::BedSpec;
 use dem::{Material, ShearForm};
 use serde::{Deserialize, Serialize};
 
@@ -605,7 +605,7 @@ impl Scenario {
             self.output.checkpoint_interval,
         )?;
         for t in &self.output.snapshots {
-            if let Err(why) = crate::snapshot::When::parse(t) {
+            if let Err(why) = crate::run::snapshot::When::parse(t) {
                 return Err(ScenarioError::BadValue {
                     key: "output.snapshots".into(),
                     value: format!("{:?}", self.output.snapshots),

@@ -1,5 +1,11 @@
-//! Writing files so that a reader never sees half of one: temp file in the same folder, then
-//! rename.
+//! What a run and a study write: the run folder (`run_folder`), VTK files, plots, the §5
+//! pictures; and every file written so that a reader never sees half of one (`write_atomic`:
+//! temp file in the same folder, then rename).
+
+pub mod chains;
+pub mod plot;
+pub mod run_folder;
+pub mod vtk;
 
 use std::io::Write;
 use std::path::Path;

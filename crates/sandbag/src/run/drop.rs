@@ -1,10 +1,10 @@
 //! The drop (paper §3): the projectile falls analytically to just above the bed, then the
 //! impact is simulated; probes sample the bottom-plate force and the projectile's state.
 
-use crate::bed::{Bed, world_of};
-use crate::container::PLATE;
-use crate::scenario::Scenario;
-use crate::snapshot::{self, Snapshot, When};
+use crate::setup::bed::{Bed, world_of};
+use crate::setup::container::PLATE;
+use crate::setup::scenario::Scenario;
+use crate::run::snapshot::{self, Snapshot, When};
 use dem::{Body, DVec3, DemError, Material, StageTimes, World};
 use serde::Serialize;
 use std::f64::consts::PI;

@@ -1,7 +1,7 @@
 //! The on-disk cache of settled beds, keyed by a hash of everything that determines a bed and
 //! the program version. Entries are JSON files written atomically.
 
-use crate::bed::{self, Bed, BedError, BedSpec, Progress};
+use crate::setup::bed::{self, Bed, BedError, BedSpec, Progress};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex, OnceLock};
@@ -135,10 +135,10 @@ pub fn obtain(
     // A deposition interrupted earlier (Ctrl-C, kill) continues from its last save.
     let partial = path_for(dir, spec).with_extension("partial");
     let from = match std::fs::read(&partial) {
-        Ok(bytes) => match crate::checkpoint::decode_as::<bed::Deposition>(PARTIAL_MAGIC, &bytes)
+        Ok(bytes) => match crate::run::checkpoint::decode_as::<bed::Deposition>(PARTIAL_MAGIC, &bytes)
             .and_then(|mut d| {
                 d.validate()
-                    .map_err(|e| crate::checkpoint::Bad::Invalid(e.to_string()))?;
+                    .map_err(|e| crate::run::checkpoint::Bad::Invalid(e.to_string()))?;
                 Ok(d)
             }) {
             Ok(d) if d.spec == *spec => {
@@ -161,7 +161,7 @@ pub fn obtain(
         Err(_) => None,
     };
     let mut save = |d: &bed::Deposition| {
-        if let Ok(bytes) = crate::checkpoint::encode(PARTIAL_MAGIC, d)
+        if let Ok(bytes) = crate::run::checkpoint::encode(PARTIAL_MAGIC, d)
             && let Err(e) = crate::output::write_atomic(&partial, &bytes)
         {
             say(format!(

@@ -2,9 +2,9 @@
 //! self-contained page (figures inline as SVG, no script, no network) with the paper's numbers
 //! beside ours.
 
-use crate::analysis::{self, CaseMetrics, ThicknessAnalysis, Trend};
-use crate::drop::Sample;
-use crate::plot::{Chart, Curve, Kind, figure};
+use crate::study::analysis::{self, CaseMetrics, ThicknessAnalysis, Trend};
+use crate::run::drop::Sample;
+use crate::output::plot::{Chart, Curve, Kind, figure};
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -18,7 +18,7 @@ pub struct StudyResult {
     pub rows: Vec<CaseMetrics>,
     /// Each case's time series, in case order.
     pub histories: Vec<Vec<Sample>>,
-    pub keys: crate::study::AnalysisKeys,
+    pub keys: crate::study::spec::AnalysisKeys,
     /// Cases still missing (not run yet, or interrupted).
     pub missing: Vec<usize>,
     /// Each case's contact snapshots (empty where none were asked for), in case order.
@@ -35,7 +35,7 @@ pub struct CaseSnap {
     /// File stem of its pictures in the case's `snapshots/`.
     pub stem: String,
     pub grain_forces: Vec<f64>,
-    pub plate: crate::chains::PlateForces,
+    pub plate: crate::output::chains::PlateForces,
 }
 
 /// Read the snapshots of a run folder (their `snapshots/*.json` and contacts CSVs).
@@ -62,7 +62,7 @@ pub fn read_snaps(dir: &Path) -> Vec<CaseSnap> {
         let csv =
             std::fs::read_to_string(sd.join(format!("{stem}_contacts.csv"))).unwrap_or_default();
         let (grain_forces, plate) =
-            crate::chains::read_contacts_csv(&csv, crate::container::PLATE as u32);
+            crate::output::chains::read_contacts_csv(&csv, crate::setup::container::PLATE as u32);
         out.push(CaseSnap {
             label: meta["label"].as_str().unwrap_or(&stem).to_string(),
             time_s: meta["time_s"].as_f64().unwrap_or(f64::NAN),
@@ -116,13 +116,13 @@ impl StudyResult {
     /// Whether the study's set-up is the paper's §3-4 one (container, grains, material,
     /// projectile and its release), so that the paper's numbers apply.
     pub fn paper_like(&self) -> bool {
-        let Ok(s) = crate::scenario::Scenario::from_toml(
+        let Ok(s) = crate::setup::scenario::Scenario::from_toml(
             &self.scenario_toml,
-            &crate::scenario::Scenario::default(),
+            &crate::setup::scenario::Scenario::default(),
         ) else {
             return false;
         };
-        let p = crate::scenario::Scenario::paper();
+        let p = crate::setup::scenario::Scenario::paper();
         s.container == p.container
             && s.particles == p.particles
             && (
@@ -488,20 +488,20 @@ fn micro_figures(dir: &Path, s: &StudyResult) -> Result<Vec<(PathBuf, String)>, 
             .collect::<Vec<_>>()
             .join(", ");
         let stem = fig_dir.join(format!("{}_force_pdf_{fi}", s.name));
-        crate::chains::pdf_figure(
+        crate::output::chains::pdf_figure(
             &stem,
             &pdfs,
             &format!("Contact-force PDF at P_b, by {what}"),
         )?;
         out.push((stem, format!("Fig. 16 Probability density of the grain-grain normal contact forces (normalised by their mean) at the stress-wave peak P_b (at the maximum where a case has no P_b snapshot), by {what}.")));
-        let profs: Vec<(String, crate::chains::PlateForces)> = members
+        let profs: Vec<(String, crate::output::chains::PlateForces)> = members
             .iter()
             .filter_map(|&k| peak(k).map(|p| (label(k), p.plate.clone())))
             .collect();
-        let rc = crate::scenario::Scenario::from_toml(&s.scenario_toml, &Default::default())
+        let rc = crate::setup::scenario::Scenario::from_toml(&s.scenario_toml, &Default::default())
             .map_or(0.095, |x| x.container.radius);
         let stem = fig_dir.join(format!("{}_plate_profiles_{fi}", s.name));
-        crate::chains::profiles_figure(
+        crate::output::chains::profiles_figure(
             &stem,
             &profs,
             rc,

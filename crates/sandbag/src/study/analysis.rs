@@ -2,8 +2,8 @@
 //! by the projectile's state, the buffer ratio, the critical thickness, the Fig. 7 fits,
 //! impact duration, and trends against friction and packing.
 
-use crate::drop::{Sample, find_peaks};
-use crate::study::AnalysisKeys;
+use crate::run::drop::{Sample, find_peaks};
+use crate::study::spec::AnalysisKeys;
 use serde::Serialize;
 
 /// A peak of the bottom force and the projectile's state at that moment.
@@ -152,7 +152,7 @@ impl CaseMetrics {
     pub fn new(
         case: usize,
         values: Vec<(String, String)>,
-        s: &crate::scenario::Scenario,
+        s: &crate::setup::scenario::Scenario,
         summary: &serde_json::Value,
         samples: &[Sample],
         keys: &AnalysisKeys,
@@ -691,7 +691,7 @@ mod tests {
                     ("bed.thickness".into(), h.into()),
                     ("run.seed".into(), seed.into()),
                 ],
-                &crate::scenario::Scenario::default(),
+                &crate::setup::scenario::Scenario::default(),
                 &serde_json::json!({"particles": 10, "end_reason": "x"}),
                 &[],
                 &AnalysisKeys::default(),

@@ -1,0 +1,5 @@
+//! One drop: the simulation (`drop`), its contact snapshots, its checkpoints.
+
+pub mod checkpoint;
+pub mod drop;
+pub mod snapshot;

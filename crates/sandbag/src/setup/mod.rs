@@ -1,0 +1,8 @@
+//! What a run starts from: the scenario, the container, the settled bed and its cache, bed
+//! files of LAMMPS/LIGGGHTS.
+
+pub mod bed;
+pub mod cache;
+pub mod container;
+pub mod lammps;
+pub mod scenario;
