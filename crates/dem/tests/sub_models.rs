@@ -206,10 +206,15 @@ fn damping_between_unlike_materials_is_calibrated_on_an_unlike_pair() {
     let steel = Material::new(200e9, 0.3, 7850.0).unwrap();
     let own = calibrate_damping(&cfg, 4.5e-3, 0.5, 0.8).unwrap();
     let same = calibrate_damping_between(&cfg, &glass, 4.5e-3, 0.5, 0.8).unwrap();
-    assert!(rel(same, own) < 1e-6, "glass-glass {same} vs the grains' {own}");
+    assert!(
+        rel(same, own) < 1e-6,
+        "glass-glass {same} vs the grains' {own}"
+    );
     let a = calibrate_damping_between(&cfg, &steel, 4.5e-3, 0.5, 0.8).unwrap();
     assert!(a < 0.9 * own, "glass-steel A = {a}, glass-glass {own}");
     let cfg = paper_config(a, 0.5);
-    let e = collide_unlike(&cfg, &steel, 2.25e-3, 2.25e-3, 0.5).unwrap().restitution;
+    let e = collide_unlike(&cfg, &steel, 2.25e-3, 2.25e-3, 0.5)
+        .unwrap()
+        .restitution;
     assert!((e - 0.8).abs() < 1e-3, "glass-steel e = {e}");
 }

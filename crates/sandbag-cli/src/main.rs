@@ -4,8 +4,8 @@ use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
 use dem::DVec3;
 use dem::restitution::{calibrate_damping, collide_pair, pair_effective, restitution_pade};
-use sandbag::setup::bed::BedSpec;
 use sandbag::bench;
+use sandbag::setup::bed::BedSpec;
 use sandbag::setup::lammps;
 use std::path::PathBuf;
 
@@ -196,8 +196,6 @@ mod study;
 
 /// Exit code for usage and input errors.
 pub const EXIT_INPUT: i32 = 2;
-/// Exit code for a run that diverged.
-pub const EXIT_DIVERGED: i32 = 3;
 /// Exit code for a run stopped by Ctrl-C or SIGTERM.
 pub const EXIT_INTERRUPTED: i32 = 130;
 
@@ -333,20 +331,17 @@ fn main() {
             }
         }
     };
-    match r {
-        Ok(()) => {}
-        Err(e) if e.downcast_ref::<run::Diverged>().is_some() => {
-            eprintln!("error: {e:#}");
-            std::process::exit(EXIT_DIVERGED);
+    if let Err(e) = r {
+        // Every error of the experiment says what it is (`sandbag::Error::exit_code`); the
+        // command line's own (usage) are input errors.
+        let code = e
+            .downcast_ref::<sandbag::Error>()
+            .map_or(EXIT_INPUT, sandbag::Error::exit_code);
+        match code {
+            EXIT_INTERRUPTED => eprintln!("interrupted: {e:#}"),
+            _ => eprintln!("error: {e:#}"),
         }
-        Err(e) if e.downcast_ref::<run::Interrupted>().is_some() => {
-            eprintln!("interrupted: {e:#}");
-            std::process::exit(EXIT_INTERRUPTED);
-        }
-        Err(e) => {
-            eprintln!("error: {e:#}");
-            std::process::exit(EXIT_INPUT);
-        }
+        std::process::exit(code);
     }
 }
 
@@ -416,15 +411,15 @@ fn bench_bed(
     match data {
         Some(p) => load_data_bed(p),
         None => {
-            let bar = indicatif::ProgressBar::hidden();
-            let stop = std::sync::atomic::AtomicBool::new(false);
-            // On a thread of the pool (see `run::run`).
+            let hooks = sandbag::pipeline::Hooks::plain(run::signal_flag());
+            // On a thread of the pool (see `sandbag::pipeline::run`).
             let (b, _) = rayon::scope(|_| {
-                run::bed_for(
+                sandbag::pipeline::bed_for(
                     spec,
-                    (!no_cache).then(sandbag::setup::cache::cache_dir).as_deref(),
-                    &bar,
-                    &stop,
+                    (!no_cache)
+                        .then(sandbag::setup::cache::cache_dir)
+                        .as_deref(),
+                    &hooks,
                 )
             })?;
             Ok((

@@ -1,11 +1,17 @@
 //! `sandbag`: the granular-impact experiment of Ji, Fan & Liang (2016) on the `dem` engine.
 //!
-//! Data flow one way: `setup` (scenario, bed, cache) -> `run` (the drop, its checkpoints, the
-//! run pipeline) -> `output` (the run folder, VTK, plots) -> `study` (cases, analysis,
-//! report).
+//! Data flows one way: `setup` (scenario, bed, cache) -> `run` (the drop, its snapshots and
+//! checkpoints) -> `output` (the run folder, VTK, plots) -> `pipeline` (one run from a
+//! scenario to its folder) -> `study` (cases, analysis, report, the study runner). `paper`
+//! holds the paper's reported numbers, `files` safe writes and the framed binary format,
+//! `error` the errors by kind.
 
 pub mod bench;
+pub mod error;
+pub mod files;
 pub mod output;
+pub mod paper;
+pub mod pipeline;
 pub mod run;
 pub mod setup;
 pub mod study;
@@ -15,3 +21,5 @@ pub mod study;
 /// 0.1-1 m/s is the plausible range of grain speeds in the bed, and within it the bare-plate
 /// peak moves by < 1 % (PAPER.md). 0.5 m/s sits in the middle (log scale) of that range.
 pub const REFERENCE_SPEED: f64 = 0.5;
+
+pub use error::{Error, Result};

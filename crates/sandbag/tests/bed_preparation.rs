@@ -168,7 +168,8 @@ fn the_cache_keeps_an_interrupted_deposition_and_continues_it() {
     std::fs::create_dir_all(p2.parent().unwrap()).unwrap();
     std::fs::copy(&partial, &p2).unwrap();
     let (b2, _) =
-        sandbag::setup::cache::obtain(Some(other.path()), &spec, &say, &mut |_, _, _| true).unwrap();
+        sandbag::setup::cache::obtain(Some(other.path()), &spec, &say, &mut |_, _, _| true)
+            .unwrap();
     assert!(b2 == b);
     assert!(
         lines

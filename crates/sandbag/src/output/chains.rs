@@ -2,7 +2,7 @@
 //! through the axis (Figs. 13-15), the force on the bottom plate as a map and a radial profile
 //! (Fig. 14), and the probability density of contact forces (Fig. 16).
 
-use crate::output::plot::color;
+use crate::output::plot::{DrawError, Drawn, color};
 use crate::run::snapshot::Snapshot;
 use dem::Partner;
 use plotters::coord::Shift;
@@ -109,12 +109,12 @@ fn draw_chains<DB: DrawingBackend>(
     s: &Snapshot,
     st: &ChainStyle,
     title: &str,
-) -> Result<(), String>
+) -> Drawn
 where
     DB::ErrorType: 'static,
 {
     chains_panel(&root, s, st, title, false)?;
-    root.present().map_err(|e| e.to_string())
+    root.present().map_err(|e| DrawError(e.to_string()))
 }
 
 /// One force-chain picture into `root`; `compact`: a panel of a series (short caption, no
@@ -125,11 +125,11 @@ fn chains_panel<DB: DrawingBackend>(
     st: &ChainStyle,
     title: &str,
     compact: bool,
-) -> Result<(), String>
+) -> Drawn
 where
     DB::ErrorType: 'static,
 {
-    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| DrawError(e.to_string());
     root.fill(&WHITE).map_err(e)?;
     let (segs, mean) = chain_segments(s, st);
     let rc = st.container_radius;
@@ -217,11 +217,11 @@ fn draw_series<DB: DrawingBackend>(
     snaps: &[&Snapshot],
     st: &ChainStyle,
     cols: usize,
-) -> Result<(), String>
+) -> Drawn
 where
     DB::ErrorType: 'static,
 {
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    root.fill(&WHITE).map_err(|e| DrawError(e.to_string()))?;
     let rows = snaps.len().div_ceil(cols);
     for (s, area) in snaps.iter().zip(root.split_evenly((rows, cols))) {
         let title = format!(
@@ -231,12 +231,16 @@ where
         );
         chains_panel(&area, s, st, &title, true)?;
     }
-    root.present().map_err(|e| e.to_string())
+    root.present().map_err(|e| DrawError(e.to_string()))
 }
 
 /// Force chains of several snapshots (a time series, Fig. 13) as panels, `stem`.png and .svg.
 /// Each panel scales its lines to its own strongest contact.
-pub fn series_figure(stem: &Path, snaps: &[&Snapshot], st: &ChainStyle) -> Result<(), String> {
+pub fn series_figure(
+    stem: &Path,
+    snaps: &[&Snapshot],
+    st: &ChainStyle,
+) -> crate::error::Result<()> {
     let cols = 3.min(snaps.len()).max(1);
     let top = snaps.iter().map(|s| top_of(s)).fold(0.02, f64::max);
     let w = 500u32;
@@ -256,7 +260,7 @@ pub fn chains_figure(
     s: &Snapshot,
     st: &ChainStyle,
     title: &str,
-) -> Result<(), String> {
+) -> crate::error::Result<()> {
     let top = top_of(s).max(0.02);
     // Equal scales on both axes.
     let w = 1000u32;
@@ -317,11 +321,11 @@ fn draw_plate<DB: DrawingBackend>(
     rc: f64,
     bin: f64,
     title: &str,
-) -> Result<(), String>
+) -> Drawn
 where
     DB::ErrorType: 'static,
 {
-    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| DrawError(e.to_string());
     root.fill(&WHITE).map_err(e)?;
     let (map, prof) = plate_profile(s, crate::setup::container::PLATE as u32, rc, bin);
     let pmax = map.iter().map(|x| x.2).fold(0.0, f64::max).max(1e-300);
@@ -381,7 +385,7 @@ where
 }
 
 /// The plate-force map and radial profile of a snapshot, `stem`.png and .svg.
-pub fn plate_figure(stem: &Path, s: &Snapshot, rc: f64, title: &str) -> Result<(), String> {
+pub fn plate_figure(stem: &Path, s: &Snapshot, rc: f64, title: &str) -> crate::error::Result<()> {
     crate::png_and_svg!(stem, (1100, 520), draw_plate(s, rc, 0.01, title))
 }
 
@@ -415,11 +419,11 @@ fn draw_pdf<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     curves: &[(String, Vec<(f64, f64)>)],
     title: &str,
-) -> Result<(), String>
+) -> Drawn
 where
     DB::ErrorType: 'static,
 {
-    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| DrawError(e.to_string());
     root.fill(&WHITE).map_err(e)?;
     let xmax = curves
         .iter()
@@ -474,7 +478,11 @@ where
 }
 
 /// Contact-force PDFs of several snapshots on one log-scale plot, `stem`.png and .svg.
-pub fn pdf_figure(stem: &Path, curves: &[(String, Vec<f64>)], title: &str) -> Result<(), String> {
+pub fn pdf_figure(
+    stem: &Path,
+    curves: &[(String, Vec<f64>)],
+    title: &str,
+) -> crate::error::Result<()> {
     let pdfs: Vec<(String, Vec<(f64, f64)>)> = curves
         .iter()
         .map(|(n, f)| (n.clone(), force_pdf(f, 0.25)))
@@ -484,32 +492,12 @@ pub fn pdf_figure(stem: &Path, curves: &[(String, Vec<f64>)], title: &str) -> Re
 
 /// What the report needs of a contacts CSV written by `Snapshot::contacts_csv`: the
 /// grain-grain normal forces, and the plate contacts (x, y, |F_n|).
-pub fn read_contacts_csv(text: &str, plate: u32) -> (Vec<f64>, PlateForces) {
-    let mut grain = Vec::new();
-    let mut wall = Vec::new();
-    let plate = plate.to_string();
-    for line in text.lines().skip(1) {
-        let f: Vec<&str> = line.split(',').collect();
-        if f.len() < 10 {
-            continue;
-        }
-        let num = |k: usize| f[k].parse::<f64>().unwrap_or(f64::NAN);
-        match f[0] {
-            "grain-grain" => grain.push(num(9)),
-            "grain-wall" if f[2] == plate => wall.push((num(3), num(4), num(9))),
-            _ => {}
-        }
-    }
-    (grain, wall)
-}
-
-/// Radial profiles of several snapshots' plate forces on one plot (annuli of `bin`).
 pub fn profiles_figure(
     stem: &Path,
     curves: &[(String, PlateForces)],
     rc: f64,
     title: &str,
-) -> Result<(), String> {
+) -> crate::error::Result<()> {
     let bin = 0.01;
     let charts = vec![crate::output::plot::Chart {
         title: title.into(),
@@ -523,7 +511,8 @@ pub fn profiles_figure(
                     .into_iter()
                     .map(|(r, p)| (100.0 * r, p / 1e3))
                     .collect();
-                crate::output::plot::Curve::line(name, pts).with(crate::output::plot::Kind::Points, k)
+                crate::output::plot::Curve::line(name, pts)
+                    .with(crate::output::plot::Kind::Points, k)
             })
             .collect(),
         vlines: vec![],

@@ -17,16 +17,30 @@ pub fn register_font() {
     });
 }
 
+/// Why a figure could not be drawn (plotters' message), before its file is known.
+#[derive(Debug)]
+pub struct DrawError(pub String);
+
+/// What a drawing function over a plotters backend returns.
+pub type Drawn = Result<(), DrawError>;
+
 /// Draw one figure twice, as `stem`.png and `stem`.svg: `$draw(area, args...)` is a function
-/// generic over the plotters backend returning `Result<(), String>`.
+/// generic over the plotters backend returning `Drawn`. A failure names the file.
 #[macro_export]
 macro_rules! png_and_svg {
     ($stem:expr, $size:expr, $draw:ident ( $($arg:expr),* )) => {{
         use plotters::prelude::IntoDrawingArea as _;
         $crate::output::plot::register_font();
         let stem: &std::path::Path = $stem;
-        $draw(plotters::prelude::BitMapBackend::new(&stem.with_extension("png"), $size).into_drawing_area(), $($arg),*)?;
-        $draw(plotters::prelude::SVGBackend::new(&stem.with_extension("svg"), $size).into_drawing_area(), $($arg),*)
+        let (png, svg) = (stem.with_extension("png"), stem.with_extension("svg"));
+        let fail = |path: &std::path::Path| {
+            let path = path.to_path_buf();
+            move |e: $crate::output::plot::DrawError| $crate::error::Error::Plot { path, why: e.0 }
+        };
+        $draw(plotters::prelude::BitMapBackend::new(&png, $size).into_drawing_area(), $($arg),*)
+            .map_err(fail(&png))?;
+        $draw(plotters::prelude::SVGBackend::new(&svg, $size).into_drawing_area(), $($arg),*)
+            .map_err(fail(&svg))
     }};
 }
 
@@ -62,7 +76,7 @@ pub fn line_plot(
     x_label: &str,
     y_label: &str,
     series: &[Series],
-) -> Result<(), String> {
+) -> crate::error::Result<()> {
     let chart = Chart {
         title: title.into(),
         x_label: x_label.into(),
@@ -123,7 +137,12 @@ pub struct Chart {
 }
 
 /// Panels in a grid of `cols` columns, as `stem`.png and `stem`.svg, `size` pixels in all.
-pub fn figure(stem: &Path, charts: &[Chart], cols: usize, size: (u32, u32)) -> Result<(), String> {
+pub fn figure(
+    stem: &Path,
+    charts: &[Chart],
+    cols: usize,
+    size: (u32, u32),
+) -> crate::error::Result<()> {
     crate::png_and_svg!(stem, size, draw_grid(charts, cols))
 }
 
@@ -131,11 +150,11 @@ fn draw_grid<DB: DrawingBackend>(
     root: DrawingArea<DB, plotters::coord::Shift>,
     charts: &[Chart],
     cols: usize,
-) -> Result<(), String>
+) -> Drawn
 where
     DB::ErrorType: 'static,
 {
-    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| DrawError(e.to_string());
     root.fill(&WHITE).map_err(e)?;
     let cols = cols.max(1);
     let rows = charts.len().div_ceil(cols).max(1);
@@ -152,11 +171,11 @@ fn draw<DB: DrawingBackend>(
     root: DrawingArea<DB, plotters::coord::Shift>,
     c: &Chart,
     small: bool,
-) -> Result<(), String>
+) -> Drawn
 where
     DB::ErrorType: 'static,
 {
-    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| DrawError(e.to_string());
     let (x0, x1, y0, y1) = bounds(c);
     let (cap, lab, desc) = if small { (18, 12, 13) } else { (26, 16, 18) };
     let mut chart = ChartBuilder::on(&root)

@@ -1,10 +1,10 @@
 //! The run folder: `scenario.toml`, `timeseries.csv`, `summary.json`, `bottom_force.png/.svg`.
 //! Every file is written atomically.
 
-use crate::setup::bed::BedStats;
-use crate::run::drop::DropResult;
-use crate::output::write_atomic;
+use crate::files::write_atomic;
 use crate::output::plot::{Series, line_plot};
+use crate::run::drop::{DropResult, Sample};
+use crate::setup::bed::BedStats;
 use crate::setup::scenario::Scenario;
 use serde_json::json;
 use std::fmt::Write as _;
@@ -19,6 +19,48 @@ pub fn scenario_text(s: &Scenario) -> String {
     )
 }
 
+/// A line of a CSV file that cannot be read.
+#[derive(Debug, thiserror::Error)]
+#[error("line {line}: {why}")]
+pub struct CsvError {
+    pub line: usize,
+    pub why: String,
+}
+
+/// Read a run folder's `timeseries.csv` (as `timeseries_csv` writes it).
+pub fn read_timeseries(text: &str) -> Result<Vec<Sample>, CsvError> {
+    let mut out = Vec::new();
+    for (n, line) in text.lines().enumerate().skip(1) {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let v: Vec<f64> = line
+            .split(',')
+            .map(|x| x.trim().parse::<f64>())
+            .collect::<Result<_, _>>()
+            .map_err(|e| CsvError {
+                line: n + 1,
+                why: e.to_string(),
+            })?;
+        if v.len() != 6 {
+            return Err(CsvError {
+                line: n + 1,
+                why: format!("{} columns, expected 6", v.len()),
+            });
+        }
+        out.push(Sample {
+            time_s: v[0],
+            bottom_force_n: v[1],
+            projectile_force_n: v[2],
+            projectile_z_m: v[3],
+            projectile_vz_m_s: v[4],
+            kinetic_energy_j: v[5],
+        });
+    }
+    Ok(out)
+}
+
+/// `timeseries.csv`: one row per sample.
 pub fn timeseries_csv(r: &DropResult) -> String {
     let mut out = String::from(
         "time_s,bottom_force_N,projectile_force_N,projectile_z_m,projectile_vz_m_s,kinetic_energy_J\n",
@@ -86,8 +128,11 @@ pub fn write(
     bed_wall_s: f64,
     cache_hit: bool,
     r: &DropResult,
-) -> Result<serde_json::Value, String> {
-    let io = |p: &'static str| move |e: std::io::Error| format!("{}: {e}", dir.join(p).display());
+) -> crate::Result<serde_json::Value> {
+    let io = |p: &'static str| {
+        let path = dir.join(p);
+        move |source| crate::Error::Io { path, source }
+    };
     write_atomic(&dir.join("scenario.toml"), scenario_text(s).as_bytes())
         .map_err(io("scenario.toml"))?;
     write_atomic(&dir.join("timeseries.csv"), timeseries_csv(r).as_bytes())
@@ -127,123 +172,6 @@ pub fn write(
             let _ = std::fs::remove_file(dir.join(format!("bottom_force.{ext}")));
         }
     }
-    write_snapshots(dir, s, r)?;
+    crate::output::snapshots::write_snapshots(dir, s, r)?;
     Ok(sum)
-}
-
-/// Each snapshot's contacts (CSV), its pictures (force chains, plate pressure, force PDF)
-/// under `snapshots/`, its VTK files under `vtk/`, and `vtk/run.pvd` over the snapshots and
-/// any frames written during the run.
-pub fn write_snapshots(dir: &Path, s: &Scenario, r: &DropResult) -> Result<(), String> {
-    let vtk_dir = dir.join("vtk");
-    let io = |p: &Path| {
-        let p = p.to_path_buf();
-        move |e: std::io::Error| format!("{}: {e}", p.display())
-    };
-    let snap_dir = dir.join("snapshots");
-    let style = crate::output::chains::ChainStyle {
-        threshold: s.output.chain_threshold,
-        slab_width: s.output.slab_width,
-        container_radius: s.container.radius,
-    };
-    for snap in &r.snapshots {
-        let stem = snap.label.replace(['=', '.'], "_");
-        std::fs::create_dir_all(&snap_dir).map_err(io(&snap_dir))?;
-        let p = snap_dir.join(format!("{stem}_contacts.csv"));
-        write_atomic(&p, snap.contacts_csv().as_bytes()).map_err(io(&p))?;
-        let meta = json!({
-            "label": snap.label,
-            "time_s": snap.time_s,
-            "bottom_force_N": snap.bottom_force_n,
-            "contacts": snap.contacts.len(),
-            "grains": snap.grains.id.len(),
-            "projectile": snap.body,
-            "mean_normal_force_N": snap.contacts.iter().map(|c| c.normal_force).sum::<f64>() / snap.contacts.len().max(1) as f64,
-        });
-        let p = snap_dir.join(format!("{stem}.json"));
-        write_atomic(
-            &p,
-            serde_json::to_string_pretty(&meta)
-                .expect("json")
-                .as_bytes(),
-        )
-        .map_err(io(&p))?;
-        let title = format!(
-            "H = {:.1} cm, {} ({:.2} ms)",
-            100.0 * r.surface_m,
-            snap.label,
-            1e3 * snap.time_s
-        );
-        crate::output::chains::chains_figure(
-            &snap_dir.join(format!("{stem}_chains")),
-            snap,
-            &style,
-            &format!("Force chains, {title}"),
-        )?;
-        crate::output::chains::plate_figure(
-            &snap_dir.join(format!("{stem}_plate")),
-            snap,
-            s.container.radius,
-            &title,
-        )?;
-        crate::output::chains::pdf_figure(
-            &snap_dir.join(format!("{stem}_force_pdf")),
-            &[(snap.label.clone(), snap.grain_forces())],
-            &format!("Contact-force PDF, {title}"),
-        )?;
-        std::fs::create_dir_all(&vtk_dir).map_err(io(&vtk_dir))?;
-        crate::output::vtk::write_frame(&vtk_dir, &format!("snapshot_{stem}"), snap)
-            .map_err(io(&vtk_dir))?;
-    }
-    // A time series of snapshots (Fig. 13) also as one picture of panels.
-    let mut series: Vec<&crate::run::snapshot::Snapshot> = r
-        .snapshots
-        .iter()
-        .filter(|x| x.label.starts_with("t="))
-        .collect();
-    series.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
-    if series.len() >= 2 {
-        crate::output::chains::series_figure(&snap_dir.join("series_chains"), &series, &style)?;
-    }
-    if vtk_dir.exists() {
-        write_vtk_index(dir, s, r)?;
-    }
-    Ok(())
-}
-
-/// Name of the VTK frame at time `t` (s since release): the time in ns, so that the index can
-/// be rebuilt from the names alone.
-pub fn frame_stem(t: f64) -> String {
-    format!("frame_{:012}ns", (t * 1e9).round() as u64)
-}
-
-/// `vtk/container.vtp` and `vtk/run.pvd` over the frames and snapshots in `vtk/`.
-pub fn write_vtk_index(dir: &Path, s: &Scenario, r: &DropResult) -> Result<(), String> {
-    let vtk_dir = dir.join("vtk");
-    let p = vtk_dir.join("container.vtp");
-    write_atomic(
-        &p,
-        &crate::output::vtk::container_vtp(s.container.radius, s.container.height, 96),
-    )
-    .map_err(|e| format!("{}: {e}", p.display()))?;
-    let mut frames: Vec<(f64, String)> = Vec::new();
-    if let Ok(rd) = std::fs::read_dir(&vtk_dir) {
-        for e in rd.flatten() {
-            let name = e.file_name().to_string_lossy().into_owned();
-            if let Some(ns) = name
-                .strip_prefix("frame_")
-                .and_then(|x| x.strip_suffix("ns.vtp"))
-                .and_then(|x| x.parse::<u64>().ok())
-            {
-                frames.push((ns as f64 * 1e-9, name.trim_end_matches(".vtp").to_string()));
-            }
-        }
-    }
-    for snap in &r.snapshots {
-        frames.push((
-            snap.time_s,
-            format!("snapshot_{}", snap.label.replace(['=', '.'], "_")),
-        ));
-    }
-    crate::output::vtk::write_index(&vtk_dir, &frames).map_err(|e| format!("{}: {e}", vtk_dir.display()))
 }

@@ -270,8 +270,8 @@ pub fn pvd(entries: &[(f64, usize, String)]) -> String {
 
 /// Write one frame (grains + contacts) into `dir` as `<stem>.vtp` and `<stem>_contacts.vtp`.
 pub fn write_frame(dir: &Path, stem: &str, s: &Snapshot) -> std::io::Result<()> {
-    crate::output::write_atomic(&dir.join(format!("{stem}.vtp")), &particles_vtp(s))?;
-    crate::output::write_atomic(&dir.join(format!("{stem}_contacts.vtp")), &contacts_vtp(s))
+    crate::files::write_atomic(&dir.join(format!("{stem}.vtp")), &particles_vtp(s))?;
+    crate::files::write_atomic(&dir.join(format!("{stem}_contacts.vtp")), &contacts_vtp(s))
 }
 
 /// `run.pvd` over every frame file in `dir` (`<stem>.vtp` with a `<stem>.time` beside it is
@@ -285,5 +285,5 @@ pub fn write_index(dir: &Path, frames: &[(f64, String)]) -> std::io::Result<()> 
         entries.push((*t, 1, format!("{stem}_contacts.vtp")));
         entries.push((*t, 2, "container.vtp".to_string()));
     }
-    crate::output::write_atomic(&dir.join("run.pvd"), pvd(&entries).as_bytes())
+    crate::files::write_atomic(&dir.join("run.pvd"), pvd(&entries).as_bytes())
 }

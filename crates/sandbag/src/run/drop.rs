@@ -1,13 +1,12 @@
 //! The drop (paper §3): the projectile falls analytically to just above the bed, then the
 //! impact is simulated; probes sample the bottom-plate force and the projectile's state.
 
+use crate::run::snapshot::{self, Snapshot, When};
 use crate::setup::bed::{Bed, world_of};
 use crate::setup::container::PLATE;
 use crate::setup::scenario::Scenario;
-use crate::run::snapshot::{self, Snapshot, When};
-use dem::{Body, DVec3, DemError, Material, StageTimes, World};
+use dem::{Body, DVec3, DemError, StageTimes, World};
 use serde::Serialize;
-use std::f64::consts::PI;
 use std::time::Instant;
 
 /// Gap (m) between the projectile and the first grain (or the plate) where the simulation
@@ -68,31 +67,6 @@ pub const HEALTH_STEPS: u64 = 200;
 
 /// Called after each sample with the time since release; false stops the run.
 pub type DropProgress<'a> = &'a mut dyn FnMut(&Sample) -> bool;
-
-/// The projectile's material: its own elastic constants where set (else the grains'), the
-/// density of its mass.
-pub fn projectile_material(s: &Scenario) -> Material {
-    let d = s.projectile.diameter;
-    let g = s.material();
-    Material {
-        young: s.projectile.young.unwrap_or(g.young),
-        poisson: s.projectile.poisson.unwrap_or(g.poisson),
-        density: s.projectile.mass / (PI / 6.0 * d * d * d),
-    }
-}
-
-/// The projectile's material with the damping of its contacts (with the grains and with the
-/// plate, which is of the grains' material): the grains' own unless its elastic constants
-/// differ (`BedSpec::damping_between`).
-pub fn projectile_body_material(s: &Scenario, dt: f64) -> Result<dem::BodyMaterial, DemError> {
-    let material = projectile_material(s);
-    let damping = s.bed_spec().damping_between(&material, dt)?;
-    Ok(dem::BodyMaterial {
-        material,
-        damping_grain: damping,
-        damping_wall: damping,
-    })
-}
 
 /// Height of the projectile's centre at first contact when lowered along the axis onto the
 /// grains (or the plate).
@@ -189,7 +163,7 @@ impl Drop {
                 friction_grain: s.projectile.friction,
                 friction_wall: s.projectile.wall_friction,
             },
-            projectile_body_material(s, dt)?,
+            s.projectile_body_material(dt)?,
         )?;
         w.set_time(t_start);
         // Snapshots and VTK frames list the contacts with their forces as the step used them.

@@ -1,9 +1,9 @@
 //! Contact snapshots (paper §5): every contact of the world at one moment, with the grains'
 //! and the projectile's state, and when to take them (`output.snapshots`).
 
+pub use crate::setup::scenario::When;
 use dem::{Contact, DVec3, Partner, World};
 use serde::{Deserialize, Serialize};
-use std::fmt::Write as _;
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 pub struct Grains {
@@ -34,44 +34,6 @@ pub struct Snapshot {
     pub grains: Grains,
     pub body: Option<BodyState>,
     pub contacts: Vec<Contact>,
-}
-
-/// What `output.snapshots` asks for.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub enum When {
-    /// The largest bottom force of the run.
-    Peak,
-    /// The largest bottom force while the projectile is on the plate (within d_max).
-    PA,
-    /// The largest bottom force before the projectile first gets there.
-    PB,
-    /// The first sample at or after this time since release (s).
-    At(f64),
-}
-
-impl When {
-    pub fn parse(token: &str) -> Result<Self, String> {
-        match token.trim() {
-            "peak" => Ok(When::Peak),
-            "P_a" | "Pa" | "p_a" => Ok(When::PA),
-            "P_b" | "Pb" | "p_b" => Ok(When::PB),
-            t => match t.parse::<f64>() {
-                Ok(x) if x > 0.0 && x.is_finite() => Ok(When::At(x)),
-                _ => Err(format!(
-                    "{t:?}: expected peak, P_a, P_b or a time since release in seconds (> 0)"
-                )),
-            },
-        }
-    }
-
-    pub fn label(&self) -> String {
-        match self {
-            When::Peak => "peak".into(),
-            When::PA => "P_a".into(),
-            When::PB => "P_b".into(),
-            When::At(t) => format!("t={:.4}ms", t * 1e3),
-        }
-    }
 }
 
 /// The state of `w` now, with every contact.
@@ -116,39 +78,6 @@ impl Snapshot {
                 .binary_search_by_key(&i, |e| e.0)
                 .map_or([f64::NAN; 3], |k| self.grains.pos[index[k].1]),
         }
-    }
-
-    /// Every contact as CSV: kind, ids, contact point, normal, |F_n|, F_t, overlap.
-    pub fn contacts_csv(&self) -> String {
-        let mut s = String::from(
-            "kind,id_a,id_b,x_m,y_m,z_m,nx,ny,nz,normal_force_N,ftx_N,fty_N,ftz_N,overlap_m\n",
-        );
-        for c in &self.contacts {
-            let (kind, b) = match (c.a, c.b) {
-                (Some(_), Partner::Grain(j)) => ("grain-grain", j.to_string()),
-                (Some(_), Partner::Wall(w)) => ("grain-wall", w.to_string()),
-                (Some(_), Partner::Body) => ("grain-projectile", "projectile".into()),
-                (None, Partner::Wall(w)) => ("projectile-wall", w.to_string()),
-                (None, _) => ("projectile", String::new()),
-            };
-            let _ = writeln!(
-                s,
-                "{kind},{},{b},{:.9e},{:.9e},{:.9e},{:.6e},{:.6e},{:.6e},{:.9e},{:.6e},{:.6e},{:.6e},{:.6e}",
-                c.a.map_or("projectile".into(), |x| x.to_string()),
-                c.point.x,
-                c.point.y,
-                c.point.z,
-                c.normal.x,
-                c.normal.y,
-                c.normal.z,
-                c.normal_force,
-                c.tangential_force.x,
-                c.tangential_force.y,
-                c.tangential_force.z,
-                c.overlap
-            );
-        }
-        s
     }
 
     /// Normal forces of the grain-grain contacts.

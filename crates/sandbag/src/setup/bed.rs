@@ -6,7 +6,6 @@
 //! the real modulus until at rest, as the LIGGGHTS bed in `shared/bench` was made.
 
 use crate::setup::container::add_container;
-use crate::setup::scenario::DampingModel;
 use dem::restitution::calibrate_damping;
 use dem::{DVec3, Damping, DemError, Material, Rolling, ShearForm, World, WorldConfig};
 use rand::{RngExt, SeedableRng};
@@ -16,6 +15,30 @@ use std::f64::consts::PI;
 
 /// Steps run at each of the intermediate moduli on the way back to the real one.
 const STIFFEN_STEPS: u64 = 1000;
+
+/// How the normal force is damped (`material.damping_model`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DampingModel {
+    /// The paper's eq. (1), Brilliantov et al. 1996.
+    #[default]
+    Brilliantov,
+    /// Tsuji et al. 1992 as LIGGGHTS `model hertz` has it.
+    Tsuji,
+}
+
+/// Which rolling resistance `material.rolling_friction` switches on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RollingModel {
+    #[default]
+    Epsd2,
+    ConstantTorque,
+}
+
+pub(crate) fn is_default<T: Default + PartialEq>(x: &T) -> bool {
+    *x == T::default()
+}
 
 /// Everything that determines a settled bed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -39,10 +62,10 @@ pub struct BedSpec {
     /// Grain-plate friction (None: `wall_friction`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub plate_friction: Option<f64>,
-    #[serde(default, skip_serializing_if = "crate::setup::scenario::is_default")]
+    #[serde(default, skip_serializing_if = "is_default")]
     pub damping_model: DampingModel,
     /// Rolling resistance of every contact.
-    #[serde(default, skip_serializing_if = "crate::setup::scenario::is_default")]
+    #[serde(default, skip_serializing_if = "is_default")]
     pub rolling: Rolling,
     pub alpha: f64,
     pub skin: f64,
@@ -140,6 +163,9 @@ pub enum BedError {
     Interrupted,
     #[error("bed preparation diverged at {0}")]
     Diverged(dem::Divergence),
+    /// Grains given (a bed file) that cannot be a bed.
+    #[error("{0}")]
+    Grains(String),
 }
 
 /// E[pi/6 d^3] for d uniform in [d_min, d_max].
@@ -532,8 +558,9 @@ pub enum Phase {
 /// A deposition in progress: everything needed to continue it bit for bit.
 #[derive(Clone, Serialize, Deserialize)]
 pub struct Deposition {
-    /// The bed it is for: a saved deposition of another spec is not continued.
-    pub spec: BedSpec,
+    /// The bed it is for (`BedSpec` as JSON, whose fields at their defaults are left out, as
+    /// postcard could not read back): a saved deposition of another spec is not continued.
+    spec: String,
     pub phase: Phase,
     world: World,
     steps: u64,
@@ -542,10 +569,20 @@ pub struct Deposition {
 }
 
 impl Deposition {
+    /// Whether it is the deposition of `spec`.
+    pub fn is_for(&self, spec: &BedSpec) -> bool {
+        self.spec == spec_text(spec)
+    }
+
     /// Check the state it holds before it runs (see `dem::World::validate`).
     pub fn validate(&mut self) -> Result<(), dem::ListError> {
         self.world.validate()
     }
+}
+
+/// A spec as JSON (what a saved deposition is checked against).
+fn spec_text(spec: &BedSpec) -> String {
+    serde_json::to_string(spec).expect("a bed spec serialises")
 }
 
 /// Continue a saved deposition (`from`), and save it as it goes (`save`).
@@ -586,7 +623,7 @@ pub fn deposit_resumable(
 ) -> Result<Bed, BedError> {
     let soft = soft_material(spec);
     let mut d = match resume.from {
-        Some(d) if d.spec == *spec => d,
+        Some(d) if d.is_for(spec) => d,
         _ => {
             progress(Stage::Generate, 0.0, 0.0);
             let (pos, rad) = generate(spec, spec.estimated_count());
@@ -604,7 +641,7 @@ pub fn deposit_resumable(
                 w.add_particle(*p, DVec3::ZERO, *r)?;
             }
             Deposition {
-                spec: spec.clone(),
+                spec: spec_text(spec),
                 phase: Phase::SettleSoft,
                 world: w,
                 steps: 0,
@@ -790,11 +827,11 @@ impl BedSpec {
 
 /// A bed from given grains (e.g. a LAMMPS data file): checked to lie in the container, then
 /// measured as it is (no settling).
-pub fn from_grains(spec: &BedSpec, pos: &[DVec3], radius: &[f64]) -> Result<Bed, String> {
+pub fn from_grains(spec: &BedSpec, pos: &[DVec3], radius: &[f64]) -> Result<Bed, BedError> {
     for (k, (p, r)) in pos.iter().zip(radius).enumerate() {
         let outside = p.x.hypot(p.y) + r > spec.container_radius + 0.5 * r || p.z - r < -0.5 * r;
         if outside || !r.is_finite() || *r <= 0.0 || !p.is_finite() {
-            return Err(format!(
+            return Err(BedError::Grains(format!(
                 "grain {} at ({:.4}, {:.4}, {:.4}) m, radius {} m, is not inside the cylinder of radius {} m above the plate",
                 k + 1,
                 p.x,
@@ -802,10 +839,10 @@ pub fn from_grains(spec: &BedSpec, pos: &[DVec3], radius: &[f64]) -> Result<Bed,
                 p.z,
                 r,
                 spec.container_radius
-            ));
+            )));
         }
     }
-    let mut w = bed_world(spec, pos, radius, spec.friction).map_err(|e| e.to_string())?;
+    let mut w = bed_world(spec, pos, radius, spec.friction)?;
     w.prime();
     let stats = measure(&w, spec, 0);
     Ok(Bed {

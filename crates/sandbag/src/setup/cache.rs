@@ -6,16 +6,7 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex, OnceLock};
 
-/// FNV-1a, 64 bit: a stable hash across runs and platforms (std's hasher is randomised and
-/// not promised stable, and a cache key needs nothing stronger).
-pub fn fnv1a(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf29ce484222325;
-    for b in bytes {
-        h ^= *b as u64;
-        h = h.wrapping_mul(0x100000001b3);
-    }
-    h
-}
+use crate::files::fnv1a;
 
 /// The cache folder: `$SANDBAG_CACHE`, else `$XDG_CACHE_HOME/sandbag`, else `~/.cache/sandbag`.
 pub fn cache_dir() -> PathBuf {
@@ -50,9 +41,17 @@ pub fn path_for(dir: &Path, spec: &BedSpec) -> PathBuf {
     dir.join("beds").join(format!("bed-{}.json", key(spec)))
 }
 
+/// A cache entry that cannot be used, with its file.
+#[derive(Debug, thiserror::Error)]
+#[error("{path}: {why}")]
+pub struct BadEntry {
+    pub path: PathBuf,
+    pub why: String,
+}
+
 /// A cached bed, if there is a readable one for this spec. A corrupt entry is reported as
 /// `Err` with its path so that the caller can say so and rebuild.
-pub fn load(dir: &Path, spec: &BedSpec) -> Result<Option<Bed>, String> {
+pub fn load(dir: &Path, spec: &BedSpec) -> Result<Option<Bed>, BadEntry> {
     let p = path_for(dir, spec);
     let Ok(text) = std::fs::read_to_string(&p) else {
         return Ok(None);
@@ -64,11 +63,14 @@ pub fn load(dir: &Path, spec: &BedSpec) -> Result<Option<Bed>, String> {
     }
     match serde_json::from_str::<Entry>(&text) {
         Ok(e) if e.spec == *spec && e.bed.pos.len() == e.bed.radius.len() => Ok(Some(e.bed)),
-        Ok(_) => Err(format!(
-            "{}: cache entry does not match its key",
-            p.display()
-        )),
-        Err(e) => Err(format!("{}: unreadable cache entry: {e}", p.display())),
+        Ok(_) => Err(BadEntry {
+            path: p,
+            why: "cache entry does not match its key".into(),
+        }),
+        Err(e) => Err(BadEntry {
+            path: p,
+            why: format!("unreadable cache entry: {e}"),
+        }),
     }
 }
 
@@ -76,7 +78,7 @@ pub fn store(dir: &Path, spec: &BedSpec, bed: &Bed) -> std::io::Result<PathBuf> 
     let p = path_for(dir, spec);
     let text = serde_json::to_string(&serde_json::json!({ "spec": spec, "bed": bed }))
         .map_err(std::io::Error::other)?;
-    crate::output::write_atomic(&p, text.as_bytes())?;
+    crate::files::write_atomic(&p, text.as_bytes())?;
     Ok(p)
 }
 
@@ -135,13 +137,13 @@ pub fn obtain(
     // A deposition interrupted earlier (Ctrl-C, kill) continues from its last save.
     let partial = path_for(dir, spec).with_extension("partial");
     let from = match std::fs::read(&partial) {
-        Ok(bytes) => match crate::run::checkpoint::decode_as::<bed::Deposition>(PARTIAL_MAGIC, &bytes)
+        Ok(bytes) => match crate::files::decode_as::<bed::Deposition>(PARTIAL_MAGIC, &bytes)
             .and_then(|mut d| {
                 d.validate()
-                    .map_err(|e| crate::run::checkpoint::Bad::Invalid(e.to_string()))?;
+                    .map_err(|e| crate::files::Bad::Invalid(e.to_string()))?;
                 Ok(d)
             }) {
-            Ok(d) if d.spec == *spec => {
+            Ok(d) if d.is_for(spec) => {
                 say(format!(
                     "bed: continuing the deposition saved in {} ({:?})",
                     partial.display(),
@@ -152,8 +154,8 @@ pub fn obtain(
             Ok(_) => None,
             Err(e) => {
                 say(format!(
-                    "bed: {}; depositing afresh",
-                    e.at(partial.display().to_string())
+                    "bed: {}: saved deposition {e}; depositing afresh",
+                    partial.display()
                 ));
                 None
             }
@@ -161,8 +163,8 @@ pub fn obtain(
         Err(_) => None,
     };
     let mut save = |d: &bed::Deposition| {
-        if let Ok(bytes) = crate::run::checkpoint::encode(PARTIAL_MAGIC, d)
-            && let Err(e) = crate::output::write_atomic(&partial, &bytes)
+        if let Ok(bytes) = crate::files::encode(PARTIAL_MAGIC, d)
+            && let Err(e) = crate::files::write_atomic(&partial, &bytes)
         {
             say(format!(
                 "bed: could not save the deposition in progress: {e}"

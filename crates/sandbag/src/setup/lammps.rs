@@ -19,28 +19,43 @@ pub enum DataError {
     Parse { line: usize, what: String },
     #[error("no Atoms section")]
     NoAtoms,
+    /// The file could not be read (or decompressed).
+    #[error("{0}")]
+    Read(String),
+}
+
+/// A data file that cannot be used, with its name.
+#[derive(Debug, thiserror::Error, PartialEq)]
+#[error("{path}: {error}")]
+pub struct FileError {
+    pub path: String,
+    pub error: DataError,
 }
 
 /// Read a data file; a name ending in `.xz` is decompressed with the `xz` program.
-pub fn read_file(path: &std::path::Path) -> Result<DataFile, String> {
+pub fn read_file(path: &std::path::Path) -> Result<DataFile, FileError> {
+    let fail = |error: DataError| FileError {
+        path: path.display().to_string(),
+        error,
+    };
+    let read = |why: String| fail(DataError::Read(why));
     let text = if path.extension().is_some_and(|e| e == "xz") {
         let out = std::process::Command::new("xz")
             .arg("-dc")
             .arg(path)
             .output()
-            .map_err(|e| format!("{}: running xz to decompress: {e}", path.display()))?;
+            .map_err(|e| read(format!("running xz to decompress: {e}")))?;
         if !out.status.success() {
-            return Err(format!(
-                "{}: xz failed: {}",
-                path.display(),
+            return Err(read(format!(
+                "xz failed: {}",
                 String::from_utf8_lossy(&out.stderr).trim()
-            ));
+            )));
         }
-        String::from_utf8(out.stdout).map_err(|e| format!("{}: {e}", path.display()))?
+        String::from_utf8(out.stdout).map_err(|e| read(e.to_string()))?
     } else {
-        std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?
+        std::fs::read_to_string(path).map_err(|e| read(e.to_string()))?
     };
-    parse(&text).map_err(|e| format!("{}: {e}", path.display()))
+    parse(&text).map_err(fail)
 }
 
 pub fn parse(text: &str) -> Result<DataFile, DataError> {

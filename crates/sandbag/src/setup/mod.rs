@@ -4,5 +4,6 @@
 pub mod bed;
 pub mod cache;
 pub mod container;
+pub mod derived;
 pub mod lammps;
 pub mod scenario;

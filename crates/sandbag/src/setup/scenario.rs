@@ -2,6 +2,7 @@
 //! TOML and `--set key=value` overrides. Unknown keys are refused with the nearest valid key.
 
 use crate::setup::bed::BedSpec;
+pub use crate::setup::bed::{DampingModel, RollingModel};
 use dem::{Material, ShearForm};
 use serde::{Deserialize, Serialize};
 
@@ -64,30 +65,6 @@ pub struct MaterialKeys {
     /// "epsd2" (an elastic-plastic spring, LIGGGHTS `epsd2`, LAMMPS `rolling sds` without
     /// its dashpot) or "constant-torque" (LIGGGHTS `cdt`). Read when `rolling_friction` > 0.
     pub rolling_model: RollingModel,
-}
-
-/// How the normal force is damped (`material.damping_model`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum DampingModel {
-    /// The paper's eq. (1), Brilliantov et al. 1996.
-    #[default]
-    Brilliantov,
-    /// Tsuji et al. 1992 as LIGGGHTS `model hertz` has it.
-    Tsuji,
-}
-
-/// Which rolling resistance `material.rolling_friction` switches on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum RollingModel {
-    #[default]
-    Epsd2,
-    ConstantTorque,
-}
-
-pub(crate) fn is_default<T: Default + PartialEq>(x: &T) -> bool {
-    *x == T::default()
 }
 
 /// Keys that may be unset (their default follows another key's value), with the kind of
@@ -279,6 +256,50 @@ impl Default for Output {
     }
 }
 
+/// What `output.snapshots` asks for.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum When {
+    /// The largest bottom force of the run.
+    Peak,
+    /// The largest bottom force while the projectile is on the plate (within d_max).
+    PA,
+    /// The largest bottom force before the projectile first gets there.
+    PB,
+    /// The first sample at or after this time since release (s).
+    At(f64),
+}
+
+impl When {
+    /// A token of `output.snapshots`; the error says what is valid.
+    pub fn parse(token: &str) -> Result<Self, BadWhen> {
+        match token.trim() {
+            "peak" => Ok(When::Peak),
+            "P_a" | "Pa" | "p_a" => Ok(When::PA),
+            "P_b" | "Pb" | "p_b" => Ok(When::PB),
+            t => match t.parse::<f64>() {
+                Ok(x) if x > 0.0 && x.is_finite() => Ok(When::At(x)),
+                _ => Err(BadWhen(format!(
+                    "{t:?}: expected peak, P_a, P_b or a time since release in seconds (> 0)"
+                ))),
+            },
+        }
+    }
+
+    pub fn label(&self) -> String {
+        match self {
+            When::Peak => "peak".into(),
+            When::PA => "P_a".into(),
+            When::PB => "P_b".into(),
+            When::At(t) => format!("t={:.4}ms", t * 1e3),
+        }
+    }
+}
+
+/// A snapshot time that is not one (see `When::parse`).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct BadWhen(pub String);
+
 /// Names of the built-in presets.
 pub const PRESETS: [&str; 2] = ["paper", "paper-validation"];
 
@@ -301,6 +322,9 @@ pub enum ScenarioError {
     Toml(String),
     #[error("unknown preset `{0}` (presets: paper, paper-validation)")]
     UnknownPreset(String),
+    /// A study's base scenario that cannot be read.
+    #[error("{0}")]
+    Base(String),
 }
 
 impl Scenario {
@@ -388,17 +412,18 @@ impl Scenario {
     }
 
     /// A preset name, or else a scenario file (read over the defaults).
-    pub fn preset_or_file(name: &str) -> Result<Self, String> {
+    pub fn preset_or_file(name: &str) -> Result<Self, ScenarioError> {
         if PRESETS.contains(&name) {
-            return Self::preset(name).map_err(|e| e.to_string());
+            return Self::preset(name);
         }
         let text = std::fs::read_to_string(name).map_err(|e| {
-            format!(
+            ScenarioError::Base(format!(
                 "base = {name:?}: not a preset ({}) and not a readable file: {e}",
                 PRESETS.join(", ")
-            )
+            ))
         })?;
-        Self::from_toml(&text, &Self::default()).map_err(|e| format!("{name}: {e}"))
+        Self::from_toml(&text, &Self::default())
+            .map_err(|e| ScenarioError::Base(format!("{name}: {e}")))
     }
 
     fn to_table(&self) -> toml::Table {
@@ -605,11 +630,11 @@ impl Scenario {
             self.output.checkpoint_interval,
         )?;
         for t in &self.output.snapshots {
-            if let Err(why) = crate::run::snapshot::When::parse(t) {
+            if let Err(why) = When::parse(t) {
                 return Err(ScenarioError::BadValue {
                     key: "output.snapshots".into(),
                     value: format!("{:?}", self.output.snapshots),
-                    why,
+                    why: why.0,
                 });
             }
         }
@@ -653,6 +678,32 @@ impl Scenario {
             );
         }
         Ok(())
+    }
+
+    /// The projectile's material: its own elastic constants where set (else the grains'), the
+    /// density of its mass.
+    pub fn projectile_material(&self) -> Material {
+        let s = self;
+        let d = s.projectile.diameter;
+        let g = s.material();
+        Material {
+            young: s.projectile.young.unwrap_or(g.young),
+            poisson: s.projectile.poisson.unwrap_or(g.poisson),
+            density: s.projectile.mass / (std::f64::consts::PI / 6.0 * d * d * d),
+        }
+    }
+
+    /// The projectile's material with the damping of its contacts (with the grains and with the
+    /// plate, which is of the grains' material): the grains' own unless its elastic constants
+    /// differ (`BedSpec::damping_between`).
+    pub fn projectile_body_material(&self, dt: f64) -> Result<dem::BodyMaterial, dem::DemError> {
+        let material = self.projectile_material();
+        let damping = self.bed_spec().damping_between(&material, dt)?;
+        Ok(dem::BodyMaterial {
+            material,
+            damping_grain: damping,
+            damping_wall: damping,
+        })
     }
 
     /// The rolling resistance of every contact.

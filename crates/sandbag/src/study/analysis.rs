@@ -3,8 +3,31 @@
 //! impact duration, and trends against friction and packing.
 
 use crate::run::drop::{Sample, find_peaks};
-use crate::study::spec::AnalysisKeys;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
+
+/// Settings of the study's analysis.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AnalysisKeys {
+    /// Peak bottom force with no bed (N), for lambda; 0: from the study's H = 0 case.
+    pub p0: f64,
+    /// Critical thickness: the smallest H beyond which every maximum peak stays within
+    /// `band` x P0 of the plateau (the median maximum peak of the thicker half of the beds).
+    pub band: f64,
+    /// Impact duration: the span in which the bottom force stays above its value before the
+    /// impact by more than this fraction of its rise to the maximum.
+    pub duration_fraction: f64,
+}
+
+impl Default for AnalysisKeys {
+    fn default() -> Self {
+        Self {
+            p0: 0.0,
+            band: 0.05,
+            duration_fraction: 0.1,
+        }
+    }
+}
 
 /// A peak of the bottom force and the projectile's state at that moment.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -118,33 +141,6 @@ pub struct CaseMetrics {
     pub wall_time_s: f64,
     #[serde(skip)]
     pub bed_wall_time_s: f64,
-}
-
-/// Read a run folder's `timeseries.csv`.
-pub fn read_timeseries(text: &str) -> Result<Vec<Sample>, String> {
-    let mut out = Vec::new();
-    for (n, line) in text.lines().enumerate().skip(1) {
-        if line.trim().is_empty() {
-            continue;
-        }
-        let v: Vec<f64> = line
-            .split(',')
-            .map(|x| x.trim().parse::<f64>())
-            .collect::<Result<_, _>>()
-            .map_err(|e| format!("line {}: {e}", n + 1))?;
-        if v.len() != 6 {
-            return Err(format!("line {}: {} columns, expected 6", n + 1, v.len()));
-        }
-        out.push(Sample {
-            time_s: v[0],
-            bottom_force_n: v[1],
-            projectile_force_n: v[2],
-            projectile_z_m: v[3],
-            projectile_vz_m_s: v[4],
-            kinetic_energy_j: v[5],
-        });
-    }
-    Ok(out)
 }
 
 impl CaseMetrics {
@@ -344,6 +340,21 @@ fn mean_row(key: Vec<(String, String)>, g: &[&CaseMetrics]) -> CaseMetrics {
         wall_time_s: g.iter().map(|r| r.wall_time_s).sum(),
         bed_wall_time_s: g.iter().map(|r| r.bed_wall_time_s).sum(),
     }
+}
+
+/// The (x, y) points of the cases that did not diverge, by x.
+pub fn points(
+    rows: &[CaseMetrics],
+    x: impl Fn(&CaseMetrics) -> f64,
+    y: impl Fn(&CaseMetrics) -> f64,
+) -> Vec<(f64, f64)> {
+    let mut p: Vec<(f64, f64)> = rows
+        .iter()
+        .filter(|r| !r.diverged)
+        .map(|r| (x(r), y(r)))
+        .collect();
+    p.sort_by(|a, b| a.0.total_cmp(&b.0));
+    p
 }
 
 /// y = slope x + intercept by least squares.

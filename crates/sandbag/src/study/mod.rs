@@ -1,5 +1,9 @@
 //! Studies: many cases of one scenario, their analysis and the report.
 
 pub mod analysis;
+pub mod builtin;
+pub mod folder;
 pub mod report;
+pub mod result;
+pub mod runner;
 pub mod spec;

@@ -11,6 +11,39 @@
 //! ```
 
 use crate::setup::scenario::Scenario;
+
+/// Why a study file cannot be used (its text names the key and the value).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct StudyError(pub String);
+
+impl From<String> for StudyError {
+    fn from(s: String) -> Self {
+        StudyError(s)
+    }
+}
+
+impl From<&str> for StudyError {
+    fn from(s: &str) -> Self {
+        StudyError(s.to_string())
+    }
+}
+
+impl From<StudyError> for crate::Error {
+    fn from(e: StudyError) -> Self {
+        crate::Error::Study(e.0)
+    }
+}
+
+impl From<crate::setup::scenario::ScenarioError> for StudyError {
+    fn from(e: crate::setup::scenario::ScenarioError) -> Self {
+        StudyError(e.to_string())
+    }
+}
+
+type SResult<T> = Result<T, StudyError>;
+use crate::study::analysis::AnalysisKeys;
+pub use crate::study::builtin::{BUILTINS, builtin_text};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -41,30 +74,6 @@ fn default_base() -> String {
     "paper".into()
 }
 
-/// Settings of the study's analysis.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct AnalysisKeys {
-    /// Peak bottom force with no bed (N), for lambda; 0: from the study's H = 0 case.
-    pub p0: f64,
-    /// Critical thickness: the smallest H beyond which every maximum peak stays within
-    /// `band` x P0 of the plateau (the median maximum peak of the thicker half of the beds).
-    pub band: f64,
-    /// Impact duration: the span in which the bottom force stays above its value before the
-    /// impact by more than this fraction of its rise to the maximum.
-    pub duration_fraction: f64,
-}
-
-impl Default for AnalysisKeys {
-    fn default() -> Self {
-        Self {
-            p0: 0.0,
-            band: 0.05,
-            duration_fraction: 0.1,
-        }
-    }
-}
-
 /// The most cases a study may have (a typo in a range should not start a million runs).
 pub const MAX_CASES: usize = 10_000;
 
@@ -87,93 +96,9 @@ impl Case {
     }
 }
 
-/// The built-in studies of the paper.
-pub const BUILTINS: [&str; 4] = ["thickness", "friction", "packing", "chains"];
-
-/// §5, Figs. 13-16: contact snapshots at the bottom-force peak of H = 3, 5, 7 cm beds (and a
-/// time series through the impact for 7 cm), of H = 8 cm beds at mu_pp = 0.2, 0.5, 1.0, and
-/// of H = 8 cm beds deposited loose, medium (the mu_pp = 0.5 bed again, for the packing family)
-/// and dense. Its beds are those of the other studies.
-const CHAINS: &str = r#"name = "chains"
-base = "paper"
-[set]
-"output.snapshots" = ["peak", "P_b"]
-[[cases]]
-"bed.thickness" = 0.03
-"bed.parent_thickness" = 0.08
-[[cases]]
-"bed.thickness" = 0.05
-"bed.parent_thickness" = 0.08
-[[cases]]
-"bed.thickness" = 0.07
-"bed.parent_thickness" = 0.08
-"output.snapshots" = ["peak", "P_b", "0.0569", "0.0572", "0.0575", "0.0578", "0.0582", "0.059"]
-[[cases]]
-"bed.thickness" = 0.08
-"material.friction" = 0.2
-[[cases]]
-"bed.thickness" = 0.08
-"material.friction" = 0.5
-[[cases]]
-"bed.thickness" = 0.08
-"material.friction" = 1.0
-[[cases]]
-"bed.thickness" = 0.08
-"bed.deposition_friction" = 1.0
-[[cases]]
-"bed.thickness" = 0.08
-"bed.deposition_friction" = 0.05
-[[cases]]
-"bed.thickness" = 0.08
-"bed.deposition_friction" = 0.5
-"#;
-
-/// §3, Figs. 4-8: H = 0 to 8 cm, dense around the knee near 2 cm. Every bed is cut from one
-/// settled H = 8 cm bed and re-settled (`bed.parent_thickness`).
-const THICKNESS: &str = r#"name = "thickness"
-base = "paper"
-[set]
-"bed.parent_thickness" = 0.08
-[sweep]
-"bed.thickness" = [0.0, 0.004, 0.008, 0.01, 0.0125, 0.015, 0.0175, 0.02, 0.025, 0.03, 0.035, 0.04, 0.045, 0.05, 0.06, 0.07, 0.08]
-"#;
-
-/// §4.1, Figs. 9-10: H = 8 cm, every bed deposited with the same friction (so the same C0),
-/// then the friction changed slowly to mu_pp.
-const FRICTION: &str = r#"name = "friction"
-base = "paper"
-[set]
-"bed.thickness" = 0.08
-"bed.deposition_friction" = 0.5
-[sweep]
-"material.friction" = [0.0, 0.1, 0.2, 0.4, 0.5, 0.6, 0.8, 1.0]
-"#;
-
-/// §4.2, Figs. 11-12: H = 8 cm, the packing C0 set through the deposition friction, the run
-/// at mu_pp = 0.5.
-const PACKING: &str = r#"name = "packing"
-base = "paper"
-[set]
-"bed.thickness" = 0.08
-"material.friction" = 0.5
-[sweep]
-"bed.deposition_friction" = [0.05, 0.1, 0.2, 0.35, 0.5, 1.0]
-"#;
-
-/// The TOML text of a built-in study.
-pub fn builtin_text(name: &str) -> Option<&'static str> {
-    match name {
-        "thickness" => Some(THICKNESS),
-        "friction" => Some(FRICTION),
-        "packing" => Some(PACKING),
-        "chains" => Some(CHAINS),
-        _ => None,
-    }
-}
-
 impl StudySpec {
-    pub fn from_toml(text: &str) -> Result<Self, String> {
-        toml::from_str(text).map_err(|e| e.to_string())
+    pub fn from_toml(text: &str) -> SResult<Self> {
+        toml::from_str(text).map_err(|e: toml::de::Error| StudyError(e.to_string()))
     }
 
     pub fn to_toml(&self) -> String {
@@ -182,7 +107,7 @@ impl StudySpec {
 
     /// A built-in study by name, or a study file. Returns the spec and the folder relative to
     /// which its `base` file is read.
-    pub fn load(name_or_path: &str) -> Result<(Self, PathBuf), String> {
+    pub fn load(name_or_path: &str) -> SResult<(Self, PathBuf)> {
         if let Some(t) = builtin_text(name_or_path) {
             return Ok((
                 Self::from_toml(t).expect("built-ins parse"),
@@ -208,7 +133,7 @@ impl StudySpec {
 
     /// The cases: the base with `set` applied, then one case per point of the sweep's grid
     /// (keys in sorted order, the last varying fastest).
-    pub fn expand(&self, base_dir: &Path) -> Result<Vec<Case>, String> {
+    pub fn expand(&self, base_dir: &Path) -> SResult<Vec<Case>> {
         let base_path = base_dir.join(&self.base);
         let base = if crate::setup::scenario::PRESETS.contains(&self.base.as_str()) {
             Scenario::preset_or_file(&self.base)?
@@ -249,7 +174,7 @@ impl StudySpec {
         }
         let total = axes.iter().fold(1usize, |n, a| n.saturating_mul(a.1.len()));
         if total > MAX_CASES {
-            return Err(format!("[sweep]: {total} cases is more than {MAX_CASES}"));
+            return Err(format!("[sweep]: {total} cases is more than {MAX_CASES}").into());
         }
         let mut cases = Vec::with_capacity(total);
         for index in 0..total {
@@ -281,7 +206,7 @@ impl StudySpec {
 }
 
 /// `[set]` as dotted keys: `"run.seed" = 7`, `run.seed = 7` and `[set.run] seed = 7` alike.
-fn flatten(t: &toml::Table) -> Result<Vec<(String, toml::Value)>, String> {
+fn flatten(t: &toml::Table) -> SResult<Vec<(String, toml::Value)>> {
     let mut out = Vec::new();
     for (k, v) in t {
         match v {
@@ -297,7 +222,7 @@ fn flatten(t: &toml::Table) -> Result<Vec<(String, toml::Value)>, String> {
 }
 
 /// `[sweep]` as dotted keys with their list of values.
-fn flatten_sweep(prefix: &str, t: &toml::Table) -> Result<Vec<(String, Vec<toml::Value>)>, String> {
+fn flatten_sweep(prefix: &str, t: &toml::Table) -> SResult<Vec<(String, Vec<toml::Value>)>> {
     let mut out = Vec::new();
     for (k, v) in t {
         let key = if prefix.is_empty() {
@@ -308,7 +233,7 @@ fn flatten_sweep(prefix: &str, t: &toml::Table) -> Result<Vec<(String, Vec<toml:
         match v {
             toml::Value::Array(a) => {
                 if a.is_empty() {
-                    return Err(format!("sweep.{key} = []: give at least one value"));
+                    return Err(format!("sweep.{key} = []: give at least one value").into());
                 }
                 out.push((key, a.clone()));
             }
@@ -319,7 +244,8 @@ fn flatten_sweep(prefix: &str, t: &toml::Table) -> Result<Vec<(String, Vec<toml:
             v => {
                 return Err(format!(
                     "sweep.{key} = {v}: expected a list of values or a range {{ from, to, step }}"
-                ));
+                )
+                .into());
             }
         }
     }
@@ -331,52 +257,49 @@ fn is_range(t: &toml::Table) -> bool {
 }
 
 /// `{ from, to, step }` or `{ from, to, count }`, both ends included.
-fn range_values(key: &str, t: &toml::Table) -> Result<Vec<toml::Value>, String> {
-    let num = |name: &str| -> Result<Option<f64>, String> {
+fn range_values(key: &str, t: &toml::Table) -> SResult<Vec<toml::Value>> {
+    let num = |name: &str| -> SResult<Option<f64>> {
         match t.get(name) {
             None => Ok(None),
             Some(toml::Value::Float(x)) => Ok(Some(*x)),
             Some(toml::Value::Integer(i)) => Ok(Some(*i as f64)),
-            Some(v) => Err(format!("sweep.{key}.{name} = {v}: expected a number")),
+            Some(v) => Err(format!("sweep.{key}.{name} = {v}: expected a number").into()),
         }
     };
     for k in t.keys() {
         if !["from", "to", "step", "count"].contains(&k.as_str()) {
             return Err(format!(
                 "sweep.{key}.{k}: unknown range key (a range has from, to and step or count)"
-            ));
+            )
+            .into());
         }
     }
     let (Some(from), Some(to)) = (num("from")?, num("to")?) else {
-        return Err(format!("sweep.{key}: a range needs both from and to"));
+        return Err(format!("sweep.{key}: a range needs both from and to").into());
     };
     let n = match (num("step")?, num("count")?) {
         (Some(step), None) => {
             if step.is_nan() || step <= 0.0 || !step.is_finite() {
-                return Err(format!("sweep.{key}.step = {step}: must be > 0"));
+                return Err(format!("sweep.{key}.step = {step}: must be > 0").into());
             }
             if to < from {
-                return Err(format!("sweep.{key}: to = {to} is below from = {from}"));
+                return Err(format!("sweep.{key}: to = {to} is below from = {from}").into());
             }
             // Tolerate rounding: 0 to 0.3 by 0.1 has four values.
             (((to - from) / step + 1e-9).floor().min(1e12) as usize).saturating_add(1)
         }
         (None, Some(c)) => {
             if !(c >= 1.0 && c.fract() == 0.0 && c <= MAX_CASES as f64) {
-                return Err(format!(
-                    "sweep.{key}.count = {c}: must be a whole number >= 1"
-                ));
+                return Err(format!("sweep.{key}.count = {c}: must be a whole number >= 1").into());
             }
             c as usize
         }
         _ => {
-            return Err(format!(
-                "sweep.{key}: a range needs exactly one of step and count"
-            ));
+            return Err(format!("sweep.{key}: a range needs exactly one of step and count").into());
         }
     };
     if n > MAX_CASES {
-        return Err(format!("sweep.{key}: {n} values is more than {MAX_CASES}"));
+        return Err(format!("sweep.{key}: {n} values is more than {MAX_CASES}").into());
     }
     Ok((0..n)
         .map(|i| {
@@ -392,167 +315,6 @@ fn range_values(key: &str, t: &toml::Table) -> Result<Vec<toml::Value>, String> 
             toml::Value::Float((x * 1e12).round() / 1e12)
         })
         .collect())
-}
-
-/// Where case `index` of a study in `out` keeps its run folder.
-pub fn case_dir(out: &Path, index: usize) -> PathBuf {
-    out.join("cases").join(format!("case-{index:03}"))
-}
-
-/// The study file copied into the study folder (what `collect` and a rerun read).
-pub const STUDY_FILE: &str = "study.toml";
-
-/// A case's state on disk.
-#[derive(Debug)]
-pub enum CaseState {
-    /// Finished: its summary.json.
-    Done(serde_json::Value),
-    /// Stopped part way with a checkpoint to continue from.
-    Partial,
-    /// Not started, or nothing usable left.
-    Fresh,
-}
-
-pub fn case_state(dir: &Path) -> CaseState {
-    let summary = std::fs::read_to_string(dir.join("summary.json"))
-        .ok()
-        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok());
-    if let Some(s) = summary
-        && s["end_reason"].as_str().is_some_and(|r| r != "interrupted")
-    {
-        return CaseState::Done(s);
-    }
-    if dir.join("checkpoint.bin").exists() {
-        CaseState::Partial
-    } else {
-        CaseState::Fresh
-    }
-}
-
-/// Copy `spec` into the study folder as `study.toml`, self-contained: a base scenario file is
-/// copied beside it as `base.toml`. Returns the copy's spec.
-pub fn store_spec(out: &Path, spec: &StudySpec, base_dir: &Path) -> Result<StudySpec, String> {
-    let mut copy = spec.clone();
-    if !crate::setup::scenario::PRESETS.contains(&spec.base.as_str()) {
-        let base = base_dir.join(&spec.base);
-        let s = Scenario::preset_or_file(&base.to_string_lossy())?;
-        let text = format!(
-            "# base scenario of study {:?}, copied from {}\n{}",
-            spec.name,
-            base.display(),
-            s.to_toml()
-        );
-        crate::output::write_atomic(&out.join("base.toml"), text.as_bytes())
-            .map_err(|e| format!("{}: {e}", out.join("base.toml").display()))?;
-        copy.base = "base.toml".into();
-    }
-    let p = out.join(STUDY_FILE);
-    crate::output::write_atomic(&p, copy.to_toml().as_bytes())
-        .map_err(|e| format!("{}: {e}", p.display()))?;
-    Ok(copy)
-}
-
-/// The study stored in `out` (by `store_spec`) and its cases.
-pub fn load_stored(out: &Path) -> Result<(StudySpec, Vec<Case>), String> {
-    let p = out.join(STUDY_FILE);
-    let text = std::fs::read_to_string(&p)
-        .map_err(|e| format!("{}: {e} (not a study folder?)", p.display()))?;
-    let spec = StudySpec::from_toml(&text).map_err(|e| format!("{}: {e}", p.display()))?;
-    let cases = spec.expand(out)?;
-    Ok((spec, cases))
-}
-
-/// Whether two expansions are the same study (same cases, same scenarios).
-pub fn same_cases(a: &[Case], b: &[Case]) -> bool {
-    a.len() == b.len()
-        && a.iter()
-            .zip(b)
-            .all(|(x, y)| x.values == y.values && x.scenario == y.scenario)
-}
-
-/// Read every finished case of the study in `out`.
-pub fn collect(out: &Path) -> Result<crate::study::report::StudyResult, String> {
-    let (spec, cases) = load_stored(out)?;
-    let mut rows = Vec::new();
-    let mut histories = Vec::new();
-    let mut missing = Vec::new();
-    let mut snaps = Vec::new();
-    let mut case_dirs = Vec::new();
-    for c in &cases {
-        let dir = case_dir(out, c.index);
-        let CaseState::Done(summary) = case_state(&dir) else {
-            missing.push(c.index);
-            continue;
-        };
-        snaps.push(crate::study::report::read_snaps(&dir));
-        case_dirs.push(dir.clone());
-        let ts = dir.join("timeseries.csv");
-        let text = std::fs::read_to_string(&ts).map_err(|e| format!("{}: {e}", ts.display()))?;
-        let samples = crate::study::analysis::read_timeseries(&text)
-            .map_err(|e| format!("{}: {e}", ts.display()))?;
-        let values = c
-            .values
-            .iter()
-            .map(|(k, v)| (k.clone(), v.to_string()))
-            .collect();
-        rows.push(crate::study::analysis::CaseMetrics::new(
-            c.index,
-            values,
-            &c.scenario,
-            &summary,
-            &samples,
-            &spec.analysis,
-        ));
-        histories.push(samples);
-    }
-    Ok(crate::study::report::StudyResult {
-        name: spec.name.clone(),
-        study_toml: spec.to_toml(),
-        scenario_toml: cases
-            .first()
-            .map_or(String::new(), |c| c.scenario.to_toml()),
-        rows,
-        histories,
-        keys: spec.analysis.clone(),
-        missing,
-        snaps,
-        case_dirs,
-    })
-}
-
-/// `study.csv`, `study.json` (the analysis and the comparison with the paper), the figures and
-/// `report.html` of a collected study.
-pub fn write_outputs(
-    out: &Path,
-    r: &crate::study::report::StudyResult,
-    total_wall_s: Option<f64>,
-) -> Result<PathBuf, String> {
-    let csv = crate::study::analysis::study_csv(&r.rows);
-    let p = out.join("study.csv");
-    crate::output::write_atomic(&p, csv.as_bytes()).map_err(|e| format!("{}: {e}", p.display()))?;
-    let json = serde_json::json!({
-        "name": r.name,
-        "cases": r.rows,
-        "missing": r.missing,
-        "thickness": r.thickness(),
-        "seed_means": r.means(),
-        "comparison_with_paper": crate::study::report::comparisons(std::slice::from_ref(r)),
-    });
-    let p = out.join("study.json");
-    crate::output::write_atomic(
-        &p,
-        serde_json::to_string_pretty(&json)
-            .expect("serialises")
-            .as_bytes(),
-    )
-    .map_err(|e| format!("{}: {e}", p.display()))?;
-    crate::study::report::write_report(
-        out,
-        &format!("sandbag study {}", r.name),
-        std::slice::from_ref(r),
-        &[],
-        total_wall_s,
-    )
 }
 
 #[cfg(test)]
@@ -584,6 +346,7 @@ mod tests {
             StudySpec::from_toml(t)
                 .and_then(|s| s.expand(Path::new(".")).map(|_| ()))
                 .unwrap_err()
+                .0
         };
         assert!(e("[sweep]\n\"bed.thicknes\" = [0.01]\n").contains("bed.thickness"));
         assert!(e("[sweep]\n\"bed.thickness\" = [0.01, -1.0]\n").contains("case 1"));

@@ -1,0 +1,70 @@
+//! The experiment's errors, by what went wrong, so that a caller (the command line, Python)
+//! maps them to its own terms in one place (`Error::exit_code`).
+
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A scenario key with a bad value, an unknown key, unreadable TOML.
+    #[error(transparent)]
+    Scenario(#[from] crate::setup::scenario::ScenarioError),
+    /// A study file or folder that cannot be used.
+    #[error("{0}")]
+    Study(String),
+    /// An input found bad once read (a bed file, an output folder, a command-line value).
+    #[error("{0}")]
+    Input(String),
+    #[error(transparent)]
+    Engine(#[from] dem::DemError),
+    #[error(transparent)]
+    Checkpoint(#[from] crate::run::checkpoint::CheckpointError),
+    /// The state before the first step is already broken.
+    #[error(transparent)]
+    Drop(#[from] crate::run::drop::DropError),
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    /// A figure that could not be drawn or written.
+    #[error("{path}: {why}")]
+    Plot { path: PathBuf, why: String },
+    /// Ctrl-C or SIGTERM: what was done is kept (a checkpoint, the outputs so far).
+    #[error("stopped by a signal")]
+    Interrupted,
+    /// The simulation stopped being trustworthy (NaN, a grain through a wall, a deep
+    /// overlap).
+    #[error("the run diverged: {0}")]
+    Diverged(String),
+}
+
+impl Error {
+    /// The command line's exit code: 130 interrupted, 3 diverged, 2 any input or usage error.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            Error::Interrupted => 130,
+            Error::Diverged(_) => 3,
+            _ => 2,
+        }
+    }
+
+    /// An I/O error on `path`.
+    pub fn io(path: impl AsRef<Path>) -> impl FnOnce(std::io::Error) -> Error {
+        let path = path.as_ref().to_path_buf();
+        move |source| Error::Io { path, source }
+    }
+}
+
+impl From<crate::setup::bed::BedError> for Error {
+    fn from(e: crate::setup::bed::BedError) -> Self {
+        use crate::setup::bed::BedError;
+        match e {
+            BedError::Interrupted => Error::Interrupted,
+            BedError::Diverged(d) => Error::Diverged(format!("while preparing the bed: {d}")),
+            BedError::Dem(d) => Error::Engine(d),
+            BedError::Grains(why) => Error::Input(why),
+        }
+    }
+}
+
+pub type Result<T, E = Error> = std::result::Result<T, E>;

@@ -1,0 +1,308 @@
+//! One run, from a scenario to its run folder: the bed (`bed.from`, the cache, or prepared),
+//! the drop with its checkpoints and VTK frames, the run folder. The command line, the studies
+//! and the Python package all run through `run` and `resume`; they differ only in what they
+//! show of it (`Hooks`).
+
+use crate::output::run_folder;
+use crate::run::checkpoint::{self, Checkpoint};
+use crate::run::drop::{self, DropResult, Sample};
+use crate::setup::bed::{self, Bed, BedSpec, Stage};
+use crate::setup::cache;
+use crate::setup::scenario::Scenario;
+use crate::{Error, Result};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+/// The checkpoint's name in a run folder.
+pub const CHECKPOINT: &str = "checkpoint.bin";
+
+/// What a caller sees of a run as it goes, and how it stops one.
+pub struct Hooks<'a> {
+    /// One line for the user: a cache event, the bed, a resume.
+    pub say: Box<dyn Fn(&str) + Sync + 'a>,
+    /// The bed's preparation: its stage, the stage's simulated time (s), the mean kinetic
+    /// energy per grain (J).
+    pub bed: Box<dyn Fn(Stage, f64, f64) + Sync + 'a>,
+    /// After each sample of the drop, with the share of `run.duration` done (an upper bound
+    /// of the run's progress, since a run may end earlier).
+    pub sample: Box<dyn Fn(&Sample, f64) + Sync + 'a>,
+    /// Raised (Ctrl-C, SIGTERM) to stop: the run writes a checkpoint and its outputs so far,
+    /// then returns `Error::Interrupted`.
+    pub stop: &'a AtomicBool,
+}
+
+impl<'a> Hooks<'a> {
+    /// Lines to stderr, no progress, stopped by `stop`.
+    pub fn plain(stop: &'a AtomicBool) -> Self {
+        Hooks {
+            say: Box::new(|l| eprintln!("{l}")),
+            bed: Box::new(|_, _, _| {}),
+            sample: Box::new(|_, _| {}),
+            stop,
+        }
+    }
+}
+
+/// A finished (or diverged) run: what `summary.json` holds, and the result itself.
+pub struct RunReport {
+    pub summary: serde_json::Value,
+    pub result: DropResult,
+}
+
+/// The first free `runs/<label>-NNN`.
+pub fn fresh_run_dir(label: &str) -> PathBuf {
+    (1..)
+        .map(|k| PathBuf::from("runs").join(format!("{label}-{k:03}")))
+        .find(|p| !p.exists())
+        .expect("some index is free")
+}
+
+/// Make `dir` the run's folder: created if missing; a non-empty one only with `force`.
+pub fn prepare_run_folder(dir: &Path, force: bool) -> Result<()> {
+    if dir.exists() {
+        if !dir.is_dir() {
+            return Err(Error::Input(format!(
+                "--out {}: exists and is not a folder",
+                dir.display()
+            )));
+        }
+        let non_empty = std::fs::read_dir(dir)
+            .map_err(Error::io(dir))?
+            .next()
+            .is_some();
+        if non_empty && !force {
+            return Err(Error::Input(format!(
+                "--out {}: folder is not empty (pass --force to write into it)",
+                dir.display()
+            )));
+        }
+    }
+    std::fs::create_dir_all(dir).map_err(Error::io(dir))
+}
+
+/// Run scenario `s` into the run folder `dir`: continue from `dir`'s checkpoint if it holds
+/// one for this scenario, else obtain the bed (`cache`: the bed cache's folder, None to
+/// prepare it afresh) and start the drop. A run that diverges writes its outputs and a
+/// checkpoint and returns `Ok` with `result.diverged` set.
+pub fn run(s: &Scenario, dir: &Path, cache: Option<&Path>, hooks: &Hooks) -> Result<RunReport> {
+    // On a thread of the pool: every parallel loop of a step then starts where it is called,
+    // instead of handing itself to the pool and waiting (a sleep and a wake-up per loop, a
+    // few per step and ten per rebuild, measured 4.5 % of a one-thread drop).
+    rayon::scope(|_| run_here(s, dir, cache, hooks))
+}
+
+fn run_here(s: &Scenario, dir: &Path, cache: Option<&Path>, hooks: &Hooks) -> Result<RunReport> {
+    let ck_path = dir.join(CHECKPOINT);
+    if ck_path.exists() {
+        match checkpoint::load(&ck_path) {
+            Ok(ck) if ck.scenario_toml == s.to_toml() => {
+                (hooks.say)(&format!(
+                    "resume {}: {} samples done, t = {:.3} ms",
+                    dir.display(),
+                    ck.drop.samples().len(),
+                    ck.drop.world.time() * 1e3
+                ));
+                return drive(s, ck, dir, hooks);
+            }
+            Ok(_) => (hooks.say)(&format!(
+                "{}: checkpoint of another scenario, starting afresh",
+                ck_path.display()
+            )),
+            Err(e) => (hooks.say)(&format!("{e}; starting afresh")),
+        }
+    }
+    let t_bed = Instant::now();
+    let (bed, hit) = scenario_bed(s, cache, hooks)?;
+    let bed_wall = t_bed.elapsed().as_secs_f64();
+    (hooks.say)(&format!(
+        "bed: {} grains, H = {:.4} m, C0 (core) = {}, C0 (global) = {:.4}, Z = {:.2}{}",
+        bed.stats.particles,
+        bed.stats.thickness_m,
+        bed.stats
+            .packing_fraction_core
+            .map_or("none, bed too thin".to_string(), |c| format!("{c:.4}")),
+        bed.stats.packing_fraction_global,
+        bed.stats.coordination,
+        if hit {
+            " [cache hit]".to_string()
+        } else {
+            format!(" [prepared in {bed_wall:.1} s]")
+        }
+    ));
+    let d = drop::Drop::start(s, &bed)?;
+    let ck = Checkpoint {
+        scenario_toml: s.to_toml(),
+        bed_stats: bed.stats.clone(),
+        bed_wall_s: bed_wall,
+        cache_hit: hit,
+        drop: d,
+    };
+    drive(s, ck, dir, hooks)
+}
+
+/// Continue the run in `dir` from its checkpoint; its scenario is `dir/scenario.toml`.
+pub fn resume(dir: &Path, hooks: &Hooks) -> Result<(Scenario, RunReport)> {
+    let path = dir.join("scenario.toml");
+    let text = std::fs::read_to_string(&path).map_err(Error::io(&path))?;
+    let s = Scenario::from_toml(&text, &Scenario::default())
+        .map_err(|e| Error::Input(format!("{}: {e}", path.display())))?;
+    let ck = checkpoint::load(&dir.join(CHECKPOINT))?;
+    if ck.scenario_toml != s.to_toml() {
+        return Err(Error::Input(format!(
+            "{}: the checkpoint was written for another scenario than {}",
+            dir.join(CHECKPOINT).display(),
+            path.display()
+        )));
+    }
+    (hooks.say)(&format!(
+        "resume: {} samples done, t = {:.3} ms",
+        ck.drop.samples().len(),
+        ck.drop.world.time() * 1e3
+    ));
+    // On a thread of the pool, as `run`.
+    let r = rayon::scope(|_| drive(&s, ck, dir, hooks))?;
+    Ok((s, r))
+}
+
+/// Advance the drop to its end, writing a checkpoint every `output.checkpoint_interval` of
+/// simulated time and on a stop (then the outputs so far, and `Error::Interrupted`).
+fn drive(s: &Scenario, mut ck: Checkpoint, dir: &Path, hooks: &Hooks) -> Result<RunReport> {
+    let ck_path = dir.join(CHECKPOINT);
+    let first = ck
+        .drop
+        .samples()
+        .first()
+        .map_or(ck.drop.world.time(), |x| x.time_s);
+    let every = s.output.checkpoint_interval;
+    // For tests: behave as if Ctrl-C came once this many samples exist.
+    let stop_after: usize = std::env::var("SANDBAG_STOP_AFTER_SAMPLES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(usize::MAX);
+    let mut n_samples = ck.drop.samples().len();
+    let mut next_ck = if every > 0.0 {
+        ck.drop.world.time() + every
+    } else {
+        f64::INFINITY
+    };
+    // VTK frames at whole multiples of output.vtk_interval of time since release.
+    let frame_every = s.output.vtk_interval;
+    let mut next_frame = if frame_every > 0.0 {
+        (ck.drop.world.time() / frame_every).ceil() * frame_every
+    } else {
+        f64::INFINITY
+    };
+    let stop = hooks.stop;
+    let r = loop {
+        let r = ck.drop.advance(s, &mut |x| {
+            // The run ends at run.duration after contact at the latest: an upper bound.
+            (hooks.sample)(x, ((x.time_s - first) / s.run.duration).clamp(1e-6, 1.0));
+            n_samples += 1;
+            if n_samples >= stop_after {
+                stop.store(true, Ordering::SeqCst);
+            }
+            if stop.load(Ordering::SeqCst) || x.time_s >= next_ck || x.time_s >= next_frame {
+                drop::Control::Pause
+            } else {
+                drop::Control::Continue
+            }
+        });
+        if let Some(r) = r {
+            break r;
+        }
+        let t = ck.drop.world.time();
+        if t >= next_frame {
+            let vtk_dir = dir.join("vtk");
+            let f = crate::run::snapshot::take(
+                &ck.drop.world,
+                "frame".into(),
+                t,
+                ck.drop
+                    .world
+                    .wall_force(crate::setup::container::PLATE)
+                    .z
+                    .abs(),
+            );
+            std::fs::create_dir_all(&vtk_dir).map_err(Error::io(&vtk_dir))?;
+            crate::output::vtk::write_frame(&vtk_dir, &crate::output::snapshots::frame_stem(t), &f)
+                .map_err(Error::io(&vtk_dir))?;
+            while next_frame <= t {
+                next_frame += frame_every;
+            }
+        }
+        if t >= next_ck || stop.load(Ordering::SeqCst) {
+            checkpoint::save(&ck_path, &ck)?;
+            while next_ck <= t {
+                next_ck += every;
+            }
+        }
+        if stop.load(Ordering::SeqCst) {
+            let r = ck.drop.result(s, "interrupted".into(), None);
+            run_folder::write(dir, s, &ck.bed_stats, ck.bed_wall_s, ck.cache_hit, &r)?;
+            (hooks.say)(&format!(
+                "interrupted at t = {:.3} ms: outputs so far and a checkpoint are in {}; continue with: sandbag resume {}",
+                r.samples.last().map_or(0.0, |x| x.time_s) * 1e3,
+                dir.display(),
+                dir.display()
+            ));
+            return Err(Error::Interrupted);
+        }
+    };
+    let summary = run_folder::write(dir, s, &ck.bed_stats, ck.bed_wall_s, ck.cache_hit, &r)?;
+    if r.diverged.is_some() {
+        // Keep the state where it went wrong, for a look.
+        checkpoint::save(&ck_path, &ck)?;
+    } else {
+        let _ = std::fs::remove_file(&ck_path);
+    }
+    Ok(RunReport { summary, result: r })
+}
+
+/// The scenario's bed: `bed.from` if set, else from the cache or prepared (true: a cache hit).
+pub fn scenario_bed(s: &Scenario, cache: Option<&Path>, hooks: &Hooks) -> Result<(Bed, bool)> {
+    if s.bed.from.is_empty() {
+        return bed_for(&s.bed_spec(), cache, hooks);
+    }
+    let path = Path::new(&s.bed.from);
+    let bad = |e: &dyn std::fmt::Display| Error::Input(format!("bed.from = {:?}: {e}", s.bed.from));
+    let d = crate::setup::lammps::read_file(path).map_err(|e| bad(&e))?;
+    let pos: Vec<dem::DVec3> = d.pos.iter().map(|p| dem::DVec3::from_array(*p)).collect();
+    let rad: Vec<f64> = d.diameter.iter().map(|d| 0.5 * d).collect();
+    let b = bed::from_grains(&s.bed_spec(), &pos, &rad).map_err(|e| bad(&e))?;
+    (hooks.say)(&format!(
+        "bed: {} grains from {}",
+        b.stats.particles,
+        path.display()
+    ));
+    Ok((b, false))
+}
+
+/// A settled bed for `spec`, through the cache folder `cache` if given (true: a cache hit).
+pub fn bed_for(spec: &BedSpec, cache: Option<&Path>, hooks: &Hooks) -> Result<(Bed, bool)> {
+    Ok(cache::obtain(
+        cache,
+        spec,
+        &|line| (hooks.say)(&line),
+        &mut |stage, ts, e| {
+            (hooks.bed)(stage, ts, e);
+            !hooks.stop.load(Ordering::SeqCst)
+        },
+    )?)
+}
+
+/// The scenario's bed (as `scenario_bed`) written as a LAMMPS/LIGGGHTS data file.
+pub fn export_bed(s: &Scenario, out: &Path, cache: Option<&Path>, hooks: &Hooks) -> Result<Bed> {
+    let (b, _) = rayon::scope(|_| scenario_bed(s, cache, hooks))?;
+    let dia: Vec<f64> = b.radius.iter().map(|r| 2.0 * r).collect();
+    let title = format!(
+        "sandbag {} bed: {} grains, H = {:.5} m, C0 = {:.4} (LAMMPS atom_style granular, SI)",
+        env!("CARGO_PKG_VERSION"),
+        b.stats.particles,
+        b.stats.thickness_m,
+        b.stats.packing_fraction
+    );
+    let text = crate::setup::lammps::write(&b.pos, &dia, s.material.density, &title);
+    crate::files::write_atomic(out, text.as_bytes()).map_err(Error::io(out))?;
+    Ok(b)
+}

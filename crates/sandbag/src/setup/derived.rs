@@ -1,0 +1,162 @@
+//! The values a scenario derives (not keys), as `sandbag show` prints them: the time step, the
+//! law of each kind of contact with its calibrated damping, the projectile, the grain count.
+
+use crate::setup::scenario::Scenario;
+
+/// The values a scenario derives (not keys): time step, the law of each kind of contact with
+/// its calibrated damping, the projectile, the grain count.
+pub fn text(s: &Scenario) -> crate::Result<String> {
+    use std::fmt::Write as _;
+    let spec = s.bed_spec();
+    let dt = spec.dt()?;
+    let grains = spec.damping_for(spec.material, dt)?;
+    let pm = s.projectile_material();
+    let body = s.projectile_body_material(dt)?;
+    let form = spec.shear_form;
+    let law = |a: &dem::Material, b: &dem::Material, d: dem::Damping, mu: f64| {
+        dem::ContactLaw::between(a, b, form, d, mu).and_then(|l| l.with_rolling(spec.rolling))
+    };
+    let g = &spec.material;
+    let gg = law(g, g, grains, spec.friction)?;
+    let gp = law(g, g, grains, spec.plate_friction())?;
+    let gw = law(g, g, grains, spec.wall_friction)?;
+    let pg = law(
+        &pm,
+        g,
+        body.damping_grain.unwrap_or(grains),
+        s.projectile.friction,
+    )?;
+    let pp = law(
+        &pm,
+        g,
+        body.damping_wall.unwrap_or(grains),
+        s.projectile.wall_friction,
+    )?;
+    let r = 0.25 * (spec.d_min + spec.d_max);
+    let rb = 0.5 * s.projectile.diameter;
+    let damping = |d: dem::Damping, own: bool| match d {
+        dem::Damping::Brilliantov { a } => format!(
+            "damping A = {a:.6e} s ({})",
+            if own {
+                "the grains'".to_string()
+            } else {
+                format!(
+                    "e = {} for a {:.2} mm pair at {} m/s",
+                    spec.restitution,
+                    2e3 * r,
+                    spec.calibration_speed
+                )
+            }
+        ),
+        dem::Damping::Tsuji { restitution, beta } => {
+            format!("Tsuji damping, e = {restitution} at every speed (beta = {beta:.6})")
+        }
+    };
+    let rolling = match spec.rolling {
+        dem::Rolling::None => "no rolling resistance".to_string(),
+        dem::Rolling::Epsd2 { mu_r } => format!("rolling resistance epsd2, mu_r = {mu_r}"),
+        dem::Rolling::ConstantTorque { mu_r } => {
+            format!("rolling resistance constant torque, mu_r = {mu_r}")
+        }
+    };
+    let mut o = String::from("\n# derived (not keys):\n");
+    let _ = writeln!(
+        o,
+        "# dt = {dt:.6e} s  (alpha {} x t_max {:.6e} s, eq. 6, R_min = {} m)",
+        s.run.alpha,
+        dt / s.run.alpha,
+        0.5 * spec.d_min
+    );
+    let _ = writeln!(o, "# {rolling} (every contact)");
+    let kind = |o: &mut String, name: &str, l: &dem::ContactLaw, r_star: f64, d: String| {
+        let _ = writeln!(
+            o,
+            "# {name}: E* = {:.4e} Pa, K_n = {:.6e} N/m^1.5 (R* = {:.4e} m), K_s/K_n = {:.4}, friction {}, {d}",
+            l.e_star(),
+            l.kn(r_star),
+            r_star,
+            l.ks_coef / (1.5 * l.kn_coef),
+            l.friction
+        );
+    };
+    kind(
+        &mut o,
+        "grain-grain (mean pair)",
+        &gg,
+        0.5 * r,
+        damping(grains, false),
+    );
+    kind(
+        &mut o,
+        "grain-plate (mean grain)",
+        &gp,
+        r,
+        damping(grains, true),
+    );
+    kind(
+        &mut o,
+        "grain-cylinder (mean grain)",
+        &gw,
+        r,
+        damping(grains, true),
+    );
+    let pd = |d: Option<dem::Damping>| match d {
+        None => damping(grains, true),
+        Some(d) => format!(
+            "{}, a grain against a sphere of the projectile's elastic constants and the grains' density",
+            damping(d, false)
+        ),
+    };
+    kind(
+        &mut o,
+        "projectile-grain (mean grain)",
+        &pg,
+        r * rb / (r + rb),
+        pd(body.damping_grain),
+    );
+    kind(&mut o, "projectile-plate", &pp, rb, pd(body.damping_wall));
+    let _ = writeln!(
+        o,
+        "# projectile: E = {:.4e} Pa, nu = {}, density = {:.1} kg/m^3",
+        pm.young, pm.poisson, pm.density
+    );
+    let unset: Vec<String> = [
+        (
+            s.material.plate_friction.is_none(),
+            "material.plate_friction",
+            spec.plate_friction(),
+            "material.wall_friction",
+        ),
+        (
+            s.projectile.young.is_none(),
+            "projectile.young",
+            pm.young,
+            "material.young",
+        ),
+        (
+            s.projectile.poisson.is_none(),
+            "projectile.poisson",
+            pm.poisson,
+            "material.poisson",
+        ),
+    ]
+    .iter()
+    .filter(|u| u.0)
+    .map(|u| format!("{} = {} (as {})", u.1, u.2, u.3))
+    .collect();
+    if !unset.is_empty() {
+        let _ = writeln!(o, "# unset, so: {}", unset.join(", "));
+    }
+    let v = (s.projectile.speed.powi(2) + 2.0 * s.run.gravity * s.projectile.release_height).sqrt();
+    let _ = writeln!(o, "# speed at the bed surface = {v:.4} m/s");
+    let _ = writeln!(
+        o,
+        "# grains (estimate) = {}",
+        if s.bed.thickness > 0.0 {
+            spec.estimated_count()
+        } else {
+            0
+        }
+    );
+    Ok(o)
+}

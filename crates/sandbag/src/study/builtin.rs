@@ -1,0 +1,85 @@
+//! The built-in studies of the paper (`sandbag study thickness`, ...): their study files.
+
+/// The built-in studies of the paper.
+pub const BUILTINS: [&str; 4] = ["thickness", "friction", "packing", "chains"];
+
+/// §5, Figs. 13-16: contact snapshots at the bottom-force peak of H = 3, 5, 7 cm beds (and a
+/// time series through the impact for 7 cm), of H = 8 cm beds at mu_pp = 0.2, 0.5, 1.0, and
+/// of H = 8 cm beds deposited loose, medium (the mu_pp = 0.5 bed again, for the packing family)
+/// and dense. Its beds are those of the other studies.
+pub(crate) const CHAINS: &str = r#"name = "chains"
+base = "paper"
+[set]
+"output.snapshots" = ["peak", "P_b"]
+[[cases]]
+"bed.thickness" = 0.03
+"bed.parent_thickness" = 0.08
+[[cases]]
+"bed.thickness" = 0.05
+"bed.parent_thickness" = 0.08
+[[cases]]
+"bed.thickness" = 0.07
+"bed.parent_thickness" = 0.08
+"output.snapshots" = ["peak", "P_b", "0.0569", "0.0572", "0.0575", "0.0578", "0.0582", "0.059"]
+[[cases]]
+"bed.thickness" = 0.08
+"material.friction" = 0.2
+[[cases]]
+"bed.thickness" = 0.08
+"material.friction" = 0.5
+[[cases]]
+"bed.thickness" = 0.08
+"material.friction" = 1.0
+[[cases]]
+"bed.thickness" = 0.08
+"bed.deposition_friction" = 1.0
+[[cases]]
+"bed.thickness" = 0.08
+"bed.deposition_friction" = 0.05
+[[cases]]
+"bed.thickness" = 0.08
+"bed.deposition_friction" = 0.5
+"#;
+
+/// §3, Figs. 4-8: H = 0 to 8 cm, dense around the knee near 2 cm. Every bed is cut from one
+/// settled H = 8 cm bed and re-settled (`bed.parent_thickness`).
+const THICKNESS: &str = r#"name = "thickness"
+base = "paper"
+[set]
+"bed.parent_thickness" = 0.08
+[sweep]
+"bed.thickness" = [0.0, 0.004, 0.008, 0.01, 0.0125, 0.015, 0.0175, 0.02, 0.025, 0.03, 0.035, 0.04, 0.045, 0.05, 0.06, 0.07, 0.08]
+"#;
+
+/// §4.1, Figs. 9-10: H = 8 cm, every bed deposited with the same friction (so the same C0),
+/// then the friction changed slowly to mu_pp.
+const FRICTION: &str = r#"name = "friction"
+base = "paper"
+[set]
+"bed.thickness" = 0.08
+"bed.deposition_friction" = 0.5
+[sweep]
+"material.friction" = [0.0, 0.1, 0.2, 0.4, 0.5, 0.6, 0.8, 1.0]
+"#;
+
+/// §4.2, Figs. 11-12: H = 8 cm, the packing C0 set through the deposition friction, the run
+/// at mu_pp = 0.5.
+const PACKING: &str = r#"name = "packing"
+base = "paper"
+[set]
+"bed.thickness" = 0.08
+"material.friction" = 0.5
+[sweep]
+"bed.deposition_friction" = [0.05, 0.1, 0.2, 0.35, 0.5, 1.0]
+"#;
+
+/// The TOML text of a built-in study.
+pub fn builtin_text(name: &str) -> Option<&'static str> {
+    match name {
+        "thickness" => Some(THICKNESS),
+        "friction" => Some(FRICTION),
+        "packing" => Some(PACKING),
+        "chains" => Some(CHAINS),
+        _ => None,
+    }
+}

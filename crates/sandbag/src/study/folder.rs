@@ -1,0 +1,170 @@
+//! The study folder: `study.toml`, `cases/case-NNN/` (each a run folder), and what is
+//! collected from them (`collect`) and written beside them (`write_outputs`: study.csv,
+//! study.json, the report).
+
+use crate::setup::scenario::Scenario;
+use crate::study::result::StudyResult;
+use crate::study::spec::{Case, StudySpec};
+use std::path::{Path, PathBuf};
+
+/// Where case `index` of a study in `out` keeps its run folder.
+pub fn case_dir(out: &Path, index: usize) -> PathBuf {
+    out.join("cases").join(format!("case-{index:03}"))
+}
+
+/// The study file copied into the study folder (what `collect` and a rerun read).
+pub const STUDY_FILE: &str = "study.toml";
+
+/// A case's state on disk.
+#[derive(Debug)]
+pub enum CaseState {
+    /// Finished: its summary.json.
+    Done(serde_json::Value),
+    /// Stopped part way with a checkpoint to continue from.
+    Partial,
+    /// Not started, or nothing usable left.
+    Fresh,
+}
+
+pub fn case_state(dir: &Path) -> CaseState {
+    let summary = std::fs::read_to_string(dir.join("summary.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok());
+    if let Some(s) = summary
+        && s["end_reason"].as_str().is_some_and(|r| r != "interrupted")
+    {
+        return CaseState::Done(s);
+    }
+    if dir.join("checkpoint.bin").exists() {
+        CaseState::Partial
+    } else {
+        CaseState::Fresh
+    }
+}
+
+/// Copy `spec` into the study folder as `study.toml`, self-contained: a base scenario file is
+/// copied beside it as `base.toml`. Returns the copy's spec.
+pub fn store_spec(out: &Path, spec: &StudySpec, base_dir: &Path) -> crate::Result<StudySpec> {
+    let mut copy = spec.clone();
+    if !crate::setup::scenario::PRESETS.contains(&spec.base.as_str()) {
+        let base = base_dir.join(&spec.base);
+        let s = Scenario::preset_or_file(&base.to_string_lossy())
+            .map_err(|e| crate::Error::Study(e.to_string()))?;
+        let text = format!(
+            "# base scenario of study {:?}, copied from {}\n{}",
+            spec.name,
+            base.display(),
+            s.to_toml()
+        );
+        let p = out.join("base.toml");
+        crate::files::write_atomic(&p, text.as_bytes()).map_err(crate::Error::io(&p))?;
+        copy.base = "base.toml".into();
+    }
+    let p = out.join(STUDY_FILE);
+    crate::files::write_atomic(&p, copy.to_toml().as_bytes()).map_err(crate::Error::io(&p))?;
+    Ok(copy)
+}
+
+/// The study stored in `out` (by `store_spec`) and its cases.
+pub fn load_stored(out: &Path) -> crate::Result<(StudySpec, Vec<Case>)> {
+    let p = out.join(STUDY_FILE);
+    let text = std::fs::read_to_string(&p)
+        .map_err(|e| crate::Error::Study(format!("{}: {e} (not a study folder?)", p.display())))?;
+    let spec = StudySpec::from_toml(&text)
+        .map_err(|e| crate::Error::Study(format!("{}: {e}", p.display())))?;
+    let cases = spec.expand(out)?;
+    Ok((spec, cases))
+}
+
+/// Whether two expansions are the same study (same cases, same scenarios).
+pub fn same_cases(a: &[Case], b: &[Case]) -> bool {
+    a.len() == b.len()
+        && a.iter()
+            .zip(b)
+            .all(|(x, y)| x.values == y.values && x.scenario == y.scenario)
+}
+
+/// Read every finished case of the study in `out`.
+pub fn collect(out: &Path) -> crate::Result<StudyResult> {
+    let (spec, cases) = load_stored(out)?;
+    let mut rows = Vec::new();
+    let mut histories = Vec::new();
+    let mut missing = Vec::new();
+    let mut snaps = Vec::new();
+    let mut case_dirs = Vec::new();
+    for c in &cases {
+        let dir = case_dir(out, c.index);
+        let CaseState::Done(summary) = case_state(&dir) else {
+            missing.push(c.index);
+            continue;
+        };
+        snaps.push(crate::output::snapshots::read_snaps(&dir));
+        case_dirs.push(dir.clone());
+        let ts = dir.join("timeseries.csv");
+        let text = std::fs::read_to_string(&ts).map_err(crate::Error::io(&ts))?;
+        let samples = crate::output::run_folder::read_timeseries(&text)
+            .map_err(|e| crate::Error::Study(format!("{}: {e}", ts.display())))?;
+        let values = c
+            .values
+            .iter()
+            .map(|(k, v)| (k.clone(), v.to_string()))
+            .collect();
+        rows.push(crate::study::analysis::CaseMetrics::new(
+            c.index,
+            values,
+            &c.scenario,
+            &summary,
+            &samples,
+            &spec.analysis,
+        ));
+        histories.push(samples);
+    }
+    Ok(StudyResult {
+        name: spec.name.clone(),
+        study_toml: spec.to_toml(),
+        scenario_toml: cases
+            .first()
+            .map_or(String::new(), |c| c.scenario.to_toml()),
+        rows,
+        histories,
+        keys: spec.analysis.clone(),
+        missing,
+        snaps,
+        case_dirs,
+    })
+}
+
+/// `study.csv`, `study.json` (the analysis and the comparison with the paper), the figures and
+/// `report.html` of a collected study.
+pub fn write_outputs(
+    out: &Path,
+    r: &StudyResult,
+    total_wall_s: Option<f64>,
+) -> crate::Result<PathBuf> {
+    let csv = crate::study::analysis::study_csv(&r.rows);
+    let p = out.join("study.csv");
+    crate::files::write_atomic(&p, csv.as_bytes()).map_err(crate::Error::io(&p))?;
+    let json = serde_json::json!({
+        "name": r.name,
+        "cases": r.rows,
+        "missing": r.missing,
+        "thickness": r.thickness(),
+        "seed_means": r.means(),
+        "comparison_with_paper": crate::study::report::comparisons(std::slice::from_ref(r)),
+    });
+    let p = out.join("study.json");
+    crate::files::write_atomic(
+        &p,
+        serde_json::to_string_pretty(&json)
+            .expect("serialises")
+            .as_bytes(),
+    )
+    .map_err(crate::Error::io(&p))?;
+    crate::study::report::write_report(
+        out,
+        &format!("sandbag study {}", r.name),
+        std::slice::from_ref(r),
+        &[],
+        total_wall_s,
+    )
+}

@@ -1,0 +1,258 @@
+//! `report.html`: one self-contained page (figures inline as SVG, no script, no network),
+//! the comparison with the paper first, then one section per study.
+
+use super::comparison::comparisons;
+use super::figures::{case_label, figures, snap_label};
+use crate::study::analysis;
+use crate::study::result::StudyResult;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+fn inline_svg(path: &Path) -> String {
+    let svg = std::fs::read_to_string(path).unwrap_or_default();
+    let svg = svg.trim_start_matches(|c| c != '<');
+    if svg.starts_with("<?xml") {
+        svg.split_once("?>")
+            .map_or(svg.to_string(), |x| x.1.to_string())
+    } else {
+        svg.to_string()
+    }
+}
+
+/// HTML-escape a text.
+pub fn esc(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+fn opt_kn(p: Option<analysis::PeakAt>) -> String {
+    p.map_or("-".into(), |p| format!("{:.3}", p.force_n / 1e3))
+}
+
+/// One study's section of the report (figures already written under `dir`).
+fn section(html: &mut String, s: &StudyResult, figs: &[(PathBuf, String)]) {
+    let kind = s.kind();
+    let _ = write!(
+        html,
+        "<section id=\"{0}\"><h2>Study <code>{0}</code></h2>",
+        esc(&s.name)
+    );
+    if !s.missing.is_empty() {
+        let _ = write!(
+            html,
+            "<p class=\"warn\">Incomplete: cases {:?} have not finished. Rerun the study command to complete them.</p>",
+            s.missing
+        );
+    }
+    let wall: f64 = s
+        .rows
+        .iter()
+        .map(|r| r.wall_time_s + r.bed_wall_time_s)
+        .sum();
+    let _ = write!(
+        html,
+        "<p>{} cases; simulated in {:.0} s of wall time in all (drops {:.0} s, bed preparation {:.0} s; a cached bed counts 0).</p>",
+        s.rows.len(),
+        wall,
+        s.rows.iter().map(|r| r.wall_time_s).sum::<f64>(),
+        s.rows.iter().map(|r| r.bed_wall_time_s).sum::<f64>()
+    );
+    if let Some(t) = s.thickness() {
+        let _ = write!(
+            html,
+            "<p>P0 = {:.3} kN ({}). Critical thickness rule: H_c is the smallest H from which every thicker bed's maximum peak lies within ±{:.0} % of P0 ({:.3} kN) of the plateau, the median maximum peak of the thicker half of the beds ({:.3} kN). H_c = {}.</p>",
+            t.p0_n / 1e3,
+            esc(&t.p0_source),
+            100.0 * t.band,
+            t.band * t.p0_n / 1e3,
+            t.plateau_n / 1e3,
+            t.h_c_m.map_or("none in the range".into(), |h| format!(
+                "{:.2} cm",
+                100.0 * h
+            ))
+        );
+    }
+    html.push_str("<table><thead><tr><th>case</th><th>swept</th><th>grains</th><th>H (cm)</th><th>C0 core / global</th><th>Z</th><th>contact (ms)</th><th>P_b (kN)</th><th>t_b (ms)</th><th>P_a (kN)</th><th>t_a (ms)</th><th>max (kN)</th><th>dt (ms)</th><th>dS (cm)</th><th>duration (ms)</th><th>crater (cm)</th><th>on plate</th><th>end</th></tr></thead><tbody>");
+    for r in &s.rows {
+        let _ = write!(
+            html,
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{:.2}</td><td>{:.3} / {:.3}</td><td>{:.2}</td><td>{:.2}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.3}</td><td>{}</td><td>{}</td><td>{:.2}</td><td>{:.2}</td><td>{}</td><td>{}</td></tr>",
+            r.case,
+            esc(&case_label(r, kind)),
+            r.particles,
+            100.0 * r.bed_thickness_m,
+            r.packing_fraction,
+            r.packing_fraction_global,
+            r.coordination,
+            1e3 * r.contact_time_s,
+            opt_kn(r.p_b),
+            r.p_b
+                .map_or("-".into(), |p| format!("{:.2}", 1e3 * p.time_s)),
+            opt_kn(r.p_a),
+            r.p_a
+                .map_or("-".into(), |p| format!("{:.2}", 1e3 * p.time_s)),
+            r.max_peak_n / 1e3,
+            r.peak_dt_s
+                .map_or("-".into(), |x| format!("{:.2}", 1e3 * x)),
+            r.peak_ds_m
+                .map_or("-".into(), |x| format!("{:.2}", 1e2 * x)),
+            1e3 * r.impact_duration_s,
+            1e2 * r.crater_depth_m,
+            if r.reached_plate { "yes" } else { "no" },
+            esc(&r.end_reason)
+        );
+    }
+    html.push_str("</tbody></table>");
+    let means = s.means();
+    if means.len() < s.rows.iter().filter(|r| !r.diverged).count() {
+        html.push_str("<p>Averaged over the bed realisations (<code>run.seed</code>); the analysis and the plots against the swept value use these means.</p><table><thead><tr><th>swept</th><th>realisations</th><th>P_b (kN)</th><th>P_a (kN)</th><th>max (kN)</th><th>dt (ms)</th><th>dS (cm)</th><th>crater (cm)</th></tr></thead><tbody>");
+        for r in &means {
+            let _ = write!(
+                html,
+                "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.3}</td><td>{}</td><td>{}</td><td>{:.2}</td></tr>",
+                esc(&case_label(r, kind)),
+                esc(r
+                    .values
+                    .iter()
+                    .find(|v| v.0 == "run.seed")
+                    .map_or("1", |v| v.1.as_str())),
+                opt_kn(r.p_b),
+                opt_kn(r.p_a),
+                r.max_peak_n / 1e3,
+                r.peak_dt_s
+                    .map_or("-".into(), |x| format!("{:.2}", 1e3 * x)),
+                r.peak_ds_m
+                    .map_or("-".into(), |x| format!("{:.2}", 1e2 * x)),
+                1e2 * r.crater_depth_m
+            );
+        }
+        html.push_str("</tbody></table>");
+    }
+    for (stem, caption) in figs {
+        let svg = inline_svg(&stem.with_extension("svg"));
+        let _ = write!(
+            html,
+            "<figure>{svg}<figcaption>{} <a href=\"figures/{}.png\">PNG</a> <a href=\"figures/{}.svg\">SVG</a></figcaption></figure>",
+            esc(caption),
+            stem.file_name()
+                .map_or(String::new(), |n| n.to_string_lossy().into_owned()),
+            stem.file_name()
+                .map_or(String::new(), |n| n.to_string_lossy().into_owned()),
+        );
+    }
+    if s.snaps.iter().any(|v| !v.is_empty()) {
+        html.push_str("<h3>Force chains (Figs. 13-15)</h3><p>Contacts whose normal force exceeds the stated multiple of the mean contact force, in a vertical slab through the axis, as segments between grain centres (to the contact point for the plate, the wall and the projectile); line width and colour by force. Below each: the force on the bottom plate binned over the plate and as a radial profile.</p>");
+        for (k, r) in s.rows.iter().enumerate() {
+            let Some(snaps) = s.snaps.get(k).filter(|v| !v.is_empty()) else {
+                continue;
+            };
+            let dir = &s.case_dirs[k];
+            let _ = write!(html, "<h4>case {}: {}</h4>", r.case, esc(&snap_label(r)));
+            let series = dir.join("snapshots").join("series_chains.svg");
+            if series.exists() {
+                let _ = write!(
+                    html,
+                    "<figure>{}<figcaption>Fig. 13 Force chains through the impact, one panel per snapshot time (each panel's widest line is its own strongest contact).</figcaption></figure>",
+                    inline_svg(&series)
+                );
+            }
+            for sn in snaps {
+                let _ = write!(
+                    html,
+                    "<figure>{}<figcaption>{} at {:.2} ms, bottom force {:.3} kN.</figcaption></figure>",
+                    inline_svg(
+                        &dir.join("snapshots")
+                            .join(format!("{}_chains.svg", sn.stem))
+                    ),
+                    esc(&sn.label),
+                    1e3 * sn.time_s,
+                    sn.bottom_force_n / 1e3
+                );
+                if sn.label == "peak" {
+                    let _ = write!(
+                        html,
+                        "<figure>{}<figcaption>Bottom-plate force at the peak.</figcaption></figure>",
+                        inline_svg(&dir.join("snapshots").join(format!("{}_plate.svg", sn.stem)))
+                    );
+                }
+            }
+        }
+    }
+    let _ = write!(
+        html,
+        "<details><summary>Study file</summary><pre>{}</pre></details><details><summary>Scenario of case 0 (resolved)</summary><pre>{}</pre></details></section>",
+        esc(&s.study_toml),
+        esc(&s.scenario_toml)
+    );
+}
+
+const STYLE: &str = "body{font-family:sans-serif;max-width:1500px;margin:1em auto;padding:0 1em;color:#222}table{border-collapse:collapse;font-size:13px;margin:1em 0}td,th{border:1px solid #bbb;padding:3px 6px;text-align:right}th{background:#eee}td:first-child,th:first-child{text-align:left}.cmp td{text-align:left}figure{margin:1.5em 0}figure svg{max-width:100%;height:auto;border:1px solid #ddd}figcaption{font-size:14px;color:#444}.warn{color:#a00;font-weight:bold}.agrees{color:#070}.differs,.opposite{color:#a00}pre{background:#f6f6f6;padding:.5em;overflow:auto;font-size:12px}";
+
+/// Write `dir/report.html` for the studies (their figures under `dir/figures/`). `notes` are
+/// paragraphs of plain text put under the comparison table.
+pub fn write_report(
+    dir: &Path,
+    title: &str,
+    studies: &[StudyResult],
+    notes: &[String],
+    total_wall_s: Option<f64>,
+) -> crate::Result<PathBuf> {
+    let mut figs = Vec::new();
+    for s in studies {
+        figs.push(figures(dir, s)?);
+    }
+    let mut html = format!(
+        "<!DOCTYPE html><html lang=\"en\"><head><meta charset=\"utf-8\"><title>{0}</title><style>{STYLE}</style></head><body><h1>{0}</h1><p>sandbag {1}: Ji, Fan &amp; Liang, <i>Buffer capacity of granular materials and its influencing factors based on discrete element method</i>, Acta Physica Sinica 65, 104501 (2016), §3-5.",
+        esc(title),
+        env!("CARGO_PKG_VERSION")
+    );
+    let cases_wall: f64 = studies
+        .iter()
+        .flat_map(|s| &s.rows)
+        .map(|r| r.wall_time_s + r.bed_wall_time_s)
+        .sum();
+    if let Some(w) = total_wall_s {
+        let _ = write!(
+            html,
+            " Wall time of the command that wrote this page: {w:.0} s (cases finished by an earlier run are not run again); the cases' own wall times sum to {cases_wall:.0} s (drops, and beds prepared for them rather than read from the cache; cases run side by side overlap, so the sum exceeds the elapsed time)."
+        );
+    }
+    html.push_str("</p>");
+    let cmp = comparisons(studies);
+    if studies.iter().any(|s| !s.paper_like()) {
+        html.push_str("<p>Studies whose set-up (container, grains, material, projectile, release) is not the paper's §3-4 one are not compared with the paper's numbers.</p>");
+    }
+    if !cmp.is_empty() {
+        html.push_str("<h2>The paper's results beside ours</h2><p>Nothing here is tuned to agree: every constant is the paper's Table 1 value or derived from it (see the scenario below). Where we differ, the difference is reported as measured.</p><table class=\"cmp\"><thead><tr><th>result</th><th>paper</th><th>sandbag</th><th>verdict</th></tr></thead><tbody>");
+        for c in &cmp {
+            let class = c.verdict.split_whitespace().next().unwrap_or("");
+            let _ = write!(
+                html,
+                "<tr><td>{}</td><td>{}</td><td>{}</td><td class=\"{}\">{}</td></tr>",
+                esc(&c.what),
+                esc(&c.paper),
+                esc(&c.ours),
+                esc(class),
+                esc(&c.verdict)
+            );
+        }
+        html.push_str("</tbody></table>");
+    }
+    for n in notes {
+        let _ = write!(html, "<p>{}</p>", esc(n));
+    }
+    html.push_str("<nav><ul>");
+    for s in studies {
+        let _ = write!(html, "<li><a href=\"#{0}\">{0}</a></li>", esc(&s.name));
+    }
+    html.push_str("</ul></nav>");
+    for (s, f) in studies.iter().zip(&figs) {
+        section(&mut html, s, f);
+    }
+    html.push_str("</body></html>\n");
+    let path = dir.join("report.html");
+    crate::files::write_atomic(&path, html.as_bytes()).map_err(crate::Error::io(&path))?;
+    Ok(path)
+}

@@ -1,0 +1,102 @@
+//! A collected study: its cases' metrics and histories, what kind of study it is, and
+//! whether the paper's numbers apply to it.
+
+use crate::run::drop::Sample;
+use crate::study::analysis::{self, CaseMetrics, ThicknessAnalysis};
+use serde::Serialize;
+use std::path::PathBuf;
+
+/// A case's contact snapshot, as the report reads it back.
+pub use crate::output::snapshots::SavedSnapshot as CaseSnap;
+
+/// Everything the report needs of one study.
+pub struct StudyResult {
+    pub name: String,
+    /// The study file (TOML) and the scenario of its first case.
+    pub study_toml: String,
+    pub scenario_toml: String,
+    pub rows: Vec<CaseMetrics>,
+    /// Each case's time series, in case order.
+    pub histories: Vec<Vec<Sample>>,
+    pub keys: crate::study::analysis::AnalysisKeys,
+    /// Cases still missing (not run yet, or interrupted).
+    pub missing: Vec<usize>,
+    /// Each case's contact snapshots (empty where none were asked for), in case order.
+    pub snaps: Vec<Vec<CaseSnap>>,
+    /// Each case's folder, in case order.
+    pub case_dirs: Vec<PathBuf>,
+}
+
+/// What kind of study this is, from its swept key.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum StudyKind {
+    Thickness,
+    Friction,
+    Packing,
+    Other,
+}
+
+impl StudyResult {
+    /// The rows averaged over `run.seed` (see `analysis::seed_means`): what the analysis,
+    /// the comparison and the plots against a swept value use.
+    pub fn means(&self) -> Vec<CaseMetrics> {
+        analysis::seed_means(&self.rows)
+    }
+
+    pub fn kind(&self) -> StudyKind {
+        // A sweep of run.seed beside one key is that key's study, averaged over realisations.
+        let keys: Vec<&str> = self
+            .rows
+            .first()
+            .map(|r| {
+                r.values
+                    .iter()
+                    .map(|v| v.0.as_str())
+                    .filter(|k| *k != "run.seed")
+                    .collect()
+            })
+            .unwrap_or_default();
+        match keys.as_slice() {
+            ["bed.thickness"] => StudyKind::Thickness,
+            ["material.friction"] => StudyKind::Friction,
+            ["bed.deposition_friction"] => StudyKind::Packing,
+            _ => StudyKind::Other,
+        }
+    }
+
+    /// Whether the study's set-up is the paper's §3-4 one (container, grains, material,
+    /// projectile and its release), so that the paper's numbers apply.
+    pub fn paper_like(&self) -> bool {
+        let Ok(s) = crate::setup::scenario::Scenario::from_toml(
+            &self.scenario_toml,
+            &crate::setup::scenario::Scenario::default(),
+        ) else {
+            return false;
+        };
+        let p = crate::setup::scenario::Scenario::paper();
+        s.container == p.container
+            && s.particles == p.particles
+            && (
+                s.material.young,
+                s.material.poisson,
+                s.material.density,
+                s.material.restitution,
+            ) == (
+                p.material.young,
+                p.material.poisson,
+                p.material.density,
+                p.material.restitution,
+            )
+            && s.projectile.diameter == p.projectile.diameter
+            && s.projectile.mass == p.projectile.mass
+            && s.projectile.release_height == p.projectile.release_height
+            && s.projectile.speed == p.projectile.speed
+            && s.run.gravity == p.run.gravity
+    }
+
+    pub fn thickness(&self) -> Option<ThicknessAnalysis> {
+        (self.kind() == StudyKind::Thickness)
+            .then(|| analysis::thickness_analysis(&self.means(), &self.keys))
+            .flatten()
+    }
+}

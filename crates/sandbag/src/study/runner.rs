@@ -1,0 +1,362 @@
+//! Running a study: its folder checked and stored, the beds several cases share prepared
+//! first, the cases run on `jobs` workers (each through `pipeline::run`), resumable; a Slurm
+//! job array of it; the paper's four studies in one go.
+
+use crate::pipeline::{self, Hooks};
+use crate::setup::bed::BedSpec;
+use crate::study::folder::{self, CaseState, STUDY_FILE};
+use crate::study::result::StudyResult;
+use crate::study::spec::{BUILTINS, Case, StudySpec};
+use crate::{Error, Result};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::time::Instant;
+
+/// What a caller sees of a study as it runs, and how it stops one.
+pub struct StudyHooks<'a> {
+    /// One line for the user.
+    pub say: Box<dyn Fn(&str) + Sync + 'a>,
+    /// The cases running now changed (their indices).
+    pub running: Box<dyn Fn(&[usize]) + Sync + 'a>,
+    /// A case finished: its summary and its wall time (s).
+    pub finished: Box<dyn Fn(&Case, &serde_json::Value, f64) + Sync + 'a>,
+    /// Raised to stop: finished cases are kept, running ones checkpointed.
+    pub stop: &'a AtomicBool,
+}
+
+/// How to run a study.
+pub struct Plan {
+    /// The study folder.
+    pub out: PathBuf,
+    /// Cases run at once, the threads shared among them.
+    pub jobs: usize,
+    /// Only this case (one task of a Slurm array).
+    pub case: Option<usize>,
+    /// Keep the study's own bed cache under `out/bed-cache` instead of the shared one.
+    pub no_cache: bool,
+}
+
+/// The bed cache a study uses: the user's, or with `no_cache` one of the study's own (so that
+/// its cases still share their parent beds).
+pub fn study_cache(out: &Path, no_cache: bool) -> PathBuf {
+    if no_cache {
+        out.join("bed-cache")
+    } else {
+        crate::setup::cache::cache_dir()
+    }
+}
+
+/// Check `out` and store the study there; refuse a folder holding another study.
+pub fn prepare_folder(out: &Path, spec: &StudySpec, base_dir: &Path, cases: &[Case]) -> Result<()> {
+    if out.join(STUDY_FILE).exists() {
+        let (_, stored) = folder::load_stored(out)?;
+        if !folder::same_cases(&stored, cases) {
+            return Err(Error::Study(format!(
+                "--out {}: holds another study (its {STUDY_FILE} differs); use another folder",
+                out.display()
+            )));
+        }
+        return Ok(());
+    }
+    if out.exists()
+        && std::fs::read_dir(out)
+            .map_err(Error::io(out))?
+            .next()
+            .is_some()
+    {
+        return Err(Error::Study(format!(
+            "--out {}: folder is not empty and holds no study",
+            out.display()
+        )));
+    }
+    std::fs::create_dir_all(out).map_err(Error::io(out))?;
+    folder::store_spec(out, spec, base_dir)?;
+    Ok(())
+}
+
+/// The beds that several pending cases start from (a thick parent, a deposited bed): made
+/// first, one at a time with every thread, so that parallel cases do not wait on one thread
+/// preparing them.
+pub fn shared_beds(cases: &[&Case]) -> Vec<BedSpec> {
+    let mut count: Vec<(BedSpec, usize)> = Vec::new();
+    for c in cases {
+        if !c.scenario.bed.from.is_empty() {
+            continue;
+        }
+        let mut s = c.scenario.bed_spec();
+        while let Some(up) = s.parent().or_else(|| s.deposited()) {
+            match count.iter_mut().find(|x| x.0 == up) {
+                Some(x) => x.1 += 1,
+                None => count.push((up.clone(), 1)),
+            }
+            s = up;
+        }
+    }
+    // Deepest first: a parent's own deposited bed before the parent.
+    count.reverse();
+    count
+        .into_iter()
+        .filter(|x| x.1 >= 2)
+        .map(|x| x.0)
+        .collect()
+}
+
+/// Run the cases of `cases` named by `only` that have not finished, `jobs` at a time.
+pub fn run_cases(
+    out: &Path,
+    cases: &[Case],
+    only: &[usize],
+    jobs: usize,
+    no_cache: bool,
+    hooks: &StudyHooks,
+) -> Result<()> {
+    let stop = hooks.stop;
+    let cache = study_cache(out, no_cache);
+    let pending: Vec<&Case> = only
+        .iter()
+        .map(|&i| &cases[i])
+        .filter(|c| {
+            !matches!(
+                folder::case_state(&folder::case_dir(out, c.index)),
+                CaseState::Done(_)
+            )
+        })
+        .collect();
+    if pending.len() < only.len() {
+        (hooks.say)(&format!(
+            "study: {} of {} cases already done, {} to run",
+            only.len() - pending.len(),
+            only.len(),
+            pending.len()
+        ));
+    }
+    let quiet = Hooks {
+        say: Box::new(|l| (hooks.say)(l)),
+        bed: Box::new(|_, _, _| {}),
+        sample: Box::new(|_, _| {}),
+        stop,
+    };
+    for spec in shared_beds(&pending) {
+        (hooks.say)(&format!("shared bed H = {} m", spec.thickness));
+        // On a thread of the pool, as `pipeline::run`.
+        rayon::scope(|_| pipeline::bed_for(&spec, Some(&cache), &quiet))?;
+    }
+    let jobs = jobs.min(pending.len()).max(1);
+    let threads = rayon::current_num_threads();
+    let per_job = (threads / jobs).max(1);
+    let next = AtomicUsize::new(0);
+    let failure: Mutex<Option<Error>> = Mutex::new(None);
+    let running: Mutex<Vec<usize>> = Mutex::new(Vec::new());
+    std::thread::scope(|scope| {
+        for _ in 0..jobs {
+            scope.spawn(|| {
+                let pool = match rayon::ThreadPoolBuilder::new().num_threads(per_job).build() {
+                    Ok(p) => p,
+                    Err(e) => {
+                        *failure.lock().unwrap() = Some(Error::Input(format!("thread pool: {e}")));
+                        return;
+                    }
+                };
+                loop {
+                    if stop.load(Ordering::SeqCst) || failure.lock().unwrap().is_some() {
+                        return;
+                    }
+                    let k = next.fetch_add(1, Ordering::SeqCst);
+                    let Some(c) = pending.get(k) else { return };
+                    let dir = folder::case_dir(out, c.index);
+                    {
+                        let mut r = running.lock().unwrap();
+                        r.push(c.index);
+                        (hooks.running)(&r);
+                    }
+                    let t = Instant::now();
+                    let r = std::fs::create_dir_all(&dir)
+                        .map_err(Error::io(&dir))
+                        .and_then(|_| {
+                            pool.install(|| pipeline::run(&c.scenario, &dir, Some(&cache), &quiet))
+                        });
+                    {
+                        let mut r = running.lock().unwrap();
+                        r.retain(|&i| i != c.index);
+                        (hooks.running)(&r);
+                    }
+                    match r {
+                        Ok(report) => {
+                            if let Some(d) = &report.result.diverged {
+                                // The study goes on with its other cases; this one is recorded
+                                // as diverged.
+                                (hooks.say)(&format!("{}: the run diverged: {d}", dir.display()));
+                            }
+                            (hooks.finished)(c, &report.summary, t.elapsed().as_secs_f64());
+                        }
+                        Err(e) => {
+                            let mut f = failure.lock().unwrap();
+                            if f.is_none() || !matches!(e, Error::Interrupted) {
+                                *f = Some(match e {
+                                    Error::Interrupted => Error::Interrupted,
+                                    e => Error::Study(format!(
+                                        "case {} [{}]: {e}",
+                                        c.index,
+                                        c.label()
+                                    )),
+                                });
+                            }
+                            return;
+                        }
+                    }
+                }
+            });
+        }
+    });
+    if let Some(e) = failure.into_inner().unwrap() {
+        if matches!(e, Error::Interrupted) || stop.load(Ordering::SeqCst) {
+            (hooks.say)(
+                "study interrupted: finished cases are kept, running ones checkpointed; rerun the same command to continue",
+            );
+            return Err(Error::Interrupted);
+        }
+        return Err(e);
+    }
+    if stop.load(Ordering::SeqCst) {
+        (hooks.say)("study interrupted: rerun the same command to continue");
+        return Err(Error::Interrupted);
+    }
+    Ok(())
+}
+
+/// What `run` did: the collected study (None when it ran one case of a Slurm array).
+pub struct StudyOutcome {
+    pub result: Option<StudyResult>,
+    pub report: Option<PathBuf>,
+    pub wall_s: f64,
+}
+
+/// Run a study (every case, or `plan.case` alone) into `plan.out`, then, unless one case was
+/// asked for, collect it and write study.csv, study.json and the report.
+pub fn run(
+    spec: &StudySpec,
+    base_dir: &Path,
+    cases: &[Case],
+    plan: &Plan,
+    hooks: &StudyHooks,
+) -> Result<StudyOutcome> {
+    if plan.jobs == 0 {
+        return Err(Error::Input("--jobs = 0 is invalid: must be >= 1".into()));
+    }
+    if let Some(i) = plan.case
+        && i >= cases.len()
+    {
+        return Err(Error::Input(format!(
+            "--case {i}: the study has {} cases (0 to {})",
+            cases.len(),
+            cases.len().saturating_sub(1)
+        )));
+    }
+    prepare_folder(&plan.out, spec, base_dir, cases)?;
+    let t0 = Instant::now();
+    let only: Vec<usize> = match plan.case {
+        Some(i) => vec![i],
+        None => (0..cases.len()).collect(),
+    };
+    run_cases(&plan.out, cases, &only, plan.jobs, plan.no_cache, hooks)?;
+    if plan.case.is_some() {
+        return Ok(StudyOutcome {
+            result: None,
+            report: None,
+            wall_s: t0.elapsed().as_secs_f64(),
+        });
+    }
+    let r = folder::collect(&plan.out)?;
+    let report = folder::write_outputs(&plan.out, &r, Some(t0.elapsed().as_secs_f64()))?;
+    Ok(StudyOutcome {
+        result: Some(r),
+        report: Some(report),
+        wall_s: t0.elapsed().as_secs_f64(),
+    })
+}
+
+/// A single-quoted shell word.
+fn shell_quote(s: &str) -> String {
+    format!("'{}'", s.replace('\'', "'\\''"))
+}
+
+/// The study stored in `dir` and a Slurm job-array script whose task i runs case i, run by
+/// the program `exe`. Returns the script's path.
+pub fn emit_slurm(
+    dir: &Path,
+    spec: &StudySpec,
+    base_dir: &Path,
+    cases: &[Case],
+    exe: &Path,
+) -> Result<PathBuf> {
+    prepare_folder(dir, spec, base_dir, cases)?;
+    let abs = std::fs::canonicalize(dir).map_err(Error::io(dir))?;
+    let q = |p: &Path| shell_quote(&p.display().to_string());
+    let script = format!(
+        "#!/bin/bash\n\
+         # Slurm job array for sandbag study {name:?}: task i runs case i ({n} cases).\n\
+         # Submit: sbatch {script}; when all are done: sandbag study collect {dir}\n\
+         #SBATCH --job-name=sandbag-{name}\n\
+         #SBATCH --array=0-{last}\n\
+         #SBATCH --cpus-per-task=2\n\
+         #SBATCH --time=02:00:00\n\
+         #SBATCH --output={dir}/slurm-%A_%a.out\n\
+         set -euo pipefail\n\
+         {exe} --threads \"${{SLURM_CPUS_PER_TASK:-2}}\" study {study} --case \"$SLURM_ARRAY_TASK_ID\" --out {dir} --quiet\n",
+        name = spec.name,
+        n = cases.len(),
+        last = cases.len().saturating_sub(1),
+        script = q(&abs.join("slurm.sh")),
+        dir = q(&abs),
+        exe = q(exe),
+        study = q(&abs.join(STUDY_FILE)),
+    );
+    let path = dir.join("slurm.sh");
+    crate::files::write_atomic(&path, script.as_bytes()).map_err(Error::io(&path))?;
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let _ = std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o755));
+    }
+    Ok(path)
+}
+
+/// The paper's §3-5: the built-in studies, each in its own folder under `out`, then one report
+/// for all. `each` is told of every study done (its name, its wall time in s). Returns the
+/// report's path, the studies and the total wall time (s).
+pub fn paper(
+    out: &Path,
+    jobs: usize,
+    no_cache: bool,
+    hooks: &StudyHooks,
+    each: &dyn Fn(&StudyResult, f64),
+) -> Result<(PathBuf, Vec<StudyResult>, f64)> {
+    let t0 = Instant::now();
+    let mut results = Vec::new();
+    for name in BUILTINS {
+        let dir = out.join(name);
+        let t = Instant::now();
+        let (spec, base_dir) = StudySpec::load(name)?;
+        let cases = spec.expand(&base_dir)?;
+        let plan = Plan {
+            out: dir.clone(),
+            jobs,
+            case: None,
+            no_cache,
+        };
+        let done = run(&spec, &base_dir, &cases, &plan, hooks)?;
+        let r = done.result.expect("a whole study is collected");
+        each(&r, t.elapsed().as_secs_f64());
+        results.push(folder::collect(&dir)?);
+    }
+    let total = t0.elapsed().as_secs_f64();
+    let report = crate::study::report::write_report(
+        out,
+        "sandbag: the reproduction of Ji, Fan & Liang (2016), §3-5",
+        &results,
+        &[],
+        Some(total),
+    )?;
+    Ok((report, results, total))
+}
