@@ -11,7 +11,7 @@ fuzz_target!(|data: &[u8]| {
         let mut fixed = data.to_vec();
         let len = (data.len() - 32) as u64;
         fixed[16..24].copy_from_slice(&len.to_le_bytes());
-        let sum = sandbag::setup::cache::fnv1a(&data[32..]);
+        let sum = sandbag::files::fnv1a(&data[32..]);
         fixed[24..32].copy_from_slice(&sum.to_le_bytes());
         let _ = sandbag::run::checkpoint::decode(&fixed);
     }

@@ -80,8 +80,8 @@ fn finish(dir: &Path, report: RunReport) -> Result<()> {
     let (sum, r) = (&report.summary, &report.result);
     println!(
         "peak bottom force {:.4} kN at {:.3} ms; contact at {:.3} ms; crater depth {:.4} m; {}",
-        sum["peak_bottom_force_N"].as_f64().unwrap_or(0.0) / 1e3,
-        sum["peak_time_s"].as_f64().unwrap_or(f64::NAN) * 1e3,
+        sum.peak_bottom_force_n / 1e3,
+        sum.peak_time_s * 1e3,
         r.contact_time_s * 1e3,
         r.crater_depth_m,
         r.end_reason
@@ -97,9 +97,7 @@ fn finish(dir: &Path, report: RunReport) -> Result<()> {
     }
     println!(
         "drop: {} steps in {:.1} s, {:.3e} particle-steps/s",
-        r.steps,
-        r.wall_time_s,
-        sum["particle_steps_per_second"].as_f64().unwrap_or(0.0)
+        r.steps, r.wall_time_s, sum.particle_steps_per_second
     );
     print!("{}", r.stage_report());
     println!("results in {}", dir.display());

@@ -51,10 +51,10 @@ fn hooks(bar: &ProgressBar) -> StudyHooks<'_> {
                     "case {:3} [{}]: peak {:.3} kN at {:.2} ms, crater {:.2} cm, {} ({:.1} s)",
                     c.index,
                     c.label(),
-                    sum["peak_bottom_force_N"].as_f64().unwrap_or(0.0) / 1e3,
-                    sum["peak_time_s"].as_f64().unwrap_or(f64::NAN) * 1e3,
-                    sum["crater_depth_m"].as_f64().unwrap_or(0.0) * 1e2,
-                    sum["end_reason"].as_str().unwrap_or(""),
+                    sum.peak_bottom_force_n / 1e3,
+                    sum.peak_time_s * 1e3,
+                    sum.crater_depth_m * 1e2,
+                    sum.end_reason,
                     secs
                 ),
             );

@@ -46,7 +46,7 @@ impl<'a> Hooks<'a> {
 
 /// A finished (or diverged) run: what `summary.json` holds, and the result itself.
 pub struct RunReport {
-    pub summary: serde_json::Value,
+    pub summary: run_folder::Summary,
     pub result: DropResult,
 }
 

@@ -76,7 +76,7 @@ fn a_bed_keeps_its_contact_springs_and_loads_again_at_rest() {
     w.run(2000);
     let (e, v) = agitation(&w);
     assert!(
-        e < spec.rest_energy && v < spec.rest_speed,
+        e < spec.prep.rest_energy && v < spec.prep.rest_speed,
         "KE/grain {e:e} J, vmax {v} m/s"
     );
 }

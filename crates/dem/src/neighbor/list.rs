@@ -325,7 +325,10 @@ impl PairList {
             ));
         }
         let nb = n.div_ceil(self.block.max(1));
-        if self.fwd_start.len() != n + 1 || self.fwd_start[n] as usize != m {
+        if self.fwd_start.len() != n + 1
+            || self.fwd_start[n] as usize != m
+            || self.fwd_start.windows(2).any(|w| w[1] < w[0])
+        {
             return bad(format!(
                 "pair starts of {} entries ending at {:?} for {n} grains and {m} pairs",
                 self.fwd_start.len(),

@@ -701,6 +701,12 @@ impl World {
                 ));
             }
             let bl = &self.body_list;
+            if self.body.is_some()
+                && (bl.wall_hist.len() != self.walls.len()
+                    || bl.wall_roll.len() != self.walls.len())
+            {
+                return bad("the body's wall springs are inconsistent".into());
+            }
             if bl.valid
                 && (bl.idx.iter().any(|&k| k as usize >= n)
                     || bl.hist.len() != bl.idx.len()

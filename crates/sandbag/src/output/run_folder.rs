@@ -6,7 +6,7 @@ use crate::output::plot::{Series, line_plot};
 use crate::run::drop::{DropResult, Sample};
 use crate::setup::bed::BedStats;
 use crate::setup::scenario::Scenario;
-use serde_json::json;
+use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -80,45 +80,110 @@ pub fn timeseries_csv(r: &DropResult) -> String {
     out
 }
 
-/// What `summary.json` holds.
-pub fn summary(
-    s: &Scenario,
-    bed: &BedStats,
-    bed_wall_s: f64,
-    cache_hit: bool,
-    r: &DropResult,
-) -> serde_json::Value {
-    let peak = r
-        .samples
-        .iter()
-        .max_by(|a, b| a.bottom_force_n.total_cmp(&b.bottom_force_n));
-    let particle_steps = r.particle_steps as f64;
-    json!({
-        "version": env!("CARGO_PKG_VERSION"),
-        "seed": s.run.seed,
-        "particles": r.particles,
-        "bed_thickness_target_m": s.bed.thickness,
-        "bed_thickness_m": r.surface_m,
-        "packing_fraction": bed.packing_fraction,
-        "packing_fraction_global": bed.packing_fraction_global,
-        "coordination": bed.coordination,
-        "dt_s": r.dt_s,
-        "damping_A_s": r.damping_a_s,
-        "contact_time_s": r.contact_time_s,
-        "impact_speed_m_s": r.impact_speed_m_s,
-        "peak_bottom_force_N": peak.map_or(0.0, |p| p.bottom_force_n),
-        "peak_time_s": peak.map_or(f64::NAN, |p| p.time_s),
-        "peaks": r.peaks,
-        "crater_depth_m": r.crater_depth_m,
-        "reached_plate": r.reached_plate,
-        "end_reason": r.end_reason,
-        "steps": r.steps,
-        "particle_steps_per_second": if r.wall_time_s > 0.0 { particle_steps / r.wall_time_s } else { 0.0 },
-        "wall_time_s": r.wall_time_s,
-        "bed_wall_time_s": bed_wall_s,
-        "bed_cache_hit": cache_hit,
-        "stages_s": r.stages.iter().cloned().collect::<std::collections::BTreeMap<_, _>>(),
-    })
+/// What `summary.json` holds (its keys in alphabetical order, as written). Times that do not
+/// exist (no contact, no sample) are NaN, written as `null`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    pub bed_cache_hit: bool,
+    pub bed_thickness_m: f64,
+    pub bed_thickness_target_m: f64,
+    pub bed_wall_time_s: f64,
+    #[serde(deserialize_with = "nan_if_null")]
+    pub contact_time_s: f64,
+    pub coordination: f64,
+    pub crater_depth_m: f64,
+    #[serde(rename = "damping_A_s", deserialize_with = "nan_if_null")]
+    pub damping_a_s: f64,
+    pub dt_s: f64,
+    pub end_reason: String,
+    #[serde(deserialize_with = "nan_if_null")]
+    pub impact_speed_m_s: f64,
+    pub packing_fraction: f64,
+    pub packing_fraction_global: f64,
+    pub particle_steps_per_second: f64,
+    pub particles: usize,
+    #[serde(rename = "peak_bottom_force_N")]
+    pub peak_bottom_force_n: f64,
+    #[serde(deserialize_with = "nan_if_null")]
+    pub peak_time_s: f64,
+    pub peaks: Vec<crate::run::drop::Peak>,
+    pub reached_plate: bool,
+    pub seed: u64,
+    pub stages_s: std::collections::BTreeMap<String, f64>,
+    pub steps: u64,
+    pub version: String,
+    pub wall_time_s: f64,
+}
+
+fn nan_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+}
+
+impl Summary {
+    pub fn new(
+        s: &Scenario,
+        bed: &BedStats,
+        bed_wall_s: f64,
+        cache_hit: bool,
+        r: &DropResult,
+    ) -> Self {
+        let peak = r
+            .samples
+            .iter()
+            .max_by(|a, b| a.bottom_force_n.total_cmp(&b.bottom_force_n));
+        let particle_steps = r.particle_steps as f64;
+        Summary {
+            version: env!("CARGO_PKG_VERSION").into(),
+            seed: s.run.seed,
+            particles: r.particles,
+            bed_thickness_target_m: s.bed.thickness,
+            bed_thickness_m: r.surface_m,
+            packing_fraction: bed.packing_fraction,
+            packing_fraction_global: bed.packing_fraction_global,
+            coordination: bed.coordination,
+            dt_s: r.dt_s,
+            damping_a_s: r.damping_a_s,
+            contact_time_s: r.contact_time_s,
+            impact_speed_m_s: r.impact_speed_m_s,
+            peak_bottom_force_n: peak.map_or(0.0, |p| p.bottom_force_n),
+            peak_time_s: peak.map_or(f64::NAN, |p| p.time_s),
+            peaks: r.peaks.clone(),
+            crater_depth_m: r.crater_depth_m,
+            reached_plate: r.reached_plate,
+            end_reason: r.end_reason.clone(),
+            steps: r.steps,
+            particle_steps_per_second: if r.wall_time_s > 0.0 {
+                particle_steps / r.wall_time_s
+            } else {
+                0.0
+            },
+            wall_time_s: r.wall_time_s,
+            bed_wall_time_s: bed_wall_s,
+            bed_cache_hit: cache_hit,
+            stages_s: r.stages.iter().cloned().collect(),
+        }
+    }
+
+    /// The run stopped part way (Ctrl-C), so its folder holds a checkpoint to go on from.
+    pub fn interrupted(&self) -> bool {
+        self.end_reason == "interrupted"
+    }
+
+    pub fn diverged(&self) -> bool {
+        self.end_reason.starts_with("diverged")
+    }
+
+    /// As written: keys in alphabetical order, pretty-printed.
+    pub fn to_json(&self) -> String {
+        let v = serde_json::to_value(self).expect("a summary serialises");
+        serde_json::to_string_pretty(&v).expect("a summary serialises")
+    }
+}
+
+/// A run folder's `summary.json`, if it holds a readable one.
+pub fn read_summary(dir: &Path) -> Option<Summary> {
+    let text = std::fs::read_to_string(dir.join("summary.json")).ok()?;
+    serde_json::from_str(&text).ok()
 }
 
 pub fn write(
@@ -128,7 +193,7 @@ pub fn write(
     bed_wall_s: f64,
     cache_hit: bool,
     r: &DropResult,
-) -> crate::Result<serde_json::Value> {
+) -> crate::Result<Summary> {
     let io = |p: &'static str| {
         let path = dir.join(p);
         move |source| crate::Error::Io { path, source }
@@ -137,9 +202,9 @@ pub fn write(
         .map_err(io("scenario.toml"))?;
     write_atomic(&dir.join("timeseries.csv"), timeseries_csv(r).as_bytes())
         .map_err(io("timeseries.csv"))?;
-    let sum = summary(s, bed, bed_wall_s, cache_hit, r);
-    let text = serde_json::to_string_pretty(&sum).expect("summary serialises");
-    write_atomic(&dir.join("summary.json"), text.as_bytes()).map_err(io("summary.json"))?;
+    let sum = Summary::new(s, bed, bed_wall_s, cache_hit, r);
+    write_atomic(&dir.join("summary.json"), sum.to_json().as_bytes())
+        .map_err(io("summary.json"))?;
     let pts: Vec<(f64, f64)> = r
         .samples
         .iter()

@@ -25,7 +25,7 @@ pub struct Sample {
 }
 
 /// A peak of the bottom-plate force.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct Peak {
     /// "P_b": the stress wave while the projectile is above the plate; "P_a": the projectile
     /// within one grain diameter of the plate (direct hit through the bed, or the bare plate).

@@ -40,6 +40,38 @@ pub(crate) fn is_default<T: Default + PartialEq>(x: &T) -> bool {
     *x == T::default()
 }
 
+/// How a bed is prepared: the scenario's `[bed]` keys of these names, and part of a
+/// `BedSpec` (flattened in both, so that neither the scenario file nor the cache key changed).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Preparation {
+    /// Packing fraction of the random cloud generated before settling.
+    pub generation_fraction: f64,
+    /// Packing fraction assumed to size the particle count before trimming.
+    pub count_fraction: f64,
+    /// At rest: largest grain speed below this (m/s; loose, since a caged rattler keeps
+    /// bouncing with e -> 1 at low speed under this law) ...
+    pub rest_speed: f64,
+    /// ... and mean kinetic energy per grain below this (J).
+    pub rest_energy: f64,
+    /// Simulated time allowed for each settling stage (s).
+    pub max_settle_time: f64,
+    /// Duration of the friction change from `deposition_friction` to `friction` (s).
+    pub friction_ramp_time: f64,
+}
+
+impl Default for Preparation {
+    fn default() -> Self {
+        Self {
+            generation_fraction: 0.30,
+            count_fraction: 0.60,
+            rest_speed: 0.05,
+            rest_energy: 1.0e-9,
+            max_settle_time: 1.0,
+            friction_ramp_time: 0.01,
+        }
+    }
+}
+
 /// Everything that determines a settled bed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BedSpec {
@@ -71,19 +103,9 @@ pub struct BedSpec {
     pub skin: f64,
     pub gravity: f64,
     pub seed: u64,
-    /// Packing fraction of the random cloud generated before settling.
-    pub generation_fraction: f64,
-    /// Packing fraction assumed to size the particle count before trimming.
-    pub count_fraction: f64,
-    /// At rest: largest grain speed below this (m/s; loose, since a caged rattler keeps
-    /// bouncing with e -> 1 at low speed under this law) ...
-    pub rest_speed: f64,
-    /// ... and mean kinetic energy per grain below this (J).
-    pub rest_energy: f64,
-    /// Simulated time allowed for each settling stage (s).
-    pub max_settle_time: f64,
-    /// Duration of the friction change from `deposition_friction` to `friction` (s).
-    pub friction_ramp_time: f64,
+    /// How it is prepared (the scenario's `[bed]` keys of the same names).
+    #[serde(flatten)]
+    pub prep: Preparation,
     /// Above `thickness`: the bed is cut from the settled bed of this thickness (same other
     /// keys) and re-settled, instead of being deposited on its own. 0: deposited on its own.
     #[serde(default)]
@@ -180,7 +202,7 @@ pub fn mean_volume(d_min: f64, d_max: f64) -> f64 {
 impl BedSpec {
     /// Grains needed to fill the cylinder to `thickness` at `count_fraction`.
     pub fn estimated_count(&self) -> usize {
-        let v = PI * self.container_radius.powi(2) * self.thickness * self.count_fraction;
+        let v = PI * self.container_radius.powi(2) * self.thickness * self.prep.count_fraction;
         (v / mean_volume(self.d_min, self.d_max)).ceil() as usize
     }
 
@@ -262,7 +284,7 @@ pub fn generate(spec: &BedSpec, count: usize) -> (Vec<DVec3>, Vec<f64>) {
     let mut rng = Pcg64::seed_from_u64(spec.seed);
     let rc = spec.container_radius;
     let height = count as f64 * mean_volume(spec.d_min, spec.d_max)
-        / (PI * rc * rc * spec.generation_fraction);
+        / (PI * rc * rc * spec.prep.generation_fraction);
     let cell = spec.d_max;
     let n_xy = (2.0 * rc / cell).ceil() as usize + 1;
     let n_z = (height / cell).ceil() as usize + 2;
@@ -312,7 +334,7 @@ pub fn generate(spec: &BedSpec, count: usize) -> (Vec<DVec3>, Vec<f64>) {
         }
         // Raise the band so that the fill stays near the generation fraction.
         let filled = pos.len() as f64 * mean_volume(spec.d_min, spec.d_max)
-            / (PI * rc * rc * spec.generation_fraction);
+            / (PI * rc * rc * spec.prep.generation_fraction);
         top = top.max(filled + spec.d_max);
         if !placed {
             top += 0.1 * spec.d_max;
@@ -367,7 +389,7 @@ fn settle_for(
         if !progress(stage, world.time() - t0, e) {
             return Err(BedError::Interrupted);
         }
-        if (e < spec.rest_energy && v < spec.rest_speed) || world.time() - t0 > max_time {
+        if (e < spec.prep.rest_energy && v < spec.prep.rest_speed) || world.time() - t0 > max_time {
             return Ok(steps);
         }
     }
@@ -510,7 +532,7 @@ pub fn derive_thinner(spec: &BedSpec, parent: &Bed, progress: Progress) -> Resul
     progress(Stage::Derive, 0.0, 0.0);
     let mut w = world_of(spec, parent, spec.friction)?;
     trim(&mut w, spec.thickness);
-    let max = DERIVE_SETTLE_TIME.min(spec.max_settle_time);
+    let max = DERIVE_SETTLE_TIME.min(spec.prep.max_settle_time);
     let steps = settle_for(&mut w, spec, Stage::Derive, max, progress)?;
     Ok(finish(&w, spec, steps))
 }
@@ -524,7 +546,7 @@ pub fn change_friction(
 ) -> Result<Bed, BedError> {
     let mut w = world_of(spec, deposited, spec.deposition_friction)?;
     let dt = spec.dt()?;
-    let n = (spec.friction_ramp_time / dt).ceil().max(1.0) as u64;
+    let n = (spec.prep.friction_ramp_time / dt).ceil().max(1.0) as u64;
     let chunk = 200;
     let mut k = 0;
     while k < n {
@@ -537,7 +559,7 @@ pub fn change_friction(
             return Err(BedError::Interrupted);
         }
     }
-    let max = FRICTION_SETTLE_TIME.min(spec.max_settle_time);
+    let max = FRICTION_SETTLE_TIME.min(spec.prep.max_settle_time);
     let steps = k + settle_for(&mut w, spec, Stage::SettleStiff, max, progress)?;
     Ok(finish(&w, spec, steps))
 }
@@ -671,7 +693,9 @@ pub fn deposit_resumable(
                 if !progress(stage, t, e) {
                     return Err(BedError::Interrupted);
                 }
-                if (e < spec.rest_energy && v < spec.rest_speed) || t > spec.max_settle_time {
+                if (e < spec.prep.rest_energy && v < spec.prep.rest_speed)
+                    || t > spec.prep.max_settle_time
+                {
                     if d.phase == Phase::SettleStiff {
                         return Ok(finish(&d.world, spec, d.steps));
                     }
@@ -814,12 +838,7 @@ impl BedSpec {
             skin: 1.0e-3,
             gravity: 9.81,
             seed: 1,
-            generation_fraction: 0.30,
-            count_fraction: 0.60,
-            rest_speed: 0.05,
-            rest_energy: 1.0e-9,
-            max_settle_time: 1.0,
-            friction_ramp_time: 0.01,
+            prep: Preparation::default(),
             parent_thickness: 0.0,
         }
     }

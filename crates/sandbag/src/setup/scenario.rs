@@ -1,7 +1,7 @@
 //! The scenario: every input of a run, typed, with the paper's values as defaults, read from
 //! TOML and `--set key=value` overrides. Unknown keys are refused with the nearest valid key.
 
-use crate::setup::bed::BedSpec;
+use crate::setup::bed::{BedSpec, Preparation};
 pub use crate::setup::bed::{DampingModel, RollingModel};
 use dem::{Material, ShearForm};
 use serde::{Deserialize, Serialize};
@@ -75,8 +75,10 @@ const OPTIONAL_KEYS: [(&str, &str); 3] = [
     ("projectile.poisson", "a number"),
 ];
 
+/// (Unknown keys are refused before serde sees them, by `set_in`; `flatten` rules out
+/// `deny_unknown_fields` here.)
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+#[serde(default)]
 pub struct BedKeys {
     /// Target height of the settled bed's top surface (m); 0 = no bed.
     pub thickness: f64,
@@ -85,12 +87,10 @@ pub struct BedKeys {
     pub from: String,
     /// Grain-grain friction while depositing (sets the packing fraction C0).
     pub deposition_friction: f64,
-    pub generation_fraction: f64,
-    pub count_fraction: f64,
-    pub rest_speed: f64,
-    pub rest_energy: f64,
-    pub max_settle_time: f64,
-    pub friction_ramp_time: f64,
+    /// generation_fraction, count_fraction, rest_speed, rest_energy, max_settle_time,
+    /// friction_ramp_time: see `Preparation`.
+    #[serde(flatten)]
+    pub prep: Preparation,
     /// Cut the bed from the settled bed of this thickness (same other keys) and re-settle it,
     /// instead of depositing it on its own (m; 0: deposit). Thickness studies use it: one
     /// deposition serves every thinner case.
@@ -203,12 +203,7 @@ impl Default for BedKeys {
             thickness: b.thickness,
             from: String::new(),
             deposition_friction: b.deposition_friction,
-            generation_fraction: b.generation_fraction,
-            count_fraction: b.count_fraction,
-            rest_speed: b.rest_speed,
-            rest_energy: b.rest_energy,
-            max_settle_time: b.max_settle_time,
-            friction_ramp_time: b.friction_ramp_time,
+            prep: b.prep,
             parent_thickness: 0.0,
         }
     }
@@ -554,7 +549,7 @@ impl Scenario {
             );
         }
         nonneg("bed.deposition_friction", self.bed.deposition_friction)?;
-        let g = self.bed.generation_fraction;
+        let g = self.bed.prep.generation_fraction;
         if !(g > 0.0 && g <= 0.35) {
             return bad(
                 "bed.generation_fraction",
@@ -562,14 +557,14 @@ impl Scenario {
                 "must lie in (0, 0.35] (random sequential addition jams above)",
             );
         }
-        let c = self.bed.count_fraction;
+        let c = self.bed.prep.count_fraction;
         if !(c > 0.0 && c < 0.75) {
             return bad("bed.count_fraction", c, "must lie in (0, 0.75)");
         }
-        pos("bed.rest_speed", self.bed.rest_speed)?;
-        pos("bed.rest_energy", self.bed.rest_energy)?;
-        pos("bed.max_settle_time", self.bed.max_settle_time)?;
-        nonneg("bed.friction_ramp_time", self.bed.friction_ramp_time)?;
+        pos("bed.rest_speed", self.bed.prep.rest_speed)?;
+        pos("bed.rest_energy", self.bed.prep.rest_energy)?;
+        pos("bed.max_settle_time", self.bed.prep.max_settle_time)?;
+        nonneg("bed.friction_ramp_time", self.bed.prep.friction_ramp_time)?;
         let pt = self.bed.parent_thickness;
         nonneg("bed.parent_thickness", pt)?;
         if pt > 0.0 && pt < self.bed.thickness {
@@ -752,12 +747,7 @@ impl Scenario {
             skin: self.run.skin,
             gravity: self.run.gravity,
             seed: self.run.seed,
-            generation_fraction: self.bed.generation_fraction,
-            count_fraction: self.bed.count_fraction,
-            rest_speed: self.bed.rest_speed,
-            rest_energy: self.bed.rest_energy,
-            max_settle_time: self.bed.max_settle_time,
-            friction_ramp_time: self.bed.friction_ramp_time,
+            prep: self.bed.prep.clone(),
             // A parent no thicker than the bed is the bed itself: one cache entry for both.
             parent_thickness: if self.bed.parent_thickness > self.bed.thickness {
                 self.bed.parent_thickness

@@ -149,7 +149,7 @@ impl CaseMetrics {
         case: usize,
         values: Vec<(String, String)>,
         s: &crate::setup::scenario::Scenario,
-        summary: &serde_json::Value,
+        summary: &crate::output::run_folder::Summary,
         samples: &[Sample],
         keys: &AnalysisKeys,
     ) -> Self {
@@ -158,7 +158,6 @@ impl CaseMetrics {
         let max = samples
             .iter()
             .max_by(|a, b| a.bottom_force_n.total_cmp(&b.bottom_force_n));
-        let f = |k: &str| summary[k].as_f64().unwrap_or(f64::NAN);
         let (dt, ds) = match (p_b, p_a) {
             (Some(b), Some(a)) => (
                 Some(a.time_s - b.time_s),
@@ -169,16 +168,16 @@ impl CaseMetrics {
         Self {
             case,
             values,
-            particles: summary["particles"].as_u64().unwrap_or(0),
+            particles: summary.particles as u64,
             bed_thickness_target_m: s.bed.thickness,
-            bed_thickness_m: f("bed_thickness_m"),
-            packing_fraction: f("packing_fraction"),
-            packing_fraction_global: f("packing_fraction_global"),
-            coordination: f("coordination"),
+            bed_thickness_m: summary.bed_thickness_m,
+            packing_fraction: summary.packing_fraction,
+            packing_fraction_global: summary.packing_fraction_global,
+            coordination: summary.coordination,
             friction: s.material.friction,
             deposition_friction: s.bed.deposition_friction,
-            contact_time_s: f("contact_time_s"),
-            impact_speed_m_s: f("impact_speed_m_s"),
+            contact_time_s: summary.contact_time_s,
+            impact_speed_m_s: summary.impact_speed_m_s,
             p_b,
             p_a,
             max_peak_n: max.map_or(0.0, |m| m.bottom_force_n),
@@ -186,14 +185,12 @@ impl CaseMetrics {
             peak_dt_s: dt,
             peak_ds_m: ds,
             impact_duration_s: impact_duration(samples, keys.duration_fraction),
-            crater_depth_m: f("crater_depth_m"),
-            reached_plate: summary["reached_plate"].as_bool().unwrap_or(false),
-            end_reason: summary["end_reason"].as_str().unwrap_or("").to_string(),
-            diverged: summary["end_reason"]
-                .as_str()
-                .is_some_and(|r| r.starts_with("diverged")),
-            wall_time_s: f("wall_time_s"),
-            bed_wall_time_s: f("bed_wall_time_s"),
+            crater_depth_m: summary.crater_depth_m,
+            reached_plate: summary.reached_plate,
+            end_reason: summary.end_reason.clone(),
+            diverged: summary.diverged(),
+            wall_time_s: summary.wall_time_s,
+            bed_wall_time_s: summary.bed_wall_time_s,
         }
     }
 }
@@ -703,7 +700,11 @@ mod tests {
                     ("run.seed".into(), seed.into()),
                 ],
                 &crate::setup::scenario::Scenario::default(),
-                &serde_json::json!({"particles": 10, "end_reason": "x"}),
+                &crate::output::run_folder::Summary {
+                    particles: 10,
+                    end_reason: "x".into(),
+                    ..Default::default()
+                },
                 &[],
                 &AnalysisKeys::default(),
             );

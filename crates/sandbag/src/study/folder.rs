@@ -2,6 +2,7 @@
 //! collected from them (`collect`) and written beside them (`write_outputs`: study.csv,
 //! study.json, the report).
 
+use crate::output::run_folder::{Summary, read_summary};
 use crate::setup::scenario::Scenario;
 use crate::study::result::StudyResult;
 use crate::study::spec::{Case, StudySpec};
@@ -19,7 +20,7 @@ pub const STUDY_FILE: &str = "study.toml";
 #[derive(Debug)]
 pub enum CaseState {
     /// Finished: its summary.json.
-    Done(serde_json::Value),
+    Done(Box<Summary>),
     /// Stopped part way with a checkpoint to continue from.
     Partial,
     /// Not started, or nothing usable left.
@@ -27,13 +28,10 @@ pub enum CaseState {
 }
 
 pub fn case_state(dir: &Path) -> CaseState {
-    let summary = std::fs::read_to_string(dir.join("summary.json"))
-        .ok()
-        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok());
-    if let Some(s) = summary
-        && s["end_reason"].as_str().is_some_and(|r| r != "interrupted")
+    if let Some(s) = read_summary(dir)
+        && !s.interrupted()
     {
-        return CaseState::Done(s);
+        return CaseState::Done(Box::new(s));
     }
     if dir.join("checkpoint.bin").exists() {
         CaseState::Partial

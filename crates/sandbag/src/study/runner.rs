@@ -20,7 +20,7 @@ pub struct StudyHooks<'a> {
     /// The cases running now changed (their indices).
     pub running: Box<dyn Fn(&[usize]) + Sync + 'a>,
     /// A case finished: its summary and its wall time (s).
-    pub finished: Box<dyn Fn(&Case, &serde_json::Value, f64) + Sync + 'a>,
+    pub finished: Box<dyn Fn(&Case, &crate::output::run_folder::Summary, f64) + Sync + 'a>,
     /// Raised to stop: finished cases are kept, running ones checkpointed.
     pub stop: &'a AtomicBool,
 }
