@@ -332,15 +332,77 @@ fn builtin_studies_list_their_cases() {
     }
 }
 
-/// The report as a person sees it: headless Chromium renders the page from the file (no
-/// network) to a PNG, which must show the figures (many non-white pixels). Needs
-/// /usr/bin/chromium (`.ci/run` installs it); SANDBAG_SKIP_BROWSER=1 skips it knowingly.
+/// The report as a program reads it: one HTML page, self-contained (no script, no link, no
+/// remote resource; the figures inline as SVG), a figure for each file of `figures/`, each
+/// caption's PNG and SVG links to files that exist, the cases' table one row per case.
 #[test]
-fn the_report_renders_in_a_real_browser() {
-    if std::env::var_os("SANDBAG_SKIP_BROWSER").is_some() {
-        eprintln!("skipped: SANDBAG_SKIP_BROWSER is set");
-        return;
+fn the_report_is_one_self_contained_page_with_every_figure() {
+    let (t, _) = reference();
+    let dir = t.path().join("a");
+    let html = std::fs::read_to_string(dir.join("report.html")).unwrap();
+    let dom = tl::parse(&html, tl::ParserOptions::default()).expect("the page parses");
+    let p = dom.parser();
+    let tags = |sel: &str| -> Vec<&tl::HTMLTag> {
+        dom.query_selector(sel)
+            .map(|q| q.filter_map(|h| h.get(p)?.as_tag()).collect())
+            .unwrap_or_default()
+    };
+    assert_eq!(tags("html").len(), 1);
+    assert_eq!(tags("style").len(), 1, "its style inline");
+    for banned in ["script", "link", "img", "iframe"] {
+        assert!(tags(banned).is_empty(), "a <{banned}> in the report");
     }
+    assert!(
+        !html.contains("http://") || html.contains("xmlns"),
+        "no remote resource"
+    );
+    let figures = tags("figure");
+    assert_eq!(
+        figures.len(),
+        tags("svg").len(),
+        "each figure an inline SVG"
+    );
+    let mut linked = std::collections::BTreeSet::new();
+    for a in tags("a") {
+        let href = a
+            .attributes()
+            .get("href")
+            .flatten()
+            .unwrap()
+            .as_utf8_str()
+            .to_string();
+        assert!(!href.contains("://"), "remote link {href}");
+        if let Some(id) = href.strip_prefix('#') {
+            assert!(
+                dom.get_element_by_id(id).is_some(),
+                "link to a missing section {href}"
+            );
+            continue;
+        }
+        assert!(dir.join(&href).is_file(), "link to a missing file {href}");
+        linked.insert(href);
+    }
+    let on_disk: std::collections::BTreeSet<String> = std::fs::read_dir(dir.join("figures"))
+        .unwrap()
+        .map(|e| format!("figures/{}", e.unwrap().file_name().to_string_lossy()))
+        .collect();
+    assert!(!on_disk.is_empty());
+    assert_eq!(
+        linked, on_disk,
+        "every figure file is in the page, and only those"
+    );
+    // The cases' table: a header row and one row per case.
+    let table = tags("table")[0];
+    let rows = table.query_selector(p, "tr").map_or(0, |q| q.count());
+    assert_eq!(rows, 1 + 3, "the case table");
+}
+
+/// The report as a person sees it: headless Chromium renders the page from the file (no
+/// network) to a PNG, which must show the figures (many non-white pixels). Opt-in (`cargo test
+/// -- --ignored`): needs /usr/bin/chromium, which `.ci/run` installs.
+#[test]
+#[ignore = "needs Chromium (apt-get install chromium); .ci/run installs it"]
+fn the_report_renders_in_a_real_browser() {
     let chromium = [
         "/usr/bin/chromium",
         "/usr/bin/chromium-browser",
@@ -348,7 +410,7 @@ fn the_report_renders_in_a_real_browser() {
     ]
     .into_iter()
     .find(|p| Path::new(p).exists())
-    .expect("no Chromium: install the Debian package chromium, or set SANDBAG_SKIP_BROWSER=1");
+    .expect("no Chromium: install the Debian package chromium");
     let (t, _) = reference();
     let report = t.path().join("a/report.html");
     let shot = t.path().join("report.png");

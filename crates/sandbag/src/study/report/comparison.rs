@@ -252,3 +252,137 @@ pub fn comparisons(studies: &[StudyResult]) -> Vec<Comparison> {
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::output::run_folder::Summary;
+    use crate::setup::scenario::Scenario;
+    use crate::study::analysis::{AnalysisKeys, PeakAt};
+
+    /// A thickness study of the paper's set-up whose case at H has largest bottom force `peak`
+    /// (a direct hit while on the plate below 3 cm, a stress-wave peak above).
+    fn thickness_study(peaks: &[(f64, f64)]) -> StudyResult {
+        let rows = peaks
+            .iter()
+            .enumerate()
+            .map(|(k, &(h, peak))| {
+                let mut r = CaseMetrics::new(
+                    k,
+                    vec![("bed.thickness".into(), h.to_string())],
+                    &Scenario::paper(),
+                    &Summary {
+                        end_reason: "at rest".into(),
+                        reached_plate: h < 0.03,
+                        ..Default::default()
+                    },
+                    &[],
+                    &AnalysisKeys::default(),
+                );
+                r.bed_thickness_target_m = h;
+                r.max_peak_n = peak;
+                let at = PeakAt {
+                    force_n: peak,
+                    time_s: 0.06,
+                    projectile_z_m: 0.03,
+                    projectile_bottom_m: 0.001,
+                    projectile_force_n: peak,
+                };
+                if h < 0.03 {
+                    r.p_a = Some(at);
+                } else {
+                    r.p_b = Some(at);
+                }
+                r
+            })
+            .collect();
+        StudyResult {
+            name: "t".into(),
+            study_toml: String::new(),
+            scenario_toml: Scenario::paper().to_toml(),
+            rows,
+            histories: vec![],
+            keys: AnalysisKeys::default(),
+            missing: vec![],
+            snaps: vec![],
+            case_dirs: vec![],
+        }
+    }
+
+    fn verdict<'a>(rows: &'a [Comparison], what: &str) -> &'a Comparison {
+        rows.iter()
+            .find(|c| c.what.starts_with(what))
+            .unwrap_or_else(|| panic!("no row {what}"))
+    }
+
+    #[test]
+    fn the_papers_own_numbers_agree_and_ours_of_today_differ() {
+        // The paper: P0 13.46 kN, 6.73 kN at 0.8 cm, a plateau of about 2.15 kN from 2 cm.
+        let paper = thickness_study(&[
+            (0.0, 13_460.0),
+            (0.008, 6_730.0),
+            (0.01, 5_000.0),
+            (0.015, 3_000.0),
+            (0.02, 2_150.0),
+            (0.04, 2_160.0),
+            (0.06, 2_140.0),
+            (0.08, 2_150.0),
+        ]);
+        let c = comparisons(std::slice::from_ref(&paper));
+        assert!(verdict(&c, "P0").verdict.starts_with("agrees"));
+        assert!(
+            verdict(&c, "max peak at H = 0.8 cm")
+                .verdict
+                .starts_with("agrees")
+        );
+        assert!(
+            verdict(&c, "lambda at H = 0.8 cm")
+                .verdict
+                .starts_with("agrees")
+        );
+        let hc = verdict(&c, "critical thickness");
+        assert!(hc.verdict.starts_with("agrees"), "{hc:?}");
+        assert!(hc.ours.starts_with("2.00 cm"), "{hc:?}");
+        assert!(
+            verdict(&c, "lambda beyond H_c")
+                .verdict
+                .starts_with("agrees")
+        );
+        // Ours (results/paper-2026-12-12): 3.91 kN at 0.8 cm, still falling at 8 cm.
+        let ours = thickness_study(&[
+            (0.0, 13_480.0),
+            (0.008, 3_910.0),
+            (0.02, 4_400.0),
+            (0.05, 1_830.0),
+            (0.07, 1_340.0),
+            (0.08, 630.0),
+        ]);
+        let c = comparisons(std::slice::from_ref(&ours));
+        assert!(verdict(&c, "P0").verdict.starts_with("agrees"));
+        let p = verdict(&c, "max peak at H = 0.8 cm");
+        assert_eq!(p.verdict, "differs (-42 %)");
+        assert_eq!(p.ours, "3.91 kN");
+        assert!(
+            verdict(&c, "critical thickness")
+                .verdict
+                .starts_with("differs")
+        );
+    }
+
+    #[test]
+    fn a_study_not_of_the_papers_set_up_is_not_compared() {
+        let mut s = thickness_study(&[(0.0, 13_460.0), (0.008, 6_730.0)]);
+        s.scenario_toml = Scenario::paper()
+            .with_sets(&["projectile.mass=0.1".into()])
+            .unwrap()
+            .to_toml();
+        assert!(comparisons(&[s]).is_empty());
+    }
+
+    #[test]
+    fn within_gives_the_sign_and_size_of_the_difference() {
+        assert_eq!(within(13_480.0, 13_460.0, 0.02), "agrees (+0 %)");
+        assert_eq!(within(3_910.0, 6_730.0, 0.10), "differs (-42 %)");
+        assert_eq!(same_trend(None, 1.0), "too few cases");
+    }
+}

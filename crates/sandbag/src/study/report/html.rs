@@ -256,3 +256,16 @@ pub fn write_report(
     crate::files::write_atomic(&path, html.as_bytes()).map_err(crate::Error::io(&path))?;
     Ok(path)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn text_is_escaped_for_html() {
+        assert_eq!(
+            esc("a < b & \"c\" > d"),
+            "a &lt; b &amp; &quot;c&quot; &gt; d"
+        );
+    }
+}
