@@ -5,14 +5,13 @@
 # two-thread run, the 1 -> 2 thread speedup is bounded by the machine (shared caches, memory,
 # clocks, the hypervisor), not by the engine's parallel code.
 #
-# Usage: bench/ceiling.sh        (env: STEPS=1500 ROUNDS=3 SHARED=../shared)
+# Usage: bench/ceiling.sh        (env: STEPS=1500 ROUNDS=3)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 STEPS=${STEPS:-1500}
 ROUNDS=${ROUNDS:-3}
-SHARED=${SHARED:-../shared}
-BED="$SHARED/bench/liggghts/bed_H8.data.xz"
-[ -f "$BED" ] || { echo "no $BED (set SHARED)" >&2; exit 2; }
+BED=bench/liggghts/bed_H8.data.xz
+[ -f "$BED" ] || { echo "no $BED" >&2; exit 2; }
 [ "$(nproc)" -ge 2 ] || { echo "needs two cores, this machine has $(nproc)" >&2; exit 2; }
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Side-by-side speed benchmark: sandbag and LIGGGHTS 3.8.0 on the same settled H = 8 cm bed
-# (26,827 grains, shared/bench/liggghts/bed_H8.data.xz), same material, dt = 1.566e-6 s,
+# (26,827 grains, bench/liggghts/bed_H8.data.xz), same material, dt = 1.566e-6 s,
 # skin 1 mm, one after the other on this machine:
 #   1. static bed, 1 thread / 1 rank and 2 threads / 2 ranks, STEPS timed steps, ROUNDS times
 #      in turn (1, 2, 1, 2, ...) for each program, the medians compared: this machine's speed
@@ -8,15 +8,14 @@
 #   2. impact: projectile 1 mm above the bed at the free-fall speed, IMPACT_STEPS steps, 2 / 2.
 # The last line is `speedup_vs_liggghts static_1=X static_2=Y impact_2=Z` (sandbag / LIGGGHTS).
 #
-# Usage: bench/run.sh    (env: STEPS=4000 ROUNDS=3 IMPACT_STEPS=20000 SHARED=../shared)
+# Usage: bench/run.sh    (env: STEPS=4000 ROUNDS=3 IMPACT_STEPS=20000)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 STEPS=${STEPS:-4000}
 ROUNDS=${ROUNDS:-3}
 IMPACT_STEPS=${IMPACT_STEPS:-20000}
-SHARED=${SHARED:-../shared}
-DECK="$SHARED/bench/liggghts"
-[ -f "$DECK/bed_H8.data.xz" ] || { echo "no $DECK/bed_H8.data.xz (set SHARED)" >&2; exit 2; }
+DECK=bench/liggghts
+[ -f "$DECK/bed_H8.data.xz" ] || { echo "no $DECK/bed_H8.data.xz" >&2; exit 2; }
 if ! command -v liggghts >/dev/null 2>&1; then
   echo "installing LIGGGHTS (apt-get install -y liggghts)" >&2
   DEBIAN_FRONTEND=noninteractive apt-get install -y -q liggghts >&2

@@ -64,7 +64,7 @@ fn calibrated_damping_reproduces_target_restitution_and_follows_pade() {
 }
 
 #[test]
-fn pade_matches_the_reference_values_in_paper_md() {
+fn pade_matches_a_direct_integration_of_one_collision() {
     let m = Material::paper_glass();
     let (r_star, m_star) = pair_effective(&m, 4.5e-3);
     let law = dem::ContactLaw::between(&m, &m, dem::ShearForm::Mindlin, 3.115e-6, 0.5).unwrap();

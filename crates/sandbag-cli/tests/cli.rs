@@ -31,7 +31,7 @@ fn calibrate_prints_a_and_the_restitution_it_gives() {
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();
     let a: f64 = text.split_whitespace().nth(2).unwrap().parse().unwrap();
-    // PAPER.md: A = 3.115e-6 s gives e = 0.759 at 1 m/s, so e = 0.8 at 1 m/s needs less.
+    // docs/physics.md, Padé: A = 3.115e-6 s gives e = 0.759 at 1 m/s, so e = 0.8 at 1 m/s needs less.
     assert!(a > 1.5e-6 && a < 3.115e-6, "A = {a}");
     assert!(text.contains("simulated e = 0.800000"), "{text}");
 }

@@ -141,7 +141,7 @@ pub fn stream_probe(grains: usize, threads: usize) -> Result<f64, DemError> {
     Ok(total * 1e9 / (share * threads.max(1)) as f64 / passes as f64)
 }
 
-/// The impact benchmark of `shared/bench/liggghts/impact.in`: the paper's projectile (5 cm,
+/// The impact benchmark of `bench/liggghts/impact.in`: the paper's projectile (5 cm,
 /// 0.3 kg) started `gap` above the highest grain top, at the speed of a 0.30 m fall from 5 m/s
 /// less the gap, then `steps` steps.
 pub fn impact(

@@ -35,3 +35,16 @@ proptest! {
         let _ = Scenario::default().with_sets(&[format!("{sec}.{key}={val}")]);
     }
 }
+
+/// The fuzzer's seed checkpoint (`fuzz/corpus/checkpoint/small.bin`) is one this program reads:
+/// a seed of an older format would stop every mutation at the version check.
+#[test]
+fn the_fuzz_seed_checkpoint_is_of_the_current_format() {
+    let seed = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../fuzz/corpus/checkpoint/small.bin"
+    );
+    let bytes = std::fs::read(seed).unwrap();
+    let c = sandbag::run::checkpoint::decode(&bytes).expect("the seed decodes");
+    assert!(!c.drop.samples().is_empty());
+}

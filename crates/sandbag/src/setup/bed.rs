@@ -3,7 +3,7 @@
 //! and the measures of the result (surface height, packing fraction, coordination).
 //!
 //! Settling runs first with a softened modulus (E/100, hence a 10x longer time step), then at
-//! the real modulus until at rest, as the LIGGGHTS bed in `shared/bench` was made.
+//! the real modulus until at rest, as the LIGGGHTS bed in `bench/liggghts` was made.
 
 use crate::setup::container::add_container;
 use dem::restitution::calibrate_damping;

@@ -48,7 +48,7 @@ fn case_by_h(rows: &[CaseMetrics], h: f64) -> Option<&CaseMetrics> {
         .find(|r| (r.bed_thickness_target_m - h).abs() < 1e-9)
 }
 
-/// The paper's reported results (PAPER.md) beside ours, for the studies present.
+/// The paper's reported results (`crate::paper`) beside ours, for the studies present.
 pub fn comparisons(studies: &[StudyResult]) -> Vec<Comparison> {
     let mut out = Vec::new();
     let mut row = |what: &str, paper: &str, ours: String, verdict: String| {
