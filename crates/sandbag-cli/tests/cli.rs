@@ -55,7 +55,11 @@ fn bare_plate_run_peaks_at_the_papers_13_46_kn_and_writes_the_run_folder() {
         .success();
     let s = summary(&dir);
     let peak = s["peak_bottom_force_N"].as_f64().unwrap();
-    assert!((peak - 13.46e3).abs() < 0.01 * 13.46e3, "peak {peak} N");
+    let p0 = sandbag::paper::P0_N;
+    assert!(
+        (peak - p0).abs() < 0.01 * p0,
+        "peak {peak} N against the paper's {p0}"
+    );
     // Contact at the end of the analytic fall: (sqrt(25 + 2 g 0.3) - 5) / g = 56.8 ms.
     let tc = s["contact_time_s"].as_f64().unwrap();
     assert!((tc - 56.8e-3).abs() < 0.1e-3, "contact at {tc}");
@@ -116,7 +120,10 @@ fn thin_bed_cushions_the_impact() {
         .success();
     let s = summary(&dir);
     let peak = s["peak_bottom_force_N"].as_f64().unwrap();
-    assert!(peak < 0.6 * 13.46e3, "peak {peak} N with an 8 mm bed");
+    assert!(
+        peak < 0.6 * sandbag::paper::P0_N,
+        "peak {peak} N with an 8 mm bed"
+    );
     let h = s["bed_thickness_m"].as_f64().unwrap();
     assert!(
         (h - 0.008).abs() < 4.5e-3,
