@@ -109,6 +109,7 @@ pub fn main(a: StudyArgs) -> Result<()> {
                 out.join("study.csv").display(),
                 report.display()
             );
+            println!("thread-seconds: {}", done.split.text());
         }
         _ => println!(
             "case {} done in {:.1} s; when every case is done: sandbag study collect {}",
@@ -154,7 +155,8 @@ fn print_summary(r: &StudyResult) {
 /// `sandbag paper --out DIR`: the built-in studies, then one report for all.
 pub fn paper(out: &Path, jobs: usize, quiet: bool, no_cache: bool) -> Result<()> {
     let bar = bar(quiet, 0);
-    let r = runner::paper(out, jobs, no_cache, &hooks(&bar), &|r, secs| {
+    let all = std::sync::Mutex::new(runner::Split::default());
+    let r = runner::paper(out, jobs, no_cache, &hooks(&bar), &|r, secs, split| {
         print_summary(r);
         println!(
             "study {}: {} cases; {}",
@@ -162,16 +164,24 @@ pub fn paper(out: &Path, jobs: usize, quiet: bool, no_cache: bool) -> Result<()>
             r.rows.len(),
             out.join(&r.name).join("report.html").display()
         );
-        println!("paper: study {} took {secs:.1} s", r.name);
+        println!(
+            "paper: study {} took {secs:.1} s (thread-seconds: {})",
+            r.name,
+            split.text()
+        );
+        all.lock().unwrap().add(split);
     });
     bar.finish_and_clear();
     let (report, _, total) = r?;
     println!(
-        "paper: {} and the studies' folders under {}; total wall time {:.1} s ({:.1} min)",
+        "paper: {} and the studies' folders under {}; total wall time {:.1} s ({:.1} min), thread-seconds: {}; peak memory {}",
         report.display(),
         out.display(),
         total,
-        total / 60.0
+        total / 60.0,
+        all.lock().unwrap().text(),
+        sandbag::bench::peak_rss_bytes()
+            .map_or("unknown".into(), |b| format!("{:.0} MB", b as f64 / 1e6))
     );
     Ok(())
 }

@@ -157,9 +157,23 @@ pub enum Stage {
     SettleStiff,
     Trim,
     Friction,
+    /// Settling after the friction change.
+    FrictionSettle,
 }
 
 impl Stage {
+    /// The step of the preparation it belongs to: "deposition", "cut and settle" or "friction
+    /// change" (for the wall-time split of a study).
+    pub fn step(self) -> &'static str {
+        match self {
+            Stage::Generate | Stage::SettleSoft | Stage::Stiffen | Stage::SettleStiff | Stage::Trim => {
+                "deposition"
+            }
+            Stage::Derive => "cut and settle",
+            Stage::Friction | Stage::FrictionSettle => "friction change",
+        }
+    }
+
     pub fn name(self) -> &'static str {
         match self {
             Stage::Generate => "generate",
@@ -169,6 +183,7 @@ impl Stage {
             Stage::SettleStiff => "settle",
             Stage::Trim => "trim",
             Stage::Friction => "friction change",
+            Stage::FrictionSettle => "settle after the friction change",
         }
     }
 }
@@ -544,6 +559,7 @@ pub fn change_friction(
     deposited: &Bed,
     progress: Progress,
 ) -> Result<Bed, BedError> {
+    progress(Stage::Friction, 0.0, 0.0);
     let mut w = world_of(spec, deposited, spec.deposition_friction)?;
     let dt = spec.dt()?;
     let n = (spec.prep.friction_ramp_time / dt).ceil().max(1.0) as u64;
@@ -560,7 +576,7 @@ pub fn change_friction(
         }
     }
     let max = FRICTION_SETTLE_TIME.min(spec.prep.max_settle_time);
-    let steps = k + settle_for(&mut w, spec, Stage::SettleStiff, max, progress)?;
+    let steps = k + settle_for(&mut w, spec, Stage::FrictionSettle, max, progress)?;
     Ok(finish(&w, spec, steps))
 }
 

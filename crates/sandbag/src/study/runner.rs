@@ -25,6 +25,75 @@ pub struct StudyHooks<'a> {
     pub stop: &'a AtomicBool,
 }
 
+/// Thread-seconds a study spent in each of its steps (cases run side by side overlap, so the
+/// sum exceeds the elapsed time): the beds' deposition, cutting thinner beds and settling
+/// them, the friction changes, and the drops. Beds read from the cache cost nothing.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Split {
+    pub deposition_s: f64,
+    pub cut_s: f64,
+    pub friction_s: f64,
+    pub drops_s: f64,
+}
+
+impl Split {
+    pub fn add(&mut self, o: &Split) {
+        self.deposition_s += o.deposition_s;
+        self.cut_s += o.cut_s;
+        self.friction_s += o.friction_s;
+        self.drops_s += o.drops_s;
+    }
+
+    pub fn total_s(&self) -> f64 {
+        self.deposition_s + self.cut_s + self.friction_s + self.drops_s
+    }
+
+    /// "deposition 120 s, cut and settle 40 s, friction change 0 s, drops 80 s".
+    pub fn text(&self) -> String {
+        format!(
+            "deposition {:.0} s, cut and settle {:.0} s, friction change {:.0} s, drops {:.0} s",
+            self.deposition_s, self.cut_s, self.friction_s, self.drops_s
+        )
+    }
+}
+
+/// The clock of a study's bed preparations: the time between two progress reports of a
+/// preparation (every few hundred steps) goes to the step the later one belongs to.
+#[derive(Default)]
+struct BedClock {
+    split: Mutex<Split>,
+}
+
+thread_local! {
+    /// The last progress report of the preparation running on this thread.
+    static LAST: std::cell::Cell<Option<Instant>> = const { std::cell::Cell::new(None) };
+}
+
+impl BedClock {
+    fn tick(&self, stage: crate::setup::bed::Stage, t: f64, e: f64) {
+        use crate::setup::bed::Stage;
+        let now = Instant::now();
+        // Each preparation step reports its start at (0, 0): the time before it is not its own.
+        let start = t == 0.0
+            && e == 0.0
+            && matches!(stage, Stage::Generate | Stage::Derive | Stage::Friction);
+        LAST.with(|last| {
+            if let Some(prev) = last.get()
+                && !start
+            {
+                let dt = (now - prev).as_secs_f64();
+                let mut s = self.split.lock().unwrap();
+                match stage.step() {
+                    "deposition" => s.deposition_s += dt,
+                    "cut and settle" => s.cut_s += dt,
+                    _ => s.friction_s += dt,
+                }
+            }
+            last.set(Some(now));
+        });
+    }
+}
+
 /// How to run a study.
 pub struct Plan {
     /// The study folder.
@@ -110,9 +179,11 @@ pub fn run_cases(
     jobs: usize,
     no_cache: bool,
     hooks: &StudyHooks,
-) -> Result<()> {
+) -> Result<Split> {
     let stop = hooks.stop;
     let cache = study_cache(out, no_cache);
+    let clock = BedClock::default();
+    let drops = Mutex::new(0.0f64);
     let pending: Vec<&Case> = only
         .iter()
         .map(|&i| &cases[i])
@@ -133,7 +204,7 @@ pub fn run_cases(
     }
     let quiet = Hooks {
         say: Box::new(|l| (hooks.say)(l)),
-        bed: Box::new(|_, _, _| {}),
+        bed: Box::new(|stage, t, e| clock.tick(stage, t, e)),
         sample: Box::new(|_, _| {}),
         stop,
     };
@@ -188,6 +259,7 @@ pub fn run_cases(
                                 // as diverged.
                                 (hooks.say)(&format!("{}: the run diverged: {d}", dir.display()));
                             }
+                            *drops.lock().unwrap() += report.summary.wall_time_s;
                             (hooks.finished)(c, &report.summary, t.elapsed().as_secs_f64());
                         }
                         Err(e) => {
@@ -222,7 +294,9 @@ pub fn run_cases(
         (hooks.say)("study interrupted: rerun the same command to continue");
         return Err(Error::Interrupted);
     }
-    Ok(())
+    let mut split = *clock.split.lock().unwrap();
+    split.drops_s = *drops.lock().unwrap();
+    Ok(split)
 }
 
 /// What `run` did: the collected study (None when it ran one case of a Slurm array).
@@ -230,6 +304,8 @@ pub struct StudyOutcome {
     pub result: Option<StudyResult>,
     pub report: Option<PathBuf>,
     pub wall_s: f64,
+    /// Where its thread-seconds went (this run's: cases finished earlier count nothing).
+    pub split: Split,
 }
 
 /// Run a study (every case, or `plan.case` alone) into `plan.out`, then, unless one case was
@@ -259,12 +335,13 @@ pub fn run(
         Some(i) => vec![i],
         None => (0..cases.len()).collect(),
     };
-    run_cases(&plan.out, cases, &only, plan.jobs, plan.no_cache, hooks)?;
+    let split = run_cases(&plan.out, cases, &only, plan.jobs, plan.no_cache, hooks)?;
     if plan.case.is_some() {
         return Ok(StudyOutcome {
             result: None,
             report: None,
             wall_s: t0.elapsed().as_secs_f64(),
+            split,
         });
     }
     let r = folder::collect(&plan.out)?;
@@ -273,6 +350,7 @@ pub fn run(
         result: Some(r),
         report: Some(report),
         wall_s: t0.elapsed().as_secs_f64(),
+        split,
     })
 }
 
@@ -330,7 +408,7 @@ pub fn paper(
     jobs: usize,
     no_cache: bool,
     hooks: &StudyHooks,
-    each: &dyn Fn(&StudyResult, f64),
+    each: &dyn Fn(&StudyResult, f64, &Split),
 ) -> Result<(PathBuf, Vec<StudyResult>, f64)> {
     let t0 = Instant::now();
     let mut results = Vec::new();
@@ -347,7 +425,7 @@ pub fn paper(
         };
         let done = run(&spec, &base_dir, &cases, &plan, hooks)?;
         let r = done.result.expect("a whole study is collected");
-        each(&r, t.elapsed().as_secs_f64());
+        each(&r, t.elapsed().as_secs_f64(), &done.split);
         results.push(folder::collect(&dir)?);
     }
     let total = t0.elapsed().as_secs_f64();
