@@ -53,6 +53,11 @@ enum Command {
         /// Prepare the bed afresh instead of reusing a cached one.
         #[arg(long)]
         no_cache: bool,
+        /// Run the scenario on N bed realisations (seeds derived from run.seed) as a study of
+        /// one case in the output folder: each run's folder under cases/, then study.csv,
+        /// summary.csv (mean, 95 % interval, range) and report.html.
+        #[arg(long, value_name = "N", default_value_t = 1)]
+        realisations: usize,
         /// Contact snapshots: peak, P_a, P_b and/or times since release (s), comma separated
         /// (sets output.snapshots).
         #[arg(long, value_delimiter = ',', value_name = "WHEN")]
@@ -110,12 +115,18 @@ enum Command {
         /// Print the study and its cases, run nothing.
         #[arg(long)]
         show: bool,
+        /// Bed realisations of every case (instead of the study file's `realisations`).
+        #[arg(long, value_name = "N")]
+        realisations: Option<usize>,
     },
     /// The paper's §3-4 in one command: the thickness, friction and packing studies and one
     /// report (DIR/report.html) for all.
     Paper {
         #[arg(long, default_value = "paper")]
         out: PathBuf,
+        /// Bed realisations of every case (the built-in studies' default: 3).
+        #[arg(long, value_name = "N")]
+        realisations: Option<usize>,
         /// As for `study`.
         #[arg(long)]
         jobs: Option<usize>,
@@ -219,6 +230,7 @@ fn main() {
             force,
             quiet,
             no_cache,
+            realisations,
             snapshots,
             vtk,
         } => {
@@ -234,7 +246,11 @@ fn main() {
             if let Some(v) = vtk {
                 scenario.sets.push(format!("output.vtk_interval={v}"));
             }
-            run::run(&scenario, out, force, quiet, no_cache)
+            if realisations == 1 {
+                run::run(&scenario, out, force, quiet, no_cache)
+            } else {
+                study::realisations(&scenario, out, realisations, quiet, no_cache)
+            }
         }
         Command::Show { scenario } => run::show(&scenario),
         Command::Study {
@@ -247,6 +263,7 @@ fn main() {
             quiet,
             no_cache,
             show,
+            realisations,
         } => {
             if study == "collect" {
                 match dir {
@@ -268,17 +285,20 @@ fn main() {
                     quiet,
                     no_cache,
                     show,
+                    realisations,
                 })
             }
         }
         Command::Paper {
             out,
+            realisations,
             jobs,
             quiet,
             no_cache,
         } => study::paper(
             &out,
             jobs.unwrap_or_else(rayon::current_num_threads),
+            realisations,
             quiet,
             no_cache,
         ),

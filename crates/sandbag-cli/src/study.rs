@@ -21,6 +21,7 @@ pub struct StudyArgs {
     pub quiet: bool,
     pub no_cache: bool,
     pub show: bool,
+    pub realisations: Option<usize>,
 }
 
 /// The cases' progress bar (hidden when asked or when stderr is not a terminal).
@@ -64,7 +65,10 @@ fn hooks(bar: &ProgressBar) -> StudyHooks<'_> {
 }
 
 pub fn main(a: StudyArgs) -> Result<()> {
-    let (spec, base_dir) = StudySpec::load(&a.study)?;
+    let (mut spec, base_dir) = StudySpec::load(&a.study)?;
+    if let Some(n) = a.realisations {
+        spec.realisations = n;
+    }
     let cases = spec.expand(&base_dir)?;
     if a.show {
         print!("{}", spec.to_toml());
@@ -93,6 +97,7 @@ pub fn main(a: StudyArgs) -> Result<()> {
         jobs: a.jobs,
         case: a.case,
         no_cache: a.no_cache,
+        reuse: vec![],
     };
     let bar = bar(a.quiet, a.case.map_or(cases.len(), |_| 1));
     let done = runner::run(&spec, &base_dir, &cases, &plan, &hooks(&bar));
@@ -102,14 +107,16 @@ pub fn main(a: StudyArgs) -> Result<()> {
         (Some(r), Some(report)) => {
             print_summary(&r);
             println!(
-                "study {}: {} cases in {:.1} s; {} and {}",
+                "study {}: {} cases x {} realisations in {:.1} s; {}, {} and {}",
                 r.name,
-                r.rows.len(),
+                r.summaries().len(),
+                r.realisations,
                 done.wall_s,
                 out.join("study.csv").display(),
+                out.join("summary.csv").display(),
                 report.display()
             );
-            println!("thread-seconds: {}", done.split.text());
+            println!("time: {}", done.split.text());
         }
         _ => println!(
             "case {} done in {:.1} s; when every case is done: sandbag study collect {}",
@@ -147,34 +154,90 @@ fn print_summary(r: &StudyResult) {
     for c in sandbag::study::report::comparisons(std::slice::from_ref(r)) {
         println!(
             "  {:<46} paper {:<28} ours {}  [{}]",
-            c.what, c.paper, c.ours, c.verdict
+            c.what,
+            c.paper,
+            c.ours,
+            c.verdict_text()
         );
     }
 }
 
+/// `sandbag run --realisations N`: the scenario as a study of one case on N beds in `out`.
+pub fn realisations(
+    a: &crate::ScenarioArgs,
+    out: Option<PathBuf>,
+    n: usize,
+    quiet: bool,
+    no_cache: bool,
+) -> Result<()> {
+    let (s, label) = crate::run::resolve(a)?;
+    let out = out.unwrap_or_else(|| sandbag::pipeline::fresh_run_dir(&label));
+    let bar = bar(quiet, n);
+    let done = runner::realisations(&s, &label, n, &out, no_cache, &hooks(&bar));
+    bar.finish_and_clear();
+    let (r, report) = done?;
+    for c in r.summaries() {
+        for (name, scale, unit) in [
+            ("max_peak_N", 1e-3, "kN"),
+            ("P_b_N", 1e-3, "kN"),
+            ("P_a_N", 1e-3, "kN"),
+            ("crater_depth_m", 1e2, "cm"),
+            ("impact_duration_s", 1e3, "ms"),
+            ("packing_fraction", 1.0, "(core)"),
+        ] {
+            if let Some(st) = c.stat(name) {
+                println!("  {name:<18} {} {unit}", st.scaled(scale).text(3));
+            }
+        }
+        let f = &c.reached_plate;
+        println!("  reached the plate  {} of {}", f.k, f.n);
+    }
+    println!(
+        "{} realisations: {}, {} and {}",
+        n,
+        out.join("study.csv").display(),
+        out.join("summary.csv").display(),
+        report.display()
+    );
+    Ok(())
+}
+
 /// `sandbag paper --out DIR`: the built-in studies, then one report for all.
-pub fn paper(out: &Path, jobs: usize, quiet: bool, no_cache: bool) -> Result<()> {
+pub fn paper(
+    out: &Path,
+    jobs: usize,
+    realisations: Option<usize>,
+    quiet: bool,
+    no_cache: bool,
+) -> Result<()> {
     let bar = bar(quiet, 0);
     let all = std::sync::Mutex::new(runner::Split::default());
-    let r = runner::paper(out, jobs, no_cache, &hooks(&bar), &|r, secs, split| {
-        print_summary(r);
-        println!(
-            "study {}: {} cases; {}",
-            r.name,
-            r.rows.len(),
-            out.join(&r.name).join("report.html").display()
-        );
-        println!(
-            "paper: study {} took {secs:.1} s (thread-seconds: {})",
-            r.name,
-            split.text()
-        );
-        all.lock().unwrap().add(split);
-    });
+    let r = runner::paper(
+        out,
+        jobs,
+        no_cache,
+        realisations,
+        &hooks(&bar),
+        &|r, secs, split| {
+            print_summary(r);
+            println!(
+                "study {}: {} cases; {}",
+                r.name,
+                r.rows.len(),
+                out.join(&r.name).join("report.html").display()
+            );
+            println!(
+                "paper: study {} took {secs:.1} s ({})",
+                r.name,
+                split.text()
+            );
+            all.lock().unwrap().add(split);
+        },
+    );
     bar.finish_and_clear();
     let (report, _, total) = r?;
     println!(
-        "paper: {} and the studies' folders under {}; total wall time {:.1} s ({:.1} min), thread-seconds: {}; peak memory {}",
+        "paper: {} and the studies' folders under {}; total wall time {:.1} s ({:.1} min); {}; peak memory {}",
         report.display(),
         out.display(),
         total,

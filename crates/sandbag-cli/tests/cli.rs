@@ -814,3 +814,87 @@ fn bad_scenarios_are_refused_before_any_work_with_the_key_named() {
         "refused input wrote a run folder"
     );
 }
+
+/// `bed.packing_fraction`: a small bed (1.5 cm in a 3 cm cylinder, ~500 grains) is deposited
+/// to a target C0 within the tolerance, the search is cached, and a target beyond what
+/// deposition can reach is refused (exit 2) with the range it can.
+#[test]
+fn a_bed_is_deposited_to_a_packing_fraction_or_refused_with_the_reachable_range() {
+    let t = tempfile::tempdir().unwrap();
+    let small = |target: &str| -> Vec<String> {
+        [
+            "container.radius=0.03",
+            "projectile.diameter=0.02",
+            "projectile.mass=0.02",
+            "run.duration=0.002",
+            "bed.thickness=0.015",
+            "bed.packing_measure=\"global\"",
+            &format!("bed.packing_fraction={target}"),
+        ]
+        .iter()
+        .flat_map(|s| ["--set".to_string(), s.to_string()])
+        .collect()
+    };
+    let dir = t.path().join("c053");
+    let r = sandbag(t.path())
+        .arg("run")
+        .args(small("0.53"))
+        .args(["--quiet", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(r.status.success(), "{err}");
+    let s = summary(&dir);
+    let c0 = s["packing_fraction_global"].as_f64().unwrap();
+    assert!((c0 - 0.53).abs() <= 0.005, "C0 {c0}: {err}");
+    let mu = s["deposition_friction"].as_f64().unwrap();
+    assert!(mu > 0.0 && mu < 0.5, "the friction found: {mu}");
+    assert!(
+        err.contains("depositions)"),
+        "the search says what it did: {err}"
+    );
+    // The search is cached: again, no deposition.
+    let r = sandbag(t.path())
+        .arg("run")
+        .args(small("0.53"))
+        .args(["--quiet", "--out"])
+        .arg(t.path().join("again"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(r.status.success(), "{err}");
+    assert!(!err.contains("packing: deposition friction"), "{err}");
+    assert_eq!(
+        summary(&t.path().join("again"))["packing_fraction_global"],
+        s["packing_fraction_global"]
+    );
+    // Beyond reach: exit 2, the range named.
+    let r = sandbag(t.path())
+        .arg("run")
+        .args(small("0.45"))
+        .args(["--quiet", "--out"])
+        .arg(t.path().join("c045"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains(
+            "bed.packing_fraction = 0.45: outside what deposition can reach (global C0 from 0."
+        ),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(!t.path().join("c045/summary.json").exists());
+    // Out of any packing: refused before any work.
+    let r = sandbag(t.path())
+        .arg("run")
+        .args(small("0.9"))
+        .args(["--quiet", "--out"])
+        .arg(t.path().join("c09"))
+        .output()
+        .unwrap();
+    assert_eq!(r.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("bed.packing_fraction = 0.9"));
+}

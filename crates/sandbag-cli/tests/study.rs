@@ -69,7 +69,10 @@ fn a_study_writes_one_row_per_case_with_the_peaks_told_apart() {
     let lines: Vec<&str> = c.lines().collect();
     assert_eq!(lines.len(), 4, "{c}");
     let head: Vec<&str> = lines[0].split(',').collect();
-    assert_eq!(&head[..2], &["case", "bed.thickness"]);
+    assert_eq!(
+        &head[..4],
+        &["case", "realisation", "seed", "bed.thickness"]
+    );
     let col = |name: &str| head.iter().position(|h| *h == name).unwrap();
     let row = |k: usize| -> Vec<&str> { lines[k + 1].split(',').collect() };
     // The bare plate: P_a only (the projectile starts on it), no P_b.
@@ -281,12 +284,16 @@ fn bad_studies_are_refused_with_the_key_named() {
     assert_eq!(r.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&r.stderr).contains("thickness, friction, packing"));
     let r = sandbag(&cache)
-        .args(["study", "thickness", "--case", "17", "--out"])
+        .args(["study", "thickness", "--case", "51", "--out"])
         .arg(t.path().join("x"))
         .output()
         .unwrap();
     assert_eq!(r.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&r.stderr).contains("--case 17"));
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        err.contains("--case 51") && err.contains("51 runs"),
+        "{err}"
+    );
     let r = sandbag(&cache)
         .args(["study", "collect"])
         .arg(t.path())
@@ -321,8 +328,16 @@ fn builtin_studies_list_their_cases() {
         .unwrap();
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();
+    // 17 thicknesses on 3 bed realisations.
+    assert_eq!(text.matches("# case").count(), 51, "{text}");
+    assert!(text.contains("bed.thickness = 0.0175, realisation 2"));
+    assert!(text.contains("realisations = 3"));
+    let out = sandbag(t.path())
+        .args(["study", "thickness", "--show", "--realisations", "1"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8(out.stdout).unwrap();
     assert_eq!(text.matches("# case").count(), 17, "{text}");
-    assert!(text.contains("bed.thickness = 0.0175"));
     for name in ["friction", "packing"] {
         let out = sandbag(t.path())
             .args(["study", name, "--show"])
@@ -479,9 +494,9 @@ fn a_seed_by_thickness_grid_is_analysed_on_the_means_over_realisations() {
     assert_eq!(csv(&out).lines().count(), 5, "four cases");
     let j: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("study.json")).unwrap()).unwrap();
-    let means = j["seed_means"].as_array().unwrap();
+    let means = j["case_means"].as_array().unwrap();
     assert_eq!(means.len(), 2, "one row per thickness");
-    let peak = |k: usize| j["cases"][k]["max_peak_n"].as_f64().unwrap();
+    let peak = |k: usize| j["runs"][k]["max_peak_n"].as_f64().unwrap();
     let m1 = means[1]["max_peak_n"].as_f64().unwrap();
     assert!((m1 - 0.5 * (peak(2) + peak(3))).abs() < 1e-9 * m1, "{m1}");
     // The two seeds give two beds, so two different peaks.
@@ -489,5 +504,136 @@ fn a_seed_by_thickness_grid_is_analysed_on_the_means_over_realisations() {
     // The thickness analysis runs on the means (P0 from the H = 0 mean).
     assert_eq!(j["thickness"]["rows"].as_array().unwrap().len(), 2);
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
-    assert!(html.contains("Averaged over the bed realisations"));
+    assert!(html.contains("Each case over its bed realisations"));
+}
+
+/// Two bed realisations of two thicknesses: the per-case statistics of summary.csv are those
+/// of the per-run rows of study.csv, and a run killed part way and rerun writes the same
+/// bytes.
+#[test]
+fn realisations_are_summarised_per_case_and_resume_to_the_same_bytes() {
+    let t = tempfile::tempdir().unwrap();
+    let p = t.path().join("two.toml");
+    std::fs::write(
+        &p,
+        format!(
+            "realisations = 2\n{}",
+            TINY.replace("[0.0, 0.008, 0.015]", "[0.008, 0.015]")
+        ),
+    )
+    .unwrap();
+    let a = t.path().join("a");
+    let r = study_run(&t.path().join("cache-a"), &p, &a, &[]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let runs = csv(&a);
+    let summary = std::fs::read_to_string(a.join("summary.csv")).unwrap();
+    let table = |text: &str| -> (Vec<String>, Vec<Vec<String>>) {
+        let mut l = text.lines();
+        let head = l.next().unwrap().split(',').map(String::from).collect();
+        (
+            head,
+            l.map(|x| x.split(',').map(String::from).collect())
+                .collect(),
+        )
+    };
+    let (rh, rows) = table(&runs);
+    let (sh, cases) = table(&summary);
+    assert_eq!((rows.len(), cases.len()), (4, 2), "{runs}\n{summary}");
+    let rcol = |n: &str| rh.iter().position(|h| h == n).unwrap();
+    let scol = |n: &str| sh.iter().position(|h| h == n).unwrap();
+    // t(0.975, 1) = 12.7062 (NIST/SEMATECH table; docs/stats_reference.py).
+    let t975 = 12.706_204_736_174_7;
+    for (k, case) in cases.iter().enumerate() {
+        let mine: Vec<&Vec<String>> = rows
+            .iter()
+            .filter(|r| r[rcol("case")] == k.to_string())
+            .collect();
+        assert_eq!(mine.len(), 2);
+        assert_eq!(case[scol("runs")], "2");
+        for m in [
+            "max_peak_N",
+            "crater_depth_m",
+            "packing_fraction",
+            "coordination",
+        ] {
+            let v: Vec<f64> = mine.iter().map(|r| r[rcol(m)].parse().unwrap()).collect();
+            let mean = 0.5 * (v[0] + v[1]);
+            let sd = (v[0] - v[1]).abs() / 2f64.sqrt();
+            let h = t975 * sd / 2f64.sqrt();
+            let got = |part: &str| -> f64 { case[scol(&format!("{m}_{part}"))].parse().unwrap() };
+            // study.csv rounds each value to 7 digits (coordination to 4 decimals), by up to
+            // eps: the mean moves by eps at most, the sd by 2 eps, the interval by 20 eps.
+            let eps = if m == "coordination" {
+                5e-5
+            } else {
+                5e-7 * mean.abs()
+            } + 1e-12;
+            let close = |x: f64, y: f64, n: f64| (x - y).abs() <= n * eps;
+            assert!(
+                close(got("mean"), mean, 1.5),
+                "case {k} {m}: mean {} vs {mean}",
+                got("mean")
+            );
+            assert!(
+                close(got("sd"), sd, 2.5),
+                "case {k} {m}: sd {} vs {sd}",
+                got("sd")
+            );
+            assert!(close(got("ci_low"), mean - h, 20.0), "case {k} {m}: ci_low");
+            assert!(
+                close(got("ci_high"), mean + h, 20.0),
+                "case {k} {m}: ci_high"
+            );
+            assert!(close(got("min"), v[0].min(v[1]), 1.5), "case {k} {m}: min");
+            assert!(close(got("max"), v[0].max(v[1]), 1.5), "case {k} {m}: max");
+        }
+    }
+    // Two realisations give two beds.
+    assert_ne!(rows[0][rcol("max_peak_N")], rows[1][rcol("max_peak_N")]);
+    assert_ne!(rows[0][rcol("seed")], rows[1][rcol("seed")]);
+    // Killed part way (SIGKILL: no handler runs), then rerun: the same bytes.
+    let bin = assert_cmd::cargo::cargo_bin("sandbag");
+    let mut killed = 0;
+    let mut b = PathBuf::new();
+    let mut cache = PathBuf::new();
+    for delay_ms in [150u64, 400, 800] {
+        b = t.path().join(format!("b{delay_ms}"));
+        cache = t.path().join(format!("cache-b{delay_ms}"));
+        let mut child = std::process::Command::new(&bin)
+            .env("SANDBAG_CACHE", &cache)
+            .arg("study")
+            .arg(&p)
+            .arg("--out")
+            .arg(&b)
+            .arg("--quiet")
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(Duration::from_millis(delay_ms));
+        if child.try_wait().unwrap().is_none() {
+            killed += 1;
+        }
+        let _ = child.kill();
+        let _ = child.wait();
+        let r = study_run(&cache, &p, &b, &[]);
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        for f in ["study.csv", "summary.csv", "study.json"] {
+            assert_eq!(
+                std::fs::read(a.join(f)).unwrap(),
+                std::fs::read(b.join(f)).unwrap(),
+                "{f} after a kill at {delay_ms} ms and a rerun"
+            );
+        }
+    }
+    assert!(
+        killed >= 2,
+        "only {killed} of the kills hit a running study"
+    );
+    // More realisations later: the runs done are kept, one more per case runs.
+    let r = study_run(&cache, &p, &b, &["--realisations", "3"]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(r.status.success(), "{err}");
+    assert!(err.contains("4 of 6 runs already done"), "{err}");
+    assert_eq!(csv(&b).lines().count(), 7);
 }

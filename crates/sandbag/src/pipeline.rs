@@ -262,7 +262,7 @@ fn drive(s: &Scenario, mut ck: Checkpoint, dir: &Path, hooks: &Hooks) -> Result<
 /// The scenario's bed: `bed.from` if set, else from the cache or prepared (true: a cache hit).
 pub fn scenario_bed(s: &Scenario, cache: Option<&Path>, hooks: &Hooks) -> Result<(Bed, bool)> {
     if s.bed.from.is_empty() {
-        return bed_for(&s.bed_spec(), cache, hooks);
+        return bed_for(&resolved_spec(s, cache, hooks)?, cache, hooks);
     }
     let path = Path::new(&s.bed.from);
     let bad = |e: &dyn std::fmt::Display| Error::Input(format!("bed.from = {:?}: {e}", s.bed.from));
@@ -276,6 +276,54 @@ pub fn scenario_bed(s: &Scenario, cache: Option<&Path>, hooks: &Hooks) -> Result
         path.display()
     ));
     Ok((b, false))
+}
+
+/// The bed the scenario asks for: `Scenario::bed_spec`, its deposition friction the one that
+/// gives `bed.packing_fraction` when that is set (found by `setup::packing::find`, or read
+/// from what an earlier search stored in the cache).
+pub fn resolved_spec(s: &Scenario, cache: Option<&Path>, hooks: &Hooks) -> Result<BedSpec> {
+    let mut spec = s.bed_spec();
+    let Some(target) = s.packing_target() else {
+        return Ok(spec);
+    };
+    let stored = cache.map(|d| cache::packing_path(d, &spec, &target));
+    let found: Option<crate::setup::packing::Found> = stored
+        .as_ref()
+        .and_then(|p| std::fs::read_to_string(p).ok())
+        .and_then(|t| serde_json::from_str(&t).ok());
+    let found = match found {
+        Some(f) => f,
+        None => {
+            let f = crate::setup::packing::find(
+                &spec,
+                &target,
+                &mut |trial| bed_for(trial, cache, hooks).map(|x| x.0),
+                &|l| (hooks.say)(l),
+            )
+            .map_err(|e| match e {
+                crate::setup::packing::PackingError::Bed(e) => e,
+                e => Error::Input(e.to_string()),
+            })?;
+            if let Some(p) = &stored {
+                let text = serde_json::to_string_pretty(&f).expect("serialises");
+                if let Err(e) = crate::files::write_atomic(p, text.as_bytes()) {
+                    (hooks.say)(&format!("packing: could not cache the search: {e}"));
+                }
+            }
+            (hooks.say)(&format!(
+                "packing: {} C0 {} +- {}: deposition friction {} gives {:.4} ({} depositions)",
+                target.measure.name(),
+                target.value,
+                target.tolerance,
+                f.deposition_friction,
+                f.packing_fraction,
+                f.trials.len()
+            ));
+            f
+        }
+    };
+    spec.deposition_friction = found.deposition_friction;
+    Ok(spec)
 }
 
 /// A settled bed for `spec`, through the cache folder `cache` if given (true: a cache hit).

@@ -240,10 +240,11 @@ mod tests {
                 helped += (seen.len() > 1) as usize;
             }
             // Awake helpers take their turns. Not in every pass: a helper may be descheduled
-            // (other tests run beside this one), or parked after a long pass.
+            // (other tests or programs run beside this one: on a loaded 2-core machine as few
+            // as 8 % of the passes were shared), or parked after a long pass.
             if threads > 1 {
                 assert!(
-                    helped > 200,
+                    helped > 20,
                     "{threads} threads: {helped} of 2000 passes shared"
                 );
             }

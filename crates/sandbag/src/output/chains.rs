@@ -516,6 +516,7 @@ pub fn profiles_figure(
             })
             .collect(),
         vlines: vec![],
+        vspans: vec![],
     }];
     crate::output::plot::figure(stem, &charts, 1, (1000, 600))
 }

@@ -86,6 +86,7 @@ pub fn line_plot(
             .map(|s| Curve::line(s.name, s.points.clone()))
             .collect(),
         vlines: vec![],
+        vspans: vec![],
     };
     figure(stem, &[chart], 1, (1000, 600))
 }
@@ -98,6 +99,13 @@ pub enum Kind {
     Points,
     /// A dashed line (a fit or a reference from the paper).
     Dashed,
+    /// Small pale markers, unjoined (each realisation behind a mean).
+    Faint,
+    /// A thin pale line (a realisation's history behind the mean curve).
+    FaintLine,
+    /// A shaded band between `Curve::bars` (low, high) at each point's x (a mean curve's
+    /// spread over realisations).
+    Band,
 }
 
 #[derive(Debug, Clone)]
@@ -107,6 +115,9 @@ pub struct Curve {
     pub kind: Kind,
     /// Palette index; curves of one quantity share it (a fit with its points).
     pub color: usize,
+    /// Per point, the (low, high) of its error bar (an interval); empty: none. For
+    /// `Kind::Band`, the band's edges.
+    pub bars: Vec<(f64, f64)>,
 }
 
 impl Curve {
@@ -116,7 +127,14 @@ impl Curve {
             points,
             kind: Kind::Line,
             color: usize::MAX,
+            bars: Vec::new(),
         }
+    }
+
+    /// Error bars (low, high), one per point.
+    pub fn with_bars(mut self, bars: Vec<(f64, f64)>) -> Self {
+        self.bars = bars;
+        self
     }
     pub fn with(mut self, kind: Kind, color: usize) -> Self {
         self.kind = kind;
@@ -134,6 +152,8 @@ pub struct Chart {
     pub curves: Vec<Curve>,
     /// Vertical marker lines (x, label), e.g. the critical thickness.
     pub vlines: Vec<(f64, String)>,
+    /// Shaded vertical spans (x from, x to, label), e.g. the interval of the critical thickness.
+    pub vspans: Vec<(f64, f64, String)>,
 }
 
 /// Panels in a grid of `cols` columns, as `stem`.png and `stem`.svg, `size` pixels in all.
@@ -193,8 +213,24 @@ where
         .axis_desc_style(("sans-serif", desc))
         .draw()
         .map_err(e)?;
-    let mut auto = 0;
     let mut named = false;
+    for (a, b, label) in &c.vspans {
+        let grey = RGBColor(90, 90, 90);
+        let anno = chart
+            .draw_series(std::iter::once(Rectangle::new(
+                [(*a, y0), (*b, y1)],
+                grey.mix(0.15).filled(),
+            )))
+            .map_err(e)?;
+        if !label.is_empty() {
+            named = true;
+            anno.label(label.as_str()).legend(move |(x, y)| {
+                Rectangle::new([(x, y - 5), (x + 20, y + 5)], grey.mix(0.15).filled())
+            });
+        }
+    }
+    let cap = 0.006 * (x1 - x0);
+    let mut auto = 0;
     for s in &c.curves {
         let k = if s.color == usize::MAX {
             auto += 1;
@@ -208,7 +244,41 @@ where
             .iter()
             .copied()
             .filter(|p| p.0.is_finite() && p.1.is_finite());
+        if s.kind != Kind::Band && !s.bars.is_empty() {
+            for (p, (lo, hi)) in s.points.iter().zip(&s.bars) {
+                if !(p.0.is_finite() && lo.is_finite() && hi.is_finite()) {
+                    continue;
+                }
+                let style = color.stroke_width(1);
+                chart
+                    .draw_series([
+                        PathElement::new(vec![(p.0, *lo), (p.0, *hi)], style),
+                        PathElement::new(vec![(p.0 - cap, *lo), (p.0 + cap, *lo)], style),
+                        PathElement::new(vec![(p.0 - cap, *hi), (p.0 + cap, *hi)], style),
+                    ])
+                    .map_err(e)?;
+            }
+        }
         let anno = match s.kind {
+            Kind::Band => {
+                let edge: Vec<(f64, f64)> = s
+                    .points
+                    .iter()
+                    .zip(&s.bars)
+                    .map(|(p, b)| (p.0, b.1))
+                    .chain(s.points.iter().zip(&s.bars).rev().map(|(p, b)| (p.0, b.0)))
+                    .filter(|p| p.0.is_finite() && p.1.is_finite())
+                    .collect();
+                chart
+                    .draw_series(std::iter::once(Polygon::new(edge, color.mix(0.2).filled())))
+                    .map_err(e)?
+            }
+            Kind::Faint => chart
+                .draw_series(pts.map(|p| Circle::new(p, 2, color.mix(0.35).filled())))
+                .map_err(e)?,
+            Kind::FaintLine => chart
+                .draw_series(LineSeries::new(pts, color.mix(0.3).stroke_width(1)))
+                .map_err(e)?,
             Kind::Line => chart
                 .draw_series(LineSeries::new(pts, color.stroke_width(2)))
                 .map_err(e)?,
@@ -230,6 +300,19 @@ where
             anno.label(s.name.as_str()).legend(move |(x, y)| {
                 let style = color.stroke_width(2);
                 match kind {
+                    Kind::Band => {
+                        EmptyElement::at((x, y))
+                            + PathElement::new(
+                                vec![(0, 0), (20, 0)],
+                                color.mix(0.2).stroke_width(8),
+                            )
+                            + Circle::new((10, 0), 0, color.filled())
+                    }
+                    Kind::Faint => {
+                        EmptyElement::at((x, y))
+                            + PathElement::new(vec![(0, 0), (0, 0)], style)
+                            + Circle::new((10, 0), 2, color.mix(0.35).filled())
+                    }
                     Kind::Points => {
                         EmptyElement::at((x, y))
                             + PathElement::new(vec![(0, 0), (20, 0)], style)
@@ -285,10 +368,22 @@ fn bounds(c: &Chart) -> (f64, f64, f64, f64) {
                 y1 = y1.max(y);
             }
         }
+        for (p, &(lo, hi)) in s.points.iter().zip(&s.bars) {
+            if p.0.is_finite() && lo.is_finite() && hi.is_finite() {
+                y0 = y0.min(lo);
+                y1 = y1.max(hi);
+            }
+        }
     }
     for (x, _) in &c.vlines {
         x0 = x0.min(*x);
         x1 = x1.max(*x);
+    }
+    for (a, b, _) in &c.vspans {
+        if a.is_finite() && b.is_finite() {
+            x0 = x0.min(*a);
+            x1 = x1.max(*b);
+        }
     }
     if !x0.is_finite() || x1 <= x0 {
         x0 = if x0.is_finite() { x0 - 0.5 } else { 0.0 };

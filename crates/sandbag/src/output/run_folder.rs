@@ -94,6 +94,10 @@ pub struct Summary {
     pub crater_depth_m: f64,
     #[serde(rename = "damping_A_s", deserialize_with = "nan_if_null")]
     pub damping_a_s: f64,
+    /// The grain friction the bed was deposited with (found by the search when
+    /// `bed.packing_fraction` is set).
+    #[serde(default)]
+    pub deposition_friction: f64,
     pub dt_s: f64,
     pub end_reason: String,
     #[serde(deserialize_with = "nan_if_null")]
@@ -141,6 +145,7 @@ impl Summary {
             packing_fraction: bed.packing_fraction,
             packing_fraction_global: bed.packing_fraction_global,
             coordination: bed.coordination,
+            deposition_friction: bed.deposition_friction,
             dt_s: r.dt_s,
             damping_a_s: r.damping_a_s,
             contact_time_s: r.contact_time_s,

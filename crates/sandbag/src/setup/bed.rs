@@ -3,7 +3,11 @@
 //! and the measures of the result (surface height, packing fraction, coordination).
 //!
 //! Settling runs first with a softened modulus (E/100, hence a 10x longer time step), then at
-//! the real modulus until at rest, as the LIGGGHTS bed in `bench/liggghts` was made.
+//! the real modulus until at rest, as the LIGGGHTS bed in `bench/liggghts` was made. The
+//! softened stage ends once its kinetic energy is down (its rattlers are left to the stage at
+//! the real modulus, which meets both rest criteria), and every stage after it, where the
+//! bed is formed and its contacts quasi-static, runs with a time step `SETTLE_DT_FACTOR`
+//! times the drop's (see there).
 
 use crate::setup::container::add_container;
 use dem::restitution::calibrate_damping;
@@ -13,8 +17,23 @@ use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
-/// Steps run at each of the intermediate moduli on the way back to the real one.
-const STIFFEN_STEPS: u64 = 1000;
+/// Steps run at each of the intermediate moduli on the way back to the real one (at the
+/// settling step: as long in simulated time as 1000 of the drop's steps).
+const STIFFEN_STEPS: u64 = 400;
+
+/// The time step of a formed bed's settling (stiffening, settling at the real modulus, after a
+/// cut, through a friction change) over the drop's. Its contacts are quasi-static: a grain
+/// of the 8 cm bed's bottom under the weight above (overlap 0.07 um) vibrates with a period
+/// of about 46 of the drop's steps, a rattler's contact at 0.1 m/s lasts 16; 2.5 times the
+/// step leaves 18 and 6 steps to them (the softened deposition resolves its 1.5 m/s
+/// collisions in 5). Measured on the 8 cm bed (seed 1): the real-modulus settle comes to rest
+/// at the same simulated time (86.1 ms), with the same C0 (0.5934 core, 0.5714 global) and
+/// coordination (4.390) as at the drop's step, in 2.4 times fewer steps.
+pub const SETTLE_DT_FACTOR: f64 = 2.5;
+
+/// The softened stage goes on at the settling step once its mean kinetic energy per grain is
+/// below this many times `rest_energy` (1e-7 J: a mean speed of 4 cm/s, the grains landed).
+const LANDED_ENERGY_FACTOR: f64 = 100.0;
 
 /// How the normal force is damped (`material.damping_model`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -48,8 +67,9 @@ pub struct Preparation {
     pub generation_fraction: f64,
     /// Packing fraction assumed to size the particle count before trimming.
     pub count_fraction: f64,
-    /// At rest: largest grain speed below this (m/s; loose, since a caged rattler keeps
-    /// bouncing with e -> 1 at low speed under this law) ...
+    /// At rest (a stage at the real modulus; the softened one needs the energy alone):
+    /// largest grain speed below this (m/s; loose, since a caged rattler keeps bouncing with
+    /// e -> 1 at low speed under this law) ...
     pub rest_speed: f64,
     /// ... and mean kinetic energy per grain below this (J).
     pub rest_energy: f64,
@@ -140,6 +160,9 @@ pub struct BedStats {
     pub packing_fraction_global: f64,
     /// Grain-grain contacts per grain.
     pub coordination: f64,
+    /// The grain friction it was deposited with.
+    #[serde(default)]
+    pub deposition_friction: f64,
     pub settle_steps: u64,
     /// Mean kinetic energy per grain and largest speed at the end.
     pub final_energy_per_grain_j: f64,
@@ -166,9 +189,11 @@ impl Stage {
     /// change" (for the wall-time split of a study).
     pub fn step(self) -> &'static str {
         match self {
-            Stage::Generate | Stage::SettleSoft | Stage::Stiffen | Stage::SettleStiff | Stage::Trim => {
-                "deposition"
-            }
+            Stage::Generate
+            | Stage::SettleSoft
+            | Stage::Stiffen
+            | Stage::SettleStiff
+            | Stage::Trim => "deposition",
             Stage::Derive => "cut and settle",
             Stage::Friction | Stage::FrictionSettle => "friction change",
         }
@@ -225,6 +250,12 @@ impl BedSpec {
     /// validation refuses alpha > 1 unless asked for explicitly.
     pub fn dt(&self) -> Result<f64, DemError> {
         dem::timestep::time_step_unchecked(0.5 * self.d_min, &self.material, self.alpha)
+    }
+
+    /// dt of a formed bed's settling with `material` (see `SETTLE_DT_FACTOR`).
+    pub fn settle_dt(&self, material: &Material) -> Result<f64, DemError> {
+        Ok(SETTLE_DT_FACTOR
+            * dem::timestep::time_step_unchecked(0.5 * self.d_min, material, self.alpha)?)
     }
 
     fn config(&self, material: Material, dt: f64, damping: Damping, friction: f64) -> WorldConfig {
@@ -384,6 +415,14 @@ pub const DERIVE_SETTLE_TIME: f64 = 0.02;
 /// at all within `max_settle_time`; 50 ms takes it through most of the compaction at a
 /// tenth of the cost. What it reaches is measured and reported (C0, H, final KE).
 pub const FRICTION_SETTLE_TIME: f64 = 0.05;
+
+/// A world of a formed bed for settling: its time step `settle_dt`, the damping calibrated
+/// for it.
+fn to_settle(w: &mut World, spec: &BedSpec) -> Result<(), DemError> {
+    let dt = spec.settle_dt(&spec.material)?;
+    w.set_dt(dt)?;
+    w.set_damping(spec.damping_for(spec.material, dt)?)
+}
 
 /// Step until at rest (both criteria) or `max_time` of simulated time. Returns the steps.
 fn settle_for(
@@ -546,6 +585,7 @@ fn trim(w: &mut World, h: f64) {
 pub fn derive_thinner(spec: &BedSpec, parent: &Bed, progress: Progress) -> Result<Bed, BedError> {
     progress(Stage::Derive, 0.0, 0.0);
     let mut w = world_of(spec, parent, spec.friction)?;
+    to_settle(&mut w, spec)?;
     trim(&mut w, spec.thickness);
     let max = DERIVE_SETTLE_TIME.min(spec.prep.max_settle_time);
     let steps = settle_for(&mut w, spec, Stage::Derive, max, progress)?;
@@ -561,10 +601,22 @@ pub fn change_friction(
 ) -> Result<Bed, BedError> {
     progress(Stage::Friction, 0.0, 0.0);
     let mut w = world_of(spec, deposited, spec.deposition_friction)?;
-    let dt = spec.dt()?;
-    let n = (spec.prep.friction_ramp_time / dt).ceil().max(1.0) as u64;
+    to_settle(&mut w, spec)?;
+    let dt = w.dt();
+    // Raising the friction of a bed at rest changes no force (only the springs' Coulomb
+    // limits), so it is raised at once; lowering it lets grains slip, so slowly.
+    let n = if spec.friction > spec.deposition_friction {
+        0
+    } else {
+        (spec.prep.friction_ramp_time / dt).ceil().max(1.0) as u64
+    };
     let chunk = 200;
     let mut k = 0;
+    w.set_friction(if n == 0 {
+        spec.friction
+    } else {
+        spec.deposition_friction
+    })?;
     while k < n {
         let f = spec.deposition_friction
             + (spec.friction - spec.deposition_friction) * ((k + chunk).min(n) as f64 / n as f64);
@@ -709,7 +761,19 @@ pub fn deposit_resumable(
                 if !progress(stage, t, e) {
                     return Err(BedError::Interrupted);
                 }
-                if (e < spec.prep.rest_energy && v < spec.prep.rest_speed)
+                // The softened stage's rattlers are the real-modulus stage's to stop.
+                let soft = d.phase == Phase::SettleSoft;
+                // Landed (mean speed a few cm/s): the rest of the softened stage at the
+                // settling step.
+                if soft && e < LANDED_ENERGY_FACTOR * spec.prep.rest_energy {
+                    let m = soft_material(spec);
+                    let dt = spec.settle_dt(&m)?;
+                    if d.world.dt() < dt {
+                        d.world.set_dt(dt)?;
+                        d.world.set_damping(spec.damping_for(m, dt)?)?;
+                    }
+                }
+                if (e < spec.prep.rest_energy && (v < spec.prep.rest_speed || soft))
                     || t > spec.prep.max_settle_time
                 {
                     if d.phase == Phase::SettleStiff {
@@ -734,7 +798,7 @@ pub fn deposit_resumable(
                     young: soft.young * (spec.material.young / soft.young).powf(f),
                     ..spec.material
                 };
-                let dt = dem::timestep::time_step_unchecked(0.5 * spec.d_min, &m, spec.alpha)?;
+                let dt = spec.settle_dt(&m)?;
                 d.world.set_material(m)?;
                 d.world.set_dt(dt)?;
                 d.world.set_damping(spec.damping_for(m, dt)?)?;
@@ -826,6 +890,7 @@ pub fn measure(w: &World, spec: &BedSpec, settle_steps: u64) -> BedStats {
         } else {
             0.0
         },
+        deposition_friction: spec.deposition_friction,
         settle_steps,
         final_energy_per_grain_j: e,
         final_max_speed_m_s: v,

@@ -26,12 +26,27 @@ pub fn cache_dir() -> PathBuf {
 
 /// Bump when bed preparation or the engine's arithmetic changes, so that a cached bed is
 /// always the one a fresh preparation would give, bit for bit.
-pub const BED_REVISION: u32 = 6;
+pub const BED_REVISION: u32 = 7;
 
 pub fn key(spec: &BedSpec) -> String {
     let text = serde_json::to_string(spec).expect("a bed spec serialises");
     let salt = format!("{}|{}|{}", env!("CARGO_PKG_VERSION"), BED_REVISION, text);
     format!("{:016x}", fnv1a(salt.as_bytes()))
+}
+
+/// Where the deposition friction found for a packing target is kept: keyed by the bed as
+/// deposited (any friction) and the target.
+pub fn packing_path(dir: &Path, spec: &BedSpec, target: &crate::setup::packing::Target) -> PathBuf {
+    let base = crate::setup::packing::trial_spec(spec, 0.0);
+    let text = format!(
+        "packing|{}|{}|{}|{}",
+        env!("CARGO_PKG_VERSION"),
+        BED_REVISION,
+        serde_json::to_string(&base).expect("a bed spec serialises"),
+        serde_json::to_string(target).expect("a target serialises")
+    );
+    dir.join("beds")
+        .join(format!("packing-{:016x}.json", fnv1a(text.as_bytes())))
 }
 
 /// Magic of a saved deposition in progress (`beds/bed-KEY.partial`).

@@ -6,4 +6,5 @@ pub mod cache;
 pub mod container;
 pub mod derived;
 pub mod lammps;
+pub mod packing;
 pub mod scenario;

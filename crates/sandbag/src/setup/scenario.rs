@@ -3,6 +3,7 @@
 
 use crate::setup::bed::{BedSpec, Preparation};
 pub use crate::setup::bed::{DampingModel, RollingModel};
+use crate::setup::packing::{Measure, Target};
 use dem::{Material, ShearForm};
 use serde::{Deserialize, Serialize};
 
@@ -69,8 +70,9 @@ pub struct MaterialKeys {
 
 /// Keys that may be unset (their default follows another key's value), with the kind of
 /// value they take.
-const OPTIONAL_KEYS: [(&str, &str); 3] = [
+const OPTIONAL_KEYS: [(&str, &str); 4] = [
     ("material.plate_friction", "a number"),
+    ("bed.packing_fraction", "a number"),
     ("projectile.young", "a number"),
     ("projectile.poisson", "a number"),
 ];
@@ -87,6 +89,16 @@ pub struct BedKeys {
     pub from: String,
     /// Grain-grain friction while depositing (sets the packing fraction C0).
     pub deposition_friction: f64,
+    /// Target packing fraction C0 of the bed as deposited: the deposition friction that gives
+    /// it is searched for (`setup::packing`), starting from `deposition_friction`. Unset:
+    /// `deposition_friction` as given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub packing_fraction: Option<f64>,
+    /// How close to `packing_fraction` the deposited bed must come.
+    pub packing_tolerance: f64,
+    /// Which C0 `packing_fraction` is: "core" (away from the walls, plate and surface) or
+    /// "global" (solid volume over pi R^2 H).
+    pub packing_measure: Measure,
     /// generation_fraction, count_fraction, rest_speed, rest_energy, max_settle_time,
     /// friction_ramp_time: see `Preparation`.
     #[serde(flatten)]
@@ -203,6 +215,9 @@ impl Default for BedKeys {
             thickness: b.thickness,
             from: String::new(),
             deposition_friction: b.deposition_friction,
+            packing_fraction: None,
+            packing_tolerance: 0.005,
+            packing_measure: Measure::Core,
             prep: b.prep,
             parent_thickness: 0.0,
         }
@@ -549,6 +564,26 @@ impl Scenario {
             );
         }
         nonneg("bed.deposition_friction", self.bed.deposition_friction)?;
+        if let Some(c) = self.bed.packing_fraction {
+            if !(c > 0.3 && c < 0.74) {
+                return bad(
+                    "bed.packing_fraction",
+                    c,
+                    "must lie in (0.3, 0.74) (a packing of spheres)",
+                );
+            }
+            if !self.bed.from.is_empty() {
+                return bad(
+                    "bed.packing_fraction",
+                    c,
+                    "cannot be asked of a bed read from bed.from (it is not deposited)",
+                );
+            }
+        }
+        let tol = self.bed.packing_tolerance;
+        if !(tol > 0.0 && tol <= 0.05) {
+            return bad("bed.packing_tolerance", tol, "must lie in (0, 0.05]");
+        }
         let g = self.bed.prep.generation_fraction;
         if !(g > 0.0 && g <= 0.35) {
             return bad(
@@ -727,6 +762,18 @@ impl Scenario {
     }
 
     /// What determines the bed (the cache key).
+    /// The packing fraction the bed is deposited to, if one is asked for (and there is a bed).
+    pub fn packing_target(&self) -> Option<Target> {
+        self.bed
+            .packing_fraction
+            .filter(|_| self.bed.thickness > 0.0 && self.bed.from.is_empty())
+            .map(|value| Target {
+                value,
+                tolerance: self.bed.packing_tolerance,
+                measure: self.bed.packing_measure,
+            })
+    }
+
     pub fn bed_spec(&self) -> BedSpec {
         BedSpec {
             container_radius: self.container.radius,

@@ -107,10 +107,15 @@ pub fn impact_duration(samples: &[Sample], fraction: f64) -> f64 {
     }
 }
 
-/// What a study keeps of one finished case: a row of `study.csv`.
+/// What a study keeps of one finished run (a case on one bed realisation): a row of
+/// `study.csv`.
 #[derive(Debug, Clone, Serialize)]
 pub struct CaseMetrics {
+    /// The case (the point of the sweep) and the realisation of its bed.
     pub case: usize,
+    pub realisation: usize,
+    /// The run's `run.seed` (that of the realisation).
+    pub seed: u64,
     /// The swept keys and their values, as written.
     pub values: Vec<(String, String)>,
     pub particles: u64,
@@ -167,6 +172,8 @@ impl CaseMetrics {
         };
         Self {
             case,
+            realisation: 0,
+            seed: s.run.seed,
             values,
             particles: summary.particles as u64,
             bed_thickness_target_m: s.bed.thickness,
@@ -175,7 +182,15 @@ impl CaseMetrics {
             packing_fraction_global: summary.packing_fraction_global,
             coordination: summary.coordination,
             friction: s.material.friction,
-            deposition_friction: s.bed.deposition_friction,
+            // The bed's own (a packing target sets it); a summary from before the field: the
+            // scenario's.
+            deposition_friction: if summary.deposition_friction > 0.0
+                || s.packing_target().is_some()
+            {
+                summary.deposition_friction
+            } else {
+                s.bed.deposition_friction
+            },
             contact_time_s: summary.contact_time_s,
             impact_speed_m_s: summary.impact_speed_m_s,
             p_b,
@@ -195,8 +210,9 @@ impl CaseMetrics {
     }
 }
 
-/// `study.csv`: one row per case, the swept values first. Only what is the same for the same
-/// study (no wall times), so that an interrupted and resumed study writes the same file.
+/// `study.csv`: one row per run (a case on one bed realisation), the case, realisation, seed
+/// and swept values first. Only what is the same for the same study (no wall times), so that
+/// an interrupted and resumed study writes the same file.
 pub fn study_csv(rows: &[CaseMetrics]) -> String {
     // Every key any case sets, in order of first appearance (cases of an explicit list may
     // set different keys; a case that does not set one has it blank).
@@ -208,14 +224,14 @@ pub fn study_csv(rows: &[CaseMetrics]) -> String {
             }
         }
     }
-    let mut out = String::from("case");
+    let mut out = String::from("case,realisation,seed");
     for k in &keys {
         out += &format!(",{k}");
     }
     out += ",particles,bed_thickness_m,packing_fraction,packing_fraction_global,coordination,contact_time_s,impact_speed_m_s,P_b_N,P_b_time_s,P_b_projectile_bottom_m,P_b_projectile_force_N,P_a_N,P_a_time_s,P_a_projectile_bottom_m,P_a_projectile_force_N,max_peak_N,max_peak_time_s,peak_dt_s,peak_dS_m,impact_duration_s,crater_depth_m,reached_plate,end_reason\n";
     let opt = |x: Option<f64>| x.map_or(String::new(), |v| format!("{v:.6e}"));
     for r in rows {
-        out += &r.case.to_string();
+        out += &format!("{},{},{}", r.case, r.realisation, r.seed);
         for k in &keys {
             let v = r
                 .values
@@ -257,11 +273,18 @@ pub fn study_csv(rows: &[CaseMetrics]) -> String {
     out
 }
 
-/// Cases that differ only in `run.seed` (bed realisations), averaged: one row per other
-/// combination of swept values, in order of first appearance, diverged cases left out.
-/// Peaks, dt and dS average over the realisations that have them; `reached_plate` is true if
-/// any realisation reached it. Rows without a seed sweep come back as they are.
-pub fn seed_means(rows: &[CaseMetrics]) -> Vec<CaseMetrics> {
+/// The runs of each case: runs that differ only in `run.seed` (bed realisations, or a sweep
+/// over the seed) form one group, in order of first appearance. Diverged runs are kept (the
+/// summary counts them); the statistics leave them out.
+pub fn case_groups(rows: &[CaseMetrics]) -> Vec<Vec<&CaseMetrics>> {
+    case_group_indices(rows)
+        .into_iter()
+        .map(|g| g.into_iter().map(|k| &rows[k]).collect())
+        .collect()
+}
+
+/// `case_groups` as indices into `rows`.
+pub fn case_group_indices(rows: &[CaseMetrics]) -> Vec<Vec<usize>> {
     let key = |r: &CaseMetrics| -> Vec<(String, String)> {
         r.values
             .iter()
@@ -269,25 +292,50 @@ pub fn seed_means(rows: &[CaseMetrics]) -> Vec<CaseMetrics> {
             .cloned()
             .collect()
     };
-    type Group<'a> = (Vec<(String, String)>, Vec<&'a CaseMetrics>);
-    let mut groups: Vec<Group> = Vec::new();
-    for r in rows.iter().filter(|r| !r.diverged) {
+    let mut keys: Vec<Vec<(String, String)>> = Vec::new();
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    for (i, r) in rows.iter().enumerate() {
         let k = key(r);
-        match groups.iter_mut().find(|g| g.0 == k) {
-            Some(g) => g.1.push(r),
-            None => groups.push((k, vec![r])),
+        match keys.iter().position(|x| *x == k) {
+            Some(g) => groups[g].push(i),
+            None => {
+                keys.push(k);
+                groups.push(vec![i]);
+            }
         }
     }
     groups
-        .into_iter()
-        .map(|(k, g)| {
-            if g.len() == 1 {
-                g[0].clone()
-            } else {
-                mean_row(k, &g)
-            }
+}
+
+/// The runs of each case averaged over its realisations (diverged runs left out; a case all
+/// of whose runs diverged is left out): one row per case, in order of first appearance. Peaks,
+/// dt and dS average over the realisations that have them; `reached_plate` is true if any
+/// realisation reached it. A case of one run comes back as it is.
+pub fn case_means(rows: &[CaseMetrics]) -> Vec<CaseMetrics> {
+    case_groups(rows)
+        .iter()
+        .filter_map(|g| {
+            let ok: Vec<&CaseMetrics> = g.iter().copied().filter(|r| !r.diverged).collect();
+            mean_of(&ok)
         })
         .collect()
+}
+
+/// The mean row of a group of runs of one case (None: empty).
+pub fn mean_of(g: &[&CaseMetrics]) -> Option<CaseMetrics> {
+    match g {
+        [] => None,
+        [one] => Some((*one).clone()),
+        _ => {
+            let key = g[0]
+                .values
+                .iter()
+                .filter(|v| v.0 != "run.seed")
+                .cloned()
+                .collect();
+            Some(mean_row(key, g))
+        }
+    }
 }
 
 fn mean_row(key: Vec<(String, String)>, g: &[&CaseMetrics]) -> CaseMetrics {
@@ -309,9 +357,13 @@ fn mean_row(key: Vec<(String, String)>, g: &[&CaseMetrics]) -> CaseMetrics {
         })
     };
     let mut values = key;
-    values.push(("run.seed".into(), format!("mean of {}", g.len())));
+    if g[0].values.iter().any(|v| v.0 == "run.seed") {
+        values.push(("run.seed".into(), format!("mean of {}", g.len())));
+    }
     CaseMetrics {
         case: g[0].case,
+        realisation: 0,
+        seed: g[0].seed,
         values,
         particles: (m(|r| r.particles as f64)).round() as u64,
         bed_thickness_target_m: g[0].bed_thickness_target_m,
@@ -723,7 +775,7 @@ mod tests {
             row(1, "0.01", "2", 2000.0, None),
             row(2, "0.02", "1", 1000.0, Some(900.0)),
         ];
-        let m = seed_means(&rows);
+        let m = case_means(&rows);
         assert_eq!(m.len(), 2);
         assert_eq!(m[0].max_peak_n, 3000.0);
         // P_a averages over the realisation that has one.

@@ -4,11 +4,13 @@
 pub const BUILTINS: [&str; 4] = ["thickness", "friction", "packing", "chains"];
 
 /// §5, Figs. 13-16: contact snapshots at the bottom-force peak of H = 3, 5, 7 cm beds (and a
-/// time series through the impact for 7 cm), of H = 8 cm beds at mu_pp = 0.2, 0.5, 1.0, and
-/// of H = 8 cm beds deposited loose, medium (the mu_pp = 0.5 bed again, for the packing family)
-/// and dense. Its beds are those of the other studies.
+/// time series through the impact for 7 cm), of H = 8 cm beds at mu_pp = 0.2, 0.5, 1.0 (the
+/// friction study's beds), and of H = 8 cm beds deposited loose, medium (the mu_pp = 0.5 bed
+/// of the packing study) and dense. Its cases are cases of the other studies (`sandbag paper`
+/// runs it first and the others copy its runs).
 pub(crate) const CHAINS: &str = r#"name = "chains"
 base = "paper"
+realisations = 3
 [set]
 "output.snapshots" = ["peak", "P_b"]
 [[cases]]
@@ -24,12 +26,18 @@ base = "paper"
 [[cases]]
 "bed.thickness" = 0.08
 "material.friction" = 0.2
+"bed.packing_fraction" = 0.57
+"bed.packing_measure" = "global"
 [[cases]]
 "bed.thickness" = 0.08
 "material.friction" = 0.5
+"bed.packing_fraction" = 0.57
+"bed.packing_measure" = "global"
 [[cases]]
 "bed.thickness" = 0.08
 "material.friction" = 1.0
+"bed.packing_fraction" = 0.57
+"bed.packing_measure" = "global"
 [[cases]]
 "bed.thickness" = 0.08
 "bed.deposition_friction" = 1.0
@@ -45,19 +53,25 @@ base = "paper"
 /// settled H = 8 cm bed and re-settled (`bed.parent_thickness`).
 const THICKNESS: &str = r#"name = "thickness"
 base = "paper"
+realisations = 3
 [set]
 "bed.parent_thickness" = 0.08
 [sweep]
 "bed.thickness" = [0.0, 0.004, 0.008, 0.01, 0.0125, 0.015, 0.0175, 0.02, 0.025, 0.03, 0.035, 0.04, 0.045, 0.05, 0.06, 0.07, 0.08]
 "#;
 
-/// §4.1, Figs. 9-10: H = 8 cm, every bed deposited with the same friction (so the same C0),
-/// then the friction changed slowly to mu_pp.
+/// §4.1, Figs. 9-10: H = 8 cm, every bed deposited to C0 = 0.57, then the friction changed
+/// slowly to mu_pp. The paper does not say how it measured C0; our global C0 (solid volume
+/// over pi R^2 H) is 0.571 at the deposition friction 0.5, our core C0 0.593, and no
+/// deposition friction gets the core below 0.589 (`bed.packing_measure`).
 const FRICTION: &str = r#"name = "friction"
 base = "paper"
+realisations = 3
 [set]
 "bed.thickness" = 0.08
 "bed.deposition_friction" = 0.5
+"bed.packing_fraction" = 0.57
+"bed.packing_measure" = "global"
 [sweep]
 "material.friction" = [0.0, 0.1, 0.2, 0.4, 0.5, 0.6, 0.8, 1.0]
 "#;
@@ -66,6 +80,7 @@ base = "paper"
 /// at mu_pp = 0.5.
 const PACKING: &str = r#"name = "packing"
 base = "paper"
+realisations = 3
 [set]
 "bed.thickness" = 0.08
 "material.friction" = 0.5

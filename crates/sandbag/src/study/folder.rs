@@ -8,9 +8,16 @@ use crate::study::result::StudyResult;
 use crate::study::spec::{Case, StudySpec};
 use std::path::{Path, PathBuf};
 
-/// Where case `index` of a study in `out` keeps its run folder.
-pub fn case_dir(out: &Path, index: usize) -> PathBuf {
-    out.join("cases").join(format!("case-{index:03}"))
+/// Where a run of a study in `out` keeps its run folder: `cases/case-NNN` for the first
+/// realisation of case NNN, `cases/case-NNN-rK` for realisation K >= 1 (so that a study given
+/// more realisations keeps the runs it has).
+pub fn case_dir(out: &Path, c: &Case) -> PathBuf {
+    let name = if c.realisation == 0 {
+        format!("case-{:03}", c.point)
+    } else {
+        format!("case-{:03}-r{}", c.point, c.realisation)
+    };
+    out.join("cases").join(name)
 }
 
 /// The study file copied into the study folder (what `collect` and a rerun read).
@@ -91,7 +98,7 @@ pub fn collect(out: &Path) -> crate::Result<StudyResult> {
     let mut snaps = Vec::new();
     let mut case_dirs = Vec::new();
     for c in &cases {
-        let dir = case_dir(out, c.index);
+        let dir = case_dir(out, c);
         let CaseState::Done(summary) = case_state(&dir) else {
             missing.push(c.index);
             continue;
@@ -107,14 +114,16 @@ pub fn collect(out: &Path) -> crate::Result<StudyResult> {
             .iter()
             .map(|(k, v)| (k.clone(), v.to_string()))
             .collect();
-        rows.push(crate::study::analysis::CaseMetrics::new(
-            c.index,
+        let mut row = crate::study::analysis::CaseMetrics::new(
+            c.point,
             values,
             &c.scenario,
             &summary,
             &samples,
             &spec.analysis,
-        ));
+        );
+        row.realisation = c.realisation;
+        rows.push(row);
         histories.push(samples);
     }
     Ok(StudyResult {
@@ -129,11 +138,13 @@ pub fn collect(out: &Path) -> crate::Result<StudyResult> {
         missing,
         snaps,
         case_dirs,
+        realisations: spec.realisations,
     })
 }
 
-/// `study.csv`, `study.json` (the analysis and the comparison with the paper), the figures and
-/// `report.html` of a collected study.
+/// `study.csv` (one row per run), `summary.csv` (one row per case, its statistics over the
+/// realisations), `study.json` (both, the analysis with its intervals and the comparison with
+/// the paper), the figures and `report.html` of a collected study.
 pub fn write_outputs(
     out: &Path,
     r: &StudyResult,
@@ -142,12 +153,23 @@ pub fn write_outputs(
     let csv = crate::study::analysis::study_csv(&r.rows);
     let p = out.join("study.csv");
     crate::files::write_atomic(&p, csv.as_bytes()).map_err(crate::Error::io(&p))?;
+    let summaries = r.summaries();
+    let p = out.join("summary.csv");
+    crate::files::write_atomic(
+        &p,
+        crate::study::summary::summary_csv(&summaries).as_bytes(),
+    )
+    .map_err(crate::Error::io(&p))?;
     let json = serde_json::json!({
         "name": r.name,
-        "cases": r.rows,
+        "realisations": r.realisations,
+        "runs": r.rows,
+        "cases": summaries,
         "missing": r.missing,
+        "p0_n": r.p0(),
         "thickness": r.thickness(),
-        "seed_means": r.means(),
+        "thickness_intervals": r.thickness_uncertainty(),
+        "case_means": r.means(),
         "comparison_with_paper": crate::study::report::comparisons(std::slice::from_ref(r)),
     });
     let p = out.join("study.json");

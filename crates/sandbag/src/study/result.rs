@@ -3,6 +3,8 @@
 
 use crate::run::drop::Sample;
 use crate::study::analysis::{self, CaseMetrics, ThicknessAnalysis};
+use crate::study::summary::CaseSummary;
+use crate::study::uncertainty::ThicknessUncertainty;
 use serde::Serialize;
 use std::path::PathBuf;
 
@@ -25,6 +27,8 @@ pub struct StudyResult {
     pub snaps: Vec<Vec<CaseSnap>>,
     /// Each case's folder, in case order.
     pub case_dirs: Vec<PathBuf>,
+    /// Bed realisations per case the study asks for.
+    pub realisations: usize,
 }
 
 /// What kind of study this is, from its swept key.
@@ -37,10 +41,41 @@ pub enum StudyKind {
 }
 
 impl StudyResult {
-    /// The rows averaged over `run.seed` (see `analysis::seed_means`): what the analysis,
-    /// the comparison and the plots against a swept value use.
+    /// The runs averaged over each case's realisations (see `analysis::case_means`): what
+    /// the analysis, the comparison and the plots against a swept value use.
     pub fn means(&self) -> Vec<CaseMetrics> {
-        analysis::seed_means(&self.rows)
+        analysis::case_means(&self.rows)
+    }
+
+    /// Each case's statistics over its realisations.
+    pub fn summaries(&self) -> Vec<CaseSummary> {
+        crate::study::summary::summarise(&self.rows, self.p0())
+    }
+
+    /// P0 of the buffer ratio: `analysis.p0` if set, else the mean largest bottom force of
+    /// the study's bare-plate (H = 0) runs, if it has any.
+    pub fn p0(&self) -> Option<f64> {
+        if self.keys.p0 > 0.0 {
+            return Some(self.keys.p0);
+        }
+        let bare: Vec<f64> = self
+            .rows
+            .iter()
+            .filter(|r| !r.diverged && r.bed_thickness_target_m == 0.0)
+            .map(|r| r.max_peak_n)
+            .collect();
+        (!bare.is_empty()).then(|| bare.iter().sum::<f64>() / bare.len() as f64)
+    }
+
+    /// The runs of each case, in case order (diverged ones included).
+    pub fn groups(&self) -> Vec<Vec<&CaseMetrics>> {
+        analysis::case_groups(&self.rows)
+    }
+
+    /// The thickness study's conclusions with their bootstrap intervals.
+    pub fn thickness_uncertainty(&self) -> Option<ThicknessUncertainty> {
+        (self.kind() == StudyKind::Thickness)
+            .then(|| crate::study::uncertainty::thickness_uncertainty(&self.rows, &self.keys))
     }
 
     pub fn kind(&self) -> StudyKind {

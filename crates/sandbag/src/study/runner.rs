@@ -48,10 +48,10 @@ impl Split {
         self.deposition_s + self.cut_s + self.friction_s + self.drops_s
     }
 
-    /// "deposition 120 s, cut and settle 40 s, friction change 0 s, drops 80 s".
+    /// "time in each step, summed over the cases run side by side: deposition 120 s, ...".
     pub fn text(&self) -> String {
         format!(
-            "deposition {:.0} s, cut and settle {:.0} s, friction change {:.0} s, drops {:.0} s",
+            "time in each step, summed over the cases run side by side: deposition {:.0} s, cut and settle {:.0} s, friction change {:.0} s, drops {:.0} s",
             self.deposition_s, self.cut_s, self.friction_s, self.drops_s
         )
     }
@@ -104,6 +104,9 @@ pub struct Plan {
     pub case: Option<usize>,
     /// Keep the study's own bed cache under `out/bed-cache` instead of the shared one.
     pub no_cache: bool,
+    /// Other study folders whose finished runs a case of the same physics copies
+    /// (`study::reuse`) instead of running again.
+    pub reuse: Vec<PathBuf>,
 }
 
 /// The bed cache a study uses: the user's, or with `no_cache` one of the study's own (so that
@@ -116,15 +119,26 @@ pub fn study_cache(out: &Path, no_cache: bool) -> PathBuf {
     }
 }
 
-/// Check `out` and store the study there; refuse a folder holding another study.
+/// Check `out` and store the study there; refuse a folder holding another study. The same
+/// study with another number of realisations is the same study: its stored file takes the new
+/// number, and the runs it has are kept (realisation k's seed does not depend on the number).
 pub fn prepare_folder(out: &Path, spec: &StudySpec, base_dir: &Path, cases: &[Case]) -> Result<()> {
     if out.join(STUDY_FILE).exists() {
-        let (_, stored) = folder::load_stored(out)?;
-        if !folder::same_cases(&stored, cases) {
+        let (mut stored_spec, stored) = folder::load_stored(out)?;
+        let first = |v: &[Case]| -> Vec<Case> {
+            v.iter().filter(|c| c.realisation == 0).cloned().collect()
+        };
+        if !folder::same_cases(&first(&stored), &first(cases)) {
             return Err(Error::Study(format!(
                 "--out {}: holds another study (its {STUDY_FILE} differs); use another folder",
                 out.display()
             )));
+        }
+        if stored_spec.realisations != spec.realisations {
+            stored_spec.realisations = spec.realisations;
+            let p = out.join(STUDY_FILE);
+            crate::files::write_atomic(&p, stored_spec.to_toml().as_bytes())
+                .map_err(Error::io(&p))?;
         }
         return Ok(());
     }
@@ -147,13 +161,10 @@ pub fn prepare_folder(out: &Path, spec: &StudySpec, base_dir: &Path, cases: &[Ca
 /// The beds that several pending cases start from (a thick parent, a deposited bed): made
 /// first, one at a time with every thread, so that parallel cases do not wait on one thread
 /// preparing them.
-pub fn shared_beds(cases: &[&Case]) -> Vec<BedSpec> {
+pub fn shared_beds(specs: &[BedSpec]) -> Vec<BedSpec> {
     let mut count: Vec<(BedSpec, usize)> = Vec::new();
-    for c in cases {
-        if !c.scenario.bed.from.is_empty() {
-            continue;
-        }
-        let mut s = c.scenario.bed_spec();
+    for spec in specs {
+        let mut s = spec.clone();
         while let Some(up) = s.parent().or_else(|| s.deposited()) {
             match count.iter_mut().find(|x| x.0 == up) {
                 Some(x) => x.1 += 1,
@@ -171,13 +182,17 @@ pub fn shared_beds(cases: &[&Case]) -> Vec<BedSpec> {
         .collect()
 }
 
-/// Run the cases of `cases` named by `only` that have not finished, `jobs` at a time.
+/// Run the cases of `cases` named by `only` that have not finished, `jobs` at a time: those
+/// whose run is the same physics as a finished run (of this study, or of the folders of
+/// `reuse`) copy it; of several pending cases of the same physics and outputs one runs and
+/// the others copy it.
 pub fn run_cases(
     out: &Path,
     cases: &[Case],
     only: &[usize],
     jobs: usize,
     no_cache: bool,
+    reuse: &[PathBuf],
     hooks: &StudyHooks,
 ) -> Result<Split> {
     let stop = hooks.stop;
@@ -189,14 +204,14 @@ pub fn run_cases(
         .map(|&i| &cases[i])
         .filter(|c| {
             !matches!(
-                folder::case_state(&folder::case_dir(out, c.index)),
+                folder::case_state(&folder::case_dir(out, c)),
                 CaseState::Done(_)
             )
         })
         .collect();
     if pending.len() < only.len() {
         (hooks.say)(&format!(
-            "study: {} of {} cases already done, {} to run",
+            "study: {} of {} runs already done, {} to run",
             only.len() - pending.len(),
             only.len(),
             pending.len()
@@ -208,7 +223,75 @@ pub fn run_cases(
         sample: Box::new(|_, _| {}),
         stop,
     };
-    for spec in shared_beds(&pending) {
+    // The beds the cases ask for, their packing targets resolved (a search deposits beds:
+    // with every thread, before the cases run side by side).
+    let mut mu_dep: Vec<(usize, f64)> = Vec::new();
+    let mut specs_of: Vec<(usize, BedSpec)> = Vec::new();
+    for c in &pending {
+        if c.scenario.bed.from.is_empty() {
+            let spec =
+                rayon::scope(|_| pipeline::resolved_spec(&c.scenario, Some(&cache), &quiet))?;
+            mu_dep.push((c.index, spec.deposition_friction));
+            specs_of.push((c.index, spec));
+        } else {
+            mu_dep.push((c.index, c.scenario.bed.deposition_friction));
+        }
+    }
+    let mu_of = |c: &Case| {
+        mu_dep
+            .iter()
+            .find(|x| x.0 == c.index)
+            .map_or(c.scenario.bed.deposition_friction, |x| x.1)
+    };
+    let pool = crate::study::reuse::finished_runs(reuse, out, cases);
+    let copy = |c: &Case, from: &crate::study::reuse::Finished| -> Result<()> {
+        let dir = folder::case_dir(out, c);
+        let summary = crate::study::reuse::copy_run(from, &dir, &c.scenario)?;
+        (hooks.say)(&format!(
+            "case {} [{}]: the same physics as {}, copied",
+            c.index,
+            c.label(),
+            from.dir.display()
+        ));
+        (hooks.finished)(c, &summary, 0.0);
+        Ok(())
+    };
+    let mut to_run: Vec<&Case> = Vec::new();
+    for c in pending {
+        match crate::study::reuse::find(&pool, &c.scenario, mu_of(c)) {
+            Some(f) => copy(c, f)?,
+            None => to_run.push(c),
+        }
+    }
+    // One of each physics and outputs runs; the others copy it afterwards.
+    let mut firsts: Vec<&Case> = Vec::new();
+    let mut later: Vec<&Case> = Vec::new();
+    for c in to_run {
+        let key = crate::study::reuse::physics_key(&c.scenario, mu_of(c));
+        if firsts.iter().any(|f| {
+            crate::study::reuse::physics_key(&f.scenario, mu_of(f)) == key
+                && f.scenario.output == c.scenario.output
+        }) {
+            later.push(c);
+        } else {
+            firsts.push(c);
+        }
+    }
+    // Longest first (a bed's grains, and so its run's cost, grow with its thickness), so that
+    // the last runs to finish are short and no worker idles long at the end.
+    firsts.sort_by(|a, b| {
+        b.scenario
+            .bed
+            .thickness
+            .total_cmp(&a.scenario.bed.thickness)
+    });
+    let pending = firsts;
+    let specs: Vec<BedSpec> = specs_of
+        .into_iter()
+        .filter(|(i, _)| pending.iter().any(|c| c.index == *i))
+        .map(|x| x.1)
+        .collect();
+    for spec in shared_beds(&specs) {
         (hooks.say)(&format!("shared bed H = {} m", spec.thickness));
         // On a thread of the pool, as `pipeline::run`.
         rayon::scope(|_| pipeline::bed_for(&spec, Some(&cache), &quiet))?;
@@ -235,7 +318,7 @@ pub fn run_cases(
                     }
                     let k = next.fetch_add(1, Ordering::SeqCst);
                     let Some(c) = pending.get(k) else { return };
-                    let dir = folder::case_dir(out, c.index);
+                    let dir = folder::case_dir(out, c);
                     {
                         let mut r = running.lock().unwrap();
                         r.push(c.index);
@@ -294,6 +377,21 @@ pub fn run_cases(
         (hooks.say)("study interrupted: rerun the same command to continue");
         return Err(Error::Interrupted);
     }
+    if !later.is_empty() {
+        let pool = crate::study::reuse::finished_runs(&[], out, cases);
+        for c in later {
+            match crate::study::reuse::find(&pool, &c.scenario, mu_of(c)) {
+                Some(f) => copy(c, f)?,
+                None => {
+                    return Err(Error::Study(format!(
+                        "case {} [{}]: the case of the same physics it was to copy did not finish (it diverged?); rerun the study",
+                        c.index,
+                        c.label()
+                    )));
+                }
+            }
+        }
+    }
     let mut split = *clock.split.lock().unwrap();
     split.drops_s = *drops.lock().unwrap();
     Ok(split)
@@ -324,9 +422,11 @@ pub fn run(
         && i >= cases.len()
     {
         return Err(Error::Input(format!(
-            "--case {i}: the study has {} cases (0 to {})",
+            "--case {i}: the study has {} runs (0 to {}: {} cases x {} realisations)",
             cases.len(),
-            cases.len().saturating_sub(1)
+            cases.len().saturating_sub(1),
+            cases.len() / spec.realisations.max(1),
+            spec.realisations
         )));
     }
     prepare_folder(&plan.out, spec, base_dir, cases)?;
@@ -335,7 +435,15 @@ pub fn run(
         Some(i) => vec![i],
         None => (0..cases.len()).collect(),
     };
-    let split = run_cases(&plan.out, cases, &only, plan.jobs, plan.no_cache, hooks)?;
+    let split = run_cases(
+        &plan.out,
+        cases,
+        &only,
+        plan.jobs,
+        plan.no_cache,
+        &plan.reuse,
+        hooks,
+    )?;
     if plan.case.is_some() {
         return Ok(StudyOutcome {
             result: None,
@@ -352,6 +460,52 @@ pub fn run(
         wall_s: t0.elapsed().as_secs_f64(),
         split,
     })
+}
+
+/// One scenario on `n` bed realisations: a study of one case (named `name`) in `out`, run,
+/// collected and reported. Rerun, it continues.
+pub fn realisations(
+    scenario: &crate::setup::scenario::Scenario,
+    name: &str,
+    n: usize,
+    out: &Path,
+    no_cache: bool,
+    hooks: &StudyHooks,
+) -> Result<(StudyResult, PathBuf)> {
+    // The resolved scenario is the study's base: written where the study folder's
+    // `store_spec` copies it from (as base.toml), then removed.
+    let tmp = std::env::temp_dir().join(format!(
+        "sandbag-base-{}-{}.toml",
+        std::process::id(),
+        crate::files::fnv1a(out.to_string_lossy().as_bytes())
+    ));
+    crate::files::write_atomic(&tmp, scenario.to_toml().as_bytes()).map_err(Error::io(&tmp))?;
+    let spec = StudySpec {
+        name: name.to_string(),
+        base: tmp.to_string_lossy().into_owned(),
+        set: Default::default(),
+        sweep: Default::default(),
+        cases: vec![],
+        realisations: n,
+        analysis: Default::default(),
+    };
+    let r = (|| {
+        let cases = spec.expand(Path::new("/"))?;
+        let plan = Plan {
+            out: out.to_path_buf(),
+            jobs: rayon::current_num_threads().min(n),
+            case: None,
+            no_cache,
+            reuse: vec![],
+        };
+        run(&spec, Path::new("/"), &cases, &plan, hooks)
+    })();
+    let _ = std::fs::remove_file(&tmp);
+    let done = r?;
+    Ok((
+        done.result.expect("a whole study is collected"),
+        done.report.expect("a whole study is reported"),
+    ))
 }
 
 /// A single-quoted shell word.
@@ -407,27 +561,38 @@ pub fn paper(
     out: &Path,
     jobs: usize,
     no_cache: bool,
+    realisations: Option<usize>,
     hooks: &StudyHooks,
     each: &dyn Fn(&StudyResult, f64, &Split),
 ) -> Result<(PathBuf, Vec<StudyResult>, f64)> {
     let t0 = Instant::now();
     let mut results = Vec::new();
-    for name in BUILTINS {
+    // Chains first: its cases, with their contact snapshots, are cases of the other three,
+    // which then copy them (`study::reuse`) rather than run them again.
+    let order = ["chains", "thickness", "friction", "packing"];
+    debug_assert!(BUILTINS.iter().all(|b| order.contains(b)));
+    for (k, name) in order.into_iter().enumerate() {
         let dir = out.join(name);
         let t = Instant::now();
-        let (spec, base_dir) = StudySpec::load(name)?;
+        let (mut spec, base_dir) = StudySpec::load(name)?;
+        if let Some(n) = realisations {
+            spec.realisations = n;
+        }
         let cases = spec.expand(&base_dir)?;
         let plan = Plan {
             out: dir.clone(),
             jobs,
             case: None,
             no_cache,
+            reuse: order[..k].iter().map(|n| out.join(n)).collect(),
         };
         let done = run(&spec, &base_dir, &cases, &plan, hooks)?;
         let r = done.result.expect("a whole study is collected");
         each(&r, t.elapsed().as_secs_f64(), &done.split);
-        results.push(folder::collect(&dir)?);
+        results.push(r);
     }
+    // The report in the paper's order.
+    results.sort_by_key(|r| BUILTINS.iter().position(|b| *b == r.name));
     let total = t0.elapsed().as_secs_f64();
     let report = crate::study::report::write_report(
         out,

@@ -9,6 +9,10 @@
 //! "bed.thickness" = [0.0, 0.004, 0.008]
 //! "material.friction" = { from = 0.1, to = 0.5, step = 0.2 }
 //! ```
+//!
+//! `realisations = N` runs every case on N beds: realisation 0 with the case's `run.seed`,
+//! realisation k with a seed derived from it (`realisation_seed`), so that the study is the
+//! same bits however it is run, split or resumed.
 
 use crate::setup::scenario::Scenario;
 
@@ -66,6 +70,9 @@ pub struct StudySpec {
     /// Instead of a sweep: an explicit list of cases, each a table of dotted keys.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub cases: Vec<toml::Table>,
+    /// Bed realisations of every case (1: one bed per case).
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub realisations: usize,
     #[serde(default)]
     pub analysis: AnalysisKeys,
 }
@@ -74,25 +81,66 @@ fn default_base() -> String {
     "paper".into()
 }
 
+fn one() -> usize {
+    1
+}
+
+fn is_one(n: &usize) -> bool {
+    *n == 1
+}
+
+/// The most realisations a case may have.
+pub const MAX_REALISATIONS: usize = 1000;
+
+/// The seed of realisation `k` of a case whose `run.seed` is `seed`: the seed itself for
+/// k = 0 (a study of one realisation is the study it was before realisations), else a
+/// SplitMix64 mix of the two, kept below 2^53 so that TOML and JSON hold it exactly.
+pub fn realisation_seed(seed: u64, k: usize) -> u64 {
+    if k == 0 {
+        return seed;
+    }
+    let mut z = seed
+        .wrapping_add((k as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15))
+        .wrapping_add(0xD1B5_4A32_D192_ED03);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    (z ^ (z >> 31)) & ((1 << 53) - 1)
+}
+
 /// The most cases a study may have (a typo in a range should not start a million runs).
 pub const MAX_CASES: usize = 10_000;
 
-/// One case of a study: its index, the swept values, and the resolved scenario.
+/// One run of a study: a case (a point of the sweep, `point`) on one bed realisation, with
+/// its swept values and its resolved scenario (`run.seed` that of the realisation).
 #[derive(Debug, Clone)]
 pub struct Case {
+    /// The run's index in the study: point x realisations + realisation (what `--case`
+    /// takes and Slurm's array task runs).
     pub index: usize,
+    /// The point of the sweep (a row of summary.csv).
+    pub point: usize,
+    pub realisation: usize,
     pub values: Vec<(String, toml::Value)>,
     pub scenario: Scenario,
 }
 
 impl Case {
-    /// "bed.thickness = 0.008, material.friction = 0.5"
+    /// "bed.thickness = 0.008, material.friction = 0.5", with ", realisation 2" after the
+    /// first realisation.
     pub fn label(&self) -> String {
-        self.values
+        let mut s = self
+            .values
             .iter()
             .map(|(k, v)| format!("{k} = {v}"))
             .collect::<Vec<_>>()
-            .join(", ")
+            .join(", ");
+        if s.is_empty() {
+            s = "the scenario".into();
+        }
+        if self.realisation > 0 {
+            s += &format!(", realisation {}", self.realisation);
+        }
+        s
     }
 }
 
@@ -131,9 +179,45 @@ impl StudySpec {
         Ok((s, dir))
     }
 
-    /// The cases: the base with `set` applied, then one case per point of the sweep's grid
-    /// (keys in sorted order, the last varying fastest).
+    /// The runs: the base with `set` applied, one case per point of the sweep's grid (keys in
+    /// sorted order, the last varying fastest), each on `realisations` beds (the realisation
+    /// varying fastest).
     pub fn expand(&self, base_dir: &Path) -> SResult<Vec<Case>> {
+        if !(1..=MAX_REALISATIONS).contains(&self.realisations) {
+            return Err(format!(
+                "realisations = {}: must be 1 to {MAX_REALISATIONS}",
+                self.realisations
+            )
+            .into());
+        }
+        let points = self.points(base_dir)?;
+        let n = self.realisations;
+        if points.len().saturating_mul(n) > MAX_CASES {
+            return Err(format!(
+                "{} cases x {n} realisations is more than {MAX_CASES} runs",
+                points.len()
+            )
+            .into());
+        }
+        let mut out = Vec::with_capacity(points.len() * n);
+        for (point, (values, scenario)) in points.into_iter().enumerate() {
+            for k in 0..n {
+                let mut scenario = scenario.clone();
+                scenario.run.seed = realisation_seed(scenario.run.seed, k);
+                out.push(Case {
+                    index: point * n + k,
+                    point,
+                    realisation: k,
+                    values: values.clone(),
+                    scenario,
+                });
+            }
+        }
+        Ok(out)
+    }
+
+    /// The points of the sweep (or the explicit cases): swept values and scenario.
+    fn points(&self, base_dir: &Path) -> SResult<Vec<(Vec<(String, toml::Value)>, Scenario)>> {
         let base_path = base_dir.join(&self.base);
         let base = if crate::setup::scenario::PRESETS.contains(&self.base.as_str()) {
             Scenario::preset_or_file(&self.base)?
@@ -154,11 +238,7 @@ impl StudySpec {
                 let scenario = base
                     .with_values(&all)
                     .map_err(|e| format!("[[cases]] {index}: {e}"))?;
-                out.push(Case {
-                    index,
-                    values,
-                    scenario,
-                });
+                out.push((values, scenario));
             }
             return Ok(out);
         }
@@ -166,9 +246,14 @@ impl StudySpec {
         for (k, v) in flatten_sweep("", &self.sweep)? {
             axes.push((k, v));
         }
+        if axes.is_empty() && self.realisations > 1 {
+            // One case on several beds.
+            let scenario = base.with_values(&set).map_err(|e| format!("[set]: {e}"))?;
+            return Ok(vec![(Vec::new(), scenario)]);
+        }
         if axes.is_empty() {
             return Err(
-                "[sweep]: no key to sweep (e.g. \"bed.thickness\" = [0.0, 0.01]), and no [[cases]]"
+                "[sweep]: no key to sweep (e.g. \"bed.thickness\" = [0.0, 0.01]), no [[cases]], and one realisation"
                     .into(),
             );
         }
@@ -195,11 +280,7 @@ impl StudySpec {
                         .join(", ")
                 )
             })?;
-            cases.push(Case {
-                index,
-                values,
-                scenario,
-            });
+            cases.push((values, scenario));
         }
         Ok(cases)
     }
@@ -366,13 +447,39 @@ mod tests {
             assert!(s.expand(&d).unwrap().len() >= 6, "{n}");
         }
         let (t, d) = StudySpec::load("thickness").unwrap();
-        let h: Vec<f64> = t
-            .expand(&d)
-            .unwrap()
+        let runs = t.expand(&d).unwrap();
+        assert_eq!(runs.len(), 17 * 3, "17 thicknesses on 3 realisations");
+        let h: Vec<f64> = runs
             .iter()
+            .filter(|c| c.realisation == 0)
             .map(|c| c.scenario.bed.thickness)
             .collect();
-        assert_eq!(h.len(), 17);
         assert!(h.windows(2).all(|w| w[0] < w[1]));
+    }
+
+    #[test]
+    fn realisations_derive_their_seeds_from_the_cases_seed() {
+        let s = StudySpec::from_toml(
+            "realisations = 3\n[set]\n\"run.seed\" = 7\n[sweep]\n\"bed.thickness\" = [0.01, 0.02]\n",
+        )
+        .unwrap();
+        let c = s.expand(Path::new(".")).unwrap();
+        assert_eq!(c.len(), 6);
+        // Realisation 0 keeps the seed; the others are the same for every case.
+        assert_eq!(c[0].scenario.run.seed, 7);
+        assert_eq!(c[1].scenario.run.seed, realisation_seed(7, 1));
+        assert_eq!(c[4].scenario.run.seed, c[1].scenario.run.seed);
+        assert_ne!(c[1].scenario.run.seed, c[2].scenario.run.seed);
+        assert!(c.iter().all(|c| c.scenario.run.seed < 1 << 53));
+        assert_eq!((c[5].point, c[5].realisation, c[5].index), (1, 2, 5));
+        assert!(c[5].label().ends_with(", realisation 2"));
+        // One case on several beds needs no sweep; one bed does.
+        let one = StudySpec::from_toml("realisations = 4\n").unwrap();
+        assert_eq!(one.expand(Path::new(".")).unwrap().len(), 4);
+        let bad = StudySpec::from_toml("realisations = 0\n[sweep]\n\"bed.thickness\" = [0.01]\n")
+            .unwrap()
+            .expand(Path::new("."))
+            .unwrap_err();
+        assert!(bad.0.contains("realisations = 0"), "{bad}");
     }
 }

@@ -1,8 +1,14 @@
-//! The paper's reported results (`crate::paper`) beside ours, row by row.
+//! The paper's reported results (`crate::paper`) beside ours, row by row, each with our mean,
+//! 95 % interval over the bed realisations and N, and a verdict from the interval
+//! (`stats::judge`): agrees, differs, cannot tell, or not supported (the study's cases do not
+//! cover what the row needs).
 
 use crate::paper;
-use crate::study::analysis::{self, CaseMetrics, Trend, points as pts};
+use crate::study::analysis::CaseMetrics;
 use crate::study::result::{StudyKind, StudyResult};
+use crate::study::stats::{Boot, Stat, Verdict, judge, judge_sign};
+use crate::study::summary::CaseSummary;
+use crate::study::uncertainty::{TrendUncertainty, trend_uncertainty};
 use serde::Serialize;
 
 /// A row of the comparison with the paper.
@@ -10,247 +16,561 @@ use serde::Serialize;
 pub struct Comparison {
     pub what: String,
     pub paper: String,
+    /// Our mean (or estimate), its 95 % interval and N.
     pub ours: String,
-    pub verdict: String,
+    pub verdict: Verdict,
+    /// Why: the difference and interval relative to the paper, and the tolerance; or what the
+    /// study lacks.
+    pub why: String,
+    /// Realisations behind the row (the fewest of the cases it uses).
+    pub n: usize,
 }
 
-fn within(ours: f64, paper: f64, tol: f64) -> String {
-    let rel = (ours - paper) / paper;
-    if rel.abs() <= tol {
-        format!("agrees ({:+.0} %)", 100.0 * rel)
-    } else {
-        format!("differs ({:+.0} %)", 100.0 * rel)
+impl Comparison {
+    /// "agrees (mean +0 %, 95 % interval -1 to +1 %, tolerance 2 %)".
+    pub fn verdict_text(&self) -> String {
+        if self.why.is_empty() {
+            self.verdict.word().to_string()
+        } else {
+            format!("{} ({})", self.verdict.word(), self.why)
+        }
     }
 }
 
-fn same_trend(t: Option<Trend>, paper_sign: f64) -> String {
-    match t {
-        Some(t) if t.spearman * paper_sign > 0.5 => "agrees".into(),
-        Some(t) if t.spearman * paper_sign < -0.5 => "opposite".into(),
-        Some(_) => "differs (no clear trend)".into(),
-        None => "too few cases".into(),
-    }
+/// Relative tolerances of the rows: how far from the paper's value a result may lie and still
+/// agree. The bare-plate peak is a closed-form check (2 %); peaks and ratios of a granular bed
+/// 10 %; the thickness and time at which something happens 15 % (the paper reads them off
+/// figures of sparse cases); the arrival time 1 % (it is kinematics).
+pub mod tolerance {
+    pub const P0: f64 = 0.02;
+    pub const PEAK: f64 = 0.10;
+    pub const LAMBDA: f64 = 0.10;
+    pub const H_C: f64 = 0.15;
+    pub const LAMBDA_BEYOND: f64 = 0.05;
+    pub const EQUAL_PEAKS: f64 = 0.15;
+    pub const DS_SLOPE: f64 = 0.10;
+    pub const DT_BREAK: f64 = 0.15;
+    pub const ARRIVAL: f64 = 0.01;
+    pub const STRESS_DELAY: f64 = 0.15;
 }
 
-fn trend_text(t: Option<Trend>, unit: &str) -> String {
-    t.map_or("-".into(), |t| {
-        format!(
-            "{} (slope {:.3e} {unit}, Spearman {:+.2})",
-            t.words(),
-            t.slope,
-            t.spearman
-        )
+fn case_at(s: &[CaseSummary], rows: &[CaseMetrics], h: f64) -> Option<usize> {
+    s.iter().position(|c| {
+        rows.iter()
+            .find(|r| r.case == c.case)
+            .is_some_and(|r| (r.bed_thickness_target_m - h).abs() < 1e-9)
     })
 }
 
-fn case_by_h(rows: &[CaseMetrics], h: f64) -> Option<&CaseMetrics> {
-    rows.iter()
-        .find(|r| (r.bed_thickness_target_m - h).abs() < 1e-9)
+/// A row from a statistic over realisations: `scale` turns it into the unit of `unit`.
+#[allow(clippy::too_many_arguments)]
+fn stat_row(
+    what: &str,
+    paper_text: &str,
+    st: Option<&Stat>,
+    paper_value: f64,
+    tol: f64,
+    scale: f64,
+    unit: &str,
+    digits: usize,
+) -> Comparison {
+    match st {
+        None => Comparison {
+            what: what.into(),
+            paper: paper_text.into(),
+            ours: "-".into(),
+            verdict: Verdict::NotSupported,
+            why: "no realisation has it".into(),
+            n: 0,
+        },
+        Some(st) => {
+            let (verdict, why) = judge(st.mean, st.ci, paper_value, tol);
+            Comparison {
+                what: what.into(),
+                paper: paper_text.into(),
+                ours: format!("{} {unit}", st.scaled(scale).text(digits)),
+                verdict,
+                why,
+                n: st.n,
+            }
+        }
+    }
+}
+
+/// A row from a bootstrap estimate: `none` names what it means when the statistic is not
+/// defined (no critical thickness in the range, no crossing).
+#[allow(clippy::too_many_arguments)]
+fn boot_row(
+    what: &str,
+    paper_text: &str,
+    b: &Boot,
+    paper_value: f64,
+    tol: f64,
+    scale: f64,
+    unit: &str,
+    none: &str,
+    n: usize,
+) -> Comparison {
+    let ours = match b.estimate {
+        Some(_) => format!("{} {unit} (N = {n})", b.text(scale, 2)),
+        None if b.ci.is_some() => format!(
+            "{none}; in {:.0} % of resamples {} {unit} (N = {n})",
+            100.0 * b.defined,
+            b.text(scale, 2)
+        ),
+        None => format!("{none} (N = {n})"),
+    };
+    let (verdict, why) = if b.resamples == 0 {
+        let (_, why) = match b.estimate {
+            Some(e) => judge(e, None, paper_value, tol),
+            None => (Verdict::CannotTell, format!("one realisation: {none}")),
+        };
+        (Verdict::CannotTell, why)
+    } else if b.defined <= 0.025 {
+        (
+            Verdict::Differs,
+            format!("{none} in {:.0} % of resamples", 100.0 * (1.0 - b.defined)),
+        )
+    } else if b.defined < 0.975 {
+        (
+            Verdict::CannotTell,
+            format!("{none} in {:.0} % of resamples", 100.0 * (1.0 - b.defined)),
+        )
+    } else {
+        let e = b.estimate.unwrap_or_else(|| {
+            let (lo, hi) = b.ci.unwrap_or((f64::NAN, f64::NAN));
+            0.5 * (lo + hi)
+        });
+        judge(e, b.ci, paper_value, tol)
+    };
+    Comparison {
+        what: what.into(),
+        paper: paper_text.into(),
+        ours,
+        verdict,
+        why,
+        n,
+    }
+}
+
+fn not_supported(what: &str, paper_text: &str, why: String) -> Comparison {
+    Comparison {
+        what: what.into(),
+        paper: paper_text.into(),
+        ours: "-".into(),
+        verdict: Verdict::NotSupported,
+        why,
+        n: 0,
+    }
+}
+
+fn trend_row(
+    what: &str,
+    paper_text: &str,
+    t: &TrendUncertainty,
+    sign: f64,
+    n: usize,
+) -> Comparison {
+    let (verdict, why) = judge_sign(&t.spearman, sign);
+    let ours = match (t.spearman.estimate, t.slope.estimate) {
+        (Some(r), Some(_)) => format!(
+            "{} (Spearman {}, slope {}; N = {n})",
+            if r > 0.0 {
+                "rises"
+            } else if r < 0.0 {
+                "falls"
+            } else {
+                "flat"
+            },
+            t.spearman.text(1.0, 2),
+            t.slope.text(1.0, 3),
+        ),
+        _ => "-".into(),
+    };
+    Comparison {
+        what: what.into(),
+        paper: paper_text.into(),
+        ours,
+        verdict,
+        why,
+        n,
+    }
+}
+
+/// The range of bed thicknesses (m) of a study's beds.
+fn bed_span(means: &[CaseMetrics]) -> (f64, f64) {
+    means
+        .iter()
+        .map(|r| r.bed_thickness_target_m)
+        .filter(|h| *h > 0.0)
+        .fold((f64::INFINITY, 0.0f64), |a, h| (a.0.min(h), a.1.max(h)))
 }
 
 /// The paper's reported results (`crate::paper`) beside ours, for the studies present.
 pub fn comparisons(studies: &[StudyResult]) -> Vec<Comparison> {
     let mut out = Vec::new();
-    let mut row = |what: &str, paper: &str, ours: String, verdict: String| {
-        out.push(Comparison {
-            what: what.into(),
-            paper: paper.into(),
-            ours,
-            verdict,
-        })
-    };
     for s in studies.iter().filter(|s| s.paper_like()) {
         let means = s.means();
+        let sums = s.summaries();
+        let n_min = sums
+            .iter()
+            .map(|c| c.n())
+            .filter(|n| *n > 0)
+            .min()
+            .unwrap_or(0);
         match s.kind() {
-            StudyKind::Thickness => {
-                let Some(t) = s.thickness() else { continue };
-                if let Some(b) = case_by_h(&means, 0.0) {
-                    row(
-                        "P0, bare plate (Fig. 4)",
-                        "13.46 kN",
-                        format!("{:.2} kN", b.max_peak_n / 1e3),
-                        within(b.max_peak_n, paper::P0_N, 0.02),
-                    );
-                }
-                if let Some(c) = case_by_h(&means, 0.008) {
-                    let l = (t.p0_n - c.max_peak_n) / t.p0_n;
-                    row(
-                        "max peak at H = 0.8 cm (Fig. 5)",
-                        "6.73 kN",
-                        format!("{:.2} kN", c.max_peak_n / 1e3),
-                        within(c.max_peak_n, paper::PEAK_0_8_CM_N, 0.10),
-                    );
-                    row(
-                        "lambda at H = 0.8 cm",
-                        "50 %",
-                        format!("{:.0} %", 100.0 * l),
-                        within(l, paper::LAMBDA_0_8_CM, 0.10),
-                    );
-                }
-                row(
-                    "critical thickness H_c (Fig. 6b)",
-                    "2.0 cm",
-                    t.h_c_m.map_or("none in the range".into(), |h| {
-                        format!("{:.2} cm (band ±{:.0} % of P0)", 100.0 * h, 100.0 * t.band)
-                    }),
-                    t.h_c_m
-                        .map_or("differs".into(), |h| within(h, paper::H_C_M, 0.15)),
-                );
-                row(
-                    "lambda beyond H_c",
-                    "about 84 %",
-                    t.lambda_beyond_h_c
-                        .map_or("-".into(), |l| format!("{:.1} %", 100.0 * l)),
-                    t.lambda_beyond_h_c
-                        .map_or("-".into(), |l| within(l, paper::LAMBDA_BEYOND_H_C, 0.05)),
-                );
-                row(
-                    "P_a = P_b at (Fig. 6a)",
-                    "about 1.75 cm",
-                    t.equal_peaks_h_m
-                        .map_or("no crossing".into(), |h| format!("{:.2} cm", 100.0 * h)),
-                    t.equal_peaks_h_m.map_or("differs".into(), |h| {
-                        within(h, paper::EQUAL_PEAKS_H_M, 0.15)
-                    }),
-                );
-                row(
-                    "dS(H) between the peaks (Fig. 7a), cm",
-                    "0.91 H - 0.32",
-                    t.ds_fit
-                        .map_or("too few cases with both peaks".into(), |f| {
-                            format!(
-                                "{:.2} H {:+.2} (R² {:.2}, {} cases)",
-                                f.slope, f.intercept, f.r2, f.n
-                            )
-                        }),
-                    t.ds_fit.map_or("-".into(), |f| {
-                        format!("slope {}", within(f.slope, paper::DS_FIT.0, 0.1))
-                    }),
-                );
-                row(
-                    "dt(H) between the peaks (Fig. 7b), ms",
-                    "5.43 H - 4.65 below 3.5 cm, 10.36 H - 21.61 above",
-                    t.dt_fit
-                        .map_or("too few cases with both peaks".into(), |f| {
-                            format!(
-                                "{:.2} H {:+.2} below {:.2} cm, {:.2} H {:+.2} above",
-                                f.lower.slope,
-                                f.lower.intercept,
-                                f.break_x,
-                                f.upper.slope,
-                                f.upper.intercept
-                            )
-                        }),
-                    t.dt_fit.map_or("-".into(), |f| {
-                        format!("break {}", within(f.break_x, paper::DT_BREAK_CM, 0.15))
-                    }),
-                );
-                row(
-                    "projectile reaches the plate (§3.1)",
-                    "for H <= 6 cm; stops inside the bed at 8 cm",
-                    t.thickest_reaching_plate_m
-                        .map_or("never".into(), |h| format!("up to H = {:.1} cm", 100.0 * h)),
-                    match t.thickest_reaching_plate_m {
-                        Some(h)
-                            if (paper::REACHES_PLATE_UP_TO_M - 1e-3
-                                ..paper::STOPS_INSIDE_AT_M - 1e-3)
-                                .contains(&h) =>
-                        {
-                            "agrees".into()
-                        }
-                        _ => "differs".into(),
-                    },
-                );
-                if let Some(c) = case_by_h(&means, 0.07) {
-                    row(
-                        "H = 7 cm: projectile at the surface (Fig. 13)",
-                        "55.8 ms",
-                        format!("{:.2} ms", 1e3 * c.contact_time_s),
-                        within(c.contact_time_s, paper::SURFACE_AT_7_CM_S, 0.01),
-                    );
-                    // Times since release depend on the release (the analytic fall from
-                    // 0.30 m at 5 m/s ends at 56.8 ms); the delay after contact does not.
-                    let delay = c.p_b.map(|p| p.time_s - c.contact_time_s);
-                    row(
-                        "H = 7 cm: stress-wave peak after surface contact (Fig. 13: 55.8 to 57.2 ms)",
-                        "1.4 ms",
-                        delay.map_or("no P_b".into(), |d| {
-                            format!(
-                                "{:.2} ms (P_b at {:.2} ms; the maximum, P_a, at {:.2} ms)",
-                                1e3 * d,
-                                1e3 * (d + c.contact_time_s),
-                                1e3 * c.max_peak_time_s
-                            )
-                        }),
-                        delay.map_or("differs".into(), |d| {
-                            within(d, paper::STRESS_PEAK_DELAY_7_CM_S, 0.15)
-                        }),
-                    );
-                }
-                let dur: Vec<(f64, f64)> = s
-                    .rows
-                    .iter()
-                    .filter(|r| r.bed_thickness_target_m > 0.0)
-                    .map(|r| (r.bed_thickness_target_m, r.impact_duration_s))
-                    .collect();
-                let tr = analysis::trend(&dur);
-                row(
-                    "impact duration vs H (Fig. 8)",
-                    "grows with H",
-                    trend_text(tr, "s/m"),
-                    same_trend(tr, 1.0),
-                );
-            }
+            StudyKind::Thickness => thickness_rows(&mut out, s, &means, &sums, n_min),
             StudyKind::Friction => {
-                let peak = analysis::trend(&pts(&means, |r| r.friction, |r| r.max_peak_n));
-                let crater = analysis::trend(&pts(&means, |r| r.friction, |r| r.crater_depth_m));
-                row(
+                let peak = trend_uncertainty(&s.rows, |r| r.friction, |r| r.max_peak_n);
+                let crater = trend_uncertainty(&s.rows, |r| r.friction, |r| r.crater_depth_m);
+                out.push(trend_row(
                     "peak force vs mu_pp (Fig. 10a)",
                     "rises with friction",
-                    trend_text(peak, "N"),
-                    same_trend(peak, 1.0),
-                );
-                row(
+                    &peak,
+                    1.0,
+                    n_min,
+                ));
+                out.push(trend_row(
                     "crater depth vs mu_pp (Fig. 10b)",
                     "falls, then levels off",
-                    trend_text(crater, "m"),
-                    same_trend(crater, -1.0),
-                );
+                    &crater,
+                    -1.0,
+                    n_min,
+                ));
             }
             StudyKind::Packing => {
-                let peak = analysis::trend(&pts(&means, |r| r.packing_fraction, |r| r.max_peak_n));
-                let crater =
-                    analysis::trend(&pts(&means, |r| r.packing_fraction, |r| r.crater_depth_m));
-                let (lo, hi) = means.iter().fold((f64::INFINITY, 0.0f64), |a, r| {
-                    (a.0.min(r.packing_fraction), a.1.max(r.packing_fraction))
-                });
-                row(
-                    "range of C0 (Figs. 11-12)",
-                    "0.54 to 0.61",
-                    format!("{lo:.3} to {hi:.3} (core of the bed)"),
-                    if lo < paper::C0_RANGE.0 + 0.01 && hi > paper::C0_RANGE.1 - 0.01 {
-                        "agrees".into()
+                let c0: Vec<&Stat> = sums
+                    .iter()
+                    .filter_map(|c| c.stat("packing_fraction"))
+                    .collect();
+                let lo = c0.iter().map(|s| s.mean).fold(f64::INFINITY, f64::min);
+                let hi = c0.iter().map(|s| s.mean).fold(0.0f64, f64::max);
+                let covers = lo < paper::C0_RANGE.0 + 0.01 && hi > paper::C0_RANGE.1 - 0.01;
+                out.push(Comparison {
+                    what: "range of C0 (Figs. 11-12)".into(),
+                    paper: "0.54 to 0.61".into(),
+                    ours: format!("{lo:.3} to {hi:.3} (core of the bed, case means; N = {n_min})"),
+                    verdict: if covers {
+                        Verdict::Agrees
                     } else {
-                        "differs".into()
+                        Verdict::Differs
                     },
-                );
-                row(
+                    why: "our range must reach within 0.01 of both ends".into(),
+                    n: n_min,
+                });
+                let peak = trend_uncertainty(&s.rows, |r| r.packing_fraction, |r| r.max_peak_n);
+                let crater =
+                    trend_uncertainty(&s.rows, |r| r.packing_fraction, |r| r.crater_depth_m);
+                out.push(trend_row(
                     "peak force vs C0 (Fig. 11a)",
                     "flat below 0.56, rising above",
-                    trend_text(peak, "N"),
-                    same_trend(peak, 1.0),
-                );
-                row(
+                    &peak,
+                    1.0,
+                    n_min,
+                ));
+                out.push(trend_row(
                     "crater depth vs C0 (Fig. 11b)",
                     "falls as C0 rises",
-                    trend_text(crater, "m"),
-                    same_trend(crater, -1.0),
-                );
+                    &crater,
+                    -1.0,
+                    n_min,
+                ));
             }
             StudyKind::Other => {}
         }
     }
     out
+}
+
+fn thickness_rows(
+    out: &mut Vec<Comparison>,
+    s: &StudyResult,
+    means: &[CaseMetrics],
+    sums: &[CaseSummary],
+    n_min: usize,
+) {
+    use tolerance as tol;
+    let at = |h: f64| case_at(sums, &s.rows, h).map(|k| &sums[k]);
+    if let Some(c) = at(0.0) {
+        out.push(stat_row(
+            "P0, bare plate (Fig. 4)",
+            "13.46 kN",
+            c.stat("max_peak_N"),
+            paper::P0_N,
+            tol::P0,
+            1e-3,
+            "kN",
+            2,
+        ));
+    }
+    if let Some(c) = at(0.008) {
+        out.push(stat_row(
+            "max peak at H = 0.8 cm (Fig. 5)",
+            "6.73 kN",
+            c.stat("max_peak_N"),
+            paper::PEAK_0_8_CM_N,
+            tol::PEAK,
+            1e-3,
+            "kN",
+            2,
+        ));
+        out.push(stat_row(
+            "lambda at H = 0.8 cm",
+            "50 %",
+            c.stat("lambda"),
+            paper::LAMBDA_0_8_CM,
+            tol::LAMBDA,
+            100.0,
+            "%",
+            0,
+        ));
+    }
+    let Some(u) = s.thickness_uncertainty() else {
+        return;
+    };
+    let (h_lo, h_hi) = bed_span(means);
+    let span = format!(
+        "the study's beds span {:.2} to {:.2} cm",
+        100.0 * h_lo,
+        100.0 * h_hi
+    );
+    let hc_what = "critical thickness H_c (Fig. 6b)";
+    if h_lo < paper::H_C_M && h_hi >= 2.0 * paper::H_C_M {
+        out.push(boot_row(
+            hc_what,
+            "2.0 cm",
+            &u.h_c_m,
+            paper::H_C_M,
+            tol::H_C,
+            100.0,
+            "cm",
+            "none in the range",
+            n_min,
+        ));
+        out.push(boot_row(
+            "lambda beyond H_c",
+            "about 84 %",
+            &u.lambda_beyond_h_c,
+            paper::LAMBDA_BEYOND_H_C,
+            tol::LAMBDA_BEYOND,
+            100.0,
+            "%",
+            "no H_c",
+            n_min,
+        ));
+    } else {
+        let why = format!(
+            "{span}; H_c needs beds below 2 cm and up to 4 cm or more (a plateau beyond it)"
+        );
+        out.push(not_supported(hc_what, "2.0 cm", why.clone()));
+        out.push(not_supported("lambda beyond H_c", "about 84 %", why));
+    }
+    let eq_what = "P_a = P_b at (Fig. 6a)";
+    if h_lo < paper::EQUAL_PEAKS_H_M && h_hi > paper::EQUAL_PEAKS_H_M {
+        out.push(boot_row(
+            eq_what,
+            "about 1.75 cm",
+            &u.equal_peaks_h_m,
+            paper::EQUAL_PEAKS_H_M,
+            tol::EQUAL_PEAKS,
+            100.0,
+            "cm",
+            "no crossing",
+            n_min,
+        ));
+    } else {
+        out.push(not_supported(
+            eq_what,
+            "about 1.75 cm",
+            format!("{span}; needs beds on both sides of 1.75 cm"),
+        ));
+    }
+    let ds_what = "dS(H) between the peaks (Fig. 7a), cm";
+    if u.ds_slope.estimate.is_some() {
+        let mut r = boot_row(
+            ds_what,
+            "0.91 H - 0.32",
+            &u.ds_slope,
+            paper::DS_FIT.0,
+            tol::DS_SLOPE,
+            1.0,
+            "",
+            "no fit",
+            n_min,
+        );
+        r.ours = format!(
+            "slope {}, intercept {} cm (N = {n_min})",
+            u.ds_slope.text(1.0, 2),
+            u.ds_intercept_cm.text(1.0, 2)
+        );
+        r.why = format!("slope: {}", r.why);
+        out.push(r);
+    } else {
+        out.push(not_supported(
+            ds_what,
+            "0.91 H - 0.32",
+            "fewer than 2 beds with both peaks".into(),
+        ));
+    }
+    let dt_what = "dt(H) between the peaks (Fig. 7b), ms";
+    let dt_paper = "5.43 H - 4.65 below 3.5 cm, 10.36 H - 21.61 above";
+    if u.dt_break_cm.estimate.is_some() {
+        let mut r = boot_row(
+            dt_what,
+            dt_paper,
+            &u.dt_break_cm,
+            paper::DT_BREAK_CM,
+            tol::DT_BREAK,
+            1.0,
+            "cm",
+            "no break",
+            n_min,
+        );
+        r.ours = format!(
+            "break {} cm; below: slope {}, intercept {} ms; above: slope {}, intercept {} ms (N = {n_min})",
+            u.dt_break_cm.text(1.0, 2),
+            u.dt_lower_slope.text(1.0, 2),
+            u.dt_lower_intercept_ms.text(1.0, 2),
+            u.dt_upper_slope.text(1.0, 2),
+            u.dt_upper_intercept_ms.text(1.0, 2)
+        );
+        r.why = format!("break: {}", r.why);
+        out.push(r);
+    } else {
+        out.push(not_supported(
+            dt_what,
+            dt_paper,
+            "fewer than 4 beds with both peaks".into(),
+        ));
+    }
+    out.push(reaches_plate_row(s, sums, n_min));
+    if let Some(c) = at(0.07) {
+        out.push(stat_row(
+            "H = 7 cm: projectile at the surface (Fig. 13)",
+            "55.8 ms",
+            c.stat("contact_time_s"),
+            paper::SURFACE_AT_7_CM_S,
+            tol::ARRIVAL,
+            1e3,
+            "ms",
+            2,
+        ));
+        // Times since release depend on the release (the analytic fall from 0.30 m at 5 m/s
+        // ends at 56.8 ms); the delay after contact does not.
+        let delays: Vec<f64> = s
+            .rows
+            .iter()
+            .filter(|r| !r.diverged && r.case == c.case)
+            .filter_map(|r| r.p_b.map(|p| p.time_s - r.contact_time_s))
+            .collect();
+        out.push(stat_row(
+            "H = 7 cm: stress-wave peak after surface contact (Fig. 13: 55.8 to 57.2 ms)",
+            "1.4 ms",
+            Stat::of(&delays).as_ref(),
+            paper::STRESS_PEAK_DELAY_7_CM_S,
+            tol::STRESS_DELAY,
+            1e3,
+            "ms",
+            2,
+        ));
+    }
+    let beds = means
+        .iter()
+        .filter(|r| r.bed_thickness_target_m > 0.0)
+        .count();
+    if beds >= 3 {
+        let (verdict, why) = judge_sign(&u.duration_spearman, 1.0);
+        out.push(Comparison {
+            what: "impact duration vs H (Fig. 8)".into(),
+            paper: "grows with H".into(),
+            ours: format!(
+                "Spearman {} (N = {n_min})",
+                u.duration_spearman.text(1.0, 2)
+            ),
+            verdict,
+            why,
+            n: n_min,
+        });
+    } else {
+        out.push(not_supported(
+            "impact duration vs H (Fig. 8)",
+            "grows with H",
+            "fewer than 3 beds".into(),
+        ));
+    }
+}
+
+/// §3.1: the projectile reaches the plate for H <= 6 cm and stops inside the 8 cm bed. From
+/// each case's fraction of realisations that reached it: agrees when every realisation of
+/// every bed up to 6 cm reached it and none at 8 cm or more; differs when no realisation of
+/// some bed up to 6 cm did, or every realisation of a bed of 8 cm or more did; else cannot
+/// tell. Needs beds on both sides.
+fn reaches_plate_row(s: &StudyResult, sums: &[CaseSummary], n: usize) -> Comparison {
+    let what = "projectile reaches the plate (§3.1)";
+    let paper_text = "for H <= 6 cm; stops inside the bed at 8 cm";
+    let h = |c: &CaseSummary| {
+        s.rows
+            .iter()
+            .find(|r| r.case == c.case)
+            .map_or(0.0, |r| r.bed_thickness_target_m)
+    };
+    let beds: Vec<(f64, &CaseSummary)> = sums
+        .iter()
+        .map(|c| (h(c), c))
+        .filter(|(h, c)| *h > 0.0 && c.n() > 0)
+        .collect();
+    let thin: Vec<&(f64, &CaseSummary)> = beds
+        .iter()
+        .filter(|(h, _)| *h <= paper::REACHES_PLATE_UP_TO_M + 1e-9)
+        .collect();
+    let thick: Vec<&(f64, &CaseSummary)> = beds
+        .iter()
+        .filter(|(h, _)| *h >= paper::STOPS_INSIDE_AT_M - 1e-9)
+        .collect();
+    let ours = beds
+        .iter()
+        .map(|(h, c)| {
+            format!(
+                "{:.1} cm {}/{}",
+                100.0 * h,
+                c.reached_plate.k,
+                c.reached_plate.n
+            )
+        })
+        .collect::<Vec<_>>()
+        .join(", ");
+    if thin.is_empty() || thick.is_empty() {
+        return not_supported(
+            what,
+            paper_text,
+            "needs beds up to 6 cm and of 8 cm or more".into(),
+        );
+    }
+    let all = |v: &[&(f64, &CaseSummary)], reached: bool| {
+        v.iter().all(|(_, c)| {
+            let f = &c.reached_plate;
+            if reached { f.k == f.n } else { f.k == 0 }
+        })
+    };
+    let any_none_thin = thin.iter().any(|(_, c)| c.reached_plate.k == 0);
+    let any_all_thick = thick
+        .iter()
+        .any(|(_, c)| c.reached_plate.k == c.reached_plate.n);
+    let verdict = if all(&thin, true) && all(&thick, false) {
+        Verdict::Agrees
+    } else if any_none_thin || any_all_thick {
+        Verdict::Differs
+    } else {
+        Verdict::CannotTell
+    };
+    Comparison {
+        what: what.into(),
+        paper: paper_text.into(),
+        ours: format!("realisations reaching it: {ours}"),
+        verdict,
+        why: "by bed: every realisation up to 6 cm, none from 8 cm".into(),
+        n,
+    }
 }
 
 #[cfg(test)]
@@ -260,13 +580,14 @@ mod tests {
     use crate::setup::scenario::Scenario;
     use crate::study::analysis::{AnalysisKeys, PeakAt};
 
-    /// A thickness study of the paper's set-up whose case at H has largest bottom force `peak`
-    /// (a direct hit while on the plate below 3 cm, a stress-wave peak above).
-    fn thickness_study(peaks: &[(f64, f64)]) -> StudyResult {
-        let rows = peaks
-            .iter()
-            .enumerate()
-            .map(|(k, &(h, peak))| {
+    /// A thickness study of the paper's set-up: case k at H = peaks[k].0 has, on realisation
+    /// j, the largest bottom force peaks[k].1 x (1 + spread[j]) (a direct hit while on the
+    /// plate below 3 cm, a stress-wave peak above).
+    fn thickness_study(peaks: &[(f64, f64)], spread: &[f64]) -> StudyResult {
+        let mut rows = Vec::new();
+        for (k, &(h, peak)) in peaks.iter().enumerate() {
+            for (j, e) in spread.iter().enumerate() {
+                let peak = peak * (1.0 + if h == 0.0 { 0.0 } else { *e });
                 let mut r = CaseMetrics::new(
                     k,
                     vec![("bed.thickness".into(), h.to_string())],
@@ -279,6 +600,8 @@ mod tests {
                     &[],
                     &AnalysisKeys::default(),
                 );
+                r.realisation = j;
+                r.seed = j as u64 + 1;
                 r.bed_thickness_target_m = h;
                 r.max_peak_n = peak;
                 let at = PeakAt {
@@ -293,9 +616,9 @@ mod tests {
                 } else {
                     r.p_b = Some(at);
                 }
-                r
-            })
-            .collect();
+                rows.push(r);
+            }
+        }
         StudyResult {
             name: "t".into(),
             study_toml: String::new(),
@@ -306,83 +629,101 @@ mod tests {
             missing: vec![],
             snaps: vec![],
             case_dirs: vec![],
+            realisations: spread.len(),
         }
     }
 
-    fn verdict<'a>(rows: &'a [Comparison], what: &str) -> &'a Comparison {
+    fn row<'a>(rows: &'a [Comparison], what: &str) -> &'a Comparison {
         rows.iter()
             .find(|c| c.what.starts_with(what))
             .unwrap_or_else(|| panic!("no row {what}"))
     }
 
+    /// The paper: P0 13.46 kN, 6.73 kN at 0.8 cm, a plateau of about 2.15 kN from 2 cm.
+    const PAPER: [(f64, f64); 8] = [
+        (0.0, 13_460.0),
+        (0.008, 6_730.0),
+        (0.01, 5_000.0),
+        (0.015, 3_000.0),
+        (0.02, 2_150.0),
+        (0.04, 2_160.0),
+        (0.06, 2_140.0),
+        (0.08, 2_150.0),
+    ];
+
     #[test]
-    fn the_papers_own_numbers_agree_and_ours_of_today_differ() {
-        // The paper: P0 13.46 kN, 6.73 kN at 0.8 cm, a plateau of about 2.15 kN from 2 cm.
-        let paper = thickness_study(&[
-            (0.0, 13_460.0),
-            (0.008, 6_730.0),
-            (0.01, 5_000.0),
-            (0.015, 3_000.0),
-            (0.02, 2_150.0),
-            (0.04, 2_160.0),
-            (0.06, 2_140.0),
-            (0.08, 2_150.0),
-        ]);
-        let c = comparisons(std::slice::from_ref(&paper));
-        assert!(verdict(&c, "P0").verdict.starts_with("agrees"));
-        assert!(
-            verdict(&c, "max peak at H = 0.8 cm")
-                .verdict
-                .starts_with("agrees")
+    fn the_papers_own_numbers_agree_within_a_narrow_spread() {
+        let c = comparisons(&[thickness_study(&PAPER, &[-0.01, 0.0, 0.01])]);
+        let p0 = row(&c, "P0");
+        assert_eq!(p0.verdict, Verdict::Agrees, "{p0:?}");
+        assert!(p0.ours.contains("(N = 3)"), "{p0:?}");
+        assert_eq!(row(&c, "max peak at H = 0.8 cm").verdict, Verdict::Agrees);
+        assert_eq!(row(&c, "lambda at H = 0.8 cm").verdict, Verdict::Agrees);
+        let hc = row(&c, "critical thickness");
+        assert_eq!(hc.verdict, Verdict::Agrees, "{hc:?}");
+        assert!(hc.ours.starts_with("2.00 [2.00, 2.00] cm"), "{hc:?}");
+        assert_eq!(row(&c, "lambda beyond H_c").verdict, Verdict::Agrees);
+    }
+
+    #[test]
+    fn a_wide_spread_cannot_tell_and_todays_numbers_differ() {
+        // +-30 % between realisations: the 0.8 cm peak's interval is far wider than 10 %.
+        let wide = comparisons(&[thickness_study(&PAPER, &[-0.3, 0.0, 0.3])]);
+        let p = row(&wide, "max peak at H = 0.8 cm");
+        assert_eq!(p.verdict, Verdict::CannotTell, "{p:?}");
+        // Ours (results/paper-2026-12-12): 3.91 kN at 0.8 cm, still falling at 8 cm; with a
+        // spread of 5 % the 0.8 cm peak differs from the paper's.
+        let ours = thickness_study(
+            &[
+                (0.0, 13_480.0),
+                (0.008, 3_910.0),
+                (0.02, 4_400.0),
+                (0.05, 1_830.0),
+                (0.07, 1_340.0),
+                (0.08, 630.0),
+            ],
+            &[-0.05, 0.0, 0.05],
         );
-        assert!(
-            verdict(&c, "lambda at H = 0.8 cm")
-                .verdict
-                .starts_with("agrees")
-        );
-        let hc = verdict(&c, "critical thickness");
-        assert!(hc.verdict.starts_with("agrees"), "{hc:?}");
-        assert!(hc.ours.starts_with("2.00 cm"), "{hc:?}");
-        assert!(
-            verdict(&c, "lambda beyond H_c")
-                .verdict
-                .starts_with("agrees")
-        );
-        // Ours (results/paper-2026-12-12): 3.91 kN at 0.8 cm, still falling at 8 cm.
-        let ours = thickness_study(&[
-            (0.0, 13_480.0),
-            (0.008, 3_910.0),
-            (0.02, 4_400.0),
-            (0.05, 1_830.0),
-            (0.07, 1_340.0),
-            (0.08, 630.0),
-        ]);
-        let c = comparisons(std::slice::from_ref(&ours));
-        assert!(verdict(&c, "P0").verdict.starts_with("agrees"));
-        let p = verdict(&c, "max peak at H = 0.8 cm");
-        assert_eq!(p.verdict, "differs (-42 %)");
-        assert_eq!(p.ours, "3.91 kN");
-        assert!(
-            verdict(&c, "critical thickness")
-                .verdict
-                .starts_with("differs")
+        let c = comparisons(&[ours]);
+        assert_eq!(row(&c, "P0").verdict, Verdict::Agrees);
+        let p = row(&c, "max peak at H = 0.8 cm");
+        assert_eq!(p.verdict, Verdict::Differs, "{p:?}");
+        assert!(p.ours.starts_with("3.91 ["), "{p:?}");
+        assert!(p.why.starts_with("mean -42 %"), "{p:?}");
+        // One realisation: no interval, so no verdict either way.
+        let one = comparisons(&[thickness_study(&PAPER, &[0.0])]);
+        assert_eq!(
+            row(&one, "max peak at H = 0.8 cm").verdict,
+            Verdict::CannotTell
         );
     }
 
     #[test]
+    fn rows_the_study_cannot_support_say_so() {
+        // Three cases from 0 to 0.8 cm: nothing about H_c, the crossing or the plate.
+        let c = comparisons(&[thickness_study(
+            &[(0.0, 13_460.0), (0.004, 9_000.0), (0.008, 6_730.0)],
+            &[-0.01, 0.0, 0.01],
+        )]);
+        for what in [
+            "critical thickness",
+            "lambda beyond",
+            "P_a = P_b",
+            "projectile reaches",
+        ] {
+            let r = row(&c, what);
+            assert_eq!(r.verdict, Verdict::NotSupported, "{r:?}");
+        }
+        assert_eq!(row(&c, "max peak at H = 0.8 cm").verdict, Verdict::Agrees);
+    }
+
+    #[test]
     fn a_study_not_of_the_papers_set_up_is_not_compared() {
-        let mut s = thickness_study(&[(0.0, 13_460.0), (0.008, 6_730.0)]);
+        let mut s = thickness_study(&[(0.0, 13_460.0), (0.008, 6_730.0)], &[0.0]);
         s.scenario_toml = Scenario::paper()
             .with_sets(&["projectile.mass=0.1".into()])
             .unwrap()
             .to_toml();
         assert!(comparisons(&[s]).is_empty());
-    }
-
-    #[test]
-    fn within_gives_the_sign_and_size_of_the_difference() {
-        assert_eq!(within(13_480.0, 13_460.0, 0.02), "agrees (+0 %)");
-        assert_eq!(within(3_910.0, 6_730.0, 0.10), "differs (-42 %)");
-        assert_eq!(same_trend(None, 1.0), "too few cases");
     }
 }

@@ -3,15 +3,10 @@
 use crate::output::plot::{Chart, Curve, Kind, figure};
 use crate::paper;
 use crate::run::drop::Sample;
-use crate::study::analysis::{CaseMetrics, points as pts};
+use crate::study::analysis::{self, CaseMetrics};
 use crate::study::result::{StudyKind, StudyResult};
+use crate::study::stats::Stat;
 use std::path::{Path, PathBuf};
-
-fn history(s: &[Sample]) -> Vec<(f64, f64)> {
-    s.iter()
-        .map(|x| (1e3 * x.time_s, 1e-3 * x.bottom_force_n))
-        .collect()
-}
 
 fn chart(title: &str, x: &str, y: &str, curves: Vec<Curve>) -> Chart {
     Chart {
@@ -20,6 +15,7 @@ fn chart(title: &str, x: &str, y: &str, curves: Vec<Curve>) -> Chart {
         y_label: y.into(),
         curves,
         vlines: vec![],
+        vspans: vec![],
     }
 }
 
@@ -158,8 +154,130 @@ fn study_figures(dir: &Path, s: &StudyResult) -> crate::Result<Vec<(PathBuf, Str
     Ok(sink.out)
 }
 
-/// The force histories: every case on one axis (Figs. 5, 9, 12), and for a thickness study
-/// one panel per bed with its peaks marked (Fig. 5).
+/// A quantity of every case with its spread: the case means with their 95 % intervals (error
+/// bars; none for a case of one realisation) and each realisation's own point, faint.
+struct Spread {
+    means: Vec<(f64, f64)>,
+    bars: Vec<(f64, f64)>,
+    each: Vec<(f64, f64)>,
+}
+
+impl Spread {
+    /// Over the runs of each case that did not diverge: x of the case (of its mean row, so the
+    /// mean C0 for a packing study), y of each realisation (None: it has none), both scaled.
+    fn of(
+        s: &StudyResult,
+        x: impl Fn(&CaseMetrics) -> f64,
+        y: impl Fn(&CaseMetrics) -> Option<f64>,
+        scale: (f64, f64),
+    ) -> Self {
+        let mut v: Vec<((f64, f64), (f64, f64), Vec<(f64, f64)>)> = Vec::new();
+        for g in s.groups() {
+            let ok: Vec<&CaseMetrics> = g.into_iter().filter(|r| !r.diverged).collect();
+            let Some(m) = analysis::mean_of(&ok) else {
+                continue;
+            };
+            let ys: Vec<f64> = ok.iter().filter_map(|r| y(r)).collect();
+            let Some(st) = Stat::of(&ys) else { continue };
+            let xm = scale.0 * x(&m);
+            let bar = st
+                .ci
+                .map_or((f64::NAN, f64::NAN), |c| (scale.1 * c.0, scale.1 * c.1));
+            let each = ok
+                .iter()
+                .filter_map(|r| y(r).map(|yv| (scale.0 * x(r), scale.1 * yv)))
+                .collect();
+            v.push(((xm, scale.1 * st.mean), bar, each));
+        }
+        v.sort_by(|a, b| a.0.0.total_cmp(&b.0.0));
+        Spread {
+            means: v.iter().map(|x| x.0).collect(),
+            bars: v.iter().map(|x| x.1).collect(),
+            each: v.into_iter().flat_map(|x| x.2).collect(),
+        }
+    }
+
+    /// The means with error bars (named `name`) and the realisations faint, in colour `col`.
+    fn curves(&self, name: &str, col: usize) -> Vec<Curve> {
+        let mut v = vec![
+            Curve::line(name, self.means.clone())
+                .with(Kind::Points, col)
+                .with_bars(self.bars.clone()),
+        ];
+        if self.each.len() > self.means.len() {
+            v.push(Curve::line("", self.each.clone()).with(Kind::Faint, col));
+        }
+        v
+    }
+}
+
+/// The histories of one case's realisations, each shifted in time so that its first contact
+/// falls at their mean first contact (the bed surfaces of realisations differ by a fraction of
+/// a grain, and so do their arrival times), in ms and kN: the mean curve, the band from the
+/// lowest to the highest realisation at each time, and each shifted history. On the first
+/// realisation's times, where every realisation has a sample.
+struct Aligned {
+    mean: Vec<(f64, f64)>,
+    band: Vec<(f64, f64)>,
+    each: Vec<Vec<(f64, f64)>>,
+}
+
+fn aligned(runs: &[(&CaseMetrics, &[Sample])]) -> Aligned {
+    let t_mean = runs.iter().map(|r| r.0.contact_time_s).sum::<f64>() / runs.len().max(1) as f64;
+    let each: Vec<Vec<(f64, f64)>> = runs
+        .iter()
+        .map(|(r, h)| {
+            let shift = t_mean - r.contact_time_s;
+            h.iter()
+                .map(|x| (1e3 * (x.time_s + shift), 1e-3 * x.bottom_force_n))
+                .collect()
+        })
+        .collect();
+    let at = |v: &[(f64, f64)], t: f64| -> Option<f64> {
+        let k = v.partition_point(|p| p.0 < t);
+        if k == 0 {
+            return (v.first()?.0 == t).then(|| v[0].1);
+        }
+        let (a, b) = (v[k - 1], *v.get(k)?);
+        Some(if b.0 > a.0 {
+            a.1 + (b.1 - a.1) * (t - a.0) / (b.0 - a.0)
+        } else {
+            b.1
+        })
+    };
+    let mut mean = Vec::new();
+    let mut band = Vec::new();
+    if let Some(first) = each.first() {
+        for &(t, _) in first {
+            let ys: Option<Vec<f64>> = each.iter().map(|v| at(v, t)).collect();
+            if let Some(ys) = ys {
+                mean.push((t, ys.iter().sum::<f64>() / ys.len() as f64));
+                band.push((
+                    ys.iter().copied().fold(f64::INFINITY, f64::min),
+                    ys.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+                ));
+            }
+        }
+    }
+    Aligned { mean, band, each }
+}
+
+/// The realisations of each case with their histories (runs that diverged left out).
+fn case_histories(s: &StudyResult) -> Vec<Vec<(&CaseMetrics, &[Sample])>> {
+    analysis::case_group_indices(&s.rows)
+        .into_iter()
+        .map(|g| {
+            g.into_iter()
+                .filter(|&k| !s.rows[k].diverged)
+                .filter_map(|k| s.histories.get(k).map(|h| (&s.rows[k], h.as_slice())))
+                .collect::<Vec<_>>()
+        })
+        .filter(|g| !g.is_empty())
+        .collect()
+}
+
+/// The force histories: every case's mean on one axis (Figs. 5, 9, 12), and one panel per
+/// case with its realisations (Fig. 5; for every study with several realisations).
 fn history_figures(sink: &mut Sink, s: &StudyResult) -> crate::Result<()> {
     let kind = s.kind();
     let mut put = |n: &str, c: String, ch: Vec<Chart>, cols: usize, size: (u32, u32)| {
@@ -167,40 +285,56 @@ fn history_figures(sink: &mut Sink, s: &StudyResult) -> crate::Result<()> {
     };
     let t_ms = "time since release (ms)";
     let f_kn = "bottom force (kN)";
-    // Force histories on one axis.
-    let all: Vec<Curve> = s
-        .rows
+    let cases = case_histories(s);
+    let several = cases.iter().any(|g| g.len() > 1);
+    let all: Vec<Curve> = cases
         .iter()
-        .zip(&s.histories)
-        .map(|(r, h)| Curve::line(&case_label(r, kind), history(h)))
+        .map(|g| {
+            let m = analysis::mean_of(&g.iter().map(|x| x.0).collect::<Vec<_>>())
+                .expect("a case has runs");
+            Curve::line(&case_label(&m, kind), aligned(g).mean)
+        })
         .collect();
     let (fig_all, fig_panels) = match kind {
         StudyKind::Thickness => ("Fig. 5", true),
-        StudyKind::Friction => ("Fig. 9", false),
-        StudyKind::Packing => ("Fig. 12", false),
-        StudyKind::Other => ("", false),
+        StudyKind::Friction => ("Fig. 9", several),
+        StudyKind::Packing => ("Fig. 12", several),
+        StudyKind::Other => ("", several),
+    };
+    let over = if several {
+        " (the mean over its bed realisations, aligned on first contact)"
+    } else {
+        ""
     };
     put(
         "histories",
-        format!("{fig_all} Bottom-plate force of every case on one axis."),
+        format!("{fig_all} Bottom-plate force of every case{over} on one axis."),
         vec![chart("Bottom-plate force", t_ms, f_kn, all)],
         1,
         (1100, 650),
     )?;
     if fig_panels {
-        let panels: Vec<Chart> = s
-            .rows
+        let panels: Vec<Chart> = cases
             .iter()
-            .zip(&s.histories)
-            .map(|(r, h)| {
-                let mut c = chart(
-                    &case_label(r, kind),
-                    t_ms,
-                    f_kn,
-                    vec![Curve::line("", history(h))],
-                );
-                // Mark the two peaks.
-                for (p, name, col) in [(r.p_b, "P_b", 1), (r.p_a, "P_a", 3)] {
+            .map(|g| {
+                let rows: Vec<&CaseMetrics> = g.iter().map(|x| x.0).collect();
+                let m = analysis::mean_of(&rows).expect("a case has runs");
+                let a = aligned(g);
+                let mut curves = Vec::new();
+                if g.len() > 1 {
+                    curves.push(
+                        Curve::line("", a.mean.clone())
+                            .with(Kind::Band, 0)
+                            .with_bars(a.band.clone()),
+                    );
+                    for e in &a.each {
+                        curves.push(Curve::line("", e.clone()).with(Kind::FaintLine, 0));
+                    }
+                }
+                curves.push(Curve::line("", a.mean).with(Kind::Line, 0));
+                let mut c = chart(&case_label(&m, kind), t_ms, f_kn, curves);
+                // Mark the two peaks (their means).
+                for (p, name, col) in [(m.p_b, "P_b", 1), (m.p_a, "P_a", 3)] {
                     if let Some(p) = p {
                         c.curves.push(
                             Curve::line(name, vec![(1e3 * p.time_s, 1e-3 * p.force_n)])
@@ -213,9 +347,21 @@ fn history_figures(sink: &mut Sink, s: &StudyResult) -> crate::Result<()> {
             .collect();
         let cols = 4;
         let rows = panels.len().div_ceil(cols) as u32;
+        let what = if several {
+            "the mean over its bed realisations (aligned on first contact: each shifted so that its contact falls at their mean contact time), the band from the lowest to the highest realisation, each realisation faint; P_b and P_a marked at their means"
+        } else {
+            "P_b and P_a marked"
+        };
         put(
             "histories_panels",
-            "Fig. 5 Bottom-plate force, one panel per bed thickness, P_b and P_a marked.".into(),
+            format!(
+                "{} Bottom-plate force, one panel per case: {what}.",
+                if kind == StudyKind::Thickness {
+                    "Fig. 5"
+                } else {
+                    fig_all
+                }
+            ),
             panels,
             cols,
             (1400, 300 * rows.max(1)),
@@ -223,6 +369,9 @@ fn history_figures(sink: &mut Sink, s: &StudyResult) -> crate::Result<()> {
     }
     Ok(())
 }
+
+/// Said of every figure with error bars.
+const BARS: &str = "Points: case means over the bed realisations, bars their 95 % interval (Student t), faint: each realisation.";
 
 /// §3: the peaks against H (Fig. 6a), the maximum peak and lambda with H_c (Fig. 6b), dS and
 /// dt between the peaks with the fits (Fig. 7), duration and crater (Fig. 8).
@@ -234,36 +383,23 @@ fn thickness_figures(sink: &mut Sink, s: &StudyResult) -> crate::Result<()> {
     let Some(t) = s.thickness() else {
         return Ok(());
     };
-    let means = s.means();
-    let rows: Vec<&CaseMetrics> = {
-        let mut r: Vec<&CaseMetrics> = means.iter().collect();
-        r.sort_by(|a, b| {
-            a.bed_thickness_target_m
-                .total_cmp(&b.bed_thickness_target_m)
-        });
-        r
-    };
-    let h = |r: &CaseMetrics| 100.0 * r.bed_thickness_target_m;
-    let pb: Vec<(f64, f64)> = rows
-        .iter()
-        .filter_map(|r| r.p_b.map(|p| (h(r), 1e-3 * p.force_n)))
-        .collect();
-    let pa: Vec<(f64, f64)> = rows
-        .iter()
-        .filter_map(|r| r.p_a.map(|p| (h(r), 1e-3 * p.force_n)))
-        .collect();
+    let u = s.thickness_uncertainty();
+    let h = |r: &CaseMetrics| r.bed_thickness_target_m;
+    let cm_kn = (100.0, 1e-3);
+    let pb = Spread::of(s, h, |r| r.p_b.map(|p| p.force_n), cm_kn);
+    let pa = Spread::of(s, h, |r| r.p_a.map(|p| p.force_n), cm_kn);
+    let mut curves = pb.curves("P_b (stress wave)", 0);
+    curves.extend(pa.curves("P_a (projectile on the plate)", 1));
     put(
         "peaks_vs_thickness",
-        "Fig. 6a The stress-wave peak P_b and the direct-hit peak P_a against the bed thickness."
-            .into(),
+        format!(
+            "Fig. 6a The stress-wave peak P_b and the direct-hit peak P_a against the bed thickness. {BARS}"
+        ),
         vec![chart(
             "P_a and P_b against H",
             "bed thickness H (cm)",
             "peak bottom force (kN)",
-            vec![
-                Curve::line("P_b (stress wave)", pb).with(Kind::Points, 0),
-                Curve::line("P_a (projectile on the plate)", pa).with(Kind::Points, 1),
-            ],
+            curves,
         )],
         1,
         (1000, 600),
@@ -272,41 +408,35 @@ fn thickness_figures(sink: &mut Sink, s: &StudyResult) -> crate::Result<()> {
         .h_c_m
         .map(|x| vec![(100.0 * x, format!("H_c = {:.2} cm", 100.0 * x))])
         .unwrap_or_default();
+    let hc_span: Vec<(f64, f64, String)> = u
+        .as_ref()
+        .and_then(|u| u.h_c_m.ci)
+        .map(|(a, b)| vec![(100.0 * a, 100.0 * b, "95 % interval of H_c".to_string())])
+        .unwrap_or_default();
+    let max = Spread::of(s, h, |r| Some(r.max_peak_n), cm_kn);
+    let h_top = 100.0 * t.rows.last().map_or(0.08, |r| r.0);
     let mut c1 = chart(
         "Maximum peak against H",
         "bed thickness H (cm)",
         "max(P_a, P_b) (kN)",
-        vec![
-            Curve::line(
-                "ours",
-                t.rows.iter().map(|r| (100.0 * r.0, 1e-3 * r.1)).collect(),
-            )
-            .with(Kind::Points, 0),
-            Curve::line(
-                "plateau (median, thicker half)",
-                vec![
-                    (0.0, 1e-3 * t.plateau_n),
-                    (
-                        100.0 * t.rows.last().map_or(0.08, |r| r.0),
-                        1e-3 * t.plateau_n,
-                    ),
-                ],
-            )
-            .with(Kind::Dashed, 5),
-        ],
+        max.curves("ours", 0),
+    );
+    c1.curves.push(
+        Curve::line(
+            "plateau (median, thicker half)",
+            vec![(0.0, 1e-3 * t.plateau_n), (h_top, 1e-3 * t.plateau_n)],
+        )
+        .with(Kind::Dashed, 5),
     );
     c1.vlines = hc.clone();
+    c1.vspans = hc_span.clone();
+    let p0 = t.p0_n;
+    let lambda = Spread::of(s, h, |r| Some((p0 - r.max_peak_n) / p0), (100.0, 100.0));
     let mut c2 = chart(
         "Buffer ratio against H",
         "bed thickness H (cm)",
         "lambda = (P0 - P) / P0 (%)",
-        vec![
-            Curve::line(
-                "ours",
-                t.rows.iter().map(|r| (100.0 * r.0, 100.0 * r.2)).collect(),
-            )
-            .with(Kind::Points, 0),
-        ],
+        lambda.curves("ours", 0),
     );
     if paper {
         c2.curves.push(
@@ -327,41 +457,40 @@ fn thickness_figures(sink: &mut Sink, s: &StudyResult) -> crate::Result<()> {
         );
     }
     c2.vlines = hc;
+    c2.vspans = hc_span;
     put(
         "max_peak_and_lambda",
         format!(
-            "Fig. 6b Maximum peak and buffer ratio against H (P0 = {:.2} kN from {}); H_c is the smallest H beyond which every maximum peak lies within {:.0} % of P0 of the plateau (the median of the thicker half of the beds).",
+            "Fig. 6b Maximum peak and buffer ratio against H (P0 = {:.2} kN from {}); H_c is the smallest H beyond which every case's mean maximum peak lies within {:.0} % of P0 of the plateau (the median of the thicker half of the beds), shaded: its 95 % bootstrap interval over the realisations{}. {BARS}",
             t.p0_n / 1e3,
             t.p0_source,
-            100.0 * t.band
+            100.0 * t.band,
+            u.as_ref().map_or(String::new(), |u| format!(
+                " (H_c = {} cm)",
+                u.h_c_m.text(100.0, 2)
+            ))
         ),
         vec![c1, c2],
         2,
         (1500, 600),
     )?;
-    let both: Vec<&&CaseMetrics> = rows.iter().filter(|r| r.peak_ds_m.is_some()).collect();
-    let ds: Vec<(f64, f64)> = both
-        .iter()
-        .map(|r| (h(r), 100.0 * r.peak_ds_m.unwrap()))
-        .collect();
-    let dt: Vec<(f64, f64)> = both
-        .iter()
-        .map(|r| (h(r), 1e3 * r.peak_dt_s.unwrap()))
-        .collect();
+    let both = |r: &CaseMetrics| r.peak_ds_m.is_some() && r.peak_dt_s.is_some();
+    let ds = Spread::of(s, h, |r| r.peak_ds_m.filter(|_| both(r)), (100.0, 100.0));
+    let dt = Spread::of(s, h, |r| r.peak_dt_s.filter(|_| both(r)), (100.0, 1e3));
     let span = |v: &[(f64, f64)]| {
         (
             v.iter().map(|p| p.0).fold(f64::INFINITY, f64::min),
             v.iter().map(|p| p.0).fold(0.0, f64::max),
         )
     };
-    let (a, b) = span(&ds);
+    let (a, b) = span(&ds.means);
     let ds_line = |h: f64| paper::DS_FIT.0 * h + paper::DS_FIT.1;
     let (below, above, brk) = (
         |h: f64| paper::DT_FIT_BELOW.0 * h + paper::DT_FIT_BELOW.1,
         |h: f64| paper::DT_FIT_ABOVE.0 * h + paper::DT_FIT_ABOVE.1,
         paper::DT_BREAK_CM,
     );
-    let mut ds_curves = vec![Curve::line("ours", ds.clone()).with(Kind::Points, 0)];
+    let mut ds_curves = ds.curves("ours", 0);
     if paper {
         ds_curves.push(
             Curve::line(
@@ -372,9 +501,17 @@ fn thickness_figures(sink: &mut Sink, s: &StudyResult) -> crate::Result<()> {
         );
     }
     if let Some(f) = t.ds_fit {
+        let name = match &u {
+            Some(u) if u.ds_slope.ci.is_some() => format!(
+                "fit: slope {}, intercept {}",
+                u.ds_slope.text(1.0, 2),
+                u.ds_intercept_cm.text(1.0, 2)
+            ),
+            _ => format!("fit: {:.2} H {:+.2}", f.slope, f.intercept),
+        };
         ds_curves.push(
             Curve::line(
-                &format!("fit: {:.2} H {:+.2}", f.slope, f.intercept),
+                &name,
                 vec![
                     (a, f.slope * a + f.intercept),
                     (b, f.slope * b + f.intercept),
@@ -383,7 +520,7 @@ fn thickness_figures(sink: &mut Sink, s: &StudyResult) -> crate::Result<()> {
             .with(Kind::Dashed, 0),
         );
     }
-    let mut dt_curves = vec![Curve::line("ours", dt.clone()).with(Kind::Points, 1)];
+    let mut dt_curves = dt.curves("ours", 1);
     if paper {
         dt_curves.push(
             Curve::line("paper", vec![(1.0, below(1.0)), (brk, below(brk))]).with(Kind::Dashed, 4),
@@ -393,10 +530,19 @@ fn thickness_figures(sink: &mut Sink, s: &StudyResult) -> crate::Result<()> {
         );
     }
     if let Some(f) = t.dt_fit {
-        let (a, b) = span(&dt);
+        let (a, b) = span(&dt.means);
+        let name = match &u {
+            Some(u) if u.dt_break_cm.ci.is_some() => format!(
+                "fit, break at {} cm; slopes {} and {}",
+                u.dt_break_cm.text(1.0, 2),
+                u.dt_lower_slope.text(1.0, 2),
+                u.dt_upper_slope.text(1.0, 2)
+            ),
+            _ => format!("fit, break at {:.2} cm", f.break_x),
+        };
         dt_curves.push(
             Curve::line(
-                &format!("fit, break at {:.2} cm", f.break_x),
+                &name,
                 vec![
                     (a, f.lower.slope * a + f.lower.intercept),
                     (f.break_x, f.lower.slope * f.break_x + f.lower.intercept),
@@ -416,28 +562,38 @@ fn thickness_figures(sink: &mut Sink, s: &StudyResult) -> crate::Result<()> {
         );
     }
     put(
-            "ds_dt",
-            "Fig. 7 Projectile travel dS and time dt between the two peaks, with least-squares fits and the paper's lines.".into(),
-            vec![
-                chart("dS between the peaks", "bed thickness H (cm)", "dS (cm)", ds_curves),
-                chart("dt between the peaks", "bed thickness H (cm)", "dt (ms)", dt_curves),
-            ],
-            2,
-            (1500, 600),
-        )?;
-    let dur: Vec<(f64, f64)> = rows
-        .iter()
-        .map(|r| (h(r), 1e3 * r.impact_duration_s))
-        .collect();
-    let crater: Vec<(f64, f64)> = rows
-        .iter()
-        .filter(|r| r.bed_thickness_target_m > 0.0)
-        .map(|r| (h(r), 100.0 * r.crater_depth_m))
-        .collect();
+        "ds_dt",
+        format!(
+            "Fig. 7 Projectile travel dS and time dt between the two peaks, with least-squares fits to the case means (coefficients with their 95 % bootstrap intervals) and the paper's lines. {BARS}"
+        ),
+        vec![
+            chart(
+                "dS between the peaks",
+                "bed thickness H (cm)",
+                "dS (cm)",
+                ds_curves,
+            ),
+            chart(
+                "dt between the peaks",
+                "bed thickness H (cm)",
+                "dt (ms)",
+                dt_curves,
+            ),
+        ],
+        2,
+        (1500, 600),
+    )?;
+    let dur = Spread::of(s, h, |r| Some(r.impact_duration_s), (100.0, 1e3));
+    let crater = Spread::of(
+        s,
+        h,
+        |r| (r.bed_thickness_target_m > 0.0).then_some(r.crater_depth_m),
+        (100.0, 100.0),
+    );
     put(
         "duration_crater",
         format!(
-            "Fig. 8 Impact duration (bottom force above its pre-impact value by more than {:.0} % of its rise) and crater depth against H.",
+            "Fig. 8 Impact duration (bottom force above its pre-impact value by more than {:.0} % of its rise) and crater depth against H. {BARS}",
             100.0 * s.keys.duration_fraction
         ),
         vec![
@@ -445,13 +601,13 @@ fn thickness_figures(sink: &mut Sink, s: &StudyResult) -> crate::Result<()> {
                 "Impact duration",
                 "bed thickness H (cm)",
                 "duration (ms)",
-                vec![Curve::line("", dur).with(Kind::Points, 0)],
+                dur.curves("", 0),
             ),
             chart(
                 "Crater depth",
                 "bed thickness H (cm)",
                 "crater depth (cm)",
-                vec![Curve::line("", crater).with(Kind::Points, 1)],
+                crater.curves("", 1),
             ),
         ],
         2,
@@ -478,24 +634,28 @@ fn trend_figures(sink: &mut Sink, s: &StudyResult, kind: StudyKind) -> crate::Re
             "Fig. 11",
         )
     };
-    let means = s.means();
-    let peak = pts(&means, x, |r| 1e-3 * r.max_peak_n);
-    let crater = pts(&means, x, |r| 100.0 * r.crater_depth_m);
+    let peak = Spread::of(s, x, |r| Some(r.max_peak_n), (1.0, 1e-3));
+    let crater = Spread::of(s, x, |r| Some(r.crater_depth_m), (1.0, 100.0));
+    let at_own = if kind == StudyKind::Packing {
+        " Each realisation is drawn at its own C0, the case mean at the mean C0."
+    } else {
+        ""
+    };
     put(
         "peak_crater",
-        format!("{fig} Peak bottom force and crater depth against {xl}."),
+        format!("{fig} Peak bottom force and crater depth against {xl}. {BARS}{at_own}"),
         vec![
             chart(
                 "Peak bottom force",
                 xl,
                 "peak force (kN)",
-                vec![Curve::line("", peak).with(Kind::Points, 0)],
+                peak.curves("", 0),
             ),
             chart(
                 "Crater depth",
                 xl,
                 "crater depth (cm)",
-                vec![Curve::line("", crater).with(Kind::Points, 1)],
+                crater.curves("", 1),
             ),
         ],
         2,
@@ -516,19 +676,20 @@ fn other_figures(sink: &mut Sink, s: &StudyResult) -> crate::Result<()> {
         && s.rows.iter().all(|r| keys(r) == keys(&s.rows[0]))
         && s.rows.iter().all(|r| r.values[0].1.parse::<f64>().is_ok())
     {
-        let p = pts(
-            &s.rows,
+        let p = Spread::of(
+            s,
             |r| r.values[0].1.parse().unwrap_or(0.0),
-            |r| 1e-3 * r.max_peak_n,
+            |r| Some(r.max_peak_n),
+            (1.0, 1e-3),
         );
         put(
             "peak",
-            format!("Peak bottom force against {k}."),
+            format!("Peak bottom force against {k}. {BARS}"),
             vec![chart(
                 "Peak bottom force",
                 k,
                 "peak force (kN)",
-                vec![Curve::line("", p).with(Kind::Points, 0)],
+                p.curves("", 0),
             )],
             1,
             (1000, 600),

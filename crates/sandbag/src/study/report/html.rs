@@ -74,12 +74,13 @@ fn section(html: &mut String, s: &StudyResult, figs: &[(PathBuf, String)]) {
             ))
         );
     }
-    html.push_str("<table><thead><tr><th>case</th><th>swept</th><th>grains</th><th>H (cm)</th><th>C0 core / global</th><th>Z</th><th>contact (ms)</th><th>P_b (kN)</th><th>t_b (ms)</th><th>P_a (kN)</th><th>t_a (ms)</th><th>max (kN)</th><th>dt (ms)</th><th>dS (cm)</th><th>duration (ms)</th><th>crater (cm)</th><th>on plate</th><th>end</th></tr></thead><tbody>");
+    html.push_str("<table><thead><tr><th>case</th><th>realisation</th><th>swept</th><th>grains</th><th>H (cm)</th><th>C0 core / global</th><th>Z</th><th>contact (ms)</th><th>P_b (kN)</th><th>t_b (ms)</th><th>P_a (kN)</th><th>t_a (ms)</th><th>max (kN)</th><th>dt (ms)</th><th>dS (cm)</th><th>duration (ms)</th><th>crater (cm)</th><th>on plate</th><th>end</th></tr></thead><tbody>");
     for r in &s.rows {
         let _ = write!(
             html,
-            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{:.2}</td><td>{:.3} / {:.3}</td><td>{:.2}</td><td>{:.2}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.3}</td><td>{}</td><td>{}</td><td>{:.2}</td><td>{:.2}</td><td>{}</td><td>{}</td></tr>",
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.2}</td><td>{:.3} / {:.3}</td><td>{:.2}</td><td>{:.2}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.3}</td><td>{}</td><td>{}</td><td>{:.2}</td><td>{:.2}</td><td>{}</td><td>{}</td></tr>",
             r.case,
+            r.realisation,
             esc(&case_label(r, kind)),
             r.particles,
             100.0 * r.bed_thickness_m,
@@ -105,27 +106,36 @@ fn section(html: &mut String, s: &StudyResult, figs: &[(PathBuf, String)]) {
         );
     }
     html.push_str("</tbody></table>");
-    let means = s.means();
-    if means.len() < s.rows.iter().filter(|r| !r.diverged).count() {
-        html.push_str("<p>Averaged over the bed realisations (<code>run.seed</code>); the analysis and the plots against the swept value use these means.</p><table><thead><tr><th>swept</th><th>realisations</th><th>P_b (kN)</th><th>P_a (kN)</th><th>max (kN)</th><th>dt (ms)</th><th>dS (cm)</th><th>crater (cm)</th></tr></thead><tbody>");
-        for r in &means {
+    let sums = s.summaries();
+    if sums.iter().any(|c| c.runs > 1) {
+        html.push_str("<p>Each case over its bed realisations: the mean, its 95 % interval (Student t) in brackets, and N, the realisations that have the quantity (P_a exists only where the projectile reached the plate); the analysis and the plots against the swept value use the means. <code>summary.csv</code> holds these with the standard deviation and the range.</p><table><thead><tr><th>case</th><th>swept</th><th>runs</th><th>C0 core</th><th>P_b (kN)</th><th>P_a (kN)</th><th>max (kN)</th><th>dt (ms)</th><th>dS (cm)</th><th>duration (ms)</th><th>crater (cm)</th><th>on plate</th></tr></thead><tbody>");
+        let means = s.means();
+        for (c, m) in sums.iter().zip(&means) {
+            let cell = |name: &str, scale: f64, digits: usize| {
+                c.stat(name)
+                    .map_or("-".to_string(), |st| st.scaled(scale).text(digits))
+            };
             let _ = write!(
                 html,
-                "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.3}</td><td>{}</td><td>{}</td><td>{:.2}</td></tr>",
-                esc(&case_label(r, kind)),
-                esc(r
-                    .values
-                    .iter()
-                    .find(|v| v.0 == "run.seed")
-                    .map_or("1", |v| v.1.as_str())),
-                opt_kn(r.p_b),
-                opt_kn(r.p_a),
-                r.max_peak_n / 1e3,
-                r.peak_dt_s
-                    .map_or("-".into(), |x| format!("{:.2}", 1e3 * x)),
-                r.peak_ds_m
-                    .map_or("-".into(), |x| format!("{:.2}", 1e2 * x)),
-                1e2 * r.crater_depth_m
+                "<tr><td>{}</td><td>{}</td><td>{}{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{} of {}</td></tr>",
+                c.case,
+                esc(&case_label(m, kind)),
+                c.runs,
+                if c.diverged > 0 {
+                    format!(" ({} diverged)", c.diverged)
+                } else {
+                    String::new()
+                },
+                cell("packing_fraction", 1.0, 4),
+                cell("P_b_N", 1e-3, 3),
+                cell("P_a_N", 1e-3, 3),
+                cell("max_peak_N", 1e-3, 3),
+                cell("peak_dt_s", 1e3, 2),
+                cell("peak_dS_m", 1e2, 2),
+                cell("impact_duration_s", 1e3, 2),
+                cell("crater_depth_m", 1e2, 2),
+                c.reached_plate.k,
+                c.reached_plate.n
             );
         }
         html.push_str("</tbody></table>");
@@ -188,7 +198,7 @@ fn section(html: &mut String, s: &StudyResult, figs: &[(PathBuf, String)]) {
     );
 }
 
-const STYLE: &str = "body{font-family:sans-serif;max-width:1500px;margin:1em auto;padding:0 1em;color:#222}table{border-collapse:collapse;font-size:13px;margin:1em 0}td,th{border:1px solid #bbb;padding:3px 6px;text-align:right}th{background:#eee}td:first-child,th:first-child{text-align:left}.cmp td{text-align:left}figure{margin:1.5em 0}figure svg{max-width:100%;height:auto;border:1px solid #ddd}figcaption{font-size:14px;color:#444}.warn{color:#a00;font-weight:bold}.agrees{color:#070}.differs,.opposite{color:#a00}pre{background:#f6f6f6;padding:.5em;overflow:auto;font-size:12px}";
+const STYLE: &str = "body{font-family:sans-serif;max-width:1500px;margin:1em auto;padding:0 1em;color:#222}table{border-collapse:collapse;font-size:13px;margin:1em 0}td,th{border:1px solid #bbb;padding:3px 6px;text-align:right}th{background:#eee}td:first-child,th:first-child{text-align:left}.cmp td{text-align:left}figure{margin:1.5em 0}figure svg{max-width:100%;height:auto;border:1px solid #ddd}figcaption{font-size:14px;color:#444}.warn{color:#a00;font-weight:bold}.agrees{color:#070}.differs{color:#a00}.cannot-tell{color:#a60}.not-supported{color:#777}pre{background:#f6f6f6;padding:.5em;overflow:auto;font-size:12px}";
 
 /// Write `dir/report.html` for the studies (their figures under `dir/figures/`). `notes` are
 /// paragraphs of plain text put under the comparison table.
@@ -225,17 +235,17 @@ pub fn write_report(
         html.push_str("<p>Studies whose set-up (container, grains, material, projectile, release) is not the paper's §3-4 one are not compared with the paper's numbers.</p>");
     }
     if !cmp.is_empty() {
-        html.push_str("<h2>The paper's results beside ours</h2><p>Nothing here is tuned to agree: every constant is the paper's Table 1 value or derived from it (see the scenario below). Where we differ, the difference is reported as measured.</p><table class=\"cmp\"><thead><tr><th>result</th><th>paper</th><th>sandbag</th><th>verdict</th></tr></thead><tbody>");
+        html.push_str("<h2>The paper's results beside ours</h2><p>Nothing here is tuned to agree: every constant is the paper's Table 1 value or derived from it (see the scenario below). Where we differ, the difference is reported as measured. Ours: the mean over the bed realisations, its 95 % interval in brackets (Student t for a case's quantity; a stratified percentile bootstrap over the realisations for H_c, the crossing, the fits and the trends) and N, the realisations per case. A row agrees when the paper's value lies inside our interval widened by the row's tolerance and the interval is no wider than the tolerance; differs when it lies outside; cannot tell when our interval is wider than the tolerance (or there is one realisation); not supported when the study's cases do not cover what the row needs.</p><table class=\"cmp\"><thead><tr><th>result</th><th>paper</th><th>sandbag</th><th>verdict</th></tr></thead><tbody>");
         for c in &cmp {
-            let class = c.verdict.split_whitespace().next().unwrap_or("");
+            let class = c.verdict.word().replace(' ', "-");
             let _ = write!(
                 html,
                 "<tr><td>{}</td><td>{}</td><td>{}</td><td class=\"{}\">{}</td></tr>",
                 esc(&c.what),
                 esc(&c.paper),
                 esc(&c.ours),
-                esc(class),
-                esc(&c.verdict)
+                esc(&class),
+                esc(&c.verdict_text())
             );
         }
         html.push_str("</tbody></table>");

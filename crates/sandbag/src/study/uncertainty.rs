@@ -1,0 +1,113 @@
+//! The uncertainty of a study's conclusions that are not means of one case: the critical
+//! thickness, the crossing of the peaks, the Fig. 7 fits and the trends, each with a
+//! stratified percentile-bootstrap interval over the bed realisations of every case
+//! (`stats::bootstrap`: every resample redraws each case's realisations, averages them, and
+//! does the study's analysis again on those means).
+
+use crate::study::analysis::{
+    AnalysisKeys, CaseMetrics, case_groups, mean_of, points, thickness_analysis, trend,
+};
+use crate::study::stats::{Boot, bootstrap};
+use serde::Serialize;
+
+/// Seed of the resampling (any fixed number: the intervals are then the same bits each time
+/// a study is collected).
+const SEED: u64 = 2016;
+
+/// The thickness study's conclusions with their intervals. Lengths in m except where the
+/// name says cm (the fits are in the paper's units: cm and ms).
+#[derive(Debug, Clone, Serialize)]
+pub struct ThicknessUncertainty {
+    pub h_c_m: Boot,
+    pub lambda_beyond_h_c: Boot,
+    pub equal_peaks_h_m: Boot,
+    pub ds_slope: Boot,
+    pub ds_intercept_cm: Boot,
+    pub dt_break_cm: Boot,
+    pub dt_lower_slope: Boot,
+    pub dt_lower_intercept_ms: Boot,
+    pub dt_upper_slope: Boot,
+    pub dt_upper_intercept_ms: Boot,
+    /// Spearman's rank correlation of the impact duration with H (beds only).
+    pub duration_spearman: Boot,
+}
+
+/// The runs of each case that did not diverge (cases with none left out).
+fn groups(rows: &[CaseMetrics]) -> Vec<Vec<&CaseMetrics>> {
+    case_groups(rows)
+        .into_iter()
+        .map(|g| g.into_iter().filter(|r| !r.diverged).collect::<Vec<_>>())
+        .filter(|g| !g.is_empty())
+        .collect()
+}
+
+fn means(groups: &[Vec<&CaseMetrics>]) -> Vec<CaseMetrics> {
+    groups.iter().filter_map(|g| mean_of(g)).collect()
+}
+
+pub fn thickness_uncertainty(rows: &[CaseMetrics], keys: &AnalysisKeys) -> ThicknessUncertainty {
+    let g = groups(rows);
+    let b = bootstrap(&g, 11, SEED, |g| {
+        let m = means(g);
+        let t = thickness_analysis(&m, keys);
+        let dur = points(
+            &m.iter()
+                .filter(|r| r.bed_thickness_target_m > 0.0)
+                .cloned()
+                .collect::<Vec<_>>(),
+            |r| r.bed_thickness_target_m,
+            |r| r.impact_duration_s,
+        );
+        let t = t.as_ref();
+        vec![
+            t.and_then(|t| t.h_c_m),
+            t.and_then(|t| t.lambda_beyond_h_c),
+            t.and_then(|t| t.equal_peaks_h_m),
+            t.and_then(|t| t.ds_fit.map(|f| f.slope)),
+            t.and_then(|t| t.ds_fit.map(|f| f.intercept)),
+            t.and_then(|t| t.dt_fit.map(|f| f.break_x)),
+            t.and_then(|t| t.dt_fit.map(|f| f.lower.slope)),
+            t.and_then(|t| t.dt_fit.map(|f| f.lower.intercept)),
+            t.and_then(|t| t.dt_fit.map(|f| f.upper.slope)),
+            t.and_then(|t| t.dt_fit.map(|f| f.upper.intercept)),
+            trend(&dur).map(|t| t.spearman),
+        ]
+    });
+    ThicknessUncertainty {
+        h_c_m: b[0],
+        lambda_beyond_h_c: b[1],
+        equal_peaks_h_m: b[2],
+        ds_slope: b[3],
+        ds_intercept_cm: b[4],
+        dt_break_cm: b[5],
+        dt_lower_slope: b[6],
+        dt_lower_intercept_ms: b[7],
+        dt_upper_slope: b[8],
+        dt_upper_intercept_ms: b[9],
+        duration_spearman: b[10],
+    }
+}
+
+/// A trend of `y` against `x` over the case means: Spearman's rank correlation and the
+/// least-squares slope, each with its interval.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct TrendUncertainty {
+    pub spearman: Boot,
+    pub slope: Boot,
+}
+
+pub fn trend_uncertainty(
+    rows: &[CaseMetrics],
+    x: fn(&CaseMetrics) -> f64,
+    y: fn(&CaseMetrics) -> f64,
+) -> TrendUncertainty {
+    let g = groups(rows);
+    let b = bootstrap(&g, 2, SEED, |g| {
+        let t = trend(&points(&means(g), x, y));
+        vec![t.map(|t| t.spearman), t.map(|t| t.slope)]
+    });
+    TrendUncertainty {
+        spearman: b[0],
+        slope: b[1],
+    }
+}
