@@ -160,6 +160,9 @@ fn print_summary(r: &StudyResult) {
             c.verdict_text()
         );
     }
+    if let Some(x) = r.sensitivity() {
+        print!("{}", sandbag::study::sensitivity::text(&x));
+    }
 }
 
 /// `sandbag run --realisations N`: the scenario as a study of one case on N beds in `out`.

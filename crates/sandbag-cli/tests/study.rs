@@ -62,6 +62,57 @@ fn reference() -> &'static (tempfile::TempDir, String) {
     })
 }
 
+/// A study of two variants over two thicknesses: every case run, each variant against the
+/// paper in the report and on stdout, the variant a column of study.csv.
+#[test]
+fn a_study_of_variants_ranks_them_against_the_paper() {
+    let t = tempfile::tempdir().unwrap();
+    let p = t.path().join("variants.toml");
+    let text = TINY.replace("[0.0, 0.008, 0.015]", "[0.0, 0.008]")
+        + "[[variants]]\nname = \"baseline\"\n[[variants]]\nname = \"from-centre\"\n\"projectile.release_height_reference\" = \"centre\"\n";
+    std::fs::write(&p, text).unwrap();
+    let out = t.path().join("v");
+    let r = study_run(&t.path().join("cache"), &p, &out, &[]);
+    let stdout = String::from_utf8_lossy(&r.stdout);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert!(
+        stdout.contains("What would reproduce the paper"),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("baseline") && stdout.contains("from-centre"),
+        "{stdout}"
+    );
+    let c = csv(&out);
+    assert_eq!(c.lines().count(), 1 + 4, "{c}");
+    assert!(
+        c.lines().next().unwrap().contains("variant,bed.thickness"),
+        "{c}"
+    );
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    let sec = &html[html
+        .find("What would reproduce the paper")
+        .expect("the section")..];
+    let sec = &sec[..sec.find("</table>").unwrap()];
+    assert!(
+        sec.contains("<td>baseline</td>") && sec.contains("<td>from-centre</td>"),
+        "{sec}"
+    );
+    // Released 1 cm lower, the projectile reaches the bare plate sooner after its release.
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("study.json")).unwrap()).unwrap();
+    let runs = json["runs"].as_array().unwrap();
+    let contact = |v: &str| {
+        runs.iter()
+            .find(|r| r["values"][0][1] == format!("\"{v}\"") && r["bed_thickness_target_m"] == 0.0)
+            .unwrap()["contact_time_s"]
+            .as_f64()
+            .unwrap()
+    };
+    assert!(contact("from-centre") < contact("baseline"));
+    assert!(json["sensitivity"]["rows"].as_array().unwrap().len() == 2);
+}
+
 #[test]
 fn a_study_writes_one_row_per_case_with_the_peaks_told_apart() {
     let (t, c) = reference();

@@ -38,7 +38,7 @@ pub fn fnv1a(bytes: &[u8]) -> u64 {
 
 /// Bump when `run::checkpoint::Checkpoint`, `setup::bed::Deposition` or anything in them
 /// changes shape.
-pub const FORMAT: u32 = 5;
+pub const FORMAT: u32 = 6;
 const HEADER: usize = 12 + 4 + 8 + 8;
 
 /// The file layout above around any serialisable value, under a 12-byte magic.

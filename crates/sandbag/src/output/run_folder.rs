@@ -42,10 +42,11 @@ pub fn read_timeseries(text: &str) -> Result<Vec<Sample>, CsvError> {
                 line: n + 1,
                 why: e.to_string(),
             })?;
-        if v.len() != 6 {
+        // Six columns: a run folder from before the container force.
+        if v.len() != 6 && v.len() != 7 {
             return Err(CsvError {
                 line: n + 1,
-                why: format!("{} columns, expected 6", v.len()),
+                why: format!("{} columns, expected 7", v.len()),
             });
         }
         out.push(Sample {
@@ -55,6 +56,7 @@ pub fn read_timeseries(text: &str) -> Result<Vec<Sample>, CsvError> {
             projectile_z_m: v[3],
             projectile_vz_m_s: v[4],
             kinetic_energy_j: v[5],
+            container_force_n: v.get(6).copied().unwrap_or(f64::NAN),
         });
     }
     Ok(out)
@@ -63,18 +65,19 @@ pub fn read_timeseries(text: &str) -> Result<Vec<Sample>, CsvError> {
 /// `timeseries.csv`: one row per sample.
 pub fn timeseries_csv(r: &DropResult) -> String {
     let mut out = String::from(
-        "time_s,bottom_force_N,projectile_force_N,projectile_z_m,projectile_vz_m_s,kinetic_energy_J\n",
+        "time_s,bottom_force_N,projectile_force_N,projectile_z_m,projectile_vz_m_s,kinetic_energy_J,container_force_N\n",
     );
     for s in &r.samples {
         let _ = writeln!(
             out,
-            "{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e}",
+            "{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e}",
             s.time_s,
             s.bottom_force_n,
             s.projectile_force_n,
             s.projectile_z_m,
             s.projectile_vz_m_s,
-            s.kinetic_energy_j
+            s.kinetic_energy_j,
+            s.container_force_n
         );
     }
     out

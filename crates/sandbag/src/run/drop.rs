@@ -2,9 +2,9 @@
 //! impact is simulated; probes sample the bottom-plate force and the projectile's state.
 
 use crate::run::snapshot::{self, Snapshot, When};
-use crate::setup::bed::{Bed, world_of};
-use crate::setup::container::PLATE;
-use crate::setup::scenario::Scenario;
+use crate::setup::bed::{Bed, top_layer_mean_height, world_of};
+use crate::setup::container::{CYLINDER, PLATE};
+use crate::setup::scenario::{ReleaseReference, Scenario, SurfaceDefinition};
 use dem::{Body, DVec3, DemError, StageTimes, World};
 use serde::Serialize;
 use std::time::Instant;
@@ -22,6 +22,16 @@ pub struct Sample {
     pub projectile_z_m: f64,
     pub projectile_vz_m_s: f64,
     pub kinetic_energy_j: f64,
+    /// The vertical force on the container as a whole: the plate's plus the cylinder wall's
+    /// vertical part (friction of the grains and the projectile on it), what load cells under
+    /// the whole cylinder measure (the paper's ref. [7]). A run folder from before this column:
+    /// NaN.
+    #[serde(default = "nan")]
+    pub container_force_n: f64,
+}
+
+fn nan() -> f64 {
+    f64::NAN
 }
 
 /// A peak of the bottom-plate force.
@@ -140,9 +150,23 @@ impl Drop {
         let surface = if pos.is_empty() {
             0.0
         } else {
-            bed.stats.thickness_m
+            match s.bed.surface {
+                SurfaceDefinition::MedianColumnTop => bed.stats.thickness_m,
+                SurfaceDefinition::TopLayerMean => top_layer_mean_height(
+                    &pos,
+                    &bed.radius,
+                    spec.container_radius,
+                    0.5 * (spec.d_min + spec.d_max),
+                    spec.d_max,
+                ),
+            }
         };
-        let z_release = surface + s.projectile.release_height + rb;
+        let z_release = surface
+            + s.projectile.release_height
+            + match s.projectile.release_height_reference {
+                ReleaseReference::Bottom => rb,
+                ReleaseReference::Centre => 0.0,
+            };
         let z_start = (contact_height(&pos, &bed.radius, rb) + START_GAP).min(z_release);
         let v0 = s.projectile.speed;
         let v_start = (v0 * v0 + 2.0 * g * (z_release - z_start)).sqrt();
@@ -215,6 +239,7 @@ impl Drop {
         loop {
             let mut fb: f64 = 0.0;
             let mut fp: f64 = 0.0;
+            let mut fc: f64 = 0.0;
             let (contact_time, impact_speed) = (&mut self.contact_time, &mut self.impact_speed);
             let (crater, min_bottom, surface) =
                 (&mut self.crater, &mut self.min_bottom, self.surface);
@@ -225,7 +250,9 @@ impl Drop {
                     *contact_time = end.time;
                     *impact_speed = -b.vel.z;
                 }
-                fb = fb.max(end.wall_force.get(PLATE).map_or(0.0, |f| -f.z));
+                let plate = end.wall_force.get(PLATE).map_or(0.0, |f| -f.z);
+                fb = fb.max(plate);
+                fc = fc.max(plate - end.wall_force.get(CYLINDER).map_or(0.0, |f| f.z));
                 fp = fp.max(contact);
                 *crater = crater.max(surface - (b.pos.z - rb));
                 *min_bottom = min_bottom.min(b.pos.z - rb);
@@ -240,6 +267,7 @@ impl Drop {
                 projectile_z_m: b.pos.z,
                 projectile_vz_m_s: b.vel.z,
                 kinetic_energy_j: grains_energy + b.kinetic_energy(),
+                container_force_n: fc.max(0.0),
             };
             self.samples.push(sample);
             if !self.snap_plan.is_empty() {

@@ -842,6 +842,34 @@ pub fn surface_height(pos: &[DVec3], radius: &[f64], rc: f64, d_mean: f64, d_max
     t[t.len() / 2]
 }
 
+/// Top-surface height the other way (`bed.surface = "top-layer-mean"`): over the same columns
+/// as `surface_height`, the mean of the highest grain centre, plus the mean grain radius.
+pub fn top_layer_mean_height(
+    pos: &[DVec3],
+    radius: &[f64],
+    rc: f64,
+    d_mean: f64,
+    d_max: f64,
+) -> f64 {
+    let side = 2.0 * d_mean;
+    let n = (2.0 * rc / side).ceil() as usize;
+    let mut top = vec![f64::NEG_INFINITY; n * n];
+    for p in pos {
+        if p.x.hypot(p.y) > rc - d_max {
+            continue;
+        }
+        let i = (((p.x + rc) / side) as usize).min(n - 1);
+        let j = (((p.y + rc) / side) as usize).min(n - 1);
+        top[i + n * j] = top[i + n * j].max(p.z);
+    }
+    let t: Vec<f64> = top.into_iter().filter(|t| t.is_finite()).collect();
+    if t.is_empty() || radius.is_empty() {
+        return 0.0;
+    }
+    let r_mean = radius.iter().sum::<f64>() / radius.len() as f64;
+    t.iter().sum::<f64>() / t.len() as f64 + r_mean
+}
+
 /// Volume of a sphere (centre z, radius r) between heights z1 < z2.
 fn slab_volume(z: f64, r: f64, z1: f64, z2: f64) -> f64 {
     // Integral of pi (r^2 - (s - z)^2) ds over the part of [z - r, z + r] inside [z1, z2].

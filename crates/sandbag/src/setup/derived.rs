@@ -147,8 +147,16 @@ pub fn text(s: &Scenario) -> crate::Result<String> {
     if !unset.is_empty() {
         let _ = writeln!(o, "# unset, so: {}", unset.join(", "));
     }
-    let v = (s.projectile.speed.powi(2) + 2.0 * s.run.gravity * s.projectile.release_height).sqrt();
-    let _ = writeln!(o, "# speed at the bed surface = {v:.4} m/s");
+    let v = s.impact_speed();
+    let _ = writeln!(
+        o,
+        "# speed at the bed surface = {v:.4} m/s (released {} m above it, measured to the projectile's {})",
+        s.projectile.release_height,
+        match s.projectile.release_height_reference {
+            crate::setup::scenario::ReleaseReference::Bottom => "lowest point",
+            crate::setup::scenario::ReleaseReference::Centre => "centre",
+        }
+    );
     let _ = writeln!(
         o,
         "# grains (estimate) = {}",

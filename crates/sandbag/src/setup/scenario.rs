@@ -99,6 +99,11 @@ pub struct BedKeys {
     /// Which C0 `packing_fraction` is: "core" (away from the walls, plate and surface) or
     /// "global" (solid volume over pi R^2 H).
     pub packing_measure: Measure,
+    /// How the surface is found: "median-column-top" (the median over columns of the highest
+    /// grain top) or "top-layer-mean" (the mean of the columns' highest centres plus a mean
+    /// radius). The paper does not say. It moves the surface used for the release, the crater
+    /// depth and the drop's `surface_m`; the cut of a thinner bed is the same.
+    pub surface: SurfaceDefinition,
     /// generation_fraction, count_fraction, rest_speed, rest_energy, max_settle_time,
     /// friction_ramp_time: see `Preparation`.
     #[serde(flatten)]
@@ -120,8 +125,12 @@ pub struct Projectile {
     pub young: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub poisson: Option<f64>,
-    /// Height of the projectile's lowest point above the bed surface at release (m).
+    /// Height above the bed surface at release (m) of the projectile's lowest point or of its
+    /// centre (`release_height_reference`).
     pub release_height: f64,
+    /// "bottom" (the lowest point, as we read §3) or "centre": §2.2 defines H1 as the height
+    /// of the centre of mass above the bed surface ("其质心位置距颗粒层表面的高度 H₁").
+    pub release_height_reference: ReleaseReference,
     /// Downward speed at release (m/s).
     pub speed: f64,
     /// Friction with the grains and with the walls.
@@ -218,6 +227,7 @@ impl Default for BedKeys {
             packing_fraction: None,
             packing_tolerance: 0.005,
             packing_measure: Measure::Core,
+            surface: SurfaceDefinition::MedianColumnTop,
             prep: b.prep,
             parent_thickness: 0.0,
         }
@@ -231,6 +241,7 @@ impl Default for Projectile {
             young: None,
             poisson: None,
             release_height: 0.30,
+            release_height_reference: ReleaseReference::Bottom,
             speed: 5.0,
             friction: 0.5,
             wall_friction: 0.15,
@@ -264,6 +275,27 @@ impl Default for Output {
             slab_width: 0.01,
         }
     }
+}
+
+/// Which point of the projectile `projectile.release_height` is measured to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ReleaseReference {
+    #[default]
+    Bottom,
+    Centre,
+}
+
+/// How the bed's surface (its thickness H, the release and the crater depth) is found
+/// (`bed.surface`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SurfaceDefinition {
+    /// The median over columns of side 2 d_mean of the highest grain top z + r.
+    #[default]
+    MedianColumnTop,
+    /// The mean over the same columns of the highest grain centre, plus the mean radius.
+    TopLayerMean,
 }
 
 /// What `output.snapshots` asks for.
@@ -622,6 +654,18 @@ impl Scenario {
         }
         pos("projectile.mass", self.projectile.mass)?;
         pos("projectile.release_height", self.projectile.release_height)?;
+        if self.projectile.release_height_reference == ReleaseReference::Centre
+            && self.projectile.release_height < 0.5 * self.projectile.diameter
+        {
+            return bad(
+                "projectile.release_height",
+                self.projectile.release_height,
+                &format!(
+                    "with projectile.release_height_reference = \"centre\", must be at least the projectile's radius ({} m)",
+                    0.5 * self.projectile.diameter
+                ),
+            );
+        }
         if !self.projectile.speed.is_finite() {
             return bad(
                 "projectile.speed",
@@ -744,6 +788,18 @@ impl Scenario {
             RollingModel::Epsd2 => dem::Rolling::Epsd2 { mu_r },
             RollingModel::ConstantTorque => dem::Rolling::ConstantTorque { mu_r },
         }
+    }
+
+    /// The projectile's speed when its lowest point reaches the bed surface (m/s):
+    /// sqrt(V0^2 + 2 g h), h the fall of that point (H1, or H1 - D/2 when H1 is measured to
+    /// the centre).
+    pub fn impact_speed(&self) -> f64 {
+        let p = &self.projectile;
+        let fall = match p.release_height_reference {
+            ReleaseReference::Bottom => p.release_height,
+            ReleaseReference::Centre => p.release_height - 0.5 * p.diameter,
+        };
+        (p.speed * p.speed + 2.0 * self.run.gravity * fall).sqrt()
     }
 
     /// The grain-plate friction.

@@ -17,6 +17,50 @@ pub struct AnalysisKeys {
     /// Impact duration: the span in which the bottom force stays above its value before the
     /// impact by more than this fraction of its rise to the maximum.
     pub duration_fraction: f64,
+    /// The force the peaks, lambda, H_c and the duration are read from: "bottom" (the plate,
+    /// as the paper's DEM), "container" (plate plus the cylinder wall's vertical part, as load
+    /// cells under the whole cylinder, the paper's ref. [7]) or "projectile" (the force on
+    /// the projectile).
+    pub force: ForceSignal,
+}
+
+/// Which force of `timeseries.csv` a study analyses (`analysis.force`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ForceSignal {
+    #[default]
+    Bottom,
+    Container,
+    Projectile,
+}
+
+impl ForceSignal {
+    pub fn word(self) -> &'static str {
+        match self {
+            ForceSignal::Bottom => "bottom",
+            ForceSignal::Container => "container",
+            ForceSignal::Projectile => "projectile",
+        }
+    }
+
+    /// The samples with the chosen force in `bottom_force_n`, where every analysis reads it.
+    pub fn select(self, samples: &[Sample]) -> std::borrow::Cow<'_, [Sample]> {
+        match self {
+            ForceSignal::Bottom => std::borrow::Cow::Borrowed(samples),
+            _ => std::borrow::Cow::Owned(
+                samples
+                    .iter()
+                    .map(|x| Sample {
+                        bottom_force_n: match self {
+                            ForceSignal::Container => x.container_force_n,
+                            _ => x.projectile_force_n,
+                        },
+                        ..*x
+                    })
+                    .collect(),
+            ),
+        }
+    }
 }
 
 impl Default for AnalysisKeys {
@@ -25,6 +69,7 @@ impl Default for AnalysisKeys {
             p0: 0.0,
             band: 0.05,
             duration_fraction: 0.1,
+            force: ForceSignal::Bottom,
         }
     }
 }
@@ -158,6 +203,7 @@ impl CaseMetrics {
         samples: &[Sample],
         keys: &AnalysisKeys,
     ) -> Self {
+        let samples = &*keys.force.select(samples);
         let rb = 0.5 * s.projectile.diameter;
         let (p_b, p_a) = classify_peaks(samples, rb, s.particles.diameter_max);
         let max = samples
@@ -711,6 +757,7 @@ mod tests {
             projectile_z_m: z,
             projectile_vz_m_s: 0.0,
             kinetic_energy_j: 0.0,
+            container_force_n: f,
         }
     }
 

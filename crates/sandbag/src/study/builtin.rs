@@ -1,7 +1,7 @@
 //! The built-in studies of the paper (`sandbag study thickness`, ...): their study files.
 
 /// The built-in studies of the paper.
-pub const BUILTINS: [&str; 4] = ["thickness", "friction", "packing", "chains"];
+pub const BUILTINS: [&str; 5] = ["thickness", "friction", "packing", "chains", "sensitivity"];
 
 /// §5, Figs. 13-16: contact snapshots at the bottom-force peak of H = 3, 5, 7 cm beds (and a
 /// time series through the impact for 7 cm), of H = 8 cm beds at mu_pp = 0.2, 0.5, 1.0 (the
@@ -88,6 +88,69 @@ realisations = 3
 "bed.deposition_friction" = [0.05, 0.1, 0.2, 0.35, 0.5, 1.0]
 "#;
 
+/// Why our beds cushion differently from the paper's: the paper as we read it (the
+/// baseline) and each modelling choice the paper leaves open changed alone, over the paper's
+/// thicknesses, then two combinations (chosen before this study's results, from a first probe
+/// of two realisations: the plate's friction did most at 0.8 and 2 cm, and the signal and the
+/// release are free). Every variant that leaves the bed alone shares the baseline's beds; the
+/// container-force variant re-reads the baseline's runs.
+const SENSITIVITY: &str = r#"name = "sensitivity"
+base = "paper"
+realisations = 3
+[set]
+"bed.parent_thickness" = 0.08
+[sweep]
+"bed.thickness" = [0.0, 0.008, 0.02, 0.03, 0.05, 0.08]
+[[variants]]
+name = "baseline"
+[[variants]]
+name = "shear-as-printed"
+"material.shear_form" = "as-printed"
+[[variants]]
+name = "plate-friction-0.5"
+"material.plate_friction" = 0.5
+[[variants]]
+name = "calibrated-at-5m/s"
+"material.calibration_speed" = 5.0
+[[variants]]
+name = "rolling-0.05"
+"material.rolling_friction" = 0.05
+[[variants]]
+name = "loose-bed"
+"bed.deposition_friction" = 1.0
+[[variants]]
+name = "dense-bed"
+"bed.deposition_friction" = 0.05
+[[variants]]
+name = "steel-projectile"
+"projectile.young" = 2.0e11
+"projectile.poisson" = 0.3
+[[variants]]
+name = "release-from-centre"
+"projectile.release_height_reference" = "centre"
+[[variants]]
+name = "container-force"
+"analysis.force" = "container"
+[[variants]]
+name = "young-60GPa"
+"material.young" = 6.0e10
+[[variants]]
+name = "surface-top-layer-mean"
+"bed.surface" = "top-layer-mean"
+[[variants]]
+name = "rained-from-higher"
+"bed.generation_fraction" = 0.2
+[[variants]]
+name = "plate-0.5+container"
+"material.plate_friction" = 0.5
+"analysis.force" = "container"
+[[variants]]
+name = "plate-0.5+rolling+centre"
+"material.plate_friction" = 0.5
+"material.rolling_friction" = 0.05
+"projectile.release_height_reference" = "centre"
+"#;
+
 /// The TOML text of a built-in study.
 pub fn builtin_text(name: &str) -> Option<&'static str> {
     match name {
@@ -95,6 +158,7 @@ pub fn builtin_text(name: &str) -> Option<&'static str> {
         "friction" => Some(FRICTION),
         "packing" => Some(PACKING),
         "chains" => Some(CHAINS),
+        "sensitivity" => Some(SENSITIVITY),
         _ => None,
     }
 }

@@ -114,13 +114,17 @@ pub fn collect(out: &Path) -> crate::Result<StudyResult> {
             .iter()
             .map(|(k, v)| (k.clone(), v.to_string()))
             .collect();
+        let mut keys = spec.analysis.clone();
+        if let Some(f) = c.force {
+            keys.force = f;
+        }
         let mut row = crate::study::analysis::CaseMetrics::new(
             c.point,
             values,
             &c.scenario,
             &summary,
             &samples,
-            &spec.analysis,
+            &keys,
         );
         row.realisation = c.realisation;
         rows.push(row);
@@ -169,6 +173,7 @@ pub fn write_outputs(
         "p0_n": r.p0(),
         "thickness": r.thickness(),
         "thickness_intervals": r.thickness_uncertainty(),
+        "sensitivity": r.sensitivity(),
         "case_means": r.means(),
         "comparison_with_paper": crate::study::report::comparisons(std::slice::from_ref(r)),
     });

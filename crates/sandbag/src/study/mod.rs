@@ -7,6 +7,7 @@ pub mod report;
 pub mod result;
 pub mod reuse;
 pub mod runner;
+pub mod sensitivity;
 pub mod spec;
 pub mod stats;
 pub mod summary;

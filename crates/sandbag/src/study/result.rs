@@ -37,6 +37,8 @@ pub enum StudyKind {
     Thickness,
     Friction,
     Packing,
+    /// Variants of the scenario over the bed thickness (`[[variants]]`).
+    Sensitivity,
     Other,
 }
 
@@ -95,6 +97,7 @@ impl StudyResult {
             ["bed.thickness"] => StudyKind::Thickness,
             ["material.friction"] => StudyKind::Friction,
             ["bed.deposition_friction"] => StudyKind::Packing,
+            ["variant", "bed.thickness"] => StudyKind::Sensitivity,
             _ => StudyKind::Other,
         }
     }
@@ -127,6 +130,13 @@ impl StudyResult {
             && s.projectile.release_height == p.projectile.release_height
             && s.projectile.speed == p.projectile.speed
             && s.run.gravity == p.run.gravity
+    }
+
+    /// The variants against the paper, for a study of variants.
+    pub fn sensitivity(&self) -> Option<crate::study::sensitivity::Sensitivity> {
+        (self.kind() == StudyKind::Sensitivity)
+            .then(|| crate::study::sensitivity::sensitivity(self))
+            .flatten()
     }
 
     pub fn thickness(&self) -> Option<ThicknessAnalysis> {

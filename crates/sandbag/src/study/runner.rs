@@ -486,6 +486,7 @@ pub fn realisations(
         set: Default::default(),
         sweep: Default::default(),
         cases: vec![],
+        variants: vec![],
         realisations: n,
         analysis: Default::default(),
     };

@@ -10,6 +10,10 @@
 //! "material.friction" = { from = 0.1, to = 0.5, step = 0.2 }
 //! ```
 //!
+//! `[[variants]]`, each a `name` and dotted keys (a variant may also set `analysis.force`),
+//! run every point of the sweep once per variant (`sandbag study sensitivity`): the keys of
+//! `[set]`, then the variant's, then the swept values.
+//!
 //! `realisations = N` runs every case on N beds: realisation 0 with the case's `run.seed`,
 //! realisation k with a seed derived from it (`realisation_seed`), so that the study is the
 //! same bits however it is run, split or resumed.
@@ -46,7 +50,7 @@ impl From<crate::setup::scenario::ScenarioError> for StudyError {
 }
 
 type SResult<T> = Result<T, StudyError>;
-use crate::study::analysis::AnalysisKeys;
+use crate::study::analysis::{AnalysisKeys, ForceSignal};
 pub use crate::study::builtin::{BUILTINS, builtin_text};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -70,6 +74,10 @@ pub struct StudySpec {
     /// Instead of a sweep: an explicit list of cases, each a table of dotted keys.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub cases: Vec<toml::Table>,
+    /// Variants of the base, each `name = "..."` and dotted keys: every point of the sweep
+    /// (or every case) is run for each.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub variants: Vec<toml::Table>,
     /// Bed realisations of every case (1: one bed per case).
     #[serde(default = "one", skip_serializing_if = "is_one")]
     pub realisations: usize,
@@ -122,6 +130,8 @@ pub struct Case {
     pub realisation: usize,
     pub values: Vec<(String, toml::Value)>,
     pub scenario: Scenario,
+    /// The force the analysis reads, where the case's variant sets `analysis.force`.
+    pub force: Option<ForceSignal>,
 }
 
 impl Case {
@@ -200,7 +210,7 @@ impl StudySpec {
             .into());
         }
         let mut out = Vec::with_capacity(points.len() * n);
-        for (point, (values, scenario)) in points.into_iter().enumerate() {
+        for (point, (values, scenario, force)) in points.into_iter().enumerate() {
             for k in 0..n {
                 let mut scenario = scenario.clone();
                 scenario.run.seed = realisation_seed(scenario.run.seed, k);
@@ -210,23 +220,87 @@ impl StudySpec {
                     realisation: k,
                     values: values.clone(),
                     scenario,
+                    force,
                 });
             }
         }
         Ok(out)
     }
 
-    /// The points of the sweep (or the explicit cases): swept values and scenario.
-    fn points(&self, base_dir: &Path) -> SResult<Vec<(Vec<(String, toml::Value)>, Scenario)>> {
+    /// The points of the sweep (or the explicit cases), for each variant: the values that
+    /// tell them apart (`variant` first), the scenario, and the variant's force signal.
+    #[allow(clippy::type_complexity)]
+    fn points(
+        &self,
+        base_dir: &Path,
+    ) -> SResult<Vec<(Vec<(String, toml::Value)>, Scenario, Option<ForceSignal>)>> {
         let base_path = base_dir.join(&self.base);
         let base = if crate::setup::scenario::PRESETS.contains(&self.base.as_str()) {
             Scenario::preset_or_file(&self.base)?
         } else {
             Scenario::preset_or_file(&base_path.to_string_lossy())?
         };
+        let set = flatten(&self.set)?;
+        if self.variants.is_empty() {
+            return Ok(self
+                .grid(&base, &set, "")?
+                .into_iter()
+                .map(|(v, s)| (v, s, None))
+                .collect());
+        }
+        let mut out = Vec::new();
+        let mut names: Vec<String> = Vec::new();
+        for (i, v) in self.variants.iter().enumerate() {
+            let mut keys = flatten(v)?;
+            let name = match keys.iter().position(|(k, _)| k == "name") {
+                Some(p) => match keys.remove(p).1 {
+                    toml::Value::String(n) if !n.trim().is_empty() => n,
+                    other => {
+                        return Err(format!(
+                            "variants[{i}].name = {other}: expected a non-empty string"
+                        )
+                        .into());
+                    }
+                },
+                None => return Err(format!("variants[{i}]: give it a name = \"...\"").into()),
+            };
+            if names.contains(&name) {
+                return Err(
+                    format!("variants[{i}].name = {name:?}: two variants of that name").into(),
+                );
+            }
+            names.push(name.clone());
+            let mut force = None;
+            if let Some(p) = keys.iter().position(|(k, _)| k == "analysis.force") {
+                let v = keys.remove(p).1;
+                force = Some(v.clone().try_into::<ForceSignal>().map_err(|_| {
+                    format!(
+                        "variants[{i}] ({name}): analysis.force = {v}: expected \"bottom\", \"container\" or \"projectile\""
+                    )
+                })?);
+            }
+            let all: Vec<(String, toml::Value)> = set.iter().chain(&keys).cloned().collect();
+            let context = format!("variant {name:?}: ");
+            for (mut values, scenario) in self.grid(&base, &all, &context)? {
+                values.insert(0, ("variant".into(), toml::Value::String(name.clone())));
+                out.push((values, scenario, force));
+            }
+        }
+        if out.len() > MAX_CASES {
+            return Err(format!("{} cases is more than {MAX_CASES}", out.len()).into());
+        }
+        Ok(out)
+    }
+
+    /// The sweep's grid (or the explicit cases) over `base` with the fixed keys `set`.
+    fn grid(
+        &self,
+        base: &Scenario,
+        set: &[(String, toml::Value)],
+        context: &str,
+    ) -> SResult<Vec<(Vec<(String, toml::Value)>, Scenario)>> {
         // [set] and the swept values are applied together, then checked: a fixed value may be
         // valid only with the swept ones (a parent bed thicker than the base's bed, say).
-        let set = flatten(&self.set)?;
         if !self.cases.is_empty() {
             if !self.sweep.is_empty() {
                 return Err("[sweep] and [[cases]]: give one or the other".into());
@@ -237,7 +311,7 @@ impl StudySpec {
                 let all: Vec<(String, toml::Value)> = set.iter().chain(&values).cloned().collect();
                 let scenario = base
                     .with_values(&all)
-                    .map_err(|e| format!("[[cases]] {index}: {e}"))?;
+                    .map_err(|e| format!("{context}[[cases]] {index}: {e}"))?;
                 out.push((values, scenario));
             }
             return Ok(out);
@@ -246,9 +320,11 @@ impl StudySpec {
         for (k, v) in flatten_sweep("", &self.sweep)? {
             axes.push((k, v));
         }
-        if axes.is_empty() && self.realisations > 1 {
-            // One case on several beds.
-            let scenario = base.with_values(&set).map_err(|e| format!("[set]: {e}"))?;
+        if axes.is_empty() && (self.realisations > 1 || !self.variants.is_empty()) {
+            // One case on several beds (or one per variant).
+            let scenario = base
+                .with_values(set)
+                .map_err(|e| format!("{context}[set]: {e}"))?;
             return Ok(vec![(Vec::new(), scenario)]);
         }
         if axes.is_empty() {
@@ -272,7 +348,7 @@ impl StudySpec {
             let all: Vec<(String, toml::Value)> = set.iter().chain(&values).cloned().collect();
             let scenario = base.with_values(&all).map_err(|e| {
                 format!(
-                    "case {index} ([set] with {}): {e}",
+                    "{context}case {index} ([set] with {}): {e}",
                     values
                         .iter()
                         .map(|(k, v)| format!("{k} = {v}"))

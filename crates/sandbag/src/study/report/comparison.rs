@@ -276,7 +276,7 @@ pub fn comparisons(studies: &[StudyResult]) -> Vec<Comparison> {
                     n_min,
                 ));
             }
-            StudyKind::Other => {}
+            StudyKind::Sensitivity | StudyKind::Other => {}
         }
     }
     out

@@ -25,7 +25,7 @@ pub(crate) fn case_label(r: &CaseMetrics, kind: StudyKind) -> String {
         StudyKind::Thickness => format!("H = {} cm", fmt_num(100.0 * r.bed_thickness_target_m)),
         StudyKind::Friction => format!("mu_pp = {}", fmt_num(r.friction)),
         StudyKind::Packing => format!("C0 = {:.3}", r.packing_fraction),
-        StudyKind::Other => r
+        StudyKind::Sensitivity | StudyKind::Other => r
             .values
             .iter()
             .map(|(k, v)| format!("{k} = {v}"))
@@ -145,8 +145,12 @@ fn study_figures(dir: &Path, s: &StudyResult) -> crate::Result<Vec<(PathBuf, Str
         name: &s.name,
         out: Vec::new(),
     };
-    history_figures(&mut sink, s)?;
+    // A study of variants has dozens of cases: its histories are in the case folders.
+    if s.kind() != StudyKind::Sensitivity {
+        history_figures(&mut sink, s)?;
+    }
     match s.kind() {
+        StudyKind::Sensitivity => sensitivity_figures(&mut sink, s)?,
         StudyKind::Thickness => thickness_figures(&mut sink, s)?,
         kind @ (StudyKind::Friction | StudyKind::Packing) => trend_figures(&mut sink, s, kind)?,
         StudyKind::Other => other_figures(&mut sink, s)?,
@@ -171,8 +175,17 @@ impl Spread {
         y: impl Fn(&CaseMetrics) -> Option<f64>,
         scale: (f64, f64),
     ) -> Self {
+        Self::of_rows(&s.rows, x, y, scale)
+    }
+
+    fn of_rows(
+        rows: &[CaseMetrics],
+        x: impl Fn(&CaseMetrics) -> f64,
+        y: impl Fn(&CaseMetrics) -> Option<f64>,
+        scale: (f64, f64),
+    ) -> Self {
         let mut v: Vec<((f64, f64), (f64, f64), Vec<(f64, f64)>)> = Vec::new();
-        for g in s.groups() {
+        for g in analysis::case_groups(rows) {
             let ok: Vec<&CaseMetrics> = g.into_iter().filter(|r| !r.diverged).collect();
             let Some(m) = analysis::mean_of(&ok) else {
                 continue;
@@ -299,7 +312,7 @@ fn history_figures(sink: &mut Sink, s: &StudyResult) -> crate::Result<()> {
         StudyKind::Thickness => ("Fig. 5", true),
         StudyKind::Friction => ("Fig. 9", several),
         StudyKind::Packing => ("Fig. 12", several),
-        StudyKind::Other => ("", several),
+        StudyKind::Sensitivity | StudyKind::Other => ("", several),
     };
     let over = if several {
         " (the mean over its bed realisations, aligned on first contact)"
@@ -665,6 +678,74 @@ fn trend_figures(sink: &mut Sink, s: &StudyResult, kind: StudyKind) -> crate::Re
 }
 
 /// Any other study: the peak against its first swept key, if that is a number.
+/// The largest bottom force and P_b against H, one curve per variant.
+fn sensitivity_figures(sink: &mut Sink, s: &StudyResult) -> crate::Result<()> {
+    let mut names: Vec<String> = Vec::new();
+    for r in &s.rows {
+        if let Some((_, v)) = r.values.iter().find(|(k, _)| k == "variant")
+            && !names.contains(v)
+        {
+            names.push(v.clone());
+        }
+    }
+    let mut max_curves = Vec::new();
+    let mut pb_curves = Vec::new();
+    for (i, name) in names.iter().enumerate() {
+        let sub: Vec<CaseMetrics> = s
+            .rows
+            .iter()
+            .filter(|r| r.values.iter().any(|(k, v)| k == "variant" && v == name))
+            .cloned()
+            .collect();
+        let h = |r: &CaseMetrics| r.bed_thickness_target_m;
+        let label = name.trim_matches('"');
+        let m = Spread::of_rows(&sub, h, |r| Some(r.max_peak_n), (100.0, 1e-3));
+        max_curves.push(
+            Curve::line(label, m.means.clone())
+                .with(Kind::Points, i)
+                .with_bars(m.bars.clone()),
+        );
+        let pb = Spread::of_rows(&sub, h, |r| r.p_b.map(|p| p.force_n), (100.0, 1e-3));
+        pb_curves.push(
+            Curve::line(label, pb.means.clone())
+                .with(Kind::Points, i)
+                .with_bars(pb.bars.clone()),
+        );
+    }
+    let paper_pts = vec![
+        (0.0, 1e-3 * paper::P0_N),
+        (0.8, 1e-3 * paper::PEAK_0_8_CM_N),
+        (
+            100.0 * paper::H_C_M,
+            1e-3 * crate::study::sensitivity::paper_plateau_n(),
+        ),
+        (8.0, 1e-3 * crate::study::sensitivity::paper_plateau_n()),
+    ];
+    max_curves.push(Curve::line("the paper", paper_pts).with(Kind::Points, names.len()));
+    sink.put(
+        "variants",
+        format!(
+            "The largest bottom force (left) and the stress-wave peak P_b (right) against H for every variant; the paper's P0, its 0.8 cm peak and its plateau beyond H_c. {BARS}"
+        ),
+        vec![
+            chart(
+                "Largest bottom force against H",
+                "bed thickness H (cm)",
+                "largest bottom force (kN)",
+                max_curves,
+            ),
+            chart(
+                "P_b against H",
+                "bed thickness H (cm)",
+                "P_b (kN)",
+                pb_curves,
+            ),
+        ],
+        2,
+        (1600, 650),
+    )
+}
+
 fn other_figures(sink: &mut Sink, s: &StudyResult) -> crate::Result<()> {
     let mut put = |n: &str, c: String, ch: Vec<Chart>, cols: usize, size: (u32, u32)| {
         sink.put(n, c, ch, cols, size)

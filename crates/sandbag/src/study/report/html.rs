@@ -198,6 +198,50 @@ fn section(html: &mut String, s: &StudyResult, figs: &[(PathBuf, String)]) {
     );
 }
 
+/// "What would reproduce the paper": the variants ranked, each target with its interval and
+/// verdict, and the conclusion.
+fn sensitivity_section(html: &mut String, x: &crate::study::sensitivity::Sensitivity) {
+    html.push_str("<h2>What would reproduce the paper</h2><p>Each variant is the paper as we read it (the baseline) with the keys shown changed, run over the same thicknesses and bed realisations. Ours: the mean over the realisations with its 95 % interval (Student t; a stratified bootstrap for the plateau and H_c; Wilson for the stop). The gap is the mean over the six targets of |ours - paper| / paper, each capped at 1 (a target a variant cannot give counts 1); the variants are ranked by it, and <i>closes</i> is the share of the baseline's gap a variant removes. The paper's plateau is (1 - 0.84) P0 = 2.15 kN; at 8 cm the projectile stops inside its bed, so its P_b there is the plateau too.</p><table class=\"cmp\"><thead><tr><th>variant</th><th>keys</th><th>gap</th><th>closes</th>");
+    let Some(first) = x.rows.first() else {
+        return;
+    };
+    for t in &first.targets {
+        let _ = write!(html, "<th>{}</th>", esc(t.what));
+    }
+    html.push_str("</tr><tr><td>the paper</td><td></td><td></td><td></td>");
+    for t in &first.targets {
+        let p = match t.what {
+            w if w.contains("(kN)") => format!("{:.2}", 1e-3 * t.paper),
+            w if w.contains("(cm)") => format!("{:.2}", 100.0 * t.paper),
+            _ => "every run".to_string(),
+        };
+        let _ = write!(html, "<td>{p}</td>");
+    }
+    html.push_str("</tr></thead><tbody>");
+    for r in &x.rows {
+        let _ = write!(
+            html,
+            "<tr><td>{}</td><td>{}</td><td>{:.2}</td><td>{:.0} %</td>",
+            esc(&r.name),
+            esc(&r.keys),
+            r.gap,
+            100.0 * r.closes
+        );
+        for t in &r.targets {
+            let class = t.verdict.word().replace(' ', "-");
+            let _ = write!(
+                html,
+                "<td class=\"{}\">{} ({})</td>",
+                esc(&class),
+                esc(&t.text),
+                esc(t.verdict.word())
+            );
+        }
+        html.push_str("</tr>");
+    }
+    let _ = write!(html, "</tbody></table><p><b>{}</b></p>", esc(&x.conclusion));
+}
+
 const STYLE: &str = "body{font-family:sans-serif;max-width:1500px;margin:1em auto;padding:0 1em;color:#222}table{border-collapse:collapse;font-size:13px;margin:1em 0}td,th{border:1px solid #bbb;padding:3px 6px;text-align:right}th{background:#eee}td:first-child,th:first-child{text-align:left}.cmp td{text-align:left}figure{margin:1.5em 0}figure svg{max-width:100%;height:auto;border:1px solid #ddd}figcaption{font-size:14px;color:#444}.warn{color:#a00;font-weight:bold}.agrees{color:#070}.differs{color:#a00}.cannot-tell{color:#a60}.not-supported{color:#777}pre{background:#f6f6f6;padding:.5em;overflow:auto;font-size:12px}";
 
 /// Write `dir/report.html` for the studies (their figures under `dir/figures/`). `notes` are
@@ -249,6 +293,11 @@ pub fn write_report(
             );
         }
         html.push_str("</tbody></table>");
+    }
+    for s in studies {
+        if let Some(x) = s.sensitivity() {
+            sensitivity_section(&mut html, &x);
+        }
     }
     for n in notes {
         let _ = write!(html, "<p>{}</p>", esc(n));
