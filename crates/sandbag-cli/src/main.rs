@@ -1,5 +1,8 @@
 //! The `sandbag` command line.
 
+#[macro_use]
+mod print;
+
 use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
 use dem::DVec3;
@@ -75,6 +78,9 @@ enum Command {
         /// The data file to write.
         #[arg(long)]
         out: PathBuf,
+        /// Overwrite --out if it exists.
+        #[arg(long)]
+        force: bool,
         #[arg(long)]
         no_cache: bool,
     },
@@ -214,8 +220,9 @@ fn main() {
     one_heap();
     let cli = Cli::parse();
     if let Some(n) = cli.threads {
-        if n == 0 {
-            eprintln!("error: --threads = 0 is invalid: must be >= 1");
+        let max = sandbag::setup::scenario::MAX_THREADS;
+        if n == 0 || n > max {
+            errln!("error: --threads = {n} is invalid: must be 1 to {max}");
             std::process::exit(2);
         }
         rayon::ThreadPoolBuilder::new()
@@ -306,8 +313,9 @@ fn main() {
         Command::ExportBed {
             scenario,
             out,
+            force,
             no_cache,
-        } => run::export_bed(&scenario, &out, no_cache),
+        } => run::export_bed(&scenario, &out, force, no_cache),
         Command::Calibrate {
             restitution,
             diameter,
@@ -358,8 +366,8 @@ fn main() {
             .downcast_ref::<sandbag::Error>()
             .map_or(EXIT_INPUT, sandbag::Error::exit_code);
         match code {
-            EXIT_INTERRUPTED => eprintln!("interrupted: {e:#}"),
-            _ => eprintln!("error: {e:#}"),
+            EXIT_INTERRUPTED => errln!("interrupted: {e:#}"),
+            _ => errln!("error: {e:#}"),
         }
         std::process::exit(code);
     }
@@ -397,17 +405,17 @@ fn calibrate(e: f64, d: f64, v: f64, alpha: f64) -> Result<()> {
         spec.friction,
     )?;
     let (rs, ms) = pair_effective(&spec.material, d);
-    println!(
+    outln!(
         "A = {a:.6e} s  (paper convention F_n = K_n x^1.5 + A K_n x^0.5 dx/dt; Brilliantov A' = A/1.5 = {:.6e} s)",
         a / 1.5
     );
-    println!(
+    outln!(
         "pair d = {d} m at {v} m/s, dt = {dt:.4e} s: simulated e = {:.6}, contact {:.2} us, peak {:.3} N",
         c.restitution,
         c.contact_time * 1e6,
         c.peak_force
     );
-    println!(
+    outln!(
         "Padé e at the same speed: {:.6}",
         restitution_pade(&law, rs, ms, v)
     );
@@ -560,7 +568,7 @@ fn scaling_row(
         "particles": m.particles, "pps": m.pps, "ns": m.ns, "forces": m.forces,
         "gather": m.gather, "rss": m.rss, "engine": m.engine,
     });
-    println!("{json}");
+    outln!("{json}");
     Ok(())
 }
 
@@ -613,7 +621,7 @@ fn run_scaling(
     let spec0 = BedSpec::paper(thickness);
     let (pos, rad) = bench_bed(&data, &spec0, no_cache)?;
     let (t, rc) = (rows.threads, spec0.container_radius);
-    println!(
+    outln!(
         "scaling: {} threads, at least {} timed steps and 3e7 particle-steps per row after 200 warm-up steps, {} round(s), each row in a process of its own; source bed {} grains in R = {} m",
         t,
         rows.steps,
@@ -648,7 +656,7 @@ fn run_scaling(
         for (k, &(_, label)) in chosen.iter().enumerate() {
             let m = row_in_own_process(label, bed_file, rows)?;
             if rows.rounds > 1 {
-                eprintln!(
+                errln!(
                     "round {round}/{}: {label} {:.1} ns/p-step",
                     rows.rounds, m.ns
                 );
@@ -667,7 +675,7 @@ fn run_scaling(
             slot.stream = bench::stream_probe(grains, t)?;
         }
     }
-    println!(
+    outln!(
         "{:>9} {:>8} {:>12} {:>10} {:>8} {:>8} {:>8} {:>12} {:>12}",
         "grains",
         "R (m)",
@@ -693,7 +701,7 @@ fn run_scaling(
         let b = *base.get_or_insert(m.ns);
         let stream = ms[median_by(ms, |m| m.stream)].stream;
         let sb = *stream_base.get_or_insert(stream);
-        println!(
+        outln!(
             "{:>9} {:>8.4} {:>12.3e} {:>10.1} {:>8.1} {:>8.1} {:>8.1} {:>12.0} {:>12.0}   ({label}; {:.2}x the first row's cost per particle-step, thread-seconds, the stream pass {:.2}x{spread})",
             m.particles,
             rc * factor,
@@ -708,7 +716,7 @@ fn run_scaling(
             stream / sb
         );
     }
-    println!(
+    outln!(
         "forces: the force pass (gravity, walls, grain pairs); gather: the sums and the kicks and drift; both in ns per particle-step.\nstream: ns per grain of a pass that streams the gather's per-grain arrays for as many grains (not its crossing slots) and does none of its physics: the machine's own cost of that traffic at that size (median of the rounds).\nRSS B/grain: the peak resident memory (VmHWM) of the row's process (each row runs in a process of its own) over its grain count, the largest of the rounds."
     );
     Ok(())
@@ -761,7 +769,7 @@ fn run_bench(
     }
     // The bed is the paper's (cached), whatever the law measured on it.
     let (pos, rad) = bench_bed(&data, &BedSpec::paper(thickness), no_cache)?;
-    println!(
+    outln!(
         "bench: static bed, {} grains, dt = {:.4e} s, skin = {} m, {} timed steps{}",
         pos.len(),
         spec.dt()?,
@@ -778,7 +786,7 @@ fn run_bench(
         for (k, &t) in threads.iter().enumerate() {
             let r = bench::static_bed(&spec, &pos, &rad, t, 200, steps)?;
             if rounds > 1 {
-                eprintln!(
+                errln!(
                     "round {round}/{rounds}: {t} threads {:.3e} particle-steps/s",
                     r.particle_steps_per_second
                 );
@@ -799,7 +807,7 @@ fn run_bench(
             format!("rounds {lo:.3e}-{hi:.3e}, ")
         });
         let r = rs.swap_remove(m);
-        println!(
+        outln!(
             "\nthreads = {t}: {:.3e} particle-steps/s ({:.1} ns of wall time per particle-step), {} listed pairs ({:.2} per grain), {} touching ({:.2} per grain)",
             r.particle_steps_per_second,
             1e9 / r.particle_steps_per_second,
@@ -809,33 +817,33 @@ fn run_bench(
             r.touching_pairs as f64 / r.particles as f64
         );
         if let Some(spread) = spread {
-            println!("{spread}the median's stages:");
+            outln!("{spread}the median's stages:");
         }
-        print!("{}", r.stages.report());
+        out!("{}", r.stages.report());
         results.push(r);
     }
     let mut impact = None;
     if impact_steps > 0 {
         let r = bench::impact(&spec, &pos, &rad, 2, impact_steps)?;
-        println!(
+        outln!(
             "\nimpact, threads = 2: {:.3e} particle-steps/s over {} steps (projectile 1 mm above the bed at {:.4} m/s)",
             r.particle_steps_per_second,
             r.steps,
             (25.0 + 2.0 * spec.gravity * 0.299f64).sqrt()
         );
-        print!("{}", r.stages.report());
+        out!("{}", r.stages.report());
         impact = Some(r);
     }
     let peak = bench::peak_rss_bytes();
     if let Some(p) = peak {
-        println!(
+        outln!(
             "\npeak memory (VmHWM): {:.1} MiB, {:.0} bytes per grain (process total)",
             p as f64 / 1048576.0,
             p as f64 / pos.len().max(1) as f64
         );
     }
     if let Some(r) = results.first() {
-        println!(
+        outln!(
             "engine arrays: {:.0} bytes per grain",
             r.engine_bytes as f64 / r.particles.max(1) as f64
         );
@@ -854,7 +862,7 @@ fn run_bench(
         } else {
             String::new()
         };
-        println!(
+        outln!(
             "speedup {} -> {} threads: {:.2}x{per_round}",
             results[0].threads,
             results[1].threads,
@@ -867,7 +875,7 @@ fn run_bench(
             .find(|r| r.threads == t)
             .map_or(0.0, |r| r.particle_steps_per_second)
     };
-    println!(
+    outln!(
         "sandbag_pps static_1={:.4e} static_2={:.4e} impact_2={:.4e}",
         pps(1),
         pps(2),

@@ -32,8 +32,8 @@ pub fn resolve(a: &ScenarioArgs) -> Result<(Scenario, String)> {
 
 pub fn show(a: &ScenarioArgs) -> Result<()> {
     let (s, _) = resolve(a)?;
-    print!("{}", run_folder::scenario_text(&s));
-    print!("{}", sandbag::setup::derived::text(&s)?);
+    out!("{}", run_folder::scenario_text(&s));
+    out!("{}", sandbag::setup::derived::text(&s)?);
     Ok(())
 }
 
@@ -46,9 +46,10 @@ pub fn run(
 ) -> Result<()> {
     let (s, label) = resolve(a)?;
     let dir = out.unwrap_or_else(|| pipeline::fresh_run_dir(&label));
-    pipeline::prepare_run_folder(&dir, force)?;
+    let created = !dir.exists();
+    let lock = pipeline::prepare_run_folder(&dir, force)?;
     if s.run.alpha > 1.0 {
-        eprintln!(
+        errln!(
             "warning: run.alpha = {} puts dt above the stability limit t_max of eq. (6); results are not to be trusted (run.allow_unstable_dt = true)",
             s.run.alpha
         );
@@ -63,6 +64,11 @@ pub fn run(
     let cache = (!no_cache).then(cache::cache_dir);
     let r = pipeline::run(&s, &dir, cache.as_deref(), &ui.hooks(signal_flag()));
     ui.bar.finish_and_clear();
+    drop(lock);
+    if r.is_err() && created {
+        // Refused before it wrote anything (a bad bed file, say): leave no empty folder.
+        let _ = std::fs::remove_dir(&dir);
+    }
     finish(&dir, r?)
 }
 
@@ -78,7 +84,7 @@ pub fn resume(dir: &Path, quiet: bool) -> Result<()> {
 /// (exit 3) after that.
 fn finish(dir: &Path, report: RunReport) -> Result<()> {
     let (sum, r) = (&report.summary, &report.result);
-    println!(
+    outln!(
         "peak bottom force {:.4} kN at {:.3} ms; contact at {:.3} ms; crater depth {:.4} m; {}",
         sum.peak_bottom_force_n / 1e3,
         sum.peak_time_s * 1e3,
@@ -87,7 +93,7 @@ fn finish(dir: &Path, report: RunReport) -> Result<()> {
         r.end_reason
     );
     for p in &r.peaks {
-        println!(
+        outln!(
             "  {} {:.4} kN at {:.3} ms (projectile bottom {:.4} m above the plate)",
             p.label,
             p.force_n / 1e3,
@@ -95,12 +101,12 @@ fn finish(dir: &Path, report: RunReport) -> Result<()> {
             p.projectile_bottom_m
         );
     }
-    println!(
+    outln!(
         "drop: {} steps in {:.1} s, {:.3e} particle-steps/s",
         r.steps, r.wall_time_s, sum.particle_steps_per_second
     );
-    print!("{}", r.stage_report());
-    println!("results in {}", dir.display());
+    out!("{}", r.stage_report());
+    outln!("results in {}", dir.display());
     if let Some(d) = &r.diverged {
         return Err(sandbag::Error::Diverged(format!(
             "{d}; the time series up to there, and a checkpoint, are in {}",
@@ -111,11 +117,22 @@ fn finish(dir: &Path, report: RunReport) -> Result<()> {
     Ok(())
 }
 
-pub fn export_bed(a: &ScenarioArgs, out: &Path, no_cache: bool) -> Result<()> {
+pub fn export_bed(a: &ScenarioArgs, out: &Path, force: bool, no_cache: bool) -> Result<()> {
     let (s, _) = resolve(a)?;
+    // Checked before the bed is prepared: a folder, or a file not to be lost.
+    if out.is_dir() {
+        return Err(sandbag::Error::Input(format!("--out {}: is a folder", out.display())).into());
+    }
+    if !force && out.exists() {
+        return Err(sandbag::Error::Input(format!(
+            "--out {}: exists (--force overwrites it)",
+            out.display()
+        ))
+        .into());
+    }
     let cache = (!no_cache).then(cache::cache_dir);
     let b = pipeline::export_bed(&s, out, cache.as_deref(), &Hooks::plain(signal_flag()))?;
-    println!("wrote {} grains to {}", b.stats.particles, out.display());
+    outln!("wrote {} grains to {}", b.stats.particles, out.display());
     Ok(())
 }
 
@@ -199,7 +216,7 @@ impl Ui {
 /// A line above the progress bar, or on stderr when there is no bar.
 pub fn say(bar: &ProgressBar, line: &str) {
     if bar.is_hidden() {
-        eprintln!("{line}");
+        errln!("{line}");
     } else {
         bar.println(line);
     }

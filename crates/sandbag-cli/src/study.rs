@@ -71,16 +71,16 @@ pub fn main(a: StudyArgs) -> Result<()> {
     }
     let cases = spec.expand(&base_dir)?;
     if a.show {
-        print!("{}", spec.to_toml());
+        out!("{}", spec.to_toml());
         for c in &cases {
-            println!("# case {:3}: {}", c.index, c.label());
+            outln!("# case {:3}: {}", c.index, c.label());
         }
         return Ok(());
     }
     if let Some(slurm_dir) = &a.emit_slurm {
         let exe = std::env::current_exe().context("locating the sandbag binary")?;
         let path = runner::emit_slurm(slurm_dir, &spec, &base_dir, &cases, &exe)?;
-        println!(
+        outln!(
             "wrote {} ({} array tasks); submit with: sbatch {}",
             path.display(),
             cases.len(),
@@ -106,7 +106,7 @@ pub fn main(a: StudyArgs) -> Result<()> {
     match (done.result, done.report) {
         (Some(r), Some(report)) => {
             print_summary(&r);
-            println!(
+            outln!(
                 "study {}: {} cases x {} realisations in {:.1} s; {}, {} and {}",
                 r.name,
                 r.summaries().len(),
@@ -116,9 +116,16 @@ pub fn main(a: StudyArgs) -> Result<()> {
                 out.join("summary.csv").display(),
                 report.display()
             );
-            println!("time: {}", done.split.text());
+            outln!("time: {}", done.split.text());
+            if !r.rows.is_empty() && r.rows.iter().all(|x| x.diverged) {
+                return Err(sandbag::Error::Diverged(format!(
+                    "every run of study {} diverged (their folders say where)",
+                    r.name
+                ))
+                .into());
+            }
         }
-        _ => println!(
+        _ => outln!(
             "case {} done in {:.1} s; when every case is done: sandbag study collect {}",
             a.case.unwrap_or(0),
             done.wall_s,
@@ -134,14 +141,14 @@ pub fn collect(dir: &Path) -> Result<()> {
     let report = folder::write_outputs(dir, &r, None)?;
     print_summary(&r);
     if !r.missing.is_empty() {
-        eprintln!(
+        errln!(
             "warning: {} of {} cases have not finished: {:?}",
             r.missing.len(),
             r.missing.len() + r.rows.len(),
             r.missing
         );
     }
-    println!(
+    outln!(
         "collected {} cases: {} and {}",
         r.rows.len(),
         dir.join("study.csv").display(),
@@ -152,7 +159,7 @@ pub fn collect(dir: &Path) -> Result<()> {
 
 fn print_summary(r: &StudyResult) {
     for c in sandbag::study::report::comparisons(std::slice::from_ref(r)) {
-        println!(
+        outln!(
             "  {:<46} paper {:<28} ours {}  [{}]",
             c.what,
             c.paper,
@@ -161,7 +168,7 @@ fn print_summary(r: &StudyResult) {
         );
     }
     if let Some(x) = r.sensitivity() {
-        print!("{}", sandbag::study::sensitivity::text(&x));
+        out!("{}", sandbag::study::sensitivity::text(&x));
     }
 }
 
@@ -189,13 +196,13 @@ pub fn realisations(
             ("packing_fraction", 1.0, "(core)"),
         ] {
             if let Some(st) = c.stat(name) {
-                println!("  {name:<18} {} {unit}", st.scaled(scale).text(3));
+                outln!("  {name:<18} {} {unit}", st.scaled(scale).text(3));
             }
         }
         let f = &c.reached_plate;
-        println!("  reached the plate  {} of {}", f.k, f.n);
+        outln!("  reached the plate  {} of {}", f.k, f.n);
     }
-    println!(
+    outln!(
         "{} realisations: {}, {} and {}",
         n,
         out.join("study.csv").display(),
@@ -223,13 +230,13 @@ pub fn paper(
         &hooks(&bar),
         &|r, secs, split| {
             print_summary(r);
-            println!(
+            outln!(
                 "study {}: {} cases; {}",
                 r.name,
                 r.rows.len(),
                 out.join(&r.name).join("report.html").display()
             );
-            println!(
+            outln!(
                 "paper: study {} took {secs:.1} s ({})",
                 r.name,
                 split.text()
@@ -239,7 +246,7 @@ pub fn paper(
     );
     bar.finish_and_clear();
     let (report, _, total) = r?;
-    println!(
+    outln!(
         "paper: {} and the studies' folders under {}; total wall time {:.1} s ({:.1} min); {}; peak memory {}",
         report.display(),
         out.display(),

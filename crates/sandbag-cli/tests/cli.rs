@@ -751,6 +751,16 @@ fn bad_scenarios_are_refused_before_any_work_with_the_key_named() {
         ("bed.thikness=0.01", "did you mean `bed.thickness`"),
         ("thickness=0.01", "did you mean `bed.thickness`"),
         ("projectile.mass=[1, 2]", "projectile.mass"),
+        // Values that would give a run that never ends, or nonsense.
+        ("output.sample_interval=1e308", "at most run.duration"),
+        ("projectile.mass=1e308", "projectile.mass = 1e308"),
+        ("projectile.mass=1e-300", "density"),
+        ("run.threads=100000", "run.threads = 100000"),
+        (
+            "projectile.release_height_reference=\"middle\"",
+            "projectile.release_height_reference",
+        ),
+        ("bed.surface=\"mean\"", "bed.surface"),
     ];
     let mut n = 0;
     for (set, needle) in sets {
@@ -813,6 +823,157 @@ fn bad_scenarios_are_refused_before_any_work_with_the_key_named() {
         !t.path().join("runs").exists(),
         "refused input wrote a run folder"
     );
+}
+
+/// What a careless or hostile user meets: each case ends within its time limit with the
+/// expected exit code and the key (or file) named, and writes nothing outside its folder.
+#[test]
+fn hostile_inputs_end_with_a_clear_error_and_nothing_lost() {
+    use std::time::Duration;
+    let t = tempfile::tempdir().unwrap();
+    let cwd = t.path().join("cwd");
+    std::fs::create_dir_all(&cwd).unwrap();
+    let run = |args: &[&str]| {
+        sandbag(&t.path().join("cache"))
+            .args(args)
+            .current_dir(&cwd)
+            .timeout(Duration::from_secs(60))
+            .output()
+            .unwrap()
+    };
+    let expect = |args: &[&str], code: i32, needle: &str| {
+        let out = run(args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(code), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: `{err}` lacks `{needle}`");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    };
+    // Never reaches the bed; too many threads; a centre release inside the bed.
+    expect(
+        &["run", "--set", "run.gravity=0", "--set", "projectile.speed=0"],
+        2,
+        "projectile.speed",
+    );
+    expect(&["--threads", "100000", "show"], 2, "--threads = 100000");
+    expect(
+        &[
+            "run",
+            "--set",
+            "projectile.release_height_reference=\"centre\"",
+            "--set",
+            "projectile.release_height=0.01",
+        ],
+        2,
+        "projectile's radius",
+    );
+    // Grains smaller than the scenario's sizes: the time step would be theirs' too long.
+    let small = cwd.join("small.data");
+    std::fs::write(
+        &small,
+        sandbag::setup::lammps::write(&[[0.0, 0.0, 0.0005]], &[1e-3], 2650.0, "1 mm"),
+    )
+    .unwrap();
+    expect(
+        &["run", "--set", "bed.from=\"small.data\"", "--out", "s"],
+        2,
+        "particles.diameter_min",
+    );
+    // export-bed does not overwrite a file without --force.
+    std::fs::write(cwd.join("keep.data"), "mine").unwrap();
+    expect(
+        &["export-bed", "--set", "bed.thickness=0", "--out", "keep.data"],
+        2,
+        "--force",
+    );
+    assert_eq!(std::fs::read_to_string(cwd.join("keep.data")).unwrap(), "mine");
+    // Study files: a name that would write elsewhere, analysis keys out of range, a key given
+    // twice.
+    for (text, needle) in [
+        ("name = \"../../x\"\n[sweep]\n\"bed.thickness\" = [0.0]\n", "name = \"../../x\""),
+        ("name = \"a\\nrm -rf /\"\n[sweep]\n\"bed.thickness\" = [0.0]\n", "name ="),
+        ("[sweep]\n\"bed.thickness\" = [0.0]\n[analysis]\nband = nan\n", "analysis.band"),
+        ("[sweep]\n\"bed.thickness\" = [0.0]\n[analysis]\np0 = -5.0\n", "analysis.p0"),
+        (
+            "[set]\n\"bed.thickness\" = 0.0\n[sweep]\n\"bed.thickness\" = [0.0]\n",
+            "both fixed",
+        ),
+    ] {
+        let f = cwd.join("s.toml");
+        std::fs::write(&f, text).unwrap();
+        expect(&["study", "s.toml", "--emit-slurm", "slurm"], 2, needle);
+        expect(&["study", "s.toml", "--out", "st"], 2, needle);
+    }
+    // Nothing was written but what the cases made on purpose.
+    let mut left: Vec<String> = std::fs::read_dir(&cwd)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    left.sort();
+    assert_eq!(left, ["keep.data", "s.toml", "small.data"], "{left:?}");
+    for e in std::fs::read_dir(t.path()).unwrap() {
+        let name = e.unwrap().file_name();
+        assert!(name == "cwd" || name == "cache", "{name:?} written beside cwd");
+    }
+    // A closed stdout ends the command quietly.
+    let mut child = std::process::Command::new(assert_cmd::cargo::cargo_bin("sandbag"))
+        .args(["show", "--preset", "paper"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(out.stderr.is_empty(), "{}", String::from_utf8_lossy(&out.stderr));
+}
+
+/// A run killed with SIGKILL leaves a folder that `sandbag resume` finishes.
+#[test]
+fn a_killed_run_resumes() {
+    use std::time::{Duration, Instant};
+    let t = tempfile::tempdir().unwrap();
+    let dir = t.path().join("k");
+    let mut child = std::process::Command::new(assert_cmd::cargo::cargo_bin("sandbag"))
+        .env("SANDBAG_CACHE", t.path().join("cache"))
+        .args([
+            "run",
+            "--quiet",
+            "--set",
+            "container.radius=0.02",
+            "--set",
+            "bed.thickness=0.01",
+            "--set",
+            "projectile.diameter=0.01",
+            "--set",
+            "projectile.mass=0.005",
+            "--set",
+            "output.checkpoint_interval=0.0005",
+            "--set",
+            "run.duration=0.05",
+            "--set",
+            "run.rest_speed=1e-9",
+            "--out",
+        ])
+        .arg(&dir)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    while !dir.join("checkpoint.bin").exists() && t0.elapsed() < Duration::from_secs(120) {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.kill().unwrap();
+    let _ = child.wait();
+    assert!(dir.join("checkpoint.bin").exists(), "no checkpoint within 120 s");
+    assert!(dir.join("scenario.toml").exists(), "the checkpoint without its scenario");
+    sandbag(&t.path().join("cache"))
+        .args(["resume", "--quiet"])
+        .arg(&dir)
+        .timeout(Duration::from_secs(300))
+        .assert()
+        .success();
+    assert!(summary(&dir)["peak_bottom_force_N"].as_f64().unwrap() > 0.0);
 }
 
 /// `bed.packing_fraction`: a small bed (1.5 cm in a 3 cm cylinder, ~500 grains) is deposited

@@ -36,7 +36,11 @@ impl<'a> Hooks<'a> {
     /// Lines to stderr, no progress, stopped by `stop`.
     pub fn plain(stop: &'a AtomicBool) -> Self {
         Hooks {
-            say: Box::new(|l| eprintln!("{l}")),
+            // Not `eprintln!`: a closed stderr must not stop a run.
+            say: Box::new(|l| {
+                use std::io::Write;
+                let _ = writeln!(std::io::stderr(), "{l}");
+            }),
             bed: Box::new(|_, _, _| {}),
             sample: Box::new(|_, _| {}),
             stop,
@@ -58,8 +62,80 @@ pub fn fresh_run_dir(label: &str) -> PathBuf {
         .expect("some index is free")
 }
 
-/// Make `dir` the run's folder: created if missing; a non-empty one only with `force`.
-pub fn prepare_run_folder(dir: &Path, force: bool) -> Result<()> {
+/// What a run writes into its folder: cleared by `--force` so that an old run's snapshots
+/// and frames do not sit beside the new results.
+const RUN_OUTPUTS: [&str; 9] = [
+    "scenario.toml",
+    "timeseries.csv",
+    "summary.json",
+    "bottom_force.png",
+    "bottom_force.svg",
+    CHECKPOINT,
+    "snapshots",
+    "vtk",
+    "copied_from.txt",
+];
+
+/// The lock a command holds on a run folder while it writes there (`DIR/.sandbag.lock`,
+/// holding its pid): a second command on the same folder is refused instead of mixing its
+/// files with the first's. Removed when dropped; one left by a killed process is taken over.
+pub struct FolderLock(PathBuf);
+
+impl std::ops::Drop for FolderLock {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.0);
+    }
+}
+
+const LOCK: &str = ".sandbag.lock";
+
+/// Take `dir`'s lock (the folder must exist). Creating it is also the check that the folder
+/// can be written, before any work.
+pub fn lock_folder(dir: &Path) -> Result<FolderLock> {
+    let path = dir.join(LOCK);
+    for _ in 0..2 {
+        match std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&path)
+        {
+            Ok(mut f) => {
+                use std::io::Write;
+                let _ = write!(f, "{}", std::process::id());
+                return Ok(FolderLock(path));
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                let pid = std::fs::read_to_string(&path).unwrap_or_default();
+                let pid = pid.trim();
+                let alive = !pid.is_empty()
+                    && pid != std::process::id().to_string()
+                    && Path::new("/proc").join(pid).exists();
+                if alive {
+                    return Err(Error::Input(format!(
+                        "{}: another sandbag (pid {pid}) is writing into this folder; wait for it, or use another folder",
+                        dir.display()
+                    )));
+                }
+                // Stale: its process is gone.
+                let _ = std::fs::remove_file(&path);
+            }
+            Err(e) => {
+                return Err(Error::Input(format!(
+                    "{}: cannot write into this folder: {e}",
+                    dir.display()
+                )));
+            }
+        }
+    }
+    Err(Error::Input(format!(
+        "{}: could not take the folder's lock {LOCK}",
+        dir.display()
+    )))
+}
+
+/// Make `dir` the run's folder and lock it: created if missing; a non-empty one only with
+/// `force` (which clears what an earlier run wrote there).
+pub fn prepare_run_folder(dir: &Path, force: bool) -> Result<FolderLock> {
     if dir.exists() {
         if !dir.is_dir() {
             return Err(Error::Input(format!(
@@ -69,8 +145,8 @@ pub fn prepare_run_folder(dir: &Path, force: bool) -> Result<()> {
         }
         let non_empty = std::fs::read_dir(dir)
             .map_err(Error::io(dir))?
-            .next()
-            .is_some();
+            .filter_map(|e| e.ok())
+            .any(|e| e.file_name() != LOCK);
         if non_empty && !force {
             return Err(Error::Input(format!(
                 "--out {}: folder is not empty (pass --force to write into it)",
@@ -78,7 +154,20 @@ pub fn prepare_run_folder(dir: &Path, force: bool) -> Result<()> {
             )));
         }
     }
-    std::fs::create_dir_all(dir).map_err(Error::io(dir))
+    std::fs::create_dir_all(dir).map_err(Error::io(dir))?;
+    let lock = lock_folder(dir)?;
+    if force {
+        for name in RUN_OUTPUTS {
+            let p = dir.join(name);
+            // symlink_metadata: a link is removed, not followed.
+            match std::fs::symlink_metadata(&p) {
+                Ok(m) if m.is_dir() => std::fs::remove_dir_all(&p).map_err(Error::io(&p))?,
+                Ok(_) => std::fs::remove_file(&p).map_err(Error::io(&p))?,
+                Err(_) => {}
+            }
+        }
+    }
+    Ok(lock)
 }
 
 /// Run scenario `s` into the run folder `dir`: continue from `dir`'s checkpoint if it holds
@@ -143,6 +232,7 @@ fn run_here(s: &Scenario, dir: &Path, cache: Option<&Path>, hooks: &Hooks) -> Re
 
 /// Continue the run in `dir` from its checkpoint; its scenario is `dir/scenario.toml`.
 pub fn resume(dir: &Path, hooks: &Hooks) -> Result<(Scenario, RunReport)> {
+    let _lock = lock_folder(dir)?;
     let path = dir.join("scenario.toml");
     let text = std::fs::read_to_string(&path).map_err(Error::io(&path))?;
     let s = Scenario::from_toml(&text, &Scenario::default())
@@ -169,6 +259,14 @@ pub fn resume(dir: &Path, hooks: &Hooks) -> Result<(Scenario, RunReport)> {
 /// simulated time and on a stop (then the outputs so far, and `Error::Interrupted`).
 fn drive(s: &Scenario, mut ck: Checkpoint, dir: &Path, hooks: &Hooks) -> Result<RunReport> {
     let ck_path = dir.join(CHECKPOINT);
+    // Before the first checkpoint: a run killed at any point leaves a folder that
+    // `sandbag resume` continues.
+    let scenario_path = dir.join("scenario.toml");
+    let text = run_folder::scenario_text(s);
+    if std::fs::read_to_string(&scenario_path).ok().as_deref() != Some(text.as_str()) {
+        crate::files::write_atomic(&scenario_path, text.as_bytes())
+            .map_err(Error::io(&scenario_path))?;
+    }
     let first = ck
         .drop
         .samples()
@@ -227,14 +325,19 @@ fn drive(s: &Scenario, mut ck: Checkpoint, dir: &Path, hooks: &Hooks) -> Result<
             std::fs::create_dir_all(&vtk_dir).map_err(Error::io(&vtk_dir))?;
             crate::output::vtk::write_frame(&vtk_dir, &crate::output::snapshots::frame_stem(t), &f)
                 .map_err(Error::io(&vtk_dir))?;
-            while next_frame <= t {
-                next_frame += frame_every;
+            // The next multiple after t (none where t is too large for the interval to count).
+            next_frame = ((t / frame_every).floor() + 1.0) * frame_every;
+            if next_frame <= t {
+                next_frame = f64::INFINITY;
             }
         }
         if t >= next_ck || stop.load(Ordering::SeqCst) {
             checkpoint::save(&ck_path, &ck)?;
-            while next_ck <= t {
-                next_ck += every;
+            if next_ck <= t {
+                next_ck = t + every;
+                if next_ck <= t {
+                    next_ck = f64::INFINITY;
+                }
             }
         }
         if stop.load(Ordering::SeqCst) {
@@ -269,6 +372,18 @@ pub fn scenario_bed(s: &Scenario, cache: Option<&Path>, hooks: &Hooks) -> Result
     let d = crate::setup::lammps::read_file(path).map_err(|e| bad(&e))?;
     let pos: Vec<dem::DVec3> = d.pos.iter().map(|p| dem::DVec3::from_array(*p)).collect();
     let rad: Vec<f64> = d.diameter.iter().map(|d| 0.5 * d).collect();
+    // The time step and the neighbour grid come from particles.diameter_min and _max: grains
+    // outside them would run with a step too long for them, or be missed by the grid.
+    let (lo, hi) = d
+        .diameter
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
+    let (dmin, dmax) = (s.particles.diameter_min, s.particles.diameter_max);
+    if !d.diameter.is_empty() && (lo < dmin * (1.0 - 1e-9) || hi > dmax * (1.0 + 1e-9)) {
+        return Err(bad(&format!(
+            "its grains' diameters are {lo:.4e} to {hi:.4e} m, outside particles.diameter_min = {dmin} to particles.diameter_max = {dmax} m, from which the time step and the neighbour grid are made: set those two keys to cover them"
+        )));
+    }
     let b = bed::from_grains(&s.bed_spec(), &pos, &rad).map_err(|e| bad(&e))?;
     (hooks.say)(&format!(
         "bed: {} grains from {}",

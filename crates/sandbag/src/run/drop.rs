@@ -124,7 +124,17 @@ pub struct Drop {
     /// The snapshots asked for, each with the best so far (the bottom force it was taken at,
     /// for the peak kinds).
     snap_plan: Vec<(When, f64, Option<Snapshot>)>,
+    /// Kinetic, gravitational and elastic energy at the start (J): a damped, frictional
+    /// system cannot end above it (`ENERGY_SLACK`).
+    energy_start: f64,
+    /// The kinetic energy at the start (J), the scale of the slack.
+    kinetic_start: f64,
 }
+
+/// How far above its starting energy a run may end, as a fraction of its starting kinetic
+/// energy, before it counts as diverged: velocity Verlet does not conserve energy exactly,
+/// but at alpha <= 1 by far less than this; a blow-up between two health checks adds more.
+pub const ENERGY_SLACK: f64 = 0.02;
 
 /// What the progress callback asks for after a sample.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -195,7 +205,11 @@ impl Drop {
         // Grains that start overlapping (a bad bed file, say) are caught before any step.
         w.prime();
         w.health(s.run.max_overlap).map_err(DropError::BadStart)?;
+        let kinetic_start = w.kinetic_energy();
+        let energy_start = kinetic_start + w.potential_energy() + w.elastic_energy();
         Ok(Self {
+            energy_start,
+            kinetic_start,
             world: w,
             samples: Vec::new(),
             contact_time: f64::NAN,
@@ -334,6 +348,21 @@ impl Drop {
         {
             end_reason = format!("diverged at {d}");
             diverged = Some(d.to_string());
+        }
+        if diverged.is_none() {
+            let w = &self.world;
+            let e = w.kinetic_energy() + w.potential_energy() + w.elastic_energy();
+            let bound = self.energy_start + ENERGY_SLACK * self.kinetic_start + 1e-12;
+            if !(e <= bound) {
+                let d = format!(
+                    "t = {:.4e} s: the energy rose from {:.6e} J to {:.6e} J (a damped system cannot gain energy; the time step is too long for these grains, or a blow-up came between two health checks)",
+                    w.time(),
+                    self.energy_start,
+                    e
+                );
+                end_reason = format!("diverged at {d}");
+                diverged = Some(d);
+            }
         }
         self.close_segment(clock);
         Some(self.result(s, end_reason, diverged))

@@ -65,7 +65,10 @@ pub struct BadEntry {
 }
 
 /// A cached bed, if there is a readable one for this spec. A corrupt entry is reported as
-/// `Err` with its path so that the caller can say so and rebuild.
+/// `Err` with its path so that the caller can say so and rebuild. An entry must hold its own
+/// spec, a checksum of its bed (entries written before the checksum go without), and a bed
+/// that can be run: as many radii and positions as its stats count, every value finite, every
+/// radius within the spec's sizes and every grain inside the cylinder.
 pub fn load(dir: &Path, spec: &BedSpec) -> Result<Option<Bed>, BadEntry> {
     let p = path_for(dir, spec);
     let Ok(text) = std::fs::read_to_string(&p) else {
@@ -75,24 +78,68 @@ pub fn load(dir: &Path, spec: &BedSpec) -> Result<Option<Bed>, BadEntry> {
     struct Entry {
         spec: BedSpec,
         bed: Bed,
+        #[serde(default)]
+        checksum: Option<String>,
     }
-    match serde_json::from_str::<Entry>(&text) {
-        Ok(e) if e.spec == *spec && e.bed.pos.len() == e.bed.radius.len() => Ok(Some(e.bed)),
-        Ok(_) => Err(BadEntry {
-            path: p,
-            why: "cache entry does not match its key".into(),
-        }),
-        Err(e) => Err(BadEntry {
-            path: p,
-            why: format!("unreadable cache entry: {e}"),
-        }),
+    let bad = |why: String| BadEntry {
+        path: p.clone(),
+        why,
+    };
+    let e = serde_json::from_str::<Entry>(&text)
+        .map_err(|e| bad(format!("unreadable cache entry: {e}")))?;
+    if e.spec != *spec {
+        return Err(bad("cache entry does not match its key".into()));
     }
+    if let Some(c) = &e.checksum
+        && *c != checksum(&e.bed)
+    {
+        return Err(bad("checksum mismatch: the entry was changed after it was written".into()));
+    }
+    if let Some(why) = unrunnable(spec, &e.bed) {
+        return Err(bad(format!("cache entry holds a bed that cannot be run: {why}")));
+    }
+    Ok(Some(e.bed))
+}
+
+fn checksum(bed: &Bed) -> String {
+    let text = serde_json::to_string(bed).expect("a bed serialises");
+    format!("{:016x}", fnv1a(text.as_bytes()))
+}
+
+/// Why `bed` cannot be a bed of `spec`, if it cannot.
+fn unrunnable(spec: &BedSpec, bed: &Bed) -> Option<String> {
+    let n = bed.pos.len();
+    if bed.radius.len() != n || bed.stats.particles != n {
+        return Some(format!(
+            "{n} positions, {} radii, {} grains in its stats",
+            bed.radius.len(),
+            bed.stats.particles
+        ));
+    }
+    if spec.thickness > 0.0 && n == 0 {
+        return Some(format!("no grains for a bed of H = {} m", spec.thickness));
+    }
+    let (lo, hi) = (0.5 * spec.d_min * (1.0 - 1e-9), 0.5 * spec.d_max * (1.0 + 1e-9));
+    for (k, (p, r)) in bed.pos.iter().zip(&bed.radius).enumerate() {
+        if !(p.iter().all(|x| x.is_finite()) && *r >= lo && *r <= hi) {
+            return Some(format!("grain {k} at {p:?} of radius {r}"));
+        }
+        // Centres inside: a resting grain overlaps the wall and the plate a little.
+        if p[0].hypot(p[1]) >= spec.container_radius || p[2] <= 0.0 {
+            return Some(format!("grain {k} at {p:?} is outside the container"));
+        }
+    }
+    None
 }
 
 pub fn store(dir: &Path, spec: &BedSpec, bed: &Bed) -> std::io::Result<PathBuf> {
     let p = path_for(dir, spec);
-    let text = serde_json::to_string(&serde_json::json!({ "spec": spec, "bed": bed }))
-        .map_err(std::io::Error::other)?;
+    let text = serde_json::to_string(&serde_json::json!({
+        "spec": spec,
+        "bed": bed,
+        "checksum": checksum(bed),
+    }))
+    .map_err(std::io::Error::other)?;
     crate::files::write_atomic(&p, text.as_bytes())?;
     Ok(p)
 }

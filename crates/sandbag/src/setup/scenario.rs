@@ -342,6 +342,9 @@ impl When {
 #[error("{0}")]
 pub struct BadWhen(pub String);
 
+/// The most worker threads a run may ask for (`run.threads`, `--threads`).
+pub const MAX_THREADS: usize = 1024;
+
 /// Names of the built-in presets.
 pub const PRESETS: [&str; 2] = ["paper", "paper-validation"];
 
@@ -516,7 +519,8 @@ impl Scenario {
         let bad = |key: &str, value: f64, why: &str| {
             Err(ScenarioError::BadValue {
                 key: key.into(),
-                value: format!("{value}"),
+                // Debug: 1e308 as written, not as 309 digits.
+                value: format!("{value:?}"),
                 why: why.into(),
             })
         };
@@ -728,6 +732,44 @@ impl Scenario {
             value: format!("{a}"),
             why: e.to_string(),
         })?;
+        // Bounds that make every accepted run end: a sample (where the run checks whether to
+        // stop, and for Ctrl-C) at least every run.duration, and a projectile that reaches
+        // the bed.
+        if self.output.sample_interval > self.run.duration {
+            return bad(
+                "output.sample_interval",
+                self.output.sample_interval,
+                &format!(
+                    "must be at most run.duration = {} s (the run checks its end once a sample)",
+                    self.run.duration
+                ),
+            );
+        }
+        if self.run.gravity == 0.0 && self.projectile.speed <= 0.0 {
+            return bad(
+                "projectile.speed",
+                self.projectile.speed,
+                "with run.gravity = 0 the projectile must be thrown downward (speed > 0) to reach the bed",
+            );
+        }
+        let density = self.projectile_material().density;
+        if !(density.is_finite() && (1.0..=1.0e6).contains(&density)) {
+            return bad(
+                "projectile.mass",
+                self.projectile.mass,
+                &format!(
+                    "gives the {} m projectile a density of {density:.3e} kg/m^3: outside 1 to 1e6 kg/m^3",
+                    self.projectile.diameter
+                ),
+            );
+        }
+        if self.run.threads > MAX_THREADS {
+            return Err(ScenarioError::BadValue {
+                key: "run.threads".into(),
+                value: self.run.threads.to_string(),
+                why: format!("must be 0 (all cores) to {MAX_THREADS}"),
+            });
+        }
         if self.output.sample_interval < dt {
             return bad(
                 "output.sample_interval",

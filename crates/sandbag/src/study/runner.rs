@@ -415,8 +415,12 @@ pub fn run(
     plan: &Plan,
     hooks: &StudyHooks,
 ) -> Result<StudyOutcome> {
-    if plan.jobs == 0 {
-        return Err(Error::Input("--jobs = 0 is invalid: must be >= 1".into()));
+    if plan.jobs == 0 || plan.jobs > crate::setup::scenario::MAX_THREADS {
+        return Err(Error::Input(format!(
+            "--jobs = {} is invalid: must be 1 to {}",
+            plan.jobs,
+            crate::setup::scenario::MAX_THREADS
+        )));
     }
     if let Some(i) = plan.case
         && i >= cases.len()

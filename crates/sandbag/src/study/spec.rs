@@ -181,9 +181,23 @@ impl StudySpec {
         })?;
         let mut s = Self::from_toml(&text).map_err(|e| format!("{}: {e}", p.display()))?;
         if s.name.is_empty() {
+            // The file's stem, with what may not name a file (see `check_name`) replaced.
             s.name = p
                 .file_stem()
-                .map_or("study".into(), |x| x.to_string_lossy().into_owned());
+                .map_or("study".into(), |x| x.to_string_lossy().into_owned())
+                .chars()
+                .map(|c| {
+                    if c.is_ascii_alphanumeric() || "._+-".contains(c) {
+                        c
+                    } else {
+                        '_'
+                    }
+                })
+                .collect::<String>()
+                .trim_start_matches('.')
+                .chars()
+                .take(100)
+                .collect();
         }
         let dir = p.parent().map_or(PathBuf::from("."), Path::to_path_buf);
         Ok((s, dir))
@@ -193,6 +207,8 @@ impl StudySpec {
     /// sorted order, the last varying fastest), each on `realisations` beds (the realisation
     /// varying fastest).
     pub fn expand(&self, base_dir: &Path) -> SResult<Vec<Case>> {
+        self.check_name()?;
+        self.check_analysis()?;
         if !(1..=MAX_REALISATIONS).contains(&self.realisations) {
             return Err(format!(
                 "realisations = {}: must be 1 to {MAX_REALISATIONS}",
@@ -225,6 +241,47 @@ impl StudySpec {
             }
         }
         Ok(out)
+    }
+
+    /// The name becomes part of file names and of `slurm.sh`: letters, digits and `._+-`, not
+    /// starting with a dot.
+    fn check_name(&self) -> SResult<()> {
+        let ok = self
+            .name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || "._+-".contains(c))
+            && !self.name.starts_with('.')
+            && self.name.len() <= 100;
+        if ok {
+            Ok(())
+        } else {
+            Err(format!(
+                "name = {:?}: use letters, digits and . _ + - only (at most 100, not starting with a dot): it names files",
+                self.name
+            )
+            .into())
+        }
+    }
+
+    fn check_analysis(&self) -> SResult<()> {
+        let a = &self.analysis;
+        let bad = |k: &str, v: f64, why: &str| -> SResult<()> {
+            Err(format!("analysis.{k} = {v}: {why}").into())
+        };
+        if !(a.p0 >= 0.0 && a.p0.is_finite()) {
+            return bad("p0", a.p0, "must be >= 0 (N; 0: from the study's H = 0 case)");
+        }
+        if !(a.band > 0.0 && a.band <= 1.0) {
+            return bad("band", a.band, "must lie in (0, 1] (a fraction of P0)");
+        }
+        if !(a.duration_fraction > 0.0 && a.duration_fraction < 1.0) {
+            return bad(
+                "duration_fraction",
+                a.duration_fraction,
+                "must lie in (0, 1) (a fraction of the force's rise)",
+            );
+        }
+        Ok(())
     }
 
     /// The points of the sweep (or the explicit cases), for each variant: the values that
@@ -318,6 +375,12 @@ impl StudySpec {
         }
         let mut axes: Vec<(String, Vec<toml::Value>)> = Vec::new();
         for (k, v) in flatten_sweep("", &self.sweep)? {
+            if set.iter().any(|(s, _)| *s == k) {
+                return Err(format!(
+                    "{context}{k} is both fixed ([set] or the variant) and swept ([sweep]): give it in one place"
+                )
+                .into());
+            }
             axes.push((k, v));
         }
         if axes.is_empty() && (self.realisations > 1 || !self.variants.is_empty()) {
@@ -409,6 +472,14 @@ fn flatten_sweep(prefix: &str, t: &toml::Table) -> SResult<Vec<(String, Vec<toml
     Ok(out)
 }
 
+/// `x` to `digits` significant digits (through its decimal text, which is exact).
+fn round_significant(x: f64, digits: usize) -> f64 {
+    if x == 0.0 || !x.is_finite() {
+        return x;
+    }
+    format!("{:.*e}", digits - 1, x).parse().unwrap_or(x)
+}
+
 fn is_range(t: &toml::Table) -> bool {
     t.contains_key("from") || t.contains_key("to")
 }
@@ -468,8 +539,9 @@ fn range_values(key: &str, t: &toml::Table) -> SResult<Vec<toml::Value>> {
                 let step = num("step").ok().flatten().unwrap_or(1.0);
                 from + step * i as f64
             };
-            // Print 0.30000000000000004 as 0.3 in folders and tables.
-            toml::Value::Float((x * 1e12).round() / 1e12)
+            // 0.30000000000000004 (0.1 + 2 x 0.1) is 0.3: the nearest number of 12 significant
+            // digits, so that a range of 1e-12 values keeps them.
+            toml::Value::Float(round_significant(x, 12))
         })
         .collect())
 }
@@ -514,6 +586,37 @@ mod tests {
         assert!(
             e("[set]\n\"run.sed\" = 3\n[sweep]\n\"bed.thickness\" = [0.01]\n").contains("run.seed")
         );
+    }
+
+    #[test]
+    fn swept_ranges_are_the_values_asked_for() {
+        let s = StudySpec::from_toml(
+            "[sweep]\n\"material.young\" = { from = 1.4e9, to = 2.6e9, count = 3 }\n\"run.skin\" = { from = 1.4e-12, to = 2.6e-12, count = 3 }\n",
+        );
+        let v = range_values("k", &toml::from_str("from = 1.4e-12\nto = 2.6e-12\ncount = 3").unwrap()).unwrap();
+        assert_eq!(v, vec![toml::Value::Float(1.4e-12), toml::Value::Float(2.0e-12), toml::Value::Float(2.6e-12)]);
+        let v = range_values("k", &toml::from_str("from = 0.0\nto = 0.3\nstep = 0.1").unwrap()).unwrap();
+        assert_eq!(v[3], toml::Value::Float(0.3));
+        assert!(s.is_ok());
+    }
+
+    #[test]
+    fn names_analysis_keys_and_doubly_given_keys_are_checked() {
+        let e = |t: &str| {
+            StudySpec::from_toml(t)
+                .and_then(|s| s.expand(Path::new(".")).map(|_| ()))
+                .unwrap_err()
+                .0
+        };
+        let sweep = "[sweep]\n\"bed.thickness\" = [0.0]\n";
+        assert!(e(&format!("name = \"../x\"\n{sweep}")).contains("name = \"../x\""));
+        assert!(e(&format!("name = \"a\\nb\"\n{sweep}")).contains("name ="));
+        for (k, v) in [("band", "nan"), ("band", "7.0"), ("p0", "-5.0"), ("duration_fraction", "1.0")] {
+            let m = e(&format!("{sweep}[analysis]\n{k} = {v}\n"));
+            assert!(m.contains(&format!("analysis.{k}")), "{m}");
+        }
+        let m = e(&format!("[set]\n\"bed.thickness\" = 0.01\n{sweep}"));
+        assert!(m.contains("bed.thickness is both fixed"), "{m}");
     }
 
     #[test]
