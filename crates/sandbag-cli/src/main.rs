@@ -658,7 +658,8 @@ fn run_scaling(
             if rows.rounds > 1 {
                 errln!(
                     "round {round}/{}: {label} {:.1} ns/p-step",
-                    rows.rounds, m.ns
+                    rows.rounds,
+                    m.ns
                 );
             }
             runs[k].push(m);

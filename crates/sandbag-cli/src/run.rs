@@ -103,7 +103,9 @@ fn finish(dir: &Path, report: RunReport) -> Result<()> {
     }
     outln!(
         "drop: {} steps in {:.1} s, {:.3e} particle-steps/s",
-        r.steps, r.wall_time_s, sum.particle_steps_per_second
+        r.steps,
+        r.wall_time_s,
+        sum.particle_steps_per_second
     );
     out!("{}", r.stage_report());
     outln!("results in {}", dir.display());

@@ -74,7 +74,7 @@ fn bare_plate_run_peaks_at_the_papers_13_46_kn_and_writes_the_run_folder() {
         assert!(dir.join(f).is_file(), "{f} missing");
     }
     let csv = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
-    assert!(csv.starts_with("time_s,bottom_force_N,projectile_force_N,projectile_z_m,projectile_vz_m_s,kinetic_energy_J\n"));
+    assert!(csv.starts_with("time_s,bottom_force_N,projectile_force_N,projectile_z_m,projectile_vz_m_s,kinetic_energy_J,container_force_N\n"));
     let max_csv = csv
         .lines()
         .skip(1)
@@ -850,7 +850,13 @@ fn hostile_inputs_end_with_a_clear_error_and_nothing_lost() {
     };
     // Never reaches the bed; too many threads; a centre release inside the bed.
     expect(
-        &["run", "--set", "run.gravity=0", "--set", "projectile.speed=0"],
+        &[
+            "run",
+            "--set",
+            "run.gravity=0",
+            "--set",
+            "projectile.speed=0",
+        ],
         2,
         "projectile.speed",
     );
@@ -881,18 +887,39 @@ fn hostile_inputs_end_with_a_clear_error_and_nothing_lost() {
     // export-bed does not overwrite a file without --force.
     std::fs::write(cwd.join("keep.data"), "mine").unwrap();
     expect(
-        &["export-bed", "--set", "bed.thickness=0", "--out", "keep.data"],
+        &[
+            "export-bed",
+            "--set",
+            "bed.thickness=0",
+            "--out",
+            "keep.data",
+        ],
         2,
         "--force",
     );
-    assert_eq!(std::fs::read_to_string(cwd.join("keep.data")).unwrap(), "mine");
+    assert_eq!(
+        std::fs::read_to_string(cwd.join("keep.data")).unwrap(),
+        "mine"
+    );
     // Study files: a name that would write elsewhere, analysis keys out of range, a key given
     // twice.
     for (text, needle) in [
-        ("name = \"../../x\"\n[sweep]\n\"bed.thickness\" = [0.0]\n", "name = \"../../x\""),
-        ("name = \"a\\nrm -rf /\"\n[sweep]\n\"bed.thickness\" = [0.0]\n", "name ="),
-        ("[sweep]\n\"bed.thickness\" = [0.0]\n[analysis]\nband = nan\n", "analysis.band"),
-        ("[sweep]\n\"bed.thickness\" = [0.0]\n[analysis]\np0 = -5.0\n", "analysis.p0"),
+        (
+            "name = \"../../x\"\n[sweep]\n\"bed.thickness\" = [0.0]\n",
+            "name = \"../../x\"",
+        ),
+        (
+            "name = \"a\\nrm -rf /\"\n[sweep]\n\"bed.thickness\" = [0.0]\n",
+            "name =",
+        ),
+        (
+            "[sweep]\n\"bed.thickness\" = [0.0]\n[analysis]\nband = nan\n",
+            "analysis.band",
+        ),
+        (
+            "[sweep]\n\"bed.thickness\" = [0.0]\n[analysis]\np0 = -5.0\n",
+            "analysis.p0",
+        ),
         (
             "[set]\n\"bed.thickness\" = 0.0\n[sweep]\n\"bed.thickness\" = [0.0]\n",
             "both fixed",
@@ -912,7 +939,10 @@ fn hostile_inputs_end_with_a_clear_error_and_nothing_lost() {
     assert_eq!(left, ["keep.data", "s.toml", "small.data"], "{left:?}");
     for e in std::fs::read_dir(t.path()).unwrap() {
         let name = e.unwrap().file_name();
-        assert!(name == "cwd" || name == "cache", "{name:?} written beside cwd");
+        assert!(
+            name == "cwd" || name == "cache",
+            "{name:?} written beside cwd"
+        );
     }
     // A closed stdout ends the command quietly.
     let mut child = std::process::Command::new(assert_cmd::cargo::cargo_bin("sandbag"))
@@ -923,8 +953,17 @@ fn hostile_inputs_end_with_a_clear_error_and_nothing_lost() {
         .unwrap();
     drop(child.stdout.take());
     let out = child.wait_with_output().unwrap();
-    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
-    assert!(out.stderr.is_empty(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        out.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }
 
 /// A run killed with SIGKILL leaves a folder that `sandbag resume` finishes.
@@ -965,8 +1004,14 @@ fn a_killed_run_resumes() {
     }
     child.kill().unwrap();
     let _ = child.wait();
-    assert!(dir.join("checkpoint.bin").exists(), "no checkpoint within 120 s");
-    assert!(dir.join("scenario.toml").exists(), "the checkpoint without its scenario");
+    assert!(
+        dir.join("checkpoint.bin").exists(),
+        "no checkpoint within 120 s"
+    );
+    assert!(
+        dir.join("scenario.toml").exists(),
+        "the checkpoint without its scenario"
+    );
     sandbag(&t.path().join("cache"))
         .args(["resume", "--quiet"])
         .arg(&dir)

@@ -17,12 +17,17 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     static SERIAL: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
     let k = SERIAL.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let tmp = path.with_file_name(format!(".{name}.tmp{}-{k}", std::process::id()));
-    {
+    let written = (|| {
         let mut f = std::fs::File::create(&tmp)?;
         f.write_all(bytes)?;
         f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if written.is_err() {
+        // A full disk: no half-written temporary left behind.
+        let _ = std::fs::remove_file(&tmp);
     }
-    std::fs::rename(&tmp, path)
+    written
 }
 
 /// FNV-1a, 64 bit: a stable hash across runs and platforms (std's hasher is randomised and
@@ -38,7 +43,7 @@ pub fn fnv1a(bytes: &[u8]) -> u64 {
 
 /// Bump when `run::checkpoint::Checkpoint`, `setup::bed::Deposition` or anything in them
 /// changes shape.
-pub const FORMAT: u32 = 6;
+pub const FORMAT: u32 = 7;
 const HEADER: usize = 12 + 4 + 8 + 8;
 
 /// The file layout above around any serialisable value, under a 12-byte magic.

@@ -97,7 +97,9 @@ pub enum DropError {
     #[error(transparent)]
     Dem(#[from] DemError),
     /// The state before the first step is already broken (e.g. grains deep inside each other).
-    #[error("the bed cannot be run as given: {0}")]
+    #[error(
+        "the bed cannot be run as given: {0} (if the bed is sound, run.max_overlap may be set too low)"
+    )]
     BadStart(dem::Divergence),
 }
 
@@ -348,6 +350,18 @@ impl Drop {
         {
             end_reason = format!("diverged at {d}");
             diverged = Some(d.to_string());
+        }
+        if diverged.is_none()
+            && let Some(b) = self.world.body()
+            && b.pos.z < 0.0
+        {
+            let d = format!(
+                "t = {:.4e} s: the projectile's centre is {:.3e} m below the plate (it passed through it: the time step is too long for the projectile, or it is too small for the plate's contact to hold it)",
+                self.world.time(),
+                -b.pos.z
+            );
+            end_reason = format!("diverged at {d}");
+            diverged = Some(d);
         }
         if diverged.is_none() {
             let w = &self.world;

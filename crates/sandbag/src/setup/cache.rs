@@ -93,10 +93,14 @@ pub fn load(dir: &Path, spec: &BedSpec) -> Result<Option<Bed>, BadEntry> {
     if let Some(c) = &e.checksum
         && *c != checksum(&e.bed)
     {
-        return Err(bad("checksum mismatch: the entry was changed after it was written".into()));
+        return Err(bad(
+            "checksum mismatch: the entry was changed after it was written".into(),
+        ));
     }
     if let Some(why) = unrunnable(spec, &e.bed) {
-        return Err(bad(format!("cache entry holds a bed that cannot be run: {why}")));
+        return Err(bad(format!(
+            "cache entry holds a bed that cannot be run: {why}"
+        )));
     }
     Ok(Some(e.bed))
 }
@@ -119,7 +123,10 @@ fn unrunnable(spec: &BedSpec, bed: &Bed) -> Option<String> {
     if spec.thickness > 0.0 && n == 0 {
         return Some(format!("no grains for a bed of H = {} m", spec.thickness));
     }
-    let (lo, hi) = (0.5 * spec.d_min * (1.0 - 1e-9), 0.5 * spec.d_max * (1.0 + 1e-9));
+    let (lo, hi) = (
+        0.5 * spec.d_min * (1.0 - 1e-9),
+        0.5 * spec.d_max * (1.0 + 1e-9),
+    );
     for (k, (p, r)) in bed.pos.iter().zip(&bed.radius).enumerate() {
         if !(p.iter().all(|x| x.is_finite()) && *r >= lo && *r <= hi) {
             return Some(format!("grain {k} at {p:?} of radius {r}"));

@@ -166,5 +166,17 @@ pub fn text(s: &Scenario) -> crate::Result<String> {
             0
         }
     );
+    // What bounds the run (s.validate keeps these finite and small enough to end).
+    if let Ok(dt) = spec.dt() {
+        let samples = (s.run.duration / s.output.sample_interval).ceil();
+        let _ = writeln!(
+            o,
+            "# the drop ends at most run.duration = {} s after first contact (about {:.3e} steps; it stops sooner at rest or rebounded), so timeseries.csv has at most about {:.0} rows ({:.1} MB)",
+            s.run.duration,
+            s.run.duration / dt,
+            samples,
+            samples * 120.0 / 1e6
+        );
+    }
     Ok(o)
 }

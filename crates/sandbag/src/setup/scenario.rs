@@ -342,6 +342,11 @@ impl When {
 #[error("{0}")]
 pub struct BadWhen(pub String);
 
+/// The longest `run.duration` (s).
+pub const MAX_DURATION: f64 = 10.0;
+/// The most samples a run's `run.duration` may hold (`output.sample_interval`).
+pub const MAX_SAMPLES: f64 = 1.0e7;
+
 /// The most worker threads a run may ask for (`run.threads`, `--threads`).
 pub const MAX_THREADS: usize = 1024;
 
@@ -693,6 +698,13 @@ impl Scenario {
         pos("run.skin", self.run.skin)?;
         nonneg("run.gravity", self.run.gravity)?;
         pos("run.duration", self.run.duration)?;
+        if self.run.duration > MAX_DURATION {
+            return bad(
+                "run.duration",
+                self.run.duration,
+                &format!("must be at most {MAX_DURATION} s (an impact is over in tens of ms)"),
+            );
+        }
         pos("run.rest_speed", self.run.rest_speed)?;
         pos("run.rest_energy", self.run.rest_energy)?;
         if !(self.run.max_overlap > 0.0 && self.run.max_overlap <= 1.0) {
@@ -735,6 +747,16 @@ impl Scenario {
         // Bounds that make every accepted run end: a sample (where the run checks whether to
         // stop, and for Ctrl-C) at least every run.duration, and a projectile that reaches
         // the bed.
+        if self.output.sample_interval < self.run.duration / MAX_SAMPLES {
+            return bad(
+                "output.sample_interval",
+                self.output.sample_interval,
+                &format!(
+                    "must be at least run.duration / {MAX_SAMPLES:e} = {:e} s (timeseries.csv would pass {MAX_SAMPLES:e} rows)",
+                    self.run.duration / MAX_SAMPLES
+                ),
+            );
+        }
         if self.output.sample_interval > self.run.duration {
             return bad(
                 "output.sample_interval",

@@ -269,7 +269,11 @@ impl StudySpec {
             Err(format!("analysis.{k} = {v}: {why}").into())
         };
         if !(a.p0 >= 0.0 && a.p0.is_finite()) {
-            return bad("p0", a.p0, "must be >= 0 (N; 0: from the study's H = 0 case)");
+            return bad(
+                "p0",
+                a.p0,
+                "must be >= 0 (N; 0: from the study's H = 0 case)",
+            );
         }
         if !(a.band > 0.0 && a.band <= 1.0) {
             return bad("band", a.band, "must lie in (0, 1] (a fraction of P0)");
@@ -593,9 +597,24 @@ mod tests {
         let s = StudySpec::from_toml(
             "[sweep]\n\"material.young\" = { from = 1.4e9, to = 2.6e9, count = 3 }\n\"run.skin\" = { from = 1.4e-12, to = 2.6e-12, count = 3 }\n",
         );
-        let v = range_values("k", &toml::from_str("from = 1.4e-12\nto = 2.6e-12\ncount = 3").unwrap()).unwrap();
-        assert_eq!(v, vec![toml::Value::Float(1.4e-12), toml::Value::Float(2.0e-12), toml::Value::Float(2.6e-12)]);
-        let v = range_values("k", &toml::from_str("from = 0.0\nto = 0.3\nstep = 0.1").unwrap()).unwrap();
+        let v = range_values(
+            "k",
+            &toml::from_str("from = 1.4e-12\nto = 2.6e-12\ncount = 3").unwrap(),
+        )
+        .unwrap();
+        assert_eq!(
+            v,
+            vec![
+                toml::Value::Float(1.4e-12),
+                toml::Value::Float(2.0e-12),
+                toml::Value::Float(2.6e-12)
+            ]
+        );
+        let v = range_values(
+            "k",
+            &toml::from_str("from = 0.0\nto = 0.3\nstep = 0.1").unwrap(),
+        )
+        .unwrap();
         assert_eq!(v[3], toml::Value::Float(0.3));
         assert!(s.is_ok());
     }
@@ -611,7 +630,12 @@ mod tests {
         let sweep = "[sweep]\n\"bed.thickness\" = [0.0]\n";
         assert!(e(&format!("name = \"../x\"\n{sweep}")).contains("name = \"../x\""));
         assert!(e(&format!("name = \"a\\nb\"\n{sweep}")).contains("name ="));
-        for (k, v) in [("band", "nan"), ("band", "7.0"), ("p0", "-5.0"), ("duration_fraction", "1.0")] {
+        for (k, v) in [
+            ("band", "nan"),
+            ("band", "7.0"),
+            ("p0", "-5.0"),
+            ("duration_fraction", "1.0"),
+        ] {
             let m = e(&format!("{sweep}[analysis]\n{k} = {v}\n"));
             assert!(m.contains(&format!("analysis.{k}")), "{m}");
         }
