@@ -752,7 +752,9 @@ fn bad_scenarios_are_refused_before_any_work_with_the_key_named() {
         ("thickness=0.01", "did you mean `bed.thickness`"),
         ("projectile.mass=[1, 2]", "projectile.mass"),
         // Values that would give a run that never ends, or nonsense.
-        ("output.sample_interval=1e308", "at most run.duration"),
+        ("output.sample_interval=1e308", "must be at most"),
+        ("output.sample_interval=0.002", "Ctrl-C"),
+        ("run.duration=100", "run.duration = 100"),
         ("projectile.mass=1e308", "projectile.mass = 1e308"),
         ("projectile.mass=1e-300", "density"),
         ("run.threads=100000", "run.threads = 100000"),

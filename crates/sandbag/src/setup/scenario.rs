@@ -344,6 +344,9 @@ pub struct BadWhen(pub String);
 
 /// The longest `run.duration` (s).
 pub const MAX_DURATION: f64 = 10.0;
+/// The longest sample interval (s): about 640 steps of the paper's, the longest a run goes
+/// without looking at Ctrl-C.
+pub const MAX_SAMPLE_INTERVAL: f64 = 1.0e-3;
 /// The most samples a run's `run.duration` may hold (`output.sample_interval`).
 pub const MAX_SAMPLES: f64 = 1.0e7;
 
@@ -757,13 +760,13 @@ impl Scenario {
                 ),
             );
         }
-        if self.output.sample_interval > self.run.duration {
+        let most = self.run.duration.min(MAX_SAMPLE_INTERVAL);
+        if self.output.sample_interval > most {
             return bad(
                 "output.sample_interval",
                 self.output.sample_interval,
                 &format!(
-                    "must be at most run.duration = {} s (the run checks its end once a sample)",
-                    self.run.duration
+                    "must be at most {most} s (run.duration, and {MAX_SAMPLE_INTERVAL} s: the run checks its end and Ctrl-C once a sample)"
                 ),
             );
         }
