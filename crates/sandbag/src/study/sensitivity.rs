@@ -62,9 +62,11 @@ pub struct VariantRow {
 }
 
 impl VariantRow {
-    /// No target differs from the paper.
+    /// Every target given and none differs from the paper.
     pub fn consistent(&self) -> bool {
-        self.targets.iter().all(|t| t.verdict != Verdict::Differs)
+        self.targets
+            .iter()
+            .all(|t| matches!(t.verdict, Verdict::Agrees | Verdict::CannotTell))
     }
 
     /// Every target agrees.
@@ -319,7 +321,7 @@ fn conclude(base: &VariantRow, rows: &[VariantRow], s: &StudyResult) -> String {
         );
     } else if !consistent.is_empty() {
         t += &format!(
-            "No variant reproduces the paper outright; consistent with it (no target differs, but some intervals are wider than the tolerance, so more realisations are needed): {}. ",
+            "No variant reproduces the paper outright; consistent with it (every target given, none differs, but some intervals are wider than the tolerance, so more realisations are needed): {}. ",
             consistent.join(", ")
         );
     } else {
