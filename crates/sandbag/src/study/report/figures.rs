@@ -678,7 +678,8 @@ fn trend_figures(sink: &mut Sink, s: &StudyResult, kind: StudyKind) -> crate::Re
 }
 
 /// Any other study: the peak against its first swept key, if that is a number.
-/// The largest bottom force and P_b against H, one curve per variant.
+/// The largest bottom force against H: every variant in a panel of its own beside the
+/// baseline (the first variant) and the paper's P0, 0.8 cm peak and plateau.
 fn sensitivity_figures(sink: &mut Sink, s: &StudyResult) -> crate::Result<()> {
     let mut names: Vec<String> = Vec::new();
     for r in &s.rows {
@@ -688,61 +689,62 @@ fn sensitivity_figures(sink: &mut Sink, s: &StudyResult) -> crate::Result<()> {
             names.push(v.clone());
         }
     }
-    let mut max_curves = Vec::new();
-    let mut pb_curves = Vec::new();
-    for (i, name) in names.iter().enumerate() {
+    let spread = |name: &String| {
         let sub: Vec<CaseMetrics> = s
             .rows
             .iter()
             .filter(|r| r.values.iter().any(|(k, v)| k == "variant" && v == name))
             .cloned()
             .collect();
-        let h = |r: &CaseMetrics| r.bed_thickness_target_m;
-        let label = name.trim_matches('"');
-        let m = Spread::of_rows(&sub, h, |r| Some(r.max_peak_n), (100.0, 1e-3));
-        max_curves.push(
-            Curve::line(label, m.means.clone())
-                .with(Kind::Points, i)
-                .with_bars(m.bars.clone()),
-        );
-        let pb = Spread::of_rows(&sub, h, |r| r.p_b.map(|p| p.force_n), (100.0, 1e-3));
-        pb_curves.push(
-            Curve::line(label, pb.means.clone())
-                .with(Kind::Points, i)
-                .with_bars(pb.bars.clone()),
-        );
-    }
+        Spread::of_rows(
+            &sub,
+            |r| r.bed_thickness_target_m,
+            |r| Some(r.max_peak_n),
+            (100.0, 1e-3),
+        )
+    };
+    let plateau = 1e-3 * crate::study::sensitivity::paper_plateau_n();
     let paper_pts = vec![
         (0.0, 1e-3 * paper::P0_N),
         (0.8, 1e-3 * paper::PEAK_0_8_CM_N),
-        (
-            100.0 * paper::H_C_M,
-            1e-3 * crate::study::sensitivity::paper_plateau_n(),
-        ),
-        (8.0, 1e-3 * crate::study::sensitivity::paper_plateau_n()),
+        (100.0 * paper::H_C_M, plateau),
+        (8.0, plateau),
     ];
-    max_curves.push(Curve::line("the paper", paper_pts).with(Kind::Points, names.len()));
+    let Some(base) = names.first() else {
+        return Ok(());
+    };
+    let b = spread(base);
+    let label = |n: &str| n.trim_matches('"').to_string();
+    let mut charts = Vec::new();
+    for name in names.iter().skip(1) {
+        let v = spread(name);
+        charts.push(chart(
+            &label(name),
+            "bed thickness H (cm)",
+            "largest bottom force (kN)",
+            vec![
+                Curve::line(&label(base), b.means.clone()).with(Kind::Points, 9),
+                Curve::line(&label(name), v.means.clone())
+                    .with(Kind::Points, 0)
+                    .with_bars(v.bars.clone()),
+                Curve::line("the paper", paper_pts.clone()).with(Kind::Points, 1),
+            ],
+        ));
+    }
+    if charts.is_empty() {
+        return Ok(());
+    }
+    let cols = charts.len().min(4);
+    let rows = charts.len().div_ceil(cols) as u32;
     sink.put(
         "variants",
         format!(
-            "The largest bottom force (left) and the stress-wave peak P_b (right) against H for every variant; the paper's P0, its 0.8 cm peak and its plateau beyond H_c. {BARS}"
+            "The largest bottom force against H of every variant (bars: the 95 % interval over its bed realisations), beside {} (grey) and the paper's P0, 0.8 cm peak and plateau beyond H_c.",
+            label(base)
         ),
-        vec![
-            chart(
-                "Largest bottom force against H",
-                "bed thickness H (cm)",
-                "largest bottom force (kN)",
-                max_curves,
-            ),
-            chart(
-                "P_b against H",
-                "bed thickness H (cm)",
-                "P_b (kN)",
-                pb_curves,
-            ),
-        ],
-        2,
-        (1600, 650),
+        charts,
+        cols,
+        (1700, 420 * rows),
     )
 }
 
