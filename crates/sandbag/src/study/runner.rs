@@ -530,6 +530,18 @@ pub fn emit_slurm(
     prepare_folder(dir, spec, base_dir, cases)?;
     let abs = std::fs::canonicalize(dir).map_err(Error::io(dir))?;
     let q = |p: &Path| shell_quote(&p.display().to_string());
+    // #SBATCH lines are not read by a shell: the path goes there as it is, so it must not
+    // need quoting.
+    let plain = abs.display().to_string();
+    if plain
+        .chars()
+        .any(|c| c.is_whitespace() || "'\"$`\\#;&|<>()*?[]{}!~".contains(c))
+    {
+        return Err(Error::Input(format!(
+            "--emit-slurm {}: the folder's path {plain:?} has a character an #SBATCH line cannot hold; use a plainer path",
+            dir.display()
+        )));
+    }
     let script = format!(
         "#!/bin/bash\n\
          # Slurm job array for sandbag study {name:?}: task i runs case i ({n} cases).\n\
@@ -538,7 +550,7 @@ pub fn emit_slurm(
          #SBATCH --array=0-{last}\n\
          #SBATCH --cpus-per-task=2\n\
          #SBATCH --time=02:00:00\n\
-         #SBATCH --output={dir}/slurm-%A_%a.out\n\
+         #SBATCH --output={plain}/slurm-%A_%a.out\n\
          set -euo pipefail\n\
          {exe} --threads \"${{SLURM_CPUS_PER_TASK:-2}}\" study {study} --case \"$SLURM_ARRAY_TASK_ID\" --out {dir} --quiet\n",
         name = spec.name,
@@ -548,6 +560,7 @@ pub fn emit_slurm(
         dir = q(&abs),
         exe = q(exe),
         study = q(&abs.join(STUDY_FILE)),
+        plain = plain,
     );
     let path = dir.join("slurm.sh");
     crate::files::write_atomic(&path, script.as_bytes()).map_err(Error::io(&path))?;
