@@ -128,6 +128,11 @@ fn boot_target(what: &'static str, paper: f64, b: Boot, scale: f64, unit: &str) 
     }
 }
 
+/// A share in whole percent, -0 printed as 0.
+pub fn percent(x: f64) -> f64 {
+    (100.0 * x).round() + 0.0
+}
+
 fn gap(ours: Option<f64>, paper: f64) -> f64 {
     ours.map_or(1.0, |o| ((o - paper) / paper).abs().min(1.0))
 }
@@ -276,9 +281,8 @@ pub fn sensitivity(s: &StudyResult) -> Option<Sensitivity> {
     }
     let base = rows.first()?.clone();
     for r in &mut rows {
-        // + 0.0: the baseline's own share prints as 0, not -0.
         r.closes = if base.gap > 0.0 {
-            1.0 - r.gap / base.gap + 0.0
+            1.0 - r.gap / base.gap
         } else {
             0.0
         };
@@ -331,7 +335,7 @@ fn conclude(base: &VariantRow, rows: &[VariantRow], s: &StudyResult) -> String {
         "The closest is {:?} ({}): it closes {:.0} % of the gap of {:?} (gap {:.2} against {:.2}); ",
         best.name,
         best.keys,
-        100.0 * best.closes,
+        percent(best.closes),
         base.name,
         best.gap,
         base.gap
@@ -358,7 +362,7 @@ pub fn text(x: &Sensitivity) -> String {
             "  {:<22} gap {:.2}, closes {:>4.0} % of {:?}'s gap ({}; {} runs)\n",
             r.name,
             r.gap,
-            100.0 * r.closes,
+            percent(r.closes),
             x.baseline,
             r.keys,
             r.runs

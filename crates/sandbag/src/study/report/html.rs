@@ -225,7 +225,7 @@ fn sensitivity_section(html: &mut String, x: &crate::study::sensitivity::Sensiti
             esc(&r.name),
             esc(&r.keys),
             r.gap,
-            100.0 * r.closes
+            crate::study::sensitivity::percent(r.closes)
         );
         for t in &r.targets {
             let class = t.verdict.word().replace(' ', "-");
