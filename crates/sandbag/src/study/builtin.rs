@@ -90,9 +90,11 @@ realisations = 3
 
 /// Why our beds cushion differently from the paper's: the paper as we read it (the
 /// baseline) and each modelling choice the paper leaves open changed alone, over the paper's
-/// thicknesses, then two combinations (chosen before this study's results, from a first probe
-/// of two realisations: the plate's friction did most at 0.8 and 2 cm, and the signal and the
-/// release are free). Every variant that leaves the bed alone shares the baseline's beds; the
+/// thicknesses, then combinations: two chosen before the first run's results, from a first
+/// probe of two realisations (the plate's friction did most at 0.8 and 2 cm; the signal and
+/// the release are free), and one after it (the dense bed, the only variant that held the
+/// projectile at 8 cm, with the plate's friction and rolling resistance that brought the
+/// 0.8 cm peak to the paper's; results/sensitivity-2026-12-16/). Every variant that leaves the bed alone shares the baseline's beds; the
 /// container-force variant re-reads the baseline's runs.
 const SENSITIVITY: &str = r#"name = "sensitivity"
 base = "paper"
@@ -149,6 +151,11 @@ name = "plate-0.5+rolling+centre"
 "material.plate_friction" = 0.5
 "material.rolling_friction" = 0.05
 "projectile.release_height_reference" = "centre"
+[[variants]]
+name = "dense+plate-0.5+rolling"
+"bed.deposition_friction" = 0.05
+"material.plate_friction" = 0.5
+"material.rolling_friction" = 0.05
 "#;
 
 /// The TOML text of a built-in study.
