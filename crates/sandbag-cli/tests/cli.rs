@@ -968,6 +968,63 @@ fn hostile_inputs_end_with_a_clear_error_and_nothing_lost() {
     );
 }
 
+/// Two processes that need the same uncached bed on one cache (Slurm tasks on a shared file
+/// system): one prepares it, the other waits for it, and both run on the same bits.
+#[test]
+fn two_processes_share_one_preparation_of_a_bed() {
+    let t = tempfile::tempdir().unwrap();
+    let spawn = |name: &str| {
+        std::process::Command::new(assert_cmd::cargo::cargo_bin("sandbag"))
+            .env("SANDBAG_CACHE", t.path().join("cache"))
+            .args([
+                "--threads",
+                "1",
+                "run",
+                "--quiet",
+                "--set",
+                "container.radius=0.03",
+                "--set",
+                "bed.thickness=0.02",
+                "--set",
+                "projectile.diameter=0.01",
+                "--set",
+                "projectile.mass=0.005",
+                "--set",
+                "run.duration=0.002",
+                "--out",
+            ])
+            .arg(t.path().join(name))
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    let (a, b) = (spawn("a"), spawn("b"));
+    let (a, b) = (a.wait_with_output().unwrap(), b.wait_with_output().unwrap());
+    let (ea, eb) = (
+        String::from_utf8_lossy(&a.stderr).to_string(),
+        String::from_utf8_lossy(&b.stderr).to_string(),
+    );
+    assert!(a.status.success() && b.status.success(), "{ea}\n{eb}");
+    let prepared = [&ea, &eb]
+        .iter()
+        .filter(|e| e.contains("bed: preparing"))
+        .count();
+    assert_eq!(prepared, 1, "one preparation:\n{ea}\n---\n{eb}");
+    assert!(
+        ea.contains("waiting for pid") || eb.contains("waiting for pid"),
+        "{ea}\n{eb}"
+    );
+    let ts = |n: &str| std::fs::read(t.path().join(n).join("timeseries.csv")).unwrap();
+    assert_eq!(ts("a"), ts("b"), "the same bits");
+    let left: Vec<_> = std::fs::read_dir(t.path().join("cache").join("beds"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".lock"))
+        .collect();
+    assert!(left.is_empty(), "locks left: {left:?}");
+}
+
 /// A run killed with SIGKILL leaves a folder that `sandbag resume` finishes.
 #[test]
 fn a_killed_run_resumes() {
