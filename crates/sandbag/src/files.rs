@@ -4,7 +4,7 @@
 //! (postcard).
 
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Write `bytes` to `path` so that a reader never sees half of it: a temp file in the same
 /// folder, then a rename.
@@ -103,4 +103,95 @@ pub fn decode_as<T: serde::de::DeserializeOwned>(magic: &[u8; 12], bytes: &[u8])
         return Err(Bad::Corrupt);
     }
     postcard::from_bytes(payload).map_err(|e| Bad::Decode(e.to_string()))
+}
+
+/// A lock file holding "host pid" of the process that holds it; removed when dropped. The run
+/// folder's lock and the bed cache's use it.
+pub struct PidLock(PathBuf);
+
+impl Drop for PidLock {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.0);
+    }
+}
+
+/// Who holds a lock: its host and pid as the file says them.
+pub struct Holder {
+    pub host: String,
+    pub pid: String,
+}
+
+/// A lock of another host older than this (s) is stale: that host cannot be asked whether
+/// its process still runs, and a crashed node must not hold a lock for ever.
+const OTHER_HOST_STALE_S: f64 = 86_400.0;
+
+/// Take the lock at `path`, or say who holds it (`Ok(Err(holder))`). A stale lock, of a pid
+/// of this host that no longer runs (or of this very process) or of another host older than a
+/// day, is removed and taken; `stale` is told of it. The file holds "host pid", or the pid
+/// alone without `with_host` (a lock only this host reads). An `Err` is a lock that cannot be
+/// created (a folder that cannot be written).
+pub fn take_lock(
+    path: &Path,
+    with_host: bool,
+    stale: &dyn Fn(&Holder),
+) -> std::io::Result<Result<PidLock, Holder>> {
+    let me = std::process::id().to_string();
+    loop {
+        match std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(path)
+        {
+            Ok(mut f) => {
+                let _ = if with_host {
+                    write!(f, "{} {me}", host())
+                } else {
+                    write!(f, "{me}")
+                };
+                return Ok(Ok(PidLock(path.to_path_buf())));
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                let text = std::fs::read_to_string(path).unwrap_or_default();
+                let words: Vec<&str> = text.split_whitespace().collect();
+                // "pid" alone: a lock of this host.
+                let (h, pid) = match words.as_slice() {
+                    [pid] => (host(), pid.to_string()),
+                    [h, pid, ..] => (h.to_string(), pid.to_string()),
+                    [] => (host(), String::new()),
+                };
+                let age = std::fs::metadata(path)
+                    .and_then(|m| m.modified())
+                    .ok()
+                    .and_then(|t| t.elapsed().ok())
+                    .map_or(0.0, |d| d.as_secs_f64());
+                let gone = if h == host() {
+                    pid.is_empty() || pid == me || !Path::new("/proc").join(&pid).exists()
+                } else {
+                    age > OTHER_HOST_STALE_S
+                };
+                let holder = Holder { host: h, pid };
+                if !gone {
+                    return Ok(Err(holder));
+                }
+                stale(&holder);
+                // Gone already (another process took it over first) is fine; a lock that
+                // cannot be removed would be tried for ever.
+                if let Err(e) = std::fs::remove_file(path)
+                    && e.kind() != std::io::ErrorKind::NotFound
+                {
+                    return Err(e);
+                }
+            }
+            Err(e) => return Err(e),
+        }
+    }
+}
+
+/// This machine's name (for lock files on a shared file system).
+pub fn host() -> String {
+    std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .map(|h| h.trim().to_string())
+        .ok()
+        .filter(|h| !h.is_empty())
+        .unwrap_or_else(|| "localhost".into())
 }

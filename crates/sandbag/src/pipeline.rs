@@ -77,60 +77,27 @@ const RUN_OUTPUTS: [&str; 9] = [
 ];
 
 /// The lock a command holds on a run folder while it writes there (`DIR/.sandbag.lock`,
-/// holding its pid): a second command on the same folder is refused instead of mixing its
-/// files with the first's. Removed when dropped; one left by a killed process is taken over.
-pub struct FolderLock(PathBuf);
-
-impl std::ops::Drop for FolderLock {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_file(&self.0);
-    }
-}
+/// `files::PidLock`): a second command on the same folder is refused instead of mixing its
+/// files with the first's. One left by a killed process is taken over.
+pub type FolderLock = crate::files::PidLock;
 
 const LOCK: &str = ".sandbag.lock";
 
 /// Take `dir`'s lock (the folder must exist). Creating it is also the check that the folder
 /// can be written, before any work.
 pub fn lock_folder(dir: &Path) -> Result<FolderLock> {
-    let path = dir.join(LOCK);
-    for _ in 0..2 {
-        match std::fs::OpenOptions::new()
-            .write(true)
-            .create_new(true)
-            .open(&path)
-        {
-            Ok(mut f) => {
-                use std::io::Write;
-                let _ = write!(f, "{}", std::process::id());
-                return Ok(FolderLock(path));
-            }
-            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
-                let pid = std::fs::read_to_string(&path).unwrap_or_default();
-                let pid = pid.trim();
-                let alive = !pid.is_empty()
-                    && pid != std::process::id().to_string()
-                    && Path::new("/proc").join(pid).exists();
-                if alive {
-                    return Err(Error::Input(format!(
-                        "{}: another sandbag (pid {pid}) is writing into this folder; wait for it, or use another folder",
-                        dir.display()
-                    )));
-                }
-                // Stale: its process is gone.
-                let _ = std::fs::remove_file(&path);
-            }
-            Err(e) => {
-                return Err(Error::Input(format!(
-                    "{}: cannot write into this folder: {e}",
-                    dir.display()
-                )));
-            }
-        }
+    match crate::files::take_lock(&dir.join(LOCK), false, &|_| {}) {
+        Ok(Ok(lock)) => Ok(lock),
+        Ok(Err(h)) => Err(Error::Input(format!(
+            "{}: another sandbag (pid {}) is writing into this folder; wait for it, or use another folder",
+            dir.display(),
+            h.pid
+        ))),
+        Err(e) => Err(Error::Input(format!(
+            "{}: cannot write into this folder: {e}",
+            dir.display()
+        ))),
     }
-    Err(Error::Input(format!(
-        "{}: could not take the folder's lock {LOCK}",
-        dir.display()
-    )))
 }
 
 /// Make `dir` the run's folder and lock it: created if missing; a non-empty one only with

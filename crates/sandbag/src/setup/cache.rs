@@ -162,82 +162,40 @@ fn key_lock(key: &str) -> Arc<Mutex<()>> {
     m.entry(key.to_string()).or_default().clone()
 }
 
-/// A lock file beside a cache entry while one process prepares it (`bed-KEY.lock`, holding
-/// "host pid"). Another process waits for it to go; one left by a process of this host that
-/// no longer runs is stale and taken over. A lock of another host is trusted until it is a
-/// day old (no way to ask that host), so that a crashed node cannot hold a bed for ever.
-struct FileLock(Option<PathBuf>);
-
-impl FileLock {
-    fn take(path: &Path, say: &dyn Fn(String)) -> FileLock {
-        let me = format!("{} {}", host(), std::process::id());
-        let mut told = false;
-        loop {
-            if let Some(d) = path.parent() {
-                let _ = std::fs::create_dir_all(d);
-            }
-            match std::fs::OpenOptions::new()
-                .write(true)
-                .create_new(true)
-                .open(path)
-            {
-                Ok(mut f) => {
-                    use std::io::Write;
-                    let _ = f.write_all(me.as_bytes());
-                    return FileLock(Some(path.to_path_buf()));
+/// The lock beside a cache entry while one process prepares it (`bed-KEY.lock`,
+/// `files::PidLock`): another process waits for it to go, then reads the entry. None where the
+/// cache cannot be written (no lock, as before).
+fn lock_entry(path: &Path, say: &dyn Fn(String)) -> Option<crate::files::PidLock> {
+    if let Some(d) = path.parent() {
+        let _ = std::fs::create_dir_all(d);
+    }
+    let stale = |h: &crate::files::Holder| {
+        say(format!(
+            "bed: {}: a stale lock (pid {} on {}), taken over",
+            path.display(),
+            h.pid,
+            h.host
+        ))
+    };
+    let mut told = false;
+    loop {
+        match crate::files::take_lock(path, true, &stale) {
+            Ok(Ok(lock)) => return Some(lock),
+            Ok(Err(h)) => {
+                if !told {
+                    say(format!(
+                        "bed: waiting for pid {} on {}, which is preparing this bed ({})",
+                        h.pid,
+                        h.host,
+                        path.display()
+                    ));
+                    told = true;
                 }
-                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
-                    let holder = std::fs::read_to_string(path).unwrap_or_default();
-                    let mut it = holder.split_whitespace();
-                    let (h, pid) = (it.next().unwrap_or(""), it.next().unwrap_or(""));
-                    let age = std::fs::metadata(path)
-                        .and_then(|m| m.modified())
-                        .ok()
-                        .and_then(|t| t.elapsed().ok())
-                        .map_or(0.0, |d| d.as_secs_f64());
-                    let stale = if h == host() {
-                        pid.is_empty() || !Path::new("/proc").join(pid).exists()
-                    } else {
-                        age > 86_400.0
-                    };
-                    if stale {
-                        say(format!(
-                            "bed: {}: a stale lock ({holder:?}), taken over",
-                            path.display()
-                        ));
-                        let _ = std::fs::remove_file(path);
-                        continue;
-                    }
-                    if !told {
-                        say(format!(
-                            "bed: waiting for pid {pid} on {h}, which is preparing this bed ({})",
-                            path.display()
-                        ));
-                        told = true;
-                    }
-                    std::thread::sleep(std::time::Duration::from_millis(200));
-                }
-                // A read-only cache: no lock, as before.
-                Err(_) => return FileLock(None),
+                std::thread::sleep(std::time::Duration::from_millis(200));
             }
+            Err(_) => return None,
         }
     }
-}
-
-impl Drop for FileLock {
-    fn drop(&mut self) {
-        if let Some(p) = &self.0 {
-            let _ = std::fs::remove_file(p);
-        }
-    }
-}
-
-fn host() -> String {
-    std::fs::read_to_string("/proc/sys/kernel/hostname")
-        .map(|h| h.trim().to_string())
-        .ok()
-        .filter(|h| !h.is_empty())
-        .unwrap_or_else(|| "localhost".into())
 }
 
 /// A settled bed for `spec` (true: read from the cache). Without a cache folder (`dir` None)
@@ -260,7 +218,7 @@ pub fn obtain(
     let _held = lock.lock().unwrap_or_else(|e| e.into_inner());
     // And across processes (Slurm tasks on a shared cache): the first prepares, the others
     // wait for its entry.
-    let _file_lock = FileLock::take(&path_for(dir, spec).with_extension("lock"), say);
+    let _file_lock = lock_entry(&path_for(dir, spec).with_extension("lock"), say);
     match load(dir, spec) {
         Ok(Some(b)) => {
             say(format!("bed: cache hit {}", path_for(dir, spec).display()));
