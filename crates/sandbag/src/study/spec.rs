@@ -186,13 +186,7 @@ impl StudySpec {
                 .file_stem()
                 .map_or("study".into(), |x| x.to_string_lossy().into_owned())
                 .chars()
-                .map(|c| {
-                    if c.is_ascii_alphanumeric() || "._+-".contains(c) {
-                        c
-                    } else {
-                        '_'
-                    }
-                })
+                .map(|c| if name_char(c) { c } else { '_' })
                 .collect::<String>()
                 .trim_start_matches('.')
                 .chars()
@@ -246,10 +240,7 @@ impl StudySpec {
     /// The name becomes part of file names and of `slurm.sh`: letters, digits and `._+-`, not
     /// starting with a dot.
     fn check_name(&self) -> SResult<()> {
-        let ok = self
-            .name
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || "._+-".contains(c))
+        let ok = self.name.chars().all(name_char)
             && !self.name.starts_with('.')
             && self.name.len() <= 100;
         if ok {
@@ -427,6 +418,11 @@ impl StudySpec {
         }
         Ok(cases)
     }
+}
+
+/// A character a study's name may hold (it names files and goes into `slurm.sh`).
+fn name_char(c: char) -> bool {
+    c.is_ascii_alphanumeric() || "._+-".contains(c)
 }
 
 /// `[set]` as dotted keys: `"run.seed" = 7`, `run.seed = 7` and `[set.run] seed = 7` alike.
