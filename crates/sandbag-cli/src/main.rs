@@ -6,7 +6,6 @@ mod print;
 use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
 use dem::DVec3;
-use dem::restitution::{calibrate_damping, collide_pair, pair_effective, restitution_pade};
 use sandbag::bench;
 use sandbag::setup::bed::BedSpec;
 use sandbag::setup::lammps;
@@ -374,51 +373,20 @@ fn main() {
 }
 
 fn calibrate(e: f64, d: f64, v: f64, alpha: f64) -> Result<()> {
-    let mut spec = BedSpec::paper(0.0);
-    spec.alpha = alpha;
-    spec.restitution = e;
-    let dt = spec.dt()?;
-    let cfg = dem::WorldConfig::new(
-        spec.material,
-        spec.shear_form,
-        0.0,
-        spec.friction,
-        dt,
-        spec.skin,
-        DVec3::ZERO,
-    );
-    let a = calibrate_damping(&cfg, d, v, e)?;
-    let c = collide_pair(
-        &dem::WorldConfig {
-            damping: a.into(),
-            ..cfg
-        },
-        0.5 * d,
-        0.5 * d,
-        v,
-    )?;
-    let law = dem::ContactLaw::between(
-        &spec.material,
-        &spec.material,
-        spec.shear_form,
-        a,
-        spec.friction,
-    )?;
-    let (rs, ms) = pair_effective(&spec.material, d);
+    let c = sandbag::setup::calibration::calibrate(e, d, v, alpha)?;
     outln!(
-        "A = {a:.6e} s  (paper convention F_n = K_n x^1.5 + A K_n x^0.5 dx/dt; Brilliantov A' = A/1.5 = {:.6e} s)",
-        a / 1.5
+        "A = {:.6e} s  (paper convention F_n = K_n x^1.5 + A K_n x^0.5 dx/dt; Brilliantov A' = A/1.5 = {:.6e} s)",
+        c.damping_a_s,
+        c.damping_brilliantov_s
     );
     outln!(
-        "pair d = {d} m at {v} m/s, dt = {dt:.4e} s: simulated e = {:.6}, contact {:.2} us, peak {:.3} N",
-        c.restitution,
-        c.contact_time * 1e6,
-        c.peak_force
+        "pair d = {d} m at {v} m/s, dt = {:.4e} s: simulated e = {:.6}, contact {:.2} us, peak {:.3} N",
+        c.dt_s,
+        c.restitution_simulated,
+        c.contact_time_s * 1e6,
+        c.peak_force_n
     );
-    outln!(
-        "Padé e at the same speed: {:.6}",
-        restitution_pade(&law, rs, ms, v)
-    );
+    outln!("Padé e at the same speed: {:.6}", c.restitution_pade);
     Ok(())
 }
 

@@ -2,7 +2,7 @@
 //! the progress bar and what is printed; the run itself is `sandbag::pipeline`.
 
 use crate::ScenarioArgs;
-use anyhow::{Context, Result};
+use anyhow::Result;
 use indicatif::{ProgressBar, ProgressStyle};
 use sandbag::output::run_folder;
 use sandbag::pipeline::{self, Hooks, RunReport};
@@ -16,18 +16,11 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 pub fn resolve(a: &ScenarioArgs) -> Result<(Scenario, String)> {
-    let name = a.preset.clone().unwrap_or_else(|| "paper".into());
-    let mut s = Scenario::preset(&name)?;
-    let mut label = name;
-    if let Some(path) = &a.scenario {
-        let text = std::fs::read_to_string(path).with_context(|| format!("{}", path.display()))?;
-        s = Scenario::from_toml(&text, &s).with_context(|| format!("{}", path.display()))?;
-        label = path
-            .file_stem()
-            .map_or("run".into(), |x| x.to_string_lossy().into_owned());
-    }
-    let s = s.with_sets(&a.sets)?;
-    Ok((s, label))
+    Ok(Scenario::resolve(
+        a.preset.as_deref(),
+        a.scenario.as_deref(),
+        &a.sets,
+    )?)
 }
 
 pub fn show(a: &ScenarioArgs) -> Result<()> {

@@ -3,6 +3,7 @@
 
 pub mod bed;
 pub mod cache;
+pub mod calibration;
 pub mod container;
 pub mod derived;
 pub mod lammps;

@@ -403,6 +403,28 @@ impl Scenario {
         }
     }
 
+    /// A scenario as the command line and Python name it: `preset` (default "paper"), then
+    /// the scenario file `file` read over it, then the `key=value` overrides. Returns it with a
+    /// label for its run folder: the file's stem, else the preset's name.
+    pub fn resolve(
+        preset: Option<&str>,
+        file: Option<&std::path::Path>,
+        sets: &[String],
+    ) -> crate::Result<(Self, String)> {
+        let name = preset.unwrap_or("paper");
+        let mut s = Self::preset(name)?;
+        let mut label = name.to_string();
+        if let Some(path) = file {
+            let text = std::fs::read_to_string(path).map_err(crate::Error::io(path))?;
+            s = Self::from_toml(&text, &s)
+                .map_err(|e| crate::Error::Input(format!("{}: {e}", path.display())))?;
+            label = path
+                .file_stem()
+                .map_or("run".into(), |x| x.to_string_lossy().into_owned());
+        }
+        Ok((s.with_sets(sets)?, label))
+    }
+
     /// Every dotted key of a scenario.
     pub fn keys() -> Vec<String> {
         let v = toml::Value::try_from(Scenario::default()).expect("scenario serialises");

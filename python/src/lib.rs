@@ -1,0 +1,501 @@
+//! `sandbag._sandbag`: the native half of the Python package. It resolves scenarios and runs
+//! runs and studies through the same library calls as the command line (`sandbag::pipeline`,
+//! `sandbag::study::runner`), so a run from Python writes the same run folder, to the bit.
+//! What Python reads back (time series, tables) it reads from those folders
+//! (`python/sandbag/__init__.py`); this module returns paths and JSON text.
+//!
+//! A simulation runs on a thread of its own, off the interpreter: the calling thread waits
+//! with the GIL released, wakes every 50 ms to hand progress to the Python callback and to
+//! look for Ctrl-C (Python sees signals only on its main thread, so the wait must be there).
+//! Ctrl-C raises the run's stop flag, as the command line's handler does: the run writes its
+//! checkpoint and outputs, then `KeyboardInterrupt` is raised.
+
+use pyo3::exceptions::{PyKeyboardInterrupt, PyOSError, PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
+use sandbag::pipeline::{self, Hooks};
+use sandbag::setup::scenario::{MAX_THREADS, Scenario};
+use sandbag::study::runner::{self, Plan, StudyHooks};
+use sandbag::study::spec::StudySpec;
+use std::path::PathBuf;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+pyo3::create_exception!(
+    _sandbag,
+    DivergedError,
+    PyRuntimeError,
+    "The simulation stopped being trustworthy (NaN, a grain through a wall, a deep overlap); \
+     what it wrote up to there is in the folder named by the message."
+);
+
+/// A library error as Python's kind of error: bad input is a `ValueError` (the message names
+/// the key, the value and what is valid, as on the command line), a file problem an `OSError`,
+/// a signal `KeyboardInterrupt`, a blown-up run `DivergedError`.
+fn py_err(e: sandbag::Error) -> PyErr {
+    use sandbag::Error as E;
+    let text = e.to_string();
+    match e {
+        E::Interrupted => PyKeyboardInterrupt::new_err(text),
+        E::Diverged(_) => DivergedError::new_err(text),
+        E::Io { .. } => PyOSError::new_err(text),
+        E::Plot { .. } => PyRuntimeError::new_err(text),
+        E::Scenario(_)
+        | E::Study(_)
+        | E::Input(_)
+        | E::Engine(_)
+        | E::Checkpoint(_)
+        | E::Drop(_) => PyValueError::new_err(text),
+    }
+}
+
+/// A Python value as the TOML value of scenario key `key`.
+fn toml_value(key: &str, v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
+    // bool before int: Python's True is an int.
+    if v.is_instance_of::<PyBool>() {
+        return Ok(toml::Value::Boolean(v.extract()?));
+    }
+    if v.is_instance_of::<PyInt>() {
+        return Ok(toml::Value::Integer(v.extract()?));
+    }
+    if v.is_instance_of::<PyFloat>() {
+        return Ok(toml::Value::Float(v.extract()?));
+    }
+    if v.is_instance_of::<PyString>() {
+        return Ok(toml::Value::String(v.extract()?));
+    }
+    if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() {
+        let items: Vec<Bound<'_, PyAny>> = v.extract()?;
+        return items
+            .iter()
+            .map(|x| toml_value(key, x))
+            .collect::<PyResult<Vec<_>>>()
+            .map(toml::Value::Array);
+    }
+    // NumPy's scalars and the like: a float if they say they are one.
+    if let Ok(x) = v.extract::<f64>() {
+        return Ok(toml::Value::Float(x));
+    }
+    Err(PyValueError::new_err(format!(
+        "{key} = {}: not a bool, number, string or list",
+        v.repr().map_or("?".into(), |r| r.to_string())
+    )))
+}
+
+/// The scenario named by a preset, a scenario file and overrides (`set`: key -> value).
+fn resolve(
+    scenario: Option<PathBuf>,
+    preset: Option<String>,
+    set: Option<&Bound<'_, PyDict>>,
+) -> PyResult<(Scenario, String)> {
+    let (s, label) =
+        Scenario::resolve(preset.as_deref(), scenario.as_deref(), &[]).map_err(py_err)?;
+    let mut values = Vec::new();
+    if let Some(d) = set {
+        for (k, v) in d.iter() {
+            let k: String = k.extract().map_err(|_| {
+                PyValueError::new_err("set: keys must be strings such as \"bed.thickness\"")
+            })?;
+            values.push((k.clone(), toml_value(&k, &v)?));
+        }
+    }
+    let s = s
+        .with_values(&values)
+        .map_err(|e| py_err(sandbag::Error::Scenario(e)))?;
+    Ok((s, label))
+}
+
+/// What the running simulation has to say, waiting for the calling thread to pass it on.
+#[derive(Default)]
+struct Outbox {
+    lines: Vec<String>,
+    /// The latest progress report (older ones are dropped: the callback sees at most one per
+    /// wake-up).
+    progress: Option<(&'static str, Vec<(&'static str, f64)>, String)>,
+    cases: Vec<(usize, String, f64, f64, String)>,
+}
+
+struct Channel {
+    outbox: Mutex<Outbox>,
+    stop: AtomicBool,
+    done: AtomicBool,
+}
+
+impl Channel {
+    fn say(&self, line: &str) {
+        self.outbox.lock().unwrap().lines.push(line.to_string());
+    }
+
+    fn progress(&self, kind: &'static str, values: Vec<(&'static str, f64)>, text: String) {
+        self.outbox.lock().unwrap().progress = Some((kind, values, text));
+    }
+
+    fn hooks(&self) -> Hooks<'_> {
+        Hooks {
+            say: Box::new(|l| self.say(l)),
+            bed: Box::new(|stage, t, e| {
+                self.progress(
+                    "bed",
+                    vec![("time_s", t), ("kinetic_energy_per_grain_J", e)],
+                    stage.name().to_string(),
+                )
+            }),
+            sample: Box::new(|x, done| {
+                self.progress(
+                    "drop",
+                    vec![
+                        ("time_s", x.time_s),
+                        ("bottom_force_N", x.bottom_force_n),
+                        ("projectile_z_m", x.projectile_z_m),
+                        ("fraction", done),
+                    ],
+                    String::new(),
+                )
+            }),
+            stop: &self.stop,
+        }
+    }
+
+    fn study_hooks(&self) -> StudyHooks<'_> {
+        StudyHooks {
+            say: Box::new(|l| self.say(l)),
+            running: Box::new(|_| {}),
+            finished: Box::new(|c, sum, secs| {
+                self.outbox.lock().unwrap().cases.push((
+                    c.index,
+                    c.label(),
+                    sum.peak_bottom_force_n,
+                    secs,
+                    sum.end_reason.clone(),
+                ))
+            }),
+            stop: &self.stop,
+        }
+    }
+
+    /// Hand what is waiting to `on_event(kind, info)`; without a callback, the lines go to
+    /// Python's `sys.stderr` (a notebook shows them; the process's own stderr it does not).
+    fn flush(&self, py: Python<'_>, on_event: Option<&Py<PyAny>>) -> PyResult<()> {
+        let o = std::mem::take(&mut *self.outbox.lock().unwrap());
+        let Some(f) = on_event else {
+            if !o.lines.is_empty() {
+                let stderr = py.import("sys")?.getattr("stderr")?;
+                for l in &o.lines {
+                    stderr.call_method1("write", (format!("{l}\n"),))?;
+                }
+            }
+            return Ok(());
+        };
+        for l in o.lines {
+            let d = PyDict::new(py);
+            d.set_item("message", l)?;
+            f.call1(py, ("say", d))?;
+        }
+        for (index, label, peak, secs, end) in o.cases {
+            let d = PyDict::new(py);
+            d.set_item("index", index)?;
+            d.set_item("label", label)?;
+            d.set_item("peak_bottom_force_N", peak)?;
+            d.set_item("wall_s", secs)?;
+            d.set_item("end_reason", end)?;
+            f.call1(py, ("case", d))?;
+        }
+        if let Some((kind, values, text)) = o.progress {
+            let d = PyDict::new(py);
+            for (k, v) in values {
+                d.set_item(k, v)?;
+            }
+            if !text.is_empty() {
+                d.set_item("stage", text)?;
+            }
+            f.call1(py, (kind, d))?;
+        }
+        Ok(())
+    }
+}
+
+/// Run `work` on a thread of its own in a pool of `threads` threads (None: all cores), with
+/// the GIL released; pass its progress to `on_event` and stop it on Ctrl-C or when the
+/// callback raises. The result is the work's, or the Python exception that stopped it.
+fn drive<T: Send>(
+    py: Python<'_>,
+    threads: Option<usize>,
+    on_event: Option<&Py<PyAny>>,
+    work: impl FnOnce(&Channel) -> sandbag::Result<T> + Send,
+) -> PyResult<T> {
+    if let Some(n) = threads
+        && (n == 0 || n > MAX_THREADS)
+    {
+        return Err(PyValueError::new_err(format!(
+            "threads = {n} is invalid: must be 1 to {MAX_THREADS}"
+        )));
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.unwrap_or(0))
+        .build()
+        .map_err(|e| PyRuntimeError::new_err(format!("starting the worker threads: {e}")))?;
+    let ch = Channel {
+        outbox: Mutex::default(),
+        stop: AtomicBool::new(false),
+        done: AtomicBool::new(false),
+    };
+    let mut raised: Option<PyErr> = None;
+    let joined = std::thread::scope(|scope| {
+        let chr = &ch;
+        let pool = &pool;
+        let worker = scope.spawn(move || {
+            let r = pool.install(|| work(chr));
+            chr.done.store(true, Ordering::SeqCst);
+            r
+        });
+        loop {
+            let finished = py.detach(|| {
+                for _ in 0..10 {
+                    if ch.done.load(Ordering::SeqCst) {
+                        return true;
+                    }
+                    std::thread::sleep(Duration::from_millis(5));
+                }
+                ch.done.load(Ordering::SeqCst)
+            });
+            let checked = ch.flush(py, on_event).and_then(|_| py.check_signals());
+            if let Err(e) = checked
+                && raised.is_none()
+            {
+                // Stop as Ctrl-C on the command line does; keep waiting for the checkpoint.
+                ch.stop.store(true, Ordering::SeqCst);
+                raised = Some(e);
+            }
+            if finished {
+                break;
+            }
+        }
+        worker.join()
+    });
+    // What was said last (the "interrupted ... continue with" line among it).
+    let flushed = ch.flush(py, on_event);
+    let r = match joined {
+        Ok(r) => r,
+        Err(_) => return Err(PyRuntimeError::new_err("the simulation thread panicked")),
+    };
+    if let Some(e) = raised {
+        return Err(e);
+    }
+    flushed?;
+    r.map_err(py_err)
+}
+
+/// Run one scenario into a run folder (or, with `realisations` > 1, a study of one case on
+/// that many beds). Returns (the folder, the divergence message or None).
+#[pyfunction]
+#[pyo3(signature = (scenario=None, preset=None, set=None, out=None, force=false, no_cache=false, threads=None, realisations=1, on_event=None))]
+#[allow(clippy::too_many_arguments)]
+fn run(
+    py: Python<'_>,
+    scenario: Option<PathBuf>,
+    preset: Option<String>,
+    set: Option<&Bound<'_, PyDict>>,
+    out: Option<PathBuf>,
+    force: bool,
+    no_cache: bool,
+    threads: Option<usize>,
+    realisations: usize,
+    on_event: Option<Py<PyAny>>,
+) -> PyResult<(String, Option<String>)> {
+    let (s, label) = resolve(scenario, preset, set)?;
+    if realisations == 0 {
+        return Err(PyValueError::new_err(
+            "realisations = 0 is invalid: must be at least 1",
+        ));
+    }
+    let dir = out.unwrap_or_else(|| pipeline::fresh_run_dir(&label));
+    let cache = (!no_cache).then(sandbag::setup::cache::cache_dir);
+    if realisations > 1 {
+        let d = dir.clone();
+        drive(py, threads, on_event.as_ref(), move |ch| {
+            runner::realisations(&s, &label, realisations, &d, no_cache, &ch.study_hooks())
+        })?;
+        return Ok((dir.display().to_string(), None));
+    }
+    let created = !dir.exists();
+    let lock = pipeline::prepare_run_folder(&dir, force).map_err(py_err)?;
+    let d = dir.clone();
+    let r = drive(py, threads, on_event.as_ref(), move |ch| {
+        pipeline::run(&s, &d, cache.as_deref(), &ch.hooks())
+    });
+    drop(lock);
+    if r.is_err() && created {
+        // Refused before it wrote anything: leave no empty folder (as the command line).
+        let _ = std::fs::remove_dir(&dir);
+    }
+    let report = r?;
+    Ok((
+        dir.display().to_string(),
+        report.result.diverged.map(|d| d.to_string()),
+    ))
+}
+
+/// Continue an interrupted run from its folder's checkpoint.
+#[pyfunction]
+#[pyo3(signature = (path, threads=None, on_event=None))]
+fn resume(
+    py: Python<'_>,
+    path: PathBuf,
+    threads: Option<usize>,
+    on_event: Option<Py<PyAny>>,
+) -> PyResult<(String, Option<String>)> {
+    let d = path.clone();
+    let (_, report) = drive(py, threads, on_event.as_ref(), move |ch| {
+        pipeline::resume(&d, &ch.hooks())
+    })?;
+    Ok((
+        path.display().to_string(),
+        report.result.diverged.map(|d| d.to_string()),
+    ))
+}
+
+/// Run a study into `out` (default studies/<name>): a built-in name or a study file, or with
+/// `spec_json` the study file's contents as JSON (its `base` read relative to the current
+/// folder). Returns the study folder.
+#[pyfunction]
+#[pyo3(signature = (study=None, out=None, realisations=None, jobs=None, case=None, no_cache=false, threads=None, on_event=None, spec_json=None))]
+#[allow(clippy::too_many_arguments)]
+fn study(
+    py: Python<'_>,
+    study: Option<String>,
+    out: Option<PathBuf>,
+    realisations: Option<usize>,
+    jobs: Option<usize>,
+    case: Option<usize>,
+    no_cache: bool,
+    threads: Option<usize>,
+    on_event: Option<Py<PyAny>>,
+    spec_json: Option<String>,
+) -> PyResult<String> {
+    let (mut spec, base_dir) = match (study, spec_json) {
+        (Some(name), None) => StudySpec::load(&name).map_err(|e| py_err(e.into()))?,
+        (None, Some(json)) => {
+            let bad = |e: String| PyValueError::new_err(format!("study: {e}"));
+            let v: serde_json::Value =
+                serde_json::from_str(&json).map_err(|e| bad(e.to_string()))?;
+            let t = toml::Value::try_from(v).map_err(|e| bad(e.to_string()))?;
+            let text = toml::to_string(&t).map_err(|e| bad(e.to_string()))?;
+            let mut spec = StudySpec::from_toml(&text).map_err(|e| py_err(e.into()))?;
+            if spec.name.is_empty() {
+                spec.name = "study".into();
+            }
+            (spec, PathBuf::from("."))
+        }
+        _ => {
+            return Err(PyValueError::new_err(
+                "give a study's name or file, or its spec",
+            ));
+        }
+    };
+    if let Some(n) = realisations {
+        if n == 0 {
+            return Err(PyValueError::new_err(
+                "realisations = 0 is invalid: must be at least 1",
+            ));
+        }
+        spec.realisations = n;
+    }
+    let cases = spec.expand(&base_dir).map_err(|e| py_err(e.into()))?;
+    let out = out.unwrap_or_else(|| PathBuf::from("studies").join(&spec.name));
+    let o = out.clone();
+    drive(py, threads, on_event.as_ref(), move |ch| {
+        let plan = Plan {
+            out: o,
+            jobs: jobs.unwrap_or_else(rayon::current_num_threads),
+            case,
+            no_cache,
+            reuse: vec![],
+        };
+        runner::run(&spec, &base_dir, &cases, &plan, &ch.study_hooks()).map(|_| ())
+    })?;
+    Ok(out.display().to_string())
+}
+
+/// Merge a study folder's finished cases into study.csv, summary.csv and the report (what
+/// `sandbag study collect` does). Returns the report's path and the cases still missing.
+#[pyfunction]
+fn collect(py: Python<'_>, path: PathBuf) -> PyResult<(String, Vec<usize>)> {
+    let p = path.clone();
+    drive(py, Some(1), None, move |_| {
+        let r = sandbag::study::folder::collect(&p)?;
+        let report = sandbag::study::folder::write_outputs(&p, &r, None)?;
+        Ok((report.display().to_string(), r.missing.clone()))
+    })
+}
+
+/// The resolved scenario as JSON text (sections of keys, as in scenario.toml).
+#[pyfunction]
+#[pyo3(signature = (scenario=None, preset=None, set=None))]
+fn show(
+    scenario: Option<PathBuf>,
+    preset: Option<String>,
+    set: Option<&Bound<'_, PyDict>>,
+) -> PyResult<String> {
+    let (s, _) = resolve(scenario, preset, set)?;
+    let v: toml::Value = toml::from_str(&s.to_toml())
+        .map_err(|e| PyRuntimeError::new_err(format!("scenario TOML: {e}")))?;
+    serde_json::to_string(&v).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+}
+
+/// What the scenario derives (time step, each contact's law and damping, grain count), as
+/// `sandbag show` prints it below the keys.
+#[pyfunction]
+#[pyo3(signature = (scenario=None, preset=None, set=None))]
+fn derived(
+    scenario: Option<PathBuf>,
+    preset: Option<String>,
+    set: Option<&Bound<'_, PyDict>>,
+) -> PyResult<String> {
+    let (s, _) = resolve(scenario, preset, set)?;
+    sandbag::setup::derived::text(&s).map_err(py_err)
+}
+
+/// The damping A for a grain pair, as JSON text (`sandbag calibrate`).
+#[pyfunction]
+#[pyo3(signature = (restitution=0.8, diameter=4.5e-3, speed=sandbag::REFERENCE_SPEED, alpha=0.2))]
+fn calibrate(restitution: f64, diameter: f64, speed: f64, alpha: f64) -> PyResult<String> {
+    let c = sandbag::setup::calibration::calibrate(restitution, diameter, speed, alpha)
+        .map_err(py_err)?;
+    serde_json::to_string(&c).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+}
+
+/// The bed cache's folder (`SANDBAG_CACHE`, else the user's cache folder).
+#[pyfunction]
+fn cache_dir() -> String {
+    sandbag::setup::cache::cache_dir().display().to_string()
+}
+
+/// Every scenario key.
+#[pyfunction]
+fn keys() -> Vec<String> {
+    Scenario::keys()
+}
+
+/// The study file of a built-in study, or None.
+#[pyfunction]
+fn builtin_study(name: &str) -> Option<&'static str> {
+    sandbag::study::builtin::builtin_text(name)
+}
+
+#[pymodule]
+fn _sandbag(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("DivergedError", m.py().get_type::<DivergedError>())?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_function(wrap_pyfunction!(run, m)?)?;
+    m.add_function(wrap_pyfunction!(resume, m)?)?;
+    m.add_function(wrap_pyfunction!(study, m)?)?;
+    m.add_function(wrap_pyfunction!(collect, m)?)?;
+    m.add_function(wrap_pyfunction!(show, m)?)?;
+    m.add_function(wrap_pyfunction!(derived, m)?)?;
+    m.add_function(wrap_pyfunction!(calibrate, m)?)?;
+    m.add_function(wrap_pyfunction!(cache_dir, m)?)?;
+    m.add_function(wrap_pyfunction!(keys, m)?)?;
+    m.add_function(wrap_pyfunction!(builtin_study, m)?)?;
+    Ok(())
+}
