@@ -514,10 +514,15 @@ fn a_lammps_bed_runs_through_bed_from_and_exports_back() {
 }
 
 fn lattice_bed(dir: &Path) -> std::path::PathBuf {
+    lattice_bed_of(dir, 2)
+}
+
+/// A square lattice of 4.5 mm grains, `layers` high, in the paper's cylinder.
+fn lattice_bed_of(dir: &Path, layers: usize) -> std::path::PathBuf {
     let mut pos = Vec::new();
     for i in -8..=8 {
         for j in -8..=8 {
-            for k in 0..2 {
+            for k in 0..layers {
                 let p = [
                     i as f64 * 4.6e-3,
                     j as f64 * 4.6e-3,
@@ -529,7 +534,7 @@ fn lattice_bed(dir: &Path) -> std::path::PathBuf {
             }
         }
     }
-    let file = dir.join("lattice.data");
+    let file = dir.join(format!("lattice-{layers}.data"));
     std::fs::write(
         &file,
         sandbag::setup::lammps::write(&pos, &vec![4.5e-3; pos.len()], 2650.0, "lattice"),
@@ -1162,4 +1167,115 @@ fn a_bed_is_deposited_to_a_packing_fraction_or_refused_with_the_reachable_range(
         .unwrap();
     assert_eq!(r.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&r.stderr).contains("bed.packing_fraction = 0.9"));
+}
+
+/// A projectile that bores through a deep bed, bounces off the plate and flies back up its
+/// channel: the run ends once that is plainly over (`run.rebound_quiet_time`), with the same
+/// peaks, crater and impact duration as the whole window, its time series a prefix of the
+/// whole window's, and an interrupted run resumes to the same bytes.
+#[test]
+fn a_run_ends_when_the_rebound_is_over_with_the_whole_windows_results() {
+    let t = tempfile::tempdir().unwrap();
+    let from = format!(
+        "bed.from={:?}",
+        lattice_bed_of(t.path(), 12).to_str().unwrap()
+    );
+    let run = |name: &str, extra: &[&str], env: Option<(&str, &str)>| {
+        let dir = t.path().join(name);
+        let mut c = sandbag(t.path());
+        if let Some((k, v)) = env {
+            c.env(k, v);
+        }
+        let out = c
+            .args(["run", "--quiet", "--set", &from])
+            .args(extra.iter().flat_map(|e| ["--set", e]))
+            .arg("--out")
+            .arg(&dir)
+            .output()
+            .unwrap();
+        (dir, out)
+    };
+    let (whole, _) = run("whole", &["run.rebound_quiet_time=0"], None);
+    let (short, out) = run("short", &[], None);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let (sw, ss) = (summary(&whole), summary(&short));
+    assert!(
+        sw["end_reason"]
+            .as_str()
+            .unwrap()
+            .starts_with("run.duration"),
+        "{sw}"
+    );
+    assert!(
+        ss["end_reason"]
+            .as_str()
+            .unwrap()
+            .starts_with("rebounded: moving up"),
+        "{ss}"
+    );
+    for k in [
+        "peaks",
+        "peak_bottom_force_N",
+        "crater_depth_m",
+        "reached_plate",
+        "contact_time_s",
+    ] {
+        assert_eq!(sw[k], ss[k], "{k}");
+    }
+    assert!(ss["steps"].as_u64().unwrap() < sw["steps"].as_u64().unwrap() * 9 / 10);
+    let (a, b) = (
+        std::fs::read_to_string(whole.join("timeseries.csv")).unwrap(),
+        std::fs::read_to_string(short.join("timeseries.csv")).unwrap(),
+    );
+    assert!(
+        a.starts_with(&b),
+        "the shorter series is the start of the whole one"
+    );
+    assert_eq!(
+        sandbag::study::analysis::impact_duration(&csv_samples(&a), 0.1),
+        sandbag::study::analysis::impact_duration(&csv_samples(&b), 0.1)
+    );
+    // Interrupted within the quiet stretch (it begins at sample 3792 of 4005), resumed:
+    // the same bytes as the run in one go.
+    let (cut, out) = run("cut", &[], Some(("SANDBAG_STOP_AFTER_SAMPLES", "3900")));
+    assert_eq!(
+        out.status.code(),
+        Some(130),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    sandbag(t.path())
+        .arg("resume")
+        .arg(&cut)
+        .arg("--quiet")
+        .assert()
+        .success();
+    assert_eq!(
+        std::fs::read_to_string(cut.join("timeseries.csv")).unwrap(),
+        b
+    );
+    assert_eq!(summary(&cut)["end_reason"], ss["end_reason"]);
+}
+
+/// The samples of a timeseries.csv (its first seven columns, in order).
+fn csv_samples(text: &str) -> Vec<sandbag::run::drop::Sample> {
+    text.lines()
+        .skip(1)
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+            sandbag::run::drop::Sample {
+                time_s: v[0],
+                bottom_force_n: v[1],
+                projectile_force_n: v[2],
+                projectile_z_m: v[3],
+                projectile_vz_m_s: v[4],
+                kinetic_energy_j: v[5],
+                container_force_n: v[6],
+            }
+        })
+        .collect()
 }

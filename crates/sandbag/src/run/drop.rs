@@ -131,6 +131,58 @@ pub struct Drop {
     energy_start: f64,
     /// The kinetic energy at the start (J), the scale of the slack.
     kinetic_start: f64,
+    /// The rebound test's running state: a function of the samples, so not checkpointed
+    /// (rebuilt from them after a resume).
+    #[serde(skip)]
+    rebound: ReboundWatch,
+}
+
+/// The plate's force counts as quiet below this fraction of its rise to the largest force so
+/// far (`run.rebound_quiet_time`): half the impact duration's level (`analysis.duration_fraction`
+/// 0.1), so that no sample the duration counts is cut off.
+pub const REBOUND_FORCE_FRACTION: f64 = 0.05;
+
+/// What the end of a rebound is judged on, kept up to date sample by sample.
+#[derive(Clone, Default)]
+struct ReboundWatch {
+    /// Samples looked at.
+    seen: usize,
+    /// The largest bottom force so far (N).
+    fmax: f64,
+    /// The time of the first sample of the current quiet stretch: the projectile moving up
+    /// and touching nothing, the plate's force below `REBOUND_FORCE_FRACTION` of its rise.
+    quiet_from: Option<f64>,
+}
+
+impl ReboundWatch {
+    fn update(&mut self, samples: &[Sample]) {
+        let Some(first) = samples.first() else {
+            return;
+        };
+        let f0 = first.bottom_force_n;
+        if self.seen == 0 {
+            self.fmax = f0;
+        }
+        for x in &samples[self.seen..] {
+            self.fmax = self.fmax.max(x.bottom_force_n);
+            let quiet = x.projectile_force_n == 0.0
+                && x.projectile_vz_m_s > 0.0
+                && x.bottom_force_n < f0 + REBOUND_FORCE_FRACTION * (self.fmax - f0);
+            self.quiet_from = if quiet {
+                self.quiet_from.or(Some(x.time_s))
+            } else {
+                None
+            };
+        }
+        self.seen = samples.len();
+    }
+
+    /// The impact is over: quiet for `quiet` s, and the projectile, in free flight upwards
+    /// at `vz`, cannot come back down to where it is before `window_end`.
+    fn over(&self, now: f64, quiet: f64, vz: f64, g: f64, window_end: f64) -> bool {
+        self.quiet_from.is_some_and(|t| now - t >= quiet)
+            && (g <= 0.0 || now + 2.0 * vz / g > window_end)
+    }
 }
 
 /// How far above its starting energy a run may end, as a fraction of its starting kinetic
@@ -212,6 +264,7 @@ impl Drop {
         Ok(Self {
             energy_start,
             kinetic_start,
+            rebound: ReboundWatch::default(),
             world: w,
             samples: Vec::new(),
             contact_time: f64::NAN,
@@ -334,6 +387,25 @@ impl Drop {
                 if b.vel.z > 0.0 && fp == 0.0 && b.pos.z > self.z_start {
                     end_reason = "rebounded clear of the bed".into();
                     break;
+                }
+                if s.run.rebound_quiet_time > 0.0 && since > 5e-3 {
+                    self.rebound.update(&self.samples);
+                    let pending = self
+                        .snap_plan
+                        .iter()
+                        .any(|(when, _, snap)| matches!(when, When::At(_)) && snap.is_none());
+                    if !pending
+                        && self.rebound.over(
+                            w.time(),
+                            s.run.rebound_quiet_time,
+                            b.vel.z,
+                            g,
+                            self.contact_time + s.run.duration,
+                        )
+                    {
+                        end_reason = "rebounded: moving up out of contact, plate force below 5 % of its peak, for run.rebound_quiet_time".into();
+                        break;
+                    }
                 }
             } else if w.time() - self.t_start > 1.0 {
                 end_reason = "no contact within 1 s".into();

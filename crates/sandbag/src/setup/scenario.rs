@@ -157,6 +157,13 @@ pub struct Run {
     pub rest_speed: f64,
     /// ... and mean kinetic energy per grain below this (J).
     pub rest_energy: f64,
+    /// End the run once, for this long (s), the projectile has moved up touching nothing and
+    /// the plate's force has stayed below 5 % of its rise to its peak, if the projectile's
+    /// free flight cannot bring it back down before `duration` is up: the impact is over and
+    /// nothing a study reads (peaks, impact duration, crater depth) can change. 0 runs the
+    /// whole `duration`. (Replayed on 323 full-window runs: every peak, duration and crater
+    /// the same; 26-33 % less simulated grain-time; results/speed-2026-12-16.md.)
+    pub rebound_quiet_time: f64,
     /// A contact overlap above this fraction of the smaller radius stops the run as diverged.
     /// Grains pinched between the projectile and the plate of a thin bed reach 15-30 % (kN on
     /// one grain), so the default is a blow-up guard, not a bound on Hertz theory's validity.
@@ -260,6 +267,7 @@ impl Default for Run {
             duration: 0.05,
             rest_speed: 0.01,
             rest_energy: 1e-8,
+            rebound_quiet_time: 2e-3,
             max_overlap: 0.5,
         }
     }
@@ -732,6 +740,14 @@ impl Scenario {
         }
         pos("run.rest_speed", self.run.rest_speed)?;
         pos("run.rest_energy", self.run.rest_energy)?;
+        nonneg("run.rebound_quiet_time", self.run.rebound_quiet_time)?;
+        if self.run.rebound_quiet_time > self.run.duration {
+            return bad(
+                "run.rebound_quiet_time",
+                self.run.rebound_quiet_time,
+                "must be at most run.duration (0 switches the rebound end off)",
+            );
+        }
         if !(self.run.max_overlap > 0.0 && self.run.max_overlap <= 1.0) {
             return bad(
                 "run.max_overlap",
