@@ -13,7 +13,7 @@
 use crate::paper;
 use crate::study::analysis::{CaseMetrics, case_groups, mean_of, thickness_analysis};
 use crate::study::result::StudyResult;
-use crate::study::stats::{Boot, Stat, Verdict, bootstrap, judge};
+use crate::study::stats::{Boot, Stat, Verdict, bootstrap, judge, judge_boot};
 use crate::study::summary::Fraction;
 use serde::Serialize;
 
@@ -113,10 +113,7 @@ fn stat_target(what: &'static str, paper: f64, st: Option<Stat>, scale: f64, uni
 }
 
 fn boot_target(what: &'static str, paper: f64, b: Boot, scale: f64, unit: &str) -> Target {
-    let verdict = match b.estimate {
-        Some(m) => judge(m, b.ci, paper, TOLERANCE).0,
-        None => Verdict::NotSupported,
-    };
+    let verdict = judge_boot(&b, paper, TOLERANCE, "none in the range").0;
     Target {
         what,
         paper,

@@ -391,6 +391,37 @@ pub fn judge(mean: f64, ci: Option<(f64, f64)>, paper: f64, tol: f64) -> (Verdic
     }
 }
 
+/// A bootstrapped quantity that may be undefined (no H_c in the range, no crossing) against
+/// the paper's value: with one realisation, cannot tell; defined in at most 2.5 % of the
+/// resamples, differs (`none` says what ours is instead); in less than 97.5 %, cannot tell;
+/// else `judge` on its interval. The comparison table and the sensitivity study's targets
+/// both judge this way.
+pub fn judge_boot(b: &Boot, paper: f64, tol: f64, none: &str) -> (Verdict, String) {
+    if b.resamples == 0 {
+        let (_, why) = match b.estimate {
+            Some(e) => judge(e, None, paper, tol),
+            None => (Verdict::CannotTell, format!("one realisation: {none}")),
+        };
+        (Verdict::CannotTell, why)
+    } else if b.defined <= 0.025 {
+        (
+            Verdict::Differs,
+            format!("{none} in {:.0} % of resamples", 100.0 * (1.0 - b.defined)),
+        )
+    } else if b.defined < 0.975 {
+        (
+            Verdict::CannotTell,
+            format!("{none} in {:.0} % of resamples", 100.0 * (1.0 - b.defined)),
+        )
+    } else {
+        let e = b.estimate.unwrap_or_else(|| {
+            let (lo, hi) = b.ci.unwrap_or((f64::NAN, f64::NAN));
+            0.5 * (lo + hi)
+        });
+        judge(e, b.ci, paper, tol)
+    }
+}
+
 /// A trend against the paper's sign (+1 rises, -1 falls) from the bootstrap interval of a
 /// rank correlation: agrees when the whole interval has the paper's sign, "differs" when the
 /// whole interval has the other, cannot tell when it holds 0.
@@ -537,5 +568,26 @@ mod tests {
         assert_eq!(judge_sign(&b(0.2, 0.9), 1.0).0, Verdict::Agrees);
         assert_eq!(judge_sign(&b(0.2, 0.9), -1.0).0, Verdict::Differs);
         assert_eq!(judge_sign(&b(-0.2, 0.9), 1.0).0, Verdict::CannotTell);
+    }
+
+    #[test]
+    fn an_undefined_quantity_differs_only_when_almost_no_resample_defines_it() {
+        let b = |estimate: Option<f64>, defined: f64, resamples: usize| Boot {
+            estimate,
+            ci: (defined > 0.0).then_some((1.8, 2.2)),
+            defined,
+            resamples,
+        };
+        let v = |x: Boot| judge_boot(&x, 2.0, 0.15, "none in the range").0;
+        assert_eq!(v(b(None, 0.0, 1000)), Verdict::Differs);
+        assert_eq!(v(b(None, 0.02, 1000)), Verdict::Differs);
+        assert_eq!(v(b(None, 0.5, 1000)), Verdict::CannotTell);
+        assert_eq!(v(b(Some(2.0), 0.96, 1000)), Verdict::CannotTell);
+        assert_eq!(v(b(Some(2.0), 1.0, 1000)), Verdict::Agrees);
+        // One realisation: no resamples, nothing can be told either way.
+        assert_eq!(v(b(None, 0.0, 0)), Verdict::CannotTell);
+        assert_eq!(v(b(Some(2.0), 0.0, 0)), Verdict::CannotTell);
+        // Moved far from the interval, the paper's value differs.
+        assert_eq!(judge_boot(&b(Some(2.0), 1.0, 1000), 4.0, 0.15, "-").0, Verdict::Differs);
     }
 }

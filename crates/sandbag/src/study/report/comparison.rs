@@ -6,7 +6,7 @@
 use crate::paper;
 use crate::study::analysis::CaseMetrics;
 use crate::study::result::{StudyKind, StudyResult};
-use crate::study::stats::{Boot, Stat, Verdict, judge, judge_sign};
+use crate::study::stats::{Boot, Stat, Verdict, judge, judge_boot, judge_sign};
 use crate::study::summary::CaseSummary;
 use crate::study::uncertainty::{TrendUncertainty, trend_uncertainty};
 use serde::Serialize;
@@ -120,29 +120,7 @@ fn boot_row(
         ),
         None => format!("{none} (N = {n})"),
     };
-    let (verdict, why) = if b.resamples == 0 {
-        let (_, why) = match b.estimate {
-            Some(e) => judge(e, None, paper_value, tol),
-            None => (Verdict::CannotTell, format!("one realisation: {none}")),
-        };
-        (Verdict::CannotTell, why)
-    } else if b.defined <= 0.025 {
-        (
-            Verdict::Differs,
-            format!("{none} in {:.0} % of resamples", 100.0 * (1.0 - b.defined)),
-        )
-    } else if b.defined < 0.975 {
-        (
-            Verdict::CannotTell,
-            format!("{none} in {:.0} % of resamples", 100.0 * (1.0 - b.defined)),
-        )
-    } else {
-        let e = b.estimate.unwrap_or_else(|| {
-            let (lo, hi) = b.ci.unwrap_or((f64::NAN, f64::NAN));
-            0.5 * (lo + hi)
-        });
-        judge(e, b.ci, paper_value, tol)
-    };
+    let (verdict, why) = judge_boot(b, paper_value, tol, none);
     Comparison {
         what: what.into(),
         paper: paper_text.into(),
