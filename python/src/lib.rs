@@ -106,13 +106,20 @@ fn resolve(
     Ok((s, label))
 }
 
+/// A progress report: its kind ("bed", "drop"), its numbers by name, a stage's name (or "").
+struct Report {
+    kind: &'static str,
+    values: Vec<(&'static str, f64)>,
+    stage: String,
+}
+
 /// What the running simulation has to say, waiting for the calling thread to pass it on.
 #[derive(Default)]
 struct Outbox {
     lines: Vec<String>,
     /// The latest progress report (older ones are dropped: the callback sees at most one per
     /// wake-up).
-    progress: Option<(&'static str, Vec<(&'static str, f64)>, String)>,
+    progress: Option<Report>,
     cases: Vec<(usize, String, f64, f64, String)>,
 }
 
@@ -127,8 +134,12 @@ impl Channel {
         self.outbox.lock().unwrap().lines.push(line.to_string());
     }
 
-    fn progress(&self, kind: &'static str, values: Vec<(&'static str, f64)>, text: String) {
-        self.outbox.lock().unwrap().progress = Some((kind, values, text));
+    fn progress(&self, kind: &'static str, values: Vec<(&'static str, f64)>, stage: String) {
+        self.outbox.lock().unwrap().progress = Some(Report {
+            kind,
+            values,
+            stage,
+        });
     }
 
     fn hooks(&self) -> Hooks<'_> {
@@ -201,15 +212,15 @@ impl Channel {
             d.set_item("end_reason", end)?;
             f.call1(py, ("case", d))?;
         }
-        if let Some((kind, values, text)) = o.progress {
+        if let Some(r) = o.progress {
             let d = PyDict::new(py);
-            for (k, v) in values {
+            for (k, v) in r.values {
                 d.set_item(k, v)?;
             }
-            if !text.is_empty() {
-                d.set_item("stage", text)?;
+            if !r.stage.is_empty() {
+                d.set_item("stage", r.stage)?;
             }
-            f.call1(py, (kind, d))?;
+            f.call1(py, (r.kind, d))?;
         }
         Ok(())
     }

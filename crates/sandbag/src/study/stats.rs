@@ -588,6 +588,9 @@ mod tests {
         assert_eq!(v(b(None, 0.0, 0)), Verdict::CannotTell);
         assert_eq!(v(b(Some(2.0), 0.0, 0)), Verdict::CannotTell);
         // Moved far from the interval, the paper's value differs.
-        assert_eq!(judge_boot(&b(Some(2.0), 1.0, 1000), 4.0, 0.15, "-").0, Verdict::Differs);
+        assert_eq!(
+            judge_boot(&b(Some(2.0), 1.0, 1000), 4.0, 0.15, "-").0,
+            Verdict::Differs
+        );
     }
 }
