@@ -249,6 +249,11 @@ def _events(progress: Progress, quiet: bool):
     return lines
 
 
+def _raise_if_diverged(path: str, diverged: Optional[str]) -> None:
+    if diverged is not None:
+        raise DivergedError(f"the run diverged: {diverged}; what it did is in {path}")
+
+
 def _path(p: Optional[PathLike]) -> Optional[str]:
     return None if p is None else os.fspath(p)
 
@@ -304,8 +309,7 @@ def run(
         realisations=n,
         on_event=_events(progress, quiet),
     )
-    if diverged is not None:
-        raise DivergedError(f"the run diverged: {diverged}; what it did is in {path}")
+    _raise_if_diverged(path, diverged)
     return Study(path) if n > 1 else Run(path)
 
 
@@ -315,8 +319,7 @@ def resume(path: PathLike, threads: Optional[int] = None, *, progress: Progress 
     to an uninterrupted run. Raises as :func:`run`."""
     p, diverged = _sandbag.resume(os.fspath(path), threads=threads,
                                   on_event=_events(progress, quiet))
-    if diverged is not None:
-        raise DivergedError(f"the run diverged: {diverged}; what it did is in {p}")
+    _raise_if_diverged(p, diverged)
     return Run(p)
 
 

@@ -1235,9 +1235,10 @@ fn a_run_ends_when_the_rebound_is_over_with_the_whole_windows_results() {
         a.starts_with(&b),
         "the shorter series is the start of the whole one"
     );
+    let samples = |text: &str| sandbag::output::run_folder::read_timeseries(text).unwrap();
     assert_eq!(
-        sandbag::study::analysis::impact_duration(&csv_samples(&a), 0.1),
-        sandbag::study::analysis::impact_duration(&csv_samples(&b), 0.1)
+        sandbag::study::analysis::impact_duration(&samples(&a), 0.1),
+        sandbag::study::analysis::impact_duration(&samples(&b), 0.1)
     );
     // Interrupted within the quiet stretch (it begins at sample 3792 of 4005), resumed:
     // the same bytes as the run in one go.
@@ -1259,23 +1260,4 @@ fn a_run_ends_when_the_rebound_is_over_with_the_whole_windows_results() {
         b
     );
     assert_eq!(summary(&cut)["end_reason"], ss["end_reason"]);
-}
-
-/// The samples of a timeseries.csv (its first seven columns, in order).
-fn csv_samples(text: &str) -> Vec<sandbag::run::drop::Sample> {
-    text.lines()
-        .skip(1)
-        .map(|l| {
-            let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
-            sandbag::run::drop::Sample {
-                time_s: v[0],
-                bottom_force_n: v[1],
-                projectile_force_n: v[2],
-                projectile_z_m: v[3],
-                projectile_vz_m_s: v[4],
-                kinetic_energy_j: v[5],
-                container_force_n: v[6],
-            }
-        })
-        .collect()
 }

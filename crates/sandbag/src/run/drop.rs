@@ -403,7 +403,10 @@ impl Drop {
                             self.contact_time + s.run.duration,
                         )
                     {
-                        end_reason = "rebounded: moving up out of contact, plate force below 5 % of its peak, for run.rebound_quiet_time".into();
+                        end_reason = format!(
+                            "rebounded: moving up out of contact, plate force below {} % of its peak, for run.rebound_quiet_time",
+                            100.0 * REBOUND_FORCE_FRACTION
+                        );
                         break;
                     }
                 }
