@@ -228,7 +228,7 @@ pub fn paper(
         no_cache,
         realisations,
         &hooks(&bar),
-        &|r, secs, split| {
+        &|r, split| {
             print_summary(r);
             outln!(
                 "study {}: {} cases; {}",
@@ -236,11 +236,7 @@ pub fn paper(
                 r.rows.len(),
                 out.join(&r.name).join("report.html").display()
             );
-            outln!(
-                "paper: study {} took {secs:.1} s ({})",
-                r.name,
-                split.text()
-            );
+            outln!("paper: study {}: {}", r.name, split.text());
             all.lock().unwrap().add(split);
         },
     );

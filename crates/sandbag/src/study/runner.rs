@@ -1,17 +1,18 @@
-//! Running a study: its folder checked and stored, the beds several cases share prepared
-//! first, the cases run on `jobs` workers (each through `pipeline::run`), resumable; a Slurm
-//! job array of it; the paper's four studies in one go.
+//! Running a study: its folder checked and stored, its cases run through the queue
+//! (`study::queue`: shared beds first, `jobs` workers, each run through `pipeline::run`),
+//! resumable, then collected and reported; a Slurm job array of it; the paper's four studies
+//! as one queue.
 
-use crate::pipeline::{self, Hooks};
-use crate::setup::bed::BedSpec;
-use crate::study::folder::{self, CaseState, STUDY_FILE};
+use crate::study::folder::{self, STUDY_FILE};
+use crate::study::queue::{self, Work};
 use crate::study::result::StudyResult;
 use crate::study::spec::{BUILTINS, Case, StudySpec};
 use crate::{Error, Result};
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::AtomicBool;
 use std::time::Instant;
+
+pub use crate::study::queue::{Split, study_cache};
 
 /// What a caller sees of a study as it runs, and how it stops one.
 pub struct StudyHooks<'a> {
@@ -23,75 +24,6 @@ pub struct StudyHooks<'a> {
     pub finished: Box<dyn Fn(&Case, &crate::output::run_folder::Summary, f64) + Sync + 'a>,
     /// Raised to stop: finished cases are kept, running ones checkpointed.
     pub stop: &'a AtomicBool,
-}
-
-/// Thread-seconds a study spent in each of its steps (cases run side by side overlap, so the
-/// sum exceeds the elapsed time): the beds' deposition, cutting thinner beds and settling
-/// them, the friction changes, and the drops. Beds read from the cache cost nothing.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct Split {
-    pub deposition_s: f64,
-    pub cut_s: f64,
-    pub friction_s: f64,
-    pub drops_s: f64,
-}
-
-impl Split {
-    pub fn add(&mut self, o: &Split) {
-        self.deposition_s += o.deposition_s;
-        self.cut_s += o.cut_s;
-        self.friction_s += o.friction_s;
-        self.drops_s += o.drops_s;
-    }
-
-    pub fn total_s(&self) -> f64 {
-        self.deposition_s + self.cut_s + self.friction_s + self.drops_s
-    }
-
-    /// "time in each step, summed over the cases run side by side: deposition 120 s, ...".
-    pub fn text(&self) -> String {
-        format!(
-            "time in each step, summed over the cases run side by side: deposition {:.0} s, cut and settle {:.0} s, friction change {:.0} s, drops {:.0} s",
-            self.deposition_s, self.cut_s, self.friction_s, self.drops_s
-        )
-    }
-}
-
-/// The clock of a study's bed preparations: the time between two progress reports of a
-/// preparation (every few hundred steps) goes to the step the later one belongs to.
-#[derive(Default)]
-struct BedClock {
-    split: Mutex<Split>,
-}
-
-thread_local! {
-    /// The last progress report of the preparation running on this thread.
-    static LAST: std::cell::Cell<Option<Instant>> = const { std::cell::Cell::new(None) };
-}
-
-impl BedClock {
-    fn tick(&self, stage: crate::setup::bed::Stage, t: f64, e: f64) {
-        use crate::setup::bed::Stage;
-        let now = Instant::now();
-        // Each preparation step reports its start at (0, 0): the time before it is not its own.
-        let start = t == 0.0
-            && e == 0.0
-            && matches!(stage, Stage::Generate | Stage::Derive | Stage::Friction);
-        LAST.with(|last| {
-            if let Some(prev) = last.get()
-                && !start
-            {
-                let dt = (now - prev).as_secs_f64();
-                let mut s = self.split.lock().unwrap();
-                match stage.step() {
-                    "deposition" => s.deposition_s += dt,
-                    "cut and settle" => s.cut_s += dt,
-                    _ => s.friction_s += dt,
-                }
-            }
-            last.set(Some(now));
-        });
-    }
 }
 
 /// How to run a study.
@@ -107,16 +39,6 @@ pub struct Plan {
     /// Other study folders whose finished runs a case of the same physics copies
     /// (`study::reuse`) instead of running again.
     pub reuse: Vec<PathBuf>,
-}
-
-/// The bed cache a study uses: the user's, or with `no_cache` one of the study's own (so that
-/// its cases still share their parent beds).
-pub fn study_cache(out: &Path, no_cache: bool) -> PathBuf {
-    if no_cache {
-        out.join("bed-cache")
-    } else {
-        crate::setup::cache::cache_dir()
-    }
 }
 
 /// Check `out` and store the study there; refuse a folder holding another study. The same
@@ -156,245 +78,6 @@ pub fn prepare_folder(out: &Path, spec: &StudySpec, base_dir: &Path, cases: &[Ca
     std::fs::create_dir_all(out).map_err(Error::io(out))?;
     folder::store_spec(out, spec, base_dir)?;
     Ok(())
-}
-
-/// The beds that several pending cases start from (a thick parent, a deposited bed): made
-/// first, one at a time with every thread, so that parallel cases do not wait on one thread
-/// preparing them.
-pub fn shared_beds(specs: &[BedSpec]) -> Vec<BedSpec> {
-    let mut count: Vec<(BedSpec, usize)> = Vec::new();
-    for spec in specs {
-        let mut s = spec.clone();
-        while let Some(up) = s.parent().or_else(|| s.deposited()) {
-            match count.iter_mut().find(|x| x.0 == up) {
-                Some(x) => x.1 += 1,
-                None => count.push((up.clone(), 1)),
-            }
-            s = up;
-        }
-    }
-    // Deepest first: a parent's own deposited bed before the parent.
-    count.reverse();
-    count
-        .into_iter()
-        .filter(|x| x.1 >= 2)
-        .map(|x| x.0)
-        .collect()
-}
-
-/// Run the cases of `cases` named by `only` that have not finished, `jobs` at a time: those
-/// whose run is the same physics as a finished run (of this study, or of the folders of
-/// `reuse`) copy it; of several pending cases of the same physics and outputs one runs and
-/// the others copy it.
-pub fn run_cases(
-    out: &Path,
-    cases: &[Case],
-    only: &[usize],
-    jobs: usize,
-    no_cache: bool,
-    reuse: &[PathBuf],
-    hooks: &StudyHooks,
-) -> Result<Split> {
-    let stop = hooks.stop;
-    let cache = study_cache(out, no_cache);
-    let clock = BedClock::default();
-    let drops = Mutex::new(0.0f64);
-    let pending: Vec<&Case> = only
-        .iter()
-        .map(|&i| &cases[i])
-        .filter(|c| {
-            !matches!(
-                folder::case_state(&folder::case_dir(out, c)),
-                CaseState::Done(_)
-            )
-        })
-        .collect();
-    if pending.len() < only.len() {
-        (hooks.say)(&format!(
-            "study: {} of {} runs already done, {} to run",
-            only.len() - pending.len(),
-            only.len(),
-            pending.len()
-        ));
-    }
-    let quiet = Hooks {
-        say: Box::new(|l| (hooks.say)(l)),
-        bed: Box::new(|stage, t, e| clock.tick(stage, t, e)),
-        sample: Box::new(|_, _| {}),
-        stop,
-    };
-    // The beds the cases ask for, their packing targets resolved (a search deposits beds:
-    // with every thread, before the cases run side by side).
-    let mut mu_dep: Vec<(usize, f64)> = Vec::new();
-    let mut specs_of: Vec<(usize, BedSpec)> = Vec::new();
-    for c in &pending {
-        if c.scenario.bed.from.is_empty() {
-            let spec =
-                rayon::scope(|_| pipeline::resolved_spec(&c.scenario, Some(&cache), &quiet))?;
-            mu_dep.push((c.index, spec.deposition_friction));
-            specs_of.push((c.index, spec));
-        } else {
-            mu_dep.push((c.index, c.scenario.bed.deposition_friction));
-        }
-    }
-    let mu_of = |c: &Case| {
-        mu_dep
-            .iter()
-            .find(|x| x.0 == c.index)
-            .map_or(c.scenario.bed.deposition_friction, |x| x.1)
-    };
-    let pool = crate::study::reuse::finished_runs(reuse, out, cases);
-    let copy = |c: &Case, from: &crate::study::reuse::Finished| -> Result<()> {
-        let dir = folder::case_dir(out, c);
-        let summary = crate::study::reuse::copy_run(from, &dir, &c.scenario)?;
-        (hooks.say)(&format!(
-            "case {} [{}]: the same physics as {}, copied",
-            c.index,
-            c.label(),
-            from.dir.display()
-        ));
-        (hooks.finished)(c, &summary, 0.0);
-        Ok(())
-    };
-    let mut to_run: Vec<&Case> = Vec::new();
-    for c in pending {
-        match crate::study::reuse::find(&pool, &c.scenario, mu_of(c)) {
-            Some(f) => copy(c, f)?,
-            None => to_run.push(c),
-        }
-    }
-    // One of each physics and outputs runs; the others copy it afterwards.
-    let mut firsts: Vec<&Case> = Vec::new();
-    let mut later: Vec<&Case> = Vec::new();
-    for c in to_run {
-        let key = crate::study::reuse::physics_key(&c.scenario, mu_of(c));
-        if firsts.iter().any(|f| {
-            crate::study::reuse::physics_key(&f.scenario, mu_of(f)) == key
-                && f.scenario.output == c.scenario.output
-        }) {
-            later.push(c);
-        } else {
-            firsts.push(c);
-        }
-    }
-    // Longest first (a bed's grains, and so its run's cost, grow with its thickness), so that
-    // the last runs to finish are short and no worker idles long at the end.
-    firsts.sort_by(|a, b| {
-        b.scenario
-            .bed
-            .thickness
-            .total_cmp(&a.scenario.bed.thickness)
-    });
-    let pending = firsts;
-    let specs: Vec<BedSpec> = specs_of
-        .into_iter()
-        .filter(|(i, _)| pending.iter().any(|c| c.index == *i))
-        .map(|x| x.1)
-        .collect();
-    for spec in shared_beds(&specs) {
-        (hooks.say)(&format!("shared bed H = {} m", spec.thickness));
-        // On a thread of the pool, as `pipeline::run`.
-        rayon::scope(|_| pipeline::bed_for(&spec, Some(&cache), &quiet))?;
-    }
-    let jobs = jobs.min(pending.len()).max(1);
-    let threads = rayon::current_num_threads();
-    let per_job = (threads / jobs).max(1);
-    let next = AtomicUsize::new(0);
-    let failure: Mutex<Option<Error>> = Mutex::new(None);
-    let running: Mutex<Vec<usize>> = Mutex::new(Vec::new());
-    std::thread::scope(|scope| {
-        for _ in 0..jobs {
-            scope.spawn(|| {
-                let pool = match rayon::ThreadPoolBuilder::new().num_threads(per_job).build() {
-                    Ok(p) => p,
-                    Err(e) => {
-                        *failure.lock().unwrap() = Some(Error::Input(format!("thread pool: {e}")));
-                        return;
-                    }
-                };
-                loop {
-                    if stop.load(Ordering::SeqCst) || failure.lock().unwrap().is_some() {
-                        return;
-                    }
-                    let k = next.fetch_add(1, Ordering::SeqCst);
-                    let Some(c) = pending.get(k) else { return };
-                    let dir = folder::case_dir(out, c);
-                    {
-                        let mut r = running.lock().unwrap();
-                        r.push(c.index);
-                        (hooks.running)(&r);
-                    }
-                    let t = Instant::now();
-                    let r = std::fs::create_dir_all(&dir)
-                        .map_err(Error::io(&dir))
-                        .and_then(|_| {
-                            pool.install(|| pipeline::run(&c.scenario, &dir, Some(&cache), &quiet))
-                        });
-                    {
-                        let mut r = running.lock().unwrap();
-                        r.retain(|&i| i != c.index);
-                        (hooks.running)(&r);
-                    }
-                    match r {
-                        Ok(report) => {
-                            if let Some(d) = &report.result.diverged {
-                                // The study goes on with its other cases; this one is recorded
-                                // as diverged.
-                                (hooks.say)(&format!("{}: the run diverged: {d}", dir.display()));
-                            }
-                            *drops.lock().unwrap() += report.summary.wall_time_s;
-                            (hooks.finished)(c, &report.summary, t.elapsed().as_secs_f64());
-                        }
-                        Err(e) => {
-                            let mut f = failure.lock().unwrap();
-                            if f.is_none() || !matches!(e, Error::Interrupted) {
-                                *f = Some(match e {
-                                    Error::Interrupted => Error::Interrupted,
-                                    e => Error::Study(format!(
-                                        "case {} [{}]: {e}",
-                                        c.index,
-                                        c.label()
-                                    )),
-                                });
-                            }
-                            return;
-                        }
-                    }
-                }
-            });
-        }
-    });
-    if let Some(e) = failure.into_inner().unwrap() {
-        if matches!(e, Error::Interrupted) || stop.load(Ordering::SeqCst) {
-            (hooks.say)(
-                "study interrupted: finished cases are kept, running ones checkpointed; rerun the same command to continue",
-            );
-            return Err(Error::Interrupted);
-        }
-        return Err(e);
-    }
-    if stop.load(Ordering::SeqCst) {
-        (hooks.say)("study interrupted: rerun the same command to continue");
-        return Err(Error::Interrupted);
-    }
-    if !later.is_empty() {
-        let pool = crate::study::reuse::finished_runs(&[], out, cases);
-        for c in later {
-            match crate::study::reuse::find(&pool, &c.scenario, mu_of(c)) {
-                Some(f) => copy(c, f)?,
-                None => {
-                    return Err(Error::Study(format!(
-                        "case {} [{}]: the case of the same physics it was to copy did not finish (it diverged?); rerun the study",
-                        c.index,
-                        c.label()
-                    )));
-                }
-            }
-        }
-    }
-    let mut split = *clock.split.lock().unwrap();
-    split.drops_s = *drops.lock().unwrap();
-    Ok(split)
 }
 
 /// What `run` did: the collected study (None when it ran one case of a Slurm array).
@@ -439,15 +122,14 @@ pub fn run(
         Some(i) => vec![i],
         None => (0..cases.len()).collect(),
     };
-    let split = run_cases(
-        &plan.out,
+    let work = Work {
+        out: &plan.out,
         cases,
-        &only,
-        plan.jobs,
-        plan.no_cache,
-        &plan.reuse,
-        hooks,
-    )?;
+        only,
+        no_cache: plan.no_cache,
+        reuse: plan.reuse.clone(),
+    };
+    let split = queue::run_studies(std::slice::from_ref(&work), plan.jobs, hooks)?[0];
     if plan.case.is_some() {
         return Ok(StudyOutcome {
             result: None,
@@ -572,46 +254,33 @@ pub fn emit_slurm(
     Ok(path)
 }
 
-/// The paper's §3-5: the built-in studies, each in its own folder under `out`, then one report
-/// for all. `each` is told of every study done (its name, its wall time in s). Returns the
-/// report's path, the studies and the total wall time (s).
+/// The paper's §3-5: the built-in studies, each in its own folder under `out`, run as one
+/// queue, then each collected and reported, and one report for all. `each` is told of every
+/// study collected (with its split of thread-seconds). Returns the report's path, the studies
+/// and the total wall time (s).
 pub fn paper(
     out: &Path,
     jobs: usize,
     no_cache: bool,
     realisations: Option<usize>,
     hooks: &StudyHooks,
-    each: &dyn Fn(&StudyResult, f64, &Split),
+    each: &dyn Fn(&StudyResult, &Split),
 ) -> Result<(PathBuf, Vec<StudyResult>, f64)> {
-    let t0 = Instant::now();
-    let mut results = Vec::new();
     // Chains first: its cases, with their contact snapshots, are cases of the other three,
     // which then copy them (`study::reuse`) rather than run them again.
     let order = ["chains", "thickness", "friction", "packing"];
     debug_assert!(BUILTINS.iter().all(|b| order.contains(b)));
-    for (k, name) in order.into_iter().enumerate() {
-        let dir = out.join(name);
-        let t = Instant::now();
+    let mut studies = Vec::new();
+    for name in order {
         let (mut spec, base_dir) = StudySpec::load(name)?;
         if let Some(n) = realisations {
             spec.realisations = n;
         }
-        let cases = spec.expand(&base_dir)?;
-        let plan = Plan {
-            out: dir.clone(),
-            jobs,
-            case: None,
-            no_cache,
-            reuse: order[..k].iter().map(|n| out.join(n)).collect(),
-        };
-        let done = run(&spec, &base_dir, &cases, &plan, hooks)?;
-        let r = done.result.expect("a whole study is collected");
-        each(&r, t.elapsed().as_secs_f64(), &done.split);
-        results.push(r);
+        studies.push((spec, base_dir));
     }
+    let (mut results, total) = studies_in_one_queue(out, &studies, jobs, no_cache, hooks, each)?;
     // The report in the paper's order.
     results.sort_by_key(|r| BUILTINS.iter().position(|b| *b == r.name));
-    let total = t0.elapsed().as_secs_f64();
     let report = crate::study::report::write_report(
         out,
         "sandbag: the reproduction of Ji, Fan & Liang (2016), §3-5",
@@ -620,4 +289,52 @@ pub fn paper(
         Some(total),
     )?;
     Ok((report, results, total))
+}
+
+/// `studies` (a spec and the folder its paths are relative to), each in the folder of its
+/// name under `out`, their runs in one queue (a study copies the runs of the studies before
+/// it), then each collected and reported. Returns the studies and the wall time (s).
+pub fn studies_in_one_queue(
+    out: &Path,
+    studies: &[(StudySpec, PathBuf)],
+    jobs: usize,
+    no_cache: bool,
+    hooks: &StudyHooks,
+    each: &dyn Fn(&StudyResult, &Split),
+) -> Result<(Vec<StudyResult>, f64)> {
+    if jobs == 0 || jobs > crate::setup::scenario::MAX_THREADS {
+        return Err(Error::Input(format!(
+            "--jobs = {jobs} is invalid: must be 1 to {}",
+            crate::setup::scenario::MAX_THREADS
+        )));
+    }
+    let t0 = Instant::now();
+    let dirs: Vec<PathBuf> = studies.iter().map(|(s, _)| out.join(&s.name)).collect();
+    let mut all_cases = Vec::new();
+    for ((spec, base_dir), dir) in studies.iter().zip(&dirs) {
+        let cases = spec.expand(base_dir)?;
+        prepare_folder(dir, spec, base_dir, &cases)?;
+        all_cases.push(cases);
+    }
+    let works: Vec<Work> = all_cases
+        .iter()
+        .zip(&dirs)
+        .enumerate()
+        .map(|(k, (cases, dir))| Work {
+            out: dir,
+            cases,
+            only: (0..cases.len()).collect(),
+            no_cache,
+            reuse: dirs[..k].to_vec(),
+        })
+        .collect();
+    let splits = queue::run_studies(&works, jobs, hooks)?;
+    let mut results = Vec::new();
+    for (dir, split) in dirs.iter().zip(&splits) {
+        let r = folder::collect(dir)?;
+        folder::write_outputs(dir, &r, None)?;
+        each(&r, split);
+        results.push(r);
+    }
+    Ok((results, t0.elapsed().as_secs_f64()))
 }

@@ -1,0 +1,545 @@
+//! The one queue that the runs of one or several studies are drawn from: the beds several
+//! runs start from and the runs themselves, taken `jobs` at a time by workers of their own,
+//! each task as soon as the beds it starts from are ready, so that no worker waits on a bed
+//! another is preparing while there is other work, and the studies' tails overlap
+//! (`sandbag paper` runs its four studies as one queue). Runs whose drop is the same physics
+//! run once and are copied (`study::reuse`), across the studies too.
+
+use crate::pipeline::{self, Hooks};
+use crate::setup::bed::BedSpec;
+use crate::study::folder::{self, CaseState};
+use crate::study::reuse;
+use crate::study::runner::StudyHooks;
+use crate::study::spec::Case;
+use crate::{Error, Result};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::Ordering;
+use std::sync::{Condvar, Mutex};
+use std::time::{Duration, Instant};
+
+/// Thread-seconds a study spent in each of its steps (cases run side by side overlap, so the
+/// sum exceeds the elapsed time): the beds' deposition, cutting thinner beds and settling
+/// them, the friction changes, and the drops. Beds read from the cache cost nothing.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Split {
+    pub deposition_s: f64,
+    pub cut_s: f64,
+    pub friction_s: f64,
+    pub drops_s: f64,
+}
+
+impl Split {
+    pub fn add(&mut self, o: &Split) {
+        self.deposition_s += o.deposition_s;
+        self.cut_s += o.cut_s;
+        self.friction_s += o.friction_s;
+        self.drops_s += o.drops_s;
+    }
+
+    pub fn total_s(&self) -> f64 {
+        self.deposition_s + self.cut_s + self.friction_s + self.drops_s
+    }
+
+    /// "time in each step, summed over the cases run side by side: deposition 120 s, ...".
+    pub fn text(&self) -> String {
+        format!(
+            "time in each step, summed over the cases run side by side: deposition {:.0} s, cut and settle {:.0} s, friction change {:.0} s, drops {:.0} s",
+            self.deposition_s, self.cut_s, self.friction_s, self.drops_s
+        )
+    }
+}
+
+/// The clock of a study's bed preparations: the time between two progress reports of a
+/// preparation (every few hundred steps) goes to the step the later one belongs to.
+#[derive(Default)]
+struct BedClock {
+    split: Mutex<Split>,
+}
+
+thread_local! {
+    /// The last progress report of the preparation running on this thread.
+    static LAST: std::cell::Cell<Option<Instant>> = const { std::cell::Cell::new(None) };
+}
+
+impl BedClock {
+    fn tick(&self, stage: crate::setup::bed::Stage, t: f64, e: f64) {
+        use crate::setup::bed::Stage;
+        let now = Instant::now();
+        // Each preparation step reports its start at (0, 0): the time before it is not its own.
+        let start = t == 0.0
+            && e == 0.0
+            && matches!(stage, Stage::Generate | Stage::Derive | Stage::Friction);
+        LAST.with(|last| {
+            if let Some(prev) = last.get()
+                && !start
+            {
+                let dt = (now - prev).as_secs_f64();
+                let mut s = self.split.lock().unwrap();
+                match stage.step() {
+                    "deposition" => s.deposition_s += dt,
+                    "cut and settle" => s.cut_s += dt,
+                    _ => s.friction_s += dt,
+                }
+            }
+            last.set(Some(now));
+        });
+    }
+}
+
+/// The bed cache a study uses: the user's, or with `no_cache` one of the study's own (so that
+/// its cases still share their parent beds).
+pub fn study_cache(out: &Path, no_cache: bool) -> PathBuf {
+    if no_cache {
+        out.join("bed-cache")
+    } else {
+        crate::setup::cache::cache_dir()
+    }
+}
+
+/// The beds a run on `spec` is built from, itself first, then the thicker parent it is cut
+/// from and the deposited bed a friction change starts from, down to the deposition.
+fn chain(spec: &BedSpec) -> Vec<BedSpec> {
+    let mut v = Vec::new();
+    let mut s = Some(spec.clone());
+    while let Some(x) = s {
+        s = x.parent().or_else(|| x.deposited());
+        v.push(x);
+    }
+    v
+}
+
+/// The beds that several of `specs` start from (as themselves, a thick parent, a deposited
+/// bed), each once, the beds they are made from before them.
+pub fn shared_beds(specs: &[BedSpec]) -> Vec<BedSpec> {
+    let mut count: Vec<(BedSpec, usize)> = Vec::new();
+    for spec in specs.iter().filter(|s| s.thickness > 0.0) {
+        for up in chain(spec) {
+            match count.iter_mut().find(|x| x.0 == up) {
+                Some(x) => x.1 += 1,
+                None => count.push((up, 1)),
+            }
+        }
+    }
+    let mut shared: Vec<BedSpec> = count
+        .into_iter()
+        .filter(|x| x.1 >= 2)
+        .map(|x| x.0)
+        .collect();
+    // A bed after the beds it is made from (its chain's length orders it).
+    shared.sort_by_key(|s| chain(s).len());
+    shared
+}
+
+/// One study's share of the queue: its folder (prepared), its cases, the ones to run
+/// (`only`), and the other study folders whose finished runs it may copy.
+pub struct Work<'a> {
+    pub out: &'a Path,
+    pub cases: &'a [Case],
+    pub only: Vec<usize>,
+    pub no_cache: bool,
+    pub reuse: Vec<PathBuf>,
+}
+
+/// What a worker does: prepare a bed that several runs start from, or run a case.
+enum Job<'a> {
+    Bed { work: usize, spec: BedSpec },
+    Run { work: usize, case: &'a Case },
+}
+
+struct Task<'a> {
+    job: Job<'a>,
+    /// The bed tasks that must have finished first.
+    after: Vec<usize>,
+}
+
+#[derive(Clone, Copy, PartialEq)]
+enum State {
+    Waiting,
+    Running,
+    Done,
+}
+
+/// Run the cases of each of `works` named by its `only` that have not finished, in one queue
+/// with `jobs` workers sharing the threads: a case whose run is the same physics as a
+/// finished run (of its study, of its `reuse` folders) copies it; of several pending cases of
+/// the same physics (in any of the studies) one runs and the others copy it afterwards.
+/// Returns each study's split of thread-seconds.
+pub fn run_studies(works: &[Work], jobs: usize, hooks: &StudyHooks) -> Result<Vec<Split>> {
+    let stop = hooks.stop;
+    let caches: Vec<PathBuf> = works
+        .iter()
+        .map(|w| study_cache(w.out, w.no_cache))
+        .collect();
+    let clocks: Vec<BedClock> = works.iter().map(|_| BedClock::default()).collect();
+    let drops: Vec<Mutex<f64>> = works.iter().map(|_| Mutex::new(0.0)).collect();
+    let quiet: Vec<Hooks> = clocks
+        .iter()
+        .map(|clock| Hooks {
+            say: Box::new(|l| (hooks.say)(l)),
+            bed: Box::new(move |stage, t, e| clock.tick(stage, t, e)),
+            sample: Box::new(|_, _| {}),
+            stop,
+        })
+        .collect();
+    let name = |w: usize| {
+        if works.len() > 1 {
+            format!("study {}", works[w].out.display())
+        } else {
+            "study".to_string()
+        }
+    };
+    // Each study's pending cases, their beds (a packing target resolved: the search deposits
+    // beds, with every thread, before the queue starts), the runs they copy.
+    let mut mu_dep: HashMap<(usize, usize), f64> = HashMap::new();
+    let mut spec_of: HashMap<(usize, usize), BedSpec> = HashMap::new();
+    let mut to_run: Vec<(usize, &Case)> = Vec::new();
+    for (w, work) in works.iter().enumerate() {
+        let pending: Vec<&Case> = work
+            .only
+            .iter()
+            .map(|&i| &work.cases[i])
+            .filter(|c| {
+                !matches!(
+                    folder::case_state(&folder::case_dir(work.out, c)),
+                    CaseState::Done(_)
+                )
+            })
+            .collect();
+        if pending.len() < work.only.len() {
+            (hooks.say)(&format!(
+                "{}: {} of {} runs already done, {} to run",
+                name(w),
+                work.only.len() - pending.len(),
+                work.only.len(),
+                pending.len()
+            ));
+        }
+        for c in &pending {
+            let mu = if c.scenario.bed.from.is_empty() {
+                let spec = rayon::scope(|_| {
+                    pipeline::resolved_spec(&c.scenario, Some(&caches[w]), &quiet[w])
+                })?;
+                let mu = spec.deposition_friction;
+                spec_of.insert((w, c.index), spec);
+                mu
+            } else {
+                c.scenario.bed.deposition_friction
+            };
+            mu_dep.insert((w, c.index), mu);
+        }
+        let pool = reuse::finished_runs(&work.reuse, work.out, work.cases);
+        for c in pending {
+            match reuse::find(&pool, &c.scenario, mu_dep[&(w, c.index)]) {
+                Some(f) => copy(work.out, c, f, hooks)?,
+                None => to_run.push((w, c)),
+            }
+        }
+    }
+    // One of each physics runs (the first, whose outputs cover the others'); the others copy
+    // it afterwards.
+    let key = |(w, c): &(usize, &Case)| reuse::physics_key(&c.scenario, mu_dep[&(*w, c.index)]);
+    let mut firsts: Vec<((usize, &Case), String)> = Vec::new();
+    let mut later: Vec<(usize, &Case)> = Vec::new();
+    for x in to_run {
+        let k = key(&x);
+        if firsts
+            .iter()
+            .any(|(f, fk)| *fk == k && reuse::covers(&f.1.scenario, &x.1.scenario))
+        {
+            later.push(x);
+        } else {
+            firsts.push((x, k));
+        }
+    }
+    // Longest first (a bed's grains, and so its run's cost, grow with its thickness), so that
+    // the last runs to finish are short and no worker idles long at the end.
+    let mut firsts: Vec<(usize, &Case)> = firsts.into_iter().map(|x| x.0).collect();
+    firsts.sort_by(|a, b| {
+        b.1.scenario
+            .bed
+            .thickness
+            .total_cmp(&a.1.scenario.bed.thickness)
+    });
+    // The beds several runs start from (in the same cache), first in the queue: a bed task
+    // belongs to the first study that asks for it (its preparation counts in that study's
+    // split).
+    let mut tasks: Vec<Task> = Vec::new();
+    let mut bed_task: Vec<(PathBuf, BedSpec, usize)> = Vec::new();
+    let mut groups: Vec<&PathBuf> = Vec::new();
+    for c in &caches {
+        if !groups.contains(&c) {
+            groups.push(c);
+        }
+    }
+    for cache in groups {
+        let in_group: Vec<&(usize, &Case)> = firsts
+            .iter()
+            .filter(|(w, _)| caches[*w] == *cache)
+            .collect();
+        let specs: Vec<BedSpec> = in_group
+            .iter()
+            .filter_map(|(w, c)| spec_of.get(&(*w, c.index)).cloned())
+            .collect();
+        for spec in shared_beds(&specs) {
+            let owner = in_group
+                .iter()
+                .find(|(w, c)| {
+                    spec_of
+                        .get(&(*w, c.index))
+                        .is_some_and(|s| chain(s).contains(&spec))
+                })
+                .map_or(0, |x| x.0);
+            let after = bed_tasks_of(&bed_task, cache, &chain(&spec)[1..]);
+            bed_task.push((cache.clone(), spec.clone(), tasks.len()));
+            tasks.push(Task {
+                job: Job::Bed { work: owner, spec },
+                after,
+            });
+        }
+    }
+    let n_beds = tasks.len();
+    for &(w, c) in &firsts {
+        let after = spec_of
+            .get(&(w, c.index))
+            .map_or_else(Vec::new, |s| bed_tasks_of(&bed_task, &caches[w], &chain(s)));
+        tasks.push(Task {
+            job: Job::Run { work: w, case: c },
+            after,
+        });
+    }
+    if n_beds > 0 {
+        (hooks.say)(&format!(
+            "queue: {n_beds} shared beds, then {} runs, {} at a time",
+            tasks.len() - n_beds,
+            jobs.min(tasks.len()).max(1)
+        ));
+    }
+    let jobs = jobs.min(tasks.len()).max(1);
+    let threads = rayon::current_num_threads();
+    let per_job = (threads / jobs).max(1);
+    let state: Mutex<Vec<State>> = Mutex::new(vec![State::Waiting; tasks.len()]);
+    let wake = Condvar::new();
+    let failure: Mutex<Option<Error>> = Mutex::new(None);
+    let running: Mutex<Vec<usize>> = Mutex::new(Vec::new());
+    // The next task whose beds are ready; None when none is left or the queue stops.
+    let take = || -> Option<usize> {
+        let mut st = state.lock().unwrap();
+        loop {
+            if stop.load(Ordering::SeqCst) || failure.lock().unwrap().is_some() {
+                return None;
+            }
+            if let Some(k) = (0..tasks.len()).find(|&k| {
+                st[k] == State::Waiting && tasks[k].after.iter().all(|&d| st[d] == State::Done)
+            }) {
+                st[k] = State::Running;
+                return Some(k);
+            }
+            if !st.contains(&State::Waiting) {
+                return None;
+            }
+            // Woken when a task finishes; the timeout so that a stop is seen.
+            st = wake.wait_timeout(st, Duration::from_millis(100)).unwrap().0;
+        }
+    };
+    let fail = |e: Error| {
+        let mut f = failure.lock().unwrap();
+        if f.is_none() || !matches!(e, Error::Interrupted) {
+            *f = Some(e);
+        }
+    };
+    std::thread::scope(|scope| {
+        for _ in 0..jobs {
+            scope.spawn(|| {
+                let pool = match rayon::ThreadPoolBuilder::new().num_threads(per_job).build() {
+                    Ok(p) => p,
+                    Err(e) => {
+                        fail(Error::Input(format!("thread pool: {e}")));
+                        wake.notify_all();
+                        return;
+                    }
+                };
+                while let Some(k) = take() {
+                    let ok = match &tasks[k].job {
+                        Job::Bed { work, spec } => {
+                            (hooks.say)(&format!("shared bed H = {} m", spec.thickness));
+                            // On a thread of the pool, as `pipeline::run`.
+                            let r = pool.install(|| {
+                                rayon::scope(|_| {
+                                    pipeline::bed_for(spec, Some(&caches[*work]), &quiet[*work])
+                                })
+                            });
+                            r.map(|_| ()).map_err(|e| match e {
+                                Error::Interrupted => Error::Interrupted,
+                                e => Error::Study(format!(
+                                    "{}: shared bed H = {} m: {e}",
+                                    name(*work),
+                                    spec.thickness
+                                )),
+                            })
+                        }
+                        Job::Run { work, case } => {
+                            run_case(&works[*work], case, &caches[*work], &quiet[*work], &pool, {
+                                let running = &running;
+                                move |add| {
+                                    let mut r = running.lock().unwrap();
+                                    if add {
+                                        r.push(case.index);
+                                    } else {
+                                        r.retain(|&i| i != case.index);
+                                    }
+                                    (hooks.running)(&r);
+                                }
+                            })
+                            .map(|(summary, secs)| {
+                                *drops[*work].lock().unwrap() += summary.wall_time_s;
+                                (hooks.finished)(case, &summary, secs);
+                            })
+                            .map_err(|e| match e {
+                                Error::Interrupted => Error::Interrupted,
+                                e => Error::Study(format!(
+                                    "{}case {} [{}]: {e}",
+                                    if works.len() > 1 {
+                                        format!("{}: ", name(*work))
+                                    } else {
+                                        String::new()
+                                    },
+                                    case.index,
+                                    case.label()
+                                )),
+                            })
+                        }
+                    };
+                    let mut st = state.lock().unwrap();
+                    match ok {
+                        Ok(()) => st[k] = State::Done,
+                        Err(e) => fail(e),
+                    }
+                    drop(st);
+                    wake.notify_all();
+                }
+            });
+        }
+    });
+    if let Some(e) = failure.into_inner().unwrap() {
+        if matches!(e, Error::Interrupted) || stop.load(Ordering::SeqCst) {
+            (hooks.say)(
+                "study interrupted: finished cases are kept, running ones checkpointed; rerun the same command to continue",
+            );
+            return Err(Error::Interrupted);
+        }
+        return Err(e);
+    }
+    if stop.load(Ordering::SeqCst) {
+        (hooks.say)("study interrupted: rerun the same command to continue");
+        return Err(Error::Interrupted);
+    }
+    if !later.is_empty() {
+        let outs: Vec<PathBuf> = works.iter().map(|w| w.out.to_path_buf()).collect();
+        let pool = reuse::finished_runs(&outs, works[0].out, &[]);
+        for (w, c) in later {
+            match reuse::find(&pool, &c.scenario, mu_dep[&(w, c.index)]) {
+                Some(f) => copy(works[w].out, c, f, hooks)?,
+                None => {
+                    return Err(Error::Study(format!(
+                        "case {} [{}]: the case of the same physics it was to copy did not finish (it diverged?); rerun the study",
+                        c.index,
+                        c.label()
+                    )));
+                }
+            }
+        }
+    }
+    Ok(clocks
+        .iter()
+        .zip(&drops)
+        .map(|(clock, d)| Split {
+            drops_s: *d.lock().unwrap(),
+            ..*clock.split.lock().unwrap()
+        })
+        .collect())
+}
+
+/// The bed tasks (of `cache`) among `beds`.
+fn bed_tasks_of(tasks: &[(PathBuf, BedSpec, usize)], cache: &Path, beds: &[BedSpec]) -> Vec<usize> {
+    tasks
+        .iter()
+        .filter(|(c, s, _)| c == cache && beds.contains(s))
+        .map(|x| x.2)
+        .collect()
+}
+
+/// Run `c` of `work` on `pool` into its folder; `running(true)` before, `running(false)`
+/// after. Returns its summary and wall time (s). A diverged run is a result, said and kept.
+fn run_case(
+    work: &Work,
+    c: &Case,
+    cache: &Path,
+    quiet: &Hooks,
+    pool: &rayon::ThreadPool,
+    running: impl Fn(bool),
+) -> Result<(crate::output::run_folder::Summary, f64)> {
+    let dir = folder::case_dir(work.out, c);
+    running(true);
+    let t = Instant::now();
+    let r = std::fs::create_dir_all(&dir)
+        .map_err(Error::io(&dir))
+        .and_then(|_| pool.install(|| pipeline::run(&c.scenario, &dir, Some(cache), quiet)));
+    running(false);
+    let report = r?;
+    if let Some(d) = &report.result.diverged {
+        // The study goes on with its other cases; this one is recorded as diverged.
+        (quiet.say)(&format!("{}: the run diverged: {d}", dir.display()));
+    }
+    Ok((report.summary, t.elapsed().as_secs_f64()))
+}
+
+/// Copy the finished run `from` as case `c` of the study in `out`.
+fn copy(out: &Path, c: &Case, from: &reuse::Finished, hooks: &StudyHooks) -> Result<()> {
+    let dir = folder::case_dir(out, c);
+    let summary = reuse::copy_run(from, &dir, &c.scenario)?;
+    (hooks.say)(&format!(
+        "case {} [{}]: the same physics as {}, copied",
+        c.index,
+        c.label(),
+        from.dir.display()
+    ));
+    (hooks.finished)(c, &summary, 0.0);
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn bed(h: f64, parent: f64, mu: f64) -> BedSpec {
+        BedSpec {
+            thickness: h,
+            parent_thickness: parent,
+            friction: mu,
+            ..BedSpec::paper(h)
+        }
+    }
+
+    #[test]
+    fn shared_beds_are_those_two_runs_start_from_each_after_its_own_parents() {
+        let mu0 = BedSpec::paper(0.08).deposition_friction;
+        // Two cuts of one 8 cm parent, a friction change of it, and one bed alone.
+        let specs = [
+            bed(0.02, 0.08, mu0),
+            bed(0.04, 0.08, mu0),
+            bed(0.08, 0.0, 0.2),
+            bed(0.01, 0.0, mu0),
+        ];
+        let shared = shared_beds(&specs);
+        assert_eq!(shared, vec![bed(0.08, 0.0, mu0)]);
+        // The same bed twice is shared, and comes after its parent.
+        let specs = [bed(0.02, 0.08, mu0), bed(0.02, 0.08, mu0)];
+        assert_eq!(
+            shared_beds(&specs),
+            vec![bed(0.08, 0.0, mu0), bed(0.02, 0.08, mu0)]
+        );
+        // No bed at all (the bare plate) is no bed to share.
+        assert!(shared_beds(&[bed(0.0, 0.0, mu0), bed(0.0, 0.0, mu0)]).is_empty());
+    }
+}

@@ -1,0 +1,107 @@
+//! Several studies in one queue (as `sandbag paper` runs its four): each study's outputs are
+//! the bytes it writes run alone, and a run of the same physics in a later study is copied
+//! from the earlier one rather than run again.
+
+use sandbag::study::runner::{self, Plan, StudyHooks};
+use sandbag::study::spec::StudySpec;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::atomic::AtomicBool;
+
+/// Beds cut from one 1.5 cm bed in a 3 cm cylinder, a light projectile, short runs.
+fn tiny(name: &str, thicknesses: &str) -> StudySpec {
+    let mut s = StudySpec::from_toml(&format!(
+        r#"base = "paper"
+[set]
+"container.radius" = 0.03
+"projectile.diameter" = 0.02
+"projectile.mass" = 0.02
+"run.duration" = 0.01
+"bed.parent_thickness" = 0.015
+[sweep]
+"bed.thickness" = {thicknesses}
+"#
+    ))
+    .unwrap();
+    s.name = name.into();
+    s
+}
+
+fn hooks<'a>(stop: &'a AtomicBool, said: &'a Mutex<Vec<String>>) -> StudyHooks<'a> {
+    StudyHooks {
+        say: Box::new(move |l| said.lock().unwrap().push(l.to_string())),
+        running: Box::new(|_| {}),
+        finished: Box::new(|_, _, _| {}),
+        stop,
+    }
+}
+
+#[test]
+fn studies_in_one_queue_write_what_each_writes_alone_and_share_their_runs() {
+    let t = tempfile::tempdir().unwrap();
+    // The only test of this binary: the process's environment is its own.
+    unsafe { std::env::set_var("SANDBAG_CACHE", t.path().join("cache")) };
+    let studies = vec![
+        (tiny("a", "[0.008, 0.015]"), PathBuf::from(".")),
+        (tiny("b", "[0.008, 0.012]"), PathBuf::from(".")),
+    ];
+    let stop = AtomicBool::new(false);
+    let said = Mutex::new(Vec::new());
+    let collected = Mutex::new(Vec::new());
+    let joint = t.path().join("joint");
+    let (results, _) = runner::studies_in_one_queue(
+        &joint,
+        &studies,
+        2,
+        false,
+        &hooks(&stop, &said),
+        &|r, split| {
+            assert!(split.drops_s > 0.0, "{}: {split:?}", r.name);
+            collected.lock().unwrap().push(r.name.clone())
+        },
+    )
+    .unwrap();
+    assert_eq!(*collected.lock().unwrap(), ["a", "b"]);
+    assert_eq!(results.len(), 2);
+    let said = said.into_inner().unwrap().join("\n");
+    // The 1.5 cm parent the three runs are cut from is prepared once, before them.
+    assert!(said.contains("queue: "), "{said}");
+    assert!(said.contains("shared bed H = 0.015 m"), "{said}");
+    // b's 0.8 cm case is a's: copied.
+    let copied = std::fs::read_to_string(
+        joint
+            .join("b")
+            .join("cases")
+            .join("case-000")
+            .join("copied_from.txt"),
+    )
+    .unwrap();
+    assert!(
+        copied.contains(&joint.join("a").display().to_string()),
+        "{copied}"
+    );
+    assert!(!joint.join("b/cases/case-001/copied_from.txt").exists());
+    // Each alone, one after the other: the same bytes.
+    for (spec, base) in &studies {
+        let alone = t.path().join("alone").join(&spec.name);
+        let cases = spec.expand(base).unwrap();
+        let plan = Plan {
+            out: alone.clone(),
+            jobs: 2,
+            case: None,
+            no_cache: false,
+            reuse: vec![],
+        };
+        let said = Mutex::new(Vec::new());
+        runner::run(spec, base, &cases, &plan, &hooks(&stop, &said)).unwrap();
+        for f in ["study.csv", "summary.csv"] {
+            let read = |d: &Path| std::fs::read(d.join(f)).unwrap();
+            assert_eq!(
+                read(&joint.join(&spec.name)),
+                read(&alone),
+                "{}: {f}",
+                spec.name
+            );
+        }
+    }
+}
