@@ -143,7 +143,7 @@ pub struct Work<'a> {
 
 /// What a worker does: prepare a bed that several runs start from, or run a case.
 enum Job<'a> {
-    Bed { work: usize, spec: BedSpec },
+    Bed { work: usize, spec: Box<BedSpec> },
     Run { work: usize, case: &'a Case },
 }
 
@@ -293,7 +293,10 @@ pub fn run_studies(works: &[Work], jobs: usize, hooks: &StudyHooks) -> Result<Ve
             let after = bed_tasks_of(&bed_task, cache, &chain(&spec)[1..]);
             bed_task.push((cache.clone(), spec.clone(), tasks.len()));
             tasks.push(Task {
-                job: Job::Bed { work: owner, spec },
+                job: Job::Bed {
+                    work: owner,
+                    spec: Box::new(spec),
+                },
                 after,
             });
         }
