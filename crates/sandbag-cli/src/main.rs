@@ -124,8 +124,8 @@ enum Command {
         #[arg(long, value_name = "N")]
         realisations: Option<usize>,
     },
-    /// The paper's §3-4 in one command: the thickness, friction and packing studies and one
-    /// report (DIR/report.html) for all.
+    /// The paper's §3-5 in one command: the chains, thickness, friction and packing studies,
+    /// their runs in one queue, and one report (DIR/report.html) for all.
     Paper {
         #[arg(long, default_value = "paper")]
         out: PathBuf,
