@@ -41,9 +41,19 @@ fn studies_in_one_queue_write_what_each_writes_alone_and_share_their_runs() {
     let t = tempfile::tempdir().unwrap();
     // The only test of this binary: the process's environment is its own.
     unsafe { std::env::set_var("SANDBAG_CACHE", t.path().join("cache")) };
+    // c: a packing target on two bed realisations, two searches (side by side).
+    let mut c = tiny("c", "[0.015]");
+    c.realisations = 2;
+    for (k, v) in [
+        ("bed.packing_fraction", toml::Value::Float(0.53)),
+        ("bed.packing_measure", toml::Value::String("global".into())),
+    ] {
+        c.set.insert(k.into(), v);
+    }
     let studies = vec![
         (tiny("a", "[0.008, 0.015]"), PathBuf::from(".")),
         (tiny("b", "[0.008, 0.012]"), PathBuf::from(".")),
+        (c, PathBuf::from(".")),
     ];
     let stop = AtomicBool::new(false);
     let said = Mutex::new(Vec::new());
@@ -56,13 +66,17 @@ fn studies_in_one_queue_write_what_each_writes_alone_and_share_their_runs() {
         false,
         &hooks(&stop, &said),
         &|r, split| {
-            assert!(split.drops_s > 0.0, "{}: {split:?}", r.name);
+            assert!(
+                split.drops_s > 0.0 && split.drop_particle_steps > 0.0,
+                "{}: {split:?}",
+                r.name
+            );
             collected.lock().unwrap().push(r.name.clone())
         },
     )
     .unwrap();
-    assert_eq!(*collected.lock().unwrap(), ["a", "b"]);
-    assert_eq!(results.len(), 2);
+    assert_eq!(*collected.lock().unwrap(), ["a", "b", "c"]);
+    assert_eq!(results.len(), 3);
     let said = said.into_inner().unwrap().join("\n");
     // The 1.5 cm parent the three runs are cut from is prepared once, before them.
     assert!(said.contains("queue: "), "{said}");
@@ -81,6 +95,11 @@ fn studies_in_one_queue_write_what_each_writes_alone_and_share_their_runs() {
         "{copied}"
     );
     assert!(!joint.join("b/cases/case-001/copied_from.txt").exists());
+    // One search per realisation, each reaching the target.
+    assert_eq!(said.matches(" depositions)").count(), 2, "{said}");
+    for r in &results[2].rows {
+        assert!((r.packing_fraction_global - 0.53).abs() <= 0.005, "{r:?}");
+    }
     // Each alone, one after the other: the same bytes.
     for (spec, base) in &studies {
         let alone = t.path().join("alone").join(&spec.name);

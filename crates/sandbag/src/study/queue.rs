@@ -27,6 +27,9 @@ pub struct Split {
     pub cut_s: f64,
     pub friction_s: f64,
     pub drops_s: f64,
+    /// The drops' work, grains x steps summed over the runs: with `drops_s` the machine's
+    /// speed in this run (it drifts by tens of per cent between hours on a shared machine).
+    pub drop_particle_steps: f64,
 }
 
 impl Split {
@@ -35,6 +38,7 @@ impl Split {
         self.cut_s += o.cut_s;
         self.friction_s += o.friction_s;
         self.drops_s += o.drops_s;
+        self.drop_particle_steps += o.drop_particle_steps;
     }
 
     pub fn total_s(&self) -> f64 {
@@ -43,10 +47,18 @@ impl Split {
 
     /// "time in each step, summed over the cases run side by side: deposition 120 s, ...".
     pub fn text(&self) -> String {
-        format!(
+        let mut t = format!(
             "time in each step, summed over the cases run side by side: deposition {:.0} s, cut and settle {:.0} s, friction change {:.0} s, drops {:.0} s",
             self.deposition_s, self.cut_s, self.friction_s, self.drops_s
-        )
+        );
+        if self.drops_s > 0.0 {
+            t += &format!(
+                " ({:.3e} particle-steps, {:.3e} per thread-second)",
+                self.drop_particle_steps,
+                self.drop_particle_steps / self.drops_s
+            );
+        }
+        t
     }
 }
 
@@ -172,7 +184,8 @@ pub fn run_studies(works: &[Work], jobs: usize, hooks: &StudyHooks) -> Result<Ve
         .map(|w| study_cache(w.out, w.no_cache))
         .collect();
     let clocks: Vec<BedClock> = works.iter().map(|_| BedClock::default()).collect();
-    let drops: Vec<Mutex<f64>> = works.iter().map(|_| Mutex::new(0.0)).collect();
+    // Each study's drops: thread-seconds and particle-steps.
+    let drops: Vec<Mutex<(f64, f64)>> = works.iter().map(|_| Mutex::new((0.0, 0.0))).collect();
     let quiet: Vec<Hooks> = clocks
         .iter()
         .map(|clock| Hooks {
@@ -189,23 +202,51 @@ pub fn run_studies(works: &[Work], jobs: usize, hooks: &StudyHooks) -> Result<Ve
             "study".to_string()
         }
     };
-    // Each study's pending cases, their beds (a packing target resolved: the search deposits
-    // beds, with every thread, before the queue starts), the runs they copy.
+    let pendings: Vec<Vec<&Case>> = works
+        .iter()
+        .map(|work| {
+            work.only
+                .iter()
+                .map(|&i| &work.cases[i])
+                .filter(|c| {
+                    !matches!(
+                        folder::case_state(&folder::case_dir(work.out, c)),
+                        CaseState::Done(_)
+                    )
+                })
+                .collect()
+        })
+        .collect();
+    // The packing targets' searches (each deposits beds) that no earlier run stored, one per
+    // target and bed, on the workers side by side (two depositions on a thread each end
+    // sooner than one after the other on both: a run gains 1.6-1.9x from a second thread,
+    // results/benchmarks-2026-12-12.md); the cases below read what they found from the cache.
+    let mut searches: Vec<(usize, &Case)> = Vec::new();
+    let mut seen: Vec<PathBuf> = Vec::new();
+    for (w, pending) in pendings.iter().enumerate() {
+        for c in pending {
+            if let Some(target) = c.scenario.packing_target() {
+                let p =
+                    crate::setup::cache::packing_path(&caches[w], &c.scenario.bed_spec(), &target);
+                if !p.exists() && !seen.contains(&p) {
+                    seen.push(p);
+                    searches.push((w, c));
+                }
+            }
+        }
+    }
+    on_workers(jobs, searches.len(), stop, &|pool, k| {
+        let (w, c) = searches[k];
+        pool.install(|| {
+            rayon::scope(|_| pipeline::resolved_spec(&c.scenario, Some(&caches[w]), &quiet[w]))
+        })
+        .map(|_| ())
+    })?;
+    // Each study's pending cases, their beds (a packing target resolved), the runs they copy.
     let mut mu_dep: HashMap<(usize, usize), f64> = HashMap::new();
     let mut spec_of: HashMap<(usize, usize), BedSpec> = HashMap::new();
     let mut to_run: Vec<(usize, &Case)> = Vec::new();
-    for (w, work) in works.iter().enumerate() {
-        let pending: Vec<&Case> = work
-            .only
-            .iter()
-            .map(|&i| &work.cases[i])
-            .filter(|c| {
-                !matches!(
-                    folder::case_state(&folder::case_dir(work.out, c)),
-                    CaseState::Done(_)
-                )
-            })
-            .collect();
+    for (w, (work, pending)) in works.iter().zip(pendings).enumerate() {
         if pending.len() < work.only.len() {
             (hooks.say)(&format!(
                 "{}: {} of {} runs already done, {} to run",
@@ -217,6 +258,8 @@ pub fn run_studies(works: &[Work], jobs: usize, hooks: &StudyHooks) -> Result<Ve
         }
         for c in &pending {
             let mu = if c.scenario.bed.from.is_empty() {
+                // A search not done above (in the cache, unless it could not be stored) runs
+                // here with every thread.
                 let spec = rayon::scope(|_| {
                     pipeline::resolved_spec(&c.scenario, Some(&caches[w]), &quiet[w])
                 })?;
@@ -395,7 +438,10 @@ pub fn run_studies(works: &[Work], jobs: usize, hooks: &StudyHooks) -> Result<Ve
                                 }
                             })
                             .map(|(summary, secs)| {
-                                *drops[*work].lock().unwrap() += summary.wall_time_s;
+                                let mut d = drops[*work].lock().unwrap();
+                                d.0 += summary.wall_time_s;
+                                d.1 += summary.steps as f64 * summary.particles as f64;
+                                drop(d);
                                 (hooks.finished)(case, &summary, secs);
                             })
                             .map_err(|e| match e {
@@ -456,11 +502,65 @@ pub fn run_studies(works: &[Work], jobs: usize, hooks: &StudyHooks) -> Result<Ve
     Ok(clocks
         .iter()
         .zip(&drops)
-        .map(|(clock, d)| Split {
-            drops_s: *d.lock().unwrap(),
-            ..*clock.split.lock().unwrap()
+        .map(|(clock, d)| {
+            let (drops_s, drop_particle_steps) = *d.lock().unwrap();
+            Split {
+                drops_s,
+                drop_particle_steps,
+                ..*clock.split.lock().unwrap()
+            }
         })
         .collect())
+}
+
+/// `f(pool, k)` for k in 0..n, `jobs` at a time, each on a pool of its share of the threads;
+/// the first error (an interruption only if nothing else failed) once all have stopped.
+fn on_workers(
+    jobs: usize,
+    n: usize,
+    stop: &std::sync::atomic::AtomicBool,
+    f: &(dyn Fn(&rayon::ThreadPool, usize) -> Result<()> + Sync),
+) -> Result<()> {
+    if n == 0 {
+        return Ok(());
+    }
+    let jobs = jobs.min(n).max(1);
+    let per_job = (rayon::current_num_threads() / jobs).max(1);
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let failure: Mutex<Option<Error>> = Mutex::new(None);
+    std::thread::scope(|scope| {
+        for _ in 0..jobs {
+            scope.spawn(|| {
+                let r = rayon::ThreadPoolBuilder::new()
+                    .num_threads(per_job)
+                    .build()
+                    .map_err(|e| Error::Input(format!("thread pool: {e}")))
+                    .and_then(|pool| {
+                        loop {
+                            if stop.load(Ordering::SeqCst) || failure.lock().unwrap().is_some() {
+                                return Ok(());
+                            }
+                            let k = next.fetch_add(1, Ordering::SeqCst);
+                            if k >= n {
+                                return Ok(());
+                            }
+                            f(&pool, k)?;
+                        }
+                    });
+                if let Err(e) = r {
+                    let mut x = failure.lock().unwrap();
+                    if x.is_none() || matches!(*x, Some(Error::Interrupted)) {
+                        *x = Some(e);
+                    }
+                }
+            });
+        }
+    });
+    match failure.into_inner().unwrap() {
+        Some(e) => Err(e),
+        None if stop.load(Ordering::SeqCst) => Err(Error::Interrupted),
+        None => Ok(()),
+    }
 }
 
 /// The bed tasks (of `cache`) among `beds`.
