@@ -14,7 +14,7 @@ use crate::study::spec::Case;
 use crate::{Error, Result};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::Ordering;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Condvar, Mutex};
 use std::time::{Duration, Instant};
 
@@ -235,7 +235,13 @@ pub fn run_studies(works: &[Work], jobs: usize, hooks: &StudyHooks) -> Result<Ve
             }
         }
     }
-    on_workers(jobs, searches.len(), stop, &|pool, k| {
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let next_search = |failed: &AtomicBool| {
+        let k = next.fetch_add(1, Ordering::SeqCst);
+        (k < searches.len() && !failed.load(Ordering::SeqCst) && !stop.load(Ordering::SeqCst))
+            .then_some(k)
+    };
+    on_workers(jobs.min(searches.len()), stop, &next_search, &|pool, k| {
         let (w, c) = searches[k];
         pool.install(|| {
             rayon::scope(|_| pipeline::resolved_spec(&c.scenario, Some(&caches[w]), &quiet[w]))
@@ -361,18 +367,14 @@ pub fn run_studies(works: &[Work], jobs: usize, hooks: &StudyHooks) -> Result<Ve
             jobs.min(tasks.len()).max(1)
         ));
     }
-    let jobs = jobs.min(tasks.len()).max(1);
-    let threads = rayon::current_num_threads();
-    let per_job = (threads / jobs).max(1);
     let state: Mutex<Vec<State>> = Mutex::new(vec![State::Waiting; tasks.len()]);
     let wake = Condvar::new();
-    let failure: Mutex<Option<Error>> = Mutex::new(None);
     let running: Mutex<Vec<usize>> = Mutex::new(Vec::new());
     // The next task whose beds are ready; None when none is left or the queue stops.
-    let take = || -> Option<usize> {
+    let take = |failed: &AtomicBool| -> Option<usize> {
         let mut st = state.lock().unwrap();
         loop {
-            if stop.load(Ordering::SeqCst) || failure.lock().unwrap().is_some() {
+            if stop.load(Ordering::SeqCst) || failed.load(Ordering::SeqCst) {
                 return None;
             }
             if let Some(k) = (0..tasks.len()).find(|&k| {
@@ -384,104 +386,77 @@ pub fn run_studies(works: &[Work], jobs: usize, hooks: &StudyHooks) -> Result<Ve
             if !st.contains(&State::Waiting) {
                 return None;
             }
-            // Woken when a task finishes; the timeout so that a stop is seen.
+            // Woken when a task finishes; the timeout so that a stop or a failure is seen.
             st = wake.wait_timeout(st, Duration::from_millis(100)).unwrap().0;
         }
     };
-    let fail = |e: Error| {
-        let mut f = failure.lock().unwrap();
-        if f.is_none() || !matches!(e, Error::Interrupted) {
-            *f = Some(e);
-        }
-    };
-    std::thread::scope(|scope| {
-        for _ in 0..jobs {
-            scope.spawn(|| {
-                let pool = match rayon::ThreadPoolBuilder::new().num_threads(per_job).build() {
-                    Ok(p) => p,
-                    Err(e) => {
-                        fail(Error::Input(format!("thread pool: {e}")));
-                        wake.notify_all();
-                        return;
-                    }
-                };
-                while let Some(k) = take() {
-                    let ok = match &tasks[k].job {
-                        Job::Bed { work, spec } => {
-                            (hooks.say)(&format!("shared bed H = {} m", spec.thickness));
-                            // On a thread of the pool, as `pipeline::run`.
-                            let r = pool.install(|| {
-                                rayon::scope(|_| {
-                                    pipeline::bed_for(spec, Some(&caches[*work]), &quiet[*work])
-                                })
-                            });
-                            r.map(|_| ()).map_err(|e| match e {
-                                Error::Interrupted => Error::Interrupted,
-                                e => Error::Study(format!(
-                                    "{}: shared bed H = {} m: {e}",
-                                    name(*work),
-                                    spec.thickness
-                                )),
-                            })
+    let done = on_workers(jobs.min(tasks.len()), stop, &take, &|pool, k| {
+        let ok = match &tasks[k].job {
+            Job::Bed { work, spec } => {
+                (hooks.say)(&format!("shared bed H = {} m", spec.thickness));
+                // On a thread of the pool, as `pipeline::run`.
+                let r = pool.install(|| {
+                    rayon::scope(|_| pipeline::bed_for(spec, Some(&caches[*work]), &quiet[*work]))
+                });
+                r.map(|_| ()).map_err(|e| match e {
+                    Error::Interrupted => Error::Interrupted,
+                    e => Error::Study(format!(
+                        "{}: shared bed H = {} m: {e}",
+                        name(*work),
+                        spec.thickness
+                    )),
+                })
+            }
+            Job::Run { work, case } => {
+                run_case(&works[*work], case, &caches[*work], &quiet[*work], pool, {
+                    let running = &running;
+                    move |add| {
+                        let mut r = running.lock().unwrap();
+                        if add {
+                            r.push(case.index);
+                        } else {
+                            r.retain(|&i| i != case.index);
                         }
-                        Job::Run { work, case } => {
-                            run_case(&works[*work], case, &caches[*work], &quiet[*work], &pool, {
-                                let running = &running;
-                                move |add| {
-                                    let mut r = running.lock().unwrap();
-                                    if add {
-                                        r.push(case.index);
-                                    } else {
-                                        r.retain(|&i| i != case.index);
-                                    }
-                                    (hooks.running)(&r);
-                                }
-                            })
-                            .map(|(summary, secs)| {
-                                let mut d = drops[*work].lock().unwrap();
-                                d.0 += summary.wall_time_s;
-                                d.1 += summary.steps as f64 * summary.particles as f64;
-                                drop(d);
-                                (hooks.finished)(case, &summary, secs);
-                            })
-                            .map_err(|e| match e {
-                                Error::Interrupted => Error::Interrupted,
-                                e => Error::Study(format!(
-                                    "{}case {} [{}]: {e}",
-                                    if works.len() > 1 {
-                                        format!("{}: ", name(*work))
-                                    } else {
-                                        String::new()
-                                    },
-                                    case.index,
-                                    case.label()
-                                )),
-                            })
-                        }
-                    };
-                    let mut st = state.lock().unwrap();
-                    match ok {
-                        Ok(()) => st[k] = State::Done,
-                        Err(e) => fail(e),
+                        (hooks.running)(&r);
                     }
-                    drop(st);
-                    wake.notify_all();
-                }
-            });
+                })
+                .map(|(summary, secs)| {
+                    let mut d = drops[*work].lock().unwrap();
+                    d.0 += summary.wall_time_s;
+                    d.1 += summary.steps as f64 * summary.particles as f64;
+                    drop(d);
+                    (hooks.finished)(case, &summary, secs);
+                })
+                .map_err(|e| match e {
+                    Error::Interrupted => Error::Interrupted,
+                    e => Error::Study(format!(
+                        "{}case {} [{}]: {e}",
+                        if works.len() > 1 {
+                            format!("{}: ", name(*work))
+                        } else {
+                            String::new()
+                        },
+                        case.index,
+                        case.label()
+                    )),
+                })
+            }
+        };
+        if ok.is_ok() {
+            state.lock().unwrap()[k] = State::Done;
         }
+        wake.notify_all();
+        ok
     });
-    if let Some(e) = failure.into_inner().unwrap() {
-        if matches!(e, Error::Interrupted) || stop.load(Ordering::SeqCst) {
+    match done {
+        Err(e) if matches!(e, Error::Interrupted) || stop.load(Ordering::SeqCst) => {
             (hooks.say)(
                 "study interrupted: finished cases are kept, running ones checkpointed; rerun the same command to continue",
             );
             return Err(Error::Interrupted);
         }
-        return Err(e);
-    }
-    if stop.load(Ordering::SeqCst) {
-        (hooks.say)("study interrupted: rerun the same command to continue");
-        return Err(Error::Interrupted);
+        Err(e) => return Err(e),
+        Ok(()) => {}
     }
     if !later.is_empty() {
         let outs: Vec<PathBuf> = works.iter().map(|w| w.out.to_path_buf()).collect();
@@ -513,20 +488,19 @@ pub fn run_studies(works: &[Work], jobs: usize, hooks: &StudyHooks) -> Result<Ve
         .collect())
 }
 
-/// `f(pool, k)` for k in 0..n, `jobs` at a time, each on a pool of its share of the threads;
-/// the first error (an interruption only if nothing else failed) once all have stopped.
+/// `f(pool, k)` for each k that `next` hands out (None: no more), on `jobs` workers, each
+/// with a pool of its share of the threads; `next` is told when a task has failed, to hand
+/// out no more. The first error (an interruption only if nothing else failed) once all
+/// have stopped.
 fn on_workers(
     jobs: usize,
-    n: usize,
-    stop: &std::sync::atomic::AtomicBool,
+    stop: &AtomicBool,
+    next: &(dyn Fn(&AtomicBool) -> Option<usize> + Sync),
     f: &(dyn Fn(&rayon::ThreadPool, usize) -> Result<()> + Sync),
 ) -> Result<()> {
-    if n == 0 {
-        return Ok(());
-    }
-    let jobs = jobs.min(n).max(1);
+    let jobs = jobs.max(1);
     let per_job = (rayon::current_num_threads() / jobs).max(1);
-    let next = std::sync::atomic::AtomicUsize::new(0);
+    let failed = AtomicBool::new(false);
     let failure: Mutex<Option<Error>> = Mutex::new(None);
     std::thread::scope(|scope| {
         for _ in 0..jobs {
@@ -536,22 +510,17 @@ fn on_workers(
                     .build()
                     .map_err(|e| Error::Input(format!("thread pool: {e}")))
                     .and_then(|pool| {
-                        loop {
-                            if stop.load(Ordering::SeqCst) || failure.lock().unwrap().is_some() {
-                                return Ok(());
-                            }
-                            let k = next.fetch_add(1, Ordering::SeqCst);
-                            if k >= n {
-                                return Ok(());
-                            }
+                        while let Some(k) = next(&failed) {
                             f(&pool, k)?;
                         }
+                        Ok(())
                     });
                 if let Err(e) = r {
                     let mut x = failure.lock().unwrap();
                     if x.is_none() || matches!(*x, Some(Error::Interrupted)) {
                         *x = Some(e);
                     }
+                    failed.store(true, Ordering::SeqCst);
                 }
             });
         }
