@@ -19,17 +19,24 @@ use std::f64::consts::PI;
 
 /// Steps run at each of the intermediate moduli on the way back to the real one (at the
 /// settling step: as long in simulated time as 1000 of the drop's steps).
-const STIFFEN_STEPS: u64 = 400;
+const STIFFEN_STEPS: u64 = (1000.0 / SETTLE_DT_FACTOR) as u64;
 
 /// The time step of a formed bed's settling (stiffening, settling at the real modulus, after a
-/// cut, through a friction change) over the drop's. Its contacts are quasi-static: a grain
-/// of the 8 cm bed's bottom under the weight above (overlap 0.07 um) vibrates with a period
-/// of about 46 of the drop's steps, a rattler's contact at 0.1 m/s lasts 16; 2.5 times the
-/// step leaves 18 and 6 steps to them (the softened deposition resolves its 1.5 m/s
-/// collisions in 5). Measured on the 8 cm bed (seed 1): the real-modulus settle comes to rest
-/// at the same simulated time (86.1 ms), with the same C0 (0.5934 core, 0.5714 global) and
-/// coordination (4.390) as at the drop's step, in 2.4 times fewer steps.
-pub const SETTLE_DT_FACTOR: f64 = 2.5;
+/// cut, through a friction change) over the drop's: 4, i.e. 0.8 of the stability limit t_max
+/// (the drop runs at alpha = 0.2 of it). Its contacts are quasi-static: a grain of the 8 cm
+/// bed's bottom under the weight above (overlap 0.07 um) vibrates with a period of about 46
+/// of the drop's steps, 11 of these; a rattler's contact at 0.1 m/s (16 of the drop's steps)
+/// is resolved in 4 only, but a settling rattler has only to lose its energy, and the damping
+/// is calibrated at this step. The settle at the real modulus waits for the bed to creep into
+/// its last contacts (Z 3.8 -> 4.4 over 60-67 ms of simulated time, at either step, and with a
+/// constant restitution of 0.5 alike), so its cost is its steps. Measured against 2.5 (`examples/bed_stages`, one
+/// thread; results/prep-2026-12-16.md): the 8 cm beds of seeds 1, 2, 3 reach the same C0 (core
+/// 0.5934 / 0.5922 / 0.5934-0.5935, global 0.5715 / 0.5709 / 0.5718-0.5719) and coordination
+/// (4.382 -> 4.386, 4.369 -> 4.378, 4.376 -> 4.359) in 27 % fewer steps (34500 -> 25000,
+/// 31500 -> 24500, 33500 -> 22000), and the friction change to 0.1 the same (core 0.6082 ->
+/// 0.6081, Z 4.586 -> 4.554) in 38 % fewer. (At 1, the settle came to rest at the same
+/// simulated time as at 2.5, in 2.4 times the steps: results/realisations-2026-12-16.md.)
+pub const SETTLE_DT_FACTOR: f64 = 4.0;
 
 /// The softened stage goes on at the settling step once its mean kinetic energy per grain is
 /// below this many times `rest_energy` (1e-7 J: a mean speed of 4 cm/s, the grains landed).
