@@ -30,7 +30,7 @@ const STIFFEN_STEPS: u64 = (1000.0 / SETTLE_DT_FACTOR) as u64;
 /// is calibrated at this step. The settle at the real modulus waits for the bed to creep into
 /// its last contacts (Z 3.8 -> 4.4 over 60-67 ms of simulated time, at either step, and with a
 /// constant restitution of 0.5 alike), so its cost is its steps. Measured against 2.5 (`examples/bed_stages`, one
-/// thread; results/prep-2026-12-16.md): the 8 cm beds of seeds 1, 2, 3 reach the same C0 (core
+/// thread; results/prep-2026-12-16/): the 8 cm beds of seeds 1, 2, 3 reach the same C0 (core
 /// 0.5934 / 0.5922 / 0.5934-0.5935, global 0.5715 / 0.5709 / 0.5718-0.5719) and coordination
 /// (4.382 -> 4.386, 4.369 -> 4.378, 4.376 -> 4.359) in 27 % fewer steps (34500 -> 25000,
 /// 31500 -> 24500, 33500 -> 22000), and the friction change to 0.1 the same (core 0.6082 ->
