@@ -27,15 +27,17 @@ const STIFFEN_STEPS: u64 = (1000.0 / SETTLE_DT_FACTOR) as u64;
 /// bed's bottom under the weight above (overlap 0.07 um) vibrates with a period of about 46
 /// of the drop's steps, 11 of these; a rattler's contact at 0.1 m/s (16 of the drop's steps)
 /// is resolved in 4 only, but a settling rattler has only to lose its energy, and the damping
-/// is calibrated at this step. The settle at the real modulus waits for the bed to creep into
-/// its last contacts (Z 3.8 -> 4.4 over 60-67 ms of simulated time, at either step, and with a
-/// constant restitution of 0.5 alike), so its cost is its steps. Measured against 2.5 (`examples/bed_stages`, one
-/// thread; results/prep-2026-12-16/): the 8 cm beds of seeds 1, 2, 3 reach the same C0 (core
-/// 0.5934 / 0.5922 / 0.5934-0.5935, global 0.5715 / 0.5709 / 0.5718-0.5719) and coordination
-/// (4.382 -> 4.386, 4.369 -> 4.378, 4.376 -> 4.359) in 27 % fewer steps (34500 -> 25000,
-/// 31500 -> 24500, 33500 -> 22000), and the friction change to 0.1 the same (core 0.6082 ->
-/// 0.6081, Z 4.586 -> 4.554) in 38 % fewer. (At 1, the settle came to rest at the same
-/// simulated time as at 2.5, in 2.4 times the steps: results/realisations-2026-12-16.md.)
+/// is calibrated at this step. The settle at the real modulus waits for the bed to creep
+/// into its last contacts (Z 3.8 -> 4.4) and for its last rattler to slow below
+/// `rest_speed`: 44-67 ms of simulated time at either step, and no shorter with a constant
+/// restitution of 0.5, so its cost is its steps. Measured against 2.5 (`examples/bed_stages`,
+/// one thread; results/prep-2026-12-16/): the 8 cm beds of seeds 1, 2, 3 reach the same C0
+/// (core 0.5934 / 0.5922 / 0.5934-0.5935, global 0.5715 / 0.5709 / 0.5718-0.5719) and
+/// coordination (4.382 -> 4.386, 4.369 -> 4.378, 4.376 -> 4.359) in 27 % fewer steps
+/// (34500 -> 25000, 31500 -> 24500, 33500 -> 22000), and the friction change to 0.1 the same
+/// (core 0.6082 -> 0.6081, Z 4.586 -> 4.554) in 38 % fewer. (At 1, the settle came to rest
+/// at the same simulated time as at 2.5, in 2.4 times the steps:
+/// results/realisations-2026-12-16.md.)
 pub const SETTLE_DT_FACTOR: f64 = 4.0;
 
 /// The softened stage goes on at the settling step once its mean kinetic energy per grain is

@@ -248,6 +248,11 @@ pub fn run_studies(works: &[Work], jobs: usize, hooks: &StudyHooks) -> Result<Ve
         })
         .map(|_| ())
     })?;
+    // A stop seen between tasks ends the workers without an error.
+    if stop.load(Ordering::SeqCst) {
+        (hooks.say)("study interrupted: rerun the same command to continue");
+        return Err(Error::Interrupted);
+    }
     // Each study's pending cases, their beds (a packing target resolved), the runs they copy.
     let mut mu_dep: HashMap<(usize, usize), f64> = HashMap::new();
     let mut spec_of: HashMap<(usize, usize), BedSpec> = HashMap::new();
@@ -456,6 +461,10 @@ pub fn run_studies(works: &[Work], jobs: usize, hooks: &StudyHooks) -> Result<Ve
             return Err(Error::Interrupted);
         }
         Err(e) => return Err(e),
+        Ok(()) if stop.load(Ordering::SeqCst) => {
+            (hooks.say)("study interrupted: rerun the same command to continue");
+            return Err(Error::Interrupted);
+        }
         Ok(()) => {}
     }
     if !later.is_empty() {
