@@ -248,11 +248,6 @@ pub fn run_studies(works: &[Work], jobs: usize, hooks: &StudyHooks) -> Result<Ve
         })
         .map(|_| ())
     })?;
-    // A stop seen between tasks ends the workers without an error.
-    if stop.load(Ordering::SeqCst) {
-        (hooks.say)("study interrupted: rerun the same command to continue");
-        return Err(Error::Interrupted);
-    }
     // Each study's pending cases, their beds (a packing target resolved), the runs they copy.
     let mut mu_dep: HashMap<(usize, usize), f64> = HashMap::new();
     let mut spec_of: HashMap<(usize, usize), BedSpec> = HashMap::new();
@@ -461,10 +456,6 @@ pub fn run_studies(works: &[Work], jobs: usize, hooks: &StudyHooks) -> Result<Ve
             return Err(Error::Interrupted);
         }
         Err(e) => return Err(e),
-        Ok(()) if stop.load(Ordering::SeqCst) => {
-            (hooks.say)("study interrupted: rerun the same command to continue");
-            return Err(Error::Interrupted);
-        }
         Ok(()) => {}
     }
     if !later.is_empty() {
@@ -500,7 +491,8 @@ pub fn run_studies(works: &[Work], jobs: usize, hooks: &StudyHooks) -> Result<Ve
 /// `f(pool, k)` for each k that `next` hands out (None: no more), on `jobs` workers, each
 /// with a pool of its share of the threads; `next` is told when a task has failed, to hand
 /// out no more. The first error (an interruption only if nothing else failed) once all
-/// have stopped.
+/// have stopped; a stop seen between tasks, with no error, is an interruption too (so the
+/// callers need no check of their own: `tests/study_stop.rs`).
 fn on_workers(
     jobs: usize,
     stop: &AtomicBool,
