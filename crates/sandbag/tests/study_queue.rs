@@ -2,30 +2,13 @@
 //! the bytes it writes run alone, and a run of the same physics in a later study is copied
 //! from the earlier one rather than run again.
 
+mod common;
+
+use common::tiny;
 use sandbag::study::runner::{self, Plan, StudyHooks};
-use sandbag::study::spec::StudySpec;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::sync::atomic::AtomicBool;
-
-/// Beds cut from one 1.5 cm bed in a 3 cm cylinder, a light projectile, short runs.
-fn tiny(name: &str, thicknesses: &str) -> StudySpec {
-    let mut s = StudySpec::from_toml(&format!(
-        r#"base = "paper"
-[set]
-"container.radius" = 0.03
-"projectile.diameter" = 0.02
-"projectile.mass" = 0.02
-"run.duration" = 0.01
-"bed.parent_thickness" = 0.015
-[sweep]
-"bed.thickness" = {thicknesses}
-"#
-    ))
-    .unwrap();
-    s.name = name.into();
-    s
-}
 
 fn hooks<'a>(stop: &'a AtomicBool, said: &'a Mutex<Vec<String>>) -> StudyHooks<'a> {
     StudyHooks {

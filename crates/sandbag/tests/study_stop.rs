@@ -4,32 +4,15 @@
 //! with the bytes of a study never stopped. (A stop inside a running case is the CLI's
 //! Ctrl-C tests'.)
 
+mod common;
+
+use common::tiny;
 use sandbag::Error;
 use sandbag::study::folder::{self, CaseState};
 use sandbag::study::runner::{self, Plan, StudyHooks};
-use sandbag::study::spec::StudySpec;
 use std::path::Path;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, Ordering};
-
-/// Three beds cut from one 1.5 cm bed in a 3 cm cylinder, a light projectile, short runs.
-fn tiny() -> StudySpec {
-    let mut s = StudySpec::from_toml(
-        r#"base = "paper"
-[set]
-"container.radius" = 0.03
-"projectile.diameter" = 0.02
-"projectile.mass" = 0.02
-"run.duration" = 0.01
-"bed.parent_thickness" = 0.015
-[sweep]
-"bed.thickness" = [0.008, 0.012, 0.015]
-"#,
-    )
-    .unwrap();
-    s.name = "stop".into();
-    s
-}
 
 fn plan(out: &Path) -> Plan {
     Plan {
@@ -46,7 +29,8 @@ fn a_stop_between_two_runs_interrupts_the_study_and_the_rerun_finishes_it() {
     let t = tempfile::tempdir().unwrap();
     // The only test of this binary: the process's environment is its own.
     unsafe { std::env::set_var("SANDBAG_CACHE", t.path().join("cache")) };
-    let spec = tiny();
+    // Three beds cut from the one 1.5 cm bed.
+    let spec = tiny("stop", "[0.008, 0.012, 0.015]");
     let base = Path::new(".");
     let cases = spec.expand(base).unwrap();
     assert_eq!(cases.len(), 3);
