@@ -241,13 +241,25 @@ pub fn run_studies(works: &[Work], jobs: usize, hooks: &StudyHooks) -> Result<Ve
         (k < searches.len() && !failed.load(Ordering::SeqCst) && !stop.load(Ordering::SeqCst))
             .then_some(k)
     };
+    // A stop, in the searches or in the queue: the same word to the user.
+    let interrupted = |e: Error| {
+        if matches!(e, Error::Interrupted) || stop.load(Ordering::SeqCst) {
+            (hooks.say)(
+                "study interrupted: finished cases are kept, running ones checkpointed; rerun the same command to continue",
+            );
+            Error::Interrupted
+        } else {
+            e
+        }
+    };
     on_workers(jobs.min(searches.len()), stop, &next_search, &|pool, k| {
         let (w, c) = searches[k];
         pool.install(|| {
             rayon::scope(|_| pipeline::resolved_spec(&c.scenario, Some(&caches[w]), &quiet[w]))
         })
         .map(|_| ())
-    })?;
+    })
+    .map_err(interrupted)?;
     // Each study's pending cases, their beds (a packing target resolved), the runs they copy.
     let mut mu_dep: HashMap<(usize, usize), f64> = HashMap::new();
     let mut spec_of: HashMap<(usize, usize), BedSpec> = HashMap::new();
@@ -268,7 +280,8 @@ pub fn run_studies(works: &[Work], jobs: usize, hooks: &StudyHooks) -> Result<Ve
                 // here with every thread.
                 let spec = rayon::scope(|_| {
                     pipeline::resolved_spec(&c.scenario, Some(&caches[w]), &quiet[w])
-                })?;
+                })
+                .map_err(interrupted)?;
                 let mu = spec.deposition_friction;
                 spec_of.insert((w, c.index), spec);
                 mu
@@ -448,16 +461,7 @@ pub fn run_studies(works: &[Work], jobs: usize, hooks: &StudyHooks) -> Result<Ve
         wake.notify_all();
         ok
     });
-    match done {
-        Err(e) if matches!(e, Error::Interrupted) || stop.load(Ordering::SeqCst) => {
-            (hooks.say)(
-                "study interrupted: finished cases are kept, running ones checkpointed; rerun the same command to continue",
-            );
-            return Err(Error::Interrupted);
-        }
-        Err(e) => return Err(e),
-        Ok(()) => {}
-    }
+    done.map_err(interrupted)?;
     if !later.is_empty() {
         let outs: Vec<PathBuf> = works.iter().map(|w| w.out.to_path_buf()).collect();
         let pool = reuse::finished_runs(&outs, works[0].out, &[]);
