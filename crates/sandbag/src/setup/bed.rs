@@ -40,6 +40,15 @@ const STIFFEN_STEPS: u64 = (1000.0 / SETTLE_DT_FACTOR) as u64;
 /// results/realisations-2026-12-16.md.)
 pub const SETTLE_DT_FACTOR: f64 = 4.0;
 
+/// The pour (the softened stage until the grains have landed) runs at this times the drop's
+/// fraction alpha of the softened modulus' stability limit: 0.4. A collision at the pour's
+/// fastest, 2.4 m/s after the fall, lasts about 218 us at E/100 (Hertz), 7 of these steps
+/// (14 at 0.2), and the damping is calibrated at this step. Measured against 1
+/// (`examples/bed_stages`, 8 cm, seeds 1-3, results/paper-night-2026-12-16.md): 17 % fewer
+/// steps per deposition (11-26 %), C0 core 0.5924-0.5937, global 0.5712-0.5715 and Z
+/// 4.369-4.394 against 0.5922-0.5935, 0.5709-0.5719 and 4.359-4.386.
+const POUR_ALPHA_FACTOR: f64 = 2.0;
+
 /// The softened stage goes on at the settling step once its mean kinetic energy per grain is
 /// below this many times `rest_energy` (1e-7 J: a mean speed of 4 cm/s, the grains landed).
 const LANDED_ENERGY_FACTOR: f64 = 100.0;
@@ -726,8 +735,13 @@ pub fn deposit_resumable(
         _ => {
             progress(Stage::Generate, 0.0, 0.0);
             let (pos, rad) = generate(spec, spec.estimated_count());
-            // Softened modulus, 10x time step, damping calibrated for the same restitution.
-            let dt_soft = dem::timestep::time_step_unchecked(0.5 * spec.d_min, &soft, spec.alpha)?;
+            // Softened modulus, 10x time step (and `POUR_ALPHA_FACTOR`), damping calibrated for
+            // the same restitution.
+            let dt_soft = dem::timestep::time_step_unchecked(
+                0.5 * spec.d_min,
+                &soft,
+                POUR_ALPHA_FACTOR * spec.alpha,
+            )?;
             let a_soft = spec.damping_for(soft, dt_soft)?;
             let mut w = World::new(spec.config(soft, dt_soft, a_soft, spec.deposition_friction))?;
             add_container(
