@@ -4,20 +4,11 @@
 
 mod common;
 
-use common::tiny;
-use sandbag::study::runner::{self, Plan, StudyHooks};
+use common::{recording, tiny, tiny_packed};
+use sandbag::study::runner::{self, Plan};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::sync::atomic::AtomicBool;
-
-fn hooks<'a>(stop: &'a AtomicBool, said: &'a Mutex<Vec<String>>) -> StudyHooks<'a> {
-    StudyHooks {
-        say: Box::new(move |l| said.lock().unwrap().push(l.to_string())),
-        running: Box::new(|_| {}),
-        finished: Box::new(|_, _, _| {}),
-        stop,
-    }
-}
 
 #[test]
 fn studies_in_one_queue_write_what_each_writes_alone_and_share_their_runs() {
@@ -25,14 +16,8 @@ fn studies_in_one_queue_write_what_each_writes_alone_and_share_their_runs() {
     // The only test of this binary: the process's environment is its own.
     unsafe { std::env::set_var("SANDBAG_CACHE", t.path().join("cache")) };
     // c: a packing target on two bed realisations, two searches (side by side).
-    let mut c = tiny("c", "[0.015]");
+    let mut c = tiny_packed("c", "[0.015]");
     c.realisations = 2;
-    for (k, v) in [
-        ("bed.packing_fraction", toml::Value::Float(0.53)),
-        ("bed.packing_measure", toml::Value::String("global".into())),
-    ] {
-        c.set.insert(k.into(), v);
-    }
     let studies = vec![
         (tiny("a", "[0.008, 0.015]"), PathBuf::from(".")),
         (tiny("b", "[0.008, 0.012]"), PathBuf::from(".")),
@@ -47,7 +32,7 @@ fn studies_in_one_queue_write_what_each_writes_alone_and_share_their_runs() {
         &studies,
         2,
         false,
-        &hooks(&stop, &said),
+        &recording(&stop, &said),
         &|r, split| {
             assert!(
                 split.drops_s > 0.0 && split.drop_particle_steps > 0.0,
@@ -95,7 +80,7 @@ fn studies_in_one_queue_write_what_each_writes_alone_and_share_their_runs() {
             reuse: vec![],
         };
         let said = Mutex::new(Vec::new());
-        runner::run(spec, base, &cases, &plan, &hooks(&stop, &said)).unwrap();
+        runner::run(spec, base, &cases, &plan, &recording(&stop, &said)).unwrap();
         for f in ["study.csv", "summary.csv"] {
             let read = |d: &Path| std::fs::read(d.join(f)).unwrap();
             assert_eq!(

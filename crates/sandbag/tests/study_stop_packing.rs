@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::tiny;
+use common::{recording, tiny_packed};
 use sandbag::Error;
 use sandbag::study::runner::{self, Plan, StudyHooks};
 use std::path::Path;
@@ -15,13 +15,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 #[test]
 fn a_stop_during_a_packing_search_interrupts_the_study_and_keeps_its_trials() {
     let t = tempfile::tempdir().unwrap();
-    let mut spec = tiny("search", "[0.015]");
-    for (k, v) in [
-        ("bed.packing_fraction", toml::Value::Float(0.53)),
-        ("bed.packing_measure", toml::Value::String("global".into())),
-    ] {
-        spec.set.insert(k.into(), v);
-    }
+    let spec = tiny_packed("search", "[0.015]");
     let base = Path::new(".");
     let cases = spec.expand(base).unwrap();
     // The study's own bed cache (`no_cache`), so that this test reads no environment.
@@ -67,13 +61,7 @@ fn a_stop_during_a_packing_search_interrupts_the_study_and_keeps_its_trials() {
     // finish.
     let again = AtomicBool::new(false);
     let said = Mutex::new(Vec::<String>::new());
-    let hooks = StudyHooks {
-        say: Box::new(|l| said.lock().unwrap().push(l.to_string())),
-        running: Box::new(|_| {}),
-        finished: Box::new(|_, _, _| {}),
-        stop: &again,
-    };
-    runner::run(&spec, base, &cases, &plan, &hooks).unwrap();
+    runner::run(&spec, base, &cases, &plan, &recording(&again, &said)).unwrap();
     let said_text = said.lock().unwrap().join("\n");
     assert!(said_text.contains("bed: cache hit"), "{said_text}");
     assert!(out.join("study.csv").exists());
