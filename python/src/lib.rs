@@ -433,7 +433,13 @@ fn study(
 #[pyfunction]
 fn collect(py: Python<'_>, path: PathBuf) -> PyResult<(String, Vec<usize>)> {
     let p = path.clone();
-    drive(py, Some(1), None, move |_| {
+    drive(py, None, None, move |ch| {
+        sandbag::study::folder::ensure_repose(
+            &p,
+            rayon::current_num_threads(),
+            &|| ch.stop.load(Ordering::SeqCst),
+            &|l| ch.say(l),
+        )?;
         let r = sandbag::study::folder::collect(&p)?;
         let report = sandbag::study::folder::write_outputs(&p, &r, None)?;
         Ok((report.display().to_string(), r.missing.clone()))

@@ -140,6 +140,25 @@ enum Command {
         #[arg(long)]
         no_cache: bool,
     },
+    /// Measure the grains' angle of repose: heaps poured from a point source onto a rough
+    /// base of fixed grains, at rest, their flank slope (DIR/repose.json, heaps.csv,
+    /// profiles.csv, heap_profile.png/.svg). tan(theta_r) is the friction of the
+    /// penetration law that `sandbag study impact-laws` compares with.
+    Repose {
+        #[command(flatten)]
+        scenario: ScenarioArgs,
+        /// Output folder (default: repose/<preset>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Heaps, each with its own seed (derived from run.seed).
+        #[arg(long, value_name = "N", default_value_t = 5)]
+        realisations: usize,
+        /// Grains poured into each heap.
+        #[arg(long, default_value_t = sandbag::run::heap::HeapSpec::default().grains)]
+        grains: usize,
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Print the fully resolved scenario with its derived values.
     Show {
         #[command(flatten)]
@@ -207,6 +226,7 @@ enum Command {
 /// The scaling run's rows: the source bed's container radius times this, and the row's name.
 const SCALING_ROWS: [(f64, &str); 4] = [(0.5, "7k"), (1.0, "28k"), (2.0, "110k"), (4.0, "440k")];
 
+mod repose;
 mod run;
 mod study;
 
@@ -259,6 +279,13 @@ fn main() {
             }
         }
         Command::Show { scenario } => run::show(&scenario),
+        Command::Repose {
+            scenario,
+            out,
+            realisations,
+            grains,
+            quiet,
+        } => repose::main(&scenario, out, realisations, grains, quiet),
         Command::Study {
             study,
             dir,

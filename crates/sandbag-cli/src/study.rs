@@ -137,6 +137,13 @@ pub fn main(a: StudyArgs) -> Result<()> {
 
 /// `sandbag study collect DIR`: merge the finished cases into study.csv and the report.
 pub fn collect(dir: &Path) -> Result<()> {
+    let stop = signal_flag();
+    folder::ensure_repose(
+        dir,
+        rayon::current_num_threads(),
+        &|| stop.load(std::sync::atomic::Ordering::SeqCst),
+        &|l| errln!("{l}"),
+    )?;
     let r = folder::collect(dir)?;
     let report = folder::write_outputs(dir, &r, None)?;
     print_summary(&r);
@@ -158,6 +165,9 @@ pub fn collect(dir: &Path) -> Result<()> {
 }
 
 fn print_summary(r: &StudyResult) {
+    if let Some(x) = r.impact_laws() {
+        out!("{}", sandbag::study::impact_laws::text(&x));
+    }
     for c in sandbag::study::report::comparisons(std::slice::from_ref(r)) {
         outln!(
             "  {:<46} paper {:<28} ours {}  [{}]",

@@ -68,3 +68,14 @@ impl From<crate::setup::bed::BedError> for Error {
 }
 
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+impl From<crate::run::heap::HeapError> for Error {
+    fn from(e: crate::run::heap::HeapError) -> Self {
+        use crate::run::heap::HeapError;
+        match e {
+            HeapError::Interrupted => Error::Interrupted,
+            HeapError::Dem(d) => Error::Engine(d),
+            HeapError::Failed(why) => Error::Diverged(why),
+        }
+    }
+}

@@ -3,6 +3,7 @@
 
 pub mod chains;
 pub mod plot;
+pub mod repose;
 pub mod run_folder;
 pub mod snapshots;
 pub mod vtk;

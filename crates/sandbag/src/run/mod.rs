@@ -2,4 +2,5 @@
 
 pub mod checkpoint;
 pub mod drop;
+pub mod heap;
 pub mod snapshot;

@@ -22,6 +22,14 @@ pub struct AnalysisKeys {
     /// cells under the whole cylinder, the paper's ref. [7]) or "projectile" (the force on
     /// the projectile).
     pub force: ForceSignal,
+    /// Heaps poured to measure the grains' angle of repose when the study is collected
+    /// (`run::heap`; the impact-laws comparison's input); 0: none.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub repose_heaps: usize,
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
 }
 
 /// Which force of `timeseries.csv` a study analyses (`analysis.force`).
@@ -70,6 +78,7 @@ impl Default for AnalysisKeys {
             band: 0.05,
             duration_fraction: 0.1,
             force: ForceSignal::Bottom,
+            repose_heaps: 0,
         }
     }
 }
@@ -555,6 +564,36 @@ pub struct ThicknessAnalysis {
     pub dt_fit: Option<BrokenFit>,
     /// The thickest bed the projectile reached the plate through.
     pub thickest_reaching_plate_m: Option<f64>,
+    /// The same rule (plateau, H_c) on the first peak P_b alone and on the later P_a alone
+    /// (0 where a run has none): the paper's Fig. 6a, where max(P_a, P_b) of Fig. 6b may hide
+    /// a plateau of P_b.
+    pub p_b: PeakCritical,
+    pub p_a: PeakCritical,
+}
+
+/// The plateau and critical thickness of one force of the beds.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct PeakCritical {
+    pub plateau_n: f64,
+    pub h_c_m: Option<f64>,
+}
+
+/// The plateau (the median of `f` over the thicker half of `beds`, sorted by H) and the
+/// smallest H from which every bed, to the thickest, lies within `band_n` of it; with the
+/// index of that bed.
+fn critical(beds: &[&&CaseMetrics], f: impl Fn(&CaseMetrics) -> f64, band_n: f64) -> (f64, Option<(usize, f64)>) {
+    let mut thick: Vec<f64> = beds[beds.len() / 2..].iter().map(|x| f(x)).collect();
+    thick.sort_by(f64::total_cmp);
+    let plateau = thick[thick.len() / 2];
+    let mut h_c = None;
+    for (k, x) in beds.iter().enumerate().rev() {
+        if (f(x) - plateau).abs() <= band_n {
+            h_c = Some((k, x.bed_thickness_target_m));
+        } else {
+            break;
+        }
+    }
+    (plateau, h_c)
 }
 
 /// See `AnalysisKeys` for the critical-thickness rule.
@@ -577,22 +616,16 @@ pub fn thickness_analysis(rows: &[CaseMetrics], keys: &AnalysisKeys) -> Option<T
     if beds.is_empty() {
         return None;
     }
-    let mut thick: Vec<f64> = beds[beds.len() / 2..]
-        .iter()
-        .map(|x| x.max_peak_n)
-        .collect();
-    thick.sort_by(f64::total_cmp);
-    let plateau = thick[thick.len() / 2];
-    let within = |x: &CaseMetrics| (x.max_peak_n - plateau).abs() <= keys.band * p0;
-    // The smallest H from which every bed, to the thickest, is within the band.
-    let mut h_c = None;
-    for (k, x) in beds.iter().enumerate().rev() {
-        if within(x) {
-            h_c = Some((k, x.bed_thickness_target_m));
-        } else {
-            break;
+    let (plateau, h_c) = critical(&beds, |x| x.max_peak_n, keys.band * p0);
+    let of = |f: fn(&CaseMetrics) -> f64| {
+        let (plateau_n, h) = critical(&beds, f, keys.band * p0);
+        PeakCritical {
+            plateau_n,
+            h_c_m: h.map(|x| x.1),
         }
-    }
+    };
+    let p_b = of(|x| x.p_b.map_or(0.0, |p| p.force_n));
+    let p_a = of(|x| x.p_a.map_or(0.0, |p| p.force_n));
     let lambda_beyond = h_c.map(|(k, _)| {
         let l: Vec<f64> = beds[k..].iter().map(|x| (p0 - x.max_peak_n) / p0).collect();
         l.iter().sum::<f64>() / l.len() as f64
@@ -655,6 +688,8 @@ pub fn thickness_analysis(rows: &[CaseMetrics], keys: &AnalysisKeys) -> Option<T
             .filter(|x| x.reached_plate)
             .map(|x| x.bed_thickness_target_m)
             .fold(None, |a: Option<f64>, h| Some(a.map_or(h, |a| a.max(h)))),
+        p_b,
+        p_a,
     })
 }
 

@@ -1,7 +1,14 @@
 //! The built-in studies of the paper (`sandbag study thickness`, ...): their study files.
 
 /// The built-in studies of the paper.
-pub const BUILTINS: [&str; 5] = ["thickness", "friction", "packing", "chains", "sensitivity"];
+pub const BUILTINS: [&str; 6] = [
+    "thickness",
+    "friction",
+    "packing",
+    "chains",
+    "sensitivity",
+    "impact-laws",
+];
 
 /// §5, Figs. 13-16: contact snapshots at the bottom-force peak of H = 3, 5, 7 cm beds (and a
 /// time series through the impact for 7 cm), of H = 8 cm beds at mu_pp = 0.2, 0.5, 1.0 (the
@@ -158,6 +165,68 @@ name = "dense+plate-0.5+rolling"
 "material.rolling_friction" = 0.05
 "#;
 
+/// Against the published laws of granular impact (Uehara et al. 2003, Ambroso et al. 2005,
+/// Katsuragi & Durian 2007): drops from rest over h = 2 cm to 1 m and the paper's 5 m/s
+/// impact on a 14 cm bed of the paper's grains (cut from an 18 cm one), the projectile's
+/// density (2500, 4584, 7800 kg/m^3) and diameter (2.5, 3.5, 5 cm) varied at h = 0.2 m, and
+/// the paper's impact again on the 18 cm bed to check that the plate does not reach the
+/// depth, and on a dense 18 cm bed (deposited at mu = 0.05: the sensitivity study's
+/// "dense-bed" variant). A run ends when the projectile has stopped (speed below `run.rest_speed`; the
+/// grains' own motion, `run.rest_energy`, is not waited for: the laws concern the
+/// projectile). The material's angle of repose, the laws' input, is measured by heaps of
+/// the same grains when the study is collected (`sandbag repose`, `study::impact_laws`).
+const IMPACT_LAWS: &str = r#"name = "impact-laws"
+base = "paper"
+realisations = 3
+[set]
+"bed.thickness" = 0.14
+"bed.parent_thickness" = 0.18
+"projectile.speed" = 0.0
+"run.duration" = 0.4
+"run.rest_speed" = 0.01
+"run.rest_energy" = 1.0
+[analysis]
+repose_heaps = 5
+[[cases]]
+"projectile.release_height" = 0.02
+[[cases]]
+"projectile.release_height" = 0.05
+[[cases]]
+"projectile.release_height" = 0.1
+[[cases]]
+"projectile.release_height" = 0.2
+[[cases]]
+"projectile.release_height" = 0.5
+[[cases]]
+"projectile.release_height" = 1.0
+[[cases]]
+"projectile.release_height" = 0.3
+"projectile.speed" = 5.0
+[[cases]]
+"projectile.release_height" = 0.2
+"projectile.mass" = 0.16362
+[[cases]]
+"projectile.release_height" = 0.2
+"projectile.mass" = 0.51051
+[[cases]]
+"projectile.release_height" = 0.2
+"projectile.diameter" = 0.025
+"projectile.mass" = 0.0375
+[[cases]]
+"projectile.release_height" = 0.2
+"projectile.diameter" = 0.035
+"projectile.mass" = 0.1029
+[[cases]]
+"projectile.release_height" = 0.3
+"projectile.speed" = 5.0
+"bed.thickness" = 0.18
+[[cases]]
+"projectile.release_height" = 0.3
+"projectile.speed" = 5.0
+"bed.thickness" = 0.18
+"bed.deposition_friction" = 0.05
+"#;
+
 /// The TOML text of a built-in study.
 pub fn builtin_text(name: &str) -> Option<&'static str> {
     match name {
@@ -166,6 +235,7 @@ pub fn builtin_text(name: &str) -> Option<&'static str> {
         "packing" => Some(PACKING),
         "chains" => Some(CHAINS),
         "sensitivity" => Some(SENSITIVITY),
+        "impact-laws" => Some(IMPACT_LAWS),
         _ => None,
     }
 }

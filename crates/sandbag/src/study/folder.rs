@@ -97,6 +97,7 @@ pub fn collect(out: &Path) -> crate::Result<StudyResult> {
     let mut missing = Vec::new();
     let mut snaps = Vec::new();
     let mut case_dirs = Vec::new();
+    let mut scenarios = Vec::new();
     for c in &cases {
         let dir = case_dir(out, c);
         let CaseState::Done(summary) = case_state(&dir) else {
@@ -129,6 +130,7 @@ pub fn collect(out: &Path) -> crate::Result<StudyResult> {
         row.realisation = c.realisation;
         rows.push(row);
         histories.push(samples);
+        scenarios.push(c.scenario.clone());
     }
     Ok(StudyResult {
         name: spec.name.clone(),
@@ -143,7 +145,52 @@ pub fn collect(out: &Path) -> crate::Result<StudyResult> {
         snaps,
         case_dirs,
         realisations: spec.realisations,
+        scenarios,
+        repose: crate::output::repose::read(&out.join(REPOSE_DIR)).ok(),
     })
+}
+
+/// The folder of a study's heaps (`analysis.repose_heaps`).
+pub const REPOSE_DIR: &str = "repose";
+
+/// Pour the study's heaps (`analysis.repose_heaps`, of the first case's grains) into
+/// `out/repose/` unless they are there; `jobs` at a time.
+pub fn ensure_repose(
+    out: &Path,
+    jobs: usize,
+    stop: &(dyn Fn() -> bool + Sync),
+    say: &(dyn Fn(&str) + Sync),
+) -> crate::Result<()> {
+    let (spec, cases) = load_stored(out)?;
+    let n = spec.analysis.repose_heaps;
+    let dir = out.join(REPOSE_DIR);
+    if n == 0 || dir.join("repose.json").exists() {
+        return Ok(());
+    }
+    let Some(c) = cases.first() else {
+        return Ok(());
+    };
+    say(&format!(
+        "repose: pouring {n} heaps of {} grains ({})",
+        crate::run::heap::HeapSpec::default().grains,
+        crate::run::heap::material_text(&c.scenario)
+    ));
+    let r = crate::run::heap::repose(
+        &c.scenario,
+        n,
+        crate::run::heap::HeapSpec::default().grains,
+        jobs.min(n),
+        stop,
+        &|h| {
+            say(&format!(
+                "repose: heap seed {}: {:.2} deg ({:.0} s)",
+                h.seed, h.angle_deg, h.wall_s
+            ))
+        },
+    )?;
+    crate::output::repose::write(&dir, &r)?;
+    say(&format!("repose: angle of repose {}", r.angle_text()));
+    Ok(())
 }
 
 /// `study.csv` (one row per run), `summary.csv` (one row per case, its statistics over the
@@ -174,9 +221,15 @@ pub fn write_outputs(
         "thickness": r.thickness(),
         "thickness_intervals": r.thickness_uncertainty(),
         "sensitivity": r.sensitivity(),
+        "impact_laws": r.impact_laws(),
         "case_means": r.means(),
         "comparison_with_paper": crate::study::report::comparisons(std::slice::from_ref(r)),
     });
+    if let Some(x) = r.impact_laws() {
+        let p = out.join("impact_laws.csv");
+        crate::files::write_atomic(&p, crate::study::impact_laws::cases_csv(&x).as_bytes())
+            .map_err(crate::Error::io(&p))?;
+    }
     let p = out.join("study.json");
     crate::files::write_atomic(
         &p,

@@ -3,6 +3,7 @@
 pub mod analysis;
 pub mod builtin;
 pub mod folder;
+pub mod impact_laws;
 pub mod queue;
 pub mod report;
 pub mod result;

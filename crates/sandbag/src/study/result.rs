@@ -29,6 +29,10 @@ pub struct StudyResult {
     pub case_dirs: Vec<PathBuf>,
     /// Bed realisations per case the study asks for.
     pub realisations: usize,
+    /// Each case's resolved scenario, in case order.
+    pub scenarios: Vec<crate::setup::scenario::Scenario>,
+    /// The grains' angle of repose, where the study measured it (`repose/`).
+    pub repose: Option<crate::run::heap::Repose>,
 }
 
 /// What kind of study this is, from its swept key.
@@ -39,6 +43,9 @@ pub enum StudyKind {
     Packing,
     /// Variants of the scenario over the bed thickness (`[[variants]]`).
     Sensitivity,
+    /// Drops that vary the projectile and its fall (`impact-laws`): against the published
+    /// laws of granular impact.
+    ImpactLaws,
     Other,
 }
 
@@ -93,6 +100,28 @@ impl StudyResult {
                     .collect()
             })
             .unwrap_or_default();
+        let projectile = |k: &str| {
+            matches!(
+                k,
+                "projectile.release_height"
+                    | "projectile.speed"
+                    | "projectile.mass"
+                    | "projectile.diameter"
+            )
+        };
+        let all: Vec<&str> = self
+            .rows
+            .iter()
+            .flat_map(|r| r.values.iter().map(|v| v.0.as_str()))
+            .filter(|k| *k != "run.seed")
+            .collect();
+        if all.iter().any(|k| projectile(k))
+            && all
+                .iter()
+                .all(|k| projectile(k) || k.starts_with("bed."))
+        {
+            return StudyKind::ImpactLaws;
+        }
         match keys.as_slice() {
             ["bed.thickness"] => StudyKind::Thickness,
             ["material.friction"] => StudyKind::Friction,
@@ -136,6 +165,20 @@ impl StudyResult {
     pub fn sensitivity(&self) -> Option<crate::study::sensitivity::Sensitivity> {
         (self.kind() == StudyKind::Sensitivity)
             .then(|| crate::study::sensitivity::sensitivity(self))
+            .flatten()
+    }
+
+    /// The drops against the laws of granular impact, for an impact-laws study.
+    pub fn impact_laws(&self) -> Option<crate::study::impact_laws::ImpactLaws> {
+        (self.kind() == StudyKind::ImpactLaws)
+            .then(|| {
+                crate::study::impact_laws::analyse(
+                    &self.rows,
+                    &self.scenarios,
+                    &self.histories,
+                    self.repose.clone(),
+                )
+            })
             .flatten()
     }
 

@@ -138,6 +138,8 @@ pub fn run(
             split,
         });
     }
+    let stop = || hooks.stop.load(std::sync::atomic::Ordering::SeqCst);
+    folder::ensure_repose(&plan.out, plan.jobs, &stop, &|l| (hooks.say)(l))?;
     let r = folder::collect(&plan.out)?;
     let report = folder::write_outputs(&plan.out, &r, Some(t0.elapsed().as_secs_f64()))?;
     Ok(StudyOutcome {
@@ -269,7 +271,7 @@ pub fn paper(
     // Chains first: its cases, with their contact snapshots, are cases of the other three,
     // which then copy them (`study::reuse`) rather than run them again.
     let order = ["chains", "thickness", "friction", "packing"];
-    debug_assert!(BUILTINS.iter().all(|b| order.contains(b)));
+    debug_assert!(order.iter().all(|o| BUILTINS.contains(o)));
     let mut studies = Vec::new();
     for name in order {
         let (mut spec, base_dir) = StudySpec::load(name)?;

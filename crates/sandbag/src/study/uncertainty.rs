@@ -30,6 +30,13 @@ pub struct ThicknessUncertainty {
     pub dt_upper_intercept_ms: Boot,
     /// Spearman's rank correlation of the impact duration with H (beds only).
     pub duration_spearman: Boot,
+    /// The plateau of max(P_a, P_b) (N), and the plateau and H_c of P_b alone and of P_a
+    /// alone (`ThicknessAnalysis::p_b`, `p_a`).
+    pub plateau_n: Boot,
+    pub p_b_plateau_n: Boot,
+    pub p_b_h_c_m: Boot,
+    pub p_a_plateau_n: Boot,
+    pub p_a_h_c_m: Boot,
 }
 
 /// The runs of each case that did not diverge (cases with none left out).
@@ -47,7 +54,7 @@ fn means(groups: &[Vec<&CaseMetrics>]) -> Vec<CaseMetrics> {
 
 pub fn thickness_uncertainty(rows: &[CaseMetrics], keys: &AnalysisKeys) -> ThicknessUncertainty {
     let g = groups(rows);
-    let b = bootstrap(&g, 11, SEED, |g| {
+    let b = bootstrap(&g, 16, SEED, |g| {
         let m = means(g);
         let t = thickness_analysis(&m, keys);
         let dur = points(
@@ -71,6 +78,11 @@ pub fn thickness_uncertainty(rows: &[CaseMetrics], keys: &AnalysisKeys) -> Thick
             t.and_then(|t| t.dt_fit.map(|f| f.upper.slope)),
             t.and_then(|t| t.dt_fit.map(|f| f.upper.intercept)),
             trend(&dur).map(|t| t.spearman),
+            t.map(|t| t.plateau_n),
+            t.map(|t| t.p_b.plateau_n),
+            t.and_then(|t| t.p_b.h_c_m),
+            t.map(|t| t.p_a.plateau_n),
+            t.and_then(|t| t.p_a.h_c_m),
         ]
     });
     ThicknessUncertainty {
@@ -85,6 +97,11 @@ pub fn thickness_uncertainty(rows: &[CaseMetrics], keys: &AnalysisKeys) -> Thick
         dt_upper_slope: b[8],
         dt_upper_intercept_ms: b[9],
         duration_spearman: b[10],
+        plateau_n: b[11],
+        p_b_plateau_n: b[12],
+        p_b_h_c_m: b[13],
+        p_a_plateau_n: b[14],
+        p_a_h_c_m: b[15],
     }
 }
 

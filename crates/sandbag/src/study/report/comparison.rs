@@ -197,6 +197,7 @@ pub fn comparisons(studies: &[StudyResult]) -> Vec<Comparison> {
             .min()
             .unwrap_or(0);
         match s.kind() {
+            StudyKind::ImpactLaws => {}
             StudyKind::Thickness => thickness_rows(&mut out, s, &means, &sums, n_min),
             StudyKind::Friction => {
                 let peak = trend_uncertainty(&s.rows, |r| r.friction, |r| r.max_peak_n);
@@ -336,12 +337,45 @@ fn thickness_rows(
             "no H_c",
             n_min,
         ));
+        // Fig. 6a's two peaks apart: the paper's plateau is (1 - 0.84) P0, which beyond H_c
+        // (P_a gone) is P_b's level.
+        let plateau = (1.0 - paper::LAMBDA_BEYOND_H_C) * paper::P0_N;
+        for (what, b) in [
+            ("plateau of max(P_a, P_b) (Fig. 6b)", &u.plateau_n),
+            ("plateau of P_b alone (Fig. 6a)", &u.p_b_plateau_n),
+        ] {
+            out.push(boot_row(
+                what,
+                "2.15 kN ((1 - 0.84) P0)",
+                b,
+                plateau,
+                tol::PEAK,
+                1e-3,
+                "kN",
+                "none",
+                n_min,
+            ));
+        }
+        out.push(boot_row(
+            "critical thickness of P_b alone (Fig. 6a)",
+            "2.0 cm (the paper's H_c)",
+            &u.p_b_h_c_m,
+            paper::H_C_M,
+            tol::H_C,
+            100.0,
+            "cm",
+            "none in the range",
+            n_min,
+        ));
+        out.push(p_a_row(&u.p_a_plateau_n, &u.p_a_h_c_m, n_min));
     } else {
         let why = format!(
             "{span}; H_c needs beds below 2 cm and up to 4 cm or more (a plateau beyond it)"
         );
         out.push(not_supported(hc_what, "2.0 cm", why.clone()));
-        out.push(not_supported("lambda beyond H_c", "about 84 %", why));
+        out.push(not_supported("lambda beyond H_c", "about 84 %", why.clone()));
+        out.push(not_supported("plateau of P_b alone (Fig. 6a)", "2.15 kN ((1 - 0.84) P0)", why.clone()));
+        out.push(not_supported("critical thickness of P_b alone (Fig. 6a)", "2.0 cm (the paper's H_c)", why));
     }
     let eq_what = "P_a = P_b at (Fig. 6a)";
     if h_lo < paper::EQUAL_PEAKS_H_M && h_hi > paper::EQUAL_PEAKS_H_M {
@@ -483,6 +517,50 @@ fn thickness_rows(
 /// every bed up to 6 cm reached it and none at 8 cm or more; differs when no realisation of
 /// some bed up to 6 cm did, or every realisation of a bed of 8 cm or more did; else cannot
 /// tell. Needs beds on both sides.
+/// P_a alone: the paper has it fall with H and vanish by 8 cm, so its plateau is 0. Agrees
+/// when the plateau's whole interval lies below 5 % of P0 (no direct hit left in the thick
+/// beds), differs when it lies above, else cannot tell.
+fn p_a_row(plateau: &Boot, h_c: &Boot, n: usize) -> Comparison {
+    let what = "plateau of P_a alone (Fig. 6a: falls, vanishes by 8 cm)";
+    let paper_text = "0 kN";
+    let limit = 0.05 * paper::P0_N;
+    let ours = format!(
+        "{} kN, from H = {} cm (N = {n})",
+        plateau.text(1e-3, 2),
+        h_c.text(100.0, 2)
+    );
+    let (verdict, why) = match (plateau.estimate, plateau.ci) {
+        (None, _) => (Verdict::NotSupported, "no plateau".to_string()),
+        (Some(e), None) => (
+            Verdict::CannotTell,
+            format!("one realisation, no interval ({:.2} kN)", 1e-3 * e),
+        ),
+        (Some(_), Some((lo, hi))) => {
+            let why = format!(
+                "95 % interval {:.2} to {:.2} kN against 5 % of P0 ({:.2} kN)",
+                1e-3 * lo,
+                1e-3 * hi,
+                1e-3 * limit
+            );
+            if hi < limit {
+                (Verdict::Agrees, why)
+            } else if lo > limit {
+                (Verdict::Differs, why)
+            } else {
+                (Verdict::CannotTell, why)
+            }
+        }
+    };
+    Comparison {
+        what: what.into(),
+        paper: paper_text.into(),
+        ours,
+        verdict,
+        why,
+        n,
+    }
+}
+
 fn reaches_plate_row(s: &StudyResult, sums: &[CaseSummary], n: usize) -> Comparison {
     let what = "projectile reaches the plate (§3.1)";
     let paper_text = "for H <= 6 cm; stops inside the bed at 8 cm";
@@ -608,6 +686,8 @@ mod tests {
             snaps: vec![],
             case_dirs: vec![],
             realisations: spread.len(),
+            scenarios: vec![],
+            repose: None,
         }
     }
 

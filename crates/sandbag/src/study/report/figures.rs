@@ -25,7 +25,7 @@ pub(crate) fn case_label(r: &CaseMetrics, kind: StudyKind) -> String {
         StudyKind::Thickness => format!("H = {} cm", fmt_num(100.0 * r.bed_thickness_target_m)),
         StudyKind::Friction => format!("mu_pp = {}", fmt_num(r.friction)),
         StudyKind::Packing => format!("C0 = {:.3}", r.packing_fraction),
-        StudyKind::Sensitivity | StudyKind::Other => r
+        StudyKind::Sensitivity | StudyKind::Other | StudyKind::ImpactLaws => r
             .values
             .iter()
             .map(|(k, v)| format!("{k} = {v}"))
@@ -154,6 +154,7 @@ fn study_figures(dir: &Path, s: &StudyResult) -> crate::Result<Vec<(PathBuf, Str
         StudyKind::Thickness => thickness_figures(&mut sink, s)?,
         kind @ (StudyKind::Friction | StudyKind::Packing) => trend_figures(&mut sink, s, kind)?,
         StudyKind::Other => other_figures(&mut sink, s)?,
+        StudyKind::ImpactLaws => impact_laws_figures(&mut sink, s)?,
     }
     Ok(sink.out)
 }
@@ -312,7 +313,7 @@ fn history_figures(sink: &mut Sink, s: &StudyResult) -> crate::Result<()> {
         StudyKind::Thickness => ("Fig. 5", true),
         StudyKind::Friction => ("Fig. 9", several),
         StudyKind::Packing => ("Fig. 12", several),
-        StudyKind::Sensitivity | StudyKind::Other => ("", several),
+        StudyKind::Sensitivity | StudyKind::Other | StudyKind::ImpactLaws => ("", several),
     };
     let over = if several {
         " (the mean over its bed realisations, aligned on first contact)"
@@ -776,6 +777,134 @@ fn other_figures(sink: &mut Sink, s: &StudyResult) -> crate::Result<()> {
             )],
             1,
             (1000, 600),
+        )?;
+    }
+    Ok(())
+}
+
+/// The impact-laws study: the depths against the total drop and collapsed on Uehara et al.'s
+/// scaling, with the law's line for our measured angle of repose; the stopping times against
+/// d / v0; the heaps' profiles.
+fn impact_laws_figures(sink: &mut Sink, s: &StudyResult) -> crate::Result<()> {
+    let Some(x) = s.impact_laws() else {
+        return Ok(());
+    };
+    let mu = x.repose.as_ref().map(|r| r.mu);
+    let main: Vec<&crate::study::impact_laws::LawCase> = x
+        .cases
+        .iter()
+        .filter(|c| c.bed_thickness_m == x.main_bed_m)
+        .collect();
+    let series = |f: &dyn Fn(&crate::study::impact_laws::LawCase) -> bool, color: usize, name: &str| {
+        let mut pts: Vec<&&crate::study::impact_laws::LawCase> = main.iter().filter(|c| f(c)).collect();
+        pts.sort_by(|a, b| a.drop_height_m.total_cmp(&b.drop_height_m));
+        Curve::line(
+            name,
+            pts.iter()
+                .map(|c| (1e2 * (c.drop_height_m + c.depth.mean), 1e2 * c.depth.mean))
+                .collect(),
+        )
+        .with_bars(
+            pts.iter()
+                .map(|c| c.depth.ci.map_or((1e2 * c.depth.mean, 1e2 * c.depth.mean), |(a, b)| (1e2 * a.max(0.0), 1e2 * b)))
+                .collect(),
+        )
+        .with(Kind::Points, color)
+    };
+    let paper_proj = |c: &crate::study::impact_laws::LawCase| {
+        (c.projectile_diameter_m - 0.05).abs() < 1e-9 && (c.projectile_density - 4583.66).abs() < 1.0
+    };
+    let mut curves = vec![
+        series(&|c| paper_proj(c), 0, "5 cm, 4584 kg/m^3 (the paper's)"),
+        series(
+            &|c| (c.projectile_diameter_m - 0.05).abs() < 1e-9 && !paper_proj(c),
+            1,
+            "5 cm, other densities",
+        ),
+        series(&|c| (c.projectile_diameter_m - 0.05).abs() > 1e-9, 2, "other diameters"),
+    ];
+    if let (Some(mu), Some(c0)) = (mu, x.runs.first()) {
+        let hs: Vec<f64> = (0..=72).map(|k| 0.01 * 1.08f64.powi(k)).filter(|h| *h < 2.2).collect();
+        curves.push(
+            Curve::line(
+                &format!("Uehara et al. with mu = tan(theta_r) = {mu:.3}"),
+                hs.iter()
+                    .map(|&h| {
+                        let d = crate::study::impact_laws::uehara_depth(mu, 4583.66, c0.bed_density, 0.05, h);
+                        (1e2 * (h + d), 1e2 * d)
+                    })
+                    .collect(),
+            )
+            .with(Kind::Dashed, 0),
+        );
+    }
+    let mut put = |n: &str, c: String, ch: Vec<Chart>| sink.put(n, c, ch, 1, (1000, 600));
+    put(
+        "penetration",
+        format!("Penetration depth d of the projectile's lowest point against the total drop distance H = h + d (h = v0^2 / 2g), on the {:.0} cm bed. The dashed line: Uehara et al.'s law for the paper's projectile with our heaps' angle of repose, no parameter fitted. {BARS}", 1e2 * x.main_bed_m),
+        vec![chart("Penetration depth", "H = h + d (cm)", "d (cm)", curves)],
+    )?;
+    // Collapse: d against (rho_p / rho_g)^(1/2) D^(2/3) H^(1/3); the law is a line of slope
+    // 0.14 / mu through 0.
+    let mut pts: Vec<(f64, f64)> = main
+        .iter()
+        .map(|c| {
+            let scale = x
+                .runs
+                .iter()
+                .find(|r| r.case == c.case)
+                .map_or(f64::NAN, |r| (c.projectile_density / r.bed_density).sqrt() * c.projectile_diameter_m.powf(2.0 / 3.0) * (c.drop_height_m + c.depth.mean).cbrt());
+            (1e2 * scale, 1e2 * c.depth.mean)
+        })
+        .collect();
+    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut curves = vec![Curve::line("case means", pts.clone()).with(Kind::Points, 0)];
+    let xmax = pts.iter().map(|p| p.0).fold(0.0, f64::max);
+    if let Some(mu) = mu {
+        curves.push(
+            Curve::line(
+                &format!("0.14 / mu, mu = tan(theta_r) = {mu:.3}"),
+                vec![(0.0, 0.0), (xmax, 0.14 / mu * xmax)],
+            )
+            .with(Kind::Dashed, 1),
+        );
+    }
+    if let Some(p) = x.prefactor.estimate {
+        curves.push(
+            Curve::line(&format!("our prefactor {p:.3}"), vec![(0.0, 0.0), (xmax, p * xmax)])
+                .with(Kind::Dashed, 2),
+        );
+    }
+    put(
+        "penetration_scaled",
+        "The depths of every case on the main bed against Uehara et al.'s scaling (rho_p / rho_g)^(1/2) D^(2/3) H^(1/3): the law is a line through 0 of slope 0.14 / mu.".into(),
+        vec![chart("Penetration depth, scaled", "(rho_p/rho_g)^(1/2) D^(2/3) H^(1/3) (cm)", "d (cm)", curves)],
+    )?;
+    let mut pts: Vec<(f64, f64)> = main
+        .iter()
+        .filter(|c| c.impact_speed_m_s > 0.0)
+        .map(|c| (1e3 * c.depth.mean / c.impact_speed_m_s, 1e3 * c.stop_time.mean))
+        .collect();
+    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let xmax = pts.iter().map(|p| p.0).fold(0.0, f64::max);
+    put(
+        "stopping_time",
+        "Stopping time (first contact to the first moment the projectile stops or moves up) against d / v0; the dashed line is Ambroso et al.'s t_stop = 3 d / v0.".into(),
+        vec![chart(
+            "Stopping time",
+            "d / v0 (ms)",
+            "t_stop (ms)",
+            vec![
+                Curve::line("case means", pts).with(Kind::Points, 0),
+                Curve::line("3 d / v0", vec![(0.0, 0.0), (xmax, 3.0 * xmax)]).with(Kind::Dashed, 1),
+            ],
+        )],
+    )?;
+    if let Some(r) = &x.repose {
+        put(
+            "heaps",
+            format!("The grains' angle of repose: {} heaps of {} grains poured from a point source onto a rough base of fixed grains (`sandbag repose`), their median profiles over 8 sectors and the fitted flanks (from 80 % to 20 % of the apex height). {}.", r.heaps.len(), r.spec.grains, r.angle_text()),
+            vec![crate::output::repose::profile_chart(r)],
         )?;
     }
     Ok(())

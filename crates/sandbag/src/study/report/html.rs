@@ -74,6 +74,9 @@ fn section(html: &mut String, s: &StudyResult, figs: &[(PathBuf, String)]) {
             ))
         );
     }
+    if let Some(x) = s.impact_laws() {
+        impact_laws_section(html, &x);
+    }
     html.push_str("<table><thead><tr><th>case</th><th>realisation</th><th>swept</th><th>grains</th><th>H (cm)</th><th>C0 core / global</th><th>Z</th><th>contact (ms)</th><th>P_b (kN)</th><th>t_b (ms)</th><th>P_a (kN)</th><th>t_a (ms)</th><th>max (kN)</th><th>dt (ms)</th><th>dS (cm)</th><th>duration (ms)</th><th>crater (cm)</th><th>on plate</th><th>end</th></tr></thead><tbody>");
     for r in &s.rows {
         let _ = write!(
@@ -196,6 +199,66 @@ fn section(html: &mut String, s: &StudyResult, figs: &[(PathBuf, String)]) {
         esc(&s.study_toml),
         esc(&s.scenario_toml)
     );
+}
+
+/// "Against the physics of granular impact": the rows with their references, the paper's
+/// projectile decided, the conclusion and the cases.
+fn impact_laws_section(html: &mut String, x: &crate::study::impact_laws::ImpactLaws) {
+    html.push_str("<h3>Against the physics of granular impact</h3><p>Each drop's penetration depth d (the projectile's lowest point below the surface at its deepest), stopping time (first contact to the first moment it stops or moves up) and the stopping force m dv/dt = m g - m v^2/d1 - k z fitted to its own deceleration, against the published laws. The only input of the laws is the grains' angle of repose theta_r, measured on heaps of the same grains (mu = tan theta_r); nothing is fitted to agree. Exponents: least squares of ln d on ln H, ln rho_p and ln D over the case means on the main bed (drops that reached the plate left out); intervals: a stratified bootstrap over the bed realisations. A row agrees when the law's value lies inside our interval widened by the tolerance and the interval is no wider than it.</p>");
+    if let Some(r) = &x.repose {
+        let _ = write!(
+            html,
+            "<p>Angle of repose: <b>{}</b>, mu = tan(theta_r) = <b>{}</b> ({} heaps of {} grains; {}).</p>",
+            esc(&r.angle_text()),
+            esc(&r.mu_text()),
+            r.heaps.len(),
+            r.spec.grains,
+            esc(&r.material)
+        );
+    }
+    html.push_str("<table class=\"cmp\"><thead><tr><th>result</th><th>reference</th><th>law</th><th>sandbag</th><th>verdict</th></tr></thead><tbody>");
+    for r in &x.rows {
+        let class = r.verdict.word().replace(' ', "-");
+        let _ = write!(
+            html,
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"{}\">{} ({})</td></tr>",
+            esc(&r.what),
+            esc(&r.reference),
+            esc(&r.law),
+            esc(&r.ours),
+            esc(&class),
+            esc(r.verdict.word()),
+            esc(&r.why)
+        );
+    }
+    html.push_str("</tbody></table>");
+    for p in &x.paper_projectile {
+        let _ = write!(html, "<p>{}</p>", esc(p));
+    }
+    let _ = write!(html, "<p><b>{}</b></p>", esc(&x.conclusion));
+    html.push_str("<table><thead><tr><th>case</th><th>N</th><th>bed (cm)</th><th>mu_dep</th><th>rho_p (kg/m^3)</th><th>D (cm)</th><th>h (m)</th><th>v0 (m/s)</th><th>d (cm)</th><th>law d (cm)</th><th>t_stop (ms)</th><th>t_stop/(d/v0)</th><th>d1 (cm)</th><th>k (N/m)</th><th>on plate</th></tr></thead><tbody>");
+    for c in &x.cases {
+        let _ = write!(
+            html,
+            "<tr><td>{}</td><td>{}</td><td>{:.1}</td><td>{}</td><td>{:.0}</td><td>{:.1}</td><td>{:.3}</td><td>{:.2}</td><td>{}</td><td>{}</td><td>{:.1}</td><td>{:.2}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            c.case,
+            c.n,
+            1e2 * c.bed_thickness_m,
+            c.deposition_friction,
+            c.projectile_density,
+            1e2 * c.projectile_diameter_m,
+            c.drop_height_m,
+            c.impact_speed_m_s,
+            esc(&c.depth.scaled(1e2).text(2)),
+            c.law_depth_m.map_or("-".into(), |d| format!("{:.2}", 1e2 * d)),
+            1e3 * c.stop_time.mean,
+            c.stop_ratio.mean,
+            c.d1.map_or("-".into(), |s| format!("{:.2}", 1e2 * s.mean)),
+            c.k.map_or("-".into(), |s| format!("{:.0}", s.mean)),
+            c.reached_plate
+        );
+    }
+    html.push_str("</tbody></table>");
 }
 
 /// "What would reproduce the paper": the variants ranked, each target with its interval and

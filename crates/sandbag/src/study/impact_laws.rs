@@ -1,0 +1,836 @@
+//! The impact-laws study (`sandbag study impact-laws`): each drop's penetration depth,
+//! stopping time and stopping force, against the published laws of granular impact, with the
+//! material's own angle of repose (`run::heap`) as the one input.
+//!
+//! - Uehara, Ambroso, Ojha & Durian, PRL 90, 194301 (2003); Ambroso et al., PRE 71, 051305
+//!   (2005): d = (0.14 / mu) (rho_p / rho_g)^(1/2) D^(2/3) H^(1/3), H = h + d the total drop
+//!   distance, rho_g the bed's bulk density, mu = tan(theta_r).
+//! - Katsuragi & Durian, Nature Phys. 3, 420 (2007): the stopping force
+//!   m dv/dt = m g - m v^2 / d1 - k z (v downward, z the depth), fitted here to the
+//!   projectile's own deceleration; Katsuragi & Durian, PRE 87, 052208 (2013): the inertial
+//!   term scales as in a fluid, m / d1 ~ rho_g A, so d1 ~ (rho_p / rho_g) D, and k as the
+//!   square root of the projectile's density.
+//! - Ambroso et al., PRE 72, 041305 (2005): the stopping time is about 3 d / v0.
+
+use crate::run::drop::Sample;
+use crate::run::heap::Repose;
+use crate::setup::scenario::Scenario;
+use crate::study::analysis::CaseMetrics;
+use crate::study::stats::{Boot, Stat, Verdict, bootstrap, judge_boot};
+use serde::Serialize;
+
+/// Uehara et al.'s prefactor.
+pub const UEHARA_PREFACTOR: f64 = 0.14;
+/// The law's exponents of d against H, rho_p and D.
+pub const LAW_EXPONENTS: [f64; 3] = [1.0 / 3.0, 0.5, 2.0 / 3.0];
+/// Relative tolerance of an exponent, of mu and of the stopping-time ratio: the scatter of
+/// the experiments' own fits (Uehara et al. give the exponents to about 10-20 %).
+pub const TOL_EXPONENT: f64 = 0.2;
+pub const TOL_MU: f64 = 0.15;
+pub const TOL_STOP: f64 = 0.2;
+/// The deep-bed check: the depth on the deeper bed within this fraction of the main bed's.
+pub const TOL_DEEP: f64 = 0.05;
+/// Ambroso et al.'s t_stop / (d / v0).
+pub const STOP_RATIO: f64 = 3.0;
+const SEED: u64 = 2003;
+
+/// What one drop gives the laws.
+#[derive(Debug, Clone, Serialize)]
+pub struct LawRun {
+    pub case: usize,
+    pub realisation: usize,
+    /// The bed: its target thickness (m), its bulk density rho_g = C0 (core) x rho (kg/m^3)
+    /// and its deposition friction.
+    pub bed_thickness_m: f64,
+    pub bed_density: f64,
+    pub deposition_friction: f64,
+    pub projectile_density: f64,
+    pub projectile_diameter_m: f64,
+    pub projectile_mass_kg: f64,
+    /// Speed at the first contact (m/s) and the free fall it equals, h = v0^2 / (2 g) (m).
+    pub impact_speed_m_s: f64,
+    pub drop_height_m: f64,
+    /// The deepest the projectile's lowest point went below the surface (m), and H = h + d.
+    pub depth_m: f64,
+    pub total_drop_m: f64,
+    /// From the first contact to the first sample moving up or at rest (s).
+    pub stop_time_s: f64,
+    /// Katsuragi & Durian's fit: d1 (m) and k (N/m); None where the fit gives a coefficient
+    /// of the wrong sign.
+    pub d1_m: Option<f64>,
+    pub k_n_m: Option<f64>,
+    pub reached_plate: bool,
+}
+
+/// d1 and k from the samples of the penetration: windows of the deceleration, then the
+/// least squares of m (g - dv/dt) = (m v^2) / d1 + k z without intercept.
+pub fn stopping_force_fit(
+    samples: &[(f64, f64, f64)],
+    mass: f64,
+    g: f64,
+) -> (Option<f64>, Option<f64>) {
+    // (time, downward speed, depth) from contact to the stop.
+    let n = samples.len();
+    let w = (n / 20).max(5);
+    if n < 2 * w {
+        return (None, None);
+    }
+    let (mut s11, mut s12, mut s22, mut s1y, mut s2y) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    let mut i = 0;
+    while i + w < n {
+        let (a, b) = (samples[i], samples[i + w]);
+        let dvdt = (b.1 - a.1) / (b.0 - a.0);
+        let win = &samples[i..=i + w];
+        let v2 = win.iter().map(|s| s.1 * s.1).sum::<f64>() / win.len() as f64;
+        let z = win.iter().map(|s| s.2).sum::<f64>() / win.len() as f64;
+        let y = mass * (g - dvdt);
+        let (x1, x2) = (mass * v2, z);
+        s11 += x1 * x1;
+        s12 += x1 * x2;
+        s22 += x2 * x2;
+        s1y += x1 * y;
+        s2y += x2 * y;
+        i += w;
+    }
+    let det = s11 * s22 - s12 * s12;
+    if det.abs() <= f64::EPSILON * s11 * s22 {
+        return (None, None);
+    }
+    let c1 = (s1y * s22 - s2y * s12) / det;
+    let c2 = (s11 * s2y - s12 * s1y) / det;
+    ((c1 > 0.0).then(|| 1.0 / c1), (c2 > 0.0).then_some(c2))
+}
+
+impl LawRun {
+    pub fn new(r: &CaseMetrics, s: &Scenario, samples: &[Sample]) -> Self {
+        let g = s.run.gravity;
+        let d = s.projectile.diameter;
+        let m = s.projectile.mass;
+        let rho_p = m / (std::f64::consts::PI / 6.0 * d.powi(3));
+        let v0 = r.impact_speed_m_s;
+        let h = v0 * v0 / (2.0 * g);
+        let t0 = r.contact_time_s;
+        let pen: Vec<&Sample> = samples.iter().filter(|x| x.time_s >= t0).collect();
+        let stop = pen
+            .iter()
+            .position(|x| x.projectile_vz_m_s >= 0.0)
+            .unwrap_or(pen.len().saturating_sub(1));
+        let stop_time = pen.get(stop).map_or(f64::NAN, |x| x.time_s - t0);
+        let z_min = pen
+            .iter()
+            .map(|x| x.projectile_z_m)
+            .fold(f64::INFINITY, f64::min);
+        let depth = r.crater_depth_m;
+        let track: Vec<(f64, f64, f64)> = pen[..stop.min(pen.len())]
+            .iter()
+            .map(|x| {
+                (
+                    x.time_s,
+                    -x.projectile_vz_m_s,
+                    (depth - (x.projectile_z_m - z_min)).max(0.0),
+                )
+            })
+            .collect();
+        let (d1, k) = stopping_force_fit(&track, m, g);
+        LawRun {
+            case: r.case,
+            realisation: r.realisation,
+            bed_thickness_m: r.bed_thickness_target_m,
+            bed_density: r.packing_fraction * s.material.density,
+            deposition_friction: r.deposition_friction,
+            projectile_density: rho_p,
+            projectile_diameter_m: d,
+            projectile_mass_kg: m,
+            impact_speed_m_s: v0,
+            drop_height_m: h,
+            depth_m: depth,
+            total_drop_m: h + depth,
+            stop_time_s: stop_time,
+            d1_m: d1,
+            k_n_m: k,
+            reached_plate: r.reached_plate,
+        }
+    }
+
+    /// Uehara et al.'s law's depth for this drop with friction `mu` (the fixed point of
+    /// d = C (h + d)^(1/3)).
+    pub fn law_depth(&self, mu: f64) -> f64 {
+        uehara_depth(
+            mu,
+            self.projectile_density,
+            self.bed_density,
+            self.projectile_diameter_m,
+            self.drop_height_m,
+        )
+    }
+
+    /// The law's prefactor read off this drop: d / ((rho_p/rho_g)^(1/2) D^(2/3) H^(1/3)).
+    pub fn prefactor(&self) -> f64 {
+        self.depth_m
+            / ((self.projectile_density / self.bed_density).sqrt()
+                * self.projectile_diameter_m.powf(2.0 / 3.0)
+                * self.total_drop_m.cbrt())
+    }
+}
+
+/// Uehara et al.'s depth (m) for a free fall of `h` (m).
+pub fn uehara_depth(mu: f64, rho_p: f64, rho_g: f64, diameter: f64, h: f64) -> f64 {
+    let c = UEHARA_PREFACTOR / mu * (rho_p / rho_g).sqrt() * diameter.powf(2.0 / 3.0);
+    let mut d = c * h.max(1e-9).cbrt();
+    for _ in 0..200 {
+        d = c * (h + d).cbrt();
+    }
+    d
+}
+
+/// Least squares of y on an intercept and the columns `x` (each row one observation).
+/// Returns the coefficients (intercept first), or None when the design is singular.
+pub fn least_squares(x: &[Vec<f64>], y: &[f64]) -> Option<Vec<f64>> {
+    let p = x.first()?.len() + 1;
+    if y.len() < p {
+        return None;
+    }
+    let mut a = vec![vec![0.0; p + 1]; p];
+    for (row, &yi) in x.iter().zip(y) {
+        let r: Vec<f64> = std::iter::once(1.0).chain(row.iter().copied()).collect();
+        for i in 0..p {
+            for j in 0..p {
+                a[i][j] += r[i] * r[j];
+            }
+            a[i][p] += r[i] * yi;
+        }
+    }
+    // Gauss-Jordan with partial pivoting.
+    for c in 0..p {
+        let piv = (c..p).max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs()))?;
+        if a[piv][c].abs() < 1e-12 * a[c][c].abs().max(1e-300) || a[piv][c] == 0.0 {
+            return None;
+        }
+        a.swap(c, piv);
+        for i in 0..p {
+            if i != c {
+                let f = a[i][c] / a[c][c];
+                for j in c..=p {
+                    a[i][j] -= f * a[c][j];
+                }
+            }
+        }
+    }
+    Some((0..p).map(|i| a[i][p] / a[i][i]).collect())
+}
+
+/// Power-law exponents of `y` against the factors `x` (all positive) by least squares of the
+/// logarithms, on the factors that vary (others None).
+pub fn power_exponents(x: &[Vec<f64>], y: &[f64]) -> Vec<Option<f64>> {
+    let k = x.first().map_or(0, Vec::len);
+    let varies: Vec<bool> = (0..k)
+        .map(|j| {
+            let v: Vec<f64> = x.iter().map(|r| r[j].ln()).collect();
+            let (lo, hi) = v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, &b| {
+                (a.0.min(b), a.1.max(b))
+            });
+            hi - lo > 1e-6
+        })
+        .collect();
+    let cols: Vec<usize> = (0..k).filter(|&j| varies[j]).collect();
+    let lx: Vec<Vec<f64>> = x
+        .iter()
+        .map(|r| cols.iter().map(|&j| r[j].ln()).collect())
+        .collect();
+    let ly: Vec<f64> = y.iter().map(|v| v.ln()).collect();
+    let mut out = vec![None; k];
+    if cols.is_empty() || y.iter().any(|v| !(*v > 0.0)) {
+        return out;
+    }
+    if let Some(c) = least_squares(&lx, &ly) {
+        for (n, &j) in cols.iter().enumerate() {
+            out[j] = Some(c[n + 1]);
+        }
+    }
+    out
+}
+
+/// A row of the comparison with the laws.
+#[derive(Debug, Clone, Serialize)]
+pub struct LawRow {
+    pub what: String,
+    pub reference: String,
+    pub law: String,
+    pub ours: String,
+    pub verdict: Verdict,
+    pub why: String,
+}
+
+/// One case's runs averaged (the rows of `impact_laws.csv`).
+#[derive(Debug, Clone, Serialize)]
+pub struct LawCase {
+    pub case: usize,
+    pub n: usize,
+    pub bed_thickness_m: f64,
+    pub deposition_friction: f64,
+    pub projectile_density: f64,
+    pub projectile_diameter_m: f64,
+    pub drop_height_m: f64,
+    pub impact_speed_m_s: f64,
+    pub depth: Stat,
+    pub stop_time: Stat,
+    pub stop_ratio: Stat,
+    pub d1: Option<Stat>,
+    pub k: Option<Stat>,
+    /// The law's depth with the measured mu (m), and with the ends of mu's interval.
+    pub law_depth_m: Option<f64>,
+    pub law_depth_range_m: Option<(f64, f64)>,
+    pub reached_plate: usize,
+}
+
+/// The study's comparison with the laws.
+#[derive(Debug, Clone, Serialize)]
+pub struct ImpactLaws {
+    pub runs: Vec<LawRun>,
+    pub cases: Vec<LawCase>,
+    /// The main bed's thickness (the most common among the cases, m).
+    pub main_bed_m: f64,
+    pub exponents: [Boot; 3],
+    pub prefactor: Boot,
+    pub implied_mu: Boot,
+    pub stop_ratio: Boot,
+    pub d1_exponents: [Boot; 2],
+    pub k_exponents: [Boot; 2],
+    pub repose: Option<Repose>,
+    pub rows: Vec<LawRow>,
+    /// The paper's projectile (5 m/s at 0.30 m, 0.3 kg, 5 cm) decided, in words.
+    pub paper_projectile: Vec<String>,
+    pub conclusion: String,
+}
+
+/// The runs grouped by case.
+fn groups(runs: &[LawRun]) -> Vec<Vec<LawRun>> {
+    let mut cases: Vec<usize> = runs.iter().map(|r| r.case).collect();
+    cases.sort_unstable();
+    cases.dedup();
+    cases
+        .iter()
+        .map(|c| runs.iter().filter(|r| r.case == *c).cloned().collect())
+        .collect()
+}
+
+fn mean(v: impl Iterator<Item = f64>) -> f64 {
+    let v: Vec<f64> = v.collect();
+    v.iter().sum::<f64>() / v.len().max(1) as f64
+}
+
+/// A case's runs averaged into one (the design point and the mean of each measured value).
+fn mean_run(g: &[LawRun]) -> LawRun {
+    let mut m = g[0].clone();
+    m.depth_m = mean(g.iter().map(|r| r.depth_m));
+    m.drop_height_m = mean(g.iter().map(|r| r.drop_height_m));
+    m.total_drop_m = m.drop_height_m + m.depth_m;
+    m.impact_speed_m_s = mean(g.iter().map(|r| r.impact_speed_m_s));
+    m.bed_density = mean(g.iter().map(|r| r.bed_density));
+    m.stop_time_s = mean(g.iter().map(|r| r.stop_time_s));
+    let some = |f: fn(&LawRun) -> Option<f64>| {
+        let v: Vec<f64> = g.iter().filter_map(f).collect();
+        (v.len() == g.len()).then(|| mean(v.into_iter()))
+    };
+    m.d1_m = some(|r| r.d1_m);
+    m.k_n_m = some(|r| r.k_n_m);
+    m
+}
+
+/// The statistics of a resample of the cases (each a group of runs), on the main bed.
+fn stats_of(groups: &[Vec<LawRun>], main: f64) -> Vec<Option<f64>> {
+    let means: Vec<LawRun> = groups
+        .iter()
+        .map(|g| mean_run(g))
+        .filter(|m| m.bed_thickness_m == main && !m.reached_plate)
+        .collect();
+    let x: Vec<Vec<f64>> = means
+        .iter()
+        .map(|m| vec![m.total_drop_m, m.projectile_density, m.projectile_diameter_m])
+        .collect();
+    let y: Vec<f64> = means.iter().map(|m| m.depth_m).collect();
+    let e = power_exponents(&x, &y);
+    let pref: Vec<f64> = means.iter().map(|m| m.prefactor().ln()).collect();
+    let pre = (!pref.is_empty()).then(|| mean(pref.into_iter()).exp());
+    let ratios: Vec<f64> = means
+        .iter()
+        .filter(|m| m.impact_speed_m_s > 0.0)
+        .map(|m| m.stop_time_s / (m.depth_m / m.impact_speed_m_s))
+        .collect();
+    let ratio = (!ratios.is_empty()).then(|| mean(ratios.into_iter()));
+    let fitted = |f: fn(&LawRun) -> Option<f64>| -> Vec<Option<f64>> {
+        let pts: Vec<(&LawRun, f64)> = means.iter().filter_map(|m| f(m).map(|v| (m, v))).collect();
+        let x: Vec<Vec<f64>> = pts
+            .iter()
+            .map(|(m, _)| vec![m.projectile_density, m.projectile_diameter_m])
+            .collect();
+        let y: Vec<f64> = pts.iter().map(|p| p.1).collect();
+        if pts.len() < 3 {
+            vec![None, None]
+        } else {
+            power_exponents(&x, &y)
+        }
+    };
+    let d1 = fitted(|r| r.d1_m);
+    let k = fitted(|r| r.k_n_m);
+    vec![
+        e[0],
+        e[1],
+        e[2],
+        pre,
+        pre.map(|p| UEHARA_PREFACTOR / p),
+        ratio,
+        d1[0],
+        d1[1],
+        k[0],
+        k[1],
+    ]
+}
+
+fn stat_of(v: &[f64]) -> Stat {
+    Stat::of(v).unwrap_or(Stat {
+        n: 0,
+        mean: f64::NAN,
+        sd: None,
+        ci: None,
+        min: f64::NAN,
+        max: f64::NAN,
+    })
+}
+
+/// Whether two groups of values are the same to a relative `tol` of the first's mean: the
+/// Welch 95 % interval of the difference inside +-tol (agrees), outside it (differs), else
+/// cannot tell.
+pub fn same_within(a: &[f64], b: &[f64], tol: f64) -> (Verdict, String) {
+    let (Some(sa), Some(sb)) = (Stat::of(a), Stat::of(b)) else {
+        return (Verdict::NotSupported, "no runs".into());
+    };
+    let diff = sb.mean - sa.mean;
+    let band = tol * sa.mean.abs();
+    let (Some(da), Some(db)) = (sa.sd, sb.sd) else {
+        return (
+            Verdict::CannotTell,
+            format!("one realisation (difference {:+.1} %)", 100.0 * diff / sa.mean),
+        );
+    };
+    let (va, vb) = (da * da / sa.n as f64, db * db / sb.n as f64);
+    let se = (va + vb).sqrt();
+    let df = if se > 0.0 {
+        (va + vb).powi(2)
+            / (va * va / (sa.n as f64 - 1.0) + vb * vb / (sb.n as f64 - 1.0)).max(1e-300)
+    } else {
+        1.0
+    };
+    let t = crate::study::stats::t_quantile(0.975, df.max(1.0));
+    let (lo, hi) = (diff - t * se, diff + t * se);
+    let why = format!(
+        "difference {:+.1} %, 95 % interval {:+.1} to {:+.1} %, tolerance {:.0} %",
+        100.0 * diff / sa.mean,
+        100.0 * lo / sa.mean,
+        100.0 * hi / sa.mean,
+        100.0 * tol
+    );
+    if lo >= -band && hi <= band {
+        (Verdict::Agrees, why)
+    } else if hi < -band || lo > band {
+        (Verdict::Differs, why)
+    } else {
+        (Verdict::CannotTell, why)
+    }
+}
+
+/// The paper's §3-5 impact: 0.3 kg, 5 cm, 5 m/s at 0.30 m above the bed.
+fn is_papers_impact(r: &LawRun) -> bool {
+    (r.projectile_mass_kg - 0.3).abs() < 1e-9
+        && (r.projectile_diameter_m - 0.05).abs() < 1e-9
+        && r.impact_speed_m_s > 5.0
+}
+
+pub fn analyse(
+    rows: &[CaseMetrics],
+    scenarios: &[Scenario],
+    histories: &[Vec<Sample>],
+    repose: Option<Repose>,
+) -> Option<ImpactLaws> {
+    let runs: Vec<LawRun> = rows
+        .iter()
+        .zip(scenarios)
+        .zip(histories)
+        .filter(|((r, _), _)| !r.diverged)
+        .map(|((r, s), h)| LawRun::new(r, s, h))
+        .collect();
+    if runs.is_empty() {
+        return None;
+    }
+    let mut thick: Vec<u64> = runs.iter().map(|r| r.bed_thickness_m.to_bits()).collect();
+    thick.sort_unstable();
+    let main = f64::from_bits(
+        *thick
+            .iter()
+            .max_by_key(|t| thick.iter().filter(|u| u == t).count())
+            .expect("runs"),
+    );
+    let g = groups(&runs);
+    let b = bootstrap(&g, 10, SEED, |g| stats_of(g, main));
+    let mu = repose.as_ref().map(|r| (r.mu, r.mu_ci));
+    let cases: Vec<LawCase> = g
+        .iter()
+        .map(|g| {
+            let m = mean_run(g);
+            let vals = |f: fn(&LawRun) -> f64| -> Vec<f64> { g.iter().map(f).collect() };
+            let opt = |f: fn(&LawRun) -> Option<f64>| -> Option<Stat> {
+                let v: Vec<f64> = g.iter().filter_map(f).collect();
+                Stat::of(&v)
+            };
+            LawCase {
+                case: m.case,
+                n: g.len(),
+                bed_thickness_m: m.bed_thickness_m,
+                deposition_friction: m.deposition_friction,
+                projectile_density: m.projectile_density,
+                projectile_diameter_m: m.projectile_diameter_m,
+                drop_height_m: m.drop_height_m,
+                impact_speed_m_s: m.impact_speed_m_s,
+                depth: stat_of(&vals(|r| r.depth_m)),
+                stop_time: stat_of(&vals(|r| r.stop_time_s)),
+                stop_ratio: stat_of(&vals(|r| {
+                    r.stop_time_s / (r.depth_m / r.impact_speed_m_s.max(1e-300))
+                })),
+                d1: opt(|r| r.d1_m),
+                k: opt(|r| r.k_n_m),
+                law_depth_m: mu.map(|(mu, _)| m.law_depth(mu)),
+                law_depth_range_m: mu
+                    .and_then(|(_, ci)| ci)
+                    .map(|(lo, hi)| (m.law_depth(hi), m.law_depth(lo))),
+                reached_plate: g.iter().filter(|r| r.reached_plate).count(),
+            }
+        })
+        .collect();
+    let mut rows_out = Vec::new();
+    let names = ["total drop distance H", "projectile density rho_p", "projectile diameter D"];
+    for (k, name) in names.iter().enumerate() {
+        let (v, why) = judge_boot(&b[k], LAW_EXPONENTS[k], TOL_EXPONENT, "no fit");
+        rows_out.push(LawRow {
+            what: format!("exponent of d against {name}"),
+            reference: "Uehara et al. 2003, Ambroso et al. 2005".into(),
+            law: format!("{:.3}", LAW_EXPONENTS[k]),
+            ours: b[k].text(1.0, 3),
+            verdict: v,
+            why,
+        });
+    }
+    match &repose {
+        Some(rep) => {
+            let (v, why) = judge_boot(&b[4], rep.mu, TOL_MU, "no prefactor");
+            rows_out.push(LawRow {
+                what: "mu implied by the depths (0.14 / prefactor) against tan(theta_r) of our heaps".into(),
+                reference: "Uehara et al. 2003 (mu = tan theta_r)".into(),
+                law: format!("{} (theta_r = {})", rep.mu_text(), rep.angle_text()),
+                ours: b[4].text(1.0, 3),
+                verdict: v,
+                why,
+            });
+        }
+        None => rows_out.push(LawRow {
+            what: "mu implied by the depths against tan(theta_r)".into(),
+            reference: "Uehara et al. 2003".into(),
+            law: "tan(theta_r): not measured".into(),
+            ours: b[4].text(1.0, 3),
+            verdict: Verdict::NotSupported,
+            why: "no repose/ folder in the study (the heaps were not poured)".into(),
+        }),
+    }
+    let (v, why) = judge_boot(&b[5], STOP_RATIO, TOL_STOP, "no stop");
+    rows_out.push(LawRow {
+        what: "stopping time t_stop / (d / v0), mean over the drops".into(),
+        reference: "Ambroso et al. 2005 (PRE 72, 041305)".into(),
+        law: format!("{STOP_RATIO:.1}"),
+        ours: b[5].text(1.0, 2),
+        verdict: v,
+        why,
+    });
+    for (k, (what, law)) in [("rho_p", 1.0), ("D", 1.0)].iter().enumerate() {
+        let (v, why) = judge_boot(&b[6 + k], *law, TOL_EXPONENT, "no fit");
+        rows_out.push(LawRow {
+            what: format!("exponent of the fitted d1 against {what}"),
+            reference: "Katsuragi & Durian 2013 (d1 ~ (rho_p / rho_g) D)".into(),
+            law: format!("{law:.1}"),
+            ours: b[6 + k].text(1.0, 2),
+            verdict: v,
+            why,
+        });
+    }
+    let (v, why) = judge_boot(&b[8], 0.5, TOL_EXPONENT, "no fit");
+    rows_out.push(LawRow {
+        what: "exponent of the fitted k against rho_p".into(),
+        reference: "Katsuragi & Durian 2013 (k ~ rho_p^(1/2))".into(),
+        law: "0.5".into(),
+        ours: b[8].text(1.0, 2),
+        verdict: v,
+        why,
+    });
+    // The deep-bed check: the paper's impact on the main bed and on a deeper one of the same
+    // packing.
+    let paper_on = |t: f64, dense: bool| -> Vec<f64> {
+        runs.iter()
+            .filter(|r| is_papers_impact(r) && r.bed_thickness_m == t)
+            .filter(|r| (r.deposition_friction < 0.2) == dense)
+            .map(|r| r.depth_m)
+            .collect()
+    };
+    let deeper = runs
+        .iter()
+        .filter(|r| is_papers_impact(r) && r.bed_thickness_m > main && r.deposition_friction >= 0.2)
+        .map(|r| r.bed_thickness_m)
+        .fold(None, |a: Option<f64>, t| Some(a.map_or(t, |a| a.max(t))));
+    match deeper {
+        Some(t) => {
+            let (v, why) = same_within(&paper_on(main, false), &paper_on(t, false), TOL_DEEP);
+            rows_out.push(LawRow {
+                what: format!(
+                    "the paper's impact: depth on the {:.0} cm bed against the {:.0} cm bed (the plate out of reach)",
+                    1e2 * main,
+                    1e2 * t
+                ),
+                reference: "Seguin et al. 2008 (the bottom's reach)".into(),
+                law: "the same depth".into(),
+                ours: format!(
+                    "{:.2} cm and {:.2} cm",
+                    1e2 * mean(paper_on(main, false).into_iter()),
+                    1e2 * mean(paper_on(t, false).into_iter())
+                ),
+                verdict: v,
+                why,
+            });
+        }
+        None => rows_out.push(LawRow {
+            what: "the depth does not change on a deeper bed".into(),
+            reference: "Seguin et al. 2008".into(),
+            law: "the same depth".into(),
+            ours: "no deeper bed in the study".into(),
+            verdict: Verdict::NotSupported,
+            why: "the study has no case of the paper's impact on a deeper bed".into(),
+        }),
+    }
+    // The paper's projectile decided.
+    let mut paper_projectile = Vec::new();
+    let papers: Vec<&LawCase> = cases
+        .iter()
+        .filter(|c| {
+            (c.projectile_diameter_m - 0.05).abs() < 1e-9
+                && (c.projectile_density - 4583.66).abs() < 1.0
+                && c.impact_speed_m_s > 5.0
+        })
+        .collect();
+    for c in &papers {
+        let bed = if c.deposition_friction < 0.2 {
+            format!("dense {:.0} cm bed (deposited at mu = {})", 1e2 * c.bed_thickness_m, c.deposition_friction)
+        } else {
+            format!("{:.0} cm bed", 1e2 * c.bed_thickness_m)
+        };
+        let law = match (c.law_depth_m, c.law_depth_range_m) {
+            (Some(d), Some((lo, hi))) => {
+                format!("the law with our theta_r gives {:.1} cm [{:.1}, {:.1}]", 1e2 * d, 1e2 * lo, 1e2 * hi)
+            }
+            (Some(d), None) => format!("the law with our theta_r gives {:.1} cm", 1e2 * d),
+            _ => "no theta_r, no law depth".into(),
+        };
+        let ours = c.depth.scaled(1e2);
+        // Against 8 cm by the whole interval (the plate of an 8 cm bed only adds to the
+        // resistance, so a deep bed's depth is the most an 8 cm bed could hold).
+        let stops = |lo: f64, hi: f64| {
+            if hi < 0.08 {
+                "deep enough to stop it (its depth in a deep bed is below 8 cm)"
+            } else if lo > 0.08 {
+                "too thin to stop it: the projectile reaches the plate"
+            } else {
+                "at the limit (the interval of the depth holds 8 cm)"
+            }
+        };
+        let (lo, hi) = c.depth.ci.unwrap_or((c.depth.mean, c.depth.mean));
+        paper_projectile.push(format!(
+            "The paper's impact on the {bed}: sandbag's depth {} cm; {law}. By sandbag an 8 cm bed of this material is {}{}.",
+            ours.text(2),
+            stops(lo, hi),
+            match (c.law_depth_m, c.law_depth_range_m) {
+                (Some(_), Some((a, b))) => format!("; by the law it is {}", stops(a, b)),
+                (Some(d), None) => format!("; by the law it is {}", stops(d, d)),
+                _ => String::new(),
+            }
+        ));
+    }
+    let conclusion = conclude(&rows_out, &paper_projectile);
+    Some(ImpactLaws {
+        runs,
+        cases,
+        main_bed_m: main,
+        exponents: [b[0], b[1], b[2]],
+        prefactor: b[3],
+        implied_mu: b[4],
+        stop_ratio: b[5],
+        d1_exponents: [b[6], b[7]],
+        k_exponents: [b[8], b[9]],
+        repose,
+        rows: rows_out,
+        paper_projectile,
+        conclusion,
+    })
+}
+
+/// A few sentences from the rows: what the laws support, and what that says of the paper.
+fn conclude(rows: &[LawRow], paper: &[String]) -> String {
+    let count = |v: Verdict| rows.iter().filter(|r| r.verdict == v).count();
+    let mut s = format!(
+        "Of {} comparisons with the published laws, {} agree, {} differ and {} cannot tell (or are not supported).",
+        rows.len(),
+        count(Verdict::Agrees),
+        count(Verdict::Differs),
+        count(Verdict::CannotTell) + count(Verdict::NotSupported)
+    );
+    let differs: Vec<&str> = rows
+        .iter()
+        .filter(|r| r.verdict == Verdict::Differs)
+        .map(|r| r.what.as_str())
+        .collect();
+    if !differs.is_empty() {
+        s += &format!(" Differing: {}.", differs.join("; "));
+    }
+    if !paper.is_empty() {
+        s += " The paper says its projectile stops inside an 8 cm bed (§3.1).";
+        for p in paper {
+            s += " ";
+            s += p;
+        }
+    }
+    s
+}
+
+/// `impact_laws.csv`: a row per case, the means and 95 % intervals.
+pub fn cases_csv(x: &ImpactLaws) -> String {
+    let mut out = String::from(
+        "case,n,bed_thickness_m,deposition_friction,projectile_density_kg_m3,projectile_diameter_m,drop_height_m,impact_speed_m_s,depth_m,depth_lo_m,depth_hi_m,stop_time_s,stop_ratio,d1_m,k_n_m,law_depth_m,reached_plate\n",
+    );
+    let ci = |s: &Stat| s.ci.map_or((f64::NAN, f64::NAN), |c| c);
+    for c in &x.cases {
+        let (lo, hi) = ci(&c.depth);
+        out += &format!(
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            c.case,
+            c.n,
+            c.bed_thickness_m,
+            c.deposition_friction,
+            c.projectile_density,
+            c.projectile_diameter_m,
+            c.drop_height_m,
+            c.impact_speed_m_s,
+            c.depth.mean,
+            lo.max(0.0),
+            hi,
+            c.stop_time.mean,
+            c.stop_ratio.mean,
+            c.d1.map_or(f64::NAN, |s| s.mean),
+            c.k.map_or(f64::NAN, |s| s.mean),
+            c.law_depth_m.unwrap_or(f64::NAN),
+            c.reached_plate
+        );
+    }
+    out
+}
+
+/// The rows as text (for the command line).
+pub fn text(x: &ImpactLaws) -> String {
+    let mut s = String::new();
+    if let Some(r) = &x.repose {
+        s += &format!(
+            "angle of repose of the grains: {} (mu = {})\n",
+            r.angle_text(),
+            r.mu_text()
+        );
+    }
+    for r in &x.rows {
+        s += &format!(
+            "{}: law {}, ours {} -> {} ({})\n",
+            r.what,
+            r.law,
+            r.ours,
+            r.verdict.word(),
+            r.why
+        );
+    }
+    for p in &x.paper_projectile {
+        s += p;
+        s += "\n";
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn exponents_of_a_known_power_law_are_recovered() {
+        // d = 0.05 H^(1/3) rho^(1/2) D^(2/3), with 1 % multiplicative noise.
+        let mut x = Vec::new();
+        let mut y = Vec::new();
+        let mut noise = 0.0f64;
+        for &h in &[0.02, 0.1, 0.5, 1.5] {
+            for &rho in &[2500.0, 4584.0, 7800.0] {
+                for &d in &[0.025, 0.035, 0.05] {
+                    noise = (noise * 7.3 + 0.37).fract();
+                    x.push(vec![h, rho, d]);
+                    y.push(0.05 * h.cbrt() * f64::sqrt(rho) * f64::powf(d, 2.0 / 3.0) * (1.0 + 0.01 * (noise - 0.5)));
+                }
+            }
+        }
+        let e = power_exponents(&x, &y);
+        for (k, want) in LAW_EXPONENTS.iter().enumerate() {
+            assert!((e[k].unwrap() - want).abs() < 0.01, "{k}: {:?}", e[k]);
+        }
+        // A factor that does not vary gets no exponent.
+        let x1: Vec<Vec<f64>> = x.iter().map(|r| vec![r[0], 1000.0]).collect();
+        let e1 = power_exponents(&x1, &y[..]);
+        assert!(e1[1].is_none() && e1[0].is_some());
+    }
+
+    #[test]
+    fn the_stopping_force_fit_recovers_d1_and_k() {
+        // Integrate m dv/dt = m g - m v^2 / d1 - k z from v0 = 3 m/s.
+        let (m, g, d1, k) = (0.3, 9.81, 0.04, 600.0);
+        let (mut t, mut v, mut z, dt) = (0.0, 3.0f64, 0.0, 1e-6);
+        let mut track = Vec::new();
+        let mut n = 0;
+        while v > 0.0 {
+            if n % 10 == 0 {
+                track.push((t, v, z));
+            }
+            let a = g - v * v / d1 - k * z / m;
+            v += a * dt;
+            z += v * dt;
+            t += dt;
+            n += 1;
+        }
+        let (fd1, fk) = stopping_force_fit(&track, m, g);
+        assert!((fd1.unwrap() / d1 - 1.0).abs() < 0.02, "{fd1:?}");
+        assert!((fk.unwrap() / k - 1.0).abs() < 0.02, "{fk:?}");
+    }
+
+    #[test]
+    fn the_law_depth_solves_its_own_equation() {
+        let d = uehara_depth(0.4, 4584.0, 1570.0, 0.05, 1.574);
+        let c = 0.14 / 0.4 * (4584.0f64 / 1570.0).sqrt() * 0.05f64.powf(2.0 / 3.0);
+        assert!((d - c * (1.574 + d).cbrt()).abs() < 1e-12);
+        // Deeper for a denser projectile, a higher drop, a lower friction.
+        assert!(uehara_depth(0.4, 7800.0, 1570.0, 0.05, 1.574) > d);
+        assert!(uehara_depth(0.4, 4584.0, 1570.0, 0.05, 2.0) > d);
+        assert!(uehara_depth(0.3, 4584.0, 1570.0, 0.05, 1.574) > d);
+    }
+
+    #[test]
+    fn same_within_decides_both_ways() {
+        let a = [0.090, 0.091, 0.092];
+        assert_eq!(same_within(&a, &[0.0905, 0.0912, 0.0915], 0.05).0, Verdict::Agrees);
+        assert_eq!(same_within(&a, &[0.070, 0.071, 0.072], 0.05).0, Verdict::Differs);
+        assert_eq!(same_within(&a, &[0.05, 0.09, 0.13], 0.05).0, Verdict::CannotTell);
+    }
+}
