@@ -95,7 +95,8 @@ enum Command {
     /// then study.csv, figures and report.html. Resumable: the same command continues an
     /// interrupted study. `sandbag study collect DIR` merges finished cases (e.g. from Slurm).
     Study {
-        /// A study file (TOML) or a built-in study: thickness, friction, packing; or `collect`.
+        /// A study file (TOML) or a built-in study: thickness, friction, packing, chains,
+        /// sensitivity, impact-laws; or `collect`.
         study: String,
         /// With `collect`: the study folder.
         dir: Option<PathBuf>,

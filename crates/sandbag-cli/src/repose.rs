@@ -50,11 +50,15 @@ pub fn main(
                 errln!(
                     "heap seed {}: {:.2} deg, apex {:.2} cm, toe {:.2} cm{}{} ({:.0} s)",
                     h.seed,
-                    h.angle_deg,
-                    1e2 * h.apex_m,
-                    1e2 * h.toe_m,
+                    h.shape.angle_deg,
+                    1e2 * h.shape.apex_m,
+                    1e2 * h.shape.toe_m,
                     if h.at_rest { "" } else { ", NOT at rest" },
-                    if h.touched_wall { ", TOUCHED THE WALL" } else { "" },
+                    if h.touched_wall {
+                        ", TOUCHED THE WALL"
+                    } else {
+                        ""
+                    },
                     h.wall_s
                 );
             }

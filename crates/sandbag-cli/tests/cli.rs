@@ -1261,3 +1261,66 @@ fn a_run_ends_when_the_rebound_is_over_with_the_whole_windows_results() {
     );
     assert_eq!(summary(&cut)["end_reason"], ss["end_reason"]);
 }
+
+#[test]
+fn repose_refuses_bad_counts_naming_them_and_writes_nothing() {
+    let t = tempfile::tempdir().unwrap();
+    for (args, needle) in [
+        (vec!["--realisations", "0"], "--realisations = 0"),
+        (vec!["--grains", "5"], "--grains = 5"),
+        (vec!["--set", "material.friction=-1"], "material.friction"),
+    ] {
+        let out = t.path().join("r");
+        let r = sandbag(t.path())
+            .arg("repose")
+            .args(&args)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+        assert!(!out.exists(), "nothing written for {args:?}");
+    }
+}
+
+#[test]
+fn a_small_heap_through_the_cli_writes_its_folder_with_an_angle() {
+    let t = tempfile::tempdir().unwrap();
+    let out = t.path().join("heap");
+    let r = sandbag(t.path())
+        .args([
+            "--threads",
+            "1",
+            "repose",
+            "--grains",
+            "300",
+            "--realisations",
+            "1",
+            "--quiet",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&r.stdout);
+    assert!(
+        r.status.success(),
+        "{text} {}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+    assert!(text.contains("angle of repose"), "{text}");
+    let rep: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("repose.json")).unwrap()).unwrap();
+    let a = rep["angle_deg"].as_f64().unwrap();
+    assert!((10.0..35.0).contains(&a), "{a}");
+    for f in [
+        "heaps.csv",
+        "profiles.csv",
+        "heap_profile.png",
+        "heap_profile.svg",
+    ] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+}

@@ -334,6 +334,26 @@ fn bad_studies_are_refused_with_the_key_named() {
     let r = sandbag(&cache).args(["study", "nosuch"]).output().unwrap();
     assert_eq!(r.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&r.stderr).contains("thickness, friction, packing"));
+    // The impact-laws study lists its cases and emits a job array like any other.
+    let r = sandbag(&cache)
+        .args(["study", "impact-laws", "--show"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&r.stdout);
+    assert!(r.status.success(), "{text}");
+    assert!(
+        text.contains("repose_heaps = 5") && text.contains("# case  38"),
+        "{text}"
+    );
+    let slurm = t.path().join("laws-slurm");
+    let r = sandbag(&cache)
+        .args(["study", "impact-laws", "--emit-slurm"])
+        .arg(&slurm)
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let script = std::fs::read_to_string(slurm.join("slurm.sh")).unwrap();
+    assert!(script.contains("--array=0-38"), "{script}");
     let r = sandbag(&cache)
         .args(["study", "thickness", "--case", "51", "--out"])
         .arg(t.path().join("x"))

@@ -25,7 +25,7 @@ fn heap(rolling: f64, seed: u64) -> f64 {
     )
     .unwrap();
     assert!(!h.touched_wall, "the heap of seed {seed} reached its wall");
-    h.angle_deg
+    h.shape.angle_deg
 }
 
 #[test]

@@ -22,7 +22,7 @@ pub fn write(dir: &Path, r: &Repose) -> crate::Result<PathBuf> {
         "heap,seed,grains,base_grains,angle_deg,sector_angle_sd_deg,apex_m,toe_m,fit_from_m,fit_to_m,touched_wall,at_rest,final_energy_j,simulated_s\n",
     );
     for (k, h) in r.heaps.iter().enumerate() {
-        let sd = crate::study::stats::Stat::of(&h.sector_angles_deg)
+        let sd = crate::study::stats::Stat::of(&h.shape.sector_angles_deg)
             .and_then(|s| s.sd)
             .unwrap_or(f64::NAN);
         csv += &format!(
@@ -30,11 +30,11 @@ pub fn write(dir: &Path, r: &Repose) -> crate::Result<PathBuf> {
             h.seed,
             h.grains,
             h.base_grains,
-            h.angle_deg,
-            h.apex_m,
-            h.toe_m,
-            h.fit_from_m,
-            h.fit_to_m,
+            h.shape.angle_deg,
+            h.shape.apex_m,
+            h.shape.toe_m,
+            h.shape.fit_from_m,
+            h.shape.fit_to_m,
             h.touched_wall,
             h.at_rest,
             h.final_energy_j,
@@ -44,7 +44,7 @@ pub fn write(dir: &Path, r: &Repose) -> crate::Result<PathBuf> {
     put("heaps.csv", csv)?;
     let mut prof = String::from("heap,radius_m,height_m\n");
     for (k, h) in r.heaps.iter().enumerate() {
-        for (x, y) in &h.profile {
+        for (x, y) in &h.shape.profile {
             prof += &format!("{k},{x},{y}\n");
         }
     }
@@ -60,17 +60,21 @@ pub fn profile_chart(r: &Repose) -> Chart {
     for (k, h) in r.heaps.iter().enumerate() {
         curves.push(
             Curve::line(
-                &format!("heap {k}: {:.1} deg", h.angle_deg),
-                h.profile.iter().map(|p| (1e2 * p.0, 1e2 * p.1)).collect(),
+                &format!("heap {k}: {:.1} deg", h.shape.angle_deg),
+                h.shape
+                    .profile
+                    .iter()
+                    .map(|p| (1e2 * p.0, 1e2 * p.1))
+                    .collect(),
             )
             .with(Kind::Points, k),
         );
         curves.push(
             Curve::line(
                 "",
-                [h.fit_from_m, h.fit_to_m]
+                [h.shape.fit_from_m, h.shape.fit_to_m]
                     .iter()
-                    .map(|&x| (1e2 * x, 1e2 * (h.intercept_m + h.slope * x)))
+                    .map(|&x| (1e2 * x, 1e2 * (h.shape.intercept_m + h.shape.slope * x)))
                     .collect(),
             )
             .with(Kind::Dashed, k),

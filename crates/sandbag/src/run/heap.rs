@@ -64,21 +64,9 @@ pub struct Heap {
     pub seed: u64,
     pub grains: usize,
     pub base_grains: usize,
-    /// The flank's angle (degrees) from the median profile over the sectors.
-    pub angle_deg: f64,
-    /// Each sector's own angle (degrees): the spread within one heap.
-    pub sector_angles_deg: Vec<f64>,
-    /// Apex height above the base's top (m), and the radius where the pile ends (m).
-    pub apex_m: f64,
-    pub toe_m: f64,
-    /// The radii of the fitted flank (m) and the fit h = intercept + slope r (m).
-    pub fit_from_m: f64,
-    pub fit_to_m: f64,
-    pub intercept_m: f64,
-    pub slope: f64,
-    /// The median profile: (radius m, height above the base m), one point per bin of one mean
-    /// diameter.
-    pub profile: Vec<(f64, f64)>,
+    /// Its profile, flank and angle.
+    #[serde(flatten)]
+    pub shape: Measured,
     /// More than 1 % of the poured grains came within half a grain of the base's rim (the
     /// heap was too large for its base: its angle is then not the free heap's).
     pub touched_wall: bool,
@@ -294,15 +282,7 @@ pub fn pour(s: &Scenario, h: &HeapSpec, stop: &dyn Fn() -> bool) -> Result<Heap,
         seed: h.seed,
         grains: free.len(),
         base_grains: base.len(),
-        angle_deg: m.angle_deg,
-        sector_angles_deg: m.sector_angles_deg,
-        apex_m: m.apex_m,
-        toe_m: m.toe_m,
-        fit_from_m: m.fit_from_m,
-        fit_to_m: m.fit_to_m,
-        intercept_m: m.intercept_m,
-        slope: m.slope,
-        profile: m.profile,
+        shape: m,
         touched_wall,
         final_energy_j: e,
         at_rest,
@@ -345,16 +325,22 @@ fn batch_of(
 }
 
 /// What is measured on a heap's free grains.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Measured {
+    /// The flank's angle (degrees) from the median profile over the sectors.
     pub angle_deg: f64,
+    /// Each sector's own angle (degrees): the spread within one heap.
     pub sector_angles_deg: Vec<f64>,
+    /// Apex height above the base's top (m), and the radius where the pile ends (m).
     pub apex_m: f64,
     pub toe_m: f64,
+    /// The radii of the fitted flank (m) and the fit h = intercept + slope r (m).
     pub fit_from_m: f64,
     pub fit_to_m: f64,
     pub intercept_m: f64,
     pub slope: f64,
+    /// The median profile: (radius m, height above the base m), one point per bin of one mean
+    /// diameter.
     pub profile: Vec<(f64, f64)>,
 }
 
@@ -460,7 +446,7 @@ pub struct Repose {
 
 impl Repose {
     pub fn of(heaps: Vec<Heap>, spec: HeapSpec, s: &Scenario) -> Option<Repose> {
-        let angles: Vec<f64> = heaps.iter().map(|h| h.angle_deg).collect();
+        let angles: Vec<f64> = heaps.iter().map(|h| h.shape.angle_deg).collect();
         let st = crate::study::stats::Stat::of(&angles)?;
         let tan = |a: f64| a.to_radians().tan();
         Some(Repose {
@@ -556,9 +542,9 @@ mod tests {
         let d = 4.5e-3;
         let mut g = Vec::new();
         let (apex, slope) = (0.03, 0.5);
-        let mut x = -0.1;
+        let mut x: f64 = -0.1;
         while x <= 0.1 {
-            let mut y = -0.1;
+            let mut y: f64 = -0.1;
             while y <= 0.1 {
                 let top = apex - slope * x.hypot(y);
                 let mut z = 0.5 * d;
@@ -582,9 +568,14 @@ mod tests {
     #[test]
     fn a_flat_profile_has_no_flank() {
         assert!(flank_fit(&[(0.0, 0.0), (1.0, 0.0), (2.0, 0.0)]).is_none());
-        let cone: Vec<(f64, f64)> = (0..20).map(|k| (k as f64, (10.0 - k as f64).max(0.0))).collect();
+        let cone: Vec<(f64, f64)> = (0..20)
+            .map(|k| (k as f64, (10.0 - k as f64).max(0.0)))
+            .collect();
         let (a, b, from, to) = flank_fit(&cone).unwrap();
-        assert!((b + 1.0).abs() < 1e-12 && (a - 10.0).abs() < 1e-9, "{a} {b}");
+        assert!(
+            (b + 1.0).abs() < 1e-12 && (a - 10.0).abs() < 1e-9,
+            "{a} {b}"
+        );
         assert!(from >= 2.0 && to <= 8.0, "{from} {to}");
     }
 }

@@ -581,7 +581,11 @@ pub struct PeakCritical {
 /// The plateau (the median of `f` over the thicker half of `beds`, sorted by H) and the
 /// smallest H from which every bed, to the thickest, lies within `band_n` of it; with the
 /// index of that bed.
-fn critical(beds: &[&&CaseMetrics], f: impl Fn(&CaseMetrics) -> f64, band_n: f64) -> (f64, Option<(usize, f64)>) {
+fn critical(
+    beds: &[&&CaseMetrics],
+    f: impl Fn(&CaseMetrics) -> f64,
+    band_n: f64,
+) -> (f64, Option<(usize, f64)>) {
     let mut thick: Vec<f64> = beds[beds.len() / 2..].iter().map(|x| f(x)).collect();
     thick.sort_by(f64::total_cmp);
     let plateau = thick[thick.len() / 2];

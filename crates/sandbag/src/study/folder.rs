@@ -184,7 +184,7 @@ pub fn ensure_repose(
         &|h| {
             say(&format!(
                 "repose: heap seed {}: {:.2} deg ({:.0} s)",
-                h.seed, h.angle_deg, h.wall_s
+                h.seed, h.shape.angle_deg, h.wall_s
             ))
         },
     )?;

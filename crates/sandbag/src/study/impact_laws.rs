@@ -346,7 +346,13 @@ fn stats_of(groups: &[Vec<LawRun>], main: f64) -> Vec<Option<f64>> {
         .collect();
     let x: Vec<Vec<f64>> = means
         .iter()
-        .map(|m| vec![m.total_drop_m, m.projectile_density, m.projectile_diameter_m])
+        .map(|m| {
+            vec![
+                m.total_drop_m,
+                m.projectile_density,
+                m.projectile_diameter_m,
+            ]
+        })
         .collect();
     let y: Vec<f64> = means.iter().map(|m| m.depth_m).collect();
     let e = power_exponents(&x, &y);
@@ -410,7 +416,10 @@ pub fn same_within(a: &[f64], b: &[f64], tol: f64) -> (Verdict, String) {
     let (Some(da), Some(db)) = (sa.sd, sb.sd) else {
         return (
             Verdict::CannotTell,
-            format!("one realisation (difference {:+.1} %)", 100.0 * diff / sa.mean),
+            format!(
+                "one realisation (difference {:+.1} %)",
+                100.0 * diff / sa.mean
+            ),
         );
     };
     let (va, vb) = (da * da / sa.n as f64, db * db / sb.n as f64);
@@ -507,7 +516,11 @@ pub fn analyse(
         })
         .collect();
     let mut rows_out = Vec::new();
-    let names = ["total drop distance H", "projectile density rho_p", "projectile diameter D"];
+    let names = [
+        "total drop distance H",
+        "projectile density rho_p",
+        "projectile diameter D",
+    ];
     for (k, name) in names.iter().enumerate() {
         let (v, why) = judge_boot(&b[k], LAW_EXPONENTS[k], TOL_EXPONENT, "no fit");
         rows_out.push(LawRow {
@@ -523,7 +536,9 @@ pub fn analyse(
         Some(rep) => {
             let (v, why) = judge_boot(&b[4], rep.mu, TOL_MU, "no prefactor");
             rows_out.push(LawRow {
-                what: "mu implied by the depths (0.14 / prefactor) against tan(theta_r) of our heaps".into(),
+                what:
+                    "mu implied by the depths (0.14 / prefactor) against tan(theta_r) of our heaps"
+                        .into(),
                 reference: "Uehara et al. 2003 (mu = tan theta_r)".into(),
                 law: format!("{} (theta_r = {})", rep.mu_text(), rep.angle_text()),
                 ours: b[4].text(1.0, 3),
@@ -624,13 +639,22 @@ pub fn analyse(
         .collect();
     for c in &papers {
         let bed = if c.deposition_friction < 0.2 {
-            format!("dense {:.0} cm bed (deposited at mu = {})", 1e2 * c.bed_thickness_m, c.deposition_friction)
+            format!(
+                "dense {:.0} cm bed (deposited at mu = {})",
+                1e2 * c.bed_thickness_m,
+                c.deposition_friction
+            )
         } else {
             format!("{:.0} cm bed", 1e2 * c.bed_thickness_m)
         };
         let law = match (c.law_depth_m, c.law_depth_range_m) {
             (Some(d), Some((lo, hi))) => {
-                format!("the law with our theta_r gives {:.1} cm [{:.1}, {:.1}]", 1e2 * d, 1e2 * lo, 1e2 * hi)
+                format!(
+                    "the law with our theta_r gives {:.1} cm [{:.1}, {:.1}]",
+                    1e2 * d,
+                    1e2 * lo,
+                    1e2 * hi
+                )
             }
             (Some(d), None) => format!("the law with our theta_r gives {:.1} cm", 1e2 * d),
             _ => "no theta_r, no law depth".into(),
@@ -774,12 +798,17 @@ mod tests {
         let mut x = Vec::new();
         let mut y = Vec::new();
         let mut noise = 0.0f64;
-        for &h in &[0.02, 0.1, 0.5, 1.5] {
-            for &rho in &[2500.0, 4584.0, 7800.0] {
-                for &d in &[0.025, 0.035, 0.05] {
+        for &h in &[0.02f64, 0.1, 0.5, 1.5] {
+            for &rho in &[2500.0f64, 4584.0, 7800.0] {
+                for &d in &[0.025f64, 0.035, 0.05] {
                     noise = (noise * 7.3 + 0.37).fract();
                     x.push(vec![h, rho, d]);
-                    y.push(0.05 * h.cbrt() * f64::sqrt(rho) * f64::powf(d, 2.0 / 3.0) * (1.0 + 0.01 * (noise - 0.5)));
+                    y.push(
+                        0.05 * h.cbrt()
+                            * f64::sqrt(rho)
+                            * f64::powf(d, 2.0 / 3.0)
+                            * (1.0 + 0.01 * (noise - 0.5)),
+                    );
                 }
             }
         }
@@ -829,8 +858,17 @@ mod tests {
     #[test]
     fn same_within_decides_both_ways() {
         let a = [0.090, 0.091, 0.092];
-        assert_eq!(same_within(&a, &[0.0905, 0.0912, 0.0915], 0.05).0, Verdict::Agrees);
-        assert_eq!(same_within(&a, &[0.070, 0.071, 0.072], 0.05).0, Verdict::Differs);
-        assert_eq!(same_within(&a, &[0.05, 0.09, 0.13], 0.05).0, Verdict::CannotTell);
+        assert_eq!(
+            same_within(&a, &[0.0905, 0.0912, 0.0915], 0.05).0,
+            Verdict::Agrees
+        );
+        assert_eq!(
+            same_within(&a, &[0.070, 0.071, 0.072], 0.05).0,
+            Verdict::Differs
+        );
+        assert_eq!(
+            same_within(&a, &[0.05, 0.09, 0.13], 0.05).0,
+            Verdict::CannotTell
+        );
     }
 }

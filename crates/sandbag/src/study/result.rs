@@ -116,9 +116,7 @@ impl StudyResult {
             .filter(|k| *k != "run.seed")
             .collect();
         if all.iter().any(|k| projectile(k))
-            && all
-                .iter()
-                .all(|k| projectile(k) || k.starts_with("bed."))
+            && all.iter().all(|k| projectile(k) || k.starts_with("bed."))
         {
             return StudyKind::ImpactLaws;
         }

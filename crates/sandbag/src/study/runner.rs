@@ -281,6 +281,18 @@ pub fn paper(
         studies.push((spec, base_dir));
     }
     let (mut results, total) = studies_in_one_queue(out, &studies, jobs, no_cache, hooks, each)?;
+    // The impact-laws study is not run here (about an hour on 2 cores): where it has been run
+    // into `out/impact-laws` (`sandbag study impact-laws --out DIR/impact-laws`), its
+    // comparison with the laws of granular impact joins the report.
+    let laws = out.join("impact-laws");
+    if laws.join(crate::study::folder::STUDY_FILE).exists() {
+        results.push(folder::collect(&laws)?);
+    } else {
+        (hooks.say)(&format!(
+            "the report's section against the laws of granular impact needs `sandbag study impact-laws --out {}` (about an hour on 2 cores)",
+            laws.display()
+        ));
+    }
     // The report in the paper's order.
     results.sort_by_key(|r| BUILTINS.iter().position(|b| *b == r.name));
     let report = crate::study::report::write_report(

@@ -373,9 +373,21 @@ fn thickness_rows(
             "{span}; H_c needs beds below 2 cm and up to 4 cm or more (a plateau beyond it)"
         );
         out.push(not_supported(hc_what, "2.0 cm", why.clone()));
-        out.push(not_supported("lambda beyond H_c", "about 84 %", why.clone()));
-        out.push(not_supported("plateau of P_b alone (Fig. 6a)", "2.15 kN ((1 - 0.84) P0)", why.clone()));
-        out.push(not_supported("critical thickness of P_b alone (Fig. 6a)", "2.0 cm (the paper's H_c)", why));
+        out.push(not_supported(
+            "lambda beyond H_c",
+            "about 84 %",
+            why.clone(),
+        ));
+        out.push(not_supported(
+            "plateau of P_b alone (Fig. 6a)",
+            "2.15 kN ((1 - 0.84) P0)",
+            why.clone(),
+        ));
+        out.push(not_supported(
+            "critical thickness of P_b alone (Fig. 6a)",
+            "2.0 cm (the paper's H_c)",
+            why,
+        ));
     }
     let eq_what = "P_a = P_b at (Fig. 6a)";
     if h_lo < paper::EQUAL_PEAKS_H_M && h_hi > paper::EQUAL_PEAKS_H_M {
@@ -524,11 +536,11 @@ fn p_a_row(plateau: &Boot, h_c: &Boot, n: usize) -> Comparison {
     let what = "plateau of P_a alone (Fig. 6a: falls, vanishes by 8 cm)";
     let paper_text = "0 kN";
     let limit = 0.05 * paper::P0_N;
-    let ours = format!(
-        "{} kN, from H = {} cm (N = {n})",
-        plateau.text(1e-3, 2),
-        h_c.text(100.0, 2)
-    );
+    let from = match h_c.estimate {
+        Some(_) => format!("from H = {} cm", h_c.text(100.0, 2)),
+        None => "not reached within the beds".into(),
+    };
+    let ours = format!("{} kN, {from} (N = {n})", plateau.text(1e-3, 2));
     let (verdict, why) = match (plateau.estimate, plateau.ci) {
         (None, _) => (Verdict::NotSupported, "no plateau".to_string()),
         (Some(e), None) => (
@@ -721,6 +733,19 @@ mod tests {
         assert_eq!(hc.verdict, Verdict::Agrees, "{hc:?}");
         assert!(hc.ours.starts_with("2.00 [2.00, 2.00] cm"), "{hc:?}");
         assert_eq!(row(&c, "lambda beyond H_c").verdict, Verdict::Agrees);
+        // The two peaks apart: here the largest force is P_a below 3 cm and P_b from there
+        // (none where the other is), so P_b alone levels off at the paper's plateau only
+        // from 4 cm, and P_a alone vanishes.
+        assert_eq!(row(&c, "plateau of P_b alone").verdict, Verdict::Agrees);
+        let hb = row(&c, "critical thickness of P_b alone");
+        assert!(hb.ours.starts_with("4.00"), "{hb:?}");
+        assert_eq!(hb.verdict, Verdict::Differs, "{hb:?}");
+        let pa = row(&c, "plateau of P_a alone");
+        assert_eq!(pa.verdict, Verdict::Agrees, "{pa:?}");
+        assert!(
+            pa.ours.starts_with("0.00 [0.00, 0.00] kN, from H = 4.00"),
+            "{pa:?}"
+        );
     }
 
     #[test]

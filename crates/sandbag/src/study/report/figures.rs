@@ -795,24 +795,33 @@ fn impact_laws_figures(sink: &mut Sink, s: &StudyResult) -> crate::Result<()> {
         .iter()
         .filter(|c| c.bed_thickness_m == x.main_bed_m)
         .collect();
-    let series = |f: &dyn Fn(&crate::study::impact_laws::LawCase) -> bool, color: usize, name: &str| {
-        let mut pts: Vec<&&crate::study::impact_laws::LawCase> = main.iter().filter(|c| f(c)).collect();
-        pts.sort_by(|a, b| a.drop_height_m.total_cmp(&b.drop_height_m));
-        Curve::line(
-            name,
-            pts.iter()
-                .map(|c| (1e2 * (c.drop_height_m + c.depth.mean), 1e2 * c.depth.mean))
-                .collect(),
-        )
-        .with_bars(
-            pts.iter()
-                .map(|c| c.depth.ci.map_or((1e2 * c.depth.mean, 1e2 * c.depth.mean), |(a, b)| (1e2 * a.max(0.0), 1e2 * b)))
-                .collect(),
-        )
-        .with(Kind::Points, color)
-    };
+    let series =
+        |f: &dyn Fn(&crate::study::impact_laws::LawCase) -> bool, color: usize, name: &str| {
+            let mut pts: Vec<&&crate::study::impact_laws::LawCase> =
+                main.iter().filter(|c| f(c)).collect();
+            pts.sort_by(|a, b| a.drop_height_m.total_cmp(&b.drop_height_m));
+            Curve::line(
+                name,
+                pts.iter()
+                    .map(|c| (1e2 * (c.drop_height_m + c.depth.mean), 1e2 * c.depth.mean))
+                    .collect(),
+            )
+            .with_bars(
+                pts.iter()
+                    .map(|c| {
+                        c.depth
+                            .ci
+                            .map_or((1e2 * c.depth.mean, 1e2 * c.depth.mean), |(a, b)| {
+                                (1e2 * a.max(0.0), 1e2 * b)
+                            })
+                    })
+                    .collect(),
+            )
+            .with(Kind::Points, color)
+        };
     let paper_proj = |c: &crate::study::impact_laws::LawCase| {
-        (c.projectile_diameter_m - 0.05).abs() < 1e-9 && (c.projectile_density - 4583.66).abs() < 1.0
+        (c.projectile_diameter_m - 0.05).abs() < 1e-9
+            && (c.projectile_density - 4583.66).abs() < 1.0
     };
     let mut curves = vec![
         series(&|c| paper_proj(c), 0, "5 cm, 4584 kg/m^3 (the paper's)"),
@@ -821,16 +830,29 @@ fn impact_laws_figures(sink: &mut Sink, s: &StudyResult) -> crate::Result<()> {
             1,
             "5 cm, other densities",
         ),
-        series(&|c| (c.projectile_diameter_m - 0.05).abs() > 1e-9, 2, "other diameters"),
+        series(
+            &|c| (c.projectile_diameter_m - 0.05).abs() > 1e-9,
+            2,
+            "other diameters",
+        ),
     ];
     if let (Some(mu), Some(c0)) = (mu, x.runs.first()) {
-        let hs: Vec<f64> = (0..=72).map(|k| 0.01 * 1.08f64.powi(k)).filter(|h| *h < 2.2).collect();
+        let hs: Vec<f64> = (0..=72)
+            .map(|k| 0.01 * 1.08f64.powi(k))
+            .filter(|h| *h < 2.2)
+            .collect();
         curves.push(
             Curve::line(
                 &format!("Uehara et al. with mu = tan(theta_r) = {mu:.3}"),
                 hs.iter()
                     .map(|&h| {
-                        let d = crate::study::impact_laws::uehara_depth(mu, 4583.66, c0.bed_density, 0.05, h);
+                        let d = crate::study::impact_laws::uehara_depth(
+                            mu,
+                            4583.66,
+                            c0.bed_density,
+                            0.05,
+                            h,
+                        );
                         (1e2 * (h + d), 1e2 * d)
                     })
                     .collect(),
@@ -841,8 +863,16 @@ fn impact_laws_figures(sink: &mut Sink, s: &StudyResult) -> crate::Result<()> {
     let mut put = |n: &str, c: String, ch: Vec<Chart>| sink.put(n, c, ch, 1, (1000, 600));
     put(
         "penetration",
-        format!("Penetration depth d of the projectile's lowest point against the total drop distance H = h + d (h = v0^2 / 2g), on the {:.0} cm bed. The dashed line: Uehara et al.'s law for the paper's projectile with our heaps' angle of repose, no parameter fitted. {BARS}", 1e2 * x.main_bed_m),
-        vec![chart("Penetration depth", "H = h + d (cm)", "d (cm)", curves)],
+        format!(
+            "Penetration depth d of the projectile's lowest point against the total drop distance H = h + d (h = v0^2 / 2g), on the {:.0} cm bed. The dashed line: Uehara et al.'s law for the paper's projectile with our heaps' angle of repose, no parameter fitted. {BARS}",
+            1e2 * x.main_bed_m
+        ),
+        vec![chart(
+            "Penetration depth",
+            "H = h + d (cm)",
+            "d (cm)",
+            curves,
+        )],
     )?;
     // Collapse: d against (rho_p / rho_g)^(1/2) D^(2/3) H^(1/3); the law is a line of slope
     // 0.14 / mu through 0.
@@ -853,7 +883,11 @@ fn impact_laws_figures(sink: &mut Sink, s: &StudyResult) -> crate::Result<()> {
                 .runs
                 .iter()
                 .find(|r| r.case == c.case)
-                .map_or(f64::NAN, |r| (c.projectile_density / r.bed_density).sqrt() * c.projectile_diameter_m.powf(2.0 / 3.0) * (c.drop_height_m + c.depth.mean).cbrt());
+                .map_or(f64::NAN, |r| {
+                    (c.projectile_density / r.bed_density).sqrt()
+                        * c.projectile_diameter_m.powf(2.0 / 3.0)
+                        * (c.drop_height_m + c.depth.mean).cbrt()
+                });
             (1e2 * scale, 1e2 * c.depth.mean)
         })
         .collect();
@@ -871,8 +905,11 @@ fn impact_laws_figures(sink: &mut Sink, s: &StudyResult) -> crate::Result<()> {
     }
     if let Some(p) = x.prefactor.estimate {
         curves.push(
-            Curve::line(&format!("our prefactor {p:.3}"), vec![(0.0, 0.0), (xmax, p * xmax)])
-                .with(Kind::Dashed, 2),
+            Curve::line(
+                &format!("our prefactor {p:.3}"),
+                vec![(0.0, 0.0), (xmax, p * xmax)],
+            )
+            .with(Kind::Dashed, 2),
         );
     }
     put(
@@ -883,7 +920,12 @@ fn impact_laws_figures(sink: &mut Sink, s: &StudyResult) -> crate::Result<()> {
     let mut pts: Vec<(f64, f64)> = main
         .iter()
         .filter(|c| c.impact_speed_m_s > 0.0)
-        .map(|c| (1e3 * c.depth.mean / c.impact_speed_m_s, 1e3 * c.stop_time.mean))
+        .map(|c| {
+            (
+                1e3 * c.depth.mean / c.impact_speed_m_s,
+                1e3 * c.stop_time.mean,
+            )
+        })
         .collect();
     pts.sort_by(|a, b| a.0.total_cmp(&b.0));
     let xmax = pts.iter().map(|p| p.0).fold(0.0, f64::max);
@@ -903,7 +945,12 @@ fn impact_laws_figures(sink: &mut Sink, s: &StudyResult) -> crate::Result<()> {
     if let Some(r) = &x.repose {
         put(
             "heaps",
-            format!("The grains' angle of repose: {} heaps of {} grains poured from a point source onto a rough base of fixed grains (`sandbag repose`), their median profiles over 8 sectors and the fitted flanks (from 80 % to 20 % of the apex height). {}.", r.heaps.len(), r.spec.grains, r.angle_text()),
+            format!(
+                "The grains' angle of repose: {} heaps of {} grains poured from a point source onto a rough base of fixed grains (`sandbag repose`), their median profiles over 8 sectors and the fitted flanks (from 80 % to 20 % of the apex height). {}.",
+                r.heaps.len(),
+                r.spec.grains,
+                r.angle_text()
+            ),
             vec![crate::output::repose::profile_chart(r)],
         )?;
     }

@@ -250,7 +250,8 @@ fn impact_laws_section(html: &mut String, x: &crate::study::impact_laws::ImpactL
             c.drop_height_m,
             c.impact_speed_m_s,
             esc(&c.depth.scaled(1e2).text(2)),
-            c.law_depth_m.map_or("-".into(), |d| format!("{:.2}", 1e2 * d)),
+            c.law_depth_m
+                .map_or("-".into(), |d| format!("{:.2}", 1e2 * d)),
             1e3 * c.stop_time.mean,
             c.stop_ratio.mean,
             c.d1.map_or("-".into(), |s| format!("{:.2}", 1e2 * s.mean)),
