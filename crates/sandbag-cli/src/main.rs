@@ -348,7 +348,8 @@ fn main() {
             diameter,
             speed,
             alpha,
-        } => calibrate(restitution, diameter, speed, alpha),
+        } => check_calibrate(restitution, diameter, speed, alpha)
+            .and_then(|()| calibrate(restitution, diameter, speed, alpha)),
         Command::Bench {
             bed,
             thickness,
@@ -361,7 +362,15 @@ fn main() {
             rounds,
             one_row,
             rolling_friction,
-        } => {
+        } => check_bench(
+            thickness,
+            steps,
+            &threads_list,
+            impact_steps,
+            rounds,
+            rolling_friction,
+        )
+        .and_then(|()| {
             if scaling {
                 let rows = ScalingRows {
                     sizes,
@@ -384,7 +393,7 @@ fn main() {
                 };
                 run_bench(bed, thickness, no_cache, &plan)
             }
-        }
+        }),
     };
     if let Err(e) = r {
         // Every error of the experiment says what it is (`sandbag::Error::exit_code`); the
@@ -398,6 +407,82 @@ fn main() {
         }
         std::process::exit(code);
     }
+}
+
+/// A command-line value checked as the scenario key it stands for: the message names the
+/// option, then the key and what is valid.
+fn as_key(option: &str, key: &str, value: f64) -> Result<()> {
+    sandbag::setup::scenario::Scenario::paper()
+        .with_sets(&[format!("{key}={value:?}")])
+        .map(|_| ())
+        .map_err(|e| anyhow::Error::new(sandbag::Error::Input(format!("{option}: {e}"))))
+}
+
+/// A count within [lo, hi].
+fn in_range(option: &str, value: u64, lo: u64, hi: u64) -> Result<()> {
+    if (lo..=hi).contains(&value) {
+        Ok(())
+    } else {
+        bail!(sandbag::Error::Input(format!(
+            "{option} = {value}: must be {lo} to {hi}"
+        )))
+    }
+}
+
+fn check_calibrate(e: f64, d: f64, v: f64, alpha: f64) -> Result<()> {
+    as_key("--restitution", "material.restitution", e)?;
+    as_key("--speed", "material.calibration_speed", v)?;
+    as_key("--alpha", "run.alpha", alpha)?;
+    if !(d > 0.0 && d < 0.1) {
+        bail!(sandbag::Error::Input(format!(
+            "--diameter = {d:?}: must lie in (0, 0.1) m (a grain)"
+        )));
+    }
+    Ok(())
+}
+
+/// The most steps, rounds and thread counts a benchmark takes.
+const MAX_BENCH_STEPS: u64 = 10_000_000;
+const MAX_BENCH_ROUNDS: u64 = 100;
+const MAX_THREAD_COUNTS: usize = 64;
+
+fn check_bench(
+    thickness: f64,
+    steps: u64,
+    threads: &[usize],
+    impact_steps: u64,
+    rounds: u32,
+    rolling_friction: f64,
+) -> Result<()> {
+    as_key("--thickness", "bed.thickness", thickness)?;
+    if thickness <= 0.0 {
+        bail!(sandbag::Error::Input(format!(
+            "--thickness = {thickness:?}: the benchmark needs a bed (> 0)"
+        )));
+    }
+    as_key(
+        "--rolling-friction",
+        "material.rolling_friction",
+        rolling_friction,
+    )?;
+    in_range("--steps", steps, 1, MAX_BENCH_STEPS)?;
+    in_range("--impact-steps", impact_steps, 0, MAX_BENCH_STEPS)?;
+    in_range("--rounds", rounds.into(), 1, MAX_BENCH_ROUNDS)?;
+    if threads.is_empty() || threads.len() > MAX_THREAD_COUNTS {
+        bail!(sandbag::Error::Input(format!(
+            "--threads-list: {} values, must be 1 to {MAX_THREAD_COUNTS}",
+            threads.len()
+        )));
+    }
+    for &t in threads {
+        in_range(
+            "--threads-list",
+            t as u64,
+            1,
+            sandbag::setup::scenario::MAX_THREADS as u64,
+        )?;
+    }
+    Ok(())
 }
 
 fn calibrate(e: f64, d: f64, v: f64, alpha: f64) -> Result<()> {

@@ -1324,3 +1324,55 @@ fn a_small_heap_through_the_cli_writes_its_folder_with_an_angle() {
         assert!(out.join(f).exists(), "{f}");
     }
 }
+
+#[test]
+fn bench_and_calibrate_check_their_values_as_the_scenario_keys_they_stand_for() {
+    let t = tempfile::tempdir().unwrap();
+    for (args, needle) in [
+        (
+            vec!["bench", "--thickness", "1e308"],
+            "--thickness: bed.thickness = 1e308",
+        ),
+        (
+            vec!["bench", "--thickness", "nan"],
+            "--thickness: bed.thickness",
+        ),
+        (vec!["bench", "--thickness", "0"], "--thickness = 0.0"),
+        (
+            vec!["bench", "--threads-list", "5000"],
+            "--threads-list = 5000",
+        ),
+        (
+            vec!["bench", "--steps", "100000000000"],
+            "--steps = 100000000000",
+        ),
+        (
+            vec!["bench", "--rolling-friction", "2"],
+            "material.rolling_friction = 2",
+        ),
+        (
+            vec!["calibrate", "--speed", "1e-300"],
+            "--speed: material.calibration_speed = 1e-300",
+        ),
+        (
+            vec!["calibrate", "--restitution", "2"],
+            "--restitution: material.restitution",
+        ),
+        (vec!["calibrate", "--alpha", "5"], "--alpha: run.alpha"),
+        (vec!["calibrate", "--diameter", "0.5"], "--diameter = 0.5"),
+    ] {
+        let t0 = std::time::Instant::now();
+        let r = sandbag(t.path()).args(&args).output().unwrap();
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains(needle),
+            "{args:?}: expected {needle:?} in {err}"
+        );
+        assert!(
+            t0.elapsed().as_secs() < 5,
+            "{args:?} took {:?}",
+            t0.elapsed()
+        );
+    }
+}

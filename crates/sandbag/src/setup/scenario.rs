@@ -350,6 +350,10 @@ impl When {
 #[error("{0}")]
 pub struct BadWhen(pub String);
 
+/// The range of `material.calibration_speed` (m/s).
+pub const MIN_CALIBRATION_SPEED: f64 = 1e-4;
+pub const MAX_CALIBRATION_SPEED: f64 = 1e3;
+
 /// The longest `run.duration` (s).
 pub const MAX_DURATION: f64 = 10.0;
 /// The longest sample interval (s): about 640 steps of the paper's, the longest a run goes
@@ -609,10 +613,18 @@ impl Scenario {
         if let Some(mu) = self.material.plate_friction {
             nonneg("material.plate_friction", mu)?;
         }
-        pos(
-            "material.calibration_speed",
-            self.material.calibration_speed,
-        )?;
+        let v = self.material.calibration_speed;
+        if !(MIN_CALIBRATION_SPEED..=MAX_CALIBRATION_SPEED).contains(&v) {
+            // A collision's duration grows as v^(-1/5): at 1e-300 m/s the calibration would
+            // never end.
+            return bad(
+                "material.calibration_speed",
+                v,
+                &format!(
+                    "must lie in [{MIN_CALIBRATION_SPEED}, {MAX_CALIBRATION_SPEED}] m/s (the paper's grains move at 0.1-5 m/s)"
+                ),
+            );
+        }
         let mu_r = self.material.rolling_friction;
         if !(mu_r >= 0.0 && mu_r <= 1.0) {
             return bad(
