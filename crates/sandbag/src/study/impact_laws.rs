@@ -296,6 +296,8 @@ pub struct ImpactLaws {
     pub stop_ratio: Boot,
     pub d1_exponents: [Boot; 2],
     pub k_exponents: [Boot; 2],
+    /// Exponents of d1 and k against the impact speed, for the most common projectile.
+    pub speed_exponents: [Boot; 2],
     pub repose: Option<Repose>,
     pub rows: Vec<LawRow>,
     /// The paper's projectile (5 m/s at 0.30 m, 0.3 kg, 5 cm) decided, in words.
@@ -379,6 +381,22 @@ fn stats_of(groups: &[Vec<LawRun>], main: f64) -> Vec<Option<f64>> {
     };
     let d1 = fitted(|r| r.d1_m);
     let k = fitted(|r| r.k_n_m);
+    // Against the impact speed, for the most common projectile (Katsuragi & Durian 2007: d1
+    // and k of one projectile do not depend on its speed).
+    let against_speed = |f: fn(&LawRun) -> Option<f64>| -> Option<f64> {
+        let one = most_common_projectile(&means)?;
+        let pts: Vec<(f64, f64)> = means
+            .iter()
+            .filter(|m| (m.projectile_density, m.projectile_diameter_m) == one)
+            .filter_map(|m| f(m).map(|v| (m.impact_speed_m_s, v)))
+            .collect();
+        if pts.len() < 3 {
+            return None;
+        }
+        let x: Vec<Vec<f64>> = pts.iter().map(|p| vec![p.0]).collect();
+        let y: Vec<f64> = pts.iter().map(|p| p.1).collect();
+        power_exponents(&x, &y)[0]
+    };
     vec![
         e[0],
         e[1],
@@ -390,8 +408,46 @@ fn stats_of(groups: &[Vec<LawRun>], main: f64) -> Vec<Option<f64>> {
         d1[1],
         k[0],
         k[1],
+        against_speed(|r| r.d1_m),
+        against_speed(|r| r.k_n_m),
     ]
 }
+
+/// The (density, diameter) most of the cases share.
+fn most_common_projectile(means: &[LawRun]) -> Option<(f64, f64)> {
+    let keys: Vec<(f64, f64)> = means
+        .iter()
+        .map(|m| (m.projectile_density, m.projectile_diameter_m))
+        .collect();
+    keys.iter()
+        .copied()
+        .max_by_key(|k| keys.iter().filter(|x| *x == k).count())
+}
+
+/// A bootstrapped exponent against 0 (no dependence), with an absolute tolerance: agrees when
+/// its interval lies within +-tol, differs when it lies wholly outside, else cannot tell.
+pub fn judge_zero(b: &Boot, tol: f64) -> (Verdict, String) {
+    match (b.estimate, b.ci) {
+        (None, _) => (
+            Verdict::NotSupported,
+            "too few drops of one projectile".into(),
+        ),
+        (Some(e), None) => (Verdict::CannotTell, format!("one realisation ({e:+.2})")),
+        (Some(_), Some((lo, hi))) => {
+            let why = format!("95 % interval {lo:+.2} to {hi:+.2}, tolerance +-{tol}");
+            if lo >= -tol && hi <= tol {
+                (Verdict::Agrees, why)
+            } else if hi < -tol || lo > tol {
+                (Verdict::Differs, why)
+            } else {
+                (Verdict::CannotTell, why)
+            }
+        }
+    }
+}
+
+/// The absolute tolerance of an exponent whose law is 0.
+pub const TOL_ZERO: f64 = 0.1;
 
 fn stat_of(v: &[f64]) -> Stat {
     Stat::of(v).unwrap_or(Stat {
@@ -480,7 +536,7 @@ pub fn analyse(
             .expect("runs"),
     );
     let g = groups(&runs);
-    let b = bootstrap(&g, 10, SEED, |g| stats_of(g, main));
+    let b = bootstrap(&g, 12, SEED, |g| stats_of(g, main));
     let mu = repose.as_ref().map(|r| (r.mu, r.mu_ci));
     let cases: Vec<LawCase> = g
         .iter()
@@ -584,6 +640,19 @@ pub fn analyse(
         verdict: v,
         why,
     });
+    for (k, what) in ["d1", "k"].iter().enumerate() {
+        let (v, why) = judge_zero(&b[10 + k], TOL_ZERO);
+        rows_out.push(LawRow {
+            what: format!(
+                "exponent of the fitted {what} against the impact speed v0 (one projectile)"
+            ),
+            reference: "Katsuragi & Durian 2007 (d1 and k independent of v0)".into(),
+            law: "0".into(),
+            ours: b[10 + k].text(1.0, 2),
+            verdict: v,
+            why,
+        });
+    }
     // The deep-bed check: the paper's impact on the main bed and on a deeper one of the same
     // packing.
     let paper_on = |t: f64, dense: bool| -> Vec<f64> {
@@ -694,6 +763,7 @@ pub fn analyse(
         stop_ratio: b[5],
         d1_exponents: [b[6], b[7]],
         k_exponents: [b[8], b[9]],
+        speed_exponents: [b[10], b[11]],
         repose,
         rows: rows_out,
         paper_projectile,
@@ -853,6 +923,20 @@ mod tests {
         assert!(uehara_depth(0.4, 7800.0, 1570.0, 0.05, 1.574) > d);
         assert!(uehara_depth(0.4, 4584.0, 1570.0, 0.05, 2.0) > d);
         assert!(uehara_depth(0.3, 4584.0, 1570.0, 0.05, 1.574) > d);
+    }
+
+    #[test]
+    fn an_exponent_against_zero_decides_both_ways() {
+        let b = |lo: f64, hi: f64| Boot {
+            estimate: Some(0.5 * (lo + hi)),
+            ci: Some((lo, hi)),
+            defined: 1.0,
+            resamples: 2000,
+        };
+        assert_eq!(judge_zero(&b(-0.05, 0.08), 0.1).0, Verdict::Agrees);
+        assert_eq!(judge_zero(&b(0.21, 0.25), 0.1).0, Verdict::Differs);
+        assert_eq!(judge_zero(&b(-0.3, -0.15), 0.1).0, Verdict::Differs);
+        assert_eq!(judge_zero(&b(0.05, 0.2), 0.1).0, Verdict::CannotTell);
     }
 
     #[test]
