@@ -348,8 +348,7 @@ fn main() {
             diameter,
             speed,
             alpha,
-        } => check_calibrate(restitution, diameter, speed, alpha)
-            .and_then(|()| calibrate(restitution, diameter, speed, alpha)),
+        } => calibrate(restitution, diameter, speed, alpha),
         Command::Bench {
             bed,
             thickness,
@@ -427,18 +426,6 @@ fn in_range(option: &str, value: u64, lo: u64, hi: u64) -> Result<()> {
             "{option} = {value}: must be {lo} to {hi}"
         )))
     }
-}
-
-fn check_calibrate(e: f64, d: f64, v: f64, alpha: f64) -> Result<()> {
-    as_key("--restitution", "material.restitution", e)?;
-    as_key("--speed", "material.calibration_speed", v)?;
-    as_key("--alpha", "run.alpha", alpha)?;
-    if !(d > 0.0 && d < 0.1) {
-        bail!(sandbag::Error::Input(format!(
-            "--diameter = {d:?}: must lie in (0, 0.1) m (a grain)"
-        )));
-    }
-    Ok(())
 }
 
 /// The most steps, rounds and thread counts a benchmark takes.

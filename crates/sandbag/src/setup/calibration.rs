@@ -37,8 +37,14 @@ pub fn calibrate(e: f64, d: f64, v: f64, alpha: f64) -> crate::Result<Calibratio
     if !(d > 0.0 && d < 1.0) {
         return bad("diameter", d, "must be between 0 and 1 m (exclusive)");
     }
-    if !(v > 0.0 && v <= 1e3) {
-        return bad("speed", v, "must be above 0 and at most 1000 m/s");
+    use crate::setup::scenario::{MAX_CALIBRATION_SPEED, MIN_CALIBRATION_SPEED};
+    if !(MIN_CALIBRATION_SPEED..=MAX_CALIBRATION_SPEED).contains(&v) {
+        // A collision lasts ~v^(-1/5): at 1e-300 m/s it would never end.
+        return bad(
+            "speed",
+            v,
+            &format!("must lie in [{MIN_CALIBRATION_SPEED}, {MAX_CALIBRATION_SPEED}] m/s"),
+        );
     }
     if !(alpha > 0.0 && alpha <= 1.0) {
         return bad("alpha", alpha, "must be above 0 and at most 1");
