@@ -43,8 +43,9 @@ pub enum StudyKind {
     Packing,
     /// Variants of the scenario over the bed thickness (`[[variants]]`).
     Sensitivity,
-    /// Drops that vary the projectile and its fall (`impact-laws`): against the published
-    /// laws of granular impact.
+    /// Drops that vary the projectile and its fall and ask for the heaps
+    /// (`analysis.repose_heaps`, as `impact-laws` does): against the published laws of
+    /// granular impact.
     ImpactLaws,
     Other,
 }
@@ -115,7 +116,10 @@ impl StudyResult {
             .flat_map(|r| r.values.iter().map(|v| v.0.as_str()))
             .filter(|k| *k != "run.seed")
             .collect();
-        if all.iter().any(|k| projectile(k))
+        // Only a study that asks for the heaps (the laws' input) is compared with the laws: a
+        // sweep of the projectile over a thin bed is not an impact-laws study.
+        if self.keys.repose_heaps > 0
+            && all.iter().any(|k| projectile(k))
             && all.iter().all(|k| projectile(k) || k.starts_with("bed."))
         {
             return StudyKind::ImpactLaws;
