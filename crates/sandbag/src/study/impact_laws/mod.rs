@@ -254,6 +254,19 @@ fn stats_of(groups: &[Vec<LawRun>], main: f64) -> Vec<Option<f64>> {
         .map(|m| m.stop_time_s / (m.depth_m / m.impact_speed_m_s))
         .collect();
     let ratio = (!ratios.is_empty()).then(|| mean(ratios.into_iter()));
+    // Whether t_stop is proportional to d / v0 at all (the ratio's mean can be 3 while the
+    // ratio runs from 2 to 4).
+    let moving: Vec<&LawRun> = means.iter().filter(|m| m.impact_speed_m_s > 0.0).collect();
+    let stop_exponent = power_exponents(
+        &moving
+            .iter()
+            .map(|m| vec![m.depth_m / m.impact_speed_m_s])
+            .collect::<Vec<_>>(),
+        &moving.iter().map(|m| m.stop_time_s).collect::<Vec<_>>(),
+    )
+    .first()
+    .copied()
+    .flatten();
     let fitted = |f: fn(&LawRun) -> Option<f64>| -> Vec<Option<f64>> {
         let pts: Vec<(&LawRun, f64)> = means.iter().filter_map(|m| f(m).map(|v| (m, v))).collect();
         let x: Vec<Vec<f64>> = pts
@@ -298,6 +311,7 @@ fn stats_of(groups: &[Vec<LawRun>], main: f64) -> Vec<Option<f64>> {
         k[1],
         against_speed(|r| r.d1_m),
         against_speed(|r| r.k_n_m),
+        stop_exponent,
     ]
 }
 
@@ -424,7 +438,7 @@ pub fn analyse(
             .expect("runs"),
     );
     let g = groups(&runs);
-    let b = bootstrap(&g, 12, SEED, |g| stats_of(g, main));
+    let b = bootstrap(&g, 13, SEED, |g| stats_of(g, main));
     let mu = repose.as_ref().map(|r| (r.mu, r.mu_ci));
     let cases: Vec<LawCase> = g
         .iter()
@@ -505,6 +519,15 @@ pub fn analyse(
         reference: "Ambroso et al. 2005 (PRE 72, 041305)".into(),
         law: format!("{STOP_RATIO:.1}"),
         ours: b[5].text(1.0, 2),
+        verdict: v,
+        why,
+    });
+    let (v, why) = judge_boot(&b[12], 1.0, TOL_EXPONENT, "no fit");
+    rows_out.push(LawRow {
+        what: "exponent of t_stop against d / v0 (proportional: 1)".into(),
+        reference: "Ambroso et al. 2005 (t_stop ~ 3 d / v0)".into(),
+        law: "1.0".into(),
+        ours: b[12].text(1.0, 2),
         verdict: v,
         why,
     });
