@@ -8,7 +8,7 @@ use std::sync::atomic::Ordering;
 
 /// The most heaps and grains per heap `sandbag repose` takes.
 const MAX_HEAPS: usize = 1000;
-const GRAINS: (usize, usize) = (200, 20_000);
+const GRAINS: (usize, usize) = (800, 20_000);
 
 pub fn main(
     a: &ScenarioArgs,
@@ -24,7 +24,7 @@ pub fn main(
     }
     if !(GRAINS.0..=GRAINS.1).contains(&grains) {
         bail!(sandbag::Error::Input(format!(
-            "--grains = {grains}: must be {} to {} (the base holds a heap of about 4000 before it reaches the wall)",
+            "--grains = {grains}: must be {} to {} (a smaller heap is too flat for its flank to give the angle: 300 grains measure 13 deg, 2000 grains 23.5; the base holds about 4000)",
             GRAINS.0, GRAINS.1
         )));
     }
@@ -53,9 +53,16 @@ pub fn main(
                     h.shape.angle_deg,
                     1e2 * h.shape.apex_m,
                     1e2 * h.shape.toe_m,
-                    if h.at_rest { "" } else { ", NOT at rest" },
+                    if h.at_rest {
+                        String::new()
+                    } else {
+                        format!(
+                            ", still creeping ({:.1e} J per grain, above bed.rest_energy)",
+                            h.final_energy_j
+                        )
+                    },
                     if h.touched_wall {
-                        ", TOUCHED THE WALL"
+                        ", warning: the heap reached its base's rim (pour fewer grains)"
                     } else {
                         ""
                     },

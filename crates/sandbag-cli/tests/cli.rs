@@ -1295,7 +1295,7 @@ fn a_small_heap_through_the_cli_writes_its_folder_with_an_angle() {
             "1",
             "repose",
             "--grains",
-            "300",
+            "800",
             "--realisations",
             "1",
             "--quiet",
