@@ -194,6 +194,17 @@ pub fn pour(s: &Scenario, h: &HeapSpec, stop: &dyn Fn() -> bool) -> Result<Heap,
     };
     let r_src = SOURCE_RADIUS_D * d_mean;
     let look = ((LOOK_EVERY / dt).ceil() as u64).max(1);
+    // One look's worth of steps, the health check and the stop.
+    let advance = |w: &mut World, steps: &mut u64| -> Result<(), HeapError> {
+        w.run(look);
+        *steps += look;
+        w.health(crate::setup::bed::BED_MAX_OVERLAP)
+            .map_err(|d| HeapError::Failed(format!("the heap diverged: {d}")))?;
+        if stop() {
+            return Err(HeapError::Interrupted);
+        }
+        Ok(())
+    };
     let t0 = w.time();
     let mut added = 0usize;
     // The bottom of the last batch's spawn zone and the batch's first id: the next batch
@@ -234,13 +245,7 @@ pub fn pour(s: &Scenario, h: &HeapSpec, stop: &dyn Fn() -> bool) -> Result<Heap,
             added += batch.len();
             last = Some((z_lo, first));
         }
-        w.run(look);
-        steps += look;
-        w.health(crate::setup::bed::BED_MAX_OVERLAP)
-            .map_err(|d| HeapError::Failed(format!("the heap diverged: {d}")))?;
-        if stop() {
-            return Err(HeapError::Interrupted);
-        }
+        advance(&mut w, &mut steps)?;
         if w.time() - t0 > h.max_time {
             return Err(HeapError::Failed(format!(
                 "the pour of {} grains did not finish within {} s of simulated time",
@@ -255,13 +260,7 @@ pub fn pour(s: &Scenario, h: &HeapSpec, stop: &dyn Fn() -> bool) -> Result<Heap,
         && w.time() - t_poured < 0.5
         && w.time() - t0 < h.max_time
     {
-        w.run(look);
-        steps += look;
-        w.health(crate::setup::bed::BED_MAX_OVERLAP)
-            .map_err(|d| HeapError::Failed(format!("the heap diverged: {d}")))?;
-        if stop() {
-            return Err(HeapError::Interrupted);
-        }
+        advance(&mut w, &mut steps)?;
         (e, vmax) = free_agitation(&w);
     }
     let at_rest = e < s.bed.prep.rest_energy && vmax < s.bed.prep.rest_speed;

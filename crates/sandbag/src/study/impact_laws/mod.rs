@@ -406,11 +406,18 @@ pub fn same_within(a: &[f64], b: &[f64], tol: f64) -> (Verdict, String) {
     }
 }
 
-/// The paper's §3-5 impact: 0.3 kg, 5 cm, 5 m/s at 0.30 m above the bed.
+/// The paper's projectile (§3-5): 5 cm across, 0.3 kg, so 4584 kg/m^3.
+pub const PAPER_DIAMETER: f64 = 0.05;
+pub const PAPER_DENSITY: f64 = 0.3 / (std::f64::consts::PI / 6.0 * 0.125e-3);
+
+/// Whether a projectile of this density and diameter is the paper's.
+pub fn is_papers_projectile(density: f64, diameter: f64) -> bool {
+    (diameter - PAPER_DIAMETER).abs() < 1e-9 && (density - PAPER_DENSITY).abs() < 1.0
+}
+
+/// The paper's §3-5 impact: its projectile at 5 m/s from 0.30 m (5.56 m/s at the bed).
 fn is_papers_impact(r: &LawRun) -> bool {
-    (r.projectile_mass_kg - 0.3).abs() < 1e-9
-        && (r.projectile_diameter_m - 0.05).abs() < 1e-9
-        && r.impact_speed_m_s > 5.0
+    is_papers_projectile(r.projectile_density, r.projectile_diameter_m) && r.impact_speed_m_s > 5.0
 }
 
 pub fn analyse(
@@ -612,8 +619,7 @@ pub fn analyse(
     let papers: Vec<&LawCase> = cases
         .iter()
         .filter(|c| {
-            (c.projectile_diameter_m - 0.05).abs() < 1e-9
-                && (c.projectile_density - 4583.66).abs() < 1.0
+            is_papers_projectile(c.projectile_density, c.projectile_diameter_m)
                 && c.impact_speed_m_s > 5.0
         })
         .collect();

@@ -819,19 +819,19 @@ fn impact_laws_figures(sink: &mut Sink, s: &StudyResult) -> crate::Result<()> {
             )
             .with(Kind::Points, color)
         };
+    use crate::study::impact_laws::{PAPER_DENSITY, PAPER_DIAMETER, is_papers_projectile};
     let paper_proj = |c: &crate::study::impact_laws::LawCase| {
-        (c.projectile_diameter_m - 0.05).abs() < 1e-9
-            && (c.projectile_density - 4583.66).abs() < 1.0
+        is_papers_projectile(c.projectile_density, c.projectile_diameter_m)
     };
     let mut curves = vec![
         series(&|c| paper_proj(c), 0, "5 cm, 4584 kg/m^3 (the paper's)"),
         series(
-            &|c| (c.projectile_diameter_m - 0.05).abs() < 1e-9 && !paper_proj(c),
+            &|c| (c.projectile_diameter_m - PAPER_DIAMETER).abs() < 1e-9 && !paper_proj(c),
             1,
             "5 cm, other densities",
         ),
         series(
-            &|c| (c.projectile_diameter_m - 0.05).abs() > 1e-9,
+            &|c| (c.projectile_diameter_m - PAPER_DIAMETER).abs() > 1e-9,
             2,
             "other diameters",
         ),
@@ -848,9 +848,9 @@ fn impact_laws_figures(sink: &mut Sink, s: &StudyResult) -> crate::Result<()> {
                     .map(|&h| {
                         let d = crate::study::impact_laws::uehara_depth(
                             mu,
-                            4583.66,
+                            PAPER_DENSITY,
                             c0.bed_density,
-                            0.05,
+                            PAPER_DIAMETER,
                             h,
                         );
                         (1e2 * (h + d), 1e2 * d)
