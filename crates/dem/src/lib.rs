@@ -22,7 +22,7 @@ pub mod state;
 pub mod timestep;
 pub mod world;
 
-pub use contact::{ContactForce, ContactLaw, Damping, Rolling, hertz_mindlin};
+pub use contact::{Cohesion, ContactForce, ContactLaw, Damping, Normal, Rolling, hertz_mindlin};
 pub use counters::StageTimes;
 pub use error::DemError;
 pub use glam::DVec3;

@@ -320,12 +320,23 @@ fn calibrate(
 
 /// Restitution of the paper's law at impact speed `v` (Müller & Pöschel 2011, Padé form of
 /// the series of Ramírez et al. 1999 / Schwager & Pöschel 2008), with beta = A (K_n/m*)^{2/5}
-/// in the paper's convention for A. (The Tsuji form's is its restitution at every speed.)
+/// in the paper's convention for A. (The Tsuji form's is its restitution at every speed; with
+/// the Hooke normal model, the linear oscillator's.)
 pub fn restitution_pade(law: &ContactLaw, r_star: f64, m_star: f64, v: f64) -> f64 {
     let a = match law.damping {
-        crate::contact::Damping::Brilliantov { a } => a,
-        crate::contact::Damping::Tsuji { restitution, .. } => return restitution,
+        crate::contact::Damping::Brilliantov(b) => b.a,
+        crate::contact::Damping::Tsuji(t) => return t.restitution,
     };
+    if let crate::contact::Normal::Hooke(h) = law.normal {
+        // A linear spring-dashpot (Kelvin-Voigt, gamma = A k_n): damping ratio zeta, the same
+        // restitution at every speed.
+        let zeta = 0.5 * a * (h.kn / m_star).sqrt();
+        return if zeta < 1.0 {
+            (-std::f64::consts::PI * zeta / (1.0 - zeta * zeta).sqrt()).exp()
+        } else {
+            0.0
+        };
+    }
     let beta = a * (law.kn(r_star) / m_star).powf(0.4);
     let vs = beta.sqrt() * v.powf(0.1);
     let c = 0.501086 * vs;

@@ -3,6 +3,7 @@
 //! resistance on a plate and on an incline.
 mod common;
 use common::*;
+use dem::contact::{ConstantTorque, Epsd2};
 use dem::restitution::*;
 use dem::{DVec3, Damping, Material, Rolling, WallShape, World, WorldConfig};
 
@@ -113,7 +114,10 @@ fn a_rolling_grain_decelerates_at_five_sevenths_mu_r_g_and_stops_where_predicted
     let (mu_r, v0) = (0.05, 0.1);
     let a = 5.0 / 7.0 * mu_r * G;
     let stop = 7.0 * v0 * v0 / (10.0 * mu_r * G);
-    for rolling in [Rolling::Epsd2 { mu_r }, Rolling::ConstantTorque { mu_r }] {
+    for rolling in [
+        Rolling::Epsd2(Epsd2 { mu_r }),
+        Rolling::ConstantTorque(ConstantTorque { mu_r }),
+    ] {
         let (mut w, r) = grain_at_rest(0.0, rolling, 0.5);
         w.run(2000);
         let x0 = w.particles().pos[0].x;
@@ -142,7 +146,7 @@ fn a_rolling_grain_decelerates_at_five_sevenths_mu_r_g_and_stops_where_predicted
             rel(x_stop, stop) < 0.02,
             "{rolling:?}: stopped after {x_stop} m, predicted {stop} m"
         );
-        if matches!(rolling, Rolling::Epsd2 { .. }) {
+        if matches!(rolling, Rolling::Epsd2(_)) {
             // And stays there (the spring holds it; only its elastic rocking is left).
             w.run(20_000);
             let moved = (w.particles().pos[0].x - x0 - x_stop).abs();
@@ -161,9 +165,9 @@ fn a_grain_on_an_incline_rests_below_the_critical_angle_and_rolls_above() {
     let mu_r = 0.05;
     let t = 0.1;
     for (tan, rolling) in [
-        (0.5 * mu_r, Rolling::Epsd2 { mu_r }),
-        (2.0 * mu_r, Rolling::Epsd2 { mu_r }),
-        (0.5 * mu_r, Rolling::None),
+        (0.5 * mu_r, Rolling::Epsd2(Epsd2 { mu_r })),
+        (2.0 * mu_r, Rolling::Epsd2(Epsd2 { mu_r })),
+        (0.5 * mu_r, Rolling::NONE),
     ] {
         let theta = f64::atan(tan);
         let (mut w, _) = grain_at_rest(theta, rolling, 0.5);
@@ -175,7 +179,7 @@ fn a_grain_on_an_incline_rests_below_the_critical_angle_and_rolls_above() {
         w.run(n - n / 2);
         let v_end = w.particles().vel[0].x;
         let moved = w.particles().pos[0].x - x0;
-        let resisting = rolling != Rolling::None && tan < mu_r;
+        let resisting = rolling != Rolling::NONE && tan < mu_r;
         if resisting {
             // Held: what is left is the elastic oscillation of the undamped springs (nm, and
             // tens of um/s), against 0.9 mm and 25 mm/s rolling freely over the same 0.1 s.
@@ -184,7 +188,7 @@ fn a_grain_on_an_incline_rests_below_the_critical_angle_and_rolls_above() {
                 "tan = {tan}: moved {moved} m, v = {v_end} m/s below the critical angle"
             );
         } else {
-            let mu = if rolling == Rolling::None { 0.0 } else { mu_r };
+            let mu = if rolling == Rolling::NONE { 0.0 } else { mu_r };
             let a = 5.0 / 7.0 * G * (theta.sin() - mu * theta.cos());
             let measured = (v_end - v_half) / ((n - n / 2) as f64 * dt);
             assert!(

@@ -832,9 +832,9 @@ fn run_bench(
         bail!("--rolling-friction = {rolling_friction}: must lie in [0, 1]");
     }
     if rolling_friction > 0.0 {
-        spec.rolling = dem::Rolling::Epsd2 {
+        spec.rolling = dem::Rolling::Epsd2(dem::contact::Epsd2 {
             mu_r: rolling_friction,
-        };
+        });
     }
     // The bed is the paper's (cached), whatever the law measured on it.
     let (pos, rad) = bench_bed(&data, &BedSpec::paper(thickness), no_cache)?;

@@ -1,19 +1,19 @@
 //! The contact law, written once, generic over the number type (`lanes::Real`: one contact,
 //! eight, sixteen) and over its sub-models (static dispatch: each combination is compiled on
-//! its own, the default one to the code the paper's law alone gave):
+//! its own, the default one to the code the paper's law alone gave). `evaluate` composes them:
 //!
-//! - normal: Hertz, F = K_n x^{3/2} with K_n = 4/3 E* sqrt(R*) (eqs. 1, 4);
-//! - damping (`NormalDamping`): the paper's Brilliantov form A K_n x^{1/2} dx/dt (eq. 1), or
-//!   the Tsuji form of LIGGGHTS `model hertz`, whose restitution does not depend on speed;
-//! - tangential: a Mindlin spring K_s x^{1/2} x_s with K_s = 8 G* sqrt(R*) (eqs. 2, 5) and a
-//!   Coulomb cap mu F_n (eq. 3);
-//! - rolling resistance (`RollingModel`): none (the paper), LIGGGHTS' elastic-plastic spring
-//!   `epsd2`, or a constant torque (LIGGGHTS `cdt`).
+//! - normal (`NormalModel`): the elastic force as a stiffness times the overlap (Hertz,
+//!   K_n x^{1/2}; Hooke, k_n), the tangential spring's stiffness, the dashpot for a restitution;
+//! - damping (`DampingModel`): the paper's Brilliantov form, or the Tsuji form;
+//! - tangential: a spring of the normal model's stiffness with a Coulomb cap mu F_n (eqs. 2, 3);
+//! - rolling resistance (`RollingModel`): none, `epsd2`, a constant torque;
+//! - cohesion (`CohesionModel`): none, or an attraction while touching (SJKR).
 //!
-//! Adding a sub-model: a type implementing `NormalDamping` or `RollingModel` here, a variant of
-//! `Damping` or `Rolling` in `contact/mod.rs` and its arm in `dispatch!` there.
+//! The models are in `models/`, one file each, listed in `registry.rs`. Each kernel calls
+//! `TypedLaw::evaluate` and nothing else of the physics.
 
 use super::lanes::{Real, V3};
+use crate::error::DemError;
 
 /// One contact, or one group of lanes, as the law reads it.
 #[derive(Clone, Copy)]
@@ -28,7 +28,7 @@ pub struct Touch<R> {
     pub v_rel: V3<R>,
     /// omega_A - omega_B (read by rolling resistance only).
     pub w_rel: V3<R>,
-    /// m* = m_A m_B / (m_A + m_B) (read by the Tsuji damping only).
+    /// m* = m_A m_B / (m_A + m_B) (read where `TypedLaw::NEEDS_MASS`).
     pub m_star: R,
 }
 
@@ -36,7 +36,7 @@ pub struct Touch<R> {
 #[derive(Clone, Copy)]
 pub struct Springs<R> {
     /// The accumulated tangential displacement x_s of eq. (2), in A's frame (F_t on A =
-    /// -K_s x^{1/2} x_s).
+    /// -k_t x_s).
     pub tangential: V3<R>,
     /// The rolling spring's torque on B (`epsd2` only; A receives its opposite).
     pub rolling: V3<R>,
@@ -52,203 +52,148 @@ pub struct Exerted<R> {
     pub lever: V3<R>,
     /// The rolling-resistance torque on A; B receives its opposite.
     pub roll: V3<R>,
-    /// |F_n| >= 0.
+    /// The normal force's size along -n on A: >= 0, unless cohesion pulls.
     pub normal: R,
 }
 
-/// How the normal force is damped (and, for Tsuji, the sticking tangential force too).
-pub trait NormalDamping: Copy {
+/// The two materials' elastic constants (what `ContactLaw::between` mixes), as the normal
+/// model reads them: kn = 4/3 E* (Pa, eq. 4), ks = 8 G* (Pa, eq. 5).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Elastic {
+    pub kn: f64,
+    pub ks: f64,
+}
+
+/// What every sub-model says of itself: the key a scenario names it by, one line about it,
+/// its parameters' check (naming the one that is wrong), and its description with values.
+pub trait Model: Copy {
+    const KEY: &'static str;
+    const ABOUT: &'static str;
+    fn check(&self) -> Result<(), DemError>;
+    fn describe(&self) -> String;
+}
+
+/// The elastic normal force, written F = k(x) x with k the secant stiffness (Hertz:
+/// K_n x^{1/2}), and what follows from it.
+pub trait NormalModel: Model {
+    /// k(x) from `sd` = x^{1/2}.
+    fn stiffness<R: Real>(&self, e: &Elastic, t: &Touch<R>, sd: R) -> R;
+    /// The tangential spring's stiffness k_t(x).
+    fn tangential_stiffness<R: Real>(&self, e: &Elastic, t: &Touch<R>, sd: R) -> R;
+    /// The normal dashpot coefficient that gives restitution e (`beta` = |ln e| /
+    /// sqrt(ln^2 e + pi^2)) at every speed (read by the Tsuji damping).
+    fn restitution_dashpot<R: Real>(&self, e: &Elastic, t: &Touch<R>, sd: R, beta: f64) -> R;
+    /// The tangential dashpot of a sticking contact, from its stiffness `kt`.
+    fn tangential_dashpot<R: Real>(&self, kt: R, t: &Touch<R>, beta: f64) -> R;
+    /// The elastic energy stored at overlap `delta` (J).
+    fn energy(&self, e: &Elastic, sqrt_r_star: f64, delta: f64) -> f64;
+}
+
+/// How the normal force is damped (and the sticking tangential force with it).
+pub trait DampingModel: Model {
     /// Whether `Touch::m_star` is read.
     const NEEDS_MASS: bool;
-    /// This sub-model with the parameters of `d`, if `d` is of this kind.
-    fn of(d: &super::Damping) -> Option<Self>;
-    /// F_n before the clamp at zero, from kn_sd = K_n x^{1/2}.
-    fn normal<R: Real>(&self, kn_coef: f64, t: &Touch<R>, kn_sd: R, sd: R, vn: R) -> R;
+    /// F_n before the clamp at zero, from the normal model's stiffness `k` at x (`sd` = x^{1/2})
+    /// and the normal rate `vn`.
+    #[allow(clippy::too_many_arguments)]
+    fn normal<R: Real, N: NormalModel>(
+        &self,
+        n: &N,
+        e: &Elastic,
+        t: &Touch<R>,
+        k: R,
+        sd: R,
+        vn: R,
+    ) -> R;
     /// The tangential force of a sticking contact, from the spring's alone.
-    fn sticking<R: Real>(&self, ft: V3<R>, _ks_sd: R, _t: &Touch<R>, _vt: V3<R>) -> V3<R> {
+    fn sticking<R: Real, N: NormalModel>(
+        &self,
+        _n: &N,
+        ft: V3<R>,
+        _kt: R,
+        _t: &Touch<R>,
+        _vt: V3<R>,
+    ) -> V3<R> {
         ft
     }
 }
 
-/// The paper's eq. (1): F_n = K_n x^{3/2} + A K_n x^{1/2} dx/dt (Brilliantov et al. 1996 with
-/// A = 1.5 A' of their and MercuryDPM's convention). No tangential damping (eqs. 2-3).
-#[derive(Clone, Copy, Debug)]
-pub struct Brilliantov {
-    /// A (s).
-    pub a: f64,
-}
-
-impl NormalDamping for Brilliantov {
-    const NEEDS_MASS: bool = false;
-    fn of(d: &super::Damping) -> Option<Self> {
-        match *d {
-            super::Damping::Brilliantov { a } => Some(Self { a }),
-            _ => None,
-        }
-    }
-    #[inline(always)]
-    fn normal<R: Real>(&self, _kn: f64, t: &Touch<R>, kn_sd: R, _sd: R, vn: R) -> R {
-        kn_sd * (t.delta + R::splat(self.a) * vn)
-    }
-}
-
-/// LIGGGHTS `model hertz` (Tsuji et al. 1992 with the coefficients of Antypov & Elliott):
-/// F_n = K_n x^{3/2} + gamma_n dx/dt, gamma_n = 2 sqrt(5/6) |beta| sqrt(S_n m*) with
-/// S_n = 2 E* sqrt(R* x) = 1.5 K_n x^{1/2}, i.e. gamma_n = sqrt(5) |beta| sqrt(K_n m*) x^{1/4};
-/// beta = ln e / sqrt(ln^2 e + pi^2). The restitution is e at every speed. A sticking contact's
-/// tangential force gets -gamma_t v_t with gamma_t = 2 sqrt(5/6) |beta| sqrt(S_t m*),
-/// S_t = K_s x^{1/2} (LIGGGHTS `tangential history`, whose damping acts only while sticking).
-#[derive(Clone, Copy, Debug)]
-pub struct Tsuji {
-    /// |beta|.
-    pub beta: f64,
-}
-
-impl Tsuji {
-    pub fn of_restitution(e: f64) -> Self {
-        let l = e.ln();
-        Self {
-            beta: (l / (l * l + std::f64::consts::PI.powi(2)).sqrt()).abs(),
-        }
-    }
-}
-
-impl NormalDamping for Tsuji {
-    const NEEDS_MASS: bool = true;
-    fn of(d: &super::Damping) -> Option<Self> {
-        match *d {
-            super::Damping::Tsuji { beta, .. } => Some(Self { beta }),
-            _ => None,
-        }
-    }
-    #[inline(always)]
-    fn normal<R: Real>(&self, kn_coef: f64, t: &Touch<R>, kn_sd: R, sd: R, vn: R) -> R {
-        let gamma = R::splat(5f64.sqrt() * self.beta)
-            * (R::splat(kn_coef) * t.sqrt_r_star * t.m_star).sqrt()
-            * sd.sqrt();
-        kn_sd * t.delta + gamma * vn
-    }
-    #[inline(always)]
-    fn sticking<R: Real>(&self, ft: V3<R>, ks_sd: R, t: &Touch<R>, vt: V3<R>) -> V3<R> {
-        let gamma = R::splat(2.0 * (5.0f64 / 6.0).sqrt() * self.beta) * (ks_sd * t.m_star).sqrt();
-        ft.sub(vt.scale(gamma))
-    }
-}
-
 /// A torque resisting the relative rolling of the two bodies.
-pub trait RollingModel: Copy {
+pub trait RollingModel: Model {
     /// Whether it exerts any torque (else `roll` is zero and need not be added anywhere).
     const ACTIVE: bool = true;
     /// Whether it keeps a spring per contact (`Springs::rolling`).
     const HISTORY: bool;
-    /// This sub-model with the parameters of `r`, if `r` is of this kind.
-    fn of(r: &super::Rolling) -> Option<Self>;
-    /// The torque on A, from the normal force `fn_`, K_s x^{1/2} (`ks_sd`) and the rolling
-    /// part of the relative rotation; updates the spring.
-    fn torque<R: Real>(&self, t: &Touch<R>, fn_: R, ks_sd: R, dt: R, spring: &mut V3<R>) -> V3<R>;
+    /// The torque on A, from the repulsive normal force `fn_`, the tangential stiffness `kt`
+    /// and the rolling part of the relative rotation; updates the spring.
+    fn torque<R: Real>(&self, t: &Touch<R>, fn_: R, kt: R, dt: R, spring: &mut V3<R>) -> V3<R>;
+    /// The energy of its spring (J).
+    fn energy(&self, _kt: f64, _r_star: f64, _spring: glam::DVec3) -> f64 {
+        0.0
+    }
 }
 
-/// No rolling resistance (the paper).
+/// An attraction of touching bodies, subtracted from the (clamped) normal force.
+pub trait CohesionModel: Model {
+    /// Whether it pulls at all (else nothing is computed).
+    const ACTIVE: bool;
+    /// The attraction's size (N, >= 0).
+    fn pull<R: Real>(&self, t: &Touch<R>) -> R;
+    /// Its potential energy at overlap `delta` (J, <= 0).
+    fn energy(&self, sqrt_r_star: f64, delta: f64) -> f64;
+}
+
+/// The law's constants with its sub-models as types (`ContactLaw` is the runtime form).
 #[derive(Clone, Copy, Debug)]
-pub struct NoRolling;
-
-impl RollingModel for NoRolling {
-    const ACTIVE: bool = false;
-    const HISTORY: bool = false;
-    fn of(r: &super::Rolling) -> Option<Self> {
-        matches!(r, super::Rolling::None).then_some(Self)
-    }
-    #[inline(always)]
-    fn torque<R: Real>(&self, _: &Touch<R>, _: R, _: R, _: R, _: &mut V3<R>) -> V3<R> {
-        V3::zero()
-    }
-}
-
-/// The rolling part of omega_A - omega_B: its component along n (twisting) removed.
-#[inline(always)]
-fn rolling_rate<R: Real>(t: &Touch<R>) -> V3<R> {
-    t.w_rel.sub(t.n.scale(t.w_rel.dot(t.n)))
-}
-
-/// LIGGGHTS `rolling_friction epsd2` (Iwashita & Oda 1998; Ai et al. 2011): a spring whose
-/// torque grows by k_r (omega_rel, rolling part) dt with k_r = K_s x^{1/2} R*^2 (the
-/// tangential stiffness times R*^2), capped at mu_r R* F_n (full mobilisation), no dashpot.
-/// As in LIGGGHTS the stored torque is not turned with the contact.
-#[derive(Clone, Copy, Debug)]
-pub struct Epsd2 {
-    pub mu_r: f64,
-}
-
-impl RollingModel for Epsd2 {
-    const HISTORY: bool = true;
-    fn of(r: &super::Rolling) -> Option<Self> {
-        match *r {
-            super::Rolling::Epsd2 { mu_r } => Some(Self { mu_r }),
-            _ => None,
-        }
-    }
-    #[inline(always)]
-    fn torque<R: Real>(&self, t: &Touch<R>, fn_: R, ks_sd: R, dt: R, spring: &mut V3<R>) -> V3<R> {
-        let r_star = t.sqrt_r_star * t.sqrt_r_star;
-        let kr = ks_sd * r_star * r_star;
-        let m = spring.add(rolling_rate(t).scale(kr * dt));
-        let cap = R::splat(self.mu_r) * r_star * fn_;
-        let m2 = m.dot(m);
-        let over = m2.gt(cap * cap);
-        let m = V3::select(over, m.scale(cap / m2.sqrt()), m);
-        *spring = m;
-        m.neg()
-    }
-}
-
-/// A constant torque mu_r R* F_n against the relative rolling (LIGGGHTS `rolling_friction
-/// cdt`). It has no rest state: a body at rest on it is kicked back and forth by dt.
-#[derive(Clone, Copy, Debug)]
-pub struct ConstantTorque {
-    pub mu_r: f64,
-}
-
-impl RollingModel for ConstantTorque {
-    const HISTORY: bool = false;
-    fn of(r: &super::Rolling) -> Option<Self> {
-        match *r {
-            super::Rolling::ConstantTorque { mu_r } => Some(Self { mu_r }),
-            _ => None,
-        }
-    }
-    #[inline(always)]
-    fn torque<R: Real>(&self, t: &Touch<R>, fn_: R, _: R, _: R, _: &mut V3<R>) -> V3<R> {
-        let w = rolling_rate(t);
-        let w2 = w.dot(w);
-        let zero = R::splat(0.0);
-        let size = R::splat(self.mu_r) * t.sqrt_r_star * t.sqrt_r_star * fn_;
-        V3::select(w2.gt(zero), w.scale(-(size / w2.sqrt())), V3::zero())
-    }
-}
-
-/// The law's constants with its sub-models as types (see `ContactLaw` for the runtime form).
-#[derive(Clone, Copy, Debug)]
-pub struct Coefs<D, Ro> {
-    /// 4/3 E* (Pa), eq. (4).
-    pub kn: f64,
-    /// 8 G* (Pa), eq. (5).
-    pub ks: f64,
+pub struct Coefs<N, D, Ro, Co> {
+    pub elastic: Elastic,
     /// Coulomb friction coefficient mu (eq. 3).
     pub friction: f64,
+    pub normal: N,
     pub damping: D,
     pub rolling: Ro,
+    pub cohesion: Co,
 }
 
-impl<D: NormalDamping, Ro: RollingModel> Coefs<D, Ro> {
-    /// `law` with these sub-model types, if its sub-models are of these kinds.
-    pub fn of(law: &super::ContactLaw) -> Option<Self> {
+/// A law with its sub-models as types: all a kernel knows of the physics.
+pub trait TypedLaw: Copy {
+    /// Whether `Touch::m_star` is read.
+    const NEEDS_MASS: bool;
+    /// Whether a rolling torque is exerted.
+    const ROLLING: bool;
+    /// Whether a rolling spring is kept per contact.
+    const ROLLING_HISTORY: bool;
+    /// This law's sub-model types with the parameters of `law`, if its models are of them.
+    fn of(law: &super::ContactLaw) -> Option<Self>;
+    /// One contact, or one group of lanes (see `evaluate`).
+    fn evaluate<R: Real>(&self, t: &Touch<R>, s: &mut Springs<R>, dt: R) -> Exerted<R>;
+}
+
+impl<N, D, Ro, Co> TypedLaw for Coefs<N, D, Ro, Co>
+where
+    N: NormalModel + super::registry::Of<super::Normal>,
+    D: DampingModel + super::registry::Of<super::Damping>,
+    Ro: RollingModel + super::registry::Of<super::Rolling>,
+    Co: CohesionModel + super::registry::Of<super::Cohesion>,
+{
+    const NEEDS_MASS: bool = D::NEEDS_MASS;
+    const ROLLING: bool = Ro::ACTIVE;
+    const ROLLING_HISTORY: bool = Ro::HISTORY;
+
+    fn of(law: &super::ContactLaw) -> Option<Self> {
         Some(Self {
-            kn: law.kn_coef,
-            ks: law.ks_coef,
+            elastic: law.elastic(),
             friction: law.friction,
+            normal: N::of(&law.normal)?,
             damping: D::of(&law.damping)?,
             rolling: Ro::of(&law.rolling)?,
+            cohesion: Co::of(&law.cohesion)?,
         })
+    }
+
+    #[inline(always)]
+    fn evaluate<R: Real>(&self, t: &Touch<R>, s: &mut Springs<R>, dt: R) -> Exerted<R> {
+        evaluate(self, t, s, dt)
     }
 }
 
@@ -258,8 +203,8 @@ impl<D: NormalDamping, Ro: RollingModel> Coefs<D, Ro> {
 /// incremented by this step's tangential slip (`dt`: 0 evaluates without slip), and truncated
 /// when the contact slides so that it holds exactly mu F_n.
 #[inline(always)]
-pub fn evaluate<R: Real, D: NormalDamping, Ro: RollingModel>(
-    c: &Coefs<D, Ro>,
+pub fn evaluate<R: Real, N: NormalModel, D: DampingModel, Ro: RollingModel, Co: CohesionModel>(
+    c: &Coefs<N, D, Ro, Co>,
     t: &Touch<R>,
     s: &mut Springs<R>,
     dt: R,
@@ -268,9 +213,9 @@ pub fn evaluate<R: Real, D: NormalDamping, Ro: RollingModel>(
     let n = t.n;
     let sd = t.delta.sqrt();
     let vn = t.v_rel.dot(n);
-    // eq. (1): F_n = K_n x^{3/2} + damping, never attractive.
-    let kn_sd = R::splat(c.kn) * t.sqrt_r_star * sd;
-    let fn_ = c.damping.normal(c.kn, t, kn_sd, sd, vn).max0();
+    // eq. (1): F_n = k(x) x + damping, never attractive (cohesion comes after).
+    let k = c.normal.stiffness(&c.elastic, t, sd);
+    let fn_ = c.damping.normal(&c.normal, &c.elastic, t, k, sd, vn).max0();
 
     // Tangential spring: projected onto the tangent plane, its length kept.
     let h_old = s.tangential;
@@ -281,15 +226,15 @@ pub fn evaluate<R: Real, D: NormalDamping, Ro: RollingModel>(
     h = V3::select_with(turn, || h.scale((old2 / new2).sqrt()), h);
     let vt = t.v_rel.sub(n.scale(vn));
     h = h.add(vt.scale(dt));
-    // eq. (2): F_s* = K_s x_n^{1/2} x_s; eq. (3): |F_s| <= mu F_n.
-    let ks_sd = R::splat(c.ks) * t.sqrt_r_star * sd;
+    // eq. (2): F_s* = k_t x_s (Mindlin: K_s x_n^{1/2} x_s); eq. (3): |F_s| <= mu F_n.
+    let ks_sd = c.normal.tangential_stiffness(&c.elastic, t, sd);
     let mut ft = h.scale(-ks_sd);
     let fmax = R::splat(c.friction) * fn_;
     let ft2 = ft.dot(ft);
     let slide = ft2.gt(fmax * fmax);
     // Most groups in a bed at rest have no sliding contact: skip the root and the division.
-    // Scaling the spring by the force's factor keeps F_t = -K_s x^{1/2} x_s, |F_t| = mu F_n.
-    let stuck = c.damping.sticking(ft, ks_sd, t, vt);
+    // Scaling the spring by the force's factor keeps F_t = -k_t x_s, |F_t| = mu F_n.
+    let stuck = c.damping.sticking(&c.normal, ft, ks_sd, t, vt);
     if R::any(slide) {
         let f = fmax / ft2.sqrt();
         h = V3::select(slide, h.scale(f), h);
@@ -299,10 +244,15 @@ pub fn evaluate<R: Real, D: NormalDamping, Ro: RollingModel>(
     }
     s.tangential = h;
     let roll = c.rolling.torque(t, fn_, ks_sd, dt, &mut s.rolling);
+    let normal = if Co::ACTIVE {
+        fn_ - c.cohesion.pull(t)
+    } else {
+        fn_
+    };
     Exerted {
-        force: ft.sub(n.scale(fn_)),
+        force: ft.sub(n.scale(normal)),
         lever: n.cross(ft),
         roll,
-        normal: fn_,
+        normal,
     }
 }

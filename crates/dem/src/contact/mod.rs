@@ -1,115 +1,187 @@
-//! The contact law: one composable law (`ContactLaw`: Hertz normal, a damping, a Mindlin
-//! tangential spring with a Coulomb cap, a rolling resistance), written once over any number
-//! of lanes (`law`, `lanes`), and the contact geometry (`geometry`). Grain pairs, walls and the
-//! large body all go through it: a wall is the other body with infinite radius (R* = R), as in
-//! LAMMPS GRANULAR.
+//! The contact law: one composable law (`ContactLaw`: a normal model, a damping, a tangential
+//! spring with a Coulomb cap, a rolling resistance, a cohesion), written once over any number
+//! of lanes (`law`, `lanes`), its sub-models one file each (`models/`) listed in `registry.rs`,
+//! and the contact geometry (`geometry`). Grain pairs, walls and the large body all go through
+//! it: a wall is the other body with infinite radius (R* = R), as in LAMMPS GRANULAR.
+
+/// Generates, from the list in `registry.rs`: per kind, its enum (one variant per model,
+/// holding the model), `KEYS`, `key()`, `check()`, `describe()`, `From` each model, the trait
+/// `Of` (a model type from the enum, for typed dispatch), and the macro `with_<kind>!(value,
+/// |m| body)` that expands `body` once per model with `m` of that model's type. `$d` is `$`,
+/// passed in so that the generated macros can have metavariables of their own.
+macro_rules! registry {
+    ($d:tt $( $(#[$meta:meta])* $kind:ident, $with:ident, $tr:ident {
+        $( $variant:ident => $ty:ident ),* $(,)?
+    } )*) => {
+        /// A model type out of its kind's enum.
+        pub trait Of<K>: Sized {
+            fn of(k: &K) -> Option<Self>;
+        }
+        $(
+            $(#[$meta])*
+            #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+            pub enum $kind {
+                $( $variant($ty), )*
+            }
+
+            impl $kind {
+                /// Every model's key, in the list's order.
+                pub const KEYS: &'static [&'static str] =
+                    &[$( <$ty as $crate::contact::law::Model>::KEY ),*];
+
+                /// The model's key (as a scenario names it).
+                pub fn key(&self) -> &'static str {
+                    match self { $( $kind::$variant(_) => <$ty as $crate::contact::law::Model>::KEY, )* }
+                }
+
+                /// One line about the model named `key`, if any.
+                pub fn about(key: &str) -> Option<&'static str> {
+                    $( if key == <$ty as $crate::contact::law::Model>::KEY {
+                        return Some(<$ty as $crate::contact::law::Model>::ABOUT);
+                    } )*
+                    None
+                }
+
+                /// Its parameters checked; the error names the one that is wrong.
+                pub fn check(&self) -> Result<(), $crate::error::DemError> {
+                    match self { $( $kind::$variant(m) => $crate::contact::law::Model::check(m), )* }
+                }
+
+                /// The model with its parameters' values, in words.
+                pub fn describe(&self) -> String {
+                    match self { $( $kind::$variant(m) => $crate::contact::law::Model::describe(m), )* }
+                }
+            }
+
+            $(
+                impl From<$ty> for $kind {
+                    fn from(m: $ty) -> Self {
+                        $kind::$variant(m)
+                    }
+                }
+                impl Of<$kind> for $ty {
+                    #[inline(always)]
+                    fn of(k: &$kind) -> Option<Self> {
+                        #[allow(unreachable_patterns)]
+                        match *k {
+                            $kind::$variant(m) => Some(m),
+                            _ => None,
+                        }
+                    }
+                }
+            )*
+
+            macro_rules! $with {
+                ($d v:expr, |$d m:ident| $d body:expr) => {
+                    match $d v {
+                        $( $crate::contact::$kind::$variant($d m) => $d body, )*
+                    }
+                };
+            }
+            #[allow(unused_imports)]
+            pub(crate) use $with;
+        )*
+    };
+}
 
 pub mod geometry;
 pub mod lanes;
 pub mod law;
+pub mod models;
+mod registry;
 
 use crate::error::{DemError, check};
 use crate::material::{Material, ShearForm};
 use glam::DVec3;
-pub use law::{Exerted, Springs, Touch};
+pub use law::{Elastic, Exerted, Springs, Touch, TypedLaw};
+pub use models::*;
+pub use registry::{Cohesion, Damping, Normal, Of, Rolling};
+pub(crate) use registry::{with_cohesion, with_damping, with_normal, with_rolling};
 use serde::{Deserialize, Serialize};
 
-/// How the normal force is damped.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub enum Damping {
-    /// The paper's eq. (1): A K_n x^{1/2} dx/dt, A in seconds (the paper's convention;
-    /// Brilliantov's and MercuryDPM's A' = A / 1.5). The restitution falls with speed.
-    Brilliantov { a: f64 },
-    /// LIGGGHTS `model hertz`: restitution `restitution` at every speed, with its tangential
-    /// damping while sticking (`law::Tsuji`). `beta` = |ln e| / sqrt(ln^2 e + pi^2).
-    Tsuji { restitution: f64, beta: f64 },
+impl Default for Normal {
+    fn default() -> Self {
+        Normal::Hertz(Hertz)
+    }
+}
+
+impl Default for Rolling {
+    fn default() -> Self {
+        Rolling::None(NoRolling)
+    }
+}
+
+impl Default for Cohesion {
+    fn default() -> Self {
+        Cohesion::None(NoCohesion)
+    }
 }
 
 impl Damping {
     /// The Tsuji form for restitution `e` in (0, 1].
     pub fn tsuji(e: f64) -> Result<Self, DemError> {
-        check("restitution", e, e > 0.0 && e <= 1.0, "must lie in (0, 1]")?;
-        Ok(Damping::Tsuji {
-            restitution: e,
-            beta: law::Tsuji::of_restitution(e).beta,
-        })
+        Ok(Damping::Tsuji(Tsuji::of_restitution(e)?))
     }
 
-    /// A of the Brilliantov form (None for Tsuji).
+    /// A of the Brilliantov form (None for others).
     pub fn a(&self) -> Option<f64> {
         match *self {
-            Damping::Brilliantov { a } => Some(a),
-            Damping::Tsuji { .. } => None,
+            Damping::Brilliantov(Brilliantov { a }) => Some(a),
+            _ => None,
         }
-    }
-
-    fn checked(self) -> Result<Self, DemError> {
-        match self {
-            Damping::Brilliantov { a } => {
-                check("damping", a, a >= 0.0, "must be >= 0 (seconds)")?;
-            }
-            Damping::Tsuji { restitution, .. } => {
-                Damping::tsuji(restitution)?;
-            }
-        }
-        Ok(self)
     }
 }
 
 /// A damping A (s) of the paper's form.
 impl From<f64> for Damping {
     fn from(a: f64) -> Self {
-        Damping::Brilliantov { a }
+        Damping::Brilliantov(Brilliantov { a })
     }
-}
-
-/// Rolling resistance.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-pub enum Rolling {
-    /// None (the paper).
-    #[default]
-    None,
-    /// LIGGGHTS `epsd2`: an elastic-plastic spring, torque up to mu_r R* F_n.
-    Epsd2 { mu_r: f64 },
-    /// LIGGGHTS `cdt`: a constant torque mu_r R* F_n against the relative rolling.
-    ConstantTorque { mu_r: f64 },
 }
 
 impl Rolling {
+    /// No rolling resistance.
+    pub const NONE: Rolling = Rolling::None(NoRolling);
+
     /// Whether a contact keeps a rolling spring.
     pub fn has_spring(&self) -> bool {
-        matches!(self, Rolling::Epsd2 { .. })
+        fn history<M: law::RollingModel>(_: &M) -> bool {
+            M::HISTORY
+        }
+        with_rolling!(*self, |m| history(&m))
     }
 
-    fn checked(self) -> Result<Self, DemError> {
-        match self {
-            Rolling::None => {}
-            Rolling::Epsd2 { mu_r } | Rolling::ConstantTorque { mu_r } => {
-                check("rolling friction", mu_r, mu_r > 0.0, "must be > 0")?;
-            }
+    /// Whether it exerts a torque.
+    pub fn is_active(&self) -> bool {
+        fn active<M: law::RollingModel>(_: &M) -> bool {
+            M::ACTIVE
         }
-        Ok(self)
+        with_rolling!(*self, |m| active(&m))
     }
 }
 
-/// Everything one kind of contact (grain-grain, grain-wall, ...) needs, with the
-/// radius-dependent factor sqrt(R*) left out: K_n = kn_coef sqrt(R*), K_s = ks_coef sqrt(R*).
+/// Everything one kind of contact (grain-grain, grain-wall, ...) needs: the two materials'
+/// elastic constants (with the radius-dependent factor sqrt(R*) left out: Hertz's K_n =
+/// kn_coef sqrt(R*), K_s = ks_coef sqrt(R*)), the friction and the sub-models.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ContactLaw {
     /// 4/3 E* (Pa), eq. (4).
     pub kn_coef: f64,
     /// 8 G* (Pa), eq. (5).
     pub ks_coef: f64,
+    pub normal: Normal,
     pub damping: Damping,
     /// Coulomb friction coefficient mu (eq. 3).
     pub friction: f64,
     pub rolling: Rolling,
+    pub cohesion: Cohesion,
 }
 
 impl ContactLaw {
     /// The law between bodies of materials `a` and `b`, mixed by the standard rules:
     /// 1/E* = (1 - nu_A^2)/E_A + (1 - nu_B^2)/E_B and G* by `form`. A wall is a sphere of
-    /// infinite radius of its own material. No rolling resistance (`with_rolling`).
+    /// infinite radius of its own material. Hertz, no rolling resistance, no cohesion
+    /// (`with_normal`, `with_rolling`, `with_cohesion`).
     pub fn between(
         a: &Material,
         b: &Material,
@@ -117,15 +189,26 @@ impl ContactLaw {
         damping: impl Into<Damping>,
         friction: f64,
     ) -> Result<Self, DemError> {
-        let damping = damping.into().checked()?;
+        let damping = damping.into();
+        damping.check()?;
         check("friction", friction, friction >= 0.0, "must be >= 0")?;
         Ok(Self {
             kn_coef: 4.0 / 3.0 * crate::material::e_star(a, b),
             ks_coef: 8.0 * crate::material::g_star(a, b, form),
+            normal: Normal::default(),
             damping,
             friction,
-            rolling: Rolling::None,
+            rolling: Rolling::default(),
+            cohesion: Cohesion::default(),
         })
+    }
+
+    /// The materials' constants as the normal model reads them.
+    pub fn elastic(&self) -> Elastic {
+        Elastic {
+            kn: self.kn_coef,
+            ks: self.ks_coef,
+        }
     }
 
     /// The effective modulus E* = 1 / ((1-nu_A^2)/E_A + (1-nu_B^2)/E_B).
@@ -133,12 +216,12 @@ impl ContactLaw {
         0.75 * self.kn_coef
     }
 
-    /// K_n of eq. (4) for effective radius `r_star` (N/m^{3/2}).
+    /// Hertz's K_n of eq. (4) for effective radius `r_star` (N/m^{3/2}).
     pub fn kn(&self, r_star: f64) -> f64 {
         self.kn_coef * r_star.sqrt()
     }
 
-    /// K_s of eq. (5) for effective radius `r_star` (N/m^{3/2}).
+    /// Hertz's K_s of eq. (5) for effective radius `r_star` (N/m^{3/2}).
     pub fn ks(&self, r_star: f64) -> f64 {
         self.ks_coef * r_star.sqrt()
     }
@@ -150,78 +233,121 @@ impl ContactLaw {
     }
 
     pub fn with_damping(mut self, damping: impl Into<Damping>) -> Result<Self, DemError> {
-        self.damping = damping.into().checked()?;
+        let d = damping.into();
+        d.check()?;
+        self.damping = d;
         Ok(self)
     }
 
     pub fn with_rolling(mut self, rolling: Rolling) -> Result<Self, DemError> {
-        self.rolling = rolling.checked()?;
+        rolling.check()?;
+        self.rolling = rolling;
         Ok(self)
+    }
+
+    pub fn with_normal(mut self, normal: Normal) -> Result<Self, DemError> {
+        normal.check()?;
+        self.normal = normal;
+        Ok(self)
+    }
+
+    pub fn with_cohesion(mut self, cohesion: Cohesion) -> Result<Self, DemError> {
+        cohesion.check()?;
+        self.cohesion = cohesion;
+        Ok(self)
+    }
+
+    /// Every sub-model's parameters checked (a law read back from a file).
+    pub fn check(&self) -> Result<(), DemError> {
+        check(
+            "kn_coef",
+            self.kn_coef,
+            self.kn_coef > 0.0,
+            "must be > 0 (Pa)",
+        )?;
+        check(
+            "ks_coef",
+            self.ks_coef,
+            self.ks_coef >= 0.0,
+            "must be >= 0 (Pa)",
+        )?;
+        check(
+            "friction",
+            self.friction,
+            self.friction >= 0.0,
+            "must be >= 0",
+        )?;
+        self.normal.check()?;
+        self.damping.check()?;
+        self.rolling.check()?;
+        self.cohesion.check()
     }
 
     /// The law for one contact (see `law::evaluate`).
     #[inline(always)]
     pub fn evaluate(&self, t: &Touch<f64>, s: &mut Springs<f64>, dt: f64) -> Exerted<f64> {
-        dispatch!(self, |c| law::evaluate(&c, t, s, dt))
+        dispatch!(self, |c| c.evaluate(t, s, dt))
     }
 
-    /// Elastic energy stored in one contact (J): the Hertz part 2/5 K_n x^{5/2}, the
-    /// tangential spring 1/2 K_s x^{1/2} |x_s|^2 and the rolling spring |M|^2 / (2 k_r).
+    /// Energy stored in one contact (J): the normal model's elastic energy, the tangential
+    /// spring's 1/2 k_t |x_s|^2, the rolling spring's and the cohesion's (negative).
     pub fn energy(&self, sqrt_r_star: f64, delta: f64, tangential: DVec3, rolling: DVec3) -> f64 {
         if delta <= 0.0 {
             return 0.0;
         }
+        let el = self.elastic();
         let sd = delta.sqrt();
-        let ks_sd = self.ks_coef * sqrt_r_star * sd;
-        let mut e = 0.4 * self.kn_coef * sqrt_r_star * delta * delta * sd
-            + 0.5 * ks_sd * tangential.length_squared();
-        if self.rolling.has_spring() {
-            let r_star = sqrt_r_star * sqrt_r_star;
-            let kr = ks_sd * r_star * r_star;
-            if kr > 0.0 {
-                e += 0.5 * rolling.length_squared() / kr;
-            }
-        }
-        e
+        let t = Touch {
+            delta,
+            n: lanes::V3::zero(),
+            sqrt_r_star,
+            v_rel: lanes::V3::zero(),
+            w_rel: lanes::V3::zero(),
+            m_star: 0.0,
+        };
+        let (e_n, kt) = with_normal!(self.normal, |m| (
+            law::NormalModel::energy(&m, &el, sqrt_r_star, delta),
+            law::NormalModel::tangential_stiffness(&m, &el, &t, sd)
+        ));
+        let mut e = e_n + 0.5 * kt * tangential.length_squared();
+        let r_star = sqrt_r_star * sqrt_r_star;
+        e += with_rolling!(self.rolling, |m| law::RollingModel::energy(
+            &m, kt, r_star, rolling
+        ));
+        e + with_cohesion!(self.cohesion, |m| law::CohesionModel::energy(
+            &m,
+            sqrt_r_star,
+            delta
+        ))
     }
 }
 
-/// `$body` with `$c` bound to the `law::Coefs` of `$law`'s sub-models, as types: one copy of
-/// `$body` is compiled for each combination (the kernels' static dispatch).
+/// `$body` with `$c` bound to the typed law (`law::Coefs`, a `TypedLaw`) of `$law`'s
+/// sub-models: one copy of `$body` is compiled for each combination of the registry's models
+/// (the kernels' static dispatch).
 macro_rules! dispatch {
     ($law:expr, |$c:ident| $body:expr) => {{
-        use $crate::contact::law::{Brilliantov, Coefs, ConstantTorque, Epsd2, NoRolling, Tsuji};
-        use $crate::contact::{Damping, Rolling};
+        #[allow(unused_imports)]
+        use $crate::contact::TypedLaw as _;
         let l = $law;
-        let (kn, ks, friction) = (l.kn_coef, l.ks_coef, l.friction);
-        macro_rules! with {
-            ($d:expr, $r:expr) => {{
-                let $c = Coefs {
-                    kn,
-                    ks,
-                    friction,
-                    damping: $d,
-                    rolling: $r,
-                };
-                $body
-            }};
-        }
-        match (l.damping, l.rolling) {
-            (Damping::Brilliantov { a }, Rolling::None) => with!(Brilliantov { a }, NoRolling),
-            (Damping::Brilliantov { a }, Rolling::Epsd2 { mu_r }) => {
-                with!(Brilliantov { a }, Epsd2 { mu_r })
-            }
-            (Damping::Brilliantov { a }, Rolling::ConstantTorque { mu_r }) => {
-                with!(Brilliantov { a }, ConstantTorque { mu_r })
-            }
-            (Damping::Tsuji { beta, .. }, Rolling::None) => with!(Tsuji { beta }, NoRolling),
-            (Damping::Tsuji { beta, .. }, Rolling::Epsd2 { mu_r }) => {
-                with!(Tsuji { beta }, Epsd2 { mu_r })
-            }
-            (Damping::Tsuji { beta, .. }, Rolling::ConstantTorque { mu_r }) => {
-                with!(Tsuji { beta }, ConstantTorque { mu_r })
-            }
-        }
+        let (elastic, friction) = (l.elastic(), l.friction);
+        $crate::contact::with_normal!(l.normal, |normal| {
+            $crate::contact::with_damping!(l.damping, |damping| {
+                $crate::contact::with_rolling!(l.rolling, |rolling| {
+                    $crate::contact::with_cohesion!(l.cohesion, |cohesion| {
+                        let $c = $crate::contact::law::Coefs {
+                            elastic,
+                            friction,
+                            normal,
+                            damping,
+                            rolling,
+                            cohesion,
+                        };
+                        $body
+                    })
+                })
+            })
+        })
     }};
 }
 pub(crate) use dispatch;
@@ -236,7 +362,7 @@ pub struct ContactForce {
     pub lever: DVec3,
     /// Rolling-resistance torque on A (N m); B receives the opposite.
     pub roll: DVec3,
-    /// |F_n| >= 0, N.
+    /// The normal force's size along -n on A (N): >= 0 unless cohesion pulls.
     pub normal: f64,
 }
 
@@ -251,9 +377,9 @@ impl From<Exerted<f64>> for ContactForce {
     }
 }
 
-/// The paper's law (eqs. 1-3, with `law`'s damping and no rolling spring) for one contact of
-/// bodies at rest in rotation: overlap `delta`, unit normal `n` from A to B, `v_rel` the
-/// velocity of A's contact point relative to B's, `hist` the tangential spring (updated).
+/// The law (with `law`'s damping and no rolling spring) for one contact of bodies at rest in
+/// rotation: overlap `delta`, unit normal `n` from A to B, `v_rel` the velocity of A's contact
+/// point relative to B's, `hist` the tangential spring (updated).
 pub fn hertz_mindlin(
     law: &ContactLaw,
     sqrt_r_star: f64,

@@ -295,9 +295,12 @@ impl PairList {
         ends[open] as usize
     }
 
-    /// Everything the force pass and the gather assume of a list of `n` grains, checked:
-    /// O(pairs + grains), run after every build and on every list read back.
-    pub fn validate(&self, n: usize) -> Result<(), ListError> {
+    /// Everything the force pass and the gather assume of a list of `n` grains whose law
+    /// keeps rolling springs or not (`rolling`), checked: O(pairs + grains + accumulators),
+    /// run after every build and on every list read back. The unchecked AVX-512 kernel rests
+    /// on the indices' ranges; the gather's threads, on the crossing slots being unique and
+    /// none of them a block's own entry (no two threads write one accumulator).
+    pub fn validate(&self, n: usize, rolling: bool) -> Result<(), ListError> {
         let bad = |why: String| Err(ListError(why));
         let m = self.i.len();
         if n == 0 && m == 0 && self.class_end.is_empty() {
@@ -314,8 +317,18 @@ impl PairList {
                 return bad(format!("{len} {name} for {m} pairs"));
             }
         }
-        if !self.roll.is_empty() && self.roll.len() != m {
-            return bad(format!("{} rolling springs for {m} pairs", self.roll.len()));
+        let want_roll = if rolling { m } else { 0 };
+        if self.roll.len() != want_roll {
+            return bad(format!(
+                "{} rolling springs for {m} pairs (the law {} them)",
+                self.roll.len(),
+                if rolling { "keeps" } else { "keeps none of" }
+            ));
+        }
+        // The AVX-512 kernel gathers pair arrays at 3 k (i32 indices) and flags bit 31 of a
+        // pair index; a block cannot be that large, but a crafted list could.
+        if 3 * m >= i32::MAX as usize {
+            return bad(format!("{m} pairs: too many for 32-bit indices"));
         }
         if self.block != block_size(n) {
             return bad(format!(
@@ -392,6 +405,21 @@ impl PairList {
             return bad(format!(
                 "crossing slot {s} beyond the {regions} accumulators"
             ));
+        }
+        // Each accumulator belongs to one grain: its block's own entry, or one crossing slot.
+        let mut taken = vec![false; regions];
+        for b in 0..nb {
+            let own = ((b + 1) * self.block).min(n) - b * self.block;
+            let r0 = self.region_start[b] as usize;
+            taken[r0..r0 + own].fill(true);
+        }
+        for &s in &self.cross {
+            let s = s as usize;
+            if std::mem::replace(&mut taken[s], true) {
+                return bad(format!(
+                    "crossing slot {s} is another grain's (a block's own entry, or listed twice)"
+                ));
+            }
         }
         Ok(())
     }

@@ -13,7 +13,7 @@
 //! `PairList::validate` (indices), both run in release builds.
 
 use crate::contact::lanes::{Real, V3};
-use crate::contact::law::{self, Coefs, NormalDamping, RollingModel, Springs, Touch};
+use crate::contact::law::{Springs, Touch, TypedLaw};
 use crate::neighbor::PairOut;
 use crate::pipeline::pairs::PairBlock;
 use std::arch::x86_64::*;
@@ -270,16 +270,16 @@ unsafe fn scatter3(base: *mut f64, idx3: __m256i, mask: __mmask8, v: V3<Z>, q: u
 /// # Safety
 /// The CPU has AVX-512 F, VL and DQ (`available()`).
 #[target_feature(enable = "avx512f,avx512vl,avx512dq")]
-pub(crate) unsafe fn pairs<D: NormalDamping, Ro: RollingModel>(c: &Coefs<D, Ro>, b: PairBlock) {
+pub(crate) unsafe fn pairs<L: TypedLaw>(c: &L, b: PairBlock) {
     // The gathers and stores below are unchecked; these are the bounds they rely on.
-    b.check();
+    b.check(L::ROLLING_HISTORY);
     unsafe { pairs_with(c, b) }
 }
 
 /// # Safety
 /// As `pairs`, whose features it is inlined into.
 #[inline(always)]
-unsafe fn pairs_with<D: NormalDamping, Ro: RollingModel>(c: &Coefs<D, Ro>, b: PairBlock) {
+unsafe fn pairs_with<L: TypedLaw>(c: &L, b: PairBlock) {
     let PairBlock {
         hist_dt,
         g0,
@@ -403,12 +403,12 @@ unsafe fn pairs_with<D: NormalDamping, Ro: RollingModel>(c: &Coefs<D, Ro>, b: Pa
             let sr = gather(srs.as_ptr(), kk, all);
             // A contact that just began starts from zero (+0) springs.
             let h_old = gather3(histp, kk3, was_touching);
-            let r_old = if Ro::HISTORY {
+            let r_old = if L::ROLLING_HISTORY {
                 gather3(rollp, kk3, was_touching)
             } else {
                 V3::zero()
             };
-            let m_star = if D::NEEDS_MASS {
+            let m_star = if L::NEEDS_MASS {
                 let (ma, mb) = (gather(massp, ia, all), gather(massp, jb, all));
                 ma * mb / (ma + mb)
             } else {
@@ -429,9 +429,9 @@ unsafe fn pairs_with<D: NormalDamping, Ro: RollingModel>(c: &Coefs<D, Ro>, b: Pa
                 tangential: h_old,
                 rolling: r_old,
             };
-            let e = law::evaluate(c, &t, &mut s, dt);
+            let e = c.evaluate(&t, &mut s, dt);
             let (mut ta, mut tb) = (e.lever.scale(ra), e.lever.scale(rb));
-            if Ro::ACTIVE {
+            if L::ROLLING {
                 ta = ta.add(e.roll);
                 tb = tb.sub(e.roll);
             }
@@ -442,7 +442,7 @@ unsafe fn pairs_with<D: NormalDamping, Ro: RollingModel>(c: &Coefs<D, Ro>, b: Pa
                     continue;
                 }
                 scatter3(histp, kk3[q], vm[q], s.tangential, q);
-                if Ro::HISTORY {
+                if L::ROLLING_HISTORY {
                     scatter3(rollp, kk3[q], vm[q], s.rolling, q);
                 }
                 // The sums, lane by lane in pair order: one 256-bit add per vector.

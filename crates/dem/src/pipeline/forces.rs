@@ -6,8 +6,8 @@
 
 use crate::contact::geometry;
 use crate::contact::lanes::V3;
-use crate::contact::law::{self, Coefs, NormalDamping, RollingModel, Springs, Touch};
-use crate::contact::{ContactForce, ContactLaw, Rolling, dispatch};
+use crate::contact::law::{Springs, Touch, TypedLaw};
+use crate::contact::{ContactForce, ContactLaw, dispatch};
 use crate::neighbor::{Acc, ListView, PairOut};
 use crate::pipeline::pairs::{self, PairBlock, TOUCH_SLACK};
 use crate::state::walls::{MAX_WALLS, Wall};
@@ -130,8 +130,8 @@ pub(crate) fn contact(
 
 /// `contact` with the law's sub-models as types.
 #[inline(always)]
-pub(crate) fn contact_typed<D: NormalDamping, Ro: RollingModel>(
-    c: &Coefs<D, Ro>,
+pub(crate) fn contact_typed<L: TypedLaw>(
+    c: &L,
     t: &Touch<f64>,
     hist: &mut DVec3,
     roll: Option<&mut DVec3>,
@@ -141,7 +141,7 @@ pub(crate) fn contact_typed<D: NormalDamping, Ro: RollingModel>(
         tangential: (*hist).into(),
         rolling: roll.as_ref().map_or(V3::zero(), |r| (**r).into()),
     };
-    let e = law::evaluate(c, t, &mut s, dt);
+    let e = c.evaluate(t, &mut s, dt);
     *hist = s.tangential.into();
     if let Some(r) = roll {
         *r = s.rolling.into();
@@ -200,7 +200,7 @@ pub(crate) fn body_touch(
 /// where the law has one (not added otherwise: +0 would turn a -0 into +0).
 #[inline(always)]
 pub(crate) fn torque_on_a(law: &ContactLaw, r: f64, c: &ContactForce) -> DVec3 {
-    if law.rolling == Rolling::None {
+    if !law.rolling.is_active() {
         r * c.lever
     } else {
         r * c.lever + c.roll
@@ -210,7 +210,7 @@ pub(crate) fn torque_on_a(law: &ContactLaw, r: f64, c: &ContactForce) -> DVec3 {
 /// The torque on B (radius `r`).
 #[inline(always)]
 pub(crate) fn torque_on_b(law: &ContactLaw, r: f64, c: &ContactForce) -> DVec3 {
-    if law.rolling == Rolling::None {
+    if !law.rolling.is_active() {
         r * c.lever
     } else {
         r * c.lever - c.roll
@@ -226,17 +226,13 @@ impl Forces<'_> {
     }
 
     #[inline(always)]
-    fn block_with<D: NormalDamping, Ro: RollingModel>(
-        &self,
-        c: &Coefs<D, Ro>,
-        it: Item,
-    ) -> Partial {
+    fn block_with<L: TypedLaw>(&self, c: &L, it: Item) -> Partial {
         // The walls' and the body's laws with the grain law's sub-model types where they are of
         // the same kinds (always, unless set otherwise), so that their contacts are not
         // dispatched one by one.
-        let typed_walls: [Option<Coefs<D, Ro>>; MAX_WALLS] =
-            std::array::from_fn(|w| self.wall_laws.get(w).and_then(Coefs::of));
-        let typed_body: Option<Coefs<D, Ro>> = Coefs::of(self.body_law);
+        let typed_walls: [Option<L>; MAX_WALLS] =
+            std::array::from_fn(|w| self.wall_laws.get(w).and_then(L::of));
+        let typed_body: Option<L> = L::of(self.body_law);
         let Bounds {
             g0,
             g1,

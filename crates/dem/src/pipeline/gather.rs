@@ -17,23 +17,26 @@ pub(crate) struct Kicks {
 /// block's entry for it and its slots in earlier blocks, and zeroes those slots for the next
 /// force pass (instead of that pass writing every slot before its pairs add to them, a store
 /// to lines no longer in cache); every slot belongs to one grain (`PairList`), so no two
-/// threads touch one entry.
+/// threads touch one entry. It holds the exclusive borrow of the accumulators for as long as
+/// it lives (`'a`), so nothing else reads or writes them meanwhile.
 #[derive(Clone, Copy)]
-pub(crate) struct Slots {
+pub(crate) struct Slots<'a> {
     ptr: *mut Acc,
     len: usize,
+    _borrow: std::marker::PhantomData<&'a mut [Acc]>,
 }
 
-// SAFETY: the threads sharing a `Slots` touch disjoint entries (above), and the borrow it was
-// made from outlives the pass.
-unsafe impl Send for Slots {}
-unsafe impl Sync for Slots {}
+// SAFETY: a `Slots` is only dereferenced by `gather`, whose callers promise (its `# Safety`)
+// that the threads sharing it touch disjoint entries; the borrow it holds outlives them.
+unsafe impl Send for Slots<'_> {}
+unsafe impl Sync for Slots<'_> {}
 
-impl Slots {
-    pub fn new(acc: &mut [Acc]) -> Self {
+impl<'a> Slots<'a> {
+    pub fn new(acc: &'a mut [Acc]) -> Self {
         Self {
             ptr: acc.as_mut_ptr(),
             len: acc.len(),
+            _borrow: std::marker::PhantomData,
         }
     }
 }
@@ -43,9 +46,16 @@ impl Slots {
 /// in earlier blocks in pair order (left zero); then the second half kick, and with `DRIFT`
 /// the next step's first half kick and drift. Returns the largest squared displacement since
 /// the last rebuild with `DRIFT`, else 0.
+///
+/// # Safety
+/// `pl` is the list `acc` was laid out for, and it passed `PairList::validate` (its crossing
+/// slots unique, none a block's own entry, all within `acc`); no other call runs on block `b`
+/// at the same time. Then the entries this call writes (block `b`'s own, its grains' slots)
+/// are written by no other call of the pass: the threads' writes are disjoint. The indices
+/// are checked here as well (`assert!`), so only the disjointness rests on the caller.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-pub(crate) fn gather<const DRIFT: bool>(
+pub(crate) unsafe fn gather<const DRIFT: bool>(
     pl: &ListView,
     acc: Slots,
     b: usize,
@@ -63,13 +73,15 @@ pub(crate) fn gather<const DRIFT: bool>(
     let mut m = 0.0f64;
     for k in 0..v.len() {
         let a = base + k;
-        // SAFETY: in bounds (above); this block's entries are this thread's alone.
+        // SAFETY: in bounds (above); this block's own entries are this call's alone (the
+        // caller's promise: one call per block, `validate`'s disjoint slots).
         let own = unsafe { &*acc.ptr.add(home + k) };
         let (mut fk, mut tk) = (own.force, own.torque);
         for &s in &pl.cross[pl.cross_start[a] as usize..pl.cross_start[a + 1] as usize] {
             let s = s as usize;
             assert!(s < acc.len);
-            // SAFETY: in bounds; grain a's slot, touched by no other grain's gather.
+            // SAFETY: in bounds (above); grain a's slot, which `validate` found listed once and
+            // no block's own entry, so no other grain's gather touches it.
             let slot = unsafe { &mut *acc.ptr.add(s) };
             fk += slot.force;
             tk += slot.torque;

@@ -9,7 +9,7 @@
 
 use crate::contact::geometry;
 use crate::contact::lanes::{F8, V3};
-use crate::contact::law::{self, Coefs, NormalDamping, RollingModel, Springs, Touch};
+use crate::contact::law::{Springs, Touch, TypedLaw};
 use crate::neighbor::{Acc, PairOut};
 use glam::DVec3;
 
@@ -48,7 +48,7 @@ pub(crate) struct PairBlock<'a> {
 
 /// The pair pass on one block with the law `c`, with the fastest kernel this CPU runs.
 #[inline(always)]
-pub(crate) fn evaluate<D: NormalDamping, Ro: RollingModel>(c: &Coefs<D, Ro>, b: PairBlock) {
+pub(crate) fn evaluate<L: TypedLaw>(c: &L, b: PairBlock) {
     #[cfg(target_arch = "x86_64")]
     if crate::pipeline::avx512::available() {
         // SAFETY: the CPU has the features (checked above).
@@ -60,17 +60,20 @@ pub(crate) fn evaluate<D: NormalDamping, Ro: RollingModel>(c: &Coefs<D, Ro>, b: 
 
 impl PairBlock<'_> {
     /// The bounds the unchecked AVX-512 kernel relies on, checked in every build: the slices'
-    /// lengths here (O(1)), and the indices' ranges by `PairList::validate`, which every list
-    /// passes after its build and after it is read back (`World::validate`).
-    pub fn check(&self) {
+    /// lengths here (O(1)), for a law that keeps rolling springs or not (`rolling`), and the
+    /// indices' ranges by `PairList::validate`, which every list passes after its build and
+    /// after it is read back (`World::validate`).
+    pub fn check(&self, rolling: bool) {
         let (m, n) = (self.state.len(), self.pos.len());
         assert!(self.i.len() == m && self.j.len() == m && self.hist.len() == m);
         assert!(self.sqrt_r_star.len() >= m && self.target.len() >= m);
-        assert!(self.touching.len() >= m + TOUCH_SLACK && (m as u64) < 1 << 31);
+        // Pair indices times 3 are i32 gather indices; bit 31 of an entry is a flag.
+        assert!(self.touching.len() >= m + TOUCH_SLACK && 3 * m < i32::MAX as usize);
         assert!(self.vel.len() == n && self.omega.len() == n && self.radius.len() == n);
         assert!(self.mass.len() == n);
         assert!(self.out.is_empty() || self.out.len() == m);
-        assert!(self.roll.is_empty() || self.roll.len() == m);
+        // The kernels read and write the rolling springs where the law keeps them, else never.
+        assert!(self.roll.len() == if rolling { m } else { 0 });
         assert!(3 * n < i32::MAX as usize);
         if cfg!(debug_assertions) {
             for k in 0..m {
@@ -86,8 +89,8 @@ impl PairBlock<'_> {
 /// block's force pass: measured 4 % fewer instructions there than called (callgrind, 8 cm
 /// bed, 300 steps: 5.16 -> 4.97 G in the pass).
 #[inline(always)]
-pub(crate) fn portable<D: NormalDamping, Ro: RollingModel>(c: &Coefs<D, Ro>, b: PairBlock) {
-    b.check();
+pub(crate) fn portable<L: TypedLaw>(c: &L, b: PairBlock) {
+    b.check(L::ROLLING_HISTORY);
     portable_with(c, b)
 }
 
@@ -117,7 +120,7 @@ pub(crate) fn touching_pass(
 }
 
 #[inline(always)]
-fn portable_with<D: NormalDamping, Ro: RollingModel>(c: &Coefs<D, Ro>, b: PairBlock) {
+fn portable_with<L: TypedLaw>(c: &L, b: PairBlock) {
     let PairBlock {
         hist_dt,
         g0,
@@ -162,13 +165,13 @@ fn portable_with<D: NormalDamping, Ro: RollingModel>(c: &Coefs<D, Ro>, b: PairBl
             // masked load gives).
             let was = (state[k] >> 1) & 1 != 0;
             h[l] = if was { hist[k] } else { DVec3::ZERO };
-            if Ro::ACTIVE {
+            if L::ROLLING {
                 wrel[l] = omega[a] - omega[b];
             }
-            if Ro::HISTORY {
+            if L::ROLLING_HISTORY {
                 hr[l] = if was { roll[k] } else { DVec3::ZERO };
             }
-            if D::NEEDS_MASS {
+            if L::NEEDS_MASS {
                 ms[l] = mass[a] * mass[b] / (mass[a] + mass[b]);
             }
             ra[l] = radius[a];
@@ -190,15 +193,15 @@ fn portable_with<D: NormalDamping, Ro: RollingModel>(c: &Coefs<D, Ro>, b: PairBl
             tangential: V3::from_lanes(h),
             rolling: V3::from_lanes(hr),
         };
-        let e = law::evaluate(c, &t, &mut s, F8::splat(hist_dt));
+        let e = c.evaluate(&t, &mut s, F8::splat(hist_dt));
         let (mut ta, mut tb) = (e.lever.scale(ra), e.lever.scale(rb));
-        if Ro::ACTIVE {
+        if L::ROLLING {
             ta = ta.add(e.roll);
             tb = tb.sub(e.roll);
         }
         let (ta, tb) = (ta.to_lanes(), tb.to_lanes());
         let (f, h4) = (e.force.to_lanes(), s.tangential.to_lanes());
-        let r4 = if Ro::HISTORY {
+        let r4 = if L::ROLLING_HISTORY {
             s.rolling.to_lanes()
         } else {
             [DVec3::ZERO; LANES]
@@ -212,7 +215,7 @@ fn portable_with<D: NormalDamping, Ro: RollingModel>(c: &Coefs<D, Ro>, b: PairBl
             acc[b].force -= f[l];
             acc[b].torque += tb[l];
             hist[k] = h4[l];
-            if Ro::HISTORY {
+            if L::ROLLING_HISTORY {
                 roll[k] = r4[l];
             }
         }
@@ -399,7 +402,7 @@ mod tests {
                 b.roll[k] = s.rolling.into();
             }
             let (ia, tg) = (a - b.g0, b.target[k] as usize);
-            let active = law.rolling != Rolling::None;
+            let active = law.rolling.is_active();
             b.acc[ia].force += c.force;
             b.acc[ia].torque += if active {
                 c.lever * ra + c.roll
@@ -438,10 +441,12 @@ mod tests {
                 0.5,
             )
             .unwrap()
-            .with_rolling(Rolling::Epsd2 { mu_r: 0.05 })
+            .with_rolling(Rolling::Epsd2(crate::contact::Epsd2 { mu_r: 0.05 }))
             .unwrap(),
             paper
-                .with_rolling(Rolling::ConstantTorque { mu_r: 0.1 })
+                .with_rolling(Rolling::ConstantTorque(crate::contact::ConstantTorque {
+                    mu_r: 0.1,
+                }))
                 .unwrap(),
         ];
         type Kernel = fn(&ContactLaw, PairBlock);

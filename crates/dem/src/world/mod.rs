@@ -24,7 +24,7 @@ pub use diagnostics::{Contact, Divergence, Partner};
 pub use springs::Histories;
 pub use step::StepEnd;
 
-use crate::contact::{ContactLaw, Damping, Rolling};
+use crate::contact::{Cohesion, ContactLaw, Damping, Normal, Rolling};
 use crate::counters::StageTimes;
 use crate::error::{DemError, check, positive};
 use crate::material::{Material, ShearForm};
@@ -42,6 +42,9 @@ pub struct WorldConfig {
     /// them the same).
     pub material: Material,
     pub shear_form: ShearForm,
+    /// The normal model of every contact (Hertz in the paper).
+    #[serde(default)]
+    pub normal: Normal,
     /// Damping of the grain contacts (and of the walls' and the body's, unless given their
     /// own): the paper's A (`Damping::Brilliantov`, seconds) or the Tsuji form.
     pub damping: Damping,
@@ -50,6 +53,9 @@ pub struct WorldConfig {
     /// Rolling resistance of every contact (none in the paper).
     #[serde(default)]
     pub rolling: Rolling,
+    /// Cohesion of every contact (none in the paper).
+    #[serde(default)]
+    pub cohesion: Cohesion,
     /// Time step (s).
     pub dt: f64,
     /// Verlet skin (m): pairs closer than r_a + r_b + skin are listed; the list is rebuilt when
@@ -75,9 +81,11 @@ impl WorldConfig {
         Self {
             material,
             shear_form,
-            damping: Damping::Brilliantov { a: damping },
+            normal: Normal::default(),
+            damping: Damping::from(damping),
             friction,
-            rolling: Rolling::None,
+            rolling: Rolling::NONE,
+            cohesion: Cohesion::default(),
             dt,
             skin,
             gravity,
@@ -202,7 +210,9 @@ impl World {
             config.damping,
             config.friction,
         )?
-        .with_rolling(config.rolling)?;
+        .with_rolling(config.rolling)?
+        .with_normal(config.normal)?
+        .with_cohesion(config.cohesion)?;
         Ok(Self {
             config,
             laws: Laws {
@@ -473,7 +483,10 @@ impl World {
     fn relaw(&mut self) -> Result<(), DemError> {
         let c = &self.config;
         let law = |a: &Material, b: &Material, d: Damping, mu: f64| {
-            ContactLaw::between(a, b, c.shear_form, d, mu)?.with_rolling(c.rolling)
+            ContactLaw::between(a, b, c.shear_form, d, mu)?
+                .with_rolling(c.rolling)?
+                .with_normal(c.normal)?
+                .with_cohesion(c.cohesion)
         };
         let grain = law(&c.material, &c.material, c.damping, c.friction)?;
         let wall = self
@@ -692,7 +705,7 @@ impl World {
         if self.primed || self.pending.is_none() {
             // A list in use: it must be the one for these grains.
             if self.pairs.len() > 0 || n > 0 {
-                self.pairs.validate(n)?;
+                self.pairs.validate(n, self.rolling_springs())?;
             }
             if !(self.near_wall.is_empty() || self.near_wall.len() == n) {
                 return bad(format!(

@@ -115,7 +115,7 @@ impl World {
             carry,
         );
         drop(old);
-        if let Err(e) = self.pairs.validate(n) {
+        if let Err(e) = self.pairs.validate(n, self.rolling_springs()) {
             panic!("the neighbour list just built is inconsistent: {e}");
         }
         self.valid = true;

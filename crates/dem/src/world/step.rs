@@ -373,17 +373,22 @@ impl World {
             &self.work.shares,
             parts,
             |(b, (((((v, w), f), t), x), xr))| {
-                gather::gather::<DRIFT>(
-                    &pl,
-                    acc,
-                    b,
-                    base[b],
-                    kicks,
-                    (v, w, f, t),
-                    (x, xr),
-                    inv_mass,
-                    inv_inertia,
-                )
+                // SAFETY: `self.pairs` passed `validate` (`self.valid`, checked before every
+                // evaluation), `acc` is laid out for it, and `for_each_block` runs each block
+                // once, on one thread.
+                unsafe {
+                    gather::gather::<DRIFT>(
+                        &pl,
+                        acc,
+                        b,
+                        base[b],
+                        kicks,
+                        (v, w, f, t),
+                        (x, xr),
+                        inv_mass,
+                        inv_inertia,
+                    )
+                }
             },
         )
         .into_iter()

@@ -64,6 +64,18 @@ pub enum DampingModel {
     Tsuji,
 }
 
+/// The normal model of every contact (`material.normal_model`; the names are the engine's
+/// registry keys, `dem::Normal::KEYS`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum NormalModel {
+    /// The paper's eqs. (1), (4).
+    #[default]
+    Hertz,
+    /// A linear spring-dashpot (LIGGGHTS `model hooke`), stiffness `material.hooke_stiffness`.
+    Hooke,
+}
+
 /// Which rolling resistance `material.rolling_friction` switches on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -137,6 +149,12 @@ pub struct BedSpec {
     /// Rolling resistance of every contact.
     #[serde(default, skip_serializing_if = "is_default")]
     pub rolling: Rolling,
+    /// The normal model of every contact (Hertz: the paper).
+    #[serde(default, skip_serializing_if = "is_default")]
+    pub normal: dem::Normal,
+    /// Cohesion of every contact (none: the paper).
+    #[serde(default, skip_serializing_if = "is_default")]
+    pub cohesion: dem::Cohesion,
     pub alpha: f64,
     pub skin: f64,
     pub gravity: f64,
@@ -280,6 +298,8 @@ impl BedSpec {
         WorldConfig {
             damping,
             rolling: self.rolling,
+            normal: self.normal,
+            cohesion: self.cohesion,
             ..WorldConfig::new(
                 material,
                 self.shear_form,
@@ -965,7 +985,9 @@ impl BedSpec {
             wall_friction: 0.15,
             plate_friction: None,
             damping_model: DampingModel::Brilliantov,
-            rolling: Rolling::None,
+            rolling: Rolling::NONE,
+            normal: dem::Normal::default(),
+            cohesion: dem::Cohesion::default(),
             alpha: 0.2,
             skin: 1.0e-3,
             gravity: 9.81,

@@ -14,7 +14,10 @@ pub fn text(s: &Scenario) -> crate::Result<String> {
     let body = s.projectile_body_material(dt)?;
     let form = spec.shear_form;
     let law = |a: &dem::Material, b: &dem::Material, d: dem::Damping, mu: f64| {
-        dem::ContactLaw::between(a, b, form, d, mu).and_then(|l| l.with_rolling(spec.rolling))
+        dem::ContactLaw::between(a, b, form, d, mu)
+            .and_then(|l| l.with_rolling(spec.rolling))
+            .and_then(|l| l.with_normal(spec.normal))
+            .and_then(|l| l.with_cohesion(spec.cohesion))
     };
     let g = &spec.material;
     let gg = law(g, g, grains, spec.friction)?;
@@ -35,7 +38,7 @@ pub fn text(s: &Scenario) -> crate::Result<String> {
     let r = 0.25 * (spec.d_min + spec.d_max);
     let rb = 0.5 * s.projectile.diameter;
     let damping = |d: dem::Damping, own: bool| match d {
-        dem::Damping::Brilliantov { a } => format!(
+        dem::Damping::Brilliantov(dem::contact::Brilliantov { a }) => format!(
             "damping A = {a:.6e} s ({})",
             if own {
                 "the grains'".to_string()
@@ -48,17 +51,9 @@ pub fn text(s: &Scenario) -> crate::Result<String> {
                 )
             }
         ),
-        dem::Damping::Tsuji { restitution, beta } => {
-            format!("Tsuji damping, e = {restitution} at every speed (beta = {beta:.6})")
-        }
+        other => other.describe(),
     };
-    let rolling = match spec.rolling {
-        dem::Rolling::None => "no rolling resistance".to_string(),
-        dem::Rolling::Epsd2 { mu_r } => format!("rolling resistance epsd2, mu_r = {mu_r}"),
-        dem::Rolling::ConstantTorque { mu_r } => {
-            format!("rolling resistance constant torque, mu_r = {mu_r}")
-        }
-    };
+    let rolling = spec.rolling.describe();
     let mut o = String::from("\n# derived (not keys):\n");
     let _ = writeln!(
         o,
@@ -67,7 +62,20 @@ pub fn text(s: &Scenario) -> crate::Result<String> {
         dt / s.run.alpha,
         0.5 * spec.d_min
     );
-    let _ = writeln!(o, "# {rolling} (every contact)");
+    let _ = writeln!(
+        o,
+        "# {}, {}, {rolling} (every contact)",
+        spec.normal.describe(),
+        spec.cohesion.describe()
+    );
+    let _ = writeln!(
+        o,
+        "# the engine's models: normal {}; damping {}; rolling {}; cohesion {}",
+        dem::Normal::KEYS.join(" | "),
+        dem::Damping::KEYS.join(" | "),
+        dem::Rolling::KEYS.join(" | "),
+        dem::Cohesion::KEYS.join(" | ")
+    );
     let kind = |o: &mut String, name: &str, l: &dem::ContactLaw, r_star: f64, d: String| {
         let _ = writeln!(
             o,

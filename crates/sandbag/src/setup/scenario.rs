@@ -2,7 +2,7 @@
 //! TOML and `--set key=value` overrides. Unknown keys are refused with the nearest valid key.
 
 use crate::setup::bed::{BedSpec, Preparation};
-pub use crate::setup::bed::{DampingModel, RollingModel};
+pub use crate::setup::bed::{DampingModel, NormalModel, RollingModel};
 use crate::setup::packing::{Measure, Target};
 use dem::{Material, ShearForm};
 use serde::{Deserialize, Serialize};
@@ -66,6 +66,16 @@ pub struct MaterialKeys {
     /// "epsd2" (an elastic-plastic spring, LIGGGHTS `epsd2`, LAMMPS `rolling sds` without
     /// its dashpot) or "constant-torque" (LIGGGHTS `cdt`). Read when `rolling_friction` > 0.
     pub rolling_model: RollingModel,
+    /// "hertz" (the paper's eqs. 1, 4) or "hooke" (a linear spring-dashpot, LIGGGHTS `model
+    /// hooke`, k_t = 2/7 k_n).
+    pub normal_model: NormalModel,
+    /// k_n of the Hooke model (N/m); 0: LIGGGHTS' rule, the linear spring whose largest
+    /// overlap in a head-on impact of the mean grain pair at the projectile's impact speed is
+    /// Hertz's. Read when `normal_model` = "hooke".
+    pub hooke_stiffness: f64,
+    /// Cohesion energy density k_c of every contact (J/m^3; SJKR, LIGGGHTS `cohesion sjkr`);
+    /// 0: no cohesion (the paper).
+    pub cohesion_energy_density: f64,
 }
 
 /// Keys that may be unset (their default follows another key's value), with the kind of
@@ -221,6 +231,9 @@ impl Default for MaterialKeys {
             damping_model: DampingModel::Brilliantov,
             rolling_friction: 0.0,
             rolling_model: RollingModel::Epsd2,
+            normal_model: NormalModel::Hertz,
+            hooke_stiffness: 0.0,
+            cohesion_energy_density: 0.0,
         }
     }
 }
@@ -633,6 +646,41 @@ impl Scenario {
                 "must lie in [0, 1] (0: no rolling resistance)",
             );
         }
+        let k = self.material.hooke_stiffness;
+        if !(k >= 0.0 && k.is_finite()) {
+            return bad(
+                "material.hooke_stiffness",
+                k,
+                "must be a finite number >= 0 (N/m; 0: matched to Hertz at the impact speed)",
+            );
+        }
+        if self.material.normal_model == NormalModel::Hooke {
+            // The time step is Hertz's (eq. 6); a stiffer spring than the step resolves would
+            // blow up. Its contact of the lightest pair must last 10 steps or more.
+            if let dem::Normal::Hooke(h) = self.normal() {
+                let m = self.material();
+                let (_, m_min) = dem::restitution::pair_effective(&m, self.particles.diameter_min);
+                let dt = self.bed_spec().dt().unwrap_or(f64::NAN);
+                let k_max = m_min * (std::f64::consts::PI / (10.0 * dt)).powi(2);
+                if !(h.kn <= k_max) {
+                    return bad(
+                        "material.hooke_stiffness",
+                        h.kn,
+                        &format!(
+                            "gives contacts shorter than 10 time steps: at most {k_max:.4e} N/m at dt = {dt:.4e} s"
+                        ),
+                    );
+                }
+            }
+        }
+        let kc = self.material.cohesion_energy_density;
+        if !(kc >= 0.0 && kc <= 1e9) {
+            return bad(
+                "material.cohesion_energy_density",
+                kc,
+                "must lie in [0, 1e9] J/m^3 (0: no cohesion)",
+            );
+        }
         if let Some(e) = self.projectile.young {
             pos("projectile.young", e)?;
         }
@@ -897,13 +945,52 @@ impl Scenario {
         })
     }
 
+    /// The normal model of every contact.
+    pub fn normal(&self) -> dem::Normal {
+        match self.material.normal_model {
+            NormalModel::Hertz => dem::Normal::default(),
+            NormalModel::Hooke => {
+                let k = self.material.hooke_stiffness;
+                let h = if k > 0.0 {
+                    dem::contact::Hooke {
+                        kn: k,
+                        kt: 2.0 / 7.0 * k,
+                    }
+                } else {
+                    let m = self.material();
+                    let d = 0.5 * (self.particles.diameter_min + self.particles.diameter_max);
+                    let (r_star, m_star) = dem::restitution::pair_effective(&m, d);
+                    dem::contact::Hooke::matching_hertz(
+                        dem::material::e_star(&m, &m),
+                        r_star,
+                        m_star,
+                        self.impact_speed(),
+                    )
+                };
+                dem::Normal::Hooke(h)
+            }
+        }
+    }
+
+    /// The cohesion of every contact.
+    pub fn cohesion(&self) -> dem::Cohesion {
+        let k = self.material.cohesion_energy_density;
+        if k > 0.0 {
+            dem::Cohesion::Sjkr(dem::contact::Sjkr { energy_density: k })
+        } else {
+            dem::Cohesion::default()
+        }
+    }
+
     /// The rolling resistance of every contact.
     pub fn rolling(&self) -> dem::Rolling {
         let mu_r = self.material.rolling_friction;
         match self.material.rolling_model {
-            _ if mu_r == 0.0 => dem::Rolling::None,
-            RollingModel::Epsd2 => dem::Rolling::Epsd2 { mu_r },
-            RollingModel::ConstantTorque => dem::Rolling::ConstantTorque { mu_r },
+            _ if mu_r == 0.0 => dem::Rolling::NONE,
+            RollingModel::Epsd2 => dem::Rolling::Epsd2(dem::contact::Epsd2 { mu_r }),
+            RollingModel::ConstantTorque => {
+                dem::Rolling::ConstantTorque(dem::contact::ConstantTorque { mu_r })
+            }
         }
     }
 
@@ -963,6 +1050,8 @@ impl Scenario {
             plate_friction: self.material.plate_friction,
             damping_model: self.material.damping_model,
             rolling: self.rolling(),
+            normal: self.normal(),
+            cohesion: self.cohesion(),
             alpha: self.run.alpha,
             skin: self.run.skin,
             gravity: self.run.gravity,
