@@ -53,8 +53,10 @@ impl NormalModel for Hooke {
     fn tangential_stiffness<R: Real>(&self, _: &Elastic, _: &Touch<R>, _: R) -> R {
         R::splat(self.kt)
     }
-    /// The linear oscillator's: damping ratio |beta| gives restitution e exactly,
-    /// gamma_n = 2 |beta| sqrt(k_n m*).
+    /// LIGGGHTS' gamma_n = 2 |beta| sqrt(k_n m*): damping ratio |beta|, restitution e for a
+    /// contact allowed to pull at its end. sandbag's never pulls (the force is clamped at 0,
+    /// the contact ends when it vanishes), so the rebound is Schwager & Pöschel's (2007) for
+    /// that ratio: 0.808 for e = 0.8, 0.550 for e = 0.5, the same at every speed (tested).
     #[inline(always)]
     fn restitution_dashpot<R: Real>(&self, _: &Elastic, t: &Touch<R>, _: R, beta: f64) -> R {
         R::splat(2.0 * beta * self.kn.sqrt()) * t.m_star.sqrt()
