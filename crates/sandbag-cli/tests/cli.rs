@@ -677,7 +677,7 @@ fn an_interrupted_run_resumes_to_the_same_bytes_and_bad_checkpoints_are_refused(
     // kernel gathers without bounds checks, so this must never reach it).
     let good = sandbag::run::checkpoint::decode(&ck).expect("the checkpoint is sound");
     let mut v = serde_json::to_value(&good).unwrap();
-    let j = &mut v["drop"]["world"]["pairs"]["j"];
+    let j = &mut v["drop"]["world"]["state"]["pairs"]["j"];
     assert!(j.as_array().is_some_and(|a| !a.is_empty()), "pairs listed");
     j[0] = serde_json::json!(4_000_000_000u32);
     let bad: sandbag::run::checkpoint::Checkpoint = serde_json::from_value(v).unwrap();
@@ -697,6 +697,95 @@ fn an_interrupted_run_resumes_to_the_same_bytes_and_bad_checkpoints_are_refused(
             && !err.contains("panicked"),
         "{err}"
     );
+}
+
+/// Checkpoints crafted with valid checksums against what the unchecked AVX-512 kernel and the
+/// gather's threads rely on: rolling springs the law reads but the list lacks, a crossing slot
+/// listed twice (two threads would write it), one that is a block's own entry. Each is refused
+/// with exit 2 and a message, on both kernels. (The third bound, 3 m < 2^31 pairs in a block,
+/// is checked too but needs 700 million pairs to craft; a state of another layout is refused
+/// by name in `dem`'s `a_world_of_another_state_version_is_refused_by_name`.)
+#[test]
+fn crafted_checkpoints_with_valid_checksums_are_refused_on_both_kernels() {
+    let t = tempfile::tempdir().unwrap();
+    // 15 layers: 4335 grains, four blocks, so that pairs cross blocks.
+    let from = format!(
+        "bed.from={:?}",
+        lattice_bed_of(t.path(), 15).to_str().unwrap()
+    );
+    let dir = t.path().join("cut");
+    let out = sandbag(t.path())
+        .env("SANDBAG_STOP_AFTER_SAMPLES", "2")
+        .args(["run", "--quiet", "--set", &from, "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(130),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let ck = std::fs::read(dir.join("checkpoint.bin")).unwrap();
+    let good = sandbag::run::checkpoint::decode(&ck).expect("the checkpoint is sound");
+    // The world alone through JSON (the drop's statistics hold NaNs, which JSON has not).
+    let v = serde_json::to_value(&good.drop.world).unwrap();
+    let cross = v["state"]["pairs"]["cross"].as_array().unwrap().clone();
+    assert!(cross.len() > 2, "pairs cross blocks: {} slots", cross.len());
+    type Craft = fn(&mut serde_json::Value, &[serde_json::Value]);
+    let cases: [(&str, Craft, &[&str]); 3] = [
+        (
+            "rolling springs",
+            |w, _| w["state"]["config"]["rolling"] = serde_json::json!({"Epsd2": {"mu_r": 0.05}}),
+            &[
+                "cannot be run",
+                "0 rolling springs for",
+                "the law keeps them",
+            ],
+        ),
+        (
+            "a slot twice",
+            |w, c| w["state"]["pairs"]["cross"][1] = c[0].clone(),
+            &["cannot be run", "is another grain's"],
+        ),
+        (
+            "a block's own entry",
+            |w, _| w["state"]["pairs"]["cross"][0] = serde_json::json!(0),
+            &["cannot be run", "crossing slot 0 is another grain's"],
+        ),
+    ];
+    for (what, craft, needles) in cases {
+        let mut w = v.clone();
+        craft(&mut w, &cross);
+        let mut bad = good.clone();
+        bad.drop.world = serde_json::from_value(w).unwrap();
+        sandbag::run::checkpoint::save(&dir.join("checkpoint.bin"), &bad).unwrap();
+        let bytes = std::fs::read(dir.join("checkpoint.bin")).unwrap();
+        assert!(
+            sandbag::run::checkpoint::decode_unchecked(&bytes).is_ok(),
+            "{what}: checksum valid"
+        );
+        check_refused(t.path(), &dir, what, needles);
+    }
+}
+
+/// `sandbag resume DIR` on the AVX-512 kernel (where the CPU has it) and the portable one:
+/// exit 2, every needle in the message, no panic.
+fn check_refused(cwd: &Path, dir: &Path, what: &str, needles: &[&str]) {
+    for kernel in ["avx512", "portable"] {
+        let out = sandbag(cwd)
+            .env("DEM_KERNEL", kernel)
+            .arg("resume")
+            .arg(dir)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{what} ({kernel}): {err}");
+        for n in needles {
+            assert!(err.contains(n), "{what} ({kernel}): no {n:?} in {err}");
+        }
+        assert!(!err.contains("panicked"), "{what} ({kernel}): {err}");
+    }
 }
 
 /// Every validation rule, through the CLI: (overrides, text the message must hold).

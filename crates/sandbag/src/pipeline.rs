@@ -226,6 +226,10 @@ pub fn resume(dir: &Path, hooks: &Hooks) -> Result<(Scenario, RunReport)> {
 /// simulated time and on a stop (then the outputs so far, and `Error::Interrupted`).
 fn drive(s: &Scenario, mut ck: Checkpoint, dir: &Path, hooks: &Hooks) -> Result<RunReport> {
     let ck_path = dir.join(CHECKPOINT);
+    // The engine's options are the caller's, not the checkpoint's.
+    ck.drop
+        .world
+        .set_record_pair_forces(drop::records_pair_forces(s));
     // Before the first checkpoint: a run killed at any point leaves a folder that
     // `sandbag resume` continues.
     let scenario_path = dir.join("scenario.toml");

@@ -127,10 +127,10 @@ impl World {
     /// walls, the grains touching the body, the body's walls. The one place diagnostics find
     /// contacts (the force pass finds them per block, in `pipeline`).
     pub(crate) fn visit(&self, mut f: impl FnMut(&Seen)) {
-        let p = &self.particles;
+        let p = &self.state.particles;
         let stride = self.stride();
         let spring = |v: &[DVec3], k: usize| v.get(k).copied().unwrap_or(DVec3::ZERO);
-        let pl = &self.pairs;
+        let pl = &self.state.pairs;
         let recorded = self.work.out.len() == pl.len();
         for k in 0..pl.len() {
             let (a, b, touching, hist, roll) = pl.pair(k);
@@ -153,7 +153,7 @@ impl World {
                     w_rel: (p.omega[a] - p.omega[b]).into(),
                     m_star: p.mass[a] * p.mass[b] / (p.mass[a] + p.mass[b]),
                 },
-                law: &self.laws.grain,
+                law: &self.derived.laws.grain,
                 tangential: current(hist),
                 rolling: current(roll),
                 recorded: (recorded && touching).then(|| {
@@ -163,7 +163,7 @@ impl World {
             });
         }
         for k in 0..p.len() {
-            for (wi, wall) in self.walls.iter().enumerate() {
+            for (wi, wall) in self.state.walls.iter().enumerate() {
                 if let Some((delta, n)) = wall.shape.touch(p.pos[k], p.radius[k]) {
                     let s = k * stride + wi;
                     f(&Seen {
@@ -172,19 +172,19 @@ impl World {
                         centre: p.pos[k],
                         radius: p.radius[k],
                         touch: wall_touch(delta, n, p.radius[k], p.vel[k], p.omega[k], p.mass[k]),
-                        law: &self.laws.wall[wi],
-                        tangential: spring(&self.wall_hist, s),
-                        rolling: spring(&self.wall_roll, s),
+                        law: &self.derived.laws.wall[wi],
+                        tangential: spring(&self.state.wall_hist, s),
+                        rolling: spring(&self.state.wall_roll, s),
                         recorded: None,
                     });
                 }
             }
         }
-        let Some(body) = &self.body else {
+        let Some(body) = &self.state.body else {
             return;
         };
         let b = Self::body_now(body);
-        let bl = &self.body_list;
+        let bl = &self.state.body_list;
         for (m, &k) in bl.idx.iter().enumerate() {
             let k = k as usize;
             if let Some(t) = body_touch(p.pos[k], p.vel[k], p.omega[k], p.radius[k], p.mass[k], &b)
@@ -195,14 +195,14 @@ impl World {
                     centre: p.pos[k],
                     radius: p.radius[k],
                     touch: t,
-                    law: &self.laws.body_grain,
+                    law: &self.derived.laws.body_grain,
                     tangential: spring(&bl.hist, m),
                     rolling: spring(&bl.roll, m),
                     recorded: None,
                 });
             }
         }
-        for (wi, wall) in self.walls.iter().enumerate() {
+        for (wi, wall) in self.state.walls.iter().enumerate() {
             if let Some((delta, n)) = wall.shape.touch(b.pos, b.radius) {
                 f(&Seen {
                     a: None,
@@ -210,7 +210,7 @@ impl World {
                     centre: b.pos,
                     radius: b.radius,
                     touch: wall_touch(delta, n, b.radius, b.vel, b.omega, b.mass),
-                    law: &self.laws.body_wall[wi],
+                    law: &self.derived.laws.body_wall[wi],
                     tangential: spring(&bl.wall_hist, wi),
                     rolling: spring(&bl.wall_roll, wi),
                     recorded: None,
@@ -223,14 +223,14 @@ impl World {
     /// `max_overlap` times the smaller radius. A failure names the grain and the likely cause.
     /// O(grains + listed pairs): call it every few hundred steps, not every step.
     pub fn health(&self, max_overlap: f64) -> Result<(), Divergence> {
-        let p = &self.particles;
-        let dt = self.config.dt;
+        let p = &self.state.particles;
+        let dt = self.state.config.dt;
         let hint = format!(
             "likely cause: a time step (dt = {dt:.3e} s) too large for the stiffness, or grains that started overlapping"
         );
         let fail = |k: Option<usize>, pos: DVec3, cause: String| Divergence {
-            step: self.steps,
-            time: self.time,
+            step: self.state.steps,
+            time: self.state.time,
             id: k.map(|k| p.id[k]),
             position: pos,
             cause: format!("{cause}; {hint}"),
@@ -244,11 +244,11 @@ impl World {
                     "position or velocity is not finite (NaN or inf)".into(),
                 ));
             }
-            if let Some(w) = self.walls.iter().position(|w| w.shape.passed(x, r)) {
+            if let Some(w) = self.state.walls.iter().position(|w| w.shape.passed(x, r)) {
                 return Err(fail(Some(k), x, format!("passed through wall {w}")));
             }
         }
-        if let Some(b) = &self.body
+        if let Some(b) = &self.state.body
             && !(b.pos.is_finite() && b.vel.is_finite() && b.omega.is_finite())
         {
             return Err(fail(
@@ -287,15 +287,21 @@ impl World {
 
     /// Kinetic energy of the grains and the body (J).
     pub fn kinetic_energy(&self) -> f64 {
-        self.particles.kinetic_energy() + self.body.as_ref().map_or(0.0, Body::kinetic_energy)
+        self.state.particles.kinetic_energy()
+            + self.state.body.as_ref().map_or(0.0, Body::kinetic_energy)
     }
 
     /// Gravitational potential energy -m g . x of the grains and the body (J).
     pub fn potential_energy(&self) -> f64 {
-        let g = self.config.gravity;
-        let p = &self.particles;
+        let g = self.state.config.gravity;
+        let p = &self.state.particles;
         let grains: f64 = (0..p.len()).map(|k| -p.mass[k] * g.dot(p.pos[k])).sum();
-        grains + self.body.as_ref().map_or(0.0, |b| -b.mass * g.dot(b.pos))
+        grains
+            + self
+                .state
+                .body
+                .as_ref()
+                .map_or(0.0, |b| -b.mass * g.dot(b.pos))
     }
 
     /// Elastic energy stored in all contacts (J), from the current positions and springs.
@@ -312,7 +318,7 @@ impl World {
     /// Every grain-grain contact now in touch: (id_a, id_b, force on a), as of the last
     /// evaluation (see `set_record_pair_forces`).
     pub fn pair_contacts(&self) -> Vec<(u32, u32, ContactForce)> {
-        let id = &self.particles.id;
+        let id = &self.state.particles.id;
         let mut out = Vec::new();
         self.visit(|s| {
             if let (Some(a), Other::Grain(b)) = (s.a, s.b) {
@@ -328,7 +334,7 @@ impl World {
     /// damping uses the velocities after the step's final half kick rather than the mid-step
     /// ones: a difference of order dt in the damping term only.
     pub fn contacts(&self) -> Vec<Contact> {
-        let id = &self.particles.id;
+        let id = &self.state.particles.id;
         let mut out = Vec::new();
         self.visit(|s| {
             let n = s.normal();

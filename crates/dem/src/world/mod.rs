@@ -62,13 +62,10 @@ pub struct WorldConfig {
     /// a grain has moved more than skin / 2.
     pub skin: f64,
     pub gravity: DVec3,
-    /// Who runs the threads' shares of each pass (`DEM_PARALLEL` overrides it).
-    #[serde(default)]
-    pub parallel: Parallel,
 }
 
 impl WorldConfig {
-    /// The paper's law (Brilliantov damping A, no rolling resistance), the crew of threads.
+    /// The paper's law (Hertz, Brilliantov damping A, no rolling resistance, no cohesion).
     pub fn new(
         material: Material,
         shear_form: ShearForm,
@@ -89,7 +86,6 @@ impl WorldConfig {
             dt,
             skin,
             gravity,
-            parallel: Parallel::Crew,
         }
     }
 }
@@ -115,7 +111,7 @@ impl From<Material> for BodyMaterial {
 
 /// The law of each kind of contact, derived from the config, the walls and the body
 /// (`World::relaw`).
-#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone)]
 struct Laws {
     grain: ContactLaw,
     wall: Vec<ContactLaw>,
@@ -147,16 +143,17 @@ struct Workspace {
     shares: Vec<std::ops::Range<usize>>,
 }
 
+/// What a checkpoint keeps: the grains, walls and body, the contact springs, time, the pair
+/// list (whose order fixes the bits) with the positions it was built at, and the physics
+/// (`WorldConfig`, the walls' and the body's materials) from which every law is derived.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
-pub struct World {
+struct State {
     config: WorldConfig,
-    laws: Laws,
     particles: Particles,
     walls: Vec<Wall>,
     /// Tangential spring of each grain-wall contact, `stride` entries per grain.
     wall_hist: Vec<DVec3>,
     /// Rolling springs, as `wall_hist` (empty unless the law keeps them).
-    #[serde(default)]
     wall_roll: Vec<DVec3>,
     body: Option<Body>,
     body_material: BodyMaterial,
@@ -166,31 +163,93 @@ pub struct World {
     x_ref: Vec<DVec3>,
     /// How much closer any listed pair may have come since the last rebuild (m): see `step`.
     reach: f64,
-    /// Read every listed pair each step (for tests: the results must not change).
-    #[serde(default)]
-    scan_all: bool,
-    /// Per grain, non-zero if it was within a skin of some wall at the last rebuild.
-    #[serde(default)]
-    near_wall: Vec<u8>,
     pending: Option<Saved>,
     next_id: u32,
     primed: bool,
-    /// Keep each pair's force of every evaluation (`contacts()` exact, at some cost in speed).
-    #[serde(default)]
-    record_pair_forces: bool,
-    max_radius: f64,
-    /// Force received by each wall in the last evaluation (N).
+    /// Force received by each wall in the last evaluation (N): what a world read back reports
+    /// before its next step.
     wall_force: Vec<DVec3>,
     time: f64,
     steps: u64,
+}
+
+/// What follows from the state, rebuilt when a world is read back (`World::from_state`).
+#[derive(Debug, Clone)]
+struct Derived {
+    /// Every contact kind's law, from the config, the walls and the body (`relaw`).
+    laws: Laws,
+    max_radius: f64,
+    /// Per grain, non-zero if it was within a skin of some wall at the last rebuild (from
+    /// `x_ref`).
+    near_wall: Vec<u8>,
+}
+
+/// How the caller wants the world run; no effect on any result, not part of a checkpoint.
+#[derive(Debug, Clone, Copy, Default)]
+struct Options {
+    /// Who runs the threads' shares of each pass (`DEM_PARALLEL` overrides it).
+    parallel: Parallel,
+    /// Read every listed pair each step (for tests: the results must not change).
+    scan_all: bool,
+    /// Keep each pair's force of every evaluation (`contacts()` exact, at some cost in speed).
+    record_pair_forces: bool,
+}
+
+/// The engine's world, in four parts: its state (what a checkpoint holds), what is derived
+/// from it, the caller's options and the pipeline's workspace. Serialising a world writes its
+/// state alone; reading one back rebuilds the rest and checks the state (`validate`).
+#[derive(Debug, Clone)]
+pub struct World {
+    state: State,
+    derived: Derived,
+    options: Options,
     /// Whether the pair list has passed `validate` since it was built or read back.
-    #[serde(skip)]
     valid: bool,
-    #[serde(skip)]
     work: Workspace,
     /// Not part of the state: a resumed world starts its counters afresh.
-    #[serde(skip)]
     pub counters: StageTimes,
+}
+
+/// The version of `State`'s layout, written before it: a world of another version is refused
+/// by name, not misread.
+pub const STATE_VERSION: u32 = 2;
+
+/// A world as written: the state under its layout's version.
+#[derive(serde::Serialize)]
+struct Written<'a> {
+    state_version: u32,
+    state: &'a State,
+}
+
+/// A world as read back.
+#[derive(serde::Deserialize)]
+struct Read {
+    state_version: u32,
+    state: State,
+}
+
+impl serde::Serialize for World {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        Written {
+            state_version: STATE_VERSION,
+            state: &self.state,
+        }
+        .serialize(s)
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for World {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        use serde::de::Error;
+        let r = Read::deserialize(d)?;
+        if r.state_version != STATE_VERSION {
+            return Err(D::Error::custom(format!(
+                "world state version {}, this engine reads version {STATE_VERSION}",
+                r.state_version
+            )));
+        }
+        World::from_state(r.state).map_err(D::Error::custom)
+    }
 }
 
 impl World {
@@ -214,119 +273,204 @@ impl World {
         .with_normal(config.normal)?
         .with_cohesion(config.cohesion)?;
         Ok(Self {
-            config,
-            laws: Laws {
-                grain,
-                wall: Vec::new(),
-                body_grain: grain,
-                body_wall: Vec::new(),
+            state: State {
+                config,
+                particles: Particles::default(),
+                walls: Vec::new(),
+                wall_hist: Vec::new(),
+                wall_roll: Vec::new(),
+                body: None,
+                body_material: config.material.into(),
+                body_list: BodyList::default(),
+                pairs: PairList::default(),
+                x_ref: Vec::new(),
+                reach: 0.0,
+                pending: None,
+                next_id: 0,
+                primed: false,
+                wall_force: Vec::new(),
+                time: 0.0,
+                steps: 0,
             },
-            particles: Particles::default(),
-            walls: Vec::new(),
-            wall_hist: Vec::new(),
-            wall_roll: Vec::new(),
-            body: None,
-            body_material: config.material.into(),
-            body_list: BodyList::default(),
-            pairs: PairList::default(),
-            x_ref: Vec::new(),
-            reach: 0.0,
-            scan_all: false,
-            near_wall: Vec::new(),
-            pending: None,
-            next_id: 0,
-            primed: false,
-            record_pair_forces: false,
-            max_radius: 0.0,
-            wall_force: Vec::new(),
-            time: 0.0,
-            steps: 0,
+            derived: Derived {
+                laws: Laws {
+                    grain,
+                    wall: Vec::new(),
+                    body_grain: grain,
+                    body_wall: Vec::new(),
+                },
+                max_radius: 0.0,
+                near_wall: Vec::new(),
+            },
+            options: Options::default(),
             valid: true,
             work: Workspace::default(),
             counters: StageTimes::default(),
         })
     }
 
+    /// A world from a state read back: its laws, largest radius and near-wall flags rebuilt.
+    /// It is checked (`validate`) before it runs, so that no kernel runs on a crafted one.
+    fn from_state(state: State) -> Result<Self, String> {
+        let c = &state.config;
+        positive("dt", c.dt).map_err(|e| e.to_string())?;
+        check("skin", c.skin, c.skin >= 0.0, "must be >= 0 (m)").map_err(|e| e.to_string())?;
+        let mut w = Self {
+            derived: Derived {
+                laws: Laws {
+                    grain: ContactLaw::between(
+                        &c.material,
+                        &c.material,
+                        c.shear_form,
+                        c.damping,
+                        0.0,
+                    )
+                    .map_err(|e| e.to_string())?,
+                    wall: Vec::new(),
+                    body_grain: ContactLaw::between(
+                        &c.material,
+                        &c.material,
+                        c.shear_form,
+                        c.damping,
+                        0.0,
+                    )
+                    .map_err(|e| e.to_string())?,
+                    body_wall: Vec::new(),
+                },
+                max_radius: state.particles.radius.iter().copied().fold(0.0, f64::max),
+                near_wall: Vec::new(),
+            },
+            state,
+            options: Options::default(),
+            valid: false,
+            work: Workspace::default(),
+            counters: StageTimes::default(),
+        };
+        if w.state.walls.len() > MAX_WALLS {
+            return Err(format!(
+                "{} walls (at most {MAX_WALLS})",
+                w.state.walls.len()
+            ));
+        }
+        w.relaw()
+            .map_err(|e| format!("its physics is invalid: {e}"))?;
+        if w.state.x_ref.len() == w.state.particles.len() {
+            w.derived.near_wall = w.near_wall_flags();
+        }
+        // `valid` stays false: the first step checks the state (`validate`) unless the reader
+        // has (as sandbag's checkpoints do, for a clean error instead of a panic).
+        Ok(w)
+    }
+
+    /// Per grain, whether it lies within a skin of a wall at the positions of the last
+    /// rebuild: until the next one no grain moves skin/2, so the others cannot touch one.
+    fn near_wall_flags(&self) -> Vec<u8> {
+        use rayon::prelude::*;
+        let (walls, skin, p) = (
+            &self.state.walls,
+            self.state.config.skin,
+            &self.state.particles,
+        );
+        let x = &self.state.x_ref;
+        (0..p.len())
+            .into_par_iter()
+            .map(|k| {
+                walls
+                    .iter()
+                    .any(|w| w.shape.touch(x[k], p.radius[k] + skin).is_some())
+                    as u8
+            })
+            .collect()
+    }
+
+    /// Who runs the threads' shares (no effect on the results).
+    pub fn set_parallel(&mut self, parallel: Parallel) {
+        self.options.parallel = parallel;
+    }
+
     pub fn config(&self) -> &WorldConfig {
-        &self.config
+        &self.state.config
     }
 
     pub fn particles(&self) -> &Particles {
-        &self.particles
+        &self.state.particles
     }
 
     /// Mutable access to the grains (positions, velocities...). Forces and neighbour lists
     /// are recomputed before the next step; contact springs are kept.
     pub fn particles_mut(&mut self) -> &mut Particles {
         self.invalidate();
-        &mut self.particles
+        &mut self.state.particles
     }
 
     pub fn walls(&self) -> &[Wall] {
-        &self.walls
+        &self.state.walls
     }
 
     pub fn body(&self) -> Option<&Body> {
-        self.body.as_ref()
+        self.state.body.as_ref()
     }
 
     /// Mutable access to the body; its force is re-evaluated before the next step.
     pub fn body_mut(&mut self) -> Option<&mut Body> {
-        self.primed = false;
-        self.body.as_mut()
+        self.state.primed = false;
+        self.state.body.as_mut()
     }
 
     pub fn time(&self) -> f64 {
-        self.time
+        self.state.time
     }
 
     pub fn set_time(&mut self, t: f64) {
-        self.time = t;
+        self.state.time = t;
     }
 
     pub fn steps(&self) -> u64 {
-        self.steps
+        self.state.steps
     }
 
     pub fn dt(&self) -> f64 {
-        self.config.dt
+        self.state.config.dt
     }
 
     /// The grain-grain law.
     pub fn law(&self) -> &ContactLaw {
-        &self.laws.grain
+        &self.derived.laws.grain
     }
 
     /// The law between the grains and wall `w`.
     pub fn wall_law(&self, w: usize) -> Option<&ContactLaw> {
-        self.laws.wall.get(w)
+        self.derived.laws.wall.get(w)
     }
 
     /// The laws of the body's contacts with the grains and with wall `w`.
     pub fn body_laws(&self, w: usize) -> (&ContactLaw, Option<&ContactLaw>) {
-        (&self.laws.body_grain, self.laws.body_wall.get(w))
+        (
+            &self.derived.laws.body_grain,
+            self.derived.laws.body_wall.get(w),
+        )
     }
 
     /// Force received by wall `w` in the last evaluation (N): the sum of what the grains and
     /// the body push on it.
     pub fn wall_force(&self, w: usize) -> DVec3 {
-        self.wall_force.get(w).copied().unwrap_or(DVec3::ZERO)
+        self.state.wall_force.get(w).copied().unwrap_or(DVec3::ZERO)
     }
 
     fn stride(&self) -> usize {
-        self.walls.len().max(1)
+        self.state.walls.len().max(1)
     }
 
     /// Whether any grain-wall law keeps a rolling spring.
     fn rolling_springs(&self) -> bool {
-        self.config.rolling.has_spring()
+        self.state.config.rolling.has_spring()
     }
 
     fn invalidate(&mut self) {
-        if self.pending.is_none() {
-            self.pending = Some(self.save());
+        if self.state.pending.is_none() {
+            self.state.pending = Some(self.save());
         }
-        self.primed = false;
+        self.state.primed = false;
     }
 
     /// Add a grain of the world's material. Returns its stable id.
@@ -335,33 +479,35 @@ impl World {
         check("position", pos.length(), pos.is_finite(), "must be finite")?;
         check("velocity", vel.length(), vel.is_finite(), "must be finite")?;
         self.invalidate();
-        let mass = self.config.material.density * 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3);
-        let id = self.next_id;
-        self.next_id += 1;
-        self.particles.push(pos, vel, radius, mass, id);
-        self.max_radius = self.max_radius.max(radius);
+        let mass =
+            self.state.config.material.density * 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3);
+        let id = self.state.next_id;
+        self.state.next_id += 1;
+        self.state.particles.push(pos, vel, radius, mass, id);
+        self.derived.max_radius = self.derived.max_radius.max(radius);
         let stride = self.stride();
-        let n = self.particles.len();
-        self.wall_hist.resize(n * stride, DVec3::ZERO);
+        let n = self.state.particles.len();
+        self.state.wall_hist.resize(n * stride, DVec3::ZERO);
         if self.rolling_springs() {
-            self.wall_roll.resize(n * stride, DVec3::ZERO);
+            self.state.wall_roll.resize(n * stride, DVec3::ZERO);
         }
-        self.x_ref.push(pos);
+        self.state.x_ref.push(pos);
         Ok(id)
     }
 
     /// Make room for `additional` more grains at once (avoids the doubling of repeated pushes).
     pub fn reserve(&mut self, additional: usize) {
-        self.particles.reserve(additional);
-        self.x_ref.reserve_exact(additional);
-        self.wall_hist
-            .reserve_exact(additional * self.walls.len().max(1));
+        self.state.particles.reserve(additional);
+        self.state.x_ref.reserve_exact(additional);
+        self.state
+            .wall_hist
+            .reserve_exact(additional * self.state.walls.len().max(1));
     }
 
     /// Keep only the grains for which `keep(index)` is true.
     pub fn retain(&mut self, keep: impl Fn(usize) -> bool) {
         self.invalidate();
-        let mask: Vec<bool> = (0..self.particles.len()).map(keep).collect();
+        let mask: Vec<bool> = (0..self.state.particles.len()).map(keep).collect();
         let stride = self.stride();
         let kept = |v: &[DVec3]| -> Vec<DVec3> {
             let mut out = Vec::with_capacity(v.len());
@@ -372,19 +518,26 @@ impl World {
             }
             out
         };
-        self.wall_hist = kept(&self.wall_hist);
-        self.wall_roll = kept(&self.wall_roll);
-        self.x_ref = self
+        self.state.wall_hist = kept(&self.state.wall_hist);
+        self.state.wall_roll = kept(&self.state.wall_roll);
+        self.state.x_ref = self
+            .state
             .x_ref
             .iter()
             .zip(&mask)
             .filter(|(_, m)| **m)
             .map(|(x, _)| *x)
             .collect();
-        self.particles.retain_mask(&mask);
-        self.body_list.valid = false;
-        self.pairs = PairList::default();
-        self.max_radius = self.particles.radius.iter().copied().fold(0.0, f64::max);
+        self.state.particles.retain_mask(&mask);
+        self.state.body_list.valid = false;
+        self.state.pairs = PairList::default();
+        self.derived.max_radius = self
+            .state
+            .particles
+            .radius
+            .iter()
+            .copied()
+            .fold(0.0, f64::max);
     }
 
     /// Add a wall of the grains' material.
@@ -402,10 +555,10 @@ impl World {
         damping: Option<Damping>,
     ) -> Result<usize, DemError> {
         check("wall friction", friction, friction >= 0.0, "must be >= 0")?;
-        if self.walls.len() >= MAX_WALLS {
+        if self.state.walls.len() >= MAX_WALLS {
             return Err(DemError::Invalid {
                 name: "walls",
-                value: self.walls.len() as f64 + 1.0,
+                value: self.state.walls.len() as f64 + 1.0,
                 expected: "at most 8 walls",
             });
         }
@@ -439,21 +592,21 @@ impl World {
         }
         // Re-lay the springs with one more slot per grain.
         let old = self.stride();
-        self.walls.push(Wall {
+        self.state.walls.push(Wall {
             shape,
             friction,
             material,
             damping,
         });
         if let Err(e) = self.relaw() {
-            self.walls.pop();
+            self.state.walls.pop();
             self.relaw()?;
             return Err(e);
         }
         let new = self.stride();
         if new != old {
-            let n = self.particles.len();
-            let w = self.walls.len() - 1;
+            let n = self.state.particles.len();
+            let w = self.state.walls.len() - 1;
             let relay = |v: &[DVec3]| {
                 let mut out = vec![DVec3::ZERO; n * new];
                 if !v.is_empty() {
@@ -463,25 +616,29 @@ impl World {
                 }
                 out
             };
-            self.wall_hist = relay(&self.wall_hist);
+            self.state.wall_hist = relay(&self.state.wall_hist);
             if self.rolling_springs() {
-                self.wall_roll = relay(&self.wall_roll);
+                self.state.wall_roll = relay(&self.state.wall_roll);
             }
         }
-        self.body_list
+        self.state
+            .body_list
             .wall_hist
-            .resize(self.walls.len(), DVec3::ZERO);
-        self.body_list
+            .resize(self.state.walls.len(), DVec3::ZERO);
+        self.state
+            .body_list
             .wall_roll
-            .resize(self.walls.len(), DVec3::ZERO);
-        self.wall_force.resize(self.walls.len(), DVec3::ZERO);
-        self.primed = false;
-        Ok(self.walls.len() - 1)
+            .resize(self.state.walls.len(), DVec3::ZERO);
+        self.state
+            .wall_force
+            .resize(self.state.walls.len(), DVec3::ZERO);
+        self.state.primed = false;
+        Ok(self.state.walls.len() - 1)
     }
 
     /// Derive every contact kind's law from the config, the walls and the body.
     fn relaw(&mut self) -> Result<(), DemError> {
-        let c = &self.config;
+        let c = &self.state.config;
         let law = |a: &Material, b: &Material, d: Damping, mu: f64| {
             ContactLaw::between(a, b, c.shear_form, d, mu)?
                 .with_rolling(c.rolling)?
@@ -490,6 +647,7 @@ impl World {
         };
         let grain = law(&c.material, &c.material, c.damping, c.friction)?;
         let wall = self
+            .state
             .walls
             .iter()
             .map(|w| {
@@ -501,10 +659,14 @@ impl World {
                 )
             })
             .collect::<Result<Vec<_>, _>>()?;
-        let bm = &self.body_material;
-        let (mu_g, mu_w) = self.body.as_ref().map_or((c.friction, c.friction), |b| {
-            (b.friction_grain, b.friction_wall)
-        });
+        let bm = &self.state.body_material;
+        let (mu_g, mu_w) = self
+            .state
+            .body
+            .as_ref()
+            .map_or((c.friction, c.friction), |b| {
+                (b.friction_grain, b.friction_wall)
+            });
         let body_grain = law(
             &bm.material,
             &c.material,
@@ -512,6 +674,7 @@ impl World {
             mu_g,
         )?;
         let body_wall = self
+            .state
             .walls
             .iter()
             .map(|w| {
@@ -523,7 +686,7 @@ impl World {
                 )
             })
             .collect::<Result<Vec<_>, _>>()?;
-        self.laws = Laws {
+        self.derived.laws = Laws {
             grain,
             wall,
             body_grain,
@@ -569,65 +732,65 @@ impl World {
         )?;
         let m = &material.material;
         Material::new(m.young, m.poisson, m.density)?;
-        let (old_body, old_material) = (self.body.take(), self.body_material);
-        self.body_material = material;
-        self.body = Some(body);
+        let (old_body, old_material) = (self.state.body.take(), self.state.body_material);
+        self.state.body_material = material;
+        self.state.body = Some(body);
         if let Err(e) = self.relaw() {
-            (self.body, self.body_material) = (old_body, old_material);
+            (self.state.body, self.state.body_material) = (old_body, old_material);
             self.relaw()?;
             return Err(e);
         }
-        let walls = self.walls.len();
-        self.body_list = BodyList {
+        let walls = self.state.walls.len();
+        self.state.body_list = BodyList {
             wall_hist: vec![DVec3::ZERO; walls],
             wall_roll: vec![DVec3::ZERO; walls],
             ..BodyList::default()
         };
-        self.primed = false;
+        self.state.primed = false;
         Ok(())
     }
 
     pub fn remove_body(&mut self) {
-        self.body = None;
-        self.body_list = BodyList::default();
+        self.state.body = None;
+        self.state.body_list = BodyList::default();
     }
 
     /// Change the grain-grain friction (e.g. after deposition, paper §4.1).
     pub fn set_friction(&mut self, friction: f64) -> Result<(), DemError> {
-        self.laws.grain = self.laws.grain.with_friction(friction)?;
-        self.config.friction = friction;
+        self.derived.laws.grain = self.derived.laws.grain.with_friction(friction)?;
+        self.state.config.friction = friction;
         Ok(())
     }
 
     pub fn set_wall_friction(&mut self, w: usize, friction: f64) -> Result<(), DemError> {
-        if w >= self.walls.len() {
+        if w >= self.state.walls.len() {
             return Err(DemError::Invalid {
                 name: "wall index",
                 value: w as f64,
                 expected: "must name an existing wall",
             });
         }
-        self.laws.wall[w] = self.laws.wall[w].with_friction(friction)?;
-        self.walls[w].friction = friction;
+        self.derived.laws.wall[w] = self.derived.laws.wall[w].with_friction(friction)?;
+        self.state.walls[w].friction = friction;
         Ok(())
     }
 
     /// Change the damping of every contact kind (the walls' and the body's own too).
     pub fn set_damping(&mut self, damping: impl Into<Damping>) -> Result<(), DemError> {
         let d = damping.into();
-        self.laws.grain.with_damping(d)?;
-        self.config.damping = d;
-        for w in &mut self.walls {
+        self.derived.laws.grain.with_damping(d)?;
+        self.state.config.damping = d;
+        for w in &mut self.state.walls {
             w.damping = None;
         }
-        self.body_material.damping_grain = None;
-        self.body_material.damping_wall = None;
+        self.state.body_material.damping_grain = None;
+        self.state.body_material.damping_wall = None;
         self.relaw()
     }
 
     /// Change the time step (e.g. between a softened settling stage and the real one).
     pub fn set_dt(&mut self, dt: f64) -> Result<(), DemError> {
-        self.config.dt = positive("dt", dt)?;
+        self.state.config.dt = positive("dt", dt)?;
         Ok(())
     }
 
@@ -635,10 +798,10 @@ impl World {
     /// and the shear form stay; the body and the walls of their own material keep theirs.
     pub fn set_material(&mut self, material: Material) -> Result<(), DemError> {
         let m = Material::new(material.young, material.poisson, material.density)?;
-        let old = self.config.material;
-        self.config.material = m;
+        let old = self.state.config.material;
+        self.state.config.material = m;
         if let Err(e) = self.relaw() {
-            self.config.material = old;
+            self.state.config.material = old;
             return Err(e);
         }
         Ok(())
@@ -649,24 +812,24 @@ impl World {
     /// (a test checks it); this is for that test.
     #[doc(hidden)]
     pub fn set_scan_all(&mut self, on: bool) {
-        self.scan_all = on;
+        self.options.scan_all = on;
     }
 
     /// Keep every grain pair's force at each evaluation from the next one on, so that
     /// `contacts()` and `pair_contacts()` give them exactly (costs some speed: the pair pass
     /// then writes 48 bytes per contact). Off, they are evaluated again from the state.
     pub fn set_record_pair_forces(&mut self, on: bool) {
-        self.record_pair_forces = on;
+        self.options.record_pair_forces = on;
     }
 
     /// Number of listed pairs touching at the last evaluation.
     pub fn touching_pairs(&self) -> usize {
-        self.pairs.touching()
+        self.state.pairs.touching()
     }
 
     /// Number of listed pairs (touching or within the skin).
     pub fn listed_pairs(&self) -> usize {
-        self.pairs.len()
+        self.state.pairs.len()
     }
 
     /// Check what the force pass assumes of the state (the pair list's indices, the springs'
@@ -674,49 +837,52 @@ impl World {
     /// runs: the unchecked AVX-512 kernel rests on it. Runs by itself before the first step of
     /// a world read back; call it to get the error instead of a panic there.
     pub fn validate(&mut self) -> Result<(), ListError> {
-        let n = self.particles.len();
+        let n = self.state.particles.len();
         let bad = |why: String| Err(ListError(why));
-        if let Some(why) = self.particles.inconsistency() {
+        if let Some(why) = self.state.particles.inconsistency() {
             return bad(why);
         }
         let stride = self.stride();
-        if self.wall_hist.len() != n * stride
-            || !(self.wall_roll.is_empty() || self.wall_roll.len() == n * stride)
+        if self.state.wall_hist.len() != n * stride
+            || !(self.state.wall_roll.is_empty() || self.state.wall_roll.len() == n * stride)
         {
             return bad(format!(
                 "{} wall springs for {n} grains and {} walls",
-                self.wall_hist.len(),
-                self.walls.len()
+                self.state.wall_hist.len(),
+                self.state.walls.len()
             ));
         }
-        if self.x_ref.len() != n {
+        if self.state.x_ref.len() != n {
             return bad(format!(
                 "{} reference positions for {n} grains",
-                self.x_ref.len()
+                self.state.x_ref.len()
             ));
         }
-        if self.laws.wall.len() != self.walls.len() || self.laws.body_wall.len() != self.walls.len()
+        if self.derived.laws.wall.len() != self.state.walls.len()
+            || self.derived.laws.body_wall.len() != self.state.walls.len()
         {
             return bad("one law per wall expected".into());
         }
-        if self.walls.len() > MAX_WALLS || self.wall_force.len() != self.walls.len() {
-            return bad(format!("{} walls", self.walls.len()));
+        if self.state.walls.len() > MAX_WALLS
+            || self.state.wall_force.len() != self.state.walls.len()
+        {
+            return bad(format!("{} walls", self.state.walls.len()));
         }
-        if self.primed || self.pending.is_none() {
+        if self.state.primed || self.state.pending.is_none() {
             // A list in use: it must be the one for these grains.
-            if self.pairs.len() > 0 || n > 0 {
-                self.pairs.validate(n, self.rolling_springs())?;
+            if self.state.pairs.len() > 0 || n > 0 {
+                self.state.pairs.validate(n, self.rolling_springs())?;
             }
-            if !(self.near_wall.is_empty() || self.near_wall.len() == n) {
+            if !(self.derived.near_wall.is_empty() || self.derived.near_wall.len() == n) {
                 return bad(format!(
                     "{} near-wall flags for {n} grains",
-                    self.near_wall.len()
+                    self.derived.near_wall.len()
                 ));
             }
-            let bl = &self.body_list;
-            if self.body.is_some()
-                && (bl.wall_hist.len() != self.walls.len()
-                    || bl.wall_roll.len() != self.walls.len())
+            let bl = &self.state.body_list;
+            if self.state.body.is_some()
+                && (bl.wall_hist.len() != self.state.walls.len()
+                    || bl.wall_roll.len() != self.state.walls.len())
             {
                 return bad("the body's wall springs are inconsistent".into());
             }
@@ -736,10 +902,10 @@ impl World {
     /// Approximate heap use of the world (bytes).
     pub fn memory_bytes(&self) -> usize {
         let w = &self.work;
-        self.particles.memory_bytes()
-            + self.x_ref.capacity() * 24
-            + (self.wall_hist.capacity() + self.wall_roll.capacity()) * 24
-            + self.pairs.memory_bytes()
+        self.state.particles.memory_bytes()
+            + self.state.x_ref.capacity() * 24
+            + (self.state.wall_hist.capacity() + self.state.wall_roll.capacity()) * 24
+            + self.state.pairs.memory_bytes()
             + w.out.capacity() * std::mem::size_of::<PairOut>()
             + w.acc.capacity() * std::mem::size_of::<Acc>()
             + w.touching.capacity() * 4

@@ -11,9 +11,9 @@ pub(super) type ById = Vec<(u32, DVec3)>;
 
 impl World {
     pub(super) fn save(&self) -> Saved {
-        let id = &self.particles.id;
-        let (pairs, pairs_roll) = if self.pairs.len() > 0 {
-            self.pairs.save_history(id)
+        let id = &self.state.particles.id;
+        let (pairs, pairs_roll) = if self.state.pairs.len() > 0 {
+            self.state.pairs.save_history(id)
         } else {
             (Vec::new(), Vec::new())
         };
@@ -28,8 +28,8 @@ impl World {
 
     /// The body's grain springs (tangential, rolling) by stable grain id, sorted.
     pub(super) fn save_body(&self) -> (ById, ById) {
-        let id = &self.particles.id;
-        let bl = &self.body_list;
+        let id = &self.state.particles.id;
+        let bl = &self.state.body_list;
         let saved = |springs: &[DVec3]| -> ById {
             if !bl.valid || springs.len() != bl.idx.len() {
                 return Vec::new();
@@ -51,17 +51,18 @@ impl World {
     /// list; check the new list (`PairList::validate`: O(pairs), a few % of a rebuild).
     pub(super) fn rebuild(&mut self) {
         // Grains added, removed or edited since the last list: their springs by stable id.
-        let pending = self.pending.take();
+        let pending = self.state.pending.take();
         let body_saved = match &pending {
             Some(s) => (s.body.clone(), s.body_roll.clone()),
             None => self.save_body(),
         };
-        let n = self.particles.len();
+        let n = self.state.particles.len();
         let grid = Grid::new(
-            &self.particles.pos,
-            2.0 * self.max_radius + self.config.skin,
+            &self.state.particles.pos,
+            2.0 * self.derived.max_radius + self.state.config.skin,
         );
         let key: Vec<u64> = self
+            .state
             .particles
             .pos
             .par_iter()
@@ -70,7 +71,7 @@ impl World {
         let mut perm: Vec<u32> = (0..n as u32).collect();
         // Stable sort: the order within a cell is the previous order, so the result is unique.
         perm.par_sort_by_key(|&k| key[k as usize]);
-        self.particles.permute(&perm);
+        self.state.particles.permute(&perm);
         let stride = self.stride();
         let permuted = |v: &[DVec3]| -> Vec<DVec3> {
             let mut out = vec![DVec3::ZERO; v.len()];
@@ -81,17 +82,18 @@ impl World {
             }
             out
         };
-        self.wall_hist = permuted(&self.wall_hist);
-        if !self.wall_roll.is_empty() {
-            self.wall_roll = permuted(&self.wall_roll);
+        self.state.wall_hist = permuted(&self.state.wall_hist);
+        if !self.state.wall_roll.is_empty() {
+            self.state.wall_roll = permuted(&self.state.wall_roll);
         }
         let cell: Vec<u32> = self
+            .state
             .particles
             .pos
             .par_iter()
             .map(|&x| grid.index(x))
             .collect();
-        let mut old = std::mem::take(&mut self.pairs);
+        let mut old = std::mem::take(&mut self.state.pairs);
         let same_grains = old.is_for(n);
         old.keep_for_carry();
         let none = Vec::new();
@@ -104,49 +106,40 @@ impl World {
             None => Carry::Keyed(&none, &none),
         };
         let rolling = self.rolling_springs();
-        self.pairs.build(
+        self.state.pairs.build(
             &grid,
             &cell,
-            &self.particles.pos,
-            &self.particles.radius,
-            &self.particles.id,
-            self.config.skin,
+            &self.state.particles.pos,
+            &self.state.particles.radius,
+            &self.state.particles.id,
+            self.state.config.skin,
             rolling,
             carry,
         );
         drop(old);
-        if let Err(e) = self.pairs.validate(n, self.rolling_springs()) {
+        if let Err(e) = self.state.pairs.validate(n, self.rolling_springs()) {
             panic!("the neighbour list just built is inconsistent: {e}");
         }
         self.valid = true;
         // The new layout's crossing slots must start zero: fresh accumulators, exact size.
         self.work.acc = Vec::new();
         // A fresh vector: exact capacity, whatever the pushes before the first rebuild left.
-        self.x_ref = self.particles.pos.clone();
-        self.reach = 0.0;
+        self.state.x_ref = self.state.particles.pos.clone();
+        self.state.reach = 0.0;
         // Until the next rebuild no grain moves skin/2, so a grain farther than a skin from
         // every wall cannot touch one.
-        let (walls, skin, p) = (&self.walls, self.config.skin, &self.particles);
-        self.near_wall = (0..n)
-            .into_par_iter()
-            .map(|k| {
-                walls
-                    .iter()
-                    .any(|w| w.shape.touch(p.pos[k], p.radius[k] + skin).is_some())
-                    as u8
-            })
-            .collect();
+        self.derived.near_wall = self.near_wall_flags();
         self.build_body_list(&body_saved);
         self.counters.rebuilds += 1;
     }
 
     /// The grains within a skin of the body, with their springs from `saved` (by id).
     pub(super) fn build_body_list(&mut self, saved: &(ById, ById)) {
-        let Some(b) = &self.body else {
+        let Some(b) = &self.state.body else {
             return;
         };
-        let (xb, rb, skin) = (b.pos, b.radius, self.config.skin);
-        let p = &self.particles;
+        let (xb, rb, skin) = (b.pos, b.radius, self.state.config.skin);
+        let p = &self.state.particles;
         // A scan of all grains, done only when the body has moved skin/2 or the grains were
         // reordered: a few tens of ns per grain every ~50 steps, cheaper than a cell query of
         // a sphere ten grains wide.
@@ -167,9 +160,9 @@ impl World {
                 })
                 .collect()
         };
-        let bl = &mut self.body_list;
+        let bl = &mut self.state.body_list;
         bl.hist = restore(&saved.0);
-        bl.roll = if self.laws.body_grain.rolling.has_spring() {
+        bl.roll = if self.derived.laws.body_grain.rolling.has_spring() {
             restore(&saved.1)
         } else {
             Vec::new()

@@ -50,15 +50,15 @@ impl Histories {
 impl World {
     /// The springs of every grain-grain and grain-wall contact.
     pub fn histories(&self) -> Histories {
-        let saved = self.pending.clone().unwrap_or_else(|| self.save());
+        let saved = self.state.pending.clone().unwrap_or_else(|| self.save());
         let stride = self.stride();
         let walls = |springs: &[DVec3]| {
             let mut walls = Vec::new();
             if springs.is_empty() {
                 return walls;
             }
-            for (k, &id) in self.particles.id.iter().enumerate() {
-                for w in 0..self.walls.len() {
+            for (k, &id) in self.state.particles.id.iter().enumerate() {
+                for w in 0..self.state.walls.len() {
                     let h = springs[k * stride + w];
                     if h != DVec3::ZERO {
                         walls.push((id, w as u32, h));
@@ -70,9 +70,9 @@ impl World {
         };
         Histories {
             pairs: saved.pairs,
-            walls: walls(&self.wall_hist),
+            walls: walls(&self.state.wall_hist),
             pairs_rolling: saved.pairs_roll,
-            walls_rolling: walls(&self.wall_roll),
+            walls_rolling: walls(&self.state.wall_roll),
         }
     }
 
@@ -85,12 +85,13 @@ impl World {
             v.sort_unstable_by_key(|e| e.0);
             v
         };
-        if let Some(p) = &mut self.pending {
+        if let Some(p) = &mut self.state.pending {
             p.pairs = sorted(&h.pairs);
             p.pairs_roll = sorted(&h.pairs_rolling);
         }
         let stride = self.stride();
         let mut index: Vec<(u32, usize)> = self
+            .state
             .particles
             .id
             .iter()
@@ -98,7 +99,7 @@ impl World {
             .map(|(k, &id)| (id, k))
             .collect();
         index.sort_unstable();
-        let nwalls = self.walls.len();
+        let nwalls = self.state.walls.len();
         let restore = |springs: &mut Vec<DVec3>, saved: &[(u32, u32, DVec3)]| {
             springs.iter_mut().for_each(|x| *x = DVec3::ZERO);
             if springs.is_empty() {
@@ -112,8 +113,8 @@ impl World {
                 }
             }
         };
-        restore(&mut self.wall_hist, &h.walls);
-        restore(&mut self.wall_roll, &h.walls_rolling);
-        self.pairs = PairList::default();
+        restore(&mut self.state.wall_hist, &h.walls);
+        restore(&mut self.state.wall_roll, &h.walls_rolling);
+        self.state.pairs = PairList::default();
     }
 }

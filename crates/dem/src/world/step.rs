@@ -34,7 +34,7 @@ impl World {
             return;
         }
         self.prime();
-        let dt = self.config.dt;
+        let dt = self.state.config.dt;
         let mut lap = Lap::start();
         let mut moved2 = self.kick_and_drift();
         lap.lap(&mut self.counters.integrate);
@@ -53,9 +53,9 @@ impl World {
             lap.lap(&mut self.counters.gather);
             self.end_step();
             watch(&StepEnd {
-                time: self.time,
-                body: self.body.as_ref(),
-                wall_force: &self.wall_force,
+                time: self.state.time,
+                body: self.state.body.as_ref(),
+                wall_force: &self.state.wall_force,
             });
             if left > 0 {
                 self.body_kick_and_drift();
@@ -66,13 +66,13 @@ impl World {
     /// Evaluate the forces of the current state (neighbour lists, contacts, wall forces)
     /// without advancing anything, if they are not current. `step()` does this itself.
     pub fn prime(&mut self) {
-        if !self.primed {
+        if !self.state.primed {
             self.rebuild();
             // Forces at the current state, without advancing any spring.
-            self.forces(0.0, self.reach);
+            self.forces(0.0, self.state.reach);
             self.body_walls(0.0);
             self.gather_and_kick::<false>(0.0);
-            self.primed = true;
+            self.state.primed = true;
         }
     }
 
@@ -86,46 +86,46 @@ impl World {
     /// the lists rebuilt if a grain may have crossed half the skin, the body's if it has;
     /// returns how far apart the pairs to read may have been at the build.
     fn neighbours(&mut self, moved2: f64) -> f64 {
-        let half_skin = 0.5 * self.config.skin;
+        let half_skin = 0.5 * self.state.config.skin;
         // Twice the largest displacement since the lists were built: how much closer any
         // listed pair can have come. Never less than at an earlier step since the build, so
         // that a pair once read is read until the next build (its state stays current).
-        self.reach = self.reach.max(2.0 * moved2.sqrt());
+        self.state.reach = self.state.reach.max(2.0 * moved2.sqrt());
         if moved2 > half_skin * half_skin || moved2.is_nan() {
             self.rebuild();
-        } else if let Some(b) = &self.body
-            && (b.pos - self.body_list.x_ref).length_squared() > half_skin * half_skin
+        } else if let Some(b) = &self.state.body
+            && (b.pos - self.state.body_list.x_ref).length_squared() > half_skin * half_skin
         {
             // Only the body's springs: the grain pairs' stay where they are.
             let saved = self.save_body();
             self.build_body_list(&saved);
         }
-        if self.scan_all {
+        if self.options.scan_all {
             f64::INFINITY
         } else {
-            self.reach
+            self.state.reach
         }
     }
 
     fn end_step(&mut self) {
-        self.time += self.config.dt;
-        self.steps += 1;
+        self.state.time += self.state.config.dt;
+        self.state.steps += 1;
         self.counters.steps += 1;
-        self.counters.particle_steps += self.particles.len() as u64;
+        self.counters.particle_steps += self.state.particles.len() as u64;
     }
 
     /// Where each block of grains ends; and the threads' shares of the blocks (`team`) made
     /// valid: those of the last evaluation, or equal runs when there is none for this thread
     /// count.
     fn block_ends(&mut self) -> Vec<usize> {
-        let n = self.particles.len();
-        let nb = self.pairs.blocks();
+        let n = self.state.particles.len();
+        let nb = self.state.pairs.blocks();
         let threads = rayon::current_num_threads();
         let shares = &mut self.work.shares;
         if shares.len() != threads || shares.last().map(|r| r.end) != Some(nb) {
             *shares = team::shares(&vec![1; nb], threads);
         }
-        let bs = self.pairs.view().block.max(1);
+        let bs = self.state.pairs.view().block.max(1);
         // The list is rebuilt whenever grains come or go (`prime`), so its blocks cover them.
         assert_eq!(nb, n.div_ceil(bs), "blocks of the pair list out of date");
         (0..nb).map(|b| ((b + 1) * bs).min(n)).collect()
@@ -134,12 +134,12 @@ impl World {
     /// First half kick and drift; returns the largest squared displacement since the last
     /// rebuild.
     fn kick_and_drift(&mut self) -> f64 {
-        let dt = self.config.dt;
+        let dt = self.state.config.dt;
         let h = 0.5 * dt;
         // Block by block, each thread mostly its own (`team`). The largest displacement does
         // not depend on who did which block.
         let ends = self.block_ends();
-        let p = &mut self.particles;
+        let p = &mut self.state.particles;
         let parts: Vec<_> = team::split_mut(&mut p.pos, &ends)
             .into_iter()
             .zip(team::split_mut(&mut p.vel, &ends))
@@ -148,10 +148,10 @@ impl World {
             .zip(team::split(&p.torque, &ends))
             .zip(team::split(&p.inv_mass, &ends))
             .zip(team::split(&p.inv_inertia, &ends))
-            .zip(team::split(&self.x_ref, &ends))
+            .zip(team::split(&self.state.x_ref, &ends))
             .map(|(((((((x, v), w), f), t), im), ii), xr)| (x, v, w, f, t, im, ii, xr))
             .collect();
-        let mode = self.config.parallel.effective();
+        let mode = self.options.parallel.effective();
         let moved = team::for_each_block(
             mode,
             &self.work.shares,
@@ -174,9 +174,9 @@ impl World {
     }
 
     fn body_kick_and_drift(&mut self) {
-        let dt = self.config.dt;
+        let dt = self.state.config.dt;
         let h = 0.5 * dt;
-        if let Some(b) = &mut self.body {
+        if let Some(b) = &mut self.state.body {
             let (m, i) = (b.mass, b.inertia());
             b.vel += (h / m) * b.force;
             b.omega += (h / i) * b.torque;
@@ -198,30 +198,30 @@ impl World {
         let stride = self.stride();
         let record = !self.work.out.is_empty();
         let rolling = self.rolling_springs();
-        let p = &self.particles;
-        let (list, springs) = self.pairs.view_and_springs();
+        let p = &self.state.particles;
+        let (list, springs) = self.state.pairs.view_and_springs();
         let ctx = forces::Forces {
-            law: &self.laws.grain,
+            law: &self.derived.laws.grain,
             hist_dt,
-            gravity: self.config.gravity,
+            gravity: self.state.config.gravity,
             pos: &p.pos,
             vel: &p.vel,
             omega: &p.omega,
             radius: &p.radius,
             mass: &p.mass,
-            walls: &self.walls,
-            wall_laws: &self.laws.wall,
+            walls: &self.state.walls,
+            wall_laws: &self.derived.laws.wall,
             stride,
-            near_wall: &self.near_wall,
-            body: self.body.as_ref().map(|b| BodyNow {
+            near_wall: &self.derived.near_wall,
+            body: self.state.body.as_ref().map(|b| BodyNow {
                 pos: b.pos,
                 vel: b.vel,
                 omega: b.omega,
                 radius: b.radius,
                 mass: b.mass,
             }),
-            body_law: &self.laws.body_grain,
-            body_idx: &self.body_list.idx,
+            body_law: &self.derived.laws.body_grain,
+            body_idx: &self.state.body_list.idx,
             list,
         };
         // One work item per block: its slices of everything it writes.
@@ -232,10 +232,10 @@ impl World {
             let (mut hist, mut state) = (&mut springs.hist[..], &mut springs.state[..]);
             let mut roll = &mut springs.roll[..];
             let mut out = &mut w.out[..];
-            let mut wall_hist = &mut self.wall_hist[..];
-            let mut wall_roll = &mut self.wall_roll[..];
-            let mut body_hist = &mut self.body_list.hist[..];
-            let mut body_roll = &mut self.body_list.roll[..];
+            let mut wall_hist = &mut self.state.wall_hist[..];
+            let mut wall_roll = &mut self.state.wall_roll[..];
+            let mut body_hist = &mut self.state.body_list.hist[..];
+            let mut body_roll = &mut self.state.body_list.roll[..];
             fn take<'a, T>(s: &mut &'a mut [T], len: usize) -> &'a mut [T] {
                 let (head, rest) = std::mem::take(s).split_at_mut(len);
                 *s = rest;
@@ -266,7 +266,7 @@ impl World {
         // This evaluation's work per block decides the next step's shares (`team`).
         let weights: Vec<u64> = at.iter().map(Bounds::weight).collect();
         let shares = team::shares(&weights, rayon::current_num_threads());
-        let mode = self.config.parallel.effective();
+        let mode = self.options.parallel.effective();
         let partial = team::for_each_block(mode, &shares, items, |it| ctx.block(it));
         self.work.shares = shares;
         self.take_partials(&partial);
@@ -274,8 +274,8 @@ impl World {
 
     /// The force pass's workspace sized, and each block's bounds for pairs read up to `reach`.
     fn force_setup(&mut self, reach: f64) -> Vec<Bounds> {
-        let n = self.particles.len();
-        let pl = &self.pairs;
+        let n = self.state.particles.len();
+        let pl = &self.state.pairs;
         let w = &mut self.work;
         let regions = pl.regions();
         if w.acc.len() != regions {
@@ -287,13 +287,13 @@ impl World {
         if w.touching.len() != touching {
             w.touching = vec![0; touching];
         }
-        if self.record_pair_forces {
+        if self.options.record_pair_forces {
             w.out.resize(pl.len(), PairOut::default());
         } else {
             w.out = Vec::new();
         }
-        let body_idx: &[u32] = if self.body.is_some() {
-            &self.body_list.idx
+        let body_idx: &[u32] = if self.state.body.is_some() {
+            &self.state.body_list.idx
         } else {
             &[]
         };
@@ -302,11 +302,11 @@ impl World {
 
     /// The walls' and the body's totals from the blocks' parts, in block order.
     fn take_partials(&mut self, partial: &[Partial]) {
-        let g = self.config.gravity;
-        for w in 0..self.walls.len() {
-            self.wall_force[w] = partial.iter().fold(DVec3::ZERO, |s, a| s + a.0[w]);
+        let g = self.state.config.gravity;
+        for w in 0..self.state.walls.len() {
+            self.state.wall_force[w] = partial.iter().fold(DVec3::ZERO, |s, a| s + a.0[w]);
         }
-        if let Some(b) = &mut self.body {
+        if let Some(b) = &mut self.state.body {
             b.force = b.mass * g + partial.iter().fold(DVec3::ZERO, |s, a| s + a.1);
             b.torque = partial.iter().fold(DVec3::ZERO, |s, a| s + a.2);
         }
@@ -314,21 +314,21 @@ impl World {
 
     /// The body's wall contacts, added to its force and to the walls'.
     fn body_walls(&mut self, hist_dt: f64) {
-        let Some(b) = &mut self.body else {
+        let Some(b) = &mut self.state.body else {
             return;
         };
-        let bl = &mut self.body_list;
-        for (wi, wall) in self.walls.iter().enumerate() {
+        let bl = &mut self.state.body_list;
+        for (wi, wall) in self.state.walls.iter().enumerate() {
             let h = &mut bl.wall_hist[wi];
             match wall.shape.touch(b.pos, b.radius) {
                 Some((delta, n)) => {
-                    let law = &self.laws.body_wall[wi];
+                    let law = &self.derived.laws.body_wall[wi];
                     let t = forces::wall_touch(delta, n, b.radius, b.vel, b.omega, b.mass);
                     let roll = law.rolling.has_spring().then(|| &mut bl.wall_roll[wi]);
                     let c = forces::contact(law, &t, h, roll, hist_dt);
                     b.force += c.force;
                     b.torque += torque_on_a(law, b.radius, &c);
-                    self.wall_force[wi] -= c.force;
+                    self.state.wall_force[wi] -= c.force;
                 }
                 None => {
                     *h = DVec3::ZERO;
@@ -347,33 +347,33 @@ impl World {
     fn gather_and_kick<const DRIFT: bool>(&mut self, kick: f64) -> f64 {
         // Block by block, each thread mostly those it summed (`team`).
         let ends = self.block_ends();
-        let dt = self.config.dt;
+        let dt = self.state.config.dt;
         let kicks = Kicks {
             kick,
             h: 0.5 * dt,
             dt,
         };
         let acc = Slots::new(&mut self.work.acc);
-        let pl = self.pairs.view();
-        let p = &mut self.particles;
+        let pl = self.state.pairs.view();
+        let p = &mut self.state.particles;
         let parts: Vec<_> = team::split_mut(&mut p.vel, &ends)
             .into_iter()
             .zip(team::split_mut(&mut p.omega, &ends))
             .zip(team::split_mut(&mut p.force, &ends))
             .zip(team::split_mut(&mut p.torque, &ends))
             .zip(team::split_mut(&mut p.pos, &ends))
-            .zip(team::split(&self.x_ref, &ends))
+            .zip(team::split(&self.state.x_ref, &ends))
             .enumerate()
             .collect();
         let (inv_mass, inv_inertia) = (&p.inv_mass, &p.inv_inertia);
         let base: Vec<usize> = std::iter::once(0).chain(ends.iter().copied()).collect();
-        let mode = self.config.parallel.effective();
+        let mode = self.options.parallel.effective();
         let moved = team::for_each_block(
             mode,
             &self.work.shares,
             parts,
             |(b, (((((v, w), f), t), x), xr))| {
-                // SAFETY: `self.pairs` passed `validate` (`self.valid`, checked before every
+                // SAFETY: `self.state.pairs` passed `validate` (`self.valid`, checked before every
                 // evaluation), `acc` is laid out for it, and `for_each_block` runs each block
                 // once, on one thread.
                 unsafe {
@@ -399,7 +399,7 @@ impl World {
 
     /// The body's second half kick.
     fn body_kick(&mut self, kick: f64) {
-        if let Some(b) = &mut self.body {
+        if let Some(b) = &mut self.state.body {
             let (m, i) = (b.mass, b.inertia());
             b.vel += (kick / m) * b.force;
             b.omega += (kick / i) * b.torque;

@@ -24,7 +24,9 @@ pub enum CheckpointError {
     Io { path: String, why: std::io::Error },
     #[error("{path}: not a sandbag checkpoint")]
     Foreign { path: String },
-    #[error("{path}: checkpoint format {found}, this sandbag reads format {FORMAT}")]
+    #[error(
+        "{path}: checkpoint format {found}, this sandbag reads format {FORMAT}: it was written by another version of sandbag; run the scenario again"
+    )]
     Version { path: String, found: u32 },
     #[error("{path}: truncated checkpoint ({have} bytes of {want})")]
     Truncated {

@@ -46,6 +46,12 @@ pub struct Peak {
     pub projectile_bottom_m: f64,
 }
 
+/// Whether the drop keeps every pair's force (an engine option, not part of a checkpoint):
+/// snapshots and VTK frames list the contacts with their forces as the step used them.
+pub fn records_pair_forces(s: &Scenario) -> bool {
+    !s.output.snapshots.is_empty() || s.output.vtk_interval > 0.0
+}
+
 #[derive(Debug, Clone, Serialize)]
 pub struct DropResult {
     pub samples: Vec<Sample>,
@@ -254,8 +260,7 @@ impl Drop {
             s.projectile_body_material(dt)?,
         )?;
         w.set_time(t_start);
-        // Snapshots and VTK frames list the contacts with their forces as the step used them.
-        w.set_record_pair_forces(!s.output.snapshots.is_empty() || s.output.vtk_interval > 0.0);
+        w.set_record_pair_forces(records_pair_forces(s));
         // Grains that start overlapping (a bad bed file, say) are caught before any step.
         w.prime();
         w.health(s.run.max_overlap).map_err(DropError::BadStart)?;

@@ -1,0 +1,87 @@
+//! A world written is its state alone: the laws, the largest radius, the near-wall flags and
+//! the caller's options are rebuilt or given again, and a world read back steps to the same
+//! bits as the one that never stopped. A state of another layout is refused by name.
+mod common;
+use common::*;
+use dem::contact::Epsd2;
+use dem::{DVec3, Rolling, WallShape, World};
+
+fn world() -> World {
+    let mut cfg = paper_config(3e-6, 0.5);
+    cfg.rolling = Rolling::Epsd2(Epsd2 { mu_r: 0.05 });
+    let mut w = World::new(cfg).unwrap();
+    w.add_wall(
+        WallShape::Plane {
+            point: DVec3::ZERO,
+            normal: DVec3::Z,
+        },
+        0.3,
+    )
+    .unwrap();
+    let mut rng = Rng(7);
+    for k in 0..300 {
+        let p = DVec3::new(
+            (k % 10) as f64 * 4.5e-3 + rng.range(-2e-5, 2e-5),
+            ((k / 10) % 10) as f64 * 4.5e-3 + rng.range(-2e-5, 2e-5),
+            2.1999e-3 + (k / 100) as f64 * 4.3999e-3,
+        );
+        let v = DVec3::new(rng.range(-0.05, 0.05), rng.range(-0.05, 0.05), 0.0);
+        w.add_particle(p, v, 2.2e-3).unwrap();
+    }
+    w
+}
+
+fn bits(w: &World) -> Vec<u64> {
+    let p = w.particles();
+    p.pos
+        .iter()
+        .chain(&p.vel)
+        .chain(&p.omega)
+        .flat_map(|v| [v.x.to_bits(), v.y.to_bits(), v.z.to_bits()])
+        .collect()
+}
+
+#[test]
+fn a_world_read_back_holds_its_state_only_and_steps_to_the_same_bits() {
+    let mut w = world();
+    w.set_record_pair_forces(true);
+    w.run(3000);
+    let text = serde_json::to_string(&w).unwrap();
+    for derived in [
+        "laws",
+        "max_radius",
+        "near_wall",
+        "parallel",
+        "scan_all",
+        "record_pair",
+    ] {
+        assert!(!text.contains(derived), "{derived} is written");
+    }
+    let mut back: World = serde_json::from_str(&text).unwrap();
+    back.validate().unwrap();
+    assert_eq!(back.law(), w.law(), "the laws are rebuilt as they were");
+    assert_eq!(back.wall_law(0), w.wall_law(0));
+    w.run(600);
+    back.run(600);
+    assert_eq!(
+        bits(&back),
+        bits(&w),
+        "the world read back stepped differently"
+    );
+    assert!(w.touching_pairs() > 30, "{} touching", w.touching_pairs());
+}
+
+#[test]
+fn a_world_of_another_state_version_is_refused_by_name() {
+    let mut w = world();
+    w.run(10);
+    let mut v = serde_json::to_value(&w).unwrap();
+    assert_eq!(v["state_version"], dem::world::STATE_VERSION);
+    v["state_version"] = serde_json::json!(1);
+    let e = serde_json::from_value::<World>(v).unwrap_err().to_string();
+    assert!(
+        e.contains("world state version 1")
+            && e.contains(&format!("reads version {}", dem::world::STATE_VERSION)),
+        "{e}"
+    );
+}
