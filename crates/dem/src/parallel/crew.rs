@@ -208,7 +208,7 @@ pub(crate) fn run(threads: usize, job: &(dyn Fn(usize) + Sync)) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::sync::atomic::AtomicUsize;
+    use std::sync::atomic::{AtomicU64, AtomicUsize};
 
     #[test]
     fn every_pass_runs_on_the_caller_and_on_the_helpers_that_start() {
@@ -247,6 +247,45 @@ mod tests {
                     helped > 20,
                     "{threads} threads: {helped} of 2000 passes shared"
                 );
+            }
+        }
+    }
+
+    /// The protocol under Miri (`cargo +nightly miri test -p dem --lib crew`), which checks
+    /// every access for data races and every pointer for use after its lifetime: each pass
+    /// borrows the caller's stack (the job's lifetime is erased to hand it to the helpers),
+    /// writes what its thread owns, and is gone when `run` returns; the next pass borrows
+    /// anew. Passes are short and parks happen (a sleep now and then), so that helpers claim,
+    /// skip and wake. Outside Miri it runs as an ordinary test.
+    #[test]
+    fn passes_borrow_the_callers_stack_and_write_disjoint_data() {
+        let passes = if cfg!(miri) { 40 } else { 400 };
+        for threads in [2, 3] {
+            for pass in 0..passes {
+                // A fresh borrow each pass: a helper still using it after `run` returned
+                // would read freed memory.
+                let input: Vec<u64> = (0..threads as u64).map(|t| t + pass as u64).collect();
+                let out: Vec<AtomicU64> = (0..threads).map(|_| AtomicU64::new(0)).collect();
+                let mut owned = vec![0u64; threads];
+                let cells: Vec<std::sync::Mutex<&mut u64>> =
+                    owned.iter_mut().map(std::sync::Mutex::new).collect();
+                run(threads, &|t| {
+                    out[t].store(input[t] * 2, Ordering::Relaxed);
+                    **cells[t].lock().unwrap() = input[t] + 1;
+                    if pass % 13 == 0 {
+                        std::thread::sleep(std::time::Duration::from_micros(50));
+                    }
+                });
+                drop(cells);
+                // The caller's share always ran; a helper's ran once or was skipped.
+                assert_eq!(out[0].load(Ordering::Relaxed), 2 * pass as u64);
+                assert_eq!(owned[0], pass as u64 + 1);
+                for t in 1..threads {
+                    let o = out[t].load(Ordering::Relaxed);
+                    assert!(o == 0 || o == 2 * input[t], "thread {t}: {o}");
+                    assert!(owned[t] == 0 || owned[t] == input[t] + 1);
+                }
+                drop(input);
             }
         }
     }
