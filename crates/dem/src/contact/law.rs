@@ -76,6 +76,13 @@ pub trait Model: Copy {
 /// The elastic normal force, written F = k(x) x with k the secant stiffness (Hertz:
 /// K_n x^{1/2}), and what follows from it.
 pub trait NormalModel: Model {
+    /// Whether two spheres whose centres are `d2`^{1/2} apart, radii summing to `sum`, are in
+    /// contact: by default when they overlap. A model whose contact outlasts the overlap (a
+    /// JKR neck) widens it here; both pair kernels' first pass call it.
+    #[inline(always)]
+    fn touches<R: Real>(d2: R, sum: R) -> R::Mask {
+        (sum * sum).gt(d2)
+    }
     /// k(x) from `sd` = x^{1/2}.
     fn stiffness<R: Real>(&self, e: &Elastic, t: &Touch<R>, sd: R) -> R;
     /// The tangential spring's stiffness k_t(x).
@@ -165,6 +172,8 @@ pub trait TypedLaw: Copy {
     const ROLLING_HISTORY: bool;
     /// This law's sub-model types with the parameters of `law`, if its models are of them.
     fn of(law: &super::ContactLaw) -> Option<Self>;
+    /// Whether a pair is in contact (`NormalModel::touches`).
+    fn touches<R: Real>(d2: R, sum: R) -> R::Mask;
     /// One contact, or one group of lanes (see `evaluate`).
     fn evaluate<R: Real>(&self, t: &Touch<R>, s: &mut Springs<R>, dt: R) -> Exerted<R>;
 }
@@ -179,6 +188,11 @@ where
     const NEEDS_MASS: bool = D::NEEDS_MASS;
     const ROLLING: bool = Ro::ACTIVE;
     const ROLLING_HISTORY: bool = Ro::HISTORY;
+
+    #[inline(always)]
+    fn touches<R: Real>(d2: R, sum: R) -> R::Mask {
+        N::touches(d2, sum)
+    }
 
     fn of(law: &super::ContactLaw) -> Option<Self> {
         Some(Self {

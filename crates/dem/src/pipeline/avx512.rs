@@ -31,35 +31,38 @@ pub(crate) fn available() -> bool {
     })
 }
 
-/// Sixteen lanes: two groups of eight whose instructions alternate, so that their law chains
-/// (about 200 cycles of latency each: three roots and three divisions in a row) overlap.
-/// Measured gain: 2 % (a group of eight took ~330 cycles; the gathers, not the chain, bound
-/// it).
+/// `G` groups of eight lanes. Pass 2 runs on sixteen (`Z`): two groups whose instructions
+/// alternate, so that their law chains (about 200 cycles of latency each: three roots and
+/// three divisions in a row) overlap. Measured gain: 2 % (a group of eight took ~330 cycles;
+/// the gathers, not the chain, bound it). Pass 1's touch test runs on one group (`Zn<1>`).
 ///
-/// A `Z` exists only inside `pairs` (the type is private to this module, and only `pairs`
+/// A `Zn` exists only inside `pairs` (the type is private to this module, and only `pairs`
 /// makes one), which runs only where `available()` holds: its operations call AVX-512
 /// intrinsics without a `target_feature` of their own, and are always inlined into `pairs`,
 /// which has the features.
 #[derive(Clone, Copy)]
-struct Z([__m512d; 2]);
+struct Zn<const G: usize>([__m512d; G]);
+
+/// Sixteen lanes, pass 2's (pass 1's touch test runs on `Zn<1>`).
+type Z = Zn<2>;
 
 /// A mask per group.
 #[derive(Clone, Copy)]
-struct Zm([__mmask8; 2]);
+struct Zm<const G: usize>([__mmask8; G]);
 
 macro_rules! each {
     ($f:ident($($a:expr),*)) => {
-        // SAFETY: see `Z`: only ever executed inside `pairs`, on a CPU with AVX-512 F/VL/DQ.
-        unsafe { Z([$f($($a.0[0]),*), $f($($a.0[1]),*)]) }
+        // SAFETY: see `Zn`: only ever executed inside `pairs`, on a CPU with AVX-512 F/VL/DQ.
+        Zn(std::array::from_fn(|q| unsafe { $f($($a.0[q]),*) }))
     };
 }
 
 macro_rules! binary {
     ($trait:ident, $method:ident, $f:ident) => {
-        impl $trait for Z {
-            type Output = Z;
+        impl<const G: usize> $trait for Zn<G> {
+            type Output = Zn<G>;
             #[inline(always)]
-            fn $method(self, o: Z) -> Z {
+            fn $method(self, o: Zn<G>) -> Zn<G> {
                 each!($f(self, o))
             }
         }
@@ -71,33 +74,32 @@ binary!(Sub, sub, _mm512_sub_pd);
 binary!(Mul, mul, _mm512_mul_pd);
 binary!(Div, div, _mm512_div_pd);
 
-impl Neg for Z {
-    type Output = Z;
+impl<const G: usize> Neg for Zn<G> {
+    type Output = Zn<G>;
     /// Exact negation (sign flip).
     #[inline(always)]
-    fn neg(self) -> Z {
-        // SAFETY: see `Z`.
-        unsafe {
-            let m = _mm512_set1_pd(-0.0);
-            Z([_mm512_xor_pd(self.0[0], m), _mm512_xor_pd(self.0[1], m)])
-        }
+    fn neg(self) -> Zn<G> {
+        // SAFETY: see `Zn`.
+        Zn(std::array::from_fn(|q| unsafe {
+            _mm512_xor_pd(self.0[q], _mm512_set1_pd(-0.0))
+        }))
     }
 }
 
-impl BitAnd for Zm {
-    type Output = Zm;
+impl<const G: usize> BitAnd for Zm<G> {
+    type Output = Zm<G>;
     #[inline(always)]
-    fn bitand(self, o: Zm) -> Zm {
-        Zm([self.0[0] & o.0[0], self.0[1] & o.0[1]])
+    fn bitand(self, o: Zm<G>) -> Zm<G> {
+        Zm(std::array::from_fn(|q| self.0[q] & o.0[q]))
     }
 }
 
-impl Real for Z {
-    type Mask = Zm;
+impl<const G: usize> Real for Zn<G> {
+    type Mask = Zm<G>;
     #[inline(always)]
     fn splat(x: f64) -> Self {
-        // SAFETY: see `Z`.
-        unsafe { Z([_mm512_set1_pd(x); 2]) }
+        // SAFETY: see `Zn`.
+        Zn(std::array::from_fn(|_| unsafe { _mm512_set1_pd(x) }))
     }
     #[inline(always)]
     fn sqrt(self) -> Self {
@@ -106,44 +108,35 @@ impl Real for Z {
     /// vmaxpd(a, 0): 0 where a is NaN or -0, as `wide`'s `fast_max` and `f64::max(a, 0.0)`.
     #[inline(always)]
     fn max0(self) -> Self {
-        let zero = Z::splat(0.0);
+        let zero = Zn::<G>::splat(0.0);
         each!(_mm512_max_pd(self, zero))
     }
     /// a > b (ordered, as Rust's `>`).
     #[inline(always)]
-    fn gt(self, o: Self) -> Zm {
-        // SAFETY: see `Z`.
-        unsafe {
-            Zm([
-                _mm512_cmp_pd_mask(self.0[0], o.0[0], _CMP_GT_OQ),
-                _mm512_cmp_pd_mask(self.0[1], o.0[1], _CMP_GT_OQ),
-            ])
-        }
+    fn gt(self, o: Self) -> Zm<G> {
+        // SAFETY: see `Zn`.
+        Zm(std::array::from_fn(|q| unsafe {
+            _mm512_cmp_pd_mask(self.0[q], o.0[q], _CMP_GT_OQ)
+        }))
     }
     /// a != b (unordered, as Rust's `!=`).
     #[inline(always)]
-    fn ne(self, o: Self) -> Zm {
-        // SAFETY: see `Z`.
-        unsafe {
-            Zm([
-                _mm512_cmp_pd_mask(self.0[0], o.0[0], _CMP_NEQ_UQ),
-                _mm512_cmp_pd_mask(self.0[1], o.0[1], _CMP_NEQ_UQ),
-            ])
-        }
+    fn ne(self, o: Self) -> Zm<G> {
+        // SAFETY: see `Zn`.
+        Zm(std::array::from_fn(|q| unsafe {
+            _mm512_cmp_pd_mask(self.0[q], o.0[q], _CMP_NEQ_UQ)
+        }))
     }
     #[inline(always)]
-    fn select(m: Zm, t: Self, f: Self) -> Self {
-        // SAFETY: see `Z`.
-        unsafe {
-            Z([
-                _mm512_mask_blend_pd(m.0[0], f.0[0], t.0[0]),
-                _mm512_mask_blend_pd(m.0[1], f.0[1], t.0[1]),
-            ])
-        }
+    fn select(m: Zm<G>, t: Self, f: Self) -> Self {
+        // SAFETY: see `Zn`.
+        Zn(std::array::from_fn(|q| unsafe {
+            _mm512_mask_blend_pd(m.0[q], f.0[q], t.0[q])
+        }))
     }
     #[inline(always)]
-    fn any(m: Zm) -> bool {
-        m.0[0] | m.0[1] != 0
+    fn any(m: Zm<G>) -> bool {
+        m.0.iter().any(|&x| x != 0)
     }
 }
 
@@ -155,10 +148,10 @@ type I = [__m256i; 2];
 /// # Safety
 /// Every masked-in index is in the array; the CPU has AVX-512 F.
 #[inline(always)]
-unsafe fn gather(base: *const f64, idx: I, mask: Zm) -> Z {
+unsafe fn gather(base: *const f64, idx: I, mask: Zm<2>) -> Z {
     unsafe {
         let zero = _mm512_setzero_pd();
-        Z([
+        Zn([
             _mm512_mask_i32gather_pd(zero, mask.0[0], idx[0], base, 8),
             _mm512_mask_i32gather_pd(zero, mask.0[1], idx[1], base, 8),
         ])
@@ -170,7 +163,7 @@ unsafe fn gather(base: *const f64, idx: I, mask: Zm) -> Z {
 /// # Safety
 /// Every masked-in `3 idx + 2` indexes the array; the CPU has AVX-512 F.
 #[inline(always)]
-unsafe fn gather3(base: *const f64, idx3: I, mask: Zm) -> V3<Z> {
+unsafe fn gather3(base: *const f64, idx3: I, mask: Zm<2>) -> V3<Z> {
     unsafe {
         V3::new(
             gather(base, idx3, mask),
@@ -322,17 +315,12 @@ unsafe fn pairs_with<L: TypedLaw>(c: &L, b: PairBlock) {
             let (pa, pb) = (gather_pos(posp, ia), gather_pos(posp, jb));
             let ra = _mm512_i32gather_pd(ia, radp, 8);
             let rb = _mm512_i32gather_pd(jb, radp, 8);
-            let d = [
-                _mm512_sub_pd(pb[0], pa[0]),
-                _mm512_sub_pd(pb[1], pa[1]),
-                _mm512_sub_pd(pb[2], pa[2]),
-            ];
-            let d2 = _mm512_add_pd(
-                _mm512_add_pd(_mm512_mul_pd(d[0], d[0]), _mm512_mul_pd(d[1], d[1])),
-                _mm512_mul_pd(d[2], d[2]),
-            );
-            let sum = _mm512_add_pd(ra, rb);
-            let t = _mm512_cmp_pd_mask(d2, _mm512_mul_pd(sum, sum), _CMP_LT_OQ);
+            let d = V3::new(Zn::<1>([pb[0]]), Zn::<1>([pb[1]]), Zn::<1>([pb[2]])).sub(V3::new(
+                Zn::<1>([pa[0]]),
+                Zn::<1>([pa[1]]),
+                Zn::<1>([pa[2]]),
+            ));
+            let t = L::touches(d.dot(d), Zn::<1>([ra]) + Zn::<1>([rb])).0[0];
             let s = _mm256_cvtepu8_epi32(_mm_loadl_epi64(state.as_ptr().add(k) as *const __m128i));
             let prev = _mm256_and_si256(s, one);
             let new = _mm256_or_si256(_mm256_slli_epi32(prev, 1), _mm256_maskz_mov_epi32(t, one));
@@ -354,7 +342,8 @@ unsafe fn pairs_with<L: TypedLaw>(c: &L, b: PairBlock) {
     }
     for k in k..m {
         let (a, b) = (ii[k] as usize, jj[k] as usize);
-        let t = crate::contact::geometry::spheres_touch(pos[b] - pos[a], radius[a] + radius[b]);
+        let d = pos[b] - pos[a];
+        let t = L::touches(d.length_squared(), radius[a] + radius[b]);
         let prev = (state[k] & 1) as u32;
         state[k] = ((prev as u8) << 1) | t as u8;
         touching[nt] = k as u32 | prev << 31;

@@ -97,7 +97,7 @@ pub(crate) fn portable<L: TypedLaw>(c: &L, b: PairBlock) {
 /// Pass 1, branch-free (about half the listed pairs touch, at random): the touching ones
 /// listed in `touching`, each pair's touching bits shifted. Returns how many touch.
 #[inline(always)]
-pub(crate) fn touching_pass(
+pub(crate) fn touching_pass<L: TypedLaw>(
     pos: &[DVec3],
     radius: &[f64],
     ii: &[u32],
@@ -111,7 +111,7 @@ pub(crate) fn touching_pass(
     let mut nt = 0;
     for k in 0..state.len() {
         let (a, b) = (ii[k] as usize, jj[k] as usize);
-        let t = geometry::spheres_touch(pos[b] - pos[a], radius[a] + radius[b]);
+        let t = L::touches((pos[b] - pos[a]).length_squared(), radius[a] + radius[b]);
         state[k] = ((state[k] & 1) << 1) | t as u8;
         touching[nt] = k as u32;
         nt += t as usize;
@@ -140,7 +140,7 @@ fn portable_with<L: TypedLaw>(c: &L, b: PairBlock) {
         acc,
         out,
     } = b;
-    let nt = touching_pass(pos, radius, ii, jj, state, touching);
+    let nt = touching_pass::<L>(pos, radius, ii, jj, state, touching);
     // Pass 2: the law on LANES touching pairs at a time; a short last group repeats its last
     // pair in the spare lanes, whose results are not used.
     for g in (0..nt).step_by(LANES) {
