@@ -785,6 +785,45 @@ fn check_refused(cwd: &Path, dir: &Path, what: &str, needles: &[&str]) {
             assert!(err.contains(n), "{what} ({kernel}): no {n:?} in {err}");
         }
         assert!(!err.contains("panicked"), "{what} ({kernel}): {err}");
+        eprintln!("{what} ({kernel}): {}", err.trim());
+    }
+}
+
+/// The registry's other models run as a user asks for them: the Hooke spring-dashpot (its
+/// damping calibrated to the restitution like Hertz's) and SJKR cohesion, each a drop that
+/// ends with its peaks, and `sandbag show` names them.
+#[test]
+fn the_hooke_and_cohesion_models_run_through_the_cli() {
+    let t = tempfile::tempdir().unwrap();
+    let from = format!("bed.from={:?}", lattice_bed(t.path()).to_str().unwrap());
+    for (name, sets, shown) in [
+        ("hooke", vec!["material.normal_model=\"hooke\""], "Hooke normal force, k_n = "),
+        (
+            "sjkr",
+            vec!["material.cohesion_energy_density=2e5"],
+            "SJKR cohesion, k_c = 2.0000e5 J/m^3",
+        ),
+    ] {
+        let mut args = vec!["--set", &from, "--set", "run.duration=0.003"];
+        for s in &sets {
+            args.extend(["--set", s]);
+        }
+        let out = sandbag(t.path()).arg("show").args(&args).output().unwrap();
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(out.status.success() && text.contains(shown), "{name}: {text}");
+        let dir = t.path().join(name);
+        let out = sandbag(t.path())
+            .arg("run")
+            .arg("--quiet")
+            .args(&args)
+            .arg("--out")
+            .arg(&dir)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{name}: {}", String::from_utf8_lossy(&out.stderr));
+        let s = summary(&dir);
+        let peak = s["peak_bottom_force_N"].as_f64().unwrap();
+        assert!(peak > 100.0 && peak.is_finite(), "{name}: peak {peak} N");
     }
 }
 
@@ -816,6 +855,20 @@ fn bad_scenarios_are_refused_before_any_work_with_the_key_named() {
         ("material.wall_friction=-1", "material.wall_friction"),
         ("material.calibration_speed=0", "material.calibration_speed"),
         ("material.shear_form=\"sideways\"", "shear_form"),
+        (
+            "material.normal_model=\"spring\"",
+            "material.normal_model = \"spring\": unknown variant `spring`, expected `hertz` or `hooke`",
+        ),
+        ("material.hooke_stiffness=-1", "material.hooke_stiffness = -1"),
+        (
+            "material.normal_model=\"hooke\";material.hooke_stiffness=1e9",
+            "gives contacts shorter than 10 time steps",
+        ),
+        (
+            "material.cohesion_energy_density=-1",
+            "material.cohesion_energy_density = -1",
+        ),
+        ("material.cohesion_energy_density=1e12", "[0, 1e9] J/m^3"),
         ("bed.thickness=-0.01", "bed.thickness = -0.01"),
         ("bed.thickness=0.4", "below container.height"),
         ("bed.deposition_friction=-1", "bed.deposition_friction"),
@@ -860,8 +913,11 @@ fn bad_scenarios_are_refused_before_any_work_with_the_key_named() {
     ];
     let mut n = 0;
     for (set, needle) in sets {
+        // `;` joins several overrides in one case.
+        let overrides: Vec<&str> = set.split(';').flat_map(|o| ["--set", o]).collect();
         let out = sandbag(t.path())
-            .args(["run", "--quiet", "--set", set])
+            .args(["run", "--quiet"])
+            .args(&overrides)
             .current_dir(t.path())
             .output()
             .unwrap();

@@ -77,13 +77,19 @@ pub fn text(s: &Scenario) -> crate::Result<String> {
         dem::Cohesion::KEYS.join(" | ")
     );
     let kind = |o: &mut String, name: &str, l: &dem::ContactLaw, r_star: f64, d: String| {
+        let elastic = match l.normal {
+            dem::Normal::Hooke(h) => format!("k_n = {:.6e} N/m, k_t/k_n = {:.4}", h.kn, h.kt / h.kn),
+            dem::Normal::Hertz(_) => format!(
+                "K_n = {:.6e} N/m^1.5 (R* = {:.4e} m), K_s/K_n = {:.4}",
+                l.kn(r_star),
+                r_star,
+                l.ks_coef / (1.5 * l.kn_coef)
+            ),
+        };
         let _ = writeln!(
             o,
-            "# {name}: E* = {:.4e} Pa, K_n = {:.6e} N/m^1.5 (R* = {:.4e} m), K_s/K_n = {:.4}, friction {}, {d}",
+            "# {name}: E* = {:.4e} Pa, {elastic}, friction {}, {d}",
             l.e_star(),
-            l.kn(r_star),
-            r_star,
-            l.ks_coef / (1.5 * l.kn_coef),
             l.friction
         );
     };
