@@ -797,7 +797,11 @@ fn the_hooke_and_cohesion_models_run_through_the_cli() {
     let t = tempfile::tempdir().unwrap();
     let from = format!("bed.from={:?}", lattice_bed(t.path()).to_str().unwrap());
     for (name, sets, shown) in [
-        ("hooke", vec!["material.normal_model=\"hooke\""], "Hooke normal force, k_n = "),
+        (
+            "hooke",
+            vec!["material.normal_model=\"hooke\""],
+            "Hooke normal force, k_n = ",
+        ),
         (
             "sjkr",
             vec!["material.cohesion_energy_density=2e5"],
@@ -810,7 +814,10 @@ fn the_hooke_and_cohesion_models_run_through_the_cli() {
         }
         let out = sandbag(t.path()).arg("show").args(&args).output().unwrap();
         let text = String::from_utf8_lossy(&out.stdout);
-        assert!(out.status.success() && text.contains(shown), "{name}: {text}");
+        assert!(
+            out.status.success() && text.contains(shown),
+            "{name}: {text}"
+        );
         let dir = t.path().join(name);
         let out = sandbag(t.path())
             .arg("run")
@@ -820,7 +827,11 @@ fn the_hooke_and_cohesion_models_run_through_the_cli() {
             .arg(&dir)
             .output()
             .unwrap();
-        assert!(out.status.success(), "{name}: {}", String::from_utf8_lossy(&out.stderr));
+        assert!(
+            out.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         let s = summary(&dir);
         let peak = s["peak_bottom_force_N"].as_f64().unwrap();
         assert!(peak > 100.0 && peak.is_finite(), "{name}: peak {peak} N");
@@ -859,7 +870,10 @@ fn bad_scenarios_are_refused_before_any_work_with_the_key_named() {
             "material.normal_model=\"spring\"",
             "material.normal_model = \"spring\": unknown variant `spring`, expected `hertz` or `hooke`",
         ),
-        ("material.hooke_stiffness=-1", "material.hooke_stiffness = -1"),
+        (
+            "material.hooke_stiffness=-1",
+            "material.hooke_stiffness = -1",
+        ),
         (
             "material.normal_model=\"hooke\";material.hooke_stiffness=1e9",
             "gives contacts shorter than 10 time steps",

@@ -78,7 +78,9 @@ pub fn text(s: &Scenario) -> crate::Result<String> {
     );
     let kind = |o: &mut String, name: &str, l: &dem::ContactLaw, r_star: f64, d: String| {
         let elastic = match l.normal {
-            dem::Normal::Hooke(h) => format!("k_n = {:.6e} N/m, k_t/k_n = {:.4}", h.kn, h.kt / h.kn),
+            dem::Normal::Hooke(h) => {
+                format!("k_n = {:.6e} N/m, k_t/k_n = {:.4}", h.kn, h.kt / h.kn)
+            }
             dem::Normal::Hertz(_) => format!(
                 "K_n = {:.6e} N/m^1.5 (R* = {:.4e} m), K_s/K_n = {:.4}",
                 l.kn(r_star),

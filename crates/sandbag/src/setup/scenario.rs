@@ -662,7 +662,7 @@ impl Scenario {
                 let (_, m_min) = dem::restitution::pair_effective(&m, self.particles.diameter_min);
                 let dt = self.bed_spec().dt().unwrap_or(f64::NAN);
                 let k_max = m_min * (std::f64::consts::PI / (10.0 * dt)).powi(2);
-                if !(h.kn <= k_max) {
+                if h.kn.is_nan() || k_max.is_nan() || h.kn > k_max {
                     return bad(
                         "material.hooke_stiffness",
                         h.kn,
@@ -674,7 +674,7 @@ impl Scenario {
             }
         }
         let kc = self.material.cohesion_energy_density;
-        if !(kc >= 0.0 && kc <= 1e9) {
+        if !(0.0..=1e9).contains(&kc) {
             return bad(
                 "material.cohesion_energy_density",
                 kc,
