@@ -1164,6 +1164,61 @@ fn levenshtein(a: &str, b: &str) -> usize {
 mod tests {
     use super::*;
 
+    /// The model keys a scenario takes are the engine registry's names for the same models,
+    /// and each maps to the model of that name: the two lists cannot drift apart.
+    #[test]
+    fn model_keys_are_the_registrys() {
+        let name = |v: &dyn erased::Named| v.name();
+        for (key, m) in [("hertz", NormalModel::Hertz), ("hooke", NormalModel::Hooke)] {
+            assert_eq!(name(&m), key);
+            let mut s = Scenario::default();
+            s.material.normal_model = m;
+            assert_eq!(s.normal().key(), key);
+            assert!(dem::Normal::KEYS.contains(&key));
+        }
+        for (key, m) in [
+            ("brilliantov", DampingModel::Brilliantov),
+            ("tsuji", DampingModel::Tsuji),
+        ] {
+            assert_eq!(name(&m), key);
+            assert!(dem::Damping::KEYS.contains(&key));
+        }
+        for (key, m) in [
+            ("epsd2", RollingModel::Epsd2),
+            ("constant-torque", RollingModel::ConstantTorque),
+        ] {
+            assert_eq!(name(&m), key);
+            let mut s = Scenario::default();
+            s.material.rolling_model = m;
+            s.material.rolling_friction = 0.05;
+            assert_eq!(s.rolling().key(), key);
+        }
+        let mut s = Scenario::default();
+        assert_eq!(s.cohesion().key(), "none");
+        s.material.cohesion_energy_density = 1e4;
+        assert_eq!(s.cohesion().key(), "sjkr");
+    }
+
+    mod erased {
+        /// A key enum's name as TOML writes it.
+        pub trait Named {
+            fn name(&self) -> String;
+        }
+        impl<T: serde::Serialize> Named for T {
+            fn name(&self) -> String {
+                #[derive(serde::Serialize)]
+                struct W<'a, T> {
+                    v: &'a T,
+                }
+                let t = toml::to_string(&W { v: self }).unwrap();
+                t.trim()
+                    .trim_start_matches("v = ")
+                    .trim_matches('"')
+                    .to_string()
+            }
+        }
+    }
+
     #[test]
     fn toml_round_trips() {
         let s = Scenario::paper()
