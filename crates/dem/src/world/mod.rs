@@ -119,6 +119,18 @@ struct Laws {
     body_wall: Vec<ContactLaw>,
 }
 
+impl Laws {
+    /// Every kind the grains' law, no walls (until `relaw`).
+    fn of_grains(grain: ContactLaw) -> Self {
+        Self {
+            grain,
+            wall: Vec::new(),
+            body_grain: grain,
+            body_wall: Vec::new(),
+        }
+    }
+}
+
 /// Pair springs and the body's grain springs, keyed by stable ids, across a reordering.
 #[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 struct Saved {
@@ -293,12 +305,7 @@ impl World {
                 steps: 0,
             },
             derived: Derived {
-                laws: Laws {
-                    grain,
-                    wall: Vec::new(),
-                    body_grain: grain,
-                    body_wall: Vec::new(),
-                },
+                laws: Laws::of_grains(grain),
                 max_radius: 0.0,
                 near_wall: Vec::new(),
             },
@@ -315,28 +322,12 @@ impl World {
         let c = &state.config;
         positive("dt", c.dt).map_err(|e| e.to_string())?;
         check("skin", c.skin, c.skin >= 0.0, "must be >= 0 (m)").map_err(|e| e.to_string())?;
+        // Placeholders until `relaw` below derives every law from the state.
+        let grain = ContactLaw::between(&c.material, &c.material, c.shear_form, c.damping, 0.0)
+            .map_err(|e| e.to_string())?;
         let mut w = Self {
             derived: Derived {
-                laws: Laws {
-                    grain: ContactLaw::between(
-                        &c.material,
-                        &c.material,
-                        c.shear_form,
-                        c.damping,
-                        0.0,
-                    )
-                    .map_err(|e| e.to_string())?,
-                    wall: Vec::new(),
-                    body_grain: ContactLaw::between(
-                        &c.material,
-                        &c.material,
-                        c.shear_form,
-                        c.damping,
-                        0.0,
-                    )
-                    .map_err(|e| e.to_string())?,
-                    body_wall: Vec::new(),
-                },
+                laws: Laws::of_grains(grain),
                 max_radius: state.particles.radius.iter().copied().fold(0.0, f64::max),
                 near_wall: Vec::new(),
             },

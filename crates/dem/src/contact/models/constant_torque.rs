@@ -4,7 +4,7 @@
 use super::rolling_rate;
 use crate::contact::lanes::{Real, V3};
 use crate::contact::law::{Model, RollingModel, Touch};
-use crate::error::{DemError, check};
+use crate::error::DemError;
 
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ConstantTorque {
@@ -15,13 +15,7 @@ impl Model for ConstantTorque {
     const KEY: &'static str = "constant-torque";
     const ABOUT: &'static str = "LIGGGHTS cdt: a constant torque mu_r R* F_n against the rolling";
     fn check(&self) -> Result<(), DemError> {
-        check(
-            "rolling friction",
-            self.mu_r,
-            self.mu_r > 0.0,
-            "must be > 0",
-        )?;
-        Ok(())
+        super::check_mu_r(self.mu_r)
     }
     fn describe(&self) -> String {
         format!("rolling resistance constant torque, mu_r = {}", self.mu_r)

@@ -6,7 +6,7 @@
 use super::rolling_rate;
 use crate::contact::lanes::{Real, V3};
 use crate::contact::law::{Model, RollingModel, Touch};
-use crate::error::{DemError, check};
+use crate::error::DemError;
 
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Epsd2 {
@@ -18,13 +18,7 @@ impl Model for Epsd2 {
     const ABOUT: &'static str =
         "LIGGGHTS epsd2: an elastic-plastic spring, torque up to mu_r R* F_n";
     fn check(&self) -> Result<(), DemError> {
-        check(
-            "rolling friction",
-            self.mu_r,
-            self.mu_r > 0.0,
-            "must be > 0",
-        )?;
-        Ok(())
+        super::check_mu_r(self.mu_r)
     }
     fn describe(&self) -> String {
         format!("rolling resistance epsd2, mu_r = {}", self.mu_r)

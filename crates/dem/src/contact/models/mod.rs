@@ -25,6 +25,12 @@ pub use tsuji::Tsuji;
 use super::lanes::{Real, V3};
 use super::law::Touch;
 
+/// A rolling friction coefficient's check (the models that take one).
+pub(crate) fn check_mu_r(mu_r: f64) -> Result<(), crate::error::DemError> {
+    crate::error::check("rolling friction", mu_r, mu_r > 0.0, "must be > 0")?;
+    Ok(())
+}
+
 /// The rolling part of omega_A - omega_B: its component along n (twisting) removed.
 #[inline(always)]
 pub(crate) fn rolling_rate<R: Real>(t: &Touch<R>) -> V3<R> {
