@@ -85,3 +85,22 @@ fn a_world_of_another_state_version_is_refused_by_name() {
         "{e}"
     );
 }
+
+/// A fixed grain (infinite mass and inertia, as the heaps' rough base) adds no kinetic
+/// energy: 0, not the NaN of 0 / 0.
+#[test]
+fn fixed_grains_add_no_kinetic_energy() {
+    let mut w = world();
+    w.run(10);
+    let moving = w.kinetic_energy();
+    let p = w.particles_mut();
+    p.inv_mass[0] = 0.0;
+    p.inv_inertia[0] = 0.0;
+    p.vel[0] = DVec3::ZERO;
+    p.omega[0] = DVec3::ZERO;
+    let e = w.kinetic_energy();
+    assert!(
+        e.is_finite() && e > 0.0 && e <= moving,
+        "{e} J (before {moving} J)"
+    );
+}

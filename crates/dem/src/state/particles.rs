@@ -121,6 +121,10 @@ impl Particles {
     pub fn kinetic_energy(&self) -> f64 {
         (0..self.len())
             .map(|k| {
+                // A fixed grain (inv_mass = inv_inertia = 0) does not move: 0, not 0 / 0.
+                if self.inv_inertia[k] == 0.0 {
+                    return 0.0;
+                }
                 0.5 * self.mass[k] * self.vel[k].length_squared()
                     + 0.5 * self.omega[k].length_squared() / self.inv_inertia[k]
             })
