@@ -838,6 +838,35 @@ fn the_hooke_and_cohesion_models_run_through_the_cli() {
     }
 }
 
+/// An output path that is not a regular file is refused and left as it is, `--force` or not
+/// (as root, an atomic write would otherwise put a regular file where a device or a pipe was).
+#[test]
+fn an_output_that_is_not_a_regular_file_is_refused_and_left_alone() {
+    let t = tempfile::tempdir().unwrap();
+    let fifo = t.path().join("pipe");
+    if !std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .is_ok_and(|s| s.success())
+    {
+        return;
+    }
+    let from = format!("bed.from={:?}", lattice_bed(t.path()).to_str().unwrap());
+    let out = sandbag(t.path())
+        .args(["export-bed", "--set", &from, "--force", "--out"])
+        .arg(&fifo)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_ne!(out.status.code(), Some(0), "{err}");
+    assert!(
+        err.contains("not a regular file") && !err.contains("panicked"),
+        "{err}"
+    );
+    let ft = std::fs::symlink_metadata(&fifo).unwrap().file_type();
+    assert!(!ft.is_file(), "the pipe was replaced by a file");
+}
+
 /// Every validation rule, through the CLI: (overrides, text the message must hold).
 #[test]
 fn bad_scenarios_are_refused_before_any_work_with_the_key_named() {

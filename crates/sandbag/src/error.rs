@@ -21,11 +21,10 @@ pub enum Error {
     /// The state before the first step is already broken.
     #[error(transparent)]
     Drop(#[from] crate::run::drop::DropError),
-    #[error("{path}: {source}")]
-    Io {
-        path: PathBuf,
-        source: std::io::Error,
-    },
+    /// (`why`, not `source`: the message holds it already, and a chain printed with `{:#}`
+    /// would repeat it.)
+    #[error("{path}: {why}")]
+    Io { path: PathBuf, why: std::io::Error },
     /// A figure that could not be drawn or written.
     #[error("{path}: {why}")]
     Plot { path: PathBuf, why: String },
@@ -51,7 +50,7 @@ impl Error {
     /// An I/O error on `path`.
     pub fn io(path: impl AsRef<Path>) -> impl FnOnce(std::io::Error) -> Error {
         let path = path.as_ref().to_path_buf();
-        move |source| Error::Io { path, source }
+        move |why| Error::Io { path, why }
     }
 }
 

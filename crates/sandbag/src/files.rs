@@ -9,6 +9,27 @@ use std::path::{Path, PathBuf};
 /// Write `bytes` to `path` so that a reader never sees half of it: a temp file in the same
 /// folder, then a rename.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    // The rename below replaces whatever the path names: only a regular file (or nothing) may
+    // be replaced; a link to a regular file is written through (the link stays); a device, a
+    // folder, a pipe or a socket is refused (as root, `--out /dev/null` would else leave a
+    // regular file where the device was).
+    let resolved;
+    let path = match std::fs::symlink_metadata(path) {
+        Ok(m) if m.file_type().is_symlink() => {
+            resolved = std::fs::canonicalize(path).map_err(|e| {
+                std::io::Error::new(
+                    e.kind(),
+                    format!("a link to nowhere that sandbag will not replace ({e})"),
+                )
+            })?;
+            if resolved.exists() && !resolved.is_file() {
+                return Err(not_regular(Some(&resolved)));
+            }
+            resolved.as_path()
+        }
+        Ok(m) if !m.file_type().is_file() => return Err(not_regular(None)),
+        _ => path,
+    };
     if let Some(dir) = path.parent() {
         std::fs::create_dir_all(dir)?;
     }
@@ -28,6 +49,18 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
         let _ = std::fs::remove_file(&tmp);
     }
     written
+}
+
+/// The refusal of a path that is not a regular file; `target`: the link's target, if it was
+/// reached through one (the caller names the path itself).
+fn not_regular(target: Option<&Path>) -> std::io::Error {
+    let through = target.map_or(String::new(), |t| format!(" (a link to {})", t.display()));
+    std::io::Error::new(
+        std::io::ErrorKind::AlreadyExists,
+        format!(
+            "not a regular file{through}: a device, folder, pipe or socket, which sandbag leaves as it is (it writes only regular files)"
+        ),
+    )
 }
 
 /// FNV-1a, 64 bit: a stable hash across runs and platforms (std's hasher is randomised and
@@ -195,4 +228,51 @@ pub fn host() -> String {
         .ok()
         .filter(|h| !h.is_empty())
         .unwrap_or_else(|| "localhost".into())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Only regular files are replaced: a pipe and a folder at the path are refused and left as
+    /// they are, a link to a regular file is written through and stays a link.
+    #[test]
+    fn write_atomic_replaces_regular_files_only() {
+        let t = tempfile::tempdir().unwrap();
+        let plain = t.path().join("plain.txt");
+        write_atomic(&plain, b"one").unwrap();
+        write_atomic(&plain, b"two").unwrap();
+        assert_eq!(std::fs::read(&plain).unwrap(), b"two");
+
+        let dir = t.path().join("a-folder");
+        std::fs::create_dir(&dir).unwrap();
+        let e = write_atomic(&dir, b"x").unwrap_err().to_string();
+        assert!(e.contains("not a regular file"), "{e}");
+        assert!(dir.is_dir());
+
+        let fifo = t.path().join("pipe");
+        let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+        if made.is_ok_and(|s| s.success()) {
+            let e = write_atomic(&fifo, b"x").unwrap_err().to_string();
+            assert!(e.contains("not a regular file"), "{e}");
+            let ft = std::fs::symlink_metadata(&fifo).unwrap().file_type();
+            assert!(!ft.is_file(), "the pipe was replaced");
+        }
+
+        let link = t.path().join("link.txt");
+        std::os::unix::fs::symlink(&plain, &link).unwrap();
+        write_atomic(&link, b"three").unwrap();
+        assert!(
+            std::fs::symlink_metadata(&link)
+                .unwrap()
+                .file_type()
+                .is_symlink()
+        );
+        assert_eq!(std::fs::read(&plain).unwrap(), b"three");
+
+        let to_dir = t.path().join("link-to-folder");
+        std::os::unix::fs::symlink(&dir, &to_dir).unwrap();
+        assert!(write_atomic(&to_dir, b"x").is_err());
+        assert!(dir.is_dir());
+    }
 }

@@ -204,7 +204,7 @@ pub fn write(
 ) -> crate::Result<Summary> {
     let io = |p: &'static str| {
         let path = dir.join(p);
-        move |source| crate::Error::Io { path, source }
+        move |why| crate::Error::Io { path, why }
     };
     write_atomic(&dir.join("scenario.toml"), scenario_text(s).as_bytes())
         .map_err(io("scenario.toml"))?;
