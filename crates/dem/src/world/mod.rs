@@ -90,6 +90,21 @@ impl WorldConfig {
     }
 }
 
+impl WorldConfig {
+    /// The time step, skin and gravity checked (a new world's, and a world's read back).
+    fn check(&self) -> Result<(), DemError> {
+        positive("dt", self.dt)?;
+        check("skin", self.skin, self.skin >= 0.0, "must be >= 0 (m)")?;
+        check(
+            "gravity",
+            self.gravity.length(),
+            self.gravity.is_finite(),
+            "must be finite",
+        )?;
+        Ok(())
+    }
+}
+
 /// The body's material and the damping of its contacts (None: the grains').
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BodyMaterial {
@@ -266,14 +281,7 @@ impl<'de> serde::Deserialize<'de> for World {
 
 impl World {
     pub fn new(config: WorldConfig) -> Result<Self, DemError> {
-        positive("dt", config.dt)?;
-        check("skin", config.skin, config.skin >= 0.0, "must be >= 0 (m)")?;
-        check(
-            "gravity",
-            config.gravity.length(),
-            config.gravity.is_finite(),
-            "must be finite",
-        )?;
+        config.check()?;
         let grain = ContactLaw::between(
             &config.material,
             &config.material,
@@ -320,8 +328,7 @@ impl World {
     /// It is checked (`validate`) before it runs, so that no kernel runs on a crafted one.
     fn from_state(state: State) -> Result<Self, String> {
         let c = &state.config;
-        positive("dt", c.dt).map_err(|e| e.to_string())?;
-        check("skin", c.skin, c.skin >= 0.0, "must be >= 0 (m)").map_err(|e| e.to_string())?;
+        c.check().map_err(|e| e.to_string())?;
         // Placeholders until `relaw` below derives every law from the state.
         let grain = ContactLaw::between(&c.material, &c.material, c.shear_form, c.damping, 0.0)
             .map_err(|e| e.to_string())?;
