@@ -121,18 +121,21 @@ enum Command {
         /// Print the study and its cases, run nothing.
         #[arg(long)]
         show: bool,
-        /// Bed realisations of every case (instead of the study file's `realisations`).
-        #[arg(long, value_name = "N")]
-        realisations: Option<usize>,
+        /// Bed realisations of every case (instead of the study file's `realisations`), or
+        /// "auto": more realisations, cheapest cases first, while a comparison with the paper
+        /// is undecided (up to the study's `max_realisations`, default 12).
+        #[arg(long, value_name = "N|auto")]
+        realisations: Option<String>,
     },
     /// The paper's §3-5 in one command: the chains, thickness, friction and packing studies,
     /// their runs in one queue, and one report (DIR/report.html) for all.
     Paper {
         #[arg(long, default_value = "paper")]
         out: PathBuf,
-        /// Bed realisations of every case (the built-in studies' default: 3).
-        #[arg(long, value_name = "N")]
-        realisations: Option<usize>,
+        /// Bed realisations of every case, or "auto" (the built-in studies' own: "auto" up to
+        /// 9 for thickness, 3 for the others).
+        #[arg(long, value_name = "N|auto")]
+        realisations: Option<String>,
         /// As for `study`.
         #[arg(long)]
         jobs: Option<usize>,

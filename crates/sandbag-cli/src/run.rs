@@ -94,6 +94,32 @@ fn finish(dir: &Path, report: RunReport) -> Result<()> {
             p.projectile_bottom_m
         );
     }
+    if sum.particles > 0 {
+        let core = sum
+            .packing_fraction_core
+            .map_or("none (thinner than 3 d_max)".to_string(), |c| {
+                format!("{c:.4}")
+            });
+        outln!(
+            "bed: {} grains, C0 core {core}, global {:.4}, Z {:.2}; when hit {:.2e} J per grain, fastest grain {:.4} m/s{}{}",
+            sum.particles,
+            sum.packing_fraction_global,
+            sum.coordination,
+            sum.bed_energy_per_grain_j,
+            sum.bed_max_speed_m_s,
+            if sum.bed_relax_time_s > 0.0 {
+                format!(", relaxed to rest for {:.1} ms", 1e3 * sum.bed_relax_time_s)
+            } else {
+                String::new()
+            },
+            match sum.bed_at_rest {
+                Some(false) => {
+                    " -- NOT AT REST (above bed.rest_energy or bed.rest_speed): the impact meets a bed still moving"
+                }
+                _ => "",
+            }
+        );
+    }
     outln!(
         "drop: {} steps in {:.1} s, {:.3e} particle-steps/s",
         r.steps,

@@ -21,7 +21,7 @@ pub struct StudyArgs {
     pub quiet: bool,
     pub no_cache: bool,
     pub show: bool,
-    pub realisations: Option<usize>,
+    pub realisations: Option<String>,
 }
 
 /// The cases' progress bar (hidden when asked or when stderr is not a terminal).
@@ -66,8 +66,8 @@ fn hooks(bar: &ProgressBar) -> StudyHooks<'_> {
 
 pub fn main(a: StudyArgs) -> Result<()> {
     let (mut spec, base_dir) = StudySpec::load(&a.study)?;
-    if let Some(n) = a.realisations {
-        spec.realisations = n;
+    if let Some(n) = &a.realisations {
+        spec.set_realisations(n)?;
     }
     let cases = spec.expand(&base_dir)?;
     if a.show {
@@ -106,11 +106,20 @@ pub fn main(a: StudyArgs) -> Result<()> {
     match (done.result, done.report) {
         (Some(r), Some(report)) => {
             print_summary(&r);
+            let runs: Vec<usize> = r.summaries().iter().map(|c| c.runs).collect();
+            let (lo, hi) = (
+                runs.iter().copied().min().unwrap_or(0),
+                runs.iter().copied().max().unwrap_or(0),
+            );
             outln!(
                 "study {}: {} cases x {} realisations in {:.1} s; {}, {} and {}",
                 r.name,
                 r.summaries().len(),
-                r.realisations,
+                if lo == hi {
+                    lo.to_string()
+                } else {
+                    format!("{lo} to {hi}")
+                },
                 done.wall_s,
                 out.join("study.csv").display(),
                 out.join("summary.csv").display(),
@@ -226,7 +235,7 @@ pub fn realisations(
 pub fn paper(
     out: &Path,
     jobs: usize,
-    realisations: Option<usize>,
+    realisations: Option<String>,
     quiet: bool,
     no_cache: bool,
 ) -> Result<()> {
@@ -236,7 +245,7 @@ pub fn paper(
         out,
         jobs,
         no_cache,
-        realisations,
+        realisations.as_deref(),
         &hooks(&bar),
         &|r, split| {
             print_summary(r);

@@ -52,7 +52,7 @@ fn main() {
     }
     let s = &bed.stats;
     println!(
-        "total {total:.1} s, {} grains, H {:.2} cm, C0 core {:.4} global {:.4}, Z {:.3}, {} steps in the last step, final KE {:.2e} J/grain, max speed {:.3} m/s",
+        "total {total:.1} s, {} grains, H {:.2} cm, C0 core {:.4} global {:.4}, Z {:.3}, {} steps in the last step, final KE {:.2e} J/grain, max speed {:.3} m/s, relaxed {:.1} ms",
         s.particles,
         100.0 * s.thickness_m,
         s.packing_fraction,
@@ -60,6 +60,7 @@ fn main() {
         s.coordination,
         s.settle_steps,
         s.final_energy_per_grain_j,
-        s.final_max_speed_m_s
+        s.final_max_speed_m_s,
+        1e3 * s.relax_time_s
     );
 }

@@ -178,3 +178,50 @@ fn the_cache_keeps_an_interrupted_deposition_and_continues_it() {
             .any(|l| l.contains("depositing afresh"))
     );
 }
+
+/// The friction study's second protocol: a friction raised after deposition moves no grain, so
+/// every friction raised from one deposition hits the same bed, bit for bit.
+#[test]
+fn raising_the_friction_gives_the_deposited_bed_bit_for_bit() {
+    let mut low = small(0.0);
+    low.thickness = 0.015;
+    low.friction = 0.0;
+    let deposited = prepare(&low, &mut |_, _, _| true).unwrap();
+    assert!(deposited.stats.at_rest(&low), "{:?}", deposited.stats);
+    for mu in [0.2, 1.0] {
+        let raised_spec = BedSpec {
+            friction: mu,
+            ..low.clone()
+        };
+        let raised = prepare(&raised_spec, &mut |_, _, _| true).unwrap();
+        let bits = |b: &sandbag::setup::bed::Bed| -> Vec<u64> {
+            b.pos.iter().flatten().map(|x| x.to_bits()).collect()
+        };
+        assert_eq!(bits(&raised), bits(&deposited), "mu = {mu}");
+        assert_eq!(raised.histories, deposited.histories, "mu = {mu}");
+        assert_eq!(raised.stats.coordination, deposited.stats.coordination);
+    }
+}
+
+/// A bed lowered to no friction compacts and keeps moving for longer than its free settle: it
+/// is relaxed to rest, and says for how long.
+#[test]
+fn a_bed_lowered_to_no_friction_is_relaxed_to_rest() {
+    let mut spec = small(0.5);
+    spec.thickness = 0.015;
+    spec.friction = 0.0;
+    let b = prepare(&spec, &mut |_, _, _| true).unwrap();
+    assert!(b.stats.at_rest(&spec), "{:?}", b.stats);
+    assert!(b.stats.final_energy_per_grain_j < spec.prep.rest_energy);
+    assert!(b.stats.relax_time_s >= 0.0 && b.stats.relax_time_s <= spec.prep.max_settle_time);
+}
+
+/// A bed given too little time to settle is reported as not at rest, not passed off as one.
+#[test]
+fn a_bed_released_early_is_not_at_rest() {
+    let mut spec = small(0.5);
+    spec.thickness = 0.015;
+    spec.prep.max_settle_time = 0.002;
+    let b = prepare(&spec, &mut |_, _, _| true).unwrap();
+    assert!(!b.stats.at_rest(&spec), "{:?}", b.stats);
+}

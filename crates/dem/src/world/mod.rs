@@ -753,6 +753,31 @@ impl World {
         self.state.body_list = BodyList::default();
     }
 
+    /// Stop every grain that moves against the net force on it (v . F < 0: past the bottom of
+    /// its well, on its way up the other side), and every spin against its torque or free of
+    /// one, for a
+    /// relaxation towards rest (kinetic damping grain by grain, as the quick-min and FIRE
+    /// minimisers freeze a degree of freedom that goes uphill). Positions, springs and lists
+    /// are kept, and the forces of the last step, their damping part from the velocities
+    /// before, give the next half-kick. Not a step of the dynamics: use it to prepare a
+    /// state, never inside a run that is measured. Returns how many grains it stopped.
+    pub fn quench_uphill(&mut self) -> usize {
+        let p = &mut self.state.particles;
+        let mut stopped = 0;
+        for k in 0..p.len() {
+            if p.vel[k].dot(p.force[k]) < 0.0 {
+                p.vel[k] = DVec3::ZERO;
+                stopped += 1;
+            }
+            // `<=`: a spin no torque acts on (a frictionless grain's) is decoupled from
+            // everything and would keep its energy for ever.
+            if p.omega[k].dot(p.torque[k]) <= 0.0 {
+                p.omega[k] = DVec3::ZERO;
+            }
+        }
+        stopped
+    }
+
     /// Change the grain-grain friction (e.g. after deposition, paper §4.1).
     pub fn set_friction(&mut self, friction: f64) -> Result<(), DemError> {
         self.derived.laws.grain = self.derived.laws.grain.with_friction(friction)?;

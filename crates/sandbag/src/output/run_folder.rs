@@ -87,7 +87,19 @@ pub fn timeseries_csv(r: &DropResult) -> String {
 /// exist (no contact, no sample) are NaN, written as `null`.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
+    /// The bed met the rest criteria (`bed.rest_energy`, `bed.rest_speed`) when it was formed,
+    /// the state the projectile meets. None: a folder from before the field.
+    #[serde(default)]
+    pub bed_at_rest: Option<bool>,
     pub bed_cache_hit: bool,
+    /// The bed as formed: mean kinetic energy per grain (J), fastest grain (m/s), and the
+    /// simulated time its last settle spent relaxing it to rest (s). NaN: not recorded.
+    #[serde(default = "nan", deserialize_with = "nan_if_null")]
+    pub bed_energy_per_grain_j: f64,
+    #[serde(default = "nan", deserialize_with = "nan_if_null")]
+    pub bed_max_speed_m_s: f64,
+    #[serde(default, deserialize_with = "nan_if_null")]
+    pub bed_relax_time_s: f64,
     pub bed_thickness_m: f64,
     pub bed_thickness_target_m: f64,
     pub bed_wall_time_s: f64,
@@ -106,6 +118,9 @@ pub struct Summary {
     #[serde(deserialize_with = "nan_if_null")]
     pub impact_speed_m_s: f64,
     pub packing_fraction: f64,
+    /// C0 of the bed's core (None: too thin to have one, `packing_fraction` is the global).
+    #[serde(default)]
+    pub packing_fraction_core: Option<f64>,
     pub packing_fraction_global: f64,
     pub particle_steps_per_second: f64,
     pub particles: usize,
@@ -120,6 +135,10 @@ pub struct Summary {
     pub steps: u64,
     pub version: String,
     pub wall_time_s: f64,
+}
+
+fn nan() -> f64 {
+    f64::NAN
 }
 
 fn nan_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
@@ -146,7 +165,12 @@ impl Summary {
             bed_thickness_target_m: s.bed.thickness,
             bed_thickness_m: r.surface_m,
             packing_fraction: bed.packing_fraction,
+            packing_fraction_core: bed.packing_fraction_core,
             packing_fraction_global: bed.packing_fraction_global,
+            bed_at_rest: Some(bed.at_rest(&s.bed_spec())),
+            bed_energy_per_grain_j: bed.final_energy_per_grain_j,
+            bed_max_speed_m_s: bed.final_max_speed_m_s,
+            bed_relax_time_s: bed.relax_time_s,
             coordination: bed.coordination,
             deposition_friction: bed.deposition_friction,
             dt_s: r.dt_s,

@@ -200,9 +200,26 @@ pub struct BedStats {
     #[serde(default)]
     pub deposition_friction: f64,
     pub settle_steps: u64,
-    /// Mean kinetic energy per grain and largest speed at the end.
+    /// Mean kinetic energy per grain and largest speed at the end: the bed as the projectile
+    /// meets it (the drop starts from these positions, the grains stopped).
     pub final_energy_per_grain_j: f64,
     pub final_max_speed_m_s: f64,
+    /// Simulated time of the last settle spent relaxing a bed still moving to rest (s;
+    /// `relax`): 0 for a bed that came to rest by itself.
+    #[serde(default)]
+    pub relax_time_s: f64,
+}
+
+impl BedStats {
+    /// Whether the bed met the rest criteria when it was formed (an empty bed is at rest).
+    pub fn at_rest(&self, spec: &BedSpec) -> bool {
+        self.particles == 0
+            || at_rest(
+                spec,
+                self.final_energy_per_grain_j,
+                self.final_max_speed_m_s,
+            )
+    }
 }
 
 /// Which stage of the preparation is running, for progress reports.
@@ -437,6 +454,20 @@ pub fn agitation(world: &World) -> (f64, f64) {
     (p.kinetic_energy() / p.len() as f64, vmax)
 }
 
+/// Mean translational kinetic energy per grain: whether the grains have landed. Spin is left
+/// out: a frictionless grain's spin (given by the walls' friction) is coupled to nothing it
+/// touches and keeps its energy for ever, so it cannot tell a landed bed from a falling one.
+fn landing_energy(world: &World) -> f64 {
+    let p = world.particles();
+    if p.is_empty() {
+        return 0.0;
+    }
+    let e: f64 = (0..p.len())
+        .map(|k| 0.5 * p.mass[k] * p.vel[k].length_squared())
+        .sum();
+    e / p.len() as f64
+}
+
 /// Overlap (fraction of the smaller radius) taken as a blow-up while preparing a bed: far
 /// above the few % the softened stage reaches.
 pub const BED_MAX_OVERLAP: f64 = 0.25;
@@ -444,15 +475,24 @@ pub const BED_MAX_OVERLAP: f64 = 0.25;
 /// Simulated time a bed cut from a thicker one settles at most (s). Cut, the grains near the
 /// new surface lose the weight above them and the bed rattles at ~1e-8 J per grain (rattlers
 /// at ~0.1 m/s) for ~0.1 s before it meets the rest criteria: as costly as a deposition.
-/// 20 ms brings it to ~1e-8 J per grain, 1e-9 of the projectile's 4.6 J per grain.
+/// 20 ms brings it to ~1e-8 J per grain, 1e-9 of the projectile's 4.6 J per grain, with
+/// rattlers at ~0.1 m/s: still moving by the rest criteria, so it is then relaxed (`relax`).
 pub const DERIVE_SETTLE_TIME: f64 = 0.02;
 
 /// Simulated time a bed settles at most after its friction change (s). Lowering the friction
 /// of a bed deposited at mu = 0.5 lets it compact (measured: to mu = 0.1 over 0.3 s, core C0
 /// 0.593 -> 0.608, H 8.06 -> 7.86 cm) and it comes to rest slowly or, frictionless, hardly
-/// at all within `max_settle_time`; 50 ms takes it through most of the compaction at a
-/// tenth of the cost. What it reaches is measured and reported (C0, H, final KE).
+/// at all within `max_settle_time` (frictionless after 50 ms: 1.2e-7 J per grain, grains at
+/// 0.2 m/s, Z 2.06, still collapsing); 50 ms takes it through most of the compaction, and a
+/// bed still moving then is relaxed to rest (`relax`). What it reaches is measured and
+/// reported (C0, H, Z, final KE, the relaxation's time).
 pub const FRICTION_SETTLE_TIME: f64 = 0.05;
+
+/// Simulated time a deposition's last settle (at the real modulus) runs free before a bed
+/// still moving is relaxed (s): the paper's beds come to rest by themselves in 44-67 ms
+/// (results/settle-2026-12-16.md), so only a frictionless or nearly frictionless one, whose
+/// rattlers keep bouncing, gets there.
+pub const DEPOSIT_FREE_SETTLE_TIME: f64 = 0.1;
 
 /// A world of a formed bed for settling: its time step `settle_dt`, the damping calibrated
 /// for it.
@@ -462,14 +502,33 @@ fn to_settle(w: &mut World, spec: &BedSpec) -> Result<(), DemError> {
     w.set_damping(spec.damping_for(spec.material, dt)?)
 }
 
-/// Step until at rest (both criteria) or `max_time` of simulated time. Returns the steps.
+/// Whether a bed meets the rest criteria (`bed.rest_energy` and `bed.rest_speed`).
+pub fn at_rest(spec: &BedSpec, energy_per_grain: f64, max_speed: f64) -> bool {
+    energy_per_grain < spec.prep.rest_energy && max_speed < spec.prep.rest_speed
+}
+
+/// Simulated time a relaxed bed runs free before it counts as at rest (s): 3 ms, about 15
+/// contact times of the grains at their settling speeds and long enough for a grain left
+/// with an unbalanced force of a tenth of its weight to pass `rest_speed`'s tenth.
+pub const REST_CONFIRM_TIME: f64 = 3.0e-3;
+
+/// Steps between two looks at the kinetic energy while relaxing: a peak is caught within
+/// 10 steps, a tenth of a grain contact's duration at the settling step.
+const RELAX_LOOK_STEPS: u64 = 10;
+
+/// A relaxation's quenching ends once the kinetic energy per grain is below this fraction of
+/// `rest_energy`; the free run that follows decides.
+const RELAX_QUIET_FRACTION: f64 = 0.1;
+
+/// Step until at rest (both criteria) or `max_time` of simulated time; a bed still moving
+/// then is relaxed (`relax`). Returns the steps and the simulated time spent relaxing.
 fn settle_for(
     world: &mut World,
     spec: &BedSpec,
     stage: Stage,
     max_time: f64,
     progress: Progress,
-) -> Result<u64, BedError> {
+) -> Result<(u64, f64), BedError> {
     let t0 = world.time();
     let every = 500;
     let mut steps = 0;
@@ -481,7 +540,69 @@ fn settle_for(
         if !progress(stage, world.time() - t0, e) {
             return Err(BedError::Interrupted);
         }
-        if (e < spec.prep.rest_energy && v < spec.prep.rest_speed) || world.time() - t0 > max_time {
+        if at_rest(spec, e, v) {
+            return Ok((steps, 0.0));
+        }
+        if world.time() - t0 > max_time {
+            let t1 = world.time();
+            let more = relax(world, spec, stage, progress)?;
+            return Ok((steps + more, world.time() - t1));
+        }
+    }
+}
+
+/// Bring a bed that is still moving to rest by kinetic damping grain by grain (dynamic
+/// relaxation, as static packings are prepared for PFC and Yade): every `RELAX_LOOK_STEPS`
+/// steps each grain moving against the net force on it is stopped where it is
+/// (`World::quench_uphill`). Each stop takes kinetic energy out at the top of the grain's
+/// well, so the bed goes down to a stable packing of the same contact law; a frictionless or
+/// nearly frictionless bed, which compacts for a long time and whose rattlers bounce with
+/// e -> 1 at low speed under Hertz-Brilliantov damping, gets there in milliseconds instead
+/// of seconds. What it changes is the path to rest, not what rest is: a bed at rest is a
+/// force balance of the contact law alone, and it must then stay at rest for
+/// `REST_CONFIRM_TIME` running free. Ends at rest, or after `max_settle_time` (a bed then
+/// flagged as not at rest). Returns the steps.
+fn relax(
+    world: &mut World,
+    spec: &BedSpec,
+    stage: Stage,
+    progress: Progress,
+) -> Result<u64, BedError> {
+    let n = world.particles().len().max(1) as f64;
+    let t0 = world.time();
+    let confirm = (REST_CONFIRM_TIME / world.dt()).ceil().max(1.0) as u64;
+    let mut steps = 0;
+    loop {
+        // Quench until the energy is far below the criterion.
+        let mut since_check = 0;
+        loop {
+            world.run(RELAX_LOOK_STEPS);
+            steps += RELAX_LOOK_STEPS;
+            since_check += RELAX_LOOK_STEPS;
+            world.quench_uphill();
+            let e = world.particles().kinetic_energy() / n;
+            if e < RELAX_QUIET_FRACTION * spec.prep.rest_energy {
+                break;
+            }
+            if since_check >= 500 {
+                since_check = 0;
+                world.health(BED_MAX_OVERLAP).map_err(BedError::Diverged)?;
+                if !progress(stage, world.time() - t0, e) {
+                    return Err(BedError::Interrupted);
+                }
+                if world.time() - t0 > spec.prep.max_settle_time {
+                    return Ok(steps);
+                }
+            }
+        }
+        world.run(confirm);
+        steps += confirm;
+        world.health(BED_MAX_OVERLAP).map_err(BedError::Diverged)?;
+        let (e, v) = agitation(world);
+        if !progress(stage, world.time() - t0, e) {
+            return Err(BedError::Interrupted);
+        }
+        if at_rest(spec, e, v) || world.time() - t0 > spec.prep.max_settle_time {
             return Ok(steps);
         }
     }
@@ -626,35 +747,35 @@ pub fn derive_thinner(spec: &BedSpec, parent: &Bed, progress: Progress) -> Resul
     to_settle(&mut w, spec)?;
     trim(&mut w, spec.thickness);
     let max = DERIVE_SETTLE_TIME.min(spec.prep.max_settle_time);
-    let steps = settle_for(&mut w, spec, Stage::Derive, max, progress)?;
-    Ok(finish(&w, spec, steps))
+    let (steps, relaxed) = settle_for(&mut w, spec, Stage::Derive, max, progress)?;
+    let mut bed = finish(&w, spec, steps);
+    bed.stats.relax_time_s = relaxed;
+    Ok(bed)
 }
 
 /// The friction of the run, reached slowly from the deposition friction (§4.1), then at rest
-/// again.
+/// again. Raising the friction of a bed at rest changes no force (only the springs' Coulomb
+/// limits), so a raised bed is the deposited one, grain for grain: every friction raised from
+/// one deposition hits the same bed. Lowering it lets grains slip, so it is lowered over
+/// `friction_ramp_time`, then settled and, if still moving, relaxed to rest.
 pub fn change_friction(
     spec: &BedSpec,
     deposited: &Bed,
     progress: Progress,
 ) -> Result<Bed, BedError> {
     progress(Stage::Friction, 0.0, 0.0);
+    if spec.friction >= spec.deposition_friction {
+        let mut bed = deposited.clone();
+        bed.stats.settle_steps = 0;
+        bed.stats.relax_time_s = 0.0;
+        return Ok(bed);
+    }
     let mut w = world_of(spec, deposited, spec.deposition_friction)?;
     to_settle(&mut w, spec)?;
     let dt = w.dt();
-    // Raising the friction of a bed at rest changes no force (only the springs' Coulomb
-    // limits), so it is raised at once; lowering it lets grains slip, so slowly.
-    let n = if spec.friction > spec.deposition_friction {
-        0
-    } else {
-        (spec.prep.friction_ramp_time / dt).ceil().max(1.0) as u64
-    };
+    let n = (spec.prep.friction_ramp_time / dt).ceil().max(1.0) as u64;
     let chunk = 200;
     let mut k = 0;
-    w.set_friction(if n == 0 {
-        spec.friction
-    } else {
-        spec.deposition_friction
-    })?;
     while k < n {
         let f = spec.deposition_friction
             + (spec.friction - spec.deposition_friction) * ((k + chunk).min(n) as f64 / n as f64);
@@ -666,8 +787,10 @@ pub fn change_friction(
         }
     }
     let max = FRICTION_SETTLE_TIME.min(spec.prep.max_settle_time);
-    let steps = k + settle_for(&mut w, spec, Stage::FrictionSettle, max, progress)?;
-    Ok(finish(&w, spec, steps))
+    let (steps, relaxed) = settle_for(&mut w, spec, Stage::FrictionSettle, max, progress)?;
+    let mut bed = finish(&w, spec, k + steps);
+    bed.stats.relax_time_s = relaxed;
+    Ok(bed)
 }
 
 /// Steps between two saves of a deposition in progress (about 30 s of wall time for the
@@ -799,13 +922,18 @@ pub fn deposit_resumable(
                 d.world
                     .health(BED_MAX_OVERLAP)
                     .map_err(BedError::Diverged)?;
-                let (e, v) = agitation(&d.world);
+                // The softened stage's rattlers are the real-modulus stage's to stop: it waits
+                // for the grains to land (`landing_energy`), the stiff one for rest.
+                let soft = d.phase == Phase::SettleSoft;
+                let (e, v) = if soft {
+                    (landing_energy(&d.world), 0.0)
+                } else {
+                    agitation(&d.world)
+                };
                 let t = d.world.time() - d.phase_t0;
                 if !progress(stage, t, e) {
                     return Err(BedError::Interrupted);
                 }
-                // The softened stage's rattlers are the real-modulus stage's to stop.
-                let soft = d.phase == Phase::SettleSoft;
                 // Landed (mean speed a few cm/s): the rest of the softened stage at the
                 // settling step.
                 if soft && e < LANDED_ENERGY_FACTOR * spec.prep.rest_energy {
@@ -816,11 +944,23 @@ pub fn deposit_resumable(
                         d.world.set_damping(spec.damping_for(m, dt)?)?;
                     }
                 }
-                if (e < spec.prep.rest_energy && (v < spec.prep.rest_speed || soft))
-                    || t > spec.prep.max_settle_time
-                {
+                // A stiff bed still moving after `DEPOSIT_FREE_SETTLE_TIME` is relaxed.
+                let free = if soft {
+                    spec.prep.max_settle_time
+                } else {
+                    DEPOSIT_FREE_SETTLE_TIME.min(spec.prep.max_settle_time)
+                };
+                if (e < spec.prep.rest_energy && (v < spec.prep.rest_speed || soft)) || t > free {
                     if d.phase == Phase::SettleStiff {
-                        return Ok(finish(&d.world, spec, d.steps));
+                        let mut relaxed = 0.0;
+                        if !at_rest(spec, e, v) {
+                            let t1 = d.world.time();
+                            d.steps += relax(&mut d.world, spec, stage, progress)?;
+                            relaxed = d.world.time() - t1;
+                        }
+                        let mut bed = finish(&d.world, spec, d.steps);
+                        bed.stats.relax_time_s = relaxed;
+                        return Ok(bed);
                     }
                     progress(Stage::Trim, 0.0, 0.0);
                     trim(&mut d.world, spec.thickness);
@@ -965,6 +1105,7 @@ pub fn measure(w: &World, spec: &BedSpec, settle_steps: u64) -> BedStats {
         settle_steps,
         final_energy_per_grain_j: e,
         final_max_speed_m_s: v,
+        relax_time_s: 0.0,
     }
 }
 

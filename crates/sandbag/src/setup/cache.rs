@@ -26,7 +26,7 @@ pub fn cache_dir() -> PathBuf {
 
 /// Bump when bed preparation or the engine's arithmetic changes, so that a cached bed is
 /// always the one a fresh preparation would give, bit for bit.
-pub const BED_REVISION: u32 = 9;
+pub const BED_REVISION: u32 = 10;
 
 pub fn key(spec: &BedSpec) -> String {
     let text = serde_json::to_string(spec).expect("a bed spec serialises");

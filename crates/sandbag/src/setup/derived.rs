@@ -20,7 +20,7 @@ pub fn text(s: &Scenario) -> crate::Result<String> {
             .and_then(|l| l.with_cohesion(spec.cohesion))
     };
     let g = &spec.material;
-    let gg = law(g, g, grains, spec.friction)?;
+    let gg = law(g, g, grains, s.material.friction)?;
     let gp = law(g, g, grains, spec.plate_friction())?;
     let gw = law(g, g, grains, spec.wall_friction)?;
     let pg = law(

@@ -114,6 +114,12 @@ pub struct BedKeys {
     /// radius). The paper does not say. It moves the surface used for the release, the crater
     /// depth and the drop's `surface_m`; the cut of a thinner bed is the same.
     pub surface: SurfaceDefinition,
+    /// When the grains' friction goes from `deposition_friction` to `material.friction`:
+    /// "slow" (the paper's §4.1: changed over `friction_ramp_time` after deposition, lowered
+    /// slowly, raised at once, then the bed brought to rest again) or "at-release" (the bed
+    /// as deposited, its structure frozen, the friction set when the projectile is released:
+    /// a control that changes the friction alone).
+    pub friction_change: FrictionChange,
     /// generation_fraction, count_fraction, rest_speed, rest_energy, max_settle_time,
     /// friction_ramp_time: see `Preparation`.
     #[serde(flatten)]
@@ -248,6 +254,7 @@ impl Default for BedKeys {
             packing_tolerance: 0.005,
             packing_measure: Measure::Core,
             surface: SurfaceDefinition::MedianColumnTop,
+            friction_change: FrictionChange::Slow,
             prep: b.prep,
             parent_thickness: 0.0,
         }
@@ -317,6 +324,17 @@ pub enum SurfaceDefinition {
     MedianColumnTop,
     /// The mean over the same columns of the highest grain centre, plus the mean radius.
     TopLayerMean,
+}
+
+/// When the friction of the run replaces the deposition friction (`bed.friction_change`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FrictionChange {
+    /// After deposition, as part of the bed's preparation (the paper).
+    #[default]
+    Slow,
+    /// At release: the deposited bed is hit with the run's friction.
+    AtRelease,
 }
 
 /// What `output.snapshots` asks for.
@@ -1045,7 +1063,11 @@ impl Scenario {
             restitution: self.material.restitution,
             calibration_speed: self.material.calibration_speed,
             deposition_friction: self.bed.deposition_friction,
-            friction: self.material.friction,
+            // At release: the bed prepared is the deposited one; the drop sets the friction.
+            friction: match self.bed.friction_change {
+                FrictionChange::Slow => self.material.friction,
+                FrictionChange::AtRelease => self.bed.deposition_friction,
+            },
             wall_friction: self.material.wall_friction,
             plate_friction: self.material.plate_friction,
             damping_model: self.material.damping_model,

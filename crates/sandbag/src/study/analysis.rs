@@ -178,6 +178,11 @@ pub struct CaseMetrics {
     pub packing_fraction: f64,
     pub packing_fraction_global: f64,
     pub coordination: f64,
+    /// The bed as the projectile met it: mean kinetic energy per grain (J), fastest grain
+    /// (m/s), and whether it met the rest criteria (None: not recorded).
+    pub bed_energy_per_grain_j: f64,
+    pub bed_max_speed_m_s: f64,
+    pub bed_at_rest: Option<bool>,
     pub friction: f64,
     pub deposition_friction: f64,
     pub contact_time_s: f64,
@@ -236,6 +241,9 @@ impl CaseMetrics {
             packing_fraction: summary.packing_fraction,
             packing_fraction_global: summary.packing_fraction_global,
             coordination: summary.coordination,
+            bed_energy_per_grain_j: summary.bed_energy_per_grain_j,
+            bed_max_speed_m_s: summary.bed_max_speed_m_s,
+            bed_at_rest: summary.bed_at_rest,
             friction: s.material.friction,
             // The bed's own (a packing target sets it); a summary from before the field: the
             // scenario's.
@@ -283,7 +291,7 @@ pub fn study_csv(rows: &[CaseMetrics]) -> String {
     for k in &keys {
         out += &format!(",{k}");
     }
-    out += ",particles,bed_thickness_m,packing_fraction,packing_fraction_global,coordination,contact_time_s,impact_speed_m_s,P_b_N,P_b_time_s,P_b_projectile_bottom_m,P_b_projectile_force_N,P_a_N,P_a_time_s,P_a_projectile_bottom_m,P_a_projectile_force_N,max_peak_N,max_peak_time_s,peak_dt_s,peak_dS_m,impact_duration_s,crater_depth_m,reached_plate,end_reason\n";
+    out += ",particles,bed_thickness_m,packing_fraction,packing_fraction_global,coordination,bed_energy_per_grain_J,bed_max_speed_m_s,bed_at_rest,contact_time_s,impact_speed_m_s,P_b_N,P_b_time_s,P_b_projectile_bottom_m,P_b_projectile_force_N,P_a_N,P_a_time_s,P_a_projectile_bottom_m,P_a_projectile_force_N,max_peak_N,max_peak_time_s,peak_dt_s,peak_dS_m,impact_duration_s,crater_depth_m,reached_plate,end_reason\n";
     let opt = |x: Option<f64>| x.map_or(String::new(), |v| format!("{v:.6e}"));
     for r in rows {
         out += &format!("{},{},{}", r.case, r.realisation, r.seed);
@@ -305,12 +313,16 @@ pub fn study_csv(rows: &[CaseMetrics]) -> String {
             .join(",")
         };
         out += &format!(
-            ",{},{:.6e},{:.6e},{:.6e},{:.4},{:.6e},{:.6e},{},{},{:.6e},{:.6e},{},{},{:.6e},{:.6e},{},\"{}\"\n",
+            ",{},{:.6e},{:.6e},{:.6e},{:.4},{:.3e},{:.3e},{},{:.6e},{:.6e},{},{},{:.6e},{:.6e},{},{},{:.6e},{:.6e},{},\"{}\"\n",
             r.particles,
             r.bed_thickness_m,
             r.packing_fraction,
             r.packing_fraction_global,
             r.coordination,
+            r.bed_energy_per_grain_j,
+            r.bed_max_speed_m_s,
+            r.bed_at_rest
+                .map_or("", |b| if b { "true" } else { "false" }),
             r.contact_time_s,
             r.impact_speed_m_s,
             pk(&r.p_b),
@@ -426,6 +438,16 @@ fn mean_row(key: Vec<(String, String)>, g: &[&CaseMetrics]) -> CaseMetrics {
         packing_fraction: m(|r| r.packing_fraction),
         packing_fraction_global: m(|r| r.packing_fraction_global),
         coordination: m(|r| r.coordination),
+        bed_energy_per_grain_j: m(|r| r.bed_energy_per_grain_j),
+        bed_max_speed_m_s: g
+            .iter()
+            .map(|r| r.bed_max_speed_m_s)
+            .fold(f64::NAN, f64::max),
+        // At rest if every bed was; unknown if any is.
+        bed_at_rest: g
+            .iter()
+            .map(|r| r.bed_at_rest)
+            .try_fold(true, |a, b| b.map(|b| a && b)),
         friction: g[0].friction,
         deposition_friction: g[0].deposition_friction,
         contact_time_s: m(|r| r.contact_time_s),

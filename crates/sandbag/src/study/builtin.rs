@@ -56,31 +56,54 @@ realisations = 3
 "bed.deposition_friction" = 0.5
 "#;
 
-/// §3, Figs. 4-8: H = 0 to 8 cm, dense around the knee near 2 cm. Every bed is cut from one
+/// §3, Figs. 4-8: H = 0 to 8 cm, every 0.25 cm from 0.5 to 3 cm (thin beds are cheap) so
+/// that H_c and the P_a = P_b crossing are located to a quarter centimetre, and the paper's
+/// 0.4 and 0.8 cm. Realisations "auto": 3 beds each, then more for the cases an undecided
+/// comparison reads, thinnest first, up to 9 (a bound on `sandbag paper`'s time). Every bed is cut from one
 /// settled H = 8 cm bed and re-settled (`bed.parent_thickness`).
 const THICKNESS: &str = r#"name = "thickness"
 base = "paper"
-realisations = 3
+realisations = "auto"
+max_realisations = 9
 [set]
 "bed.parent_thickness" = 0.08
 [sweep]
-"bed.thickness" = [0.0, 0.004, 0.008, 0.01, 0.0125, 0.015, 0.0175, 0.02, 0.025, 0.03, 0.035, 0.04, 0.045, 0.05, 0.06, 0.07, 0.08]
+"bed.thickness" = [0.0, 0.004, 0.005, 0.0075, 0.008, 0.01, 0.0125, 0.015, 0.0175, 0.02, 0.0225, 0.025, 0.0275, 0.03, 0.035, 0.04, 0.045, 0.05, 0.06, 0.07, 0.08]
 "#;
 
-/// §4.1, Figs. 9-10: H = 8 cm, every bed deposited to C0 = 0.57, then the friction changed
-/// slowly to mu_pp. The paper does not say how it measured C0; our global C0 (solid volume
-/// over pi R^2 H) is 0.571 at the deposition friction 0.5, our core C0 0.593, and no
-/// deposition friction gets the core below 0.589 (`bed.packing_measure`).
+/// §4.1, Figs. 9-10: H = 8 cm, the grains' friction mu_pp swept under three protocols, so
+/// that friction is seen apart from packing:
+/// - `lowered`, the paper's: every bed deposited to C0 = 0.57 (global: our global C0 is 0.571
+///   at the deposition friction 0.5, our core C0 0.593, and no deposition friction gets the
+///   core below 0.589, `bed.packing_measure`), then the friction changed slowly to mu_pp and
+///   the bed brought to rest again (lowered, it compacts: a frictionless bed to core C0 0.64);
+/// - `raised`: deposited at the sweep's lowest friction (0) and raised to mu_pp, which moves
+///   no grain: every case hits the same bed;
+/// - `frozen`: the paper's deposited bed, its friction set to mu_pp only at release (the
+///   structure of mu = 0.5, the friction of the run).
+/// Five frictions of the paper's eight (0.4, 0.6 and 0.8 left out for the time of
+/// `sandbag paper`; a raised or frozen bed at mu_pp >= 0.5 is the lowered one's).
 const FRICTION: &str = r#"name = "friction"
 base = "paper"
 realisations = 3
 [set]
 "bed.thickness" = 0.08
+[sweep]
+"material.friction" = [0.0, 0.1, 0.2, 0.5, 1.0]
+[[variants]]
+name = "lowered"
 "bed.deposition_friction" = 0.5
 "bed.packing_fraction" = 0.57
 "bed.packing_measure" = "global"
-[sweep]
-"material.friction" = [0.0, 0.1, 0.2, 0.4, 0.5, 0.6, 0.8, 1.0]
+[[variants]]
+name = "raised"
+"bed.deposition_friction" = 0.0
+[[variants]]
+name = "frozen"
+"bed.deposition_friction" = 0.5
+"bed.packing_fraction" = 0.57
+"bed.packing_measure" = "global"
+"bed.friction_change" = "at-release"
 "#;
 
 /// §4.2, Figs. 11-12: H = 8 cm, the packing C0 set through the deposition friction, the run
@@ -92,7 +115,7 @@ realisations = 3
 "bed.thickness" = 0.08
 "material.friction" = 0.5
 [sweep]
-"bed.deposition_friction" = [0.05, 0.1, 0.2, 0.35, 0.5, 1.0]
+"bed.deposition_friction" = [0.0, 0.05, 0.1, 0.2, 0.35, 0.5, 1.0]
 "#;
 
 /// Why our beds cushion differently from the paper's: the paper as we read it (the

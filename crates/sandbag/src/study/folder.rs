@@ -92,6 +92,14 @@ pub fn same_cases(a: &[Case], b: &[Case]) -> bool {
 /// Read every finished case of the study in `out`.
 pub fn collect(out: &Path) -> crate::Result<StudyResult> {
     let (spec, cases) = load_stored(out)?;
+    // realisations = "auto": whatever rounds ran; a realisation past the first round's that
+    // no round asked for is not missing.
+    let cases = if spec.auto_realisations {
+        let points = cases.iter().map(|c| c.point + 1).max().unwrap_or(0);
+        spec.expand_counts(out, &vec![spec.max_realisations; points])?
+    } else {
+        cases
+    };
     let mut rows = Vec::new();
     let mut histories = Vec::new();
     let mut missing = Vec::new();
@@ -101,7 +109,9 @@ pub fn collect(out: &Path) -> crate::Result<StudyResult> {
     for c in &cases {
         let dir = case_dir(out, c);
         let CaseState::Done(summary) = case_state(&dir) else {
-            missing.push(c.index);
+            if !(spec.auto_realisations && c.realisation >= spec.realisations && !dir.exists()) {
+                missing.push(c.index);
+            }
             continue;
         };
         snaps.push(crate::output::snapshots::read_snaps(&dir));

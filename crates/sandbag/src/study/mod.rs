@@ -1,6 +1,7 @@
 //! Studies: many cases of one scenario, their analysis and the report.
 
 pub mod analysis;
+pub mod auto;
 pub mod builtin;
 pub mod folder;
 pub mod impact_laws;

@@ -126,7 +126,7 @@ impl StudyResult {
         }
         match keys.as_slice() {
             ["bed.thickness"] => StudyKind::Thickness,
-            ["material.friction"] => StudyKind::Friction,
+            ["material.friction"] | ["variant", "material.friction"] => StudyKind::Friction,
             ["bed.deposition_friction"] => StudyKind::Packing,
             ["variant", "bed.thickness"] => StudyKind::Sensitivity,
             _ => StudyKind::Other,

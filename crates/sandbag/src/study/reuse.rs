@@ -16,7 +16,8 @@ use std::path::{Path, PathBuf};
 /// (snapshots, VTK frames, their figures' settings, the thread count), with the bed's parent
 /// as the bed sees it (a parent no thicker than the bed is no parent), a packing target
 /// replaced by the deposition friction `mu_dep` it resolved to, and without the seed where
-/// there is no bed to draw.
+/// there is no bed to draw; a friction raised after deposition and one set at release are the
+/// same physics.
 pub fn physics_key(s: &Scenario, mu_dep: f64) -> String {
     let mut p = s.clone();
     p.bed.deposition_friction = mu_dep;
@@ -29,6 +30,11 @@ pub fn physics_key(s: &Scenario, mu_dep: f64) -> String {
     p.output.slab_width = 0.0;
     p.run.threads = 0;
     p.bed.parent_thickness = s.bed_spec().parent_thickness;
+    // A friction raised after deposition moves no grain (`setup::bed::change_friction`): the
+    // bed hit is the deposited one, as when the friction is changed at release.
+    if s.material.friction >= mu_dep {
+        p.bed.friction_change = Default::default();
+    }
     if s.bed.thickness <= 0.0 && s.bed.from.is_empty() {
         p.run.seed = 0;
         p.bed = Default::default();

@@ -129,7 +129,19 @@ pub fn run(
         no_cache: plan.no_cache,
         reuse: plan.reuse.clone(),
     };
-    let split = queue::run_studies(std::slice::from_ref(&work), plan.jobs, hooks)?[0];
+    let mut split = queue::run_studies(std::slice::from_ref(&work), plan.jobs, hooks)?[0];
+    if plan.case.is_none() && spec.auto_realisations {
+        let mut works = vec![(spec.clone(), base_dir.to_path_buf(), cases.to_vec())];
+        let more = auto_rounds(
+            std::slice::from_ref(&plan.out),
+            &mut works,
+            plan.jobs,
+            plan.no_cache,
+            &[plan.reuse.clone()],
+            hooks,
+        )?;
+        split.add(&more[0]);
+    }
     if plan.case.is_some() {
         return Ok(StudyOutcome {
             result: None,
@@ -176,6 +188,8 @@ pub fn realisations(
         cases: vec![],
         variants: vec![],
         realisations: n,
+        auto_realisations: false,
+        max_realisations: crate::study::spec::AUTO_CAP,
         analysis: Default::default(),
     };
     let r = (|| {
@@ -197,6 +211,65 @@ pub fn realisations(
     ))
 }
 
+/// The rounds of the studies of `works` (spec, base folder, cases run so far) that have
+/// `realisations = "auto"`, each in its folder of `dirs`: collect, grow the cases an
+/// undecided comparison reads (`study::auto`), run the new realisations in one queue, until
+/// none grows or a stop is asked for. Returns each study's split of the rounds' work.
+fn auto_rounds(
+    dirs: &[PathBuf],
+    works: &mut [(StudySpec, PathBuf, Vec<Case>)],
+    jobs: usize,
+    no_cache: bool,
+    reuse: &[Vec<PathBuf>],
+    hooks: &StudyHooks,
+) -> Result<Vec<Split>> {
+    let mut splits = vec![Split::default(); works.len()];
+    loop {
+        if hooks.stop.load(std::sync::atomic::Ordering::SeqCst) {
+            return Err(Error::Interrupted);
+        }
+        let mut grew = false;
+        for ((spec, base_dir, cases), dir) in works.iter_mut().zip(dirs) {
+            if !spec.auto_realisations {
+                continue;
+            }
+            let points = cases.iter().map(|c| c.point + 1).max().unwrap_or(0);
+            let counts = crate::study::auto::counts_of(cases, points);
+            let r = folder::collect(dir)?;
+            if !r.missing.is_empty() {
+                continue;
+            }
+            if let Some(next) = crate::study::auto::next_round(&r, &counts, spec.max_realisations) {
+                let added: usize = next.iter().zip(&counts).map(|(a, b)| a - b).sum();
+                (hooks.say)(&format!(
+                    "study {}: realisations = auto, {added} more runs for the comparisons still undecided",
+                    spec.name
+                ));
+                *cases = spec.expand_counts(base_dir, &next)?;
+                grew = true;
+            }
+        }
+        if !grew {
+            return Ok(splits);
+        }
+        let w: Vec<Work> = works
+            .iter()
+            .zip(dirs)
+            .zip(reuse)
+            .map(|(((_, _, cases), dir), reuse)| Work {
+                out: dir,
+                cases,
+                only: (0..cases.len()).collect(),
+                no_cache,
+                reuse: reuse.clone(),
+            })
+            .collect();
+        for (s, more) in splits.iter_mut().zip(queue::run_studies(&w, jobs, hooks)?) {
+            s.add(&more);
+        }
+    }
+}
+
 /// A single-quoted shell word.
 fn shell_quote(s: &str) -> String {
     format!("'{}'", s.replace('\'', "'\\''"))
@@ -211,6 +284,12 @@ pub fn emit_slurm(
     cases: &[Case],
     exe: &Path,
 ) -> Result<PathBuf> {
+    if spec.auto_realisations {
+        return Err(Error::Input(format!(
+            "--emit-slurm {}: realisations = \"auto\" decides its runs from the results of earlier ones, which a job array cannot; give a number of realisations",
+            dir.display()
+        )));
+    }
     prepare_folder(dir, spec, base_dir, cases)?;
     let abs = std::fs::canonicalize(dir).map_err(Error::io(dir))?;
     let q = |p: &Path| shell_quote(&p.display().to_string());
@@ -264,7 +343,7 @@ pub fn paper(
     out: &Path,
     jobs: usize,
     no_cache: bool,
-    realisations: Option<usize>,
+    realisations: Option<&str>,
     hooks: &StudyHooks,
     each: &dyn Fn(&StudyResult, &Split),
 ) -> Result<(PathBuf, Vec<StudyResult>, f64)> {
@@ -276,7 +355,7 @@ pub fn paper(
     for name in order {
         let (mut spec, base_dir) = StudySpec::load(name)?;
         if let Some(n) = realisations {
-            spec.realisations = n;
+            spec.set_realisations(n)?;
         }
         studies.push((spec, base_dir));
     }
@@ -342,7 +421,20 @@ pub fn studies_in_one_queue(
             reuse: dirs[..k].to_vec(),
         })
         .collect();
-    let splits = queue::run_studies(&works, jobs, hooks)?;
+    let mut splits = queue::run_studies(&works, jobs, hooks)?;
+    if studies.iter().any(|(s, _)| s.auto_realisations) {
+        let reuse: Vec<Vec<PathBuf>> = works.iter().map(|w| w.reuse.clone()).collect();
+        drop(works);
+        let mut rounds: Vec<(StudySpec, PathBuf, Vec<Case>)> = studies
+            .iter()
+            .zip(all_cases)
+            .map(|((s, b), c)| (s.clone(), b.clone(), c))
+            .collect();
+        let more = auto_rounds(&dirs, &mut rounds, jobs, no_cache, &reuse, hooks)?;
+        for (s, m) in splits.iter_mut().zip(&more) {
+            s.add(m);
+        }
+    }
     let mut results = Vec::new();
     for (dir, split) in dirs.iter().zip(&splits) {
         let r = folder::collect(dir)?;

@@ -191,11 +191,17 @@ fn variant_row(name: String, keys: String, rows: &[&CaseMetrics], s: &StudyResul
         },
     };
     let targets = vec![
-        stat_target("P0 (kN)", paper::P0_N, Stat::of(&at(rows, 0.0)), 1e-3, "kN"),
+        stat_target(
+            "P0 (kN)",
+            paper::P0_N,
+            Stat::of_positive(&at(rows, 0.0)),
+            1e-3,
+            "kN",
+        ),
         stat_target(
             "largest force at 0.8 cm (kN)",
             paper::PEAK_0_8_CM_N,
-            Stat::of(&at(rows, THIN_M)),
+            Stat::of_positive(&at(rows, THIN_M)),
             1e-3,
             "kN",
         ),
@@ -210,7 +216,7 @@ fn variant_row(name: String, keys: String, rows: &[&CaseMetrics], s: &StudyResul
         stat_target(
             "P_b at 8 cm (kN)",
             paper_plateau_n(),
-            Stat::of(&p_b),
+            Stat::of_positive(&p_b),
             1e-3,
             "kN",
         ),

@@ -78,9 +78,16 @@ pub struct StudySpec {
     /// (or every case) is run for each.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub variants: Vec<toml::Table>,
-    /// Bed realisations of every case (1: one bed per case).
+    /// Bed realisations of every case (1: one bed per case); with `auto_realisations`, those
+    /// of the first round.
     #[serde(default = "one", skip_serializing_if = "is_one")]
     pub realisations: usize,
+    /// `realisations = "auto"` in a study file: a case gets more realisations, cheapest first,
+    /// while a comparison it feeds is undecided (`study::auto`), up to `max_realisations`.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub auto_realisations: bool,
+    #[serde(default = "default_cap", skip_serializing_if = "is_default_cap")]
+    pub max_realisations: usize,
     #[serde(default)]
     pub analysis: AnalysisKeys,
 }
@@ -95,6 +102,25 @@ fn one() -> usize {
 
 fn is_one(n: &usize) -> bool {
     *n == 1
+}
+
+fn is_false(b: &bool) -> bool {
+    !*b
+}
+
+/// `max_realisations` unless given: enough that a 95 % interval of a case's mean shrinks to
+/// about a third of its width at 3 realisations.
+pub const AUTO_CAP: usize = 12;
+
+/// The realisations of every case in the first round of `realisations = "auto"`.
+pub const AUTO_START: usize = 3;
+
+fn default_cap() -> usize {
+    AUTO_CAP
+}
+
+fn is_default_cap(n: &usize) -> bool {
+    *n == AUTO_CAP
 }
 
 /// The most realisations a case may have.
@@ -156,7 +182,43 @@ impl Case {
 
 impl StudySpec {
     pub fn from_toml(text: &str) -> SResult<Self> {
-        toml::from_str(text).map_err(|e: toml::de::Error| StudyError(e.to_string()))
+        let mut t: toml::Table =
+            toml::from_str(text).map_err(|e: toml::de::Error| StudyError(e.to_string()))?;
+        match t.get("realisations") {
+            Some(toml::Value::String(a)) if a == "auto" => {
+                t.insert("realisations".into(), (AUTO_START as i64).into());
+                t.insert("auto_realisations".into(), true.into());
+            }
+            Some(toml::Value::String(other)) => {
+                return Err(format!(
+                    "realisations = {other:?}: expected a number of realisations or \"auto\""
+                )
+                .into());
+            }
+            _ => {}
+        }
+        t.try_into()
+            .map_err(|e: toml::de::Error| StudyError(e.to_string()))
+    }
+
+    /// `realisations` as a command line gives it: a number, or "auto".
+    pub fn set_realisations(&mut self, arg: &str) -> SResult<()> {
+        if arg == "auto" {
+            self.auto_realisations = true;
+            self.realisations = AUTO_START;
+            return Ok(());
+        }
+        match arg.parse::<usize>() {
+            Ok(n) => {
+                self.realisations = n;
+                self.auto_realisations = false;
+                Ok(())
+            }
+            Err(_) => Err(format!(
+                "--realisations {arg}: expected a number of realisations or \"auto\""
+            )
+            .into()),
+        }
     }
 
     pub fn to_toml(&self) -> String {
@@ -210,8 +272,31 @@ impl StudySpec {
             )
             .into());
         }
+        if self.auto_realisations
+            && !(self.realisations..=MAX_REALISATIONS).contains(&self.max_realisations)
+        {
+            return Err(format!(
+                "max_realisations = {}: must be {} to {MAX_REALISATIONS} (at least the first round's realisations)",
+                self.max_realisations, self.realisations
+            )
+            .into());
+        }
+        let n = self.points(base_dir)?.len();
+        self.expand_counts(base_dir, &vec![self.realisations; n])
+    }
+
+    /// Realisations per point of the sweep when a round of `realisations = "auto"` runs more.
+    /// The run's index is point x `max_realisations` + realisation then (point x
+    /// realisations + realisation with a fixed number), so that it does not move between
+    /// rounds.
+    pub fn expand_counts(&self, base_dir: &Path, counts: &[usize]) -> SResult<Vec<Case>> {
         let points = self.points(base_dir)?;
-        let n = self.realisations;
+        let stride = if self.auto_realisations {
+            self.max_realisations
+        } else {
+            self.realisations
+        };
+        let n = counts.iter().copied().max().unwrap_or(0).max(stride);
         if points.len().saturating_mul(n) > MAX_CASES {
             return Err(format!(
                 "{} cases x {n} realisations is more than {MAX_CASES} runs",
@@ -221,11 +306,11 @@ impl StudySpec {
         }
         let mut out = Vec::with_capacity(points.len() * n);
         for (point, (values, scenario, force)) in points.into_iter().enumerate() {
-            for k in 0..n {
+            for k in 0..counts.get(point).copied().unwrap_or(0) {
                 let mut scenario = scenario.clone();
                 scenario.run.seed = realisation_seed(scenario.run.seed, k);
                 out.push(Case {
-                    index: point * n + k,
+                    index: point * stride + k,
                     point,
                     realisation: k,
                     values: values.clone(),
@@ -647,7 +732,7 @@ mod tests {
         }
         let (t, d) = StudySpec::load("thickness").unwrap();
         let runs = t.expand(&d).unwrap();
-        assert_eq!(runs.len(), 17 * 3, "17 thicknesses on 3 realisations");
+        assert_eq!(runs.len(), 21 * 3, "21 thicknesses on 3 realisations");
         let h: Vec<f64> = runs
             .iter()
             .filter(|c| c.realisation == 0)

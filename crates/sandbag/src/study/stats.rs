@@ -58,6 +58,30 @@ impl Stat {
         })
     }
 
+    /// As `of`, for a quantity that cannot be negative (a force, a duration, a depth): the
+    /// interval is taken on the log scale, mean x/ exp(t sd / (mean sqrt(n))) (the delta
+    /// method's standard error of ln(mean)), so that it never reaches below zero however few
+    /// the realisations or wide their spread; to first order in sd / mean it is the Student-t
+    /// interval. A sample with a negative value, or a zero mean, keeps the Student-t interval,
+    /// its lower bound cut at 0 where the values are all >= 0.
+    pub fn of_positive(v: &[f64]) -> Option<Stat> {
+        let mut st = Stat::of(v)?;
+        if v.iter().any(|x| *x < 0.0) {
+            return Some(st);
+        }
+        if let (Some(sd), Some(_)) = (st.sd, st.ci) {
+            st.ci = Some(if st.mean > 0.0 {
+                let h =
+                    t_quantile(0.5 + 0.5 * LEVEL, (st.n - 1) as f64) * sd / (st.n as f64).sqrt();
+                let f = (h / st.mean).exp();
+                (st.mean / f, st.mean * f)
+            } else {
+                (0.0, 0.0)
+            });
+        }
+        Some(st)
+    }
+
     /// The same statistic of `scale` times the values.
     pub fn scaled(&self, scale: f64) -> Stat {
         let s = |x: f64| scale * x;
@@ -95,6 +119,7 @@ impl Stat {
             ),
             None => format!("{:.d$} (N = 1)", self.mean, d = digits),
         }
+        .replace("(N = 2)", "(N = 2 only: an interval from two values)")
     }
 }
 
@@ -592,5 +617,50 @@ mod tests {
             judge_boot(&b(Some(2.0), 1.0, 1000), 4.0, 0.15, "-").0,
             Verdict::Differs
         );
+    }
+
+    #[test]
+    fn a_quantity_that_cannot_be_negative_never_gets_a_negative_bound() {
+        // The draws of the 0.8 cm peak (kN) and a pair far apart.
+        for v in [
+            &[3.82, 7.64, 3.99][..],
+            &[4.89, 0.1][..],
+            &[1e-3, 5.0, 0.0][..],
+            &[2.0, 2.0][..],
+        ] {
+            let lin = Stat::of(v).unwrap();
+            let pos = Stat::of_positive(v).unwrap();
+            let (lo, hi) = pos.ci.unwrap();
+            assert!(
+                lo >= 0.0 && lo <= pos.mean && hi >= pos.mean,
+                "{v:?}: {pos:?}"
+            );
+            assert_eq!((pos.mean, pos.sd), (lin.mean, lin.sd));
+        }
+        assert!(Stat::of(&[3.82, 7.64, 3.99]).unwrap().ci.unwrap().0 < 0.0);
+        // Close values: about the Student-t interval.
+        let (a, b) = (
+            Stat::of(&[10.0, 10.2, 9.9, 10.1]).unwrap().ci.unwrap(),
+            Stat::of_positive(&[10.0, 10.2, 9.9, 10.1])
+                .unwrap()
+                .ci
+                .unwrap(),
+        );
+        assert!(
+            (a.0 - b.0).abs() < 0.01 && (a.1 - b.1).abs() < 0.01,
+            "{a:?} {b:?}"
+        );
+        // A negative value: the quantity can be negative after all, the Student-t interval.
+        assert_eq!(
+            Stat::of_positive(&[-1.0, 2.0, 3.0]).unwrap().ci,
+            Stat::of(&[-1.0, 2.0, 3.0]).unwrap().ci
+        );
+    }
+
+    #[test]
+    fn an_interval_from_two_values_is_marked() {
+        let t = Stat::of_positive(&[4.0, 5.0]).unwrap().text(2);
+        assert!(t.contains("N = 2 only"), "{t}");
+        assert!(!Stat::of(&[4.0, 5.0, 6.0]).unwrap().text(2).contains("only"));
     }
 }

@@ -10,6 +10,9 @@ use serde::Serialize;
 pub struct Metric {
     pub name: &'static str,
     pub of: fn(&CaseMetrics, Option<f64>) -> Option<f64>,
+    /// It cannot be negative (a force, a time, a depth, a count): its interval respects that
+    /// (`Stat::of_positive`).
+    pub positive: bool,
 }
 
 /// Every quantity summarised, in the order of summary.csv. `lambda` uses the study's P0 (the
@@ -18,70 +21,87 @@ pub const METRICS: &[Metric] = &[
     Metric {
         name: "P_b_N",
         of: |r, _| r.p_b.map(|p| p.force_n),
+        positive: true,
     },
     Metric {
         name: "P_a_N",
         of: |r, _| r.p_a.map(|p| p.force_n),
+        positive: true,
     },
     Metric {
         name: "max_peak_N",
         of: |r, _| Some(r.max_peak_n),
+        positive: true,
     },
     Metric {
         name: "lambda",
         of: |r, p0| p0.map(|p0| (p0 - r.max_peak_n) / p0),
+        positive: false,
     },
     Metric {
         name: "peak_dt_s",
         of: |r, _| r.peak_dt_s,
+        positive: true,
     },
     Metric {
         name: "peak_dS_m",
         of: |r, _| r.peak_ds_m,
+        positive: true,
     },
     Metric {
         name: "impact_duration_s",
         of: |r, _| Some(r.impact_duration_s),
+        positive: true,
     },
     Metric {
         name: "crater_depth_m",
         of: |r, _| Some(r.crater_depth_m),
+        positive: true,
     },
     Metric {
         name: "packing_fraction",
         of: |r, _| Some(r.packing_fraction),
+        positive: true,
     },
     Metric {
         name: "packing_fraction_global",
         of: |r, _| Some(r.packing_fraction_global),
+        positive: true,
     },
     Metric {
         name: "coordination",
         of: |r, _| Some(r.coordination),
+        positive: true,
     },
     Metric {
         name: "bed_thickness_m",
         of: |r, _| Some(r.bed_thickness_m),
+        positive: true,
     },
     Metric {
         name: "particles",
         of: |r, _| Some(r.particles as f64),
+        positive: true,
     },
     Metric {
         name: "contact_time_s",
         of: |r, _| Some(r.contact_time_s),
+        positive: true,
     },
     Metric {
         name: "P_b_time_s",
         of: |r, _| r.p_b.map(|p| p.time_s),
+        positive: true,
     },
     Metric {
         name: "P_a_time_s",
         of: |r, _| r.p_a.map(|p| p.time_s),
+        positive: true,
     },
     Metric {
         name: "max_peak_time_s",
         of: |r, _| Some(r.max_peak_time_s),
+        positive: true,
     },
 ];
 
@@ -145,7 +165,12 @@ pub fn summarise(rows: &[CaseMetrics], p0: Option<f64>) -> Vec<CaseSummary> {
                 .iter()
                 .map(|m| {
                     let v: Vec<f64> = ok.iter().filter_map(|r| (m.of)(r, p0)).collect();
-                    (m.name, Stat::of(&v))
+                    let st = if m.positive {
+                        Stat::of_positive(&v)
+                    } else {
+                        Stat::of(&v)
+                    };
+                    (m.name, st)
                 })
                 .collect();
             CaseSummary {

@@ -4,7 +4,7 @@
 //! cover what the row needs).
 
 use crate::paper;
-use crate::study::analysis::CaseMetrics;
+use crate::study::analysis::{self, CaseMetrics};
 use crate::study::result::{StudyKind, StudyResult};
 use crate::study::stats::{Boot, Stat, Verdict, judge, judge_boot, judge_sign};
 use crate::study::summary::CaseSummary;
@@ -24,6 +24,10 @@ pub struct Comparison {
     pub why: String,
     /// Realisations behind the row (the fewest of the cases it uses).
     pub n: usize,
+    /// The cases (points of the sweep) the row reads; None: every case of its study (what
+    /// `realisations = "auto"` adds realisations to while the row is undecided).
+    #[serde(skip)]
+    pub points: Option<Vec<usize>>,
 }
 
 impl Comparison {
@@ -82,6 +86,7 @@ fn stat_row(
             verdict: Verdict::NotSupported,
             why: "no realisation has it".into(),
             n: 0,
+            points: None,
         },
         Some(st) => {
             let (verdict, why) = judge(st.mean, st.ci, paper_value, tol);
@@ -92,6 +97,7 @@ fn stat_row(
                 verdict,
                 why,
                 n: st.n,
+                points: None,
             }
         }
     }
@@ -128,7 +134,14 @@ fn boot_row(
         verdict,
         why,
         n,
+        points: None,
     }
+}
+
+/// A row that reads one case (point) alone.
+fn one_case(point: usize, mut c: Comparison) -> Comparison {
+    c.points = Some(vec![point]);
+    c
 }
 
 fn not_supported(what: &str, paper_text: &str, why: String) -> Comparison {
@@ -139,6 +152,7 @@ fn not_supported(what: &str, paper_text: &str, why: String) -> Comparison {
         verdict: Verdict::NotSupported,
         why,
         n: 0,
+        points: None,
     }
 }
 
@@ -172,7 +186,25 @@ fn trend_row(
         verdict,
         why,
         n,
+        points: None,
     }
+}
+
+/// Whether a report may state the quantity of the rows whose `what` starts with `what`: not
+/// when the study's own comparison calls it not supported (a study with no such row, one not
+/// compared with the paper, states what it computed).
+pub fn may_state(rows: &[Comparison], what: &str) -> Result<(), String> {
+    match rows.iter().find(|c| c.what.starts_with(what)) {
+        Some(c) if c.verdict == Verdict::NotSupported => Err(c.why.clone()),
+        _ => Ok(()),
+    }
+}
+
+/// The titles of the rows a report's text and figures state outside the table.
+pub mod rows {
+    pub const H_C: &str = "critical thickness H_c (Fig. 6b)";
+    pub const DS_FIT: &str = "dS(H) between the peaks (Fig. 7a)";
+    pub const DT_FIT: &str = "dt(H) between the peaks (Fig. 7b)";
 }
 
 /// The range of bed thicknesses (m) of a study's beds.
@@ -198,25 +230,26 @@ pub fn comparisons(studies: &[StudyResult]) -> Vec<Comparison> {
             .unwrap_or(0);
         match s.kind() {
             StudyKind::ImpactLaws => {}
-            StudyKind::Thickness => thickness_rows(&mut out, s, &means, &sums, n_min),
-            StudyKind::Friction => {
-                let peak = trend_uncertainty(&s.rows, |r| r.friction, |r| r.max_peak_n);
-                let crater = trend_uncertainty(&s.rows, |r| r.friction, |r| r.crater_depth_m);
-                out.push(trend_row(
-                    "peak force vs mu_pp (Fig. 10a)",
-                    "rises with friction",
-                    &peak,
-                    1.0,
-                    n_min,
-                ));
-                out.push(trend_row(
-                    "crater depth vs mu_pp (Fig. 10b)",
-                    "falls, then levels off",
-                    &crater,
-                    -1.0,
-                    n_min,
-                ));
+            StudyKind::Thickness => {
+                let start = out.len();
+                thickness_rows(&mut out, s, &means, &sums, n_min);
+                // Every row but the bare plate's reads beds of several thicknesses.
+                let moving = not_at_rest(&s.rows, |r| r.bed_thickness_target_m);
+                if !moving.is_empty() {
+                    let hs: Vec<String> = moving
+                        .iter()
+                        .map(|h| format!("{:.2} cm", 100.0 * h))
+                        .collect();
+                    for c in out[start..]
+                        .iter_mut()
+                        .filter(|c| !c.what.starts_with("P0"))
+                    {
+                        c.verdict = Verdict::NotSupported;
+                        c.why = format!("bed not at rest at H = {}", hs.join(", "));
+                    }
+                }
             }
+            StudyKind::Friction => friction_rows(&mut out, s),
             StudyKind::Packing => {
                 let c0: Vec<&Stat> = sums
                     .iter()
@@ -236,29 +269,158 @@ pub fn comparisons(studies: &[StudyResult]) -> Vec<Comparison> {
                     },
                     why: "our range must reach within 0.01 of both ends".into(),
                     n: n_min,
+                    points: None,
                 });
-                let peak = trend_uncertainty(&s.rows, |r| r.packing_fraction, |r| r.max_peak_n);
-                let crater =
-                    trend_uncertainty(&s.rows, |r| r.packing_fraction, |r| r.crater_depth_m);
-                out.push(trend_row(
+                let c0 = |r: &CaseMetrics| r.packing_fraction;
+                out.push(rest_trend_row(
                     "peak force vs C0 (Fig. 11a)",
                     "flat below 0.56, rising above",
-                    &peak,
+                    &s.rows,
+                    c0,
+                    |r| r.max_peak_n,
                     1.0,
-                    n_min,
+                    "C0",
                 ));
-                out.push(trend_row(
+                out.push(rest_trend_row(
                     "crater depth vs C0 (Fig. 11b)",
                     "falls as C0 rises",
-                    &crater,
+                    &s.rows,
+                    c0,
+                    |r| r.crater_depth_m,
                     -1.0,
-                    n_min,
+                    "C0",
                 ));
             }
             StudyKind::Sensitivity | StudyKind::Other => {}
         }
     }
     out
+}
+
+/// The protocols of a friction study: its variants by name (one unnamed without), each with
+/// its runs, in order of first appearance.
+pub fn protocols(s: &StudyResult) -> Vec<(String, Vec<CaseMetrics>)> {
+    let mut out: Vec<(String, Vec<CaseMetrics>)> = Vec::new();
+    for r in &s.rows {
+        let name = r
+            .values
+            .iter()
+            .find(|(k, _)| k == "variant")
+            .map_or(String::new(), |(_, v)| v.trim_matches('"').to_string());
+        match out.iter_mut().find(|p| p.0 == name) {
+            Some(p) => p.1.push(r.clone()),
+            None => out.push((name, vec![r.clone()])),
+        }
+    }
+    out
+}
+
+/// The x of the runs whose bed was not at rest when hit, in order.
+pub fn not_at_rest(rows: &[CaseMetrics], x: fn(&CaseMetrics) -> f64) -> Vec<f64> {
+    let mut v: Vec<f64> = rows
+        .iter()
+        .filter(|r| r.bed_at_rest == Some(false))
+        .map(x)
+        .collect();
+    v.sort_by(f64::total_cmp);
+    v.dedup();
+    v
+}
+
+/// Trends need this many cases (distinct x) with beds at rest.
+const TREND_CASES: usize = 3;
+
+/// A trend row over the runs whose beds were at rest, saying which were left out.
+fn rest_trend_row(
+    what: &str,
+    paper_text: &str,
+    rows: &[CaseMetrics],
+    x: fn(&CaseMetrics) -> f64,
+    y: fn(&CaseMetrics) -> f64,
+    sign: f64,
+    xname: &str,
+) -> Comparison {
+    if rows.is_empty() {
+        return not_supported(what, paper_text, "no run has it".into());
+    }
+    let moving = not_at_rest(rows, x);
+    let rest: Vec<CaseMetrics> = rows
+        .iter()
+        .filter(|r| r.bed_at_rest != Some(false))
+        .cloned()
+        .collect();
+    let list = |v: &[f64]| {
+        v.iter()
+            .map(|x| format!("{x}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let mut xs: Vec<f64> = rest.iter().map(x).collect();
+    xs.sort_by(f64::total_cmp);
+    xs.dedup();
+    if xs.len() < TREND_CASES {
+        return not_supported(
+            what,
+            paper_text,
+            format!(
+                "bed not at rest at {xname} = {}: {} cases at rest, a trend needs {TREND_CASES}",
+                list(&moving),
+                xs.len()
+            ),
+        );
+    }
+    let n = analysis::case_groups(&rest)
+        .iter()
+        .map(|g| g.iter().filter(|r| !r.diverged).count())
+        .filter(|n| *n > 0)
+        .min()
+        .unwrap_or(0);
+    let mut row = trend_row(what, paper_text, &trend_uncertainty(&rest, x, y), sign, n);
+    if !moving.is_empty() {
+        row.why += &format!("; beds not at rest left out: {xname} = {}", list(&moving));
+    }
+    row
+}
+
+/// §4.1 per protocol: the largest force, P_b and the crater against the friction, over the
+/// beds at rest.
+fn friction_rows(out: &mut Vec<Comparison>, s: &StudyResult) {
+    let mu = |r: &CaseMetrics| r.friction;
+    for (name, rows) in protocols(s) {
+        let tag = if name.is_empty() {
+            String::new()
+        } else {
+            format!(" [{name}]")
+        };
+        out.push(rest_trend_row(
+            &format!("peak force vs mu_pp (Fig. 10a){tag}"),
+            "rises with friction",
+            &rows,
+            mu,
+            |r| r.max_peak_n,
+            1.0,
+            "mu_pp",
+        ));
+        let with_pb: Vec<CaseMetrics> = rows.iter().filter(|r| r.p_b.is_some()).cloned().collect();
+        out.push(rest_trend_row(
+            &format!("P_b vs mu_pp (Fig. 10a, the stress wave){tag}"),
+            "rises with friction",
+            &with_pb,
+            mu,
+            |r| r.p_b.map_or(f64::NAN, |p| p.force_n),
+            1.0,
+            "mu_pp",
+        ));
+        out.push(rest_trend_row(
+            &format!("crater depth vs mu_pp (Fig. 10b){tag}"),
+            "falls, then levels off",
+            &rows,
+            mu,
+            |r| r.crater_depth_m,
+            -1.0,
+            "mu_pp",
+        ));
+    }
 }
 
 fn thickness_rows(
@@ -271,37 +433,46 @@ fn thickness_rows(
     use tolerance as tol;
     let at = |h: f64| case_at(sums, &s.rows, h).map(|k| &sums[k]);
     if let Some(c) = at(0.0) {
-        out.push(stat_row(
-            "P0, bare plate (Fig. 4)",
-            "13.46 kN",
-            c.stat("max_peak_N"),
-            paper::P0_N,
-            tol::P0,
-            1e-3,
-            "kN",
-            2,
+        out.push(one_case(
+            c.case,
+            stat_row(
+                "P0, bare plate (Fig. 4)",
+                "13.46 kN",
+                c.stat("max_peak_N"),
+                paper::P0_N,
+                tol::P0,
+                1e-3,
+                "kN",
+                2,
+            ),
         ));
     }
     if let Some(c) = at(0.008) {
-        out.push(stat_row(
-            "max peak at H = 0.8 cm (Fig. 5)",
-            "6.73 kN",
-            c.stat("max_peak_N"),
-            paper::PEAK_0_8_CM_N,
-            tol::PEAK,
-            1e-3,
-            "kN",
-            2,
+        out.push(one_case(
+            c.case,
+            stat_row(
+                "max peak at H = 0.8 cm (Fig. 5)",
+                "6.73 kN",
+                c.stat("max_peak_N"),
+                paper::PEAK_0_8_CM_N,
+                tol::PEAK,
+                1e-3,
+                "kN",
+                2,
+            ),
         ));
-        out.push(stat_row(
-            "lambda at H = 0.8 cm",
-            "50 %",
-            c.stat("lambda"),
-            paper::LAMBDA_0_8_CM,
-            tol::LAMBDA,
-            100.0,
-            "%",
-            0,
+        out.push(one_case(
+            c.case,
+            stat_row(
+                "lambda at H = 0.8 cm",
+                "50 %",
+                c.stat("lambda"),
+                paper::LAMBDA_0_8_CM,
+                tol::LAMBDA,
+                100.0,
+                "%",
+                0,
+            ),
         ));
     }
     let Some(u) = s.thickness_uncertainty() else {
@@ -313,7 +484,7 @@ fn thickness_rows(
         100.0 * h_lo,
         100.0 * h_hi
     );
-    let hc_what = "critical thickness H_c (Fig. 6b)";
+    let hc_what = rows::H_C;
     if h_lo < paper::H_C_M && h_hi >= 2.0 * paper::H_C_M {
         out.push(boot_row(
             hc_what,
@@ -469,15 +640,18 @@ fn thickness_rows(
     }
     out.push(reaches_plate_row(s, sums, n_min));
     if let Some(c) = at(0.07) {
-        out.push(stat_row(
-            "H = 7 cm: projectile at the surface (Fig. 13)",
-            "55.8 ms",
-            c.stat("contact_time_s"),
-            paper::SURFACE_AT_7_CM_S,
-            tol::ARRIVAL,
-            1e3,
-            "ms",
-            2,
+        out.push(one_case(
+            c.case,
+            stat_row(
+                "H = 7 cm: projectile at the surface (Fig. 13)",
+                "55.8 ms",
+                c.stat("contact_time_s"),
+                paper::SURFACE_AT_7_CM_S,
+                tol::ARRIVAL,
+                1e3,
+                "ms",
+                2,
+            ),
         ));
         // Times since release depend on the release (the analytic fall from 0.30 m at 5 m/s
         // ends at 56.8 ms); the delay after contact does not.
@@ -487,15 +661,18 @@ fn thickness_rows(
             .filter(|r| !r.diverged && r.case == c.case)
             .filter_map(|r| r.p_b.map(|p| p.time_s - r.contact_time_s))
             .collect();
-        out.push(stat_row(
-            "H = 7 cm: stress-wave peak after surface contact (Fig. 13: 55.8 to 57.2 ms)",
-            "1.4 ms",
-            Stat::of(&delays).as_ref(),
-            paper::STRESS_PEAK_DELAY_7_CM_S,
-            tol::STRESS_DELAY,
-            1e3,
-            "ms",
-            2,
+        out.push(one_case(
+            c.case,
+            stat_row(
+                "H = 7 cm: stress-wave peak after surface contact (Fig. 13: 55.8 to 57.2 ms)",
+                "1.4 ms",
+                Stat::of_positive(&delays).as_ref(),
+                paper::STRESS_PEAK_DELAY_7_CM_S,
+                tol::STRESS_DELAY,
+                1e3,
+                "ms",
+                2,
+            ),
         ));
     }
     let beds = means
@@ -514,6 +691,7 @@ fn thickness_rows(
             verdict,
             why,
             n: n_min,
+            points: None,
         });
     } else {
         out.push(not_supported(
@@ -570,6 +748,7 @@ fn p_a_row(plateau: &Boot, h_c: &Boot, n: usize) -> Comparison {
         verdict,
         why,
         n,
+        points: None,
     }
 }
 
@@ -638,11 +817,12 @@ fn reaches_plate_row(s: &StudyResult, sums: &[CaseSummary], n: usize) -> Compari
         verdict,
         why: "by bed: every realisation up to 6 cm, none from 8 cm".into(),
         n,
+        points: None,
     }
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::output::run_folder::Summary;
     use crate::setup::scenario::Scenario;
@@ -651,7 +831,7 @@ mod tests {
     /// A thickness study of the paper's set-up: case k at H = peaks[k].0 has, on realisation
     /// j, the largest bottom force peaks[k].1 x (1 + spread[j]) (a direct hit while on the
     /// plate below 3 cm, a stress-wave peak above).
-    fn thickness_study(peaks: &[(f64, f64)], spread: &[f64]) -> StudyResult {
+    pub(crate) fn thickness_study(peaks: &[(f64, f64)], spread: &[f64]) -> StudyResult {
         let mut rows = Vec::new();
         for (k, &(h, peak)) in peaks.iter().enumerate() {
             for (j, e) in spread.iter().enumerate() {
@@ -808,5 +988,95 @@ mod tests {
             .unwrap()
             .to_toml();
         assert!(comparisons(&[s]).is_empty());
+    }
+
+    #[test]
+    fn a_bed_not_at_rest_makes_the_rows_that_read_it_not_supported() {
+        let mut s = thickness_study(&PAPER, &[-0.01, 0.0, 0.01]);
+        for r in s.rows.iter_mut() {
+            r.bed_at_rest = Some(r.bed_thickness_target_m != 0.02 || r.realisation != 1);
+        }
+        let c = comparisons(&[s]);
+        assert_eq!(row(&c, "P0").verdict, Verdict::Agrees);
+        for what in ["critical thickness", "max peak at H = 0.8 cm"] {
+            let r = row(&c, what);
+            assert_eq!(r.verdict, Verdict::NotSupported, "{r:?}");
+            assert!(r.why.contains("bed not at rest at H = 2.00 cm"), "{r:?}");
+        }
+    }
+
+    /// A friction study of two protocols, the peak rising with friction in both; in the
+    /// second the frictionless bed was not at rest.
+    fn friction_study() -> StudyResult {
+        let mut s = thickness_study(&[(0.08, 1000.0)], &[0.0]);
+        s.rows.clear();
+        for (p, name) in ["lowered", "raised"].iter().enumerate() {
+            for (k, mu) in [0.0, 0.2, 0.5, 1.0].iter().enumerate() {
+                for j in 0..3 {
+                    let mut r = CaseMetrics::new(
+                        4 * p + k,
+                        vec![
+                            ("variant".into(), format!("\"{name}\"")),
+                            ("material.friction".into(), mu.to_string()),
+                        ],
+                        &Scenario::paper(),
+                        &Summary {
+                            end_reason: "at rest".into(),
+                            ..Default::default()
+                        },
+                        &[],
+                        &AnalysisKeys::default(),
+                    );
+                    r.realisation = j;
+                    r.friction = *mu;
+                    r.bed_thickness_target_m = 0.08;
+                    r.max_peak_n = 1000.0 + 500.0 * mu + 10.0 * j as f64;
+                    r.crater_depth_m = 0.05 - 0.01 * mu - 0.001 * j as f64;
+                    r.bed_at_rest = Some(!(p == 1 && *mu == 0.0));
+                    s.rows.push(r);
+                }
+            }
+        }
+        s
+    }
+
+    #[test]
+    fn each_friction_protocol_is_compared_over_its_beds_at_rest() {
+        let s = friction_study();
+        assert_eq!(s.kind(), StudyKind::Friction);
+        let c = comparisons(&[s]);
+        let a = row(&c, "peak force vs mu_pp (Fig. 10a) [lowered]");
+        assert_eq!(a.verdict, Verdict::Agrees, "{a:?}");
+        assert!(!a.why.contains("not at rest"), "{a:?}");
+        let b = row(&c, "peak force vs mu_pp (Fig. 10a) [raised]");
+        assert_eq!(b.verdict, Verdict::Agrees, "{b:?}");
+        assert!(
+            b.why.contains("beds not at rest left out: mu_pp = 0"),
+            "{b:?}"
+        );
+        let cr = row(&c, "crater depth vs mu_pp (Fig. 10b) [raised]");
+        assert_eq!(cr.verdict, Verdict::Agrees, "{cr:?}");
+        // No P_b in these runs: nothing to say about it.
+        assert_eq!(row(&c, "P_b vs mu_pp").verdict, Verdict::NotSupported);
+    }
+
+    #[test]
+    fn the_report_states_no_quantity_its_comparison_calls_not_supported() {
+        // Beds of 0 to 0.8 cm: H_c is not supported, so neither the text nor the figure
+        // states one, though the case means give one.
+        let s = thickness_study(
+            &[(0.0, 13_460.0), (0.004, 9_000.0), (0.008, 6_730.0)],
+            &[-0.01, 0.0, 0.01],
+        );
+        assert!(s.thickness().is_some_and(|t| t.h_c_m.is_some()));
+        let dir = std::env::temp_dir().join(format!("sandbag-report-hc-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let page = crate::study::report::write_report(&dir, "t", &[s], &[], None).unwrap();
+        let html = std::fs::read_to_string(page).unwrap();
+        let _ = std::fs::remove_dir_all(&dir);
+        assert!(html.contains("H_c is not stated"), "{html}");
+        assert!(!html.contains("H_c = "), "{html}");
+        assert!(html.contains("H_c not stated"), "the figure's caption");
     }
 }

@@ -4,6 +4,7 @@ use crate::output::plot::{Chart, Curve, Kind, figure};
 use crate::paper;
 use crate::run::drop::Sample;
 use crate::study::analysis::{self, CaseMetrics};
+use crate::study::report::comparison::{comparisons, may_state, rows};
 use crate::study::result::{StudyKind, StudyResult};
 use crate::study::stats::Stat;
 use std::path::{Path, PathBuf};
@@ -179,11 +180,31 @@ impl Spread {
         Self::of_rows(&s.rows, x, y, scale)
     }
 
+    /// As `of`, for a quantity that may be negative (the buffer ratio).
+    fn of_signed(
+        s: &StudyResult,
+        x: impl Fn(&CaseMetrics) -> f64,
+        y: impl Fn(&CaseMetrics) -> Option<f64>,
+        scale: (f64, f64),
+    ) -> Self {
+        Self::of_rows_as(&s.rows, x, y, scale, false)
+    }
+
     fn of_rows(
         rows: &[CaseMetrics],
         x: impl Fn(&CaseMetrics) -> f64,
         y: impl Fn(&CaseMetrics) -> Option<f64>,
         scale: (f64, f64),
+    ) -> Self {
+        Self::of_rows_as(rows, x, y, scale, true)
+    }
+
+    fn of_rows_as(
+        rows: &[CaseMetrics],
+        x: impl Fn(&CaseMetrics) -> f64,
+        y: impl Fn(&CaseMetrics) -> Option<f64>,
+        scale: (f64, f64),
+        positive: bool,
     ) -> Self {
         let mut v: Vec<((f64, f64), (f64, f64), Vec<(f64, f64)>)> = Vec::new();
         for g in analysis::case_groups(rows) {
@@ -192,7 +213,14 @@ impl Spread {
                 continue;
             };
             let ys: Vec<f64> = ok.iter().filter_map(|r| y(r)).collect();
-            let Some(st) = Stat::of(&ys) else { continue };
+            // Every quantity plotted with bars but the buffer ratio cannot be negative: its
+            // bars are those of summary.csv (`Stat::of_positive`).
+            let st = if positive {
+                Stat::of_positive(&ys)
+            } else {
+                Stat::of(&ys)
+            };
+            let Some(st) = st else { continue };
             let xm = scale.0 * x(&m);
             let bar = st
                 .ci
@@ -418,12 +446,17 @@ fn thickness_figures(sink: &mut Sink, s: &StudyResult) -> crate::Result<()> {
         1,
         (1000, 600),
     )?;
+    // Nothing the study's own comparison calls not supported is drawn.
+    let cmp = comparisons(std::slice::from_ref(s));
+    let hc_ok = may_state(&cmp, rows::H_C).is_ok();
     let hc: Vec<(f64, String)> = t
         .h_c_m
+        .filter(|_| hc_ok)
         .map(|x| vec![(100.0 * x, format!("H_c = {:.2} cm", 100.0 * x))])
         .unwrap_or_default();
     let hc_span: Vec<(f64, f64, String)> = u
         .as_ref()
+        .filter(|_| hc_ok)
         .and_then(|u| u.h_c_m.ci)
         .map(|(a, b)| vec![(100.0 * a, 100.0 * b, "95 % interval of H_c".to_string())])
         .unwrap_or_default();
@@ -445,7 +478,7 @@ fn thickness_figures(sink: &mut Sink, s: &StudyResult) -> crate::Result<()> {
     c1.vlines = hc.clone();
     c1.vspans = hc_span.clone();
     let p0 = t.p0_n;
-    let lambda = Spread::of(s, h, |r| Some((p0 - r.max_peak_n) / p0), (100.0, 100.0));
+    let lambda = Spread::of_signed(s, h, |r| Some((p0 - r.max_peak_n) / p0), (100.0, 100.0));
     let mut c2 = chart(
         "Buffer ratio against H",
         "bed thickness H (cm)",
@@ -479,10 +512,11 @@ fn thickness_figures(sink: &mut Sink, s: &StudyResult) -> crate::Result<()> {
             t.p0_n / 1e3,
             t.p0_source,
             100.0 * t.band,
-            u.as_ref().map_or(String::new(), |u| format!(
-                " (H_c = {} cm)",
-                u.h_c_m.text(100.0, 2)
-            ))
+            match (&u, may_state(&cmp, rows::H_C)) {
+                (_, Err(why)) => format!(" (H_c not stated: {why})"),
+                (Some(u), Ok(())) => format!(" (H_c = {} cm)", u.h_c_m.text(100.0, 2)),
+                (None, Ok(())) => String::new(),
+            }
         ),
         vec![c1, c2],
         2,
@@ -514,7 +548,7 @@ fn thickness_figures(sink: &mut Sink, s: &StudyResult) -> crate::Result<()> {
             .with(Kind::Dashed, 4),
         );
     }
-    if let Some(f) = t.ds_fit {
+    if let Some(f) = t.ds_fit.filter(|_| may_state(&cmp, rows::DS_FIT).is_ok()) {
         let name = match &u {
             Some(u) if u.ds_slope.ci.is_some() => format!(
                 "fit: slope {}, intercept {}",
@@ -543,7 +577,7 @@ fn thickness_figures(sink: &mut Sink, s: &StudyResult) -> crate::Result<()> {
             Curve::line("", vec![(brk, above(brk)), (6.0, above(6.0))]).with(Kind::Dashed, 4),
         );
     }
-    if let Some(f) = t.dt_fit {
+    if let Some(f) = t.dt_fit.filter(|_| may_state(&cmp, rows::DT_FIT).is_ok()) {
         let (a, b) = span(&dt.means);
         let name = match &u {
             Some(u) if u.dt_break_cm.ci.is_some() => format!(

@@ -1,7 +1,7 @@
 //! `report.html`: one self-contained page (figures inline as SVG, no script, no network),
 //! the comparison with the paper first, then one section per study.
 
-use super::comparison::comparisons;
+use super::comparison::{comparisons, may_state, rows};
 use super::figures::{case_label, figures, snap_label};
 use crate::study::analysis;
 use crate::study::result::StudyResult;
@@ -29,6 +29,79 @@ pub fn esc(s: &str) -> String {
 
 fn opt_kn(p: Option<analysis::PeakAt>) -> String {
     p.map_or("-".into(), |p| format!("{:.3}", p.force_n / 1e3))
+}
+
+/// How many realisations each case took under `realisations = "auto"`, and why it stopped.
+fn auto_section(html: &mut String, s: &StudyResult) {
+    let Ok(spec) = crate::study::spec::StudySpec::from_toml(&s.study_toml) else {
+        return;
+    };
+    if !spec.auto_realisations {
+        return;
+    }
+    let _ = write!(
+        html,
+        "<p>Realisations \"auto\": every case on {} beds, then {} more at a time, the cheapest cases (fewest grains) first, for the cases a comparison that cannot tell yet reads, up to {} (<code>max_realisations</code>).</p><table><thead><tr><th>case</th><th>swept</th><th>realisations</th><th>stopped because</th></tr></thead><tbody>",
+        spec.realisations,
+        crate::study::auto::STEP,
+        spec.max_realisations
+    );
+    let kind = s.kind();
+    for (p, n, why) in crate::study::auto::status(s, spec.max_realisations) {
+        let label = s
+            .rows
+            .iter()
+            .find(|r| r.case == p)
+            .map_or(String::new(), |r| case_label(r, kind));
+        let _ = write!(
+            html,
+            "<tr><td>{p}</td><td>{}</td><td>{n}</td><td>{}</td></tr>",
+            esc(&label),
+            esc(&why)
+        );
+    }
+    html.push_str("</tbody></table>");
+}
+
+/// The beds as the projectile met them: which were not at rest.
+fn rest_section(html: &mut String, s: &StudyResult) {
+    let moving: Vec<&analysis::CaseMetrics> = s
+        .rows
+        .iter()
+        .filter(|r| r.bed_at_rest == Some(false))
+        .collect();
+    let unknown = s.rows.iter().filter(|r| r.bed_at_rest.is_none()).count();
+    let kind = s.kind();
+    if moving.is_empty() {
+        let _ = write!(
+            html,
+            "<p>Every bed was at rest when hit (mean kinetic energy per grain below <code>bed.rest_energy</code> and every grain slower than <code>bed.rest_speed</code>){}.</p>",
+            if unknown > 0 {
+                format!("; {unknown} runs from before the check do not say")
+            } else {
+                String::new()
+            }
+        );
+        return;
+    }
+    let _ = write!(
+        html,
+        "<p class=\"warn\">{} runs hit a bed that was not at rest (the comparisons that read them say \"not supported (bed not at rest)\" or leave them out): ",
+        moving.len()
+    );
+    let list: Vec<String> = moving
+        .iter()
+        .map(|r| {
+            format!(
+                "{} realisation {} ({:.1e} J per grain, fastest grain {:.3} m/s)",
+                case_label(r, kind),
+                r.realisation,
+                r.bed_energy_per_grain_j,
+                r.bed_max_speed_m_s
+            )
+        })
+        .collect();
+    let _ = write!(html, "{}.</p>", esc(&list.join("; ")));
 }
 
 /// One study's section of the report (figures already written under `dir`).
@@ -60,23 +133,38 @@ fn section(html: &mut String, s: &StudyResult, figs: &[(PathBuf, String)]) {
         s.rows.iter().map(|r| r.bed_wall_time_s).sum::<f64>()
     );
     if let Some(t) = s.thickness() {
+        // H_c as the study's own comparison states it, if it has one.
+        let cmp = comparisons(std::slice::from_ref(s));
+        let hc = match (
+            may_state(&cmp, rows::H_C),
+            cmp.iter().find(|c| c.what == rows::H_C),
+        ) {
+            (Err(why), _) => format!("H_c is not stated: {why}"),
+            (Ok(()), Some(c)) => format!("H_c = {} ({})", c.ours, c.verdict_text()),
+            (Ok(()), None) => format!(
+                "H_c = {} (the case means)",
+                t.h_c_m.map_or("none in the range".into(), |h| format!(
+                    "{:.2} cm",
+                    100.0 * h
+                ))
+            ),
+        };
         let _ = write!(
             html,
-            "<p>P0 = {:.3} kN ({}). Critical thickness rule: H_c is the smallest H from which every thicker bed's maximum peak lies within ±{:.0} % of P0 ({:.3} kN) of the plateau, the median maximum peak of the thicker half of the beds ({:.3} kN). H_c = {}.</p>",
+            "<p>P0 = {:.3} kN ({}). Critical thickness rule: H_c is the smallest H from which every thicker bed's maximum peak lies within ±{:.0} % of P0 ({:.3} kN) of the plateau, the median maximum peak of the thicker half of the beds ({:.3} kN). {}.</p>",
             t.p0_n / 1e3,
             esc(&t.p0_source),
             100.0 * t.band,
             t.band * t.p0_n / 1e3,
             t.plateau_n / 1e3,
-            t.h_c_m.map_or("none in the range".into(), |h| format!(
-                "{:.2} cm",
-                100.0 * h
-            ))
+            esc(&hc)
         );
     }
     if let Some(x) = s.impact_laws() {
         impact_laws_section(html, &x);
     }
+    auto_section(html, s);
+    rest_section(html, s);
     html.push_str("<table><thead><tr><th>case</th><th>realisation</th><th>swept</th><th>grains</th><th>H (cm)</th><th>C0 core / global</th><th>Z</th><th>contact (ms)</th><th>P_b (kN)</th><th>t_b (ms)</th><th>P_a (kN)</th><th>t_a (ms)</th><th>max (kN)</th><th>dt (ms)</th><th>dS (cm)</th><th>duration (ms)</th><th>crater (cm)</th><th>on plate</th><th>end</th></tr></thead><tbody>");
     for r in &s.rows {
         let _ = write!(
@@ -111,7 +199,7 @@ fn section(html: &mut String, s: &StudyResult, figs: &[(PathBuf, String)]) {
     html.push_str("</tbody></table>");
     let sums = s.summaries();
     if sums.iter().any(|c| c.runs > 1) {
-        html.push_str("<p>Each case over its bed realisations: the mean, its 95 % interval (Student t) in brackets, and N, the realisations that have the quantity (P_a exists only where the projectile reached the plate); the analysis and the plots against the swept value use the means. <code>summary.csv</code> holds these with the standard deviation and the range.</p><table><thead><tr><th>case</th><th>swept</th><th>runs</th><th>C0 core</th><th>P_b (kN)</th><th>P_a (kN)</th><th>max (kN)</th><th>dt (ms)</th><th>dS (cm)</th><th>duration (ms)</th><th>crater (cm)</th><th>on plate</th></tr></thead><tbody>");
+        html.push_str("<p>Each case over its bed realisations: the mean, its 95 % interval in brackets (Student t; for a quantity that cannot be negative, a force, a time, a depth, taken on the log scale so that it stays above zero; \"N = 2 only\" marks an interval from two values), and N, the realisations that have the quantity (P_a exists only where the projectile reached the plate); the analysis and the plots against the swept value use the means. <code>summary.csv</code> holds these with the standard deviation and the range.</p><table><thead><tr><th>case</th><th>swept</th><th>runs</th><th>C0 core</th><th>P_b (kN)</th><th>P_a (kN)</th><th>max (kN)</th><th>dt (ms)</th><th>dS (cm)</th><th>duration (ms)</th><th>crater (cm)</th><th>on plate</th></tr></thead><tbody>");
         let means = s.means();
         for (c, m) in sums.iter().zip(&means) {
             let cell = |name: &str, scale: f64, digits: usize| {
