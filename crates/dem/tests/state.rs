@@ -104,3 +104,24 @@ fn fixed_grains_add_no_kinetic_energy() {
         "{e} J (before {moving} J)"
     );
 }
+
+/// The relaxation's quench stops a grain rising against gravity and leaves a falling one,
+/// and stops a spin no torque acts on; positions are kept.
+#[test]
+fn quench_stops_what_moves_against_its_force_and_keeps_the_rest() {
+    let mut w = World::new(paper_config(3e-6, 0.5)).unwrap();
+    w.add_particle(DVec3::new(0.0, 0.0, 0.1), DVec3::new(0.0, 0.0, 0.2), 2.2e-3)
+        .unwrap();
+    w.add_particle(DVec3::new(0.05, 0.0, 0.1), DVec3::new(0.0, 0.0, -0.2), 2.2e-3)
+        .unwrap();
+    w.particles_mut().omega[1] = DVec3::new(0.0, 5.0, 0.0);
+    w.run(10);
+    let pos = w.particles().pos.clone();
+    let v1 = w.particles().vel[1];
+    assert_eq!(w.quench_uphill(), 1);
+    let p = w.particles();
+    assert_eq!(p.vel[0], DVec3::ZERO);
+    assert_eq!(p.vel[1], v1);
+    assert_eq!(p.omega[1], DVec3::ZERO, "a free spin");
+    assert_eq!(p.pos, pos);
+}

@@ -1567,3 +1567,34 @@ fn bench_and_calibrate_check_their_values_as_the_scenario_keys_they_stand_for() 
         );
     }
 }
+
+#[test]
+fn a_run_on_a_bed_not_at_rest_says_so() {
+    let t = tempfile::tempdir().unwrap();
+    let run = |name: &str, sets: &[&str]| {
+        let dir = t.path().join(name);
+        let mut c = sandbag(t.path());
+        c.args(["run", "--quiet", "--set", "bed.thickness=0.008"]);
+        c.args(["--set", "container.radius=0.04", "--set", "run.duration=0.004"]);
+        for s in sets {
+            c.args(["--set", s]);
+        }
+        let out = c.arg("--out").arg(&dir).output().unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        (String::from_utf8_lossy(&out.stdout).to_string(), summary(&dir))
+    };
+    // Released 2 ms into its settling: the grains are still falling.
+    let (text, s) = run("early", &["bed.max_settle_time=0.002"]);
+    assert!(text.contains("NOT AT REST"), "{text}");
+    assert_eq!(s["bed_at_rest"], serde_json::json!(false), "{s}");
+    assert!(s["bed_energy_per_grain_j"].as_f64().unwrap() > 1e-9, "{s}");
+    // Settled: at rest, and the line says what it was hit with.
+    let (text, s) = run("settled", &[]);
+    assert!(!text.contains("NOT AT REST"), "{text}");
+    assert!(text.contains("when hit"), "{text}");
+    assert_eq!(s["bed_at_rest"], serde_json::json!(true), "{s}");
+}
