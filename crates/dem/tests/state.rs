@@ -112,8 +112,12 @@ fn quench_stops_what_moves_against_its_force_and_keeps_the_rest() {
     let mut w = World::new(paper_config(3e-6, 0.5)).unwrap();
     w.add_particle(DVec3::new(0.0, 0.0, 0.1), DVec3::new(0.0, 0.0, 0.2), 2.2e-3)
         .unwrap();
-    w.add_particle(DVec3::new(0.05, 0.0, 0.1), DVec3::new(0.0, 0.0, -0.2), 2.2e-3)
-        .unwrap();
+    w.add_particle(
+        DVec3::new(0.05, 0.0, 0.1),
+        DVec3::new(0.0, 0.0, -0.2),
+        2.2e-3,
+    )
+    .unwrap();
     w.particles_mut().omega[1] = DVec3::new(0.0, 5.0, 0.0);
     w.run(10);
     let pos = w.particles().pos.clone();

@@ -1575,7 +1575,12 @@ fn a_run_on_a_bed_not_at_rest_says_so() {
         let dir = t.path().join(name);
         let mut c = sandbag(t.path());
         c.args(["run", "--quiet", "--set", "bed.thickness=0.008"]);
-        c.args(["--set", "container.radius=0.04", "--set", "run.duration=0.004"]);
+        c.args([
+            "--set",
+            "container.radius=0.04",
+            "--set",
+            "run.duration=0.004",
+        ]);
         for s in sets {
             c.args(["--set", s]);
         }
@@ -1585,7 +1590,10 @@ fn a_run_on_a_bed_not_at_rest_says_so() {
             "{}",
             String::from_utf8_lossy(&out.stderr)
         );
-        (String::from_utf8_lossy(&out.stdout).to_string(), summary(&dir))
+        (
+            String::from_utf8_lossy(&out.stdout).to_string(),
+            summary(&dir),
+        )
     };
     // Released 2 ms into its settling: the grains are still falling.
     let (text, s) = run("early", &["bed.max_settle_time=0.002"]);

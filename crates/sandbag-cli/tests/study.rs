@@ -399,16 +399,41 @@ fn builtin_studies_list_their_cases() {
         .unwrap();
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();
-    // 17 thicknesses on 3 bed realisations.
-    assert_eq!(text.matches("# case").count(), 51, "{text}");
+    // 21 thicknesses on 3 bed realisations, the first round of "auto" (up to 9).
+    assert_eq!(text.matches("# case").count(), 63, "{text}");
     assert!(text.contains("bed.thickness = 0.0175, realisation 2"));
     assert!(text.contains("realisations = 3"));
+    assert!(text.contains("auto_realisations = true"));
+    assert!(text.contains("max_realisations = 9"));
     let out = sandbag(t.path())
         .args(["study", "thickness", "--show", "--realisations", "1"])
         .output()
         .unwrap();
     let text = String::from_utf8(out.stdout).unwrap();
-    assert_eq!(text.matches("# case").count(), 17, "{text}");
+    assert_eq!(text.matches("# case").count(), 21, "{text}");
+    // Three friction protocols of five frictions.
+    let out = sandbag(t.path())
+        .args(["study", "friction", "--show", "--realisations", "1"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert_eq!(text.matches("# case").count(), 15, "{text}");
+    assert!(text.contains("variant = \"frozen\", material.friction = 0.0"));
+    // "auto" is refused by a job array, a word that is neither by the option.
+    let d = t.path().join("slurm");
+    let out = sandbag(t.path())
+        .args(["study", "thickness", "--emit-slurm"])
+        .arg(&d)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("realisations = \"auto\""));
+    let out = sandbag(t.path())
+        .args(["study", "thickness", "--show", "--realisations", "many"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--realisations many"));
     for name in ["friction", "packing"] {
         let out = sandbag(t.path())
             .args(["study", name, "--show"])

@@ -48,3 +48,63 @@ fn the_fuzz_seed_checkpoint_is_of_the_current_format() {
     let c = sandbag::run::checkpoint::decode(&bytes).expect("the seed decodes");
     assert!(!c.drop.samples().is_empty());
 }
+
+/// Writes the fuzzer's seed checkpoint anew (after a change of the checkpoint's format):
+/// `SANDBAG_WRITE_FUZZ_SEED=1 cargo test --release -p sandbag --test robustness -- --ignored`.
+/// 25 grains with rolling springs in the paper's cylinder, a few samples into the drop.
+#[test]
+#[ignore]
+fn write_the_fuzz_seed_checkpoint() {
+    if std::env::var_os("SANDBAG_WRITE_FUZZ_SEED").is_none() {
+        return;
+    }
+    use sandbag::run::checkpoint::{Checkpoint, save};
+    use sandbag::run::drop::{Control, Drop};
+    use sandbag::setup::scenario::Scenario;
+    let s = Scenario::paper()
+        .with_sets(&[
+            "material.rolling_friction=0.05".into(),
+            "projectile.release_height=0.01".into(),
+        ])
+        .unwrap();
+    let mut pos = Vec::new();
+    for i in -2..=2 {
+        for j in -2..=2 {
+            pos.push(glam::DVec3::new(
+                i as f64 * 4.4e-3,
+                j as f64 * 4.4e-3,
+                2.2e-3,
+            ));
+        }
+    }
+    let spec = s.bed_spec();
+    let bed = sandbag::setup::bed::from_grains(&spec, &pos, &vec![2.25e-3; pos.len()]).unwrap();
+    let mut d = Drop::start(&s, &bed).unwrap();
+    let mut n = 0;
+    assert!(
+        d.advance(&s, &mut |_| {
+            n += 1;
+            if n >= 40 {
+                Control::Pause
+            } else {
+                Control::Continue
+            }
+        })
+        .is_none()
+    );
+    let seed = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../fuzz/corpus/checkpoint/small.bin"
+    );
+    save(
+        std::path::Path::new(seed),
+        &Checkpoint {
+            scenario_toml: s.to_toml(),
+            bed_stats: bed.stats.clone(),
+            bed_wall_s: 0.0,
+            cache_hit: false,
+            drop: d,
+        },
+    )
+    .unwrap();
+}

@@ -113,6 +113,36 @@ pub struct TrendUncertainty {
     pub slope: Boot,
 }
 
+/// Where a trend of `y` against `x` changes: the break of a two-line fit to the case means
+/// (`analysis::broken_fit`), with the slopes on either side, each with its bootstrap interval.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct ChangePoint {
+    pub at: Boot,
+    pub slope_below: Boot,
+    pub slope_above: Boot,
+}
+
+pub fn change_point(
+    rows: &[CaseMetrics],
+    x: fn(&CaseMetrics) -> f64,
+    y: fn(&CaseMetrics) -> f64,
+) -> ChangePoint {
+    let g = groups(rows);
+    let b = bootstrap(&g, 3, SEED, |g| {
+        let f = crate::study::analysis::broken_fit(&points(&means(g), x, y));
+        vec![
+            f.map(|f| f.break_x),
+            f.map(|f| f.lower.slope),
+            f.map(|f| f.upper.slope),
+        ]
+    });
+    ChangePoint {
+        at: b[0],
+        slope_below: b[1],
+        slope_above: b[2],
+    }
+}
+
 pub fn trend_uncertainty(
     rows: &[CaseMetrics],
     x: fn(&CaseMetrics) -> f64,

@@ -8,7 +8,7 @@ use crate::study::analysis::{self, CaseMetrics};
 use crate::study::result::{StudyKind, StudyResult};
 use crate::study::stats::{Boot, Stat, Verdict, judge, judge_boot, judge_sign};
 use crate::study::summary::CaseSummary;
-use crate::study::uncertainty::{TrendUncertainty, trend_uncertainty};
+use crate::study::uncertainty::{TrendUncertainty, change_point, trend_uncertainty};
 use serde::Serialize;
 
 /// A row of the comparison with the paper.
@@ -250,47 +250,7 @@ pub fn comparisons(studies: &[StudyResult]) -> Vec<Comparison> {
                 }
             }
             StudyKind::Friction => friction_rows(&mut out, s),
-            StudyKind::Packing => {
-                let c0: Vec<&Stat> = sums
-                    .iter()
-                    .filter_map(|c| c.stat("packing_fraction"))
-                    .collect();
-                let lo = c0.iter().map(|s| s.mean).fold(f64::INFINITY, f64::min);
-                let hi = c0.iter().map(|s| s.mean).fold(0.0f64, f64::max);
-                let covers = lo < paper::C0_RANGE.0 + 0.01 && hi > paper::C0_RANGE.1 - 0.01;
-                out.push(Comparison {
-                    what: "range of C0 (Figs. 11-12)".into(),
-                    paper: "0.54 to 0.61".into(),
-                    ours: format!("{lo:.3} to {hi:.3} (core of the bed, case means; N = {n_min})"),
-                    verdict: if covers {
-                        Verdict::Agrees
-                    } else {
-                        Verdict::Differs
-                    },
-                    why: "our range must reach within 0.01 of both ends".into(),
-                    n: n_min,
-                    points: None,
-                });
-                let c0 = |r: &CaseMetrics| r.packing_fraction;
-                out.push(rest_trend_row(
-                    "peak force vs C0 (Fig. 11a)",
-                    "flat below 0.56, rising above",
-                    &s.rows,
-                    c0,
-                    |r| r.max_peak_n,
-                    1.0,
-                    "C0",
-                ));
-                out.push(rest_trend_row(
-                    "crater depth vs C0 (Fig. 11b)",
-                    "falls as C0 rises",
-                    &s.rows,
-                    c0,
-                    |r| r.crater_depth_m,
-                    -1.0,
-                    "C0",
-                ));
-            }
+            StudyKind::Packing => packing_rows(&mut out, s, &sums, n_min),
             StudyKind::Sensitivity | StudyKind::Other => {}
         }
     }
@@ -422,6 +382,92 @@ fn friction_rows(out: &mut Vec<Comparison>, s: &StudyResult) {
         ));
     }
 }
+
+/// §4.2 on the paper's axis, the global C0 (solid volume over pi R^2 H): the paper's friction
+/// study keeps C0 = 0.57 by depositing at one friction, which is our global C0 at 0.5 (0.571;
+/// the core's is 0.593), and its 0.54 lies below any core C0 a deposition gives (0.589).
+fn packing_rows(out: &mut Vec<Comparison>, s: &StudyResult, sums: &[CaseSummary], n_min: usize) {
+    let c0: Vec<&Stat> = sums
+        .iter()
+        .filter_map(|c| c.stat("packing_fraction_global"))
+        .collect();
+    let lo = c0.iter().map(|s| s.mean).fold(f64::INFINITY, f64::min);
+    let hi = c0.iter().map(|s| s.mean).fold(0.0f64, f64::max);
+    let covers = lo < paper::C0_RANGE.0 + 0.01 && hi > paper::C0_RANGE.1 - 0.01;
+    out.push(Comparison {
+        what: "range of C0 (Figs. 11-12)".into(),
+        paper: "0.54 to 0.61".into(),
+        ours: format!("{lo:.3} to {hi:.3} (global C0, case means; N = {n_min})"),
+        verdict: if covers {
+            Verdict::Agrees
+        } else {
+            Verdict::Differs
+        },
+        why: "our range must reach within 0.01 of both ends".into(),
+        n: n_min,
+        points: None,
+    });
+    let c0x = |r: &CaseMetrics| r.packing_fraction_global;
+    out.push(rest_trend_row(
+        "peak force vs C0 (Fig. 11a)",
+        "flat below 0.56, rising above",
+        &s.rows,
+        c0x,
+        |r| r.max_peak_n,
+        1.0,
+        "C0",
+    ));
+    let what = "peak force vs C0: where it starts to rise (Fig. 11a)";
+    let cp = change_point(&s.rows, c0x, |r| r.max_peak_n);
+    let ours = match cp.at.estimate {
+        Some(_) => format!(
+            "break at C0 {}, slopes {} below and {} above (kN per 0.01 of C0; N = {n_min})",
+            cp.at.text(1.0, 3),
+            cp.slope_below.text(1e-5, 2),
+            cp.slope_above.text(1e-5, 2)
+        ),
+        None => "-".into(),
+    };
+    if lo > PAPER_C0_BREAK {
+        out.push(Comparison {
+            what: what.into(),
+            paper: format!("{PAPER_C0_BREAK}"),
+            ours,
+            verdict: Verdict::NotSupported,
+            why: format!(
+                "our beds start at C0 {lo:.3}, above the paper's change point: deposition frictions 0 to 1 give no looser bed"
+            ),
+            n: n_min,
+            points: None,
+        });
+    } else {
+        let mut row = boot_row(
+            what,
+            &format!("{PAPER_C0_BREAK}"),
+            &cp.at,
+            PAPER_C0_BREAK,
+            0.01,
+            1.0,
+            "",
+            "no break",
+            n_min,
+        );
+        row.ours = ours;
+        out.push(row);
+    }
+    out.push(rest_trend_row(
+        "crater depth vs C0 (Fig. 11b)",
+        "falls as C0 rises",
+        &s.rows,
+        c0x,
+        |r| r.crater_depth_m,
+        -1.0,
+        "C0",
+    ));
+}
+
+/// Fig. 11a: the peak force is flat below this C0 and rises above it.
+const PAPER_C0_BREAK: f64 = 0.562;
 
 fn thickness_rows(
     out: &mut Vec<Comparison>,

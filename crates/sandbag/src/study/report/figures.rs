@@ -677,11 +677,53 @@ fn trend_figures(sink: &mut Sink, s: &StudyResult, kind: StudyKind) -> crate::Re
         )
     } else {
         (
-            (|r: &CaseMetrics| r.packing_fraction) as fn(&CaseMetrics) -> f64,
-            "packing fraction C0 (core)",
+            (|r: &CaseMetrics| r.packing_fraction_global) as fn(&CaseMetrics) -> f64,
+            "packing fraction C0 (global: solid volume over pi R^2 H)",
             "Fig. 11",
         )
     };
+    if kind == StudyKind::Friction {
+        // One curve per protocol, in each of four panels.
+        let protocols = crate::study::report::comparison::protocols(s);
+        let panel = |title: &str, ylabel: &str, y: fn(&CaseMetrics) -> Option<f64>, scale: f64| {
+            let mut curves = Vec::new();
+            for (k, (name, rows)) in protocols.iter().enumerate() {
+                let sp = Spread::of_rows(rows, x, y, (1.0, scale));
+                let label = if name.is_empty() {
+                    "ours"
+                } else {
+                    name.as_str()
+                };
+                curves.extend(sp.curves(label, k));
+            }
+            chart(title, xl, ylabel, curves)
+        };
+        put(
+            "peak_crater",
+            format!(
+                "{fig} The largest bottom force, the stress-wave peak P_b, the direct-hit peak P_a and the crater depth against {xl}, one curve per protocol (lowered: the paper's, deposited at 0.5 and the friction changed, at rest again; raised: deposited at 0 and raised, one bed for every friction; frozen: the paper's deposited bed, the friction set at release). {BARS}"
+            ),
+            vec![
+                panel(
+                    "Largest force",
+                    "max(P_a, P_b) (kN)",
+                    |r| Some(r.max_peak_n),
+                    1e-3,
+                ),
+                panel("P_b", "P_b (kN)", |r| r.p_b.map(|p| p.force_n), 1e-3),
+                panel("P_a", "P_a (kN)", |r| r.p_a.map(|p| p.force_n), 1e-3),
+                panel(
+                    "Crater depth",
+                    "crater depth (cm)",
+                    |r| Some(r.crater_depth_m),
+                    100.0,
+                ),
+            ],
+            2,
+            (1500, 1200),
+        )?;
+        return Ok(());
+    }
     let peak = Spread::of(s, x, |r| Some(r.max_peak_n), (1.0, 1e-3));
     let crater = Spread::of(s, x, |r| Some(r.crater_depth_m), (1.0, 100.0));
     let at_own = if kind == StudyKind::Packing {

@@ -63,6 +63,66 @@ fn auto_section(html: &mut String, s: &StudyResult) {
     html.push_str("</tbody></table>");
 }
 
+/// §4.1 per protocol: each friction's bed (C0, Z, at rest) and peaks with their intervals,
+/// then, in words, which of the paper's conclusions each protocol supports.
+fn friction_section(html: &mut String, s: &StudyResult) {
+    let cmp = comparisons(std::slice::from_ref(s));
+    let st = |c: &crate::study::summary::CaseSummary, k: &str, scale: f64, d: usize| {
+        c.stat(k).map_or("-".to_string(), |x| {
+            x.scaled(scale).text(d).replace(" (N = ", " (N=")
+        })
+    };
+    html.push_str("<h3>Friction apart from packing</h3><table><thead><tr><th>protocol</th><th>mu_pp</th><th>C0 core</th><th>C0 global</th><th>Z</th><th>beds at rest</th><th>P_b (kN)</th><th>P_a (kN)</th><th>max (kN)</th><th>crater (cm)</th></tr></thead><tbody>");
+    let sums = s.summaries();
+    for c in &sums {
+        let v = |k: &str| {
+            c.values
+                .iter()
+                .find(|x| x.0 == k)
+                .map_or(String::new(), |x| x.1.trim_matches('"').to_string())
+        };
+        let rows: Vec<&analysis::CaseMetrics> =
+            s.rows.iter().filter(|r| r.case == c.case).collect();
+        let rest = rows.iter().filter(|r| r.bed_at_rest == Some(true)).count();
+        let _ = write!(
+            html,
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{rest} of {}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            esc(&v("variant")),
+            esc(&v("material.friction")),
+            st(c, "packing_fraction", 1.0, 3),
+            st(c, "packing_fraction_global", 1.0, 3),
+            st(c, "coordination", 1.0, 2),
+            rows.len(),
+            st(c, "P_b_N", 1e-3, 2),
+            st(c, "P_a_N", 1e-3, 2),
+            st(c, "max_peak_N", 1e-3, 2),
+            st(c, "crater_depth_m", 100.0, 2),
+        );
+    }
+    html.push_str("</tbody></table><p>");
+    for (name, _) in crate::study::report::comparison::protocols(s) {
+        let tag = format!("[{name}]");
+        let mine: Vec<String> = cmp
+            .iter()
+            .filter(|c| c.what.ends_with(&tag))
+            .map(|c| {
+                format!(
+                    "{}: {}",
+                    c.what.trim_end_matches(&tag).trim(),
+                    c.verdict.word()
+                )
+            })
+            .collect();
+        let _ = write!(
+            html,
+            "<b>{}</b>: the paper's conclusions against ours: {}. ",
+            esc(&name),
+            esc(&mine.join("; "))
+        );
+    }
+    html.push_str("</p>");
+}
+
 /// The beds as the projectile met them: which were not at rest.
 fn rest_section(html: &mut String, s: &StudyResult) {
     let moving: Vec<&analysis::CaseMetrics> = s
@@ -165,6 +225,9 @@ fn section(html: &mut String, s: &StudyResult, figs: &[(PathBuf, String)]) {
     }
     auto_section(html, s);
     rest_section(html, s);
+    if kind == crate::study::result::StudyKind::Friction {
+        friction_section(html, s);
+    }
     html.push_str("<table><thead><tr><th>case</th><th>realisation</th><th>swept</th><th>grains</th><th>H (cm)</th><th>C0 core / global</th><th>Z</th><th>contact (ms)</th><th>P_b (kN)</th><th>t_b (ms)</th><th>P_a (kN)</th><th>t_a (ms)</th><th>max (kN)</th><th>dt (ms)</th><th>dS (cm)</th><th>duration (ms)</th><th>crater (cm)</th><th>on plate</th><th>end</th></tr></thead><tbody>");
     for r in &s.rows {
         let _ = write!(
