@@ -410,7 +410,9 @@ fn study(
                 "realisations = 0 is invalid: must be at least 1",
             ));
         }
+        // A number is a number of realisations, also for a study whose file says "auto".
         spec.realisations = n;
+        spec.auto_realisations = false;
     }
     let cases = spec.expand(&base_dir).map_err(|e| py_err(e.into()))?;
     let out = out.unwrap_or_else(|| PathBuf::from("studies").join(&spec.name));

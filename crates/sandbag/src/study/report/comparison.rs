@@ -823,9 +823,10 @@ fn reaches_plate_row(s: &StudyResult, sums: &[CaseSummary], n: usize) -> Compari
     let ours = beds
         .iter()
         .map(|(h, c)| {
+            // Quarter centimetres (0.75 cm, 2.25 cm) are not rounded into their neighbours.
             format!(
-                "{:.1} cm {}/{}",
-                100.0 * h,
+                "{} cm {}/{}",
+                crate::study::report::figures::fmt_num(100.0 * h),
                 c.reached_plate.k,
                 c.reached_plate.n
             )

@@ -35,7 +35,7 @@ pub(crate) fn case_label(r: &CaseMetrics, kind: StudyKind) -> String {
     }
 }
 
-fn fmt_num(x: f64) -> String {
+pub(crate) fn fmt_num(x: f64) -> String {
     let s = format!("{x:.4}");
     s.trim_end_matches('0').trim_end_matches('.').to_string()
 }
