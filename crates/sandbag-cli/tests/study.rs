@@ -355,14 +355,14 @@ fn bad_studies_are_refused_with_the_key_named() {
     let script = std::fs::read_to_string(slurm.join("slurm.sh")).unwrap();
     assert!(script.contains("--array=0-38"), "{script}");
     let r = sandbag(&cache)
-        .args(["study", "thickness", "--case", "51", "--out"])
+        .args(["study", "thickness", "--case", "63", "--out"])
         .arg(t.path().join("x"))
         .output()
         .unwrap();
     assert_eq!(r.status.code(), Some(2));
     let err = String::from_utf8_lossy(&r.stderr);
     assert!(
-        err.contains("--case 51") && err.contains("51 runs"),
+        err.contains("--case 63") && err.contains("63 runs"),
         "{err}"
     );
     let r = sandbag(&cache)
@@ -675,9 +675,16 @@ fn realisations_are_summarised_per_case_and_resume_to_the_same_bytes() {
                 "case {k} {m}: sd {} vs {sd}",
                 got("sd")
             );
-            assert!(close(got("ci_low"), mean - h, 20.0), "case {k} {m}: ci_low");
+            // None of these can be negative: the interval is taken on the log scale,
+            // mean x/ exp(h / mean).
+            let f = (h / mean).exp();
+            let slack = 20.0 * (1.0 + h / mean) * f;
             assert!(
-                close(got("ci_high"), mean + h, 20.0),
+                close(got("ci_low"), mean / f, slack),
+                "case {k} {m}: ci_low"
+            );
+            assert!(
+                close(got("ci_high"), mean * f, slack),
                 "case {k} {m}: ci_high"
             );
             assert!(close(got("min"), v[0].min(v[1]), 1.5), "case {k} {m}: min");
