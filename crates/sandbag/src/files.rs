@@ -171,23 +171,17 @@ pub fn take_lock(
     stale: &dyn Fn(&Holder),
 ) -> std::io::Result<Result<PidLock, Holder>> {
     let me = std::process::id().to_string();
+    let text = if with_host {
+        format!("{} {me}", host())
+    } else {
+        me.clone()
+    };
     loop {
-        match std::fs::OpenOptions::new()
-            .write(true)
-            .create_new(true)
-            .open(path)
-        {
-            Ok(mut f) => {
-                let _ = if with_host {
-                    write!(f, "{} {me}", host())
-                } else {
-                    write!(f, "{me}")
-                };
-                return Ok(Ok(PidLock(path.to_path_buf())));
-            }
+        match create_whole(path, &text) {
+            Ok(()) => return Ok(Ok(PidLock(path.to_path_buf()))),
             Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
-                let text = std::fs::read_to_string(path).unwrap_or_default();
-                let words: Vec<&str> = text.split_whitespace().collect();
+                let found = std::fs::read_to_string(path).unwrap_or_default();
+                let words: Vec<&str> = found.split_whitespace().collect();
                 // "pid" alone: a lock of this host.
                 let (h, pid) = match words.as_slice() {
                     [pid] => (host(), pid.to_string()),
@@ -199,8 +193,12 @@ pub fn take_lock(
                     .ok()
                     .and_then(|t| t.elapsed().ok())
                     .map_or(0.0, |d| d.as_secs_f64());
-                let gone = if h == host() {
-                    pid.is_empty() || pid == me || !Path::new("/proc").join(&pid).exists()
+                let gone = if pid.is_empty() {
+                    // Written whole by this program; an empty one is a crash between create
+                    // and write of an older one, or being written by one now: stale once old.
+                    age > EMPTY_STALE_S
+                } else if h == host() {
+                    pid == me || !Path::new("/proc").join(&pid).exists()
                 } else {
                     age > OTHER_HOST_STALE_S
                 };
@@ -209,17 +207,67 @@ pub fn take_lock(
                     return Ok(Err(holder));
                 }
                 stale(&holder);
-                // Gone already (another process took it over first) is fine; a lock that
-                // cannot be removed would be tried for ever.
-                if let Err(e) = std::fs::remove_file(path)
-                    && e.kind() != std::io::ErrorKind::NotFound
-                {
-                    return Err(e);
-                }
+                remove_if_still(path, &found)?;
             }
             Err(e) => return Err(e),
         }
     }
+}
+
+/// An empty lock file older than this (s) is stale.
+const EMPTY_STALE_S: f64 = 10.0;
+
+/// Create `path` holding `text`, or fail with `AlreadyExists`, atomically: the text is written
+/// to a file of its own, then hard-linked into place, so that no reader ever sees the lock
+/// empty or half written (a lock created empty and then written let two processes both take
+/// it: the second read it empty and took it for stale). Where the file system has no hard
+/// links, create-new and write.
+fn create_whole(path: &Path, text: &str) -> std::io::Result<()> {
+    let tmp = unique_sibling(path, "new");
+    std::fs::write(&tmp, text)?;
+    let linked = std::fs::hard_link(&tmp, path);
+    let _ = std::fs::remove_file(&tmp);
+    match linked {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => Err(e),
+        Err(_) => {
+            let mut f = std::fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(path)?;
+            f.write_all(text.as_bytes())
+        }
+    }
+}
+
+/// Remove the stale lock at `path` if it still holds `found`: it is renamed away first (one
+/// process wins the rename), and a lock that turns out to be another's, taken in between, is
+/// put back.
+fn remove_if_still(path: &Path, found: &str) -> std::io::Result<()> {
+    let away = unique_sibling(path, "stale");
+    match std::fs::rename(path, &away) {
+        Ok(()) => {}
+        // Gone already: another process took it over first.
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => return Err(e),
+    }
+    if std::fs::read_to_string(&away).unwrap_or_default() != found {
+        // A fresh lock: back where it was, unless yet another has been taken since.
+        let _ = std::fs::hard_link(&away, path);
+    }
+    let _ = std::fs::remove_file(&away);
+    Ok(())
+}
+
+/// A file name beside `path` no other process uses: `.NAME.WHAT.PID.NANOS`.
+fn unique_sibling(path: &Path, what: &str) -> PathBuf {
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos());
+    let name = path
+        .file_name()
+        .map_or_else(|| "lock".into(), |n| n.to_string_lossy().into_owned());
+    path.with_file_name(format!(".{name}.{what}.{}.{nanos}", std::process::id()))
 }
 
 /// This machine's name (for lock files on a shared file system).
