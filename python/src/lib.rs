@@ -330,7 +330,7 @@ fn run(
         return Ok((dir.display().to_string(), None));
     }
     let created = !dir.exists();
-    let lock = pipeline::prepare_run_folder(&dir, force).map_err(py_err)?;
+    let (lock, _removed) = pipeline::prepare_run_folder(&dir, force).map_err(py_err)?;
     let d = dir.clone();
     let r = drive(py, threads, on_event.as_ref(), move |ch| {
         pipeline::run(&s, &d, cache.as_deref(), &ch.hooks())

@@ -40,7 +40,14 @@ pub fn run(
     let (s, label) = resolve(a)?;
     let dir = out.unwrap_or_else(|| pipeline::fresh_run_dir(&label));
     let created = !dir.exists();
-    let lock = pipeline::prepare_run_folder(&dir, force)?;
+    let (lock, removed) = pipeline::prepare_run_folder(&dir, force)?;
+    if !removed.is_empty() {
+        errln!(
+            "--force: removed the earlier run's {} from {}",
+            removed.join(", "),
+            dir.display()
+        );
+    }
     if s.run.alpha > 1.0 {
         errln!(
             "warning: run.alpha = {} puts dt above the stability limit t_max of eq. (6); results are not to be trusted (run.allow_unstable_dt = true)",

@@ -1606,3 +1606,48 @@ fn a_run_on_a_bed_not_at_rest_says_so() {
     assert!(text.contains("when hit"), "{text}");
     assert_eq!(s["bed_at_rest"], serde_json::json!(true), "{s}");
 }
+
+/// `--force` clears what an earlier run wrote and says so; trees named `snapshots` or `vtk` in
+/// a folder that never held a run are the user's and stay.
+#[test]
+fn force_removes_only_what_a_run_wrote() {
+    let t = tempfile::tempdir().unwrap();
+    let dir = t.path().join("mine");
+    std::fs::create_dir_all(dir.join("snapshots")).unwrap();
+    std::fs::write(dir.join("snapshots").join("notes.txt"), "mine").unwrap();
+    let run = |extra: &[&str]| {
+        let out = sandbag(t.path())
+            .args([
+                "run",
+                "--quiet",
+                "--set",
+                "bed.thickness=0",
+                "--force",
+                "--out",
+            ])
+            .arg(&dir)
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8_lossy(&out.stderr).to_string()
+    };
+    let err = run(&[]);
+    assert!(!err.contains("removed"), "{err}");
+    assert_eq!(
+        std::fs::read_to_string(dir.join("snapshots").join("notes.txt")).unwrap(),
+        "mine"
+    );
+    // Now the folder holds a run: a second --force removes that run's files, snapshots too.
+    let err = run(&[]);
+    assert!(
+        err.contains("--force: removed the earlier run's scenario.toml"),
+        "{err}"
+    );
+    assert!(err.contains("snapshots"), "{err}");
+    assert!(dir.join("summary.json").exists());
+}

@@ -100,9 +100,18 @@ pub fn lock_folder(dir: &Path) -> Result<FolderLock> {
     }
 }
 
+/// Whether `dir` holds (or held) a run of sandbag's: its scenario, summary or checkpoint.
+fn holds_a_run(dir: &Path) -> bool {
+    ["scenario.toml", "summary.json", CHECKPOINT]
+        .iter()
+        .any(|n| dir.join(n).is_file())
+}
+
 /// Make `dir` the run's folder and lock it: created if missing; a non-empty one only with
-/// `force` (which clears what an earlier run wrote there).
-pub fn prepare_run_folder(dir: &Path, force: bool) -> Result<FolderLock> {
+/// `force`, which clears what an earlier run wrote there: the run's files, and its
+/// `snapshots/` and `vtk/` trees only where the folder holds a run (a folder of other things
+/// keeps trees of those names). Returns the lock and the names removed.
+pub fn prepare_run_folder(dir: &Path, force: bool) -> Result<(FolderLock, Vec<String>)> {
     if dir.exists() {
         if !dir.is_dir() {
             return Err(Error::Input(format!(
@@ -123,18 +132,26 @@ pub fn prepare_run_folder(dir: &Path, force: bool) -> Result<FolderLock> {
     }
     std::fs::create_dir_all(dir).map_err(Error::io(dir))?;
     let lock = lock_folder(dir)?;
+    let mut removed = Vec::new();
     if force {
+        let ours = holds_a_run(dir);
         for name in RUN_OUTPUTS {
             let p = dir.join(name);
             // symlink_metadata: a link is removed, not followed.
             match std::fs::symlink_metadata(&p) {
-                Ok(m) if m.is_dir() => std::fs::remove_dir_all(&p).map_err(Error::io(&p))?,
+                Ok(m) if m.is_dir() => {
+                    if !ours {
+                        continue;
+                    }
+                    std::fs::remove_dir_all(&p).map_err(Error::io(&p))?;
+                }
                 Ok(_) => std::fs::remove_file(&p).map_err(Error::io(&p))?,
-                Err(_) => {}
+                Err(_) => continue,
             }
+            removed.push(name.to_string());
         }
     }
-    Ok(lock)
+    Ok((lock, removed))
 }
 
 /// Run scenario `s` into the run folder `dir`: continue from `dir`'s checkpoint if it holds
