@@ -740,3 +740,26 @@ fn realisations_are_summarised_per_case_and_resume_to_the_same_bytes() {
     assert!(err.contains("4 of 6 runs already done"), "{err}");
     assert_eq!(csv(&b).lines().count(), 7);
 }
+
+/// A study holds its folder: a second study into it while the first runs is refused, naming
+/// the holder, and nothing of the folder changes.
+#[test]
+fn a_study_folder_held_by_another_process_is_refused_naming_it() {
+    let t = tempfile::tempdir().unwrap();
+    let p = t.path().join("tiny.toml");
+    std::fs::write(&p, TINY).unwrap();
+    let out = t.path().join("s");
+    let r = study_run(&t.path().join("cache"), &p, &out, &[]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let before = std::fs::read(out.join("study.csv")).unwrap();
+    // A live process (this test) holds the folder's lock.
+    std::fs::write(out.join(".sandbag.lock"), std::process::id().to_string()).unwrap();
+    let r = study_run(&t.path().join("cache"), &p, &out, &[]);
+    assert_eq!(r.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        err.contains(&format!("another sandbag (pid {})", std::process::id())),
+        "{err}"
+    );
+    assert_eq!(std::fs::read(out.join("study.csv")).unwrap(), before);
+}

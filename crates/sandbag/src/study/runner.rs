@@ -117,6 +117,12 @@ pub fn run(
         )));
     }
     prepare_folder(&plan.out, spec, base_dir, cases)?;
+    // A whole study holds its folder (a second one into it is refused, naming the holder);
+    // the tasks of a Slurm array (`plan.case`) share it, each run folder locked on its own.
+    let _lock = match plan.case {
+        None => Some(crate::pipeline::lock_folder(&plan.out)?),
+        Some(_) => None,
+    };
     let t0 = Instant::now();
     let only: Vec<usize> = match plan.case {
         Some(i) => vec![i],
@@ -404,9 +410,11 @@ pub fn studies_in_one_queue(
     let t0 = Instant::now();
     let dirs: Vec<PathBuf> = studies.iter().map(|(s, _)| out.join(&s.name)).collect();
     let mut all_cases = Vec::new();
+    let mut _locks = Vec::new();
     for ((spec, base_dir), dir) in studies.iter().zip(&dirs) {
         let cases = spec.expand(base_dir)?;
         prepare_folder(dir, spec, base_dir, &cases)?;
+        _locks.push(crate::pipeline::lock_folder(dir)?);
         all_cases.push(cases);
     }
     let works: Vec<Work> = all_cases
