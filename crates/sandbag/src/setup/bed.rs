@@ -520,6 +520,17 @@ const RELAX_LOOK_STEPS: u64 = 10;
 /// `rest_energy`; the free run that follows decides.
 const RELAX_QUIET_FRACTION: f64 = 0.1;
 
+/// After some steps of a settle: the health check, then the mean kinetic energy per grain
+/// and the fastest grain, told to `progress` (its stage's time counted from `t0`).
+fn look(world: &World, stage: Stage, t0: f64, progress: Progress) -> Result<(f64, f64), BedError> {
+    world.health(BED_MAX_OVERLAP).map_err(BedError::Diverged)?;
+    let (e, v) = agitation(world);
+    if !progress(stage, world.time() - t0, e) {
+        return Err(BedError::Interrupted);
+    }
+    Ok((e, v))
+}
+
 /// Step until at rest (both criteria) or `max_time` of simulated time; a bed still moving
 /// then is relaxed (`relax`). Returns the steps and the simulated time spent relaxing.
 fn settle_for(
@@ -535,11 +546,7 @@ fn settle_for(
     loop {
         world.run(every);
         steps += every;
-        world.health(BED_MAX_OVERLAP).map_err(BedError::Diverged)?;
-        let (e, v) = agitation(world);
-        if !progress(stage, world.time() - t0, e) {
-            return Err(BedError::Interrupted);
-        }
+        let (e, v) = look(world, stage, t0, progress)?;
         if at_rest(spec, e, v) {
             return Ok((steps, 0.0));
         }
@@ -586,10 +593,7 @@ fn relax(
             }
             if since_check >= 500 {
                 since_check = 0;
-                world.health(BED_MAX_OVERLAP).map_err(BedError::Diverged)?;
-                if !progress(stage, world.time() - t0, e) {
-                    return Err(BedError::Interrupted);
-                }
+                look(world, stage, t0, progress)?;
                 if world.time() - t0 > spec.prep.max_settle_time {
                     return Ok(steps);
                 }
@@ -597,11 +601,7 @@ fn relax(
         }
         world.run(confirm);
         steps += confirm;
-        world.health(BED_MAX_OVERLAP).map_err(BedError::Diverged)?;
-        let (e, v) = agitation(world);
-        if !progress(stage, world.time() - t0, e) {
-            return Err(BedError::Interrupted);
-        }
+        let (e, v) = look(world, stage, t0, progress)?;
         if at_rest(spec, e, v) || world.time() - t0 > spec.prep.max_settle_time {
             return Ok(steps);
         }

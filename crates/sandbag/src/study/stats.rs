@@ -108,18 +108,21 @@ impl Stat {
 
     /// "3.91 [3.10, 4.72] (N = 3)" with `digits` decimals.
     pub fn text(&self, digits: usize) -> String {
+        let n = if self.n == 2 {
+            "2 only: an interval from two values".to_string()
+        } else {
+            self.n.to_string()
+        };
         match self.ci {
             Some((a, b)) => format!(
-                "{:.d$} [{:.d$}, {:.d$}] (N = {})",
+                "{:.d$} [{:.d$}, {:.d$}] (N = {n})",
                 self.mean,
                 a,
                 b,
-                self.n,
                 d = digits
             ),
             None => format!("{:.d$} (N = 1)", self.mean, d = digits),
         }
-        .replace("(N = 2)", "(N = 2 only: an interval from two values)")
     }
 }
 
