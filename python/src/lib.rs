@@ -100,9 +100,11 @@ fn resolve(
             values.push((k.clone(), toml_value(&k, &v)?));
         }
     }
-    let s = s
+    let mut s = s
         .with_values(&values)
         .map_err(|e| py_err(sandbag::Error::Scenario(e)))?;
+    // A path given here is the current folder's, as on the command line.
+    s.anchor_paths(std::path::Path::new("."));
     Ok((s, label))
 }
 
@@ -396,6 +398,7 @@ fn study(
             if spec.name.is_empty() {
                 spec.name = "study".into();
             }
+            spec.anchor_paths(std::path::Path::new("."));
             (spec, PathBuf::from("."))
         }
         _ => {

@@ -12,6 +12,9 @@ pub enum DemError {
     },
     #[error("calibration failed: {0}")]
     Calibration(String),
+    /// The stop flag of `cancel::scope` was raised during a calibration.
+    #[error("stopped by a signal")]
+    Cancelled,
 }
 
 /// Check `value` against `ok`; on failure return an error that names the quantity.

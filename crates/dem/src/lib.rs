@@ -10,6 +10,7 @@
 //! (a step's passes over one block of grains, and the two pair kernels), `parallel` (how the
 //! threads share the blocks), `world` (`World`: state, stages, diagnostics).
 
+pub mod cancel;
 pub mod contact;
 pub mod counters;
 pub mod error;

@@ -61,6 +61,18 @@ impl Tracker {
 
 const MAX_STEPS: u64 = 10_000_000;
 
+/// A collision that ran past `MAX_STEPS` (`what` it failed to do), or whose stop was asked
+/// for (`cancel::requested`, looked at every 1024 steps).
+fn over_yet(w: &World, what: &str) -> Result<(), DemError> {
+    if w.steps() > MAX_STEPS {
+        return Err(DemError::Calibration(what.into()));
+    }
+    if w.steps() % 1024 == 0 && crate::cancel::requested() {
+        return Err(DemError::Cancelled);
+    }
+    Ok(())
+}
+
 fn no_gravity(config: &WorldConfig) -> WorldConfig {
     WorldConfig {
         gravity: DVec3::ZERO,
@@ -96,9 +108,7 @@ pub fn collide_pair(
     };
     let mut tr = Tracker::new(-gap);
     while !tr.done() {
-        if w.steps() > MAX_STEPS {
-            return Err(DemError::Calibration("the pair did not separate".into()));
-        }
+        over_yet(&w, "the pair did not separate")?;
         w.step();
         let (o, f, _) = overlap(&w);
         tr.record(w.time(), config.dt, o, f);
@@ -149,9 +159,7 @@ pub fn collide_plate(
     )?;
     let mut tr = Tracker::new(-gap);
     while !tr.done() {
-        if w.steps() > MAX_STEPS {
-            return Err(DemError::Calibration("the sphere did not rebound".into()));
-        }
+        over_yet(&w, "the sphere did not rebound")?;
         w.step();
         let b = w.body().unwrap();
         tr.record(
@@ -213,9 +221,7 @@ pub fn collide_unlike(
     };
     let mut tr = Tracker::new(-gap);
     while !tr.done() {
-        if w.steps() > MAX_STEPS {
-            return Err(DemError::Calibration("the spheres did not separate".into()));
-        }
+        over_yet(&w, "the spheres did not separate")?;
         w.step();
         let (o, f, _) = state(&w);
         tr.record(w.time(), config.dt, o, f);

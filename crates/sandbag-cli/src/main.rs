@@ -494,7 +494,8 @@ fn calibrate(e: f64, d: f64, v: f64, alpha: f64) -> Result<()> {
 }
 
 fn load_data_bed(path: &std::path::Path) -> Result<(Vec<DVec3>, Vec<f64>)> {
-    let d = lammps::read_file(path).map_err(anyhow::Error::msg)?;
+    let d = lammps::read_file(path, &sandbag::setup::scenario::memory_for)
+        .map_err(|e| anyhow::anyhow!("--bed: {e}"))?;
     Ok((
         d.pos.iter().map(|p| DVec3::from_array(*p)).collect(),
         d.diameter.iter().map(|d| 0.5 * d).collect(),

@@ -1642,12 +1642,281 @@ fn force_removes_only_what_a_run_wrote() {
         std::fs::read_to_string(dir.join("snapshots").join("notes.txt")).unwrap(),
         "mine"
     );
-    // Now the folder holds a run: a second --force removes that run's files, snapshots too.
-    let err = run(&[]);
+    // Now the folder holds a run: a second --force removes that run's files and keeps the
+    // user's; a run with a snapshot and VTK frames writes its record of them.
+    let err = run(&["--snapshots", "peak", "--vtk", "0.005"]);
     assert!(
         err.contains("--force: removed the earlier run's scenario.toml"),
         "{err}"
     );
-    assert!(err.contains("snapshots"), "{err}");
+    let record = std::fs::read_to_string(dir.join(".sandbag-files")).unwrap();
+    assert!(
+        record.contains("vtk/run.pvd") && record.contains("snapshots/"),
+        "{record}"
+    );
+    assert!(dir.join("vtk").join("run.pvd").is_file());
+    let theirs = dir.join("vtk").join("mine.vtp");
+    std::fs::write(&theirs, "mine too").unwrap();
+    let err = run(&[]);
+    assert!(err.contains("files under snapshots/, vtk/"), "{err}");
+    assert!(err.contains("kept vtk/"), "{err}");
+    assert_eq!(std::fs::read_to_string(&theirs).unwrap(), "mine too");
+    assert_eq!(
+        std::fs::read_to_string(dir.join("snapshots").join("notes.txt")).unwrap(),
+        "mine"
+    );
+    let frames: Vec<String> = std::fs::read_dir(dir.join("vtk"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with("frame_") || n.starts_with("snapshot_"))
+        .collect();
+    assert!(
+        frames.is_empty(),
+        "the earlier run's frames removed: {frames:?}"
+    );
     assert!(dir.join("summary.json").exists());
+    // A record that reaches outside the trees is not followed.
+    let outside = t.path().join("precious.txt");
+    std::fs::write(&outside, "keep").unwrap();
+    std::fs::write(
+        dir.join(".sandbag-files"),
+        "../precious.txt\nvtk/../../precious.txt\n",
+    )
+    .unwrap();
+    run(&[]);
+    assert_eq!(std::fs::read_to_string(&outside).unwrap(), "keep");
+    // A run folder of an older sandbag (no record) with trees: refused, nothing removed.
+    std::fs::remove_file(dir.join(".sandbag-files")).unwrap();
+    let out = sandbag(t.path())
+        .args([
+            "run",
+            "--quiet",
+            "--set",
+            "bed.thickness=0",
+            "--force",
+            "--out",
+        ])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("no record") && err.contains(".sandbag-files"),
+        "{err}"
+    );
+    assert!(dir.join("summary.json").exists() && theirs.exists());
+}
+
+/// Send `signal` to a child once `after` has passed; the time it then took to end, and its
+/// exit code and stderr.
+fn signal_after(
+    mut child: std::process::Child,
+    after: std::time::Duration,
+    signal: &str,
+) -> (std::time::Duration, Option<i32>, String) {
+    std::thread::sleep(after);
+    assert!(
+        child.try_wait().unwrap().is_none(),
+        "still running when signalled"
+    );
+    std::process::Command::new("kill")
+        .args([signal, &child.id().to_string()])
+        .status()
+        .unwrap();
+    let t0 = std::time::Instant::now();
+    let out = child.wait_with_output().unwrap();
+    (
+        t0.elapsed(),
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr).to_string(),
+    )
+}
+
+/// A run waiting for another process's preparation of its bed (a live pid holds the cache
+/// entry's lock) ends within a second of SIGTERM or Ctrl-C, exit 130, with the next step.
+#[test]
+fn a_run_waiting_for_a_bed_lock_ends_on_a_signal() {
+    let t = tempfile::tempdir().unwrap();
+    let cache = t.path().join("cache");
+    let sets = ["bed.thickness=0.006".to_string()];
+    let (s, _) = sandbag::setup::scenario::Scenario::resolve(None, None, &sets).unwrap();
+    let lock = sandbag::setup::cache::path_for(&cache, &s.bed_spec()).with_extension("lock");
+    std::fs::create_dir_all(lock.parent().unwrap()).unwrap();
+    for signal in ["-TERM", "-INT"] {
+        // pid 1 of this host is alive: the lock is held, not stale.
+        std::fs::write(&lock, format!("{} 1", sandbag::files::host())).unwrap();
+        let child = std::process::Command::new(assert_cmd::cargo::cargo_bin("sandbag"))
+            .env("SANDBAG_CACHE", &cache)
+            .args(["run", "--quiet", "--set", &sets[0], "--out"])
+            .arg(t.path().join(format!("r{signal}")))
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let (took, code, err) = signal_after(child, std::time::Duration::from_millis(1500), signal);
+        assert!(
+            took.as_secs_f64() < 1.0,
+            "{signal}: ended {took:?} after it"
+        );
+        assert_eq!(code, Some(130), "{signal}: {err}");
+        assert!(err.contains("waiting for pid 1"), "{err}");
+        assert!(err.contains("run the same command again"), "{err}");
+        assert!(lock.exists(), "the other process's lock is left alone");
+        assert!(
+            !t.path().join(format!("r{signal}")).exists(),
+            "no empty folder"
+        );
+    }
+}
+
+/// The damping's calibration (seconds for grains of very different sizes) ends on SIGTERM.
+#[test]
+fn a_long_calibration_ends_on_a_signal() {
+    let t = tempfile::tempdir().unwrap();
+    let child = std::process::Command::new(assert_cmd::cargo::cargo_bin("sandbag"))
+        .env("SANDBAG_CACHE", t.path())
+        .args([
+            "run",
+            "--quiet",
+            "--set",
+            "bed.thickness=0",
+            "--set",
+            "particles.diameter_min=1e-5",
+            "--set",
+            "material.restitution=0.001",
+            "--out",
+        ])
+        .arg(t.path().join("r"))
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let (took, code, err) = signal_after(child, std::time::Duration::from_millis(1500), "-TERM");
+    assert!(took.as_secs_f64() < 1.0, "ended {took:?} after SIGTERM");
+    assert_eq!(code, Some(130), "{err}");
+    assert!(err.contains("run the same command again"), "{err}");
+}
+
+/// A LAMMPS data file must agree with itself and lie inside the container; each refusal names
+/// bed.from and the line, and writes nothing.
+#[test]
+fn a_bed_file_that_disagrees_with_itself_is_refused_naming_the_line() {
+    let t = tempfile::tempdir().unwrap();
+    let pos: Vec<[f64; 3]> = (0..6)
+        .map(|k| [0.01 * (k % 3) as f64, 0.01 * (k / 3) as f64, 2.3e-3])
+        .collect();
+    let good = sandbag::setup::lammps::write(&pos, &[4.5e-3; 6], 2650.0, "six");
+    let cases: Vec<(&str, String, &str)> = vec![
+        (
+            "short",
+            good.replace("6 atoms", "9 atoms"),
+            "header says 9 atoms",
+        ),
+        ("cut", good[..good.trim_end().len() - 14].to_string(), "cut"),
+        (
+            "typed",
+            good.replacen("\n4 1 ", "\n4 2 ", 1),
+            "atom type `2`",
+        ),
+        (
+            "high",
+            good.replacen("2.300000000000e-3 0 0 0", "2.3 0 0 0", 1),
+            "above the container's top",
+        ),
+    ];
+    for (name, text, says) in cases {
+        let file = t.path().join(format!("{name}.data"));
+        std::fs::write(&file, text).unwrap();
+        let dir = t.path().join(format!("run-{name}"));
+        let out = sandbag(t.path())
+            .args(["run", "--quiet", "--set"])
+            .arg(format!("bed.from={:?}", file.to_str().unwrap()))
+            .arg("--out")
+            .arg(&dir)
+            .timeout(std::time::Duration::from_secs(60))
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{name}: {err}");
+        assert!(
+            err.contains("bed.from") && err.contains(says) && err.contains("line"),
+            "{name}: {err}"
+        );
+        assert!(!dir.exists(), "{name}: nothing written");
+    }
+}
+
+/// A relative bed.from is read against the file that names it (a scenario file, a study
+/// file), as a study's base is, whatever folder the command runs from; the run records the
+/// file's content, and a study reruns its cases once the file changes.
+#[test]
+fn a_bed_file_is_read_against_the_file_that_names_it_and_its_content_counts() {
+    let t = tempfile::tempdir().unwrap();
+    let files = t.path().join("files");
+    std::fs::create_dir_all(&files).unwrap();
+    let pos: Vec<[f64; 3]> = (0..4)
+        .map(|k| [0.01 * (k % 2) as f64, 0.01 * (k / 2) as f64, 2.3e-3])
+        .collect();
+    let bed = files.join("bed.data");
+    std::fs::write(
+        &bed,
+        sandbag::setup::lammps::write(&pos, &[4.5e-3; 4], 2650.0, "four"),
+    )
+    .unwrap();
+    std::fs::write(
+        files.join("scenario.toml"),
+        "[bed]\nfrom = \"bed.data\"\n[run]\nduration = 0.003\n",
+    )
+    .unwrap();
+    // Run from another folder: the scenario file's folder is where bed.data is looked for.
+    let elsewhere = t.path().join("elsewhere");
+    std::fs::create_dir_all(&elsewhere).unwrap();
+    sandbag(t.path())
+        .current_dir(&elsewhere)
+        .args(["run", "--quiet", "../files/scenario.toml", "--out", "r"])
+        .timeout(std::time::Duration::from_secs(60))
+        .assert()
+        .success();
+    let toml = std::fs::read_to_string(elsewhere.join("r").join("scenario.toml")).unwrap();
+    assert!(
+        toml.contains(&format!("from = {:?}", bed.to_str().unwrap())),
+        "{toml}"
+    );
+    let hash = summary(&elsewhere.join("r"))["bed_file_fnv1a"].clone();
+    assert!(hash.is_string(), "{hash}");
+    // A study file beside the bed, run from elsewhere.
+    std::fs::write(
+        files.join("study.toml"),
+        "[set]\n\"bed.from\" = \"bed.data\"\n\"run.duration\" = 0.003\n[sweep]\n\"projectile.mass\" = [0.2, 0.3]\n",
+    )
+    .unwrap();
+    let study = |expect: &str| {
+        let out = sandbag(t.path())
+            .current_dir(&elsewhere)
+            .args(["study", "../files/study.toml", "--out", "st", "--quiet"])
+            .timeout(std::time::Duration::from_secs(120))
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr).to_string();
+        assert!(out.status.success(), "{err}");
+        assert!(err.contains(expect), "{expect:?} not in {err}");
+        err
+    };
+    study("");
+    let csv = std::fs::read_to_string(elsewhere.join("st").join("study.csv")).unwrap();
+    // The same file again: nothing to run.
+    let again = study("");
+    assert!(!again.contains("running it again"), "{again}");
+    // The file changed (one grain moved): both cases run again, and the result differs.
+    let moved: Vec<[f64; 3]> = pos.iter().map(|p| [p[0] + 0.001, p[1], p[2]]).collect();
+    std::fs::write(
+        &bed,
+        sandbag::setup::lammps::write(&moved, &[4.5e-3; 4], 2650.0, "four, moved"),
+    )
+    .unwrap();
+    let rerun = study("has changed since it ran: running it again");
+    assert_eq!(rerun.matches("running it again").count(), 2, "{rerun}");
+    let csv2 = std::fs::read_to_string(elsewhere.join("st").join("study.csv")).unwrap();
+    assert_ne!(csv, csv2, "the runs of the new file");
 }

@@ -53,6 +53,7 @@ fn main() {
             bed_stats: bed.stats.clone(),
             bed_wall_s: 0.0,
             cache_hit: false,
+            bed_file_fnv1a: None,
             drop: d,
         },
     )

@@ -15,12 +15,12 @@ pub enum Error {
     #[error("{0}")]
     Input(String),
     #[error(transparent)]
-    Engine(#[from] dem::DemError),
+    Engine(dem::DemError),
     #[error(transparent)]
     Checkpoint(#[from] crate::run::checkpoint::CheckpointError),
     /// The state before the first step is already broken.
     #[error(transparent)]
-    Drop(#[from] crate::run::drop::DropError),
+    Drop(crate::run::drop::DropError),
     /// (`why`, not `source`: the message holds it already, and a chain printed with `{:#}`
     /// would repeat it.)
     #[error("{path}: {why}")]
@@ -54,13 +54,32 @@ impl Error {
     }
 }
 
+impl From<dem::DemError> for Error {
+    fn from(e: dem::DemError) -> Self {
+        match e {
+            // A calibration stopped by the run's stop flag (`dem::cancel`).
+            dem::DemError::Cancelled => Error::Interrupted,
+            e => Error::Engine(e),
+        }
+    }
+}
+
+impl From<crate::run::drop::DropError> for Error {
+    fn from(e: crate::run::drop::DropError) -> Self {
+        match e {
+            crate::run::drop::DropError::Dem(d) => d.into(),
+            e => Error::Drop(e),
+        }
+    }
+}
+
 impl From<crate::setup::bed::BedError> for Error {
     fn from(e: crate::setup::bed::BedError) -> Self {
         use crate::setup::bed::BedError;
         match e {
             BedError::Interrupted => Error::Interrupted,
             BedError::Diverged(d) => Error::Diverged(format!("while preparing the bed: {d}")),
-            BedError::Dem(d) => Error::Engine(d),
+            BedError::Dem(d) => d.into(),
             BedError::Grains(why) => Error::Input(why),
         }
     }
@@ -73,7 +92,7 @@ impl From<crate::run::heap::HeapError> for Error {
         use crate::run::heap::HeapError;
         match e {
             HeapError::Interrupted => Error::Interrupted,
-            HeapError::Dem(d) => Error::Engine(d),
+            HeapError::Dem(d) => d.into(),
             HeapError::Failed(why) => Error::Diverged(why),
         }
     }

@@ -51,6 +51,52 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     written
 }
 
+/// The pid in the name of a temporary of `write_atomic` (`.NAME.tmpPID-K`) or of a lock's
+/// sibling (`.NAME.new.PID.NANOS`, `.NAME.stale.PID.NANOS`), if `name` is one.
+fn temporary_pid(name: &str) -> Option<u32> {
+    let rest = name.strip_prefix('.')?;
+    if let Some((_, tail)) = rest.rsplit_once(".tmp") {
+        let (pid, k) = tail.split_once('-')?;
+        k.parse::<u64>().ok()?;
+        return pid.parse().ok();
+    }
+    let mut parts = rest.rsplitn(4, '.');
+    let (nanos, pid, what) = (parts.next()?, parts.next()?, parts.next()?);
+    nanos.parse::<u128>().ok()?;
+    (what == "new" || what == "stale").then_some(())?;
+    pid.parse().ok()
+}
+
+/// Remove from `dir` the temporaries (see `temporary_pid`) that processes killed mid-write
+/// left behind: those whose pid no longer runs on this host and older than `min_age_s` (a
+/// folder shared with other hosts, the bed cache, gives them an hour: a pid there may be
+/// another host's, and no write takes that long). A run folder's lock holder calls it with 0.
+pub fn sweep_temporaries(dir: &Path, min_age_s: f64) {
+    let Ok(rd) = std::fs::read_dir(dir) else {
+        return;
+    };
+    let me = std::process::id();
+    for e in rd.flatten() {
+        let name = e.file_name();
+        let Some(pid) = name.to_str().and_then(temporary_pid) else {
+            continue;
+        };
+        let age = e
+            .metadata()
+            .ok()
+            .and_then(|m| m.modified().ok())
+            .and_then(|t| t.elapsed().ok())
+            .map_or(0.0, |d| d.as_secs_f64());
+        if pid != me
+            && !Path::new("/proc").join(pid.to_string()).exists()
+            && e.file_type().is_ok_and(|t| t.is_file())
+            && age >= min_age_s
+        {
+            let _ = std::fs::remove_file(e.path());
+        }
+    }
+}
+
 /// The refusal of a path that is not a regular file; `target`: the link's target, if it was
 /// reached through one (the caller names the path itself).
 fn not_regular(target: Option<&Path>) -> std::io::Error {
@@ -78,7 +124,7 @@ pub fn fnv1a(bytes: &[u8]) -> u64 {
 /// changes shape. 8: the engine's world saved as its state alone (`dem::world::STATE_VERSION`
 /// 2), laws and options rebuilt on load; the registry's models. 9: `bed.friction_change` in
 /// the scenario, a bed's relaxation time in its statistics.
-pub const FORMAT: u32 = 9;
+pub const FORMAT: u32 = 10;
 const HEADER: usize = 12 + 4 + 8 + 8;
 
 /// The file layout above around any serialisable value, under a 12-byte magic.
@@ -150,19 +196,34 @@ impl Drop for PidLock {
     }
 }
 
+impl PidLock {
+    /// Touch the lock: a lock of another host is judged by its age (its host cannot be asked
+    /// whether the process runs), so a holder that works for long refreshes it.
+    pub fn refresh(&self) {
+        if let Ok(f) = std::fs::File::options().append(true).open(&self.0) {
+            let _ = f.set_modified(std::time::SystemTime::now());
+        }
+    }
+}
+
+/// How often a holder of a lock that other hosts read refreshes it (s): a tenth of
+/// `OTHER_HOST_STALE_S`.
+pub const LOCK_REFRESH_S: f64 = OTHER_HOST_STALE_S / 10.0;
+
 /// Who holds a lock: its host and pid as the file says them.
 pub struct Holder {
     pub host: String,
     pub pid: String,
 }
 
-/// A lock of another host older than this (s) is stale: that host cannot be asked whether
-/// its process still runs, and a crashed node must not hold a lock for ever.
-const OTHER_HOST_STALE_S: f64 = 86_400.0;
+/// A lock of another host not refreshed for this long (s) is stale: that host cannot be asked
+/// whether its process still runs, and a crashed node must not hold a lock for ever (its
+/// holder refreshes it every `LOCK_REFRESH_S`).
+const OTHER_HOST_STALE_S: f64 = 600.0;
 
 /// Take the lock at `path`, or say who holds it (`Ok(Err(holder))`). A stale lock, of a pid
-/// of this host that no longer runs (or of this very process) or of another host older than a
-/// day, is removed and taken; `stale` is told of it. The file holds "host pid", or the pid
+/// of this host that no longer runs (or of this very process) or of another host not
+/// refreshed for `OTHER_HOST_STALE_S`, is removed and taken; `stale` is told of it. The file holds "host pid", or the pid
 /// alone without `with_host` (a lock only this host reads). An `Err` is a lock that cannot be
 /// created (a folder that cannot be written).
 pub fn take_lock(
@@ -282,6 +343,34 @@ pub fn host() -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn temporaries_of_dead_processes_are_swept_and_nothing_else() {
+        let t = tempfile::tempdir().unwrap();
+        let dead = 4_000_000_000u32;
+        let me = std::process::id();
+        let names = [
+            (format!(".summary.json.tmp{dead}-3"), false),
+            (format!(".bed-1.lock.new.{dead}.123456"), false),
+            (format!(".bed-1.lock.stale.{dead}.99"), false),
+            (format!(".summary.json.tmp{me}-0"), true),
+            ("summary.json".to_string(), true),
+            (".tmp123-4".to_string(), true),
+            (format!("notes.tmp{dead}-1"), true),
+        ];
+        for (n, _) in &names {
+            std::fs::write(t.path().join(n), "x").unwrap();
+        }
+        sweep_temporaries(t.path(), 3600.0);
+        assert!(
+            t.path().join(&names[0].0).exists(),
+            "too young for a shared folder"
+        );
+        sweep_temporaries(t.path(), 0.0);
+        for (n, kept) in &names {
+            assert_eq!(t.path().join(n).exists(), *kept, "{n}");
+        }
+    }
 
     /// Only regular files are replaced: a pipe and a folder at the path are refused and left as
     /// they are, a link to a regular file is written through and stays a link.

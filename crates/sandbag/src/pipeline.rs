@@ -62,19 +62,21 @@ pub fn fresh_run_dir(label: &str) -> PathBuf {
         .expect("some index is free")
 }
 
-/// What a run writes into its folder: cleared by `--force` so that an old run's snapshots
-/// and frames do not sit beside the new results.
-const RUN_OUTPUTS: [&str; 9] = [
+/// The files a run writes at the top of its folder: cleared by `--force`, with the files its
+/// record lists under `snapshots/` and `vtk/` (`run_folder::WRITTEN`), so that an old run's
+/// snapshots and frames do not sit beside the new results.
+const RUN_OUTPUTS: [&str; 7] = [
     "scenario.toml",
     "timeseries.csv",
     "summary.json",
     "bottom_force.png",
     "bottom_force.svg",
     CHECKPOINT,
-    "snapshots",
-    "vtk",
     "copied_from.txt",
 ];
+
+/// The folders under which a run writes its snapshots and frames.
+const RUN_TREES: [&str; 2] = ["snapshots", "vtk"];
 
 /// The lock a command holds on a run folder while it writes there (`DIR/.sandbag.lock`,
 /// `files::PidLock`): a second command on the same folder is refused instead of mixing its
@@ -108,9 +110,11 @@ fn holds_a_run(dir: &Path) -> bool {
 }
 
 /// Make `dir` the run's folder and lock it: created if missing; a non-empty one only with
-/// `force`, which clears what an earlier run wrote there: the run's files, and its
-/// `snapshots/` and `vtk/` trees only where the folder holds a run (a folder of other things
-/// keeps trees of those names). Returns the lock and the names removed.
+/// `force`, which clears what an earlier run wrote there: the run's files, and under
+/// `snapshots/` and `vtk/` the files its record lists (a folder emptied so is removed; a file
+/// the user put there stays, and is named). A folder that holds a run's `snapshots/` or
+/// `vtk/` but no record (a run of an older sandbag) is refused: what is whose cannot be told.
+/// Returns the lock and what was removed, and what was kept, in words.
 pub fn prepare_run_folder(dir: &Path, force: bool) -> Result<(FolderLock, Vec<String>)> {
     if dir.exists() {
         if !dir.is_dir() {
@@ -132,23 +136,65 @@ pub fn prepare_run_folder(dir: &Path, force: bool) -> Result<(FolderLock, Vec<St
     }
     std::fs::create_dir_all(dir).map_err(Error::io(dir))?;
     let lock = lock_folder(dir)?;
+    crate::files::sweep_temporaries(dir, 0.0);
     let mut removed = Vec::new();
     if force {
-        let ours = holds_a_run(dir);
+        let trees: Vec<&str> = RUN_TREES
+            .into_iter()
+            .filter(|t| dir.join(t).is_dir())
+            .collect();
+        let record = run_folder::recorded(dir);
+        if holds_a_run(dir) && record.is_none() && !trees.is_empty() {
+            return Err(Error::Input(format!(
+                "--out {} --force: its {} hold a run's files but no record of which ({}): sandbag cannot tell its files from yours; move or remove {} yourself, or use another folder",
+                dir.display(),
+                trees
+                    .iter()
+                    .map(|t| format!("{t}/"))
+                    .collect::<Vec<_>>()
+                    .join(" and "),
+                run_folder::WRITTEN,
+                if trees.len() > 1 { "them" } else { "it" }
+            )));
+        }
         for name in RUN_OUTPUTS {
             let p = dir.join(name);
-            // symlink_metadata: a link is removed, not followed.
+            // symlink_metadata: a link is removed, not followed; a folder of that name is
+            // not sandbag's.
             match std::fs::symlink_metadata(&p) {
-                Ok(m) if m.is_dir() => {
-                    if !ours {
-                        continue;
-                    }
-                    std::fs::remove_dir_all(&p).map_err(Error::io(&p))?;
-                }
+                Ok(m) if m.is_dir() => continue,
                 Ok(_) => std::fs::remove_file(&p).map_err(Error::io(&p))?,
                 Err(_) => continue,
             }
             removed.push(name.to_string());
+        }
+        let mut files = 0;
+        let has_record = record.is_some();
+        for rel in record.unwrap_or_default() {
+            let p = dir.join(&rel);
+            // A file, or a link (removed, not followed); a folder of a listed name is left.
+            if std::fs::symlink_metadata(&p).is_ok_and(|m| !m.is_dir()) {
+                std::fs::remove_file(&p).map_err(Error::io(&p))?;
+                files += 1;
+            }
+        }
+        let _ = std::fs::remove_file(dir.join(run_folder::WRITTEN));
+        if files > 0 {
+            removed.push(format!("{files} files under {}", trees.join("/, ") + "/"));
+        }
+        for t in trees.into_iter().filter(|_| has_record) {
+            let p = dir.join(t);
+            if std::fs::remove_dir(&p).is_err() {
+                let left = std::fs::read_dir(&p).map_or(0, |r| r.count());
+                removed.push(format!(
+                    "(kept {t}/: {left} {} not sandbag's)",
+                    if left == 1 {
+                        "entry there is"
+                    } else {
+                        "entries there are"
+                    }
+                ));
+            }
         }
     }
     Ok((lock, removed))
@@ -162,13 +208,21 @@ pub fn run(s: &Scenario, dir: &Path, cache: Option<&Path>, hooks: &Hooks) -> Res
     // On a thread of the pool: every parallel loop of a step then starts where it is called,
     // instead of handing itself to the pool and waiting (a sleep and a wake-up per loop, a
     // few per step and ten per rebuild, measured 4.5 % of a one-thread drop).
-    rayon::scope(|_| run_here(s, dir, cache, hooks))
+    // The stop flag also ends a damping calibration inside (`dem::cancel`).
+    rayon::scope(|_| dem::cancel::scope(hooks.stop, || run_here(s, dir, cache, hooks)))
 }
 
 fn run_here(s: &Scenario, dir: &Path, cache: Option<&Path>, hooks: &Hooks) -> Result<RunReport> {
     let ck_path = dir.join(CHECKPOINT);
     if ck_path.exists() {
         match checkpoint::load(&ck_path) {
+            Ok(ck) if ck.scenario_toml == s.to_toml() && ck.bed_file_fnv1a != bed_file_hash(s)? => {
+                (hooks.say)(&format!(
+                    "{}: checkpoint of the bed file {:?} as it was, which has changed since: starting afresh",
+                    ck_path.display(),
+                    s.bed.from
+                ));
+            }
             Ok(ck) if ck.scenario_toml == s.to_toml() => {
                 (hooks.say)(&format!(
                     "resume {}: {} samples done, t = {:.3} ms",
@@ -186,7 +240,16 @@ fn run_here(s: &Scenario, dir: &Path, cache: Option<&Path>, hooks: &Hooks) -> Re
         }
     }
     let t_bed = Instant::now();
-    let (bed, hit) = scenario_bed(s, cache, hooks)?;
+    let bed_file_fnv1a = bed_file_hash(s)?;
+    let (bed, hit) = scenario_bed(s, cache, hooks).inspect_err(|e| {
+        if matches!(e, Error::Interrupted) {
+            (hooks.say)(&if cache.is_some() {
+                "interrupted before the drop, while preparing the bed: any deposition so far is saved in the bed cache; run the same command again to continue it".to_string()
+            } else {
+                "interrupted before the drop, while preparing the bed: nothing was saved (no bed cache); run the same command again to start afresh".to_string()
+            });
+        }
+    })?;
     let bed_wall = t_bed.elapsed().as_secs_f64();
     (hooks.say)(&format!(
         "bed: {} grains, H = {:.4} m, C0 (core) = {}, C0 (global) = {:.4}, Z = {:.2}{}",
@@ -203,12 +266,21 @@ fn run_here(s: &Scenario, dir: &Path, cache: Option<&Path>, hooks: &Hooks) -> Re
             format!(" [prepared in {bed_wall:.1} s]")
         }
     ));
-    let d = drop::Drop::start(s, &bed)?;
+    let d = drop::Drop::start(s, &bed)
+        .map_err(Error::from)
+        .inspect_err(|e| {
+            if matches!(e, Error::Interrupted) {
+                (hooks.say)(
+                    "interrupted while setting up the drop (the damping's calibration): nothing to continue from; run the same command again",
+                );
+            }
+        })?;
     let ck = Checkpoint {
         scenario_toml: s.to_toml(),
         bed_stats: bed.stats.clone(),
         bed_wall_s: bed_wall,
         cache_hit: hit,
+        bed_file_fnv1a,
         drop: d,
     };
     drive(s, ck, dir, hooks)
@@ -235,7 +307,7 @@ pub fn resume(dir: &Path, hooks: &Hooks) -> Result<(Scenario, RunReport)> {
         ck.drop.world.time() * 1e3
     ));
     // On a thread of the pool, as `run`.
-    let r = rayon::scope(|_| drive(&s, ck, dir, hooks))?;
+    let r = rayon::scope(|_| dem::cancel::scope(hooks.stop, || drive(&s, ck, dir, hooks)))?;
     Ok((s, r))
 }
 
@@ -310,9 +382,16 @@ fn drive(s: &Scenario, mut ck: Checkpoint, dir: &Path, hooks: &Hooks) -> Result<
                     .z
                     .abs(),
             );
+            let stem = crate::output::snapshots::frame_stem(t);
+            run_folder::record_written(
+                dir,
+                &[
+                    format!("vtk/{stem}.vtp"),
+                    format!("vtk/{stem}_contacts.vtp"),
+                ],
+            )?;
             std::fs::create_dir_all(&vtk_dir).map_err(Error::io(&vtk_dir))?;
-            crate::output::vtk::write_frame(&vtk_dir, &crate::output::snapshots::frame_stem(t), &f)
-                .map_err(Error::io(&vtk_dir))?;
+            crate::output::vtk::write_frame(&vtk_dir, &stem, &f).map_err(Error::io(&vtk_dir))?;
             // The next multiple after t (none where t is too large for the interval to count).
             next_frame = ((t / frame_every).floor() + 1.0) * frame_every;
             if next_frame <= t {
@@ -330,7 +409,7 @@ fn drive(s: &Scenario, mut ck: Checkpoint, dir: &Path, hooks: &Hooks) -> Result<
         }
         if stop.load(Ordering::SeqCst) {
             let r = ck.drop.result(s, "interrupted".into(), None);
-            run_folder::write(dir, s, &ck.bed_stats, ck.bed_wall_s, ck.cache_hit, &r)?;
+            run_folder::write(dir, s, &ck.run_bed(), &r)?;
             (hooks.say)(&format!(
                 "interrupted at t = {:.3} ms: outputs so far and a checkpoint are in {}; continue with: sandbag resume {}",
                 r.samples.last().map_or(0.0, |x| x.time_s) * 1e3,
@@ -340,7 +419,7 @@ fn drive(s: &Scenario, mut ck: Checkpoint, dir: &Path, hooks: &Hooks) -> Result<
             return Err(Error::Interrupted);
         }
     };
-    let summary = run_folder::write(dir, s, &ck.bed_stats, ck.bed_wall_s, ck.cache_hit, &r)?;
+    let summary = run_folder::write(dir, s, &ck.run_bed(), &r)?;
     if r.diverged.is_some() {
         // Keep the state where it went wrong, for a look.
         checkpoint::save(&ck_path, &ck)?;
@@ -350,6 +429,17 @@ fn drive(s: &Scenario, mut ck: Checkpoint, dir: &Path, hooks: &Hooks) -> Result<
     Ok(RunReport { summary, result: r })
 }
 
+/// The FNV-1a of the scenario's `bed.from` file as it is now (None: no file), so that a run
+/// records which content it read and a study reruns the runs of a file that changed.
+pub fn bed_file_hash(s: &Scenario) -> Result<Option<String>> {
+    if s.bed.from.is_empty() {
+        return Ok(None);
+    }
+    crate::setup::lammps::content_hash(Path::new(&s.bed.from))
+        .map(Some)
+        .map_err(|e| Error::Input(format!("bed.from = {:?}: {e}", s.bed.from)))
+}
+
 /// The scenario's bed: `bed.from` if set, else from the cache or prepared (true: a cache hit).
 pub fn scenario_bed(s: &Scenario, cache: Option<&Path>, hooks: &Hooks) -> Result<(Bed, bool)> {
     if s.bed.from.is_empty() {
@@ -357,7 +447,17 @@ pub fn scenario_bed(s: &Scenario, cache: Option<&Path>, hooks: &Hooks) -> Result
     }
     let path = Path::new(&s.bed.from);
     let bad = |e: &dyn std::fmt::Display| Error::Input(format!("bed.from = {:?}: {e}", s.bed.from));
-    let d = crate::setup::lammps::read_file(path).map_err(|e| bad(&e))?;
+    let d = crate::setup::lammps::read_file(path, &crate::setup::scenario::memory_for)
+        .map_err(|e| bad(&e))?;
+    // Inside the container from below to its top (the cylinder's wall and the plate:
+    // `bed::from_grains`); a grain above the top would fall from outside the container.
+    let top = s.container.height;
+    if let Some(k) = (0..d.pos.len()).find(|&k| !(d.pos[k][2] + 0.5 * d.diameter[k] <= top)) {
+        return Err(bad(&format!(
+            "line {}: the grain at z = {:e} m of diameter {:e} m is above the container's top, container.height = {top} m",
+            d.line[k], d.pos[k][2], d.diameter[k]
+        )));
+    }
     let pos: Vec<dem::DVec3> = d.pos.iter().map(|p| dem::DVec3::from_array(*p)).collect();
     let rad: Vec<f64> = d.diameter.iter().map(|d| 0.5 * d).collect();
     // The time step and the neighbour grid come from particles.diameter_min and _max: grains
@@ -390,10 +490,17 @@ pub fn resolved_spec(s: &Scenario, cache: Option<&Path>, hooks: &Hooks) -> Resul
         return Ok(spec);
     };
     let stored = cache.map(|d| cache::packing_path(d, &spec, &target));
-    let found: Option<crate::setup::packing::Found> = stored
-        .as_ref()
-        .and_then(|p| std::fs::read_to_string(p).ok())
-        .and_then(|t| serde_json::from_str(&t).ok());
+    let found = match stored.as_deref().map(cache::load_packing) {
+        Some(Ok(f)) => f,
+        Some(Err(why)) => {
+            (hooks.say)(&format!(
+                "packing: {}: {why}; searching again",
+                stored.as_ref().expect("stored").display()
+            ));
+            None
+        }
+        None => None,
+    };
     let found = match found {
         Some(f) => f,
         None => {
@@ -408,8 +515,7 @@ pub fn resolved_spec(s: &Scenario, cache: Option<&Path>, hooks: &Hooks) -> Resul
                 e => Error::Input(e.to_string()),
             })?;
             if let Some(p) = &stored {
-                let text = serde_json::to_string_pretty(&f).expect("serialises");
-                if let Err(e) = crate::files::write_atomic(p, text.as_bytes()) {
+                if let Err(e) = cache::store_packing(p, &f) {
                     (hooks.say)(&format!("packing: could not cache the search: {e}"));
                 }
             }
@@ -431,20 +537,23 @@ pub fn resolved_spec(s: &Scenario, cache: Option<&Path>, hooks: &Hooks) -> Resul
 
 /// A settled bed for `spec`, through the cache folder `cache` if given (true: a cache hit).
 pub fn bed_for(spec: &BedSpec, cache: Option<&Path>, hooks: &Hooks) -> Result<(Bed, bool)> {
-    Ok(cache::obtain(
-        cache,
-        spec,
-        &|line| (hooks.say)(&line),
-        &mut |stage, ts, e| {
-            (hooks.bed)(stage, ts, e);
-            !hooks.stop.load(Ordering::SeqCst)
-        },
-    )?)
+    Ok(dem::cancel::scope(hooks.stop, || {
+        cache::obtain(
+            cache,
+            spec,
+            &|line| (hooks.say)(&line),
+            &mut |stage, ts, e| {
+                (hooks.bed)(stage, ts, e);
+                !hooks.stop.load(Ordering::SeqCst)
+            },
+        )
+    })?)
 }
 
 /// The scenario's bed (as `scenario_bed`) written as a LAMMPS/LIGGGHTS data file.
 pub fn export_bed(s: &Scenario, out: &Path, cache: Option<&Path>, hooks: &Hooks) -> Result<Bed> {
-    let (b, _) = rayon::scope(|_| scenario_bed(s, cache, hooks))?;
+    let (b, _) =
+        rayon::scope(|_| dem::cancel::scope(hooks.stop, || scenario_bed(s, cache, hooks)))?;
     let dia: Vec<f64> = b.radius.iter().map(|r| 2.0 * r).collect();
     let title = format!(
         "sandbag {} bed: {} grains, H = {:.5} m, C0 = {:.4} (LAMMPS atom_style granular, SI)",

@@ -69,14 +69,19 @@ fn a_hand_edited_cache_entry_is_prepared_again_naming_the_file() {
         e.contains("checksum") && e.contains(path.to_str().unwrap()),
         "{e}"
     );
-    // Without its checksum (an entry from before it): the bed itself is checked.
-    v.as_object_mut().unwrap().remove("checksum");
-    std::fs::write(&path, v.to_string()).unwrap();
-    let e = cache::load(t.path(), &spec)
-        .err()
-        .expect("refused")
-        .to_string();
-    assert!(e.contains("cannot be run"), "{e}");
+    // Its checksum deleted, the bed itself untouched or edited: deleting the field does not
+    // switch the check off.
+    let edited = v.clone();
+    let mut untouched: serde_json::Value = serde_json::from_str(&text).unwrap();
+    for mut entry in [edited, untouched.take()] {
+        entry.as_object_mut().unwrap().remove("checksum");
+        std::fs::write(&path, entry.to_string()).unwrap();
+        let e = cache::load(t.path(), &spec)
+            .err()
+            .expect("refused")
+            .to_string();
+        assert!(e.contains("no checksum"), "{e}");
+    }
     said.lock().unwrap().clear();
     let (again, hit) = bed_for(&spec, Some(t.path()), &h).unwrap();
     assert!(!hit, "prepared again");

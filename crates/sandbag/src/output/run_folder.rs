@@ -92,6 +92,10 @@ pub struct Summary {
     #[serde(default)]
     pub bed_at_rest: Option<bool>,
     pub bed_cache_hit: bool,
+    /// The FNV-1a of the `bed.from` file's content the run read (absent: a prepared bed): a
+    /// study reruns a case whose file changed since.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bed_file_fnv1a: Option<String>,
     /// The bed as formed: mean kinetic energy per grain (J), fastest grain (m/s), and the
     /// simulated time its last settle spent relaxing it to rest (s). NaN: not recorded.
     #[serde(default = "nan", deserialize_with = "nan_if_null")]
@@ -146,13 +150,8 @@ fn nan_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> 
 }
 
 impl Summary {
-    pub fn new(
-        s: &Scenario,
-        bed: &BedStats,
-        bed_wall_s: f64,
-        cache_hit: bool,
-        r: &DropResult,
-    ) -> Self {
+    pub fn new(s: &Scenario, run_bed: &RunBed, r: &DropResult) -> Self {
+        let bed = run_bed.stats;
         let peak = r
             .samples
             .iter()
@@ -190,8 +189,9 @@ impl Summary {
                 0.0
             },
             wall_time_s: r.wall_time_s,
-            bed_wall_time_s: bed_wall_s,
-            bed_cache_hit: cache_hit,
+            bed_wall_time_s: run_bed.wall_s,
+            bed_cache_hit: run_bed.cache_hit,
+            bed_file_fnv1a: run_bed.file_fnv1a.map(str::to_string),
             stages_s: r.stages.iter().cloned().collect(),
         }
     }
@@ -212,29 +212,75 @@ impl Summary {
     }
 }
 
+/// The record of the files a run wrote under `snapshots/` and `vtk/` (one path per line,
+/// relative to the run folder), so that `--force` removes those and nothing a user put there.
+pub const WRITTEN: &str = ".sandbag-files";
+
+/// Add `paths` (relative to `dir`) to the folder's record, before they are written: a file
+/// cut short by a crash is still sandbag's.
+pub fn record_written(dir: &Path, paths: &[String]) -> crate::Result<()> {
+    use std::io::Write;
+    let p = dir.join(WRITTEN);
+    let mut text = String::new();
+    for x in paths {
+        text += x;
+        text.push('\n');
+    }
+    std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(&p)
+        .and_then(|mut f| f.write_all(text.as_bytes()))
+        .map_err(crate::Error::io(&p))
+}
+
+/// The paths of the folder's record that may be removed: under `snapshots/` or `vtk/`, with no
+/// `..` or root (a crafted record cannot reach outside); None: the folder has no record.
+pub fn recorded(dir: &Path) -> Option<Vec<std::path::PathBuf>> {
+    let text = std::fs::read_to_string(dir.join(WRITTEN)).ok()?;
+    let mut v: Vec<std::path::PathBuf> = text
+        .lines()
+        .map(std::path::PathBuf::from)
+        .filter(|p| {
+            let mut c = p.components();
+            matches!(c.next(), Some(std::path::Component::Normal(f)) if f == "snapshots" || f == "vtk")
+                && c.all(|x| matches!(x, std::path::Component::Normal(_)))
+        })
+        .collect();
+    v.sort();
+    v.dedup();
+    Some(v)
+}
+
 /// A run folder's `summary.json`, if it holds a readable one.
 pub fn read_summary(dir: &Path) -> Option<Summary> {
     let text = std::fs::read_to_string(dir.join("summary.json")).ok()?;
     serde_json::from_str(&text).ok()
 }
 
-pub fn write(
-    dir: &Path,
-    s: &Scenario,
-    bed: &BedStats,
-    bed_wall_s: f64,
-    cache_hit: bool,
-    r: &DropResult,
-) -> crate::Result<Summary> {
+/// What a run folder records of the bed a run started from.
+pub struct RunBed<'a> {
+    pub stats: &'a BedStats,
+    /// Wall time of its preparation (s) and whether it came from the cache.
+    pub wall_s: f64,
+    pub cache_hit: bool,
+    /// The FNV-1a of the `bed.from` file it was read from.
+    pub file_fnv1a: Option<&'a str>,
+}
+
+pub fn write(dir: &Path, s: &Scenario, bed: &RunBed, r: &DropResult) -> crate::Result<Summary> {
     let io = |p: &'static str| {
         let path = dir.join(p);
         move |why| crate::Error::Io { path, why }
     };
     write_atomic(&dir.join("scenario.toml"), scenario_text(s).as_bytes())
         .map_err(io("scenario.toml"))?;
+    // Every run folder has a record, empty where nothing was written under the trees: one
+    // without is a run of an older sandbag.
+    record_written(dir, &[])?;
     write_atomic(&dir.join("timeseries.csv"), timeseries_csv(r).as_bytes())
         .map_err(io("timeseries.csv"))?;
-    let sum = Summary::new(s, bed, bed_wall_s, cache_hit, r);
+    let sum = Summary::new(s, bed, r);
     write_atomic(&dir.join("summary.json"), sum.to_json().as_bytes())
         .map_err(io("summary.json"))?;
     let pts: Vec<(f64, f64)> = r

@@ -127,6 +127,29 @@ pub fn write_snapshots(dir: &Path, s: &Scenario, r: &DropResult) -> crate::Resul
         slab_width: s.output.slab_width,
         container_radius: s.container.radius,
     };
+    let mut names: Vec<String> = Vec::new();
+    for snap in &r.snapshots {
+        let stem = snap.label.replace(['=', '.'], "_");
+        names.push(format!("snapshots/{stem}_contacts.csv"));
+        names.push(format!("snapshots/{stem}.json"));
+        for fig in ["chains", "plate", "force_pdf"] {
+            for ext in ["png", "svg"] {
+                names.push(format!("snapshots/{stem}_{fig}.{ext}"));
+            }
+        }
+        names.push(format!("vtk/snapshot_{stem}.vtp"));
+        names.push(format!("vtk/snapshot_{stem}_contacts.vtp"));
+    }
+    names.extend([
+        "snapshots/series_chains.png".into(),
+        "snapshots/series_chains.svg".into(),
+    ]);
+    if !r.snapshots.is_empty() || dir.join("vtk").exists() {
+        names.extend(["vtk/container.vtp".into(), "vtk/run.pvd".into()]);
+    }
+    if !r.snapshots.is_empty() {
+        crate::output::run_folder::record_written(dir, &names)?;
+    }
     for snap in &r.snapshots {
         let stem = snap.label.replace(['=', '.'], "_");
         std::fs::create_dir_all(&snap_dir).map_err(crate::Error::io(&snap_dir))?;
@@ -201,6 +224,10 @@ pub fn frame_stem(t: f64) -> String {
 /// `vtk/container.vtp` and `vtk/run.pvd` over the frames and snapshots in `vtk/`.
 pub fn write_vtk_index(dir: &Path, s: &Scenario, r: &DropResult) -> crate::Result<()> {
     let vtk_dir = dir.join("vtk");
+    crate::output::run_folder::record_written(
+        dir,
+        &["vtk/container.vtp".into(), "vtk/run.pvd".into()],
+    )?;
     let p = vtk_dir.join("container.vtp");
     write_atomic(
         &p,

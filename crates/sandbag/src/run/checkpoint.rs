@@ -15,7 +15,21 @@ pub struct Checkpoint {
     pub bed_stats: BedStats,
     pub bed_wall_s: f64,
     pub cache_hit: bool,
+    /// The FNV-1a of `bed.from`'s content when the run read it (None: a prepared bed).
+    pub bed_file_fnv1a: Option<String>,
     pub drop: Drop,
+}
+
+impl Checkpoint {
+    /// What the run folder records of the bed.
+    pub fn run_bed(&self) -> crate::output::run_folder::RunBed<'_> {
+        crate::output::run_folder::RunBed {
+            stats: &self.bed_stats,
+            wall_s: self.bed_wall_s,
+            cache_hit: self.cache_hit,
+            file_fnv1a: self.bed_file_fnv1a.as_deref(),
+        }
+    }
 }
 
 #[derive(Debug, thiserror::Error)]

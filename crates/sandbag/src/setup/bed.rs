@@ -235,11 +235,14 @@ pub enum Stage {
     Friction,
     /// Settling after the friction change.
     FrictionSettle,
+    /// Waiting for another process that prepares the same bed (the cache entry's lock); the
+    /// time reported is the wait so far (s).
+    Waiting,
 }
 
 impl Stage {
-    /// The step of the preparation it belongs to: "deposition", "cut and settle" or "friction
-    /// change" (for the wall-time split of a study).
+    /// The step of the preparation it belongs to: "deposition", "cut and settle", "friction
+    /// change" or "waiting" (for the wall-time split of a study).
     pub fn step(self) -> &'static str {
         match self {
             Stage::Generate
@@ -249,6 +252,7 @@ impl Stage {
             | Stage::Trim => "deposition",
             Stage::Derive => "cut and settle",
             Stage::Friction | Stage::FrictionSettle => "friction change",
+            Stage::Waiting => "waiting",
         }
     }
 
@@ -262,6 +266,7 @@ impl Stage {
             Stage::Trim => "trim",
             Stage::Friction => "friction change",
             Stage::FrictionSettle => "settle after the friction change",
+            Stage::Waiting => "waiting for another process preparing it",
         }
     }
 }

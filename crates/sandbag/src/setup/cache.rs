@@ -66,7 +66,8 @@ pub struct BadEntry {
 
 /// A cached bed, if there is a readable one for this spec. A corrupt entry is reported as
 /// `Err` with its path so that the caller can say so and rebuild. An entry must hold its own
-/// spec, a checksum of its bed (entries written before the checksum go without), and a bed
+/// spec, the checksum of its bed (an entry without one is prepared again: deleting the field
+/// must not switch the check off), and a bed
 /// that can be run: as many radii and positions as its stats count, every value finite, every
 /// radius within the spec's sizes and every grain inside the cylinder.
 pub fn load(dir: &Path, spec: &BedSpec) -> Result<Option<Bed>, BadEntry> {
@@ -90,12 +91,14 @@ pub fn load(dir: &Path, spec: &BedSpec) -> Result<Option<Bed>, BadEntry> {
     if e.spec != *spec {
         return Err(bad("cache entry does not match its key".into()));
     }
-    if let Some(c) = &e.checksum
-        && *c != checksum(&e.bed)
-    {
-        return Err(bad(
-            "checksum mismatch: the entry was changed after it was written".into(),
-        ));
+    match &e.checksum {
+        Some(c) if *c == checksum(&e.bed) => {}
+        Some(_) => {
+            return Err(bad(
+                "checksum mismatch: the entry was changed after it was written".into(),
+            ));
+        }
+        None => return Err(bad("no checksum: the entry cannot be trusted".into())),
     }
     if let Some(why) = unrunnable(spec, &e.bed) {
         return Err(bad(format!(
@@ -106,8 +109,42 @@ pub fn load(dir: &Path, spec: &BedSpec) -> Result<Option<Bed>, BadEntry> {
 }
 
 fn checksum(bed: &Bed) -> String {
-    let text = serde_json::to_string(bed).expect("a bed serialises");
+    checksum_of(bed)
+}
+
+/// The checksum of a cached value (its JSON's FNV-1a), against a hand-edited entry.
+pub fn checksum_of<T: serde::Serialize>(value: &T) -> String {
+    let text = serde_json::to_string(value).expect("a cached value serialises");
     format!("{:016x}", fnv1a(text.as_bytes()))
+}
+
+/// A packing search stored with its checksum (`packing-KEY.json`), if there is one that
+/// checks; `Err` says why one there cannot be used (then the search runs again).
+pub fn load_packing(path: &Path) -> Result<Option<crate::setup::packing::Found>, String> {
+    let Ok(text) = std::fs::read_to_string(path) else {
+        return Ok(None);
+    };
+    #[derive(serde::Deserialize)]
+    struct Entry {
+        found: crate::setup::packing::Found,
+        checksum: Option<String>,
+    }
+    let e: Entry = serde_json::from_str(&text).map_err(|e| format!("unreadable: {e}"))?;
+    match e.checksum {
+        Some(c) if c == checksum_of(&e.found) => Ok(Some(e.found)),
+        Some(_) => Err("checksum mismatch: changed after it was written".into()),
+        None => Err("no checksum: it cannot be trusted".into()),
+    }
+}
+
+/// Store a packing search's result with its checksum.
+pub fn store_packing(path: &Path, found: &crate::setup::packing::Found) -> std::io::Result<()> {
+    let text = serde_json::to_string_pretty(&serde_json::json!({
+        "found": found,
+        "checksum": checksum_of(found),
+    }))
+    .map_err(std::io::Error::other)?;
+    crate::files::write_atomic(path, text.as_bytes())
 }
 
 /// Why `bed` cannot be a bed of `spec`, if it cannot.
@@ -163,11 +200,17 @@ fn key_lock(key: &str) -> Arc<Mutex<()>> {
 }
 
 /// The lock beside a cache entry while one process prepares it (`bed-KEY.lock`,
-/// `files::PidLock`): another process waits for it to go, then reads the entry. None where the
-/// cache cannot be written (no lock, as before).
-fn lock_entry(path: &Path, say: &dyn Fn(String)) -> Option<crate::files::PidLock> {
+/// `files::PidLock`): another process waits for it to go, then reads the entry, reporting the
+/// wait to `progress` (`Stage::Waiting`) every 200 ms: a `false` from it (Ctrl-C, SIGTERM)
+/// ends the wait at once. Ok(None) where the cache cannot be written (no lock, as before).
+fn lock_entry(
+    path: &Path,
+    say: &dyn Fn(String),
+    progress: &mut dyn FnMut(bed::Stage, f64, f64) -> bool,
+) -> Result<Option<crate::files::PidLock>, BedError> {
     if let Some(d) = path.parent() {
         let _ = std::fs::create_dir_all(d);
+        crate::files::sweep_temporaries(d, 3600.0);
     }
     let stale = |h: &crate::files::Holder| {
         say(format!(
@@ -178,9 +221,10 @@ fn lock_entry(path: &Path, say: &dyn Fn(String)) -> Option<crate::files::PidLock
         ))
     };
     let mut told = false;
+    let t0 = std::time::Instant::now();
     loop {
         match crate::files::take_lock(path, true, &stale) {
-            Ok(Ok(lock)) => return Some(lock),
+            Ok(Ok(lock)) => return Ok(Some(lock)),
             Ok(Err(h)) => {
                 if !told {
                     say(format!(
@@ -191,9 +235,12 @@ fn lock_entry(path: &Path, say: &dyn Fn(String)) -> Option<crate::files::PidLock
                     ));
                     told = true;
                 }
+                if !progress(bed::Stage::Waiting, t0.elapsed().as_secs_f64(), 0.0) {
+                    return Err(BedError::Interrupted);
+                }
                 std::thread::sleep(std::time::Duration::from_millis(200));
             }
-            Err(_) => return None,
+            Err(_) => return Ok(None),
         }
     }
 }
@@ -218,7 +265,11 @@ pub fn obtain(
     let _held = lock.lock().unwrap_or_else(|e| e.into_inner());
     // And across processes (Slurm tasks on a shared cache): the first prepares, the others
     // wait for its entry.
-    let _file_lock = lock_entry(&path_for(dir, spec).with_extension("lock"), say);
+    let file_lock = lock_entry(
+        &path_for(dir, spec).with_extension("lock"),
+        say,
+        &mut *progress,
+    )?;
     match load(dir, spec) {
         Ok(Some(b)) => {
             say(format!("bed: cache hit {}", path_for(dir, spec).display()));
@@ -279,9 +330,21 @@ pub fn obtain(
             ));
         }
     };
+    // Refreshed while preparing, so that a process on another host waiting for it does not
+    // take it for a crashed one's.
+    let mut refreshed = std::time::Instant::now();
+    let mut progress = |stage: bed::Stage, t: f64, e: f64| {
+        if let Some(l) = &file_lock
+            && refreshed.elapsed().as_secs_f64() > crate::files::LOCK_REFRESH_S
+        {
+            l.refresh();
+            refreshed = std::time::Instant::now();
+        }
+        progress(stage, t, e)
+    };
     let b = bed::prepare_with(
         spec,
-        progress,
+        &mut progress,
         &mut |s, p| obtain(Some(dir), s, say, p).map(|x| x.0),
         Some(bed::Resume {
             from,

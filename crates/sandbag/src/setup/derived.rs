@@ -183,12 +183,24 @@ pub fn text(s: &Scenario) -> crate::Result<String> {
         }
     );
     // What bounds the run (s.validate keeps these finite and small enough to end).
+    if let Ok(dt) = spec.dt()
+        && (s.bed.thickness > 0.0 && s.bed.from.is_empty())
+    {
+        let _ = writeln!(
+            o,
+            "# each settle of the bed's preparation ends at rest or after bed.max_settle_time = {} s of simulated time (at most {} s; about {:.3e} steps)",
+            s.bed.prep.max_settle_time,
+            crate::setup::scenario::MAX_SETTLE_TIME,
+            s.bed.prep.max_settle_time / dt
+        );
+    }
     if let Ok(dt) = spec.dt() {
         let samples = (s.run.duration / s.output.sample_interval).ceil();
         let _ = writeln!(
             o,
-            "# the drop ends at most run.duration = {} s after first contact (about {:.3e} steps; it stops sooner at rest or rebounded), so timeseries.csv has at most about {:.0} rows ({:.1} MB)",
+            "# the drop ends at most run.duration = {} s (at most {} s) after first contact (about {:.3e} steps; it stops sooner at rest or rebounded), so timeseries.csv has at most about {:.0} rows ({:.1} MB)",
             s.run.duration,
+            crate::setup::scenario::MAX_DURATION,
             s.run.duration / dt,
             samples,
             samples * 120.0 / 1e6

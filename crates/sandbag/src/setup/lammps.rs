@@ -4,13 +4,15 @@
 
 use std::fmt::Write as _;
 
-/// Grains read from a data file (type-1 atoms only, in file order).
+/// Grains read from a data file (in file order), with the line each came from.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DataFile {
     pub id: Vec<u64>,
     pub diameter: Vec<f64>,
     pub density: Vec<f64>,
     pub pos: Vec<[f64; 3]>,
+    /// The line (from 1) of each grain, for messages about it.
+    pub line: Vec<usize>,
 }
 
 #[derive(Debug, thiserror::Error, PartialEq)]
@@ -19,7 +21,10 @@ pub enum DataError {
     Parse { line: usize, what: String },
     #[error("no Atoms section")]
     NoAtoms,
-    /// The file could not be read (or decompressed).
+    /// The file does not agree with itself (its header, its end).
+    #[error("{0}")]
+    Inconsistent(String),
+    /// The file could not be read (or decompressed), or is too large to run.
     #[error("{0}")]
     Read(String),
 }
@@ -32,8 +37,13 @@ pub struct FileError {
     pub error: DataError,
 }
 
-/// Read a data file; a name ending in `.xz` is decompressed with the `xz` program.
-pub fn read_file(path: &std::path::Path) -> Result<DataFile, FileError> {
+/// Read a data file; a name ending in `.xz` is decompressed with the `xz` program. `admit` is
+/// asked about the header's atom count before the atoms are read (a memory check: a file of
+/// ten million grains is refused at once, not after minutes of work).
+pub fn read_file(
+    path: &std::path::Path,
+    admit: &dyn Fn(usize) -> Result<(), String>,
+) -> Result<DataFile, FileError> {
     let fail = |error: DataError| FileError {
         path: path.display().to_string(),
         error,
@@ -55,47 +65,110 @@ pub fn read_file(path: &std::path::Path) -> Result<DataFile, FileError> {
     } else {
         std::fs::read_to_string(path).map_err(|e| read(e.to_string()))?
     };
-    parse(&text).map_err(fail)
+    parse_admitting(&text, admit).map_err(fail)
 }
 
-pub fn parse(text: &str) -> Result<DataFile, DataError> {
-    let mut natoms: Option<usize> = None;
-    let mut lines = text.lines().enumerate();
-    let mut found = false;
-    for (_, l) in lines.by_ref() {
+/// The FNV-1a 64 of the file's bytes (as stored: an `.xz` file's compressed bytes), in hex.
+/// Remembered per path, length and modification time, so that a study's hundreds of cases
+/// read a large file once.
+pub fn content_hash(path: &std::path::Path) -> std::io::Result<String> {
+    use std::collections::HashMap;
+    use std::sync::{Mutex, OnceLock};
+    type Seen = (std::path::PathBuf, u64, Option<std::time::SystemTime>);
+    static MEMO: OnceLock<Mutex<HashMap<Seen, String>>> = OnceLock::new();
+    let m = std::fs::metadata(path)?;
+    let seen: Seen = (path.to_path_buf(), m.len(), m.modified().ok());
+    let memo = MEMO.get_or_init(Default::default);
+    if let Some(h) = memo.lock().unwrap_or_else(|e| e.into_inner()).get(&seen) {
+        return Ok(h.clone());
+    }
+    let h = format!("{:016x}", crate::files::fnv1a(&std::fs::read(path)?));
+    memo.lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .insert(seen, h.clone());
+    Ok(h)
+}
+
+/// The header's atom count (`N atoms`), if the header has one.
+fn header_atoms(text: &str) -> Result<Option<usize>, DataError> {
+    for (no, l) in text.lines().enumerate() {
         let l = l.split('#').next().unwrap_or("").trim();
-        if let Some(n) = l.strip_suffix("atoms") {
-            natoms = n.trim().parse().ok();
-        }
         if l.starts_with("Atoms") {
-            found = true;
             break;
         }
+        if let Some(n) = l.strip_suffix("atoms") {
+            return n.trim().parse().map(Some).map_err(|e| DataError::Parse {
+                line: no + 1,
+                what: format!("atom count `{}`: {e}", n.trim()),
+            });
+        }
     }
-    if !found {
+    Ok(None)
+}
+
+/// Parse a data file that must agree with itself: the header's `N atoms` equals the Atoms
+/// section's lines, every line has the columns of the first, ids are unique, every atom is
+/// of type 1 (a bed is of one material), and the file ends with a line break (a file cut
+/// inside a number would else give a grain at 2.2 m instead of 2.2e-3 m).
+pub fn parse(text: &str) -> Result<DataFile, DataError> {
+    parse_admitting(text, &|_| Ok(()))
+}
+
+fn parse_admitting(
+    text: &str,
+    admit: &dyn Fn(usize) -> Result<(), String>,
+) -> Result<DataFile, DataError> {
+    let natoms = header_atoms(text)?.ok_or_else(|| {
+        DataError::Inconsistent(
+            "no `N atoms` line in the header: a LAMMPS data file states its atom count".into(),
+        )
+    })?;
+    admit(natoms).map_err(DataError::Read)?;
+    let mut lines = text.lines().enumerate();
+    if !lines
+        .by_ref()
+        .any(|(_, l)| l.trim_start().starts_with("Atoms"))
+    {
         return Err(DataError::NoAtoms);
     }
     let mut d = DataFile {
-        id: vec![],
-        diameter: vec![],
-        density: vec![],
-        pos: vec![],
+        id: Vec::with_capacity(natoms),
+        diameter: Vec::with_capacity(natoms),
+        density: Vec::with_capacity(natoms),
+        pos: Vec::with_capacity(natoms),
+        line: Vec::with_capacity(natoms),
     };
-    let mut started = false;
+    let mut columns: Option<(usize, usize)> = None;
+    let mut seen = std::collections::HashSet::with_capacity(natoms);
+    let mut last_line = 0;
     for (no, l) in lines {
         let l = l.split('#').next().unwrap_or("").trim();
         if l.is_empty() {
-            if started {
+            if columns.is_some() {
                 break;
             }
             continue;
         }
-        started = true;
         let f: Vec<&str> = l.split_whitespace().collect();
         let err = |what: String| DataError::Parse { line: no + 1, what };
         if f.len() < 7 {
             return Err(err(format!(
-                "expected `id type diameter density x y z`, got `{l}`"
+                "expected `id type diameter density x y z [ix iy iz]`, got `{l}`"
+            )));
+        }
+        match columns {
+            None => columns = Some((f.len(), no + 1)),
+            Some((n, first)) if n != f.len() => {
+                return Err(err(format!(
+                    "{} columns, but line {first} has {n}: the file was cut or edited here",
+                    f.len()
+                )));
+            }
+            _ => {}
+        }
+        if d.id.len() == natoms {
+            return Err(err(format!(
+                "more atoms than the header's {natoms}: the header or the file is wrong"
             )));
         }
         let num = |k: usize| {
@@ -105,20 +178,38 @@ pub fn parse(text: &str) -> Result<DataFile, DataError> {
         let id = f[0]
             .parse::<u64>()
             .map_err(|e| err(format!("id `{}`: {e}", f[0])))?;
+        if !seen.insert(id) {
+            return Err(err(format!("atom id {id} given twice")));
+        }
         if f[1] != "1" {
-            continue;
+            return Err(err(format!(
+                "atom type `{}`: a bed is of one material, atom type 1 (drop or retype the other atoms)",
+                f[1]
+            )));
         }
         d.id.push(id);
         d.diameter.push(num(2)?);
         d.density.push(num(3)?);
         d.pos.push([num(4)?, num(5)?, num(6)?]);
+        d.line.push(no + 1);
+        last_line = no + 1;
     }
-    if let Some(n) = natoms
-        && d.id.len() > n
-    {
+    if d.id.len() != natoms {
+        return Err(DataError::Inconsistent(format!(
+            "the header says {natoms} atoms, the Atoms section has {}{}: the file is cut short or its header is wrong",
+            d.id.len(),
+            if last_line > 0 {
+                format!(" (the last at line {last_line})")
+            } else {
+                String::new()
+            }
+        )));
+    }
+    if !text.ends_with('\n') {
+        let n = text.lines().count();
         return Err(DataError::Parse {
-            line: 0,
-            what: format!("header says {n} atoms, found {}", d.id.len()),
+            line: n,
+            what: "the file ends inside this line (no line break after it): it was cut short; if the line is whole, end the file with a line break".into(),
         });
     }
     Ok(d)
@@ -188,5 +279,66 @@ mod tests {
             e.to_string().contains("line 7") && e.to_string().contains("zero"),
             "{e}"
         );
+    }
+
+    fn bed(n: usize) -> String {
+        let pos: Vec<[f64; 3]> = (0..n)
+            .map(|k| [0.0, 0.0, 2.2e-3 + 0.005 * k as f64])
+            .collect();
+        write(&pos, &vec![4.4e-3; n], 2650.0, "t")
+    }
+
+    fn refused(text: &str, says: &[&str]) {
+        let e = parse(text).expect_err("refused").to_string();
+        for w in says {
+            assert!(e.contains(w), "{w:?} not in {e:?}");
+        }
+    }
+
+    #[test]
+    fn a_file_that_disagrees_with_its_header_is_refused() {
+        let good = bed(4);
+        assert_eq!(parse(&good).unwrap().pos.len(), 4);
+        // Fewer atoms than the header says.
+        let short = good.replace("4 atoms", "9 atoms");
+        refused(&short, &["header says 9 atoms", "has 4", "line"]);
+        // More.
+        refused(
+            &good.replace("4 atoms", "3 atoms"),
+            &["more atoms than the header's 3"],
+        );
+        // No count at all.
+        refused(&good.replace("4 atoms\n", ""), &["no `N atoms` line"]);
+    }
+
+    #[test]
+    fn a_file_cut_inside_a_number_is_refused() {
+        let good = bed(3);
+        // Cut inside the last z: its image flags are gone, and so is the final line break.
+        let cut = &good[..good.trim_end().len() - 12];
+        refused(cut, &["columns", "cut"]);
+        // Cut inside z of a file without image flags: no final line break.
+        let seven: String = good
+            .lines()
+            .map(|l| l.strip_suffix(" 0 0 0").unwrap_or(l).to_string() + "\n")
+            .collect();
+        assert_eq!(parse(&seven).unwrap().pos.len(), 3);
+        let cut = &seven[..seven.len() - 10];
+        refused(cut, &["cut short", "line"]);
+    }
+
+    #[test]
+    fn atoms_of_another_type_or_twice_the_same_id_are_refused() {
+        let good = bed(3);
+        let typed = good.replacen("\n2 1 ", "\n2 2 ", 1);
+        refused(&typed, &["atom type `2`", "line"]);
+        let twice = good.replacen("\n3 1 ", "\n2 1 ", 1);
+        refused(&twice, &["atom id 2 given twice"]);
+    }
+
+    #[test]
+    fn the_header_count_is_admitted_before_the_atoms_are_read() {
+        let e = parse_admitting(&bed(3), &|n| Err(format!("{n} grains: too many"))).unwrap_err();
+        assert_eq!(e.to_string(), "3 grains: too many");
     }
 }

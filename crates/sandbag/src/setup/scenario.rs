@@ -387,6 +387,12 @@ pub const MAX_CALIBRATION_SPEED: f64 = 1e3;
 
 /// The longest `run.duration` (s).
 pub const MAX_DURATION: f64 = 10.0;
+
+/// The most simulated time one settle of a bed's preparation may take (s): `bed.max_settle_time`.
+pub const MAX_SETTLE_TIME: f64 = 10.0;
+
+/// The most simulated time a friction change may be spread over (s).
+pub const MAX_FRICTION_RAMP_TIME: f64 = 1.0;
 /// The longest sample interval (s): about 640 steps of the paper's, the longest a run goes
 /// without looking at Ctrl-C.
 pub const MAX_SAMPLE_INTERVAL: f64 = 1.0e-3;
@@ -461,11 +467,22 @@ impl Scenario {
             let text = std::fs::read_to_string(path).map_err(crate::Error::io(path))?;
             s = Self::from_toml(&text, &s)
                 .map_err(|e| crate::Error::Input(format!("{}: {e}", path.display())))?;
+            s.anchor_paths(path.parent().unwrap_or(std::path::Path::new(".")));
             label = path
                 .file_stem()
                 .map_or("run".into(), |x| x.to_string_lossy().into_owned());
         }
-        Ok((s.with_sets(sets)?, label))
+        let mut s = s.with_sets(sets)?;
+        // A path given on the command line is the current folder's.
+        s.anchor_paths(std::path::Path::new("."));
+        Ok((s, label))
+    }
+
+    /// A relative `bed.from` made absolute against `dir`, the folder of the file that names
+    /// it (as a study's `base`), so that the same file is read whatever folder a command runs
+    /// from, and a run folder's `scenario.toml` still names it when resumed from elsewhere.
+    pub fn anchor_paths(&mut self, dir: &std::path::Path) {
+        self.bed.from = anchor(dir, &self.bed.from);
     }
 
     /// Every dotted key of a scenario.
@@ -540,8 +557,14 @@ impl Scenario {
                 PRESETS.join(", ")
             ))
         })?;
-        Self::from_toml(&text, &Self::default())
-            .map_err(|e| ScenarioError::Base(format!("{name}: {e}")))
+        let mut s = Self::from_toml(&text, &Self::default())
+            .map_err(|e| ScenarioError::Base(format!("{name}: {e}")))?;
+        s.anchor_paths(
+            std::path::Path::new(name)
+                .parent()
+                .unwrap_or(std::path::Path::new(".")),
+        );
+        Ok(s)
     }
 
     fn to_table(&self) -> toml::Table {
@@ -750,8 +773,26 @@ impl Scenario {
         }
         pos("bed.rest_speed", self.bed.prep.rest_speed)?;
         pos("bed.rest_energy", self.bed.prep.rest_energy)?;
+        // Upper bounds that make every preparation end, whatever the rest criteria: each settle
+        // stops at rest or after bed.max_settle_time of simulated time.
         pos("bed.max_settle_time", self.bed.prep.max_settle_time)?;
+        if self.bed.prep.max_settle_time > MAX_SETTLE_TIME {
+            return bad(
+                "bed.max_settle_time",
+                self.bed.prep.max_settle_time,
+                &format!(
+                    "must be at most {MAX_SETTLE_TIME} s (simulated time per settle; the paper's beds settle in under 1 s)"
+                ),
+            );
+        }
         nonneg("bed.friction_ramp_time", self.bed.prep.friction_ramp_time)?;
+        if self.bed.prep.friction_ramp_time > MAX_FRICTION_RAMP_TIME {
+            return bad(
+                "bed.friction_ramp_time",
+                self.bed.prep.friction_ramp_time,
+                &format!("must be at most {MAX_FRICTION_RAMP_TIME} s (simulated time)"),
+            );
+        }
         let pt = self.bed.parent_thickness;
         nonneg("bed.parent_thickness", pt)?;
         if pt > 0.0 && pt < self.bed.thickness {
@@ -919,19 +960,11 @@ impl Scenario {
             );
         }
         let n = self.bed_spec().estimated_count();
-        // Peak memory measured at about 1 KB per grain (`sandbag bench --scaling`); 1.2 KB
-        // leaves room for the preparation's scratch.
-        let need = n as f64 * BYTES_PER_GRAIN;
-        let have = available_memory_bytes();
-        if need > have {
+        if let Err(why) = memory_for(n) {
             return bad(
                 "bed.thickness",
                 self.bed.thickness,
-                &format!(
-                    "needs about {n} grains, {:.1} GiB, more than the {:.1} GiB of memory available",
-                    need / 1073741824.0,
-                    have / 1073741824.0
-                ),
+                &format!("needs about {why}"),
             );
         }
         Ok(())
@@ -1091,6 +1124,48 @@ impl Scenario {
 
 /// Memory a bed needs per grain, peak (bytes).
 pub const BYTES_PER_GRAIN: f64 = 1200.0;
+
+/// `path` (a file named in a file of the folder `dir`) as an absolute path: relative ones
+/// joined to `dir`, itself made absolute against the current folder. An empty path stays
+/// empty (no file).
+pub fn anchor(dir: &std::path::Path, path: &str) -> String {
+    let p = std::path::Path::new(path);
+    if path.is_empty() || p.is_absolute() {
+        return path.to_string();
+    }
+    // The folder as the system names it (its `..` resolved), then the name's own `.` and
+    // `..` taken lexically (the file itself may not exist yet: it is refused later, named).
+    let base = std::fs::canonicalize(dir)
+        .or_else(|_| std::path::absolute(dir))
+        .unwrap_or_else(|_| dir.to_path_buf());
+    let mut out = base;
+    for c in p.components() {
+        match c {
+            std::path::Component::ParentDir => {
+                out.pop();
+            }
+            std::path::Component::CurDir => {}
+            c => out.push(c),
+        }
+    }
+    out.to_string_lossy().into_owned()
+}
+
+/// Whether `n` grains fit in the memory available now; else why not ("N grains, X GiB, more
+/// than ..."). Peak memory measured at about 1 KB per grain (`sandbag bench --scaling`);
+/// `BYTES_PER_GRAIN` leaves room for the preparation's scratch.
+pub fn memory_for(n: usize) -> Result<(), String> {
+    let need = n as f64 * BYTES_PER_GRAIN;
+    let have = available_memory_bytes();
+    if need > have {
+        return Err(format!(
+            "{n} grains, {:.1} GiB, more than the {:.1} GiB of memory available",
+            need / 1073741824.0,
+            have / 1073741824.0
+        ));
+    }
+    Ok(())
+}
 
 /// MemAvailable from /proc/meminfo (Linux), else 16 GiB.
 fn available_memory_bytes() -> f64 {

@@ -28,6 +28,9 @@ pub const STUDY_FILE: &str = "study.toml";
 pub enum CaseState {
     /// Finished: its summary.json.
     Done(Box<Summary>),
+    /// Finished, but from a `bed.from` file whose content has changed since (or was not
+    /// recorded): to be run again. The reason.
+    Stale(String),
     /// Stopped part way with a checkpoint to continue from.
     Partial,
     /// Not started, or nothing usable left.
@@ -38,12 +41,35 @@ pub fn case_state(dir: &Path) -> CaseState {
     if let Some(s) = read_summary(dir)
         && !s.interrupted()
     {
+        if let Some(why) = stale_bed_file(dir, &s) {
+            return CaseState::Stale(why);
+        }
         return CaseState::Done(Box::new(s));
     }
     if dir.join("checkpoint.bin").exists() {
         CaseState::Partial
     } else {
         CaseState::Fresh
+    }
+}
+
+/// Why the finished run in `dir` no longer stands for its scenario, if it does not: its
+/// `bed.from` file's content differs from what the run read.
+fn stale_bed_file(dir: &Path, s: &Summary) -> Option<String> {
+    let text = std::fs::read_to_string(dir.join("scenario.toml")).ok()?;
+    let scenario = Scenario::from_toml(&text, &Scenario::default()).ok()?;
+    let from = &scenario.bed.from;
+    if from.is_empty() {
+        return None;
+    }
+    let now = crate::setup::lammps::content_hash(Path::new(from));
+    match (&s.bed_file_fnv1a, now) {
+        (Some(then), Ok(now)) if *then == now => None,
+        (Some(_), Ok(_)) => Some(format!("bed.from {from:?} has changed since it ran")),
+        (None, Ok(_)) => Some(format!(
+            "ran before sandbag recorded the content of bed.from {from:?}"
+        )),
+        (_, Err(e)) => Some(format!("bed.from {from:?}: {e}")),
     }
 }
 

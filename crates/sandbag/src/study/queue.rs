@@ -91,6 +91,8 @@ impl BedClock {
                 match stage.step() {
                     "deposition" => s.deposition_s += dt,
                     "cut and settle" => s.cut_s += dt,
+                    // Another process's work, not this study's.
+                    "waiting" => {}
                     _ => s.friction_s += dt,
                 }
             }
@@ -208,12 +210,16 @@ pub fn run_studies(works: &[Work], jobs: usize, hooks: &StudyHooks) -> Result<Ve
             work.only
                 .iter()
                 .map(|&i| &work.cases[i])
-                .filter(|c| {
-                    !matches!(
-                        folder::case_state(&folder::case_dir(work.out, c)),
-                        CaseState::Done(_)
-                    )
-                })
+                .filter(
+                    |c| match folder::case_state(&folder::case_dir(work.out, c)) {
+                        CaseState::Done(_) => false,
+                        CaseState::Stale(why) => {
+                            (hooks.say)(&format!("case {}: {why}: running it again", c.index));
+                            true
+                        }
+                        _ => true,
+                    },
+                )
                 .collect()
         })
         .collect();
@@ -228,7 +234,8 @@ pub fn run_studies(works: &[Work], jobs: usize, hooks: &StudyHooks) -> Result<Ve
             if let Some(target) = c.scenario.packing_target() {
                 let p =
                     crate::setup::cache::packing_path(&caches[w], &c.scenario.bed_spec(), &target);
-                if !p.exists() && !seen.contains(&p) {
+                let stored = matches!(crate::setup::cache::load_packing(&p), Ok(Some(_)));
+                if !stored && !seen.contains(&p) {
                     seen.push(p);
                     searches.push((w, c));
                 }
@@ -561,7 +568,11 @@ fn run_case(
     let t = Instant::now();
     let r = std::fs::create_dir_all(&dir)
         .map_err(Error::io(&dir))
-        .and_then(|_| pool.install(|| pipeline::run(&c.scenario, &dir, Some(cache), quiet)));
+        .and_then(|_| {
+            // One run writes a case's folder at a time.
+            crate::files::sweep_temporaries(&dir, 0.0);
+            pool.install(|| pipeline::run(&c.scenario, &dir, Some(cache), quiet))
+        });
     running(false);
     let report = r?;
     if let Some(d) = &report.result.diverged {

@@ -40,7 +40,17 @@ pub fn physics_key(s: &Scenario, mu_dep: f64) -> String {
         p.bed = Default::default();
         p.bed.thickness = 0.0;
     }
-    p.to_toml()
+    let mut key = p.to_toml();
+    // The bed file's content, not only its name (`folder::case_state` holds back a finished
+    // run whose file changed since).
+    if !s.bed.from.is_empty() {
+        let h = crate::setup::lammps::content_hash(std::path::Path::new(&s.bed.from));
+        key += &format!(
+            "\n# bed.from fnv1a {}\n",
+            h.unwrap_or_else(|e| e.to_string())
+        );
+    }
+    key
 }
 
 /// Whether a run of `have` wrote everything a run of `want` writes.

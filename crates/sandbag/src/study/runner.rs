@@ -123,6 +123,9 @@ pub fn run(
         None => Some(crate::pipeline::lock_folder(&plan.out)?),
         Some(_) => None,
     };
+    if _lock.is_some() {
+        crate::files::sweep_temporaries(&plan.out, 0.0);
+    }
     let t0 = Instant::now();
     let only: Vec<usize> = match plan.case {
         Some(i) => vec![i],

@@ -256,7 +256,43 @@ impl StudySpec {
                 .collect();
         }
         let dir = p.parent().map_or(PathBuf::from("."), Path::to_path_buf);
+        s.anchor_paths(&dir);
         Ok((s, dir))
+    }
+
+    /// Every `bed.from` the study gives (in `[set]`, `[sweep]`, `[[cases]]`, `[[variants]]`,
+    /// dotted or nested) made absolute against `dir`, the study file's folder, as its `base`
+    /// is read: a study run from another folder reads the same files, and so does its copy in
+    /// the study folder.
+    pub fn anchor_paths(&mut self, dir: &Path) {
+        fn walk(t: &mut toml::Table, prefix: &str, dir: &Path) {
+            for (k, v) in t.iter_mut() {
+                let key = if prefix.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{prefix}.{k}")
+                };
+                match v {
+                    toml::Value::Table(inner) => walk(inner, &key, dir),
+                    toml::Value::String(p) if key == "bed.from" => {
+                        *p = crate::setup::scenario::anchor(dir, p);
+                    }
+                    toml::Value::Array(a) if key == "bed.from" => {
+                        for x in a {
+                            if let toml::Value::String(p) = x {
+                                *p = crate::setup::scenario::anchor(dir, p);
+                            }
+                        }
+                    }
+                    _ => {}
+                }
+            }
+        }
+        walk(&mut self.set, "", dir);
+        walk(&mut self.sweep, "", dir);
+        for t in self.cases.iter_mut().chain(self.variants.iter_mut()) {
+            walk(t, "", dir);
+        }
     }
 
     /// The runs: the base with `set` applied, one case per point of the sweep's grid (keys in
