@@ -112,8 +112,7 @@ class Run:
         self.path = pathlib.Path(path)
         if not (self.path / "summary.json").is_file():
             raise FileNotFoundError(f"{self.path}: not a finished run folder (no summary.json)")
-        with open(self.path / "summary.json") as f:
-            self.summary: Dict[str, Any] = json.load(f)
+        self.summary: Dict[str, Any] = _read_json(self.path / "summary.json")
         self.timeseries: Dict[str, np.ndarray] = _read_csv(self.path / "timeseries.csv")
         self.scenario: Dict[str, Any] = json.loads(
             _sandbag.show(scenario=str(self.path / "scenario.toml"))
@@ -174,8 +173,7 @@ class Study:
         j = self.path / "study.json"
         self.results: Optional[Dict[str, Any]] = None
         if j.is_file():
-            with open(j) as f:
-                self.results = json.load(f)
+            self.results = _read_json(j)
         self.report = self.path / "report.html"
 
     @property
@@ -258,6 +256,33 @@ def _path(p: Optional[PathLike]) -> Optional[str]:
     return None if p is None else os.fspath(p)
 
 
+def _count(name: str, value: Any, lo: int, hi: int) -> Optional[int]:
+    """``value`` as a whole number in [lo, hi], or None; else a ValueError naming the
+    argument (not Python's OverflowError or TypeError from deep inside)."""
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise ValueError(f"{name} = {value!r}: expected a whole number from {lo} to {hi}")
+    if not lo <= int(value) <= hi:
+        raise ValueError(f"{name} = {value}: must be {lo} to {hi}")
+    return int(value)
+
+
+# As the command line's bounds (`sandbag::setup::scenario::MAX_THREADS` and the study's).
+_MAX_THREADS = 1024
+_MAX_COUNT = 1_000_000
+
+
+def _read_json(path: pathlib.Path) -> Any:
+    """A JSON file of a folder sandbag wrote; damaged, a ValueError naming it."""
+    try:
+        with open(path) as f:
+            return json.load(f)
+    except (json.JSONDecodeError, UnicodeDecodeError) as e:
+        raise ValueError(f"{path}: not readable JSON ({e}); the folder is damaged: "
+                         "run it again") from None
+
+
 def run(
     scenario: Optional[PathLike] = None,
     preset: Optional[str] = None,
@@ -297,7 +322,8 @@ def run(
         KeyboardInterrupt: Ctrl-C; the checkpoint is written (:func:`resume` continues).
         DivergedError: the simulation blew up; the folder holds what it did up to there.
     """
-    n = 1 if realisations is None else int(realisations)
+    threads = _count("threads", threads, 1, _MAX_THREADS)
+    n = _count("realisations", realisations, 1, _MAX_COUNT) or 1
     path, diverged = _sandbag.run(
         scenario=_path(scenario),
         preset=preset,
@@ -317,6 +343,7 @@ def resume(path: PathLike, threads: Optional[int] = None, *, progress: Progress 
            quiet: bool = False) -> Run:
     """Continue an interrupted run from its folder's checkpoint; the result is bit-identical
     to an uninterrupted run. Raises as :func:`run`."""
+    threads = _count("threads", threads, 1, _MAX_THREADS)
     p, diverged = _sandbag.resume(os.fspath(path), threads=threads,
                                   on_event=_events(progress, quiet))
     _raise_if_diverged(p, diverged)
@@ -356,8 +383,11 @@ def study(
     Returns:
         the :class:`Study`, or None when only ``case`` was run.
     """
-    kw = dict(out=_path(out), realisations=realisations, jobs=jobs, case=case,
-              no_cache=no_cache, threads=threads, on_event=_events(progress, quiet))
+    kw = dict(out=_path(out), realisations=_count("realisations", realisations, 1, _MAX_COUNT),
+              jobs=_count("jobs", jobs, 1, _MAX_THREADS),
+              case=_count("case", case, 0, _MAX_COUNT),
+              no_cache=no_cache, threads=_count("threads", threads, 1, _MAX_THREADS),
+              on_event=_events(progress, quiet))
     if isinstance(spec_or_name, Mapping):
         path = _sandbag.study(spec_json=json.dumps(dict(spec_or_name)), **kw)
     else:

@@ -113,6 +113,23 @@ def test_bad_arguments_raise_value_error_and_nothing_written_is_lost(tmp_path, t
     assert sorted(p.name for p in keep.iterdir()) == ["notes.txt"]
     with pytest.raises(FileNotFoundError):
         sandbag.load_run(tmp_path / "nowhere")
+    # Numbers beyond what the argument or key holds: a ValueError naming it, not Python's
+    # OverflowError from deep inside.
+    for kw, needle in [
+        (dict(threads=2**70), "threads = "),
+        (dict(threads=-1), "threads = -1"),
+        (dict(realisations=1.5), "realisations = 1.5"),
+        (dict(set={"run.seed": 2**70}), "run.seed = "),
+    ]:
+        with pytest.raises(ValueError, match=needle):
+            sandbag.run(out=tmp_path / "big", quiet=True, **{"set": from_bed(thin), **kw})
+    assert not (tmp_path / "big").exists()
+    # A damaged summary.json: a ValueError naming the file.
+    bad = tmp_path / "damaged"
+    bad.mkdir()
+    (bad / "summary.json").write_text('{"peak_bottom_force_N": ')
+    with pytest.raises(ValueError, match="summary.json: not readable JSON"):
+        sandbag.load_run(bad)
 
 
 def test_show_derived_keys_and_calibrate():

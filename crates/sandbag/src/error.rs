@@ -38,11 +38,20 @@ pub enum Error {
 }
 
 impl Error {
-    /// The command line's exit code: 130 interrupted, 3 diverged, 2 any input or usage error.
+    /// The command line's exit code: 130 interrupted, 3 diverged, 1 an output that could not
+    /// be written for want of room or rights (a full disk, a quota, a read-only file system, a
+    /// figure that could not be written), 2 any input or usage error.
     pub fn exit_code(&self) -> i32 {
+        use crate::run::checkpoint::CheckpointError;
         match self {
             Error::Interrupted => 130,
             Error::Diverged(_) => 3,
+            Error::Io { why, .. } | Error::Checkpoint(CheckpointError::Io { why, .. })
+                if out_of_room(why) =>
+            {
+                1
+            }
+            Error::Plot { .. } => 1,
             _ => 2,
         }
     }
@@ -52,6 +61,15 @@ impl Error {
         let path = path.as_ref().to_path_buf();
         move |why| Error::Io { path, why }
     }
+}
+
+/// An error of writing that is the machine's, not the input's: no room or no rights.
+pub fn out_of_room(e: &std::io::Error) -> bool {
+    use std::io::ErrorKind as K;
+    matches!(
+        e.kind(),
+        K::StorageFull | K::QuotaExceeded | K::ReadOnlyFilesystem | K::FileTooLarge | K::WriteZero
+    )
 }
 
 impl From<dem::DemError> for Error {

@@ -214,7 +214,14 @@ pub fn run(s: &Scenario, dir: &Path, cache: Option<&Path>, hooks: &Hooks) -> Res
 
 fn run_here(s: &Scenario, dir: &Path, cache: Option<&Path>, hooks: &Hooks) -> Result<RunReport> {
     let ck_path = dir.join(CHECKPOINT);
-    if ck_path.exists() {
+    if let Some(why) = diverged_in(dir) {
+        // Its checkpoint is the state where it went wrong, kept for a look: going on from
+        // there would give a second, different series of the same run.
+        (hooks.say)(&format!(
+            "{}: the run there diverged ({why}): starting afresh",
+            dir.display()
+        ));
+    } else if ck_path.exists() {
         match checkpoint::load(&ck_path) {
             Ok(ck) if ck.scenario_toml == s.to_toml() && ck.bed_file_fnv1a != bed_file_hash(s)? => {
                 (hooks.say)(&format!(
@@ -286,9 +293,22 @@ fn run_here(s: &Scenario, dir: &Path, cache: Option<&Path>, hooks: &Hooks) -> Re
     drive(s, ck, dir, hooks)
 }
 
+/// Why the run in `dir` diverged, if its summary says it did.
+fn diverged_in(dir: &Path) -> Option<String> {
+    run_folder::read_summary(dir)
+        .filter(|s| s.diverged())
+        .map(|s| s.end_reason)
+}
+
 /// Continue the run in `dir` from its checkpoint; its scenario is `dir/scenario.toml`.
 pub fn resume(dir: &Path, hooks: &Hooks) -> Result<(Scenario, RunReport)> {
     let _lock = lock_folder(dir)?;
+    if let Some(why) = diverged_in(dir) {
+        return Err(Error::Input(format!(
+            "{}: the run diverged ({why}); its checkpoint is the state where it went wrong, kept for a look, not to be continued: change the scenario (a shorter time step, run.alpha) and run it again",
+            dir.display()
+        )));
+    }
     let path = dir.join("scenario.toml");
     let text = std::fs::read_to_string(&path).map_err(Error::io(&path))?;
     let s = Scenario::from_toml(&text, &Scenario::default())
@@ -383,15 +403,39 @@ fn drive(s: &Scenario, mut ck: Checkpoint, dir: &Path, hooks: &Hooks) -> Result<
                     .abs(),
             );
             let stem = crate::output::snapshots::frame_stem(t);
-            run_folder::record_written(
+            let written = run_folder::record_written(
                 dir,
                 &[
                     format!("vtk/{stem}.vtp"),
                     format!("vtk/{stem}_contacts.vtp"),
                 ],
-            )?;
-            std::fs::create_dir_all(&vtk_dir).map_err(Error::io(&vtk_dir))?;
-            crate::output::vtk::write_frame(&vtk_dir, &stem, &f).map_err(Error::io(&vtk_dir))?;
+            )
+            .and_then(|_| std::fs::create_dir_all(&vtk_dir).map_err(Error::io(&vtk_dir)))
+            .and_then(|_| {
+                crate::output::vtk::write_frame(&vtk_dir, &stem, &f).map_err(Error::io(&vtk_dir))
+            });
+            if let Err(e) = written {
+                // A full disk: the run so far is kept (a checkpoint, the time series), as for
+                // Ctrl-C, so that it continues once there is room.
+                let r = ck.drop.result(s, "interrupted".into(), None);
+                let kept = checkpoint::save(&ck_path, &ck)
+                    .map_err(Error::from)
+                    .and_then(|_| run_folder::write(dir, s, &ck.run_bed(), &r));
+                (hooks.say)(&match kept {
+                    Ok(_) => format!(
+                        "a VTK frame could not be written at t = {:.3} ms: the outputs so far and a checkpoint are in {}; once there is room, continue with: sandbag resume {}",
+                        t * 1e3,
+                        dir.display(),
+                        dir.display()
+                    ),
+                    Err(k) => format!(
+                        "a VTK frame could not be written at t = {:.3} ms, nor the outputs so far ({k}); the last checkpoint in {} is kept",
+                        t * 1e3,
+                        dir.display()
+                    ),
+                });
+                return Err(e);
+            }
             // The next multiple after t (none where t is too large for the interval to count).
             next_frame = ((t / frame_every).floor() + 1.0) * frame_every;
             if next_frame <= t {

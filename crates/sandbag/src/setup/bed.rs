@@ -349,6 +349,7 @@ impl BedSpec {
                     self.restitution,
                 )
                 .map(Damping::from)
+                .map_err(|e| self.calibration_keys(e))
             }
         }
     }
@@ -374,7 +375,21 @@ impl BedSpec {
                     self.restitution,
                 )
                 .map(|a| Some(Damping::from(a)))
+                .map_err(|e| self.calibration_keys(e))
             }
+        }
+    }
+
+    /// A failed calibration's message with the keys it was asked from.
+    fn calibration_keys(&self, e: DemError) -> DemError {
+        match e {
+            DemError::Calibration(why) => DemError::Calibration(format!(
+                "material.restitution = {} at material.calibration_speed = {} m/s (grains of {:.4e} m): {why}",
+                self.restitution,
+                self.calibration_speed,
+                0.5 * (self.d_min + self.d_max)
+            )),
+            e => e,
         }
     }
 

@@ -738,6 +738,22 @@ impl Scenario {
                 "must be below container.height",
             );
         }
+        // The cut keeps a grain whose centre lies below H - r/2; a resting grain's centre is
+        // at r: a bed thinner than the smallest diameter keeps none (or a few small ones), a
+        // bare plate under another name.
+        if self.bed.thickness > 0.0
+            && self.bed.thickness < self.particles.diameter_min
+            && self.bed.from.is_empty()
+        {
+            return bad(
+                "bed.thickness",
+                self.bed.thickness,
+                &format!(
+                    "must be 0 (the bare plate) or at least particles.diameter_min = {} m: a thinner bed keeps no grain",
+                    self.particles.diameter_min
+                ),
+            );
+        }
         nonneg("bed.deposition_friction", self.bed.deposition_friction)?;
         if let Some(c) = self.bed.packing_fraction {
             if !(c > 0.3 && c < 0.74) {

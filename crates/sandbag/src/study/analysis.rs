@@ -273,6 +273,25 @@ impl CaseMetrics {
     }
 }
 
+/// A case's value (TOML text, as `CaseMetrics::values` holds it) as one CSV field (RFC 4180):
+/// a string as its text, a list's commas as `;` (as before quoting: a spreadsheet reads
+/// `[0.1; 0.2]` as one cell too), and a field with a quote, comma or line break quoted with
+/// its quotes doubled, so that a variant named `a "b",c` or across two lines stays one cell.
+pub fn csv_value(toml_text: &str) -> String {
+    let text = match format!("v = {toml_text}").parse::<toml::Table>() {
+        Ok(t) => match t.get("v") {
+            Some(toml::Value::String(s)) => s.clone(),
+            _ => toml_text.replace(',', ";"),
+        },
+        Err(_) => toml_text.replace(',', ";"),
+    };
+    if text.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", text.replace('"', "\"\""))
+    } else {
+        text
+    }
+}
+
 /// `study.csv`: one row per run (a case on one bed realisation), the case, realisation, seed
 /// and swept values first. Only what is the same for the same study (no wall times), so that
 /// an interrupted and resumed study writes the same file.
@@ -301,7 +320,7 @@ pub fn study_csv(rows: &[CaseMetrics]) -> String {
                 .iter()
                 .find(|x| &x.0 == k)
                 .map_or("", |x| x.1.as_str());
-            out += &format!(",{}", v.replace(',', ";"));
+            out += &format!(",{}", csv_value(v));
         }
         let pk = |p: &Option<PeakAt>| {
             [
@@ -779,6 +798,15 @@ impl Trend {
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn a_value_is_one_csv_field_whatever_it_holds() {
+        assert_eq!(csv_value("0.01"), "0.01");
+        assert_eq!(csv_value("\"lowered\""), "lowered");
+        assert_eq!(csv_value("[0.1, 0.2]"), "[0.1; 0.2]");
+        assert_eq!(csv_value(r#""a \"b\",c""#), r#""a ""b"",c""#);
+        assert_eq!(csv_value(r#""two\nlines""#), "\"two\nlines\"");
+    }
     use super::*;
 
     #[test]

@@ -299,21 +299,27 @@ pub fn emit_slurm(
             dir.display()
         )));
     }
+    // #SBATCH lines are not read by a shell: the path goes there as it is, so it must not
+    // need quoting. Checked before the folder is made (a refusal leaves nothing behind), and
+    // again once links are resolved.
+    let unplain = |p: &Path| {
+        let plain = p.display().to_string();
+        if plain
+            .chars()
+            .any(|c| c.is_whitespace() || "'\"$`\\#;&|<>()*?[]{}!~".contains(c))
+        {
+            return Err(Error::Input(format!(
+                "--emit-slurm {}: the folder's path {plain:?} has a character an #SBATCH line cannot hold; use a plainer path",
+                dir.display()
+            )));
+        }
+        Ok(plain)
+    };
+    unplain(&std::path::absolute(dir).map_err(Error::io(dir))?)?;
     prepare_folder(dir, spec, base_dir, cases)?;
     let abs = std::fs::canonicalize(dir).map_err(Error::io(dir))?;
     let q = |p: &Path| shell_quote(&p.display().to_string());
-    // #SBATCH lines are not read by a shell: the path goes there as it is, so it must not
-    // need quoting.
-    let plain = abs.display().to_string();
-    if plain
-        .chars()
-        .any(|c| c.is_whitespace() || "'\"$`\\#;&|<>()*?[]{}!~".contains(c))
-    {
-        return Err(Error::Input(format!(
-            "--emit-slurm {}: the folder's path {plain:?} has a character an #SBATCH line cannot hold; use a plainer path",
-            dir.display()
-        )));
-    }
+    let plain = unplain(&abs)?;
     let script = format!(
         "#!/bin/bash\n\
          # Slurm job array for sandbag study {name:?}: task i runs case i ({n} cases).\n\

@@ -225,7 +225,7 @@ pub fn summary_csv(cases: &[CaseSummary]) -> String {
                 .iter()
                 .find(|x| &x.0 == k)
                 .map_or("", |x| x.1.as_str());
-            out += &format!(",{}", v.replace(',', ";"));
+            out += &format!(",{}", crate::study::analysis::csv_value(v));
         }
         out += &format!(",{},{}", c.runs, c.diverged);
         for (_, s) in &c.stats {
