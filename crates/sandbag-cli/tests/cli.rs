@@ -581,13 +581,73 @@ fn a_time_step_past_the_stability_limit_needs_a_flag_and_a_blow_up_stops_with_ex
     // What was computed up to the blow-up is kept.
     let s = summary(&dir);
     assert!(s["end_reason"].as_str().unwrap().starts_with("diverged"));
+    let series = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
+    assert!(series.lines().count() > 1);
+    // Its checkpoint is the state where it went wrong: not continued (a second, different
+    // series of the same run), and the folder is left as it was.
+    let out = sandbag(t.path()).arg("resume").arg(&dir).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(
-        std::fs::read_to_string(dir.join("timeseries.csv"))
-            .unwrap()
-            .lines()
-            .count()
-            > 1
+        err.contains("diverged") && err.contains("not to be continued"),
+        "{err}"
     );
+    assert_eq!(
+        std::fs::read_to_string(dir.join("timeseries.csv")).unwrap(),
+        series
+    );
+}
+
+/// A VTK frame that cannot be written (here: a file named `vtk` where the folder goes; a full
+/// disk alike) keeps the run so far and its checkpoint, and says how to go on.
+#[test]
+fn a_frame_that_cannot_be_written_keeps_the_run_so_far() {
+    let t = tempfile::tempdir().unwrap();
+    let dir = t.path().join("v");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("vtk"), "not a folder").unwrap();
+    let args = ["--quiet", "--set", "bed.thickness=0", "--vtk", "0.0001"];
+    let out = sandbag(t.path())
+        .arg("run")
+        .args(args)
+        .args(["--force", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("sandbag resume"), "{err}");
+    assert!(dir.join("checkpoint.bin").is_file() && dir.join("timeseries.csv").is_file());
+    assert_eq!(summary(&dir)["end_reason"], "interrupted");
+    assert_eq!(
+        std::fs::read_to_string(dir.join("vtk")).unwrap(),
+        "not a folder"
+    );
+    std::fs::remove_file(dir.join("vtk")).unwrap();
+    sandbag(t.path())
+        .arg("resume")
+        .arg(&dir)
+        .arg("--quiet")
+        .assert()
+        .success();
+    assert!(dir.join("vtk").join("run.pvd").is_file());
+}
+
+#[test]
+fn a_bed_thinner_than_the_smallest_grain_is_refused() {
+    let t = tempfile::tempdir().unwrap();
+    let out = sandbag(t.path())
+        .args(["run", "--quiet", "--set", "bed.thickness=0.003", "--out"])
+        .arg(t.path().join("thin"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("bed.thickness = 0.003") && err.contains("particles.diameter_min"),
+        "{err}"
+    );
+    assert!(!t.path().join("thin").exists());
 }
 
 #[test]

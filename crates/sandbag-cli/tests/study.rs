@@ -763,3 +763,27 @@ fn a_study_folder_held_by_another_process_is_refused_naming_it() {
     );
     assert_eq!(std::fs::read(out.join("study.csv")).unwrap(), before);
 }
+
+/// A variant's name with a quote, a comma and a line break stays one CSV field of
+/// study.csv and summary.csv (RFC 4180 quoting).
+#[test]
+fn variant_names_are_quoted_as_csv() {
+    let t = tempfile::tempdir().unwrap();
+    let p = t.path().join("names.toml");
+    std::fs::write(
+        &p,
+        "base = \"paper\"\n[set]\n\"bed.thickness\" = 0.0\n[[variants]]\nname = 'a \"b\",c'\n[[variants]]\nname = \"two\\nlines\"\n\"projectile.mass\" = 0.2\n",
+    )
+    .unwrap();
+    let out = study_run(t.path(), &p, &t.path().join("st"), &[]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for file in ["study.csv", "summary.csv"] {
+        let csv = std::fs::read_to_string(t.path().join("st").join(file)).unwrap();
+        assert!(csv.contains(",\"a \"\"b\"\",c\","), "{file}: {csv}");
+        assert!(csv.contains(",\"two\nlines\","), "{file}: {csv}");
+    }
+}

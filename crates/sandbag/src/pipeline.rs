@@ -295,9 +295,11 @@ fn run_here(s: &Scenario, dir: &Path, cache: Option<&Path>, hooks: &Hooks) -> Re
 
 /// Why the run in `dir` diverged, if its summary says it did.
 fn diverged_in(dir: &Path) -> Option<String> {
-    run_folder::read_summary(dir)
-        .filter(|s| s.diverged())
-        .map(|s| s.end_reason)
+    // As JSON, not as a `Summary`: a diverged run's numbers may be anything.
+    let text = std::fs::read_to_string(dir.join("summary.json")).ok()?;
+    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+    let reason = v.get("end_reason")?.as_str()?;
+    reason.starts_with("diverged").then(|| reason.to_string())
 }
 
 /// Continue the run in `dir` from its checkpoint; its scenario is `dir/scenario.toml`.

@@ -104,31 +104,41 @@ pub struct Summary {
     pub bed_max_speed_m_s: f64,
     #[serde(default, deserialize_with = "nan_if_null")]
     pub bed_relax_time_s: f64,
+    #[serde(deserialize_with = "nan_if_null")]
     pub bed_thickness_m: f64,
+    #[serde(deserialize_with = "nan_if_null")]
     pub bed_thickness_target_m: f64,
+    #[serde(deserialize_with = "nan_if_null")]
     pub bed_wall_time_s: f64,
     #[serde(deserialize_with = "nan_if_null")]
     pub contact_time_s: f64,
+    #[serde(deserialize_with = "nan_if_null")]
     pub coordination: f64,
+    #[serde(deserialize_with = "nan_if_null")]
     pub crater_depth_m: f64,
     #[serde(rename = "damping_A_s", deserialize_with = "nan_if_null")]
     pub damping_a_s: f64,
     /// The grain friction the bed was deposited with (found by the search when
     /// `bed.packing_fraction` is set).
     #[serde(default)]
+    #[serde(deserialize_with = "nan_if_null")]
     pub deposition_friction: f64,
+    #[serde(deserialize_with = "nan_if_null")]
     pub dt_s: f64,
     pub end_reason: String,
     #[serde(deserialize_with = "nan_if_null")]
     pub impact_speed_m_s: f64,
+    #[serde(deserialize_with = "nan_if_null")]
     pub packing_fraction: f64,
     /// C0 of the bed's core (None: too thin to have one, `packing_fraction` is the global).
     #[serde(default)]
     pub packing_fraction_core: Option<f64>,
+    #[serde(deserialize_with = "nan_if_null")]
     pub packing_fraction_global: f64,
+    #[serde(deserialize_with = "nan_if_null")]
     pub particle_steps_per_second: f64,
     pub particles: usize,
-    #[serde(rename = "peak_bottom_force_N")]
+    #[serde(rename = "peak_bottom_force_N", deserialize_with = "nan_if_null")]
     pub peak_bottom_force_n: f64,
     #[serde(deserialize_with = "nan_if_null")]
     pub peak_time_s: f64,
@@ -138,6 +148,7 @@ pub struct Summary {
     pub stages_s: std::collections::BTreeMap<String, f64>,
     pub steps: u64,
     pub version: String,
+    #[serde(deserialize_with = "nan_if_null")]
     pub wall_time_s: f64,
 }
 

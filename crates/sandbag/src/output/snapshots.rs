@@ -144,7 +144,7 @@ pub fn write_snapshots(dir: &Path, s: &Scenario, r: &DropResult) -> crate::Resul
         "snapshots/series_chains.png".into(),
         "snapshots/series_chains.svg".into(),
     ]);
-    if !r.snapshots.is_empty() || dir.join("vtk").exists() {
+    if !r.snapshots.is_empty() || dir.join("vtk").is_dir() {
         names.extend(["vtk/container.vtp".into(), "vtk/run.pvd".into()]);
     }
     if !r.snapshots.is_empty() {
@@ -209,7 +209,7 @@ pub fn write_snapshots(dir: &Path, s: &Scenario, r: &DropResult) -> crate::Resul
     if series.len() >= 2 {
         crate::output::chains::series_figure(&snap_dir.join("series_chains"), &series, &style)?;
     }
-    if vtk_dir.exists() {
+    if vtk_dir.is_dir() {
         write_vtk_index(dir, s, r)?;
     }
     Ok(())
