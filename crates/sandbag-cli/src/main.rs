@@ -282,7 +282,10 @@ fn main() {
                 study::realisations(&scenario, out, realisations, quiet, no_cache)
             }
         }
-        Command::Show { scenario } => run::show(&scenario),
+        // `show` calibrates the damping (seconds for extreme values): Ctrl-C ends it.
+        Command::Show { scenario } => {
+            dem::cancel::scope(run::signal_flag(), || run::show(&scenario))
+        }
         Command::Repose {
             scenario,
             out,
@@ -351,7 +354,9 @@ fn main() {
             diameter,
             speed,
             alpha,
-        } => calibrate(restitution, diameter, speed, alpha),
+        } => dem::cancel::scope(run::signal_flag(), || {
+            calibrate(restitution, diameter, speed, alpha)
+        }),
         Command::Bench {
             bed,
             thickness,

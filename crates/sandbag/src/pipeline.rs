@@ -123,6 +123,11 @@ pub fn prepare_run_folder(dir: &Path, force: bool) -> Result<(FolderLock, Vec<St
                 dir.display()
             )));
         }
+        // A folder another sandbag holds is refused naming it (not "not empty": the two runs
+        // started into one new folder at once would else be told the wrong reason).
+        if dir.join(LOCK).exists() {
+            drop(lock_folder(dir)?);
+        }
         let non_empty = std::fs::read_dir(dir)
             .map_err(Error::io(dir))?
             .filter_map(|e| e.ok())
