@@ -1675,8 +1675,8 @@ fn force_removes_only_what_a_run_wrote() {
     let dir = t.path().join("mine");
     std::fs::create_dir_all(dir.join("snapshots")).unwrap();
     std::fs::write(dir.join("snapshots").join("notes.txt"), "mine").unwrap();
-    let run = |extra: &[&str]| {
-        let out = sandbag(t.path())
+    let attempt = |extra: &[&str]| {
+        sandbag(t.path())
             .args([
                 "run",
                 "--quiet",
@@ -1688,7 +1688,10 @@ fn force_removes_only_what_a_run_wrote() {
             .arg(&dir)
             .args(extra)
             .output()
-            .unwrap();
+            .unwrap()
+    };
+    let run = |extra: &[&str]| {
+        let out = attempt(extra);
         assert!(
             out.status.success(),
             "{}",
@@ -1747,18 +1750,7 @@ fn force_removes_only_what_a_run_wrote() {
     assert_eq!(std::fs::read_to_string(&outside).unwrap(), "keep");
     // A run folder of an older sandbag (no record) with trees: refused, nothing removed.
     std::fs::remove_file(dir.join(".sandbag-files")).unwrap();
-    let out = sandbag(t.path())
-        .args([
-            "run",
-            "--quiet",
-            "--set",
-            "bed.thickness=0",
-            "--force",
-            "--out",
-        ])
-        .arg(&dir)
-        .output()
-        .unwrap();
+    let out = attempt(&[]);
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
