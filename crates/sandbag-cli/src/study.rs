@@ -186,7 +186,7 @@ fn print_summary(r: &StudyResult) {
             c.verdict_text()
         );
     }
-    if let Some(x) = r.sensitivity() {
+    if let Some(x) = sandbag::study::sensitivity::of(r) {
         out!("{}", sandbag::study::sensitivity::text(&x));
     }
 }

@@ -1765,17 +1765,16 @@ fn force_removes_only_what_a_run_wrote() {
 fn signal_after(
     mut child: std::process::Child,
     after: std::time::Duration,
-    signal: &str,
+    signal: i32,
 ) -> (std::time::Duration, Option<i32>, String) {
     std::thread::sleep(after);
     assert!(
         child.try_wait().unwrap().is_none(),
         "still running when signalled"
     );
-    std::process::Command::new("kill")
-        .args([signal, &child.id().to_string()])
-        .status()
-        .unwrap();
+    // libc, not the `kill` program: a minimal Debian has none.
+    // SAFETY: kill(2) on the pid of a child this test spawned and has not reaped.
+    assert_eq!(unsafe { libc::kill(child.id() as i32, signal) }, 0);
     let t0 = std::time::Instant::now();
     let out = child.wait_with_output().unwrap();
     (
@@ -1795,28 +1794,25 @@ fn a_run_waiting_for_a_bed_lock_ends_on_a_signal() {
     let (s, _) = sandbag::setup::scenario::Scenario::resolve(None, None, &sets).unwrap();
     let lock = sandbag::setup::cache::path_for(&cache, &s.bed_spec()).with_extension("lock");
     std::fs::create_dir_all(lock.parent().unwrap()).unwrap();
-    for signal in ["-TERM", "-INT"] {
+    for (name, signal) in [("TERM", libc::SIGTERM), ("INT", libc::SIGINT)] {
         // pid 1 of this host is alive: the lock is held, not stale.
         std::fs::write(&lock, format!("{} 1", sandbag::files::host())).unwrap();
         let child = std::process::Command::new(assert_cmd::cargo::cargo_bin("sandbag"))
             .env("SANDBAG_CACHE", &cache)
             .args(["run", "--quiet", "--set", &sets[0], "--out"])
-            .arg(t.path().join(format!("r{signal}")))
+            .arg(t.path().join(format!("r{name}")))
             .stdout(std::process::Stdio::null())
             .stderr(std::process::Stdio::piped())
             .spawn()
             .unwrap();
         let (took, code, err) = signal_after(child, std::time::Duration::from_millis(1500), signal);
-        assert!(
-            took.as_secs_f64() < 1.0,
-            "{signal}: ended {took:?} after it"
-        );
-        assert_eq!(code, Some(130), "{signal}: {err}");
+        assert!(took.as_secs_f64() < 1.0, "{name}: ended {took:?} after it");
+        assert_eq!(code, Some(130), "{name}: {err}");
         assert!(err.contains("waiting for pid 1"), "{err}");
         assert!(err.contains("run the same command again"), "{err}");
         assert!(lock.exists(), "the other process's lock is left alone");
         assert!(
-            !t.path().join(format!("r{signal}")).exists(),
+            !t.path().join(format!("r{name}")).exists(),
             "no empty folder"
         );
     }
@@ -1844,7 +1840,8 @@ fn a_long_calibration_ends_on_a_signal() {
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    let (took, code, err) = signal_after(child, std::time::Duration::from_millis(1500), "-TERM");
+    let (took, code, err) =
+        signal_after(child, std::time::Duration::from_millis(1500), libc::SIGTERM);
     assert!(took.as_secs_f64() < 1.0, "ended {took:?} after SIGTERM");
     assert_eq!(code, Some(130), "{err}");
     assert!(err.contains("run the same command again"), "{err}");

@@ -63,7 +63,7 @@ pub fn fresh_run_dir(label: &str) -> PathBuf {
 }
 
 /// The files a run writes at the top of its folder: cleared by `--force`, with the files its
-/// record lists under `snapshots/` and `vtk/` (`run_folder::WRITTEN`), so that an old run's
+/// record lists under `snapshots/` and `vtk/` (`crate::output::record::WRITTEN`), so that an old run's
 /// snapshots and frames do not sit beside the new results.
 const RUN_OUTPUTS: [&str; 7] = [
     "scenario.toml",
@@ -148,7 +148,7 @@ pub fn prepare_run_folder(dir: &Path, force: bool) -> Result<(FolderLock, Vec<St
             .into_iter()
             .filter(|t| dir.join(t).is_dir())
             .collect();
-        let record = run_folder::recorded(dir);
+        let record = crate::output::record::recorded(dir);
         if holds_a_run(dir) && record.is_none() && !trees.is_empty() {
             return Err(Error::Input(format!(
                 "--out {} --force: its {} hold a run's files but no record of which ({}): sandbag cannot tell its files from yours; move or remove {} yourself, or use another folder",
@@ -158,7 +158,7 @@ pub fn prepare_run_folder(dir: &Path, force: bool) -> Result<(FolderLock, Vec<St
                     .map(|t| format!("{t}/"))
                     .collect::<Vec<_>>()
                     .join(" and "),
-                run_folder::WRITTEN,
+                crate::output::record::WRITTEN,
                 if trees.len() > 1 { "them" } else { "it" }
             )));
         }
@@ -183,7 +183,7 @@ pub fn prepare_run_folder(dir: &Path, force: bool) -> Result<(FolderLock, Vec<St
                 files += 1;
             }
         }
-        let _ = std::fs::remove_file(dir.join(run_folder::WRITTEN));
+        let _ = std::fs::remove_file(dir.join(crate::output::record::WRITTEN));
         if files > 0 {
             removed.push(format!("{files} files under {}", trees.join("/, ") + "/"));
         }
@@ -410,7 +410,7 @@ fn drive(s: &Scenario, mut ck: Checkpoint, dir: &Path, hooks: &Hooks) -> Result<
                     .abs(),
             );
             let stem = crate::output::snapshots::frame_stem(t);
-            let written = run_folder::record_written(
+            let written = crate::output::record::record_written(
                 dir,
                 &[
                     format!("vtk/{stem}.vtp"),

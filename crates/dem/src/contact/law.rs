@@ -178,12 +178,18 @@ pub trait TypedLaw: Copy {
     fn evaluate<R: Real>(&self, t: &Touch<R>, s: &mut Springs<R>, dt: R) -> Exerted<R>;
 }
 
+/// A model type out of its kind's enum (`registry.rs` implements it for every model): how a
+/// runtime choice becomes the typed law.
+pub trait Of<K>: Sized {
+    fn of(k: &K) -> Option<Self>;
+}
+
 impl<N, D, Ro, Co> TypedLaw for Coefs<N, D, Ro, Co>
 where
-    N: NormalModel + super::registry::Of<super::Normal>,
-    D: DampingModel + super::registry::Of<super::Damping>,
-    Ro: RollingModel + super::registry::Of<super::Rolling>,
-    Co: CohesionModel + super::registry::Of<super::Cohesion>,
+    N: NormalModel + Of<super::Normal>,
+    D: DampingModel + Of<super::Damping>,
+    Ro: RollingModel + Of<super::Rolling>,
+    Co: CohesionModel + Of<super::Cohesion>,
 {
     const NEEDS_MASS: bool = D::NEEDS_MASS;
     const ROLLING: bool = Ro::ACTIVE;

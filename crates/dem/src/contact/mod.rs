@@ -5,18 +5,14 @@
 //! it: a wall is the other body with infinite radius (R* = R), as in LAMMPS GRANULAR.
 
 /// Generates, from the list in `registry.rs`: per kind, its enum (one variant per model,
-/// holding the model), `KEYS`, `key()`, `check()`, `describe()`, `From` each model, the trait
-/// `Of` (a model type from the enum, for typed dispatch), and the macro `with_<kind>!(value,
+/// holding the model), `KEYS`, `key()`, `check()`, `describe()`, `From` each model, the
+/// impls of `law::Of` (a model type from the enum, for typed dispatch), and the macro `with_<kind>!(value,
 /// |m| body)` that expands `body` once per model with `m` of that model's type. `$d` is `$`,
 /// passed in so that the generated macros can have metavariables of their own.
 macro_rules! registry {
     ($d:tt $( $(#[$meta:meta])* $kind:ident, $with:ident, $tr:ident {
         $( $variant:ident => $ty:ident ),* $(,)?
     } )*) => {
-        /// A model type out of its kind's enum.
-        pub trait Of<K>: Sized {
-            fn of(k: &K) -> Option<Self>;
-        }
         $(
             $(#[$meta])*
             #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -59,7 +55,7 @@ macro_rules! registry {
                         $kind::$variant(m)
                     }
                 }
-                impl Of<$kind> for $ty {
+                impl $crate::contact::law::Of<$kind> for $ty {
                     #[inline(always)]
                     fn of(k: &$kind) -> Option<Self> {
                         #[allow(unreachable_patterns)]
@@ -93,9 +89,9 @@ mod registry;
 use crate::error::{DemError, check};
 use crate::material::{Material, ShearForm};
 use glam::DVec3;
-pub use law::{Elastic, Exerted, Springs, Touch, TypedLaw};
+pub use law::{Elastic, Exerted, Of, Springs, Touch, TypedLaw};
 pub use models::*;
-pub use registry::{Cohesion, Damping, Normal, Of, Rolling};
+pub use registry::{Cohesion, Damping, Normal, Rolling};
 pub(crate) use registry::{with_cohesion, with_damping, with_normal, with_rolling};
 use serde::{Deserialize, Serialize};
 

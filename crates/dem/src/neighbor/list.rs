@@ -785,9 +785,9 @@ impl PairList {
         self.cross_start = cross_count;
     }
 
-    /// The length of the pair pass's touching scratch for this list (`pairs::TOUCH_SLACK`
+    /// The length of the pair pass's touching scratch for this list (`block::TOUCH_SLACK`
     /// more per block).
     pub fn touching_len(&self) -> usize {
-        self.len() + crate::pipeline::pairs::TOUCH_SLACK * self.blocks()
+        self.len() + crate::pipeline::block::TOUCH_SLACK * self.blocks()
     }
 }

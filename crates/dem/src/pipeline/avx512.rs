@@ -1,4 +1,4 @@
-//! The pair pass of `pairs::PairBlock` with AVX-512, chosen at run time where the CPU has it.
+//! The pair pass of `block::PairBlock` with AVX-512, chosen at run time where the CPU has it.
 //!
 //! Why by hand: the portable kernel spends most of its instructions moving data, not on the
 //! law (measured on the 8 cm bed: ~240 instructions per contact, of which the law is a sixth):
@@ -15,7 +15,7 @@
 use crate::contact::lanes::{Real, V3};
 use crate::contact::law::{Springs, Touch, TypedLaw};
 use crate::neighbor::PairOut;
-use crate::pipeline::pairs::PairBlock;
+use crate::pipeline::block::PairBlock;
 use std::arch::x86_64::*;
 use std::ops::{Add, BitAnd, Div, Mul, Neg, Sub};
 use std::sync::OnceLock;

@@ -9,7 +9,7 @@ use crate::contact::lanes::V3;
 use crate::contact::law::{Springs, Touch, TypedLaw};
 use crate::contact::{ContactForce, ContactLaw, dispatch};
 use crate::neighbor::{Acc, ListView, PairOut};
-use crate::pipeline::pairs::{self, PairBlock, TOUCH_SLACK};
+use crate::pipeline::block::{PairBlock, TOUCH_SLACK};
 use crate::state::walls::{MAX_WALLS, Wall};
 use glam::DVec3;
 
@@ -337,7 +337,7 @@ impl Forces<'_> {
             &mut it.roll[..m]
         };
         let l = &self.list;
-        pairs::evaluate(
+        pair_pass(
             c,
             PairBlock {
                 hist_dt,
@@ -375,4 +375,15 @@ fn prefetch<T>(x: &T) {
     }
     #[cfg(not(target_arch = "x86_64"))]
     let _ = x;
+}
+/// The pair pass on one block with the law `c`, with the fastest kernel this CPU runs.
+#[inline(always)]
+fn pair_pass<L: TypedLaw>(c: &L, b: PairBlock) {
+    #[cfg(target_arch = "x86_64")]
+    if crate::pipeline::avx512::available() {
+        // SAFETY: the CPU has the features (checked above).
+        unsafe { crate::pipeline::avx512::pairs(c, b) };
+        return;
+    }
+    crate::pipeline::pairs::portable(c, b);
 }

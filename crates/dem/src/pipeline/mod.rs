@@ -5,6 +5,7 @@
 
 #[cfg(target_arch = "x86_64")]
 pub(crate) mod avx512;
+pub(crate) mod block;
 pub(crate) mod forces;
 pub(crate) mod gather;
 pub(crate) mod pairs;

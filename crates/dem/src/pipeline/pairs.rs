@@ -10,80 +10,12 @@
 use crate::contact::geometry;
 use crate::contact::lanes::{F8, V3};
 use crate::contact::law::{Springs, Touch, TypedLaw};
-use crate::neighbor::{Acc, PairOut};
+use crate::neighbor::PairOut;
+use crate::pipeline::block::PairBlock;
 use glam::DVec3;
 
 /// Contacts per group of the portable kernel.
 const LANES: usize = 8;
-
-/// Entries a kernel may read past the touching count in `PairBlock::touching` (vector loads
-/// of two whole groups).
-pub(crate) const TOUCH_SLACK: usize = 16;
-
-/// One block's pairs: the grain arrays whole, the block's slices of the pair arrays.
-pub(crate) struct PairBlock<'a> {
-    pub hist_dt: f64,
-    /// First grain of the block: `acc[i - g0]` is grain i's sum.
-    pub g0: usize,
-    pub pos: &'a [DVec3],
-    pub vel: &'a [DVec3],
-    pub omega: &'a [DVec3],
-    pub radius: &'a [f64],
-    /// Read by the Tsuji damping only.
-    pub mass: &'a [f64],
-    pub i: &'a [u32],
-    pub j: &'a [u32],
-    pub sqrt_r_star: &'a [f64],
-    pub target: &'a [u32],
-    pub state: &'a mut [u8],
-    pub hist: &'a mut [DVec3],
-    /// The rolling springs (empty unless the law keeps them).
-    pub roll: &'a mut [DVec3],
-    /// Scratch, `TOUCH_SLACK` longer than the block's pairs.
-    pub touching: &'a mut [u32],
-    pub acc: &'a mut [Acc],
-    /// Each pair's force, when recorded (else empty).
-    pub out: &'a mut [PairOut],
-}
-
-/// The pair pass on one block with the law `c`, with the fastest kernel this CPU runs.
-#[inline(always)]
-pub(crate) fn evaluate<L: TypedLaw>(c: &L, b: PairBlock) {
-    #[cfg(target_arch = "x86_64")]
-    if crate::pipeline::avx512::available() {
-        // SAFETY: the CPU has the features (checked above).
-        unsafe { crate::pipeline::avx512::pairs(c, b) };
-        return;
-    }
-    portable(c, b);
-}
-
-impl PairBlock<'_> {
-    /// The bounds the unchecked AVX-512 kernel relies on, checked in every build: the slices'
-    /// lengths here (O(1)), for a law that keeps rolling springs or not (`rolling`), and the
-    /// indices' ranges by `PairList::validate`, which every list passes after its build and
-    /// after it is read back (`World::validate`).
-    pub fn check(&self, rolling: bool) {
-        let (m, n) = (self.state.len(), self.pos.len());
-        assert!(self.i.len() == m && self.j.len() == m && self.hist.len() == m);
-        assert!(self.sqrt_r_star.len() >= m && self.target.len() >= m);
-        // Pair indices times 3 are i32 gather indices; bit 31 of an entry is a flag.
-        assert!(self.touching.len() >= m + TOUCH_SLACK && 3 * m < i32::MAX as usize);
-        assert!(self.vel.len() == n && self.omega.len() == n && self.radius.len() == n);
-        assert!(self.mass.len() == n);
-        assert!(self.out.is_empty() || self.out.len() == m);
-        // The kernels read and write the rolling springs where the law keeps them, else never.
-        assert!(self.roll.len() == if rolling { m } else { 0 });
-        assert!(3 * n < i32::MAX as usize);
-        if cfg!(debug_assertions) {
-            for k in 0..m {
-                let (a, b) = (self.i[k] as usize, self.j[k] as usize);
-                assert!(a < n && b < n && a >= self.g0);
-                assert!(a - self.g0 < self.acc.len() && (self.target[k] as usize) < self.acc.len());
-            }
-        }
-    }
-}
 
 /// The portable kernel: scalar pass 1, the law `LANES` pairs at a time. Inlined into the
 /// block's force pass: measured 4 % fewer instructions there than called (callgrind, 8 cm
@@ -236,6 +168,8 @@ mod tests {
     use super::*;
     use crate::contact::{ContactLaw, Damping, Rolling};
     use crate::material::{Material, ShearForm};
+    use crate::neighbor::Acc;
+    use crate::pipeline::block::TOUCH_SLACK;
 
     /// Random grains in a box, the pairs of the first `own` grains within a skin, laid out as
     /// one block (j beyond the block goes to a slot), random springs and touching bits.

@@ -4,9 +4,9 @@ use super::World;
 use crate::counters::Lap;
 use crate::neighbor::{Acc, PairOut};
 use crate::parallel::team;
+use crate::pipeline::block::TOUCH_SLACK;
 use crate::pipeline::forces::{self, BodyNow, Bounds, Item, Partial, torque_on_a};
 use crate::pipeline::gather::{self, Kicks, Slots};
-use crate::pipeline::pairs::TOUCH_SLACK;
 use crate::state::body::Body;
 use glam::DVec3;
 

@@ -1,8 +1,9 @@
-//! What a run and a study write: the run folder (`run_folder`), contact snapshots
-//! (`snapshots`), VTK files, plots, the §5 pictures.
+//! What a run and a study write: the run folder (`run_folder`) and its record of what the
+//! run wrote (`record`), contact snapshots (`snapshots`), VTK files, plots, the §5 pictures.
 
 pub mod chains;
 pub mod plot;
+pub mod record;
 pub mod repose;
 pub mod run_folder;
 pub mod snapshots;

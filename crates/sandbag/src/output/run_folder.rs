@@ -223,46 +223,6 @@ impl Summary {
     }
 }
 
-/// The record of the files a run wrote under `snapshots/` and `vtk/` (one path per line,
-/// relative to the run folder), so that `--force` removes those and nothing a user put there.
-pub const WRITTEN: &str = ".sandbag-files";
-
-/// Add `paths` (relative to `dir`) to the folder's record, before they are written: a file
-/// cut short by a crash is still sandbag's.
-pub fn record_written(dir: &Path, paths: &[String]) -> crate::Result<()> {
-    use std::io::Write;
-    let p = dir.join(WRITTEN);
-    let mut text = String::new();
-    for x in paths {
-        text += x;
-        text.push('\n');
-    }
-    std::fs::OpenOptions::new()
-        .create(true)
-        .append(true)
-        .open(&p)
-        .and_then(|mut f| f.write_all(text.as_bytes()))
-        .map_err(crate::Error::io(&p))
-}
-
-/// The paths of the folder's record that may be removed: under `snapshots/` or `vtk/`, with no
-/// `..` or root (a crafted record cannot reach outside); None: the folder has no record.
-pub fn recorded(dir: &Path) -> Option<Vec<std::path::PathBuf>> {
-    let text = std::fs::read_to_string(dir.join(WRITTEN)).ok()?;
-    let mut v: Vec<std::path::PathBuf> = text
-        .lines()
-        .map(std::path::PathBuf::from)
-        .filter(|p| {
-            let mut c = p.components();
-            matches!(c.next(), Some(std::path::Component::Normal(f)) if f == "snapshots" || f == "vtk")
-                && c.all(|x| matches!(x, std::path::Component::Normal(_)))
-        })
-        .collect();
-    v.sort();
-    v.dedup();
-    Some(v)
-}
-
 /// A run folder's `summary.json`, if it holds a readable one.
 pub fn read_summary(dir: &Path) -> Option<Summary> {
     let text = std::fs::read_to_string(dir.join("summary.json")).ok()?;
@@ -288,7 +248,7 @@ pub fn write(dir: &Path, s: &Scenario, bed: &RunBed, r: &DropResult) -> crate::R
         .map_err(io("scenario.toml"))?;
     // Every run folder has a record, empty where nothing was written under the trees: one
     // without is a run of an older sandbag.
-    record_written(dir, &[])?;
+    crate::output::record::record_written(dir, &[])?;
     write_atomic(&dir.join("timeseries.csv"), timeseries_csv(r).as_bytes())
         .map_err(io("timeseries.csv"))?;
     let sum = Summary::new(s, bed, r);

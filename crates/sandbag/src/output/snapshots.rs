@@ -148,7 +148,7 @@ pub fn write_snapshots(dir: &Path, s: &Scenario, r: &DropResult) -> crate::Resul
         names.extend(["vtk/container.vtp".into(), "vtk/run.pvd".into()]);
     }
     if !r.snapshots.is_empty() {
-        crate::output::run_folder::record_written(dir, &names)?;
+        crate::output::record::record_written(dir, &names)?;
     }
     for snap in &r.snapshots {
         let stem = snap.label.replace(['=', '.'], "_");
@@ -224,7 +224,7 @@ pub fn frame_stem(t: f64) -> String {
 /// `vtk/container.vtp` and `vtk/run.pvd` over the frames and snapshots in `vtk/`.
 pub fn write_vtk_index(dir: &Path, s: &Scenario, r: &DropResult) -> crate::Result<()> {
     let vtk_dir = dir.join("vtk");
-    crate::output::run_folder::record_written(
+    crate::output::record::record_written(
         dir,
         &["vtk/container.vtp".into(), "vtk/run.pvd".into()],
     )?;

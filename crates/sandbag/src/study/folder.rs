@@ -256,7 +256,7 @@ pub fn write_outputs(
         "p0_n": r.p0(),
         "thickness": r.thickness(),
         "thickness_intervals": r.thickness_uncertainty(),
-        "sensitivity": r.sensitivity(),
+        "sensitivity": crate::study::sensitivity::of(r),
         "impact_laws": r.impact_laws(),
         "case_means": r.means(),
         "comparison_with_paper": crate::study::report::comparisons(std::slice::from_ref(r)),

@@ -9,7 +9,6 @@ use crate::pipeline::{self, Hooks};
 use crate::setup::bed::BedSpec;
 use crate::study::folder::{self, CaseState};
 use crate::study::reuse;
-use crate::study::runner::StudyHooks;
 use crate::study::spec::Case;
 use crate::{Error, Result};
 use std::collections::HashMap;
@@ -17,6 +16,18 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Condvar, Mutex};
 use std::time::{Duration, Instant};
+
+/// What a caller sees of a study as it runs, and how it stops one.
+pub struct StudyHooks<'a> {
+    /// One line for the user.
+    pub say: Box<dyn Fn(&str) + Sync + 'a>,
+    /// The cases running now changed (their indices).
+    pub running: Box<dyn Fn(&[usize]) + Sync + 'a>,
+    /// A case finished: its summary and its wall time (s).
+    pub finished: Box<dyn Fn(&Case, &crate::output::run_folder::Summary, f64) + Sync + 'a>,
+    /// Raised to stop: finished cases are kept, running ones checkpointed.
+    pub stop: &'a AtomicBool,
+}
 
 /// Thread-seconds a study spent in each of its steps (cases run side by side overlap, so the
 /// sum exceeds the elapsed time): the beds' deposition, cutting thinner beds and settling

@@ -163,13 +163,6 @@ impl StudyResult {
             && s.run.gravity == p.run.gravity
     }
 
-    /// The variants against the paper, for a study of variants.
-    pub fn sensitivity(&self) -> Option<crate::study::sensitivity::Sensitivity> {
-        (self.kind() == StudyKind::Sensitivity)
-            .then(|| crate::study::sensitivity::sensitivity(self))
-            .flatten()
-    }
-
     /// The drops against the laws of granular impact, for an impact-laws study.
     pub fn impact_laws(&self) -> Option<crate::study::impact_laws::ImpactLaws> {
         (self.kind() == StudyKind::ImpactLaws)

@@ -9,22 +9,9 @@ use crate::study::result::StudyResult;
 use crate::study::spec::{BUILTINS, Case, StudySpec};
 use crate::{Error, Result};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
-pub use crate::study::queue::{Split, study_cache};
-
-/// What a caller sees of a study as it runs, and how it stops one.
-pub struct StudyHooks<'a> {
-    /// One line for the user.
-    pub say: Box<dyn Fn(&str) + Sync + 'a>,
-    /// The cases running now changed (their indices).
-    pub running: Box<dyn Fn(&[usize]) + Sync + 'a>,
-    /// A case finished: its summary and its wall time (s).
-    pub finished: Box<dyn Fn(&Case, &crate::output::run_folder::Summary, f64) + Sync + 'a>,
-    /// Raised to stop: finished cases are kept, running ones checkpointed.
-    pub stop: &'a AtomicBool,
-}
+pub use crate::study::queue::{Split, StudyHooks, study_cache};
 
 /// How to run a study.
 pub struct Plan {

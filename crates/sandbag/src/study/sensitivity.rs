@@ -264,6 +264,14 @@ fn variant_keys(s: &StudyResult) -> Vec<(String, String)> {
         .collect()
 }
 
+/// The variants against the paper, for a study of variants (`StudyKind::Sensitivity`); None
+/// for another study.
+pub fn of(s: &StudyResult) -> Option<Sensitivity> {
+    (s.kind() == crate::study::result::StudyKind::Sensitivity)
+        .then(|| sensitivity(s))
+        .flatten()
+}
+
 /// The analysis of a study of variants; None for a study without them.
 pub fn sensitivity(s: &StudyResult) -> Option<Sensitivity> {
     let keys = variant_keys(s);

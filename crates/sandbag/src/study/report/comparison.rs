@@ -826,7 +826,7 @@ fn reaches_plate_row(s: &StudyResult, sums: &[CaseSummary], n: usize) -> Compari
             // Quarter centimetres (0.75 cm, 2.25 cm) are not rounded into their neighbours.
             format!(
                 "{} cm {}/{}",
-                crate::study::report::figures::fmt_num(100.0 * h),
+                fmt_num(100.0 * h),
                 c.reached_plate.k,
                 c.reached_plate.n
             )
@@ -866,6 +866,12 @@ fn reaches_plate_row(s: &StudyResult, sums: &[CaseSummary], n: usize) -> Compari
         n,
         points: None,
     }
+}
+
+/// A number with at most 4 decimals, trailing zeros dropped (labels, captions, the report).
+pub(crate) fn fmt_num(x: f64) -> String {
+    let s = format!("{x:.4}");
+    s.trim_end_matches('0').trim_end_matches('.').to_string()
 }
 
 #[cfg(test)]

@@ -4,7 +4,7 @@ use crate::output::plot::{Chart, Curve, Kind, figure};
 use crate::paper;
 use crate::run::drop::Sample;
 use crate::study::analysis::{self, CaseMetrics};
-use crate::study::report::comparison::{comparisons, may_state, rows};
+use crate::study::report::comparison::{comparisons, fmt_num, may_state, rows};
 use crate::study::result::{StudyKind, StudyResult};
 use crate::study::stats::Stat;
 use std::path::{Path, PathBuf};
@@ -33,11 +33,6 @@ pub(crate) fn case_label(r: &CaseMetrics, kind: StudyKind) -> String {
             .collect::<Vec<_>>()
             .join(", "),
     }
-}
-
-pub(crate) fn fmt_num(x: f64) -> String {
-    let s = format!("{x:.4}");
-    s.trim_end_matches('0').trim_end_matches('.').to_string()
 }
 
 /// The study's figures into `dir/figures/`, PNG and SVG; returns (stem, caption) of each.

@@ -510,7 +510,7 @@ pub fn write_report(
         html.push_str("</tbody></table>");
     }
     for s in studies {
-        if let Some(x) = s.sensitivity() {
+        if let Some(x) = crate::study::sensitivity::of(s) {
             sensitivity_section(&mut html, &x);
         }
     }
