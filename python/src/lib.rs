@@ -339,6 +339,8 @@ fn run(
     let created = !dir.exists();
     let (lock, _removed) = pipeline::prepare_run_folder(&dir, force).map_err(py_err)?;
     let d = dir.clone();
+    // `run.threads` as the command line honours it.
+    let threads = pipeline::pool_threads(threads, &s);
     let r = drive(py, threads, on_event.as_ref(), move |ch| {
         pipeline::run(&s, &d, cache.as_deref(), &ch.hooks())
     });

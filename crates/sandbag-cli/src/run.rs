@@ -54,10 +54,10 @@ pub fn run(
             s.run.alpha
         );
     }
-    if s.run.threads > 0 {
+    if let Some(n) = pipeline::pool_threads(None, &s) {
         // Only takes effect if --threads did not set the pool already.
         let _ = rayon::ThreadPoolBuilder::new()
-            .num_threads(s.run.threads)
+            .num_threads(n)
             .build_global();
     }
     let ui = Ui::new(quiet);

@@ -54,6 +54,13 @@ pub struct RunReport {
     pub result: DropResult,
 }
 
+/// The worker threads of a run of `s`: those asked for by the caller (`--threads`, Python's
+/// `threads`), else the scenario's `run.threads` where set, else None (every core). One rule
+/// for the command line and Python.
+pub fn pool_threads(asked: Option<usize>, s: &Scenario) -> Option<usize> {
+    asked.or((s.run.threads > 0).then_some(s.run.threads))
+}
+
 /// The first free `runs/<label>-NNN`.
 pub fn fresh_run_dir(label: &str) -> PathBuf {
     (1..)
@@ -251,6 +258,7 @@ fn run_here(s: &Scenario, dir: &Path, cache: Option<&Path>, hooks: &Hooks) -> Re
             Err(e) => (hooks.say)(&format!("{e}; starting afresh")),
         }
     }
+    s.check_resources()?;
     let t_bed = Instant::now();
     let bed_file_fnv1a = bed_file_hash(s)?;
     let (bed, hit) = scenario_bed(s, cache, hooks).inspect_err(|e| {
@@ -603,6 +611,7 @@ pub fn bed_for(spec: &BedSpec, cache: Option<&Path>, hooks: &Hooks) -> Result<(B
 
 /// The scenario's bed (as `scenario_bed`) written as a LAMMPS/LIGGGHTS data file.
 pub fn export_bed(s: &Scenario, out: &Path, cache: Option<&Path>, hooks: &Hooks) -> Result<Bed> {
+    s.check_resources()?;
     let (b, _) =
         rayon::scope(|_| dem::cancel::scope(hooks.stop, || scenario_bed(s, cache, hooks)))?;
     let dia: Vec<f64> = b.radius.iter().map(|r| 2.0 * r).collect();

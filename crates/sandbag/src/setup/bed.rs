@@ -30,23 +30,15 @@ const STIFFEN_STEPS: u64 = (1000.0 / SETTLE_DT_FACTOR) as u64;
 /// is calibrated at this step. The settle at the real modulus waits for the bed to creep
 /// into its last contacts (Z 3.8 -> 4.4) and for its last rattler to slow below
 /// `rest_speed`: 44-67 ms of simulated time at either step, and no shorter with a constant
-/// restitution of 0.5, so its cost is its steps. Measured against 2.5 (`examples/bed_stages`,
-/// one thread; results/prep-2026-12-16/): the 8 cm beds of seeds 1, 2, 3 reach the same C0
-/// (core 0.5934 / 0.5922 / 0.5934-0.5935, global 0.5715 / 0.5709 / 0.5718-0.5719) and
-/// coordination (4.382 -> 4.386, 4.369 -> 4.378, 4.376 -> 4.359) in 27 % fewer steps
-/// (34500 -> 25000, 31500 -> 24500, 33500 -> 22000), and the friction change to 0.1 the same
-/// (core 0.6082 -> 0.6081, Z 4.586 -> 4.554) in 38 % fewer. (At 1, the settle came to rest
-/// at the same simulated time as at 2.5, in 2.4 times the steps:
-/// results/realisations-2026-12-16.md.)
+/// restitution of 0.5, so its cost is its steps. Against 2.5 it gives the same C0 and
+/// coordination in 27 % fewer steps (results/prep-2026-12-16/).
 pub const SETTLE_DT_FACTOR: f64 = 4.0;
 
 /// The pour (the softened stage until the grains have landed) runs at this times the drop's
 /// fraction alpha of the softened modulus' stability limit: 0.4. A collision at the pour's
 /// fastest, 2.4 m/s after the fall, lasts about 218 us at E/100 (Hertz), 7 of these steps
-/// (14 at 0.2), and the damping is calibrated at this step. Measured against 1
-/// (`examples/bed_stages`, 8 cm, seeds 1-3, results/paper-night-2026-12-16.md): 17 % fewer
-/// steps per deposition (11-26 %), C0 core 0.5924-0.5937, global 0.5712-0.5715 and Z
-/// 4.369-4.394 against 0.5922-0.5935, 0.5709-0.5719 and 4.359-4.386.
+/// (14 at 0.2), and the damping is calibrated at this step. Against 1: the same C0 and Z in
+/// 17 % fewer steps (results/paper-night-2026-12-16.md).
 const POUR_ALPHA_FACTOR: f64 = 2.0;
 
 /// The softened stage goes on at the settling step once its mean kinetic energy per grain is

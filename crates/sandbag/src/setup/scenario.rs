@@ -611,29 +611,36 @@ impl Scenario {
     }
 
     /// Check every value; the error names the key, the value and what is valid.
+    /// Check every value; the error names the key, the value and what is valid. Pure: the
+    /// same scenario is accepted or refused on any machine (what it needs of this one,
+    /// memory, is `check_resources`, asked when work starts).
     pub fn validate(&self) -> Result<(), ScenarioError> {
-        let bad = |key: &str, value: f64, why: &str| {
-            Err(ScenarioError::BadValue {
-                key: key.into(),
-                // Debug: 1e308 as written, not as 309 digits.
-                value: format!("{value:?}"),
-                why: why.into(),
-            })
-        };
-        let pos = |key: &str, v: f64| {
-            if v > 0.0 && v.is_finite() {
-                Ok(())
-            } else {
-                bad(key, v, "must be > 0")
-            }
-        };
-        let nonneg = |key: &str, v: f64| {
-            if v >= 0.0 && v.is_finite() {
-                Ok(())
-            } else {
-                bad(key, v, "must be >= 0")
-            }
-        };
+        self.validate_geometry()?;
+        self.validate_materials()?;
+        self.validate_bed()?;
+        self.validate_projectile()?;
+        self.validate_run()?;
+        self.validate_output()?;
+        self.validate_together()
+    }
+
+    /// Whether this machine can run the scenario: the memory its bed needs (about
+    /// `BYTES_PER_GRAIN` a grain) against what is available now. Asked when a run or a
+    /// study starts, not when a scenario is read.
+    pub fn check_resources(&self) -> Result<(), ScenarioError> {
+        let n = self.bed_spec().estimated_count();
+        if let Err(why) = memory_for(n) {
+            return bad(
+                "bed.thickness",
+                self.bed.thickness,
+                &format!("needs about {why}"),
+            );
+        }
+        Ok(())
+    }
+
+    /// The container and the grain sizes.
+    fn validate_geometry(&self) -> Result<(), ScenarioError> {
         pos("container.radius", self.container.radius)?;
         pos("container.height", self.container.height)?;
         pos("particles.diameter_min", self.particles.diameter_min)?;
@@ -652,6 +659,11 @@ impl Scenario {
                 "must be smaller than container.radius",
             );
         }
+        Ok(())
+    }
+
+    /// The grains' material and contact models, the projectile's own constants.
+    fn validate_materials(&self) -> Result<(), ScenarioError> {
         pos("material.young", self.material.young)?;
         let nu = self.material.poisson;
         if !(nu > -1.0 && nu < 0.5) {
@@ -730,6 +742,11 @@ impl Scenario {
         {
             return bad("projectile.poisson", nu, "must lie in (-1, 0.5)");
         }
+        Ok(())
+    }
+
+    /// The bed and its preparation.
+    fn validate_bed(&self) -> Result<(), ScenarioError> {
         nonneg("bed.thickness", self.bed.thickness)?;
         if self.bed.thickness >= self.container.height {
             return bad(
@@ -821,6 +838,11 @@ impl Scenario {
         if pt >= self.container.height {
             return bad("bed.parent_thickness", pt, "must be below container.height");
         }
+        Ok(())
+    }
+
+    /// The projectile and its release.
+    fn validate_projectile(&self) -> Result<(), ScenarioError> {
         pos("projectile.diameter", self.projectile.diameter)?;
         if self.projectile.diameter >= 2.0 * self.container.radius {
             return bad(
@@ -852,6 +874,11 @@ impl Scenario {
         }
         nonneg("projectile.friction", self.projectile.friction)?;
         nonneg("projectile.wall_friction", self.projectile.wall_friction)?;
+        Ok(())
+    }
+
+    /// The run: time step, duration, its ends.
+    fn validate_run(&self) -> Result<(), ScenarioError> {
         let a = self.run.alpha;
         if !(a > 0.0 && a.is_finite()) {
             return bad("run.alpha", a, "must be > 0");
@@ -890,6 +917,11 @@ impl Scenario {
                 "must lie in (0, 1] (fraction of the radius)",
             );
         }
+        Ok(())
+    }
+
+    /// What the run writes.
+    fn validate_output(&self) -> Result<(), ScenarioError> {
         pos("output.sample_interval", self.output.sample_interval)?;
         nonneg(
             "output.checkpoint_interval",
@@ -915,9 +947,14 @@ impl Scenario {
         }
         pos("output.chain_threshold", self.output.chain_threshold)?;
         pos("output.slab_width", self.output.slab_width)?;
+        Ok(())
+    }
+
+    /// Bounds that tie sections together (the time step, the samples, the projectile's density).
+    fn validate_together(&self) -> Result<(), ScenarioError> {
         let dt = self.bed_spec().dt().map_err(|e| ScenarioError::BadValue {
             key: "run.alpha".into(),
-            value: format!("{a}"),
+            value: format!("{}", self.run.alpha),
             why: e.to_string(),
         })?;
         // Bounds that make every accepted run end: a sample (where the run checks whether to
@@ -973,14 +1010,6 @@ impl Scenario {
                 "output.sample_interval",
                 self.output.sample_interval,
                 &format!("must be >= the time step dt = {dt:.4e} s"),
-            );
-        }
-        let n = self.bed_spec().estimated_count();
-        if let Err(why) = memory_for(n) {
-            return bad(
-                "bed.thickness",
-                self.bed.thickness,
-                &format!("needs about {why}"),
             );
         }
         Ok(())
@@ -1140,6 +1169,33 @@ impl Scenario {
 
 /// Memory a bed needs per grain, peak (bytes).
 pub const BYTES_PER_GRAIN: f64 = 1200.0;
+
+/// A refusal of `key = value` and why (Debug: 1e308 as written, not as 309 digits).
+fn bad<T>(key: &str, value: f64, why: &str) -> Result<T, ScenarioError> {
+    Err(ScenarioError::BadValue {
+        key: key.into(),
+        value: format!("{value:?}"),
+        why: why.into(),
+    })
+}
+
+/// `key` must be a finite number > 0.
+fn pos(key: &str, v: f64) -> Result<(), ScenarioError> {
+    if v > 0.0 && v.is_finite() {
+        Ok(())
+    } else {
+        bad(key, v, "must be > 0")
+    }
+}
+
+/// `key` must be a finite number >= 0.
+fn nonneg(key: &str, v: f64) -> Result<(), ScenarioError> {
+    if v >= 0.0 && v.is_finite() {
+        Ok(())
+    } else {
+        bad(key, v, "must be >= 0")
+    }
+}
 
 /// `path` (a file named in a file of the folder `dir`) as an absolute path: relative ones
 /// joined to `dir`, itself made absolute against the current folder. An empty path stays

@@ -32,6 +32,15 @@ pub struct Plan {
 /// study with another number of realisations is the same study: its stored file takes the new
 /// number, and the runs it has are kept (realisation k's seed does not depend on the number).
 pub fn prepare_folder(out: &Path, spec: &StudySpec, base_dir: &Path, cases: &[Case]) -> Result<()> {
+    // The largest bed must fit in this machine's memory, before anything is written.
+    if let Some(c) = cases
+        .iter()
+        .max_by_key(|c| c.scenario.bed_spec().estimated_count())
+    {
+        c.scenario
+            .check_resources()
+            .map_err(|e| Error::Study(format!("case {}: {e}", c.index)))?;
+    }
     if out.join(STUDY_FILE).exists() {
         let (mut stored_spec, stored) = folder::load_stored(out)?;
         let first = |v: &[Case]| -> Vec<Case> {
