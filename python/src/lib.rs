@@ -322,6 +322,9 @@ fn run(
     on_event: Option<Py<PyAny>>,
 ) -> PyResult<(String, Option<String>)> {
     let (s, label) = resolve(scenario, preset, set)?;
+    // Before any folder is made, as the command line.
+    s.check_resources()
+        .map_err(|e| py_err(sandbag::Error::Scenario(e)))?;
     if realisations == 0 {
         return Err(PyValueError::new_err(
             "realisations = 0 is invalid: must be at least 1",

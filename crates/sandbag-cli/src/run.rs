@@ -38,6 +38,8 @@ pub fn run(
     no_cache: bool,
 ) -> Result<()> {
     let (s, label) = resolve(a)?;
+    // Before any folder is made: a bed this machine cannot hold.
+    s.check_resources()?;
     let dir = out.unwrap_or_else(|| pipeline::fresh_run_dir(&label));
     let created = !dir.exists();
     let (lock, removed) = pipeline::prepare_run_folder(&dir, force)?;
