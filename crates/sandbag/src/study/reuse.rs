@@ -40,7 +40,14 @@ pub fn physics_key(s: &Scenario, mu_dep: f64) -> String {
         p.bed = Default::default();
         p.bed.thickness = 0.0;
     }
-    let mut key = p.to_toml();
+    // The program and the bed preparation's revision too: a run of an older sandbag, or on
+    // a bed prepared another way, is not the same physics whatever its scenario says.
+    let mut key = format!(
+        "# sandbag {} bed revision {}\n{}",
+        env!("CARGO_PKG_VERSION"),
+        crate::setup::cache::BED_REVISION,
+        p.to_toml()
+    );
     // The bed file's content, not only its name (`folder::case_state` holds back a finished
     // run whose file changed since).
     if !s.bed.from.is_empty() {
