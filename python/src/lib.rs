@@ -185,7 +185,7 @@ impl Channel {
                     c.label(),
                     sum.peak_bottom_force_n,
                     secs,
-                    sum.end_reason.clone(),
+                    sum.end_reason.text(),
                 ))
             }),
             stop: &self.stop,

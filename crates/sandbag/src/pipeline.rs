@@ -432,7 +432,7 @@ fn drive(s: &Scenario, mut ck: Checkpoint, dir: &Path, hooks: &Hooks) -> Result<
             if let Err(e) = written {
                 // A full disk: the run so far is kept (a checkpoint, the time series), as for
                 // Ctrl-C, so that it continues once there is room.
-                let r = ck.drop.result(s, "interrupted".into(), None);
+                let r = ck.drop.result(s, drop::RunEnd::Interrupted, None);
                 let kept = checkpoint::save(&ck_path, &ck)
                     .map_err(Error::from)
                     .and_then(|_| run_folder::write(dir, s, &ck.run_bed(), &r));
@@ -467,7 +467,7 @@ fn drive(s: &Scenario, mut ck: Checkpoint, dir: &Path, hooks: &Hooks) -> Result<
             }
         }
         if stop.load(Ordering::SeqCst) {
-            let r = ck.drop.result(s, "interrupted".into(), None);
+            let r = ck.drop.result(s, drop::RunEnd::Interrupted, None);
             run_folder::write(dir, s, &ck.run_bed(), &r)?;
             (hooks.say)(&format!(
                 "interrupted at t = {:.3} ms: outputs so far and a checkpoint are in {}; continue with: sandbag resume {}",

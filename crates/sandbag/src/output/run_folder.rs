@@ -125,7 +125,7 @@ pub struct Summary {
     pub deposition_friction: f64,
     #[serde(deserialize_with = "nan_if_null")]
     pub dt_s: f64,
-    pub end_reason: String,
+    pub end_reason: crate::run::drop::RunEnd,
     #[serde(deserialize_with = "nan_if_null")]
     pub impact_speed_m_s: f64,
     #[serde(deserialize_with = "nan_if_null")]
@@ -209,11 +209,11 @@ impl Summary {
 
     /// The run stopped part way (Ctrl-C), so its folder holds a checkpoint to go on from.
     pub fn interrupted(&self) -> bool {
-        self.end_reason == "interrupted"
+        self.end_reason.is_interrupted()
     }
 
     pub fn diverged(&self) -> bool {
-        self.end_reason.starts_with("diverged")
+        self.end_reason.is_diverged()
     }
 
     /// As written: keys in alphabetical order, pretty-printed.

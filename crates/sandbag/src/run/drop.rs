@@ -65,7 +65,7 @@ pub struct DropResult {
     pub impact_speed_m_s: f64,
     pub crater_depth_m: f64,
     pub reached_plate: bool,
-    pub end_reason: String,
+    pub end_reason: RunEnd,
     /// Set when the run stopped because the state stopped being trustworthy.
     pub diverged: Option<String>,
     pub wall_time_s: f64,
@@ -143,10 +143,7 @@ pub struct Drop {
     rebound: ReboundWatch,
 }
 
-/// The plate's force counts as quiet below this fraction of its rise to the largest force so
-/// far (`run.rebound_quiet_time`): half the impact duration's level (`analysis.duration_fraction`
-/// 0.1), so that no sample the duration counts is cut off.
-pub const REBOUND_FORCE_FRACTION: f64 = 0.05;
+pub use crate::run::end::{REBOUND_FORCE_FRACTION, RunEnd};
 
 /// What the end of a rebound is judged on, kept up to date sample by sample.
 #[derive(Clone, Default)]
@@ -369,7 +366,7 @@ impl Drop {
             if w.steps() / HEALTH_STEPS != (w.steps() - per_sample) / HEALTH_STEPS
                 && let Err(d) = w.health(s.run.max_overlap)
             {
-                end_reason = format!("diverged at {d}");
+                end_reason = RunEnd::Diverged(d.to_string());
                 diverged = Some(d.to_string());
                 break;
             }
@@ -377,20 +374,20 @@ impl Drop {
                 let since = w.time() - self.contact_time;
                 let grains_ke = grains_energy / n.max(1) as f64;
                 if since > s.run.duration {
-                    end_reason = format!("run.duration = {} s after contact", s.run.duration);
+                    end_reason = RunEnd::Window {
+                        duration_s: s.run.duration,
+                    };
                     break;
                 }
                 if since > 5e-3
                     && b.vel.length() < s.run.rest_speed
                     && grains_ke < s.run.rest_energy
                 {
-                    end_reason =
-                        "at rest (projectile speed < run.rest_speed, grain KE < run.rest_energy)"
-                            .into();
+                    end_reason = RunEnd::Rest;
                     break;
                 }
                 if b.vel.z > 0.0 && fp == 0.0 && b.pos.z > self.z_start {
-                    end_reason = "rebounded clear of the bed".into();
+                    end_reason = RunEnd::ReboundClear;
                     break;
                 }
                 if s.run.rebound_quiet_time > 0.0 && since > 5e-3 {
@@ -408,15 +405,12 @@ impl Drop {
                             self.contact_time + s.run.duration,
                         )
                     {
-                        end_reason = format!(
-                            "rebounded: moving up out of contact, plate force below {} % of its peak, for run.rebound_quiet_time",
-                            100.0 * REBOUND_FORCE_FRACTION
-                        );
+                        end_reason = RunEnd::ReboundQuiet;
                         break;
                     }
                 }
             } else if w.time() - self.t_start > 1.0 {
-                end_reason = "no contact within 1 s".into();
+                end_reason = RunEnd::NoContact;
                 break;
             }
             if control(&sample) == Control::Pause {
@@ -428,7 +422,7 @@ impl Drop {
         if diverged.is_none()
             && let Err(d) = self.world.health(s.run.max_overlap)
         {
-            end_reason = format!("diverged at {d}");
+            end_reason = RunEnd::Diverged(d.to_string());
             diverged = Some(d.to_string());
         }
         if diverged.is_none()
@@ -440,7 +434,7 @@ impl Drop {
                 self.world.time(),
                 -b.pos.z
             );
-            end_reason = format!("diverged at {d}");
+            end_reason = RunEnd::Diverged(d.clone());
             diverged = Some(d);
         }
         if diverged.is_none() {
@@ -454,7 +448,7 @@ impl Drop {
                     self.energy_start,
                     e
                 );
-                end_reason = format!("diverged at {d}");
+                end_reason = RunEnd::Diverged(d.clone());
                 diverged = Some(d);
             }
         }
@@ -478,7 +472,7 @@ impl Drop {
     }
 
     /// The result as it stands (for a finished run, or for one stopped early).
-    pub fn result(&self, s: &Scenario, end_reason: String, diverged: Option<String>) -> DropResult {
+    pub fn result(&self, s: &Scenario, end_reason: RunEnd, diverged: Option<String>) -> DropResult {
         let w = &self.world;
         let rb = 0.5 * s.projectile.diameter;
         DropResult {
@@ -536,7 +530,7 @@ pub fn run(s: &Scenario, bed: &Bed, progress: DropProgress) -> Result<DropResult
             return Ok(r);
         }
         if stopped {
-            return Ok(d.result(s, "interrupted".into(), None));
+            return Ok(d.result(s, RunEnd::Interrupted, None));
         }
     }
 }

@@ -2,5 +2,6 @@
 
 pub mod checkpoint;
 pub mod drop;
+pub mod end;
 pub mod heap;
 pub mod snapshot;

@@ -265,7 +265,7 @@ impl CaseMetrics {
             impact_duration_s: impact_duration(samples, keys.duration_fraction),
             crater_depth_m: summary.crater_depth_m,
             reached_plate: summary.reached_plate,
-            end_reason: summary.end_reason.clone(),
+            end_reason: summary.end_reason.text(),
             diverged: summary.diverged(),
             wall_time_s: summary.wall_time_s,
             bed_wall_time_s: summary.bed_wall_time_s,
