@@ -890,7 +890,7 @@ mod tests {
                 &crate::setup::scenario::Scenario::default(),
                 &crate::output::run_folder::Summary {
                     particles: 10,
-                    end_reason: "x".into(),
+                    end_reason: crate::run::drop::RunEnd::Other("x".into()),
                     ..Default::default()
                 },
                 &[],

@@ -268,7 +268,7 @@ mod tests {
             vec![("bed.thickness".into(), h.into())],
             &Scenario::paper(),
             &Summary {
-                end_reason: "at rest".into(),
+                end_reason: crate::run::drop::RunEnd::Rest,
                 reached_plate: reached,
                 ..Default::default()
             },

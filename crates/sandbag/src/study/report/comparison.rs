@@ -894,7 +894,7 @@ pub(crate) mod tests {
                     vec![("bed.thickness".into(), h.to_string())],
                     &Scenario::paper(),
                     &Summary {
-                        end_reason: "at rest".into(),
+                        end_reason: crate::run::drop::RunEnd::Rest,
                         reached_plate: h < 0.03,
                         ..Default::default()
                     },
@@ -1074,7 +1074,7 @@ pub(crate) mod tests {
                         ],
                         &Scenario::paper(),
                         &Summary {
-                            end_reason: "at rest".into(),
+                            end_reason: crate::run::drop::RunEnd::Rest,
                             ..Default::default()
                         },
                         &[],
