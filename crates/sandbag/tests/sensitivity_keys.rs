@@ -187,10 +187,10 @@ fn the_surface_definition_moves_the_release_and_nothing_of_the_bed() {
     let bed = bed(&a);
     let ra = Drop::start(&a, &bed)
         .unwrap()
-        .result(&a, String::new(), None);
+        .result(&a, sandbag::run::drop::RunEnd::default(), None);
     let rb = Drop::start(&b, &bed)
         .unwrap()
-        .result(&b, String::new(), None);
+        .result(&b, sandbag::run::drop::RunEnd::default(), None);
     assert_eq!(ra.surface_m, bed.stats.thickness_m);
     // Both within a grain of each other and of the target.
     assert!(
