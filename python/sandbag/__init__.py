@@ -358,7 +358,7 @@ def load_run(path: PathLike) -> Run:
 def study(
     spec_or_name: Union[str, PathLike, Mapping[str, Any]],
     out: Optional[PathLike] = None,
-    realisations: Optional[int] = None,
+    realisations: Union[int, str, None] = None,
     jobs: Optional[int] = None,
     threads: Optional[int] = None,
     *,
@@ -375,7 +375,9 @@ def study(
             ``"chains"``, ``"sensitivity"``), a study file (TOML), or the study file's
             contents as a dict (``{"name": ..., "base": "paper", "sweep": {...}}``).
         out: the study folder (default ``studies/<name>``).
-        realisations: bed realisations of every case (instead of the study's own).
+        realisations: bed realisations of every case (instead of the study's own), or
+            ``"auto"``: more for the cases an undecided comparison reads, round by round, up
+            to the study's ``max_realisations`` (as ``sandbag study --realisations auto``).
         jobs: cases run at once, the threads shared among them (default: one per thread).
         threads: worker threads (default: all cores).
         case: run only this case (one task of a Slurm array); returns None.
@@ -383,7 +385,9 @@ def study(
     Returns:
         the :class:`Study`, or None when only ``case`` was run.
     """
-    kw = dict(out=_path(out), realisations=_count("realisations", realisations, 1, _MAX_COUNT),
+    if realisations != "auto":
+        realisations = _count("realisations", realisations, 1, _MAX_COUNT)
+    kw = dict(out=_path(out), realisations=realisations,
               jobs=_count("jobs", jobs, 1, _MAX_THREADS),
               case=_count("case", case, 0, _MAX_COUNT),
               no_cache=no_cache, threads=_count("threads", threads, 1, _MAX_THREADS),

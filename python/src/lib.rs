@@ -388,7 +388,7 @@ fn study(
     py: Python<'_>,
     study: Option<String>,
     out: Option<PathBuf>,
-    realisations: Option<usize>,
+    realisations: Option<Bound<'_, PyAny>>,
     jobs: Option<usize>,
     case: Option<usize>,
     no_cache: bool,
@@ -417,15 +417,25 @@ fn study(
             ));
         }
     };
-    if let Some(n) = realisations {
-        if n == 0 {
-            return Err(PyValueError::new_err(
-                "realisations = 0 is invalid: must be at least 1",
-            ));
-        }
-        // A number is a number of realisations, also for a study whose file says "auto".
-        spec.realisations = n;
-        spec.auto_realisations = false;
+    if let Some(r) = realisations {
+        // "auto" as on the command line; a number is a number of realisations, also for a
+        // study whose file says "auto".
+        let arg = if let Ok(text) = r.extract::<String>() {
+            text
+        } else {
+            match r.extract::<usize>() {
+                Ok(0) | Err(_) => {
+                    return Err(PyValueError::new_err(format!(
+                        "realisations = {}: expected a number of realisations (at least 1) or \"auto\"",
+                        r.repr().map_or("?".into(), |x| x.to_string())
+                    )));
+                }
+                Ok(n) => n.to_string(),
+            }
+        };
+        spec.set_realisations(&arg).map_err(|e| {
+            PyValueError::new_err(e.to_string().replace("--realisations ", "realisations = "))
+        })?;
     }
     let cases = spec.expand(&base_dir).map_err(|e| py_err(e.into()))?;
     let out = out.unwrap_or_else(|| PathBuf::from("studies").join(&spec.name));

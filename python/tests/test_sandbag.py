@@ -268,6 +268,23 @@ def test_a_study_from_a_dict_runs_collects_and_loads(tmp_path, thin):
         sandbag.study("no-such-study", out=tmp_path / "none")
 
 
+def test_a_study_takes_realisations_auto_as_the_command_line_does(tmp_path, thin):
+    spec = {
+        "name": "auto",
+        "base": "paper",
+        "max_realisations": 3,
+        "set": {"bed.from": str(thin)},
+        "sweep": {"projectile.speed": [3.0, 5.0]},
+    }
+    st = sandbag.study(spec, out=tmp_path / "auto", realisations="auto", quiet=True)
+    # No comparison with the paper reads a speed sweep: the first round (3) stands.
+    assert sorted(st.table["realisation"]) == [0, 0, 1, 1, 2, 2]
+    for bad in ["some", 0, 1.5]:
+        with pytest.raises(ValueError, match="realisations = "):
+            sandbag.study(spec, out=tmp_path / "bad", realisations=bad, quiet=True)
+    assert not (tmp_path / "bad").exists()
+
+
 def test_a_progress_bar_when_tqdm_is_installed(tmp_path, thin, capsys):
     pytest.importorskip("tqdm")
     r = sandbag.run(set=from_bed(thin), out=tmp_path / "bar", progress=True)
