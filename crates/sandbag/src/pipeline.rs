@@ -123,31 +123,27 @@ fn holds_a_run(dir: &Path) -> bool {
 /// `vtk/` but no record (a run of an older sandbag) is refused: what is whose cannot be told.
 /// Returns the lock and what was removed, and what was kept, in words.
 pub fn prepare_run_folder(dir: &Path, force: bool) -> Result<(FolderLock, Vec<String>)> {
-    if dir.exists() {
-        if !dir.is_dir() {
-            return Err(Error::Input(format!(
-                "--out {}: exists and is not a folder",
-                dir.display()
-            )));
-        }
-        // A folder another sandbag holds is refused naming it (not "not empty": the two runs
-        // started into one new folder at once would else be told the wrong reason).
-        if dir.join(LOCK).exists() {
-            drop(lock_folder(dir)?);
-        }
-        let non_empty = std::fs::read_dir(dir)
-            .map_err(Error::io(dir))?
-            .filter_map(|e| e.ok())
-            .any(|e| e.file_name() != LOCK);
-        if non_empty && !force {
-            return Err(Error::Input(format!(
-                "--out {}: folder is not empty (pass --force to write into it)",
-                dir.display()
-            )));
-        }
+    if dir.exists() && !dir.is_dir() {
+        return Err(Error::Input(format!(
+            "--out {}: exists and is not a folder",
+            dir.display()
+        )));
     }
     std::fs::create_dir_all(dir).map_err(Error::io(dir))?;
+    // The lock first: a folder another sandbag holds is refused naming it (not "not empty":
+    // two runs started into one new folder at once would else be told the wrong reason); a
+    // refusal below drops it again.
     let lock = lock_folder(dir)?;
+    let non_empty = std::fs::read_dir(dir)
+        .map_err(Error::io(dir))?
+        .filter_map(|e| e.ok())
+        .any(|e| e.file_name() != LOCK);
+    if non_empty && !force {
+        return Err(Error::Input(format!(
+            "--out {}: folder is not empty (pass --force to write into it)",
+            dir.display()
+        )));
+    }
     crate::files::sweep_temporaries(dir, 0.0);
     let mut removed = Vec::new();
     if force {

@@ -144,9 +144,7 @@ pub fn write_snapshots(dir: &Path, s: &Scenario, r: &DropResult) -> crate::Resul
         "snapshots/series_chains.png".into(),
         "snapshots/series_chains.svg".into(),
     ]);
-    if !r.snapshots.is_empty() || dir.join("vtk").is_dir() {
-        names.extend(["vtk/container.vtp".into(), "vtk/run.pvd".into()]);
-    }
+    // (`write_vtk_index` records the index and the container it writes.)
     if !r.snapshots.is_empty() {
         crate::output::record::record_written(dir, &names)?;
     }

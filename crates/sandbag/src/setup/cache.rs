@@ -92,7 +92,7 @@ pub fn load(dir: &Path, spec: &BedSpec) -> Result<Option<Bed>, BadEntry> {
         return Err(bad("cache entry does not match its key".into()));
     }
     match &e.checksum {
-        Some(c) if *c == checksum(&e.bed) => {}
+        Some(c) if *c == checksum_of(&e.bed) => {}
         Some(_) => {
             return Err(bad(
                 "checksum mismatch: the entry was changed after it was written".into(),
@@ -106,10 +106,6 @@ pub fn load(dir: &Path, spec: &BedSpec) -> Result<Option<Bed>, BadEntry> {
         )));
     }
     Ok(Some(e.bed))
-}
-
-fn checksum(bed: &Bed) -> String {
-    checksum_of(bed)
 }
 
 /// The checksum of a cached value (its JSON's FNV-1a), against a hand-edited entry.
@@ -181,7 +177,7 @@ pub fn store(dir: &Path, spec: &BedSpec, bed: &Bed) -> std::io::Result<PathBuf> 
     let text = serde_json::to_string(&serde_json::json!({
         "spec": spec,
         "bed": bed,
-        "checksum": checksum(bed),
+        "checksum": checksum_of(bed),
     }))
     .map_err(std::io::Error::other)?;
     crate::files::write_atomic(&p, text.as_bytes())?;

@@ -57,6 +57,10 @@ pub fn case_state(dir: &Path) -> CaseState {
 /// `bed.from` file's content differs from what the run read.
 fn stale_bed_file(dir: &Path, s: &Summary) -> Option<String> {
     let text = std::fs::read_to_string(dir.join("scenario.toml")).ok()?;
+    // Most runs name no bed file (`from = ""`, as scenario.toml writes it): no parse.
+    if text.contains("\nfrom = \"\"\n") {
+        return None;
+    }
     let scenario = Scenario::from_toml(&text, &Scenario::default()).ok()?;
     let from = &scenario.bed.from;
     if from.is_empty() {
