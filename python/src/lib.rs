@@ -13,10 +13,12 @@
 use pyo3::exceptions::{PyKeyboardInterrupt, PyOSError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
-use sandbag::pipeline::{self, Hooks};
-use sandbag::setup::scenario::{MAX_THREADS, Scenario};
-use sandbag::study::runner::{self, Plan, StudyHooks};
-use sandbag::study::spec::StudySpec;
+use sandbag::app;
+use sandbag::output::run_folder::Summary;
+use sandbag::run::drop::Sample;
+use sandbag::setup::bed::Stage;
+use sandbag::setup::scenario::Scenario;
+use sandbag::study::spec::{Case, StudySpec};
 use std::path::PathBuf;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -35,7 +37,7 @@ pyo3::create_exception!(
 /// a signal `KeyboardInterrupt`, a blown-up run `DivergedError`.
 fn py_err(e: sandbag::Error) -> PyErr {
     use sandbag::Error as E;
-    let text = e.to_string();
+    let text = e.in_words();
     match e {
         E::Interrupted => PyKeyboardInterrupt::new_err(text),
         E::Diverged(_) => DivergedError::new_err(text),
@@ -44,6 +46,7 @@ fn py_err(e: sandbag::Error) -> PyErr {
         E::Scenario(_)
         | E::Study(_)
         | E::Input(_)
+        | E::Option { .. }
         | E::Engine(_)
         | E::Checkpoint(_)
         | E::Drop(_) => PyValueError::new_err(text),
@@ -136,6 +139,44 @@ struct Channel {
     done: AtomicBool,
 }
 
+/// The running simulation's side of the channel: what it says waits in the outbox.
+impl app::Progress for Channel {
+    fn say(&self, line: &str) {
+        Channel::say(self, line);
+    }
+    fn stop(&self) -> &AtomicBool {
+        &self.stop
+    }
+    fn bed(&self, stage: Stage, t: f64, e: f64) {
+        self.progress(
+            "bed",
+            vec![("time_s", t), ("kinetic_energy_per_grain_J", e)],
+            stage.name().to_string(),
+        )
+    }
+    fn sample(&self, x: &Sample, done: f64) {
+        self.progress(
+            "drop",
+            vec![
+                ("time_s", x.time_s),
+                ("bottom_force_N", x.bottom_force_n),
+                ("projectile_z_m", x.projectile_z_m),
+                ("fraction", done),
+            ],
+            String::new(),
+        )
+    }
+    fn finished(&self, c: &Case, sum: &Summary, secs: f64) {
+        self.outbox.lock().unwrap().cases.push((
+            c.index,
+            c.label(),
+            sum.peak_bottom_force_n,
+            secs,
+            sum.end_reason.text(),
+        ))
+    }
+}
+
 impl Channel {
     fn say(&self, line: &str) {
         self.outbox.lock().unwrap().lines.push(line.to_string());
@@ -147,49 +188,6 @@ impl Channel {
             values,
             stage,
         });
-    }
-
-    fn hooks(&self) -> Hooks<'_> {
-        Hooks {
-            say: Box::new(|l| self.say(l)),
-            bed: Box::new(|stage, t, e| {
-                self.progress(
-                    "bed",
-                    vec![("time_s", t), ("kinetic_energy_per_grain_J", e)],
-                    stage.name().to_string(),
-                )
-            }),
-            sample: Box::new(|x, done| {
-                self.progress(
-                    "drop",
-                    vec![
-                        ("time_s", x.time_s),
-                        ("bottom_force_N", x.bottom_force_n),
-                        ("projectile_z_m", x.projectile_z_m),
-                        ("fraction", done),
-                    ],
-                    String::new(),
-                )
-            }),
-            stop: &self.stop,
-        }
-    }
-
-    fn study_hooks(&self) -> StudyHooks<'_> {
-        StudyHooks {
-            say: Box::new(|l| self.say(l)),
-            running: Box::new(|_| {}),
-            finished: Box::new(|c, sum, secs| {
-                self.outbox.lock().unwrap().cases.push((
-                    c.index,
-                    c.label(),
-                    sum.peak_bottom_force_n,
-                    secs,
-                    sum.end_reason.text(),
-                ))
-            }),
-            stop: &self.stop,
-        }
     }
 
     /// Hand what is waiting to `on_event(kind, info)`; without a callback, the lines go to
@@ -233,26 +231,14 @@ impl Channel {
     }
 }
 
-/// Run `work` on a thread of its own in a pool of `threads` threads (None: all cores), with
-/// the GIL released; pass its progress to `on_event` and stop it on Ctrl-C or when the
-/// callback raises. The result is the work's, or the Python exception that stopped it.
+/// Run `work` on a thread of its own with the GIL released (its request sizes the worker
+/// threads); pass its progress to `on_event` and stop it on Ctrl-C or when the callback
+/// raises. The result is the work's, or the Python exception that stopped it.
 fn drive<T: Send>(
     py: Python<'_>,
-    threads: Option<usize>,
     on_event: Option<&Py<PyAny>>,
     work: impl FnOnce(&Channel) -> sandbag::Result<T> + Send,
 ) -> PyResult<T> {
-    if let Some(n) = threads
-        && (n == 0 || n > MAX_THREADS)
-    {
-        return Err(PyValueError::new_err(format!(
-            "threads = {n} is invalid: must be 1 to {MAX_THREADS}"
-        )));
-    }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads.unwrap_or(0))
-        .build()
-        .map_err(|e| PyRuntimeError::new_err(format!("starting the worker threads: {e}")))?;
     let ch = Channel {
         outbox: Mutex::default(),
         stop: AtomicBool::new(false),
@@ -261,9 +247,8 @@ fn drive<T: Send>(
     let mut raised: Option<PyErr> = None;
     let joined = std::thread::scope(|scope| {
         let chr = &ch;
-        let pool = &pool;
         let worker = scope.spawn(move || {
-            let r = pool.install(|| work(chr));
+            let r = work(chr);
             chr.done.store(true, Ordering::SeqCst);
             r
         });
@@ -322,41 +307,21 @@ fn run(
     on_event: Option<Py<PyAny>>,
 ) -> PyResult<(String, Option<String>)> {
     let (s, label) = resolve(scenario, preset, set)?;
-    // Before any folder is made, as the command line.
-    s.check_resources()
-        .map_err(|e| py_err(sandbag::Error::Scenario(e)))?;
-    if realisations == 0 {
-        return Err(PyValueError::new_err(
-            "realisations = 0 is invalid: must be at least 1",
-        ));
+    let req = app::RunRequest {
+        out,
+        force,
+        cache: cache(no_cache),
+        threads,
+        realisations,
+        ..app::RunRequest::new(s, &label)
+    };
+    match drive(py, on_event.as_ref(), |ch| req.execute(ch))? {
+        app::RunOutcome::Run { dir, report } => Ok((
+            dir.display().to_string(),
+            report.result.diverged.map(|d| d.to_string()),
+        )),
+        app::RunOutcome::Realisations { dir, .. } => Ok((dir.display().to_string(), None)),
     }
-    let dir = out.unwrap_or_else(|| pipeline::fresh_run_dir(&label));
-    let cache = (!no_cache).then(sandbag::setup::cache::cache_dir);
-    if realisations > 1 {
-        let d = dir.clone();
-        drive(py, threads, on_event.as_ref(), move |ch| {
-            runner::realisations(&s, &label, realisations, &d, no_cache, &ch.study_hooks())
-        })?;
-        return Ok((dir.display().to_string(), None));
-    }
-    let created = !dir.exists();
-    let (lock, _removed) = pipeline::prepare_run_folder(&dir, force).map_err(py_err)?;
-    let d = dir.clone();
-    // `run.threads` as the command line honours it.
-    let threads = pipeline::pool_threads(threads, &s);
-    let r = drive(py, threads, on_event.as_ref(), move |ch| {
-        pipeline::run(&s, &d, cache.as_deref(), &ch.hooks())
-    });
-    drop(lock);
-    if r.is_err() && created {
-        // Refused before it wrote anything: leave no empty folder (as the command line).
-        let _ = std::fs::remove_dir(&dir);
-    }
-    let report = r?;
-    Ok((
-        dir.display().to_string(),
-        report.result.diverged.map(|d| d.to_string()),
-    ))
 }
 
 /// Continue an interrupted run from its folder's checkpoint.
@@ -368,10 +333,11 @@ fn resume(
     threads: Option<usize>,
     on_event: Option<Py<PyAny>>,
 ) -> PyResult<(String, Option<String>)> {
-    let d = path.clone();
-    let (_, report) = drive(py, threads, on_event.as_ref(), move |ch| {
-        pipeline::resume(&d, &ch.hooks())
-    })?;
+    let req = app::ResumeRequest {
+        dir: path.clone(),
+        threads,
+    };
+    let (_, report) = drive(py, on_event.as_ref(), |ch| req.execute(ch))?;
     Ok((
         path.display().to_string(),
         report.result.diverged.map(|d| d.to_string()),
@@ -396,8 +362,8 @@ fn study(
     on_event: Option<Py<PyAny>>,
     spec_json: Option<String>,
 ) -> PyResult<String> {
-    let (mut spec, base_dir) = match (study, spec_json) {
-        (Some(name), None) => StudySpec::load(&name).map_err(|e| py_err(e.into()))?,
+    let source = match (study, spec_json) {
+        (Some(name), None) => app::StudySource::Named(name),
         (None, Some(json)) => {
             let bad = |e: String| PyValueError::new_err(format!("study: {e}"));
             let v: serde_json::Value =
@@ -409,7 +375,10 @@ fn study(
                 spec.name = "study".into();
             }
             spec.anchor_paths(std::path::Path::new("."));
-            (spec, PathBuf::from("."))
+            app::StudySource::Spec {
+                spec: Box::new(spec),
+                base_dir: PathBuf::from("."),
+            }
         }
         _ => {
             return Err(PyValueError::new_err(
@@ -417,10 +386,11 @@ fn study(
             ));
         }
     };
-    if let Some(r) = realisations {
-        // "auto" as on the command line; a number is a number of realisations, also for a
-        // study whose file says "auto".
-        let arg = if let Ok(text) = r.extract::<String>() {
+    // "auto" as on the command line; a number is a number of realisations, also for a
+    // study whose file says "auto".
+    let realisations = match realisations {
+        None => None,
+        Some(r) => Some(if let Ok(text) = r.extract::<String>() {
             text
         } else {
             match r.extract::<usize>() {
@@ -432,43 +402,39 @@ fn study(
                 }
                 Ok(n) => n.to_string(),
             }
-        };
-        spec.set_realisations(&arg).map_err(|e| {
-            PyValueError::new_err(e.to_string().replace("--realisations ", "realisations = "))
-        })?;
-    }
-    let cases = spec.expand(&base_dir).map_err(|e| py_err(e.into()))?;
-    let out = out.unwrap_or_else(|| PathBuf::from("studies").join(&spec.name));
-    let o = out.clone();
-    drive(py, threads, on_event.as_ref(), move |ch| {
-        let plan = Plan {
-            out: o,
-            jobs: jobs.unwrap_or_else(rayon::current_num_threads),
-            case,
-            no_cache,
-            reuse: vec![],
-        };
-        runner::run(&spec, &base_dir, &cases, &plan, &ch.study_hooks()).map(|_| ())
+        }),
+    };
+    let req = app::StudyRequest {
+        source,
+        out,
+        realisations,
+        jobs,
+        case,
+        cache: cache(no_cache),
+        threads,
+    };
+    // Read and expanded here, so that a bad study raises before any thread starts.
+    req.plan().map_err(|e| {
+        let text = e.to_string().replace("--realisations ", "realisations = ");
+        match e {
+            sandbag::Error::Interrupted | sandbag::Error::Io { .. } => py_err(e),
+            _ => PyValueError::new_err(text),
+        }
     })?;
-    Ok(out.display().to_string())
+    let (plan, _) = drive(py, on_event.as_ref(), |ch| req.execute(ch))?;
+    Ok(plan.out.display().to_string())
 }
 
 /// Merge a study folder's finished cases into study.csv, summary.csv and the report (what
 /// `sandbag study collect` does). Returns the report's path and the cases still missing.
 #[pyfunction]
 fn collect(py: Python<'_>, path: PathBuf) -> PyResult<(String, Vec<usize>)> {
-    let p = path.clone();
-    drive(py, None, None, move |ch| {
-        sandbag::study::folder::ensure_repose(
-            &p,
-            rayon::current_num_threads(),
-            &|| ch.stop.load(Ordering::SeqCst),
-            &|l| ch.say(l),
-        )?;
-        let r = sandbag::study::folder::collect(&p)?;
-        let report = sandbag::study::folder::write_outputs(&p, &r, None)?;
-        Ok((report.display().to_string(), r.missing.clone()))
-    })
+    let req = app::CollectRequest {
+        dir: path,
+        threads: None,
+    };
+    let (r, report) = drive(py, None, |ch| req.execute(ch))?;
+    Ok((report.display().to_string(), r.missing))
 }
 
 /// The resolved scenario as JSON text (sections of keys, as in scenario.toml).
@@ -507,6 +473,11 @@ fn calibrate(restitution: f64, diameter: f64, speed: f64, alpha: f64) -> PyResul
     serde_json::to_string(&c).map_err(|e| PyRuntimeError::new_err(e.to_string()))
 }
 
+/// The user's bed cache, unless `no_cache`.
+fn cache(no_cache: bool) -> Option<PathBuf> {
+    (!no_cache).then(sandbag::setup::cache::cache_dir)
+}
+
 /// The bed cache's folder (`SANDBAG_CACHE`, else the user's cache folder).
 #[pyfunction]
 fn cache_dir() -> String {
@@ -527,6 +498,8 @@ fn builtin_study(name: &str) -> Option<&'static str> {
 
 #[pymodule]
 fn _sandbag(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    // The memory profile the command line runs and is benchmarked with.
+    app::one_heap();
     m.add("DivergedError", m.py().get_type::<DivergedError>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_function(wrap_pyfunction!(run, m)?)?;

@@ -3,6 +3,7 @@ bits as the command line."""
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -266,6 +267,33 @@ def test_a_study_from_a_dict_runs_collects_and_loads(tmp_path, thin):
                       out=tmp_path / "bad")
     with pytest.raises(ValueError, match="not a built-in study"):
         sandbag.study("no-such-study", out=tmp_path / "none")
+
+
+def test_a_study_with_realisations_gives_the_command_lines_bytes(tmp_path, thin, cli):
+    # The same request through Python and through the command line (`sandbag::app`): the
+    # study's tables, every run's series and the report's figures' data are the same bytes.
+    text = textwrap.dedent(f"""\
+        name = "speeds"
+        base = "paper"
+        realisations = 2
+        [set]
+        "bed.from" = "{thin}"
+        [sweep]
+        "projectile.speed" = [3.0, 5.0]
+        """)
+    (tmp_path / "speeds.toml").write_text(text)
+    sandbag.study(tmp_path / "speeds.toml", out=tmp_path / "py", quiet=True)
+    subprocess.run([cli, "study", tmp_path / "speeds.toml", "--quiet", "--out", tmp_path / "cli"],
+                   check=True, capture_output=True)
+    files = ["study.csv", "summary.csv", "study.toml"]
+    files += [str(p.relative_to(tmp_path / "cli"))
+              for p in sorted((tmp_path / "cli" / "cases").glob("*/timeseries.csv"))]
+    assert len(files) == 3 + 4
+    for f in files:
+        assert (tmp_path / "py" / f).read_bytes() == (tmp_path / "cli" / f).read_bytes(), f
+    # The report, but for the wall times it states.
+    strip = lambda p: re.sub(r"[0-9.]+ s\b", "", (p / "report.html").read_text())
+    assert strip(tmp_path / "py") == strip(tmp_path / "cli")
 
 
 def test_a_study_takes_realisations_auto_as_the_command_line_does(tmp_path, thin):

@@ -4,10 +4,10 @@
 use crate::ScenarioArgs;
 use anyhow::Result;
 use indicatif::{ProgressBar, ProgressStyle};
+use sandbag::app;
 use sandbag::output::run_folder;
-use sandbag::pipeline::{self, Hooks, RunReport};
+use sandbag::pipeline::RunReport;
 use sandbag::run::drop;
-use sandbag::setup::cache;
 use sandbag::setup::scenario::Scenario;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -35,49 +35,34 @@ pub fn run(
     out: Option<PathBuf>,
     force: bool,
     quiet: bool,
-    no_cache: bool,
+    cache: Option<PathBuf>,
+    threads: Option<usize>,
 ) -> Result<()> {
-    let (s, label) = resolve(a)?;
-    // Before any folder is made: a bed this machine cannot hold.
-    s.check_resources()?;
-    let dir = out.unwrap_or_else(|| pipeline::fresh_run_dir(&label));
-    let created = !dir.exists();
-    let (lock, removed) = pipeline::prepare_run_folder(&dir, force)?;
-    if !removed.is_empty() {
-        errln!(
-            "--force: removed the earlier run's {} from {}",
-            removed.join(", "),
-            dir.display()
-        );
-    }
-    if s.run.alpha > 1.0 {
-        errln!(
-            "warning: run.alpha = {} puts dt above the stability limit t_max of eq. (6); results are not to be trusted (run.allow_unstable_dt = true)",
-            s.run.alpha
-        );
-    }
-    if let Some(n) = pipeline::pool_threads(None, &s) {
-        // Only takes effect if --threads did not set the pool already.
-        let _ = rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build_global();
-    }
+    let (scenario, label) = resolve(a)?;
+    let req = app::RunRequest {
+        out,
+        force,
+        cache,
+        threads,
+        ..app::RunRequest::new(scenario, &label)
+    };
     let ui = Ui::new(quiet);
-    let cache = (!no_cache).then(cache::cache_dir);
-    let r = pipeline::run(&s, &dir, cache.as_deref(), &ui.hooks(signal_flag()));
+    let r = req.execute(&ui);
     ui.bar.finish_and_clear();
-    drop(lock);
-    if r.is_err() && created {
-        // Refused before it wrote anything (a bad bed file, say): leave no empty folder.
-        let _ = std::fs::remove_dir(&dir);
+    match r? {
+        app::RunOutcome::Run { dir, report } => finish(&dir, report),
+        app::RunOutcome::Realisations { .. } => unreachable!("one realisation asked"),
     }
-    finish(&dir, r?)
 }
 
 /// `sandbag resume DIR`: continue a drop from DIR/checkpoint.bin.
-pub fn resume(dir: &Path, quiet: bool) -> Result<()> {
+pub fn resume(dir: &Path, quiet: bool, threads: Option<usize>) -> Result<()> {
     let ui = Ui::new(quiet);
-    let r = pipeline::resume(dir, &ui.hooks(signal_flag()));
+    let req = app::ResumeRequest {
+        dir: dir.to_path_buf(),
+        threads,
+    };
+    let r = req.execute(&ui);
     ui.bar.finish_and_clear();
     finish(dir, r?.1)
 }
@@ -147,23 +132,36 @@ fn finish(dir: &Path, report: RunReport) -> Result<()> {
     Ok(())
 }
 
-pub fn export_bed(a: &ScenarioArgs, out: &Path, force: bool, no_cache: bool) -> Result<()> {
-    let (s, _) = resolve(a)?;
-    // Checked before the bed is prepared: a folder, or a file not to be lost.
-    if out.is_dir() {
-        return Err(sandbag::Error::Input(format!("--out {}: is a folder", out.display())).into());
-    }
-    if !force && out.exists() {
-        return Err(sandbag::Error::Input(format!(
-            "--out {}: exists (--force overwrites it)",
-            out.display()
-        ))
-        .into());
-    }
-    let cache = (!no_cache).then(cache::cache_dir);
-    let b = pipeline::export_bed(&s, out, cache.as_deref(), &Hooks::plain(signal_flag()))?;
+pub fn export_bed(
+    a: &ScenarioArgs,
+    out: &Path,
+    force: bool,
+    cache: Option<PathBuf>,
+    threads: Option<usize>,
+) -> Result<()> {
+    let (scenario, _) = resolve(a)?;
+    let req = app::ExportRequest {
+        scenario,
+        out: out.to_path_buf(),
+        force,
+        cache,
+        threads,
+    };
+    let b = req.execute(&Plain)?;
     outln!("wrote {} grains to {}", b.stats.particles, out.display());
     Ok(())
+}
+
+/// Lines to stderr, no progress, stopped by Ctrl-C.
+pub struct Plain;
+
+impl app::Progress for Plain {
+    fn say(&self, line: &str) {
+        errln!("{line}");
+    }
+    fn stop(&self) -> &AtomicBool {
+        signal_flag()
+    }
 }
 
 /// The flag that Ctrl-C / SIGTERM raise (set once per process).
@@ -202,11 +200,6 @@ impl Ui {
         }
     }
 
-    /// A line above the bar, or on stderr when there is no bar.
-    pub fn say(&self, line: &str) {
-        say(&self.bar, line);
-    }
-
     fn bed(&self, stage: sandbag::setup::bed::Stage, ts: f64, e: f64) {
         self.bar.set_message(format!(
             "bed: {} t = {:.4} s, KE/grain {:.2e} J, {:.0} s",
@@ -232,14 +225,20 @@ impl Ui {
             *last = Instant::now();
         }
     }
+}
 
-    pub fn hooks<'a>(&'a self, stop: &'a AtomicBool) -> Hooks<'a> {
-        Hooks {
-            say: Box::new(|l| self.say(l)),
-            bed: Box::new(|st, ts, e| self.bed(st, ts, e)),
-            sample: Box::new(|x, d| self.sample(x, d)),
-            stop,
-        }
+impl app::Progress for Ui {
+    fn say(&self, line: &str) {
+        say(&self.bar, line);
+    }
+    fn stop(&self) -> &AtomicBool {
+        signal_flag()
+    }
+    fn bed(&self, stage: sandbag::setup::bed::Stage, ts: f64, e: f64) {
+        Ui::bed(self, stage, ts, e);
+    }
+    fn sample(&self, x: &drop::Sample, done: f64) {
+        Ui::sample(self, x, done);
     }
 }
 

@@ -4,22 +4,25 @@
 use crate::run::{say, signal_flag};
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
-use sandbag::study::folder;
+use sandbag::app;
+use sandbag::output::run_folder::Summary;
 use sandbag::study::result::StudyResult;
-use sandbag::study::runner::{self, Plan, StudyHooks};
-use sandbag::study::spec::StudySpec;
+use sandbag::study::runner;
+use sandbag::study::spec::Case;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 
 pub struct StudyArgs {
     pub study: String,
     pub out: Option<PathBuf>,
     pub case: Option<usize>,
-    pub jobs: usize,
+    pub jobs: Option<usize>,
     pub emit_slurm: Option<PathBuf>,
     pub quiet: bool,
-    pub no_cache: bool,
+    pub cache: Option<PathBuf>,
+    pub threads: Option<usize>,
     pub show: bool,
     pub realisations: Option<String>,
 }
@@ -39,70 +42,71 @@ fn bar(quiet: bool, cases: usize) -> ProgressBar {
     bar
 }
 
-/// What the study runner shows on `bar`.
-fn hooks(bar: &ProgressBar) -> StudyHooks<'_> {
-    StudyHooks {
-        say: Box::new(move |l| say(bar, l)),
-        running: Box::new(move |r| bar.set_message(format!("running {r:?}"))),
-        finished: Box::new(move |c, sum, secs| {
-            bar.inc(1);
-            say(
-                bar,
-                &format!(
-                    "case {:3} [{}]: peak {:.3} kN at {:.2} ms, crater {:.2} cm, {} ({:.1} s)",
-                    c.index,
-                    c.label(),
-                    sum.peak_bottom_force_n / 1e3,
-                    sum.peak_time_s * 1e3,
-                    sum.crater_depth_m * 1e2,
-                    sum.end_reason,
-                    secs
-                ),
-            );
-        }),
-        stop: signal_flag(),
+/// What a study shows on its bar: the cases running, a line per case finished.
+struct Cases(ProgressBar);
+
+impl app::Progress for Cases {
+    fn say(&self, line: &str) {
+        say(&self.0, line);
+    }
+    fn stop(&self) -> &AtomicBool {
+        signal_flag()
+    }
+    fn running(&self, r: &[usize]) {
+        self.0.set_message(format!("running {r:?}"));
+    }
+    fn finished(&self, c: &Case, sum: &Summary, secs: f64) {
+        self.0.inc(1);
+        say(
+            &self.0,
+            &format!(
+                "case {:3} [{}]: peak {:.3} kN at {:.2} ms, crater {:.2} cm, {} ({:.1} s)",
+                c.index,
+                c.label(),
+                sum.peak_bottom_force_n / 1e3,
+                sum.peak_time_s * 1e3,
+                sum.crater_depth_m * 1e2,
+                sum.end_reason,
+                secs
+            ),
+        );
     }
 }
 
 pub fn main(a: StudyArgs) -> Result<()> {
-    let (mut spec, base_dir) = StudySpec::load(&a.study)?;
-    if let Some(n) = &a.realisations {
-        spec.set_realisations(n)?;
-    }
-    let cases = spec.expand(&base_dir)?;
+    let req = app::StudyRequest {
+        out: a.out.clone(),
+        realisations: a.realisations.clone(),
+        jobs: a.jobs,
+        case: a.case,
+        cache: a.cache.clone(),
+        threads: a.threads,
+        ..app::StudyRequest::named(&a.study)
+    };
     if a.show {
-        out!("{}", spec.to_toml());
-        for c in &cases {
+        let p = req.plan()?;
+        out!("{}", p.spec.to_toml());
+        for c in &p.cases {
             outln!("# case {:3}: {}", c.index, c.label());
         }
         return Ok(());
     }
     if let Some(slurm_dir) = &a.emit_slurm {
         let exe = std::env::current_exe().context("locating the sandbag binary")?;
-        let path = runner::emit_slurm(slurm_dir, &spec, &base_dir, &cases, &exe)?;
+        let (path, tasks) = req.emit_slurm(slurm_dir, &exe)?;
         outln!(
-            "wrote {} ({} array tasks); submit with: sbatch {}",
+            "wrote {} ({tasks} array tasks); submit with: sbatch {}",
             path.display(),
-            cases.len(),
             path.display()
         );
         return Ok(());
     }
-    let out = a
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("studies").join(&spec.name));
-    let plan = Plan {
-        out: out.clone(),
-        jobs: a.jobs,
-        case: a.case,
-        no_cache: a.no_cache,
-        reuse: vec![],
-    };
-    let bar = bar(a.quiet, a.case.map_or(cases.len(), |_| 1));
-    let done = runner::run(&spec, &base_dir, &cases, &plan, &hooks(&bar));
-    bar.finish_and_clear();
-    let done = done?;
+    let cases = req.plan()?.cases.len();
+    let bar = Cases(bar(a.quiet, a.case.map_or(cases, |_| 1)));
+    let done = req.execute(&bar);
+    bar.0.finish_and_clear();
+    let (plan, done) = done?;
+    let out = plan.out;
     match (done.result, done.report) {
         (Some(r), Some(report)) => {
             print_summary(&r);
@@ -145,16 +149,12 @@ pub fn main(a: StudyArgs) -> Result<()> {
 }
 
 /// `sandbag study collect DIR`: merge the finished cases into study.csv and the report.
-pub fn collect(dir: &Path) -> Result<()> {
-    let stop = signal_flag();
-    folder::ensure_repose(
-        dir,
-        rayon::current_num_threads(),
-        &|| stop.load(std::sync::atomic::Ordering::SeqCst),
-        &|l| errln!("{l}"),
-    )?;
-    let r = folder::collect(dir)?;
-    let report = folder::write_outputs(dir, &r, None)?;
+pub fn collect(dir: &Path, threads: Option<usize>) -> Result<()> {
+    let req = app::CollectRequest {
+        dir: dir.to_path_buf(),
+        threads,
+    };
+    let (r, report) = req.execute(&crate::run::Plain)?;
     print_summary(&r);
     if !r.missing.is_empty() {
         errln!(
@@ -197,14 +197,28 @@ pub fn realisations(
     out: Option<PathBuf>,
     n: usize,
     quiet: bool,
-    no_cache: bool,
+    cache: Option<PathBuf>,
+    threads: Option<usize>,
 ) -> Result<()> {
-    let (s, label) = crate::run::resolve(a)?;
-    let out = out.unwrap_or_else(|| sandbag::pipeline::fresh_run_dir(&label));
-    let bar = bar(quiet, n);
-    let done = runner::realisations(&s, &label, n, &out, no_cache, &hooks(&bar));
-    bar.finish_and_clear();
-    let (r, report) = done?;
+    let (scenario, label) = crate::run::resolve(a)?;
+    let req = app::RunRequest {
+        out,
+        cache,
+        threads,
+        realisations: n,
+        ..app::RunRequest::new(scenario, &label)
+    };
+    let bar = Cases(bar(quiet, n));
+    let done = req.execute(&bar);
+    bar.0.finish_and_clear();
+    let app::RunOutcome::Realisations {
+        dir: out,
+        result: r,
+        report,
+    } = done?
+    else {
+        unreachable!("{n} realisations asked")
+    };
     for c in r.summaries() {
         for (name, scale, unit) in [
             ("max_peak_N", 1e-3, "kN"),
@@ -234,39 +248,40 @@ pub fn realisations(
 /// `sandbag paper --out DIR`: the built-in studies, then one report for all.
 pub fn paper(
     out: &Path,
-    jobs: usize,
+    jobs: Option<usize>,
     realisations: Option<String>,
     quiet: bool,
-    no_cache: bool,
+    cache: Option<PathBuf>,
+    threads: Option<usize>,
 ) -> Result<()> {
-    let bar = bar(quiet, 0);
+    let bar = Cases(bar(quiet, 0));
     let all = std::sync::Mutex::new(runner::Split::default());
-    let r = runner::paper(
-        out,
+    let req = app::PaperRequest {
+        out: out.to_path_buf(),
         jobs,
-        no_cache,
-        realisations.as_deref(),
-        &hooks(&bar),
-        &|r, split| {
-            print_summary(r);
-            outln!(
-                "study {}: {} cases; {}",
-                r.name,
-                r.rows.len(),
-                out.join(&r.name).join("report.html").display()
-            );
-            outln!("paper: study {}: {}", r.name, split.text());
-            all.lock().unwrap().add(split);
-        },
-    );
-    bar.finish_and_clear();
-    let (report, _, total) = r?;
+        realisations,
+        cache,
+        threads,
+    };
+    let r = req.execute(&bar, &|r, split| {
+        print_summary(r);
+        outln!(
+            "study {}: {} cases; {}",
+            r.name,
+            r.rows.len(),
+            out.join(&r.name).join("report.html").display()
+        );
+        outln!("paper: study {}: {}", r.name, split.text());
+        all.lock().unwrap().add(split);
+    });
+    bar.0.finish_and_clear();
+    let done = r?;
     outln!(
         "paper: {} and the studies' folders under {}; total wall time {:.1} s ({:.1} min); {}; peak memory {}",
-        report.display(),
+        done.report.display(),
         out.display(),
-        total,
-        total / 60.0,
+        done.wall_s,
+        done.wall_s / 60.0,
         all.lock().unwrap().text(),
         sandbag::bench::peak_rss_bytes()
             .map_or("unknown".into(), |b| format!("{:.0} MB", b as f64 / 1e6))

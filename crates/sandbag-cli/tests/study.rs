@@ -362,7 +362,7 @@ fn bad_studies_are_refused_with_the_key_named() {
     assert_eq!(r.status.code(), Some(2));
     let err = String::from_utf8_lossy(&r.stderr);
     assert!(
-        err.contains("--case 63") && err.contains("63 runs"),
+        err.contains("--case = 63") && err.contains("63 runs"),
         "{err}"
     );
     let r = sandbag(&cache)

@@ -11,9 +11,18 @@ pub enum Error {
     /// A study file or folder that cannot be used.
     #[error("{0}")]
     Study(String),
-    /// An input found bad once read (a bed file, an output folder, a command-line value).
+    /// An input found bad once read (a bed file, an output folder).
     #[error("{0}")]
     Input(String),
+    /// A value given for one of a request's options (`threads`, `jobs`, `case`, `out`,
+    /// `realisations`) that it cannot take. Shown in the command line's words
+    /// (`--jobs = 0: must be 1 to 256`); Python names its argument instead (`Error::in_words`).
+    #[error("--{} = {value}: {why}", option.replace('_', "-"))]
+    Option {
+        option: &'static str,
+        value: String,
+        why: String,
+    },
     #[error(transparent)]
     Engine(dem::DemError),
     #[error(transparent)]
@@ -53,6 +62,28 @@ impl Error {
             }
             Error::Plot { .. } => 1,
             _ => 2,
+        }
+    }
+
+    /// A refused option value.
+    pub fn option(
+        option: &'static str,
+        value: impl std::fmt::Display,
+        why: impl Into<String>,
+    ) -> Error {
+        Error::Option {
+            option,
+            value: value.to_string(),
+            why: why.into(),
+        }
+    }
+
+    /// The message, with an option named as a caller that is not the command line names it
+    /// (`jobs = 0: ...`, Python's keyword argument).
+    pub fn in_words(&self) -> String {
+        match self {
+            Error::Option { option, value, why } => format!("{option} = {value}: {why}"),
+            e => e.to_string(),
         }
     }
 

@@ -2,10 +2,12 @@
 //!
 //! Data flows one way: `setup` (scenario, bed, cache) -> `run` (the drop, its snapshots and
 //! checkpoints) -> `output` (the run folder, VTK, plots) -> `pipeline` (one run from a
-//! scenario to its folder) -> `study` (cases, analysis, report, the study runner). `paper`
+//! scenario to its folder) -> `study` (cases, analysis, report, the study runner) -> `app`
+//! (the requests the command line and Python make, one flow for both). `paper`
 //! holds the paper's reported numbers, `files` safe writes and the framed binary format,
 //! `error` the errors by kind.
 
+pub mod app;
 pub mod bench;
 pub mod error;
 pub mod files;

@@ -93,7 +93,7 @@ base = "paper"
         out: out.path().join("s"),
         jobs: 2,
         case: None,
-        no_cache: true,
+        cache: None,
         reuse: vec![],
     };
     let done = sandbag::study::runner::run(&spec, std::path::Path::new("."), &cases, &plan, &hooks)

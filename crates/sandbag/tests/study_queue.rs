@@ -13,8 +13,7 @@ use std::sync::atomic::AtomicBool;
 #[test]
 fn studies_in_one_queue_write_what_each_writes_alone_and_share_their_runs() {
     let t = tempfile::tempdir().unwrap();
-    // The only test of this binary: the process's environment is its own.
-    unsafe { std::env::set_var("SANDBAG_CACHE", t.path().join("cache")) };
+    let cache = t.path().join("cache");
     // c: a packing target on two bed realisations, two searches (side by side).
     let mut c = tiny_packed("c", "[0.015]");
     c.realisations = 2;
@@ -31,7 +30,7 @@ fn studies_in_one_queue_write_what_each_writes_alone_and_share_their_runs() {
         &joint,
         &studies,
         2,
-        false,
+        Some(&cache),
         &recording(&stop, &said),
         &|r, split| {
             assert!(
@@ -76,7 +75,7 @@ fn studies_in_one_queue_write_what_each_writes_alone_and_share_their_runs() {
             out: alone.clone(),
             jobs: 2,
             case: None,
-            no_cache: false,
+            cache: Some(cache.clone()),
             reuse: vec![],
         };
         let said = Mutex::new(Vec::new());

@@ -14,12 +14,12 @@ use std::path::Path;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-fn plan(out: &Path) -> Plan {
+fn plan(out: &Path, cache: &Path) -> Plan {
     Plan {
         out: out.to_path_buf(),
         jobs: 1,
         case: None,
-        no_cache: false,
+        cache: Some(cache.to_path_buf()),
         reuse: vec![],
     }
 }
@@ -27,8 +27,7 @@ fn plan(out: &Path) -> Plan {
 #[test]
 fn a_stop_between_two_runs_interrupts_the_study_and_the_rerun_finishes_it() {
     let t = tempfile::tempdir().unwrap();
-    // The only test of this binary: the process's environment is its own.
-    unsafe { std::env::set_var("SANDBAG_CACHE", t.path().join("cache")) };
+    let cache = t.path().join("cache");
     // Three beds cut from the one 1.5 cm bed.
     let spec = tiny("stop", "[0.008, 0.012, 0.015]");
     let base = Path::new(".");
@@ -49,7 +48,7 @@ fn a_stop_between_two_runs_interrupts_the_study_and_the_rerun_finishes_it() {
         }),
         stop: &stop,
     };
-    let got = runner::run(&spec, base, &cases, &plan(&stopped), &hooks);
+    let got = runner::run(&spec, base, &cases, &plan(&stopped, &cache), &hooks);
     let said_text = said.lock().unwrap().join("\n");
     assert!(
         matches!(got, Err(Error::Interrupted)),
@@ -90,10 +89,10 @@ fn a_stop_between_two_runs_interrupts_the_study_and_the_rerun_finishes_it() {
         finished: Box::new(|_, _, _| {}),
         stop,
     };
-    runner::run(&spec, base, &cases, &plan(&stopped), &quiet(&again)).unwrap();
+    runner::run(&spec, base, &cases, &plan(&stopped, &cache), &quiet(&again)).unwrap();
     // Never stopped, in a folder of its own: the same bytes.
     let whole = t.path().join("whole");
-    runner::run(&spec, base, &cases, &plan(&whole), &quiet(&again)).unwrap();
+    runner::run(&spec, base, &cases, &plan(&whole, &cache), &quiet(&again)).unwrap();
     for f in ["study.csv", "summary.csv"] {
         assert_eq!(
             std::fs::read(stopped.join(f)).unwrap(),

@@ -18,13 +18,13 @@ fn a_stop_during_a_packing_search_interrupts_the_study_and_keeps_its_trials() {
     let spec = tiny_packed("search", "[0.015]");
     let base = Path::new(".");
     let cases = spec.expand(base).unwrap();
-    // The study's own bed cache (`no_cache`), so that this test reads no environment.
+    // The study's own bed cache (no shared one).
     let out = t.path().join("study");
     let plan = Plan {
         out: out.clone(),
         jobs: 1,
         case: None,
-        no_cache: true,
+        cache: None,
         reuse: vec![],
     };
 

@@ -1,14 +1,11 @@
 //! Helper threads that stay awake between the passes of a step.
 //!
-//! Why not rayon here: a step has three short parallel passes (~0.1-0.7 ms each on the 8 cm
-//! bed), and a rayon worker that runs out of work goes to sleep within tens of microseconds;
-//! waking it again is a futex call (~4.5 % of a two-thread profile). Measured with rayon on 2
-//! threads: the threads were busy 91 % of the passes' wall time, and their busy time summed to
-//! the one-thread time, so the whole shortfall from 2x was waiting. These helpers spin for a
-//! while (`SPINS`) before they park, and a pass never waits for a helper that has not started:
-//! the caller claims the helper's turn itself and does its blocks (`team::for_each_block`).
-//! Measured after: busy 95 %; 8 cm bed on 2 threads median 2.34e7 -> 2.74e7 particle-steps/s;
-//! the default 2 cm drop (short passes) 2.0-2.5 s -> 1.3-1.7 s.
+//! Why not rayon here: a step has three short parallel passes, and a rayon worker that runs out
+//! of work sleeps within tens of microseconds; waking it again is a futex call, and on 2
+//! threads that waiting was the whole shortfall from 2x (results/code-comments-2026-12-21.md).
+//! These helpers spin for a while (`SPINS`) before they park, and a pass never waits for a
+//! helper that has not started: the caller claims the helper's turn itself and does its blocks
+//! (`team::for_each_block`).
 //!
 //! A crew belongs to the thread that calls (thread-local), with one helper fewer than the
 //! threads of the caller's rayon pool, so `World::step` keeps meaning "this many threads".

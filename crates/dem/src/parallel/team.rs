@@ -4,10 +4,8 @@
 //! a thread done with its own takes the others' from their far end, so a late thread costs no
 //! balance. The threads are the caller and its `crew`, which stays awake between passes.
 //!
-//! Measured on the 2-core machine (`bench/ceiling.sh`): two independent one-thread runs did
-//! 1.9-2.0x one run alone, one two-thread run with rayon's splitting 1.65-1.71x. With the
-//! shares alone, 10 interleaved runs on 2 threads: median 2.41e7 -> 2.57e7 particle-steps/s;
-//! with the crew as well, 5 interleaved runs: median 2.34e7 -> 2.74e7 (best 2.69 -> 3.03e7).
+//! Why: rayon's splitting moved blocks between cores every pass and gave 1.65-1.71x on two
+//! threads where two independent runs give 1.9-2.0x (results/code-comments-2026-12-21.md).
 //!
 //! The shares follow the work of the last evaluation (listed pairs read, plus the grains). The
 //! work done for a block does not depend on the thread that does it, so results stay

@@ -112,13 +112,12 @@ impl BedClock {
     }
 }
 
-/// The bed cache a study uses: the user's, or with `no_cache` one of the study's own (so that
-/// its cases still share their parent beds).
-pub fn study_cache(out: &Path, no_cache: bool) -> PathBuf {
-    if no_cache {
-        out.join("bed-cache")
-    } else {
-        crate::setup::cache::cache_dir()
+/// The bed cache a study uses: `shared` (the user's, named by the caller), or without one a
+/// cache of the study's own (so that its cases still share their parent beds).
+pub fn study_cache(out: &Path, shared: Option<&Path>) -> PathBuf {
+    match shared {
+        Some(dir) => dir.to_path_buf(),
+        None => out.join("bed-cache"),
     }
 }
 
@@ -162,7 +161,8 @@ pub struct Work<'a> {
     pub out: &'a Path,
     pub cases: &'a [Case],
     pub only: Vec<usize>,
-    pub no_cache: bool,
+    /// The shared bed cache; None: the study's own (`study_cache`).
+    pub cache: Option<PathBuf>,
     pub reuse: Vec<PathBuf>,
 }
 
@@ -194,7 +194,7 @@ pub fn run_studies(works: &[Work], jobs: usize, hooks: &StudyHooks) -> Result<Ve
     let stop = hooks.stop;
     let caches: Vec<PathBuf> = works
         .iter()
-        .map(|w| study_cache(w.out, w.no_cache))
+        .map(|w| study_cache(w.out, w.cache.as_deref()))
         .collect();
     let clocks: Vec<BedClock> = works.iter().map(|_| BedClock::default()).collect();
     // Each study's drops: thread-seconds and particle-steps.
@@ -215,44 +215,8 @@ pub fn run_studies(works: &[Work], jobs: usize, hooks: &StudyHooks) -> Result<Ve
             "study".to_string()
         }
     };
-    let pendings: Vec<Vec<&Case>> = works
-        .iter()
-        .map(|work| {
-            work.only
-                .iter()
-                .map(|&i| &work.cases[i])
-                .filter(
-                    |c| match folder::case_state(&folder::case_dir(work.out, c)) {
-                        CaseState::Done(_) => false,
-                        CaseState::Stale(why) => {
-                            (hooks.say)(&format!("case {}: {why}: running it again", c.index));
-                            true
-                        }
-                        _ => true,
-                    },
-                )
-                .collect()
-        })
-        .collect();
-    // The packing targets' searches (each deposits beds) that no earlier run stored, one per
-    // target and bed, on the workers side by side (two depositions on a thread each end
-    // sooner than one after the other on both: a run gains 1.6-1.9x from a second thread,
-    // results/benchmarks-2026-12-12.md); the cases below read what they found from the cache.
-    let mut searches: Vec<(usize, &Case)> = Vec::new();
-    let mut seen: Vec<PathBuf> = Vec::new();
-    for (w, pending) in pendings.iter().enumerate() {
-        for c in pending {
-            if let Some(target) = c.scenario.packing_target() {
-                let p =
-                    crate::setup::cache::packing_path(&caches[w], &c.scenario.bed_spec(), &target);
-                let stored = matches!(crate::setup::cache::load_packing(&p), Ok(Some(_)));
-                if !stored && !seen.contains(&p) {
-                    seen.push(p);
-                    searches.push((w, c));
-                }
-            }
-        }
-    }
+    let pendings = pending_cases(works, &*hooks.say);
+    let searches = searches_to_run(&pendings, &caches);
     let next = std::sync::atomic::AtomicUsize::new(0);
     let next_search = |failed: &AtomicBool| {
         let k = next.fetch_add(1, Ordering::SeqCst);
@@ -278,11 +242,9 @@ pub fn run_studies(works: &[Work], jobs: usize, hooks: &StudyHooks) -> Result<Ve
         .map(|_| ())
     })
     .map_err(interrupted)?;
-    // Each study's pending cases, their beds (a packing target resolved), the runs they copy.
-    let mut mu_dep: HashMap<(usize, usize), f64> = HashMap::new();
-    let mut spec_of: HashMap<(usize, usize), BedSpec> = HashMap::new();
-    let mut to_run: Vec<(usize, &Case)> = Vec::new();
-    for (w, (work, pending)) in works.iter().zip(pendings).enumerate() {
+    // Each study's pending cases, their beds (a packing target resolved).
+    let mut beds = Beds::default();
+    for (w, (work, pending)) in works.iter().zip(&pendings).enumerate() {
         if pending.len() < work.only.len() {
             (hooks.say)(&format!(
                 "{}: {} of {} runs already done, {} to run",
@@ -292,7 +254,7 @@ pub fn run_studies(works: &[Work], jobs: usize, hooks: &StudyHooks) -> Result<Ve
                 pending.len()
             ));
         }
-        for c in &pending {
+        for c in pending {
             let mu = if c.scenario.bed.from.is_empty() {
                 // A search not done above (in the cache, unless it could not be stored) runs
                 // here with every thread.
@@ -301,95 +263,31 @@ pub fn run_studies(works: &[Work], jobs: usize, hooks: &StudyHooks) -> Result<Ve
                 })
                 .map_err(interrupted)?;
                 let mu = spec.deposition_friction;
-                spec_of.insert((w, c.index), spec);
+                beds.spec.insert((w, c.index), spec);
                 mu
             } else {
                 c.scenario.bed.deposition_friction
             };
-            mu_dep.insert((w, c.index), mu);
-        }
-        let pool = reuse::finished_runs(&work.reuse, work.out, work.cases);
-        for c in pending {
-            match reuse::find(&pool, &c.scenario, mu_dep[&(w, c.index)]) {
-                Some(f) => copy(work.out, c, f, hooks)?,
-                None => to_run.push((w, c)),
-            }
+            beds.mu_dep.insert((w, c.index), mu);
         }
     }
-    // One of each physics runs (the first, whose outputs cover the others'); the others copy
-    // it afterwards.
-    let key = |(w, c): &(usize, &Case)| reuse::physics_key(&c.scenario, mu_dep[&(*w, c.index)]);
-    let mut firsts: Vec<((usize, &Case), String)> = Vec::new();
-    let mut later: Vec<(usize, &Case)> = Vec::new();
-    for x in to_run {
-        let k = key(&x);
-        if firsts
-            .iter()
-            .any(|(f, fk)| *fk == k && reuse::covers(&f.1.scenario, &x.1.scenario))
-        {
-            later.push(x);
-        } else {
-            firsts.push((x, k));
-        }
-    }
-    // Longest first (a bed's grains, and so its run's cost, grow with its thickness), so that
-    // the last runs to finish are short and no worker idles long at the end.
-    let mut firsts: Vec<(usize, &Case)> = firsts.into_iter().map(|x| x.0).collect();
-    firsts.sort_by(|a, b| {
-        b.1.scenario
-            .bed
-            .thickness
-            .total_cmp(&a.1.scenario.bed.thickness)
-    });
-    // The beds several runs start from (in the same cache), first in the queue: a bed task
-    // belongs to the first study that asks for it (its preparation counts in that study's
-    // split).
-    let mut tasks: Vec<Task> = Vec::new();
-    let mut bed_task: Vec<(PathBuf, BedSpec, usize)> = Vec::new();
-    let mut groups: Vec<&PathBuf> = Vec::new();
-    for c in &caches {
-        if !groups.contains(&c) {
-            groups.push(c);
-        }
-    }
-    for cache in groups {
-        let in_group: Vec<&(usize, &Case)> = firsts
-            .iter()
-            .filter(|(w, _)| caches[*w] == *cache)
-            .collect();
-        let specs: Vec<BedSpec> = in_group
-            .iter()
-            .filter_map(|(w, c)| spec_of.get(&(*w, c.index)).cloned())
-            .collect();
-        for spec in shared_beds(&specs) {
-            let owner = in_group
-                .iter()
-                .find(|(w, c)| {
-                    spec_of
-                        .get(&(*w, c.index))
-                        .is_some_and(|s| chain(s).contains(&spec))
-                })
-                .map_or(0, |x| x.0);
-            let after = bed_tasks_of(&bed_task, cache, &chain(&spec)[1..]);
-            bed_task.push((cache.clone(), spec.clone(), tasks.len()));
-            tasks.push(Task {
-                job: Job::Bed {
-                    work: owner,
-                    spec: Box::new(spec),
-                },
-                after,
-            });
-        }
-    }
-    let n_beds = tasks.len();
-    for &(w, c) in &firsts {
-        let after = spec_of
-            .get(&(w, c.index))
-            .map_or_else(Vec::new, |s| bed_tasks_of(&bed_task, &caches[w], &chain(s)));
-        tasks.push(Task {
-            job: Job::Run { work: w, case: c },
-            after,
-        });
+    let finished: Vec<Vec<reuse::Finished>> = works
+        .iter()
+        .map(|w| reuse::finished_runs(&w.reuse, w.out, w.cases))
+        .collect();
+    let pending: Vec<(usize, &Case)> = pendings
+        .iter()
+        .enumerate()
+        .flat_map(|(w, p)| p.iter().map(move |c| (w, *c)))
+        .collect();
+    let QueuePlan {
+        copies,
+        tasks,
+        beds: n_beds,
+        later,
+    } = plan(&pending, &beds, &caches, &finished);
+    for (w, c, f) in copies {
+        copy(works[w].out, c, f, hooks)?;
     }
     if n_beds > 0 {
         (hooks.say)(&format!(
@@ -484,7 +382,7 @@ pub fn run_studies(works: &[Work], jobs: usize, hooks: &StudyHooks) -> Result<Ve
         let outs: Vec<PathBuf> = works.iter().map(|w| w.out.to_path_buf()).collect();
         let pool = reuse::finished_runs(&outs, works[0].out, &[]);
         for (w, c) in later {
-            match reuse::find(&pool, &c.scenario, mu_dep[&(w, c.index)]) {
+            match reuse::find(&pool, &c.scenario, beds.mu_dep[&(w, c.index)]) {
                 Some(f) => copy(works[w].out, c, f, hooks)?,
                 None => {
                     return Err(Error::Study(format!(
@@ -508,6 +406,173 @@ pub fn run_studies(works: &[Work], jobs: usize, hooks: &StudyHooks) -> Result<Ve
             }
         })
         .collect())
+}
+
+/// Each work's cases of `only` that have not finished (a finished run whose bed file changed
+/// since runs again, said).
+fn pending_cases<'a>(works: &[Work<'a>], say: &dyn Fn(&str)) -> Vec<Vec<&'a Case>> {
+    works
+        .iter()
+        .map(|work| {
+            work.only
+                .iter()
+                .map(|&i| &work.cases[i])
+                .filter(
+                    |c| match folder::case_state(&folder::case_dir(work.out, c)) {
+                        CaseState::Done(_) => false,
+                        CaseState::Stale(why) => {
+                            say(&format!("case {}: {why}: running it again", c.index));
+                            true
+                        }
+                        _ => true,
+                    },
+                )
+                .collect()
+        })
+        .collect()
+}
+
+/// The packing targets' searches (each deposits beds) that no earlier run stored, one per
+/// target and bed: run on the workers side by side (two depositions on a thread each end
+/// sooner than one after the other on both), the cases then read what they found from the
+/// cache.
+fn searches_to_run<'a>(pendings: &[Vec<&'a Case>], caches: &[PathBuf]) -> Vec<(usize, &'a Case)> {
+    let mut searches = Vec::new();
+    let mut seen: Vec<PathBuf> = Vec::new();
+    for (w, pending) in pendings.iter().enumerate() {
+        for c in pending {
+            if let Some(target) = c.scenario.packing_target() {
+                let p =
+                    crate::setup::cache::packing_path(&caches[w], &c.scenario.bed_spec(), &target);
+                let stored = matches!(crate::setup::cache::load_packing(&p), Ok(Some(_)));
+                if !stored && !seen.contains(&p) {
+                    seen.push(p);
+                    searches.push((w, *c));
+                }
+            }
+        }
+    }
+    searches
+}
+
+/// The beds of the pending cases, by (work, case index): the bed spec where the case
+/// prepares one (a packing target resolved), and the deposition friction of every one.
+#[derive(Default)]
+struct Beds {
+    spec: HashMap<(usize, usize), BedSpec>,
+    mu_dep: HashMap<(usize, usize), f64>,
+}
+
+/// What the queue will do, decided before anything runs.
+struct QueuePlan<'a, 'f> {
+    /// Cases that copy a finished run now: (work, case, the run).
+    copies: Vec<(usize, &'a Case, &'f reuse::Finished)>,
+    /// The shared beds (first `beds` tasks, each after the beds it is made from), then one
+    /// run of each physics, longest first.
+    tasks: Vec<Task<'a>>,
+    beds: usize,
+    /// Cases of the same physics as a run in `tasks`: copied once it has finished.
+    later: Vec<(usize, &'a Case)>,
+}
+
+/// The queue's plan, pure: of the `pending` cases (work, case), those of the same physics as
+/// a finished run of their work's `finished` copy it; of the rest one of each physics runs
+/// (the first, whose outputs cover the others') and the others copy it afterwards; the beds
+/// that several runs in the same cache start from are prepared first.
+fn plan<'a, 'f>(
+    pending: &[(usize, &'a Case)],
+    beds: &Beds,
+    caches: &[PathBuf],
+    finished: &'f [Vec<reuse::Finished>],
+) -> QueuePlan<'a, 'f> {
+    let mu = |w: usize, c: &Case| beds.mu_dep[&(w, c.index)];
+    let mut copies = Vec::new();
+    let mut to_run: Vec<(usize, &Case)> = Vec::new();
+    for &(w, c) in pending {
+        match reuse::find(&finished[w], &c.scenario, mu(w, c)) {
+            Some(f) => copies.push((w, c, f)),
+            None => to_run.push((w, c)),
+        }
+    }
+    let mut firsts: Vec<((usize, &Case), String)> = Vec::new();
+    let mut later: Vec<(usize, &Case)> = Vec::new();
+    for x in to_run {
+        let k = reuse::physics_key(&x.1.scenario, mu(x.0, x.1));
+        if firsts
+            .iter()
+            .any(|(f, fk)| *fk == k && reuse::covers(&f.1.scenario, &x.1.scenario))
+        {
+            later.push(x);
+        } else {
+            firsts.push((x, k));
+        }
+    }
+    // Longest first (a bed's grains, and so its run's cost, grow with its thickness), so that
+    // the last runs to finish are short and no worker idles long at the end.
+    let mut firsts: Vec<(usize, &Case)> = firsts.into_iter().map(|x| x.0).collect();
+    firsts.sort_by(|a, b| {
+        b.1.scenario
+            .bed
+            .thickness
+            .total_cmp(&a.1.scenario.bed.thickness)
+    });
+    // The beds several runs start from (in the same cache), first in the queue: a bed task
+    // belongs to the first study that asks for it (its preparation counts in that study's
+    // split).
+    let mut tasks: Vec<Task> = Vec::new();
+    let mut bed_task: Vec<(PathBuf, BedSpec, usize)> = Vec::new();
+    let mut groups: Vec<&PathBuf> = Vec::new();
+    for c in caches {
+        if !groups.contains(&c) {
+            groups.push(c);
+        }
+    }
+    for cache in groups {
+        let in_group: Vec<&(usize, &Case)> = firsts
+            .iter()
+            .filter(|(w, _)| caches[*w] == *cache)
+            .collect();
+        let specs: Vec<BedSpec> = in_group
+            .iter()
+            .filter_map(|(w, c)| beds.spec.get(&(*w, c.index)).cloned())
+            .collect();
+        for spec in shared_beds(&specs) {
+            let owner = in_group
+                .iter()
+                .find(|(w, c)| {
+                    beds.spec
+                        .get(&(*w, c.index))
+                        .is_some_and(|s| chain(s).contains(&spec))
+                })
+                .map_or(0, |x| x.0);
+            let after = bed_tasks_of(&bed_task, cache, &chain(&spec)[1..]);
+            bed_task.push((cache.clone(), spec.clone(), tasks.len()));
+            tasks.push(Task {
+                job: Job::Bed {
+                    work: owner,
+                    spec: Box::new(spec),
+                },
+                after,
+            });
+        }
+    }
+    let n_beds = tasks.len();
+    for &(w, c) in &firsts {
+        let after = beds
+            .spec
+            .get(&(w, c.index))
+            .map_or_else(Vec::new, |s| bed_tasks_of(&bed_task, &caches[w], &chain(s)));
+        tasks.push(Task {
+            job: Job::Run { work: w, case: c },
+            after,
+        });
+    }
+    QueuePlan {
+        copies,
+        tasks,
+        beds: n_beds,
+        later,
+    }
 }
 
 /// `f(pool, k)` for each k that `next` hands out (None: no more), on `jobs` workers, each
@@ -640,5 +705,87 @@ mod tests {
         );
         // No bed at all (the bare plate) is no bed to share.
         assert!(shared_beds(&[bed(0.0, 0.0, mu0), bed(0.0, 0.0, mu0)]).is_empty());
+    }
+
+    /// `tiny`'s study of tests/common: beds cut from a 1.5 cm parent in a small cylinder.
+    fn tiny(thicknesses: &str) -> Vec<Case> {
+        let spec = crate::study::spec::StudySpec::from_toml(&format!(
+            r#"base = "paper"
+[set]
+"container.radius" = 0.03
+"bed.parent_thickness" = 0.015
+[sweep]
+"bed.thickness" = {thicknesses}
+"#
+        ))
+        .unwrap();
+        spec.expand(Path::new(".")).unwrap()
+    }
+
+    fn beds_of<'a>(works: &[&'a [Case]]) -> (Vec<(usize, &'a Case)>, Beds) {
+        let mut beds = Beds::default();
+        let mut pending = Vec::new();
+        for (w, cases) in works.iter().enumerate() {
+            for c in *cases {
+                let spec = c.scenario.bed_spec();
+                beds.mu_dep.insert((w, c.index), spec.deposition_friction);
+                beds.spec.insert((w, c.index), spec);
+                pending.push((w, c));
+            }
+        }
+        (pending, beds)
+    }
+
+    fn thickness(t: &Task) -> f64 {
+        match &t.job {
+            Job::Bed { spec, .. } => spec.thickness,
+            Job::Run { case, .. } => case.scenario.bed.thickness,
+        }
+    }
+
+    #[test]
+    fn the_plan_prepares_shared_beds_first_runs_each_physics_once_longest_first_and_copies_finished_runs()
+     {
+        let (a, b) = (tiny("[0.008, 0.015]"), tiny("[0.008, 0.012]"));
+        let (pending, beds) = beds_of(&[&a, &b]);
+        let cache = vec![PathBuf::from("c"), PathBuf::from("c")];
+        let none: Vec<Vec<reuse::Finished>> = vec![vec![], vec![]];
+        let p = plan(&pending, &beds, &cache, &none);
+        assert!(p.copies.is_empty());
+        // The 1.5 cm parent three runs start from, once, first; then the three physics,
+        // longest first, each after the parent; b's 0.8 cm case is a's, copied afterwards.
+        assert_eq!(p.beds, 1);
+        let h: Vec<f64> = p.tasks.iter().map(thickness).collect();
+        assert_eq!(h, [0.015, 0.015, 0.012, 0.008]);
+        assert!(p.tasks[1..].iter().all(|t| t.after == [0]));
+        assert!(matches!(p.tasks[0].job, Job::Bed { work: 0, .. }));
+        assert_eq!(p.later.len(), 1);
+        assert_eq!(
+            (p.later[0].0, p.later[0].1.scenario.bed.thickness),
+            (1, 0.008)
+        );
+        // In caches of their own, no bed is shared across the studies: a's two runs share
+        // the parent in a's cache; b's 1.2 cm run is alone in its cache.
+        let own = vec![PathBuf::from("a"), PathBuf::from("b")];
+        let p = plan(&pending, &beds, &own, &none);
+        assert_eq!(p.beds, 1);
+        assert!(matches!(p.tasks[0].job, Job::Bed { work: 0, .. }));
+        let b12 = p.tasks.iter().find(|t| thickness(t) == 0.012).unwrap();
+        assert!(b12.after.is_empty());
+        // A finished run of the same physics in b's pool: b's 1.2 cm case copies it, and no
+        // longer runs.
+        let done = reuse::Finished {
+            key: reuse::physics_key(&b[1].scenario, beds.mu_dep[&(1, 1)]),
+            scenario: b[1].scenario.clone(),
+            dir: PathBuf::from("elsewhere/case-001"),
+        };
+        let pools = vec![vec![], vec![done]];
+        let p = plan(&pending, &beds, &cache, &pools);
+        assert_eq!(p.copies.len(), 1);
+        assert_eq!((p.copies[0].0, p.copies[0].1.index), (1, 1));
+        assert_eq!(p.copies[0].2.dir, PathBuf::from("elsewhere/case-001"));
+        let runs = p.tasks.iter().filter(|t| matches!(t.job, Job::Run { .. }));
+        assert!(runs.map(thickness).all(|h| h != 0.012));
+        assert_eq!(p.later.len(), 1);
     }
 }

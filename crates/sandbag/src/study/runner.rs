@@ -21,8 +21,9 @@ pub struct Plan {
     pub jobs: usize,
     /// Only this case (one task of a Slurm array).
     pub case: Option<usize>,
-    /// Keep the study's own bed cache under `out/bed-cache` instead of the shared one.
-    pub no_cache: bool,
+    /// The shared bed cache (`setup::cache::cache_dir()` is the user's); None: the study's own
+    /// under `out/bed-cache`.
+    pub cache: Option<PathBuf>,
     /// Other study folders whose finished runs a case of the same physics copies
     /// (`study::reuse`) instead of running again.
     pub reuse: Vec<PathBuf>,
@@ -76,6 +77,15 @@ pub fn prepare_folder(out: &Path, spec: &StudySpec, base_dir: &Path, cases: &[Ca
     Ok(())
 }
 
+/// Cases at once: 1 to `MAX_THREADS`.
+fn check_jobs(jobs: usize) -> Result<()> {
+    let max = crate::setup::scenario::MAX_THREADS;
+    if jobs == 0 || jobs > max {
+        return Err(Error::option("jobs", jobs, format!("must be 1 to {max}")));
+    }
+    Ok(())
+}
+
 /// What `run` did: the collected study (None when it ran one case of a Slurm array).
 pub struct StudyOutcome {
     pub result: Option<StudyResult>,
@@ -94,23 +104,21 @@ pub fn run(
     plan: &Plan,
     hooks: &StudyHooks,
 ) -> Result<StudyOutcome> {
-    if plan.jobs == 0 || plan.jobs > crate::setup::scenario::MAX_THREADS {
-        return Err(Error::Input(format!(
-            "--jobs = {} is invalid: must be 1 to {}",
-            plan.jobs,
-            crate::setup::scenario::MAX_THREADS
-        )));
-    }
+    check_jobs(plan.jobs)?;
     if let Some(i) = plan.case
         && i >= cases.len()
     {
-        return Err(Error::Input(format!(
-            "--case {i}: the study has {} runs (0 to {}: {} cases x {} realisations)",
-            cases.len(),
-            cases.len().saturating_sub(1),
-            cases.len() / spec.realisations.max(1),
-            spec.realisations
-        )));
+        return Err(Error::option(
+            "case",
+            i,
+            format!(
+                "the study has {} runs (0 to {}: {} cases x {} realisations)",
+                cases.len(),
+                cases.len().saturating_sub(1),
+                cases.len() / spec.realisations.max(1),
+                spec.realisations
+            ),
+        ));
     }
     prepare_folder(&plan.out, spec, base_dir, cases)?;
     // A whole study holds its folder (a second one into it is refused, naming the holder);
@@ -131,7 +139,7 @@ pub fn run(
         out: &plan.out,
         cases,
         only,
-        no_cache: plan.no_cache,
+        cache: plan.cache.clone(),
         reuse: plan.reuse.clone(),
     };
     let mut split = queue::run_studies(std::slice::from_ref(&work), plan.jobs, hooks)?[0];
@@ -141,7 +149,7 @@ pub fn run(
             std::slice::from_ref(&plan.out),
             &mut works,
             plan.jobs,
-            plan.no_cache,
+            plan.cache.as_deref(),
             &[plan.reuse.clone()],
             hooks,
         )?;
@@ -174,7 +182,7 @@ pub fn realisations(
     name: &str,
     n: usize,
     out: &Path,
-    no_cache: bool,
+    cache: Option<&Path>,
     hooks: &StudyHooks,
 ) -> Result<(StudyResult, PathBuf)> {
     // The resolved scenario is the study's base: written where the study folder's
@@ -203,7 +211,7 @@ pub fn realisations(
             out: out.to_path_buf(),
             jobs: rayon::current_num_threads().min(n),
             case: None,
-            no_cache,
+            cache: cache.map(Path::to_path_buf),
             reuse: vec![],
         };
         run(&spec, Path::new("/"), &cases, &plan, hooks)
@@ -224,7 +232,7 @@ fn auto_rounds(
     dirs: &[PathBuf],
     works: &mut [(StudySpec, PathBuf, Vec<Case>)],
     jobs: usize,
-    no_cache: bool,
+    cache: Option<&Path>,
     reuse: &[Vec<PathBuf>],
     hooks: &StudyHooks,
 ) -> Result<Vec<Split>> {
@@ -265,7 +273,7 @@ fn auto_rounds(
                 out: dir,
                 cases,
                 only: (0..cases.len()).collect(),
-                no_cache,
+                cache: cache.map(Path::to_path_buf),
                 reuse: reuse.clone(),
             })
             .collect();
@@ -353,7 +361,7 @@ pub fn emit_slurm(
 pub fn paper(
     out: &Path,
     jobs: usize,
-    no_cache: bool,
+    cache: Option<&Path>,
     realisations: Option<&str>,
     hooks: &StudyHooks,
     each: &dyn Fn(&StudyResult, &Split),
@@ -370,7 +378,7 @@ pub fn paper(
         }
         studies.push((spec, base_dir));
     }
-    let (mut results, total) = studies_in_one_queue(out, &studies, jobs, no_cache, hooks, each)?;
+    let (mut results, total) = studies_in_one_queue(out, &studies, jobs, cache, hooks, each)?;
     // The impact-laws study is not run here (about an hour on 2 cores): where it has been run
     // into `out/impact-laws` (`sandbag study impact-laws --out DIR/impact-laws`), its
     // comparison with the laws of granular impact joins the report.
@@ -402,16 +410,11 @@ pub fn studies_in_one_queue(
     out: &Path,
     studies: &[(StudySpec, PathBuf)],
     jobs: usize,
-    no_cache: bool,
+    cache: Option<&Path>,
     hooks: &StudyHooks,
     each: &dyn Fn(&StudyResult, &Split),
 ) -> Result<(Vec<StudyResult>, f64)> {
-    if jobs == 0 || jobs > crate::setup::scenario::MAX_THREADS {
-        return Err(Error::Input(format!(
-            "--jobs = {jobs} is invalid: must be 1 to {}",
-            crate::setup::scenario::MAX_THREADS
-        )));
-    }
+    check_jobs(jobs)?;
     let t0 = Instant::now();
     let dirs: Vec<PathBuf> = studies.iter().map(|(s, _)| out.join(&s.name)).collect();
     let mut all_cases = Vec::new();
@@ -430,7 +433,7 @@ pub fn studies_in_one_queue(
             out: dir,
             cases,
             only: (0..cases.len()).collect(),
-            no_cache,
+            cache: cache.map(Path::to_path_buf),
             reuse: dirs[..k].to_vec(),
         })
         .collect();
@@ -443,7 +446,7 @@ pub fn studies_in_one_queue(
             .zip(all_cases)
             .map(|((s, b), c)| (s.clone(), b.clone(), c))
             .collect();
-        let more = auto_rounds(&dirs, &mut rounds, jobs, no_cache, &reuse, hooks)?;
+        let more = auto_rounds(&dirs, &mut rounds, jobs, cache, &reuse, hooks)?;
         for (s, m) in splits.iter_mut().zip(&more) {
             s.add(m);
         }

@@ -1,4 +1,13 @@
-//! The speed benchmark: a settled bed stepped at rest, timed by the engine's stage counters.
+//! The speed benchmarks: a settled bed stepped at rest, timed by the engine's stage counters
+//! (`table`: `sandbag bench`; `scaling`: `sandbag bench --scaling`), the impact, and a stream
+//! pass that prices the memory traffic alone.
+
+pub mod scaling;
+mod source;
+pub mod table;
+
+pub(crate) use source::TempFile;
+pub use source::{Asked, Print, Source, check, median_by, range_of};
 
 use crate::setup::bed::{BedSpec, bed_world};
 use dem::{DVec3, DemError, StageTimes, World};

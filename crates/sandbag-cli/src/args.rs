@@ -1,0 +1,220 @@
+//! The command line's arguments: every command, option and its help text (clap).
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+
+#[derive(Parser)]
+#[command(
+    name = "sandbag",
+    version,
+    about = "DEM of granular impact: how well a bed of grains cushions a falling body"
+)]
+pub struct Cli {
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long, global = true)]
+    pub threads: Option<usize>,
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(clap::Args, Clone)]
+pub struct ScenarioArgs {
+    /// A scenario file (TOML); its keys override the preset's.
+    pub scenario: Option<PathBuf>,
+    /// A built-in preset: paper (§3-5, default) or paper-validation (§2.2).
+    #[arg(long)]
+    pub preset: Option<String>,
+    /// Override one key, e.g. --set bed.thickness=0.008 (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
+}
+
+#[derive(Subcommand)]
+pub enum Command {
+    /// Run one impact: prepare (or reuse) the bed, drop the projectile, write the run folder.
+    Run {
+        #[command(flatten)]
+        scenario: ScenarioArgs,
+        /// Output folder (default: a fresh runs/<preset>-NNN).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Write into a non-empty output folder.
+        #[arg(long)]
+        force: bool,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+        /// Prepare the bed afresh instead of reusing a cached one.
+        #[arg(long)]
+        no_cache: bool,
+        /// Run the scenario on N bed realisations (seeds derived from run.seed) as a study of
+        /// one case in the output folder: each run's folder under cases/, then study.csv,
+        /// summary.csv (mean, 95 % interval, range) and report.html.
+        #[arg(long, value_name = "N", default_value_t = 1)]
+        realisations: usize,
+        /// Contact snapshots: peak, P_a, P_b and/or times since release (s), comma separated
+        /// (sets output.snapshots).
+        #[arg(long, value_delimiter = ',', value_name = "WHEN")]
+        snapshots: Vec<String>,
+        /// Write a VTK frame every EVERY seconds of simulated time into DIR/vtk/ (sets
+        /// output.vtk_interval).
+        #[arg(long, value_name = "EVERY")]
+        vtk: Option<String>,
+    },
+    /// Write the scenario's bed (prepared, cached or `bed.from`) as a LAMMPS/LIGGGHTS data file
+    /// (atom_style granular: id type diameter density x y z).
+    ExportBed {
+        #[command(flatten)]
+        scenario: ScenarioArgs,
+        /// The data file to write.
+        #[arg(long)]
+        out: PathBuf,
+        /// Overwrite --out if it exists.
+        #[arg(long)]
+        force: bool,
+        #[arg(long)]
+        no_cache: bool,
+    },
+    /// Continue an interrupted run from its folder's checkpoint; the result is bit-identical to
+    /// an uninterrupted run.
+    Resume {
+        /// The run folder (holding scenario.toml and checkpoint.bin).
+        dir: PathBuf,
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Run a study: a base scenario and a sweep over scenario keys, one run folder per case,
+    /// then study.csv, figures and report.html. Resumable: the same command continues an
+    /// interrupted study. `sandbag study collect DIR` merges finished cases (e.g. from Slurm).
+    Study {
+        /// A study file (TOML) or a built-in study: thickness, friction, packing, chains,
+        /// sensitivity, impact-laws; or `collect`.
+        study: String,
+        /// With `collect`: the study folder.
+        dir: Option<PathBuf>,
+        /// The study folder (default studies/<name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Run only this case (0-based), e.g. one task of a Slurm array.
+        #[arg(long)]
+        case: Option<usize>,
+        /// Cases run at once, the threads shared among them (default: one case per thread,
+        /// measured 6 % faster than one case on 2 threads on a 2-core machine).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Write the study and a Slurm job-array script (task i runs case i) into this folder.
+        #[arg(long, value_name = "DIR")]
+        emit_slurm: Option<PathBuf>,
+        #[arg(long)]
+        quiet: bool,
+        /// Do not use the shared bed cache (the study keeps its own under DIR/bed-cache).
+        #[arg(long)]
+        no_cache: bool,
+        /// Print the study and its cases, run nothing.
+        #[arg(long)]
+        show: bool,
+        /// Bed realisations of every case (instead of the study file's `realisations`), or
+        /// "auto": more realisations, cheapest cases first, while a comparison with the paper
+        /// is undecided (up to the study's `max_realisations`, default 12).
+        #[arg(long, value_name = "N|auto")]
+        realisations: Option<String>,
+    },
+    /// The paper's §3-5 in one command: the chains, thickness, friction and packing studies,
+    /// their runs in one queue, and one report (DIR/report.html) for all.
+    Paper {
+        #[arg(long, default_value = "paper")]
+        out: PathBuf,
+        /// Bed realisations of every case, or "auto" (the built-in studies' own: "auto" up to
+        /// 9 for thickness, 3 for the others).
+        #[arg(long, value_name = "N|auto")]
+        realisations: Option<String>,
+        /// As for `study`.
+        #[arg(long)]
+        jobs: Option<usize>,
+        #[arg(long)]
+        quiet: bool,
+        #[arg(long)]
+        no_cache: bool,
+    },
+    /// Measure the grains' angle of repose: heaps poured from a point source onto a rough
+    /// base of fixed grains, at rest, their flank slope (DIR/repose.json, heaps.csv,
+    /// profiles.csv, heap_profile.png/.svg). tan(theta_r) is the friction of the
+    /// penetration law that `sandbag study impact-laws` compares with.
+    Repose {
+        #[command(flatten)]
+        scenario: ScenarioArgs,
+        /// Output folder (default: repose/<preset>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Heaps, each with its own seed (derived from run.seed).
+        #[arg(long, value_name = "N", default_value_t = 5)]
+        realisations: usize,
+        /// Grains poured into each heap.
+        #[arg(long, default_value_t = sandbag::run::heap::HeapSpec::default().grains)]
+        grains: usize,
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Print the fully resolved scenario with its derived values.
+    Show {
+        #[command(flatten)]
+        scenario: ScenarioArgs,
+    },
+    /// Find the damping A (paper eq. 1, seconds) giving a restitution for a grain pair.
+    Calibrate {
+        #[arg(long, default_value_t = 0.8)]
+        restitution: f64,
+        /// Grain diameter (m).
+        #[arg(long, default_value_t = 4.5e-3)]
+        diameter: f64,
+        /// Impact speed of the calibration collision (m/s).
+        #[arg(long, default_value_t = sandbag::REFERENCE_SPEED)]
+        speed: f64,
+        /// Time-step fraction of eq. (6).
+        #[arg(long, default_value_t = 0.2)]
+        alpha: f64,
+    },
+    /// Speed benchmark on a settled dense bed (particle-steps per second, stages, memory).
+    Bench {
+        /// A LAMMPS/LIGGGHTS data file (atom_style granular) to use instead of building a bed.
+        #[arg(long)]
+        bed: Option<PathBuf>,
+        /// Thickness of the built bed (m); the paper's H = 8 cm has about 28,000 grains.
+        #[arg(long, default_value_t = 0.08)]
+        thickness: f64,
+        /// Timed steps per measurement.
+        #[arg(long, default_value_t = 2000)]
+        steps: u64,
+        /// Thread counts to measure, comma separated.
+        #[arg(long, value_delimiter = ',', default_value = "1,2")]
+        threads_list: Vec<usize>,
+        /// Build the bed afresh instead of reusing a cached one.
+        #[arg(long)]
+        no_cache: bool,
+        /// Also time this many steps of the impact (projectile 1 mm above the bed), on 2 threads.
+        #[arg(long, default_value_t = 0)]
+        impact_steps: u64,
+        /// Instead: the scaling run, beds of about 7k, 28k, 110k and 440k grains (the bed cut
+        /// to a narrower cylinder, or repeated side by side in wider ones), on the largest
+        /// thread count of --threads-list.
+        #[arg(long)]
+        scaling: bool,
+        /// The scaling run's rows to measure, comma separated.
+        #[arg(long, value_delimiter = ',', default_value = "7k,28k,110k,440k",
+              value_parser = clap::builder::PossibleValuesParser::new(sandbag::bench::scaling::ROWS.map(|r| r.1)))]
+        sizes: Vec<String>,
+        /// Measure this many times, in turn, and report medians: the static bed's thread
+        /// counts (1, 2, 1, 2, ...) or the scaling run's rows. This machine's speed drifts
+        /// between minutes, and measurements taken in turn see the same drift.
+        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
+        rounds: u32,
+        /// Internal: measure the one row of --sizes once and print it as JSON (the scaling
+        /// run measures each row in a process of its own, so that its peak memory is its own).
+        #[arg(long, hide = true, requires = "scaling")]
+        one_row: bool,
+        /// The static bed with rolling resistance (the epsd2 model) of this coefficient, to
+        /// measure its cost (default: none, the paper's law).
+        #[arg(long, default_value_t = 0.0)]
+        rolling_friction: f64,
+    },
+}

@@ -1,0 +1,175 @@
+//! A study, its collection and the paper's studies as requests.
+
+use super::{Progress, in_pool, study_hooks};
+use crate::Result;
+use crate::study::folder;
+use crate::study::result::StudyResult;
+use crate::study::runner::{self, Plan, Split, StudyOutcome};
+use crate::study::spec::{Case, StudySpec};
+use std::path::{Path, PathBuf};
+
+/// Where a study comes from.
+pub enum StudySource {
+    /// A built-in study's name or a study file's path.
+    Named(String),
+    /// A study already read, with the folder its paths are relative to.
+    Spec {
+        spec: Box<StudySpec>,
+        base_dir: PathBuf,
+    },
+}
+
+/// A study run into its folder (every case, or one of a Slurm array), then collected.
+pub struct StudyRequest {
+    pub source: StudySource,
+    /// The study folder; None: `studies/<name>`.
+    pub out: Option<PathBuf>,
+    /// A number of realisations or "auto", over the study file's.
+    pub realisations: Option<String>,
+    /// Cases at once; None: one per worker thread.
+    pub jobs: Option<usize>,
+    /// Only this case (a task of a Slurm array).
+    pub case: Option<usize>,
+    /// The shared bed cache; None: one of the study folder's own.
+    pub cache: Option<PathBuf>,
+    pub threads: Option<usize>,
+}
+
+/// A study as it will run: the spec (its realisations set), its cases and its folder.
+pub struct StudyPlan {
+    pub spec: StudySpec,
+    pub base_dir: PathBuf,
+    pub cases: Vec<Case>,
+    pub out: PathBuf,
+}
+
+impl StudyRequest {
+    /// A study by name or file, with the defaults.
+    pub fn named(name: &str) -> Self {
+        StudyRequest {
+            source: StudySource::Named(name.to_string()),
+            out: None,
+            realisations: None,
+            jobs: None,
+            case: None,
+            cache: None,
+            threads: None,
+        }
+    }
+
+    /// What will run, read and expanded; nothing is written.
+    pub fn plan(&self) -> Result<StudyPlan> {
+        let (mut spec, base_dir) = match &self.source {
+            StudySource::Named(name) => StudySpec::load(name)?,
+            StudySource::Spec { spec, base_dir } => ((**spec).clone(), base_dir.clone()),
+        };
+        if let Some(n) = &self.realisations {
+            spec.set_realisations(n)?;
+        }
+        let cases = spec.expand(&base_dir)?;
+        let out = self
+            .out
+            .clone()
+            .unwrap_or_else(|| PathBuf::from("studies").join(&spec.name));
+        Ok(StudyPlan {
+            spec,
+            base_dir,
+            cases,
+            out,
+        })
+    }
+
+    /// Run the plan; a whole study is collected and reported (`StudyOutcome::result`).
+    pub fn execute(&self, progress: &dyn Progress) -> Result<(StudyPlan, StudyOutcome)> {
+        let p = self.plan()?;
+        let done = in_pool(self.threads, || {
+            let plan = Plan {
+                out: p.out.clone(),
+                jobs: self.jobs.unwrap_or_else(rayon::current_num_threads),
+                case: self.case,
+                cache: self.cache.clone(),
+                reuse: vec![],
+            };
+            runner::run(
+                &p.spec,
+                &p.base_dir,
+                &p.cases,
+                &plan,
+                &study_hooks(progress),
+            )
+        })?;
+        Ok((p, done))
+    }
+
+    /// The study stored in `dir` and a Slurm job-array script run by the program `exe`.
+    /// Returns the script's path and the number of array tasks.
+    pub fn emit_slurm(&self, dir: &Path, exe: &Path) -> Result<(PathBuf, usize)> {
+        let p = self.plan()?;
+        let path = runner::emit_slurm(dir, &p.spec, &p.base_dir, &p.cases, exe)?;
+        Ok((path, p.cases.len()))
+    }
+}
+
+/// A study folder's finished cases merged into study.csv, summary.csv and the report.
+pub struct CollectRequest {
+    pub dir: PathBuf,
+    pub threads: Option<usize>,
+}
+
+impl CollectRequest {
+    /// The collected study (its `missing` cases not finished) and the report's path.
+    pub fn execute(&self, progress: &dyn Progress) -> Result<(StudyResult, PathBuf)> {
+        in_pool(self.threads, || {
+            let stop = || progress.stop().load(std::sync::atomic::Ordering::SeqCst);
+            folder::ensure_repose(&self.dir, rayon::current_num_threads(), &stop, &|l| {
+                progress.say(l)
+            })?;
+            let r = folder::collect(&self.dir)?;
+            let report = folder::write_outputs(&self.dir, &r, None)?;
+            Ok((r, report))
+        })
+    }
+}
+
+/// The paper's §3-5: the built-in studies as one queue, then one report for all.
+pub struct PaperRequest {
+    pub out: PathBuf,
+    pub jobs: Option<usize>,
+    pub realisations: Option<String>,
+    /// The shared bed cache; None: each study's own.
+    pub cache: Option<PathBuf>,
+    pub threads: Option<usize>,
+}
+
+/// What the paper's studies gave: the report, each study, the total wall time (s).
+pub struct PaperOutcome {
+    pub report: PathBuf,
+    pub studies: Vec<StudyResult>,
+    pub wall_s: f64,
+}
+
+impl PaperRequest {
+    /// Run; `each` is told of every study collected, with its split of thread-seconds.
+    pub fn execute(
+        &self,
+        progress: &dyn Progress,
+        each: &(dyn Fn(&StudyResult, &Split) + Sync),
+    ) -> Result<PaperOutcome> {
+        in_pool(self.threads, || {
+            let jobs = self.jobs.unwrap_or_else(rayon::current_num_threads);
+            let (report, studies, wall_s) = runner::paper(
+                &self.out,
+                jobs,
+                self.cache.as_deref(),
+                self.realisations.as_deref(),
+                &study_hooks(progress),
+                each,
+            )?;
+            Ok(PaperOutcome {
+                report,
+                studies,
+                wall_s,
+            })
+        })
+    }
+}
