@@ -414,13 +414,7 @@ fn study(
         threads,
     };
     // Read and expanded here, so that a bad study raises before any thread starts.
-    req.plan().map_err(|e| {
-        let text = e.to_string().replace("--realisations ", "realisations = ");
-        match e {
-            sandbag::Error::Interrupted | sandbag::Error::Io { .. } => py_err(e),
-            _ => PyValueError::new_err(text),
-        }
-    })?;
+    req.plan().map_err(py_err)?;
     let (plan, _) = drive(py, on_event.as_ref(), |ch| req.execute(ch))?;
     Ok(plan.out.display().to_string())
 }

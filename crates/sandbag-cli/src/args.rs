@@ -56,8 +56,8 @@ pub enum Command {
         /// (sets output.snapshots).
         #[arg(long, value_delimiter = ',', value_name = "WHEN")]
         snapshots: Vec<String>,
-        /// Write a VTK frame every EVERY seconds of simulated time into DIR/vtk/ (sets
-        /// output.vtk_interval).
+        /// Write a VTK frame every EVERY seconds of simulated time into the run folder's vtk/
+        /// (the folder of --out; sets output.vtk_interval).
         #[arg(long, value_name = "EVERY")]
         vtk: Option<String>,
     },
@@ -72,6 +72,7 @@ pub enum Command {
         /// Overwrite --out if it exists.
         #[arg(long)]
         force: bool,
+        /// Prepare the bed afresh instead of reusing a cached one.
         #[arg(long)]
         no_cache: bool,
     },
@@ -80,6 +81,7 @@ pub enum Command {
     Resume {
         /// The run folder (holding scenario.toml and checkpoint.bin).
         dir: PathBuf,
+        /// No progress bar.
         #[arg(long)]
         quiet: bool,
     },
@@ -105,6 +107,7 @@ pub enum Command {
         /// Write the study and a Slurm job-array script (task i runs case i) into this folder.
         #[arg(long, value_name = "DIR")]
         emit_slurm: Option<PathBuf>,
+        /// No progress bar (a line per case still goes to stderr).
         #[arg(long)]
         quiet: bool,
         /// Do not use the shared bed cache (the study keeps its own under DIR/bed-cache).
@@ -122,17 +125,20 @@ pub enum Command {
     /// The paper's §3-5 in one command: the chains, thickness, friction and packing studies,
     /// their runs in one queue, and one report (DIR/report.html) for all.
     Paper {
+        /// The folder of the four studies (DIR/chains, DIR/thickness, ...) and the report.
         #[arg(long, default_value = "paper")]
         out: PathBuf,
         /// Bed realisations of every case, or "auto" (the built-in studies' own: "auto" up to
         /// 9 for thickness, 3 for the others).
         #[arg(long, value_name = "N|auto")]
         realisations: Option<String>,
-        /// As for `study`.
+        /// Cases run at once, the threads shared among them (default: one per thread).
         #[arg(long)]
         jobs: Option<usize>,
+        /// No progress bar (a line per case still goes to stderr).
         #[arg(long)]
         quiet: bool,
+        /// Do not use the shared bed cache (each study keeps its own under DIR/<study>/bed-cache).
         #[arg(long)]
         no_cache: bool,
     },
@@ -152,6 +158,7 @@ pub enum Command {
         /// Grains poured into each heap.
         #[arg(long, default_value_t = sandbag::run::heap::HeapSpec::default().grains)]
         grains: usize,
+        /// No progress bar.
         #[arg(long)]
         quiet: bool,
     },
@@ -162,6 +169,7 @@ pub enum Command {
     },
     /// Find the damping A (paper eq. 1, seconds) giving a restitution for a grain pair.
     Calibrate {
+        /// The coefficient of restitution to reach (paper: 0.8).
         #[arg(long, default_value_t = 0.8)]
         restitution: f64,
         /// Grain diameter (m).

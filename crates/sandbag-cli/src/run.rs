@@ -80,12 +80,23 @@ fn finish(dir: &Path, report: RunReport) -> Result<()> {
         r.end_reason
     );
     for p in &r.peaks {
+        // On the bare plate the projectile presses into it: an overlap, not a height.
+        let where_ = if p.projectile_bottom_m >= 0.0 {
+            format!(
+                "projectile bottom {:.4} m above the plate",
+                p.projectile_bottom_m
+            )
+        } else {
+            format!(
+                "projectile pressed {:.2} mm into the plate",
+                -1e3 * p.projectile_bottom_m
+            )
+        };
         outln!(
-            "  {} {:.4} kN at {:.3} ms (projectile bottom {:.4} m above the plate)",
+            "  {} {:.4} kN at {:.3} ms ({where_})",
             p.label,
             p.force_n / 1e3,
             p.time_s * 1e3,
-            p.projectile_bottom_m
         );
     }
     if sum.particles > 0 {
@@ -120,7 +131,10 @@ fn finish(dir: &Path, report: RunReport) -> Result<()> {
         r.wall_time_s,
         sum.particle_steps_per_second
     );
-    out!("{}", r.stage_report());
+    // A bare plate has no grains: its stages are all but zero, and say nothing.
+    if sum.particles > 0 {
+        out!("{}", r.stage_report());
+    }
     outln!("results in {}", dir.display());
     if let Some(d) = &r.diverged {
         return Err(sandbag::Error::Diverged(format!(

@@ -220,16 +220,22 @@ pub fn realisations(
         unreachable!("{n} realisations asked")
     };
     for c in r.summaries() {
-        for (name, scale, unit) in [
-            ("max_peak_N", 1e-3, "kN"),
-            ("P_b_N", 1e-3, "kN"),
-            ("P_a_N", 1e-3, "kN"),
-            ("crater_depth_m", 1e2, "cm"),
-            ("impact_duration_s", 1e3, "ms"),
-            ("packing_fraction", 1.0, "(core)"),
+        // The study.csv column, then the quantity in words with the unit it is printed in.
+        for (column, label, scale, unit) in [
+            ("max_peak_N", "largest force", 1e-3, "kN"),
+            ("P_b_N", "P_b", 1e-3, "kN"),
+            ("P_a_N", "P_a", 1e-3, "kN"),
+            ("crater_depth_m", "crater depth", 1e2, "cm"),
+            ("impact_duration_s", "impact duration", 1e3, "ms"),
+            ("packing_fraction", "C0", 1.0, ""),
         ] {
-            if let Some(st) = c.stat(name) {
-                outln!("  {name:<18} {} {unit}", st.scaled(scale).text(3));
+            if let Some(st) = c.stat(column) {
+                let with_unit = if unit.is_empty() {
+                    label.to_string()
+                } else {
+                    format!("{label} ({unit})")
+                };
+                outln!("  {with_unit:<22} {}", st.scaled(scale).text(3));
             }
         }
         let f = &c.reached_plate;

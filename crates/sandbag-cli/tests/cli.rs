@@ -1969,3 +1969,26 @@ fn a_bed_file_is_read_against_the_file_that_names_it_and_its_content_counts() {
     let csv2 = std::fs::read_to_string(elsewhere.join("st").join("study.csv")).unwrap();
     assert_ne!(csv, csv2, "the runs of the new file");
 }
+
+#[test]
+fn a_snapshot_the_run_cannot_take_is_warned_of_and_the_others_written() {
+    let t = tempfile::tempdir().unwrap();
+    let dir = t.path().join("run");
+    let out = sandbag(&t.path().join("cache"))
+        .args(["run", "--quiet", "--set", "bed.thickness=0"])
+        .args(["--snapshots", "peak,0.5", "--out"])
+        .arg(&dir)
+        .timeout(std::time::Duration::from_secs(120))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    // The bare plate's run ends a few ms after contact, long before 0.5 s.
+    assert!(
+        err.contains("warning: output.snapshots t=500.0000ms was not written: t = 0.5 s is after the run ended"),
+        "{err}"
+    );
+    assert!(!err.contains("output.snapshots peak"), "{err}");
+    assert!(dir.join("snapshots").join("peak.json").is_file());
+    assert!(!dir.join("snapshots").join("t=500.0000ms.json").exists());
+}

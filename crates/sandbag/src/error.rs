@@ -78,13 +78,15 @@ impl Error {
         }
     }
 
-    /// The message, with an option named as a caller that is not the command line names it
-    /// (`jobs = 0: ...`, Python's keyword argument).
+    /// The message, with the options named as a caller that is not the command line names
+    /// them (`jobs = 0: ...`, `force=True`: Python's keyword arguments).
     pub fn in_words(&self) -> String {
-        match self {
+        let text = match self {
             Error::Option { option, value, why } => format!("{option} = {value}: {why}"),
             e => e.to_string(),
-        }
+        };
+        text.replace("--force", "force=True")
+            .replace("--realisations ", "realisations = ")
     }
 
     /// An I/O error on `path`.

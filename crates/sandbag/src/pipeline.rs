@@ -8,7 +8,7 @@ use crate::run::checkpoint::{self, Checkpoint};
 use crate::run::drop::{self, DropResult, Sample};
 use crate::setup::bed::{self, Bed, BedSpec, Stage};
 use crate::setup::cache;
-use crate::setup::scenario::Scenario;
+use crate::setup::scenario::{Scenario, When};
 use crate::{Error, Result};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -59,6 +59,35 @@ pub struct RunReport {
 /// for the command line and Python.
 pub fn pool_threads(asked: Option<usize>, s: &Scenario) -> Option<usize> {
     asked.or((s.run.threads > 0).then_some(s.run.threads))
+}
+
+/// A warning for each snapshot asked for that the run did not take (a time after it ended,
+/// P_a in a run whose projectile never reached the plate): asked for and silently missing
+/// would read as written.
+fn say_missed_snapshots(s: &Scenario, r: &DropResult, hooks: &Hooks) {
+    let end = r.samples.last().map_or(0.0, |x| x.time_s);
+    for w in s
+        .output
+        .snapshots
+        .iter()
+        .filter_map(|t| When::parse(t).ok())
+    {
+        let label = w.label();
+        if r.snapshots.iter().any(|x| x.label == label) {
+            continue;
+        }
+        let why = match w {
+            When::At(t) => format!(
+                "t = {t} s is after the run ended (at {end:.4} s: {})",
+                r.end_reason
+            ),
+            When::PA => "the projectile never came within d_max of the plate".into(),
+            _ => "no sample of the run had that force".into(),
+        };
+        (hooks.say)(&format!(
+            "warning: output.snapshots {label} was not written: {why}"
+        ));
+    }
 }
 
 /// The first free `runs/<label>-NNN`.
@@ -124,10 +153,11 @@ fn holds_a_run(dir: &Path) -> bool {
 /// Returns the lock and what was removed, and what was kept, in words.
 pub fn prepare_run_folder(dir: &Path, force: bool) -> Result<(FolderLock, Vec<String>)> {
     if dir.exists() && !dir.is_dir() {
-        return Err(Error::Input(format!(
-            "--out {}: exists and is not a folder",
-            dir.display()
-        )));
+        return Err(Error::option(
+            "out",
+            dir.display(),
+            "exists and is not a folder",
+        ));
     }
     std::fs::create_dir_all(dir).map_err(Error::io(dir))?;
     // The lock first: a folder another sandbag holds is refused naming it (not "not empty":
@@ -139,10 +169,11 @@ pub fn prepare_run_folder(dir: &Path, force: bool) -> Result<(FolderLock, Vec<St
         .filter_map(|e| e.ok())
         .any(|e| e.file_name() != LOCK);
     if non_empty && !force {
-        return Err(Error::Input(format!(
-            "--out {}: folder is not empty (pass --force to write into it)",
-            dir.display()
-        )));
+        return Err(Error::option(
+            "out",
+            dir.display(),
+            "folder is not empty (pass --force to write into it)",
+        ));
     }
     crate::files::sweep_temporaries(dir, 0.0);
     let mut removed = Vec::new();
@@ -153,17 +184,20 @@ pub fn prepare_run_folder(dir: &Path, force: bool) -> Result<(FolderLock, Vec<St
             .collect();
         let record = crate::output::record::recorded(dir);
         if holds_a_run(dir) && record.is_none() && !trees.is_empty() {
-            return Err(Error::Input(format!(
-                "--out {} --force: its {} hold a run's files but no record of which ({}): sandbag cannot tell its files from yours; move or remove {} yourself, or use another folder",
+            return Err(Error::option(
+                "out",
                 dir.display(),
-                trees
-                    .iter()
-                    .map(|t| format!("{t}/"))
-                    .collect::<Vec<_>>()
-                    .join(" and "),
-                crate::output::record::WRITTEN,
-                if trees.len() > 1 { "them" } else { "it" }
-            )));
+                format!(
+                    "with --force: its {} hold a run's files but no record of which ({}): sandbag cannot tell its files from yours; move or remove {} yourself, or use another folder",
+                    trees
+                        .iter()
+                        .map(|t| format!("{t}/"))
+                        .collect::<Vec<_>>()
+                        .join(" and "),
+                    crate::output::record::WRITTEN,
+                    if trees.len() > 1 { "them" } else { "it" }
+                ),
+            ));
         }
         for name in RUN_OUTPUTS {
             let p = dir.join(name);
@@ -475,6 +509,7 @@ fn drive(s: &Scenario, mut ck: Checkpoint, dir: &Path, hooks: &Hooks) -> Result<
         }
     };
     let summary = run_folder::write(dir, s, &ck.run_bed(), &r)?;
+    say_missed_snapshots(s, &r, hooks);
     if r.diverged.is_some() {
         // Keep the state where it went wrong, for a look.
         checkpoint::save(&ck_path, &ck)?;

@@ -48,10 +48,11 @@ pub fn prepare_folder(out: &Path, spec: &StudySpec, base_dir: &Path, cases: &[Ca
             v.iter().filter(|c| c.realisation == 0).cloned().collect()
         };
         if !folder::same_cases(&first(&stored), &first(cases)) {
-            return Err(Error::Study(format!(
-                "--out {}: holds another study (its {STUDY_FILE} differs); use another folder",
-                out.display()
-            )));
+            return Err(Error::option(
+                "out",
+                out.display(),
+                format!("holds another study (its {STUDY_FILE} differs); use another folder"),
+            ));
         }
         if stored_spec.realisations != spec.realisations {
             stored_spec.realisations = spec.realisations;
@@ -67,10 +68,11 @@ pub fn prepare_folder(out: &Path, spec: &StudySpec, base_dir: &Path, cases: &[Ca
             .next()
             .is_some()
     {
-        return Err(Error::Study(format!(
-            "--out {}: folder is not empty and holds no study",
-            out.display()
-        )));
+        return Err(Error::option(
+            "out",
+            out.display(),
+            "folder is not empty and holds no study",
+        ));
     }
     std::fs::create_dir_all(out).map_err(Error::io(out))?;
     folder::store_spec(out, spec, base_dir)?;
