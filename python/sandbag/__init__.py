@@ -212,7 +212,10 @@ def _events(progress: Progress, quiet: bool):
         except ImportError:
             tqdm = None
         if tqdm is not None:
-            bar = tqdm(total=1000, unit="‰", leave=False)
+            # No total: a run may end long before run.duration (the rebound, rest), so a
+            # share of it would promise an ETA the run does not keep. Elapsed time and what
+            # the simulation is at, as the command line's bar.
+            bar = tqdm(total=None, bar_format="{desc} [{elapsed}]", leave=False)
 
             def on_event(kind: str, info: Dict[str, Any]) -> None:
                 if kind == "say":
@@ -221,12 +224,13 @@ def _events(progress: Progress, quiet: bool):
                 elif kind == "bed":
                     bar.set_description(f"bed: {info.get('stage', '')} t = {info['time_s']:.4f} s")
                 elif kind == "drop":
-                    bar.set_description(f"drop: t = {info['time_s'] * 1e3:.2f} ms")
-                    bar.n = int(1000 * min(max(info["fraction"], 0.0), 1.0))
-                    bar.refresh()
+                    bar.set_description(
+                        f"drop: t = {info['time_s'] * 1e3:.2f} ms, bottom force "
+                        f"{info['bottom_force_N'] / 1e3:.3f} kN"
+                    )
                 elif kind == "case":
                     bar.write(
-                        f"case {info['index']} [{info['label']}]: peak "
+                        f"{info['id']} [{info['label']}]: peak "
                         f"{info['peak_bottom_force_N'] / 1e3:.3f} kN ({info['wall_s']:.1f} s)"
                     )
 
@@ -239,7 +243,7 @@ def _events(progress: Progress, quiet: bool):
             print(info["message"], file=sys.stderr)
         elif kind == "case":
             print(
-                f"case {info['index']} [{info['label']}]: peak "
+                f"{info['id']} [{info['label']}]: peak "
                 f"{info['peak_bottom_force_N'] / 1e3:.3f} kN ({info['wall_s']:.1f} s)",
                 file=sys.stderr,
             )
@@ -362,7 +366,7 @@ def study(
     jobs: Optional[int] = None,
     threads: Optional[int] = None,
     *,
-    case: Optional[int] = None,
+    case: Union[int, str, None] = None,
     no_cache: bool = False,
     progress: Progress = None,
     quiet: bool = False,
@@ -380,7 +384,8 @@ def study(
             to the study's ``max_realisations`` (as ``sandbag study --realisations auto``).
         jobs: cases run at once, the threads shared among them (default: one per thread).
         threads: worker threads (default: all cores).
-        case: run only this case (one task of a Slurm array); returns None.
+        case: run only this run (one task of a Slurm array): its index, or its folder's
+            name (``"case-002-r1"``: point 2, realisation 1); returns None.
 
     Returns:
         the :class:`Study`, or None when only ``case`` was run.
@@ -389,7 +394,8 @@ def study(
         realisations = _count("realisations", realisations, 1, _MAX_COUNT)
     kw = dict(out=_path(out), realisations=realisations,
               jobs=_count("jobs", jobs, 1, _MAX_THREADS),
-              case=_count("case", case, 0, _MAX_COUNT),
+              case=case if isinstance(case, str) or case is None
+              else str(_count("case", case, 0, _MAX_COUNT)),
               no_cache=no_cache, threads=_count("threads", threads, 1, _MAX_THREADS),
               on_event=_events(progress, quiet))
     if isinstance(spec_or_name, Mapping):

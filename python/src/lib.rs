@@ -130,7 +130,7 @@ struct Outbox {
     /// The latest progress report (older ones are dropped: the callback sees at most one per
     /// wake-up).
     progress: Option<Report>,
-    cases: Vec<(usize, String, f64, f64, String)>,
+    cases: Vec<(usize, String, String, f64, f64, String)>,
 }
 
 struct Channel {
@@ -169,6 +169,7 @@ impl app::Progress for Channel {
     fn finished(&self, c: &Case, sum: &Summary, secs: f64) {
         self.outbox.lock().unwrap().cases.push((
             c.index,
+            c.id(),
             c.label(),
             sum.peak_bottom_force_n,
             secs,
@@ -208,9 +209,10 @@ impl Channel {
             d.set_item("message", l)?;
             f.call1(py, ("say", d))?;
         }
-        for (index, label, peak, secs, end) in o.cases {
+        for (index, id, label, peak, secs, end) in o.cases {
             let d = PyDict::new(py);
             d.set_item("index", index)?;
+            d.set_item("id", id)?;
             d.set_item("label", label)?;
             d.set_item("peak_bottom_force_N", peak)?;
             d.set_item("wall_s", secs)?;
@@ -356,7 +358,7 @@ fn study(
     out: Option<PathBuf>,
     realisations: Option<Bound<'_, PyAny>>,
     jobs: Option<usize>,
-    case: Option<usize>,
+    case: Option<String>,
     no_cache: bool,
     threads: Option<usize>,
     on_event: Option<Py<PyAny>>,
@@ -404,17 +406,22 @@ fn study(
             }
         }),
     };
-    let req = app::StudyRequest {
+    let mut req = app::StudyRequest {
         source,
         out,
         realisations,
         jobs,
-        case,
+        case: None,
         cache: cache(no_cache),
         threads,
     };
     // Read and expanded here, so that a bad study raises before any thread starts.
-    req.plan().map_err(py_err)?;
+    let plan = req.plan().map_err(py_err)?;
+    if let Some(asked) = case {
+        let i = sandbag::study::spec::case_index(&plan.cases, &asked)
+            .map_err(|why| PyValueError::new_err(format!("case = {asked:?}: {why}")))?;
+        req.case = Some(i);
+    }
     let (plan, _) = drive(py, on_event.as_ref(), |ch| req.execute(ch))?;
     Ok(plan.out.display().to_string())
 }

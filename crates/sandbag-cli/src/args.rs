@@ -97,9 +97,10 @@ pub enum Command {
         /// The study folder (default studies/<name>).
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Run only this case (0-based), e.g. one task of a Slurm array.
-        #[arg(long)]
-        case: Option<usize>,
+        /// Run only this run: its index (0-based, what a Slurm array task passes) or its
+        /// folder's name (case-002-r1: point 2, realisation 1; `--show` lists both).
+        #[arg(long, value_name = "N|case-PPP[-rR]")]
+        case: Option<String>,
         /// Cases run at once, the threads shared among them (default: one case per thread,
         /// measured 6 % faster than one case on 2 threads on a 2-core machine).
         #[arg(long)]

@@ -17,7 +17,7 @@ use std::time::Duration;
 pub struct StudyArgs {
     pub study: String,
     pub out: Option<PathBuf>,
-    pub case: Option<usize>,
+    pub case: Option<String>,
     pub jobs: Option<usize>,
     pub emit_slurm: Option<PathBuf>,
     pub quiet: bool,
@@ -60,8 +60,8 @@ impl app::Progress for Cases {
         say(
             &self.0,
             &format!(
-                "case {:3} [{}]: peak {:.3} kN at {:.2} ms, crater {:.2} cm, {} ({:.1} s)",
-                c.index,
+                "{} [{}]: peak {:.3} kN at {:.2} ms, crater {:.2} cm, {} ({:.1} s)",
+                c.id(),
                 c.label(),
                 sum.peak_bottom_force_n / 1e3,
                 sum.peak_time_s * 1e3,
@@ -74,20 +74,26 @@ impl app::Progress for Cases {
 }
 
 pub fn main(a: StudyArgs) -> Result<()> {
-    let req = app::StudyRequest {
+    let mut req = app::StudyRequest {
         out: a.out.clone(),
         realisations: a.realisations.clone(),
         jobs: a.jobs,
-        case: a.case,
         cache: a.cache.clone(),
         threads: a.threads,
         ..app::StudyRequest::named(&a.study)
     };
+    if let Some(asked) = &a.case {
+        let cases = req.plan()?.cases;
+        req.case = Some(
+            sandbag::study::spec::case_index(&cases, asked)
+                .map_err(|why| sandbag::Error::option("case", asked, why))?,
+        );
+    }
     if a.show {
         let p = req.plan()?;
         out!("{}", p.spec.to_toml());
         for c in &p.cases {
-            outln!("# case {:3}: {}", c.index, c.label());
+            outln!("# {} (--case {}): {}", c.id(), c.index, c.label());
         }
         return Ok(());
     }
@@ -101,8 +107,8 @@ pub fn main(a: StudyArgs) -> Result<()> {
         );
         return Ok(());
     }
-    let cases = req.plan()?.cases.len();
-    let bar = Cases(bar(a.quiet, a.case.map_or(cases, |_| 1)));
+    let cases = req.plan()?.cases;
+    let bar = Cases(bar(a.quiet, req.case.map_or(cases.len(), |_| 1)));
     let done = req.execute(&bar);
     bar.0.finish_and_clear();
     let (plan, done) = done?;
@@ -139,8 +145,10 @@ pub fn main(a: StudyArgs) -> Result<()> {
             }
         }
         _ => outln!(
-            "case {} done in {:.1} s; when every case is done: sandbag study collect {}",
-            a.case.unwrap_or(0),
+            "{} done in {:.1} s; when every case is done: sandbag study collect {}",
+            req.case
+                .and_then(|i| cases.get(i))
+                .map_or("the case".into(), |c| c.id()),
             done.wall_s,
             out.display()
         ),

@@ -342,7 +342,7 @@ fn bad_studies_are_refused_with_the_key_named() {
     let text = String::from_utf8_lossy(&r.stdout);
     assert!(r.status.success(), "{text}");
     assert!(
-        text.contains("repose_heaps = 5") && text.contains("# case  38"),
+        text.contains("repose_heaps = 5") && text.contains("(--case 38)"),
         "{text}"
     );
     let slurm = t.path().join("laws-slurm");
@@ -363,6 +363,19 @@ fn bad_studies_are_refused_with_the_key_named() {
     let err = String::from_utf8_lossy(&r.stderr);
     assert!(
         err.contains("--case = 63") && err.contains("63 runs"),
+        "{err}"
+    );
+    // A run named by its folder: a name no run has is refused, naming the range.
+    let r = sandbag(&cache)
+        .args(["study", "thickness", "--case", "case-099-r7", "--out"])
+        .arg(t.path().join("x"))
+        .output()
+        .unwrap();
+    assert_eq!(r.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        err.contains("--case = case-099-r7: no run of the study is named so")
+            && err.contains("case-000 to case-020-r2"),
         "{err}"
     );
     let r = sandbag(&cache)

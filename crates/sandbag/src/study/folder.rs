@@ -12,12 +12,7 @@ use std::path::{Path, PathBuf};
 /// realisation of case NNN, `cases/case-NNN-rK` for realisation K >= 1 (so that a study given
 /// more realisations keeps the runs it has).
 pub fn case_dir(out: &Path, c: &Case) -> PathBuf {
-    let name = if c.realisation == 0 {
-        format!("case-{:03}", c.point)
-    } else {
-        format!("case-{:03}-r{}", c.point, c.realisation)
-    };
-    out.join("cases").join(name)
+    out.join("cases").join(c.id())
 }
 
 /// The study file copied into the study folder (what `collect` and a rerun read).

@@ -359,13 +359,13 @@ pub fn run_studies(works: &[Work], jobs: usize, hooks: &StudyHooks) -> Result<Ve
                 .map_err(|e| match e {
                     Error::Interrupted => Error::Interrupted,
                     e => Error::Study(format!(
-                        "{}case {} [{}]: {e}",
+                        "{}{} [{}]: {e}",
                         if works.len() > 1 {
                             format!("{}: ", name(*work))
                         } else {
                             String::new()
                         },
-                        case.index,
+                        case.id(),
                         case.label()
                     )),
                 })
@@ -386,8 +386,8 @@ pub fn run_studies(works: &[Work], jobs: usize, hooks: &StudyHooks) -> Result<Ve
                 Some(f) => copy(works[w].out, c, f, hooks)?,
                 None => {
                     return Err(Error::Study(format!(
-                        "case {} [{}]: the case of the same physics it was to copy did not finish (it diverged?); rerun the study",
-                        c.index,
+                        "{} [{}]: the case of the same physics it was to copy did not finish (it diverged?); rerun the study",
+                        c.id(),
                         c.label()
                     )));
                 }
@@ -421,7 +421,7 @@ fn pending_cases<'a>(works: &[Work<'a>], say: &dyn Fn(&str)) -> Vec<Vec<&'a Case
                     |c| match folder::case_state(&folder::case_dir(work.out, c)) {
                         CaseState::Done(_) => false,
                         CaseState::Stale(why) => {
-                            say(&format!("case {}: {why}: running it again", c.index));
+                            say(&format!("{}: {why}: running it again", c.id()));
                             true
                         }
                         _ => true,
@@ -663,8 +663,8 @@ fn copy(out: &Path, c: &Case, from: &reuse::Finished, hooks: &StudyHooks) -> Res
     let dir = folder::case_dir(out, c);
     let summary = reuse::copy_run(from, &dir, &c.scenario)?;
     (hooks.say)(&format!(
-        "case {} [{}]: the same physics as {}, copied",
-        c.index,
+        "{} [{}]: the same physics as {}, copied",
+        c.id(),
         c.label(),
         from.dir.display()
     ));

@@ -40,7 +40,7 @@ pub fn prepare_folder(out: &Path, spec: &StudySpec, base_dir: &Path, cases: &[Ca
     {
         c.scenario
             .check_resources()
-            .map_err(|e| Error::Study(format!("case {}: {e}", c.index)))?;
+            .map_err(|e| Error::Study(format!("{}: {e}", c.id())))?;
     }
     if out.join(STUDY_FILE).exists() {
         let (mut stored_spec, stored) = folder::load_stored(out)?;

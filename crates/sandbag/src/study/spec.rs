@@ -161,6 +161,17 @@ pub struct Case {
 }
 
 impl Case {
+    /// The run's name everywhere: its folder under `cases/` (`case-002`, `case-002-r1` for
+    /// realisation 1 of point 2: study.csv's `case` and `realisation`), the lines of the log,
+    /// and what `--case` takes besides the run's index.
+    pub fn id(&self) -> String {
+        if self.realisation == 0 {
+            format!("case-{:03}", self.point)
+        } else {
+            format!("case-{:03}-r{}", self.point, self.realisation)
+        }
+    }
+
     /// "bed.thickness = 0.008, material.friction = 0.5", with ", realisation 2" after the
     /// first realisation.
     pub fn label(&self) -> String {
@@ -178,6 +189,23 @@ impl Case {
         }
         s
     }
+}
+
+/// The run `--case` names: its index (what a Slurm array task passes) or its id
+/// (`case-002-r1`).
+pub fn case_index(cases: &[Case], asked: &str) -> Result<usize, String> {
+    let asked = asked.trim();
+    if let Ok(i) = asked.parse::<usize>() {
+        return Ok(i);
+    }
+    cases.iter().find(|c| c.id() == asked).map(|c| c.index).ok_or_else(|| {
+        format!(
+            "no run of the study is named so: give a run's index (0 to {}) or its folder's name ({} to {})",
+            cases.len().saturating_sub(1),
+            cases.first().map_or(String::new(), Case::id),
+            cases.last().map_or(String::new(), Case::id)
+        )
+    })
 }
 
 impl StudySpec {
@@ -801,5 +829,35 @@ mod tests {
             .expand(Path::new("."))
             .unwrap_err();
         assert!(bad.0.contains("realisations = 0"), "{bad}");
+    }
+
+    #[test]
+    fn a_run_is_named_by_its_folder_and_found_by_that_name_or_its_index() {
+        let spec = StudySpec::from_toml(
+            "base = \"paper\"\nrealisations = 2\n[sweep]\n\"bed.thickness\" = [0.0, 0.01, 0.02]\n",
+        )
+        .unwrap();
+        let cases = spec.expand(Path::new(".")).unwrap();
+        let ids: Vec<String> = cases.iter().map(Case::id).collect();
+        assert_eq!(
+            ids,
+            [
+                "case-000",
+                "case-000-r1",
+                "case-001",
+                "case-001-r1",
+                "case-002",
+                "case-002-r1"
+            ]
+        );
+        for c in &cases {
+            assert_eq!(case_index(&cases, &c.id()), Ok(c.index));
+            assert_eq!(case_index(&cases, &c.index.to_string()), Ok(c.index));
+        }
+        let e = case_index(&cases, "case-003").unwrap_err();
+        assert!(
+            e.contains("0 to 5") && e.contains("case-000 to case-002-r1"),
+            "{e}"
+        );
     }
 }
