@@ -193,11 +193,19 @@ pub struct Ui {
     pub bar: ProgressBar,
     t0: Instant,
     last: Mutex<Instant>,
+    /// stderr is not a terminal (a log file, a pipe) and progress is wanted: no bar, but a
+    /// plain line every `LINE_EVERY`, so that a log shows a long run going on.
+    lines: bool,
+    last_line: Mutex<Instant>,
 }
+
+/// How often a run whose stderr is not a terminal writes a progress line.
+const LINE_EVERY: Duration = Duration::from_secs(10);
 
 impl Ui {
     pub fn new(quiet: bool) -> Self {
-        let bar = if quiet || !std::io::stderr().is_terminal() {
+        let terminal = std::io::stderr().is_terminal();
+        let bar = if quiet || !terminal {
             ProgressBar::hidden()
         } else {
             ProgressBar::new_spinner()
@@ -211,11 +219,25 @@ impl Ui {
             bar,
             t0: Instant::now(),
             last: Mutex::new(Instant::now()),
+            lines: !quiet && !terminal,
+            last_line: Mutex::new(Instant::now()),
         }
     }
 
+    /// The bar's message; without a bar, a line now and then.
+    fn show(&self, message: String) {
+        if self.lines {
+            let mut last = self.last_line.lock().unwrap();
+            if last.elapsed() >= LINE_EVERY {
+                errln!("{message}");
+                *last = Instant::now();
+            }
+        }
+        self.bar.set_message(message);
+    }
+
     fn bed(&self, stage: sandbag::setup::bed::Stage, ts: f64, e: f64) {
-        self.bar.set_message(format!(
+        self.show(format!(
             "bed: {} t = {:.4} s, KE/grain {:.2e} J, {:.0} s",
             stage.name(),
             ts,
@@ -224,17 +246,17 @@ impl Ui {
         ));
     }
 
-    fn sample(&self, x: &drop::Sample, done: f64) {
+    /// No ETA: a drop ends when the impact is over (a rebound, rest), long before the window
+    /// closes, so the share of the window done promises a time the run does not keep.
+    fn sample(&self, x: &drop::Sample, _done: f64) {
         let mut last = self.last.lock().unwrap();
         if last.elapsed() > Duration::from_millis(200) {
-            let spent = self.t0.elapsed().as_secs_f64();
-            self.bar.set_message(format!(
-                "drop: t = {:.2} ms, bottom force {:.3} kN, projectile z = {:.4} m, {:.1} s, ETA <= {:.0} s",
+            self.show(format!(
+                "drop: t = {:.2} ms, bottom force {:.3} kN, projectile z = {:.4} m, {:.1} s",
                 x.time_s * 1e3,
                 x.bottom_force_n / 1e3,
                 x.projectile_z_m,
-                spent,
-                spent * (1.0 - done) / done
+                self.t0.elapsed().as_secs_f64(),
             ));
             *last = Instant::now();
         }

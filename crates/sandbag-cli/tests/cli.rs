@@ -1659,7 +1659,7 @@ fn a_run_on_a_bed_not_at_rest_says_so() {
     let (text, s) = run("early", &["bed.max_settle_time=0.002"]);
     assert!(text.contains("NOT AT REST"), "{text}");
     assert_eq!(s["bed_at_rest"], serde_json::json!(false), "{s}");
-    assert!(s["bed_energy_per_grain_j"].as_f64().unwrap() > 1e-9, "{s}");
+    assert!(s["bed_energy_per_grain_J"].as_f64().unwrap() > 1e-9, "{s}");
     // Settled: at rest, and the line says what it was hit with.
     let (text, s) = run("settled", &[]);
     assert!(!text.contains("NOT AT REST"), "{text}");

@@ -98,7 +98,13 @@ pub struct Summary {
     pub bed_file_fnv1a: Option<String>,
     /// The bed as formed: mean kinetic energy per grain (J), fastest grain (m/s), and the
     /// simulated time its last settle spent relaxing it to rest (s). NaN: not recorded.
-    #[serde(default = "nan", deserialize_with = "nan_if_null")]
+    /// (`_J`, as every unit in the files; `_j` in folders of sandbag before 2026-12-21.)
+    #[serde(
+        rename = "bed_energy_per_grain_J",
+        alias = "bed_energy_per_grain_j",
+        default = "nan",
+        deserialize_with = "nan_if_null"
+    )]
     pub bed_energy_per_grain_j: f64,
     #[serde(default = "nan", deserialize_with = "nan_if_null")]
     pub bed_max_speed_m_s: f64,

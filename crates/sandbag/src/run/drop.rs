@@ -41,6 +41,8 @@ pub struct Peak {
     /// within one grain diameter of the plate (direct hit through the bed, or the bare plate).
     pub label: String,
     pub time_s: f64,
+    /// (`force_N` in summary.json, as every unit in the files; `force_n` before 2026-12-21.)
+    #[serde(rename = "force_N", alias = "force_n")]
     pub force_n: f64,
     /// Height of the projectile's lowest point above the plate at the peak (m).
     pub projectile_bottom_m: f64,

@@ -86,6 +86,7 @@ impl Default for AnalysisKeys {
 /// A peak of the bottom force and the projectile's state at that moment.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct PeakAt {
+    #[serde(rename = "force_N")]
     pub force_n: f64,
     pub time_s: f64,
     /// Height of the projectile's centre above the plate (m).
@@ -93,6 +94,7 @@ pub struct PeakAt {
     /// Height of its lowest point above the plate (m).
     pub projectile_bottom_m: f64,
     /// The force of the grains (or plate) on the projectile (N).
+    #[serde(rename = "projectile_force_N")]
     pub projectile_force_n: f64,
 }
 
@@ -180,6 +182,7 @@ pub struct CaseMetrics {
     pub coordination: f64,
     /// The bed as the projectile met it: mean kinetic energy per grain (J), fastest grain
     /// (m/s), and whether it met the rest criteria (None: not recorded).
+    #[serde(rename = "bed_energy_per_grain_J")]
     pub bed_energy_per_grain_j: f64,
     pub bed_max_speed_m_s: f64,
     pub bed_at_rest: Option<bool>,
@@ -187,13 +190,17 @@ pub struct CaseMetrics {
     pub deposition_friction: f64,
     pub contact_time_s: f64,
     pub impact_speed_m_s: f64,
+    #[serde(rename = "P_b")]
     pub p_b: Option<PeakAt>,
+    #[serde(rename = "P_a")]
     pub p_a: Option<PeakAt>,
+    #[serde(rename = "max_peak_N")]
     pub max_peak_n: f64,
     pub max_peak_time_s: f64,
     /// t(P_a) - t(P_b) (s), where both exist.
     pub peak_dt_s: Option<f64>,
     /// Projectile travel between the two peaks, z(P_b) - z(P_a) (m).
+    #[serde(rename = "peak_dS_m")]
     pub peak_ds_m: Option<f64>,
     pub impact_duration_s: f64,
     pub crater_depth_m: f64,
@@ -587,6 +594,7 @@ pub fn broken_fit(pts: &[(f64, f64)]) -> Option<BrokenFit> {
 /// ms, as the paper writes them.
 #[derive(Debug, Clone, Serialize)]
 pub struct ThicknessAnalysis {
+    #[serde(rename = "P0_N")]
     pub p0_n: f64,
     /// "H = 0 case" or "analysis.p0".
     pub p0_source: String,

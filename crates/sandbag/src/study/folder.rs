@@ -252,7 +252,7 @@ pub fn write_outputs(
         "runs": r.rows,
         "cases": summaries,
         "missing": r.missing,
-        "p0_n": r.p0(),
+        "P0_N": r.p0(),
         "thickness": r.thickness(),
         "thickness_intervals": r.thickness_uncertainty(),
         "sensitivity": crate::study::sensitivity::of(r),
