@@ -1992,3 +1992,141 @@ fn a_snapshot_the_run_cannot_take_is_warned_of_and_the_others_written() {
     assert!(dir.join("snapshots").join("peak.json").is_file());
     assert!(!dir.join("snapshots").join("t=500.0000ms.json").exists());
 }
+
+/// Every file under `root`, relative to it.
+fn files_under(root: &Path) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut stack = vec![root.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                out.push(p.strip_prefix(root).unwrap().display().to_string());
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+/// A file's name as docs/usage.md writes it: a run's folder as `cases/<id>/`, a snapshot's
+/// label as `<label>`, a frame's time as `<ns>`, a study's name as `<name>`; the SVG twin of
+/// a PNG as `.svg` after it.
+fn as_documented(file: &str, study: &str) -> String {
+    let mut f = file.to_string();
+    if let Some(rest) = f.strip_prefix("cases/") {
+        // A case's own files are a run folder's.
+        f = rest.split_once('/').map_or(rest, |x| x.1).to_string();
+    }
+    for label in ["peak", "P_a", "P_b"] {
+        f = f.replace(&format!("snapshots/{label}"), "snapshots/<label>");
+        f = f.replace(&format!("snapshot_{label}"), "snapshot_<label>");
+    }
+    let t_label = |s: &str| -> String {
+        // t_57_0000ms -> <label>
+        let mut out = String::new();
+        let mut rest = s;
+        while let Some(i) = rest.find("t_") {
+            let tail = &rest[i + 2..];
+            let n = tail
+                .find("ms")
+                .filter(|&n| tail[..n].chars().all(|c| c.is_ascii_digit() || c == '_'));
+            match n {
+                Some(n) if n > 0 => {
+                    out += &rest[..i];
+                    out += "<label>";
+                    rest = &tail[n + 2..];
+                }
+                _ => {
+                    out += &rest[..i + 2];
+                    rest = tail;
+                }
+            }
+        }
+        out + rest
+    };
+    f = t_label(&f);
+    if let Some(i) = f.find("frame_") {
+        let digits = f[i + 6..]
+            .chars()
+            .take_while(|c| c.is_ascii_digit())
+            .count();
+        f.replace_range(i + 6..i + 6 + digits, "<ns>");
+    }
+    if let Some(fig) = f.strip_prefix(&format!("figures/{study}_")) {
+        let (kind, ext) = fig.rsplit_once('.').unwrap();
+        f = format!("figures/<name>_<figure>.{ext}#{kind}");
+    }
+    f
+}
+
+#[test]
+fn every_file_a_run_or_study_writes_is_documented() {
+    let t = tempfile::tempdir().unwrap();
+    let docs = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/usage.md"))
+        .unwrap();
+    let outputs = &docs[docs.find("## Outputs").unwrap()..];
+    let outputs = &outputs[..outputs[3..].find("\n## ").map_or(outputs.len(), |i| i + 3)];
+    let bed = lattice_bed(t.path());
+    let from = format!("bed.from={:?}", bed.to_str().unwrap());
+    let run = t.path().join("run");
+    let out = sandbag(&t.path().join("cache"))
+        .args(["run", "--quiet", "--set", &from])
+        .args(["--snapshots", "peak,P_b,0.057", "--vtk", "0.0005", "--out"])
+        .arg(&run)
+        .timeout(std::time::Duration::from_secs(120))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let study_file = t.path().join("speeds.toml");
+    std::fs::write(
+        &study_file,
+        format!(
+            "name = \"speeds\"\nbase = \"paper\"\nrealisations = 2\n[set]\n\"bed.from\" = {:?}\n[sweep]\n\"projectile.speed\" = [3.0, 5.0]\n",
+            bed.to_str().unwrap()
+        ),
+    )
+    .unwrap();
+    let study = t.path().join("study");
+    let out = sandbag(&t.path().join("cache"))
+        .args(["study", "--quiet", "--out"])
+        .arg(&study)
+        .arg(&study_file)
+        .timeout(std::time::Duration::from_secs(120))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let mut files = files_under(&run);
+    assert!(files.len() > 30, "{files:?}");
+    files.extend(files_under(&study));
+    let mut missing = Vec::new();
+    for f in &files {
+        let d = as_documented(f, "speeds");
+        // A figure's kind is named in its row.
+        let (d, kind) = d
+            .split_once('#')
+            .map_or((d.as_str(), None), |(d, k)| (d, Some(k)));
+        // A PNG's SVG twin is written `.svg` after it.
+        let twin = d
+            .strip_suffix(".svg")
+            .is_some_and(|stem| outputs.contains(&format!("`{stem}.png`, `.svg`")));
+        let kind_named = kind.is_none_or(|k| outputs.contains(&format!("`{k}`")));
+        if !(outputs.contains(&format!("`{d}`")) || twin) || !kind_named {
+            missing.push(format!("{f} (as {d}, {kind:?})"));
+        }
+    }
+    assert!(
+        missing.is_empty(),
+        "not in docs/usage.md's Outputs: {missing:#?}"
+    );
+}
