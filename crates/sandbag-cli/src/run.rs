@@ -25,7 +25,11 @@ pub fn resolve(a: &ScenarioArgs) -> Result<(Scenario, String)> {
 
 pub fn show(a: &ScenarioArgs) -> Result<()> {
     let (s, _) = resolve(a)?;
-    out!("{}", run_folder::scenario_text(&s));
+    // Every key, with its unit and meaning (docs/keys.md); still a scenario file.
+    out!(
+        "{}",
+        sandbag::setup::keys::annotated(&run_folder::scenario_text(&s))
+    );
     out!("{}", sandbag::setup::derived::text(&s)?);
     Ok(())
 }

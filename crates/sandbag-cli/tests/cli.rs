@@ -2130,3 +2130,63 @@ fn every_file_a_run_or_study_writes_is_documented() {
         "not in docs/usage.md's Outputs: {missing:#?}"
     );
 }
+
+#[test]
+fn show_lists_every_key_with_its_unit_as_python_and_the_docs_do() {
+    let t = tempfile::tempdir().unwrap();
+    let out = sandbag(t.path()).arg("show").output().unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    let mut section = String::new();
+    let mut shown = Vec::new();
+    for line in text.lines() {
+        if let Some(s) = line.strip_prefix('[').and_then(|x| x.strip_suffix(']')) {
+            section = s.to_string();
+        } else if line.starts_with("# derived") {
+            break;
+        } else if section.is_empty() {
+            continue;
+        } else if let Some((k, rest)) = line.trim_start_matches("# ").split_once(" = ") {
+            if k.contains(' ') || k.is_empty() {
+                continue;
+            }
+            // Each with its meaning after it.
+            assert!(rest.contains("  # "), "{line}");
+            shown.push(format!("{section}.{k}"));
+        }
+    }
+    let mut keys = sandbag::setup::scenario::Scenario::keys();
+    keys.sort();
+    shown.sort();
+    assert_eq!(
+        shown, keys,
+        "sandbag show against the keys Python's keys() returns"
+    );
+    let docs = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/keys.md"))
+        .unwrap();
+    let mut documented: Vec<String> = docs
+        .lines()
+        .filter_map(|l| l.strip_prefix("| `"))
+        .filter_map(|l| l.split_once('`').map(|x| x.0.to_string()))
+        .collect();
+    documented.sort();
+    assert_eq!(documented, keys, "docs/keys.md");
+    // A unit shown is one --set takes.
+    assert!(text.contains("thickness = 0.02  # m: "), "{text}");
+    let out = sandbag(t.path())
+        .args(["show", "--set", "bed.thickness=8mm"])
+        .output()
+        .unwrap();
+    assert!(String::from_utf8_lossy(&out.stdout).contains("thickness = 0.008  # m"));
+    let out = sandbag(t.path())
+        .args(["show", "--set", "bed.thickness=8 furlongs"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&out.stderr)
+            .contains("bed.thickness = 8 furlongs: \"furlongs\" is not a unit of this key; expected a number in m, or with a unit: 8mm"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}

@@ -6,6 +6,7 @@ pub mod cache;
 pub mod calibration;
 pub mod container;
 pub mod derived;
+pub mod keys;
 pub mod lammps;
 pub mod packing;
 pub mod scenario;

@@ -530,7 +530,20 @@ impl Scenario {
             let (k, v) = (k.trim(), v.trim());
             let value = match format!("v = {v}").parse::<toml::Table>() {
                 Ok(mut t) => t.remove("v").expect("just parsed"),
-                Err(_) => toml::Value::String(v.to_string()),
+                // Not TOML: a number with a unit (`8mm`) for a key with one, else a word.
+                Err(_) => match crate::setup::keys::doc(k).map(|d| d.unit) {
+                    Some(u) if !u.is_empty() && !matches!(u, "text" | "bool" | "list") => {
+                        let x = crate::setup::keys::with_unit(v, u).map_err(|why| {
+                            ScenarioError::BadValue {
+                                key: k.to_string(),
+                                value: v.to_string(),
+                                why,
+                            }
+                        })?;
+                        toml::Value::Float(x)
+                    }
+                    _ => toml::Value::String(v.to_string()),
+                },
             };
             t = set_in(t, k, value)?;
         }
@@ -610,7 +623,6 @@ impl Scenario {
         toml::to_string(self).expect("scenario serialises")
     }
 
-    /// Check every value; the error names the key, the value and what is valid.
     /// Check every value; the error names the key, the value and what is valid. Pure: the
     /// same scenario is accepted or refused on any machine (what it needs of this one,
     /// memory, is `check_resources`, asked when work starts).
