@@ -95,6 +95,7 @@ pub fn main(a: StudyArgs) -> Result<()> {
         for c in &p.cases {
             outln!("# {} (--case {}): {}", c.id(), c.index, c.label());
         }
+        out!("{}", p.cost()?.text());
         return Ok(());
     }
     if let Some(slurm_dir) = &a.emit_slurm {

@@ -345,6 +345,18 @@ fn bad_studies_are_refused_with_the_key_named() {
         text.contains("repose_heaps = 5") && text.contains("(--case 38)"),
         "{text}"
     );
+    // What a study will deposit and cost, before it runs: the thickness study's runs are cut
+    // from one 8 cm bed per realisation.
+    let r = sandbag(&cache)
+        .args(["study", "thickness", "--show"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&r.stdout);
+    assert!(
+        text.contains("# deposits 3 beds of H = 0.08 m")
+            && text.contains("# cost (estimate, the developers' machine): 63 runs"),
+        "{text}"
+    );
     let slurm = t.path().join("laws-slurm");
     let r = sandbag(&cache)
         .args(["study", "impact-laws", "--emit-slurm"])
@@ -605,8 +617,8 @@ fn a_seed_by_thickness_grid_is_analysed_on_the_means_over_realisations() {
         serde_json::from_str(&std::fs::read_to_string(out.join("study.json")).unwrap()).unwrap();
     let means = j["case_means"].as_array().unwrap();
     assert_eq!(means.len(), 2, "one row per thickness");
-    let peak = |k: usize| j["runs"][k]["max_peak_n"].as_f64().unwrap();
-    let m1 = means[1]["max_peak_n"].as_f64().unwrap();
+    let peak = |k: usize| j["runs"][k]["max_peak_N"].as_f64().unwrap();
+    let m1 = means[1]["max_peak_N"].as_f64().unwrap();
     assert!((m1 - 0.5 * (peak(2) + peak(3))).abs() < 1e-9 * m1, "{m1}");
     // The two seeds give two beds, so two different peaks.
     assert_ne!(peak(2), peak(3));

@@ -43,6 +43,80 @@ pub struct StudyPlan {
     pub out: PathBuf,
 }
 
+/// What a study will prepare and cost, estimated (`setup::derived::cost`), before it runs.
+pub struct StudyCost {
+    pub runs: usize,
+    /// The beds it deposits (each once, whatever number of runs start from it): thickness
+    /// (m) and grains (estimate).
+    pub deposited: Vec<(f64, usize)>,
+    /// Thread-seconds of the drops at most.
+    pub drop_s: f64,
+    /// Seconds (on 2 threads) to deposit its beds from nothing.
+    pub bed_s: f64,
+}
+
+impl StudyPlan {
+    pub fn cost(&self) -> Result<StudyCost> {
+        let mut deposited: Vec<crate::setup::bed::BedSpec> = Vec::new();
+        let (mut drop_s, mut bed_s) = (0.0, 0.0);
+        for c in &self.cases {
+            let cost = crate::setup::derived::cost(&c.scenario)?;
+            drop_s += cost.drop_s;
+            if c.scenario.bed.thickness <= 0.0 || !c.scenario.bed.from.is_empty() {
+                continue;
+            }
+            // The bed deposited at the root of what this run's bed is made from.
+            let mut root = c.scenario.bed_spec();
+            while let Some(up) = root.parent().or_else(|| root.deposited()) {
+                root = up;
+            }
+            if !deposited.contains(&root) {
+                bed_s += cost.bed_s;
+                deposited.push(root);
+            }
+        }
+        Ok(StudyCost {
+            runs: self.cases.len(),
+            deposited: deposited
+                .iter()
+                .map(|b| (b.thickness, b.estimated_count()))
+                .collect(),
+            drop_s,
+            bed_s,
+        })
+    }
+}
+
+impl StudyCost {
+    pub fn text(&self) -> String {
+        let mut t = String::new();
+        // By thickness: the realisations of one bed are beds of their own (their seeds).
+        let mut by_h: Vec<(f64, usize, usize)> = Vec::new();
+        for &(h, n) in &self.deposited {
+            match by_h.iter_mut().find(|x| x.0 == h) {
+                Some(x) => x.2 += 1,
+                None => by_h.push((h, n, 1)),
+            }
+        }
+        for (h, n, k) in by_h {
+            t += &format!(
+                "# deposits {k} bed{} of H = {h} m (about {n} grains{}) unless the cache holds {}\n",
+                if k > 1 { "s" } else { "" },
+                if k > 1 { " each, one per realisation" } else { "" },
+                if k > 1 { "them" } else { "it" },
+            );
+        }
+        t += &format!(
+            "# cost (estimate, the developers' machine): {} runs, the drops at most {:.0} thread-seconds, depositing the beds about {:.0} s on 2 threads (none when cached): on 2 cores about {:.0} min at most\n",
+            self.runs,
+            self.drop_s,
+            self.bed_s,
+            (self.drop_s / 2.0 + self.bed_s) / 60.0
+        );
+        t
+    }
+}
+
 impl StudyRequest {
     /// A study by name or file, with the defaults.
     pub fn named(name: &str) -> Self {

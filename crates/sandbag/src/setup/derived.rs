@@ -206,5 +206,73 @@ pub fn text(s: &Scenario) -> crate::Result<String> {
             samples * 120.0 / 1e6
         );
     }
+    if let Ok(c) = cost(s) {
+        let _ = writeln!(o, "# {}", c.text());
+    }
     Ok(o)
+}
+
+/// What a run will cost, estimated from the developers' 2-core machine (an Intel Xeon with
+/// AVX-512; `sandbag bench` measures yours): the drop's steps with the fall before contact,
+/// and the bed's preparation unless it is cached or read from a file.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Cost {
+    pub grains: usize,
+    /// The drop's particle-steps at most (it stops sooner at rest or rebounded).
+    pub drop_particle_steps: f64,
+    /// Seconds of one thread for the drop at most.
+    pub drop_s: f64,
+    /// Seconds (on 2 threads) to prepare the bed from nothing; 0: no bed or `bed.from`.
+    pub bed_s: f64,
+}
+
+/// One thread's particle-steps per second on the paper's bed (`sandbag bench`, README).
+const PARTICLE_STEPS_PER_S: f64 = 1.4e7;
+
+impl Cost {
+    pub fn text(&self) -> String {
+        format!(
+            "cost (estimate at {PARTICLE_STEPS_PER_S:.1e} particle-steps/s per thread, the developers' machine): the drop at most {:.2e} particle-steps, {:.0} s of one thread (less where it ends sooner){}",
+            self.drop_particle_steps,
+            self.drop_s,
+            if self.bed_s > 0.0 {
+                format!(
+                    "; preparing the bed, unless cached, about {:.0} s on 2 threads",
+                    self.bed_s
+                )
+            } else {
+                String::new()
+            }
+        )
+    }
+}
+
+/// The cost of a run of `s` (`Cost`).
+pub fn cost(s: &Scenario) -> crate::Result<Cost> {
+    let spec = s.bed_spec();
+    let dt = spec.dt()?;
+    let grains = if s.bed.thickness > 0.0 {
+        spec.estimated_count()
+    } else {
+        0
+    };
+    // The drop's window after contact, with at most the fall from release before it.
+    let fall = s.projectile.release_height / s.projectile.speed.max(1e-3);
+    let steps = (s.run.duration + fall.min(s.run.duration)) / dt;
+    let drop_particle_steps = steps * (grains.max(1) as f64);
+    // Measured on 2 threads: 6.4k grains in 2.8 s, 27k in 20 s (the 2 cm and 8 cm beds): a
+    // power law through both. A cut bed costs its parent's preparation.
+    let prepared = |n: f64| 2.8 * (n / 6376.0).powf(1.368);
+    let bed_s = if grains > 0 && s.bed.from.is_empty() {
+        let parent = spec.parent().map_or(0, |p| p.estimated_count());
+        prepared(grains.max(parent) as f64)
+    } else {
+        0.0
+    };
+    Ok(Cost {
+        grains,
+        drop_particle_steps,
+        drop_s: drop_particle_steps / PARTICLE_STEPS_PER_S,
+        bed_s,
+    })
 }
