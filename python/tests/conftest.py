@@ -6,6 +6,7 @@ import math
 import os
 import pathlib
 import subprocess
+import sys
 
 import pytest
 
@@ -59,8 +60,15 @@ def cli() -> pathlib.Path:
     missing)."""
     exe = pathlib.Path(os.environ.get("SANDBAG_BIN", ROOT / "target" / "release" / "sandbag"))
     if not exe.is_file():
+        # Said past pytest's capture, with cargo's own progress: a build of minutes must not
+        # look like a hung test.
+        sys.__stderr__.write(
+            f"\nno sandbag binary at {exe}: building it with `cargo build --release -p "
+            "sandbag-cli` (a few minutes; set SANDBAG_BIN to a built one to skip this)\n"
+        )
         subprocess.run(
-            ["cargo", "build", "--release", "-p", "sandbag-cli"], cwd=ROOT, check=True
+            ["cargo", "build", "--release", "-p", "sandbag-cli"], cwd=ROOT, check=True,
+            stdout=sys.__stderr__, stderr=sys.__stderr__,
         )
     assert exe.is_file(), f"{exe}: no sandbag binary"
     return exe
