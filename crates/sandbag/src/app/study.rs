@@ -102,7 +102,11 @@ impl StudyCost {
             t += &format!(
                 "# deposits {k} bed{} of H = {h} m (about {n} grains{}) unless the cache holds {}\n",
                 if k > 1 { "s" } else { "" },
-                if k > 1 { " each, one per realisation" } else { "" },
+                if k > 1 {
+                    " each, one per realisation"
+                } else {
+                    ""
+                },
                 if k > 1 { "them" } else { "it" },
             );
         }
