@@ -1,7 +1,9 @@
 #!/usr/bin/env python3
 """The code's shape in numbers: the longest functions and the import cycles between modules
-of each crate (issue 33). `python3 tools/structure.py` prints them; `--check` also exits 1
-when modules depend on each other in a cycle (CI runs it).
+of each crate (issue 33), and whether the analysis names the simulation.
+`python3 tools/structure.py` prints them; `--check` also exits 1 when modules depend on each
+other in a cycle or an analysis module (statistics, comparison, sensitivity, figures, report)
+names the simulation rather than the run folders it reads (CI runs it).
 
 A module is a file (`a/mod.rs` is `a`); module A depends on B when A's code names a path
 `crate::B...` or `super::...` that resolves to B (comments and strings are skipped). An edge
@@ -181,8 +183,26 @@ def cycles(edges, nodes):
     return out
 
 
+# The analysis reads run folders (their format's types: a scenario, a time series' samples,
+# how a run ended, a heap measurement) and never the simulation: a module of the analysis
+# that names one of these fails `--check`.
+ANALYSIS = [("study", m) for m in ("analysis", "stats", "summary", "uncertainty", "sensitivity",
+                                   "result", "report", "impact_laws")]
+SIMULATION = ["dem", "pipeline", "app", "bench", ("setup", "bed"), ("setup", "cache"),
+              ("setup", "calibration"), ("setup", "packing"), ("run", "checkpoint"),
+              ("study", "queue"), ("study", "runner")]
+
+
+def simulation_named(crate, here, to, code):
+    """Whether analysis module `here` depends on module `to` of the simulation."""
+    if crate != "sandbag" or not any(here[:len(a)] == a for a in ANALYSIS):
+        return False
+    return any(to[:len(x)] == (x if isinstance(x, tuple) else (x,)) for x in SIMULATION)
+
+
 def main():
     check = "--check" in sys.argv
+    crossings = []
     all_fns, found = [], []
     for src in CRATES:
         if not src.is_dir():
@@ -206,6 +226,11 @@ def main():
                 if here == ("error",):
                     continue  # the crate's sum of errors (see the module's docs)
                 edges.setdefault(here, set()).add(to)
+                if simulation_named(crate, here, to, code):
+                    crossings.append(f"{f.relative_to(ROOT)}: {m.group(0)}")
+            if crate == "sandbag" and any(here[:len(a)] == a for a in ANALYSIS):
+                for m in re.finditer(r"\bdem::\w+", code):
+                    crossings.append(f"{f.relative_to(ROOT)}: {m.group(0)}")
         for comp in cycles(edges, mods):
             found.append((crate, comp))
     all_fns.sort(reverse=True)
@@ -217,7 +242,10 @@ def main():
     print(f"import cycles between modules: {len(found)}")
     for crate, comp in found:
         print(f"  {crate}: " + " <-> ".join("::".join(c) or "(root)" for c in comp))
-    if check and found:
+    print(f"the analysis naming the simulation: {len(crossings)}")
+    for c in sorted(set(crossings)):
+        print(f"  {c}")
+    if check and (found or crossings):
         sys.exit(1)
 
 

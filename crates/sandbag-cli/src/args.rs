@@ -184,46 +184,50 @@ pub enum Command {
         alpha: f64,
     },
     /// Speed benchmark on a settled dense bed (particle-steps per second, stages, memory).
-    Bench {
-        /// A LAMMPS/LIGGGHTS data file (atom_style granular) to use instead of building a bed.
-        #[arg(long)]
-        bed: Option<PathBuf>,
-        /// Thickness of the built bed (m); the paper's H = 8 cm has about 28,000 grains.
-        #[arg(long, default_value_t = 0.08)]
-        thickness: f64,
-        /// Timed steps per measurement.
-        #[arg(long, default_value_t = 2000)]
-        steps: u64,
-        /// Thread counts to measure, comma separated.
-        #[arg(long, value_delimiter = ',', default_value = "1,2")]
-        threads_list: Vec<usize>,
-        /// Build the bed afresh instead of reusing a cached one.
-        #[arg(long)]
-        no_cache: bool,
-        /// Also time this many steps of the impact (projectile 1 mm above the bed), on 2 threads.
-        #[arg(long, default_value_t = 0)]
-        impact_steps: u64,
-        /// Instead: the scaling run, beds of about 7k, 28k, 110k and 440k grains (the bed cut
-        /// to a narrower cylinder, or repeated side by side in wider ones), on the largest
-        /// thread count of --threads-list.
-        #[arg(long)]
-        scaling: bool,
-        /// The scaling run's rows to measure, comma separated.
-        #[arg(long, value_delimiter = ',', default_value = "7k,28k,110k,440k",
-              value_parser = clap::builder::PossibleValuesParser::new(sandbag::bench::scaling::ROWS.map(|r| r.1)))]
-        sizes: Vec<String>,
-        /// Measure this many times, in turn, and report medians: the static bed's thread
-        /// counts (1, 2, 1, 2, ...) or the scaling run's rows. This machine's speed drifts
-        /// between minutes, and measurements taken in turn see the same drift.
-        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
-        rounds: u32,
-        /// Internal: measure the one row of --sizes once and print it as JSON (the scaling
-        /// run measures each row in a process of its own, so that its peak memory is its own).
-        #[arg(long, hide = true, requires = "scaling")]
-        one_row: bool,
-        /// The static bed with rolling resistance (the epsd2 model) of this coefficient, to
-        /// measure its cost (default: none, the paper's law).
-        #[arg(long, default_value_t = 0.0)]
-        rolling_friction: f64,
-    },
+    Bench(BenchArgs),
+}
+
+/// `sandbag bench`: what it measures.
+#[derive(clap::Args)]
+pub struct BenchArgs {
+    /// A LAMMPS/LIGGGHTS data file (atom_style granular) to use instead of building a bed.
+    #[arg(long)]
+    pub bed: Option<PathBuf>,
+    /// Thickness of the built bed (m); the paper's H = 8 cm has about 28,000 grains.
+    #[arg(long, default_value_t = 0.08)]
+    pub thickness: f64,
+    /// Timed steps per measurement.
+    #[arg(long, default_value_t = 2000)]
+    pub steps: u64,
+    /// Thread counts to measure, comma separated.
+    #[arg(long, value_delimiter = ',', default_value = "1,2")]
+    pub threads_list: Vec<usize>,
+    /// Build the bed afresh instead of reusing a cached one.
+    #[arg(long)]
+    pub no_cache: bool,
+    /// Also time this many steps of the impact (projectile 1 mm above the bed), on 2 threads.
+    #[arg(long, default_value_t = 0)]
+    pub impact_steps: u64,
+    /// Instead: the scaling run, beds of about 7k, 28k, 110k and 440k grains (the bed cut
+    /// to a narrower cylinder, or repeated side by side in wider ones), on the largest
+    /// thread count of --threads-list.
+    #[arg(long)]
+    pub scaling: bool,
+    /// The scaling run's rows to measure, comma separated.
+    #[arg(long, value_delimiter = ',', default_value = "7k,28k,110k,440k",
+          value_parser = clap::builder::PossibleValuesParser::new(sandbag::bench::scaling::ROWS.map(|r| r.1)))]
+    pub sizes: Vec<String>,
+    /// Measure this many times, in turn, and report medians: the static bed's thread
+    /// counts (1, 2, 1, 2, ...) or the scaling run's rows. This machine's speed drifts
+    /// between minutes, and measurements taken in turn see the same drift.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
+    pub rounds: u32,
+    /// Internal: measure the one row of --sizes once and print it as JSON (the scaling
+    /// run measures each row in a process of its own, so that its peak memory is its own).
+    #[arg(long, hide = true, requires = "scaling")]
+    pub one_row: bool,
+    /// The static bed with rolling resistance (the epsd2 model) of this coefficient, to
+    /// measure its cost (default: none, the paper's law).
+    #[arg(long, default_value_t = 0.0)]
+    pub rolling_friction: f64,
 }

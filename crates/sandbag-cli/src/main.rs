@@ -135,64 +135,7 @@ fn main() {
         } => dem::cancel::scope(run::signal_flag(), || {
             calibrate(restitution, diameter, speed, alpha)
         }),
-        Command::Bench {
-            bed,
-            thickness,
-            steps,
-            threads_list,
-            no_cache,
-            impact_steps,
-            scaling,
-            sizes,
-            rounds,
-            one_row,
-            rolling_friction,
-        } => {
-            let asked = sandbag::bench::Asked {
-                thickness,
-                steps,
-                threads: &threads_list,
-                impact_steps,
-                rounds,
-                rolling_friction,
-            };
-            let cache = cache(no_cache);
-            let source = sandbag::bench::Source {
-                data: bed.as_deref(),
-                cache: cache.as_deref(),
-                stop: run::signal_flag(),
-            };
-            sandbag::bench::check(&asked)
-                .and_then(|()| {
-                    if scaling {
-                        let rows = sandbag::bench::scaling::Rows {
-                            thickness,
-                            sizes,
-                            rounds,
-                            steps,
-                            threads: threads_list.iter().copied().max().unwrap_or(1),
-                        };
-                        if one_row {
-                            sandbag::bench::scaling::one_row(&source, &rows, &Printed)
-                        } else {
-                            let exe = std::env::current_exe()
-                                .map_err(sandbag::Error::io("the sandbag binary"))?;
-                            sandbag::bench::scaling::run(&source, &rows, &exe, &Printed)
-                        }
-                    } else {
-                        let plan = sandbag::bench::table::Plan {
-                            thickness,
-                            steps,
-                            threads: threads_list,
-                            impact_steps,
-                            rounds,
-                            rolling_friction,
-                        };
-                        sandbag::bench::table::run(&source, &plan, &Printed)
-                    }
-                })
-                .map_err(Into::into)
-        }
+        Command::Bench(b) => bench(b),
     };
     if let Err(e) = r {
         // Every error of the experiment says what it is (`sandbag::Error::exit_code`); the
@@ -206,6 +149,67 @@ fn main() {
         }
         std::process::exit(code);
     }
+}
+
+/// `sandbag bench`: the options checked, then the static table or the scaling run.
+fn bench(b: args::BenchArgs) -> Result<()> {
+    let args::BenchArgs {
+        bed,
+        thickness,
+        steps,
+        threads_list,
+        no_cache,
+        impact_steps,
+        scaling,
+        sizes,
+        rounds,
+        one_row,
+        rolling_friction,
+    } = b;
+    let asked = sandbag::bench::Asked {
+        thickness,
+        steps,
+        threads: &threads_list,
+        impact_steps,
+        rounds,
+        rolling_friction,
+    };
+    let cache = cache(no_cache);
+    let source = sandbag::bench::Source {
+        data: bed.as_deref(),
+        cache: cache.as_deref(),
+        stop: run::signal_flag(),
+    };
+    sandbag::bench::check(&asked)
+        .and_then(|()| {
+            if scaling {
+                let rows = sandbag::bench::scaling::Rows {
+                    thickness,
+                    sizes,
+                    rounds,
+                    steps,
+                    threads: threads_list.iter().copied().max().unwrap_or(1),
+                };
+                if one_row {
+                    sandbag::bench::scaling::one_row(&source, &rows, &Printed)
+                } else {
+                    let exe = std::env::current_exe()
+                        .map_err(sandbag::Error::io("the sandbag binary"))?;
+                    sandbag::bench::scaling::run(&source, &rows, &exe, &Printed)
+                }
+            } else {
+                let plan = sandbag::bench::table::Plan {
+                    thickness,
+                    steps,
+                    threads: threads_list,
+                    impact_steps,
+                    rounds,
+                    rolling_friction,
+                };
+                sandbag::bench::table::run(&source, &plan, &Printed)
+            }
+        })
+        .map_err(Into::into)
 }
 
 /// The user's bed cache, unless `--no-cache`.

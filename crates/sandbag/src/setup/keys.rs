@@ -1,6 +1,6 @@
 //! Every scenario key with its unit and one line of meaning: what `sandbag show` prints beside
 //! each value, what `--set` reads a value with a unit against (`bed.thickness=8mm`), and the
-//! table of docs/keys.md. A test holds it to the keys the scenario accepts (`Scenario::keys`),
+//! table of docs/keys.md. A test (in `scenario`) holds it to the keys the scenario accepts,
 //! so that neither can gain or lose a key alone.
 
 /// One key: its unit ("" for a number without one, "text" for a word, "bool", "list") and
@@ -446,26 +446,6 @@ pub fn markdown(defaults: &toml::Table) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn the_table_has_every_key_the_scenario_accepts_once() {
-        let mut accepted = crate::setup::scenario::Scenario::keys();
-        accepted.sort();
-        let mut documented: Vec<String> = KEYS.iter().map(|d| d.key.to_string()).collect();
-        documented.sort();
-        assert_eq!(documented, accepted);
-    }
-
-    #[test]
-    fn docs_keys_md_is_the_table() {
-        let defaults: toml::Table =
-            toml::from_str(&crate::setup::scenario::Scenario::paper().to_toml()).unwrap();
-        assert_eq!(
-            include_str!("../../../../docs/keys.md"),
-            markdown(&defaults),
-            "docs/keys.md is stale: cargo run -p sandbag --example keys_doc > docs/keys.md"
-        );
-    }
 
     #[test]
     fn values_with_units_are_read_in_the_keys_unit_and_others_refused_with_the_forms() {

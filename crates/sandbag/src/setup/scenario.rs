@@ -1345,6 +1345,28 @@ fn levenshtein(a: &str, b: &str) -> usize {
 mod tests {
     use super::*;
 
+    #[test]
+    fn the_table_has_every_key_the_scenario_accepts_once() {
+        let mut accepted = Scenario::keys();
+        accepted.sort();
+        let mut documented: Vec<String> = crate::setup::keys::KEYS
+            .iter()
+            .map(|d| d.key.to_string())
+            .collect();
+        documented.sort();
+        assert_eq!(documented, accepted);
+    }
+
+    #[test]
+    fn docs_keys_md_is_the_table() {
+        let defaults: toml::Table = toml::from_str(&Scenario::paper().to_toml()).unwrap();
+        assert_eq!(
+            include_str!("../../../../docs/keys.md"),
+            crate::setup::keys::markdown(&defaults),
+            "docs/keys.md is stale: cargo run -p sandbag --example keys_doc > docs/keys.md"
+        );
+    }
+
     /// The model keys a scenario takes are the engine registry's names for the same models,
     /// and each maps to the model of that name: the two lists cannot drift apart.
     #[test]
