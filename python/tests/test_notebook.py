@@ -32,3 +32,16 @@ def test_the_example_notebook_runs_and_draws_fig4_and_fig5(tmp_path):
     if out:
         shutil.copy(png, out)
         nbformat.write(nb, pathlib.Path(out).with_suffix(".ipynb"))
+
+
+def test_the_stored_notebook_holds_its_outputs():
+    # A reader on GitHub sees what it gives without running it: every code cell's output,
+    # the figure embedded, the bare plate beside the paper's 13.46 kN.
+    import json
+    nb = json.loads(NOTEBOOK.read_text())
+    code = [c for c in nb["cells"] if c["cell_type"] == "code"]
+    assert code and all(c.get("outputs") for c in code)
+    kinds = {k for c in code for o in c["outputs"] for k in o.get("data", {})}
+    assert "image/png" in kinds
+    text = "".join("".join(o.get("text", "")) for c in code for o in c["outputs"])
+    assert "H = 0.0 cm: max 13.4" in text and "(paper 13.46 kN)" in text, text

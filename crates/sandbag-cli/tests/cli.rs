@@ -2190,3 +2190,29 @@ fn show_lists_every_key_with_its_unit_as_python_and_the_docs_do() {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+#[test]
+fn resume_where_there_is_no_drop_to_continue_says_what_to_run() {
+    let t = tempfile::tempdir().unwrap();
+    let finished = t.path().join("bare");
+    let out = sandbag(t.path())
+        .args(["run", "--quiet", "--set", "bed.thickness=0", "--out"])
+        .arg(&finished)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    for (dir, what) in [
+        (t.path().join("never"), "no such folder"),
+        (finished.clone(), "the run there has finished"),
+    ] {
+        let out = sandbag(t.path()).arg("resume").arg(&dir).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(
+            err.contains(what) && err.contains("continues with the command that started it"),
+            "{err}"
+        );
+    }
+    // Nothing of the finished run was touched.
+    assert!(finished.join("summary.json").is_file());
+}

@@ -347,6 +347,21 @@ fn diverged_in(dir: &Path) -> Option<String> {
 
 /// Continue the run in `dir` from its checkpoint; its scenario is `dir/scenario.toml`.
 pub fn resume(dir: &Path, hooks: &Hooks) -> Result<(Scenario, RunReport)> {
+    // No drop to continue: a run stopped before its drop (its bed being prepared) left no
+    // folder, or a folder without its checkpoint; what its preparation saved is in the cache.
+    if !dir.join(CHECKPOINT).is_file() {
+        let what = if !dir.is_dir() {
+            "no such folder"
+        } else if dir.join("summary.json").is_file() {
+            "the run there has finished (no checkpoint.bin)"
+        } else {
+            "no checkpoint.bin there"
+        };
+        return Err(Error::Input(format!(
+            "{}: {what}, so nothing to resume. A run interrupted before its drop (while its bed was prepared) continues with the command that started it: it reuses what the preparation saved",
+            dir.display()
+        )));
+    }
     let _lock = lock_folder(dir)?;
     if let Some(why) = diverged_in(dir) {
         return Err(Error::Input(format!(

@@ -235,7 +235,7 @@ pub const KEYS: &[KeyDoc] = &[
     k(
         "run.rebound_quiet_time",
         "s",
-        "end once the projectile has risen clear, quiet this long; 0: the whole duration",
+        "end once the rebound is plainly over for this long; 0: this rule off (rest and a rebound clear of the bed still end a run)",
     ),
     k(
         "run.max_overlap",

@@ -176,8 +176,8 @@ pub struct Run {
     /// End the run once, for this long (s), the projectile has moved up touching nothing and
     /// the plate's force has stayed below 5 % of its rise to its peak, if the projectile's
     /// free flight cannot bring it back down before `duration` is up: the impact is over and
-    /// nothing a study reads (peaks, impact duration, crater depth) can change. 0 runs the
-    /// whole `duration`. (Replayed on 323 full-window runs: every peak, duration and crater
+    /// nothing a study reads (peaks, impact duration, crater depth) can change. 0 turns this
+    /// rule off (a run still ends at rest, or risen clear of the bed: `RunEnd::ReboundClear`). (Replayed on 323 full-window runs: every peak, duration and crater
     /// the same; 26-33 % less simulated grain-time; results/speed-2026-12-16.md.)
     pub rebound_quiet_time: f64,
     /// A contact overlap above this fraction of the smaller radius stops the run as diverged.
