@@ -432,11 +432,14 @@ def show(scenario: Optional[PathLike] = None, preset: Optional[str] = None,
 
 
 def derived(scenario: Optional[PathLike] = None, preset: Optional[str] = None,
-            set: Optional[Mapping[str, Any]] = None) -> str:
-    """What the scenario derives, as text (``sandbag show``'s second part): the time step,
-    each kind of contact's law with its calibrated damping, the projectile, the grain count."""
-    return _sandbag.derived(scenario=_path(scenario), preset=preset,
-                            set=dict(set) if set is not None else None)
+            set: Optional[Mapping[str, Any]] = None) -> Dict[str, Any]:
+    """What the scenario derives, by name in SI units (``sandbag show``'s second part):
+    ``dt_s``, ``t_max_s``, ``grains_estimate``, ``impact_speed_m_s``, ``contacts`` (by kind,
+    ``grain-grain``, ``grain-plate``, ``grain-cylinder``, ``projectile-grain``,
+    ``projectile-plate``: ``E_star_Pa``, ``stiffness``, ``friction``, ``damping``),
+    ``projectile`` (``young_Pa``, ``poisson``, ``density_kg_m3``) and ``cost`` (estimates)."""
+    return json.loads(_sandbag.derived(scenario=_path(scenario), preset=preset,
+                                       set=dict(set) if set is not None else None))
 
 
 def calibrate(restitution: float = 0.8, diameter: float = 4.5e-3, speed: float = 0.5,

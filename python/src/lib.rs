@@ -452,8 +452,8 @@ fn show(
     serde_json::to_string(&v).map_err(|e| PyRuntimeError::new_err(e.to_string()))
 }
 
-/// What the scenario derives (time step, each contact's law and damping, grain count), as
-/// `sandbag show` prints it below the keys.
+/// What the scenario derives (time step, each contact's law and damping, grain count, cost),
+/// as JSON text: what `sandbag show` prints below the keys, by name.
 #[pyfunction]
 #[pyo3(signature = (scenario=None, preset=None, set=None))]
 fn derived(
@@ -462,7 +462,8 @@ fn derived(
     set: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<String> {
     let (s, _) = resolve(scenario, preset, set)?;
-    sandbag::setup::derived::text(&s).map_err(py_err)
+    let v = sandbag::setup::derived::values(&s).map_err(py_err)?;
+    serde_json::to_string(&v).map_err(|e| PyRuntimeError::new_err(e.to_string()))
 }
 
 /// The damping A for a grain pair, as JSON text (`sandbag calibrate`).

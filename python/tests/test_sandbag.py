@@ -138,7 +138,11 @@ def test_show_derived_keys_and_calibrate():
     assert s["bed"]["thickness"] == 0.03
     assert s["projectile"]["mass"] == 0.3  # the paper's 0.3 kg
     assert "bed.thickness" in sandbag.keys()
-    assert "damping" in sandbag.derived()
+    d = sandbag.derived(set={"bed.thickness": 0.03})
+    assert d["dt_s"] == pytest.approx(0.2 * d["t_max_s"])
+    assert d["grains_estimate"] > 1000 and d["impact_speed_m_s"] > 5.0
+    assert d["contacts"]["grain-grain"]["friction"] == 0.5
+    assert "damping A" in d["contacts"]["grain-grain"]["damping"]
     c = sandbag.calibrate()
     # The calibration hits its target restitution; the closed form agrees to < 0.5 %.
     assert c["restitution_simulated"] == pytest.approx(0.8, abs=1e-6)

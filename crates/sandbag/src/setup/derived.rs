@@ -6,7 +6,22 @@ use crate::setup::scenario::Scenario;
 /// The values a scenario derives (not keys): time step, the law of each kind of contact with
 /// its calibrated damping, the projectile, the grain count.
 pub fn text(s: &Scenario) -> crate::Result<String> {
+    Ok(derive(s)?.0)
+}
+
+/// The same values by name, in SI units (Python's `sandbag.derived()`): `dt_s`, `t_max_s`,
+/// `grains_estimate`, `impact_speed_m_s`, `contacts` (by kind: `E_star_Pa`, `K_n`, `friction`,
+/// `damping`), `projectile`, `cost`.
+pub fn values(s: &Scenario) -> crate::Result<serde_json::Value> {
+    Ok(derive(s)?.1)
+}
+
+/// `text` and `values`, from one pass, so that they cannot disagree.
+fn derive(s: &Scenario) -> crate::Result<(String, serde_json::Value)> {
+    use serde_json::json;
     use std::fmt::Write as _;
+    let mut v = serde_json::Map::new();
+    let mut contacts = serde_json::Map::new();
     let spec = s.bed_spec();
     let dt = spec.dt()?;
     let grains = spec.damping_for(spec.material, dt)?;
@@ -55,6 +70,8 @@ pub fn text(s: &Scenario) -> crate::Result<String> {
     };
     let rolling = spec.rolling.describe();
     let mut o = String::from("\n# derived (not keys):\n");
+    v.insert("dt_s".into(), json!(dt));
+    v.insert("t_max_s".into(), json!(dt / s.run.alpha));
     let _ = writeln!(
         o,
         "# dt = {dt:.6e} s  (alpha {} x t_max {:.6e} s, eq. 6, R_min = {} m)",
@@ -76,7 +93,20 @@ pub fn text(s: &Scenario) -> crate::Result<String> {
         dem::Rolling::KEYS.join(" | "),
         dem::Cohesion::KEYS.join(" | ")
     );
-    let kind = |o: &mut String, name: &str, l: &dem::ContactLaw, r_star: f64, d: String| {
+    let mut kind = |o: &mut String, name: &str, l: &dem::ContactLaw, r_star: f64, d: String| {
+        let stiffness = match l.normal {
+            dem::Normal::Hooke(h) => json!({"k_n_N_m": h.kn, "k_t_N_m": h.kt}),
+            dem::Normal::Hertz(_) => json!({
+                "K_n_N_m1_5": l.kn(r_star),
+                "R_star_m": r_star,
+                "K_s_over_K_n": l.ks_coef / (1.5 * l.kn_coef),
+            }),
+        };
+        let key = name.split(' ').next().unwrap_or(name).to_string();
+        contacts.insert(
+            key,
+            json!({"E_star_Pa": l.e_star(), "stiffness": stiffness, "friction": l.friction, "damping": d}),
+        );
         let elastic = match l.normal {
             dem::Normal::Hooke(h) => {
                 format!("k_n = {:.6e} N/m, k_t/k_n = {:.4}", h.kn, h.kt / h.kn)
@@ -131,6 +161,11 @@ pub fn text(s: &Scenario) -> crate::Result<String> {
         pd(body.damping_grain),
     );
     kind(&mut o, "projectile-plate", &pp, rb, pd(body.damping_wall));
+    v.insert("contacts".into(), serde_json::Value::Object(contacts));
+    v.insert(
+        "projectile".into(),
+        json!({"young_Pa": pm.young, "poisson": pm.poisson, "density_kg_m3": pm.density}),
+    );
     let _ = writeln!(
         o,
         "# projectile: E = {:.4e} Pa, nu = {}, density = {:.1} kg/m^3",
@@ -163,25 +198,24 @@ pub fn text(s: &Scenario) -> crate::Result<String> {
     if !unset.is_empty() {
         let _ = writeln!(o, "# unset, so: {}", unset.join(", "));
     }
-    let v = s.impact_speed();
+    let speed = s.impact_speed();
+    v.insert("impact_speed_m_s".into(), json!(speed));
     let _ = writeln!(
         o,
-        "# speed at the bed surface = {v:.4} m/s (released {} m above it, measured to the projectile's {})",
+        "# speed at the bed surface = {speed:.4} m/s (released {} m above it, measured to the projectile's {})",
         s.projectile.release_height,
         match s.projectile.release_height_reference {
             crate::setup::scenario::ReleaseReference::Bottom => "lowest point",
             crate::setup::scenario::ReleaseReference::Centre => "centre",
         }
     );
-    let _ = writeln!(
-        o,
-        "# grains (estimate) = {}",
-        if s.bed.thickness > 0.0 {
-            spec.estimated_count()
-        } else {
-            0
-        }
-    );
+    let grains_estimate = if s.bed.thickness > 0.0 {
+        spec.estimated_count()
+    } else {
+        0
+    };
+    v.insert("grains_estimate".into(), json!(grains_estimate));
+    let _ = writeln!(o, "# grains (estimate) = {grains_estimate}");
     // What bounds the run (s.validate keeps these finite and small enough to end).
     if let Ok(dt) = spec.dt()
         && (s.bed.thickness > 0.0 && s.bed.from.is_empty())
@@ -208,8 +242,16 @@ pub fn text(s: &Scenario) -> crate::Result<String> {
     }
     if let Ok(c) = cost(s) {
         let _ = writeln!(o, "# {}", c.text());
+        v.insert(
+            "cost".into(),
+            json!({
+                "drop_particle_steps": c.drop_particle_steps,
+                "drop_thread_s": c.drop_s,
+                "bed_preparation_s": c.bed_s,
+            }),
+        );
     }
-    Ok(o)
+    Ok((o, serde_json::Value::Object(v)))
 }
 
 /// What a run will cost, estimated from the developers' 2-core machine (an Intel Xeon with
