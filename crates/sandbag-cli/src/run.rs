@@ -129,12 +129,16 @@ fn finish(dir: &Path, report: RunReport) -> Result<()> {
             }
         );
     }
-    outln!(
-        "drop: {} steps in {:.1} s, {:.3e} particle-steps/s",
-        r.steps,
-        r.wall_time_s,
-        sum.particle_steps_per_second
-    );
+    if sum.particles > 0 {
+        outln!(
+            "drop: {} steps in {:.1} s, {:.3e} particle-steps/s",
+            r.steps,
+            r.wall_time_s,
+            sum.particle_steps_per_second
+        );
+    } else {
+        outln!("drop: {} steps in {:.3} s (no grains)", r.steps, r.wall_time_s);
+    }
     // A bare plate has no grains: its stages are all but zero, and say nothing.
     if sum.particles > 0 {
         out!("{}", r.stage_report());
