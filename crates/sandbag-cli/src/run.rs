@@ -103,6 +103,18 @@ fn finish(dir: &Path, report: RunReport) -> Result<()> {
             p.time_s * 1e3,
         );
     }
+    for label in ["P_b", "P_a"] {
+        if r.peaks.iter().filter(|p| p.label == label).count() > 1 {
+            outln!(
+                "  (several {label} peaks: a study reads {label} as the largest {}, study.csv's {label}_N)",
+                if label == "P_b" {
+                    "before the projectile first comes within d_max of the plate"
+                } else {
+                    "while the projectile is within d_max of the plate"
+                }
+            );
+        }
+    }
     if sum.particles > 0 {
         let core = sum
             .packing_fraction_core
@@ -137,7 +149,11 @@ fn finish(dir: &Path, report: RunReport) -> Result<()> {
             sum.particle_steps_per_second
         );
     } else {
-        outln!("drop: {} steps in {:.3} s (no grains)", r.steps, r.wall_time_s);
+        outln!(
+            "drop: {} steps in {:.3} s (no grains)",
+            r.steps,
+            r.wall_time_s
+        );
     }
     // A bare plate has no grains: its stages are all but zero, and say nothing.
     if sum.particles > 0 {
