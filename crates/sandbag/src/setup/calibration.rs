@@ -20,6 +20,7 @@ pub struct Calibration {
     pub restitution_pade: f64,
     /// The collision's duration (s) and peak force (N).
     pub contact_time_s: f64,
+    #[serde(rename = "peak_force_N")]
     pub peak_force_n: f64,
 }
 
