@@ -88,12 +88,18 @@ pub enum Command {
     /// Run a study: a base scenario and a sweep over scenario keys, one run folder per case,
     /// then study.csv, figures and report.html. Resumable: the same command continues an
     /// interrupted study. `sandbag study collect DIR` merges finished cases (e.g. from Slurm).
+    #[command(
+        args_conflicts_with_subcommands = true,
+        subcommand_negates_reqs = true,
+        disable_help_subcommand = true
+    )]
     Study {
+        #[command(subcommand)]
+        collect: Option<StudyCollect>,
         /// A study file (TOML) or a built-in study: thickness, friction, packing, chains,
-        /// sensitivity, impact-laws; or `collect`.
-        study: String,
-        /// With `collect`: the study folder.
-        dir: Option<PathBuf>,
+        /// sensitivity, impact-laws.
+        #[arg(required = false)]
+        study: Option<String>,
         /// The study folder (default studies/<name>).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -230,4 +236,16 @@ pub struct BenchArgs {
     /// measure its cost (default: none, the paper's law).
     #[arg(long, default_value_t = 0.0)]
     pub rolling_friction: f64,
+}
+
+/// `sandbag study collect DIR`.
+#[derive(Subcommand)]
+pub enum StudyCollect {
+    /// Merge a study folder's finished runs (the tasks of a Slurm array, say) into study.csv,
+    /// summary.csv, study.json, the figures and report.html; the runs not yet finished are
+    /// named, and collecting again once they are gives the same files as a whole study.
+    Collect {
+        /// The study folder (holding study.toml).
+        dir: PathBuf,
+    },
 }

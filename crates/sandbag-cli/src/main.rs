@@ -77,8 +77,12 @@ fn main() {
             quiet,
         } => repose::main(&scenario, out, realisations, grains, quiet),
         Command::Study {
+            collect: Some(args::StudyCollect::Collect { dir }),
+            ..
+        } => study::collect(&dir, threads),
+        Command::Study {
+            collect: None,
             study,
-            dir,
             out,
             case,
             jobs,
@@ -87,32 +91,24 @@ fn main() {
             no_cache,
             show,
             realisations,
-        } => {
-            if study == "collect" {
-                match dir {
-                    Some(d) => study::collect(&d, threads),
-                    None => Err(anyhow::anyhow!("usage: sandbag study collect DIR")),
-                }
-            } else if let Some(d) = dir {
-                Err(anyhow::anyhow!(
-                    "unexpected argument {}: a study takes its folder with --out",
-                    d.display()
-                ))
-            } else {
-                study::main(study::StudyArgs {
-                    study,
-                    out,
-                    case,
-                    jobs,
-                    emit_slurm,
-                    quiet,
-                    cache: cache(no_cache),
-                    threads,
-                    show,
-                    realisations,
-                })
-            }
-        }
+        } => match study {
+            None => Err(sandbag::Error::Input(
+                "sandbag study: give a study (a file, or thickness, friction, packing, chains, sensitivity, impact-laws), or `collect DIR`".into(),
+            )
+            .into()),
+            Some(study) => study::main(study::StudyArgs {
+            study,
+            out,
+            case,
+            jobs,
+            emit_slurm,
+            quiet,
+            cache: cache(no_cache),
+            threads,
+            show,
+            realisations,
+        }),
+        },
         Command::Paper {
             out,
             realisations,

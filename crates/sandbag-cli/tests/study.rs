@@ -812,3 +812,25 @@ fn variant_names_are_quoted_as_csv() {
         assert!(csv.contains(",\"two\nlines\","), "{file}: {csv}");
     }
 }
+
+#[test]
+fn study_collect_has_help_of_its_own() {
+    let t = tempfile::tempdir().unwrap();
+    let r = sandbag(t.path())
+        .args(["study", "collect", "--help"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&r.stdout);
+    assert!(r.status.success(), "{text}");
+    assert!(
+        text.contains("Usage: sandbag study collect") && text.contains("<DIR>"),
+        "{text}"
+    );
+    assert!(
+        !text.contains("--emit-slurm"),
+        "study's options are not collect's: {text}"
+    );
+    let r = sandbag(t.path()).arg("study").output().unwrap();
+    assert_eq!(r.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("give a study"));
+}
