@@ -2216,3 +2216,26 @@ fn resume_where_there_is_no_drop_to_continue_says_what_to_run() {
     // Nothing of the finished run was touched.
     assert!(finished.join("summary.json").is_file());
 }
+
+/// Opt-in (about 30 s: an 8 cm bed's preparation): with stderr a file, not a terminal, a long
+/// run writes a progress line every 10 s, so that a log shows it going on.
+#[test]
+#[ignore]
+fn a_run_logged_to_a_file_writes_progress_lines() {
+    let t = tempfile::tempdir().unwrap();
+    let out = sandbag(&t.path().join("cache"))
+        .args(["run", "--set", "bed.thickness=0.08", "--out"])
+        .arg(t.path().join("run"))
+        .timeout(std::time::Duration::from_secs(600))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    // The bed's preparation takes over 10 s: at least one line of it between the first and
+    // the last.
+    let progress = err
+        .lines()
+        .filter(|l| l.starts_with("bed: ") && l.contains(" KE/grain "))
+        .count();
+    assert!(progress >= 1, "{err}");
+}
