@@ -1,5 +1,5 @@
 """The example notebook, executed as a reader would run it, so that it cannot rot. Its first
-run prepares two beds (minutes), so it is opt-in: SANDBAG_NOTEBOOK=1 (`.ci/run` sets it)."""
+run prepares two beds (seconds; it needs nbclient and a kernel), so it is opt-in: SANDBAG_NOTEBOOK=1 (`.ci/run` sets it)."""
 
 import os
 import pathlib
@@ -11,7 +11,7 @@ NOTEBOOK = pathlib.Path(__file__).resolve().parents[2] / "examples" / "fig4_fig5
 
 
 @pytest.mark.skipif(os.environ.get("SANDBAG_NOTEBOOK") != "1",
-                    reason="opt-in: SANDBAG_NOTEBOOK=1 (prepares two beds, minutes)")
+                    reason="opt-in: SANDBAG_NOTEBOOK=1 (needs nbclient and a Jupyter kernel)")
 def test_the_example_notebook_runs_and_draws_fig4_and_fig5(tmp_path):
     nbformat = pytest.importorskip("nbformat")
     nbclient = pytest.importorskip("nbclient")
