@@ -422,7 +422,7 @@ fn study(
             .map_err(|why| PyValueError::new_err(format!("case = {asked:?}: {why}")))?;
         req.case = Some(i);
     }
-    let (plan, _) = drive(py, on_event.as_ref(), |ch| req.execute(ch))?;
+    let (plan, _) = drive(py, on_event.as_ref(), |ch| req.execute(plan, ch))?;
     Ok(plan.out.display().to_string())
 }
 

@@ -82,15 +82,15 @@ pub fn main(a: StudyArgs) -> Result<()> {
         threads: a.threads,
         ..app::StudyRequest::named(&a.study)
     };
+    // The study read and expanded once, for everything below.
+    let p = req.plan()?;
     if let Some(asked) = &a.case {
-        let cases = req.plan()?.cases;
         req.case = Some(
-            sandbag::study::spec::case_index(&cases, asked)
+            sandbag::study::spec::case_index(&p.cases, asked)
                 .map_err(|why| sandbag::Error::option("case", asked, why))?,
         );
     }
     if a.show {
-        let p = req.plan()?;
         out!("{}", p.spec.to_toml());
         for c in &p.cases {
             outln!("# {} (--case {}): {}", c.id(), c.index, c.label());
@@ -100,7 +100,7 @@ pub fn main(a: StudyArgs) -> Result<()> {
     }
     if let Some(slurm_dir) = &a.emit_slurm {
         let exe = std::env::current_exe().context("locating the sandbag binary")?;
-        let (path, tasks) = req.emit_slurm(slurm_dir, &exe)?;
+        let (path, tasks) = app::StudyRequest::emit_slurm(&p, slurm_dir, &exe)?;
         outln!(
             "wrote {} ({tasks} array tasks); submit with: sbatch {}",
             path.display(),
@@ -108,9 +108,10 @@ pub fn main(a: StudyArgs) -> Result<()> {
         );
         return Ok(());
     }
-    let cases = req.plan()?.cases;
-    let bar = Cases(bar(a.quiet, req.case.map_or(cases.len(), |_| 1)));
-    let done = req.execute(&bar);
+    // The one case asked for, by name, for the last line.
+    let only = req.case.and_then(|i| p.cases.get(i)).map(Case::id);
+    let bar = Cases(bar(a.quiet, req.case.map_or(p.cases.len(), |_| 1)));
+    let done = req.execute(p, &bar);
     bar.0.finish_and_clear();
     let (plan, done) = done?;
     let out = plan.out;
@@ -147,9 +148,7 @@ pub fn main(a: StudyArgs) -> Result<()> {
         }
         _ => outln!(
             "{} done in {:.1} s; when every case is done: sandbag study collect {}",
-            req.case
-                .and_then(|i| cases.get(i))
-                .map_or("the case".into(), |c| c.id()),
+            only.unwrap_or_else(|| "the case".into()),
             done.wall_s,
             out.display()
         ),

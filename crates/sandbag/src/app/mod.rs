@@ -76,6 +76,11 @@ pub fn in_pool<T: Send>(
             format!("must be 1 to {MAX_THREADS}"),
         ));
     }
+    // The command line sizes the process's pool by --threads already: no second pool of
+    // the same size.
+    if n == rayon::current_num_threads() {
+        return work();
+    }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(n)
         .build()

@@ -157,9 +157,13 @@ impl StudyRequest {
         })
     }
 
-    /// Run the plan; a whole study is collected and reported (`StudyOutcome::result`).
-    pub fn execute(&self, progress: &dyn Progress) -> Result<(StudyPlan, StudyOutcome)> {
-        let p = self.plan()?;
+    /// Run `p` (this request's `plan()`); a whole study is collected and reported
+    /// (`StudyOutcome::result`).
+    pub fn execute(
+        &self,
+        p: StudyPlan,
+        progress: &dyn Progress,
+    ) -> Result<(StudyPlan, StudyOutcome)> {
         let done = in_pool(self.threads, || {
             let plan = Plan {
                 out: p.out.clone(),
@@ -179,10 +183,9 @@ impl StudyRequest {
         Ok((p, done))
     }
 
-    /// The study stored in `dir` and a Slurm job-array script run by the program `exe`.
+    /// The study `p` stored in `dir` and a Slurm job-array script run by the program `exe`.
     /// Returns the script's path and the number of array tasks.
-    pub fn emit_slurm(&self, dir: &Path, exe: &Path) -> Result<(PathBuf, usize)> {
-        let p = self.plan()?;
+    pub fn emit_slurm(p: &StudyPlan, dir: &Path, exe: &Path) -> Result<(PathBuf, usize)> {
         let path = runner::emit_slurm(dir, &p.spec, &p.base_dir, &p.cases, exe)?;
         Ok((path, p.cases.len()))
     }
