@@ -34,5 +34,6 @@ pub use state::body::Body;
 pub use state::particles::Particles;
 pub use state::walls::{Wall, WallShape};
 pub use world::{
-    BodyMaterial, Contact, Divergence, Histories, Partner, StepEnd, World, WorldConfig,
+    BodyMaterial, Budget, Contact, Dissipated, Divergence, Histories, Ledger, Partner, StepEnd,
+    World, WorldConfig,
 };

@@ -56,6 +56,47 @@ pub struct Exerted<R> {
     pub normal: R,
 }
 
+/// The energy a contact took out of the bodies' motion in one step (J), by mechanism: what
+/// the energy budget sums (`World::set_energy_budget`). Zero where the step advances no
+/// spring (`dt` = 0).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Losses<R> {
+    /// The normal dashpot's work, (F_n - k(x) x) v_n dt (F_n after its clamp at zero), and a
+    /// sticking contact's tangential dashpot's, -F_d . v_t dt.
+    pub damping: R,
+    /// Sliding friction's work, mu F_n times the slip the Coulomb cap removed from the
+    /// spring, (|F_s*| - mu F_n) / k_t.
+    pub friction: R,
+    /// The rolling torque's work on the relative rotation, -M_r . (omega_A - omega_B) dt (what
+    /// its spring holds included: `RollingModel::energy`).
+    pub rolling: R,
+    /// What the tangential spring's energy 1/2 k_t |x_s|^2 gained with no work done, as its
+    /// stiffness followed the overlap (Mindlin's k_t ~ x_n^{1/2}; zero for a constant k_t):
+    /// the spring model's own non-conservation, ~1/2 |x_s|^2 (k_t(x_n) - k_t(x_n - v_n dt)).
+    pub stiffening: R,
+}
+
+impl<R: Real> Losses<R> {
+    pub fn zero() -> Self {
+        let z = R::splat(0.0);
+        Self {
+            damping: z,
+            friction: z,
+            rolling: z,
+            stiffening: z,
+        }
+    }
+}
+
+impl Losses<f64> {
+    pub fn add(&mut self, l: &Self) {
+        self.damping += l.damping;
+        self.friction += l.friction;
+        self.rolling += l.rolling;
+        self.stiffening += l.stiffening;
+    }
+}
+
 /// The two materials' elastic constants (what `ContactLaw::between` mixes), as the normal
 /// model reads them: kn = 4/3 E* (Pa, eq. 4), ks = 8 G* (Pa, eq. 5).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -176,6 +217,13 @@ pub trait TypedLaw: Copy {
     fn touches<R: Real>(d2: R, sum: R) -> R::Mask;
     /// One contact, or one group of lanes (see `evaluate`).
     fn evaluate<R: Real>(&self, t: &Touch<R>, s: &mut Springs<R>, dt: R) -> Exerted<R>;
+    /// `evaluate` and the step's losses: the same bits of `Exerted` and springs.
+    fn evaluate_losses<R: Real>(
+        &self,
+        t: &Touch<R>,
+        s: &mut Springs<R>,
+        dt: R,
+    ) -> (Exerted<R>, Losses<R>);
 }
 
 /// A model type out of its kind's enum (`registry.rs` implements it for every model): how a
@@ -215,6 +263,16 @@ where
     fn evaluate<R: Real>(&self, t: &Touch<R>, s: &mut Springs<R>, dt: R) -> Exerted<R> {
         evaluate(self, t, s, dt)
     }
+
+    #[inline(always)]
+    fn evaluate_losses<R: Real>(
+        &self,
+        t: &Touch<R>,
+        s: &mut Springs<R>,
+        dt: R,
+    ) -> (Exerted<R>, Losses<R>) {
+        evaluate_with::<R, N, D, Ro, Co, true>(self, t, s, dt)
+    }
 }
 
 /// Eqs. (1)-(5) and the sub-models for one contact or one group of lanes.
@@ -229,6 +287,27 @@ pub fn evaluate<R: Real, N: NormalModel, D: DampingModel, Ro: RollingModel, Co: 
     s: &mut Springs<R>,
     dt: R,
 ) -> Exerted<R> {
+    evaluate_with::<R, N, D, Ro, Co, false>(c, t, s, dt).0
+}
+
+/// `evaluate`, with the step's losses where `LOSSES` (else zero, and nothing of them computed).
+/// The losses are computed beside the law from its intermediate values and feed nothing back:
+/// the force and springs have the same bits either way.
+#[inline(always)]
+fn evaluate_with<
+    R: Real,
+    N: NormalModel,
+    D: DampingModel,
+    Ro: RollingModel,
+    Co: CohesionModel,
+    const LOSSES: bool,
+>(
+    c: &Coefs<N, D, Ro, Co>,
+    t: &Touch<R>,
+    s: &mut Springs<R>,
+    dt: R,
+) -> (Exerted<R>, Losses<R>) {
+    let mut losses = Losses::zero();
     let zero = R::splat(0.0);
     let n = t.n;
     let sd = t.delta.sqrt();
@@ -255,6 +334,21 @@ pub fn evaluate<R: Real, N: NormalModel, D: DampingModel, Ro: RollingModel, Co: 
     // Most groups in a bed at rest have no sliding contact: skip the root and the division.
     // Scaling the spring by the force's factor keeps F_t = -k_t x_s, |F_t| = mu F_n.
     let stuck = c.damping.sticking(&c.normal, ft, ks_sd, t, vt);
+    if LOSSES {
+        let half = R::splat(0.5);
+        // The dashpot's part of a sticking contact's force, against the tangential slip.
+        let dashpot = R::select(slide, zero, -(stuck.sub(ft).dot(vt) * dt));
+        losses.damping = (fn_ - k * t.delta) * vn * dt + dashpot;
+        // Coulomb's force over the slip the cap removed, mu F_n (|F_s*| - mu F_n) / k_t: the
+        // trial spring's excess over the cap was never a force, so not energy held.
+        let slip = fmax * (ft2.sqrt() - fmax) / ks_sd;
+        losses.friction = R::select(slide, slip, zero);
+        // The spring as it was (turned, its length kept) at the stiffness of the overlap one
+        // step ago, x_n - v_n dt.
+        let before = (t.delta - vn * dt).max0();
+        let ks_before = c.normal.tangential_stiffness(&c.elastic, t, before.sqrt());
+        losses.stiffening = (ks_sd - ks_before) * old2 * half;
+    }
     if R::any(slide) {
         let f = fmax / ft2.sqrt();
         h = V3::select(slide, h.scale(f), h);
@@ -264,15 +358,19 @@ pub fn evaluate<R: Real, N: NormalModel, D: DampingModel, Ro: RollingModel, Co: 
     }
     s.tangential = h;
     let roll = c.rolling.torque(t, fn_, ks_sd, dt, &mut s.rolling);
+    if LOSSES && Ro::ACTIVE {
+        losses.rolling = -(roll.dot(t.w_rel) * dt);
+    }
     let normal = if Co::ACTIVE {
         fn_ - c.cohesion.pull(t)
     } else {
         fn_
     };
-    Exerted {
+    let e = Exerted {
         force: ft.sub(n.scale(normal)),
         lever: n.cross(ft),
         roll,
         normal,
-    }
+    };
+    (e, losses)
 }

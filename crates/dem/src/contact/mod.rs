@@ -89,7 +89,7 @@ mod registry;
 use crate::error::{DemError, check};
 use crate::material::{Material, ShearForm};
 use glam::DVec3;
-pub use law::{Elastic, Exerted, Of, Springs, Touch, TypedLaw};
+pub use law::{Elastic, Exerted, Losses, Of, Springs, Touch, TypedLaw};
 pub use models::*;
 pub use registry::{Cohesion, Damping, Normal, Rolling};
 pub(crate) use registry::{with_cohesion, with_damping, with_normal, with_rolling};
@@ -285,11 +285,34 @@ impl ContactLaw {
         dispatch!(self, |c| c.evaluate(t, s, dt))
     }
 
+    /// `evaluate` and the step's losses (`law::Losses`): the same force and springs.
+    #[inline(always)]
+    pub fn evaluate_losses(
+        &self,
+        t: &Touch<f64>,
+        s: &mut Springs<f64>,
+        dt: f64,
+    ) -> (Exerted<f64>, law::Losses<f64>) {
+        dispatch!(self, |c| c.evaluate_losses(t, s, dt))
+    }
+
     /// Energy stored in one contact (J): the normal model's elastic energy, the tangential
     /// spring's 1/2 k_t |x_s|^2, the rolling spring's and the cohesion's (negative).
     pub fn energy(&self, sqrt_r_star: f64, delta: f64, tangential: DVec3, rolling: DVec3) -> f64 {
+        let e = self.stored(sqrt_r_star, delta, tangential, rolling);
+        e.normal + e.tangential + e.rolling + e.cohesion
+    }
+
+    /// `energy` by where it is stored.
+    pub fn stored(
+        &self,
+        sqrt_r_star: f64,
+        delta: f64,
+        tangential: DVec3,
+        rolling: DVec3,
+    ) -> Stored {
         if delta <= 0.0 {
-            return 0.0;
+            return Stored::default();
         }
         let el = self.elastic();
         let sd = delta.sqrt();
@@ -305,17 +328,33 @@ impl ContactLaw {
             law::NormalModel::energy(&m, &el, sqrt_r_star, delta),
             law::NormalModel::tangential_stiffness(&m, &el, &t, sd)
         ));
-        let mut e = e_n + 0.5 * kt * tangential.length_squared();
         let r_star = sqrt_r_star * sqrt_r_star;
-        e += with_rolling!(self.rolling, |m| law::RollingModel::energy(
-            &m, kt, r_star, rolling
-        ));
-        e + with_cohesion!(self.cohesion, |m| law::CohesionModel::energy(
-            &m,
-            sqrt_r_star,
-            delta
-        ))
+        Stored {
+            normal: e_n,
+            tangential: 0.5 * kt * tangential.length_squared(),
+            rolling: with_rolling!(self.rolling, |m| law::RollingModel::energy(
+                &m, kt, r_star, rolling
+            )),
+            cohesion: with_cohesion!(self.cohesion, |m| law::CohesionModel::energy(
+                &m,
+                sqrt_r_star,
+                delta
+            )),
+        }
     }
+}
+
+/// The energy one contact stores (J), by where (`ContactLaw::stored`).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Stored {
+    /// The normal model's elastic energy.
+    pub normal: f64,
+    /// The tangential spring's 1/2 k_t |x_s|^2.
+    pub tangential: f64,
+    /// The rolling spring's (`epsd2`).
+    pub rolling: f64,
+    /// The cohesion's potential (<= 0).
+    pub cohesion: f64,
 }
 
 /// `$body` with `$c` bound to the typed law (`law::Coefs`, a `TypedLaw`) of `$law`'s

@@ -13,9 +13,9 @@
 //! `PairList::validate` (indices), both run in release builds.
 
 use crate::contact::lanes::{Real, V3};
-use crate::contact::law::{Springs, Touch, TypedLaw};
+use crate::contact::law::{Losses, Springs, Touch, TypedLaw};
 use crate::neighbor::PairOut;
-use crate::pipeline::block::PairBlock;
+use crate::pipeline::block::{PairBlock, add_lanes};
 use std::arch::x86_64::*;
 use std::ops::{Add, BitAnd, Div, Mul, Neg, Sub};
 use std::sync::OnceLock;
@@ -263,18 +263,23 @@ unsafe fn scatter3(base: *mut f64, idx3: __m256i, mask: __mmask8, v: V3<Z>, q: u
 /// # Safety
 /// The CPU has AVX-512 F, VL and DQ (`available()`).
 #[target_feature(enable = "avx512f,avx512vl,avx512dq")]
-pub(crate) unsafe fn pairs<L: TypedLaw>(c: &L, b: PairBlock) {
+pub(crate) unsafe fn pairs<L: TypedLaw>(c: &L, b: PairBlock) -> Losses<f64> {
     // The gathers and stores below are unchecked; these are the bounds they rely on.
     b.check(L::ROLLING_HISTORY);
-    unsafe { pairs_with(c, b) }
+    if b.losses {
+        unsafe { pairs_with::<L, true>(c, b) }
+    } else {
+        unsafe { pairs_with::<L, false>(c, b) }
+    }
 }
 
 /// # Safety
 /// As `pairs`, whose features it is inlined into.
 #[inline(always)]
-unsafe fn pairs_with<L: TypedLaw>(c: &L, b: PairBlock) {
+unsafe fn pairs_with<L: TypedLaw, const LOSSES: bool>(c: &L, b: PairBlock) -> Losses<f64> {
     let PairBlock {
         hist_dt,
+        losses: _,
         g0,
         pos,
         vel,
@@ -356,6 +361,7 @@ unsafe fn pairs_with<L: TypedLaw>(c: &L, b: PairBlock) {
     let accp = acc.as_mut_ptr() as *mut f64;
     let all = Zm([0xff; 2]);
     let dt = Z::splat(hist_dt);
+    let mut lost = Losses::zero();
     let mut g = 0;
     while g < nt {
         let valid = (nt - g).min(16);
@@ -418,7 +424,11 @@ unsafe fn pairs_with<L: TypedLaw>(c: &L, b: PairBlock) {
                 tangential: h_old,
                 rolling: r_old,
             };
-            let e = c.evaluate(&t, &mut s, dt);
+            let (e, l) = if LOSSES {
+                c.evaluate_losses(&t, &mut s, dt)
+            } else {
+                (c.evaluate(&t, &mut s, dt), Losses::zero())
+            };
             let (mut ta, mut tb) = (e.lever.scale(ra), e.lever.scale(rb));
             if L::ROLLING {
                 ta = ta.add(e.roll);
@@ -429,6 +439,19 @@ unsafe fn pairs_with<L: TypedLaw>(c: &L, b: PairBlock) {
             for q in 0..2 {
                 if count[q] == 0 {
                     continue;
+                }
+                if LOSSES {
+                    // Lane after lane, in pair order: the portable kernel's sum.
+                    let a = |x: Z| {
+                        let mut o = [0.0; 8];
+                        _mm512_storeu_pd(o.as_mut_ptr(), x.0[q]);
+                        o
+                    };
+                    add_lanes(
+                        &mut lost,
+                        [a(l.damping), a(l.friction), a(l.rolling), a(l.stiffening)],
+                        count[q],
+                    );
                 }
                 scatter3(histp, kk3[q], vm[q], s.tangential, q);
                 if L::ROLLING_HISTORY {
@@ -468,4 +491,5 @@ unsafe fn pairs_with<L: TypedLaw>(c: &L, b: PairBlock) {
         }
         g += 16;
     }
+    lost
 }

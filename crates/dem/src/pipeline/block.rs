@@ -2,6 +2,7 @@
 //! AVX-512 kernel rests on (`PairBlock::check`). Apart from the kernels (`pairs`, `avx512`)
 //! so that neither depends on the other.
 
+use crate::contact::law::Losses;
 use crate::neighbor::{Acc, PairOut};
 use glam::DVec3;
 
@@ -12,6 +13,8 @@ pub(crate) const TOUCH_SLACK: usize = 16;
 /// One block's pairs: the grain arrays whole, the block's slices of the pair arrays.
 pub(crate) struct PairBlock<'a> {
     pub hist_dt: f64,
+    /// Whether the kernel sums the contacts' losses (`law::Losses`) for the energy budget.
+    pub losses: bool,
     /// First grain of the block: `acc[i - g0]` is grain i's sum.
     pub g0: usize,
     pub pos: &'a [DVec3],
@@ -59,5 +62,16 @@ impl PairBlock<'_> {
                 assert!(a - self.g0 < self.acc.len() && (self.target[k] as usize) < self.acc.len());
             }
         }
+    }
+}
+
+/// Add the first `count` lanes of a group's losses to `sum`, lane after lane.
+#[inline(always)]
+pub(crate) fn add_lanes(sum: &mut Losses<f64>, l: [[f64; 8]; 4], count: usize) {
+    for k in 0..count {
+        sum.damping += l[0][k];
+        sum.friction += l[1][k];
+        sum.rolling += l[2][k];
+        sum.stiffening += l[3][k];
     }
 }

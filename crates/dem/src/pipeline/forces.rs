@@ -6,7 +6,7 @@
 
 use crate::contact::geometry;
 use crate::contact::lanes::V3;
-use crate::contact::law::{Springs, Touch, TypedLaw};
+use crate::contact::law::{Losses, Springs, Touch, TypedLaw};
 use crate::contact::{ContactForce, ContactLaw, dispatch};
 use crate::neighbor::{Acc, ListView, PairOut};
 use crate::pipeline::block::{PairBlock, TOUCH_SLACK};
@@ -27,6 +27,8 @@ pub(crate) struct BodyNow {
 pub(crate) struct Forces<'a> {
     pub law: &'a ContactLaw,
     pub hist_dt: f64,
+    /// Whether each contact's losses are summed (the energy budget).
+    pub losses: bool,
     pub gravity: DVec3,
     pub pos: &'a [DVec3],
     pub vel: &'a [DVec3],
@@ -113,10 +115,40 @@ pub(crate) struct Item<'a> {
     pub body_roll: &'a mut [DVec3],
 }
 
-/// A block's forces on the walls, and its force and torque on the body.
-pub(crate) type Partial = ([DVec3; MAX_WALLS], DVec3, DVec3);
+/// A block's forces on the walls, its force and torque on the body, and its contacts' losses
+/// (zero unless summed).
+pub(crate) struct Partial {
+    pub on_wall: [DVec3; MAX_WALLS],
+    pub on_body: DVec3,
+    pub body_torque: DVec3,
+    pub losses: KindLosses,
+}
 
-/// The law on one scalar contact with its springs (`roll`: the rolling spring, if kept).
+/// Losses (`law::Losses`) by kind of contact, each summed in the pass's order.
+#[derive(Clone, Copy)]
+pub(crate) struct KindLosses {
+    pub pairs: Losses<f64>,
+    /// The grains' contacts with the walls (and, in `World`, the body's).
+    pub walls: Losses<f64>,
+    /// The grains' contacts with the body.
+    pub body: Losses<f64>,
+}
+
+impl Default for KindLosses {
+    fn default() -> Self {
+        Self {
+            pairs: Losses::zero(),
+            walls: Losses::zero(),
+            body: Losses::zero(),
+        }
+    }
+}
+
+/// `sum += l`, term by term.
+#[inline(always)]
+
+/// The law on one scalar contact with its springs (`roll`: the rolling spring, if kept); its
+/// losses added to `lost` if given.
 #[inline(always)]
 pub(crate) fn contact(
     law: &ContactLaw,
@@ -124,8 +156,9 @@ pub(crate) fn contact(
     hist: &mut DVec3,
     roll: Option<&mut DVec3>,
     dt: f64,
+    lost: Option<&mut Losses<f64>>,
 ) -> ContactForce {
-    dispatch!(*law, |c| contact_typed(&c, t, hist, roll, dt))
+    dispatch!(*law, |c| contact_typed(&c, t, hist, roll, dt, lost))
 }
 
 /// `contact` with the law's sub-models as types.
@@ -136,12 +169,20 @@ pub(crate) fn contact_typed<L: TypedLaw>(
     hist: &mut DVec3,
     roll: Option<&mut DVec3>,
     dt: f64,
+    lost: Option<&mut Losses<f64>>,
 ) -> ContactForce {
     let mut s = Springs {
         tangential: (*hist).into(),
         rolling: roll.as_ref().map_or(V3::zero(), |r| (**r).into()),
     };
-    let e = c.evaluate(t, &mut s, dt);
+    let e = match lost {
+        Some(sum) => {
+            let (e, l) = c.evaluate_losses(t, &mut s, dt);
+            sum.add(&l);
+            e
+        }
+        None => c.evaluate(t, &mut s, dt),
+    };
     *hist = s.tangential.into();
     if let Some(r) = roll {
         *r = s.rolling.into();
@@ -248,6 +289,8 @@ impl Forces<'_> {
         let wall_roll = !it.wall_roll.is_empty();
         let mut on_wall = [DVec3::ZERO; MAX_WALLS];
         let (mut on_body, mut body_torque) = (DVec3::ZERO, DVec3::ZERO);
+        let mut lost = KindLosses::default();
+        let summed = self.losses;
         // The next block's grains are read by this block's pairs into it (half of the
         // crossing pairs, measured at 415k grains) before that block's own pass brings them
         // in: fetch them into L2 meanwhile, one grain per grain of this block. 415k grains,
@@ -276,9 +319,10 @@ impl Forces<'_> {
                             let t =
                                 wall_touch(delta, nrm, radius[k], vel[k], omega[k], self.mass[k]);
                             let roll = wall_roll.then(|| &mut it.wall_roll[s]);
+                            let sum = summed.then_some(&mut lost.walls);
                             let c = match &typed_walls[wi] {
-                                Some(cw) => contact_typed(cw, &t, h, roll, hist_dt),
-                                None => contact(law, &t, h, roll, hist_dt),
+                                Some(cw) => contact_typed(cw, &t, h, roll, hist_dt, sum),
+                                None => contact(law, &t, h, roll, hist_dt, sum),
                             };
                             fk += c.force;
                             tk += torque_on_a(law, radius[k], &c);
@@ -309,9 +353,10 @@ impl Forces<'_> {
                 };
                 let law = self.body_law;
                 let roll = body_roll.then(|| &mut it.body_roll[m]);
+                let sum = summed.then_some(&mut lost.body);
                 let c = match &typed_body {
-                    Some(cb) => contact_typed(cb, &t, h, roll, hist_dt),
-                    None => contact(law, &t, h, roll, hist_dt),
+                    Some(cb) => contact_typed(cb, &t, h, roll, hist_dt, sum),
+                    None => contact(law, &t, h, roll, hist_dt, sum),
                 };
                 let a = &mut acc[k - g0];
                 a.force += c.force;
@@ -337,10 +382,11 @@ impl Forces<'_> {
             &mut it.roll[..m]
         };
         let l = &self.list;
-        pair_pass(
+        lost.pairs = pair_pass(
             c,
             PairBlock {
                 hist_dt,
+                losses: summed,
                 g0,
                 pos,
                 vel,
@@ -359,7 +405,12 @@ impl Forces<'_> {
                 out,
             },
         );
-        (on_wall, on_body, body_torque)
+        Partial {
+            on_wall,
+            on_body,
+            body_torque,
+            losses: lost,
+        }
     }
 }
 
@@ -378,12 +429,11 @@ fn prefetch<T>(x: &T) {
 }
 /// The pair pass on one block with the law `c`, with the fastest kernel this CPU runs.
 #[inline(always)]
-fn pair_pass<L: TypedLaw>(c: &L, b: PairBlock) {
+fn pair_pass<L: TypedLaw>(c: &L, b: PairBlock) -> Losses<f64> {
     #[cfg(target_arch = "x86_64")]
     if crate::pipeline::avx512::available() {
         // SAFETY: the CPU has the features (checked above).
-        unsafe { crate::pipeline::avx512::pairs(c, b) };
-        return;
+        return unsafe { crate::pipeline::avx512::pairs(c, b) };
     }
-    crate::pipeline::pairs::portable(c, b);
+    crate::pipeline::pairs::portable(c, b)
 }

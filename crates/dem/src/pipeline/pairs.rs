@@ -9,9 +9,9 @@
 
 use crate::contact::geometry;
 use crate::contact::lanes::{F8, V3};
-use crate::contact::law::{Springs, Touch, TypedLaw};
+use crate::contact::law::{Losses, Springs, Touch, TypedLaw};
 use crate::neighbor::PairOut;
-use crate::pipeline::block::PairBlock;
+use crate::pipeline::block::{PairBlock, add_lanes};
 use glam::DVec3;
 
 /// Contacts per group of the portable kernel.
@@ -20,10 +20,17 @@ const LANES: usize = 8;
 /// The portable kernel: scalar pass 1, the law `LANES` pairs at a time. Inlined into the
 /// block's force pass: measured 4 % fewer instructions there than called (callgrind, 8 cm
 /// bed, 300 steps: 5.16 -> 4.97 G in the pass).
+///
+/// Returns the block's losses (zero unless `b.losses`): the touching pairs' summed in their
+/// order, as the AVX-512 kernel sums them.
 #[inline(always)]
-pub(crate) fn portable<L: TypedLaw>(c: &L, b: PairBlock) {
+pub(crate) fn portable<L: TypedLaw>(c: &L, b: PairBlock) -> Losses<f64> {
     b.check(L::ROLLING_HISTORY);
-    portable_with(c, b)
+    if b.losses {
+        portable_with::<L, true>(c, b)
+    } else {
+        portable_with::<L, false>(c, b)
+    }
 }
 
 /// Pass 1, branch-free (about half the listed pairs touch, at random): the touching ones
@@ -52,9 +59,10 @@ pub(crate) fn touching_pass<L: TypedLaw>(
 }
 
 #[inline(always)]
-fn portable_with<L: TypedLaw>(c: &L, b: PairBlock) {
+fn portable_with<L: TypedLaw, const LOSSES: bool>(c: &L, b: PairBlock) -> Losses<f64> {
     let PairBlock {
         hist_dt,
+        losses: _,
         g0,
         pos,
         vel,
@@ -73,6 +81,7 @@ fn portable_with<L: TypedLaw>(c: &L, b: PairBlock) {
         out,
     } = b;
     let nt = touching_pass::<L>(pos, radius, ii, jj, state, touching);
+    let mut lost = Losses::zero();
     // Pass 2: the law on LANES touching pairs at a time; a short last group repeats its last
     // pair in the spare lanes, whose results are not used.
     for g in (0..nt).step_by(LANES) {
@@ -125,7 +134,18 @@ fn portable_with<L: TypedLaw>(c: &L, b: PairBlock) {
             tangential: V3::from_lanes(h),
             rolling: V3::from_lanes(hr),
         };
-        let e = c.evaluate(&t, &mut s, F8::splat(hist_dt));
+        let e = if LOSSES {
+            let (e, l) = c.evaluate_losses(&t, &mut s, F8::splat(hist_dt));
+            let a = |x: F8| x.to_array();
+            add_lanes(
+                &mut lost,
+                [a(l.damping), a(l.friction), a(l.rolling), a(l.stiffening)],
+                LANES.min(nt - g),
+            );
+            e
+        } else {
+            c.evaluate(&t, &mut s, F8::splat(hist_dt))
+        };
         let (mut ta, mut tb) = (e.lever.scale(ra), e.lever.scale(rb));
         if L::ROLLING {
             ta = ta.add(e.roll);
@@ -161,6 +181,7 @@ fn portable_with<L: TypedLaw>(c: &L, b: PairBlock) {
             }
         }
     }
+    lost
 }
 
 #[cfg(test)]
@@ -260,7 +281,9 @@ mod tests {
         c
     }
 
-    fn run(c: &mut Case, law: &ContactLaw, kernel: fn(&ContactLaw, PairBlock)) {
+    type Kernel = fn(&ContactLaw, PairBlock) -> Losses<f64>;
+
+    fn run(c: &mut Case, law: &ContactLaw, kernel: Kernel, losses: bool) -> Losses<f64> {
         let mut touching = vec![0; c.i.len() + TOUCH_SLACK];
         let mut none = Vec::new();
         let roll = if law.rolling.has_spring() {
@@ -272,6 +295,7 @@ mod tests {
             law,
             PairBlock {
                 hist_dt: 1.5e-6,
+                losses,
                 g0: 0,
                 pos: &c.pos,
                 vel: &c.vel,
@@ -289,11 +313,13 @@ mod tests {
                 acc: &mut c.acc,
                 out: &mut c.out,
             },
-        );
+        )
     }
 
-    /// The pass written plainly, pair by pair with the scalar law: what both kernels must give.
-    fn reference(law: &ContactLaw, b: PairBlock) {
+    /// The pass written plainly, pair by pair with the scalar law: what both kernels must give,
+    /// the losses summed in pair order.
+    fn reference(law: &ContactLaw, b: PairBlock) -> Losses<f64> {
+        let mut lost = Losses::zero();
         for k in 0..b.state.len() {
             let (a, j) = (b.i[k] as usize, b.j[k] as usize);
             let (ra, rb) = (b.radius[a], b.radius[j]);
@@ -330,7 +356,11 @@ mod tests {
                 }
                 .into(),
             };
-            let c: crate::contact::ContactForce = law.evaluate(&t, &mut s, b.hist_dt).into();
+            let (e, l) = law.evaluate_losses(&t, &mut s, b.hist_dt);
+            if b.losses {
+                lost.add(&l);
+            }
+            let c: crate::contact::ContactForce = e.into();
             b.hist[k] = s.tangential.into();
             if rolling {
                 b.roll[k] = s.rolling.into();
@@ -356,6 +386,7 @@ mod tests {
                 };
             }
         }
+        lost
     }
 
     /// The portable kernel, and the AVX-512 one where this CPU has it, against `reference`,
@@ -383,7 +414,6 @@ mod tests {
                 }))
                 .unwrap(),
         ];
-        type Kernel = fn(&ContactLaw, PairBlock);
         let portable: Kernel = |l, b| crate::contact::dispatch!(*l, |c| portable(&c, b));
         let mut kernels: Vec<(&str, Kernel)> = vec![("portable", portable)];
         #[cfg(target_arch = "x86_64")]
@@ -435,9 +465,25 @@ mod tests {
                 "{} pairs",
                 want.i.len()
             );
+            let mut want_lost = Vec::new();
             for _ in 0..3 {
-                run(&mut want, &law, reference);
+                want_lost.push(run(&mut want, &law, reference, true));
             }
+            let lost_bits = |l: &[Losses<f64>]| -> Vec<[u64; 4]> {
+                l.iter()
+                    .map(|x| [x.damping, x.friction, x.rolling, x.stiffening].map(f64::to_bits))
+                    .collect()
+            };
+            // Damping took energy each step, sliding did where contacts are fast, and no
+            // mechanism did negative work.
+            for l in &want_lost {
+                assert!(
+                    l.damping > 0.0 && l.friction >= 0.0 && l.rolling >= 0.0,
+                    "{l:?}"
+                );
+            }
+            let slid: f64 = want_lost.iter().map(|l| l.friction).sum();
+            assert!(slow || slid > 0.0, "seed {seed}: no sliding");
             let touching = want.state.iter().filter(|&&s| s & 1 != 0).count();
             let crossing = want.target.iter().filter(|&&t| t >= 500).count();
             assert!(
@@ -445,16 +491,27 @@ mod tests {
                 "{touching} touching, {crossing} crossing"
             );
             for &(name, kernel) in &kernels {
-                let mut got = case(seed, slow);
-                // Three steps, so that springs carry over and touching bits shift.
-                for _ in 0..3 {
-                    run(&mut got, &law, kernel);
+                for losses in [false, true] {
+                    let mut got = case(seed, slow);
+                    // Three steps, so that springs carry over and touching bits shift.
+                    let lost: Vec<_> = (0..3)
+                        .map(|_| run(&mut got, &law, kernel, losses))
+                        .collect();
+                    if losses {
+                        assert_eq!(
+                            lost_bits(&lost),
+                            lost_bits(&want_lost),
+                            "{name}, seed {seed}"
+                        );
+                    } else {
+                        assert!(lost.iter().all(|l| *l == Losses::zero()), "{name}");
+                    }
+                    assert_eq!(got.state, want.state, "{name}, seed {seed}");
+                    assert_eq!(bits(&got.hist), bits(&want.hist), "{name}, seed {seed}");
+                    assert_eq!(bits(&got.roll), bits(&want.roll), "{name}, seed {seed}");
+                    assert_eq!(forces(&got), forces(&want), "{name}, seed {seed}");
+                    assert_eq!(outs(&got), outs(&want), "{name}, seed {seed}");
                 }
-                assert_eq!(got.state, want.state, "{name}, seed {seed}");
-                assert_eq!(bits(&got.hist), bits(&want.hist), "{name}, seed {seed}");
-                assert_eq!(bits(&got.roll), bits(&want.roll), "{name}, seed {seed}");
-                assert_eq!(forces(&got), forces(&want), "{name}, seed {seed}");
-                assert_eq!(outs(&got), outs(&want), "{name}, seed {seed}");
             }
         }
     }

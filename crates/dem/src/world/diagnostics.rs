@@ -108,7 +108,7 @@ impl Seen<'_> {
             };
         }
         let (mut h, mut r) = (self.tangential, self.rolling);
-        contact(self.law, &self.touch, &mut h, Some(&mut r), 0.0)
+        contact(self.law, &self.touch, &mut h, Some(&mut r), 0.0, None)
     }
 }
 

@@ -16,11 +16,13 @@
 //! result is bit-identical for any number of threads.
 
 mod diagnostics;
+mod energy;
 mod rebuild;
 mod springs;
 mod step;
 
 pub use diagnostics::{Contact, Divergence, Partner};
+pub use energy::{Budget, Dissipated, Ledger};
 pub use springs::Histories;
 pub use step::StepEnd;
 
@@ -198,6 +200,8 @@ struct State {
     wall_force: Vec<DVec3>,
     time: f64,
     steps: u64,
+    /// The energy budget's work so far (`set_energy_budget`; zero while it is off).
+    ledger: Ledger,
 }
 
 /// What follows from the state, rebuilt when a world is read back (`World::from_state`).
@@ -220,6 +224,8 @@ struct Options {
     scan_all: bool,
     /// Keep each pair's force of every evaluation (`contacts()` exact, at some cost in speed).
     record_pair_forces: bool,
+    /// Sum the contacts' losses into the state's ledger (`set_energy_budget`).
+    energy_budget: bool,
 }
 
 /// The engine's world, in four parts: its state (what a checkpoint holds), what is derived
@@ -239,7 +245,7 @@ pub struct World {
 
 /// The version of `State`'s layout, written before it: a world of another version is refused
 /// by name, not misread.
-pub const STATE_VERSION: u32 = 2;
+pub const STATE_VERSION: u32 = 3;
 
 /// A world as written: the state under its layout's version.
 #[derive(serde::Serialize)]
@@ -311,6 +317,7 @@ impl World {
                 wall_force: Vec::new(),
                 time: 0.0,
                 steps: 0,
+                ledger: Ledger::default(),
             },
             derived: Derived {
                 laws: Laws::of_grains(grain),

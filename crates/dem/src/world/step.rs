@@ -1,6 +1,7 @@
 //! The step, as its list of stages (`World::run_watching`), each timed by its counter.
 
 use super::World;
+use crate::contact::law::Losses;
 use crate::counters::Lap;
 use crate::neighbor::{Acc, PairOut};
 use crate::parallel::team;
@@ -203,6 +204,7 @@ impl World {
         let ctx = forces::Forces {
             law: &self.derived.laws.grain,
             hist_dt,
+            losses: self.options.energy_budget,
             gravity: self.state.config.gravity,
             pos: &p.pos,
             vel: &p.vel,
@@ -304,11 +306,14 @@ impl World {
     fn take_partials(&mut self, partial: &[Partial]) {
         let g = self.state.config.gravity;
         for w in 0..self.state.walls.len() {
-            self.state.wall_force[w] = partial.iter().fold(DVec3::ZERO, |s, a| s + a.0[w]);
+            self.state.wall_force[w] = partial.iter().fold(DVec3::ZERO, |s, a| s + a.on_wall[w]);
         }
         if let Some(b) = &mut self.state.body {
-            b.force = b.mass * g + partial.iter().fold(DVec3::ZERO, |s, a| s + a.1);
-            b.torque = partial.iter().fold(DVec3::ZERO, |s, a| s + a.2);
+            b.force = b.mass * g + partial.iter().fold(DVec3::ZERO, |s, a| s + a.on_body);
+            b.torque = partial.iter().fold(DVec3::ZERO, |s, a| s + a.body_torque);
+        }
+        if self.options.energy_budget {
+            self.state.ledger.add(partial.iter().map(|a| a.losses));
         }
     }
 
@@ -325,7 +330,10 @@ impl World {
                     let law = &self.derived.laws.body_wall[wi];
                     let t = forces::wall_touch(delta, n, b.radius, b.vel, b.omega, b.mass);
                     let roll = law.rolling.has_spring().then(|| &mut bl.wall_roll[wi]);
-                    let c = forces::contact(law, &t, h, roll, hist_dt);
+                    let mut lost = Losses::zero();
+                    let sum = self.options.energy_budget.then_some(&mut lost);
+                    let c = forces::contact(law, &t, h, roll, hist_dt, sum);
+                    self.state.ledger.add_wall(&lost);
                     b.force += c.force;
                     b.torque += torque_on_a(law, b.radius, &c);
                     self.state.wall_force[wi] -= c.force;
