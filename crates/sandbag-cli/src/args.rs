@@ -236,6 +236,10 @@ pub struct BenchArgs {
     /// measure its cost (default: none, the paper's law).
     #[arg(long, default_value_t = 0.0)]
     pub rolling_friction: f64,
+    /// Sum the energy budget's losses in the force pass (as `output.energy_budget` does in a
+    /// run), to measure its cost.
+    #[arg(long)]
+    pub energy_budget: bool,
 }
 
 /// `sandbag study collect DIR`.

@@ -161,6 +161,7 @@ fn bench(b: args::BenchArgs) -> Result<()> {
         rounds,
         one_row,
         rolling_friction,
+        energy_budget,
     } = b;
     let asked = sandbag::bench::Asked {
         thickness,
@@ -201,6 +202,7 @@ fn bench(b: args::BenchArgs) -> Result<()> {
                     impact_steps,
                     rounds,
                     rolling_friction,
+                    energy_budget,
                 };
                 sandbag::bench::table::run(&source, &plan, &Printed)
             }

@@ -103,6 +103,21 @@ fn finish(dir: &Path, report: RunReport) -> Result<()> {
             p.time_s * 1e3,
         );
     }
+    if let Some(e) = &sum.energy_budget {
+        outln!(
+            "energy: {:.4} J in; {:.1} % damping, {:.1} % friction, {:.1} % rolling, {:.1} % still moving, {:.1} % stored (walls' contacts {:.1} %, the projectile's {:.1} %); residual {:+.2} % (largest {:.2} %)",
+            e.energy_in_j,
+            1e2 * e.damping,
+            1e2 * e.friction,
+            1e2 * e.rolling,
+            1e2 * e.kinetic,
+            1e2 * e.stored,
+            1e2 * e.walls_dissipated,
+            1e2 * e.projectile_dissipated,
+            1e2 * e.residual,
+            1e2 * e.worst_residual
+        );
+    }
     for label in ["P_b", "P_a"] {
         if r.peaks.iter().filter(|p| p.label == label).count() > 1 {
             outln!(

@@ -2074,6 +2074,7 @@ fn every_file_a_run_or_study_writes_is_documented() {
     let run = t.path().join("run");
     let out = sandbag(&t.path().join("cache"))
         .args(["run", "--quiet", "--set", &from])
+        .args(["--set", "output.energy_budget=true"])
         .args(["--snapshots", "peak,P_b,0.057", "--vtk", "0.0005", "--out"])
         .arg(&run)
         .timeout(std::time::Duration::from_secs(120))
@@ -2088,7 +2089,7 @@ fn every_file_a_run_or_study_writes_is_documented() {
     std::fs::write(
         &study_file,
         format!(
-            "name = \"speeds\"\nbase = \"paper\"\nrealisations = 2\n[set]\n\"bed.from\" = {:?}\n[sweep]\n\"projectile.speed\" = [3.0, 5.0]\n",
+            "name = \"speeds\"\nbase = \"paper\"\nrealisations = 2\n[set]\n\"bed.from\" = {:?}\n\"output.energy_budget\" = true\n[sweep]\n\"projectile.speed\" = [3.0, 5.0]\n",
             bed.to_str().unwrap()
         ),
     )
@@ -2238,4 +2239,81 @@ fn a_run_logged_to_a_file_writes_progress_lines() {
         .filter(|l| l.starts_with("bed: ") && l.contains(" KE/grain "))
         .count();
     assert!(progress >= 1, "{err}");
+}
+
+/// `output.energy_budget`: the run prints where the energy went and the residual, writes the
+/// budget's columns and `energy_budget.png`, and its forces are those of the run without it,
+/// bit for bit (the budget reads the dynamics, never steers them).
+#[test]
+fn the_energy_budget_closes_and_changes_no_force() {
+    let t = tempfile::tempdir().unwrap();
+    let bed = lattice_bed_of(t.path(), 3);
+    let from = format!("bed.from={:?}", bed.to_str().unwrap());
+    let run = |dir: &str, budget: bool| {
+        let out_dir = t.path().join(dir);
+        let out = sandbag(&t.path().join("cache"))
+            .args(["--threads", "2", "run", "--quiet", "--set", &from])
+            .args(["--set", &format!("output.energy_budget={budget}")])
+            .arg("--out")
+            .arg(&out_dir)
+            .timeout(std::time::Duration::from_secs(300))
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        (out_dir, String::from_utf8_lossy(&out.stdout).to_string())
+    };
+    let (on, stdout) = run("on", true);
+    let (off, plain) = run("off", false);
+    assert!(
+        stdout.contains("energy: ") && stdout.contains("residual"),
+        "{stdout}"
+    );
+    assert!(!plain.contains("energy: "), "{plain}");
+    let csv = std::fs::read_to_string(on.join("timeseries.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    assert_eq!(header.len(), 21, "{header:?}");
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let plain_csv = std::fs::read_to_string(off.join("timeseries.csv")).unwrap();
+    assert_eq!(plain_csv.lines().next().unwrap().split(',').count(), 7);
+    // The same forces and trajectory, sample by sample.
+    for (a, b) in csv.lines().zip(plain_csv.lines()).skip(1) {
+        let a: Vec<&str> = a.split(',').collect();
+        assert_eq!(a[..7].join(","), b);
+    }
+    let e = &summary(&on)["energy_budget"];
+    let f = |k: &str| e[k].as_f64().unwrap();
+    let energy_in = f("energy_in_J");
+    assert!((4.0..5.0).contains(&energy_in), "{e}");
+    // Every sample's residual within 3 % of what came in (measured about 1 %).
+    let worst = csv
+        .lines()
+        .skip(1)
+        .map(|l| {
+            l.split(',')
+                .nth(col("residual_J"))
+                .unwrap()
+                .parse::<f64>()
+                .unwrap()
+                .abs()
+        })
+        .fold(0.0, f64::max);
+    assert!(
+        worst < 0.03 * energy_in,
+        "residual {worst} J of {energy_in} J"
+    );
+    assert!(
+        (f("worst_residual") - worst / energy_in).abs() < 1e-6,
+        "{e}"
+    );
+    let sum = f("damping") + f("friction") + f("rolling") + f("kinetic") + f("stored");
+    let want = 1.0 + f("stiffening") + f("residual");
+    assert!((sum - want).abs() < 1e-9, "{sum} against {want}: {e}");
+    assert!(f("damping") > 0.0 && f("friction") > 0.0, "{e}");
+    assert!(summary(&off).get("energy_budget").is_none());
+    assert!(on.join("energy_budget.png").is_file() && on.join("energy_budget.svg").is_file());
+    assert!(!off.join("energy_budget.png").exists());
 }

@@ -123,8 +123,9 @@ pub fn fnv1a(bytes: &[u8]) -> u64 {
 /// Bump when `run::checkpoint::Checkpoint`, `setup::bed::Deposition` or anything in them
 /// changes shape. 8: the engine's world saved as its state alone (`dem::world::STATE_VERSION`
 /// 2), laws and options rebuilt on load; the registry's models. 9: `bed.friction_change` in
-/// the scenario, a bed's relaxation time in its statistics.
-pub const FORMAT: u32 = 10;
+/// the scenario, a bed's relaxation time in its statistics. 11: the energy budget's ledger in
+/// the world's state (`STATE_VERSION` 3), its rows in the drop's samples.
+pub const FORMAT: u32 = 11;
 const HEADER: usize = 12 + 4 + 8 + 8;
 
 /// The file layout above around any serialisable value, under a 12-byte magic.

@@ -101,12 +101,14 @@ pub fn fresh_run_dir(label: &str) -> PathBuf {
 /// The files a run writes at the top of its folder: cleared by `--force`, with the files its
 /// record lists under `snapshots/` and `vtk/` (`crate::output::record::WRITTEN`), so that an old run's
 /// snapshots and frames do not sit beside the new results.
-const RUN_OUTPUTS: [&str; 7] = [
+const RUN_OUTPUTS: [&str; 9] = [
     "scenario.toml",
     "timeseries.csv",
     "summary.json",
     "bottom_force.png",
     "bottom_force.svg",
+    "energy_budget.png",
+    "energy_budget.svg",
     CHECKPOINT,
     "copied_from.txt",
 ];
@@ -399,6 +401,7 @@ fn drive(s: &Scenario, mut ck: Checkpoint, dir: &Path, hooks: &Hooks) -> Result<
     ck.drop
         .world
         .set_record_pair_forces(drop::records_pair_forces(s));
+    ck.drop.world.set_energy_budget(s.output.energy_budget);
     // Before the first checkpoint: a run killed at any point leaves a folder that
     // `sandbag resume` continues.
     let scenario_path = dir.join("scenario.toml");

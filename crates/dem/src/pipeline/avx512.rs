@@ -267,10 +267,20 @@ pub(crate) unsafe fn pairs<L: TypedLaw>(c: &L, b: PairBlock) -> Losses<f64> {
     // The gathers and stores below are unchecked; these are the bounds they rely on.
     b.check(L::ROLLING_HISTORY);
     if b.losses {
-        unsafe { pairs_with::<L, true>(c, b) }
+        unsafe { pairs_losses(c, b) }
     } else {
         unsafe { pairs_with::<L, false>(c, b) }
     }
+}
+
+/// The pass with its losses, kept out of line as `pairs::portable_losses` is.
+///
+/// # Safety
+/// As `pairs`.
+#[inline(never)]
+#[target_feature(enable = "avx512f,avx512vl,avx512dq")]
+unsafe fn pairs_losses<L: TypedLaw>(c: &L, b: PairBlock) -> Losses<f64> {
+    unsafe { pairs_with::<L, true>(c, b) }
 }
 
 /// # Safety

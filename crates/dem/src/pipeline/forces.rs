@@ -144,8 +144,21 @@ impl Default for KindLosses {
     }
 }
 
-/// `sum += l`, term by term.
-#[inline(always)]
+/// The law with its losses, added to `sum`: out of line, so that the block's force pass,
+/// which inlines `contact_typed` at each of its wall and body sites, keeps the code it had
+/// without the budget (`pairs::portable_losses`).
+#[inline(never)]
+fn evaluate_adding_losses<L: TypedLaw>(
+    c: &L,
+    t: &Touch<f64>,
+    s: &mut Springs<f64>,
+    dt: f64,
+    sum: &mut Losses<f64>,
+) -> crate::contact::Exerted<f64> {
+    let (e, l) = c.evaluate_losses(t, s, dt);
+    sum.add(&l);
+    e
+}
 
 /// The law on one scalar contact with its springs (`roll`: the rolling spring, if kept); its
 /// losses added to `lost` if given.
@@ -176,11 +189,7 @@ pub(crate) fn contact_typed<L: TypedLaw>(
         rolling: roll.as_ref().map_or(V3::zero(), |r| (**r).into()),
     };
     let e = match lost {
-        Some(sum) => {
-            let (e, l) = c.evaluate_losses(t, &mut s, dt);
-            sum.add(&l);
-            e
-        }
+        Some(sum) => evaluate_adding_losses(c, t, &mut s, dt, sum),
         None => c.evaluate(t, &mut s, dt),
     };
     *hist = s.tangential.into();

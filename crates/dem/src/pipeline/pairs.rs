@@ -27,10 +27,18 @@ const LANES: usize = 8;
 pub(crate) fn portable<L: TypedLaw>(c: &L, b: PairBlock) -> Losses<f64> {
     b.check(L::ROLLING_HISTORY);
     if b.losses {
-        portable_with::<L, true>(c, b)
+        portable_losses(c, b)
     } else {
         portable_with::<L, false>(c, b)
     }
+}
+
+/// The pass with its losses, called rather than inlined: a second copy of the pass inlined
+/// into the block's force pass cost the pass without them 1.6 % more instructions
+/// (callgrind, 8 cm bed), as the inliner then left more of the loop's helpers out of line.
+#[inline(never)]
+fn portable_losses<L: TypedLaw>(c: &L, b: PairBlock) -> Losses<f64> {
+    portable_with::<L, true>(c, b)
 }
 
 /// Pass 1, branch-free (about half the listed pairs touch, at random): the touching ones

@@ -34,8 +34,10 @@ pub fn static_bed(
     threads: usize,
     warmup: u64,
     steps: u64,
+    energy_budget: bool,
 ) -> Result<BenchResult, DemError> {
     timed(spec, pos, radius, threads, steps, |w| {
+        w.set_energy_budget(energy_budget);
         w.run(warmup);
         Ok(())
     })

@@ -13,6 +13,8 @@ pub struct Plan {
     pub impact_steps: u64,
     pub rounds: u32,
     pub rolling_friction: f64,
+    /// Sum the energy budget's losses in the force pass (`dem::World::set_energy_budget`).
+    pub energy_budget: bool,
 }
 
 pub fn run(source: &Source, plan: &Plan, p: &dyn Print) -> Result<()> {
@@ -23,6 +25,7 @@ pub fn run(source: &Source, plan: &Plan, p: &dyn Print) -> Result<()> {
         impact_steps,
         rounds,
         rolling_friction,
+        energy_budget,
     } = *plan;
     super::check(&super::Asked {
         thickness,
@@ -41,11 +44,16 @@ pub fn run(source: &Source, plan: &Plan, p: &dyn Print) -> Result<()> {
     // The bed is the paper's (cached), whatever the law measured on it.
     let (pos, rad) = source.grains(&BedSpec::paper(thickness))?;
     p.out(&format!(
-        "bench: static bed, {} grains, dt = {:.4e} s, skin = {} m, {} timed steps{}\n",
+        "bench: static bed, {} grains, dt = {:.4e} s, skin = {} m, {} timed steps{}{}\n",
         pos.len(),
         spec.dt()?,
         spec.skin,
         steps,
+        if energy_budget {
+            ", the energy budget summed"
+        } else {
+            ""
+        },
         if rounds > 1 {
             format!(", {rounds} rounds of the thread counts in turn (medians)")
         } else {
@@ -55,7 +63,7 @@ pub fn run(source: &Source, plan: &Plan, p: &dyn Print) -> Result<()> {
     let mut runs: Vec<Vec<BenchResult>> = threads.iter().map(|_| Vec::new()).collect();
     for round in 1..=rounds {
         for (k, &t) in threads.iter().enumerate() {
-            let r = super::static_bed(&spec, &pos, &rad, t, 200, steps)?;
+            let r = super::static_bed(&spec, &pos, &rad, t, 200, steps, energy_budget)?;
             if rounds > 1 {
                 p.note(&format!(
                     "round {round}/{rounds}: {t} threads {:.3e} particle-steps/s",

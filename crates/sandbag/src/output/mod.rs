@@ -2,6 +2,7 @@
 //! run wrote (`record`), contact snapshots (`snapshots`), VTK files, plots, the §5 pictures.
 
 pub mod chains;
+pub mod energy;
 pub mod plot;
 pub mod record;
 pub mod repose;

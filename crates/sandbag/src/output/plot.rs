@@ -106,6 +106,32 @@ pub enum Kind {
     /// A shaded band between `Curve::bars` (low, high) at each point's x (a mean curve's
     /// spread over realisations).
     Band,
+    /// A filled bar at each point's x from its `Curve::bars` low to high: one layer of a
+    /// stacked bar chart (each case's share of a whole, one curve per share).
+    Stacked,
+}
+
+/// The width of a stacked bar: 70 % of the closest two x of the chart's stacked curves (a
+/// tenth of the x range for one).
+fn bar_width(c: &Chart) -> f64 {
+    let mut xs: Vec<f64> = c
+        .curves
+        .iter()
+        .filter(|s| s.kind == Kind::Stacked)
+        .flat_map(|s| s.points.iter().map(|p| p.0))
+        .filter(|x| x.is_finite())
+        .collect();
+    xs.sort_by(f64::total_cmp);
+    xs.dedup();
+    let gap = xs
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .fold(f64::INFINITY, f64::min);
+    if gap.is_finite() {
+        0.7 * gap
+    } else {
+        0.1 * xs.first().map_or(1.0, |x| x.abs().max(1e-12))
+    }
 }
 
 #[derive(Debug, Clone)]
@@ -244,7 +270,7 @@ where
             .iter()
             .copied()
             .filter(|p| p.0.is_finite() && p.1.is_finite());
-        if s.kind != Kind::Band && !s.bars.is_empty() {
+        if !matches!(s.kind, Kind::Band | Kind::Stacked) && !s.bars.is_empty() {
             for (p, (lo, hi)) in s.points.iter().zip(&s.bars) {
                 if !(p.0.is_finite() && lo.is_finite() && hi.is_finite()) {
                     continue;
@@ -271,6 +297,20 @@ where
                     .collect();
                 chart
                     .draw_series(std::iter::once(Polygon::new(edge, color.mix(0.2).filled())))
+                    .map_err(e)?
+            }
+            Kind::Stacked => {
+                let h = 0.5 * bar_width(c);
+                chart
+                    .draw_series(
+                        s.points
+                            .iter()
+                            .zip(&s.bars)
+                            .filter(|(p, b)| p.0.is_finite() && b.0.is_finite() && b.1.is_finite())
+                            .map(|(p, b)| {
+                                Rectangle::new([(p.0 - h, b.0), (p.0 + h, b.1)], color.filled())
+                            }),
+                    )
                     .map_err(e)?
             }
             Kind::Faint => chart
@@ -300,6 +340,11 @@ where
             anno.label(s.name.as_str()).legend(move |(x, y)| {
                 let style = color.stroke_width(2);
                 match kind {
+                    Kind::Stacked => {
+                        EmptyElement::at((x, y))
+                            + PathElement::new(vec![(0, 0), (20, 0)], color.stroke_width(8))
+                            + Circle::new((10, 0), 0, color.filled())
+                    }
                     Kind::Band => {
                         EmptyElement::at((x, y))
                             + PathElement::new(
@@ -389,7 +434,12 @@ fn bounds(c: &Chart) -> (f64, f64, f64, f64) {
         x0 = if x0.is_finite() { x0 - 0.5 } else { 0.0 };
         x1 = x0 + 1.0;
     }
-    let pad = 0.02 * (x1 - x0);
+    let bars = c.curves.iter().any(|s| s.kind == Kind::Stacked);
+    let pad = if bars {
+        0.6 * bar_width(c)
+    } else {
+        0.02 * (x1 - x0)
+    };
     let y1 = if y1 > y0 {
         y1 + 0.05 * (y1 - y0)
     } else {

@@ -1,9 +1,11 @@
-//! The run folder: `scenario.toml`, `timeseries.csv`, `summary.json`, `bottom_force.png/.svg`.
+//! The run folder: `scenario.toml`, `timeseries.csv`, `summary.json`, `bottom_force.png/.svg`,
+//! `energy_budget.png/.svg`.
 //! Every file is written atomically.
 
 use crate::files::write_atomic;
 use crate::output::plot::{Series, line_plot};
 use crate::run::drop::{DropResult, Sample};
+use crate::run::energy::{EnergyRow, EnergySummary};
 use crate::setup::bed::BedStats;
 use crate::setup::scenario::Scenario;
 use serde::{Deserialize, Serialize};
@@ -42,11 +44,13 @@ pub fn read_timeseries(text: &str) -> Result<Vec<Sample>, CsvError> {
                 line: n + 1,
                 why: e.to_string(),
             })?;
-        // Six columns: a run folder from before the container force.
-        if v.len() != 6 && v.len() != 7 {
+        // Six columns: a run folder from before the container force; seven: without the
+        // energy budget.
+        let budget = 7 + EnergyRow::COLUMNS.len();
+        if v.len() != 6 && v.len() != 7 && v.len() != budget {
             return Err(CsvError {
                 line: n + 1,
-                why: format!("{} columns, expected 7", v.len()),
+                why: format!("{} columns, expected 7 or {budget}", v.len()),
             });
         }
         out.push(Sample {
@@ -57,6 +61,7 @@ pub fn read_timeseries(text: &str) -> Result<Vec<Sample>, CsvError> {
             projectile_vz_m_s: v[4],
             kinetic_energy_j: v[5],
             container_force_n: v.get(6).copied().unwrap_or(f64::NAN),
+            energy: (v.len() == budget).then(|| EnergyRow::from_values(&v[7..])),
         });
     }
     Ok(out)
@@ -65,10 +70,19 @@ pub fn read_timeseries(text: &str) -> Result<Vec<Sample>, CsvError> {
 /// `timeseries.csv`: one row per sample.
 pub fn timeseries_csv(r: &DropResult) -> String {
     let mut out = String::from(
-        "time_s,bottom_force_N,projectile_force_N,projectile_z_m,projectile_vz_m_s,kinetic_energy_J,container_force_N\n",
+        "time_s,bottom_force_N,projectile_force_N,projectile_z_m,projectile_vz_m_s,kinetic_energy_J,container_force_N",
     );
+    // The budget's columns where every sample has them (a run with the budget on).
+    let budget = !r.samples.is_empty() && r.samples.iter().all(|s| s.energy.is_some());
+    if budget {
+        for c in EnergyRow::COLUMNS {
+            out.push(',');
+            out.push_str(c);
+        }
+    }
+    out.push('\n');
     for s in &r.samples {
-        let _ = writeln!(
+        let _ = write!(
             out,
             "{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e}",
             s.time_s,
@@ -79,6 +93,12 @@ pub fn timeseries_csv(r: &DropResult) -> String {
             s.kinetic_energy_j,
             s.container_force_n
         );
+        if let (true, Some(e)) = (budget, s.energy) {
+            for x in e.values() {
+                let _ = write!(out, ",{x:.9e}");
+            }
+        }
+        out.push('\n');
     }
     out
 }
@@ -132,6 +152,9 @@ pub struct Summary {
     #[serde(deserialize_with = "nan_if_null")]
     pub dt_s: f64,
     pub end_reason: crate::run::drop::RunEnd,
+    /// Where the energy brought in went, as fractions of it (`output.energy_budget`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub energy_budget: Option<EnergySummary>,
     #[serde(deserialize_with = "nan_if_null")]
     pub impact_speed_m_s: f64,
     #[serde(deserialize_with = "nan_if_null")]
@@ -199,6 +222,7 @@ impl Summary {
             crater_depth_m: r.crater_depth_m,
             reached_plate: r.reached_plate,
             end_reason: r.end_reason.clone(),
+            energy_budget: r.energy,
             steps: r.steps,
             particle_steps_per_second: if r.wall_time_s > 0.0 {
                 particle_steps / r.wall_time_s
@@ -233,6 +257,14 @@ impl Summary {
 pub fn read_summary(dir: &Path) -> Option<Summary> {
     let text = std::fs::read_to_string(dir.join("summary.json")).ok()?;
     serde_json::from_str(&text).ok()
+}
+
+/// Every budget row finite and of a plottable size (a diverged run's are not).
+fn e_finite(samples: &[Sample]) -> bool {
+    samples
+        .iter()
+        .filter_map(|s| s.energy)
+        .all(|e| e.values().iter().all(|x| x.is_finite() && x.abs() < 1e9))
 }
 
 /// What a run folder records of the bed a run started from.
@@ -290,6 +322,32 @@ pub fn write(dir: &Path, s: &Scenario, bed: &RunBed, r: &DropResult) -> crate::R
         // Leave no plot of an earlier run in a reused (--force) folder.
         for ext in ["png", "svg"] {
             let _ = std::fs::remove_file(dir.join(format!("bottom_force.{ext}")));
+        }
+    }
+    // The energy budget against time, where the run summed it.
+    let chart = r.energy.as_ref().and_then(|e| {
+        crate::output::energy::budget_chart(
+            &format!("Energy budget, H = {:.1} cm", 100.0 * r.surface_m),
+            &r.samples,
+            e,
+        )
+    });
+    match chart {
+        Some(c) if e_finite(&r.samples) => {
+            let tmp = dir.join(".energy_budget.tmp");
+            crate::output::plot::figure(&tmp, &[c], 1, (1000, 600))?;
+            for ext in ["png", "svg"] {
+                std::fs::rename(
+                    tmp.with_extension(ext),
+                    dir.join(format!("energy_budget.{ext}")),
+                )
+                .map_err(io("energy_budget"))?;
+            }
+        }
+        _ => {
+            for ext in ["png", "svg"] {
+                let _ = std::fs::remove_file(dir.join(format!("energy_budget.{ext}")));
+            }
         }
     }
     crate::output::snapshots::write_snapshots(dir, s, r)?;

@@ -1,6 +1,7 @@
 //! The drop (paper §3): the projectile falls analytically to just above the bed, then the
 //! impact is simulated; probes sample the bottom-plate force and the projectile's state.
 
+use crate::run::energy::{EnergyRow, EnergySummary};
 use crate::run::snapshot::{self, Snapshot, When};
 use crate::setup::bed::{Bed, top_layer_mean_height, world_of};
 use crate::setup::container::{CYLINDER, PLATE};
@@ -28,6 +29,10 @@ pub struct Sample {
     /// NaN.
     #[serde(default = "nan")]
     pub container_force_n: f64,
+    /// Where the energy is (`output.energy_budget`; None: not asked for, or a folder from
+    /// before the budget).
+    #[serde(default)]
+    pub energy: Option<EnergyRow>,
 }
 
 fn nan() -> f64 {
@@ -78,6 +83,8 @@ pub struct DropResult {
     /// The contact snapshots taken (see `output.snapshots`).
     #[serde(skip)]
     pub snapshots: Vec<Snapshot>,
+    /// Where the energy went (`output.energy_budget`).
+    pub energy: Option<EnergySummary>,
 }
 
 /// Steps between two health checks of the world (NaN, grains through walls, deep overlaps).
@@ -139,6 +146,9 @@ pub struct Drop {
     energy_start: f64,
     /// The kinetic energy at the start (J), the scale of the slack.
     kinetic_start: f64,
+    /// The energy budget when the drop began (`output.energy_budget`; None: not summed).
+    #[serde(default)]
+    budget_start: Option<dem::Budget>,
     /// The rebound test's running state: a function of the samples, so not checkpointed
     /// (rebuilt from them after a resume).
     #[serde(skip)]
@@ -260,12 +270,14 @@ impl Drop {
         )?;
         w.set_time(t_start);
         w.set_record_pair_forces(records_pair_forces(s));
+        w.set_energy_budget(s.output.energy_budget);
         // Grains that start overlapping (a bad bed file, say) are caught before any step.
         w.prime();
         w.health(s.run.max_overlap).map_err(DropError::BadStart)?;
         let kinetic_start = w.kinetic_energy();
         let energy_start = kinetic_start + w.potential_energy() + w.elastic_energy();
         Ok(Self {
+            budget_start: s.output.energy_budget.then(|| w.budget()),
             energy_start,
             kinetic_start,
             rebound: ReboundWatch::default(),
@@ -341,6 +353,10 @@ impl Drop {
                 projectile_vz_m_s: b.vel.z,
                 kinetic_energy_j: grains_energy + b.kinetic_energy(),
                 container_force_n: fc.max(0.0),
+                energy: self
+                    .budget_start
+                    .as_ref()
+                    .map(|b0| EnergyRow::new(b0, &w.budget())),
             };
             self.samples.push(sample);
             if !self.snap_plan.is_empty() {
@@ -499,6 +515,10 @@ impl Drop {
             particle_steps: self.particle_steps_before,
             samples: self.samples.clone(),
             snapshots: self.snap_plan.iter().filter_map(|x| x.2.clone()).collect(),
+            energy: self.budget_start.as_ref().and_then(|b0| {
+                let rows: Vec<EnergyRow> = self.samples.iter().filter_map(|x| x.energy).collect();
+                EnergySummary::new(b0.kinetic(), b0.stored(), &rows)
+            }),
         }
     }
 }

@@ -3,5 +3,6 @@
 pub mod checkpoint;
 pub mod drop;
 pub mod end;
+pub mod energy;
 pub mod heap;
 pub mod snapshot;

@@ -272,6 +272,11 @@ pub const KEYS: &[KeyDoc] = &[
         "m",
         "force chains: width of the slab through the axis",
     ),
+    k(
+        "output.energy_budget",
+        "bool",
+        "sum where the energy goes (damping, friction, rolling, stored, kinetic) at every sample: columns in timeseries.csv, fractions in summary.json (about 8 % of the step; off unless set, on in the built-in factor studies)",
+    ),
 ];
 
 /// The doc of `key`.

@@ -203,6 +203,11 @@ pub struct Output {
     pub chain_threshold: f64,
     /// Force chains: width of the vertical slab through the axis (m).
     pub slab_width: f64,
+    /// Sum the energy budget (where the energy goes: damping, friction, rolling, stored,
+    /// kinetic) at every sample: extra columns in timeseries.csv, fractions in summary.json.
+    /// Off by default: it costs about 8 % of the step (the losses in the force pass, a pass
+    /// over the contacts per sample). The built-in factor studies turn it on.
+    pub energy_budget: bool,
 }
 
 impl Default for Container {
@@ -301,6 +306,7 @@ impl Default for Output {
             vtk_interval: 0.0,
             chain_threshold: 1.0,
             slab_width: 0.01,
+            energy_budget: false,
         }
     }
 }

@@ -207,6 +207,8 @@ pub struct CaseMetrics {
     pub reached_plate: bool,
     pub end_reason: String,
     pub diverged: bool,
+    /// Where the energy went (`output.energy_budget`; None: not summed).
+    pub energy: Option<crate::run::energy::EnergySummary>,
     /// Not in study.csv (it differs from run to run).
     #[serde(skip)]
     pub wall_time_s: f64,
@@ -274,6 +276,7 @@ impl CaseMetrics {
             reached_plate: summary.reached_plate,
             end_reason: summary.end_reason.text(),
             diverged: summary.diverged(),
+            energy: summary.energy_budget,
             wall_time_s: summary.wall_time_s,
             bed_wall_time_s: summary.bed_wall_time_s,
         }
@@ -317,7 +320,11 @@ pub fn study_csv(rows: &[CaseMetrics]) -> String {
     for k in &keys {
         out += &format!(",{k}");
     }
-    out += ",particles,bed_thickness_m,packing_fraction,packing_fraction_global,coordination,bed_energy_per_grain_J,bed_max_speed_m_s,bed_at_rest,contact_time_s,impact_speed_m_s,P_b_N,P_b_time_s,P_b_projectile_bottom_m,P_b_projectile_force_N,P_a_N,P_a_time_s,P_a_projectile_bottom_m,P_a_projectile_force_N,max_peak_N,max_peak_time_s,peak_dt_s,peak_dS_m,impact_duration_s,crater_depth_m,reached_plate,end_reason\n";
+    out += ",particles,bed_thickness_m,packing_fraction,packing_fraction_global,coordination,bed_energy_per_grain_J,bed_max_speed_m_s,bed_at_rest,contact_time_s,impact_speed_m_s,P_b_N,P_b_time_s,P_b_projectile_bottom_m,P_b_projectile_force_N,P_a_N,P_a_time_s,P_a_projectile_bottom_m,P_a_projectile_force_N,max_peak_N,max_peak_time_s,peak_dt_s,peak_dS_m,impact_duration_s,crater_depth_m,reached_plate,end_reason";
+    for c in ENERGY_COLUMNS {
+        out += &format!(",{c}");
+    }
+    out.push('\n');
     let opt = |x: Option<f64>| x.map_or(String::new(), |v| format!("{v:.6e}"));
     for r in rows {
         out += &format!("{},{},{}", r.case, r.realisation, r.seed);
@@ -339,7 +346,7 @@ pub fn study_csv(rows: &[CaseMetrics]) -> String {
             .join(",")
         };
         out += &format!(
-            ",{},{:.6e},{:.6e},{:.6e},{:.4},{:.3e},{:.3e},{},{:.6e},{:.6e},{},{},{:.6e},{:.6e},{},{},{:.6e},{:.6e},{},\"{}\"\n",
+            ",{},{:.6e},{:.6e},{:.6e},{:.4},{:.3e},{:.3e},{},{:.6e},{:.6e},{},{},{:.6e},{:.6e},{},{},{:.6e},{:.6e},{},\"{}\"",
             r.particles,
             r.bed_thickness_m,
             r.packing_fraction,
@@ -362,9 +369,40 @@ pub fn study_csv(rows: &[CaseMetrics]) -> String {
             r.reached_plate,
             r.end_reason.replace('"', "'")
         );
+        let e = r.energy.as_ref();
+        for x in [
+            e.map(|e| e.energy_in_j),
+            e.map(|e| e.damping),
+            e.map(|e| e.friction),
+            e.map(|e| e.rolling),
+            e.map(|e| e.kinetic),
+            e.map(|e| e.stored),
+            e.map(|e| e.stiffening),
+            e.map(|e| e.walls_dissipated),
+            e.map(|e| e.projectile_dissipated),
+            e.map(|e| e.residual),
+        ] {
+            out += &format!(",{}", opt(x));
+        }
+        out.push('\n');
     }
     out
 }
+
+/// study.csv's energy budget columns (blank for a run without it): `energy_in_J`, then the
+/// fractions of it of `run::energy::EnergySummary`.
+pub const ENERGY_COLUMNS: [&str; 10] = [
+    "energy_in_J",
+    "damping_fraction",
+    "friction_fraction",
+    "rolling_fraction",
+    "kinetic_fraction",
+    "stored_fraction",
+    "stiffening_fraction",
+    "walls_dissipated_fraction",
+    "projectile_dissipated_fraction",
+    "energy_residual_fraction",
+];
 
 /// The runs of each case: runs that differ only in `run.seed` (bed realisations, or a sweep
 /// over the seed) form one group, in order of first appearance. Diverged runs are kept (the
@@ -489,6 +527,12 @@ fn mean_row(key: Vec<(String, String)>, g: &[&CaseMetrics]) -> CaseMetrics {
         reached_plate: g.iter().any(|r| r.reached_plate),
         end_reason: format!("mean of {} realisations", g.len()),
         diverged: false,
+        energy: crate::run::energy::EnergySummary::mean(
+            &g.iter()
+                .map(|r| r.energy)
+                .collect::<Option<Vec<_>>>()
+                .unwrap_or_default(),
+        ),
         wall_time_s: g.iter().map(|r| r.wall_time_s).sum(),
         bed_wall_time_s: g.iter().map(|r| r.bed_wall_time_s).sum(),
     }
@@ -855,6 +899,7 @@ mod tests {
             projectile_vz_m_s: 0.0,
             kinetic_energy_j: 0.0,
             container_force_n: f,
+            energy: None,
         }
     }
 

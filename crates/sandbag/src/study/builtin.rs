@@ -66,6 +66,7 @@ base = "paper"
 realisations = "auto"
 max_realisations = 9
 [set]
+"output.energy_budget" = true
 "bed.parent_thickness" = 0.08
 [sweep]
 "bed.thickness" = [0.0, 0.004, 0.005, 0.0075, 0.008, 0.01, 0.0125, 0.015, 0.0175, 0.02, 0.0225, 0.025, 0.0275, 0.03, 0.035, 0.04, 0.045, 0.05, 0.06, 0.07, 0.08]
@@ -87,6 +88,7 @@ const FRICTION: &str = r#"name = "friction"
 base = "paper"
 realisations = 3
 [set]
+"output.energy_budget" = true
 "bed.thickness" = 0.08
 [sweep]
 "material.friction" = [0.0, 0.1, 0.2, 0.5, 1.0]
@@ -112,6 +114,7 @@ const PACKING: &str = r#"name = "packing"
 base = "paper"
 realisations = 3
 [set]
+"output.energy_budget" = true
 "bed.thickness" = 0.08
 "material.friction" = 0.5
 [sweep]

@@ -82,6 +82,30 @@ impl Stat {
         Some(st)
     }
 
+    /// As `of`, for a fraction of a whole (a share of the energy): the interval is taken on
+    /// the logit scale, logit(mean) -+ t sd / (mean (1 - mean) sqrt(n)) (the delta method),
+    /// so that it stays inside (0, 1); to first order in sd it is the Student-t interval. A
+    /// sample with a value outside [0, 1] keeps the Student-t interval.
+    pub fn of_fraction(v: &[f64]) -> Option<Stat> {
+        let mut st = Stat::of(v)?;
+        if v.iter().any(|x| !(0.0..=1.0).contains(x)) {
+            return Some(st);
+        }
+        if let (Some(sd), Some(_)) = (st.sd, st.ci) {
+            let m = st.mean;
+            st.ci = Some(if m > 0.0 && m < 1.0 {
+                let h = t_quantile(0.5 + 0.5 * LEVEL, (st.n - 1) as f64) * sd
+                    / (m * (1.0 - m) * (st.n as f64).sqrt());
+                let logit = (m / (1.0 - m)).ln();
+                let inv = |x: f64| 1.0 / (1.0 + (-x).exp());
+                (inv(logit - h), inv(logit + h))
+            } else {
+                (m, m)
+            });
+        }
+        Some(st)
+    }
+
     /// The same statistic of `scale` times the values.
     pub fn scaled(&self, scale: f64) -> Stat {
         let s = |x: f64| scale * x;

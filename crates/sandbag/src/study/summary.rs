@@ -10,9 +10,28 @@ use serde::Serialize;
 pub struct Metric {
     pub name: &'static str,
     pub of: fn(&CaseMetrics, Option<f64>) -> Option<f64>,
-    /// It cannot be negative (a force, a time, a depth, a count): its interval respects that
-    /// (`Stat::of_positive`).
-    pub positive: bool,
+    /// The values it can have, which its interval respects.
+    pub range: Range,
+}
+
+/// What values a quantity can have.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Range {
+    Any,
+    /// Not negative: a force, a time, a depth, a count (`Stat::of_positive`).
+    Positive,
+    /// A share of a whole, in [0, 1] (`Stat::of_fraction`).
+    Fraction,
+}
+
+impl Range {
+    pub fn stat(self, v: &[f64]) -> Option<Stat> {
+        match self {
+            Range::Any => Stat::of(v),
+            Range::Positive => Stat::of_positive(v),
+            Range::Fraction => Stat::of_fraction(v),
+        }
+    }
 }
 
 /// Every quantity summarised, in the order of summary.csv. `lambda` uses the study's P0 (the
@@ -21,87 +40,128 @@ pub const METRICS: &[Metric] = &[
     Metric {
         name: "P_b_N",
         of: |r, _| r.p_b.map(|p| p.force_n),
-        positive: true,
+        range: Range::Positive,
     },
     Metric {
         name: "P_a_N",
         of: |r, _| r.p_a.map(|p| p.force_n),
-        positive: true,
+        range: Range::Positive,
     },
     Metric {
         name: "max_peak_N",
         of: |r, _| Some(r.max_peak_n),
-        positive: true,
+        range: Range::Positive,
     },
     Metric {
         name: "lambda",
         of: |r, p0| p0.map(|p0| (p0 - r.max_peak_n) / p0),
-        positive: false,
+        range: Range::Any,
     },
     Metric {
         name: "peak_dt_s",
         of: |r, _| r.peak_dt_s,
-        positive: true,
+        range: Range::Positive,
     },
     Metric {
         name: "peak_dS_m",
         of: |r, _| r.peak_ds_m,
-        positive: true,
+        range: Range::Positive,
     },
     Metric {
         name: "impact_duration_s",
         of: |r, _| Some(r.impact_duration_s),
-        positive: true,
+        range: Range::Positive,
     },
     Metric {
         name: "crater_depth_m",
         of: |r, _| Some(r.crater_depth_m),
-        positive: true,
+        range: Range::Positive,
     },
     Metric {
         name: "packing_fraction",
         of: |r, _| Some(r.packing_fraction),
-        positive: true,
+        range: Range::Positive,
     },
     Metric {
         name: "packing_fraction_global",
         of: |r, _| Some(r.packing_fraction_global),
-        positive: true,
+        range: Range::Positive,
     },
     Metric {
         name: "coordination",
         of: |r, _| Some(r.coordination),
-        positive: true,
+        range: Range::Positive,
     },
     Metric {
         name: "bed_thickness_m",
         of: |r, _| Some(r.bed_thickness_m),
-        positive: true,
+        range: Range::Positive,
     },
     Metric {
         name: "particles",
         of: |r, _| Some(r.particles as f64),
-        positive: true,
+        range: Range::Positive,
     },
     Metric {
         name: "contact_time_s",
         of: |r, _| Some(r.contact_time_s),
-        positive: true,
+        range: Range::Positive,
     },
     Metric {
         name: "P_b_time_s",
         of: |r, _| r.p_b.map(|p| p.time_s),
-        positive: true,
+        range: Range::Positive,
     },
     Metric {
         name: "P_a_time_s",
         of: |r, _| r.p_a.map(|p| p.time_s),
-        positive: true,
+        range: Range::Positive,
     },
     Metric {
         name: "max_peak_time_s",
         of: |r, _| Some(r.max_peak_time_s),
-        positive: true,
+        range: Range::Positive,
+    },
+    // Where the energy brought in went by the end of the run (`output.energy_budget`).
+    Metric {
+        name: "damping_fraction",
+        of: |r, _| r.energy.map(|e| e.damping),
+        range: Range::Fraction,
+    },
+    Metric {
+        name: "friction_fraction",
+        of: |r, _| r.energy.map(|e| e.friction),
+        range: Range::Fraction,
+    },
+    Metric {
+        name: "rolling_fraction",
+        of: |r, _| r.energy.map(|e| e.rolling),
+        range: Range::Fraction,
+    },
+    Metric {
+        name: "kinetic_fraction",
+        of: |r, _| r.energy.map(|e| e.kinetic),
+        range: Range::Fraction,
+    },
+    Metric {
+        name: "stored_fraction",
+        of: |r, _| r.energy.map(|e| e.stored),
+        range: Range::Any,
+    },
+    Metric {
+        name: "walls_dissipated_fraction",
+        of: |r, _| r.energy.map(|e| e.walls_dissipated),
+        range: Range::Fraction,
+    },
+    Metric {
+        name: "projectile_dissipated_fraction",
+        of: |r, _| r.energy.map(|e| e.projectile_dissipated),
+        range: Range::Fraction,
+    },
+    Metric {
+        name: "energy_residual_fraction",
+        of: |r, _| r.energy.map(|e| e.residual),
+        range: Range::Any,
     },
 ];
 
@@ -165,12 +225,7 @@ pub fn summarise(rows: &[CaseMetrics], p0: Option<f64>) -> Vec<CaseSummary> {
                 .iter()
                 .map(|m| {
                     let v: Vec<f64> = ok.iter().filter_map(|r| (m.of)(r, p0)).collect();
-                    let st = if m.positive {
-                        Stat::of_positive(&v)
-                    } else {
-                        Stat::of(&v)
-                    };
-                    (m.name, st)
+                    (m.name, m.range.stat(&v))
                 })
                 .collect();
             CaseSummary {

@@ -9,7 +9,7 @@ use crate::study::result::{StudyKind, StudyResult};
 use crate::study::stats::Stat;
 use std::path::{Path, PathBuf};
 
-fn chart(title: &str, x: &str, y: &str, curves: Vec<Curve>) -> Chart {
+pub(super) fn chart(title: &str, x: &str, y: &str, curves: Vec<Curve>) -> Chart {
     Chart {
         title: title.into(),
         x_label: x.into(),
@@ -110,7 +110,7 @@ fn micro_figures(dir: &Path, s: &StudyResult) -> crate::Result<Vec<(PathBuf, Str
 }
 
 /// Where a study's figures go, and the list of those written.
-struct Sink<'a> {
+pub(super) struct Sink<'a> {
     dir: PathBuf,
     name: &'a str,
     out: Vec<(PathBuf, String)>,
@@ -118,7 +118,7 @@ struct Sink<'a> {
 
 impl Sink<'_> {
     /// Write the figure `name` of `charts` and keep it with its caption.
-    fn put(
+    pub(super) fn put(
         &mut self,
         name: &str,
         caption: String,
@@ -152,12 +152,15 @@ fn study_figures(dir: &Path, s: &StudyResult) -> crate::Result<Vec<(PathBuf, Str
         StudyKind::Other => other_figures(&mut sink, s)?,
         StudyKind::ImpactLaws => impact_laws_figures(&mut sink, s)?,
     }
+    if !matches!(s.kind(), StudyKind::Sensitivity | StudyKind::ImpactLaws) {
+        super::energy::energy_figures(&mut sink, s)?;
+    }
     Ok(sink.out)
 }
 
 /// A quantity of every case with its spread: the case means with their 95 % intervals (error
 /// bars; none for a case of one realisation) and each realisation's own point, faint.
-struct Spread {
+pub(super) struct Spread {
     means: Vec<(f64, f64)>,
     bars: Vec<(f64, f64)>,
     each: Vec<(f64, f64)>,
@@ -185,7 +188,7 @@ impl Spread {
         Self::of_rows_as(&s.rows, x, y, scale, false)
     }
 
-    fn of_rows(
+    pub(super) fn of_rows(
         rows: &[CaseMetrics],
         x: impl Fn(&CaseMetrics) -> f64,
         y: impl Fn(&CaseMetrics) -> Option<f64>,
@@ -235,7 +238,7 @@ impl Spread {
     }
 
     /// The means with error bars (named `name`) and the realisations faint, in colour `col`.
-    fn curves(&self, name: &str, col: usize) -> Vec<Curve> {
+    pub(super) fn curves(&self, name: &str, col: usize) -> Vec<Curve> {
         let mut v = vec![
             Curve::line(name, self.means.clone())
                 .with(Kind::Points, col)
@@ -300,7 +303,7 @@ fn aligned(runs: &[(&CaseMetrics, &[Sample])]) -> Aligned {
 }
 
 /// The realisations of each case with their histories (runs that diverged left out).
-fn case_histories(s: &StudyResult) -> Vec<Vec<(&CaseMetrics, &[Sample])>> {
+pub(super) fn case_histories(s: &StudyResult) -> Vec<Vec<(&CaseMetrics, &[Sample])>> {
     analysis::case_group_indices(&s.rows)
         .into_iter()
         .map(|g| {
@@ -408,7 +411,7 @@ fn history_figures(sink: &mut Sink, s: &StudyResult) -> crate::Result<()> {
 }
 
 /// Said of every figure with error bars.
-const BARS: &str = "Points: case means over the bed realisations, bars their 95 % interval (Student t), faint: each realisation.";
+pub(super) const BARS: &str = "Points: case means over the bed realisations, bars their 95 % interval (Student t), faint: each realisation.";
 
 /// §3: the peaks against H (Fig. 6a), the maximum peak and lambda with H_c (Fig. 6b), dS and
 /// dt between the peaks with the fits (Fig. 7), duration and crater (Fig. 8).

@@ -1,7 +1,8 @@
-//! A study's report: the comparison with the paper (`comparison`), the figures (`figures`),
-//! the page (`html`).
+//! A study's report: the comparison with the paper (`comparison`), the figures (`figures`,
+//! the energy budget's in `energy`), the page (`html`).
 
 pub mod comparison;
+mod energy;
 pub mod figures;
 pub mod html;
 
