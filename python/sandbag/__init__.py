@@ -102,7 +102,9 @@ class Run:
             (s since release), ``bottom_force_N`` (vertical force on the bottom plate, N),
             ``projectile_force_N`` (N), ``projectile_z_m`` (projectile centre height above
             the plate, m), ``projectile_vz_m_s`` (m/s), ``kinetic_energy_J`` (J),
-            ``container_force_N`` (plate plus cylinder wall, N).
+            ``container_force_N`` (plate plus cylinder wall, N); with ``output.energy_budget``
+            the budget's columns too (``damping_J``, ``friction_J``, ``residual_J``, ...:
+            docs/usage.md).
         summary: ``summary.json`` as a dict (peak force in N, times in s, lengths in m, the
             bed's statistics, the stage times).
         scenario: the run's resolved scenario (``scenario.toml``) as a dict of sections.
@@ -129,6 +131,14 @@ class Run:
     def peak_bottom_force_N(self) -> float:
         """The largest bottom-plate force (N)."""
         return float(self.summary["peak_bottom_force_N"])
+
+    @property
+    def energy_budget(self) -> Optional[Dict[str, float]]:
+        """Where the energy brought in went (``summary.json``'s ``energy_budget``: fractions
+        of ``energy_in_J`` for ``damping``, ``friction``, ``rolling``, ``kinetic``, ``stored``,
+        ``residual``, ...), or None for a run without ``output.energy_budget``."""
+        e = self.summary.get("energy_budget")
+        return dict(e) if e is not None else None
 
     @property
     def end_reason(self) -> str:

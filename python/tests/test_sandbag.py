@@ -61,6 +61,23 @@ def test_a_bed_run_gives_the_same_bits_on_one_and_two_threads_and_from_the_cli(
     assert a.peak_bottom_force_N < 0.8 * PAPER_BARE_PLATE_N
 
 
+def test_the_energy_budget_reads_back_and_closes(tmp_path, thin):
+    r = sandbag.run(
+        set={**from_bed(thin), "output.energy_budget": True}, out=tmp_path / "e", quiet=True
+    )
+    e = r.energy_budget
+    assert e is not None and 4.0 < e["energy_in_J"] < 5.0
+    shares = e["damping"] + e["friction"] + e["rolling"] + e["kinetic"] + e["stored"]
+    assert shares == pytest.approx(1.0 + e["stiffening"] + e["residual"], abs=1e-9)
+    ts = r.timeseries
+    assert np.abs(ts["residual_J"]).max() < 0.03 * e["energy_in_J"]
+    assert ts["damping_J"][-1] == pytest.approx(e["damping"] * e["energy_in_J"], rel=1e-6)
+    plain = sandbag.run(set=from_bed(thin), out=tmp_path / "p", quiet=True)
+    assert plain.energy_budget is None and "damping_J" not in plain.timeseries
+    # The budget reads the dynamics and changes none of it.
+    assert np.array_equal(plain.timeseries["bottom_force_N"], ts["bottom_force_N"])
+
+
 def test_load_run_reads_a_folder_back_and_to_pandas(tmp_path, thin):
     r = sandbag.run(set=from_bed(thin), out=tmp_path / "r", quiet=True)
     again = sandbag.load_run(r.path)

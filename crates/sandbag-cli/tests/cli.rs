@@ -2317,3 +2317,43 @@ fn the_energy_budget_closes_and_changes_no_force() {
     assert!(on.join("energy_budget.png").is_file() && on.join("energy_budget.svg").is_file());
     assert!(!off.join("energy_budget.png").exists());
 }
+
+/// The budget's ledger is in the checkpoint: a run stopped part way and resumed writes the
+/// uninterrupted run's budget columns to the byte.
+#[test]
+fn an_interrupted_run_with_the_energy_budget_resumes_to_the_same_bytes() {
+    let t = tempfile::tempdir().unwrap();
+    let from = format!("bed.from={:?}", lattice_bed(t.path()).to_str().unwrap());
+    let args = ["--quiet", "--set", &from, "--set", "output.energy_budget=true"];
+    let whole = t.path().join("whole");
+    sandbag(t.path())
+        .arg("run")
+        .args(args)
+        .arg("--out")
+        .arg(&whole)
+        .assert()
+        .success();
+    let cut = t.path().join("cut");
+    let out = sandbag(t.path())
+        .env("SANDBAG_STOP_AFTER_SAMPLES", "150")
+        .arg("run")
+        .args(args)
+        .arg("--out")
+        .arg(&cut)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(130));
+    sandbag(t.path())
+        .arg("resume")
+        .arg(&cut)
+        .arg("--quiet")
+        .assert()
+        .success();
+    let a = std::fs::read_to_string(whole.join("timeseries.csv")).unwrap();
+    assert!(a.starts_with("time_s,") && a.lines().next().unwrap().contains("residual_J"));
+    assert_eq!(a, std::fs::read_to_string(cut.join("timeseries.csv")).unwrap());
+    assert_eq!(
+        summary(&whole)["energy_budget"],
+        summary(&cut)["energy_budget"]
+    );
+}

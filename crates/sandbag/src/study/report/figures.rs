@@ -9,7 +9,7 @@ use crate::study::result::{StudyKind, StudyResult};
 use crate::study::stats::Stat;
 use std::path::{Path, PathBuf};
 
-pub(super) fn chart(title: &str, x: &str, y: &str, curves: Vec<Curve>) -> Chart {
+fn chart(title: &str, x: &str, y: &str, curves: Vec<Curve>) -> Chart {
     Chart {
         title: title.into(),
         x_label: x.into(),
@@ -110,7 +110,7 @@ fn micro_figures(dir: &Path, s: &StudyResult) -> crate::Result<Vec<(PathBuf, Str
 }
 
 /// Where a study's figures go, and the list of those written.
-pub(super) struct Sink<'a> {
+struct Sink<'a> {
     dir: PathBuf,
     name: &'a str,
     out: Vec<(PathBuf, String)>,
@@ -118,7 +118,7 @@ pub(super) struct Sink<'a> {
 
 impl Sink<'_> {
     /// Write the figure `name` of `charts` and keep it with its caption.
-    pub(super) fn put(
+    fn put(
         &mut self,
         name: &str,
         caption: String,
@@ -153,14 +153,17 @@ fn study_figures(dir: &Path, s: &StudyResult) -> crate::Result<Vec<(PathBuf, Str
         StudyKind::ImpactLaws => impact_laws_figures(&mut sink, s)?,
     }
     if !matches!(s.kind(), StudyKind::Sensitivity | StudyKind::ImpactLaws) {
-        super::energy::energy_figures(&mut sink, s)?;
+        let mut put = |n: &str, c: String, ch: Vec<Chart>, cols: usize, size: (u32, u32)| {
+            sink.put(n, c, ch, cols, size)
+        };
+        super::energy::energy_figures(&mut put, s, case_label)?;
     }
     Ok(sink.out)
 }
 
 /// A quantity of every case with its spread: the case means with their 95 % intervals (error
 /// bars; none for a case of one realisation) and each realisation's own point, faint.
-pub(super) struct Spread {
+struct Spread {
     means: Vec<(f64, f64)>,
     bars: Vec<(f64, f64)>,
     each: Vec<(f64, f64)>,
@@ -188,7 +191,7 @@ impl Spread {
         Self::of_rows_as(&s.rows, x, y, scale, false)
     }
 
-    pub(super) fn of_rows(
+    fn of_rows(
         rows: &[CaseMetrics],
         x: impl Fn(&CaseMetrics) -> f64,
         y: impl Fn(&CaseMetrics) -> Option<f64>,
@@ -238,7 +241,7 @@ impl Spread {
     }
 
     /// The means with error bars (named `name`) and the realisations faint, in colour `col`.
-    pub(super) fn curves(&self, name: &str, col: usize) -> Vec<Curve> {
+    fn curves(&self, name: &str, col: usize) -> Vec<Curve> {
         let mut v = vec![
             Curve::line(name, self.means.clone())
                 .with(Kind::Points, col)
@@ -303,7 +306,7 @@ fn aligned(runs: &[(&CaseMetrics, &[Sample])]) -> Aligned {
 }
 
 /// The realisations of each case with their histories (runs that diverged left out).
-pub(super) fn case_histories(s: &StudyResult) -> Vec<Vec<(&CaseMetrics, &[Sample])>> {
+fn case_histories(s: &StudyResult) -> Vec<Vec<(&CaseMetrics, &[Sample])>> {
     analysis::case_group_indices(&s.rows)
         .into_iter()
         .map(|g| {
@@ -411,7 +414,7 @@ fn history_figures(sink: &mut Sink, s: &StudyResult) -> crate::Result<()> {
 }
 
 /// Said of every figure with error bars.
-pub(super) const BARS: &str = "Points: case means over the bed realisations, bars their 95 % interval (Student t), faint: each realisation.";
+const BARS: &str = "Points: case means over the bed realisations, bars their 95 % interval (Student t), faint: each realisation.";
 
 /// §3: the peaks against H (Fig. 6a), the maximum peak and lambda with H_c (Fig. 6b), dS and
 /// dt between the peaks with the fits (Fig. 7), duration and crater (Fig. 8).
