@@ -275,7 +275,7 @@ pub const KEYS: &[KeyDoc] = &[
     k(
         "output.energy_budget",
         "bool",
-        "sum where the energy goes (damping, friction, rolling, stored, kinetic) at every sample: columns in timeseries.csv, fractions in summary.json (about 8 % of the step; off unless set, on in the built-in factor studies)",
+        "sum where the energy goes (damping, friction, rolling, stored, kinetic) at every sample: columns in timeseries.csv, fractions in summary.json (about 15 % of a drop's time: 8 % in the force pass, the rest a pass over the contacts per sample; off unless set, on in the built-in factor studies)",
     ),
 ];
 

@@ -205,8 +205,9 @@ pub struct Output {
     pub slab_width: f64,
     /// Sum the energy budget (where the energy goes: damping, friction, rolling, stored,
     /// kinetic) at every sample: extra columns in timeseries.csv, fractions in summary.json.
-    /// Off by default: it costs about 8 % of the step (the losses in the force pass, a pass
-    /// over the contacts per sample). The built-in factor studies turn it on.
+    /// Off by default: it costs about 15 % of a drop's time (8 % for the losses in the force
+    /// pass, the rest a pass over the contacts per sample). The built-in factor studies turn
+    /// it on.
     pub energy_budget: bool,
 }
 
