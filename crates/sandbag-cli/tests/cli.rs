@@ -2324,7 +2324,13 @@ fn the_energy_budget_closes_and_changes_no_force() {
 fn an_interrupted_run_with_the_energy_budget_resumes_to_the_same_bytes() {
     let t = tempfile::tempdir().unwrap();
     let from = format!("bed.from={:?}", lattice_bed(t.path()).to_str().unwrap());
-    let args = ["--quiet", "--set", &from, "--set", "output.energy_budget=true"];
+    let args = [
+        "--quiet",
+        "--set",
+        &from,
+        "--set",
+        "output.energy_budget=true",
+    ];
     let whole = t.path().join("whole");
     sandbag(t.path())
         .arg("run")
@@ -2351,7 +2357,10 @@ fn an_interrupted_run_with_the_energy_budget_resumes_to_the_same_bytes() {
         .success();
     let a = std::fs::read_to_string(whole.join("timeseries.csv")).unwrap();
     assert!(a.starts_with("time_s,") && a.lines().next().unwrap().contains("residual_J"));
-    assert_eq!(a, std::fs::read_to_string(cut.join("timeseries.csv")).unwrap());
+    assert_eq!(
+        a,
+        std::fs::read_to_string(cut.join("timeseries.csv")).unwrap()
+    );
     assert_eq!(
         summary(&whole)["energy_budget"],
         summary(&cut)["energy_budget"]
