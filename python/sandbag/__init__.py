@@ -133,6 +133,39 @@ class Run:
         return float(self.summary["peak_bottom_force_N"])
 
     @property
+    def snapshots(self) -> List[str]:
+        """The labels of the run's contact snapshots (``output.snapshots``), by time."""
+        d = self.path / "snapshots"
+        metas = [_read_json(p) for p in d.glob("*.json")] if d.is_dir() else []
+        return [m["label"] for m in sorted(metas, key=lambda m: m["time_s"])]
+
+    def _snapshot_stem(self, name: str) -> pathlib.Path:
+        stem = self.path / "snapshots" / re.sub(r"[=.]", "_", name)
+        if not pathlib.Path(f"{stem}.json").is_file():
+            raise KeyError(f"{self.path}: no snapshot {name!r} (there are {self.snapshots})")
+        return stem
+
+    def snapshot(self, name: str) -> Dict[str, Any]:
+        """A snapshot (``peak``, ``P_b``, ``P_a`` or ``t=<seconds>``) as arrays: its
+        ``snapshots/<label>.json`` (``time_s``, ``bottom_force_N``, ``projectile``, ...) and
+        under ``contacts`` its every contact, ``{column: array}`` of
+        ``snapshots/<label>_contacts.csv`` (``kind``, ``id_a``, ``id_b``, ``x_m`` ...,
+        ``normal_force_N``, ...)."""
+        stem = self._snapshot_stem(name)
+        out = dict(_read_json(pathlib.Path(f"{stem}.json")))
+        out["contacts"] = _read_csv(pathlib.Path(f"{stem}_contacts.csv"))
+        return out
+
+    def fields(self, name: str) -> Dict[str, np.ndarray]:
+        """A snapshot's coarse-grained fields on the (r, z) plane as 2D arrays indexed
+        [z, r]: ``r_m``, ``z_m``, ``density_kg_m3``, ``v_r_m_s``, ``v_z_m_s``, ``sigma_rr_Pa``,
+        ``sigma_zz_Pa``, ``sigma_rz_Pa``, ``sigma_tt_Pa`` and the kinetic stress
+        (``kinetic_zz_Pa``, ...): ``snapshots/<label>_fields.csv`` reshaped."""
+        cols = _read_csv(pathlib.Path(f"{self._snapshot_stem(name)}_fields.csv"))
+        nr = len(np.unique(cols["r_m"]))
+        return {k: v.reshape(-1, nr) for k, v in cols.items()}
+
+    @property
     def energy_budget(self) -> Optional[Dict[str, float]]:
         """Where the energy brought in went (``summary.json``'s ``energy_budget``: fractions
         of ``energy_in_J`` for ``damping``, ``friction``, ``rolling``, ``kinetic``, ``stored``,

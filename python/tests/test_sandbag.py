@@ -78,6 +78,24 @@ def test_the_energy_budget_reads_back_and_closes(tmp_path, thin):
     assert np.array_equal(plain.timeseries["bottom_force_N"], ts["bottom_force_N"])
 
 
+def test_a_snapshot_and_its_fields_come_as_arrays(tmp_path, thin):
+    r = sandbag.run(
+        set={**from_bed(thin), "output.snapshots": ["peak"]}, out=tmp_path / "s", quiet=True
+    )
+    assert r.snapshots == ["peak"]
+    snap = r.snapshot("peak")
+    c = snap["contacts"]
+    assert len(c["normal_force_N"]) == snap["contacts"]["normal_force_N"].size > 0
+    assert (c["normal_force_N"] >= 0).all()
+    f = r.fields("peak")
+    assert f["density_kg_m3"].ndim == 2 and f["density_kg_m3"].shape == f["r_m"].shape
+    assert (f["density_kg_m3"] >= 0).all() and f["density_kg_m3"].max() > 500
+    # Rows share a height, columns a radius.
+    assert np.all(f["z_m"][:, 0:1] == f["z_m"]) and np.all(f["r_m"][0:1, :] == f["r_m"])
+    with pytest.raises(KeyError, match="P_a"):
+        r.fields("P_a")
+
+
 def test_load_run_reads_a_folder_back_and_to_pandas(tmp_path, thin):
     r = sandbag.run(set=from_bed(thin), out=tmp_path / "r", quiet=True)
     again = sandbag.load_run(r.path)

@@ -94,7 +94,7 @@ fn heat(f: f64) -> RGBColor {
 }
 
 /// Height of the highest grain top or of the projectile's top (m).
-fn top_of(s: &Snapshot) -> f64 {
+pub(crate) fn top_of(s: &Snapshot) -> f64 {
     s.grains
         .pos
         .iter()

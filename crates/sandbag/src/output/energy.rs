@@ -1,7 +1,7 @@
 //! The energy budget drawn: a run's against time (`energy_budget.png/.svg` in the run folder,
 //! and in a study's report for one run of a case).
 
-use crate::output::plot::{Chart, Curve, Kind};
+use crate::output::plot::{Chart, Curve, Kind, stack};
 use crate::run::drop::Sample;
 use crate::run::energy::{EnergyRow, EnergySummary};
 
@@ -27,24 +27,13 @@ pub fn budget_chart(title: &str, samples: &[Sample], e: &EnergySummary) -> Optio
     if rows.is_empty() {
         return None;
     }
-    let mut below = vec![0.0; rows.len()];
-    let mut curves = Vec::new();
-    for (k, (name, of)) in LAYERS.iter().enumerate() {
-        let mut points = Vec::new();
-        let mut bars = Vec::new();
-        for (i, (t, r)) in rows.iter().enumerate() {
-            // A layer below zero (stored energy released) is drawn as none.
-            let top = below[i] + of(r, e).max(0.0);
-            points.push((*t, top));
-            bars.push((below[i], top));
-            below[i] = top;
-        }
-        curves.push(
-            Curve::line(name, points)
-                .with(Kind::Band, k)
-                .with_bars(bars),
-        );
-    }
+    let times: Vec<f64> = rows.iter().map(|r| r.0).collect();
+    let layers: Vec<(&str, Vec<f64>)> = LAYERS
+        .iter()
+        .map(|(name, of)| (*name, rows.iter().map(|(_, r)| of(r, e)).collect()))
+        .collect();
+    // A layer below zero (stored energy released) is drawn as none.
+    let mut curves = stack(&times, &layers, Kind::Band);
     curves.push(
         Curve::line(
             "energy brought in so far",
@@ -54,12 +43,10 @@ pub fn budget_chart(title: &str, samples: &[Sample], e: &EnergySummary) -> Optio
         )
         .with(Kind::Dashed, 9),
     );
-    Some(Chart {
-        title: title.into(),
-        x_label: "time since release (ms)".into(),
-        y_label: "energy (J)".into(),
+    Some(Chart::new(
+        title,
+        "time since release (ms)",
+        "energy (J)",
         curves,
-        vlines: vec![],
-        vspans: vec![],
-    })
+    ))
 }

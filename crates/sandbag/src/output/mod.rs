@@ -3,6 +3,7 @@
 
 pub mod chains;
 pub mod energy;
+pub mod fields;
 pub mod plot;
 pub mod record;
 pub mod repose;

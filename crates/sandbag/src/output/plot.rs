@@ -182,6 +182,42 @@ pub struct Chart {
     pub vspans: Vec<(f64, f64, String)>,
 }
 
+impl Chart {
+    /// A panel with no marker lines or spans.
+    pub fn new(title: &str, x: &str, y: &str, curves: Vec<Curve>) -> Self {
+        Self {
+            title: title.into(),
+            x_label: x.into(),
+            y_label: y.into(),
+            curves,
+            vlines: vec![],
+            vspans: vec![],
+        }
+    }
+}
+
+/// Layers stacked one on another at each x: `layers[k]` is (name, the layer's thickness at
+/// each x), drawn as `kind` (`Stacked` bars or `Band`s) in colour k; a negative thickness is
+/// drawn as none.
+pub fn stack(xs: &[f64], layers: &[(&str, Vec<f64>)], kind: Kind) -> Vec<Curve> {
+    let mut below = vec![0.0; xs.len()];
+    layers
+        .iter()
+        .enumerate()
+        .map(|(k, (name, thick))| {
+            let mut points = Vec::new();
+            let mut bars = Vec::new();
+            for (i, (&x, &t)) in xs.iter().zip(thick).enumerate() {
+                let top = below[i] + t.max(0.0);
+                points.push((x, top));
+                bars.push((below[i], top));
+                below[i] = top;
+            }
+            Curve::line(name, points).with(kind, k).with_bars(bars)
+        })
+        .collect()
+}
+
 /// Panels in a grid of `cols` columns, as `stem`.png and `stem`.svg, `size` pixels in all.
 pub fn figure(
     stem: &Path,

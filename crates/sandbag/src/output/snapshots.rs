@@ -132,7 +132,9 @@ pub fn write_snapshots(dir: &Path, s: &Scenario, r: &DropResult) -> crate::Resul
         let stem = snap.label.replace(['=', '.'], "_");
         names.push(format!("snapshots/{stem}_contacts.csv"));
         names.push(format!("snapshots/{stem}.json"));
-        for fig in ["chains", "plate", "force_pdf"] {
+        names.push(format!("snapshots/{stem}_fields.csv"));
+        names.push(format!("vtk/fields_{stem}.vti"));
+        for fig in ["chains", "plate", "force_pdf", "stress"] {
             for ext in ["png", "svg"] {
                 names.push(format!("snapshots/{stem}_{fig}.{ext}"));
             }
@@ -196,6 +198,28 @@ pub fn write_snapshots(dir: &Path, s: &Scenario, r: &DropResult) -> crate::Resul
         std::fs::create_dir_all(&vtk_dir).map_err(crate::Error::io(&vtk_dir))?;
         crate::output::vtk::write_frame(&vtk_dir, &format!("snapshot_{stem}"), snap)
             .map_err(crate::Error::io(&vtk_dir))?;
+        // The coarse-grained fields, over the container up to a width above the highest grain.
+        let spec = crate::output::fields::FieldSpec {
+            width: s.output.cg_width,
+            cell: 0.5 * s.output.cg_width,
+            r_max: s.container.radius,
+            z_max: crate::output::chains::top_of(snap) + s.output.cg_width,
+        };
+        let fields = crate::output::fields::coarse_grain(snap, s.material.density, spec);
+        let p = snap_dir.join(format!("{stem}_fields.csv"));
+        write_atomic(&p, crate::output::fields::fields_csv(&fields).as_bytes())
+            .map_err(crate::Error::io(&p))?;
+        let p = vtk_dir.join(format!("fields_{stem}.vti"));
+        write_atomic(&p, crate::output::fields::fields_vti(&fields).as_bytes())
+            .map_err(crate::Error::io(&p))?;
+        crate::output::fields::stress_figure(
+            &snap_dir.join(format!("{stem}_stress")),
+            &fields,
+            &format!(
+                "Vertical stress (coarse-grained, w = {:.2} mm), {title}",
+                1e3 * s.output.cg_width
+            ),
+        )?;
     }
     // A time series of snapshots (Fig. 13) also as one picture of panels.
     let mut series: Vec<&crate::run::snapshot::Snapshot> = r

@@ -273,6 +273,11 @@ pub const KEYS: &[KeyDoc] = &[
         "force chains: width of the slab through the axis",
     ),
     k(
+        "output.cg_width",
+        "m",
+        "coarse-grained fields of each snapshot: the Gaussian kernel's standard deviation (grid cells of half of it)",
+    ),
+    k(
         "output.energy_budget",
         "bool",
         "sum where the energy goes (damping, friction, rolling, stored, kinetic) at every sample: columns in timeseries.csv, fractions in summary.json (about 15 % of a drop's time: 8 % in the force pass, the rest a pass over the contacts per sample; off unless set, on in the built-in factor studies)",

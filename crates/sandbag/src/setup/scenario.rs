@@ -209,6 +209,8 @@ pub struct Output {
     /// pass, the rest a pass over the contacts per sample). The built-in factor studies turn
     /// it on.
     pub energy_budget: bool,
+    /// Coarse-grained fields of each snapshot: the Gaussian kernel's standard deviation (m).
+    pub cg_width: f64,
 }
 
 impl Default for Container {
@@ -308,6 +310,7 @@ impl Default for Output {
             chain_threshold: 1.0,
             slab_width: 0.01,
             energy_budget: false,
+            cg_width: 2.25e-3,
         }
     }
 }
@@ -942,6 +945,17 @@ impl Scenario {
     /// What the run writes.
     fn validate_output(&self) -> Result<(), ScenarioError> {
         pos("output.sample_interval", self.output.sample_interval)?;
+        pos("output.cg_width", self.output.cg_width)?;
+        if self.output.cg_width > 0.25 * self.container.radius {
+            return Err(ScenarioError::BadValue {
+                key: "output.cg_width".into(),
+                value: self.output.cg_width.to_string(),
+                why: format!(
+                    "must be at most a quarter of container.radius = {} m (a field smoothed over the whole container)",
+                    self.container.radius
+                ),
+            });
+        }
         nonneg(
             "output.checkpoint_interval",
             self.output.checkpoint_interval,

@@ -2,7 +2,7 @@
 //! mean shares (per protocol in a friction study), the shares with their intervals, and one
 //! run's budget against time.
 
-use crate::output::plot::{Chart, Curve, Kind};
+use crate::output::plot::{Chart, Curve, Kind, stack};
 use crate::run::energy::EnergySummary;
 use crate::study::analysis::{self, CaseMetrics};
 use crate::study::report::comparison::protocols;
@@ -14,14 +14,7 @@ pub(super) type Put<'a> =
     &'a mut dyn FnMut(&str, String, Vec<Chart>, usize, (u32, u32)) -> crate::Result<()>;
 
 fn chart(title: &str, x: &str, y: &str, curves: Vec<Curve>) -> Chart {
-    Chart {
-        title: title.into(),
-        x_label: x.into(),
-        y_label: y.into(),
-        curves,
-        vlines: vec![],
-        vspans: vec![],
-    }
+    Chart::new(title, x, y, curves)
 }
 
 /// A share of every case (in %): the case means with their 95 % intervals on the logit
@@ -121,23 +114,12 @@ pub(super) fn energy_figures(
         if cases.is_empty() {
             continue;
         }
-        let mut below = vec![0.0; cases.len()];
-        let mut curves = Vec::new();
-        for (k, (share, of)) in SHARES.iter().enumerate() {
-            let mut points = Vec::new();
-            let mut bars = Vec::new();
-            for (i, (xv, e)) in cases.iter().enumerate() {
-                let top = below[i] + 100.0 * of(e);
-                points.push((*xv, top));
-                bars.push((below[i], top));
-                below[i] = top;
-            }
-            curves.push(
-                Curve::line(share, points)
-                    .with(Kind::Stacked, k)
-                    .with_bars(bars),
-            );
-        }
+        let xs: Vec<f64> = cases.iter().map(|c| c.0).collect();
+        let layers: Vec<(&str, Vec<f64>)> = SHARES
+            .iter()
+            .map(|(share, of)| (*share, cases.iter().map(|(_, e)| 100.0 * of(e)).collect()))
+            .collect();
+        let curves = stack(&xs, &layers, Kind::Stacked);
         let title = if name.is_empty() {
             "Where the energy went".to_string()
         } else {

@@ -10,14 +10,7 @@ use crate::study::stats::Stat;
 use std::path::{Path, PathBuf};
 
 fn chart(title: &str, x: &str, y: &str, curves: Vec<Curve>) -> Chart {
-    Chart {
-        title: title.into(),
-        x_label: x.into(),
-        y_label: y.into(),
-        curves,
-        vlines: vec![],
-        vspans: vec![],
-    }
+    Chart::new(title, x, y, curves)
 }
 
 /// A short label of a case from its swept values: "H = 2 cm", "mu = 0.5", "mu_dep = 0.1".
