@@ -133,7 +133,7 @@ pub fn write_snapshots(dir: &Path, s: &Scenario, r: &DropResult) -> crate::Resul
         names.push(format!("snapshots/{stem}_contacts.csv"));
         names.push(format!("snapshots/{stem}.json"));
         names.push(format!("snapshots/{stem}_fields.csv"));
-        names.push(format!("vtk/fields_{stem}.vti"));
+        names.push(format!("vtk/snapshot_{stem}_fields.vti"));
         for fig in ["chains", "plate", "force_pdf", "stress"] {
             for ext in ["png", "svg"] {
                 names.push(format!("snapshots/{stem}_{fig}.{ext}"));
@@ -209,7 +209,7 @@ pub fn write_snapshots(dir: &Path, s: &Scenario, r: &DropResult) -> crate::Resul
         let p = snap_dir.join(format!("{stem}_fields.csv"));
         write_atomic(&p, crate::output::fields::fields_csv(&fields).as_bytes())
             .map_err(crate::Error::io(&p))?;
-        let p = vtk_dir.join(format!("fields_{stem}.vti"));
+        let p = vtk_dir.join(format!("snapshot_{stem}_fields.vti"));
         write_atomic(&p, crate::output::fields::fields_vti(&fields).as_bytes())
             .map_err(crate::Error::io(&p))?;
         crate::output::fields::stress_figure(
