@@ -650,32 +650,19 @@ fn a_bed_thinner_than_the_smallest_grain_is_refused() {
     assert!(!t.path().join("thin").exists());
 }
 
-#[test]
-fn an_interrupted_run_resumes_to_the_same_bytes_and_bad_checkpoints_are_refused() {
-    let t = tempfile::tempdir().unwrap();
-    let from = format!("bed.from={:?}", lattice_bed(t.path()).to_str().unwrap());
-    let args = [
-        "--quiet",
-        "--set",
-        &from,
-        "--set",
-        "output.checkpoint_interval=0.0002",
-    ];
-    let whole = t.path().join("whole");
-    sandbag(t.path())
+/// `sandbag run ARGS` whole into `dir/whole`, and again into `dir/cut` stopped after 150
+/// samples as Ctrl-C stops it (exit 130): the two folders.
+fn whole_and_stopped(dir: &Path, args: &[&str]) -> (std::path::PathBuf, std::path::PathBuf) {
+    let whole = dir.join("whole");
+    sandbag(dir)
         .arg("run")
         .args(args)
         .arg("--out")
         .arg(&whole)
         .assert()
         .success();
-    assert!(
-        !whole.join("checkpoint.bin").exists(),
-        "a finished run leaves no checkpoint"
-    );
-
-    let cut = t.path().join("cut");
-    let out = sandbag(t.path())
+    let cut = dir.join("cut");
+    let out = sandbag(dir)
         .env("SANDBAG_STOP_AFTER_SAMPLES", "150")
         .arg("run")
         .args(args)
@@ -688,6 +675,25 @@ fn an_interrupted_run_resumes_to_the_same_bytes_and_bad_checkpoints_are_refused(
         Some(130),
         "{}",
         String::from_utf8_lossy(&out.stderr)
+    );
+    (whole, cut)
+}
+
+#[test]
+fn an_interrupted_run_resumes_to_the_same_bytes_and_bad_checkpoints_are_refused() {
+    let t = tempfile::tempdir().unwrap();
+    let from = format!("bed.from={:?}", lattice_bed(t.path()).to_str().unwrap());
+    let args = [
+        "--quiet",
+        "--set",
+        &from,
+        "--set",
+        "output.checkpoint_interval=0.0002",
+    ];
+    let (whole, cut) = whole_and_stopped(t.path(), &args);
+    assert!(
+        !whole.join("checkpoint.bin").exists(),
+        "a finished run leaves no checkpoint"
     );
     let partial = std::fs::read_to_string(cut.join("timeseries.csv")).unwrap();
     assert_eq!(
@@ -2331,24 +2337,7 @@ fn an_interrupted_run_with_the_energy_budget_resumes_to_the_same_bytes() {
         "--set",
         "output.energy_budget=true",
     ];
-    let whole = t.path().join("whole");
-    sandbag(t.path())
-        .arg("run")
-        .args(args)
-        .arg("--out")
-        .arg(&whole)
-        .assert()
-        .success();
-    let cut = t.path().join("cut");
-    let out = sandbag(t.path())
-        .env("SANDBAG_STOP_AFTER_SAMPLES", "150")
-        .arg("run")
-        .args(args)
-        .arg("--out")
-        .arg(&cut)
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(130));
+    let (whole, cut) = whole_and_stopped(t.path(), &args);
     sandbag(t.path())
         .arg("resume")
         .arg(&cut)

@@ -13,10 +13,6 @@ use crate::study::stats::Stat;
 pub(super) type Put<'a> =
     &'a mut dyn FnMut(&str, String, Vec<Chart>, usize, (u32, u32)) -> crate::Result<()>;
 
-fn chart(title: &str, x: &str, y: &str, curves: Vec<Curve>) -> Chart {
-    Chart::new(title, x, y, curves)
-}
-
 /// A share of every case (in %): the case means with their 95 % intervals on the logit
 /// scale (`Stat::of_fraction`), each realisation faint, in colour `col`.
 fn share_curves(
@@ -125,7 +121,7 @@ pub(super) fn energy_figures(
         } else {
             format!("Where the energy went ({name})")
         };
-        stacks.push(chart(
+        stacks.push(Chart::new(
             &title,
             xl,
             "share of the energy brought in (%)",
@@ -164,7 +160,7 @@ pub(super) fn energy_figures(
         format!(
             "The share of the energy dissipated by damping and by sliding friction, and the share dissipated in the contacts with the plate and cylinder, against {xl}. Points: case means over the bed realisations, bars their 95 % interval (on the logit scale, so inside 0-100 %), faint: each realisation."
         ),
-        vec![chart(
+        vec![Chart::new(
             "Dissipation by mechanism",
             xl,
             "share of the energy brought in (%)",
