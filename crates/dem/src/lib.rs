@@ -19,6 +19,7 @@ mod neighbor;
 pub mod parallel;
 mod pipeline;
 pub mod restitution;
+pub mod roofline;
 pub mod state;
 pub mod timestep;
 pub mod world;
@@ -34,6 +35,6 @@ pub use state::body::Body;
 pub use state::particles::Particles;
 pub use state::walls::{Wall, WallShape};
 pub use world::{
-    BodyMaterial, Budget, Contact, Dissipated, Divergence, Histories, Ledger, Partner, StepEnd,
-    World, WorldConfig,
+    ArrayTraffic, BodyMaterial, Budget, Contact, Dissipated, Divergence, Histories, Ledger,
+    Partner, StageCost, StepCost, StepEnd, World, WorldConfig,
 };

@@ -320,6 +320,26 @@ fn bench_runs_on_a_lammps_data_file() {
     assert!(text.contains(&format!("{} grains", pos.len())), "{text}");
     assert!(text.matches("particle-steps/s").count() >= 2, "{text}");
     assert!(text.contains("peak memory"), "{text}");
+    // The roofline of each thread count. One block of 676 grains has no crossing slots, so
+    // the gather moves exactly its arrays per grain: a 64-byte accumulator, its 4-byte index,
+    // velocity, spin and position read and written (6 x 24), the reference position (24),
+    // inverse mass and inertia (2 x 8): 252 bytes.
+    assert_eq!(text.matches("roofline, ").count(), 2, "{text}");
+    let lines: Vec<&str> = text.lines().collect();
+    let heads: Vec<usize> = (0..lines.len())
+        .filter(|&k| lines[k].contains("bytes/grain"))
+        .collect();
+    assert_eq!(heads.len(), 2, "{text}");
+    for k in heads {
+        let row = lines[k + 2];
+        assert!(row.starts_with("gather+kick"), "{row}");
+        let bytes: f64 = row.split_whitespace().nth(1).unwrap().parse().unwrap();
+        assert_eq!(bytes, 252.0, "{row}");
+    }
+    assert!(
+        text.contains("memory roof") && text.contains("compute roof"),
+        "{text}"
+    );
 }
 
 #[test]

@@ -69,6 +69,19 @@ impl Acc {
     }
 }
 
+/// Counts of one force pass over a list (`PairList::pass_counts`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct PassCounts {
+    /// Pairs read (the gap classes that could touch).
+    pub scanned: usize,
+    /// Of those, touching at the last evaluation.
+    pub touching: usize,
+    /// Of those, with the j side in a later block (summed into a crossing slot).
+    pub touching_crossing: usize,
+    /// Crossing slots of the list (each read and zeroed by the gather).
+    pub crossing_slots: usize,
+}
+
 /// The half neighbour list in flat arrays. Pair k joins `i[k] < j[k]`. The pairs of the grains
 /// of a block (below) are `fwd_start[g0]..fwd_start[g1]` (`fwd_start` is meaningful at block
 /// boundaries only), in gap classes (`GAP_CLASSES`), each class in order of i.
@@ -242,6 +255,29 @@ impl PairList {
     /// Number of listed pairs touching at the last evaluation.
     pub fn touching(&self) -> usize {
         self.state.iter().filter(|&&s| s & 1 != 0).count()
+    }
+
+    /// What a force pass reading pairs up to `reach` goes through (`World::step_cost`): the
+    /// pairs it reads, those of them touching at the last evaluation, and of those the ones
+    /// whose j side goes to a crossing slot.
+    pub fn pass_counts(&self, reach: f64) -> PassCounts {
+        let mut c = PassCounts::default();
+        for (b, (grains, pairs)) in block_ranges(&self.fwd_start, self.block.max(1))
+            .into_iter()
+            .enumerate()
+        {
+            let own = grains.len() as u32;
+            let end = self.scan_end(b, reach);
+            c.scanned += end - pairs.start;
+            for k in pairs.start..end {
+                if self.state[k] & 1 != 0 {
+                    c.touching += 1;
+                    c.touching_crossing += (self.target[k] >= own) as usize;
+                }
+            }
+        }
+        c.crossing_slots = self.cross.len();
+        c
     }
 
     /// Heap bytes held.

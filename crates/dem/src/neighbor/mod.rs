@@ -5,5 +5,5 @@ mod grid;
 mod list;
 
 pub(crate) use grid::Grid;
-pub use list::ListError;
 pub(crate) use list::{Acc, Carry, ListView, PairList, PairOut, SavedHistory};
+pub use list::{ListError, PassCounts};

@@ -15,12 +15,14 @@
 //! a fixed order over blocks and chunks whose sizes depend on the grain count alone, so the
 //! result is bit-identical for any number of threads.
 
+mod cost;
 mod diagnostics;
 mod energy;
 mod rebuild;
 mod springs;
 mod step;
 
+pub use cost::{ArrayTraffic, StageCost, StepCost};
 pub use diagnostics::{Contact, Divergence, Partner};
 pub use energy::{Budget, Dissipated, Ledger};
 pub use springs::Histories;

@@ -2,6 +2,7 @@
 //! (`table`: `sandbag bench`; `scaling`: `sandbag bench --scaling`), the impact, and a stream
 //! pass that prices the memory traffic alone.
 
+pub mod roofline;
 pub mod scaling;
 mod source;
 pub mod table;
@@ -10,7 +11,7 @@ pub(crate) use source::TempFile;
 pub use source::{Asked, Print, Source, check, median_by, range_of};
 
 use crate::setup::bed::{BedSpec, bed_world};
-use dem::{DVec3, DemError, StageTimes, World};
+use dem::{DVec3, DemError, StageTimes, StepCost, World};
 use std::time::Instant;
 
 #[derive(Debug, Clone)]
@@ -24,6 +25,8 @@ pub struct BenchResult {
     pub listed_pairs: usize,
     pub touching_pairs: usize,
     pub engine_bytes: usize,
+    /// What the last step read, wrote and computed, counted (the roofline's figures).
+    pub cost: StepCost,
 }
 
 /// Step the bed `warmup` steps, then time `steps` more, on a pool of `threads` threads.
@@ -71,6 +74,7 @@ fn timed(
             listed_pairs: w.listed_pairs(),
             touching_pairs: w.touching_pairs(),
             engine_bytes: w.memory_bytes(),
+            cost: w.step_cost(),
         })
     })
 }

@@ -99,6 +99,8 @@ pub fn run(source: &Source, plan: &Plan, p: &dyn Print) -> Result<()> {
             p.out(&format!("{spread}the median's stages:\n"));
         }
         p.out(&r.stages.report());
+        let roofs = super::roofline::measure(t, r.engine_bytes)?;
+        p.out(&super::roofline::table(&r, &roofs));
         results.push(r);
     }
     let mut impact = None;
@@ -111,6 +113,8 @@ pub fn run(source: &Source, plan: &Plan, p: &dyn Print) -> Result<()> {
             (25.0 + 2.0 * spec.gravity * 0.299f64).sqrt()
         ));
         p.out(&r.stages.report());
+        let roofs = super::roofline::measure(2, r.engine_bytes)?;
+        p.out(&super::roofline::table(&r, &roofs));
         impact = Some(r);
     }
     if let Some(b) = super::peak_rss_bytes() {
