@@ -76,6 +76,8 @@ fn the_bytes_of_each_stage_are_the_sizes_of_its_arrays() {
         24 * c.pass.touching as u64
     );
     assert!(c.pass.touching_crossing <= c.pass.touching);
+    // One block: its touching pairs eight at a time.
+    assert_eq!(c.pass.groups_of_8, c.pass.touching.div_ceil(8));
 
     // The body is on its list and in contact.
     assert!(c.body_listed >= c.body_contacts);

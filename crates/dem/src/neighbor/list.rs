@@ -80,6 +80,9 @@ pub struct PassCounts {
     pub touching_crossing: usize,
     /// Crossing slots of the list (each read and zeroed by the gather).
     pub crossing_slots: usize,
+    /// Groups of eight lanes the portable kernel runs the law on (each block's touching pairs
+    /// eight at a time, its last group filled up with copies).
+    pub groups_of_8: usize,
 }
 
 /// The half neighbour list in flat arrays. Pair k joins `i[k] < j[k]`. The pairs of the grains
@@ -269,12 +272,14 @@ impl PairList {
             let own = grains.len() as u32;
             let end = self.scan_end(b, reach);
             c.scanned += end - pairs.start;
+            let before = c.touching;
             for k in pairs.start..end {
                 if self.state[k] & 1 != 0 {
                     c.touching += 1;
                     c.touching_crossing += (self.target[k] >= own) as usize;
                 }
             }
+            c.groups_of_8 += (c.touching - before).div_ceil(8);
         }
         c.crossing_slots = self.cross.len();
         c

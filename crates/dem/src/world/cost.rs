@@ -78,6 +78,58 @@ pub struct StepCost {
     pub sliding_extra: u64,
 }
 
+impl StepCost {
+    /// The mean of several steps' costs (each count and each array's bytes averaged; an array
+    /// absent from a step counts zero there): the cost of a run whose contacts change, as an
+    /// impact's do, from steps sampled through it.
+    pub fn mean(samples: &[StepCost]) -> StepCost {
+        let k = samples.len().max(1);
+        let avg = |f: &dyn Fn(&StepCost) -> usize| samples.iter().map(f).sum::<usize>() / k;
+        let stage = |f: &dyn Fn(&StepCost) -> &StageCost| {
+            let mut out = StageCost::default();
+            for s in samples {
+                let st = f(s);
+                out.flops += st.flops;
+                out.divsqrt += st.divsqrt;
+                for a in &st.arrays {
+                    match out.arrays.iter_mut().find(|b| b.array == a.array) {
+                        Some(b) => {
+                            b.read += a.read;
+                            b.written += a.written;
+                        }
+                        None => out.arrays.push(a.clone()),
+                    }
+                }
+            }
+            let k = k as u64;
+            out.flops /= k;
+            out.divsqrt /= k;
+            for a in &mut out.arrays {
+                a.read /= k;
+                a.written /= k;
+            }
+            out
+        };
+        StepCost {
+            grains: avg(&|s| s.grains),
+            pass: PassCounts {
+                scanned: avg(&|s| s.pass.scanned),
+                touching: avg(&|s| s.pass.touching),
+                touching_crossing: avg(&|s| s.pass.touching_crossing),
+                crossing_slots: avg(&|s| s.pass.crossing_slots),
+                groups_of_8: avg(&|s| s.pass.groups_of_8),
+            },
+            near_wall: avg(&|s| s.near_wall),
+            wall_contacts: avg(&|s| s.wall_contacts),
+            body_listed: avg(&|s| s.body_listed),
+            body_contacts: avg(&|s| s.body_contacts),
+            forces: stage(&|s| &s.forces),
+            gather: stage(&|s| &s.gather),
+            sliding_extra: samples.first().map_or(0, |s| s.sliding_extra),
+        }
+    }
+}
+
 impl World {
     /// What the next step will read, write and compute, counted from the current state: its
     /// pairs that the force pass reads and their touching bits of the last evaluation.

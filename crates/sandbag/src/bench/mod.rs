@@ -29,6 +29,10 @@ pub struct BenchResult {
     pub cost: StepCost,
 }
 
+/// Steps between two samples of the roofline's counts: a sample's pass over the pairs costs
+/// about a step, outside the timing; a stretch's own first half kick, about 1/500 of it.
+const COST_EVERY: u64 = 500;
+
 /// Step the bed `warmup` steps, then time `steps` more, on a pool of `threads` threads.
 pub fn static_bed(
     spec: &BedSpec,
@@ -61,9 +65,19 @@ fn timed(
         let mut w = bed_world(spec, pos, radius, spec.friction)?;
         setup(&mut w)?;
         w.counters = StageTimes::default();
-        let t = Instant::now();
-        w.run(steps);
-        let wall = t.elapsed().as_secs_f64();
+        // In stretches, the roofline's counts sampled between them (outside the timing): the
+        // same steps and bits as one run, an impact's changing contacts averaged.
+        let mut wall = 0.0;
+        let mut costs = Vec::new();
+        let mut left = steps;
+        while left > 0 {
+            let n = left.min(COST_EVERY);
+            let t = Instant::now();
+            w.run(n);
+            wall += t.elapsed().as_secs_f64();
+            costs.push(w.step_cost());
+            left -= n;
+        }
         Ok(BenchResult {
             threads,
             particles: w.particles().len(),
@@ -74,7 +88,7 @@ fn timed(
             listed_pairs: w.listed_pairs(),
             touching_pairs: w.touching_pairs(),
             engine_bytes: w.memory_bytes(),
-            cost: w.step_cost(),
+            cost: StepCost::mean(&costs),
         })
     })
 }

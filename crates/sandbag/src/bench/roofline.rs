@@ -155,11 +155,13 @@ pub fn table(r: &BenchResult, roofs: &Roofs) -> String {
     }
     row("step", &total, total_time);
     s += &format!(
-        "counted on the last step: {} pairs read ({:.2} per grain), {} touching, {} wall contacts, \
-         {} body contacts; a group of lanes with a sliding contact adds {} flops\n",
+        "counted (the mean of a sample every 500 steps): {} pairs read ({:.2} per grain), {} touching (lanes used \
+         {:.1} % in groups of 8), {} wall contacts, {} body contacts; a group of lanes with a \
+         sliding contact adds {} flops\n",
         c.pass.scanned,
         c.pass.scanned as f64 / n,
         c.pass.touching,
+        100.0 * c.pass.touching as f64 / (8 * c.pass.groups_of_8).max(1) as f64,
         c.wall_contacts,
         c.body_contacts,
         c.sliding_extra
