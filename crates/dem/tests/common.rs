@@ -117,3 +117,19 @@ pub fn boxed_grains(
     }
     w
 }
+
+/// A body of 20 g and radius 8 mm, 4.5 cm up and slightly off the axis, falling at 2 m/s:
+/// what the small beds of `boxed_grains` are hit with.
+pub fn small_body() -> dem::Body {
+    dem::Body {
+        pos: DVec3::new(0.003, 0.0, 0.045),
+        vel: DVec3::new(0.0, 0.0, -2.0),
+        omega: DVec3::ZERO,
+        radius: 0.008,
+        mass: 0.02,
+        force: DVec3::ZERO,
+        torque: DVec3::ZERO,
+        friction_grain: 0.5,
+        friction_wall: 0.15,
+    }
+}

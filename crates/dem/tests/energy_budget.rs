@@ -5,7 +5,7 @@
 mod common;
 use common::*;
 use dem::restitution::collide_pair;
-use dem::{Body, DVec3, Material, Rolling, World};
+use dem::{DVec3, Material, Rolling, World};
 
 /// Grains in a lidless cylinder under gravity, rolling resistance on, and a body of 20 g
 /// dropped onto them at 2 m/s: every kind of contact and every loss mechanism at work.
@@ -15,21 +15,7 @@ fn busy_bed(budget: bool, dt_factor: f64) -> World {
     cfg.rolling = Rolling::Epsd2(dem::contact::Epsd2 { mu_r: 0.1 });
     let mut w = boxed_grains(cfg, 0.02, 0.03, false, 0.3, 7);
     let m = Material::paper_glass();
-    w.set_body(
-        Body {
-            pos: DVec3::new(0.003, 0.0, 0.045),
-            vel: DVec3::new(0.0, 0.0, -2.0),
-            omega: DVec3::ZERO,
-            radius: 0.008,
-            mass: 0.02,
-            force: DVec3::ZERO,
-            torque: DVec3::ZERO,
-            friction_grain: 0.5,
-            friction_wall: 0.15,
-        },
-        m,
-    )
-    .unwrap();
+    w.set_body(small_body(), m).unwrap();
     w.set_energy_budget(budget);
     w
 }

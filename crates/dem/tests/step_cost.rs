@@ -3,7 +3,7 @@
 //! itself), and its flops grow with the contacts as the law's counted cost says.
 mod common;
 use common::*;
-use dem::{ArrayTraffic, Body, DVec3, Material, Rolling, StageCost};
+use dem::{ArrayTraffic, DVec3, Material, Rolling, StageCost};
 use std::mem::size_of_val;
 
 fn entry<'a>(s: &'a StageCost, name: &str) -> &'a ArrayTraffic {
@@ -18,21 +18,7 @@ fn the_bytes_of_each_stage_are_the_sizes_of_its_arrays() {
     let mut cfg = paper_config(3.0e-6, 0.5);
     cfg.rolling = Rolling::Epsd2(dem::contact::Epsd2 { mu_r: 0.1 });
     let mut w = boxed_grains(cfg, 0.02, 0.03, false, 0.3, 7);
-    w.set_body(
-        Body {
-            pos: DVec3::new(0.003, 0.0, 0.045),
-            vel: DVec3::new(0.0, 0.0, -2.0),
-            omega: DVec3::ZERO,
-            radius: 0.008,
-            mass: 0.02,
-            force: DVec3::ZERO,
-            torque: DVec3::ZERO,
-            friction_grain: 0.5,
-            friction_wall: 0.15,
-        },
-        Material::paper_glass(),
-    )
-    .unwrap();
+    w.set_body(small_body(), Material::paper_glass()).unwrap();
     // Every listed pair read, so that the pair arrays' entries are the list's.
     w.set_scan_all(true);
     w.run(60_000);
