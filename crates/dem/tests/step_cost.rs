@@ -101,3 +101,18 @@ fn the_flops_grow_with_the_contacts_by_the_laws_count() {
     );
     assert!(c.sliding_extra > 0);
 }
+
+#[test]
+fn a_world_not_yet_stepped_costs_its_grains_and_no_pairs() {
+    let w = boxed_grains(paper_config(3.0e-6, 0.5), 0.02, 0.03, false, 0.3, 7);
+    let c = w.step_cost();
+    assert_eq!(c.grains, w.particles().len());
+    assert_eq!(
+        (c.pass.scanned, c.pass.touching, c.wall_contacts),
+        (0, 0, 0)
+    );
+    assert_eq!(
+        entry(&c.forces, "pos").read,
+        size_of_val(&w.particles().pos[..]) as u64
+    );
+}

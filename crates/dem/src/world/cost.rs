@@ -132,7 +132,8 @@ impl StepCost {
 
 impl World {
     /// What the next step will read, write and compute, counted from the current state: its
-    /// pairs that the force pass reads and their touching bits of the last evaluation.
+    /// pairs that the force pass reads and their touching bits of the last evaluation (before
+    /// the first step, a world has neither: its pairs count zero).
     pub fn step_cost(&self) -> StepCost {
         let reach = if self.options.scan_all {
             f64::INFINITY
@@ -143,7 +144,10 @@ impl World {
         let n = p.len();
         let pass = self.state.pairs.pass_counts(reach);
         let stride = self.stride();
-        let near: Vec<usize> = (0..n).filter(|&k| self.derived.near_wall[k] != 0).collect();
+        // A world not yet stepped has no flags (and no pairs): nothing near a wall then.
+        let near: Vec<usize> = (0..n)
+            .filter(|&k| self.derived.near_wall.get(k).is_some_and(|&f| f != 0))
+            .collect();
         let wall_contacts = near
             .iter()
             .map(|&k| {

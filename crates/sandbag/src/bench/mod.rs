@@ -25,7 +25,8 @@ pub struct BenchResult {
     pub listed_pairs: usize,
     pub touching_pairs: usize,
     pub engine_bytes: usize,
-    /// What the last step read, wrote and computed, counted (the roofline's figures).
+    /// What a timed step read, wrote and computed, counted: the mean of a sample every
+    /// `COST_EVERY` steps (the roofline's figures).
     pub cost: StepCost,
 }
 
