@@ -225,3 +225,29 @@ fn a_bed_released_early_is_not_at_rest() {
     let b = prepare(&spec, &mut |_, _, _| true).unwrap();
     assert!(!b.stats.at_rest(&spec), "{:?}", b.stats);
 }
+
+/// Rolling resistance in the pour alone: the bed is poured with it, loses it before the run
+/// (no rolling springs left), is brought to rest without it, and stays looser than a bed poured
+/// at the same friction without it.
+#[test]
+fn a_bed_poured_with_rolling_resistance_loses_it_and_stays_looser() {
+    let mut plain = small(1.0);
+    plain.thickness = 0.015;
+    let mut rolled = plain.clone();
+    rolled.deposition_rolling = 0.5;
+    let dep = rolled
+        .deposited()
+        .expect("a bed poured with its own rolling resistance");
+    assert_eq!(dep.rolling, rolled.deposition_law());
+    assert!(matches!(dep.rolling, dem::Rolling::Epsd2(_)));
+    let a = prepare(&plain, &mut |_, _, _| true).unwrap();
+    let b = prepare(&rolled, &mut |_, _, _| true).unwrap();
+    assert!(b.stats.at_rest(&rolled), "{:?}", b.stats);
+    assert!(b.histories.pairs_rolling.is_empty() && b.histories.walls_rolling.is_empty());
+    assert!(
+        b.stats.packing_fraction_global < a.stats.packing_fraction_global,
+        "with rolling resistance in the pour {} against {} without",
+        b.stats.packing_fraction_global,
+        a.stats.packing_fraction_global
+    );
+}

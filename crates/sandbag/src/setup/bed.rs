@@ -132,6 +132,12 @@ pub struct BedSpec {
     pub deposition_friction: f64,
     /// Grain-grain friction of the run, reached by a slow change after deposition (§4.1).
     pub friction: f64,
+    /// Rolling resistance (`epsd2`, mu_r) while depositing only, a second knob of the packing
+    /// beside `deposition_friction`: the bed is poured with it, then brought to rest under the
+    /// run's law (`rolling`) in the friction change. 0: the run's rolling resistance
+    /// throughout.
+    #[serde(default, skip_serializing_if = "is_default")]
+    pub deposition_rolling: f64,
     pub wall_friction: f64,
     /// Grain-plate friction (None: `wall_friction`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -660,11 +666,24 @@ impl BedSpec {
     pub fn deposited(&self) -> Option<BedSpec> {
         (self.thickness > 0.0
             && self.parent().is_none()
-            && self.friction != self.deposition_friction)
+            && (self.friction != self.deposition_friction || self.deposition_rolling > 0.0))
             .then(|| BedSpec {
                 friction: self.deposition_friction,
+                rolling: self.deposition_law(),
+                deposition_rolling: 0.0,
                 ..self.clone()
             })
+    }
+
+    /// The rolling resistance the bed is poured with.
+    pub fn deposition_law(&self) -> Rolling {
+        if self.deposition_rolling > 0.0 {
+            Rolling::Epsd2(dem::contact::Epsd2 {
+                mu_r: self.deposition_rolling,
+            })
+        } else {
+            self.rolling
+        }
     }
 }
 
@@ -776,13 +795,24 @@ pub fn change_friction(
     progress: Progress,
 ) -> Result<Bed, BedError> {
     progress(Stage::Friction, 0.0, 0.0);
-    if spec.friction >= spec.deposition_friction {
+    // A bed poured with rolling resistance of its own loses it here, which lets it move: it
+    // is settled again, as a lowered friction is.
+    let rolling_removed = spec.deposition_law() != spec.rolling;
+    if spec.friction >= spec.deposition_friction && !rolling_removed {
         let mut bed = deposited.clone();
         bed.stats.settle_steps = 0;
         bed.stats.relax_time_s = 0.0;
         return Ok(bed);
     }
-    let mut w = world_of(spec, deposited, spec.deposition_friction)?;
+    let mut w = if rolling_removed {
+        // The pour's rolling springs go with its rolling resistance.
+        let mut d = deposited.clone();
+        d.histories.pairs_rolling.clear();
+        d.histories.walls_rolling.clear();
+        world_of(spec, &d, spec.deposition_friction)?
+    } else {
+        world_of(spec, deposited, spec.deposition_friction)?
+    };
     to_settle(&mut w, spec)?;
     let dt = w.dt();
     let n = (spec.prep.friction_ramp_time / dt).ceil().max(1.0) as u64;
@@ -1135,6 +1165,7 @@ impl BedSpec {
             calibration_speed: crate::REFERENCE_SPEED,
             deposition_friction: 0.5,
             friction: 0.5,
+            deposition_rolling: 0.0,
             wall_friction: 0.15,
             plate_friction: None,
             damping_model: DampingModel::Brilliantov,

@@ -281,8 +281,14 @@ pub fn obtain(
             format!("cut from the H = {} m bed, ", spec.parent_thickness)
         } else if spec.deposited().is_some() {
             format!(
-                "friction {} -> {} after deposition, ",
-                spec.deposition_friction, spec.friction
+                "friction {} -> {}{} after deposition, ",
+                spec.deposition_friction,
+                spec.friction,
+                if spec.deposition_rolling > 0.0 {
+                    format!(", rolling resistance {} removed", spec.deposition_rolling)
+                } else {
+                    String::new()
+                }
             )
         } else {
             String::new()

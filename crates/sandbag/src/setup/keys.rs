@@ -111,6 +111,11 @@ pub const KEYS: &[KeyDoc] = &[
         "grain-grain friction while depositing (sets the packing fraction)",
     ),
     k(
+        "bed.deposition_rolling_friction",
+        "",
+        "rolling resistance (epsd2 mu_r) while depositing only, removed before the run: loosens the bed below what deposition friction gives (0: none)",
+    ),
+    k(
         "bed.packing_fraction",
         "",
         "target C0: the deposition friction giving it is searched for (unset: none)",

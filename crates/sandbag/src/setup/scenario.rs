@@ -80,9 +80,10 @@ pub struct MaterialKeys {
 
 /// Keys that may be unset (their default follows another key's value), with the kind of
 /// value they take.
-const OPTIONAL_KEYS: [(&str, &str); 4] = [
+const OPTIONAL_KEYS: [(&str, &str); 5] = [
     ("material.plate_friction", "a number"),
     ("bed.packing_fraction", "a number"),
+    ("bed.deposition_rolling_friction", "a number"),
     ("projectile.young", "a number"),
     ("projectile.poisson", "a number"),
 ];
@@ -99,6 +100,13 @@ pub struct BedKeys {
     pub from: String,
     /// Grain-grain friction while depositing (sets the packing fraction C0).
     pub deposition_friction: f64,
+    /// Rolling resistance (`epsd2` mu_r) while depositing only: with `deposition_friction`,
+    /// loosens the bed below what friction alone gives; removed before the run, the bed then
+    /// brought to rest again. Unset (or 0): none beyond `material.rolling_friction`. Unset
+    /// leaves it out of `scenario.toml`, so that runs from before the key keep their physics
+    /// key (`study::reuse`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub deposition_rolling_friction: Option<f64>,
     /// Target packing fraction C0 of the bed as deposited: the deposition friction that gives
     /// it is searched for (`setup::packing`), starting from `deposition_friction`. Unset:
     /// `deposition_friction` as given.
@@ -258,6 +266,7 @@ impl Default for BedKeys {
             thickness: b.thickness,
             from: String::new(),
             deposition_friction: b.deposition_friction,
+            deposition_rolling_friction: None,
             packing_fraction: None,
             packing_tolerance: 0.005,
             packing_measure: Measure::Core,
@@ -794,6 +803,15 @@ impl Scenario {
             );
         }
         nonneg("bed.deposition_friction", self.bed.deposition_friction)?;
+        if let Some(mu_r) = self.bed.deposition_rolling_friction
+            && !(0.0..=1.0).contains(&mu_r)
+        {
+            return bad(
+                "bed.deposition_rolling_friction",
+                mu_r,
+                "must be 0 (none) to 1",
+            );
+        }
         if let Some(c) = self.bed.packing_fraction {
             if !(c > 0.3 && c < 0.74) {
                 return bad(
@@ -1174,6 +1192,7 @@ impl Scenario {
             restitution: self.material.restitution,
             calibration_speed: self.material.calibration_speed,
             deposition_friction: self.bed.deposition_friction,
+            deposition_rolling: self.bed.deposition_rolling_friction.unwrap_or(0.0),
             // At release: the bed prepared is the deposited one; the drop sets the friction.
             friction: match self.bed.friction_change {
                 FrictionChange::Slow => self.material.friction,

@@ -32,7 +32,9 @@ pub fn physics_key(s: &Scenario, mu_dep: f64) -> String {
     p.bed.parent_thickness = s.bed_spec().parent_thickness;
     // A friction raised after deposition moves no grain (`setup::bed::change_friction`): the
     // bed hit is the deposited one, as when the friction is changed at release.
-    if s.material.friction >= mu_dep {
+    // Not where the pour's own rolling resistance is removed: that moves grains, after
+    // which the bed is settled again.
+    if s.material.friction >= mu_dep && s.bed_spec().deposition_rolling == 0.0 {
         p.bed.friction_change = Default::default();
     }
     if s.bed.thickness <= 0.0 && s.bed.from.is_empty() {
