@@ -22,6 +22,10 @@ pub fn physics_key(s: &Scenario, mu_dep: f64) -> String {
     let mut p = s.clone();
     p.bed.deposition_friction = mu_dep;
     p.bed.packing_fraction = None;
+    // 0 is no rolling resistance in the pour, as unset is.
+    if p.bed.deposition_rolling_friction == Some(0.0) {
+        p.bed.deposition_rolling_friction = None;
+    }
     p.bed.packing_tolerance = crate::setup::scenario::BedKeys::default().packing_tolerance;
     p.bed.packing_measure = Default::default();
     p.output.snapshots.clear();
@@ -204,6 +208,15 @@ mod tests {
             .unwrap();
         assert_eq!(physics_key(&t, 0.5), k(&a));
         assert_ne!(physics_key(&t, 0.45), k(&a));
+        // Rolling resistance in the pour: 0 is none, as unset; any other value is physics.
+        let roll = |v: &str| {
+            k(
+                &a.with_sets(&[format!("bed.deposition_rolling_friction={v}")])
+                    .unwrap(),
+            )
+        };
+        assert_eq!(roll("0"), k(&a));
+        assert_ne!(roll("0.3"), k(&a));
         // No bed: the seed draws nothing.
         let bare = |seed: &str| {
             k(&Scenario::paper()
