@@ -214,18 +214,18 @@ impl World {
         }
         let law = self.derived.laws.grain;
         let sliding_extra = dispatch!(law, |c| {
+            let stuck = roofline::touching_pair(&c, Slip::Stuck);
             forces.count(n, flops(roofline::GRAIN_FORCES));
             forces.count(pass.scanned, roofline::scanned_pair(&c));
-            forces.count(pass.touching, roofline::touching_pair(&c, Slip::Stuck));
+            forces.count(pass.touching, stuck);
             forces.count(
                 near.len() * self.state.walls.len(),
                 flops(roofline::WALL_TEST),
             );
             forces.count(wall_contacts, roofline::wall_contact(&c));
             forces.count(body_listed, roofline::scanned_pair(&c));
-            forces.count(body_contacts, roofline::touching_pair(&c, Slip::Stuck));
-            roofline::touching_pair(&c, Slip::Sliding).flops()
-                - roofline::touching_pair(&c, Slip::Stuck).flops()
+            forces.count(body_contacts, stuck);
+            roofline::touching_pair(&c, Slip::Sliding).flops() - stuck.flops()
         });
 
         let slots = pass.crossing_slots;
