@@ -51,6 +51,7 @@ fn main() {
         &Checkpoint {
             scenario_toml: s.to_toml(),
             bed_stats: bed.stats.clone(),
+            bed_deposition_rolling: bed.stats.deposition_rolling,
             bed_wall_s: 0.0,
             cache_hit: false,
             bed_file_fnv1a: None,

@@ -124,8 +124,9 @@ pub fn fnv1a(bytes: &[u8]) -> u64 {
 /// changes shape. 8: the engine's world saved as its state alone (`dem::world::STATE_VERSION`
 /// 2), laws and options rebuilt on load; the registry's models. 9: `bed.friction_change` in
 /// the scenario, a bed's relaxation time in its statistics. 11: the energy budget's ledger in
-/// the world's state (`STATE_VERSION` 3), its rows in the drop's samples.
-pub const FORMAT: u32 = 11;
+/// the world's state (`STATE_VERSION` 3), its rows in the drop's samples. 12: the
+/// pour's rolling resistance beside the bed's statistics.
+pub const FORMAT: u32 = 12;
 const HEADER: usize = 12 + 4 + 8 + 8;
 
 /// The file layout above around any serialisable value, under a 12-byte magic.

@@ -330,6 +330,7 @@ fn run_here(s: &Scenario, dir: &Path, cache: Option<&Path>, hooks: &Hooks) -> Re
     let ck = Checkpoint {
         scenario_toml: s.to_toml(),
         bed_stats: bed.stats.clone(),
+        bed_deposition_rolling: bed.stats.deposition_rolling,
         bed_wall_s: bed_wall,
         cache_hit: hit,
         bed_file_fnv1a,
@@ -589,8 +590,8 @@ pub fn scenario_bed(s: &Scenario, cache: Option<&Path>, hooks: &Hooks) -> Result
     Ok((b, false))
 }
 
-/// The bed the scenario asks for: `Scenario::bed_spec`, its deposition friction the one that
-/// gives `bed.packing_fraction` when that is set (found by `setup::packing::find`, or read
+/// The bed the scenario asks for: `Scenario::bed_spec`, its pour (deposition friction and
+/// rolling resistance) the one that gives `bed.packing_fraction` when that is set (found by `setup::packing::find`, or read
 /// from what an earlier search stored in the cache).
 pub fn resolved_spec(s: &Scenario, cache: Option<&Path>, hooks: &Hooks) -> Result<BedSpec> {
     let mut spec = s.bed_spec();
@@ -627,8 +628,16 @@ pub fn resolved_spec(s: &Scenario, cache: Option<&Path>, hooks: &Hooks) -> Resul
                     (hooks.say)(&format!("packing: could not cache the search: {e}"));
                 }
             }
+            let rolling = if f.deposition_rolling > 0.0 {
+                format!(
+                    " with rolling resistance {} in the pour",
+                    f.deposition_rolling
+                )
+            } else {
+                String::new()
+            };
             (hooks.say)(&format!(
-                "packing: {} C0 {} +- {}: deposition friction {} gives {:.4} ({} depositions)",
+                "packing: {} C0 {} +- {}: deposition friction {}{rolling} gives {:.4} ({} depositions)",
                 target.measure.name(),
                 target.value,
                 target.tolerance,
@@ -640,6 +649,7 @@ pub fn resolved_spec(s: &Scenario, cache: Option<&Path>, hooks: &Hooks) -> Resul
         }
     };
     spec.deposition_friction = found.deposition_friction;
+    spec.deposition_rolling = found.deposition_rolling;
     Ok(spec)
 }
 

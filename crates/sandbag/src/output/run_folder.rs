@@ -149,6 +149,10 @@ pub struct Summary {
     #[serde(default)]
     #[serde(deserialize_with = "nan_if_null")]
     pub deposition_friction: f64,
+    /// The rolling resistance the bed was poured with and which was removed before the drop
+    /// (`bed.deposition_rolling_friction`, or what the packing search chose; absent: none).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub deposition_rolling: f64,
     #[serde(deserialize_with = "nan_if_null")]
     pub dt_s: f64,
     pub end_reason: crate::run::drop::RunEnd,
@@ -179,6 +183,10 @@ pub struct Summary {
     pub version: String,
     #[serde(deserialize_with = "nan_if_null")]
     pub wall_time_s: f64,
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 fn nan() -> f64 {
@@ -212,6 +220,7 @@ impl Summary {
             bed_relax_time_s: bed.relax_time_s,
             coordination: bed.coordination,
             deposition_friction: bed.deposition_friction,
+            deposition_rolling: bed.deposition_rolling,
             dt_s: r.dt_s,
             damping_a_s: r.damping_a_s,
             contact_time_s: r.contact_time_s,

@@ -13,6 +13,8 @@ pub struct Checkpoint {
     /// The resolved scenario the run was started with (TOML), to refuse a mismatched resume.
     pub scenario_toml: String,
     pub bed_stats: BedStats,
+    /// `bed_stats.deposition_rolling`, which the bed's own serialisation leaves out.
+    pub bed_deposition_rolling: f64,
     pub bed_wall_s: f64,
     pub cache_hit: bool,
     /// The FNV-1a of `bed.from`'s content when the run read it (None: a prepared bed).
@@ -89,6 +91,7 @@ pub fn load(path: &Path) -> Result<Checkpoint, CheckpointError> {
 /// not run on a crafted pair list); never panics, whatever the bytes.
 pub fn decode(bytes: &[u8]) -> Result<Checkpoint, Bad> {
     let mut c: Checkpoint = decode_as(MAGIC, bytes)?;
+    c.bed_stats.deposition_rolling = c.bed_deposition_rolling;
     c.drop
         .world
         .validate()
@@ -99,5 +102,7 @@ pub fn decode(bytes: &[u8]) -> Result<Checkpoint, Bad> {
 /// `decode` without the check of the state (for tests that craft bad states).
 #[doc(hidden)]
 pub fn decode_unchecked(bytes: &[u8]) -> Result<Checkpoint, Bad> {
-    decode_as(MAGIC, bytes)
+    let mut c: Checkpoint = decode_as(MAGIC, bytes)?;
+    c.bed_stats.deposition_rolling = c.bed_deposition_rolling;
+    Ok(c)
 }

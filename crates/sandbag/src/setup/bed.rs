@@ -197,6 +197,12 @@ pub struct BedStats {
     /// The grain friction it was deposited with.
     #[serde(default)]
     pub deposition_friction: f64,
+    /// The rolling resistance it was poured with, removed before the run (0: none). Not
+    /// stored: it is the spec's (`bed.deposition_rolling_friction`, or what a packing search
+    /// chose), filled in where the bed is measured, read from the cache or from a checkpoint,
+    /// so that the cache's entries and their checksums stay those written before it.
+    #[serde(skip)]
+    pub deposition_rolling: f64,
     pub settle_steps: u64,
     /// Mean kinetic energy per grain and largest speed at the end: the bed as the projectile
     /// meets it (the drop starts from these positions, the grains stopped).
@@ -1144,6 +1150,7 @@ pub fn measure(w: &World, spec: &BedSpec, settle_steps: u64) -> BedStats {
             0.0
         },
         deposition_friction: spec.deposition_friction,
+        deposition_rolling: spec.deposition_rolling,
         settle_steps,
         final_energy_per_grain_j: e,
         final_max_speed_m_s: v,

@@ -37,7 +37,13 @@ pub fn key(spec: &BedSpec) -> String {
 /// Where the deposition friction found for a packing target is kept: keyed by the bed as
 /// deposited (any friction) and the target.
 pub fn packing_path(dir: &Path, spec: &BedSpec, target: &crate::setup::packing::Target) -> PathBuf {
-    let base = crate::setup::packing::trial_spec(spec, 0.0);
+    let base = crate::setup::packing::trial_spec(
+        spec,
+        crate::setup::packing::Pour {
+            friction: 0.0,
+            rolling: 0.0,
+        },
+    );
     let text = format!(
         "packing|{}|{}|{}|{}",
         env!("CARGO_PKG_VERSION"),
@@ -105,7 +111,9 @@ pub fn load(dir: &Path, spec: &BedSpec) -> Result<Option<Bed>, BadEntry> {
             "cache entry holds a bed that cannot be run: {why}"
         )));
     }
-    Ok(Some(e.bed))
+    let mut bed = e.bed;
+    bed.stats.deposition_rolling = spec.deposition_rolling;
+    Ok(Some(bed))
 }
 
 /// The checksum of a cached value (its JSON's FNV-1a), against a hand-edited entry.

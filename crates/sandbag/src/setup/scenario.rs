@@ -827,6 +827,17 @@ impl Scenario {
                     "cannot be asked of a bed read from bed.from (it is not deposited)",
                 );
             }
+            if let Some(mu_r) = self.bed.deposition_rolling_friction
+                && mu_r > 0.0
+            {
+                return bad(
+                    "bed.deposition_rolling_friction",
+                    mu_r,
+                    &format!(
+                        "cannot be set with bed.packing_fraction = {c}: its search chooses the pour (the deposition friction, then rolling resistance at friction 1)"
+                    ),
+                );
+            }
         }
         let tol = self.bed.packing_tolerance;
         if !(tol > 0.0 && tol <= 0.05) {
@@ -1501,6 +1512,30 @@ mod tests {
             e.to_string().contains("bed.thickness") && e.to_string().contains("number"),
             "{e}"
         );
+    }
+
+    /// A packing target chooses the pour itself: a rolling resistance set beside it is
+    /// refused, naming both keys; 0 is none and is accepted.
+    #[test]
+    fn a_packing_target_is_not_given_a_pour_of_its_own() {
+        let e = Scenario::paper()
+            .with_sets(&[
+                "bed.packing_fraction=0.56".into(),
+                "bed.deposition_rolling_friction=0.2".into(),
+            ])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("bed.deposition_rolling_friction = 0.2")
+                && e.contains("bed.packing_fraction = 0.56"),
+            "{e}"
+        );
+        Scenario::paper()
+            .with_sets(&[
+                "bed.packing_fraction=0.56".into(),
+                "bed.deposition_rolling_friction=0".into(),
+            ])
+            .unwrap();
     }
 
     #[test]

@@ -108,8 +108,10 @@ name = "frozen"
 "bed.friction_change" = "at-release"
 "#;
 
-/// §4.2, Figs. 11-12: H = 8 cm, the packing C0 set through the deposition friction, the run
-/// at mu_pp = 0.5.
+/// §4.2, Figs. 11-12: H = 8 cm, the packing C0 set through the pour, the run at mu_pp = 0.5:
+/// the deposition friction from 0 to 1 (global C0 0.618 to 0.568), then, for the paper's
+/// looser beds (0.54-0.56), friction 1 with rolling resistance in the pour, removed before the
+/// drop (0.559 and 0.555; more resistance hardly loosens the bed further).
 const PACKING: &str = r#"name = "packing"
 base = "paper"
 realisations = 3
@@ -117,8 +119,24 @@ realisations = 3
 "output.energy_budget" = true
 "bed.thickness" = 0.08
 "material.friction" = 0.5
-[sweep]
-"bed.deposition_friction" = [0.0, 0.05, 0.1, 0.2, 0.35, 0.5, 1.0]
+[[cases]]
+"bed.deposition_friction" = 0.0
+[[cases]]
+"bed.deposition_friction" = 0.05
+[[cases]]
+"bed.deposition_friction" = 0.1
+[[cases]]
+"bed.deposition_friction" = 0.2
+[[cases]]
+"bed.deposition_friction" = 0.5
+[[cases]]
+"bed.deposition_friction" = 1.0
+[[cases]]
+"bed.deposition_friction" = 1.0
+"bed.deposition_rolling_friction" = 0.1
+[[cases]]
+"bed.deposition_friction" = 1.0
+"bed.deposition_rolling_friction" = 0.3
 "#;
 
 /// Why our beds cushion differently from the paper's: the paper as we read it (the

@@ -7,6 +7,7 @@
 
 use crate::pipeline::{self, Hooks};
 use crate::setup::bed::BedSpec;
+use crate::setup::packing::Pour;
 use crate::study::folder::{self, CaseState};
 use crate::study::reuse;
 use crate::study::spec::Case;
@@ -255,20 +256,20 @@ pub fn run_studies(works: &[Work], jobs: usize, hooks: &StudyHooks) -> Result<Ve
             ));
         }
         for c in pending {
-            let mu = if c.scenario.bed.from.is_empty() {
+            let pour = if c.scenario.bed.from.is_empty() {
                 // A search not done above (in the cache, unless it could not be stored) runs
                 // here with every thread.
                 let spec = rayon::scope(|_| {
                     pipeline::resolved_spec(&c.scenario, Some(&caches[w]), &quiet[w])
                 })
                 .map_err(interrupted)?;
-                let mu = spec.deposition_friction;
+                let pour = Pour::of(&spec);
                 beds.spec.insert((w, c.index), spec);
-                mu
+                pour
             } else {
-                c.scenario.bed.deposition_friction
+                Pour::of(&c.scenario.bed_spec())
             };
-            beds.mu_dep.insert((w, c.index), mu);
+            beds.pour.insert((w, c.index), pour);
         }
     }
     let finished: Vec<Vec<reuse::Finished>> = works
@@ -382,7 +383,7 @@ pub fn run_studies(works: &[Work], jobs: usize, hooks: &StudyHooks) -> Result<Ve
         let outs: Vec<PathBuf> = works.iter().map(|w| w.out.to_path_buf()).collect();
         let pool = reuse::finished_runs(&outs, works[0].out, &[]);
         for (w, c) in later {
-            match reuse::find(&pool, &c.scenario, beds.mu_dep[&(w, c.index)]) {
+            match reuse::find(&pool, &c.scenario, beds.pour[&(w, c.index)]) {
                 Some(f) => copy(works[w].out, c, f, hooks)?,
                 None => {
                     return Err(Error::Study(format!(
@@ -456,11 +457,11 @@ fn searches_to_run<'a>(pendings: &[Vec<&'a Case>], caches: &[PathBuf]) -> Vec<(u
 }
 
 /// The beds of the pending cases, by (work, case index): the bed spec where the case
-/// prepares one (a packing target resolved), and the deposition friction of every one.
+/// prepares one (a packing target resolved), and the pour of every one.
 #[derive(Default)]
 struct Beds {
     spec: HashMap<(usize, usize), BedSpec>,
-    mu_dep: HashMap<(usize, usize), f64>,
+    pour: HashMap<(usize, usize), Pour>,
 }
 
 /// What the queue will do, decided before anything runs.
@@ -485,11 +486,11 @@ fn plan<'a, 'f>(
     caches: &[PathBuf],
     finished: &'f [Vec<reuse::Finished>],
 ) -> QueuePlan<'a, 'f> {
-    let mu = |w: usize, c: &Case| beds.mu_dep[&(w, c.index)];
+    let pour = |w: usize, c: &Case| beds.pour[&(w, c.index)];
     let mut copies = Vec::new();
     let mut to_run: Vec<(usize, &Case)> = Vec::new();
     for &(w, c) in pending {
-        match reuse::find(&finished[w], &c.scenario, mu(w, c)) {
+        match reuse::find(&finished[w], &c.scenario, pour(w, c)) {
             Some(f) => copies.push((w, c, f)),
             None => to_run.push((w, c)),
         }
@@ -497,7 +498,7 @@ fn plan<'a, 'f>(
     let mut firsts: Vec<((usize, &Case), String)> = Vec::new();
     let mut later: Vec<(usize, &Case)> = Vec::new();
     for x in to_run {
-        let k = reuse::physics_key(&x.1.scenario, mu(x.0, x.1));
+        let k = reuse::physics_key(&x.1.scenario, pour(x.0, x.1));
         if firsts
             .iter()
             .any(|(f, fk)| *fk == k && reuse::covers(&f.1.scenario, &x.1.scenario))
@@ -728,7 +729,7 @@ mod tests {
         for (w, cases) in works.iter().enumerate() {
             for c in *cases {
                 let spec = c.scenario.bed_spec();
-                beds.mu_dep.insert((w, c.index), spec.deposition_friction);
+                beds.pour.insert((w, c.index), Pour::of(&spec));
                 beds.spec.insert((w, c.index), spec);
                 pending.push((w, c));
             }
@@ -775,7 +776,7 @@ mod tests {
         // A finished run of the same physics in b's pool: b's 1.2 cm case copies it, and no
         // longer runs.
         let done = reuse::Finished {
-            key: reuse::physics_key(&b[1].scenario, beds.mu_dep[&(1, 1)]),
+            key: reuse::physics_key(&b[1].scenario, beds.pour[&(1, 1)]),
             scenario: b[1].scenario.clone(),
             dir: PathBuf::from("elsewhere/case-001"),
         };

@@ -124,10 +124,16 @@ impl StudyResult {
         {
             return StudyKind::ImpactLaws;
         }
+        // The packing study's pours: the deposition friction, and at its end rolling
+        // resistance in the pour.
+        let pour =
+            |k: &str| k == "bed.deposition_friction" || k == "bed.deposition_rolling_friction";
+        if keys.contains(&"bed.deposition_friction") && all.iter().all(|k| pour(k)) {
+            return StudyKind::Packing;
+        }
         match keys.as_slice() {
             ["bed.thickness"] => StudyKind::Thickness,
             ["material.friction"] | ["variant", "material.friction"] => StudyKind::Friction,
-            ["bed.deposition_friction"] => StudyKind::Packing,
             ["variant", "bed.thickness"] => StudyKind::Sensitivity,
             _ => StudyKind::Other,
         }

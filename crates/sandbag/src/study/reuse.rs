@@ -7,6 +7,7 @@
 //! are cases of the other three, and a bare plate is the same on every realisation.
 
 use crate::output::run_folder::{self, Summary};
+use crate::setup::packing::Pour;
 use crate::setup::scenario::Scenario;
 use crate::study::folder::{self, CaseState};
 use crate::{Error, Result};
@@ -15,17 +16,15 @@ use std::path::{Path, PathBuf};
 /// What a run's time series depends on: the scenario without the keys that only add outputs
 /// (snapshots, VTK frames, their figures' settings, the thread count), with the bed's parent
 /// as the bed sees it (a parent no thicker than the bed is no parent), a packing target
-/// replaced by the deposition friction `mu_dep` it resolved to, and without the seed where
-/// there is no bed to draw; a friction raised after deposition and one set at release are the
-/// same physics.
-pub fn physics_key(s: &Scenario, mu_dep: f64) -> String {
+/// replaced by the pour it resolved to (`pour`: the deposition friction and the pour's rolling
+/// resistance), and without the seed where there is no bed to draw; a friction raised after
+/// deposition and one set at release are the same physics.
+pub fn physics_key(s: &Scenario, pour: Pour) -> String {
     let mut p = s.clone();
-    p.bed.deposition_friction = mu_dep;
+    p.bed.deposition_friction = pour.friction;
     p.bed.packing_fraction = None;
     // 0 is no rolling resistance in the pour, as unset is.
-    if p.bed.deposition_rolling_friction == Some(0.0) {
-        p.bed.deposition_rolling_friction = None;
-    }
+    p.bed.deposition_rolling_friction = (pour.rolling > 0.0).then_some(pour.rolling);
     p.bed.packing_tolerance = crate::setup::scenario::BedKeys::default().packing_tolerance;
     p.bed.packing_measure = Default::default();
     p.output.snapshots.clear();
@@ -38,7 +37,7 @@ pub fn physics_key(s: &Scenario, mu_dep: f64) -> String {
     // bed hit is the deposited one, as when the friction is changed at release.
     // Not where the pour's own rolling resistance is removed: that moves grains, after
     // which the bed is settled again.
-    if s.material.friction >= mu_dep && s.bed_spec().deposition_rolling == 0.0 {
+    if s.material.friction >= pour.friction && pour.rolling == 0.0 {
         p.bed.friction_change = Default::default();
     }
     if s.bed.thickness <= 0.0 && s.bed.from.is_empty() {
@@ -99,7 +98,13 @@ pub fn finished_runs(
                 && !s.diverged()
             {
                 v.push(Finished {
-                    key: physics_key(&c.scenario, s.deposition_friction),
+                    key: physics_key(
+                        &c.scenario,
+                        Pour {
+                            friction: s.deposition_friction,
+                            rolling: s.deposition_rolling,
+                        },
+                    ),
                     scenario: c.scenario.clone(),
                     dir: d,
                 });
@@ -115,9 +120,9 @@ pub fn finished_runs(
     v
 }
 
-/// A finished run of `pool` that `s`, its bed deposited with `mu_dep`, may copy.
-pub fn find<'a>(pool: &'a [Finished], s: &Scenario, mu_dep: f64) -> Option<&'a Finished> {
-    let key = physics_key(s, mu_dep);
+/// A finished run of `pool` that `s`, its bed poured as `pour`, may copy.
+pub fn find<'a>(pool: &'a [Finished], s: &Scenario, pour: Pour) -> Option<&'a Finished> {
+    let key = physics_key(s, pour);
     pool.iter().find(|f| f.key == key && covers(&f.scenario, s))
 }
 
@@ -192,7 +197,11 @@ mod tests {
                 "output.snapshots=[\"peak\", \"P_b\"]".into(),
             ])
             .unwrap();
-        let k = |s: &Scenario| physics_key(s, s.bed.deposition_friction);
+        let k = |s: &Scenario| physics_key(s, Pour::of(&s.bed_spec()));
+        let friction = |mu: f64| Pour {
+            friction: mu,
+            rolling: 0.0,
+        };
         assert_eq!(k(&a), k(&b));
         assert!(covers(&b, &a) && !covers(&a, &b));
         let c = a.with_sets(&["material.friction=0.4".into()]).unwrap();
@@ -206,8 +215,8 @@ mod tests {
                 "bed.packing_measure=\"global\"".into(),
             ])
             .unwrap();
-        assert_eq!(physics_key(&t, 0.5), k(&a));
-        assert_ne!(physics_key(&t, 0.45), k(&a));
+        assert_eq!(physics_key(&t, friction(0.5)), k(&a));
+        assert_ne!(physics_key(&t, friction(0.45)), k(&a));
         // Rolling resistance in the pour: 0 is none, as unset; any other value is physics.
         let roll = |v: &str| {
             k(
@@ -217,6 +226,23 @@ mod tests {
         };
         assert_eq!(roll("0"), k(&a));
         assert_ne!(roll("0.3"), k(&a));
+        // A packing target the search met with rolling resistance in the pour is that pour,
+        // not the bare friction it was poured at.
+        let at1 = a
+            .with_sets(&["bed.deposition_friction=1.0".into()])
+            .unwrap();
+        let rolled = Pour {
+            friction: 1.0,
+            rolling: 0.3,
+        };
+        assert_ne!(physics_key(&t, rolled), k(&at1));
+        let poured = a
+            .with_sets(&[
+                "bed.deposition_friction=1.0".into(),
+                "bed.deposition_rolling_friction=0.3".into(),
+            ])
+            .unwrap();
+        assert_eq!(physics_key(&t, rolled), k(&poured));
         // No bed: the seed draws nothing.
         let bare = |seed: &str| {
             k(&Scenario::paper()

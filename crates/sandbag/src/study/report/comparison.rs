@@ -435,7 +435,7 @@ fn packing_rows(out: &mut Vec<Comparison>, s: &StudyResult, sums: &[CaseSummary]
             ours,
             verdict: Verdict::NotSupported,
             why: format!(
-                "our beds start at C0 {lo:.3}, above the paper's change point: deposition frictions 0 to 1 give no looser bed"
+                "our beds start at C0 {lo:.3}, above the paper's change point: no pour of the study gives a looser bed"
             ),
             n: n_min,
             points: None,
