@@ -118,7 +118,7 @@ pub const KEYS: &[KeyDoc] = &[
     k(
         "bed.packing_fraction",
         "",
-        "target C0: the deposition friction giving it is searched for (unset: none)",
+        "target C0: the pour giving it is searched for, the deposition friction, then rolling resistance in the pour at friction 1 (unset: none)",
     ),
     k(
         "bed.packing_tolerance",
