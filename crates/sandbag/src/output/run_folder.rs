@@ -151,7 +151,7 @@ pub struct Summary {
     pub deposition_friction: f64,
     /// The rolling resistance the bed was poured with and which was removed before the drop
     /// (`bed.deposition_rolling_friction`, or what the packing search chose; absent: none).
-    #[serde(default, skip_serializing_if = "is_zero")]
+    #[serde(default, skip_serializing_if = "crate::setup::bed::is_default")]
     pub deposition_rolling: f64,
     #[serde(deserialize_with = "nan_if_null")]
     pub dt_s: f64,
@@ -183,10 +183,6 @@ pub struct Summary {
     pub version: String,
     #[serde(deserialize_with = "nan_if_null")]
     pub wall_time_s: f64,
-}
-
-fn is_zero(x: &f64) -> bool {
-    *x == 0.0
 }
 
 fn nan() -> f64 {

@@ -133,13 +133,9 @@ pub struct Target {
 pub struct Trial {
     pub deposition_friction: f64,
     /// The pour's rolling resistance (0: none; absent in a search stored before there was one).
-    #[serde(default, skip_serializing_if = "is_zero")]
+    #[serde(default, skip_serializing_if = "crate::setup::bed::is_default")]
     pub deposition_rolling: f64,
     pub packing_fraction: f64,
-}
-
-fn is_zero(x: &f64) -> bool {
-    *x == 0.0
 }
 
 impl Trial {
@@ -156,7 +152,7 @@ impl Trial {
 pub struct Found {
     pub deposition_friction: f64,
     /// The pour's rolling resistance, removed before the run (0: none).
-    #[serde(default, skip_serializing_if = "is_zero")]
+    #[serde(default, skip_serializing_if = "crate::setup::bed::is_default")]
     pub deposition_rolling: f64,
     pub packing_fraction: f64,
     /// Every deposition made, in order.
