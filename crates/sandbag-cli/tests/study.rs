@@ -436,6 +436,17 @@ fn builtin_studies_list_their_cases() {
         .unwrap();
     let text = String::from_utf8(out.stdout).unwrap();
     assert_eq!(text.matches("# case").count(), 21, "{text}");
+    // A study of [[cases]] is shown without the [sweep] it does not have.
+    let out = sandbag(t.path())
+        .args(["study", "packing", "--show", "--realisations", "1"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert_eq!(text.matches("# case").count(), 8, "{text}");
+    assert!(
+        text.contains("[[cases]]") && !text.contains("[sweep]"),
+        "{text}"
+    );
     // Three friction protocols of five frictions.
     let out = sandbag(t.path())
         .args(["study", "friction", "--show", "--realisations", "1"])

@@ -66,10 +66,11 @@ pub struct StudySpec {
     #[serde(default = "default_base")]
     pub base: String,
     /// Fixed overrides, dotted keys.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "toml::Table::is_empty")]
     pub set: toml::Table,
     /// Swept keys: a list of values, or a range `{ from, to, step }` / `{ from, to, count }`.
-    #[serde(default)]
+    /// Not written when empty (a study of `[[cases]]`), as it is not given then.
+    #[serde(default, skip_serializing_if = "toml::Table::is_empty")]
     pub sweep: toml::Table,
     /// Instead of a sweep: an explicit list of cases, each a table of dotted keys.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
