@@ -205,6 +205,10 @@ pub struct CaseMetrics {
     pub impact_duration_s: f64,
     pub crater_depth_m: f64,
     pub reached_plate: bool,
+    /// Whether `crater_depth_m` is the projectile's final depth: false where `run.duration`
+    /// ended the run with the projectile off the plate and still sinking faster than
+    /// `run.rest_speed`, the crater then a lower bound (`crater_final`).
+    pub crater_final: bool,
     pub end_reason: String,
     pub diverged: bool,
     /// Where the energy went (`output.energy_budget`; None: not summed).
@@ -226,6 +230,7 @@ impl CaseMetrics {
         samples: &[Sample],
         keys: &AnalysisKeys,
     ) -> Self {
+        let all = samples;
         let samples = &*keys.force.select(samples);
         let rb = 0.5 * s.projectile.diameter;
         let (p_b, p_a) = classify_peaks(samples, rb, s.particles.diameter_max);
@@ -274,6 +279,7 @@ impl CaseMetrics {
             impact_duration_s: impact_duration(samples, keys.duration_fraction),
             crater_depth_m: summary.crater_depth_m,
             reached_plate: summary.reached_plate,
+            crater_final: crater_final(summary, all, s.run.rest_speed),
             end_reason: summary.end_reason.text(),
             diverged: summary.diverged(),
             energy: summary.energy_budget,
@@ -281,6 +287,22 @@ impl CaseMetrics {
             bed_wall_time_s: summary.bed_wall_time_s,
         }
     }
+}
+
+/// Whether a run's crater is the projectile's final depth (`CaseMetrics::crater_final`): not
+/// where the window (`run.duration`) ended the run while the projectile, off the plate, was
+/// still sinking faster than `rest_speed` at the last sample. A rest or rebound end, or a
+/// projectile on the plate, leaves nothing deeper to reach.
+pub fn crater_final(
+    summary: &crate::output::run_folder::Summary,
+    samples: &[Sample],
+    rest_speed: f64,
+) -> bool {
+    let window = matches!(summary.end_reason, crate::run::drop::RunEnd::Window { .. });
+    let sinking = samples
+        .last()
+        .is_some_and(|x| x.projectile_vz_m_s < -rest_speed);
+    !(window && sinking && !summary.reached_plate)
 }
 
 /// A case's value (TOML text, as `CaseMetrics::values` holds it) as one CSV field (RFC 4180):
@@ -320,7 +342,7 @@ pub fn study_csv(rows: &[CaseMetrics]) -> String {
     for k in &keys {
         out += &format!(",{k}");
     }
-    out += ",particles,bed_thickness_m,packing_fraction,packing_fraction_global,coordination,bed_energy_per_grain_J,bed_max_speed_m_s,bed_at_rest,contact_time_s,impact_speed_m_s,P_b_N,P_b_time_s,P_b_projectile_bottom_m,P_b_projectile_force_N,P_a_N,P_a_time_s,P_a_projectile_bottom_m,P_a_projectile_force_N,max_peak_N,max_peak_time_s,peak_dt_s,peak_dS_m,impact_duration_s,crater_depth_m,reached_plate,end_reason";
+    out += ",particles,bed_thickness_m,packing_fraction,packing_fraction_global,coordination,bed_energy_per_grain_J,bed_max_speed_m_s,bed_at_rest,contact_time_s,impact_speed_m_s,P_b_N,P_b_time_s,P_b_projectile_bottom_m,P_b_projectile_force_N,P_a_N,P_a_time_s,P_a_projectile_bottom_m,P_a_projectile_force_N,max_peak_N,max_peak_time_s,peak_dt_s,peak_dS_m,impact_duration_s,crater_depth_m,reached_plate,crater_final,end_reason";
     for c in ENERGY_COLUMNS {
         out += &format!(",{c}");
     }
@@ -346,7 +368,7 @@ pub fn study_csv(rows: &[CaseMetrics]) -> String {
             .join(",")
         };
         out += &format!(
-            ",{},{:.6e},{:.6e},{:.6e},{:.4},{:.3e},{:.3e},{},{:.6e},{:.6e},{},{},{:.6e},{:.6e},{},{},{:.6e},{:.6e},{},\"{}\"",
+            ",{},{:.6e},{:.6e},{:.6e},{:.4},{:.3e},{:.3e},{},{:.6e},{:.6e},{},{},{:.6e},{:.6e},{},{},{:.6e},{:.6e},{},{},\"{}\"",
             r.particles,
             r.bed_thickness_m,
             r.packing_fraction,
@@ -367,6 +389,7 @@ pub fn study_csv(rows: &[CaseMetrics]) -> String {
             r.impact_duration_s,
             r.crater_depth_m,
             r.reached_plate,
+            r.crater_final,
             r.end_reason.replace('"', "'")
         );
         let e = r.energy.as_ref();
@@ -525,6 +548,8 @@ fn mean_row(key: Vec<(String, String)>, g: &[&CaseMetrics]) -> CaseMetrics {
         impact_duration_s: m(|r| r.impact_duration_s),
         crater_depth_m: m(|r| r.crater_depth_m),
         reached_plate: g.iter().any(|r| r.reached_plate),
+        // A mean of craters one of which is a lower bound is one too.
+        crater_final: g.iter().all(|r| r.crater_final),
         end_reason: format!("mean of {} realisations", g.len()),
         diverged: false,
         energy: crate::run::energy::EnergySummary::mean(

@@ -371,14 +371,17 @@ fn friction_rows(out: &mut Vec<Comparison>, s: &StudyResult) {
             1.0,
             "mu_pp",
         ));
-        out.push(rest_trend_row(
-            &format!("crater depth vs mu_pp (Fig. 10b){tag}"),
-            "falls, then levels off",
+        out.push(crater_row(
+            rest_trend_row(
+                &format!("crater depth vs mu_pp (Fig. 10b){tag}"),
+                "falls, then levels off",
+                &rows,
+                mu,
+                |r| r.crater_depth_m,
+                -1.0,
+                "mu_pp",
+            ),
             &rows,
-            mu,
-            |r| r.crater_depth_m,
-            -1.0,
-            "mu_pp",
         ));
     }
 }
@@ -455,15 +458,32 @@ fn packing_rows(out: &mut Vec<Comparison>, s: &StudyResult, sums: &[CaseSummary]
         row.ours = ours;
         out.push(row);
     }
-    out.push(rest_trend_row(
-        "crater depth vs C0 (Fig. 11b)",
-        "falls as C0 rises",
+    out.push(crater_row(
+        rest_trend_row(
+            "crater depth vs C0 (Fig. 11b)",
+            "falls as C0 rises",
+            &s.rows,
+            c0x,
+            |r| r.crater_depth_m,
+            -1.0,
+            "C0",
+        ),
         &s.rows,
-        c0x,
-        |r| r.crater_depth_m,
-        -1.0,
-        "C0",
     ));
+}
+
+/// A crater row says how many of its craters are lower bounds (`CaseMetrics::crater_final`):
+/// the projectile still sinking when the window ended, so the true crater is deeper there.
+fn crater_row(mut row: Comparison, rows: &[CaseMetrics]) -> Comparison {
+    let read: Vec<&CaseMetrics> = rows.iter().filter(|r| !r.diverged).collect();
+    let open = read.iter().filter(|r| !r.crater_final).count();
+    if open > 0 {
+        row.why += &format!(
+            "; {open} of {} runs' craters are lower bounds (the projectile still sinking when run.duration ended)",
+            read.len()
+        );
+    }
+    row
 }
 
 /// Fig. 11a: the peak force is flat below this C0 and rises above it.
@@ -878,6 +898,7 @@ pub(crate) fn fmt_num(x: f64) -> String {
 pub(crate) mod tests {
     use super::*;
     use crate::output::run_folder::Summary;
+    use crate::run::drop::Sample;
     use crate::setup::scenario::Scenario;
     use crate::study::analysis::{AnalysisKeys, PeakAt};
 
@@ -1111,6 +1132,57 @@ pub(crate) mod tests {
         assert_eq!(cr.verdict, Verdict::Agrees, "{cr:?}");
         // No P_b in these runs: nothing to say about it.
         assert_eq!(row(&c, "P_b vs mu_pp").verdict, Verdict::NotSupported);
+    }
+
+    /// A run that the window ended with the projectile off the plate and still sinking has a
+    /// crater that is a lower bound: flagged from its last sample, counted in the crater row;
+    /// one that came to rest, reached the plate or rose is final.
+    #[test]
+    fn a_crater_the_window_cut_short_is_a_lower_bound() {
+        let sample = |vz: f64| Sample {
+            time_s: 0.1,
+            bottom_force_n: 30.0,
+            projectile_force_n: 5.0,
+            projectile_z_m: 0.03,
+            projectile_vz_m_s: vz,
+            kinetic_energy_j: 0.0,
+            container_force_n: 30.0,
+            energy: None,
+        };
+        let window = crate::run::drop::RunEnd::Window { duration_s: 0.05 };
+        let final_of = |end: &crate::run::drop::RunEnd, plate: bool, vz: f64| {
+            let summary = Summary {
+                end_reason: end.clone(),
+                reached_plate: plate,
+                ..Default::default()
+            };
+            CaseMetrics::new(
+                0,
+                vec![],
+                &Scenario::paper(),
+                &summary,
+                &[sample(-1.0), sample(vz)],
+                &AnalysisKeys::default(),
+            )
+            .crater_final
+        };
+        assert!(!final_of(&window, false, -0.35));
+        assert!(final_of(&window, false, -0.005), "below run.rest_speed");
+        assert!(final_of(&window, true, -0.35), "on the plate");
+        assert!(final_of(&window, false, 0.2), "rising");
+        assert!(final_of(&crate::run::drop::RunEnd::Rest, false, -0.35));
+        let mut s = friction_study();
+        for r in s.rows.iter_mut().filter(|r| r.friction == 1.0) {
+            r.crater_final = false;
+        }
+        let c = comparisons(&[s]);
+        let cr = row(&c, "crater depth vs mu_pp (Fig. 10b) [lowered]");
+        assert!(
+            cr.why.contains("3 of 12 runs' craters are lower bounds"),
+            "{cr:?}"
+        );
+        let pk = row(&c, "peak force vs mu_pp (Fig. 10a) [lowered]");
+        assert!(!pk.why.contains("lower bound"), "{pk:?}");
     }
 
     #[test]

@@ -27,6 +27,12 @@ pub fn esc(s: &str) -> String {
         .replace('"', "&quot;")
 }
 
+/// A run's crater (cm), "≥" where it is a lower bound (`CaseMetrics::crater_final`).
+fn crater_cell(r: &analysis::CaseMetrics) -> String {
+    let bound = if r.crater_final { "" } else { "&ge; " };
+    format!("{bound}{:.2}", 1e2 * r.crater_depth_m)
+}
+
 fn opt_kn(p: Option<analysis::PeakAt>) -> String {
     p.map_or("-".into(), |p| format!("{:.3}", p.force_n / 1e3))
 }
@@ -232,7 +238,7 @@ fn section(html: &mut String, s: &StudyResult, figs: &[(PathBuf, String)]) {
     for r in &s.rows {
         let _ = write!(
             html,
-            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.2}</td><td>{:.3} / {:.3}</td><td>{:.2}</td><td>{:.2}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.3}</td><td>{}</td><td>{}</td><td>{:.2}</td><td>{:.2}</td><td>{}</td><td>{}</td></tr>",
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.2}</td><td>{:.3} / {:.3}</td><td>{:.2}</td><td>{:.2}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.3}</td><td>{}</td><td>{}</td><td>{:.2}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
             r.case,
             r.realisation,
             esc(&case_label(r, kind)),
@@ -254,12 +260,16 @@ fn section(html: &mut String, s: &StudyResult, figs: &[(PathBuf, String)]) {
             r.peak_ds_m
                 .map_or("-".into(), |x| format!("{:.2}", 1e2 * x)),
             1e3 * r.impact_duration_s,
-            1e2 * r.crater_depth_m,
+            crater_cell(r),
             if r.reached_plate { "yes" } else { "no" },
             esc(&r.end_reason)
         );
     }
     html.push_str("</tbody></table>");
+    let open = s.rows.iter().filter(|r| !r.crater_final).count();
+    if open > 0 {
+        html.push_str(&format!("<p>&ge;: in {open} of {} runs the projectile was still sinking when <code>run.duration</code> ended the run, so its crater is a lower bound (<code>crater_final</code> in <code>study.csv</code>); a longer window would give the final one.</p>", s.rows.len()));
+    }
     let sums = s.summaries();
     if sums.iter().any(|c| c.runs > 1) {
         html.push_str("<p>Each case over its bed realisations: the mean, its 95 % interval in brackets (Student t; for a quantity that cannot be negative, a force, a time, a depth, taken on the log scale so that it stays above zero; \"N = 2 only\" marks an interval from two values), and N, the realisations that have the quantity (P_a exists only where the projectile reached the plate); the analysis and the plots against the swept value use the means. <code>summary.csv</code> holds these with the standard deviation and the range.</p><table><thead><tr><th>case</th><th>swept</th><th>runs</th><th>C0 core</th><th>P_b (kN)</th><th>P_a (kN)</th><th>max (kN)</th><th>dt (ms)</th><th>dS (cm)</th><th>duration (ms)</th><th>crater (cm)</th><th>on plate</th></tr></thead><tbody>");
