@@ -418,41 +418,34 @@ fn bad_studies_are_refused_with_the_key_named() {
 #[test]
 fn builtin_studies_list_their_cases() {
     let t = tempfile::tempdir().unwrap();
-    let out = sandbag(t.path())
-        .args(["study", "thickness", "--show"])
-        .output()
-        .unwrap();
-    assert!(out.status.success());
-    let text = String::from_utf8(out.stdout).unwrap();
+    // `sandbag study NAME --show` with these arguments after it: its standard output.
+    let show = |name: &str, more: &[&str]| {
+        let out = sandbag(t.path())
+            .args(["study", name, "--show"])
+            .args(more)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{name} {more:?}");
+        String::from_utf8(out.stdout).unwrap()
+    };
+    let text = show("thickness", &[]);
     // 21 thicknesses on 3 bed realisations, the first round of "auto" (up to 9).
     assert_eq!(text.matches("# case").count(), 63, "{text}");
     assert!(text.contains("bed.thickness = 0.0175, realisation 2"));
     assert!(text.contains("realisations = 3"));
     assert!(text.contains("auto_realisations = true"));
     assert!(text.contains("max_realisations = 9"));
-    let out = sandbag(t.path())
-        .args(["study", "thickness", "--show", "--realisations", "1"])
-        .output()
-        .unwrap();
-    let text = String::from_utf8(out.stdout).unwrap();
+    let text = show("thickness", &["--realisations", "1"]);
     assert_eq!(text.matches("# case").count(), 21, "{text}");
     // A study of [[cases]] is shown without the [sweep] it does not have.
-    let out = sandbag(t.path())
-        .args(["study", "packing", "--show", "--realisations", "1"])
-        .output()
-        .unwrap();
-    let text = String::from_utf8(out.stdout).unwrap();
+    let text = show("packing", &["--realisations", "1"]);
     assert_eq!(text.matches("# case").count(), 8, "{text}");
     assert!(
         text.contains("[[cases]]") && !text.contains("[sweep]"),
         "{text}"
     );
     // Three friction protocols of five frictions.
-    let out = sandbag(t.path())
-        .args(["study", "friction", "--show", "--realisations", "1"])
-        .output()
-        .unwrap();
-    let text = String::from_utf8(out.stdout).unwrap();
+    let text = show("friction", &["--realisations", "1"]);
     assert_eq!(text.matches("# case").count(), 15, "{text}");
     assert!(text.contains("variant = \"frozen\", material.friction = 0.0"));
     // "auto" is refused by a job array, a word that is neither by the option.
@@ -471,11 +464,7 @@ fn builtin_studies_list_their_cases() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--realisations many"));
     for name in ["friction", "packing"] {
-        let out = sandbag(t.path())
-            .args(["study", name, "--show"])
-            .output()
-            .unwrap();
-        assert!(out.status.success());
+        show(name, &[]);
     }
 }
 

@@ -8,7 +8,9 @@ use crate::study::analysis::{self, CaseMetrics};
 use crate::study::result::{StudyKind, StudyResult};
 use crate::study::stats::{Boot, Stat, Verdict, judge, judge_boot, judge_sign};
 use crate::study::summary::CaseSummary;
-use crate::study::uncertainty::{TrendUncertainty, change_point, trend_uncertainty};
+use crate::study::uncertainty::{
+    ThicknessUncertainty, TrendUncertainty, change_point, trend_uncertainty,
+};
 use serde::Serialize;
 
 /// A row of the comparison with the paper.
@@ -496,9 +498,35 @@ fn thickness_rows(
     sums: &[CaseSummary],
     n_min: usize,
 ) {
-    use tolerance as tol;
     let at = |h: f64| case_at(sums, &s.rows, h).map(|k| &sums[k]);
-    if let Some(c) = at(0.0) {
+    thin_bed_rows(out, at(0.0), at(0.008));
+    let Some(u) = s.thickness_uncertainty() else {
+        return;
+    };
+    let (h_lo, h_hi) = bed_span(means);
+    let span = format!(
+        "the study's beds span {:.2} to {:.2} cm",
+        100.0 * h_lo,
+        100.0 * h_hi
+    );
+    critical_thickness_rows(out, &u, (h_lo, h_hi), &span, n_min);
+    crossing_row(out, &u, (h_lo, h_hi), &span, n_min);
+    gap_fit_rows(out, &u, n_min);
+    out.push(reaches_plate_row(s, sums, n_min));
+    if let Some(c) = at(0.07) {
+        arrival_rows(out, s, c);
+    }
+    duration_row(out, &u, means, n_min);
+}
+
+/// Fig. 4 and 5: the bare plate's peak, and the largest force and lambda at 0.8 cm.
+fn thin_bed_rows(
+    out: &mut Vec<Comparison>,
+    bare: Option<&CaseSummary>,
+    h_0_8: Option<&CaseSummary>,
+) {
+    use tolerance as tol;
+    if let Some(c) = bare {
         out.push(one_case(
             c.case,
             stat_row(
@@ -513,7 +541,7 @@ fn thickness_rows(
             ),
         ));
     }
-    if let Some(c) = at(0.008) {
+    if let Some(c) = h_0_8 {
         out.push(one_case(
             c.case,
             stat_row(
@@ -541,15 +569,18 @@ fn thickness_rows(
             ),
         ));
     }
-    let Some(u) = s.thickness_uncertainty() else {
-        return;
-    };
-    let (h_lo, h_hi) = bed_span(means);
-    let span = format!(
-        "the study's beds span {:.2} to {:.2} cm",
-        100.0 * h_lo,
-        100.0 * h_hi
-    );
+}
+
+/// Fig. 6: H_c, lambda beyond it and the plateaus, of the largest force and of each peak
+/// alone; not supported unless the beds reach below 2 cm and up to 4 cm.
+fn critical_thickness_rows(
+    out: &mut Vec<Comparison>,
+    u: &ThicknessUncertainty,
+    (h_lo, h_hi): (f64, f64),
+    span: &str,
+    n_min: usize,
+) {
+    use tolerance as tol;
     let hc_what = rows::H_C;
     if h_lo < paper::H_C_M && h_hi >= 2.0 * paper::H_C_M {
         out.push(boot_row(
@@ -626,6 +657,16 @@ fn thickness_rows(
             why,
         ));
     }
+}
+
+/// Fig. 6a: the thickness where P_a and P_b cross.
+fn crossing_row(
+    out: &mut Vec<Comparison>,
+    u: &ThicknessUncertainty,
+    (h_lo, h_hi): (f64, f64),
+    span: &str,
+    n_min: usize,
+) {
     let eq_what = "P_a = P_b at (Fig. 6a)";
     if h_lo < paper::EQUAL_PEAKS_H_M && h_hi > paper::EQUAL_PEAKS_H_M {
         out.push(boot_row(
@@ -633,7 +674,7 @@ fn thickness_rows(
             "about 1.75 cm",
             &u.equal_peaks_h_m,
             paper::EQUAL_PEAKS_H_M,
-            tol::EQUAL_PEAKS,
+            tolerance::EQUAL_PEAKS,
             100.0,
             "cm",
             "no crossing",
@@ -646,6 +687,11 @@ fn thickness_rows(
             format!("{span}; needs beds on both sides of 1.75 cm"),
         ));
     }
+}
+
+/// Fig. 7: the fits of dS(H) and dt(H), the distance and time between the two peaks.
+fn gap_fit_rows(out: &mut Vec<Comparison>, u: &ThicknessUncertainty, n_min: usize) {
+    use tolerance as tol;
     let ds_what = "dS(H) between the peaks (Fig. 7a), cm";
     if u.ds_slope.estimate.is_some() {
         let mut r = boot_row(
@@ -704,43 +750,55 @@ fn thickness_rows(
             "fewer than 4 beds with both peaks".into(),
         ));
     }
-    out.push(reaches_plate_row(s, sums, n_min));
-    if let Some(c) = at(0.07) {
-        out.push(one_case(
-            c.case,
-            stat_row(
-                "H = 7 cm: projectile at the surface (Fig. 13)",
-                "55.8 ms",
-                c.stat("contact_time_s"),
-                paper::SURFACE_AT_7_CM_S,
-                tol::ARRIVAL,
-                1e3,
-                "ms",
-                2,
-            ),
-        ));
-        // Times since release depend on the release (the analytic fall from 0.30 m at 5 m/s
-        // ends at 56.8 ms); the delay after contact does not.
-        let delays: Vec<f64> = s
-            .rows
-            .iter()
-            .filter(|r| !r.diverged && r.case == c.case)
-            .filter_map(|r| r.p_b.map(|p| p.time_s - r.contact_time_s))
-            .collect();
-        out.push(one_case(
-            c.case,
-            stat_row(
-                "H = 7 cm: stress-wave peak after surface contact (Fig. 13: 55.8 to 57.2 ms)",
-                "1.4 ms",
-                Stat::of_positive(&delays).as_ref(),
-                paper::STRESS_PEAK_DELAY_7_CM_S,
-                tol::STRESS_DELAY,
-                1e3,
-                "ms",
-                2,
-            ),
-        ));
-    }
+}
+
+/// Fig. 13: in the 7 cm bed, the projectile's arrival at the surface and the stress wave's
+/// delay after it.
+fn arrival_rows(out: &mut Vec<Comparison>, s: &StudyResult, c: &CaseSummary) {
+    use tolerance as tol;
+    out.push(one_case(
+        c.case,
+        stat_row(
+            "H = 7 cm: projectile at the surface (Fig. 13)",
+            "55.8 ms",
+            c.stat("contact_time_s"),
+            paper::SURFACE_AT_7_CM_S,
+            tol::ARRIVAL,
+            1e3,
+            "ms",
+            2,
+        ),
+    ));
+    // Times since release depend on the release (the analytic fall from 0.30 m at 5 m/s
+    // ends at 56.8 ms); the delay after contact does not.
+    let delays: Vec<f64> = s
+        .rows
+        .iter()
+        .filter(|r| !r.diverged && r.case == c.case)
+        .filter_map(|r| r.p_b.map(|p| p.time_s - r.contact_time_s))
+        .collect();
+    out.push(one_case(
+        c.case,
+        stat_row(
+            "H = 7 cm: stress-wave peak after surface contact (Fig. 13: 55.8 to 57.2 ms)",
+            "1.4 ms",
+            Stat::of_positive(&delays).as_ref(),
+            paper::STRESS_PEAK_DELAY_7_CM_S,
+            tol::STRESS_DELAY,
+            1e3,
+            "ms",
+            2,
+        ),
+    ));
+}
+
+/// Fig. 8: the impact duration grows with H.
+fn duration_row(
+    out: &mut Vec<Comparison>,
+    u: &ThicknessUncertainty,
+    means: &[CaseMetrics],
+    n_min: usize,
+) {
     let beds = means
         .iter()
         .filter(|r| r.bed_thickness_target_m > 0.0)
