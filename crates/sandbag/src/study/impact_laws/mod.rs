@@ -447,8 +447,33 @@ pub fn analyse(
     let g = groups(&runs);
     let b = bootstrap(&g, 13, SEED, |g| stats_of(g, main));
     let mu = repose.as_ref().map(|r| (r.mu, r.mu_ci));
-    let cases: Vec<LawCase> = g
-        .iter()
+    let cases = law_cases(&g, mu);
+    let mut rows_out = fit_rows(&b, repose.as_ref());
+    rows_out.push(deep_bed_row(&runs, main));
+    let paper_projectile = paper_projectile_lines(&cases);
+    let conclusion = conclude(&rows_out, &paper_projectile);
+    Some(ImpactLaws {
+        runs,
+        cases,
+        main_bed_m: main,
+        exponents: [b[0], b[1], b[2]],
+        prefactor: b[3],
+        implied_mu: b[4],
+        stop_ratio: b[5],
+        d1_exponents: [b[6], b[7]],
+        k_exponents: [b[8], b[9]],
+        speed_exponents: [b[10], b[11]],
+        repose,
+        rows: rows_out,
+        paper_projectile,
+        conclusion,
+    })
+}
+
+/// Each case's means and intervals, with the law's depth where the repose gave mu (and its
+/// interval's ends, the depth's range).
+fn law_cases(g: &[Vec<LawRun>], mu: Option<(f64, Option<(f64, f64)>)>) -> Vec<LawCase> {
+    g.iter()
         .map(|g| {
             let m = mean_run(g);
             let vals = |f: fn(&LawRun) -> f64| -> Vec<f64> { g.iter().map(f).collect() };
@@ -479,7 +504,12 @@ pub fn analyse(
                 reached_plate: g.iter().filter(|r| r.reached_plate).count(),
             }
         })
-        .collect();
+        .collect()
+}
+
+/// The rows of the fitted exponents, the implied mu, the stopping time and the drag's
+/// parameters, from the bootstrap's statistics in `stats_of`'s order.
+fn fit_rows(b: &[Boot], repose: Option<&Repose>) -> Vec<LawRow> {
     let mut rows_out = Vec::new();
     let names = [
         "total drop distance H",
@@ -497,7 +527,7 @@ pub fn analyse(
             why,
         });
     }
-    match &repose {
+    match repose {
         Some(rep) => {
             let (v, why) = judge_boot(&b[4], rep.mu, TOL_MU, "no prefactor");
             rows_out.push(LawRow {
@@ -571,8 +601,12 @@ pub fn analyse(
             why,
         });
     }
-    // The deep-bed check: the paper's impact on the main bed and on a deeper one of the same
-    // packing.
+    rows_out
+}
+
+/// Seguin et al.: the paper's impact on the main bed and on the deepest one of the same
+/// packing give the same depth.
+fn deep_bed_row(runs: &[LawRun], main: f64) -> LawRow {
     let paper_on = |t: f64, dense: bool| -> Vec<f64> {
         runs.iter()
             .filter(|r| is_papers_impact(r) && r.bed_thickness_m == t)
@@ -588,7 +622,7 @@ pub fn analyse(
     match deeper {
         Some(t) => {
             let (v, why) = same_within(&paper_on(main, false), &paper_on(t, false), TOL_DEEP);
-            rows_out.push(LawRow {
+            LawRow {
                 what: format!(
                     "the paper's impact: depth on the {:.0} cm bed against the {:.0} cm bed (the plate out of reach)",
                     1e2 * main,
@@ -603,18 +637,22 @@ pub fn analyse(
                 ),
                 verdict: v,
                 why,
-            });
+            }
         }
-        None => rows_out.push(LawRow {
+        None => LawRow {
             what: "the depth does not change on a deeper bed".into(),
             reference: "Seguin et al. 2008".into(),
             law: "the same depth".into(),
             ours: "no deeper bed in the study".into(),
             verdict: Verdict::NotSupported,
             why: "the study has no case of the paper's impact on a deeper bed".into(),
-        }),
+        },
     }
-    // The paper's projectile decided.
+}
+
+/// A sentence per case of the paper's impact: our depth, the law's, and whether an 8 cm bed
+/// stops the projectile by each.
+fn paper_projectile_lines(cases: &[LawCase]) -> Vec<String> {
     let mut paper_projectile = Vec::new();
     let papers: Vec<&LawCase> = cases
         .iter()
@@ -669,23 +707,7 @@ pub fn analyse(
             }
         ));
     }
-    let conclusion = conclude(&rows_out, &paper_projectile);
-    Some(ImpactLaws {
-        runs,
-        cases,
-        main_bed_m: main,
-        exponents: [b[0], b[1], b[2]],
-        prefactor: b[3],
-        implied_mu: b[4],
-        stop_ratio: b[5],
-        d1_exponents: [b[6], b[7]],
-        k_exponents: [b[8], b[9]],
-        speed_exponents: [b[10], b[11]],
-        repose,
-        rows: rows_out,
-        paper_projectile,
-        conclusion,
-    })
+    paper_projectile
 }
 
 /// A few sentences from the rows: what the laws support, and what that says of the paper.
