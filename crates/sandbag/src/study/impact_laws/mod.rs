@@ -433,6 +433,11 @@ pub fn analyse(
         .filter(|((r, _), _)| !r.diverged)
         .map(|((r, s), h)| LawRun::new(r, s, h))
         .collect();
+    analyse_runs(runs, repose)
+}
+
+/// The comparison with the laws from the drops' own figures.
+fn analyse_runs(runs: Vec<LawRun>, repose: Option<Repose>) -> Option<ImpactLaws> {
     if runs.is_empty() {
         return None;
     }
@@ -800,6 +805,64 @@ pub fn text(x: &ImpactLaws) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Drops whose depths are Uehara's law with mu = 0.4 (within +-0.5 % between
+    /// realisations) and whose stops take 3 d / v0: the analysis gives back the law's
+    /// exponents, mu and the stopping ratio, and says what it cannot judge.
+    #[test]
+    fn drops_that_follow_ueharas_law_give_back_its_exponents_and_mu() {
+        let (mu, rho_g, g) = (0.4, 1500.0, 9.81);
+        let mut runs = Vec::new();
+        let mut case = 0;
+        for &rho_p in &[2500.0, 4500.0, 7800.0] {
+            for &d in &[0.02, 0.035, 0.05] {
+                for &h in &[0.05, 0.2, 0.8] {
+                    for realisation in 0..3 {
+                        let wobble = 1.0 + 0.005 * (realisation as f64 - 1.0);
+                        let depth = uehara_depth(mu, rho_p, rho_g, d, h) * wobble;
+                        let v0 = (2.0 * g * h).sqrt();
+                        runs.push(LawRun {
+                            case,
+                            realisation,
+                            bed_thickness_m: 0.3,
+                            bed_density: rho_g,
+                            deposition_friction: 0.5,
+                            projectile_density: rho_p,
+                            projectile_diameter_m: d,
+                            projectile_mass_kg: rho_p * std::f64::consts::PI / 6.0 * d.powi(3),
+                            impact_speed_m_s: v0,
+                            drop_height_m: h,
+                            depth_m: depth,
+                            total_drop_m: h + depth,
+                            stop_time_s: 3.0 * depth / v0,
+                            d1_m: None,
+                            k_n_m: None,
+                            reached_plate: false,
+                        });
+                    }
+                    case += 1;
+                }
+            }
+        }
+        let x = analyse_runs(runs, None).expect("runs");
+        for (k, law) in LAW_EXPONENTS.iter().enumerate() {
+            let e = x.exponents[k].estimate.expect("fit");
+            assert!((e - law).abs() < 0.01, "exponent {k}: {e} against {law}");
+            assert_eq!(x.rows[k].verdict, Verdict::Agrees, "{:?}", x.rows[k]);
+        }
+        let implied = x.implied_mu.estimate.expect("prefactor");
+        assert!((implied - mu).abs() < 0.005 * mu, "mu {implied}");
+        // No heaps: the mu row cannot be judged, and says why.
+        assert_eq!(x.rows[3].verdict, Verdict::NotSupported);
+        assert!(x.rows[3].why.contains("repose"), "{:?}", x.rows[3]);
+        let ratio = x.stop_ratio.estimate.expect("ratio");
+        assert!((ratio - STOP_RATIO).abs() < 1e-9, "{ratio}");
+        assert_eq!(x.rows[4].verdict, Verdict::Agrees, "{:?}", x.rows[4]);
+        // No deeper bed and no paper's impact in these drops.
+        let deep = x.rows.last().unwrap();
+        assert_eq!(deep.verdict, Verdict::NotSupported, "{deep:?}");
+        assert!(x.paper_projectile.is_empty());
+    }
 
     #[test]
     fn an_exponent_against_zero_decides_both_ways() {
