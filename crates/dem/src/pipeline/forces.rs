@@ -441,8 +441,10 @@ fn prefetch<T>(x: &T) {
 fn pair_pass<L: TypedLaw>(c: &L, b: PairBlock) -> Losses<f64> {
     #[cfg(target_arch = "x86_64")]
     if crate::pipeline::avx512::available() {
-        // SAFETY: the CPU has the features (checked above).
+        // SAFETY: the CPU has the features (checked above); the block's indices are in range
+        // (the list passed `PairList::validate`, `World::validate`).
         return unsafe { crate::pipeline::avx512::pairs(c, b) };
     }
-    crate::pipeline::pairs::portable(c, b)
+    // SAFETY: the block's indices are in range (as above).
+    unsafe { crate::pipeline::pairs::portable(c, b) }
 }

@@ -23,28 +23,46 @@ const LANES: usize = 8;
 ///
 /// Returns the block's losses (zero unless `b.losses`): the touching pairs' summed in their
 /// order, as the AVX-512 kernel sums them.
+///
+/// Indexes without bounds checks: they were 16 % of the pass's instructions (callgrind, 8 cm
+/// bed: a compare and a branch per grain read; see `results/portable-mix-2026-12-22/`).
+///
+/// # Safety
+/// The block's indices are in range, as `PairList::validate` checks: i and j below the grain
+/// count, i - g0 and `target` below the accumulators' count. `PairBlock::check` (called here)
+/// checks the slices' lengths.
 #[inline(always)]
-pub(crate) fn portable<L: TypedLaw>(c: &L, b: PairBlock) -> Losses<f64> {
+pub(crate) unsafe fn portable<L: TypedLaw>(c: &L, b: PairBlock) -> Losses<f64> {
     b.check(L::ROLLING_HISTORY);
-    if b.losses {
-        portable_losses(c, b)
-    } else {
-        portable_with::<L, false>(c, b)
+    // SAFETY: the caller's.
+    unsafe {
+        if b.losses {
+            portable_losses(c, b)
+        } else {
+            portable_with::<L, false>(c, b)
+        }
     }
 }
 
 /// The pass with its losses, called rather than inlined: a second copy of the pass inlined
 /// into the block's force pass cost the pass without them 1.6 % more instructions
 /// (callgrind, 8 cm bed), as the inliner then left more of the loop's helpers out of line.
+///
+/// # Safety
+/// As `portable`.
 #[inline(never)]
-fn portable_losses<L: TypedLaw>(c: &L, b: PairBlock) -> Losses<f64> {
-    portable_with::<L, true>(c, b)
+unsafe fn portable_losses<L: TypedLaw>(c: &L, b: PairBlock) -> Losses<f64> {
+    // SAFETY: the caller's.
+    unsafe { portable_with::<L, true>(c, b) }
 }
 
 /// Pass 1, branch-free (about half the listed pairs touch, at random): the touching ones
 /// listed in `touching`, each pair's touching bits shifted. Returns how many touch.
+///
+/// # Safety
+/// Every index in `ii` and `jj` is below `pos.len()` and `radius.len()`.
 #[inline(always)]
-pub(crate) fn touching_pass<L: TypedLaw>(
+pub(crate) unsafe fn touching_pass<L: TypedLaw>(
     pos: &[DVec3],
     radius: &[f64],
     ii: &[u32],
@@ -52,22 +70,32 @@ pub(crate) fn touching_pass<L: TypedLaw>(
     state: &mut [u8],
     touching: &mut [u32],
 ) -> usize {
-    // Lengths the loop's indexing can then rely on without a check per pair.
     let m = state.len();
     assert!(ii.len() == m && jj.len() == m && touching.len() > m);
     let mut nt = 0;
-    for k in 0..state.len() {
-        let (a, b) = (ii[k] as usize, jj[k] as usize);
-        let t = L::touches((pos[b] - pos[a]).length_squared(), radius[a] + radius[b]);
-        state[k] = ((state[k] & 1) << 1) | t as u8;
-        touching[nt] = k as u32;
-        nt += t as usize;
+    for k in 0..m {
+        // SAFETY: k < m, the length of ii, jj and state (asserted), nt <= k < the length of
+        // `touching`; the grains' indices are the caller's.
+        unsafe {
+            let (a, b) = (*ii.get_unchecked(k) as usize, *jj.get_unchecked(k) as usize);
+            let d = *pos.get_unchecked(b) - *pos.get_unchecked(a);
+            let t = L::touches(
+                d.length_squared(),
+                *radius.get_unchecked(a) + *radius.get_unchecked(b),
+            );
+            let s = state.get_unchecked_mut(k);
+            *s = ((*s & 1) << 1) | t as u8;
+            *touching.get_unchecked_mut(nt) = k as u32;
+            nt += t as usize;
+        }
     }
     nt
 }
 
+/// # Safety
+/// As `portable`.
 #[inline(always)]
-fn portable_with<L: TypedLaw, const LOSSES: bool>(c: &L, b: PairBlock) -> Losses<f64> {
+unsafe fn portable_with<L: TypedLaw, const LOSSES: bool>(c: &L, b: PairBlock) -> Losses<f64> {
     let PairBlock {
         hist_dt,
         losses: _,
@@ -88,12 +116,19 @@ fn portable_with<L: TypedLaw, const LOSSES: bool>(c: &L, b: PairBlock) -> Losses
         acc,
         out,
     } = b;
-    let nt = touching_pass::<L>(pos, radius, ii, jj, state, touching);
+    // SAFETY: the caller's (the grains' indices).
+    let nt = unsafe { touching_pass::<L>(pos, radius, ii, jj, state, touching) };
     let mut lost = Losses::zero();
     // Pass 2: the law on LANES touching pairs at a time; a short last group repeats its last
     // pair in the spare lanes, whose results are not used.
     for g in (0..nt).step_by(LANES) {
-        let ks: [usize; LANES] = std::array::from_fn(|l| touching[(g + l).min(nt - 1)] as usize);
+        // SAFETY (this block's unchecked reads and writes): g + l < nt <= m, the entries pass 1
+        // wrote; each is a pair k < m, the length of the pair slices or less (`check`); its
+        // grains' and accumulators' indices are the caller's.
+        let ks: [usize; LANES] =
+            std::array::from_fn(
+                |l| unsafe { *touching.get_unchecked((g + l).min(nt - 1)) } as usize
+            );
         let mut d = [DVec3::ZERO; LANES];
         let mut vlin = [DVec3::ZERO; LANES];
         let mut spin = [DVec3::ZERO; LANES];
@@ -106,26 +141,41 @@ fn portable_with<L: TypedLaw, const LOSSES: bool>(c: &L, b: PairBlock) -> Losses
         let mut ms = [0.0; LANES];
         for l in 0..LANES {
             let k = ks[l];
-            let (a, b) = (ii[k] as usize, jj[k] as usize);
-            d[l] = pos[b] - pos[a];
-            vlin[l] = vel[a] - vel[b];
-            spin[l] = radius[a] * omega[a] + radius[b] * omega[b];
-            // A contact that just began starts from zero springs (+0, as the AVX-512 kernel's
-            // masked load gives).
-            let was = (state[k] >> 1) & 1 != 0;
-            h[l] = if was { hist[k] } else { DVec3::ZERO };
-            if L::ROLLING {
-                wrel[l] = omega[a] - omega[b];
+            // SAFETY: as for `ks`.
+            unsafe {
+                let (a, b) = (*ii.get_unchecked(k) as usize, *jj.get_unchecked(k) as usize);
+                let (pa, pb) = (*pos.get_unchecked(a), *pos.get_unchecked(b));
+                let (wa, wb) = (*omega.get_unchecked(a), *omega.get_unchecked(b));
+                let (ra_, rb_) = (*radius.get_unchecked(a), *radius.get_unchecked(b));
+                d[l] = pb - pa;
+                vlin[l] = *vel.get_unchecked(a) - *vel.get_unchecked(b);
+                spin[l] = ra_ * wa + rb_ * wb;
+                // A contact that just began starts from zero springs (+0, as the AVX-512
+                // kernel's masked load gives).
+                let was = (*state.get_unchecked(k) >> 1) & 1 != 0;
+                h[l] = if was {
+                    *hist.get_unchecked(k)
+                } else {
+                    DVec3::ZERO
+                };
+                if L::ROLLING {
+                    wrel[l] = wa - wb;
+                }
+                if L::ROLLING_HISTORY {
+                    hr[l] = if was {
+                        *roll.get_unchecked(k)
+                    } else {
+                        DVec3::ZERO
+                    };
+                }
+                if L::NEEDS_MASS {
+                    let (ma, mb) = (*mass.get_unchecked(a), *mass.get_unchecked(b));
+                    ms[l] = ma * mb / (ma + mb);
+                }
+                ra[l] = ra_;
+                rb[l] = rb_;
+                sr[l] = *srs.get_unchecked(k);
             }
-            if L::ROLLING_HISTORY {
-                hr[l] = if was { roll[k] } else { DVec3::ZERO };
-            }
-            if L::NEEDS_MASS {
-                ms[l] = mass[a] * mass[b] / (mass[a] + mass[b]);
-            }
-            ra[l] = radius[a];
-            rb[l] = radius[b];
-            sr[l] = srs[k];
         }
         let (ra, rb) = (F8::new(ra), F8::new(rb));
         let (delta, n) = geometry::spheres(V3::from_lanes(d), ra + rb);
@@ -169,14 +219,22 @@ fn portable_with<L: TypedLaw, const LOSSES: bool>(c: &L, b: PairBlock) -> Losses
         // In pair order, so that each sum's order is fixed.
         for l in 0..LANES.min(nt - g) {
             let k = ks[l];
-            let (a, b) = (ii[k] as usize - g0, target[k] as usize);
-            acc[a].force += f[l];
-            acc[a].torque += ta[l];
-            acc[b].force -= f[l];
-            acc[b].torque += tb[l];
-            hist[k] = h4[l];
-            if L::ROLLING_HISTORY {
-                roll[k] = r4[l];
+            // SAFETY: as for `ks`.
+            unsafe {
+                let (a, b) = (
+                    *ii.get_unchecked(k) as usize - g0,
+                    *target.get_unchecked(k) as usize,
+                );
+                let acc_a = acc.get_unchecked_mut(a);
+                acc_a.force += f[l];
+                acc_a.torque += ta[l];
+                let acc_b = acc.get_unchecked_mut(b);
+                acc_b.force -= f[l];
+                acc_b.torque += tb[l];
+                *hist.get_unchecked_mut(k) = h4[l];
+                if L::ROLLING_HISTORY {
+                    *roll.get_unchecked_mut(k) = r4[l];
+                }
             }
         }
         if !out.is_empty() {
@@ -422,7 +480,8 @@ mod tests {
                 }))
                 .unwrap(),
         ];
-        let portable: Kernel = |l, b| crate::contact::dispatch!(*l, |c| portable(&c, b));
+        // SAFETY: the cases' indices are in range (`case`).
+        let portable: Kernel = |l, b| crate::contact::dispatch!(*l, |c| unsafe { portable(&c, b) });
         let mut kernels: Vec<(&str, Kernel)> = vec![("portable", portable)];
         #[cfg(target_arch = "x86_64")]
         if crate::pipeline::avx512::available() {

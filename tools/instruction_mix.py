@@ -1,0 +1,119 @@
+#!/usr/bin/env python3
+"""The instructions one function ran, by mnemonic, from a callgrind profile.
+
+    valgrind --tool=callgrind --dump-instr=yes --callgrind-out-file=cg.out \
+        target/release/sandbag --threads 1 bench --bed bed_H8.data --steps 200 --threads-list 1
+    python3 tools/instruction_mix.py cg.out target/release/sandbag 'dem::pipeline::forces::Forces::block'
+
+Prints each mnemonic's count and share, and the share of instructions that address the stack
+(spills, and the lanes' arrays of the portable kernel). `--hot N` also lists the N most run
+instructions in address order, to find the loop they belong to.
+
+callgrind_annotate gives costs per source line, but the pair kernel is inlined through `wide`
+and `glam`, so its lines land in those crates' files; the mix per instruction is what says
+where a kernel's instructions go (bounds checks, spills, arithmetic). No tool we have prints
+it, so this reads callgrind's format (the `positions: instr line` form) itself.
+"""
+
+import argparse
+import collections
+import re
+import subprocess
+import sys
+
+
+def costs(path):
+    """Ir per instruction address, self cost only (a call's inclusive cost line is skipped)."""
+    cost = collections.Counter()
+    addr = line = 0
+    after_call = False
+    with open(path) as f:
+        for raw in f:
+            if raw.startswith("calls="):
+                after_call = True
+                continue
+            c = raw[:1]
+            if not (c.isdigit() or c in "+-*"):
+                continue
+            parts = raw.split()
+
+            def pos(tok, cur):
+                if tok == "*":
+                    return cur
+                if tok.startswith("0x"):
+                    return int(tok, 16)
+                if tok[0] in "+-":
+                    n = tok[1:]
+                    step = int(n, 16) if n.startswith("0x") else int(n)
+                    return cur + step if tok[0] == "+" else cur - step
+                return int(tok)
+
+            addr = pos(parts[0], addr)
+            if len(parts) > 1:
+                line = pos(parts[1], line)
+            if after_call:
+                after_call = False
+                continue
+            if len(parts) > 2:
+                cost[addr] += int(parts[2])
+    return cost
+
+
+def disassembly(binary, function):
+    """Address -> (mnemonic, operands) of `function`'s instructions (objdump, demangled)."""
+    out = subprocess.run(
+        ["objdump", "-d", "--no-show-raw-insn", "-C", binary],
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout
+    inside = False
+    ins = {}
+    head = re.compile(r"^[0-9a-f]+ <(.*)>:$")
+    row = re.compile(r"\s+([0-9a-f]+):\s+(\S+)\s*(.*)")
+    for l in out.splitlines():
+        h = head.match(l)
+        if h:
+            inside = h.group(1) == function
+            continue
+        if inside:
+            m = row.match(l)
+            if m:
+                ins[int(m.group(1), 16)] = (m.group(2), m.group(3))
+    if not ins:
+        sys.exit(f"instruction_mix: no function named {function!r} in {binary}")
+    return ins
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("profile", help="callgrind output, recorded with --dump-instr=yes")
+    p.add_argument("binary", help="the profiled executable")
+    p.add_argument("function", help="the demangled name, as objdump -C prints it")
+    p.add_argument("--top", type=int, default=30, help="mnemonics to list")
+    p.add_argument("--hot", type=int, default=0, help="also list the N most run instructions")
+    a = p.parse_args()
+    ins = disassembly(a.binary, a.function)
+    cost = {k: v for k, v in costs(a.profile).items() if k in ins}
+    total = sum(cost.values())
+    if total == 0:
+        sys.exit("instruction_mix: the profile has no cost in that function (was it recorded "
+                 "with --dump-instr=yes, from this binary?)")
+    by = collections.Counter()
+    stack = 0
+    for k, v in cost.items():
+        by[ins[k][0]] += v
+        if "(%rsp" in ins[k][1] or ",%rsp" in ins[k][1]:
+            stack += v
+    print(f"{a.function}: {total:,} instructions")
+    for m, v in by.most_common(a.top):
+        print(f"  {m:14s} {v:15,d} {100 * v / total:5.1f} %")
+    print(f"  addressing the stack: {100 * stack / total:.1f} %")
+    if a.hot:
+        print("most run:")
+        for k in sorted(sorted(cost, key=cost.get, reverse=True)[: a.hot]):
+            print(f"  {k:x} {cost[k]:13,d}  {ins[k][0]} {ins[k][1]}")
+
+
+if __name__ == "__main__":
+    main()
