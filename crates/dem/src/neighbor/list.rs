@@ -4,7 +4,7 @@
 //!
 //! Its fields are private: the force pass reads it through `PairList::view`, and every list
 //! passes `validate` after its build and after it is read back from a checkpoint, so that the
-//! unchecked AVX-512 kernel's indices are known to be in range.
+//! pair kernels' unchecked indices are known to be in range.
 
 use super::grid::Grid;
 use glam::DVec3;
@@ -338,7 +338,7 @@ impl PairList {
 
     /// Everything the force pass and the gather assume of a list of `n` grains whose law
     /// keeps rolling springs or not (`rolling`), checked: O(pairs + grains + accumulators),
-    /// run after every build and on every list read back. The unchecked AVX-512 kernel rests
+    /// run after every build and on every list read back. Both pair kernels (unchecked) rest
     /// on the indices' ranges; the gather's threads, on the crossing slots being unique and
     /// none of them a block's own entry (no two threads write one accumulator).
     pub fn validate(&self, n: usize, rolling: bool) -> Result<(), ListError> {

@@ -1,6 +1,6 @@
-//! One block's pairs as the pair kernels see them (`PairBlock`), and the bounds the unchecked
-//! AVX-512 kernel rests on (`PairBlock::check`). Apart from the kernels (`pairs`, `avx512`)
-//! so that neither depends on the other.
+//! One block's pairs as the pair kernels see them (`PairBlock`), and the bounds both kernels'
+//! unchecked indexing rests on (`PairBlock::check`). Apart from the kernels (`pairs`,
+//! `avx512`) so that neither depends on the other.
 
 use crate::contact::law::Losses;
 use crate::neighbor::{Acc, PairOut};
@@ -39,7 +39,7 @@ pub(crate) struct PairBlock<'a> {
 }
 
 impl PairBlock<'_> {
-    /// The bounds the unchecked AVX-512 kernel relies on, checked in every build: the slices'
+    /// The bounds both kernels' unchecked indexing relies on, checked in every build: the slices'
     /// lengths here (O(1)), for a law that keeps rolling springs or not (`rolling`), and the
     /// indices' ranges by `PairList::validate`, which every list passes after its build and
     /// after it is read back (`World::validate`).

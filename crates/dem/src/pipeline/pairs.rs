@@ -24,8 +24,9 @@ const LANES: usize = 8;
 /// Returns the block's losses (zero unless `b.losses`): the touching pairs' summed in their
 /// order, as the AVX-512 kernel sums them.
 ///
-/// Indexes without bounds checks: they were 16 % of the pass's instructions (callgrind, 8 cm
-/// bed: a compare and a branch per grain read; see `results/portable-mix-2026-12-22/`).
+/// Indexes without bounds checks, each of which cost a compare and a branch per grain read:
+/// 18 % fewer instructions in the force pass without them (callgrind, 8 cm bed:
+/// `results/portable-mix-2026-12-22/`).
 ///
 /// # Safety
 /// The block's indices are in range, as `PairList::validate` checks: i and j below the grain

@@ -866,7 +866,7 @@ impl World {
 
     /// Check what the force pass assumes of the state (the pair list's indices, the springs'
     /// and the per-grain arrays' lengths), as a world read back from a file must be before it
-    /// runs: the unchecked AVX-512 kernel rests on it. Runs by itself before the first step of
+    /// runs: both pair kernels index without checks on it. Runs by itself before the first step of
     /// a world read back; call it to get the error instead of a panic there.
     pub fn validate(&mut self) -> Result<(), ListError> {
         let n = self.state.particles.len();

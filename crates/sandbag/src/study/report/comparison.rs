@@ -476,8 +476,12 @@ fn packing_rows(out: &mut Vec<Comparison>, s: &StudyResult, sums: &[CaseSummary]
 
 /// A crater row says how many of its craters are lower bounds (`CaseMetrics::crater_final`):
 /// the projectile still sinking when the window ended, so the true crater is deeper there.
+/// Counted over the runs the row's trend reads (`rest_trend_row`: beds at rest, not diverged).
 fn crater_row(mut row: Comparison, rows: &[CaseMetrics]) -> Comparison {
-    let read: Vec<&CaseMetrics> = rows.iter().filter(|r| !r.diverged).collect();
+    let read: Vec<&CaseMetrics> = rows
+        .iter()
+        .filter(|r| !r.diverged && r.bed_at_rest != Some(false))
+        .collect();
     let open = read.iter().filter(|r| !r.crater_final).count();
     if open > 0 {
         row.why += &format!(
@@ -1241,6 +1245,13 @@ pub(crate) mod tests {
         );
         let pk = row(&c, "peak force vs mu_pp (Fig. 10a) [lowered]");
         assert!(!pk.why.contains("lower bound"), "{pk:?}");
+        // The raised protocol's frictionless beds were not at rest: its trend leaves their
+        // three runs out, and so does the count.
+        let cr = row(&c, "crater depth vs mu_pp (Fig. 10b) [raised]");
+        assert!(
+            cr.why.contains("3 of 9 runs' craters are lower bounds"),
+            "{cr:?}"
+        );
     }
 
     #[test]
