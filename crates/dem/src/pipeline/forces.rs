@@ -306,27 +306,29 @@ impl Forces<'_> {
         // 7 interleaved pairs: force pass 64.3 -> 59.7 ns per particle-step (medians, lower
         // in 6 of 7); 26k and 7k: no change.
         let next = pos.len().saturating_sub(g1).min(own);
+        // The block's own slices, as long as `acc[..own]`, so that its loop's reads need no
+        // bounds check.
+        let (mass, near_wall) = (&self.mass[g0..g1], &self.near_wall[g0..g1]);
         for (l, a) in acc[..own].iter_mut().enumerate() {
             let k = g0 + l;
             if l < next {
-                prefetch(&pos[g1 + l]);
-                prefetch(&vel[g1 + l]);
-                prefetch(&omega[g1 + l]);
-                prefetch(&radius[g1 + l]);
+                prefetch(pos.as_ptr().wrapping_add(g1 + l));
+                prefetch(vel.as_ptr().wrapping_add(g1 + l));
+                prefetch(omega.as_ptr().wrapping_add(g1 + l));
+                prefetch(radius.as_ptr().wrapping_add(g1 + l));
             }
-            let mut fk = self.mass[k] * self.gravity;
+            let mut fk = mass[l] * self.gravity;
             let mut tk = DVec3::ZERO;
             // Only grains within a skin of a wall at the last rebuild can touch it; the
             // others' wall springs are zero already.
-            if self.near_wall[k] != 0 {
+            if near_wall[l] != 0 {
                 for (wi, wall) in self.walls.iter().enumerate() {
                     let s = l * self.stride + wi;
                     let h = &mut it.wall_hist[s];
                     match wall.shape.touch(pos[k], radius[k]) {
                         Some((delta, nrm)) => {
                             let law = &self.wall_laws[wi];
-                            let t =
-                                wall_touch(delta, nrm, radius[k], vel[k], omega[k], self.mass[k]);
+                            let t = wall_touch(delta, nrm, radius[k], vel[k], omega[k], mass[l]);
                             let roll = wall_roll.then(|| &mut it.wall_roll[s]);
                             let sum = summed.then_some(&mut lost.walls);
                             let c = match &typed_walls[wi] {
@@ -423,15 +425,15 @@ impl Forces<'_> {
     }
 }
 
-/// Ask for the line holding `x` in L2 (a hint: no effect on any value).
+/// Ask for the line holding `x` in L2 (a hint: no effect on any value). A pointer, not a
+/// reference: a prefetch faults on no address, so its index needs no bounds check.
 #[inline(always)]
-fn prefetch<T>(x: &T) {
+fn prefetch<T>(x: *const T) {
     #[cfg(target_arch = "x86_64")]
-    // SAFETY: a prefetch reads nothing into the program and faults on no address; this one
-    // is of a live reference.
+    // SAFETY: a prefetch reads nothing into the program and faults on no address.
     unsafe {
         use std::arch::x86_64::{_MM_HINT_T1, _mm_prefetch};
-        _mm_prefetch::<_MM_HINT_T1>(x as *const T as *const i8);
+        _mm_prefetch::<_MM_HINT_T1>(x as *const i8);
     }
     #[cfg(not(target_arch = "x86_64"))]
     let _ = x;
