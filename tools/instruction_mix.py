@@ -22,40 +22,45 @@ import subprocess
 import sys
 
 
+def position(tok, cur):
+    """One position of a cost line: absolute (decimal or 0x hex), relative (+/-), or `*`."""
+    if tok == "*":
+        return cur
+    if tok[0] in "+-":
+        n = tok[1:]
+        step = int(n, 16) if n.startswith("0x") else int(n)
+        return cur + step if tok[0] == "+" else cur - step
+    return int(tok, 16) if tok.startswith("0x") else int(tok)
+
+
 def costs(path):
     """Ir per instruction address, self cost only (a call's inclusive cost line is skipped)."""
     cost = collections.Counter()
-    addr = line = 0
+    addr = 0
+    columns = None
     after_call = False
     with open(path) as f:
         for raw in f:
+            if raw.startswith("positions:"):
+                columns = raw.split()[1:]
+                if columns[:1] != ["instr"]:
+                    sys.exit("instruction_mix: the profile has no instruction addresses "
+                             "(record it with --dump-instr=yes)")
+                continue
             if raw.startswith("calls="):
                 after_call = True
                 continue
             c = raw[:1]
-            if not (c.isdigit() or c in "+-*"):
+            if columns is None or not (c.isdigit() or c in "+-*"):
                 continue
             parts = raw.split()
-
-            def pos(tok, cur):
-                if tok == "*":
-                    return cur
-                if tok.startswith("0x"):
-                    return int(tok, 16)
-                if tok[0] in "+-":
-                    n = tok[1:]
-                    step = int(n, 16) if n.startswith("0x") else int(n)
-                    return cur + step if tok[0] == "+" else cur - step
-                return int(tok)
-
-            addr = pos(parts[0], addr)
-            if len(parts) > 1:
-                line = pos(parts[1], line)
+            addr = position(parts[0], addr)
             if after_call:
                 after_call = False
                 continue
-            if len(parts) > 2:
-                cost[addr] += int(parts[2])
+            # The other positions (the source line) are not needed; the first event is Ir.
+            if len(parts) > len(columns):
+                cost[addr] += int(parts[len(columns)])
     return cost
 
 
