@@ -24,6 +24,7 @@ pub mod state;
 pub mod timestep;
 pub mod world;
 
+pub use contact::precision::Precision;
 pub use contact::{Cohesion, ContactForce, ContactLaw, Damping, Normal, Rolling, hertz_mindlin};
 pub use counters::StageTimes;
 pub use error::DemError;

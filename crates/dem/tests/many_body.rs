@@ -206,3 +206,51 @@ fn run_gives_the_bits_of_single_steps() {
         assert_eq!(body_a, body_b, "body differs: run on {threads} threads");
     }
 }
+
+/// The pair law in single precision (`Precision::F32`): the same bits on one and two threads
+/// and after a world is read back, not `f64`'s bits, and the same bed to within what
+/// collisions make of rounding: the grains' mean height and kinetic energy.
+#[test]
+fn the_single_precision_law_is_deterministic_and_near_double() {
+    let run = |precision: dem::Precision, threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let config = dem::WorldConfig {
+                precision,
+                ..paper_config(3.0e-6, 0.5)
+            };
+            let mut w = boxed_grains(config, 0.05, 0.06, false, 1.0, 3);
+            w.run(1000);
+            let text = serde_json::to_string(&w).unwrap();
+            let mut back: dem::World = serde_json::from_str(&text).unwrap();
+            assert_eq!(back.config().precision, precision);
+            back.run(1000);
+            let p = back.particles();
+            let mut state: Vec<(u32, [u64; 6])> = (0..p.len())
+                .map(|k| {
+                    let (x, v) = (p.pos[k], p.vel[k]);
+                    (p.id[k], [x.x, x.y, x.z, v.x, v.y, v.z].map(f64::to_bits))
+                })
+                .collect();
+            state.sort_by_key(|s| s.0);
+            let height = p.pos.iter().map(|x| x.z).sum::<f64>() / p.len() as f64;
+            (state, height, back.kinetic_energy(), back.touching_pairs())
+        })
+    };
+    let (single, h32, k32, touching) = run(dem::Precision::F32, 1);
+    let (single_2, ..) = run(dem::Precision::F32, 2);
+    let (double, h64, k64, _) = run(dem::Precision::F64, 1);
+    assert!(touching > 50, "{touching} contacts");
+    assert!(
+        single == single_2,
+        "f32: the state differs between 1 and 2 threads"
+    );
+    assert!(single != double, "f32 gave f64's bits");
+    assert!(
+        rel(h32, h64) < 1e-3 && rel(k32, k64) < 0.05,
+        "mean height {h32} against {h64}, kinetic energy {k32} against {k64}"
+    );
+}

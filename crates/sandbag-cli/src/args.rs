@@ -240,6 +240,10 @@ pub struct BenchArgs {
     /// run), to measure its cost.
     #[arg(long)]
     pub energy_budget: bool,
+    /// The grain-pair law's precision: f64 (the default) or f32 (an accuracy option for
+    /// speed, as `run.law_precision`).
+    #[arg(long, default_value = "f64", value_parser = clap::builder::PossibleValuesParser::new(dem::Precision::KEYS))]
+    pub precision: String,
 }
 
 /// `sandbag study collect DIR`.

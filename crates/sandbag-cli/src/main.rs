@@ -162,6 +162,7 @@ fn bench(b: args::BenchArgs) -> Result<()> {
         one_row,
         rolling_friction,
         energy_budget,
+        precision,
     } = b;
     let asked = sandbag::bench::Asked {
         thickness,
@@ -202,7 +203,11 @@ fn bench(b: args::BenchArgs) -> Result<()> {
                     impact_steps,
                     rounds,
                     rolling_friction,
-                    energy_budget,
+                    options: sandbag::bench::StepOptions {
+                        energy_budget,
+                        precision: dem::Precision::from_key(&precision)
+                            .expect("clap checked the key"),
+                    },
                 };
                 sandbag::bench::table::run(&source, &plan, &Printed)
             }

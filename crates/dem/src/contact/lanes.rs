@@ -108,6 +108,43 @@ impl Real for F8 {
     }
 }
 
+/// Eight lanes in single precision (`wide::f32x8`): the law of the `f32` precision
+/// (`Precision::F32`, `pipeline::pairs_f32`), each quantity in one 256-bit register on AVX2
+/// where `F8` takes two.
+pub type S8 = wide::f32x8;
+
+impl Real for S8 {
+    type Mask = S8;
+    #[inline(always)]
+    fn splat(x: f64) -> Self {
+        S8::splat(x as f32)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        S8::sqrt(self)
+    }
+    #[inline(always)]
+    fn max0(self) -> Self {
+        self.fast_max(S8::ZERO)
+    }
+    #[inline(always)]
+    fn gt(self, o: Self) -> S8 {
+        self.simd_gt(o)
+    }
+    #[inline(always)]
+    fn ne(self, o: Self) -> S8 {
+        self.simd_ne(o)
+    }
+    #[inline(always)]
+    fn select(m: S8, t: Self, f: Self) -> Self {
+        m.select(t, f)
+    }
+    #[inline(always)]
+    fn any(m: S8) -> bool {
+        m.any()
+    }
+}
+
 /// A 3-vector of `Real`s: one vector, or one per lane.
 #[derive(Clone, Copy, Debug)]
 pub struct V3<R> {

@@ -84,6 +84,7 @@ pub mod geometry;
 pub mod lanes;
 pub mod law;
 pub mod models;
+pub mod precision;
 mod registry;
 
 use crate::error::{DemError, check};

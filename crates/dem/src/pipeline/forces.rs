@@ -7,6 +7,7 @@
 use crate::contact::geometry;
 use crate::contact::lanes::V3;
 use crate::contact::law::{Losses, Springs, Touch, TypedLaw};
+use crate::contact::precision::Precision;
 use crate::contact::{ContactForce, ContactLaw, dispatch};
 use crate::neighbor::{Acc, ListView, PairOut};
 use crate::pipeline::block::{PairBlock, TOUCH_SLACK};
@@ -26,6 +27,7 @@ pub(crate) struct BodyNow {
 /// What the force pass of any block reads: the grains whole, the walls, the body, the pairs.
 pub(crate) struct Forces<'a> {
     pub law: &'a ContactLaw,
+    pub precision: Precision,
     pub hist_dt: f64,
     /// Whether each contact's losses are summed (the energy budget).
     pub losses: bool,
@@ -272,11 +274,16 @@ impl Forces<'_> {
     /// sub-model combination of the grain law is a copy of this pass of its own (`dispatch!`).
     pub fn block(&self, it: Item) -> Partial {
         let law = *self.law;
-        dispatch!(law, |c| self.block_with(&c, it))
+        // The precision chosen here, once per block, so that the `f64` pass is the code it was
+        // without the option (a test of it in the pass cost that 2.4 % more instructions).
+        match self.precision {
+            Precision::F64 => dispatch!(law, |c| self.block_with::<_, false>(&c, it)),
+            Precision::F32 => dispatch!(law, |c| self.block_with::<_, true>(&c, it)),
+        }
     }
 
     #[inline(always)]
-    fn block_with<L: TypedLaw>(&self, c: &L, it: Item) -> Partial {
+    fn block_with<L: TypedLaw, const SINGLE: bool>(&self, c: &L, it: Item) -> Partial {
         // The walls' and the body's laws with the grain law's sub-model types where they are of
         // the same kinds (always, unless set otherwise), so that their contacts are not
         // dispatched one by one.
@@ -393,7 +400,7 @@ impl Forces<'_> {
             &mut it.roll[..m]
         };
         let l = &self.list;
-        lost.pairs = pair_pass(
+        lost.pairs = pair_pass::<L, SINGLE>(
             c,
             PairBlock {
                 hist_dt,
@@ -438,13 +445,19 @@ fn prefetch<T>(x: *const T) {
     #[cfg(not(target_arch = "x86_64"))]
     let _ = x;
 }
-/// The pair pass on one block with the law `c`, with the fastest kernel this CPU runs.
+/// The pair pass on one block with the law `c`: in single precision, the one kernel of that
+/// precision; in `f64`, the fastest kernel this CPU runs.
 #[inline(always)]
-fn pair_pass<L: TypedLaw>(c: &L, b: PairBlock) -> Losses<f64> {
+fn pair_pass<L: TypedLaw, const SINGLE: bool>(c: &L, b: PairBlock) -> Losses<f64> {
+    if SINGLE {
+        // SAFETY: the block's indices are in range (the list passed `PairList::validate`,
+        // `World::validate`).
+        return unsafe { crate::pipeline::pairs_f32::pairs(c, b) };
+    }
     #[cfg(target_arch = "x86_64")]
     if crate::pipeline::avx512::available() {
         // SAFETY: the CPU has the features (checked above); the block's indices are in range
-        // (the list passed `PairList::validate`, `World::validate`).
+        // (as above).
         return unsafe { crate::pipeline::avx512::pairs(c, b) };
     }
     // SAFETY: the block's indices are in range (as above).

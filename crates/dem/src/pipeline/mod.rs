@@ -9,3 +9,4 @@ pub(crate) mod block;
 pub(crate) mod forces;
 pub(crate) mod gather;
 pub(crate) mod pairs;
+pub(crate) mod pairs_f32;

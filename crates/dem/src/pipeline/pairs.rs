@@ -252,7 +252,7 @@ unsafe fn portable_with<L: TypedLaw, const LOSSES: bool>(c: &L, b: PairBlock) ->
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::contact::{ContactLaw, Damping, Rolling};
     use crate::material::{Material, ShearForm};
@@ -261,24 +261,24 @@ mod tests {
 
     /// Random grains in a box, the pairs of the first `own` grains within a skin, laid out as
     /// one block (j beyond the block goes to a slot), random springs and touching bits.
-    struct Case {
-        pos: Vec<DVec3>,
-        vel: Vec<DVec3>,
-        omega: Vec<DVec3>,
-        radius: Vec<f64>,
-        mass: Vec<f64>,
-        i: Vec<u32>,
-        j: Vec<u32>,
-        sr: Vec<f64>,
-        target: Vec<u32>,
-        state: Vec<u8>,
-        hist: Vec<DVec3>,
-        roll: Vec<DVec3>,
-        acc: Vec<Acc>,
-        out: Vec<PairOut>,
+    pub(crate) struct Case {
+        pub pos: Vec<DVec3>,
+        pub vel: Vec<DVec3>,
+        pub omega: Vec<DVec3>,
+        pub radius: Vec<f64>,
+        pub mass: Vec<f64>,
+        pub i: Vec<u32>,
+        pub j: Vec<u32>,
+        pub sr: Vec<f64>,
+        pub target: Vec<u32>,
+        pub state: Vec<u8>,
+        pub hist: Vec<DVec3>,
+        pub roll: Vec<DVec3>,
+        pub acc: Vec<Acc>,
+        pub out: Vec<PairOut>,
     }
 
-    fn case(seed: u64, slow: bool) -> Case {
+    pub(crate) fn case(seed: u64, slow: bool) -> Case {
         let mut s = seed;
         let mut u = move || {
             s ^= s << 13;
@@ -348,9 +348,9 @@ mod tests {
         c
     }
 
-    type Kernel = fn(&ContactLaw, PairBlock) -> Losses<f64>;
+    pub(crate) type Kernel = fn(&ContactLaw, PairBlock) -> Losses<f64>;
 
-    fn run(c: &mut Case, law: &ContactLaw, kernel: Kernel, losses: bool) -> Losses<f64> {
+    pub(crate) fn run(c: &mut Case, law: &ContactLaw, kernel: Kernel, losses: bool) -> Losses<f64> {
         let mut touching = vec![0; c.i.len() + TOUCH_SLACK];
         let mut none = Vec::new();
         let roll = if law.rolling.has_spring() {
@@ -385,7 +385,7 @@ mod tests {
 
     /// The pass written plainly, pair by pair with the scalar law: what both kernels must give,
     /// the losses summed in pair order.
-    fn reference(law: &ContactLaw, b: PairBlock) -> Losses<f64> {
+    pub(crate) fn reference(law: &ContactLaw, b: PairBlock) -> Losses<f64> {
         let mut lost = Losses::zero();
         for k in 0..b.state.len() {
             let (a, j) = (b.i[k] as usize, b.j[k] as usize);

@@ -28,6 +28,7 @@ pub use energy::{Budget, Dissipated, Ledger};
 pub use springs::Histories;
 pub use step::StepEnd;
 
+use crate::contact::precision::Precision;
 use crate::contact::{Cohesion, ContactLaw, Damping, Normal, Rolling};
 use crate::counters::StageTimes;
 use crate::error::{DemError, check, positive};
@@ -66,6 +67,9 @@ pub struct WorldConfig {
     /// a grain has moved more than skin / 2.
     pub skin: f64,
     pub gravity: DVec3,
+    /// The grain-pair law's precision (`f64` unless chosen: `Precision`). Always written: a
+    /// checkpoint's format (postcard) cannot skip a field.
+    pub precision: Precision,
 }
 
 impl WorldConfig {
@@ -90,6 +94,7 @@ impl WorldConfig {
             dt,
             skin,
             gravity,
+            precision: Precision::F64,
         }
     }
 }
@@ -247,7 +252,7 @@ pub struct World {
 
 /// The version of `State`'s layout, written before it: a world of another version is refused
 /// by name, not misread.
-pub const STATE_VERSION: u32 = 3;
+pub const STATE_VERSION: u32 = 4;
 
 /// A world as written: the state under its layout's version.
 #[derive(serde::Serialize)]
@@ -785,6 +790,12 @@ impl World {
             }
         }
         stopped
+    }
+
+    /// Run the grain-pair law in `precision` from the next step on (`Precision`; part of the
+    /// state, so a checkpoint keeps it).
+    pub fn set_precision(&mut self, precision: Precision) {
+        self.state.config.precision = precision;
     }
 
     /// Change the grain-grain friction (e.g. after deposition, paper §4.1).

@@ -203,6 +203,7 @@ impl World {
         let (list, springs) = self.state.pairs.view_and_springs();
         let ctx = forces::Forces {
             law: &self.derived.laws.grain,
+            precision: self.state.config.precision,
             hist_dt,
             losses: self.options.energy_budget,
             gravity: self.state.config.gravity,

@@ -11,7 +11,7 @@ pub(crate) use source::TempFile;
 pub use source::{Asked, Print, Source, check, median_by, range_of};
 
 use crate::setup::bed::{BedSpec, bed_world};
-use dem::{DVec3, DemError, StageTimes, StepCost, World};
+use dem::{DVec3, DemError, Precision, StageTimes, StepCost, World};
 use std::time::Instant;
 
 #[derive(Debug, Clone)]
@@ -34,6 +34,15 @@ pub struct BenchResult {
 /// about a step, outside the timing; a stretch's own first half kick, about 1/500 of it.
 const COST_EVERY: u64 = 500;
 
+/// How the benchmarked steps run, beyond the bed's law.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct StepOptions {
+    /// Sum the energy budget's losses in the force pass (`dem::World::set_energy_budget`).
+    pub energy_budget: bool,
+    /// The grain-pair law's precision (`dem::Precision`).
+    pub precision: Precision,
+}
+
 /// Step the bed `warmup` steps, then time `steps` more, on a pool of `threads` threads.
 pub fn static_bed(
     spec: &BedSpec,
@@ -42,10 +51,11 @@ pub fn static_bed(
     threads: usize,
     warmup: u64,
     steps: u64,
-    energy_budget: bool,
+    options: StepOptions,
 ) -> Result<BenchResult, DemError> {
     timed(spec, pos, radius, threads, steps, |w| {
-        w.set_energy_budget(energy_budget);
+        w.set_energy_budget(options.energy_budget);
+        w.set_precision(options.precision);
         w.run(warmup);
         Ok(())
     })
@@ -180,6 +190,7 @@ pub fn impact(
     radius: &[f64],
     threads: usize,
     steps: u64,
+    precision: Precision,
 ) -> Result<BenchResult, DemError> {
     let gap = 1.0e-3;
     let rp = 0.025;
@@ -194,6 +205,7 @@ pub fn impact(
         ..spec.material
     };
     timed(spec, pos, radius, threads, steps, |w| {
+        w.set_precision(precision);
         w.set_body(
             dem::Body {
                 pos: DVec3::new(0.0, 0.0, top + gap + rp),

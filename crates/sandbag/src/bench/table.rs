@@ -13,8 +13,8 @@ pub struct Plan {
     pub impact_steps: u64,
     pub rounds: u32,
     pub rolling_friction: f64,
-    /// Sum the energy budget's losses in the force pass (`dem::World::set_energy_budget`).
-    pub energy_budget: bool,
+    /// The energy budget summed, the law's precision.
+    pub options: super::StepOptions,
 }
 
 pub fn run(source: &Source, plan: &Plan, p: &dyn Print) -> Result<()> {
@@ -25,7 +25,7 @@ pub fn run(source: &Source, plan: &Plan, p: &dyn Print) -> Result<()> {
         impact_steps,
         rounds,
         rolling_friction,
-        energy_budget,
+        options,
     } = *plan;
     super::check(&super::Asked {
         thickness,
@@ -44,12 +44,13 @@ pub fn run(source: &Source, plan: &Plan, p: &dyn Print) -> Result<()> {
     // The bed is the paper's (cached), whatever the law measured on it.
     let (pos, rad) = source.grains(&BedSpec::paper(thickness))?;
     p.out(&format!(
-        "bench: static bed, {} grains, dt = {:.4e} s, skin = {} m, {} timed steps{}{}\n",
+        "bench: static bed, {} grains, dt = {:.4e} s, skin = {} m, {} timed steps, the pair law in {}{}{}\n",
         pos.len(),
         spec.dt()?,
         spec.skin,
         steps,
-        if energy_budget {
+        options.precision,
+        if options.energy_budget {
             ", the energy budget summed"
         } else {
             ""
@@ -63,7 +64,7 @@ pub fn run(source: &Source, plan: &Plan, p: &dyn Print) -> Result<()> {
     let mut runs: Vec<Vec<BenchResult>> = threads.iter().map(|_| Vec::new()).collect();
     for round in 1..=rounds {
         for (k, &t) in threads.iter().enumerate() {
-            let r = super::static_bed(&spec, &pos, &rad, t, 200, steps, energy_budget)?;
+            let r = super::static_bed(&spec, &pos, &rad, t, 200, steps, options)?;
             if rounds > 1 {
                 p.note(&format!(
                     "round {round}/{rounds}: {t} threads {:.3e} particle-steps/s",
@@ -105,7 +106,7 @@ pub fn run(source: &Source, plan: &Plan, p: &dyn Print) -> Result<()> {
     }
     let mut impact = None;
     if impact_steps > 0 {
-        let r = super::impact(&spec, &pos, &rad, 2, impact_steps)?;
+        let r = super::impact(&spec, &pos, &rad, 2, impact_steps, options.precision)?;
         p.out(&format!(
             "\nimpact, threads = 2: {:.3e} particle-steps/s over {} steps (projectile 1 mm above the bed at {:.4} m/s)\n",
             r.particle_steps_per_second,

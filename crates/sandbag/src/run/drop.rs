@@ -269,6 +269,7 @@ impl Drop {
             s.projectile_body_material(dt)?,
         )?;
         w.set_time(t_start);
+        w.set_precision(s.run.law_precision);
         w.set_record_pair_forces(records_pair_forces(s));
         w.set_energy_budget(s.output.energy_budget);
         // Grains that start overlapping (a bad bed file, say) are caught before any step.

@@ -221,6 +221,11 @@ pub const KEYS: &[KeyDoc] = &[
         "accept alpha > 1 (a warning is printed)",
     ),
     k("run.skin", "m", "the neighbour list's skin"),
+    k(
+        "run.law_precision",
+        "text",
+        "f64 (default) or f32: the drop's grain-pair law in single precision, for speed",
+    ),
     k("run.gravity", "m/s^2", "gravitational acceleration"),
     k(
         "run.duration",

@@ -4,7 +4,7 @@
 use crate::setup::bed::{BedSpec, Preparation};
 pub use crate::setup::bed::{DampingModel, NormalModel, RollingModel};
 use crate::setup::packing::{Measure, Target};
-use dem::{Material, ShearForm};
+use dem::{Material, Precision, ShearForm};
 use serde::{Deserialize, Serialize};
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -192,6 +192,9 @@ pub struct Run {
     /// Grains pinched between the projectile and the plate of a thin bed reach 15-30 % (kN on
     /// one grain), so the default is a blow-up guard, not a bound on Hertz theory's validity.
     pub max_overlap: f64,
+    /// The drop's grain-pair law in "f64" (the default) or "f32", an accuracy option for speed
+    /// (`dem::Precision`; the bed is prepared in f64 either way).
+    pub law_precision: Precision,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -306,6 +309,7 @@ impl Default for Run {
             rest_energy: 1e-8,
             rebound_quiet_time: 2e-3,
             max_overlap: 0.5,
+            law_precision: Precision::F64,
         }
     }
 }
