@@ -35,10 +35,6 @@ impl Precision {
             _ => None,
         }
     }
-
-    pub fn is_default(&self) -> bool {
-        *self == Precision::F64
-    }
 }
 
 impl fmt::Display for Precision {
