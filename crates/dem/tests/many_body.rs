@@ -3,6 +3,19 @@ mod common;
 use common::*;
 use dem::DVec3;
 
+/// Each grain's position and `second` (velocity or spin) as bits, in id order: a state that
+/// compares bit for bit whatever order the grains are stored in.
+fn bits_by_id(p: &dem::Particles, second: &[DVec3]) -> Vec<(u32, [u64; 6])> {
+    let mut state: Vec<(u32, [u64; 6])> = (0..p.len())
+        .map(|k| {
+            let (x, v) = (p.pos[k], second[k]);
+            (p.id[k], [x.x, x.y, x.z, v.x, v.y, v.z].map(f64::to_bits))
+        })
+        .collect();
+    state.sort_by_key(|s| s.0);
+    state
+}
+
 fn total_energy(w: &dem::World) -> f64 {
     w.kinetic_energy() + w.elastic_energy() + w.potential_energy()
 }
@@ -66,13 +79,7 @@ fn same_state_bit_for_bit_with_one_two_and_three_threads() {
             let mut w = boxed_grains(paper_config(3.0e-6, 0.5), 0.05, 0.06, false, 1.0, 3);
             w.run(2000);
             let p = w.particles();
-            let mut state: Vec<(u32, [u64; 6])> = (0..p.len())
-                .map(|k| {
-                    let (x, v) = (p.pos[k], p.omega[k]);
-                    (p.id[k], [x.x, x.y, x.z, v.x, v.y, v.z].map(f64::to_bits))
-                })
-                .collect();
-            state.sort_by_key(|s| s.0);
+            let state = bits_by_id(p, &p.omega);
             (
                 state,
                 w.counters.rebuilds,
@@ -111,13 +118,7 @@ fn skipping_far_pairs_changes_nothing() {
             seen += w.touching_pairs();
         }
         let p = w.particles();
-        let mut state: Vec<(u32, [u64; 6])> = (0..p.len())
-            .map(|k| {
-                let (x, v) = (p.pos[k], p.vel[k]);
-                (p.id[k], [x.x, x.y, x.z, v.x, v.y, v.z].map(f64::to_bits))
-            })
-            .collect();
-        state.sort_by_key(|s| s.0);
+        let state = bits_by_id(p, &p.vel);
         (state, w.counters.rebuilds, seen)
     };
     let (a, rebuilds, touching) = run(false);
@@ -229,13 +230,7 @@ fn the_single_precision_law_is_deterministic_and_near_double() {
             assert_eq!(back.config().precision, precision);
             back.run(1000);
             let p = back.particles();
-            let mut state: Vec<(u32, [u64; 6])> = (0..p.len())
-                .map(|k| {
-                    let (x, v) = (p.pos[k], p.vel[k]);
-                    (p.id[k], [x.x, x.y, x.z, v.x, v.y, v.z].map(f64::to_bits))
-                })
-                .collect();
-            state.sort_by_key(|s| s.0);
+            let state = bits_by_id(p, &p.vel);
             let height = p.pos.iter().map(|x| x.z).sum::<f64>() / p.len() as f64;
             (state, height, back.kinetic_energy(), back.touching_pairs())
         })
