@@ -90,6 +90,22 @@ def disassembly(binary, function):
     return ins
 
 
+def form(mnemonic, operands):
+    """`store` where the destination (AT&T syntax: the last operand) is memory, `load` where
+    another operand is, `reg` otherwise. A `lea` computes an address and reads nothing: `reg`;
+    a prefetch reads: `load`."""
+    if mnemonic == "lea":
+        return "reg"
+    if mnemonic.startswith("prefetch"):
+        return "load"
+    ops = re.split(r",(?![^(]*\))", operands)
+    if not operands or operands.startswith(("0x", "<")) and "(" not in operands:
+        return "reg"
+    if "(" in ops[-1]:
+        return "store"
+    return "load" if any("(" in o for o in ops[:-1]) else "reg"
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("profile", help="callgrind output, recorded with --dump-instr=yes")
@@ -97,6 +113,8 @@ def main():
     p.add_argument("function", help="the demangled name, as objdump -C prints it")
     p.add_argument("--top", type=int, default=30, help="mnemonics to list")
     p.add_argument("--hot", type=int, default=0, help="also list the N most run instructions")
+    p.add_argument("--forms", action="store_true",
+                   help="split each mnemonic by form: a load, a store or registers only")
     a = p.parse_args()
     ins = disassembly(a.binary, a.function)
     cost = {k: v for k, v in costs(a.profile).items() if k in ins}
@@ -107,7 +125,7 @@ def main():
     by = collections.Counter()
     stack = 0
     for k, v in cost.items():
-        by[ins[k][0]] += v
+        by[ins[k][0] + (f" {form(*ins[k])}" if a.forms else "")] += v
         if "(%rsp" in ins[k][1] or ",%rsp" in ins[k][1]:
             stack += v
     print(f"{a.function}: {total:,} instructions")

@@ -2,9 +2,11 @@
 //! (`dem::World::step_cost`) over its measured time, as fractions of what this machine was
 //! measured to allow: the stream bandwidth at the engine's working-set size (`stream_probe`),
 //! the peak rate of adds and multiplies (four-lane AVX2 vectors, no FMA, as the law runs), and
-//! the divider's rate of divisions and roots. Measured here rather than read from a data sheet:
+//! the divider's rate of divisions and roots, and the rate the core retires instructions
+//! (`issue`: the roof of a pass bound by its instruction stream). Measured here rather than read from a data sheet:
 //! a VM's cores, clocks and caches are what they are on the day.
 
+use super::issue::{self, IssueRates};
 use super::{BenchResult, stream_probe};
 use crate::Result;
 use dem::{StageCost, StepCost};
@@ -29,6 +31,8 @@ pub struct Roofs {
     pub addmul: f64,
     /// Divisions and roots (per second, lanes).
     pub divsqrt: f64,
+    /// Instructions retired per second (`issue`), where its loops run.
+    pub issue: Option<IssueRates>,
 }
 
 /// The roofs on `threads` threads, the stream over as many bytes as `engine_bytes`.
@@ -44,7 +48,16 @@ pub fn measure(threads: usize, engine_bytes: usize) -> Result<Roofs> {
         .build()
         .map_err(|e| crate::Error::Input(format!("--threads-list: {e}")))?;
     let best = |f: fn() -> f64| (0..3).map(|_| f()).fold(0.0, f64::max);
-    let rates: Vec<(f64, f64)> = pool.broadcast(|_| (best(addmul_rate), best(divsqrt_rate)));
+    let rates: Vec<(f64, f64, Option<IssueRates>)> =
+        pool.broadcast(|_| (best(addmul_rate), best(divsqrt_rate), issue::measure()));
+    let issue = rates
+        .iter()
+        .map(|r| r.2)
+        .collect::<Option<Vec<IssueRates>>>()
+        .map(|r| IssueRates {
+            peak: r.iter().map(|x| x.peak).sum(),
+            mix: r.iter().map(|x| x.mix).sum(),
+        });
     Ok(Roofs {
         threads,
         // Thread-ns per grain-pass: each thread streams its share at this rate.
@@ -52,6 +65,7 @@ pub fn measure(threads: usize, engine_bytes: usize) -> Result<Roofs> {
         working_set: grains as f64 * STREAM_READ,
         addmul: rates.iter().map(|r| r.0).sum(),
         divsqrt: rates.iter().map(|r| r.1).sum(),
+        issue,
     })
 }
 
@@ -112,7 +126,7 @@ pub fn table(r: &BenchResult, roofs: &Roofs) -> String {
     let steps = r.steps as f64;
     let mut s = format!(
         "roofline, {} thread{}: memory {:.1} GB/s (stream over {:.1} MB, the engine's arrays), \
-         add/mul {:.1} Gflop/s (4 lanes, no FMA), div/sqrt {:.2} G/s\n",
+         add/mul {:.1} Gflop/s (4 lanes, no FMA), div/sqrt {:.2} G/s",
         roofs.threads,
         if roofs.threads == 1 { "" } else { "s" },
         roofs.bandwidth / 1e9,
@@ -120,6 +134,15 @@ pub fn table(r: &BenchResult, roofs: &Roofs) -> String {
         roofs.addmul / 1e9,
         roofs.divsqrt / 1e9
     );
+    if let Some(i) = roofs.issue {
+        s += &format!(
+            ", issue {:.2} G instructions/s (independent adds), {:.2} G (the portable force \
+             pass's mix; bench/issue.sh sets a stage's instructions beside them)",
+            i.peak / 1e9,
+            i.mix / 1e9
+        );
+    }
+    s += "\n";
     s += "stage         bytes/grain  flops/grain  div+sqrt/grain    GB/s  Gflop/s  memory roof  compute roof\n";
     let stages = [
         ("forces", &c.forces, r.stages.forces.as_secs_f64()),
@@ -229,6 +252,10 @@ mod tests {
             working_set: 1e6,
             addmul: 1e9,
             divsqrt: 1e7,
+            issue: Some(IssueRates {
+                peak: 8.0e9,
+                mix: 5.5e9,
+            }),
         };
         let t = table(&result(), &roofs);
         let row = |name: &str| -> Vec<f64> {
@@ -250,5 +277,11 @@ mod tests {
         assert_eq!(&g[..2], &[48.0, 42.0]);
         let s = row("step");
         assert_eq!(&s[..2], &[168.0, 542.0]);
+        assert!(
+            t.lines().next().unwrap().contains(
+                "issue 8.00 G instructions/s (independent adds), 5.50 G (the portable force pass's mix"
+            ),
+            "{t}"
+        );
     }
 }
