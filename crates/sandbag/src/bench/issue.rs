@@ -5,12 +5,13 @@
 //! Two loops in inline assembly, so that the instructions per iteration are known exactly
 //! (compiled Rust would leave their number to the optimiser):
 //!
-//! - `PEAK`: sixteen independent integer adds, the most instructions a core retires per second
-//!   (its integer units and its front end). No code runs faster.
+//! - `PEAK`: sixteen integer adds in four independent chains (one add per chain and cycle is
+//!   as many as four integer units take): about the most instructions per second a core with
+//!   four integer units retires, a bound for any of the engine's passes.
 //! - `MIX`: the portable force pass's own instruction mix with no dependencies between its
 //!   instructions and every operand in L1: its most run instructions (`tools/instruction_mix.py
-//!   --forms` on the 8 cm bed) in about the proportions it runs them, loads 39 %, stores 20 %,
-//!   half the rest 256-bit vector operations. What a pass of that mix could reach if nothing
+//!   --forms` on the 8 cm bed) in about the proportions it runs them: loads 39 %, stores 20 %,
+//!   registers 41 % (the pass: 35, 20, 45 %). What a pass of that mix could reach if nothing
 //!   waited on a latency, a branch or a cache miss.
 //!
 //! The instruction count of a stage is not measured here (this machine's VM has no hardware
@@ -66,27 +67,28 @@ fn mix_rate() -> Option<f64> {
 #[repr(align(32))]
 struct Aligned([f64; 128]);
 
-/// `PEAK`'s loop body, one instruction a line; the loop's label and branch are added around it.
+/// One add to each of `PEAK`'s four chains.
 #[cfg(target_arch = "x86_64")]
-macro_rules! peak_body {
+macro_rules! four_adds {
     () => {
         concat!(
             "add {a}, 1\n",
             "add {b}, 1\n",
             "add {c}, 1\n",
-            "add {d}, 1\n",
-            "add {a}, 1\n",
-            "add {b}, 1\n",
-            "add {c}, 1\n",
-            "add {d}, 1\n",
-            "add {a}, 1\n",
-            "add {b}, 1\n",
-            "add {c}, 1\n",
-            "add {d}, 1\n",
-            "add {a}, 1\n",
-            "add {b}, 1\n",
-            "add {c}, 1\n",
-            "add {d}, 1\n",
+            "add {d}, 1\n"
+        )
+    };
+}
+
+/// `PEAK`'s loop body, one instruction a line; the loop's label is added before it.
+#[cfg(target_arch = "x86_64")]
+macro_rules! peak_body {
+    () => {
+        concat!(
+            four_adds!(),
+            four_adds!(),
+            four_adds!(),
+            four_adds!(),
             "dec {n}\n",
             "jnz 2b\n",
         )
