@@ -43,7 +43,7 @@ pub fn measure() -> Option<IssueRates> {
     })
 }
 
-/// Instructions per second of `PEAK` (about 20 ms).
+/// Instructions per second of `PEAK` (0.1-0.2 s on the project's VM).
 fn peak_rate() -> Option<f64> {
     let iters: u64 = 50_000_000;
     let t = Instant::now();
@@ -51,7 +51,7 @@ fn peak_rate() -> Option<f64> {
     Some((iters * PEAK_INSTRUCTIONS) as f64 / t.elapsed().as_secs_f64())
 }
 
-/// Instructions per second of `MIX` (about 20 ms).
+/// Instructions per second of `MIX` (0.1-0.2 s on the project's VM).
 fn mix_rate() -> Option<f64> {
     let iters: u64 = 10_000_000;
     let mut buf = Aligned([1.0f64; 128]);
