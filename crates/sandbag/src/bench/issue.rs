@@ -24,11 +24,11 @@ pub const PEAK_INSTRUCTIONS: u64 = 18;
 /// The instructions of one iteration of `MIX`'s loop, its branch included.
 pub const MIX_INSTRUCTIONS: u64 = 46;
 
-/// One core's instruction rates (per second), or `None` where the loops cannot run (not
-/// x86-64, or no AVX2).
+/// Instruction rates (per second): one core's from `measure`, which gives `None` where the
+/// loops cannot run (not x86-64, or no AVX2); summed over threads in `Roofs`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct IssueRates {
-    /// `PEAK`: independent integer adds.
+    /// `PEAK`: integer adds in four independent chains.
     pub peak: f64,
     /// `MIX`: the portable force pass's mix.
     pub mix: f64,

@@ -3,8 +3,8 @@
 //! measured to allow: the stream bandwidth at the engine's working-set size (`stream_probe`),
 //! the peak rate of adds and multiplies (four-lane AVX2 vectors, no FMA, as the law runs), and
 //! the divider's rate of divisions and roots, and the rate the core retires instructions
-//! (`issue`: the roof of a pass bound by its instruction stream). Measured here rather than read from a data sheet:
-//! a VM's cores, clocks and caches are what they are on the day.
+//! (`issue`: the roof of a pass bound by its instruction stream). Measured here rather than
+//! read from a data sheet: a VM's cores, clocks and caches are what they are on the day.
 
 use super::issue::{self, IssueRates};
 use super::{BenchResult, stream_probe};
