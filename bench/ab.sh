@@ -54,8 +54,11 @@ one() {
 
 echo "round  A forces (s)  B forces (s)  B/A    A particle-steps/s  B particle-steps/s"
 for r in $(seq "$ROUNDS"); do
-  read -r fa pa < <(one "$A")
-  read -r fb pb < <(one "$B")
+  # Assignments, not process substitutions, so that a failed run stops the script (set -e).
+  ra=$(one "$A")
+  rb=$(one "$B")
+  read -r fa pa <<< "$ra"
+  read -r fb pb <<< "$rb"
   printf "%5d  %12s  %12s  %5.3f  %18s  %18s\n" "$r" "$fa" "$fb" "$(awk -v a="$fa" -v b="$fb" 'BEGIN{print b/a}')" "$pa" "$pb"
   echo "$fa $fb" >> "$work/pairs.txt"
 done
