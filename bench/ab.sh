@@ -37,11 +37,18 @@ if [ "$CALLGRIND" = 1 ]; then
   for x in A B; do
     bin=$A
     [ $x = B ] && bin=$B
-    valgrind --tool=callgrind --callgrind-out-file="$work/cg_$x.out" "$bin" --threads 1 bench \
-      --bed "$work/bed.data" --steps 200 --threads-list 1 > /dev/null 2> "$work/cg_$x.err"
-    callgrind_annotate --inclusive=yes --auto=no "$work/cg_$x.out" 2>/dev/null \
-      | awk -v x=$x '/World>::run/ && !run {run=$1} /Forces::block/ && !blk {blk=$1}
-                     END{printf "  %s  World::run %s  Forces::block %s\n", x, run, blk}'
+    # The portable kernel, as bench/issue.sh: valgrind runs no AVX-512.
+    DEM_KERNEL=portable valgrind --tool=callgrind --callgrind-out-file="$work/cg_$x.out" "$bin" \
+      --threads 1 bench --bed "$work/bed.data" --steps 200 --threads-list 1 > /dev/null 2> "$work/cg_$x.err"
+    # The functions named exactly as bench/issue.sh names them, each its largest inclusive line.
+    callgrind_annotate --inclusive=yes --auto=no "$work/cg_$x.out" 2>/dev/null | awk -v x=$x '
+      { fn = $0; sub(/ \[.*\]$/, "", fn); sub(/^ *[0-9,]+ \([^)]*\) +[^ :]*:/, "", fn); n = $1; gsub(",", "", n) }
+      fn == "dem::world::step::<impl dem::world::World>::run" && n + 0 > run + 0 { run = n; rs = $1 }
+      fn == "dem::pipeline::forces::Forces::block" && n + 0 > blk + 0 { blk = n; bs = $1 }
+      END {
+        if (rs == "" || bs == "") { print "ab.sh: callgrind names no World::run or Forces::block (renamed?)" > "/dev/stderr"; exit 1 }
+        printf "  %s  World::run %s  Forces::block %s\n", x, rs, bs
+      }'
   done
 fi
 
