@@ -191,6 +191,27 @@ pub enum Command {
     },
     /// Speed benchmark on a settled dense bed (particle-steps per second, stages, memory).
     Bench(BenchArgs),
+    /// Measure how often the verdicts' 95 % intervals hold their truth: synthetic thickness
+    /// studies with a known truth and our own realisations' noise, analysed by the study's
+    /// code (the table of docs/validation.md), and the error rate of realisations = "auto".
+    Coverage {
+        /// Synthetic studies per N (1000 or more for the docs' table).
+        #[arg(long, default_value_t = 1000)]
+        draws: usize,
+        /// Realisations per case, comma-separated.
+        #[arg(long, value_delimiter = ',', default_value = "3,5,9")]
+        n: Vec<usize>,
+        /// The noise pool: quantity,thickness_m,case,value lines from a study's study.csv
+        /// (tools/residual_pool.py); default the built-in pool of 270 realisations.
+        #[arg(long)]
+        pool: Option<PathBuf>,
+        /// Seed of the draws.
+        #[arg(long, default_value_t = 2016)]
+        seed: u64,
+        /// Also write the table as JSON to this file.
+        #[arg(long)]
+        json: Option<PathBuf>,
+    },
 }
 
 /// `sandbag bench`: what it measures.

@@ -132,6 +132,13 @@ fn main() {
             calibrate(restitution, diameter, speed, alpha)
         }),
         Command::Bench(b) => bench(b),
+        Command::Coverage {
+            draws,
+            n,
+            pool,
+            seed,
+            json,
+        } => coverage(draws, &n, pool.as_deref(), seed, json.as_deref()),
     };
     if let Err(e) = r {
         // Every error of the experiment says what it is (`sandbag::Error::exit_code`); the
@@ -145,6 +152,48 @@ fn main() {
         }
         std::process::exit(code);
     }
+}
+
+/// `sandbag coverage`: the coverage table and the auto rule's error rate, printed in Markdown.
+fn coverage(
+    draws: usize,
+    ns: &[usize],
+    pool: Option<&std::path::Path>,
+    seed: u64,
+    json: Option<&std::path::Path>,
+) -> Result<()> {
+    use sandbag::study::coverage::{Pool, measure};
+    if !(1..=1_000_000).contains(&draws) {
+        anyhow::bail!("--draws = {draws} is invalid: must be 1 to 1000000");
+    }
+    if let Some(n) = ns.iter().find(|n| !(2..=100).contains(*n)) {
+        anyhow::bail!("--n = {n} is invalid: realisations per case must be 2 to 100");
+    }
+    let pool = match pool {
+        Some(p) => {
+            // A regular file of a sane size only: a FIFO would block, /dev/zero never end.
+            let meta = std::fs::metadata(p)
+                .map_err(|e| anyhow::anyhow!("--pool = {}: {e}", p.display()))?;
+            if !meta.is_file() || meta.len() > 256 << 20 {
+                anyhow::bail!(
+                    "--pool = {} is invalid: must be a regular file of at most 256 MiB",
+                    p.display()
+                );
+            }
+            let text = std::fs::read_to_string(p)
+                .map_err(|e| anyhow::anyhow!("--pool = {}: {e}", p.display()))?;
+            Pool::parse(&text, &p.display().to_string()).map_err(|e| anyhow::anyhow!(e))?
+        }
+        None => Pool::builtin(),
+    };
+    let c = measure(&pool, draws, ns, seed);
+    outln!("{}", c.markdown());
+    if let Some(path) = json {
+        let text = serde_json::to_string_pretty(&c).expect("the table serialises");
+        sandbag::files::write_atomic(path, text.as_bytes())
+            .map_err(|e| anyhow::anyhow!("--json = {}: {e}", path.display()))?;
+    }
+    Ok(())
 }
 
 /// `sandbag bench`: the options checked, then the static table or the scaling run.

@@ -12,7 +12,9 @@ pub struct AnalysisKeys {
     /// Peak bottom force with no bed (N), for lambda; 0: from the study's H = 0 case.
     pub p0: f64,
     /// Critical thickness: the smallest H beyond which every maximum peak stays within
-    /// `band` x P0 of the plateau (the median maximum peak of the thicker half of the beds).
+    /// `band` x the plateau of it (the plateau: the median maximum peak of the thicker half
+    /// of the beds). Relative to the plateau, not to P0: 5 % of P0 is 0.67 kN, about the
+    /// whole of our 0.72 kN plateau of P_b, so that any bed under 1.39 kN was "on" it.
     pub band: f64,
     /// Impact duration: the span in which the bottom force stays above its value before the
     /// impact by more than this fraction of its rise to the maximum.
@@ -75,7 +77,7 @@ impl Default for AnalysisKeys {
     fn default() -> Self {
         Self {
             p0: 0.0,
-            band: 0.05,
+            band: 0.10,
             duration_fraction: 0.1,
             force: ForceSignal::Bottom,
             repose_heaps: 0,
@@ -696,21 +698,32 @@ pub struct PeakCritical {
     pub h_c_m: Option<f64>,
 }
 
-/// The plateau (the median of `f` over the thicker half of `beds`, sorted by H) and the
-/// smallest H from which every bed, to the thickest, lies within `band_n` of it; with the
-/// index of that bed.
+/// The plateau (the median of `f` over the thicker half of the beds that have it, sorted by
+/// H) and the smallest H from which every such bed, to the thickest, lies within `band` x
+/// the plateau of it; with the index of that bed in `beds`. A bed without the force (no P_b
+/// found, no P_a left) is missing, not a zero: a zero would put every bed whose force is
+/// under the band on the plateau of a small force.
 fn critical(
     beds: &[&&CaseMetrics],
-    f: impl Fn(&CaseMetrics) -> f64,
-    band_n: f64,
+    f: impl Fn(&CaseMetrics) -> Option<f64>,
+    band: f64,
 ) -> (f64, Option<(usize, f64)>) {
-    let mut thick: Vec<f64> = beds[beds.len() / 2..].iter().map(|x| f(x)).collect();
+    let have: Vec<(usize, f64)> = beds
+        .iter()
+        .enumerate()
+        .filter_map(|(k, x)| f(x).filter(|v| v.is_finite()).map(|v| (k, v)))
+        .collect();
+    if have.is_empty() {
+        return (0.0, None);
+    }
+    let mut thick: Vec<f64> = have[have.len() / 2..].iter().map(|x| x.1).collect();
     thick.sort_by(f64::total_cmp);
     let plateau = thick[thick.len() / 2];
+    let band_n = band * plateau.abs();
     let mut h_c = None;
-    for (k, x) in beds.iter().enumerate().rev() {
-        if (f(x) - plateau).abs() <= band_n {
-            h_c = Some((k, x.bed_thickness_target_m));
+    for &(k, v) in have.iter().rev() {
+        if (v - plateau).abs() <= band_n {
+            h_c = Some((k, beds[k].bed_thickness_target_m));
         } else {
             break;
         }
@@ -738,16 +751,18 @@ pub fn thickness_analysis(rows: &[CaseMetrics], keys: &AnalysisKeys) -> Option<T
     if beds.is_empty() {
         return None;
     }
-    let (plateau, h_c) = critical(&beds, |x| x.max_peak_n, keys.band * p0);
-    let of = |f: fn(&CaseMetrics) -> f64| {
-        let (plateau_n, h) = critical(&beds, f, keys.band * p0);
+    let (plateau, h_c) = critical(&beds, |x| Some(x.max_peak_n), keys.band);
+    let of = |f: fn(&CaseMetrics) -> Option<f64>| {
+        let (plateau_n, h) = critical(&beds, f, keys.band);
         PeakCritical {
             plateau_n,
             h_c_m: h.map(|x| x.1),
         }
     };
-    let p_b = of(|x| x.p_b.map_or(0.0, |p| p.force_n));
-    let p_a = of(|x| x.p_a.map_or(0.0, |p| p.force_n));
+    let p_b = of(|x| x.p_b.map(|p| p.force_n));
+    // P_a gone is the paper's own reading of a thick bed (Fig. 6a: it vanishes): there a
+    // missing P_a is a zero force on the plate from the projectile, not a missing value.
+    let p_a = of(|x| Some(x.p_a.map_or(0.0, |p| p.force_n)));
     let lambda_beyond = h_c.map(|(k, _)| {
         let l: Vec<f64> = beds[k..].iter().map(|x| (p0 - x.max_peak_n) / p0).collect();
         l.iter().sum::<f64>() / l.len() as f64

@@ -3,6 +3,7 @@
 pub mod analysis;
 pub mod auto;
 pub mod builtin;
+pub mod coverage;
 pub mod folder;
 pub mod impact_laws;
 pub mod queue;

@@ -13,7 +13,7 @@
 use crate::paper;
 use crate::study::analysis::{CaseMetrics, case_groups, mean_of, thickness_analysis};
 use crate::study::result::StudyResult;
-use crate::study::stats::{Boot, Stat, Verdict, bootstrap, judge, judge_boot};
+use crate::study::stats::{Boot, Reference, Stat, Verdict, bootstrap, judge_boot_as, judge_single};
 use crate::study::summary::Fraction;
 use serde::Serialize;
 
@@ -36,7 +36,9 @@ pub fn paper_plateau_n() -> f64 {
 pub struct Target {
     pub what: &'static str,
     pub paper: f64,
-    /// Ours: the estimate and its 95 % interval (None: not given by the runs).
+    /// Ours: the estimate and the 95 % interval its verdict reads (None: not given by the
+    /// runs): the prediction interval of one realisation, since the paper's values are single
+    /// runs (`stats::Reference::SingleRun`); the Wilson interval for the stop.
     pub ours: Option<f64>,
     pub ci: Option<(f64, f64)>,
     /// |ours - paper| / paper, capped at 1 (1 where ours is None).
@@ -64,14 +66,19 @@ pub struct VariantRow {
 impl VariantRow {
     /// Every target given and none differs from the paper.
     pub fn consistent(&self) -> bool {
-        self.targets
-            .iter()
-            .all(|t| matches!(t.verdict, Verdict::Agrees | Verdict::CannotTell))
+        self.targets.iter().all(|t| {
+            matches!(
+                t.verdict,
+                Verdict::Agrees | Verdict::Consistent | Verdict::CannotTell
+            )
+        })
     }
 
-    /// Every target agrees.
+    /// Every target agrees, or (a single published run) is consistent.
     pub fn reproduces(&self) -> bool {
-        self.targets.iter().all(|t| t.verdict == Verdict::Agrees)
+        self.targets
+            .iter()
+            .all(|t| matches!(t.verdict, Verdict::Agrees | Verdict::Consistent))
     }
 }
 
@@ -92,13 +99,16 @@ fn variant_of(r: &CaseMetrics) -> Option<String> {
 }
 
 fn stat_target(what: &'static str, paper: f64, st: Option<Stat>, scale: f64, unit: &str) -> Target {
-    let (ours, ci) = st.map_or((None, None), |s| (Some(s.mean), s.ci));
+    let (ours, ci) = st.map_or((None, None), |s| (Some(s.mean), s.pi));
     let (verdict, _) = match ours {
-        Some(m) => judge(m, ci, paper, TOLERANCE),
+        Some(m) => judge_single(m, ci, paper, TOLERANCE),
         None => (Verdict::NotSupported, String::new()),
     };
     let text = match st {
-        Some(s) => format!("{} {unit}", s.scaled(scale).text(2)),
+        Some(s) => format!(
+            "{} {unit}",
+            s.scaled(scale).text_for(Reference::SingleRun, 2)
+        ),
         None => "none".into(),
     };
     Target {
@@ -113,15 +123,22 @@ fn stat_target(what: &'static str, paper: f64, st: Option<Stat>, scale: f64, uni
 }
 
 fn boot_target(what: &'static str, paper: f64, b: Boot, scale: f64, unit: &str) -> Target {
-    let verdict = judge_boot(&b, paper, TOLERANCE, "none in the range").0;
+    let verdict = judge_boot_as(
+        &b,
+        Reference::SingleRun,
+        paper,
+        TOLERANCE,
+        "none in the range",
+    )
+    .0;
     Target {
         what,
         paper,
         ours: b.estimate,
-        ci: b.ci,
+        ci: b.pi,
         gap: gap(b.estimate, paper),
         verdict,
-        text: format!("{} {unit}", b.text(scale, 2)),
+        text: format!("{} {unit}", b.text_for(Reference::SingleRun, scale, 2)),
     }
 }
 

@@ -1,7 +1,16 @@
 //! Statistics over bed realisations: mean, standard deviation, the Student-t 95 % interval of
-//! the mean and the range of a sample; the percentile bootstrap for statistics that are not
-//! means (a critical thickness, fit coefficients, a rank correlation); the Wilson interval of
-//! a fraction; and the verdict of a comparison with a reference value from an interval.
+//! the mean, the prediction interval of one more realisation and the range of a sample; the
+//! t-calibrated stratified bootstrap for statistics that are not means (a critical thickness,
+//! fit coefficients, a rank correlation); the Wilson interval of a fraction; and the verdicts
+//! of a comparison with a reference value, chosen by what the reference is (`Reference`).
+//!
+//! Which interval is set against which reference, and why (docs/validation.md, "How a row is
+//! judged"): a published single simulation is one draw of its own bed, so it is compared with
+//! where one more realisation of ours would fall (the prediction interval), never with the
+//! interval of our mean, which shrinks as realisations are added while one run's scatter does
+//! not; a law or an average is compared with our mean's interval, by an equivalence rule
+//! (the whole interval within the tolerance). The coverage of every interval is measured on
+//! synthetic studies with our own realisations' noise (`study::coverage`).
 //!
 //! The t quantile is computed here (the regularised incomplete beta function by its continued
 //! fraction, then bisection) rather than taken from `statrs`, which would bring `nalgebra`
@@ -28,6 +37,10 @@ pub struct Stat {
     pub sd: Option<f64>,
     /// The 95 % interval of the mean: mean -+ t(0.975, n - 1) sd / sqrt(n); None for one value.
     pub ci: Option<(f64, f64)>,
+    /// The 95 % prediction interval of one more realisation: mean -+ t(0.975, n - 1) sd
+    /// sqrt(1 + 1/n) (on the log or logit scale for `of_positive` and `of_fraction`); what a
+    /// single published run is set against. None for one value.
+    pub pi: Option<(f64, f64)>,
     pub min: f64,
     pub max: f64,
 }
@@ -40,19 +53,25 @@ impl Stat {
         }
         let n = v.len();
         let mean = v.iter().sum::<f64>() / n as f64;
-        let (sd, ci) = if n >= 2 {
-            let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
-            let sd = var.sqrt();
-            let h = t_quantile(0.5 + 0.5 * LEVEL, (n - 1) as f64) * sd / (n as f64).sqrt();
-            (Some(sd), Some((mean - h, mean + h)))
-        } else {
-            (None, None)
+        let (sd, ci, pi) = match mean_sd(v) {
+            (_, Some(sd)) => {
+                let t = t_quantile(0.5 + 0.5 * LEVEL, (n - 1) as f64);
+                let h = t * sd / (n as f64).sqrt();
+                let p = t * sd * (1.0 + 1.0 / n as f64).sqrt();
+                (
+                    Some(sd),
+                    Some((mean - h, mean + h)),
+                    Some((mean - p, mean + p)),
+                )
+            }
+            _ => (None, None, None),
         };
         Some(Stat {
             n,
             mean,
             sd,
             ci,
+            pi,
             min: v.iter().copied().fold(f64::INFINITY, f64::min),
             max: v.iter().copied().fold(f64::NEG_INFINITY, f64::max),
         })
@@ -64,10 +83,23 @@ impl Stat {
     /// the realisations or wide their spread; to first order in sd / mean it is the Student-t
     /// interval. A sample with a negative value, or a zero mean, keeps the Student-t interval,
     /// its lower bound cut at 0 where the values are all >= 0.
+    ///
+    /// The prediction interval is the Student-t one of the logarithms, exp(m -+ t s sqrt(1 +
+    /// 1/n)) with m and s the mean and sd of ln x: a peak force's scatter is skewed (one bed's
+    /// draws at 0.8 cm: 3.73, 7.56, 3.88 kN), and on the log scale a single run's interval
+    /// covers in the coverage study where the linear one does not. A zero among the values
+    /// keeps the linear one, cut at 0.
     pub fn of_positive(v: &[f64]) -> Option<Stat> {
         let mut st = Stat::of(v)?;
         if v.iter().any(|x| *x < 0.0) {
             return Some(st);
+        }
+        if let Some((lo, hi)) = st.pi {
+            st.pi = Some(if v.iter().all(|x| *x > 0.0) {
+                log_prediction(v, f64::ln, f64::exp)
+            } else {
+                (lo.max(0.0), hi)
+            });
         }
         if let (Some(sd), Some(_)) = (st.sd, st.ci) {
             st.ci = Some(if st.mean > 0.0 {
@@ -90,6 +122,14 @@ impl Stat {
         let mut st = Stat::of(v)?;
         if v.iter().any(|x| !(0.0..=1.0).contains(x)) {
             return Some(st);
+        }
+        if let Some((lo, hi)) = st.pi {
+            let inv = |x: f64| 1.0 / (1.0 + (-x).exp());
+            st.pi = Some(if v.iter().all(|x| *x > 0.0 && *x < 1.0) {
+                log_prediction(v, |x| (x / (1.0 - x)).ln(), inv)
+            } else {
+                (lo.max(0.0), hi.min(1.0))
+            });
         }
         if let (Some(sd), Some(_)) = (st.sd, st.ci) {
             let m = st.mean;
@@ -125,8 +165,39 @@ impl Stat {
                     (s(b), s(a))
                 }
             }),
+            pi: self.pi.map(|(a, b)| {
+                if scale >= 0.0 {
+                    (s(a), s(b))
+                } else {
+                    (s(b), s(a))
+                }
+            }),
             min: lo,
             max: hi,
+        }
+    }
+
+    /// "3.91 [3.10, 4.72] (N = 3)" with `digits` decimals; against a single run, the
+    /// prediction interval: "3.91, one run [2.20, 6.95] (N = 3)".
+    pub fn text_for(&self, reference: Reference, digits: usize) -> String {
+        match (reference, self.pi) {
+            (Reference::SingleRun, Some((a, b))) => format!(
+                "{:.d$}, one run [{:.d$}, {:.d$}] (N = {})",
+                self.mean,
+                a,
+                b,
+                self.n_text(),
+                d = digits
+            ),
+            _ => self.text(digits),
+        }
+    }
+
+    fn n_text(&self) -> String {
+        if self.n == 2 {
+            "2 only: an interval from two values".to_string()
+        } else {
+            self.n.to_string()
         }
     }
 
@@ -148,6 +219,32 @@ impl Stat {
             None => format!("{:.d$} (N = 1)", self.mean, d = digits),
         }
     }
+}
+
+/// The mean and the sample standard deviation (None for fewer than two values).
+pub fn mean_sd(v: &[f64]) -> (f64, Option<f64>) {
+    let n = v.len();
+    let mean = v.iter().sum::<f64>() / n as f64;
+    if n < 2 {
+        return (mean, None);
+    }
+    let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
+    (mean, Some(var.sqrt()))
+}
+
+/// The Student-t prediction interval of one more value on a transformed scale (`to`, back
+/// with `from`): from(m -+ t s sqrt(1 + 1/n)), m and s of the transformed values.
+fn log_prediction(v: &[f64], to: impl Fn(f64) -> f64, from: impl Fn(f64) -> f64) -> (f64, f64) {
+    if v.iter().all(|x| *x == v[0]) {
+        // No spread: the value itself, not its round trip through the scale.
+        return (v[0], v[0]);
+    }
+    let y: Vec<f64> = v.iter().map(|x| to(*x)).collect();
+    let (m, s) = mean_sd(&y);
+    let s = s.unwrap_or(0.0);
+    let n = y.len() as f64;
+    let h = t_quantile(0.5 + 0.5 * LEVEL, n - 1.0) * s * (1.0 + 1.0 / n).sqrt();
+    (from(m - h), from(m + h))
 }
 
 /// The Wilson score interval of a fraction `k` of `n` at 95 %: unlike mean -+ t sd / sqrt(n)
@@ -303,16 +400,25 @@ pub fn quantile_sorted(v: &[f64], p: f64) -> f64 {
     }
 }
 
-/// A percentile-bootstrap interval: the statistic on the data, and the 2.5 % and 97.5 %
-/// percentiles of it over resamples. Where the statistic is undefined for some resamples (a
-/// critical thickness not found, peaks that do not cross) `defined` says how often it was.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+/// A bootstrap estimate: the statistic on the data, its 95 % interval and the prediction
+/// interval of a one-realisation study's value. Where the statistic is undefined for some
+/// resamples (a critical thickness not found, peaks that do not cross) `defined` says how
+/// often it was.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
 pub struct Boot {
     /// On the data themselves (None: not defined there).
     pub estimate: Option<f64>,
-    /// The interval over the resamples where it is defined (None: fewer than two realisations
-    /// in some group, or defined in no resample).
+    /// The t-calibrated interval, estimate -+ t(df) se (`bootstrap`); None: fewer than two
+    /// realisations in some group, or defined in no resample.
     pub ci: Option<(f64, f64)>,
+    /// Where the same statistic of a study with one realisation per case (the paper's
+    /// figures are single runs) would fall: estimate -+ t(df) sqrt(sum (m_g + 1) v_g).
+    pub pi: Option<(f64, f64)>,
+    /// The plain percentile interval of the resamples, kept beside for the coverage study: at
+    /// 3 realisations per case it is too narrow (docs/validation.md).
+    pub percentile: Option<(f64, f64)>,
+    /// The Welch-Satterthwaite degrees of freedom of `ci` and `pi`.
+    pub df: f64,
     /// Fraction of the resamples in which it is defined.
     pub defined: f64,
     pub resamples: usize,
@@ -321,12 +427,31 @@ pub struct Boot {
 impl Boot {
     /// "2.00 [1.75, 2.50]" with `digits` decimals, `scale` applied.
     pub fn text(&self, scale: f64, digits: usize) -> String {
+        self.text_of(self.ci, "", scale, digits)
+    }
+
+    /// As `text`, with the interval `reference` is judged by (`pi` for a single run).
+    pub fn text_for(&self, reference: Reference, scale: f64, digits: usize) -> String {
+        match reference {
+            Reference::SingleRun => self.text_of(self.pi, "one run ", scale, digits),
+            _ => self.text(scale, digits),
+        }
+    }
+
+    fn text_of(&self, iv: Option<(f64, f64)>, tag: &str, scale: f64, digits: usize) -> String {
         let e = self.estimate.map_or("none".to_string(), |x| {
             format!("{:.d$}", scale * x, d = digits)
         });
-        match self.ci {
+        match iv {
             Some((a, b)) => {
-                let mut s = format!("{e} [{:.d$}, {:.d$}]", scale * a, scale * b, d = digits);
+                let (a, b) = if scale >= 0.0 { (a, b) } else { (b, a) };
+                let sep = if tag.is_empty() { " " } else { ", " };
+                let mut s = format!(
+                    "{e}{sep}{tag}[{:.d$}, {:.d$}]",
+                    scale * a,
+                    scale * b,
+                    d = digits
+                );
                 if self.defined < 1.0 {
                     s += &format!(" (defined in {:.0} % of resamples)", 100.0 * self.defined);
                 }
@@ -337,11 +462,66 @@ impl Boot {
     }
 }
 
-/// Stratified percentile bootstrap over groups of realisations: each resample draws, in every
-/// group, as many members as it has, with replacement, and `stat` computes the statistic of
-/// the resampled groups (a vector of them, so that several statistics share the resamples).
-/// `seed` makes the resampling repeatable. Groups with one member are resampled as they are,
-/// but then no interval is given (`Boot::ci` None): one realisation says nothing about spread.
+/// The spread of a statistic that each group of realisations contributes, from the
+/// jackknife: leaving out one member of group g at a time, v_g = (m_g - 1)/m_g sum_i
+/// (theta_(gi) - mean_i theta_(gi))^2. For a mean of one group it is s^2/m exactly. Only the
+/// shares of the v_g are used (`bootstrap`); None where a group cannot be left out of.
+fn jackknife_shares<T, F>(groups: &[Vec<T>], k: usize, stat: &F) -> Vec<Option<Vec<f64>>>
+where
+    T: Clone,
+    F: Fn(&[Vec<T>]) -> Vec<Option<f64>>,
+{
+    let mut v = vec![Some(vec![0.0; groups.len()]); k];
+    let mut draw: Vec<Vec<T>> = groups.to_vec();
+    for (g, members) in groups.iter().enumerate() {
+        let m = members.len();
+        let mut per: Vec<Vec<f64>> = vec![Vec::with_capacity(m); k];
+        for i in 0..m {
+            draw[g] = members
+                .iter()
+                .enumerate()
+                .filter(|(j, _)| *j != i)
+                .map(|(_, x)| x.clone())
+                .collect();
+            for (p, x) in per.iter_mut().zip(stat(&draw)) {
+                if let Some(x) = x.filter(|x| x.is_finite()) {
+                    p.push(x);
+                }
+            }
+        }
+        draw[g] = members.clone();
+        for (slot, p) in v.iter_mut().zip(per) {
+            if let Some(vs) = slot {
+                if p.len() < 2 {
+                    vs[g] = 0.0;
+                    continue;
+                }
+                let mean = p.iter().sum::<f64>() / p.len() as f64;
+                let ss = p.iter().map(|x| (x - mean).powi(2)).sum::<f64>();
+                vs[g] = (m as f64 - 1.0) / m as f64 * ss;
+            }
+        }
+    }
+    v
+}
+
+/// The t-calibrated stratified bootstrap over groups of realisations (the cases of a study).
+/// Each resample draws, in every group, as many members as it has, with replacement, and
+/// `stat` computes the statistic of the resampled groups (a vector of them, so that several
+/// statistics share the resamples). `seed` makes the resampling repeatable. Groups with one
+/// member are resampled as they are, but then no interval is given: one realisation says
+/// nothing about spread.
+///
+/// Why not the percentile interval of the resamples: with m = 3 realisations per case there
+/// are 10 distinct resamples of a case, the bootstrap's variance is (m - 1)/m of the
+/// unbiased one, and the normal quantile stands where Student's t(2) = 4.30 should: for one
+/// case's mean the percentile interval is about 2.7x too narrow and covers about 70 %. Here
+/// the resamples give the standard error, corrected for the (m_g - 1)/m_g of each group by
+/// the groups' shares of the spread (the jackknife, `jackknife_shares`), and the quantile is
+/// Student's at the Welch-Satterthwaite degrees of freedom of those shares, so that the
+/// interval of one case's mean is exactly its Student-t interval and a statistic spread over
+/// many cases gets the degrees of freedom it has. Its coverage, and the percentile's, are
+/// measured in `study::coverage` (docs/validation.md).
 pub fn bootstrap<T, F>(groups: &[Vec<T>], k: usize, seed: u64, stat: F) -> Vec<Boot>
 where
     T: Clone,
@@ -366,25 +546,127 @@ where
             }
         }
     }
+    let shares = if spread {
+        jackknife_shares(groups, k, &stat)
+    } else {
+        vec![None; k]
+    };
+    let m: Vec<f64> = groups.iter().map(|g| g.len() as f64).collect();
     estimate
         .into_iter()
         .zip(values)
-        .map(|(e, mut v)| {
+        .zip(shares)
+        .map(|((e, mut v), share)| {
             v.sort_by(f64::total_cmp);
             let lo = 0.5 * (1.0 - LEVEL);
+            let percentile =
+                (!v.is_empty()).then(|| (quantile_sorted(&v, lo), quantile_sorted(&v, 1.0 - lo)));
+            let defined = if resamples > 0 {
+                v.len() as f64 / resamples as f64
+            } else {
+                f64::from(u8::from(e.is_some()))
+            };
+            let (ci, pi, df) = match (calibrate(&v, share.as_deref(), &m), percentile) {
+                (Some(c), Some(_)) => {
+                    let centre = e.unwrap_or(0.5 * (v[0] + v[v.len() - 1]));
+                    let t = t_quantile(0.5 + 0.5 * LEVEL, c.df);
+                    (
+                        Some((centre - t * c.se, centre + t * c.se)),
+                        Some((centre - t * c.se_one_run, centre + t * c.se_one_run)),
+                        c.df,
+                    )
+                }
+                _ => (None, None, 0.0),
+            };
             Boot {
                 estimate: e,
-                ci: (!v.is_empty())
-                    .then(|| (quantile_sorted(&v, lo), quantile_sorted(&v, 1.0 - lo))),
-                defined: if resamples > 0 {
-                    v.len() as f64 / resamples as f64
-                } else {
-                    f64::from(u8::from(e.is_some()))
-                },
+                ci,
+                pi,
+                percentile,
+                df,
+                defined,
                 resamples,
             }
         })
         .collect()
+}
+
+/// The standard errors and degrees of freedom of a bootstrapped statistic.
+struct Calibrated {
+    /// Of the estimate.
+    se: f64,
+    /// Of the difference between a one-realisation study's value and the estimate.
+    se_one_run: f64,
+    df: f64,
+}
+
+/// From the resampled values `v` and the groups' jackknife shares of the spread: the
+/// bootstrap variance s_b^2 is sum (m_g - 1)/m_g V_g for the groups' true contributions V_g,
+/// so with the shares w_g (summing to 1, from the jackknife) V_g = w_g s_b^2 / sum w_h (m_h -
+/// 1)/m_h; the se is sqrt(sum V_g); a one-realisation study's value scatters by sum m_g V_g
+/// about the truth; and df = (sum V_g)^2 / sum V_g^2 / (m_g - 1). Where the jackknife sees no
+/// spread at all (a statistic that one left-out member does not move, a threshold's case),
+/// the groups share it equally and df is the smallest group's m - 1.
+fn calibrate(v: &[f64], shares: Option<&[f64]>, m: &[f64]) -> Option<Calibrated> {
+    if v.len() < 2 || m.iter().any(|m| *m < 2.0) {
+        return None;
+    }
+    let mean = v.iter().sum::<f64>() / v.len() as f64;
+    let var_b = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (v.len() - 1) as f64;
+    let total: f64 = shares.map_or(0.0, |s| s.iter().sum());
+    let (w, smooth): (Vec<f64>, bool) = match shares {
+        Some(s) if total > 0.0 && total.is_finite() => {
+            (s.iter().map(|x| x / total).collect(), true)
+        }
+        _ => (vec![1.0 / m.len() as f64; m.len()], false),
+    };
+    let shrink: f64 = w.iter().zip(m).map(|(w, m)| w * (m - 1.0) / m).sum();
+    let big_v: Vec<f64> = w.iter().map(|w| w * var_b / shrink).collect();
+    let var: f64 = big_v.iter().sum();
+    let var_one: f64 = big_v.iter().zip(m).map(|(v, m)| v * (m + 1.0)).sum();
+    let df = if smooth && var > 0.0 {
+        let den: f64 = big_v.iter().zip(m).map(|(v, m)| v * v / (m - 1.0)).sum();
+        let lo = m.iter().fold(f64::INFINITY, |a, m| a.min(m - 1.0));
+        let hi: f64 = m.iter().map(|m| m - 1.0).sum();
+        (var * var / den).clamp(lo, hi)
+    } else {
+        m.iter().fold(f64::INFINITY, |a, m| a.min(m - 1.0))
+    };
+    Some(Calibrated {
+        se: var.sqrt(),
+        se_one_run: var_one.sqrt(),
+        df,
+    })
+}
+
+/// What a comparison's reference is, and so which of our intervals it is set against.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Reference {
+    /// One published simulation (the paper's figures): set against our prediction interval
+    /// of one realisation; "consistent" or "differs".
+    SingleRun,
+    /// A published law's value, an average, or a closed form: set against our mean's
+    /// interval by the equivalence rule; "agrees", "differs" or "cannot tell".
+    Mean,
+    /// A published direction (rises, falls): the sign of a rank correlation's interval.
+    Trend,
+    /// A rule over realisations counted (how many reached the plate, a range reached).
+    Count,
+}
+
+impl Reference {
+    /// What the row is judged by, as the report and study.json say it.
+    pub fn basis(self) -> &'static str {
+        match self {
+            Reference::SingleRun => {
+                "one published run: our 95 % prediction interval of one realisation"
+            }
+            Reference::Mean => "a law or an average: our mean's 95 % interval, equivalence rule",
+            Reference::Trend => "a direction: the sign of our rank correlation's 95 % interval",
+            Reference::Count => "a rule over the realisations, counted",
+        }
+    }
 }
 
 /// What an interval says about a reference value.
@@ -392,6 +674,8 @@ where
 #[serde(rename_all = "kebab-case")]
 pub enum Verdict {
     Agrees,
+    /// A single published run lies where one realisation of ours would (`judge_single`).
+    Consistent,
     Differs,
     CannotTell,
     /// The study does not cover what the row needs (its cases, its range).
@@ -402,18 +686,25 @@ impl Verdict {
     pub fn word(self) -> &'static str {
         match self {
             Verdict::Agrees => "agrees",
+            Verdict::Consistent => "consistent",
             Verdict::Differs => "differs",
             Verdict::CannotTell => "cannot tell",
             Verdict::NotSupported => "not supported",
         }
     }
+
+    /// Decided: more realisations are not asked for (`realisations = "auto"`).
+    pub fn decided(self) -> bool {
+        !matches!(self, Verdict::CannotTell)
+    }
 }
 
-/// Our 95 % interval `ci` (None: a single realisation) and estimate `mean` against the
-/// reference `paper`, with the relative tolerance `tol`: the interval widened by tol |paper|
-/// on each side must hold the reference (else: differs); then the interval must be no wider
-/// than the tolerance band, half-width <= tol |paper| (else: cannot tell, our uncertainty is
-/// larger than the effect the row looks for). Returns the verdict and its reason.
+/// Equivalence of our mean with a reference (a law, an average), as two one-sided tests
+/// would have it: with our 95 % interval `ci` (None: a single realisation) and the relative
+/// tolerance `tol`, agrees only when the whole interval lies within tol |reference| of it;
+/// differs when the reference lies outside the interval widened by tol |reference| on each
+/// side (the whole interval is then at least the tolerance away); cannot tell otherwise.
+/// Returns the verdict and its reason.
 pub fn judge(mean: f64, ci: Option<(f64, f64)>, paper: f64, tol: f64) -> (Verdict, String) {
     let band = tol * paper.abs();
     let rel = |x: f64| 100.0 * (x - paper) / paper.abs();
@@ -436,19 +727,57 @@ pub fn judge(mean: f64, ci: Option<(f64, f64)>, paper: f64, tol: f64) -> (Verdic
     );
     if paper < lo - band || paper > hi + band {
         (Verdict::Differs, why)
-    } else if 0.5 * (hi - lo) > band {
-        (Verdict::CannotTell, why)
-    } else {
+    } else if lo >= paper - band && hi <= paper + band {
         (Verdict::Agrees, why)
+    } else {
+        (Verdict::CannotTell, why)
+    }
+}
+
+/// A single published run against our prediction interval of one realisation `pi`, widened
+/// by the tolerance (what reading a figure and the row's precision allow): consistent when
+/// the reference lies inside, differs when outside; cannot tell with one realisation. Never
+/// "agrees": one run inside the scatter of ours is all a single run can show.
+pub fn judge_single(mean: f64, pi: Option<(f64, f64)>, paper: f64, tol: f64) -> (Verdict, String) {
+    let band = tol * paper.abs();
+    let rel = |x: f64| 100.0 * (x - paper) / paper.abs();
+    let Some((lo, hi)) = pi else {
+        return (
+            Verdict::CannotTell,
+            format!(
+                "one realisation, no prediction interval (mean {:+.0} %, tolerance {:.0} %)",
+                rel(mean),
+                100.0 * tol
+            ),
+        );
+    };
+    let why = format!(
+        "mean {:+.0} %, one run's 95 % interval {:+.0} to {:+.0} %, tolerance {:.0} %",
+        rel(mean),
+        rel(lo),
+        rel(hi),
+        100.0 * tol
+    );
+    if paper < lo - band || paper > hi + band {
+        (Verdict::Differs, why)
+    } else {
+        (Verdict::Consistent, why)
     }
 }
 
 /// A bootstrapped quantity that may be undefined (no H_c in the range, no crossing) against
-/// the paper's value: with one realisation, cannot tell; defined in at most 2.5 % of the
+/// a reference: with one realisation, cannot tell; defined in at most 2.5 % of the
 /// resamples, differs (`none` says what ours is instead); in less than 97.5 %, cannot tell;
-/// else `judge` on its interval. The comparison table and the sensitivity study's targets
-/// both judge this way.
-pub fn judge_boot(b: &Boot, paper: f64, tol: f64, none: &str) -> (Verdict, String) {
+/// else `judge` on its interval (a law's value) or `judge_single` on its prediction interval
+/// (a single published run). The comparison table, the sensitivity study's targets and the
+/// impact laws all judge this way.
+pub fn judge_boot_as(
+    b: &Boot,
+    reference: Reference,
+    paper: f64,
+    tol: f64,
+    none: &str,
+) -> (Verdict, String) {
     if b.resamples == 0 {
         let (_, why) = match b.estimate {
             Some(e) => judge(e, None, paper, tol),
@@ -470,8 +799,16 @@ pub fn judge_boot(b: &Boot, paper: f64, tol: f64, none: &str) -> (Verdict, Strin
             let (lo, hi) = b.ci.unwrap_or((f64::NAN, f64::NAN));
             0.5 * (lo + hi)
         });
-        judge(e, b.ci, paper, tol)
+        match reference {
+            Reference::SingleRun => judge_single(e, b.pi, paper, tol),
+            _ => judge(e, b.ci, paper, tol),
+        }
     }
+}
+
+/// `judge_boot_as` against a law's value or an average (the mean's interval).
+pub fn judge_boot(b: &Boot, paper: f64, tol: f64, none: &str) -> (Verdict, String) {
+    judge_boot_as(b, Reference::Mean, paper, tol, none)
 }
 
 /// A trend against the paper's sign (+1 rises, -1 falls) from the bootstrap interval of a
@@ -574,7 +911,7 @@ mod tests {
         let mean = |g: &[Vec<f64>]| vec![Some(g[0].iter().sum::<f64>() / g[0].len() as f64)];
         let b = bootstrap(&g, 1, 7, mean)[0];
         assert_eq!(b.estimate, Some(4.0));
-        let (lo, hi) = b.ci.unwrap();
+        let (lo, hi) = b.percentile.unwrap();
         assert!(
             (lo - 1.8).abs() <= 0.2 && (hi - 7.2).abs() <= 0.4,
             "{lo} {hi}"
@@ -603,12 +940,17 @@ mod tests {
     #[test]
     fn verdicts_flip_when_the_reference_leaves_the_interval() {
         let s = Stat::of(&[9.8, 10.2, 10.4, 9.9, 10.7]).unwrap();
-        // Interval 9.74 to 10.66; 10 % of 10 widens it to 8.74 to 11.66.
+        // Interval 9.74 to 10.66. Equivalence: the whole interval within 10 % of the
+        // reference. Against 10 (band 9 to 11) it is; against 11.5 (band 10.35 to 12.65) its
+        // lower part is not, and 11.5 is inside the interval widened by 1.15 (to 11.81): the
+        // mean is 1.3 from 11.5, under twice the tolerance, and no longer "agrees".
         assert_eq!(judge(s.mean, s.ci, 10.0, 0.10).0, Verdict::Agrees);
-        assert_eq!(judge(s.mean, s.ci, 11.5, 0.10).0, Verdict::Agrees);
+        assert_eq!(judge(s.mean, s.ci, 11.5, 0.10).0, Verdict::CannotTell);
+        assert_eq!(judge(s.mean, s.ci, 10.9, 0.10).0, Verdict::CannotTell);
+        assert_eq!(judge(s.mean, s.ci, 10.4, 0.05).0, Verdict::CannotTell);
         assert_eq!(judge(s.mean, s.ci, 13.0, 0.10).0, Verdict::Differs);
         assert_eq!(judge(s.mean, s.ci, 8.5, 0.10).0, Verdict::Differs);
-        // A tolerance of 2 %: the interval (half-width 0.44) is wider than the band (0.2).
+        // A tolerance of 2 %: the interval (half-width 0.46) is wider than the band (0.2).
         assert_eq!(judge(s.mean, s.ci, 10.0, 0.02).0, Verdict::CannotTell);
         assert_eq!(judge(s.mean, None, 10.0, 0.10).0, Verdict::CannotTell);
         let b = |lo: f64, hi: f64| Boot {
@@ -616,6 +958,7 @@ mod tests {
             ci: Some((lo, hi)),
             defined: 1.0,
             resamples: 10,
+            ..Boot::default()
         };
         assert_eq!(judge_sign(&b(0.2, 0.9), 1.0).0, Verdict::Agrees);
         assert_eq!(judge_sign(&b(0.2, 0.9), -1.0).0, Verdict::Differs);
@@ -627,8 +970,10 @@ mod tests {
         let b = |estimate: Option<f64>, defined: f64, resamples: usize| Boot {
             estimate,
             ci: (defined > 0.0).then_some((1.8, 2.2)),
+            pi: (defined > 0.0).then_some((1.5, 2.5)),
             defined,
             resamples,
+            ..Boot::default()
         };
         let v = |x: Boot| judge_boot(&x, 2.0, 0.15, "none in the range").0;
         assert_eq!(v(b(None, 0.0, 1000)), Verdict::Differs);
@@ -689,5 +1034,82 @@ mod tests {
         let t = Stat::of_positive(&[4.0, 5.0]).unwrap().text(2);
         assert!(t.contains("N = 2 only"), "{t}");
         assert!(!Stat::of(&[4.0, 5.0, 6.0]).unwrap().text(2).contains("only"));
+    }
+
+    #[test]
+    fn a_single_run_is_set_against_where_one_realisation_falls() {
+        // The issue's case: nine draws of the 0.8 cm peak (kN) with a heavy tail. The mean's
+        // interval does not hold the paper's single run, 6.73 kN; one run's does.
+        let v = [3.73, 7.56, 3.88, 4.40, 5.10, 4.05, 6.20, 4.70, 5.48];
+        let st = Stat::of_positive(&v).unwrap();
+        let (lo, hi) = st.ci.unwrap();
+        assert!(hi < 6.73, "{st:?}");
+        let (plo, phi) = st.pi.unwrap();
+        assert!(plo < lo && phi > 6.73, "{st:?}");
+        assert_ne!(judge(st.mean, st.ci, 6.73, 0.10).0, Verdict::Agrees);
+        assert_eq!(
+            judge_single(st.mean, st.pi, 6.73, 0.10).0,
+            Verdict::Consistent
+        );
+        assert_eq!(judge_single(st.mean, st.pi, 20.0, 0.10).0, Verdict::Differs);
+        assert_eq!(
+            judge_single(st.mean, None, 6.73, 0.10).0,
+            Verdict::CannotTell
+        );
+        // The linear prediction interval: mean -+ t(8) sd sqrt(1 + 1/9).
+        let lin = Stat::of(&v).unwrap();
+        let (a, b) = lin.pi.unwrap();
+        let h = t_quantile(0.975, 8.0) * lin.sd.unwrap() * (1.0 + 1.0 / 9.0f64).sqrt();
+        assert!((a - (lin.mean - h)).abs() < 1e-12 && (b - (lin.mean + h)).abs() < 1e-12);
+        // A deterministic case (the bare plate): the interval is the value itself.
+        let p0 = Stat::of_positive(&[13_480.0, 13_480.0, 13_480.0]).unwrap();
+        assert_eq!(p0.pi, Some((13_480.0, 13_480.0)));
+        assert_eq!(
+            judge_single(p0.mean, p0.pi, 13_460.0, 0.02).0,
+            Verdict::Consistent
+        );
+    }
+
+    #[test]
+    fn the_calibrated_bootstrap_of_one_mean_is_its_student_interval() {
+        // One group of three: the jackknife gives the whole spread to it, the degrees of
+        // freedom are 2, and the interval is the mean -+ t(2) s / sqrt(3) up to the Monte
+        // Carlo error of the resamples' spread (2000 of them: about 3 %). The percentile
+        // interval is far narrower (the issue's 2.7x).
+        let v = vec![vec![3.73, 7.56, 3.88]];
+        let mean = |g: &[Vec<f64>]| vec![Some(g[0].iter().sum::<f64>() / g[0].len() as f64)];
+        let b = bootstrap(&v, 1, 11, mean)[0];
+        let st = Stat::of(&v[0]).unwrap();
+        let (lo, hi) = b.ci.unwrap();
+        let (slo, shi) = st.ci.unwrap();
+        assert!((b.df - 2.0).abs() < 1e-9, "{b:?}");
+        assert!(((hi - lo) / (shi - slo) - 1.0).abs() < 0.06, "{b:?} {st:?}");
+        let (plo, phi) = b.percentile.unwrap();
+        assert!((phi - plo) < 0.5 * (hi - lo), "{b:?}");
+        // Its one-run interval is the Student prediction interval.
+        let (a, c) = b.pi.unwrap();
+        let (sa, sc) = st.pi.unwrap();
+        assert!(((c - a) / (sc - sa) - 1.0).abs() < 0.06, "{b:?} {st:?}");
+    }
+
+    #[test]
+    fn a_statistic_over_many_cases_gets_their_degrees_of_freedom() {
+        // The mean over 10 groups of 3 equally spread values: df about 10 x 2 = 20.
+        let g: Vec<Vec<f64>> = (0..10)
+            .map(|k| vec![k as f64 - 1.0, k as f64, k as f64 + 1.0])
+            .collect();
+        let all = |g: &[Vec<f64>]| {
+            let n: usize = g.iter().map(|x| x.len()).sum();
+            vec![Some(g.iter().flatten().sum::<f64>() / n as f64)]
+        };
+        let b = bootstrap(&g, 1, 5, all)[0];
+        assert!((b.df - 20.0).abs() < 1e-6, "{b:?}");
+        // One group carries all the spread: df falls to its own 2.
+        let mut g2 = g.clone();
+        for x in g2.iter_mut().skip(1) {
+            *x = vec![x[1]; 3];
+        }
+        let b2 = bootstrap(&g2, 1, 5, all)[0];
+        assert!((b2.df - 2.0).abs() < 1e-6, "{b2:?}");
     }
 }

@@ -357,6 +357,7 @@ fn stat_of(v: &[f64]) -> Stat {
         mean: f64::NAN,
         sd: None,
         ci: None,
+        pi: None,
         min: f64::NAN,
         max: f64::NAN,
     })
@@ -871,6 +872,7 @@ mod tests {
             ci: Some((lo, hi)),
             defined: 1.0,
             resamples: 2000,
+            ..Boot::default()
         };
         assert_eq!(judge_zero(&b(-0.05, 0.08), 0.1).0, Verdict::Agrees);
         assert_eq!(judge_zero(&b(0.21, 0.25), 0.1).0, Verdict::Differs);

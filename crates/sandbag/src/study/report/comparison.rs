@@ -1,12 +1,15 @@
 //! The paper's reported results (`crate::paper`) beside ours, row by row, each with our mean,
-//! 95 % interval over the bed realisations and N, and a verdict from the interval
-//! (`stats::judge`): agrees, differs, cannot tell, or not supported (the study's cases do not
-//! cover what the row needs).
+//! the interval its reference calls for (`stats::Reference`: the paper's figures are single
+//! simulations, so most rows set them against our prediction interval of one realisation)
+//! and N, and a verdict: consistent, agrees, differs, cannot tell, or not supported (the
+//! study's cases do not cover what the row needs).
 
 use crate::paper;
 use crate::study::analysis::{self, CaseMetrics};
 use crate::study::result::{StudyKind, StudyResult};
-use crate::study::stats::{Boot, Stat, Verdict, judge, judge_boot, judge_sign};
+use crate::study::stats::{
+    Boot, Reference, Stat, Verdict, judge_boot_as, judge_sign, judge_single,
+};
 use crate::study::summary::CaseSummary;
 use crate::study::uncertainty::{
     ThicknessUncertainty, TrendUncertainty, change_point, trend_uncertainty,
@@ -26,6 +29,11 @@ pub struct Comparison {
     pub why: String,
     /// Realisations behind the row (the fewest of the cases it uses).
     pub n: usize,
+    /// What the paper's value is (one run, a law, a direction, a count), and so which of our
+    /// intervals the row is judged by (`basis`, in study.json).
+    pub reference: Reference,
+    /// `reference.basis()`: the interval the verdict reads, in words.
+    pub basis: &'static str,
     /// The cases (points of the sweep) the row reads; None: every case of its study (what
     /// `realisations = "auto"` adds realisations to while the row is undecided).
     #[serde(skip)]
@@ -68,12 +76,15 @@ fn case_at(s: &[CaseSummary], rows: &[CaseMetrics], h: f64) -> Option<usize> {
     })
 }
 
-/// A row from a statistic over realisations: `scale` turns it into the unit of `unit`.
+/// A row from a statistic over realisations: `scale` turns it into the unit of `unit`;
+/// against a single published run (`Reference::SingleRun`) its prediction interval is shown
+/// and judged (`judge_single`), against a law or an average its mean's interval (`judge`).
 #[allow(clippy::too_many_arguments)]
 fn stat_row(
     what: &str,
     paper_text: &str,
     st: Option<&Stat>,
+    reference: Reference,
     paper_value: f64,
     tol: f64,
     scale: f64,
@@ -88,17 +99,24 @@ fn stat_row(
             verdict: Verdict::NotSupported,
             why: "no realisation has it".into(),
             n: 0,
+            reference,
+            basis: reference.basis(),
             points: None,
         },
         Some(st) => {
-            let (verdict, why) = judge(st.mean, st.ci, paper_value, tol);
+            let (verdict, why) = match reference {
+                Reference::SingleRun => judge_single(st.mean, st.pi, paper_value, tol),
+                _ => crate::study::stats::judge(st.mean, st.ci, paper_value, tol),
+            };
             Comparison {
                 what: what.into(),
                 paper: paper_text.into(),
-                ours: format!("{} {unit}", st.scaled(scale).text(digits)),
+                ours: format!("{} {unit}", st.scaled(scale).text_for(reference, digits)),
                 verdict,
                 why,
                 n: st.n,
+                reference,
+                basis: reference.basis(),
                 points: None,
             }
         }
@@ -106,7 +124,8 @@ fn stat_row(
 }
 
 /// A row from a bootstrap estimate: `none` names what it means when the statistic is not
-/// defined (no critical thickness in the range, no crossing).
+/// defined (no critical thickness in the range, no crossing). The paper's values of these
+/// (H_c, the crossing, the fits) come from its single runs: `Reference::SingleRun`.
 #[allow(clippy::too_many_arguments)]
 fn boot_row(
     what: &str,
@@ -119,16 +138,17 @@ fn boot_row(
     none: &str,
     n: usize,
 ) -> Comparison {
+    let reference = Reference::SingleRun;
     let ours = match b.estimate {
-        Some(_) => format!("{} {unit} (N = {n})", b.text(scale, 2)),
+        Some(_) => format!("{} {unit} (N = {n})", b.text_for(reference, scale, 2)),
         None if b.ci.is_some() => format!(
             "{none}; in {:.0} % of resamples {} {unit} (N = {n})",
             100.0 * b.defined,
-            b.text(scale, 2)
+            b.text_for(reference, scale, 2)
         ),
         None => format!("{none} (N = {n})"),
     };
-    let (verdict, why) = judge_boot(b, paper_value, tol, none);
+    let (verdict, why) = judge_boot_as(b, reference, paper_value, tol, none);
     Comparison {
         what: what.into(),
         paper: paper_text.into(),
@@ -136,6 +156,8 @@ fn boot_row(
         verdict,
         why,
         n,
+        reference,
+        basis: reference.basis(),
         points: None,
     }
 }
@@ -154,6 +176,8 @@ fn not_supported(what: &str, paper_text: &str, why: String) -> Comparison {
         verdict: Verdict::NotSupported,
         why,
         n: 0,
+        reference: Reference::SingleRun,
+        basis: Reference::SingleRun.basis(),
         points: None,
     }
 }
@@ -188,6 +212,8 @@ fn trend_row(
         verdict,
         why,
         n,
+        reference: Reference::Trend,
+        basis: Reference::Trend.basis(),
         points: None,
     }
 }
@@ -410,6 +436,8 @@ fn packing_rows(out: &mut Vec<Comparison>, s: &StudyResult, sums: &[CaseSummary]
         },
         why: "our range must reach within 0.01 of both ends".into(),
         n: n_min,
+        reference: Reference::Count,
+        basis: Reference::Count.basis(),
         points: None,
     });
     let c0x = |r: &CaseMetrics| r.packing_fraction_global;
@@ -443,6 +471,8 @@ fn packing_rows(out: &mut Vec<Comparison>, s: &StudyResult, sums: &[CaseSummary]
                 "our beds start at C0 {lo:.3}, above the paper's change point: no pour of the study gives a looser bed"
             ),
             n: n_min,
+            reference: Reference::SingleRun,
+            basis: Reference::SingleRun.basis(),
             points: None,
         });
     } else {
@@ -537,6 +567,7 @@ fn thin_bed_rows(
                 "P0, bare plate (Fig. 4)",
                 "13.46 kN",
                 c.stat("max_peak_N"),
+                Reference::SingleRun,
                 paper::P0_N,
                 tol::P0,
                 1e-3,
@@ -552,6 +583,7 @@ fn thin_bed_rows(
                 "max peak at H = 0.8 cm (Fig. 5)",
                 "6.73 kN",
                 c.stat("max_peak_N"),
+                Reference::SingleRun,
                 paper::PEAK_0_8_CM_N,
                 tol::PEAK,
                 1e-3,
@@ -565,6 +597,7 @@ fn thin_bed_rows(
                 "lambda at H = 0.8 cm",
                 "50 %",
                 c.stat("lambda"),
+                Reference::SingleRun,
                 paper::LAMBDA_0_8_CM,
                 tol::LAMBDA,
                 100.0,
@@ -766,6 +799,7 @@ fn arrival_rows(out: &mut Vec<Comparison>, s: &StudyResult, c: &CaseSummary) {
             "H = 7 cm: projectile at the surface (Fig. 13)",
             "55.8 ms",
             c.stat("contact_time_s"),
+            Reference::SingleRun,
             paper::SURFACE_AT_7_CM_S,
             tol::ARRIVAL,
             1e3,
@@ -787,6 +821,7 @@ fn arrival_rows(out: &mut Vec<Comparison>, s: &StudyResult, c: &CaseSummary) {
             "H = 7 cm: stress-wave peak after surface contact (Fig. 13: 55.8 to 57.2 ms)",
             "1.4 ms",
             Stat::of_positive(&delays).as_ref(),
+            Reference::SingleRun,
             paper::STRESS_PEAK_DELAY_7_CM_S,
             tol::STRESS_DELAY,
             1e3,
@@ -819,6 +854,8 @@ fn duration_row(
             verdict,
             why,
             n: n_min,
+            reference: Reference::Trend,
+            basis: Reference::Trend.basis(),
             points: None,
         });
     } else {
@@ -876,6 +913,8 @@ fn p_a_row(plateau: &Boot, h_c: &Boot, n: usize) -> Comparison {
         verdict,
         why,
         n,
+        reference: Reference::Mean,
+        basis: Reference::Mean.basis(),
         points: None,
     }
 }
@@ -946,6 +985,8 @@ fn reaches_plate_row(s: &StudyResult, sums: &[CaseSummary], n: usize) -> Compari
         verdict,
         why: "by bed: every realisation up to 6 cm, none from 8 cm".into(),
         n,
+        reference: Reference::Count,
+        basis: Reference::Count.basis(),
         points: None,
     }
 }
@@ -1040,19 +1081,30 @@ pub(crate) mod tests {
     #[test]
     fn the_papers_own_numbers_agree_within_a_narrow_spread() {
         let c = comparisons(&[thickness_study(&PAPER, &[-0.01, 0.0, 0.01])]);
+        // The paper's values are single runs: the best a row can say of one is that it lies
+        // where one realisation of ours would ("consistent"), never "agrees".
         let p0 = row(&c, "P0");
-        assert_eq!(p0.verdict, Verdict::Agrees, "{p0:?}");
+        assert_eq!(p0.verdict, Verdict::Consistent, "{p0:?}");
+        assert_eq!(p0.reference, Reference::SingleRun, "{p0:?}");
         assert!(p0.ours.contains("(N = 3)"), "{p0:?}");
-        assert_eq!(row(&c, "max peak at H = 0.8 cm").verdict, Verdict::Agrees);
-        assert_eq!(row(&c, "lambda at H = 0.8 cm").verdict, Verdict::Agrees);
+        assert!(p0.ours.contains("one run ["), "{p0:?}");
+        assert_eq!(
+            row(&c, "max peak at H = 0.8 cm").verdict,
+            Verdict::Consistent
+        );
+        assert_eq!(row(&c, "lambda at H = 0.8 cm").verdict, Verdict::Consistent);
         let hc = row(&c, "critical thickness");
-        assert_eq!(hc.verdict, Verdict::Agrees, "{hc:?}");
-        assert!(hc.ours.starts_with("2.00 [2.00, 2.00] cm"), "{hc:?}");
-        assert_eq!(row(&c, "lambda beyond H_c").verdict, Verdict::Agrees);
+        assert_eq!(hc.verdict, Verdict::Consistent, "{hc:?}");
+        assert!(
+            hc.ours.starts_with("2.00, one run [2.00, 2.00] cm"),
+            "{hc:?}"
+        );
+        assert_eq!(row(&c, "lambda beyond H_c").verdict, Verdict::Consistent);
         // The two peaks apart: here the largest force is P_a below 3 cm and P_b from there
-        // (none where the other is), so P_b alone levels off at the paper's plateau only
-        // from 4 cm, and P_a alone vanishes.
-        assert_eq!(row(&c, "plateau of P_b alone").verdict, Verdict::Agrees);
+        // (none where the other is), so P_b alone, missing below 3 cm and not counted as 0
+        // there, levels off at the paper's plateau from its first bed, 4 cm; P_a alone
+        // vanishes.
+        assert_eq!(row(&c, "plateau of P_b alone").verdict, Verdict::Consistent);
         let hb = row(&c, "critical thickness of P_b alone");
         assert!(hb.ours.starts_with("4.00"), "{hb:?}");
         assert_eq!(hb.verdict, Verdict::Differs, "{hb:?}");
@@ -1065,11 +1117,12 @@ pub(crate) mod tests {
     }
 
     #[test]
-    fn a_wide_spread_cannot_tell_and_todays_numbers_differ() {
-        // +-30 % between realisations: the 0.8 cm peak's interval is far wider than 10 %.
+    fn a_wide_spread_is_consistent_with_one_run_and_todays_numbers_differ() {
+        // +-30 % between realisations: one run of ours may fall anywhere in a wide interval,
+        // and the paper's single run lies in it.
         let wide = comparisons(&[thickness_study(&PAPER, &[-0.3, 0.0, 0.3])]);
         let p = row(&wide, "max peak at H = 0.8 cm");
-        assert_eq!(p.verdict, Verdict::CannotTell, "{p:?}");
+        assert_eq!(p.verdict, Verdict::Consistent, "{p:?}");
         // Ours (results/paper-2026-12-12): 3.91 kN at 0.8 cm, still falling at 8 cm; with a
         // spread of 5 % the 0.8 cm peak differs from the paper's.
         let ours = thickness_study(
@@ -1084,10 +1137,10 @@ pub(crate) mod tests {
             &[-0.05, 0.0, 0.05],
         );
         let c = comparisons(&[ours]);
-        assert_eq!(row(&c, "P0").verdict, Verdict::Agrees);
+        assert_eq!(row(&c, "P0").verdict, Verdict::Consistent);
         let p = row(&c, "max peak at H = 0.8 cm");
         assert_eq!(p.verdict, Verdict::Differs, "{p:?}");
-        assert!(p.ours.starts_with("3.91 ["), "{p:?}");
+        assert!(p.ours.starts_with("3.91, one run ["), "{p:?}");
         assert!(p.why.starts_with("mean -42 %"), "{p:?}");
         // One realisation: no interval, so no verdict either way.
         let one = comparisons(&[thickness_study(&PAPER, &[0.0])]);
@@ -1113,7 +1166,10 @@ pub(crate) mod tests {
             let r = row(&c, what);
             assert_eq!(r.verdict, Verdict::NotSupported, "{r:?}");
         }
-        assert_eq!(row(&c, "max peak at H = 0.8 cm").verdict, Verdict::Agrees);
+        assert_eq!(
+            row(&c, "max peak at H = 0.8 cm").verdict,
+            Verdict::Consistent
+        );
     }
 
     #[test]
@@ -1133,7 +1189,7 @@ pub(crate) mod tests {
             r.bed_at_rest = Some(r.bed_thickness_target_m != 0.02 || r.realisation != 1);
         }
         let c = comparisons(&[s]);
-        assert_eq!(row(&c, "P0").verdict, Verdict::Agrees);
+        assert_eq!(row(&c, "P0").verdict, Verdict::Consistent);
         for what in ["critical thickness", "max peak at H = 0.8 cm"] {
             let r = row(&c, what);
             assert_eq!(r.verdict, Verdict::NotSupported, "{r:?}");

@@ -217,11 +217,11 @@ fn section(html: &mut String, s: &StudyResult, figs: &[(PathBuf, String)]) {
         };
         let _ = write!(
             html,
-            "<p>P0 = {:.3} kN ({}). Critical thickness rule: H_c is the smallest H from which every thicker bed's maximum peak lies within ±{:.0} % of P0 ({:.3} kN) of the plateau, the median maximum peak of the thicker half of the beds ({:.3} kN). {}.</p>",
+            "<p>P0 = {:.3} kN ({}). Critical thickness rule: H_c is the smallest H from which every thicker bed's maximum peak lies within ±{:.0} % of the plateau ({:.3} kN), the median maximum peak of the thicker half of the beds ({:.3} kN). The band is relative to the plateau, not to P0: 5 % of P0 is about the whole of a 0.7 kN plateau, which would put every bed under twice it on the plateau. For P_b alone a bed where no P_b was found is left out, not counted as 0. {}.</p>",
             t.p0_n / 1e3,
             esc(&t.p0_source),
             100.0 * t.band,
-            t.band * t.p0_n / 1e3,
+            t.band * t.plateau_n / 1e3,
             t.plateau_n / 1e3,
             esc(&hc)
         );
@@ -467,7 +467,7 @@ fn sensitivity_section(html: &mut String, x: &crate::study::sensitivity::Sensiti
     let _ = write!(html, "</tbody></table><p><b>{}</b></p>", esc(&x.conclusion));
 }
 
-const STYLE: &str = "body{font-family:sans-serif;max-width:1500px;margin:1em auto;padding:0 1em;color:#222}table{border-collapse:collapse;font-size:13px;margin:1em 0}td,th{border:1px solid #bbb;padding:3px 6px;text-align:right}th{background:#eee}td:first-child,th:first-child{text-align:left}.cmp td{text-align:left}figure{margin:1.5em 0}figure svg{max-width:100%;height:auto;border:1px solid #ddd}figcaption{font-size:14px;color:#444}.warn{color:#a00;font-weight:bold}.agrees{color:#070}.differs{color:#a00}.cannot-tell{color:#a60}.not-supported{color:#777}pre{background:#f6f6f6;padding:.5em;overflow:auto;font-size:12px}";
+const STYLE: &str = "body{font-family:sans-serif;max-width:1500px;margin:1em auto;padding:0 1em;color:#222}table{border-collapse:collapse;font-size:13px;margin:1em 0}td,th{border:1px solid #bbb;padding:3px 6px;text-align:right}th{background:#eee}td:first-child,th:first-child{text-align:left}.cmp td{text-align:left}figure{margin:1.5em 0}figure svg{max-width:100%;height:auto;border:1px solid #ddd}figcaption{font-size:14px;color:#444}.warn{color:#a00;font-weight:bold}.agrees{color:#070}.consistent{color:#070}.differs{color:#a00}.cannot-tell{color:#a60}.not-supported{color:#777}pre{background:#f6f6f6;padding:.5em;overflow:auto;font-size:12px}";
 
 /// Write `dir/report.html` for the studies (their figures under `dir/figures/`). `notes` are
 /// paragraphs of plain text put under the comparison table.
@@ -504,17 +504,18 @@ pub fn write_report(
         html.push_str("<p>Studies whose set-up (container, grains, material, projectile, release) is not the paper's §3-4 one are not compared with the paper's numbers.</p>");
     }
     if !cmp.is_empty() {
-        html.push_str("<h2>The paper's results beside ours</h2><p>Nothing here is tuned to agree: every constant is the paper's Table 1 value or derived from it (see the scenario below). Where we differ, the difference is reported as measured. Ours: the mean over the bed realisations, its 95 % interval in brackets (Student t for a case's quantity; a stratified percentile bootstrap over the realisations for H_c, the crossing, the fits and the trends) and N, the realisations per case. A row agrees when the paper's value lies inside our interval widened by the row's tolerance and the interval is no wider than the tolerance; differs when it lies outside; cannot tell when our interval is wider than the tolerance (or there is one realisation); not supported when the study's cases do not cover what the row needs.</p><table class=\"cmp\"><thead><tr><th>result</th><th>paper</th><th>sandbag</th><th>verdict</th></tr></thead><tbody>");
+        html.push_str("<h2>The paper's results beside ours</h2><p>Nothing here is tuned to agree: every constant is the paper's Table 1 value or derived from it (see the scenario below). Where we differ, the difference is reported as measured. Each row is judged by what the paper's value is. The paper's figures are single simulations: a value read from them is set against where one realisation of ours would fall, our 95 % prediction interval of one run (\"one run [a, b]\"), widened by the row's tolerance; it is <em>consistent</em> inside and <em>differs</em> outside (a single run cannot show more than that it lies within our scatter). A law or an average is set against our mean's 95 % interval by an equivalence rule: it <em>agrees</em> only when the whole interval lies within the tolerance of it, <em>differs</em> when it lies outside the interval widened by the tolerance, and <em>cannot tell</em> otherwise. A direction (rises, falls) is the sign of our rank correlation's interval. Intervals of a case's quantity are Student-t (on the log scale for a quantity that cannot be negative); of H_c, the crossing, the fits and the trends, a t-calibrated stratified bootstrap over the realisations; the coverage of each is measured (<code>sandbag coverage</code>, docs/validation.md). N is the realisations per case. <em>Not supported</em>: the study's cases do not cover what the row needs.</p><table class=\"cmp\"><thead><tr><th>result</th><th>paper</th><th>sandbag</th><th>verdict</th><th>judged by</th></tr></thead><tbody>");
         for c in &cmp {
             let class = c.verdict.word().replace(' ', "-");
             let _ = write!(
                 html,
-                "<tr><td>{}</td><td>{}</td><td>{}</td><td class=\"{}\">{}</td></tr>",
+                "<tr><td>{}</td><td>{}</td><td>{}</td><td class=\"{}\">{}</td><td>{}</td></tr>",
                 esc(&c.what),
                 esc(&c.paper),
                 esc(&c.ours),
                 esc(&class),
-                esc(&c.verdict_text())
+                esc(&c.verdict_text()),
+                esc(c.basis)
             );
         }
         html.push_str("</tbody></table>");
