@@ -11,10 +11,10 @@ use serde::{Deserialize, Serialize};
 pub struct AnalysisKeys {
     /// Peak bottom force with no bed (N), for lambda; 0: from the study's H = 0 case.
     pub p0: f64,
-    /// Critical thickness: the smallest H beyond which every maximum peak stays within
-    /// `band` x the plateau of it (the plateau: the median maximum peak of the thicker half
-    /// of the beds). Relative to the plateau, not to P0: 5 % of P0 is 0.67 kN, about the
-    /// whole of our 0.72 kN plateau of P_b, so that any bed under 1.39 kN was "on" it.
+    /// Critical thickness: where the fitted excess of the largest force over its plateau,
+    /// P(H) = P_inf + A exp(-H / l), falls to `band` x P_inf (`decay_fit`). Relative to the
+    /// plateau, not to P0: 5 % of P0 is 0.67 kN, about the whole of our 0.72 kN plateau of
+    /// P_b, so that any bed under 1.39 kN was "on" it.
     pub band: f64,
     /// Impact duration: the span in which the bottom force stays above its value before the
     /// impact by more than this fraction of its rise to the maximum.
@@ -673,7 +673,10 @@ pub struct ThicknessAnalysis {
     pub rows: Vec<(f64, f64, f64)>,
     pub plateau_n: f64,
     pub band: f64,
+    /// From the saturating fit of the largest force (`decay`, `decay_fit`).
     pub h_c_m: Option<f64>,
+    /// The largest force's fit P_inf + A exp(-H / l), with its decay length l.
+    pub decay: Option<Decay>,
     /// Mean lambda over the beds at and beyond H_c.
     pub lambda_beyond_h_c: Option<f64>,
     /// H where P_a and P_b cross (linear interpolation between cases), if they do.
@@ -691,11 +694,15 @@ pub struct ThicknessAnalysis {
     pub p_a: PeakCritical,
 }
 
-/// The plateau and critical thickness of one force of the beds.
+/// The plateau and critical thickness of one force of the beds: the plateau the median of
+/// the thicker half of the beds that have it (`critical`); H_c from the saturating fit
+/// (`decay_fit`) where one is asked for, else the first bed from which every thicker one lies
+/// within the band (`critical`).
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct PeakCritical {
     pub plateau_n: f64,
     pub h_c_m: Option<f64>,
+    pub decay: Option<Decay>,
 }
 
 /// The plateau (the median of `f` over the thicker half of the beds that have it, sorted by
@@ -731,6 +738,85 @@ fn critical(
     (plateau, h_c)
 }
 
+/// A force's saturating decay with the bed's thickness, P(H) = P_inf + A exp(-H / l), fitted
+/// by least squares to the beds that have the force (linear in P_inf and A for each l; l by
+/// a log grid over 0.2 mm to 20 cm refined by golden section), and its critical thickness
+/// H_c = l ln(A / (band P_inf)): where the fitted excess over the plateau falls to `band` of
+/// the plateau. Unlike the first bed from which every thicker one lies in the band, it moves
+/// continuously with the data, so its bootstrap interval covers (`study::coverage`); a
+/// threshold over noisy beds jumps between the sweep's thicknesses. None: fewer than 4 beds,
+/// a fit that does not decay (A <= 0, P_inf <= 0) or whose l sits at the grid's end.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Decay {
+    #[serde(rename = "plateau_N")]
+    pub plateau_n: f64,
+    #[serde(rename = "excess_N")]
+    pub excess_n: f64,
+    pub length_m: f64,
+    pub h_c_m: f64,
+}
+
+pub fn decay_fit(pts: &[(f64, f64)], band: f64) -> Option<Decay> {
+    if pts.len() < 4 {
+        return None;
+    }
+    // For one l: the least-squares P_inf and A, and the residual sum of squares.
+    let solve = |l: f64| -> (f64, f64, f64) {
+        let n = pts.len() as f64;
+        let (mut se, mut see, mut sy, mut sey) = (0.0, 0.0, 0.0, 0.0);
+        for &(h, y) in pts {
+            let e = (-h / l).exp();
+            se += e;
+            see += e * e;
+            sy += y;
+            sey += e * y;
+        }
+        let det = n * see - se * se;
+        if det.abs() < 1e-300 {
+            return (f64::NAN, f64::NAN, f64::INFINITY);
+        }
+        let a = (n * sey - se * sy) / det;
+        let p = (sy - a * se) / n;
+        let sse = pts
+            .iter()
+            .map(|&(h, y)| (y - p - a * (-h / l).exp()).powi(2))
+            .sum();
+        (p, a, sse)
+    };
+    let (lo, hi) = (2e-4f64, 0.2f64);
+    let grid = 48;
+    let at = |k: usize| lo * (hi / lo).powf(k as f64 / grid as f64);
+    let best = (0..=grid)
+        .min_by(|a, b| solve(at(*a)).2.total_cmp(&solve(at(*b)).2))
+        .expect("a grid");
+    if best == 0 || best == grid {
+        return None;
+    }
+    // Golden section on ln l between the neighbours of the best grid point.
+    let (mut a, mut b) = (at(best - 1).ln(), at(best + 1).ln());
+    let g = 0.5 * (5f64.sqrt() - 1.0);
+    for _ in 0..40 {
+        let c = b - g * (b - a);
+        let d = a + g * (b - a);
+        if solve(c.exp()).2 < solve(d.exp()).2 {
+            b = d;
+        } else {
+            a = c;
+        }
+    }
+    let l = (0.5 * (a + b)).exp();
+    let (p, amp, _) = solve(l);
+    if !(p > 0.0 && amp > 0.0) {
+        return None;
+    }
+    Some(Decay {
+        plateau_n: p,
+        excess_n: amp,
+        length_m: l,
+        h_c_m: (l * (amp / (band * p)).ln()).max(0.0),
+    })
+}
+
 /// See `AnalysisKeys` for the critical-thickness rule.
 pub fn thickness_analysis(rows: &[CaseMetrics], keys: &AnalysisKeys) -> Option<ThicknessAnalysis> {
     let mut r: Vec<&CaseMetrics> = rows.iter().filter(|r| !r.diverged).collect();
@@ -751,21 +837,41 @@ pub fn thickness_analysis(rows: &[CaseMetrics], keys: &AnalysisKeys) -> Option<T
     if beds.is_empty() {
         return None;
     }
-    let (plateau, h_c) = critical(&beds, |x| Some(x.max_peak_n), keys.band);
-    let of = |f: fn(&CaseMetrics) -> Option<f64>| {
+    let of = |f: fn(&CaseMetrics) -> Option<f64>, fitted: bool| {
         let (plateau_n, h) = critical(&beds, f, keys.band);
+        let pts: Vec<(f64, f64)> = beds
+            .iter()
+            .filter_map(|x| f(x).map(|v| (x.bed_thickness_target_m, v)))
+            .collect();
+        let decay = if fitted {
+            decay_fit(&pts, keys.band)
+        } else {
+            None
+        };
         PeakCritical {
             plateau_n,
-            h_c_m: h.map(|x| x.1),
+            h_c_m: if fitted {
+                decay.map(|d| d.h_c_m)
+            } else {
+                h.map(|x| x.1)
+            },
+            decay,
         }
     };
-    let p_b = of(|x| x.p_b.map(|p| p.force_n));
+    let max = of(|x| Some(x.max_peak_n), true);
+    let (plateau, h_c) = (max.plateau_n, max.h_c_m);
+    let p_b = of(|x| x.p_b.map(|p| p.force_n), true);
     // P_a gone is the paper's own reading of a thick bed (Fig. 6a: it vanishes): there a
-    // missing P_a is a zero force on the plate from the projectile, not a missing value.
-    let p_a = of(|x| Some(x.p_a.map_or(0.0, |p| p.force_n)));
-    let lambda_beyond = h_c.map(|(k, _)| {
-        let l: Vec<f64> = beds[k..].iter().map(|x| (p0 - x.max_peak_n) / p0).collect();
-        l.iter().sum::<f64>() / l.len() as f64
+    // missing P_a is a zero force on the plate from the projectile, not a missing value, and
+    // a plateau of 0 has no excess to fit a decay to: the first bed from which P_a is gone.
+    let p_a = of(|x| Some(x.p_a.map_or(0.0, |p| p.force_n)), false);
+    let lambda_beyond = h_c.and_then(|h| {
+        let l: Vec<f64> = beds
+            .iter()
+            .filter(|x| x.bed_thickness_target_m >= h - 1e-12)
+            .map(|x| (p0 - x.max_peak_n) / p0)
+            .collect();
+        (!l.is_empty()).then(|| l.iter().sum::<f64>() / l.len() as f64)
     });
     let mut equal = None;
     for w in beds.windows(2) {
@@ -815,7 +921,8 @@ pub fn thickness_analysis(rows: &[CaseMetrics], keys: &AnalysisKeys) -> Option<T
             .collect(),
         plateau_n: plateau,
         band: keys.band,
-        h_c_m: h_c.map(|x| x.1),
+        h_c_m: h_c,
+        decay: max.decay,
         lambda_beyond_h_c: lambda_beyond,
         equal_peaks_h_m: equal,
         ds_fit: linear_fit(&ds),
@@ -1026,5 +1133,25 @@ mod tests {
         let t = trend(&[(0.0, 1.0), (1.0, 3.0), (2.0, 2.5), (3.0, 4.0)]).unwrap();
         assert!(t.spearman > 0.7 && t.slope > 0.0);
         assert_eq!(t.words(), "rises");
+    }
+
+    #[test]
+    fn the_decay_fit_gives_back_its_curve() {
+        // P(H) = 700 + 4000 exp(-H / 5 mm) at 8 thicknesses: the fit returns its parameters,
+        // and H_c = l ln(A / (0.1 P_inf)) = 5 mm x ln(4000 / 70) = 20.2 mm.
+        let pts: Vec<(f64, f64)> = [0.004, 0.006, 0.008, 0.01, 0.015, 0.02, 0.04, 0.08]
+            .iter()
+            .map(|&h| (h, 700.0 + 4000.0 * (-h / 0.005f64).exp()))
+            .collect();
+        let d = decay_fit(&pts, 0.1).unwrap();
+        assert!((d.plateau_n - 700.0).abs() < 1e-3, "{d:?}");
+        assert!((d.excess_n - 4000.0).abs() < 1e-2, "{d:?}");
+        assert!((d.length_m - 0.005).abs() < 1e-8, "{d:?}");
+        let h_c = 0.005 * (4000.0f64 / 70.0).ln();
+        assert!((d.h_c_m - h_c).abs() < 1e-7, "{d:?}");
+        // A rising curve does not decay; three beds are too few.
+        let up: Vec<(f64, f64)> = pts.iter().map(|&(h, y)| (h, 5000.0 - y)).collect();
+        assert!(decay_fit(&up, 0.1).is_none());
+        assert!(decay_fit(&pts[..3], 0.1).is_none());
     }
 }

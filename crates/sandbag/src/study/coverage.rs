@@ -686,3 +686,75 @@ impl Coverage {
         s
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_intervals_used_cover_and_the_percentile_bootstrap_does_not() {
+        // A small draw (the docs' table is `sandbag coverage`, 1000 draws per N): at N = 3
+        // the intervals the verdicts read hold their truth near 95 %, the percentile
+        // bootstrap of a mean and the mean's interval set against one run do not.
+        let c = measure(&Pool::builtin(), 120, &[3], 7);
+        let cov = |stat: &str, iv: &str| {
+            let r = c
+                .rows
+                .iter()
+                .find(|r| r.statistic == stat && r.interval.starts_with(iv))
+                .unwrap_or_else(|| panic!("no row {stat} / {iv}"));
+            assert!(r.defined >= 100, "{r:?}");
+            r.coverage()
+        };
+        for (stat, iv) in [
+            ("max peak at 0.8 cm", "Student-t of the mean (log scale"),
+            ("max peak at 0.8 cm", "t-calibrated bootstrap of the mean"),
+            ("max peak at 0.8 cm", "prediction, log scale"),
+            ("H_c of the max peak", "t-calibrated bootstrap"),
+            ("plateau of P_b", "t-calibrated prediction"),
+            ("dS slope (Fig. 7a)", "t-calibrated prediction"),
+        ] {
+            let x = cov(stat, iv);
+            assert!((0.88..=1.0).contains(&x), "{stat} / {iv}: {x}");
+        }
+        assert!(cov("max peak at 0.8 cm", "percentile bootstrap") < 0.85);
+        assert!(cov("max peak at 0.8 cm", "mean's interval (log scale): a new run") < 0.90);
+        // The auto rule with its level split over the looks errs less at the tolerance's
+        // edge than the rule with 95 % at every look.
+        let edge = |rule: &str| {
+            c.auto
+                .iter()
+                .find(|a| a.rule.starts_with(rule) && a.truth.starts_with("on the"))
+                .unwrap()
+                .rate()
+        };
+        assert!(edge("1 - 0.05") <= edge("95 %"), "{:?}", c.auto);
+        assert!(edge("1 - 0.05") <= 0.05, "{:?}", c.auto);
+        // The same seed, the same table; the Markdown names every row.
+        let again = measure(&Pool::builtin(), 120, &[3], 7);
+        assert_eq!(c.markdown(), again.markdown());
+        assert_eq!(c.markdown().matches("\n| max peak at 0.8 cm").count(), 7);
+    }
+
+    #[test]
+    fn a_pool_is_refused_naming_what_is_wrong() {
+        assert!(
+            Pool::parse("a,b\n", "p.csv")
+                .unwrap_err()
+                .contains("first line")
+        );
+        let e = Pool::parse("quantity,thickness_m,case,value\nP_b_N,x,0,1\n", "p.csv").unwrap_err();
+        assert!(e.contains("p.csv, line 2"), "{e}");
+        let e = Pool::parse("quantity,thickness_m,case,value\nP_b_N,0.02,0,1\n", "p.csv").unwrap_err();
+        assert!(e.contains("no case with two"), "{e}");
+        // Two realisations of one case: residuals -+ sqrt(2) x 1/3 about a mean of 3.
+        let p = Pool::parse(
+            "quantity,thickness_m,case,value\nP_b_N,0.02,0,2\nP_b_N,0.02,0,4\n",
+            "p.csv",
+        )
+        .unwrap();
+        let g = p.group("P_b_N", 0.05);
+        let s = 2f64.sqrt() / 3.0;
+        assert!((g.residuals[0] + s).abs() < 1e-12 && (g.residuals[1] - s).abs() < 1e-12);
+    }
+}

@@ -1095,18 +1095,18 @@ pub(crate) mod tests {
         assert_eq!(row(&c, "lambda at H = 0.8 cm").verdict, Verdict::Consistent);
         let hc = row(&c, "critical thickness");
         assert_eq!(hc.verdict, Verdict::Consistent, "{hc:?}");
-        assert!(
-            hc.ours.starts_with("2.00, one run [2.00, 2.00] cm"),
-            "{hc:?}"
-        );
+        // The fit's H_c: where the excess over the plateau (2.15 kN) falls to 10 % of it.
+        let h: f64 = hc.ours.split(',').next().unwrap().parse().unwrap();
+        assert!((h - 2.0).abs() < 0.15, "{hc:?}");
         assert_eq!(row(&c, "lambda beyond H_c").verdict, Verdict::Consistent);
         // The two peaks apart: here the largest force is P_a below 3 cm and P_b from there
         // (none where the other is), so P_b alone, missing below 3 cm and not counted as 0
         // there, levels off at the paper's plateau from its first bed, 4 cm; P_a alone
         // vanishes.
         assert_eq!(row(&c, "plateau of P_b alone").verdict, Verdict::Consistent);
+        // Three beds with a P_b cannot be fitted (a decay needs four): none in the range.
         let hb = row(&c, "critical thickness of P_b alone");
-        assert!(hb.ours.starts_with("4.00"), "{hb:?}");
+        assert!(hb.ours.starts_with("none in the range"), "{hb:?}");
         assert_eq!(hb.verdict, Verdict::Differs, "{hb:?}");
         let pa = row(&c, "plateau of P_a alone");
         assert_eq!(pa.verdict, Verdict::Agrees, "{pa:?}");
@@ -1315,7 +1315,13 @@ pub(crate) mod tests {
         // Beds of 0 to 0.8 cm: H_c is not supported, so neither the text nor the figure
         // states one, though the case means give one.
         let s = thickness_study(
-            &[(0.0, 13_460.0), (0.004, 9_000.0), (0.008, 6_730.0)],
+            &[
+                (0.0, 13_460.0),
+                (0.002, 11_000.0),
+                (0.004, 9_000.0),
+                (0.006, 7_800.0),
+                (0.008, 6_730.0),
+            ],
             &[-0.01, 0.0, 0.01],
         );
         assert!(s.thickness().is_some_and(|t| t.h_c_m.is_some()));
