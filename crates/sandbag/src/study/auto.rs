@@ -17,6 +17,21 @@ use crate::study::stats::Verdict;
 /// Realisations a chosen case gets in one round.
 pub const STEP: usize = 2;
 
+/// The looks of an auto study that starts at `start` realisations and stops at `cap`: the
+/// first, and one per round of `STEP` more.
+pub fn looks(start: usize, cap: usize) -> usize {
+    1 + cap.saturating_sub(start).div_ceil(STEP)
+}
+
+/// The level every look of an auto study judges at: the 5 % split evenly over its looks
+/// (Bonferroni), so that the chance of deciding a row wrongly at any look stays under 5 %
+/// however the rows fall. A single 95 % at every look is optional stopping: on one case's mean
+/// with a truth on the tolerance's edge it decides wrongly more often than 5 % (`sandbag
+/// coverage`, docs/validation.md).
+pub fn level(start: usize, cap: usize) -> f64 {
+    1.0 - (1.0 - crate::study::stats::LEVEL) / looks(start, cap) as f64
+}
+
 /// The counts of the next round, or None when the study is done: `undecided` holds, for each
 /// undecided comparison, the points it reads (None: every point); `cost` the cost of each
 /// point.
@@ -179,5 +194,25 @@ mod tests {
             assert!(rounds < 100);
         }
         assert_eq!(counts, vec![12; 5]);
+    }
+
+    #[test]
+    fn the_level_is_split_over_the_looks() {
+        // 3 beds up to 9, two at a time: looks at 3, 5, 7 and 9.
+        assert_eq!(looks(3, 9), 4);
+        assert!((level(3, 9) - (1.0 - 0.05 / 4.0)).abs() < 1e-15);
+        // 3 up to 12: 3, 5, 7, 9, 11, 12.
+        assert_eq!(looks(3, 12), 6);
+        // No room to grow: one look at 95 %.
+        assert_eq!(looks(3, 3), 1);
+        assert!((level(3, 3) - 0.95).abs() < 1e-15);
+        // The level reaches the intervals computed under it, and is restored after.
+        let v = [3.0, 4.0, 5.0];
+        let wide = crate::study::stats::at_level(level(3, 9), || {
+            crate::study::stats::Stat::of(&v).unwrap().ci.unwrap()
+        });
+        let plain = crate::study::stats::Stat::of(&v).unwrap().ci.unwrap();
+        assert!(wide.0 < plain.0 && wide.1 > plain.1, "{wide:?} {plain:?}");
+        assert_eq!(crate::study::stats::level(), 0.95);
     }
 }

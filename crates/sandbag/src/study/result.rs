@@ -57,6 +57,17 @@ impl StudyResult {
         analysis::case_means(&self.rows)
     }
 
+    /// The level the study's verdicts are judged at: 95 %, or for `realisations = "auto"`
+    /// the 5 % split over its looks (`auto::level`).
+    pub fn verdict_level(&self) -> f64 {
+        match crate::study::spec::StudySpec::from_toml(&self.study_toml) {
+            Ok(spec) if spec.auto_realisations => {
+                crate::study::auto::level(spec.realisations, spec.max_realisations)
+            }
+            _ => crate::study::stats::LEVEL,
+        }
+    }
+
     /// Each case's statistics over its realisations.
     pub fn summaries(&self) -> Vec<CaseSummary> {
         crate::study::summary::summarise(&self.rows, self.p0())

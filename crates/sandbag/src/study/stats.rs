@@ -20,8 +20,44 @@ use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64;
 use serde::Serialize;
 
-/// The confidence level of every interval sandbag reports.
+/// The confidence level of every interval sandbag reports, but the verdicts of a study with
+/// `realisations = "auto"` (`at_level`).
 pub const LEVEL: f64 = 0.95;
+
+thread_local! {
+    static LEVEL_NOW: std::cell::Cell<f64> = const { std::cell::Cell::new(LEVEL) };
+}
+
+/// The level the intervals computed on this thread are at: `LEVEL`, or the one `at_level`
+/// sets for the work it runs.
+pub fn level() -> f64 {
+    LEVEL_NOW.with(|l| l.get())
+}
+
+/// Runs `f` with every interval it computes on this thread at `level` (the level restored
+/// after, also on a panic). A study with `realisations = "auto"` judges its rows so: it looks
+/// at them after every round and stops when they are decided, and a sequential rule must
+/// spend its 5 % over its looks (`study::auto::level`).
+pub fn at_level<R>(level: f64, f: impl FnOnce() -> R) -> R {
+    struct Restore(f64);
+    impl Drop for Restore {
+        fn drop(&mut self) {
+            LEVEL_NOW.with(|l| l.set(self.0));
+        }
+    }
+    let _restore = Restore(LEVEL_NOW.with(|l| l.replace(level)));
+    f()
+}
+
+/// "95 %", or the level in force with its decimals ("98.75 %").
+pub fn level_text() -> String {
+    let p = 100.0 * level();
+    if (p - p.round()).abs() < 1e-9 {
+        format!("{p:.0} %")
+    } else {
+        format!("{p:.2} %")
+    }
+}
 
 /// Resamples of a bootstrap: enough that the 2.5 % and 97.5 % percentiles move by well under
 /// the interval's width from one seed of the resampling to another.
@@ -55,7 +91,7 @@ impl Stat {
         let mean = v.iter().sum::<f64>() / n as f64;
         let (sd, ci, pi) = match mean_sd(v) {
             (_, Some(sd)) => {
-                let t = t_quantile(0.5 + 0.5 * LEVEL, (n - 1) as f64);
+                let t = t_quantile(0.5 + 0.5 * level(), (n - 1) as f64);
                 let h = t * sd / (n as f64).sqrt();
                 let p = t * sd * (1.0 + 1.0 / n as f64).sqrt();
                 (
@@ -104,7 +140,7 @@ impl Stat {
         if let (Some(sd), Some(_)) = (st.sd, st.ci) {
             st.ci = Some(if st.mean > 0.0 {
                 let h =
-                    t_quantile(0.5 + 0.5 * LEVEL, (st.n - 1) as f64) * sd / (st.n as f64).sqrt();
+                    t_quantile(0.5 + 0.5 * level(), (st.n - 1) as f64) * sd / (st.n as f64).sqrt();
                 let f = (h / st.mean).exp();
                 (st.mean / f, st.mean * f)
             } else {
@@ -134,7 +170,7 @@ impl Stat {
         if let (Some(sd), Some(_)) = (st.sd, st.ci) {
             let m = st.mean;
             st.ci = Some(if m > 0.0 && m < 1.0 {
-                let h = t_quantile(0.5 + 0.5 * LEVEL, (st.n - 1) as f64) * sd
+                let h = t_quantile(0.5 + 0.5 * level(), (st.n - 1) as f64) * sd
                     / (m * (1.0 - m) * (st.n as f64).sqrt());
                 let logit = (m / (1.0 - m)).ln();
                 let inv = |x: f64| 1.0 / (1.0 + (-x).exp());
@@ -243,7 +279,7 @@ fn log_prediction(v: &[f64], to: impl Fn(f64) -> f64, from: impl Fn(f64) -> f64)
     let (m, s) = mean_sd(&y);
     let s = s.unwrap_or(0.0);
     let n = y.len() as f64;
-    let h = t_quantile(0.5 + 0.5 * LEVEL, n - 1.0) * s * (1.0 + 1.0 / n).sqrt();
+    let h = t_quantile(0.5 + 0.5 * level(), n - 1.0) * s * (1.0 + 1.0 / n).sqrt();
     (from(m - h), from(m + h))
 }
 
@@ -558,7 +594,7 @@ where
         .zip(shares)
         .map(|((e, mut v), share)| {
             v.sort_by(f64::total_cmp);
-            let lo = 0.5 * (1.0 - LEVEL);
+            let lo = 0.5 * (1.0 - level());
             let percentile =
                 (!v.is_empty()).then(|| (quantile_sorted(&v, lo), quantile_sorted(&v, 1.0 - lo)));
             let defined = if resamples > 0 {
@@ -569,7 +605,7 @@ where
             let (ci, pi, df) = match (calibrate(&v, share.as_deref(), &m), percentile) {
                 (Some(c), Some(_)) => {
                     let centre = e.unwrap_or(0.5 * (v[0] + v[v.len() - 1]));
-                    let t = t_quantile(0.5 + 0.5 * LEVEL, c.df);
+                    let t = t_quantile(0.5 + 0.5 * level(), c.df);
                     (
                         Some((centre - t * c.se, centre + t * c.se)),
                         Some((centre - t * c.se_one_run, centre + t * c.se_one_run)),
@@ -719,8 +755,9 @@ pub fn judge(mean: f64, ci: Option<(f64, f64)>, paper: f64, tol: f64) -> (Verdic
         );
     };
     let why = format!(
-        "mean {:+.0} %, 95 % interval {:+.0} to {:+.0} %, tolerance {:.0} %",
+        "mean {:+.0} %, {} interval {:+.0} to {:+.0} %, tolerance {:.0} %",
         rel(mean),
+        level_text(),
         rel(lo),
         rel(hi),
         100.0 * tol
@@ -752,8 +789,9 @@ pub fn judge_single(mean: f64, pi: Option<(f64, f64)>, paper: f64, tol: f64) -> 
         );
     };
     let why = format!(
-        "mean {:+.0} %, one run's 95 % interval {:+.0} to {:+.0} %, tolerance {:.0} %",
+        "mean {:+.0} %, one run's {} interval {:+.0} to {:+.0} %, tolerance {:.0} %",
         rel(mean),
+        level_text(),
         rel(lo),
         rel(hi),
         100.0 * tol
@@ -822,7 +860,10 @@ pub fn judge_sign(b: &Boot, sign: f64) -> (Verdict, String) {
             format!("one realisation, no interval (Spearman {e:+.2})"),
         ),
         (Some(e), Some((lo, hi))) => {
-            let why = format!("Spearman {e:+.2}, 95 % interval {lo:+.2} to {hi:+.2}");
+            let why = format!(
+                "Spearman {e:+.2}, {} interval {lo:+.2} to {hi:+.2}",
+                level_text()
+            );
             if lo * sign > 0.0 && hi * sign > 0.0 {
                 (Verdict::Agrees, why)
             } else if lo * sign < 0.0 && hi * sign < 0.0 {

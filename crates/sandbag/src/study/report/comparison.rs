@@ -248,6 +248,14 @@ fn bed_span(means: &[CaseMetrics]) -> (f64, f64) {
 pub fn comparisons(studies: &[StudyResult]) -> Vec<Comparison> {
     let mut out = Vec::new();
     for s in studies.iter().filter(|s| s.paper_like()) {
+        crate::study::stats::at_level(s.verdict_level(), || study_rows(&mut out, s));
+    }
+    out
+}
+
+/// One study's rows, at the level in force (`stats::at_level`).
+fn study_rows(out: &mut Vec<Comparison>, s: &StudyResult) {
+    {
         let means = s.means();
         let sums = s.summaries();
         let n_min = sums
@@ -260,7 +268,7 @@ pub fn comparisons(studies: &[StudyResult]) -> Vec<Comparison> {
             StudyKind::ImpactLaws => {}
             StudyKind::Thickness => {
                 let start = out.len();
-                thickness_rows(&mut out, s, &means, &sums, n_min);
+                thickness_rows(out, s, &means, &sums, n_min);
                 // Every row but the bare plate's reads beds of several thicknesses.
                 let moving = not_at_rest(&s.rows, |r| r.bed_thickness_target_m);
                 if !moving.is_empty() {
@@ -277,12 +285,11 @@ pub fn comparisons(studies: &[StudyResult]) -> Vec<Comparison> {
                     }
                 }
             }
-            StudyKind::Friction => friction_rows(&mut out, s),
-            StudyKind::Packing => packing_rows(&mut out, s, &sums, n_min),
+            StudyKind::Friction => friction_rows(out, s),
+            StudyKind::Packing => packing_rows(out, s, &sums, n_min),
             StudyKind::Sensitivity | StudyKind::Other => {}
         }
     }
-    out
 }
 
 /// The protocols of a friction study: its variants by name (one unnamed without), each with
