@@ -206,6 +206,9 @@ pub struct CaseMetrics {
     pub peak_ds_m: Option<f64>,
     pub impact_duration_s: f64,
     pub crater_depth_m: f64,
+    /// The lowest the projectile's bottom came above the plate (m; 0 where it touched it):
+    /// how far from "stops inside" a bed that it crossed was. NaN without samples.
+    pub closest_approach_m: f64,
     pub reached_plate: bool,
     /// Whether `crater_depth_m` is the projectile's final depth: false where `run.duration`
     /// ended the run with the projectile off the plate and still sinking faster than
@@ -280,6 +283,14 @@ impl CaseMetrics {
             peak_ds_m: ds,
             impact_duration_s: impact_duration(samples, keys.duration_fraction),
             crater_depth_m: summary.crater_depth_m,
+            closest_approach_m: if all.is_empty() {
+                f64::NAN
+            } else {
+                all.iter()
+                    .map(|x| x.projectile_z_m - rb)
+                    .fold(f64::INFINITY, f64::min)
+                    .max(0.0)
+            },
             reached_plate: summary.reached_plate,
             crater_final: crater_final(summary, all, s.run.rest_speed),
             end_reason: summary.end_reason.text(),
@@ -344,7 +355,7 @@ pub fn study_csv(rows: &[CaseMetrics]) -> String {
     for k in &keys {
         out += &format!(",{k}");
     }
-    out += ",particles,bed_thickness_m,packing_fraction,packing_fraction_global,coordination,bed_energy_per_grain_J,bed_max_speed_m_s,bed_at_rest,contact_time_s,impact_speed_m_s,P_b_N,P_b_time_s,P_b_projectile_bottom_m,P_b_projectile_force_N,P_a_N,P_a_time_s,P_a_projectile_bottom_m,P_a_projectile_force_N,max_peak_N,max_peak_time_s,peak_dt_s,peak_dS_m,impact_duration_s,crater_depth_m,reached_plate,crater_final,end_reason";
+    out += ",particles,bed_thickness_m,packing_fraction,packing_fraction_global,coordination,bed_energy_per_grain_J,bed_max_speed_m_s,bed_at_rest,contact_time_s,impact_speed_m_s,P_b_N,P_b_time_s,P_b_projectile_bottom_m,P_b_projectile_force_N,P_a_N,P_a_time_s,P_a_projectile_bottom_m,P_a_projectile_force_N,max_peak_N,max_peak_time_s,peak_dt_s,peak_dS_m,impact_duration_s,crater_depth_m,closest_approach_m,reached_plate,crater_final,end_reason";
     for c in ENERGY_COLUMNS {
         out += &format!(",{c}");
     }
@@ -370,7 +381,7 @@ pub fn study_csv(rows: &[CaseMetrics]) -> String {
             .join(",")
         };
         out += &format!(
-            ",{},{:.6e},{:.6e},{:.6e},{:.4},{:.3e},{:.3e},{},{:.6e},{:.6e},{},{},{:.6e},{:.6e},{},{},{:.6e},{:.6e},{},{},\"{}\"",
+            ",{},{:.6e},{:.6e},{:.6e},{:.4},{:.3e},{:.3e},{},{:.6e},{:.6e},{},{},{:.6e},{:.6e},{},{},{:.6e},{:.6e},{:.6e},{},{},\"{}\"",
             r.particles,
             r.bed_thickness_m,
             r.packing_fraction,
@@ -390,6 +401,7 @@ pub fn study_csv(rows: &[CaseMetrics]) -> String {
             opt(r.peak_ds_m),
             r.impact_duration_s,
             r.crater_depth_m,
+            r.closest_approach_m,
             r.reached_plate,
             r.crater_final,
             r.end_reason.replace('"', "'")
@@ -549,6 +561,7 @@ fn mean_row(key: Vec<(String, String)>, g: &[&CaseMetrics]) -> CaseMetrics {
         peak_ds_m: mo(|r| r.peak_ds_m),
         impact_duration_s: m(|r| r.impact_duration_s),
         crater_depth_m: m(|r| r.crater_depth_m),
+        closest_approach_m: m(|r| r.closest_approach_m),
         reached_plate: g.iter().any(|r| r.reached_plate),
         // A mean of craters one of which is a lower bound is one too.
         crater_final: g.iter().all(|r| r.crater_final),

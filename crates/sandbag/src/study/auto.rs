@@ -14,23 +14,7 @@ use crate::study::report::comparison::{Comparison, comparisons};
 use crate::study::result::StudyResult;
 use crate::study::stats::Verdict;
 
-/// Realisations a chosen case gets in one round.
-pub const STEP: usize = 2;
-
-/// The looks of an auto study that starts at `start` realisations and stops at `cap`: the
-/// first, and one per round of `STEP` more.
-pub fn looks(start: usize, cap: usize) -> usize {
-    1 + cap.saturating_sub(start).div_ceil(STEP)
-}
-
-/// The level every look of an auto study judges at: the 5 % split evenly over its looks
-/// (Bonferroni), so that the chance of deciding a row wrongly at any look stays under 5 %
-/// however the rows fall. A single 95 % at every look is optional stopping: on one case's mean
-/// with a truth on the tolerance's edge it decides wrongly more often than 5 % (`sandbag
-/// coverage`, docs/validation.md).
-pub fn level(start: usize, cap: usize) -> f64 {
-    1.0 - (1.0 - crate::study::stats::LEVEL) / looks(start, cap) as f64
-}
+pub use crate::study::spec::{STEP, level, looks};
 
 /// The counts of the next round, or None when the study is done: `undecided` holds, for each
 /// undecided comparison, the points it reads (None: every point); `cost` the cost of each

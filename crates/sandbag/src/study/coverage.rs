@@ -718,7 +718,12 @@ mod tests {
             assert!((0.88..=1.0).contains(&x), "{stat} / {iv}: {x}");
         }
         assert!(cov("max peak at 0.8 cm", "percentile bootstrap") < 0.85);
-        assert!(cov("max peak at 0.8 cm", "mean's interval (log scale): a new run") < 0.90);
+        assert!(
+            cov(
+                "max peak at 0.8 cm",
+                "mean's interval (log scale): a new run"
+            ) < 0.90
+        );
         // The auto rule with its level split over the looks errs less at the tolerance's
         // edge than the rule with 95 % at every look.
         let edge = |rule: &str| {
@@ -745,7 +750,8 @@ mod tests {
         );
         let e = Pool::parse("quantity,thickness_m,case,value\nP_b_N,x,0,1\n", "p.csv").unwrap_err();
         assert!(e.contains("p.csv, line 2"), "{e}");
-        let e = Pool::parse("quantity,thickness_m,case,value\nP_b_N,0.02,0,1\n", "p.csv").unwrap_err();
+        let e =
+            Pool::parse("quantity,thickness_m,case,value\nP_b_N,0.02,0,1\n", "p.csv").unwrap_err();
         assert!(e.contains("no case with two"), "{e}");
         // Two realisations of one case: residuals -+ sqrt(2) x 1/3 about a mean of 3.
         let p = Pool::parse(

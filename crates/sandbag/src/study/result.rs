@@ -58,11 +58,11 @@ impl StudyResult {
     }
 
     /// The level the study's verdicts are judged at: 95 %, or for `realisations = "auto"`
-    /// the 5 % split over its looks (`auto::level`).
+    /// the 5 % split over its looks (`spec::level`).
     pub fn verdict_level(&self) -> f64 {
         match crate::study::spec::StudySpec::from_toml(&self.study_toml) {
             Ok(spec) if spec.auto_realisations => {
-                crate::study::auto::level(spec.realisations, spec.max_realisations)
+                crate::study::spec::level(spec.realisations, spec.max_realisations)
             }
             _ => crate::study::stats::LEVEL,
         }

@@ -20,6 +20,24 @@
 
 use crate::setup::scenario::Scenario;
 
+/// Realisations a chosen case gets in one round of `realisations = "auto"` (`study::auto`).
+pub const STEP: usize = 2;
+
+/// The looks of an auto study that starts at `start` realisations and stops at `cap`: the
+/// first, and one per round of `STEP` more.
+pub fn looks(start: usize, cap: usize) -> usize {
+    1 + cap.saturating_sub(start).div_ceil(STEP)
+}
+
+/// The level every look of an auto study judges at: the 5 % split evenly over its looks
+/// (Bonferroni), so that the chance of deciding a row wrongly at any look stays under 5 %
+/// however the rows fall. A single 95 % at every look is optional stopping: on one case's mean
+/// with a truth on the tolerance's edge it decides wrongly more often than 5 % (`sandbag
+/// coverage`, docs/validation.md).
+pub fn level(start: usize, cap: usize) -> f64 {
+    1.0 - (1.0 - crate::study::stats::LEVEL) / looks(start, cap) as f64
+}
+
 /// Why a study file cannot be used (its text names the key and the value).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{0}")]

@@ -27,14 +27,13 @@ mod fits;
 pub const UEHARA_PREFACTOR: f64 = 0.14;
 /// The law's exponents of d against H, rho_p and D.
 pub const LAW_EXPONENTS: [f64; 3] = [1.0 / 3.0, 0.5, 2.0 / 3.0];
-/// Relative tolerance of an exponent, of mu and of the stopping-time ratio: the scatter of
-/// the experiments' own fits (Uehara et al. give the exponents to about 10-20 %).
+/// Relative tolerance of an exponent and of mu: the scatter of the experiments' own fits
+/// (Uehara et al. give the exponents to about 10-20 %).
 pub const TOL_EXPONENT: f64 = 0.2;
 pub const TOL_MU: f64 = 0.15;
-pub const TOL_STOP: f64 = 0.2;
 /// The deep-bed check: the depth on the deeper bed within this fraction of the main bed's.
 pub const TOL_DEEP: f64 = 0.05;
-/// Ambroso et al.'s t_stop / (d / v0).
+/// Ambroso et al.'s t_stop / (d / v0): reported beside (`stop_ratio`), no longer judged.
 pub const STOP_RATIO: f64 = 3.0;
 const SEED: u64 = 2003;
 
@@ -254,19 +253,23 @@ fn stats_of(groups: &[Vec<LawRun>], main: f64) -> Vec<Option<f64>> {
         .map(|m| m.stop_time_s / (m.depth_m / m.impact_speed_m_s))
         .collect();
     let ratio = (!ratios.is_empty()).then(|| mean(ratios.into_iter()));
-    // Whether t_stop is proportional to d / v0 at all (the ratio's mean can be 3 while the
-    // ratio runs from 2 to 4).
-    let moving: Vec<&LawRun> = means.iter().filter(|m| m.impact_speed_m_s > 0.0).collect();
-    let stop_exponent = power_exponents(
-        &moving
+    // Goldman & Umbanhowar (PRE 77, 021308, 2008): above v0 ~ sqrt(g D) the stopping time of
+    // one projectile no longer depends on its speed. The exponent of t_stop against v0 over
+    // those drops of the most common projectile (0: their law).
+    let stop_exponent = most_common_projectile(&means).and_then(|one| {
+        let pts: Vec<(f64, f64)> = means
             .iter()
-            .map(|m| vec![m.depth_m / m.impact_speed_m_s])
-            .collect::<Vec<_>>(),
-        &moving.iter().map(|m| m.stop_time_s).collect::<Vec<_>>(),
-    )
-    .first()
-    .copied()
-    .flatten();
+            .filter(|m| (m.projectile_density, m.projectile_diameter_m) == one)
+            .filter(|m| m.impact_speed_m_s >= (G * m.projectile_diameter_m).sqrt())
+            .map(|m| (m.impact_speed_m_s, m.stop_time_s))
+            .collect();
+        if pts.len() < 3 {
+            return None;
+        }
+        let x: Vec<Vec<f64>> = pts.iter().map(|p| vec![p.0]).collect();
+        let y: Vec<f64> = pts.iter().map(|p| p.1).collect();
+        power_exponents(&x, &y)[0]
+    });
     let fitted = |f: fn(&LawRun) -> Option<f64>| -> Vec<Option<f64>> {
         let pts: Vec<(&LawRun, f64)> = means.iter().filter_map(|m| f(m).map(|v| (m, v))).collect();
         let x: Vec<Vec<f64>> = pts
@@ -314,6 +317,9 @@ fn stats_of(groups: &[Vec<LawRun>], main: f64) -> Vec<Option<f64>> {
         stop_exponent,
     ]
 }
+
+/// Standard gravity (m/s^2), for Goldman & Umbanhowar's speed scale sqrt(g D).
+const G: f64 = 9.81;
 
 /// The (density, diameter) most of the cases share.
 fn most_common_projectile(means: &[LawRun]) -> Option<(f64, f64)> {
@@ -556,20 +562,14 @@ fn fit_rows(b: &[Boot], repose: Option<&Repose>) -> Vec<LawRow> {
             why: "no repose/ folder in the study (the heaps were not poured)".into(),
         }),
     }
-    let (v, why) = judge_boot(&b[5], STOP_RATIO, TOL_STOP, "no stop");
+    // The stopping time as experiments report it. (The mean of t_stop / (d / v0) against
+    // Ambroso's 3, and t_stop's exponent against d / v0, rows before 2026-12-24, tested a
+    // relation no experiment claims; the ratio stays in `stop_ratio`, not judged.)
+    let (v, why) = judge_zero(&b[12], TOL_ZERO);
     rows_out.push(LawRow {
-        what: "stopping time t_stop / (d / v0), mean over the drops".into(),
-        reference: "Ambroso et al. 2005 (PRE 72, 041305)".into(),
-        law: format!("{STOP_RATIO:.1}"),
-        ours: b[5].text(1.0, 2),
-        verdict: v,
-        why,
-    });
-    let (v, why) = judge_boot(&b[12], 1.0, TOL_EXPONENT, "no fit");
-    rows_out.push(LawRow {
-        what: "exponent of t_stop against d / v0 (proportional: 1)".into(),
-        reference: "Ambroso et al. 2005 (t_stop ~ 3 d / v0)".into(),
-        law: "1.0".into(),
+        what: "exponent of t_stop against v0 above sqrt(g D) (one projectile)".into(),
+        reference: "Goldman & Umbanhowar 2008 (PRE 77, 021308: t_stop independent of v0)".into(),
+        law: "0".into(),
         ours: b[12].text(1.0, 2),
         verdict: v,
         why,
@@ -858,7 +858,14 @@ mod tests {
         assert!(x.rows[3].why.contains("repose"), "{:?}", x.rows[3]);
         let ratio = x.stop_ratio.estimate.expect("ratio");
         assert!((ratio - STOP_RATIO).abs() < 1e-9, "{ratio}");
-        assert_eq!(x.rows[4].verdict, Verdict::Agrees, "{:?}", x.rows[4]);
+        // Stops of 3 d / v0 with d ~ H^(1/3) take v0^(-1/3): not Goldman & Umbanhowar's
+        // stopping time independent of the speed.
+        assert!(
+            x.rows[4].what.contains("t_stop against v0"),
+            "{:?}",
+            x.rows[4]
+        );
+        assert_eq!(x.rows[4].verdict, Verdict::Differs, "{:?}", x.rows[4]);
         // No deeper bed and no paper's impact in these drops.
         let deep = x.rows.last().unwrap();
         assert_eq!(deep.verdict, Verdict::NotSupported, "{deep:?}");

@@ -398,7 +398,7 @@ fn friction_rows(out: &mut Vec<Comparison>, s: &StudyResult) {
         ));
         let with_pb: Vec<CaseMetrics> = rows.iter().filter(|r| r.p_b.is_some()).cloned().collect();
         out.push(rest_trend_row(
-            &format!("P_b vs mu_pp (Fig. 10a, the stress wave){tag}"),
+            &format!("P_b vs mu_pp (a reinterpretation: the stress wave alone; the paper's Fig. 10a is the largest force){tag}"),
             "rises with friction",
             &with_pb,
             mu,
@@ -410,7 +410,7 @@ fn friction_rows(out: &mut Vec<Comparison>, s: &StudyResult) {
             rest_trend_row(
                 &format!("crater depth vs mu_pp (Fig. 10b){tag}"),
                 "falls, then levels off",
-                &rows,
+                &final_craters(&rows),
                 mu,
                 |r| r.crater_depth_m,
                 -1.0,
@@ -433,7 +433,7 @@ fn packing_rows(out: &mut Vec<Comparison>, s: &StudyResult, sums: &[CaseSummary]
     let hi = c0.iter().map(|s| s.mean).fold(0.0f64, f64::max);
     let covers = lo < paper::C0_RANGE.0 + 0.01 && hi > paper::C0_RANGE.1 - 0.01;
     out.push(Comparison {
-        what: "range of C0 (Figs. 11-12)".into(),
+        what: "range of global C0 (Figs. 11-12)".into(),
         paper: "0.54 to 0.61".into(),
         ours: format!("{lo:.3} to {hi:.3} (global C0, case means; N = {n_min})"),
         verdict: if covers {
@@ -449,7 +449,7 @@ fn packing_rows(out: &mut Vec<Comparison>, s: &StudyResult, sums: &[CaseSummary]
     });
     let c0x = |r: &CaseMetrics| r.packing_fraction_global;
     out.push(rest_trend_row(
-        "peak force vs C0 (Fig. 11a)",
+        "peak force vs global C0 (Fig. 11a)",
         "flat below 0.56, rising above",
         &s.rows,
         c0x,
@@ -457,7 +457,7 @@ fn packing_rows(out: &mut Vec<Comparison>, s: &StudyResult, sums: &[CaseSummary]
         1.0,
         "C0",
     ));
-    let what = "peak force vs C0: where it starts to rise (Fig. 11a)";
+    let what = "peak force vs global C0: where it starts to rise (Fig. 11a)";
     let cp = change_point(&s.rows, c0x, |r| r.max_peak_n);
     let ours = match cp.at.estimate {
         Some(_) => format!(
@@ -499,9 +499,9 @@ fn packing_rows(out: &mut Vec<Comparison>, s: &StudyResult, sums: &[CaseSummary]
     }
     out.push(crater_row(
         rest_trend_row(
-            "crater depth vs C0 (Fig. 11b)",
+            "crater depth vs global C0 (Fig. 11b)",
             "falls as C0 rises",
-            &s.rows,
+            &final_craters(&s.rows),
             c0x,
             |r| r.crater_depth_m,
             -1.0,
@@ -511,9 +511,16 @@ fn packing_rows(out: &mut Vec<Comparison>, s: &StudyResult, sums: &[CaseSummary]
     ));
 }
 
+/// The runs whose crater is the projectile's final depth: a crater the window cut short is a
+/// lower bound, not a value, and is not averaged into a trend (`crater_row` says how many).
+fn final_craters(rows: &[CaseMetrics]) -> Vec<CaseMetrics> {
+    rows.iter().filter(|r| r.crater_final).cloned().collect()
+}
+
 /// A crater row says how many of its craters are lower bounds (`CaseMetrics::crater_final`):
-/// the projectile still sinking when the window ended, so the true crater is deeper there.
-/// Counted over the runs the row's trend reads (`rest_trend_row`: beds at rest, not diverged).
+/// the projectile still sinking when the window ended, so the true crater is deeper there;
+/// its trend reads the others alone (`final_craters`). Counted over the runs at rest that did
+/// not diverge.
 fn crater_row(mut row: Comparison, rows: &[CaseMetrics]) -> Comparison {
     let read: Vec<&CaseMetrics> = rows
         .iter()
@@ -522,7 +529,7 @@ fn crater_row(mut row: Comparison, rows: &[CaseMetrics]) -> Comparison {
     let open = read.iter().filter(|r| !r.crater_final).count();
     if open > 0 {
         row.why += &format!(
-            "; {open} of {} runs' craters are lower bounds (the projectile still sinking when run.duration ended)",
+            "; {open} of {} runs' craters are lower bounds (the projectile still sinking when run.duration ended), left out of the trend",
             read.len()
         );
     }
@@ -554,6 +561,7 @@ fn thickness_rows(
     crossing_row(out, &u, (h_lo, h_hi), &span, n_min);
     gap_fit_rows(out, &u, n_min);
     out.push(reaches_plate_row(s, sums, n_min));
+    out.push(closest_approach_row(s));
     if let Some(c) = at(0.07) {
         arrival_rows(out, s, c);
     }
@@ -994,6 +1002,69 @@ fn reaches_plate_row(s: &StudyResult, sums: &[CaseSummary], n: usize) -> Compari
         n,
         reference: Reference::Count,
         basis: Reference::Count.basis(),
+        points: None,
+    }
+}
+
+/// §3.1's "stops inside the bed at 8 cm" as a distance: the projectile's closest approach to
+/// the plate in the thickest beds (8 cm or more), in grain diameters. "Stops inside" is read as
+/// at least one grain diameter of grains left under it (a projectile whose bottom comes
+/// within a grain of the plate has crossed the bed). Against the paper's single run: consistent
+/// when our one-run interval reaches 1 diameter, differs when it lies wholly below.
+fn closest_approach_row(s: &StudyResult) -> Comparison {
+    let what = "closest approach to the plate, thickest beds (§3.1), grain diameters";
+    let paper_text = "stops inside at 8 cm: >= 1 grain diameter left (our reading)";
+    let d = s.scenarios.first().map_or_else(
+        || {
+            let p = crate::setup::scenario::Scenario::paper().particles;
+            0.5 * (p.diameter_min + p.diameter_max)
+        },
+        |sc| 0.5 * (sc.particles.diameter_min + sc.particles.diameter_max),
+    );
+    let gaps: Vec<f64> = s
+        .rows
+        .iter()
+        .filter(|r| {
+            !r.diverged
+                && r.bed_at_rest != Some(false)
+                && r.bed_thickness_target_m >= paper::STOPS_INSIDE_AT_M - 1e-9
+                && r.closest_approach_m.is_finite()
+        })
+        .map(|r| r.closest_approach_m / d)
+        .collect();
+    let Some(st) = Stat::of_positive(&gaps) else {
+        return not_supported(what, paper_text, "no run of a bed of 8 cm or more".into());
+    };
+    let (verdict, why) = match st.pi {
+        None => (
+            Verdict::CannotTell,
+            format!("one realisation ({:.2} diameters)", st.mean),
+        ),
+        Some((lo, hi)) => {
+            let why = format!(
+                "one run's {} interval {lo:.2} to {hi:.2} diameters against 1",
+                crate::study::stats::level_text()
+            );
+            if hi < 1.0 {
+                (Verdict::Differs, why)
+            } else {
+                (Verdict::Consistent, why)
+            }
+        }
+    };
+    Comparison {
+        what: what.into(),
+        paper: paper_text.into(),
+        ours: format!(
+            "{} (d = {:.2} mm)",
+            st.text_for(Reference::SingleRun, 2),
+            1e3 * d
+        ),
+        verdict,
+        why,
+        n: st.n,
+        reference: Reference::SingleRun,
+        basis: Reference::SingleRun.basis(),
         points: None,
     }
 }
