@@ -218,6 +218,10 @@ pub struct CaseMetrics {
     pub diverged: bool,
     /// Where the energy went (`output.energy_budget`; None: not summed).
     pub energy: Option<crate::run::energy::EnergySummary>,
+    /// Where it was at the moment of the largest force (the same fractions, of the energy
+    /// brought in until then): a run's end is set by its window or rebound, the peak by the
+    /// impact.
+    pub energy_at_peak: Option<crate::run::energy::EnergySummary>,
     /// Not in study.csv (it differs from run to run).
     #[serde(skip)]
     pub wall_time_s: f64,
@@ -296,6 +300,15 @@ impl CaseMetrics {
             end_reason: summary.end_reason.text(),
             diverged: summary.diverged(),
             energy: summary.energy_budget,
+            energy_at_peak: summary.energy_budget.and_then(|e| {
+                let peak = max.map(|m| m.time_s)?;
+                let rows: Vec<crate::run::energy::EnergyRow> = all
+                    .iter()
+                    .take_while(|x| x.time_s <= peak)
+                    .filter_map(|x| x.energy)
+                    .collect();
+                crate::run::energy::EnergySummary::new(e.kinetic_start_j, e.stored_start_j, &rows)
+            }),
             wall_time_s: summary.wall_time_s,
             bed_wall_time_s: summary.bed_wall_time_s,
         }
@@ -421,14 +434,24 @@ pub fn study_csv(rows: &[CaseMetrics]) -> String {
         ] {
             out += &format!(",{}", opt(x));
         }
+        let p = r.energy_at_peak.as_ref();
+        for x in [
+            p.map(|e| e.damping),
+            p.map(|e| e.friction),
+            p.map(|e| e.kinetic),
+            p.map(|e| e.stored),
+        ] {
+            out += &format!(",{}", opt(x));
+        }
         out.push('\n');
     }
     out
 }
 
 /// study.csv's energy budget columns (blank for a run without it): `energy_in_J`, then the
-/// fractions of it of `run::energy::EnergySummary`.
-pub const ENERGY_COLUMNS: [&str; 10] = [
+/// fractions of it of `run::energy::EnergySummary` at the run's end, then four of them at the
+/// moment of the largest force (`CaseMetrics::energy_at_peak`).
+pub const ENERGY_COLUMNS: [&str; 14] = [
     "energy_in_J",
     "damping_fraction",
     "friction_fraction",
@@ -439,6 +462,10 @@ pub const ENERGY_COLUMNS: [&str; 10] = [
     "walls_dissipated_fraction",
     "projectile_dissipated_fraction",
     "energy_residual_fraction",
+    "damping_fraction_at_peak",
+    "friction_fraction_at_peak",
+    "kinetic_fraction_at_peak",
+    "stored_fraction_at_peak",
 ];
 
 /// The runs of each case: runs that differ only in `run.seed` (bed realisations, or a sweep
@@ -570,6 +597,12 @@ fn mean_row(key: Vec<(String, String)>, g: &[&CaseMetrics]) -> CaseMetrics {
         energy: crate::run::energy::EnergySummary::mean(
             &g.iter()
                 .map(|r| r.energy)
+                .collect::<Option<Vec<_>>>()
+                .unwrap_or_default(),
+        ),
+        energy_at_peak: crate::run::energy::EnergySummary::mean(
+            &g.iter()
+                .map(|r| r.energy_at_peak)
                 .collect::<Option<Vec<_>>>()
                 .unwrap_or_default(),
         ),
