@@ -743,25 +743,13 @@ impl Verdict {
 /// Returns the verdict and its reason.
 pub fn judge(mean: f64, ci: Option<(f64, f64)>, paper: f64, tol: f64) -> (Verdict, String) {
     let band = tol * paper.abs();
-    let rel = |x: f64| 100.0 * (x - paper) / paper.abs();
     let Some((lo, hi)) = ci else {
         return (
             Verdict::CannotTell,
-            format!(
-                "one realisation, no interval (mean {:+.0} %, tolerance {:.0} %)",
-                rel(mean),
-                100.0 * tol
-            ),
+            no_interval("no interval", mean, paper, tol),
         );
     };
-    let why = format!(
-        "mean {:+.0} %, {} interval {:+.0} to {:+.0} %, tolerance {:.0} %",
-        rel(mean),
-        level_text(),
-        rel(lo),
-        rel(hi),
-        100.0 * tol
-    );
+    let why = interval_why("", mean, (lo, hi), paper, tol);
     if paper < lo - band || paper > hi + band {
         (Verdict::Differs, why)
     } else if lo >= paper - band && hi <= paper + band {
@@ -777,30 +765,44 @@ pub fn judge(mean: f64, ci: Option<(f64, f64)>, paper: f64, tol: f64) -> (Verdic
 /// "agrees": one run inside the scatter of ours is all a single run can show.
 pub fn judge_single(mean: f64, pi: Option<(f64, f64)>, paper: f64, tol: f64) -> (Verdict, String) {
     let band = tol * paper.abs();
-    let rel = |x: f64| 100.0 * (x - paper) / paper.abs();
     let Some((lo, hi)) = pi else {
         return (
             Verdict::CannotTell,
-            format!(
-                "one realisation, no prediction interval (mean {:+.0} %, tolerance {:.0} %)",
-                rel(mean),
-                100.0 * tol
-            ),
+            no_interval("no prediction interval", mean, paper, tol),
         );
     };
-    let why = format!(
-        "mean {:+.0} %, one run's {} interval {:+.0} to {:+.0} %, tolerance {:.0} %",
-        rel(mean),
-        level_text(),
-        rel(lo),
-        rel(hi),
-        100.0 * tol
-    );
+    let why = interval_why("one run's ", mean, (lo, hi), paper, tol);
     if paper < lo - band || paper > hi + band {
         (Verdict::Differs, why)
     } else {
         (Verdict::Consistent, why)
     }
+}
+
+/// Percent of `paper` that `x` lies from it.
+fn relative(x: f64, paper: f64) -> f64 {
+    100.0 * (x - paper) / paper.abs()
+}
+
+/// "one realisation, no interval (mean -42 %, tolerance 10 %)".
+fn no_interval(what: &str, mean: f64, paper: f64, tol: f64) -> String {
+    format!(
+        "one realisation, {what} (mean {:+.0} %, tolerance {:.0} %)",
+        relative(mean, paper),
+        100.0 * tol
+    )
+}
+
+/// "mean -42 %, one run's 95 % interval -60 to -20 %, tolerance 10 %".
+fn interval_why(tag: &str, mean: f64, (lo, hi): (f64, f64), paper: f64, tol: f64) -> String {
+    format!(
+        "mean {:+.0} %, {tag}{} interval {:+.0} to {:+.0} %, tolerance {:.0} %",
+        relative(mean, paper),
+        level_text(),
+        relative(lo, paper),
+        relative(hi, paper),
+        100.0 * tol
+    )
 }
 
 /// A bootstrapped quantity that may be undefined (no H_c in the range, no crossing) against

@@ -256,19 +256,8 @@ fn stats_of(groups: &[Vec<LawRun>], main: f64) -> Vec<Option<f64>> {
     // Goldman & Umbanhowar (PRE 77, 021308, 2008): above v0 ~ sqrt(g D) the stopping time of
     // one projectile no longer depends on its speed. The exponent of t_stop against v0 over
     // those drops of the most common projectile (0: their law).
-    let stop_exponent = most_common_projectile(&means).and_then(|one| {
-        let pts: Vec<(f64, f64)> = means
-            .iter()
-            .filter(|m| (m.projectile_density, m.projectile_diameter_m) == one)
-            .filter(|m| m.impact_speed_m_s >= (G * m.projectile_diameter_m).sqrt())
-            .map(|m| (m.impact_speed_m_s, m.stop_time_s))
-            .collect();
-        if pts.len() < 3 {
-            return None;
-        }
-        let x: Vec<Vec<f64>> = pts.iter().map(|p| vec![p.0]).collect();
-        let y: Vec<f64> = pts.iter().map(|p| p.1).collect();
-        power_exponents(&x, &y)[0]
+    let stop_exponent = exponent_against_speed(&means, |m| {
+        (m.impact_speed_m_s >= (G * m.projectile_diameter_m).sqrt()).then_some(m.stop_time_s)
     });
     let fitted = |f: fn(&LawRun) -> Option<f64>| -> Vec<Option<f64>> {
         let pts: Vec<(&LawRun, f64)> = means.iter().filter_map(|m| f(m).map(|v| (m, v))).collect();
@@ -287,20 +276,7 @@ fn stats_of(groups: &[Vec<LawRun>], main: f64) -> Vec<Option<f64>> {
     let k = fitted(|r| r.k_n_m);
     // Against the impact speed, for the most common projectile (Katsuragi & Durian 2007: d1
     // and k of one projectile do not depend on its speed).
-    let against_speed = |f: fn(&LawRun) -> Option<f64>| -> Option<f64> {
-        let one = most_common_projectile(&means)?;
-        let pts: Vec<(f64, f64)> = means
-            .iter()
-            .filter(|m| (m.projectile_density, m.projectile_diameter_m) == one)
-            .filter_map(|m| f(m).map(|v| (m.impact_speed_m_s, v)))
-            .collect();
-        if pts.len() < 3 {
-            return None;
-        }
-        let x: Vec<Vec<f64>> = pts.iter().map(|p| vec![p.0]).collect();
-        let y: Vec<f64> = pts.iter().map(|p| p.1).collect();
-        power_exponents(&x, &y)[0]
-    };
+    let against_speed = |f: fn(&LawRun) -> Option<f64>| exponent_against_speed(&means, f);
     vec![
         e[0],
         e[1],
@@ -316,6 +292,23 @@ fn stats_of(groups: &[Vec<LawRun>], main: f64) -> Vec<Option<f64>> {
         against_speed(|r| r.k_n_m),
         stop_exponent,
     ]
+}
+
+/// The power-law exponent of `f` against the impact speed over the cases of the most common
+/// projectile where `f` is given (None: fewer than three).
+fn exponent_against_speed(means: &[LawRun], f: impl Fn(&LawRun) -> Option<f64>) -> Option<f64> {
+    let one = most_common_projectile(means)?;
+    let pts: Vec<(f64, f64)> = means
+        .iter()
+        .filter(|m| (m.projectile_density, m.projectile_diameter_m) == one)
+        .filter_map(|m| f(m).map(|v| (m.impact_speed_m_s, v)))
+        .collect();
+    if pts.len() < 3 {
+        return None;
+    }
+    let x: Vec<Vec<f64>> = pts.iter().map(|p| vec![p.0]).collect();
+    let y: Vec<f64> = pts.iter().map(|p| p.1).collect();
+    power_exponents(&x, &y)[0]
 }
 
 /// Standard gravity (m/s^2), for Goldman & Umbanhowar's speed scale sqrt(g D).
