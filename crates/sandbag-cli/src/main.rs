@@ -190,8 +190,7 @@ fn coverage(
     outln!("{}", c.markdown());
     if let Some(path) = json {
         let text = serde_json::to_string_pretty(&c).expect("the table serialises");
-        sandbag::files::write_atomic(path, text.as_bytes())
-            .map_err(|e| anyhow::anyhow!("--json = {}: {e}", path.display()))?;
+        sandbag::files::write_atomic(path, text.as_bytes()).map_err(sandbag::Error::io(path))?;
     }
     Ok(())
 }

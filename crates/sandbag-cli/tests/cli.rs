@@ -2375,3 +2375,78 @@ fn an_interrupted_run_with_the_energy_budget_resumes_to_the_same_bytes() {
         summary(&cut)["energy_budget"]
     );
 }
+
+/// `sandbag coverage` as a user runs it: the table in Markdown and as JSON; bad options named,
+/// exit 2, nothing written; a FIFO or a malformed file given as the pool refused at once.
+#[test]
+fn coverage_prints_the_table_and_refuses_bad_options_naming_them() {
+    let t = tempfile::tempdir().unwrap();
+    let json = t.path().join("coverage.json");
+    let out = sandbag(t.path())
+        .args(["coverage", "--draws", "8", "--n", "3", "--json"])
+        .arg(&json)
+        .timeout(std::time::Duration::from_secs(300))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{out:?}");
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.contains("| statistic | interval: what it must hold |"),
+        "{text}"
+    );
+    assert!(text.contains("t-calibrated bootstrap (used)"), "{text}");
+    assert!(text.contains("Bonferroni"), "{text}");
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(j["draws"], 8);
+    assert_eq!(j["rows"].as_array().unwrap().len(), 17);
+    for (args, named) in [
+        (vec!["--draws", "0"], "--draws = 0"),
+        (vec!["--n", "1"], "--n = 1"),
+        (
+            vec!["--n", "3", "--pool", "/nonexistent/pool.csv"],
+            "--pool = /nonexistent/pool.csv",
+        ),
+    ] {
+        let out = sandbag(t.path())
+            .arg("coverage")
+            .args(&args)
+            .timeout(std::time::Duration::from_secs(60))
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {out:?}");
+        let err = String::from_utf8(out.stderr).unwrap();
+        assert!(err.contains(named), "{args:?}: {err}");
+    }
+    let bad = t.path().join("bad.csv");
+    std::fs::write(&bad, "quantity,thickness_m,case,value\nP_b_N,oops,0,1\n").unwrap();
+    let out = sandbag(t.path())
+        .args(["coverage", "--pool"])
+        .arg(&bad)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("line 2"),
+        "{out:?}"
+    );
+    let fifo = t.path().join("pipe");
+    if std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .is_ok_and(|s| s.success())
+    {
+        let out = sandbag(t.path())
+            .args(["coverage", "--pool"])
+            .arg(&fifo)
+            .timeout(std::time::Duration::from_secs(30))
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{out:?}");
+        assert!(
+            String::from_utf8_lossy(&out.stderr).contains("regular file"),
+            "{out:?}"
+        );
+    }
+    assert!(!t.path().join("coverage.json.tmp").exists());
+}
