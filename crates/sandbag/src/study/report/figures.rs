@@ -502,7 +502,7 @@ fn thickness_figures(sink: &mut Sink, s: &StudyResult) -> crate::Result<()> {
     put(
         "max_peak_and_lambda",
         format!(
-            "Fig. 6b Maximum peak and buffer ratio against H (P0 = {:.2} kN from {}); H_c is the smallest H beyond which every case's mean maximum peak lies within {:.0} % of the plateau (the median of the thicker half of the beds), shaded: its 95 % bootstrap interval over the realisations{}. {BARS}",
+            "Fig. 6b Maximum peak and buffer ratio against H (P0 = {:.2} kN from {}); H_c is where a fitted decay P_inf + A exp(-H / l) of the case means comes within {:.0} % of its plateau P_inf, shaded: its 95 % bootstrap interval over the realisations{}. {BARS}",
             t.p0_n / 1e3,
             t.p0_source,
             100.0 * t.band,
