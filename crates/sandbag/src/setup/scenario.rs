@@ -186,7 +186,7 @@ pub struct Run {
     /// free flight cannot bring it back down before `duration` is up: the impact is over and
     /// nothing a study reads (peaks, impact duration, crater depth) can change. 0 turns this
     /// rule off (a run still ends at rest, or risen clear of the bed: `RunEnd::ReboundClear`). (Replayed on 323 full-window runs: every peak, duration and crater
-    /// the same; 26-33 % less simulated grain-time; results/speed-2026-12-16.md.)
+    /// the same; 26-33 % less simulated grain-time; results/speed-2026-12-16/README.md.)
     pub rebound_quiet_time: f64,
     /// A contact overlap above this fraction of the smaller radius stops the run as diverged.
     /// Grains pinched between the projectile and the plate of a thin bed reach 15-30 % (kN on

@@ -348,12 +348,12 @@ fn conclude(base: &VariantRow, rows: &[VariantRow], s: &StudyResult) -> String {
         .collect();
     if !repro.is_empty() {
         t += &format!(
-            "Reproduces the paper (every target within its interval and 10 %): {}. ",
+            "Reproduces the paper (every target where one run of ours would fall, within 10 %: the paper's values are single runs): {}. ",
             repro.join(", ")
         );
     } else if !consistent.is_empty() {
         t += &format!(
-            "No variant reproduces the paper outright; consistent with it (every target given, none differs, but some intervals are wider than the tolerance, so more realisations are needed): {}. ",
+            "No variant reproduces the paper outright; consistent with it (every target given, none differs, but some cannot tell yet, so more realisations are needed): {}. ",
             consistent.join(", ")
         );
     } else {

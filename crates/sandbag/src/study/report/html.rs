@@ -222,12 +222,13 @@ fn section(html: &mut String, s: &StudyResult, figs: &[(PathBuf, String)]) {
             "<p>P0 = {:.3} kN ({}). Critical thickness rule: the case means of the largest force are fitted by a decay to a plateau, P(H) = P_inf + A exp(-H / l) ({}), and H_c is where the fitted excess A exp(-H / l) falls to {:.0} % of P_inf, at l ln(A / ({:.2} P_inf)). A fit moves continuously with the data, so that its bootstrap interval covers (a threshold over noisy beds jumps between the sweep's thicknesses). The band is relative to the plateau, not to P0: 5 % of P0 is about the whole of a 0.7 kN plateau. P_b alone is fitted over the beds where a P_b was found (a bed without one is left out, not counted as 0). The plateau rows read the median maximum peak of the thicker half of the beds ({:.3} kN). {}.</p>",
             t.p0_n / 1e3,
             esc(&t.p0_source),
-            t.decay.map_or("no decay could be fitted".to_string(), |d| format!(
-                "here P_inf = {:.3} kN, A = {:.2} kN, l = {:.2} cm",
-                d.plateau_n / 1e3,
-                d.excess_n / 1e3,
-                100.0 * d.length_m
-            )),
+            t.decay
+                .map_or("no decay could be fitted".to_string(), |d| format!(
+                    "here P_inf = {:.3} kN, A = {:.2} kN, l = {:.2} cm",
+                    d.plateau_n / 1e3,
+                    d.excess_n / 1e3,
+                    100.0 * d.length_m
+                )),
             100.0 * t.band,
             t.band,
             t.plateau_n / 1e3,
