@@ -461,6 +461,15 @@ pub struct Boot {
 }
 
 impl Boot {
+    /// The intervals cut to [lo, hi], the range the statistic can take (a rank correlation's
+    /// [-1, 1]: estimate -+ t se knows no bound).
+    pub fn within(mut self, lo: f64, hi: f64) -> Boot {
+        let cut = |iv: Option<(f64, f64)>| iv.map(|(a, b)| (a.clamp(lo, hi), b.clamp(lo, hi)));
+        self.ci = cut(self.ci);
+        self.pi = cut(self.pi);
+        self
+    }
+
     /// "2.00 [1.75, 2.50]" with `digits` decimals, `scale` applied.
     pub fn text(&self, scale: f64, digits: usize) -> String {
         self.text_of(self.ci, "", scale, digits)

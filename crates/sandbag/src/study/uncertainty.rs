@@ -1,8 +1,11 @@
 //! The uncertainty of a study's conclusions that are not means of one case: the critical
 //! thickness, the crossing of the peaks, the Fig. 7 fits and the trends, each with a
-//! stratified percentile-bootstrap interval over the bed realisations of every case
+//! t-calibrated stratified bootstrap interval over the bed realisations of every case
 //! (`stats::bootstrap`: every resample redraws each case's realisations, averages them, and
-//! does the study's analysis again on those means).
+//! does the study's analysis again on those means; the resamples give the standard error,
+//! Student's t at the Welch-Satterthwaite degrees of freedom the quantile), and the interval
+//! of one realisation's study beside it (`Boot::pi`), what the paper's single runs are set
+//! against.
 
 use crate::study::analysis::{
     AnalysisKeys, CaseMetrics, case_groups, mean_of, points, thickness_analysis, trend,
@@ -96,7 +99,7 @@ pub fn thickness_uncertainty(rows: &[CaseMetrics], keys: &AnalysisKeys) -> Thick
         dt_lower_intercept_ms: b[7],
         dt_upper_slope: b[8],
         dt_upper_intercept_ms: b[9],
-        duration_spearman: b[10],
+        duration_spearman: b[10].within(-1.0, 1.0),
         plateau_n: b[11],
         p_b_plateau_n: b[12],
         p_b_h_c_m: b[13],
@@ -154,7 +157,7 @@ pub fn trend_uncertainty(
         vec![t.map(|t| t.spearman), t.map(|t| t.slope)]
     });
     TrendUncertainty {
-        spearman: b[0],
+        spearman: b[0].within(-1.0, 1.0),
         slope: b[1],
     }
 }
