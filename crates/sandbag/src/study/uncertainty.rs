@@ -88,23 +88,25 @@ pub fn thickness_uncertainty(rows: &[CaseMetrics], keys: &AnalysisKeys) -> Thick
             t.and_then(|t| t.p_a.h_c_m),
         ]
     });
+    // A thickness or a force is never negative: estimate -+ t se knows no bound.
+    let pos = |b: Boot| b.within(0.0, f64::INFINITY);
     ThicknessUncertainty {
-        h_c_m: b[0],
+        h_c_m: pos(b[0]),
         lambda_beyond_h_c: b[1],
-        equal_peaks_h_m: b[2],
+        equal_peaks_h_m: pos(b[2]),
         ds_slope: b[3],
         ds_intercept_cm: b[4],
-        dt_break_cm: b[5],
+        dt_break_cm: pos(b[5]),
         dt_lower_slope: b[6],
         dt_lower_intercept_ms: b[7],
         dt_upper_slope: b[8],
         dt_upper_intercept_ms: b[9],
         duration_spearman: b[10].within(-1.0, 1.0),
-        plateau_n: b[11],
-        p_b_plateau_n: b[12],
-        p_b_h_c_m: b[13],
-        p_a_plateau_n: b[14],
-        p_a_h_c_m: b[15],
+        plateau_n: pos(b[11]),
+        p_b_plateau_n: pos(b[12]),
+        p_b_h_c_m: pos(b[13]),
+        p_a_plateau_n: pos(b[14]),
+        p_a_h_c_m: pos(b[15]),
     }
 }
 

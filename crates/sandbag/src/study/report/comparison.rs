@@ -248,7 +248,23 @@ fn bed_span(means: &[CaseMetrics]) -> (f64, f64) {
 pub fn comparisons(studies: &[StudyResult]) -> Vec<Comparison> {
     let mut out = Vec::new();
     for s in studies.iter().filter(|s| s.paper_like()) {
-        crate::study::stats::at_level(s.verdict_level(), || study_rows(&mut out, s));
+        let mut rows = Vec::new();
+        study_rows(&mut rows, s);
+        // A study that stops when its rows are decided (`realisations = "auto"`) judges the
+        // rows that can stay undecided, and so decide when it stops (a law's equivalence, a
+        // trend), at the 5 % split over its looks. A row against a single run is decided at
+        // every look (consistent or differs), never steers the stopping, and keeps 95 %.
+        let level = s.verdict_level();
+        if level != crate::study::stats::LEVEL {
+            let mut strict = Vec::new();
+            crate::study::stats::at_level(level, || study_rows(&mut strict, s));
+            for (row, st) in rows.iter_mut().zip(strict) {
+                if matches!(st.reference, Reference::Mean | Reference::Trend) {
+                    *row = st;
+                }
+            }
+        }
+        out.extend(rows);
     }
     out
 }

@@ -47,7 +47,7 @@ fn auto_section(html: &mut String, s: &StudyResult) {
     }
     let _ = write!(
         html,
-        "<p>Realisations \"auto\": every case on {} beds, then {} more at a time, the cheapest cases (fewest grains) first, for the cases a comparison that cannot tell yet reads, up to {} (<code>max_realisations</code>). Since the rows are looked at after every round and the study stops when they are decided, its verdicts are judged at {:.2} % at each of its {} looks (the 5 % split over them), so that a row is wrongly decided at most 5 % of the time (measured: <code>sandbag coverage</code>); the case tables' intervals stay at 95 %.</p><table><thead><tr><th>case</th><th>swept</th><th>realisations</th><th>stopped because</th></tr></thead><tbody>",
+        "<p>Realisations \"auto\": every case on {} beds, then {} more at a time, the cheapest cases (fewest grains) first, for the cases a comparison that cannot tell yet reads, up to {} (<code>max_realisations</code>). Since the rows are looked at after every round and the study stops when they are decided, the rows that can stay undecided (a law's equivalence, a trend) are judged at {:.2} % at each of its {} looks (the 5 % split over them), so that such a row is wrongly decided at most 5 % of the time (measured: <code>sandbag coverage</code>); rows against a single run are decided at every look and keep 95 %, as do the case tables.</p><table><thead><tr><th>case</th><th>swept</th><th>realisations</th><th>stopped because</th></tr></thead><tbody>",
         spec.realisations,
         crate::study::auto::STEP,
         spec.max_realisations,
