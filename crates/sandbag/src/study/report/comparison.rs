@@ -422,17 +422,12 @@ fn friction_rows(out: &mut Vec<Comparison>, s: &StudyResult) {
             1.0,
             "mu_pp",
         ));
-        out.push(crater_row(
-            rest_trend_row(
-                &format!("crater depth vs mu_pp (Fig. 10b){tag}"),
-                "falls, then levels off",
-                &final_craters(&rows),
-                mu,
-                |r| r.crater_depth_m,
-                -1.0,
-                "mu_pp",
-            ),
+        out.push(crater_trend_row(
+            &format!("crater depth vs mu_pp (Fig. 10b){tag}"),
+            "falls, then levels off",
             &rows,
+            mu,
+            "mu_pp",
         ));
     }
 }
@@ -513,30 +508,66 @@ fn packing_rows(out: &mut Vec<Comparison>, s: &StudyResult, sums: &[CaseSummary]
         row.ours = ours;
         out.push(row);
     }
-    out.push(crater_row(
-        rest_trend_row(
-            "crater depth vs global C0 (Fig. 11b)",
-            "falls as C0 rises",
-            &final_craters(&s.rows),
-            c0x,
-            |r| r.crater_depth_m,
-            -1.0,
-            "C0",
-        ),
+    out.push(crater_trend_row(
+        "crater depth vs global C0 (Fig. 11b)",
+        "falls as C0 rises",
         &s.rows,
+        c0x,
+        "C0",
     ));
 }
 
-/// The runs whose crater is the projectile's final depth: a crater the window cut short is a
-/// lower bound, not a value, and is not averaged into a trend (`crater_row` says how many).
-fn final_craters(rows: &[CaseMetrics]) -> Vec<CaseMetrics> {
-    rows.iter().filter(|r| r.crater_final).cloned().collect()
+/// A crater trend (the paper's sign: falls) with the craters the window cut short read as
+/// what they are, lower bounds: the projectile was still sinking, so the true crater lies
+/// between the measured depth and the bed's thickness. Leaving them out would bias the trend
+/// (they are the dense beds' runs, where the projectile stops late); the bounds analysis
+/// judges the trend twice, with each such crater at its measured depth and at the bed's
+/// thickness, and states a verdict only where both readings give it; where they part, the
+/// lower bounds decide it and the row cannot tell.
+fn crater_trend_row(
+    what: &str,
+    paper_text: &str,
+    rows: &[CaseMetrics],
+    x: fn(&CaseMetrics) -> f64,
+    xname: &str,
+) -> Comparison {
+    let depth = |r: &CaseMetrics| r.crater_depth_m;
+    let measured = rest_trend_row(what, paper_text, rows, x, depth, -1.0, xname);
+    let open = rows.iter().filter(|r| !r.crater_final).count();
+    if open == 0 {
+        return crater_row(measured, rows);
+    }
+    let deepest: Vec<CaseMetrics> = rows
+        .iter()
+        .map(|r| {
+            let mut r = r.clone();
+            if !r.crater_final {
+                r.crater_depth_m = r.bed_thickness_m.max(r.crater_depth_m);
+            }
+            r
+        })
+        .collect();
+    let bound = rest_trend_row(what, paper_text, &deepest, x, depth, -1.0, xname);
+    let mut row = crater_row(measured, rows);
+    if bound.verdict == row.verdict {
+        row.why += &format!(
+            "; the same with those craters as deep as the bed ({})",
+            bound.why
+        );
+    } else {
+        row.why += &format!(
+            "; with those craters as deep as the bed it {} ({}): the lower bounds decide it",
+            bound.verdict.word(),
+            bound.why
+        );
+        row.verdict = Verdict::CannotTell;
+    }
+    row
 }
 
 /// A crater row says how many of its craters are lower bounds (`CaseMetrics::crater_final`):
-/// the projectile still sinking when the window ended, so the true crater is deeper there;
-/// its trend reads the others alone (`final_craters`). Counted over the runs at rest that did
-/// not diverge.
+/// the projectile still sinking when the window ended, so the true crater is deeper there.
+/// Counted over the runs at rest that did not diverge.
 fn crater_row(mut row: Comparison, rows: &[CaseMetrics]) -> Comparison {
     let read: Vec<&CaseMetrics> = rows
         .iter()
@@ -545,7 +576,7 @@ fn crater_row(mut row: Comparison, rows: &[CaseMetrics]) -> Comparison {
     let open = read.iter().filter(|r| !r.crater_final).count();
     if open > 0 {
         row.why += &format!(
-            "; {open} of {} runs' craters are lower bounds (the projectile still sinking when run.duration ended), left out of the trend",
+            "; {open} of {} runs' craters are lower bounds (the projectile still sinking when run.duration ended)",
             read.len()
         );
     }
@@ -1400,6 +1431,32 @@ pub(crate) mod tests {
         let cr = row(&c, "crater depth vs mu_pp (Fig. 10b) [raised]");
         assert!(
             cr.why.contains("3 of 9 runs' craters are lower bounds"),
+            "{cr:?}"
+        );
+        // The bounds analysis: the true crater lies between the measured depth and the bed's
+        // thickness. Lower bounds at the highest friction could be the deepest craters: they
+        // decide the trend, which then cannot tell.
+        let mut s = friction_study();
+        for r in s.rows.iter_mut() {
+            r.bed_thickness_m = 0.08;
+            r.crater_final = r.friction != 1.0;
+        }
+        let c = comparisons(&[s]);
+        let cr = row(&c, "crater depth vs mu_pp (Fig. 10b) [lowered]");
+        assert_eq!(cr.verdict, Verdict::CannotTell, "{cr:?}");
+        assert!(cr.why.contains("the lower bounds decide it"), "{cr:?}");
+        // Lower bounds at the lowest friction, as deep as the bed, only steepen the fall.
+        let mut s = friction_study();
+        for r in s.rows.iter_mut() {
+            r.bed_thickness_m = 0.08;
+            r.crater_final = r.friction != 0.0;
+        }
+        let c = comparisons(&[s]);
+        let cr = row(&c, "crater depth vs mu_pp (Fig. 10b) [lowered]");
+        assert_eq!(cr.verdict, Verdict::Agrees, "{cr:?}");
+        assert!(
+            cr.why
+                .contains("the same with those craters as deep as the bed"),
             "{cr:?}"
         );
     }
