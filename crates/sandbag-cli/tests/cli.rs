@@ -1030,6 +1030,9 @@ fn bad_scenarios_are_refused_before_any_work_with_the_key_named() {
         // Values that would give a run that never ends, or nonsense.
         ("output.sample_interval=1e308", "must be at most"),
         ("output.sample_interval=0.002", "Ctrl-C"),
+        ("output.cg_width=1e-300", "output.cg_width = 1e-300"),
+        ("output.cg_width=1e-9", "a tenth of particles.diameter_min"),
+        ("output.cg_width=1e-4", "a tenth of particles.diameter_min"),
         ("run.duration=100", "run.duration = 100"),
         ("projectile.mass=1e308", "projectile.mass = 1e308"),
         ("projectile.mass=1e-300", "density"),

@@ -979,6 +979,21 @@ impl Scenario {
     fn validate_output(&self) -> Result<(), ScenarioError> {
         pos("output.sample_interval", self.output.sample_interval)?;
         pos("output.cg_width", self.output.cg_width)?;
+        // The fields' grid has cells of half the width over the whole container: a width far
+        // below a grain resolves nothing a grain does and only allocates (1e-9 m asked for
+        // 1.5e17 bytes, 1e-300 overflowed the grid's index).
+        let least = 0.1 * self.particles.diameter_min;
+        if !(self.output.cg_width >= least) {
+            return Err(ScenarioError::BadValue {
+                key: "output.cg_width".into(),
+                // Debug: 1e-300 as written, not as 300 digits.
+                value: format!("{:?}", self.output.cg_width),
+                why: format!(
+                    "must be at least a tenth of particles.diameter_min = {} m ({least} m): a narrower kernel resolves nothing a grain does, and its grid would not fit in memory",
+                    self.particles.diameter_min
+                ),
+            });
+        }
         if self.output.cg_width > 0.25 * self.container.radius {
             return Err(ScenarioError::BadValue {
                 key: "output.cg_width".into(),
