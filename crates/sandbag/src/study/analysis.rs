@@ -832,8 +832,9 @@ pub fn decay_fit(pts: &[(f64, f64)], band: f64) -> Option<Decay> {
     let (lo, hi) = (2e-4f64, 0.2f64);
     let grid = 48;
     let at = |k: usize| lo * (hi / lo).powf(k as f64 / grid as f64);
+    let sse: Vec<f64> = (0..=grid).map(|k| solve(at(k)).2).collect();
     let best = (0..=grid)
-        .min_by(|a, b| solve(at(*a)).2.total_cmp(&solve(at(*b)).2))
+        .min_by(|a, b| sse[*a].total_cmp(&sse[*b]))
         .expect("a grid");
     if best == 0 || best == grid {
         return None;

@@ -18,7 +18,7 @@
 use crate::output::run_folder::Summary;
 use crate::setup::scenario::Scenario;
 use crate::study::analysis::{AnalysisKeys, CaseMetrics, PeakAt, thickness_analysis};
-use crate::study::stats::{Boot, Stat, Verdict, judge, mean_sd, t_quantile, wilson};
+use crate::study::stats::{Boot, Stat, Verdict, judge, mean_sd, wilson};
 use crate::study::uncertainty::thickness_uncertainty;
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64;
@@ -525,7 +525,7 @@ fn auto_rule(
         .map(|_| pool.draw("max_peak_N", 0.02, truth, rng))
         .collect();
     loop {
-        let ci = log_ci(&v, level);
+        let ci = crate::study::stats::at_level(level, || Stat::of_positive(&v).and_then(|s| s.ci));
         let (verdict, _) = judge(mean_sd(&v).0, ci, reference, tol);
         if verdict.decided() || v.len() >= cap {
             return (verdict, v.len());
@@ -534,16 +534,6 @@ fn auto_rule(
             v.push(pool.draw("max_peak_N", 0.02, truth, rng));
         }
     }
-}
-
-/// The log-scale interval of a positive mean at `level` (`Stat::of_positive`'s, at another
-/// level).
-fn log_ci(v: &[f64], level: f64) -> Option<(f64, f64)> {
-    let (m, sd) = mean_sd(v);
-    let sd = sd?;
-    let h = t_quantile(0.5 + 0.5 * level, v.len() as f64 - 1.0) * sd / (v.len() as f64).sqrt();
-    let f = (h / m).exp();
-    Some((m / f, m * f))
 }
 
 /// The auto rule's wrong decisions at three truths, against a reference of 2 kN with the

@@ -88,9 +88,9 @@ impl Stat {
             return None;
         }
         let n = v.len();
-        let mean = v.iter().sum::<f64>() / n as f64;
-        let (sd, ci, pi) = match mean_sd(v) {
-            (_, Some(sd)) => {
+        let (mean, sd) = mean_sd(v);
+        let (sd, ci, pi) = match sd {
+            Some(sd) => {
                 let t = t_quantile(0.5 + 0.5 * level(), (n - 1) as f64);
                 let h = t * sd / (n as f64).sqrt();
                 let p = t * sd * (1.0 + 1.0 / n as f64).sqrt();
@@ -100,7 +100,7 @@ impl Stat {
                     Some((mean - p, mean + p)),
                 )
             }
-            _ => (None, None, None),
+            None => (None, None, None),
         };
         Some(Stat {
             n,
@@ -239,11 +239,7 @@ impl Stat {
 
     /// "3.91 [3.10, 4.72] (N = 3)" with `digits` decimals.
     pub fn text(&self, digits: usize) -> String {
-        let n = if self.n == 2 {
-            "2 only: an interval from two values".to_string()
-        } else {
-            self.n.to_string()
-        };
+        let n = self.n_text();
         match self.ci {
             Some((a, b)) => format!(
                 "{:.d$} [{:.d$}, {:.d$}] (N = {n})",
