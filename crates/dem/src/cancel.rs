@@ -23,8 +23,23 @@ pub fn scope<R>(flag: &AtomicBool, f: impl FnOnce() -> R) -> R {
     f()
 }
 
-/// Whether the flag of this thread's `scope` is raised (false outside any scope).
+/// The process's own stop (a command line's signal flag), seen by every thread: the
+/// threads of a pool (heaps poured side by side, a study's workers) have no `scope` of the
+/// caller's, and a signal must end their calibrations too. Set once; a library caller that
+/// runs several computations with their own stops (Python) leaves it unset and uses `scope`.
+static GLOBAL: std::sync::OnceLock<&'static AtomicBool> = std::sync::OnceLock::new();
+
+/// Make `flag` the process's stop, seen by `requested` on every thread (the first call wins).
+pub fn set_global(flag: &'static AtomicBool) {
+    let _ = GLOBAL.set(flag);
+}
+
+/// Whether the process's stop, or the flag of this thread's `scope`, is raised (false outside
+/// any scope with no process stop set).
 pub fn requested() -> bool {
+    if GLOBAL.get().is_some_and(|f| f.load(Ordering::Relaxed)) {
+        return true;
+    }
     FLAG.with(|c| {
         // SAFETY: the pointer is set only by `scope`, from a reference that outlives the
         // call of `f` it was set for, and `Restore` puts the previous value back when that

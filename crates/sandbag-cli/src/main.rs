@@ -172,16 +172,9 @@ fn coverage(
     let pool = match pool {
         Some(p) => {
             // A regular file of a sane size only: a FIFO would block, /dev/zero never end.
-            let meta = std::fs::metadata(p)
-                .map_err(|e| anyhow::anyhow!("--pool = {}: {e}", p.display()))?;
-            if !meta.is_file() || meta.len() > 256 << 20 {
-                anyhow::bail!(
-                    "--pool = {} is invalid: must be a regular file of at most 256 MiB",
-                    p.display()
-                );
-            }
-            let text = std::fs::read_to_string(p)
-                .map_err(|e| anyhow::anyhow!("--pool = {}: {e}", p.display()))?;
+            let text = sandbag::files::read_input_text(p, 256 << 20).map_err(|e| {
+                anyhow::anyhow!("--pool = {} is invalid: {e}", p.display())
+            })?;
             Pool::parse(&text, &p.display().to_string()).map_err(|e| anyhow::anyhow!(e))?
         }
         None => Pool::builtin(),

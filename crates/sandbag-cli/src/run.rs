@@ -223,6 +223,10 @@ pub fn signal_flag() -> &'static AtomicBool {
     static ONCE: std::sync::Once = std::sync::Once::new();
     ONCE.call_once(|| {
         let _ = ctrlc::set_handler(|| STOP.store(true, Ordering::SeqCst));
+        // Seen by every thread's long loops (`dem::cancel::requested`): the heaps poured side
+        // by side, a study's workers, a benchmark's pools; a handler installed and no loop
+        // looking would leave the process deaf to Ctrl-C.
+        dem::cancel::set_global(&STOP);
     });
     &STOP
 }

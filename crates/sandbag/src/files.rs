@@ -51,6 +51,77 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     written
 }
 
+/// The most bytes an input file may hold (`read_input`): a scenario, a study, a bed file of
+/// `setup::lammps::MAX_ATOMS` grains at about 150 bytes a line, a checkpoint of as many.
+pub const MAX_INPUT_BYTES: u64 = 4 << 30;
+
+/// The input file `path`, opened for reading only if it is a regular file (a link to one is
+/// followed). Opened without blocking, then asked what it is: a pipe (FIFO) would else block
+/// the open for ever, deaf to a signal, and `/dev/zero` be read until memory runs out; a
+/// folder, socket or device is refused the same way, in words.
+pub fn open_input(path: &Path) -> std::io::Result<(std::fs::File, u64)> {
+    use std::os::unix::fs::{FileTypeExt, OpenOptionsExt};
+    let f = std::fs::OpenOptions::new()
+        .read(true)
+        .custom_flags(libc::O_NONBLOCK)
+        .open(path)?;
+    let m = f.metadata()?;
+    let t = m.file_type();
+    if !t.is_file() {
+        let what = if t.is_dir() {
+            "a folder"
+        } else if t.is_fifo() {
+            "a pipe (FIFO)"
+        } else if t.is_socket() {
+            "a socket"
+        } else if t.is_char_device() || t.is_block_device() {
+            "a device"
+        } else {
+            "not a regular file"
+        };
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            format!("is {what}: sandbag reads its inputs from regular files only"),
+        ));
+    }
+    Ok((f, m.len()))
+}
+
+/// The bytes of the input file `path` (`open_input`), of at most `limit` bytes.
+pub fn read_input(path: &Path, limit: u64) -> std::io::Result<Vec<u8>> {
+    use std::io::Read;
+    let (f, len) = open_input(path)?;
+    if len > limit {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            format!("holds {len} bytes, more than the {limit} an input may hold"),
+        ));
+    }
+    let mut bytes = Vec::with_capacity(len as usize);
+    // `take`: a file that grows while it is read stops at the limit all the same.
+    f.take(limit + 1).read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > limit {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            format!("grew past the {limit} bytes an input may hold while it was read"),
+        ));
+    }
+    Ok(bytes)
+}
+
+/// `read_input` as text (UTF-8, refused in words otherwise).
+pub fn read_input_text(path: &Path, limit: u64) -> std::io::Result<String> {
+    String::from_utf8(read_input(path, limit)?).map_err(|e| {
+        std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!("is not UTF-8 text ({e})"),
+        )
+    })
+}
+
+/// The most bytes a scenario or study file may hold (a few KB in practice).
+pub const MAX_TEXT_INPUT_BYTES: u64 = 16 << 20;
+
 /// The pid in the name of a temporary of `write_atomic` (`.NAME.tmpPID-K`) or of a lock's
 /// sibling (`.NAME.new.PID.NANOS`, `.NAME.stale.PID.NANOS`), if `name` is one.
 fn temporary_pid(name: &str) -> Option<u32> {

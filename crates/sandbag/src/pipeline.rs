@@ -140,19 +140,64 @@ pub fn lock_folder(dir: &Path) -> Result<FolderLock> {
     }
 }
 
-/// Whether `dir` holds (or held) a run of sandbag's: its scenario, summary or checkpoint.
+/// Whether `dir` holds (or held) a run of sandbag's: its scenario, summary, checkpoint or
+/// record, as regular files (a link of that name proves nothing).
 fn holds_a_run(dir: &Path) -> bool {
-    ["scenario.toml", "summary.json", CHECKPOINT]
+    ["scenario.toml", "summary.json", CHECKPOINT, crate::output::record::WRITTEN]
         .iter()
-        .any(|n| dir.join(n).is_file())
+        .any(|n| std::fs::symlink_metadata(dir.join(n)).is_ok_and(|m| m.is_file()))
+}
+
+/// Whether the entries of `dir` other than the lock and a killed writer's temporaries are
+/// none.
+fn is_empty_folder(dir: &Path) -> Result<bool> {
+    Ok(!std::fs::read_dir(dir)
+        .map_err(Error::io(dir))?
+        .filter_map(|e| e.ok())
+        .any(|e| e.file_name() != LOCK))
+}
+
+/// What the entry at `p` is, where it is neither a regular file, a link nor a folder (a pipe,
+/// a socket, a device): such an entry at an output's name is refused, never removed.
+fn special_kind(p: &Path) -> Option<&'static str> {
+    use std::os::unix::fs::FileTypeExt;
+    let t = std::fs::symlink_metadata(p).ok()?.file_type();
+    if t.is_fifo() {
+        Some("a pipe (FIFO)")
+    } else if t.is_socket() {
+        Some("a socket")
+    } else if t.is_block_device() || t.is_char_device() {
+        Some("a device")
+    } else {
+        None
+    }
+}
+
+/// Whether `rel` (a path under `dir`) is reached from `dir` through real folders only: no
+/// component on the way is a link, so that removing `dir/rel` cannot touch anything outside.
+fn reached_without_links(dir: &Path, rel: &Path) -> bool {
+    let mut at = dir.to_path_buf();
+    let parts: Vec<_> = rel.components().collect();
+    for c in &parts[..parts.len().saturating_sub(1)] {
+        at.push(c);
+        match std::fs::symlink_metadata(&at) {
+            Ok(m) if m.is_dir() => {}
+            _ => return false,
+        }
+    }
+    true
 }
 
 /// Make `dir` the run's folder and lock it: created if missing; a non-empty one only with
 /// `force`, which clears what an earlier run wrote there: the run's files, and under
 /// `snapshots/` and `vtk/` the files its record lists (a folder emptied so is removed; a file
-/// the user put there stays, and is named). A folder that holds a run's `snapshots/` or
-/// `vtk/` but no record (a run of an older sandbag) is refused: what is whose cannot be told.
-/// Returns the lock and what was removed, and what was kept, in words.
+/// the user put there stays, and is named). `force` never reaches outside the folder: a link
+/// is removed itself, never what it points to (a `snapshots/` that is a link is unlinked, and
+/// a recorded file behind a link is left), a pipe, socket or device at an output's name is
+/// refused, and so is a non-empty folder that never held a run (`/`, a home folder). A folder
+/// that holds a run's `snapshots/` or `vtk/` but no record (a run of an older sandbag) is
+/// refused: what is whose cannot be told. Returns the lock and what was removed, and what was
+/// kept, in words.
 pub fn prepare_run_folder(dir: &Path, force: bool) -> Result<(FolderLock, Vec<String>)> {
     if dir.exists() && !dir.is_dir() {
         return Err(Error::option(
@@ -161,16 +206,21 @@ pub fn prepare_run_folder(dir: &Path, force: bool) -> Result<(FolderLock, Vec<St
             "exists and is not a folder",
         ));
     }
+    // Before the lock, which is itself a file written there: a folder of someone else's is
+    // not touched at all.
+    if force && dir.is_dir() && !is_empty_folder(dir)? && !holds_a_run(dir) {
+        return Err(Error::option(
+            "out",
+            dir.display(),
+            "with --force: this folder is not empty and never held a run of sandbag's (no scenario.toml, summary.json, checkpoint or .sandbag-files); --force clears only a run's folder: name a new or empty folder",
+        ));
+    }
     std::fs::create_dir_all(dir).map_err(Error::io(dir))?;
     // The lock first: a folder another sandbag holds is refused naming it (not "not empty":
     // two runs started into one new folder at once would else be told the wrong reason); a
     // refusal below drops it again.
     let lock = lock_folder(dir)?;
-    let non_empty = std::fs::read_dir(dir)
-        .map_err(Error::io(dir))?
-        .filter_map(|e| e.ok())
-        .any(|e| e.file_name() != LOCK);
-    if non_empty && !force {
+    if !is_empty_folder(dir)? && !force {
         return Err(Error::option(
             "out",
             dir.display(),
@@ -180,6 +230,28 @@ pub fn prepare_run_folder(dir: &Path, force: bool) -> Result<(FolderLock, Vec<St
     crate::files::sweep_temporaries(dir, 0.0);
     let mut removed = Vec::new();
     if force {
+        // Nothing is removed before every name is known to be removable.
+        for name in RUN_OUTPUTS
+            .iter()
+            .chain(RUN_TREES.iter())
+            .chain([&crate::output::record::WRITTEN])
+        {
+            if let Some(kind) = special_kind(&dir.join(name)) {
+                return Err(Error::option(
+                    "out",
+                    dir.display(),
+                    format!("with --force: its {name} is {kind}, not a file sandbag wrote; it is left alone: move it, or use another folder"),
+                ));
+            }
+        }
+        let is_link = |p: &Path| std::fs::symlink_metadata(p).is_ok_and(|m| m.is_symlink());
+        for t in RUN_TREES {
+            let p = dir.join(t);
+            if is_link(&p) {
+                std::fs::remove_file(&p).map_err(Error::io(&p))?;
+                removed.push(format!("the link {t} (not what it points to)"));
+            }
+        }
         let trees: Vec<&str> = RUN_TREES
             .into_iter()
             .filter(|t| dir.join(t).is_dir())
@@ -213,11 +285,16 @@ pub fn prepare_run_folder(dir: &Path, force: bool) -> Result<(FolderLock, Vec<St
             removed.push(name.to_string());
         }
         let mut files = 0;
+        let mut behind_links = 0;
         let has_record = record.is_some();
         for rel in record.unwrap_or_default() {
             let p = dir.join(&rel);
+            if !reached_without_links(dir, &rel) {
+                behind_links += 1;
+                continue;
+            }
             // A file, or a link (removed, not followed); a folder of a listed name is left.
-            if std::fs::symlink_metadata(&p).is_ok_and(|m| !m.is_dir()) {
+            if std::fs::symlink_metadata(&p).is_ok_and(|m| !m.is_dir() && special_kind(&p).is_none()) {
                 std::fs::remove_file(&p).map_err(Error::io(&p))?;
                 files += 1;
             }
@@ -225,6 +302,11 @@ pub fn prepare_run_folder(dir: &Path, force: bool) -> Result<(FolderLock, Vec<St
         let _ = std::fs::remove_file(dir.join(crate::output::record::WRITTEN));
         if files > 0 {
             removed.push(format!("{files} files under {}", trees.join("/, ") + "/"));
+        }
+        if behind_links > 0 {
+            removed.push(format!(
+                "(kept {behind_links} recorded files reached through a link: what a link points to is not the run's folder)"
+            ));
         }
         for t in trees.into_iter().filter(|_| has_record) {
             let p = dir.join(t);
@@ -373,7 +455,8 @@ pub fn resume(dir: &Path, hooks: &Hooks) -> Result<(Scenario, RunReport)> {
         )));
     }
     let path = dir.join("scenario.toml");
-    let text = std::fs::read_to_string(&path).map_err(Error::io(&path))?;
+    let text = crate::files::read_input_text(&path, crate::files::MAX_TEXT_INPUT_BYTES)
+        .map_err(Error::io(&path))?;
     let s = Scenario::from_toml(&text, &Scenario::default())
         .map_err(|e| Error::Input(format!("{}: {e}", path.display())))?;
     let ck = checkpoint::load(&dir.join(CHECKPOINT))?;

@@ -257,6 +257,27 @@ impl World {
                 "position or velocity is not finite (NaN or inf)".into(),
             ));
         }
+        // The body against the walls, by the grains' rule: through one, or overlapping it by
+        // more than `max_overlap` of its radius.
+        if let Some(b) = &self.state.body {
+            for (w, wall) in self.state.walls.iter().enumerate() {
+                if wall.shape.passed(b.pos, b.radius) {
+                    return Err(fail(None, b.pos, format!("the body passed through wall {w}")));
+                }
+                if let Some((delta, _)) = wall.shape.touch(b.pos, b.radius)
+                    && delta > max_overlap * b.radius
+                {
+                    return Err(fail(
+                        None,
+                        b.pos,
+                        format!(
+                            "the body overlaps wall {w} by {:.1} % of its radius",
+                            100.0 * delta / b.radius
+                        ),
+                    ));
+                }
+            }
+        }
         let mut first = None;
         self.visit(|s| {
             if first.is_some() {

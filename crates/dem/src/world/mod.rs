@@ -850,6 +850,18 @@ impl World {
         Ok(())
     }
 
+    /// Replace the normal model of every contact (e.g. a Hooke spring softened with the
+    /// modulus while a bed settles). Undone if the laws refuse it.
+    pub fn set_normal(&mut self, normal: crate::contact::Normal) -> Result<(), DemError> {
+        let old = self.state.config.normal;
+        self.state.config.normal = normal;
+        if let Err(e) = self.relaw() {
+            self.state.config.normal = old;
+            return Err(e);
+        }
+        Ok(())
+    }
+
     /// Read every listed pair at each step, instead of only those that could touch given how
     /// far the grains have moved since the list was built. Results are the same either way
     /// (a test checks it); this is for that test.

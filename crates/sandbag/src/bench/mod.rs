@@ -57,9 +57,23 @@ pub fn static_bed(
     timed(spec, pos, radius, threads, steps, |w| {
         w.set_energy_budget(options.energy_budget);
         w.set_precision(options.precision);
-        w.run(warmup);
-        Ok(())
+        run_stoppable(w, warmup)
     })
+}
+
+/// `steps` steps in stretches of `COST_EVERY`, ended by the process's stop (a signal:
+/// `dem::cancel::requested`) between two: a benchmark of minutes ends within a stretch.
+fn run_stoppable(w: &mut World, steps: u64) -> Result<(), DemError> {
+    let mut left = steps;
+    while left > 0 {
+        if dem::cancel::requested() {
+            return Err(DemError::Cancelled);
+        }
+        let n = left.min(COST_EVERY);
+        w.run(n);
+        left -= n;
+    }
+    Ok(())
 }
 
 /// On a pool of `threads` threads: the bed in its container, `setup` (untimed), then `steps`
@@ -83,6 +97,9 @@ fn timed(
         let mut costs = Vec::new();
         let mut left = steps;
         while left > 0 {
+            if dem::cancel::requested() {
+                return Err(DemError::Cancelled);
+            }
             let n = left.min(COST_EVERY);
             let t = Instant::now();
             w.run(n);

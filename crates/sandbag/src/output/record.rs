@@ -13,6 +13,14 @@ pub const WRITTEN: &str = ".sandbag-files";
 pub fn record_written(dir: &Path, paths: &[String]) -> crate::Result<()> {
     use std::io::Write;
     let p = dir.join(WRITTEN);
+    // Appended to in place: a link there would carry the record (and what `--force` later
+    // removes) into another folder.
+    if std::fs::symlink_metadata(&p).is_ok_and(|m| !m.is_file()) {
+        return Err(crate::Error::Input(format!(
+            "{}: is not a regular file (a link, a pipe or a folder); sandbag keeps its record of the files it writes there: remove it, or use another folder",
+            p.display()
+        )));
+    }
     let mut text = String::new();
     for x in paths {
         text += x;
@@ -29,7 +37,13 @@ pub fn record_written(dir: &Path, paths: &[String]) -> crate::Result<()> {
 /// The paths of the folder's record that may be removed: under `snapshots/` or `vtk/`, with no
 /// `..` or root (a crafted record cannot reach outside); None: the folder has no record.
 pub fn recorded(dir: &Path) -> Option<Vec<PathBuf>> {
-    let text = std::fs::read_to_string(dir.join(WRITTEN)).ok()?;
+    let p = dir.join(WRITTEN);
+    // Only a regular file is a record (a link or a pipe there is not one, and a pipe would
+    // block the read).
+    if !std::fs::symlink_metadata(&p).ok()?.is_file() {
+        return None;
+    }
+    let text = std::fs::read_to_string(&p).ok()?;
     let mut v: Vec<PathBuf> = text
         .lines()
         .map(PathBuf::from)

@@ -82,7 +82,8 @@ pub fn save(path: &Path, c: &Checkpoint) -> Result<(), CheckpointError> {
 
 pub fn load(path: &Path) -> Result<Checkpoint, CheckpointError> {
     let p = || path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|why| CheckpointError::Io { path: p(), why })?;
+    let bytes = crate::files::read_input(path, crate::files::MAX_INPUT_BYTES)
+        .map_err(|why| CheckpointError::Io { path: p(), why })?;
     decode(&bytes).map_err(|e| CheckpointError::at(e, p()))
 }
 

@@ -381,6 +381,23 @@ impl Drop {
                     }
                 }
             }
+            // The projectile's overlap with the plate (z = 0), its lowest point over every step:
+            // past run.max_overlap of its radius the contact law means nothing (the grains'
+            // rule, `World::health`), and a projectile that went that deep and came back would
+            // else be reported as a rebound.
+            if -self.min_bottom > s.run.max_overlap * rb {
+                let d = format!(
+                    "t = {:.4e} s: the projectile overlapped the plate by {:.3e} m, {:.1} % of its radius (more than run.max_overlap = {}: past what the contact law can mean); likely cause: a time step (dt = {:.3e} s) too long for its speed, or a speed the contact cannot stop",
+                    w.time(),
+                    -self.min_bottom,
+                    100.0 * -self.min_bottom / rb,
+                    s.run.max_overlap,
+                    w.dt()
+                );
+                end_reason = RunEnd::Diverged(d.clone());
+                diverged = Some(d);
+                break;
+            }
             // Every HEALTH_STEPS steps, and once more at the end.
             if w.steps() / HEALTH_STEPS != (w.steps() - per_sample) / HEALTH_STEPS
                 && let Err(d) = w.health(s.run.max_overlap)

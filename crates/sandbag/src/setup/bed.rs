@@ -320,11 +320,28 @@ impl BedSpec {
             * dem::timestep::time_step_unchecked(0.5 * self.d_min, material, self.alpha)?)
     }
 
+    /// The normal model for the grains of `material`: the scenario's, with a Hooke spring
+    /// scaled as the modulus is (a softened stage's E/100 gives k/100), so that its contacts
+    /// last as many of the stage's longer steps as Hertz's do (an unscaled spring at the
+    /// softened stage's 10x step calibrated no damping and blew up the pour).
+    pub fn normal_for(&self, material: &Material) -> dem::Normal {
+        match self.normal {
+            dem::Normal::Hooke(h) => {
+                let f = material.young / self.material.young;
+                dem::Normal::Hooke(dem::contact::Hooke {
+                    kn: h.kn * f,
+                    kt: h.kt * f,
+                })
+            }
+            n => n,
+        }
+    }
+
     fn config(&self, material: Material, dt: f64, damping: Damping, friction: f64) -> WorldConfig {
         WorldConfig {
             damping,
             rolling: self.rolling,
-            normal: self.normal,
+            normal: self.normal_for(&material),
             cohesion: self.cohesion,
             ..WorldConfig::new(
                 material,
@@ -403,16 +420,41 @@ impl BedSpec {
     }
 }
 
+/// The height of the random cloud `generate` makes of `count` grains (m): their volume at
+/// `generation_fraction` over the cylinder's section.
+pub fn cloud_height(spec: &BedSpec, count: usize) -> f64 {
+    let rc = spec.container_radius;
+    count as f64 * mean_volume(spec.d_min, spec.d_max)
+        / (PI * rc * rc * spec.prep.generation_fraction)
+}
+
+/// The cells across and up of `generate`'s hash grid (cells of side d_max over the cloud):
+/// `check_resources` bounds their memory before any is allocated.
+pub fn generation_grid(spec: &BedSpec, count: usize) -> (usize, usize) {
+    let cell = spec.d_max;
+    let n_xy = (2.0 * spec.container_radius / cell).ceil() as usize + 1;
+    let n_z = (cloud_height(spec, count) / cell).ceil() as usize + 2;
+    (n_xy, n_z)
+}
+
+/// Bytes of `generate`'s hash grid (an empty `Vec<u32>` a cell), as f64 so that an absurd
+/// scenario's count does not overflow.
+pub fn generation_grid_bytes(spec: &BedSpec, count: usize) -> f64 {
+    let cell = spec.d_max;
+    let n_xy = (2.0 * spec.container_radius / cell).ceil() + 1.0;
+    let n_z = (cloud_height(spec, count) / cell).ceil() + 2.0;
+    n_xy * n_xy * n_z * std::mem::size_of::<Vec<u32>>() as f64
+}
+
 /// Random sequential addition of non-overlapping grains in the cylinder, from the plate up,
 /// at `generation_fraction`, using a hash grid for the overlap test.
-pub fn generate(spec: &BedSpec, count: usize) -> (Vec<DVec3>, Vec<f64>) {
+/// Ended by the process's stop (`dem::cancel::requested`, looked at every 1024 placements: a
+/// wide bed's generation takes a minute).
+pub fn generate(spec: &BedSpec, count: usize) -> Result<(Vec<DVec3>, Vec<f64>), BedError> {
     let mut rng = Pcg64::seed_from_u64(spec.seed);
     let rc = spec.container_radius;
-    let height = count as f64 * mean_volume(spec.d_min, spec.d_max)
-        / (PI * rc * rc * spec.prep.generation_fraction);
     let cell = spec.d_max;
-    let n_xy = (2.0 * rc / cell).ceil() as usize + 1;
-    let n_z = (height / cell).ceil() as usize + 2;
+    let (n_xy, n_z) = generation_grid(spec, count);
     let mut grid: Vec<Vec<u32>> = vec![Vec::new(); n_xy * n_xy * n_z];
     let idx = |p: DVec3| {
         let i = ((p.x + rc) / cell) as usize;
@@ -423,7 +465,12 @@ pub fn generate(spec: &BedSpec, count: usize) -> (Vec<DVec3>, Vec<f64>) {
     let mut pos: Vec<DVec3> = Vec::with_capacity(count);
     let mut rad: Vec<f64> = Vec::with_capacity(count);
     let mut top = spec.d_max;
+    let mut tries = 0u64;
     while pos.len() < count {
+        tries += 1;
+        if tries % 1024 == 0 && dem::cancel::requested() {
+            return Err(BedError::Interrupted);
+        }
         let r = 0.5 * rng.random_range(spec.d_min..=spec.d_max);
         // Fill from the bottom: the insertion band rises as grains are placed.
         let mut placed = false;
@@ -465,7 +512,7 @@ pub fn generate(spec: &BedSpec, count: usize) -> (Vec<DVec3>, Vec<f64>) {
             top += 0.1 * spec.d_max;
         }
     }
-    (pos, rad)
+    Ok((pos, rad))
 }
 
 /// Mean kinetic energy per grain and the largest grain speed.
@@ -763,6 +810,31 @@ fn finish(w: &World, spec: &BedSpec, steps: u64) -> Bed {
     }
 }
 
+/// The settled pour must reach the bed's thickness before it is cut to it: grains sized by a
+/// `bed.count_fraction` below the packing the pour reaches settle short of it (1e-9 gave a
+/// bed of one grain). A bed short by more than a grain, and by more than 5 % (the paper's
+/// thick beds come within 2.5 % at the default 0.60), is refused naming the key.
+fn check_tall_enough(w: &World, spec: &BedSpec) -> Result<(), BedError> {
+    let p = w.particles();
+    let d_mean = 0.5 * (spec.d_min + spec.d_max);
+    let h = if p.is_empty() {
+        0.0
+    } else {
+        surface_height(&p.pos, &p.radius, spec.container_radius, d_mean, spec.d_max)
+    };
+    let short = spec.thickness - h;
+    if short > spec.d_max.max(0.05 * spec.thickness) {
+        return Err(BedError::Grains(format!(
+            "bed.count_fraction = {:?}: the {} grains it sizes settle to a bed {:.4} m thick, short of bed.thickness = {:?} m; raise bed.count_fraction above the packing fraction the pour reaches (the default 0.60 reaches the paper's beds)",
+            spec.prep.count_fraction,
+            p.len(),
+            h.max(0.0),
+            spec.thickness
+        )));
+    }
+    Ok(())
+}
+
 /// Keep the grains whose centre lies below H - r/2, so that the grain tops of the new surface
 /// sit about H.
 fn trim(w: &mut World, h: f64) {
@@ -925,7 +997,7 @@ pub fn deposit_resumable(
         Some(d) if d.is_for(spec) => d,
         _ => {
             progress(Stage::Generate, 0.0, 0.0);
-            let (pos, rad) = generate(spec, spec.estimated_count());
+            let (pos, rad) = generate(spec, spec.estimated_count())?;
             // Softened modulus, 10x time step (and `POUR_ALPHA_FACTOR`), damping calibrated for
             // the same restitution.
             let dt_soft = dem::timestep::time_step_unchecked(
@@ -1010,6 +1082,7 @@ pub fn deposit_resumable(
                         bed.stats.relax_time_s = relaxed;
                         return Ok(bed);
                     }
+                    check_tall_enough(&d.world, spec)?;
                     progress(Stage::Trim, 0.0, 0.0);
                     trim(&mut d.world, spec.thickness);
                     d.phase = Phase::Stiffen(1);
@@ -1031,6 +1104,7 @@ pub fn deposit_resumable(
                 };
                 let dt = spec.settle_dt(&m)?;
                 d.world.set_material(m)?;
+                d.world.set_normal(spec.normal_for(&m))?;
                 d.world.set_dt(dt)?;
                 d.world.set_damping(spec.damping_for(m, dt)?)?;
                 d.world.run(STIFFEN_STEPS);

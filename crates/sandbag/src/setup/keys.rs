@@ -250,7 +250,7 @@ pub const KEYS: &[KeyDoc] = &[
     k(
         "run.max_overlap",
         "",
-        "an overlap above this fraction of the smaller radius stops the run as diverged",
+        "an overlap above this fraction of the smaller radius (a grain pair; the grain's on a wall or the projectile; the projectile's on a wall) stops the run as diverged",
     ),
     k(
         "output.sample_interval",

@@ -50,6 +50,8 @@ pub fn read_file(
     };
     let read = |why: String| fail(DataError::Read(why));
     let text = if path.extension().is_some_and(|e| e == "xz") {
+        // A regular file first: xz would else block on a pipe as a read here does.
+        crate::files::open_input(path).map_err(|e| read(e.to_string()))?;
         let out = std::process::Command::new("xz")
             .arg("-dc")
             .arg(path)
@@ -63,7 +65,8 @@ pub fn read_file(
         }
         String::from_utf8(out.stdout).map_err(|e| read(e.to_string()))?
     } else {
-        std::fs::read_to_string(path).map_err(|e| read(e.to_string()))?
+        crate::files::read_input_text(path, crate::files::MAX_INPUT_BYTES)
+            .map_err(|e| read(e.to_string()))?
     };
     parse_admitting(&text, admit).map_err(fail)
 }
@@ -82,7 +85,7 @@ pub fn content_hash(path: &std::path::Path) -> std::io::Result<String> {
     if let Some(h) = memo.lock().unwrap_or_else(|e| e.into_inner()).get(&seen) {
         return Ok(h.clone());
     }
-    let h = format!("{:016x}", crate::files::fnv1a(&std::fs::read(path)?));
+    let h = format!("{:016x}", crate::files::fnv1a(&crate::files::read_input(path, crate::files::MAX_INPUT_BYTES)?));
     memo.lock()
         .unwrap_or_else(|e| e.into_inner())
         .insert(seen, h.clone());

@@ -487,7 +487,8 @@ impl Scenario {
         let mut s = Self::preset(name)?;
         let mut label = name.to_string();
         if let Some(path) = file {
-            let text = std::fs::read_to_string(path).map_err(crate::Error::io(path))?;
+            let text = crate::files::read_input_text(path, crate::files::MAX_TEXT_INPUT_BYTES)
+                .map_err(crate::Error::io(path))?;
             s = Self::from_toml(&text, &s)
                 .map_err(|e| crate::Error::Input(format!("{}: {e}", path.display())))?;
             s.anchor_paths(path.parent().unwrap_or(std::path::Path::new(".")));
@@ -587,7 +588,11 @@ impl Scenario {
         if PRESETS.contains(&name) {
             return Self::preset(name);
         }
-        let text = std::fs::read_to_string(name).map_err(|e| {
+        let text = crate::files::read_input_text(
+            std::path::Path::new(name),
+            crate::files::MAX_TEXT_INPUT_BYTES,
+        )
+        .map_err(|e| {
             ScenarioError::Base(format!(
                 "base = {name:?}: not a preset ({}) and not a readable file: {e}",
                 PRESETS.join(", ")
@@ -663,13 +668,30 @@ impl Scenario {
     /// `BYTES_PER_GRAIN` a grain) against what is available now. Asked when a run or a
     /// study starts, not when a scenario is read.
     pub fn check_resources(&self) -> Result<(), ScenarioError> {
-        let n = self.bed_spec().estimated_count();
+        let spec = self.bed_spec();
+        let n = spec.estimated_count();
         if let Err(why) = memory_for(n) {
             return bad(
                 "bed.thickness",
                 self.bed.thickness,
                 &format!("needs about {why}"),
             );
+        }
+        if self.deposits_a_bed() {
+            let grid = crate::setup::bed::generation_grid_bytes(&spec, n);
+            let have = available_memory_bytes();
+            if grid > 0.25 * have {
+                return bad(
+                    "bed.generation_fraction",
+                    self.bed.prep.generation_fraction,
+                    &format!(
+                        "spreads the {n} grains over a cloud {:.3e} m tall whose placement grid needs {:.1} GiB, more than a quarter of the {:.1} GiB of memory available: raise it (or narrow container.radius)",
+                        crate::setup::bed::cloud_height(&spec, n),
+                        grid / 1073741824.0,
+                        have / 1073741824.0
+                    ),
+                );
+            }
         }
         Ok(())
     }
@@ -780,6 +802,11 @@ impl Scenario {
         Ok(())
     }
 
+    /// Whether the run deposits its bed (a bed of grains not read from `bed.from`).
+    pub fn deposits_a_bed(&self) -> bool {
+        self.bed.thickness > 0.0 && self.bed.from.is_empty()
+    }
+
     /// The bed and its preparation.
     fn validate_bed(&self) -> Result<(), ScenarioError> {
         nonneg("bed.thickness", self.bed.thickness)?;
@@ -858,6 +885,19 @@ impl Scenario {
         let c = self.bed.prep.count_fraction;
         if !(c > 0.0 && c < 0.75) {
             return bad("bed.count_fraction", c, "must lie in (0, 0.75)");
+        }
+        if self.deposits_a_bed() {
+            // The grains are poured from a cloud and fall under run.gravity: with none they
+            // float where they were made (a cloud reported as a bed at rest). (A cloud too tall
+            // to land within bed.max_settle_time is reported as a bed not at rest.)
+            let gr = self.run.gravity;
+            if gr <= 0.0 {
+                return bad(
+                    "run.gravity",
+                    gr,
+                    "must be > 0 for a bed to be deposited (its grains fall from a cloud); a bed from bed.from may be run without gravity",
+                );
+            }
         }
         pos("bed.rest_speed", self.bed.prep.rest_speed)?;
         pos("bed.rest_energy", self.bed.prep.rest_energy)?;
@@ -1287,6 +1327,13 @@ pub fn anchor(dir: &std::path::Path, path: &str) -> String {
     if path.is_empty() || p.is_absolute() {
         return path.to_string();
     }
+    // `Path::new("st.toml").parent()` is the empty path, which neither canonicalize nor
+    // absolute accepts: it is the current folder.
+    let dir = if dir.as_os_str().is_empty() {
+        std::path::Path::new(".")
+    } else {
+        dir
+    };
     // The folder as the system names it (its `..` resolved), then the name's own `.` and
     // `..` taken lexically (the file itself may not exist yet: it is refused later, named).
     let base = std::fs::canonicalize(dir)

@@ -98,7 +98,7 @@ pub fn store_spec(out: &Path, spec: &StudySpec, base_dir: &Path) -> crate::Resul
 /// The study stored in `out` (by `store_spec`) and its cases.
 pub fn load_stored(out: &Path) -> crate::Result<(StudySpec, Vec<Case>)> {
     let p = out.join(STUDY_FILE);
-    let text = std::fs::read_to_string(&p)
+    let text = crate::files::read_input_text(&p, crate::files::MAX_TEXT_INPUT_BYTES)
         .map_err(|e| crate::Error::Study(format!("{}: {e} (not a study folder?)", p.display())))?;
     let spec = StudySpec::from_toml(&text)
         .map_err(|e| crate::Error::Study(format!("{}: {e}", p.display())))?;

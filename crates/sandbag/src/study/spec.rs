@@ -282,7 +282,7 @@ impl StudySpec {
             ));
         }
         let p = Path::new(name_or_path);
-        let text = std::fs::read_to_string(p).map_err(|e| {
+        let text = crate::files::read_input_text(p, crate::files::MAX_TEXT_INPUT_BYTES).map_err(|e| {
             format!(
                 "{name_or_path}: not a built-in study ({}) and not a readable file: {e}",
                 BUILTINS.join(", ")
