@@ -357,3 +357,31 @@ def test_a_progress_bar_when_tqdm_is_installed(tmp_path, thin, capsys):
     r = sandbag.run(set=from_bed(thin), out=tmp_path / "bar", progress=True)
     assert r.peak_bottom_force_N > 0
     assert "drop" in capsys.readouterr().err
+
+
+def test_hostile_inputs_are_refused_through_python_as_on_the_command_line(tmp_path, thin):
+    """Issue 57's classes through the package: a pipe as an input, an absurd preparation, a
+    projectile through the plate, --force into a folder that never held a run."""
+    fifo = tmp_path / "pipe.data"
+    os.mkfifo(fifo)
+    with pytest.raises(ValueError, match="regular files only"):
+        sandbag.run(set={"bed.from": str(fifo)}, out=tmp_path / "a", quiet=True)
+    with pytest.raises((ValueError, OSError), match="regular files only"):
+        sandbag.show(scenario=fifo)
+    with pytest.raises(ValueError, match="bed.generation_fraction = 1e-9"):
+        sandbag.run(set={"bed.thickness": 0.01, "bed.generation_fraction": 1e-9},
+                    out=tmp_path / "b", quiet=True)
+    assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
+    with pytest.raises(sandbag.DivergedError, match="overlapped the plate"):
+        sandbag.run(set={"bed.thickness": 0, "projectile.speed": 1000,
+                         "run.allow_unstable_dt": True},
+                    out=tmp_path / "fast", quiet=True)
+    with pytest.raises(ValueError, match="projectile.speed = 1000"):
+        sandbag.run(set={"bed.thickness": 0, "projectile.speed": 1000},
+                    out=tmp_path / "refused", quiet=True)
+    theirs = tmp_path / "theirs"
+    theirs.mkdir()
+    (theirs / "notes.txt").write_text("mine")
+    with pytest.raises(ValueError, match="never held a run"):
+        sandbag.run(set=from_bed(thin), out=theirs, force=True, quiet=True)
+    assert sorted(p.name for p in theirs.iterdir()) == ["notes.txt"]

@@ -22,7 +22,26 @@ pub const EXIT_INTERRUPTED: i32 = 130;
 
 fn main() {
     sandbag::app::one_heap();
-    let cli = Cli::parse();
+    // clap's own printing of --help and --version ignores a failed write (exit 0 into a
+    // full disk): they are printed here as every other output is.
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e)
+            if matches!(
+                e.kind(),
+                clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion
+            ) =>
+        {
+            use std::io::IsTerminal;
+            if std::io::stdout().is_terminal() {
+                out!("{}", e.render().ansi());
+            } else {
+                out!("{}", e.render());
+            }
+            std::process::exit(0);
+        }
+        Err(e) => e.exit(),
+    };
     let threads = cli.threads;
     if let Some(n) = cli.threads {
         let max = sandbag::setup::scenario::MAX_THREADS;
@@ -258,6 +277,9 @@ fn bench(b: args::BenchArgs) -> Result<()> {
 
 /// The user's bed cache, unless `--no-cache`.
 fn cache(no_cache: bool) -> Option<PathBuf> {
+    if !no_cache && let Some(w) = sandbag::setup::cache::cache_dir_warning() {
+        errln!("{w}");
+    }
     (!no_cache).then(sandbag::setup::cache::cache_dir)
 }
 

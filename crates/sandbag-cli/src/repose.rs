@@ -30,6 +30,10 @@ pub fn main(
     }
     let (s, label) = resolve(a)?;
     let dir = out.unwrap_or_else(|| PathBuf::from("repose").join(&label));
+    // Before minutes of pouring, not after.
+    if let Err(why) = sandbag::files::check_output(&dir, true) {
+        bail!(sandbag::Error::option("out", dir.display(), why));
+    }
     let stop = signal_flag();
     let jobs = rayon::current_num_threads().min(realisations);
     if !quiet {

@@ -119,6 +119,47 @@ pub fn read_input_text(path: &Path, limit: u64) -> std::io::Result<String> {
     })
 }
 
+/// Whether files can be written at `path` (a file to be written, or a folder to be made):
+/// asked before minutes of work, not after. The path must not be a folder (for a file) or a
+/// non-folder (for a folder), nor a pipe, socket or device; the nearest folder that exists on
+/// the way must take a new file (a probe written and removed).
+pub fn check_output(path: &Path, folder: bool) -> Result<(), String> {
+    if let Ok(m) = std::fs::symlink_metadata(path) {
+        let t = std::fs::metadata(path).map(|m| m.file_type()).unwrap_or(m.file_type());
+        if folder && !t.is_dir() {
+            return Err("exists and is not a folder".into());
+        }
+        if !folder && t.is_dir() {
+            return Err("is a folder".into());
+        }
+        if !folder && !t.is_file() && !t.is_symlink() {
+            return Err("is not a regular file (a pipe, a socket or a device): it is left alone".into());
+        }
+    }
+    let mut at = if folder { path } else { path.parent().unwrap_or(Path::new(".")) };
+    if at.as_os_str().is_empty() {
+        at = Path::new(".");
+    }
+    let mut existing = at;
+    while !existing.exists() {
+        existing = match existing.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p,
+            _ => Path::new("."),
+        };
+    }
+    if !existing.is_dir() {
+        return Err(format!("{} is not a folder", existing.display()));
+    }
+    let probe = existing.join(format!(".sandbag-probe.tmp{}-0", std::process::id()));
+    match std::fs::File::create(&probe) {
+        Ok(_) => {
+            let _ = std::fs::remove_file(&probe);
+            Ok(())
+        }
+        Err(e) => Err(format!("cannot write in {}: {e}", existing.display())),
+    }
+}
+
 /// The most bytes a scenario or study file may hold (a few KB in practice).
 pub const MAX_TEXT_INPUT_BYTES: u64 = 16 << 20;
 

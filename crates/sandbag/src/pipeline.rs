@@ -432,10 +432,19 @@ fn diverged_in(dir: &Path) -> Option<String> {
 
 /// Continue the run in `dir` from its checkpoint; its scenario is `dir/scenario.toml`.
 pub fn resume(dir: &Path, hooks: &Hooks) -> Result<(Scenario, RunReport)> {
+    // The checkpoint named instead of its folder: its folder is meant.
+    let dir = match dir.parent() {
+        Some(up) if dir.is_file() && dir.file_name().is_some_and(|n| n == CHECKPOINT) => {
+            if up.as_os_str().is_empty() { Path::new(".") } else { up }
+        }
+        _ => dir,
+    };
     // No drop to continue: a run stopped before its drop (its bed being prepared) left no
     // folder, or a folder without its checkpoint; what its preparation saved is in the cache.
     if !dir.join(CHECKPOINT).is_file() {
-        let what = if !dir.is_dir() {
+        let what = if dir.exists() && !dir.is_dir() {
+            "is a file, not a run folder: resume takes the folder a run wrote (sandbag resume FOLDER)"
+        } else if !dir.is_dir() {
             "no such folder"
         } else if dir.join("summary.json").is_file() {
             "the run there has finished (no checkpoint.bin)"
@@ -765,6 +774,14 @@ pub fn export_bed(s: &Scenario, out: &Path, cache: Option<&Path>, hooks: &Hooks)
         b.stats.packing_fraction
     );
     let text = crate::setup::lammps::write(&b.pos, &dia, s.material.density, &title);
-    crate::files::write_atomic(out, text.as_bytes()).map_err(Error::io(out))?;
+    // A name ending in .xz is compressed, as `bed.from` reads it (it used to be plain text
+    // that `bed.from` then refused).
+    let bytes = if out.extension().is_some_and(|e| e == "xz") {
+        crate::setup::lammps::xz_compress(text.as_bytes())
+            .map_err(|why| Error::option("out", out.display(), why))?
+    } else {
+        text.into_bytes()
+    };
+    crate::files::write_atomic(out, &bytes).map_err(Error::io(out))?;
     Ok(b)
 }

@@ -137,9 +137,13 @@ pub struct ExportRequest {
 impl ExportRequest {
     pub fn execute(&self, progress: &dyn Progress) -> Result<Bed> {
         let out: &Path = &self.out;
-        // Checked before the bed is prepared: a folder, or a file not to be lost.
-        if out.is_dir() {
-            return Err(Error::option("out", out.display(), "is a folder"));
+        // Checked before the bed is prepared: a folder, a pipe, a place that cannot be
+        // written, or a file not to be lost.
+        crate::files::check_output(out, false)
+            .map_err(|why| Error::option("out", out.display(), why))?;
+        if out.extension().is_some_and(|e| e == "xz") {
+            crate::setup::lammps::xz_available()
+                .map_err(|why| Error::option("out", out.display(), why))?;
         }
         if !self.force && out.exists() {
             return Err(Error::option(

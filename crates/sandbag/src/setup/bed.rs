@@ -401,15 +401,27 @@ impl BedSpec {
         }
     }
 
-    /// A failed calibration's message with the keys it was asked from.
+    /// A failed calibration's message with every key it was asked from: the restitution is
+    /// not always the cause (a modulus, a grain size, a time step or a cohesion can make a pair
+    /// that never separates as well).
     fn calibration_keys(&self, e: DemError) -> DemError {
         match e {
-            DemError::Calibration(why) => DemError::Calibration(format!(
-                "material.restitution = {} at material.calibration_speed = {} m/s (grains of {:.4e} m): {why}",
-                self.restitution,
-                self.calibration_speed,
-                0.5 * (self.d_min + self.d_max)
-            )),
+            DemError::Calibration(why) => {
+                let cohesion = match self.cohesion {
+                    dem::Cohesion::Sjkr(c) => {
+                        format!(", material.cohesion_energy_density = {:?} J/m^3", c.energy_density)
+                    }
+                    _ => String::new(),
+                };
+                DemError::Calibration(format!(
+                    "material.restitution = {:?} at material.calibration_speed = {:?} m/s: {why}; the pair was of the mean grain, {:.4e} m (particles.diameter_min and _max), of material.young = {:?} Pa, at run.alpha = {:?}{cohesion}: any of these can be the cause",
+                    self.restitution,
+                    self.calibration_speed,
+                    0.5 * (self.d_min + self.d_max),
+                    self.material.young,
+                    self.alpha,
+                ))
+            }
             e => e,
         }
     }

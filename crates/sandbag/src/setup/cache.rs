@@ -18,10 +18,24 @@ pub fn cache_dir() -> PathBuf {
     if let Some(d) = var("XDG_CACHE_HOME") {
         return PathBuf::from(d).join("sandbag");
     }
-    let home = std::env::var_os("HOME")
+    let home = var("HOME")
         .map(PathBuf::from)
         .unwrap_or_else(std::env::temp_dir);
     home.join(".cache").join("sandbag")
+}
+
+/// Why the cache folder is where it is, when that is not where a user would look: with no
+/// `HOME` (nor `SANDBAG_CACHE`, `XDG_CACHE_HOME`) it is under the temporary folder, which a
+/// reboot may empty. None when it is the user's own.
+pub fn cache_dir_warning() -> Option<String> {
+    let var = |k: &str| std::env::var_os(k).filter(|v| !v.is_empty());
+    if var("SANDBAG_CACHE").is_some() || var("XDG_CACHE_HOME").is_some() || var("HOME").is_some() {
+        return None;
+    }
+    Some(format!(
+        "note: HOME is not set: the bed cache is {}, under the temporary folder (a reboot may empty it); set SANDBAG_CACHE to keep it elsewhere",
+        cache_dir().display()
+    ))
 }
 
 /// Bump when bed preparation or the engine's arithmetic changes, so that a cached bed is

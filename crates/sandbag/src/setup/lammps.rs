@@ -37,6 +37,46 @@ pub struct FileError {
     pub error: DataError,
 }
 
+/// Whether the `xz` program runs (reading and writing `.xz` bed files use it).
+pub fn xz_available() -> Result<(), String> {
+    match std::process::Command::new("xz")
+        .arg("--version")
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .status()
+    {
+        Ok(s) if s.success() => Ok(()),
+        _ => Err("ends in .xz, but the xz program does not run here (apt-get install xz-utils), or name a plain file".into()),
+    }
+}
+
+/// `bytes` compressed by the `xz` program.
+pub fn xz_compress(bytes: &[u8]) -> Result<Vec<u8>, String> {
+    use std::io::Write;
+    let mut child = std::process::Command::new("xz")
+        .args(["-c", "-6"])
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .map_err(|e| format!("running xz to compress: {e}"))?;
+    let mut stdin = child.stdin.take().expect("piped");
+    // Written from a thread: xz's output fills its pipe while it reads.
+    let input = bytes.to_vec();
+    let writer = std::thread::spawn(move || stdin.write_all(&input));
+    let out = child
+        .wait_with_output()
+        .map_err(|e| format!("running xz to compress: {e}"))?;
+    writer
+        .join()
+        .map_err(|_| "xz's input thread panicked".to_string())?
+        .map_err(|e| format!("writing to xz: {e}"))?;
+    if !out.status.success() {
+        return Err(format!("xz failed: {}", String::from_utf8_lossy(&out.stderr).trim()));
+    }
+    Ok(out.stdout)
+}
+
 /// Read a data file; a name ending in `.xz` is decompressed with the `xz` program. `admit` is
 /// asked about the header's atom count before the atoms are read (a memory check: a file of
 /// ten million grains is refused at once, not after minutes of work).
@@ -174,9 +214,18 @@ fn parse_admitting(
                 "more atoms than the header's {natoms}: the header or the file is wrong"
             )));
         }
+        // A number that is not finite (nan, inf) is no position or size: refused as such,
+        // not later as a grain "above the container's top".
         let num = |k: usize| {
             f[k].parse::<f64>()
                 .map_err(|e| err(format!("column {}: `{}`: {e}", k + 1, f[k])))
+                .and_then(|x| {
+                    if x.is_finite() {
+                        Ok(x)
+                    } else {
+                        Err(err(format!("column {}: `{}` is not a finite number", k + 1, f[k])))
+                    }
+                })
         };
         let id = f[0]
             .parse::<u64>()

@@ -414,6 +414,9 @@ pub const MAX_DURATION: f64 = 10.0;
 /// The most simulated time one settle of a bed's preparation may take (s): `bed.max_settle_time`.
 pub const MAX_SETTLE_TIME: f64 = 10.0;
 
+/// The most of the smallest grain's radius the projectile may travel in one time step.
+pub const MAX_STEP_TRAVEL: f64 = 0.1;
+
 /// The most simulated time a friction change may be spread over (s).
 pub const MAX_FRICTION_RAMP_TIME: f64 = 1.0;
 /// The longest sample interval (s): about 640 steps of the paper's, the longest a run goes
@@ -986,6 +989,18 @@ impl Scenario {
             );
         }
         pos("run.skin", self.run.skin)?;
+        // The neighbour list holds every pair within d + skin: a skin of metres lists every
+        // pair of the bed (memory as N^2).
+        if self.run.skin > self.particles.diameter_max {
+            return bad(
+                "run.skin",
+                self.run.skin,
+                &format!(
+                    "must be at most particles.diameter_max = {:?} m (the neighbour list holds every pair closer than a diameter plus the skin; LAMMPS uses a fraction of a diameter)",
+                    self.particles.diameter_max
+                ),
+            );
+        }
         nonneg("run.gravity", self.run.gravity)?;
         pos("run.duration", self.run.duration)?;
         if self.run.duration > MAX_DURATION {
@@ -1106,6 +1121,29 @@ impl Scenario {
                 "projectile.speed",
                 self.projectile.speed,
                 "with run.gravity = 0 the projectile must be thrown downward (speed > 0) to reach the bed",
+            );
+        }
+        // The step must resolve the impact: the projectile moving a tenth of the smallest
+        // grain's radius in one step is already a coarse contact; beyond, it passes through
+        // grains (1000 m/s went 72 % of its radius into the plate in one step). Past it only
+        // with run.allow_unstable_dt, as for the step itself, and then the run is caught as
+        // diverged where the overlap passes run.max_overlap.
+        let v = self.impact_speed();
+        let v_max = MAX_STEP_TRAVEL * 0.5 * self.particles.diameter_min / dt;
+        if !(v <= v_max) && !self.run.allow_unstable_dt {
+            let (key, value) = if self.projectile.speed * self.projectile.speed
+                > 2.0 * self.run.gravity * self.projectile.release_height
+            {
+                ("projectile.speed", self.projectile.speed)
+            } else {
+                ("projectile.release_height", self.projectile.release_height)
+            };
+            return bad(
+                key,
+                value,
+                &format!(
+                    "gives an impact speed of {v:.4e} m/s, more than the {v_max:.4e} m/s at which the projectile moves a tenth of the smallest grain's radius in one time step (dt = {dt:.4e} s): the contact would not be resolved (run.allow_unstable_dt = true runs it anyway)"
+                ),
             );
         }
         let density = self.projectile_material().density;
@@ -1306,7 +1344,7 @@ fn pos(key: &str, v: f64) -> Result<(), ScenarioError> {
     if v > 0.0 && v.is_finite() {
         Ok(())
     } else {
-        bad(key, v, "must be > 0")
+        bad(key, v, if v.is_nan() || v > 0.0 { "must be a finite number > 0" } else { "must be > 0" })
     }
 }
 
@@ -1315,7 +1353,7 @@ fn nonneg(key: &str, v: f64) -> Result<(), ScenarioError> {
     if v >= 0.0 && v.is_finite() {
         Ok(())
     } else {
-        bad(key, v, "must be >= 0")
+        bad(key, v, if v.is_nan() || v > 0.0 { "must be a finite number >= 0" } else { "must be >= 0" })
     }
 }
 
