@@ -389,3 +389,58 @@ fn inputs_are_read_from_regular_files_only() {
         assert!(!t.path().join("x").exists(), "{args:?}: a folder was left");
     }
 }
+
+/// This process's start time as the locks write it (`/proc/self/stat`, field 22).
+fn my_start_time() -> String {
+    let stat = std::fs::read_to_string("/proc/self/stat").unwrap();
+    let rest = &stat[stat.rfind(')').unwrap() + 1..];
+    rest.split_whitespace().nth(19).unwrap().to_string()
+}
+
+/// Locks: one naming a live pid that another program now has (pid 1 with another start time)
+/// is taken over, not waited on for ever; one of a live holder (this test, start time and
+/// all) makes `collect` and `run --force` refuse, naming its pid, and touch nothing.
+#[test]
+fn locks_tell_their_holder_from_a_reused_pid() {
+    let t = tempfile::tempdir().unwrap();
+    let cache = t.path().join("cache");
+    let sets = ["bed.thickness=0.006".to_string(), "container.radius=0.04".to_string()];
+    let (s, _) = sandbag::setup::scenario::Scenario::resolve(None, None, &sets).unwrap();
+    let lock = sandbag::setup::cache::path_for(&cache, &s.bed_spec()).with_extension("lock");
+    std::fs::create_dir_all(lock.parent().unwrap()).unwrap();
+    std::fs::write(&lock, format!("{} 1@1", sandbag::files::host())).unwrap();
+    let out = Command::cargo_bin("sandbag")
+        .unwrap()
+        .env("SANDBAG_CACHE", &cache)
+        .timeout(LIMIT)
+        .args(["run", "--quiet", "--set", &sets[0], "--set", &sets[1]])
+        .args(["--set", "run.duration=0.002", "--out"])
+        .arg(t.path().join("r"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    // A study folder and a run folder held by a live process: this one.
+    let me = format!("{}@{}", std::process::id(), my_start_time());
+    let study = t.path().join("study");
+    std::fs::create_dir(&study).unwrap();
+    std::fs::write(study.join(".sandbag.lock"), &me).unwrap();
+    let out = sandbag(t.path())
+        .args(["study", "collect"])
+        .arg(&study)
+        .output()
+        .unwrap();
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains(&format!("pid {}", std::process::id())), "{err}");
+    let run = t.path().join("r");
+    std::fs::write(run.join(".sandbag.lock"), &me).unwrap();
+    let out = sandbag(t.path())
+        .args(["run", "--quiet", "--set", "bed.thickness=0", "--force", "--out"])
+        .arg(&run)
+        .output()
+        .unwrap();
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains(&format!("pid {}", std::process::id())), "{err}");
+    assert!(run.join("summary.json").is_file(), "the held run's files kept");
+}

@@ -347,10 +347,17 @@ pub fn take_lock(
     stale: &dyn Fn(&Holder),
 ) -> std::io::Result<Result<PidLock, Holder>> {
     let me = std::process::id().to_string();
+    // The pid with its start time (`PID@START`): a pid the system gave again to another
+    // program (a lock left by a killed run, its pid now a shell's) is then told apart from
+    // the holder, instead of being waited on for ever.
+    let mine = match start_time(&me) {
+        Some(t) => format!("{me}@{t}"),
+        None => me.clone(),
+    };
     let text = if with_host {
-        format!("{} {me}", host())
+        format!("{} {mine}", host())
     } else {
-        me.clone()
+        mine.clone()
     };
     loop {
         match create_whole(path, &text) {
@@ -359,10 +366,14 @@ pub fn take_lock(
                 let found = std::fs::read_to_string(path).unwrap_or_default();
                 let words: Vec<&str> = found.split_whitespace().collect();
                 // "pid" alone: a lock of this host.
-                let (h, pid) = match words.as_slice() {
+                let (h, token) = match words.as_slice() {
                     [pid] => (host(), pid.to_string()),
                     [h, pid, ..] => (h.to_string(), pid.to_string()),
                     [] => (host(), String::new()),
+                };
+                let (pid, started) = match token.split_once('@') {
+                    Some((p, t)) => (p.to_string(), Some(t.to_string())),
+                    None => (token, None),
                 };
                 let age = std::fs::metadata(path)
                     .and_then(|m| m.modified())
@@ -374,7 +385,11 @@ pub fn take_lock(
                     // and write of an older one, or being written by one now: stale once old.
                     age > EMPTY_STALE_S
                 } else if h == host() {
-                    pid == me || !Path::new("/proc").join(&pid).exists()
+                    // Gone: this process, no such pid, or that pid started at another time
+                    // (a lock of an older sandbag has no start time: the pid alone decides).
+                    pid == me
+                        || !Path::new("/proc").join(&pid).exists()
+                        || started.is_some_and(|t| start_time(&pid).is_some_and(|now| now != t))
                 } else {
                     age > OTHER_HOST_STALE_S
                 };
@@ -388,6 +403,15 @@ pub fn take_lock(
             Err(e) => return Err(e),
         }
     }
+}
+
+/// When the process `pid` of this host started (`/proc/PID/stat`'s 22nd field, in clock
+/// ticks since boot): with the pid, a name no other process has had since boot.
+fn start_time(pid: &str) -> Option<String> {
+    let stat = std::fs::read_to_string(Path::new("/proc").join(pid).join("stat")).ok()?;
+    // The command name (field 2) is in parentheses and may hold spaces: count after it.
+    let rest = &stat[stat.rfind(')')? + 1..];
+    rest.split_whitespace().nth(19).map(str::to_string)
 }
 
 /// An empty lock file older than this (s) is stale.

@@ -121,7 +121,8 @@ const RUN_TREES: [&str; 2] = ["snapshots", "vtk"];
 /// files with the first's. One left by a killed process is taken over.
 pub type FolderLock = crate::files::PidLock;
 
-const LOCK: &str = ".sandbag.lock";
+/// The lock's name in a folder.
+pub const LOCK: &str = ".sandbag.lock";
 
 /// Take `dir`'s lock (the folder must exist). Creating it is also the check that the folder
 /// can be written, before any work.

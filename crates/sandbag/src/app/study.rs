@@ -201,6 +201,12 @@ impl CollectRequest {
     /// The collected study (its `missing` cases not finished) and the report's path.
     pub fn execute(&self, progress: &dyn Progress) -> Result<(StudyResult, PathBuf)> {
         in_pool(self.threads, || {
+            // A study still running there is refused naming it: its results are not all in.
+            let _lock = if self.dir.is_dir() {
+                Some(crate::pipeline::lock_folder(&self.dir)?)
+            } else {
+                None
+            };
             let stop = || progress.stop().load(std::sync::atomic::Ordering::SeqCst);
             folder::ensure_repose(&self.dir, rayon::current_num_threads(), &stop, &|l| {
                 progress.say(l)

@@ -645,8 +645,10 @@ fn run_case(
     let t = Instant::now();
     let r = std::fs::create_dir_all(&dir)
         .map_err(Error::io(&dir))
-        .and_then(|_| {
-            // One run writes a case's folder at a time.
+        .and_then(|_| pipeline::lock_folder(&dir))
+        .and_then(|_lock| {
+            // One run writes a case's folder at a time, and holds it while it does: a
+            // `run --force` into it is refused naming this process.
             crate::files::sweep_temporaries(&dir, 0.0);
             pool.install(|| pipeline::run(&c.scenario, &dir, Some(cache), quiet))
         });

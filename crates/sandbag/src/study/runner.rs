@@ -29,6 +29,35 @@ pub struct Plan {
     pub reuse: Vec<PathBuf>,
 }
 
+/// `prepare_folder` under the folder's lock (`lock`: a whole study's), taken first: a study
+/// already running there is refused naming its pid before anything of this one's is written
+/// (the stored study.toml included). A folder made here and refused is removed again.
+fn open_folder(
+    out: &Path,
+    spec: &StudySpec,
+    base_dir: &Path,
+    cases: &[Case],
+    lock: bool,
+) -> Result<Option<crate::pipeline::FolderLock>> {
+    if !lock {
+        prepare_folder(out, spec, base_dir, cases)?;
+        return Ok(None);
+    }
+    if out.exists() && !out.is_dir() {
+        return Err(Error::option("out", out.display(), "exists and is not a folder"));
+    }
+    let created = !out.exists();
+    std::fs::create_dir_all(out).map_err(Error::io(out))?;
+    let taken = crate::pipeline::lock_folder(out).and_then(|l| {
+        prepare_folder(out, spec, base_dir, cases)?;
+        Ok(l)
+    });
+    if taken.is_err() && created {
+        let _ = std::fs::remove_dir(out);
+    }
+    taken.map(Some)
+}
+
 /// Check `out` and store the study there; refuse a folder holding another study. The same
 /// study with another number of realisations is the same study: its stored file takes the new
 /// number, and the runs it has are kept (realisation k's seed does not depend on the number).
@@ -65,8 +94,8 @@ pub fn prepare_folder(out: &Path, spec: &StudySpec, base_dir: &Path, cases: &[Ca
     if out.exists()
         && std::fs::read_dir(out)
             .map_err(Error::io(out))?
-            .next()
-            .is_some()
+            .filter_map(|e| e.ok())
+            .any(|e| e.file_name() != crate::pipeline::LOCK)
     {
         return Err(Error::option(
             "out",
@@ -122,13 +151,9 @@ pub fn run(
             ),
         ));
     }
-    prepare_folder(&plan.out, spec, base_dir, cases)?;
     // A whole study holds its folder (a second one into it is refused, naming the holder);
     // the tasks of a Slurm array (`plan.case`) share it, each run folder locked on its own.
-    let _lock = match plan.case {
-        None => Some(crate::pipeline::lock_folder(&plan.out)?),
-        Some(_) => None,
-    };
+    let _lock = open_folder(&plan.out, spec, base_dir, cases, plan.case.is_none())?;
     if _lock.is_some() {
         crate::files::sweep_temporaries(&plan.out, 0.0);
     }
@@ -423,8 +448,7 @@ pub fn studies_in_one_queue(
     let mut _locks = Vec::new();
     for ((spec, base_dir), dir) in studies.iter().zip(&dirs) {
         let cases = spec.expand(base_dir)?;
-        prepare_folder(dir, spec, base_dir, &cases)?;
-        _locks.push(crate::pipeline::lock_folder(dir)?);
+        _locks.push(open_folder(dir, spec, base_dir, &cases, true)?);
         all_cases.push(cases);
     }
     let works: Vec<Work> = all_cases
