@@ -6,8 +6,9 @@ use anyhow::{Result, bail};
 use std::path::PathBuf;
 use std::sync::atomic::Ordering;
 
-/// The most heaps and grains per heap `sandbag repose` takes.
-const MAX_HEAPS: usize = 1000;
+use sandbag::run::heap::MAX_HEAPS;
+
+/// The most grains per heap `sandbag repose` takes.
 const GRAINS: (usize, usize) = (800, 20_000);
 
 pub fn main(

@@ -477,6 +477,18 @@ pub fn resume(dir: &Path, hooks: &Hooks) -> Result<(Scenario, RunReport)> {
             path.display()
         )));
     }
+    // The bed file as the run read it: one changed (or gone) since would give a folder whose
+    // bed is neither the file's old content (its record) nor its new one, as `run` does.
+    let now = bed_file_hash(&s).ok().flatten();
+    if ck.bed_file_fnv1a.is_some() && ck.bed_file_fnv1a != now {
+        return Err(Error::Input(format!(
+            "{}: bed.from = {:?} {} since this run began (FNV-1a {} then): its checkpoint is of the bed as it was; `sandbag run` with the same scenario starts it afresh on the file as it is",
+            dir.display(),
+            s.bed.from,
+            if now.is_some() { "has changed" } else { "can no longer be read" },
+            ck.bed_file_fnv1a.as_deref().unwrap_or("-")
+        )));
+    }
     (hooks.say)(&format!(
         "resume: {} samples done, t = {:.3} ms",
         ck.drop.samples().len(),

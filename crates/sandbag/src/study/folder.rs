@@ -32,10 +32,16 @@ pub enum CaseState {
     Fresh,
 }
 
-pub fn case_state(dir: &Path) -> CaseState {
+/// The state of the case of scenario `expect` in `dir`. A finished run of another scenario
+/// there (one forced into the case folder by hand: `run --force --out cases/case-003`) is not
+/// the case's: stale, run again, never taken for it.
+pub fn case_state(dir: &Path, expect: &Scenario) -> CaseState {
     if let Some(s) = read_summary(dir)
         && !s.interrupted()
     {
+        if let Some(why) = foreign_run(dir, expect) {
+            return CaseState::Stale(why);
+        }
         if let Some(why) = stale_bed_file(dir, &s) {
             return CaseState::Stale(why);
         }
@@ -45,6 +51,22 @@ pub fn case_state(dir: &Path) -> CaseState {
         CaseState::Partial
     } else {
         CaseState::Fresh
+    }
+}
+
+/// Why the run in `dir` is not of the scenario `expect`, if it is not: its scenario.toml read
+/// over the defaults (a folder of an older sandbag lacks the newer keys, which are then the
+/// defaults, as when it ran) differs from the case's.
+fn foreign_run(dir: &Path, expect: &Scenario) -> Option<String> {
+    let p = dir.join("scenario.toml");
+    let text = crate::files::read_input_text(&p, crate::files::MAX_TEXT_INPUT_BYTES);
+    let ran = text
+        .ok()
+        .and_then(|t| Scenario::from_toml(&t, &Scenario::default()).ok());
+    match ran {
+        Some(r) if r.to_toml() == expect.to_toml() => None,
+        Some(_) => Some("the run there is of another scenario than the case's (its scenario.toml differs): not taken for the case".into()),
+        None => Some("the run there has no readable scenario.toml: not taken for the case".into()),
     }
 }
 
@@ -133,7 +155,7 @@ pub fn collect(out: &Path) -> crate::Result<StudyResult> {
     let mut scenarios = Vec::new();
     for c in &cases {
         let dir = case_dir(out, c);
-        let CaseState::Done(summary) = case_state(&dir) else {
+        let CaseState::Done(summary) = case_state(&dir, &c.scenario) else {
             if !(spec.auto_realisations && c.realisation >= spec.realisations && !dir.exists()) {
                 missing.push(c.index);
             }

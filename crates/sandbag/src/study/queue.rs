@@ -419,7 +419,7 @@ fn pending_cases<'a>(works: &[Work<'a>], say: &dyn Fn(&str)) -> Vec<Vec<&'a Case
                 .iter()
                 .map(|&i| &work.cases[i])
                 .filter(
-                    |c| match folder::case_state(&folder::case_dir(work.out, c)) {
+                    |c| match folder::case_state(&folder::case_dir(work.out, c), &c.scenario) {
                         CaseState::Done(_) => false,
                         CaseState::Stale(why) => {
                             say(&format!("{}: {why}: running it again", c.id()));

@@ -94,7 +94,7 @@ pub fn finished_runs(
     let mut add = |dir: &Path, cases: &[crate::study::spec::Case]| {
         for c in cases {
             let d = folder::case_dir(dir, c);
-            if let CaseState::Done(s) = folder::case_state(&d)
+            if let CaseState::Done(s) = folder::case_state(&d, &c.scenario)
                 && !s.diverged()
             {
                 v.push(Finished {
