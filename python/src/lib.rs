@@ -38,7 +38,8 @@ pyo3::create_exception!(
 fn py_err(e: sandbag::Error) -> PyErr {
     use sandbag::Error as E;
     let text = e.in_words();
-    match e {
+    match e.root() {
+        E::Within { .. } => unreachable!("root is under every Within"),
         E::Interrupted => PyKeyboardInterrupt::new_err(text),
         E::Diverged(_) => DivergedError::new_err(text),
         E::Io { .. } => PyOSError::new_err(text),

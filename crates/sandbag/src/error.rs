@@ -44,6 +44,11 @@ pub enum Error {
     /// overlap).
     #[error("the run diverged: {0}")]
     Diverged(String),
+    /// An error of one part of a larger whole (a study's case, its shared bed), said with
+    /// where it happened; its kind, and exit code, are the inner error's (a full disk under a
+    /// study's case is still exit 1).
+    #[error("{what}: {inner}")]
+    Within { what: String, inner: Box<Error> },
 }
 
 impl Error {
@@ -53,6 +58,7 @@ impl Error {
     pub fn exit_code(&self) -> i32 {
         use crate::run::checkpoint::CheckpointError;
         match self {
+            Error::Within { inner, .. } => inner.exit_code(),
             Error::Interrupted => 130,
             Error::Diverged(_) => 3,
             Error::Io { why, .. } | Error::Checkpoint(CheckpointError::Io { why, .. })
@@ -87,6 +93,25 @@ impl Error {
         };
         text.replace("--force", "force=True")
             .replace("--realisations ", "realisations = ")
+    }
+
+    /// `self` said as happening in `what` (`Error::Within`): an interruption stays one.
+    pub fn within(self, what: impl Into<String>) -> Error {
+        match self {
+            Error::Interrupted => Error::Interrupted,
+            e => Error::Within {
+                what: what.into(),
+                inner: Box::new(e),
+            },
+        }
+    }
+
+    /// The error under every `Within`: what kind of error this is.
+    pub fn root(&self) -> &Error {
+        match self {
+            Error::Within { inner, .. } => inner.root(),
+            e => e,
+        }
     }
 
     /// An I/O error on `path`.

@@ -66,7 +66,7 @@ fn a_stop_between_two_runs_interrupts_the_study_and_the_rerun_finishes_it() {
         .iter()
         .map(|c| {
             matches!(
-                folder::case_state(&folder::case_dir(&stopped, c)),
+                folder::case_state(&folder::case_dir(&stopped, c), &c.scenario),
                 CaseState::Done(_)
             )
         })

@@ -328,13 +328,8 @@ pub fn run_studies(works: &[Work], jobs: usize, hooks: &StudyHooks) -> Result<Ve
                 let r = pool.install(|| {
                     rayon::scope(|_| pipeline::bed_for(spec, Some(&caches[*work]), &quiet[*work]))
                 });
-                r.map(|_| ()).map_err(|e| match e {
-                    Error::Interrupted => Error::Interrupted,
-                    e => Error::Study(format!(
-                        "{}: shared bed H = {} m: {e}",
-                        name(*work),
-                        spec.thickness
-                    )),
+                r.map(|_| ()).map_err(|e| {
+                    e.within(format!("{}: shared bed H = {} m", name(*work), spec.thickness))
                 })
             }
             Job::Run { work, case } => {
@@ -357,10 +352,9 @@ pub fn run_studies(works: &[Work], jobs: usize, hooks: &StudyHooks) -> Result<Ve
                     drop(d);
                     (hooks.finished)(case, &summary, secs);
                 })
-                .map_err(|e| match e {
-                    Error::Interrupted => Error::Interrupted,
-                    e => Error::Study(format!(
-                        "{}{} [{}]: {e}",
+                .map_err(|e| {
+                    e.within(format!(
+                        "{}{} [{}]",
                         if works.len() > 1 {
                             format!("{}: ", name(*work))
                         } else {
@@ -368,7 +362,7 @@ pub fn run_studies(works: &[Work], jobs: usize, hooks: &StudyHooks) -> Result<Ve
                         },
                         case.id(),
                         case.label()
-                    )),
+                    ))
                 })
             }
         };
