@@ -624,9 +624,14 @@ fn a_time_step_past_the_stability_limit_needs_a_flag_and_a_blow_up_stops_with_ex
 fn a_frame_that_cannot_be_written_keeps_the_run_so_far() {
     let t = tempfile::tempdir().unwrap();
     let dir = t.path().join("v");
-    std::fs::create_dir_all(&dir).unwrap();
-    std::fs::write(dir.join("vtk"), "not a folder").unwrap();
     let args = ["--quiet", "--set", "bed.thickness=0", "--vtk", "0.0001"];
+    // A run's folder (`--force` clears only one), where a file now stands at `vtk`.
+    sandbag(t.path())
+        .args(["run", "--quiet", "--set", "bed.thickness=0", "--out"])
+        .arg(&dir)
+        .assert()
+        .success();
+    std::fs::write(dir.join("vtk"), "not a folder").unwrap();
     let out = sandbag(t.path())
         .arg("run")
         .args(args)
@@ -1140,9 +1145,17 @@ fn hostile_inputs_end_with_a_clear_error_and_nothing_lost() {
             "run.gravity=0",
             "--set",
             "projectile.speed=0",
+            "--set",
+            "bed.thickness=0",
         ],
         2,
         "projectile.speed",
+    );
+    // No gravity and a bed to deposit: its grains would float where they were made.
+    expect(
+        &["run", "--set", "run.gravity=0", "--set", "projectile.speed=1"],
+        2,
+        "run.gravity = 0.0: must be > 0 for a bed to be deposited",
     );
     expect(&["--threads", "100000", "show"], 2, "--threads = 100000");
     expect(
@@ -1696,8 +1709,8 @@ fn a_run_on_a_bed_not_at_rest_says_so() {
     assert_eq!(s["bed_at_rest"], serde_json::json!(true), "{s}");
 }
 
-/// `--force` clears what an earlier run wrote and says so; trees named `snapshots` or `vtk` in
-/// a folder that never held a run are the user's and stay.
+/// `--force` clears what an earlier run wrote and says so; a folder that never held a run (its
+/// `snapshots/` the user's) is refused, and files the user put beside a run's stay.
 #[test]
 fn force_removes_only_what_a_run_wrote() {
     let t = tempfile::tempdir().unwrap();
@@ -1728,12 +1741,20 @@ fn force_removes_only_what_a_run_wrote() {
         );
         String::from_utf8_lossy(&out.stderr).to_string()
     };
-    let err = run(&[]);
-    assert!(!err.contains("removed"), "{err}");
+    let out = attempt(&[]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("never held a run"), "{err}");
     assert_eq!(
         std::fs::read_to_string(dir.join("snapshots").join("notes.txt")).unwrap(),
         "mine"
     );
+    // A run in the folder, then the user's notes put back beside it.
+    std::fs::remove_dir_all(&dir).unwrap();
+    let err = run(&[]);
+    assert!(!err.contains("removed"), "{err}");
+    std::fs::create_dir_all(dir.join("snapshots")).unwrap();
+    std::fs::write(dir.join("snapshots").join("notes.txt"), "mine").unwrap();
     // Now the folder holds a run: a second --force removes that run's files and keeps the
     // user's; a run with a snapshot and VTK frames writes its record of them.
     let err = run(&["--snapshots", "peak", "--vtk", "0.005"]);

@@ -36,10 +36,16 @@ fn a_folder_held_by_a_live_process_is_refused_and_a_stale_lock_taken_over() {
     // A pid that no process has.
     std::fs::write(&lock, "4000000000").unwrap();
     let held = lock_folder(t.path()).expect("a stale lock is taken over");
-    assert_eq!(
-        std::fs::read_to_string(&lock).unwrap(),
-        std::process::id().to_string()
-    );
+    // "PID@START": the pid with its start time, which tells it from a later process that
+    // the system gave the same pid.
+    let text = std::fs::read_to_string(&lock).unwrap();
+    let (pid, start) = text.split_once('@').expect("pid@start");
+    assert_eq!(pid, std::process::id().to_string());
+    assert!(start.parse::<u64>().is_ok(), "{text}");
+    // The holder's pid now another process's (pid 1 started at another time): stale.
+    drop(held);
+    std::fs::write(&lock, "1@1").unwrap();
+    let held = lock_folder(t.path()).expect("a pid reused since is not the holder");
     drop(held);
     assert!(!lock.exists(), "released when dropped");
 }
