@@ -160,6 +160,25 @@ pub fn check_output(path: &Path, folder: bool) -> Result<(), String> {
     }
 }
 
+/// The bytes free to this user on the file system of `path` (or of its nearest existing
+/// folder); None where the system does not say.
+pub fn free_bytes(path: &Path) -> Option<f64> {
+    use std::os::unix::ffi::OsStrExt;
+    let mut at = path;
+    while !at.exists() {
+        at = at.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    }
+    let c = std::ffi::CString::new(at.as_os_str().as_bytes()).ok()?;
+    // SAFETY: a zeroed statvfs is a valid value of this plain C struct; statvfs(3) below gets
+    // a NUL-terminated path and fills it.
+    let mut st: libc::statvfs = unsafe { std::mem::zeroed() };
+    // SAFETY: as above: the path outlives the call, `st` is a valid, writable statvfs.
+    if unsafe { libc::statvfs(c.as_ptr(), &mut st) } != 0 {
+        return None;
+    }
+    Some(st.f_bavail as f64 * st.f_frsize as f64)
+}
+
 /// The most bytes a scenario or study file may hold (a few KB in practice).
 pub const MAX_TEXT_INPUT_BYTES: u64 = 16 << 20;
 

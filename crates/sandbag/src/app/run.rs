@@ -91,6 +91,27 @@ impl RunRequest {
                 dir.display()
             ));
         }
+        if let Some((frames, bytes)) = crate::setup::derived::vtk_volume(s) {
+            let free = crate::files::free_bytes(&dir);
+            progress.say(&format!(
+                "--vtk: at most {frames:.0} frames (run.duration / output.vtk_interval = {:?} s), about {:.0} MB for this bed; the run writes fewer if it ends sooner{}",
+                s.output.vtk_interval,
+                bytes / 1e6,
+                match free {
+                    Some(f) if bytes > f => format!(
+                        "; warning: more than the {:.0} MB free where it writes: a full disk stops the run (kept, to resume)",
+                        f / 1e6
+                    ),
+                    _ => String::new(),
+                }
+            ));
+            if s.output.vtk_interval > s.run.duration {
+                progress.say(&format!(
+                    "warning: output.vtk_interval = {} s is longer than run.duration = {} s: at most one frame, likely none",
+                    s.output.vtk_interval, s.run.duration
+                ));
+            }
+        }
         if s.run.alpha > 1.0 {
             progress.say(&format!(
                 "warning: run.alpha = {} puts dt above the stability limit t_max of eq. (6); results are not to be trusted (run.allow_unstable_dt = true)",

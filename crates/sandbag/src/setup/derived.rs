@@ -268,6 +268,27 @@ pub struct Cost {
     pub bed_s: f64,
 }
 
+/// Bytes a VTK frame takes per grain: its grains' file and its contacts' file, measured at
+/// 113 and 136 bytes a grain on a settled bed hit by the projectile (`--vtk`).
+const VTK_BYTES_PER_GRAIN: f64 = 250.0;
+
+/// What `output.vtk_interval` writes at most: the frames over the drop's window (the
+/// simulated drop starts just above the bed and lasts run.duration after contact at most; it
+/// often ends sooner, rebounded or at rest) and their bytes. None: no frames asked for.
+pub fn vtk_volume(s: &Scenario) -> Option<(f64, f64)> {
+    let every = s.output.vtk_interval;
+    if every <= 0.0 {
+        return None;
+    }
+    let grains = if s.bed.thickness > 0.0 {
+        s.bed_spec().estimated_count()
+    } else {
+        0
+    };
+    let frames = (s.run.duration / every).floor() + 1.0;
+    Some((frames, frames * (grains.max(1) as f64) * VTK_BYTES_PER_GRAIN))
+}
+
 /// One thread's particle-steps per second on the paper's bed (`sandbag bench`, README).
 const PARTICLE_STEPS_PER_S: f64 = 1.4e7;
 
