@@ -989,9 +989,13 @@ pub fn deposit(spec: &BedSpec, progress: Progress) -> Result<Bed, BedError> {
     )
 }
 
+/// How much softer the grains are while they are poured (Young's modulus over this): a 10x
+/// longer step for the fall and the first settling.
+pub const POUR_SOFTENING: f64 = 100.0;
+
 fn soft_material(spec: &BedSpec) -> Material {
     Material {
-        young: spec.material.young / 100.0,
+        young: spec.material.young / POUR_SOFTENING,
         ..spec.material
     }
 }

@@ -414,6 +414,10 @@ pub const MAX_DURATION: f64 = 10.0;
 /// The most simulated time one settle of a bed's preparation may take (s): `bed.max_settle_time`.
 pub const MAX_SETTLE_TIME: f64 = 10.0;
 
+/// The most overlap, as a fraction of the reduced radius, that cohesion may hold two resting
+/// grains at (a fifth of the preparation's divergence threshold, `bed::BED_MAX_OVERLAP`).
+pub const MAX_COHESIVE_SINK: f64 = 0.05;
+
 /// The most of the smallest grain's radius the projectile may travel in one time step.
 pub const MAX_STEP_TRAVEL: f64 = 0.1;
 
@@ -433,12 +437,13 @@ pub const PRESETS: [&str; 2] = ["paper", "paper-validation"];
 
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum ScenarioError {
+    // (Each message goes through `in_words`: serde's Rust type names told as numbers.)
     #[error("unknown key `{key}`{}", suggestion.as_ref().map(|s| format!(" (did you mean `{s}`?)")).unwrap_or_default())]
     UnknownKey {
         key: String,
         suggestion: Option<String>,
     },
-    #[error("{key} = {value}: {why}")]
+    #[error("{key} = {value}: {}", in_words(why))]
     BadValue {
         key: String,
         value: String,
@@ -446,13 +451,24 @@ pub enum ScenarioError {
     },
     #[error("--set `{0}`: expected KEY=VALUE, e.g. bed.thickness=0.008")]
     BadSet(String),
-    #[error("{0}")]
+    #[error("{}", in_words(.0))]
     Toml(String),
     #[error("unknown preset `{0}` (presets: paper, paper-validation)")]
     UnknownPreset(String),
     /// A study's base scenario that cannot be read.
     #[error("{0}")]
     Base(String),
+}
+
+/// A parser's message in a user's words: serde names the Rust type it wanted ("expected
+/// usize"), which a user of a scenario file should not need to know.
+pub fn in_words(message: &str) -> String {
+    message
+        .replace("expected usize", "expected a whole number >= 0")
+        .replace("expected u64", "expected a whole number >= 0")
+        .replace("expected u32", "expected a whole number >= 0")
+        .replace("expected f64", "expected a number")
+        .replace("expected i64", "expected a whole number")
 }
 
 impl Scenario {
@@ -793,6 +809,35 @@ impl Scenario {
                 kc,
                 "must lie in [0, 1e9] J/m^3 (0: no cohesion)",
             );
+        }
+        if kc > 0.0 && self.material.normal_model == NormalModel::Hertz {
+            // SJKR pulls with k_c pi a^2 = k_c pi R* x, Hertz pushes with 4/3 E* sqrt(R*) x^1.5:
+            // they balance at x / R* = (3 pi k_c / (4 E*))^2, whatever the size. Past a few %
+            // the grains sink into each other (and through the plate) instead of touching;
+            // a pour does so at its softened modulus (E / 100: 1e7 J/m^3 diverged a 4 mm
+            // pour at step 500).
+            let (modulus, stage) = if self.deposits_a_bed() {
+                (
+                    self.material.young / crate::setup::bed::POUR_SOFTENING,
+                    "the pour's softened modulus, material.young / 100",
+                )
+            } else {
+                (self.material.young, "material.young")
+            };
+            let e_star = modulus / (2.0 * (1.0 - self.material.poisson.powi(2)));
+            let sink = (3.0 * std::f64::consts::PI * kc / (4.0 * e_star)).powi(2);
+            if !(sink <= MAX_COHESIVE_SINK) {
+                let most = 4.0 * e_star / (3.0 * std::f64::consts::PI) * MAX_COHESIVE_SINK.sqrt();
+                return bad(
+                    "material.cohesion_energy_density",
+                    kc,
+                    &format!(
+                        "would hold two grains overlapping by {:.1} % of their reduced radius at rest (cohesion against Hertz at {stage}), past the {:.0} % a contact law can mean: at most {most:.3e} J/m^3 here",
+                        100.0 * sink,
+                        100.0 * MAX_COHESIVE_SINK
+                    ),
+                );
+            }
         }
         if let Some(e) = self.projectile.young {
             pos("projectile.young", e)?;

@@ -288,7 +288,8 @@ impl StudySpec {
                 BUILTINS.join(", ")
             )
         })?;
-        let mut s = Self::from_toml(&text).map_err(|e| format!("{}: {e}", p.display()))?;
+        let mut s = Self::from_toml(&text)
+            .map_err(|e| crate::setup::scenario::in_words(&format!("{}: {e}", p.display())))?;
         if s.name.is_empty() {
             // The file's stem, with what may not name a file (see `check_name`) replaced.
             s.name = p
