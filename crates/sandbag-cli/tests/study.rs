@@ -169,6 +169,12 @@ fn a_study_writes_one_row_per_case_with_the_peaks_told_apart() {
     }
     // Not the paper's set-up: no comparison with the paper's numbers.
     assert!(!html.contains("13.46 kN"));
+    // The figures first, the numbers after them and folded (every run's row is in study.csv).
+    let first_figure = html.find("<figure>").expect("a figure");
+    let runs = html
+        .find("<details><summary>Every run: 3 rows")
+        .expect("the runs folded");
+    assert!(first_figure < runs, "a figure before the table of runs");
 }
 
 #[test]

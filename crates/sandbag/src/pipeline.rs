@@ -336,7 +336,17 @@ pub fn run(s: &Scenario, dir: &Path, cache: Option<&Path>, hooks: &Hooks) -> Res
     // instead of handing itself to the pool and waiting (a sleep and a wake-up per loop, a
     // few per step and ten per rebuild, measured 4.5 % of a one-thread drop).
     // The stop flag also ends a damping calibration inside (`dem::cancel`).
-    rayon::scope(|_| dem::cancel::scope(hooks.stop, || run_here(s, dir, cache, hooks)))
+    let r = rayon::scope(|_| dem::cancel::scope(hooks.stop, || run_here(s, dir, cache, hooks)))?;
+    // This machine's speed, for the cost estimates of `show` and `study --show`.
+    if let (Some(c), None) = (cache, &r.result.diverged) {
+        crate::setup::speed::record(
+            c,
+            r.summary.particles,
+            r.summary.particle_steps_per_second,
+            rayon::current_num_threads(),
+        );
+    }
+    Ok(r)
 }
 
 fn run_here(s: &Scenario, dir: &Path, cache: Option<&Path>, hooks: &Hooks) -> Result<RunReport> {

@@ -53,12 +53,15 @@ pub struct StudyCost {
     pub drop_s: f64,
     /// Seconds (on 2 threads) to deposit its beds from nothing.
     pub bed_s: f64,
+    /// Where the drops' speed comes from, in words (`setup::speed::known`).
+    pub speed_source: String,
 }
 
 impl StudyPlan {
     pub fn cost(&self) -> Result<StudyCost> {
         let mut deposited: Vec<crate::setup::bed::BedSpec> = Vec::new();
         let (mut drop_s, mut bed_s) = (0.0, 0.0);
+        // (Each case's `cost` reads this machine's recorded speed, the same for all.)
         for c in &self.cases {
             let cost = crate::setup::derived::cost(&c.scenario)?;
             drop_s += cost.drop_s;
@@ -83,6 +86,7 @@ impl StudyPlan {
                 .collect(),
             drop_s,
             bed_s,
+            speed_source: crate::setup::speed::known(Some(&crate::setup::cache::cache_dir())).1,
         })
     }
 }
@@ -111,7 +115,8 @@ impl StudyCost {
             );
         }
         t += &format!(
-            "# cost (estimate, the developers' machine): {} runs, the drops at most {:.0} thread-seconds, depositing the beds about {:.0} s on 2 threads (none when cached): on 2 cores about {:.0} min at most\n",
+            "# cost (estimate at {}): {} runs, the drops at most {:.0} thread-seconds, depositing the beds about {:.0} s on 2 threads (none when cached): on 2 cores about {:.0} min at most\n",
+            self.speed_source,
             self.runs,
             self.drop_s,
             self.bed_s,

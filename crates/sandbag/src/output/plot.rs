@@ -301,11 +301,23 @@ where
             s.color
         };
         let color = color(k).to_rgba();
-        let pts = s
+        // A line of more points than the plot has pixel columns is drawn from its min-max
+        // decimation at the plot's width: the same picture at this size (every column's
+        // vertical extent kept, so every peak), a fraction of the SVG's bytes (a study's
+        // force histories were 21.7 MB of its report); the full series stays in the CSV.
+        let finite: Vec<(f64, f64)> = s
             .points
             .iter()
             .copied()
-            .filter(|p| p.0.is_finite() && p.1.is_finite());
+            .filter(|p| p.0.is_finite() && p.1.is_finite())
+            .collect();
+        let columns = chart.plotting_area().dim_in_pixel().0 as usize;
+        let finite = if matches!(s.kind, Kind::Line | Kind::FaintLine | Kind::Dashed) {
+            decimate(&finite, x0, x1, columns)
+        } else {
+            finite
+        };
+        let pts = finite.iter().copied();
         if !matches!(s.kind, Kind::Band | Kind::Stacked) && !s.bars.is_empty() {
             for (p, (lo, hi)) in s.points.iter().zip(&s.bars) {
                 if !(p.0.is_finite() && lo.is_finite() && hi.is_finite()) {
@@ -437,6 +449,48 @@ where
     Ok(())
 }
 
+/// `points` (a path, in order) as drawn `columns` pixels wide over x in [x0, x1]: of each run
+/// of consecutive points within one column, the first, the lowest, the highest and the last,
+/// in their order. A path of no more than 4 points a column is returned whole. Every
+/// column's vertical extent is kept, so the drawing at that width is the same and no peak
+/// is lost.
+pub fn decimate(points: &[(f64, f64)], x0: f64, x1: f64, columns: usize) -> Vec<(f64, f64)> {
+    if columns == 0 || points.len() <= 4 * columns || !(x1 > x0) {
+        return points.to_vec();
+    }
+    let col = |x: f64| (((x - x0) / (x1 - x0)) * columns as f64).floor() as i64;
+    let mut out = Vec::with_capacity(4 * columns + 8);
+    let mut start = 0;
+    while start < points.len() {
+        let c = col(points[start].0);
+        let mut end = start + 1;
+        while end < points.len() && col(points[end].0) == c {
+            end += 1;
+        }
+        let run = &points[start..end];
+        let (mut lo, mut hi) = (0, 0);
+        for (k, p) in run.iter().enumerate() {
+            if p.1 < run[lo].1 {
+                lo = k;
+            }
+            if p.1 > run[hi].1 {
+                hi = k;
+            }
+        }
+        let mut keep = [0, lo, hi, run.len() - 1];
+        keep.sort_unstable();
+        let mut last = usize::MAX;
+        for k in keep {
+            if k != last {
+                out.push(run[k]);
+                last = k;
+            }
+        }
+        start = end;
+    }
+    out
+}
+
 /// Axis ranges: the data's x range; y from 0 (or below, for negative data) to 5 % above the top.
 fn bounds(c: &Chart) -> (f64, f64, f64, f64) {
     let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64, 0.0f64);
@@ -483,4 +537,51 @@ fn bounds(c: &Chart) -> (f64, f64, f64, f64) {
     };
     let y0 = if y0 < 0.0 { y0 - 0.05 * (y1 - y0) } else { 0.0 };
     (x0 - pad, x1 + pad, y0, y1)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A force history of 20,000 samples, three sharp peaks (one sample wide) and noise:
+    /// decimated to 600 columns it keeps every peak the analysis would read (each maximum
+    /// sample, at its time), every column's extent, the path's ends, and far fewer points.
+    #[test]
+    fn the_decimated_curve_keeps_every_peak_and_every_columns_extent() {
+        let n = 20_000;
+        let mut pts: Vec<(f64, f64)> = (0..n)
+            .map(|k| {
+                let t = k as f64 * 1e-6;
+                let noise = ((k * 7919) % 1000) as f64 * 1e-3;
+                (t, 100.0 * (t * 300.0).sin().abs() + noise)
+            })
+            .collect();
+        for (k, f) in [(1234, 900.0), (9876, 1500.0), (17_001, 700.0)] {
+            pts[k].1 = f;
+        }
+        let (x0, x1) = (0.0, (n - 1) as f64 * 1e-6);
+        let columns = 600;
+        let d = decimate(&pts, x0, x1, columns);
+        assert!(d.len() <= 4 * (columns + 1) && d.len() < n / 8, "{} points", d.len());
+        for k in [1234, 9876, 17_001] {
+            assert!(d.contains(&pts[k]), "the peak at sample {k} kept");
+        }
+        assert_eq!(d.first(), pts.first());
+        assert_eq!(d.last(), pts.last());
+        // Each column's lowest and highest, as in the whole series.
+        let col = |x: f64| (((x - x0) / (x1 - x0)) * columns as f64).floor() as usize;
+        let extent = |v: &[(f64, f64)]| {
+            let mut e = vec![(f64::INFINITY, f64::NEG_INFINITY); columns + 1];
+            for &(x, y) in v {
+                let c = &mut e[col(x)];
+                *c = (c.0.min(y), c.1.max(y));
+            }
+            e
+        };
+        assert_eq!(extent(&d), extent(&pts));
+        // In order: a path, not a cloud.
+        assert!(d.windows(2).all(|w| w[0].0 <= w[1].0));
+        // Short curves come back whole.
+        assert_eq!(decimate(&pts[..100], x0, x1, columns), pts[..100].to_vec());
+    }
 }

@@ -257,7 +257,7 @@ fn derive(s: &Scenario) -> crate::Result<(String, serde_json::Value)> {
 /// What a run will cost, estimated from the developers' 2-core machine (an Intel Xeon with
 /// AVX-512; `sandbag bench` measures yours): the drop's steps with the fall before contact,
 /// and the bed's preparation unless it is cached or read from a file.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct Cost {
     pub grains: usize,
     /// The drop's particle-steps at most (it stops sooner at rest or rebounded).
@@ -266,6 +266,8 @@ pub struct Cost {
     pub drop_s: f64,
     /// Seconds (on 2 threads) to prepare the bed from nothing; 0: no bed or `bed.from`.
     pub bed_s: f64,
+    /// Where the speed the estimate uses comes from, in words (`setup::speed::known`).
+    pub speed_source: String,
 }
 
 /// Bytes a VTK frame takes per grain: its grains' file and its contacts' file, measured at
@@ -289,13 +291,11 @@ pub fn vtk_volume(s: &Scenario) -> Option<(f64, f64)> {
     Some((frames, frames * (grains.max(1) as f64) * VTK_BYTES_PER_GRAIN))
 }
 
-/// One thread's particle-steps per second on the paper's bed (`sandbag bench`, README).
-const PARTICLE_STEPS_PER_S: f64 = 1.4e7;
-
 impl Cost {
     pub fn text(&self) -> String {
         format!(
-            "cost (estimate at {PARTICLE_STEPS_PER_S:.1e} particle-steps/s per thread, the developers' machine): the drop at most {:.2e} particle-steps, {:.0} s of one thread (less where it ends sooner){}",
+            "cost (estimate at {}): the drop at most {:.2e} particle-steps, {:.0} s of one thread (less where it ends sooner){}",
+            self.speed_source,
             self.drop_particle_steps,
             self.drop_s,
             if self.bed_s > 0.0 {
@@ -332,10 +332,14 @@ pub fn cost(s: &Scenario) -> crate::Result<Cost> {
     } else {
         0.0
     };
+    // This machine's own speed where its runs recorded one (the user's bed cache).
+    let (rate, speed_source) =
+        crate::setup::speed::known(Some(&crate::setup::cache::cache_dir()));
     Ok(Cost {
         grains,
         drop_particle_steps,
-        drop_s: drop_particle_steps / PARTICLE_STEPS_PER_S,
+        drop_s: drop_particle_steps / rate,
         bed_s,
+        speed_source,
     })
 }

@@ -10,3 +10,4 @@ pub mod keys;
 pub mod lammps;
 pub mod packing;
 pub mod scenario;
+pub mod speed;

@@ -243,6 +243,25 @@ fn section(html: &mut String, s: &StudyResult, figs: &[(PathBuf, String)]) {
     if kind == crate::study::result::StudyKind::Friction {
         friction_section(html, s);
     }
+    for (stem, caption) in figs {
+        let svg = inline_svg(&stem.with_extension("svg"));
+        let _ = write!(
+            html,
+            "<figure>{svg}<figcaption>{} <a href=\"figures/{}.png\">PNG</a> <a href=\"figures/{}.svg\">SVG</a></figcaption></figure>",
+            esc(caption),
+            stem.file_name()
+                .map_or(String::new(), |n| n.to_string_lossy().into_owned()),
+            stem.file_name()
+                .map_or(String::new(), |n| n.to_string_lossy().into_owned()),
+        );
+    }
+    // The numbers after the figures, folded: a reader meets the curves first; every run's
+    // row is also in study.csv.
+    let _ = write!(
+        html,
+        "<details><summary>Every run: {} rows (also <code>study.csv</code>)</summary>",
+        s.rows.len()
+    );
     html.push_str("<table><thead><tr><th>case</th><th>realisation</th><th>swept</th><th>grains</th><th>H (cm)</th><th>C0 core / global</th><th>Z</th><th>contact (ms)</th><th>P_b (kN)</th><th>t_b (ms)</th><th>P_a (kN)</th><th>t_a (ms)</th><th>max (kN)</th><th>dt (ms)</th><th>dS (cm)</th><th>duration (ms)</th><th>crater (cm)</th><th>on plate</th><th>end</th></tr></thead><tbody>");
     for r in &s.rows {
         let _ = write!(
@@ -274,14 +293,14 @@ fn section(html: &mut String, s: &StudyResult, figs: &[(PathBuf, String)]) {
             esc(&r.end_reason)
         );
     }
-    html.push_str("</tbody></table>");
+    html.push_str("</tbody></table></details>");
     let open = s.rows.iter().filter(|r| !r.crater_final).count();
     if open > 0 {
         html.push_str(&format!("<p>&ge;: in {open} of {} runs the projectile was still sinking when <code>run.duration</code> ended the run, so its crater is a lower bound (<code>crater_final</code> in <code>study.csv</code>); a longer window would give the final one.</p>", s.rows.len()));
     }
     let sums = s.summaries();
     if sums.iter().any(|c| c.runs > 1) {
-        html.push_str("<p>Each case over its bed realisations: the mean, its 95 % interval in brackets (Student t; for a quantity that cannot be negative, a force, a time, a depth, taken on the log scale so that it stays above zero; \"N = 2 only\" marks an interval from two values), and N, the realisations that have the quantity (P_a exists only where the projectile reached the plate); the analysis and the plots against the swept value use the means. <code>summary.csv</code> holds these with the standard deviation and the range.</p><table><thead><tr><th>case</th><th>swept</th><th>runs</th><th>C0 core</th><th>P_b (kN)</th><th>P_a (kN)</th><th>max (kN)</th><th>dt (ms)</th><th>dS (cm)</th><th>duration (ms)</th><th>crater (cm)</th><th>on plate</th></tr></thead><tbody>");
+        html.push_str("<details><summary>Each case over its realisations (also <code>summary.csv</code>)</summary><p>Each case over its bed realisations: the mean, its 95 % interval in brackets (Student t; for a quantity that cannot be negative, a force, a time, a depth, taken on the log scale so that it stays above zero; \"N = 2 only\" marks an interval from two values), and N, the realisations that have the quantity (P_a exists only where the projectile reached the plate); the analysis and the plots against the swept value use the means. <code>summary.csv</code> holds these with the standard deviation and the range.</p><table><thead><tr><th>case</th><th>swept</th><th>runs</th><th>C0 core</th><th>P_b (kN)</th><th>P_a (kN)</th><th>max (kN)</th><th>dt (ms)</th><th>dS (cm)</th><th>duration (ms)</th><th>crater (cm)</th><th>on plate</th></tr></thead><tbody>");
         let means = s.means();
         for (c, m) in sums.iter().zip(&means) {
             let cell = |name: &str, scale: f64, digits: usize| {
@@ -311,19 +330,7 @@ fn section(html: &mut String, s: &StudyResult, figs: &[(PathBuf, String)]) {
                 c.reached_plate.n
             );
         }
-        html.push_str("</tbody></table>");
-    }
-    for (stem, caption) in figs {
-        let svg = inline_svg(&stem.with_extension("svg"));
-        let _ = write!(
-            html,
-            "<figure>{svg}<figcaption>{} <a href=\"figures/{}.png\">PNG</a> <a href=\"figures/{}.svg\">SVG</a></figcaption></figure>",
-            esc(caption),
-            stem.file_name()
-                .map_or(String::new(), |n| n.to_string_lossy().into_owned()),
-            stem.file_name()
-                .map_or(String::new(), |n| n.to_string_lossy().into_owned()),
-        );
+        html.push_str("</tbody></table></details>");
     }
     if s.snaps.iter().any(|v| !v.is_empty()) {
         html.push_str("<h3>Force chains (Figs. 13-15)</h3><p>Contacts whose normal force exceeds the stated multiple of the mean contact force, in a vertical slab through the axis, as segments between grain centres (to the contact point for the plate, the wall and the projectile); line width and colour by force. Below each: the force on the bottom plate binned over the plate and as a radial profile.</p>");
@@ -480,6 +487,62 @@ const STYLE: &str = "body{font-family:sans-serif;max-width:1500px;margin:1em aut
 
 /// Write `dir/report.html` for the studies (their figures under `dir/figures/`). `notes` are
 /// paragraphs of plain text put under the comparison table.
+/// The report's first section, made from the rows alone: how many of each verdict, then
+/// the rows of each decided verdict by name, the differences first, each linked to its row.
+fn summary_section(html: &mut String, cmp: &[super::comparison::Comparison]) {
+    use crate::study::stats::Verdict;
+    let order = [
+        Verdict::Differs,
+        Verdict::Agrees,
+        Verdict::Consistent,
+        Verdict::CannotTell,
+        Verdict::NotSupported,
+    ];
+    let count = |v: Verdict| cmp.iter().filter(|c| c.verdict == v).count();
+    let counts: Vec<String> = order
+        .iter()
+        .filter(|&&v| count(v) > 0)
+        .map(|&v| format!("{} {}", count(v), v.word()))
+        .collect();
+    let _ = write!(
+        html,
+        "<h2>Summary</h2><p>Of the {} rows set against the paper's results and the published laws (<a href=\"#rows\">the table</a>): {}.</p><ul>",
+        cmp.len(),
+        esc(&counts.join(", "))
+    );
+    let say = |v: Verdict, head: &str| -> String {
+        let rows: Vec<String> = cmp
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| c.verdict == v)
+            .map(|(k, c)| {
+                format!(
+                    "<a href=\"#row-{k}\">{}</a> (paper {}; ours {})",
+                    esc(&c.what),
+                    esc(&c.paper),
+                    esc(&c.ours)
+                )
+            })
+            .collect();
+        if rows.is_empty() {
+            String::new()
+        } else {
+            format!("<li><b>{head}</b>: {}.</li>", rows.join("; "))
+        }
+    };
+    html.push_str(&say(Verdict::Differs, "Where we differ from the reference"));
+    html.push_str(&say(Verdict::Agrees, "Where we agree (our whole interval within the tolerance)"));
+    html.push_str(&say(Verdict::Consistent, "Consistent with the paper's single run"));
+    let open = count(Verdict::CannotTell);
+    if open > 0 {
+        let _ = write!(
+            html,
+            "<li><b>Undecided</b>: {open} rows cannot tell at these realisations (more realisations, or <code>realisations = \"auto\"</code>, narrow them).</li>"
+        );
+    }
+    html.push_str("</ul>");
+}
+
 pub fn write_report(
     dir: &Path,
     title: &str,
@@ -513,12 +576,13 @@ pub fn write_report(
         html.push_str("<p>Studies whose set-up (container, grains, material, projectile, release) is not the paper's §3-4 one are not compared with the paper's numbers.</p>");
     }
     if !cmp.is_empty() {
-        html.push_str("<h2>The paper's results beside ours</h2><p>Nothing here is tuned to agree: every constant is the paper's Table 1 value or derived from it (see the scenario below). Where we differ, the difference is reported as measured. Each row is judged by what the paper's value is. The paper's figures are single simulations: a value read from them is set against where one realisation of ours would fall, our 95 % prediction interval of one run (\"one run [a, b]\"), widened by the row's tolerance; it is <em>consistent</em> inside and <em>differs</em> outside (a single run cannot show more than that it lies within our scatter). A law or an average is set against our mean's 95 % interval by an equivalence rule: it <em>agrees</em> only when the whole interval lies within the tolerance of it, <em>differs</em> when it lies outside the interval widened by the tolerance, and <em>cannot tell</em> otherwise. A direction (rises, falls) is the sign of our rank correlation's interval. Intervals of a case's quantity are Student-t (on the log scale for a quantity that cannot be negative); of H_c, the crossing, the fits and the trends, a t-calibrated stratified bootstrap over the realisations; the coverage of each is measured (<code>sandbag coverage</code>, docs/validation.md). N is the realisations per case. <em>Not supported</em>: the study's cases do not cover what the row needs.</p><table class=\"cmp\"><thead><tr><th>result</th><th>paper</th><th>sandbag</th><th>verdict</th><th>judged by</th></tr></thead><tbody>");
-        for c in &cmp {
+        summary_section(&mut html, &cmp);
+        html.push_str("<h2 id=\"rows\">The paper's results beside ours</h2><p>Nothing here is tuned to agree: every constant is the paper's Table 1 value or derived from it (see the scenario below). Where we differ, the difference is reported as measured. Each row is judged by what the paper's value is. The paper's figures are single simulations: a value read from them is set against where one realisation of ours would fall, our 95 % prediction interval of one run (\"one run [a, b]\"), widened by the row's tolerance; it is <em>consistent</em> inside and <em>differs</em> outside (a single run cannot show more than that it lies within our scatter). A law or an average is set against our mean's 95 % interval by an equivalence rule: it <em>agrees</em> only when the whole interval lies within the tolerance of it, <em>differs</em> when it lies outside the interval widened by the tolerance, and <em>cannot tell</em> otherwise. A direction (rises, falls) is the sign of our rank correlation's interval. Intervals of a case's quantity are Student-t (on the log scale for a quantity that cannot be negative); of H_c, the crossing, the fits and the trends, a t-calibrated stratified bootstrap over the realisations; the coverage of each is measured (<code>sandbag coverage</code>, docs/validation.md). N is the realisations per case. <em>Not supported</em>: the study's cases do not cover what the row needs.</p><table class=\"cmp\"><thead><tr><th>result</th><th>paper</th><th>sandbag</th><th>verdict</th><th>judged by</th></tr></thead><tbody>");
+        for (k, c) in cmp.iter().enumerate() {
             let class = c.verdict.word().replace(' ', "-");
             let _ = write!(
                 html,
-                "<tr><td>{}</td><td>{}</td><td>{}</td><td class=\"{}\">{}</td><td>{}</td></tr>",
+                "<tr id=\"row-{k}\"><td>{}</td><td>{}</td><td>{}</td><td class=\"{}\">{}</td><td>{}</td></tr>",
                 esc(&c.what),
                 esc(&c.paper),
                 esc(&c.ours),
