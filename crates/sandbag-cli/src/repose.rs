@@ -6,7 +6,7 @@ use anyhow::{Result, bail};
 use std::path::PathBuf;
 use std::sync::atomic::Ordering;
 
-use sandbag::run::heap::MAX_HEAPS;
+use sandbag::setup::scenario::MAX_HEAPS;
 
 /// The most grains per heap `sandbag repose` takes.
 const GRAINS: (usize, usize) = (800, 20_000);

@@ -46,9 +46,6 @@ impl Default for HeapSpec {
 
 /// The source's radius, in mean grain diameters.
 pub const SOURCE_RADIUS_D: f64 = 2.5;
-/// The most heaps one measurement pours (`sandbag repose --realisations`,
-/// `analysis.repose_heaps`).
-pub const MAX_HEAPS: usize = 1000;
 /// Sectors the profile is taken in (its median over them is the heap's profile).
 pub const SECTORS: usize = 8;
 /// The flank fitted: from where the profile falls below this fraction of the apex height ...

@@ -414,6 +414,10 @@ pub const MAX_DURATION: f64 = 10.0;
 /// The most simulated time one settle of a bed's preparation may take (s): `bed.max_settle_time`.
 pub const MAX_SETTLE_TIME: f64 = 10.0;
 
+/// The most heaps one angle-of-repose measurement pours (`sandbag repose --realisations`, a
+/// study's `analysis.repose_heaps`): each is a pour of minutes.
+pub const MAX_HEAPS: usize = 1000;
+
 /// The most overlap, as a fraction of the reduced radius, that cohesion may hold two resting
 /// grains at (a fifth of the preparation's divergence threshold, `bed::BED_MAX_OVERLAP`).
 pub const MAX_COHESIVE_SINK: f64 = 0.05;

@@ -446,13 +446,13 @@ impl StudySpec {
             );
         }
         // Each heap is minutes of pouring: as many as `sandbag repose` takes.
-        if a.repose_heaps > crate::run::heap::MAX_HEAPS {
+        if a.repose_heaps > crate::setup::scenario::MAX_HEAPS {
             return bad(
                 "repose_heaps",
                 a.repose_heaps as f64,
                 &format!(
                     "must be 0 (none) to {} (each heap is a pour of minutes; 10 give the angle to about 0.5 deg)",
-                    crate::run::heap::MAX_HEAPS
+                    crate::setup::scenario::MAX_HEAPS
                 ),
             );
         }
