@@ -3,6 +3,9 @@
 use assert_cmd::Command;
 use std::path::Path;
 
+mod common;
+use common::lattice_bed_of;
+
 fn sandbag(cache: &Path) -> Command {
     let mut c = Command::cargo_bin("sandbag").unwrap();
     c.env("SANDBAG_CACHE", cache);
@@ -537,31 +540,6 @@ fn lattice_bed(dir: &Path) -> std::path::PathBuf {
     lattice_bed_of(dir, 2)
 }
 
-/// A square lattice of 4.5 mm grains, `layers` high, in the paper's cylinder.
-fn lattice_bed_of(dir: &Path, layers: usize) -> std::path::PathBuf {
-    let mut pos = Vec::new();
-    for i in -8..=8 {
-        for j in -8..=8 {
-            for k in 0..layers {
-                let p = [
-                    i as f64 * 4.6e-3,
-                    j as f64 * 4.6e-3,
-                    2.25e-3 + k as f64 * 4.5e-3,
-                ];
-                if p[0].hypot(p[1]) < 0.09 {
-                    pos.push(p);
-                }
-            }
-        }
-    }
-    let file = dir.join(format!("lattice-{layers}.data"));
-    std::fs::write(
-        &file,
-        sandbag::setup::lammps::write(&pos, &vec![4.5e-3; pos.len()], 2650.0, "lattice"),
-    )
-    .unwrap();
-    file
-}
 
 #[test]
 fn a_time_step_past_the_stability_limit_needs_a_flag_and_a_blow_up_stops_with_exit_3() {

@@ -8,6 +8,8 @@ use assert_cmd::Command;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
+mod common;
+
 const LIMIT: Duration = Duration::from_secs(120);
 
 fn sandbag(cache: &Path) -> Command {
@@ -27,30 +29,9 @@ fn mkfifo(p: &Path) -> bool {
         .is_ok_and(|s| s.success())
 }
 
-/// A square lattice of 4.5 mm grains, two layers, in the paper's cylinder.
+/// The two-layer lattice bed of `common`, as `DIR/lattice-2.data`.
 fn lattice_bed(dir: &Path) -> PathBuf {
-    let mut pos = Vec::new();
-    for i in -8..=8 {
-        for j in -8..=8 {
-            for k in 0..2 {
-                let p = [
-                    i as f64 * 4.6e-3,
-                    j as f64 * 4.6e-3,
-                    2.25e-3 + k as f64 * 4.5e-3,
-                ];
-                if p[0].hypot(p[1]) < 0.09 {
-                    pos.push(p);
-                }
-            }
-        }
-    }
-    let file = dir.join("bed.data");
-    std::fs::write(
-        &file,
-        sandbag::setup::lammps::write(&pos, &vec![4.5e-3; pos.len()], 2650.0, "lattice"),
-    )
-    .unwrap();
-    file
+    common::lattice_bed_of(dir, 2)
 }
 
 /// `--force` on a run folder whose `snapshots/` is a link removes the link, never the files it
@@ -61,6 +42,14 @@ fn force_never_reaches_outside_the_run_folder() {
     let t = tempfile::tempdir().unwrap();
     let dir = t.path().join("run");
     let bare = ["run", "--quiet", "--set", "bed.thickness=0", "--out"];
+    let forced = |dir: &Path| {
+        sandbag(t.path())
+            .args(bare)
+            .arg(dir)
+            .arg("--force")
+            .output()
+            .unwrap()
+    };
     let out = sandbag(t.path())
         .args(bare)
         .arg(&dir)
@@ -76,12 +65,7 @@ fn force_never_reaches_outside_the_run_folder() {
     std::os::unix::fs::symlink(&elsewhere, dir.join("snapshots")).unwrap();
     let before = std::fs::read_dir(&elsewhere).unwrap().count();
     assert!(before > 3, "{before} files moved");
-    let out = sandbag(t.path())
-        .args(bare)
-        .arg(&dir)
-        .arg("--force")
-        .output()
-        .unwrap();
+    let out = forced(&dir);
     let err = text(&out.stderr);
     assert!(out.status.success(), "{err}");
     assert_eq!(
@@ -96,12 +80,7 @@ fn force_never_reaches_outside_the_run_folder() {
     // A pipe where summary.json is: refused, the pipe kept, the run's other files too.
     std::fs::remove_file(dir.join("summary.json")).unwrap();
     if mkfifo(&dir.join("summary.json")) {
-        let out = sandbag(t.path())
-            .args(bare)
-            .arg(&dir)
-            .arg("--force")
-            .output()
-            .unwrap();
+        let out = forced(&dir);
         let err = text(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{err}");
         assert!(
@@ -116,12 +95,7 @@ fn force_never_reaches_outside_the_run_folder() {
     let theirs = t.path().join("home");
     std::fs::create_dir(&theirs).unwrap();
     std::fs::write(theirs.join("thesis.tex"), "mine").unwrap();
-    let out = sandbag(t.path())
-        .args(bare)
-        .arg(&theirs)
-        .arg("--force")
-        .output()
-        .unwrap();
+    let out = forced(&theirs);
     let err = text(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(err.contains("never held a run"), "{err}");
@@ -142,7 +116,7 @@ fn a_study_named_without_a_folder_stores_its_paths_absolute() {
     lattice_bed(cwd);
     std::fs::write(
         cwd.join("base.toml"),
-        "[bed]\nfrom = \"bed.data\"\n[run]\nduration = 0.002\n",
+        "[bed]\nfrom = \"lattice-2.data\"\n[run]\nduration = 0.002\n",
     )
     .unwrap();
     std::fs::write(
@@ -160,7 +134,7 @@ fn a_study_named_without_a_folder_stores_its_paths_absolute() {
     }
     let case = cwd.join("studies/st/cases/case-000");
     let stored = std::fs::read_to_string(case.join("scenario.toml")).unwrap();
-    let bed = cwd.canonicalize().unwrap().join("bed.data");
+    let bed = cwd.canonicalize().unwrap().join("lattice-2.data");
     assert!(
         stored.contains(&format!("from = {:?}", bed.to_str().unwrap())),
         "{stored}"
@@ -329,7 +303,7 @@ fn long_loops_end_on_a_signal() {
         (
             "bench",
             // A bed from a file: no preparation, the signal comes in the timed steps.
-            vec!["bench", "--bed", "bed.data", "--steps", "5000000", "--threads-list", "1"],
+            vec!["bench", "--bed", "lattice-2.data", "--steps", "5000000", "--threads-list", "1"],
             2000,
         ),
         (
