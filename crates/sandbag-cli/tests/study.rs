@@ -360,7 +360,9 @@ fn bad_studies_are_refused_with_the_key_named() {
     let text = String::from_utf8_lossy(&r.stdout);
     assert!(
         text.contains("# deposits 3 beds of H = 0.08 m")
-            && text.contains("# cost (estimate, the developers' machine): 63 runs"),
+            && text.contains("# cost (estimate at ")
+            && text.contains("particle-steps/s per thread")
+            && text.contains("): 63 runs"),
         "{text}"
     );
     let slurm = t.path().join("laws-slurm");
