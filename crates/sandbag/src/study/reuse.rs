@@ -45,6 +45,11 @@ pub fn physics_key(s: &Scenario, pour: Pour) -> String {
         p.bed = Default::default();
         p.bed.thickness = 0.0;
     }
+    // A bed read from a file draws nothing either: the seed only makes a deposited bed's
+    // cloud (`setup::bed::generate`), so its realisations are one run's copies.
+    if !s.bed.from.is_empty() {
+        p.run.seed = 0;
+    }
     // The program and the bed preparation's revision too: a run of an older sandbag, or on
     // a bed prepared another way, is not the same physics whatever its scenario says.
     let mut key = format!(
@@ -208,6 +213,12 @@ mod tests {
         assert_ne!(k(&a), k(&c));
         let d = a.with_sets(&["run.seed=2".into()]).unwrap();
         assert_ne!(k(&a), k(&d));
+        // A bare plate and a bed from a file draw nothing: the seed is not their physics.
+        for base in ["bed.thickness=0", "bed.from=\"/nonexistent/bed.data\""] {
+            let one = a.with_sets(&[base.into()]).unwrap();
+            let other = one.with_sets(&["run.seed=2".into()]).unwrap();
+            assert_eq!(k(&one), k(&other), "{base}");
+        }
         // A packing target that resolved to the friction the other bed was deposited with.
         let t = a
             .with_sets(&[

@@ -315,6 +315,12 @@ fn section(html: &mut String, s: &StudyResult, figs: &[(PathBuf, String)]) {
                 c.runs,
                 if c.diverged > 0 {
                     format!(" ({} diverged)", c.diverged)
+                } else if c.runs > 1
+                    && c.stat("particles").is_some_and(|p| p.mean == 0.0)
+                {
+                    // No bed: nothing is drawn at random, every realisation is one run's copy
+                    // (`study::reuse`), and its interval is that run's value.
+                    " (no bed: one run, copied; nothing random)".to_string()
                 } else {
                     String::new()
                 },
