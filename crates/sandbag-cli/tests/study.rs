@@ -175,6 +175,8 @@ fn a_study_writes_one_row_per_case_with_the_peaks_told_apart() {
         .find("<details><summary>Every run: 3 rows")
         .expect("the runs folded");
     assert!(first_figure < runs, "a figure before the table of runs");
+    // A file that opens at once and can be mailed: this study's is about 0.3 MB.
+    assert!(html.len() < 1_000_000, "report.html is {} bytes", html.len());
 }
 
 #[test]
