@@ -230,7 +230,11 @@ impl Stat {
     }
 
     fn n_text(&self) -> String {
-        if self.n == 2 {
+        // Every realisation the same value: a case that draws nothing at random (a bare
+        // plate, a bed from a file), whose interval is that value, not a small sample's.
+        if self.n > 1 && self.min == self.max {
+            format!("{}, all the same: nothing random", self.n)
+        } else if self.n == 2 {
             "2 only: an interval from two values".to_string()
         } else {
             self.n.to_string()
@@ -1082,6 +1086,10 @@ mod tests {
         let t = Stat::of_positive(&[4.0, 5.0]).unwrap().text(2);
         assert!(t.contains("N = 2 only"), "{t}");
         assert!(!Stat::of(&[4.0, 5.0, 6.0]).unwrap().text(2).contains("only"));
+        // The same value twice (a bare plate's copies): said so, not "two values".
+        let same = Stat::of_positive(&[13.48, 13.48]).unwrap().text(2);
+        assert!(same.contains("N = 2, all the same: nothing random"), "{same}");
+        assert!(!same.contains("only"), "{same}");
     }
 
     #[test]

@@ -1211,7 +1211,11 @@ pub(crate) mod tests {
         let p0 = row(&c, "P0");
         assert_eq!(p0.verdict, Verdict::Consistent, "{p0:?}");
         assert_eq!(p0.reference, Reference::SingleRun, "{p0:?}");
-        assert!(p0.ours.contains("(N = 3)"), "{p0:?}");
+        // The bare plate draws nothing at random: its three realisations are alike.
+        assert!(
+            p0.ours.contains("(N = 3, all the same: nothing random)"),
+            "{p0:?}"
+        );
         assert!(p0.ours.contains("one run ["), "{p0:?}");
         assert_eq!(
             row(&c, "max peak at H = 0.8 cm").verdict,
