@@ -191,9 +191,8 @@ fn coverage(
     let pool = match pool {
         Some(p) => {
             // A regular file of a sane size only: a FIFO would block, /dev/zero never end.
-            let text = sandbag::files::read_input_text(p, 256 << 20).map_err(|e| {
-                anyhow::anyhow!("--pool = {} is invalid: {e}", p.display())
-            })?;
+            let text = sandbag::files::read_input_text(p, 256 << 20)
+                .map_err(|e| anyhow::anyhow!("--pool = {} is invalid: {e}", p.display()))?;
             Pool::parse(&text, &p.display().to_string()).map_err(|e| anyhow::anyhow!(e))?
         }
         None => Pool::builtin(),

@@ -540,7 +540,6 @@ fn lattice_bed(dir: &Path) -> std::path::PathBuf {
     lattice_bed_of(dir, 2)
 }
 
-
 #[test]
 fn a_time_step_past_the_stability_limit_needs_a_flag_and_a_blow_up_stops_with_exit_3() {
     let t = tempfile::tempdir().unwrap();
@@ -1131,7 +1130,13 @@ fn hostile_inputs_end_with_a_clear_error_and_nothing_lost() {
     );
     // No gravity and a bed to deposit: its grains would float where they were made.
     expect(
-        &["run", "--set", "run.gravity=0", "--set", "projectile.speed=1"],
+        &[
+            "run",
+            "--set",
+            "run.gravity=0",
+            "--set",
+            "projectile.speed=1",
+        ],
         2,
         "run.gravity = 0.0: must be > 0 for a bed to be deposited",
     );

@@ -196,7 +196,14 @@ fn a_projectile_through_the_plate_is_caught_as_diverged() {
     let t = tempfile::tempdir().unwrap();
     for release in ["projectile.speed=1000", "projectile.release_height=1e5"] {
         let out = sandbag(t.path())
-            .args(["run", "--quiet", "--set", "bed.thickness=0", "--set", release])
+            .args([
+                "run",
+                "--quiet",
+                "--set",
+                "bed.thickness=0",
+                "--set",
+                release,
+            ])
             .arg("--out")
             .arg(t.path().join("refused"))
             .output()
@@ -247,7 +254,12 @@ fn a_hooke_bed_is_prepared_and_dropped_on_both_dampings() {
         let dir = t.path().join(damping);
         let out = sandbag(t.path())
             .args(["run", "--quiet"])
-            .args(["--set", "bed.thickness=0.006", "--set", "container.radius=0.04"])
+            .args([
+                "--set",
+                "bed.thickness=0.006",
+                "--set",
+                "container.radius=0.04",
+            ])
             .args(["--set", "material.normal_model=\"hooke\"", "--set"])
             .arg(format!("material.damping_model=\"{damping}\""))
             .args(["--set", "run.duration=0.004", "--out"])
@@ -268,7 +280,10 @@ fn a_hooke_bed_is_prepared_and_dropped_on_both_dampings() {
 
 /// Send SIGTERM to `child` once `after` has passed; how long it then took to end, its exit
 /// code and its stderr.
-fn terminate_after(mut child: std::process::Child, after: Duration) -> (Duration, Option<i32>, String) {
+fn terminate_after(
+    mut child: std::process::Child,
+    after: Duration,
+) -> (Duration, Option<i32>, String) {
     std::thread::sleep(after);
     assert!(
         child.try_wait().unwrap().is_none(),
@@ -297,21 +312,40 @@ fn long_loops_end_on_a_signal() {
     let cases: [(&str, Vec<&str>, u64); 3] = [
         (
             "repose",
-            [&["repose", "--quiet"][..], &slow_calibration, &["--out", "rep"]].concat(),
+            [
+                &["repose", "--quiet"][..],
+                &slow_calibration,
+                &["--out", "rep"],
+            ]
+            .concat(),
             1500,
         ),
         (
             "bench",
             // A bed from a file: no preparation, the signal comes in the timed steps.
-            vec!["bench", "--bed", "lattice-2.data", "--steps", "5000000", "--threads-list", "1"],
+            vec![
+                "bench",
+                "--bed",
+                "lattice-2.data",
+                "--steps",
+                "5000000",
+                "--threads-list",
+                "1",
+            ],
             2000,
         ),
         (
             // 5 million grains to place: about 15 s of generation alone.
             "generation",
             vec![
-                "run", "--quiet", "--set", "container.radius=5", "--set", "bed.thickness=0.005",
-                "--out", "wide",
+                "run",
+                "--quiet",
+                "--set",
+                "container.radius=5",
+                "--set",
+                "bed.thickness=0.005",
+                "--out",
+                "wide",
             ],
             3000,
         ),
@@ -326,7 +360,10 @@ fn long_loops_end_on_a_signal() {
             .spawn()
             .unwrap();
         let (took, code, err) = terminate_after(child, Duration::from_millis(after));
-        assert!(took.as_secs_f64() < 1.0, "{name}: ended {took:?} after SIGTERM: {err}");
+        assert!(
+            took.as_secs_f64() < 1.0,
+            "{name}: ended {took:?} after SIGTERM: {err}"
+        );
         assert_eq!(code, Some(130), "{name}: {err}");
     }
 }
@@ -348,8 +385,20 @@ fn inputs_are_read_from_regular_files_only() {
         vec!["show".to_string(), f.clone()],
         vec!["run".into(), f.clone(), "--out".into(), "x".into()],
         vec!["study".into(), f.clone()],
-        vec!["run".into(), "--set".into(), bed_fifo, "--out".into(), "x".into()],
-        vec!["run".into(), "--set".into(), zero, "--out".into(), "x".into()],
+        vec![
+            "run".into(),
+            "--set".into(),
+            bed_fifo,
+            "--out".into(),
+            "x".into(),
+        ],
+        vec![
+            "run".into(),
+            "--set".into(),
+            zero,
+            "--out".into(),
+            "x".into(),
+        ],
     ] {
         let out = sandbag(t.path())
             .current_dir(t.path())
@@ -378,7 +427,10 @@ fn my_start_time() -> String {
 fn locks_tell_their_holder_from_a_reused_pid() {
     let t = tempfile::tempdir().unwrap();
     let cache = t.path().join("cache");
-    let sets = ["bed.thickness=0.006".to_string(), "container.radius=0.04".to_string()];
+    let sets = [
+        "bed.thickness=0.006".to_string(),
+        "container.radius=0.04".to_string(),
+    ];
     let (s, _) = sandbag::setup::scenario::Scenario::resolve(None, None, &sets).unwrap();
     let lock = sandbag::setup::cache::path_for(&cache, &s.bed_spec()).with_extension("lock");
     std::fs::create_dir_all(lock.parent().unwrap()).unwrap();
@@ -405,16 +457,32 @@ fn locks_tell_their_holder_from_a_reused_pid() {
         .unwrap();
     let err = text(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
-    assert!(err.contains(&format!("pid {}", std::process::id())), "{err}");
+    assert!(
+        err.contains(&format!("pid {}", std::process::id())),
+        "{err}"
+    );
     let run = t.path().join("r");
     std::fs::write(run.join(".sandbag.lock"), &me).unwrap();
     let out = sandbag(t.path())
-        .args(["run", "--quiet", "--set", "bed.thickness=0", "--force", "--out"])
+        .args([
+            "run",
+            "--quiet",
+            "--set",
+            "bed.thickness=0",
+            "--force",
+            "--out",
+        ])
         .arg(&run)
         .output()
         .unwrap();
     let err = text(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
-    assert!(err.contains(&format!("pid {}", std::process::id())), "{err}");
-    assert!(run.join("summary.json").is_file(), "the held run's files kept");
+    assert!(
+        err.contains(&format!("pid {}", std::process::id())),
+        "{err}"
+    );
+    assert!(
+        run.join("summary.json").is_file(),
+        "the held run's files kept"
+    );
 }

@@ -176,7 +176,11 @@ fn a_study_writes_one_row_per_case_with_the_peaks_told_apart() {
         .expect("the runs folded");
     assert!(first_figure < runs, "a figure before the table of runs");
     // A file that opens at once and can be mailed: this study's is about 0.3 MB.
-    assert!(html.len() < 1_000_000, "report.html is {} bytes", html.len());
+    assert!(
+        html.len() < 1_000_000,
+        "report.html is {} bytes",
+        html.len()
+    );
 }
 
 #[test]

@@ -125,7 +125,9 @@ pub fn read_input_text(path: &Path, limit: u64) -> std::io::Result<String> {
 /// the way must take a new file (a probe written and removed).
 pub fn check_output(path: &Path, folder: bool) -> Result<(), String> {
     if let Ok(m) = std::fs::symlink_metadata(path) {
-        let t = std::fs::metadata(path).map(|m| m.file_type()).unwrap_or(m.file_type());
+        let t = std::fs::metadata(path)
+            .map(|m| m.file_type())
+            .unwrap_or(m.file_type());
         if folder && !t.is_dir() {
             return Err("exists and is not a folder".into());
         }
@@ -133,10 +135,16 @@ pub fn check_output(path: &Path, folder: bool) -> Result<(), String> {
             return Err("is a folder".into());
         }
         if !folder && !t.is_file() && !t.is_symlink() {
-            return Err("is not a regular file (a pipe, a socket or a device): it is left alone".into());
+            return Err(
+                "is not a regular file (a pipe, a socket or a device): it is left alone".into(),
+            );
         }
     }
-    let mut at = if folder { path } else { path.parent().unwrap_or(Path::new(".")) };
+    let mut at = if folder {
+        path
+    } else {
+        path.parent().unwrap_or(Path::new("."))
+    };
     if at.as_os_str().is_empty() {
         at = Path::new(".");
     }
@@ -166,7 +174,10 @@ pub fn free_bytes(path: &Path) -> Option<f64> {
     use std::os::unix::ffi::OsStrExt;
     let mut at = path;
     while !at.exists() {
-        at = at.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        at = at
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
     }
     let c = std::ffi::CString::new(at.as_os_str().as_bytes()).ok()?;
     // SAFETY: a zeroed statvfs is a valid value of this plain C struct; statvfs(3) below gets

@@ -144,9 +144,14 @@ pub fn lock_folder(dir: &Path) -> Result<FolderLock> {
 /// Whether `dir` holds (or held) a run of sandbag's: its scenario, summary, checkpoint or
 /// record, as regular files (a link of that name proves nothing).
 fn holds_a_run(dir: &Path) -> bool {
-    ["scenario.toml", "summary.json", CHECKPOINT, crate::output::record::WRITTEN]
-        .iter()
-        .any(|n| std::fs::symlink_metadata(dir.join(n)).is_ok_and(|m| m.is_file()))
+    [
+        "scenario.toml",
+        "summary.json",
+        CHECKPOINT,
+        crate::output::record::WRITTEN,
+    ]
+    .iter()
+    .any(|n| std::fs::symlink_metadata(dir.join(n)).is_ok_and(|m| m.is_file()))
 }
 
 /// Whether the entries of `dir` other than the lock and a killed writer's temporaries are
@@ -241,7 +246,9 @@ pub fn prepare_run_folder(dir: &Path, force: bool) -> Result<(FolderLock, Vec<St
                 return Err(Error::option(
                     "out",
                     dir.display(),
-                    format!("with --force: its {name} is {kind}, not a file sandbag wrote; it is left alone: move it, or use another folder"),
+                    format!(
+                        "with --force: its {name} is {kind}, not a file sandbag wrote; it is left alone: move it, or use another folder"
+                    ),
                 ));
             }
         }
@@ -295,7 +302,9 @@ pub fn prepare_run_folder(dir: &Path, force: bool) -> Result<(FolderLock, Vec<St
                 continue;
             }
             // A file, or a link (removed, not followed); a folder of a listed name is left.
-            if std::fs::symlink_metadata(&p).is_ok_and(|m| !m.is_dir() && special_kind(&p).is_none()) {
+            if std::fs::symlink_metadata(&p)
+                .is_ok_and(|m| !m.is_dir() && special_kind(&p).is_none())
+            {
                 std::fs::remove_file(&p).map_err(Error::io(&p))?;
                 files += 1;
             }
@@ -446,7 +455,11 @@ pub fn resume(dir: &Path, hooks: &Hooks) -> Result<(Scenario, RunReport)> {
     // The checkpoint named instead of its folder: its folder is meant.
     let dir = match dir.parent() {
         Some(up) if dir.is_file() && dir.file_name().is_some_and(|n| n == CHECKPOINT) => {
-            if up.as_os_str().is_empty() { Path::new(".") } else { up }
+            if up.as_os_str().is_empty() {
+                Path::new(".")
+            } else {
+                up
+            }
         }
         _ => dir,
     };
@@ -495,7 +508,11 @@ pub fn resume(dir: &Path, hooks: &Hooks) -> Result<(Scenario, RunReport)> {
             "{}: bed.from = {:?} {} since this run began (FNV-1a {} then): its checkpoint is of the bed as it was; `sandbag run` with the same scenario starts it afresh on the file as it is",
             dir.display(),
             s.bed.from,
-            if now.is_some() { "has changed" } else { "can no longer be read" },
+            if now.is_some() {
+                "has changed"
+            } else {
+                "can no longer be read"
+            },
             ck.bed_file_fnv1a.as_deref().unwrap_or("-")
         )));
     }

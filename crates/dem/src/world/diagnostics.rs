@@ -262,7 +262,11 @@ impl World {
         if let Some(b) = &self.state.body {
             for (w, wall) in self.state.walls.iter().enumerate() {
                 if wall.shape.passed(b.pos, b.radius) {
-                    return Err(fail(None, b.pos, format!("the body passed through wall {w}")));
+                    return Err(fail(
+                        None,
+                        b.pos,
+                        format!("the body passed through wall {w}"),
+                    ));
                 }
                 if let Some((delta, _)) = wall.shape.touch(b.pos, b.radius)
                     && delta > max_overlap * b.radius

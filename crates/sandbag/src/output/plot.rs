@@ -562,7 +562,11 @@ mod tests {
         let (x0, x1) = (0.0, (n - 1) as f64 * 1e-6);
         let columns = 600;
         let d = decimate(&pts, x0, x1, columns);
-        assert!(d.len() <= 4 * (columns + 1) && d.len() < n / 8, "{} points", d.len());
+        assert!(
+            d.len() <= 4 * (columns + 1) && d.len() < n / 8,
+            "{} points",
+            d.len()
+        );
         for k in [1234, 9876, 17_001] {
             assert!(d.contains(&pts[k]), "the peak at sample {k} kept");
         }

@@ -409,7 +409,10 @@ impl BedSpec {
             DemError::Calibration(why) => {
                 let cohesion = match self.cohesion {
                     dem::Cohesion::Sjkr(c) => {
-                        format!(", material.cohesion_energy_density = {:?} J/m^3", c.energy_density)
+                        format!(
+                            ", material.cohesion_energy_density = {:?} J/m^3",
+                            c.energy_density
+                        )
                     }
                     _ => String::new(),
                 };

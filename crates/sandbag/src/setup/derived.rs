@@ -288,7 +288,10 @@ pub fn vtk_volume(s: &Scenario) -> Option<(f64, f64)> {
         0
     };
     let frames = (s.run.duration / every).floor() + 1.0;
-    Some((frames, frames * (grains.max(1) as f64) * VTK_BYTES_PER_GRAIN))
+    Some((
+        frames,
+        frames * (grains.max(1) as f64) * VTK_BYTES_PER_GRAIN,
+    ))
 }
 
 impl Cost {
@@ -333,8 +336,7 @@ pub fn cost(s: &Scenario) -> crate::Result<Cost> {
         0.0
     };
     // This machine's own speed where its runs recorded one (the user's bed cache).
-    let (rate, speed_source) =
-        crate::setup::speed::known(Some(&crate::setup::cache::cache_dir()));
+    let (rate, speed_source) = crate::setup::speed::known(Some(&crate::setup::cache::cache_dir()));
     Ok(Cost {
         grains,
         drop_particle_steps,

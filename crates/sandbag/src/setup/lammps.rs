@@ -72,7 +72,10 @@ pub fn xz_compress(bytes: &[u8]) -> Result<Vec<u8>, String> {
         .map_err(|_| "xz's input thread panicked".to_string())?
         .map_err(|e| format!("writing to xz: {e}"))?;
     if !out.status.success() {
-        return Err(format!("xz failed: {}", String::from_utf8_lossy(&out.stderr).trim()));
+        return Err(format!(
+            "xz failed: {}",
+            String::from_utf8_lossy(&out.stderr).trim()
+        ));
     }
     Ok(out.stdout)
 }
@@ -125,7 +128,13 @@ pub fn content_hash(path: &std::path::Path) -> std::io::Result<String> {
     if let Some(h) = memo.lock().unwrap_or_else(|e| e.into_inner()).get(&seen) {
         return Ok(h.clone());
     }
-    let h = format!("{:016x}", crate::files::fnv1a(&crate::files::read_input(path, crate::files::MAX_INPUT_BYTES)?));
+    let h = format!(
+        "{:016x}",
+        crate::files::fnv1a(&crate::files::read_input(
+            path,
+            crate::files::MAX_INPUT_BYTES
+        )?)
+    );
     memo.lock()
         .unwrap_or_else(|e| e.into_inner())
         .insert(seen, h.clone());
@@ -223,7 +232,11 @@ fn parse_admitting(
                     if x.is_finite() {
                         Ok(x)
                     } else {
-                        Err(err(format!("column {}: `{}` is not a finite number", k + 1, f[k])))
+                        Err(err(format!(
+                            "column {}: `{}` is not a finite number",
+                            k + 1,
+                            f[k]
+                        )))
                     }
                 })
         };

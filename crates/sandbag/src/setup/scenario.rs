@@ -1393,7 +1393,15 @@ fn pos(key: &str, v: f64) -> Result<(), ScenarioError> {
     if v > 0.0 && v.is_finite() {
         Ok(())
     } else {
-        bad(key, v, if v.is_nan() || v > 0.0 { "must be a finite number > 0" } else { "must be > 0" })
+        bad(
+            key,
+            v,
+            if v.is_nan() || v > 0.0 {
+                "must be a finite number > 0"
+            } else {
+                "must be > 0"
+            },
+        )
     }
 }
 
@@ -1402,7 +1410,15 @@ fn nonneg(key: &str, v: f64) -> Result<(), ScenarioError> {
     if v >= 0.0 && v.is_finite() {
         Ok(())
     } else {
-        bad(key, v, if v.is_nan() || v > 0.0 { "must be a finite number >= 0" } else { "must be >= 0" })
+        bad(
+            key,
+            v,
+            if v.is_nan() || v > 0.0 {
+                "must be a finite number >= 0"
+            } else {
+                "must be >= 0"
+            },
+        )
     }
 }
 

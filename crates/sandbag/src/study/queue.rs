@@ -329,7 +329,11 @@ pub fn run_studies(works: &[Work], jobs: usize, hooks: &StudyHooks) -> Result<Ve
                     rayon::scope(|_| pipeline::bed_for(spec, Some(&caches[*work]), &quiet[*work]))
                 });
                 r.map(|_| ()).map_err(|e| {
-                    e.within(format!("{}: shared bed H = {} m", name(*work), spec.thickness))
+                    e.within(format!(
+                        "{}: shared bed H = {} m",
+                        name(*work),
+                        spec.thickness
+                    ))
                 })
             }
             Job::Run { work, case } => {

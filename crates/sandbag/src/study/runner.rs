@@ -44,7 +44,11 @@ fn open_folder(
         return Ok(None);
     }
     if out.exists() && !out.is_dir() {
-        return Err(Error::option("out", out.display(), "exists and is not a folder"));
+        return Err(Error::option(
+            "out",
+            out.display(),
+            "exists and is not a folder",
+        ));
     }
     let created = !out.exists();
     std::fs::create_dir_all(out).map_err(Error::io(out))?;

@@ -282,12 +282,13 @@ impl StudySpec {
             ));
         }
         let p = Path::new(name_or_path);
-        let text = crate::files::read_input_text(p, crate::files::MAX_TEXT_INPUT_BYTES).map_err(|e| {
-            format!(
-                "{name_or_path}: not a built-in study ({}) and not a readable file: {e}",
-                BUILTINS.join(", ")
-            )
-        })?;
+        let text =
+            crate::files::read_input_text(p, crate::files::MAX_TEXT_INPUT_BYTES).map_err(|e| {
+                format!(
+                    "{name_or_path}: not a built-in study ({}) and not a readable file: {e}",
+                    BUILTINS.join(", ")
+                )
+            })?;
         let mut s = Self::from_toml(&text)
             .map_err(|e| crate::setup::scenario::in_words(&format!("{}: {e}", p.display())))?;
         if s.name.is_empty() {

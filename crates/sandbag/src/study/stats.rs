@@ -1088,7 +1088,10 @@ mod tests {
         assert!(!Stat::of(&[4.0, 5.0, 6.0]).unwrap().text(2).contains("only"));
         // The same value twice (a bare plate's copies): said so, not "two values".
         let same = Stat::of_positive(&[13.48, 13.48]).unwrap().text(2);
-        assert!(same.contains("N = 2, all the same: nothing random"), "{same}");
+        assert!(
+            same.contains("N = 2, all the same: nothing random"),
+            "{same}"
+        );
         assert!(!same.contains("only"), "{same}");
     }
 

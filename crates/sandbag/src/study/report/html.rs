@@ -315,9 +315,7 @@ fn section(html: &mut String, s: &StudyResult, figs: &[(PathBuf, String)]) {
                 c.runs,
                 if c.diverged > 0 {
                     format!(" ({} diverged)", c.diverged)
-                } else if c.runs > 1
-                    && c.stat("particles").is_some_and(|p| p.mean == 0.0)
-                {
+                } else if c.runs > 1 && c.stat("particles").is_some_and(|p| p.mean == 0.0) {
                     // No bed: nothing is drawn at random, every realisation is one run's copy
                     // (`study::reuse`), and its interval is that run's value.
                     " (no bed: one run, copied; nothing random)".to_string()
@@ -537,8 +535,14 @@ fn summary_section(html: &mut String, cmp: &[super::comparison::Comparison]) {
         }
     };
     html.push_str(&say(Verdict::Differs, "Where we differ from the reference"));
-    html.push_str(&say(Verdict::Agrees, "Where we agree (our whole interval within the tolerance)"));
-    html.push_str(&say(Verdict::Consistent, "Consistent with the paper's single run"));
+    html.push_str(&say(
+        Verdict::Agrees,
+        "Where we agree (our whole interval within the tolerance)",
+    ));
+    html.push_str(&say(
+        Verdict::Consistent,
+        "Consistent with the paper's single run",
+    ));
     let open = count(Verdict::CannotTell);
     if open > 0 {
         let _ = write!(
