@@ -125,6 +125,8 @@ pub fn read_input_text(path: &Path, limit: u64) -> std::io::Result<String> {
 /// the way must take a new file (a probe written and removed).
 pub fn check_output(path: &Path, folder: bool) -> Result<(), String> {
     if let Ok(m) = std::fs::symlink_metadata(path) {
+        // A link judged by what it points to; one to nowhere keeps its own type here and is
+        // refused by `write_atomic`, naming it.
         let t = std::fs::metadata(path)
             .map(|m| m.file_type())
             .unwrap_or(m.file_type());

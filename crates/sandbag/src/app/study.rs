@@ -61,9 +61,10 @@ impl StudyPlan {
     pub fn cost(&self) -> Result<StudyCost> {
         let mut deposited: Vec<crate::setup::bed::BedSpec> = Vec::new();
         let (mut drop_s, mut bed_s) = (0.0, 0.0);
-        // (Each case's `cost` reads this machine's recorded speed, the same for all.)
+        // This machine's recorded speed, read once for every case.
+        let speed = crate::setup::speed::known(Some(&crate::setup::cache::cache_dir()));
         for c in &self.cases {
-            let cost = crate::setup::derived::cost(&c.scenario)?;
+            let cost = crate::setup::derived::cost_at(&c.scenario, speed.clone())?;
             drop_s += cost.drop_s;
             if c.scenario.bed.thickness <= 0.0 || !c.scenario.bed.from.is_empty() {
                 continue;
@@ -86,7 +87,7 @@ impl StudyPlan {
                 .collect(),
             drop_s,
             bed_s,
-            speed_source: crate::setup::speed::known(Some(&crate::setup::cache::cache_dir())).1,
+            speed_source: speed.1,
         })
     }
 }

@@ -443,21 +443,25 @@ pub fn cloud_height(spec: &BedSpec, count: usize) -> f64 {
         / (PI * rc * rc * spec.prep.generation_fraction)
 }
 
-/// The cells across and up of `generate`'s hash grid (cells of side d_max over the cloud):
-/// `check_resources` bounds their memory before any is allocated.
-pub fn generation_grid(spec: &BedSpec, count: usize) -> (usize, usize) {
-    let cell = spec.d_max;
-    let n_xy = (2.0 * spec.container_radius / cell).ceil() as usize + 1;
-    let n_z = (cloud_height(spec, count) / cell).ceil() as usize + 2;
-    (n_xy, n_z)
-}
-
-/// Bytes of `generate`'s hash grid (an empty `Vec<u32>` a cell), as f64 so that an absurd
-/// scenario's count does not overflow.
-pub fn generation_grid_bytes(spec: &BedSpec, count: usize) -> f64 {
+/// The cells across and up of `generate`'s hash grid (cells of side d_max over the cloud),
+/// as f64 so that an absurd scenario's count does not overflow: `check_resources` bounds
+/// their memory before any is allocated.
+fn grid_cells(spec: &BedSpec, count: usize) -> (f64, f64) {
     let cell = spec.d_max;
     let n_xy = (2.0 * spec.container_radius / cell).ceil() + 1.0;
     let n_z = (cloud_height(spec, count) / cell).ceil() + 2.0;
+    (n_xy, n_z)
+}
+
+/// `grid_cells` as `generate` allocates them.
+fn generation_grid(spec: &BedSpec, count: usize) -> (usize, usize) {
+    let (n_xy, n_z) = grid_cells(spec, count);
+    (n_xy as usize, n_z as usize)
+}
+
+/// Bytes of `generate`'s hash grid (an empty `Vec<u32>` a cell).
+pub fn generation_grid_bytes(spec: &BedSpec, count: usize) -> f64 {
+    let (n_xy, n_z) = grid_cells(spec, count);
     n_xy * n_xy * n_z * std::mem::size_of::<Vec<u32>>() as f64
 }
 

@@ -8,10 +8,14 @@ use std::sync::{Arc, Mutex, OnceLock};
 
 use crate::files::fnv1a;
 
+/// The environment variable `k`; an empty one counts as unset (else the cache would land in
+/// the current folder).
+fn var(k: &str) -> Option<std::ffi::OsString> {
+    std::env::var_os(k).filter(|v| !v.is_empty())
+}
+
 /// The cache folder: `$SANDBAG_CACHE`, else `$XDG_CACHE_HOME/sandbag`, else `~/.cache/sandbag`.
 pub fn cache_dir() -> PathBuf {
-    // An empty variable counts as unset (else the cache would land in the current folder).
-    let var = |k: &str| std::env::var_os(k).filter(|v| !v.is_empty());
     if let Some(d) = var("SANDBAG_CACHE") {
         return PathBuf::from(d);
     }
@@ -28,7 +32,6 @@ pub fn cache_dir() -> PathBuf {
 /// `HOME` (nor `SANDBAG_CACHE`, `XDG_CACHE_HOME`) it is under the temporary folder, which a
 /// reboot may empty. None when it is the user's own.
 pub fn cache_dir_warning() -> Option<String> {
-    let var = |k: &str| std::env::var_os(k).filter(|v| !v.is_empty());
     if var("SANDBAG_CACHE").is_some() || var("XDG_CACHE_HOME").is_some() || var("HOME").is_some() {
         return None;
     }

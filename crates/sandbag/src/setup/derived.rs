@@ -313,8 +313,17 @@ impl Cost {
     }
 }
 
-/// The cost of a run of `s` (`Cost`).
+/// The cost of a run of `s` (`Cost`) at this machine's recorded speed.
 pub fn cost(s: &Scenario) -> crate::Result<Cost> {
+    cost_at(
+        s,
+        crate::setup::speed::known(Some(&crate::setup::cache::cache_dir())),
+    )
+}
+
+/// The cost of a run of `s` at `speed` (particle-steps per thread-second, and where it comes
+/// from in words: `setup::speed::known`), read once for a study's many cases.
+pub fn cost_at(s: &Scenario, speed: (f64, String)) -> crate::Result<Cost> {
     let spec = s.bed_spec();
     let dt = spec.dt()?;
     let grains = if s.bed.thickness > 0.0 {
@@ -335,8 +344,7 @@ pub fn cost(s: &Scenario) -> crate::Result<Cost> {
     } else {
         0.0
     };
-    // This machine's own speed where its runs recorded one (the user's bed cache).
-    let (rate, speed_source) = crate::setup::speed::known(Some(&crate::setup::cache::cache_dir()));
+    let (rate, speed_source) = speed;
     Ok(Cost {
         grains,
         drop_particle_steps,

@@ -42,7 +42,8 @@ pub fn case_state(dir: &Path, expect: &Scenario) -> CaseState {
         if let Some(why) = foreign_run(dir, expect) {
             return CaseState::Stale(why);
         }
-        if let Some(why) = stale_bed_file(dir, &s) {
+        // The run is of `expect` (above): its bed file is `expect`'s.
+        if let Some(why) = stale_bed_file(expect, &s) {
             return CaseState::Stale(why);
         }
         return CaseState::Done(Box::new(s));
@@ -70,15 +71,9 @@ fn foreign_run(dir: &Path, expect: &Scenario) -> Option<String> {
     }
 }
 
-/// Why the finished run in `dir` no longer stands for its scenario, if it does not: its
-/// `bed.from` file's content differs from what the run read.
-fn stale_bed_file(dir: &Path, s: &Summary) -> Option<String> {
-    let text = std::fs::read_to_string(dir.join("scenario.toml")).ok()?;
-    // Most runs name no bed file (`from = ""`, as scenario.toml writes it): no parse.
-    if text.contains("\nfrom = \"\"\n") {
-        return None;
-    }
-    let scenario = Scenario::from_toml(&text, &Scenario::default()).ok()?;
+/// Why the finished run of `scenario` (summary `s`) no longer stands for it, if it does not:
+/// its `bed.from` file's content differs from what the run read.
+fn stale_bed_file(scenario: &Scenario, s: &Summary) -> Option<String> {
     let from = &scenario.bed.from;
     if from.is_empty() {
         return None;

@@ -1440,22 +1440,21 @@ pub(crate) mod tests {
         // The bounds analysis: the true crater lies between the measured depth and the bed's
         // thickness. Lower bounds at the highest friction could be the deepest craters: they
         // decide the trend, which then cannot tell.
-        let mut s = friction_study();
-        for r in s.rows.iter_mut() {
-            r.bed_thickness_m = 0.08;
-            r.crater_final = r.friction != 1.0;
-        }
-        let c = comparisons(&[s]);
+        // Every crater of an 8 cm bed final but at friction `open`: lower bounds there.
+        let open_at = |open: f64| {
+            let mut s = friction_study();
+            for r in s.rows.iter_mut() {
+                r.bed_thickness_m = 0.08;
+                r.crater_final = r.friction != open;
+            }
+            comparisons(&[s])
+        };
+        let c = open_at(1.0);
         let cr = row(&c, "crater depth vs mu_pp (Fig. 10b) [lowered]");
         assert_eq!(cr.verdict, Verdict::CannotTell, "{cr:?}");
         assert!(cr.why.contains("the lower bounds decide it"), "{cr:?}");
         // Lower bounds at the lowest friction, as deep as the bed, only steepen the fall.
-        let mut s = friction_study();
-        for r in s.rows.iter_mut() {
-            r.bed_thickness_m = 0.08;
-            r.crater_final = r.friction != 0.0;
-        }
-        let c = comparisons(&[s]);
+        let c = open_at(0.0);
         let cr = row(&c, "crater depth vs mu_pp (Fig. 10b) [lowered]");
         assert_eq!(cr.verdict, Verdict::Agrees, "{cr:?}");
         assert!(
