@@ -450,36 +450,37 @@ fn locks_tell_their_holder_from_a_reused_pid() {
     let study = t.path().join("study");
     std::fs::create_dir(&study).unwrap();
     std::fs::write(study.join(".sandbag.lock"), &me).unwrap();
-    let out = sandbag(t.path())
-        .args(["study", "collect"])
-        .arg(&study)
-        .output()
-        .unwrap();
-    let err = text(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{err}");
-    assert!(
-        err.contains(&format!("pid {}", std::process::id())),
-        "{err}"
+    // Refused, exit 2, naming this process's pid.
+    let refused = |out: std::process::Output| {
+        let err = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(
+            err.contains(&format!("pid {}", std::process::id())),
+            "{err}"
+        );
+    };
+    refused(
+        sandbag(t.path())
+            .args(["study", "collect"])
+            .arg(&study)
+            .output()
+            .unwrap(),
     );
     let run = t.path().join("r");
     std::fs::write(run.join(".sandbag.lock"), &me).unwrap();
-    let out = sandbag(t.path())
-        .args([
-            "run",
-            "--quiet",
-            "--set",
-            "bed.thickness=0",
-            "--force",
-            "--out",
-        ])
-        .arg(&run)
-        .output()
-        .unwrap();
-    let err = text(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{err}");
-    assert!(
-        err.contains(&format!("pid {}", std::process::id())),
-        "{err}"
+    refused(
+        sandbag(t.path())
+            .args([
+                "run",
+                "--quiet",
+                "--set",
+                "bed.thickness=0",
+                "--force",
+                "--out",
+            ])
+            .arg(&run)
+            .output()
+            .unwrap(),
     );
     assert!(
         run.join("summary.json").is_file(),
