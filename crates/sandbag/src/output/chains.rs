@@ -167,7 +167,9 @@ where
     sorted.sort_by(|a, b| a.force.total_cmp(&b.force));
     chart
         .draw_series(sorted.iter().map(|g| {
-            let f = g.force / fmax;
+            // In 32 steps of colour and width: runs of segments drawn alike, which the SVG
+            // writes as one path each (`output::svg`); finer steps are not seen.
+            let f = (32.0 * g.force / fmax).round() / 32.0;
             PathElement::new(
                 vec![
                     (100.0 * g.a.0, 100.0 * g.a.1),
@@ -346,12 +348,17 @@ where
         .label_style(("sans-serif", 13))
         .draw()
         .map_err(e)?;
+    // The cells in 64 shades, drawn shade by shade (they do not overlap): runs of cells
+    // drawn alike, one path each in the SVG (`output::svg`).
+    let shade = |p: f64| (64.0 * p / pmax).round() as i64;
+    let mut cells: Vec<&(f64, f64, f64)> = map.iter().collect();
+    cells.sort_by_key(|c| shade(c.2));
     chart
-        .draw_series(map.iter().map(|&(x, y, p)| {
+        .draw_series(cells.into_iter().map(|&(x, y, p)| {
             let h = 0.5 * bin;
             Rectangle::new(
                 [(cm * (x - h), cm * (y - h)), (cm * (x + h), cm * (y + h))],
-                pressure_color(p / pmax).filled(),
+                pressure_color(shade(p) as f64 / 64.0).filled(),
             )
         }))
         .map_err(e)?;

@@ -39,8 +39,13 @@ macro_rules! png_and_svg {
         };
         $draw(plotters::prelude::BitMapBackend::new(&png, $size).into_drawing_area(), $($arg),*)
             .map_err(fail(&png))?;
-        $draw(plotters::prelude::SVGBackend::new(&svg, $size).into_drawing_area(), $($arg),*)
-            .map_err(fail(&svg))
+        // Drawn to memory and written compact (`output::svg`): the same picture, a fraction of
+        // plotters' bytes.
+        let mut text = String::new();
+        $draw(plotters::prelude::SVGBackend::with_string(&mut text, $size).into_drawing_area(), $($arg),*)
+            .map_err(fail(&svg))?;
+        std::fs::write(&svg, $crate::output::svg::compact(&text))
+            .map_err(|e| fail(&svg)($crate::output::plot::DrawError(e.to_string())))
     }};
 }
 
@@ -292,6 +297,8 @@ where
         }
     }
     let cap = 0.006 * (x1 - x0);
+    let spec = chart.as_coord_spec().clone();
+    let px = move |p: (f64, f64)| spec.translate(&p);
     let mut auto = 0;
     for s in &c.curves {
         let k = if s.color == usize::MAX {
@@ -301,19 +308,18 @@ where
             s.color
         };
         let color = color(k).to_rgba();
-        // A line of more points than the plot has pixel columns is drawn from its min-max
-        // decimation at the plot's width: the same picture at this size (every column's
-        // vertical extent kept, so every peak), a fraction of the SVG's bytes (a study's
-        // force histories were 21.7 MB of its report); the full series stays in the CSV.
+        // A line is drawn from its decimation at the plot's pixels: the same picture at this
+        // size (every column's vertical extent kept, so every peak), a fraction of the SVG's
+        // bytes (a study's force histories were 21.7 MB of its report); the full series
+        // stays in the CSV.
         let finite: Vec<(f64, f64)> = s
             .points
             .iter()
             .copied()
             .filter(|p| p.0.is_finite() && p.1.is_finite())
             .collect();
-        let columns = chart.plotting_area().dim_in_pixel().0 as usize;
         let finite = if matches!(s.kind, Kind::Line | Kind::FaintLine | Kind::Dashed) {
-            decimate(&finite, x0, x1, columns)
+            decimate(&finite, &px)
         } else {
             finite
         };
@@ -335,14 +341,19 @@ where
         }
         let anno = match s.kind {
             Kind::Band => {
-                let edge: Vec<(f64, f64)> = s
-                    .points
-                    .iter()
-                    .zip(&s.bars)
-                    .map(|(p, b)| (p.0, b.1))
-                    .chain(s.points.iter().zip(&s.bars).rev().map(|(p, b)| (p.0, b.0)))
-                    .filter(|p| p.0.is_finite() && p.1.is_finite())
-                    .collect();
+                // Each edge decimated as a line is: the same filled area at this size.
+                let side = |f: fn(&(f64, f64)) -> f64| -> Vec<(f64, f64)> {
+                    let v: Vec<(f64, f64)> = s
+                        .points
+                        .iter()
+                        .zip(&s.bars)
+                        .map(|(p, b)| (p.0, f(b)))
+                        .filter(|p| p.0.is_finite() && p.1.is_finite())
+                        .collect();
+                    decimate(&v, &px)
+                };
+                let mut edge = side(|b| b.1);
+                edge.extend(side(|b| b.0).into_iter().rev());
                 chart
                     .draw_series(std::iter::once(Polygon::new(edge, color.mix(0.2).filled())))
                     .map_err(e)?
@@ -449,22 +460,20 @@ where
     Ok(())
 }
 
-/// `points` (a path, in order) as drawn `columns` pixels wide over x in [x0, x1]: of each run
-/// of consecutive points within one column, the first, the lowest, the highest and the last,
-/// in their order. A path of no more than 4 points a column is returned whole. Every
-/// column's vertical extent is kept, so the drawing at that width is the same and no peak
-/// is lost.
-pub fn decimate(points: &[(f64, f64)], x0: f64, x1: f64, columns: usize) -> Vec<(f64, f64)> {
-    if columns == 0 || points.len() <= 4 * columns || !(x1 > x0) {
-        return points.to_vec();
-    }
-    let col = |x: f64| (((x - x0) / (x1 - x0)) * columns as f64).floor() as i64;
-    let mut out = Vec::with_capacity(4 * columns + 8);
+/// `points` (a path, in order) as drawn where `px` puts each point (its pixel): of each run
+/// of consecutive points in one pixel column, the first, the lowest, the highest and the
+/// last, in their order, one point kept of those at one pixel (the path's first or last,
+/// else the column's highest, else its lowest); then the middle of three kept points on one pixel row or column, between
+/// the other two, unless it is above or below both in the data. The line through what is
+/// kept covers the same pixels: every column's vertical extent is kept, so every peak, and
+/// the sample of each column's maximum is kept as it is.
+pub fn decimate(points: &[(f64, f64)], px: impl Fn((f64, f64)) -> (i32, i32)) -> Vec<(f64, f64)> {
+    let mut kept: Vec<((f64, f64), (i32, i32))> = Vec::with_capacity(points.len().min(4096));
     let mut start = 0;
     while start < points.len() {
-        let c = col(points[start].0);
+        let c = px(points[start]).0;
         let mut end = start + 1;
-        while end < points.len() && col(points[end].0) == c {
+        while end < points.len() && px(points[end]).0 == c {
             end += 1;
         }
         let run = &points[start..end];
@@ -477,18 +486,53 @@ pub fn decimate(points: &[(f64, f64)], x0: f64, x1: f64, columns: usize) -> Vec<
                 hi = k;
             }
         }
-        let mut keep = [0, lo, hi, run.len() - 1];
-        keep.sort_unstable();
-        let mut last = usize::MAX;
-        for k in keep {
-            if k != last {
-                out.push(run[k]);
-                last = k;
+        let mut order = [0, lo, hi, run.len() - 1];
+        order.sort_unstable();
+        let mut group: Vec<usize> = Vec::with_capacity(4);
+        // The path's own ends stay as they are (a band's edges meet at them).
+        let end_of_path = |k: usize| (start == 0 && k == 0) || start + k + 1 == points.len();
+        let emit = |group: &mut Vec<usize>, kept: &mut Vec<_>| {
+            let pick = if let Some(&k) = group.iter().find(|&&k| end_of_path(k)) {
+                k
+            } else if group.contains(&hi) {
+                hi
+            } else if group.contains(&lo) {
+                lo
+            } else {
+                group[0]
+            };
+            kept.push((run[pick], px(run[pick])));
+            group.clear();
+        };
+        for k in order {
+            if group.last() == Some(&k) {
+                continue;
             }
+            if let Some(&g) = group.last()
+                && px(run[g]) != px(run[k])
+            {
+                emit(&mut group, &mut kept);
+            }
+            group.push(k);
         }
+        emit(&mut group, &mut kept);
         start = end;
     }
-    out
+    let between = |a: i32, b: i32, c: i32| (a <= b && b <= c) || (c <= b && b <= a);
+    let mut out: Vec<((f64, f64), (i32, i32))> = Vec::with_capacity(kept.len());
+    for (k, &p) in kept.iter().enumerate() {
+        if let (Some(&a), Some(&c)) = (out.last(), kept.get(k + 1)) {
+            let (a, b, c): (((f64, f64), (i32, i32)), _, ((f64, f64), (i32, i32))) = (a, p, c);
+            let straight = (a.1.1 == b.1.1 && b.1.1 == c.1.1 && between(a.1.0, b.1.0, c.1.0))
+                || (a.1.0 == b.1.0 && b.1.0 == c.1.0 && between(a.1.1, b.1.1, c.1.1));
+            let extreme = (b.0.1 > a.0.1 && b.0.1 > c.0.1) || (b.0.1 < a.0.1 && b.0.1 < c.0.1);
+            if straight && !extreme {
+                continue;
+            }
+        }
+        out.push(p);
+    }
+    out.into_iter().map(|p| p.0).collect()
 }
 
 /// Axis ranges: the data's x range; y from 0 (or below, for negative data) to 5 % above the top.
@@ -543,9 +587,10 @@ fn bounds(c: &Chart) -> (f64, f64, f64, f64) {
 mod tests {
     use super::*;
 
-    /// A force history of 20,000 samples, three sharp peaks (one sample wide) and noise:
-    /// decimated to 600 columns it keeps every peak the analysis would read (each maximum
-    /// sample, at its time), every column's extent, the path's ends, and far fewer points.
+    /// A force history of 20,000 samples, three sharp peaks (one sample wide), noise and a
+    /// flat start: decimated at 600 pixel columns by 300 rows it keeps every peak the
+    /// analysis reads (`run::drop::find_peaks`'s samples, each as it is), every column's
+    /// extent in pixels, the path's ends, and far fewer points; a flat line keeps its ends.
     #[test]
     fn the_decimated_curve_keeps_every_peak_and_every_columns_extent() {
         let n = 20_000;
@@ -553,39 +598,77 @@ mod tests {
             .map(|k| {
                 let t = k as f64 * 1e-6;
                 let noise = ((k * 7919) % 1000) as f64 * 1e-3;
-                (t, 100.0 * (t * 300.0).sin().abs() + noise)
+                let f = if k < 2000 {
+                    0.0
+                } else {
+                    400.0 * (t * 300.0).sin().abs() + noise
+                };
+                (t, f)
             })
             .collect();
-        for (k, f) in [(1234, 900.0), (9876, 1500.0), (17_001, 700.0)] {
+        for (k, f) in [(2345, 900.0), (9876, 1500.0), (17_001, 700.0)] {
             pts[k].1 = f;
         }
-        let (x0, x1) = (0.0, (n - 1) as f64 * 1e-6);
-        let columns = 600;
-        let d = decimate(&pts, x0, x1, columns);
-        assert!(
-            d.len() <= 4 * (columns + 1) && d.len() < n / 8,
-            "{} points",
-            d.len()
-        );
-        for k in [1234, 9876, 17_001] {
+        let (x1, y1) = ((n - 1) as f64 * 1e-6, 1600.0);
+        let px = |p: (f64, f64)| {
+            (
+                (40.0 + 600.0 * p.0 / x1).round() as i32,
+                (310.0 - 300.0 * p.1 / y1).round() as i32,
+            )
+        };
+        let d = decimate(&pts, px);
+        assert!(d.len() <= 4 * 601 && d.len() < n / 8, "{} points", d.len());
+        for k in [2345, 9876, 17_001] {
             assert!(d.contains(&pts[k]), "the peak at sample {k} kept");
+        }
+        // Every peak the run's analysis finds, as it is.
+        let samples: Vec<crate::run::drop::Sample> = pts
+            .iter()
+            .map(|&(t, f)| crate::run::drop::Sample {
+                time_s: t,
+                bottom_force_n: f,
+                projectile_force_n: 0.0,
+                projectile_z_m: 0.0,
+                projectile_vz_m_s: 0.0,
+                kinetic_energy_j: 0.0,
+                container_force_n: f,
+                energy: None,
+            })
+            .collect();
+        let peaks = crate::run::drop::find_peaks(&samples, 0.0, 0.0);
+        assert!(peaks.len() >= 4, "{peaks:?}");
+        for p in &peaks {
+            assert!(d.contains(&(p.time_s, p.force_n)), "{p:?} kept");
         }
         assert_eq!(d.first(), pts.first());
         assert_eq!(d.last(), pts.last());
-        // Each column's lowest and highest, as in the whole series.
-        let col = |x: f64| (((x - x0) / (x1 - x0)) * columns as f64).floor() as usize;
+        // The zero force before the impact: one straight line, its two ends (and the start
+        // of the rise).
+        assert!(d.iter().filter(|p| p.1 == 0.0).count() <= 3);
+        // Each column's lowest and highest pixel rows, as in the whole series, and the
+        // drawn line (in pixels, between kept points) spans them.
         let extent = |v: &[(f64, f64)]| {
-            let mut e = vec![(f64::INFINITY, f64::NEG_INFINITY); columns + 1];
-            for &(x, y) in v {
-                let c = &mut e[col(x)];
-                *c = (c.0.min(y), c.1.max(y));
+            let mut e = std::collections::BTreeMap::new();
+            for w in v.windows(2) {
+                let (a, b) = (px(w[0]), px(w[1]));
+                for (c, y) in [(a.0, a.1), (b.0, b.1)] {
+                    let r = e.entry(c).or_insert((i32::MAX, i32::MIN));
+                    *r = (r.0.min(y), r.1.max(y));
+                }
+                // A straight run over columns: every column between at its row.
+                if a.1 == b.1 {
+                    for c in a.0.min(b.0)..=a.0.max(b.0) {
+                        let r = e.entry(c).or_insert((i32::MAX, i32::MIN));
+                        *r = (r.0.min(a.1), r.1.max(a.1));
+                    }
+                }
             }
             e
         };
         assert_eq!(extent(&d), extent(&pts));
-        // In order: a path, not a cloud.
-        assert!(d.windows(2).all(|w| w[0].0 <= w[1].0));
-        // Short curves come back whole.
-        assert_eq!(decimate(&pts[..100], x0, x1, columns), pts[..100].to_vec());
+        assert!(d.windows(2).all(|w| w[0].0 <= w[1].0), "in order: a path");
+        // A few points come back as they are.
+        let few = [(0.0, 1.0), (0.5 * x1, 800.0), (x1, 3.0)];
+        assert_eq!(decimate(&few, px), few.to_vec());
     }
 }

@@ -8,8 +8,10 @@ use crate::study::result::StudyResult;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+/// A figure's SVG for inlining, compact (`output::svg`; a run written before figures were
+/// written compact is made so here).
 fn inline_svg(path: &Path) -> String {
-    let svg = std::fs::read_to_string(path).unwrap_or_default();
+    let svg = crate::output::svg::compact(&std::fs::read_to_string(path).unwrap_or_default());
     let svg = svg.trim_start_matches(|c| c != '<');
     if svg.starts_with("<?xml") {
         svg.split_once("?>")
@@ -173,7 +175,7 @@ fn rest_section(html: &mut String, s: &StudyResult) {
 }
 
 /// One study's section of the report (figures already written under `dir`).
-fn section(html: &mut String, s: &StudyResult, figs: &[(PathBuf, String)]) {
+fn section(html: &mut String, s: &StudyResult, figs: &[(PathBuf, String)], report_dir: &Path) {
     let kind = s.kind();
     let _ = write!(
         html,
@@ -337,42 +339,7 @@ fn section(html: &mut String, s: &StudyResult, figs: &[(PathBuf, String)]) {
         html.push_str("</tbody></table></details>");
     }
     if s.snaps.iter().any(|v| !v.is_empty()) {
-        html.push_str("<h3>Force chains (Figs. 13-15)</h3><p>Contacts whose normal force exceeds the stated multiple of the mean contact force, in a vertical slab through the axis, as segments between grain centres (to the contact point for the plate, the wall and the projectile); line width and colour by force. Below each: the force on the bottom plate binned over the plate and as a radial profile.</p>");
-        for (k, r) in s.rows.iter().enumerate() {
-            let Some(snaps) = s.snaps.get(k).filter(|v| !v.is_empty()) else {
-                continue;
-            };
-            let dir = &s.case_dirs[k];
-            let _ = write!(html, "<h4>case {}: {}</h4>", r.case, esc(&snap_label(r)));
-            let series = dir.join("snapshots").join("series_chains.svg");
-            if series.exists() {
-                let _ = write!(
-                    html,
-                    "<figure>{}<figcaption>Fig. 13 Force chains through the impact, one panel per snapshot time (each panel's widest line is its own strongest contact).</figcaption></figure>",
-                    inline_svg(&series)
-                );
-            }
-            for sn in snaps {
-                let _ = write!(
-                    html,
-                    "<figure>{}<figcaption>{} at {:.2} ms, bottom force {:.3} kN.</figcaption></figure>",
-                    inline_svg(
-                        &dir.join("snapshots")
-                            .join(format!("{}_chains.svg", sn.stem))
-                    ),
-                    esc(&sn.label),
-                    1e3 * sn.time_s,
-                    sn.bottom_force_n / 1e3
-                );
-                if sn.label == "peak" {
-                    let _ = write!(
-                        html,
-                        "<figure>{}<figcaption>Bottom-plate force at the peak.</figcaption></figure>",
-                        inline_svg(&dir.join("snapshots").join(format!("{}_plate.svg", sn.stem)))
-                    );
-                }
-            }
-        }
+        chains_section(html, s, report_dir);
     }
     let _ = write!(
         html,
@@ -380,6 +347,85 @@ fn section(html: &mut String, s: &StudyResult, figs: &[(PathBuf, String)]) {
         esc(&s.study_toml),
         esc(&s.scenario_toml)
     );
+}
+
+/// `path` as a link from the report's folder: relative where it lies below it.
+fn href(path: &Path, report_dir: &Path) -> String {
+    let rel = path.strip_prefix(report_dir).unwrap_or(path);
+    esc(&rel.to_string_lossy().replace('\\', "/"))
+}
+
+/// The force chains of Figs. 13-15: each case's first realisation drawn (its series panel,
+/// each snapshot, the plate at the peak); the other realisations' pictures linked, not
+/// drawn again (they were most of a report's bytes and show the same case).
+fn chains_section(html: &mut String, s: &StudyResult, report_dir: &Path) {
+    html.push_str("<h3>Force chains (Figs. 13-15)</h3><p>Contacts whose normal force exceeds the stated multiple of the mean contact force, in a vertical slab through the axis, as segments between grain centres (to the contact point for the plate, the wall and the projectile); line width and colour by force. Below each: the force on the bottom plate binned over the plate and as a radial profile. Each case's first realisation is drawn; its other realisations' pictures are linked below it.</p>");
+    let mut drawn: Vec<usize> = Vec::new();
+    let links = |sn: &crate::study::result::CaseSnap, dir: &Path| {
+        let stem = dir.join("snapshots").join(format!("{}_chains", sn.stem));
+        format!(
+            "{} <a href=\"{}\">PNG</a> <a href=\"{}\">SVG</a>",
+            esc(&sn.label),
+            href(&stem.with_extension("png"), report_dir),
+            href(&stem.with_extension("svg"), report_dir)
+        )
+    };
+    for (k, r) in s.rows.iter().enumerate() {
+        let Some(snaps) = s.snaps.get(k).filter(|v| !v.is_empty()) else {
+            continue;
+        };
+        let dir = &s.case_dirs[k];
+        if drawn.contains(&r.case) {
+            let _ = write!(
+                html,
+                "<p>case {}, realisation {}: {}.</p>",
+                r.case,
+                r.realisation,
+                snaps
+                    .iter()
+                    .map(|sn| links(sn, dir))
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            );
+            continue;
+        }
+        drawn.push(r.case);
+        let _ = write!(
+            html,
+            "<h4>case {}: {} (realisation {})</h4>",
+            r.case,
+            esc(&snap_label(r)),
+            r.realisation
+        );
+        let series = dir.join("snapshots").join("series_chains.svg");
+        if series.exists() {
+            let _ = write!(
+                html,
+                "<figure>{}<figcaption>Fig. 13 Force chains through the impact, one panel per snapshot time (each panel's widest line is its own strongest contact).</figcaption></figure>",
+                inline_svg(&series)
+            );
+        }
+        for sn in snaps {
+            let _ = write!(
+                html,
+                "<figure>{}<figcaption>{} at {:.2} ms, bottom force {:.3} kN.</figcaption></figure>",
+                inline_svg(
+                    &dir.join("snapshots")
+                        .join(format!("{}_chains.svg", sn.stem))
+                ),
+                esc(&sn.label),
+                1e3 * sn.time_s,
+                sn.bottom_force_n / 1e3
+            );
+            if sn.label == "peak" {
+                let _ = write!(
+                    html,
+                    "<figure>{}<figcaption>Bottom-plate force at the peak.</figcaption></figure>",
+                    inline_svg(&dir.join("snapshots").join(format!("{}_plate.svg", sn.stem)))
+                );
+            }
+        }
+    }
 }
 
 /// "Against the physics of granular impact": the rows with their references, the paper's
@@ -617,7 +663,7 @@ pub fn write_report(
     }
     html.push_str("</ul></nav>");
     for (s, f) in studies.iter().zip(&figs) {
-        section(&mut html, s, f);
+        section(&mut html, s, f, dir);
     }
     html.push_str("</body></html>\n");
     let path = dir.join("report.html");
@@ -628,6 +674,77 @@ pub fn write_report(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::run::drop::Sample;
+
+    /// A force history of `n` samples over 40 ms from first contact: a stress-wave peak, a
+    /// decaying oscillation and noise at every sample (the worst case for drawing: no two
+    /// neighbours alike).
+    fn history(n: usize, peak_n: f64, seed: u64) -> Vec<Sample> {
+        let mut x = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (0..n)
+            .map(|k| {
+                x = x
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                let noise = (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+                let t = 0.0569 + 0.04 * k as f64 / n as f64;
+                let s = (t - 0.0569) / 0.04;
+                let f = peak_n * (-(s * 8.0)).exp() * (1.0 + (s * 90.0).sin()).abs()
+                    + 0.2 * peak_n * noise;
+                Sample {
+                    time_s: t,
+                    bottom_force_n: f.max(0.0),
+                    projectile_force_n: 0.5 * f.max(0.0),
+                    projectile_z_m: 0.1 - 0.05 * s,
+                    projectile_vz_m_s: -5.0 * (1.0 - s),
+                    kinetic_energy_j: 4.6 * (1.0 - s),
+                    container_force_n: f.max(0.0),
+                    energy: None,
+                }
+            })
+            .collect()
+    }
+
+    /// The thickness study of `sandbag paper` in size (21 thicknesses, 3 realisations each),
+    /// its runs `n` samples long.
+    fn paper_sized_report(n: usize) -> usize {
+        let thick: Vec<(f64, f64)> = (0..21)
+            .map(|k| {
+                let h = 0.004 * k as f64;
+                (h, 2150.0 + 11_300.0 * (-h / 0.005).exp())
+            })
+            .collect();
+        let mut s =
+            crate::study::report::comparison::tests::thickness_study(&thick, &[-0.1, 0.0, 0.1]);
+        s.histories = s
+            .rows
+            .iter()
+            .enumerate()
+            .map(|(k, r)| history(n, r.max_peak_n, k as u64))
+            .collect();
+        let t = tempfile::tempdir().unwrap();
+        let path = write_report(t.path(), "size", &[s], &[], None).unwrap();
+        std::fs::metadata(path).unwrap().len() as usize
+    }
+
+    /// `sandbag paper`'s report is under 3 MB (issue 58) because a figure's size is set by
+    /// its pixels, not by its runs' lengths: the paper-sized thickness study (its largest
+    /// section, 0.9 MB in the paper's report) stays under 1.5 MB (1.16 MB when written)
+    /// from runs of 5,000 samples of noise (the friction study's length, the longest) and
+    /// grows by under a tenth from runs four times as long. Drawn from every sample, that section of the paper's report was 2.5 MB.
+    #[test]
+    fn the_reports_size_is_set_by_its_figures_pixels_not_by_the_runs_lengths() {
+        let short = paper_sized_report(5_000);
+        let long = paper_sized_report(20_000);
+        eprintln!("report: {short} bytes at 5,000 samples a run, {long} at 20,000");
+        assert!(short < 1_500_000, "{short} bytes");
+        assert!(
+            (long as f64) < 1.1 * short as f64,
+            "{short} bytes at 5,000 samples a run, {long} at 20,000"
+        );
+    }
 
     #[test]
     fn text_is_escaped_for_html() {
