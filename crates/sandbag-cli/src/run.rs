@@ -76,11 +76,16 @@ pub fn resume(dir: &Path, quiet: bool, threads: Option<usize>) -> Result<()> {
 fn finish(dir: &Path, report: RunReport) -> Result<()> {
     let (sum, r) = (&report.summary, &report.result);
     outln!(
-        "peak bottom force {:.4} kN at {:.3} ms; contact at {:.3} ms; crater depth {:.4} m; {}",
+        "peak bottom force {:.4} kN at {:.3} ms; contact at {:.3} ms; crater depth {:.4} m, {}; {}",
         sum.peak_bottom_force_n / 1e3,
         sum.peak_time_s * 1e3,
         r.contact_time_s * 1e3,
         r.crater_depth_m,
+        r.crater_rim
+            .map_or("no rim inside the container".into(), |x| format!(
+                "diameter {:.4} m rim to rim",
+                2.0 * x.radius_m
+            )),
         r.end_reason
     );
     for p in &r.peaks {

@@ -234,6 +234,7 @@ pub fn realisations(
             ("P_b_N", "P_b", 1e-3, "kN"),
             ("P_a_N", "P_a", 1e-3, "kN"),
             ("crater_depth_m", "crater depth", 1e2, "cm"),
+            ("crater_diameter_m", "crater diameter", 1e2, "cm"),
             ("impact_duration_s", "impact duration", 1e3, "ms"),
             ("packing_fraction", "C0", 1.0, ""),
         ] {

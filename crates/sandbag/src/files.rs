@@ -270,8 +270,9 @@ pub fn fnv1a(bytes: &[u8]) -> u64 {
 /// the scenario, a bed's relaxation time in its statistics. 11: the energy budget's ledger in
 /// the world's state (`STATE_VERSION` 3), its rows in the drop's samples. 12: the
 /// pour's rolling resistance beside the bed's statistics. 13: the pair law's precision in the
-/// world's config (`STATE_VERSION` 4) and in the scenario (`run.law_precision`).
-pub const FORMAT: u32 = 13;
+/// world's config (`STATE_VERSION` 4) and in the scenario (`run.law_precision`). 14: the
+/// bed's surface profile before the impact in the drop's state (the crater's rim).
+pub const FORMAT: u32 = 14;
 const HEADER: usize = 12 + 4 + 8 + 8;
 
 /// The file layout above around any serialisable value, under a 12-byte magic.

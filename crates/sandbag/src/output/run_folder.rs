@@ -142,6 +142,13 @@ pub struct Summary {
     pub coordination: f64,
     #[serde(deserialize_with = "nan_if_null")]
     pub crater_depth_m: f64,
+    /// The crater's diameter rim to rim on the settled surface (`run::surface::rim`) and
+    /// its rim's height above the old surface (m); NaN: no crater, no rim inside the
+    /// container, or a run folder from before the rim was measured.
+    #[serde(default = "nan", deserialize_with = "nan_if_null")]
+    pub crater_diameter_m: f64,
+    #[serde(default = "nan", deserialize_with = "nan_if_null")]
+    pub crater_rim_height_m: f64,
     #[serde(rename = "damping_A_s", deserialize_with = "nan_if_null")]
     pub damping_a_s: f64,
     /// The grain friction the bed was deposited with (found by the search when
@@ -225,6 +232,8 @@ impl Summary {
             peak_time_s: peak.map_or(f64::NAN, |p| p.time_s),
             peaks: r.peaks.clone(),
             crater_depth_m: r.crater_depth_m,
+            crater_diameter_m: r.crater_rim.map_or(f64::NAN, |x| 2.0 * x.radius_m),
+            crater_rim_height_m: r.crater_rim.map_or(f64::NAN, |x| x.height_m),
             reached_plate: r.reached_plate,
             end_reason: r.end_reason.clone(),
             energy_budget: r.energy,

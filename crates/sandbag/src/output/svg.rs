@@ -1,11 +1,11 @@
 //! The SVG that plotters writes, made compact without changing the picture: runs of
 //! consecutive elements drawn alike (the light grid's lines, the segments of a force-chain
-//! picture, a plate map's cells) become one `<path>`, every line and outline is written
-//! as a path of moves from point to point, and a point repeated at the same pixel is
-//! dropped. plotters writes one element per primitive (a study's report was 131
-//! figures, 21.7 MB); no maintained crate rewrites SVG at this level without a full
-//! renderer's tree (usvg), so this reads plotters' own one-element-a-line output and passes
-//! any line it does not know through unchanged.
+//! picture, a plate map's cells) become one `<path>`, every line and outline is written as
+//! a path of moves from point to point, a point repeated at the same pixel is dropped, and
+//! a text's size is written to a hundredth of a pixel. plotters writes one element per
+//! primitive (a study's report was 131 figures, 21.7 MB); no maintained crate rewrites SVG
+//! at this level without a full renderer's tree (usvg), so this reads plotters' own
+//! one-element-a-line output and passes any line it does not know through unchanged.
 
 use std::fmt::Write as _;
 
@@ -107,6 +107,24 @@ fn subpath(points: &str) -> Option<String> {
     (!d.is_empty()).then_some(d)
 }
 
+/// A text's `font-size="14.516129032258064"` to two decimals (a hundredth of a pixel).
+fn short_font_size(line: &str) -> std::borrow::Cow<'_, str> {
+    const KEY: &str = " font-size=\"";
+    let Some(at) = line.find(KEY) else {
+        return line.into();
+    };
+    let from = at + KEY.len();
+    let Some(len) = line[from..].find('"') else {
+        return line.into();
+    };
+    let Ok(v) = line[from..from + len].parse::<f64>() else {
+        return line.into();
+    };
+    let short = format!("{:.2}", v);
+    let short = short.trim_end_matches('0').trim_end_matches('.');
+    format!("{}{short}{}", &line[..from], &line[from + len..]).into()
+}
+
 /// `svg` as plotters wrote it, compact: the same picture.
 pub fn compact(svg: &str) -> String {
     let mut out = String::with_capacity(svg.len() / 4);
@@ -131,7 +149,7 @@ pub fn compact(svg: &str) -> String {
             }
             None => {
                 flush(&mut out, &mut run);
-                out.push_str(line);
+                out.push_str(&short_font_size(line));
                 out.push('\n');
             }
         }
@@ -148,7 +166,7 @@ mod tests {
 <rect x="0" y="0" width="100" height="100" opacity="1" fill="#FFFFFF" stroke="none"/>
 <line opacity="0.1" stroke="#000000" stroke-width="1" x1="6" y1="53" x2="6" y2="3"/>
 <line opacity="0.1" stroke="#000000" stroke-width="1" x1="9" y1="53" x2="9" y2="3"/>
-<text x="17" y="13" dy="0.76em" font-size="14" opacity="1" fill="#000000">
+<text x="17" y="13" dy="0.76em" font-size="14.516129032258064" opacity="1" fill="#000000">
 H = 0 cm
 </text>
 <polyline fill="none" opacity="1" stroke="#D62728" stroke-width="2" points="20,51 20,51 30,51 "/>
@@ -171,7 +189,7 @@ H = 0 cm
         let want = r##"<svg width="100" height="100" viewBox="0 0 100 100" xmlns="http://www.w3.org/2000/svg">
 <path opacity="1" fill="#FFFFFF" stroke="none" d="M0 0h100v100h-100z"/>
 <path fill="none" opacity="0.1" stroke="#000000" stroke-width="1" d="M6 53l0 -50M9 53l0 -50"/>
-<text x="17" y="13" dy="0.76em" font-size="14" opacity="1" fill="#000000">
+<text x="17" y="13" dy="0.76em" font-size="14.52" opacity="1" fill="#000000">
 H = 0 cm
 </text>
 <path fill="none" opacity="1" stroke="#D62728" stroke-width="2" d="M20 51l10 0M40 5l1 1"/>

@@ -3,6 +3,7 @@
 
 use crate::run::energy::{EnergyRow, EnergySummary};
 use crate::run::snapshot::{self, Snapshot, When};
+use crate::run::surface::{self, Rim};
 use crate::setup::bed::{Bed, top_layer_mean_height, world_of};
 use crate::setup::container::{CYLINDER, PLATE};
 use crate::setup::scenario::{ReleaseReference, Scenario, SurfaceDefinition};
@@ -71,6 +72,10 @@ pub struct DropResult {
     pub contact_time_s: f64,
     pub impact_speed_m_s: f64,
     pub crater_depth_m: f64,
+    /// The crater's rim on the settled surface at the end (`run::surface::rim` on the
+    /// change of the surface profile); None: no crater a grain deep, or no rim inside the
+    /// container.
+    pub crater_rim: Option<Rim>,
     pub reached_plate: bool,
     pub end_reason: RunEnd,
     /// Set when the run stopped because the state stopped being trustworthy.
@@ -129,6 +134,9 @@ pub struct Drop {
     crater: f64,
     min_bottom: f64,
     surface: f64,
+    /// The bed's surface profile before the impact (`run::surface::profile` about the axis):
+    /// the crater's rim is read off the change of it at the end.
+    surface_before: Vec<(f64, f64)>,
     z_start: f64,
     t_start: f64,
     per_sample: u64,
@@ -289,6 +297,11 @@ impl Drop {
             crater: 0.0,
             min_bottom: f64::INFINITY,
             surface,
+            surface_before: grain_profile(
+                pos.iter().copied().zip(bed.radius.iter().copied()),
+                spec.container_radius,
+                0.5 * (spec.d_min + spec.d_max),
+            ),
             z_start,
             t_start,
             per_sample: ((s.output.sample_interval / dt).round() as u64).max(1),
@@ -507,6 +520,27 @@ impl Drop {
         self.world.counters = StageTimes::default();
     }
 
+    /// The crater's rim now: the change of the surface profile since the start (the same
+    /// bins before and after, so that a bin's own bias cancels), about the projectile's axis.
+    fn crater_rim(&self, s: &Scenario) -> Option<Rim> {
+        if self.empty_bed || self.surface_before.is_empty() {
+            return None;
+        }
+        let p = self.world.particles();
+        let d_mean = 0.5 * (s.particles.diameter_min + s.particles.diameter_max);
+        let now = grain_profile(
+            (0..p.len()).map(|k| (p.pos[k], p.radius[k])),
+            s.container.radius,
+            d_mean,
+        );
+        let change: Vec<(f64, f64)> = now
+            .iter()
+            .zip(&self.surface_before)
+            .map(|(a, b)| (a.0, a.1 - b.1))
+            .collect();
+        surface::rim(&change, 0.0, d_mean)
+    }
+
     /// The result as it stands (for a finished run, or for one stopped early).
     pub fn result(&self, s: &Scenario, end_reason: RunEnd, diverged: Option<String>) -> DropResult {
         let w = &self.world;
@@ -524,6 +558,7 @@ impl Drop {
             } else {
                 self.crater.max(0.0)
             },
+            crater_rim: self.crater_rim(s),
             reached_plate: self.min_bottom < s.particles.diameter_max,
             end_reason,
             diverged,
@@ -573,6 +608,17 @@ pub fn run(s: &Scenario, bed: &Bed, progress: DropProgress) -> Result<DropResult
             return Ok(d.result(s, RunEnd::Interrupted, None));
         }
     }
+}
+
+/// The bed's surface profile about the axis (`run::surface::profile`) in bins of one mean
+/// diameter, out to a grain short of the wall (where the grains lean on it).
+fn grain_profile(
+    grains: impl Iterator<Item = (DVec3, f64)>,
+    rc: f64,
+    d_mean: f64,
+) -> Vec<(f64, f64)> {
+    let g: Vec<(DVec3, f64)> = grains.collect();
+    surface::profile(&g, (0.0, 0.0), 0.0, d_mean, rc - d_mean)
 }
 
 /// Peaks of the bottom force: local maxima whose prominence (height above the higher of the

@@ -47,7 +47,7 @@ impl Default for HeapSpec {
 /// The source's radius, in mean grain diameters.
 pub const SOURCE_RADIUS_D: f64 = 2.5;
 /// Sectors the profile is taken in (its median over them is the heap's profile).
-pub const SECTORS: usize = 8;
+pub use crate::run::surface::SECTORS;
 /// The flank fitted: from where the profile falls below this fraction of the apex height ...
 pub const FIT_FROM: f64 = 0.8;
 /// ... to where it falls below this one.
@@ -376,24 +376,9 @@ pub fn measure(
     d_mean: f64,
     r_max: f64,
 ) -> Result<Measured, String> {
-    let bins = (r_max / d_mean).ceil() as usize;
-    let mut cells = vec![vec![0.0f64; bins]; SECTORS];
-    for (x, r) in grains {
-        let rho = x.x.hypot(x.y);
-        let b = ((rho / d_mean) as usize).min(bins - 1);
-        let phi = x.y.atan2(x.x) + PI;
-        let s = ((phi / (2.0 * PI) * SECTORS as f64) as usize).min(SECTORS - 1);
-        cells[s][b] = cells[s][b].max(x.z + r - base_top);
-    }
+    let cells = crate::run::surface::sectors(grains, (0.0, 0.0), base_top, d_mean, r_max);
+    let profile = crate::run::surface::median(&cells, d_mean);
     let centre = |b: usize| (b as f64 + 0.5) * d_mean;
-    let profile: Vec<(f64, f64)> = (0..bins)
-        .map(|b| {
-            let mut v: Vec<f64> = cells.iter().map(|c| c[b]).collect();
-            v.sort_by(f64::total_cmp);
-            let med = 0.5 * (v[(SECTORS - 1) / 2] + v[SECTORS / 2]);
-            (centre(b), med)
-        })
-        .collect();
     let (intercept, slope, from, to) = flank_fit(&profile).ok_or_else(|| {
         format!(
             "no flank to fit: the heap of {} grains is too small or flat",

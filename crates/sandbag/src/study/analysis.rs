@@ -206,6 +206,8 @@ pub struct CaseMetrics {
     pub peak_ds_m: Option<f64>,
     pub impact_duration_s: f64,
     pub crater_depth_m: f64,
+    /// The crater's diameter rim to rim (m; NaN: none measured, `Summary::crater_diameter_m`).
+    pub crater_diameter_m: f64,
     /// The lowest the projectile's bottom came above the plate (m; 0 where it touched it):
     /// how far from "stops inside" a bed that it crossed was. NaN without samples.
     pub closest_approach_m: f64,
@@ -287,6 +289,7 @@ impl CaseMetrics {
             peak_ds_m: ds,
             impact_duration_s: impact_duration(samples, keys.duration_fraction),
             crater_depth_m: summary.crater_depth_m,
+            crater_diameter_m: summary.crater_diameter_m,
             closest_approach_m: if all.is_empty() {
                 f64::NAN
             } else {
@@ -368,7 +371,7 @@ pub fn study_csv(rows: &[CaseMetrics]) -> String {
     for k in &keys {
         out += &format!(",{k}");
     }
-    out += ",particles,bed_thickness_m,packing_fraction,packing_fraction_global,coordination,bed_energy_per_grain_J,bed_max_speed_m_s,bed_at_rest,contact_time_s,impact_speed_m_s,P_b_N,P_b_time_s,P_b_projectile_bottom_m,P_b_projectile_force_N,P_a_N,P_a_time_s,P_a_projectile_bottom_m,P_a_projectile_force_N,max_peak_N,max_peak_time_s,peak_dt_s,peak_dS_m,impact_duration_s,crater_depth_m,closest_approach_m,reached_plate,crater_final,end_reason";
+    out += ",particles,bed_thickness_m,packing_fraction,packing_fraction_global,coordination,bed_energy_per_grain_J,bed_max_speed_m_s,bed_at_rest,contact_time_s,impact_speed_m_s,P_b_N,P_b_time_s,P_b_projectile_bottom_m,P_b_projectile_force_N,P_a_N,P_a_time_s,P_a_projectile_bottom_m,P_a_projectile_force_N,max_peak_N,max_peak_time_s,peak_dt_s,peak_dS_m,impact_duration_s,crater_depth_m,crater_diameter_m,closest_approach_m,reached_plate,crater_final,end_reason";
     for c in ENERGY_COLUMNS {
         out += &format!(",{c}");
     }
@@ -394,7 +397,7 @@ pub fn study_csv(rows: &[CaseMetrics]) -> String {
             .join(",")
         };
         out += &format!(
-            ",{},{:.6e},{:.6e},{:.6e},{:.4},{:.3e},{:.3e},{},{:.6e},{:.6e},{},{},{:.6e},{:.6e},{},{},{:.6e},{:.6e},{:.6e},{},{},\"{}\"",
+            ",{},{:.6e},{:.6e},{:.6e},{:.4},{:.3e},{:.3e},{},{:.6e},{:.6e},{},{},{:.6e},{:.6e},{},{},{:.6e},{:.6e},{},{:.6e},{},{},\"{}\"",
             r.particles,
             r.bed_thickness_m,
             r.packing_fraction,
@@ -414,6 +417,7 @@ pub fn study_csv(rows: &[CaseMetrics]) -> String {
             opt(r.peak_ds_m),
             r.impact_duration_s,
             r.crater_depth_m,
+            opt((r.crater_diameter_m.is_finite()).then_some(r.crater_diameter_m)),
             r.closest_approach_m,
             r.reached_plate,
             r.crater_final,
@@ -588,6 +592,7 @@ fn mean_row(key: Vec<(String, String)>, g: &[&CaseMetrics]) -> CaseMetrics {
         peak_ds_m: mo(|r| r.peak_ds_m),
         impact_duration_s: m(|r| r.impact_duration_s),
         crater_depth_m: m(|r| r.crater_depth_m),
+        crater_diameter_m: m(|r| r.crater_diameter_m),
         closest_approach_m: m(|r| r.closest_approach_m),
         reached_plate: g.iter().any(|r| r.reached_plate),
         // A mean of craters one of which is a lower bound is one too.

@@ -78,6 +78,15 @@ pub const METRICS: &[Metric] = &[
         range: Range::Positive,
     },
     Metric {
+        name: "crater_diameter_m",
+        of: |r, _| {
+            r.crater_diameter_m
+                .is_finite()
+                .then_some(r.crater_diameter_m)
+        },
+        range: Range::Positive,
+    },
+    Metric {
         name: "packing_fraction",
         of: |r, _| Some(r.packing_fraction),
         range: Range::Positive,

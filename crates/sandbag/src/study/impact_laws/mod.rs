@@ -11,6 +11,8 @@
 //!   term scales as in a fluid, m / d1 ~ rho_g A, so d1 ~ (rho_p / rho_g) D, and k as the
 //!   square root of the projectile's density.
 //! - Ambroso et al., PRE 72, 041305 (2005): the stopping time is about 3 d / v0.
+//! - Uehara et al. 2003, Walsh et al., PRL 91, 104301 (2003): the crater's diameter rim to
+//!   rim grows as (rho_p D^3 H)^(1/4) (the impact energy's fourth root).
 
 use crate::run::drop::Sample;
 use crate::run::heap::Repose;
@@ -33,6 +35,9 @@ pub const TOL_EXPONENT: f64 = 0.2;
 pub const TOL_MU: f64 = 0.15;
 /// The deep-bed check: the depth on the deeper bed within this fraction of the main bed's.
 pub const TOL_DEEP: f64 = 0.05;
+/// The exponent of the crater's diameter against rho_p D^3 H (Uehara et al. 2003, Walsh et
+/// al. 2003).
+pub const CRATER_EXPONENT: f64 = 0.25;
 /// Ambroso et al.'s t_stop / (d / v0): reported beside (`stop_ratio`), no longer judged.
 pub const STOP_RATIO: f64 = 3.0;
 const SEED: u64 = 2003;
@@ -62,6 +67,8 @@ pub struct LawRun {
     /// of the wrong sign.
     pub d1_m: Option<f64>,
     pub k_n_m: Option<f64>,
+    /// The crater's diameter rim to rim (m; `run::surface::rim`), where one was found.
+    pub crater_diameter_m: Option<f64>,
     pub reached_plate: bool,
 }
 
@@ -112,6 +119,10 @@ impl LawRun {
             stop_time_s: stop_time,
             d1_m: d1,
             k_n_m: k,
+            crater_diameter_m: r
+                .crater_diameter_m
+                .is_finite()
+                .then_some(r.crater_diameter_m),
             reached_plate: r.reached_plate,
         }
     }
@@ -164,6 +175,8 @@ pub struct LawCase {
     pub stop_ratio: Stat,
     pub d1: Option<Stat>,
     pub k: Option<Stat>,
+    /// The crater's diameter over the runs that left a rim inside the container.
+    pub crater_diameter: Option<Stat>,
     /// The law's depth with the measured mu (m), and with the ends of mu's interval.
     pub law_depth_m: Option<f64>,
     pub law_depth_range_m: Option<(f64, f64)>,
@@ -185,6 +198,8 @@ pub struct ImpactLaws {
     pub k_exponents: [Boot; 2],
     /// Exponents of d1 and k against the impact speed, for the most common projectile.
     pub speed_exponents: [Boot; 2],
+    /// The crater diameter's exponent against rho_p D^3 H (`CRATER_EXPONENT`).
+    pub crater_exponent: Boot,
     pub repose: Option<Repose>,
     pub rows: Vec<LawRow>,
     /// The paper's projectile (5 m/s at 0.30 m, 0.3 kg, 5 cm) decided, in words.
@@ -223,6 +238,7 @@ fn mean_run(g: &[LawRun]) -> LawRun {
     };
     m.d1_m = some(|r| r.d1_m);
     m.k_n_m = some(|r| r.k_n_m);
+    m.crater_diameter_m = some(|r| r.crater_diameter_m);
     m
 }
 
@@ -277,6 +293,26 @@ fn stats_of(groups: &[Vec<LawRun>], main: f64) -> Vec<Option<f64>> {
     // Against the impact speed, for the most common projectile (Katsuragi & Durian 2007: d1
     // and k of one projectile do not depend on its speed).
     let against_speed = |f: fn(&LawRun) -> Option<f64>| exponent_against_speed(&means, f);
+    // The crater's width against the impact's scale rho_p D^3 H, over the cases whose
+    // every run left a rim.
+    let craters: Vec<(f64, f64)> = means
+        .iter()
+        .filter_map(|m| {
+            m.crater_diameter_m.map(|dc| {
+                (
+                    m.projectile_density * m.projectile_diameter_m.powi(3) * m.total_drop_m,
+                    dc,
+                )
+            })
+        })
+        .collect();
+    let crater = if craters.len() < 3 {
+        None
+    } else {
+        let x: Vec<Vec<f64>> = craters.iter().map(|p| vec![p.0]).collect();
+        let y: Vec<f64> = craters.iter().map(|p| p.1).collect();
+        power_exponents(&x, &y)[0]
+    };
     vec![
         e[0],
         e[1],
@@ -291,6 +327,7 @@ fn stats_of(groups: &[Vec<LawRun>], main: f64) -> Vec<Option<f64>> {
         against_speed(|r| r.d1_m),
         against_speed(|r| r.k_n_m),
         stop_exponent,
+        crater,
     ]
 }
 
@@ -450,7 +487,7 @@ fn analyse_runs(runs: Vec<LawRun>, repose: Option<Repose>) -> Option<ImpactLaws>
             .expect("runs"),
     );
     let g = groups(&runs);
-    let b = bootstrap(&g, 13, SEED, |g| stats_of(g, main));
+    let b = bootstrap(&g, 14, SEED, |g| stats_of(g, main));
     let mu = repose.as_ref().map(|r| (r.mu, r.mu_ci));
     let cases = law_cases(&g, mu);
     let mut rows_out = fit_rows(&b, repose.as_ref());
@@ -468,6 +505,7 @@ fn analyse_runs(runs: Vec<LawRun>, repose: Option<Repose>) -> Option<ImpactLaws>
         d1_exponents: [b[6], b[7]],
         k_exponents: [b[8], b[9]],
         speed_exponents: [b[10], b[11]],
+        crater_exponent: b[13],
         repose,
         rows: rows_out,
         paper_projectile,
@@ -502,6 +540,7 @@ fn law_cases(g: &[Vec<LawRun>], mu: Option<(f64, Option<(f64, f64)>)>) -> Vec<La
                 })),
                 d1: opt(|r| r.d1_m),
                 k: opt(|r| r.k_n_m),
+                crater_diameter: opt(|r| r.crater_diameter_m),
                 law_depth_m: mu.map(|(mu, _)| m.law_depth(mu)),
                 law_depth_range_m: mu
                     .and_then(|(_, ci)| ci)
@@ -584,6 +623,20 @@ fn fit_rows(b: &[Boot], repose: Option<&Repose>) -> Vec<LawRow> {
         reference: "Katsuragi & Durian 2013 (k ~ rho_p^(1/2))".into(),
         law: "0.5".into(),
         ours: b[8].text(1.0, 2),
+        verdict: v,
+        why,
+    });
+    let (v, why) = judge_boot(
+        &b[13],
+        CRATER_EXPONENT,
+        TOL_EXPONENT,
+        "fewer than three cases with a rim",
+    );
+    rows_out.push(LawRow {
+        what: "exponent of the crater's diameter (rim to rim) against rho_p D^3 H".into(),
+        reference: "Uehara et al. 2003, Walsh et al. 2003 (D_c ~ (rho_p D^3 H)^(1/4))".into(),
+        law: format!("{CRATER_EXPONENT:.2}"),
+        ours: b[13].text(1.0, 3),
         verdict: v,
         why,
     });
@@ -740,13 +793,13 @@ fn conclude(rows: &[LawRow], paper: &[String]) -> String {
 /// `impact_laws.csv`: a row per case, the means and 95 % intervals.
 pub fn cases_csv(x: &ImpactLaws) -> String {
     let mut out = String::from(
-        "case,n,bed_thickness_m,deposition_friction,projectile_density_kg_m3,projectile_diameter_m,drop_height_m,impact_speed_m_s,depth_m,depth_lo_m,depth_hi_m,stop_time_s,stop_ratio,d1_m,k_n_m,law_depth_m,reached_plate\n",
+        "case,n,bed_thickness_m,deposition_friction,projectile_density_kg_m3,projectile_diameter_m,drop_height_m,impact_speed_m_s,depth_m,depth_lo_m,depth_hi_m,stop_time_s,stop_ratio,d1_m,k_n_m,crater_diameter_m,law_depth_m,reached_plate\n",
     );
     let ci = |s: &Stat| s.ci.map_or((f64::NAN, f64::NAN), |c| c);
     for c in &x.cases {
         let (lo, hi) = ci(&c.depth);
         out += &format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             c.case,
             c.n,
             c.bed_thickness_m,
@@ -762,6 +815,7 @@ pub fn cases_csv(x: &ImpactLaws) -> String {
             c.stop_ratio.mean,
             c.d1.map_or(f64::NAN, |s| s.mean),
             c.k.map_or(f64::NAN, |s| s.mean),
+            c.crater_diameter.map_or(f64::NAN, |s| s.mean),
             c.law_depth_m.unwrap_or(f64::NAN),
             c.reached_plate
         );
@@ -831,6 +885,10 @@ mod tests {
                             stop_time_s: 3.0 * depth / v0,
                             d1_m: None,
                             k_n_m: None,
+                            // Walsh et al.'s energy scaling, with the same wobble.
+                            crater_diameter_m: Some(
+                                0.9 * (rho_p * d.powi(3) * (h + depth)).powf(0.25) * wobble,
+                            ),
                             reached_plate: false,
                         });
                     }
@@ -851,6 +909,15 @@ mod tests {
         assert!(x.rows[3].why.contains("repose"), "{:?}", x.rows[3]);
         let ratio = x.stop_ratio.estimate.expect("ratio");
         assert!((ratio - STOP_RATIO).abs() < 1e-9, "{ratio}");
+        // Craters that follow (rho_p D^3 H)^(1/4) give it back, and the row agrees.
+        let e = x.crater_exponent.estimate.expect("crater fit");
+        assert!((e - CRATER_EXPONENT).abs() < 0.005, "crater exponent {e}");
+        let row = x
+            .rows
+            .iter()
+            .find(|r| r.what.contains("crater's diameter"))
+            .expect("the crater row");
+        assert_eq!(row.verdict, Verdict::Agrees, "{row:?}");
         // Stops of 3 d / v0 with d ~ H^(1/3) take v0^(-1/3): not Goldman & Umbanhowar's
         // stopping time independent of the speed.
         assert!(
