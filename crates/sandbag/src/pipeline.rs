@@ -101,9 +101,10 @@ pub fn fresh_run_dir(label: &str) -> PathBuf {
 /// The files a run writes at the top of its folder: cleared by `--force`, with the files its
 /// record lists under `snapshots/` and `vtk/` (`crate::output::record::WRITTEN`), so that an old run's
 /// snapshots and frames do not sit beside the new results.
-const RUN_OUTPUTS: [&str; 9] = [
+const RUN_OUTPUTS: [&str; 10] = [
     "scenario.toml",
     "timeseries.csv",
+    "surface.csv",
     "summary.json",
     "bottom_force.png",
     "bottom_force.svg",

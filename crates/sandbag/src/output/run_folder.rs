@@ -303,6 +303,13 @@ pub fn write(dir: &Path, s: &Scenario, bed: &RunBed, r: &DropResult) -> crate::R
     crate::output::record::record_written(dir, &[])?;
     write_atomic(&dir.join("timeseries.csv"), timeseries_csv(r).as_bytes())
         .map_err(io("timeseries.csv"))?;
+    if !r.surface_profile.is_empty() {
+        let mut csv = String::from("r_m,height_before_m,height_after_m,change_m\n");
+        for (x, before, after) in &r.surface_profile {
+            csv += &format!("{x:.6e},{before:.6e},{after:.6e},{:.6e}\n", after - before);
+        }
+        write_atomic(&dir.join("surface.csv"), csv.as_bytes()).map_err(io("surface.csv"))?;
+    }
     let sum = Summary::new(s, bed, r);
     write_atomic(&dir.join("summary.json"), sum.to_json().as_bytes())
         .map_err(io("summary.json"))?;

@@ -76,6 +76,9 @@ pub struct DropResult {
     /// change of the surface profile); None: no crater a grain deep, or no rim inside the
     /// container.
     pub crater_rim: Option<Rim>,
+    /// The surface profile about the axis before the impact and at the end: (radius m,
+    /// height before m, height at the end m), one a bin of a mean diameter (`surface.csv`).
+    pub surface_profile: Vec<(f64, f64, f64)>,
     pub reached_plate: bool,
     pub end_reason: RunEnd,
     /// Set when the run stopped because the state stopped being trustworthy.
@@ -520,16 +523,39 @@ impl Drop {
         self.world.counters = StageTimes::default();
     }
 
-    /// The crater's rim now: the change of the surface profile since the start (the same
-    /// bins before and after, so that a bin's own bias cancels), about the projectile's axis.
-    fn crater_rim(&self, s: &Scenario) -> Option<Rim> {
+    /// The surface profile before and now, and the crater's rim on its change since the
+    /// start (the same bins before and after, so that a bin's own bias cancels), about the
+    /// projectile's axis.
+    fn crater(&self, s: &Scenario) -> (Vec<(f64, f64, f64)>, Option<Rim>) {
         if self.empty_bed || self.surface_before.is_empty() {
-            return None;
+            return (Vec::new(), None);
         }
         let p = self.world.particles();
         let d_mean = 0.5 * (s.particles.diameter_min + s.particles.diameter_max);
+        // The settled surface: grains resting on something (a lower grain, a wall, the
+        // projectile) and slower than `SETTLED_SPEED`. Ejecta still in the air when the run
+        // ends (at the rebound, say) would otherwise stand as a rim 8 cm above the bed.
+        let index: std::collections::HashMap<u32, usize> =
+            p.id.iter().enumerate().map(|(k, &id)| (id, k)).collect();
+        let mut resting = vec![false; p.len()];
+        for c in self.world.contacts() {
+            let Some(a) = c.a.and_then(|id| index.get(&id).copied()) else {
+                continue;
+            };
+            match c.b {
+                dem::Partner::Grain(id) => {
+                    if let Some(&b) = index.get(&id) {
+                        // The upper of the two rests on the lower.
+                        resting[if p.pos[a].z < p.pos[b].z { b } else { a }] = true;
+                    }
+                }
+                dem::Partner::Wall(_) | dem::Partner::Body => resting[a] = true,
+            }
+        }
         let now = grain_profile(
-            (0..p.len()).map(|k| (p.pos[k], p.radius[k])),
+            (0..p.len())
+                .filter(|&k| resting[k] && p.vel[k].length() < SETTLED_SPEED)
+                .map(|k| (p.pos[k], p.radius[k])),
             s.container.radius,
             d_mean,
         );
@@ -538,13 +564,19 @@ impl Drop {
             .zip(&self.surface_before)
             .map(|(a, b)| (a.0, a.1 - b.1))
             .collect();
-        surface::rim(&change, 0.0, d_mean)
+        let both = now
+            .iter()
+            .zip(&self.surface_before)
+            .map(|(a, b)| (a.0, b.1, a.1))
+            .collect();
+        (both, surface::rim(&change, 0.0, d_mean))
     }
 
     /// The result as it stands (for a finished run, or for one stopped early).
     pub fn result(&self, s: &Scenario, end_reason: RunEnd, diverged: Option<String>) -> DropResult {
         let w = &self.world;
         let rb = 0.5 * s.projectile.diameter;
+        let (surface_profile, crater_rim) = self.crater(s);
         DropResult {
             peaks: find_peaks(&self.samples, rb, s.particles.diameter_max),
             particles: w.particles().len(),
@@ -558,7 +590,8 @@ impl Drop {
             } else {
                 self.crater.max(0.0)
             },
-            crater_rim: self.crater_rim(s),
+            crater_rim,
+            surface_profile,
             reached_plate: self.min_bottom < s.particles.diameter_max,
             end_reason,
             diverged,
@@ -609,6 +642,10 @@ pub fn run(s: &Scenario, bed: &Bed, progress: DropProgress) -> Result<DropResult
         }
     }
 }
+
+/// The fastest a grain of the settled surface moves (m/s): a crater's wall still sliding is
+/// surface, a grain thrown out and colliding in the air is not.
+pub const SETTLED_SPEED: f64 = 1.0;
 
 /// The bed's surface profile about the axis (`run::surface::profile`) in bins of one mean
 /// diameter, out to a grain short of the wall (where the grains lean on it).

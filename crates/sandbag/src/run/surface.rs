@@ -73,9 +73,10 @@ pub struct Rim {
 /// the floor is the profile's lowest point in its inner half; the edge where the profile
 /// first climbs back to `surface` outward of it (interpolated between bins); the rim the
 /// highest point from the edge out to twice the edge's radius, where it stands at least half
-/// a grain above the old surface (else the edge is the rim). None: no crater (the floor less
-/// than a grain below the surface) or no edge inside the profile (the crater reaches the
-/// wall).
+/// a grain above the old surface and the surface falls by half a grain outside it (else the
+/// edge is the rim). None: no crater (the floor less than a grain below the surface), no edge
+/// inside the profile, or a surface that rises from the edge and does not fall again (the
+/// crater reaches the wall).
 pub fn rim(profile: &[(f64, f64)], surface: f64, grain: f64) -> Option<Rim> {
     let inner = &profile[..profile.len().div_ceil(2)];
     let (k_floor, floor) = inner
@@ -89,13 +90,26 @@ pub fn rim(profile: &[(f64, f64)], surface: f64, grain: f64) -> Option<Rim> {
     let k_edge = (k_floor + 1..profile.len()).find(|&k| profile[k].1 >= surface)?;
     let (a, b) = (profile[k_edge - 1], profile[k_edge]);
     let edge = a.0 + (b.0 - a.0) * (surface - a.1) / (b.1 - a.1);
-    let (top_r, top_h) = profile[k_edge..]
+    let (k_top, top_h) = profile[k_edge..]
         .iter()
-        .take_while(|p| p.0 <= 2.0 * edge)
-        .fold((edge, surface), |m, p| if p.1 > m.1 { *p } else { m });
+        .enumerate()
+        .take_while(|(_, p)| p.0 <= 2.0 * edge)
+        .fold((usize::MAX, surface), |m, (k, p)| {
+            if p.1 > m.1 { (k_edge + k, p.1) } else { m }
+        });
     let raised = top_h >= surface + 0.5 * grain;
+    // A rim falls again outside it (by half a grain): a surface still rising at the window's
+    // end or at the wall (grains thrown against it) has no rim inside the profile.
+    if raised
+        && !profile[k_top + 1..]
+            .iter()
+            .any(|p| p.1 < top_h - 0.5 * grain)
+    {
+        return None;
+    }
+    let top_r = if raised { profile[k_top].0 } else { edge };
     Some(Rim {
-        radius_m: if raised { top_r } else { edge },
+        radius_m: top_r,
         height_m: if raised { top_h - surface } else { 0.0 },
         edge_m: edge,
         floor_depth_m: surface - floor,
@@ -151,7 +165,7 @@ mod tests {
     }
 
     /// A flat bed has no crater; a dent without a raised rim has its edge as its rim; a
-    /// crater that reaches the wall has no rim inside the profile.
+    /// crater whose surface rises to the wall, or that reaches it, has no rim inside.
     #[test]
     fn no_crater_no_rim_and_a_rimless_dent() {
         let (surface, grain) = (0.05, 0.002);
@@ -176,6 +190,23 @@ mod tests {
         assert_eq!(d.height_m, 0.0);
         assert_eq!(d.radius_m, d.edge_m);
         assert!((d.edge_m - 0.03).abs() <= 2.0 * grain, "{d:?}");
+        // Rising to the wall (grains thrown against it): no rim inside.
+        let to_wall = |r: f64| {
+            surface
+                - if r < 0.03 {
+                    0.01 * (1.0 - r / 0.03)
+                } else {
+                    -0.1 * (r - 0.03)
+                }
+        };
+        let p = profile(
+            &surface_of(to_wall, 0.09, grain),
+            (0.0, 0.0),
+            0.0,
+            grain,
+            0.09,
+        );
+        assert_eq!(rim(&p, surface, grain), None);
         let wide = |r: f64| surface - 0.01 * (1.0 - r / 0.2);
         let p = profile(&surface_of(wide, 0.09, grain), (0.0, 0.0), 0.0, grain, 0.09);
         assert_eq!(rim(&p, surface, grain), None);
