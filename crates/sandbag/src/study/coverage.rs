@@ -321,7 +321,7 @@ pub struct Coverage {
 type Held = Vec<Option<bool>>;
 
 /// The statistics and interval methods the table measures, in its order.
-const STATISTICS: [(&str, &str); 17] = [
+const STATISTICS: [(&str, &str); 19] = [
     (
         "max peak at 0.8 cm",
         "Student-t of the mean (linear): true mean",
@@ -387,6 +387,14 @@ const STATISTICS: [(&str, &str); 17] = [
         "P_a = P_b crossing",
         "t-calibrated prediction (used): a one-run study's",
     ),
+    (
+        "lambda beyond H_c",
+        "t-calibrated bootstrap: of the true means",
+    ),
+    (
+        "lambda beyond H_c",
+        "t-calibrated prediction (used): a one-run study's",
+    ),
 ];
 
 fn holds(iv: Option<(f64, f64)>, x: Option<f64>) -> Option<bool> {
@@ -397,14 +405,15 @@ fn holds(iv: Option<(f64, f64)>, x: Option<f64>) -> Option<bool> {
 }
 
 /// The statistics of one study's rows (as a thickness study of one realisation would read
-/// them): P_b's plateau, the dS slope, the crossing.
-fn one_run_stats(rows: &[CaseMetrics], keys: &AnalysisKeys) -> [Option<f64>; 3] {
+/// them): P_b's plateau, the dS slope, the crossing, lambda beyond H_c.
+fn one_run_stats(rows: &[CaseMetrics], keys: &AnalysisKeys) -> [Option<f64>; 4] {
     let t = thickness_analysis(rows, keys);
     let t = t.as_ref();
     [
         t.map(|t| t.p_b.plateau_n),
         t.and_then(|t| t.ds_fit.map(|f| f.slope)),
         t.and_then(|t| t.equal_peaks_h_m),
+        t.and_then(|t| t.lambda_beyond_h_c),
     ]
 }
 
@@ -412,7 +421,7 @@ fn one_run_stats(rows: &[CaseMetrics], keys: &AnalysisKeys) -> [Option<f64>; 3] 
 fn one_draw(
     pool: &Pool,
     template: &CaseMetrics,
-    (truth, truth_at_0_8): (&[Option<f64>; 4], f64),
+    (truth, truth_at_0_8): (&[Option<f64>; 5], f64),
     n: usize,
     seed: u64,
 ) -> Held {
@@ -448,6 +457,7 @@ fn one_draw(
     let (pl_p, pl_t, pl_pi) = boot(&u.p_b_plateau_n);
     let (ds_p, ds_t, ds_pi) = boot(&u.ds_slope);
     let (_, eq_t, eq_pi) = boot(&u.equal_peaks_h_m);
+    let (_, lb_t, lb_pi) = boot(&u.lambda_beyond_h_c);
     vec![
         holds(lin.ci, Some(true_mean)),
         holds(pos.ci, Some(true_mean)),
@@ -466,12 +476,14 @@ fn one_draw(
         holds(ds_pi, one[1]),
         holds(eq_t, truth[3]),
         holds(eq_pi, one[2]),
+        holds(lb_t, truth[4]),
+        holds(lb_pi, one[3]),
     ]
 }
 
 /// The statistics of the true case means: H_c of the max peak, P_b's plateau, the dS slope,
-/// the crossing; and the true mean of the max peak at 0.8 cm.
-fn true_stats(pool: &Pool, template: &CaseMetrics) -> ([Option<f64>; 4], f64) {
+/// the crossing, lambda beyond H_c; and the true mean of the max peak at 0.8 cm.
+fn true_stats(pool: &Pool, template: &CaseMetrics) -> ([Option<f64>; 5], f64) {
     let mut rng = Pcg64::seed_from_u64(0);
     let rows = study_rows(pool, template, 1, &mut rng, true);
     let t = thickness_analysis(&rows, &AnalysisKeys::default());
@@ -486,6 +498,7 @@ fn true_stats(pool: &Pool, template: &CaseMetrics) -> ([Option<f64>; 4], f64) {
             t.map(|t| t.p_b.plateau_n),
             t.and_then(|t| t.ds_fit.map(|f| f.slope)),
             t.and_then(|t| t.equal_peaks_h_m),
+            t.and_then(|t| t.lambda_beyond_h_c),
         ],
         at,
     )
@@ -703,6 +716,7 @@ mod tests {
             ("H_c of the max peak", "t-calibrated bootstrap"),
             ("plateau of P_b", "t-calibrated prediction"),
             ("dS slope (Fig. 7a)", "t-calibrated prediction"),
+            ("lambda beyond H_c", "t-calibrated prediction"),
         ] {
             let x = cov(stat, iv);
             assert!((0.88..=1.0).contains(&x), "{stat} / {iv}: {x}");
