@@ -5,7 +5,7 @@
 //!     cargo run --release -p sandbag --example fuzz_seed [-- PATH]
 
 use sandbag::run::checkpoint::{Checkpoint, save};
-use sandbag::run::drop::{Control, Drop};
+use sandbag::run::drop::{Control, Impact};
 use sandbag::setup::scenario::Scenario;
 
 fn main() {
@@ -35,7 +35,7 @@ fn main() {
     let spec = s.bed_spec();
     let bed = sandbag::setup::bed::from_grains(&spec, &pos, &vec![2.25e-3; pos.len()])
         .expect("a bed of 25 grains");
-    let mut d = Drop::start(&s, &bed).expect("the drop starts");
+    let mut d = Impact::start(&s, &bed).expect("the drop starts");
     let mut n = 0;
     let ended = d.advance(&s, &mut |_| {
         n += 1;

@@ -5,17 +5,19 @@
 //! scenario to its folder) -> `study` (cases, analysis, report, the study runner) -> `app`
 //! (the requests the command line and Python make, one flow for both). `paper`
 //! holds the paper's reported numbers, `files` safe writes and the framed binary format,
-//! `error` the errors by kind.
+//! `fit` the least-squares line, `error` the errors by kind.
 
 pub mod app;
 pub mod bench;
 pub mod error;
 pub mod files;
+pub mod fit;
 pub mod output;
 pub mod paper;
 pub mod pipeline;
 pub mod run;
 pub mod setup;
+pub mod stats;
 pub mod study;
 
 /// Reference speed (m/s) at which the damping A is calibrated on a mean-size (4.5 mm) grain

@@ -421,7 +421,7 @@ fn run_here(s: &Scenario, dir: &Path, cache: Option<&Path>, hooks: &Hooks) -> Re
             format!(" [prepared in {bed_wall:.1} s]")
         }
     ));
-    let d = drop::Drop::start(s, &bed)
+    let d = drop::Impact::start(s, &bed)
         .map_err(Error::from)
         .inspect_err(|e| {
             if matches!(e, Error::Interrupted) {

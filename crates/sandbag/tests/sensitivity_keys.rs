@@ -4,7 +4,7 @@
 
 use dem::world::Partner;
 use sandbag::pipeline::{Hooks, scenario_bed};
-use sandbag::run::drop::{self, Control, Drop};
+use sandbag::run::drop::{self, Control, Impact};
 use sandbag::setup::container::{CYLINDER, PLATE};
 use sandbag::setup::scenario::Scenario;
 use std::sync::atomic::AtomicBool;
@@ -105,11 +105,11 @@ fn the_container_force_is_the_sum_of_the_plates_and_the_walls_contacts() {
     // One step per sample: the sample is the force of the step it ends.
     let s = small(&["bed.thickness=0.01", "material.wall_friction=0.5"]);
     let s = {
-        let dt = drop::Drop::start(&s, &bed(&s)).unwrap().world.dt();
+        let dt = drop::Impact::start(&s, &bed(&s)).unwrap().world.dt();
         s.with_sets(&[format!("output.sample_interval={dt}")])
             .unwrap()
     };
-    let mut d = Drop::start(&s, &bed(&s)).unwrap();
+    let mut d = Impact::start(&s, &bed(&s)).unwrap();
     let mut n = 0;
     assert!(
         d.advance(&s, &mut |_| {
@@ -185,12 +185,14 @@ fn the_surface_definition_moves_the_release_and_nothing_of_the_bed() {
         "the same bed, from the same cache entry"
     );
     let bed = bed(&a);
-    let ra = Drop::start(&a, &bed)
-        .unwrap()
-        .result(&a, sandbag::run::drop::RunEnd::default(), None);
-    let rb = Drop::start(&b, &bed)
-        .unwrap()
-        .result(&b, sandbag::run::drop::RunEnd::default(), None);
+    let ra =
+        Impact::start(&a, &bed)
+            .unwrap()
+            .result(&a, sandbag::run::drop::RunEnd::default(), None);
+    let rb =
+        Impact::start(&b, &bed)
+            .unwrap()
+            .result(&b, sandbag::run::drop::RunEnd::default(), None);
     assert_eq!(ra.surface_m, bed.stats.thickness_m);
     // Both within a grain of each other and of the target.
     assert!(

@@ -22,7 +22,7 @@ pub fn write(dir: &Path, r: &Repose) -> crate::Result<PathBuf> {
         "heap,seed,grains,base_grains,angle_deg,sector_angle_sd_deg,apex_m,toe_m,fit_from_m,fit_to_m,touched_wall,at_rest,final_energy_j,simulated_s\n",
     );
     for (k, h) in r.heaps.iter().enumerate() {
-        let sd = crate::study::stats::Stat::of(&h.shape.sector_angles_deg)
+        let sd = crate::stats::Stat::of(&h.shape.sector_angles_deg)
             .and_then(|s| s.sd)
             .unwrap_or(f64::NAN);
         csv += &format!(

@@ -6,7 +6,7 @@ use crate::files::write_atomic;
 use crate::output::plot::{Series, line_plot};
 use crate::run::drop::{DropResult, Sample};
 use crate::run::energy::{EnergyRow, EnergySummary};
-use crate::setup::bed::BedStats;
+use crate::setup::bed::RunBed;
 use crate::setup::scenario::Scenario;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
@@ -279,16 +279,6 @@ fn e_finite(samples: &[Sample]) -> bool {
         .iter()
         .filter_map(|s| s.energy)
         .all(|e| e.values().iter().all(|x| x.is_finite() && x.abs() < 1e9))
-}
-
-/// What a run folder records of the bed a run started from.
-pub struct RunBed<'a> {
-    pub stats: &'a BedStats,
-    /// Wall time of its preparation (s) and whether it came from the cache.
-    pub wall_s: f64,
-    pub cache_hit: bool,
-    /// The FNV-1a of the `bed.from` file it was read from.
-    pub file_fnv1a: Option<&'a str>,
 }
 
 pub fn write(dir: &Path, s: &Scenario, bed: &RunBed, r: &DropResult) -> crate::Result<Summary> {

@@ -2,7 +2,7 @@
 //! framed binary format of `files` (magic `SANDBAG-CKPT`), written atomically.
 
 use crate::files::{Bad, FORMAT, decode_as, encode, write_atomic};
-use crate::run::drop::Drop;
+use crate::run::drop::Impact;
 use crate::setup::bed::BedStats;
 use std::path::Path;
 
@@ -19,13 +19,13 @@ pub struct Checkpoint {
     pub cache_hit: bool,
     /// The FNV-1a of `bed.from`'s content when the run read it (None: a prepared bed).
     pub bed_file_fnv1a: Option<String>,
-    pub drop: Drop,
+    pub drop: Impact,
 }
 
 impl Checkpoint {
     /// What the run folder records of the bed.
-    pub fn run_bed(&self) -> crate::output::run_folder::RunBed<'_> {
-        crate::output::run_folder::RunBed {
+    pub fn run_bed(&self) -> crate::setup::bed::RunBed<'_> {
+        crate::setup::bed::RunBed {
             stats: &self.bed_stats,
             wall_s: self.bed_wall_s,
             cache_hit: self.cache_hit,

@@ -129,7 +129,7 @@ pub enum DropError {
 /// A drop in progress: the world and the probes' running state. Serialisable, so that a
 /// checkpoint holds everything needed to continue bit for bit.
 #[derive(Clone, serde::Serialize, serde::Deserialize)]
-pub struct Drop {
+pub struct Impact {
     pub world: World,
     samples: Vec<Sample>,
     contact_time: f64,
@@ -227,7 +227,7 @@ pub enum Control {
 /// Called after each sample; its answer continues or pauses the run.
 pub type DropControl<'a> = &'a mut dyn FnMut(&Sample) -> Control;
 
-impl Drop {
+impl Impact {
     /// Set up the drop: the bed in the container, the projectile just above it at the speed of
     /// its analytic fall, times counted from the release.
     pub fn start(s: &Scenario, bed: &Bed) -> Result<Self, DropError> {
@@ -623,7 +623,7 @@ impl DropResult {
 
 /// Run a whole drop without pauses.
 pub fn run(s: &Scenario, bed: &Bed, progress: DropProgress) -> Result<DropResult, DropError> {
-    let mut d = Drop::start(s, bed)?;
+    let mut d = Impact::start(s, bed)?;
     let mut stopped = false;
     loop {
         let r = d.advance(s, &mut |x| {

@@ -363,7 +363,7 @@ pub fn flank_fit(profile: &[(f64, f64)]) -> Option<(f64, f64, f64, f64)> {
     if pts.len() < 3 {
         return None;
     }
-    let f = crate::study::analysis::linear_fit(pts)?;
+    let f = crate::fit::linear_fit(pts)?;
     Some((f.intercept, f.slope, pts[0].0, pts[pts.len() - 1].0))
 }
 
@@ -431,7 +431,7 @@ pub struct Repose {
 impl Repose {
     pub fn of(heaps: Vec<Heap>, spec: HeapSpec, s: &Scenario) -> Option<Repose> {
         let angles: Vec<f64> = heaps.iter().map(|h| h.shape.angle_deg).collect();
-        let st = crate::study::stats::Stat::of(&angles)?;
+        let st = crate::stats::Stat::of(&angles)?;
         let tan = |a: f64| a.to_radians().tan();
         Some(Repose {
             angle_deg: st.mean,
@@ -476,7 +476,7 @@ pub fn material_text(s: &Scenario) -> String {
     )
 }
 
-/// `n` heaps of scenario `s`, heap k with the seed `study::spec::realisation_seed(run.seed,
+/// `n` heaps of scenario `s`, heap k with the seed `setup::scenario::realisation_seed(run.seed,
 /// k)`, `jobs` at a time; `each` is told of every heap poured.
 pub fn repose(
     s: &Scenario,
@@ -500,7 +500,7 @@ pub fn repose(
             .into_par_iter()
             .map(|k| {
                 let one = HeapSpec {
-                    seed: crate::study::spec::realisation_seed(s.run.seed, k),
+                    seed: crate::setup::scenario::realisation_seed(s.run.seed, k),
                     ..spec.clone()
                 };
                 // Each heap on one thread: the heaps run side by side.

@@ -180,6 +180,16 @@ pub struct Bed {
     pub histories: dem::Histories,
 }
 
+/// What a run folder records of the bed a run started from.
+pub struct RunBed<'a> {
+    pub stats: &'a BedStats,
+    /// Wall time of its preparation (s) and whether it came from the cache.
+    pub wall_s: f64,
+    pub cache_hit: bool,
+    /// The FNV-1a of the `bed.from` file it was read from.
+    pub file_fnv1a: Option<&'a str>,
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 pub struct BedStats {
     pub particles: usize,

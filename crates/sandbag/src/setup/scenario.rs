@@ -1561,6 +1561,21 @@ fn levenshtein(a: &str, b: &str) -> usize {
     row[b.len()]
 }
 
+/// The seed of realisation `k` of a case whose `run.seed` is `seed`: the seed itself for
+/// k = 0 (a study of one realisation is the study it was before realisations), else a
+/// SplitMix64 mix of the two, kept below 2^53 so that TOML and JSON hold it exactly.
+pub fn realisation_seed(seed: u64, k: usize) -> u64 {
+    if k == 0 {
+        return seed;
+    }
+    let mut z = seed
+        .wrapping_add((k as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15))
+        .wrapping_add(0xD1B5_4A32_D192_ED03);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    (z ^ (z >> 31)) & ((1 << 53) - 1)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -13,6 +13,6 @@ pub mod reuse;
 pub mod runner;
 pub mod sensitivity;
 pub mod spec;
-pub mod stats;
+pub use crate::stats;
 pub mod summary;
 pub mod uncertainty;
