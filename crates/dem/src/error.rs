@@ -12,6 +12,9 @@ pub enum DemError {
     },
     #[error("calibration failed: {0}")]
     Calibration(String),
+    /// A model named that is not in the list, or a combination of models that cannot work.
+    #[error("{0}")]
+    Model(String),
     /// The stop flag of `cancel::scope` was raised during a calibration.
     #[error("stopped by a signal")]
     Cancelled,

@@ -236,9 +236,10 @@ pub fn collide_unlike(
     })
 }
 
-/// Find the damping A (paper convention, seconds) for which two grains of `diameter`
-/// colliding head-on at `speed` rebound with restitution `target`, simulating each trial
-/// collision with the engine (so the time step's discretisation is part of the calibration).
+/// Find the coefficient of the config's damping model (the paper's A in seconds, a viscous
+/// eta in N s/m: `Setting::Calibrated`) for which two grains of `diameter` colliding head-on
+/// at `speed` rebound with restitution `target`, simulating each trial collision with the
+/// engine (so the time step's discretisation is part of the calibration).
 pub fn calibrate_damping(
     config: &WorldConfig,
     diameter: f64,
@@ -285,9 +286,11 @@ fn calibrate(
         target > 0.0 && target <= 1.0,
         "must lie in (0, 1]",
     )?;
+    // The coefficient of the config's own damping model (the paper's A, a viscous eta, ...).
+    let key = config.damping.key();
     let e_of = |a: f64| -> Result<f64, DemError> {
         let c = WorldConfig {
-            damping: a.into(),
+            damping: crate::contact::Damping::build(key, crate::contact::Set::Coefficient(a))?,
             ..*config
         };
         collision(&c)
@@ -301,9 +304,11 @@ fn calibrate(
     while e_of(hi)? > target {
         lo = hi;
         hi *= 2.0;
-        if hi > 1.0 {
+        // No grain contact is damped this much in any model's unit (the paper's A in s, a
+        // viscous eta in N s/m): a millimetre grain's contact is overdamped long before.
+        if hi > 1e3 {
             return Err(DemError::Calibration(format!(
-                "no damping up to 1 s gives e = {target} at {speed} m/s"
+                "no {key} damping coefficient up to 1e3 gives e = {target} at {speed} m/s"
             )));
         }
     }
@@ -324,29 +329,16 @@ fn calibrate(
     Ok(0.5 * (lo + hi))
 }
 
-/// Restitution of the paper's law at impact speed `v` (Müller & Pöschel 2011, Padé form of
-/// the series of Ramírez et al. 1999 / Schwager & Pöschel 2008), with beta = A (K_n/m*)^{2/5}
-/// in the paper's convention for A. (The Tsuji form's is its restitution at every speed; with
-/// the Hooke normal model, the linear oscillator's.)
-pub fn restitution_pade(law: &ContactLaw, r_star: f64, m_star: f64, v: f64) -> f64 {
-    let a = match law.damping {
-        crate::contact::Damping::Brilliantov(b) => b.a,
-        crate::contact::Damping::Tsuji(t) => return t.restitution,
-    };
-    if let crate::contact::Normal::Hooke(h) = law.normal {
-        // A linear spring-dashpot (Kelvin-Voigt, gamma = A k_n): damping ratio zeta, the same
-        // restitution at every speed.
-        let zeta = 0.5 * a * (h.kn / m_star).sqrt();
-        return if zeta < 1.0 {
-            (-std::f64::consts::PI * zeta / (1.0 - zeta * zeta).sqrt()).exp()
-        } else {
-            0.0
-        };
-    }
-    let beta = a * (law.kn(r_star) / m_star).powf(0.4);
-    let vs = beta.sqrt() * v.powf(0.1);
-    let c = 0.501086 * vs;
-    (1.0 + c) / (1.0 + c + 1.15345 * vs.powi(2) + 0.577977 * vs.powi(3) + 0.532178 * vs.powi(4))
+/// The restitution of `law` at impact speed `v` in closed form, where its damping has one for
+/// its normal model (`DampingModel::restitution`: the Padé form of the paper's damping on
+/// Hertz, the oscillator's on a linear spring, the Tsuji form's own); None where only a
+/// collision tells (`collide_pair`).
+pub fn restitution_closed_form(law: &ContactLaw, r_star: f64, m_star: f64, v: f64) -> Option<f64> {
+    let e = law.elastic();
+    crate::contact::with_damping!(law.damping, |d| crate::contact::with_normal!(
+        law.normal,
+        |n| { crate::contact::law::DampingModel::restitution(&d, &n, &e, r_star, m_star, v) }
+    ))
 }
 
 /// Hertz's closed forms for an undamped head-on impact.

@@ -55,7 +55,7 @@ fn calibrated_damping_reproduces_target_restitution_and_follows_pade() {
     let law = dem::ContactLaw::between(&m, &m, dem::ShearForm::Mindlin, a, 0.5).unwrap();
     for v in [0.01, 0.03, 0.1, 0.3, 1.0, 3.0, 10.0] {
         let e = collide_pair(&cfg, 2.25e-3, 2.25e-3, v).unwrap().restitution;
-        let pade = restitution_pade(&law, r_star, m_star, v);
+        let pade = restitution_closed_form(&law, r_star, m_star, v).unwrap();
         assert!(
             rel(e, pade) < 0.01,
             "v = {v}: simulated e = {e}, Padé {pade}"
@@ -69,7 +69,7 @@ fn pade_matches_a_direct_integration_of_one_collision() {
     let (r_star, m_star) = pair_effective(&m, 4.5e-3);
     let law = dem::ContactLaw::between(&m, &m, dem::ShearForm::Mindlin, 3.115e-6, 0.5).unwrap();
     for (v, e) in [(0.325, 0.800), (1.0, 0.759), (5.0, 0.689)] {
-        let p = restitution_pade(&law, r_star, m_star, v);
+        let p = restitution_closed_form(&law, r_star, m_star, v).unwrap();
         assert!((p - e).abs() < 1.5e-3, "v = {v}: {p} vs {e}");
     }
 }

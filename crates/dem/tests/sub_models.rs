@@ -37,7 +37,7 @@ fn tsuji_restitution_is_the_same_at_every_speed_while_brilliantovs_falls() {
     let mut last = 1.0;
     for v in speeds {
         let e = collide_pair(&cfg, 2.25e-3, 2.25e-3, v).unwrap().restitution;
-        let pade = restitution_pade(&law, r_star, m_star, v);
+        let pade = restitution_closed_form(&law, r_star, m_star, v).unwrap();
         assert!(
             rel(e, pade) < 0.01,
             "v = {v}: Brilliantov e = {e}, Padé {pade}"

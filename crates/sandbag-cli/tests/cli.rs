@@ -965,7 +965,7 @@ fn bad_scenarios_are_refused_before_any_work_with_the_key_named() {
         ("material.shear_form=\"sideways\"", "shear_form"),
         (
             "material.normal_model=\"spring\"",
-            "material.normal_model = \"spring\": unknown variant `spring`, expected `hertz` or `hooke`",
+            "material.normal_model = \"spring\": no such normal model (the models: hertz, hooke)",
         ),
         (
             "material.hooke_stiffness=-1",
@@ -2406,7 +2406,7 @@ fn coverage_prints_the_table_and_refuses_bad_options_naming_them() {
     let j: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(j["draws"], 8);
-    assert_eq!(j["rows"].as_array().unwrap().len(), 17);
+    assert_eq!(j["rows"].as_array().unwrap().len(), 19);
     for (args, named) in [
         (vec!["--draws", "0"], "--draws = 0"),
         (vec!["--n", "1"], "--n = 1"),

@@ -271,8 +271,9 @@ pub fn fnv1a(bytes: &[u8]) -> u64 {
 /// the world's state (`STATE_VERSION` 3), its rows in the drop's samples. 12: the
 /// pour's rolling resistance beside the bed's statistics. 13: the pair law's precision in the
 /// world's config (`STATE_VERSION` 4) and in the scenario (`run.law_precision`). 14: the
-/// bed's surface profile before the impact in the drop's state (the crater's rim).
-pub const FORMAT: u32 = 14;
+/// bed's surface profile before the impact in the drop's state (the crater's rim). 15: the
+/// contact models written by name, not by their index in the engine's list.
+pub const FORMAT: u32 = 15;
 const HEADER: usize = 12 + 4 + 8 + 8;
 
 /// The file layout above around any serialisable value, under a 12-byte magic.

@@ -9,7 +9,7 @@
 //! - rolling resistance (`RollingModel`): none, `epsd2`, a constant torque;
 //! - cohesion (`CohesionModel`): none, or an attraction while touching (SJKR).
 //!
-//! The models are in `models/`, one file each, listed in `registry.rs`. Each kernel calls
+//! The models are in `models/`, one file each, listed in `models/mod.rs`. Each kernel calls
 //! `TypedLaw::evaluate` and nothing else of the physics.
 
 use super::lanes::{Real, V3};
@@ -105,13 +105,72 @@ pub struct Elastic {
     pub ks: f64,
 }
 
+/// A parameter a model declares of itself: a front end's key for it (sandbag's scenario
+/// reads it as `material.<name>`), its unit and meaning, its default and the values it may
+/// take. Declared once, in the model's file: the scenario's keys, their validation, `sandbag
+/// show` and `docs/keys.md` come from it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Param {
+    pub name: &'static str,
+    pub unit: &'static str,
+    pub about: &'static str,
+    pub default: f64,
+    /// The valid range, both ends included.
+    pub min: f64,
+    pub max: f64,
+    /// The range in words, as an error states it ("must be >= 0").
+    pub expected: &'static str,
+}
+
+impl Param {
+    /// `value` checked against the declared range; the error names the parameter.
+    pub fn check(&self, value: f64) -> Result<f64, DemError> {
+        crate::error::check(
+            self.name,
+            value,
+            value >= self.min && value <= self.max,
+            self.expected,
+        )
+    }
+}
+
 /// What every sub-model says of itself: the key a scenario names it by, one line about it,
-/// its parameters' check (naming the one that is wrong), and its description with values.
+/// the parameters a front end sets it by (`PARAMS`, none by default: a model set from the
+/// front end's own keys), its parameters' check (naming the one that is wrong), and its
+/// description with values.
 pub trait Model: Copy {
     const KEY: &'static str;
     const ABOUT: &'static str;
+    const PARAMS: &'static [Param] = &[];
+    /// The model from its declared parameters' values (in `PARAMS`' order), checked; None
+    /// for a model a front end builds from its own keys (a calibrated damping: `DampingModel::
+    /// build`; Hooke's matched stiffness).
+    fn from_params(_values: &[f64]) -> Option<Result<Self, DemError>> {
+        None
+    }
     fn check(&self) -> Result<(), DemError>;
     fn describe(&self) -> String;
+}
+
+/// How a damping model is set from a front end's keys (`DampingModel::setting`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Setting {
+    /// By one coefficient found so that a grain pair rebounds with the scenario's restitution
+    /// at its calibration speed (`restitution::calibrate_damping`): `Set::Coefficient`.
+    Calibrated,
+    /// By the restitution itself, the model holding it at every speed: `Set::Restitution`.
+    Restitution,
+    /// By its declared parameters alone: `Set::Params`.
+    Given,
+}
+
+/// A value a damping model is built from, as its `Setting` says.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Set<'a> {
+    Coefficient(f64),
+    Restitution(f64),
+    /// The declared parameters' values, in `Model::PARAMS`' order.
+    Params(&'a [f64]),
 }
 
 /// The elastic normal force, written F = k(x) x with k the secant stiffness (Hertz:
@@ -129,16 +188,66 @@ pub trait NormalModel: Model {
     /// The tangential spring's stiffness k_t(x).
     fn tangential_stiffness<R: Real>(&self, e: &Elastic, t: &Touch<R>, sd: R) -> R;
     /// The normal dashpot coefficient that gives restitution e (`beta` = |ln e| /
-    /// sqrt(ln^2 e + pi^2)) at every speed (read by the Tsuji damping).
-    fn restitution_dashpot<R: Real>(&self, e: &Elastic, t: &Touch<R>, sd: R, beta: f64) -> R;
-    /// The tangential dashpot of a sticking contact, from its stiffness `kt`.
-    fn tangential_dashpot<R: Real>(&self, kt: R, t: &Touch<R>, beta: f64) -> R;
+    /// sqrt(ln^2 e + pi^2)) at every speed (read by the Tsuji damping, where `DASHPOT`).
+    fn restitution_dashpot<R: Real>(&self, _e: &Elastic, _t: &Touch<R>, _sd: R, _beta: f64) -> R {
+        R::splat(0.0)
+    }
+    /// The tangential dashpot of a sticking contact, from its stiffness `kt` (where `DASHPOT`).
+    fn tangential_dashpot<R: Real>(&self, _kt: R, _t: &Touch<R>, _beta: f64) -> R {
+        R::splat(0.0)
+    }
     /// The elastic energy stored at overlap `delta` (J).
     fn energy(&self, e: &Elastic, sqrt_r_star: f64, delta: f64) -> f64;
+    /// Whether `restitution_dashpot` and `tangential_dashpot` are defined (a damping that
+    /// reads them, Tsuji's, combines only with a model that has them: `DampingModel::fits`).
+    const DASHPOT: bool = false;
+    /// The stiffness of a linear spring (its oscillator's closed-form restitution), if it is one.
+    fn linear_stiffness(&self) -> Option<f64> {
+        None
+    }
+    /// Whether the force is Hertz's, K_n x^{3/2} (the Padé restitution of Brilliantov's
+    /// damping holds for it).
+    const HERTZIAN: bool = false;
 }
 
-/// How the normal force is damped (and the sticking tangential force with it).
+/// How the normal force is damped (and the sticking tangential force with it): what a front
+/// end sets (`setting`, `build`) and what the model is as a kernel computes it (`Kernel`).
 pub trait DampingModel: Model {
+    /// The force as the kernels compute it: `Self` for a model of its own form, or a form it
+    /// shares with others (the linear dashpots, `LinearDashpot`), so that the kernels are
+    /// compiled once per form, not once per model (`dispatch!`).
+    type Kernel: DampingKernel + Of<super::Damping> + 'static;
+    fn kernel(&self) -> Self::Kernel;
+    /// How a front end sets it, from its declared parameters' values (in `PARAMS`' order).
+    fn setting(params: &[f64]) -> Setting;
+    /// The model from the value its `setting` names (an error naming what is wrong; a `Set`
+    /// it is not set by is refused).
+    fn build(from: Set) -> Result<Self, DemError>;
+    /// The coefficient `Set::Coefficient` gave it (what a calibration found), if any.
+    fn coefficient(&self) -> Option<f64> {
+        None
+    }
+    /// Whether it can damp normal model `N` (by default any).
+    fn fits<N: NormalModel>() -> bool {
+        true
+    }
+    /// The restitution of a head-on impact at `v` in closed form, for normal model `n` with
+    /// the materials' constants `e`, if there is one (else a front end measures it by a
+    /// collision, `restitution::collide_pair`).
+    fn restitution<N: NormalModel>(
+        &self,
+        _n: &N,
+        _e: &Elastic,
+        _r_star: f64,
+        _m_star: f64,
+        _v: f64,
+    ) -> Option<f64> {
+        None
+    }
+}
+
+/// A damping's force as the kernels compute it.
+pub trait DampingKernel: Copy {
     /// Whether `Touch::m_star` is read.
     const NEEDS_MASS: bool;
     /// F_n before the clamp at zero, from the normal model's stiffness `k` at x (`sd` = x^{1/2})
@@ -163,6 +272,43 @@ pub trait DampingModel: Model {
         _vt: V3<R>,
     ) -> V3<R> {
         ft
+    }
+}
+
+/// The linear dashpots' one kernel: F_n = k(x) (x + a dx/dt) + eta dx/dt, the paper's damping
+/// (a = A, eta = 0) and a constant dashpot (a = 0, eta) alike. With eta = 0 it is the paper's
+/// form to the bit, and a dashpot of a = 0 is k x + eta dx/dt to the bit (x + 0 = x).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinearDashpot {
+    /// The part proportional to the stiffness (s).
+    pub a: f64,
+    /// The constant part (N s/m).
+    pub eta: f64,
+}
+
+impl DampingKernel for LinearDashpot {
+    const NEEDS_MASS: bool = false;
+    #[inline(always)]
+    fn normal<R: Real, N: NormalModel>(
+        &self,
+        _: &N,
+        _: &Elastic,
+        t: &Touch<R>,
+        k: R,
+        _: R,
+        vn: R,
+    ) -> R {
+        let f = k * (t.delta + R::splat(self.a) * vn);
+        // Selected, not branched on: a branch would have the compiler copy the kernels' loops.
+        let eta = R::splat(self.eta);
+        R::select(eta.gt(R::splat(0.0)), f + eta * vn, f)
+    }
+}
+
+impl Of<super::Damping> for LinearDashpot {
+    #[inline(always)]
+    fn of(k: &super::Damping) -> Option<Self> {
+        k.kernel_as::<Self>()
     }
 }
 
@@ -226,7 +372,7 @@ pub trait TypedLaw: Copy {
     ) -> (Exerted<R>, Losses<R>);
 }
 
-/// A model type out of its kind's enum (`registry.rs` implements it for every model): how a
+/// A model type out of its kind's enum (the list implements it for every model): how a
 /// runtime choice becomes the typed law.
 pub trait Of<K>: Sized {
     fn of(k: &K) -> Option<Self>;
@@ -235,7 +381,7 @@ pub trait Of<K>: Sized {
 impl<N, D, Ro, Co> TypedLaw for Coefs<N, D, Ro, Co>
 where
     N: NormalModel + Of<super::Normal>,
-    D: DampingModel + Of<super::Damping>,
+    D: DampingKernel + Of<super::Damping>,
     Ro: RollingModel + Of<super::Rolling>,
     Co: CohesionModel + Of<super::Cohesion>,
 {
@@ -281,7 +427,7 @@ where
 /// incremented by this step's tangential slip (`dt`: 0 evaluates without slip), and truncated
 /// when the contact slides so that it holds exactly mu F_n.
 #[inline(always)]
-pub fn evaluate<R: Real, N: NormalModel, D: DampingModel, Ro: RollingModel, Co: CohesionModel>(
+pub fn evaluate<R: Real, N: NormalModel, D: DampingKernel, Ro: RollingModel, Co: CohesionModel>(
     c: &Coefs<N, D, Ro, Co>,
     t: &Touch<R>,
     s: &mut Springs<R>,
@@ -297,7 +443,7 @@ pub fn evaluate<R: Real, N: NormalModel, D: DampingModel, Ro: RollingModel, Co: 
 fn evaluate_with<
     R: Real,
     N: NormalModel,
-    D: DampingModel,
+    D: DampingKernel,
     Ro: RollingModel,
     Co: CohesionModel,
     const LOSSES: bool,

@@ -1,21 +1,32 @@
 //! The contact law: one composable law (`ContactLaw`: a normal model, a damping, a tangential
 //! spring with a Coulomb cap, a rolling resistance, a cohesion), written once over any number
-//! of lanes (`law`, `lanes`), its sub-models one file each (`models/`) listed in `registry.rs`,
+//! of lanes (`law`, `lanes`), its sub-models one file each (`models/`) listed in `models/mod.rs`,
 //! and the contact geometry (`geometry`). Grain pairs, walls and the large body all go through
 //! it: a wall is the other body with infinite radius (R* = R), as in LAMMPS GRANULAR.
 
-/// Generates, from the list in `registry.rs`: per kind, its enum (one variant per model,
-/// holding the model), `KEYS`, `key()`, `check()`, `describe()`, `From` each model, the
-/// impls of `law::Of` (a model type from the enum, for typed dispatch), and the macro `with_<kind>!(value,
-/// |m| body)` that expands `body` once per model with `m` of that model's type. `$d` is `$`,
-/// passed in so that the generated macros can have metavariables of their own.
+/// Generates, from the list in `models/mod.rs`: per kind, the models' modules (`file::Type`:
+/// the file `models/file.rs`), its enum (one variant per model, holding the model), `KEYS`,
+/// `key()`, `about()`, `params()` (the parameters a model declares), `check()`, `describe()`,
+/// `From` each model, the impls of `law::Of` (a model type from the enum, for typed dispatch),
+/// serde by name (a model is written as a one-entry map from its variant's name to its
+/// parameters: the JSON serde's default gives, so that no bed's cache key changed, and in a
+/// checkpoint a name, not the variant's index, so that one written before the list was
+/// reordered reads the same), the macro `with_<kind>!(value, |m| body)`
+/// that expands `body` once per model with `m` of that model's type, and `<kind>_type!(key,
+/// |T| body)`, `body` with `T` the type of the model named `key` (None for no such model).
+/// `$d` is `$`, passed in so that the generated macros can have metavariables of their own.
 macro_rules! registry {
-    ($d:tt $( $(#[$meta:meta])* $kind:ident, $with:ident, $tr:ident {
-        $( $variant:ident => $ty:ident ),* $(,)?
+    ($d:tt $( $(#[$meta:meta])* $kind:ident, $with:ident, $by_key:ident, $tr:ident {
+        $( $variant:ident => $file:ident :: $ty:ident ),* $(,)?
     } )*) => {
+        $( $(
+            mod $file;
+            pub use $file::$ty;
+        )* )*
+
         $(
             $(#[$meta])*
-            #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+            #[derive(Debug, Clone, Copy, PartialEq)]
             pub enum $kind {
                 $( $variant($ty), )*
             }
@@ -38,6 +49,27 @@ macro_rules! registry {
                     None
                 }
 
+                /// The parameters the model named `key` declares, if there is such a model.
+                pub fn params(key: &str) -> Option<&'static [$crate::contact::law::Param]> {
+                    $( if key == <$ty as $crate::contact::law::Model>::KEY {
+                        return Some(<$ty as $crate::contact::law::Model>::PARAMS);
+                    } )*
+                    None
+                }
+
+                /// The model named `key` from its declared parameters' values (None: no such
+                /// model, or one not set by its parameters alone: `Model::from_params`).
+                pub fn from_params(
+                    key: &str,
+                    values: &[f64],
+                ) -> Option<Result<Self, $crate::error::DemError>> {
+                    $( if key == <$ty as $crate::contact::law::Model>::KEY {
+                        return <$ty as $crate::contact::law::Model>::from_params(values)
+                            .map(|r| r.map($kind::$variant));
+                    } )*
+                    None
+                }
+
                 /// Its parameters checked; the error names the one that is wrong.
                 pub fn check(&self) -> Result<(), $crate::error::DemError> {
                     match self { $( $kind::$variant(m) => $crate::contact::law::Model::check(m), )* }
@@ -46,6 +78,41 @@ macro_rules! registry {
                 /// The model with its parameters' values, in words.
                 pub fn describe(&self) -> String {
                     match self { $( $kind::$variant(m) => $crate::contact::law::Model::describe(m), )* }
+                }
+            }
+
+            impl serde::Serialize for $kind {
+                fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+                    use serde::ser::SerializeMap;
+                    let mut map = s.serialize_map(Some(1))?;
+                    match self { $( $kind::$variant(m) => map.serialize_entry(stringify!($variant), m)?, )* }
+                    map.end()
+                }
+            }
+
+            impl<'de> serde::Deserialize<'de> for $kind {
+                fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+                    struct Named;
+                    impl<'de> serde::de::Visitor<'de> for Named {
+                        type Value = $kind;
+                        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                            write!(f, "a {} model by name with its parameters", stringify!($kind))
+                        }
+                        fn visit_map<A: serde::de::MapAccess<'de>>(
+                            self,
+                            mut a: A,
+                        ) -> Result<$kind, A::Error> {
+                            use serde::de::Error;
+                            let name: std::borrow::Cow<'de, str> = a
+                                .next_key()?
+                                .ok_or_else(|| A::Error::invalid_length(0, &self))?;
+                            $( if name == stringify!($variant) {
+                                return Ok($kind::$variant(a.next_value::<$ty>()?));
+                            } )*
+                            Err(A::Error::unknown_variant(&name, &[$( stringify!($variant) ),*]))
+                        }
+                    }
+                    d.deserialize_map(Named)
                 }
             }
 
@@ -76,6 +143,23 @@ macro_rules! registry {
             }
             #[allow(unused_imports)]
             pub(crate) use $with;
+
+            #[allow(unused_macros)]
+            macro_rules! $by_key {
+                ($d key:expr, |$d t:ident| $d body:expr) => {{
+                    let key: &str = $d key;
+                    'found: {
+                        $( if key == <$crate::contact::$ty as $crate::contact::law::Model>::KEY {
+                            #[allow(dead_code)]
+                            type $d t = $crate::contact::$ty;
+                            break 'found Some($d body);
+                        } )*
+                        None
+                    }
+                }};
+            }
+            #[allow(unused_imports)]
+            pub(crate) use $by_key;
         )*
     };
 }
@@ -85,20 +169,39 @@ pub mod lanes;
 pub mod law;
 pub mod models;
 pub mod precision;
-mod registry;
 
 use crate::error::{DemError, check};
 use crate::material::{Material, ShearForm};
 use glam::DVec3;
 pub use law::{Elastic, Exerted, Losses, Of, Springs, Touch, TypedLaw};
+pub use law::{Param, Set, Setting};
 pub use models::*;
-pub use registry::{Cohesion, Damping, Normal, Rolling};
-pub(crate) use registry::{with_cohesion, with_damping, with_normal, with_rolling};
+pub use models::{Cohesion, Damping, Normal, Rolling};
+#[allow(unused_imports)]
+pub(crate) use models::{
+    cohesion_type, damping_type, normal_type, rolling_type, with_cohesion, with_damping,
+    with_normal, with_rolling,
+};
 use serde::{Deserialize, Serialize};
 
 impl Default for Normal {
     fn default() -> Self {
         Normal::Hertz(Hertz)
+    }
+}
+
+impl Normal {
+    /// The stiffness of a linear spring (N/m), if it is one (`NormalModel::linear_stiffness`).
+    pub fn linear_stiffness(&self) -> Option<f64> {
+        with_normal!(*self, |m| law::NormalModel::linear_stiffness(&m))
+    }
+
+    /// Whether the force is Hertz's K_n x^{3/2} (`NormalModel::HERTZIAN`).
+    pub fn is_hertzian(&self) -> bool {
+        fn hertzian<N: law::NormalModel>(_: &N) -> bool {
+            N::HERTZIAN
+        }
+        with_normal!(*self, |m| hertzian(&m))
     }
 }
 
@@ -120,6 +223,55 @@ impl Damping {
         Ok(Damping::Tsuji(Tsuji::of_restitution(e)?))
     }
 
+    /// How the model named `key` is set, from its declared parameters' values (None: no
+    /// such damping model).
+    pub fn setting(key: &str, params: &[f64]) -> Option<Setting> {
+        damping_type!(key, |T| <T as law::DampingModel>::setting(params))
+    }
+
+    /// The model named `key` from `from` (`setting` says which value it takes).
+    pub fn build(key: &str, from: Set) -> Result<Self, DemError> {
+        damping_type!(key, |T| <T as law::DampingModel>::build(from)
+            .map(Damping::from))
+        .unwrap_or_else(|| Err(unknown("damping", key, Damping::KEYS)))
+    }
+
+    /// Whether it reads the contact's reduced mass (`DampingKernel::NEEDS_MASS`).
+    pub fn needs_mass(&self) -> bool {
+        fn needs<K: law::DampingKernel>(_: &K) -> bool {
+            K::NEEDS_MASS
+        }
+        with_damping!(*self, |m| needs(&law::DampingModel::kernel(&m)))
+    }
+
+    /// Its kernel as type `K`, if that is its kernel's type (`law::Of` for kernel types).
+    pub fn kernel_as<K: law::DampingKernel + 'static>(&self) -> Option<K> {
+        with_damping!(*self, |m| {
+            let k = law::DampingModel::kernel(&m);
+            (&k as &dyn std::any::Any).downcast_ref::<K>().copied()
+        })
+    }
+
+    /// The coefficient a calibration set (`Setting::Calibrated`), if any.
+    pub fn coefficient(&self) -> Option<f64> {
+        with_damping!(*self, |m| law::DampingModel::coefficient(&m))
+    }
+
+    /// Whether it can damp `normal` (Tsuji's needs the normal model's own dashpot).
+    pub fn fits(&self, normal: &Normal) -> bool {
+        Self::key_fits(self.key(), normal).unwrap_or(false)
+    }
+
+    /// Whether the damping model named `key` can damp `normal` (None: no such model).
+    pub fn key_fits(key: &str, normal: &Normal) -> Option<bool> {
+        damping_type!(key, |T| {
+            fn of<D: law::DampingModel, N: law::NormalModel>(_: &N) -> bool {
+                D::fits::<N>()
+            }
+            with_normal!(*normal, |n| of::<T, _>(&n))
+        })
+    }
+
     /// A of the Brilliantov form (None for others).
     pub fn a(&self) -> Option<f64> {
         match *self {
@@ -127,6 +279,14 @@ impl Damping {
             _ => None,
         }
     }
+}
+
+/// The error for a model `key` of `kind` that is not in the list.
+fn unknown(kind: &str, key: &str, keys: &[&str]) -> DemError {
+    DemError::Model(format!(
+        "no {kind} model is named \"{key}\" (the models: {})",
+        keys.join(", ")
+    ))
 }
 
 /// A damping A (s) of the paper's form.
@@ -276,14 +436,27 @@ impl ContactLaw {
         )?;
         self.normal.check()?;
         self.damping.check()?;
+        self.fits()?;
         self.rolling.check()?;
         self.cohesion.check()
+    }
+
+    /// Whether the damping can damp the normal model.
+    pub fn fits(&self) -> Result<(), DemError> {
+        if self.damping.fits(&self.normal) {
+            return Ok(());
+        }
+        Err(DemError::Model(format!(
+            "the {} damping cannot damp the {} normal model (it reads a dashpot the normal model does not define)",
+            self.damping.key(),
+            self.normal.key()
+        )))
     }
 
     /// The law for one contact (see `law::evaluate`).
     #[inline(always)]
     pub fn evaluate(&self, t: &Touch<f64>, s: &mut Springs<f64>, dt: f64) -> Exerted<f64> {
-        dispatch!(self, |c| c.evaluate(t, s, dt))
+        dispatch!(self, |c| evaluate_called(&c, t, s, dt))
     }
 
     /// `evaluate` and the step's losses (`law::Losses`): the same force and springs.
@@ -294,7 +467,7 @@ impl ContactLaw {
         s: &mut Springs<f64>,
         dt: f64,
     ) -> (Exerted<f64>, law::Losses<f64>) {
-        dispatch!(self, |c| c.evaluate_losses(t, s, dt))
+        dispatch!(self, |c| evaluate_losses_called(&c, t, s, dt))
     }
 
     /// Energy stored in one contact (J): the normal model's elastic energy, the tangential
@@ -345,6 +518,28 @@ impl ContactLaw {
     }
 }
 
+/// The typed law called from `dispatch!`'s arms rather than inlined into each: one copy per
+/// kernel type, shared by the models that have it (`DampingModel::Kernel`).
+#[inline(never)]
+fn evaluate_called<L: TypedLaw>(
+    c: &L,
+    t: &Touch<f64>,
+    s: &mut Springs<f64>,
+    dt: f64,
+) -> Exerted<f64> {
+    c.evaluate(t, s, dt)
+}
+
+#[inline(never)]
+fn evaluate_losses_called<L: TypedLaw>(
+    c: &L,
+    t: &Touch<f64>,
+    s: &mut Springs<f64>,
+    dt: f64,
+) -> (Exerted<f64>, law::Losses<f64>) {
+    c.evaluate_losses(t, s, dt)
+}
+
 /// The energy one contact stores (J), by where (`ContactLaw::stored`).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Stored {
@@ -368,7 +563,10 @@ macro_rules! dispatch {
         let l = $law;
         let (elastic, friction) = (l.elastic(), l.friction);
         $crate::contact::with_normal!(l.normal, |normal| {
-            $crate::contact::with_damping!(l.damping, |damping| {
+            // The damping by its kernel (`DampingModel::Kernel`): models that share one, as
+            // the linear dashpots do, share the compiled copies.
+            $crate::contact::with_damping!(l.damping, |model| {
+                let damping = $crate::contact::law::DampingModel::kernel(&model);
                 $crate::contact::with_rolling!(l.rolling, |rolling| {
                     $crate::contact::with_cohesion!(l.cohesion, |cohesion| {
                         let $c = $crate::contact::law::Coefs {

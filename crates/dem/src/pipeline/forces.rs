@@ -173,7 +173,20 @@ pub(crate) fn contact(
     dt: f64,
     lost: Option<&mut Losses<f64>>,
 ) -> ContactForce {
-    dispatch!(*law, |c| contact_typed(&c, t, hist, roll, dt, lost))
+    dispatch!(*law, |c| contact_called(&c, t, hist, roll, dt, lost))
+}
+
+/// `contact_typed` called from `contact`'s arms (one copy per kernel type: `block_typed`).
+#[inline(never)]
+fn contact_called<L: TypedLaw>(
+    c: &L,
+    t: &Touch<f64>,
+    hist: &mut DVec3,
+    roll: Option<&mut DVec3>,
+    dt: f64,
+    lost: Option<&mut Losses<f64>>,
+) -> ContactForce {
+    contact_typed(c, t, hist, roll, dt, lost)
 }
 
 /// `contact` with the law's sub-models as types.
@@ -277,9 +290,17 @@ impl Forces<'_> {
         // The precision chosen here, once per block, so that the `f64` pass is the code it was
         // without the option (a test of it in the pass cost that 2.4 % more instructions).
         match self.precision {
-            Precision::F64 => dispatch!(law, |c| self.block_with::<_, false>(&c, it)),
-            Precision::F32 => dispatch!(law, |c| self.block_with::<_, true>(&c, it)),
+            Precision::F64 => dispatch!(law, |c| self.block_typed::<_, false>(&c, it)),
+            Precision::F32 => dispatch!(law, |c| self.block_typed::<_, true>(&c, it)),
         }
+    }
+
+    /// `block_with` called, not inlined into `dispatch!`'s arms: models that share a kernel
+    /// type (`DampingModel::Kernel`) then share this compiled copy of the pass, where an arm of
+    /// its own per model would copy the whole pass into each.
+    #[inline(never)]
+    fn block_typed<L: TypedLaw, const SINGLE: bool>(&self, c: &L, it: Item) -> Partial {
+        self.block_with::<L, SINGLE>(c, it)
     }
 
     #[inline(always)]

@@ -511,7 +511,7 @@ pub(crate) mod tests {
                     .collect::<Vec<_>>(),
             )
         };
-        let cases = [
+        let mut cases = vec![
             (1, false, 0),
             (2, false, 0),
             (3, true, 0),
@@ -520,6 +520,43 @@ pub(crate) mod tests {
             (6, true, 1),
             (7, false, 2),
         ];
+        // Every normal and damping model of the registry that can go together, each set as
+        // its `Setting` says, on a fast and a slow block: a model added to the list is checked
+        // here without a line of its own.
+        let mut laws = laws.to_vec();
+        for normal in crate::contact::Normal::KEYS {
+            let normal = crate::contact::Normal::from_params(normal, &[])
+                .unwrap_or(Ok(crate::contact::Normal::Hooke(crate::contact::Hooke {
+                    kn: 2e5,
+                    kt: 2.0 / 7.0 * 2e5,
+                })))
+                .unwrap();
+            for key in Damping::KEYS {
+                use crate::contact::{Set, Setting};
+                let defaults: Vec<f64> = Damping::params(key)
+                    .unwrap()
+                    .iter()
+                    .map(|p| p.default)
+                    .collect();
+                let damping = match Damping::setting(key, &defaults).unwrap() {
+                    Setting::Calibrated => Damping::build(key, Set::Coefficient(3e-6)),
+                    Setting::Restitution => Damping::build(key, Set::Restitution(0.8)),
+                    Setting::Given => Damping::build(key, Set::Params(&defaults)),
+                }
+                .unwrap();
+                if !damping.fits(&normal) {
+                    continue;
+                }
+                let law = paper
+                    .with_normal(normal)
+                    .unwrap()
+                    .with_damping(damping)
+                    .unwrap();
+                laws.push(law);
+                cases.push((11 + laws.len() as u64, false, laws.len() - 1));
+                cases.push((12 + laws.len() as u64, true, laws.len() - 1));
+            }
+        }
         for (seed, slow, law) in cases {
             let law = laws[law];
             // A pair count that leaves a short last group.

@@ -45,36 +45,20 @@ const POUR_ALPHA_FACTOR: f64 = 2.0;
 /// below this many times `rest_energy` (1e-7 J: a mean speed of 4 cm/s, the grains landed).
 const LANDED_ENERGY_FACTOR: f64 = 100.0;
 
-/// How the normal force is damped (`material.damping_model`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum DampingModel {
-    /// The paper's eq. (1), Brilliantov et al. 1996.
-    #[default]
-    Brilliantov,
-    /// Tsuji et al. 1992 as LIGGGHTS `model hertz` has it.
-    Tsuji,
+/// The damping model's key when the scenario names none: the paper's eq. (1).
+pub const DEFAULT_DAMPING: &str = "brilliantov";
+/// The normal model's key when the scenario names none: the paper's eqs. (1), (4).
+pub const DEFAULT_NORMAL: &str = "hertz";
+/// The rolling resistance's key when the scenario names none (read where
+/// `material.rolling_friction` > 0).
+pub const DEFAULT_ROLLING: &str = "epsd2";
+
+fn default_damping() -> String {
+    DEFAULT_DAMPING.into()
 }
 
-/// The normal model of every contact (`material.normal_model`; the names are the engine's
-/// registry keys, `dem::Normal::KEYS`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum NormalModel {
-    /// The paper's eqs. (1), (4).
-    #[default]
-    Hertz,
-    /// A linear spring-dashpot (LIGGGHTS `model hooke`), stiffness `material.hooke_stiffness`.
-    Hooke,
-}
-
-/// Which rolling resistance `material.rolling_friction` switches on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum RollingModel {
-    #[default]
-    Epsd2,
-    ConstantTorque,
+fn is_default_damping(k: &str) -> bool {
+    k == DEFAULT_DAMPING
 }
 
 pub(crate) fn is_default<T: Default + PartialEq>(x: &T) -> bool {
@@ -142,8 +126,17 @@ pub struct BedSpec {
     /// Grain-plate friction (None: `wall_friction`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub plate_friction: Option<f64>,
-    #[serde(default, skip_serializing_if = "is_default")]
-    pub damping_model: DampingModel,
+    /// The damping model's key (`dem::Damping::KEYS`).
+    #[serde(
+        default = "default_damping",
+        skip_serializing_if = "is_default_damping"
+    )]
+    pub damping_model: String,
+    /// The damping model's declared parameters that the scenario sets (`material.<name>`;
+    /// absent: the declared default), so that a bed of the paper's damping has the cache key it
+    /// had before any model declared parameters.
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub damping_params: std::collections::BTreeMap<String, f64>,
     /// Rolling resistance of every contact.
     #[serde(default, skip_serializing_if = "is_default")]
     pub rolling: Rolling,
@@ -365,24 +358,41 @@ impl BedSpec {
         }
     }
 
-    /// The damping of the grain contacts with time step `dt`: for the paper's form, the A that
-    /// gives `restitution` for a mean-size pair of `material` at the reference speed; for the
-    /// Tsuji form, `restitution` itself.
+    /// The damping model's declared parameters' values, in its declaration's order: the
+    /// scenario's, else the declared default.
+    fn damping_values(&self) -> Result<Vec<f64>, DemError> {
+        let params = Damping::params(&self.damping_model).ok_or_else(|| self.no_damping())?;
+        Ok(params
+            .iter()
+            .map(|p| *self.damping_params.get(p.name).unwrap_or(&p.default))
+            .collect())
+    }
+
+    fn no_damping(&self) -> DemError {
+        DemError::Model(format!(
+            "material.damping_model = {:?}: no such damping model (the models: {})",
+            self.damping_model,
+            Damping::KEYS.join(", ")
+        ))
+    }
+
+    /// The damping of the grain contacts with time step `dt`, as the model's `Setting` says:
+    /// a coefficient calibrated so that a mean-size pair of `material` rebounds with
+    /// `restitution` at the reference speed (the paper's A), the restitution itself (Tsuji),
+    /// or the model's declared parameters alone.
     pub fn damping_for(&self, material: Material, dt: f64) -> Result<Damping, DemError> {
-        match self.damping_model {
-            DampingModel::Tsuji => Damping::tsuji(self.restitution),
-            DampingModel::Brilliantov => {
-                let cfg = self.config(material, dt, 0.0.into(), self.friction);
+        self.damping_calibrated(
+            |cfg| {
                 calibrate_damping(
                     &cfg,
                     0.5 * (self.d_min + self.d_max),
                     self.calibration_speed,
                     self.restitution,
                 )
-                .map(Damping::from)
-                .map_err(|e| self.calibration_keys(e))
-            }
-        }
+            },
+            material,
+            dt,
+        )
     }
 
     /// The damping of the contacts between the grains and a body of `other`'s elastic
@@ -394,10 +404,8 @@ impl BedSpec {
         if (other.young, other.poisson) == (m.young, m.poisson) {
             return Ok(None);
         }
-        match self.damping_model {
-            DampingModel::Tsuji => Damping::tsuji(self.restitution).map(Some),
-            DampingModel::Brilliantov => {
-                let cfg = self.config(*m, dt, 0.0.into(), self.friction);
+        self.damping_calibrated(
+            |cfg| {
                 dem::restitution::calibrate_damping_between(
                     &cfg,
                     other,
@@ -405,8 +413,33 @@ impl BedSpec {
                     self.calibration_speed,
                     self.restitution,
                 )
-                .map(|a| Some(Damping::from(a)))
-                .map_err(|e| self.calibration_keys(e))
+            },
+            *m,
+            dt,
+        )
+        .map(Some)
+    }
+
+    /// The damping model set by its `Setting`, `calibrate` finding the coefficient of a
+    /// calibrated one from a config of the grains' `material` at `dt`.
+    fn damping_calibrated(
+        &self,
+        calibrate: impl FnOnce(WorldConfig) -> Result<f64, DemError>,
+        material: Material,
+        dt: f64,
+    ) -> Result<Damping, DemError> {
+        use dem::contact::{Set, Setting};
+        let key = self.damping_model.as_str();
+        let values = self.damping_values()?;
+        match Damping::setting(key, &values).ok_or_else(|| self.no_damping())? {
+            Setting::Restitution => Damping::build(key, Set::Restitution(self.restitution)),
+            Setting::Given => Damping::build(key, Set::Params(&values)),
+            Setting::Calibrated => {
+                let undamped = Damping::build(key, Set::Coefficient(0.0))?;
+                let cfg = self.config(material, dt, undamped, self.friction);
+                calibrate(cfg)
+                    .and_then(|a| Damping::build(key, Set::Coefficient(a)))
+                    .map_err(|e| self.calibration_keys(e))
             }
         }
     }
@@ -1282,7 +1315,8 @@ impl BedSpec {
             deposition_rolling: 0.0,
             wall_friction: 0.15,
             plate_friction: None,
-            damping_model: DampingModel::Brilliantov,
+            damping_model: DEFAULT_DAMPING.into(),
+            damping_params: Default::default(),
             rolling: Rolling::NONE,
             normal: dem::Normal::default(),
             cohesion: dem::Cohesion::default(),

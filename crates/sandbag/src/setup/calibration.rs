@@ -3,7 +3,7 @@
 
 use crate::setup::bed::BedSpec;
 use dem::DVec3;
-use dem::restitution::{calibrate_damping, collide_pair, pair_effective, restitution_pade};
+use dem::restitution::{calibrate_damping, collide_pair, pair_effective, restitution_closed_form};
 
 /// A calibration: the damping found and what the collision at the calibration speed gives.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -86,7 +86,7 @@ pub fn calibrate(e: f64, d: f64, v: f64, alpha: f64) -> crate::Result<Calibratio
         damping_brilliantov_s: a / 1.5,
         dt_s: dt,
         restitution_simulated: c.restitution,
-        restitution_pade: restitution_pade(&law, rs, ms, v),
+        restitution_pade: restitution_closed_form(&law, rs, ms, v).unwrap_or(f64::NAN),
         contact_time_s: c.contact_time,
         peak_force_n: c.peak_force,
     })

@@ -52,21 +52,17 @@ fn derive(s: &Scenario) -> crate::Result<(String, serde_json::Value)> {
     )?;
     let r = 0.25 * (spec.d_min + spec.d_max);
     let rb = 0.5 * s.projectile.diameter;
-    let damping = |d: dem::Damping, own: bool| match d {
-        dem::Damping::Brilliantov(dem::contact::Brilliantov { a }) => format!(
-            "damping A = {a:.6e} s ({})",
-            if own {
-                "the grains'".to_string()
-            } else {
-                format!(
-                    "e = {} for a {:.2} mm pair at {} m/s",
-                    spec.restitution,
-                    2e3 * r,
-                    spec.calibration_speed
-                )
-            }
+    // A calibrated coefficient says what it was calibrated to.
+    let damping = |d: dem::Damping, own: bool| match d.coefficient() {
+        Some(_) if own => format!("{} (the grains')", d.describe()),
+        Some(_) => format!(
+            "{} (e = {} for a {:.2} mm pair at {} m/s)",
+            d.describe(),
+            spec.restitution,
+            2e3 * r,
+            spec.calibration_speed
         ),
-        other => other.describe(),
+        None => d.describe(),
     };
     let rolling = spec.rolling.describe();
     let mut o = String::from("\n# derived (not keys):\n");
@@ -93,30 +89,59 @@ fn derive(s: &Scenario) -> crate::Result<(String, serde_json::Value)> {
         dem::Rolling::KEYS.join(" | "),
         dem::Cohesion::KEYS.join(" | ")
     );
+    // The selected models' declared parameters, with their values and units.
+    let mut declared = serde_json::Map::new();
+    for p in crate::setup::scenario::declared_params() {
+        let selected = match p.kind {
+            "normal" => s.material.normal_model.as_str(),
+            "damping" => s.material.damping_model.as_str(),
+            "rolling" => s.material.rolling_model.as_str(),
+            _ => spec.cohesion.key(),
+        };
+        if p.model != selected {
+            continue;
+        }
+        let set = s.material.models.get(p.param.name).copied();
+        let value = set.unwrap_or(p.param.default);
+        declared.insert(p.key(), json!(value));
+        let _ = writeln!(
+            o,
+            "# {} model {}: {} = {value} {}{} ({})",
+            p.kind,
+            p.model,
+            p.key(),
+            p.param.unit,
+            if set.is_none() { ", the default" } else { "" },
+            p.param.about
+        );
+    }
+    v.insert("model_parameters".into(), json!(declared));
     let mut kind = |o: &mut String, name: &str, l: &dem::ContactLaw, r_star: f64, d: String| {
-        let stiffness = match l.normal {
-            dem::Normal::Hooke(h) => json!({"k_n_N_m": h.kn, "k_t_N_m": h.kt}),
-            dem::Normal::Hertz(_) => json!({
+        // Hertz's stiffness for this pair's R*; any other model as it describes itself.
+        let hertz = l.normal.is_hertzian();
+        let stiffness = if hertz {
+            json!({
                 "K_n_N_m1_5": l.kn(r_star),
                 "R_star_m": r_star,
                 "K_s_over_K_n": l.ks_coef / (1.5 * l.kn_coef),
-            }),
+            })
+        } else {
+            json!({"model": l.normal.key(), "k_n_N_m": l.normal.linear_stiffness(), "about": l.normal.describe()})
         };
         let key = name.split(' ').next().unwrap_or(name).to_string();
         contacts.insert(
             key,
             json!({"E_star_Pa": l.e_star(), "stiffness": stiffness, "friction": l.friction, "damping": d}),
         );
-        let elastic = match l.normal {
-            dem::Normal::Hooke(h) => {
-                format!("k_n = {:.6e} N/m, k_t/k_n = {:.4}", h.kn, h.kt / h.kn)
-            }
-            dem::Normal::Hertz(_) => format!(
+        let elastic = if hertz {
+            format!(
                 "K_n = {:.6e} N/m^1.5 (R* = {:.4e} m), K_s/K_n = {:.4}",
                 l.kn(r_star),
                 r_star,
                 l.ks_coef / (1.5 * l.kn_coef)
-            ),
+            )
+        } else {
+            l.normal.describe()
         };
         let _ = writeln!(
             o,

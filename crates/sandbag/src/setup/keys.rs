@@ -5,6 +5,7 @@
 
 /// One key: its unit ("" for a number without one, "text" for a word, "bool", "list") and
 /// what it means.
+#[derive(Debug, Clone, Copy)]
 pub struct KeyDoc {
     pub key: &'static str,
     pub unit: &'static str,
@@ -15,7 +16,9 @@ const fn k(key: &'static str, unit: &'static str, meaning: &'static str) -> KeyD
     KeyDoc { key, unit, meaning }
 }
 
-pub const KEYS: &[KeyDoc] = &[
+/// The keys of the scenario's own fields, by hand; `all` adds what the engine's models
+/// declare.
+const KEYS: &[KeyDoc] = &[
     k("container.radius", "m", "inner radius of the cylinder"),
     k(
         "container.height",
@@ -68,7 +71,7 @@ pub const KEYS: &[KeyDoc] = &[
     k(
         "material.damping_model",
         "text",
-        "brilliantov (eq. 1, A calibrated) or tsuji (LIGGGHTS model hertz)",
+        "the damping model (the paper's: brilliantov, eq. 1, A calibrated)",
     ),
     k(
         "material.rolling_friction",
@@ -78,12 +81,12 @@ pub const KEYS: &[KeyDoc] = &[
     k(
         "material.rolling_model",
         "text",
-        "epsd2 or constant-torque (read when rolling_friction > 0)",
+        "the rolling resistance (read when rolling_friction > 0)",
     ),
     k(
         "material.normal_model",
         "text",
-        "hertz (eqs. 1, 4) or hooke (linear spring-dashpot)",
+        "the normal model (the paper's: hertz, eqs. 1, 4)",
     ),
     k(
         "material.hooke_stiffness",
@@ -294,9 +297,63 @@ pub const KEYS: &[KeyDoc] = &[
     ),
 ];
 
+/// Every key's doc: the table above, with the model keys' meanings listing the engine's
+/// models, and after `[material]`'s own keys the parameters the engine's models declare
+/// (`scenario::declared_params`), each with the unit and meaning of its model's declaration.
+pub fn all() -> &'static [KeyDoc] {
+    static ALL: std::sync::OnceLock<Vec<KeyDoc>> = std::sync::OnceLock::new();
+    // Built once per process; the generated texts live as long as it.
+    let leak = |s: String| -> &'static str { Box::leak(s.into_boxed_str()) };
+    ALL.get_or_init(|| {
+        use crate::setup::scenario::{declared_params, model_keys};
+        let mut out: Vec<KeyDoc> = Vec::new();
+        let last_material = KEYS
+            .iter()
+            .rposition(|d| d.key.starts_with("material."))
+            .expect("the table has material keys");
+        for (i, d) in KEYS.iter().enumerate() {
+            let kind = d
+                .key
+                .strip_prefix("material.")
+                .and_then(|k| k.strip_suffix("_model"));
+            match kind {
+                Some(kind) => {
+                    let models: Vec<&str> = model_keys(kind)
+                        .iter()
+                        .copied()
+                        .filter(|k| *k != "none")
+                        .collect();
+                    out.push(KeyDoc {
+                        meaning: leak(format!(
+                            "{}: {} (`sandbag show` says what each is)",
+                            d.meaning,
+                            models.join(" | ")
+                        )),
+                        ..*d
+                    });
+                }
+                None => out.push(*d),
+            }
+            if i == last_material {
+                for p in declared_params() {
+                    out.push(KeyDoc {
+                        key: leak(p.key()),
+                        unit: p.param.unit,
+                        meaning: leak(format!(
+                            "{} (read by material.{}_model = \"{}\")",
+                            p.param.about, p.kind, p.model
+                        )),
+                    });
+                }
+            }
+        }
+        out
+    })
+}
+
 /// The doc of `key`.
 pub fn doc(key: &str) -> Option<&'static KeyDoc> {
-    KEYS.iter().find(|d| d.key == key)
+    all().iter().find(|d| d.key == key)
 }
 
 /// The factor that turns a value written in `unit` into the key's unit `si`, where `unit`
@@ -385,7 +442,7 @@ pub fn annotated(toml_text: &str) -> String {
     let mut section = String::new();
     let mut seen: Vec<String> = Vec::new();
     let unset = |section: &str, seen: &[String], out: &mut String| {
-        for d in KEYS
+        for d in all()
             .iter()
             .filter(|d| d.key.split_once('.').is_some_and(|(s, _)| s == section))
         {
@@ -444,7 +501,7 @@ pub fn markdown(defaults: &toml::Table) -> String {
     let mut out = String::from(
         "# Scenario keys\n\nEvery key a scenario accepts (`sandbag show` prints them with the scenario's values;\nthis file is `cargo run -p sandbag --example keys_doc > docs/keys.md`, and a test holds it\nto the program). SI units; `--set` also takes a value with a unit (`bed.thickness=8mm`).\n\n| key | unit | default | meaning |\n|---|---|---|---|\n",
     );
-    for d in KEYS {
+    for d in all() {
         let (sec, name) = d.key.split_once('.').expect("section.key");
         let default = defaults
             .get(sec)

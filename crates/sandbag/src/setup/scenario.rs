@@ -2,8 +2,9 @@
 //! TOML and `--set key=value` overrides. Unknown keys are refused with the nearest valid key.
 
 use crate::setup::bed::{BedSpec, Preparation};
-pub use crate::setup::bed::{DampingModel, NormalModel, RollingModel};
+use crate::setup::bed::{DEFAULT_DAMPING, DEFAULT_NORMAL, DEFAULT_ROLLING};
 use crate::setup::packing::{Measure, Target};
+use dem::contact::law::Model as _;
 use dem::{Material, Precision, ShearForm};
 use serde::{Deserialize, Serialize};
 
@@ -38,7 +39,9 @@ pub struct ParticleSizes {
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+// (Unknown keys are refused before serde sees them, by `set_in`: `flatten` rules out
+// `deny_unknown_fields`.)
+#[serde(default)]
 pub struct MaterialKeys {
     pub young: f64,
     pub poisson: f64,
@@ -57,18 +60,19 @@ pub struct MaterialKeys {
     pub shear_form: ShearForm,
     /// Speed (m/s) of the grain-pair collision used to calibrate A.
     pub calibration_speed: f64,
-    /// "brilliantov" (the paper's eq. 1, A calibrated to `restitution`) or "tsuji"
-    /// (LIGGGHTS `model hertz`: `restitution` at every speed).
-    pub damping_model: DampingModel,
+    /// The damping model, by its key in the engine's list (`dem::Damping::KEYS`: the
+    /// paper's "brilliantov", "tsuji", ...).
+    pub damping_model: String,
     /// Rolling friction coefficient mu_r of every contact; 0: no rolling resistance (the
     /// paper).
     pub rolling_friction: f64,
-    /// "epsd2" (an elastic-plastic spring, LIGGGHTS `epsd2`, LAMMPS `rolling sds` without
-    /// its dashpot) or "constant-torque" (LIGGGHTS `cdt`). Read when `rolling_friction` > 0.
-    pub rolling_model: RollingModel,
-    /// "hertz" (the paper's eqs. 1, 4) or "hooke" (a linear spring-dashpot, LIGGGHTS `model
-    /// hooke`, k_t = 2/7 k_n).
-    pub normal_model: NormalModel,
+    /// The rolling resistance, by its key (`dem::Rolling::KEYS`: "epsd2", an elastic-plastic
+    /// spring, LIGGGHTS `epsd2`; "constant-torque", LIGGGHTS `cdt`). Read when
+    /// `rolling_friction` > 0.
+    pub rolling_model: String,
+    /// The normal model, by its key (`dem::Normal::KEYS`: "hertz", the paper's eqs. 1, 4;
+    /// "hooke", a linear spring-dashpot, LIGGGHTS `model hooke`, k_t = 2/7 k_n).
+    pub normal_model: String,
     /// k_n of the Hooke model (N/m); 0: LIGGGHTS' rule, the linear spring whose largest
     /// overlap in a head-on impact of the mean grain pair at the projectile's impact speed is
     /// Hertz's. Read when `normal_model` = "hooke".
@@ -76,6 +80,12 @@ pub struct MaterialKeys {
     /// Cohesion energy density k_c of every contact (J/m^3; SJKR, LIGGGHTS `cohesion sjkr`);
     /// 0: no cohesion (the paper).
     pub cohesion_energy_density: f64,
+    /// The parameters the engine's models declare (`dem::contact::Param`), each as
+    /// `material.<name>`, that the scenario sets: written only when set, so that a scenario
+    /// of the paper's models keeps the text (and the runs their physics key) it had before any
+    /// model declared one (`model_params`).
+    #[serde(flatten)]
+    pub models: std::collections::BTreeMap<String, f64>,
 }
 
 /// Keys that may be unset (their default follows another key's value), with the kind of
@@ -253,12 +263,13 @@ impl Default for MaterialKeys {
             plate_friction: None,
             shear_form: ShearForm::Mindlin,
             calibration_speed: crate::REFERENCE_SPEED,
-            damping_model: DampingModel::Brilliantov,
+            damping_model: DEFAULT_DAMPING.into(),
             rolling_friction: 0.0,
-            rolling_model: RollingModel::Epsd2,
-            normal_model: NormalModel::Hertz,
+            rolling_model: DEFAULT_ROLLING.into(),
+            normal_model: DEFAULT_NORMAL.into(),
             hooke_stiffness: 0.0,
             cohesion_energy_density: 0.0,
+            models: Default::default(),
         }
     }
 }
@@ -536,6 +547,7 @@ impl Scenario {
     pub fn keys() -> Vec<String> {
         let v = toml::Value::try_from(Scenario::default()).expect("scenario serialises");
         let mut out: Vec<String> = OPTIONAL_KEYS.iter().map(|k| k.0.to_string()).collect();
+        out.extend(declared_params().iter().map(ModelParam::key));
         if let toml::Value::Table(t) = v {
             for (sec, inner) in t {
                 if let toml::Value::Table(inner) = inner {
@@ -744,6 +756,7 @@ impl Scenario {
 
     /// The grains' material and contact models, the projectile's own constants.
     fn validate_materials(&self) -> Result<(), ScenarioError> {
+        self.validate_models()?;
         pos("material.young", self.material.young)?;
         let nu = self.material.poisson;
         if !(nu > -1.0 && nu < 0.5) {
@@ -787,7 +800,7 @@ impl Scenario {
                 "must be a finite number >= 0 (N/m; 0: matched to Hertz at the impact speed)",
             );
         }
-        if self.material.normal_model == NormalModel::Hooke {
+        if self.material.normal_model == dem::contact::Hooke::KEY {
             // The time step is Hertz's (eq. 6); a stiffer spring than the step resolves would
             // blow up. Its contact of the lightest pair must last 10 steps or more.
             if let dem::Normal::Hooke(h) = self.normal() {
@@ -814,7 +827,7 @@ impl Scenario {
                 "must lie in [0, 1e9] J/m^3 (0: no cohesion)",
             );
         }
-        if kc > 0.0 && self.material.normal_model == NormalModel::Hertz {
+        if kc > 0.0 && self.normal().is_hertzian() {
             // SJKR pulls with k_c pi a^2 = k_c pi R* x, Hertz pushes with 4/3 E* sqrt(R*) x^1.5:
             // they balance at x / R* = (3 pi k_c / (4 E*))^2, whatever the size. Past a few %
             // the grains sink into each other (and through the plate) instead of touching;
@@ -1251,29 +1264,122 @@ impl Scenario {
 
     /// The normal model of every contact.
     pub fn normal(&self) -> dem::Normal {
-        match self.material.normal_model {
-            NormalModel::Hertz => dem::Normal::default(),
-            NormalModel::Hooke => {
-                let k = self.material.hooke_stiffness;
-                let h = if k > 0.0 {
-                    dem::contact::Hooke {
-                        kn: k,
-                        kt: 2.0 / 7.0 * k,
-                    }
-                } else {
-                    let m = self.material();
-                    let d = 0.5 * (self.particles.diameter_min + self.particles.diameter_max);
-                    let (r_star, m_star) = dem::restitution::pair_effective(&m, d);
-                    dem::contact::Hooke::matching_hertz(
-                        dem::material::e_star(&m, &m),
-                        r_star,
-                        m_star,
-                        self.impact_speed(),
-                    )
-                };
-                dem::Normal::Hooke(h)
+        let key = self.material.normal_model.as_str();
+        if key != dem::contact::Hooke::KEY {
+            // A model set by its declared parameters alone (Hertz: by none); one the
+            // validation refuses as unknown gives the paper's.
+            let values = self.model_values("normal", key);
+            let params = dem::Normal::params(key).unwrap_or(&[]);
+            let v: Vec<f64> = params
+                .iter()
+                .map(|p| *values.get(p.name).unwrap_or(&p.default))
+                .collect();
+            return dem::Normal::from_params(key, &v)
+                .and_then(Result::ok)
+                .unwrap_or_default();
+        }
+        // Hooke's k_n: the scenario's, else LIGGGHTS' rule from the grains and the impact.
+        let k = self.material.hooke_stiffness;
+        let h = if k > 0.0 {
+            dem::contact::Hooke {
+                kn: k,
+                kt: 2.0 / 7.0 * k,
+            }
+        } else {
+            let m = self.material();
+            let d = 0.5 * (self.particles.diameter_min + self.particles.diameter_max);
+            let (r_star, m_star) = dem::restitution::pair_effective(&m, d);
+            dem::contact::Hooke::matching_hertz(
+                dem::material::e_star(&m, &m),
+                r_star,
+                m_star,
+                self.impact_speed(),
+            )
+        };
+        dem::Normal::Hooke(h)
+    }
+
+    /// The model keys known to the engine, each parameter set read by the selected model and
+    /// within its declared range, and a damping that can damp the normal model.
+    fn validate_models(&self) -> Result<(), ScenarioError> {
+        let m = &self.material;
+        for (kind, key) in [
+            ("normal", &m.normal_model),
+            ("damping", &m.damping_model),
+            ("rolling", &m.rolling_model),
+        ] {
+            // "none" is the rolling model of material.rolling_friction = 0, not one to name.
+            let keys: Vec<&str> = model_keys(kind)
+                .iter()
+                .copied()
+                .filter(|k| !(kind == "rolling" && *k == dem::contact::NoRolling::KEY))
+                .collect();
+            if !keys.contains(&key.as_str()) {
+                return Err(ScenarioError::BadValue {
+                    key: format!("material.{kind}_model"),
+                    value: format!("{key:?}"),
+                    why: format!("no such {kind} model (the models: {})", keys.join(", ")),
+                });
             }
         }
+        let declared = declared_params();
+        for (name, &v) in &m.models {
+            let key = format!("material.{name}");
+            let of: Vec<&ModelParam> = declared.iter().filter(|d| d.param.name == name).collect();
+            if of.is_empty() {
+                return Err(unknown(&key));
+            }
+            let selected = |kind: &str| match kind {
+                "normal" => m.normal_model.as_str(),
+                "damping" => m.damping_model.as_str(),
+                "rolling" => m.rolling_model.as_str(),
+                _ => self.cohesion().key(),
+            };
+            let Some(d) = of.iter().find(|d| d.model == selected(d.kind)) else {
+                let d = of[0];
+                return bad(
+                    &key,
+                    v,
+                    &format!(
+                        "is read by material.{}_model = {:?} only, and material.{}_model is {:?}",
+                        d.kind,
+                        d.model,
+                        d.kind,
+                        selected(d.kind)
+                    ),
+                );
+            };
+            if let Err(e) = d.param.check(v) {
+                return bad(
+                    &key,
+                    v,
+                    &format!("{} ({}; {})", d.param.expected, d.param.unit, e),
+                );
+            }
+        }
+        if dem::Damping::key_fits(&m.damping_model, &self.normal()) == Some(false) {
+            return Err(ScenarioError::BadValue {
+                key: "material.damping_model".into(),
+                value: format!("{:?}", m.damping_model),
+                why: format!(
+                    "cannot damp material.normal_model = {:?} (it reads a dashpot that model does not define)",
+                    m.normal_model
+                ),
+            });
+        }
+        Ok(())
+    }
+
+    /// The parameters of the `kind` model `key` (normal, damping, rolling, cohesion) that the
+    /// scenario sets (`material.<name>`).
+    pub fn model_values(&self, kind: &str, key: &str) -> std::collections::BTreeMap<String, f64> {
+        let declared = model_params(kind, key);
+        self.material
+            .models
+            .iter()
+            .filter(|(name, _)| declared.iter().any(|p| p.name == name.as_str()))
+            .map(|(n, v)| (n.clone(), *v))
+            .collect()
     }
 
     /// The cohesion of every contact.
@@ -1289,13 +1395,13 @@ impl Scenario {
     /// The rolling resistance of every contact.
     pub fn rolling(&self) -> dem::Rolling {
         let mu_r = self.material.rolling_friction;
-        match self.material.rolling_model {
-            _ if mu_r == 0.0 => dem::Rolling::NONE,
-            RollingModel::Epsd2 => dem::Rolling::Epsd2(dem::contact::Epsd2 { mu_r }),
-            RollingModel::ConstantTorque => {
-                dem::Rolling::ConstantTorque(dem::contact::ConstantTorque { mu_r })
-            }
+        // Every rolling model takes its coefficient from material.rolling_friction.
+        if mu_r == 0.0 {
+            return dem::Rolling::NONE;
         }
+        dem::Rolling::from_params(&self.material.rolling_model, &[mu_r])
+            .and_then(Result::ok)
+            .unwrap_or(dem::Rolling::NONE)
     }
 
     /// The projectile's speed when its lowest point reaches the bed surface (m/s):
@@ -1357,7 +1463,8 @@ impl Scenario {
             },
             wall_friction: self.material.wall_friction,
             plate_friction: self.material.plate_friction,
-            damping_model: self.material.damping_model,
+            damping_model: self.material.damping_model.clone(),
+            damping_params: self.model_values("damping", &self.material.damping_model),
             rolling: self.rolling(),
             normal: self.normal(),
             cohesion: self.cohesion(),
@@ -1378,6 +1485,68 @@ impl Scenario {
 
 /// Memory a bed needs per grain, peak (bytes).
 pub const BYTES_PER_GRAIN: f64 = 1200.0;
+
+/// The engine's kinds of sub-model with their scenario key (`material.<kind>_model`; the
+/// cohesion has none: `material.cohesion_energy_density` > 0 selects SJKR), their models'
+/// keys, and the parameters the model named `key` declares.
+pub const MODEL_KINDS: [&str; 4] = ["normal", "damping", "rolling", "cohesion"];
+
+/// The keys of the `kind` models (`MODEL_KINDS`).
+pub fn model_keys(kind: &str) -> &'static [&'static str] {
+    match kind {
+        "normal" => dem::Normal::KEYS,
+        "damping" => dem::Damping::KEYS,
+        "rolling" => dem::Rolling::KEYS,
+        "cohesion" => dem::Cohesion::KEYS,
+        _ => &[],
+    }
+}
+
+/// The parameters the `kind` model named `key` declares (none for no such model).
+pub fn model_params(kind: &str, key: &str) -> &'static [dem::contact::Param] {
+    match kind {
+        "normal" => dem::Normal::params(key),
+        "damping" => dem::Damping::params(key),
+        "rolling" => dem::Rolling::params(key),
+        "cohesion" => dem::Cohesion::params(key),
+        _ => None,
+    }
+    .unwrap_or(&[])
+}
+
+/// One parameter a model of the engine declares, as the scenario's key `material.<name>`.
+#[derive(Debug, Clone, Copy)]
+pub struct ModelParam {
+    pub kind: &'static str,
+    pub model: &'static str,
+    pub param: &'static dem::contact::Param,
+}
+
+impl ModelParam {
+    pub fn key(&self) -> String {
+        format!("material.{}", self.param.name)
+    }
+}
+
+/// Every parameter the engine's models declare that is not one of `[material]`'s own keys
+/// (the rolling models' `rolling_friction` is): the keys the scenario takes from the models.
+pub fn declared_params() -> Vec<ModelParam> {
+    let own = match toml::Value::try_from(MaterialKeys::default()) {
+        Ok(toml::Value::Table(t)) => t,
+        _ => unreachable!("the material table serialises"),
+    };
+    let mut out = Vec::new();
+    for kind in MODEL_KINDS {
+        for model in model_keys(kind) {
+            for param in model_params(kind, model) {
+                if !own.contains_key(param.name) {
+                    out.push(ModelParam { kind, model, param });
+                }
+            }
+        }
+    }
+    out
+}
 
 /// A refusal of `key = value` and why (Debug: 1e308 as written, not as 309 digits).
 fn bad<T>(key: &str, value: f64, why: &str) -> Result<T, ScenarioError> {
@@ -1515,6 +1684,7 @@ fn set_in(mut t: toml::Table, key: &str, value: toml::Value) -> Result<toml::Tab
         Some(_) => "another type",
         None => match OPTIONAL_KEYS.iter().find(|o| o.0 == key) {
             Some(o) => o.1,
+            None if declared_params().iter().any(|d| d.key() == key) => "a number",
             None => return Err(unknown(key)),
         },
     };
@@ -1584,7 +1754,7 @@ mod tests {
     fn the_table_has_every_key_the_scenario_accepts_once() {
         let mut accepted = Scenario::keys();
         accepted.sort();
-        let mut documented: Vec<String> = crate::setup::keys::KEYS
+        let mut documented: Vec<String> = crate::setup::keys::all()
             .iter()
             .map(|d| d.key.to_string())
             .collect();
@@ -1602,57 +1772,103 @@ mod tests {
         );
     }
 
-    /// The model keys a scenario takes are the engine registry's names for the same models,
-    /// and each maps to the model of that name: the two lists cannot drift apart.
+    /// Every model of the engine's list is a value of its scenario key, each maps to the model
+    /// of that name, and a key the list lacks is refused naming the list: the two cannot drift
+    /// apart, since the scenario keeps no list of its own.
     #[test]
     fn model_keys_are_the_registrys() {
-        let name = |v: &dyn erased::Named| v.name();
-        for (key, m) in [("hertz", NormalModel::Hertz), ("hooke", NormalModel::Hooke)] {
-            assert_eq!(name(&m), key);
-            let mut s = Scenario::default();
-            s.material.normal_model = m;
-            assert_eq!(s.normal().key(), key);
-            assert!(dem::Normal::KEYS.contains(&key));
+        for key in dem::Normal::KEYS {
+            let s = Scenario::paper()
+                .with_sets(&[format!("material.normal_model={key}")])
+                .unwrap();
+            assert_eq!(s.normal().key(), *key);
         }
-        for (key, m) in [
-            ("brilliantov", DampingModel::Brilliantov),
-            ("tsuji", DampingModel::Tsuji),
-        ] {
-            assert_eq!(name(&m), key);
-            assert!(dem::Damping::KEYS.contains(&key));
+        for key in dem::Damping::KEYS {
+            let s = Scenario::paper()
+                .with_sets(&[format!("material.damping_model={key}")])
+                .unwrap();
+            s.validate().unwrap();
+            assert_eq!(
+                s.bed_spec().damping_for(s.material(), 1e-7).unwrap().key(),
+                *key
+            );
         }
-        for (key, m) in [
-            ("epsd2", RollingModel::Epsd2),
-            ("constant-torque", RollingModel::ConstantTorque),
-        ] {
-            assert_eq!(name(&m), key);
-            let mut s = Scenario::default();
-            s.material.rolling_model = m;
-            s.material.rolling_friction = 0.05;
-            assert_eq!(s.rolling().key(), key);
+        for key in dem::Rolling::KEYS.iter().filter(|k| **k != "none") {
+            let s = Scenario::paper()
+                .with_sets(&[
+                    format!("material.rolling_model={key}"),
+                    "material.rolling_friction=0.05".into(),
+                ])
+                .unwrap();
+            s.validate().unwrap();
+            assert_eq!(s.rolling().key(), *key);
         }
         let mut s = Scenario::default();
         assert_eq!(s.cohesion().key(), "none");
         s.material.cohesion_energy_density = 1e4;
         assert_eq!(s.cohesion().key(), "sjkr");
+        let e = Scenario::paper()
+            .with_sets(&["material.damping_model=stokes".into()])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("material.damping_model") && e.contains("\"stokes\""),
+            "{e}"
+        );
+        assert!(e.contains(&dem::Damping::KEYS.join(", ")), "{e}");
+        let e = Scenario::paper()
+            .with_sets(&["material.rolling_model=none".into()])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("no such rolling model"), "{e}");
     }
 
-    mod erased {
-        /// A key enum's name as TOML writes it.
-        pub trait Named {
-            fn name(&self) -> String;
-        }
-        impl<T: serde::Serialize> Named for T {
-            fn name(&self) -> String {
-                #[derive(serde::Serialize)]
-                struct W<'a, T> {
-                    v: &'a T,
-                }
-                let t = toml::to_string(&W { v: self }).unwrap();
-                t.trim()
-                    .trim_start_matches("v = ")
-                    .trim_matches('"')
-                    .to_string()
+    /// A parameter a model declares is a key: taken with `--set`, checked against its declared
+    /// range, refused where the selected model does not read it, written only when set.
+    #[test]
+    fn declared_parameters_are_keys_of_their_model() {
+        let declared = declared_params();
+        assert!(
+            !declared.is_empty(),
+            "the viscous damping declares its coefficient"
+        );
+        for d in &declared {
+            let key = d.key();
+            assert!(Scenario::keys().contains(&key), "{key}");
+            let select = format!("material.{}_model={}", d.kind, d.model);
+            let ok = Scenario::paper()
+                .with_sets(&[select.clone(), format!("{key}={}", d.param.default)])
+                .unwrap();
+            ok.validate().unwrap();
+            assert!(ok.to_toml().contains(d.param.name), "set, it is written");
+            assert!(
+                !Scenario::paper().to_toml().contains(d.param.name),
+                "unset, it is not written"
+            );
+            if d.param.min > f64::MIN {
+                let low = d.param.min - 1.0 - d.param.min.abs();
+                let e = Scenario::paper()
+                    .with_sets(&[select.clone(), format!("{key}={low:e}")])
+                    .unwrap_err()
+                    .to_string();
+                assert!(e.contains(&key) && e.contains(d.param.expected), "{e}");
+            }
+            // Read by another model than the one selected: refused, naming both.
+            let other = model_keys(d.kind).iter().find(|k| {
+                **k != d.model && **k != "none" && !model_params(d.kind, k).contains(d.param)
+            });
+            if let Some(other) = other {
+                let e = Scenario::paper()
+                    .with_sets(&[
+                        format!("material.{}_model={other}", d.kind),
+                        format!("{key}={}", d.param.default),
+                    ])
+                    .unwrap_err()
+                    .to_string();
+                assert!(
+                    e.contains(&key) && e.contains(d.model) && e.contains(other),
+                    "{e}"
+                );
             }
         }
     }

@@ -3,7 +3,7 @@
 
 use super::rolling_rate;
 use crate::contact::lanes::{Real, V3};
-use crate::contact::law::{Model, RollingModel, Touch};
+use crate::contact::law::{Model, Param, RollingModel, Touch};
 use crate::error::DemError;
 
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -14,6 +14,13 @@ pub struct ConstantTorque {
 impl Model for ConstantTorque {
     const KEY: &'static str = "constant-torque";
     const ABOUT: &'static str = "LIGGGHTS cdt: a constant torque mu_r R* F_n against the rolling";
+    const PARAMS: &'static [Param] = &[super::ROLLING_FRICTION];
+    fn from_params(values: &[f64]) -> Option<Result<Self, DemError>> {
+        let m = Self {
+            mu_r: values.first().copied().unwrap_or(f64::NAN),
+        };
+        Some(m.check().map(|_| m))
+    }
     fn check(&self) -> Result<(), DemError> {
         super::check_mu_r(self.mu_r)
     }

@@ -5,7 +5,7 @@
 
 use super::rolling_rate;
 use crate::contact::lanes::{Real, V3};
-use crate::contact::law::{Model, RollingModel, Touch};
+use crate::contact::law::{Model, Param, RollingModel, Touch};
 use crate::error::DemError;
 
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -17,6 +17,13 @@ impl Model for Epsd2 {
     const KEY: &'static str = "epsd2";
     const ABOUT: &'static str =
         "LIGGGHTS epsd2: an elastic-plastic spring, torque up to mu_r R* F_n";
+    const PARAMS: &'static [Param] = &[super::ROLLING_FRICTION];
+    fn from_params(values: &[f64]) -> Option<Result<Self, DemError>> {
+        let m = Self {
+            mu_r: values.first().copied().unwrap_or(f64::NAN),
+        };
+        Some(m.check().map(|_| m))
+    }
     fn check(&self) -> Result<(), DemError> {
         super::check_mu_r(self.mu_r)
     }

@@ -12,6 +12,9 @@ impl Model for Hertz {
     const KEY: &'static str = "hertz";
     const ABOUT: &'static str =
         "Hertz: F = 4/3 E* sqrt(R*) x^{3/2}, tangential 8 G* sqrt(R* x) (the paper)";
+    fn from_params(_: &[f64]) -> Option<Result<Self, DemError>> {
+        Some(Ok(Self))
+    }
     fn check(&self) -> Result<(), DemError> {
         Ok(())
     }
@@ -21,6 +24,8 @@ impl Model for Hertz {
 }
 
 impl NormalModel for Hertz {
+    const DASHPOT: bool = true;
+    const HERTZIAN: bool = true;
     #[inline(always)]
     fn stiffness<R: Real>(&self, e: &Elastic, t: &Touch<R>, sd: R) -> R {
         R::splat(e.kn) * t.sqrt_r_star * sd

@@ -45,6 +45,10 @@ impl Model for Hooke {
 }
 
 impl NormalModel for Hooke {
+    const DASHPOT: bool = true;
+    fn linear_stiffness(&self) -> Option<f64> {
+        Some(self.kn)
+    }
     #[inline(always)]
     fn stiffness<R: Real>(&self, _: &Elastic, _: &Touch<R>, _: R) -> R {
         R::splat(self.kn)

@@ -10,6 +10,9 @@ pub struct NoCohesion;
 impl Model for NoCohesion {
     const KEY: &'static str = "none";
     const ABOUT: &'static str = "no cohesion (the paper)";
+    fn from_params(_: &[f64]) -> Option<Result<Self, DemError>> {
+        Some(Ok(Self))
+    }
     fn check(&self) -> Result<(), DemError> {
         Ok(())
     }

@@ -4,7 +4,9 @@
 //! `tangential history`). beta = ln e / sqrt(ln^2 e + pi^2).
 
 use crate::contact::lanes::{Real, V3};
-use crate::contact::law::{DampingModel, Elastic, Model, NormalModel, Touch};
+use crate::contact::law::{
+    DampingKernel, DampingModel, Elastic, Model, NormalModel, Set, Setting, Touch,
+};
 use crate::error::{DemError, check};
 
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -48,6 +50,44 @@ impl Model for Tsuji {
 }
 
 impl DampingModel for Tsuji {
+    type Kernel = Self;
+    fn kernel(&self) -> Self {
+        *self
+    }
+    fn setting(_: &[f64]) -> Setting {
+        Setting::Restitution
+    }
+    fn build(from: Set) -> Result<Self, DemError> {
+        match from {
+            Set::Restitution(e) => Self::of_restitution(e),
+            _ => Err(DemError::Calibration(
+                "the Tsuji damping is set by its restitution".into(),
+            )),
+        }
+    }
+    /// The normal model's own dashpot for e.
+    fn fits<N: NormalModel>() -> bool {
+        N::DASHPOT
+    }
+    /// Its restitution, the same at every speed: on a linear spring the clamped oscillator's
+    /// for damping ratio |beta| (LIGGGHTS' gamma_n = 2 |beta| sqrt(k_n m*)), not e itself,
+    /// since the contact never pulls; on Hertz's e.
+    fn restitution<N: NormalModel>(
+        &self,
+        n: &N,
+        _: &Elastic,
+        _: f64,
+        m_star: f64,
+        _: f64,
+    ) -> Option<f64> {
+        match n.linear_stiffness() {
+            Some(k) => super::oscillator_restitution(2.0 * self.beta * (k * m_star).sqrt(), k, m_star),
+            None => Some(self.restitution),
+        }
+    }
+}
+
+impl DampingKernel for Tsuji {
     const NEEDS_MASS: bool = true;
     #[inline(always)]
     fn normal<R: Real, N: NormalModel>(
