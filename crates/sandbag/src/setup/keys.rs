@@ -305,7 +305,7 @@ pub fn all() -> &'static [KeyDoc] {
     // Built once per process; the generated texts live as long as it.
     let leak = |s: String| -> &'static str { Box::leak(s.into_boxed_str()) };
     ALL.get_or_init(|| {
-        use crate::setup::scenario::{declared_params, model_keys};
+        use crate::setup::models::{all_params, model_keys};
         let mut out: Vec<KeyDoc> = Vec::new();
         let last_material = KEYS
             .iter()
@@ -335,7 +335,11 @@ pub fn all() -> &'static [KeyDoc] {
                 None => out.push(*d),
             }
             if i == last_material {
-                for p in declared_params() {
+                // Those of `[material]`'s own keys are documented above.
+                for p in all_params()
+                    .into_iter()
+                    .filter(|p| KEYS.iter().all(|d| d.key != p.key()))
+                {
                     out.push(KeyDoc {
                         key: leak(p.key()),
                         unit: p.param.unit,

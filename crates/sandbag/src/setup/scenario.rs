@@ -3,6 +3,7 @@
 
 use crate::setup::bed::{BedSpec, Preparation};
 use crate::setup::bed::{DEFAULT_DAMPING, DEFAULT_NORMAL, DEFAULT_ROLLING};
+pub use crate::setup::models::{MODEL_KINDS, ModelParam, model_keys, model_params};
 use crate::setup::packing::{Measure, Target};
 use dem::contact::law::Model as _;
 use dem::{Material, Precision, ShearForm};
@@ -1486,48 +1487,6 @@ impl Scenario {
 /// Memory a bed needs per grain, peak (bytes).
 pub const BYTES_PER_GRAIN: f64 = 1200.0;
 
-/// The engine's kinds of sub-model with their scenario key (`material.<kind>_model`; the
-/// cohesion has none: `material.cohesion_energy_density` > 0 selects SJKR), their models'
-/// keys, and the parameters the model named `key` declares.
-pub const MODEL_KINDS: [&str; 4] = ["normal", "damping", "rolling", "cohesion"];
-
-/// The keys of the `kind` models (`MODEL_KINDS`).
-pub fn model_keys(kind: &str) -> &'static [&'static str] {
-    match kind {
-        "normal" => dem::Normal::KEYS,
-        "damping" => dem::Damping::KEYS,
-        "rolling" => dem::Rolling::KEYS,
-        "cohesion" => dem::Cohesion::KEYS,
-        _ => &[],
-    }
-}
-
-/// The parameters the `kind` model named `key` declares (none for no such model).
-pub fn model_params(kind: &str, key: &str) -> &'static [dem::contact::Param] {
-    match kind {
-        "normal" => dem::Normal::params(key),
-        "damping" => dem::Damping::params(key),
-        "rolling" => dem::Rolling::params(key),
-        "cohesion" => dem::Cohesion::params(key),
-        _ => None,
-    }
-    .unwrap_or(&[])
-}
-
-/// One parameter a model of the engine declares, as the scenario's key `material.<name>`.
-#[derive(Debug, Clone, Copy)]
-pub struct ModelParam {
-    pub kind: &'static str,
-    pub model: &'static str,
-    pub param: &'static dem::contact::Param,
-}
-
-impl ModelParam {
-    pub fn key(&self) -> String {
-        format!("material.{}", self.param.name)
-    }
-}
-
 /// Every parameter the engine's models declare that is not one of `[material]`'s own keys
 /// (the rolling models' `rolling_friction` is): the keys the scenario takes from the models.
 pub fn declared_params() -> Vec<ModelParam> {
@@ -1535,17 +1494,10 @@ pub fn declared_params() -> Vec<ModelParam> {
         Ok(toml::Value::Table(t)) => t,
         _ => unreachable!("the material table serialises"),
     };
-    let mut out = Vec::new();
-    for kind in MODEL_KINDS {
-        for model in model_keys(kind) {
-            for param in model_params(kind, model) {
-                if !own.contains_key(param.name) {
-                    out.push(ModelParam { kind, model, param });
-                }
-            }
-        }
-    }
-    out
+    crate::setup::models::all_params()
+        .into_iter()
+        .filter(|p| !own.contains_key(p.param.name))
+        .collect()
 }
 
 /// A refusal of `key = value` and why (Debug: 1e308 as written, not as 309 digits).
