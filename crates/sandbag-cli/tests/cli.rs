@@ -322,6 +322,23 @@ fn bench_runs_on_a_lammps_data_file() {
     );
     assert!(text.contains(&format!("{} grains", pos.len())), "{text}");
     assert!(text.matches("particle-steps/s").count() >= 2, "{text}");
+    // Each thread count's rate in LAMMPS's unit, per core: the particle-steps/s over 1e6 and
+    // over the threads.
+    let lines: Vec<&str> = text.lines().collect();
+    for t in [1.0, 2.0] {
+        let k = lines
+            .iter()
+            .position(|l| l.starts_with(&format!("threads = {t}:")))
+            .unwrap_or_else(|| panic!("{text}"));
+        let pps: f64 = lines[k].split_whitespace().nth(3).unwrap().parse().unwrap();
+        let unit = lines[k + 1];
+        assert!(unit.starts_with("in LAMMPS's unit: "), "{unit}");
+        let m: f64 = unit.split_whitespace().nth(3).unwrap().parse().unwrap();
+        assert!(
+            (m - pps / 1e6 / t).abs() <= 0.006,
+            "{m} against {pps} / 1e6 / {t}"
+        );
+    }
     assert!(text.contains("peak memory"), "{text}");
     // The roofline of each thread count. One block of 676 grains has no crossing slots, so
     // the gather moves exactly its arrays per grain: a 64-byte accumulator, its 4-byte index,

@@ -96,6 +96,11 @@ pub fn run(source: &Source, plan: &Plan, p: &dyn Print) -> Result<()> {
             r.touching_pairs,
             r.touching_pairs as f64 / r.particles as f64
         ));
+        // LAMMPS's unit, so that a reader can set the figure beside published ones.
+        p.out(&format!(
+            "in LAMMPS's unit: {:.2} million atom-steps/s per core ({t} thread(s))\n",
+            r.particle_steps_per_second / 1e6 / t as f64
+        ));
         if let Some(spread) = spread {
             p.out(&format!("{spread}the median's stages:\n"));
         }
