@@ -19,7 +19,7 @@ impl Model for Brilliantov {
         Ok(())
     }
     fn describe(&self) -> String {
-        format!("Brilliantov damping, A = {:.6e} s", self.a)
+        format!("damping A = {:.6e} s (Brilliantov, the paper's eq. 1)", self.a)
     }
 }
 
