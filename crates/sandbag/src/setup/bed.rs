@@ -362,10 +362,10 @@ impl BedSpec {
     /// scenario's, else the declared default.
     fn damping_values(&self) -> Result<Vec<f64>, DemError> {
         let params = Damping::params(&self.damping_model).ok_or_else(|| self.no_damping())?;
-        Ok(params
-            .iter()
-            .map(|p| *self.damping_params.get(p.name).unwrap_or(&p.default))
-            .collect())
+        Ok(crate::setup::models::values_of(
+            params,
+            &self.damping_params,
+        ))
     }
 
     fn no_damping(&self) -> DemError {

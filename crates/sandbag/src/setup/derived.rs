@@ -92,13 +92,7 @@ fn derive(s: &Scenario) -> crate::Result<(String, serde_json::Value)> {
     // The selected models' declared parameters, with their values and units.
     let mut declared = serde_json::Map::new();
     for p in crate::setup::scenario::declared_params() {
-        let selected = match p.kind {
-            "normal" => s.material.normal_model.as_str(),
-            "damping" => s.material.damping_model.as_str(),
-            "rolling" => s.material.rolling_model.as_str(),
-            _ => spec.cohesion.key(),
-        };
-        if p.model != selected {
+        if p.model != s.selected_model(p.kind) {
             continue;
         }
         let set = s.material.models.get(p.param.name).copied();

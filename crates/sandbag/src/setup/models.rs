@@ -57,3 +57,14 @@ pub fn all_params() -> Vec<ModelParam> {
     }
     out
 }
+
+/// The values of `params` in their declared order: those in `set`, else the declared default.
+pub fn values_of(
+    params: &[dem::contact::Param],
+    set: &std::collections::BTreeMap<String, f64>,
+) -> Vec<f64> {
+    params
+        .iter()
+        .map(|p| *set.get(p.name).unwrap_or(&p.default))
+        .collect()
+}

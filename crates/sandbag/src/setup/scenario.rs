@@ -1269,12 +1269,10 @@ impl Scenario {
         if key != dem::contact::Hooke::KEY {
             // A model set by its declared parameters alone (Hertz: by none); one the
             // validation refuses as unknown gives the paper's.
-            let values = self.model_values("normal", key);
-            let params = dem::Normal::params(key).unwrap_or(&[]);
-            let v: Vec<f64> = params
-                .iter()
-                .map(|p| *values.get(p.name).unwrap_or(&p.default))
-                .collect();
+            let v = crate::setup::models::values_of(
+                dem::Normal::params(key).unwrap_or(&[]),
+                &self.model_values("normal", key),
+            );
             return dem::Normal::from_params(key, &v)
                 .and_then(Result::ok)
                 .unwrap_or_default();
@@ -1330,12 +1328,7 @@ impl Scenario {
             if of.is_empty() {
                 return Err(unknown(&key));
             }
-            let selected = |kind: &str| match kind {
-                "normal" => m.normal_model.as_str(),
-                "damping" => m.damping_model.as_str(),
-                "rolling" => m.rolling_model.as_str(),
-                _ => self.cohesion().key(),
-            };
+            let selected = |kind: &str| self.selected_model(kind);
             let Some(d) = of.iter().find(|d| d.model == selected(d.kind)) else {
                 let d = of[0];
                 return bad(
@@ -1369,6 +1362,18 @@ impl Scenario {
             });
         }
         Ok(())
+    }
+
+    /// The key of the `kind` model selected (`MODEL_KINDS`; the cohesion's follows from
+    /// `material.cohesion_energy_density`).
+    pub fn selected_model(&self, kind: &str) -> &str {
+        let m = &self.material;
+        match kind {
+            "normal" => m.normal_model.as_str(),
+            "damping" => m.damping_model.as_str(),
+            "rolling" => m.rolling_model.as_str(),
+            _ => self.cohesion().key(),
+        }
     }
 
     /// The parameters of the `kind` model `key` (normal, damping, rolling, cohesion) that the
