@@ -12,6 +12,10 @@ pub enum DemError {
     },
     #[error("calibration failed: {0}")]
     Calibration(String),
+    /// A triangle mesh no contact can use (no triangles, no area, an index out of range), or
+    /// one that cannot be what it is asked to be (an open surface as a body).
+    #[error("{0}")]
+    Mesh(String),
     /// A model named that is not in the list, or a combination of models that cannot work.
     #[error("{0}")]
     Model(String),

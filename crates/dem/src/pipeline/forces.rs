@@ -9,6 +9,7 @@ use crate::contact::lanes::V3;
 use crate::contact::law::{Losses, Springs, Touch, TypedLaw};
 use crate::contact::precision::Precision;
 use crate::contact::{ContactForce, ContactLaw, dispatch};
+use crate::mesh::{SLOTS, TriMesh, contacts};
 use crate::neighbor::{Acc, ListView, PairOut};
 use crate::pipeline::block::{PairBlock, TOUCH_SLACK};
 use crate::state::walls::{MAX_WALLS, Wall};
@@ -46,6 +47,21 @@ pub(crate) struct Forces<'a> {
     pub body_law: &'a ContactLaw,
     pub body_idx: &'a [u32],
     pub list: ListView<'a>,
+    pub meshes: &'a [MeshView<'a>],
+}
+
+/// A mesh as the force pass reads it.
+pub(crate) struct MeshView<'a> {
+    pub mesh: &'a TriMesh,
+    /// Grain k's triangles near it: `tris[start[k]..start[k + 1]]`.
+    pub start: &'a [u32],
+    pub tris: &'a [u32],
+    /// Its first slot among a grain's wall springs, and its index among the walls' laws and
+    /// forces.
+    pub slot: usize,
+    pub surface: usize,
+    pub smooth_cos: f64,
+    pub match_cos: f64,
 }
 
 /// Where one block's part of every per-block array lies, and how many of its pairs to read.
@@ -113,6 +129,7 @@ pub(crate) struct Item<'a> {
     pub out: &'a mut [PairOut],
     pub wall_hist: &'a mut [DVec3],
     pub wall_roll: &'a mut [DVec3],
+    pub wall_key: &'a mut [DVec3],
     pub body_hist: &'a mut [DVec3],
     pub body_roll: &'a mut [DVec3],
 }
@@ -120,7 +137,10 @@ pub(crate) struct Item<'a> {
 /// A block's forces on the walls, its force and torque on the body, and its contacts' losses
 /// (zero unless summed).
 pub(crate) struct Partial {
+    /// Walls, then meshes.
     pub on_wall: [DVec3; MAX_WALLS],
+    /// The meshes' torques about the origin (zero for the walls).
+    pub wall_torque: [DVec3; MAX_WALLS],
     pub on_body: DVec3,
     pub body_torque: DVec3,
     pub losses: KindLosses,
@@ -325,6 +345,7 @@ impl Forces<'_> {
         let acc = it.acc;
         let wall_roll = !it.wall_roll.is_empty();
         let mut on_wall = [DVec3::ZERO; MAX_WALLS];
+        let mut wall_torque = [DVec3::ZERO; MAX_WALLS];
         let (mut on_body, mut body_torque) = (DVec3::ZERO, DVec3::ZERO);
         let mut lost = KindLosses::default();
         let summed = self.losses;
@@ -372,6 +393,39 @@ impl Forces<'_> {
                             if wall_roll {
                                 it.wall_roll[s] = DVec3::ZERO;
                             }
+                        }
+                    }
+                }
+                for mv in self.meshes {
+                    let base = l * self.stride + mv.slot;
+                    let tris = &mv.tris[mv.start[k] as usize..mv.start[k + 1] as usize];
+                    let touches =
+                        contacts::touches(mv.mesh, tris, pos[k], radius[k], mv.smooth_cos);
+                    let keys = &mut it.wall_key[base..base + SLOTS];
+                    let slots = contacts::assign(&touches, keys, mv.match_cos);
+                    let mut used = [false; SLOTS];
+                    let law = &self.wall_laws[mv.surface];
+                    for (m, &s) in touches.as_slice().iter().zip(&slots) {
+                        used[s] = true;
+                        keys[s] = m.n;
+                        let t = wall_touch(m.delta, m.n, radius[k], vel[k], omega[k], mass[l]);
+                        let h = &mut it.wall_hist[base + s];
+                        let roll = wall_roll.then(|| &mut it.wall_roll[base + s]);
+                        let sum = summed.then_some(&mut lost.walls);
+                        let c = match &typed_walls[mv.surface] {
+                            Some(cw) => contact_typed(cw, &t, h, roll, hist_dt, sum),
+                            None => contact(law, &t, h, roll, hist_dt, sum),
+                        };
+                        fk += c.force;
+                        tk += torque_on_a(law, radius[k], &c);
+                        on_wall[mv.surface] -= c.force;
+                        wall_torque[mv.surface] -= m.point.cross(c.force);
+                    }
+                    for s in (0..SLOTS).filter(|&s| !used[s]) {
+                        keys[s] = DVec3::ZERO;
+                        it.wall_hist[base + s] = DVec3::ZERO;
+                        if wall_roll {
+                            it.wall_roll[base + s] = DVec3::ZERO;
                         }
                     }
                 }
@@ -446,6 +500,7 @@ impl Forces<'_> {
         );
         Partial {
             on_wall,
+            wall_torque,
             on_body,
             body_torque,
             losses: lost,

@@ -41,8 +41,11 @@ pub(crate) struct BodyList {
     /// Body position when the list was built.
     pub x_ref: DVec3,
     pub valid: bool,
-    /// Springs of each wall contact of the body.
+    /// Springs of each wall contact of the body, laid out as a grain's (`World::stride`).
     pub wall_hist: Vec<DVec3>,
     #[serde(default)]
     pub wall_roll: Vec<DVec3>,
+    /// Each slot's last normal, as a grain's (`World::wall_key`).
+    #[serde(default)]
+    pub wall_key: Vec<DVec3>,
 }

@@ -179,6 +179,29 @@ impl World {
                     });
                 }
             }
+            for m in 0..self.state.meshes.len() {
+                let base = k * stride + self.mesh_slot(m);
+                self.visit_mesh(m, Some(k), base, &self.state.wall_key, &mut |t, s| {
+                    f(&Seen {
+                        a: Some(k),
+                        b: Other::Wall(self.state.walls.len() + m),
+                        centre: p.pos[k],
+                        radius: p.radius[k],
+                        touch: wall_touch(
+                            t.delta,
+                            t.n,
+                            p.radius[k],
+                            p.vel[k],
+                            p.omega[k],
+                            p.mass[k],
+                        ),
+                        law: &self.derived.laws.wall[self.state.walls.len() + m],
+                        tangential: spring(&self.state.wall_hist, base + s),
+                        rolling: spring(&self.state.wall_roll, base + s),
+                        recorded: None,
+                    })
+                });
+            }
         }
         let Some(body) = &self.state.body else {
             return;
@@ -216,6 +239,65 @@ impl World {
                     recorded: None,
                 });
             }
+        }
+        for m in 0..self.state.meshes.len() {
+            let base = self.mesh_slot(m);
+            let w = self.state.walls.len() + m;
+            self.visit_mesh(m, None, base, &bl.wall_key, &mut |t, s| {
+                f(&Seen {
+                    a: None,
+                    b: Other::Wall(w),
+                    centre: b.pos,
+                    radius: b.radius,
+                    touch: wall_touch(t.delta, t.n, b.radius, b.vel, b.omega, b.mass),
+                    law: &self.derived.laws.body_wall[w],
+                    tangential: spring(&bl.wall_hist, base + s),
+                    rolling: spring(&bl.wall_roll, base + s),
+                    recorded: None,
+                })
+            });
+        }
+    }
+
+    /// Mesh `m`'s contacts with grain `k` (None: the body), each with the slot its spring is
+    /// in (`keys`, from `base`: as the force pass assigned them).
+    fn visit_mesh(
+        &self,
+        m: usize,
+        k: Option<usize>,
+        base: usize,
+        keys: &[DVec3],
+        f: &mut dyn FnMut(&crate::mesh::MeshTouch, usize),
+    ) {
+        let mw = &self.state.meshes[m];
+        let (c, r) = match (k, &self.state.body) {
+            (Some(k), _) => (self.state.particles.pos[k], self.state.particles.radius[k]),
+            (None, Some(b)) => (b.pos, b.radius),
+            (None, None) => return,
+        };
+        let n = self.state.particles.len();
+        let mut found = Vec::new();
+        let tris: &[u32] = match (k, self.derived.meshes.get(m)) {
+            (Some(k), Some(near)) if near.start.len() == n + 1 => {
+                &near.tris[near.start[k] as usize..near.start[k + 1] as usize]
+            }
+            (_, Some(near)) if !near.bins.is_empty() => {
+                near.bins.near(&mw.mesh, c, r, &mut found);
+                &found
+            }
+            _ => {
+                found.extend(0..mw.mesh.len() as u32);
+                &found
+            }
+        };
+        let touches = crate::mesh::contacts::touches(&mw.mesh, tris, c, r, mw.smooth_cos());
+        let mut slot_keys = [DVec3::ZERO; crate::mesh::SLOTS];
+        for (s, key) in slot_keys.iter_mut().enumerate() {
+            *key = keys.get(base + s).copied().unwrap_or(DVec3::ZERO);
+        }
+        let slots = crate::mesh::contacts::assign(&touches, &slot_keys, mw.match_cos());
+        for (t, &s) in touches.as_slice().iter().zip(&slots) {
+            f(t, s);
         }
     }
 

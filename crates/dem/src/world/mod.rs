@@ -33,6 +33,8 @@ use crate::contact::{Cohesion, ContactLaw, Damping, Normal, Rolling};
 use crate::counters::StageTimes;
 use crate::error::{DemError, check, positive};
 use crate::material::{Material, ShearForm};
+use crate::mesh::bins::Bins;
+use crate::mesh::{MeshWall, SLOTS};
 use crate::neighbor::{Acc, ListError, PairList, PairOut, SavedHistory};
 use crate::parallel::Parallel;
 use crate::state::body::{Body, BodyList};
@@ -187,10 +189,16 @@ struct State {
     config: WorldConfig,
     particles: Particles,
     walls: Vec<Wall>,
-    /// Tangential spring of each grain-wall contact, `stride` entries per grain.
+    /// The walls made of triangle meshes, after `walls` in every per-wall list (laws, forces).
+    meshes: Vec<MeshWall>,
+    /// Tangential spring of each grain-wall contact, `stride` entries per grain: one per
+    /// wall, then `mesh::SLOTS` per mesh.
     wall_hist: Vec<DVec3>,
     /// Rolling springs, as `wall_hist` (empty unless the law keeps them).
     wall_roll: Vec<DVec3>,
+    /// Each mesh slot's normal at its last contact (zero: free), as `wall_hist` (zero for
+    /// the walls' slots): how a spring follows its contact across triangles.
+    wall_key: Vec<DVec3>,
     body: Option<Body>,
     body_material: BodyMaterial,
     body_list: BodyList,
@@ -202,9 +210,11 @@ struct State {
     pending: Option<Saved>,
     next_id: u32,
     primed: bool,
-    /// Force received by each wall in the last evaluation (N): what a world read back reports
-    /// before its next step.
+    /// Force received by each wall, then each mesh, in the last evaluation (N): what a world
+    /// read back reports before its next step.
     wall_force: Vec<DVec3>,
+    /// Torque about the origin received by each wall, then each mesh (zero for the walls).
+    wall_torque: Vec<DVec3>,
     time: f64,
     steps: u64,
     /// The energy budget's work so far (`set_energy_budget`; zero while it is off).
@@ -217,9 +227,23 @@ struct Derived {
     /// Every contact kind's law, from the config, the walls and the body (`relaw`).
     laws: Laws,
     max_radius: f64,
-    /// Per grain, non-zero if it was within a skin of some wall at the last rebuild (from
-    /// `x_ref`).
+    /// Per grain, non-zero if it was within a skin of some wall or mesh at the last rebuild
+    /// (from `x_ref`).
     near_wall: Vec<u8>,
+    /// Each mesh's triangles binned, and per grain the triangles within a skin of it at the
+    /// last rebuild.
+    meshes: Vec<MeshNear>,
+}
+
+/// A mesh's search structure and its triangles near each grain (`World::mesh_neighbours`).
+#[derive(Debug, Clone, Default)]
+pub(crate) struct MeshNear {
+    pub bins: Bins,
+    /// The cell size `bins` was built for.
+    pub cell: f64,
+    /// Grain k's triangles: `tris[start[k]..start[k + 1]]`.
+    pub start: Vec<u32>,
+    pub tris: Vec<u32>,
 }
 
 /// How the caller wants the world run; no effect on any result, not part of a checkpoint.
@@ -252,7 +276,7 @@ pub struct World {
 
 /// The version of `State`'s layout, written before it: a world of another version is refused
 /// by name, not misread.
-pub const STATE_VERSION: u32 = 4;
+pub const STATE_VERSION: u32 = 5;
 
 /// A world as written: the state under its layout's version.
 #[derive(serde::Serialize)]
@@ -310,8 +334,10 @@ impl World {
                 config,
                 particles: Particles::default(),
                 walls: Vec::new(),
+                meshes: Vec::new(),
                 wall_hist: Vec::new(),
                 wall_roll: Vec::new(),
+                wall_key: Vec::new(),
                 body: None,
                 body_material: config.material.into(),
                 body_list: BodyList::default(),
@@ -322,6 +348,7 @@ impl World {
                 next_id: 0,
                 primed: false,
                 wall_force: Vec::new(),
+                wall_torque: Vec::new(),
                 time: 0.0,
                 steps: 0,
                 ledger: Ledger::default(),
@@ -330,6 +357,7 @@ impl World {
                 laws: Laws::of_grains(grain),
                 max_radius: 0.0,
                 near_wall: Vec::new(),
+                meshes: Vec::new(),
             },
             options: Options::default(),
             valid: true,
@@ -351,6 +379,7 @@ impl World {
                 laws: Laws::of_grains(grain),
                 max_radius: state.particles.radius.iter().copied().fold(0.0, f64::max),
                 near_wall: Vec::new(),
+                meshes: Vec::new(),
             },
             state,
             options: Options::default(),
@@ -358,15 +387,16 @@ impl World {
             work: Workspace::default(),
             counters: StageTimes::default(),
         };
-        if w.state.walls.len() > MAX_WALLS {
+        if w.surfaces() > MAX_WALLS {
             return Err(format!(
-                "{} walls (at most {MAX_WALLS})",
-                w.state.walls.len()
+                "{} walls and meshes (at most {MAX_WALLS})",
+                w.surfaces()
             ));
         }
         w.relaw()
             .map_err(|e| format!("its physics is invalid: {e}"))?;
         if w.state.x_ref.len() == w.state.particles.len() {
+            w.mesh_neighbours();
             w.derived.near_wall = w.near_wall_flags();
         }
         // `valid` stays false: the first step checks the state (`validate`) unless the reader
@@ -384,15 +414,54 @@ impl World {
             &self.state.particles,
         );
         let x = &self.state.x_ref;
+        let meshes = &self.derived.meshes;
         (0..p.len())
             .into_par_iter()
             .map(|k| {
-                walls
+                (walls
                     .iter()
                     .any(|w| w.shape.touch(x[k], p.radius[k] + skin).is_some())
-                    as u8
+                    || meshes.iter().any(|m| m.start[k + 1] > m.start[k])) as u8
             })
             .collect()
+    }
+
+    /// Each mesh's triangles within a skin of each grain at the positions of the last rebuild
+    /// (`x_ref`): until the next one no grain moves skin/2, so no other triangle can touch it.
+    /// The bins are built again only when the largest grain changes their cell.
+    fn mesh_neighbours(&mut self) {
+        use rayon::prelude::*;
+        let cell = 2.0 * self.derived.max_radius + self.state.config.skin;
+        let (p, x, skin) = (
+            &self.state.particles,
+            &self.state.x_ref,
+            self.state.config.skin,
+        );
+        self.derived
+            .meshes
+            .resize_with(self.state.meshes.len(), MeshNear::default);
+        for (mw, near) in self.state.meshes.iter().zip(&mut self.derived.meshes) {
+            if near.cell != cell || near.bins.is_empty() {
+                near.bins = Bins::new(&mw.mesh, cell);
+                near.cell = cell;
+            }
+            let bins = &near.bins;
+            let lists: Vec<Vec<u32>> = (0..p.len())
+                .into_par_iter()
+                .map(|k| {
+                    let mut out = Vec::new();
+                    bins.near(&mw.mesh, x[k], p.radius[k] + skin, &mut out);
+                    out
+                })
+                .collect();
+            near.start.clear();
+            near.start.push(0);
+            near.tris.clear();
+            for l in &lists {
+                near.tris.extend_from_slice(l);
+                near.start.push(near.tris.len() as u32);
+            }
+        }
     }
 
     /// Who runs the threads' shares (no effect on the results).
@@ -417,6 +486,24 @@ impl World {
 
     pub fn walls(&self) -> &[Wall] {
         &self.state.walls
+    }
+
+    /// The walls made of meshes (`add_mesh`).
+    pub fn meshes(&self) -> &[MeshWall] {
+        &self.state.meshes
+    }
+
+    /// Force received by mesh `m` in the last evaluation (N).
+    pub fn mesh_force(&self, m: usize) -> DVec3 {
+        self.wall_force(self.state.walls.len() + m)
+    }
+
+    /// Torque about the origin received by mesh `m` in the last evaluation (N m).
+    pub fn mesh_torque(&self, m: usize) -> DVec3 {
+        (self.state.wall_torque)
+            .get(self.state.walls.len() + m)
+            .copied()
+            .unwrap_or(DVec3::ZERO)
     }
 
     pub fn body(&self) -> Option<&Body> {
@@ -465,12 +552,25 @@ impl World {
 
     /// Force received by wall `w` in the last evaluation (N): the sum of what the grains and
     /// the body push on it.
+    ///
+    /// (Walls first, then meshes: mesh `m` is `w = walls().len() + m`.)
     pub fn wall_force(&self, w: usize) -> DVec3 {
         self.state.wall_force.get(w).copied().unwrap_or(DVec3::ZERO)
     }
 
+    /// Wall springs per grain: one per wall, `mesh::SLOTS` per mesh.
     fn stride(&self) -> usize {
-        self.state.walls.len().max(1)
+        (self.state.walls.len() + SLOTS * self.state.meshes.len()).max(1)
+    }
+
+    /// The first of mesh `m`'s slots among a grain's wall springs.
+    pub(crate) fn mesh_slot(&self, m: usize) -> usize {
+        self.state.walls.len() + SLOTS * m
+    }
+
+    /// Walls and meshes.
+    fn surfaces(&self) -> usize {
+        self.state.walls.len() + self.state.meshes.len()
     }
 
     /// Whether any grain-wall law keeps a rolling spring.
@@ -500,6 +600,7 @@ impl World {
         let stride = self.stride();
         let n = self.state.particles.len();
         self.state.wall_hist.resize(n * stride, DVec3::ZERO);
+        self.state.wall_key.resize(n * stride, DVec3::ZERO);
         if self.rolling_springs() {
             self.state.wall_roll.resize(n * stride, DVec3::ZERO);
         }
@@ -532,6 +633,7 @@ impl World {
         };
         self.state.wall_hist = kept(&self.state.wall_hist);
         self.state.wall_roll = kept(&self.state.wall_roll);
+        self.state.wall_key = kept(&self.state.wall_key);
         self.state.x_ref = self
             .state
             .x_ref
@@ -567,11 +669,11 @@ impl World {
         damping: Option<Damping>,
     ) -> Result<usize, DemError> {
         check("wall friction", friction, friction >= 0.0, "must be >= 0")?;
-        if self.state.walls.len() >= MAX_WALLS {
+        if self.surfaces() >= MAX_WALLS {
             return Err(DemError::Invalid {
-                name: "walls",
-                value: self.state.walls.len() as f64 + 1.0,
-                expected: "at most 8 walls",
+                name: "walls and meshes",
+                value: self.surfaces() as f64 + 1.0,
+                expected: "at most 8 walls and meshes",
             });
         }
         match shape {
@@ -602,8 +704,8 @@ impl World {
         if let Some(m) = material {
             Material::new(m.young, m.poisson, m.density)?;
         }
-        // Re-lay the springs with one more slot per grain.
         let old = self.stride();
+        let at = self.state.walls.len();
         self.state.walls.push(Wall {
             shape,
             friction,
@@ -615,37 +717,91 @@ impl World {
             self.relaw()?;
             return Err(e);
         }
-        let new = self.stride();
-        if new != old {
-            let n = self.state.particles.len();
-            let w = self.state.walls.len() - 1;
-            let relay = |v: &[DVec3]| {
-                let mut out = vec![DVec3::ZERO; n * new];
-                if !v.is_empty() {
-                    for k in 0..n {
-                        out[k * new..k * new + w].copy_from_slice(&v[k * old..k * old + w]);
-                    }
-                }
-                out
-            };
-            self.state.wall_hist = relay(&self.state.wall_hist);
-            if self.rolling_springs() {
-                self.state.wall_roll = relay(&self.state.wall_roll);
-            }
+        self.relay_springs(old, at, 1);
+        Ok(at)
+    }
+
+    /// Add a wall made of a triangle mesh; its index among the walls' forces and laws is
+    /// `walls().len()` plus its index among the meshes (`mesh_force`).
+    pub fn add_mesh(&mut self, mesh: MeshWall) -> Result<usize, DemError> {
+        check(
+            "mesh friction",
+            mesh.friction,
+            mesh.friction >= 0.0,
+            "must be >= 0",
+        )?;
+        check(
+            "mesh smooth angle",
+            mesh.smooth_angle,
+            (0.0..std::f64::consts::FRAC_PI_2).contains(&mesh.smooth_angle),
+            "must be in [0, pi/2) rad",
+        )?;
+        if self.surfaces() >= MAX_WALLS {
+            return Err(DemError::Invalid {
+                name: "walls and meshes",
+                value: self.surfaces() as f64 + 1.0,
+                expected: "at most 8 walls and meshes",
+            });
         }
-        self.state
-            .body_list
-            .wall_hist
-            .resize(self.state.walls.len(), DVec3::ZERO);
-        self.state
-            .body_list
-            .wall_roll
-            .resize(self.state.walls.len(), DVec3::ZERO);
-        self.state
-            .wall_force
-            .resize(self.state.walls.len(), DVec3::ZERO);
+        if let Some(m) = mesh.material {
+            Material::new(m.young, m.poisson, m.density)?;
+        }
+        let old = self.stride();
+        let at = self.stride_used();
+        self.state.meshes.push(mesh);
+        if let Err(e) = self.relaw() {
+            self.state.meshes.pop();
+            self.relaw()?;
+            return Err(e);
+        }
+        self.relay_springs(old, at, SLOTS);
+        self.derived.meshes.clear();
+        Ok(self.state.meshes.len() - 1)
+    }
+
+    /// Wall springs per grain in use (`stride` without its floor of one).
+    fn stride_used(&self) -> usize {
+        self.state.walls.len() + SLOTS * self.state.meshes.len()
+    }
+
+    /// The wall springs re-laid for `count` new slots per grain at slot `at` (the grains', the
+    /// body's), and the per-wall lists sized.
+    fn relay_springs(&mut self, old: usize, at: usize, count: usize) {
+        let new = self.stride();
+        let n = self.state.particles.len();
+        // The old slots in use (a stride of one with no wall holds none).
+        let used = self.stride_used() - count;
+        let relay = |v: &[DVec3], n: usize| {
+            let mut out = vec![DVec3::ZERO; n * new];
+            if !v.is_empty() {
+                for k in 0..n {
+                    let (src, dst) = (&v[k * old..(k + 1) * old], &mut out[k * new..]);
+                    dst[..at].copy_from_slice(&src[..at]);
+                    dst[at + count..used + count].copy_from_slice(&src[at..used]);
+                }
+            }
+            out
+        };
+        self.state.wall_hist = relay(&self.state.wall_hist, n);
+        self.state.wall_key = relay(&self.state.wall_key, n);
+        if self.rolling_springs() {
+            self.state.wall_roll = relay(&self.state.wall_roll, n);
+        }
+        let bl = &mut self.state.body_list;
+        let body = |v: &[DVec3]| {
+            if v.len() == old {
+                relay(v, 1)
+            } else {
+                vec![DVec3::ZERO; new]
+            }
+        };
+        bl.wall_hist = body(&bl.wall_hist);
+        bl.wall_roll = body(&bl.wall_roll);
+        bl.wall_key = body(&bl.wall_key);
+        let surfaces = self.surfaces();
+        self.state.wall_force.resize(surfaces, DVec3::ZERO);
+        self.state.wall_torque.resize(surfaces, DVec3::ZERO);
         self.state.primed = false;
-        Ok(self.state.walls.len() - 1)
     }
 
     /// Derive every contact kind's law from the config, the walls and the body.
@@ -658,16 +814,19 @@ impl World {
                 .with_cohesion(c.cohesion)
         };
         let grain = law(&c.material, &c.material, c.damping, c.friction)?;
-        let wall = self
-            .state
-            .walls
+        // Every surface's material, damping and friction: the walls, then the meshes.
+        let surfaces: Vec<(Option<Material>, Option<Damping>, f64)> = (self.state.walls.iter())
+            .map(|w| (w.material, w.damping, w.friction))
+            .chain((self.state.meshes.iter()).map(|m| (m.material, m.damping, m.friction)))
+            .collect();
+        let wall = surfaces
             .iter()
-            .map(|w| {
+            .map(|&(m, d, mu)| {
                 law(
                     &c.material,
-                    &w.material.unwrap_or(c.material),
-                    w.damping.unwrap_or(c.damping),
-                    w.friction,
+                    &m.unwrap_or(c.material),
+                    d.unwrap_or(c.damping),
+                    mu,
                 )
             })
             .collect::<Result<Vec<_>, _>>()?;
@@ -685,14 +844,12 @@ impl World {
             bm.damping_grain.unwrap_or(c.damping),
             mu_g,
         )?;
-        let body_wall = self
-            .state
-            .walls
+        let body_wall = surfaces
             .iter()
-            .map(|w| {
+            .map(|&(m, _, _)| {
                 law(
                     &bm.material,
-                    &w.material.unwrap_or(c.material),
+                    &m.unwrap_or(c.material),
                     bm.damping_wall.unwrap_or(c.damping),
                     mu_w,
                 )
@@ -752,10 +909,11 @@ impl World {
             self.relaw()?;
             return Err(e);
         }
-        let walls = self.state.walls.len();
+        let slots = self.stride();
         self.state.body_list = BodyList {
-            wall_hist: vec![DVec3::ZERO; walls],
-            wall_roll: vec![DVec3::ZERO; walls],
+            wall_hist: vec![DVec3::ZERO; slots],
+            wall_roll: vec![DVec3::ZERO; slots],
+            wall_key: vec![DVec3::ZERO; slots],
             ..BodyList::default()
         };
         self.state.primed = false;
@@ -825,6 +983,9 @@ impl World {
         self.state.config.damping = d;
         for w in &mut self.state.walls {
             w.damping = None;
+        }
+        for m in &mut self.state.meshes {
+            m.damping = None;
         }
         self.state.body_material.damping_grain = None;
         self.state.body_material.damping_wall = None;
@@ -899,6 +1060,7 @@ impl World {
         }
         let stride = self.stride();
         if self.state.wall_hist.len() != n * stride
+            || self.state.wall_key.len() != n * stride
             || !(self.state.wall_roll.is_empty() || self.state.wall_roll.len() == n * stride)
         {
             return bad(format!(
@@ -913,15 +1075,16 @@ impl World {
                 self.state.x_ref.len()
             ));
         }
-        if self.derived.laws.wall.len() != self.state.walls.len()
-            || self.derived.laws.body_wall.len() != self.state.walls.len()
+        let surfaces = self.surfaces();
+        if self.derived.laws.wall.len() != surfaces || self.derived.laws.body_wall.len() != surfaces
         {
-            return bad("one law per wall expected".into());
+            return bad("one law per wall and mesh expected".into());
         }
-        if self.state.walls.len() > MAX_WALLS
-            || self.state.wall_force.len() != self.state.walls.len()
+        if surfaces > MAX_WALLS
+            || self.state.wall_force.len() != surfaces
+            || self.state.wall_torque.len() != surfaces
         {
-            return bad(format!("{} walls", self.state.walls.len()));
+            return bad(format!("{surfaces} walls and meshes"));
         }
         if self.state.primed || self.state.pending.is_none() {
             // A list in use: it must be the one for these grains.
@@ -934,10 +1097,17 @@ impl World {
                     self.derived.near_wall.len()
                 ));
             }
+            if !self.derived.near_wall.is_empty()
+                && (self.derived.meshes.len() != self.state.meshes.len()
+                    || self.derived.meshes.iter().any(|m| m.start.len() != n + 1))
+            {
+                return bad("the meshes' triangles near the grains are out of date".into());
+            }
             let bl = &self.state.body_list;
             if self.state.body.is_some()
-                && (bl.wall_hist.len() != self.state.walls.len()
-                    || bl.wall_roll.len() != self.state.walls.len())
+                && (bl.wall_hist.len() != stride
+                    || bl.wall_roll.len() != stride
+                    || bl.wall_key.len() != stride)
             {
                 return bad("the body's wall springs are inconsistent".into());
             }

@@ -83,6 +83,7 @@ impl World {
             out
         };
         self.state.wall_hist = permuted(&self.state.wall_hist);
+        self.state.wall_key = permuted(&self.state.wall_key);
         if !self.state.wall_roll.is_empty() {
             self.state.wall_roll = permuted(&self.state.wall_roll);
         }
@@ -128,6 +129,7 @@ impl World {
         self.state.reach = 0.0;
         // Until the next rebuild no grain moves skin/2, so a grain farther than a skin from
         // every wall cannot touch one.
+        self.mesh_neighbours();
         self.derived.near_wall = self.near_wall_flags();
         self.build_body_list(&body_saved);
         self.counters.rebuilds += 1;

@@ -3,10 +3,11 @@
 use super::World;
 use crate::contact::law::Losses;
 use crate::counters::Lap;
+use crate::mesh::{SLOTS, contacts};
 use crate::neighbor::{Acc, PairOut};
 use crate::parallel::team;
 use crate::pipeline::block::TOUCH_SLACK;
-use crate::pipeline::forces::{self, BodyNow, Bounds, Item, Partial, torque_on_a};
+use crate::pipeline::forces::{self, BodyNow, Bounds, Item, MeshView, Partial, torque_on_a};
 use crate::pipeline::gather::{self, Kicks, Slots};
 use crate::state::body::Body;
 use glam::DVec3;
@@ -200,6 +201,19 @@ impl World {
         let record = !self.work.out.is_empty();
         let rolling = self.rolling_springs();
         let p = &self.state.particles;
+        let meshes: Vec<MeshView> = (self.state.meshes.iter())
+            .zip(&self.derived.meshes)
+            .enumerate()
+            .map(|(m, (mw, near))| MeshView {
+                mesh: &mw.mesh,
+                start: &near.start,
+                tris: &near.tris,
+                slot: self.mesh_slot(m),
+                surface: self.state.walls.len() + m,
+                smooth_cos: mw.smooth_cos(),
+                match_cos: mw.match_cos(),
+            })
+            .collect();
         let (list, springs) = self.state.pairs.view_and_springs();
         let ctx = forces::Forces {
             law: &self.derived.laws.grain,
@@ -226,6 +240,7 @@ impl World {
             body_law: &self.derived.laws.body_grain,
             body_idx: &self.state.body_list.idx,
             list,
+            meshes: &meshes,
         };
         // One work item per block: its slices of everything it writes.
         let mut items = Vec::with_capacity(at.len());
@@ -237,6 +252,7 @@ impl World {
             let mut out = &mut w.out[..];
             let mut wall_hist = &mut self.state.wall_hist[..];
             let mut wall_roll = &mut self.state.wall_roll[..];
+            let mut wall_key = &mut self.state.wall_key[..];
             let mut body_hist = &mut self.state.body_list.hist[..];
             let mut body_roll = &mut self.state.body_list.roll[..];
             fn take<'a, T>(s: &mut &'a mut [T], len: usize) -> &'a mut [T] {
@@ -261,6 +277,7 @@ impl World {
                     out: take_if(record, &mut out, m),
                     wall_hist: take(&mut wall_hist, own * stride),
                     wall_roll: take_if(rolling, &mut wall_roll, own * stride),
+                    wall_key: take(&mut wall_key, own * stride),
                     body_hist: take(&mut body_hist, a.m1 - a.m0),
                     body_roll: take_if(body_rolling, &mut body_roll, a.m1 - a.m0),
                 });
@@ -306,8 +323,11 @@ impl World {
     /// The walls' and the body's totals from the blocks' parts, in block order.
     fn take_partials(&mut self, partial: &[Partial]) {
         let g = self.state.config.gravity;
-        for w in 0..self.state.walls.len() {
+        for w in 0..self.surfaces() {
             self.state.wall_force[w] = partial.iter().fold(DVec3::ZERO, |s, a| s + a.on_wall[w]);
+            self.state.wall_torque[w] = partial
+                .iter()
+                .fold(DVec3::ZERO, |s, a| s + a.wall_torque[w]);
         }
         if let Some(b) = &mut self.state.body {
             b.force = b.mass * g + partial.iter().fold(DVec3::ZERO, |s, a| s + a.on_body);
@@ -345,6 +365,49 @@ impl World {
                         *r = DVec3::ZERO;
                     }
                 }
+            }
+        }
+        // The meshes: the triangles near the body found afresh each step (one sphere: a few
+        // cells of the mesh's bins).
+        let walls = self.state.walls.len();
+        let mut near = Vec::new();
+        for (m, (mw, mn)) in self
+            .state
+            .meshes
+            .iter()
+            .zip(&self.derived.meshes)
+            .enumerate()
+        {
+            near.clear();
+            mn.bins.near(&mw.mesh, b.pos, b.radius, &mut near);
+            let touches = contacts::touches(&mw.mesh, &near, b.pos, b.radius, mw.smooth_cos());
+            let base = walls + SLOTS * m; // `mesh_slot(m)`, `self` being borrowed
+            let keys = &mut bl.wall_key[base..base + SLOTS];
+            let slots = contacts::assign(&touches, keys, mw.match_cos());
+            let mut used = [false; SLOTS];
+            let law = &self.derived.laws.body_wall[walls + m];
+            for (t, &s) in touches.as_slice().iter().zip(&slots) {
+                used[s] = true;
+                keys[s] = t.n;
+                let touch = forces::wall_touch(t.delta, t.n, b.radius, b.vel, b.omega, b.mass);
+                let roll = law
+                    .rolling
+                    .has_spring()
+                    .then(|| &mut bl.wall_roll[base + s]);
+                let mut lost = Losses::zero();
+                let sum = self.options.energy_budget.then_some(&mut lost);
+                let c =
+                    forces::contact(law, &touch, &mut bl.wall_hist[base + s], roll, hist_dt, sum);
+                self.state.ledger.add_wall(&lost);
+                b.force += c.force;
+                b.torque += torque_on_a(law, b.radius, &c);
+                self.state.wall_force[walls + m] -= c.force;
+                self.state.wall_torque[walls + m] -= t.point.cross(c.force);
+            }
+            for s in (0..SLOTS).filter(|&s| !used[s]) {
+                keys[s] = DVec3::ZERO;
+                bl.wall_hist[base + s] = DVec3::ZERO;
+                bl.wall_roll[base + s] = DVec3::ZERO;
             }
         }
     }

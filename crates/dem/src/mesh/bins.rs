@@ -1,0 +1,120 @@
+//! A mesh's triangles binned in a uniform grid by their bounding boxes, so that the triangles
+//! near a grain are found in the cells its reach overlaps, not by a scan of the mesh.
+
+use super::closest::closest_point;
+use super::trimesh::TriMesh;
+use glam::DVec3;
+
+/// The most cells a mesh's grid holds: past it the cells grow (a large mesh of a few big
+/// triangles must not cost memory for empty cells).
+const MAX_CELLS: usize = 1 << 21;
+
+#[derive(Debug, Clone, Default)]
+pub struct Bins {
+    origin: DVec3,
+    cell: f64,
+    dims: [usize; 3],
+    /// Cell c's triangles: `tris[start[c]..start[c + 1]]`, in ascending order.
+    start: Vec<u32>,
+    tris: Vec<u32>,
+}
+
+impl Bins {
+    /// The mesh's triangles binned in cells of side `cell` at least.
+    pub fn new(mesh: &TriMesh, cell: f64) -> Self {
+        let (lo, hi) = mesh.bounds();
+        let span = (hi - lo).max(DVec3::splat(1e-12));
+        // Cells no smaller than a 64th of the mesh: a body's search (one large sphere) then
+        // reads a few cells, and a world without grains yet (cell 0) builds a small grid.
+        let mut cell = cell.max(span.max_element() / 64.0);
+        let dims = loop {
+            let d = (span / cell).ceil().as_uvec3();
+            let d = [d.x.max(1), d.y.max(1), d.z.max(1)].map(|x| x as usize);
+            if d[0].saturating_mul(d[1]).saturating_mul(d[2]) <= MAX_CELLS {
+                break d;
+            }
+            cell *= 2.0;
+        };
+        let mut b = Self {
+            origin: lo,
+            cell,
+            dims,
+            start: Vec::new(),
+            tris: Vec::new(),
+        };
+        let ncell = dims[0] * dims[1] * dims[2];
+        let mut lists: Vec<Vec<u32>> = vec![Vec::new(); ncell];
+        for t in 0..mesh.len() {
+            let [a, bb, c] = mesh.corners(t);
+            let (l, h) = (a.min(bb).min(c), a.max(bb).max(c));
+            let (i0, i1) = (b.index3(l), b.index3(h));
+            for z in i0[2]..=i1[2] {
+                for y in i0[1]..=i1[1] {
+                    for x in i0[0]..=i1[0] {
+                        lists[b.flat([x, y, z])].push(t as u32);
+                    }
+                }
+            }
+        }
+        b.start.reserve(ncell + 1);
+        b.start.push(0);
+        for l in &lists {
+            b.tris.extend_from_slice(l);
+            b.start.push(b.tris.len() as u32);
+        }
+        b
+    }
+
+    /// Whether it was ever built (a default one holds no cells).
+    pub fn is_empty(&self) -> bool {
+        self.start.is_empty()
+    }
+
+    fn index3(&self, p: DVec3) -> [usize; 3] {
+        let q = ((p - self.origin) / self.cell).floor();
+        let c = |v: f64, d: usize| (v.max(0.0) as usize).min(d - 1);
+        [
+            c(q.x, self.dims[0]),
+            c(q.y, self.dims[1]),
+            c(q.z, self.dims[2]),
+        ]
+    }
+
+    fn flat(&self, i: [usize; 3]) -> usize {
+        (i[2] * self.dims[1] + i[1]) * self.dims[0] + i[0]
+    }
+
+    /// The triangles within `reach` of `p`, ascending, appended to `out`.
+    pub fn near(&self, mesh: &TriMesh, p: DVec3, reach: f64, out: &mut Vec<u32>) {
+        let (lo, hi) = mesh.bounds();
+        if (p - lo).min_element() < -reach || (hi - p).min_element() < -reach {
+            return;
+        }
+        let from = out.len();
+        let (i0, i1) = (self.index3(p - reach), self.index3(p + reach));
+        for z in i0[2]..=i1[2] {
+            for y in i0[1]..=i1[1] {
+                for x in i0[0]..=i1[0] {
+                    let c = self.flat([x, y, z]);
+                    let cell = &self.tris[self.start[c] as usize..self.start[c + 1] as usize];
+                    for &t in cell {
+                        let [a, b, cc] = mesh.corners(t as usize);
+                        let (q, _) = closest_point(p, a, b, cc);
+                        if (q - p).length_squared() < reach * reach {
+                            out.push(t);
+                        }
+                    }
+                }
+            }
+        }
+        out[from..].sort_unstable();
+        let mut k = from;
+        for i in from..out.len() {
+            if i == from || out[i] != out[k - 1] {
+                out[k] = out[i];
+                k += 1;
+            }
+        }
+        out.truncate(k);
+    }
+}

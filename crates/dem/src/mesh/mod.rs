@@ -1,0 +1,51 @@
+//! Triangle meshes as walls: the mesh (`trimesh`), the closest point of a triangle
+//! (`closest`), the triangles binned for the search near a grain (`bins`), a sphere's
+//! contacts with a mesh counted once and the springs that follow them (`contacts`), and
+//! `MeshWall`, a mesh as a wall of the world.
+
+pub mod bins;
+pub mod closest;
+pub mod contacts;
+pub mod trimesh;
+
+pub use contacts::{Feature, MeshTouch, SLOTS, Touches};
+pub use trimesh::TriMesh;
+
+use crate::material::Material;
+
+/// A mesh as a wall: its triangles, its friction with the grains, its material and damping
+/// (None: the grains'), and the angle within which two of its contacts' normals are one
+/// contact (`contacts`; ~0 for a mesh of flat faces, the facets' angle for a curved surface
+/// made of facets).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct MeshWall {
+    pub name: String,
+    pub mesh: TriMesh,
+    pub friction: f64,
+    #[serde(default)]
+    pub material: Option<Material>,
+    #[serde(default)]
+    pub damping: Option<crate::contact::Damping>,
+    /// Radians.
+    pub smooth_angle: f64,
+}
+
+/// Two contacts whose normals are this close are one even at a smooth angle of zero: the
+/// same plane met on both sides of a shared edge, its normals differing in their last bits.
+pub const SAME_PLANE: f64 = 1e-6;
+
+/// A contact keeps its spring from one step to the next if its normal turned less than this
+/// (or than the smooth angle, if larger) in the step.
+pub const MATCH_ANGLE: f64 = 0.5;
+
+impl MeshWall {
+    /// The cosine two contacts' normals must exceed to be one.
+    pub fn smooth_cos(&self) -> f64 {
+        self.smooth_angle.max(SAME_PLANE).cos()
+    }
+
+    /// The cosine a contact's normal must exceed to keep a slot's spring.
+    pub fn match_cos(&self) -> f64 {
+        self.smooth_angle.max(MATCH_ANGLE).cos()
+    }
+}
