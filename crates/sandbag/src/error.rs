@@ -144,6 +144,7 @@ impl From<crate::run::drop::DropError> for Error {
     fn from(e: crate::run::drop::DropError) -> Self {
         match e {
             crate::run::drop::DropError::Dem(d) => d.into(),
+            crate::run::drop::DropError::Container(why) => Error::Input(why),
             e => Error::Drop(e),
         }
     }

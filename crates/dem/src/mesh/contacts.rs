@@ -6,9 +6,12 @@
 //! a triangle of that edge touches the sphere on its face (a sphere on a flat sheet of
 //! triangles near an edge: the face of its own triangle is the contact), and once however many
 //! triangles share the edge (a convex ridge). A vertex contact counts unless a triangle of the
-//! vertex touches on its face or an edge of the vertex touches, and once. Last, two contacts
-//! whose normals are within the mesh's smooth angle are one (the deeper): coplanar triangles
-//! met exactly on their shared edge, or the nearly coplanar facets of a curved surface.
+//! vertex touches on its face or an edge of the vertex touches, and once. An edge or vertex
+//! contact whose point lies in the plane of a face the sphere touches is that face's too (a
+//! sphere near the centre of a fan of many triangles, whose cap reaches edges of triangles
+//! that do not share one with its own). Last, two contacts whose normals are within the
+//! mesh's smooth angle are one (the deeper): coplanar triangles met exactly on their shared
+//! edge, or the nearly coplanar facets of a curved surface.
 //!
 //! Springs: each grain keeps `SLOTS` springs per mesh, each with the normal of the contact it
 //! last carried. A contact takes the spring whose normal is nearest its own (within the
@@ -82,6 +85,17 @@ pub fn touch_triangle(mesh: &TriMesh, t: usize, c: DVec3, r: f64) -> Option<Mesh
     }
     let tri = mesh.triangles()[t];
     let edges = mesh.tri_edges(t);
+    // A centre over the triangle's boundary (the closest point on an edge or vertex, straight
+    // below it) meets the face: so a sphere over the shared edge of a flat sheet, or over the
+    // centre of a fan, touches faces, which the rule of `touches` counts once.
+    let over_face = |d2: f64| {
+        let s = d.dot(mesh.normal(t));
+        s * s >= d2 * super::SAME_PLANE.cos().powi(2)
+    };
+    let region = match region {
+        Region::Edge(_) | Region::Vertex(_) if d2 > 0.0 && over_face(d2) => Region::Face,
+        r => r,
+    };
     let (delta, n, feature) = match region {
         Region::Face => {
             // As the plane wall computes it, so that a face gives the plane's bits.
@@ -156,6 +170,13 @@ pub fn touches(mesh: &TriMesh, cand: &[u32], c: DVec3, r: f64, smooth_cos: f64) 
             _ => false,
         })
     };
+    // A point in the plane of a face the sphere touches, to rounding (the plane through the
+    // face's foot point, whose offset from the centre is r - delta along its normal).
+    let in_face_plane = |q: DVec3| {
+        seen.iter().any(|f| {
+            matches!(f.feature, Feature::Face(_)) && ((q - f.point).dot(f.n)).abs() <= 1e-9 * r
+        })
+    };
     let mut out = Touches {
         len: 0,
         at: [NONE; SLOTS],
@@ -166,9 +187,12 @@ pub fn touches(mesh: &TriMesh, cand: &[u32], c: DVec3, r: f64, smooth_cos: f64) 
         }
         let counted = match s.feature {
             Feature::Face(_) => true,
-            Feature::Edge(e) => !on_face(&|t| mesh.tri_edges(t).contains(&e)),
+            Feature::Edge(e) => {
+                !on_face(&|t| mesh.tri_edges(t).contains(&e)) && !in_face_plane(s.point)
+            }
             Feature::Vertex(v) => {
                 !on_face(&|t| mesh.triangles()[t].contains(&v))
+                    && !in_face_plane(s.point)
                     && !seen.iter().any(|o| match o.feature {
                         Feature::Edge(e) => mesh.edge(e as usize).contains(&v),
                         _ => false,
@@ -282,6 +306,34 @@ mod tests {
             assert!(matches!(m.feature, Feature::Face(_)));
             assert!((m.delta - delta).abs() < 1e-15);
             assert_eq!(m.n, n);
+        }
+    }
+
+    #[test]
+    fn a_grain_near_the_centre_of_a_fan_of_triangles_touches_once_as_a_plane() {
+        // 96 triangles about the origin at z = 0, as a faceted cylinder's bottom.
+        let n = 96;
+        let mut v = vec![DVec3::ZERO];
+        v.extend((0..n).map(|k| {
+            let a = std::f64::consts::TAU * k as f64 / n as f64;
+            DVec3::new(a.cos(), a.sin(), 0.0)
+        }));
+        let t: Vec<[u32; 3]> = (0..n as u32)
+            .map(|k| [0, 1 + k, 1 + (k + 1) % n as u32])
+            .collect();
+        let fan = TriMesh::new(v, t).unwrap();
+        // Inside one triangle, inside another, on the apex, on a spoke (a shared edge).
+        for foot in [
+            DVec3::new(1e-4, 5e-5, 0.0),
+            DVec3::new(-3e-5, 2e-5, 0.0),
+            DVec3::ZERO,
+            DVec3::new(1e-4, 0.0, 0.0),
+        ] {
+            let c = foot + DVec3::new(0.0, 0.0, 1.99e-3);
+            let t = touches(&fan, &all(&fan), c, 2e-3, EXACT);
+            assert_eq!(t.len, 1, "{foot}: {:?}", t.as_slice());
+            assert!((t.at[0].delta - 1e-5).abs() < 1e-15);
+            assert_eq!(t.at[0].n, -DVec3::Z);
         }
     }
 

@@ -4,7 +4,7 @@
 use crate::run::energy::{EnergyRow, EnergySummary};
 use crate::run::snapshot::{self, Snapshot, When};
 use crate::run::surface::{self, Rim};
-use crate::setup::bed::{Bed, top_layer_mean_height, world_of};
+use crate::setup::bed::{Bed, top_layer_mean_height, world_of_in};
 use crate::setup::container::{CYLINDER, PLATE};
 use crate::setup::scenario::{ReleaseReference, Scenario, SurfaceDefinition};
 use dem::{Body, DVec3, DemError, StageTimes, World};
@@ -124,6 +124,9 @@ pub enum DropError {
         "the bed cannot be run as given: {0} (if the bed is sound, run.max_overlap may be set too low)"
     )]
     BadStart(dem::Divergence),
+    /// The container mesh cannot be read, or does not hold the bed.
+    #[error("{0}")]
+    Container(String),
 }
 
 /// A drop in progress: the world and the probes' running state. Serialisable, so that a
@@ -227,13 +230,61 @@ pub enum Control {
 /// Called after each sample; its answer continues or pauses the run.
 pub type DropControl<'a> = &'a mut dyn FnMut(&Sample) -> Control;
 
+/// Whether the container mesh holds the bed: every grain within the mesh's bounds and above
+/// its plate, none cut by the mesh (a mesh narrower than the cylinder the bed was prepared in).
+fn holds_the_bed(
+    s: &Scenario,
+    m: &crate::setup::meshes::MeshContainer,
+    pos: &[DVec3],
+    radius: &[f64],
+) -> Result<(), DropError> {
+    let name = s.container.mesh.as_deref().unwrap_or_default();
+    let meshes: Vec<&dem::TriMesh> = m.plate.iter().chain(m.wall.iter()).collect();
+    let (lo, hi) = meshes
+        .iter()
+        .map(|x| x.bounds())
+        .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(l, h), (a, b)| {
+            (l.min(a), h.max(b))
+        });
+    let r_max = radius.iter().copied().fold(0.0, f64::max);
+    let bins: Vec<dem::mesh::bins::Bins> = (meshes.iter())
+        .map(|x| dem::mesh::bins::Bins::new(x, 4.0 * r_max))
+        .collect();
+    let mut near = Vec::new();
+    for (k, (&p, &r)) in pos.iter().zip(radius).enumerate() {
+        if p.x < lo.x || p.y < lo.y || p.x > hi.x || p.y > hi.y {
+            return Err(DropError::Container(format!(
+                "container.mesh = {name:?}: grain {k} of the bed, at ({:.4e}, {:.4e}, {:.4e}) m, lies outside the mesh's bounds ({:.4e}..{:.4e}, {:.4e}..{:.4e}) m: the bed is prepared in the cylinder of container.radius, which the mesh must hold",
+                p.x, p.y, p.z, lo.x, hi.x, lo.y, hi.y
+            )));
+        }
+        for (mesh, bins) in meshes.iter().zip(&bins) {
+            near.clear();
+            bins.near(mesh, p, r, &mut near);
+            let t = dem::mesh::contacts::touches(mesh, &near, p, r, 1.0);
+            // As `World::health` judges an overlap: a fraction of the grain's radius.
+            if let Some(c) = (t.as_slice().iter()).find(|c| c.delta > s.run.max_overlap * r) {
+                return Err(DropError::Container(format!(
+                    "container.mesh = {name:?} cuts through the bed: grain {k}, at ({:.4e}, {:.4e}, {:.4e}) m, overlaps triangle {} by {:.3e} m",
+                    p.x, p.y, p.z, c.tri, c.delta
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
 impl Impact {
     /// Set up the drop: the bed in the container, the projectile just above it at the speed of
     /// its analytic fall, times counted from the release.
     pub fn start(s: &Scenario, bed: &Bed) -> Result<Self, DropError> {
         let spec = s.bed_spec();
         let pos: Vec<DVec3> = bed.pos.iter().map(|p| DVec3::from_array(*p)).collect();
-        let mut w = world_of(&spec, bed, s.material.friction)?;
+        let meshes = crate::setup::meshes::container(s).map_err(DropError::Container)?;
+        if let Some(m) = &meshes {
+            holds_the_bed(s, m, &pos, &bed.radius)?;
+        }
+        let mut w = world_of_in(&spec, bed, s.material.friction, meshes.as_ref())?;
         let dt = w.dt();
         let g = s.run.gravity;
         let rb = 0.5 * s.projectile.diameter;

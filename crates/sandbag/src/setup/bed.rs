@@ -748,15 +748,34 @@ pub fn bed_world(
     radius: &[f64],
     friction: f64,
 ) -> Result<World, DemError> {
+    bed_world_in(spec, pos, radius, friction, None)
+}
+
+/// `bed_world` in a container of meshes (None: the paper's).
+pub fn bed_world_in(
+    spec: &BedSpec,
+    pos: &[DVec3],
+    radius: &[f64],
+    friction: f64,
+    meshes: Option<&crate::setup::meshes::MeshContainer>,
+) -> Result<World, DemError> {
     let dt = spec.dt()?;
     let a = spec.damping_for(spec.material, dt)?;
     let mut w = World::new(spec.config(spec.material, dt, a, friction))?;
-    add_container(
-        &mut w,
-        spec.container_radius,
-        spec.plate_friction(),
-        spec.wall_friction,
-    )?;
+    match meshes {
+        None => add_container(
+            &mut w,
+            spec.container_radius,
+            spec.plate_friction(),
+            spec.wall_friction,
+        )?,
+        Some(m) => crate::setup::container::add_mesh_container(
+            &mut w,
+            m,
+            spec.plate_friction(),
+            spec.wall_friction,
+        )?,
+    }
     w.reserve(pos.len());
     for (p, r) in pos.iter().zip(radius) {
         w.add_particle(*p, DVec3::ZERO, *r)?;
@@ -846,8 +865,19 @@ pub fn prepare_with(
 
 /// A world holding a settled bed, its contact histories restored.
 pub fn world_of(spec: &BedSpec, bed: &Bed, friction: f64) -> Result<World, DemError> {
+    world_of_in(spec, bed, friction, None)
+}
+
+/// `world_of` in a container of meshes (None: the paper's). The bed's springs with the paper's
+/// walls do not carry over to meshes: its grains start free of the meshes' springs.
+pub fn world_of_in(
+    spec: &BedSpec,
+    bed: &Bed,
+    friction: f64,
+    meshes: Option<&crate::setup::meshes::MeshContainer>,
+) -> Result<World, DemError> {
     let pos: Vec<DVec3> = bed.pos.iter().map(|p| DVec3::from_array(*p)).collect();
-    let mut w = bed_world(spec, &pos, &bed.radius, friction)?;
+    let mut w = bed_world_in(spec, &pos, &bed.radius, friction, meshes)?;
     // A fresh world numbers its grains 0, 1, ... in the order added: the bed's indices.
     w.set_histories(&bed.histories);
     Ok(w)

@@ -26,6 +26,31 @@ const KEYS: &[KeyDoc] = &[
         "height of the cylinder (no grain may start above it)",
     ),
     k(
+        "container.mesh",
+        "text",
+        "an STL file (binary or ASCII) in place of the cylinder and the plate in the drop; its flat bottom is the plate (unset: the analytic container)",
+    ),
+    k(
+        "container.mesh_scale",
+        "",
+        "the mesh file's unit in m (1e-3 for a file in mm; unset: 1)",
+    ),
+    k(
+        "container.mesh_rotation",
+        "list",
+        "degrees about x, then y, then z (fixed axes) after the scale (unset: none)",
+    ),
+    k(
+        "container.mesh_offset",
+        "list",
+        "metres the mesh is moved by after the rotation (unset: none); its bottom must end at z = 0",
+    ),
+    k(
+        "container.mesh_smooth_angle",
+        "deg",
+        "two contacts with the mesh whose normals are this close are one (a curved wall of facets; unset: 0)",
+    ),
+    k(
         "particles.diameter_min",
         "m",
         "smallest grain diameter (uniform distribution)",

@@ -29,6 +29,24 @@ pub struct Container {
     pub radius: f64,
     /// Height of the cylinder (m).
     pub height: f64,
+    /// An STL file (binary or ASCII) in place of the cylinder and the plate during the drop
+    /// (`setup::meshes`): its flat bottom is the plate. Unset: the analytic container. The
+    /// `mesh_*` keys place it; each is left out of `scenario.toml` while unset, so that runs
+    /// from before them keep their physics key.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mesh: Option<String>,
+    /// The file's units in m (1e-3 for a file in mm).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mesh_scale: Option<f64>,
+    /// Degrees about x, then y, then z (fixed axes), after the scale.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mesh_rotation: Option<[f64; 3]>,
+    /// Metres, after the rotation.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mesh_offset: Option<[f64; 3]>,
+    /// Degrees within which two contacts' normals are one contact (a curved wall of facets).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mesh_smooth_angle: Option<f64>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -91,7 +109,16 @@ pub struct MaterialKeys {
 
 /// Keys that may be unset (their default follows another key's value), with the kind of
 /// value they take.
-const OPTIONAL_KEYS: [(&str, &str); 5] = [
+/// The keys that name a file, anchored to the folder of the file that names them
+/// (`Scenario::anchor_paths`, a study's `anchor_paths`).
+pub const PATH_KEYS: [&str; 2] = ["bed.from", "container.mesh"];
+
+const OPTIONAL_KEYS: [(&str, &str); 10] = [
+    ("container.mesh", "a string"),
+    ("container.mesh_scale", "a number"),
+    ("container.mesh_rotation", "a list"),
+    ("container.mesh_offset", "a list"),
+    ("container.mesh_smooth_angle", "a number"),
     ("material.plate_friction", "a number"),
     ("bed.packing_fraction", "a number"),
     ("bed.deposition_rolling_friction", "a number"),
@@ -240,6 +267,11 @@ impl Default for Container {
         Self {
             radius: 0.095,
             height: 0.30,
+            mesh: None,
+            mesh_scale: None,
+            mesh_rotation: None,
+            mesh_offset: None,
+            mesh_smooth_angle: None,
         }
     }
 }
@@ -537,11 +569,14 @@ impl Scenario {
         Ok((s, label))
     }
 
-    /// A relative `bed.from` made absolute against `dir`, the folder of the file that names
+    /// A relative `bed.from` or `container.mesh` (`PATH_KEYS`) made absolute against `dir`, the folder of the file that names
     /// it (as a study's `base`), so that the same file is read whatever folder a command runs
     /// from, and a run folder's `scenario.toml` still names it when resumed from elsewhere.
     pub fn anchor_paths(&mut self, dir: &std::path::Path) {
         self.bed.from = anchor(dir, &self.bed.from);
+        if let Some(m) = &mut self.container.mesh {
+            *m = anchor(dir, m);
+        }
     }
 
     /// Every dotted key of a scenario.
@@ -750,6 +785,62 @@ impl Scenario {
                 "particles.diameter_max",
                 self.particles.diameter_max,
                 "must be smaller than container.radius",
+            );
+        }
+        self.validate_mesh()
+    }
+
+    /// The container mesh's placement (its file is read when a run starts).
+    fn validate_mesh(&self) -> Result<(), ScenarioError> {
+        let c = &self.container;
+        let text = |key: &str, v: String, why: &str| {
+            Err(ScenarioError::BadValue {
+                key: key.into(),
+                value: v,
+                why: why.into(),
+            })
+        };
+        let given = c.mesh.as_deref().is_some_and(|m| !m.is_empty());
+        if c.mesh.as_deref() == Some("") {
+            return text(
+                "container.mesh",
+                "\"\"".into(),
+                "must name an STL file (leave the key out for the analytic container)",
+            );
+        }
+        if !given {
+            for (key, set) in [
+                ("container.mesh_scale", c.mesh_scale.is_some()),
+                ("container.mesh_rotation", c.mesh_rotation.is_some()),
+                ("container.mesh_offset", c.mesh_offset.is_some()),
+                ("container.mesh_smooth_angle", c.mesh_smooth_angle.is_some()),
+            ] {
+                if set {
+                    return text(key, "set".into(), "places container.mesh, which is not set");
+                }
+            }
+            return Ok(());
+        }
+        if let Some(x) = c.mesh_scale {
+            pos("container.mesh_scale", x)?;
+        }
+        for (key, v) in [
+            ("container.mesh_rotation", c.mesh_rotation),
+            ("container.mesh_offset", c.mesh_offset),
+        ] {
+            if let Some(v) = v
+                && v.iter().any(|x| !x.is_finite())
+            {
+                return text(key, format!("{v:?}"), "must be three finite numbers");
+            }
+        }
+        if let Some(a) = c.mesh_smooth_angle
+            && !(0.0..90.0).contains(&a)
+        {
+            return bad(
+                "container.mesh_smooth_angle",
+                a,
+                "must be in [0, 90) degrees",
             );
         }
         Ok(())
@@ -1598,7 +1689,7 @@ pub fn memory_for(n: usize) -> Result<(), String> {
 }
 
 /// MemAvailable from /proc/meminfo (Linux), else 16 GiB.
-fn available_memory_bytes() -> f64 {
+pub(crate) fn available_memory_bytes() -> f64 {
     std::fs::read_to_string("/proc/meminfo")
         .ok()
         .and_then(|s| {

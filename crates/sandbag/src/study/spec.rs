@@ -296,11 +296,12 @@ impl StudySpec {
         Ok((s, dir))
     }
 
-    /// Every `bed.from` the study gives (in `[set]`, `[sweep]`, `[[cases]]`, `[[variants]]`,
+    /// Every file path the study gives (`scenario::PATH_KEYS`: `bed.from`, `container.mesh`; in `[set]`, `[sweep]`, `[[cases]]`, `[[variants]]`,
     /// dotted or nested) made absolute against `dir`, the study file's folder, as its `base`
     /// is read: a study run from another folder reads the same files, and so does its copy in
     /// the study folder.
     pub fn anchor_paths(&mut self, dir: &Path) {
+        use crate::setup::scenario::PATH_KEYS;
         fn walk(t: &mut toml::Table, prefix: &str, dir: &Path) {
             for (k, v) in t.iter_mut() {
                 let key = if prefix.is_empty() {
@@ -310,10 +311,10 @@ impl StudySpec {
                 };
                 match v {
                     toml::Value::Table(inner) => walk(inner, &key, dir),
-                    toml::Value::String(p) if key == "bed.from" => {
+                    toml::Value::String(p) if PATH_KEYS.contains(&key.as_str()) => {
                         *p = crate::setup::scenario::anchor(dir, p);
                     }
-                    toml::Value::Array(a) if key == "bed.from" => {
+                    toml::Value::Array(a) if PATH_KEYS.contains(&key.as_str()) => {
                         for x in a {
                             if let toml::Value::String(p) = x {
                                 *p = crate::setup::scenario::anchor(dir, p);
