@@ -272,8 +272,9 @@ pub fn fnv1a(bytes: &[u8]) -> u64 {
 /// pour's rolling resistance beside the bed's statistics. 13: the pair law's precision in the
 /// world's config (`STATE_VERSION` 4) and in the scenario (`run.law_precision`). 14: the
 /// bed's surface profile before the impact in the drop's state (the crater's rim). 15: the
-/// contact models written by name, not by their index in the engine's list.
-pub const FORMAT: u32 = 15;
+/// contact models written by name, not by their index in the engine's list. 16: walls made of
+/// meshes, and their springs' slots, in the world's state (`STATE_VERSION` 5).
+pub const FORMAT: u32 = 16;
 const HEADER: usize = 12 + 4 + 8 + 8;
 
 /// The file layout above around any serialisable value, under a 12-byte magic.

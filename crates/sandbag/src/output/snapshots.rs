@@ -251,11 +251,16 @@ pub fn write_vtk_index(dir: &Path, s: &Scenario, r: &DropResult) -> crate::Resul
         &["vtk/container.vtp".into(), "vtk/run.pvd".into()],
     )?;
     let p = vtk_dir.join("container.vtp");
-    write_atomic(
-        &p,
-        &crate::output::vtk::container_vtp(s.container.radius, s.container.height, 96),
-    )
-    .map_err(crate::Error::io(&p))?;
+    let picture = match crate::setup::meshes::container(s).map_err(crate::Error::Input)? {
+        Some(m) => {
+            let parts: Vec<(&dem::TriMesh, i64)> = (m.plate.iter().map(|x| (x, 0)))
+                .chain(m.wall.iter().map(|x| (x, 1)))
+                .collect();
+            crate::output::vtk::meshes_vtp(&parts)
+        }
+        None => crate::output::vtk::container_vtp(s.container.radius, s.container.height, 96),
+    };
+    write_atomic(&p, &picture).map_err(crate::Error::io(&p))?;
     let mut frames: Vec<(f64, String)> = Vec::new();
     if let Ok(rd) = std::fs::read_dir(&vtk_dir) {
         for e in rd.flatten() {

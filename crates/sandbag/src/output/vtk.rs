@@ -253,6 +253,34 @@ pub fn container_vtp(radius: f64, height: f64, segments: usize) -> Vec<u8> {
     )
 }
 
+/// Meshes as one PolyData of triangles, each cell with its mesh's `wall` number (the
+/// container's plate 0, its wall 1, as `container_vtp` numbers them).
+pub fn meshes_vtp(meshes: &[(&dem::TriMesh, i64)]) -> Vec<u8> {
+    let mut pts = Vec::new();
+    let (mut conn, mut offs, mut part) = (Vec::new(), Vec::new(), Vec::new());
+    for (m, id) in meshes {
+        let base = (pts.len() / 3) as i64;
+        for v in m.vertices() {
+            pts.extend_from_slice(&v.to_array());
+        }
+        for t in m.triangles() {
+            conn.extend(t.iter().map(|&i| base + i as i64));
+            offs.push(conn.len() as i64);
+            part.push(*id);
+        }
+    }
+    polydata(
+        pts,
+        Cells {
+            kind: "Polys",
+            connectivity: conn,
+            offsets: offs,
+        },
+        vec![],
+        vec![Array::i64("wall", part)],
+    )
+}
+
 /// A `.pvd` index: (time, part, file name relative to the index) per entry.
 pub fn pvd(entries: &[(f64, usize, String)]) -> String {
     let mut s = String::from(
