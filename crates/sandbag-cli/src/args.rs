@@ -265,6 +265,10 @@ pub struct BenchArgs {
     /// speed, as `run.law_precision`).
     #[arg(long, default_value = "f64", value_parser = clap::builder::PossibleValuesParser::new(dem::Precision::KEYS))]
     pub precision: String,
+    /// The static bed (and the impact) in this STL container instead of the paper's
+    /// cylinder and plate (as `container.mesh`, unplaced), to measure a mesh's cost.
+    #[arg(long)]
+    pub container_mesh: Option<PathBuf>,
 }
 
 /// `sandbag study collect DIR`.

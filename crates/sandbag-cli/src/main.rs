@@ -222,6 +222,7 @@ fn bench(b: args::BenchArgs) -> Result<()> {
         rolling_friction,
         energy_budget,
         precision,
+        container_mesh,
     } = b;
     let asked = sandbag::bench::Asked {
         thickness,
@@ -267,6 +268,7 @@ fn bench(b: args::BenchArgs) -> Result<()> {
                         precision: dem::Precision::from_key(&precision)
                             .expect("clap checked the key"),
                     },
+                    container_mesh,
                 };
                 sandbag::bench::table::run(&source, &plan, &Printed)
             }

@@ -11,7 +11,8 @@ pub mod table;
 pub(crate) use source::TempFile;
 pub use source::{Asked, Print, Source, check, median_by, range_of};
 
-use crate::setup::bed::{BedSpec, bed_world};
+use crate::setup::bed::{BedSpec, bed_world_in};
+use crate::setup::meshes::MeshContainer;
 use dem::{DVec3, DemError, Precision, StageTimes, StepCost, World};
 use std::time::Instant;
 
@@ -53,8 +54,9 @@ pub fn static_bed(
     warmup: u64,
     steps: u64,
     options: StepOptions,
+    container: Option<&MeshContainer>,
 ) -> Result<BenchResult, DemError> {
-    timed(spec, pos, radius, threads, steps, |w| {
+    timed(spec, pos, radius, threads, steps, container, |w| {
         w.set_energy_budget(options.energy_budget);
         w.set_precision(options.precision);
         run_stoppable(w, warmup)
@@ -76,19 +78,20 @@ fn run_stoppable(w: &mut World, steps: u64) -> Result<(), DemError> {
     Ok(())
 }
 
-/// On a pool of `threads` threads: the bed in its container, `setup` (untimed), then `steps`
-/// timed steps.
+/// On a pool of `threads` threads: the bed in its container (the paper's, or `container`'s
+/// meshes), `setup` (untimed), then `steps` timed steps.
 fn timed(
     spec: &BedSpec,
     pos: &[DVec3],
     radius: &[f64],
     threads: usize,
     steps: u64,
+    container: Option<&MeshContainer>,
     setup: impl FnOnce(&mut World) -> Result<(), DemError> + Send,
 ) -> Result<BenchResult, DemError> {
     let pool = pool(threads)?;
     pool.install(|| {
-        let mut w = bed_world(spec, pos, radius, spec.friction)?;
+        let mut w = bed_world_in(spec, pos, radius, spec.friction, container)?;
         setup(&mut w)?;
         w.counters = StageTimes::default();
         // In stretches, the roofline's counts sampled between them (outside the timing): the
@@ -209,6 +212,7 @@ pub fn impact(
     threads: usize,
     steps: u64,
     precision: Precision,
+    container: Option<&MeshContainer>,
 ) -> Result<BenchResult, DemError> {
     let gap = 1.0e-3;
     let rp = 0.025;
@@ -222,7 +226,7 @@ pub fn impact(
         density: 0.3 / (std::f64::consts::PI / 6.0 * 0.05f64.powi(3)),
         ..spec.material
     };
-    timed(spec, pos, radius, threads, steps, |w| {
+    timed(spec, pos, radius, threads, steps, container, |w| {
         w.set_precision(precision);
         w.set_body(
             dem::Body {

@@ -61,7 +61,7 @@ fn measure_row(
     let n_steps = rows
         .steps
         .max((3.0e7 / p.len().max(1) as f64).ceil() as u64);
-    let res = super::static_bed(&spec, &p, &q, t, 200, n_steps, Default::default())?;
+    let res = super::static_bed(&spec, &p, &q, t, 200, n_steps, Default::default(), None)?;
     let ns = 1e9 / res.particle_steps_per_second * t as f64;
     // Stage shares of the wall time, in ns per particle-step as the total.
     let total = res.stages.total().as_secs_f64().max(1e-300);

@@ -15,6 +15,8 @@ pub struct Plan {
     pub rolling_friction: f64,
     /// The energy budget summed, the law's precision.
     pub options: super::StepOptions,
+    /// An STL container in place of the paper's (`container.mesh`, as the file holds it).
+    pub container_mesh: Option<std::path::PathBuf>,
 }
 
 pub fn run(source: &Source, plan: &Plan, p: &dyn Print) -> Result<()> {
@@ -26,6 +28,7 @@ pub fn run(source: &Source, plan: &Plan, p: &dyn Print) -> Result<()> {
         rounds,
         rolling_friction,
         options,
+        ref container_mesh,
     } = *plan;
     super::check(&super::Asked {
         thickness,
@@ -41,6 +44,24 @@ pub fn run(source: &Source, plan: &Plan, p: &dyn Print) -> Result<()> {
             mu_r: rolling_friction,
         });
     }
+    let container = match container_mesh {
+        None => None,
+        Some(path) => {
+            let mut s = crate::setup::scenario::Scenario::paper();
+            s.container.mesh = Some(path.to_string_lossy().into_owned());
+            let c = crate::setup::meshes::container(&s)
+                .map_err(|e| crate::Error::Input(format!("--container-mesh: {e}")))?;
+            p.out(&format!(
+                "bench: in the container of meshes {} ({} triangles)\n",
+                path.display(),
+                c.iter()
+                    .flat_map(|c| c.plate.iter().chain(c.wall.iter()))
+                    .map(|m| m.len())
+                    .sum::<usize>()
+            ));
+            c
+        }
+    };
     // The bed is the paper's (cached), whatever the law measured on it.
     let (pos, rad) = source.grains(&BedSpec::paper(thickness))?;
     p.out(&format!(
@@ -64,7 +85,16 @@ pub fn run(source: &Source, plan: &Plan, p: &dyn Print) -> Result<()> {
     let mut runs: Vec<Vec<BenchResult>> = threads.iter().map(|_| Vec::new()).collect();
     for round in 1..=rounds {
         for (k, &t) in threads.iter().enumerate() {
-            let r = super::static_bed(&spec, &pos, &rad, t, 200, steps, options)?;
+            let r = super::static_bed(
+                &spec,
+                &pos,
+                &rad,
+                t,
+                200,
+                steps,
+                options,
+                container.as_ref(),
+            )?;
             if rounds > 1 {
                 p.note(&format!(
                     "round {round}/{rounds}: {t} threads {:.3e} particle-steps/s",
@@ -111,7 +141,15 @@ pub fn run(source: &Source, plan: &Plan, p: &dyn Print) -> Result<()> {
     }
     let mut impact = None;
     if impact_steps > 0 {
-        let r = super::impact(&spec, &pos, &rad, 2, impact_steps, options.precision)?;
+        let r = super::impact(
+            &spec,
+            &pos,
+            &rad,
+            2,
+            impact_steps,
+            options.precision,
+            container.as_ref(),
+        )?;
         p.out(&format!(
             "\nimpact, threads = 2: {:.3e} particle-steps/s over {} steps (projectile 1 mm above the bed at {:.4} m/s)\n",
             r.particle_steps_per_second,
