@@ -13,14 +13,7 @@ const R: f64 = 2.0e-3;
 
 /// A mesh wall of the grains' material.
 fn wall(mesh: TriMesh, friction: f64) -> MeshWall {
-    MeshWall {
-        name: "mesh".into(),
-        mesh,
-        friction,
-        material: None,
-        damping: None,
-        smooth_angle: 0.0,
-    }
+    MeshWall::new("mesh", mesh, friction)
 }
 
 /// The square [-h, h]^2 at z = 0 as two triangles (normal +z), diagonal from (-h,-h) to (h,h).
@@ -268,5 +261,65 @@ fn a_grain_in_a_corner_of_a_mesh_box_touches_its_three_faces() {
             (axis + p.wall_force(0).z.abs()).abs() <= 1e-12 * axis.abs(),
             "{axis}"
         );
+    }
+}
+
+#[test]
+fn a_grain_on_a_belt_that_starts_moving_rolls_off_at_two_sevenths_its_speed() {
+    // A sphere at rest on a belt set moving at V: friction makes it slide, then roll with its
+    // centre at 2/7 V (angular momentum about the contact point is conserved).
+    let belt = 0.1;
+    let mut w = World::new(paper_config(2e-6, 0.5)).unwrap();
+    let mut m = MeshWall::new("belt", square(0.5), 0.5);
+    m.velocity = DVec3::new(belt, 0.0, 0.0);
+    w.add_mesh(m).unwrap();
+    // At its static overlap, nearly: settle with the belt still first.
+    w.add_particle(DVec3::new(0.0, 0.0, R - 2e-7), DVec3::ZERO, R)
+        .unwrap();
+    let dt = w.config().dt;
+    w.run((0.03 / dt) as u64);
+    let v = w.particles().vel[0];
+    assert!(
+        (v.x - 2.0 / 7.0 * belt).abs() < 0.01 * belt,
+        "v = {v}, 2/7 V = {}",
+        2.0 / 7.0 * belt
+    );
+    // The belt has moved on, its contact the grain's one.
+    let moved = w.meshes()[0].mesh.bounds().0.x + 0.5;
+    assert!((moved - belt * w.time()).abs() < 1e-9, "{moved}");
+    assert_eq!(w.contacts().len(), 1);
+}
+
+#[test]
+fn a_rising_plate_lifts_the_grains_on_it_past_many_skins_and_keeps_the_bits() {
+    // Slow enough for the grains it knocks up at the start to come to rest on it.
+    let lift = 0.02;
+    let build = || {
+        let mut w = World::new(paper_config(2e-6, 0.5)).unwrap();
+        let mut m = MeshWall::new("lift", square(0.05), 0.5);
+        m.velocity = DVec3::new(0.0, 0.0, lift);
+        w.add_mesh(m).unwrap();
+        for i in 0..4 {
+            w.add_particle(DVec3::new(5e-3 * i as f64, 0.0, R - 2e-7), DVec3::ZERO, R)
+                .unwrap();
+        }
+        w
+    };
+    let mut w = build();
+    let dt = w.config().dt;
+    let n = (0.2 / dt) as u64;
+    w.run(n / 2);
+    let json = serde_json::to_string(&w).unwrap();
+    let mut back: World = serde_json::from_str(&json).unwrap();
+    back.validate().unwrap();
+    w.run(n - n / 2);
+    back.run(n - n / 2);
+    assert_eq!(w.particles().pos, back.particles().pos);
+    // 4 mm of lift, four skins: every grain rides the plate at its speed.
+    let top = w.meshes()[0].mesh.bounds().1.z;
+    assert!((top - lift * w.time()).abs() < 1e-9);
+    for (p, v) in w.particles().pos.iter().zip(&w.particles().vel) {
+        assert!((p.z - (top + R)).abs() < 1e-5, "{p} on the plate at {top}");
+        assert!((v.z - lift).abs() < 0.05 * lift, "{v}");
     }
 }

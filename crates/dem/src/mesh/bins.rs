@@ -65,6 +65,11 @@ impl Bins {
         b
     }
 
+    /// The bins of the same mesh moved by `d`.
+    pub fn translate(&mut self, d: DVec3) {
+        self.origin += d;
+    }
+
     /// Whether it was ever built (a default one holds no cells).
     pub fn is_empty(&self) -> bool {
         self.start.is_empty()

@@ -12,6 +12,7 @@ pub use contacts::{Feature, MeshTouch, SLOTS, Touches};
 pub use trimesh::TriMesh;
 
 use crate::material::Material;
+use glam::DVec3;
 
 /// A mesh as a wall: its triangles, its friction with the grains, its material and damping
 /// (None: the grains'), and the angle within which two of its contacts' normals are one
@@ -28,6 +29,25 @@ pub struct MeshWall {
     pub damping: Option<crate::contact::Damping>,
     /// Radians.
     pub smooth_angle: f64,
+    /// Its prescribed velocity (m/s): it moves by `velocity * dt` each step, carrying the
+    /// grains it touches (a plate or a cone pushed into a bed). Zero: fixed.
+    #[serde(default)]
+    pub velocity: DVec3,
+}
+
+impl MeshWall {
+    /// A fixed mesh of the grains' material and damping, with no smooth angle.
+    pub fn new(name: impl Into<String>, mesh: TriMesh, friction: f64) -> Self {
+        Self {
+            name: name.into(),
+            mesh,
+            friction,
+            material: None,
+            damping: None,
+            smooth_angle: 0.0,
+            velocity: DVec3::ZERO,
+        }
+    }
 }
 
 /// Two contacts whose normals are this close are one even at a smooth angle of zero: the

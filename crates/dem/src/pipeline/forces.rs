@@ -62,6 +62,8 @@ pub(crate) struct MeshView<'a> {
     pub surface: usize,
     pub smooth_cos: f64,
     pub match_cos: f64,
+    /// Its prescribed velocity (the contacts' relative velocity is the grain's less it).
+    pub velocity: DVec3,
 }
 
 /// Where one block's part of every per-block array lies, and how many of its pairs to read.
@@ -408,7 +410,8 @@ impl Forces<'_> {
                     for (m, &s) in touches.as_slice().iter().zip(&slots) {
                         used[s] = true;
                         keys[s] = m.n;
-                        let t = wall_touch(m.delta, m.n, radius[k], vel[k], omega[k], mass[l]);
+                        let v = vel[k] - mv.velocity;
+                        let t = wall_touch(m.delta, m.n, radius[k], v, omega[k], mass[l]);
                         let h = &mut it.wall_hist[base + s];
                         let roll = wall_roll.then(|| &mut it.wall_roll[base + s]);
                         let sum = summed.then_some(&mut lost.walls);

@@ -207,6 +207,8 @@ struct State {
     x_ref: Vec<DVec3>,
     /// How much closer any listed pair may have come since the last rebuild (m): see `step`.
     reach: f64,
+    /// How far the fastest moving mesh has moved since the last rebuild (m).
+    mesh_moved: f64,
     pending: Option<Saved>,
     next_id: u32,
     primed: bool,
@@ -344,6 +346,7 @@ impl World {
                 pairs: PairList::default(),
                 x_ref: Vec::new(),
                 reach: 0.0,
+                mesh_moved: 0.0,
                 pending: None,
                 next_id: 0,
                 primed: false,

@@ -127,6 +127,7 @@ impl World {
         // A fresh vector: exact capacity, whatever the pushes before the first rebuild left.
         self.state.x_ref = self.state.particles.pos.clone();
         self.state.reach = 0.0;
+        self.state.mesh_moved = 0.0;
         // Until the next rebuild no grain moves skin/2, so a grain farther than a skin from
         // every wall cannot touch one.
         self.mesh_neighbours();

@@ -93,7 +93,11 @@ impl World {
         // listed pair can have come. Never less than at an earlier step since the build, so
         // that a pair once read is read until the next build (its state stays current).
         self.state.reach = self.state.reach.max(2.0 * moved2.sqrt());
-        if moved2 > half_skin * half_skin || moved2.is_nan() {
+        // A moving mesh's triangles near each grain hold while no grain and mesh have closed
+        // a skin between them since the lists were built.
+        let meshes_close = self.state.mesh_moved > 0.0
+            && moved2.sqrt() + self.state.mesh_moved > self.state.config.skin;
+        if moved2 > half_skin * half_skin || moved2.is_nan() || meshes_close {
             self.rebuild();
         } else if let Some(b) = &self.state.body
             && (b.pos - self.state.body_list.x_ref).length_squared() > half_skin * half_skin
@@ -175,7 +179,9 @@ impl World {
         moved
     }
 
+    /// The body's half kick and drift, and the moving meshes' drift.
     fn body_kick_and_drift(&mut self) {
+        self.move_meshes();
         let dt = self.state.config.dt;
         let h = 0.5 * dt;
         if let Some(b) = &mut self.state.body {
@@ -184,6 +190,23 @@ impl World {
             b.omega += (h / i) * b.torque;
             b.pos += dt * b.vel;
         }
+    }
+
+    /// Each mesh with a velocity moved by it over a step (its bins with it).
+    fn move_meshes(&mut self) {
+        let dt = self.state.config.dt;
+        let mut fastest = 0.0f64;
+        for (m, mw) in self.state.meshes.iter_mut().enumerate() {
+            if mw.velocity != DVec3::ZERO {
+                let d = dt * mw.velocity;
+                mw.mesh.translated(d);
+                if let Some(near) = self.derived.meshes.get_mut(m) {
+                    near.bins.translate(d);
+                }
+                fastest = fastest.max(mw.velocity.length());
+            }
+        }
+        self.state.mesh_moved += fastest * dt;
     }
 
     /// Every contact force on the grains: per block of grains (see `PairList`), gravity, the
@@ -212,6 +235,7 @@ impl World {
                 surface: self.state.walls.len() + m,
                 smooth_cos: mw.smooth_cos(),
                 match_cos: mw.match_cos(),
+                velocity: mw.velocity,
             })
             .collect();
         let (list, springs) = self.state.pairs.view_and_springs();
@@ -389,7 +413,14 @@ impl World {
             for (t, &s) in touches.as_slice().iter().zip(&slots) {
                 used[s] = true;
                 keys[s] = t.n;
-                let touch = forces::wall_touch(t.delta, t.n, b.radius, b.vel, b.omega, b.mass);
+                let touch = forces::wall_touch(
+                    t.delta,
+                    t.n,
+                    b.radius,
+                    b.vel - mw.velocity,
+                    b.omega,
+                    b.mass,
+                );
                 let roll = law
                     .rolling
                     .has_spring()

@@ -147,12 +147,8 @@ impl MeshContainer {
     /// The meshes as walls: the plate first (its force is the plate force), then the wall.
     pub fn walls(&self, plate_friction: f64, wall_friction: f64) -> Vec<MeshWall> {
         let wall = |name: &str, m: &TriMesh, friction| MeshWall {
-            name: name.into(),
-            mesh: m.clone(),
-            friction,
-            material: None,
-            damping: None,
             smooth_angle: self.smooth_angle,
+            ..MeshWall::new(name, m.clone(), friction)
         };
         (self.plate.iter().map(|m| wall("plate", m, plate_friction)))
             .chain(self.wall.iter().map(|m| wall("wall", m, wall_friction)))
