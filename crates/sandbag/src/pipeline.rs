@@ -395,7 +395,7 @@ fn run_here(s: &Scenario, dir: &Path, cache: Option<&Path>, hooks: &Hooks) -> Re
     }
     s.check_resources()?;
     // The container mesh read and checked before minutes of bed preparation, not after.
-    crate::setup::meshes::container(s).map_err(Error::Input)?;
+    crate::setup::mesh_input::container(s).map_err(Error::Input)?;
     let t_bed = Instant::now();
     let bed_file_fnv1a = bed_file_hash(s)?;
     let (bed, hit) = scenario_bed(s, cache, hooks).inspect_err(|e| {

@@ -49,7 +49,7 @@ pub fn run(source: &Source, plan: &Plan, p: &dyn Print) -> Result<()> {
         Some(path) => {
             let mut s = crate::setup::scenario::Scenario::paper();
             s.container.mesh = Some(path.to_string_lossy().into_owned());
-            let c = crate::setup::meshes::container(&s)
+            let c = crate::setup::mesh_input::container(&s)
                 .map_err(|e| crate::Error::Input(format!("--container-mesh: {e}")))?;
             p.out(&format!(
                 "bench: in the container of meshes {} ({} triangles)\n",

@@ -251,7 +251,7 @@ pub fn write_vtk_index(dir: &Path, s: &Scenario, r: &DropResult) -> crate::Resul
         &["vtk/container.vtp".into(), "vtk/run.pvd".into()],
     )?;
     let p = vtk_dir.join("container.vtp");
-    let picture = match crate::setup::meshes::container(s).map_err(crate::Error::Input)? {
+    let picture = match crate::setup::mesh_input::container(s).map_err(crate::Error::Input)? {
         Some(m) => {
             let parts: Vec<(&dem::TriMesh, i64)> = (m.plate.iter().map(|x| (x, 0)))
                 .chain(m.wall.iter().map(|x| (x, 1)))

@@ -280,7 +280,7 @@ impl Impact {
     pub fn start(s: &Scenario, bed: &Bed) -> Result<Self, DropError> {
         let spec = s.bed_spec();
         let pos: Vec<DVec3> = bed.pos.iter().map(|p| DVec3::from_array(*p)).collect();
-        let meshes = crate::setup::meshes::container(s).map_err(DropError::Container)?;
+        let meshes = crate::setup::mesh_input::container(s).map_err(DropError::Container)?;
         if let Some(m) = &meshes {
             holds_the_bed(s, m, &pos, &bed.radius)?;
         }

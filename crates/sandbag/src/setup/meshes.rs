@@ -2,9 +2,9 @@
 //! scenario's frame (scale, then rotation, then offset), checked, and made into the walls a
 //! run's world holds. `container.mesh` puts one in place of the paper's cylinder and plate:
 //! its bottom (the triangles lying flat at its lowest level) becomes the plate, whose force is
-//! the paper's P, the rest the wall.
+//! the paper's P, the rest the wall. (The scenario's keys are read in `setup::mesh_input`, so
+//! that this module, which the container's set-up uses, does not depend on the scenario.)
 
-use crate::setup::scenario::Scenario;
 use dem::mesh::{MeshWall, TriMesh};
 use dem::{DQuat, DVec3};
 use std::path::Path;
@@ -27,13 +27,14 @@ pub struct MeshContainer {
 }
 
 /// A triangle mesh read from an STL file, as its file has it (no transform).
-pub fn read_stl(path: &Path) -> Result<TriMesh, String> {
+pub fn read_stl(path: &Path, memory: f64) -> Result<TriMesh, String> {
     let bytes = crate::files::read_input(path, MAX_STL_BYTES).map_err(|e| e.to_string())?;
-    parse_stl(&bytes)
+    parse_stl(&bytes, memory)
 }
 
-/// A triangle mesh from the bytes of an STL file.
-pub fn parse_stl(bytes: &[u8]) -> Result<TriMesh, String> {
+/// A triangle mesh from the bytes of an STL file, refused if its triangles would need more
+/// than a quarter of `memory` (bytes available).
+pub fn parse_stl(bytes: &[u8], memory: f64) -> Result<TriMesh, String> {
     let mut cursor = std::io::Cursor::new(bytes);
     let ascii = bytes.starts_with(b"solid")
         && stl_io::create_stl_reader(&mut std::io::Cursor::new(bytes))
@@ -58,7 +59,7 @@ pub fn parse_stl(bytes: &[u8]) -> Result<TriMesh, String> {
         }
     }
     let need = (bytes.len() as f64 / 50.0) * BYTES_PER_TRIANGLE;
-    let have = crate::setup::scenario::available_memory_bytes();
+    let have = memory;
     if need > 0.25 * have {
         return Err(format!(
             "needs about {:.1} GiB for its triangles, more than a quarter of the {:.1} GiB of memory available",
@@ -83,45 +84,6 @@ pub fn parse_stl(bytes: &[u8]) -> Result<TriMesh, String> {
 pub fn rotation(degrees: [f64; 3]) -> DQuat {
     let [x, y, z] = degrees.map(f64::to_radians);
     DQuat::from_rotation_z(z) * DQuat::from_rotation_y(y) * DQuat::from_rotation_x(x)
-}
-
-/// The scenario's container mesh, read and placed (None: the analytic container).
-pub fn container(s: &Scenario) -> Result<Option<MeshContainer>, String> {
-    let c = &s.container;
-    let Some(path) = c.mesh.as_deref().filter(|p| !p.is_empty()) else {
-        return Ok(None);
-    };
-    let bad = |e: &dyn std::fmt::Display| format!("container.mesh = {path:?}: {e}");
-    let bytes = crate::files::read_input(Path::new(path), MAX_STL_BYTES).map_err(|e| bad(&e))?;
-    let fnv1a = format!("{:016x}", crate::files::fnv1a(&bytes));
-    let mesh = parse_stl(&bytes).map_err(|e| bad(&e))?;
-    let placed = mesh
-        .transformed(
-            c.mesh_scale.unwrap_or(1.0),
-            rotation(c.mesh_rotation.unwrap_or([0.0; 3])),
-            DVec3::from_array(c.mesh_offset.unwrap_or([0.0; 3])),
-        )
-        .map_err(|e| bad(&e))?;
-    let (lo, hi) = placed.bounds();
-    if lo.z > 1e-9 * (hi - lo).length() + 1e-12 || hi.z <= 0.0 {
-        return Err(bad(&format!(
-            "placed, it spans z = {:.4e} to {:.4e} m: the container's bottom must lie at z = 0 (the bed rests on it), set container.mesh_offset",
-            lo.z, hi.z
-        )));
-    }
-    let (plate, wall) = split_bottom(&placed);
-    Ok(Some(MeshContainer {
-        plate,
-        wall,
-        smooth_angle: c.mesh_smooth_angle.unwrap_or(0.0).to_radians(),
-        fnv1a,
-    }))
-}
-
-/// The content hash of the scenario's container mesh (None: none), for the run's physics key.
-pub fn container_hash(s: &Scenario) -> Option<String> {
-    let path = s.container.mesh.as_deref().filter(|p| !p.is_empty())?;
-    Some(crate::setup::lammps::content_hash(Path::new(path)).unwrap_or_else(|e| e.to_string()))
 }
 
 /// A mesh split into its bottom (the triangles lying flat, within 1e-6 rad, with every
@@ -194,7 +156,7 @@ mod tests {
     #[test]
     fn an_ascii_and_a_binary_box_read_alike_and_split_into_plate_and_wall() {
         let ascii = box_stl(0.1, 0.3);
-        let a = parse_stl(ascii.as_bytes()).unwrap();
+        let a = parse_stl(ascii.as_bytes(), 1e12).unwrap();
         assert_eq!((a.len(), a.vertices().len()), (12, 8));
         assert_eq!(a.why_not_closed(), None);
         let mut bin = vec![0u8; 80];
@@ -208,7 +170,7 @@ mod tests {
             }
             bin.extend_from_slice(&[0u8; 2]);
         }
-        let b = parse_stl(&bin).unwrap();
+        let b = parse_stl(&bin, 1e12).unwrap();
         assert_eq!(b.len(), 12);
         for t in 0..12 {
             for (p, q) in a.corners(t).iter().zip(b.corners(t)) {
@@ -224,13 +186,17 @@ mod tests {
         let mut bin = vec![0u8; 80];
         bin.extend_from_slice(&1000u32.to_le_bytes());
         bin.extend_from_slice(&[0u8; 50]);
-        let e = parse_stl(&bin).unwrap_err();
+        let e = parse_stl(&bin, 1e12).unwrap_err();
         assert!(e.contains("claims 1000 triangles"), "{e}");
-        assert!(parse_stl(b"hello").unwrap_err().contains("not an STL"));
+        assert!(
+            parse_stl(b"hello", 1e12)
+                .unwrap_err()
+                .contains("not an STL")
+        );
         let degenerate = "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 2 0 0\nendloop\nendfacet\nendsolid x\n";
-        let e = parse_stl(degenerate.as_bytes()).unwrap_err();
+        let e = parse_stl(degenerate.as_bytes(), 1e12).unwrap_err();
         assert!(e.contains("zero area"), "{e}");
         let broken = "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 zero\n";
-        assert!(parse_stl(broken.as_bytes()).is_err());
+        assert!(parse_stl(broken.as_bytes(), 1e12).is_err());
     }
 }

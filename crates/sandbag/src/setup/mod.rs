@@ -8,6 +8,7 @@ pub mod container;
 pub mod derived;
 pub mod keys;
 pub mod lammps;
+pub mod mesh_input;
 pub mod meshes;
 pub mod models;
 pub mod packing;

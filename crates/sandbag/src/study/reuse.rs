@@ -67,7 +67,7 @@ pub fn physics_key(s: &Scenario, pour: Pour) -> String {
             h.unwrap_or_else(|e| e.to_string())
         );
     }
-    if let Some(h) = crate::setup::meshes::container_hash(s) {
+    if let Some(h) = crate::setup::mesh_input::container_hash(s) {
         key += &format!("\n# container.mesh fnv1a {h}\n");
     }
     key
