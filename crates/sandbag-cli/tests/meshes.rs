@@ -16,37 +16,7 @@ fn sandbag(cache: &Path) -> Command {
     c
 }
 
-/// The box [-h, h]^2 x [z0, z0 + z] as 12 triangles, ASCII STL, coordinates times `unit`.
-fn box_stl(h: f64, z0: f64, z: f64, unit: f64) -> String {
-    let v = |i: usize| {
-        [
-            if i & 1 == 1 { h } else { -h },
-            if i & 2 == 2 { h } else { -h },
-            z0 + if i & 4 == 4 { z } else { 0.0 },
-        ]
-        .map(|x| x * unit)
-    };
-    let quads = [
-        [0, 2, 3, 1],
-        [4, 5, 7, 6],
-        [0, 1, 5, 4],
-        [2, 6, 7, 3],
-        [0, 4, 6, 2],
-        [1, 3, 7, 5],
-    ];
-    let mut s = String::from("solid box\n");
-    for q in quads {
-        for t in [[q[0], q[1], q[2]], [q[0], q[2], q[3]]] {
-            s += "facet normal 0 0 0\n outer loop\n";
-            for i in t {
-                let p = v(i);
-                s += &format!("  vertex {:e} {:e} {:e}\n", p[0], p[1], p[2]);
-            }
-            s += " endloop\nendfacet\n";
-        }
-    }
-    s + "endsolid box\n"
-}
+use sandbag::setup::meshes::ascii_box as box_stl;
 
 fn bare_plate(cache: &Path, out: &Path, sets: &[&str]) -> std::process::Output {
     let mut c = sandbag(cache);
@@ -224,4 +194,42 @@ fn a_mesh_that_cuts_through_the_bed_or_leaves_grains_outside_is_refused() {
         );
         assert!(!out_dir.join("summary.json").exists());
     }
+}
+
+#[test]
+fn a_bed_is_prepared_inside_a_mesh_box_and_measured_over_its_section() {
+    let t = tempfile::tempdir().unwrap();
+    // A box 6 cm square, a tenth of the paper's cylinder's section: if the bed were made or
+    // measured in the cylinder, its global packing would come out near 0.07, not 0.5-0.65.
+    let stl = t.path().join("small-box.stl");
+    std::fs::write(&stl, box_stl(0.03, 0.0, 0.1, 1.0)).unwrap();
+    let dir = t.path().join("run");
+    let out = sandbag(t.path())
+        .args([
+            "run",
+            "--preset",
+            "paper",
+            "--quiet",
+            "--set",
+            "bed.thickness=0.01",
+            "--set",
+        ])
+        .arg(format!("container.mesh={}", stl.display()))
+        .arg("--out")
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let c0 = s["packing_fraction_global"].as_f64().unwrap();
+    assert!((0.4..0.65).contains(&c0), "C0 global {c0}");
+    let n = s["particles"].as_u64().unwrap();
+    // 0.06^2 m^2 x 1 cm at C0 over a grain of 4.5 mm mean diameter: about 350.
+    assert!((250..450).contains(&n), "{n} grains");
+    assert_eq!(s["bed_at_rest"], true);
 }

@@ -588,3 +588,18 @@ mod tests {
         assert!(dir.is_dir());
     }
 }
+
+/// The memory available now (bytes): MemAvailable of /proc/meminfo (16 GiB where it cannot
+/// be read).
+pub fn available_memory_bytes() -> f64 {
+    std::fs::read_to_string("/proc/meminfo")
+        .ok()
+        .and_then(|s| {
+            let line = s
+                .lines()
+                .find(|l| l.starts_with("MemAvailable:"))?
+                .to_string();
+            line.split_whitespace().nth(1)?.parse::<f64>().ok()
+        })
+        .map_or(16.0 * 1073741824.0, |kb| kb * 1024.0)
+}

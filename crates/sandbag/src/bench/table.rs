@@ -44,11 +44,18 @@ pub fn run(source: &Source, plan: &Plan, p: &dyn Print) -> Result<()> {
             mu_r: rolling_friction,
         });
     }
+    // A container of meshes: the bed prepared in it (cached), so that it is at rest there.
+    let mut bed_spec = BedSpec::paper(thickness);
     let container = match container_mesh {
         None => None,
         Some(path) => {
             let mut s = crate::setup::scenario::Scenario::paper();
-            s.container.mesh = Some(path.to_string_lossy().into_owned());
+            s.container.mesh = Some(crate::setup::scenario::anchor(
+                std::path::Path::new("."),
+                &path.to_string_lossy(),
+            ));
+            bed_spec.container_mesh = s.mesh_placement();
+            spec.container_mesh = s.mesh_placement();
             let c = crate::setup::mesh_input::container(&s)
                 .map_err(|e| crate::Error::Input(format!("--container-mesh: {e}")))?;
             p.out(&format!(
@@ -63,7 +70,7 @@ pub fn run(source: &Source, plan: &Plan, p: &dyn Print) -> Result<()> {
         }
     };
     // The bed is the paper's (cached), whatever the law measured on it.
-    let (pos, rad) = source.grains(&BedSpec::paper(thickness))?;
+    let (pos, rad) = source.grains(&bed_spec)?;
     p.out(&format!(
         "bench: static bed, {} grains, dt = {:.4e} s, skin = {} m, {} timed steps, the pair law in {}{}{}\n",
         pos.len(),

@@ -157,6 +157,10 @@ pub struct BedSpec {
     /// keys) and re-settled, instead of being deposited on its own. 0: deposited on its own.
     #[serde(default)]
     pub parent_thickness: f64,
+    /// A container of meshes in place of the paper's (`container.mesh`; None: the paper's,
+    /// and no key of the paper's beds moves).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub container_mesh: Option<crate::setup::meshes::MeshPlacement>,
 }
 
 /// A settled bed: grain centres and radii, and what was measured on it.
@@ -305,10 +309,36 @@ pub fn mean_volume(d_min: f64, d_max: f64) -> f64 {
 }
 
 impl BedSpec {
-    /// Grains needed to fill the cylinder to `thickness` at `count_fraction`.
+    /// Grains needed to fill the container to `thickness` at `count_fraction`.
     pub fn estimated_count(&self) -> usize {
-        let v = PI * self.container_radius.powi(2) * self.thickness * self.prep.count_fraction;
+        let v = self.section_area() * self.thickness * self.prep.count_fraction;
         (v / mean_volume(self.d_min, self.d_max)).ceil() as usize
+    }
+
+    /// The container of meshes the bed is prepared in (None: the paper's cylinder).
+    pub fn mesh_container(
+        &self,
+    ) -> Result<Option<std::sync::Arc<crate::setup::meshes::MeshContainer>>, DemError> {
+        (self.container_mesh.as_ref())
+            .map(|p| p.load().map_err(DemError::Mesh))
+            .transpose()
+    }
+
+    /// The container's cross-section (m^2): the cylinder's, or the mesh's (the cylinder's where
+    /// the mesh cannot be read: the run that reads it says why).
+    pub fn section_area(&self) -> f64 {
+        match self.mesh_container() {
+            Ok(Some(m)) => m.area,
+            _ => PI * self.container_radius.powi(2),
+        }
+    }
+
+    /// The half width of the square the container stands in, about the z axis.
+    fn half_width(&self) -> f64 {
+        match self.mesh_container() {
+            Ok(Some(m)) => m.half_width(),
+            _ => self.container_radius,
+        }
     }
 
     /// dt of the real material (eq. 6 with R_min = d_min / 2). alpha is the scenario's, whose
@@ -481,9 +511,8 @@ impl BedSpec {
 /// The height of the random cloud `generate` makes of `count` grains (m): their volume at
 /// `generation_fraction` over the cylinder's section.
 pub fn cloud_height(spec: &BedSpec, count: usize) -> f64 {
-    let rc = spec.container_radius;
     count as f64 * mean_volume(spec.d_min, spec.d_max)
-        / (PI * rc * rc * spec.prep.generation_fraction)
+        / (spec.section_area() * spec.prep.generation_fraction)
 }
 
 /// The cells across and up of `generate`'s hash grid (cells of side d_max over the cloud),
@@ -491,7 +520,7 @@ pub fn cloud_height(spec: &BedSpec, count: usize) -> f64 {
 /// their memory before any is allocated.
 fn grid_cells(spec: &BedSpec, count: usize) -> (f64, f64) {
     let cell = spec.d_max;
-    let n_xy = (2.0 * spec.container_radius / cell).ceil() + 1.0;
+    let n_xy = (2.0 * spec.half_width() / cell).ceil() + 1.0;
     let n_z = (cloud_height(spec, count) / cell).ceil() + 2.0;
     (n_xy, n_z)
 }
@@ -514,7 +543,10 @@ pub fn generation_grid_bytes(spec: &BedSpec, count: usize) -> f64 {
 /// wide bed's generation takes a minute).
 pub fn generate(spec: &BedSpec, count: usize) -> Result<(Vec<DVec3>, Vec<f64>), BedError> {
     let mut rng = Pcg64::seed_from_u64(spec.seed);
-    let rc = spec.container_radius;
+    // A container of meshes: grains drawn in the square about it, kept inside it and clear
+    // of its triangles.
+    let mesh = spec.mesh_container()?;
+    let rc = spec.half_width();
     let cell = spec.d_max;
     let (n_xy, n_z) = generation_grid(spec, count);
     let mut grid: Vec<Vec<u32>> = vec![Vec::new(); n_xy * n_xy * n_z];
@@ -537,10 +569,25 @@ pub fn generate(spec: &BedSpec, count: usize) -> Result<(Vec<DVec3>, Vec<f64>), 
         // Fill from the bottom: the insertion band rises as grains are placed.
         let mut placed = false;
         for _ in 0..1000 {
-            let rho = (rc - r - 1e-6) * rng.random_range(0.0f64..1.0).sqrt();
-            let phi = rng.random_range(0.0..2.0 * PI);
-            let z = r + rng.random_range(0.0..(top - r).max(1e-9));
-            let p = DVec3::new(rho * phi.cos(), rho * phi.sin(), z);
+            let p = match &mesh {
+                None => {
+                    let rho = (rc - r - 1e-6) * rng.random_range(0.0f64..1.0).sqrt();
+                    let phi = rng.random_range(0.0..2.0 * PI);
+                    let z = r + rng.random_range(0.0..(top - r).max(1e-9));
+                    DVec3::new(rho * phi.cos(), rho * phi.sin(), z)
+                }
+                Some(m) => {
+                    let reach = (rc - r - 1e-6).max(0.0);
+                    let x = rng.random_range(-reach..=reach);
+                    let y = rng.random_range(-reach..=reach);
+                    let z = r + rng.random_range(0.0..(top - r).max(1e-9));
+                    let p = DVec3::new(x, y, z);
+                    if !m.inside(p) || !m.clear_of(p, r + 1e-6) {
+                        continue;
+                    }
+                    p
+                }
+            };
             let (ci, cj, ck) = idx(p);
             let mut ok = true;
             'scan: for k in ck.saturating_sub(1)..=(ck + 1).min(n_z - 1) {
@@ -568,7 +615,7 @@ pub fn generate(spec: &BedSpec, count: usize) -> Result<(Vec<DVec3>, Vec<f64>), 
         }
         // Raise the band so that the fill stays near the generation fraction.
         let filled = pos.len() as f64 * mean_volume(spec.d_min, spec.d_max)
-            / (PI * rc * rc * spec.prep.generation_fraction);
+            / (spec.section_area() * spec.prep.generation_fraction);
         top = top.max(filled + spec.d_max);
         if !placed {
             top += 0.1 * spec.d_max;
@@ -748,7 +795,21 @@ pub fn bed_world(
     radius: &[f64],
     friction: f64,
 ) -> Result<World, DemError> {
-    bed_world_in(spec, pos, radius, friction, None)
+    let mesh = spec.mesh_container()?;
+    bed_world_in(spec, pos, radius, friction, mesh.as_deref())
+}
+
+/// The paper's container, or `meshes`, with the spec's frictions.
+fn add_container_of(
+    w: &mut World,
+    spec: &BedSpec,
+    meshes: Option<&crate::setup::meshes::MeshContainer>,
+) -> Result<(), DemError> {
+    let (plate, wall) = (spec.plate_friction(), spec.wall_friction);
+    match meshes {
+        None => add_container(w, spec.container_radius, plate, wall),
+        Some(m) => crate::setup::container::add_mesh_container(w, m, plate, wall),
+    }
 }
 
 /// `bed_world` in a container of meshes (None: the paper's).
@@ -762,20 +823,7 @@ pub fn bed_world_in(
     let dt = spec.dt()?;
     let a = spec.damping_for(spec.material, dt)?;
     let mut w = World::new(spec.config(spec.material, dt, a, friction))?;
-    match meshes {
-        None => add_container(
-            &mut w,
-            spec.container_radius,
-            spec.plate_friction(),
-            spec.wall_friction,
-        )?,
-        Some(m) => crate::setup::container::add_mesh_container(
-            &mut w,
-            m,
-            spec.plate_friction(),
-            spec.wall_friction,
-        )?,
-    }
+    add_container_of(&mut w, spec, meshes)?;
     w.reserve(pos.len());
     for (p, r) in pos.iter().zip(radius) {
         w.add_particle(*p, DVec3::ZERO, *r)?;
@@ -865,7 +913,8 @@ pub fn prepare_with(
 
 /// A world holding a settled bed, its contact histories restored.
 pub fn world_of(spec: &BedSpec, bed: &Bed, friction: f64) -> Result<World, DemError> {
-    world_of_in(spec, bed, friction, None)
+    let mesh = spec.mesh_container()?;
+    world_of_in(spec, bed, friction, mesh.as_deref())
 }
 
 /// `world_of` in a container of meshes (None: the paper's). The bed's springs with the paper's
@@ -1103,12 +1152,7 @@ pub fn deposit_resumable(
             )?;
             let a_soft = spec.damping_for(soft, dt_soft)?;
             let mut w = World::new(spec.config(soft, dt_soft, a_soft, spec.deposition_friction))?;
-            add_container(
-                &mut w,
-                spec.container_radius,
-                spec.plate_friction(),
-                spec.wall_friction,
-            )?;
+            add_container_of(&mut w, spec, spec.mesh_container()?.as_deref())?;
             for (p, r) in pos.iter().zip(&rad) {
                 w.add_particle(*p, DVec3::ZERO, *r)?;
             }
@@ -1298,7 +1342,7 @@ pub fn measure(w: &World, spec: &BedSpec, settle_steps: u64) -> BedStats {
         None
     };
     let global = if h > 0.0 {
-        solid / (PI * rc * rc * h)
+        solid / (spec.section_area() * h)
     } else {
         0.0
     };
@@ -1356,6 +1400,7 @@ impl BedSpec {
             seed: 1,
             prep: Preparation::default(),
             parent_thickness: 0.0,
+            container_mesh: None,
         }
     }
 }

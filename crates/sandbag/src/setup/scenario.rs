@@ -1576,7 +1576,24 @@ impl Scenario {
             } else {
                 0.0
             },
+            container_mesh: self.mesh_placement(),
         }
+    }
+
+    /// `container.mesh` and its placement, with the file's content hash (None: the analytic
+    /// container).
+    pub fn mesh_placement(&self) -> Option<crate::setup::meshes::MeshPlacement> {
+        let c = &self.container;
+        let path = c.mesh.as_deref().filter(|p| !p.is_empty())?;
+        Some(crate::setup::meshes::MeshPlacement {
+            path: path.to_string(),
+            fnv1a: crate::setup::lammps::content_hash(std::path::Path::new(path))
+                .unwrap_or_else(|e| e.to_string()),
+            scale: c.mesh_scale.unwrap_or(1.0),
+            rotation: c.mesh_rotation.unwrap_or([0.0; 3]),
+            offset: c.mesh_offset.unwrap_or([0.0; 3]),
+            smooth_angle: c.mesh_smooth_angle.unwrap_or(0.0),
+        })
     }
 }
 
@@ -1689,18 +1706,7 @@ pub fn memory_for(n: usize) -> Result<(), String> {
 }
 
 /// MemAvailable from /proc/meminfo (Linux), else 16 GiB.
-pub(crate) fn available_memory_bytes() -> f64 {
-    std::fs::read_to_string("/proc/meminfo")
-        .ok()
-        .and_then(|s| {
-            let line = s
-                .lines()
-                .find(|l| l.starts_with("MemAvailable:"))?
-                .to_string();
-            line.split_whitespace().nth(1)?.parse::<f64>().ok()
-        })
-        .map_or(16.0 * 1073741824.0, |kb| kb * 1024.0)
-}
+pub(crate) use crate::files::available_memory_bytes;
 
 fn unknown(key: &str) -> ScenarioError {
     let keys = Scenario::keys();
