@@ -134,8 +134,46 @@ pub fn touch_triangle(mesh: &TriMesh, t: usize, c: DVec3, r: f64) -> Option<Mesh
 /// it), each counted once (the module's rule), deepest first; `smooth_cos`: the cosine of the
 /// mesh's smooth angle.
 pub fn touches(mesh: &TriMesh, cand: &[u32], c: DVec3, r: f64, smooth_cos: f64) -> Touches {
+    // Most grains near a mesh touch no triangle or one, which the rule keeps as it is: found
+    // without the buffer the rule needs (zeroing it was 85 % of this function's
+    // instructions, measured by callgrind on the 8 cm bed in a 96-facet cylinder).
+    let mut one = None;
+    for (k, &t) in cand.iter().enumerate() {
+        if let Some(m) = touch_triangle(mesh, t as usize, c, r) {
+            if one.is_some() {
+                return sorted_out(mesh, &cand[k..], c, r, smooth_cos, one);
+            }
+            one = Some(m);
+        }
+    }
+    let mut out = Touches {
+        len: 0,
+        at: [NONE; SLOTS],
+    };
+    if let Some(m) = one {
+        out.at[0] = m;
+        out.len = 1;
+    }
+    out
+}
+
+/// `touches` where two or more triangles touch: `first` (found before `cand`) and those of
+/// `cand`, sorted out by the module's rule.
+#[cold]
+fn sorted_out(
+    mesh: &TriMesh,
+    cand: &[u32],
+    c: DVec3,
+    r: f64,
+    smooth_cos: f64,
+    first: Option<MeshTouch>,
+) -> Touches {
     let mut seen = [NONE; SEEN];
     let mut len = 0;
+    if let Some(m) = first {
+        seen[0] = m;
+        len = 1;
+    }
     for &t in cand {
         let Some(m) = touch_triangle(mesh, t as usize, c, r) else {
             continue;

@@ -404,6 +404,10 @@ impl Forces<'_> {
                     let touches =
                         contacts::touches(mv.mesh, tris, pos[k], radius[k], mv.smooth_cos);
                     let keys = &mut it.wall_key[base..base + SLOTS];
+                    if touches.len == 0 && keys.iter().all(|k| *k == DVec3::ZERO) {
+                        // No contact now nor at the last step: its springs are zero already.
+                        continue;
+                    }
                     let slots = contacts::assign(&touches, keys, mv.match_cos);
                     let mut used = [false; SLOTS];
                     let law = &self.wall_laws[mv.surface];
