@@ -6,6 +6,7 @@
 pub mod bins;
 pub mod closest;
 pub mod contacts;
+pub mod mass;
 pub mod trimesh;
 
 pub use contacts::{Feature, MeshTouch, SLOTS, Touches};
