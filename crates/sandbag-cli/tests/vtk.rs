@@ -374,3 +374,56 @@ fn snapshots_and_vtk_frames_are_read_back_by_vtks_own_reader() {
     }
     assert!(files.contains(&"snapshot_peak.vtp") && files.contains(&"container.vtp"));
 }
+
+/// A container of meshes drawn as its triangles, read by VTK's own reader (opt-in, as above).
+#[test]
+#[ignore = "needs Python's vtk package (pip install vtk); .ci/run installs it"]
+fn a_mesh_containers_triangles_are_read_back_by_vtks_own_reader() {
+    let t = tempfile::tempdir().unwrap();
+    let stl = t.path().join("box.stl");
+    std::fs::write(
+        &stl,
+        sandbag::setup::meshes::ascii_box(0.095, 0.0, 0.3, 1.0),
+    )
+    .unwrap();
+    let dir = t.path().join("run");
+    Command::cargo_bin("sandbag")
+        .unwrap()
+        .env("SANDBAG_CACHE", t.path().join("cache"))
+        .args([
+            "run",
+            "--preset",
+            "paper",
+            "--set",
+            "bed.thickness=0",
+            "--set",
+        ])
+        .arg(format!("container.mesh={}", stl.display()))
+        .args(["--vtk", "0.001", "--quiet", "--out"])
+        .arg(&dir)
+        .assert()
+        .success();
+    let read = r#"
+import sys, json, vtk
+r = vtk.vtkXMLPolyDataReader(); r.SetFileName(sys.argv[1] + '/vtk/container.vtp'); r.Update()
+o = r.GetOutput()
+print(json.dumps({'polys': o.GetNumberOfPolys(), 'wall': list(o.GetCellData().GetArray('wall').GetRange()),
+  'zmax': o.GetBounds()[5]}))
+"#;
+    let out = std::process::Command::new("python3")
+        .arg("-c")
+        .arg(read)
+        .arg(&dir)
+        .output()
+        .expect("python3");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    // The box's 12 triangles: the bottom's 2 (wall 0, the plate) and the rest (wall 1).
+    assert_eq!(v["polys"], 12);
+    assert_eq!(v["wall"], serde_json::json!([0.0, 1.0]));
+    assert!((v["zmax"].as_f64().unwrap() - 0.3).abs() < 1e-6);
+}
