@@ -323,3 +323,37 @@ fn a_rising_plate_lifts_the_grains_on_it_past_many_skins_and_keeps_the_bits() {
         assert!((v.z - lift).abs() < 0.05 * lift, "{v}");
     }
 }
+
+#[test]
+fn the_energy_budget_closes_with_the_work_a_moving_mesh_puts_in() {
+    // The belt again: it puts in the grain's kinetic energy and what sliding dissipates.
+    let belt = 0.1;
+    let mut w = World::new(paper_config(2e-6, 0.5)).unwrap();
+    let mut m = MeshWall::new("belt", square(0.5), 0.5);
+    m.velocity = DVec3::new(belt, 0.0, 0.0);
+    w.add_mesh(m).unwrap();
+    w.add_particle(DVec3::new(0.0, 0.0, R - 2e-7), DVec3::ZERO, R)
+        .unwrap();
+    w.set_energy_budget(true);
+    w.prime();
+    let start = w.budget().total();
+    let dt = w.config().dt;
+    w.run((0.03 / dt) as u64);
+    let b = w.budget();
+    let put_in = b.ledger.moving_walls;
+    // The belt's work: the friction force mu m g over the belt's travel while the grain
+    // slips, v / (mu g) long, so m V v (v = 2/7 V, the speed it rolls off at); of it the grain
+    // keeps 7/10 m v^2, sliding friction takes the rest.
+    let mass = w.particles().mass[0];
+    let v = 2.0 / 7.0 * belt;
+    let expected = mass * belt * v;
+    assert!(
+        (put_in - expected).abs() < 0.02 * expected,
+        "work in {put_in}, m V v = {expected}"
+    );
+    assert!(
+        (b.total() - start).abs() < 0.02 * put_in,
+        "the budget moved by {:e} J of {put_in:e} J put in",
+        b.total() - start
+    );
+}

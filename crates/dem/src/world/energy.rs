@@ -56,6 +56,9 @@ pub struct Ledger {
     pub walls: Dissipated,
     /// Grains' contacts with the body.
     pub body: Dissipated,
+    /// Not dissipated: the work the meshes moving at a prescribed velocity did on the grains
+    /// and the body (J; energy put in from outside, `MeshWall::velocity`).
+    pub moving_walls: f64,
 }
 
 impl Ledger {
@@ -81,6 +84,10 @@ impl Ledger {
 
     pub(crate) fn add_wall(&mut self, l: &Losses<f64>) {
         self.walls.add(l);
+    }
+
+    pub(crate) fn add_moving_walls(&mut self, work: f64) {
+        self.moving_walls += work;
     }
 }
 
@@ -126,9 +133,10 @@ impl Budget {
     }
 
     /// The mechanical energy plus the ledger's work, the rolling springs counted once (inside
-    /// the rolling work): constant where the budget closes.
+    /// the rolling work), less what moving meshes put in: constant where the budget closes.
     pub fn total(&self) -> f64 {
         self.mechanical() - self.stored_rolling + self.ledger.all().total()
+            - self.ledger.moving_walls
     }
 }
 

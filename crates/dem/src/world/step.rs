@@ -46,6 +46,7 @@ impl World {
             self.forces(dt, reach);
             lap.lap(&mut self.counters.forces);
             self.body_walls(dt);
+            self.moving_walls_work(dt);
             lap.lap(&mut self.counters.body);
             moved2 = if left > 0 {
                 self.gather_and_kick::<true>(0.5 * dt)
@@ -190,6 +191,21 @@ impl World {
             b.omega += (h / i) * b.torque;
             b.pos += dt * b.vel;
         }
+    }
+
+    /// The work the moving meshes do on the grains and the body over a step of `dt`, into the
+    /// ledger where the budget is summed: the force they exert (less the force they receive)
+    /// along their velocity.
+    fn moving_walls_work(&mut self, dt: f64) {
+        if !self.options.energy_budget {
+            return;
+        }
+        let walls = self.state.walls.len();
+        let power: f64 = (self.state.meshes.iter().enumerate())
+            .filter(|(_, m)| m.velocity != DVec3::ZERO)
+            .map(|(m, mw)| -self.state.wall_force[walls + m].dot(mw.velocity))
+            .sum();
+        self.state.ledger.add_moving_walls(dt * power);
     }
 
     /// Each mesh with a velocity moved by it over a step (its bins with it).
