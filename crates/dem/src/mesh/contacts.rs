@@ -249,6 +249,26 @@ fn sorted_out(
     out
 }
 
+/// `assign` for a step: each contact's slot, the slots' keys set to their contacts' normals
+/// and the others' cleared; returns the slots and which slots carry no contact now (whose
+/// springs the caller clears).
+pub fn take_slots(
+    touches: &Touches,
+    keys: &mut [DVec3],
+    match_cos: f64,
+) -> ([usize; SLOTS], [bool; SLOTS]) {
+    let slots = assign(touches, keys, match_cos);
+    let mut free = [true; SLOTS];
+    for (m, &s) in touches.as_slice().iter().zip(&slots) {
+        free[s] = false;
+        keys[s] = m.n;
+    }
+    for (key, _) in keys.iter_mut().zip(free).filter(|(_, f)| *f) {
+        *key = DVec3::ZERO;
+    }
+    (slots, free)
+}
+
 /// Which slot each contact takes (`keys`: each slot's last normal, zero when free): the one
 /// whose normal is nearest, within `match_cos`, else a free one, else any not yet taken.
 pub fn assign(touches: &Touches, keys: &[DVec3], match_cos: f64) -> [usize; SLOTS] {

@@ -408,12 +408,9 @@ impl Forces<'_> {
                         // No contact now nor at the last step: its springs are zero already.
                         continue;
                     }
-                    let slots = contacts::assign(&touches, keys, mv.match_cos);
-                    let mut used = [false; SLOTS];
+                    let (slots, free) = contacts::take_slots(&touches, keys, mv.match_cos);
                     let law = &self.wall_laws[mv.surface];
                     for (m, &s) in touches.as_slice().iter().zip(&slots) {
-                        used[s] = true;
-                        keys[s] = m.n;
                         let v = vel[k] - mv.velocity;
                         let t = wall_touch(m.delta, m.n, radius[k], v, omega[k], mass[l]);
                         let h = &mut it.wall_hist[base + s];
@@ -428,8 +425,7 @@ impl Forces<'_> {
                         on_wall[mv.surface] -= c.force;
                         wall_torque[mv.surface] -= m.point.cross(c.force);
                     }
-                    for s in (0..SLOTS).filter(|&s| !used[s]) {
-                        keys[s] = DVec3::ZERO;
+                    for s in (0..SLOTS).filter(|&s| free[s]) {
                         it.wall_hist[base + s] = DVec3::ZERO;
                         if wall_roll {
                             it.wall_roll[base + s] = DVec3::ZERO;

@@ -423,12 +423,9 @@ impl World {
             let touches = contacts::touches(&mw.mesh, &near, b.pos, b.radius, mw.smooth_cos());
             let base = walls + SLOTS * m; // `mesh_slot(m)`, `self` being borrowed
             let keys = &mut bl.wall_key[base..base + SLOTS];
-            let slots = contacts::assign(&touches, keys, mw.match_cos());
-            let mut used = [false; SLOTS];
+            let (slots, free) = contacts::take_slots(&touches, keys, mw.match_cos());
             let law = &self.derived.laws.body_wall[walls + m];
             for (t, &s) in touches.as_slice().iter().zip(&slots) {
-                used[s] = true;
-                keys[s] = t.n;
                 let touch = forces::wall_touch(
                     t.delta,
                     t.n,
@@ -451,8 +448,7 @@ impl World {
                 self.state.wall_force[walls + m] -= c.force;
                 self.state.wall_torque[walls + m] -= t.point.cross(c.force);
             }
-            for s in (0..SLOTS).filter(|&s| !used[s]) {
-                keys[s] = DVec3::ZERO;
+            for s in (0..SLOTS).filter(|&s| free[s]) {
                 bl.wall_hist[base + s] = DVec3::ZERO;
                 bl.wall_roll[base + s] = DVec3::ZERO;
             }

@@ -3,7 +3,6 @@
 
 use crate::setup::meshes::MeshContainer;
 use crate::setup::scenario::Scenario;
-use std::path::Path;
 
 /// The scenario's container mesh, read and placed (None: the analytic container).
 pub fn container(s: &Scenario) -> Result<Option<MeshContainer>, String> {
@@ -15,6 +14,5 @@ pub fn container(s: &Scenario) -> Result<Option<MeshContainer>, String> {
 
 /// The content hash of the scenario's container mesh (None: none), for the run's physics key.
 pub fn container_hash(s: &Scenario) -> Option<String> {
-    let path = s.container.mesh.as_deref().filter(|p| !p.is_empty())?;
-    Some(crate::setup::lammps::content_hash(Path::new(path)).unwrap_or_else(|e| e.to_string()))
+    s.mesh_placement().map(|p| p.fnv1a)
 }

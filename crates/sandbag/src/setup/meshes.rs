@@ -18,13 +18,12 @@ pub const MAX_STL_BYTES: u64 = 256 << 20;
 const BYTES_PER_TRIANGLE: f64 = 400.0;
 
 /// The container as meshes: the plate's (None: the mesh has no flat bottom, and the analytic
-/// plate stays) and the wall's, with the file's content hash.
+/// plate stays) and the wall's.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MeshContainer {
     pub plate: Option<TriMesh>,
     pub wall: Option<TriMesh>,
     pub smooth_angle: f64,
-    pub fnv1a: String,
     /// Its cross-section at half its height (m^2; `section_area`), kept: a bed's grain count
     /// asks for it often.
     pub area: f64,
@@ -60,7 +59,6 @@ impl MeshPlacement {
         let bad = |e: &dyn std::fmt::Display| format!("container.mesh = {:?}: {e}", self.path);
         let bytes =
             crate::files::read_input(Path::new(&self.path), MAX_STL_BYTES).map_err(|e| bad(&e))?;
-        let fnv1a = format!("{:016x}", crate::files::fnv1a(&bytes));
         let mesh =
             parse_stl(&bytes, crate::files::available_memory_bytes()).map_err(|e| bad(&e))?;
         let placed = mesh
@@ -82,7 +80,6 @@ impl MeshPlacement {
             plate,
             wall,
             smooth_angle: self.smooth_angle.to_radians(),
-            fnv1a,
             area: 0.0,
         };
         c.area = c.section_area();
@@ -357,7 +354,6 @@ mod tests {
             plate,
             wall,
             smooth_angle: 0.0,
-            fnv1a: String::new(),
             area: 0.0,
         };
         assert!(c.inside(DVec3::new(0.05, -0.09, 0.1)));
