@@ -154,6 +154,8 @@ pub fn collide_plate(
             torque: DVec3::ZERO,
             friction_grain: config.friction,
             friction_wall: config.friction,
+            orientation: glam::DQuat::IDENTITY,
+            shape: None,
         },
         *material,
     )?;
@@ -204,6 +206,8 @@ pub fn collide_unlike(
             torque: DVec3::ZERO,
             friction_grain: config.friction,
             friction_wall: config.friction,
+            orientation: glam::DQuat::IDENTITY,
+            shape: None,
         },
         Material {
             density: config.material.density,

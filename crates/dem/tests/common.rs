@@ -131,5 +131,7 @@ pub fn small_body() -> dem::Body {
         torque: DVec3::ZERO,
         friction_grain: 0.5,
         friction_wall: 0.15,
+        orientation: dem::DQuat::IDENTITY,
+        shape: None,
     }
 }

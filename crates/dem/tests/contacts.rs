@@ -21,6 +21,8 @@ fn pile() -> dem::World {
             torque: DVec3::ZERO,
             friction_grain: 0.5,
             friction_wall: 0.15,
+            orientation: dem::DQuat::IDENTITY,
+            shape: None,
         },
         projectile_material(),
     )

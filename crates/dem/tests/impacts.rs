@@ -229,6 +229,8 @@ fn body_and_grain_collide_like_two_spheres() {
             torque: DVec3::ZERO,
             friction_grain: 0.5,
             friction_wall: 0.15,
+            orientation: dem::DQuat::IDENTITY,
+            shape: None,
         },
         m,
     )

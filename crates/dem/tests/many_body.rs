@@ -154,6 +154,8 @@ fn run_gives_the_bits_of_single_steps() {
                     torque: DVec3::ZERO,
                     friction_grain: 0.5,
                     friction_wall: 0.15,
+                    orientation: dem::DQuat::IDENTITY,
+                    shape: None,
                 },
                 projectile_material(),
             )

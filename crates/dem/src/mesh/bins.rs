@@ -43,25 +43,34 @@ impl Bins {
             tris: Vec::new(),
         };
         let ncell = dims[0] * dims[1] * dims[2];
-        let mut lists: Vec<Vec<u32>> = vec![Vec::new(); ncell];
-        for t in 0..mesh.len() {
+        // Two passes (count, then fill), not a list per cell: a fine grid of many empty
+        // cells costs one allocation, not one per cell.
+        let cells_of = |t: usize| {
             let [a, bb, c] = mesh.corners(t);
-            let (l, h) = (a.min(bb).min(c), a.max(bb).max(c));
-            let (i0, i1) = (b.index3(l), b.index3(h));
-            for z in i0[2]..=i1[2] {
-                for y in i0[1]..=i1[1] {
-                    for x in i0[0]..=i1[0] {
-                        lists[b.flat([x, y, z])].push(t as u32);
-                    }
-                }
+            let (i0, i1) = (b.index3(a.min(bb).min(c)), b.index3(a.max(bb).max(c)));
+            (i0[2]..=i1[2]).flat_map(move |z| {
+                (i0[1]..=i1[1]).flat_map(move |y| (i0[0]..=i1[0]).map(move |x| [x, y, z]))
+            })
+        };
+        let mut start = vec![0u32; ncell + 1];
+        for t in 0..mesh.len() {
+            for i in cells_of(t) {
+                start[b.flat(i) + 1] += 1;
             }
         }
-        b.start.reserve(ncell + 1);
-        b.start.push(0);
-        for l in &lists {
-            b.tris.extend_from_slice(l);
-            b.start.push(b.tris.len() as u32);
+        for c in 0..ncell {
+            start[c + 1] += start[c];
         }
+        let mut fill = start.clone();
+        let mut tris = vec![0u32; start[ncell] as usize];
+        for t in 0..mesh.len() {
+            for i in cells_of(t) {
+                let c = b.flat(i);
+                tris[fill[c] as usize] = t as u32;
+                fill[c] += 1;
+            }
+        }
+        (b.start, b.tris) = (start, tris);
         b
     }
 

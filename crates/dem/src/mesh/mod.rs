@@ -34,6 +34,10 @@ pub struct MeshWall {
     /// grains it touches (a plate or a cone pushed into a bed). Zero: fixed.
     #[serde(default)]
     pub velocity: DVec3,
+    /// The surface of the world's body (`Body::shape`): it moves with the body, and the grains
+    /// it touches are the body's contacts. Set by `World::set_body`, never by a caller.
+    #[serde(default)]
+    pub of_body: bool,
 }
 
 impl MeshWall {
@@ -47,6 +51,7 @@ impl MeshWall {
             damping: None,
             smooth_angle: 0.0,
             velocity: DVec3::ZERO,
+            of_body: false,
         }
     }
 }

@@ -174,6 +174,29 @@ impl TriMesh {
         self.hi += d;
     }
 
+    /// This mesh made `local` (of the same triangles) turned by `q` and moved by `x`: a rigid
+    /// body's surface at its pose. The normals are computed as `new` computes them, so that a
+    /// mesh read back (rebuilt by `new`) has the same bits.
+    pub fn pose_from(&mut self, local: &TriMesh, q: DQuat, x: DVec3) {
+        debug_assert_eq!(self.vertices.len(), local.vertices.len());
+        for (v, &l) in self.vertices.iter_mut().zip(&local.vertices) {
+            *v = q * l + x;
+        }
+        // The box as `new` finds it (over the triangles' corners).
+        let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
+        for tri in &self.triangles {
+            for &i in tri {
+                lo = lo.min(self.vertices[i as usize]);
+                hi = hi.max(self.vertices[i as usize]);
+            }
+        }
+        for (n, tri) in self.normals.iter_mut().zip(&self.triangles) {
+            let [a, b, c] = tri.map(|i| self.vertices[i as usize]);
+            *n = (b - a).cross(c - a).normalize();
+        }
+        (self.lo, self.hi) = (lo, hi);
+    }
+
     pub fn len(&self) -> usize {
         self.triangles.len()
     }

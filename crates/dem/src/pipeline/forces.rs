@@ -64,6 +64,18 @@ pub(crate) struct MeshView<'a> {
     pub match_cos: f64,
     /// Its prescribed velocity (the contacts' relative velocity is the grain's less it).
     pub velocity: DVec3,
+    /// The body it is the surface of, if any: its contacts move with the body's points, their
+    /// effective mass is the pair's and their losses are the body's.
+    pub body: Option<MeshBody>,
+}
+
+/// A mesh body's motion as its surface's contacts see it.
+#[derive(Clone, Copy)]
+pub(crate) struct MeshBody {
+    pub centre: DVec3,
+    pub vel: DVec3,
+    pub omega: DVec3,
+    pub mass: f64,
 }
 
 /// Where one block's part of every per-block array lies, and how many of its pairs to read.
@@ -411,11 +423,24 @@ impl Forces<'_> {
                     let (slots, free) = contacts::take_slots(&touches, keys, mv.match_cos);
                     let law = &self.wall_laws[mv.surface];
                     for (m, &s) in touches.as_slice().iter().zip(&slots) {
-                        let v = vel[k] - mv.velocity;
-                        let t = wall_touch(m.delta, m.n, radius[k], v, omega[k], mass[l]);
+                        let t = match &mv.body {
+                            None => {
+                                let v = vel[k] - mv.velocity;
+                                wall_touch(m.delta, m.n, radius[k], v, omega[k], mass[l])
+                            }
+                            Some(b) => {
+                                let v = vel[k] - (b.vel + b.omega.cross(m.point - b.centre));
+                                let m_star = mass[l] * b.mass / (mass[l] + b.mass);
+                                wall_touch(m.delta, m.n, radius[k], v, omega[k], m_star)
+                            }
+                        };
                         let h = &mut it.wall_hist[base + s];
                         let roll = wall_roll.then(|| &mut it.wall_roll[base + s]);
-                        let sum = summed.then_some(&mut lost.walls);
+                        let sum = summed.then_some(if mv.body.is_some() {
+                            &mut lost.body
+                        } else {
+                            &mut lost.walls
+                        });
                         let c = match &typed_walls[mv.surface] {
                             Some(cw) => contact_typed(cw, &t, h, roll, hist_dt, sum),
                             None => contact(law, &t, h, roll, hist_dt, sum),

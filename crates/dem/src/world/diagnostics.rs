@@ -181,20 +181,26 @@ impl World {
             }
             for m in 0..self.state.meshes.len() {
                 let base = k * stride + self.mesh_slot(m);
-                self.visit_mesh(m, Some(k), base, &self.state.wall_key, &mut |t, s| {
+                let (c, r) = (p.pos[k], p.radius[k]);
+                // The body's surface moves with the body; its contacts are the body's.
+                let body = (self.state.body.as_ref()).filter(|_| self.state.meshes[m].of_body);
+                self.visit_mesh(m, Some(k), (c, r), base, &self.state.wall_key, &mut |t, s| {
+                    let (v_wall, m_star) = match body {
+                        None => (self.state.meshes[m].velocity, p.mass[k]),
+                        Some(b) => (
+                            b.velocity_at(t.point),
+                            p.mass[k] * b.mass / (p.mass[k] + b.mass),
+                        ),
+                    };
                     f(&Seen {
                         a: Some(k),
-                        b: Other::Wall(self.state.walls.len() + m),
-                        centre: p.pos[k],
-                        radius: p.radius[k],
-                        touch: wall_touch(
-                            t.delta,
-                            t.n,
-                            p.radius[k],
-                            p.vel[k] - self.state.meshes[m].velocity,
-                            p.omega[k],
-                            p.mass[k],
-                        ),
+                        b: match body {
+                            None => Other::Wall(self.state.walls.len() + m),
+                            Some(_) => Other::Body,
+                        },
+                        centre: c,
+                        radius: r,
+                        touch: wall_touch(t.delta, t.n, r, p.vel[k] - v_wall, p.omega[k], m_star),
                         law: &self.derived.laws.wall[self.state.walls.len() + m],
                         tangential: spring(&self.state.wall_hist, base + s),
                         rolling: spring(&self.state.wall_roll, base + s),
@@ -225,70 +231,77 @@ impl World {
                 });
             }
         }
-        for (wi, wall) in self.state.walls.iter().enumerate() {
-            if let Some((delta, n)) = wall.shape.touch(b.pos, b.radius) {
-                f(&Seen {
-                    a: None,
-                    b: Other::Wall(wi),
-                    centre: b.pos,
-                    radius: b.radius,
-                    touch: wall_touch(delta, n, b.radius, b.vel, b.omega, b.mass),
-                    law: &self.derived.laws.body_wall[wi],
-                    tangential: spring(&bl.wall_hist, wi),
-                    rolling: spring(&bl.wall_roll, wi),
-                    recorded: None,
+        let own = self.body_mesh();
+        let walls = self.state.walls.len();
+        for (i, (c, r)) in body.wall_spheres().into_iter().enumerate() {
+            let run = i * stride;
+            let v = if body.shape.is_some() {
+                body.velocity_at(c)
+            } else {
+                b.vel
+            };
+            for (wi, wall) in self.state.walls.iter().enumerate() {
+                if let Some((delta, n)) = wall.shape.touch(c, r) {
+                    f(&Seen {
+                        a: None,
+                        b: Other::Wall(wi),
+                        centre: c,
+                        radius: r,
+                        touch: wall_touch(delta, n, r, v, b.omega, b.mass),
+                        law: &self.derived.laws.body_wall[wi],
+                        tangential: spring(&bl.wall_hist, run + wi),
+                        rolling: spring(&bl.wall_roll, run + wi),
+                        recorded: None,
+                    });
+                }
+            }
+            for m in (0..self.state.meshes.len()).filter(|&m| Some(m) != own) {
+                let base = run + self.mesh_slot(m);
+                let w = walls + m;
+                self.visit_mesh(m, None, (c, r), base, &bl.wall_key, &mut |t, s| {
+                    f(&Seen {
+                        a: None,
+                        b: Other::Wall(w),
+                        centre: c,
+                        radius: r,
+                        touch: wall_touch(
+                            t.delta,
+                            t.n,
+                            r,
+                            v - self.state.meshes[m].velocity,
+                            b.omega,
+                            b.mass,
+                        ),
+                        law: &self.derived.laws.body_wall[w],
+                        tangential: spring(&bl.wall_hist, base + s),
+                        rolling: spring(&bl.wall_roll, base + s),
+                        recorded: None,
+                    })
                 });
             }
         }
-        for m in 0..self.state.meshes.len() {
-            let base = self.mesh_slot(m);
-            let w = self.state.walls.len() + m;
-            self.visit_mesh(m, None, base, &bl.wall_key, &mut |t, s| {
-                f(&Seen {
-                    a: None,
-                    b: Other::Wall(w),
-                    centre: b.pos,
-                    radius: b.radius,
-                    touch: wall_touch(
-                        t.delta,
-                        t.n,
-                        b.radius,
-                        b.vel - self.state.meshes[m].velocity,
-                        b.omega,
-                        b.mass,
-                    ),
-                    law: &self.derived.laws.body_wall[w],
-                    tangential: spring(&bl.wall_hist, base + s),
-                    rolling: spring(&bl.wall_roll, base + s),
-                    recorded: None,
-                })
-            });
-        }
     }
 
-    /// Mesh `m`'s contacts with grain `k` (None: the body), each with the slot its spring is
+    /// Mesh `m`'s contacts with the sphere (c, r), grain `k` or (None) one of the body's, each with the slot its spring is
     /// in (`keys`, from `base`: as the force pass assigned them).
     fn visit_mesh(
         &self,
         m: usize,
         k: Option<usize>,
+        (c, r): (DVec3, f64),
         base: usize,
         keys: &[DVec3],
         f: &mut dyn FnMut(&crate::mesh::MeshTouch, usize),
     ) {
         let mw = &self.state.meshes[m];
-        let (c, r) = match (k, &self.state.body) {
-            (Some(k), _) => (self.state.particles.pos[k], self.state.particles.radius[k]),
-            (None, Some(b)) => (b.pos, b.radius),
-            (None, None) => return,
-        };
         let n = self.state.particles.len();
         let mut found = Vec::new();
         let tris: &[u32] = match (k, self.derived.meshes.get(m)) {
             (Some(k), Some(near)) if near.start.len() == n + 1 => {
                 &near.tris[near.start[k] as usize..near.start[k + 1] as usize]
             }
-            (_, Some(near)) if !near.bins.is_empty() => {
+            // (A body's surface is binned in the body's frame: scanned whole here.)
+            (_, Some(near)) if !near.bins.is_empty() && !mw.of_body => {
                 near.bins.near(&mw.mesh, c, r, &mut found);
                 &found
             }
@@ -348,24 +361,21 @@ impl World {
         }
         // The body against the walls, by the grains' rule: through one, or overlapping it by
         // more than `max_overlap` of its radius.
-        if let Some(b) = &self.state.body {
+        // (A mesh body by its vertices' spheres.)
+        for (c, r) in self.state.body.iter().flat_map(Body::wall_spheres) {
             for (w, wall) in self.state.walls.iter().enumerate() {
-                if wall.shape.passed(b.pos, b.radius) {
-                    return Err(fail(
-                        None,
-                        b.pos,
-                        format!("the body passed through wall {w}"),
-                    ));
+                if wall.shape.passed(c, r) {
+                    return Err(fail(None, c, format!("the body passed through wall {w}")));
                 }
-                if let Some((delta, _)) = wall.shape.touch(b.pos, b.radius)
-                    && delta > max_overlap * b.radius
+                if let Some((delta, _)) = wall.shape.touch(c, r)
+                    && delta > max_overlap * r
                 {
                     return Err(fail(
                         None,
-                        b.pos,
+                        c,
                         format!(
                             "the body overlaps wall {w} by {:.1} % of its radius",
-                            100.0 * delta / b.radius
+                            100.0 * delta / r
                         ),
                     ));
                 }

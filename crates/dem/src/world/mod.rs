@@ -278,7 +278,7 @@ pub struct World {
 
 /// The version of `State`'s layout, written before it: a world of another version is refused
 /// by name, not misread.
-pub const STATE_VERSION: u32 = 5;
+pub const STATE_VERSION: u32 = 6;
 
 /// A world as written: the state under its layout's version.
 #[derive(serde::Serialize)]
@@ -443,9 +443,16 @@ impl World {
         self.derived
             .meshes
             .resize_with(self.state.meshes.len(), MeshNear::default);
+        let body = self.state.body.as_ref();
         for (mw, near) in self.state.meshes.iter().zip(&mut self.derived.meshes) {
+            // A body's surface is binned in the body's own frame, once: it turns, and the
+            // grains are sought there (distances do not change with the frame).
+            let local = body
+                .filter(|_| mw.of_body)
+                .and_then(|b| b.shape.as_ref().map(|s| (&s.local, b.orientation.inverse(), b.pos)));
+            let mesh = local.map_or(&mw.mesh, |l| l.0);
             if near.cell != cell || near.bins.is_empty() {
-                near.bins = Bins::new(&mw.mesh, cell);
+                near.bins = Bins::new(mesh, cell);
                 near.cell = cell;
             }
             let bins = &near.bins;
@@ -453,7 +460,8 @@ impl World {
                 .into_par_iter()
                 .map(|k| {
                     let mut out = Vec::new();
-                    bins.near(&mw.mesh, x[k], p.radius[k] + skin, &mut out);
+                    let at = local.map_or(x[k], |(_, inv, c)| inv * (x[k] - c));
+                    bins.near(mesh, at, p.radius[k] + skin, &mut out);
                     out
                 })
                 .collect();
@@ -671,6 +679,7 @@ impl World {
         material: Option<Material>,
         damping: Option<Damping>,
     ) -> Result<usize, DemError> {
+        self.no_mesh_body("a wall")?;
         check("wall friction", friction, friction >= 0.0, "must be >= 0")?;
         if self.surfaces() >= MAX_WALLS {
             return Err(DemError::Invalid {
@@ -727,6 +736,7 @@ impl World {
     /// Add a wall made of a triangle mesh; its index among the walls' forces and laws is
     /// `walls().len()` plus its index among the meshes (`mesh_force`).
     pub fn add_mesh(&mut self, mesh: MeshWall) -> Result<usize, DemError> {
+        self.no_mesh_body("a mesh")?;
         check(
             "mesh friction",
             mesh.friction,
@@ -760,6 +770,16 @@ impl World {
         self.relay_springs(old, at, SLOTS);
         self.derived.meshes.clear();
         Ok(self.state.meshes.len() - 1)
+    }
+
+    /// Walls and meshes come before a mesh body (whose surface is the last mesh).
+    fn no_mesh_body(&self, what: &'static str) -> Result<(), DemError> {
+        if self.body_mesh().is_some() {
+            return Err(DemError::Mesh(format!(
+                "{what} added after a mesh body: add the walls and meshes first, then the body"
+            )));
+        }
+        Ok(())
     }
 
     /// Wall springs per grain in use (`stride` without its floor of one).
@@ -904,15 +924,60 @@ impl World {
         )?;
         let m = &material.material;
         Material::new(m.young, m.poisson, m.density)?;
-        let (old_body, old_material) = (self.state.body.take(), self.state.body_material);
+        let surface = match &body.shape {
+            None => None,
+            Some(s) => {
+                check(
+                    "body vertex radius",
+                    s.vertex_radius,
+                    s.vertex_radius.is_finite() && s.vertex_radius > 0.0,
+                    "must be > 0 (m)",
+                )?;
+                check(
+                    "body principal moment",
+                    s.principal.min_element(),
+                    s.principal.is_finite() && s.principal.min_element() > 0.0,
+                    "must be > 0 (kg m^2)",
+                )?;
+                check(
+                    "body angular momentum",
+                    s.ang_mom.length(),
+                    s.ang_mom.is_finite(),
+                    "must be finite",
+                )?;
+                let posed = body.posed_mesh().expect("a mesh body");
+                Some(MeshWall {
+                    smooth_angle: s.smooth_angle,
+                    material: Some(material.material),
+                    damping: material.damping_grain,
+                    of_body: true,
+                    ..MeshWall::new("body", posed, body.friction_grain)
+                })
+            }
+        };
+        let old_material = self.state.body_material;
+        self.remove_body();
         self.state.body_material = material;
+        if let Some(mw) = surface {
+            if let Err(e) = self.add_mesh(mw) {
+                self.state.body_material = old_material;
+                return Err(e);
+            }
+        }
+        let mut body = body;
+        if body.shape.is_some() {
+            // The spin the angular momentum gives at this orientation.
+            body.kick(0.0);
+        }
+        let spheres = body.wall_spheres().len();
         self.state.body = Some(body);
         if let Err(e) = self.relaw() {
-            (self.state.body, self.state.body_material) = (old_body, old_material);
+            self.remove_body();
+            self.state.body_material = old_material;
             self.relaw()?;
             return Err(e);
         }
-        let slots = self.stride();
+        let slots = self.stride() * spheres;
         self.state.body_list = BodyList {
             wall_hist: vec![DVec3::ZERO; slots],
             wall_roll: vec![DVec3::ZERO; slots],
@@ -923,9 +988,47 @@ impl World {
         Ok(())
     }
 
+    /// Take the body out of the world (and its surface, if it is a mesh body).
     pub fn remove_body(&mut self) {
+        if let Some(m) = self.body_mesh() {
+            self.drop_mesh(m);
+        }
         self.state.body = None;
         self.state.body_list = BodyList::default();
+    }
+
+    /// The index among the meshes of the body's surface, if the body is a mesh.
+    pub fn body_mesh(&self) -> Option<usize> {
+        self.state.meshes.iter().position(|m| m.of_body)
+    }
+
+    /// Mesh `m`, the last, taken out with its slots of every grain's wall springs.
+    fn drop_mesh(&mut self, m: usize) {
+        assert_eq!(m + 1, self.state.meshes.len(), "only the last mesh can go");
+        let old = self.stride();
+        self.state.meshes.pop();
+        let (new, used) = (self.stride(), self.stride_used());
+        let n = self.state.particles.len();
+        let cut = |v: &[DVec3]| -> Vec<DVec3> {
+            if v.is_empty() {
+                return Vec::new();
+            }
+            let mut out = vec![DVec3::ZERO; n * new];
+            for k in 0..n {
+                out[k * new..k * new + used].copy_from_slice(&v[k * old..k * old + used]);
+            }
+            out
+        };
+        self.state.wall_hist = cut(&self.state.wall_hist);
+        self.state.wall_key = cut(&self.state.wall_key);
+        self.state.wall_roll = cut(&self.state.wall_roll);
+        let surfaces = self.surfaces();
+        self.state.wall_force.truncate(surfaces);
+        self.state.wall_torque.truncate(surfaces);
+        self.derived.meshes.truncate(self.state.meshes.len());
+        // The laws of the surfaces left (cannot fail: they were derived with the mesh).
+        self.relaw().expect("the laws without a mesh");
+        self.state.primed = false;
     }
 
     /// Stop every grain that moves against the net force on it (v . F < 0: past the bottom of
@@ -1107,10 +1210,11 @@ impl World {
                 return bad("the meshes' triangles near the grains are out of date".into());
             }
             let bl = &self.state.body_list;
+            let body_slots = (self.state.body.as_ref()).map_or(0, |b| stride * b.wall_spheres().len());
             if self.state.body.is_some()
-                && (bl.wall_hist.len() != stride
-                    || bl.wall_roll.len() != stride
-                    || bl.wall_key.len() != stride)
+                && (bl.wall_hist.len() != body_slots
+                    || bl.wall_roll.len() != body_slots
+                    || bl.wall_key.len() != body_slots)
             {
                 return bad("the body's wall springs are inconsistent".into());
             }
@@ -1121,6 +1225,13 @@ impl World {
                     || bl.idx.windows(2).any(|w| w[1] <= w[0]))
             {
                 return bad("the body's grain list is inconsistent".into());
+            }
+            let of_body = self.state.meshes.iter().filter(|m| m.of_body).count();
+            let mesh_body = (self.state.body.as_ref()).is_some_and(|b| b.shape.is_some());
+            if of_body != usize::from(mesh_body)
+                || (mesh_body && !self.state.meshes.last().is_some_and(|m| m.of_body))
+            {
+                return bad("the body's surface is not the last mesh".into());
             }
         }
         self.valid = true;

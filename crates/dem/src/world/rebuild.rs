@@ -142,6 +142,13 @@ impl World {
             return;
         };
         let (xb, rb, skin) = (b.pos, b.radius, self.state.config.skin);
+        if b.shape.is_some() {
+            // A mesh body meets the grains through its surface, a mesh (`mesh_neighbours`).
+            let bl = &mut self.state.body_list;
+            (bl.idx, bl.hist, bl.roll) = (Vec::new(), Vec::new(), Vec::new());
+            (bl.x_ref, bl.valid) = (xb, true);
+            return;
+        }
         let p = &self.state.particles;
         // A scan of all grains, done only when the body has moved skin/2 or the grains were
         // reordered: a few tens of ns per grain every ~50 steps, cheaper than a cell query of

@@ -185,11 +185,19 @@ impl World {
         self.move_meshes();
         let dt = self.state.config.dt;
         let h = 0.5 * dt;
+        let own = self.body_mesh();
         if let Some(b) = &mut self.state.body {
-            let (m, i) = (b.mass, b.inertia());
-            b.vel += (h / m) * b.force;
-            b.omega += (h / i) * b.torque;
-            b.pos += dt * b.vel;
+            b.kick(h);
+            b.drift(dt);
+            // A mesh body's surface where it is now; the lists hold while no grain and the
+            // surface have closed a skin (`neighbours`): its points move at most this far.
+            if let (Some(m), Some(s)) = (own, &b.shape) {
+                self.state.meshes[m]
+                    .mesh
+                    .pose_from(&s.local, b.orientation, b.pos);
+                let reach = b.vel.length() + b.omega.length() * b.radius;
+                self.state.mesh_moved += reach * dt;
+            }
         }
     }
 
@@ -202,7 +210,7 @@ impl World {
         }
         let walls = self.state.walls.len();
         let power: f64 = (self.state.meshes.iter().enumerate())
-            .filter(|(_, m)| m.velocity != DVec3::ZERO)
+            .filter(|(_, m)| m.velocity != DVec3::ZERO && !m.of_body)
             .map(|(m, mw)| -self.state.wall_force[walls + m].dot(mw.velocity))
             .sum();
         self.state.ledger.add_moving_walls(dt * power);
@@ -213,7 +221,7 @@ impl World {
         let dt = self.state.config.dt;
         let mut fastest = 0.0f64;
         for (m, mw) in self.state.meshes.iter_mut().enumerate() {
-            if mw.velocity != DVec3::ZERO {
+            if mw.velocity != DVec3::ZERO && !mw.of_body {
                 let d = dt * mw.velocity;
                 mw.mesh.translated(d);
                 if let Some(near) = self.derived.meshes.get_mut(m) {
@@ -240,6 +248,7 @@ impl World {
         let record = !self.work.out.is_empty();
         let rolling = self.rolling_springs();
         let p = &self.state.particles;
+        let body = self.state.body.as_ref();
         let meshes: Vec<MeshView> = (self.state.meshes.iter())
             .zip(&self.derived.meshes)
             .enumerate()
@@ -252,6 +261,12 @@ impl World {
                 smooth_cos: mw.smooth_cos(),
                 match_cos: mw.match_cos(),
                 velocity: mw.velocity,
+                body: body.filter(|_| mw.of_body).map(|b| forces::MeshBody {
+                    centre: b.pos,
+                    vel: b.vel,
+                    omega: b.omega,
+                    mass: b.mass,
+                }),
             })
             .collect();
         let (list, springs) = self.state.pairs.view_and_springs();
@@ -369,88 +384,104 @@ impl World {
                 .iter()
                 .fold(DVec3::ZERO, |s, a| s + a.wall_torque[w]);
         }
+        let own = self.body_mesh().map(|m| self.state.walls.len() + m);
         if let Some(b) = &mut self.state.body {
             b.force = b.mass * g + partial.iter().fold(DVec3::ZERO, |s, a| s + a.on_body);
             b.torque = partial.iter().fold(DVec3::ZERO, |s, a| s + a.body_torque);
+            if let Some(w) = own {
+                // A mesh body: the grains' push on its surface, its torque about the centre.
+                let f = self.state.wall_force[w];
+                b.force += f;
+                b.torque += self.state.wall_torque[w] - b.pos.cross(f);
+            }
         }
         if self.options.energy_budget {
             self.state.ledger.add(partial.iter().map(|a| a.losses));
         }
     }
 
-    /// The body's wall contacts, added to its force and to the walls'.
+    /// The body's wall contacts, added to its force and to the walls': the sphere's, or a
+    /// mesh body's vertices' (each a sphere of `MeshShape::vertex_radius`, its springs in a
+    /// run of `stride` slots of its own; the body's own surface skipped).
     fn body_walls(&mut self, hist_dt: f64) {
+        let own = self.body_mesh();
+        let stride = self.stride();
+        let walls = self.state.walls.len();
         let Some(b) = &mut self.state.body else {
             return;
         };
         let bl = &mut self.state.body_list;
-        for (wi, wall) in self.state.walls.iter().enumerate() {
-            let h = &mut bl.wall_hist[wi];
-            match wall.shape.touch(b.pos, b.radius) {
-                Some((delta, n)) => {
-                    let law = &self.derived.laws.body_wall[wi];
-                    let t = forces::wall_touch(delta, n, b.radius, b.vel, b.omega, b.mass);
-                    let roll = law.rolling.has_spring().then(|| &mut bl.wall_roll[wi]);
-                    let mut lost = Losses::zero();
-                    let sum = self.options.energy_budget.then_some(&mut lost);
-                    let c = forces::contact(law, &t, h, roll, hist_dt, sum);
-                    self.state.ledger.add_wall(&lost);
-                    b.force += c.force;
-                    b.torque += torque_on_a(law, b.radius, &c);
-                    self.state.wall_force[wi] -= c.force;
-                }
-                None => {
-                    *h = DVec3::ZERO;
-                    if let Some(r) = bl.wall_roll.get_mut(wi) {
-                        *r = DVec3::ZERO;
+        let mesh_body = b.shape.is_some();
+        let mut near = Vec::new();
+        for (i, (c, r)) in b.wall_spheres().into_iter().enumerate() {
+            let run = i * stride;
+            // The sphere's own velocity, or the vertex's (the body's at that point).
+            let v = if mesh_body { b.velocity_at(c) } else { b.vel };
+            // About the body's centre, a vertex's force has its lever too.
+            let lever = c - b.pos;
+            for (wi, wall) in self.state.walls.iter().enumerate() {
+                let h = &mut bl.wall_hist[run + wi];
+                match wall.shape.touch(c, r) {
+                    Some((delta, n)) => {
+                        let law = &self.derived.laws.body_wall[wi];
+                        let t = forces::wall_touch(delta, n, r, v, b.omega, b.mass);
+                        let roll = law.rolling.has_spring().then(|| &mut bl.wall_roll[run + wi]);
+                        let mut lost = Losses::zero();
+                        let sum = self.options.energy_budget.then_some(&mut lost);
+                        let cf = forces::contact(law, &t, h, roll, hist_dt, sum);
+                        self.state.ledger.add_wall(&lost);
+                        b.force += cf.force;
+                        b.torque += torque_on_a(law, r, &cf);
+                        if mesh_body {
+                            b.torque += lever.cross(cf.force);
+                        }
+                        self.state.wall_force[wi] -= cf.force;
+                    }
+                    None => {
+                        *h = DVec3::ZERO;
+                        if let Some(x) = bl.wall_roll.get_mut(run + wi) {
+                            *x = DVec3::ZERO;
+                        }
                     }
                 }
             }
-        }
-        // The meshes: the triangles near the body found afresh each step (one sphere: a few
-        // cells of the mesh's bins).
-        let walls = self.state.walls.len();
-        let mut near = Vec::new();
-        for (m, (mw, mn)) in self
-            .state
-            .meshes
-            .iter()
-            .zip(&self.derived.meshes)
-            .enumerate()
-        {
-            near.clear();
-            mn.bins.near(&mw.mesh, b.pos, b.radius, &mut near);
-            let touches = contacts::touches(&mw.mesh, &near, b.pos, b.radius, mw.smooth_cos());
-            let base = walls + SLOTS * m; // `mesh_slot(m)`, `self` being borrowed
-            let keys = &mut bl.wall_key[base..base + SLOTS];
-            let (slots, free) = contacts::take_slots(&touches, keys, mw.match_cos());
-            let law = &self.derived.laws.body_wall[walls + m];
-            for (t, &s) in touches.as_slice().iter().zip(&slots) {
-                let touch = forces::wall_touch(
-                    t.delta,
-                    t.n,
-                    b.radius,
-                    b.vel - mw.velocity,
-                    b.omega,
-                    b.mass,
-                );
-                let roll = law
-                    .rolling
-                    .has_spring()
-                    .then(|| &mut bl.wall_roll[base + s]);
-                let mut lost = Losses::zero();
-                let sum = self.options.energy_budget.then_some(&mut lost);
-                let c =
-                    forces::contact(law, &touch, &mut bl.wall_hist[base + s], roll, hist_dt, sum);
-                self.state.ledger.add_wall(&lost);
-                b.force += c.force;
-                b.torque += torque_on_a(law, b.radius, &c);
-                self.state.wall_force[walls + m] -= c.force;
-                self.state.wall_torque[walls + m] -= t.point.cross(c.force);
-            }
-            for s in (0..SLOTS).filter(|&s| free[s]) {
-                bl.wall_hist[base + s] = DVec3::ZERO;
-                bl.wall_roll[base + s] = DVec3::ZERO;
+            // The meshes: the triangles near the sphere found afresh each step (a few cells
+            // of the mesh's bins).
+            for (m, (mw, mn)) in (self.state.meshes.iter().zip(&self.derived.meshes))
+                .enumerate()
+                .filter(|(m, _)| Some(*m) != own)
+            {
+                near.clear();
+                mn.bins.near(&mw.mesh, c, r, &mut near);
+                let touches = contacts::touches(&mw.mesh, &near, c, r, mw.smooth_cos());
+                let base = run + walls + SLOTS * m; // `mesh_slot(m)`, `self` being borrowed
+                let keys = &mut bl.wall_key[base..base + SLOTS];
+                let (slots, free) = contacts::take_slots(&touches, keys, mw.match_cos());
+                let law = &self.derived.laws.body_wall[walls + m];
+                for (t, &s) in touches.as_slice().iter().zip(&slots) {
+                    let touch =
+                        forces::wall_touch(t.delta, t.n, r, v - mw.velocity, b.omega, b.mass);
+                    let roll = law
+                        .rolling
+                        .has_spring()
+                        .then(|| &mut bl.wall_roll[base + s]);
+                    let mut lost = Losses::zero();
+                    let sum = self.options.energy_budget.then_some(&mut lost);
+                    let h = &mut bl.wall_hist[base + s];
+                    let cf = forces::contact(law, &touch, h, roll, hist_dt, sum);
+                    self.state.ledger.add_wall(&lost);
+                    b.force += cf.force;
+                    b.torque += torque_on_a(law, r, &cf);
+                    if mesh_body {
+                        b.torque += lever.cross(cf.force);
+                    }
+                    self.state.wall_force[walls + m] -= cf.force;
+                    self.state.wall_torque[walls + m] -= t.point.cross(cf.force);
+                }
+                for s in (0..SLOTS).filter(|&s| free[s]) {
+                    bl.wall_hist[base + s] = DVec3::ZERO;
+                    bl.wall_roll[base + s] = DVec3::ZERO;
+                }
             }
         }
     }
@@ -515,9 +546,7 @@ impl World {
     /// The body's second half kick.
     fn body_kick(&mut self, kick: f64) {
         if let Some(b) = &mut self.state.body {
-            let (m, i) = (b.mass, b.inertia());
-            b.vel += (kick / m) * b.force;
-            b.omega += (kick / i) * b.torque;
+            b.kick(kick);
         }
     }
 }

@@ -239,6 +239,8 @@ pub fn impact(
                 torque: DVec3::ZERO,
                 friction_grain: spec.friction,
                 friction_wall: spec.wall_friction,
+                orientation: dem::DQuat::IDENTITY,
+                shape: None,
             },
             mat,
         )

@@ -327,6 +327,8 @@ impl Impact {
                 torque: DVec3::ZERO,
                 friction_grain: s.projectile.friction,
                 friction_wall: s.projectile.wall_friction,
+                orientation: dem::DQuat::IDENTITY,
+                shape: None,
             },
             s.projectile_body_material(dt)?,
         )?;
