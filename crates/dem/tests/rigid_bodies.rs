@@ -65,7 +65,11 @@ fn a_torque_free_symmetric_top_precesses_at_the_closed_forms_rate() {
     let p = s.principal;
     let k = (0..3)
         .max_by(|&i, &j| {
-            let d = |m: usize| (p[m] - p[(m + 1) % 3]).abs().min((p[m] - p[(m + 2) % 3]).abs());
+            let d = |m: usize| {
+                (p[m] - p[(m + 1) % 3])
+                    .abs()
+                    .min((p[m] - p[(m + 2) % 3]).abs())
+            };
             d(i).total_cmp(&d(j))
         })
         .unwrap();
@@ -82,7 +86,11 @@ fn a_torque_free_symmetric_top_precesses_at_the_closed_forms_rate() {
     let b = w.body().unwrap();
     // Angular momentum kept to the bit, the energy to the splitting's O(dt^2).
     assert_eq!(b.angular_momentum(), b0.angular_momentum());
-    assert!((b.kinetic_energy() / e0 - 1.0).abs() < 1e-9, "{}", b.kinetic_energy() / e0);
+    assert!(
+        (b.kinetic_energy() / e0 - 1.0).abs() < 1e-9,
+        "{}",
+        b.kinetic_energy() / e0
+    );
     // In the body's frame the transverse spin turns by rate t about the axis (Euler's
     // equations: d(w_u)/dt = -rate w_v, d(w_v)/dt = rate w_u); the axial part stays.
     let w1 = in_body(b);
@@ -96,7 +104,11 @@ fn a_torque_free_symmetric_top_precesses_at_the_closed_forms_rate() {
         err.abs() < 1e-6 * (rate * t).abs().max(1.0),
         "precessed {turned} rad, closed form {expected} rad (rate {rate} rad/s, {t} s)"
     );
-    assert!((rate * t).abs() > 1.0, "the test must precess: {}", rate * t);
+    assert!(
+        (rate * t).abs() > 1.0,
+        "the test must precess: {}",
+        rate * t
+    );
 }
 
 #[test]
@@ -172,8 +184,8 @@ fn a_cube_dropped_flat_on_a_mesh_plate_without_damping_bounces_back_without_spin
     let energy = |w: &World| w.kinetic_energy() + w.potential_energy() + w.elastic_energy();
     let e0 = energy(&w);
     let (mut touched, mut worst, mut peak) = (false, 0.0f64, 0.0f64);
-    for _ in 0..400 {
-        w.run(10);
+    for _ in 0..4000 {
+        w.run(1);
         let b = w.body().unwrap();
         let f = w.mesh_force(0).z;
         touched |= f < 0.0;
@@ -188,6 +200,18 @@ fn a_cube_dropped_flat_on_a_mesh_plate_without_damping_bounces_back_without_spin
     // Four corners landed together: the plate's force is the body's, straight up.
     let fx = w.mesh_force(0).truncate().length();
     assert!(fx < 1e-9 * peak);
+    // Each corner is Hertz's sphere of the vertex radius carrying a quarter of the mass:
+    // delta_max = (15 (m/4) v^2 / (16 E* sqrt(R)))^(2/5), F = 4 x (4/3) E* sqrt(R) delta^(3/2).
+    let m = projectile_material();
+    let e_star = 1.0 / (2.0 * (1.0 - m.poisson * m.poisson) / m.young);
+    let r = 1.0e-3;
+    let v = (1.0f64 + 2.0 * common::G * (h0 - a - r)).sqrt();
+    let delta = (15.0 * 0.025 * v * v / (16.0 * e_star * r.sqrt())).powf(0.4);
+    let hertz = 4.0 * 4.0 / 3.0 * e_star * r.sqrt() * delta.powf(1.5);
+    assert!(
+        (peak / hertz - 1.0).abs() < 0.01,
+        "peak {peak} N, Hertz's four corners {hertz} N"
+    );
 }
 
 #[test]
@@ -249,7 +273,12 @@ fn a_body_in_a_bed_of_grains_keeps_the_bits_across_threads_and_a_write_and_read(
         let q = DQuat::from_euler(glam::EulerRot::XYZ, 0.4, 0.3, 0.0);
         let cube = cuboid(0.008, 0.008, 0.008, q, DVec3::new(0.002, 0.0, 0.03));
         w.set_body(
-            body_of(&cube, 0.05, DVec3::new(0.0, 0.0, -1.5), DVec3::new(0.0, 5.0, 0.0)),
+            body_of(
+                &cube,
+                0.05,
+                DVec3::new(0.0, 0.0, -1.5),
+                DVec3::new(0.0, 5.0, 0.0),
+            ),
             projectile_material(),
         )
         .unwrap();

@@ -233,3 +233,171 @@ fn a_bed_is_prepared_inside_a_mesh_box_and_measured_over_its_section() {
     assert!((250..450).contains(&n), "{n} grains");
     assert_eq!(s["bed_at_rest"], true);
 }
+
+/// An ASCII STL of the tetrahedron (0,0,0), (s,0,0), (0,s,0), (0,0,s), normals out (or in).
+fn tetrahedron(s: f64, inward: bool) -> String {
+    let v = [[0.0, 0.0, 0.0], [s, 0.0, 0.0], [0.0, s, 0.0], [0.0, 0.0, s]];
+    let faces = [[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]];
+    let mut out = String::from("solid t\n");
+    for f in faces {
+        let f = if inward { [f[0], f[2], f[1]] } else { f };
+        out += "facet normal 0 0 0\nouter loop\n";
+        for i in f {
+            out += &format!("vertex {} {} {}\n", v[i][0], v[i][1], v[i][2]);
+        }
+        out += "endloop\nendfacet\n";
+    }
+    out + "endsolid t\n"
+}
+
+#[test]
+fn a_mesh_projectile_lands_flat_on_the_bare_plate_without_turning_and_records_its_attitude() {
+    let t = tempfile::tempdir().unwrap();
+    let stl = t.path().join("cube.stl");
+    // A cube of 4 cm side about its centre, in mm.
+    std::fs::write(&stl, box_stl(20.0, -20.0, 40.0, 1.0)).unwrap();
+    let dir = t.path().join("cube");
+    let out = bare_plate(
+        t.path(),
+        &dir,
+        &[
+            &format!("projectile.mesh={}", stl.display()),
+            "projectile.mesh_scale=1e-3",
+            "output.vtk_interval=0.0005",
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
+    let rows = sandbag::output::run_folder::read_timeseries(&text).unwrap();
+    let hit = rows.iter().map(|r| r.bottom_force_n).fold(0.0, f64::max);
+    // Its four corners bear the plate's whole force, straight up: it lands without turning.
+    assert!(hit > 1000.0, "peak {hit} N");
+    for r in &rows {
+        assert_eq!(r.projectile_orientation, [1.0, 0.0, 0.0, 0.0]);
+        assert!(r.projectile_omega_rad_s.iter().all(|w| w.abs() < 1e-9));
+        assert!(r.projectile_bottom_m > -1e-3, "{}", r.projectile_bottom_m);
+    }
+    // Its bottom is the lowest vertex: 2 cm below its centre while it flies.
+    let first = &rows[0];
+    assert!((first.projectile_z_m - first.projectile_bottom_m - 0.02).abs() < 1e-9);
+    // Its surface in every VTK frame, for ParaView, listed in the index.
+    let frames: Vec<_> = std::fs::read_dir(dir.join("vtk"))
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with("_projectile.vtp"))
+        .collect();
+    assert!(!frames.is_empty());
+    let pvd = std::fs::read_to_string(dir.join("vtk/run.pvd")).unwrap();
+    assert!(pvd.contains(&frames[0]) && pvd.contains("part=\"3\""));
+    // The sphere's run has the same columns (its spin, here none).
+    let sphere = t.path().join("sphere");
+    assert!(bare_plate(t.path(), &sphere, &[]).status.success());
+    let head = |d: &Path| {
+        std::fs::read_to_string(d.join("timeseries.csv"))
+            .unwrap()
+            .lines()
+            .next()
+            .unwrap()
+            .to_string()
+    };
+    assert_eq!(head(&dir), head(&sphere));
+}
+
+#[test]
+fn a_missing_open_inside_out_or_misshaped_projectile_mesh_is_refused_by_name() {
+    let t = tempfile::tempdir().unwrap();
+    let p = |name: &str, text: &str| {
+        let f = t.path().join(name);
+        std::fs::write(&f, text).unwrap();
+        format!("projectile.mesh={}", f.display())
+    };
+    refused(
+        t.path(),
+        &["projectile.mesh=nowhere.stl"],
+        &["projectile.mesh", "nowhere.stl"],
+    );
+    let open = "solid f\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 0.01 0 0\nvertex 0 0.01 0\nendloop\nendfacet\nendsolid f\n";
+    refused(
+        t.path(),
+        &[&p("open.stl", open)],
+        &["open.stl", "bounds no volume"],
+    );
+    refused(
+        t.path(),
+        &[&p("inside-out.stl", &tetrahedron(0.03, true))],
+        &["inside-out.stl", "inwards"],
+    );
+    refused(
+        t.path(),
+        &["projectile.vertex_radius=0.001"],
+        &["projectile.vertex_radius", "projectile.mesh"],
+    );
+    let ok = p("tet.stl", &tetrahedron(0.03, false));
+    refused(
+        t.path(),
+        &[&ok, "projectile.vertex_radius=-1"],
+        &["projectile.vertex_radius", "-1"],
+    );
+    refused(
+        t.path(),
+        &[&ok, "projectile.mesh_scale=0"],
+        &["projectile.mesh_scale"],
+    );
+    refused(
+        t.path(),
+        &[&ok, "projectile.mesh_smooth_angle=95"],
+        &["projectile.mesh_smooth_angle", "95"],
+    );
+}
+
+#[test]
+fn a_cone_falls_into_a_bed_apex_first_and_its_run_keeps_its_bits_across_threads() {
+    let t = tempfile::tempdir().unwrap();
+    let bed = lattice_bed_of(t.path(), 3);
+    // The repository's cone (apex down, base radius = height = 1 m) at 3 cm.
+    let cone = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/meshes/cone.stl");
+    let run = |name: &str, threads: &str| {
+        let dir = t.path().join(name);
+        let out = sandbag(t.path())
+            .args(["run", "--preset", "paper", "--quiet", "--threads", threads])
+            .arg("--set")
+            .arg(format!("bed.from={}", bed.display()))
+            .arg("--set")
+            .arg(format!("projectile.mesh={}", cone.display()))
+            .args([
+                "--set",
+                "projectile.mesh_scale=0.03",
+                "--set",
+                "projectile.mesh_smooth_angle=6",
+                "--set",
+                "run.duration=0.004",
+                "--out",
+            ])
+            .arg(&dir)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        std::fs::read_to_string(dir.join("timeseries.csv")).unwrap()
+    };
+    let one = run("one", "1");
+    assert_eq!(one, run("two", "2"));
+    let rows = sandbag::output::run_folder::read_timeseries(&one).unwrap();
+    let last = rows.last().unwrap();
+    // Its apex went into the bed (the lattice's top at 11.25 mm + 2.25 mm) and was slowed.
+    assert!(
+        last.projectile_bottom_m < 0.0135 - 0.002,
+        "{}",
+        last.projectile_bottom_m
+    );
+    assert!(last.projectile_vz_m_s > rows[0].projectile_vz_m_s);
+    assert!(rows.iter().any(|r| r.projectile_force_n > 0.0));
+}

@@ -273,8 +273,10 @@ pub fn fnv1a(bytes: &[u8]) -> u64 {
 /// world's config (`STATE_VERSION` 4) and in the scenario (`run.law_precision`). 14: the
 /// bed's surface profile before the impact in the drop's state (the crater's rim). 15: the
 /// contact models written by name, not by their index in the engine's list. 16: walls made of
-/// meshes, and their springs' slots, in the world's state (`STATE_VERSION` 5).
-pub const FORMAT: u32 = 16;
+/// meshes, and their springs' slots, in the world's state (`STATE_VERSION` 5). 17: a body of a
+/// mesh's shape (its orientation and shape in the world's state, `STATE_VERSION` 6), the
+/// projectile's bottom, orientation and spin in the drop's samples.
+pub const FORMAT: u32 = 17;
 const HEADER: usize = 12 + 4 + 8 + 8;
 
 /// The file layout above around any serialisable value, under a 12-byte magic.

@@ -394,8 +394,19 @@ fn run_here(s: &Scenario, dir: &Path, cache: Option<&Path>, hooks: &Hooks) -> Re
         }
     }
     s.check_resources()?;
-    // The container mesh read and checked before minutes of bed preparation, not after.
+    // The meshes read and checked before minutes of bed preparation, not after.
     crate::setup::mesh_input::container(s).map_err(Error::Input)?;
+    if let Some(m) = s.projectile_mesh() {
+        let mesh = m.load().map_err(Error::Input)?;
+        dem::Body::of_mesh(
+            &mesh,
+            s.projectile.mass,
+            dem::DVec3::ZERO,
+            m.vertex_radius,
+            (0.0, 0.0),
+        )
+        .map_err(|e| Error::Input(format!("projectile.mesh = {:?}: {e}", m.path)))?;
+    }
     let t_bed = Instant::now();
     let bed_file_fnv1a = bed_file_hash(s)?;
     let (bed, hit) = scenario_bed(s, cache, hooks).inspect_err(|e| {
@@ -602,17 +613,15 @@ fn drive(s: &Scenario, mut ck: Checkpoint, dir: &Path, hooks: &Hooks) -> Result<
                     .abs(),
             );
             let stem = crate::output::snapshots::frame_stem(t);
-            let written = crate::output::record::record_written(
-                dir,
-                &[
-                    format!("vtk/{stem}.vtp"),
-                    format!("vtk/{stem}_contacts.vtp"),
-                ],
-            )
-            .and_then(|_| std::fs::create_dir_all(&vtk_dir).map_err(Error::io(&vtk_dir)))
-            .and_then(|_| {
-                crate::output::vtk::write_frame(&vtk_dir, &stem, &f).map_err(Error::io(&vtk_dir))
-            });
+            let files: Vec<String> = (crate::output::vtk::frame_files(&stem, &f).iter())
+                .map(|x| format!("vtk/{x}"))
+                .collect();
+            let written = crate::output::record::record_written(dir, &files)
+                .and_then(|_| std::fs::create_dir_all(&vtk_dir).map_err(Error::io(&vtk_dir)))
+                .and_then(|_| {
+                    crate::output::vtk::write_frame(&vtk_dir, &stem, &f)
+                        .map_err(Error::io(&vtk_dir))
+                });
             if let Err(e) = written {
                 // A full disk: the run so far is kept (a checkpoint, the time series), as for
                 // Ctrl-C, so that it continues once there is room.

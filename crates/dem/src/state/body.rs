@@ -102,7 +102,11 @@ impl Body {
                 .collect(),
             mesh.triangles().to_vec(),
         )?;
-        let radius = local.vertices().iter().map(|v| v.length()).fold(0.0, f64::max);
+        let radius = local
+            .vertices()
+            .iter()
+            .map(|v| v.length())
+            .fold(0.0, f64::max);
         Ok(Self {
             pos: unit.centre,
             vel,
@@ -158,10 +162,12 @@ impl Body {
     pub fn bottom(&self) -> f64 {
         match &self.shape {
             None => self.pos.z - self.radius,
-            Some(s) => (s.local.vertices().iter())
-                .map(|&v| (self.orientation * v).z)
-                .fold(f64::INFINITY, f64::min)
-                + self.pos.z,
+            Some(s) => {
+                (s.local.vertices().iter())
+                    .map(|&v| (self.orientation * v).z)
+                    .fold(f64::INFINITY, f64::min)
+                    + self.pos.z
+            }
         }
     }
 
@@ -214,8 +220,8 @@ impl Body {
         let Some(s) = &self.shape else {
             if self.omega != DVec3::ZERO {
                 // A sphere's orientation, for the record (no force depends on it).
-                self.orientation = (DQuat::from_scaled_axis(dt * self.omega) * self.orientation)
-                    .normalize();
+                self.orientation =
+                    (DQuat::from_scaled_axis(dt * self.omega) * self.orientation).normalize();
             }
             return;
         };
@@ -250,7 +256,10 @@ pub fn principal_axes(m: DMat3) -> (DVec3, DMat3) {
         }
     }
     let mut v = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
-    let scale = (0..3).map(|i| a[i][i].abs()).fold(0.0, f64::max).max(1e-300);
+    let scale = (0..3)
+        .map(|i| a[i][i].abs())
+        .fold(0.0, f64::max)
+        .max(1e-300);
     for _sweep in 0..50 {
         let off = a[0][1].abs() + a[0][2].abs() + a[1][2].abs();
         if off <= 1e-15 * scale {

@@ -184,29 +184,43 @@ impl World {
                 let (c, r) = (p.pos[k], p.radius[k]);
                 // The body's surface moves with the body; its contacts are the body's.
                 let body = (self.state.body.as_ref()).filter(|_| self.state.meshes[m].of_body);
-                self.visit_mesh(m, Some(k), (c, r), base, &self.state.wall_key, &mut |t, s| {
-                    let (v_wall, m_star) = match body {
-                        None => (self.state.meshes[m].velocity, p.mass[k]),
-                        Some(b) => (
-                            b.velocity_at(t.point),
-                            p.mass[k] * b.mass / (p.mass[k] + b.mass),
-                        ),
-                    };
-                    f(&Seen {
-                        a: Some(k),
-                        b: match body {
-                            None => Other::Wall(self.state.walls.len() + m),
-                            Some(_) => Other::Body,
-                        },
-                        centre: c,
-                        radius: r,
-                        touch: wall_touch(t.delta, t.n, r, p.vel[k] - v_wall, p.omega[k], m_star),
-                        law: &self.derived.laws.wall[self.state.walls.len() + m],
-                        tangential: spring(&self.state.wall_hist, base + s),
-                        rolling: spring(&self.state.wall_roll, base + s),
-                        recorded: None,
-                    })
-                });
+                self.visit_mesh(
+                    m,
+                    Some(k),
+                    (c, r),
+                    base,
+                    &self.state.wall_key,
+                    &mut |t, s| {
+                        let (v_wall, m_star) = match body {
+                            None => (self.state.meshes[m].velocity, p.mass[k]),
+                            Some(b) => (
+                                b.velocity_at(t.point),
+                                p.mass[k] * b.mass / (p.mass[k] + b.mass),
+                            ),
+                        };
+                        f(&Seen {
+                            a: Some(k),
+                            b: match body {
+                                None => Other::Wall(self.state.walls.len() + m),
+                                Some(_) => Other::Body,
+                            },
+                            centre: c,
+                            radius: r,
+                            touch: wall_touch(
+                                t.delta,
+                                t.n,
+                                r,
+                                p.vel[k] - v_wall,
+                                p.omega[k],
+                                m_star,
+                            ),
+                            law: &self.derived.laws.wall[self.state.walls.len() + m],
+                            tangential: spring(&self.state.wall_hist, base + s),
+                            rolling: spring(&self.state.wall_roll, base + s),
+                            recorded: None,
+                        })
+                    },
+                );
             }
         }
         let Some(body) = &self.state.body else {

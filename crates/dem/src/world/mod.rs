@@ -447,9 +447,11 @@ impl World {
         for (mw, near) in self.state.meshes.iter().zip(&mut self.derived.meshes) {
             // A body's surface is binned in the body's own frame, once: it turns, and the
             // grains are sought there (distances do not change with the frame).
-            let local = body
-                .filter(|_| mw.of_body)
-                .and_then(|b| b.shape.as_ref().map(|s| (&s.local, b.orientation.inverse(), b.pos)));
+            let local = body.filter(|_| mw.of_body).and_then(|b| {
+                b.shape
+                    .as_ref()
+                    .map(|s| (&s.local, b.orientation.inverse(), b.pos))
+            });
             let mesh = local.map_or(&mw.mesh, |l| l.0);
             if near.cell != cell || near.bins.is_empty() {
                 near.bins = Bins::new(mesh, cell);
@@ -1210,7 +1212,8 @@ impl World {
                 return bad("the meshes' triangles near the grains are out of date".into());
             }
             let bl = &self.state.body_list;
-            let body_slots = (self.state.body.as_ref()).map_or(0, |b| stride * b.wall_spheres().len());
+            let body_slots =
+                (self.state.body.as_ref()).map_or(0, |b| stride * b.wall_spheres().len());
             if self.state.body.is_some()
                 && (bl.wall_hist.len() != body_slots
                     || bl.wall_roll.len() != body_slots

@@ -425,7 +425,10 @@ impl World {
                     Some((delta, n)) => {
                         let law = &self.derived.laws.body_wall[wi];
                         let t = forces::wall_touch(delta, n, r, v, b.omega, b.mass);
-                        let roll = law.rolling.has_spring().then(|| &mut bl.wall_roll[run + wi]);
+                        let roll = law
+                            .rolling
+                            .has_spring()
+                            .then(|| &mut bl.wall_roll[run + wi]);
                         let mut lost = Losses::zero();
                         let sum = self.options.energy_budget.then_some(&mut lost);
                         let cf = forces::contact(law, &t, h, roll, hist_dt, sum);

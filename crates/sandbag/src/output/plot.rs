@@ -632,6 +632,9 @@ mod tests {
                 projectile_vz_m_s: 0.0,
                 kinetic_energy_j: 0.0,
                 container_force_n: f,
+                projectile_bottom_m: f64::NAN,
+                projectile_orientation: [f64::NAN; 4],
+                projectile_omega_rad_s: [f64::NAN; 3],
                 energy: None,
             })
             .collect();

@@ -29,10 +29,50 @@ pub struct CsvError {
     pub why: String,
 }
 
-/// Read a run folder's `timeseries.csv` (as `timeseries_csv` writes it).
+/// The projectile's motion columns of `timeseries.csv`, after the budget's.
+const MOTION: [&str; 8] = [
+    "projectile_bottom_m",
+    "projectile_qw",
+    "projectile_qx",
+    "projectile_qy",
+    "projectile_qz",
+    "projectile_wx_rad_s",
+    "projectile_wy_rad_s",
+    "projectile_wz_rad_s",
+];
+
+/// The columns every `timeseries.csv` has, in order.
+const FIRST: [&str; 6] = [
+    "time_s",
+    "bottom_force_N",
+    "projectile_force_N",
+    "projectile_z_m",
+    "projectile_vz_m_s",
+    "kinetic_energy_J",
+];
+
+/// Read a run folder's `timeseries.csv` (as `timeseries_csv` writes it, or as sandbag wrote
+/// it before a column was added: columns found by name, a missing one NaN).
 pub fn read_timeseries(text: &str) -> Result<Vec<Sample>, CsvError> {
+    let mut lines = text.lines().enumerate();
+    let header: Vec<&str> = match lines.next() {
+        Some((_, h)) => h.split(',').map(str::trim).collect(),
+        None => return Ok(Vec::new()),
+    };
+    let at = |name: &str| header.iter().position(|h| *h == name);
+    let first: Vec<usize> = FIRST
+        .iter()
+        .map(|c| at(c))
+        .collect::<Option<_>>()
+        .ok_or_else(|| CsvError {
+            line: 1,
+            why: format!("the header must start with {}", FIRST.join(",")),
+        })?;
+    let container = at("container_force_N");
+    let budget: Option<Vec<usize>> = EnergyRow::COLUMNS.iter().map(|c| at(c)).collect();
+    let motion: Vec<Option<usize>> = MOTION.iter().map(|c| at(c)).collect();
     let mut out = Vec::new();
-    for (n, line) in text.lines().enumerate().skip(1) {
+    for (n, line) in lines {
         if line.trim().is_empty() {
             continue;
         }
@@ -44,24 +84,28 @@ pub fn read_timeseries(text: &str) -> Result<Vec<Sample>, CsvError> {
                 line: n + 1,
                 why: e.to_string(),
             })?;
-        // Six columns: a run folder from before the container force; seven: without the
-        // energy budget.
-        let budget = 7 + EnergyRow::COLUMNS.len();
-        if v.len() != 6 && v.len() != 7 && v.len() != budget {
+        if v.len() != header.len() {
             return Err(CsvError {
                 line: n + 1,
-                why: format!("{} columns, expected 7 or {budget}", v.len()),
+                why: format!("{} columns, the header names {}", v.len(), header.len()),
             });
         }
+        let m = |i: usize| motion[i].map_or(f64::NAN, |c| v[c]);
         out.push(Sample {
-            time_s: v[0],
-            bottom_force_n: v[1],
-            projectile_force_n: v[2],
-            projectile_z_m: v[3],
-            projectile_vz_m_s: v[4],
-            kinetic_energy_j: v[5],
-            container_force_n: v.get(6).copied().unwrap_or(f64::NAN),
-            energy: (v.len() == budget).then(|| EnergyRow::from_values(&v[7..])),
+            time_s: v[first[0]],
+            bottom_force_n: v[first[1]],
+            projectile_force_n: v[first[2]],
+            projectile_z_m: v[first[3]],
+            projectile_vz_m_s: v[first[4]],
+            kinetic_energy_j: v[first[5]],
+            container_force_n: container.map_or(f64::NAN, |c| v[c]),
+            projectile_bottom_m: m(0),
+            projectile_orientation: [m(1), m(2), m(3), m(4)],
+            projectile_omega_rad_s: [m(5), m(6), m(7)],
+            energy: budget.as_ref().map(|b| {
+                let e: Vec<f64> = b.iter().map(|&c| v[c]).collect();
+                EnergyRow::from_values(&e)
+            }),
         });
     }
     Ok(out)
@@ -69,9 +113,7 @@ pub fn read_timeseries(text: &str) -> Result<Vec<Sample>, CsvError> {
 
 /// `timeseries.csv`: one row per sample.
 pub fn timeseries_csv(r: &DropResult) -> String {
-    let mut out = String::from(
-        "time_s,bottom_force_N,projectile_force_N,projectile_z_m,projectile_vz_m_s,kinetic_energy_J,container_force_N",
-    );
+    let mut out = FIRST.join(",") + ",container_force_N";
     // The budget's columns where every sample has them (a run with the budget on).
     let budget = !r.samples.is_empty() && r.samples.iter().all(|s| s.energy.is_some());
     if budget {
@@ -79,6 +121,10 @@ pub fn timeseries_csv(r: &DropResult) -> String {
             out.push(',');
             out.push_str(c);
         }
+    }
+    for c in MOTION {
+        out.push(',');
+        out.push_str(c);
     }
     out.push('\n');
     for s in &r.samples {
@@ -97,6 +143,20 @@ pub fn timeseries_csv(r: &DropResult) -> String {
             for x in e.values() {
                 let _ = write!(out, ",{x:.9e}");
             }
+        }
+        let q = s.projectile_orientation;
+        let w = s.projectile_omega_rad_s;
+        for x in [
+            s.projectile_bottom_m,
+            q[0],
+            q[1],
+            q[2],
+            q[3],
+            w[0],
+            w[1],
+            w[2],
+        ] {
+            let _ = write!(out, ",{x:.9e}");
         }
         out.push('\n');
     }

@@ -139,8 +139,10 @@ pub fn write_snapshots(dir: &Path, s: &Scenario, r: &DropResult) -> crate::Resul
                 names.push(format!("snapshots/{stem}_{fig}.{ext}"));
             }
         }
-        names.push(format!("vtk/snapshot_{stem}.vtp"));
-        names.push(format!("vtk/snapshot_{stem}_contacts.vtp"));
+        let frame = format!("snapshot_{stem}");
+        names.extend(
+            (crate::output::vtk::frame_files(&frame, snap).iter()).map(|x| format!("vtk/{x}")),
+        );
     }
     names.extend([
         "snapshots/series_chains.png".into(),

@@ -296,10 +296,48 @@ pub fn pvd(entries: &[(f64, usize, String)]) -> String {
     s
 }
 
-/// Write one frame (grains + contacts) into `dir` as `<stem>.vtp` and `<stem>_contacts.vtp`.
+/// A mesh projectile's surface as triangles, with its `velocity` at each vertex (the body's
+/// at that point).
+pub fn projectile_vtp(b: &crate::run::snapshot::BodyState) -> Option<Vec<u8>> {
+    let surface = b.surface.as_ref()?;
+    let pts: Vec<f64> = surface.vertices.iter().flatten().copied().collect();
+    let conn: Vec<i64> = (surface.triangles.iter().flatten())
+        .map(|&i| i as i64)
+        .collect();
+    let offs = (1..=surface.triangles.len() as i64)
+        .map(|k| 3 * k)
+        .collect();
+    Some(polydata(
+        pts,
+        Cells {
+            kind: "Polys",
+            connectivity: conn,
+            offsets: offs,
+        },
+        vec![],
+        vec![],
+    ))
+}
+
+/// The files one frame writes (relative to `dir`): grains, contacts and, for a mesh
+/// projectile, its surface.
+pub fn frame_files(stem: &str, s: &Snapshot) -> Vec<String> {
+    let mut out = vec![format!("{stem}.vtp"), format!("{stem}_contacts.vtp")];
+    if s.body.as_ref().is_some_and(|b| b.surface.is_some()) {
+        out.push(format!("{stem}_projectile.vtp"));
+    }
+    out
+}
+
+/// Write one frame into `dir` (`frame_files`): `<stem>.vtp`, `<stem>_contacts.vtp` and a mesh
+/// projectile's `<stem>_projectile.vtp`.
 pub fn write_frame(dir: &Path, stem: &str, s: &Snapshot) -> std::io::Result<()> {
     crate::files::write_atomic(&dir.join(format!("{stem}.vtp")), &particles_vtp(s))?;
-    crate::files::write_atomic(&dir.join(format!("{stem}_contacts.vtp")), &contacts_vtp(s))
+    crate::files::write_atomic(&dir.join(format!("{stem}_contacts.vtp")), &contacts_vtp(s))?;
+    if let Some(bytes) = s.body.as_ref().and_then(projectile_vtp) {
+        crate::files::write_atomic(&dir.join(format!("{stem}_projectile.vtp")), &bytes)?;
+    }
+    Ok(())
 }
 
 /// `run.pvd` over every frame file in `dir` (`<stem>.vtp` with a `<stem>.time` beside it is
@@ -312,6 +350,10 @@ pub fn write_index(dir: &Path, frames: &[(f64, String)]) -> std::io::Result<()> 
         entries.push((*t, 0, format!("{stem}.vtp")));
         entries.push((*t, 1, format!("{stem}_contacts.vtp")));
         entries.push((*t, 2, "container.vtp".to_string()));
+        let surface = format!("{stem}_projectile.vtp");
+        if dir.join(&surface).is_file() {
+            entries.push((*t, 3, surface));
+        }
     }
     crate::files::write_atomic(&dir.join("run.pvd"), pvd(&entries).as_bytes())
 }

@@ -30,6 +30,15 @@ pub struct Sample {
     /// NaN.
     #[serde(default = "nan")]
     pub container_force_n: f64,
+    /// The projectile's lowest point (m above the plate: a sphere's bottom, a mesh body's
+    /// lowest vertex), its orientation (the quaternion w, x, y, z from its own frame to the
+    /// world's) and its spin (rad/s), at the sample's end. NaN: a folder from before them.
+    #[serde(default = "nan")]
+    pub projectile_bottom_m: f64,
+    #[serde(default = "nan4")]
+    pub projectile_orientation: [f64; 4],
+    #[serde(default = "nan3")]
+    pub projectile_omega_rad_s: [f64; 3],
     /// Where the energy is (`output.energy_budget`; None: not asked for, or a folder from
     /// before the budget).
     #[serde(default)]
@@ -38,6 +47,14 @@ pub struct Sample {
 
 fn nan() -> f64 {
     f64::NAN
+}
+
+fn nan4() -> [f64; 4] {
+    [f64::NAN; 4]
+}
+
+fn nan3() -> [f64; 3] {
+    [f64::NAN; 3]
 }
 
 /// A peak of the bottom-plate force.
@@ -302,13 +319,53 @@ impl Impact {
                 ),
             }
         };
+        // A mesh projectile: its centre of mass's height above its lowest point (`below`) in
+        // place of the sphere's radius, and its first touch found under its footprint.
+        let shape = match s.projectile_mesh() {
+            None => None,
+            Some(m) => {
+                let mesh = m.load().map_err(DropError::Container)?;
+                let friction = (s.projectile.friction, s.projectile.wall_friction);
+                let mut b = Body::of_mesh(
+                    &mesh,
+                    s.projectile.mass,
+                    DVec3::ZERO,
+                    m.vertex_radius,
+                    friction,
+                )
+                .map_err(|e| {
+                    DropError::Container(format!("projectile.mesh = {:?}: {e}", m.path))
+                })?;
+                if let Some(sh) = &mut b.shape {
+                    sh.smooth_angle = m.smooth_angle.to_radians();
+                }
+                Some(b)
+            }
+        };
+        let below = shape.as_ref().map_or(rb, |b| b.pos.z - b.bottom());
         let z_release = surface
             + s.projectile.release_height
             + match s.projectile.release_height_reference {
-                ReleaseReference::Bottom => rb,
+                ReleaseReference::Bottom => below,
                 ReleaseReference::Centre => 0.0,
             };
-        let z_start = (contact_height(&pos, &bed.radius, rb) + START_GAP).min(z_release);
+        let touch = match &shape {
+            None => contact_height(&pos, &bed.radius, rb),
+            Some(b) => {
+                let shape = b.shape.as_ref().expect("a mesh body");
+                let reach = (shape.local.vertices().iter())
+                    .map(|v| (b.orientation * *v).truncate().length())
+                    .fold(0.0, f64::max);
+                // The grains under its footprint, or the plate, which its vertices meet as
+                // spheres of their radius.
+                let top = (pos.iter().zip(&bed.radius))
+                    .filter(|(p, r)| p.truncate().length() < reach + **r)
+                    .map(|(p, r)| p.z + r)
+                    .fold(shape.vertex_radius, f64::max);
+                top + below
+            }
+        };
+        let z_start = (touch + START_GAP).min(z_release);
         let v0 = s.projectile.speed;
         let v_start = (v0 * v0 + 2.0 * g * (z_release - z_start)).sqrt();
         let t_start = if g > 0.0 {
@@ -316,9 +373,15 @@ impl Impact {
         } else {
             (z_release - z_start) / v0.max(1e-300)
         };
-        w.set_body(
-            Body {
-                pos: DVec3::new(0.0, 0.0, z_start),
+        let start = DVec3::new(0.0, 0.0, z_start);
+        let body = match shape {
+            Some(b) => Body {
+                pos: start,
+                vel: DVec3::new(0.0, 0.0, -v_start),
+                ..b
+            },
+            None => Body {
+                pos: start,
                 vel: DVec3::new(0.0, 0.0, -v_start),
                 omega: DVec3::ZERO,
                 radius: rb,
@@ -330,8 +393,8 @@ impl Impact {
                 orientation: dem::DQuat::IDENTITY,
                 shape: None,
             },
-            s.projectile_body_material(dt)?,
-        )?;
+        };
+        w.set_body(body, s.projectile_body_material(dt)?)?;
         w.set_time(t_start);
         w.set_precision(s.run.law_precision);
         w.set_record_pair_forces(records_pair_forces(s));
@@ -409,8 +472,9 @@ impl Impact {
                 fb = fb.max(plate);
                 fc = fc.max(plate - end.wall_force.get(CYLINDER).map_or(0.0, |f| f.z));
                 fp = fp.max(contact);
-                *crater = crater.max(surface - (b.pos.z - rb));
-                *min_bottom = min_bottom.min(b.pos.z - rb);
+                let bottom = b.bottom();
+                *crater = crater.max(surface - bottom);
+                *min_bottom = min_bottom.min(bottom);
             });
             let b = w.body().expect("body set");
             // Once per sample (a pass over every grain): the sample's total and the rest test.
@@ -423,6 +487,12 @@ impl Impact {
                 projectile_vz_m_s: b.vel.z,
                 kinetic_energy_j: grains_energy + b.kinetic_energy(),
                 container_force_n: fc.max(0.0),
+                projectile_bottom_m: b.bottom(),
+                projectile_orientation: {
+                    let q = b.orientation;
+                    [q.w, q.x, q.y, q.z]
+                },
+                projectile_omega_rad_s: b.omega.to_array(),
                 energy: self
                     .budget_start
                     .as_ref()
@@ -430,7 +500,7 @@ impl Impact {
             };
             self.samples.push(sample);
             if !self.snap_plan.is_empty() {
-                let on_plate = b.pos.z - rb < s.particles.diameter_max;
+                let on_plate = b.bottom() < s.particles.diameter_max;
                 let never_on_plate = self.min_bottom >= s.particles.diameter_max;
                 for (when, best, snap) in &mut self.snap_plan {
                     let take = match when {
@@ -454,7 +524,8 @@ impl Impact {
             // past run.max_overlap of its radius the contact law means nothing (the grains'
             // rule, `World::health`), and a projectile that went that deep and came back would
             // else be reported as a rebound.
-            if -self.min_bottom > s.run.max_overlap * rb {
+            // (A mesh body's vertices meet the plate as spheres: `World::health` checks them.)
+            if b.shape.is_none() && -self.min_bottom > s.run.max_overlap * rb {
                 let d = format!(
                     "t = {:.4e} s: the projectile overlapped the plate by {:.3e} m, {:.1} % of its radius (more than run.max_overlap = {}: past what the contact law can mean); likely cause: a time step (dt = {:.3e} s) too long for its speed, or a speed the contact cannot stop",
                     w.time(),
@@ -745,7 +816,11 @@ pub fn find_peaks(samples: &[Sample], r_body: f64, d_max: f64) -> Vec<Peak> {
             continue;
         }
         let s = &samples[i];
-        let bottom = s.projectile_z_m - r_body;
+        let bottom = if s.projectile_bottom_m.is_finite() {
+            s.projectile_bottom_m
+        } else {
+            s.projectile_z_m - r_body
+        };
         peaks.push(Peak {
             label: if bottom < d_max {
                 "P_a".into()

@@ -21,6 +21,16 @@ pub struct BodyState {
     pub vel: [f64; 3],
     pub radius: f64,
     pub force: [f64; 3],
+    /// A mesh projectile's surface where it is (None: the sphere).
+    #[serde(default)]
+    pub surface: Option<Surface>,
+}
+
+/// Triangles: their corners' indices into the vertices (m).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Surface {
+    pub vertices: Vec<[f64; 3]>,
+    pub triangles: Vec<[u32; 3]>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -56,6 +66,13 @@ pub fn take(w: &World, label: String, time_s: f64, bottom_force_n: f64) -> Snaps
             vel: b.vel.to_array(),
             radius: b.radius,
             force: b.force.to_array(),
+            surface: w.body_mesh().map(|m| {
+                let mesh = &w.meshes()[m].mesh;
+                Surface {
+                    vertices: a(mesh.vertices()),
+                    triangles: mesh.triangles().to_vec(),
+                }
+            }),
         }),
         contacts: w.contacts(),
     }

@@ -232,6 +232,31 @@ const KEYS: &[KeyDoc] = &[
     k("projectile.speed", "m/s", "downward speed at release"),
     k("projectile.friction", "", "projectile-grain friction"),
     k("projectile.wall_friction", "", "projectile-wall friction"),
+    k(
+        "projectile.mesh",
+        "text",
+        "a closed STL mesh as the projectile in place of the sphere: a rigid body of projectile.mass, its inertia from the shape, dropped with its centre of mass on the axis (unset: the sphere)",
+    ),
+    k(
+        "projectile.mesh_scale",
+        "",
+        "the projectile mesh file's unit in m (1e-3 for a file in mm; unset: 1)",
+    ),
+    k(
+        "projectile.mesh_rotation",
+        "list",
+        "the projectile's attitude at release: degrees about x, then y, then z (fixed axes) after the scale (unset: as in its file)",
+    ),
+    k(
+        "projectile.mesh_smooth_angle",
+        "deg",
+        "two contacts with the projectile mesh whose normals are this close are one (a curved side of facets; unset: 0)",
+    ),
+    k(
+        "projectile.vertex_radius",
+        "m",
+        "each vertex of the projectile mesh meets the walls and the plate as a sphere of this radius (its faces meet only the grains; unset: the smallest grain's radius)",
+    ),
     k("run.seed", "", "the seed of the bed's random cloud"),
     k(
         "run.threads",

@@ -1,5 +1,5 @@
-//! The scenario's `container.mesh` read, placed and split (`setup::meshes`), and its content
-//! hash for the run's physics key.
+//! The scenario's `container.mesh` read, placed and split (`setup::meshes`), its
+//! `projectile.mesh` read and shaped, and their content hashes for the run's physics key.
 
 use crate::setup::meshes::MeshContainer;
 use crate::setup::scenario::Scenario;
@@ -15,4 +15,9 @@ pub fn container(s: &Scenario) -> Result<Option<MeshContainer>, String> {
 /// The content hash of the scenario's container mesh (None: none), for the run's physics key.
 pub fn container_hash(s: &Scenario) -> Option<String> {
     s.mesh_placement().map(|p| p.fnv1a)
+}
+
+/// The content hash of the scenario's projectile mesh (None: the sphere), for the physics key.
+pub fn projectile_hash(s: &Scenario) -> Option<String> {
+    s.projectile_mesh().map(|p| p.fnv1a)
 }

@@ -96,6 +96,48 @@ impl MeshPlacement {
     }
 }
 
+/// `projectile.mesh` with its shaping: the file, its content's hash, its scale and attitude,
+/// and the body's contact constants.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BodyMesh {
+    pub path: String,
+    pub fnv1a: String,
+    pub scale: f64,
+    /// Degrees about x, then y, then z.
+    pub rotation: [f64; 3],
+    /// Degrees.
+    pub smooth_angle: f64,
+    /// m.
+    pub vertex_radius: f64,
+}
+
+impl BodyMesh {
+    /// The mesh read, scaled and turned (about the file's origin: the drop places it), and
+    /// checked closed with its normals out (a free body needs a volume).
+    pub fn load(&self) -> Result<TriMesh, String> {
+        let bad = |e: &dyn std::fmt::Display| format!("projectile.mesh = {:?}: {e}", self.path);
+        let mesh = read_stl(
+            Path::new(&self.path),
+            crate::files::available_memory_bytes(),
+        )
+        .map_err(|e| bad(&e))?;
+        let placed = mesh
+            .transformed(self.scale, rotation(self.rotation), DVec3::ZERO)
+            .map_err(|e| bad(&e))?;
+        if let Some(why) = placed.why_not_closed() {
+            return Err(bad(&format!(
+                "bounds no volume, so it has no mass or inertia: {why}"
+            )));
+        }
+        if !(placed.signed_volume() > 0.0) {
+            return Err(bad(
+                &"its normals point inwards (every triangle turned the wrong way)",
+            ));
+        }
+        Ok(placed)
+    }
+}
+
 /// A triangle mesh read from an STL file, as its file has it (no transform).
 pub fn read_stl(path: &Path, memory: f64) -> Result<TriMesh, String> {
     let bytes = crate::files::read_input(path, MAX_STL_BYTES).map_err(|e| e.to_string())?;

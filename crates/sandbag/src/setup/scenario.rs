@@ -111,9 +111,14 @@ pub struct MaterialKeys {
 /// value they take.
 /// The keys that name a file, anchored to the folder of the file that names them
 /// (`Scenario::anchor_paths`, a study's `anchor_paths`).
-pub const PATH_KEYS: [&str; 2] = ["bed.from", "container.mesh"];
+pub const PATH_KEYS: [&str; 3] = ["bed.from", "container.mesh", "projectile.mesh"];
 
-const OPTIONAL_KEYS: [(&str, &str); 10] = [
+const OPTIONAL_KEYS: [(&str, &str); 15] = [
+    ("projectile.mesh", "a string"),
+    ("projectile.mesh_scale", "a number"),
+    ("projectile.mesh_rotation", "a list"),
+    ("projectile.mesh_smooth_angle", "a number"),
+    ("projectile.vertex_radius", "a number"),
     ("container.mesh", "a string"),
     ("container.mesh_scale", "a number"),
     ("container.mesh_rotation", "a list"),
@@ -198,6 +203,27 @@ pub struct Projectile {
     /// Friction with the grains and with the walls.
     pub friction: f64,
     pub wall_friction: f64,
+    /// A closed STL mesh (binary or ASCII) as the projectile in place of the sphere: a rigid
+    /// body of `mass` spread uniformly through it (its inertia from the shape), dropped with
+    /// its centre of mass on the axis and its lowest point where the sphere's would be.
+    /// `diameter` stays the size the analyses use. The `mesh_*` keys and `vertex_radius`
+    /// shape it; each is left out of `scenario.toml` while unset.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mesh: Option<String>,
+    /// The file's units in m (1e-3 for a file in mm).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mesh_scale: Option<f64>,
+    /// Degrees about x, then y, then z (fixed axes), after the scale: its attitude at release.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mesh_rotation: Option<[f64; 3]>,
+    /// Degrees within which two of its contacts' normals are one contact (a curved side of
+    /// facets).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mesh_smooth_angle: Option<f64>,
+    /// The radius of the sphere each vertex meets the walls and the plate with (m; unset:
+    /// the smallest grain's radius). The body's faces and edges meet only the grains.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vertex_radius: Option<f64>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -336,6 +362,11 @@ impl Default for Projectile {
             speed: 5.0,
             friction: 0.5,
             wall_friction: 0.15,
+            mesh: None,
+            mesh_scale: None,
+            mesh_rotation: None,
+            mesh_smooth_angle: None,
+            vertex_radius: None,
         }
     }
 }
@@ -569,12 +600,15 @@ impl Scenario {
         Ok((s, label))
     }
 
-    /// A relative `bed.from` or `container.mesh` (`PATH_KEYS`) made absolute against `dir`, the folder of the file that names
+    /// A relative `bed.from`, `container.mesh` or `projectile.mesh` (`PATH_KEYS`) made absolute against `dir`, the folder of the file that names
     /// it (as a study's `base`), so that the same file is read whatever folder a command runs
     /// from, and a run folder's `scenario.toml` still names it when resumed from elsewhere.
     pub fn anchor_paths(&mut self, dir: &std::path::Path) {
         self.bed.from = anchor(dir, &self.bed.from);
         if let Some(m) = &mut self.container.mesh {
+            *m = anchor(dir, m);
+        }
+        if let Some(m) = &mut self.projectile.mesh {
             *m = anchor(dir, m);
         }
     }
@@ -787,7 +821,8 @@ impl Scenario {
                 "must be smaller than container.radius",
             );
         }
-        self.validate_mesh()
+        self.validate_mesh()?;
+        self.validate_projectile_mesh()
     }
 
     /// The container mesh's placement (its file is read when a run starts).
@@ -839,6 +874,70 @@ impl Scenario {
         {
             return bad(
                 "container.mesh_smooth_angle",
+                a,
+                "must be in [0, 90) degrees",
+            );
+        }
+        Ok(())
+    }
+
+    /// The projectile mesh's keys (its file is read when a run starts).
+    fn validate_projectile_mesh(&self) -> Result<(), ScenarioError> {
+        let p = &self.projectile;
+        let text = |key: &str, v: String, why: &str| {
+            Err(ScenarioError::BadValue {
+                key: key.into(),
+                value: v,
+                why: why.into(),
+            })
+        };
+        if p.mesh.as_deref() == Some("") {
+            return text(
+                "projectile.mesh",
+                "\"\"".into(),
+                "must name an STL file (leave the key out for the sphere)",
+            );
+        }
+        if p.mesh.is_none() {
+            for (key, set) in [
+                ("projectile.mesh_scale", p.mesh_scale.is_some()),
+                ("projectile.mesh_rotation", p.mesh_rotation.is_some()),
+                (
+                    "projectile.mesh_smooth_angle",
+                    p.mesh_smooth_angle.is_some(),
+                ),
+                ("projectile.vertex_radius", p.vertex_radius.is_some()),
+            ] {
+                if set {
+                    return text(
+                        key,
+                        "set".into(),
+                        "shapes projectile.mesh, which is not set",
+                    );
+                }
+            }
+            return Ok(());
+        }
+        if let Some(x) = p.mesh_scale {
+            pos("projectile.mesh_scale", x)?;
+        }
+        if let Some(x) = p.vertex_radius {
+            pos("projectile.vertex_radius", x)?;
+        }
+        if let Some(v) = p.mesh_rotation
+            && v.iter().any(|x| !x.is_finite())
+        {
+            return text(
+                "projectile.mesh_rotation",
+                format!("{v:?}"),
+                "must be three finite numbers",
+            );
+        }
+        if let Some(a) = p.mesh_smooth_angle
+            && !(0.0..90.0).contains(&a)
+        {
+            return bad(
+                "projectile.mesh_smooth_angle",
                 a,
                 "must be in [0, 90) degrees",
             );
@@ -1578,6 +1677,21 @@ impl Scenario {
             },
             container_mesh: self.mesh_placement(),
         }
+    }
+
+    /// `projectile.mesh` and its shaping, with the file's content hash (None: the sphere).
+    pub fn projectile_mesh(&self) -> Option<crate::setup::meshes::BodyMesh> {
+        let p = &self.projectile;
+        let path = p.mesh.as_deref().filter(|p| !p.is_empty())?;
+        Some(crate::setup::meshes::BodyMesh {
+            path: path.to_string(),
+            fnv1a: crate::setup::lammps::content_hash(std::path::Path::new(path))
+                .unwrap_or_else(|e| e.to_string()),
+            scale: p.mesh_scale.unwrap_or(1.0),
+            rotation: p.mesh_rotation.unwrap_or([0.0; 3]),
+            smooth_angle: p.mesh_smooth_angle.unwrap_or(0.0),
+            vertex_radius: p.vertex_radius.unwrap_or(0.5 * self.particles.diameter_min),
+        })
     }
 
     /// `container.mesh` and its placement, with the file's content hash (None: the analytic

@@ -70,6 +70,9 @@ pub fn physics_key(s: &Scenario, pour: Pour) -> String {
     if let Some(h) = crate::setup::mesh_input::container_hash(s) {
         key += &format!("\n# container.mesh fnv1a {h}\n");
     }
+    if let Some(h) = crate::setup::mesh_input::projectile_hash(s) {
+        key += &format!("\n# projectile.mesh fnv1a {h}\n");
+    }
     key
 }
 

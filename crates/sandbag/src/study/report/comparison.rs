@@ -1394,6 +1394,9 @@ pub(crate) mod tests {
             projectile_vz_m_s: vz,
             kinetic_energy_j: 0.0,
             container_force_n: 30.0,
+            projectile_bottom_m: f64::NAN,
+            projectile_orientation: [f64::NAN; 4],
+            projectile_omega_rad_s: [f64::NAN; 3],
             energy: None,
         };
         let window = crate::run::drop::RunEnd::Window { duration_s: 0.05 };

@@ -720,6 +720,9 @@ mod tests {
                     projectile_vz_m_s: -5.0 * (1.0 - s),
                     kinetic_energy_j: 4.6 * (1.0 - s),
                     container_force_n: f.max(0.0),
+                    projectile_bottom_m: f64::NAN,
+                    projectile_orientation: [f64::NAN; 4],
+                    projectile_omega_rad_s: [f64::NAN; 3],
                     energy: None,
                 }
             })
