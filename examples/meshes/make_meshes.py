@@ -7,6 +7,8 @@
                         with its bottom as a fan of N triangles; open at the top
   cube.stl              a cube of 1 cm side about the origin (a projectile's shape, scaled)
   cone.stl              a cone of base radius and height 1, apex at the origin, 64 facets
+  icosphere-N.stl       a sphere of radius 1 about the origin as N triangles (an icosahedron
+                        subdivided, its vertices on the sphere): 80, 320, 1280
 
 python3 examples/meshes/make_meshes.py [folder]    (default: the script's folder)
 """
@@ -65,6 +67,28 @@ def cone(n):
     return tris
 
 
+def icosphere(levels):
+    t = (1.0 + 5.0 ** 0.5) / 2.0
+    v = [(-1, t, 0), (1, t, 0), (-1, -t, 0), (1, -t, 0), (0, -1, t), (0, 1, t),
+         (0, -1, -t), (0, 1, -t), (t, 0, -1), (t, 0, 1), (-t, 0, -1), (-t, 0, 1)]
+    unit = lambda p: tuple(x / math.sqrt(sum(y * y for y in p)) for x in p)
+    v = [unit(p) for p in v]
+    f = [(0, 11, 5), (0, 5, 1), (0, 1, 7), (0, 7, 10), (0, 10, 11), (1, 5, 9), (5, 11, 4),
+         (11, 10, 2), (10, 7, 6), (7, 1, 8), (3, 9, 4), (3, 4, 2), (3, 2, 6), (3, 6, 8),
+         (3, 8, 9), (4, 9, 5), (2, 4, 11), (6, 2, 10), (8, 6, 7), (9, 8, 1)]
+    for _ in range(levels):
+        mid = {}
+        def m(a, b):
+            key = (min(a, b), max(a, b))
+            if key not in mid:
+                v.append(unit(tuple((x + y) / 2 for x, y in zip(v[a], v[b]))))
+                mid[key] = len(v) - 1
+            return mid[key]
+        f = [g for a, b, c in f for g in ((a, m(a, b), m(c, a)), (b, m(b, c), m(a, b)),
+                                          (c, m(c, a), m(b, c)), (m(a, b), m(b, c), m(c, a)))]
+    return [(v[a], v[b], v[c]) for a, b, c in f]
+
+
 if __name__ == "__main__":
     out = sys.argv[1] if len(sys.argv) > 1 else os.path.dirname(os.path.abspath(__file__))
     write(os.path.join(out, "box.stl"), box(0.095, 0.30), "box")
@@ -72,3 +96,6 @@ if __name__ == "__main__":
         write(os.path.join(out, f"cylinder-{n}.stl"), cylinder(n, 0.095, 0.30), f"cylinder{n}")
     write(os.path.join(out, "cube.stl"), cube(0.01), "cube")
     write(os.path.join(out, "cone.stl"), cone(64), "cone")
+    for levels in (1, 2, 3):
+        n = 20 * 4 ** levels
+        write(os.path.join(out, f"icosphere-{n}.stl"), icosphere(levels), f"icosphere{n}")

@@ -104,7 +104,9 @@ class Run:
             the plate, m), ``projectile_vz_m_s`` (m/s), ``kinetic_energy_J`` (J),
             ``container_force_N`` (plate plus cylinder wall, N); with ``output.energy_budget``
             the budget's columns too (``damping_J``, ``friction_J``, ``residual_J``, ...:
-            docs/usage.md).
+            docs/usage.md); then the projectile's lowest point ``projectile_bottom_m`` (m),
+            its orientation ``projectile_qw`` ... ``projectile_qz`` (a quaternion from its own
+            frame to the world's) and spin ``projectile_wx_rad_s`` ... (rad/s).
         summary: ``summary.json`` as a dict (peak force in N, times in s, lengths in m, the
             bed's statistics, the stage times).
         scenario: the run's resolved scenario (``scenario.toml``) as a dict of sections.

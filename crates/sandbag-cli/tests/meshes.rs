@@ -401,3 +401,120 @@ fn a_cone_falls_into_a_bed_apex_first_and_its_run_keeps_its_bits_across_threads(
     assert!(last.projectile_vz_m_s > rows[0].projectile_vz_m_s);
     assert!(rows.iter().any(|r| r.projectile_force_n > 0.0));
 }
+
+/// An ASCII STL of the square [-h, h]^2 at height z, normal up.
+fn square_stl(h: f64, z: f64) -> String {
+    let c = [[-h, -h], [h, -h], [h, h], [-h, h]];
+    let mut out = String::from("solid s\n");
+    for t in [[0, 1, 2], [0, 2, 3]] {
+        out += "facet normal 0 0 1\nouter loop\n";
+        for i in t {
+            out += &format!("vertex {} {} {z}\n", c[i][0], c[i][1]);
+        }
+        out += "endloop\nendfacet\n";
+    }
+    out + "endsolid s\n"
+}
+
+#[test]
+fn a_named_mesh_takes_the_projectiles_blow_and_its_columns_carry_the_impulse() {
+    let t = tempfile::tempdir().unwrap();
+    std::fs::write(t.path().join("anvil.stl"), square_stl(0.05, 0.0)).unwrap();
+    // The anvil 1 cm above the plate, named in a scenario file (its path read against it).
+    let scenario = t.path().join("anvil.toml");
+    std::fs::write(
+        &scenario,
+        "[bed]\nthickness = 0.0\n\n[[meshes]]\nname = \"anvil\"\nfile = \"anvil.stl\"\noffset = [0.0, 0.0, 0.01]\nfriction = 0.3\n",
+    )
+    .unwrap();
+    let dir = t.path().join("run");
+    let out = sandbag(t.path())
+        .args(["run", "--quiet", "--out"])
+        .arg(&dir)
+        .arg(&scenario)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
+    let head: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| head.iter().position(|h| *h == name).unwrap();
+    let (fz, tx, t_s, vz) = (
+        col("anvil_fz_N"),
+        col("anvil_tx_N_m"),
+        col("time_s"),
+        col("projectile_vz_m_s"),
+    );
+    let rows: Vec<Vec<f64>> = (text.lines().skip(1))
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    // The plate below it felt nothing; the anvil took the blow.
+    let plate = col("bottom_force_N");
+    assert!(rows.iter().all(|r| r[plate] == 0.0));
+    let peak = rows.iter().map(|r| -r[fz]).fold(0.0, f64::max);
+    assert!(peak > 5000.0, "anvil's peak {peak} N");
+    // Its force over the samples is the projectile's change of momentum less its weight's
+    // (0.3 kg, g = 9.81): the columns are each sample's mean.
+    let dt = rows[1][t_s] - rows[0][t_s];
+    let impulse: f64 = rows[1..].iter().map(|r| -r[fz] * dt).sum();
+    let (first, last) = (&rows[0], rows.last().unwrap());
+    let change = 0.3 * (last[vz] - first[vz]) + 0.3 * 9.81 * (last[t_s] - first[t_s]);
+    assert!(
+        (impulse / change - 1.0).abs() < 1e-5,
+        "impulse {impulse} N s, momentum {change} N s"
+    );
+    // Struck on the axis, 1 cm up: no torque about the origin worth the name.
+    assert!(rows.iter().all(|r| r[tx].abs() < 1e-9 * peak));
+}
+
+#[test]
+fn a_named_mesh_with_a_bad_key_name_or_file_is_refused_by_name() {
+    let t = tempfile::tempdir().unwrap();
+    std::fs::write(t.path().join("a.stl"), square_stl(0.05, 0.01)).unwrap();
+    let cases = [
+        (
+            "name = \"a\"\nfil = \"a.stl\"\n",
+            vec!["meshes[0].fil", "not a key"],
+        ),
+        (
+            "name = \"a b\"\nfile = \"a.stl\"\n",
+            vec!["meshes[0].name", "a b"],
+        ),
+        (
+            "name = \"a\"\nfile = \"nowhere.stl\"\n",
+            vec!["\"a\"", "nowhere.stl"],
+        ),
+        (
+            "name = \"a\"\nfile = \"a.stl\"\nscale = -2\n",
+            vec!["meshes[0].scale", "-2"],
+        ),
+        (
+            "name = \"a\"\nfile = \"a.stl\"\nvelocity = [0, 1]\n",
+            vec!["meshes[0].velocity"],
+        ),
+        (
+            "name = \"a\"\nfile = \"a.stl\"\n\n[[meshes]]\nname = \"a\"\nfile = \"a.stl\"\n",
+            vec!["meshes[1].name", "earlier mesh"],
+        ),
+    ];
+    for (i, (table, what)) in cases.iter().enumerate() {
+        let f = t.path().join(format!("s{i}.toml"));
+        std::fs::write(&f, format!("[bed]\nthickness = 0.0\n\n[[meshes]]\n{table}")).unwrap();
+        let dir = t.path().join(format!("out{i}"));
+        let out = sandbag(t.path())
+            .args(["run", "--quiet", "--out"])
+            .arg(&dir)
+            .arg(&f)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{table}: {err}");
+        for w in what {
+            assert!(err.contains(w), "{table}: {err} lacks {w:?}");
+        }
+        assert!(!dir.join("summary.json").exists(), "{table} wrote a run");
+    }
+}

@@ -396,6 +396,7 @@ fn run_here(s: &Scenario, dir: &Path, cache: Option<&Path>, hooks: &Hooks) -> Re
     s.check_resources()?;
     // The meshes read and checked before minutes of bed preparation, not after.
     crate::setup::mesh_input::container(s).map_err(Error::Input)?;
+    crate::setup::mesh_input::named(s).map_err(Error::Input)?;
     if let Some(m) = s.projectile_mesh() {
         let mesh = m.load().map_err(Error::Input)?;
         dem::Body::of_mesh(

@@ -376,7 +376,26 @@ impl World {
         // The body against the walls, by the grains' rule: through one, or overlapping it by
         // more than `max_overlap` of its radius.
         // (A mesh body by its vertices' spheres.)
+        let own = self.body_mesh();
         for (c, r) in self.state.body.iter().flat_map(Body::wall_spheres) {
+            for m in (0..self.state.meshes.len()).filter(|&m| Some(m) != own) {
+                let w = self.state.walls.len() + m;
+                let mut deepest = 0.0f64;
+                self.visit_mesh(m, None, (c, r), 0, &[], &mut |t, _| {
+                    deepest = deepest.max(t.delta)
+                });
+                if deepest > max_overlap * r {
+                    return Err(fail(
+                        None,
+                        c,
+                        format!(
+                            "the body overlaps wall {w} (mesh {:?}) by {:.1} % of its radius",
+                            self.state.meshes[m].name,
+                            100.0 * deepest / r
+                        ),
+                    ));
+                }
+            }
             for (w, wall) in self.state.walls.iter().enumerate() {
                 if wall.shape.passed(c, r) {
                     return Err(fail(None, c, format!("the body passed through wall {w}")));

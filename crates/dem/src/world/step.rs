@@ -17,8 +17,10 @@ pub struct StepEnd<'a> {
     /// The time after the step (s).
     pub time: f64,
     pub body: Option<&'a Body>,
-    /// Force received by each wall in the step (N).
+    /// Force received by each wall in the step (N), then by each mesh.
     pub wall_force: &'a [DVec3],
+    /// Torque about the origin received by each mesh (after the walls' zeros; N m).
+    pub wall_torque: &'a [DVec3],
 }
 
 impl World {
@@ -59,6 +61,7 @@ impl World {
                 time: self.state.time,
                 body: self.state.body.as_ref(),
                 wall_force: &self.state.wall_force,
+                wall_torque: &self.state.wall_torque,
             });
             if left > 0 {
                 self.body_kick_and_drift();

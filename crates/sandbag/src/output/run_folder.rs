@@ -126,8 +126,17 @@ pub fn timeseries_csv(r: &DropResult) -> String {
         out.push(',');
         out.push_str(c);
     }
+    // The `[[meshes]]`' force and torque, where every sample has them.
+    let meshes = r.mesh_rows.len() == r.samples.len() && !r.meshes.is_empty();
+    if meshes {
+        for m in &r.meshes {
+            for c in ["fx_N", "fy_N", "fz_N", "tx_N_m", "ty_N_m", "tz_N_m"] {
+                let _ = write!(out, ",{m}_{c}");
+            }
+        }
+    }
     out.push('\n');
-    for s in &r.samples {
+    for (i, s) in r.samples.iter().enumerate() {
         let _ = write!(
             out,
             "{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e}",
@@ -157,6 +166,11 @@ pub fn timeseries_csv(r: &DropResult) -> String {
             w[2],
         ] {
             let _ = write!(out, ",{x:.9e}");
+        }
+        if meshes {
+            for x in r.mesh_rows[i].iter().flatten() {
+                let _ = write!(out, ",{x:.9e}");
+            }
         }
         out.push('\n');
     }

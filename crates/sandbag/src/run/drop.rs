@@ -110,6 +110,10 @@ pub struct DropResult {
     pub snapshots: Vec<Snapshot>,
     /// Where the energy went (`output.energy_budget`).
     pub energy: Option<EnergySummary>,
+    /// The `[[meshes]]`' names, and per sample each one's force and torque about the origin
+    /// (N, N m), means over the sample's steps.
+    pub meshes: Vec<String>,
+    pub mesh_rows: Vec<Vec<[f64; 6]>>,
 }
 
 /// Steps between two health checks of the world (NaN, grains through walls, deep overlaps).
@@ -184,6 +188,10 @@ pub struct Impact {
     /// (rebuilt from them after a resume).
     #[serde(skip)]
     rebound: ReboundWatch,
+    /// The `[[meshes]]`: name and index among the world's walls and meshes; each sample's
+    /// means of their force and torque (`DropResult::mesh_rows`).
+    meshes: Vec<(String, usize)>,
+    mesh_rows: Vec<Vec<[f64; 6]>>,
 }
 
 pub use crate::run::end::{REBOUND_FORCE_FRACTION, RunEnd};
@@ -302,6 +310,13 @@ impl Impact {
             holds_the_bed(s, m, &pos, &bed.radius)?;
         }
         let mut w = world_of_in(&spec, bed, s.material.friction, meshes.as_ref())?;
+        // The user's own walls, after the container's, before a mesh projectile's surface.
+        let mut named = Vec::new();
+        for m in crate::setup::mesh_input::named(s).map_err(DropError::Container)? {
+            let name = m.name.clone();
+            let at = w.add_mesh(m)?;
+            named.push((name, w.walls().len() + at));
+        }
         let dt = w.dt();
         let g = s.run.gravity;
         let rb = 0.5 * s.projectile.diameter;
@@ -365,6 +380,17 @@ impl Impact {
                 top + below
             }
         };
+        // Above the user's meshes too, where they lie under the projectile below its release.
+        let footprint = shape.as_ref().map_or(rb, |b| b.radius);
+        let touch = (named.iter())
+            .map(|(_, at)| &w.meshes()[at - w.walls().len()])
+            .filter_map(|m| {
+                let (lo, hi) = m.mesh.bounds();
+                let under =
+                    lo.x < footprint && hi.x > -footprint && lo.y < footprint && hi.y > -footprint;
+                (under && hi.z + below < z_release).then_some(hi.z + below)
+            })
+            .fold(touch, f64::max);
         let z_start = (touch + START_GAP).min(z_release);
         let v0 = s.projectile.speed;
         let v_start = (v0 * v0 + 2.0 * g * (z_release - z_start)).sqrt();
@@ -409,6 +435,8 @@ impl Impact {
             energy_start,
             kinetic_start,
             rebound: ReboundWatch::default(),
+            meshes: named,
+            mesh_rows: Vec::new(),
             world: w,
             samples: Vec::new(),
             contact_time: f64::NAN,
@@ -461,7 +489,15 @@ impl Impact {
             let (contact_time, impact_speed) = (&mut self.contact_time, &mut self.impact_speed);
             let (crater, min_bottom, surface) =
                 (&mut self.crater, &mut self.min_bottom, self.surface);
+            let mut sums = vec![[0.0f64; 6]; self.meshes.len()];
+            let named = &self.meshes;
             w.run_watching(per_sample, |end| {
+                for ((_, at), sum) in named.iter().zip(&mut sums) {
+                    let (f, t) = (end.wall_force[*at], end.wall_torque[*at]);
+                    for (x, v) in sum.iter_mut().zip([f.x, f.y, f.z, t.x, t.y, t.z]) {
+                        *x += v;
+                    }
+                }
                 let b = end.body.expect("body set");
                 let contact = (b.force - DVec3::new(0.0, 0.0, -weight)).length();
                 if contact > 0.0 && contact_time.is_nan() {
@@ -476,6 +512,11 @@ impl Impact {
                 *crater = crater.max(surface - bottom);
                 *min_bottom = min_bottom.min(bottom);
             });
+            if !self.meshes.is_empty() {
+                let n = per_sample as f64;
+                self.mesh_rows
+                    .push(sums.iter().map(|r| r.map(|x| x / n)).collect());
+            }
             let b = w.body().expect("body set");
             // Once per sample (a pass over every grain): the sample's total and the rest test.
             let grains_energy = w.particles().kinetic_energy();
@@ -725,6 +766,8 @@ impl Impact {
             particle_steps: self.particle_steps_before,
             samples: self.samples.clone(),
             snapshots: self.snap_plan.iter().filter_map(|x| x.2.clone()).collect(),
+            meshes: self.meshes.iter().map(|m| m.0.clone()).collect(),
+            mesh_rows: self.mesh_rows.clone(),
             energy: self.budget_start.as_ref().and_then(|b0| {
                 let rows: Vec<EnergyRow> = self.samples.iter().filter_map(|x| x.energy).collect();
                 EnergySummary::new(b0.kinetic(), b0.stored(), &rows)

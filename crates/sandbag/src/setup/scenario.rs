@@ -20,6 +20,45 @@ pub struct Scenario {
     pub projectile: Projectile,
     pub run: Run,
     pub output: Output,
+    /// Walls of the user's own (`[[meshes]]`): each a named STL mesh, fixed or moving at a
+    /// prescribed velocity during the drop, its force and torque in `timeseries.csv`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub meshes: Vec<NamedMesh>,
+}
+
+/// One `[[meshes]]` table: a wall made of a mesh, with a name its columns carry.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NamedMesh {
+    /// Letters, digits, `_` and `-`: its columns are `<name>_fx_N` ... in `timeseries.csv`.
+    pub name: String,
+    /// An STL file (binary or ASCII), read against the folder of the file that names it.
+    pub file: String,
+    /// The file's unit in m; then degrees about x, y, z (fixed axes); then metres.
+    pub scale: f64,
+    pub rotation: [f64; 3],
+    pub offset: [f64; 3],
+    /// Friction with the grains.
+    pub friction: f64,
+    /// Its prescribed velocity (m/s) from the drop's start (zero: fixed).
+    pub velocity: [f64; 3],
+    /// Degrees within which two of its contacts' normals are one contact.
+    pub smooth_angle: f64,
+}
+
+impl Default for NamedMesh {
+    fn default() -> Self {
+        Self {
+            name: String::new(),
+            file: String::new(),
+            scale: 1.0,
+            rotation: [0.0; 3],
+            offset: [0.0; 3],
+            friction: 0.15,
+            velocity: [0.0; 3],
+            smooth_angle: 0.0,
+        }
+    }
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -611,6 +650,9 @@ impl Scenario {
         if let Some(m) = &mut self.projectile.mesh {
             *m = anchor(dir, m);
         }
+        for m in &mut self.meshes {
+            m.file = anchor(dir, &m.file);
+        }
     }
 
     /// Every dotted key of a scenario.
@@ -636,6 +678,7 @@ impl Scenario {
             .parse()
             .map_err(|e: toml::de::Error| ScenarioError::Toml(e.to_string()))?;
         let mut merged = base.to_table();
+        let mut meshes = None;
         for (sec, v) in table {
             match v {
                 toml::Value::Table(inner) => {
@@ -643,10 +686,16 @@ impl Scenario {
                         merged = set_in(merged, &format!("{sec}.{k}"), v)?;
                     }
                 }
+                toml::Value::Array(list) if sec == "meshes" => meshes = Some(named_meshes(list)?),
                 _ => return Err(unknown(&sec)),
             }
         }
-        Self::from_table(merged)
+        let mut s = Self::from_table(merged)?;
+        if let Some(m) = meshes {
+            // A file's `[[meshes]]` replace the base's.
+            s.meshes = m;
+        }
+        Ok(s)
     }
 
     /// Apply `key=value` overrides (value in TOML syntax; a bare word is taken as a string).
@@ -822,7 +871,72 @@ impl Scenario {
             );
         }
         self.validate_mesh()?;
-        self.validate_projectile_mesh()
+        self.validate_projectile_mesh()?;
+        self.validate_named_meshes()
+    }
+
+    /// The `[[meshes]]` tables' values (their files are read when a run starts).
+    fn validate_named_meshes(&self) -> Result<(), ScenarioError> {
+        let text = |key: String, v: String, why: &str| {
+            Err(ScenarioError::BadValue {
+                key,
+                value: v,
+                why: why.into(),
+            })
+        };
+        // The container's plate and wall, then these, then a mesh projectile's surface.
+        let room = dem::state::walls::MAX_WALLS - 3;
+        if self.meshes.len() > room {
+            return text(
+                "meshes".into(),
+                format!("{} tables", self.meshes.len()),
+                &format!(
+                    "at most {room} (the engine holds 8 walls and meshes, the container and a mesh projectile take 3)"
+                ),
+            );
+        }
+        for (i, m) in self.meshes.iter().enumerate() {
+            let key = |k: &str| format!("meshes[{i}].{k}");
+            let good = !m.name.is_empty()
+                && m.name.len() <= 64
+                && (m.name.chars()).all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
+            if !good {
+                return text(
+                    key("name"),
+                    format!("{:?}", m.name),
+                    "must be 1 to 64 letters, digits, '_' or '-' (it names the mesh's columns)",
+                );
+            }
+            if self.meshes[..i].iter().any(|o| o.name == m.name) {
+                return text(
+                    key("name"),
+                    format!("{:?}", m.name),
+                    "is the name of an earlier mesh",
+                );
+            }
+            if m.file.is_empty() {
+                return text(key("file"), "\"\"".into(), "must name an STL file");
+            }
+            pos(&key("scale"), m.scale)?;
+            nonneg(&key("friction"), m.friction)?;
+            for (k, v) in [
+                ("rotation", m.rotation),
+                ("offset", m.offset),
+                ("velocity", m.velocity),
+            ] {
+                if v.iter().any(|x| !x.is_finite()) {
+                    return text(key(k), format!("{v:?}"), "must be three finite numbers");
+                }
+            }
+            if !(0.0..90.0).contains(&m.smooth_angle) {
+                return bad(
+                    &key("smooth_angle"),
+                    m.smooth_angle,
+                    "must be in [0, 90) degrees",
+                );
+            }
+        }
+        Ok(())
     }
 
     /// The container mesh's placement (its file is read when a run starts).
@@ -1821,6 +1935,43 @@ pub fn memory_for(n: usize) -> Result<(), String> {
 
 /// MemAvailable from /proc/meminfo (Linux), else 16 GiB.
 pub(crate) use crate::files::available_memory_bytes;
+
+/// `[[meshes]]` tables read, each refused by its index and key when it does not fit.
+fn named_meshes(list: Vec<toml::Value>) -> Result<Vec<NamedMesh>, ScenarioError> {
+    list.into_iter()
+        .enumerate()
+        .map(|(i, v)| {
+            let toml::Value::Table(t) = v else {
+                return Err(ScenarioError::BadValue {
+                    key: format!("meshes[{i}]"),
+                    value: v.to_string(),
+                    why: "must be a table ([[meshes]] with name, file, ...)".into(),
+                });
+            };
+            // Each key alone on the defaults, so that the error names it.
+            let defaults = toml::Value::try_from(NamedMesh::default()).expect("serialises");
+            for (k, x) in &t {
+                let mut one = defaults.as_table().expect("a table").clone();
+                let known = one.contains_key(k);
+                one.insert(k.clone(), x.clone());
+                if let Err(e) = toml::Value::Table(one).try_into::<NamedMesh>() {
+                    return Err(ScenarioError::BadValue {
+                        key: format!("meshes[{i}].{k}"),
+                        value: x.to_string(),
+                        why: if known {
+                            e.message().to_string()
+                        } else {
+                            "is not a key of [[meshes]] (name, file, scale, rotation, offset, friction, velocity, smooth_angle)".into()
+                        },
+                    });
+                }
+            }
+            toml::Value::Table(t)
+                .try_into()
+                .map_err(|e: toml::de::Error| ScenarioError::Toml(e.to_string()))
+        })
+        .collect()
+}
 
 fn unknown(key: &str) -> ScenarioError {
     let keys = Scenario::keys();

@@ -73,6 +73,13 @@ pub fn physics_key(s: &Scenario, pour: Pour) -> String {
     if let Some(h) = crate::setup::mesh_input::projectile_hash(s) {
         key += &format!("\n# projectile.mesh fnv1a {h}\n");
     }
+    for (m, h) in s
+        .meshes
+        .iter()
+        .zip(crate::setup::mesh_input::named_hashes(s))
+    {
+        key += &format!("\n# meshes {:?} fnv1a {h}\n", m.name);
+    }
     key
 }
 
