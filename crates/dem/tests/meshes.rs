@@ -32,22 +32,8 @@ fn square(h: f64) -> TriMesh {
 
 /// The box [0, s]^3 as 12 triangles, normals out.
 fn cube(s: f64) -> TriMesh {
-    let v: Vec<DVec3> = (0..8)
-        .map(|i| s * DVec3::new((i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64))
-        .collect();
-    let quads = [
-        [0, 2, 3, 1],
-        [4, 5, 7, 6],
-        [0, 1, 5, 4],
-        [2, 6, 7, 3],
-        [0, 4, 6, 2],
-        [1, 3, 7, 5],
-    ];
-    let tris = quads
-        .iter()
-        .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
-        .collect();
-    TriMesh::new(v, tris).unwrap()
+    let h = 0.5 * s;
+    common::cuboid(h, h, h, dem::DQuat::IDENTITY, DVec3::splat(h))
 }
 
 /// One grain at `x` with velocity `v` against the surface `add` puts in a fresh world.

@@ -5,32 +5,9 @@
 //! the same across threads and a write/read of the world.
 
 mod common;
-use common::{Rng, paper_config, projectile_material};
+use common::{Rng, cuboid, paper_config, projectile_material};
 use dem::mesh::{MeshWall, TriMesh};
 use dem::{Body, DQuat, DVec3, World};
-
-/// The box [-a, a] x [-b, b] x [-c, c] as 12 triangles, normals out, turned by `q`, moved to `x`.
-fn cuboid(a: f64, b: f64, c: f64, q: DQuat, x: DVec3) -> TriMesh {
-    let v: Vec<DVec3> = (0..8)
-        .map(|i| {
-            let s = |bit: usize| if i >> bit & 1 == 1 { 1.0 } else { -1.0 };
-            q * DVec3::new(s(0) * a, s(1) * b, s(2) * c) + x
-        })
-        .collect();
-    let quads = [
-        [0, 2, 3, 1],
-        [4, 5, 7, 6],
-        [0, 1, 5, 4],
-        [2, 6, 7, 3],
-        [0, 4, 6, 2],
-        [1, 3, 7, 5],
-    ];
-    let tris = quads
-        .iter()
-        .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
-        .collect();
-    TriMesh::new(v, tris).unwrap()
-}
 
 fn world(gravity: DVec3, damping: f64) -> World {
     let mut c = paper_config(damping, 0.5);

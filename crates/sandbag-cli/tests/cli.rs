@@ -77,7 +77,7 @@ fn bare_plate_run_peaks_at_the_papers_13_46_kn_and_writes_the_run_folder() {
         assert!(dir.join(f).is_file(), "{f} missing");
     }
     let csv = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
-    assert!(csv.starts_with("time_s,bottom_force_N,projectile_force_N,projectile_z_m,projectile_vz_m_s,kinetic_energy_J,container_force_N\n"));
+    assert!(csv.starts_with("time_s,bottom_force_N,projectile_force_N,projectile_z_m,projectile_vz_m_s,kinetic_energy_J,container_force_N,projectile_bottom_m,projectile_qw,projectile_qx,projectile_qy,projectile_qz,projectile_wx_rad_s,projectile_wy_rad_s,projectile_wz_rad_s\n"));
     let max_csv = csv
         .lines()
         .skip(1)
@@ -2325,7 +2325,8 @@ fn the_energy_budget_closes_and_changes_no_force() {
     assert!(!plain.contains("energy: "), "{plain}");
     let csv = std::fs::read_to_string(on.join("timeseries.csv")).unwrap();
     let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
-    assert_eq!(header.len(), 21, "{header:?}");
+    // 7 columns, the budget's 14, the projectile's motion's 8.
+    assert_eq!(header.len(), 29, "{header:?}");
     let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
     let plain_csv = std::fs::read_to_string(off.join("timeseries.csv")).unwrap();
     assert_eq!(plain_csv.lines().next().unwrap().split(',').count(), 7);

@@ -212,6 +212,8 @@ fn a_bed_is_prepared_inside_a_mesh_box_and_measured_over_its_section() {
             "--quiet",
             "--set",
             "bed.thickness=0.01",
+            "--snapshots",
+            "0.01",
             "--set",
         ])
         .arg(format!("container.mesh={}", stl.display()))
@@ -232,6 +234,30 @@ fn a_bed_is_prepared_inside_a_mesh_box_and_measured_over_its_section() {
     // 0.06^2 m^2 x 1 cm at C0 over a grain of 4.5 mm mean diameter: about 350.
     assert!((250..450).contains(&n), "{n} grains");
     assert_eq!(s["bed_at_rest"], true);
+    // The bed at rest before the impact (the first sample): its weight on the box's bottom
+    // triangles, each triangle's force in the snapshot, sums to the plate force measured.
+    let snap = dir.join("snapshots");
+    let text = std::fs::read_to_string(snap.join("t_10_0000ms_triangles.csv")).unwrap();
+    let meta: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(snap.join("t_10_0000ms.json")).unwrap())
+            .unwrap();
+    let plate = meta["bottom_force_N"].as_f64().unwrap();
+    let mut on_bottom = 0.0;
+    let mut triangles = 0;
+    for line in text.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        if f[1] == "plate" {
+            on_bottom -= f[5].parse::<f64>().unwrap();
+            triangles += 1;
+            let pressure: f64 = f[7].parse().unwrap();
+            assert!(pressure > 0.0, "{line}");
+        }
+    }
+    assert!(triangles >= 1, "{text}");
+    assert!(
+        (on_bottom / plate - 1.0).abs() < 0.01,
+        "the bottom's triangles bear {on_bottom} N, the plate force is {plate} N"
+    );
 }
 
 /// An ASCII STL of the tetrahedron (0,0,0), (s,0,0), (0,s,0), (0,0,s), normals out (or in).
@@ -284,12 +310,12 @@ fn a_mesh_projectile_lands_flat_on_the_bare_plate_without_turning_and_records_it
     // Its bottom is the lowest vertex: 2 cm below its centre while it flies.
     let first = &rows[0];
     assert!((first.projectile_z_m - first.projectile_bottom_m - 0.02).abs() < 1e-9);
-    // Its surface in every VTK frame, for ParaView, listed in the index.
+    // Its surface in every VTK frame (with the box's, if any), for ParaView, in the index.
     let frames: Vec<_> = std::fs::read_dir(dir.join("vtk"))
         .unwrap()
         .flatten()
         .map(|e| e.file_name().to_string_lossy().into_owned())
-        .filter(|n| n.ends_with("_projectile.vtp"))
+        .filter(|n| n.ends_with("_meshes.vtp"))
         .collect();
     assert!(!frames.is_empty());
     let pvd = std::fs::read_to_string(dir.join("vtk/run.pvd")).unwrap();

@@ -108,15 +108,6 @@ impl Body {
             .map(|v| v.length())
             .fold(0.0, f64::max);
         Ok(Self {
-            pos: unit.centre,
-            vel,
-            omega: DVec3::ZERO,
-            radius,
-            mass,
-            force: DVec3::ZERO,
-            torque: DVec3::ZERO,
-            friction_grain: friction.0,
-            friction_wall: friction.1,
             orientation: q,
             shape: Some(MeshShape {
                 local,
@@ -125,6 +116,7 @@ impl Body {
                 vertex_radius,
                 smooth_angle: 0.0,
             }),
+            ..Self::sphere(unit.centre, vel, radius, mass, friction)
         })
     }
 

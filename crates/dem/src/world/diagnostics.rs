@@ -57,6 +57,9 @@ pub struct Contact {
     pub tangential_force: DVec3,
     /// Overlap (m).
     pub overlap: f64,
+    /// The triangle of the mesh it lies on (a contact with a mesh wall or a mesh body).
+    #[serde(default)]
+    pub triangle: Option<u32>,
 }
 
 /// The other side of a contact seen by the visitor (grains by index).
@@ -83,6 +86,9 @@ pub(crate) struct Seen<'a> {
     pub rolling: DVec3,
     /// Pair k's force of the last evaluation, where recorded.
     pub recorded: Option<(DVec3, DVec3)>,
+    /// The mesh's triangle it lies on (a mesh's contact; for an edge or vertex, the lowest
+    /// triangle that has it).
+    pub tri: Option<u32>,
 }
 
 impl Seen<'_> {
@@ -160,6 +166,7 @@ impl World {
                     let o = self.work.out[k];
                     (o.force, o.lever)
                 }),
+                tri: None,
             });
         }
         for k in 0..p.len() {
@@ -176,6 +183,7 @@ impl World {
                         tangential: spring(&self.state.wall_hist, s),
                         rolling: spring(&self.state.wall_roll, s),
                         recorded: None,
+                        tri: None,
                     });
                 }
             }
@@ -218,6 +226,7 @@ impl World {
                             tangential: spring(&self.state.wall_hist, base + s),
                             rolling: spring(&self.state.wall_roll, base + s),
                             recorded: None,
+                            tri: Some(t.tri),
                         })
                     },
                 );
@@ -242,6 +251,7 @@ impl World {
                     tangential: spring(&bl.hist, m),
                     rolling: spring(&bl.roll, m),
                     recorded: None,
+                    tri: None,
                 });
             }
         }
@@ -266,6 +276,7 @@ impl World {
                         tangential: spring(&bl.wall_hist, run + wi),
                         rolling: spring(&bl.wall_roll, run + wi),
                         recorded: None,
+                        tri: None,
                     });
                 }
             }
@@ -290,6 +301,7 @@ impl World {
                         tangential: spring(&bl.wall_hist, base + s),
                         rolling: spring(&bl.wall_roll, base + s),
                         recorded: None,
+                        tri: Some(t.tri),
                     })
                 });
             }
@@ -509,6 +521,7 @@ impl World {
                 normal_force: (-fn_).max(0.0),
                 tangential_force: f - fn_ * n,
                 overlap: s.delta(),
+                triangle: s.tri,
             });
         });
         out

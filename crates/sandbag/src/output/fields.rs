@@ -299,6 +299,7 @@ mod tests {
                         normal_force: above,
                         tangential_force: DVec3::ZERO,
                         overlap: 0.0,
+                        triangle: None,
                     });
                     id += 1;
                 }
@@ -311,6 +312,7 @@ mod tests {
             grains,
             body: None,
             contacts,
+            meshes: Vec::new(),
         }
     }
 

@@ -58,6 +58,26 @@ pub fn contacts_csv(snap: &Snapshot) -> String {
 
 /// The grain-grain normal forces and the plate contacts (x, y, |F_n|) of a contacts CSV
 /// written by `contacts_csv`.
+/// `<label>_triangles.csv`: every mesh triangle that bears a contact, with the force it
+/// receives (N), its contacts' normal forces (N) and that over its area (Pa). `wall`: its
+/// mesh's index among the walls and meshes (-1: the projectile's surface).
+pub fn triangles_csv(snap: &Snapshot) -> String {
+    let mut out = String::from("wall,mesh,triangle,fx_N,fy_N,fz_N,normal_N,pressure_Pa\n");
+    for m in &snap.meshes {
+        let pressure = m.pressure();
+        for (t, (f, n)) in m.force.iter().zip(&m.normal_force).enumerate() {
+            if *n > 0.0 || f.iter().any(|x| *x != 0.0) {
+                let _ = writeln!(
+                    out,
+                    "{},{},{t},{:.9e},{:.9e},{:.9e},{n:.9e},{:.9e}",
+                    m.wall, m.name, f[0], f[1], f[2], pressure[t]
+                );
+            }
+        }
+    }
+    out
+}
+
 pub fn read_contacts_csv(text: &str, plate: u32) -> (Vec<f64>, PlateForces) {
     let mut grain = Vec::new();
     let mut wall = Vec::new();
@@ -139,6 +159,9 @@ pub fn write_snapshots(dir: &Path, s: &Scenario, r: &DropResult) -> crate::Resul
                 names.push(format!("snapshots/{stem}_{fig}.{ext}"));
             }
         }
+        if !snap.meshes.is_empty() {
+            names.push(format!("snapshots/{stem}_triangles.csv"));
+        }
         let frame = format!("snapshot_{stem}");
         names.extend(
             (crate::output::vtk::frame_files(&frame, snap).iter()).map(|x| format!("vtk/{x}")),
@@ -157,6 +180,10 @@ pub fn write_snapshots(dir: &Path, s: &Scenario, r: &DropResult) -> crate::Resul
         std::fs::create_dir_all(&snap_dir).map_err(crate::Error::io(&snap_dir))?;
         let p = snap_dir.join(format!("{stem}_contacts.csv"));
         write_atomic(&p, contacts_csv(snap).as_bytes()).map_err(crate::Error::io(&p))?;
+        if !snap.meshes.is_empty() {
+            let p = snap_dir.join(format!("{stem}_triangles.csv"));
+            write_atomic(&p, triangles_csv(snap).as_bytes()).map_err(crate::Error::io(&p))?;
+        }
         let meta = json!({
             "label": snap.label,
             "time_s": snap.time_s,

@@ -256,17 +256,30 @@ pub fn container_vtp(radius: f64, height: f64, segments: usize) -> Vec<u8> {
 /// Meshes as one PolyData of triangles, each cell with its mesh's `wall` number (the
 /// container's plate 0, its wall 1, as `container_vtp` numbers them).
 pub fn meshes_vtp(meshes: &[(&dem::TriMesh, i64)]) -> Vec<u8> {
+    let parts: Vec<(Vec<[f64; 3]>, &[[u32; 3]], i64)> = (meshes.iter())
+        .map(|(m, id)| {
+            let v = m.vertices().iter().map(|v| v.to_array()).collect();
+            (v, m.triangles(), *id)
+        })
+        .collect();
+    triangles_vtp(parts.iter().map(|(v, t, id)| (&v[..], *t, *id)), vec![])
+}
+
+/// Triangles of several parts (vertices, corners' indices, the part's `wall` number) as one
+/// PolyData, with `more` cell arrays (one value per triangle, in the parts' order).
+fn triangles_vtp<'a>(
+    parts: impl Iterator<Item = (&'a [[f64; 3]], &'a [[u32; 3]], i64)>,
+    more: Vec<Array>,
+) -> Vec<u8> {
     let mut pts = Vec::new();
     let (mut conn, mut offs, mut part) = (Vec::new(), Vec::new(), Vec::new());
-    for (m, id) in meshes {
+    for (vertices, triangles, id) in parts {
         let base = (pts.len() / 3) as i64;
-        for v in m.vertices() {
-            pts.extend_from_slice(&v.to_array());
-        }
-        for t in m.triangles() {
+        pts.extend(vertices.iter().flatten());
+        for t in triangles {
             conn.extend(t.iter().map(|&i| base + i as i64));
             offs.push(conn.len() as i64);
-            part.push(*id);
+            part.push(id);
         }
     }
     polydata(
@@ -277,7 +290,9 @@ pub fn meshes_vtp(meshes: &[(&dem::TriMesh, i64)]) -> Vec<u8> {
             offsets: offs,
         },
         vec![],
-        vec![Array::i64("wall", part)],
+        std::iter::once(Array::i64("wall", part))
+            .chain(more)
+            .collect(),
     )
 }
 
@@ -296,46 +311,52 @@ pub fn pvd(entries: &[(f64, usize, String)]) -> String {
     s
 }
 
-/// A mesh projectile's surface as triangles, with its `velocity` at each vertex (the body's
-/// at that point).
-pub fn projectile_vtp(b: &crate::run::snapshot::BodyState) -> Option<Vec<u8>> {
-    let surface = b.surface.as_ref()?;
-    let pts: Vec<f64> = surface.vertices.iter().flatten().copied().collect();
-    let conn: Vec<i64> = (surface.triangles.iter().flatten())
-        .map(|&i| i as i64)
-        .collect();
-    let offs = (1..=surface.triangles.len() as i64)
-        .map(|k| 3 * k)
-        .collect();
-    Some(polydata(
-        pts,
-        Cells {
-            kind: "Polys",
-            connectivity: conn,
-            offsets: offs,
-        },
-        vec![],
-        vec![],
-    ))
+/// The world's meshes where they are (`Snapshot::meshes`) as triangles, with cell arrays
+/// `wall` (the index among walls and meshes; -1: the projectile), `force` (N, what the triangle
+/// receives) and `pressure` (Pa: its contacts' normal forces over its area): a pressure map on
+/// any wall, for ParaView.
+pub fn snapshot_meshes_vtp(s: &Snapshot) -> Option<Vec<u8>> {
+    if s.meshes.is_empty() {
+        return None;
+    }
+    let bytes = triangles_vtp(
+        (s.meshes.iter()).map(|m| (&m.vertices[..], &m.triangles[..], m.wall)),
+        vec![
+            Array::f64(
+                "force",
+                3,
+                s.meshes
+                    .iter()
+                    .flat_map(|m| m.force.iter().flatten().copied())
+                    .collect(),
+            ),
+            Array::f64(
+                "pressure",
+                1,
+                s.meshes.iter().flat_map(|m| m.pressure()).collect(),
+            ),
+        ],
+    );
+    Some(bytes)
 }
 
-/// The files one frame writes (relative to `dir`): grains, contacts and, for a mesh
-/// projectile, its surface.
+/// The files one frame writes (relative to `dir`): grains, contacts and, where the world has
+/// meshes, the meshes where they are with their triangles' forces.
 pub fn frame_files(stem: &str, s: &Snapshot) -> Vec<String> {
     let mut out = vec![format!("{stem}.vtp"), format!("{stem}_contacts.vtp")];
-    if s.body.as_ref().is_some_and(|b| b.surface.is_some()) {
-        out.push(format!("{stem}_projectile.vtp"));
+    if !s.meshes.is_empty() {
+        out.push(format!("{stem}_meshes.vtp"));
     }
     out
 }
 
-/// Write one frame into `dir` (`frame_files`): `<stem>.vtp`, `<stem>_contacts.vtp` and a mesh
-/// projectile's `<stem>_projectile.vtp`.
+/// Write one frame into `dir` (`frame_files`): `<stem>.vtp`, `<stem>_contacts.vtp` and the
+/// meshes' `<stem>_meshes.vtp`.
 pub fn write_frame(dir: &Path, stem: &str, s: &Snapshot) -> std::io::Result<()> {
     crate::files::write_atomic(&dir.join(format!("{stem}.vtp")), &particles_vtp(s))?;
     crate::files::write_atomic(&dir.join(format!("{stem}_contacts.vtp")), &contacts_vtp(s))?;
-    if let Some(bytes) = s.body.as_ref().and_then(projectile_vtp) {
-        crate::files::write_atomic(&dir.join(format!("{stem}_projectile.vtp")), &bytes)?;
+    if let Some(bytes) = snapshot_meshes_vtp(s) {
+        crate::files::write_atomic(&dir.join(format!("{stem}_meshes.vtp")), &bytes)?;
     }
     Ok(())
 }
@@ -350,7 +371,7 @@ pub fn write_index(dir: &Path, frames: &[(f64, String)]) -> std::io::Result<()> 
         entries.push((*t, 0, format!("{stem}.vtp")));
         entries.push((*t, 1, format!("{stem}_contacts.vtp")));
         entries.push((*t, 2, "container.vtp".to_string()));
-        let surface = format!("{stem}_projectile.vtp");
+        let surface = format!("{stem}_meshes.vtp");
         if dir.join(&surface).is_file() {
             entries.push((*t, 3, surface));
         }

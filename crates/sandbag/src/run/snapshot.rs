@@ -21,16 +21,33 @@ pub struct BodyState {
     pub vel: [f64; 3],
     pub radius: f64,
     pub force: [f64; 3],
-    /// A mesh projectile's surface where it is (None: the sphere).
-    #[serde(default)]
-    pub surface: Option<Surface>,
 }
 
-/// Triangles: their corners' indices into the vertices (m).
+/// A mesh of the world where it is (a moving one, a mesh projectile's surface), with the force
+/// on each of its triangles: the sum of its contacts', each on the triangle it lies on (an
+/// edge's or a vertex's on the lowest triangle that has it).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Surface {
+pub struct MeshState {
+    /// Its index among the world's walls and meshes; -1: the projectile's surface.
+    pub wall: i64,
+    pub name: String,
     pub vertices: Vec<[f64; 3]>,
     pub triangles: Vec<[u32; 3]>,
+    /// Per triangle: the force it receives (N) and the sum of its contacts' normal forces (N).
+    pub force: Vec<[f64; 3]>,
+    pub normal_force: Vec<f64>,
+}
+
+impl MeshState {
+    /// Per triangle, the normal force over its area (Pa).
+    pub fn pressure(&self) -> Vec<f64> {
+        (self.triangles.iter().zip(&self.normal_force))
+            .map(|(t, f)| {
+                let [a, b, c] = t.map(|i| glam::DVec3::from_array(self.vertices[i as usize]));
+                f / (0.5 * (b - a).cross(c - a).length())
+            })
+            .collect()
+    }
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -44,11 +61,15 @@ pub struct Snapshot {
     pub grains: Grains,
     pub body: Option<BodyState>,
     pub contacts: Vec<Contact>,
+    /// The world's meshes (the container's, `[[meshes]]`, a mesh projectile's) where they are.
+    #[serde(default)]
+    pub meshes: Vec<MeshState>,
 }
 
 /// The state of `w` now, with every contact.
 pub fn take(w: &World, label: String, time_s: f64, bottom_force_n: f64) -> Snapshot {
     let p = w.particles();
+    let contacts = w.contacts();
     let a = |v: &[DVec3]| v.iter().map(|x| x.to_array()).collect::<Vec<_>>();
     Snapshot {
         label,
@@ -66,16 +87,49 @@ pub fn take(w: &World, label: String, time_s: f64, bottom_force_n: f64) -> Snaps
             vel: b.vel.to_array(),
             radius: b.radius,
             force: b.force.to_array(),
-            surface: w.body_mesh().map(|m| {
-                let mesh = &w.meshes()[m].mesh;
-                Surface {
-                    vertices: a(mesh.vertices()),
-                    triangles: mesh.triangles().to_vec(),
-                }
-            }),
         }),
-        contacts: w.contacts(),
+        meshes: mesh_states(w, &contacts),
+        contacts,
     }
+}
+
+/// Every mesh of `w` where it is, with its triangles' forces from `contacts`.
+fn mesh_states(w: &World, contacts: &[Contact]) -> Vec<MeshState> {
+    let walls = w.walls().len();
+    let own = w.body_mesh();
+    let mut out: Vec<MeshState> = (w.meshes().iter().enumerate())
+        .map(|(m, mw)| MeshState {
+            wall: if Some(m) == own {
+                -1
+            } else {
+                (walls + m) as i64
+            },
+            name: mw.name.clone(),
+            vertices: mw.mesh.vertices().iter().map(|v| v.to_array()).collect(),
+            triangles: mw.mesh.triangles().to_vec(),
+            force: vec![[0.0; 3]; mw.mesh.len()],
+            normal_force: vec![0.0; mw.mesh.len()],
+        })
+        .collect();
+    for c in contacts {
+        let m = match (c.b, c.triangle) {
+            (dem::Partner::Wall(w), Some(_)) if w as usize >= walls => w as usize - walls,
+            (dem::Partner::Body, Some(_)) => match own {
+                Some(m) => m,
+                None => continue,
+            },
+            _ => continue,
+        };
+        let t = c.triangle.expect("matched") as usize;
+        // The force on b: a's reversed (the normal runs from a to b).
+        let f = c.normal_force * c.normal - c.tangential_force;
+        let ms = &mut out[m];
+        for (x, v) in ms.force[t].iter_mut().zip(f.to_array()) {
+            *x += v;
+        }
+        ms.normal_force[t] += c.normal_force;
+    }
+    out
 }
 
 impl Snapshot {
