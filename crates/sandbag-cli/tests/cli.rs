@@ -2329,11 +2329,12 @@ fn the_energy_budget_closes_and_changes_no_force() {
     assert_eq!(header.len(), 29, "{header:?}");
     let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
     let plain_csv = std::fs::read_to_string(off.join("timeseries.csv")).unwrap();
-    assert_eq!(plain_csv.lines().next().unwrap().split(',').count(), 7);
-    // The same forces and trajectory, sample by sample.
+    assert_eq!(plain_csv.lines().next().unwrap().split(',').count(), 15);
+    // The same forces, trajectory and attitude, sample by sample.
     for (a, b) in csv.lines().zip(plain_csv.lines()).skip(1) {
-        let a: Vec<&str> = a.split(',').collect();
-        assert_eq!(a[..7].join(","), b);
+        let (a, b): (Vec<&str>, Vec<&str>) = (a.split(',').collect(), b.split(',').collect());
+        assert_eq!(a[..7], b[..7]);
+        assert_eq!(a[21..], b[7..]);
     }
     let e = &summary(&on)["energy_budget"];
     let f = |k: &str| e[k].as_f64().unwrap();
