@@ -494,6 +494,34 @@ fn a_named_mesh_takes_the_projectiles_blow_and_its_columns_carry_the_impulse() {
     );
     // Struck on the axis, 1 cm up: no torque about the origin worth the name.
     assert!(rows.iter().all(|r| r[tx].abs() < 1e-9 * peak));
+    // An anvil of steel's stiffness (63 GPa against the grains' 5): Hertz's peak grows as
+    // E*^(2/5), E* by 2 / (1 + 5/63): 1.28 x (its damping calibrated to the same restitution).
+    std::fs::write(
+        &scenario,
+        "[bed]\nthickness = 0.0\n\n[[meshes]]\nname = \"anvil\"\nfile = \"anvil.stl\"\noffset = [0.0, 0.0, 0.01]\nfriction = 0.3\nyoung = 63e9\n",
+    )
+    .unwrap();
+    let stiff = t.path().join("stiff");
+    let out = sandbag(t.path())
+        .args(["run", "--quiet", "--out"])
+        .arg(&stiff)
+        .arg(&scenario)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(stiff.join("timeseries.csv")).unwrap();
+    let hard = (text.lines().skip(1))
+        .map(|l| -l.split(',').nth(fz).unwrap().parse::<f64>().unwrap())
+        .fold(0.0, f64::max);
+    let ratio = hard / peak;
+    assert!(
+        (1.2..1.36).contains(&ratio),
+        "steel anvil's peak {hard} N, {ratio} x glass's"
+    );
 }
 
 #[test]
@@ -520,6 +548,10 @@ fn a_named_mesh_with_a_bad_key_name_or_file_is_refused_by_name() {
         (
             "name = \"a\"\nfile = \"a.stl\"\nvelocity = [0, 1]\n",
             vec!["meshes[0].velocity"],
+        ),
+        (
+            "name = \"a\"\nfile = \"a.stl\"\npoisson = 0.7\n",
+            vec!["meshes[0].poisson", "0.7"],
         ),
         (
             "name = \"a\"\nfile = \"a.stl\"\n\n[[meshes]]\nname = \"a\"\nfile = \"a.stl\"\n",

@@ -435,7 +435,13 @@ impl World {
                 return;
             };
             let (what, r) = match s.b {
-                Other::Wall(w) => (format!("wall {w}"), s.radius),
+                Other::Wall(w) => match w.checked_sub(self.state.walls.len()) {
+                    Some(m) => (
+                        format!("wall {w} (mesh {:?})", self.state.meshes[m].name),
+                        s.radius,
+                    ),
+                    None => (format!("wall {w}"), s.radius),
+                },
                 Other::Grain(j) => (format!("grain {}", p.id[j]), s.radius.min(p.radius[j])),
                 Other::Body => ("the body".to_string(), s.radius),
             };

@@ -312,7 +312,20 @@ impl Impact {
         let mut w = world_of_in(&spec, bed, s.material.friction, meshes.as_ref())?;
         // The user's own walls, after the container's, before a mesh projectile's surface.
         let mut named = Vec::new();
-        for m in crate::setup::mesh_input::named(s).map_err(DropError::Container)? {
+        let walls = crate::setup::mesh_input::named(s).map_err(DropError::Container)?;
+        for (mut m, keys) in walls.into_iter().zip(&s.meshes) {
+            if keys.young.is_some() || keys.poisson.is_some() {
+                // Its own elastic constants, its contacts damped to the grains' restitution
+                // (as the projectile's: `BedSpec::damping_between`).
+                let g = s.material();
+                let own = dem::Material {
+                    young: keys.young.unwrap_or(g.young),
+                    poisson: keys.poisson.unwrap_or(g.poisson),
+                    ..g
+                };
+                m.material = Some(own);
+                m.damping = spec.damping_between(&own, w.dt())?;
+            }
             let name = m.name.clone();
             let at = w.add_mesh(m)?;
             named.push((name, w.walls().len() + at));

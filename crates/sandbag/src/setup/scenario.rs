@@ -40,6 +40,12 @@ pub struct NamedMesh {
     pub offset: [f64; 3],
     /// Friction with the grains.
     pub friction: f64,
+    /// Its Young's modulus (Pa) and Poisson's ratio (unset: the grains', as the paper's
+    /// walls); its contacts damped as the walls' are.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub young: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub poisson: Option<f64>,
     /// Its prescribed velocity (m/s) from the drop's start (zero: fixed).
     pub velocity: [f64; 3],
     /// Degrees within which two of its contacts' normals are one contact.
@@ -55,6 +61,8 @@ impl Default for NamedMesh {
             rotation: [0.0; 3],
             offset: [0.0; 3],
             friction: 0.15,
+            young: None,
+            poisson: None,
             velocity: [0.0; 3],
             smooth_angle: 0.0,
         }
@@ -919,6 +927,14 @@ impl Scenario {
             }
             pos(&key("scale"), m.scale)?;
             nonneg(&key("friction"), m.friction)?;
+            if let Some(e) = m.young {
+                pos(&key("young"), e)?;
+            }
+            if let Some(nu) = m.poisson
+                && !(nu > -1.0 && nu < 0.5)
+            {
+                return bad(&key("poisson"), nu, "must be in (-1, 0.5)");
+            }
             for (k, v) in [
                 ("rotation", m.rotation),
                 ("offset", m.offset),
@@ -1961,7 +1977,7 @@ fn named_meshes(list: Vec<toml::Value>) -> Result<Vec<NamedMesh>, ScenarioError>
                         why: if known {
                             e.message().to_string()
                         } else {
-                            "is not a key of [[meshes]] (name, file, scale, rotation, offset, friction, velocity, smooth_angle)".into()
+                            "is not a key of [[meshes]] (name, file, scale, rotation, offset, friction, young, poisson, velocity, smooth_angle)".into()
                         },
                     });
                 }
