@@ -403,12 +403,22 @@ fn a_mesh_containers_triangles_are_read_back_by_vtks_own_reader() {
         .arg(&dir)
         .assert()
         .success();
+    // The frames' meshes too, with each triangle's force and pressure: the frame at the
+    // largest total pressure (the projectile on the bottom).
     let read = r#"
-import sys, json, vtk
+import sys, json, vtk, glob
 r = vtk.vtkXMLPolyDataReader(); r.SetFileName(sys.argv[1] + '/vtk/container.vtp'); r.Update()
 o = r.GetOutput()
+best = None
+for f in sorted(glob.glob(sys.argv[1] + '/vtk/frame_*_meshes.vtp')):
+    m = vtk.vtkXMLPolyDataReader(); m.SetFileName(f); m.Update()
+    d = m.GetOutput().GetCellData()
+    fz = [d.GetArray('force').GetTuple3(i)[2] for i in range(m.GetOutput().GetNumberOfPolys())]
+    p = [d.GetArray('pressure').GetValue(i) for i in range(m.GetOutput().GetNumberOfPolys())]
+    if best is None or sum(p) > best['pressure']:
+        best = {'polys': m.GetOutput().GetNumberOfPolys(), 'fz': sum(fz), 'pressure': sum(p)}
 print(json.dumps({'polys': o.GetNumberOfPolys(), 'wall': list(o.GetCellData().GetArray('wall').GetRange()),
-  'zmax': o.GetBounds()[5]}))
+  'zmax': o.GetBounds()[5], 'frame': best}))
 "#;
     let out = std::process::Command::new("python3")
         .arg("-c")
@@ -426,4 +436,9 @@ print(json.dumps({'polys': o.GetNumberOfPolys(), 'wall': list(o.GetCellData().Ge
     assert_eq!(v["polys"], 12);
     assert_eq!(v["wall"], serde_json::json!([0.0, 1.0]));
     assert!((v["zmax"].as_f64().unwrap() - 0.3).abs() < 1e-6);
+    // A frame with the projectile on the bottom: the box's 12 triangles, pushed down.
+    let f = &v["frame"];
+    assert_eq!(f["polys"], 12, "{v}");
+    assert!(f["fz"].as_f64().unwrap() < -100.0, "{v}");
+    assert!(f["pressure"].as_f64().unwrap() > 0.0, "{v}");
 }
