@@ -158,3 +158,17 @@ pub fn cuboid(a: f64, b: f64, c: f64, q: dem::DQuat, x: DVec3) -> dem::TriMesh {
         .collect();
     dem::TriMesh::new(v, tris).unwrap()
 }
+
+/// The square [-h, h]^2 at z = 0 as two triangles (normal +z), diagonal from (-h,-h) to (h,h).
+pub fn square(h: f64) -> dem::TriMesh {
+    dem::TriMesh::new(
+        vec![
+            DVec3::new(-h, -h, 0.0),
+            DVec3::new(h, -h, 0.0),
+            DVec3::new(h, h, 0.0),
+            DVec3::new(-h, h, 0.0),
+        ],
+        vec![[0, 1, 2], [0, 2, 3]],
+    )
+    .unwrap()
+}

@@ -5,7 +5,7 @@
 //! faces; and the bits are the same across threads and a write/read of the world.
 
 mod common;
-use common::{Rng, paper_config};
+use common::{Rng, paper_config, square};
 use dem::mesh::{MeshWall, TriMesh};
 use dem::{DVec3, WallShape, World};
 
@@ -14,20 +14,6 @@ const R: f64 = 2.0e-3;
 /// A mesh wall of the grains' material.
 fn wall(mesh: TriMesh, friction: f64) -> MeshWall {
     MeshWall::new("mesh", mesh, friction)
-}
-
-/// The square [-h, h]^2 at z = 0 as two triangles (normal +z), diagonal from (-h,-h) to (h,h).
-fn square(h: f64) -> TriMesh {
-    TriMesh::new(
-        vec![
-            DVec3::new(-h, -h, 0.0),
-            DVec3::new(h, -h, 0.0),
-            DVec3::new(h, h, 0.0),
-            DVec3::new(-h, h, 0.0),
-        ],
-        vec![[0, 1, 2], [0, 2, 3]],
-    )
-    .unwrap()
 }
 
 /// The box [0, s]^3 as 12 triangles, normals out.

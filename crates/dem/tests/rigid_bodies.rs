@@ -132,17 +132,7 @@ fn an_asymmetric_body_tumbling_near_its_middle_axis_keeps_its_energy_and_momentu
 
 /// A square mesh plate at z = 0, (2h)^2.
 fn plate(h: f64) -> MeshWall {
-    let m = TriMesh::new(
-        vec![
-            DVec3::new(-h, -h, 0.0),
-            DVec3::new(h, -h, 0.0),
-            DVec3::new(h, h, 0.0),
-            DVec3::new(-h, h, 0.0),
-        ],
-        vec![[0, 1, 2], [0, 2, 3]],
-    )
-    .unwrap();
-    MeshWall::new("plate", m, 0.5)
+    MeshWall::new("plate", common::square(h), 0.5)
 }
 
 #[test]
