@@ -382,14 +382,17 @@ fn a_missing_open_inside_out_or_misshaped_projectile_mesh_is_refused_by_name() {
 }
 
 #[test]
-fn a_cone_falls_into_a_bed_apex_first_and_its_run_keeps_its_bits_across_threads() {
+fn a_cone_falls_into_a_bed_apex_first_and_keeps_its_bits_across_threads_kernels_and_a_resume() {
     let t = tempfile::tempdir().unwrap();
     let bed = lattice_bed_of(t.path(), 3);
     // The repository's cone (apex down, base radius = height = 1 m) at 3 cm.
     let cone = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/meshes/cone.stl");
-    let run = |name: &str, threads: &str| {
+    let run = |name: &str, threads: &str, kernel: &str| {
         let dir = t.path().join(name);
+        let stop = if name == "cut" { "150" } else { "" };
         let out = sandbag(t.path())
+            .env("DEM_KERNEL", kernel)
+            .env("SANDBAG_STOP_AFTER_SAMPLES", stop)
             .args(["run", "--preset", "paper", "--quiet", "--threads", threads])
             .arg("--set")
             .arg(format!("bed.from={}", bed.display()))
@@ -407,15 +410,34 @@ fn a_cone_falls_into_a_bed_apex_first_and_its_run_keeps_its_bits_across_threads(
             .arg(&dir)
             .output()
             .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        if stop.is_empty() {
+            assert!(
+                out.status.success(),
+                "{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+        } else {
+            // Stopped as by Ctrl-C, then resumed from its checkpoint.
+            assert_eq!(
+                out.status.code(),
+                Some(130),
+                "{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            sandbag(t.path())
+                .arg("resume")
+                .arg(&dir)
+                .arg("--quiet")
+                .assert()
+                .success();
+        }
         std::fs::read_to_string(dir.join("timeseries.csv")).unwrap()
     };
-    let one = run("one", "1");
-    assert_eq!(one, run("two", "2"));
+    // (`auto`: the AVX-512 pair kernel where the CPU has it.)
+    let one = run("one", "1", "auto");
+    assert_eq!(one, run("two", "2", "auto"));
+    assert_eq!(one, run("portable", "2", "portable"));
+    assert_eq!(one, run("cut", "2", "auto"));
     let rows = sandbag::output::run_folder::read_timeseries(&one).unwrap();
     let last = rows.last().unwrap();
     // Its apex went into the bed (the lattice's top at 11.25 mm + 2.25 mm) and was slowed.
