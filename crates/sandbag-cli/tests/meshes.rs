@@ -320,6 +320,26 @@ fn a_mesh_projectile_lands_flat_on_the_bare_plate_without_turning_and_records_it
     assert!(!frames.is_empty());
     let pvd = std::fs::read_to_string(dir.join("vtk/run.pvd")).unwrap();
     assert!(pvd.contains(&frames[0]) && pvd.contains("part=\"3\""));
+    // `show` says what body the mesh makes: a 4 cm cube of 0.3 kg, I = m a^2 / 6.
+    let shown = sandbag(t.path())
+        .args(["show", "--set"])
+        .arg(format!("projectile.mesh={}", stl.display()))
+        .args(["--set", "projectile.mesh_scale=1e-3"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&shown.stdout);
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("# projectile mesh:"))
+        .unwrap_or_else(|| panic!("{text}"));
+    assert!(
+        line.contains("12 triangles") && line.contains("volume 6.4000e-5 m^3"),
+        "{line}"
+    );
+    assert!(
+        line.contains("principal moments 8.0000e-5, 8.0000e-5, 8.0000e-5 kg m^2"),
+        "{line}"
+    );
     // The sphere's run has the same columns (its spin, here none).
     let sphere = t.path().join("sphere");
     assert!(bare_plate(t.path(), &sphere, &[]).status.success());

@@ -179,7 +179,9 @@ fn derive(s: &Scenario) -> crate::Result<(String, serde_json::Value)> {
         r * rb / (r + rb),
         pd(body.damping_grain),
     );
-    kind(&mut o, "projectile-plate", &pp, rb, pd(body.damping_wall));
+    // A mesh projectile meets the plate at its vertices' spheres.
+    let r_plate = s.projectile_mesh().map_or(rb, |m| m.vertex_radius);
+    kind(&mut o, "projectile-plate", &pp, r_plate, pd(body.damping_wall));
     v.insert("contacts".into(), serde_json::Value::Object(contacts));
     v.insert(
         "projectile".into(),
@@ -190,6 +192,49 @@ fn derive(s: &Scenario) -> crate::Result<(String, serde_json::Value)> {
         "# projectile: E = {:.4e} Pa, nu = {}, density = {:.1} kg/m^3",
         pm.young, pm.poisson, pm.density
     );
+    if let Some(m) = s.projectile_mesh() {
+        // The rigid body the drop will make of the mesh: what its shape gives.
+        let mesh = m.load().map_err(crate::Error::Input)?;
+        let unit = dem::mesh::mass::mass_properties(&mesh, 1.0)
+            .map_err(|e| crate::Error::Input(format!("projectile.mesh = {:?}: {e}", m.path)))?;
+        let b = dem::Body::of_mesh(
+            &mesh,
+            s.projectile.mass,
+            dem::DVec3::ZERO,
+            m.vertex_radius,
+            (0.0, 0.0),
+        )
+        .map_err(|e| crate::Error::Input(format!("projectile.mesh = {:?}: {e}", m.path)))?;
+        let principal = b
+            .shape
+            .as_ref()
+            .map_or([0.0; 3], |x| x.principal.to_array());
+        let volume = unit.mass;
+        let _ = writeln!(
+            o,
+            "# projectile mesh: {} triangles, volume {volume:.4e} m^3, so density {:.1} kg/m^3 at projectile.mass; principal moments {:.4e}, {:.4e}, {:.4e} kg m^2; {:.4} m from its centre of mass to its farthest vertex, {:.4} m to its lowest; its vertices meet the walls as spheres of {} m",
+            mesh.len(),
+            s.projectile.mass / volume,
+            principal[0],
+            principal[1],
+            principal[2],
+            b.radius,
+            b.pos.z - b.bottom(),
+            m.vertex_radius
+        );
+        v.insert(
+            "projectile_mesh".into(),
+            json!({
+                "triangles": mesh.len(),
+                "volume_m3": volume,
+                "density_kg_m3": s.projectile.mass / volume,
+                "principal_kg_m2": principal,
+                "reach_m": b.radius,
+                "centre_above_lowest_m": b.pos.z - b.bottom(),
+                "vertex_radius_m": m.vertex_radius,
+            }),
+        );
+    }
     let unset: Vec<String> = [
         (
             s.material.plate_friction.is_none(),
