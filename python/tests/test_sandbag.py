@@ -224,7 +224,10 @@ def test_a_blown_up_run_raises_diverged_error_and_keeps_its_series(tmp_path, thi
 
 CHILD = textwrap.dedent(
     """
-    import sys, sandbag
+    import signal, sys, sandbag
+    # Ctrl-C as KeyboardInterrupt even where the child was started with SIGINT ignored (a job
+    # started in the background by a non-interactive shell): Python then installs no handler.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     def on_event(kind, info):
         if kind == "drop":
             print("DROP", flush=True)
