@@ -163,6 +163,11 @@ impl Body {
         }
     }
 
+    /// How many spheres the body meets walls with (`wall_spheres`), without placing them.
+    pub(crate) fn wall_sphere_count(&self) -> usize {
+        self.shape.as_ref().map_or(1, |s| s.local.vertices().len())
+    }
+
     /// The spheres the body meets walls with (centre, radius): itself, or one per vertex.
     pub(crate) fn wall_spheres(&self) -> Vec<(DVec3, f64)> {
         match &self.shape {

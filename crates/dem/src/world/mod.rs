@@ -971,7 +971,7 @@ impl World {
             // The spin the angular momentum gives at this orientation.
             body.kick(0.0);
         }
-        let spheres = body.wall_spheres().len();
+        let spheres = body.wall_sphere_count();
         self.state.body = Some(body);
         if let Err(e) = self.relaw() {
             self.remove_body();
@@ -1213,7 +1213,7 @@ impl World {
             }
             let bl = &self.state.body_list;
             let body_slots =
-                (self.state.body.as_ref()).map_or(0, |b| stride * b.wall_spheres().len());
+                (self.state.body.as_ref()).map_or(0, |b| stride * b.wall_sphere_count());
             if self.state.body.is_some()
                 && (bl.wall_hist.len() != body_slots
                     || bl.wall_roll.len() != body_slots

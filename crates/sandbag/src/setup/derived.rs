@@ -181,7 +181,13 @@ fn derive(s: &Scenario) -> crate::Result<(String, serde_json::Value)> {
     );
     // A mesh projectile meets the plate at its vertices' spheres.
     let r_plate = s.projectile_mesh().map_or(rb, |m| m.vertex_radius);
-    kind(&mut o, "projectile-plate", &pp, r_plate, pd(body.damping_wall));
+    kind(
+        &mut o,
+        "projectile-plate",
+        &pp,
+        r_plate,
+        pd(body.damping_wall),
+    );
     v.insert("contacts".into(), serde_json::Value::Object(contacts));
     v.insert(
         "projectile".into(),
