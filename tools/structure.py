@@ -187,7 +187,7 @@ def cycles(edges, nodes):
 # how a run ended, a heap measurement) and never the simulation: a module of the analysis
 # that names one of these fails `--check`.
 ANALYSIS = [("study", m) for m in ("analysis", "stats", "summary", "uncertainty", "sensitivity",
-                                   "result", "report", "impact_laws")]
+                                   "result", "report", "impact_laws", "stiffness")]
 SIMULATION = ["dem", "pipeline", "app", "bench", ("setup", "bed"), ("setup", "cache"),
               ("setup", "calibration"), ("setup", "packing"), ("run", "checkpoint"),
               ("study", "queue"), ("study", "runner")]

@@ -97,7 +97,7 @@ pub enum Command {
         #[command(subcommand)]
         collect: Option<StudyCollect>,
         /// A study file (TOML) or a built-in study: thickness, friction, packing, chains,
-        /// sensitivity, impact-laws.
+        /// sensitivity, impact-laws, stiffness.
         #[arg(required = false)]
         study: Option<String>,
         /// The study folder (default studies/<name>).

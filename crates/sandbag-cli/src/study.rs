@@ -185,6 +185,9 @@ fn print_summary(r: &StudyResult) {
     if let Some(x) = r.impact_laws() {
         out!("{}", sandbag::study::impact_laws::text(&x));
     }
+    if let Some(x) = r.stiffness() {
+        out!("{}", sandbag::study::stiffness::text(&x));
+    }
     for c in sandbag::study::report::comparisons(std::slice::from_ref(r)) {
         outln!(
             "  {:<46} paper {:<28} ours {}  [{}]",

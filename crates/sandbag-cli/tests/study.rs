@@ -380,6 +380,18 @@ fn bad_studies_are_refused_with_the_key_named() {
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     let script = std::fs::read_to_string(slurm.join("slurm.sh")).unwrap();
     assert!(script.contains("--array=0-38"), "{script}");
+    // So does the stiffness study: 7 variants x 5 moduli x 3 beds.
+    let slurm = t.path().join("stiffness-slurm");
+    let r = sandbag(&cache)
+        .args(["study", "stiffness", "--emit-slurm"])
+        .arg(&slurm)
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let script = std::fs::read_to_string(slurm.join("slurm.sh")).unwrap();
+    assert!(script.contains("--array=0-104"), "{script}");
+    let study = std::fs::read_to_string(slurm.join("study.toml")).unwrap();
+    assert!(study.contains("\"material.young\" = [5"), "{study}");
     let r = sandbag(&cache)
         .args(["study", "thickness", "--case", "63", "--out"])
         .arg(t.path().join("x"))

@@ -1,13 +1,14 @@
 //! The built-in studies of the paper (`sandbag study thickness`, ...): their study files.
 
 /// The built-in studies of the paper.
-pub const BUILTINS: [&str; 6] = [
+pub const BUILTINS: [&str; 7] = [
     "thickness",
     "friction",
     "packing",
     "chains",
     "sensitivity",
     "impact-laws",
+    "stiffness",
 ];
 
 /// §5, Figs. 13-16: contact snapshots at the bottom-force peak of H = 3, 5, 7 cm beds (and a
@@ -271,6 +272,57 @@ repose_heaps = 5
 "bed.deposition_friction" = 0.05
 "#;
 
+/// What the paper's softened glass (E = 5 GPa; glass is about 63 GPa) changes: Young's modulus
+/// of grains, walls and projectile at five log-spaced values from 5 to 63 GPa (a ratio of
+/// about 1.88), each with its own damping calibrated to the same restitution and its own bed
+/// (poured at E/100 and brought back to E, as every bed is). At each: the bare plate (P0, for
+/// lambda), the paper's impact on the 8 cm bed and on a 2 cm bed cut from it, and the early
+/// stage at impact speeds of 1, 2, 4 and 6 m/s on the 8 cm bed (3 ms after the first contact:
+/// the force on the projectile's first peak and the stress wave's arrival at the plate,
+/// against Clark et al. 2015 and Krizou & Clark 2020; the 8 cm impact at 5.56 m/s is a fifth
+/// speed). `study::stiffness` reads it.
+const STIFFNESS: &str = r#"name = "stiffness"
+base = "paper"
+realisations = 3
+[set]
+"bed.parent_thickness" = 0.08
+[sweep]
+"material.young" = [5.0e9, 9.42e9, 1.775e10, 3.344e10, 6.3e10]
+[[variants]]
+name = "bare"
+"bed.thickness" = 0.0
+[[variants]]
+name = "2cm"
+"bed.thickness" = 0.02
+[[variants]]
+name = "8cm"
+"bed.thickness" = 0.08
+[[variants]]
+name = "early-1m/s"
+"bed.thickness" = 0.08
+"projectile.speed" = 1.0
+"projectile.release_height" = 0.001
+"run.duration" = 0.003
+[[variants]]
+name = "early-2m/s"
+"bed.thickness" = 0.08
+"projectile.speed" = 2.0
+"projectile.release_height" = 0.001
+"run.duration" = 0.003
+[[variants]]
+name = "early-4m/s"
+"bed.thickness" = 0.08
+"projectile.speed" = 4.0
+"projectile.release_height" = 0.001
+"run.duration" = 0.003
+[[variants]]
+name = "early-6m/s"
+"bed.thickness" = 0.08
+"projectile.speed" = 6.0
+"projectile.release_height" = 0.001
+"run.duration" = 0.003
+"#;
+
 /// The TOML text of a built-in study.
 pub fn builtin_text(name: &str) -> Option<&'static str> {
     match name {
@@ -280,6 +332,7 @@ pub fn builtin_text(name: &str) -> Option<&'static str> {
         "chains" => Some(CHAINS),
         "sensitivity" => Some(SENSITIVITY),
         "impact-laws" => Some(IMPACT_LAWS),
+        "stiffness" => Some(STIFFNESS),
         _ => None,
     }
 }

@@ -274,12 +274,18 @@ pub fn write_outputs(
         "thickness_intervals": r.thickness_uncertainty(),
         "sensitivity": crate::study::sensitivity::of(r),
         "impact_laws": r.impact_laws(),
+        "stiffness": r.stiffness(),
         "case_means": r.means(),
         "comparison_with_paper": crate::study::report::comparisons(std::slice::from_ref(r)),
     });
     if let Some(x) = r.impact_laws() {
         let p = out.join("impact_laws.csv");
         crate::files::write_atomic(&p, crate::study::impact_laws::cases_csv(&x).as_bytes())
+            .map_err(crate::Error::io(&p))?;
+    }
+    if let Some(x) = r.stiffness() {
+        let p = out.join("stiffness.csv");
+        crate::files::write_atomic(&p, crate::study::stiffness::cases_csv(&x).as_bytes())
             .map_err(crate::Error::io(&p))?;
     }
     let p = out.join("study.json");

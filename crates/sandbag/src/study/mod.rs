@@ -13,6 +13,7 @@ pub mod reuse;
 pub mod runner;
 pub mod sensitivity;
 pub mod spec;
+pub mod stiffness;
 pub use crate::stats;
 pub mod summary;
 pub mod uncertainty;

@@ -47,6 +47,9 @@ pub enum StudyKind {
     /// (`analysis.repose_heaps`, as `impact-laws` does): against the published laws of
     /// granular impact.
     ImpactLaws,
+    /// Young's modulus swept, alone or with variants (`sandbag study stiffness`): what the
+    /// grains' stiffness changes.
+    Stiffness,
     Other,
 }
 
@@ -146,6 +149,7 @@ impl StudyResult {
             ["bed.thickness"] => StudyKind::Thickness,
             ["material.friction"] | ["variant", "material.friction"] => StudyKind::Friction,
             ["variant", "bed.thickness"] => StudyKind::Sensitivity,
+            ["material.young"] | ["variant", "material.young"] => StudyKind::Stiffness,
             _ => StudyKind::Other,
         }
     }
@@ -191,6 +195,13 @@ impl StudyResult {
                     self.repose.clone(),
                 )
             })
+            .flatten()
+    }
+
+    /// What the grains' stiffness changes, for a stiffness study.
+    pub fn stiffness(&self) -> Option<crate::study::stiffness::Stiffness> {
+        (self.kind() == StudyKind::Stiffness)
+            .then(|| crate::study::stiffness::analyse(&self.rows, &self.scenarios, &self.histories))
             .flatten()
     }
 

@@ -410,17 +410,22 @@ pub fn paper(
         studies.push((spec, base_dir));
     }
     let (mut results, total) = studies_in_one_queue(out, &studies, jobs, cache, hooks, each)?;
-    // The impact-laws study is not run here (about an hour on 2 cores): where it has been run
-    // into `out/impact-laws` (`sandbag study impact-laws --out DIR/impact-laws`), its
-    // comparison with the laws of granular impact joins the report.
-    let laws = out.join("impact-laws");
-    if laws.join(crate::study::folder::STUDY_FILE).exists() {
-        results.push(folder::collect(&laws)?);
-    } else {
-        (hooks.say)(&format!(
-            "the report's section against the laws of granular impact needs `sandbag study impact-laws --out {}` (about an hour on 2 cores)",
-            laws.display()
-        ));
+    // The impact-laws and stiffness studies are not run here (about an hour each on 2 cores):
+    // where one has been run into `out/<name>` (`sandbag study impact-laws --out
+    // DIR/impact-laws`), its section joins the report.
+    for (name, what) in [
+        ("impact-laws", "against the laws of granular impact"),
+        ("stiffness", "on what the softened stiffness changes"),
+    ] {
+        let dir = out.join(name);
+        if dir.join(crate::study::folder::STUDY_FILE).exists() {
+            results.push(folder::collect(&dir)?);
+        } else {
+            (hooks.say)(&format!(
+                "the report's section {what} needs `sandbag study {name} --out {}` (about an hour on 2 cores)",
+                dir.display()
+            ));
+        }
     }
     // The report in the paper's order.
     results.sort_by_key(|r| BUILTINS.iter().position(|b| *b == r.name));

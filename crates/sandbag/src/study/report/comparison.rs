@@ -281,7 +281,7 @@ fn study_rows(out: &mut Vec<Comparison>, s: &StudyResult) {
             .min()
             .unwrap_or(0);
         match s.kind() {
-            StudyKind::ImpactLaws => {}
+            StudyKind::ImpactLaws | StudyKind::Stiffness => {}
             StudyKind::Thickness => {
                 let start = out.len();
                 thickness_rows(out, s, &means, &sums, n_min);

@@ -19,7 +19,10 @@ pub(crate) fn case_label(r: &CaseMetrics, kind: StudyKind) -> String {
         StudyKind::Thickness => format!("H = {} cm", fmt_num(100.0 * r.bed_thickness_target_m)),
         StudyKind::Friction => format!("mu_pp = {}", fmt_num(r.friction)),
         StudyKind::Packing => format!("C0 = {:.3}", r.packing_fraction),
-        StudyKind::Sensitivity | StudyKind::Other | StudyKind::ImpactLaws => r
+        StudyKind::Sensitivity
+        | StudyKind::Other
+        | StudyKind::ImpactLaws
+        | StudyKind::Stiffness => r
             .values
             .iter()
             .map(|(k, v)| format!("{k} = {v}"))
@@ -135,7 +138,7 @@ fn study_figures(dir: &Path, s: &StudyResult) -> crate::Result<Vec<(PathBuf, Str
         out: Vec::new(),
     };
     // A study of variants has dozens of cases: its histories are in the case folders.
-    if s.kind() != StudyKind::Sensitivity {
+    if !matches!(s.kind(), StudyKind::Sensitivity | StudyKind::Stiffness) {
         history_figures(&mut sink, s)?;
     }
     match s.kind() {
@@ -144,8 +147,16 @@ fn study_figures(dir: &Path, s: &StudyResult) -> crate::Result<Vec<(PathBuf, Str
         kind @ (StudyKind::Friction | StudyKind::Packing) => trend_figures(&mut sink, s, kind)?,
         StudyKind::Other => other_figures(&mut sink, s)?,
         StudyKind::ImpactLaws => impact_laws_figures(&mut sink, s)?,
+        StudyKind::Stiffness => {
+            if let Some(x) = s.stiffness() {
+                super::stiffness::figures(&mut |n, c, ch| sink.put(n, c, ch, 2, (1200, 600)), &x)?;
+            }
+        }
     }
-    if !matches!(s.kind(), StudyKind::Sensitivity | StudyKind::ImpactLaws) {
+    if !matches!(
+        s.kind(),
+        StudyKind::Sensitivity | StudyKind::ImpactLaws | StudyKind::Stiffness
+    ) {
         let mut put = |n: &str, c: String, ch: Vec<Chart>, cols: usize, size: (u32, u32)| {
             sink.put(n, c, ch, cols, size)
         };
@@ -335,7 +346,10 @@ fn history_figures(sink: &mut Sink, s: &StudyResult) -> crate::Result<()> {
         StudyKind::Thickness => ("Fig. 5", true),
         StudyKind::Friction => ("Fig. 9", several),
         StudyKind::Packing => ("Fig. 12", several),
-        StudyKind::Sensitivity | StudyKind::Other | StudyKind::ImpactLaws => ("", several),
+        StudyKind::Sensitivity
+        | StudyKind::Other
+        | StudyKind::ImpactLaws
+        | StudyKind::Stiffness => ("", several),
     };
     let over = if several {
         " (the mean over its bed realisations, aligned on first contact)"

@@ -240,6 +240,9 @@ fn section(html: &mut String, s: &StudyResult, figs: &[(PathBuf, String)], repor
     if let Some(x) = s.impact_laws() {
         impact_laws_section(html, &x);
     }
+    if let Some(x) = s.stiffness() {
+        super::stiffness::section(html, &x);
+    }
     auto_section(html, s);
     rest_section(html, s);
     if kind == crate::study::result::StudyKind::Friction {

@@ -5,6 +5,7 @@ pub mod comparison;
 mod energy;
 pub mod figures;
 pub mod html;
+mod stiffness;
 
 pub use crate::study::result::{CaseSnap, StudyKind, StudyResult};
 pub use comparison::{Comparison, comparisons};
