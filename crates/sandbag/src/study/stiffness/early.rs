@@ -15,11 +15,23 @@ pub const FRONT_FRACTION: f64 = 0.1;
 /// contact.
 const BASELINE_S: f64 = 2e-4;
 
-/// The time from the first contact `t0` to the front's arrival at the plate (s), linear
-/// between the two samples it falls between; None without samples before the contact, with
-/// no rise within the window, or with a rise under 1 % of the bed's weight (a bare plate has
+/// The stress wave at the plate: when its foot arrives and when its first crest is.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Front {
+    /// From the first contact to the front's arrival (s), linear between the two samples it
+    /// falls between.
+    pub arrival_s: f64,
+    /// The largest bottom force of the window (N) and its time after the first contact (s).
+    pub crest_n: f64,
+    pub crest_s: f64,
+}
+
+/// The front at the plate after the first contact `t0`, within the window and before the
+/// projectile's lowest point comes within `reach` of the plate (the study's P_b rule: a
+/// thin bed's projectile reaches the plate within the window); None without samples before
+/// the contact, with no rise, or with a rise under 1 % of the bed's weight (a bare plate has
 /// no front).
-pub fn arrival(samples: &[Sample], t0: f64) -> Option<f64> {
+pub fn front(samples: &[Sample], t0: f64, reach: f64) -> Option<Front> {
     let before: Vec<f64> = samples
         .iter()
         .filter(|s| s.time_s < t0 && s.time_s >= t0 - BASELINE_S)
@@ -32,11 +44,17 @@ pub fn arrival(samples: &[Sample], t0: f64) -> Option<f64> {
     let after: Vec<&Sample> = samples
         .iter()
         .filter(|s| s.time_s >= t0 && s.time_s <= t0 + WINDOW_S)
+        .take_while(|s| !(s.projectile_bottom_m < reach))
         .collect();
-    let rise = after
-        .iter()
-        .map(|s| s.bottom_force_n - base)
-        .fold(0.0, f64::max);
+    // The first of equal maxima: a crest held flat is where it began.
+    let crest = after.iter().copied().reduce(|a, b| {
+        if b.bottom_force_n > a.bottom_force_n {
+            b
+        } else {
+            a
+        }
+    })?;
+    let rise = crest.bottom_force_n - base;
     if !(rise > 0.01 * base.abs()) || !(base > 0.0) {
         return None;
     }
@@ -45,7 +63,11 @@ pub fn arrival(samples: &[Sample], t0: f64) -> Option<f64> {
     for s in after {
         if s.bottom_force_n >= level {
             let f = (level - prev.1) / (s.bottom_force_n - prev.1);
-            return Some(prev.0 + f.clamp(0.0, 1.0) * (s.time_s - prev.0) - t0);
+            return Some(Front {
+                arrival_s: prev.0 + f.clamp(0.0, 1.0) * (s.time_s - prev.0) - t0,
+                crest_n: crest.bottom_force_n,
+                crest_s: crest.time_s - t0,
+            });
         }
         prev = (s.time_s, s.bottom_force_n);
     }
@@ -117,11 +139,22 @@ mod tests {
                 sample(t, 30.0 + 100.0 * x, -1.0)
             })
             .collect();
-        let a = arrival(&s, t0).unwrap();
-        assert!((a - 6e-4).abs() < 1e-9, "{a}");
+        let f = front(&s, t0, 0.005).unwrap();
+        assert!((f.arrival_s - 6e-4).abs() < 1e-9, "{f:?}");
+        assert!(
+            (f.crest_n - 130.0).abs() < 1e-9 && (f.crest_s - 1.5e-3).abs() < 1.1e-5,
+            "{f:?}"
+        );
+        // The projectile at the plate from t0 + 1 ms: the crest is read before it.
+        let mut near = s.clone();
+        for x in near.iter_mut().filter(|x| x.time_s >= t0 + 1e-3) {
+            x.projectile_bottom_m = 0.001;
+        }
+        let f = front(&near, t0, 0.005).unwrap();
+        assert!(f.crest_s < 1e-3 && f.crest_n < 81.0, "{f:?}");
         // No bed (a bare plate's zero force before contact): no front.
         let bare: Vec<Sample> = s.iter().map(|x| sample(x.time_s, 0.0, -1.0)).collect();
-        assert_eq!(arrival(&bare, t0), None);
+        assert_eq!(front(&bare, t0, 0.005), None);
     }
 
     /// A projectile of 0.3 kg in free fall until t0, then decelerated by a force

@@ -59,6 +59,9 @@ pub struct StiffRun {
     pub largest_force_n: f64,
     pub p_b_n: Option<f64>,
     pub p_a_n: Option<f64>,
+    /// The stress wave's first crest at the plate (`early::front`): its time after the first
+    /// contact (s; the paper's 1.4 ms at 7 cm, Fig. 13).
+    pub crest_s: Option<f64>,
     pub crater_depth_m: Option<f64>,
     pub crater_diameter_m: Option<f64>,
     pub reached_plate: bool,
@@ -95,7 +98,10 @@ impl StiffRun {
         let early = s.run.duration <= EARLY_MAX_DURATION_S;
         let t0 = r.contact_time_s;
         let bed = r.bed_thickness_target_m > 0.0;
-        let arrival = bed.then(|| early::arrival(samples, t0)).flatten();
+        let front = bed
+            .then(|| early::front(samples, t0, s.particles.diameter_max))
+            .flatten();
+        let arrival = front.map(|f| f.arrival_s);
         let horizon = if v0 > 0.0 { d / v0 } else { early::WINDOW_S };
         let force = bed
             .then(|| early::early_force(samples, t0, s.projectile.mass, s.run.gravity, horizon))
@@ -125,6 +131,7 @@ impl StiffRun {
             largest_force_n: r.max_peak_n,
             p_b_n: r.p_b.filter(|_| impact).map(|p| p.force_n),
             p_a_n: r.p_a.filter(|_| impact).map(|p| p.force_n),
+            crest_s: front.filter(|_| impact).map(|f| f.crest_s),
             crater_depth_m: (impact && r.crater_depth_m.is_finite()).then_some(r.crater_depth_m),
             crater_diameter_m: (impact && r.crater_diameter_m.is_finite())
                 .then_some(r.crater_diameter_m),
@@ -320,6 +327,13 @@ fn quantities() -> Vec<(&'static str, &'static str, f64, Of, bool)> {
             "ms",
             1e3,
             |r, _| r.arrival_s,
+            true,
+        ),
+        (
+            "stress wave's first crest after contact",
+            "ms",
+            1e3,
+            |r, _| r.crest_s,
             true,
         ),
     ]
@@ -521,6 +535,18 @@ fn statement(t: &BedTable) -> Option<String> {
         .iter()
         .filter_map(|q| {
             let e = q.change.estimate?;
+            if q.change.resamples > 0 && q.change.defined < 0.975 {
+                return Some(format!(
+                    "{} by {} (not measured in every bed: defined in {:.0} % of the resamples)",
+                    q.name,
+                    if q.exponent.is_some() {
+                        format!("{:+.0} %", 100.0 * e)
+                    } else {
+                        format!("{e:+.3}")
+                    },
+                    100.0 * q.change.defined
+                ));
+            }
             let iv = q.change.ci.map_or(String::new(), |(a, b)| {
                 if q.exponent.is_some() {
                     format!(" [{:+.0}, {:+.0}]", 100.0 * a, 100.0 * b)
@@ -729,7 +755,7 @@ pub fn analyse_runs(runs: Vec<StiffRun>) -> Option<Stiffness> {
 /// `stiffness.csv`: one row per case.
 pub fn cases_csv(x: &Stiffness) -> String {
     let mut out = String::from(
-        "case,variant,n,young_Pa,bed_thickness_m,early,impact_speed_m_s,m_prime,largest_force_N,P_b_N,P_a_N,crater_depth_m,crater_diameter_m,arrival_s,front_speed_m_s,early_force_N,early_time_s\n",
+        "case,variant,n,young_Pa,bed_thickness_m,early,impact_speed_m_s,m_prime,largest_force_N,P_b_N,P_a_N,crest_s,crater_depth_m,crater_diameter_m,arrival_s,front_speed_m_s,early_force_N,early_time_s\n",
     );
     let runs: Vec<&StiffRun> = x.runs.iter().collect();
     for g in by_case(&runs) {
@@ -738,7 +764,7 @@ pub fn cases_csv(x: &Stiffness) -> String {
             mean(&g.iter().filter_map(f).collect::<Vec<_>>()).unwrap_or(f64::NAN)
         };
         out += &format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             r.case,
             r.variant,
             g.len(),
@@ -750,6 +776,7 @@ pub fn cases_csv(x: &Stiffness) -> String {
             m(|r| Some(r.largest_force_n)),
             m(|r| r.p_b_n),
             m(|r| r.p_a_n),
+            m(|r| r.crest_s),
             m(|r| r.crater_depth_m),
             m(|r| r.crater_diameter_m),
             m(|r| r.arrival_s),
@@ -775,7 +802,12 @@ pub fn text(x: &Stiffness) -> String {
             let exp = q
                 .exponent
                 .map_or(String::new(), |b| format!(", exponent {}", b.text(1.0, 3)));
-            s += &format!("  {} ({}): {}{exp}\n", q.name, q.unit, per.join(" | "));
+            let unit = if q.unit.is_empty() {
+                String::new()
+            } else {
+                format!(" ({})", q.unit)
+            };
+            s += &format!("  {}{unit}: {}{exp}\n", q.name, per.join(" | "));
         }
     }
     for r in &x.rows {

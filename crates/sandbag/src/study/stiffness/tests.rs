@@ -37,6 +37,7 @@ fn run(case: usize, k: usize, e: f64, h: f64, v0: f64, early: bool) -> StiffRun 
         },
         p_b_n: (!bare && !early).then(|| 700.0 * x.powf(0.15) * n),
         p_a_n: (!bare && !early).then(|| 3000.0 * x.powf(0.5) * n),
+        crest_s: (!bare && !early).then(|| 1.4e-3 * x.powf(-0.2) * n),
         crater_depth_m: (!bare && !early).then(|| 0.07 * x.powf(-0.05) * n),
         crater_diameter_m: (!bare && !early).then(|| 0.09 * n),
         reached_plate: false,
@@ -102,13 +103,18 @@ fn synthetic_power_laws_come_back() {
         ("P_a", 0.5),
         ("crater depth", -0.05),
         ("crater diameter", 0.0),
+        ("stress wave's first crest", -0.2),
     ] {
         let quantity = q(name);
         holds(quantity.exponent.as_ref().unwrap(), a, 1e-9);
         holds(&quantity.change, (5.0f64 / 63.0).powf(a) - 1.0, 1e-9);
     }
     // The arrival scales as t_c: E^(-2/5).
-    holds(q("stress").exponent.as_ref().unwrap(), -0.4, 1e-9);
+    holds(
+        q("stress wave's arrival").exponent.as_ref().unwrap(),
+        -0.4,
+        1e-9,
+    );
     // lambda = 1 - P/P0, with P ~ E^0.3 and P0 ~ E^0.4: it rises with E.
     let lam = q("lambda");
     assert!(lam.exponent.is_none());
