@@ -1,6 +1,7 @@
 //! `report.html`: one self-contained page (figures inline as SVG, no script, no network),
 //! the comparison with the paper first, then one section per study.
 
+use super::esc;
 use super::comparison::{comparisons, may_state, rows};
 use super::figures::{case_label, figures, snap_label};
 use crate::study::analysis;
@@ -19,14 +20,6 @@ fn inline_svg(path: &Path) -> String {
     } else {
         svg.to_string()
     }
-}
-
-/// HTML-escape a text.
-pub fn esc(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
 }
 
 /// A run's crater (cm), "≥" where it is a lower bound (`CaseMetrics::crater_final`).

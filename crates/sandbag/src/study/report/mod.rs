@@ -10,4 +10,13 @@ mod stiffness;
 pub use crate::study::result::{CaseSnap, StudyKind, StudyResult};
 pub use comparison::{Comparison, comparisons};
 pub use figures::figures;
-pub use html::{esc, write_report};
+pub use html::write_report;
+
+/// HTML-escape a text.
+pub fn esc(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+

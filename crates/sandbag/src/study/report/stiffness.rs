@@ -3,7 +3,7 @@
 //! against the laws, the tables).
 
 use crate::output::plot::{Chart, Curve, Kind};
-use crate::study::report::html::esc;
+use crate::study::report::esc;
 use crate::study::stiffness::Stiffness;
 use std::fmt::Write;
 
