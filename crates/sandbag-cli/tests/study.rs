@@ -860,3 +860,60 @@ fn study_collect_has_help_of_its_own() {
     assert_eq!(r.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&r.stderr).contains("give a study"));
 }
+
+/// A stiffness study of one's own, as a user writes it: Young's modulus swept over three
+/// values with a bare plate, a bed and an early-stage variant, in a 3 cm cylinder. Collected, it
+/// is read as a stiffness study: `stiffness.csv`, each bed's table in `study.json` with the
+/// exponent of P0 against E (Hertz: 2/5 within 1 %), the statement of what softening changes,
+/// and the report's section.
+#[test]
+fn a_stiffness_study_of_ones_own() {
+    let t = tempfile::tempdir().unwrap();
+    let study = t.path().join("stiff.toml");
+    std::fs::write(
+        &study,
+        r#"base = "paper"
+realisations = 2
+[set]
+"container.radius" = 0.03
+"projectile.diameter" = 0.02
+"projectile.mass" = 0.02
+"run.duration" = 0.012
+[sweep]
+"material.young" = [5.0e9, 1.5e10, 4.5e10]
+[[variants]]
+name = "bare"
+"bed.thickness" = 0.0
+[[variants]]
+name = "bed"
+"bed.thickness" = 0.012
+[[variants]]
+name = "early"
+"bed.thickness" = 0.012
+"projectile.speed" = 2.0
+"projectile.release_height" = 0.001
+"run.duration" = 0.003
+"#,
+    )
+    .unwrap();
+    let out = t.path().join("s");
+    let r = study_run(&t.path().join("cache"), &study, &out, &[]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let text = String::from_utf8_lossy(&r.stdout);
+    assert!(
+        text.contains("On the 1 cm bed, softening from 45 to 5 GPa changes"),
+        "{text}"
+    );
+    let csv = std::fs::read_to_string(out.join("stiffness.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 9, "{csv}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("study.json")).unwrap()).unwrap();
+    let x = &json["stiffness"];
+    let p0 = x["p0_exponent"]["estimate"].as_f64().unwrap();
+    assert!((p0 - 0.4).abs() < 0.004, "P0 ~ E^{p0}");
+    assert_eq!(x["beds"].as_array().unwrap().len(), 1);
+    assert_eq!(x["early"].as_array().unwrap().len(), 6, "{x}");
+    assert!(x["early"][0]["arrival"]["mean"].as_f64().unwrap() > 0.0);
+    let report = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(report.contains("What the softened stiffness changes"));
+}

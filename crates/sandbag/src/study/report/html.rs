@@ -1,8 +1,8 @@
 //! `report.html`: one self-contained page (figures inline as SVG, no script, no network),
 //! the comparison with the paper first, then one section per study.
 
-use super::esc;
 use super::comparison::{comparisons, may_state, rows};
+use super::esc;
 use super::figures::{case_label, figures, snap_label};
 use crate::study::analysis;
 use crate::study::result::StudyResult;
