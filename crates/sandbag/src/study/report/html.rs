@@ -456,22 +456,21 @@ fn impact_laws_section(html: &mut String, x: &crate::study::impact_laws::ImpactL
             esc(&r.material)
         );
     }
-    html.push_str("<table class=\"cmp\"><thead><tr><th>result</th><th>reference</th><th>law</th><th>sandbag</th><th>verdict</th></tr></thead><tbody>");
-    for r in &x.rows {
-        let class = r.verdict.word().replace(' ', "-");
-        let _ = write!(
-            html,
-            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"{}\">{} ({})</td></tr>",
-            esc(&r.what),
-            esc(&r.reference),
-            esc(&r.law),
-            esc(&r.ours),
-            esc(&class),
-            esc(r.verdict.word()),
-            esc(&r.why)
-        );
-    }
-    html.push_str("</tbody></table>");
+    super::law_table(
+        html,
+        x.rows.iter().map(|r| {
+            (
+                [
+                    r.what.as_str(),
+                    r.reference.as_str(),
+                    r.law.as_str(),
+                    r.ours.as_str(),
+                ],
+                r.verdict,
+                r.why.as_str(),
+            )
+        }),
+    );
     for p in &x.paper_projectile {
         let _ = write!(html, "<p>{}</p>", esc(p));
     }

@@ -131,21 +131,22 @@ pub(super) fn section(html: &mut String, x: &Stiffness) {
     for s in &x.statements {
         let _ = write!(html, "<p><b>{}</b></p>", esc(s));
     }
-    html.push_str("<table class=\"cmp\"><thead><tr><th>result</th><th>reference</th><th>law</th><th>sandbag</th><th>verdict</th></tr></thead><tbody>");
-    for r in &x.rows {
-        let _ = write!(
-            html,
-            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"{}\">{} ({})</td></tr>",
-            esc(&r.what),
-            esc(&r.reference),
-            esc(&r.law),
-            esc(&r.ours),
-            esc(&r.verdict.word().replace(' ', "-")),
-            esc(r.verdict.word()),
-            esc(&r.why)
-        );
-    }
-    html.push_str("</tbody></table><ul>");
+    super::law_table(
+        html,
+        x.rows.iter().map(|r| {
+            (
+                [
+                    r.what.as_str(),
+                    r.reference.as_str(),
+                    r.law.as_str(),
+                    r.ours.as_str(),
+                ],
+                r.verdict,
+                r.why.as_str(),
+            )
+        }),
+    );
+    html.push_str("<ul>");
     for c in &x.collapses {
         let _ = write!(
             html,
