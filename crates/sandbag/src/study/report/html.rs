@@ -456,21 +456,7 @@ fn impact_laws_section(html: &mut String, x: &crate::study::impact_laws::ImpactL
             esc(&r.material)
         );
     }
-    super::law_table(
-        html,
-        x.rows.iter().map(|r| {
-            (
-                [
-                    r.what.as_str(),
-                    r.reference.as_str(),
-                    r.law.as_str(),
-                    r.ours.as_str(),
-                ],
-                r.verdict,
-                r.why.as_str(),
-            )
-        }),
-    );
+    super::law_table(html, &x.rows);
     for p in &x.paper_projectile {
         let _ = write!(html, "<p>{}</p>", esc(p));
     }

@@ -14,23 +14,20 @@ pub use html::write_report;
 
 /// A table of results against laws: each row's result, reference, law, our value and the
 /// verdict with its reason (the impact laws', the stiffness study's).
-pub(crate) fn law_table<'a>(
-    html: &mut String,
-    rows: impl Iterator<Item = ([&'a str; 4], crate::study::stats::Verdict, &'a str)>,
-) {
+pub(crate) fn law_table(html: &mut String, rows: &[crate::study::impact_laws::LawRow]) {
     use std::fmt::Write as _;
     html.push_str("<table class=\"cmp\"><thead><tr><th>result</th><th>reference</th><th>law</th><th>sandbag</th><th>verdict</th></tr></thead><tbody>");
-    for ([what, reference, law, ours], verdict, why) in rows {
+    for r in rows {
         let _ = write!(
             html,
             "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"{}\">{} ({})</td></tr>",
-            esc(what),
-            esc(reference),
-            esc(law),
-            esc(ours),
-            esc(&verdict.word().replace(' ', "-")),
-            esc(verdict.word()),
-            esc(why)
+            esc(&r.what),
+            esc(&r.reference),
+            esc(&r.law),
+            esc(&r.ours),
+            esc(&r.verdict.word().replace(' ', "-")),
+            esc(r.verdict.word()),
+            esc(&r.why)
         );
     }
     html.push_str("</tbody></table>");

@@ -131,21 +131,7 @@ pub(super) fn section(html: &mut String, x: &Stiffness) {
     for s in &x.statements {
         let _ = write!(html, "<p><b>{}</b></p>", esc(s));
     }
-    super::law_table(
-        html,
-        x.rows.iter().map(|r| {
-            (
-                [
-                    r.what.as_str(),
-                    r.reference.as_str(),
-                    r.law.as_str(),
-                    r.ours.as_str(),
-                ],
-                r.verdict,
-                r.why.as_str(),
-            )
-        }),
-    );
+    super::law_table(html, &x.rows);
     html.push_str("<ul>");
     for c in &x.collapses {
         let _ = write!(

@@ -23,7 +23,7 @@ use crate::run::drop::Sample;
 use crate::setup::scenario::Scenario;
 use crate::study::analysis::CaseMetrics;
 use crate::study::impact_laws::power_exponents;
-use crate::study::stats::{Boot, Reference, Stat, Verdict, bootstrap, judge_boot_as};
+use crate::study::stats::{Boot, Reference, Stat, bootstrap, judge_boot_as};
 use serde::Serialize;
 
 pub mod early;
@@ -31,8 +31,8 @@ pub mod early;
 /// Runs that end at most this long after the first contact are the early stage's (the
 /// study's: 3 ms); longer ones are the paper's impact.
 pub const EARLY_MAX_DURATION_S: f64 = 0.01;
-/// Relative tolerance of an exponent against its law (as the impact laws').
-pub const TOL_EXPONENT: f64 = 0.2;
+/// Relative tolerance of an exponent against its law: the impact laws'.
+pub use crate::study::impact_laws::TOL_EXPONENT;
 /// Of the bare plate's exponent against Hertz's 2/5 (a closed form; the damping, calibrated
 /// at each E to the same restitution, moves it slightly).
 pub const TOL_HERTZ: f64 = 0.05;
@@ -212,16 +212,8 @@ pub struct Collapse {
     pub holds: bool,
 }
 
-/// A row against a law.
-#[derive(Debug, Clone, Serialize)]
-pub struct StiffRow {
-    pub what: String,
-    pub reference: String,
-    pub law: String,
-    pub ours: String,
-    pub verdict: Verdict,
-    pub why: String,
-}
+/// A row against a law (the impact laws' kind of row).
+pub use crate::study::impact_laws::LawRow as StiffRow;
 
 /// The study's answer.
 #[derive(Debug, Clone, Serialize)]

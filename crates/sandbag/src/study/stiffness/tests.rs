@@ -1,4 +1,5 @@
 use super::*;
+use crate::study::stats::Verdict;
 
 const YOUNGS: [f64; 5] = [5.0e9, 9.42e9, 1.775e10, 3.344e10, 6.3e10];
 const SPEEDS: [f64; 5] = [1.0, 2.0, 4.0, 5.56, 6.0];
