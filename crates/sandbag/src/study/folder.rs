@@ -263,6 +263,9 @@ pub fn write_outputs(
         crate::study::summary::summary_csv(&summaries).as_bytes(),
     )
     .map_err(crate::Error::io(&p))?;
+    // Each analysis once: their bootstraps are the costly part of a collect.
+    let impact_laws = r.impact_laws();
+    let stiffness = r.stiffness();
     let json = serde_json::json!({
         "name": r.name,
         "realisations": r.realisations,
@@ -273,19 +276,19 @@ pub fn write_outputs(
         "thickness": r.thickness(),
         "thickness_intervals": r.thickness_uncertainty(),
         "sensitivity": crate::study::sensitivity::of(r),
-        "impact_laws": r.impact_laws(),
-        "stiffness": r.stiffness(),
+        "impact_laws": impact_laws,
+        "stiffness": stiffness,
         "case_means": r.means(),
         "comparison_with_paper": crate::study::report::comparisons(std::slice::from_ref(r)),
     });
-    if let Some(x) = r.impact_laws() {
+    if let Some(x) = &impact_laws {
         let p = out.join("impact_laws.csv");
-        crate::files::write_atomic(&p, crate::study::impact_laws::cases_csv(&x).as_bytes())
+        crate::files::write_atomic(&p, crate::study::impact_laws::cases_csv(x).as_bytes())
             .map_err(crate::Error::io(&p))?;
     }
-    if let Some(x) = r.stiffness() {
+    if let Some(x) = &stiffness {
         let p = out.join("stiffness.csv");
-        crate::files::write_atomic(&p, crate::study::stiffness::cases_csv(&x).as_bytes())
+        crate::files::write_atomic(&p, crate::study::stiffness::cases_csv(x).as_bytes())
             .map_err(crate::Error::io(&p))?;
     }
     let p = out.join("study.json");

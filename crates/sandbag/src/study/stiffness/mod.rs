@@ -272,16 +272,12 @@ fn by_case(runs: &[&StiffRun]) -> Vec<Vec<StiffRun>> {
         .collect()
 }
 
-/// The distinct values of `f` over the runs, sorted.
-fn distinct(runs: &[StiffRun], f: impl Fn(&StiffRun) -> f64) -> Vec<f64> {
-    let mut v: Vec<f64> = runs.iter().map(f).collect();
+/// The distinct values, sorted.
+fn distinct(v: impl Iterator<Item = f64>) -> Vec<f64> {
+    let mut v: Vec<f64> = v.collect();
     v.sort_by(f64::total_cmp);
     v.dedup();
     v
-}
-
-fn stat(v: &[f64]) -> Option<Stat> {
-    Stat::of(v)
 }
 
 /// A quantity of a run, given P0 at its stiffness.
@@ -362,7 +358,7 @@ fn bed_table(impact: &[&StiffRun], bare: &[&StiffRun], h: f64) -> BedTable {
         let per_young: Vec<Option<Stat>> = groups
             .iter()
             .zip(&p0s)
-            .map(|(g, p0)| stat(&g.iter().filter_map(|r| f(r, *p0)).collect::<Vec<_>>()))
+            .map(|(g, p0)| Stat::of(&g.iter().filter_map(|r| f(r, *p0)).collect::<Vec<_>>()))
             .collect();
         let b = bootstrap(&groups, 2, SEED + k as u64, |gs| {
             let m: Vec<Option<f64>> = gs
@@ -418,7 +414,7 @@ fn early_case(g: &[StiffRun]) -> EarlyCase {
     let r0 = &g[0];
     let pick = |f: fn(&StiffRun) -> Option<f64>| {
         let v: Vec<f64> = g.iter().filter_map(f).collect();
-        (v.len() == g.len()).then(|| stat(&v)).flatten()
+        (v.len() == g.len()).then(|| Stat::of(&v)).flatten()
     };
     let v0 = mean(&g.iter().map(|r| r.impact_speed_m_s).collect::<Vec<_>>()).unwrap_or(0.0);
     let t_c = mean(&g.iter().map(|r| r.collision_time_s).collect::<Vec<_>>()).unwrap_or(0.0);
@@ -582,7 +578,7 @@ pub fn analyse_runs(runs: Vec<StiffRun>) -> Option<Stiffness> {
     if runs.is_empty() {
         return None;
     }
-    let youngs = distinct(&runs, |r| r.young_pa);
+    let youngs = distinct(runs.iter().map(|r| r.young_pa));
     let bare: Vec<&StiffRun> = runs.iter().filter(|r| r.bed_thickness_m == 0.0).collect();
     let impact: Vec<&StiffRun> = runs
         .iter()
@@ -602,12 +598,7 @@ pub fn analyse_runs(runs: Vec<StiffRun>) -> Option<Stiffness> {
             vec![log_slope(&pts)]
         })[0]
     });
-    let thick: Vec<f64> = {
-        let mut v: Vec<f64> = impact.iter().map(|r| r.bed_thickness_m).collect();
-        v.sort_by(f64::total_cmp);
-        v.dedup();
-        v
-    };
+    let thick = distinct(impact.iter().map(|r| r.bed_thickness_m));
     let beds: Vec<BedTable> = thick
         .iter()
         .map(|h| bed_table(&impact, &bare, *h))
