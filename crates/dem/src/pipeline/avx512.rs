@@ -13,9 +13,10 @@
 //! `PairList::validate` (indices), both run in release builds.
 
 use crate::contact::lanes::{Real, V3};
-use crate::contact::law::{Losses, Springs, Touch, TypedLaw};
+use crate::contact::law::{Exerted, Losses, Springs, Touch, TypedLaw};
 use crate::neighbor::PairOut;
 use crate::pipeline::block::{PairBlock, add_lanes};
+use crate::pipeline::skeleton::{Lanes, Loaded, pass};
 use std::arch::x86_64::*;
 use std::ops::{Add, BitAnd, Div, Mul, Neg, Sub};
 use std::sync::OnceLock;
@@ -264,12 +265,10 @@ unsafe fn scatter3(base: *mut f64, idx3: __m256i, mask: __mmask8, v: V3<Z>, q: u
 /// The CPU has AVX-512 F, VL and DQ (`available()`).
 #[target_feature(enable = "avx512f,avx512vl,avx512dq")]
 pub(crate) unsafe fn pairs<L: TypedLaw>(c: &L, b: PairBlock) -> Losses<f64> {
-    // The gathers and stores below are unchecked; these are the bounds they rely on.
-    b.check(L::ROLLING_HISTORY);
     if b.losses {
         unsafe { pairs_losses(c, b) }
     } else {
-        unsafe { pairs_with::<L, false>(c, b) }
+        unsafe { pass::<Avx512, L, false>(c, b) }
     }
 }
 
@@ -280,109 +279,116 @@ pub(crate) unsafe fn pairs<L: TypedLaw>(c: &L, b: PairBlock) -> Losses<f64> {
 #[inline(never)]
 #[target_feature(enable = "avx512f,avx512vl,avx512dq")]
 unsafe fn pairs_losses<L: TypedLaw>(c: &L, b: PairBlock) -> Losses<f64> {
-    unsafe { pairs_with::<L, true>(c, b) }
+    unsafe { pass::<Avx512, L, true>(c, b) }
 }
 
-/// # Safety
-/// As `pairs`, whose features it is inlined into.
+/// The AVX-512 kernel's lanes: sixteen, two groups of eight, loaded by gathers. Its methods
+/// run only inside `pairs`, which has the features (see `Zn`).
+struct Avx512;
+
+/// What a group keeps from its load for its store.
+struct Group {
+    /// The pairs, their three-times indices, the A grains and the B accumulators.
+    kk: I,
+    kk3: I,
+    ia: I,
+    tg: I,
+    /// The valid lanes per group of eight, as masks and as counts.
+    vm: [__mmask8; 2],
+    count: [usize; 2],
+}
+
+/// The first `count` (of 16) lanes as a count and a mask per group of eight.
 #[inline(always)]
-unsafe fn pairs_with<L: TypedLaw, const LOSSES: bool>(c: &L, b: PairBlock) -> Losses<f64> {
-    let PairBlock {
-        hist_dt,
-        losses: _,
-        g0,
-        pos,
-        vel,
-        omega,
-        radius,
-        mass,
-        i: ii,
-        j: jj,
-        sqrt_r_star: srs,
-        target,
-        state,
-        hist,
-        roll,
-        touching,
-        acc,
-        out,
-    } = b;
-    let m = state.len();
-    let (posp, velp, omp) = (
-        pos.as_ptr() as *const f64,
-        vel.as_ptr() as *const f64,
-        omega.as_ptr() as *const f64,
-    );
-    let (radp, massp) = (radius.as_ptr(), mass.as_ptr());
+fn valid(count: usize) -> ([usize; 2], [__mmask8; 2]) {
+    let c = [count.min(8), count.saturating_sub(8)];
+    (c, c.map(|c| (0xffu32 >> (8 - c) & 0xff) as __mmask8))
+}
 
-    // Pass 1: eight listed pairs at a time. A touching pair's entry is its index, with its
-    // previous touching bit in bit 31.
-    let mut nt = 0usize;
-    let mut k = 0usize;
-    // SAFETY: AVX-512 (the caller); k + 8 <= m = the lengths of the pair slices (`check`), and
-    // the indices in them are grains (`PairList::validate`); `touching` holds m + 16.
-    unsafe {
-        let one = _mm256_set1_epi32(1);
-        let iota = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
-        while k + 8 <= m {
-            let ia = _mm256_loadu_si256(ii.as_ptr().add(k) as *const __m256i);
-            let jb = _mm256_loadu_si256(jj.as_ptr().add(k) as *const __m256i);
-            let (pa, pb) = (gather_pos(posp, ia), gather_pos(posp, jb));
-            let ra = _mm512_i32gather_pd(ia, radp, 8);
-            let rb = _mm512_i32gather_pd(jb, radp, 8);
-            let d = V3::new(Zn::<1>([pb[0]]), Zn::<1>([pb[1]]), Zn::<1>([pb[2]])).sub(V3::new(
-                Zn::<1>([pa[0]]),
-                Zn::<1>([pa[1]]),
-                Zn::<1>([pa[2]]),
-            ));
-            let t = L::touches(d.dot(d), Zn::<1>([ra]) + Zn::<1>([rb])).0[0];
-            let s = _mm256_cvtepu8_epi32(_mm_loadl_epi64(state.as_ptr().add(k) as *const __m128i));
-            let prev = _mm256_and_si256(s, one);
-            let new = _mm256_or_si256(_mm256_slli_epi32(prev, 1), _mm256_maskz_mov_epi32(t, one));
-            _mm_storel_epi64(
-                state.as_mut_ptr().add(k) as *mut __m128i,
-                _mm256_cvtepi32_epi8(new),
-            );
-            let entry = _mm256_or_si256(
-                _mm256_add_epi32(_mm256_set1_epi32(k as i32), iota),
-                _mm256_slli_epi32(prev, 31),
-            );
-            _mm256_storeu_si256(
-                touching.as_mut_ptr().add(nt) as *mut __m256i,
-                _mm256_maskz_compress_epi32(t, entry),
-            );
-            nt += t.count_ones() as usize;
-            k += 8;
-        }
-    }
-    for k in k..m {
-        let (a, b) = (ii[k] as usize, jj[k] as usize);
-        let d = pos[b] - pos[a];
-        let t = L::touches(d.length_squared(), radius[a] + radius[b]);
-        let prev = (state[k] & 1) as u32;
-        state[k] = ((prev as u8) << 1) | t as u8;
-        touching[nt] = k as u32 | prev << 31;
-        nt += t as usize;
-    }
+// SAFETY: AVX-512 (the caller, `pairs`). The pairs read are below m, the length of the pair
+// slices (`check`); the touching entries read are below nt + 16 <= m + 16, the length of
+// `touching`; each names a pair of the block, whose grains are in `pos` (`validate`), whose
+// accumulators are in `acc` (i - g0 and `target`: `validate`).
+unsafe impl Lanes for Avx512 {
+    type R = Z;
+    type Group = Group;
+    const WIDTH: usize = 16;
 
-    // Pass 2: the law on sixteen touching pairs at a time, two groups of eight.
-    let histp = hist.as_mut_ptr() as *mut f64;
-    let rollp = roll.as_mut_ptr() as *mut f64;
-    let accp = acc.as_mut_ptr() as *mut f64;
-    let all = Zm([0xff; 2]);
-    let dt = Z::splat(hist_dt);
-    let mut lost = Losses::zero();
-    let mut g = 0;
-    while g < nt {
-        let valid = (nt - g).min(16);
-        let count = [valid.min(8), valid.saturating_sub(8)];
-        let vm = count.map(|c| (0xffu32 >> (8 - c) & 0xff) as __mmask8);
-        // SAFETY: AVX-512 (the caller). The entries read are below nt + 16 <= m + 16, the
-        // length of `touching`; each names a pair of the block, whose grains are in `pos`
-        // (`validate`), whose accumulators are in `acc` (i - g0 and `target`: `validate`).
+    /// Eight listed pairs at a time. A touching pair's entry is its index, with its previous
+    /// touching bit in bit 31.
+    #[inline(always)]
+    unsafe fn touching<L: TypedLaw>(b: &mut PairBlock) -> usize {
+        let m = b.state.len();
+        let (ii, jj, pos, radius) = (b.i, b.j, b.pos, b.radius);
+        let posp = pos.as_ptr() as *const f64;
+        let radp = radius.as_ptr();
+        let mut nt = 0usize;
+        let mut k = 0usize;
+        // SAFETY: as for the impl; k + 8 <= m.
         unsafe {
-            let raw0 = _mm256_loadu_si256(touching.as_ptr().add(g) as *const __m256i);
-            let raw1 = _mm256_loadu_si256(touching.as_ptr().add(g + 8) as *const __m256i);
+            let one = _mm256_set1_epi32(1);
+            let iota = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+            while k + 8 <= m {
+                let ia = _mm256_loadu_si256(ii.as_ptr().add(k) as *const __m256i);
+                let jb = _mm256_loadu_si256(jj.as_ptr().add(k) as *const __m256i);
+                let (pa, pb) = (gather_pos(posp, ia), gather_pos(posp, jb));
+                let ra = _mm512_i32gather_pd(ia, radp, 8);
+                let rb = _mm512_i32gather_pd(jb, radp, 8);
+                let d = V3::new(Zn::<1>([pb[0]]), Zn::<1>([pb[1]]), Zn::<1>([pb[2]])).sub(V3::new(
+                    Zn::<1>([pa[0]]),
+                    Zn::<1>([pa[1]]),
+                    Zn::<1>([pa[2]]),
+                ));
+                let t = L::touches(d.dot(d), Zn::<1>([ra]) + Zn::<1>([rb])).0[0];
+                let s = _mm256_cvtepu8_epi32(_mm_loadl_epi64(
+                    b.state.as_ptr().add(k) as *const __m128i
+                ));
+                let prev = _mm256_and_si256(s, one);
+                let new =
+                    _mm256_or_si256(_mm256_slli_epi32(prev, 1), _mm256_maskz_mov_epi32(t, one));
+                _mm_storel_epi64(
+                    b.state.as_mut_ptr().add(k) as *mut __m128i,
+                    _mm256_cvtepi32_epi8(new),
+                );
+                let entry = _mm256_or_si256(
+                    _mm256_add_epi32(_mm256_set1_epi32(k as i32), iota),
+                    _mm256_slli_epi32(prev, 31),
+                );
+                _mm256_storeu_si256(
+                    b.touching.as_mut_ptr().add(nt) as *mut __m256i,
+                    _mm256_maskz_compress_epi32(t, entry),
+                );
+                nt += t.count_ones() as usize;
+                k += 8;
+            }
+        }
+        for k in k..m {
+            let (a, j) = (ii[k] as usize, jj[k] as usize);
+            let d = pos[j] - pos[a];
+            let t = L::touches(d.length_squared(), radius[a] + radius[j]);
+            let prev = (b.state[k] & 1) as u32;
+            b.state[k] = ((prev as u8) << 1) | t as u8;
+            b.touching[nt] = k as u32 | prev << 31;
+            nt += t as usize;
+        }
+        nt
+    }
+
+    #[inline(always)]
+    unsafe fn load<L: TypedLaw>(b: &PairBlock, g: usize, count: usize) -> Loaded<Z, Group> {
+        let (count, vm) = valid(count);
+        let all = Zm([0xff; 2]);
+        let (posp, velp, omp) = (
+            b.pos.as_ptr() as *const f64,
+            b.vel.as_ptr() as *const f64,
+            b.omega.as_ptr() as *const f64,
+        );
+        let (histp, rollp) = (b.hist.as_ptr() as *const f64, b.roll.as_ptr() as *const f64);
+        let (radp, massp) = (b.radius.as_ptr(), b.mass.as_ptr());
+        // SAFETY: as for the impl.
+        unsafe {
+            let raw0 = _mm256_loadu_si256(b.touching.as_ptr().add(g) as *const __m256i);
+            let raw1 = _mm256_loadu_si256(b.touching.as_ptr().add(g + 8) as *const __m256i);
             // Spare lanes of a short last group repeat the first pair; their results are
             // not stored.
             let first = _mm256_broadcastd_epi32(_mm256_castsi256_si128(raw0));
@@ -393,9 +399,9 @@ unsafe fn pairs_with<L: TypedLaw, const LOSSES: bool>(c: &L, b: PairBlock) -> Lo
             let was_touching = Zm([_mm256_movepi32_mask(raw[0]), _mm256_movepi32_mask(raw[1])]);
             let low = _mm256_set1_epi32(0x7fff_ffff);
             let kk: I = [_mm256_and_si256(raw[0], low), _mm256_and_si256(raw[1], low)];
-            let ia = gather_u32(ii, kk);
-            let jb = gather_u32(jj, kk);
-            let tg = gather_u32(target, kk);
+            let ia = gather_u32(b.i, kk);
+            let jb = gather_u32(b.j, kk);
+            let tg = gather_u32(b.target, kk);
             let (ia3, jb3, kk3) = (times3(ia), times3(jb), times3(kk));
             let pa = gather3(posp, ia3, all);
             let pb = gather3(posp, jb3, all);
@@ -405,7 +411,7 @@ unsafe fn pairs_with<L: TypedLaw, const LOSSES: bool>(c: &L, b: PairBlock) -> Lo
             let wb = gather3(omp, jb3, all);
             let ra = gather(radp, ia, all);
             let rb = gather(radp, jb, all);
-            let sr = gather(srs.as_ptr(), kk, all);
+            let sr = gather(b.sqrt_r_star.as_ptr(), kk, all);
             // A contact that just began starts from zero (+0) springs.
             let h_old = gather3(histp, kk3, was_touching);
             let r_old = if L::ROLLING_HISTORY {
@@ -419,50 +425,83 @@ unsafe fn pairs_with<L: TypedLaw, const LOSSES: bool>(c: &L, b: PairBlock) -> Lo
             } else {
                 Z::splat(0.0)
             };
-
             let (delta, n) = crate::contact::geometry::spheres(pb.sub(pa), ra + rb);
             let spin = wa.scale(ra).add(wb.scale(rb));
-            let t = Touch {
-                delta,
-                n,
-                sqrt_r_star: sr,
-                v_rel: va.sub(vb).add(spin.cross(n)),
-                w_rel: wa.sub(wb),
-                m_star,
-            };
-            let mut s = Springs {
-                tangential: h_old,
-                rolling: r_old,
-            };
-            let (e, l) = if LOSSES {
-                c.evaluate_losses(&t, &mut s, dt)
-            } else {
-                (c.evaluate(&t, &mut s, dt), Losses::zero())
-            };
-            let (mut ta, mut tb) = (e.lever.scale(ra), e.lever.scale(rb));
-            if L::ROLLING {
-                ta = ta.add(e.roll);
-                tb = tb.sub(e.roll);
+            Loaded {
+                group: Group {
+                    kk,
+                    kk3,
+                    ia,
+                    tg,
+                    vm,
+                    count,
+                },
+                touch: Touch {
+                    delta,
+                    n,
+                    sqrt_r_star: sr,
+                    v_rel: va.sub(vb).add(spin.cross(n)),
+                    w_rel: wa.sub(wb),
+                    m_star,
+                },
+                springs: Springs {
+                    tangential: h_old,
+                    rolling: r_old,
+                },
+                ra,
+                rb,
             }
-            let force = e.force;
+        }
+    }
 
-            for q in 0..2 {
-                if count[q] == 0 {
-                    continue;
-                }
-                if LOSSES {
-                    // Lane after lane, in pair order: the portable kernel's sum.
-                    let a = |x: Z| {
-                        let mut o = [0.0; 8];
-                        _mm512_storeu_pd(o.as_mut_ptr(), x.0[q]);
-                        o
-                    };
-                    add_lanes(
-                        &mut lost,
-                        [a(l.damping), a(l.friction), a(l.rolling), a(l.stiffening)],
-                        count[q],
-                    );
-                }
+    /// Lane after lane, in pair order: the portable kernel's sum.
+    #[inline(always)]
+    fn add_losses(sum: &mut Losses<f64>, l: &Losses<Z>, count: usize) {
+        let (count, _) = valid(count);
+        for q in 0..2 {
+            let a = |x: Z| {
+                let mut o = [0.0; 8];
+                // SAFETY: as for the impl.
+                unsafe { _mm512_storeu_pd(o.as_mut_ptr(), x.0[q]) };
+                o
+            };
+            add_lanes(
+                sum,
+                [a(l.damping), a(l.friction), a(l.rolling), a(l.stiffening)],
+                count[q],
+            );
+        }
+    }
+
+    #[inline(always)]
+    unsafe fn store<L: TypedLaw>(
+        b: &mut PairBlock,
+        group: &Group,
+        s: &Springs<Z>,
+        e: &Exerted<Z>,
+        ta: V3<Z>,
+        tb: V3<Z>,
+        _: usize,
+    ) {
+        let Group {
+            kk,
+            kk3,
+            ia,
+            tg,
+            vm,
+            count,
+        } = *group;
+        let histp = b.hist.as_mut_ptr() as *mut f64;
+        let rollp = b.roll.as_mut_ptr() as *mut f64;
+        let accp = b.acc.as_mut_ptr() as *mut f64;
+        let g0 = b.g0;
+        let force = e.force;
+        for q in 0..2 {
+            if count[q] == 0 {
+                continue;
+            }
+            // SAFETY: as for the impl.
+            unsafe {
                 scatter3(histp, kk3[q], vm[q], s.tangential, q);
                 if L::ROLLING_HISTORY {
                     scatter3(rollp, kk3[q], vm[q], s.rolling, q);
@@ -483,7 +522,7 @@ unsafe fn pairs_with<L: TypedLaw, const LOSSES: bool>(c: &L, b: PairBlock) -> Lo
                     _mm256_store_pd(pb, _mm256_sub_pd(_mm256_load_pd(pb), f[l]));
                     _mm256_store_pd(pb.add(4), _mm256_add_pd(_mm256_load_pd(pb.add(4)), fb[l]));
                 }
-                if !out.is_empty() {
+                if !b.out.is_empty() {
                     let mut ki = [0u32; 8];
                     _mm256_storeu_si256(ki.as_mut_ptr() as *mut __m256i, kk[q]);
                     let lv = lanes(e.lever.x.0[q], e.lever.y.0[q], e.lever.z.0[q]);
@@ -491,7 +530,7 @@ unsafe fn pairs_with<L: TypedLaw, const LOSSES: bool>(c: &L, b: PairBlock) -> Lo
                         let (mut fo, mut lo) = ([0.0; 4], [0.0; 4]);
                         _mm256_storeu_pd(fo.as_mut_ptr(), f[l]);
                         _mm256_storeu_pd(lo.as_mut_ptr(), lv[l]);
-                        out[ki[l] as usize] = PairOut {
+                        b.out[ki[l] as usize] = PairOut {
                             force: glam::DVec3::new(fo[0], fo[1], fo[2]),
                             lever: glam::DVec3::new(lo[0], lo[1], lo[2]),
                         };
@@ -499,7 +538,5 @@ unsafe fn pairs_with<L: TypedLaw, const LOSSES: bool>(c: &L, b: PairBlock) -> Lo
                 }
             }
         }
-        g += 16;
     }
-    lost
 }

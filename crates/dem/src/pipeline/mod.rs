@@ -10,3 +10,4 @@ pub(crate) mod forces;
 pub(crate) mod gather;
 pub(crate) mod pairs;
 pub(crate) mod pairs_f32;
+pub(crate) mod skeleton;

@@ -2,24 +2,24 @@
 //! listed pairs touch, the contact law on the touching ones, and their forces summed into the
 //! block's accumulators in pair order.
 //!
-//! Two kernels give the same bits: `portable` (eight lanes of `wide::f64x8`, any CPU) and
-//! `avx512::pairs` (x86-64 with AVX-512, chosen at run time), which loads its lanes with gather
-//! instructions and keeps the law in 512-bit registers. Both evaluate `contact::law::evaluate`
-//! and differ only in how they load and store lanes; `evaluate` picks one.
+//! The pass is written once (`skeleton::pass`); this file holds the portable kernel's way of
+//! loading and storing a group of lanes (`Portable`: eight lanes of `wide::f64x8`, any CPU) and
+//! the scalar pass 1 it shares with the single-precision kernel. The AVX-512 kernel
+//! (`avx512::Avx512`, chosen at run time) gives the same bits.
 
 use crate::contact::geometry;
 use crate::contact::lanes::{F8, V3};
-use crate::contact::law::{Losses, Springs, Touch, TypedLaw};
+use crate::contact::law::{Exerted, Losses, Springs, Touch, TypedLaw};
 use crate::neighbor::PairOut;
 use crate::pipeline::block::{PairBlock, add_lanes};
+use crate::pipeline::skeleton::{Lanes, Loaded, pass};
 use glam::DVec3;
 
 /// Contacts per group of the portable kernel.
 const LANES: usize = 8;
 
-/// The portable kernel: scalar pass 1, the law `LANES` pairs at a time. Inlined into the
-/// block's force pass: measured 4 % fewer instructions there than called (callgrind, 8 cm
-/// bed, 300 steps: 5.16 -> 4.97 G in the pass).
+/// The portable kernel. Inlined into the block's force pass: measured 4 % fewer instructions
+/// there than called (callgrind, 8 cm bed, 300 steps: 5.16 -> 4.97 G in the pass).
 ///
 /// Returns the block's losses (zero unless `b.losses`): the touching pairs' summed in their
 /// order, as the AVX-512 kernel sums them.
@@ -30,17 +30,16 @@ const LANES: usize = 8;
 ///
 /// # Safety
 /// The block's indices are in range, as `PairList::validate` checks: i and j below the grain
-/// count, i - g0 and `target` below the accumulators' count. `PairBlock::check` (called here)
-/// checks the slices' lengths.
+/// count, i - g0 and `target` below the accumulators' count. `PairBlock::check` (called by the
+/// pass) checks the slices' lengths.
 #[inline(always)]
 pub(crate) unsafe fn portable<L: TypedLaw>(c: &L, b: PairBlock) -> Losses<f64> {
-    b.check(L::ROLLING_HISTORY);
     // SAFETY: the caller's.
     unsafe {
         if b.losses {
             portable_losses(c, b)
         } else {
-            portable_with::<L, false>(c, b)
+            pass::<Portable, L, false>(c, b)
         }
     }
 }
@@ -54,7 +53,7 @@ pub(crate) unsafe fn portable<L: TypedLaw>(c: &L, b: PairBlock) -> Losses<f64> {
 #[inline(never)]
 unsafe fn portable_losses<L: TypedLaw>(c: &L, b: PairBlock) -> Losses<f64> {
     // SAFETY: the caller's.
-    unsafe { portable_with::<L, true>(c, b) }
+    unsafe { pass::<Portable, L, true>(c, b) }
 }
 
 /// Pass 1, branch-free (about half the listed pairs touch, at random): the touching ones
@@ -93,43 +92,34 @@ pub(crate) unsafe fn touching_pass<L: TypedLaw>(
     nt
 }
 
-/// # Safety
-/// As `portable`.
+/// The group's pairs (the touching entries `g..g + LANES`, a short last group repeating its
+/// last pair in the spare lanes, whose results are not used).
 #[inline(always)]
-unsafe fn portable_with<L: TypedLaw, const LOSSES: bool>(c: &L, b: PairBlock) -> Losses<f64> {
-    let PairBlock {
-        hist_dt,
-        losses: _,
-        g0,
-        pos,
-        vel,
-        omega,
-        radius,
-        mass,
-        i: ii,
-        j: jj,
-        sqrt_r_star: srs,
-        target,
-        state,
-        hist,
-        roll,
-        touching,
-        acc,
-        out,
-    } = b;
-    // SAFETY: the caller's (the grains' indices).
-    let nt = unsafe { touching_pass::<L>(pos, radius, ii, jj, state, touching) };
-    let mut lost = Losses::zero();
-    // Pass 2: the law on LANES touching pairs at a time; a short last group repeats its last
-    // pair in the spare lanes, whose results are not used.
-    for g in (0..nt).step_by(LANES) {
-        // SAFETY (this block's unchecked reads and writes): g + l < nt <= m, the entries pass 1
-        // wrote; each is a pair k < m, the length of the pair slices or less (`check`); its
-        // grains' and accumulators' indices are the caller's.
-        let ks: [usize; LANES] =
-            std::array::from_fn(
-                |l| unsafe { *touching.get_unchecked((g + l).min(nt - 1)) } as usize
-            );
+pub(crate) unsafe fn group_pairs(b: &PairBlock, g: usize, count: usize) -> [usize; LANES] {
+    // SAFETY: g + l < g + count, entries pass 1 wrote.
+    std::array::from_fn(|l| unsafe { *b.touching.get_unchecked(g + l.min(count - 1)) } as usize)
+}
+
+/// The portable kernel's lanes: each lane's grains read one by one, the law on `F8`.
+pub(crate) struct Portable;
+
+// SAFETY: its unchecked reads and writes are of pairs k < m (entries pass 1 wrote), their
+// grains and accumulators, in range by the caller's contract.
+unsafe impl Lanes for Portable {
+    type R = F8;
+    type Group = [usize; LANES];
+    const WIDTH: usize = LANES;
+
+    #[inline(always)]
+    unsafe fn touching<L: TypedLaw>(b: &mut PairBlock) -> usize {
+        // SAFETY: the caller's.
+        unsafe { touching_pass::<L>(b.pos, b.radius, b.i, b.j, b.state, b.touching) }
+    }
+
+    #[inline(always)]
+    unsafe fn load<L: TypedLaw>(b: &PairBlock, g: usize, count: usize) -> Loaded<F8, Self::Group> {
+        // SAFETY: the caller's.
+        let ks = unsafe { group_pairs(b, g, count) };
         let mut d = [DVec3::ZERO; LANES];
         let mut vlin = [DVec3::ZERO; LANES];
         let mut spin = [DVec3::ZERO; LANES];
@@ -142,20 +132,23 @@ unsafe fn portable_with<L: TypedLaw, const LOSSES: bool>(c: &L, b: PairBlock) ->
         let mut ms = [0.0; LANES];
         for l in 0..LANES {
             let k = ks[l];
-            // SAFETY: as for `ks`.
+            // SAFETY: as for the impl.
             unsafe {
-                let (a, b) = (*ii.get_unchecked(k) as usize, *jj.get_unchecked(k) as usize);
-                let (pa, pb) = (*pos.get_unchecked(a), *pos.get_unchecked(b));
-                let (wa, wb) = (*omega.get_unchecked(a), *omega.get_unchecked(b));
-                let (ra_, rb_) = (*radius.get_unchecked(a), *radius.get_unchecked(b));
+                let (a, j) = (
+                    *b.i.get_unchecked(k) as usize,
+                    *b.j.get_unchecked(k) as usize,
+                );
+                let (pa, pb) = (*b.pos.get_unchecked(a), *b.pos.get_unchecked(j));
+                let (wa, wb) = (*b.omega.get_unchecked(a), *b.omega.get_unchecked(j));
+                let (ra_, rb_) = (*b.radius.get_unchecked(a), *b.radius.get_unchecked(j));
                 d[l] = pb - pa;
-                vlin[l] = *vel.get_unchecked(a) - *vel.get_unchecked(b);
+                vlin[l] = *b.vel.get_unchecked(a) - *b.vel.get_unchecked(j);
                 spin[l] = ra_ * wa + rb_ * wb;
                 // A contact that just began starts from zero springs (+0, as the AVX-512
                 // kernel's masked load gives).
-                let was = (*state.get_unchecked(k) >> 1) & 1 != 0;
+                let was = (*b.state.get_unchecked(k) >> 1) & 1 != 0;
                 h[l] = if was {
-                    *hist.get_unchecked(k)
+                    *b.hist.get_unchecked(k)
                 } else {
                     DVec3::ZERO
                 };
@@ -164,52 +157,63 @@ unsafe fn portable_with<L: TypedLaw, const LOSSES: bool>(c: &L, b: PairBlock) ->
                 }
                 if L::ROLLING_HISTORY {
                     hr[l] = if was {
-                        *roll.get_unchecked(k)
+                        *b.roll.get_unchecked(k)
                     } else {
                         DVec3::ZERO
                     };
                 }
                 if L::NEEDS_MASS {
-                    let (ma, mb) = (*mass.get_unchecked(a), *mass.get_unchecked(b));
+                    let (ma, mb) = (*b.mass.get_unchecked(a), *b.mass.get_unchecked(j));
                     ms[l] = ma * mb / (ma + mb);
                 }
                 ra[l] = ra_;
                 rb[l] = rb_;
-                sr[l] = *srs.get_unchecked(k);
+                sr[l] = *b.sqrt_r_star.get_unchecked(k);
             }
         }
         let (ra, rb) = (F8::new(ra), F8::new(rb));
         let (delta, n) = geometry::spheres(V3::from_lanes(d), ra + rb);
         let v_rel = V3::from_lanes(vlin).add(V3::from_lanes(spin).cross(n));
-        let t = Touch {
-            delta,
-            n,
-            sqrt_r_star: F8::new(sr),
-            v_rel,
-            w_rel: V3::from_lanes(wrel),
-            m_star: F8::new(ms),
-        };
-        let mut s = Springs {
-            tangential: V3::from_lanes(h),
-            rolling: V3::from_lanes(hr),
-        };
-        let e = if LOSSES {
-            let (e, l) = c.evaluate_losses(&t, &mut s, F8::splat(hist_dt));
-            let a = |x: F8| x.to_array();
-            add_lanes(
-                &mut lost,
-                [a(l.damping), a(l.friction), a(l.rolling), a(l.stiffening)],
-                LANES.min(nt - g),
-            );
-            e
-        } else {
-            c.evaluate(&t, &mut s, F8::splat(hist_dt))
-        };
-        let (mut ta, mut tb) = (e.lever.scale(ra), e.lever.scale(rb));
-        if L::ROLLING {
-            ta = ta.add(e.roll);
-            tb = tb.sub(e.roll);
+        Loaded {
+            group: ks,
+            touch: Touch {
+                delta,
+                n,
+                sqrt_r_star: F8::new(sr),
+                v_rel,
+                w_rel: V3::from_lanes(wrel),
+                m_star: F8::new(ms),
+            },
+            springs: Springs {
+                tangential: V3::from_lanes(h),
+                rolling: V3::from_lanes(hr),
+            },
+            ra,
+            rb,
         }
+    }
+
+    #[inline(always)]
+    fn add_losses(sum: &mut Losses<f64>, l: &Losses<F8>, count: usize) {
+        let a = |x: F8| x.to_array();
+        add_lanes(
+            sum,
+            [a(l.damping), a(l.friction), a(l.rolling), a(l.stiffening)],
+            count,
+        );
+    }
+
+    #[inline(always)]
+    unsafe fn store<L: TypedLaw>(
+        b: &mut PairBlock,
+        group: &Self::Group,
+        s: &Springs<F8>,
+        e: &Exerted<F8>,
+        ta: V3<F8>,
+        tb: V3<F8>,
+        count: usize,
+    ) {
+        let ks = group;
         let (ta, tb) = (ta.to_lanes(), tb.to_lanes());
         let (f, h4) = (e.force.to_lanes(), s.tangential.to_lanes());
         let r4 = if L::ROLLING_HISTORY {
@@ -218,37 +222,36 @@ unsafe fn portable_with<L: TypedLaw, const LOSSES: bool>(c: &L, b: PairBlock) ->
             [DVec3::ZERO; LANES]
         };
         // In pair order, so that each sum's order is fixed.
-        for l in 0..LANES.min(nt - g) {
+        for l in 0..count {
             let k = ks[l];
-            // SAFETY: as for `ks`.
+            // SAFETY: as for the impl.
             unsafe {
-                let (a, b) = (
-                    *ii.get_unchecked(k) as usize - g0,
-                    *target.get_unchecked(k) as usize,
+                let (a, t) = (
+                    *b.i.get_unchecked(k) as usize - b.g0,
+                    *b.target.get_unchecked(k) as usize,
                 );
-                let acc_a = acc.get_unchecked_mut(a);
+                let acc_a = b.acc.get_unchecked_mut(a);
                 acc_a.force += f[l];
                 acc_a.torque += ta[l];
-                let acc_b = acc.get_unchecked_mut(b);
+                let acc_b = b.acc.get_unchecked_mut(t);
                 acc_b.force -= f[l];
                 acc_b.torque += tb[l];
-                *hist.get_unchecked_mut(k) = h4[l];
+                *b.hist.get_unchecked_mut(k) = h4[l];
                 if L::ROLLING_HISTORY {
-                    *roll.get_unchecked_mut(k) = r4[l];
+                    *b.roll.get_unchecked_mut(k) = r4[l];
                 }
             }
         }
-        if !out.is_empty() {
+        if !b.out.is_empty() {
             let lv = e.lever.to_lanes();
-            for l in 0..LANES.min(nt - g) {
-                out[ks[l]] = PairOut {
+            for l in 0..count {
+                b.out[ks[l]] = PairOut {
                     force: f[l],
                     lever: lv[l],
                 };
             }
         }
     }
-    lost
 }
 
 #[cfg(test)]

@@ -9,14 +9,16 @@
 //! (the forces stay the `f32` law's, the same bits as without the budget).
 //!
 //! One kernel on every CPU (the AVX-512 one is `f64` only), so the bits are the same on every
-//! machine and for every thread count, as for `f64`; they are not `f64`'s bits.
+//! machine and for every thread count, as for `f64`; they are not `f64`'s bits. The pass is
+//! `skeleton::pass`; this file is how `Single` loads, evaluates and stores its lanes.
 
 use crate::contact::geometry;
-use crate::contact::lanes::{F8, Real, S8, V3};
-use crate::contact::law::{Losses, Springs, Touch, TypedLaw};
+use crate::contact::lanes::{F8, S8, V3};
+use crate::contact::law::{Exerted, Losses, Springs, Touch, TypedLaw};
 use crate::neighbor::PairOut;
 use crate::pipeline::block::{PairBlock, add_lanes};
-use crate::pipeline::pairs::touching_pass;
+use crate::pipeline::pairs::{group_pairs, touching_pass};
+use crate::pipeline::skeleton::{Lanes, Loaded, pass};
 use glam::DVec3;
 
 const LANES: usize = 8;
@@ -56,6 +58,11 @@ fn load(v: &[[f64; LANES]; 3]) -> V3<S8> {
 }
 
 #[inline(always)]
+fn double(v: &[[f64; LANES]; 3]) -> V3<F8> {
+    V3::new(F8::new(v[0]), F8::new(v[1]), F8::new(v[2]))
+}
+
+#[inline(always)]
 fn to_single(v: V3<F8>) -> V3<S8> {
     V3::new(
         single(v.x.to_array()),
@@ -81,71 +88,67 @@ fn at(v: &[[f64; LANES]; 3], l: usize) -> DVec3 {
 /// As `pairs::portable`: the block's indices are in range (`PairList::validate`).
 #[inline(never)]
 pub(crate) unsafe fn pairs<L: TypedLaw>(c: &L, b: PairBlock) -> Losses<f64> {
-    b.check(L::ROLLING_HISTORY);
     // SAFETY: the caller's.
     unsafe {
         if b.losses {
-            pairs_with::<L, true>(c, b)
+            pass::<Single, L, true>(c, b)
         } else {
-            pairs_with::<L, false>(c, b)
+            pass::<Single, L, false>(c, b)
         }
     }
 }
 
-/// # Safety
-/// As `pairs`.
-#[inline(always)]
-unsafe fn pairs_with<L: TypedLaw, const LOSSES: bool>(c: &L, b: PairBlock) -> Losses<f64> {
-    let PairBlock {
-        hist_dt,
-        losses: _,
-        g0,
-        pos,
-        vel,
-        omega,
-        radius,
-        mass,
-        i: ii,
-        j: jj,
-        sqrt_r_star: srs,
-        target,
-        state,
-        hist,
-        roll,
-        touching,
-        acc,
-        out,
-    } = b;
-    // SAFETY: the caller's (the grains' indices).
-    let nt = unsafe { touching_pass::<L>(pos, radius, ii, jj, state, touching) };
-    let mut lost = Losses::zero();
-    let mut w = Fill::default();
-    for g in (0..nt).step_by(LANES) {
-        // SAFETY (this block's unchecked reads and writes): as in `pairs::portable`: g + l < nt
-        // <= m, entries pass 1 wrote, each a pair below the pair slices' length (`check`),
-        // its grains' and accumulators' indices the caller's.
-        let ks: [usize; LANES] =
-            std::array::from_fn(
-                |l| unsafe { *touching.get_unchecked((g + l).min(nt - 1)) } as usize
-            );
+/// What a group keeps for its losses in `f64` and its store.
+struct Group {
+    ks: [usize; LANES],
+    w: Fill,
+    delta: F8,
+    n: V3<F8>,
+    /// The step's time for the springs, in `f64` for the losses.
+    dt: f64,
+}
+
+/// The single-precision kernel's lanes.
+struct Single;
+
+// SAFETY: as `pairs::Portable`'s: pairs pass 1 wrote, their grains and accumulators.
+unsafe impl Lanes for Single {
+    type R = S8;
+    type Group = Group;
+    const WIDTH: usize = LANES;
+
+    #[inline(always)]
+    unsafe fn touching<L: TypedLaw>(b: &mut PairBlock) -> usize {
+        // SAFETY: the caller's.
+        unsafe { touching_pass::<L>(b.pos, b.radius, b.i, b.j, b.state, b.touching) }
+    }
+
+    #[inline(always)]
+    unsafe fn load<L: TypedLaw>(b: &PairBlock, g: usize, count: usize) -> Loaded<S8, Group> {
+        // SAFETY: the caller's.
+        let ks = unsafe { group_pairs(b, g, count) };
+        let mut w = Fill::default();
         for l in 0..LANES {
             let k = ks[l];
-            // SAFETY: as for `ks`.
+            // SAFETY: as for the impl.
             unsafe {
-                let (a, b) = (*ii.get_unchecked(k) as usize, *jj.get_unchecked(k) as usize);
-                let (pa, pb) = (*pos.get_unchecked(a), *pos.get_unchecked(b));
-                let (wa, wb) = (*omega.get_unchecked(a), *omega.get_unchecked(b));
-                let (ra, rb) = (*radius.get_unchecked(a), *radius.get_unchecked(b));
+                let (a, j) = (
+                    *b.i.get_unchecked(k) as usize,
+                    *b.j.get_unchecked(k) as usize,
+                );
+                let (pa, pb) = (*b.pos.get_unchecked(a), *b.pos.get_unchecked(j));
+                let (wa, wb) = (*b.omega.get_unchecked(a), *b.omega.get_unchecked(j));
+                let (ra, rb) = (*b.radius.get_unchecked(a), *b.radius.get_unchecked(j));
                 put(&mut w.d, l, pb - pa);
                 put(
                     &mut w.vlin,
                     l,
-                    *vel.get_unchecked(a) - *vel.get_unchecked(b),
+                    *b.vel.get_unchecked(a) - *b.vel.get_unchecked(j),
                 );
                 put(&mut w.spin, l, ra * wa + rb * wb);
-                let was = (*state.get_unchecked(k) >> 1) & 1 != 0;
+                let was = (*b.state.get_unchecked(k) >> 1) & 1 != 0;
                 let h = if was {
-                    *hist.get_unchecked(k)
+                    *b.hist.get_unchecked(k)
                 } else {
                     DVec3::ZERO
                 };
@@ -155,106 +158,136 @@ unsafe fn pairs_with<L: TypedLaw, const LOSSES: bool>(c: &L, b: PairBlock) -> Lo
                 }
                 if L::ROLLING_HISTORY {
                     let hr = if was {
-                        *roll.get_unchecked(k)
+                        *b.roll.get_unchecked(k)
                     } else {
                         DVec3::ZERO
                     };
                     put(&mut w.hr, l, hr);
                 }
                 if L::NEEDS_MASS {
-                    let (ma, mb) = (*mass.get_unchecked(a), *mass.get_unchecked(b));
+                    let (ma, mb) = (*b.mass.get_unchecked(a), *b.mass.get_unchecked(j));
                     w.ms[l] = ma * mb / (ma + mb);
                 }
                 w.ra[l] = ra;
                 w.rb[l] = rb;
-                w.sr[l] = *srs.get_unchecked(k);
+                w.sr[l] = *b.sqrt_r_star.get_unchecked(k);
             }
         }
-        let (delta, n) = geometry::spheres(
-            V3::new(F8::new(w.d[0]), F8::new(w.d[1]), F8::new(w.d[2])),
-            F8::new(w.ra) + F8::new(w.rb),
-        );
-        let n64 = n;
-        let (ra, rb, n) = (single(w.ra), single(w.rb), to_single(n));
-        let t = Touch {
-            delta: single(delta.to_array()),
-            n,
-            sqrt_r_star: single(w.sr),
-            v_rel: load(&w.vlin).add(load(&w.spin).cross(n)),
-            w_rel: load(&w.wrel),
-            m_star: single(w.ms),
-        };
-        let mut s = Springs {
-            tangential: load(&w.h),
-            rolling: load(&w.hr),
-        };
-        if LOSSES {
-            // The losses in f64, from the same state: a damping loss is the small difference
-            // of the normal force and its elastic part, which single precision makes wrong by
-            // about 1 % in a bed at rest. The forces are the f32 law's, as without the budget.
-            let double =
-                |v: &[[f64; LANES]; 3]| V3::new(F8::new(v[0]), F8::new(v[1]), F8::new(v[2]));
-            let t = Touch {
+        let (delta, n64) = geometry::spheres(double(&w.d), F8::new(w.ra) + F8::new(w.rb));
+        let n = to_single(n64);
+        Loaded {
+            touch: Touch {
+                delta: single(delta.to_array()),
+                n,
+                sqrt_r_star: single(w.sr),
+                v_rel: load(&w.vlin).add(load(&w.spin).cross(n)),
+                w_rel: load(&w.wrel),
+                m_star: single(w.ms),
+            },
+            springs: Springs {
+                tangential: load(&w.h),
+                rolling: load(&w.hr),
+            },
+            ra: single(w.ra),
+            rb: single(w.rb),
+            group: Group {
+                ks,
+                w,
                 delta,
                 n: n64,
+                dt: b.hist_dt,
+            },
+        }
+    }
+
+    /// The losses in f64, from the same state: a damping loss is the small difference of the
+    /// normal force and its elastic part, which single precision makes wrong by about 1 % in a
+    /// bed at rest. The forces are the f32 law's, as without the budget.
+    #[inline(always)]
+    fn evaluate<L: TypedLaw, const LOSSES: bool>(
+        c: &L,
+        group: &Group,
+        t: &Touch<S8>,
+        s: &mut Springs<S8>,
+        dt: S8,
+        lost: &mut Losses<f64>,
+        count: usize,
+    ) -> Exerted<S8> {
+        if LOSSES {
+            let w = &group.w;
+            let t64 = Touch {
+                delta: group.delta,
+                n: group.n,
                 sqrt_r_star: F8::new(w.sr),
-                v_rel: double(&w.vlin).add(double(&w.spin).cross(n64)),
+                v_rel: double(&w.vlin).add(double(&w.spin).cross(group.n)),
                 w_rel: double(&w.wrel),
                 m_star: F8::new(w.ms),
             };
-            let mut s = Springs {
+            let mut s64 = Springs {
                 tangential: double(&w.h),
                 rolling: double(&w.hr),
             };
-            let (_, l) = c.evaluate_losses(&t, &mut s, F8::splat(hist_dt));
+            let (_, l) = c.evaluate_losses(&t64, &mut s64, F8::splat(group.dt));
             let a = |x: F8| x.to_array();
             add_lanes(
-                &mut lost,
+                lost,
                 [a(l.damping), a(l.friction), a(l.rolling), a(l.stiffening)],
-                LANES.min(nt - g),
+                count,
             );
         }
-        let e = c.evaluate(&t, &mut s, <S8 as Real>::splat(hist_dt));
-        let (mut ta, mut tb) = (e.lever.scale(ra), e.lever.scale(rb));
-        if L::ROLLING {
-            ta = ta.add(e.roll);
-            tb = tb.sub(e.roll);
-        }
-        let (f, ta, tb, h) = (lanes(e.force), lanes(ta), lanes(tb), lanes(s.tangential));
-        let hr = lanes(s.rolling);
+        c.evaluate(t, s, dt)
+    }
+
+    #[inline(always)]
+    fn add_losses(_: &mut Losses<f64>, _: &Losses<S8>, _: usize) {
+        unreachable!("the single-precision kernel sums its losses in f64 (`evaluate`)")
+    }
+
+    #[inline(always)]
+    unsafe fn store<L: TypedLaw>(
+        b: &mut PairBlock,
+        group: &Group,
+        s: &Springs<S8>,
+        e: &Exerted<S8>,
+        ta: V3<S8>,
+        tb: V3<S8>,
+        count: usize,
+    ) {
+        let ks = &group.ks;
+        let (f, ta, tb) = (lanes(e.force), lanes(ta), lanes(tb));
+        let (h, hr) = (lanes(s.tangential), lanes(s.rolling));
         // In pair order, so that each sum's order is fixed.
-        for l in 0..LANES.min(nt - g) {
+        for l in 0..count {
             let k = ks[l];
             let fl = at(&f, l);
-            // SAFETY: as for `ks`.
+            // SAFETY: as for the impl.
             unsafe {
-                let (a, b) = (
-                    *ii.get_unchecked(k) as usize - g0,
-                    *target.get_unchecked(k) as usize,
+                let (a, t) = (
+                    *b.i.get_unchecked(k) as usize - b.g0,
+                    *b.target.get_unchecked(k) as usize,
                 );
-                let acc_a = acc.get_unchecked_mut(a);
+                let acc_a = b.acc.get_unchecked_mut(a);
                 acc_a.force += fl;
                 acc_a.torque += at(&ta, l);
-                let acc_b = acc.get_unchecked_mut(b);
+                let acc_b = b.acc.get_unchecked_mut(t);
                 acc_b.force -= fl;
                 acc_b.torque += at(&tb, l);
-                *hist.get_unchecked_mut(k) = at(&h, l);
+                *b.hist.get_unchecked_mut(k) = at(&h, l);
                 if L::ROLLING_HISTORY {
-                    *roll.get_unchecked_mut(k) = at(&hr, l);
+                    *b.roll.get_unchecked_mut(k) = at(&hr, l);
                 }
             }
         }
-        if !out.is_empty() {
+        if !b.out.is_empty() {
             let lv = lanes(e.lever);
-            for l in 0..LANES.min(nt - g) {
-                out[ks[l]] = PairOut {
+            for l in 0..count {
+                b.out[ks[l]] = PairOut {
                     force: at(&f, l),
                     lever: at(&lv, l),
                 };
             }
         }
     }
-    lost
 }
 
 #[cfg(test)]
