@@ -189,7 +189,7 @@ pub fn touching_pair<L: TypedLaw>(c: &L, slip: Slip) -> Tally {
         };
         let mut s = Springs {
             tangential: v3(spring, 0.0, 0.0),
-            rolling: V3::zero(),
+            model: V3::zero(),
         };
         let e = c.evaluate(&t, &mut s, Counted(1.5e-6));
         let (mut ta, mut tb) = (e.lever.scale(ra), e.lever.scale(rb));
@@ -222,7 +222,7 @@ pub fn wall_contact<L: TypedLaw>(c: &L) -> Tally {
         };
         let mut s = Springs {
             tangential: v3(1.0e-12, 0.0, 0.0),
-            rolling: V3::zero(),
+            model: V3::zero(),
         };
         let e = c.evaluate(&t, &mut s, Counted(1.5e-6));
         let mut ta = e.lever.scale(r);

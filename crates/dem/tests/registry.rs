@@ -179,6 +179,34 @@ fn the_viscous_damping_is_the_linear_dashpot() {
     );
 }
 
+/// Each normal model with a closed-form rebound undamped (an elastic force's 1, Walton &
+/// Braun's sqrt(k1/k2)) gives it in a two-grain collision with no damping, at every speed.
+#[test]
+fn every_normal_model_rebounds_undamped_as_its_closed_form() {
+    let mut tried = 0;
+    for normal in normals() {
+        let Some(want) = normal.undamped_restitution() else {
+            continue;
+        };
+        let mut cfg = paper_config(0.0, 0.5);
+        cfg.normal = normal;
+        cfg.damping = Damping::from(0.0);
+        // The collision resolved finely: its discretisation is not what is tested.
+        cfg.dt = dt_for(&normal) / 10.0;
+        for v in [0.2, 1.0, 5.0] {
+            let c = collide_pair(&cfg, 0.5 * D, 0.5 * D, v).unwrap();
+            assert!(
+                rel(c.restitution, want) < 2e-3,
+                "{} at {v} m/s: e = {}, the closed form's {want}",
+                normal.key(),
+                c.restitution
+            );
+        }
+        tried += 1;
+    }
+    assert!(tried >= 2, "{tried} normal models");
+}
+
 /// Each normal model's force is minus the derivative of its energy (central differences).
 #[test]
 fn every_normal_force_is_its_energys_derivative() {
@@ -191,8 +219,12 @@ fn every_normal_force_is_its_energys_derivative() {
             .unwrap();
         for delta in [1e-7, 1e-6, 1e-5] {
             let h = delta * 1e-4;
+            // The models' slot as an elastic-plastic spring reads it: unloading from twice
+            // the overlap, the branch on which its force is an energy's derivative (the
+            // loading branch dissipates). A model without history ignores it.
+            let slot = dem::DVec3::new(2.0 * delta, 0.0, 0.0);
             let energy = |x: f64| {
-                law.stored(r_star.sqrt(), x, Default::default(), Default::default())
+                law.stored(r_star.sqrt(), x, Default::default(), slot)
                     .normal
             };
             let de = (energy(delta + h) - energy(delta - h)) / (2.0 * h);
@@ -206,7 +238,7 @@ fn every_normal_force_is_its_energys_derivative() {
             };
             let mut s = dem::contact::Springs {
                 tangential: dem::contact::lanes::V3::zero(),
-                rolling: dem::contact::lanes::V3::zero(),
+                model: slot.into(),
             };
             let f = law.evaluate(&t, &mut s, 0.0).normal;
             assert!(

@@ -784,6 +784,49 @@ fn an_interrupted_run_resumes_to_the_same_bytes_and_bad_checkpoints_are_refused(
     );
 }
 
+/// A normal model that keeps a history per contact (Walton & Braun's largest overlap, in the
+/// contacts' model slot): the checkpoint holds it, and a resumed run ends with the bytes of
+/// the uninterrupted one.
+#[test]
+fn an_elastic_plastic_run_keeps_its_largest_overlaps_through_a_checkpoint() {
+    let t = tempfile::tempdir().unwrap();
+    let from = format!("bed.from={:?}", lattice_bed(t.path()).to_str().unwrap());
+    let args = [
+        "--quiet",
+        "--set",
+        &from,
+        "--set",
+        "output.checkpoint_interval=0.0002",
+        "--set",
+        "material.normal_model=walton-braun",
+        "--set",
+        "material.plastic_restitution=0.6",
+    ];
+    let (whole, cut) = whole_and_stopped(t.path(), &args);
+    let ck = std::fs::read(cut.join("checkpoint.bin")).unwrap();
+    let v = serde_json::to_value(sandbag::run::checkpoint::decode(&ck).unwrap()).unwrap();
+    let slots = v["drop"]["world"]["state"]["pairs"]["roll"]
+        .as_array()
+        .expect("the pairs' model slots are written")
+        .clone();
+    let kept = slots
+        .iter()
+        .filter(|s| s[0].as_f64().is_some_and(|x| x > 0.0))
+        .count();
+    assert!(kept > 0, "{} slots, none holding an overlap", slots.len());
+    sandbag(t.path())
+        .arg("resume")
+        .arg(&cut)
+        .arg("--quiet")
+        .assert()
+        .success();
+    assert_eq!(
+        std::fs::read(whole.join("timeseries.csv")).unwrap(),
+        std::fs::read(cut.join("timeseries.csv")).unwrap(),
+        "the resumed elastic-plastic run differs from the uninterrupted one"
+    );
+}
+
 /// Checkpoints crafted with valid checksums against what the unchecked AVX-512 kernel and the
 /// gather's threads rely on: rolling springs the law reads but the list lacks, a crossing slot
 /// listed twice (two threads would write it), one that is a block's own entry. Each is refused

@@ -20,12 +20,15 @@ fn every_model_combination_prepares_a_bed_and_drops_with_the_same_bits_on_both_k
                 format!("material.damping_model={damping}"),
                 "run.duration=0.004".into(),
             ];
-            let s = sandbag::setup::scenario::Scenario::paper()
-                .with_sets(&sets)
-                .unwrap();
-            if dem::Damping::key_fits(damping, &s.normal()) == Some(false) {
+            let s = sandbag::setup::scenario::Scenario::paper().with_sets(&sets);
+            let refused = s.as_ref().err().map(|e| e.to_string());
+            let s = s.unwrap_or_else(|_| sandbag::setup::scenario::Scenario::paper());
+            let normal_model = dem::Normal::from_params(normal, &[]).and_then(Result::ok);
+            if normal_model.is_some_and(|n| dem::Damping::key_fits(damping, &n) == Some(false))
+                || dem::Damping::key_fits(damping, &s.normal()) == Some(false)
+            {
                 // Refused before anything runs, naming both keys.
-                let e = s.validate().unwrap_err().to_string();
+                let e = refused.unwrap_or_else(|| s.validate().unwrap_err().to_string());
                 assert!(
                     e.contains("material.damping_model") && e.contains(normal),
                     "{e}"

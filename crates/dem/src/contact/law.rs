@@ -38,8 +38,12 @@ pub struct Springs<R> {
     /// The accumulated tangential displacement x_s of eq. (2), in A's frame (F_t on A =
     /// -k_t x_s).
     pub tangential: V3<R>,
-    /// The rolling spring's torque on B (`epsd2` only; A receives its opposite).
-    pub rolling: V3<R>,
+    /// The models' own slot (zero where no model keeps one): the rolling spring's torque on
+    /// B (`epsd2`; A receives its opposite), or a normal model's history (`NormalModel::
+    /// HISTORY`: an elastic-plastic spring's largest overlap in x). One slot, so a law keeps
+    /// at most one of them (`ContactLaw::check`); the kernels, the neighbour lists, the walls'
+    /// and the body's slots and the checkpoints carry it where `TypedLaw::MODEL_HISTORY`.
+    pub model: V3<R>,
 }
 
 /// What the contact exerts.
@@ -198,6 +202,31 @@ pub trait NormalModel: Model {
     }
     /// The elastic energy stored at overlap `delta` (J).
     fn energy(&self, e: &Elastic, sqrt_r_star: f64, delta: f64) -> f64;
+    /// Whether the model keeps a history of its own per contact (`Springs::model`, zero when
+    /// the contact begins): then `stiffness_kept`, `energy_kept` and `hysteresis` read it.
+    const HISTORY: bool = false;
+    /// k(x) with the contact's history `h`, updated (an elastic-plastic spring's largest
+    /// overlap); the law calls this, which is `stiffness` for a model without history.
+    #[inline(always)]
+    fn stiffness_kept<R: Real>(&self, e: &Elastic, t: &Touch<R>, sd: R, _h: &mut V3<R>) -> R {
+        self.stiffness(e, t, sd)
+    }
+    /// The elastic energy stored at overlap `delta` with history `h` (J).
+    fn energy_kept(&self, e: &Elastic, sqrt_r_star: f64, delta: f64, _h: glam::DVec3) -> f64 {
+        self.energy(e, sqrt_r_star, delta)
+    }
+    /// The energy the step's change of history from `before` to `after` took out of the
+    /// motion (J; an elastic-plastic spring's plastic work), counted with the damping's.
+    #[inline(always)]
+    fn hysteresis<R: Real>(&self, _e: &Elastic, _t: &Touch<R>, _before: V3<R>, _after: V3<R>) -> R {
+        R::splat(0.0)
+    }
+    /// The rebound of two bodies meeting head-on with this force and no damping, where it is
+    /// a closed form the same at every speed (1 for an elastic force; an elastic-plastic
+    /// spring's sqrt(k1/k2)); the registry's tests collide each model against it.
+    fn undamped_restitution(&self) -> Option<f64> {
+        Some(1.0)
+    }
     /// Whether `restitution_dashpot` and `tangential_dashpot` are defined (a damping that
     /// reads them, Tsuji's, combines only with a model that has them: `DampingModel::fits`).
     const DASHPOT: bool = false;
@@ -355,8 +384,9 @@ pub trait TypedLaw: Copy {
     const NEEDS_MASS: bool;
     /// Whether a rolling torque is exerted.
     const ROLLING: bool;
-    /// Whether a rolling spring is kept per contact.
-    const ROLLING_HISTORY: bool;
+    /// Whether a contact keeps the models' slot (`Springs::model`): a rolling spring or a
+    /// normal model's history.
+    const MODEL_HISTORY: bool;
     /// This law's sub-model types with the parameters of `law`, if its models are of them.
     fn of(law: &super::ContactLaw) -> Option<Self>;
     /// Whether a pair is in contact (`NormalModel::touches`).
@@ -387,7 +417,7 @@ where
 {
     const NEEDS_MASS: bool = D::NEEDS_MASS;
     const ROLLING: bool = Ro::ACTIVE;
-    const ROLLING_HISTORY: bool = Ro::HISTORY;
+    const MODEL_HISTORY: bool = Ro::HISTORY || N::HISTORY;
 
     #[inline(always)]
     fn touches<R: Real>(d2: R, sum: R) -> R::Mask {
@@ -459,7 +489,8 @@ fn evaluate_with<
     let sd = t.delta.sqrt();
     let vn = t.v_rel.dot(n);
     // eq. (1): F_n = k(x) x + damping, never attractive (cohesion comes after).
-    let k = c.normal.stiffness(&c.elastic, t, sd);
+    let kept = s.model;
+    let k = c.normal.stiffness_kept(&c.elastic, t, sd, &mut s.model);
     let fn_ = c.damping.normal(&c.normal, &c.elastic, t, k, sd, vn).max0();
 
     // Tangential spring: projected onto the tangent plane, its length kept.
@@ -485,6 +516,9 @@ fn evaluate_with<
         // The dashpot's part of a sticking contact's force, against the tangential slip.
         let dashpot = R::select(slide, zero, -(stuck.sub(ft).dot(vt) * dt));
         losses.damping = (fn_ - k * t.delta) * vn * dt + dashpot;
+        if N::HISTORY {
+            losses.damping = losses.damping + c.normal.hysteresis(&c.elastic, t, kept, s.model);
+        }
         // Coulomb's force over the slip the cap removed, mu F_n (|F_s*| - mu F_n) / k_t: the
         // trial spring's excess over the cap was never a force, so not energy held.
         let slip = fmax * (ft2.sqrt() - fmax) / ks_sd;
@@ -503,7 +537,7 @@ fn evaluate_with<
         ft = stuck;
     }
     s.tangential = h;
-    let roll = c.rolling.torque(t, fn_, ks_sd, dt, &mut s.rolling);
+    let roll = c.rolling.torque(t, fn_, ks_sd, dt, &mut s.model);
     if LOSSES && Ro::ACTIVE {
         losses.rolling = -(roll.dot(t.w_rel) * dt);
     }

@@ -191,6 +191,19 @@ impl Default for Normal {
 }
 
 impl Normal {
+    /// Whether a contact keeps this model's own history (`NormalModel::HISTORY`).
+    pub fn has_history(&self) -> bool {
+        fn history<M: law::NormalModel>(_: &M) -> bool {
+            M::HISTORY
+        }
+        with_normal!(*self, |m| history(&m))
+    }
+
+    /// Its rebound with no damping, where a closed form (`NormalModel::undamped_restitution`).
+    pub fn undamped_restitution(&self) -> Option<f64> {
+        with_normal!(*self, |m| law::NormalModel::undamped_restitution(&m))
+    }
+
     /// The stiffness of a linear spring (N/m), if it is one (`NormalModel::linear_stiffness`).
     pub fn linear_stiffness(&self) -> Option<f64> {
         with_normal!(*self, |m| law::NormalModel::linear_stiffness(&m))
@@ -399,13 +412,33 @@ impl ContactLaw {
     pub fn with_rolling(mut self, rolling: Rolling) -> Result<Self, DemError> {
         rolling.check()?;
         self.rolling = rolling;
+        self.one_slot()?;
         Ok(self)
     }
 
     pub fn with_normal(mut self, normal: Normal) -> Result<Self, DemError> {
         normal.check()?;
         self.normal = normal;
+        self.one_slot()?;
         Ok(self)
+    }
+
+    /// Whether a contact of this law keeps the models' slot (`Springs::model`): a rolling
+    /// spring, or the normal model's history.
+    pub fn keeps_model_slot(&self) -> bool {
+        self.rolling.has_spring() || self.normal.has_history()
+    }
+
+    /// At most one model keeps the contact's one slot.
+    fn one_slot(&self) -> Result<(), DemError> {
+        if self.rolling.has_spring() && self.normal.has_history() {
+            return Err(DemError::Model(format!(
+                "the {} normal model and the {} rolling resistance both keep a history per contact, and a contact holds one: choose one of them",
+                self.normal.key(),
+                self.rolling.key()
+            )));
+        }
+        Ok(())
     }
 
     pub fn with_cohesion(mut self, cohesion: Cohesion) -> Result<Self, DemError> {
@@ -437,6 +470,7 @@ impl ContactLaw {
         self.normal.check()?;
         self.damping.check()?;
         self.fits()?;
+        self.one_slot()?;
         self.rolling.check()?;
         self.cohesion.check()
     }
@@ -472,6 +506,7 @@ impl ContactLaw {
 
     /// Energy stored in one contact (J): the normal model's elastic energy, the tangential
     /// spring's 1/2 k_t |x_s|^2, the rolling spring's and the cohesion's (negative).
+    /// `rolling` is the contact's model slot (`Springs::model`), read by the model keeping it.
     pub fn energy(&self, sqrt_r_star: f64, delta: f64, tangential: DVec3, rolling: DVec3) -> f64 {
         let e = self.stored(sqrt_r_star, delta, tangential, rolling);
         e.normal + e.tangential + e.rolling + e.cohesion
@@ -499,7 +534,7 @@ impl ContactLaw {
             m_star: 0.0,
         };
         let (e_n, kt) = with_normal!(self.normal, |m| (
-            law::NormalModel::energy(&m, &el, sqrt_r_star, delta),
+            law::NormalModel::energy_kept(&m, &el, sqrt_r_star, delta, rolling),
             law::NormalModel::tangential_stiffness(&m, &el, &t, sd)
         ));
         let r_star = sqrt_r_star * sqrt_r_star;
@@ -633,7 +668,7 @@ pub fn hertz_mindlin(
     };
     let mut s = Springs {
         tangential: (*hist).into(),
-        rolling: lanes::V3::zero(),
+        model: lanes::V3::zero(),
     };
     let e = law.evaluate(&t, &mut s, dt);
     *hist = s.tangential.into();

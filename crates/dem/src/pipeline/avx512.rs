@@ -414,7 +414,7 @@ unsafe impl Lanes for Avx512 {
             let sr = gather(b.sqrt_r_star.as_ptr(), kk, all);
             // A contact that just began starts from zero (+0) springs.
             let h_old = gather3(histp, kk3, was_touching);
-            let r_old = if L::ROLLING_HISTORY {
+            let r_old = if L::MODEL_HISTORY {
                 gather3(rollp, kk3, was_touching)
             } else {
                 V3::zero()
@@ -446,7 +446,7 @@ unsafe impl Lanes for Avx512 {
                 },
                 springs: Springs {
                     tangential: h_old,
-                    rolling: r_old,
+                    model: r_old,
                 },
                 ra,
                 rb,
@@ -503,8 +503,8 @@ unsafe impl Lanes for Avx512 {
             // SAFETY: as for the impl.
             unsafe {
                 scatter3(histp, kk3[q], vm[q], s.tangential, q);
-                if L::ROLLING_HISTORY {
-                    scatter3(rollp, kk3[q], vm[q], s.rolling, q);
+                if L::MODEL_HISTORY {
+                    scatter3(rollp, kk3[q], vm[q], s.model, q);
                 }
                 // The sums, lane by lane in pair order: one 256-bit add per vector.
                 let f = lanes(force.x.0[q], force.y.0[q], force.z.0[q]);

@@ -235,7 +235,7 @@ pub(crate) fn contact_typed<L: TypedLaw>(
 ) -> ContactForce {
     let mut s = Springs {
         tangential: (*hist).into(),
-        rolling: roll.as_ref().map_or(V3::zero(), |r| (**r).into()),
+        model: roll.as_ref().map_or(V3::zero(), |r| (**r).into()),
     };
     let e = match lost {
         Some(sum) => evaluate_adding_losses(c, t, &mut s, dt, sum),
@@ -243,7 +243,7 @@ pub(crate) fn contact_typed<L: TypedLaw>(
     };
     *hist = s.tangential.into();
     if let Some(r) = roll {
-        *r = s.rolling.into();
+        *r = s.model.into();
     }
     e.into()
 }

@@ -155,7 +155,7 @@ unsafe impl Lanes for Portable {
                 if L::ROLLING {
                     wrel[l] = wa - wb;
                 }
-                if L::ROLLING_HISTORY {
+                if L::MODEL_HISTORY {
                     hr[l] = if was {
                         *b.roll.get_unchecked(k)
                     } else {
@@ -186,7 +186,7 @@ unsafe impl Lanes for Portable {
             },
             springs: Springs {
                 tangential: V3::from_lanes(h),
-                rolling: V3::from_lanes(hr),
+                model: V3::from_lanes(hr),
             },
             ra,
             rb,
@@ -216,8 +216,8 @@ unsafe impl Lanes for Portable {
         let ks = group;
         let (ta, tb) = (ta.to_lanes(), tb.to_lanes());
         let (f, h4) = (e.force.to_lanes(), s.tangential.to_lanes());
-        let r4 = if L::ROLLING_HISTORY {
-            s.rolling.to_lanes()
+        let r4 = if L::MODEL_HISTORY {
+            s.model.to_lanes()
         } else {
             [DVec3::ZERO; LANES]
         };
@@ -237,7 +237,7 @@ unsafe impl Lanes for Portable {
                 acc_b.force -= f[l];
                 acc_b.torque += tb[l];
                 *b.hist.get_unchecked_mut(k) = h4[l];
-                if L::ROLLING_HISTORY {
+                if L::MODEL_HISTORY {
                     *b.roll.get_unchecked_mut(k) = r4[l];
                 }
             }
@@ -356,7 +356,7 @@ pub(crate) mod tests {
     pub(crate) fn run(c: &mut Case, law: &ContactLaw, kernel: Kernel, losses: bool) -> Losses<f64> {
         let mut touching = vec![0; c.i.len() + TOUCH_SLACK];
         let mut none = Vec::new();
-        let roll = if law.rolling.has_spring() {
+        let roll = if law.keeps_model_slot() {
             &mut c.roll
         } else {
             &mut none
@@ -408,7 +408,7 @@ pub(crate) mod tests {
             };
             let v_rel = b.vel[a] - b.vel[j] + (ra * b.omega[a] + rb * b.omega[j]).cross(n);
             let zero = |v: DVec3| if prev != 0 { v } else { DVec3::ZERO };
-            let rolling = law.rolling.has_spring();
+            let rolling = law.keeps_model_slot();
             let t = Touch {
                 delta: ra + rb - dist,
                 n: n.into(),
@@ -419,7 +419,7 @@ pub(crate) mod tests {
             };
             let mut s = Springs {
                 tangential: zero(b.hist[k]).into(),
-                rolling: if rolling {
+                model: if rolling {
                     zero(b.roll[k])
                 } else {
                     DVec3::ZERO
@@ -433,7 +433,7 @@ pub(crate) mod tests {
             let c: crate::contact::ContactForce = e.into();
             b.hist[k] = s.tangential.into();
             if rolling {
-                b.roll[k] = s.rolling.into();
+                b.roll[k] = s.model.into();
             }
             let (ia, tg) = (a - b.g0, b.target[k] as usize);
             let active = law.rolling.is_active();

@@ -156,7 +156,7 @@ unsafe impl Lanes for Single {
                 if L::ROLLING {
                     put(&mut w.wrel, l, wa - wb);
                 }
-                if L::ROLLING_HISTORY {
+                if L::MODEL_HISTORY {
                     let hr = if was {
                         *b.roll.get_unchecked(k)
                     } else {
@@ -186,7 +186,7 @@ unsafe impl Lanes for Single {
             },
             springs: Springs {
                 tangential: load(&w.h),
-                rolling: load(&w.hr),
+                model: load(&w.hr),
             },
             ra: single(w.ra),
             rb: single(w.rb),
@@ -225,7 +225,7 @@ unsafe impl Lanes for Single {
             };
             let mut s64 = Springs {
                 tangential: double(&w.h),
-                rolling: double(&w.hr),
+                model: double(&w.hr),
             };
             let (_, l) = c.evaluate_losses(&t64, &mut s64, F8::splat(group.dt));
             let a = |x: F8| x.to_array();
@@ -255,7 +255,7 @@ unsafe impl Lanes for Single {
     ) {
         let ks = &group.ks;
         let (f, ta, tb) = (lanes(e.force), lanes(ta), lanes(tb));
-        let (h, hr) = (lanes(s.tangential), lanes(s.rolling));
+        let (h, hr) = (lanes(s.tangential), lanes(s.model));
         // In pair order, so that each sum's order is fixed.
         for l in 0..count {
             let k = ks[l];
@@ -273,7 +273,7 @@ unsafe impl Lanes for Single {
                 acc_b.force -= fl;
                 acc_b.torque += at(&tb, l);
                 *b.hist.get_unchecked_mut(k) = at(&h, l);
-                if L::ROLLING_HISTORY {
+                if L::MODEL_HISTORY {
                     *b.roll.get_unchecked_mut(k) = at(&hr, l);
                 }
             }
@@ -370,7 +370,7 @@ mod tests {
                 f < 1e-5 && h < 1e-5,
                 "seed {seed}: forces {f:e}, springs {h:e}"
             );
-            if law.rolling.has_spring() {
+            if law.keeps_model_slot() {
                 let r = worst(&plain.roll, &want.roll);
                 assert!(r < 1e-5, "seed {seed}: rolling springs {r:e}");
             }

@@ -106,7 +106,7 @@ pub(crate) unsafe fn pass<K: Lanes, L: TypedLaw, const LOSSES: bool>(
     c: &L,
     mut b: PairBlock,
 ) -> Losses<f64> {
-    b.check(L::ROLLING_HISTORY);
+    b.check(L::MODEL_HISTORY);
     // SAFETY: the caller's.
     let nt = unsafe { K::touching::<L>(&mut b) };
     let dt = K::R::splat(b.hist_dt);

@@ -586,9 +586,11 @@ impl World {
         self.state.walls.len() + self.state.meshes.len()
     }
 
-    /// Whether any grain-wall law keeps a rolling spring.
+    /// Whether the contacts keep the models' slot (`Springs::model`: a rolling spring or the
+    /// normal model's history), carried as the rolling springs are (`wall_roll`, the lists'
+    /// `roll`): every law of a world has the config's sub-models.
     fn rolling_springs(&self) -> bool {
-        self.state.config.rolling.has_spring()
+        self.state.config.rolling.has_spring() || self.state.config.normal.has_history()
     }
 
     fn invalidate(&mut self) {

@@ -1681,6 +1681,16 @@ impl Scenario {
                 ),
             });
         }
+        if self.normal().has_history() && self.rolling().has_spring() {
+            return Err(ScenarioError::BadValue {
+                key: "material.rolling_model".into(),
+                value: format!("{:?}", m.rolling_model),
+                why: format!(
+                    "keeps a spring per contact, as material.normal_model = {:?} keeps its history, and a contact holds one: choose one of them (or material.rolling_friction = 0)",
+                    m.normal_model
+                ),
+            });
+        }
         Ok(())
     }
 

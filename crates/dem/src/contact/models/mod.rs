@@ -16,6 +16,7 @@ registry! {$
     Normal, with_normal, normal_type, NormalModel {
         Hertz => hertz::Hertz,
         Hooke => hooke::Hooke,
+        WaltonBraun => walton_braun::WaltonBraun,
     }
     /// How the normal force is damped.
     Damping, with_damping, damping_type, DampingModel {
