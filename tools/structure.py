@@ -10,10 +10,11 @@ A module is a file (`a/mod.rs` is `a`); module A depends on B when A's code name
 between a module and one of its ancestors is not counted: a parent declares its children and
 a child may use its parent's items. A name the crate root re-exports (`crate::Error`) counts as the module it
 comes from; a name another module re-exports counts as that module (a parent, so not an
-edge: `contact::Normal` from `contact::law` is not followed into `contact::registry`). One module is a hub by design: `error` (the crate's `Error`, the sum of every
-stage's error, which every module may return): its own references to the stage errors it
-wraps are not counted. A cycle is a strongly connected set of two or more modules. Standard
-library only.
+edge: `contact::Normal` from `contact::law` is not followed into `contact::registry`). No
+module is exempt: `error` (the crate's `Error`, the sum of the stages' errors) names the stage
+errors it wraps, so a stage it wraps returns its own error type and names no `crate::Error`
+(the front ends' layer, `app`, converts). A cycle is a strongly connected set of two or more
+modules. Standard library only.
 """
 import pathlib
 import re
@@ -223,8 +224,6 @@ def main():
                     continue
                 if to == here[: len(to)] or here == to[: len(here)]:
                     continue  # an ancestor or a descendant
-                if here == ("error",):
-                    continue  # the crate's sum of errors (see the module's docs)
                 edges.setdefault(here, set()).add(to)
                 if simulation_named(crate, here, to, code):
                     crossings.append(f"{f.relative_to(ROOT)}: {m.group(0)}")

@@ -99,7 +99,7 @@ fn resolve(
     set: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<(Scenario, String)> {
     let (s, label) =
-        Scenario::resolve(preset.as_deref(), scenario.as_deref(), &[]).map_err(py_err)?;
+        sandbag::app::scenario(preset.as_deref(), scenario.as_deref(), &[]).map_err(py_err)?;
     let mut values = Vec::new();
     if let Some(d) = set {
         for (k, v) in d.iter() {

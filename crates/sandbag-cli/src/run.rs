@@ -16,7 +16,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 pub fn resolve(a: &ScenarioArgs) -> Result<(Scenario, String)> {
-    Ok(Scenario::resolve(
+    Ok(sandbag::app::scenario(
         a.preset.as_deref(),
         a.scenario.as_deref(),
         &a.sets,

@@ -1884,7 +1884,7 @@ fn a_run_waiting_for_a_bed_lock_ends_on_a_signal() {
     let t = tempfile::tempdir().unwrap();
     let cache = t.path().join("cache");
     let sets = ["bed.thickness=0.006".to_string()];
-    let (s, _) = sandbag::setup::scenario::Scenario::resolve(None, None, &sets).unwrap();
+    let (s, _) = sandbag::app::scenario(None, None, &sets).unwrap();
     let lock = sandbag::setup::cache::path_for(&cache, &s.bed_spec()).with_extension("lock");
     std::fs::create_dir_all(lock.parent().unwrap()).unwrap();
     for (name, signal) in [("TERM", libc::SIGTERM), ("INT", libc::SIGINT)] {

@@ -431,7 +431,7 @@ fn locks_tell_their_holder_from_a_reused_pid() {
         "bed.thickness=0.006".to_string(),
         "container.radius=0.04".to_string(),
     ];
-    let (s, _) = sandbag::setup::scenario::Scenario::resolve(None, None, &sets).unwrap();
+    let (s, _) = sandbag::app::scenario(None, None, &sets).unwrap();
     let lock = sandbag::setup::cache::path_for(&cache, &s.bed_spec()).with_extension("lock");
     std::fs::create_dir_all(lock.parent().unwrap()).unwrap();
     std::fs::write(&lock, format!("{} 1@1", sandbag::files::host())).unwrap();

@@ -21,6 +21,35 @@ use crate::study::spec::Case;
 use crate::{Error, Result};
 use std::sync::atomic::AtomicBool;
 
+/// A scenario as the command line and Python name it: `preset` (default "paper"), then the
+/// scenario file `file` read over it, then the `key=value` overrides. Returns it with a label
+/// for its run folder: the file's stem, else the preset's name. (Here, in the front ends'
+/// layer, not in `setup::scenario`: reading a file is where a setup error becomes the crate's.)
+pub fn scenario(
+    preset: Option<&str>,
+    file: Option<&std::path::Path>,
+    sets: &[String],
+) -> Result<(crate::setup::scenario::Scenario, String)> {
+    use crate::setup::scenario::Scenario;
+    let name = preset.unwrap_or("paper");
+    let mut s = Scenario::preset(name)?;
+    let mut label = name.to_string();
+    if let Some(path) = file {
+        let text = crate::files::read_input_text(path, crate::files::MAX_TEXT_INPUT_BYTES)
+            .map_err(Error::io(path))?;
+        s = Scenario::from_toml(&text, &s)
+            .map_err(|e| Error::Input(format!("{}: {e}", path.display())))?;
+        s.anchor_paths(path.parent().unwrap_or(std::path::Path::new(".")));
+        label = path
+            .file_stem()
+            .map_or("run".into(), |x| x.to_string_lossy().into_owned());
+    }
+    let mut s = s.with_sets(sets)?;
+    // A path given on the command line is the current folder's.
+    s.anchor_paths(std::path::Path::new("."));
+    Ok((s, label))
+}
+
 /// What a caller shows of a request as it runs, and the flag that stops it (Ctrl-C,
 /// SIGTERM, an exception in a Python callback). Every method but `say` and `stop` may be
 /// left as it is: a caller that shows no progress implements those two.

@@ -159,8 +159,10 @@ pub struct Found {
     pub trials: Vec<Trial>,
 }
 
+/// Why no pour was found; `E` is the deposit's own error (`Bed`), passed on as it is, so that
+/// this stage names no error of the crate's.
 #[derive(Debug, thiserror::Error)]
-pub enum PackingError {
+pub enum PackingError<E> {
     #[error(
         "bed.packing_fraction = {target}: outside what deposition can reach ({measure} C0 from {low:.4} at {pour_low} to {high:.4} at {pour_high}, tolerance {tol})"
     )]
@@ -185,7 +187,7 @@ pub enum PackingError {
         pour: String,
     },
     #[error(transparent)]
-    Bed(#[from] crate::Error),
+    Bed(E),
 }
 
 /// The bed a trial deposits: `spec` as deposited (the parent if it is cut from one, at its
@@ -209,21 +211,21 @@ pub fn trial_spec(spec: &BedSpec, pour: Pour) -> BedSpec {
 /// reached; if not, the other end of the friction range is deposited too, to give the whole
 /// reachable range), then false position between the bracketing trials. `deposit` obtains a
 /// deposited bed (from the cache, or prepared and cached).
-pub fn find(
+pub fn find<E: std::error::Error + 'static>(
     spec: &BedSpec,
     target: &Target,
-    deposit: &mut dyn FnMut(&BedSpec) -> Result<Bed, crate::Error>,
+    deposit: &mut dyn FnMut(&BedSpec) -> Result<Bed, E>,
     say: &dyn Fn(&str),
-) -> Result<Found, PackingError> {
+) -> Result<Found, PackingError<E>> {
     let tol = target.tolerance;
     // The trials by their place on the axis.
     let mut trials: Vec<(f64, Trial)> = Vec::new();
-    let mut at = |u: f64, trials: &mut Vec<(f64, Trial)>| -> Result<f64, PackingError> {
+    let mut at = |u: f64, trials: &mut Vec<(f64, Trial)>| -> Result<f64, PackingError<E>> {
         let pour = Pour::at(u);
         if let Some((_, t)) = trials.iter().find(|(_, t)| t.pour() == pour) {
             return Ok(t.packing_fraction);
         }
-        let bed = deposit(&trial_spec(spec, pour))?;
+        let bed = deposit(&trial_spec(spec, pour)).map_err(PackingError::Bed)?;
         let c = target.measure.of(&bed);
         say(&format!(
             "packing: {} gives {} C0 {c:.4} (target {} +- {tol})",
@@ -376,7 +378,7 @@ mod tests {
     /// 8 cm bed, steeper), and which counts the depositions.
     fn fake(
         mu_log: &std::cell::RefCell<Vec<f64>>,
-    ) -> impl FnMut(&BedSpec) -> Result<Bed, crate::Error> + '_ {
+    ) -> impl FnMut(&BedSpec) -> Result<Bed, std::io::Error> + '_ {
         move |s: &BedSpec| {
             mu_log.borrow_mut().push(s.deposition_friction);
             assert_eq!(

@@ -620,33 +620,6 @@ impl Scenario {
         }
     }
 
-    /// A scenario as the command line and Python name it: `preset` (default "paper"), then
-    /// the scenario file `file` read over it, then the `key=value` overrides. Returns it with a
-    /// label for its run folder: the file's stem, else the preset's name.
-    pub fn resolve(
-        preset: Option<&str>,
-        file: Option<&std::path::Path>,
-        sets: &[String],
-    ) -> crate::Result<(Self, String)> {
-        let name = preset.unwrap_or("paper");
-        let mut s = Self::preset(name)?;
-        let mut label = name.to_string();
-        if let Some(path) = file {
-            let text = crate::files::read_input_text(path, crate::files::MAX_TEXT_INPUT_BYTES)
-                .map_err(crate::Error::io(path))?;
-            s = Self::from_toml(&text, &s)
-                .map_err(|e| crate::Error::Input(format!("{}: {e}", path.display())))?;
-            s.anchor_paths(path.parent().unwrap_or(std::path::Path::new(".")));
-            label = path
-                .file_stem()
-                .map_or("run".into(), |x| x.to_string_lossy().into_owned());
-        }
-        let mut s = s.with_sets(sets)?;
-        // A path given on the command line is the current folder's.
-        s.anchor_paths(std::path::Path::new("."));
-        Ok((s, label))
-    }
-
     /// A relative `bed.from`, `container.mesh` or `projectile.mesh` (`PATH_KEYS`) made absolute against `dir`, the folder of the file that names
     /// it (as a study's `base`), so that the same file is read whatever folder a command runs
     /// from, and a run folder's `scenario.toml` still names it when resumed from elsewhere.
