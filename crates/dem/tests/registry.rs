@@ -79,10 +79,12 @@ fn every_combination_calibrates_and_rebounds_as_its_closed_form() {
                 continue;
             }
             let setting = Damping::setting(key, &defaults).unwrap();
+            let mut coefficient = None;
             let damping = match setting {
                 Setting::Calibrated => {
                     cfg.damping = Damping::build(key, Set::Coefficient(0.0)).unwrap();
                     let a = calibrate_damping(&cfg, D, v, e).unwrap();
+                    coefficient = Some(a);
                     Damping::build(key, Set::Coefficient(a)).unwrap()
                 }
                 Setting::Restitution => Damping::build(key, Set::Restitution(e)).unwrap(),
@@ -97,7 +99,16 @@ fn every_combination_calibrates_and_rebounds_as_its_closed_form() {
                 "{what}: e = {}",
                 c.restitution
             );
-            if setting == Setting::Calibrated {
+            if coefficient == Some(0.0) {
+                // Nothing to add: the force alone rebounds at or below the target (an
+                // elastic-plastic one's own restitution, discretised).
+                let own = normal.undamped_restitution().unwrap_or(1.0);
+                assert!(
+                    c.restitution <= e && own <= e + 0.005,
+                    "{what}: e = {}, undamped {own}",
+                    c.restitution
+                );
+            } else if setting == Setting::Calibrated {
                 assert!(
                     rel(c.restitution, e) < 1e-6,
                     "{what}: e = {}",

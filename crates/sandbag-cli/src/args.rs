@@ -240,6 +240,12 @@ pub struct BenchArgs {
     /// thread count of --threads-list.
     #[arg(long)]
     pub scaling: bool,
+    /// Instead: the static bed with the DEM8 penetration test's material (E = 1 GPa, nu 0.2,
+    /// rho 2500 kg/m^3, e 0.5, mu 0.3, dt 5e-7 s) at about 25,000 and 100,000 grains (the
+    /// paper's grains, cut or repeated), each thread count of --threads-list: particle-steps/s
+    /// and LAMMPS's million atom-steps/s per core, beside published figures.
+    #[arg(long, conflicts_with = "scaling")]
+    pub dem8: bool,
     /// The scaling run's rows to measure, comma separated.
     #[arg(long, value_delimiter = ',', default_value = "7k,28k,110k,440k",
           value_parser = clap::builder::PossibleValuesParser::new(sandbag::bench::scaling::ROWS.map(|r| r.1)))]

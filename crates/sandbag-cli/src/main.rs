@@ -216,6 +216,7 @@ fn bench(b: args::BenchArgs) -> Result<()> {
         no_cache,
         impact_steps,
         scaling,
+        dem8,
         sizes,
         rounds,
         one_row,
@@ -240,7 +241,15 @@ fn bench(b: args::BenchArgs) -> Result<()> {
     };
     sandbag::bench::check(&asked)
         .and_then(|()| {
-            if scaling {
+            if dem8 {
+                let plan = sandbag::bench::dem8::Plan {
+                    thickness,
+                    steps,
+                    threads: threads_list.clone(),
+                    rounds,
+                };
+                sandbag::bench::dem8::run(&source, &plan, &Printed)
+            } else if scaling {
                 let rows = sandbag::bench::scaling::Rows {
                     thickness,
                     sizes,

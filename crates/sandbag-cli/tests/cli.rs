@@ -285,6 +285,81 @@ fn a_non_empty_output_folder_is_refused_and_left_alone() {
     assert!(!dir.join("summary.json").exists());
 }
 
+/// `bench --dem8`: the DEM8 material's two beds, each thread count's rate also in LAMMPS's
+/// unit (particle-steps/s over 1e6 and the threads), the larger bed the more grains.
+#[test]
+fn bench_dem8_times_both_beds_in_lammps_units() {
+    let t = tempfile::tempdir().unwrap();
+    let mut pos = Vec::new();
+    for i in -6..=6 {
+        for j in -6..=6 {
+            for k in 0..3 {
+                pos.push([
+                    i as f64 * 4.6e-3,
+                    j as f64 * 4.6e-3,
+                    2.25e-3 + k as f64 * 4.5e-3,
+                ]);
+            }
+        }
+    }
+    let file = t.path().join("bed.data");
+    let dia = vec![4.5e-3; pos.len()];
+    std::fs::write(
+        &file,
+        sandbag::setup::lammps::write(&pos, &dia, 2650.0, "test bed"),
+    )
+    .unwrap();
+    let out = sandbag(t.path())
+        .args([
+            "bench",
+            "--dem8",
+            "--steps",
+            "20",
+            "--threads-list",
+            "1,2",
+            "--bed",
+        ])
+        .arg(&file)
+        .output()
+        .unwrap();
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        text.contains("dt = 5e-7 s") && text.contains("E = 1e9 Pa"),
+        "{text}"
+    );
+    let mut grains = Vec::new();
+    for row in ["25k", "100k"] {
+        for threads in [1.0, 2.0] {
+            let line = text
+                .lines()
+                .find(|l| {
+                    let w: Vec<&str> = l.split_whitespace().collect();
+                    w.first() == Some(&row)
+                        && w.get(3).and_then(|x| x.parse().ok()) == Some(threads)
+                })
+                .unwrap_or_else(|| panic!("no {row} row on {threads} threads: {text}"));
+            let w: Vec<f64> = line
+                .split_whitespace()
+                .skip(1)
+                .map(|x| x.parse().unwrap())
+                .collect();
+            let (n, pps, unit) = (w[0], w[3], w[4]);
+            assert!(
+                pps > 0.0 && (unit - pps / 1e6 / threads).abs() <= 0.006,
+                "{line}"
+            );
+            grains.push(n);
+        }
+    }
+    assert_eq!(grains[0], pos.len() as f64, "{text}");
+    assert!(grains[2] > 2.0 * grains[0], "{text}");
+}
+
 #[test]
 fn bench_runs_on_a_lammps_data_file() {
     let t = tempfile::tempdir().unwrap();

@@ -188,6 +188,82 @@ fn key(a: u32, b: u32) -> (u64, bool) {
 #[error("inconsistent neighbour list: {0}")]
 pub struct ListError(pub String);
 
+/// The pairs within `skin` of touching (each once, from its lower index; in cell order, then
+/// index order), chunk by chunk of `CHUNK` grains: each chunk's list in parallel, their order
+/// the chunks'.
+fn find_pairs(
+    grid: &Grid,
+    cell: &[u32],
+    pos: &[DVec3],
+    radius: &[f64],
+    skin: f64,
+) -> Vec<Vec<(u32, u32)>> {
+    let ncell = grid.cells();
+    // Grains are sorted by Morton key, so each cell's grains are contiguous but cells are
+    // not in linear order: keep each cell's range.
+    let mut begin = vec![0u32; ncell];
+    let mut end = vec![0u32; ncell];
+    for (k, &c) in cell.iter().enumerate() {
+        if k == 0 || cell[k - 1] != c {
+            begin[c as usize] = k as u32;
+        }
+        end[c as usize] = k as u32 + 1;
+    }
+    let [dx, dy, dz] = grid.dims();
+    let n = pos.len();
+    (0..n.div_ceil(CHUNK))
+        .into_par_iter()
+        .map(|ch| {
+            let mut found = Vec::with_capacity(CHUNK * 6);
+            // The grains of one cell are consecutive and share their neighbour cells:
+            // those cells' grains that can give this cell's grains a pair are copied once
+            // per cell into one run of candidates (in cell order, then index order), which
+            // each grain tests in one loop without branches instead of 27 short loops
+            // (the same pairs in the same order; 2 cm drop on 1 thread, 5 interleaved
+            // runs: neighbour stage 0.36-0.40 -> 0.31-0.34 s).
+            let mut cand: Vec<(DVec3, f64, u32)> = Vec::with_capacity(128);
+            let mut hits: Vec<(u32, u32)> = Vec::with_capacity(128);
+            let mut near_of = usize::MAX;
+            for a in ch * CHUNK..((ch + 1) * CHUNK).min(n) {
+                let c = cell[a] as usize;
+                if c != near_of {
+                    near_of = c;
+                    cand.clear();
+                    let (cx, cy, cz) = (c % dx, (c / dx) % dy, c / (dx * dy));
+                    for z in cz.saturating_sub(1)..=(cz + 1).min(dz - 1) {
+                        for y in cy.saturating_sub(1)..=(cy + 1).min(dy - 1) {
+                            for x in cx.saturating_sub(1)..=(cx + 1).min(dx - 1) {
+                                let c2 = x + dx * (y + dy * z);
+                                // A cell before this one holds only lower indices: no
+                                // pair of this cell's grains is found there.
+                                if begin[c2] < begin[c] {
+                                    continue;
+                                }
+                                for b in begin[c2]..end[c2] {
+                                    cand.push((pos[b as usize], radius[b as usize], b));
+                                }
+                            }
+                        }
+                    }
+                    hits.resize(cand.len(), (0, 0));
+                }
+                let pa = pos[a];
+                let ra = radius[a] + skin;
+                // Each pair once, from its lower index; in cell order, then index order.
+                let mut nh = 0;
+                for &(pb, rb, b) in &cand {
+                    let reach = ra + rb;
+                    let hit = (b as usize > a) & ((pb - pa).length_squared() < reach * reach);
+                    hits[nh] = (a as u32, b);
+                    nh += hit as usize;
+                }
+                found.extend_from_slice(&hits[..nh]);
+            }
+            found
+        })
+        .collect()
+}
+
 impl PairList {
     pub fn len(&self) -> usize {
         self.i.len()
@@ -494,7 +570,11 @@ impl PairList {
     }
 
     /// Build the list for particles already sorted by `cell`, then restore saved springs
-    /// (rolling ones too, with `rolling`).
+    /// (the models' slots too, with `rolling`: a rolling spring or a normal model's history).
+    /// In its phases: the pairs within the skin found cell by cell (`find_pairs`), placed
+    /// block by block by gap class (`place`), their springs carried from the old list or the
+    /// saved ones (`carry_springs`), their sqrt(R*) and touching bits (`mark_kept`), and the
+    /// accumulators' layout (`layout`).
     #[allow(clippy::too_many_arguments)]
     pub fn build(
         &mut self,
@@ -508,69 +588,17 @@ impl PairList {
         carry: Carry,
     ) {
         let n = pos.len();
-        let ncell = grid.cells();
-        // Grains are sorted by Morton key, so each cell's grains are contiguous but cells are
-        // not in linear order: keep each cell's range.
-        let mut begin = vec![0u32; ncell];
-        let mut end = vec![0u32; ncell];
-        for (k, &c) in cell.iter().enumerate() {
-            if k == 0 || cell[k - 1] != c {
-                begin[c as usize] = k as u32;
-            }
-            end[c as usize] = k as u32 + 1;
-        }
-        let [dx, dy, dz] = grid.dims();
-        let chunks: Vec<Vec<(u32, u32)>> = (0..n.div_ceil(CHUNK))
-            .into_par_iter()
-            .map(|ch| {
-                let mut found = Vec::with_capacity(CHUNK * 6);
-                // The grains of one cell are consecutive and share their neighbour cells:
-                // those cells' grains that can give this cell's grains a pair are copied once
-                // per cell into one run of candidates (in cell order, then index order), which
-                // each grain tests in one loop without branches instead of 27 short loops
-                // (the same pairs in the same order; 2 cm drop on 1 thread, 5 interleaved
-                // runs: neighbour stage 0.36-0.40 -> 0.31-0.34 s).
-                let mut cand: Vec<(DVec3, f64, u32)> = Vec::with_capacity(128);
-                let mut hits: Vec<(u32, u32)> = Vec::with_capacity(128);
-                let mut near_of = usize::MAX;
-                for a in ch * CHUNK..((ch + 1) * CHUNK).min(n) {
-                    let c = cell[a] as usize;
-                    if c != near_of {
-                        near_of = c;
-                        cand.clear();
-                        let (cx, cy, cz) = (c % dx, (c / dx) % dy, c / (dx * dy));
-                        for z in cz.saturating_sub(1)..=(cz + 1).min(dz - 1) {
-                            for y in cy.saturating_sub(1)..=(cy + 1).min(dy - 1) {
-                                for x in cx.saturating_sub(1)..=(cx + 1).min(dx - 1) {
-                                    let c2 = x + dx * (y + dy * z);
-                                    // A cell before this one holds only lower indices: no
-                                    // pair of this cell's grains is found there.
-                                    if begin[c2] < begin[c] {
-                                        continue;
-                                    }
-                                    for b in begin[c2]..end[c2] {
-                                        cand.push((pos[b as usize], radius[b as usize], b));
-                                    }
-                                }
-                            }
-                        }
-                        hits.resize(cand.len(), (0, 0));
-                    }
-                    let pa = pos[a];
-                    let ra = radius[a] + skin;
-                    // Each pair once, from its lower index; in cell order, then index order.
-                    let mut nh = 0;
-                    for &(pb, rb, b) in &cand {
-                        let reach = ra + rb;
-                        let hit = (b as usize > a) & ((pb - pa).length_squared() < reach * reach);
-                        hits[nh] = (a as u32, b);
-                        nh += hit as usize;
-                    }
-                    found.extend_from_slice(&hits[..nh]);
-                }
-                found
-            })
-            .collect();
+        let chunks = find_pairs(grid, cell, pos, radius, skin);
+        self.place(chunks, pos, radius, skin);
+        self.carry_springs(carry, id, rolling);
+        self.mark_kept(radius);
+        self.layout(n);
+    }
+
+    /// The pairs found (`find_pairs`, chunk by chunk) as the list's `i` and `j`: each grain's
+    /// from `fwd_start`, each block's in its own range, reordered by gap class (`class_end`).
+    fn place(&mut self, chunks: Vec<Vec<(u32, u32)>>, pos: &[DVec3], radius: &[f64], skin: f64) {
+        let n = pos.len();
         let total: usize = chunks.iter().map(Vec::len).sum();
         // Exact capacities throughout: a rebuild's peak memory is the old list and the new.
         let mut all: Vec<(u32, u32)> = Vec::with_capacity(total);
@@ -637,7 +665,11 @@ impl PairList {
                 ends
             })
             .collect();
-        drop((all, class));
+    }
+
+    /// Each pair's springs: zero, or carried from the list before (`carry`).
+    fn carry_springs(&mut self, carry: Carry, id: &[u32], rolling: bool) {
+        let total = self.len();
         self.hist.clear();
         self.hist.reserve_exact(total);
         self.hist.resize(total, DVec3::ZERO);
@@ -724,6 +756,11 @@ impl PairList {
                 }
             }
         }
+    }
+
+    /// Each pair's sqrt(R*), and its touching bits: a restored history counts as touching.
+    fn mark_kept(&mut self, radius: &[f64]) {
+        let total = self.len();
         self.sqrt_r_star = self
             .i
             .par_iter()
@@ -755,8 +792,6 @@ impl PairList {
                     *s = kept as u8;
                 }
             });
-
-        self.layout(n);
     }
 
     /// The block layout of the accumulators (see the type's comment) for `n` grains.

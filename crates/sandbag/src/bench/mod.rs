@@ -2,6 +2,7 @@
 //! (`table`: `sandbag bench`; `scaling`: `sandbag bench --scaling`), the impact, and a stream
 //! pass that prices the memory traffic alone.
 
+pub mod dem8;
 pub mod issue;
 pub mod roofline;
 pub mod scaling;

@@ -100,11 +100,15 @@ fn derive(s: &Scenario) -> crate::Result<(String, serde_json::Value)> {
         declared.insert(p.key(), json!(value));
         let _ = writeln!(
             o,
-            "# {} model {}: {} = {value} {}{} ({})",
+            "# {} model {}: {} = {value}{}{} ({})",
             p.kind,
             p.model,
             p.key(),
-            p.param.unit,
+            if p.param.unit.is_empty() {
+                String::new()
+            } else {
+                format!(" {}", p.param.unit)
+            },
             if set.is_none() { ", the default" } else { "" },
             p.param.about
         );
