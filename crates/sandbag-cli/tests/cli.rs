@@ -346,6 +346,7 @@ fn bench_dem8_times_both_beds_in_lammps_units() {
             let w: Vec<f64> = line
                 .split_whitespace()
                 .skip(1)
+                .take(5)
                 .map(|x| x.parse().unwrap())
                 .collect();
             let (n, pps, unit) = (w[0], w[3], w[4]);
@@ -773,6 +774,22 @@ fn whole_and_stopped(dir: &Path, args: &[&str]) -> (std::path::PathBuf, std::pat
     (whole, cut)
 }
 
+/// `sandbag resume` of the stopped run `cut` ends with the time series of `whole`, byte for
+/// byte.
+fn resumes_to_the_bytes_of(dir: &Path, whole: &Path, cut: &Path) {
+    sandbag(dir)
+        .arg("resume")
+        .arg(cut)
+        .arg("--quiet")
+        .assert()
+        .success();
+    assert_eq!(
+        std::fs::read(whole.join("timeseries.csv")).unwrap(),
+        std::fs::read(cut.join("timeseries.csv")).unwrap(),
+        "resumed run differs from the uninterrupted one"
+    );
+}
+
 #[test]
 fn an_interrupted_run_resumes_to_the_same_bytes_and_bad_checkpoints_are_refused() {
     let t = tempfile::tempdir().unwrap();
@@ -797,18 +814,7 @@ fn an_interrupted_run_resumes_to_the_same_bytes_and_bad_checkpoints_are_refused(
     );
     assert!(cut.join("checkpoint.bin").is_file());
     let ck = std::fs::read(cut.join("checkpoint.bin")).unwrap();
-
-    sandbag(t.path())
-        .arg("resume")
-        .arg(&cut)
-        .arg("--quiet")
-        .assert()
-        .success();
-    assert_eq!(
-        std::fs::read(whole.join("timeseries.csv")).unwrap(),
-        std::fs::read(cut.join("timeseries.csv")).unwrap(),
-        "resumed run differs from the uninterrupted one"
-    );
+    resumes_to_the_bytes_of(t.path(), &whole, &cut);
 
     // Corrupt, truncated and foreign checkpoints: a clear error, exit 2, no panic.
     let mut flipped = ck.clone();
@@ -889,17 +895,7 @@ fn an_elastic_plastic_run_keeps_its_largest_overlaps_through_a_checkpoint() {
         .filter(|s| s[0].as_f64().is_some_and(|x| x > 0.0))
         .count();
     assert!(kept > 0, "{} slots, none holding an overlap", slots.len());
-    sandbag(t.path())
-        .arg("resume")
-        .arg(&cut)
-        .arg("--quiet")
-        .assert()
-        .success();
-    assert_eq!(
-        std::fs::read(whole.join("timeseries.csv")).unwrap(),
-        std::fs::read(cut.join("timeseries.csv")).unwrap(),
-        "the resumed elastic-plastic run differs from the uninterrupted one"
-    );
+    resumes_to_the_bytes_of(t.path(), &whole, &cut);
 }
 
 /// Checkpoints crafted with valid checksums against what the unchecked AVX-512 kernel and the
@@ -2543,7 +2539,7 @@ fn coverage_prints_the_table_and_refuses_bad_options_naming_them() {
     let j: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(j["draws"], 8);
-    assert_eq!(j["rows"].as_array().unwrap().len(), 19);
+    assert_eq!(j["rows"].as_array().unwrap().len(), 24);
     for (args, named) in [
         (vec!["--draws", "0"], "--draws = 0"),
         (vec!["--n", "1"], "--n = 1"),

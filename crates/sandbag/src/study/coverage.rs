@@ -19,7 +19,7 @@ use crate::output::run_folder::Summary;
 use crate::setup::scenario::Scenario;
 use crate::study::analysis::{AnalysisKeys, CaseMetrics, PeakAt, thickness_analysis};
 use crate::study::stats::{Boot, Stat, Verdict, judge, mean_sd, wilson};
-use crate::study::uncertainty::thickness_uncertainty;
+use crate::study::uncertainty::{change_point, thickness_uncertainty, trend_uncertainty};
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64;
 use rayon::prelude::*;
@@ -198,6 +198,21 @@ fn curve(h: f64) -> (f64, f64, f64) {
     (p_a, p_b, ds)
 }
 
+/// Realisation `j` of case `k`, whose swept key holds `value`, from the template.
+fn synthetic_row(
+    template: &CaseMetrics,
+    k: usize,
+    j: usize,
+    (key, value): (&str, f64),
+) -> CaseMetrics {
+    let mut r = template.clone();
+    r.case = k;
+    r.realisation = j;
+    r.seed = j as u64 + 1;
+    r.values = vec![(key.into(), value.to_string())];
+    r
+}
+
 /// One realisation of every case (`rng` drawn in case order), as the study's rows.
 fn study_rows(
     pool: &Pool,
@@ -209,11 +224,7 @@ fn study_rows(
     let mut rows = Vec::with_capacity(THICKNESSES.len() * n);
     for (k, &h) in THICKNESSES.iter().enumerate() {
         for j in 0..n {
-            let mut r = template.clone();
-            r.case = k;
-            r.realisation = j;
-            r.seed = j as u64 + 1;
-            r.values = vec![("bed.thickness".into(), h.to_string())];
+            let mut r = synthetic_row(template, k, j, ("bed.thickness", h));
             r.bed_thickness_target_m = h;
             if h == 0.0 {
                 r.max_peak_n = P0_N;
@@ -257,6 +268,86 @@ fn study_rows(
         }
     }
     rows
+}
+
+/// A synthetic factor study (a friction sweep, as the factor studies read one): the levels
+/// of the factor, in `CaseMetrics::friction`.
+const FACTOR: [f64; 8] = [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7];
+
+/// A falling trend with two bumps, so that the Spearman correlation of the true means is
+/// inside (-1, 1) (-0.952), where an interval can miss it on either side.
+const TREND_TRUTH: [f64; 8] = [
+    1800.0, 1650.0, 1700.0, 1450.0, 1300.0, 1350.0, 1100.0, 1000.0,
+];
+
+/// A level that turns into a rise at 0.35 (the shape of the crater's change point in C0).
+fn change_truth(x: f64) -> f64 {
+    if x < 0.35 {
+        1500.0
+    } else {
+        1500.0 + 4000.0 * (x - 0.35)
+    }
+}
+
+/// One realisation of every level of a factor study: the largest force's truth `truth[k]`
+/// times (1 + r), r drawn from the pool's residuals of the largest force on the 8 cm bed (the
+/// factor studies' bed); or, `exact`, the mean of that.
+fn factor_rows(
+    pool: &Pool,
+    template: &CaseMetrics,
+    truth: &[f64],
+    n: usize,
+    rng: &mut Pcg64,
+    exact: bool,
+) -> Vec<CaseMetrics> {
+    let mut rows = Vec::with_capacity(FACTOR.len() * n);
+    for (k, (&x, &y)) in FACTOR.iter().zip(truth).enumerate() {
+        for j in 0..n {
+            let mut r = synthetic_row(template, k, j, ("material.friction", x));
+            r.friction = x;
+            r.max_peak_n = if exact {
+                pool.mean("max_peak_N", 0.08, y)
+            } else {
+                pool.draw("max_peak_N", 0.08, y, rng)
+            };
+            rows.push(r);
+        }
+    }
+    rows
+}
+
+fn factor_x(r: &CaseMetrics) -> f64 {
+    r.friction
+}
+
+fn factor_y(r: &CaseMetrics) -> f64 {
+    r.max_peak_n
+}
+
+/// The factor studies' statistics of one set of rows: the trend's Spearman and slope, and the
+/// change point's place (as `uncertainty::trend_uncertainty` and `change_point` read them).
+fn factor_truths(pool: &Pool, template: &CaseMetrics) -> [Option<f64>; 3] {
+    let mut rng = Pcg64::seed_from_u64(0);
+    let change: Vec<f64> = FACTOR.iter().map(|&x| change_truth(x)).collect();
+    let pts = |rows: &[CaseMetrics]| -> Vec<(f64, f64)> {
+        rows.iter().map(|r| (factor_x(r), factor_y(r))).collect()
+    };
+    let t = crate::study::analysis::trend(&pts(&factor_rows(
+        pool,
+        template,
+        &TREND_TRUTH,
+        1,
+        &mut rng,
+        true,
+    )));
+    let c = crate::study::analysis::broken_fit(&pts(&factor_rows(
+        pool, template, &change, 1, &mut rng, true,
+    )));
+    [
+        t.map(|t| t.spearman),
+        t.map(|t| t.slope),
+        c.map(|c| c.break_x),
+    ]
 }
 
 fn peak(f: f64) -> PeakAt {
@@ -321,7 +412,7 @@ pub struct Coverage {
 type Held = Vec<Option<bool>>;
 
 /// The statistics and interval methods the table measures, in its order.
-const STATISTICS: [(&str, &str); 19] = [
+const STATISTICS: [(&str, &str); 24] = [
     (
         "max peak at 0.8 cm",
         "Student-t of the mean (linear): true mean",
@@ -395,6 +486,26 @@ const STATISTICS: [(&str, &str); 19] = [
         "lambda beyond H_c",
         "t-calibrated prediction (used): a one-run study's",
     ),
+    (
+        "Spearman of a factor trend",
+        "percentile bootstrap: of the true means",
+    ),
+    (
+        "Spearman of a factor trend",
+        "t-calibrated bootstrap (used): of the true means",
+    ),
+    (
+        "slope of a factor trend",
+        "t-calibrated bootstrap (used): of the true means",
+    ),
+    (
+        "change point of a factor trend",
+        "percentile bootstrap: of the true means",
+    ),
+    (
+        "change point of a factor trend",
+        "t-calibrated bootstrap (used): of the true means",
+    ),
 ];
 
 fn holds(iv: Option<(f64, f64)>, x: Option<f64>) -> Option<bool> {
@@ -421,7 +532,7 @@ fn one_run_stats(rows: &[CaseMetrics], keys: &AnalysisKeys) -> [Option<f64>; 4] 
 fn one_draw(
     pool: &Pool,
     template: &CaseMetrics,
-    (truth, truth_at_0_8): (&[Option<f64>; 5], f64),
+    (truth, truth_at_0_8, factor): (&[Option<f64>; 5], f64, &[Option<f64>; 3]),
     n: usize,
     seed: u64,
 ) -> Held {
@@ -458,6 +569,13 @@ fn one_draw(
     let (ds_p, ds_t, ds_pi) = boot(&u.ds_slope);
     let (_, eq_t, eq_pi) = boot(&u.equal_peaks_h_m);
     let (_, lb_t, lb_pi) = boot(&u.lambda_beyond_h_c);
+    // The factor studies' statistics, on synthetic sweeps of their own (drawn after the rest,
+    // so that the thickness study's draws are those they were).
+    let trend_rows = factor_rows(pool, template, &TREND_TRUTH, n, &mut rng, false);
+    let tu = trend_uncertainty(&trend_rows, factor_x, factor_y);
+    let change: Vec<f64> = FACTOR.iter().map(|&x| change_truth(x)).collect();
+    let change_rows = factor_rows(pool, template, &change, n, &mut rng, false);
+    let cp = change_point(&change_rows, factor_x, factor_y);
     vec![
         holds(lin.ci, Some(true_mean)),
         holds(pos.ci, Some(true_mean)),
@@ -478,6 +596,11 @@ fn one_draw(
         holds(eq_pi, one[2]),
         holds(lb_t, truth[4]),
         holds(lb_pi, one[3]),
+        holds(tu.spearman.percentile, factor[0]),
+        holds(tu.spearman.ci, factor[0]),
+        holds(tu.slope.ci, factor[1]),
+        holds(cp.at.percentile, factor[2]),
+        holds(cp.at.ci, factor[2]),
     ]
 }
 
@@ -620,6 +743,7 @@ fn auto_rows(pool: &Pool, draws: usize, seed: u64) -> Vec<AutoRow> {
 pub fn measure(pool: &Pool, draws: usize, ns: &[usize], seed: u64) -> Coverage {
     let template = template();
     let (truth, at_0_8) = true_stats(pool, &template);
+    let factor = factor_truths(pool, &template);
     let mut rows = Vec::new();
     for &n in ns {
         let held: Vec<Held> = (0..draws)
@@ -628,7 +752,7 @@ pub fn measure(pool: &Pool, draws: usize, ns: &[usize], seed: u64) -> Coverage {
                 one_draw(
                     pool,
                     &template,
-                    (&truth, at_0_8),
+                    (&truth, at_0_8, &factor),
                     n,
                     seed ^ ((n as u64) << 40) ^ (d as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15),
                 )
@@ -717,10 +841,16 @@ mod tests {
             ("plateau of P_b", "t-calibrated prediction"),
             ("dS slope (Fig. 7a)", "t-calibrated prediction"),
             ("lambda beyond H_c", "t-calibrated prediction"),
+            ("Spearman of a factor trend", "t-calibrated bootstrap"),
+            ("slope of a factor trend", "t-calibrated bootstrap"),
+            ("change point of a factor trend", "t-calibrated bootstrap"),
         ] {
             let x = cov(stat, iv);
             assert!((0.88..=1.0).contains(&x), "{stat} / {iv}: {x}");
         }
+        // A Spearman correlation of noisy means is pulled towards 0: the percentile interval,
+        // centred on it, misses a strong true trend far more often than 5 %.
+        assert!(cov("Spearman of a factor trend", "percentile bootstrap") < 0.85);
         assert!(cov("max peak at 0.8 cm", "percentile bootstrap") < 0.85);
         assert!(
             cov(
