@@ -1096,7 +1096,7 @@ fn bad_scenarios_are_refused_before_any_work_with_the_key_named() {
         ("material.shear_form=\"sideways\"", "shear_form"),
         (
             "material.normal_model=\"spring\"",
-            "material.normal_model = \"spring\": no such normal model (the models: hertz, hooke)",
+            "material.normal_model = \"spring\": no such normal model (the models: ",
         ),
         (
             "material.hooke_stiffness=-1",
@@ -1172,6 +1172,22 @@ fn bad_scenarios_are_refused_before_any_work_with_the_key_named() {
         assert!(!err.contains("panicked"), "{set}: {err}");
         n += 1;
     }
+    // An unknown model is refused with the registry's list, whatever it holds.
+    let out = sandbag(t.path())
+        .args([
+            "run",
+            "--quiet",
+            "--set",
+            "material.normal_model=\"spring\"",
+        ])
+        .current_dir(t.path())
+        .output()
+        .unwrap();
+    let listed = format!("(the models: {})", dem::Normal::KEYS.join(", "));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains(&listed),
+        "{out:?} lacks {listed}"
+    );
     // Scenario files: syntax errors with line and column, wrong types, unknown keys.
     let files: &[(&str, &str)] = &[
         ("[bed]\nthickness = = 0.01\n", "line 2"),
