@@ -312,6 +312,7 @@ fn valid(count: usize) -> ([usize; 2], [__mmask8; 2]) {
 unsafe impl Lanes for Avx512 {
     type R = Z;
     type Group = Group;
+    type Scratch = ();
     const WIDTH: usize = 16;
 
     /// Eight listed pairs at a time. A touching pair's entry is its index, with its previous
@@ -375,7 +376,12 @@ unsafe impl Lanes for Avx512 {
     }
 
     #[inline(always)]
-    unsafe fn load<L: TypedLaw>(b: &PairBlock, g: usize, count: usize) -> Loaded<Z, Group> {
+    unsafe fn load<L: TypedLaw>(
+        b: &PairBlock,
+        g: usize,
+        count: usize,
+        _: &mut (),
+    ) -> Loaded<Z, Group> {
         let (count, vm) = valid(count);
         let all = Zm([0xff; 2]);
         let (posp, velp, omp) = (

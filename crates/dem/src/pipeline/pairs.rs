@@ -108,6 +108,7 @@ pub(crate) struct Portable;
 unsafe impl Lanes for Portable {
     type R = F8;
     type Group = [usize; LANES];
+    type Scratch = ();
     const WIDTH: usize = LANES;
 
     #[inline(always)]
@@ -117,7 +118,12 @@ unsafe impl Lanes for Portable {
     }
 
     #[inline(always)]
-    unsafe fn load<L: TypedLaw>(b: &PairBlock, g: usize, count: usize) -> Loaded<F8, Self::Group> {
+    unsafe fn load<L: TypedLaw>(
+        b: &PairBlock,
+        g: usize,
+        count: usize,
+        _: &mut (),
+    ) -> Loaded<F8, Self::Group> {
         // SAFETY: the caller's.
         let ks = unsafe { group_pairs(b, g, count) };
         let mut d = [DVec3::ZERO; LANES];

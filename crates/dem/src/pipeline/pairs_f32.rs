@@ -38,6 +38,8 @@ struct Fill {
     rb: [f64; LANES],
     sr: [f64; LANES],
     ms: [f64; LANES],
+    /// The step's time for the springs, in `f64` for the losses.
+    dt: f64,
 }
 
 #[inline(always)]
@@ -77,6 +79,13 @@ fn lanes(v: V3<S8>) -> [[f64; LANES]; 3] {
     [d(v.x), d(v.y), d(v.z)]
 }
 
+/// The overlap and normal in `f64` from the lanes as read (what the law's `f32` lanes and the
+/// losses' `f64` ones both start from).
+#[inline(always)]
+fn spheres64(w: &Fill) -> (F8, V3<F8>) {
+    geometry::spheres(double(&w.d), F8::new(w.ra) + F8::new(w.rb))
+}
+
 #[inline(always)]
 fn at(v: &[[f64; LANES]; 3], l: usize) -> DVec3 {
     DVec3::new(v[0][l], v[1][l], v[2][l])
@@ -98,23 +107,16 @@ pub(crate) unsafe fn pairs<L: TypedLaw>(c: &L, b: PairBlock) -> Losses<f64> {
     }
 }
 
-/// What a group keeps for its losses in `f64` and its store.
-struct Group {
-    ks: [usize; LANES],
-    w: Fill,
-    delta: F8,
-    n: V3<F8>,
-    /// The step's time for the springs, in `f64` for the losses.
-    dt: f64,
-}
-
 /// The single-precision kernel's lanes.
 struct Single;
 
 // SAFETY: as `pairs::Portable`'s: pairs pass 1 wrote, their grains and accumulators.
 unsafe impl Lanes for Single {
     type R = S8;
-    type Group = Group;
+    /// The group's pairs.
+    type Group = [usize; LANES];
+    /// The group's `f64` lanes, reused group after group (as read: the losses' source).
+    type Scratch = Fill;
     const WIDTH: usize = LANES;
 
     #[inline(always)]
@@ -124,10 +126,15 @@ unsafe impl Lanes for Single {
     }
 
     #[inline(always)]
-    unsafe fn load<L: TypedLaw>(b: &PairBlock, g: usize, count: usize) -> Loaded<S8, Group> {
+    unsafe fn load<L: TypedLaw>(
+        b: &PairBlock,
+        g: usize,
+        count: usize,
+        w: &mut Fill,
+    ) -> Loaded<S8, [usize; LANES]> {
         // SAFETY: the caller's.
         let ks = unsafe { group_pairs(b, g, count) };
-        let mut w = Fill::default();
+        w.dt = b.hist_dt;
         for l in 0..LANES {
             let k = ks[l];
             // SAFETY: as for the impl.
@@ -173,7 +180,7 @@ unsafe impl Lanes for Single {
                 w.sr[l] = *b.sqrt_r_star.get_unchecked(k);
             }
         }
-        let (delta, n64) = geometry::spheres(double(&w.d), F8::new(w.ra) + F8::new(w.rb));
+        let (delta, n64) = spheres64(w);
         let n = to_single(n64);
         Loaded {
             touch: Touch {
@@ -190,13 +197,7 @@ unsafe impl Lanes for Single {
             },
             ra: single(w.ra),
             rb: single(w.rb),
-            group: Group {
-                ks,
-                w,
-                delta,
-                n: n64,
-                dt: b.hist_dt,
-            },
+            group: ks,
         }
     }
 
@@ -206,7 +207,7 @@ unsafe impl Lanes for Single {
     #[inline(always)]
     fn evaluate<L: TypedLaw, const LOSSES: bool>(
         c: &L,
-        group: &Group,
+        w: &Fill,
         t: &Touch<S8>,
         s: &mut Springs<S8>,
         dt: S8,
@@ -214,12 +215,12 @@ unsafe impl Lanes for Single {
         count: usize,
     ) -> Exerted<S8> {
         if LOSSES {
-            let w = &group.w;
+            let (delta, n) = spheres64(w);
             let t64 = Touch {
-                delta: group.delta,
-                n: group.n,
+                delta,
+                n,
                 sqrt_r_star: F8::new(w.sr),
-                v_rel: double(&w.vlin).add(double(&w.spin).cross(group.n)),
+                v_rel: double(&w.vlin).add(double(&w.spin).cross(n)),
                 w_rel: double(&w.wrel),
                 m_star: F8::new(w.ms),
             };
@@ -227,7 +228,7 @@ unsafe impl Lanes for Single {
                 tangential: double(&w.h),
                 model: double(&w.hr),
             };
-            let (_, l) = c.evaluate_losses(&t64, &mut s64, F8::splat(group.dt));
+            let (_, l) = c.evaluate_losses(&t64, &mut s64, F8::splat(w.dt));
             let a = |x: F8| x.to_array();
             add_lanes(
                 lost,
@@ -246,14 +247,14 @@ unsafe impl Lanes for Single {
     #[inline(always)]
     unsafe fn store<L: TypedLaw>(
         b: &mut PairBlock,
-        group: &Group,
+        group: &[usize; LANES],
         s: &Springs<S8>,
         e: &Exerted<S8>,
         ta: V3<S8>,
         tb: V3<S8>,
         count: usize,
     ) {
-        let ks = &group.ks;
+        let ks = group;
         let (f, ta, tb) = (lanes(e.force), lanes(ta), lanes(tb));
         let (h, hr) = (lanes(s.tangential), lanes(s.model));
         // In pair order, so that each sum's order is fixed.

@@ -34,6 +34,10 @@ pub(crate) unsafe trait Lanes {
     type R: Real;
     /// The kernel's record of one group, from `load` to `store`.
     type Group;
+    /// What `load` fills for `evaluate` beyond the law's lanes, made once per pass and
+    /// reused by every group (the single-precision kernel's `f64` lanes for its losses):
+    /// built per group and moved into `Group`, it cost that kernel 26 % more instructions.
+    type Scratch: Default;
     /// Contacts per group.
     const WIDTH: usize;
 
@@ -53,6 +57,7 @@ pub(crate) unsafe trait Lanes {
         b: &PairBlock,
         g: usize,
         count: usize,
+        scratch: &mut Self::Scratch,
     ) -> Loaded<Self::R, Self::Group>;
 
     /// The law on the group, its first `count` lanes' losses added to `lost` lane after lane
@@ -60,7 +65,7 @@ pub(crate) unsafe trait Lanes {
     #[inline(always)]
     fn evaluate<L: TypedLaw, const LOSSES: bool>(
         c: &L,
-        _group: &Self::Group,
+        _scratch: &Self::Scratch,
         t: &Touch<Self::R>,
         s: &mut Springs<Self::R>,
         dt: Self::R,
@@ -111,6 +116,7 @@ pub(crate) unsafe fn pass<K: Lanes, L: TypedLaw, const LOSSES: bool>(
     let nt = unsafe { K::touching::<L>(&mut b) };
     let dt = K::R::splat(b.hist_dt);
     let mut lost = Losses::zero();
+    let mut scratch = K::Scratch::default();
     let mut g = 0;
     while g < nt {
         let count = K::WIDTH.min(nt - g);
@@ -123,8 +129,8 @@ pub(crate) unsafe fn pass<K: Lanes, L: TypedLaw, const LOSSES: bool>(
             mut springs,
             ra,
             rb,
-        } = unsafe { K::load::<L>(&b, g, count) };
-        let e = K::evaluate::<L, LOSSES>(c, &group, &touch, &mut springs, dt, &mut lost, count);
+        } = unsafe { K::load::<L>(&b, g, count, &mut scratch) };
+        let e = K::evaluate::<L, LOSSES>(c, &scratch, &touch, &mut springs, dt, &mut lost, count);
         let (mut ta, mut tb) = (e.lever.scale(ra), e.lever.scale(rb));
         if L::ROLLING {
             ta = ta.add(e.roll);

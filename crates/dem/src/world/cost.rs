@@ -170,7 +170,7 @@ impl World {
                 })
                 .count()
         });
-        let rolling = self.rolling_springs();
+        let rolling = self.model_slots();
         let (v3, f8, u32_, u8_) = (size_of::<DVec3>(), 8, 4, 1);
 
         let mut forces = StageCost::default();

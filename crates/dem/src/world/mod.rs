@@ -589,7 +589,7 @@ impl World {
     /// Whether the contacts keep the models' slot (`Springs::model`: a rolling spring or the
     /// normal model's history), carried as the rolling springs are (`wall_roll`, the lists'
     /// `roll`): every law of a world has the config's sub-models.
-    fn rolling_springs(&self) -> bool {
+    fn model_slots(&self) -> bool {
         self.state.config.rolling.has_spring() || self.state.config.normal.has_history()
     }
 
@@ -616,7 +616,7 @@ impl World {
         let n = self.state.particles.len();
         self.state.wall_hist.resize(n * stride, DVec3::ZERO);
         self.state.wall_key.resize(n * stride, DVec3::ZERO);
-        if self.rolling_springs() {
+        if self.model_slots() {
             self.state.wall_roll.resize(n * stride, DVec3::ZERO);
         }
         self.state.x_ref.push(pos);
@@ -811,7 +811,7 @@ impl World {
         };
         self.state.wall_hist = relay(&self.state.wall_hist, n);
         self.state.wall_key = relay(&self.state.wall_key, n);
-        if self.rolling_springs() {
+        if self.model_slots() {
             self.state.wall_roll = relay(&self.state.wall_roll, n);
         }
         let bl = &mut self.state.body_list;
@@ -1199,7 +1199,7 @@ impl World {
         if self.state.primed || self.state.pending.is_none() {
             // A list in use: it must be the one for these grains.
             if self.state.pairs.len() > 0 || n > 0 {
-                self.state.pairs.validate(n, self.rolling_springs())?;
+                self.state.pairs.validate(n, self.model_slots())?;
             }
             if !(self.derived.near_wall.is_empty() || self.derived.near_wall.len() == n) {
                 return bad(format!(

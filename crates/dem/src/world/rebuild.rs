@@ -106,7 +106,7 @@ impl World {
             },
             None => Carry::Keyed(&none, &none),
         };
-        let rolling = self.rolling_springs();
+        let rolling = self.model_slots();
         self.state.pairs.build(
             &grid,
             &cell,
@@ -118,7 +118,7 @@ impl World {
             carry,
         );
         drop(old);
-        if let Err(e) = self.state.pairs.validate(n, self.rolling_springs()) {
+        if let Err(e) = self.state.pairs.validate(n, self.model_slots()) {
             panic!("the neighbour list just built is inconsistent: {e}");
         }
         self.valid = true;

@@ -249,7 +249,7 @@ impl World {
         let at = self.force_setup(reach);
         let stride = self.stride();
         let record = !self.work.out.is_empty();
-        let rolling = self.rolling_springs();
+        let rolling = self.model_slots();
         let p = &self.state.particles;
         let body = self.state.body.as_ref();
         let meshes: Vec<MeshView> = (self.state.meshes.iter())

@@ -75,15 +75,7 @@ pub fn run(source: &Source, plan: &Plan, p: &dyn Print) -> Result<()> {
     ));
     for (factor, label) in ROWS {
         let r = rc * factor;
-        let (bp, br) = if factor <= 1.0 {
-            pos.iter()
-                .zip(&rad)
-                .filter(|(q, r0)| q.x.hypot(q.y) <= r - *r0)
-                .map(|(q, r0)| (*q, *r0))
-                .unzip()
-        } else {
-            super::tiled_bed(&pos, &rad, rc, paper.d_max, r)
-        };
+        let (bp, br) = super::bed_of_radius(&pos, &rad, rc, paper.d_max, r);
         let spec = spec(plan.thickness, r)?;
         let mut runs: Vec<Vec<super::BenchResult>> =
             plan.threads.iter().map(|_| Vec::new()).collect();

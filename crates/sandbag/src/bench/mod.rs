@@ -248,6 +248,27 @@ pub fn impact(
     })
 }
 
+/// The bed `pos` (in a cylinder of radius `rc`) made a bed of radius `r`: its grains inside `r`
+/// where that is narrower, else tiled side by side (`tiled_bed`). The scaling run's rows and
+/// the DEM8 bench's.
+pub fn bed_of_radius(
+    pos: &[DVec3],
+    radius: &[f64],
+    rc: f64,
+    d_max: f64,
+    r: f64,
+) -> (Vec<DVec3>, Vec<f64>) {
+    if r <= rc {
+        pos.iter()
+            .zip(radius)
+            .filter(|(p, r0)| p.x.hypot(p.y) <= r - *r0)
+            .map(|(p, r0)| (*p, *r0))
+            .unzip()
+    } else {
+        tiled_bed(pos, radius, rc, d_max, r)
+    }
+}
+
 /// A wider bed of the same kind, for the scaling run: the grains of `pos` inside the square
 /// inscribed in their cylinder (radius `rc`) are repeated side by side over the plate and cut
 /// to a cylinder of `radius`. Where copies meet, a grain that would overlap an earlier one by

@@ -44,15 +44,7 @@ fn measure_row(
 ) -> Result<Row> {
     let (t, rc) = (rows.threads, spec0.container_radius);
     let r = rc * factor;
-    let (p, q) = if factor <= 1.0 {
-        pos.iter()
-            .zip(rad)
-            .filter(|(p, r0)| p.x.hypot(p.y) <= r - *r0)
-            .map(|(p, r0)| (*p, *r0))
-            .unzip()
-    } else {
-        super::tiled_bed(pos, rad, rc, spec0.d_max, r)
-    };
+    let (p, q) = super::bed_of_radius(pos, rad, rc, spec0.d_max, r);
     let spec = BedSpec {
         container_radius: r,
         ..spec0.clone()
