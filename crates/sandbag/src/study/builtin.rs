@@ -220,6 +220,14 @@ name = "dense+plate-0.5+rolling"
 /// grains' own motion, `run.rest_energy`, is not waited for: the laws concern the
 /// projectile). The material's angle of repose, the laws' input, is measured by heaps of
 /// the same grains when the study is collected (`sandbag repose`, `study::impact_laws`).
+///
+/// The grain size (Uehara's law comes from beads with D/d ~ 100; ours are 5.6-11): the
+/// projectile of case 3 (5 cm, h = 0.2 m) on grains 1.5x and 2x the paper's (D/d 7.4 and
+/// 5.6, the container kept), the depth's dependence on D/d at a fixed projectile; and
+/// projectiles of 7.5 and 10 cm of the same density with the grains, the container and
+/// the bed scaled with them (D/d 11 as in case 3, the same grain count), the size exponent
+/// at matched D/d. A scaled bed is prepared to the same rest speed and to a rest energy per
+/// grain scaled with the grain's mass (s^3), so that it settles as far as the paper's.
 const IMPACT_LAWS: &str = r#"name = "impact-laws"
 base = "paper"
 realisations = 3
@@ -270,6 +278,38 @@ repose_heaps = 5
 "projectile.speed" = 5.0
 "bed.thickness" = 0.18
 "bed.deposition_friction" = 0.05
+[[cases]]
+"projectile.release_height" = 0.2
+"particles.diameter_min" = 0.006
+"particles.diameter_max" = 0.0075
+"bed.rest_energy" = 3.375e-9
+[[cases]]
+"projectile.release_height" = 0.2
+"particles.diameter_min" = 0.008
+"particles.diameter_max" = 0.01
+"bed.rest_energy" = 8.0e-9
+[[cases]]
+"projectile.release_height" = 0.2
+"projectile.diameter" = 0.075
+"projectile.mass" = 1.0125
+"particles.diameter_min" = 0.006
+"particles.diameter_max" = 0.0075
+"container.radius" = 0.1425
+"container.height" = 0.45
+"bed.thickness" = 0.21
+"bed.parent_thickness" = 0.27
+"bed.rest_energy" = 3.375e-9
+[[cases]]
+"projectile.release_height" = 0.2
+"projectile.diameter" = 0.1
+"projectile.mass" = 2.4
+"particles.diameter_min" = 0.008
+"particles.diameter_max" = 0.01
+"container.radius" = 0.19
+"container.height" = 0.6
+"bed.thickness" = 0.28
+"bed.parent_thickness" = 0.36
+"bed.rest_energy" = 8.0e-9
 "#;
 
 /// What the paper's softened glass (E = 5 GPa; glass is about 63 GPa) changes: Young's modulus

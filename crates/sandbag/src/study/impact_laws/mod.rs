@@ -55,6 +55,13 @@ pub struct LawRun {
     pub projectile_density: f64,
     pub projectile_diameter_m: f64,
     pub projectile_mass_kg: f64,
+    /// The grains' mean diameter (m) and the container's radius (m): the grain-size series
+    /// vary them (`GrainSeries`).
+    pub grain_diameter_m: f64,
+    pub container_radius_m: f64,
+    /// The drop as the scenario sets it: the release height (m) and speed (m/s).
+    pub release_height_m: f64,
+    pub release_speed_m_s: f64,
     /// Speed at the first contact (m/s) and the free fall it equals, h = v0^2 / (2 g) (m).
     pub impact_speed_m_s: f64,
     pub drop_height_m: f64,
@@ -112,6 +119,10 @@ impl LawRun {
             projectile_density: rho_p,
             projectile_diameter_m: d,
             projectile_mass_kg: m,
+            grain_diameter_m: 0.5 * (s.particles.diameter_min + s.particles.diameter_max),
+            container_radius_m: s.container.radius,
+            release_height_m: s.projectile.release_height,
+            release_speed_m_s: s.projectile.speed,
             impact_speed_m_s: v0,
             drop_height_m: h,
             depth_m: depth,
@@ -168,6 +179,8 @@ pub struct LawCase {
     pub deposition_friction: f64,
     pub projectile_density: f64,
     pub projectile_diameter_m: f64,
+    pub grain_diameter_m: f64,
+    pub container_radius_m: f64,
     pub drop_height_m: f64,
     pub impact_speed_m_s: f64,
     pub depth: Stat,
@@ -188,8 +201,11 @@ pub struct LawCase {
 pub struct ImpactLaws {
     pub runs: Vec<LawRun>,
     pub cases: Vec<LawCase>,
-    /// The main bed's thickness (the most common among the cases, m).
+    /// The main set (`Main`): the bed's thickness, the grains' mean diameter and the
+    /// container's radius most runs share (m).
     pub main_bed_m: f64,
+    pub main_grain_m: f64,
+    pub main_container_m: f64,
     pub exponents: [Boot; 3],
     pub prefactor: Boot,
     pub implied_mu: Boot,
@@ -200,6 +216,10 @@ pub struct ImpactLaws {
     pub speed_exponents: [Boot; 2],
     /// The crater diameter's exponent against rho_p D^3 H (`CRATER_EXPONENT`).
     pub crater_exponent: Boot,
+    /// The grain-size series (`GrainSeries`): the depth's exponent against D/d at a fixed
+    /// projectile, and against D at matched D/d.
+    pub grain_ratio_exponent: Boot,
+    pub matched_size_exponent: Boot,
     pub repose: Option<Repose>,
     pub rows: Vec<LawRow>,
     /// The paper's projectile (5 m/s at 0.30 m, 0.3 kg, 5 cm) decided, in words.
@@ -242,12 +262,135 @@ fn mean_run(g: &[LawRun]) -> LawRun {
     m
 }
 
-/// The statistics of a resample of the cases (each a group of runs), on the main bed.
-fn stats_of(groups: &[Vec<LawRun>], main: f64) -> Vec<Option<f64>> {
-    let means: Vec<LawRun> = groups
+/// The study's main set: the bed thickness, grain size and container most runs share. The
+/// laws' fits (`stats_of`) use its cases; the grain-size series (`GrainSeries`) the rest.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Main {
+    pub bed_m: f64,
+    pub grain_m: f64,
+    pub container_m: f64,
+}
+
+impl Main {
+    fn of(runs: &[LawRun]) -> Option<Main> {
+        let key = |r: &LawRun| Main {
+            bed_m: r.bed_thickness_m,
+            grain_m: r.grain_diameter_m,
+            container_m: r.container_radius_m,
+        };
+        let keys: Vec<Main> = runs.iter().map(key).collect();
+        keys.iter()
+            .copied()
+            .max_by_key(|k| keys.iter().filter(|x| *x == k).count())
+    }
+
+    pub fn holds(&self, bed_m: f64, grain_m: f64, container_m: f64) -> bool {
+        (bed_m, grain_m, container_m) == (self.bed_m, self.grain_m, self.container_m)
+    }
+
+    fn holds_run(&self, r: &LawRun) -> bool {
+        self.holds(r.bed_thickness_m, r.grain_diameter_m, r.container_radius_m)
+    }
+}
+
+/// The two grain-size series, each a set of cases that differ in one thing only:
+/// - `FixedProjectile`: one projectile, drop and container on grains of three or more sizes
+///   (the depth's dependence on D/d, which Uehara et al.'s law, from beads with D/d ~ 100,
+///   does not have);
+/// - `MatchedRatio`: projectiles of three or more diameters at one D/d, the container and
+///   the bed scaled with D (the size exponent with the grain size held at its ratio).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GrainSeries {
+    FixedProjectile,
+    MatchedRatio,
+}
+
+impl GrainSeries {
+    /// What the cases of one series share (printed to 4 significant digits, so that the
+    /// scaled ratios compare equal), and what they vary.
+    fn key(self, m: &LawRun) -> (String, f64) {
+        let common = format!(
+            "{:.4e} {:.4e} {:.4e}",
+            m.projectile_density, m.release_height_m, m.release_speed_m_s
+        );
+        match self {
+            GrainSeries::FixedProjectile => (
+                format!(
+                    "{common} {:.4e} {:.4e} {:.4e}",
+                    m.projectile_diameter_m, m.container_radius_m, m.bed_thickness_m
+                ),
+                m.grain_diameter_m,
+            ),
+            GrainSeries::MatchedRatio => {
+                let d = m.projectile_diameter_m;
+                (
+                    format!(
+                        "{common} {:.4e} {:.4e} {:.4e}",
+                        d / m.grain_diameter_m,
+                        m.container_radius_m / d,
+                        m.bed_thickness_m / d
+                    ),
+                    d,
+                )
+            }
+        }
+    }
+
+    /// The largest set of cases sharing a key with three or more distinct varied values.
+    pub fn cases<'a>(self, means: &'a [LawRun]) -> Vec<&'a LawRun> {
+        let mut keys: Vec<String> = means.iter().map(|m| self.key(m).0).collect();
+        keys.sort();
+        keys.dedup();
+        keys.iter()
+            .map(|k| {
+                means
+                    .iter()
+                    .filter(|m| !m.reached_plate && self.key(m).0 == *k)
+                    .collect::<Vec<_>>()
+            })
+            .filter(|g| {
+                let mut v: Vec<u64> = g.iter().map(|m| self.key(m).1.to_bits()).collect();
+                v.sort_unstable();
+                v.dedup();
+                v.len() >= 3
+            })
+            .max_by_key(Vec::len)
+            .unwrap_or_default()
+    }
+
+    /// The exponent of d / ((rho_p / rho_g)^(1/2) H^(1/3)) (the depth with the law's
+    /// dependences on the drop and the bed's density taken out) against D/d (fixed
+    /// projectile; the law: 0) or D (matched D/d; the law: 2/3).
+    fn exponent(self, means: &[LawRun]) -> Option<f64> {
+        let pts = self.cases(means);
+        if pts.len() < 3 {
+            return None;
+        }
+        let x: Vec<Vec<f64>> = pts
+            .iter()
+            .map(|m| match self {
+                GrainSeries::FixedProjectile => vec![m.projectile_diameter_m / m.grain_diameter_m],
+                GrainSeries::MatchedRatio => vec![m.projectile_diameter_m],
+            })
+            .collect();
+        let y: Vec<f64> = pts
+            .iter()
+            .map(|m| {
+                m.depth_m / ((m.projectile_density / m.bed_density).sqrt() * m.total_drop_m.cbrt())
+            })
+            .collect();
+        power_exponents(&x, &y)[0]
+    }
+}
+
+/// The statistics of a resample of the cases (each a group of runs): the laws' fits on the
+/// main set, then the grain-size series.
+fn stats_of(groups: &[Vec<LawRun>], main: Main) -> Vec<Option<f64>> {
+    let all: Vec<LawRun> = groups.iter().map(|g| mean_run(g)).collect();
+    let means: Vec<LawRun> = all
         .iter()
-        .map(|g| mean_run(g))
-        .filter(|m| m.bed_thickness_m == main && !m.reached_plate)
+        .filter(|m| main.holds_run(m) && !m.reached_plate)
+        .cloned()
         .collect();
     let x: Vec<Vec<f64>> = means
         .iter()
@@ -328,6 +471,8 @@ fn stats_of(groups: &[Vec<LawRun>], main: f64) -> Vec<Option<f64>> {
         against_speed(|r| r.k_n_m),
         stop_exponent,
         crater,
+        GrainSeries::FixedProjectile.exponent(&all),
+        GrainSeries::MatchedRatio.exponent(&all),
     ]
 }
 
@@ -478,26 +623,22 @@ fn analyse_runs(runs: Vec<LawRun>, repose: Option<Repose>) -> Option<ImpactLaws>
     if runs.is_empty() {
         return None;
     }
-    let mut thick: Vec<u64> = runs.iter().map(|r| r.bed_thickness_m.to_bits()).collect();
-    thick.sort_unstable();
-    let main = f64::from_bits(
-        *thick
-            .iter()
-            .max_by_key(|t| thick.iter().filter(|u| u == t).count())
-            .expect("runs"),
-    );
+    let main = Main::of(&runs)?;
     let g = groups(&runs);
-    let b = bootstrap(&g, 14, SEED, |g| stats_of(g, main));
+    let b = bootstrap(&g, 16, SEED, |g| stats_of(g, main));
     let mu = repose.as_ref().map(|r| (r.mu, r.mu_ci));
     let cases = law_cases(&g, mu);
     let mut rows_out = fit_rows(&b, repose.as_ref());
+    rows_out.extend(grain_size_rows(&b, &g));
     rows_out.push(deep_bed_row(&runs, main));
     let paper_projectile = paper_projectile_lines(&cases);
     let conclusion = conclude(&rows_out, &paper_projectile);
     Some(ImpactLaws {
         runs,
         cases,
-        main_bed_m: main,
+        main_bed_m: main.bed_m,
+        main_grain_m: main.grain_m,
+        main_container_m: main.container_m,
         exponents: [b[0], b[1], b[2]],
         prefactor: b[3],
         implied_mu: b[4],
@@ -506,6 +647,8 @@ fn analyse_runs(runs: Vec<LawRun>, repose: Option<Repose>) -> Option<ImpactLaws>
         k_exponents: [b[8], b[9]],
         speed_exponents: [b[10], b[11]],
         crater_exponent: b[13],
+        grain_ratio_exponent: b[14],
+        matched_size_exponent: b[15],
         repose,
         rows: rows_out,
         paper_projectile,
@@ -531,6 +674,8 @@ fn law_cases(g: &[Vec<LawRun>], mu: Option<(f64, Option<(f64, f64)>)>) -> Vec<La
                 deposition_friction: m.deposition_friction,
                 projectile_density: m.projectile_density,
                 projectile_diameter_m: m.projectile_diameter_m,
+                grain_diameter_m: m.grain_diameter_m,
+                container_radius_m: m.container_radius_m,
                 drop_height_m: m.drop_height_m,
                 impact_speed_m_s: m.impact_speed_m_s,
                 depth: stat_of(&vals(|r| r.depth_m)),
@@ -656,11 +801,88 @@ fn fit_rows(b: &[Boot], repose: Option<&Repose>) -> Vec<LawRow> {
     rows_out
 }
 
+/// The grain-size rows: the depth against D/d at a fixed projectile (the law has no grain
+/// size: 0 once D/d is large enough), and the size exponent at matched D/d (2/3).
+fn grain_size_rows(b: &[Boot], groups: &[Vec<LawRun>]) -> Vec<LawRow> {
+    let means: Vec<LawRun> = groups.iter().map(|g| mean_run(g)).collect();
+    let ratio = |m: &&LawRun| m.projectile_diameter_m / m.grain_diameter_m;
+    let range = |v: &[&LawRun], f: &dyn Fn(&&LawRun) -> f64| {
+        v.iter()
+            .map(f)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |a, x| {
+                (a.0.min(x), a.1.max(x))
+            })
+    };
+    let missing = |what: &str| LawRow {
+        what: what.into(),
+        reference: "Uehara et al. 2003".into(),
+        law: "-".into(),
+        ours: "no such series in the study".into(),
+        verdict: Verdict::NotSupported,
+        why: "the study has no three cases that differ in this only".into(),
+    };
+    let fixed = GrainSeries::FixedProjectile.cases(&means);
+    let first = if fixed.is_empty() {
+        missing("exponent of the depth against D/d at a fixed projectile")
+    } else {
+        let (lo, hi) = range(&fixed, &ratio);
+        let (v, mut why) = judge_zero(&b[14], TOL_ZERO);
+        if v == Verdict::Differs && b[14].estimate.is_some_and(|e| e > 0.0) {
+            why += &format!(
+                "; the depth still grows with the grains' ratio: the law's large-D/d limit is not reached at D/d <= {hi:.0}"
+            );
+        }
+        LawRow {
+            what: format!(
+                "exponent of the depth against D/d at a fixed projectile ({:.0} cm; grains {:.1}-{:.1} mm, D/d {lo:.1}-{hi:.1}; d / ((rho_p / rho_g)^(1/2) H^(1/3)))",
+                1e2 * fixed[0].projectile_diameter_m,
+                1e3 * fixed
+                    .iter()
+                    .map(|m| m.grain_diameter_m)
+                    .fold(f64::INFINITY, f64::min),
+                1e3 * fixed.iter().map(|m| m.grain_diameter_m).fold(0.0, f64::max),
+            ),
+            reference: "Uehara et al. 2003 (beads with D/d ~ 100: the law has no grain size)"
+                .into(),
+            law: "0".into(),
+            ours: b[14].text(1.0, 2),
+            verdict: v,
+            why,
+        }
+    };
+    let matched = GrainSeries::MatchedRatio.cases(&means);
+    let second = if matched.is_empty() {
+        missing("exponent of d against D at matched D/d")
+    } else {
+        let (lo, hi) = range(&matched, &|m| m.projectile_diameter_m);
+        let (v, why) = judge_boot(&b[15], LAW_EXPONENTS[2], TOL_EXPONENT, "no fit");
+        LawRow {
+            what: format!(
+                "exponent of d against D at matched D/d = {:.1} (D {:.1}-{:.1} cm; the grains, container and bed scaled with D; d / ((rho_p / rho_g)^(1/2) H^(1/3)))",
+                ratio(&matched[0]),
+                1e2 * lo,
+                1e2 * hi
+            ),
+            reference: "Uehara et al. 2003, Ambroso et al. 2005".into(),
+            law: format!("{:.3}", LAW_EXPONENTS[2]),
+            ours: b[15].text(1.0, 3),
+            verdict: v,
+            why,
+        }
+    };
+    vec![first, second]
+}
+
 /// Seguin et al.: the paper's impact on the main bed and on the deepest one of the same
 /// packing give the same depth.
-fn deep_bed_row(runs: &[LawRun], main: f64) -> LawRow {
+fn deep_bed_row(runs: &[LawRun], main: Main) -> LawRow {
+    let same_grains = |r: &&LawRun| {
+        r.grain_diameter_m == main.grain_m && r.container_radius_m == main.container_m
+    };
+    let main = main.bed_m;
     let paper_on = |t: f64, dense: bool| -> Vec<f64> {
         runs.iter()
+            .filter(same_grains)
             .filter(|r| is_papers_impact(r) && r.bed_thickness_m == t)
             .filter(|r| (r.deposition_friction < 0.2) == dense)
             .map(|r| r.depth_m)
@@ -668,6 +890,7 @@ fn deep_bed_row(runs: &[LawRun], main: f64) -> LawRow {
     };
     let deeper = runs
         .iter()
+        .filter(same_grains)
         .filter(|r| is_papers_impact(r) && r.bed_thickness_m > main && r.deposition_friction >= 0.2)
         .map(|r| r.bed_thickness_m)
         .fold(None, |a: Option<f64>, t| Some(a.map_or(t, |a| a.max(t))));
@@ -793,19 +1016,21 @@ fn conclude(rows: &[LawRow], paper: &[String]) -> String {
 /// `impact_laws.csv`: a row per case, the means and 95 % intervals.
 pub fn cases_csv(x: &ImpactLaws) -> String {
     let mut out = String::from(
-        "case,n,bed_thickness_m,deposition_friction,projectile_density_kg_m3,projectile_diameter_m,drop_height_m,impact_speed_m_s,depth_m,depth_lo_m,depth_hi_m,stop_time_s,stop_ratio,d1_m,k_n_m,crater_diameter_m,law_depth_m,reached_plate\n",
+        "case,n,bed_thickness_m,deposition_friction,projectile_density_kg_m3,projectile_diameter_m,grain_diameter_m,container_radius_m,drop_height_m,impact_speed_m_s,depth_m,depth_lo_m,depth_hi_m,stop_time_s,stop_ratio,d1_m,k_n_m,crater_diameter_m,law_depth_m,reached_plate\n",
     );
     let ci = |s: &Stat| s.ci.map_or((f64::NAN, f64::NAN), |c| c);
     for c in &x.cases {
         let (lo, hi) = ci(&c.depth);
         out += &format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             c.case,
             c.n,
             c.bed_thickness_m,
             c.deposition_friction,
             c.projectile_density,
             c.projectile_diameter_m,
+            c.grain_diameter_m,
+            c.container_radius_m,
             c.drop_height_m,
             c.impact_speed_m_s,
             c.depth.mean,
@@ -854,48 +1079,74 @@ pub fn text(x: &ImpactLaws) -> String {
 mod tests {
     use super::*;
 
-    /// Drops whose depths are Uehara's law with mu = 0.4 (within +-0.5 % between
-    /// realisations) and whose stops take 3 d / v0: the analysis gives back the law's
-    /// exponents, mu and the stopping ratio, and says what it cannot judge.
-    #[test]
-    fn drops_that_follow_ueharas_law_give_back_its_exponents_and_mu() {
-        let (mu, rho_g, g) = (0.4, 1500.0, 9.81);
+    const MU: f64 = 0.4;
+    const RHO_G: f64 = 1500.0;
+
+    /// A drop of Uehara's law with mu = 0.4 times `factor`, its realisation's wobble (+-0.5 %)
+    /// on the depth and on a crater of Walsh et al.'s scaling, and a stop of 3 d / v0.
+    #[allow(clippy::too_many_arguments)]
+    fn law_run(
+        case: usize,
+        realisation: usize,
+        (rho_p, d, h): (f64, f64, f64),
+        (grain, container, bed): (f64, f64, f64),
+        factor: f64,
+    ) -> LawRun {
+        let wobble = 1.0 + 0.005 * (realisation as f64 - 1.0);
+        let depth = uehara_depth(MU, rho_p, RHO_G, d, h) * wobble * factor;
+        let v0 = (2.0 * 9.81 * h).sqrt();
+        LawRun {
+            case,
+            realisation,
+            bed_thickness_m: bed,
+            bed_density: RHO_G,
+            deposition_friction: 0.5,
+            projectile_density: rho_p,
+            projectile_diameter_m: d,
+            projectile_mass_kg: rho_p * std::f64::consts::PI / 6.0 * d.powi(3),
+            grain_diameter_m: grain,
+            container_radius_m: container,
+            release_height_m: h,
+            release_speed_m_s: 0.0,
+            impact_speed_m_s: v0,
+            drop_height_m: h,
+            depth_m: depth,
+            total_drop_m: h + depth,
+            stop_time_s: 3.0 * depth / v0,
+            d1_m: None,
+            k_n_m: None,
+            crater_diameter_m: Some(0.9 * (rho_p * d.powi(3) * (h + depth)).powf(0.25) * wobble),
+            reached_plate: false,
+        }
+    }
+
+    /// The main set's grains, container and bed.
+    const MAIN: (f64, f64, f64) = (0.0045, 0.2, 0.3);
+
+    /// 27 cases of three densities, diameters and heights on the main set, 3 realisations.
+    fn law_runs() -> Vec<LawRun> {
         let mut runs = Vec::new();
         let mut case = 0;
         for &rho_p in &[2500.0, 4500.0, 7800.0] {
             for &d in &[0.02, 0.035, 0.05] {
                 for &h in &[0.05, 0.2, 0.8] {
                     for realisation in 0..3 {
-                        let wobble = 1.0 + 0.005 * (realisation as f64 - 1.0);
-                        let depth = uehara_depth(mu, rho_p, rho_g, d, h) * wobble;
-                        let v0 = (2.0 * g * h).sqrt();
-                        runs.push(LawRun {
-                            case,
-                            realisation,
-                            bed_thickness_m: 0.3,
-                            bed_density: rho_g,
-                            deposition_friction: 0.5,
-                            projectile_density: rho_p,
-                            projectile_diameter_m: d,
-                            projectile_mass_kg: rho_p * std::f64::consts::PI / 6.0 * d.powi(3),
-                            impact_speed_m_s: v0,
-                            drop_height_m: h,
-                            depth_m: depth,
-                            total_drop_m: h + depth,
-                            stop_time_s: 3.0 * depth / v0,
-                            d1_m: None,
-                            k_n_m: None,
-                            // Walsh et al.'s energy scaling, with the same wobble.
-                            crater_diameter_m: Some(
-                                0.9 * (rho_p * d.powi(3) * (h + depth)).powf(0.25) * wobble,
-                            ),
-                            reached_plate: false,
-                        });
+                        runs.push(law_run(case, realisation, (rho_p, d, h), MAIN, 1.0));
                     }
                     case += 1;
                 }
             }
         }
+        runs
+    }
+
+    /// Drops whose depths are Uehara's law with mu = 0.4 (within +-0.5 % between
+    /// realisations) and whose stops take 3 d / v0: the analysis gives back the law's
+    /// exponents, mu and the stopping ratio, and says what it cannot judge.
+    #[test]
+    fn drops_that_follow_ueharas_law_give_back_its_exponents_and_mu() {
+        let mu = MU;
+        let runs = law_runs();
         let x = analyse_runs(runs, None).expect("runs");
         for (k, law) in LAW_EXPONENTS.iter().enumerate() {
             let e = x.exponents[k].estimate.expect("fit");
@@ -930,6 +1181,65 @@ mod tests {
         let deep = x.rows.last().unwrap();
         assert_eq!(deep.verdict, Verdict::NotSupported, "{deep:?}");
         assert!(x.paper_projectile.is_empty());
+    }
+
+    /// The grain-size series beside the main set: the 5 cm projectile at h = 0.2 m on
+    /// grains 1.5x and 2x the main's, sinking as (D/d)^0.3 (unsaturated), and projectiles of
+    /// 7.5 and 10 cm with the grains, container and bed scaled, following the law. The
+    /// analysis finds both series, leaves them out of the main fits, and judges each.
+    #[test]
+    fn the_grain_size_series_give_the_ratio_exponent_and_the_matched_size_exponent() {
+        let mut runs = law_runs();
+        let (grain, container, bed) = MAIN;
+        let ratio = |g: f64| (0.05 / g / (0.05 / grain)).powf(0.3);
+        for (case, s) in [(27, 1.5), (28, 2.0)] {
+            for r in 0..3 {
+                let g = s * grain;
+                runs.push(law_run(
+                    case,
+                    r,
+                    (4500.0, 0.05, 0.2),
+                    (g, container, bed),
+                    ratio(g),
+                ));
+                runs.push(law_run(
+                    case + 2,
+                    r,
+                    (4500.0, 0.05 * s, 0.2),
+                    (g, container * s, bed * s),
+                    1.0,
+                ));
+            }
+        }
+        let x = analyse_runs(runs, None).expect("runs");
+        for (k, law) in LAW_EXPONENTS.iter().enumerate() {
+            let e = x.exponents[k].estimate.expect("fit");
+            assert!((e - law).abs() < 0.01, "main set, exponent {k}: {e}");
+        }
+        // d / H^(1/3) takes (D/d)^0.3 a little under 0.3 (H grows with d).
+        let e = x.grain_ratio_exponent.estimate.expect("ratio fit");
+        assert!((0.25..0.3).contains(&e), "ratio exponent {e}");
+        let fixed = row_of(&x, "against D/d at a fixed projectile");
+        assert_eq!(fixed.verdict, Verdict::Differs, "{fixed:?}");
+        assert!(fixed.what.contains("D/d 5.6-11.1"), "{fixed:?}");
+        assert!(fixed.why.contains("not reached"), "{fixed:?}");
+        let e = x.matched_size_exponent.estimate.expect("matched fit");
+        assert!((e - 2.0 / 3.0).abs() < 1e-3, "matched exponent {e}");
+        let matched = row_of(&x, "at matched D/d = 11.1");
+        assert_eq!(matched.verdict, Verdict::Agrees, "{matched:?}");
+        // Without the series, both rows say so.
+        let x = analyse_runs(law_runs(), None).expect("runs");
+        for what in ["at a fixed projectile", "at matched D/d"] {
+            assert_eq!(row_of(&x, what).verdict, Verdict::NotSupported);
+        }
+    }
+
+    fn row_of(x: &ImpactLaws, what: &str) -> LawRow {
+        x.rows
+            .iter()
+            .find(|r| r.what.contains(what))
+            .unwrap_or_else(|| panic!("no row {what}: {:?}", x.rows))
+            .clone()
     }
 
     #[test]

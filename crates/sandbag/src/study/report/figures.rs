@@ -877,7 +877,10 @@ fn impact_laws_figures(sink: &mut Sink, s: &StudyResult) -> crate::Result<()> {
     let main: Vec<&crate::study::impact_laws::LawCase> = x
         .cases
         .iter()
-        .filter(|c| c.bed_thickness_m == x.main_bed_m)
+        .filter(|c| {
+            (c.bed_thickness_m, c.grain_diameter_m, c.container_radius_m)
+                == (x.main_bed_m, x.main_grain_m, x.main_container_m)
+        })
         .collect();
     let series =
         |f: &dyn Fn(&crate::study::impact_laws::LawCase) -> bool, color: usize, name: &str| {

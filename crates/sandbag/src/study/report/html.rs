@@ -444,7 +444,7 @@ fn chains_section(html: &mut String, s: &StudyResult, report_dir: &Path) {
 /// "Against the physics of granular impact": the rows with their references, the paper's
 /// projectile decided, the conclusion and the cases.
 fn impact_laws_section(html: &mut String, x: &crate::study::impact_laws::ImpactLaws) {
-    html.push_str("<h3>Against the physics of granular impact</h3><p>Each drop's penetration depth d (the projectile's lowest point below the surface at its deepest), stopping time (first contact to the first moment it stops or moves up) and the stopping force m dv/dt = m g - m v^2/d1 - k z fitted to its own deceleration, and the crater's diameter D_c rim to rim on the settled surface (the highest point of the surface's rise over its height before the impact, on the median profile over eight sectors about the axis; where no rim rises half a grain, the edge where the surface regains its old height), against the published laws. The only input of the laws is the grains' angle of repose theta_r, measured on heaps of the same grains (mu = tan theta_r); nothing is fitted to agree. Exponents: least squares of ln d on ln H, ln rho_p and ln D over the case means on the main bed (drops that reached the plate left out); intervals: a stratified bootstrap over the bed realisations. A row agrees when the law's value lies inside our interval widened by the tolerance and the interval is no wider than it.</p>");
+    html.push_str("<h3>Against the physics of granular impact</h3><p>Each drop's penetration depth d (the projectile's lowest point below the surface at its deepest), stopping time (first contact to the first moment it stops or moves up) and the stopping force m dv/dt = m g - m v^2/d1 - k z fitted to its own deceleration, and the crater's diameter D_c rim to rim on the settled surface (the highest point of the surface's rise over its height before the impact, on the median profile over eight sectors about the axis; where no rim rises half a grain, the edge where the surface regains its old height), against the published laws. The only input of the laws is the grains' angle of repose theta_r, measured on heaps of the same grains (mu = tan theta_r); nothing is fitted to agree. Exponents: least squares of ln d on ln H, ln rho_p and ln D over the case means on the main bed, grains and container (drops that reached the plate left out); the grain-size rows fit d / ((rho_p / rho_g)^(1/2) H^(1/3)) against D/d (one projectile, the grains varied) and against D (D/d held, the grains, container and bed scaled with D). Intervals: a stratified bootstrap over the bed realisations, t-calibrated. A row agrees when its whole interval lies within the tolerance of the law's value, differs when the law's value lies outside the interval widened by the tolerance, and cannot tell otherwise.</p>");
     if let Some(r) = &x.repose {
         let _ = write!(
             html,
@@ -461,17 +461,18 @@ fn impact_laws_section(html: &mut String, x: &crate::study::impact_laws::ImpactL
         let _ = write!(html, "<p>{}</p>", esc(p));
     }
     let _ = write!(html, "<p><b>{}</b></p>", esc(&x.conclusion));
-    html.push_str("<table><thead><tr><th>case</th><th>N</th><th>bed (cm)</th><th>mu_dep</th><th>rho_p (kg/m^3)</th><th>D (cm)</th><th>h (m)</th><th>v0 (m/s)</th><th>d (cm)</th><th>law d (cm)</th><th>t_stop (ms)</th><th>t_stop/(d/v0)</th><th>d1 (cm)</th><th>k (N/m)</th><th>crater D_c (cm)</th><th>on plate</th></tr></thead><tbody>");
+    html.push_str("<table><thead><tr><th>case</th><th>N</th><th>bed (cm)</th><th>mu_dep</th><th>rho_p (kg/m^3)</th><th>D (cm)</th><th>grains d (mm)</th><th>h (m)</th><th>v0 (m/s)</th><th>d (cm)</th><th>law d (cm)</th><th>t_stop (ms)</th><th>t_stop/(d/v0)</th><th>d1 (cm)</th><th>k (N/m)</th><th>crater D_c (cm)</th><th>on plate</th></tr></thead><tbody>");
     for c in &x.cases {
         let _ = write!(
             html,
-            "<tr><td>{}</td><td>{}</td><td>{:.1}</td><td>{}</td><td>{:.0}</td><td>{:.1}</td><td>{:.3}</td><td>{:.2}</td><td>{}</td><td>{}</td><td>{:.1}</td><td>{:.2}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            "<tr><td>{}</td><td>{}</td><td>{:.1}</td><td>{}</td><td>{:.0}</td><td>{:.1}</td><td>{:.2}</td><td>{:.3}</td><td>{:.2}</td><td>{}</td><td>{}</td><td>{:.1}</td><td>{:.2}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
             c.case,
             c.n,
             1e2 * c.bed_thickness_m,
             c.deposition_friction,
             c.projectile_density,
             1e2 * c.projectile_diameter_m,
+            1e3 * c.grain_diameter_m,
             c.drop_height_m,
             c.impact_speed_m_s,
             esc(&c.depth.scaled(1e2).text(2)),
