@@ -2555,7 +2555,9 @@ fn coverage_prints_the_table_and_refuses_bad_options_naming_them() {
     let j: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(j["draws"], 8);
-    assert_eq!(j["rows"].as_array().unwrap().len(), 24);
+    // 24 of the thickness and factor studies, 17 of the impact-laws study.
+    assert_eq!(j["rows"].as_array().unwrap().len(), 41);
+    assert!(text.contains("| exponent of d against D (matched D/d) |"), "{text}");
     for (args, named) in [
         (vec!["--draws", "0"], "--draws = 0"),
         (vec!["--n", "1"], "--n = 1"),

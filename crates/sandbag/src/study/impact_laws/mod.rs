@@ -306,55 +306,66 @@ pub enum GrainSeries {
 }
 
 impl GrainSeries {
-    /// What the cases of one series share (printed to 4 significant digits, so that the
+    /// What the cases of one series share (each value's logarithm to 1e-4, so that the
     /// scaled ratios compare equal), and what they vary.
-    fn key(self, m: &LawRun) -> (String, f64) {
-        let common = format!(
-            "{:.4e} {:.4e} {:.4e}",
-            m.projectile_density, m.release_height_m, m.release_speed_m_s
-        );
+    fn key(self, m: &LawRun) -> ([i64; 6], f64) {
+        let q = |x: f64| (x.ln() * 1e4).round() as i64;
+        let common = [
+            q(m.projectile_density),
+            q(m.release_height_m),
+            q(m.release_speed_m_s),
+        ];
+        let d = m.projectile_diameter_m;
         match self {
             GrainSeries::FixedProjectile => (
-                format!(
-                    "{common} {:.4e} {:.4e} {:.4e}",
-                    m.projectile_diameter_m, m.container_radius_m, m.bed_thickness_m
-                ),
+                [
+                    common[0],
+                    common[1],
+                    common[2],
+                    q(d),
+                    q(m.container_radius_m),
+                    q(m.bed_thickness_m),
+                ],
                 m.grain_diameter_m,
             ),
-            GrainSeries::MatchedRatio => {
-                let d = m.projectile_diameter_m;
-                (
-                    format!(
-                        "{common} {:.4e} {:.4e} {:.4e}",
-                        d / m.grain_diameter_m,
-                        m.container_radius_m / d,
-                        m.bed_thickness_m / d
-                    ),
-                    d,
-                )
-            }
+            GrainSeries::MatchedRatio => (
+                [
+                    common[0],
+                    common[1],
+                    common[2],
+                    q(d / m.grain_diameter_m),
+                    q(m.container_radius_m / d),
+                    q(m.bed_thickness_m / d),
+                ],
+                d,
+            ),
         }
     }
 
-    /// The largest set of cases sharing a key with three or more distinct varied values.
+    /// The largest set of cases sharing a key with three or more distinct varied values
+    /// (drops that reached the plate left out).
     pub fn cases<'a>(self, means: &'a [LawRun]) -> Vec<&'a LawRun> {
-        let mut keys: Vec<String> = means.iter().map(|m| self.key(m).0).collect();
-        keys.sort();
+        let keyed: Vec<([i64; 6], f64, &LawRun)> = means
+            .iter()
+            .filter(|m| !m.reached_plate)
+            .map(|m| {
+                let (k, v) = self.key(m);
+                (k, v, m)
+            })
+            .collect();
+        let mut keys: Vec<[i64; 6]> = keyed.iter().map(|k| k.0).collect();
+        keys.sort_unstable();
         keys.dedup();
         keys.iter()
-            .map(|k| {
-                means
-                    .iter()
-                    .filter(|m| !m.reached_plate && self.key(m).0 == *k)
-                    .collect::<Vec<_>>()
-            })
+            .map(|k| keyed.iter().filter(|x| x.0 == *k).collect::<Vec<_>>())
             .filter(|g| {
-                let mut v: Vec<u64> = g.iter().map(|m| self.key(m).1.to_bits()).collect();
+                let mut v: Vec<u64> = g.iter().map(|x| x.1.to_bits()).collect();
                 v.sort_unstable();
                 v.dedup();
                 v.len() >= 3
             })
             .max_by_key(Vec::len)
+            .map(|g| g.iter().map(|x| x.2).collect())
             .unwrap_or_default()
     }
 
@@ -618,14 +629,41 @@ pub fn analyse(
     analyse_runs(runs, repose)
 }
 
+/// The statistics in `stats_of`'s order (`LAW_STATISTICS` names them), bootstrapped over the
+/// realisations of each case, with the main set and the cases' runs they came from.
+pub(crate) fn law_boots(runs: &[LawRun]) -> Option<(Main, Vec<Vec<LawRun>>, Vec<Boot>)> {
+    let main = Main::of(runs)?;
+    let g = groups(runs);
+    let b = bootstrap(&g, LAW_STATISTICS.len(), SEED, |g| stats_of(g, main));
+    Some((main, g, b))
+}
+
+/// What each of `stats_of`'s values is.
+pub(crate) const LAW_STATISTICS: [&str; 16] = [
+    "exponent of d against H",
+    "exponent of d against rho_p",
+    "exponent of d against D",
+    "the law's prefactor",
+    "mu implied by the depths",
+    "t_stop / (d / v0)",
+    "exponent of d1 against rho_p",
+    "exponent of d1 against D",
+    "exponent of k against rho_p",
+    "exponent of k against D",
+    "exponent of d1 against v0",
+    "exponent of k against v0",
+    "exponent of t_stop against v0",
+    "exponent of the crater's diameter",
+    "exponent of d against D/d (fixed projectile)",
+    "exponent of d against D (matched D/d)",
+];
+
 /// The comparison with the laws from the drops' own figures.
-fn analyse_runs(runs: Vec<LawRun>, repose: Option<Repose>) -> Option<ImpactLaws> {
+pub(crate) fn analyse_runs(runs: Vec<LawRun>, repose: Option<Repose>) -> Option<ImpactLaws> {
     if runs.is_empty() {
         return None;
     }
-    let main = Main::of(&runs)?;
-    let g = groups(&runs);
-    let b = bootstrap(&g, 16, SEED, |g| stats_of(g, main));
+    let (main, g, b) = law_boots(&runs)?;
     let mu = repose.as_ref().map(|r| (r.mu, r.mu_ci));
     let cases = law_cases(&g, mu);
     let mut rows_out = fit_rows(&b, repose.as_ref());

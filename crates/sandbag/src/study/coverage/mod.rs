@@ -25,9 +25,11 @@ use rand_pcg::Pcg64;
 use rayon::prelude::*;
 use serde::Serialize;
 
+mod laws;
+
 /// The built-in pool: the sensitivity study of 2026-12-16 (90 cases of 3 realisations at
 /// 0.8, 2, 3, 5 and 8 cm), as `tools/residual_pool.py` writes it.
-const BUILTIN_POOL: &str = include_str!("../../data/coverage-pool.csv");
+const BUILTIN_POOL: &str = include_str!("../../../data/coverage-pool.csv");
 
 /// Relative residuals of one quantity at one thickness.
 #[derive(Debug, Clone)]
@@ -143,6 +145,11 @@ impl Pool {
             groups,
             source: source.to_string(),
         })
+    }
+
+    /// Whether the pool holds residuals of `quantity`.
+    fn has(&self, quantity: &str) -> bool {
+        self.groups.iter().any(|g| g.quantity == quantity)
     }
 
     /// The residuals of `quantity` at the thickness nearest `h` (any, if none of that name).
@@ -744,21 +751,22 @@ pub fn measure(pool: &Pool, draws: usize, ns: &[usize], seed: u64) -> Coverage {
     let template = template();
     let (truth, at_0_8) = true_stats(pool, &template);
     let factor = factor_truths(pool, &template);
+    let laws = laws::Design::new(pool);
+    let names: Vec<(&'static str, &'static str)> =
+        STATISTICS.iter().copied().chain(laws::statistics()).collect();
     let mut rows = Vec::new();
     for &n in ns {
         let held: Vec<Held> = (0..draws)
             .into_par_iter()
             .map(|d| {
-                one_draw(
-                    pool,
-                    &template,
-                    (&truth, at_0_8, &factor),
-                    n,
-                    seed ^ ((n as u64) << 40) ^ (d as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15),
-                )
+                let seed =
+                    seed ^ ((n as u64) << 40) ^ (d as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+                let mut h = one_draw(pool, &template, (&truth, at_0_8, &factor), n, seed);
+                h.extend(laws.one_draw(n, seed));
+                h
             })
             .collect();
-        for (k, (statistic, interval)) in STATISTICS.iter().enumerate() {
+        for (k, (statistic, interval)) in names.iter().enumerate() {
             let of: Vec<bool> = held.iter().filter_map(|h| h[k]).collect();
             rows.push(Row {
                 statistic,
@@ -847,6 +855,18 @@ mod tests {
         ] {
             let x = cov(stat, iv);
             assert!((0.88..=1.0).contains(&x), "{stat} / {iv}: {x}");
+        }
+        // The impact-laws study's statistics, on synthetic drops of its own cases with the
+        // noise of its own realisations (`laws`): every interval a row reads.
+        let laws: Vec<&Row> = c
+            .rows
+            .iter()
+            .filter(|r| r.interval.starts_with("impact laws, t-calibrated"))
+            .collect();
+        assert_eq!(laws.len(), 13);
+        for r in laws {
+            assert!(r.defined >= 100, "{r:?}");
+            assert!((0.88..=1.0).contains(&r.coverage()), "{r:?}");
         }
         // A Spearman correlation of noisy means is pulled towards 0: the percentile interval,
         // centred on it, misses a strong true trend far more often than 5 %.
