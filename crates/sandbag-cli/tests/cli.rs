@@ -2557,7 +2557,10 @@ fn coverage_prints_the_table_and_refuses_bad_options_naming_them() {
     assert_eq!(j["draws"], 8);
     // 24 of the thickness and factor studies, 17 of the impact-laws study.
     assert_eq!(j["rows"].as_array().unwrap().len(), 41);
-    assert!(text.contains("| exponent of d against D (matched D/d) |"), "{text}");
+    assert!(
+        text.contains("| exponent of d against D (matched D/d) |"),
+        "{text}"
+    );
     for (args, named) in [
         (vec!["--draws", "0"], "--draws = 0"),
         (vec!["--n", "1"], "--n = 1"),

@@ -180,12 +180,7 @@ impl Design {
 }
 
 /// Realisation `j` of a case, each quantity `value(quantity, truth)`.
-fn drawn(
-    r: &LawRun,
-    v: &[f64; 5],
-    j: usize,
-    mut value: impl FnMut(&str, f64) -> f64,
-) -> LawRun {
+fn drawn(r: &LawRun, v: &[f64; 5], j: usize, mut value: impl FnMut(&str, f64) -> f64) -> LawRun {
     let mut x = r.clone();
     x.realisation = j;
     x.depth_m = value(QUANTITIES[0], v[0]);

@@ -752,8 +752,11 @@ pub fn measure(pool: &Pool, draws: usize, ns: &[usize], seed: u64) -> Coverage {
     let (truth, at_0_8) = true_stats(pool, &template);
     let factor = factor_truths(pool, &template);
     let laws = laws::Design::new(pool);
-    let names: Vec<(&'static str, &'static str)> =
-        STATISTICS.iter().copied().chain(laws::statistics()).collect();
+    let names: Vec<(&'static str, &'static str)> = STATISTICS
+        .iter()
+        .copied()
+        .chain(laws::statistics())
+        .collect();
     let mut rows = Vec::new();
     for &n in ns {
         let held: Vec<Held> = (0..draws)

@@ -220,6 +220,9 @@ pub struct ImpactLaws {
     /// projectile, and against D at matched D/d.
     pub grain_ratio_exponent: Boot,
     pub matched_size_exponent: Boot,
+    /// The cases of each series (`GrainSeries::cases` on the case means).
+    pub fixed_projectile_cases: Vec<usize>,
+    pub matched_ratio_cases: Vec<usize>,
     pub repose: Option<Repose>,
     pub rows: Vec<LawRow>,
     /// The paper's projectile (5 m/s at 0.30 m, 0.3 kg, 5 cm) decided, in words.
@@ -670,6 +673,9 @@ pub(crate) fn analyse_runs(runs: Vec<LawRun>, repose: Option<Repose>) -> Option<
     rows_out.extend(grain_size_rows(&b, &g));
     rows_out.push(deep_bed_row(&runs, main));
     let paper_projectile = paper_projectile_lines(&cases);
+    let means: Vec<LawRun> = g.iter().map(|g| mean_run(g)).collect();
+    let series_cases =
+        |s: GrainSeries| -> Vec<usize> { s.cases(&means).iter().map(|m| m.case).collect() };
     let conclusion = conclude(&rows_out, &paper_projectile);
     Some(ImpactLaws {
         runs,
@@ -687,6 +693,8 @@ pub(crate) fn analyse_runs(runs: Vec<LawRun>, repose: Option<Repose>) -> Option<
         crater_exponent: b[13],
         grain_ratio_exponent: b[14],
         matched_size_exponent: b[15],
+        fixed_projectile_cases: series_cases(GrainSeries::FixedProjectile),
+        matched_ratio_cases: series_cases(GrainSeries::MatchedRatio),
         repose,
         rows: rows_out,
         paper_projectile,
@@ -1255,6 +1263,9 @@ mod tests {
             assert!((e - law).abs() < 0.01, "main set, exponent {k}: {e}");
         }
         // d / H^(1/3) takes (D/d)^0.3 a little under 0.3 (H grows with d).
+        // Case 16 (4500 kg/m^3, 5 cm, h = 0.2 m on the main grains) heads both series.
+        assert_eq!(x.fixed_projectile_cases, vec![16, 27, 28]);
+        assert_eq!(x.matched_ratio_cases, vec![16, 29, 30]);
         let e = x.grain_ratio_exponent.estimate.expect("ratio fit");
         assert!((0.25..0.3).contains(&e), "ratio exponent {e}");
         let fixed = row_of(&x, "against D/d at a fixed projectile");

@@ -1029,6 +1029,70 @@ fn impact_laws_figures(sink: &mut Sink, s: &StudyResult) -> crate::Result<()> {
             ],
         )],
     )?;
+    // The grain-size series: d / ((rho_p / rho_g)^(1/2) H^(1/3)) against D/d (one projectile)
+    // and against D (D/d held); Uehara et al.'s law has no grain size, and D^(2/3).
+    let scaled = |case: usize| -> Option<(f64, f64, f64)> {
+        let c = x.cases.iter().find(|c| c.case == case)?;
+        let r = x.runs.iter().find(|r| r.case == case)?;
+        let y = c.depth.mean
+            / ((c.projectile_density / r.bed_density).sqrt()
+                * (c.drop_height_m + c.depth.mean).cbrt());
+        Some((
+            c.projectile_diameter_m / c.grain_diameter_m,
+            c.projectile_diameter_m,
+            y,
+        ))
+    };
+    let fixed: Vec<(f64, f64)> = x
+        .fixed_projectile_cases
+        .iter()
+        .filter_map(|&k| scaled(k).map(|(r, _, y)| (r, 1e2 * y)))
+        .collect();
+    let matched: Vec<(f64, f64)> = x
+        .matched_ratio_cases
+        .iter()
+        .filter_map(|&k| scaled(k).map(|(_, d, y)| (1e2 * d, 1e2 * y)))
+        .collect();
+    if fixed.len() >= 3 || matched.len() >= 3 {
+        let sorted = |mut v: Vec<(f64, f64)>| {
+            v.sort_by(|a, b| a.0.total_cmp(&b.0));
+            v
+        };
+        let mut charts = Vec::new();
+        if fixed.len() >= 3 {
+            charts.push(chart(
+                "One projectile, the grains varied",
+                "D/d",
+                "d / ((rho_p/rho_g)^(1/2) H^(1/3)) (cm^(2/3))",
+                vec![Curve::line("case means", sorted(fixed)).with(Kind::Points, 0)],
+            ));
+        }
+        if matched.len() >= 3 {
+            let m = sorted(matched);
+            let (d0, y0) = m[0];
+            let law: Vec<(f64, f64)> = m
+                .iter()
+                .map(|&(d, _)| (d, y0 * (d / d0).powf(2.0 / 3.0)))
+                .collect();
+            charts.push(chart(
+                "D/d held, the grains, container and bed scaled with D",
+                "D (cm)",
+                "d / ((rho_p/rho_g)^(1/2) H^(1/3)) (cm^(2/3))",
+                vec![
+                    Curve::line("case means", m).with(Kind::Points, 0),
+                    Curve::line("D^(2/3) through the smallest", law).with(Kind::Dashed, 1),
+                ],
+            ));
+        }
+        sink.put(
+            "grain_size",
+            "The depth with the law's dependences on the drop and the bed's density taken out, d / ((rho_p/rho_g)^(1/2) H^(1/3)): left, one projectile on grains of three sizes (the law has no grain size: flat once D/d is large, Uehara et al.'s beads have D/d ~ 100); right, projectiles of three diameters at one D/d, the grains, the container and the bed scaled with D (the law: D^(2/3)).".into(),
+            charts,
+            2,
+            (1000, 450),
+        )?;
+    }
+    let mut put = |n: &str, c: String, ch: Vec<Chart>| sink.put(n, c, ch, 1, (1000, 600));
     if let Some(r) = &x.repose {
         put(
             "heaps",
