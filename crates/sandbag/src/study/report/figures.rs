@@ -1004,31 +1004,34 @@ fn impact_laws_figures(sink: &mut Sink, s: &StudyResult) -> crate::Result<()> {
         "The depths of every case on the main bed against Uehara et al.'s scaling (rho_p / rho_g)^(1/2) D^(2/3) H^(1/3): the law is a line through 0 of slope 0.14 / mu.".into(),
         vec![chart("Penetration depth, scaled", "(rho_p/rho_g)^(1/2) D^(2/3) H^(1/3) (cm)", "d (cm)", curves)],
     )?;
+    // Goldman & Umbanhowar (2008): above v0 ~ sqrt(g D) one projectile's stopping time no
+    // longer depends on its speed. The paper's projectile's drops against v0, the threshold
+    // marked.
     let mut pts: Vec<(f64, f64)> = main
         .iter()
-        .filter(|c| c.impact_speed_m_s > 0.0)
-        .map(|c| {
-            (
-                1e3 * c.depth.mean / c.impact_speed_m_s,
-                1e3 * c.stop_time.mean,
-            )
-        })
+        .filter(|c| paper_proj(c) && c.impact_speed_m_s > 0.0)
+        .map(|c| (c.impact_speed_m_s, 1e3 * c.stop_time.mean))
         .collect();
     pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let xmax = pts.iter().map(|p| p.0).fold(0.0, f64::max);
-    put(
-        "stopping_time",
-        "Stopping time (first contact to the first moment the projectile stops or moves up) against d / v0; the dashed line is Ambroso et al.'s t_stop = 3 d / v0.".into(),
-        vec![chart(
-            "Stopping time",
-            "d / v0 (ms)",
-            "t_stop (ms)",
-            vec![
-                Curve::line("case means", pts).with(Kind::Points, 0),
-                Curve::line("3 d / v0", vec![(0.0, 0.0), (xmax, 3.0 * xmax)]).with(Kind::Dashed, 1),
-            ],
-        )],
-    )?;
+    if pts.len() >= 2 {
+        let ymax = pts.iter().map(|p| p.1).fold(0.0, f64::max) * 1.2;
+        let v_gd = (9.81 * PAPER_DIAMETER).sqrt();
+        put(
+            "stopping_time",
+            format!(
+                "Stopping time (first contact to the first moment the projectile stops or moves up) of the paper's projectile against its impact speed v0. Goldman & Umbanhowar (PRE 77, 021308, 2008) find it independent of v0 above v0 ~ sqrt(g D) = {v_gd:.2} m/s (dashed); the row judges the exponent of t_stop against v0 above it."
+            ),
+            vec![chart(
+                "Stopping time",
+                "v0 (m/s)",
+                "t_stop (ms)",
+                vec![
+                    Curve::line("case means", pts).with(Kind::Points, 0),
+                    Curve::line("sqrt(g D)", vec![(v_gd, 0.0), (v_gd, ymax)]).with(Kind::Dashed, 1),
+                ],
+            )],
+        )?;
+    }
     // The grain-size series: d / ((rho_p / rho_g)^(1/2) H^(1/3)) against D/d (one projectile)
     // and against D (D/d held); Uehara et al.'s law has no grain size, and D^(2/3).
     let scaled = |case: usize| -> Option<(f64, f64, f64)> {
