@@ -131,10 +131,17 @@ impl StudyResult {
             .filter(|k| *k != "run.seed")
             .collect();
         // Only a study that asks for the heaps (the laws' input) is compared with the laws: a
-        // sweep of the projectile over a thin bed is not an impact-laws study.
+        // sweep of the projectile over a thin bed is not an impact-laws study. Its cases may
+        // also change the bed, the grains' size and the container (the grain-size series).
+        let setting = |k: &str| {
+            projectile(k)
+                || k.starts_with("bed.")
+                || k.starts_with("particles.")
+                || k.starts_with("container.")
+        };
         if self.keys.repose_heaps > 0
             && all.iter().any(|k| projectile(k))
-            && all.iter().all(|k| projectile(k) || k.starts_with("bed."))
+            && all.iter().all(|k| setting(k))
         {
             return StudyKind::ImpactLaws;
         }
@@ -209,5 +216,68 @@ impl StudyResult {
         (self.kind() == StudyKind::Thickness)
             .then(|| analysis::thickness_analysis(&self.means(), &self.keys))
             .flatten()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::study::analysis::CaseMetrics;
+    use crate::study::spec::StudySpec;
+
+    /// A study as `folder::collect` builds it from the built-in `name`, every run finished
+    /// with no samples.
+    fn builtin(name: &str) -> StudyResult {
+        let (spec, dir) = StudySpec::load(name).expect("a built-in study");
+        let cases = spec.expand(&dir).expect("it expands");
+        let rows = cases
+            .iter()
+            .map(|c| {
+                let values = c
+                    .values
+                    .iter()
+                    .map(|(k, v)| (k.clone(), v.to_string()))
+                    .collect();
+                CaseMetrics::new(
+                    c.point,
+                    values,
+                    &c.scenario,
+                    &Default::default(),
+                    &[],
+                    &spec.analysis,
+                )
+            })
+            .collect();
+        StudyResult {
+            name: spec.name.clone(),
+            study_toml: spec.to_toml(),
+            scenario_toml: cases[0].scenario.to_toml(),
+            rows,
+            histories: vec![Vec::new(); cases.len()],
+            keys: spec.analysis.clone(),
+            missing: Vec::new(),
+            snaps: cases.iter().map(|_| Vec::new()).collect(),
+            case_dirs: Vec::new(),
+            realisations: spec.realisations,
+            scenarios: cases.iter().map(|c| c.scenario.clone()).collect(),
+            repose: None,
+        }
+    }
+
+    /// Each built-in study is read as its kind: the impact-laws study's grain-size cases,
+    /// which change the grains and the container, did once make it "other", and its
+    /// comparison with the laws silently absent.
+    #[test]
+    fn every_builtin_study_is_read_as_its_kind() {
+        for (name, kind) in [
+            ("thickness", StudyKind::Thickness),
+            ("friction", StudyKind::Friction),
+            ("packing", StudyKind::Packing),
+            ("sensitivity", StudyKind::Sensitivity),
+            ("impact-laws", StudyKind::ImpactLaws),
+            ("stiffness", StudyKind::Stiffness),
+        ] {
+            assert_eq!(builtin(name).kind(), kind, "{name}");
+        }
     }
 }

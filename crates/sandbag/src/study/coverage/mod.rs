@@ -28,7 +28,9 @@ use serde::Serialize;
 mod laws;
 
 /// The built-in pool: the sensitivity study of 2026-12-16 (90 cases of 3 realisations at
-/// 0.8, 2, 3, 5 and 8 cm), as `tools/residual_pool.py` writes it.
+/// 0.8, 2, 3, 5 and 8 cm), as `tools/residual_pool.py` writes it, then the `law_*` lines of
+/// the impact-laws study of 2026-12-25 (39 drops, 13 cases of 3 realisations:
+/// `tools/residual_pool.py --laws`).
 const BUILTIN_POOL: &str = include_str!("../../../data/coverage-pool.csv");
 
 /// Relative residuals of one quantity at one thickness.
@@ -57,7 +59,7 @@ impl Pool {
     pub fn builtin() -> Pool {
         Pool::parse(
             BUILTIN_POOL,
-            "the sensitivity study's realisations (results/sensitivity-2026-12-16)",
+            "the sensitivity study's realisations (results/sensitivity-2026-12-16); the impact-laws study's drops (results/impact-laws-2026-12-25)",
         )
         .expect("the built-in pool parses")
     }

@@ -749,7 +749,7 @@ fn fit_rows(b: &[Boot], repose: Option<&Repose>) -> Vec<LawRow> {
     let names = [
         "total drop distance H",
         "projectile density rho_p",
-        "projectile diameter D",
+        "projectile diameter D, the grains fixed (D/d grows with D)",
     ];
     for (k, name) in names.iter().enumerate() {
         let (v, why) = judge_boot(&b[k], LAW_EXPONENTS[k], TOL_EXPONENT, "no fit");

@@ -1046,15 +1046,17 @@ fn impact_laws_figures(sink: &mut Sink, s: &StudyResult) -> crate::Result<()> {
             y,
         ))
     };
+    // m^(2/3) to cm^(2/3).
+    let cm23 = 1e2f64.powf(2.0 / 3.0);
     let fixed: Vec<(f64, f64)> = x
         .fixed_projectile_cases
         .iter()
-        .filter_map(|&k| scaled(k).map(|(r, _, y)| (r, 1e2 * y)))
+        .filter_map(|&k| scaled(k).map(|(r, _, y)| (r, cm23 * y)))
         .collect();
     let matched: Vec<(f64, f64)> = x
         .matched_ratio_cases
         .iter()
-        .filter_map(|&k| scaled(k).map(|(_, d, y)| (1e2 * d, 1e2 * y)))
+        .filter_map(|&k| scaled(k).map(|(_, d, y)| (1e2 * d, cm23 * y)))
         .collect();
     if fixed.len() >= 3 || matched.len() >= 3 {
         let sorted = |mut v: Vec<(f64, f64)>| {
@@ -1064,7 +1066,7 @@ fn impact_laws_figures(sink: &mut Sink, s: &StudyResult) -> crate::Result<()> {
         let mut charts = Vec::new();
         if fixed.len() >= 3 {
             charts.push(chart(
-                "One projectile, the grains varied",
+                "One projectile, grains varied",
                 "D/d",
                 "d / ((rho_p/rho_g)^(1/2) H^(1/3)) (cm^(2/3))",
                 vec![Curve::line("case means", sorted(fixed)).with(Kind::Points, 0)],
@@ -1078,7 +1080,7 @@ fn impact_laws_figures(sink: &mut Sink, s: &StudyResult) -> crate::Result<()> {
                 .map(|&(d, _)| (d, y0 * (d / d0).powf(2.0 / 3.0)))
                 .collect();
             charts.push(chart(
-                "D/d held, the grains, container and bed scaled with D",
+                "D/d held, all scaled with D",
                 "D (cm)",
                 "d / ((rho_p/rho_g)^(1/2) H^(1/3)) (cm^(2/3))",
                 vec![
