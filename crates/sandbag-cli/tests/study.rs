@@ -379,7 +379,8 @@ fn bad_studies_are_refused_with_the_key_named() {
         .unwrap();
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     let script = std::fs::read_to_string(slurm.join("slurm.sh")).unwrap();
-    assert!(script.contains("--array=0-38"), "{script}");
+    // 17 cases (the grain-size series among them) x 3 beds.
+    assert!(script.contains("--array=0-50"), "{script}");
     // So does the stiffness study: 7 variants x 5 moduli x 3 beds.
     let slurm = t.path().join("stiffness-slurm");
     let r = sandbag(&cache)
