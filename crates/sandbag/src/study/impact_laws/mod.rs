@@ -670,10 +670,10 @@ pub(crate) fn analyse_runs(runs: Vec<LawRun>, repose: Option<Repose>) -> Option<
     let mu = repose.as_ref().map(|r| (r.mu, r.mu_ci));
     let cases = law_cases(&g, mu);
     let mut rows_out = fit_rows(&b, repose.as_ref());
-    rows_out.extend(grain_size_rows(&b, &g));
+    let means: Vec<LawRun> = g.iter().map(|g| mean_run(g)).collect();
+    rows_out.extend(grain_size_rows(&b, &means));
     rows_out.push(deep_bed_row(&runs, main));
     let paper_projectile = paper_projectile_lines(&cases);
-    let means: Vec<LawRun> = g.iter().map(|g| mean_run(g)).collect();
     let series_cases =
         |s: GrainSeries| -> Vec<usize> { s.cases(&means).iter().map(|m| m.case).collect() };
     let conclusion = conclude(&rows_out, &paper_projectile);
@@ -849,8 +849,7 @@ fn fit_rows(b: &[Boot], repose: Option<&Repose>) -> Vec<LawRow> {
 
 /// The grain-size rows: the depth against D/d at a fixed projectile (the law has no grain
 /// size: 0 once D/d is large enough), and the size exponent at matched D/d (2/3).
-fn grain_size_rows(b: &[Boot], groups: &[Vec<LawRun>]) -> Vec<LawRow> {
-    let means: Vec<LawRun> = groups.iter().map(|g| mean_run(g)).collect();
+fn grain_size_rows(b: &[Boot], means: &[LawRun]) -> Vec<LawRow> {
     let ratio = |m: &&LawRun| m.projectile_diameter_m / m.grain_diameter_m;
     let range = |v: &[&LawRun], f: &dyn Fn(&&LawRun) -> f64| {
         v.iter()
@@ -867,7 +866,7 @@ fn grain_size_rows(b: &[Boot], groups: &[Vec<LawRun>]) -> Vec<LawRow> {
         verdict: Verdict::NotSupported,
         why: "the study has no three cases that differ in this only".into(),
     };
-    let fixed = GrainSeries::FixedProjectile.cases(&means);
+    let fixed = GrainSeries::FixedProjectile.cases(means);
     let first = if fixed.is_empty() {
         missing("exponent of the depth against D/d at a fixed projectile")
     } else {
@@ -896,7 +895,7 @@ fn grain_size_rows(b: &[Boot], groups: &[Vec<LawRun>]) -> Vec<LawRow> {
             why,
         }
     };
-    let matched = GrainSeries::MatchedRatio.cases(&means);
+    let matched = GrainSeries::MatchedRatio.cases(means);
     let second = if matched.is_empty() {
         missing("exponent of d against D at matched D/d")
     } else {
