@@ -26,7 +26,9 @@ pub mod timestep;
 pub mod world;
 
 pub use contact::precision::Precision;
-pub use contact::{Cohesion, ContactForce, ContactLaw, Damping, Normal, Rolling, hertz_mindlin};
+pub use contact::{
+    Cohesion, ContactForce, ContactLaw, Damping, Normal, Rolling, SubModels, hertz_mindlin,
+};
 pub use counters::StageTimes;
 pub use error::DemError;
 pub use glam::{DQuat, DVec3};

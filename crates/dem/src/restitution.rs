@@ -291,12 +291,11 @@ fn calibrate(
         "must lie in (0, 1]",
     )?;
     // The coefficient of the config's own damping model (the paper's A, a viscous eta, ...).
-    let key = config.damping.key();
+    let key = config.models.damping.key();
     let e_of = |a: f64| -> Result<f64, DemError> {
-        let c = WorldConfig {
-            damping: crate::contact::Damping::build(key, crate::contact::Set::Coefficient(a))?,
-            ..*config
-        };
+        let mut c = *config;
+        c.models.damping =
+            crate::contact::Damping::build(key, crate::contact::Set::Coefficient(a))?;
         collision(&c)
     };
     let e0 = e_of(0.0)?;
@@ -339,8 +338,8 @@ fn calibrate(
 /// collision tells (`collide_pair`).
 pub fn restitution_closed_form(law: &ContactLaw, r_star: f64, m_star: f64, v: f64) -> Option<f64> {
     let e = law.elastic();
-    crate::contact::with_damping!(law.damping, |d| crate::contact::with_normal!(
-        law.normal,
+    crate::contact::with_damping!(law.models.damping, |d| crate::contact::with_normal!(
+        law.models.normal,
         |n| { crate::contact::law::DampingModel::restitution(&d, &n, &e, r_star, m_star, v) }
     ))
 }

@@ -12,7 +12,7 @@ use dem::{DVec3, Material, Rolling, World};
 fn busy_bed(budget: bool, dt_factor: f64) -> World {
     let mut cfg = paper_config(3.0e-6, 0.5);
     cfg.dt *= dt_factor;
-    cfg.rolling = Rolling::Epsd2(dem::contact::Epsd2 { mu_r: 0.1 });
+    cfg.models.rolling = Rolling::Epsd2(dem::contact::Epsd2 { mu_r: 0.1 });
     let mut w = boxed_grains(cfg, 0.02, 0.03, false, 0.3, 7);
     let m = Material::paper_glass();
     w.set_body(small_body(), m).unwrap();

@@ -35,7 +35,7 @@ fn hooke_contact_time_and_restitution_are_the_linear_oscillators() {
     let h = hooke();
     let (_, m_star) = pair_effective(&Material::paper_glass(), 4.5e-3);
     let mut cfg = paper_config(0.0, 0.5);
-    cfg.normal = Normal::Hooke(h);
+    cfg.models.normal = Normal::Hooke(h);
     // The linear contact lasts longer than Hertz's at this speed; the time step resolves it.
     let t_c = std::f64::consts::PI * (m_star / h.kn).sqrt();
     cfg.dt = t_c / 400.0;
@@ -56,7 +56,7 @@ fn hooke_contact_time_and_restitution_are_the_linear_oscillators() {
         let d = Damping::tsuji(e).unwrap();
         let Damping::Tsuji(t) = d else { unreachable!() };
         let want = clamped_linear_restitution(t.beta);
-        cfg.damping = d;
+        cfg.models.damping = d;
         for v in [0.5, 5.0] {
             let c = collide_pair(&cfg, 2.25e-3, 2.25e-3, v).unwrap();
             assert!(
@@ -117,9 +117,9 @@ fn sjkr_holds_a_resting_sphere_at_the_predicted_overlap() {
     let r = 2.25e-3;
     for kc in [0.0, 5.0e4, 2.0e5] {
         let mut cfg = paper_config(0.0, 0.5);
-        cfg.damping = Damping::tsuji(0.3).unwrap();
+        cfg.models.damping = Damping::tsuji(0.3).unwrap();
         if kc > 0.0 {
-            cfg.cohesion = Cohesion::Sjkr(Sjkr { energy_density: kc });
+            cfg.models.cohesion = Cohesion::Sjkr(Sjkr { energy_density: kc });
         }
         let mut w = World::new(cfg).unwrap();
         w.add_wall(

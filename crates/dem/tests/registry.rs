@@ -65,7 +65,7 @@ fn every_combination_calibrates_and_rebounds_as_its_closed_form() {
                 .map(|p| p.default)
                 .collect();
             let mut cfg = paper_config(0.0, 0.5);
-            cfg.normal = normal;
+            cfg.models.normal = normal;
             cfg.dt = dt_for(&normal);
             if Damping::key_fits(key, &normal) == Some(false) {
                 // Refused as a law, naming both models.
@@ -82,7 +82,7 @@ fn every_combination_calibrates_and_rebounds_as_its_closed_form() {
             let mut coefficient = None;
             let damping = match setting {
                 Setting::Calibrated => {
-                    cfg.damping = Damping::build(key, Set::Coefficient(0.0)).unwrap();
+                    cfg.models.damping = Damping::build(key, Set::Coefficient(0.0)).unwrap();
                     let a = calibrate_damping(&cfg, D, v, e).unwrap();
                     coefficient = Some(a);
                     Damping::build(key, Set::Coefficient(a)).unwrap()
@@ -91,7 +91,7 @@ fn every_combination_calibrates_and_rebounds_as_its_closed_form() {
                 Setting::Given => Damping::build(key, Set::Params(&defaults)).unwrap(),
             };
             assert_eq!(damping.key(), *key);
-            cfg.damping = damping;
+            cfg.models.damping = damping;
             let c = collide_pair(&cfg, 0.5 * D, 0.5 * D, v).unwrap();
             let what = format!("{} + {key} ({setting:?})", normal.key());
             assert!(
@@ -148,9 +148,9 @@ fn the_viscous_damping_is_the_linear_dashpot() {
     let eta = 0.2 * (k * m_star).sqrt();
     let d = Damping::build("viscous", Set::Params(&[eta])).unwrap();
     let mut cfg = paper_config(0.0, 0.5);
-    cfg.normal = hooke;
+    cfg.models.normal = hooke;
     cfg.dt = dt_for(&hooke);
-    cfg.damping = d;
+    cfg.models.damping = d;
     let law = ContactLaw::between(
         &Material::paper_glass(),
         &Material::paper_glass(),
@@ -171,7 +171,7 @@ fn the_viscous_damping_is_the_linear_dashpot() {
             c.restitution
         );
     }
-    cfg.normal = hertz;
+    cfg.models.normal = hertz;
     cfg.dt = dt_for(&hertz);
     let e: Vec<f64> = [0.5, 5.0]
         .iter()
@@ -200,8 +200,8 @@ fn every_normal_model_rebounds_undamped_as_its_closed_form() {
             continue;
         };
         let mut cfg = paper_config(0.0, 0.5);
-        cfg.normal = normal;
-        cfg.damping = Damping::from(0.0);
+        cfg.models.normal = normal;
+        cfg.models.damping = Damping::from(0.0);
         // The collision resolved finely: its discretisation is not what is tested.
         cfg.dt = dt_for(&normal) / 10.0;
         for v in [0.2, 1.0, 5.0] {

@@ -8,7 +8,7 @@ use dem::{DVec3, Rolling, WallShape, World};
 
 fn world() -> World {
     let mut cfg = paper_config(3e-6, 0.5);
-    cfg.rolling = Rolling::Epsd2(Epsd2 { mu_r: 0.05 });
+    cfg.models.rolling = Rolling::Epsd2(Epsd2 { mu_r: 0.05 });
     let mut w = World::new(cfg).unwrap();
     w.add_wall(
         WallShape::Plane {

@@ -16,7 +16,7 @@ fn entry<'a>(s: &'a StageCost, name: &str) -> &'a ArrayTraffic {
 #[test]
 fn the_bytes_of_each_stage_are_the_sizes_of_its_arrays() {
     let mut cfg = paper_config(3.0e-6, 0.5);
-    cfg.rolling = Rolling::Epsd2(dem::contact::Epsd2 { mu_r: 0.1 });
+    cfg.models.rolling = Rolling::Epsd2(dem::contact::Epsd2 { mu_r: 0.1 });
     let mut w = boxed_grains(cfg, 0.02, 0.03, false, 0.3, 7);
     w.set_body(small_body(), Material::paper_glass()).unwrap();
     // Every listed pair read, so that the pair arrays' entries are the list's.

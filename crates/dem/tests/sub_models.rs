@@ -14,7 +14,7 @@ use dem::{DVec3, Damping, Material, Rolling, WallShape, World, WorldConfig};
 #[test]
 fn tsuji_restitution_is_the_same_at_every_speed_while_brilliantovs_falls() {
     let mut cfg = paper_config(0.0, 0.5);
-    cfg.damping = Damping::tsuji(0.8).unwrap();
+    cfg.models.damping = Damping::tsuji(0.8).unwrap();
     let speeds = [0.1, 0.3, 1.0, 3.0, 5.0];
     let e: Vec<f64> = speeds
         .iter()
@@ -81,11 +81,11 @@ fn a_steel_sphere_on_a_glass_plate_peaks_at_the_mixed_material_hertz_force() {
 /// tilted by `theta` towards +x, rolling resistance `rolling`, friction `mu`.
 fn grain_at_rest(theta: f64, rolling: Rolling, mu: f64) -> (World, f64) {
     let a = calibrate_damping(&paper_config(0.0, 0.5), 4.5e-3, 0.5, 0.8).unwrap();
-    let cfg = WorldConfig {
-        rolling,
+    let mut cfg = WorldConfig {
         gravity: G * DVec3::new(theta.sin(), 0.0, -theta.cos()),
         ..paper_config(a, mu)
     };
+    cfg.models.rolling = rolling;
     let mut w = World::new(cfg).unwrap();
     w.add_wall(
         WallShape::Plane {

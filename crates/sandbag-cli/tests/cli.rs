@@ -935,7 +935,10 @@ fn crafted_checkpoints_with_valid_checksums_are_refused_on_both_kernels() {
     let cases: [(&str, Craft, &[&str]); 3] = [
         (
             "rolling springs",
-            |w, _| w["state"]["config"]["rolling"] = serde_json::json!({"Epsd2": {"mu_r": 0.05}}),
+            |w, _| {
+                w["state"]["config"]["models"]["rolling"] =
+                    serde_json::json!({"Epsd2": {"mu_r": 0.05}})
+            },
             &[
                 "cannot be run",
                 "0 rolling springs for",

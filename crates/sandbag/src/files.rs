@@ -275,8 +275,10 @@ pub fn fnv1a(bytes: &[u8]) -> u64 {
 /// contact models written by name, not by their index in the engine's list. 16: walls made of
 /// meshes, and their springs' slots, in the world's state (`STATE_VERSION` 5). 17: a body of a
 /// mesh's shape (its orientation and shape in the world's state, `STATE_VERSION` 6), the
-/// projectile's bottom, orientation and spin in the drop's samples.
-pub const FORMAT: u32 = 17;
+/// projectile's bottom, orientation and spin in the drop's samples. 18: the four contact
+/// sub-models as one value (`dem::SubModels`) in the world's config, friction after them
+/// (`STATE_VERSION` 7).
+pub const FORMAT: u32 = 18;
 const HEADER: usize = 12 + 4 + 8 + 8;
 
 /// The file layout above around any serialisable value, under a 12-byte magic.

@@ -238,8 +238,8 @@ fn a_bed_poured_with_rolling_resistance_loses_it_and_stays_looser() {
     let dep = rolled
         .deposited()
         .expect("a bed poured with its own rolling resistance");
-    assert_eq!(dep.rolling, rolled.deposition_law());
-    assert!(matches!(dep.rolling, dem::Rolling::Epsd2(_)));
+    assert_eq!(dep.models.rolling, rolled.deposition_law());
+    assert!(matches!(dep.models.rolling, dem::Rolling::Epsd2(_)));
     let a = prepare(&plain, &mut |_, _, _| true).unwrap();
     let b = prepare(&rolled, &mut |_, _, _| true).unwrap();
     assert!(b.stats.at_rest(&rolled), "{:?}", b.stats);

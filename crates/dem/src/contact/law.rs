@@ -372,10 +372,7 @@ pub struct Coefs<N, D, Ro, Co> {
     pub elastic: Elastic,
     /// Coulomb friction coefficient mu (eq. 3).
     pub friction: f64,
-    pub normal: N,
-    pub damping: D,
-    pub rolling: Ro,
-    pub cohesion: Co,
+    pub models: super::SubModels<N, D, Ro, Co>,
 }
 
 /// A law with its sub-models as types: all a kernel knows of the physics.
@@ -428,10 +425,12 @@ where
         Some(Self {
             elastic: law.elastic(),
             friction: law.friction,
-            normal: N::of(&law.normal)?,
-            damping: D::of(&law.damping)?,
-            rolling: Ro::of(&law.rolling)?,
-            cohesion: Co::of(&law.cohesion)?,
+            models: super::SubModels {
+                normal: N::of(&law.models.normal)?,
+                damping: D::of(&law.models.damping)?,
+                rolling: Ro::of(&law.models.rolling)?,
+                cohesion: Co::of(&law.models.cohesion)?,
+            },
         })
     }
 
@@ -483,6 +482,7 @@ fn evaluate_with<
     s: &mut Springs<R>,
     dt: R,
 ) -> (Exerted<R>, Losses<R>) {
+    let m = &c.models;
     let mut losses = Losses::zero();
     let zero = R::splat(0.0);
     let n = t.n;
@@ -490,8 +490,8 @@ fn evaluate_with<
     let vn = t.v_rel.dot(n);
     // eq. (1): F_n = k(x) x + damping, never attractive (cohesion comes after).
     let kept = s.model;
-    let k = c.normal.stiffness_kept(&c.elastic, t, sd, &mut s.model);
-    let fn_ = c.damping.normal(&c.normal, &c.elastic, t, k, sd, vn).max0();
+    let k = m.normal.stiffness_kept(&c.elastic, t, sd, &mut s.model);
+    let fn_ = m.damping.normal(&m.normal, &c.elastic, t, k, sd, vn).max0();
 
     // Tangential spring: projected onto the tangent plane, its length kept.
     let h_old = s.tangential;
@@ -503,21 +503,21 @@ fn evaluate_with<
     let vt = t.v_rel.sub(n.scale(vn));
     h = h.add(vt.scale(dt));
     // eq. (2): F_s* = k_t x_s (Mindlin: K_s x_n^{1/2} x_s); eq. (3): |F_s| <= mu F_n.
-    let ks_sd = c.normal.tangential_stiffness(&c.elastic, t, sd);
+    let ks_sd = m.normal.tangential_stiffness(&c.elastic, t, sd);
     let mut ft = h.scale(-ks_sd);
     let fmax = R::splat(c.friction) * fn_;
     let ft2 = ft.dot(ft);
     let slide = ft2.gt(fmax * fmax);
     // Most groups in a bed at rest have no sliding contact: skip the root and the division.
     // Scaling the spring by the force's factor keeps F_t = -k_t x_s, |F_t| = mu F_n.
-    let stuck = c.damping.sticking(&c.normal, ft, ks_sd, t, vt);
+    let stuck = m.damping.sticking(&m.normal, ft, ks_sd, t, vt);
     if LOSSES {
         let half = R::splat(0.5);
         // The dashpot's part of a sticking contact's force, against the tangential slip.
         let dashpot = R::select(slide, zero, -(stuck.sub(ft).dot(vt) * dt));
         losses.damping = (fn_ - k * t.delta) * vn * dt + dashpot;
         if N::HISTORY {
-            losses.damping = losses.damping + c.normal.hysteresis(&c.elastic, t, kept, s.model);
+            losses.damping = losses.damping + m.normal.hysteresis(&c.elastic, t, kept, s.model);
         }
         // Coulomb's force over the slip the cap removed, mu F_n (|F_s*| - mu F_n) / k_t: the
         // trial spring's excess over the cap was never a force, so not energy held.
@@ -526,7 +526,7 @@ fn evaluate_with<
         // The spring as it was (turned, its length kept) at the stiffness of the overlap one
         // step ago, x_n - v_n dt.
         let before = (t.delta - vn * dt).max0();
-        let ks_before = c.normal.tangential_stiffness(&c.elastic, t, before.sqrt());
+        let ks_before = m.normal.tangential_stiffness(&c.elastic, t, before.sqrt());
         losses.stiffening = (ks_sd - ks_before) * old2 * half;
     }
     if R::any(slide) {
@@ -537,12 +537,12 @@ fn evaluate_with<
         ft = stuck;
     }
     s.tangential = h;
-    let roll = c.rolling.torque(t, fn_, ks_sd, dt, &mut s.model);
+    let roll = m.rolling.torque(t, fn_, ks_sd, dt, &mut s.model);
     if LOSSES && Ro::ACTIVE {
         losses.rolling = -(roll.dot(t.w_rel) * dt);
     }
     let normal = if Co::ACTIVE {
-        fn_ - c.cohesion.pull(t)
+        fn_ - m.cohesion.pull(t)
     } else {
         fn_
     };

@@ -169,6 +169,7 @@ pub mod lanes;
 pub mod law;
 pub mod models;
 pub mod precision;
+mod sub_models;
 
 use crate::error::{DemError, check};
 use crate::material::{Material, ShearForm};
@@ -183,6 +184,7 @@ pub(crate) use models::{
     with_normal, with_rolling,
 };
 use serde::{Deserialize, Serialize};
+pub use sub_models::SubModels;
 
 impl Default for Normal {
     fn default() -> Self {
@@ -339,12 +341,9 @@ pub struct ContactLaw {
     pub kn_coef: f64,
     /// 8 G* (Pa), eq. (5).
     pub ks_coef: f64,
-    pub normal: Normal,
-    pub damping: Damping,
     /// Coulomb friction coefficient mu (eq. 3).
     pub friction: f64,
-    pub rolling: Rolling,
-    pub cohesion: Cohesion,
+    pub models: SubModels,
 }
 
 impl ContactLaw {
@@ -359,17 +358,33 @@ impl ContactLaw {
         damping: impl Into<Damping>,
         friction: f64,
     ) -> Result<Self, DemError> {
-        let damping = damping.into();
-        damping.check()?;
+        let models = SubModels::paper(damping);
+        models.damping.check()?;
         check("friction", friction, friction >= 0.0, "must be >= 0")?;
         Ok(Self {
             kn_coef: 4.0 / 3.0 * crate::material::e_star(a, b),
             ks_coef: 8.0 * crate::material::g_star(a, b, form),
-            normal: Normal::default(),
-            damping,
             friction,
-            rolling: Rolling::default(),
-            cohesion: Cohesion::default(),
+            models,
+        })
+    }
+
+    /// The law between materials `a` and `b` (mixed as in `between`) with the sub-models
+    /// `models`, all checked together (`SubModels::check`).
+    pub fn of_models(
+        a: &Material,
+        b: &Material,
+        form: ShearForm,
+        models: SubModels,
+        friction: f64,
+    ) -> Result<Self, DemError> {
+        models.check()?;
+        check("friction", friction, friction >= 0.0, "must be >= 0")?;
+        Ok(Self {
+            kn_coef: 4.0 / 3.0 * crate::material::e_star(a, b),
+            ks_coef: 8.0 * crate::material::g_star(a, b, form),
+            friction,
+            models,
         })
     }
 
@@ -405,45 +420,27 @@ impl ContactLaw {
     pub fn with_damping(mut self, damping: impl Into<Damping>) -> Result<Self, DemError> {
         let d = damping.into();
         d.check()?;
-        self.damping = d;
+        self.models.damping = d;
         Ok(self)
     }
 
     pub fn with_rolling(mut self, rolling: Rolling) -> Result<Self, DemError> {
         rolling.check()?;
-        self.rolling = rolling;
-        self.one_slot()?;
+        self.models.rolling = rolling;
+        self.models.one_slot()?;
         Ok(self)
     }
 
     pub fn with_normal(mut self, normal: Normal) -> Result<Self, DemError> {
         normal.check()?;
-        self.normal = normal;
-        self.one_slot()?;
+        self.models.normal = normal;
+        self.models.one_slot()?;
         Ok(self)
-    }
-
-    /// Whether a contact of this law keeps the models' slot (`Springs::model`): a rolling
-    /// spring, or the normal model's history.
-    pub fn keeps_model_slot(&self) -> bool {
-        self.rolling.has_spring() || self.normal.has_history()
-    }
-
-    /// At most one model keeps the contact's one slot.
-    fn one_slot(&self) -> Result<(), DemError> {
-        if self.rolling.has_spring() && self.normal.has_history() {
-            return Err(DemError::Model(format!(
-                "the {} normal model and the {} rolling resistance both keep a history per contact, and a contact holds one: choose one of them",
-                self.normal.key(),
-                self.rolling.key()
-            )));
-        }
-        Ok(())
     }
 
     pub fn with_cohesion(mut self, cohesion: Cohesion) -> Result<Self, DemError> {
         cohesion.check()?;
-        self.cohesion = cohesion;
+        self.models.cohesion = cohesion;
         Ok(self)
     }
 
@@ -467,24 +464,7 @@ impl ContactLaw {
             self.friction >= 0.0,
             "must be >= 0",
         )?;
-        self.normal.check()?;
-        self.damping.check()?;
-        self.fits()?;
-        self.one_slot()?;
-        self.rolling.check()?;
-        self.cohesion.check()
-    }
-
-    /// Whether the damping can damp the normal model.
-    pub fn fits(&self) -> Result<(), DemError> {
-        if self.damping.fits(&self.normal) {
-            return Ok(());
-        }
-        Err(DemError::Model(format!(
-            "the {} damping cannot damp the {} normal model (it reads a dashpot the normal model does not define)",
-            self.damping.key(),
-            self.normal.key()
-        )))
+        self.models.check()
     }
 
     /// The law for one contact (see `law::evaluate`).
@@ -533,7 +513,7 @@ impl ContactLaw {
             w_rel: lanes::V3::zero(),
             m_star: 0.0,
         };
-        let (e_n, kt) = with_normal!(self.normal, |m| (
+        let (e_n, kt) = with_normal!(self.models.normal, |m| (
             law::NormalModel::energy_kept(&m, &el, sqrt_r_star, delta, rolling),
             law::NormalModel::tangential_stiffness(&m, &el, &t, sd)
         ));
@@ -541,10 +521,10 @@ impl ContactLaw {
         Stored {
             normal: e_n,
             tangential: 0.5 * kt * tangential.length_squared(),
-            rolling: with_rolling!(self.rolling, |m| law::RollingModel::energy(
+            rolling: with_rolling!(self.models.rolling, |m| law::RollingModel::energy(
                 &m, kt, r_star, rolling
             )),
-            cohesion: with_cohesion!(self.cohesion, |m| law::CohesionModel::energy(
+            cohesion: with_cohesion!(self.models.cohesion, |m| law::CohesionModel::energy(
                 &m,
                 sqrt_r_star,
                 delta
@@ -597,20 +577,22 @@ macro_rules! dispatch {
         use $crate::contact::TypedLaw as _;
         let l = $law;
         let (elastic, friction) = (l.elastic(), l.friction);
-        $crate::contact::with_normal!(l.normal, |normal| {
+        $crate::contact::with_normal!(l.models.normal, |normal| {
             // The damping by its kernel (`DampingModel::Kernel`): models that share one, as
             // the linear dashpots do, share the compiled copies.
-            $crate::contact::with_damping!(l.damping, |model| {
+            $crate::contact::with_damping!(l.models.damping, |model| {
                 let damping = $crate::contact::law::DampingModel::kernel(&model);
-                $crate::contact::with_rolling!(l.rolling, |rolling| {
-                    $crate::contact::with_cohesion!(l.cohesion, |cohesion| {
+                $crate::contact::with_rolling!(l.models.rolling, |rolling| {
+                    $crate::contact::with_cohesion!(l.models.cohesion, |cohesion| {
                         let $c = $crate::contact::law::Coefs {
                             elastic,
                             friction,
-                            normal,
-                            damping,
-                            rolling,
-                            cohesion,
+                            models: $crate::contact::SubModels {
+                                normal,
+                                damping,
+                                rolling,
+                                cohesion,
+                            },
                         };
                         $body
                     })

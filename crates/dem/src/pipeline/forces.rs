@@ -299,7 +299,7 @@ pub(crate) fn body_touch(
 /// where the law has one (not added otherwise: +0 would turn a -0 into +0).
 #[inline(always)]
 pub(crate) fn torque_on_a(law: &ContactLaw, r: f64, c: &ContactForce) -> DVec3 {
-    if !law.rolling.is_active() {
+    if !law.models.rolling.is_active() {
         r * c.lever
     } else {
         r * c.lever + c.roll
@@ -309,7 +309,7 @@ pub(crate) fn torque_on_a(law: &ContactLaw, r: f64, c: &ContactForce) -> DVec3 {
 /// The torque on B (radius `r`).
 #[inline(always)]
 pub(crate) fn torque_on_b(law: &ContactLaw, r: f64, c: &ContactForce) -> DVec3 {
-    if !law.rolling.is_active() {
+    if !law.models.rolling.is_active() {
         r * c.lever
     } else {
         r * c.lever - c.roll

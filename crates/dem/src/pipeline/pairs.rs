@@ -362,7 +362,7 @@ pub(crate) mod tests {
     pub(crate) fn run(c: &mut Case, law: &ContactLaw, kernel: Kernel, losses: bool) -> Losses<f64> {
         let mut touching = vec![0; c.i.len() + TOUCH_SLACK];
         let mut none = Vec::new();
-        let roll = if law.keeps_model_slot() {
+        let roll = if law.models.keeps_model_slot() {
             &mut c.roll
         } else {
             &mut none
@@ -414,7 +414,7 @@ pub(crate) mod tests {
             };
             let v_rel = b.vel[a] - b.vel[j] + (ra * b.omega[a] + rb * b.omega[j]).cross(n);
             let zero = |v: DVec3| if prev != 0 { v } else { DVec3::ZERO };
-            let rolling = law.keeps_model_slot();
+            let rolling = law.models.keeps_model_slot();
             let t = Touch {
                 delta: ra + rb - dist,
                 n: n.into(),
@@ -442,7 +442,7 @@ pub(crate) mod tests {
                 b.roll[k] = s.model.into();
             }
             let (ia, tg) = (a - b.g0, b.target[k] as usize);
-            let active = law.rolling.is_active();
+            let active = law.models.rolling.is_active();
             b.acc[ia].force += c.force;
             b.acc[ia].torque += if active {
                 c.lever * ra + c.roll

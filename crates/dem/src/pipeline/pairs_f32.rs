@@ -371,7 +371,7 @@ mod tests {
                 f < 1e-5 && h < 1e-5,
                 "seed {seed}: forces {f:e}, springs {h:e}"
             );
-            if law.keeps_model_slot() {
+            if law.models.keeps_model_slot() {
                 let r = worst(&plain.roll, &want.roll);
                 assert!(r < 1e-5, "seed {seed}: rolling springs {r:e}");
             }

@@ -29,7 +29,7 @@ pub use springs::Histories;
 pub use step::StepEnd;
 
 use crate::contact::precision::Precision;
-use crate::contact::{Cohesion, ContactLaw, Damping, Normal, Rolling};
+use crate::contact::{ContactLaw, Damping, SubModels};
 use crate::counters::StageTimes;
 use crate::error::{DemError, check, positive};
 use crate::material::{Material, ShearForm};
@@ -49,20 +49,13 @@ pub struct WorldConfig {
     /// them the same).
     pub material: Material,
     pub shear_form: ShearForm,
-    /// The normal model of every contact (Hertz in the paper).
-    #[serde(default)]
-    pub normal: Normal,
-    /// Damping of the grain contacts (and of the walls' and the body's, unless given their
-    /// own): the paper's A (`Damping::Brilliantov`, seconds) or the Tsuji form.
-    pub damping: Damping,
+    /// The sub-models of every contact: the normal model, the rolling resistance and the
+    /// cohesion of all, and the damping of the grain contacts (and of the walls' and the
+    /// body's, unless given their own). The paper's: Hertz, its A (`Damping::Brilliantov`,
+    /// seconds), none, none (`SubModels::paper`).
+    pub models: SubModels,
     /// Grain-grain friction.
     pub friction: f64,
-    /// Rolling resistance of every contact (none in the paper).
-    #[serde(default)]
-    pub rolling: Rolling,
-    /// Cohesion of every contact (none in the paper).
-    #[serde(default)]
-    pub cohesion: Cohesion,
     /// Time step (s).
     pub dt: f64,
     /// Verlet skin (m): pairs closer than r_a + r_b + skin are listed; the list is rebuilt when
@@ -88,11 +81,8 @@ impl WorldConfig {
         Self {
             material,
             shear_form,
-            normal: Normal::default(),
-            damping: Damping::from(damping),
+            models: SubModels::paper(damping),
             friction,
-            rolling: Rolling::NONE,
-            cohesion: Cohesion::default(),
             dt,
             skin,
             gravity,
@@ -278,7 +268,7 @@ pub struct World {
 
 /// The version of `State`'s layout, written before it: a world of another version is refused
 /// by name, not misread.
-pub const STATE_VERSION: u32 = 6;
+pub const STATE_VERSION: u32 = 7;
 
 /// A world as written: the state under its layout's version.
 #[derive(serde::Serialize)]
@@ -321,16 +311,13 @@ impl<'de> serde::Deserialize<'de> for World {
 impl World {
     pub fn new(config: WorldConfig) -> Result<Self, DemError> {
         config.check()?;
-        let grain = ContactLaw::between(
+        let grain = ContactLaw::of_models(
             &config.material,
             &config.material,
             config.shear_form,
-            config.damping,
+            config.models,
             config.friction,
-        )?
-        .with_rolling(config.rolling)?
-        .with_normal(config.normal)?
-        .with_cohesion(config.cohesion)?;
+        )?;
         Ok(Self {
             state: State {
                 config,
@@ -375,8 +362,14 @@ impl World {
         let c = &state.config;
         c.check().map_err(|e| e.to_string())?;
         // Placeholders until `relaw` below derives every law from the state.
-        let grain = ContactLaw::between(&c.material, &c.material, c.shear_form, c.damping, 0.0)
-            .map_err(|e| e.to_string())?;
+        let grain = ContactLaw::between(
+            &c.material,
+            &c.material,
+            c.shear_form,
+            c.models.damping,
+            0.0,
+        )
+        .map_err(|e| e.to_string())?;
         let mut w = Self {
             derived: Derived {
                 laws: Laws::of_grains(grain),
@@ -590,7 +583,7 @@ impl World {
     /// normal model's history), carried as the rolling springs are (`wall_roll`, the lists'
     /// `roll`): every law of a world has the config's sub-models.
     fn model_slots(&self) -> bool {
-        self.state.config.rolling.has_spring() || self.state.config.normal.has_history()
+        self.state.config.models.keeps_model_slot()
     }
 
     fn invalidate(&mut self) {
@@ -834,13 +827,14 @@ impl World {
     /// Derive every contact kind's law from the config, the walls and the body.
     fn relaw(&mut self) -> Result<(), DemError> {
         let c = &self.state.config;
-        let law = |a: &Material, b: &Material, d: Damping, mu: f64| {
-            ContactLaw::between(a, b, c.shear_form, d, mu)?
-                .with_rolling(c.rolling)?
-                .with_normal(c.normal)?
-                .with_cohesion(c.cohesion)
+        let law = |a: &Material, b: &Material, damping: Damping, mu: f64| {
+            let models = SubModels {
+                damping,
+                ..c.models
+            };
+            ContactLaw::of_models(a, b, c.shear_form, models, mu)
         };
-        let grain = law(&c.material, &c.material, c.damping, c.friction)?;
+        let grain = law(&c.material, &c.material, c.models.damping, c.friction)?;
         // Every surface's material, damping and friction: the walls, then the meshes.
         let surfaces: Vec<(Option<Material>, Option<Damping>, f64)> = (self.state.walls.iter())
             .map(|w| (w.material, w.damping, w.friction))
@@ -852,7 +846,7 @@ impl World {
                 law(
                     &c.material,
                     &m.unwrap_or(c.material),
-                    d.unwrap_or(c.damping),
+                    d.unwrap_or(c.models.damping),
                     mu,
                 )
             })
@@ -868,7 +862,7 @@ impl World {
         let body_grain = law(
             &bm.material,
             &c.material,
-            bm.damping_grain.unwrap_or(c.damping),
+            bm.damping_grain.unwrap_or(c.models.damping),
             mu_g,
         )?;
         let body_wall = surfaces
@@ -877,7 +871,7 @@ impl World {
                 law(
                     &bm.material,
                     &m.unwrap_or(c.material),
-                    bm.damping_wall.unwrap_or(c.damping),
+                    bm.damping_wall.unwrap_or(c.models.damping),
                     mu_w,
                 )
             })
@@ -1090,7 +1084,7 @@ impl World {
     pub fn set_damping(&mut self, damping: impl Into<Damping>) -> Result<(), DemError> {
         let d = damping.into();
         self.derived.laws.grain.with_damping(d)?;
-        self.state.config.damping = d;
+        self.state.config.models.damping = d;
         for w in &mut self.state.walls {
             w.damping = None;
         }
@@ -1124,10 +1118,10 @@ impl World {
     /// Replace the normal model of every contact (e.g. a Hooke spring softened with the
     /// modulus while a bed settles). Undone if the laws refuse it.
     pub fn set_normal(&mut self, normal: crate::contact::Normal) -> Result<(), DemError> {
-        let old = self.state.config.normal;
-        self.state.config.normal = normal;
+        let old = self.state.config.models.normal;
+        self.state.config.models.normal = normal;
         if let Err(e) = self.relaw() {
-            self.state.config.normal = old;
+            self.state.config.models.normal = old;
             return Err(e);
         }
         Ok(())

@@ -172,7 +172,7 @@ impl World {
         };
         let bl = &mut self.state.body_list;
         bl.hist = restore(&saved.0);
-        bl.roll = if self.derived.laws.body_grain.keeps_model_slot() {
+        bl.roll = if self.derived.laws.body_grain.models.keeps_model_slot() {
             restore(&saved.1)
         } else {
             Vec::new()

@@ -428,7 +428,10 @@ impl World {
                     Some((delta, n)) => {
                         let law = &self.derived.laws.body_wall[wi];
                         let t = forces::wall_touch(delta, n, r, v, b.omega, b.mass);
-                        let roll = law.keeps_model_slot().then(|| &mut bl.wall_roll[run + wi]);
+                        let roll = law
+                            .models
+                            .keeps_model_slot()
+                            .then(|| &mut bl.wall_roll[run + wi]);
                         let mut lost = Losses::zero();
                         let sum = self.options.energy_budget.then_some(&mut lost);
                         let cf = forces::contact(law, &t, h, roll, hist_dt, sum);
@@ -464,7 +467,10 @@ impl World {
                 for (t, &s) in touches.as_slice().iter().zip(&slots) {
                     let touch =
                         forces::wall_touch(t.delta, t.n, r, v - mw.velocity, b.omega, b.mass);
-                    let roll = law.keeps_model_slot().then(|| &mut bl.wall_roll[base + s]);
+                    let roll = law
+                        .models
+                        .keeps_model_slot()
+                        .then(|| &mut bl.wall_roll[base + s]);
                     let mut lost = Losses::zero();
                     let sum = self.options.energy_budget.then_some(&mut lost);
                     let h = &mut bl.wall_hist[base + s];

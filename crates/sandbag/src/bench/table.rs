@@ -40,7 +40,7 @@ pub fn run(source: &Source, plan: &Plan, p: &dyn Print) -> Result<()> {
     })?;
     let mut spec = BedSpec::paper(thickness);
     if rolling_friction > 0.0 {
-        spec.rolling = dem::Rolling::Epsd2(dem::contact::Epsd2 {
+        spec.models.rolling = dem::Rolling::Epsd2(dem::contact::Epsd2 {
             mu_r: rolling_friction,
         });
     }

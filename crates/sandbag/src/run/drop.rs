@@ -759,7 +759,7 @@ impl Impact {
             peaks: find_peaks(&self.samples, rb, s.particles.diameter_max),
             particles: w.particles().len(),
             dt_s: w.dt(),
-            damping_a_s: w.config().damping.a().unwrap_or(f64::NAN),
+            damping_a_s: w.config().models.damping.a().unwrap_or(f64::NAN),
             surface_m: self.surface,
             contact_time_s: self.contact_time,
             impact_speed_m_s: self.impact_speed,

@@ -9,6 +9,7 @@
 //! bed is formed and its contacts quasi-static, runs with a time step `SETTLE_DT_FACTOR`
 //! times the drop's (see there).
 
+use crate::setup::bed_models::BedModels;
 use crate::setup::container::add_container;
 use dem::restitution::calibrate_damping;
 use dem::{DVec3, Damping, DemError, Material, Rolling, ShearForm, World, WorldConfig};
@@ -45,21 +46,12 @@ const POUR_ALPHA_FACTOR: f64 = 2.0;
 /// below this many times `rest_energy` (1e-7 J: a mean speed of 4 cm/s, the grains landed).
 const LANDED_ENERGY_FACTOR: f64 = 100.0;
 
-/// The damping model's key when the scenario names none: the paper's eq. (1).
-pub const DEFAULT_DAMPING: &str = "brilliantov";
+pub use crate::setup::bed_models::DEFAULT_DAMPING;
 /// The normal model's key when the scenario names none: the paper's eqs. (1), (4).
 pub const DEFAULT_NORMAL: &str = "hertz";
 /// The rolling resistance's key when the scenario names none (read where
 /// `material.rolling_friction` > 0).
 pub const DEFAULT_ROLLING: &str = "epsd2";
-
-fn default_damping() -> String {
-    DEFAULT_DAMPING.into()
-}
-
-fn is_default_damping(k: &str) -> bool {
-    k == DEFAULT_DAMPING
-}
 
 pub(crate) fn is_default<T: Default + PartialEq>(x: &T) -> bool {
     *x == T::default()
@@ -126,26 +118,10 @@ pub struct BedSpec {
     /// Grain-plate friction (None: `wall_friction`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub plate_friction: Option<f64>,
-    /// The damping model's key (`dem::Damping::KEYS`).
-    #[serde(
-        default = "default_damping",
-        skip_serializing_if = "is_default_damping"
-    )]
-    pub damping_model: String,
-    /// The damping model's declared parameters that the scenario sets (`material.<name>`;
-    /// absent: the declared default), so that a bed of the paper's damping has the cache key it
-    /// had before any model declared parameters.
-    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
-    pub damping_params: std::collections::BTreeMap<String, f64>,
-    /// Rolling resistance of every contact.
-    #[serde(default, skip_serializing_if = "is_default")]
-    pub rolling: Rolling,
-    /// The normal model of every contact (Hertz: the paper).
-    #[serde(default, skip_serializing_if = "is_default")]
-    pub normal: dem::Normal,
-    /// Cohesion of every contact (none: the paper).
-    #[serde(default, skip_serializing_if = "is_default")]
-    pub cohesion: dem::Cohesion,
+    /// The sub-models of every contact (the paper's: Hertz, its damping, none, none),
+    /// written under the keys a bed had before they were one value (`bed_models`).
+    #[serde(flatten, with = "crate::setup::bed_models")]
+    pub models: BedModels,
     pub alpha: f64,
     pub skin: f64,
     pub gravity: f64,
@@ -358,7 +334,7 @@ impl BedSpec {
     /// last as many of the stage's longer steps as Hertz's do (an unscaled spring at the
     /// softened stage's 10x step calibrated no damping and blew up the pour).
     pub fn normal_for(&self, material: &Material) -> dem::Normal {
-        match self.normal {
+        match self.models.normal {
             dem::Normal::Hooke(h) => {
                 let f = material.young / self.material.young;
                 dem::Normal::Hooke(dem::contact::Hooke {
@@ -372,10 +348,10 @@ impl BedSpec {
 
     fn config(&self, material: Material, dt: f64, damping: Damping, friction: f64) -> WorldConfig {
         WorldConfig {
-            damping,
-            rolling: self.rolling,
-            normal: self.normal_for(&material),
-            cohesion: self.cohesion,
+            models: dem::SubModels {
+                normal: self.normal_for(&material),
+                ..crate::setup::bed_models::with_damping(&self.models, damping)
+            },
             ..WorldConfig::new(
                 material,
                 self.shear_form,
@@ -391,17 +367,18 @@ impl BedSpec {
     /// The damping model's declared parameters' values, in its declaration's order: the
     /// scenario's, else the declared default.
     fn damping_values(&self) -> Result<Vec<f64>, DemError> {
-        let params = Damping::params(&self.damping_model).ok_or_else(|| self.no_damping())?;
+        let params =
+            Damping::params(&self.models.damping.model).ok_or_else(|| self.no_damping())?;
         Ok(crate::setup::models::values_of(
             params,
-            &self.damping_params,
+            &self.models.damping.params,
         ))
     }
 
     fn no_damping(&self) -> DemError {
         DemError::Model(format!(
             "material.damping_model = {:?}: no such damping model (the models: {})",
-            self.damping_model,
+            self.models.damping.model,
             Damping::KEYS.join(", ")
         ))
     }
@@ -459,7 +436,7 @@ impl BedSpec {
         dt: f64,
     ) -> Result<Damping, DemError> {
         use dem::contact::{Set, Setting};
-        let key = self.damping_model.as_str();
+        let key = self.models.damping.model.as_str();
         let values = self.damping_values()?;
         match Damping::setting(key, &values).ok_or_else(|| self.no_damping())? {
             Setting::Restitution => Damping::build(key, Set::Restitution(self.restitution)),
@@ -480,7 +457,7 @@ impl BedSpec {
     fn calibration_keys(&self, e: DemError) -> DemError {
         match e {
             DemError::Calibration(why) => {
-                let cohesion = match self.cohesion {
+                let cohesion = match self.models.cohesion {
                     dem::Cohesion::Sjkr(c) => {
                         format!(
                             ", material.cohesion_energy_density = {:?} J/m^3",
@@ -851,7 +828,10 @@ impl BedSpec {
             && (self.friction != self.deposition_friction || self.deposition_rolling > 0.0))
             .then(|| BedSpec {
                 friction: self.deposition_friction,
-                rolling: self.deposition_law(),
+                models: BedModels {
+                    rolling: self.deposition_law(),
+                    ..self.models.clone()
+                },
                 deposition_rolling: 0.0,
                 ..self.clone()
             })
@@ -864,7 +844,7 @@ impl BedSpec {
                 mu_r: self.deposition_rolling,
             })
         } else {
-            self.rolling
+            self.models.rolling
         }
     }
 }
@@ -1016,7 +996,7 @@ pub fn change_friction(
     progress(Stage::Friction, 0.0, 0.0);
     // A bed poured with rolling resistance of its own loses it here, which lets it move: it
     // is settled again, as a lowered friction is.
-    let rolling_removed = spec.deposition_law() != spec.rolling;
+    let rolling_removed = spec.deposition_law() != spec.models.rolling;
     if spec.friction >= spec.deposition_friction && !rolling_removed {
         let mut bed = deposited.clone();
         bed.stats.settle_steps = 0;
@@ -1389,11 +1369,7 @@ impl BedSpec {
             deposition_rolling: 0.0,
             wall_friction: 0.15,
             plate_friction: None,
-            damping_model: DEFAULT_DAMPING.into(),
-            damping_params: Default::default(),
-            rolling: Rolling::NONE,
-            normal: dem::Normal::default(),
-            cohesion: dem::Cohesion::default(),
+            models: crate::setup::bed_models::paper(),
             alpha: 0.2,
             skin: 1.0e-3,
             gravity: 9.81,

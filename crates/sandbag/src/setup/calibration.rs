@@ -66,7 +66,7 @@ pub fn calibrate(e: f64, d: f64, v: f64, alpha: f64) -> crate::Result<Calibratio
     let a = calibrate_damping(&cfg, d, v, e)?;
     let c = collide_pair(
         &dem::WorldConfig {
-            damping: a.into(),
+            models: dem::SubModels::paper(a),
             ..cfg
         },
         0.5 * d,

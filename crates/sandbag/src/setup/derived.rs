@@ -29,10 +29,8 @@ fn derive(s: &Scenario) -> crate::Result<(String, serde_json::Value)> {
     let body = s.projectile_body_material(dt)?;
     let form = spec.shear_form;
     let law = |a: &dem::Material, b: &dem::Material, d: dem::Damping, mu: f64| {
-        dem::ContactLaw::between(a, b, form, d, mu)
-            .and_then(|l| l.with_rolling(spec.rolling))
-            .and_then(|l| l.with_normal(spec.normal))
-            .and_then(|l| l.with_cohesion(spec.cohesion))
+        let models = crate::setup::bed_models::with_damping(&spec.models, d);
+        dem::ContactLaw::of_models(a, b, form, models, mu)
     };
     let g = &spec.material;
     let gg = law(g, g, grains, s.material.friction)?;
@@ -64,7 +62,7 @@ fn derive(s: &Scenario) -> crate::Result<(String, serde_json::Value)> {
         ),
         None => d.describe(),
     };
-    let rolling = spec.rolling.describe();
+    let rolling = spec.models.rolling.describe();
     let mut o = String::from("\n# derived (not keys):\n");
     v.insert("dt_s".into(), json!(dt));
     v.insert("t_max_s".into(), json!(dt / s.run.alpha));
@@ -78,8 +76,8 @@ fn derive(s: &Scenario) -> crate::Result<(String, serde_json::Value)> {
     let _ = writeln!(
         o,
         "# {}, {}, {rolling} (every contact)",
-        spec.normal.describe(),
-        spec.cohesion.describe()
+        spec.models.normal.describe(),
+        spec.models.cohesion.describe()
     );
     let _ = writeln!(
         o,
@@ -116,7 +114,7 @@ fn derive(s: &Scenario) -> crate::Result<(String, serde_json::Value)> {
     v.insert("model_parameters".into(), json!(declared));
     let mut kind = |o: &mut String, name: &str, l: &dem::ContactLaw, r_star: f64, d: String| {
         // Hertz's stiffness for this pair's R*; any other model as it describes itself.
-        let hertz = l.normal.is_hertzian();
+        let hertz = l.models.normal.is_hertzian();
         let stiffness = if hertz {
             json!({
                 "K_n_N_m1_5": l.kn(r_star),
@@ -124,7 +122,7 @@ fn derive(s: &Scenario) -> crate::Result<(String, serde_json::Value)> {
                 "K_s_over_K_n": l.ks_coef / (1.5 * l.kn_coef),
             })
         } else {
-            json!({"model": l.normal.key(), "k_n_N_m": l.normal.linear_stiffness(), "about": l.normal.describe()})
+            json!({"model": l.models.normal.key(), "k_n_N_m": l.models.normal.linear_stiffness(), "about": l.models.normal.describe()})
         };
         let key = name.split(' ').next().unwrap_or(name).to_string();
         contacts.insert(
@@ -139,7 +137,7 @@ fn derive(s: &Scenario) -> crate::Result<(String, serde_json::Value)> {
                 l.ks_coef / (1.5 * l.kn_coef)
             )
         } else {
-            l.normal.describe()
+            l.models.normal.describe()
         };
         let _ = writeln!(
             o,

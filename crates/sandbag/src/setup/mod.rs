@@ -2,6 +2,7 @@
 //! files of LAMMPS/LIGGGHTS.
 
 pub mod bed;
+pub mod bed_models;
 pub mod cache;
 pub mod calibration;
 pub mod container;

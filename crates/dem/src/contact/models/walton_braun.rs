@@ -142,7 +142,7 @@ mod tests {
         for (e, strain) in [(0.3, 0.005), (0.6, 1e-3), (0.95, 0.02)] {
             let mut cfg =
                 WorldConfig::new(m, ShearForm::Mindlin, 0.0, 0.5, dt, 1e-3, glam::DVec3::ZERO);
-            cfg.normal = Normal::WaltonBraun(WaltonBraun {
+            cfg.models.normal = Normal::WaltonBraun(WaltonBraun {
                 restitution: e,
                 strain,
             });
