@@ -358,15 +358,7 @@ impl ContactLaw {
         damping: impl Into<Damping>,
         friction: f64,
     ) -> Result<Self, DemError> {
-        let models = SubModels::paper(damping);
-        models.damping.check()?;
-        check("friction", friction, friction >= 0.0, "must be >= 0")?;
-        Ok(Self {
-            kn_coef: 4.0 / 3.0 * crate::material::e_star(a, b),
-            ks_coef: 8.0 * crate::material::g_star(a, b, form),
-            friction,
-            models,
-        })
+        Self::of_models(a, b, form, SubModels::paper(damping), friction)
     }
 
     /// The law between materials `a` and `b` (mixed as in `between`) with the sub-models
