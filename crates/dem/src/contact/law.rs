@@ -237,6 +237,19 @@ pub trait NormalModel: Model {
     /// Whether the force is Hertz's, K_n x^{3/2} (the Padé restitution of Brilliantov's
     /// damping holds for it).
     const HERTZIAN: bool = false;
+    /// The model matched to Hertz's force for a head-on impact of a pair of effective radius
+    /// `r_star` and mass `m_star` at `speed`, the materials' E* = `e_star`: how a front end
+    /// sets a model whose stiffness it was not given (`Model::from_params` gave None; LIGGGHTS'
+    /// rule for a linear spring). None for a model that is never set so.
+    fn matched(_e_star: f64, _r_star: f64, _m_star: f64, _speed: f64) -> Option<Self> {
+        None
+    }
+    /// The model for grains whose modulus is `factor` times the one it was set for (a softened
+    /// settling stage): itself where its stiffness comes from the modulus (`Elastic`, as
+    /// Hertz's does); a spring given in N/m scales its stiffness with the modulus.
+    fn softened(&self, _factor: f64) -> Self {
+        *self
+    }
 }
 
 /// How the normal force is damped (and the sticking tangential force with it): what a front

@@ -211,6 +211,23 @@ impl Normal {
         with_normal!(*self, |m| law::NormalModel::linear_stiffness(&m))
     }
 
+    /// The model named `key` matched to Hertz's force at an impact (`NormalModel::matched`);
+    /// None for no such model, or one never set so.
+    pub fn matched(key: &str, e_star: f64, r_star: f64, m_star: f64, speed: f64) -> Option<Self> {
+        normal_type!(key, |T| <T as law::NormalModel>::matched(
+            e_star, r_star, m_star, speed
+        )
+        .map(Normal::from))
+        .flatten()
+    }
+
+    /// The model for grains whose modulus is `factor` times its own (`NormalModel::softened`).
+    pub fn softened(&self, factor: f64) -> Self {
+        with_normal!(*self, |m| Normal::from(law::NormalModel::softened(
+            &m, factor
+        )))
+    }
+
     /// Whether the force is Hertz's K_n x^{3/2} (`NormalModel::HERTZIAN`).
     pub fn is_hertzian(&self) -> bool {
         fn hertzian<N: law::NormalModel>(_: &N) -> bool {

@@ -329,21 +329,15 @@ impl BedSpec {
             * dem::timestep::time_step_unchecked(0.5 * self.d_min, material, self.alpha)?)
     }
 
-    /// The normal model for the grains of `material`: the scenario's, with a Hooke spring
-    /// scaled as the modulus is (a softened stage's E/100 gives k/100), so that its contacts
-    /// last as many of the stage's longer steps as Hertz's do (an unscaled spring at the
-    /// softened stage's 10x step calibrated no damping and blew up the pour).
+    /// The normal model for the grains of `material`: the scenario's, a spring given in N/m
+    /// scaled as the modulus is (`NormalModel::softened`: a softened stage's E/100 gives a
+    /// Hooke k/100), so that its contacts last as many of the stage's longer steps as Hertz's
+    /// do (an unscaled spring at the softened stage's 10x step calibrated no damping and blew
+    /// up the pour).
     pub fn normal_for(&self, material: &Material) -> dem::Normal {
-        match self.models.normal {
-            dem::Normal::Hooke(h) => {
-                let f = material.young / self.material.young;
-                dem::Normal::Hooke(dem::contact::Hooke {
-                    kn: h.kn * f,
-                    kt: h.kt * f,
-                })
-            }
-            n => n,
-        }
+        self.models
+            .normal
+            .softened(material.young / self.material.young)
     }
 
     fn config(&self, material: Material, dt: f64, damping: Damping, friction: f64) -> WorldConfig {
@@ -837,12 +831,13 @@ impl BedSpec {
             })
     }
 
-    /// The rolling resistance the bed is poured with.
+    /// The rolling resistance the bed is poured with: the default rolling model
+    /// (`DEFAULT_ROLLING`) at `deposition_rolling`, else the run's.
     pub fn deposition_law(&self) -> Rolling {
         if self.deposition_rolling > 0.0 {
-            Rolling::Epsd2(dem::contact::Epsd2 {
-                mu_r: self.deposition_rolling,
-            })
+            Rolling::from_params(DEFAULT_ROLLING, &[self.deposition_rolling])
+                .and_then(Result::ok)
+                .unwrap_or(self.models.rolling)
         } else {
             self.models.rolling
         }

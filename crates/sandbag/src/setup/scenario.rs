@@ -1094,23 +1094,27 @@ impl Scenario {
                 "must be a finite number >= 0 (N/m; 0: matched to Hertz at the impact speed)",
             );
         }
-        if self.material.normal_model == dem::contact::Hooke::KEY {
-            // The time step is Hertz's (eq. 6); a stiffer spring than the step resolves would
-            // blow up. Its contact of the lightest pair must last 10 steps or more.
-            if let dem::Normal::Hooke(h) = self.normal() {
-                let m = self.material();
-                let (_, m_min) = dem::restitution::pair_effective(&m, self.particles.diameter_min);
-                let dt = self.bed_spec().dt().unwrap_or(f64::NAN);
-                let k_max = m_min * (std::f64::consts::PI / (10.0 * dt)).powi(2);
-                if h.kn.is_nan() || k_max.is_nan() || h.kn > k_max {
-                    return bad(
-                        "material.hooke_stiffness",
-                        h.kn,
-                        &format!(
-                            "gives contacts shorter than 10 time steps: at most {k_max:.4e} N/m at dt = {dt:.4e} s"
-                        ),
-                    );
-                }
+        // The time step is Hertz's (eq. 6); a linear spring stiffer than the step resolves
+        // would blow up. Its contact of the lightest pair must last 10 steps or more. The
+        // error names the model's first declared parameter (its stiffness), where it has one.
+        if let Some(kn) = self.normal().linear_stiffness() {
+            let m = self.material();
+            let (_, m_min) = dem::restitution::pair_effective(&m, self.particles.diameter_min);
+            let dt = self.bed_spec().dt().unwrap_or(f64::NAN);
+            let k_max = m_min * (std::f64::consts::PI / (10.0 * dt)).powi(2);
+            if kn.is_nan() || k_max.is_nan() || kn > k_max {
+                let key = model_params("normal", &self.material.normal_model)
+                    .first()
+                    .map_or("material.normal_model".to_string(), |p| {
+                        format!("material.{}", p.name)
+                    });
+                return bad(
+                    &key,
+                    kn,
+                    &format!(
+                        "gives contacts shorter than 10 time steps: at most {k_max:.4e} N/m at dt = {dt:.4e} s"
+                    ),
+                );
             }
         }
         let kc = self.material.cohesion_energy_density;
@@ -1559,36 +1563,25 @@ impl Scenario {
     /// The normal model of every contact.
     pub fn normal(&self) -> dem::Normal {
         let key = self.material.normal_model.as_str();
-        if key != dem::contact::Hooke::KEY {
-            // A model set by its declared parameters alone (Hertz: by none); one the
-            // validation refuses as unknown gives the paper's.
-            let v = crate::setup::models::values_of(
-                dem::Normal::params(key).unwrap_or(&[]),
-                &self.model_values("normal", key),
-            );
-            return dem::Normal::from_params(key, &v)
-                .and_then(Result::ok)
-                .unwrap_or_default();
-        }
-        // Hooke's k_n: the scenario's, else LIGGGHTS' rule from the grains and the impact.
-        let k = self.material.hooke_stiffness;
-        let h = if k > 0.0 {
-            dem::contact::Hooke {
-                kn: k,
-                kt: 2.0 / 7.0 * k,
+        let v = crate::setup::models::values_of(
+            dem::Normal::params(key).unwrap_or(&[]),
+            &self.model_values("normal", key),
+        );
+        match dem::Normal::from_params(key, &v) {
+            Some(Ok(n)) => n,
+            // One the validation refuses (an unknown key, a bad value) gives the paper's.
+            Some(Err(_)) => dem::Normal::default(),
+            // A model not given its stiffness (Hooke's k_n = 0): matched to Hertz for the
+            // mean grain pair at the impact speed, LIGGGHTS' rule.
+            None => {
+                let m = self.material();
+                let d = 0.5 * (self.particles.diameter_min + self.particles.diameter_max);
+                let (r_star, m_star) = dem::restitution::pair_effective(&m, d);
+                let e_star = dem::material::e_star(&m, &m);
+                dem::Normal::matched(key, e_star, r_star, m_star, self.impact_speed())
+                    .unwrap_or_default()
             }
-        } else {
-            let m = self.material();
-            let d = 0.5 * (self.particles.diameter_min + self.particles.diameter_max);
-            let (r_star, m_star) = dem::restitution::pair_effective(&m, d);
-            dem::contact::Hooke::matching_hertz(
-                dem::material::e_star(&m, &m),
-                r_star,
-                m_star,
-                self.impact_speed(),
-            )
-        };
-        dem::Normal::Hooke(h)
+        }
     }
 
     /// The model keys known to the engine, each parameter set read by the selected model and
@@ -1683,12 +1676,24 @@ impl Scenario {
     /// scenario sets (`material.<name>`).
     pub fn model_values(&self, kind: &str, key: &str) -> std::collections::BTreeMap<String, f64> {
         let declared = model_params(kind, key);
-        self.material
+        let mut values: std::collections::BTreeMap<String, f64> = self
+            .material
             .models
             .iter()
             .filter(|(name, _)| declared.iter().any(|p| p.name == name.as_str()))
             .map(|(n, v)| (n.clone(), *v))
-            .collect()
+            .collect();
+        // A declared parameter that is one of the material table's own keys (written always,
+        // as `material.rolling_friction` and `material.hooke_stiffness` were before the models
+        // declared theirs) takes that key's value.
+        if let Ok(toml::Value::Table(own)) = toml::Value::try_from(&self.material) {
+            for p in declared {
+                if let Some(v) = own.get(p.name).and_then(toml::Value::as_float) {
+                    values.insert(p.name.to_string(), v);
+                }
+            }
+        }
+        values
     }
 
     /// The cohesion of every contact.

@@ -2,7 +2,7 @@
 //! F = k_n x, a tangential spring of constant stiffness k_t.
 
 use crate::contact::lanes::Real;
-use crate::contact::law::{Elastic, Model, NormalModel, Touch};
+use crate::contact::law::{Elastic, Model, NormalModel, Param, Touch};
 use crate::error::{DemError, positive};
 
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -20,6 +20,13 @@ impl Hooke {
     pub fn matching_hertz(e_star: f64, r_star: f64, m_star: f64, speed: f64) -> Self {
         let s = r_star.sqrt() * e_star;
         let kn = 16.0 / 15.0 * s * (15.0 * m_star * speed * speed / (16.0 * s)).powf(0.2);
+        Self::of_kn(kn)
+    }
+}
+
+impl Hooke {
+    /// k_t = 2/7 k_n.
+    fn of_kn(kn: f64) -> Self {
         Self {
             kn,
             kt: 2.0 / 7.0 * kn,
@@ -31,6 +38,28 @@ impl Model for Hooke {
     const KEY: &'static str = "hooke";
     const ABOUT: &'static str =
         "linear spring-dashpot (LIGGGHTS model hooke): F = k_n x, tangential k_t";
+    const PARAMS: &'static [Param] = &[Param {
+        name: "hooke_stiffness",
+        unit: "N/m",
+        about: "k_n of the Hooke model (k_t = 2/7 k_n); 0: matched to Hertz at the impact speed",
+        default: 0.0,
+        min: 0.0,
+        max: f64::MAX,
+        expected: "must be a finite number >= 0 (N/m; 0: matched to Hertz at the impact speed)",
+    }];
+    /// k_n given; 0 leaves it to the front end to match it to Hertz (`NormalModel::matched`).
+    fn from_params(values: &[f64]) -> Option<Result<Self, DemError>> {
+        let kn = values.first().copied().unwrap_or(0.0);
+        if kn == 0.0 {
+            return None;
+        }
+        Some(
+            Self::PARAMS[0]
+                .check(kn)
+                .map(Self::of_kn)
+                .and_then(|h| h.check().map(|()| h)),
+        )
+    }
     fn check(&self) -> Result<(), DemError> {
         positive("Hooke normal stiffness", self.kn)?;
         positive("Hooke tangential stiffness", self.kt)?;
@@ -71,5 +100,14 @@ impl NormalModel for Hooke {
     }
     fn energy(&self, _: &Elastic, _: f64, delta: f64) -> f64 {
         0.5 * self.kn * delta * delta
+    }
+    fn matched(e_star: f64, r_star: f64, m_star: f64, speed: f64) -> Option<Self> {
+        Some(Self::matching_hertz(e_star, r_star, m_star, speed))
+    }
+    fn softened(&self, factor: f64) -> Self {
+        Self {
+            kn: self.kn * factor,
+            kt: self.kt * factor,
+        }
     }
 }
