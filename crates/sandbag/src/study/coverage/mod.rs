@@ -29,7 +29,7 @@ mod laws;
 
 /// The built-in pool: the sensitivity study of 2026-12-16 (90 cases of 3 realisations at
 /// 0.8, 2, 3, 5 and 8 cm), as `tools/residual_pool.py` writes it, then the `law_*` lines of
-/// the impact-laws study of 2026-12-25 (39 drops, 13 cases of 3 realisations:
+/// the impact-laws study of 2026-12-25 (51 drops, 17 cases of 3 realisations:
 /// `tools/residual_pool.py --laws`).
 const BUILTIN_POOL: &str = include_str!("../../../data/coverage-pool.csv");
 
