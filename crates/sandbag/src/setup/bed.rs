@@ -451,14 +451,15 @@ impl BedSpec {
     fn calibration_keys(&self, e: DemError) -> DemError {
         match e {
             DemError::Calibration(why) => {
-                let cohesion = match self.models.cohesion {
-                    dem::Cohesion::Sjkr(c) => {
-                        format!(
-                            ", material.cohesion_energy_density = {:?} J/m^3",
-                            c.energy_density
-                        )
-                    }
-                    _ => String::new(),
+                let c = self.models.cohesion;
+                let cohesion = if c == dem::Cohesion::default() {
+                    String::new()
+                } else {
+                    let keys: Vec<String> = (dem::Cohesion::params(c.key()).unwrap_or(&[]))
+                        .iter()
+                        .map(|p| format!("material.{}", p.name))
+                        .collect();
+                    format!(", {} ({})", keys.join(", "), c.describe())
                 };
                 DemError::Calibration(format!(
                     "material.restitution = {:?} at material.calibration_speed = {:?} m/s: {why}; the pair was of the mean grain, {:.4e} m (particles.diameter_min and _max), of material.young = {:?} Pa, at run.alpha = {:?}{cohesion}: any of these can be the cause",

@@ -4,8 +4,8 @@
 //! documents them): sandbag keeps no list of models of its own.
 
 /// The engine's kinds of sub-model with their scenario key (`material.<kind>_model`; the
-/// cohesion has none: `material.cohesion_energy_density` > 0 selects SJKR), their models'
-/// keys, and the parameters the model named `key` declares.
+/// cohesion has none: the model whose declared parameter is set, `Scenario::cohesion`), their
+/// models' keys, and the parameters the model named `key` declares.
 pub const MODEL_KINDS: [&str; 4] = ["normal", "damping", "rolling", "cohesion"];
 
 /// The keys of the `kind` models (`MODEL_KINDS`).

@@ -1698,12 +1698,20 @@ impl Scenario {
 
     /// The cohesion of every contact.
     pub fn cohesion(&self) -> dem::Cohesion {
-        let k = self.material.cohesion_energy_density;
-        if k > 0.0 {
-            dem::Cohesion::Sjkr(dem::contact::Sjkr { energy_density: k })
-        } else {
-            dem::Cohesion::default()
-        }
+        // The cohesion has no `material.cohesion_model`: the model is the one whose declared
+        // parameter the scenario sets (`material.cohesion_energy_density` > 0: SJKR), none
+        // while none is set.
+        dem::Cohesion::KEYS
+            .iter()
+            .filter(|key| !model_params("cohesion", key).is_empty())
+            .find_map(|key| {
+                let v = crate::setup::models::values_of(
+                    model_params("cohesion", key),
+                    &self.model_values("cohesion", key),
+                );
+                dem::Cohesion::from_params(key, &v).and_then(Result::ok)
+            })
+            .unwrap_or_default()
     }
 
     /// The rolling resistance of every contact.

@@ -6,7 +6,7 @@
 //! and the rolling cap read the repulsive part alone.
 
 use crate::contact::lanes::Real;
-use crate::contact::law::{CohesionModel, Model, Touch};
+use crate::contact::law::{CohesionModel, Model, Param, Touch};
 use crate::error::{DemError, positive};
 
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -36,6 +36,26 @@ impl Model for Sjkr {
     const KEY: &'static str = "sjkr";
     const ABOUT: &'static str =
         "simplified JKR (LIGGGHTS cohesion sjkr): F_c = k_c pi a^2, a^2 = 2 R* x, while touching";
+    const PARAMS: &'static [Param] = &[Param {
+        name: "cohesion_energy_density",
+        unit: "J/m^3",
+        about: "SJKR cohesion k_c of every contact; 0: none (the paper)",
+        default: 0.0,
+        min: 0.0,
+        max: 1e9,
+        expected: "must lie in [0, 1e9] J/m^3 (0: no cohesion)",
+    }];
+    /// k_c > 0 selects it; 0 is no cohesion (None: the front end's default, `NoCohesion`).
+    fn from_params(values: &[f64]) -> Option<Result<Self, DemError>> {
+        let k = values.first().copied().unwrap_or(0.0);
+        if k == 0.0 {
+            return None;
+        }
+        Some(Self::PARAMS[0].check(k).and_then(|energy_density| {
+            let c = Self { energy_density };
+            c.check().map(|()| c)
+        }))
+    }
     fn check(&self) -> Result<(), DemError> {
         positive("cohesion energy density", self.energy_density)?;
         Ok(())
