@@ -63,10 +63,6 @@ fn is_default_damping(k: &str) -> bool {
     k == DEFAULT_DAMPING
 }
 
-fn is_default<T: Default + PartialEq>(x: &T) -> bool {
-    *x == T::default()
-}
-
 /// The models as a bed's spec writes them (flattened into it): the keys and the order of
 /// before, so that the JSON, and with it the cache key, is the same.
 #[derive(Serialize, Deserialize)]
@@ -78,11 +74,11 @@ struct Written {
     damping_model: String,
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     damping_params: BTreeMap<String, f64>,
-    #[serde(default, skip_serializing_if = "is_default")]
+    #[serde(default, skip_serializing_if = "crate::setup::bed::is_default")]
     rolling: Rolling,
-    #[serde(default, skip_serializing_if = "is_default")]
+    #[serde(default, skip_serializing_if = "crate::setup::bed::is_default")]
     normal: Normal,
-    #[serde(default, skip_serializing_if = "is_default")]
+    #[serde(default, skip_serializing_if = "crate::setup::bed::is_default")]
     cohesion: Cohesion,
 }
 
