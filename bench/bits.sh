@@ -2,7 +2,8 @@
 # The five reference drops (bare plate, a 6 mm bed with the paper's law, with rolling + Tsuji, with
 # Hooke, a steel projectile) with two binaries, 1 and 2 threads, both kernels: one line per run
 # with its timeseries.csv's SHA-1 and whether it is the first run's. Each binary and kernel
-# prepares its own beds (a cache each under OUT). About 10 s on a 2-core machine.
+# prepares its own beds (a cache each under OUT). About 10 s on a 2-core machine; MODELS=1 adds
+# five cases, one for each other model (Walton & Braun, viscous, SJKR, constant torque, Hooke+Tsuji).
 set -u
 OLD=${1:?usage: bench/bits.sh OLD_BINARY NEW_BINARY [OUT]}; NEW=${2:?usage}; OUT=${3:-/tmp/bits}
 mkdir -p "$OUT"
@@ -14,6 +15,16 @@ declare -A CASES=(
  [steel]="--set bed.thickness=0 --set projectile.young=2.0e11 --set projectile.poisson=0.3"
  [small-hooke]="$SMALL --set material.normal_model=hooke"
 )
+# MODELS=1: also every other model once (each kernel form and the models that share one).
+if [ "${MODELS:-0}" = 1 ]; then
+  CASES+=(
+   [small-walton-braun]="$SMALL --set material.normal_model=walton-braun"
+   [small-viscous]="$SMALL --set material.damping_model=viscous"
+   [small-sjkr]="$SMALL --set material.cohesion_energy_density=2e5"
+   [small-constant-torque]="$SMALL --set material.rolling_model=constant-torque --set material.rolling_friction=0.05"
+   [small-hooke-tsuji]="$SMALL --set material.normal_model=hooke --set material.damping_model=tsuji"
+  )
+fi
 for c in "${!CASES[@]}"; do
   ref=""
   for bin in OLD NEW; do for th in 1 2; do for k in portable auto; do

@@ -1,6 +1,7 @@
 //! The contact law, written once, generic over the number type (`lanes::Real`: one contact,
-//! eight, sixteen) and over its sub-models (static dispatch: each combination is compiled on
-//! its own, the default one to the code the paper's law alone gave). `evaluate` composes them:
+//! eight, sixteen) and over its sub-models' kernels (static dispatch: each combination of the
+//! kernels the models name is compiled on its own, the default one to the code the paper's law
+//! alone gave, save the zero terms of the kernels it shares). `evaluate` composes them:
 //!
 //! - normal (`NormalModel`): the elastic force as a stiffness times the overlap (Hertz,
 //!   K_n x^{1/2}; Hooke, k_n), the tangential spring's stiffness, the dashpot for a restitution;
@@ -178,48 +179,20 @@ pub enum Set<'a> {
 }
 
 /// The elastic normal force, written F = k(x) x with k the secant stiffness (Hertz:
-/// K_n x^{1/2}), and what follows from it.
+/// K_n x^{1/2}), and what follows from it: what a front end sets and reads of the model. What
+/// the kernels compute is its `Kernel`.
 pub trait NormalModel: Model {
-    /// Whether two spheres whose centres are `d2`^{1/2} apart, radii summing to `sum`, are in
-    /// contact: by default when they overlap. A model whose contact outlasts the overlap (a
-    /// JKR neck) widens it here; both pair kernels' first pass call it.
-    #[inline(always)]
-    fn touches<R: Real>(d2: R, sum: R) -> R::Mask {
-        (sum * sum).gt(d2)
-    }
-    /// k(x) from `sd` = x^{1/2}.
-    fn stiffness<R: Real>(&self, e: &Elastic, t: &Touch<R>, sd: R) -> R;
-    /// The tangential spring's stiffness k_t(x).
-    fn tangential_stiffness<R: Real>(&self, e: &Elastic, t: &Touch<R>, sd: R) -> R;
-    /// The normal dashpot coefficient that gives restitution e (`beta` = |ln e| /
-    /// sqrt(ln^2 e + pi^2)) at every speed (read by the Tsuji damping, where `DASHPOT`).
-    fn restitution_dashpot<R: Real>(&self, _e: &Elastic, _t: &Touch<R>, _sd: R, _beta: f64) -> R {
-        R::splat(0.0)
-    }
-    /// The tangential dashpot of a sticking contact, from its stiffness `kt` (where `DASHPOT`).
-    fn tangential_dashpot<R: Real>(&self, _kt: R, _t: &Touch<R>, _beta: f64) -> R {
-        R::splat(0.0)
-    }
+    /// The force as the kernels compute it: `Self` for a model of its own form, or a form it
+    /// shares with others (Hertz's and a linear spring's, `RootSpring`), so that the kernels
+    /// are compiled once per form, not once per model (`dispatch!`).
+    type Kernel: NormalKernel + Of<super::Normal> + 'static;
+    fn kernel(&self) -> Self::Kernel;
     /// The elastic energy stored at overlap `delta` (J).
     fn energy(&self, e: &Elastic, sqrt_r_star: f64, delta: f64) -> f64;
-    /// Whether the model keeps a history of its own per contact (`Springs::model`, zero when
-    /// the contact begins): then `stiffness_kept`, `energy_kept` and `hysteresis` read it.
-    const HISTORY: bool = false;
-    /// k(x) with the contact's history `h`, updated (an elastic-plastic spring's largest
-    /// overlap); the law calls this, which is `stiffness` for a model without history.
-    #[inline(always)]
-    fn stiffness_kept<R: Real>(&self, e: &Elastic, t: &Touch<R>, sd: R, _h: &mut V3<R>) -> R {
-        self.stiffness(e, t, sd)
-    }
-    /// The elastic energy stored at overlap `delta` with history `h` (J).
+    /// The elastic energy stored at overlap `delta` with the contact's history `h` (J; where
+    /// `NormalKernel::HISTORY`).
     fn energy_kept(&self, e: &Elastic, sqrt_r_star: f64, delta: f64, _h: glam::DVec3) -> f64 {
         self.energy(e, sqrt_r_star, delta)
-    }
-    /// The energy the step's change of history from `before` to `after` took out of the
-    /// motion (J; an elastic-plastic spring's plastic work), counted with the damping's.
-    #[inline(always)]
-    fn hysteresis<R: Real>(&self, _e: &Elastic, _t: &Touch<R>, _before: V3<R>, _after: V3<R>) -> R {
-        R::splat(0.0)
     }
     /// The rebound of two bodies meeting head-on with this force and no damping, where it is
     /// a closed form the same at every speed (1 for an elastic force; an elastic-plastic
@@ -227,8 +200,9 @@ pub trait NormalModel: Model {
     fn undamped_restitution(&self) -> Option<f64> {
         Some(1.0)
     }
-    /// Whether `restitution_dashpot` and `tangential_dashpot` are defined (a damping that
-    /// reads them, Tsuji's, combines only with a model that has them: `DampingModel::fits`).
+    /// Whether its kernel's `restitution_dashpot` and `tangential_dashpot` are defined (a
+    /// damping that reads them, Tsuji's, combines only with a model that has them:
+    /// `DampingModel::fits`).
     const DASHPOT: bool = false;
     /// The stiffness of a linear spring (its oscillator's closed-form restitution), if it is one.
     fn linear_stiffness(&self) -> Option<f64> {
@@ -249,6 +223,113 @@ pub trait NormalModel: Model {
     /// Hertz's does); a spring given in N/m scales its stiffness with the modulus.
     fn softened(&self, _factor: f64) -> Self {
         *self
+    }
+}
+
+/// A normal force as the kernels compute it (`NormalModel::Kernel`).
+pub trait NormalKernel: Copy {
+    /// Whether two spheres whose centres are `d2`^{1/2} apart, radii summing to `sum`, are in
+    /// contact: by default when they overlap. A model whose contact outlasts the overlap (a
+    /// JKR neck) widens it here; both pair kernels' first pass call it.
+    #[inline(always)]
+    fn touches<R: Real>(d2: R, sum: R) -> R::Mask {
+        (sum * sum).gt(d2)
+    }
+    /// k(x) from `sd` = x^{1/2}.
+    fn stiffness<R: Real>(&self, e: &Elastic, t: &Touch<R>, sd: R) -> R;
+    /// The tangential spring's stiffness k_t(x).
+    fn tangential_stiffness<R: Real>(&self, e: &Elastic, t: &Touch<R>, sd: R) -> R;
+    /// The normal dashpot coefficient that gives restitution e (`beta` = |ln e| /
+    /// sqrt(ln^2 e + pi^2)) at every speed (read by the Tsuji damping, where the model's
+    /// `NormalModel::DASHPOT`).
+    fn restitution_dashpot<R: Real>(&self, _e: &Elastic, _t: &Touch<R>, _sd: R, _beta: f64) -> R {
+        R::splat(0.0)
+    }
+    /// The tangential dashpot of a sticking contact, from its stiffness `kt` (where `DASHPOT`).
+    fn tangential_dashpot<R: Real>(&self, _kt: R, _t: &Touch<R>, _beta: f64) -> R {
+        R::splat(0.0)
+    }
+    /// Whether the model keeps a history of its own per contact (`Springs::model`, zero when
+    /// the contact begins): then `stiffness_kept`, `NormalModel::energy_kept` and
+    /// `hysteresis` read it. It shapes the kernels' data (the contact's slot).
+    const HISTORY: bool = false;
+    /// k(x) with the contact's history `h`, updated (an elastic-plastic spring's largest
+    /// overlap); the law calls this, which is `stiffness` for a model without history.
+    #[inline(always)]
+    fn stiffness_kept<R: Real>(&self, e: &Elastic, t: &Touch<R>, sd: R, _h: &mut V3<R>) -> R {
+        self.stiffness(e, t, sd)
+    }
+    /// The energy the step's change of history from `before` to `after` took out of the
+    /// motion (J; an elastic-plastic spring's plastic work), counted with the damping's.
+    #[inline(always)]
+    fn hysteresis<R: Real>(&self, _e: &Elastic, _t: &Touch<R>, _before: V3<R>, _after: V3<R>) -> R {
+        R::splat(0.0)
+    }
+}
+
+/// Hertz's and a linear spring's one kernel: k(x) = w K_n x^{1/2} + k_n, k_t(x) = w K_s x^{1/2}
+/// + k_t, with K_n, K_s the materials' (`Elastic` times sqrt(R*)). Hertz is w = 1, k_n = k_t = 0,
+/// to the bit (y + 0 = y for the y > 0 of a touching pair); a linear spring is w = 0 and its
+/// k_n, k_t, to the bit (0 + k = k). The dashpots (Tsuji's) are each model's own, chosen by w.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RootSpring {
+    /// The weight of Hertz's K_n x^{1/2}: 1 or 0.
+    pub w: f64,
+    /// The constant normal stiffness (N/m).
+    pub kn: f64,
+    /// The constant tangential stiffness (N/m).
+    pub kt: f64,
+}
+
+impl RootSpring {
+    pub const HERTZ: RootSpring = RootSpring {
+        w: 1.0,
+        kn: 0.0,
+        kt: 0.0,
+    };
+}
+
+impl NormalKernel for RootSpring {
+    #[inline(always)]
+    fn stiffness<R: Real>(&self, e: &Elastic, t: &Touch<R>, sd: R) -> R {
+        R::splat(e.kn * self.w) * t.sqrt_r_star * sd + R::splat(self.kn)
+    }
+    #[inline(always)]
+    fn tangential_stiffness<R: Real>(&self, e: &Elastic, t: &Touch<R>, sd: R) -> R {
+        R::splat(e.ks * self.w) * t.sqrt_r_star * sd + R::splat(self.kt)
+    }
+    /// Hertz: Tsuji et al. (1992) with the coefficients of LIGGGHTS `model hertz`, gamma_n =
+    /// sqrt(5) |beta| sqrt(K_n m*) x^{1/4}, which keeps e the same at every speed. A linear
+    /// spring: LIGGGHTS' gamma_n = 2 |beta| sqrt(k_n m*), damping ratio |beta| (sandbag's
+    /// contact never pulls, so its rebound is Schwager & Pöschel's for that ratio:
+    /// `Tsuji::restitution`). Branched per group on the law's constant w, not selected: only the
+    /// Tsuji damping calls it.
+    #[inline(always)]
+    fn restitution_dashpot<R: Real>(&self, e: &Elastic, t: &Touch<R>, sd: R, beta: f64) -> R {
+        if self.w != 0.0 {
+            R::splat(5f64.sqrt() * beta)
+                * (R::splat(e.kn) * t.sqrt_r_star * t.m_star).sqrt()
+                * sd.sqrt()
+        } else {
+            R::splat(2.0 * beta * self.kn.sqrt()) * t.m_star.sqrt()
+        }
+    }
+    /// Hertz: gamma_t = 2 sqrt(5/6) |beta| sqrt(K_s x^{1/2} m*) (LIGGGHTS `tangential
+    /// history`); a linear spring: 2 |beta| sqrt(k_t m*).
+    #[inline(always)]
+    fn tangential_dashpot<R: Real>(&self, ks_sd: R, t: &Touch<R>, beta: f64) -> R {
+        if self.w != 0.0 {
+            R::splat(2.0 * (5.0f64 / 6.0).sqrt() * beta) * (ks_sd * t.m_star).sqrt()
+        } else {
+            R::splat(2.0 * beta * self.kt.sqrt()) * t.m_star.sqrt()
+        }
+    }
+}
+
+impl Of<super::Normal> for RootSpring {
+    #[inline(always)]
+    fn of(k: &super::Normal) -> Option<Self> {
+        k.kernel_as::<Self>()
     }
 }
 
@@ -295,7 +376,7 @@ pub trait DampingKernel: Copy {
     /// F_n before the clamp at zero, from the normal model's stiffness `k` at x (`sd` = x^{1/2})
     /// and the normal rate `vn`.
     #[allow(clippy::too_many_arguments)]
-    fn normal<R: Real, N: NormalModel>(
+    fn normal<R: Real, N: NormalKernel>(
         &self,
         n: &N,
         e: &Elastic,
@@ -305,7 +386,7 @@ pub trait DampingKernel: Copy {
         vn: R,
     ) -> R;
     /// The tangential force of a sticking contact, from the spring's alone.
-    fn sticking<R: Real, N: NormalModel>(
+    fn sticking<R: Real, N: NormalKernel>(
         &self,
         _n: &N,
         ft: V3<R>,
@@ -331,7 +412,7 @@ pub struct LinearDashpot {
 impl DampingKernel for LinearDashpot {
     const NEEDS_MASS: bool = false;
     #[inline(always)]
-    fn normal<R: Real, N: NormalModel>(
+    fn normal<R: Real, N: NormalKernel>(
         &self,
         _: &N,
         _: &Elastic,
@@ -369,14 +450,45 @@ pub trait RollingModel: Model {
     }
 }
 
-/// An attraction of touching bodies, subtracted from the (clamped) normal force.
+/// An attraction of touching bodies, subtracted from the (clamped) normal force: what a front
+/// end sets and reads of the model. What the kernels compute is its `Kernel`.
 pub trait CohesionModel: Model {
-    /// Whether it pulls at all (else nothing is computed).
-    const ACTIVE: bool;
-    /// The attraction's size (N, >= 0).
-    fn pull<R: Real>(&self, t: &Touch<R>) -> R;
+    /// The attraction as the kernels compute it: a form models share (`LinearPull`: no
+    /// cohesion is its zero), so that the kernels are compiled once per form (`dispatch!`).
+    type Kernel: CohesionKernel + Of<super::Cohesion> + 'static;
+    fn kernel(&self) -> Self::Kernel;
     /// Its potential energy at overlap `delta` (J, <= 0).
     fn energy(&self, sqrt_r_star: f64, delta: f64) -> f64;
+}
+
+/// An attraction as the kernels compute it (`CohesionModel::Kernel`).
+pub trait CohesionKernel: Copy {
+    /// The attraction's size (N, >= 0).
+    fn pull<R: Real>(&self, t: &Touch<R>) -> R;
+}
+
+/// An attraction c R* x while touching (SJKR's, c = 2 pi k_c; no cohesion is c = 0, to the bit:
+/// F_n - 0 = F_n for the F_n >= 0 of the clamped force). Computed for every contact, the
+/// paper's included: four operations a group, where a kernel of its own for no cohesion would
+/// double the compiled kernels.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinearPull {
+    /// c (J/m^3).
+    pub c: f64,
+}
+
+impl CohesionKernel for LinearPull {
+    #[inline(always)]
+    fn pull<R: Real>(&self, t: &Touch<R>) -> R {
+        R::splat(self.c) * (t.sqrt_r_star * t.sqrt_r_star) * t.delta
+    }
+}
+
+impl Of<super::Cohesion> for LinearPull {
+    #[inline(always)]
+    fn of(k: &super::Cohesion) -> Option<Self> {
+        k.kernel_as::<Self>()
+    }
 }
 
 /// The law's constants with its sub-models as types (`ContactLaw` is the runtime form).
@@ -399,7 +511,7 @@ pub trait TypedLaw: Copy {
     const MODEL_HISTORY: bool;
     /// This law's sub-model types with the parameters of `law`, if its models are of them.
     fn of(law: &super::ContactLaw) -> Option<Self>;
-    /// Whether a pair is in contact (`NormalModel::touches`).
+    /// Whether a pair is in contact (`NormalKernel::touches`).
     fn touches<R: Real>(d2: R, sum: R) -> R::Mask;
     /// One contact, or one group of lanes (see `evaluate`).
     fn evaluate<R: Real>(&self, t: &Touch<R>, s: &mut Springs<R>, dt: R) -> Exerted<R>;
@@ -420,10 +532,10 @@ pub trait Of<K>: Sized {
 
 impl<N, D, Ro, Co> TypedLaw for Coefs<N, D, Ro, Co>
 where
-    N: NormalModel + Of<super::Normal>,
+    N: NormalKernel + Of<super::Normal>,
     D: DampingKernel + Of<super::Damping>,
     Ro: RollingModel + Of<super::Rolling>,
-    Co: CohesionModel + Of<super::Cohesion>,
+    Co: CohesionKernel + Of<super::Cohesion>,
 {
     const NEEDS_MASS: bool = D::NEEDS_MASS;
     const ROLLING: bool = Ro::ACTIVE;
@@ -469,7 +581,13 @@ where
 /// incremented by this step's tangential slip (`dt`: 0 evaluates without slip), and truncated
 /// when the contact slides so that it holds exactly mu F_n.
 #[inline(always)]
-pub fn evaluate<R: Real, N: NormalModel, D: DampingKernel, Ro: RollingModel, Co: CohesionModel>(
+pub fn evaluate<
+    R: Real,
+    N: NormalKernel,
+    D: DampingKernel,
+    Ro: RollingModel,
+    Co: CohesionKernel,
+>(
     c: &Coefs<N, D, Ro, Co>,
     t: &Touch<R>,
     s: &mut Springs<R>,
@@ -484,10 +602,10 @@ pub fn evaluate<R: Real, N: NormalModel, D: DampingKernel, Ro: RollingModel, Co:
 #[inline(always)]
 fn evaluate_with<
     R: Real,
-    N: NormalModel,
+    N: NormalKernel,
     D: DampingKernel,
     Ro: RollingModel,
-    Co: CohesionModel,
+    Co: CohesionKernel,
     const LOSSES: bool,
 >(
     c: &Coefs<N, D, Ro, Co>,
@@ -554,11 +672,7 @@ fn evaluate_with<
     if LOSSES && Ro::ACTIVE {
         losses.rolling = -(roll.dot(t.w_rel) * dt);
     }
-    let normal = if Co::ACTIVE {
-        fn_ - m.cohesion.pull(t)
-    } else {
-        fn_
-    };
+    let normal = fn_ - m.cohesion.pull(t);
     let e = Exerted {
         force: ft.sub(n.scale(normal)),
         lever: n.cross(ft),

@@ -174,7 +174,7 @@ mod sub_models;
 use crate::error::{DemError, check};
 use crate::material::{Material, ShearForm};
 use glam::DVec3;
-pub use law::{Elastic, Exerted, Losses, Of, Springs, Touch, TypedLaw};
+pub use law::{Elastic, Exerted, LinearPull, Losses, Of, RootSpring, Springs, Touch, TypedLaw};
 pub use law::{Param, Set, Setting};
 pub use models::*;
 pub use models::{Cohesion, Damping, Normal, Rolling};
@@ -193,12 +193,20 @@ impl Default for Normal {
 }
 
 impl Normal {
-    /// Whether a contact keeps this model's own history (`NormalModel::HISTORY`).
+    /// Whether a contact keeps this model's own history (`NormalKernel::HISTORY`).
     pub fn has_history(&self) -> bool {
         fn history<M: law::NormalModel>(_: &M) -> bool {
-            M::HISTORY
+            <M::Kernel as law::NormalKernel>::HISTORY
         }
         with_normal!(*self, |m| history(&m))
+    }
+
+    /// Its kernel as type `K`, if that is its kernel's type (`law::Of` for kernel types).
+    pub fn kernel_as<K: law::NormalKernel + 'static>(&self) -> Option<K> {
+        with_normal!(*self, |m| {
+            let k = law::NormalModel::kernel(&m);
+            (&k as &dyn std::any::Any).downcast_ref::<K>().copied()
+        })
     }
 
     /// Its rebound with no damping, where a closed form (`NormalModel::undamped_restitution`).
@@ -246,6 +254,16 @@ impl Default for Rolling {
 impl Default for Cohesion {
     fn default() -> Self {
         Cohesion::None(NoCohesion)
+    }
+}
+
+impl Cohesion {
+    /// Its kernel as type `K`, if that is its kernel's type (`law::Of` for kernel types).
+    pub fn kernel_as<K: law::CohesionKernel + 'static>(&self) -> Option<K> {
+        with_cohesion!(*self, |m| {
+            let k = law::CohesionModel::kernel(&m);
+            (&k as &dyn std::any::Any).downcast_ref::<K>().copied()
+        })
     }
 }
 
@@ -524,7 +542,7 @@ impl ContactLaw {
         };
         let (e_n, kt) = with_normal!(self.models.normal, |m| (
             law::NormalModel::energy_kept(&m, &el, sqrt_r_star, delta, rolling),
-            law::NormalModel::tangential_stiffness(&m, &el, &t, sd)
+            law::NormalKernel::tangential_stiffness(&law::NormalModel::kernel(&m), &el, &t, sd)
         ));
         let r_star = sqrt_r_star * sqrt_r_star;
         Stored {
@@ -586,13 +604,16 @@ macro_rules! dispatch {
         use $crate::contact::TypedLaw as _;
         let l = $law;
         let (elastic, friction) = (l.elastic(), l.friction);
-        $crate::contact::with_normal!(l.models.normal, |normal| {
-            // The damping by its kernel (`DampingModel::Kernel`): models that share one, as
-            // the linear dashpots do, share the compiled copies.
+        // Each model by its kernel (`NormalModel::Kernel`, `DampingModel::Kernel`,
+        // `CohesionModel::Kernel`): models that share one, as Hertz and Hooke, the linear
+        // dashpots, and SJKR and no cohesion do, share the compiled copies.
+        $crate::contact::with_normal!(l.models.normal, |model| {
+            let normal = $crate::contact::law::NormalModel::kernel(&model);
             $crate::contact::with_damping!(l.models.damping, |model| {
                 let damping = $crate::contact::law::DampingModel::kernel(&model);
                 $crate::contact::with_rolling!(l.models.rolling, |rolling| {
-                    $crate::contact::with_cohesion!(l.models.cohesion, |cohesion| {
+                    $crate::contact::with_cohesion!(l.models.cohesion, |model| {
+                        let cohesion = $crate::contact::law::CohesionModel::kernel(&model);
                         let $c = $crate::contact::law::Coefs {
                             elastic,
                             friction,

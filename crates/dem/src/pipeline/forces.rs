@@ -318,7 +318,8 @@ pub(crate) fn torque_on_b(law: &ContactLaw, r: f64, c: &ContactForce) -> DVec3 {
 
 impl Forces<'_> {
     /// The block's grains start from gravity, their walls and the body; then its pairs. Each
-    /// sub-model combination of the grain law is a copy of this pass of its own (`dispatch!`).
+    /// combination of the grain law's sub-model kernels is a copy of this pass of its own
+    /// (`dispatch!`).
     pub fn block(&self, it: Item) -> Partial {
         let law = *self.law;
         // The precision chosen here, once per block, so that the `f64` pass is the code it was
@@ -330,7 +331,7 @@ impl Forces<'_> {
     }
 
     /// `block_with` called, not inlined into `dispatch!`'s arms: models that share a kernel
-    /// type (`DampingModel::Kernel`) then share this compiled copy of the pass, where an arm of
+    /// type (`NormalModel::Kernel`, ...) then share this compiled copy of the pass, where an arm of
     /// its own per model would copy the whole pass into each.
     #[inline(never)]
     fn block_typed<L: TypedLaw, const SINGLE: bool>(&self, c: &L, it: Item) -> Partial {

@@ -1,8 +1,7 @@
 //! The linear spring-dashpot of LIGGGHTS `model hooke` and LAMMPS `gran/hooke/history`:
 //! F = k_n x, a tangential spring of constant stiffness k_t.
 
-use crate::contact::lanes::Real;
-use crate::contact::law::{Elastic, Model, NormalModel, Param, Touch};
+use crate::contact::law::{Elastic, Model, NormalModel, Param, RootSpring};
 use crate::error::{DemError, positive};
 
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -74,29 +73,22 @@ impl Model for Hooke {
 }
 
 impl NormalModel for Hooke {
+    /// k_n and k_t constant (`RootSpring` with w = 0), with LIGGGHTS' dashpots gamma =
+    /// 2 |beta| sqrt(k m*): damping ratio |beta|, restitution e for a contact allowed to pull at
+    /// its end. sandbag's never pulls (the force is clamped at 0, the contact ends when it
+    /// vanishes), so the rebound is Schwager & Pöschel's (2007) for that ratio: 0.808 for
+    /// e = 0.8, 0.550 for e = 0.5, the same at every speed (tested).
+    type Kernel = RootSpring;
+    fn kernel(&self) -> RootSpring {
+        RootSpring {
+            w: 0.0,
+            kn: self.kn,
+            kt: self.kt,
+        }
+    }
     const DASHPOT: bool = true;
     fn linear_stiffness(&self) -> Option<f64> {
         Some(self.kn)
-    }
-    #[inline(always)]
-    fn stiffness<R: Real>(&self, _: &Elastic, _: &Touch<R>, _: R) -> R {
-        R::splat(self.kn)
-    }
-    #[inline(always)]
-    fn tangential_stiffness<R: Real>(&self, _: &Elastic, _: &Touch<R>, _: R) -> R {
-        R::splat(self.kt)
-    }
-    /// LIGGGHTS' gamma_n = 2 |beta| sqrt(k_n m*): damping ratio |beta|, restitution e for a
-    /// contact allowed to pull at its end. sandbag's never pulls (the force is clamped at 0,
-    /// the contact ends when it vanishes), so the rebound is Schwager & Pöschel's (2007) for
-    /// that ratio: 0.808 for e = 0.8, 0.550 for e = 0.5, the same at every speed (tested).
-    #[inline(always)]
-    fn restitution_dashpot<R: Real>(&self, _: &Elastic, t: &Touch<R>, _: R, beta: f64) -> R {
-        R::splat(2.0 * beta * self.kn.sqrt()) * t.m_star.sqrt()
-    }
-    #[inline(always)]
-    fn tangential_dashpot<R: Real>(&self, _: R, t: &Touch<R>, beta: f64) -> R {
-        R::splat(2.0 * beta * self.kt.sqrt()) * t.m_star.sqrt()
     }
     fn energy(&self, _: &Elastic, _: f64, delta: f64) -> f64 {
         0.5 * self.kn * delta * delta

@@ -5,7 +5,8 @@
 //! variant holding its model's parameters, written by key), their keys (what a scenario
 //! writes, what `sandbag show` lists) and declared parameters, their checks and descriptions,
 //! and the `with_*!` macros from which `dispatch!` builds the typed law, one compiled copy per
-//! combination (the kernels' static dispatch).
+//! combination of the models' kernels (`NormalModel::Kernel`, ...: the kernels' static
+//! dispatch; models that share a kernel share its copies).
 //!
 //! Adding a model: its file here (its type, `Model` and its kind's trait), and one line in the
 //! list. Nothing else in the engine, nor in sandbag, names it (docs/adding-a-model.md).

@@ -1,7 +1,6 @@
 //! No cohesion (the paper): touching bodies only push.
 
-use crate::contact::lanes::Real;
-use crate::contact::law::{CohesionModel, Model, Touch};
+use crate::contact::law::{CohesionModel, LinearPull, Model};
 use crate::error::DemError;
 
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
@@ -22,10 +21,10 @@ impl Model for NoCohesion {
 }
 
 impl CohesionModel for NoCohesion {
-    const ACTIVE: bool = false;
-    #[inline(always)]
-    fn pull<R: Real>(&self, _: &Touch<R>) -> R {
-        R::splat(0.0)
+    /// The linear pull at zero (to the bit: F_n - 0 = F_n).
+    type Kernel = LinearPull;
+    fn kernel(&self) -> LinearPull {
+        LinearPull { c: 0.0 }
     }
     fn energy(&self, _: f64, _: f64) -> f64 {
         0.0

@@ -5,8 +5,7 @@
 //! x* = (2c / 3K)^2, where it pulls with 4 c^3 / (27 K^2): the pull-off force. The Coulomb cap
 //! and the rolling cap read the repulsive part alone.
 
-use crate::contact::lanes::Real;
-use crate::contact::law::{CohesionModel, Model, Param, Touch};
+use crate::contact::law::{CohesionModel, LinearPull, Model, Param};
 use crate::error::{DemError, positive};
 
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -66,12 +65,12 @@ impl Model for Sjkr {
 }
 
 impl CohesionModel for Sjkr {
-    const ACTIVE: bool = true;
-    #[inline(always)]
-    fn pull<R: Real>(&self, t: &Touch<R>) -> R {
-        R::splat(2.0 * std::f64::consts::PI * self.energy_density)
-            * (t.sqrt_r_star * t.sqrt_r_star)
-            * t.delta
+    /// F_c = c R* x with c = 2 pi k_c.
+    type Kernel = LinearPull;
+    fn kernel(&self) -> LinearPull {
+        LinearPull {
+            c: 2.0 * std::f64::consts::PI * self.energy_density,
+        }
     }
     /// -c x^2 / 2: the work the attraction has done since the contact began.
     fn energy(&self, sqrt_r_star: f64, delta: f64) -> f64 {

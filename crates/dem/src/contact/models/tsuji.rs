@@ -1,11 +1,11 @@
 //! The damping of LIGGGHTS `model hertz` (Tsuji et al. 1992, the coefficients of Antypov &
-//! Elliott): the normal model's dashpot for restitution e (`NormalModel::restitution_dashpot`),
+//! Elliott): the normal model's dashpot for restitution e (`NormalKernel::restitution_dashpot`),
 //! the same e at every speed, and a tangential dashpot while the contact sticks (LIGGGHTS
 //! `tangential history`). beta = ln e / sqrt(ln^2 e + pi^2).
 
 use crate::contact::lanes::{Real, V3};
 use crate::contact::law::{
-    DampingKernel, DampingModel, Elastic, Model, NormalModel, Set, Setting, Touch,
+    DampingKernel, DampingModel, Elastic, Model, NormalKernel, NormalModel, Set, Setting, Touch,
 };
 use crate::error::{DemError, check};
 
@@ -90,7 +90,7 @@ impl DampingModel for Tsuji {
 impl DampingKernel for Tsuji {
     const NEEDS_MASS: bool = true;
     #[inline(always)]
-    fn normal<R: Real, N: NormalModel>(
+    fn normal<R: Real, N: NormalKernel>(
         &self,
         n: &N,
         e: &Elastic,
@@ -103,7 +103,7 @@ impl DampingKernel for Tsuji {
         k * t.delta + gamma * vn
     }
     #[inline(always)]
-    fn sticking<R: Real, N: NormalModel>(
+    fn sticking<R: Real, N: NormalKernel>(
         &self,
         n: &N,
         ft: V3<R>,

@@ -12,7 +12,7 @@
 //! The tangential spring is Mindlin's at that overlap, k_t = 8 G* R* sqrt(eps).
 
 use crate::contact::lanes::{Real, V3};
-use crate::contact::law::{Elastic, Model, NormalModel, Param, Touch};
+use crate::contact::law::{Elastic, Model, NormalKernel, NormalModel, Param, Touch};
 use crate::error::DemError;
 
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -79,6 +79,30 @@ impl Model for WaltonBraun {
 }
 
 impl NormalModel for WaltonBraun {
+    /// Its own: the largest overlap it keeps per contact shapes the kernels' data.
+    type Kernel = Self;
+    fn kernel(&self) -> Self {
+        *self
+    }
+    /// Virgin loading: 1/2 k1 x^2.
+    fn energy(&self, e: &Elastic, sqrt_r_star: f64, delta: f64) -> f64 {
+        let k1 = e.kn * self.strain.sqrt() * sqrt_r_star * sqrt_r_star;
+        0.5 * k1 * delta * delta
+    }
+    /// On the unloading branch from x_max: 1/2 k2 (x - x_0)^2.
+    fn energy_kept(&self, e: &Elastic, sqrt_r_star: f64, delta: f64, h: glam::DVec3) -> f64 {
+        let k1 = e.kn * self.strain.sqrt() * sqrt_r_star * sqrt_r_star;
+        let k2 = k1 / (self.restitution * self.restitution);
+        let x0 = h.x.max(delta) * self.set();
+        let u = (delta - x0).max(0.0);
+        0.5 * k2 * u * u
+    }
+    fn undamped_restitution(&self) -> Option<f64> {
+        Some(self.restitution)
+    }
+}
+
+impl NormalKernel for WaltonBraun {
     const HISTORY: bool = true;
     /// The loading spring (a contact that has not yet been unloaded).
     #[inline(always)]
@@ -100,28 +124,12 @@ impl NormalModel for WaltonBraun {
     fn tangential_stiffness<R: Real>(&self, e: &Elastic, t: &Touch<R>, _: R) -> R {
         R::splat(e.ks * self.strain.sqrt()) * t.sqrt_r_star * t.sqrt_r_star
     }
-    /// Virgin loading: 1/2 k1 x^2.
-    fn energy(&self, e: &Elastic, sqrt_r_star: f64, delta: f64) -> f64 {
-        let k1 = e.kn * self.strain.sqrt() * sqrt_r_star * sqrt_r_star;
-        0.5 * k1 * delta * delta
-    }
-    /// On the unloading branch from x_max: 1/2 k2 (x - x_0)^2.
-    fn energy_kept(&self, e: &Elastic, sqrt_r_star: f64, delta: f64, h: glam::DVec3) -> f64 {
-        let k1 = e.kn * self.strain.sqrt() * sqrt_r_star * sqrt_r_star;
-        let k2 = k1 / (self.restitution * self.restitution);
-        let x0 = h.x.max(delta) * self.set();
-        let u = (delta - x0).max(0.0);
-        0.5 * k2 * u * u
-    }
     /// Loading from x_max to x_max': 1/2 k1 (x_max'^2 - x_max^2) put in, 1/2 k1 e^2 (...) of it
     /// stored.
     #[inline(always)]
     fn hysteresis<R: Real>(&self, e: &Elastic, t: &Touch<R>, before: V3<R>, after: V3<R>) -> R {
         let k1 = self.stiffness(e, t, R::splat(0.0));
         R::splat(0.5 * self.set()) * k1 * (after.x * after.x - before.x * before.x)
-    }
-    fn undamped_restitution(&self) -> Option<f64> {
-        Some(self.restitution)
     }
 }
 
