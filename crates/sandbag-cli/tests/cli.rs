@@ -1009,6 +1009,14 @@ fn the_hooke_and_cohesion_models_run_through_the_cli() {
             vec!["material.cohesion_energy_density=2e5"],
             "SJKR cohesion, k_c = 2.0000e5 J/m^3",
         ),
+        (
+            "sjkr-named",
+            vec![
+                "material.cohesion_model=\"sjkr\"",
+                "material.cohesion_energy_density=2e5",
+            ],
+            "SJKR cohesion, k_c = 2.0000e5 J/m^3",
+        ),
     ] {
         let mut args = vec!["--set", &from, "--set", "run.duration=0.003"];
         for s in &sets {
@@ -1100,6 +1108,14 @@ fn bad_scenarios_are_refused_before_any_work_with_the_key_named() {
         (
             "material.normal_model=\"spring\"",
             "material.normal_model = \"spring\": no such normal model (the models: ",
+        ),
+        (
+            "material.cohesion_model=\"jkr\"",
+            "material.cohesion_model = \"jkr\": no such cohesion model (the models: none, sjkr)",
+        ),
+        (
+            "material.cohesion_model=\"sjkr\"",
+            "material.cohesion_model = \"sjkr\": is set by material.cohesion_energy_density",
         ),
         (
             "material.hooke_stiffness=-1",

@@ -124,6 +124,11 @@ const KEYS: &[KeyDoc] = &[
         "SJKR cohesion k_c of every contact; 0: none (the paper)",
     ),
     k(
+        "material.cohesion_model",
+        "text",
+        "the cohesion model; unset: the one whose parameter is set (cohesion_energy_density > 0: sjkr)",
+    ),
+    k(
         "bed.thickness",
         "m",
         "target height of the settled bed's top; 0: no bed (the bare plate)",
@@ -371,7 +376,8 @@ pub fn all() -> &'static [KeyDoc] {
                     let models: Vec<&str> = model_keys(kind)
                         .iter()
                         .copied()
-                        .filter(|k| *k != "none")
+                        // "none" is the rolling model of rolling_friction = 0, not one to name.
+                        .filter(|k| !(kind == "rolling" && *k == "none"))
                         .collect();
                     out.push(KeyDoc {
                         meaning: leak(format!(

@@ -146,6 +146,12 @@ pub struct MaterialKeys {
     /// Cohesion energy density k_c of every contact (J/m^3; SJKR, LIGGGHTS `cohesion sjkr`);
     /// 0: no cohesion (the paper).
     pub cohesion_energy_density: f64,
+    /// The cohesion model, by its key (`dem::Cohesion::KEYS`: "none", "sjkr"). Unset: the
+    /// model whose declared parameter is set (`cohesion_energy_density` > 0: "sjkr"), else
+    /// none. Unset leaves it out of `scenario.toml`, so that runs from before the key keep
+    /// their physics key (`study::reuse`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cohesion_model: Option<String>,
     /// The parameters the engine's models declare (`dem::contact::Param`), each as
     /// `material.<name>`, that the scenario sets: written only when set, so that a scenario
     /// of the paper's models keeps the text (and the runs their physics key) it had before any
@@ -160,7 +166,7 @@ pub struct MaterialKeys {
 /// (`Scenario::anchor_paths`, a study's `anchor_paths`).
 pub const PATH_KEYS: [&str; 3] = ["bed.from", "container.mesh", "projectile.mesh"];
 
-const OPTIONAL_KEYS: [(&str, &str); 15] = [
+const OPTIONAL_KEYS: [(&str, &str); 16] = [
     ("projectile.mesh", "a string"),
     ("projectile.mesh_scale", "a number"),
     ("projectile.mesh_rotation", "a list"),
@@ -172,6 +178,7 @@ const OPTIONAL_KEYS: [(&str, &str); 15] = [
     ("container.mesh_offset", "a list"),
     ("container.mesh_smooth_angle", "a number"),
     ("material.plate_friction", "a number"),
+    ("material.cohesion_model", "a string"),
     ("bed.packing_fraction", "a number"),
     ("bed.deposition_rolling_friction", "a number"),
     ("projectile.young", "a number"),
@@ -375,6 +382,7 @@ impl Default for MaterialKeys {
             normal_model: DEFAULT_NORMAL.into(),
             hooke_stiffness: 0.0,
             cohesion_energy_density: 0.0,
+            cohesion_model: None,
             models: Default::default(),
         }
     }
@@ -1637,6 +1645,7 @@ impl Scenario {
                 );
             }
         }
+        self.validate_cohesion_model()?;
         if dem::Damping::key_fits(&m.damping_model, &self.normal()) == Some(false) {
             return Err(ScenarioError::BadValue {
                 key: "material.damping_model".into(),
@@ -1660,8 +1669,65 @@ impl Scenario {
         Ok(())
     }
 
-    /// The key of the `kind` model selected (`MODEL_KINDS`; the cohesion's follows from
-    /// `material.cohesion_energy_density`).
+    /// `material.cohesion_model`, where set: a model of the engine's list, its declared
+    /// parameters set as it needs, and no other cohesion model's parameter set.
+    fn validate_cohesion_model(&self) -> Result<(), ScenarioError> {
+        let Some(key) = self.material.cohesion_model.as_deref() else {
+            return Ok(());
+        };
+        let name = "material.cohesion_model";
+        if !dem::Cohesion::KEYS.contains(&key) {
+            return Err(ScenarioError::BadValue {
+                key: name.into(),
+                value: format!("{key:?}"),
+                why: format!(
+                    "no such cohesion model (the models: {})",
+                    dem::Cohesion::KEYS.join(", ")
+                ),
+            });
+        }
+        // Another model's parameter set away from its default would be silently unread.
+        for other in dem::Cohesion::KEYS.iter().filter(|k| **k != key) {
+            let values = self.model_values("cohesion", other);
+            for p in model_params("cohesion", other) {
+                let v = values.get(p.name).copied().unwrap_or(p.default);
+                if v != p.default {
+                    return bad(
+                        &format!("material.{}", p.name),
+                        v,
+                        &format!(
+                            "is read by {name} = {other:?} only, and {name} is {key:?} (unset {name} to select the model by its parameter)"
+                        ),
+                    );
+                }
+            }
+        }
+        let params = model_params("cohesion", key);
+        let v = crate::setup::models::values_of(params, &self.model_values("cohesion", key));
+        match dem::Cohesion::from_params(key, &v) {
+            Some(Ok(_)) => Ok(()),
+            Some(Err(e)) => Err(ScenarioError::BadValue {
+                key: name.into(),
+                value: format!("{key:?}"),
+                why: e.to_string(),
+            }),
+            None => Err(ScenarioError::BadValue {
+                key: name.into(),
+                value: format!("{key:?}"),
+                why: format!(
+                    "is set by {}, which is at its default",
+                    params
+                        .iter()
+                        .map(|p| format!("material.{} ({}: {})", p.name, p.unit, p.about))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            }),
+        }
+    }
+
+    /// The key of the `kind` model selected (`MODEL_KINDS`; the cohesion's is
+    /// `material.cohesion_model`, or follows from `material.cohesion_energy_density`).
     pub fn selected_model(&self, kind: &str) -> &str {
         let m = &self.material;
         match kind {
@@ -1698,9 +1764,19 @@ impl Scenario {
 
     /// The cohesion of every contact.
     pub fn cohesion(&self) -> dem::Cohesion {
-        // The cohesion has no `material.cohesion_model`: the model is the one whose declared
-        // parameter the scenario sets (`material.cohesion_energy_density` > 0: SJKR), none
-        // while none is set.
+        let of = |key: &str| {
+            let v = crate::setup::models::values_of(
+                model_params("cohesion", key),
+                &self.model_values("cohesion", key),
+            );
+            dem::Cohesion::from_params(key, &v).and_then(Result::ok)
+        };
+        // `material.cohesion_model` names it (checked by `validate_cohesion_model`).
+        if let Some(key) = self.material.cohesion_model.as_deref() {
+            return of(key).unwrap_or_default();
+        }
+        // Unset: the model is the one whose declared parameter the scenario sets
+        // (`material.cohesion_energy_density` > 0: SJKR), none while none is set.
         dem::Cohesion::KEYS
             .iter()
             .filter(|key| !model_params("cohesion", key).is_empty())
@@ -2142,6 +2218,44 @@ mod tests {
         assert_eq!(s.cohesion().key(), "none");
         s.material.cohesion_energy_density = 1e4;
         assert_eq!(s.cohesion().key(), "sjkr");
+        // `material.cohesion_model` names it; each model's parameters as it needs them.
+        for key in dem::Cohesion::KEYS {
+            let mut sets = vec![format!("material.cohesion_model={key}")];
+            for p in model_params("cohesion", key) {
+                sets.push(format!("material.{}=1e4", p.name));
+            }
+            let s = Scenario::paper().with_sets(&sets).unwrap();
+            s.validate().unwrap();
+            assert_eq!(s.cohesion().key(), *key);
+            assert_eq!(s.selected_model("cohesion"), *key);
+        }
+        let refused = |sets: &[&str]| {
+            let sets: Vec<String> = sets.iter().map(|x| x.to_string()).collect();
+            let r = Scenario::paper().with_sets(&sets);
+            r.and_then(|s| s.validate().map(|()| s))
+                .unwrap_err()
+                .to_string()
+        };
+        let e = refused(&["material.cohesion_model=jkr"]);
+        assert!(
+            e.contains("material.cohesion_model") && e.contains(&dem::Cohesion::KEYS.join(", ")),
+            "{e}"
+        );
+        let e = refused(&["material.cohesion_model=sjkr"]);
+        assert!(
+            e.contains("material.cohesion_model") && e.contains("material.cohesion_energy_density"),
+            "{e}"
+        );
+        let e = refused(&[
+            "material.cohesion_model=none",
+            "material.cohesion_energy_density=1e4",
+        ]);
+        assert!(
+            e.contains("material.cohesion_energy_density") && e.contains("\"sjkr\" only"),
+            "{e}"
+        );
+        // Unset, it is not written: no run's physics key moved (`tests/stable_keys.rs`).
+        assert!(!Scenario::paper().to_toml().contains("cohesion_model"));
         let e = Scenario::paper()
             .with_sets(&["material.damping_model=stokes".into()])
             .unwrap_err()
