@@ -3,7 +3,10 @@
 //! Why by hand: the portable kernel spends most of its instructions moving data, not on the
 //! law (measured on the 8 cm bed: ~240 instructions per contact, of which the law is a sixth):
 //! each lane's grains are loaded one by one and transposed through the stack, and the sixteen
-//! AVX2 registers spill. Here the lanes come in with gather instructions, the law
+//! AVX2 registers spill. Here the lanes come in by vector loads: each grain's and each pair's
+//! three-vectors read whole and eight transposed at a time (`load3`: AMD's CPUs split a gather
+//! into one load per element, and transposing took the force pass from 0.81 to 0.64 s), the
+//! scalars by gathers; the law
 //! (`contact::law::evaluate` over `Z`, sixteen lanes) stays in 32 registers, and the sums go
 //! out as one 256-bit add per vector. `Z`'s operations are the IEEE operations of the other
 //! kernels in the same order (no FMA), so both give the same bits (tested in `pairs::tests`).
@@ -159,21 +162,6 @@ unsafe fn gather(base: *const f64, idx: I, mask: Zm<2>) -> Z {
     }
 }
 
-/// The vectors at `base + 3 idx` (an array of `DVec3`).
-///
-/// # Safety
-/// Every masked-in `3 idx + 2` indexes the array; the CPU has AVX-512 F.
-#[inline(always)]
-unsafe fn gather3(base: *const f64, idx3: I, mask: Zm<2>) -> V3<Z> {
-    unsafe {
-        V3::new(
-            gather(base, idx3, mask),
-            gather(base.add(1), idx3, mask),
-            gather(base.add(2), idx3, mask),
-        )
-    }
-}
-
 /// # Safety
 /// Every index is in the array; the CPU has AVX2.
 #[inline(always)]
@@ -198,20 +186,60 @@ fn times3(v: I) -> I {
     }
 }
 
-/// The x, y and z of the `DVec3`s at `idx` (eight lanes).
+/// The x, y and z of the `DVec3`s at `base + 3 ix[l]` for the eight lanes l, each vector read
+/// whole (x, y, z in one masked 256-bit load, which does not touch the word after z) and the
+/// eight transposed: what three gathers give, to the bit, in 19 operations where the three
+/// gathers are 24 loads and their merges on CPUs that split a gather into its elements (AMD's).
 ///
 /// # Safety
-/// Every `3 idx + 2` indexes the array; the CPU has AVX-512 F.
+/// Every `3 ix[l] + 2` indexes the array; the CPU has AVX-512 F and VL.
 #[inline(always)]
-unsafe fn gather_pos(base: *const f64, idx: __m256i) -> [__m512d; 3] {
+unsafe fn load3(base: *const f64, ix: &[u32; 8]) -> [__m512d; 3] {
     unsafe {
-        let i3 = _mm256_add_epi32(_mm256_add_epi32(idx, idx), idx);
+        // r[l] = (x_l, y_l, z_l, 0)
+        let r: [__m256d; 8] =
+            std::array::from_fn(|l| _mm256_maskz_loadu_pd(0b0111, base.add(3 * ix[l] as usize)));
+        let two = |a: __m256d, b: __m256d| _mm512_insertf64x4(_mm512_castpd256_pd512(a), b, 1);
+        let (a0, a1, a2, a3) = (
+            two(r[0], r[4]),
+            two(r[1], r[5]),
+            two(r[2], r[6]),
+            two(r[3], r[7]),
+        );
+        // (x0 x1 z0 z1 x4 x5 z4 z5), (y0 y1 0 0 y4 y5 0 0), and the same of lanes 2, 3, 6, 7.
+        let (lo01, hi01) = (_mm512_unpacklo_pd(a0, a1), _mm512_unpackhi_pd(a0, a1));
+        let (lo23, hi23) = (_mm512_unpacklo_pd(a2, a3), _mm512_unpackhi_pd(a2, a3));
+        let even = _mm512_setr_epi64(0, 1, 8, 9, 4, 5, 12, 13);
+        let odd = _mm512_setr_epi64(2, 3, 10, 11, 6, 7, 14, 15);
         [
-            _mm512_i32gather_pd(i3, base, 8),
-            _mm512_i32gather_pd(i3, base.add(1), 8),
-            _mm512_i32gather_pd(i3, base.add(2), 8),
+            _mm512_permutex2var_pd(lo01, even, lo23),
+            _mm512_permutex2var_pd(hi01, even, hi23),
+            _mm512_permutex2var_pd(lo01, odd, lo23),
         ]
     }
+}
+
+/// `load3` of both groups of sixteen lanes, as a `V3`.
+///
+/// # Safety
+/// As `load3`.
+#[inline(always)]
+unsafe fn load3z(base: *const f64, ix: &[[u32; 8]; 2]) -> V3<Z> {
+    unsafe {
+        let (p, q) = (load3(base, &ix[0]), load3(base, &ix[1]));
+        V3::new(Zn([p[0], q[0]]), Zn([p[1], q[1]]), Zn([p[2], q[2]]))
+    }
+}
+
+/// The lanes of `v` as eight integers each.
+#[inline(always)]
+fn lanes_u32(v: I) -> [[u32; 8]; 2] {
+    let mut o = [[0u32; 8]; 2];
+    for q in 0..2 {
+        // SAFETY: AVX (the build's baseline); `o[q]` holds 32 bytes.
+        unsafe { _mm256_storeu_si256(o[q].as_mut_ptr() as *mut __m256i, v[q]) };
+    }
+    o
 }
 
 /// Lane l of `v` (one group) as (x, y, z, 0), for l in 0..8.
@@ -332,7 +360,10 @@ unsafe impl Lanes for Avx512 {
             while k + 8 <= m {
                 let ia = _mm256_loadu_si256(ii.as_ptr().add(k) as *const __m256i);
                 let jb = _mm256_loadu_si256(jj.as_ptr().add(k) as *const __m256i);
-                let (pa, pb) = (gather_pos(posp, ia), gather_pos(posp, jb));
+                let (pa, pb) = (
+                    load3(posp, &*(ii.as_ptr().add(k) as *const [u32; 8])),
+                    load3(posp, &*(jj.as_ptr().add(k) as *const [u32; 8])),
+                );
                 let ra = _mm512_i32gather_pd(ia, radp, 8);
                 let rb = _mm512_i32gather_pd(jb, radp, 8);
                 let d = V3::new(Zn::<1>([pb[0]]), Zn::<1>([pb[1]]), Zn::<1>([pb[2]])).sub(V3::new(
@@ -408,20 +439,32 @@ unsafe impl Lanes for Avx512 {
             let ia = gather_u32(b.i, kk);
             let jb = gather_u32(b.j, kk);
             let tg = gather_u32(b.target, kk);
-            let (ia3, jb3, kk3) = (times3(ia), times3(jb), times3(kk));
-            let pa = gather3(posp, ia3, all);
-            let pb = gather3(posp, jb3, all);
-            let va = gather3(velp, ia3, all);
-            let vb = gather3(velp, jb3, all);
-            let wa = gather3(omp, ia3, all);
-            let wb = gather3(omp, jb3, all);
+            let kk3 = times3(kk);
+            // The grains' vectors loaded whole and transposed (`load3`), not gathered.
+            let (ai, bj) = (lanes_u32(ia), lanes_u32(jb));
+            let pa = load3z(posp, &ai);
+            let pb = load3z(posp, &bj);
+            let va = load3z(velp, &ai);
+            let vb = load3z(velp, &bj);
+            let wa = load3z(omp, &ai);
+            let wb = load3z(omp, &bj);
             let ra = gather(radp, ia, all);
             let rb = gather(radp, jb, all);
             let sr = gather(b.sqrt_r_star.as_ptr(), kk, all);
             // A contact that just began starts from zero (+0) springs.
-            let h_old = gather3(histp, kk3, was_touching);
+            let ki = lanes_u32(kk);
+            let was = |v: V3<Z>| {
+                let z = |x: Z| {
+                    Zn([
+                        _mm512_maskz_mov_pd(was_touching.0[0], x.0[0]),
+                        _mm512_maskz_mov_pd(was_touching.0[1], x.0[1]),
+                    ])
+                };
+                V3::new(z(v.x), z(v.y), z(v.z))
+            };
+            let h_old = was(load3z(histp, &ki));
             let r_old = if L::MODEL_HISTORY {
-                gather3(rollp, kk3, was_touching)
+                was(load3z(rollp, &ki))
             } else {
                 V3::zero()
             };
@@ -508,6 +551,9 @@ unsafe impl Lanes for Avx512 {
             }
             // SAFETY: as for the impl.
             unsafe {
+                // Scattered: stored transposed pair by pair, with masked 256-bit stores (the
+                // inverse of `load3`), the force pass took 1.5x as long on an AMD EPYC (Zen 5),
+                // as if the next group's loads of the neighbouring springs waited for them.
                 scatter3(histp, kk3[q], vm[q], s.tangential, q);
                 if L::MODEL_HISTORY {
                     scatter3(rollp, kk3[q], vm[q], s.model, q);
