@@ -448,8 +448,26 @@ unsafe impl Lanes for Avx512 {
             let vb = load3z(velp, &bj);
             let wa = load3z(omp, &ai);
             let wb = load3z(omp, &bj);
-            let ra = gather(radp, ia, all);
-            let rb = gather(radp, jb, all);
+            // The radii set lane by lane from the grains' indices, not gathered by them: a
+            // gather by the gathered indices cost the force pass a third more on an AMD EPYC
+            // (Zen 5; `ROUNDS=12 bench/ab.sh`, paired medians 0.65 and 1.34 in either order),
+            // though the indices read one by one rather than gathered cost it as much again.
+            let by_grain = |ix: &[[u32; 8]; 2]| {
+                let r = |q: usize, l: usize| *radp.add(ix[q][l] as usize);
+                Zn(std::array::from_fn(|q| {
+                    _mm512_setr_pd(
+                        r(q, 0),
+                        r(q, 1),
+                        r(q, 2),
+                        r(q, 3),
+                        r(q, 4),
+                        r(q, 5),
+                        r(q, 6),
+                        r(q, 7),
+                    )
+                }))
+            };
+            let (ra, rb) = (by_grain(&ai), by_grain(&bj));
             let sr = gather(b.sqrt_r_star.as_ptr(), kk, all);
             // A contact that just began starts from zero (+0) springs.
             let ki = lanes_u32(kk);
