@@ -203,10 +203,7 @@ impl Normal {
 
     /// Its kernel as type `K`, if that is its kernel's type (`law::Of` for kernel types).
     pub fn kernel_as<K: law::NormalKernel + 'static>(&self) -> Option<K> {
-        with_normal!(*self, |m| {
-            let k = law::NormalModel::kernel(&m);
-            (&k as &dyn std::any::Any).downcast_ref::<K>().copied()
-        })
+        with_normal!(*self, |m| downcast(&law::NormalModel::kernel(&m)))
     }
 
     /// Its rebound with no damping, where a closed form (`NormalModel::undamped_restitution`).
@@ -260,10 +257,7 @@ impl Default for Cohesion {
 impl Cohesion {
     /// Its kernel as type `K`, if that is its kernel's type (`law::Of` for kernel types).
     pub fn kernel_as<K: law::CohesionKernel + 'static>(&self) -> Option<K> {
-        with_cohesion!(*self, |m| {
-            let k = law::CohesionModel::kernel(&m);
-            (&k as &dyn std::any::Any).downcast_ref::<K>().copied()
-        })
+        with_cohesion!(*self, |m| downcast(&law::CohesionModel::kernel(&m)))
     }
 }
 
@@ -296,10 +290,7 @@ impl Damping {
 
     /// Its kernel as type `K`, if that is its kernel's type (`law::Of` for kernel types).
     pub fn kernel_as<K: law::DampingKernel + 'static>(&self) -> Option<K> {
-        with_damping!(*self, |m| {
-            let k = law::DampingModel::kernel(&m);
-            (&k as &dyn std::any::Any).downcast_ref::<K>().copied()
-        })
+        with_damping!(*self, |m| downcast(&law::DampingModel::kernel(&m)))
     }
 
     /// The coefficient a calibration set (`Setting::Calibrated`), if any.
@@ -329,6 +320,12 @@ impl Damping {
             _ => None,
         }
     }
+}
+
+/// `k` as type `K`, if it is one: a model's kernel as the kernel type a typed law is compiled
+/// for (`kernel_as`, whose `law::Of` makes a runtime model the typed law).
+fn downcast<K: Copy + 'static>(k: &dyn std::any::Any) -> Option<K> {
+    k.downcast_ref::<K>().copied()
 }
 
 /// The error for a model `key` of `kind` that is not in the list.

@@ -1596,11 +1596,13 @@ impl Scenario {
     /// within its declared range, and a damping that can damp the normal model.
     fn validate_models(&self) -> Result<(), ScenarioError> {
         let m = &self.material;
-        for (kind, key) in [
-            ("normal", &m.normal_model),
-            ("damping", &m.damping_model),
-            ("rolling", &m.rolling_model),
-        ] {
+        let named = [
+            ("normal", Some(&m.normal_model)),
+            ("damping", Some(&m.damping_model)),
+            ("rolling", Some(&m.rolling_model)),
+            ("cohesion", m.cohesion_model.as_ref()),
+        ];
+        for (kind, key) in named.into_iter().filter_map(|(k, v)| Some((k, v?))) {
             // "none" is the rolling model of material.rolling_friction = 0, not one to name.
             let keys: Vec<&str> = model_keys(kind)
                 .iter()
@@ -1669,23 +1671,13 @@ impl Scenario {
         Ok(())
     }
 
-    /// `material.cohesion_model`, where set: a model of the engine's list, its declared
-    /// parameters set as it needs, and no other cohesion model's parameter set.
+    /// `material.cohesion_model`, where set (a model of the engine's list: `validate_models`):
+    /// its declared parameters set as it needs, and no other cohesion model's parameter set.
     fn validate_cohesion_model(&self) -> Result<(), ScenarioError> {
         let Some(key) = self.material.cohesion_model.as_deref() else {
             return Ok(());
         };
         let name = "material.cohesion_model";
-        if !dem::Cohesion::KEYS.contains(&key) {
-            return Err(ScenarioError::BadValue {
-                key: name.into(),
-                value: format!("{key:?}"),
-                why: format!(
-                    "no such cohesion model (the models: {})",
-                    dem::Cohesion::KEYS.join(", ")
-                ),
-            });
-        }
         // Another model's parameter set away from its default would be silently unread.
         for other in dem::Cohesion::KEYS.iter().filter(|k| **k != key) {
             let values = self.model_values("cohesion", other);
@@ -1703,8 +1695,7 @@ impl Scenario {
             }
         }
         let params = model_params("cohesion", key);
-        let v = crate::setup::models::values_of(params, &self.model_values("cohesion", key));
-        match dem::Cohesion::from_params(key, &v) {
+        match self.cohesion_named(key) {
             Some(Ok(_)) => Ok(()),
             Some(Err(e)) => Err(ScenarioError::BadValue {
                 key: name.into(),
@@ -1762,15 +1753,19 @@ impl Scenario {
         values
     }
 
+    /// The cohesion model `key` from the scenario's values of its declared parameters (None:
+    /// no such model, or one its parameters at their defaults leave unset).
+    fn cohesion_named(&self, key: &str) -> Option<Result<dem::Cohesion, dem::DemError>> {
+        let v = crate::setup::models::values_of(
+            model_params("cohesion", key),
+            &self.model_values("cohesion", key),
+        );
+        dem::Cohesion::from_params(key, &v)
+    }
+
     /// The cohesion of every contact.
     pub fn cohesion(&self) -> dem::Cohesion {
-        let of = |key: &str| {
-            let v = crate::setup::models::values_of(
-                model_params("cohesion", key),
-                &self.model_values("cohesion", key),
-            );
-            dem::Cohesion::from_params(key, &v).and_then(Result::ok)
-        };
+        let of = |key: &str| self.cohesion_named(key).and_then(Result::ok);
         // `material.cohesion_model` names it (checked by `validate_cohesion_model`).
         if let Some(key) = self.material.cohesion_model.as_deref() {
             return of(key).unwrap_or_default();
@@ -1780,13 +1775,7 @@ impl Scenario {
         dem::Cohesion::KEYS
             .iter()
             .filter(|key| !model_params("cohesion", key).is_empty())
-            .find_map(|key| {
-                let v = crate::setup::models::values_of(
-                    model_params("cohesion", key),
-                    &self.model_values("cohesion", key),
-                );
-                dem::Cohesion::from_params(key, &v).and_then(Result::ok)
-            })
+            .find_map(|key| of(key))
             .unwrap_or_default()
     }
 
